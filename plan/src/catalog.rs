@@ -1,0 +1,184 @@
+//! The skill catalog: which robot types exist and which skills each type has.
+//!
+//! The catalog is data (JSON), never code: the fleet of the paper ships as
+//! `catalog/skillchain-rtd.json` and the ledger keeps its own copy, so registering a new robot
+//! type changes what plans are valid without a rebuild.
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// One skill of a robot type, e.g. Atlas' `Navigate(Location)`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Skill {
+    pub name: String,
+    /// What the skill acts on, shown to LLMs as `Name(Parameter)`.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub parameter: String,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+}
+
+/// A robot type (not an instance): Atlas, Vulcan, Iris in the paper.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct RobotType {
+    pub name: String,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub role: String,
+    pub skills: Vec<Skill>,
+}
+
+/// Robot types and their skills, in a stable order (the order of the JSON file).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Catalog {
+    pub robot_types: Vec<RobotType>,
+}
+
+#[derive(Debug, Error, PartialEq, Eq)]
+pub enum CatalogError {
+    #[error("catalog is not valid JSON: {0}")]
+    Json(String),
+    #[error("catalog has no robot types")]
+    Empty,
+    #[error("robot type #{index} has an empty name")]
+    EmptyRobotName { index: usize },
+    #[error("robot type {robot:?} appears twice (names are compared without case)")]
+    DuplicateRobot { robot: String },
+    #[error("robot type {robot:?} has no skills")]
+    NoSkills { robot: String },
+    #[error("robot type {robot:?}: skill {skill:?} is not a valid name (letters, digits, '_' or '-', no ':' or ';')")]
+    BadSkillName { robot: String, skill: String },
+    #[error("robot type {robot:?}: skill {skill:?} appears twice")]
+    DuplicateSkill { robot: String, skill: String },
+    #[error("robot type name {robot:?} is not a valid name (letters, digits, '_' or '-', no ':' or ';')")]
+    BadRobotName { robot: String },
+}
+
+/// The catalog of the paper's fleet (Atlas, Vulcan, Iris), as shipped in the default catalog file.
+pub const SKILLCHAIN_RTD_CATALOG_JSON: &str = include_str!("../catalog/skillchain-rtd.json");
+
+fn valid_name(name: &str) -> bool {
+    !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_alphanumeric() || c == '_' || c == '-')
+}
+
+impl Catalog {
+    /// Parses and validates a catalog from its JSON text.
+    pub fn from_json(text: &str) -> Result<Self, CatalogError> {
+        let catalog: Catalog =
+            serde_json::from_str(text).map_err(|e| CatalogError::Json(e.to_string()))?;
+        catalog.validate()?;
+        Ok(catalog)
+    }
+
+    /// The paper's fleet, from the default catalog file.
+    pub fn skillchain_rtd() -> Self {
+        Self::from_json(SKILLCHAIN_RTD_CATALOG_JSON).expect("the shipped default catalog is valid")
+    }
+
+    /// Checks the rules every catalog keeps: unique, well-formed names and at least one skill each.
+    pub fn validate(&self) -> Result<(), CatalogError> {
+        if self.robot_types.is_empty() {
+            return Err(CatalogError::Empty);
+        }
+        for (index, robot) in self.robot_types.iter().enumerate() {
+            if robot.name.is_empty() {
+                return Err(CatalogError::EmptyRobotName { index });
+            }
+            if !valid_name(&robot.name) {
+                return Err(CatalogError::BadRobotName { robot: robot.name.clone() });
+            }
+            if self.robot_types[..index]
+                .iter()
+                .any(|r| r.name.eq_ignore_ascii_case(&robot.name))
+            {
+                return Err(CatalogError::DuplicateRobot { robot: robot.name.clone() });
+            }
+            if robot.skills.is_empty() {
+                return Err(CatalogError::NoSkills { robot: robot.name.clone() });
+            }
+            for (i, skill) in robot.skills.iter().enumerate() {
+                if !valid_name(&skill.name) {
+                    return Err(CatalogError::BadSkillName {
+                        robot: robot.name.clone(),
+                        skill: skill.name.clone(),
+                    });
+                }
+                if robot.skills[..i]
+                    .iter()
+                    .any(|s| s.name.eq_ignore_ascii_case(&skill.name))
+                {
+                    return Err(CatalogError::DuplicateSkill {
+                        robot: robot.name.clone(),
+                        skill: skill.name.clone(),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The robot type with this name, compared without ASCII case.
+    pub fn robot(&self, name: &str) -> Option<&RobotType> {
+        self.robot_types
+            .iter()
+            .find(|r| r.name.eq_ignore_ascii_case(name))
+    }
+
+    /// Canonical JSON text (the ledger stores this).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("a catalog always serialises")
+    }
+}
+
+impl RobotType {
+    /// The skill with this name, compared without ASCII case.
+    pub fn skill(&self, name: &str) -> Option<&Skill> {
+        self.skills.iter().find(|s| s.name.eq_ignore_ascii_case(name))
+    }
+
+    /// Skill names, for error messages and prompts.
+    pub fn skill_names(&self) -> Vec<&str> {
+        self.skills.iter().map(|s| s.name.as_str()).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_catalog_has_the_papers_fleet() {
+        let c = Catalog::skillchain_rtd();
+        let names: Vec<_> = c.robot_types.iter().map(|r| r.name.as_str()).collect();
+        assert_eq!(names, ["Atlas", "Vulcan", "Iris"]);
+        assert_eq!(c.robot("iris").unwrap().skill_names(), ["ScanQR", "Measure", "Photograph"]);
+    }
+
+    #[test]
+    fn round_trips_through_json() {
+        let c = Catalog::skillchain_rtd();
+        assert_eq!(Catalog::from_json(&c.to_json()).unwrap(), c);
+    }
+
+    #[test]
+    fn rejects_bad_catalogs_with_a_reason() {
+        let cases = [
+            ("{", "not valid JSON"),
+            (r#"{"robotTypes":[]}"#, "no robot types"),
+            (r#"{"robotTypes":[{"name":"A","skills":[]}]}"#, "has no skills"),
+            (r#"{"robotTypes":[{"name":"A:B","skills":[{"name":"x"}]}]}"#, "not a valid name"),
+            (r#"{"robotTypes":[{"name":"A","skills":[{"name":"x"}]},{"name":"a","skills":[{"name":"y"}]}]}"#, "appears twice"),
+            (r#"{"robotTypes":[{"name":"A","skills":[{"name":"x"},{"name":"X"}]}]}"#, "skill \"X\" appears twice"),
+            (r#"{"robotTypes":[{"name":"A","skills":[{"name":"x;y"}]}]}"#, "not a valid name"),
+        ];
+        for (json, want) in cases {
+            let err = Catalog::from_json(json).unwrap_err().to_string();
+            assert!(err.contains(want), "{json}: {err}");
+        }
+    }
+}

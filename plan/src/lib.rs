@@ -1,0 +1,23 @@
+//! The pure domain of SkillChain: the skill catalog, plans and their parsing, plan similarity,
+//! reputation-weighted consensus and the reputation update of the paper.
+//!
+//! Everything here is deterministic and free of I/O, so that the oracle daemon and every
+//! endorsing peer (inside the chaincode) reach bit-identical results. Values that peers must agree
+//! on are integers: similarities are [`Hundredths`], reputations are exact rationals
+//! ([`Reputation`]), and comparisons between weighted scores are exact cross-multiplications.
+//! Floats appear only in the order-agnostic baselines (TF-IDF), which are rounded to hundredths
+//! before anything is compared, exactly like the paper's scripts.
+
+pub mod catalog;
+pub mod consensus;
+pub mod fixed;
+pub mod plan;
+pub mod reputation;
+pub mod similarity;
+
+pub use catalog::{Catalog, CatalogError, RobotType, Skill};
+pub use consensus::{aggregate, Answer, Outcome, ProviderScore, Selection};
+pub use fixed::Hundredths;
+pub use plan::{parse_plan, Plan, PlanError, Step, MAX_PLAN_STEPS};
+pub use reputation::Reputation;
+pub use similarity::{Exact, Lcs, Similarity, SimilarityMatrix, TfIdf};
