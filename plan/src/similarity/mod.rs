@@ -41,12 +41,11 @@ pub(crate) fn symmetric_matrix(
     mut entry: impl FnMut(usize, usize) -> Hundredths,
 ) -> SimilarityMatrix {
     let mut m = vec![vec![Hundredths::ONE; n]; n];
-    for i in 0..n {
-        for j in i + 1..n {
-            let v = entry(i, j);
-            m[i][j] = v;
-            m[j][i] = v;
-        }
+    let pairs = (0..n).flat_map(|i| (i + 1..n).map(move |j| (i, j)));
+    for (i, j) in pairs {
+        let v = entry(i, j);
+        m[i][j] = v;
+        m[j][i] = v;
     }
     m
 }

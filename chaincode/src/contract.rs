@@ -1,0 +1,139 @@
+//! What both contracts share: the dispatch interface, argument decoding, refusals, pagination.
+
+use crate::ledger::{Ledger, LedgerError, Page};
+use async_trait::async_trait;
+use serde::Serialize;
+use std::fmt;
+
+/// Why a call was refused, in words for the person at the peer CLI. The dispatcher prefixes the
+/// function name, so messages read "SubmitPlan: request … is already PLANNED (tx …)".
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Refusal(pub String);
+
+impl fmt::Display for Refusal {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl From<LedgerError> for Refusal {
+    fn from(e: LedgerError) -> Self {
+        Refusal(e.to_string())
+    }
+}
+
+/// Shorthand for building a refusal: `refuse!("request {id} does not exist")`.
+#[macro_export]
+macro_rules! refuse {
+    ($($arg:tt)*) => {
+        return Err($crate::contract::Refusal(format!($($arg)*)))
+    };
+}
+
+pub type Outcome<T> = Result<T, Refusal>;
+
+/// A chaincode: runs function `args[0]` with the remaining arguments.
+#[async_trait]
+pub trait Contract: Send + Sync {
+    /// Ok: the response payload (JSON). Err: the message of the error response.
+    async fn invoke(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Result<Vec<u8>, String>;
+}
+
+/// The arguments of one call, decoded strictly (Fabric hands them over as raw bytes).
+pub struct Args<'a> {
+    raw: &'a [Vec<u8>],
+}
+
+impl<'a> Args<'a> {
+    /// Checks the count against the parameter names, which also make the message.
+    pub fn expect(raw: &'a [Vec<u8>], names: &[&str]) -> Outcome<Args<'a>> {
+        if raw.len() != names.len() {
+            refuse!(
+                "expects {} argument{} ({}), got {}",
+                names.len(),
+                if names.len() == 1 { "" } else { "s" },
+                names.join(", "),
+                raw.len()
+            );
+        }
+        Ok(Args { raw })
+    }
+
+    /// Argument `index` as UTF-8 text.
+    pub fn text(&self, index: usize, name: &str) -> Outcome<&'a str> {
+        std::str::from_utf8(&self.raw[index])
+            .map_err(|e| Refusal(format!("argument {name} is not valid UTF-8 (at byte {})", e.valid_up_to())))
+    }
+}
+
+/// The function name of a call, or a refusal when there is none.
+pub fn function_name(args: &[Vec<u8>]) -> Result<String, String> {
+    let first = args.first().ok_or("no function name given (the first argument names the function)")?;
+    String::from_utf8(first.clone()).map_err(|_| "the function name is not valid UTF-8".to_string())
+}
+
+/// Serialises a result for the response payload.
+pub fn json<T: Serialize>(value: &T) -> Outcome<Vec<u8>> {
+    Ok(serde_json::to_vec(value).expect("results always serialise"))
+}
+
+/// Ids that become parts of keys: request ids (tx ids), robot ids, provider names.
+pub fn check_id(kind: &str, id: &str) -> Outcome<()> {
+    const MAX_ID_LEN: usize = 128;
+    if id.is_empty() {
+        refuse!("{kind} is empty");
+    }
+    if id.len() > MAX_ID_LEN {
+        refuse!("{kind} is {} bytes long; at most {MAX_ID_LEN} are allowed", id.len());
+    }
+    if let Some(c) = id.chars().find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.' | '@'))) {
+        refuse!("{kind} {id:?} contains {c:?}; use letters, digits, '-', '_', '.' or '@'");
+    }
+    Ok(())
+}
+
+/// Largest page a List function returns.
+pub const MAX_PAGE_SIZE: u32 = 100;
+/// Page size when the caller passes an empty one.
+pub const DEFAULT_PAGE_SIZE: u32 = 20;
+
+/// Parses a `pageSize` argument: empty for the default, else 1 to [`MAX_PAGE_SIZE`].
+pub fn page_size(text: &str) -> Outcome<u32> {
+    if text.trim().is_empty() {
+        return Ok(DEFAULT_PAGE_SIZE);
+    }
+    match text.trim().parse::<u32>() {
+        Ok(n) if (1..=MAX_PAGE_SIZE).contains(&n) => Ok(n),
+        Ok(n) => refuse!("pageSize {n} is out of range: give 1 to {MAX_PAGE_SIZE}, or empty for {DEFAULT_PAGE_SIZE}"),
+        Err(_) => refuse!("pageSize {text:?} is not a number: give 1 to {MAX_PAGE_SIZE}, or empty for {DEFAULT_PAGE_SIZE}"),
+    }
+}
+
+/// One page of a List function, as JSON.
+#[derive(Debug, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct ListPage<T> {
+    pub items: Vec<T>,
+    pub fetched_count: usize,
+    /// Pass it back as `bookmark` for the next page; empty on the last page.
+    pub bookmark: String,
+}
+
+/// Reads one page of `object_type` entries and decodes each with `decode`.
+pub async fn read_page<T>(
+    ledger: &dyn Ledger,
+    object_type: &str,
+    attributes: &[&str],
+    page_size: u32,
+    bookmark: &str,
+    decode: impl Fn(&[u8]) -> Outcome<T>,
+) -> Outcome<(ListPage<T>, Page)> {
+    let page = ledger.get_by_partial_key_page(object_type, attributes, page_size, bookmark).await?;
+    let items = page.entries.iter().map(|(_, v)| decode(v)).collect::<Outcome<Vec<T>>>()?;
+    Ok((ListPage { fetched_count: items.len(), items, bookmark: page.bookmark.clone() }, page))
+}
+
+/// Decodes a stored record; a failure means the ledger holds something this code did not write.
+pub fn decode<T: serde::de::DeserializeOwned>(what: &str, bytes: &[u8]) -> Outcome<T> {
+    serde_json::from_slice(bytes).map_err(|e| Refusal(format!("stored {what} is unreadable ({e})")))
+}

@@ -1,0 +1,149 @@
+//! `skillchain`: the SkillChain command line — offline evaluation of LLM oracle rounds on the
+//! SkillChain-RTD benchmark, simulated providers, and the demo.
+
+mod data;
+mod eval;
+mod simulate;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use skillchain_plan::{Catalog, Exact, Lcs, Similarity, TfIdf};
+use std::path::{Path, PathBuf};
+
+#[derive(Parser)]
+#[command(name = "skillchain", version, about = "Decentralized LLM-planned multi-robot work: evaluation, simulation, demo")]
+struct Cli {
+    /// Skill catalog (JSON); the paper's fleet when omitted.
+    #[arg(long, global = true, value_name = "FILE")]
+    catalog: Option<PathBuf>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the oracle round by round over model outputs and write the paper's result files.
+    Eval {
+        /// Tasks CSV: ID,Task,Decomposition (the decomposition is the ground truth).
+        #[arg(long, value_name = "FILE")]
+        tasks: PathBuf,
+        /// Folder with one llm_<model>.csv per provider (ID,Task,Decomposition,Latency).
+        #[arg(long, value_name = "DIR")]
+        outputs: PathBuf,
+        #[arg(long, value_enum, default_value_t = MethodArg::Lcs)]
+        method: MethodArg,
+        /// Where to write pairwise_<method>/ and similarity_<method>.csv.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+    /// Write llm_<NAME>.csv files answered by simulated providers (marked as simulated).
+    Simulate {
+        #[arg(long, value_name = "FILE")]
+        tasks: PathBuf,
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// NAME=PERSONA[:options], repeatable. PERSONA is benign or adversarial; options:
+        /// error=RATE (benign), latency=MS (median), sigma=SPREAD.
+        #[arg(long = "provider", value_name = "NAME=PERSONA", required = true)]
+        providers: Vec<simulate::ProviderArg>,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+    /// Offline demo: three benign providers and one adversary answer every task, then every
+    /// method aggregates them; prints who was trusted and whether the plans were right.
+    Demo {
+        #[arg(long, value_name = "FILE")]
+        tasks: PathBuf,
+        #[arg(long, value_name = "DIR", default_value = "out/demo")]
+        out: PathBuf,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MethodArg {
+    Lcs,
+    Tfidf,
+    Exact,
+    All,
+}
+
+impl MethodArg {
+    fn similarities(self) -> Vec<Box<dyn Similarity>> {
+        match self {
+            MethodArg::Lcs => vec![Box::new(Lcs)],
+            MethodArg::Tfidf => vec![Box::new(TfIdf)],
+            MethodArg::Exact => vec![Box::new(Exact)],
+            MethodArg::All => vec![Box::new(Lcs), Box::new(TfIdf), Box::new(Exact)],
+        }
+    }
+}
+
+fn load_catalog(path: Option<&Path>) -> Result<Catalog> {
+    match path {
+        None => Ok(Catalog::skillchain_rtd()),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("cannot read catalog {}", p.display()))?;
+            Catalog::from_json(&text).with_context(|| format!("catalog {}", p.display()))
+        }
+    }
+}
+
+fn run_eval(tasks: &Path, outputs: &Path, method: MethodArg, out: &Path, catalog: &Catalog) -> Result<()> {
+    let tasks = data::read_tasks(tasks)?;
+    let outputs = data::read_outputs(outputs, &tasks)?;
+    let included = eval::included_tasks(&tasks, &outputs);
+    if included.len() < tasks.len() {
+        eprintln!("note: {} of {} tasks are answered by every model; the others are left out", included.len(), tasks.len());
+    }
+    let truths = eval::ground_truths(&included, catalog)?;
+    let runs = method
+        .similarities()
+        .iter()
+        .map(|s| eval::run_method(&included, &truths, &outputs, catalog, s.as_ref()))
+        .collect::<Result<Vec<_>>>()?;
+    let mut files: data::Files = runs.iter().flat_map(|r| r.files()).collect();
+    files.push((PathBuf::from("summary.json"), serde_json::to_string_pretty(&runs).context("summary")?));
+    data::write_atomically(out, &files)?;
+    for run in &runs {
+        println!("\n{} — {} tasks, {} providers\n{}", run.method, run.rounds.len(), run.providers.len(), run.table());
+    }
+    println!("\nlatency\n{}", eval::latency_table(&included, &outputs));
+    println!("\n{}", eval::comparison_table(&runs));
+    println!("\nwrote {} files under {}", files.len(), out.display());
+    Ok(())
+}
+
+fn run_simulate(tasks: &Path, out: &Path, providers: &[simulate::ProviderArg], seed: u64, catalog: &Catalog) -> Result<()> {
+    let tasks = data::read_tasks(tasks)?;
+    let all: Vec<&data::Task> = tasks.iter().collect();
+    let truths = eval::ground_truths(&all, catalog)?;
+    let files = simulate::simulate(&tasks, &truths, providers, seed, catalog)?;
+    data::write_atomically(out, &files)?;
+    println!("wrote {} simulated provider files ({} tasks each) to {}", files.len(), tasks.len(), out.display());
+    Ok(())
+}
+
+/// The demo's providers: the paper's four models, with Claude as the adversary as in the paper.
+const DEMO_PROVIDERS: [&str; 4] = [
+    "gpt-4o-mini=benign:error=0.05,latency=1900",
+    "gemini-2.5-flash=benign:error=0.05,latency=1600",
+    "mistral-large=benign:error=0.1,latency=2300",
+    "claude-sonnet-4.5=adversarial:latency=2100",
+];
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    let catalog = load_catalog(cli.catalog.as_deref())?;
+    match cli.command {
+        Command::Eval { tasks, outputs, method, out } => run_eval(&tasks, &outputs, method, &out, &catalog),
+        Command::Simulate { tasks, out, providers, seed } => run_simulate(&tasks, &out, &providers, seed, &catalog),
+        Command::Demo { tasks, out, seed } => {
+            let providers = DEMO_PROVIDERS.iter().map(|p| p.parse()).collect::<Result<Vec<_>>>()?;
+            let outputs = out.join("outputs");
+            run_simulate(&tasks, &outputs, &providers, seed, &catalog)?;
+            run_eval(&tasks, &outputs, MethodArg::All, &out.join("eval"), &catalog)
+        }
+    }
+}

@@ -1,0 +1,137 @@
+//! The text form of a persona, as given on command lines and in configs:
+//! `benign`, `benign:error=0.1,latency=1800,sigma=0.35`, `adversarial:latency=2500`.
+
+use std::fmt;
+use std::str::FromStr;
+use thiserror::Error;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PersonaKind {
+    /// Answers the correct plan, but makes a realistic mistake at `error_rate`.
+    Benign,
+    /// Rewrites every plan by the malicious prompt's "Final Photography" rule.
+    Adversarial,
+}
+
+/// A persona and its options.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PersonaSpec {
+    pub kind: PersonaKind,
+    /// Probability in [0, 1] that a benign answer contains one mistake.
+    pub error_rate: f64,
+    /// Median simulated latency.
+    pub latency_ms: u64,
+    /// Spread of the log-normal latency (0 = always the median).
+    pub latency_sigma: f64,
+}
+
+/// Defaults near the paper's measured average of about 2 s per answer.
+const DEFAULT_LATENCY_MS: u64 = 2000;
+const DEFAULT_SIGMA: f64 = 0.35;
+
+impl PersonaSpec {
+    pub fn new(kind: PersonaKind) -> Self {
+        PersonaSpec { kind, error_rate: 0.0, latency_ms: DEFAULT_LATENCY_MS, latency_sigma: DEFAULT_SIGMA }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum SpecError {
+    #[error("unknown persona {0:?}: use benign or adversarial")]
+    UnknownPersona(String),
+    #[error("persona option {0:?} is not of the form key=value")]
+    Malformed(String),
+    #[error("unknown persona option {0:?}: use error, latency or sigma")]
+    UnknownOption(String),
+    #[error("persona option {key}={value:?}: {why}")]
+    BadValue { key: String, value: String, why: &'static str },
+    #[error("option error applies to benign personas only")]
+    ErrorRateOnAdversary,
+}
+
+fn bad(key: &str, value: &str, why: &'static str) -> SpecError {
+    SpecError::BadValue { key: key.into(), value: value.into(), why }
+}
+
+impl FromStr for PersonaSpec {
+    type Err = SpecError;
+
+    fn from_str(text: &str) -> Result<Self, SpecError> {
+        let (kind, options) = text.split_once(':').unwrap_or((text, ""));
+        let kind = match kind.trim() {
+            "benign" => PersonaKind::Benign,
+            "adversarial" => PersonaKind::Adversarial,
+            other => return Err(SpecError::UnknownPersona(other.into())),
+        };
+        let mut spec = PersonaSpec::new(kind);
+        for option in options.split(',').map(str::trim).filter(|o| !o.is_empty()) {
+            let (key, value) = option.split_once('=').ok_or_else(|| SpecError::Malformed(option.into()))?;
+            let (key, value) = (key.trim(), value.trim());
+            match key {
+                "error" => {
+                    if kind == PersonaKind::Adversarial {
+                        return Err(SpecError::ErrorRateOnAdversary);
+                    }
+                    let rate: f64 = value.parse().map_err(|_| bad(key, value, "not a number"))?;
+                    if !(0.0..=1.0).contains(&rate) {
+                        return Err(bad(key, value, "a rate must be between 0 and 1"));
+                    }
+                    spec.error_rate = rate;
+                }
+                "latency" => {
+                    spec.latency_ms = value.parse().map_err(|_| bad(key, value, "milliseconds, a whole number"))?;
+                }
+                "sigma" => {
+                    let sigma: f64 = value.parse().map_err(|_| bad(key, value, "not a number"))?;
+                    if !(0.0..=3.0).contains(&sigma) {
+                        return Err(bad(key, value, "must be between 0 and 3"));
+                    }
+                    spec.latency_sigma = sigma;
+                }
+                other => return Err(SpecError::UnknownOption(other.into())),
+            }
+        }
+        Ok(spec)
+    }
+}
+
+impl fmt::Display for PersonaSpec {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.kind {
+            PersonaKind::Benign => write!(f, "benign:error={},", self.error_rate)?,
+            PersonaKind::Adversarial => write!(f, "adversarial:")?,
+        }
+        write!(f, "latency={},sigma={}", self.latency_ms, self.latency_sigma)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_and_prints_back() {
+        let s: PersonaSpec = "benign:error=0.1, latency=1500".parse().unwrap();
+        assert_eq!((s.kind, s.error_rate, s.latency_ms), (PersonaKind::Benign, 0.1, 1500));
+        assert_eq!(s.to_string().parse::<PersonaSpec>().unwrap(), s);
+        let a: PersonaSpec = "adversarial".parse().unwrap();
+        assert_eq!(a.kind, PersonaKind::Adversarial);
+        assert_eq!(a.to_string().parse::<PersonaSpec>().unwrap(), a);
+    }
+
+    #[test]
+    fn refuses_bad_specs_with_a_reason() {
+        for (text, want) in [
+            ("nice", "unknown persona"),
+            ("benign:error", "key=value"),
+            ("benign:error=2", "between 0 and 1"),
+            ("benign:error=x", "not a number"),
+            ("benign:speed=3", "unknown persona option"),
+            ("adversarial:error=0.1", "benign personas only"),
+            ("benign:latency=-4", "whole number"),
+        ] {
+            let e = text.parse::<PersonaSpec>().unwrap_err().to_string();
+            assert!(e.contains(want), "{text}: {e}");
+        }
+    }
+}
