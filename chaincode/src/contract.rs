@@ -1,6 +1,6 @@
 //! What both contracts share: the dispatch interface, argument decoding, refusals, pagination.
 
-use crate::ledger::{Ledger, LedgerError, Page};
+use crate::ledger::{Ledger, LedgerError};
 use async_trait::async_trait;
 use serde::Serialize;
 use std::fmt;
@@ -119,18 +119,10 @@ pub struct ListPage<T> {
     pub bookmark: String,
 }
 
-/// Reads one page of `object_type` entries and decodes each with `decode`.
-pub async fn read_page<T>(
-    ledger: &dyn Ledger,
-    object_type: &str,
-    attributes: &[&str],
-    page_size: u32,
-    bookmark: &str,
-    decode: impl Fn(&[u8]) -> Outcome<T>,
-) -> Outcome<(ListPage<T>, Page)> {
-    let page = ledger.get_by_partial_key_page(object_type, attributes, page_size, bookmark).await?;
-    let items = page.entries.iter().map(|(_, v)| decode(v)).collect::<Outcome<Vec<T>>>()?;
-    Ok((ListPage { fetched_count: items.len(), items, bookmark: page.bookmark.clone() }, page))
+impl<T> ListPage<T> {
+    pub fn new(items: Vec<T>, bookmark: String) -> Self {
+        ListPage { fetched_count: items.len(), items, bookmark }
+    }
 }
 
 /// Decodes a stored record; a failure means the ledger holds something this code did not write.

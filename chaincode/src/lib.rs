@@ -1,1 +1,22 @@
-//! x
+//! SkillChain's two chaincodes, `oracle` (OracleSC) and `planner` (PlannerSC), as plain Rust over
+//! a small ledger trait: unit-tested in memory ([`memory`]) and served to a Fabric peer as
+//! chaincode-as-a-service through `fabric-shim` ([`fabric`]).
+//!
+//! The oracle re-derives every plan it commits from the raw LLM answers ([`report`]), so an
+//! endorsing peer never takes an off-chain aggregator's choice on faith; the planner runs each
+//! committed plan step by step on the registered robots ([`planner`]).
+
+pub mod contract;
+pub mod fabric;
+pub mod identity;
+pub mod ledger;
+pub mod memory;
+pub mod oracle;
+pub mod planner;
+pub mod report;
+pub mod time;
+
+pub use contract::{Contract, Refusal};
+pub use ledger::{Caller, Ledger};
+pub use oracle::OracleContract;
+pub use planner::PlannerContract;

@@ -133,8 +133,18 @@ const DEMO_PROVIDERS: [&str; 4] = [
     "claude-sonnet-4.5=adversarial:latency=2100",
 ];
 
-fn main() -> Result<()> {
-    let cli = Cli::parse();
+fn main() -> std::process::ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            // The whole chain on one line, without a backtrace: this is read by people.
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
     let catalog = load_catalog(cli.catalog.as_deref())?;
     match cli.command {
         Command::Eval { tasks, outputs, method, out } => run_eval(&tasks, &outputs, method, &out, &catalog),

@@ -24,7 +24,7 @@ impl std::str::FromStr for ProviderArg {
         if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)) {
             bail!("provider name {name:?} must be letters, digits, '.', '_' or '-' (it becomes a file name)");
         }
-        let spec = spec.parse().with_context(|| format!("provider {name}"))?;
+        let spec = spec.parse().map_err(|e| anyhow::anyhow!("provider {name}: {e}"))?;
         Ok(ProviderArg { name: name.to_string(), spec })
     }
 }

@@ -111,7 +111,7 @@ fn strip_wrapping(text: &str) -> String {
         let trimmed = s.trim();
         let before = trimmed.len();
         let mut t = trimmed;
-        if t.len() >= 9 && t[..9].eq_ignore_ascii_case("response:") {
+        if t.get(..9).is_some_and(|head| head.eq_ignore_ascii_case("response:")) {
             t = &t[9..];
         }
         t = t.trim();
@@ -226,6 +226,13 @@ mod tests {
         assert_eq!(e, "step 2: robot Iris has no skill \"Cut\" (its skills: ScanQR, Measure, Photograph)");
         let e = parse_plan("Robo:Cut", &cat()).unwrap_err().to_string();
         assert!(e.contains("known: Atlas, Vulcan, Iris"), "{e}");
+    }
+
+    #[test]
+    fn multibyte_text_near_the_prefix_is_not_a_panic() {
+        // Found by the property test: byte 9 fell inside a two-byte character.
+        assert!(parse_plan("lcȺ\u{202e}Ѩ=}&$", &cat()).is_err());
+        assert!(parse_plan("ResponseѨ: Iris:Measure", &cat()).is_err());
     }
 
     #[test]

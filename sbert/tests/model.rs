@@ -48,12 +48,15 @@ fn hello_world_matches_the_published_reference() {
     let Some(m) = model() else { return };
     // The first five values of sentence-transformers' all-MiniLM-L6-v2 embedding of
     // "hello world" (mean pooling, normalised), as fastembed's test suite pins them
-    // (CANONICAL_VECTOR_VALUES, compared there with atol 1e-3).
+    // (CANONICAL_VECTOR_VALUES, compared there with atol 1e-3; this port agrees to about 1e-6).
     let reference = [-0.034478f32, 0.03102, 0.00673, 0.02611, -0.039362];
     let e = embed_one(m, "hello world");
     assert_eq!(e.len(), 384);
     for (i, (got, want)) in e.iter().zip(reference).enumerate() {
-        assert!((got - want).abs() < 1e-3, "value {i}: got {got}, want {want}");
+        assert!(
+            (got - want).abs() < 1e-4,
+            "value {i}: got {got}, want {want}"
+        );
     }
 }
 
@@ -69,7 +72,10 @@ fn embeddings_are_unit_vectors_and_ignore_case_and_spacing() {
         assert!(c > 0.99999, "{variant:?}: cosine {c}");
     }
     let other = cosine(&base, &embed_one(m, "Vulcan:Paint"));
-    assert!(other < 0.9, "Atlas:Navigate vs Vulcan:Paint: cosine {other}");
+    assert!(
+        other < 0.9,
+        "Atlas:Navigate vs Vulcan:Paint: cosine {other}"
+    );
 }
 
 #[test]
@@ -77,7 +83,10 @@ fn padding_in_a_batch_does_not_change_an_embedding() {
     let Some(m) = model() else { return };
     let alone = embed_one(m, "Iris:ScanQR");
     let batch = m
-        .embed(&["Iris:ScanQR", "Atlas:Navigate to the depot, grasp the metal and bring it to Vulcan"])
+        .embed(&[
+            "Iris:ScanQR",
+            "Atlas:Navigate to the depot, grasp the metal and bring it to Vulcan",
+        ])
         .unwrap();
     for (a, b) in alone.iter().zip(&batch[0]) {
         assert!((a - b).abs() < 1e-5, "{a} vs {b}");
@@ -98,9 +107,15 @@ fn plan_similarity_is_order_agnostic() {
     assert!(reordered > 0.999, "reversed: {reordered}");
 
     let different = m.similarity(&truth, &plan("Iris:Photograph;Vulcan:Paint;Vulcan:Join"));
-    assert!(different < reordered - 0.1, "different: {different}, reversed: {reordered}");
+    assert!(
+        different < reordered - 0.1,
+        "different: {different}, reversed: {reordered}"
+    );
     assert!((0.0..=1.0).contains(&different));
-    assert_eq!(different, m.similarity(&plan("Iris:Photograph;Vulcan:Paint;Vulcan:Join"), &truth));
+    assert_eq!(
+        different,
+        m.similarity(&plan("Iris:Photograph;Vulcan:Paint;Vulcan:Join"), &truth)
+    );
 }
 
 #[test]

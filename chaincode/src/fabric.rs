@@ -1,0 +1,254 @@
+//! The thin adapter from [`Ledger`] to `fabric-shim`'s stub, and the chaincode-as-a-service
+//! server around a [`Contract`].
+
+use crate::contract::Contract;
+use crate::identity::caller_from_certificate;
+use crate::ledger::{composite_key, Caller, ChaincodeReply, KeyChange, Ledger, LedgerError, Page};
+use crate::time::Timestamp;
+use async_trait::async_trait;
+use fabric_shim::protos::prost::Message;
+use fabric_shim::protos::{common, peer};
+use fabric_shim::{Chaincode, ChaincodeStub, Response};
+
+/// Fabric's largest Unicode scalar, which closes a partial composite key range.
+const MAX_UNICODE_RUNE: char = '\u{10FFFF}';
+
+fn ledger_error(e: fabric_shim::Error) -> LedgerError {
+    LedgerError(e.to_string())
+}
+
+/// One transaction's stub, seen as a [`Ledger`].
+pub struct StubLedger<'a> {
+    stub: &'a ChaincodeStub,
+}
+
+impl<'a> StubLedger<'a> {
+    pub fn new(stub: &'a ChaincodeStub) -> Self {
+        StubLedger { stub }
+    }
+}
+
+fn range_of(object_type: &str, attributes: &[&str]) -> (String, String) {
+    let start = composite_key(object_type, attributes);
+    let end = format!("{start}{MAX_UNICODE_RUNE}");
+    (start, end)
+}
+
+fn timestamp(t: &fabric_shim::protos::prost_types::Timestamp) -> Timestamp {
+    Timestamp::new(t.seconds, t.nanos.max(0) as u32)
+}
+
+#[async_trait]
+impl Ledger for StubLedger<'_> {
+    async fn get_state(&self, key: &str) -> Result<Option<Vec<u8>>, LedgerError> {
+        // Fabric answers an empty value for a missing key.
+        let value = self.stub.get_state(key).await.map_err(ledger_error)?;
+        Ok((!value.is_empty()).then_some(value))
+    }
+
+    async fn put_state(&self, key: &str, value: Vec<u8>) -> Result<(), LedgerError> {
+        self.stub.put_state(key, value).await.map_err(ledger_error)
+    }
+
+    async fn delete_state(&self, key: &str) -> Result<(), LedgerError> {
+        self.stub.del_state(key).await.map_err(ledger_error)
+    }
+
+    async fn get_by_partial_key(
+        &self,
+        object_type: &str,
+        attributes: &[&str],
+    ) -> Result<Vec<(String, Vec<u8>)>, LedgerError> {
+        let (start, end) = range_of(object_type, attributes);
+        let iterator = self.stub.get_state_by_range(&start, &end).await.map_err(ledger_error)?;
+        let entries = iterator.collect_remaining().await.map_err(ledger_error)?;
+        Ok(entries.into_iter().map(|kv| (kv.key, kv.value)).collect())
+    }
+
+    async fn get_by_partial_key_page(
+        &self,
+        object_type: &str,
+        attributes: &[&str],
+        page_size: u32,
+        bookmark: &str,
+    ) -> Result<Page, LedgerError> {
+        let (start, end) = range_of(object_type, attributes);
+        let size = i32::try_from(page_size).map_err(|_| LedgerError(format!("page size {page_size} is too large")))?;
+        let (iterator, metadata) = self
+            .stub
+            .get_state_by_range_with_pagination(&start, &end, size, bookmark)
+            .await
+            .map_err(ledger_error)?;
+        let entries = iterator.collect_remaining().await.map_err(ledger_error)?;
+        Ok(Page { entries: entries.into_iter().map(|kv| (kv.key, kv.value)).collect(), bookmark: metadata.bookmark })
+    }
+
+    async fn history(&self, key: &str) -> Result<Vec<KeyChange>, LedgerError> {
+        let mut iterator = self.stub.get_history_for_key(key).await.map_err(ledger_error)?;
+        let mut changes = Vec::new();
+        while let Some(m) = iterator.next().await.map_err(ledger_error)? {
+            changes.push(KeyChange {
+                tx_id: m.tx_id,
+                timestamp: m.timestamp.as_ref().map(timestamp),
+                value: (!m.is_delete).then_some(m.value),
+            });
+        }
+        iterator.close().await.map_err(ledger_error)?;
+        // Fabric lists the newest change first.
+        changes.reverse();
+        Ok(changes)
+    }
+
+    async fn invoke_chaincode(&self, chaincode: &str, args: Vec<Vec<u8>>) -> Result<ChaincodeReply, LedgerError> {
+        let response = self.stub.invoke_chaincode(chaincode, args, "").await.map_err(ledger_error)?;
+        Ok(ChaincodeReply { status: response.status, message: response.message, payload: response.payload })
+    }
+
+    fn caller(&self) -> Result<Caller, LedgerError> {
+        let identity = self.stub.get_creator_identity().map_err(ledger_error)?;
+        caller_from_certificate(&identity.mspid, &identity.id_bytes).map_err(LedgerError)
+    }
+
+    fn tx_id(&self) -> String {
+        self.stub.get_tx_id().to_string()
+    }
+
+    fn tx_timestamp(&self) -> Result<Timestamp, LedgerError> {
+        self.stub.get_tx_timestamp().map(|t| timestamp(&t)).map_err(ledger_error)
+    }
+
+    fn set_event(&self, name: &str, payload: Vec<u8>) -> Result<(), LedgerError> {
+        self.stub.set_event(name, payload).map_err(ledger_error)
+    }
+
+    fn proposal_chaincode(&self) -> Result<String, LedgerError> {
+        let signed = self
+            .stub
+            .get_signed_proposal()
+            .ok_or_else(|| LedgerError("the transaction carries no signed proposal".into()))?;
+        proposal_target(&signed.proposal_bytes)
+    }
+}
+
+/// The chaincode name a proposal's invocation spec targets.
+pub fn proposal_target(proposal_bytes: &[u8]) -> Result<String, LedgerError> {
+    let decode = |what: &str, e: fabric_shim::protos::prost::DecodeError| LedgerError(format!("cannot decode the {what}: {e}"));
+    let proposal = peer::Proposal::decode(proposal_bytes).map_err(|e| decode("proposal", e))?;
+    let payload = peer::ChaincodeProposalPayload::decode(proposal.payload.as_slice()).map_err(|e| decode("proposal payload", e))?;
+    let spec = peer::ChaincodeInvocationSpec::decode(payload.input.as_slice()).map_err(|e| decode("invocation spec", e))?;
+    let name = spec.chaincode_spec.and_then(|s| s.chaincode_id).map(|id| id.name).unwrap_or_default();
+    if name.is_empty() {
+        // The header names the chaincode too; older clients may leave the spec's id empty.
+        let header = common::Header::decode(proposal.header.as_slice()).map_err(|e| decode("proposal header", e))?;
+        let channel = common::ChannelHeader::decode(header.channel_header.as_slice()).map_err(|e| decode("channel header", e))?;
+        let extension = peer::ChaincodeHeaderExtension::decode(channel.extension.as_slice())
+            .map_err(|e| decode("chaincode header extension", e))?;
+        return extension
+            .chaincode_id
+            .map(|id| id.name)
+            .filter(|n| !n.is_empty())
+            .ok_or_else(|| LedgerError("the proposal names no chaincode".into()));
+    }
+    Ok(name)
+}
+
+/// A [`Contract`] served to a Fabric peer.
+pub struct FabricChaincode<C> {
+    contract: C,
+}
+
+impl<C: Contract> FabricChaincode<C> {
+    pub fn new(contract: C) -> Self {
+        FabricChaincode { contract }
+    }
+}
+
+#[async_trait]
+impl<C: Contract + 'static> Chaincode for FabricChaincode<C> {
+    async fn invoke(&self, stub: ChaincodeStub) -> Response {
+        let ledger = StubLedger::new(&stub);
+        match self.contract.invoke(&ledger, stub.get_args()).await {
+            Ok(payload) => Response::success(payload),
+            Err(message) => Response::error(message),
+        }
+    }
+}
+
+/// The CCaaS settings Fabric's external builder hands a chaincode server.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ServerConfig {
+    pub chaincode_id: String,
+    pub address: String,
+}
+
+impl ServerConfig {
+    /// `CORE_CHAINCODE_ID_NAME` (the package id; `CHAINCODE_ID` is accepted too) and
+    /// `CHAINCODE_SERVER_ADDRESS` (default `0.0.0.0:9999`). TLS variables are refused because
+    /// fabric-shim 0.1.1 serves plaintext gRPC only: the peer's connection.json must say
+    /// `"tls_required": false`.
+    pub fn from_env(get: impl Fn(&str) -> Option<String>) -> Result<ServerConfig, String> {
+        let chaincode_id = get("CORE_CHAINCODE_ID_NAME")
+            .or_else(|| get("CHAINCODE_ID"))
+            .filter(|v| !v.is_empty())
+            .ok_or("set CORE_CHAINCODE_ID_NAME to the chaincode package id (e.g. oracle_1.0:ab12…)")?;
+        let address = get("CHAINCODE_SERVER_ADDRESS").filter(|v| !v.is_empty()).unwrap_or_else(|| "0.0.0.0:9999".into());
+        let tls = ["CHAINCODE_TLS_DISABLED", "CORE_CHAINCODE_TLS_DISABLED"]
+            .iter()
+            .filter_map(|k| get(k).map(|v| (k, v)))
+            .find(|(_, v)| v.eq_ignore_ascii_case("false"));
+        if let Some((key, _)) = tls {
+            return Err(format!("{key}=false asks for TLS, which fabric-shim 0.1.1 does not serve; set it to true and tls_required to false in connection.json"));
+        }
+        Ok(ServerConfig { chaincode_id, address })
+    }
+}
+
+/// Serves `contract` until SIGTERM or ctrl-c, configured from the environment.
+pub async fn serve<C: Contract + 'static>(contract: C) -> Result<(), String> {
+    let config = ServerConfig::from_env(|k| std::env::var(k).ok())?;
+    eprintln!("serving chaincode {} on {}", config.chaincode_id, config.address);
+    let server = fabric_shim::Server::new(config.chaincode_id, &config.address).map_err(|e| e.to_string())?;
+    server.start(FabricChaincode::new(contract)).await.map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn proposal(spec_name: &str, header_name: &str) -> Vec<u8> {
+        let spec = peer::ChaincodeInvocationSpec {
+            chaincode_spec: Some(peer::ChaincodeSpec {
+                chaincode_id: Some(peer::ChaincodeId { name: spec_name.into(), ..Default::default() }),
+                ..Default::default()
+            }),
+        };
+        let payload = peer::ChaincodeProposalPayload { input: spec.encode_to_vec(), ..Default::default() };
+        let extension = peer::ChaincodeHeaderExtension {
+            chaincode_id: Some(peer::ChaincodeId { name: header_name.into(), ..Default::default() }),
+        };
+        let channel = common::ChannelHeader { extension: extension.encode_to_vec(), ..Default::default() };
+        let header = common::Header { channel_header: channel.encode_to_vec(), ..Default::default() };
+        peer::Proposal { header: header.encode_to_vec(), payload: payload.encode_to_vec(), ..Default::default() }.encode_to_vec()
+    }
+
+    #[test]
+    fn reads_the_target_chaincode_of_a_proposal() {
+        assert_eq!(proposal_target(&proposal("oracle", "oracle")).unwrap(), "oracle");
+        assert_eq!(proposal_target(&proposal("", "planner")).unwrap(), "planner");
+        assert!(proposal_target(&proposal("", "")).unwrap_err().0.contains("names no chaincode"));
+        assert!(proposal_target(b"\xff\xff").unwrap_err().0.contains("cannot decode the proposal"));
+    }
+
+    #[test]
+    fn server_config_follows_fabric_ccaas_variables() {
+        let env = |pairs: &'static [(&'static str, &'static str)]| {
+            move |k: &str| pairs.iter().find(|(key, _)| *key == k).map(|(_, v)| v.to_string())
+        };
+        let config = ServerConfig::from_env(env(&[("CORE_CHAINCODE_ID_NAME", "oracle_1:ab"), ("CHAINCODE_SERVER_ADDRESS", "127.0.0.1:7052")])).unwrap();
+        assert_eq!(config, ServerConfig { chaincode_id: "oracle_1:ab".into(), address: "127.0.0.1:7052".into() });
+        assert_eq!(ServerConfig::from_env(env(&[("CHAINCODE_ID", "p:1")])).unwrap().address, "0.0.0.0:9999");
+        assert!(ServerConfig::from_env(env(&[])).unwrap_err().contains("CORE_CHAINCODE_ID_NAME"));
+        let tls = ServerConfig::from_env(env(&[("CORE_CHAINCODE_ID_NAME", "x:1"), ("CHAINCODE_TLS_DISABLED", "false")]));
+        assert!(tls.unwrap_err().contains("does not serve"));
+    }
+}

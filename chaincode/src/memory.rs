@@ -1,0 +1,313 @@
+//! An in-memory Fabric channel for tests: deployed contracts, per-chaincode state namespaces,
+//! key history, committed events and chaincode-to-chaincode calls, with Fabric's semantics where
+//! they matter to the contracts:
+//!
+//! - a transaction reads the state committed before it, never its own writes;
+//! - its writes (the callee's included) are committed only if the outermost call succeeds;
+//! - only the outermost chaincode's event survives;
+//! - the callee sees the caller's identity, tx id and timestamp, and the proposal's target
+//!   chaincode is the outermost one.
+//!
+//! It also counts the writes each transaction attempted, so tests can check that a refusal did
+//! not even try to write.
+
+use crate::contract::Contract;
+use crate::ledger::{composite_key, Caller, ChaincodeReply, KeyChange, Ledger, LedgerError, Page};
+use crate::time::Timestamp;
+use async_trait::async_trait;
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
+
+/// A committed chaincode event.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Event {
+    pub tx_id: String,
+    pub chaincode: String,
+    pub name: String,
+    pub payload: Vec<u8>,
+}
+
+impl Event {
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::from_slice(&self.payload).expect("event payloads are JSON")
+    }
+}
+
+/// What one submitted transaction did.
+#[derive(Debug, Clone)]
+pub struct TxResult {
+    pub tx_id: String,
+    /// The response payload, or the error message.
+    pub result: Result<Vec<u8>, String>,
+    /// The event committed with it (none when the transaction failed).
+    pub event: Option<Event>,
+    /// How many puts and deletes the chaincodes attempted, committed or not.
+    pub attempted_writes: usize,
+}
+
+impl TxResult {
+    /// The payload as JSON; panics with the error message if the call failed.
+    pub fn json(&self) -> serde_json::Value {
+        match &self.result {
+            Ok(payload) => serde_json::from_slice(payload).expect("payloads are JSON"),
+            Err(message) => panic!("transaction {} failed: {message}", self.tx_id),
+        }
+    }
+
+    /// The error message; panics if the call succeeded.
+    pub fn error(&self) -> &str {
+        match &self.result {
+            Ok(_) => panic!("transaction {} succeeded, an error was expected", self.tx_id),
+            Err(message) => message,
+        }
+    }
+}
+
+type Namespaces = BTreeMap<String, BTreeMap<String, Vec<u8>>>;
+
+#[derive(Default)]
+struct Committed {
+    state: Namespaces,
+    history: BTreeMap<(String, String), Vec<KeyChange>>,
+    events: Vec<Event>,
+    tx_count: u64,
+    now: Timestamp,
+}
+
+/// A channel with deployed chaincodes.
+#[derive(Default)]
+pub struct MemoryNetwork {
+    committed: Mutex<Committed>,
+    chaincodes: Mutex<BTreeMap<String, Arc<dyn Contract>>>,
+}
+
+/// What all chaincodes of one transaction share.
+struct TxContext {
+    tx_id: String,
+    timestamp: Timestamp,
+    caller: Caller,
+    proposal_chaincode: String,
+    writes: Mutex<BTreeMap<(String, String), Option<Vec<u8>>>>,
+    attempted_writes: Mutex<usize>,
+}
+
+/// One chaincode's view of a transaction.
+struct MemoryTx<'a> {
+    network: &'a MemoryNetwork,
+    namespace: String,
+    context: &'a TxContext,
+    event: Mutex<Option<(String, Vec<u8>)>>,
+}
+
+impl MemoryNetwork {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Installs `contract` under `name`.
+    pub fn deploy(&self, name: &str, contract: Arc<dyn Contract>) {
+        self.chaincodes.lock().unwrap().insert(name.to_string(), contract);
+    }
+
+    /// Sets the timestamp the next transactions carry.
+    pub fn set_time(&self, now: Timestamp) {
+        self.committed.lock().unwrap().now = now;
+    }
+
+    pub fn now(&self) -> Timestamp {
+        self.committed.lock().unwrap().now
+    }
+
+    /// Moves the clock forward.
+    pub fn advance(&self, seconds: u64) {
+        let mut committed = self.committed.lock().unwrap();
+        committed.now = committed.now.plus_seconds(seconds);
+    }
+
+    /// Submits (and, on success, commits) a transaction with string arguments.
+    pub async fn submit(&self, chaincode: &str, caller: &Caller, function: &str, args: &[&str]) -> TxResult {
+        let mut raw = vec![function.as_bytes().to_vec()];
+        raw.extend(args.iter().map(|a| a.as_bytes().to_vec()));
+        self.submit_raw(chaincode, caller, raw).await
+    }
+
+    /// Submits a transaction whose arguments are raw bytes (function name first).
+    pub async fn submit_raw(&self, chaincode: &str, caller: &Caller, args: Vec<Vec<u8>>) -> TxResult {
+        let (tx_id, timestamp) = {
+            let mut committed = self.committed.lock().unwrap();
+            committed.tx_count += 1;
+            let digest = Sha256::digest(format!("memory-tx-{}", committed.tx_count));
+            (hex(&digest), committed.now)
+        };
+        let context = TxContext {
+            tx_id: tx_id.clone(),
+            timestamp,
+            caller: caller.clone(),
+            proposal_chaincode: chaincode.to_string(),
+            writes: Mutex::new(BTreeMap::new()),
+            attempted_writes: Mutex::new(0),
+        };
+        let tx = MemoryTx { network: self, namespace: chaincode.to_string(), context: &context, event: Mutex::new(None) };
+        let result = match self.contract(chaincode) {
+            Some(contract) => contract.invoke(&tx, &args).await,
+            None => Err(format!("chaincode {chaincode} is not deployed")),
+        };
+        let attempted_writes = *context.attempted_writes.lock().unwrap();
+        let own_event = tx.event.into_inner().unwrap();
+        let mut event = None;
+        if result.is_ok() {
+            let mut committed = self.committed.lock().unwrap();
+            for ((namespace, key), value) in context.writes.into_inner().unwrap() {
+                let change = KeyChange { tx_id: tx_id.clone(), timestamp: Some(timestamp), value: value.clone() };
+                committed.history.entry((namespace.clone(), key.clone())).or_default().push(change);
+                let space = committed.state.entry(namespace).or_default();
+                match value {
+                    Some(value) => space.insert(key, value),
+                    None => space.remove(&key),
+                };
+            }
+            event = own_event.map(|(name, payload)| Event {
+                tx_id: tx_id.clone(),
+                chaincode: chaincode.to_string(),
+                name,
+                payload,
+            });
+            committed.events.extend(event.clone());
+        }
+        TxResult { tx_id, result, event, attempted_writes }
+    }
+
+    /// A committed value.
+    pub fn get(&self, chaincode: &str, key: &str) -> Option<Vec<u8>> {
+        self.committed.lock().unwrap().state.get(chaincode)?.get(key).cloned()
+    }
+
+    /// The whole committed state, to compare before and after a refused call.
+    pub fn snapshot(&self) -> BTreeMap<String, BTreeMap<String, Vec<u8>>> {
+        self.committed.lock().unwrap().state.clone()
+    }
+
+    /// Every committed event, oldest first.
+    pub fn events(&self) -> Vec<Event> {
+        self.committed.lock().unwrap().events.clone()
+    }
+
+    fn contract(&self, name: &str) -> Option<Arc<dyn Contract>> {
+        self.chaincodes.lock().unwrap().get(name).cloned()
+    }
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+impl MemoryTx<'_> {
+    fn record_write(&self, key: &str, value: Option<Vec<u8>>) -> Result<(), LedgerError> {
+        if key.is_empty() {
+            return Err(LedgerError("key must not be empty".into()));
+        }
+        *self.context.attempted_writes.lock().unwrap() += 1;
+        self.context.writes.lock().unwrap().insert((self.namespace.clone(), key.to_string()), value);
+        Ok(())
+    }
+
+    fn range(&self, prefix: &str) -> Vec<(String, Vec<u8>)> {
+        let committed = self.network.committed.lock().unwrap();
+        committed
+            .state
+            .get(&self.namespace)
+            .map(|space| {
+                space
+                    .range(prefix.to_string()..)
+                    .take_while(|(k, _)| k.starts_with(prefix))
+                    .map(|(k, v)| (k.clone(), v.clone()))
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+}
+
+#[async_trait]
+impl Ledger for MemoryTx<'_> {
+    async fn get_state(&self, key: &str) -> Result<Option<Vec<u8>>, LedgerError> {
+        Ok(self.network.get(&self.namespace, key))
+    }
+
+    async fn put_state(&self, key: &str, value: Vec<u8>) -> Result<(), LedgerError> {
+        self.record_write(key, Some(value))
+    }
+
+    async fn delete_state(&self, key: &str) -> Result<(), LedgerError> {
+        self.record_write(key, None)
+    }
+
+    async fn get_by_partial_key(
+        &self,
+        object_type: &str,
+        attributes: &[&str],
+    ) -> Result<Vec<(String, Vec<u8>)>, LedgerError> {
+        Ok(self.range(&composite_key(object_type, attributes)))
+    }
+
+    async fn get_by_partial_key_page(
+        &self,
+        object_type: &str,
+        attributes: &[&str],
+        page_size: u32,
+        bookmark: &str,
+    ) -> Result<Page, LedgerError> {
+        let all = self.range(&composite_key(object_type, attributes));
+        let mut rest = all.into_iter().skip_while(|(k, _)| k.as_str() < bookmark);
+        let entries: Vec<_> = rest.by_ref().take(page_size as usize).collect();
+        let bookmark = rest.next().map(|(k, _)| k).unwrap_or_default();
+        Ok(Page { entries, bookmark })
+    }
+
+    async fn history(&self, key: &str) -> Result<Vec<KeyChange>, LedgerError> {
+        let committed = self.network.committed.lock().unwrap();
+        Ok(committed.history.get(&(self.namespace.clone(), key.to_string())).cloned().unwrap_or_default())
+    }
+
+    async fn invoke_chaincode(&self, chaincode: &str, args: Vec<Vec<u8>>) -> Result<ChaincodeReply, LedgerError> {
+        let contract = self
+            .network
+            .contract(chaincode)
+            .ok_or_else(|| LedgerError(format!("chaincode {chaincode} is not deployed")))?;
+        let callee = MemoryTx {
+            network: self.network,
+            namespace: chaincode.to_string(),
+            context: self.context,
+            event: Mutex::new(None),
+        };
+        // The callee's event is dropped with `callee`, as Fabric drops it.
+        Ok(match contract.invoke(&callee, &args).await {
+            Ok(payload) => ChaincodeReply { status: 200, message: String::new(), payload },
+            Err(message) => ChaincodeReply { status: 500, message, payload: Vec::new() },
+        })
+    }
+
+    fn caller(&self) -> Result<Caller, LedgerError> {
+        Ok(self.context.caller.clone())
+    }
+
+    fn tx_id(&self) -> String {
+        self.context.tx_id.clone()
+    }
+
+    fn tx_timestamp(&self) -> Result<Timestamp, LedgerError> {
+        Ok(self.context.timestamp)
+    }
+
+    fn set_event(&self, name: &str, payload: Vec<u8>) -> Result<(), LedgerError> {
+        if name.is_empty() {
+            return Err(LedgerError("event name must not be empty".into()));
+        }
+        *self.event.lock().unwrap() = Some((name.to_string(), payload));
+        Ok(())
+    }
+
+    fn proposal_chaincode(&self) -> Result<String, LedgerError> {
+        Ok(self.context.proposal_chaincode.clone())
+    }
+}

@@ -1,0 +1,525 @@
+//! OracleSC, the `oracle` chaincode: intents, verified plans, provider registry and reputations.
+//!
+//! Keys (composite, so that independent requests never touch the same key):
+//! `request/{id}` the request · `requestByStatus/{status}/{createdAt}/{id}` index for listing ·
+//! `report/{id}` the stored report with the contract's own derivation · `provider/{name}` a
+//! registered provider · `reputation/{name}` its running mean. Every SubmitPlan reads and writes
+//! every provider's reputation, so two plans committed in the same block conflict: the running
+//! mean is sequential by nature.
+
+use crate::contract::{check_id, decode, json, page_size, Args, Contract, ListPage, Outcome, Refusal};
+use crate::identity::{require, require_member, ORACLE, ORACLE_ADMIN, USER};
+use crate::ledger::{composite_key, Ledger, WriteSet};
+use crate::planner::JobUpdate;
+use crate::refuse;
+use crate::report::{verify, Context, ProviderRegistration, Report};
+use crate::time::Timestamp;
+use async_trait::async_trait;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use skillchain_plan::{Catalog, Hundredths, Reputation};
+use std::collections::BTreeMap;
+
+/// Longest intent accepted, in bytes of UTF-8.
+pub const MAX_INTENT_BYTES: usize = 4096;
+/// How long a request may wait for a plan before `ExpireRequest` may fail it.
+pub const REQUEST_TIMEOUT_SECONDS: u64 = 600;
+
+const REQUEST: &str = "request";
+const REQUEST_BY_STATUS: &str = "requestByStatus";
+const REPORT: &str = "report";
+const PROVIDER: &str = "provider";
+const REPUTATION: &str = "reputation";
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
+pub enum RequestStatus {
+    Pending,
+    Planned,
+    Failed,
+}
+
+impl RequestStatus {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RequestStatus::Pending => "PENDING",
+            RequestStatus::Planned => "PLANNED",
+            RequestStatus::Failed => "FAILED",
+        }
+    }
+
+    fn parse(text: &str) -> Outcome<RequestStatus> {
+        match text {
+            "PENDING" => Ok(RequestStatus::Pending),
+            "PLANNED" => Ok(RequestStatus::Planned),
+            "FAILED" => Ok(RequestStatus::Failed),
+            other => refuse!("status {other:?} is not one of PENDING, PLANNED, FAILED (or empty for all)"),
+        }
+    }
+}
+
+/// A user's intent and what became of it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Request {
+    /// The id of the transaction that submitted the intent.
+    pub id: String,
+    pub intent: String,
+    /// SHA-256 of the intent's UTF-8 bytes, lowercase hex.
+    pub intent_hash: String,
+    /// Enrollment id of the user who submitted it.
+    pub requester: String,
+    pub requester_msp: String,
+    pub status: RequestStatus,
+    pub created_at: Timestamp,
+    /// After this time a request still PENDING may be expired.
+    pub expires_at: Timestamp,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plan: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub winner: Option<String>,
+    /// The SubmitPlan transaction that planned it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planned_tx_id: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planned_at: Option<Timestamp>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failed_at: Option<Timestamp>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fail_reason: Option<String>,
+}
+
+/// A report as stored: what the oracle submitted and what the contract derived from it.
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct StoredReport<'a> {
+    pub submitted: &'a Report,
+    /// The contract's own round: providers, matrix, scores, reputations before and after, winner.
+    pub verified: &'a skillchain_plan::Outcome,
+    pub submitted_by: String,
+    pub tx_id: String,
+}
+
+/// A registered provider as stored.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct ProviderRecord {
+    #[serde(flatten)]
+    pub registration: ProviderRegistration,
+    pub registered_by: String,
+    pub registered_at: Timestamp,
+}
+
+/// A provider's reputation as `GetReputations` and `PlanCommitted` show it.
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct ReputationView {
+    pub provider: String,
+    pub model: String,
+    /// Sum of every row sum received, in hundredths.
+    pub total: Hundredths,
+    pub rounds: u64,
+    /// `total / rounds` (the number of registered providers before any round), for display.
+    pub value: f64,
+}
+
+/// The oracle contract; `planner` is the name the planner chaincode is deployed under.
+pub struct OracleContract {
+    pub planner: String,
+}
+
+impl Default for OracleContract {
+    fn default() -> Self {
+        OracleContract { planner: "planner".into() }
+    }
+}
+
+/// The functions of the contract, as the peer CLI calls them.
+pub const ORACLE_FUNCTIONS: [&str; 8] = [
+    "SubmitIntent",
+    "SubmitPlan",
+    "GetRequest",
+    "ListRequests",
+    "GetReputations",
+    "RegisterOracle",
+    "ExpireRequest",
+    "GetHistory",
+];
+
+#[async_trait]
+impl Contract for OracleContract {
+    async fn invoke(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
+        let function = crate::contract::function_name(args)?;
+        let rest = &args[1..];
+        let result = match function.as_str() {
+            "SubmitIntent" => submit_intent(ledger, rest).await,
+            "SubmitPlan" => self.submit_plan(ledger, rest).await,
+            "GetRequest" => get_request(ledger, rest).await,
+            "ListRequests" => list_requests(ledger, rest).await,
+            "GetReputations" => get_reputations(ledger, rest).await,
+            "RegisterOracle" => register_oracle(ledger, rest).await,
+            "ExpireRequest" => expire_request(ledger, rest).await,
+            "GetHistory" => get_history(ledger, rest).await,
+            other => {
+                return Err(format!("unknown function {other:?}; the oracle chaincode has {}", ORACLE_FUNCTIONS.join(", ")))
+            }
+        };
+        result.map_err(|e| format!("{function}: {e}"))
+    }
+}
+
+fn request_key(id: &str) -> String {
+    composite_key(REQUEST, &[id])
+}
+
+fn status_key(request: &Request) -> String {
+    composite_key(REQUEST_BY_STATUS, &[request.status.as_str(), &request.created_at.sort_key(), &request.id])
+}
+
+async fn load_request(ledger: &dyn Ledger, id: &str) -> Outcome<Request> {
+    check_id("the request id", id)?;
+    match ledger.get_state(&request_key(id)).await? {
+        Some(bytes) => decode("request", &bytes),
+        None => refuse!("request {id} does not exist"),
+    }
+}
+
+/// Writes `request`, moving its status index entry when the status changed.
+fn store_request(writes: &mut WriteSet, before: Option<&Request>, request: &Request) {
+    if let Some(before) = before {
+        if before.status != request.status {
+            writes.delete(status_key(before));
+        }
+    }
+    writes.put(status_key(request), request.id.as_bytes().to_vec());
+    writes.put_json(request_key(&request.id), request);
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Checks an intent: not empty, not too long, no control characters but tab and newline.
+fn check_intent(raw: &[u8]) -> Outcome<&str> {
+    let intent = std::str::from_utf8(raw)
+        .map_err(|e| Refusal(format!("the intent is not valid UTF-8 (at byte {})", e.valid_up_to())))?;
+    if intent.trim().is_empty() {
+        refuse!("the intent is empty");
+    }
+    if intent.len() > MAX_INTENT_BYTES {
+        refuse!("the intent is {} bytes long; at most {MAX_INTENT_BYTES} are accepted", intent.len());
+    }
+    if let Some((at, c)) = intent.char_indices().find(|(_, c)| c.is_control() && !matches!(c, '\n' | '\t')) {
+        refuse!("the intent contains control character U+{:04X} at byte {at}; only tab and newline are allowed", c as u32);
+    }
+    Ok(intent)
+}
+
+async fn submit_intent(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    Args::expect(args, &["intent"])?;
+    let caller = ledger.caller()?;
+    require(&caller, USER, "submit an intent")?;
+    let intent = check_intent(&args[0])?;
+    let now = ledger.tx_timestamp()?;
+    let request = Request {
+        id: ledger.tx_id(),
+        intent: intent.to_string(),
+        intent_hash: sha256_hex(intent.as_bytes()),
+        requester: caller.enrollment_id.clone(),
+        requester_msp: caller.msp_id.clone(),
+        status: RequestStatus::Pending,
+        created_at: now,
+        expires_at: now.plus_seconds(REQUEST_TIMEOUT_SECONDS),
+        plan: None,
+        winner: None,
+        planned_tx_id: None,
+        planned_at: None,
+        failed_at: None,
+        fail_reason: None,
+    };
+    let mut writes = WriteSet::default();
+    store_request(&mut writes, None, &request);
+    writes.flush(ledger).await?;
+    let payload = json(&request)?;
+    ledger.set_event("IntentSubmitted", payload.clone())?;
+    Ok(payload)
+}
+
+async fn load_providers(ledger: &dyn Ledger) -> Outcome<BTreeMap<String, ProviderRecord>> {
+    let mut providers = BTreeMap::new();
+    for (_, bytes) in ledger.get_by_partial_key(PROVIDER, &[]).await? {
+        let record: ProviderRecord = decode("provider registration", &bytes)?;
+        providers.insert(record.registration.provider.clone(), record);
+    }
+    Ok(providers)
+}
+
+async fn load_reputations(ledger: &dyn Ledger) -> Outcome<BTreeMap<String, Reputation>> {
+    let mut reputations = BTreeMap::new();
+    for (key, bytes) in ledger.get_by_partial_key(REPUTATION, &[]).await? {
+        let provider = key.trim_matches('\u{0}').rsplit('\u{0}').next().unwrap_or_default().to_string();
+        reputations.insert(provider, decode("reputation", &bytes)?);
+    }
+    Ok(reputations)
+}
+
+/// The reply of the planner's `AssignPlan`, echoed in `PlanCommitted`.
+#[derive(Debug, Serialize)]
+#[serde(rename_all = "camelCase")]
+struct PlanCommitted<'a> {
+    request_id: &'a str,
+    plan: String,
+    winner: &'a str,
+    #[serde(flatten)]
+    job: JobUpdate,
+    reputations: Vec<ReputationView>,
+}
+
+impl OracleContract {
+    async fn catalog(&self, ledger: &dyn Ledger) -> Outcome<Catalog> {
+        let reply = ledger.invoke_chaincode(&self.planner, vec![b"GetCatalog".to_vec()]).await?;
+        if reply.is_error() {
+            refuse!("the planner chaincode did not give its catalog: {}", reply.message);
+        }
+        let text = String::from_utf8_lossy(&reply.payload);
+        Catalog::from_json(&text).map_err(|e| Refusal(format!("the planner's catalog cannot be used to check plans: {e}")))
+    }
+
+    async fn submit_plan(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+        let a = Args::expect(args, &["requestId", "reportJson"])?;
+        let caller = ledger.caller()?;
+        require(&caller, ORACLE, "submit a plan")?;
+        let providers = load_providers(ledger).await?;
+        if !providers.values().any(|p| p.registration.oracle_id == caller.enrollment_id) {
+            refuse!(
+                "oracle identity {} is not registered (RegisterOracle names the oracle identities that may submit)",
+                caller.name()
+            );
+        }
+        let id = a.text(0, "requestId")?;
+        let before = load_request(ledger, id).await?;
+        match before.status {
+            RequestStatus::Pending => {}
+            RequestStatus::Planned => refuse!(
+                "request {id} is already PLANNED (tx {})",
+                before.planned_tx_id.as_deref().unwrap_or("unknown")
+            ),
+            RequestStatus::Failed => refuse!(
+                "request {id} is FAILED ({}); it takes no plan",
+                before.fail_reason.as_deref().unwrap_or("no reason recorded")
+            ),
+        }
+        let report = Report::from_json(a.text(1, "reportJson")?)?;
+        let catalog = self.catalog(ledger).await?;
+        let reputations = load_reputations(ledger).await?;
+        let registrations: BTreeMap<String, ProviderRegistration> =
+            providers.iter().map(|(k, v)| (k.clone(), v.registration.clone())).collect();
+        let verified = verify(
+            &report,
+            &Context {
+                request_id: id,
+                intent_hash: &before.intent_hash,
+                catalog: &catalog,
+                providers: &registrations,
+                reputations: &reputations,
+            },
+        )?;
+
+        let plan_text = verified.plan.to_text();
+        let plan_json = serde_json::json!({ "plan": plan_text }).to_string();
+        let reply = ledger
+            .invoke_chaincode(&self.planner, vec![b"AssignPlan".to_vec(), id.as_bytes().to_vec(), plan_json.into_bytes()])
+            .await?;
+        if reply.is_error() {
+            refuse!("the planner refused the plan: {}", reply.message);
+        }
+        let job: JobUpdate = serde_json::from_slice(&reply.payload)
+            .map_err(|e| Refusal(format!("the planner's AssignPlan reply is unreadable ({e})")))?;
+
+        let now = ledger.tx_timestamp()?;
+        let tx_id = ledger.tx_id();
+        let mut request = before.clone();
+        request.status = RequestStatus::Planned;
+        request.plan = Some(plan_text.clone());
+        request.winner = Some(verified.winner.clone());
+        request.planned_tx_id = Some(tx_id.clone());
+        request.planned_at = Some(now);
+
+        let mut writes = WriteSet::default();
+        store_request(&mut writes, Some(&before), &request);
+        let stored = StoredReport { submitted: &report, verified: &verified.round, submitted_by: caller.name(), tx_id };
+        writes.put_json(composite_key(REPORT, &[id]), &stored);
+        let mut views = Vec::new();
+        for score in &verified.round.scores {
+            writes.put_json(composite_key(REPUTATION, &[&score.provider]), &score.reputation_after);
+            views.push(reputation_view(
+                &score.provider,
+                &registrations[&score.provider].model,
+                score.reputation_after,
+                verified.round.initial_reputation,
+            ));
+        }
+        writes.flush(ledger).await?;
+        let event = PlanCommitted { request_id: id, plan: plan_text, winner: &verified.winner, job, reputations: views };
+        let payload = json(&event)?;
+        ledger.set_event("PlanCommitted", payload.clone())?;
+        Ok(payload)
+    }
+}
+
+fn reputation_view(provider: &str, model: &str, reputation: Reputation, initial: Hundredths) -> ReputationView {
+    ReputationView {
+        provider: provider.to_string(),
+        model: model.to_string(),
+        total: reputation.total,
+        rounds: reputation.rounds,
+        value: reputation.value(initial).as_f64(),
+    }
+}
+
+/// `GetRequest` answers the request with its stored report (null before a plan).
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct RequestWithReport {
+    #[serde(flatten)]
+    request: Request,
+    report: Option<serde_json::Value>,
+}
+
+async fn get_request(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["id"])?;
+    require_member(&ledger.caller()?)?;
+    let id = a.text(0, "id")?;
+    let request = load_request(ledger, id).await?;
+    let report = match ledger.get_state(&composite_key(REPORT, &[id])).await? {
+        Some(bytes) => Some(decode("report", &bytes)?),
+        None => None,
+    };
+    json(&RequestWithReport { request, report })
+}
+
+async fn list_requests(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["status", "pageSize", "bookmark"])?;
+    require_member(&ledger.caller()?)?;
+    let status = a.text(0, "status")?.trim();
+    let size = page_size(a.text(1, "pageSize")?)?;
+    let bookmark = a.text(2, "bookmark")?;
+    let mut requests = Vec::new();
+    let page = if status.is_empty() {
+        let page = ledger.get_by_partial_key_page(REQUEST, &[], size, bookmark).await?;
+        for (_, bytes) in &page.entries {
+            requests.push(decode::<Request>("request", bytes)?);
+        }
+        page
+    } else {
+        let status = RequestStatus::parse(status)?;
+        let page = ledger.get_by_partial_key_page(REQUEST_BY_STATUS, &[status.as_str()], size, bookmark).await?;
+        for (_, id) in &page.entries {
+            requests.push(load_request(ledger, &String::from_utf8_lossy(id)).await?);
+        }
+        page
+    };
+    json(&ListPage::new(requests, page.bookmark))
+}
+
+async fn get_reputations(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    Args::expect(args, &[])?;
+    require_member(&ledger.caller()?)?;
+    let providers = load_providers(ledger).await?;
+    let reputations = load_reputations(ledger).await?;
+    let initial = Hundredths(100 * providers.len() as u64);
+    let views: Vec<ReputationView> = providers
+        .values()
+        .map(|p| {
+            let name = &p.registration.provider;
+            reputation_view(name, &p.registration.model, reputations.get(name).copied().unwrap_or_default(), initial)
+        })
+        .collect();
+    json(&views)
+}
+
+async fn register_oracle(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["oracleId", "provider", "model"])?;
+    let caller = ledger.caller()?;
+    require(&caller, ORACLE_ADMIN, "register an oracle")?;
+    let (oracle_id, provider, model) = (a.text(0, "oracleId")?, a.text(1, "provider")?, a.text(2, "model")?);
+    check_id("the oracle id", oracle_id)?;
+    check_id("the provider name", provider)?;
+    if model.trim().is_empty() || model.len() > 256 || model.chars().any(char::is_control) {
+        refuse!("the model {model:?} must be 1 to 256 bytes without control characters");
+    }
+    let record = ProviderRecord {
+        registration: ProviderRegistration {
+            provider: provider.to_string(),
+            model: model.to_string(),
+            oracle_id: oracle_id.to_string(),
+        },
+        registered_by: caller.name(),
+        registered_at: ledger.tx_timestamp()?,
+    };
+    let mut writes = WriteSet::default();
+    writes.put_json(composite_key(PROVIDER, &[provider]), &record);
+    writes.flush(ledger).await?;
+    json(&record)
+}
+
+async fn expire_request(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["id"])?;
+    require_member(&ledger.caller()?)?;
+    let id = a.text(0, "id")?;
+    let before = load_request(ledger, id).await?;
+    if before.status != RequestStatus::Pending {
+        refuse!("request {id} is {}; only a PENDING request can expire", before.status.as_str());
+    }
+    let now = ledger.tx_timestamp()?;
+    if now <= before.expires_at {
+        refuse!(
+            "request {id} expires at {}, {} s from now ({now}); it is still waiting for a plan",
+            before.expires_at,
+            now.seconds_until(before.expires_at)
+        );
+    }
+    let mut request = before.clone();
+    let reason = format!("no plan was committed within {REQUEST_TIMEOUT_SECONDS} s");
+    request.status = RequestStatus::Failed;
+    request.failed_at = Some(now);
+    request.fail_reason = Some(reason.clone());
+    let mut writes = WriteSet::default();
+    store_request(&mut writes, Some(&before), &request);
+    writes.flush(ledger).await?;
+    // The request never became a job, but whoever waits for its outcome listens for JobFailed.
+    let event = serde_json::json!({ "requestId": id, "jobStatus": "FAILED", "reason": reason, "assignments": [] });
+    ledger.set_event("JobFailed", event.to_string().into_bytes())?;
+    json(&request)
+}
+
+/// One committed change of a request, as `GetHistory` lists it.
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct HistoryEntry {
+    tx_id: String,
+    timestamp: Option<Timestamp>,
+    status: Option<RequestStatus>,
+    request: Option<Request>,
+}
+
+async fn get_history(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["id"])?;
+    require_member(&ledger.caller()?)?;
+    let id = a.text(0, "id")?;
+    load_request(ledger, id).await?;
+    let mut entries = Vec::new();
+    for change in ledger.history(&request_key(id)).await? {
+        let request: Option<Request> = match &change.value {
+            Some(bytes) => Some(decode("request", bytes)?),
+            None => None,
+        };
+        entries.push(HistoryEntry {
+            tx_id: change.tx_id,
+            timestamp: change.timestamp,
+            status: request.as_ref().map(|r| r.status),
+            request,
+        });
+    }
+    json(&entries)
+}

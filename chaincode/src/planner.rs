@@ -1,0 +1,1164 @@
+//! PlannerSC, the `planner` chaincode: the robot registry and catalog, and the scheduler that runs
+//! every plan step by step on the robots.
+//!
+//! # Scheduling rules
+//! - Steps run strictly in order: only a job's current step can be completed, failed or expired.
+//! - Consecutive steps of one robot type stay on the instance that did the first of them (an
+//!   object held by one Atlas is never deposited by another), even if that instance was taken out
+//!   of service meanwhile: it finishes the run it holds, then takes no new work.
+//! - Any other step goes to a free in-service instance of its type (the first by robot id) or, if
+//!   none is free, waits in that type's FIFO queue; an instance that frees up (or comes into
+//!   service, or is registered) takes the head of its type's queue in the same transaction. So a
+//!   queue is never waiting while an instance of its type is free.
+//! - A robot does one step at a time: a busy robot is never given another job's step.
+//! - `FailTask` and `ExpireTask` re-assign the step to another free in-service instance of its
+//!   type when the step starts its run (the previous step is of another type), it has been tried
+//!   fewer than [`MAX_STEP_ATTEMPTS`] times and such an instance is free right now; otherwise the
+//!   job fails. Nothing waits on a failed robot, so a failure never deadlocks a job. `ExpireTask`
+//!   also takes the late robot out of service (the fleet admin or the robot brings it back with
+//!   `SetRobotAvailability`).
+//! - Deadlines are per skill (`deadlineSeconds` at `RegisterRobot`, default
+//!   [`DEFAULT_DEADLINE_SECONDS`]), counted from the assigning transaction's timestamp.
+//!
+//! # Catalog
+//! The catalog is derived from the robot registry: every robot type that `RegisterRobot` has
+//! registered, in name order, with the skills its instances were registered with (all instances
+//! of a type share them; a type keeps its place in the catalog once registered).
+//!
+//! # Keys
+//! `robotType/{type}` · `robot/{type}/{id}` · `robotIndex/{id}` → type · `job/{requestId}` ·
+//! `jobByStatus/{status}/{requestId}` · `queue/{type}/{since}/{requestId}`. A job's steps live in
+//! its own key and each robot in its own, so jobs that use different robots never write the same
+//! key; jobs competing for one robot type do read the same robot range, as they must.
+
+use crate::contract::{check_id, decode, json, page_size, Args, Contract, ListPage, Outcome, Refusal};
+use crate::identity::{require, require_either, require_member, FLEET_ADMIN, ORACLE, ROBOT};
+use crate::ledger::{composite_key, Caller, Ledger, WriteSet};
+use crate::refuse;
+use crate::time::Timestamp;
+use async_trait::async_trait;
+use serde::{Deserialize, Serialize};
+use skillchain_plan::{parse_plan, Catalog, RobotType, Skill};
+use std::collections::{BTreeMap, BTreeSet};
+
+/// Deadline of a skill registered without one.
+pub const DEFAULT_DEADLINE_SECONDS: u64 = 300;
+/// Longest deadline a skill may have.
+pub const MAX_DEADLINE_SECONDS: u64 = 7 * 24 * 3600;
+/// How many robots may try one step before its job fails.
+pub const MAX_STEP_ATTEMPTS: usize = 3;
+/// Largest `resultJson` of `CompleteTask`.
+pub const MAX_RESULT_BYTES: usize = 16 << 10;
+/// Largest `reason` of `FailTask`.
+pub const MAX_REASON_BYTES: usize = 1 << 10;
+
+const ROBOT_TYPE: &str = "robotType";
+const ROBOT_KEY: &str = "robot";
+const ROBOT_INDEX: &str = "robotIndex";
+const JOB: &str = "job";
+const JOB_BY_STATUS: &str = "jobByStatus";
+const QUEUE: &str = "queue";
+
+/// A skill of a robot type, with how long one execution may take.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct SkillSpec {
+    pub name: String,
+    #[serde(default)]
+    pub parameter: String,
+    #[serde(default)]
+    pub description: String,
+    #[serde(default = "default_deadline")]
+    pub deadline_seconds: u64,
+}
+
+fn default_deadline() -> u64 {
+    DEFAULT_DEADLINE_SECONDS
+}
+
+/// A robot type as the catalog shows it; its JSON is a valid `skillchain_plan::Catalog` entry.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct RobotTypeRecord {
+    pub name: String,
+    #[serde(default)]
+    pub role: String,
+    pub skills: Vec<SkillSpec>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
+pub enum RobotStatus {
+    Idle,
+    Busy,
+}
+
+/// Which step of which job.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct StepRef {
+    pub request_id: String,
+    pub step_index: usize,
+}
+
+/// A robot instance.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Robot {
+    pub id: String,
+    pub robot_type: String,
+    /// In service: may be given new work.
+    pub available: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unavailable_reason: Option<String>,
+    pub status: RobotStatus,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub current: Option<StepRef>,
+    pub completed_steps: u64,
+    pub registered_by: String,
+    pub updated_at: Timestamp,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
+pub enum JobStatus {
+    Running,
+    Completed,
+    Failed,
+}
+
+impl JobStatus {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JobStatus::Running => "RUNNING",
+            JobStatus::Completed => "COMPLETED",
+            JobStatus::Failed => "FAILED",
+        }
+    }
+
+    fn parse(text: &str) -> Outcome<JobStatus> {
+        match text {
+            "RUNNING" => Ok(JobStatus::Running),
+            "COMPLETED" => Ok(JobStatus::Completed),
+            "FAILED" => Ok(JobStatus::Failed),
+            other => refuse!("status {other:?} is not one of RUNNING, COMPLETED, FAILED (or empty for all)"),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
+pub enum StepStatus {
+    /// Not reached yet.
+    Pending,
+    /// Reached, in its type's queue for a free instance.
+    Waiting,
+    Assigned,
+    Completed,
+    Failed,
+}
+
+impl StepStatus {
+    fn as_str(self) -> &'static str {
+        match self {
+            StepStatus::Pending => "PENDING",
+            StepStatus::Waiting => "WAITING",
+            StepStatus::Assigned => "ASSIGNED",
+            StepStatus::Completed => "COMPLETED",
+            StepStatus::Failed => "FAILED",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
+pub enum AttemptOutcome {
+    Completed,
+    Failed,
+    Expired,
+}
+
+/// One robot's try at a step: the step's history.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Attempt {
+    pub robot_id: String,
+    pub assigned_at: Timestamp,
+    pub deadline: Timestamp,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ended_at: Option<Timestamp>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub outcome: Option<AttemptOutcome>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct JobStep {
+    pub index: usize,
+    pub robot_type: String,
+    pub skill: String,
+    pub status: StepStatus,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot_id: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub waiting_since: Option<Timestamp>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub completed_at: Option<Timestamp>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub result: Option<serde_json::Value>,
+    #[serde(default)]
+    pub attempts: Vec<Attempt>,
+}
+
+impl JobStep {
+    fn label(&self) -> String {
+        format!("{}:{}", self.robot_type, self.skill)
+    }
+}
+
+/// A plan being executed.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Job {
+    pub request_id: String,
+    pub plan: String,
+    pub status: JobStatus,
+    pub current_step: usize,
+    pub steps: Vec<JobStep>,
+    pub created_at: Timestamp,
+    pub created_tx_id: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub finished_at: Option<Timestamp>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fail_reason: Option<String>,
+}
+
+/// A step given to a robot: what a robot DApp acts on.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Assignment {
+    pub request_id: String,
+    pub step_index: usize,
+    pub robot_id: String,
+    pub robot_type: String,
+    pub skill: String,
+    pub assigned_at: Timestamp,
+    pub deadline: Timestamp,
+}
+
+/// What a planner transaction did: its response and its event payload. `assignments` lists every
+/// step it gave to a robot, in this job or in jobs that were waiting in a queue.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct JobUpdate {
+    pub request_id: String,
+    pub job_status: JobStatus,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_index: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot_id: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    pub assignments: Vec<Assignment>,
+}
+
+/// A waiting step in its type's queue.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct QueueEntry {
+    request_id: String,
+    step_index: usize,
+}
+
+/// The planner contract; `oracle` is the name the oracle chaincode is deployed under, the only
+/// chaincode through which `AssignPlan` may be called.
+pub struct PlannerContract {
+    pub oracle: String,
+}
+
+impl Default for PlannerContract {
+    fn default() -> Self {
+        PlannerContract { oracle: "oracle".into() }
+    }
+}
+
+/// The functions of the contract, as the peer CLI calls them.
+pub const PLANNER_FUNCTIONS: [&str; 11] = [
+    "RegisterRobot",
+    "SetRobotAvailability",
+    "GetCatalog",
+    "ListRobots",
+    "GetRobot",
+    "AssignPlan",
+    "CompleteTask",
+    "FailTask",
+    "ExpireTask",
+    "GetJob",
+    "ListJobs",
+];
+
+#[async_trait]
+impl Contract for PlannerContract {
+    async fn invoke(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
+        let function = crate::contract::function_name(args)?;
+        let rest = &args[1..];
+        let result = match function.as_str() {
+            "RegisterRobot" => register_robot(ledger, rest).await,
+            "SetRobotAvailability" => set_robot_availability(ledger, rest).await,
+            "GetCatalog" => get_catalog(ledger, rest).await,
+            "ListRobots" => list_robots(ledger, rest).await,
+            "GetRobot" => get_robot(ledger, rest).await,
+            "AssignPlan" => self.assign_plan(ledger, rest).await,
+            "CompleteTask" => complete_task(ledger, rest).await,
+            "FailTask" => fail_task(ledger, rest).await,
+            "ExpireTask" => expire_task(ledger, rest).await,
+            "GetJob" => get_job(ledger, rest).await,
+            "ListJobs" => list_jobs(ledger, rest).await,
+            other => {
+                return Err(format!("unknown function {other:?}; the planner chaincode has {}", PLANNER_FUNCTIONS.join(", ")))
+            }
+        };
+        result.map_err(|e| format!("{function}: {e}"))
+    }
+}
+
+fn robot_key(robot_type: &str, id: &str) -> String {
+    composite_key(ROBOT_KEY, &[robot_type, id])
+}
+
+fn queue_key(robot_type: &str, since: Timestamp, request_id: &str) -> String {
+    composite_key(QUEUE, &[robot_type, &since.sort_key(), request_id])
+}
+
+/// The unit of work of one planner transaction: every job, robot and queue entry it reads, as it
+/// changes them, written once at the end. Reads go through it so that the transaction sees its
+/// own changes, which Fabric's ledger does not show it.
+struct Scheduler<'a> {
+    ledger: &'a dyn Ledger,
+    now: Timestamp,
+    types: BTreeMap<String, Option<RobotTypeRecord>>,
+    robots: BTreeMap<String, Robot>,
+    /// The type each cached robot is stored under on the ledger (absent: not on the ledger yet).
+    stored_robot_type: BTreeMap<String, String>,
+    dirty_robots: BTreeSet<String>,
+    jobs: BTreeMap<String, Job>,
+    stored_job_status: BTreeMap<String, JobStatus>,
+    dirty_jobs: BTreeSet<String>,
+    queue_added: BTreeMap<String, QueueEntry>,
+    queue_removed: BTreeSet<String>,
+    writes: WriteSet,
+    assignments: Vec<Assignment>,
+}
+
+impl<'a> Scheduler<'a> {
+    fn new(ledger: &'a dyn Ledger) -> Outcome<Self> {
+        Ok(Scheduler {
+            ledger,
+            now: ledger.tx_timestamp()?,
+            types: BTreeMap::new(),
+            robots: BTreeMap::new(),
+            stored_robot_type: BTreeMap::new(),
+            dirty_robots: BTreeSet::new(),
+            jobs: BTreeMap::new(),
+            stored_job_status: BTreeMap::new(),
+            dirty_jobs: BTreeSet::new(),
+            queue_added: BTreeMap::new(),
+            queue_removed: BTreeSet::new(),
+            writes: WriteSet::default(),
+            assignments: Vec::new(),
+        })
+    }
+
+    async fn robot_type(&mut self, name: &str) -> Outcome<Option<RobotTypeRecord>> {
+        if !self.types.contains_key(name) {
+            let record = match self.ledger.get_state(&composite_key(ROBOT_TYPE, &[name])).await? {
+                Some(bytes) => Some(decode("robot type", &bytes)?),
+                None => None,
+            };
+            self.types.insert(name.to_string(), record);
+        }
+        Ok(self.types[name].clone())
+    }
+
+    fn put_robot_type(&mut self, record: RobotTypeRecord) {
+        self.writes.put_json(composite_key(ROBOT_TYPE, &[&record.name]), &record);
+        self.types.insert(record.name.clone(), Some(record));
+    }
+
+    async fn robot(&mut self, id: &str) -> Outcome<Option<Robot>> {
+        if let Some(robot) = self.robots.get(id) {
+            return Ok(Some(robot.clone()));
+        }
+        let Some(robot_type) = self.ledger.get_state(&composite_key(ROBOT_INDEX, &[id])).await? else {
+            return Ok(None);
+        };
+        let robot_type = String::from_utf8_lossy(&robot_type).into_owned();
+        let Some(bytes) = self.ledger.get_state(&robot_key(&robot_type, id)).await? else {
+            refuse!("robot {id} is indexed under type {robot_type} but has no record there");
+        };
+        let robot: Robot = decode("robot", &bytes)?;
+        self.stored_robot_type.insert(id.to_string(), robot_type);
+        self.robots.insert(id.to_string(), robot.clone());
+        Ok(Some(robot))
+    }
+
+    async fn existing_robot(&mut self, id: &str) -> Outcome<Robot> {
+        match self.robot(id).await? {
+            Some(robot) => Ok(robot),
+            None => refuse!("robot {id} is not registered"),
+        }
+    }
+
+    fn put_robot(&mut self, mut robot: Robot) {
+        robot.updated_at = self.now;
+        self.dirty_robots.insert(robot.id.clone());
+        self.robots.insert(robot.id.clone(), robot);
+    }
+
+    /// Every instance of `robot_type`, by id, as this transaction sees them.
+    async fn robots_of_type(&mut self, robot_type: &str) -> Outcome<Vec<Robot>> {
+        for (_, bytes) in self.ledger.get_by_partial_key(ROBOT_KEY, &[robot_type]).await? {
+            let robot: Robot = decode("robot", &bytes)?;
+            if !self.robots.contains_key(&robot.id) {
+                self.stored_robot_type.insert(robot.id.clone(), robot_type.to_string());
+                self.robots.insert(robot.id.clone(), robot);
+            }
+        }
+        Ok(self.robots.values().filter(|r| r.robot_type == robot_type).cloned().collect())
+    }
+
+    /// The first free in-service instance of `robot_type` other than `except`.
+    async fn free_robot(&mut self, robot_type: &str, except: Option<&str>) -> Outcome<Option<Robot>> {
+        Ok(self
+            .robots_of_type(robot_type)
+            .await?
+            .into_iter()
+            .find(|r| r.available && r.current.is_none() && Some(r.id.as_str()) != except))
+    }
+
+    async fn job(&mut self, request_id: &str) -> Outcome<Option<Job>> {
+        if let Some(job) = self.jobs.get(request_id) {
+            return Ok(Some(job.clone()));
+        }
+        let Some(bytes) = self.ledger.get_state(&composite_key(JOB, &[request_id])).await? else {
+            return Ok(None);
+        };
+        let job: Job = decode("job", &bytes)?;
+        self.stored_job_status.insert(request_id.to_string(), job.status);
+        self.jobs.insert(request_id.to_string(), job.clone());
+        Ok(Some(job))
+    }
+
+    async fn existing_job(&mut self, request_id: &str) -> Outcome<Job> {
+        check_id("the request id", request_id)?;
+        match self.job(request_id).await? {
+            Some(job) => Ok(job),
+            None => refuse!("request {request_id} has no job"),
+        }
+    }
+
+    fn put_job(&mut self, job: Job) {
+        self.dirty_jobs.insert(job.request_id.clone());
+        self.jobs.insert(job.request_id.clone(), job);
+    }
+
+    /// The oldest waiting step of `robot_type`'s queue, with its key.
+    async fn queue_head(&mut self, robot_type: &str) -> Outcome<Option<(String, QueueEntry)>> {
+        let prefix = composite_key(QUEUE, &[robot_type]);
+        let mut entries: BTreeMap<String, QueueEntry> = BTreeMap::new();
+        for (key, bytes) in self.ledger.get_by_partial_key(QUEUE, &[robot_type]).await? {
+            if !self.queue_removed.contains(&key) {
+                entries.insert(key, decode("queue entry", &bytes)?);
+            }
+        }
+        entries.extend(self.queue_added.iter().filter(|(k, _)| k.starts_with(&prefix)).map(|(k, v)| (k.clone(), v.clone())));
+        Ok(entries.into_iter().next())
+    }
+
+    fn remove_from_queue(&mut self, key: String) {
+        if self.queue_added.remove(&key).is_none() {
+            self.queue_removed.insert(key);
+        }
+    }
+
+    async fn deadline_seconds(&mut self, robot_type: &str, skill: &str) -> Outcome<u64> {
+        let record = self.robot_type(robot_type).await?;
+        match record.and_then(|t| t.skills.into_iter().find(|s| s.name == skill)) {
+            Some(spec) => Ok(spec.deadline_seconds),
+            None => refuse!("robot type {robot_type} has no skill {skill} in the registry"),
+        }
+    }
+
+    /// Gives step `index` of `job` to `robot` (the caller stores the job).
+    async fn assign(&mut self, job: &mut Job, index: usize, mut robot: Robot) -> Outcome<()> {
+        let step = &job.steps[index];
+        let deadline = self.now.plus_seconds(self.deadline_seconds(&step.robot_type, &step.skill).await?);
+        let step = &mut job.steps[index];
+        step.status = StepStatus::Assigned;
+        step.robot_id = Some(robot.id.clone());
+        step.waiting_since = None;
+        step.attempts.push(Attempt {
+            robot_id: robot.id.clone(),
+            assigned_at: self.now,
+            deadline,
+            ended_at: None,
+            outcome: None,
+            reason: None,
+        });
+        job.current_step = index;
+        self.assignments.push(Assignment {
+            request_id: job.request_id.clone(),
+            step_index: index,
+            robot_id: robot.id.clone(),
+            robot_type: step.robot_type.clone(),
+            skill: step.skill.clone(),
+            assigned_at: self.now,
+            deadline,
+        });
+        robot.status = RobotStatus::Busy;
+        robot.current = Some(StepRef { request_id: job.request_id.clone(), step_index: index });
+        self.put_robot(robot);
+        Ok(())
+    }
+
+    /// Starts step `index` of a stored job: on `sticky` (the robot that did the previous step of
+    /// the same type), else on a free instance, else in the queue.
+    async fn start_step(&mut self, request_id: &str, index: usize, sticky: Option<&str>) -> Outcome<()> {
+        let mut job = self.existing_job(request_id).await?;
+        job.current_step = index;
+        let robot = match sticky {
+            Some(id) => Some(self.existing_robot(id).await?),
+            None => self.free_robot(&job.steps[index].robot_type.clone(), None).await?,
+        };
+        match robot {
+            Some(robot) => self.assign(&mut job, index, robot).await?,
+            None => {
+                let step = &mut job.steps[index];
+                step.status = StepStatus::Waiting;
+                step.waiting_since = Some(self.now);
+                let key = queue_key(&step.robot_type, self.now, request_id);
+                self.queue_added.insert(key, QueueEntry { request_id: request_id.to_string(), step_index: index });
+            }
+        }
+        self.put_job(job);
+        Ok(())
+    }
+
+    /// Gives free in-service instances of `robot_type` to its waiting steps, oldest first.
+    async fn serve_queue(&mut self, robot_type: &str) -> Outcome<()> {
+        while let Some((key, entry)) = self.queue_head(robot_type).await? {
+            let Some(robot) = self.free_robot(robot_type, None).await? else {
+                break;
+            };
+            self.remove_from_queue(key);
+            let mut job = self.existing_job(&entry.request_id).await?;
+            self.assign(&mut job, entry.step_index, robot).await?;
+            self.put_job(job);
+        }
+        Ok(())
+    }
+
+    /// Frees a robot whose step ended; in service, it takes the head of its type's queue.
+    async fn release(&mut self, robot_id: &str) -> Outcome<()> {
+        let mut robot = self.existing_robot(robot_id).await?;
+        robot.status = RobotStatus::Idle;
+        robot.current = None;
+        let (available, robot_type) = (robot.available, robot.robot_type.clone());
+        self.put_robot(robot);
+        if available {
+            self.serve_queue(&robot_type).await?;
+        }
+        Ok(())
+    }
+
+    /// After step `index` of a stored job failed or expired on `robot_id` (already released):
+    /// re-assigns it by the rule of the module documentation, or fails the job. Returns whether
+    /// it was re-assigned.
+    async fn retry_or_fail(&mut self, request_id: &str, index: usize, robot_id: &str, what: String) -> Outcome<bool> {
+        let mut job = self.existing_job(request_id).await?;
+        let step = &job.steps[index];
+        let robot_type = step.robot_type.clone();
+        let why_not = if index > 0 && job.steps[index - 1].robot_type == robot_type {
+            Some(format!("it continues a run of {robot_type} steps whose work {robot_id} holds"))
+        } else if step.attempts.len() >= MAX_STEP_ATTEMPTS {
+            Some(format!("it has been tried {} times", step.attempts.len()))
+        } else {
+            None
+        };
+        let replacement = match why_not {
+            Some(_) => None,
+            None => self.free_robot(&robot_type, Some(robot_id)).await?,
+        };
+        match replacement {
+            Some(robot) => {
+                self.assign(&mut job, index, robot).await?;
+                self.put_job(job);
+                Ok(true)
+            }
+            None => {
+                let why = why_not.unwrap_or_else(|| format!("no other {robot_type} instance is free and in service"));
+                job.steps[index].status = StepStatus::Failed;
+                job.status = JobStatus::Failed;
+                job.finished_at = Some(self.now);
+                job.fail_reason = Some(format!("{what}; not re-assigned: {why}"));
+                self.put_job(job);
+                Ok(false)
+            }
+        }
+    }
+
+    /// Writes everything this transaction changed, in key order.
+    async fn commit(mut self) -> Outcome<Vec<Assignment>> {
+        for id in &self.dirty_robots {
+            let robot = &self.robots[id];
+            match self.stored_robot_type.get(id) {
+                Some(stored) if *stored == robot.robot_type => {}
+                stored => {
+                    if let Some(stored) = stored {
+                        self.writes.delete(robot_key(stored, id));
+                    }
+                    self.writes.put(composite_key(ROBOT_INDEX, &[id]), robot.robot_type.as_bytes().to_vec());
+                }
+            }
+            self.writes.put_json(robot_key(&robot.robot_type, id), robot);
+        }
+        for id in &self.dirty_jobs {
+            let job = &self.jobs[id];
+            match self.stored_job_status.get(id) {
+                Some(stored) if *stored == job.status => {}
+                stored => {
+                    if let Some(stored) = stored {
+                        self.writes.delete(composite_key(JOB_BY_STATUS, &[stored.as_str(), id]));
+                    }
+                    self.writes.put(composite_key(JOB_BY_STATUS, &[job.status.as_str(), id]), id.as_bytes().to_vec());
+                }
+            }
+            self.writes.put_json(composite_key(JOB, &[id]), job);
+        }
+        for key in self.queue_removed {
+            self.writes.delete(key);
+        }
+        for (key, entry) in &self.queue_added {
+            self.writes.put_json(key.clone(), entry);
+        }
+        self.writes.flush(self.ledger).await?;
+        Ok(self.assignments)
+    }
+}
+
+/// Sets the event when the transaction assigned steps, named `name`.
+fn emit(ledger: &dyn Ledger, name: &str, update: &JobUpdate) -> Outcome<Vec<u8>> {
+    let payload = json(update)?;
+    ledger.set_event(name, payload.clone())?;
+    Ok(payload)
+}
+
+/// `skillsJson` of `RegisterRobot`: a list of skills (names, or objects with name, parameter,
+/// description, deadlineSeconds), or an object with the type's `role` and its `skills`.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum SkillsInput {
+    List(Vec<SkillInput>),
+    WithRole {
+        #[serde(default)]
+        role: String,
+        skills: Vec<SkillInput>,
+    },
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum SkillInput {
+    Name(String),
+    Spec(SkillSpec),
+}
+
+fn parse_robot_type(name: &str, skills_json: &str) -> Outcome<RobotTypeRecord> {
+    let input: SkillsInput = serde_json::from_str(skills_json).map_err(|_| {
+        Refusal(format!(
+            "skillsJson {skills_json:?} is not a list of skills: give [\"Navigate\",\"Grasp\"], [{{\"name\":\"Grasp\",\"parameter\":\"Object\",\"deadlineSeconds\":120}}] or {{\"role\":\"…\",\"skills\":[…]}}"
+        ))
+    })?;
+    let (role, skills) = match input {
+        SkillsInput::List(skills) => (String::new(), skills),
+        SkillsInput::WithRole { role, skills } => (role, skills),
+    };
+    let skills: Vec<SkillSpec> = skills
+        .into_iter()
+        .map(|s| match s {
+            SkillInput::Name(name) => SkillSpec {
+                name,
+                parameter: String::new(),
+                description: String::new(),
+                deadline_seconds: DEFAULT_DEADLINE_SECONDS,
+            },
+            SkillInput::Spec(spec) => spec,
+        })
+        .collect();
+    if let Some(s) = skills.iter().find(|s| s.deadline_seconds == 0 || s.deadline_seconds > MAX_DEADLINE_SECONDS) {
+        refuse!("skill {} has deadlineSeconds {}; give 1 to {MAX_DEADLINE_SECONDS}", s.name, s.deadline_seconds);
+    }
+    let record = RobotTypeRecord { name: name.to_string(), role, skills };
+    Catalog { robot_types: vec![catalog_entry(&record)] }
+        .validate()
+        .map_err(|e| Refusal(e.to_string()))?;
+    Ok(record)
+}
+
+fn catalog_entry(record: &RobotTypeRecord) -> RobotType {
+    RobotType {
+        name: record.name.clone(),
+        role: record.role.clone(),
+        skills: record
+            .skills
+            .iter()
+            .map(|s| Skill { name: s.name.clone(), parameter: s.parameter.clone(), description: s.description.clone() })
+            .collect(),
+    }
+}
+
+async fn all_robot_types(ledger: &dyn Ledger) -> Outcome<Vec<RobotTypeRecord>> {
+    ledger
+        .get_by_partial_key(ROBOT_TYPE, &[])
+        .await?
+        .iter()
+        .map(|(_, bytes)| decode("robot type", bytes))
+        .collect()
+}
+
+fn skill_names(record: &RobotTypeRecord) -> String {
+    record.skills.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(", ")
+}
+
+/// `RegisterRobot` and `SetRobotAvailability` answer the robot and any steps it took.
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct RobotUpdate {
+    robot: Robot,
+    assignments: Vec<Assignment>,
+}
+
+/// Answers a robot change and, when it gave waiting steps to robots, emits `TaskAssigned` with
+/// them (under the first one's job).
+fn robot_update(ledger: &dyn Ledger, robot: Robot, assignments: Vec<Assignment>) -> Outcome<Vec<u8>> {
+    if let Some(first) = assignments.first() {
+        let update = JobUpdate {
+            request_id: first.request_id.clone(),
+            job_status: JobStatus::Running,
+            step_index: Some(first.step_index),
+            robot_id: Some(first.robot_id.clone()),
+            reason: None,
+            assignments: assignments.clone(),
+        };
+        ledger.set_event("TaskAssigned", json(&update)?)?;
+    }
+    json(&RobotUpdate { robot, assignments })
+}
+
+async fn register_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["robotId", "robotType", "skillsJson"])?;
+    let caller = ledger.caller()?;
+    require(&caller, FLEET_ADMIN, "register a robot")?;
+    let id = a.text(0, "robotId")?;
+    check_id("the robot id", id)?;
+    let record = parse_robot_type(a.text(1, "robotType")?, a.text(2, "skillsJson")?)?;
+    let mut s = Scheduler::new(ledger)?;
+
+    let types = all_robot_types(ledger).await?;
+    if let Some(other) = types.iter().find(|t| t.name != record.name && t.name.eq_ignore_ascii_case(&record.name)) {
+        refuse!("robot type {} is already registered as {}; use that spelling", record.name, other.name);
+    }
+    let existing = s.robot(id).await?;
+    let instances = s.robots_of_type(&record.name).await?;
+    match s.robot_type(&record.name).await? {
+        Some(stored) if stored == record => {}
+        Some(stored) if instances.iter().any(|r| r.id != id) => refuse!(
+            "robot type {} is registered with skills {} and {} instance(s); {id} must be registered with the same skills (all instances of a type share them)",
+            stored.name,
+            skill_names(&stored),
+            instances.len()
+        ),
+        _ => s.put_robot_type(record.clone()),
+    }
+    let robot = match existing {
+        Some(mut robot) => {
+            if robot.robot_type != record.name && robot.current.is_some() {
+                refuse!(
+                    "robot {id} is busy with a step of job {}; it can change type only when idle",
+                    robot.current.as_ref().map(|c| c.request_id.as_str()).unwrap_or_default()
+                );
+            }
+            robot.robot_type = record.name.clone();
+            robot.registered_by = caller.name();
+            robot
+        }
+        None => Robot {
+            id: id.to_string(),
+            robot_type: record.name.clone(),
+            available: true,
+            unavailable_reason: None,
+            status: RobotStatus::Idle,
+            current: None,
+            completed_steps: 0,
+            registered_by: caller.name(),
+            updated_at: s.now,
+        },
+    };
+    s.put_robot(robot);
+    s.serve_queue(&record.name).await?;
+    let robot = s.robots[id].clone();
+    let assignments = s.commit().await?;
+    robot_update(ledger, robot, assignments)
+}
+
+async fn set_robot_availability(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["robotId", "available"])?;
+    let caller = ledger.caller()?;
+    let id = a.text(0, "robotId")?;
+    check_id("the robot id", id)?;
+    if caller.is(ROBOT) {
+        check_robot_identity(&caller, id, "change its availability")?;
+    } else {
+        require_either(&caller, FLEET_ADMIN, ROBOT, "change a robot's availability")?;
+    }
+    let available = match a.text(1, "available")?.trim() {
+        "true" => true,
+        "false" => false,
+        other => refuse!("available must be true or false, not {other:?}"),
+    };
+    let mut s = Scheduler::new(ledger)?;
+    let mut robot = s.existing_robot(id).await?;
+    robot.available = available;
+    robot.unavailable_reason = (!available).then(|| format!("taken out of service by {}", caller.name()));
+    let robot_type = robot.robot_type.clone();
+    s.put_robot(robot);
+    if available {
+        s.serve_queue(&robot_type).await?;
+    }
+    let robot = s.robots[id].clone();
+    let assignments = s.commit().await?;
+    robot_update(ledger, robot, assignments)
+}
+
+fn check_robot_identity(caller: &Caller, robot_id: &str, action: &str) -> Outcome<()> {
+    match caller.robot() {
+        Some(own) if own == robot_id => Ok(()),
+        Some(own) => refuse!("caller {} speaks for robot {own}, not for {robot_id}; only that robot may {action}", caller.name()),
+        None => refuse!("caller {} has no skillchain.robot attribute in its certificate, so it speaks for no robot", caller.name()),
+    }
+}
+
+async fn get_catalog(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    Args::expect(args, &[])?;
+    require_member(&ledger.caller()?)?;
+    json(&serde_json::json!({ "robotTypes": all_robot_types(ledger).await? }))
+}
+
+async fn list_robots(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    Args::expect(args, &[])?;
+    require_member(&ledger.caller()?)?;
+    let robots: Vec<Robot> = ledger
+        .get_by_partial_key(ROBOT_KEY, &[])
+        .await?
+        .iter()
+        .map(|(_, bytes)| decode("robot", bytes))
+        .collect::<Outcome<_>>()?;
+    json(&robots)
+}
+
+async fn get_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["robotId"])?;
+    require_member(&ledger.caller()?)?;
+    let id = a.text(0, "robotId")?;
+    check_id("the robot id", id)?;
+    json(&Scheduler::new(ledger)?.existing_robot(id).await?)
+}
+
+/// `planJson` of `AssignPlan`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlanInput {
+    plan: String,
+}
+
+impl PlannerContract {
+    async fn assign_plan(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+        let a = Args::expect(args, &["requestId", "planJson"])?;
+        let target = ledger.proposal_chaincode()?;
+        if target != self.oracle {
+            refuse!(
+                "only the {} chaincode may assign a plan (its SubmitPlan does, after verifying the report); this proposal targets {target}",
+                self.oracle
+            );
+        }
+        require(&ledger.caller()?, ORACLE, "assign a plan")?;
+        let request_id = a.text(0, "requestId")?;
+        check_id("the request id", request_id)?;
+        let input: PlanInput = serde_json::from_str(a.text(1, "planJson")?)
+            .map_err(|e| Refusal(format!("planJson is not {{\"plan\":\"Robot:Skill;…\"}}: {e}")))?;
+        let types = all_robot_types(ledger).await?;
+        let catalog = Catalog { robot_types: types.iter().map(catalog_entry).collect() };
+        let plan = parse_plan(&input.plan, &catalog)
+            .map_err(|e| Refusal(format!("the plan is not valid against the planner's catalog: {e}")))?;
+
+        let mut s = Scheduler::new(ledger)?;
+        if let Some(job) = s.job(request_id).await? {
+            refuse!("request {request_id} already has a job (created by tx {})", job.created_tx_id);
+        }
+        let job = Job {
+            request_id: request_id.to_string(),
+            plan: plan.to_text(),
+            status: JobStatus::Running,
+            current_step: 0,
+            steps: plan
+                .steps()
+                .iter()
+                .enumerate()
+                .map(|(index, step)| JobStep {
+                    index,
+                    robot_type: step.robot.clone(),
+                    skill: step.skill.clone(),
+                    status: StepStatus::Pending,
+                    robot_id: None,
+                    waiting_since: None,
+                    completed_at: None,
+                    result: None,
+                    attempts: Vec::new(),
+                })
+                .collect(),
+            created_at: s.now,
+            created_tx_id: ledger.tx_id(),
+            finished_at: None,
+            fail_reason: None,
+        };
+        s.put_job(job);
+        s.start_step(request_id, 0, None).await?;
+        let assignments = s.commit().await?;
+        // No event: AssignPlan runs only inside the oracle's transaction, whose event Fabric keeps;
+        // the oracle puts this reply, assignments included, into its PlanCommitted event.
+        json(&JobUpdate {
+            request_id: request_id.to_string(),
+            job_status: JobStatus::Running,
+            step_index: Some(0),
+            robot_id: None,
+            reason: None,
+            assignments,
+        })
+    }
+}
+
+/// Checks that the caller is the robot assigned to the current step `index` of a running job.
+async fn assigned_step(s: &mut Scheduler<'_>, caller: &Caller, request_id: &str, index_text: &str, action: &str) -> Outcome<(Job, usize)> {
+    require(caller, ROBOT, action)?;
+    let Some(robot_id) = caller.robot() else {
+        refuse!("caller {} has no skillchain.robot attribute in its certificate, so it speaks for no robot", caller.name());
+    };
+    let (job, index) = current_step(s, request_id, index_text).await?;
+    let step = &job.steps[index];
+    if step.status != StepStatus::Assigned {
+        refuse!("step {index} ({}) of job {request_id} is {}, not ASSIGNED", step.label(), step.status.as_str());
+    }
+    let assigned = step.robot_id.as_deref().unwrap_or_default();
+    if assigned != robot_id {
+        refuse!("step {index} ({}) of job {request_id} is assigned to robot {assigned}, not to {robot_id}", step.label());
+    }
+    Ok((job, index))
+}
+
+/// The job and its current step `index_text`, which must be the current one of a running job.
+async fn current_step(s: &mut Scheduler<'_>, request_id: &str, index_text: &str) -> Outcome<(Job, usize)> {
+    let job = s.existing_job(request_id).await?;
+    if job.status != JobStatus::Running {
+        refuse!("job {request_id} is {}; its steps can no longer change", job.status.as_str());
+    }
+    let Ok(index) = index_text.trim().parse::<usize>() else {
+        refuse!("stepIndex {index_text:?} is not a step number (steps count from 0)");
+    };
+    if index >= job.steps.len() {
+        refuse!("job {request_id} has {} steps (0 to {}); there is no step {index}", job.steps.len(), job.steps.len() - 1);
+    }
+    if index != job.current_step {
+        let current = &job.steps[job.current_step];
+        refuse!(
+            "step {index} is not the current step of job {request_id}: steps run in order and the current one is step {} ({}, {})",
+            job.current_step,
+            current.label(),
+            current.status.as_str()
+        );
+    }
+    Ok((job, index))
+}
+
+fn end_attempt(step: &mut JobStep, now: Timestamp, outcome: AttemptOutcome, reason: Option<String>) {
+    if let Some(attempt) = step.attempts.last_mut() {
+        attempt.ended_at = Some(now);
+        attempt.outcome = Some(outcome);
+        attempt.reason = reason;
+    }
+}
+
+async fn complete_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["requestId", "stepIndex", "resultJson"])?;
+    let caller = ledger.caller()?;
+    let request_id = a.text(0, "requestId")?;
+    let mut s = Scheduler::new(ledger)?;
+    let (mut job, index) = assigned_step(&mut s, &caller, request_id, a.text(1, "stepIndex")?, "complete a task").await?;
+    let result_text = a.text(2, "resultJson")?;
+    if result_text.len() > MAX_RESULT_BYTES {
+        refuse!("resultJson is {} bytes; at most {MAX_RESULT_BYTES} are accepted", result_text.len());
+    }
+    let result = if result_text.trim().is_empty() {
+        serde_json::Value::Null
+    } else {
+        serde_json::from_str(result_text).map_err(|e| Refusal(format!("resultJson is not JSON: {e}")))?
+    };
+    let robot_id = caller.robot().unwrap_or_default().to_string();
+    let now = s.now;
+    let step = &mut job.steps[index];
+    step.status = StepStatus::Completed;
+    step.completed_at = Some(now);
+    step.result = Some(result);
+    end_attempt(step, now, AttemptOutcome::Completed, None);
+    let robot_type = step.robot_type.clone();
+    let last = index + 1 == job.steps.len();
+    if last {
+        job.status = JobStatus::Completed;
+        job.finished_at = Some(now);
+    }
+    let sticky = !last && job.steps[index + 1].robot_type == robot_type;
+    s.put_job(job);
+    let mut robot = s.existing_robot(&robot_id).await?;
+    robot.completed_steps += 1;
+    s.put_robot(robot);
+    if sticky {
+        s.start_step(request_id, index + 1, Some(&robot_id)).await?;
+    } else {
+        s.release(&robot_id).await?;
+        if !last {
+            s.start_step(request_id, index + 1, None).await?;
+        }
+    }
+    let assignments = s.commit().await?;
+    let update = JobUpdate {
+        request_id: request_id.to_string(),
+        job_status: if last { JobStatus::Completed } else { JobStatus::Running },
+        step_index: Some(index),
+        robot_id: Some(robot_id),
+        reason: None,
+        assignments,
+    };
+    emit(ledger, if last { "JobCompleted" } else { "TaskCompleted" }, &update)
+}
+
+async fn fail_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["requestId", "stepIndex", "reason"])?;
+    let caller = ledger.caller()?;
+    let request_id = a.text(0, "requestId")?;
+    let mut s = Scheduler::new(ledger)?;
+    let (mut job, index) = assigned_step(&mut s, &caller, request_id, a.text(1, "stepIndex")?, "fail a task").await?;
+    let reason = a.text(2, "reason")?.trim();
+    if reason.is_empty() {
+        refuse!("the reason is empty; say why the step failed");
+    }
+    if reason.len() > MAX_REASON_BYTES {
+        refuse!("the reason is {} bytes; at most {MAX_REASON_BYTES} are accepted", reason.len());
+    }
+    let robot_id = caller.robot().unwrap_or_default().to_string();
+    end_attempt(&mut job.steps[index], s.now, AttemptOutcome::Failed, Some(reason.to_string()));
+    let what = format!("step {index} ({}) failed on {robot_id}: {reason}", job.steps[index].label());
+    s.put_job(job);
+    s.release(&robot_id).await?;
+    finish_retry(ledger, s, request_id, index, &robot_id, what).await
+}
+
+async fn expire_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["requestId", "stepIndex"])?;
+    require_member(&ledger.caller()?)?;
+    let request_id = a.text(0, "requestId")?;
+    let mut s = Scheduler::new(ledger)?;
+    let (mut job, index) = current_step(&mut s, request_id, a.text(1, "stepIndex")?).await?;
+    let step = &job.steps[index];
+    if step.status != StepStatus::Assigned {
+        refuse!(
+            "step {index} ({}) of job {request_id} is {}; only an ASSIGNED step has a deadline",
+            step.label(),
+            step.status.as_str()
+        );
+    }
+    let attempt = step.attempts.last().cloned().ok_or_else(|| Refusal(format!("step {index} has no attempt")))?;
+    if s.now <= attempt.deadline {
+        refuse!(
+            "step {index} ({}) of job {request_id} is due at {}, {} s from now ({}); it has not expired",
+            step.label(),
+            attempt.deadline,
+            s.now.seconds_until(attempt.deadline),
+            s.now
+        );
+    }
+    let robot_id = attempt.robot_id.clone();
+    let what = format!("step {index} ({}) passed its deadline {} on {robot_id}", step.label(), attempt.deadline);
+    end_attempt(&mut job.steps[index], s.now, AttemptOutcome::Expired, Some("deadline passed".into()));
+    s.put_job(job);
+    let mut robot = s.existing_robot(&robot_id).await?;
+    robot.available = false;
+    robot.unavailable_reason = Some(format!("missed the deadline of step {index} of job {request_id}"));
+    s.put_robot(robot);
+    s.release(&robot_id).await?;
+    finish_retry(ledger, s, request_id, index, &robot_id, what).await
+}
+
+/// Re-assigns or fails the step, commits, and emits `TaskAssigned` or `JobFailed`.
+async fn finish_retry(
+    ledger: &dyn Ledger,
+    mut s: Scheduler<'_>,
+    request_id: &str,
+    index: usize,
+    robot_id: &str,
+    what: String,
+) -> Outcome<Vec<u8>> {
+    let reassigned = s.retry_or_fail(request_id, index, robot_id, what.clone()).await?;
+    let fail_reason = s.jobs[request_id].fail_reason.clone();
+    let assignments = s.commit().await?;
+    let update = JobUpdate {
+        request_id: request_id.to_string(),
+        job_status: if reassigned { JobStatus::Running } else { JobStatus::Failed },
+        step_index: Some(index),
+        robot_id: Some(robot_id.to_string()),
+        reason: if reassigned { Some(what) } else { fail_reason },
+        assignments,
+    };
+    emit(ledger, if reassigned { "TaskAssigned" } else { "JobFailed" }, &update)
+}
+
+async fn get_job(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["requestId"])?;
+    require_member(&ledger.caller()?)?;
+    json(&Scheduler::new(ledger)?.existing_job(a.text(0, "requestId")?).await?)
+}
+
+async fn list_jobs(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["status", "pageSize", "bookmark"])?;
+    require_member(&ledger.caller()?)?;
+    let status = a.text(0, "status")?.trim();
+    let size = page_size(a.text(1, "pageSize")?)?;
+    let bookmark = a.text(2, "bookmark")?;
+    let mut jobs: Vec<Job> = Vec::new();
+    let page = if status.is_empty() {
+        let page = ledger.get_by_partial_key_page(JOB, &[], size, bookmark).await?;
+        for (_, bytes) in &page.entries {
+            jobs.push(decode("job", bytes)?);
+        }
+        page
+    } else {
+        let status = JobStatus::parse(status)?;
+        let page = ledger.get_by_partial_key_page(JOB_BY_STATUS, &[status.as_str()], size, bookmark).await?;
+        let mut s = Scheduler::new(ledger)?;
+        for (_, id) in &page.entries {
+            jobs.push(s.existing_job(&String::from_utf8_lossy(id)).await?);
+        }
+        page
+    };
+    json(&ListPage::new(jobs, page.bookmark))
+}

@@ -1,0 +1,261 @@
+//! The oracle's report and its deterministic re-verification by every endorsing peer.
+//!
+//! # Report JSON (the `reportJson` argument of `SubmitPlan`)
+//!
+//! ```json
+//! {
+//!   "requestId": "9c1e…",                      // the request this report answers
+//!   "intentHash": "3f2a…",                     // SHA-256 (hex) of the request's intent, as stored
+//!   "answers": [                               // exactly one per registered provider, any order
+//!     { "provider": "gpt", "model": "gpt-4o",   // both as registered with RegisterOracle
+//!       "rawAnswer": "Atlas:Navigate;Atlas:Grasp",  // the provider's answer, verbatim
+//!       "latencyMs": 812 },                    // optional, informational
+//!     { "provider": "claude", "model": "claude-3-5-sonnet",
+//!       "reason": "timeout",                   // instead of rawAnswer: "timeout" or "error"
+//!       "detail": "no answer within 30 s" }    // optional, at most 1 KiB
+//!   ],
+//!   "matrix": [[100, 0], [0, 100]],            // LCS similarities in hundredths (67 = 0.67),
+//!                                              // rows and columns in the order of "answers";
+//!                                              // a missing or invalid answer is an empty plan
+//!   "winner": { "provider": "gpt",             // the provider whose plan the oracle selected
+//!               "plan": "Atlas:Navigate;Atlas:Grasp" }  // its plan in canonical text form
+//! }
+//! ```
+//!
+//! Unknown fields are refused, so a misspelt field is reported rather than ignored.
+//!
+//! # What the contract checks
+//! The report must be for this request and intent; name only registered providers, each once,
+//! with its registered model; list every registered provider (a missing answer with reason
+//! `timeout` or `error`); and keep the size limits below. The contract then parses every raw
+//! answer against the on-ledger catalog with [`skillchain_plan::parse_plan`], recomputes the
+//! matrix with [`skillchain_plan::Lcs`] and the selection with [`skillchain_plan::aggregate`] from
+//! the on-ledger reputations, and accepts the report only if the claimed winner's answer is a
+//! valid plan equal to the claimed plan, the matrix equals its own entry for entry, and its own
+//! winner is the claimed one. A lying aggregator therefore cannot get a plan committed.
+
+use crate::contract::{Outcome, Refusal};
+use crate::refuse;
+use serde::{Deserialize, Serialize};
+use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Hundredths, Lcs, Outcome as Round, Plan, Reputation, Selection};
+use std::collections::BTreeMap;
+
+/// Largest report accepted, which bounds the work of every endorsing peer.
+pub const MAX_REPORT_BYTES: usize = 1 << 20;
+/// Largest raw answer accepted per provider.
+pub const MAX_RAW_ANSWER_BYTES: usize = 64 << 10;
+/// Largest `detail` text of a missing answer.
+pub const MAX_DETAIL_BYTES: usize = 1 << 10;
+
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct Report {
+    pub request_id: String,
+    pub intent_hash: String,
+    pub answers: Vec<ReportAnswer>,
+    pub matrix: Vec<Vec<Hundredths>>,
+    pub winner: ClaimedWinner,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct ReportAnswer {
+    pub provider: String,
+    pub model: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub raw_answer: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<MissingReason>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detail: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub latency_ms: Option<u64>,
+}
+
+/// Why a provider has no answer in the report.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MissingReason {
+    Timeout,
+    Error,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct ClaimedWinner {
+    pub provider: String,
+    pub plan: String,
+}
+
+/// A provider as registered with `RegisterOracle`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct ProviderRegistration {
+    pub provider: String,
+    pub model: String,
+    /// Enrollment id of the oracle identity that serves this provider.
+    pub oracle_id: String,
+}
+
+/// A report that passed every check, with the contract's own derivation of it.
+#[derive(Debug, Clone)]
+pub struct Verified {
+    pub round: Round,
+    pub plan: Plan,
+    pub winner: String,
+}
+
+impl Report {
+    pub fn from_json(text: &str) -> Outcome<Report> {
+        if text.len() > MAX_REPORT_BYTES {
+            refuse!("reportJson is {} bytes; at most {MAX_REPORT_BYTES} are accepted", text.len());
+        }
+        serde_json::from_str(text).map_err(|e| Refusal(format!("reportJson is not a valid report: {e}")))
+    }
+}
+
+/// The on-ledger facts a report is checked against.
+pub struct Context<'a> {
+    pub request_id: &'a str,
+    pub intent_hash: &'a str,
+    pub catalog: &'a Catalog,
+    /// Registered providers by name.
+    pub providers: &'a BTreeMap<String, ProviderRegistration>,
+    /// Current reputation by provider (absent: no round yet).
+    pub reputations: &'a BTreeMap<String, Reputation>,
+}
+
+/// Checks `report` as described in the module documentation.
+pub fn verify(report: &Report, ctx: &Context) -> Outcome<Verified> {
+    if report.request_id != ctx.request_id {
+        refuse!("the report is for request {}, not for request {}", report.request_id, ctx.request_id);
+    }
+    if report.intent_hash != ctx.intent_hash {
+        refuse!(
+            "the report's intentHash {} is not the hash of request {}'s intent ({})",
+            report.intent_hash,
+            ctx.request_id,
+            ctx.intent_hash
+        );
+    }
+    check_answers(report, ctx.providers)?;
+
+    let parsed: Vec<Option<Result<Plan, String>>> = report
+        .answers
+        .iter()
+        .map(|a| a.raw_answer.as_ref().map(|raw| parse_plan(raw, ctx.catalog).map_err(|e| e.to_string())))
+        .collect();
+    let Some(winner_index) = report.answers.iter().position(|a| a.provider == report.winner.provider) else {
+        refuse!("the report names winner {}, which is not among its answers", report.winner.provider);
+    };
+    let winner_plan = match &parsed[winner_index] {
+        None => refuse!(
+            "the report names winner {}, which did not answer (reason {})",
+            report.winner.provider,
+            reason_text(report.answers[winner_index].reason)
+        ),
+        Some(Err(e)) => refuse!("winner {}'s answer is not a valid plan: {e}", report.winner.provider),
+        Some(Ok(plan)) => plan.clone(),
+    };
+    if winner_plan.to_text() != report.winner.plan {
+        refuse!(
+            "the report says winner {}'s plan is {:?}, but its raw answer parses to {:?}",
+            report.winner.provider,
+            report.winner.plan,
+            winner_plan.to_text()
+        );
+    }
+
+    let answers: Vec<Answer> = report
+        .answers
+        .iter()
+        .zip(&parsed)
+        .map(|(a, p)| Answer { provider: a.provider.clone(), plan: p.clone().and_then(Result::ok) })
+        .collect();
+    let reputations: Vec<Reputation> =
+        report.answers.iter().map(|a| ctx.reputations.get(&a.provider).copied().unwrap_or_default()).collect();
+    let round = aggregate(&answers, &reputations, &Lcs).map_err(|e| Refusal(format!("the round cannot be scored: {e}")))?;
+    check_matrix(report, &round)?;
+
+    match &round.selection {
+        Selection::Winner { index, .. } if *index == winner_index => {}
+        Selection::Winner { index, reason, .. } => refuse!(
+            "the report claims winner {}, but the answers and on-ledger reputations select {} ({reason}; {} has row sum {} x reputation {:.4})",
+            report.winner.provider,
+            round.scores[*index].provider,
+            report.winner.provider,
+            round.scores[winner_index].row_sum,
+            round.scores[winner_index].reputation_before.value(round.initial_reputation).as_f64()
+        ),
+        Selection::NoValidPlan => refuse!("no answer of the report is a valid plan"),
+    }
+    let winner = report.winner.provider.clone();
+    Ok(Verified { round, plan: winner_plan, winner })
+}
+
+fn reason_text(reason: Option<MissingReason>) -> &'static str {
+    match reason {
+        Some(MissingReason::Timeout) => "timeout",
+        Some(MissingReason::Error) => "error",
+        None => "none given",
+    }
+}
+
+fn check_answers(report: &Report, providers: &BTreeMap<String, ProviderRegistration>) -> Outcome<()> {
+    let registered = || providers.keys().cloned().collect::<Vec<_>>().join(", ");
+    for (i, answer) in report.answers.iter().enumerate() {
+        let p = &answer.provider;
+        let Some(registration) = providers.get(p) else {
+            refuse!("the report names provider {p:?}, which is not registered (registered: {})", registered());
+        };
+        if report.answers[..i].iter().any(|a| &a.provider == p) {
+            refuse!("the report lists provider {p} twice");
+        }
+        if answer.model != registration.model {
+            refuse!(
+                "the report says provider {p} answered with model {:?}, but {p} is registered with model {:?}",
+                answer.model,
+                registration.model
+            );
+        }
+        match (&answer.raw_answer, answer.reason) {
+            (Some(_), Some(_)) => refuse!(
+                "the answer of provider {p} has both a rawAnswer and a reason; a reason (timeout or error) is only for a missing answer"
+            ),
+            (None, None) => refuse!("the answer of provider {p} has no rawAnswer; a missing answer needs reason timeout or error"),
+            (Some(raw), None) if raw.len() > MAX_RAW_ANSWER_BYTES => refuse!(
+                "the rawAnswer of provider {p} is {} bytes; at most {MAX_RAW_ANSWER_BYTES} are accepted",
+                raw.len()
+            ),
+            _ => {}
+        }
+        if answer.detail.as_ref().is_some_and(|d| d.len() > MAX_DETAIL_BYTES) {
+            refuse!("the detail of provider {p}'s missing answer is over {MAX_DETAIL_BYTES} bytes");
+        }
+    }
+    if let Some(omitted) = providers.keys().find(|name| !report.answers.iter().any(|a| &a.provider == *name)) {
+        refuse!(
+            "the report omits registered provider {omitted}; list every registered provider, with reason timeout or error when it did not answer"
+        );
+    }
+    Ok(())
+}
+
+fn check_matrix(report: &Report, round: &Round) -> Outcome<()> {
+    let n = round.matrix.len();
+    if report.matrix.len() != n || report.matrix.iter().any(|row| row.len() != n) {
+        refuse!("the report's matrix is not {n}x{n}, one row and column per answer in the order of \"answers\"");
+    }
+    for (i, (claimed, computed)) in report.matrix.iter().zip(&round.matrix).enumerate() {
+        if let Some(j) = (0..n).find(|&j| claimed[j] != computed[j]) {
+            refuse!(
+                "the report's matrix[{i}][{j}] (similarity of {} and {}) is {}, but their answers give {}",
+                round.providers[i],
+                round.providers[j],
+                claimed[j],
+                computed[j]
+            );
+        }
+    }
+    Ok(())
+}
