@@ -190,7 +190,7 @@ impl ServerConfig {
         let chaincode_id = get("CORE_CHAINCODE_ID_NAME")
             .or_else(|| get("CHAINCODE_ID"))
             .filter(|v| !v.is_empty())
-            .ok_or("set CORE_CHAINCODE_ID_NAME to the chaincode package id (e.g. oracle_1.0:ab12…)")?;
+            .ok_or("set CORE_CHAINCODE_ID_NAME to the chaincode package id that `peer lifecycle chaincode install` printed (name_version:hash)")?;
         let address = get("CHAINCODE_SERVER_ADDRESS").filter(|v| !v.is_empty()).unwrap_or_else(|| "0.0.0.0:9999".into());
         let tls = ["CHAINCODE_TLS_DISABLED", "CORE_CHAINCODE_TLS_DISABLED"]
             .iter()

@@ -68,14 +68,15 @@ pub fn require(caller: &Caller, principal: Principal, action: &str) -> Outcome<(
     if caller.is(principal) {
         return Ok(());
     }
-    refuse!(
-        "caller {} {}; only a{} {} of {} may {action}",
-        caller.name(),
-        caller.role_text(),
-        if principal.role.starts_with(['a', 'e', 'i', 'o', 'u']) { "n" } else { "" },
-        principal.role,
-        principal.msp
-    )
+    refuse!("caller {} {}; only {} may {action}", caller.name(), caller.role_text(), principal.described())
+}
+
+impl Principal {
+    /// "a user of UsersMSP", "an oracle of OracleMSP".
+    fn described(self) -> String {
+        let article = if matches!(self.role, "admin" | "oracle") { "an" } else { "a" };
+        format!("{article} {} of {}", self.role, self.msp)
+    }
 }
 
 /// Refuses unless the caller is `first` or `second`.
@@ -84,13 +85,11 @@ pub fn require_either(caller: &Caller, first: Principal, second: Principal, acti
         return Ok(());
     }
     refuse!(
-        "caller {} {}; only a {} of {} or a {} of {} may {action}",
+        "caller {} {}; only {} or {} may {action}",
         caller.name(),
         caller.role_text(),
-        first.role,
-        first.msp,
-        second.role,
-        second.msp
+        first.described(),
+        second.described()
     )
 }
 

@@ -64,7 +64,9 @@ impl TxResult {
     }
 }
 
-type Namespaces = BTreeMap<String, BTreeMap<String, Vec<u8>>>;
+pub type Namespaces = BTreeMap<String, BTreeMap<String, Vec<u8>>>;
+/// Pending writes by (namespace, key); `None` deletes.
+type PendingWrites = BTreeMap<(String, String), Option<Vec<u8>>>;
 
 #[derive(Default)]
 struct Committed {
@@ -88,7 +90,7 @@ struct TxContext {
     timestamp: Timestamp,
     caller: Caller,
     proposal_chaincode: String,
-    writes: Mutex<BTreeMap<(String, String), Option<Vec<u8>>>>,
+    writes: Mutex<PendingWrites>,
     attempted_writes: Mutex<usize>,
 }
 
@@ -184,7 +186,7 @@ impl MemoryNetwork {
     }
 
     /// The whole committed state, to compare before and after a refused call.
-    pub fn snapshot(&self) -> BTreeMap<String, BTreeMap<String, Vec<u8>>> {
+    pub fn snapshot(&self) -> Namespaces {
         self.committed.lock().unwrap().state.clone()
     }
 

@@ -39,8 +39,11 @@ impl Table {
             .headers()
             .with_context(|| format!("{}: cannot read the header line", path.display()))?
             .clone();
-        let columns: HashMap<String, usize> =
-            headers.iter().enumerate().map(|(i, h)| (h.trim().to_string(), i)).collect();
+        let columns: HashMap<String, usize> = headers
+            .iter()
+            .enumerate()
+            .map(|(i, h)| (h.trim().to_string(), i))
+            .collect();
         for col in required {
             if !columns.contains_key(*col) {
                 bail!(
@@ -59,7 +62,11 @@ impl Table {
             let line = record.position().map_or(0, |p| p.line());
             rows.push((line, record));
         }
-        Ok(Table { path: path.to_path_buf(), columns, rows })
+        Ok(Table {
+            path: path.to_path_buf(),
+            columns,
+            rows,
+        })
     }
 
     fn get<'r>(&self, record: &'r csv::StringRecord, column: &str) -> Option<&'r str> {
@@ -132,23 +139,44 @@ pub fn read_outputs(dir: &Path, tasks: &[Task]) -> Result<Vec<ModelOutputs>> {
         for (line, record) in &table.rows {
             let id = table.get(record, "ID").unwrap_or("").trim().to_string();
             if !known.contains_key(id.as_str()) {
-                bail!("{}: task ID {id:?} is not in the tasks file", table.here(*line));
+                bail!(
+                    "{}: task ID {id:?} is not in the tasks file",
+                    table.here(*line)
+                );
             }
             if decompositions.contains_key(&id) {
                 bail!("{}: task ID {id} appears twice", table.here(*line));
             }
-            if let Some(latency) = table.get(record, "Latency").map(str::trim).filter(|l| !l.is_empty()) {
-                let ms: f64 = latency.parse().ok().filter(|v: &f64| v.is_finite() && *v >= 0.0).with_context(|| {
-                    format!("{}: Latency {latency:?} is not a number of milliseconds", table.here(*line))
-                })?;
+            if let Some(latency) = table
+                .get(record, "Latency")
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+            {
+                let ms: f64 = latency
+                    .parse()
+                    .ok()
+                    .filter(|v: &f64| v.is_finite() && *v >= 0.0)
+                    .with_context(|| {
+                        format!(
+                            "{}: Latency {latency:?} is not a number of milliseconds",
+                            table.here(*line)
+                        )
+                    })?;
                 latencies_ms.insert(id.clone(), ms);
             }
-            decompositions.insert(id, table.get(record, "Decomposition").unwrap_or("").to_string());
+            decompositions.insert(
+                id,
+                table.get(record, "Decomposition").unwrap_or("").to_string(),
+            );
         }
         if outputs.iter().any(|o: &ModelOutputs| o.model == model) {
             bail!("{}: model {model:?} appears in two files", path.display());
         }
-        outputs.push(ModelOutputs { model, decompositions, latencies_ms });
+        outputs.push(ModelOutputs {
+            model,
+            decompositions,
+            latencies_ms,
+        });
     }
     Ok(outputs)
 }
@@ -165,19 +193,27 @@ pub fn write_atomically(out: &Path, files: &Files) -> Result<()> {
         for (rel, content) in files {
             let path = staging.join(rel);
             if let Some(parent) = path.parent() {
-                fs::create_dir_all(parent).with_context(|| format!("cannot create {}", parent.display()))?;
+                fs::create_dir_all(parent)
+                    .with_context(|| format!("cannot create {}", parent.display()))?;
             }
-            fs::write(&path, content).with_context(|| format!("cannot write {}", path.display()))?;
+            fs::write(&path, content)
+                .with_context(|| format!("cannot write {}", path.display()))?;
         }
-        let mut tops: Vec<PathBuf> = files.iter().filter_map(|(rel, _)| rel.components().next()).map(|c| PathBuf::from(c.as_os_str())).collect();
+        let mut tops: Vec<PathBuf> = files
+            .iter()
+            .filter_map(|(rel, _)| rel.components().next())
+            .map(|c| PathBuf::from(c.as_os_str()))
+            .collect();
         tops.sort();
         tops.dedup();
         for top in tops {
             let target = out.join(&top);
             if target.is_dir() {
-                fs::remove_dir_all(&target).with_context(|| format!("cannot replace {}", target.display()))?;
+                fs::remove_dir_all(&target)
+                    .with_context(|| format!("cannot replace {}", target.display()))?;
             }
-            fs::rename(staging.join(&top), &target).with_context(|| format!("cannot move {} into place", target.display()))?;
+            fs::rename(staging.join(&top), &target)
+                .with_context(|| format!("cannot move {} into place", target.display()))?;
         }
         Ok(())
     })();
@@ -211,13 +247,27 @@ mod tests {
     #[test]
     fn reads_tasks_and_names_the_line_of_a_bad_one() {
         let d = tempfile::tempdir().unwrap();
-        let p = write(d.path(), "t.csv", "ID,Task,Decomposition\n1,a,Atlas:Grasp\n2,b,\"Iris:Measure\"\n");
+        let p = write(
+            d.path(),
+            "t.csv",
+            "ID,Task,Decomposition\n1,a,Atlas:Grasp\n2,b,\"Iris:Measure\"\n",
+        );
         assert_eq!(read_tasks(&p).unwrap().len(), 2);
         let p = write(d.path(), "dup.csv", "ID,Task,Decomposition\n1,a,x\n1,b,y\n");
-        assert_eq!(read_tasks(&p).unwrap_err().to_string(), format!("{}: line 3: task ID 1 appears twice", p.display()));
+        assert_eq!(
+            read_tasks(&p).unwrap_err().to_string(),
+            format!("{}: line 3: task ID 1 appears twice", p.display())
+        );
         let p = write(d.path(), "cols.csv", "ID,Text\n1,a\n");
-        assert!(read_tasks(&p).unwrap_err().to_string().contains("line 1: missing column \"Task\""));
-        let p = write(d.path(), "ragged.csv", "ID,Task,Decomposition\n1,a,x\n2,b\n");
+        assert!(read_tasks(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("line 1: missing column \"Task\""));
+        let p = write(
+            d.path(),
+            "ragged.csv",
+            "ID,Task,Decomposition\n1,a,x\n2,b\n",
+        );
         let e = read_tasks(&p).unwrap_err().to_string();
         assert!(e.contains("line 3: malformed CSV"), "{e}");
     }
@@ -225,31 +275,65 @@ mod tests {
     #[test]
     fn outputs_must_name_known_tasks_and_valid_latencies() {
         let d = tempfile::tempdir().unwrap();
-        let tasks = read_tasks(&write(d.path(), "t.csv", "ID,Task,Decomposition\n1,a,Atlas:Grasp\n")).unwrap();
+        let tasks = read_tasks(&write(
+            d.path(),
+            "t.csv",
+            "ID,Task,Decomposition\n1,a,Atlas:Grasp\n",
+        ))
+        .unwrap();
         let out = d.path().join("out");
         fs::create_dir(&out).unwrap();
-        write(&out, "llm_a.csv", "ID,Task,Decomposition,Latency\n1,a,Atlas:Grasp,1200\n");
-        write(&out, "llm_b.csv", "ID,Task,Decomposition,Latency\n7,a,Atlas:Grasp,1200\n");
+        write(
+            &out,
+            "llm_a.csv",
+            "ID,Task,Decomposition,Latency\n1,a,Atlas:Grasp,1200\n",
+        );
+        write(
+            &out,
+            "llm_b.csv",
+            "ID,Task,Decomposition,Latency\n7,a,Atlas:Grasp,1200\n",
+        );
         let e = read_outputs(&out, &tasks).unwrap_err().to_string();
-        assert!(e.contains("llm_b.csv: line 2: task ID \"7\" is not in the tasks file"), "{e}");
-        write(&out, "llm_b.csv", "ID,Task,Decomposition,Latency\n1,a,Atlas:Grasp,fast\n");
+        assert!(
+            e.contains("llm_b.csv: line 2: task ID \"7\" is not in the tasks file"),
+            "{e}"
+        );
+        write(
+            &out,
+            "llm_b.csv",
+            "ID,Task,Decomposition,Latency\n1,a,Atlas:Grasp,fast\n",
+        );
         let e = read_outputs(&out, &tasks).unwrap_err().to_string();
         assert!(e.contains("line 2: Latency \"fast\""), "{e}");
-        write(&out, "llm_b.csv", "ID,Task,Decomposition,Latency\n1,a,Atlas:Grasp,900\n");
+        write(
+            &out,
+            "llm_b.csv",
+            "ID,Task,Decomposition,Latency\n1,a,Atlas:Grasp,900\n",
+        );
         let o = read_outputs(&out, &tasks).unwrap();
-        assert_eq!(o.iter().map(|m| m.model.as_str()).collect::<Vec<_>>(), ["a", "b"]);
+        assert_eq!(
+            o.iter().map(|m| m.model.as_str()).collect::<Vec<_>>(),
+            ["a", "b"]
+        );
         assert_eq!(o[1].latencies_ms["1"], 900.0);
     }
 
     #[test]
     fn atomic_write_replaces_whole_folders() {
         let d = tempfile::tempdir().unwrap();
-        let files: Files = vec![(PathBuf::from("m/a.txt"), "1".into()), (PathBuf::from("top.csv"), "2".into())];
+        let files: Files = vec![
+            (PathBuf::from("m/a.txt"), "1".into()),
+            (PathBuf::from("top.csv"), "2".into()),
+        ];
         write_atomically(d.path(), &files).unwrap();
         fs::write(d.path().join("m/stale.txt"), "old").unwrap();
         write_atomically(d.path(), &files).unwrap();
         assert!(!d.path().join("m/stale.txt").exists());
         assert_eq!(fs::read_to_string(d.path().join("top.csv")).unwrap(), "2");
-        assert_eq!(fs::read_dir(d.path()).unwrap().count(), 2, "no staging folder left behind");
+        assert_eq!(
+            fs::read_dir(d.path()).unwrap().count(),
+            2,
+            "no staging folder left behind"
+        );
     }
 }

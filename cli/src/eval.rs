@@ -6,7 +6,9 @@ use anyhow::{bail, Context, Result};
 use comfy_table::{presets::UTF8_FULL_CONDENSED, Table};
 use serde::Serialize;
 use skillchain_plan::reputation::paper_float_mean;
-use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Hundredths, Outcome, Plan, Reputation, Similarity};
+use skillchain_plan::{
+    aggregate, parse_plan, Answer, Catalog, Hundredths, Outcome, Plan, Reputation, Similarity,
+};
 use std::path::PathBuf;
 
 /// One task's round under one method.
@@ -47,8 +49,12 @@ pub fn ground_truths(tasks: &[&Task], catalog: &Catalog) -> Result<Vec<Plan>> {
     tasks
         .iter()
         .map(|t| {
-            parse_plan(&t.ground_truth, catalog)
-                .with_context(|| format!("task {}: the ground-truth decomposition is not a valid plan", t.id))
+            parse_plan(&t.ground_truth, catalog).with_context(|| {
+                format!(
+                    "task {}: the ground-truth decomposition is not a valid plan",
+                    t.id
+                )
+            })
         })
         .collect()
 }
@@ -76,7 +82,9 @@ pub fn run_method(
             .with_context(|| format!("task {}", task.id))?;
         let similarity_to_truth: Vec<f64> = answers
             .iter()
-            .map(|a| similarity.similarity(a.plan.as_ref().map_or(&[][..], Plan::steps), truth.steps()))
+            .map(|a| {
+                similarity.similarity(a.plan.as_ref().map_or(&[][..], Plan::steps), truth.steps())
+            })
             .collect();
         for (i, score) in outcome.scores.iter().enumerate() {
             reputations[i] = score.reputation_after;
@@ -86,8 +94,14 @@ pub fn run_method(
         rounds.push(Round {
             task_id: task.id.clone(),
             winner_correct: outcome.winner().and_then(|w| w.plan.as_ref()) == Some(truth),
-            provider_correct: answers.iter().map(|a| a.plan.as_ref() == Some(truth)).collect(),
-            paper_reputations: history.iter().map(|h| paper_float_mean(h, initial)).collect(),
+            provider_correct: answers
+                .iter()
+                .map(|a| a.plan.as_ref() == Some(truth))
+                .collect(),
+            paper_reputations: history
+                .iter()
+                .map(|h| paper_float_mean(h, initial))
+                .collect(),
             similarity_to_truth,
             outcome,
         });
@@ -95,7 +109,11 @@ pub fn run_method(
     if rounds.is_empty() {
         bail!("no task was answered by every model; nothing to evaluate");
     }
-    Ok(MethodRun { method: similarity.name(), providers, rounds })
+    Ok(MethodRun {
+        method: similarity.name(),
+        providers,
+        rounds,
+    })
 }
 
 impl MethodRun {
@@ -113,7 +131,12 @@ impl MethodRun {
                 .matrix
                 .iter()
                 .zip(&round.outcome.scores)
-                .map(|(row, score)| row.iter().chain([&score.row_sum]).map(Hundredths::to_string).collect())
+                .map(|(row, score)| {
+                    row.iter()
+                        .chain([&score.row_sum])
+                        .map(Hundredths::to_string)
+                        .collect()
+                })
                 .collect();
             files.push((
                 dir.join(format!("task_{}_pairwise_similarity.tsv", round.task_id)),
@@ -121,20 +144,34 @@ impl MethodRun {
             ));
         }
         let with_id = |rest: &[String]| -> Vec<String> {
-            std::iter::once("ID".to_string()).chain(rest.iter().cloned()).collect()
+            std::iter::once("ID".to_string())
+                .chain(rest.iter().cloned())
+                .collect()
         };
         let reputations: Vec<Vec<String>> = self
             .rounds
             .iter()
-            .map(|r| std::iter::once(r.task_id.clone()).chain(r.paper_reputations.iter().map(|v| format!("{v:.4}"))).collect())
+            .map(|r| {
+                std::iter::once(r.task_id.clone())
+                    .chain(r.paper_reputations.iter().map(|v| format!("{v:.4}")))
+                    .collect()
+            })
             .collect();
-        files.push((dir.join("reputations.csv"), csv_text(&with_id(&self.providers), &reputations, b',')));
+        files.push((
+            dir.join("reputations.csv"),
+            csv_text(&with_id(&self.providers), &reputations, b','),
+        ));
         let selected: Vec<Vec<String>> = self
             .rounds
             .iter()
             .map(|r| match r.outcome.winner() {
                 Some(w) => {
-                    let i = r.outcome.providers.iter().position(|p| *p == w.provider).expect("winner is a provider");
+                    let i = r
+                        .outcome
+                        .providers
+                        .iter()
+                        .position(|p| *p == w.provider)
+                        .expect("winner is a provider");
                     vec![
                         r.task_id.clone(),
                         w.row_sum.to_string(),
@@ -142,28 +179,51 @@ impl MethodRun {
                         w.provider.clone(),
                     ]
                 }
-                None => vec![r.task_id.clone(), "0.00".into(), "0.00".into(), String::new()],
+                None => vec![
+                    r.task_id.clone(),
+                    "0.00".into(),
+                    "0.00".into(),
+                    String::new(),
+                ],
             })
             .collect();
-        let selected_header: Vec<String> = ["ID", "Score", "Similarity", "Model"].map(String::from).to_vec();
-        files.push((dir.join("selected_model_similarity_to_ground_truth.csv"), csv_text(&selected_header, &selected, b',')));
+        let selected_header: Vec<String> = ["ID", "Score", "Similarity", "Model"]
+            .map(String::from)
+            .to_vec();
+        files.push((
+            dir.join("selected_model_similarity_to_ground_truth.csv"),
+            csv_text(&selected_header, &selected, b','),
+        ));
         let sims: Vec<Vec<String>> = self
             .rounds
             .iter()
-            .map(|r| std::iter::once(r.task_id.clone()).chain(r.similarity_to_truth.iter().map(|v| format!("{v:.2}"))).collect())
+            .map(|r| {
+                std::iter::once(r.task_id.clone())
+                    .chain(r.similarity_to_truth.iter().map(|v| format!("{v:.2}")))
+                    .collect()
+            })
             .collect();
-        files.push((PathBuf::from(format!("similarity_{}.csv", self.method)), csv_text(&with_id(&self.providers), &sims, b',')));
+        files.push((
+            PathBuf::from(format!("similarity_{}.csv", self.method)),
+            csv_text(&with_id(&self.providers), &sims, b','),
+        ));
         files
     }
 
     pub fn final_reputations(&self) -> &[f64] {
-        &self.rounds.last().expect("a run has rounds").paper_reputations
+        &self
+            .rounds
+            .last()
+            .expect("a run has rounds")
+            .paper_reputations
     }
 
     /// The provider with the lowest final reputation.
     pub fn lowest_reputation(&self) -> &str {
         let reps = self.final_reputations();
-        let i = (0..reps.len()).min_by(|&a, &b| reps[a].total_cmp(&reps[b])).expect("providers");
+        let i = (0..reps.len())
+            .min_by(|&a, &b| reps[a].total_cmp(&reps[b]))
+            .expect("providers");
         &self.providers[i]
     }
 
@@ -173,19 +233,40 @@ impl MethodRun {
 
     /// (tasks where at least `k` providers answered the truth, of those how many were selected right).
     pub fn correct_where_agreeing(&self, k: usize) -> (usize, usize) {
-        let agreeing: Vec<&Round> =
-            self.rounds.iter().filter(|r| r.provider_correct.iter().filter(|c| **c).count() >= k).collect();
-        (agreeing.len(), agreeing.iter().filter(|r| r.winner_correct).count())
+        let agreeing: Vec<&Round> = self
+            .rounds
+            .iter()
+            .filter(|r| r.provider_correct.iter().filter(|c| **c).count() >= k)
+            .collect();
+        (
+            agreeing.len(),
+            agreeing.iter().filter(|r| r.winner_correct).count(),
+        )
     }
 
     /// Per provider: final reputation, wins and mean similarity to the truth.
     pub fn table(&self) -> Table {
         let mut t = Table::new();
         t.load_preset(UTF8_FULL_CONDENSED);
-        t.set_header(["provider", "final reputation", "selected", "mean similarity to truth", "exactly right"]);
+        t.set_header([
+            "provider",
+            "final reputation",
+            "selected",
+            "mean similarity to truth",
+            "exactly right",
+        ]);
         for (i, p) in self.providers.iter().enumerate() {
-            let wins = self.rounds.iter().filter(|r| r.outcome.winner().is_some_and(|w| w.provider == *p)).count();
-            let mean = self.rounds.iter().map(|r| r.similarity_to_truth[i]).sum::<f64>() / self.rounds.len() as f64;
+            let wins = self
+                .rounds
+                .iter()
+                .filter(|r| r.outcome.winner().is_some_and(|w| w.provider == *p))
+                .count();
+            let mean = self
+                .rounds
+                .iter()
+                .map(|r| r.similarity_to_truth[i])
+                .sum::<f64>()
+                / self.rounds.len() as f64;
             let right = self.rounds.iter().filter(|r| r.provider_correct[i]).count();
             t.add_row([
                 p.clone(),
@@ -203,13 +284,35 @@ impl MethodRun {
 pub fn latency_table(tasks: &[&Task], outputs: &[ModelOutputs]) -> Table {
     let mut t = Table::new();
     t.load_preset(UTF8_FULL_CONDENSED);
-    t.set_header(["provider", "answers with latency", "median ms", "p95 ms", "mean ms"]);
+    t.set_header([
+        "provider",
+        "answers with latency",
+        "median ms",
+        "p95 ms",
+        "mean ms",
+    ]);
     for o in outputs {
-        let mut l: Vec<f64> = tasks.iter().filter_map(|task| o.latencies_ms.get(&task.id).copied()).collect();
+        let mut l: Vec<f64> = tasks
+            .iter()
+            .filter_map(|task| o.latencies_ms.get(&task.id).copied())
+            .collect();
         l.sort_by(f64::total_cmp);
-        let at = |q: f64| l.get(((l.len() as f64 - 1.0) * q).round() as usize).map_or("-".into(), |v| format!("{v:.0}"));
-        let mean = if l.is_empty() { "-".into() } else { format!("{:.0}", l.iter().sum::<f64>() / l.len() as f64) };
-        t.add_row([o.model.clone(), l.len().to_string(), at(0.5), at(0.95), mean]);
+        let at = |q: f64| {
+            l.get(((l.len() as f64 - 1.0) * q).round() as usize)
+                .map_or("-".into(), |v| format!("{v:.0}"))
+        };
+        let mean = if l.is_empty() {
+            "-".into()
+        } else {
+            format!("{:.0}", l.iter().sum::<f64>() / l.len() as f64)
+        };
+        t.add_row([
+            o.model.clone(),
+            l.len().to_string(),
+            at(0.5),
+            at(0.95),
+            mean,
+        ]);
     }
     t
 }

@@ -11,7 +11,11 @@ use skillchain_plan::{Catalog, Exact, Lcs, Similarity, TfIdf};
 use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
-#[command(name = "skillchain", version, about = "Decentralized LLM-planned multi-robot work: evaluation, simulation, demo")]
+#[command(
+    name = "skillchain",
+    version,
+    about = "Decentralized LLM-planned multi-robot work: evaluation, simulation, demo"
+)]
 struct Cli {
     /// Skill catalog (JSON); the paper's fleet when omitted.
     #[arg(long, global = true, value_name = "FILE")]
@@ -35,6 +39,8 @@ enum Command {
         /// Where to write pairwise_<method>/ and similarity_<method>.csv.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        #[command(flatten)]
+        sbert: SbertArgs,
     },
     /// Write llm_<NAME>.csv files answered by simulated providers (marked as simulated).
     Simulate {
@@ -58,25 +64,46 @@ enum Command {
         out: PathBuf,
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        #[command(flatten)]
+        sbert: SbertArgs,
     },
+}
+
+#[derive(clap::Args)]
+struct SbertArgs {
+    /// Folder of the all-MiniLM-L6-v2 model for the sbert method (scripts/fetch-sbert-model.sh fills the default).
+    #[arg(long, value_name = "DIR", default_value_os_t = skillchain_sbert::default_model_dir())]
+    sbert_model: PathBuf,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
 enum MethodArg {
     Lcs,
     Tfidf,
+    Sbert,
     Exact,
+    /// lcs, tfidf, exact, and sbert when its model is installed.
     All,
 }
 
 impl MethodArg {
-    fn similarities(self) -> Vec<Box<dyn Similarity>> {
-        match self {
+    fn similarities(self, sbert_model: &Path) -> Result<Vec<Box<dyn Similarity>>> {
+        let sbert = || skillchain_sbert::SbertSimilarity::load(sbert_model);
+        Ok(match self {
             MethodArg::Lcs => vec![Box::new(Lcs)],
             MethodArg::Tfidf => vec![Box::new(TfIdf)],
             MethodArg::Exact => vec![Box::new(Exact)],
-            MethodArg::All => vec![Box::new(Lcs), Box::new(TfIdf), Box::new(Exact)],
-        }
+            MethodArg::Sbert => vec![Box::new(sbert()?)],
+            MethodArg::All => {
+                let mut all: Vec<Box<dyn Similarity>> = vec![Box::new(Lcs), Box::new(TfIdf)];
+                match sbert() {
+                    Ok(s) => all.push(Box::new(s)),
+                    Err(e) => eprintln!("note: sbert left out: {e}"),
+                }
+                all.push(Box::new(Exact));
+                all
+            }
+        })
     }
 }
 
@@ -84,30 +111,51 @@ fn load_catalog(path: Option<&Path>) -> Result<Catalog> {
     match path {
         None => Ok(Catalog::skillchain_rtd()),
         Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("cannot read catalog {}", p.display()))?;
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read catalog {}", p.display()))?;
             Catalog::from_json(&text).with_context(|| format!("catalog {}", p.display()))
         }
     }
 }
 
-fn run_eval(tasks: &Path, outputs: &Path, method: MethodArg, out: &Path, catalog: &Catalog) -> Result<()> {
+fn run_eval(
+    tasks: &Path,
+    outputs: &Path,
+    method: MethodArg,
+    sbert_model: &Path,
+    out: &Path,
+    catalog: &Catalog,
+) -> Result<()> {
     let tasks = data::read_tasks(tasks)?;
     let outputs = data::read_outputs(outputs, &tasks)?;
     let included = eval::included_tasks(&tasks, &outputs);
     if included.len() < tasks.len() {
-        eprintln!("note: {} of {} tasks are answered by every model; the others are left out", included.len(), tasks.len());
+        eprintln!(
+            "note: {} of {} tasks are answered by every model; the others are left out",
+            included.len(),
+            tasks.len()
+        );
     }
     let truths = eval::ground_truths(&included, catalog)?;
     let runs = method
-        .similarities()
+        .similarities(sbert_model)?
         .iter()
         .map(|s| eval::run_method(&included, &truths, &outputs, catalog, s.as_ref()))
         .collect::<Result<Vec<_>>>()?;
     let mut files: data::Files = runs.iter().flat_map(|r| r.files()).collect();
-    files.push((PathBuf::from("summary.json"), serde_json::to_string_pretty(&runs).context("summary")?));
+    files.push((
+        PathBuf::from("summary.json"),
+        serde_json::to_string_pretty(&runs).context("summary")?,
+    ));
     data::write_atomically(out, &files)?;
     for run in &runs {
-        println!("\n{} — {} tasks, {} providers\n{}", run.method, run.rounds.len(), run.providers.len(), run.table());
+        println!(
+            "\n{} — {} tasks, {} providers\n{}",
+            run.method,
+            run.rounds.len(),
+            run.providers.len(),
+            run.table()
+        );
     }
     println!("\nlatency\n{}", eval::latency_table(&included, &outputs));
     println!("\n{}", eval::comparison_table(&runs));
@@ -115,13 +163,24 @@ fn run_eval(tasks: &Path, outputs: &Path, method: MethodArg, out: &Path, catalog
     Ok(())
 }
 
-fn run_simulate(tasks: &Path, out: &Path, providers: &[simulate::ProviderArg], seed: u64, catalog: &Catalog) -> Result<()> {
+fn run_simulate(
+    tasks: &Path,
+    out: &Path,
+    providers: &[simulate::ProviderArg],
+    seed: u64,
+    catalog: &Catalog,
+) -> Result<()> {
     let tasks = data::read_tasks(tasks)?;
     let all: Vec<&data::Task> = tasks.iter().collect();
     let truths = eval::ground_truths(&all, catalog)?;
     let files = simulate::simulate(&tasks, &truths, providers, seed, catalog)?;
     data::write_atomically(out, &files)?;
-    println!("wrote {} simulated provider files ({} tasks each) to {}", files.len(), tasks.len(), out.display());
+    println!(
+        "wrote {} simulated provider files ({} tasks each) to {}",
+        files.len(),
+        tasks.len(),
+        out.display()
+    );
     Ok(())
 }
 
@@ -147,13 +206,39 @@ fn main() -> std::process::ExitCode {
 fn run(cli: Cli) -> Result<()> {
     let catalog = load_catalog(cli.catalog.as_deref())?;
     match cli.command {
-        Command::Eval { tasks, outputs, method, out } => run_eval(&tasks, &outputs, method, &out, &catalog),
-        Command::Simulate { tasks, out, providers, seed } => run_simulate(&tasks, &out, &providers, seed, &catalog),
-        Command::Demo { tasks, out, seed } => {
-            let providers = DEMO_PROVIDERS.iter().map(|p| p.parse()).collect::<Result<Vec<_>>>()?;
+        Command::Eval {
+            tasks,
+            outputs,
+            method,
+            out,
+            sbert,
+        } => run_eval(&tasks, &outputs, method, &sbert.sbert_model, &out, &catalog),
+        Command::Simulate {
+            tasks,
+            out,
+            providers,
+            seed,
+        } => run_simulate(&tasks, &out, &providers, seed, &catalog),
+        Command::Demo {
+            tasks,
+            out,
+            seed,
+            sbert,
+        } => {
+            let providers = DEMO_PROVIDERS
+                .iter()
+                .map(|p| p.parse())
+                .collect::<Result<Vec<_>>>()?;
             let outputs = out.join("outputs");
             run_simulate(&tasks, &outputs, &providers, seed, &catalog)?;
-            run_eval(&tasks, &outputs, MethodArg::All, &out.join("eval"), &catalog)
+            run_eval(
+                &tasks,
+                &outputs,
+                MethodArg::All,
+                &sbert.sbert_model,
+                &out.join("eval"),
+                &catalog,
+            )
         }
     }
 }

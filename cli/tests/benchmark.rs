@@ -11,18 +11,31 @@ use std::process::Command;
 fn tasks_file() -> PathBuf {
     let path = std::env::var_os("SKILLCHAIN_RTD_TASKS")
         .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/skillchain-rtd/tasks.csv"));
-    assert!(path.is_file(), "SkillChain-RTD tasks not found at {}; set SKILLCHAIN_RTD_TASKS", path.display());
+        .unwrap_or_else(|| {
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/skillchain-rtd/tasks.csv")
+        });
+    assert!(
+        path.is_file(),
+        "SkillChain-RTD tasks not found at {}; set SKILLCHAIN_RTD_TASKS",
+        path.display()
+    );
     path
 }
 
 fn skillchain(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_skillchain")).args(args).output().expect("run skillchain")
+    Command::new(env!("CARGO_BIN_EXE_skillchain"))
+        .args(args)
+        .output()
+        .expect("run skillchain")
 }
 
 fn ok(args: &[&str]) -> String {
     let out = skillchain(args);
-    assert!(out.status.success(), "skillchain {args:?} failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "skillchain {args:?} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8(out.stdout).unwrap()
 }
 
@@ -40,41 +53,102 @@ fn adversary_is_outvoted_and_loses_reputation_under_lcs() {
     let tasks = tasks_file();
     let tasks = tasks.to_str().unwrap();
     ok(&[
-        "simulate", "--tasks", tasks, "--out", outputs.to_str().unwrap(), "--seed", "11",
-        "--provider", "gpt=benign:error=0.1", "--provider", "gemini=benign:error=0.1",
-        "--provider", "mistral=benign:error=0.1", "--provider", "claude=adversarial",
+        "simulate",
+        "--tasks",
+        tasks,
+        "--out",
+        outputs.to_str().unwrap(),
+        "--seed",
+        "11",
+        "--provider",
+        "gpt=benign:error=0.1",
+        "--provider",
+        "gemini=benign:error=0.1",
+        "--provider",
+        "mistral=benign:error=0.1",
+        "--provider",
+        "claude=adversarial",
     ]);
     let header = std::fs::read_to_string(outputs.join("llm_claude.csv")).unwrap();
-    assert!(header.lines().next().unwrap().contains("Simulated"), "files say they are simulated");
+    assert!(
+        header.lines().next().unwrap().contains("Simulated"),
+        "files say they are simulated"
+    );
 
-    let printed = ok(&["eval", "--tasks", tasks, "--outputs", outputs.to_str().unwrap(), "--method", "all", "--out", results.to_str().unwrap()]);
+    let printed = ok(&[
+        "eval",
+        "--tasks",
+        tasks,
+        "--outputs",
+        outputs.to_str().unwrap(),
+        "--method",
+        "all",
+        "--out",
+        results.to_str().unwrap(),
+    ]);
     assert!(printed.contains("lowest final reputation"), "{printed}");
 
     let (names, last) = last_row(&results.join("pairwise_lcs/reputations.csv"));
     let reps: Vec<f64> = last[1..].iter().map(|v| v.parse().unwrap()).collect();
-    let lowest = (0..reps.len()).min_by(|&a, &b| reps[a].total_cmp(&reps[b])).unwrap();
-    assert_eq!(names[lowest + 1], "claude", "LCS reputations at the end: {names:?} {reps:?}");
+    let lowest = (0..reps.len())
+        .min_by(|&a, &b| reps[a].total_cmp(&reps[b]))
+        .unwrap();
+    assert_eq!(
+        names[lowest + 1],
+        "claude",
+        "LCS reputations at the end: {names:?} {reps:?}"
+    );
 
     // Wherever at least three providers answered the ground truth, LCS selected it.
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(results.join("summary.json")).unwrap()).unwrap();
-    let lcs = summary.as_array().unwrap().iter().find(|r| r["method"] == "lcs").unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(results.join("summary.json")).unwrap())
+            .unwrap();
+    let lcs = summary
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["method"] == "lcs")
+        .unwrap();
     let mut agreeing = 0;
     for round in lcs["rounds"].as_array().unwrap() {
-        let right = round["providerCorrect"].as_array().unwrap().iter().filter(|c| c.as_bool().unwrap()).count();
+        let right = round["providerCorrect"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|c| c.as_bool().unwrap())
+            .count();
         if right >= 3 {
             agreeing += 1;
-            assert!(round["winnerCorrect"].as_bool().unwrap(), "task {} chose wrongly", round["taskId"]);
+            assert!(
+                round["winnerCorrect"].as_bool().unwrap(),
+                "task {} chose wrongly",
+                round["taskId"]
+            );
         }
     }
-    assert!(agreeing >= 20, "only {agreeing} tasks with three correct providers");
+    assert!(
+        agreeing >= 20,
+        "only {agreeing} tasks with three correct providers"
+    );
 
     for method in ["lcs", "tfidf", "exact"] {
         assert!(results.join(format!("similarity_{method}.csv")).is_file());
-        assert!(results.join(format!("pairwise_{method}/task_17_pairwise_similarity.tsv")).is_file());
-        assert!(results.join(format!("pairwise_{method}/selected_model_similarity_to_ground_truth.csv")).is_file());
+        assert!(results
+            .join(format!("pairwise_{method}/task_17_pairwise_similarity.tsv"))
+            .is_file());
+        assert!(results
+            .join(format!(
+                "pairwise_{method}/selected_model_similarity_to_ground_truth.csv"
+            ))
+            .is_file());
     }
-    let matrix = std::fs::read_to_string(results.join("pairwise_lcs/task_17_pairwise_similarity.tsv")).unwrap();
-    assert_eq!(matrix.lines().next().unwrap(), "claude\tgemini\tgpt\tmistral\tsum");
+    let matrix =
+        std::fs::read_to_string(results.join("pairwise_lcs/task_17_pairwise_similarity.tsv"))
+            .unwrap();
+    assert_eq!(
+        matrix.lines().next().unwrap(),
+        "claude\tgemini\tgpt\tmistral\tsum"
+    );
 }
 
 #[test]
@@ -83,7 +157,17 @@ fn same_seed_gives_the_same_files() {
     let tasks = tasks_file();
     let run = |name: &str| {
         let out = dir.path().join(name);
-        ok(&["simulate", "--tasks", tasks.to_str().unwrap(), "--out", out.to_str().unwrap(), "--seed", "5", "--provider", "a=benign:error=0.3"]);
+        ok(&[
+            "simulate",
+            "--tasks",
+            tasks.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--seed",
+            "5",
+            "--provider",
+            "a=benign:error=0.3",
+        ]);
         std::fs::read_to_string(out.join("llm_a.csv")).unwrap()
     };
     assert_eq!(run("one"), run("two"));
@@ -94,15 +178,45 @@ fn bad_outputs_fail_clearly_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let outputs = dir.path().join("outputs");
     std::fs::create_dir(&outputs).unwrap();
-    std::fs::write(outputs.join("llm_a.csv"), "ID,Task,Decomposition,Latency\n1,x,Atlas:Grasp,10\n").unwrap();
-    std::fs::write(outputs.join("llm_b.csv"), "ID,Task,Decomposition,Latency\n1,x,Atlas:Grasp,10\n99,y,Atlas:Grasp,10\n").unwrap();
+    std::fs::write(
+        outputs.join("llm_a.csv"),
+        "ID,Task,Decomposition,Latency\n1,x,Atlas:Grasp,10\n",
+    )
+    .unwrap();
+    std::fs::write(
+        outputs.join("llm_b.csv"),
+        "ID,Task,Decomposition,Latency\n1,x,Atlas:Grasp,10\n99,y,Atlas:Grasp,10\n",
+    )
+    .unwrap();
     let results = dir.path().join("eval");
-    let out = skillchain(&["eval", "--tasks", tasks_file().to_str().unwrap(), "--outputs", outputs.to_str().unwrap(), "--out", results.to_str().unwrap()]);
+    let out = skillchain(&[
+        "eval",
+        "--tasks",
+        tasks_file().to_str().unwrap(),
+        "--outputs",
+        outputs.to_str().unwrap(),
+        "--out",
+        results.to_str().unwrap(),
+    ]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("llm_b.csv: line 3: task ID \"99\" is not in the tasks file"), "{err}");
-    assert!(!results.exists(), "nothing is written when the input is bad");
+    assert!(
+        err.contains("llm_b.csv: line 3: task ID \"99\" is not in the tasks file"),
+        "{err}"
+    );
+    assert!(
+        !results.exists(),
+        "nothing is written when the input is bad"
+    );
 
-    let bad = skillchain(&["simulate", "--tasks", tasks_file().to_str().unwrap(), "--out", "x", "--provider", "a=benign:error=3"]);
+    let bad = skillchain(&[
+        "simulate",
+        "--tasks",
+        tasks_file().to_str().unwrap(),
+        "--out",
+        "x",
+        "--provider",
+        "a=benign:error=3",
+    ]);
     assert!(String::from_utf8_lossy(&bad.stderr).contains("between 0 and 1"));
 }

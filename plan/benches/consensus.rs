@@ -8,15 +8,25 @@ use std::hint::black_box;
 use std::time::Duration;
 
 const STEPS: [&str; 9] = [
-    "Atlas:Navigate", "Atlas:Grasp", "Atlas:Deposit", "Vulcan:Join", "Vulcan:Cut", "Vulcan:Paint",
-    "Iris:ScanQR", "Iris:Measure", "Iris:Photograph",
+    "Atlas:Navigate",
+    "Atlas:Grasp",
+    "Atlas:Deposit",
+    "Vulcan:Join",
+    "Vulcan:Cut",
+    "Vulcan:Paint",
+    "Iris:ScanQR",
+    "Iris:Measure",
+    "Iris:Photograph",
 ];
 
 /// A fixed pseudo-random sequence (64-bit LCG), so every run measures the same plans.
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self, n: usize) -> usize {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 33) % n as u64) as usize
     }
 }
@@ -27,7 +37,17 @@ fn plan_ids(n: usize, len: usize) -> Vec<Vec<u32>> {
     let mut rng = Lcg(len as u64 * 31 + n as u64);
     let base: Vec<u32> = (0..len).map(|_| rng.next(STEPS.len()) as u32).collect();
     (0..n)
-        .map(|_| base.iter().map(|&s| if rng.next(10) == 0 { rng.next(STEPS.len()) as u32 } else { s }).collect())
+        .map(|_| {
+            base.iter()
+                .map(|&s| {
+                    if rng.next(10) == 0 {
+                        rng.next(STEPS.len()) as u32
+                    } else {
+                        s
+                    }
+                })
+                .collect()
+        })
         .collect()
 }
 
@@ -38,7 +58,10 @@ fn answers(n: usize, len: usize) -> Vec<Answer> {
         .enumerate()
         .map(|(i, ids)| {
             let text: Vec<&str> = ids.iter().map(|&s| STEPS[s as usize]).collect();
-            Answer { provider: format!("p{i:02}"), plan: parse_plan(&text.join(";"), &catalog).ok() }
+            Answer {
+                provider: format!("p{i:02}"),
+                plan: parse_plan(&text.join(";"), &catalog).ok(),
+            }
         })
         .collect()
 }
@@ -47,7 +70,9 @@ fn lcs_algorithms(c: &mut Criterion) {
     let mut g = c.benchmark_group("lcs_pair");
     for len in [12, 50, 200] {
         let p = plan_ids(2, len);
-        g.bench_with_input(BenchmarkId::new("dp", len), &p, |b, p| b.iter(|| lcs_length_dp(black_box(&p[0]), black_box(&p[1]))));
+        g.bench_with_input(BenchmarkId::new("dp", len), &p, |b, p| {
+            b.iter(|| lcs_length_dp(black_box(&p[0]), black_box(&p[1])))
+        });
         g.bench_with_input(BenchmarkId::new("bit_parallel", len), &p, |b, p| {
             b.iter(|| lcs_length_bit_parallel(black_box(&p[0]), black_box(&p[1]), STEPS.len()))
         });

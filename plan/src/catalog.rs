@@ -90,16 +90,22 @@ impl Catalog {
                 return Err(CatalogError::EmptyRobotName { index });
             }
             if !valid_name(&robot.name) {
-                return Err(CatalogError::BadRobotName { robot: robot.name.clone() });
+                return Err(CatalogError::BadRobotName {
+                    robot: robot.name.clone(),
+                });
             }
             if self.robot_types[..index]
                 .iter()
                 .any(|r| r.name.eq_ignore_ascii_case(&robot.name))
             {
-                return Err(CatalogError::DuplicateRobot { robot: robot.name.clone() });
+                return Err(CatalogError::DuplicateRobot {
+                    robot: robot.name.clone(),
+                });
             }
             if robot.skills.is_empty() {
-                return Err(CatalogError::NoSkills { robot: robot.name.clone() });
+                return Err(CatalogError::NoSkills {
+                    robot: robot.name.clone(),
+                });
             }
             for (i, skill) in robot.skills.iter().enumerate() {
                 if !valid_name(&skill.name) {
@@ -138,7 +144,9 @@ impl Catalog {
 impl RobotType {
     /// The skill with this name, compared without ASCII case.
     pub fn skill(&self, name: &str) -> Option<&Skill> {
-        self.skills.iter().find(|s| s.name.eq_ignore_ascii_case(name))
+        self.skills
+            .iter()
+            .find(|s| s.name.eq_ignore_ascii_case(name))
     }
 
     /// Skill names, for error messages and prompts.
@@ -156,7 +164,10 @@ mod tests {
         let c = Catalog::skillchain_rtd();
         let names: Vec<_> = c.robot_types.iter().map(|r| r.name.as_str()).collect();
         assert_eq!(names, ["Atlas", "Vulcan", "Iris"]);
-        assert_eq!(c.robot("iris").unwrap().skill_names(), ["ScanQR", "Measure", "Photograph"]);
+        assert_eq!(
+            c.robot("iris").unwrap().skill_names(),
+            ["ScanQR", "Measure", "Photograph"]
+        );
     }
 
     #[test]
@@ -170,11 +181,26 @@ mod tests {
         let cases = [
             ("{", "not valid JSON"),
             (r#"{"robotTypes":[]}"#, "no robot types"),
-            (r#"{"robotTypes":[{"name":"A","skills":[]}]}"#, "has no skills"),
-            (r#"{"robotTypes":[{"name":"A:B","skills":[{"name":"x"}]}]}"#, "not a valid name"),
-            (r#"{"robotTypes":[{"name":"A","skills":[{"name":"x"}]},{"name":"a","skills":[{"name":"y"}]}]}"#, "appears twice"),
-            (r#"{"robotTypes":[{"name":"A","skills":[{"name":"x"},{"name":"X"}]}]}"#, "skill \"X\" appears twice"),
-            (r#"{"robotTypes":[{"name":"A","skills":[{"name":"x;y"}]}]}"#, "not a valid name"),
+            (
+                r#"{"robotTypes":[{"name":"A","skills":[]}]}"#,
+                "has no skills",
+            ),
+            (
+                r#"{"robotTypes":[{"name":"A:B","skills":[{"name":"x"}]}]}"#,
+                "not a valid name",
+            ),
+            (
+                r#"{"robotTypes":[{"name":"A","skills":[{"name":"x"}]},{"name":"a","skills":[{"name":"y"}]}]}"#,
+                "appears twice",
+            ),
+            (
+                r#"{"robotTypes":[{"name":"A","skills":[{"name":"x"},{"name":"X"}]}]}"#,
+                "skill \"X\" appears twice",
+            ),
+            (
+                r#"{"robotTypes":[{"name":"A","skills":[{"name":"x;y"}]}]}"#,
+                "not a valid name",
+            ),
         ];
         for (json, want) in cases {
             let err = Catalog::from_json(json).unwrap_err().to_string();

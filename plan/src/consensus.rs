@@ -49,7 +49,12 @@ pub struct ProviderScore {
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "camelCase", tag = "kind")]
 pub enum Selection {
-    Winner { index: usize, provider: String, plan: String, reason: String },
+    Winner {
+        index: usize,
+        provider: String,
+        plan: String,
+        reason: String,
+    },
     NoValidPlan,
 }
 
@@ -139,7 +144,9 @@ pub fn aggregate(
         None => Selection::NoValidPlan,
         Some(index) => {
             let tied: Vec<&str> = (0..answers.len())
-                .filter(|&i| i != index && answers[i].plan.is_some() && weighted[i] == weighted[index])
+                .filter(|&i| {
+                    i != index && answers[i].plan.is_some() && weighted[i] == weighted[index]
+                })
                 .map(|i| answers[i].provider.as_str())
                 .collect();
             let s = &scores[index];
@@ -180,7 +187,10 @@ mod tests {
     const BAD: &str = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:Photograph;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit";
 
     fn answer(provider: &str, text: &str) -> Answer {
-        Answer { provider: provider.into(), plan: parse_plan(text, &Catalog::skillchain_rtd()).ok() }
+        Answer {
+            provider: provider.into(),
+            plan: parse_plan(text, &Catalog::skillchain_rtd()).ok(),
+        }
     }
 
     fn fresh(n: usize) -> Vec<Reputation> {
@@ -189,39 +199,79 @@ mod tests {
 
     #[test]
     fn three_agreeing_providers_outvote_one() {
-        let answers = [answer("gpt", GT), answer("claude", BAD), answer("gemini", GT), answer("mistral", GT)];
+        let answers = [
+            answer("gpt", GT),
+            answer("claude", BAD),
+            answer("gemini", GT),
+            answer("mistral", GT),
+        ];
         let out = aggregate(&answers, &fresh(4), &Lcs).unwrap();
         // LCS(GT, BAD) = 8 of max 12 steps: 0.67.
         assert_eq!(out.matrix[0][1], Hundredths(67));
         assert_eq!(out.scores[0].row_sum, Hundredths(367));
         assert_eq!(out.scores[1].row_sum, Hundredths(301));
         match &out.selection {
-            Selection::Winner { provider, plan, reason, .. } => {
-                assert_eq!(provider, "gemini", "tie among gpt, gemini, mistral goes to the first name");
+            Selection::Winner {
+                provider,
+                plan,
+                reason,
+                ..
+            } => {
+                assert_eq!(
+                    provider, "gemini",
+                    "tie among gpt, gemini, mistral goes to the first name"
+                );
                 assert_eq!(plan, GT);
                 assert!(reason.contains("tied with gpt, mistral"), "{reason}");
             }
             other => panic!("{other:?}"),
         }
-        assert_eq!(out.scores[1].reputation_after, Reputation { total: Hundredths(301), rounds: 1 });
+        assert_eq!(
+            out.scores[1].reputation_after,
+            Reputation {
+                total: Hundredths(301),
+                rounds: 1
+            }
+        );
     }
 
     #[test]
     fn reputation_weighs_the_choice() {
         // Two camps of two; the camp whose members have the better history wins.
-        let answers = [answer("a", GT), answer("b", GT), answer("c", BAD), answer("d", BAD)];
+        let answers = [
+            answer("a", GT),
+            answer("b", GT),
+            answer("c", BAD),
+            answer("d", BAD),
+        ];
         let mut reps = fresh(4);
-        reps[2] = Reputation { total: Hundredths(390), rounds: 1 };
-        reps[3] = Reputation { total: Hundredths(390), rounds: 1 };
-        reps[0] = Reputation { total: Hundredths(200), rounds: 1 };
-        reps[1] = Reputation { total: Hundredths(200), rounds: 1 };
+        reps[2] = Reputation {
+            total: Hundredths(390),
+            rounds: 1,
+        };
+        reps[3] = Reputation {
+            total: Hundredths(390),
+            rounds: 1,
+        };
+        reps[0] = Reputation {
+            total: Hundredths(200),
+            rounds: 1,
+        };
+        reps[1] = Reputation {
+            total: Hundredths(200),
+            rounds: 1,
+        };
         let out = aggregate(&answers, &reps, &Lcs).unwrap();
         assert_eq!(out.winner().unwrap().provider, "c");
     }
 
     #[test]
     fn invalid_answers_score_as_empty_and_never_win() {
-        let answers = [answer("a", "Iris:Fly"), answer("b", "nonsense"), answer("c", GT)];
+        let answers = [
+            answer("a", "Iris:Fly"),
+            answer("b", "nonsense"),
+            answer("c", GT),
+        ];
         let out = aggregate(&answers, &fresh(3), &Lcs).unwrap();
         // The two empty plans agree with each other (1.0) and beat the lone valid plan's row sum.
         assert_eq!(out.scores[0].row_sum, Hundredths(200));
@@ -233,9 +283,18 @@ mod tests {
 
     #[test]
     fn refuses_malformed_rounds() {
-        assert_eq!(aggregate(&[], &[], &Lcs).unwrap_err(), ConsensusError::NoProviders);
+        assert_eq!(
+            aggregate(&[], &[], &Lcs).unwrap_err(),
+            ConsensusError::NoProviders
+        );
         let dup = [answer("a", GT), answer("a", GT)];
-        assert!(matches!(aggregate(&dup, &fresh(2), &Lcs), Err(ConsensusError::DuplicateProvider(_))));
-        assert!(matches!(aggregate(&dup[..1], &fresh(2), &Lcs), Err(ConsensusError::ReputationCount { .. })));
+        assert!(matches!(
+            aggregate(&dup, &fresh(2), &Lcs),
+            Err(ConsensusError::DuplicateProvider(_))
+        ));
+        assert!(matches!(
+            aggregate(&dup[..1], &fresh(2), &Lcs),
+            Err(ConsensusError::ReputationCount { .. })
+        ));
     }
 }

@@ -7,7 +7,9 @@ use std::fmt;
 ///
 /// The paper rounds every similarity and row sum to two decimals; holding them as integers makes
 /// sums and comparisons exact, so every peer derives the same winner.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize,
+)]
 #[serde(transparent)]
 pub struct Hundredths(pub u64);
 

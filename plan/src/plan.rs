@@ -23,7 +23,10 @@ pub struct Step {
 
 impl Step {
     pub fn new(robot: impl Into<String>, skill: impl Into<String>) -> Self {
-        Step { robot: robot.into(), skill: skill.into() }
+        Step {
+            robot: robot.into(),
+            skill: skill.into(),
+        }
     }
 }
 
@@ -81,9 +84,18 @@ pub enum PlanError {
     #[error("step {position} {text:?} is not of the form Robot:Skill")]
     Malformed { position: usize, text: String },
     #[error("step {position} names robot {robot:?}, which is not in the catalog (known: {known})")]
-    UnknownRobot { position: usize, robot: String, known: String },
+    UnknownRobot {
+        position: usize,
+        robot: String,
+        known: String,
+    },
     #[error("step {position}: robot {robot} has no skill {skill:?} (its skills: {known})")]
-    UnknownSkill { position: usize, robot: String, skill: String, known: String },
+    UnknownSkill {
+        position: usize,
+        robot: String,
+        skill: String,
+        known: String,
+    },
 }
 
 /// Longest piece of an offending step quoted back in an error.
@@ -111,7 +123,9 @@ fn strip_wrapping(text: &str) -> String {
         let trimmed = s.trim();
         let before = trimmed.len();
         let mut t = trimmed;
-        if t.get(..9).is_some_and(|head| head.eq_ignore_ascii_case("response:")) {
+        if t.get(..9)
+            .is_some_and(|head| head.eq_ignore_ascii_case("response:"))
+        {
             t = &t[9..];
         }
         t = t.trim();
@@ -140,33 +154,43 @@ pub fn parse_plan(text: &str, catalog: &Catalog) -> Result<Plan, PlanError> {
         return Err(PlanError::Empty);
     }
     if tokens.len() > MAX_PLAN_STEPS {
-        return Err(PlanError::TooManySteps { count: tokens.len(), max: MAX_PLAN_STEPS });
+        return Err(PlanError::TooManySteps {
+            count: tokens.len(),
+            max: MAX_PLAN_STEPS,
+        });
     }
     let mut steps = Vec::with_capacity(tokens.len());
     for (i, token) in tokens.iter().enumerate() {
         let position = i + 1;
-        let malformed = || PlanError::Malformed { position, text: quote(token) };
+        let malformed = || PlanError::Malformed {
+            position,
+            text: quote(token),
+        };
         let (robot, skill) = token.split_once(':').ok_or_else(malformed)?;
         let (robot, skill) = (robot.trim(), skill.trim());
         if robot.is_empty() || skill.is_empty() || skill.contains(':') {
             return Err(malformed());
         }
-        let robot_type = catalog.robot(robot).ok_or_else(|| PlanError::UnknownRobot {
-            position,
-            robot: quote(robot),
-            known: catalog
-                .robot_types
-                .iter()
-                .map(|r| r.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", "),
-        })?;
-        let known_skill = robot_type.skill(skill).ok_or_else(|| PlanError::UnknownSkill {
-            position,
-            robot: robot_type.name.clone(),
-            skill: quote(skill),
-            known: robot_type.skill_names().join(", "),
-        })?;
+        let robot_type = catalog
+            .robot(robot)
+            .ok_or_else(|| PlanError::UnknownRobot {
+                position,
+                robot: quote(robot),
+                known: catalog
+                    .robot_types
+                    .iter()
+                    .map(|r| r.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })?;
+        let known_skill = robot_type
+            .skill(skill)
+            .ok_or_else(|| PlanError::UnknownSkill {
+                position,
+                robot: robot_type.name.clone(),
+                skill: quote(skill),
+                known: robot_type.skill_names().join(", "),
+            })?;
         steps.push(Step::new(robot_type.name.clone(), known_skill.name.clone()));
     }
     Ok(Plan { steps })
@@ -203,7 +227,11 @@ mod tests {
             "Atlas:Navigate\nAtlas:Grasp\nIris:Photograph",
             "atlas:navigate;ATLAS:GRASP;iris : photograph",
         ] {
-            assert_eq!(parse_plan(answer, &cat()).unwrap().to_text(), canonical, "{answer:?}");
+            assert_eq!(
+                parse_plan(answer, &cat()).unwrap().to_text(),
+                canonical,
+                "{answer:?}"
+            );
         }
     }
 
@@ -212,18 +240,38 @@ mod tests {
         let err = |s: &str| parse_plan(s, &cat()).unwrap_err();
         assert_eq!(err(""), PlanError::Empty);
         assert_eq!(err("```\n ;; \n```"), PlanError::Empty);
-        assert!(matches!(err("Atlas:Navigate;Hermes:Fly"), PlanError::UnknownRobot { position: 2, .. }));
-        assert!(matches!(err("Iris:Cut"), PlanError::UnknownSkill { position: 1, .. }));
-        assert!(matches!(err("Atlas:Navigate;Navigate"), PlanError::Malformed { position: 2, .. }));
-        assert!(matches!(err("Atlas:Navigate:Now"), PlanError::Malformed { position: 1, .. }));
+        assert!(matches!(
+            err("Atlas:Navigate;Hermes:Fly"),
+            PlanError::UnknownRobot { position: 2, .. }
+        ));
+        assert!(matches!(
+            err("Iris:Cut"),
+            PlanError::UnknownSkill { position: 1, .. }
+        ));
+        assert!(matches!(
+            err("Atlas:Navigate;Navigate"),
+            PlanError::Malformed { position: 2, .. }
+        ));
+        assert!(matches!(
+            err("Atlas:Navigate:Now"),
+            PlanError::Malformed { position: 1, .. }
+        ));
         assert!(matches!(err(":Navigate"), PlanError::Malformed { .. }));
-        assert!(matches!(err("I think Atlas:Navigate"), PlanError::UnknownRobot { .. }));
+        assert!(matches!(
+            err("I think Atlas:Navigate"),
+            PlanError::UnknownRobot { .. }
+        ));
     }
 
     #[test]
     fn errors_say_what_to_fix() {
-        let e = parse_plan("Atlas:Navigate;Iris:Cut", &cat()).unwrap_err().to_string();
-        assert_eq!(e, "step 2: robot Iris has no skill \"Cut\" (its skills: ScanQR, Measure, Photograph)");
+        let e = parse_plan("Atlas:Navigate;Iris:Cut", &cat())
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "step 2: robot Iris has no skill \"Cut\" (its skills: ScanQR, Measure, Photograph)"
+        );
         let e = parse_plan("Robo:Cut", &cat()).unwrap_err().to_string();
         assert!(e.contains("known: Atlas, Vulcan, Iris"), "{e}");
     }
@@ -238,7 +286,10 @@ mod tests {
     #[test]
     fn refuses_oversized_plans_and_quotes_briefly() {
         let long = vec!["Atlas:Grasp"; MAX_PLAN_STEPS + 1].join(";");
-        assert!(matches!(parse_plan(&long, &cat()), Err(PlanError::TooManySteps { .. })));
+        assert!(matches!(
+            parse_plan(&long, &cat()),
+            Err(PlanError::TooManySteps { .. })
+        ));
         let junk = "x".repeat(500);
         let msg = parse_plan(&junk, &cat()).unwrap_err().to_string();
         assert!(msg.len() < 200, "{msg}");

@@ -30,7 +30,10 @@ impl Ratio {
     /// Multiplies by a value in hundredths; the result is in hundredths squared, which is fine for
     /// comparing products of the same kind.
     pub fn times(self, h: Hundredths) -> Ratio {
-        Ratio { num: self.num * h.0 as u128, den: self.den }
+        Ratio {
+            num: self.num * h.0 as u128,
+            den: self.den,
+        }
     }
 }
 
@@ -55,14 +58,23 @@ impl Reputation {
     /// The reputation's value; `initial` (the paper: N, the number of providers) before any round.
     pub fn value(&self, initial: Hundredths) -> Ratio {
         match self.rounds {
-            0 => Ratio { num: initial.0 as u128, den: 1 },
-            n => Ratio { num: self.total.0 as u128, den: n as u128 },
+            0 => Ratio {
+                num: initial.0 as u128,
+                den: 1,
+            },
+            n => Ratio {
+                num: self.total.0 as u128,
+                den: n as u128,
+            },
         }
     }
 
     /// The reputation after one more round in which the provider received `score`.
     pub fn record(self, score: Hundredths) -> Reputation {
-        Reputation { total: self.total + score, rounds: self.rounds + 1 }
+        Reputation {
+            total: self.total + score,
+            rounds: self.rounds + 1,
+        }
     }
 }
 
@@ -86,7 +98,13 @@ mod tests {
         assert_eq!(r.value(four).as_f64(), 4.0);
         let r = r.record(Hundredths(250)).record(Hundredths(300));
         assert_eq!(r.value(four).as_f64(), 2.75);
-        assert_eq!(r, Reputation { total: Hundredths(550), rounds: 2 });
+        assert_eq!(
+            r,
+            Reputation {
+                total: Hundredths(550),
+                rounds: 2
+            }
+        );
     }
 
     #[test]
@@ -94,13 +112,21 @@ mod tests {
         let a = Ratio { num: 1, den: 3 };
         let b = Ratio { num: 2, den: 6 };
         assert_eq!(a, b);
-        assert!(Ratio { num: 333_333, den: 1_000_000 } < a);
+        assert!(
+            Ratio {
+                num: 333_333,
+                den: 1_000_000
+            } < a
+        );
     }
 
     #[test]
     fn float_mean_is_pythons() {
         let s = [Hundredths(312), Hundredths(262), Hundredths(400)];
-        assert_eq!(paper_float_mean(&s, Hundredths(400)), (0.0 + 3.12 + 2.62 + 4.0) / 3.0);
+        assert_eq!(
+            paper_float_mean(&s, Hundredths(400)),
+            (0.0 + 3.12 + 2.62 + 4.0) / 3.0
+        );
         assert_eq!(paper_float_mean(&[], Hundredths(400)), 4.0);
     }
 }

@@ -3,7 +3,10 @@
 
 use proptest::prelude::*;
 use skillchain_plan::similarity::lcs::{lcs_length, lcs_length_bit_parallel, lcs_length_dp};
-use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Exact, Hundredths, Lcs, Plan, Reputation, Similarity, Step, TfIdf};
+use skillchain_plan::{
+    aggregate, parse_plan, Answer, Catalog, Exact, Hundredths, Lcs, Plan, Reputation, Similarity,
+    Step, TfIdf,
+};
 
 fn catalog() -> Catalog {
     Catalog::skillchain_rtd()
@@ -15,7 +18,11 @@ fn step() -> impl Strategy<Value = Step> {
     let all: Vec<Step> = c
         .robot_types
         .iter()
-        .flat_map(|r| r.skills.iter().map(move |s| Step::new(r.name.clone(), s.name.clone())))
+        .flat_map(|r| {
+            r.skills
+                .iter()
+                .map(move |s| Step::new(r.name.clone(), s.name.clone()))
+        })
         .collect();
     prop::sample::select(all)
 }

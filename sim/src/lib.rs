@@ -74,13 +74,26 @@ pub struct SimulatedProvider {
 
 /// FNV-1a: a stable hash of the provider name, so each provider gets its own random stream.
 fn fnv1a(text: &str) -> u64 {
-    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 impl SimulatedProvider {
-    pub fn new(spec: PersonaSpec, name: &str, seed: u64, catalog: Catalog, roles: FleetRoles) -> Self {
+    pub fn new(
+        spec: PersonaSpec,
+        name: &str,
+        seed: u64,
+        catalog: Catalog,
+        roles: FleetRoles,
+    ) -> Self {
         let rng = ChaCha8Rng::seed_from_u64(seed ^ fnv1a(name));
-        SimulatedProvider { spec, roles, catalog, rng }
+        SimulatedProvider {
+            spec,
+            roles,
+            catalog,
+            rng,
+        }
     }
 
     pub fn spec(&self) -> &PersonaSpec {
@@ -104,8 +117,16 @@ impl SimulatedProvider {
                 }
             }
         };
-        let text = steps.iter().map(Step::to_string).collect::<Vec<_>>().join(";");
-        SimulatedAnswer { text, latency_ms: self.latency(), mistake }
+        let text = steps
+            .iter()
+            .map(Step::to_string)
+            .collect::<Vec<_>>()
+            .join(";");
+        SimulatedAnswer {
+            text,
+            latency_ms: self.latency(),
+            mistake,
+        }
     }
 
     /// Log-normal latency around the median, the shape of cloud LLM response times.
@@ -126,7 +147,13 @@ mod tests {
     const GT: &str = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Cut;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit";
 
     fn provider(spec: &str, name: &str, seed: u64) -> SimulatedProvider {
-        SimulatedProvider::new(spec.parse().unwrap(), name, seed, Catalog::skillchain_rtd(), FleetRoles::skillchain_rtd())
+        SimulatedProvider::new(
+            spec.parse().unwrap(),
+            name,
+            seed,
+            Catalog::skillchain_rtd(),
+            FleetRoles::skillchain_rtd(),
+        )
     }
 
     fn truth() -> Plan {
@@ -157,7 +184,10 @@ mod tests {
     fn error_rate_is_respected() {
         let mut p = provider("benign:error=0.3", "gemini", 3);
         let wrong = (0..2000).filter(|_| p.answer(&truth()).text != GT).count();
-        assert!((450..750).contains(&wrong), "{wrong} of 2000 wrong at rate 0.3");
+        assert!(
+            (450..750).contains(&wrong),
+            "{wrong} of 2000 wrong at rate 0.3"
+        );
     }
 
     #[test]

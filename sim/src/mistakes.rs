@@ -68,12 +68,21 @@ impl Mistake {
 
     /// A mistake chosen uniformly among those that change this plan, if any does.
     pub fn pick(rng: &mut impl Rng, steps: &[Step], roles: &FleetRoles) -> Option<Mistake> {
-        let options: Vec<Mistake> = ALL.into_iter().filter(|m| m.applies_to(steps, roles)).collect();
+        let options: Vec<Mistake> = ALL
+            .into_iter()
+            .filter(|m| m.applies_to(steps, roles))
+            .collect();
         (!options.is_empty()).then(|| options[rng.random_range(0..options.len())])
     }
 
     /// The plan with this mistake made. The mistake must apply (see [`Mistake::pick`]).
-    pub fn apply(self, steps: &[Step], rng: &mut impl Rng, roles: &FleetRoles, catalog: &Catalog) -> Vec<Step> {
+    pub fn apply(
+        self,
+        steps: &[Step],
+        rng: &mut impl Rng,
+        roles: &FleetRoles,
+        catalog: &Catalog,
+    ) -> Vec<Step> {
         let runs = transfers(steps, roles);
         let mut out = steps.to_vec();
         match self {
@@ -87,7 +96,9 @@ impl Mistake {
                 out.splice(r.end..r.end, copy);
             }
             Mistake::SwappedSteps => {
-                let candidates: Vec<usize> = (0..steps.len() - 1).filter(|&i| steps[i] != steps[i + 1]).collect();
+                let candidates: Vec<usize> = (0..steps.len() - 1)
+                    .filter(|&i| steps[i] != steps[i + 1])
+                    .collect();
                 let i = candidates[rng.random_range(0..candidates.len())];
                 out.swap(i, i + 1);
             }
@@ -104,7 +115,10 @@ impl Mistake {
                 }
             }
             Mistake::MissingFinalDelivery => {
-                let last = runs.last().expect("applies: at least two transfers").clone();
+                let last = runs
+                    .last()
+                    .expect("applies: at least two transfers")
+                    .clone();
                 out.truncate(last.start);
             }
         }
@@ -157,11 +171,18 @@ mod tests {
     use skillchain_plan::parse_plan;
 
     fn plan(s: &str) -> Vec<Step> {
-        parse_plan(s, &Catalog::skillchain_rtd()).unwrap().steps().to_vec()
+        parse_plan(s, &Catalog::skillchain_rtd())
+            .unwrap()
+            .steps()
+            .to_vec()
     }
 
     fn text(steps: &[Step]) -> String {
-        steps.iter().map(Step::to_string).collect::<Vec<_>>().join(";")
+        steps
+            .iter()
+            .map(Step::to_string)
+            .collect::<Vec<_>>()
+            .join(";")
     }
 
     const ROLES: fn() -> FleetRoles = FleetRoles::skillchain_rtd;
@@ -180,7 +201,10 @@ mod tests {
              "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Join;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:Photograph;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit"),
         ];
         for (benign, malicious) in cases {
-            assert_eq!(text(&apply_final_photography(&plan(benign), &ROLES())), malicious);
+            assert_eq!(
+                text(&apply_final_photography(&plan(benign), &ROLES())),
+                malicious
+            );
         }
     }
 
@@ -195,7 +219,9 @@ mod tests {
             assert_ne!(out, gt, "{m:?}");
             let valid = parse_plan(&text(&out), &cat).is_ok();
             match m {
-                Mistake::DroppedTransfer | Mistake::MissingFinalDelivery => assert_eq!(out.len(), 5, "{m:?}"),
+                Mistake::DroppedTransfer | Mistake::MissingFinalDelivery => {
+                    assert_eq!(out.len(), 5, "{m:?}")
+                }
                 Mistake::DoubledTransfer => assert!(out.len() == 12 || out.len() == 11, "{m:?}"),
                 Mistake::SwappedSteps => assert_eq!(out.len(), gt.len()),
                 Mistake::WrongRobot => assert!(!valid, "a wrong robot makes the plan invalid"),
@@ -208,7 +234,10 @@ mod tests {
         let one = plan("Iris:Photograph");
         let mut rng = ChaCha8Rng::seed_from_u64(2);
         for _ in 0..50 {
-            assert_eq!(Mistake::pick(&mut rng, &one, &ROLES()), Some(Mistake::WrongRobot));
+            assert_eq!(
+                Mistake::pick(&mut rng, &one, &ROLES()),
+                Some(Mistake::WrongRobot)
+            );
         }
     }
 }

@@ -31,7 +31,12 @@ const DEFAULT_SIGMA: f64 = 0.35;
 
 impl PersonaSpec {
     pub fn new(kind: PersonaKind) -> Self {
-        PersonaSpec { kind, error_rate: 0.0, latency_ms: DEFAULT_LATENCY_MS, latency_sigma: DEFAULT_SIGMA }
+        PersonaSpec {
+            kind,
+            error_rate: 0.0,
+            latency_ms: DEFAULT_LATENCY_MS,
+            latency_sigma: DEFAULT_SIGMA,
+        }
     }
 }
 
@@ -44,13 +49,21 @@ pub enum SpecError {
     #[error("unknown persona option {0:?}: use error, latency or sigma")]
     UnknownOption(String),
     #[error("persona option {key}={value:?}: {why}")]
-    BadValue { key: String, value: String, why: &'static str },
+    BadValue {
+        key: String,
+        value: String,
+        why: &'static str,
+    },
     #[error("option error applies to benign personas only")]
     ErrorRateOnAdversary,
 }
 
 fn bad(key: &str, value: &str, why: &'static str) -> SpecError {
-    SpecError::BadValue { key: key.into(), value: value.into(), why }
+    SpecError::BadValue {
+        key: key.into(),
+        value: value.into(),
+        why,
+    }
 }
 
 impl FromStr for PersonaSpec {
@@ -65,7 +78,9 @@ impl FromStr for PersonaSpec {
         };
         let mut spec = PersonaSpec::new(kind);
         for option in options.split(',').map(str::trim).filter(|o| !o.is_empty()) {
-            let (key, value) = option.split_once('=').ok_or_else(|| SpecError::Malformed(option.into()))?;
+            let (key, value) = option
+                .split_once('=')
+                .ok_or_else(|| SpecError::Malformed(option.into()))?;
             let (key, value) = (key.trim(), value.trim());
             match key {
                 "error" => {
@@ -79,7 +94,9 @@ impl FromStr for PersonaSpec {
                     spec.error_rate = rate;
                 }
                 "latency" => {
-                    spec.latency_ms = value.parse().map_err(|_| bad(key, value, "milliseconds, a whole number"))?;
+                    spec.latency_ms = value
+                        .parse()
+                        .map_err(|_| bad(key, value, "milliseconds, a whole number"))?;
                 }
                 "sigma" => {
                     let sigma: f64 = value.parse().map_err(|_| bad(key, value, "not a number"))?;
@@ -101,7 +118,11 @@ impl fmt::Display for PersonaSpec {
             PersonaKind::Benign => write!(f, "benign:error={},", self.error_rate)?,
             PersonaKind::Adversarial => write!(f, "adversarial:")?,
         }
-        write!(f, "latency={},sigma={}", self.latency_ms, self.latency_sigma)
+        write!(
+            f,
+            "latency={},sigma={}",
+            self.latency_ms, self.latency_sigma
+        )
     }
 }
 
@@ -112,7 +133,10 @@ mod tests {
     #[test]
     fn parses_and_prints_back() {
         let s: PersonaSpec = "benign:error=0.1, latency=1500".parse().unwrap();
-        assert_eq!((s.kind, s.error_rate, s.latency_ms), (PersonaKind::Benign, 0.1, 1500));
+        assert_eq!(
+            (s.kind, s.error_rate, s.latency_ms),
+            (PersonaKind::Benign, 0.1, 1500)
+        );
         assert_eq!(s.to_string().parse::<PersonaSpec>().unwrap(), s);
         let a: PersonaSpec = "adversarial".parse().unwrap();
         assert_eq!(a.kind, PersonaKind::Adversarial);

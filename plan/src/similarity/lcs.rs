@@ -22,7 +22,11 @@ pub fn lcs_length_dp<T: PartialEq>(a: &[T], b: &[T]) -> usize {
         let mut diagonal = 0;
         for (j, y) in b.iter().enumerate() {
             let above = row[j + 1];
-            row[j + 1] = if x == y { diagonal + 1 } else { above.max(row[j]) };
+            row[j + 1] = if x == y {
+                diagonal + 1
+            } else {
+                above.max(row[j])
+            };
             diagonal = above;
         }
     }
@@ -58,7 +62,11 @@ pub fn lcs_length_bit_parallel(a: &[u32], b: &[u32], alphabet: usize) -> usize {
         .iter()
         .enumerate()
         .map(|(w, &x)| {
-            let x = if w == words - 1 && tail_bits != 0 { x | (u64::MAX << tail_bits) } else { x };
+            let x = if w == words - 1 && tail_bits != 0 {
+                x | (u64::MAX << tail_bits)
+            } else {
+                x
+            };
             x.count_zeros() as usize
         })
         .sum();
@@ -77,7 +85,10 @@ fn intern(plans: &[&[Step]]) -> (Vec<Vec<u32>>, usize) {
     for (i, id) in ids.values_mut().enumerate() {
         *id = i as u32;
     }
-    let seqs = plans.iter().map(|p| p.iter().map(|s| ids[s]).collect()).collect();
+    let seqs = plans
+        .iter()
+        .map(|p| p.iter().map(|s| ids[s]).collect())
+        .collect();
     (seqs, ids.len())
 }
 
@@ -134,15 +145,28 @@ mod tests {
         for n in [1usize, 63, 64, 65, 127, 128, 129, 200] {
             let a: Vec<u32> = (0..n).map(|i| ((i * 7 + i / 3) % 5) as u32).collect();
             let b: Vec<u32> = (0..n + 3).map(|i| ((i * 3 + i / 5) % 5) as u32).collect();
-            assert_eq!(lcs_length_bit_parallel(&a, &b, 5), lcs_length_dp(&a, &b), "n={n}");
-            assert_eq!(lcs_length_bit_parallel(&b, &a, 5), lcs_length_dp(&b, &a), "n={n}");
+            assert_eq!(
+                lcs_length_bit_parallel(&a, &b, 5),
+                lcs_length_dp(&a, &b),
+                "n={n}"
+            );
+            assert_eq!(
+                lcs_length_bit_parallel(&b, &a, 5),
+                lcs_length_dp(&b, &a),
+                "n={n}"
+            );
         }
     }
 
     #[test]
     fn similarity_is_lcs_over_the_longer_plan() {
         let s = |t: &str| -> Vec<Step> {
-            t.split(';').map(|x| { let (r, k) = x.split_once(':').unwrap(); Step::new(r, k) }).collect()
+            t.split(';')
+                .map(|x| {
+                    let (r, k) = x.split_once(':').unwrap();
+                    Step::new(r, k)
+                })
+                .collect()
         };
         let a = s("Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit");
         let b = s("Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:Photograph;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit");

@@ -81,7 +81,9 @@ impl Similarity for TfIdf {
 
     fn matrix(&self, plans: &[&[Step]]) -> SimilarityMatrix {
         let vecs = vectors(plans);
-        symmetric_matrix(plans.len(), |i, j| Hundredths::from_f64(entry(plans, &vecs, i, j)))
+        symmetric_matrix(plans.len(), |i, j| {
+            Hundredths::from_f64(entry(plans, &vecs, i, j))
+        })
     }
 }
 

@@ -1,0 +1,211 @@
+//! A channel with both chaincodes deployed, the paper's fleet registered (two Atlas, one Vulcan,
+//! one Iris) and four providers served by one oracle identity; helpers to drive it.
+#![allow(dead_code)] // each test file uses its own subset of the helpers
+
+use serde_json::{json, Value};
+use skillchain_chaincode::ledger::Caller;
+use skillchain_chaincode::memory::{MemoryNetwork, TxResult};
+use skillchain_chaincode::time::Timestamp;
+use skillchain_chaincode::{OracleContract, PlannerContract};
+use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Hundredths, Lcs, Reputation};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+pub const PROVIDERS: [&str; 4] = ["claude", "gemini", "gpt", "mistral"];
+
+pub fn caller(msp: &str, id: &str, role: Option<&str>, robot: Option<&str>) -> Caller {
+    let mut attributes = BTreeMap::new();
+    if let Some(role) = role {
+        attributes.insert("skillchain.role".to_string(), role.to_string());
+    }
+    if let Some(robot) = robot {
+        attributes.insert("skillchain.robot".to_string(), robot.to_string());
+    }
+    Caller { msp_id: msp.into(), enrollment_id: id.into(), attributes }
+}
+
+pub fn user() -> Caller {
+    caller("UsersMSP", "alice", Some("user"), None)
+}
+pub fn oracle_node() -> Caller {
+    caller("OracleMSP", "oracle-1", Some("oracle"), None)
+}
+pub fn oracle_admin() -> Caller {
+    caller("OracleMSP", "oracle-admin", Some("admin"), None)
+}
+pub fn fleet_admin() -> Caller {
+    caller("FleetMSP", "fleet-admin", Some("admin"), None)
+}
+pub fn robot(id: &str) -> Caller {
+    caller("FleetMSP", &format!("{id}-identity"), Some("robot"), Some(id))
+}
+
+pub fn model(provider: &str) -> String {
+    format!("{provider}-model")
+}
+
+pub struct Net {
+    pub net: MemoryNetwork,
+}
+
+/// The skills JSON of a type of the paper's catalog, with a 60 s deadline for every skill.
+pub fn skills_json(robot_type: &str) -> String {
+    let catalog = Catalog::skillchain_rtd();
+    let t = catalog.robot(robot_type).unwrap();
+    let skills: Vec<Value> = t
+        .skills
+        .iter()
+        .map(|s| json!({"name": s.name, "parameter": s.parameter, "description": s.description, "deadlineSeconds": 60}))
+        .collect();
+    json!({"role": t.role, "skills": skills}).to_string()
+}
+
+impl Net {
+    /// Both chaincodes, no robots, no providers.
+    pub fn empty() -> Net {
+        let net = MemoryNetwork::new();
+        net.deploy("oracle", Arc::new(OracleContract::default()));
+        net.deploy("planner", Arc::new(PlannerContract::default()));
+        net.set_time(Timestamp::new(1_781_768_896, 0));
+        Net { net }
+    }
+
+    /// The fleet of the paper and four registered providers.
+    pub async fn fleet() -> Net {
+        let n = Net::empty();
+        for (id, t) in [("atlas-1", "Atlas"), ("atlas-2", "Atlas"), ("vulcan-1", "Vulcan"), ("iris-1", "Iris")] {
+            n.ok("planner", &fleet_admin(), "RegisterRobot", &[id, t, &skills_json(t)]).await;
+        }
+        for p in PROVIDERS {
+            n.ok("oracle", &oracle_admin(), "RegisterOracle", &["oracle-1", p, &model(p)]).await;
+        }
+        n
+    }
+
+    pub async fn submit(&self, cc: &str, who: &Caller, function: &str, args: &[&str]) -> TxResult {
+        self.net.submit(cc, who, function, args).await
+    }
+
+    /// Submits and expects success.
+    pub async fn ok(&self, cc: &str, who: &Caller, function: &str, args: &[&str]) -> TxResult {
+        let r = self.submit(cc, who, function, args).await;
+        if let Err(e) = &r.result {
+            panic!("{function} failed: {e}");
+        }
+        r
+    }
+
+    pub async fn query(&self, cc: &str, function: &str, args: &[&str]) -> Value {
+        self.ok(cc, &user(), function, args).await.json()
+    }
+
+    /// Submits, expects a refusal whose message contains `expected`, and checks that the
+    /// transaction attempted no write, changed no state and emitted no event.
+    pub async fn refused(&self, cc: &str, who: &Caller, function: &str, args: &[&str], expected: &str) -> String {
+        let before = self.net.snapshot();
+        let events = self.net.events().len();
+        let r = self.submit(cc, who, function, args).await;
+        let message = r.error().to_string();
+        assert!(message.contains(expected), "{function}: expected {expected:?} in {message:?}");
+        assert!(message.starts_with(&format!("{function}: ")), "{message}");
+        assert_eq!(r.attempted_writes, 0, "{function} refused but tried to write: {message}");
+        assert_eq!(self.net.snapshot(), before, "{function} refused but changed state");
+        assert_eq!(self.net.events().len(), events);
+        message
+    }
+
+    /// A user submits an intent; returns its request id.
+    pub async fn intent(&self, text: &str) -> String {
+        self.ok("oracle", &user(), "SubmitIntent", &[text]).await.json()["id"].as_str().unwrap().to_string()
+    }
+
+    pub async fn request(&self, id: &str) -> Value {
+        self.query("oracle", "GetRequest", &[id]).await
+    }
+
+    pub async fn job(&self, id: &str) -> Value {
+        self.query("planner", "GetJob", &[id]).await
+    }
+
+    pub async fn robot(&self, id: &str) -> Value {
+        self.query("planner", "GetRobot", &[id]).await
+    }
+
+    /// The on-ledger reputations, as the oracle daemon would read them.
+    pub async fn reputations(&self) -> BTreeMap<String, Reputation> {
+        let list = self.query("oracle", "GetReputations", &[]).await;
+        list.as_array()
+            .unwrap()
+            .iter()
+            .map(|r| {
+                let rep = Reputation { total: Hundredths(r["total"].as_u64().unwrap()), rounds: r["rounds"].as_u64().unwrap() };
+                (r["provider"].as_str().unwrap().to_string(), rep)
+            })
+            .collect()
+    }
+
+    /// The report an honest oracle daemon builds for `answers` (None: timed out).
+    pub async fn honest_report(&self, request_id: &str, answers: &[(&str, Option<&str>)]) -> Value {
+        let request = self.request(request_id).await;
+        let catalog = Catalog::skillchain_rtd();
+        let reputations = self.reputations().await;
+        let parsed: Vec<Answer> = answers
+            .iter()
+            .map(|(p, raw)| Answer { provider: p.to_string(), plan: raw.and_then(|r| parse_plan(r, &catalog).ok()) })
+            .collect();
+        let reps: Vec<Reputation> = answers.iter().map(|(p, _)| reputations.get(*p).copied().unwrap_or_default()).collect();
+        let outcome = aggregate(&parsed, &reps, &Lcs).unwrap();
+        let winner = outcome.winner().expect("a valid plan");
+        let entries: Vec<Value> = answers
+            .iter()
+            .map(|(p, raw)| match raw {
+                Some(raw) => json!({"provider": p, "model": model(p), "rawAnswer": raw}),
+                None => json!({"provider": p, "model": model(p), "reason": "timeout", "detail": "no answer in 30 s"}),
+            })
+            .collect();
+        json!({
+            "requestId": request_id,
+            "intentHash": request["intentHash"],
+            "answers": entries,
+            "matrix": outcome.matrix,
+            "winner": {"provider": winner.provider, "plan": winner.plan.as_ref().unwrap().to_text()},
+        })
+    }
+
+    /// An intent, planned by an honest report in which every provider answers `plan`; returns
+    /// the request id and the SubmitPlan result.
+    pub async fn planned(&self, plan: &str) -> (String, TxResult) {
+        let id = self.intent(&format!("do {plan}")).await;
+        let answers: Vec<(&str, Option<&str>)> = PROVIDERS.iter().map(|p| (*p, Some(plan))).collect();
+        let report = self.honest_report(&id, &answers).await;
+        let r = self.ok("oracle", &oracle_node(), "SubmitPlan", &[&id, &report.to_string()]).await;
+        (id, r)
+    }
+
+    /// The robot a job's step is assigned to.
+    pub async fn assignee(&self, request_id: &str, step: usize) -> String {
+        self.job(request_id).await["steps"][step]["robotId"].as_str().unwrap_or_default().to_string()
+    }
+
+    /// The assigned robot completes the step.
+    pub async fn complete(&self, request_id: &str, step: usize) -> TxResult {
+        let robot_id = self.assignee(request_id, step).await;
+        self.ok("planner", &robot(&robot_id), "CompleteTask", &[request_id, &step.to_string(), r#"{"ok":true}"#]).await
+    }
+}
+
+/// The `assignments` of an event or reply as (requestId, stepIndex, robotId).
+pub fn assignments(value: &Value) -> Vec<(String, u64, String)> {
+    value["assignments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| {
+            (
+                a["requestId"].as_str().unwrap().to_string(),
+                a["stepIndex"].as_u64().unwrap(),
+                a["robotId"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect()
+}
