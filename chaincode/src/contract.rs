@@ -61,14 +61,20 @@ impl<'a> Args<'a> {
 
     /// Argument `index` as UTF-8 text.
     pub fn text(&self, index: usize, name: &str) -> Outcome<&'a str> {
-        std::str::from_utf8(&self.raw[index])
-            .map_err(|e| Refusal(format!("argument {name} is not valid UTF-8 (at byte {})", e.valid_up_to())))
+        std::str::from_utf8(&self.raw[index]).map_err(|e| {
+            Refusal(format!(
+                "argument {name} is not valid UTF-8 (at byte {})",
+                e.valid_up_to()
+            ))
+        })
     }
 }
 
 /// The function name of a call, or a refusal when there is none.
 pub fn function_name(args: &[Vec<u8>]) -> Result<String, String> {
-    let first = args.first().ok_or("no function name given (the first argument names the function)")?;
+    let first = args
+        .first()
+        .ok_or("no function name given (the first argument names the function)")?;
     String::from_utf8(first.clone()).map_err(|_| "the function name is not valid UTF-8".to_string())
 }
 
@@ -84,9 +90,15 @@ pub fn check_id(kind: &str, id: &str) -> Outcome<()> {
         refuse!("{kind} is empty");
     }
     if id.len() > MAX_ID_LEN {
-        refuse!("{kind} is {} bytes long; at most {MAX_ID_LEN} are allowed", id.len());
+        refuse!(
+            "{kind} is {} bytes long; at most {MAX_ID_LEN} are allowed",
+            id.len()
+        );
     }
-    if let Some(c) = id.chars().find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.' | '@'))) {
+    if let Some(c) = id
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.' | '@')))
+    {
         refuse!("{kind} {id:?} contains {c:?}; use letters, digits, '-', '_', '.' or '@'");
     }
     Ok(())
@@ -121,7 +133,11 @@ pub struct ListPage<T> {
 
 impl<T> ListPage<T> {
     pub fn new(items: Vec<T>, bookmark: String) -> Self {
-        ListPage { fetched_count: items.len(), items, bookmark }
+        ListPage {
+            fetched_count: items.len(),
+            items,
+            bookmark,
+        }
     }
 }
 

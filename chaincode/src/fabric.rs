@@ -60,7 +60,11 @@ impl Ledger for StubLedger<'_> {
         attributes: &[&str],
     ) -> Result<Vec<(String, Vec<u8>)>, LedgerError> {
         let (start, end) = range_of(object_type, attributes);
-        let iterator = self.stub.get_state_by_range(&start, &end).await.map_err(ledger_error)?;
+        let iterator = self
+            .stub
+            .get_state_by_range(&start, &end)
+            .await
+            .map_err(ledger_error)?;
         let entries = iterator.collect_remaining().await.map_err(ledger_error)?;
         Ok(entries.into_iter().map(|kv| (kv.key, kv.value)).collect())
     }
@@ -73,18 +77,26 @@ impl Ledger for StubLedger<'_> {
         bookmark: &str,
     ) -> Result<Page, LedgerError> {
         let (start, end) = range_of(object_type, attributes);
-        let size = i32::try_from(page_size).map_err(|_| LedgerError(format!("page size {page_size} is too large")))?;
+        let size = i32::try_from(page_size)
+            .map_err(|_| LedgerError(format!("page size {page_size} is too large")))?;
         let (iterator, metadata) = self
             .stub
             .get_state_by_range_with_pagination(&start, &end, size, bookmark)
             .await
             .map_err(ledger_error)?;
         let entries = iterator.collect_remaining().await.map_err(ledger_error)?;
-        Ok(Page { entries: entries.into_iter().map(|kv| (kv.key, kv.value)).collect(), bookmark: metadata.bookmark })
+        Ok(Page {
+            entries: entries.into_iter().map(|kv| (kv.key, kv.value)).collect(),
+            bookmark: metadata.bookmark,
+        })
     }
 
     async fn history(&self, key: &str) -> Result<Vec<KeyChange>, LedgerError> {
-        let mut iterator = self.stub.get_history_for_key(key).await.map_err(ledger_error)?;
+        let mut iterator = self
+            .stub
+            .get_history_for_key(key)
+            .await
+            .map_err(ledger_error)?;
         let mut changes = Vec::new();
         while let Some(m) = iterator.next().await.map_err(ledger_error)? {
             changes.push(KeyChange {
@@ -99,9 +111,21 @@ impl Ledger for StubLedger<'_> {
         Ok(changes)
     }
 
-    async fn invoke_chaincode(&self, chaincode: &str, args: Vec<Vec<u8>>) -> Result<ChaincodeReply, LedgerError> {
-        let response = self.stub.invoke_chaincode(chaincode, args, "").await.map_err(ledger_error)?;
-        Ok(ChaincodeReply { status: response.status, message: response.message, payload: response.payload })
+    async fn invoke_chaincode(
+        &self,
+        chaincode: &str,
+        args: Vec<Vec<u8>>,
+    ) -> Result<ChaincodeReply, LedgerError> {
+        let response = self
+            .stub
+            .invoke_chaincode(chaincode, args, "")
+            .await
+            .map_err(ledger_error)?;
+        Ok(ChaincodeReply {
+            status: response.status,
+            message: response.message,
+            payload: response.payload,
+        })
     }
 
     fn caller(&self) -> Result<Caller, LedgerError> {
@@ -114,7 +138,10 @@ impl Ledger for StubLedger<'_> {
     }
 
     fn tx_timestamp(&self) -> Result<Timestamp, LedgerError> {
-        self.stub.get_tx_timestamp().map(|t| timestamp(&t)).map_err(ledger_error)
+        self.stub
+            .get_tx_timestamp()
+            .map(|t| timestamp(&t))
+            .map_err(ledger_error)
     }
 
     fn set_event(&self, name: &str, payload: Vec<u8>) -> Result<(), LedgerError> {
@@ -132,15 +159,25 @@ impl Ledger for StubLedger<'_> {
 
 /// The chaincode name a proposal's invocation spec targets.
 pub fn proposal_target(proposal_bytes: &[u8]) -> Result<String, LedgerError> {
-    let decode = |what: &str, e: fabric_shim::protos::prost::DecodeError| LedgerError(format!("cannot decode the {what}: {e}"));
+    let decode = |what: &str, e: fabric_shim::protos::prost::DecodeError| {
+        LedgerError(format!("cannot decode the {what}: {e}"))
+    };
     let proposal = peer::Proposal::decode(proposal_bytes).map_err(|e| decode("proposal", e))?;
-    let payload = peer::ChaincodeProposalPayload::decode(proposal.payload.as_slice()).map_err(|e| decode("proposal payload", e))?;
-    let spec = peer::ChaincodeInvocationSpec::decode(payload.input.as_slice()).map_err(|e| decode("invocation spec", e))?;
-    let name = spec.chaincode_spec.and_then(|s| s.chaincode_id).map(|id| id.name).unwrap_or_default();
+    let payload = peer::ChaincodeProposalPayload::decode(proposal.payload.as_slice())
+        .map_err(|e| decode("proposal payload", e))?;
+    let spec = peer::ChaincodeInvocationSpec::decode(payload.input.as_slice())
+        .map_err(|e| decode("invocation spec", e))?;
+    let name = spec
+        .chaincode_spec
+        .and_then(|s| s.chaincode_id)
+        .map(|id| id.name)
+        .unwrap_or_default();
     if name.is_empty() {
         // The header names the chaincode too; older clients may leave the spec's id empty.
-        let header = common::Header::decode(proposal.header.as_slice()).map_err(|e| decode("proposal header", e))?;
-        let channel = common::ChannelHeader::decode(header.channel_header.as_slice()).map_err(|e| decode("channel header", e))?;
+        let header = common::Header::decode(proposal.header.as_slice())
+            .map_err(|e| decode("proposal header", e))?;
+        let channel = common::ChannelHeader::decode(header.channel_header.as_slice())
+            .map_err(|e| decode("channel header", e))?;
         let extension = peer::ChaincodeHeaderExtension::decode(channel.extension.as_slice())
             .map_err(|e| decode("chaincode header extension", e))?;
         return extension
@@ -191,7 +228,9 @@ impl ServerConfig {
             .or_else(|| get("CHAINCODE_ID"))
             .filter(|v| !v.is_empty())
             .ok_or("set CORE_CHAINCODE_ID_NAME to the chaincode package id that `peer lifecycle chaincode install` printed (name_version:hash)")?;
-        let address = get("CHAINCODE_SERVER_ADDRESS").filter(|v| !v.is_empty()).unwrap_or_else(|| "0.0.0.0:9999".into());
+        let address = get("CHAINCODE_SERVER_ADDRESS")
+            .filter(|v| !v.is_empty())
+            .unwrap_or_else(|| "0.0.0.0:9999".into());
         let tls = ["CHAINCODE_TLS_DISABLED", "CORE_CHAINCODE_TLS_DISABLED"]
             .iter()
             .filter_map(|k| get(k).map(|v| (k, v)))
@@ -199,16 +238,26 @@ impl ServerConfig {
         if let Some((key, _)) = tls {
             return Err(format!("{key}=false asks for TLS, which fabric-shim 0.1.1 does not serve; set it to true and tls_required to false in connection.json"));
         }
-        Ok(ServerConfig { chaincode_id, address })
+        Ok(ServerConfig {
+            chaincode_id,
+            address,
+        })
     }
 }
 
 /// Serves `contract` until SIGTERM or ctrl-c, configured from the environment.
 pub async fn serve<C: Contract + 'static>(contract: C) -> Result<(), String> {
     let config = ServerConfig::from_env(|k| std::env::var(k).ok())?;
-    eprintln!("serving chaincode {} on {}", config.chaincode_id, config.address);
-    let server = fabric_shim::Server::new(config.chaincode_id, &config.address).map_err(|e| e.to_string())?;
-    server.start(FabricChaincode::new(contract)).await.map_err(|e| e.to_string())
+    eprintln!(
+        "serving chaincode {} on {}",
+        config.chaincode_id, config.address
+    );
+    let server = fabric_shim::Server::new(config.chaincode_id, &config.address)
+        .map_err(|e| e.to_string())?;
+    server
+        .start(FabricChaincode::new(contract))
+        .await
+        .map_err(|e| e.to_string())
 }
 
 #[cfg(test)]
@@ -218,37 +267,94 @@ mod tests {
     fn proposal(spec_name: &str, header_name: &str) -> Vec<u8> {
         let spec = peer::ChaincodeInvocationSpec {
             chaincode_spec: Some(peer::ChaincodeSpec {
-                chaincode_id: Some(peer::ChaincodeId { name: spec_name.into(), ..Default::default() }),
+                chaincode_id: Some(peer::ChaincodeId {
+                    name: spec_name.into(),
+                    ..Default::default()
+                }),
                 ..Default::default()
             }),
         };
-        let payload = peer::ChaincodeProposalPayload { input: spec.encode_to_vec(), ..Default::default() };
-        let extension = peer::ChaincodeHeaderExtension {
-            chaincode_id: Some(peer::ChaincodeId { name: header_name.into(), ..Default::default() }),
+        let payload = peer::ChaincodeProposalPayload {
+            input: spec.encode_to_vec(),
+            ..Default::default()
         };
-        let channel = common::ChannelHeader { extension: extension.encode_to_vec(), ..Default::default() };
-        let header = common::Header { channel_header: channel.encode_to_vec(), ..Default::default() };
-        peer::Proposal { header: header.encode_to_vec(), payload: payload.encode_to_vec(), ..Default::default() }.encode_to_vec()
+        let extension = peer::ChaincodeHeaderExtension {
+            chaincode_id: Some(peer::ChaincodeId {
+                name: header_name.into(),
+                ..Default::default()
+            }),
+        };
+        let channel = common::ChannelHeader {
+            extension: extension.encode_to_vec(),
+            ..Default::default()
+        };
+        let header = common::Header {
+            channel_header: channel.encode_to_vec(),
+            ..Default::default()
+        };
+        peer::Proposal {
+            header: header.encode_to_vec(),
+            payload: payload.encode_to_vec(),
+            ..Default::default()
+        }
+        .encode_to_vec()
     }
 
     #[test]
     fn reads_the_target_chaincode_of_a_proposal() {
-        assert_eq!(proposal_target(&proposal("oracle", "oracle")).unwrap(), "oracle");
-        assert_eq!(proposal_target(&proposal("", "planner")).unwrap(), "planner");
-        assert!(proposal_target(&proposal("", "")).unwrap_err().0.contains("names no chaincode"));
-        assert!(proposal_target(b"\xff\xff").unwrap_err().0.contains("cannot decode the proposal"));
+        assert_eq!(
+            proposal_target(&proposal("oracle", "oracle")).unwrap(),
+            "oracle"
+        );
+        assert_eq!(
+            proposal_target(&proposal("", "planner")).unwrap(),
+            "planner"
+        );
+        assert!(proposal_target(&proposal("", ""))
+            .unwrap_err()
+            .0
+            .contains("names no chaincode"));
+        assert!(proposal_target(b"\xff\xff")
+            .unwrap_err()
+            .0
+            .contains("cannot decode the proposal"));
     }
 
     #[test]
     fn server_config_follows_fabric_ccaas_variables() {
         let env = |pairs: &'static [(&'static str, &'static str)]| {
-            move |k: &str| pairs.iter().find(|(key, _)| *key == k).map(|(_, v)| v.to_string())
+            move |k: &str| {
+                pairs
+                    .iter()
+                    .find(|(key, _)| *key == k)
+                    .map(|(_, v)| v.to_string())
+            }
         };
-        let config = ServerConfig::from_env(env(&[("CORE_CHAINCODE_ID_NAME", "oracle_1:ab"), ("CHAINCODE_SERVER_ADDRESS", "127.0.0.1:7052")])).unwrap();
-        assert_eq!(config, ServerConfig { chaincode_id: "oracle_1:ab".into(), address: "127.0.0.1:7052".into() });
-        assert_eq!(ServerConfig::from_env(env(&[("CHAINCODE_ID", "p:1")])).unwrap().address, "0.0.0.0:9999");
-        assert!(ServerConfig::from_env(env(&[])).unwrap_err().contains("CORE_CHAINCODE_ID_NAME"));
-        let tls = ServerConfig::from_env(env(&[("CORE_CHAINCODE_ID_NAME", "x:1"), ("CHAINCODE_TLS_DISABLED", "false")]));
+        let config = ServerConfig::from_env(env(&[
+            ("CORE_CHAINCODE_ID_NAME", "oracle_1:ab"),
+            ("CHAINCODE_SERVER_ADDRESS", "127.0.0.1:7052"),
+        ]))
+        .unwrap();
+        assert_eq!(
+            config,
+            ServerConfig {
+                chaincode_id: "oracle_1:ab".into(),
+                address: "127.0.0.1:7052".into()
+            }
+        );
+        assert_eq!(
+            ServerConfig::from_env(env(&[("CHAINCODE_ID", "p:1")]))
+                .unwrap()
+                .address,
+            "0.0.0.0:9999"
+        );
+        assert!(ServerConfig::from_env(env(&[]))
+            .unwrap_err()
+            .contains("CORE_CHAINCODE_ID_NAME"));
+        let tls = ServerConfig::from_env(env(&[
+            ("CORE_CHAINCODE_ID_NAME", "x:1"),
+            ("CHAINCODE_TLS_DISABLED", "false"),
+        ]));
         assert!(tls.unwrap_err().contains("does not serve"));
     }
 }

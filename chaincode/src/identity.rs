@@ -30,12 +30,27 @@ pub struct Principal {
     pub msp: &'static str,
 }
 
-pub const USER: Principal = Principal { role: "user", msp: USERS_MSP };
-pub const ORACLE: Principal = Principal { role: "oracle", msp: ORACLE_MSP };
-pub const ROBOT: Principal = Principal { role: "robot", msp: FLEET_MSP };
-pub const FLEET_ADMIN: Principal = Principal { role: "admin", msp: FLEET_MSP };
+pub const USER: Principal = Principal {
+    role: "user",
+    msp: USERS_MSP,
+};
+pub const ORACLE: Principal = Principal {
+    role: "oracle",
+    msp: ORACLE_MSP,
+};
+pub const ROBOT: Principal = Principal {
+    role: "robot",
+    msp: FLEET_MSP,
+};
+pub const FLEET_ADMIN: Principal = Principal {
+    role: "admin",
+    msp: FLEET_MSP,
+};
 /// Registers which oracle identities serve which provider: the org that runs them vouches for them.
-pub const ORACLE_ADMIN: Principal = Principal { role: "admin", msp: ORACLE_MSP };
+pub const ORACLE_ADMIN: Principal = Principal {
+    role: "admin",
+    msp: ORACLE_MSP,
+};
 
 impl Caller {
     pub fn role(&self) -> Option<&str> {
@@ -68,19 +83,33 @@ pub fn require(caller: &Caller, principal: Principal, action: &str) -> Outcome<(
     if caller.is(principal) {
         return Ok(());
     }
-    refuse!("caller {} {}; only {} may {action}", caller.name(), caller.role_text(), principal.described())
+    refuse!(
+        "caller {} {}; only {} may {action}",
+        caller.name(),
+        caller.role_text(),
+        principal.described()
+    )
 }
 
 impl Principal {
     /// "a user of UsersMSP", "an oracle of OracleMSP".
     fn described(self) -> String {
-        let article = if matches!(self.role, "admin" | "oracle") { "an" } else { "a" };
+        let article = if matches!(self.role, "admin" | "oracle") {
+            "an"
+        } else {
+            "a"
+        };
         format!("{article} {} of {}", self.role, self.msp)
     }
 }
 
 /// Refuses unless the caller is `first` or `second`.
-pub fn require_either(caller: &Caller, first: Principal, second: Principal, action: &str) -> Outcome<()> {
+pub fn require_either(
+    caller: &Caller,
+    first: Principal,
+    second: Principal,
+    action: &str,
+) -> Outcome<()> {
     if caller.is(first) || caller.is(second) {
         return Ok(());
     }
@@ -98,14 +127,21 @@ pub fn require_member(caller: &Caller) -> Outcome<()> {
     if MEMBER_MSPS.contains(&caller.msp_id.as_str()) {
         return Ok(());
     }
-    refuse!("caller {} is not from a member org ({})", caller.name(), MEMBER_MSPS.join(", "))
+    refuse!(
+        "caller {} is not from a member org ({})",
+        caller.name(),
+        MEMBER_MSPS.join(", ")
+    )
 }
 
 /// Reads a caller from an X.509 enrollment certificate in PEM, as a Fabric peer hands it over in
 /// the creator's `SerializedIdentity`.
 pub fn caller_from_certificate(msp_id: &str, pem: &[u8]) -> Result<Caller, String> {
-    let (_, pem) = x509_parser::pem::parse_x509_pem(pem).map_err(|e| format!("creator certificate is not PEM: {e}"))?;
-    let cert = pem.parse_x509().map_err(|e| format!("creator certificate is not X.509: {e}"))?;
+    let (_, pem) = x509_parser::pem::parse_x509_pem(pem)
+        .map_err(|e| format!("creator certificate is not PEM: {e}"))?;
+    let cert = pem
+        .parse_x509()
+        .map_err(|e| format!("creator certificate is not X.509: {e}"))?;
     let enrollment_id = cert
         .subject()
         .iter_common_name()
@@ -114,16 +150,25 @@ pub fn caller_from_certificate(msp_id: &str, pem: &[u8]) -> Result<Caller, Strin
         .ok_or("creator certificate has no subject common name")?
         .to_string();
     let mut attributes = BTreeMap::new();
-    if let Some(ext) = cert.extensions().iter().find(|e| e.oid.to_id_string() == ATTRIBUTE_EXTENSION_OID) {
+    if let Some(ext) = cert
+        .extensions()
+        .iter()
+        .find(|e| e.oid.to_id_string() == ATTRIBUTE_EXTENSION_OID)
+    {
         #[derive(serde::Deserialize)]
         struct Attrs {
             attrs: BTreeMap<String, String>,
         }
-        let parsed: Attrs = serde_json::from_slice(ext.value)
-            .map_err(|e| format!("creator certificate's attribute extension is not Fabric CA JSON: {e}"))?;
+        let parsed: Attrs = serde_json::from_slice(ext.value).map_err(|e| {
+            format!("creator certificate's attribute extension is not Fabric CA JSON: {e}")
+        })?;
         attributes = parsed.attrs;
     }
-    Ok(Caller { msp_id: msp_id.to_string(), enrollment_id, attributes })
+    Ok(Caller {
+        msp_id: msp_id.to_string(),
+        enrollment_id,
+        attributes,
+    })
 }
 
 #[cfg(test)]
@@ -160,13 +205,17 @@ mod tests {
 
     #[test]
     fn rejects_what_is_not_a_certificate() {
-        assert!(caller_from_certificate(USERS_MSP, b"hello").unwrap_err().contains("not PEM"));
+        assert!(caller_from_certificate(USERS_MSP, b"hello")
+            .unwrap_err()
+            .contains("not PEM"));
     }
 
     #[test]
     fn a_role_counts_only_with_its_msp() {
         let mut caller = caller_from_certificate(FLEET_MSP, ROBOT_CERT.as_bytes()).unwrap();
-        caller.attributes.insert(ROLE_ATTRIBUTE.into(), "oracle".into());
+        caller
+            .attributes
+            .insert(ROLE_ATTRIBUTE.into(), "oracle".into());
         let err = require(&caller, ORACLE, "submit a plan").unwrap_err();
         assert_eq!(err.0, "caller robot-1@FleetMSP has role oracle; only an oracle of OracleMSP may submit a plan");
         caller.msp_id = "OrdererMSP".into();

@@ -89,7 +89,11 @@ pub trait Ledger: Send + Sync {
     /// Every committed change of `key`, oldest first.
     async fn history(&self, key: &str) -> Result<Vec<KeyChange>, LedgerError>;
     /// Calls another chaincode on the same channel, inside this transaction.
-    async fn invoke_chaincode(&self, chaincode: &str, args: Vec<Vec<u8>>) -> Result<ChaincodeReply, LedgerError>;
+    async fn invoke_chaincode(
+        &self,
+        chaincode: &str,
+        args: Vec<Vec<u8>>,
+    ) -> Result<ChaincodeReply, LedgerError>;
     fn caller(&self) -> Result<Caller, LedgerError>;
     fn tx_id(&self) -> String;
     fn tx_timestamp(&self) -> Result<Timestamp, LedgerError>;
@@ -125,7 +129,10 @@ impl WriteSet {
     }
 
     pub fn put_json<T: serde::Serialize>(&mut self, key: String, value: &T) {
-        self.put(key, serde_json::to_vec(value).expect("ledger records always serialise"));
+        self.put(
+            key,
+            serde_json::to_vec(value).expect("ledger records always serialise"),
+        );
     }
 
     pub fn delete(&mut self, key: String) {

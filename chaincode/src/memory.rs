@@ -58,7 +58,10 @@ impl TxResult {
     /// The error message; panics if the call succeeded.
     pub fn error(&self) -> &str {
         match &self.result {
-            Ok(_) => panic!("transaction {} succeeded, an error was expected", self.tx_id),
+            Ok(_) => panic!(
+                "transaction {} succeeded, an error was expected",
+                self.tx_id
+            ),
             Err(message) => message,
         }
     }
@@ -109,7 +112,10 @@ impl MemoryNetwork {
 
     /// Installs `contract` under `name`.
     pub fn deploy(&self, name: &str, contract: Arc<dyn Contract>) {
-        self.chaincodes.lock().unwrap().insert(name.to_string(), contract);
+        self.chaincodes
+            .lock()
+            .unwrap()
+            .insert(name.to_string(), contract);
     }
 
     /// Sets the timestamp the next transactions carry.
@@ -128,14 +134,25 @@ impl MemoryNetwork {
     }
 
     /// Submits (and, on success, commits) a transaction with string arguments.
-    pub async fn submit(&self, chaincode: &str, caller: &Caller, function: &str, args: &[&str]) -> TxResult {
+    pub async fn submit(
+        &self,
+        chaincode: &str,
+        caller: &Caller,
+        function: &str,
+        args: &[&str],
+    ) -> TxResult {
         let mut raw = vec![function.as_bytes().to_vec()];
         raw.extend(args.iter().map(|a| a.as_bytes().to_vec()));
         self.submit_raw(chaincode, caller, raw).await
     }
 
     /// Submits a transaction whose arguments are raw bytes (function name first).
-    pub async fn submit_raw(&self, chaincode: &str, caller: &Caller, args: Vec<Vec<u8>>) -> TxResult {
+    pub async fn submit_raw(
+        &self,
+        chaincode: &str,
+        caller: &Caller,
+        args: Vec<Vec<u8>>,
+    ) -> TxResult {
         let (tx_id, timestamp) = {
             let mut committed = self.committed.lock().unwrap();
             committed.tx_count += 1;
@@ -150,7 +167,12 @@ impl MemoryNetwork {
             writes: Mutex::new(BTreeMap::new()),
             attempted_writes: Mutex::new(0),
         };
-        let tx = MemoryTx { network: self, namespace: chaincode.to_string(), context: &context, event: Mutex::new(None) };
+        let tx = MemoryTx {
+            network: self,
+            namespace: chaincode.to_string(),
+            context: &context,
+            event: Mutex::new(None),
+        };
         let result = match self.contract(chaincode) {
             Some(contract) => contract.invoke(&tx, &args).await,
             None => Err(format!("chaincode {chaincode} is not deployed")),
@@ -161,8 +183,16 @@ impl MemoryNetwork {
         if result.is_ok() {
             let mut committed = self.committed.lock().unwrap();
             for ((namespace, key), value) in context.writes.into_inner().unwrap() {
-                let change = KeyChange { tx_id: tx_id.clone(), timestamp: Some(timestamp), value: value.clone() };
-                committed.history.entry((namespace.clone(), key.clone())).or_default().push(change);
+                let change = KeyChange {
+                    tx_id: tx_id.clone(),
+                    timestamp: Some(timestamp),
+                    value: value.clone(),
+                };
+                committed
+                    .history
+                    .entry((namespace.clone(), key.clone()))
+                    .or_default()
+                    .push(change);
                 let space = committed.state.entry(namespace).or_default();
                 match value {
                     Some(value) => space.insert(key, value),
@@ -177,12 +207,23 @@ impl MemoryNetwork {
             });
             committed.events.extend(event.clone());
         }
-        TxResult { tx_id, result, event, attempted_writes }
+        TxResult {
+            tx_id,
+            result,
+            event,
+            attempted_writes,
+        }
     }
 
     /// A committed value.
     pub fn get(&self, chaincode: &str, key: &str) -> Option<Vec<u8>> {
-        self.committed.lock().unwrap().state.get(chaincode)?.get(key).cloned()
+        self.committed
+            .lock()
+            .unwrap()
+            .state
+            .get(chaincode)?
+            .get(key)
+            .cloned()
     }
 
     /// The whole committed state, to compare before and after a refused call.
@@ -210,7 +251,11 @@ impl MemoryTx<'_> {
             return Err(LedgerError("key must not be empty".into()));
         }
         *self.context.attempted_writes.lock().unwrap() += 1;
-        self.context.writes.lock().unwrap().insert((self.namespace.clone(), key.to_string()), value);
+        self.context
+            .writes
+            .lock()
+            .unwrap()
+            .insert((self.namespace.clone(), key.to_string()), value);
         Ok(())
     }
 
@@ -268,10 +313,18 @@ impl Ledger for MemoryTx<'_> {
 
     async fn history(&self, key: &str) -> Result<Vec<KeyChange>, LedgerError> {
         let committed = self.network.committed.lock().unwrap();
-        Ok(committed.history.get(&(self.namespace.clone(), key.to_string())).cloned().unwrap_or_default())
+        Ok(committed
+            .history
+            .get(&(self.namespace.clone(), key.to_string()))
+            .cloned()
+            .unwrap_or_default())
     }
 
-    async fn invoke_chaincode(&self, chaincode: &str, args: Vec<Vec<u8>>) -> Result<ChaincodeReply, LedgerError> {
+    async fn invoke_chaincode(
+        &self,
+        chaincode: &str,
+        args: Vec<Vec<u8>>,
+    ) -> Result<ChaincodeReply, LedgerError> {
         let contract = self
             .network
             .contract(chaincode)
@@ -284,8 +337,16 @@ impl Ledger for MemoryTx<'_> {
         };
         // The callee's event is dropped with `callee`, as Fabric drops it.
         Ok(match contract.invoke(&callee, &args).await {
-            Ok(payload) => ChaincodeReply { status: 200, message: String::new(), payload },
-            Err(message) => ChaincodeReply { status: 500, message, payload: Vec::new() },
+            Ok(payload) => ChaincodeReply {
+                status: 200,
+                message: String::new(),
+                payload,
+            },
+            Err(message) => ChaincodeReply {
+                status: 500,
+                message,
+                payload: Vec::new(),
+            },
         })
     }
 

@@ -7,7 +7,9 @@
 //! every provider's reputation, so two plans committed in the same block conflict: the running
 //! mean is sequential by nature.
 
-use crate::contract::{check_id, decode, json, page_size, Args, Contract, ListPage, Outcome, Refusal};
+use crate::contract::{
+    check_id, decode, json, page_size, Args, Contract, ListPage, Outcome, Refusal,
+};
 use crate::identity::{require, require_member, ORACLE, ORACLE_ADMIN, USER};
 use crate::ledger::{composite_key, Ledger, WriteSet};
 use crate::planner::JobUpdate;
@@ -53,7 +55,9 @@ impl RequestStatus {
             "PENDING" => Ok(RequestStatus::Pending),
             "PLANNED" => Ok(RequestStatus::Planned),
             "FAILED" => Ok(RequestStatus::Failed),
-            other => refuse!("status {other:?} is not one of PENDING, PLANNED, FAILED (or empty for all)"),
+            other => refuse!(
+                "status {other:?} is not one of PENDING, PLANNED, FAILED (or empty for all)"
+            ),
         }
     }
 }
@@ -130,7 +134,9 @@ pub struct OracleContract {
 
 impl Default for OracleContract {
     fn default() -> Self {
-        OracleContract { planner: "planner".into() }
+        OracleContract {
+            planner: "planner".into(),
+        }
     }
 }
 
@@ -161,7 +167,10 @@ impl Contract for OracleContract {
             "ExpireRequest" => expire_request(ledger, rest).await,
             "GetHistory" => get_history(ledger, rest).await,
             other => {
-                return Err(format!("unknown function {other:?}; the oracle chaincode has {}", ORACLE_FUNCTIONS.join(", ")))
+                return Err(format!(
+                    "unknown function {other:?}; the oracle chaincode has {}",
+                    ORACLE_FUNCTIONS.join(", ")
+                ))
             }
         };
         result.map_err(|e| format!("{function}: {e}"))
@@ -173,7 +182,14 @@ fn request_key(id: &str) -> String {
 }
 
 fn status_key(request: &Request) -> String {
-    composite_key(REQUEST_BY_STATUS, &[request.status.as_str(), &request.created_at.sort_key(), &request.id])
+    composite_key(
+        REQUEST_BY_STATUS,
+        &[
+            request.status.as_str(),
+            &request.created_at.sort_key(),
+            &request.id,
+        ],
+    )
 }
 
 async fn load_request(ledger: &dyn Ledger, id: &str) -> Outcome<Request> {
@@ -196,20 +212,33 @@ fn store_request(writes: &mut WriteSet, before: Option<&Request>, request: &Requ
 }
 
 fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// Checks an intent: not empty, not too long, no control characters but tab and newline.
 fn check_intent(raw: &[u8]) -> Outcome<&str> {
-    let intent = std::str::from_utf8(raw)
-        .map_err(|e| Refusal(format!("the intent is not valid UTF-8 (at byte {})", e.valid_up_to())))?;
+    let intent = std::str::from_utf8(raw).map_err(|e| {
+        Refusal(format!(
+            "the intent is not valid UTF-8 (at byte {})",
+            e.valid_up_to()
+        ))
+    })?;
     if intent.trim().is_empty() {
         refuse!("the intent is empty");
     }
     if intent.len() > MAX_INTENT_BYTES {
-        refuse!("the intent is {} bytes long; at most {MAX_INTENT_BYTES} are accepted", intent.len());
+        refuse!(
+            "the intent is {} bytes long; at most {MAX_INTENT_BYTES} are accepted",
+            intent.len()
+        );
     }
-    if let Some((at, c)) = intent.char_indices().find(|(_, c)| c.is_control() && !matches!(c, '\n' | '\t')) {
+    if let Some((at, c)) = intent
+        .char_indices()
+        .find(|(_, c)| c.is_control() && !matches!(c, '\n' | '\t'))
+    {
         refuse!("the intent contains control character U+{:04X} at byte {at}; only tab and newline are allowed", c as u32);
     }
     Ok(intent)
@@ -257,7 +286,12 @@ async fn load_providers(ledger: &dyn Ledger) -> Outcome<BTreeMap<String, Provide
 async fn load_reputations(ledger: &dyn Ledger) -> Outcome<BTreeMap<String, Reputation>> {
     let mut reputations = BTreeMap::new();
     for (key, bytes) in ledger.get_by_partial_key(REPUTATION, &[]).await? {
-        let provider = key.trim_matches('\u{0}').rsplit('\u{0}').next().unwrap_or_default().to_string();
+        let provider = key
+            .trim_matches('\u{0}')
+            .rsplit('\u{0}')
+            .next()
+            .unwrap_or_default()
+            .to_string();
         reputations.insert(provider, decode("reputation", &bytes)?);
     }
     Ok(reputations)
@@ -277,12 +311,21 @@ struct PlanCommitted<'a> {
 
 impl OracleContract {
     async fn catalog(&self, ledger: &dyn Ledger) -> Outcome<Catalog> {
-        let reply = ledger.invoke_chaincode(&self.planner, vec![b"GetCatalog".to_vec()]).await?;
+        let reply = ledger
+            .invoke_chaincode(&self.planner, vec![b"GetCatalog".to_vec()])
+            .await?;
         if reply.is_error() {
-            refuse!("the planner chaincode did not give its catalog: {}", reply.message);
+            refuse!(
+                "the planner chaincode did not give its catalog: {}",
+                reply.message
+            );
         }
         let text = String::from_utf8_lossy(&reply.payload);
-        Catalog::from_json(&text).map_err(|e| Refusal(format!("the planner's catalog cannot be used to check plans: {e}")))
+        Catalog::from_json(&text).map_err(|e| {
+            Refusal(format!(
+                "the planner's catalog cannot be used to check plans: {e}"
+            ))
+        })
     }
 
     async fn submit_plan(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
@@ -290,7 +333,10 @@ impl OracleContract {
         let caller = ledger.caller()?;
         require(&caller, ORACLE, "submit a plan")?;
         let providers = load_providers(ledger).await?;
-        if !providers.values().any(|p| p.registration.oracle_id == caller.enrollment_id) {
+        if !providers
+            .values()
+            .any(|p| p.registration.oracle_id == caller.enrollment_id)
+        {
             refuse!(
                 "oracle identity {} is not registered (RegisterOracle names the oracle identities that may submit)",
                 caller.name()
@@ -306,14 +352,19 @@ impl OracleContract {
             ),
             RequestStatus::Failed => refuse!(
                 "request {id} is FAILED ({}); it takes no plan",
-                before.fail_reason.as_deref().unwrap_or("no reason recorded")
+                before
+                    .fail_reason
+                    .as_deref()
+                    .unwrap_or("no reason recorded")
             ),
         }
         let report = Report::from_json(a.text(1, "reportJson")?)?;
         let catalog = self.catalog(ledger).await?;
         let reputations = load_reputations(ledger).await?;
-        let registrations: BTreeMap<String, ProviderRegistration> =
-            providers.iter().map(|(k, v)| (k.clone(), v.registration.clone())).collect();
+        let registrations: BTreeMap<String, ProviderRegistration> = providers
+            .iter()
+            .map(|(k, v)| (k.clone(), v.registration.clone()))
+            .collect();
         let verified = verify(
             &report,
             &Context {
@@ -328,13 +379,23 @@ impl OracleContract {
         let plan_text = verified.plan.to_text();
         let plan_json = serde_json::json!({ "plan": plan_text }).to_string();
         let reply = ledger
-            .invoke_chaincode(&self.planner, vec![b"AssignPlan".to_vec(), id.as_bytes().to_vec(), plan_json.into_bytes()])
+            .invoke_chaincode(
+                &self.planner,
+                vec![
+                    b"AssignPlan".to_vec(),
+                    id.as_bytes().to_vec(),
+                    plan_json.into_bytes(),
+                ],
+            )
             .await?;
         if reply.is_error() {
             refuse!("the planner refused the plan: {}", reply.message);
         }
-        let job: JobUpdate = serde_json::from_slice(&reply.payload)
-            .map_err(|e| Refusal(format!("the planner's AssignPlan reply is unreadable ({e})")))?;
+        let job: JobUpdate = serde_json::from_slice(&reply.payload).map_err(|e| {
+            Refusal(format!(
+                "the planner's AssignPlan reply is unreadable ({e})"
+            ))
+        })?;
 
         let now = ledger.tx_timestamp()?;
         let tx_id = ledger.tx_id();
@@ -347,11 +408,19 @@ impl OracleContract {
 
         let mut writes = WriteSet::default();
         store_request(&mut writes, Some(&before), &request);
-        let stored = StoredReport { submitted: &report, verified: &verified.round, submitted_by: caller.name(), tx_id };
+        let stored = StoredReport {
+            submitted: &report,
+            verified: &verified.round,
+            submitted_by: caller.name(),
+            tx_id,
+        };
         writes.put_json(composite_key(REPORT, &[id]), &stored);
         let mut views = Vec::new();
         for score in &verified.round.scores {
-            writes.put_json(composite_key(REPUTATION, &[&score.provider]), &score.reputation_after);
+            writes.put_json(
+                composite_key(REPUTATION, &[&score.provider]),
+                &score.reputation_after,
+            );
             views.push(reputation_view(
                 &score.provider,
                 &registrations[&score.provider].model,
@@ -360,14 +429,25 @@ impl OracleContract {
             ));
         }
         writes.flush(ledger).await?;
-        let event = PlanCommitted { request_id: id, plan: plan_text, winner: &verified.winner, job, reputations: views };
+        let event = PlanCommitted {
+            request_id: id,
+            plan: plan_text,
+            winner: &verified.winner,
+            job,
+            reputations: views,
+        };
         let payload = json(&event)?;
         ledger.set_event("PlanCommitted", payload.clone())?;
         Ok(payload)
     }
 }
 
-fn reputation_view(provider: &str, model: &str, reputation: Reputation, initial: Hundredths) -> ReputationView {
+fn reputation_view(
+    provider: &str,
+    model: &str,
+    reputation: Reputation,
+    initial: Hundredths,
+) -> ReputationView {
     ReputationView {
         provider: provider.to_string(),
         model: model.to_string(),
@@ -406,14 +486,18 @@ async fn list_requests(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>
     let bookmark = a.text(2, "bookmark")?;
     let mut requests = Vec::new();
     let page = if status.is_empty() {
-        let page = ledger.get_by_partial_key_page(REQUEST, &[], size, bookmark).await?;
+        let page = ledger
+            .get_by_partial_key_page(REQUEST, &[], size, bookmark)
+            .await?;
         for (_, bytes) in &page.entries {
             requests.push(decode::<Request>("request", bytes)?);
         }
         page
     } else {
         let status = RequestStatus::parse(status)?;
-        let page = ledger.get_by_partial_key_page(REQUEST_BY_STATUS, &[status.as_str()], size, bookmark).await?;
+        let page = ledger
+            .get_by_partial_key_page(REQUEST_BY_STATUS, &[status.as_str()], size, bookmark)
+            .await?;
         for (_, id) in &page.entries {
             requests.push(load_request(ledger, &String::from_utf8_lossy(id)).await?);
         }
@@ -432,7 +516,12 @@ async fn get_reputations(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u
         .values()
         .map(|p| {
             let name = &p.registration.provider;
-            reputation_view(name, &p.registration.model, reputations.get(name).copied().unwrap_or_default(), initial)
+            reputation_view(
+                name,
+                &p.registration.model,
+                reputations.get(name).copied().unwrap_or_default(),
+                initial,
+            )
         })
         .collect();
     json(&views)
@@ -442,7 +531,11 @@ async fn register_oracle(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u
     let a = Args::expect(args, &["oracleId", "provider", "model"])?;
     let caller = ledger.caller()?;
     require(&caller, ORACLE_ADMIN, "register an oracle")?;
-    let (oracle_id, provider, model) = (a.text(0, "oracleId")?, a.text(1, "provider")?, a.text(2, "model")?);
+    let (oracle_id, provider, model) = (
+        a.text(0, "oracleId")?,
+        a.text(1, "provider")?,
+        a.text(2, "model")?,
+    );
     check_id("the oracle id", oracle_id)?;
     check_id("the provider name", provider)?;
     if model.trim().is_empty() || model.len() > 256 || model.chars().any(char::is_control) {
@@ -469,7 +562,10 @@ async fn expire_request(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8
     let id = a.text(0, "id")?;
     let before = load_request(ledger, id).await?;
     if before.status != RequestStatus::Pending {
-        refuse!("request {id} is {}; only a PENDING request can expire", before.status.as_str());
+        refuse!(
+            "request {id} is {}; only a PENDING request can expire",
+            before.status.as_str()
+        );
     }
     let now = ledger.tx_timestamp()?;
     if now <= before.expires_at {

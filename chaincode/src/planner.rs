@@ -31,7 +31,9 @@
 //! its own key and each robot in its own, so jobs that use different robots never write the same
 //! key; jobs competing for one robot type do read the same robot range, as they must.
 
-use crate::contract::{check_id, decode, json, page_size, Args, Contract, ListPage, Outcome, Refusal};
+use crate::contract::{
+    check_id, decode, json, page_size, Args, Contract, ListPage, Outcome, Refusal,
+};
 use crate::identity::{require, require_either, require_member, FLEET_ADMIN, ORACLE, ROBOT};
 use crate::ledger::{composite_key, Caller, Ledger, WriteSet};
 use crate::refuse;
@@ -141,7 +143,9 @@ impl JobStatus {
             "RUNNING" => Ok(JobStatus::Running),
             "COMPLETED" => Ok(JobStatus::Completed),
             "FAILED" => Ok(JobStatus::Failed),
-            other => refuse!("status {other:?} is not one of RUNNING, COMPLETED, FAILED (or empty for all)"),
+            other => refuse!(
+                "status {other:?} is not one of RUNNING, COMPLETED, FAILED (or empty for all)"
+            ),
         }
     }
 }
@@ -280,7 +284,9 @@ pub struct PlannerContract {
 
 impl Default for PlannerContract {
     fn default() -> Self {
-        PlannerContract { oracle: "oracle".into() }
+        PlannerContract {
+            oracle: "oracle".into(),
+        }
     }
 }
 
@@ -317,7 +323,10 @@ impl Contract for PlannerContract {
             "GetJob" => get_job(ledger, rest).await,
             "ListJobs" => list_jobs(ledger, rest).await,
             other => {
-                return Err(format!("unknown function {other:?}; the planner chaincode has {}", PLANNER_FUNCTIONS.join(", ")))
+                return Err(format!(
+                    "unknown function {other:?}; the planner chaincode has {}",
+                    PLANNER_FUNCTIONS.join(", ")
+                ))
             }
         };
         result.map_err(|e| format!("{function}: {e}"))
@@ -373,7 +382,11 @@ impl<'a> Scheduler<'a> {
 
     async fn robot_type(&mut self, name: &str) -> Outcome<Option<RobotTypeRecord>> {
         if !self.types.contains_key(name) {
-            let record = match self.ledger.get_state(&composite_key(ROBOT_TYPE, &[name])).await? {
+            let record = match self
+                .ledger
+                .get_state(&composite_key(ROBOT_TYPE, &[name]))
+                .await?
+            {
                 Some(bytes) => Some(decode("robot type", &bytes)?),
                 None => None,
             };
@@ -383,7 +396,8 @@ impl<'a> Scheduler<'a> {
     }
 
     fn put_robot_type(&mut self, record: RobotTypeRecord) {
-        self.writes.put_json(composite_key(ROBOT_TYPE, &[&record.name]), &record);
+        self.writes
+            .put_json(composite_key(ROBOT_TYPE, &[&record.name]), &record);
         self.types.insert(record.name.clone(), Some(record));
     }
 
@@ -391,7 +405,11 @@ impl<'a> Scheduler<'a> {
         if let Some(robot) = self.robots.get(id) {
             return Ok(Some(robot.clone()));
         }
-        let Some(robot_type) = self.ledger.get_state(&composite_key(ROBOT_INDEX, &[id])).await? else {
+        let Some(robot_type) = self
+            .ledger
+            .get_state(&composite_key(ROBOT_INDEX, &[id]))
+            .await?
+        else {
             return Ok(None);
         };
         let robot_type = String::from_utf8_lossy(&robot_type).into_owned();
@@ -419,18 +437,32 @@ impl<'a> Scheduler<'a> {
 
     /// Every instance of `robot_type`, by id, as this transaction sees them.
     async fn robots_of_type(&mut self, robot_type: &str) -> Outcome<Vec<Robot>> {
-        for (_, bytes) in self.ledger.get_by_partial_key(ROBOT_KEY, &[robot_type]).await? {
+        for (_, bytes) in self
+            .ledger
+            .get_by_partial_key(ROBOT_KEY, &[robot_type])
+            .await?
+        {
             let robot: Robot = decode("robot", &bytes)?;
             if !self.robots.contains_key(&robot.id) {
-                self.stored_robot_type.insert(robot.id.clone(), robot_type.to_string());
+                self.stored_robot_type
+                    .insert(robot.id.clone(), robot_type.to_string());
                 self.robots.insert(robot.id.clone(), robot);
             }
         }
-        Ok(self.robots.values().filter(|r| r.robot_type == robot_type).cloned().collect())
+        Ok(self
+            .robots
+            .values()
+            .filter(|r| r.robot_type == robot_type)
+            .cloned()
+            .collect())
     }
 
     /// The first free in-service instance of `robot_type` other than `except`.
-    async fn free_robot(&mut self, robot_type: &str, except: Option<&str>) -> Outcome<Option<Robot>> {
+    async fn free_robot(
+        &mut self,
+        robot_type: &str,
+        except: Option<&str>,
+    ) -> Outcome<Option<Robot>> {
         Ok(self
             .robots_of_type(robot_type)
             .await?
@@ -442,11 +474,16 @@ impl<'a> Scheduler<'a> {
         if let Some(job) = self.jobs.get(request_id) {
             return Ok(Some(job.clone()));
         }
-        let Some(bytes) = self.ledger.get_state(&composite_key(JOB, &[request_id])).await? else {
+        let Some(bytes) = self
+            .ledger
+            .get_state(&composite_key(JOB, &[request_id]))
+            .await?
+        else {
             return Ok(None);
         };
         let job: Job = decode("job", &bytes)?;
-        self.stored_job_status.insert(request_id.to_string(), job.status);
+        self.stored_job_status
+            .insert(request_id.to_string(), job.status);
         self.jobs.insert(request_id.to_string(), job.clone());
         Ok(Some(job))
     }
@@ -473,7 +510,12 @@ impl<'a> Scheduler<'a> {
                 entries.insert(key, decode("queue entry", &bytes)?);
             }
         }
-        entries.extend(self.queue_added.iter().filter(|(k, _)| k.starts_with(&prefix)).map(|(k, v)| (k.clone(), v.clone())));
+        entries.extend(
+            self.queue_added
+                .iter()
+                .filter(|(k, _)| k.starts_with(&prefix))
+                .map(|(k, v)| (k.clone(), v.clone())),
+        );
         Ok(entries.into_iter().next())
     }
 
@@ -494,7 +536,9 @@ impl<'a> Scheduler<'a> {
     /// Gives step `index` of `job` to `robot` (the caller stores the job).
     async fn assign(&mut self, job: &mut Job, index: usize, mut robot: Robot) -> Outcome<()> {
         let step = &job.steps[index];
-        let deadline = self.now.plus_seconds(self.deadline_seconds(&step.robot_type, &step.skill).await?);
+        let deadline = self
+            .now
+            .plus_seconds(self.deadline_seconds(&step.robot_type, &step.skill).await?);
         let step = &mut job.steps[index];
         step.status = StepStatus::Assigned;
         step.robot_id = Some(robot.id.clone());
@@ -518,19 +562,30 @@ impl<'a> Scheduler<'a> {
             deadline,
         });
         robot.status = RobotStatus::Busy;
-        robot.current = Some(StepRef { request_id: job.request_id.clone(), step_index: index });
+        robot.current = Some(StepRef {
+            request_id: job.request_id.clone(),
+            step_index: index,
+        });
         self.put_robot(robot);
         Ok(())
     }
 
     /// Starts step `index` of a stored job: on `sticky` (the robot that did the previous step of
     /// the same type), else on a free instance, else in the queue.
-    async fn start_step(&mut self, request_id: &str, index: usize, sticky: Option<&str>) -> Outcome<()> {
+    async fn start_step(
+        &mut self,
+        request_id: &str,
+        index: usize,
+        sticky: Option<&str>,
+    ) -> Outcome<()> {
         let mut job = self.existing_job(request_id).await?;
         job.current_step = index;
         let robot = match sticky {
             Some(id) => Some(self.existing_robot(id).await?),
-            None => self.free_robot(&job.steps[index].robot_type.clone(), None).await?,
+            None => {
+                self.free_robot(&job.steps[index].robot_type.clone(), None)
+                    .await?
+            }
         };
         match robot {
             Some(robot) => self.assign(&mut job, index, robot).await?,
@@ -539,7 +594,13 @@ impl<'a> Scheduler<'a> {
                 step.status = StepStatus::Waiting;
                 step.waiting_since = Some(self.now);
                 let key = queue_key(&step.robot_type, self.now, request_id);
-                self.queue_added.insert(key, QueueEntry { request_id: request_id.to_string(), step_index: index });
+                self.queue_added.insert(
+                    key,
+                    QueueEntry {
+                        request_id: request_id.to_string(),
+                        step_index: index,
+                    },
+                );
             }
         }
         self.put_job(job);
@@ -576,12 +637,20 @@ impl<'a> Scheduler<'a> {
     /// After step `index` of a stored job failed or expired on `robot_id` (already released):
     /// re-assigns it by the rule of the module documentation, or fails the job. Returns whether
     /// it was re-assigned.
-    async fn retry_or_fail(&mut self, request_id: &str, index: usize, robot_id: &str, what: String) -> Outcome<bool> {
+    async fn retry_or_fail(
+        &mut self,
+        request_id: &str,
+        index: usize,
+        robot_id: &str,
+        what: String,
+    ) -> Outcome<bool> {
         let mut job = self.existing_job(request_id).await?;
         let step = &job.steps[index];
         let robot_type = step.robot_type.clone();
         let why_not = if index > 0 && job.steps[index - 1].robot_type == robot_type {
-            Some(format!("it continues a run of {robot_type} steps whose work {robot_id} holds"))
+            Some(format!(
+                "it continues a run of {robot_type} steps whose work {robot_id} holds"
+            ))
         } else if step.attempts.len() >= MAX_STEP_ATTEMPTS {
             Some(format!("it has been tried {} times", step.attempts.len()))
         } else {
@@ -598,7 +667,9 @@ impl<'a> Scheduler<'a> {
                 Ok(true)
             }
             None => {
-                let why = why_not.unwrap_or_else(|| format!("no other {robot_type} instance is free and in service"));
+                let why = why_not.unwrap_or_else(|| {
+                    format!("no other {robot_type} instance is free and in service")
+                });
                 job.steps[index].status = StepStatus::Failed;
                 job.status = JobStatus::Failed;
                 job.finished_at = Some(self.now);
@@ -619,10 +690,14 @@ impl<'a> Scheduler<'a> {
                     if let Some(stored) = stored {
                         self.writes.delete(robot_key(stored, id));
                     }
-                    self.writes.put(composite_key(ROBOT_INDEX, &[id]), robot.robot_type.as_bytes().to_vec());
+                    self.writes.put(
+                        composite_key(ROBOT_INDEX, &[id]),
+                        robot.robot_type.as_bytes().to_vec(),
+                    );
                 }
             }
-            self.writes.put_json(robot_key(&robot.robot_type, id), robot);
+            self.writes
+                .put_json(robot_key(&robot.robot_type, id), robot);
         }
         for id in &self.dirty_jobs {
             let job = &self.jobs[id];
@@ -630,9 +705,13 @@ impl<'a> Scheduler<'a> {
                 Some(stored) if *stored == job.status => {}
                 stored => {
                     if let Some(stored) = stored {
-                        self.writes.delete(composite_key(JOB_BY_STATUS, &[stored.as_str(), id]));
+                        self.writes
+                            .delete(composite_key(JOB_BY_STATUS, &[stored.as_str(), id]));
                     }
-                    self.writes.put(composite_key(JOB_BY_STATUS, &[job.status.as_str(), id]), id.as_bytes().to_vec());
+                    self.writes.put(
+                        composite_key(JOB_BY_STATUS, &[job.status.as_str(), id]),
+                        id.as_bytes().to_vec(),
+                    );
                 }
             }
             self.writes.put_json(composite_key(JOB, &[id]), job);
@@ -697,13 +776,26 @@ fn parse_robot_type(name: &str, skills_json: &str) -> Outcome<RobotTypeRecord> {
             SkillInput::Spec(spec) => spec,
         })
         .collect();
-    if let Some(s) = skills.iter().find(|s| s.deadline_seconds == 0 || s.deadline_seconds > MAX_DEADLINE_SECONDS) {
-        refuse!("skill {} has deadlineSeconds {}; give 1 to {MAX_DEADLINE_SECONDS}", s.name, s.deadline_seconds);
+    if let Some(s) = skills
+        .iter()
+        .find(|s| s.deadline_seconds == 0 || s.deadline_seconds > MAX_DEADLINE_SECONDS)
+    {
+        refuse!(
+            "skill {} has deadlineSeconds {}; give 1 to {MAX_DEADLINE_SECONDS}",
+            s.name,
+            s.deadline_seconds
+        );
     }
-    let record = RobotTypeRecord { name: name.to_string(), role, skills };
-    Catalog { robot_types: vec![catalog_entry(&record)] }
-        .validate()
-        .map_err(|e| Refusal(e.to_string()))?;
+    let record = RobotTypeRecord {
+        name: name.to_string(),
+        role,
+        skills,
+    };
+    Catalog {
+        robot_types: vec![catalog_entry(&record)],
+    }
+    .validate()
+    .map_err(|e| Refusal(e.to_string()))?;
     Ok(record)
 }
 
@@ -714,7 +806,11 @@ fn catalog_entry(record: &RobotTypeRecord) -> RobotType {
         skills: record
             .skills
             .iter()
-            .map(|s| Skill { name: s.name.clone(), parameter: s.parameter.clone(), description: s.description.clone() })
+            .map(|s| Skill {
+                name: s.name.clone(),
+                parameter: s.parameter.clone(),
+                description: s.description.clone(),
+            })
             .collect(),
     }
 }
@@ -729,7 +825,12 @@ async fn all_robot_types(ledger: &dyn Ledger) -> Outcome<Vec<RobotTypeRecord>> {
 }
 
 fn skill_names(record: &RobotTypeRecord) -> String {
-    record.skills.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(", ")
+    record
+        .skills
+        .iter()
+        .map(|s| s.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// `RegisterRobot` and `SetRobotAvailability` answer the robot and any steps it took.
@@ -742,7 +843,11 @@ struct RobotUpdate {
 
 /// Answers a robot change and, when it gave waiting steps to robots, emits `TaskAssigned` with
 /// them (under the first one's job).
-fn robot_update(ledger: &dyn Ledger, robot: Robot, assignments: Vec<Assignment>) -> Outcome<Vec<u8>> {
+fn robot_update(
+    ledger: &dyn Ledger,
+    robot: Robot,
+    assignments: Vec<Assignment>,
+) -> Outcome<Vec<u8>> {
     if let Some(first) = assignments.first() {
         let update = JobUpdate {
             request_id: first.request_id.clone(),
@@ -767,8 +872,15 @@ async fn register_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8
     let mut s = Scheduler::new(ledger)?;
 
     let types = all_robot_types(ledger).await?;
-    if let Some(other) = types.iter().find(|t| t.name != record.name && t.name.eq_ignore_ascii_case(&record.name)) {
-        refuse!("robot type {} is already registered as {}; use that spelling", record.name, other.name);
+    if let Some(other) = types
+        .iter()
+        .find(|t| t.name != record.name && t.name.eq_ignore_ascii_case(&record.name))
+    {
+        refuse!(
+            "robot type {} is already registered as {}; use that spelling",
+            record.name,
+            other.name
+        );
     }
     let existing = s.robot(id).await?;
     let instances = s.robots_of_type(&record.name).await?;
@@ -782,30 +894,31 @@ async fn register_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8
         ),
         _ => s.put_robot_type(record.clone()),
     }
-    let robot = match existing {
-        Some(mut robot) => {
-            if robot.robot_type != record.name && robot.current.is_some() {
-                refuse!(
+    let robot =
+        match existing {
+            Some(mut robot) => {
+                if robot.robot_type != record.name && robot.current.is_some() {
+                    refuse!(
                     "robot {id} is busy with a step of job {}; it can change type only when idle",
                     robot.current.as_ref().map(|c| c.request_id.as_str()).unwrap_or_default()
                 );
+                }
+                robot.robot_type = record.name.clone();
+                robot.registered_by = caller.name();
+                robot
             }
-            robot.robot_type = record.name.clone();
-            robot.registered_by = caller.name();
-            robot
-        }
-        None => Robot {
-            id: id.to_string(),
-            robot_type: record.name.clone(),
-            available: true,
-            unavailable_reason: None,
-            status: RobotStatus::Idle,
-            current: None,
-            completed_steps: 0,
-            registered_by: caller.name(),
-            updated_at: s.now,
-        },
-    };
+            None => Robot {
+                id: id.to_string(),
+                robot_type: record.name.clone(),
+                available: true,
+                unavailable_reason: None,
+                status: RobotStatus::Idle,
+                current: None,
+                completed_steps: 0,
+                registered_by: caller.name(),
+                updated_at: s.now,
+            },
+        };
     s.put_robot(robot);
     s.serve_queue(&record.name).await?;
     let robot = s.robots[id].clone();
@@ -831,7 +944,8 @@ async fn set_robot_availability(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcom
     let mut s = Scheduler::new(ledger)?;
     let mut robot = s.existing_robot(id).await?;
     robot.available = available;
-    robot.unavailable_reason = (!available).then(|| format!("taken out of service by {}", caller.name()));
+    robot.unavailable_reason =
+        (!available).then(|| format!("taken out of service by {}", caller.name()));
     let robot_type = robot.robot_type.clone();
     s.put_robot(robot);
     if available {
@@ -896,16 +1010,27 @@ impl PlannerContract {
         require(&ledger.caller()?, ORACLE, "assign a plan")?;
         let request_id = a.text(0, "requestId")?;
         check_id("the request id", request_id)?;
-        let input: PlanInput = serde_json::from_str(a.text(1, "planJson")?)
-            .map_err(|e| Refusal(format!("planJson is not {{\"plan\":\"Robot:Skill;…\"}}: {e}")))?;
+        let input: PlanInput = serde_json::from_str(a.text(1, "planJson")?).map_err(|e| {
+            Refusal(format!(
+                "planJson is not {{\"plan\":\"Robot:Skill;…\"}}: {e}"
+            ))
+        })?;
         let types = all_robot_types(ledger).await?;
-        let catalog = Catalog { robot_types: types.iter().map(catalog_entry).collect() };
-        let plan = parse_plan(&input.plan, &catalog)
-            .map_err(|e| Refusal(format!("the plan is not valid against the planner's catalog: {e}")))?;
+        let catalog = Catalog {
+            robot_types: types.iter().map(catalog_entry).collect(),
+        };
+        let plan = parse_plan(&input.plan, &catalog).map_err(|e| {
+            Refusal(format!(
+                "the plan is not valid against the planner's catalog: {e}"
+            ))
+        })?;
 
         let mut s = Scheduler::new(ledger)?;
         if let Some(job) = s.job(request_id).await? {
-            refuse!("request {request_id} already has a job (created by tx {})", job.created_tx_id);
+            refuse!(
+                "request {request_id} already has a job (created by tx {})",
+                job.created_tx_id
+            );
         }
         let job = Job {
             request_id: request_id.to_string(),
@@ -950,7 +1075,13 @@ impl PlannerContract {
 }
 
 /// Checks that the caller is the robot assigned to the current step `index` of a running job.
-async fn assigned_step(s: &mut Scheduler<'_>, caller: &Caller, request_id: &str, index_text: &str, action: &str) -> Outcome<(Job, usize)> {
+async fn assigned_step(
+    s: &mut Scheduler<'_>,
+    caller: &Caller,
+    request_id: &str,
+    index_text: &str,
+    action: &str,
+) -> Outcome<(Job, usize)> {
     require(caller, ROBOT, action)?;
     let Some(robot_id) = caller.robot() else {
         refuse!("caller {} has no skillchain.robot attribute in its certificate, so it speaks for no robot", caller.name());
@@ -958,7 +1089,11 @@ async fn assigned_step(s: &mut Scheduler<'_>, caller: &Caller, request_id: &str,
     let (job, index) = current_step(s, request_id, index_text).await?;
     let step = &job.steps[index];
     if step.status != StepStatus::Assigned {
-        refuse!("step {index} ({}) of job {request_id} is {}, not ASSIGNED", step.label(), step.status.as_str());
+        refuse!(
+            "step {index} ({}) of job {request_id} is {}, not ASSIGNED",
+            step.label(),
+            step.status.as_str()
+        );
     }
     let assigned = step.robot_id.as_deref().unwrap_or_default();
     if assigned != robot_id {
@@ -968,16 +1103,27 @@ async fn assigned_step(s: &mut Scheduler<'_>, caller: &Caller, request_id: &str,
 }
 
 /// The job and its current step `index_text`, which must be the current one of a running job.
-async fn current_step(s: &mut Scheduler<'_>, request_id: &str, index_text: &str) -> Outcome<(Job, usize)> {
+async fn current_step(
+    s: &mut Scheduler<'_>,
+    request_id: &str,
+    index_text: &str,
+) -> Outcome<(Job, usize)> {
     let job = s.existing_job(request_id).await?;
     if job.status != JobStatus::Running {
-        refuse!("job {request_id} is {}; its steps can no longer change", job.status.as_str());
+        refuse!(
+            "job {request_id} is {}; its steps can no longer change",
+            job.status.as_str()
+        );
     }
     let Ok(index) = index_text.trim().parse::<usize>() else {
         refuse!("stepIndex {index_text:?} is not a step number (steps count from 0)");
     };
     if index >= job.steps.len() {
-        refuse!("job {request_id} has {} steps (0 to {}); there is no step {index}", job.steps.len(), job.steps.len() - 1);
+        refuse!(
+            "job {request_id} has {} steps (0 to {}); there is no step {index}",
+            job.steps.len(),
+            job.steps.len() - 1
+        );
     }
     if index != job.current_step {
         let current = &job.steps[job.current_step];
@@ -991,7 +1137,12 @@ async fn current_step(s: &mut Scheduler<'_>, request_id: &str, index_text: &str)
     Ok((job, index))
 }
 
-fn end_attempt(step: &mut JobStep, now: Timestamp, outcome: AttemptOutcome, reason: Option<String>) {
+fn end_attempt(
+    step: &mut JobStep,
+    now: Timestamp,
+    outcome: AttemptOutcome,
+    reason: Option<String>,
+) {
     if let Some(attempt) = step.attempts.last_mut() {
         attempt.ended_at = Some(now);
         attempt.outcome = Some(outcome);
@@ -1004,15 +1155,26 @@ async fn complete_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>
     let caller = ledger.caller()?;
     let request_id = a.text(0, "requestId")?;
     let mut s = Scheduler::new(ledger)?;
-    let (mut job, index) = assigned_step(&mut s, &caller, request_id, a.text(1, "stepIndex")?, "complete a task").await?;
+    let (mut job, index) = assigned_step(
+        &mut s,
+        &caller,
+        request_id,
+        a.text(1, "stepIndex")?,
+        "complete a task",
+    )
+    .await?;
     let result_text = a.text(2, "resultJson")?;
     if result_text.len() > MAX_RESULT_BYTES {
-        refuse!("resultJson is {} bytes; at most {MAX_RESULT_BYTES} are accepted", result_text.len());
+        refuse!(
+            "resultJson is {} bytes; at most {MAX_RESULT_BYTES} are accepted",
+            result_text.len()
+        );
     }
     let result = if result_text.trim().is_empty() {
         serde_json::Value::Null
     } else {
-        serde_json::from_str(result_text).map_err(|e| Refusal(format!("resultJson is not JSON: {e}")))?
+        serde_json::from_str(result_text)
+            .map_err(|e| Refusal(format!("resultJson is not JSON: {e}")))?
     };
     let robot_id = caller.robot().unwrap_or_default().to_string();
     let now = s.now;
@@ -1043,13 +1205,25 @@ async fn complete_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>
     let assignments = s.commit().await?;
     let update = JobUpdate {
         request_id: request_id.to_string(),
-        job_status: if last { JobStatus::Completed } else { JobStatus::Running },
+        job_status: if last {
+            JobStatus::Completed
+        } else {
+            JobStatus::Running
+        },
         step_index: Some(index),
         robot_id: Some(robot_id),
         reason: None,
         assignments,
     };
-    emit(ledger, if last { "JobCompleted" } else { "TaskCompleted" }, &update)
+    emit(
+        ledger,
+        if last {
+            "JobCompleted"
+        } else {
+            "TaskCompleted"
+        },
+        &update,
+    )
 }
 
 async fn fail_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
@@ -1057,17 +1231,35 @@ async fn fail_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let caller = ledger.caller()?;
     let request_id = a.text(0, "requestId")?;
     let mut s = Scheduler::new(ledger)?;
-    let (mut job, index) = assigned_step(&mut s, &caller, request_id, a.text(1, "stepIndex")?, "fail a task").await?;
+    let (mut job, index) = assigned_step(
+        &mut s,
+        &caller,
+        request_id,
+        a.text(1, "stepIndex")?,
+        "fail a task",
+    )
+    .await?;
     let reason = a.text(2, "reason")?.trim();
     if reason.is_empty() {
         refuse!("the reason is empty; say why the step failed");
     }
     if reason.len() > MAX_REASON_BYTES {
-        refuse!("the reason is {} bytes; at most {MAX_REASON_BYTES} are accepted", reason.len());
+        refuse!(
+            "the reason is {} bytes; at most {MAX_REASON_BYTES} are accepted",
+            reason.len()
+        );
     }
     let robot_id = caller.robot().unwrap_or_default().to_string();
-    end_attempt(&mut job.steps[index], s.now, AttemptOutcome::Failed, Some(reason.to_string()));
-    let what = format!("step {index} ({}) failed on {robot_id}: {reason}", job.steps[index].label());
+    end_attempt(
+        &mut job.steps[index],
+        s.now,
+        AttemptOutcome::Failed,
+        Some(reason.to_string()),
+    );
+    let what = format!(
+        "step {index} ({}) failed on {robot_id}: {reason}",
+        job.steps[index].label()
+    );
     s.put_job(job);
     s.release(&robot_id).await?;
     finish_retry(ledger, s, request_id, index, &robot_id, what).await
@@ -1087,7 +1279,11 @@ async fn expire_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> 
             step.status.as_str()
         );
     }
-    let attempt = step.attempts.last().cloned().ok_or_else(|| Refusal(format!("step {index} has no attempt")))?;
+    let attempt = step
+        .attempts
+        .last()
+        .cloned()
+        .ok_or_else(|| Refusal(format!("step {index} has no attempt")))?;
     if s.now <= attempt.deadline {
         refuse!(
             "step {index} ({}) of job {request_id} is due at {}, {} s from now ({}); it has not expired",
@@ -1098,12 +1294,23 @@ async fn expire_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> 
         );
     }
     let robot_id = attempt.robot_id.clone();
-    let what = format!("step {index} ({}) passed its deadline {} on {robot_id}", step.label(), attempt.deadline);
-    end_attempt(&mut job.steps[index], s.now, AttemptOutcome::Expired, Some("deadline passed".into()));
+    let what = format!(
+        "step {index} ({}) passed its deadline {} on {robot_id}",
+        step.label(),
+        attempt.deadline
+    );
+    end_attempt(
+        &mut job.steps[index],
+        s.now,
+        AttemptOutcome::Expired,
+        Some("deadline passed".into()),
+    );
     s.put_job(job);
     let mut robot = s.existing_robot(&robot_id).await?;
     robot.available = false;
-    robot.unavailable_reason = Some(format!("missed the deadline of step {index} of job {request_id}"));
+    robot.unavailable_reason = Some(format!(
+        "missed the deadline of step {index} of job {request_id}"
+    ));
     s.put_robot(robot);
     s.release(&robot_id).await?;
     finish_retry(ledger, s, request_id, index, &robot_id, what).await
@@ -1118,24 +1325,42 @@ async fn finish_retry(
     robot_id: &str,
     what: String,
 ) -> Outcome<Vec<u8>> {
-    let reassigned = s.retry_or_fail(request_id, index, robot_id, what.clone()).await?;
+    let reassigned = s
+        .retry_or_fail(request_id, index, robot_id, what.clone())
+        .await?;
     let fail_reason = s.jobs[request_id].fail_reason.clone();
     let assignments = s.commit().await?;
     let update = JobUpdate {
         request_id: request_id.to_string(),
-        job_status: if reassigned { JobStatus::Running } else { JobStatus::Failed },
+        job_status: if reassigned {
+            JobStatus::Running
+        } else {
+            JobStatus::Failed
+        },
         step_index: Some(index),
         robot_id: Some(robot_id.to_string()),
         reason: if reassigned { Some(what) } else { fail_reason },
         assignments,
     };
-    emit(ledger, if reassigned { "TaskAssigned" } else { "JobFailed" }, &update)
+    emit(
+        ledger,
+        if reassigned {
+            "TaskAssigned"
+        } else {
+            "JobFailed"
+        },
+        &update,
+    )
 }
 
 async fn get_job(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["requestId"])?;
     require_member(&ledger.caller()?)?;
-    json(&Scheduler::new(ledger)?.existing_job(a.text(0, "requestId")?).await?)
+    json(
+        &Scheduler::new(ledger)?
+            .existing_job(a.text(0, "requestId")?)
+            .await?,
+    )
 }
 
 async fn list_jobs(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
@@ -1146,14 +1371,18 @@ async fn list_jobs(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let bookmark = a.text(2, "bookmark")?;
     let mut jobs: Vec<Job> = Vec::new();
     let page = if status.is_empty() {
-        let page = ledger.get_by_partial_key_page(JOB, &[], size, bookmark).await?;
+        let page = ledger
+            .get_by_partial_key_page(JOB, &[], size, bookmark)
+            .await?;
         for (_, bytes) in &page.entries {
             jobs.push(decode("job", bytes)?);
         }
         page
     } else {
         let status = JobStatus::parse(status)?;
-        let page = ledger.get_by_partial_key_page(JOB_BY_STATUS, &[status.as_str()], size, bookmark).await?;
+        let page = ledger
+            .get_by_partial_key_page(JOB_BY_STATUS, &[status.as_str()], size, bookmark)
+            .await?;
         let mut s = Scheduler::new(ledger)?;
         for (_, id) in &page.entries {
             jobs.push(s.existing_job(&String::from_utf8_lossy(id)).await?);

@@ -37,7 +37,10 @@
 use crate::contract::{Outcome, Refusal};
 use crate::refuse;
 use serde::{Deserialize, Serialize};
-use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Hundredths, Lcs, Outcome as Round, Plan, Reputation, Selection};
+use skillchain_plan::{
+    aggregate, parse_plan, Answer, Catalog, Hundredths, Lcs, Outcome as Round, Plan, Reputation,
+    Selection,
+};
 use std::collections::BTreeMap;
 
 /// Largest report accepted, which bounds the work of every endorsing peer.
@@ -108,9 +111,13 @@ pub struct Verified {
 impl Report {
     pub fn from_json(text: &str) -> Outcome<Report> {
         if text.len() > MAX_REPORT_BYTES {
-            refuse!("reportJson is {} bytes; at most {MAX_REPORT_BYTES} are accepted", text.len());
+            refuse!(
+                "reportJson is {} bytes; at most {MAX_REPORT_BYTES} are accepted",
+                text.len()
+            );
         }
-        serde_json::from_str(text).map_err(|e| Refusal(format!("reportJson is not a valid report: {e}")))
+        serde_json::from_str(text)
+            .map_err(|e| Refusal(format!("reportJson is not a valid report: {e}")))
     }
 }
 
@@ -128,7 +135,11 @@ pub struct Context<'a> {
 /// Checks `report` as described in the module documentation.
 pub fn verify(report: &Report, ctx: &Context) -> Outcome<Verified> {
     if report.request_id != ctx.request_id {
-        refuse!("the report is for request {}, not for request {}", report.request_id, ctx.request_id);
+        refuse!(
+            "the report is for request {}, not for request {}",
+            report.request_id,
+            ctx.request_id
+        );
     }
     if report.intent_hash != ctx.intent_hash {
         refuse!(
@@ -143,10 +154,21 @@ pub fn verify(report: &Report, ctx: &Context) -> Outcome<Verified> {
     let parsed: Vec<Option<Result<Plan, String>>> = report
         .answers
         .iter()
-        .map(|a| a.raw_answer.as_ref().map(|raw| parse_plan(raw, ctx.catalog).map_err(|e| e.to_string())))
+        .map(|a| {
+            a.raw_answer
+                .as_ref()
+                .map(|raw| parse_plan(raw, ctx.catalog).map_err(|e| e.to_string()))
+        })
         .collect();
-    let Some(winner_index) = report.answers.iter().position(|a| a.provider == report.winner.provider) else {
-        refuse!("the report names winner {}, which is not among its answers", report.winner.provider);
+    let Some(winner_index) = report
+        .answers
+        .iter()
+        .position(|a| a.provider == report.winner.provider)
+    else {
+        refuse!(
+            "the report names winner {}, which is not among its answers",
+            report.winner.provider
+        );
     };
     let winner_plan = match &parsed[winner_index] {
         None => refuse!(
@@ -154,7 +176,10 @@ pub fn verify(report: &Report, ctx: &Context) -> Outcome<Verified> {
             report.winner.provider,
             reason_text(report.answers[winner_index].reason)
         ),
-        Some(Err(e)) => refuse!("winner {}'s answer is not a valid plan: {e}", report.winner.provider),
+        Some(Err(e)) => refuse!(
+            "winner {}'s answer is not a valid plan: {e}",
+            report.winner.provider
+        ),
         Some(Ok(plan)) => plan.clone(),
     };
     if winner_plan.to_text() != report.winner.plan {
@@ -170,11 +195,23 @@ pub fn verify(report: &Report, ctx: &Context) -> Outcome<Verified> {
         .answers
         .iter()
         .zip(&parsed)
-        .map(|(a, p)| Answer { provider: a.provider.clone(), plan: p.clone().and_then(Result::ok) })
+        .map(|(a, p)| Answer {
+            provider: a.provider.clone(),
+            plan: p.clone().and_then(Result::ok),
+        })
         .collect();
-    let reputations: Vec<Reputation> =
-        report.answers.iter().map(|a| ctx.reputations.get(&a.provider).copied().unwrap_or_default()).collect();
-    let round = aggregate(&answers, &reputations, &Lcs).map_err(|e| Refusal(format!("the round cannot be scored: {e}")))?;
+    let reputations: Vec<Reputation> = report
+        .answers
+        .iter()
+        .map(|a| {
+            ctx.reputations
+                .get(&a.provider)
+                .copied()
+                .unwrap_or_default()
+        })
+        .collect();
+    let round = aggregate(&answers, &reputations, &Lcs)
+        .map_err(|e| Refusal(format!("the round cannot be scored: {e}")))?;
     check_matrix(report, &round)?;
 
     match &round.selection {
@@ -190,7 +227,11 @@ pub fn verify(report: &Report, ctx: &Context) -> Outcome<Verified> {
         Selection::NoValidPlan => refuse!("no answer of the report is a valid plan"),
     }
     let winner = report.winner.provider.clone();
-    Ok(Verified { round, plan: winner_plan, winner })
+    Ok(Verified {
+        round,
+        plan: winner_plan,
+        winner,
+    })
 }
 
 fn reason_text(reason: Option<MissingReason>) -> &'static str {
@@ -201,12 +242,18 @@ fn reason_text(reason: Option<MissingReason>) -> &'static str {
     }
 }
 
-fn check_answers(report: &Report, providers: &BTreeMap<String, ProviderRegistration>) -> Outcome<()> {
+fn check_answers(
+    report: &Report,
+    providers: &BTreeMap<String, ProviderRegistration>,
+) -> Outcome<()> {
     let registered = || providers.keys().cloned().collect::<Vec<_>>().join(", ");
     for (i, answer) in report.answers.iter().enumerate() {
         let p = &answer.provider;
         let Some(registration) = providers.get(p) else {
-            refuse!("the report names provider {p:?}, which is not registered (registered: {})", registered());
+            refuse!(
+                "the report names provider {p:?}, which is not registered (registered: {})",
+                registered()
+            );
         };
         if report.answers[..i].iter().any(|a| &a.provider == p) {
             refuse!("the report lists provider {p} twice");
@@ -229,11 +276,18 @@ fn check_answers(report: &Report, providers: &BTreeMap<String, ProviderRegistrat
             ),
             _ => {}
         }
-        if answer.detail.as_ref().is_some_and(|d| d.len() > MAX_DETAIL_BYTES) {
+        if answer
+            .detail
+            .as_ref()
+            .is_some_and(|d| d.len() > MAX_DETAIL_BYTES)
+        {
             refuse!("the detail of provider {p}'s missing answer is over {MAX_DETAIL_BYTES} bytes");
         }
     }
-    if let Some(omitted) = providers.keys().find(|name| !report.answers.iter().any(|a| &a.provider == *name)) {
+    if let Some(omitted) = providers
+        .keys()
+        .find(|name| !report.answers.iter().any(|a| &a.provider == *name))
+    {
         refuse!(
             "the report omits registered provider {omitted}; list every registered provider, with reason timeout or error when it did not answer"
         );

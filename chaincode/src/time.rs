@@ -13,11 +13,17 @@ pub struct Timestamp {
 
 impl Timestamp {
     pub fn new(seconds: i64, nanos: u32) -> Self {
-        Timestamp { seconds: seconds + i64::from(nanos / 1_000_000_000), nanos: nanos % 1_000_000_000 }
+        Timestamp {
+            seconds: seconds + i64::from(nanos / 1_000_000_000),
+            nanos: nanos % 1_000_000_000,
+        }
     }
 
     pub fn plus_seconds(self, seconds: u64) -> Timestamp {
-        Timestamp { seconds: self.seconds.saturating_add(seconds as i64), nanos: self.nanos }
+        Timestamp {
+            seconds: self.seconds.saturating_add(seconds as i64),
+            nanos: self.nanos,
+        }
     }
 
     /// Fixed-width text that sorts like the instant, for composite keys (FIFO order).
@@ -34,16 +40,29 @@ impl Timestamp {
     /// fraction digits).
     pub fn parse(text: &str) -> Option<Timestamp> {
         let b = text.as_bytes();
-        if b.len() < 20 || b[4] != b'-' || b[7] != b'-' || b[10] != b'T' || b[13] != b':' || b[16] != b':' {
+        if b.len() < 20
+            || b[4] != b'-'
+            || b[7] != b'-'
+            || b[10] != b'T'
+            || b[13] != b':'
+            || b[16] != b':'
+        {
             return None;
         }
         let num = |r: std::ops::Range<usize>| -> Option<i64> {
             let s = text.get(r)?;
-            s.bytes().all(|c| c.is_ascii_digit()).then(|| s.parse().ok())?
+            s.bytes()
+                .all(|c| c.is_ascii_digit())
+                .then(|| s.parse().ok())?
         };
         let (year, month, day) = (num(0..4)?, num(5..7)?, num(8..10)?);
         let (hour, minute, second) = (num(11..13)?, num(14..16)?, num(17..19)?);
-        if !(1..=12).contains(&month) || !(1..=31).contains(&day) || hour > 23 || minute > 59 || second > 60 {
+        if !(1..=12).contains(&month)
+            || !(1..=31).contains(&day)
+            || hour > 23
+            || minute > 59
+            || second > 60
+        {
             return None;
         }
         let rest = text.get(19..)?.strip_suffix('Z')?;
@@ -55,7 +74,10 @@ impl Timestamp {
             _ => return None,
         };
         let days = days_from_civil(year, month, day);
-        Some(Timestamp::new(days * 86_400 + hour * 3600 + minute * 60 + second, nanos))
+        Some(Timestamp::new(
+            days * 86_400 + hour * 3600 + minute * 60 + second,
+            nanos,
+        ))
     }
 }
 
@@ -86,9 +108,18 @@ fn civil_from_days(days: i64) -> (i64, i64, i64) {
 
 impl fmt::Display for Timestamp {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let (days, secs) = (self.seconds.div_euclid(86_400), self.seconds.rem_euclid(86_400));
+        let (days, secs) = (
+            self.seconds.div_euclid(86_400),
+            self.seconds.rem_euclid(86_400),
+        );
         let (year, month, day) = civil_from_days(days);
-        write!(f, "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}", secs / 3600, secs % 3600 / 60, secs % 60)?;
+        write!(
+            f,
+            "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}",
+            secs / 3600,
+            secs % 3600 / 60,
+            secs % 60
+        )?;
         if self.nanos > 0 {
             let fraction = format!("{:09}", self.nanos);
             write!(f, ".{}", fraction.trim_end_matches('0'))?;
@@ -106,8 +137,9 @@ impl Serialize for Timestamp {
 impl<'de> Deserialize<'de> for Timestamp {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let text = String::deserialize(d)?;
-        Timestamp::parse(&text)
-            .ok_or_else(|| serde::de::Error::custom(format!("{text:?} is not an RFC 3339 UTC time")))
+        Timestamp::parse(&text).ok_or_else(|| {
+            serde::de::Error::custom(format!("{text:?} is not an RFC 3339 UTC time"))
+        })
     }
 }
 
@@ -121,8 +153,16 @@ mod tests {
         assert_eq!(t.to_string(), "2026-06-18T07:48:16.123Z");
         assert_eq!(Timestamp::parse("2026-06-18T07:48:16.123Z"), Some(t));
         assert_eq!(Timestamp::new(0, 0).to_string(), "1970-01-01T00:00:00Z");
-        assert_eq!(Timestamp::new(951_782_400, 5).to_string(), "2000-02-29T00:00:00.000000005Z");
-        for text in ["2026-06-18 07:48:16Z", "2026-13-01T00:00:00Z", "2026-06-18T07:48:16", "2026-06-18T07:48:16.Z"] {
+        assert_eq!(
+            Timestamp::new(951_782_400, 5).to_string(),
+            "2000-02-29T00:00:00.000000005Z"
+        );
+        for text in [
+            "2026-06-18 07:48:16Z",
+            "2026-13-01T00:00:00Z",
+            "2026-06-18T07:48:16",
+            "2026-06-18T07:48:16.Z",
+        ] {
             assert_eq!(Timestamp::parse(text), None, "{text}");
         }
     }

@@ -5,7 +5,8 @@ mod common;
 use common::*;
 use serde_json::{json, Value};
 
-const GT: &str = "Atlas:Navigate;Atlas:Grasp;Vulcan:Paint;Atlas:Navigate;Atlas:Deposit;Iris:Photograph";
+const GT: &str =
+    "Atlas:Navigate;Atlas:Grasp;Vulcan:Paint;Atlas:Navigate;Atlas:Deposit;Iris:Photograph";
 const OTHER: &str = "Atlas:Navigate;Atlas:Grasp;Atlas:Deposit;Iris:Photograph";
 
 fn all_answer(plan: &str) -> Vec<(&'static str, Option<&str>)> {
@@ -15,17 +16,30 @@ fn all_answer(plan: &str) -> Vec<(&'static str, Option<&str>)> {
 #[tokio::test]
 async fn submit_intent_stores_text_hash_and_requester_under_the_tx_id() {
     let n = Net::fleet().await;
-    let r = n.ok("oracle", &user(), "SubmitIntent", &["Weld these two plates"]).await;
+    let r = n
+        .ok(
+            "oracle",
+            &user(),
+            "SubmitIntent",
+            &["Weld these two plates"],
+        )
+        .await;
     let request = r.json();
     assert_eq!(request["id"], r.tx_id.as_str());
     assert_eq!(request["status"], "PENDING");
     assert_eq!(request["requester"], "alice");
     assert_eq!(request["requesterMsp"], "UsersMSP");
     // sha256("Weld these two plates")
-    assert_eq!(request["intentHash"], "37d5582d1a302effd5a605d2e3b0ee2bb37bd21fbb864a8250233ab638ce9428");
+    assert_eq!(
+        request["intentHash"],
+        "37d5582d1a302effd5a605d2e3b0ee2bb37bd21fbb864a8250233ab638ce9428"
+    );
     assert_eq!(request["createdAt"], "2026-06-18T07:48:16Z");
     let event = r.event.unwrap();
-    assert_eq!((event.name.as_str(), event.chaincode.as_str()), ("IntentSubmitted", "oracle"));
+    assert_eq!(
+        (event.name.as_str(), event.chaincode.as_str()),
+        ("IntentSubmitted", "oracle")
+    );
     assert_eq!(event.json(), request);
     assert_eq!(n.request(&r.tx_id).await["intent"], "Weld these two plates");
 }
@@ -33,34 +47,116 @@ async fn submit_intent_stores_text_hash_and_requester_under_the_tx_id() {
 #[tokio::test]
 async fn submit_intent_refuses_bad_intents_and_wrong_callers() {
     let n = Net::fleet().await;
-    n.refused("oracle", &user(), "SubmitIntent", &[""], "the intent is empty").await;
-    n.refused("oracle", &user(), "SubmitIntent", &["  \n "], "the intent is empty").await;
-    n.refused("oracle", &user(), "SubmitIntent", &[&"x".repeat(4097)], "4097 bytes long; at most 4096").await;
-    n.refused("oracle", &user(), "SubmitIntent", &["paint\u{1b}[31m red"], "control character U+001B at byte 5").await;
-    n.refused("oracle", &user(), "SubmitIntent", &[], "expects 1 argument (intent), got 0").await;
+    n.refused(
+        "oracle",
+        &user(),
+        "SubmitIntent",
+        &[""],
+        "the intent is empty",
+    )
+    .await;
+    n.refused(
+        "oracle",
+        &user(),
+        "SubmitIntent",
+        &["  \n "],
+        "the intent is empty",
+    )
+    .await;
+    n.refused(
+        "oracle",
+        &user(),
+        "SubmitIntent",
+        &[&"x".repeat(4097)],
+        "4097 bytes long; at most 4096",
+    )
+    .await;
+    n.refused(
+        "oracle",
+        &user(),
+        "SubmitIntent",
+        &["paint\u{1b}[31m red"],
+        "control character U+001B at byte 5",
+    )
+    .await;
+    n.refused(
+        "oracle",
+        &user(),
+        "SubmitIntent",
+        &[],
+        "expects 1 argument (intent), got 0",
+    )
+    .await;
     n.refused("oracle", &robot("atlas-1"), "SubmitIntent", &["hi"], "caller atlas-1-identity@FleetMSP has role robot; only a user of UsersMSP may submit an intent").await;
-    n.refused("oracle", &oracle_node(), "SubmitIntent", &["hi"], "has role oracle; only a user of UsersMSP").await;
+    n.refused(
+        "oracle",
+        &oracle_node(),
+        "SubmitIntent",
+        &["hi"],
+        "has role oracle; only a user of UsersMSP",
+    )
+    .await;
     let nobody = caller("UsersMSP", "mallory", None, None);
-    n.refused("oracle", &nobody, "SubmitIntent", &["hi"], "caller mallory@UsersMSP has no skillchain.role attribute").await;
+    n.refused(
+        "oracle",
+        &nobody,
+        "SubmitIntent",
+        &["hi"],
+        "caller mallory@UsersMSP has no skillchain.role attribute",
+    )
+    .await;
     let spoof = caller("FleetMSP", "fleet-user", Some("user"), None);
-    n.refused("oracle", &spoof, "SubmitIntent", &["hi"], "only a user of UsersMSP").await;
+    n.refused(
+        "oracle",
+        &spoof,
+        "SubmitIntent",
+        &["hi"],
+        "only a user of UsersMSP",
+    )
+    .await;
 
     let before = n.net.snapshot();
-    let r = n.net.submit_raw("oracle", &user(), vec![b"SubmitIntent".to_vec(), b"caf\xc3\x28".to_vec()]).await;
-    assert_eq!(r.error(), "SubmitIntent: the intent is not valid UTF-8 (at byte 3)");
+    let r = n
+        .net
+        .submit_raw(
+            "oracle",
+            &user(),
+            vec![b"SubmitIntent".to_vec(), b"caf\xc3\x28".to_vec()],
+        )
+        .await;
+    assert_eq!(
+        r.error(),
+        "SubmitIntent: the intent is not valid UTF-8 (at byte 3)"
+    );
     assert_eq!((r.attempted_writes, n.net.snapshot() == before), (0, true));
     // Tab and newline are text, not control characters to refuse.
-    n.ok("oracle", &user(), "SubmitIntent", &["line one\n\tline two"]).await;
+    n.ok("oracle", &user(), "SubmitIntent", &["line one\n\tline two"])
+        .await;
 }
 
 #[tokio::test]
 async fn an_honest_report_is_verified_stored_and_starts_the_job_in_the_same_transaction() {
     let n = Net::fleet().await;
     let id = n.intent("paint and photograph").await;
-    let answers = [("claude", Some(OTHER)), ("gemini", Some(GT)), ("gpt", Some(GT)), ("mistral", Some(GT))];
+    let answers = [
+        ("claude", Some(OTHER)),
+        ("gemini", Some(GT)),
+        ("gpt", Some(GT)),
+        ("mistral", Some(GT)),
+    ];
     let report = n.honest_report(&id, &answers).await;
-    assert_eq!(report["winner"]["provider"], "gemini", "tie among the GT camp goes to the first name");
-    let r = n.ok("oracle", &oracle_node(), "SubmitPlan", &[&id, &report.to_string()]).await;
+    assert_eq!(
+        report["winner"]["provider"], "gemini",
+        "tie among the GT camp goes to the first name"
+    );
+    let r = n
+        .ok(
+            "oracle",
+            &oracle_node(),
+            "SubmitPlan",
+            &[&id, &report.to_string()],
+        )
+        .await;
 
     let request = n.request(&id).await;
     assert_eq!(request["status"], "PLANNED");
@@ -79,16 +175,35 @@ async fn an_honest_report_is_verified_stored_and_starts_the_job_in_the_same_tran
 
     // One event, the oracle's, carrying the planner's assignment.
     let event = r.event.unwrap();
-    assert_eq!((event.name.as_str(), event.chaincode.as_str()), ("PlanCommitted", "oracle"));
+    assert_eq!(
+        (event.name.as_str(), event.chaincode.as_str()),
+        ("PlanCommitted", "oracle")
+    );
     let payload = event.json();
     assert_eq!(payload["plan"], GT);
-    assert_eq!(assignments(&payload), vec![(id.clone(), 0, "atlas-1".to_string())]);
-    assert_eq!(payload["assignments"][0]["deadline"], "2026-06-18T07:49:16Z");
-    assert_eq!(n.net.events().iter().filter(|e| e.tx_id == r.tx_id).count(), 1);
+    assert_eq!(
+        assignments(&payload),
+        vec![(id.clone(), 0, "atlas-1".to_string())]
+    );
+    assert_eq!(
+        payload["assignments"][0]["deadline"],
+        "2026-06-18T07:49:16Z"
+    );
+    assert_eq!(
+        n.net.events().iter().filter(|e| e.tx_id == r.tx_id).count(),
+        1
+    );
 
     // Reputations are the running mean of the row sums (GT camp: 1 + 1 + 1 + LCS(GT, OTHER)).
     let reps = n.query("oracle", "GetReputations", &[]).await;
-    let by_name = |p: &str| reps.as_array().unwrap().iter().find(|r| r["provider"] == p).unwrap().clone();
+    let by_name = |p: &str| {
+        reps.as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["provider"] == p)
+            .unwrap()
+            .clone()
+    };
     let lcs = report["matrix"][0][1].as_u64().unwrap();
     assert_eq!(lcs, 67, "LCS(GT, OTHER) = 4 of 6 steps");
     assert_eq!(by_name("gpt")["total"], 300 + lcs);
@@ -101,12 +216,26 @@ async fn an_honest_report_is_verified_stored_and_starts_the_job_in_the_same_tran
 async fn a_provider_that_timed_out_is_listed_with_its_reason_and_scored_as_an_empty_plan() {
     let n = Net::fleet().await;
     let id = n.intent("photograph").await;
-    let answers = [("claude", None), ("gemini", Some(GT)), ("gpt", Some(GT)), ("mistral", Some(GT))];
+    let answers = [
+        ("claude", None),
+        ("gemini", Some(GT)),
+        ("gpt", Some(GT)),
+        ("mistral", Some(GT)),
+    ];
     let report = n.honest_report(&id, &answers).await;
-    n.ok("oracle", &oracle_node(), "SubmitPlan", &[&id, &report.to_string()]).await;
+    n.ok(
+        "oracle",
+        &oracle_node(),
+        "SubmitPlan",
+        &[&id, &report.to_string()],
+    )
+    .await;
     let reps = n.reputations().await;
     assert_eq!(reps["claude"].rounds, 1);
-    assert_eq!(reps["claude"].total.0, 100, "an empty plan only matches itself");
+    assert_eq!(
+        reps["claude"].total.0, 100,
+        "an empty plan only matches itself"
+    );
     assert_eq!(reps["gpt"].total.0, 300);
 }
 
@@ -115,27 +244,61 @@ async fn reputations_carry_over_and_weigh_later_rounds() {
     let n = Net::fleet().await;
     // Round 1: claude alone disagrees and loses reputation.
     let id = n.intent("one").await;
-    let r1 = [("claude", Some(OTHER)), ("gemini", Some(GT)), ("gpt", Some(GT)), ("mistral", Some(GT))];
+    let r1 = [
+        ("claude", Some(OTHER)),
+        ("gemini", Some(GT)),
+        ("gpt", Some(GT)),
+        ("mistral", Some(GT)),
+    ];
     let report = n.honest_report(&id, &r1).await;
-    n.ok("oracle", &oracle_node(), "SubmitPlan", &[&id, &report.to_string()]).await;
+    n.ok(
+        "oracle",
+        &oracle_node(),
+        "SubmitPlan",
+        &[&id, &report.to_string()],
+    )
+    .await;
     // Round 2: two camps of two; the camp with the better history (gemini, gpt) wins although
     // claude's name is first.
     let id = n.intent("two").await;
-    let r2 = [("claude", Some(OTHER)), ("gemini", Some(GT)), ("gpt", Some(GT)), ("mistral", Some(OTHER))];
+    let r2 = [
+        ("claude", Some(OTHER)),
+        ("gemini", Some(GT)),
+        ("gpt", Some(GT)),
+        ("mistral", Some(OTHER)),
+    ];
     let report = n.honest_report(&id, &r2).await;
     assert_eq!(report["winner"]["provider"], "gemini");
-    n.ok("oracle", &oracle_node(), "SubmitPlan", &[&id, &report.to_string()]).await;
+    n.ok(
+        "oracle",
+        &oracle_node(),
+        "SubmitPlan",
+        &[&id, &report.to_string()],
+    )
+    .await;
     assert_eq!(n.reputations().await["gpt"].rounds, 2);
     // Claiming claude (the same row sum, worse reputation) is refused.
     let id = n.intent("three").await;
     let mut report = n.honest_report(&id, &r2).await;
     report["winner"] = json!({"provider": "claude", "plan": OTHER});
-    n.refused("oracle", &oracle_node(), "SubmitPlan", &[&id, &report.to_string()], "the report claims winner claude, but the answers and on-ledger reputations select gemini").await;
+    n.refused(
+        "oracle",
+        &oracle_node(),
+        "SubmitPlan",
+        &[&id, &report.to_string()],
+        "the report claims winner claude, but the answers and on-ledger reputations select gemini",
+    )
+    .await;
 }
 
 async fn pending_with_report(n: &Net) -> (String, Value) {
     let id = n.intent("paint it").await;
-    let answers = [("claude", Some(OTHER)), ("gemini", Some(GT)), ("gpt", Some(GT)), ("mistral", Some(GT))];
+    let answers = [
+        ("claude", Some(OTHER)),
+        ("gemini", Some(GT)),
+        ("gpt", Some(GT)),
+        ("mistral", Some(GT)),
+    ];
     let report = n.honest_report(&id, &answers).await;
     (id, report)
 }
@@ -145,11 +308,39 @@ async fn submit_plan_refuses_the_wrong_callers() {
     let n = Net::fleet().await;
     let (id, report) = pending_with_report(&n).await;
     let text = report.to_string();
-    n.refused("oracle", &user(), "SubmitPlan", &[&id, &text], "caller alice@UsersMSP has role user; only an oracle of OracleMSP may submit a plan").await;
-    n.refused("oracle", &robot("atlas-1"), "SubmitPlan", &[&id, &text], "only an oracle of OracleMSP").await;
+    n.refused(
+        "oracle",
+        &user(),
+        "SubmitPlan",
+        &[&id, &text],
+        "caller alice@UsersMSP has role user; only an oracle of OracleMSP may submit a plan",
+    )
+    .await;
+    n.refused(
+        "oracle",
+        &robot("atlas-1"),
+        "SubmitPlan",
+        &[&id, &text],
+        "only an oracle of OracleMSP",
+    )
+    .await;
     let stranger = caller("OracleMSP", "oracle-9", Some("oracle"), None);
-    n.refused("oracle", &stranger, "SubmitPlan", &[&id, &text], "oracle identity oracle-9@OracleMSP is not registered").await;
-    n.refused("oracle", &oracle_node(), "SubmitPlan", &["no-such-request", &text], "request no-such-request does not exist").await;
+    n.refused(
+        "oracle",
+        &stranger,
+        "SubmitPlan",
+        &[&id, &text],
+        "oracle identity oracle-9@OracleMSP is not registered",
+    )
+    .await;
+    n.refused(
+        "oracle",
+        &oracle_node(),
+        "SubmitPlan",
+        &["no-such-request", &text],
+        "request no-such-request does not exist",
+    )
+    .await;
     assert_eq!(n.request(&id).await["status"], "PENDING");
 }
 
@@ -161,7 +352,10 @@ async fn submit_plan_refuses_altered_reports() {
 
     let mut altered_winner = report.clone();
     altered_winner["winner"] = json!({"provider": "claude", "plan": OTHER});
-    cases.push((altered_winner, "the report claims winner claude, but the answers and on-ledger reputations select gemini"));
+    cases.push((
+        altered_winner,
+        "the report claims winner claude, but the answers and on-ledger reputations select gemini",
+    ));
 
     let mut altered_answer = report.clone();
     altered_answer["answers"][2]["rawAnswer"] = json!(OTHER);
@@ -169,11 +363,17 @@ async fn submit_plan_refuses_altered_reports() {
 
     let mut altered_winner_answer = report.clone();
     altered_winner_answer["answers"][1]["rawAnswer"] = json!(OTHER);
-    cases.push((altered_winner_answer, "the report says winner gemini's plan is"));
+    cases.push((
+        altered_winner_answer,
+        "the report says winner gemini's plan is",
+    ));
 
     let mut invalid_winner = report.clone();
     invalid_winner["answers"][1]["rawAnswer"] = json!("Atlas:Fly;Iris:Photograph");
-    cases.push((invalid_winner, "winner gemini's answer is not a valid plan: step 1: robot Atlas has no skill \"Fly\""));
+    cases.push((
+        invalid_winner,
+        "winner gemini's answer is not a valid plan: step 1: robot Atlas has no skill \"Fly\"",
+    ));
 
     let mut omitted = report.clone();
     omitted["answers"].as_array_mut().unwrap().remove(3);
@@ -193,31 +393,54 @@ async fn submit_plan_refuses_altered_reports() {
 
     let mut both = report.clone();
     both["answers"][0]["reason"] = json!("error");
-    cases.push((both, "the answer of provider claude has both a rawAnswer and a reason"));
+    cases.push((
+        both,
+        "the answer of provider claude has both a rawAnswer and a reason",
+    ));
 
     let mut neither = report.clone();
-    neither["answers"][0].as_object_mut().unwrap().remove("rawAnswer");
+    neither["answers"][0]
+        .as_object_mut()
+        .unwrap()
+        .remove("rawAnswer");
     cases.push((neither, "the answer of provider claude has no rawAnswer; a missing answer needs reason timeout or error"));
 
     let mut bad_reason = report.clone();
-    bad_reason["answers"][0] = json!({"provider": "claude", "model": "claude-model", "reason": "bored"});
-    cases.push((bad_reason, "reportJson is not a valid report: unknown variant `bored`, expected `timeout` or `error`"));
+    bad_reason["answers"][0] =
+        json!({"provider": "claude", "model": "claude-model", "reason": "bored"});
+    cases.push((
+        bad_reason,
+        "reportJson is not a valid report: unknown variant `bored`, expected `timeout` or `error`",
+    ));
 
     let mut missing_winner = report.clone();
-    missing_winner["answers"][1] = json!({"provider": "gemini", "model": "gemini-model", "reason": "error"});
-    cases.push((missing_winner, "the report names winner gemini, which did not answer (reason error)"));
+    missing_winner["answers"][1] =
+        json!({"provider": "gemini", "model": "gemini-model", "reason": "error"});
+    cases.push((
+        missing_winner,
+        "the report names winner gemini, which did not answer (reason error)",
+    ));
 
     let mut stranger_winner = report.clone();
     stranger_winner["winner"]["provider"] = json!("grok");
-    cases.push((stranger_winner, "the report names winner grok, which is not among its answers"));
+    cases.push((
+        stranger_winner,
+        "the report names winner grok, which is not among its answers",
+    ));
 
     let mut other_request = report.clone();
     other_request["requestId"] = json!("elsewhere");
-    cases.push((other_request, "the report is for request elsewhere, not for request"));
+    cases.push((
+        other_request,
+        "the report is for request elsewhere, not for request",
+    ));
 
     let mut other_intent = report.clone();
     other_intent["intentHash"] = json!("00");
-    cases.push((other_intent, "the report's intentHash 00 is not the hash of request"));
+    cases.push((
+        other_intent,
+        "the report's intentHash 00 is not the hash of request",
+    ));
 
     let mut small_matrix = report.clone();
     small_matrix["matrix"].as_array_mut().unwrap().pop();
@@ -229,25 +452,69 @@ async fn submit_plan_refuses_altered_reports() {
 
     let mut huge = report.clone();
     huge["answers"][0]["rawAnswer"] = json!("Atlas:Grasp;".repeat(6000));
-    cases.push((huge, "the rawAnswer of provider claude is 72000 bytes; at most 65536"));
+    cases.push((
+        huge,
+        "the rawAnswer of provider claude is 72000 bytes; at most 65536",
+    ));
 
     for (case, expected) in cases {
-        n.refused("oracle", &oracle_node(), "SubmitPlan", &[&id, &case.to_string()], expected).await;
+        n.refused(
+            "oracle",
+            &oracle_node(),
+            "SubmitPlan",
+            &[&id, &case.to_string()],
+            expected,
+        )
+        .await;
     }
-    n.refused("oracle", &oracle_node(), "SubmitPlan", &[&id, "not json"], "reportJson is not a valid report").await;
+    n.refused(
+        "oracle",
+        &oracle_node(),
+        "SubmitPlan",
+        &[&id, "not json"],
+        "reportJson is not a valid report",
+    )
+    .await;
     assert_eq!(n.request(&id).await["status"], "PENDING");
     assert_eq!(n.reputations().await["gpt"].rounds, 0);
     // The untouched report still goes through.
-    n.ok("oracle", &oracle_node(), "SubmitPlan", &[&id, &report.to_string()]).await;
+    n.ok(
+        "oracle",
+        &oracle_node(),
+        "SubmitPlan",
+        &[&id, &report.to_string()],
+    )
+    .await;
 }
 
 #[tokio::test]
 async fn a_replayed_report_is_refused_with_the_planning_tx() {
     let n = Net::fleet().await;
     let (id, report) = pending_with_report(&n).await;
-    let first = n.ok("oracle", &oracle_node(), "SubmitPlan", &[&id, &report.to_string()]).await;
-    let message = n.refused("oracle", &oracle_node(), "SubmitPlan", &[&id, &report.to_string()], "is already PLANNED").await;
-    assert_eq!(message, format!("SubmitPlan: request {id} is already PLANNED (tx {})", first.tx_id));
+    let first = n
+        .ok(
+            "oracle",
+            &oracle_node(),
+            "SubmitPlan",
+            &[&id, &report.to_string()],
+        )
+        .await;
+    let message = n
+        .refused(
+            "oracle",
+            &oracle_node(),
+            "SubmitPlan",
+            &[&id, &report.to_string()],
+            "is already PLANNED",
+        )
+        .await;
+    assert_eq!(
+        message,
+        format!(
+            "SubmitPlan: request {id} is already PLANNED (tx {})",
+            first.tx_id
+        )
+    );
 }
 
 #[tokio::test]
@@ -255,7 +522,13 @@ async fn the_planner_refusing_the_plan_refuses_the_whole_transaction() {
     // No robots registered: the planner has an empty catalog, so no plan can be checked.
     let n = Net::empty();
     for p in PROVIDERS {
-        n.ok("oracle", &oracle_admin(), "RegisterOracle", &["oracle-1", p, &model(p)]).await;
+        n.ok(
+            "oracle",
+            &oracle_admin(),
+            "RegisterOracle",
+            &["oracle-1", p, &model(p)],
+        )
+        .await;
     }
     let id = n.intent("anything").await;
     let report = json!({
@@ -264,46 +537,128 @@ async fn the_planner_refusing_the_plan_refuses_the_whole_transaction() {
         "matrix": [[100,100,100,100],[100,100,100,100],[100,100,100,100],[100,100,100,100]],
         "winner": {"provider": "claude", "plan": GT}
     });
-    n.refused("oracle", &oracle_node(), "SubmitPlan", &[&id, &report.to_string()], "the planner's catalog cannot be used to check plans: catalog has no robot types").await;
+    n.refused(
+        "oracle",
+        &oracle_node(),
+        "SubmitPlan",
+        &[&id, &report.to_string()],
+        "the planner's catalog cannot be used to check plans: catalog has no robot types",
+    )
+    .await;
 }
 
 #[tokio::test]
 async fn register_oracle_is_for_the_oracle_orgs_admin() {
     let n = Net::fleet().await;
     n.refused("oracle", &fleet_admin(), "RegisterOracle", &["oracle-2", "grok", "grok-2"], "caller fleet-admin@FleetMSP has role admin; only an admin of OracleMSP may register an oracle").await;
-    n.refused("oracle", &oracle_node(), "RegisterOracle", &["oracle-2", "grok", "grok-2"], "only an admin of OracleMSP").await;
-    n.refused("oracle", &oracle_admin(), "RegisterOracle", &["oracle-2", "gr ok", "grok-2"], "the provider name \"gr ok\" contains ' '").await;
-    n.refused("oracle", &oracle_admin(), "RegisterOracle", &["oracle-2", "grok", ""], "the model \"\" must be 1 to 256 bytes").await;
-    n.ok("oracle", &oracle_admin(), "RegisterOracle", &["oracle-2", "grok", "grok-2"]).await;
+    n.refused(
+        "oracle",
+        &oracle_node(),
+        "RegisterOracle",
+        &["oracle-2", "grok", "grok-2"],
+        "only an admin of OracleMSP",
+    )
+    .await;
+    n.refused(
+        "oracle",
+        &oracle_admin(),
+        "RegisterOracle",
+        &["oracle-2", "gr ok", "grok-2"],
+        "the provider name \"gr ok\" contains ' '",
+    )
+    .await;
+    n.refused(
+        "oracle",
+        &oracle_admin(),
+        "RegisterOracle",
+        &["oracle-2", "grok", ""],
+        "the model \"\" must be 1 to 256 bytes",
+    )
+    .await;
+    n.ok(
+        "oracle",
+        &oracle_admin(),
+        "RegisterOracle",
+        &["oracle-2", "grok", "grok-2"],
+    )
+    .await;
     let reps = n.query("oracle", "GetReputations", &[]).await;
     assert_eq!(reps.as_array().unwrap().len(), 5);
     assert_eq!(reps[3]["provider"], "grok");
-    assert_eq!(reps[3]["value"], 5.0, "before any round a reputation is the number of providers");
+    assert_eq!(
+        reps[3]["value"], 5.0,
+        "before any round a reputation is the number of providers"
+    );
     // A report without the new provider is now incomplete.
     let id = n.intent("x").await;
     let report = n.honest_report(&id, &all_answer(GT)).await;
-    n.refused("oracle", &oracle_node(), "SubmitPlan", &[&id, &report.to_string()], "omits registered provider grok").await;
+    n.refused(
+        "oracle",
+        &oracle_node(),
+        "SubmitPlan",
+        &[&id, &report.to_string()],
+        "omits registered provider grok",
+    )
+    .await;
 }
 
 #[tokio::test]
 async fn expire_request_fails_only_a_pending_request_past_its_deadline() {
     let n = Net::fleet().await;
     let id = n.intent("slow").await;
-    let message = n.refused("oracle", &user(), "ExpireRequest", &[&id], "expires at 2026-06-18T07:58:16Z, 600 s from now").await;
+    let message = n
+        .refused(
+            "oracle",
+            &user(),
+            "ExpireRequest",
+            &[&id],
+            "expires at 2026-06-18T07:58:16Z, 600 s from now",
+        )
+        .await;
     assert!(message.contains("still waiting for a plan"), "{message}");
     n.net.advance(601);
     let outsider = caller("OrdererMSP", "orderer", Some("admin"), None);
-    n.refused("oracle", &outsider, "ExpireRequest", &[&id], "is not from a member org").await;
-    let r = n.ok("oracle", &robot("iris-1"), "ExpireRequest", &[&id]).await;
+    n.refused(
+        "oracle",
+        &outsider,
+        "ExpireRequest",
+        &[&id],
+        "is not from a member org",
+    )
+    .await;
+    let r = n
+        .ok("oracle", &robot("iris-1"), "ExpireRequest", &[&id])
+        .await;
     assert_eq!(r.json()["status"], "FAILED");
     let event = r.event.unwrap();
     assert_eq!(event.name, "JobFailed");
     assert_eq!(event.json()["reason"], "no plan was committed within 600 s");
-    n.refused("oracle", &user(), "ExpireRequest", &[&id], &format!("request {id} is FAILED; only a PENDING request can expire")).await;
+    n.refused(
+        "oracle",
+        &user(),
+        "ExpireRequest",
+        &[&id],
+        &format!("request {id} is FAILED; only a PENDING request can expire"),
+    )
+    .await;
     let report = n.honest_report(&id, &all_answer(GT)).await;
-    n.refused("oracle", &oracle_node(), "SubmitPlan", &[&id, &report.to_string()], &format!("request {id} is FAILED (no plan was committed within 600 s); it takes no plan")).await;
+    n.refused(
+        "oracle",
+        &oracle_node(),
+        "SubmitPlan",
+        &[&id, &report.to_string()],
+        &format!("request {id} is FAILED (no plan was committed within 600 s); it takes no plan"),
+    )
+    .await;
     let (planned, _) = n.planned(GT).await;
-    n.refused("oracle", &user(), "ExpireRequest", &[&planned], "is PLANNED; only a PENDING request can expire").await;
+    n.refused(
+        "oracle",
+        &user(),
+        "ExpireRequest",
+        &[&planned],
+        "is PLANNED; only a PENDING request can expire",
+    )
+    .await;
 }
 
 #[tokio::test]
@@ -315,10 +670,25 @@ async fn get_history_lists_every_committed_change() {
         .as_array()
         .unwrap()
         .iter()
-        .map(|h| (h["txId"].as_str().unwrap().to_string(), h["status"].as_str().unwrap().to_string()))
+        .map(|h| {
+            (
+                h["txId"].as_str().unwrap().to_string(),
+                h["status"].as_str().unwrap().to_string(),
+            )
+        })
         .collect();
-    assert_eq!(rows, vec![(id.clone(), "PENDING".into()), (r.tx_id, "PLANNED".into())]);
-    n.refused("oracle", &user(), "GetHistory", &["nope"], "request nope does not exist").await;
+    assert_eq!(
+        rows,
+        vec![(id.clone(), "PENDING".into()), (r.tx_id, "PLANNED".into())]
+    );
+    n.refused(
+        "oracle",
+        &user(),
+        "GetHistory",
+        &["nope"],
+        "request nope does not exist",
+    )
+    .await;
 }
 
 #[tokio::test]
@@ -335,31 +705,73 @@ async fn list_requests_pages_with_a_bookmark_and_filters_by_status() {
     let mut bookmark = String::new();
     let mut pages = 0;
     loop {
-        let page = n.query("oracle", "ListRequests", &["PENDING", "2", &bookmark]).await;
+        let page = n
+            .query("oracle", "ListRequests", &["PENDING", "2", &bookmark])
+            .await;
         pages += 1;
         assert!(page["items"].as_array().unwrap().len() <= 2);
-        assert_eq!(page["fetchedCount"], page["items"].as_array().unwrap().len());
-        seen.extend(page["items"].as_array().unwrap().iter().map(|r| r["id"].as_str().unwrap().to_string()));
+        assert_eq!(
+            page["fetchedCount"],
+            page["items"].as_array().unwrap().len()
+        );
+        seen.extend(
+            page["items"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|r| r["id"].as_str().unwrap().to_string()),
+        );
         bookmark = page["bookmark"].as_str().unwrap().to_string();
         if bookmark.is_empty() {
             break;
         }
     }
-    assert_eq!((pages, seen.clone()), (3, ids.clone()), "oldest first, each once");
-    let planned_page = n.query("oracle", "ListRequests", &["PLANNED", "", ""]).await;
+    assert_eq!(
+        (pages, seen.clone()),
+        (3, ids.clone()),
+        "oldest first, each once"
+    );
+    let planned_page = n
+        .query("oracle", "ListRequests", &["PLANNED", "", ""])
+        .await;
     assert_eq!(planned_page["items"][0]["id"], planned.as_str());
     assert_eq!(planned_page["items"].as_array().unwrap().len(), 1);
     let all = n.query("oracle", "ListRequests", &["", "100", ""]).await;
     assert_eq!(all["items"].as_array().unwrap().len(), 6);
-    n.refused("oracle", &user(), "ListRequests", &["", "500", ""], "pageSize 500 is out of range: give 1 to 100").await;
-    n.refused("oracle", &user(), "ListRequests", &["DONE", "", ""], "status \"DONE\" is not one of PENDING, PLANNED, FAILED").await;
+    n.refused(
+        "oracle",
+        &user(),
+        "ListRequests",
+        &["", "500", ""],
+        "pageSize 500 is out of range: give 1 to 100",
+    )
+    .await;
+    n.refused(
+        "oracle",
+        &user(),
+        "ListRequests",
+        &["DONE", "", ""],
+        "status \"DONE\" is not one of PENDING, PLANNED, FAILED",
+    )
+    .await;
 }
 
 #[tokio::test]
 async fn unknown_functions_name_the_real_ones() {
     let n = Net::fleet().await;
     let r = n.submit("oracle", &user(), "Submit", &[]).await;
-    assert!(r.error().starts_with("unknown function \"Submit\"; the oracle chaincode has SubmitIntent, SubmitPlan"), "{}", r.error());
+    assert!(
+        r.error().starts_with(
+            "unknown function \"Submit\"; the oracle chaincode has SubmitIntent, SubmitPlan"
+        ),
+        "{}",
+        r.error()
+    );
     let r = n.submit("planner", &user(), "Complete", &[]).await;
-    assert!(r.error().contains("the planner chaincode has RegisterRobot"), "{}", r.error());
+    assert!(
+        r.error()
+            .contains("the planner chaincode has RegisterRobot"),
+        "{}",
+        r.error()
+    );
 }

@@ -16,11 +16,20 @@ async fn the_catalog_is_derived_from_the_registered_robot_types() {
     assert_eq!(names, ["Atlas", "Iris", "Vulcan"], "in name order");
     let paper = Catalog::skillchain_rtd();
     for t in &paper.robot_types {
-        assert_eq!(parsed.robot(&t.name).unwrap(), t, "same skills, parameters, descriptions and role");
+        assert_eq!(
+            parsed.robot(&t.name).unwrap(),
+            t,
+            "same skills, parameters, descriptions and role"
+        );
     }
     assert_eq!(catalog["robotTypes"][0]["skills"][1]["deadlineSeconds"], 60);
     let robots = n.query("planner", "ListRobots", &[]).await;
-    let ids: Vec<&str> = robots.as_array().unwrap().iter().map(|r| r["id"].as_str().unwrap()).collect();
+    let ids: Vec<&str> = robots
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["id"].as_str().unwrap())
+        .collect();
     assert_eq!(ids, ["atlas-1", "atlas-2", "iris-1", "vulcan-1"]);
     assert_eq!(n.robot("vulcan-1").await["status"], "IDLE");
 }
@@ -29,31 +38,122 @@ async fn the_catalog_is_derived_from_the_registered_robot_types() {
 async fn register_robot_refusals() {
     let n = Net::fleet().await;
     let atlas = skills_json("Atlas");
-    n.refused("planner", &user(), "RegisterRobot", &["atlas-3", "Atlas", &atlas], "only an admin of FleetMSP may register a robot").await;
-    n.refused("planner", &robot("atlas-1"), "RegisterRobot", &["atlas-3", "Atlas", &atlas], "has role robot; only an admin of FleetMSP").await;
-    n.refused("planner", &oracle_admin(), "RegisterRobot", &["atlas-3", "Atlas", &atlas], "only an admin of FleetMSP").await;
-    n.refused("planner", &fleet_admin(), "RegisterRobot", &["atlas 3", "Atlas", &atlas], "the robot id \"atlas 3\" contains ' '").await;
-    n.refused("planner", &fleet_admin(), "RegisterRobot", &["atlas-3", "Atlas", "Navigate"], "skillsJson \"Navigate\" is not a list of skills").await;
-    n.refused("planner", &fleet_admin(), "RegisterRobot", &["atlas-3", "Atlas", "[]"], "robot type \"Atlas\" has no skills").await;
-    n.refused("planner", &fleet_admin(), "RegisterRobot", &["x-1", "A:B", r#"["Go"]"#], "is not a valid name").await;
-    n.refused("planner", &fleet_admin(), "RegisterRobot", &["atlas-3", "atlas", &atlas], "robot type atlas is already registered as Atlas; use that spelling").await;
-    n.refused("planner", &fleet_admin(), "RegisterRobot", &["atlas-3", "Atlas", r#"["Navigate","Grasp"]"#], "robot type Atlas is registered with skills Navigate, Grasp, Deposit and 2 instance(s)").await;
-    n.refused("planner", &fleet_admin(), "RegisterRobot", &["z-1", "Zed", r#"[{"name":"Go","deadlineSeconds":0}]"#], "skill Go has deadlineSeconds 0; give 1 to 604800").await;
+    n.refused(
+        "planner",
+        &user(),
+        "RegisterRobot",
+        &["atlas-3", "Atlas", &atlas],
+        "only an admin of FleetMSP may register a robot",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &robot("atlas-1"),
+        "RegisterRobot",
+        &["atlas-3", "Atlas", &atlas],
+        "has role robot; only an admin of FleetMSP",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &oracle_admin(),
+        "RegisterRobot",
+        &["atlas-3", "Atlas", &atlas],
+        "only an admin of FleetMSP",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &fleet_admin(),
+        "RegisterRobot",
+        &["atlas 3", "Atlas", &atlas],
+        "the robot id \"atlas 3\" contains ' '",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &fleet_admin(),
+        "RegisterRobot",
+        &["atlas-3", "Atlas", "Navigate"],
+        "skillsJson \"Navigate\" is not a list of skills",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &fleet_admin(),
+        "RegisterRobot",
+        &["atlas-3", "Atlas", "[]"],
+        "robot type \"Atlas\" has no skills",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &fleet_admin(),
+        "RegisterRobot",
+        &["x-1", "A:B", r#"["Go"]"#],
+        "is not a valid name",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &fleet_admin(),
+        "RegisterRobot",
+        &["atlas-3", "atlas", &atlas],
+        "robot type atlas is already registered as Atlas; use that spelling",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &fleet_admin(),
+        "RegisterRobot",
+        &["atlas-3", "Atlas", r#"["Navigate","Grasp"]"#],
+        "robot type Atlas is registered with skills Navigate, Grasp, Deposit and 2 instance(s)",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &fleet_admin(),
+        "RegisterRobot",
+        &["z-1", "Zed", r#"[{"name":"Go","deadlineSeconds":0}]"#],
+        "skill Go has deadlineSeconds 0; give 1 to 604800",
+    )
+    .await;
     // A busy robot cannot change type.
     let (id, _) = n.planned("Atlas:Navigate").await;
     assert_eq!(n.assignee(&id, 0).await, "atlas-1");
-    n.refused("planner", &fleet_admin(), "RegisterRobot", &["atlas-1", "Iris", &skills_json("Iris")], &format!("robot atlas-1 is busy with a step of job {id}; it can change type only when idle")).await;
+    n.refused(
+        "planner",
+        &fleet_admin(),
+        "RegisterRobot",
+        &["atlas-1", "Iris", &skills_json("Iris")],
+        &format!(
+            "robot atlas-1 is busy with a step of job {id}; it can change type only when idle"
+        ),
+    )
+    .await;
 }
 
 #[tokio::test]
 async fn an_idle_robot_can_move_to_another_type() {
     let n = Net::fleet().await;
-    n.ok("planner", &fleet_admin(), "RegisterRobot", &["atlas-2", "Iris", &skills_json("Iris")]).await;
+    n.ok(
+        "planner",
+        &fleet_admin(),
+        "RegisterRobot",
+        &["atlas-2", "Iris", &skills_json("Iris")],
+    )
+    .await;
     assert_eq!(n.robot("atlas-2").await["robotType"], "Iris");
     let robots = n.query("planner", "ListRobots", &[]).await;
     assert_eq!(robots.as_array().unwrap().len(), 4, "moved, not copied");
     // Re-registering the same robot with the same type keeps it as it is.
-    n.ok("planner", &fleet_admin(), "RegisterRobot", &["atlas-1", "Atlas", &skills_json("Atlas")]).await;
+    n.ok(
+        "planner",
+        &fleet_admin(),
+        "RegisterRobot",
+        &["atlas-1", "Atlas", &skills_json("Atlas")],
+    )
+    .await;
     assert_eq!(n.robot("atlas-1").await["available"], true);
 }
 
@@ -61,32 +161,64 @@ async fn an_idle_robot_can_move_to_another_type() {
 async fn assign_plan_is_only_reachable_through_the_oracle_chaincode() {
     let n = Net::fleet().await;
     n.refused("planner", &oracle_node(), "AssignPlan", &["req-1", r#"{"plan":"Atlas:Navigate"}"#], "only the oracle chaincode may assign a plan (its SubmitPlan does, after verifying the report); this proposal targets planner").await;
-    n.refused("planner", &fleet_admin(), "AssignPlan", &["req-1", r#"{"plan":"Atlas:Navigate"}"#], "this proposal targets planner").await;
+    n.refused(
+        "planner",
+        &fleet_admin(),
+        "AssignPlan",
+        &["req-1", r#"{"plan":"Atlas:Navigate"}"#],
+        "this proposal targets planner",
+    )
+    .await;
 }
 
 #[tokio::test]
 async fn consecutive_steps_of_one_type_stay_on_one_instance_and_steps_run_in_order() {
     let n = Net::fleet().await;
-    let plan = "Atlas:Navigate;Atlas:Grasp;Vulcan:Paint;Atlas:Navigate;Atlas:Deposit;Iris:Photograph";
+    let plan =
+        "Atlas:Navigate;Atlas:Grasp;Vulcan:Paint;Atlas:Navigate;Atlas:Deposit;Iris:Photograph";
     let (id, _) = n.planned(plan).await;
     assert_eq!(n.assignee(&id, 0).await, "atlas-1");
 
     // Out of order and wrong robot are refused.
     n.refused("planner", &robot("atlas-1"), "CompleteTask", &[&id, "1", "{}"], &format!("step 1 is not the current step of job {id}: steps run in order and the current one is step 0 (Atlas:Navigate, ASSIGNED)")).await;
-    n.refused("planner", &robot("atlas-2"), "CompleteTask", &[&id, "0", "{}"], &format!("step 0 (Atlas:Navigate) of job {id} is assigned to robot atlas-1, not to atlas-2")).await;
+    n.refused(
+        "planner",
+        &robot("atlas-2"),
+        "CompleteTask",
+        &[&id, "0", "{}"],
+        &format!(
+            "step 0 (Atlas:Navigate) of job {id} is assigned to robot atlas-1, not to atlas-2"
+        ),
+    )
+    .await;
 
     let r = n.complete(&id, 0).await;
     let event = r.event.unwrap();
     assert_eq!(event.name, "TaskCompleted");
-    assert_eq!(assignments(&event.json()), vec![(id.clone(), 1, "atlas-1".to_string())], "sticky: same Atlas");
+    assert_eq!(
+        assignments(&event.json()),
+        vec![(id.clone(), 1, "atlas-1".to_string())],
+        "sticky: same Atlas"
+    );
     assert_eq!(n.robot("atlas-1").await["status"], "BUSY");
 
     let r = n.complete(&id, 1).await;
-    assert_eq!(assignments(&r.event.unwrap().json()), vec![(id.clone(), 2, "vulcan-1".to_string())]);
-    assert_eq!(n.robot("atlas-1").await["status"], "IDLE", "released after its run");
+    assert_eq!(
+        assignments(&r.event.unwrap().json()),
+        vec![(id.clone(), 2, "vulcan-1".to_string())]
+    );
+    assert_eq!(
+        n.robot("atlas-1").await["status"],
+        "IDLE",
+        "released after its run"
+    );
 
     n.complete(&id, 2).await;
-    assert_eq!(n.assignee(&id, 3).await, "atlas-1", "a new run takes the first free Atlas");
+    assert_eq!(
+        n.assignee(&id, 3).await,
+        "atlas-1",
+        "a new run takes the first free Atlas"
+    );
     n.complete(&id, 3).await;
     assert_eq!(n.assignee(&id, 4).await, "atlas-1");
     n.complete(&id, 4).await;
@@ -102,31 +234,105 @@ async fn consecutive_steps_of_one_type_stay_on_one_instance_and_steps_run_in_ord
         assert_eq!(step["result"]["ok"], true);
         assert_eq!(step["attempts"][0]["outcome"], "COMPLETED");
     }
-    for r in n.query("planner", "ListRobots", &[]).await.as_array().unwrap() {
+    for r in n
+        .query("planner", "ListRobots", &[])
+        .await
+        .as_array()
+        .unwrap()
+    {
         assert_eq!(r["status"], "IDLE");
         assert!(r.get("current").is_none());
     }
     assert_eq!(n.robot("atlas-1").await["completedSteps"], 4);
     let last = job["steps"].as_array().unwrap().len() - 1;
-    n.refused("planner", &robot("iris-1"), "CompleteTask", &[&id, &last.to_string(), "{}"], &format!("job {id} is COMPLETED; its steps can no longer change")).await;
+    n.refused(
+        "planner",
+        &robot("iris-1"),
+        "CompleteTask",
+        &[&id, &last.to_string(), "{}"],
+        &format!("job {id} is COMPLETED; its steps can no longer change"),
+    )
+    .await;
 }
 
 #[tokio::test]
 async fn complete_task_refusals() {
     let n = Net::fleet().await;
     let (id, _) = n.planned("Atlas:Navigate;Iris:Photograph").await;
-    n.refused("planner", &user(), "CompleteTask", &[&id, "0", "{}"], "caller alice@UsersMSP has role user; only a robot of FleetMSP may complete a task").await;
+    n.refused(
+        "planner",
+        &user(),
+        "CompleteTask",
+        &[&id, "0", "{}"],
+        "caller alice@UsersMSP has role user; only a robot of FleetMSP may complete a task",
+    )
+    .await;
     let anonymous_robot = caller("FleetMSP", "r", Some("robot"), None);
-    n.refused("planner", &anonymous_robot, "CompleteTask", &[&id, "0", "{}"], "caller r@FleetMSP has no skillchain.robot attribute").await;
-    n.refused("planner", &robot("atlas-1"), "CompleteTask", &[&id, "0", "{oops"], "resultJson is not JSON").await;
-    n.refused("planner", &robot("atlas-1"), "CompleteTask", &[&id, "7", "{}"], &format!("job {id} has 2 steps (0 to 1); there is no step 7")).await;
-    n.refused("planner", &robot("atlas-1"), "CompleteTask", &[&id, "first", "{}"], "stepIndex \"first\" is not a step number").await;
-    n.refused("planner", &robot("atlas-1"), "CompleteTask", &["nope", "0", "{}"], "request nope has no job").await;
-    n.refused("planner", &robot("atlas-1"), "CompleteTask", &[&id, "0"], "expects 3 arguments (requestId, stepIndex, resultJson), got 2").await;
+    n.refused(
+        "planner",
+        &anonymous_robot,
+        "CompleteTask",
+        &[&id, "0", "{}"],
+        "caller r@FleetMSP has no skillchain.robot attribute",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &robot("atlas-1"),
+        "CompleteTask",
+        &[&id, "0", "{oops"],
+        "resultJson is not JSON",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &robot("atlas-1"),
+        "CompleteTask",
+        &[&id, "7", "{}"],
+        &format!("job {id} has 2 steps (0 to 1); there is no step 7"),
+    )
+    .await;
+    n.refused(
+        "planner",
+        &robot("atlas-1"),
+        "CompleteTask",
+        &[&id, "first", "{}"],
+        "stepIndex \"first\" is not a step number",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &robot("atlas-1"),
+        "CompleteTask",
+        &["nope", "0", "{}"],
+        "request nope has no job",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &robot("atlas-1"),
+        "CompleteTask",
+        &[&id, "0"],
+        "expects 3 arguments (requestId, stepIndex, resultJson), got 2",
+    )
+    .await;
     let big = format!("\"{}\"", "x".repeat(17_000));
-    n.refused("planner", &robot("atlas-1"), "CompleteTask", &[&id, "0", &big], "resultJson is 17002 bytes; at most 16384").await;
+    n.refused(
+        "planner",
+        &robot("atlas-1"),
+        "CompleteTask",
+        &[&id, "0", &big],
+        "resultJson is 17002 bytes; at most 16384",
+    )
+    .await;
     // An empty result is allowed.
-    n.ok("planner", &robot("atlas-1"), "CompleteTask", &[&id, "0", ""]).await;
+    n.ok(
+        "planner",
+        &robot("atlas-1"),
+        "CompleteTask",
+        &[&id, "0", ""],
+    )
+    .await;
 }
 
 /// Runs every job to completion, always completing the oldest open assignment, and checks after
@@ -139,7 +345,11 @@ async fn run_to_completion(n: &Net, jobs: &[String]) -> Vec<(String, u64, String
             let job = n.job(id).await;
             for step in job["steps"].as_array().unwrap() {
                 if step["status"] == "ASSIGNED" {
-                    open.push((id.clone(), step["index"].as_u64().unwrap(), step["robotId"].as_str().unwrap().to_string()));
+                    open.push((
+                        id.clone(),
+                        step["index"].as_u64().unwrap(),
+                        step["robotId"].as_str().unwrap().to_string(),
+                    ));
                 }
                 if step["status"] != "COMPLETED" {
                     break;
@@ -150,9 +360,20 @@ async fn run_to_completion(n: &Net, jobs: &[String]) -> Vec<(String, u64, String
         for (_, _, r) in &open {
             *per_robot.entry(r).or_default() += 1;
         }
-        assert!(per_robot.values().all(|&c| c == 1), "a robot holds two steps: {open:?}");
-        let Some((id, step, robot_id)) = open.first().cloned() else { break };
-        n.ok("planner", &robot(&robot_id), "CompleteTask", &[&id, &step.to_string(), "{}"]).await;
+        assert!(
+            per_robot.values().all(|&c| c == 1),
+            "a robot holds two steps: {open:?}"
+        );
+        let Some((id, step, robot_id)) = open.first().cloned() else {
+            break;
+        };
+        n.ok(
+            "planner",
+            &robot(&robot_id),
+            "CompleteTask",
+            &[&id, &step.to_string(), "{}"],
+        )
+        .await;
         done.push((id, step, robot_id));
     }
     for id in jobs {
@@ -168,16 +389,31 @@ async fn jobs_competing_for_two_atlas_and_one_vulcan_all_finish_in_order() {
     let (a, ra) = n.planned(plan).await;
     let (b, rb) = n.planned(plan).await;
     let (c, rc) = n.planned(plan).await;
-    assert_eq!(assignments(&ra.json()), vec![(a.clone(), 0, "atlas-1".to_string())]);
-    assert_eq!(assignments(&rb.json()), vec![(b.clone(), 0, "atlas-2".to_string())]);
-    assert!(assignments(&rc.json()).is_empty(), "no Atlas is free: c waits");
+    assert_eq!(
+        assignments(&ra.json()),
+        vec![(a.clone(), 0, "atlas-1".to_string())]
+    );
+    assert_eq!(
+        assignments(&rb.json()),
+        vec![(b.clone(), 0, "atlas-2".to_string())]
+    );
+    assert!(
+        assignments(&rc.json()).is_empty(),
+        "no Atlas is free: c waits"
+    );
     assert_eq!(n.job(&c).await["steps"][0]["status"], "WAITING");
 
     // a's Atlas run ends: the freed Atlas goes to c in the same transaction, a moves to Vulcan.
     n.complete(&a, 0).await;
     let r = n.complete(&a, 1).await;
     let got = assignments(&r.event.unwrap().json());
-    assert_eq!(got, vec![(c.clone(), 0, "atlas-1".to_string()), (a.clone(), 2, "vulcan-1".to_string())]);
+    assert_eq!(
+        got,
+        vec![
+            (c.clone(), 0, "atlas-1".to_string()),
+            (a.clone(), 2, "vulcan-1".to_string())
+        ]
+    );
     // b reaches Vulcan while a holds it: b waits for it.
     n.complete(&b, 0).await;
     n.complete(&b, 1).await;
@@ -186,14 +422,35 @@ async fn jobs_competing_for_two_atlas_and_one_vulcan_all_finish_in_order() {
     assert_eq!(waiting["items"].as_array().unwrap().len(), 3);
 
     run_to_completion(&n, &[a.clone(), b.clone(), c.clone()]).await;
-    let completed = n.query("planner", "ListJobs", &["COMPLETED", "2", ""]).await;
+    let completed = n
+        .query("planner", "ListJobs", &["COMPLETED", "2", ""])
+        .await;
     assert_eq!(completed["items"].as_array().unwrap().len(), 2);
     assert!(!completed["bookmark"].as_str().unwrap().is_empty());
-    let rest = n.query("planner", "ListJobs", &["COMPLETED", "2", completed["bookmark"].as_str().unwrap()]).await;
+    let rest = n
+        .query(
+            "planner",
+            "ListJobs",
+            &["COMPLETED", "2", completed["bookmark"].as_str().unwrap()],
+        )
+        .await;
     assert_eq!(rest["items"].as_array().unwrap().len(), 1);
     assert_eq!(rest["bookmark"], "");
-    assert_eq!(n.query("planner", "ListJobs", &["RUNNING", "", ""]).await["items"].as_array().unwrap().len(), 0);
-    n.refused("planner", &user(), "ListJobs", &["DONE", "", ""], "status \"DONE\" is not one of RUNNING, COMPLETED, FAILED").await;
+    assert_eq!(
+        n.query("planner", "ListJobs", &["RUNNING", "", ""]).await["items"]
+            .as_array()
+            .unwrap()
+            .len(),
+        0
+    );
+    n.refused(
+        "planner",
+        &user(),
+        "ListJobs",
+        &["DONE", "", ""],
+        "status \"DONE\" is not one of RUNNING, COMPLETED, FAILED",
+    )
+    .await;
 }
 
 #[tokio::test]
@@ -208,7 +465,10 @@ async fn waiting_steps_are_served_first_in_first_out() {
     let mut current = holder;
     for expected in &waiters {
         let r = n.complete(&current, 0).await;
-        assert_eq!(assignments(&r.json()), vec![(expected.clone(), 0, "vulcan-1".to_string())]);
+        assert_eq!(
+            assignments(&r.json()),
+            vec![(expected.clone(), 0, "vulcan-1".to_string())]
+        );
         current = expected.clone();
     }
 }
@@ -216,14 +476,43 @@ async fn waiting_steps_are_served_first_in_first_out() {
 #[tokio::test]
 async fn a_failed_step_moves_to_another_free_instance_or_fails_the_job() {
     let n = Net::fleet().await;
-    let (id, _) = n.planned("Atlas:Navigate;Atlas:Grasp;Iris:Photograph").await;
-    n.refused("planner", &robot("atlas-1"), "FailTask", &[&id, "0", " "], "the reason is empty").await;
-    n.refused("planner", &robot("atlas-2"), "FailTask", &[&id, "0", "blocked"], "is assigned to robot atlas-1, not to atlas-2").await;
-    let r = n.ok("planner", &robot("atlas-1"), "FailTask", &[&id, "0", "wheel stuck"]).await;
+    let (id, _) = n
+        .planned("Atlas:Navigate;Atlas:Grasp;Iris:Photograph")
+        .await;
+    n.refused(
+        "planner",
+        &robot("atlas-1"),
+        "FailTask",
+        &[&id, "0", " "],
+        "the reason is empty",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &robot("atlas-2"),
+        "FailTask",
+        &[&id, "0", "blocked"],
+        "is assigned to robot atlas-1, not to atlas-2",
+    )
+    .await;
+    let r = n
+        .ok(
+            "planner",
+            &robot("atlas-1"),
+            "FailTask",
+            &[&id, "0", "wheel stuck"],
+        )
+        .await;
     let event = r.event.unwrap();
     assert_eq!(event.name, "TaskAssigned");
-    assert_eq!(assignments(&event.json()), vec![(id.clone(), 0, "atlas-2".to_string())]);
-    assert_eq!(event.json()["reason"], "step 0 (Atlas:Navigate) failed on atlas-1: wheel stuck");
+    assert_eq!(
+        assignments(&event.json()),
+        vec![(id.clone(), 0, "atlas-2".to_string())]
+    );
+    assert_eq!(
+        event.json()["reason"],
+        "step 0 (Atlas:Navigate) failed on atlas-1: wheel stuck"
+    );
     let job = n.job(&id).await;
     assert_eq!(job["steps"][0]["attempts"][0]["outcome"], "FAILED");
     assert_eq!(job["steps"][0]["attempts"][0]["reason"], "wheel stuck");
@@ -231,7 +520,14 @@ async fn a_failed_step_moves_to_another_free_instance_or_fails_the_job() {
 
     // Step 1 continues atlas-2's run: it cannot move, so its failure fails the job.
     n.complete(&id, 0).await;
-    let r = n.ok("planner", &robot("atlas-2"), "FailTask", &[&id, "1", "dropped it"]).await;
+    let r = n
+        .ok(
+            "planner",
+            &robot("atlas-2"),
+            "FailTask",
+            &[&id, "1", "dropped it"],
+        )
+        .await;
     let event = r.event.unwrap();
     assert_eq!(event.name, "JobFailed");
     assert_eq!(
@@ -240,55 +536,114 @@ async fn a_failed_step_moves_to_another_free_instance_or_fails_the_job() {
     );
     assert_eq!(n.job(&id).await["status"], "FAILED");
     assert_eq!(n.robot("atlas-2").await["status"], "IDLE");
-    n.refused("planner", &robot("atlas-2"), "CompleteTask", &[&id, "1", "{}"], "is FAILED; its steps can no longer change").await;
+    n.refused(
+        "planner",
+        &robot("atlas-2"),
+        "CompleteTask",
+        &[&id, "1", "{}"],
+        "is FAILED; its steps can no longer change",
+    )
+    .await;
 }
 
 #[tokio::test]
 async fn a_failed_step_with_no_other_free_instance_fails_its_job() {
     let n = Net::fleet().await;
     let (id, _) = n.planned("Vulcan:Cut").await;
-    let r = n.ok("planner", &robot("vulcan-1"), "FailTask", &[&id, "0", "blade broke"]).await;
+    let r = n
+        .ok(
+            "planner",
+            &robot("vulcan-1"),
+            "FailTask",
+            &[&id, "0", "blade broke"],
+        )
+        .await;
     assert_eq!(r.json()["reason"], "step 0 (Vulcan:Cut) failed on vulcan-1: blade broke; not re-assigned: no other Vulcan instance is free and in service");
 }
 
 #[tokio::test]
 async fn a_step_is_tried_at_most_three_times() {
     let n = Net::fleet().await;
-    n.ok("planner", &fleet_admin(), "RegisterRobot", &["atlas-3", "Atlas", &skills_json("Atlas")]).await;
+    n.ok(
+        "planner",
+        &fleet_admin(),
+        "RegisterRobot",
+        &["atlas-3", "Atlas", &skills_json("Atlas")],
+    )
+    .await;
     let (id, _) = n.planned("Atlas:Navigate").await;
     // "Another instance" excludes only the one that just failed: the first free other one.
     for expected in ["atlas-2", "atlas-1"] {
         let holder = n.assignee(&id, 0).await;
-        let r = n.ok("planner", &robot(&holder), "FailTask", &[&id, "0", "no"]).await;
-        assert_eq!(assignments(&r.json()), vec![(id.clone(), 0, expected.to_string())]);
+        let r = n
+            .ok("planner", &robot(&holder), "FailTask", &[&id, "0", "no"])
+            .await;
+        assert_eq!(
+            assignments(&r.json()),
+            vec![(id.clone(), 0, expected.to_string())]
+        );
     }
     // Third failure: atlas-2 and atlas-3 are free, but the step has had its three tries.
-    let r = n.ok("planner", &robot("atlas-1"), "FailTask", &[&id, "0", "no"]).await;
+    let r = n
+        .ok("planner", &robot("atlas-1"), "FailTask", &[&id, "0", "no"])
+        .await;
     assert_eq!(r.event.as_ref().unwrap().name, "JobFailed");
-    assert!(r.json()["reason"].as_str().unwrap().ends_with("not re-assigned: it has been tried 3 times"));
+    assert!(r.json()["reason"]
+        .as_str()
+        .unwrap()
+        .ends_with("not re-assigned: it has been tried 3 times"));
 }
 
 #[tokio::test]
-async fn an_expired_step_is_reassigned_by_the_transaction_clock_and_the_late_robot_taken_out_of_service() {
+async fn an_expired_step_is_reassigned_by_the_transaction_clock_and_the_late_robot_taken_out_of_service(
+) {
     let n = Net::fleet().await;
     let (id, _) = n.planned("Atlas:Navigate;Iris:Photograph").await;
     n.net.advance(60);
     n.refused("planner", &user(), "ExpireTask", &[&id, "0"], &format!("step 0 (Atlas:Navigate) of job {id} is due at 2026-06-18T07:49:16Z, 0 s from now (2026-06-18T07:49:16Z); it has not expired")).await;
-    n.refused("planner", &user(), "ExpireTask", &[&id, "1"], "step 1 is not the current step").await;
+    n.refused(
+        "planner",
+        &user(),
+        "ExpireTask",
+        &[&id, "1"],
+        "step 1 is not the current step",
+    )
+    .await;
     n.net.advance(1);
     let r = n.ok("planner", &user(), "ExpireTask", &[&id, "0"]).await;
     let event = r.event.unwrap();
     assert_eq!(event.name, "TaskAssigned");
-    assert_eq!(assignments(&event.json()), vec![(id.clone(), 0, "atlas-2".to_string())]);
+    assert_eq!(
+        assignments(&event.json()),
+        vec![(id.clone(), 0, "atlas-2".to_string())]
+    );
     let late = n.robot("atlas-1").await;
-    assert_eq!((late["available"].clone(), late["status"].clone()), (Value::Bool(false), Value::from("IDLE")));
-    assert_eq!(late["unavailableReason"], format!("missed the deadline of step 0 of job {id}"));
-    assert_eq!(n.job(&id).await["steps"][0]["attempts"][0]["outcome"], "EXPIRED");
+    assert_eq!(
+        (late["available"].clone(), late["status"].clone()),
+        (Value::Bool(false), Value::from("IDLE"))
+    );
+    assert_eq!(
+        late["unavailableReason"],
+        format!("missed the deadline of step 0 of job {id}")
+    );
+    assert_eq!(
+        n.job(&id).await["steps"][0]["attempts"][0]["outcome"],
+        "EXPIRED"
+    );
     // The late robot's report no longer counts.
-    n.refused("planner", &robot("atlas-1"), "CompleteTask", &[&id, "0", "{}"], "is assigned to robot atlas-2, not to atlas-1").await;
+    n.refused(
+        "planner",
+        &robot("atlas-1"),
+        "CompleteTask",
+        &[&id, "0", "{}"],
+        "is assigned to robot atlas-2, not to atlas-1",
+    )
+    .await;
     // With no Atlas left in service, the next expiry fails the job instead of waiting forever.
     n.net.advance(61);
-    let r = n.ok("planner", &robot("iris-1"), "ExpireTask", &[&id, "0"]).await;
+    let r = n
+        .ok("planner", &robot("iris-1"), "ExpireTask", &[&id, "0"])
+        .await;
     assert_eq!(r.event.unwrap().name, "JobFailed");
     assert_eq!(n.job(&id).await["status"], "FAILED");
 }
@@ -299,23 +654,77 @@ async fn a_waiting_step_has_no_deadline_to_expire() {
     let (_, _) = n.planned("Vulcan:Cut").await;
     let (waiting, _) = n.planned("Vulcan:Join").await;
     n.net.advance(3600);
-    n.refused("planner", &user(), "ExpireTask", &[&waiting, "0"], "is WAITING; only an ASSIGNED step has a deadline").await;
+    n.refused(
+        "planner",
+        &user(),
+        "ExpireTask",
+        &[&waiting, "0"],
+        "is WAITING; only an ASSIGNED step has a deadline",
+    )
+    .await;
 }
 
 #[tokio::test]
 async fn availability_is_set_by_the_fleet_admin_or_the_robot_itself() {
     let n = Net::fleet().await;
-    n.refused("planner", &robot("atlas-2"), "SetRobotAvailability", &["atlas-1", "false"], "caller atlas-2-identity@FleetMSP speaks for robot atlas-2, not for atlas-1").await;
-    n.refused("planner", &user(), "SetRobotAvailability", &["atlas-1", "false"], "only an admin of FleetMSP or a robot of FleetMSP may change a robot's availability").await;
-    n.refused("planner", &fleet_admin(), "SetRobotAvailability", &["atlas-1", "maybe"], "available must be true or false").await;
-    n.refused("planner", &fleet_admin(), "SetRobotAvailability", &["atlas-9", "false"], "robot atlas-9 is not registered").await;
-    n.ok("planner", &robot("vulcan-1"), "SetRobotAvailability", &["vulcan-1", "false"]).await;
+    n.refused(
+        "planner",
+        &robot("atlas-2"),
+        "SetRobotAvailability",
+        &["atlas-1", "false"],
+        "caller atlas-2-identity@FleetMSP speaks for robot atlas-2, not for atlas-1",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &user(),
+        "SetRobotAvailability",
+        &["atlas-1", "false"],
+        "only an admin of FleetMSP or a robot of FleetMSP may change a robot's availability",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &fleet_admin(),
+        "SetRobotAvailability",
+        &["atlas-1", "maybe"],
+        "available must be true or false",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &fleet_admin(),
+        "SetRobotAvailability",
+        &["atlas-9", "false"],
+        "robot atlas-9 is not registered",
+    )
+    .await;
+    n.ok(
+        "planner",
+        &robot("vulcan-1"),
+        "SetRobotAvailability",
+        &["vulcan-1", "false"],
+    )
+    .await;
     let (id, r) = n.planned("Vulcan:Paint").await;
-    assert!(assignments(&r.json()).is_empty(), "the only Vulcan is out of service");
-    let r = n.ok("planner", &fleet_admin(), "SetRobotAvailability", &["vulcan-1", "true"]).await;
+    assert!(
+        assignments(&r.json()).is_empty(),
+        "the only Vulcan is out of service"
+    );
+    let r = n
+        .ok(
+            "planner",
+            &fleet_admin(),
+            "SetRobotAvailability",
+            &["vulcan-1", "true"],
+        )
+        .await;
     let event = r.event.unwrap();
     assert_eq!(event.name, "TaskAssigned");
-    assert_eq!(assignments(&event.json()), vec![(id.clone(), 0, "vulcan-1".to_string())]);
+    assert_eq!(
+        assignments(&event.json()),
+        vec![(id.clone(), 0, "vulcan-1".to_string())]
+    );
     assert_eq!(n.robot("vulcan-1").await["available"], true);
 }
 
@@ -323,7 +732,13 @@ async fn availability_is_set_by_the_fleet_admin_or_the_robot_itself() {
 async fn a_robot_taken_out_of_service_mid_run_finishes_its_run_then_takes_no_work() {
     let n = Net::fleet().await;
     let (id, _) = n.planned("Atlas:Grasp;Atlas:Deposit;Iris:Measure").await;
-    n.ok("planner", &fleet_admin(), "SetRobotAvailability", &["atlas-1", "false"]).await;
+    n.ok(
+        "planner",
+        &fleet_admin(),
+        "SetRobotAvailability",
+        &["atlas-1", "false"],
+    )
+    .await;
     n.complete(&id, 0).await;
     assert_eq!(n.assignee(&id, 1).await, "atlas-1", "it holds the object");
     n.complete(&id, 1).await;
@@ -336,8 +751,18 @@ async fn a_newly_registered_instance_takes_a_waiting_step() {
     let n = Net::fleet().await;
     let (_, _) = n.planned("Iris:ScanQR").await;
     let (waiting, _) = n.planned("Iris:Measure").await;
-    let r = n.ok("planner", &fleet_admin(), "RegisterRobot", &["iris-2", "Iris", &skills_json("Iris")]).await;
-    assert_eq!(assignments(&r.json()), vec![(waiting.clone(), 0, "iris-2".to_string())]);
+    let r = n
+        .ok(
+            "planner",
+            &fleet_admin(),
+            "RegisterRobot",
+            &["iris-2", "Iris", &skills_json("Iris")],
+        )
+        .await;
+    assert_eq!(
+        assignments(&r.json()),
+        vec![(waiting.clone(), 0, "iris-2".to_string())]
+    );
     assert_eq!(r.event.unwrap().name, "TaskAssigned");
 }
 
@@ -345,9 +770,44 @@ async fn a_newly_registered_instance_takes_a_waiting_step() {
 async fn queries_are_for_members_only() {
     let n = Net::fleet().await;
     let outsider = caller("OrdererMSP", "orderer", None, None);
-    n.refused("planner", &outsider, "GetCatalog", &[], "is not from a member org").await;
-    n.refused("planner", &outsider, "ListRobots", &[], "is not from a member org").await;
-    n.refused("oracle", &outsider, "GetReputations", &[], "is not from a member org").await;
-    n.refused("planner", &user(), "GetJob", &["nope"], "request nope has no job").await;
-    n.refused("planner", &user(), "GetRobot", &["nope"], "robot nope is not registered").await;
+    n.refused(
+        "planner",
+        &outsider,
+        "GetCatalog",
+        &[],
+        "is not from a member org",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &outsider,
+        "ListRobots",
+        &[],
+        "is not from a member org",
+    )
+    .await;
+    n.refused(
+        "oracle",
+        &outsider,
+        "GetReputations",
+        &[],
+        "is not from a member org",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &user(),
+        "GetJob",
+        &["nope"],
+        "request nope has no job",
+    )
+    .await;
+    n.refused(
+        "planner",
+        &user(),
+        "GetRobot",
+        &["nope"],
+        "robot nope is not registered",
+    )
+    .await;
 }

@@ -21,7 +21,11 @@ pub fn caller(msp: &str, id: &str, role: Option<&str>, robot: Option<&str>) -> C
     if let Some(robot) = robot {
         attributes.insert("skillchain.robot".to_string(), robot.to_string());
     }
-    Caller { msp_id: msp.into(), enrollment_id: id.into(), attributes }
+    Caller {
+        msp_id: msp.into(),
+        enrollment_id: id.into(),
+        attributes,
+    }
 }
 
 pub fn user() -> Caller {
@@ -37,7 +41,12 @@ pub fn fleet_admin() -> Caller {
     caller("FleetMSP", "fleet-admin", Some("admin"), None)
 }
 pub fn robot(id: &str) -> Caller {
-    caller("FleetMSP", &format!("{id}-identity"), Some("robot"), Some(id))
+    caller(
+        "FleetMSP",
+        &format!("{id}-identity"),
+        Some("robot"),
+        Some(id),
+    )
 }
 
 pub fn model(provider: &str) -> String {
@@ -73,11 +82,28 @@ impl Net {
     /// The fleet of the paper and four registered providers.
     pub async fn fleet() -> Net {
         let n = Net::empty();
-        for (id, t) in [("atlas-1", "Atlas"), ("atlas-2", "Atlas"), ("vulcan-1", "Vulcan"), ("iris-1", "Iris")] {
-            n.ok("planner", &fleet_admin(), "RegisterRobot", &[id, t, &skills_json(t)]).await;
+        for (id, t) in [
+            ("atlas-1", "Atlas"),
+            ("atlas-2", "Atlas"),
+            ("vulcan-1", "Vulcan"),
+            ("iris-1", "Iris"),
+        ] {
+            n.ok(
+                "planner",
+                &fleet_admin(),
+                "RegisterRobot",
+                &[id, t, &skills_json(t)],
+            )
+            .await;
         }
         for p in PROVIDERS {
-            n.ok("oracle", &oracle_admin(), "RegisterOracle", &["oracle-1", p, &model(p)]).await;
+            n.ok(
+                "oracle",
+                &oracle_admin(),
+                "RegisterOracle",
+                &["oracle-1", p, &model(p)],
+            )
+            .await;
         }
         n
     }
@@ -101,22 +127,44 @@ impl Net {
 
     /// Submits, expects a refusal whose message contains `expected`, and checks that the
     /// transaction attempted no write, changed no state and emitted no event.
-    pub async fn refused(&self, cc: &str, who: &Caller, function: &str, args: &[&str], expected: &str) -> String {
+    pub async fn refused(
+        &self,
+        cc: &str,
+        who: &Caller,
+        function: &str,
+        args: &[&str],
+        expected: &str,
+    ) -> String {
         let before = self.net.snapshot();
         let events = self.net.events().len();
         let r = self.submit(cc, who, function, args).await;
         let message = r.error().to_string();
-        assert!(message.contains(expected), "{function}: expected {expected:?} in {message:?}");
+        assert!(
+            message.contains(expected),
+            "{function}: expected {expected:?} in {message:?}"
+        );
         assert!(message.starts_with(&format!("{function}: ")), "{message}");
-        assert_eq!(r.attempted_writes, 0, "{function} refused but tried to write: {message}");
-        assert_eq!(self.net.snapshot(), before, "{function} refused but changed state");
+        assert_eq!(
+            r.attempted_writes, 0,
+            "{function} refused but tried to write: {message}"
+        );
+        assert_eq!(
+            self.net.snapshot(),
+            before,
+            "{function} refused but changed state"
+        );
         assert_eq!(self.net.events().len(), events);
         message
     }
 
     /// A user submits an intent; returns its request id.
     pub async fn intent(&self, text: &str) -> String {
-        self.ok("oracle", &user(), "SubmitIntent", &[text]).await.json()["id"].as_str().unwrap().to_string()
+        self.ok("oracle", &user(), "SubmitIntent", &[text])
+            .await
+            .json()["id"]
+            .as_str()
+            .unwrap()
+            .to_string()
     }
 
     pub async fn request(&self, id: &str) -> Value {
@@ -138,7 +186,10 @@ impl Net {
             .unwrap()
             .iter()
             .map(|r| {
-                let rep = Reputation { total: Hundredths(r["total"].as_u64().unwrap()), rounds: r["rounds"].as_u64().unwrap() };
+                let rep = Reputation {
+                    total: Hundredths(r["total"].as_u64().unwrap()),
+                    rounds: r["rounds"].as_u64().unwrap(),
+                };
                 (r["provider"].as_str().unwrap().to_string(), rep)
             })
             .collect()
@@ -151,9 +202,15 @@ impl Net {
         let reputations = self.reputations().await;
         let parsed: Vec<Answer> = answers
             .iter()
-            .map(|(p, raw)| Answer { provider: p.to_string(), plan: raw.and_then(|r| parse_plan(r, &catalog).ok()) })
+            .map(|(p, raw)| Answer {
+                provider: p.to_string(),
+                plan: raw.and_then(|r| parse_plan(r, &catalog).ok()),
+            })
             .collect();
-        let reps: Vec<Reputation> = answers.iter().map(|(p, _)| reputations.get(*p).copied().unwrap_or_default()).collect();
+        let reps: Vec<Reputation> = answers
+            .iter()
+            .map(|(p, _)| reputations.get(*p).copied().unwrap_or_default())
+            .collect();
         let outcome = aggregate(&parsed, &reps, &Lcs).unwrap();
         let winner = outcome.winner().expect("a valid plan");
         let entries: Vec<Value> = answers
@@ -176,21 +233,38 @@ impl Net {
     /// the request id and the SubmitPlan result.
     pub async fn planned(&self, plan: &str) -> (String, TxResult) {
         let id = self.intent(&format!("do {plan}")).await;
-        let answers: Vec<(&str, Option<&str>)> = PROVIDERS.iter().map(|p| (*p, Some(plan))).collect();
+        let answers: Vec<(&str, Option<&str>)> =
+            PROVIDERS.iter().map(|p| (*p, Some(plan))).collect();
         let report = self.honest_report(&id, &answers).await;
-        let r = self.ok("oracle", &oracle_node(), "SubmitPlan", &[&id, &report.to_string()]).await;
+        let r = self
+            .ok(
+                "oracle",
+                &oracle_node(),
+                "SubmitPlan",
+                &[&id, &report.to_string()],
+            )
+            .await;
         (id, r)
     }
 
     /// The robot a job's step is assigned to.
     pub async fn assignee(&self, request_id: &str, step: usize) -> String {
-        self.job(request_id).await["steps"][step]["robotId"].as_str().unwrap_or_default().to_string()
+        self.job(request_id).await["steps"][step]["robotId"]
+            .as_str()
+            .unwrap_or_default()
+            .to_string()
     }
 
     /// The assigned robot completes the step.
     pub async fn complete(&self, request_id: &str, step: usize) -> TxResult {
         let robot_id = self.assignee(request_id, step).await;
-        self.ok("planner", &robot(&robot_id), "CompleteTask", &[request_id, &step.to_string(), r#"{"ok":true}"#]).await
+        self.ok(
+            "planner",
+            &robot(&robot_id),
+            "CompleteTask",
+            &[request_id, &step.to_string(), r#"{"ok":true}"#],
+        )
+        .await
     }
 }
 
