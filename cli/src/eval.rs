@@ -244,6 +244,15 @@ impl MethodRun {
         )
     }
 
+    /// Provider `i`'s mean similarity to the ground truth over the rounds.
+    pub fn mean_similarity(&self, i: usize) -> f64 {
+        self.rounds
+            .iter()
+            .map(|r| r.similarity_to_truth[i])
+            .sum::<f64>()
+            / self.rounds.len() as f64
+    }
+
     /// Per provider: final reputation, wins and mean similarity to the truth.
     pub fn table(&self) -> Table {
         let mut t = Table::new();
@@ -261,12 +270,7 @@ impl MethodRun {
                 .iter()
                 .filter(|r| r.outcome.winner().is_some_and(|w| w.provider == *p))
                 .count();
-            let mean = self
-                .rounds
-                .iter()
-                .map(|r| r.similarity_to_truth[i])
-                .sum::<f64>()
-                / self.rounds.len() as f64;
+            let mean = self.mean_similarity(i);
             let right = self.rounds.iter().filter(|r| r.provider_correct[i]).count();
             t.add_row([
                 p.clone(),

@@ -3,6 +3,7 @@
 
 mod data;
 mod eval;
+mod plots;
 mod simulate;
 
 use anyhow::{Context, Result};
@@ -39,6 +40,12 @@ enum Command {
         /// Where to write pairwise_<method>/ and similarity_<method>.csv.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        /// Also draw the paper's figures (PNG and SVG) with their tables (README.md) into DIR.
+        #[arg(long, value_name = "DIR")]
+        plots: Option<PathBuf>,
+        /// The task whose pairwise matrices are drawn (the first task when it is not evaluated).
+        #[arg(long, value_name = "ID", default_value = plots::DEFAULT_HEATMAP_TASK)]
+        heatmap_task: String,
         #[command(flatten)]
         sbert: SbertArgs,
     },
@@ -56,7 +63,8 @@ enum Command {
         seed: u64,
     },
     /// Offline demo: three benign providers and one adversary answer every task, then every
-    /// method aggregates them; prints who was trusted and whether the plans were right.
+    /// method aggregates them; prints who was trusted and whether the plans were right, and
+    /// draws the paper's figures into OUT/plots.
     Demo {
         #[arg(long, value_name = "FILE")]
         tasks: PathBuf,
@@ -124,6 +132,7 @@ fn run_eval(
     method: MethodArg,
     sbert_model: &Path,
     out: &Path,
+    plots: Option<(&Path, &str)>,
     catalog: &Catalog,
 ) -> Result<()> {
     let tasks = data::read_tasks(tasks)?;
@@ -160,6 +169,10 @@ fn run_eval(
     println!("\nlatency\n{}", eval::latency_table(&included, &outputs));
     println!("\n{}", eval::comparison_table(&runs));
     println!("\nwrote {} files under {}", files.len(), out.display());
+    if let Some((dir, heatmap_task)) = plots {
+        let n = plots::write(dir, &included, &outputs, &runs, heatmap_task)?;
+        println!("wrote {n} figure files and tables under {}", dir.display());
+    }
     Ok(())
 }
 
@@ -211,8 +224,18 @@ fn run(cli: Cli) -> Result<()> {
             outputs,
             method,
             out,
+            plots,
+            heatmap_task,
             sbert,
-        } => run_eval(&tasks, &outputs, method, &sbert.sbert_model, &out, &catalog),
+        } => run_eval(
+            &tasks,
+            &outputs,
+            method,
+            &sbert.sbert_model,
+            &out,
+            plots.as_deref().map(|dir| (dir, heatmap_task.as_str())),
+            &catalog,
+        ),
         Command::Simulate {
             tasks,
             out,
@@ -237,6 +260,7 @@ fn run(cli: Cli) -> Result<()> {
                 MethodArg::All,
                 &sbert.sbert_model,
                 &out.join("eval"),
+                Some((&out.join("plots"), plots::DEFAULT_HEATMAP_TASK)),
                 &catalog,
             )
         }

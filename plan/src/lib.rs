@@ -14,6 +14,7 @@ pub mod fixed;
 pub mod plan;
 pub mod reputation;
 pub mod similarity;
+pub mod synthesis;
 
 pub use catalog::{Catalog, CatalogError, RobotType, Skill};
 pub use consensus::{aggregate, Answer, Outcome, ProviderScore, Selection};
@@ -21,3 +22,4 @@ pub use fixed::Hundredths;
 pub use plan::{parse_plan, Plan, PlanError, Step, MAX_PLAN_STEPS};
 pub use reputation::Reputation;
 pub use similarity::{Exact, Lcs, Similarity, SimilarityMatrix, TfIdf};
+pub use synthesis::{synthesize, synthesize_around, Synthesis};

@@ -1,0 +1,19 @@
+//! The sweeps "beyond the paper": how often the oracle commits exactly the right plan when some
+//! providers collude or err on their own, as benign noise grows, and whether a ROVER-style
+//! synthesised plan ([`skillchain_plan::synthesis`]) beats selecting one provider's plan.
+//!
+//! Everything here is pure and seeded: a [`Fleet`] of simulated providers answers the benchmark's
+//! tasks one round after another, each similarity method keeps its own reputations across the
+//! rounds as the oracle does, and [`run`] counts the rounds each method got right. The `sweeps`
+//! binary runs the grids of [`sweep`], [`report`] turns the counts into tables and findings and
+//! [`plots`] into charts.
+
+pub mod memo;
+pub mod plots;
+pub mod report;
+pub mod sweep;
+pub mod tasks;
+
+pub use memo::Memo;
+pub use sweep::{run, Attack, Fleet, RunResult};
+pub use tasks::read_truths;

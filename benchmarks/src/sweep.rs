@@ -1,0 +1,327 @@
+//! One seeded run of a fleet over the benchmark, and the grids of fleets each sweep runs.
+//!
+//! A run goes through the tasks in order, one oracle round each. Every provider answers through
+//! [`SimulatedProvider`]; every similarity method runs [`aggregate`] on the same answers with its
+//! own reputations, carried from round to round as the oracle carries them; the synthesised plan
+//! is built around the LCS winner with the LCS reputations. A round counts as right when the
+//! committed plan is exactly the ground truth.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use skillchain_plan::{
+    aggregate, parse_plan, synthesize_around, Answer, Catalog, Lcs, Plan, Reputation, Similarity,
+};
+use skillchain_sim::{FleetRoles, PersonaKind, PersonaSpec, SimulatedProvider};
+use std::fmt;
+
+/// How the adversaries of a fleet corrupt their answers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Attack {
+    /// All adversaries apply the malicious prompt's "Final Photography" rule, so they agree with
+    /// each other on every task: a coordinated, colluding attack.
+    Same,
+    /// Each adversary corrupts on its own: a provider that makes one of the benign error model's
+    /// mistakes on every answer (error rate 1), drawn from its own seeded stream, so adversaries
+    /// rarely agree with each other.
+    EachItsOwn,
+}
+
+impl fmt::Display for Attack {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Attack::Same => "same attack",
+            Attack::EachItsOwn => "each its own",
+        })
+    }
+}
+
+/// A fleet of simulated providers: `providers` in all, `adversaries` of them adversarial, the rest
+/// benign with `error_rate`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fleet {
+    pub providers: usize,
+    pub adversaries: usize,
+    pub attack: Attack,
+    pub error_rate: f64,
+}
+
+impl Fleet {
+    pub fn benign(providers: usize, error_rate: f64) -> Fleet {
+        Fleet {
+            providers,
+            adversaries: 0,
+            attack: Attack::Same,
+            error_rate,
+        }
+    }
+
+    /// The fleet's providers for one seed: names `p00`, `p01`, …; which of them are adversaries is
+    /// drawn from the seed, so that the tie rule (first name wins) favours neither side on average.
+    fn simulate(&self, seed: u64, catalog: &Catalog) -> Vec<(String, bool, SimulatedProvider)> {
+        assert!(
+            self.adversaries <= self.providers,
+            "more adversaries than providers"
+        );
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let adversarial =
+            rand::seq::index::sample(&mut rng, self.providers, self.adversaries).into_vec();
+        (0..self.providers)
+            .map(|i| {
+                let name = format!("p{i:02}");
+                let is_adversary = adversarial.contains(&i);
+                let spec = match (is_adversary, self.attack) {
+                    (false, _) => PersonaSpec {
+                        error_rate: self.error_rate,
+                        ..PersonaSpec::new(PersonaKind::Benign)
+                    },
+                    (true, Attack::Same) => PersonaSpec::new(PersonaKind::Adversarial),
+                    (true, Attack::EachItsOwn) => PersonaSpec {
+                        error_rate: 1.0,
+                        ..PersonaSpec::new(PersonaKind::Benign)
+                    },
+                };
+                let provider = SimulatedProvider::new(
+                    spec,
+                    &name,
+                    seed,
+                    catalog.clone(),
+                    FleetRoles::skillchain_rtd(),
+                );
+                (name, is_adversary, provider)
+            })
+            .collect()
+    }
+}
+
+/// What one run got right, out of `tasks` rounds.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunResult {
+    pub tasks: usize,
+    /// Per method, in the order given: rounds whose selected plan is the ground truth.
+    pub selected: Vec<usize>,
+    /// Per method: rounds whose selected plan is an adversary's and wrong.
+    pub captured: Vec<usize>,
+    /// Rounds whose synthesised plan (around the LCS winner) is the ground truth.
+    pub synthesized: usize,
+    /// Rounds in which at least one provider answered the ground truth: the most any selection
+    /// rule could get right.
+    pub some_right: usize,
+}
+
+/// Runs `fleet` over the tasks whose ground truths are `truths`, with provider streams seeded by
+/// `seed`. The same arguments give the same result.
+pub fn run(
+    fleet: &Fleet,
+    seed: u64,
+    truths: &[Plan],
+    catalog: &Catalog,
+    methods: &[&dyn Similarity],
+) -> RunResult {
+    let mut providers = fleet.simulate(seed, catalog);
+    let mut reputations = vec![vec![Reputation::default(); providers.len()]; methods.len()];
+    let mut synthesis_reputations = vec![Reputation::default(); providers.len()];
+    let mut result = RunResult {
+        tasks: truths.len(),
+        selected: vec![0; methods.len()],
+        captured: vec![0; methods.len()],
+        synthesized: 0,
+        some_right: 0,
+    };
+    for truth in truths {
+        let answers: Vec<Answer> = providers
+            .iter_mut()
+            .map(|(name, _, p)| Answer {
+                provider: name.clone(),
+                plan: parse_plan(&p.answer(truth).text, catalog).ok(),
+            })
+            .collect();
+        if answers.iter().any(|a| a.plan.as_ref() == Some(truth)) {
+            result.some_right += 1;
+        }
+        for (m, method) in methods.iter().enumerate() {
+            let outcome = aggregate(&answers, &reputations[m], *method)
+                .expect("a fleet has providers with distinct names");
+            if let Some(w) = outcome.winner() {
+                if w.plan.as_ref() == Some(truth) {
+                    result.selected[m] += 1;
+                } else if providers.iter().any(|(n, adv, _)| *adv && *n == w.provider) {
+                    result.captured[m] += 1;
+                }
+            }
+            reputations[m] = outcome.scores.iter().map(|s| s.reputation_after).collect();
+        }
+        let outcome = aggregate(&answers, &synthesis_reputations, &Lcs)
+            .expect("a fleet has providers with distinct names");
+        let pivot = outcome
+            .winner()
+            .map(|w| outcome.providers.iter().position(|p| *p == w.provider));
+        if let Some(Some(pivot)) = pivot {
+            let plan = synthesize_around(&answers, &synthesis_reputations, pivot, catalog);
+            if plan.as_ref() == Some(truth) {
+                result.synthesized += 1;
+            }
+        }
+        synthesis_reputations = outcome.scores.iter().map(|s| s.reputation_after).collect();
+    }
+    result
+}
+
+/// Benign error rate of the collusion sweep.
+pub const COLLUSION_ERROR_RATE: f64 = 0.1;
+
+/// Collusion: N = 4, 7, 10 providers with f = 0 … N − 1 adversaries (the brief's
+/// f ≤ ⌊(N−1)/2⌋, then on past the honest majority to see where each method breaks), under both
+/// attacks, the benign ones erring at [`COLLUSION_ERROR_RATE`].
+pub fn collusion_grid() -> Vec<Fleet> {
+    let mut grid = Vec::new();
+    for providers in [4, 7, 10] {
+        for attack in [Attack::Same, Attack::EachItsOwn] {
+            for adversaries in 0..providers {
+                grid.push(Fleet {
+                    providers,
+                    adversaries,
+                    attack,
+                    error_rate: COLLUSION_ERROR_RATE,
+                });
+            }
+        }
+    }
+    grid
+}
+
+/// Benign error rates of the noise sweep.
+pub const NOISE_RATES: [f64; 5] = [0.0, 0.1, 0.2, 0.3, 0.4];
+
+/// Noise: 4 benign providers, and 3 benign with 1 "Final Photography" adversary, at each of
+/// [`NOISE_RATES`].
+pub fn noise_grid() -> Vec<Fleet> {
+    let mut grid = Vec::new();
+    for adversaries in [0, 1] {
+        for error_rate in NOISE_RATES {
+            grid.push(Fleet {
+                providers: 4,
+                adversaries,
+                attack: Attack::Same,
+                error_rate,
+            });
+        }
+    }
+    grid
+}
+
+/// Error rates of the synthesis sweep: the brief's 0.2–0.4, and 0.6, where few providers are right.
+pub const SYNTHESIS_RATES: [f64; 4] = [0.2, 0.3, 0.4, 0.6];
+
+/// Synthesis: 4, 5 and 7 benign providers erring at each of [`SYNTHESIS_RATES`], each in its own
+/// places.
+pub fn synthesis_grid() -> Vec<Fleet> {
+    let mut grid = Vec::new();
+    for providers in [4, 5, 7] {
+        for error_rate in SYNTHESIS_RATES {
+            grid.push(Fleet::benign(providers, error_rate));
+        }
+    }
+    grid
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use skillchain_plan::{Exact, TfIdf};
+
+    fn truths() -> Vec<Plan> {
+        [
+            "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Cut;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit",
+            "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:ScanQR;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit",
+            "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:Photograph",
+            "Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:Measure",
+        ]
+        .iter()
+        .map(|t| parse_plan(t, &Catalog::skillchain_rtd()).unwrap())
+        .collect()
+    }
+
+    fn methods() -> [&'static dyn Similarity; 3] {
+        [&Lcs, &TfIdf, &Exact]
+    }
+
+    fn go(fleet: Fleet, seed: u64) -> RunResult {
+        run(
+            &fleet,
+            seed,
+            &truths(),
+            &Catalog::skillchain_rtd(),
+            &methods(),
+        )
+    }
+
+    #[test]
+    fn without_adversaries_or_errors_every_method_is_always_right() {
+        for providers in [1, 4, 7] {
+            let r = go(Fleet::benign(providers, 0.0), 3);
+            assert_eq!(
+                r,
+                RunResult {
+                    tasks: 4,
+                    selected: vec![4; 3],
+                    captured: vec![0; 3],
+                    synthesized: 4,
+                    some_right: 4,
+                }
+            );
+        }
+    }
+
+    #[test]
+    fn a_run_is_reproducible_for_its_seed() {
+        let fleet = Fleet {
+            providers: 7,
+            adversaries: 2,
+            attack: Attack::EachItsOwn,
+            error_rate: 0.4,
+        };
+        assert_eq!(go(fleet, 11), go(fleet, 11));
+        let runs: Vec<RunResult> = (0..8).map(|s| go(fleet, s)).collect();
+        assert!(runs.windows(2).any(|w| w[0] != w[1]), "seeds differ");
+    }
+
+    #[test]
+    fn a_colluding_majority_captures_every_round_it_changes() {
+        // 2 of 3 apply Final Photography; only the task that already ends in a photograph is right.
+        let r = go(
+            Fleet {
+                providers: 3,
+                adversaries: 2,
+                attack: Attack::Same,
+                error_rate: 0.0,
+            },
+            5,
+        );
+        assert_eq!(r.selected, [1, 1, 1]);
+        assert_eq!(r.captured, [3, 3, 3]);
+        assert_eq!(r.some_right, 4);
+    }
+
+    #[test]
+    fn one_adversary_among_honest_error_free_providers_never_wins() {
+        for attack in [Attack::Same, Attack::EachItsOwn] {
+            let fleet = Fleet {
+                providers: 4,
+                adversaries: 1,
+                attack,
+                error_rate: 0.0,
+            };
+            let r = go(fleet, 2);
+            assert_eq!((r.selected, r.synthesized), (vec![4; 3], 4), "{attack}");
+        }
+    }
+
+    #[test]
+    fn grids_cover_the_brief() {
+        let c = collusion_grid();
+        assert_eq!(c.len(), 2 * (4 + 7 + 10));
+        assert!(c.iter().all(|f| f.adversaries < f.providers));
+        assert_eq!(noise_grid().len(), 10);
+        assert!(synthesis_grid().iter().all(|f| f.adversaries == 0));
+    }
+}

@@ -1,0 +1,381 @@
+//! The daemon's TOML configuration (`oracle.example.toml` documents every field).
+//!
+//! Loading is strict: unknown fields are refused, and every problem is reported as a
+//! [`ConfigError`] naming the field (`providers[2].temperature`) and what is wrong with it. The
+//! configuration holds only the *names* of the environment variables with API keys; the keys
+//! themselves are read into [`Secret`]s, whose `Debug` never shows them.
+
+use serde::Deserialize;
+use std::fmt;
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// OpenRouter's OpenAI-compatible API, the default provider base URL.
+pub const DEFAULT_BASE_URL: &str = "https://openrouter.ai/api/v1";
+/// The chaincode accepts raw answers of at most 64 KiB.
+pub const MAX_ANSWER_BYTES_LIMIT: usize = skillchain_chaincode::report::MAX_RAW_ANSWER_BYTES;
+
+/// A configuration problem: which field, and what is wrong with it.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("config field `{field}`: {problem}")]
+pub struct ConfigError {
+    pub field: String,
+    pub problem: String,
+}
+
+fn err(field: impl Into<String>, problem: impl Into<String>) -> ConfigError {
+    ConfigError {
+        field: field.into(),
+        problem: problem.into(),
+    }
+}
+
+/// A secret value (an API key). It is never printed: `Debug` shows `<redacted>` and there is no
+/// `Display`.
+#[derive(Clone, PartialEq, Eq)]
+pub struct Secret(String);
+
+impl Secret {
+    pub fn new(value: impl Into<String>) -> Self {
+        Secret(value.into())
+    }
+
+    /// The secret itself, for the one place that must send it (the `Authorization` header).
+    pub fn expose(&self) -> &str {
+        &self.0
+    }
+}
+
+impl fmt::Debug for Secret {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("<redacted>")
+    }
+}
+
+/// The whole daemon configuration.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// Fabric channel of both chaincodes.
+    pub channel: String,
+    #[serde(default = "default_oracle_chaincode")]
+    pub oracle_chaincode: String,
+    #[serde(default = "default_planner_chaincode")]
+    pub planner_chaincode: String,
+    /// The oracle identity's connection file (peer endpoint, TLS CA, MSP ID, cert and key).
+    pub connection_file: PathBuf,
+    /// Where the event checkpoint is kept.
+    pub checkpoint_file: PathBuf,
+    /// Address of the `/metrics` and `/healthz` endpoint.
+    #[serde(default = "default_metrics_address")]
+    pub metrics_address: SocketAddr,
+    /// Answers needed before a report is submitted; default 2f+1 of the providers.
+    #[serde(default)]
+    pub quorum: Option<usize>,
+    /// A round closes this long after it started, whoever has not answered by then timed out.
+    #[serde(default = "default_round_deadline_ms")]
+    pub round_deadline_ms: u64,
+    /// How many times SubmitPlan is tried on transient errors and MVCC conflicts.
+    #[serde(default = "default_submit_attempts")]
+    pub submit_attempts: u32,
+    pub providers: Vec<ProviderConfig>,
+}
+
+/// One OpenAI-compatible chat-completion provider.
+#[derive(Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProviderConfig {
+    /// Provider name, as registered on the ledger with `RegisterOracle`.
+    pub name: String,
+    #[serde(default = "default_base_url")]
+    pub base_url: String,
+    pub model: String,
+    /// Name of the environment variable holding the API key; none: no `Authorization` header.
+    #[serde(default)]
+    pub api_key_env: Option<String>,
+    #[serde(default = "default_temperature")]
+    pub temperature: f64,
+    /// Per-attempt HTTP timeout.
+    #[serde(default = "default_timeout_ms")]
+    pub timeout_ms: u64,
+    #[serde(default = "default_max_answer_bytes")]
+    pub max_answer_bytes: usize,
+    /// Retries after a 429 or 5xx answer (or a connection error), with exponential backoff.
+    #[serde(default = "default_max_retries")]
+    pub max_retries: u32,
+    /// First backoff; doubled on every retry. A `Retry-After` header replaces it.
+    #[serde(default = "default_retry_backoff_ms")]
+    pub retry_backoff_ms: u64,
+    /// Longest wait honoured from a `Retry-After` header (and for any backoff).
+    #[serde(default = "default_max_retry_wait_ms")]
+    pub max_retry_wait_ms: u64,
+    /// Optional prompt template file (relative to the config file).
+    #[serde(default)]
+    pub prompt_template: Option<PathBuf>,
+    /// The template's text, read when the configuration is loaded.
+    #[serde(skip)]
+    pub template_text: Option<String>,
+}
+
+impl fmt::Debug for ProviderConfig {
+    /// Shows where the key comes from, never anything read from the environment.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("ProviderConfig")
+            .field("name", &self.name)
+            .field("base_url", &redact_url(&self.base_url))
+            .field("model", &self.model)
+            .field("api_key_env", &self.api_key_env)
+            .field("temperature", &self.temperature)
+            .field("timeout_ms", &self.timeout_ms)
+            .field("max_answer_bytes", &self.max_answer_bytes)
+            .field("max_retries", &self.max_retries)
+            .field("prompt_template", &self.prompt_template)
+            .finish_non_exhaustive()
+    }
+}
+
+/// A URL with any `user:password@` part replaced, for logs.
+pub fn redact_url(url: &str) -> String {
+    match (url.find("://"), url.find('@')) {
+        (Some(scheme), Some(at)) if at > scheme => {
+            format!("{}<redacted>@{}", &url[..scheme + 3], &url[at + 1..])
+        }
+        _ => url.to_string(),
+    }
+}
+
+fn default_oracle_chaincode() -> String {
+    "oracle".into()
+}
+fn default_planner_chaincode() -> String {
+    "planner".into()
+}
+fn default_metrics_address() -> SocketAddr {
+    SocketAddr::from(([127, 0, 0, 1], 9464))
+}
+fn default_round_deadline_ms() -> u64 {
+    60_000
+}
+fn default_submit_attempts() -> u32 {
+    5
+}
+fn default_base_url() -> String {
+    DEFAULT_BASE_URL.into()
+}
+fn default_temperature() -> f64 {
+    1.0
+}
+fn default_timeout_ms() -> u64 {
+    30_000
+}
+fn default_max_answer_bytes() -> usize {
+    16 << 10
+}
+fn default_max_retries() -> u32 {
+    2
+}
+fn default_retry_backoff_ms() -> u64 {
+    500
+}
+fn default_max_retry_wait_ms() -> u64 {
+    10_000
+}
+
+/// The `key` (or `providers[i].key`) of the line containing byte `at` of a config text.
+fn field_at(text: &str, at: usize) -> Option<String> {
+    let before = &text[..at.min(text.len())];
+    let start = before.rfind('\n').map_or(0, |i| i + 1);
+    let end = text[start..].find('\n').map_or(text.len(), |i| start + i);
+    let key = text[start..end].split_once('=')?.0.trim();
+    let tables = before
+        .lines()
+        .filter(|l| l.trim() == "[[providers]]")
+        .count();
+    Some(match tables {
+        0 => key.to_string(),
+        n => format!("providers[{}].{key}", n - 1),
+    })
+}
+
+/// 2f+1 where f = ⌊(n−1)/3⌋ providers may be faulty: 3 of 4, 1 of 1..3, 5 of 7.
+pub fn default_quorum(providers: usize) -> usize {
+    2 * (providers.saturating_sub(1) / 3) + 1
+}
+
+impl Config {
+    /// Reads and validates the file at `path`; relative paths in it are relative to its folder.
+    pub fn load(path: &Path) -> Result<Config, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            err(
+                "(file)",
+                format!("cannot read config file {}: {e}", path.display()),
+            )
+        })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        Config::from_toml(&text, base)
+    }
+
+    /// Parses and validates TOML text; relative paths are resolved against `base`.
+    pub fn from_toml(text: &str, base: &Path) -> Result<Config, ConfigError> {
+        let mut config: Config = toml::from_str(text).map_err(|e| {
+            let message = e.message();
+            let named = message.split('`').nth(1).filter(|_| message.contains('`'));
+            let field = named
+                .map(str::to_string)
+                .or_else(|| e.span().and_then(|span| field_at(text, span.start)))
+                .unwrap_or_else(|| "(syntax)".into());
+            err(field, e.to_string().trim_end().to_string())
+        })?;
+        config.resolve(base)?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    fn resolve(&mut self, base: &Path) -> Result<(), ConfigError> {
+        let at = |p: &PathBuf| if p.is_relative() { base.join(p) } else { p.clone() };
+        self.connection_file = at(&self.connection_file);
+        self.checkpoint_file = at(&self.checkpoint_file);
+        for (i, p) in self.providers.iter_mut().enumerate() {
+            if let Some(template) = &p.prompt_template {
+                let path = at(template);
+                let text = std::fs::read_to_string(&path).map_err(|e| {
+                    err(
+                        format!("providers[{i}].prompt_template"),
+                        format!("cannot read {}: {e}", path.display()),
+                    )
+                })?;
+                if text.trim().is_empty() {
+                    return Err(err(
+                        format!("providers[{i}].prompt_template"),
+                        format!("{} is empty", path.display()),
+                    ));
+                }
+                p.prompt_template = Some(path);
+                p.template_text = Some(text);
+            }
+        }
+        Ok(())
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        for (field, value) in [
+            ("channel", &self.channel),
+            ("oracle_chaincode", &self.oracle_chaincode),
+            ("planner_chaincode", &self.planner_chaincode),
+        ] {
+            if value.trim().is_empty() {
+                return Err(err(field, "must not be empty"));
+            }
+        }
+        if self.providers.is_empty() {
+            return Err(err("providers", "at least one [[providers]] entry is needed"));
+        }
+        if self.round_deadline_ms == 0 {
+            return Err(err("round_deadline_ms", "must be more than 0"));
+        }
+        if self.submit_attempts == 0 {
+            return Err(err("submit_attempts", "must be at least 1"));
+        }
+        let n = self.providers.len();
+        if let Some(q) = self.quorum {
+            if q == 0 || q > n {
+                return Err(err(
+                    "quorum",
+                    format!("must be between 1 and the number of providers ({n}), got {q}"),
+                ));
+            }
+        }
+        for (i, p) in self.providers.iter().enumerate() {
+            let field = |name: &str| format!("providers[{i}].{name}");
+            if p.name.is_empty()
+                || !p
+                    .name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+            {
+                return Err(err(
+                    field("name"),
+                    format!("{:?} must be 1 or more ASCII letters, digits, '-', '_' or '.'", p.name),
+                ));
+            }
+            if let Some(j) = self.providers[..i].iter().position(|q| q.name == p.name) {
+                return Err(err(
+                    field("name"),
+                    format!("{:?} is also the name of providers[{j}]", p.name),
+                ));
+            }
+            if !(p.base_url.starts_with("http://") || p.base_url.starts_with("https://")) {
+                return Err(err(
+                    field("base_url"),
+                    format!(
+                        "{:?} must start with http:// or https://",
+                        redact_url(&p.base_url)
+                    ),
+                ));
+            }
+            if p.model.trim().is_empty() {
+                return Err(err(field("model"), "must not be empty"));
+            }
+            if let Some(var) = &p.api_key_env {
+                if var.is_empty() || var.contains('=') {
+                    return Err(err(
+                        field("api_key_env"),
+                        "must be the name of an environment variable",
+                    ));
+                }
+            }
+            if !(0.0..=2.0).contains(&p.temperature) {
+                return Err(err(
+                    field("temperature"),
+                    format!("must be between 0 and 2, got {}", p.temperature),
+                ));
+            }
+            if p.timeout_ms == 0 {
+                return Err(err(field("timeout_ms"), "must be more than 0"));
+            }
+            if p.max_answer_bytes == 0 || p.max_answer_bytes > MAX_ANSWER_BYTES_LIMIT {
+                return Err(err(
+                    field("max_answer_bytes"),
+                    format!(
+                        "must be between 1 and {MAX_ANSWER_BYTES_LIMIT} (the chaincode's limit), got {}",
+                        p.max_answer_bytes
+                    ),
+                ));
+            }
+            if p.max_retries > 10 {
+                return Err(err(
+                    field("max_retries"),
+                    format!("at most 10, got {}", p.max_retries),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The configured quorum, or 2f+1 of the providers.
+    pub fn quorum(&self) -> usize {
+        self.quorum
+            .unwrap_or_else(|| default_quorum(self.providers.len()))
+    }
+
+    pub fn round_deadline(&self) -> Duration {
+        Duration::from_millis(self.round_deadline_ms)
+    }
+}
+
+impl ProviderConfig {
+    /// Reads the API key from the environment variable the config names.
+    pub fn api_key(&self, index: usize) -> Result<Option<Secret>, ConfigError> {
+        let Some(var) = &self.api_key_env else {
+            return Ok(None);
+        };
+        match std::env::var(var) {
+            Ok(value) if !value.is_empty() => Ok(Some(Secret::new(value))),
+            _ => Err(err(
+                format!("providers[{index}].api_key_env"),
+                format!("environment variable {var} is not set (or empty)"),
+            )),
+        }
+    }
+}

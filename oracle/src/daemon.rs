@@ -1,0 +1,360 @@
+//! The daemon loop: checkpointed event stream → round → report → `SubmitPlan`.
+//!
+//! - On start, and after every reconnect, the event stream is opened from the checkpoint (from
+//!   the next commit when there is none) and then every PENDING request is handled: nothing
+//!   submitted while the daemon was down, or before its first checkpoint, is missed.
+//! - Requests are handled one at a time, in ledger order: every `SubmitPlan` reads and writes
+//!   every reputation, so rounds are sequential on the ledger anyway, and the checkpoint stays a
+//!   single position.
+//! - Before a round the request is read again: one that is no longer PENDING (planned by another
+//!   oracle daemon, or expired) is done. A chaincode refusal of a request that turns out to be
+//!   PLANNED meanwhile is done too. Several daemons can therefore serve the same channel.
+//! - The checkpoint moves past an event only once its request is handled (planned, done, or
+//!   given up: no quorum, no valid plan, refused). A ledger read error leaves it where it is and
+//!   reconnects, so the event is handled again.
+//! - Shutdown during a round abandons the round (nothing is submitted, the checkpoint stays before
+//!   the request, which is still PENDING and is picked up on the next start); a submission under
+//!   way is finished first.
+//! - A transient submission error or an MVCC conflict is retried with backoff, each time with the
+//!   reputations read afresh and the report rebuilt (the chaincode re-derives the winner from
+//!   the reputations current at endorsement).
+
+use crate::checkpoint::{Checkpoint, CheckpointFile};
+use crate::config::{Config, ConfigError};
+use crate::ledger::{LedgerError, OracleLedger, Standing, SubmitError};
+use crate::metrics::Metrics;
+use crate::prompt;
+use crate::provider::ProviderClient;
+use crate::round::{ask_all, build_report, NoReport};
+use serde::Deserialize;
+use skillchain_chaincode::oracle::RequestStatus;
+use skillchain_plan::{Catalog, Hundredths};
+use std::sync::Arc;
+use std::time::Duration;
+use tokio::sync::watch;
+use tokio_stream::StreamExt;
+use tracing::Instrument;
+
+/// The event the daemon acts on.
+pub const INTENT_SUBMITTED: &str = "IntentSubmitted";
+/// Longest wait between reconnection attempts.
+const MAX_RECONNECT_DELAY: Duration = Duration::from_secs(30);
+/// Longest wait between submission attempts.
+const MAX_SUBMIT_BACKOFF: Duration = Duration::from_secs(5);
+
+/// What became of one request.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Handled {
+    Planned,
+    /// Not PENDING any more: planned by another daemon (or earlier by this one), or expired.
+    AlreadyDone,
+    NoQuorum,
+    NoValidPlan,
+    /// Refused by the chaincode (final).
+    Refused,
+    /// Every submission attempt failed on transient errors or conflicts.
+    Failed,
+}
+
+impl Handled {
+    pub fn label(self) -> &'static str {
+        match self {
+            Handled::Planned => "planned",
+            Handled::AlreadyDone => "already_done",
+            Handled::NoQuorum => "no_quorum",
+            Handled::NoValidPlan => "no_valid_plan",
+            Handled::Refused => "refused",
+            Handled::Failed => "failed",
+        }
+    }
+}
+
+/// Why a request was not handled to the end.
+enum Interrupted {
+    Shutdown,
+    Ledger(LedgerError),
+}
+
+impl From<LedgerError> for Interrupted {
+    fn from(e: LedgerError) -> Self {
+        Interrupted::Ledger(e)
+    }
+}
+
+/// The oracle daemon over some ledger.
+pub struct Daemon {
+    ledger: Arc<dyn OracleLedger>,
+    providers: Vec<ProviderClient>,
+    quorum: usize,
+    round_deadline: Duration,
+    submit_attempts: u32,
+    checkpoint: CheckpointFile,
+    metrics: Arc<Metrics>,
+}
+
+/// Resolves when shutdown is requested (or whoever could request it is gone).
+async fn stopped(shutdown: &mut watch::Receiver<bool>) {
+    let _ = shutdown.wait_for(|stop| *stop).await;
+}
+
+/// The payload fields of `IntentSubmitted` the daemon needs.
+#[derive(Deserialize)]
+struct IntentEvent {
+    id: String,
+}
+
+/// The reputations of a `PlanCommitted` payload.
+#[derive(Deserialize)]
+struct PlanCommitted {
+    plan: String,
+    winner: String,
+    reputations: Vec<CommittedReputation>,
+}
+
+#[derive(Deserialize)]
+struct CommittedReputation {
+    provider: String,
+    value: f64,
+}
+
+impl Daemon {
+    /// Builds the provider clients (reading their API keys from the environment).
+    pub fn new(
+        config: &Config,
+        ledger: Arc<dyn OracleLedger>,
+        metrics: Arc<Metrics>,
+    ) -> Result<Daemon, ConfigError> {
+        let providers = config
+            .providers
+            .iter()
+            .enumerate()
+            .map(|(i, p)| ProviderClient::from_config(p, i))
+            .collect::<Result<_, _>>()?;
+        Ok(Daemon {
+            ledger,
+            providers,
+            quorum: config.quorum(),
+            round_deadline: config.round_deadline(),
+            submit_attempts: config.submit_attempts,
+            checkpoint: CheckpointFile::new(&config.checkpoint_file),
+            metrics,
+        })
+    }
+
+    /// Runs until `shutdown` becomes true. Fails only if the checkpoint cannot be read or written.
+    pub async fn run(&self, mut shutdown: watch::Receiver<bool>) -> std::io::Result<()> {
+        let mut checkpoint = self.checkpoint.load()?;
+        if let Some(cp) = &checkpoint {
+            self.metrics.checkpoint(cp.block);
+            tracing::info!(block = cp.block, tx_id = %cp.tx_id, "resuming from checkpoint");
+        }
+        self.check_setup().await;
+        let mut delay = Duration::from_millis(100);
+        while !*shutdown.borrow() {
+            let opened = tokio::select! {
+                _ = stopped(&mut shutdown) => break,
+                opened = self.ledger.events(checkpoint.as_ref()) => opened,
+            };
+            match opened {
+                Ok(mut events) => {
+                    match self.sweep(&mut shutdown).await {
+                        Err(Interrupted::Shutdown) => break,
+                        Err(Interrupted::Ledger(e)) => {
+                            self.metrics.error("ledger", "read");
+                            tracing::warn!(error = %e, "cannot list PENDING requests; will retry after reconnecting");
+                        }
+                        Ok(()) => {}
+                    }
+                    loop {
+                        let event = tokio::select! {
+                            _ = stopped(&mut shutdown) => return Ok(()),
+                            event = events.next() => event,
+                        };
+                        let Some(event) = event else {
+                            tracing::warn!("event stream ended; reconnecting from the checkpoint");
+                            break;
+                        };
+                        delay = Duration::from_millis(100);
+                        if event.name == INTENT_SUBMITTED {
+                            let id = match serde_json::from_slice::<IntentEvent>(&event.payload) {
+                                Ok(e) => e.id,
+                                Err(e) => {
+                                    tracing::error!(tx_id = %event.tx_id, error = %e, "IntentSubmitted payload without a request id; skipped");
+                                    event.tx_id.clone()
+                                }
+                            };
+                            match self.handle(&id, &mut shutdown).await {
+                                Ok(_) => {}
+                                Err(Interrupted::Shutdown) => return Ok(()),
+                                Err(Interrupted::Ledger(e)) => {
+                                    self.metrics.error("ledger", "read");
+                                    tracing::warn!(request_id = %id, error = %e, "ledger read failed; reconnecting, the event will be handled again");
+                                    break;
+                                }
+                            }
+                        }
+                        let cp = Checkpoint {
+                            block: event.block,
+                            tx_id: event.tx_id,
+                        };
+                        self.checkpoint.save(&cp)?;
+                        self.metrics.checkpoint(cp.block);
+                        checkpoint = Some(cp);
+                    }
+                }
+                Err(e) => {
+                    self.metrics.error("ledger", "events");
+                    tracing::warn!(error = %e, retry_in_ms = delay.as_millis() as u64, "cannot open the event stream");
+                }
+            }
+            tokio::select! {
+                _ = stopped(&mut shutdown) => break,
+                _ = tokio::time::sleep(delay) => {}
+            }
+            delay = (delay * 2).min(MAX_RECONNECT_DELAY);
+        }
+        tracing::info!("stopped");
+        Ok(())
+    }
+
+    /// Logs what does not fit between this node's config and the ledger (never fatal).
+    async fn check_setup(&self) {
+        let (standings, catalog) = match (self.ledger.standings().await, self.ledger.catalog().await) {
+            (Ok(s), Ok(c)) => (s, c),
+            (Err(e), _) | (_, Err(e)) => {
+                tracing::warn!(error = %e, "cannot read the registered providers or the catalog yet");
+                return;
+            }
+        };
+        self.record_reputations(&standings);
+        for p in &self.providers {
+            match standings.iter().find(|s| s.provider == p.name) {
+                None => tracing::warn!(provider = %p.name, "configured provider is not registered on the ledger; its answers cannot be reported"),
+                Some(s) if s.model != p.model => tracing::info!(provider = %p.name, configured = %p.model, registered = %s.model, "model differs from the registered one; the report names the registered model"),
+                Some(_) => {}
+            }
+            if let Some(template) = &p.template {
+                let missing = prompt::uncovered_robots(&catalog, template);
+                if !missing.is_empty() {
+                    tracing::warn!(provider = %p.name, robots = %missing.join(", "), "the prompt template has no {{catalog}} and never mentions these catalog robot types");
+                }
+            }
+        }
+        for s in &standings {
+            if !self.providers.iter().any(|p| p.name == s.provider) {
+                tracing::warn!(provider = %s.provider, "registered provider is not configured here; it will be reported as an error");
+            }
+        }
+    }
+
+    fn record_reputations(&self, standings: &[Standing]) {
+        let initial = Hundredths(100 * standings.len() as u64);
+        for s in standings {
+            self.metrics
+                .reputation(&s.provider, s.reputation().value(initial).as_f64());
+        }
+    }
+
+    /// Handles every PENDING request.
+    async fn sweep(&self, shutdown: &mut watch::Receiver<bool>) -> Result<(), Interrupted> {
+        let pending = self.ledger.pending_requests().await?;
+        if !pending.is_empty() {
+            tracing::info!(count = pending.len(), "picking up PENDING requests");
+        }
+        for request in pending {
+            self.handle(&request.id, shutdown).await?;
+        }
+        Ok(())
+    }
+
+    async fn handle(
+        &self,
+        id: &str,
+        shutdown: &mut watch::Receiver<bool>,
+    ) -> Result<Handled, Interrupted> {
+        let span = tracing::info_span!("request", request_id = %id);
+        let handled = self.handle_inner(id, shutdown).instrument(span).await;
+        match &handled {
+            Ok(h) => self.metrics.request(h.label()),
+            Err(Interrupted::Shutdown) => self.metrics.request("abandoned"),
+            Err(Interrupted::Ledger(_)) => {}
+        }
+        handled
+    }
+
+    async fn handle_inner(
+        &self,
+        id: &str,
+        shutdown: &mut watch::Receiver<bool>,
+    ) -> Result<Handled, Interrupted> {
+        let request = self.ledger.request(id).await?;
+        if request.status != RequestStatus::Pending {
+            tracing::info!(status = request.status.as_str(), "request is not PENDING; nothing to do");
+            return Ok(Handled::AlreadyDone);
+        }
+        let catalog: Catalog = self.ledger.catalog().await?;
+        let deadline = tokio::time::Instant::now() + self.round_deadline;
+        tracing::info!(providers = self.providers.len(), "round started");
+        let results = tokio::select! {
+            _ = stopped(shutdown) => {
+                tracing::warn!("shutting down: round abandoned, the request stays PENDING");
+                return Err(Interrupted::Shutdown);
+            }
+            results = ask_all(&self.providers, &catalog, &request.intent, deadline, &self.metrics) => results,
+        };
+        let mut backoff = Duration::from_millis(200);
+        for attempt in 1..=self.submit_attempts {
+            let standings = self.ledger.standings().await?;
+            self.record_reputations(&standings);
+            let report = match build_report(&request, &standings, &results, &catalog, self.quorum) {
+                Ok(report) => report,
+                Err(why) => {
+                    tracing::warn!(reason = %why, "no plan submitted; the request is left to expire");
+                    return Ok(match why {
+                        NoReport::NoValidPlan => Handled::NoValidPlan,
+                        NoReport::NoQuorum { .. } | NoReport::NoProviders => Handled::NoQuorum,
+                    });
+                }
+            };
+            let json = serde_json::to_string(&report).expect("a report serialises");
+            match self.ledger.submit_plan(id, &json).await {
+                Ok(payload) => {
+                    match serde_json::from_slice::<PlanCommitted>(&payload) {
+                        Ok(committed) => {
+                            for r in &committed.reputations {
+                                self.metrics.reputation(&r.provider, r.value);
+                            }
+                            tracing::info!(winner = %committed.winner, plan = %committed.plan, "plan committed");
+                        }
+                        Err(e) => tracing::info!(winner = %report.winner.provider, error = %e, "plan committed; its PlanCommitted payload is unreadable"),
+                    }
+                    return Ok(Handled::Planned);
+                }
+                Err(SubmitError::Refused(message)) => {
+                    let now = self.ledger.request(id).await?;
+                    if now.status == RequestStatus::Planned {
+                        tracing::info!(planned_tx_id = now.planned_tx_id.as_deref().unwrap_or(""), "already planned by another oracle; done");
+                        return Ok(Handled::AlreadyDone);
+                    }
+                    self.metrics.error("ledger", "refused");
+                    tracing::error!(error = %message, "SubmitPlan refused by the chaincode");
+                    return Ok(Handled::Refused);
+                }
+                Err(e) => {
+                    let kind = match e {
+                        SubmitError::Conflict(_) => "mvcc_conflict",
+                        _ => "transient",
+                    };
+                    self.metrics.error("ledger", kind);
+                    tracing::warn!(attempt, error = %e, "SubmitPlan failed; retrying with fresh reputations");
+                    if attempt < self.submit_attempts {
+                        tokio::time::sleep(backoff).await;
+                        backoff = (backoff * 2).min(MAX_SUBMIT_BACKOFF);
+                    }
+                }
+            }
+        }
+        tracing::error!(attempts = self.submit_attempts, "SubmitPlan failed on every attempt; the request stays PENDING");
+        Ok(Handled::Failed)
+    }
+}

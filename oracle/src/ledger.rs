@@ -1,0 +1,115 @@
+//! What the daemon needs from the ledger, as a trait: the `oracle` chaincode's event stream from a
+//! checkpoint, the PENDING requests, one request, the planner's catalog, the registered providers
+//! with their reputations, and `SubmitPlan`. [`crate::fabric`] implements it over the Fabric
+//! Gateway, [`crate::memory`] over the in-memory channel of `skillchain-chaincode`.
+
+use crate::checkpoint::Checkpoint;
+use async_trait::async_trait;
+use serde::Deserialize;
+use skillchain_chaincode::oracle::Request;
+use skillchain_plan::{Catalog, Hundredths, Reputation};
+use std::pin::Pin;
+use tokio_stream::Stream;
+
+/// A chaincode event of the `oracle` chaincode.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LedgerEvent {
+    pub block: u64,
+    pub tx_id: String,
+    pub name: String,
+    pub payload: Vec<u8>,
+}
+
+/// Events in ledger order; the stream ends when the connection is lost (reopen from the
+/// checkpoint).
+pub type EventStream = Pin<Box<dyn Stream<Item = LedgerEvent> + Send>>;
+
+/// A read that failed (connection, peer, or an unreadable answer).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct LedgerError(pub String);
+
+/// Why `SubmitPlan` did not commit.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SubmitError {
+    /// The gateway, a peer or the orderer could not be reached or timed out: try again.
+    #[error("transient gateway error: {0}")]
+    Transient(String),
+    /// The transaction was ordered but invalidated by an MVCC (or phantom) read conflict: another
+    /// plan changed the reputations first, so the report must be rebuilt and resubmitted.
+    #[error("MVCC read conflict: {0}")]
+    Conflict(String),
+    /// The chaincode refused the report: final.
+    #[error("refused by the chaincode: {0}")]
+    Refused(String),
+}
+
+/// A registered provider and its on-ledger reputation (one entry of `GetReputations`).
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+pub struct Standing {
+    pub provider: String,
+    pub model: String,
+    pub total: Hundredths,
+    pub rounds: u64,
+}
+
+impl Standing {
+    pub fn reputation(&self) -> Reputation {
+        Reputation {
+            total: self.total,
+            rounds: self.rounds,
+        }
+    }
+}
+
+/// `GetReputations`' JSON.
+pub fn parse_standings(payload: &[u8]) -> Result<Vec<Standing>, LedgerError> {
+    serde_json::from_slice(payload)
+        .map_err(|e| LedgerError(format!("GetReputations answered unreadable JSON: {e}")))
+}
+
+/// `GetRequest`'s JSON.
+pub fn parse_request(payload: &[u8]) -> Result<Request, LedgerError> {
+    serde_json::from_slice(payload)
+        .map_err(|e| LedgerError(format!("GetRequest answered unreadable JSON: {e}")))
+}
+
+/// `GetCatalog`'s JSON.
+pub fn parse_catalog(payload: &[u8]) -> Result<Catalog, LedgerError> {
+    Catalog::from_json(&String::from_utf8_lossy(payload))
+        .map_err(|e| LedgerError(format!("GetCatalog answered an unusable catalog: {e}")))
+}
+
+/// One page of `ListRequests`.
+#[derive(Deserialize)]
+pub struct RequestPage {
+    pub items: Vec<Request>,
+    pub bookmark: String,
+}
+
+pub fn parse_page(payload: &[u8]) -> Result<RequestPage, LedgerError> {
+    serde_json::from_slice(payload)
+        .map_err(|e| LedgerError(format!("ListRequests answered unreadable JSON: {e}")))
+}
+
+/// Page size used to list PENDING requests.
+pub const PAGE_SIZE: &str = "100";
+/// Bound on the pages read in one listing (100 × 1000 requests).
+pub const MAX_PAGES: usize = 1000;
+
+#[async_trait]
+pub trait OracleLedger: Send + Sync {
+    /// Events of the oracle chaincode: after `checkpoint` (the events of its block that follow
+    /// its transaction, then every later block), or from the next commit without one.
+    async fn events(&self, checkpoint: Option<&Checkpoint>) -> Result<EventStream, LedgerError>;
+    /// Every PENDING request, oldest first.
+    async fn pending_requests(&self) -> Result<Vec<Request>, LedgerError>;
+    async fn request(&self, id: &str) -> Result<Request, LedgerError>;
+    /// The planner's catalog.
+    async fn catalog(&self) -> Result<Catalog, LedgerError>;
+    /// Every registered provider with its reputation.
+    async fn standings(&self) -> Result<Vec<Standing>, LedgerError>;
+    /// `SubmitPlan(requestId, reportJson)`, waiting for the commit; the `PlanCommitted` payload.
+    async fn submit_plan(&self, request_id: &str, report_json: &str)
+        -> Result<Vec<u8>, SubmitError>;
+}

@@ -1,0 +1,24 @@
+//! SkillChain's oracle daemon (`skillchain-oracle`), steps 3–5 of the paper: it hears every
+//! `IntentSubmitted` event of the `oracle` chaincode, asks every configured LLM provider at once
+//! with a prompt rendered from the on-ledger catalog, aggregates the answers with
+//! `skillchain-plan`'s LCS consensus and the on-ledger reputations, and submits the whole report
+//! with `SubmitPlan`.
+//!
+//! - [`config`]: the TOML configuration; [`prompt`]: catalog → prompt;
+//! - [`provider`]: the OpenAI-compatible client; [`round`]: one round and its report;
+//! - [`ledger`]: what the daemon needs from the ledger, implemented over the Fabric Gateway
+//!   ([`fabric`]) and over the in-memory channel with the real contracts ([`memory`]);
+//! - [`checkpoint`]: the persisted event position; [`daemon`]: the loop; [`metrics`]: `/metrics`;
+//! - [`standin`]: the simulated OpenAI-compatible provider for tests, benchmarks and the demo.
+
+pub mod checkpoint;
+pub mod config;
+pub mod daemon;
+pub mod fabric;
+pub mod ledger;
+pub mod memory;
+pub mod metrics;
+pub mod prompt;
+pub mod provider;
+pub mod round;
+pub mod standin;

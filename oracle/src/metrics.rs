@@ -1,0 +1,173 @@
+//! Prometheus text metrics and the `/metrics` + `/healthz` endpoint.
+//!
+//! | metric | type | labels |
+//! |---|---|---|
+//! | `skillchain_oracle_requests_total` | counter | `outcome`: planned, already_done, no_quorum, no_valid_plan, refused, failed, abandoned |
+//! | `skillchain_oracle_provider_latency_seconds` | histogram | `provider` (answers and failures alike) |
+//! | `skillchain_oracle_errors_total` | counter | `provider` (or `ledger`), `kind` |
+//! | `skillchain_oracle_reputation` | gauge | `provider`: the on-ledger value last read or committed |
+//! | `skillchain_oracle_checkpoint_block` | gauge | block of the last handled event |
+
+use axum::routing::get;
+use axum::Router;
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::net::SocketAddr;
+use std::sync::{Arc, Mutex};
+
+/// Upper bounds of the latency buckets, in seconds.
+const BUCKETS: [f64; 11] = [0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0, 30.0, 60.0, 120.0];
+
+#[derive(Default, Clone)]
+struct Histogram {
+    counts: [u64; BUCKETS.len()],
+    count: u64,
+    sum: f64,
+}
+
+#[derive(Default)]
+struct Inner {
+    requests: BTreeMap<String, u64>,
+    latency: BTreeMap<String, Histogram>,
+    errors: BTreeMap<(String, String), u64>,
+    reputations: BTreeMap<String, f64>,
+    checkpoint_block: u64,
+}
+
+/// The daemon's metrics, shared by every part of it.
+#[derive(Default)]
+pub struct Metrics {
+    inner: Mutex<Inner>,
+}
+
+/// Prometheus label values escape `\`, `"` and newlines.
+fn label(value: &str) -> String {
+    value
+        .replace('\\', "\\\\")
+        .replace('"', "\\\"")
+        .replace('\n', "\\n")
+}
+
+impl Metrics {
+    pub fn new() -> Arc<Metrics> {
+        Arc::new(Metrics::default())
+    }
+
+    pub fn request(&self, outcome: &str) {
+        *self
+            .inner
+            .lock()
+            .unwrap()
+            .requests
+            .entry(outcome.into())
+            .or_default() += 1;
+    }
+
+    pub fn latency(&self, provider: &str, seconds: f64) {
+        let mut inner = self.inner.lock().unwrap();
+        let h = inner.latency.entry(provider.into()).or_default();
+        if let Some(i) = BUCKETS.iter().position(|&b| seconds <= b) {
+            h.counts[i] += 1;
+        }
+        h.count += 1;
+        h.sum += seconds;
+    }
+
+    pub fn error(&self, source: &str, kind: &str) {
+        *self
+            .inner
+            .lock()
+            .unwrap()
+            .errors
+            .entry((source.into(), kind.into()))
+            .or_default() += 1;
+    }
+
+    pub fn reputation(&self, provider: &str, value: f64) {
+        self.inner
+            .lock()
+            .unwrap()
+            .reputations
+            .insert(provider.into(), value);
+    }
+
+    pub fn checkpoint(&self, block: u64) {
+        self.inner.lock().unwrap().checkpoint_block = block;
+    }
+
+    /// A counter's value, for tests and logs.
+    pub fn requests(&self, outcome: &str) -> u64 {
+        self.inner
+            .lock()
+            .unwrap()
+            .requests
+            .get(outcome)
+            .copied()
+            .unwrap_or(0)
+    }
+
+    /// The Prometheus text exposition.
+    pub fn render(&self) -> String {
+        let inner = self.inner.lock().unwrap();
+        let mut out = String::new();
+        let w = &mut out;
+        let _ = writeln!(w, "# HELP skillchain_oracle_requests_total Requests handled, by outcome.");
+        let _ = writeln!(w, "# TYPE skillchain_oracle_requests_total counter");
+        for (outcome, n) in &inner.requests {
+            let _ = writeln!(w, "skillchain_oracle_requests_total{{outcome=\"{}\"}} {n}", label(outcome));
+        }
+        let _ = writeln!(w, "# HELP skillchain_oracle_provider_latency_seconds Time to a provider's answer or failure.");
+        let _ = writeln!(w, "# TYPE skillchain_oracle_provider_latency_seconds histogram");
+        for (provider, h) in &inner.latency {
+            let p = label(provider);
+            let mut cumulative = 0;
+            for (bound, n) in BUCKETS.iter().zip(h.counts) {
+                cumulative += n;
+                let _ = writeln!(w, "skillchain_oracle_provider_latency_seconds_bucket{{provider=\"{p}\",le=\"{bound}\"}} {cumulative}");
+            }
+            let _ = writeln!(w, "skillchain_oracle_provider_latency_seconds_bucket{{provider=\"{p}\",le=\"+Inf\"}} {}", h.count);
+            let _ = writeln!(w, "skillchain_oracle_provider_latency_seconds_sum{{provider=\"{p}\"}} {}", h.sum);
+            let _ = writeln!(w, "skillchain_oracle_provider_latency_seconds_count{{provider=\"{p}\"}} {}", h.count);
+        }
+        let _ = writeln!(w, "# HELP skillchain_oracle_errors_total Errors, by source (provider or ledger) and kind.");
+        let _ = writeln!(w, "# TYPE skillchain_oracle_errors_total counter");
+        for ((source, kind), n) in &inner.errors {
+            let _ = writeln!(w, "skillchain_oracle_errors_total{{source=\"{}\",kind=\"{}\"}} {n}", label(source), label(kind));
+        }
+        let _ = writeln!(w, "# HELP skillchain_oracle_reputation On-ledger reputation of each provider.");
+        let _ = writeln!(w, "# TYPE skillchain_oracle_reputation gauge");
+        for (provider, value) in &inner.reputations {
+            let _ = writeln!(w, "skillchain_oracle_reputation{{provider=\"{}\"}} {value}", label(provider));
+        }
+        let _ = writeln!(w, "# HELP skillchain_oracle_checkpoint_block Block of the last handled event.");
+        let _ = writeln!(w, "# TYPE skillchain_oracle_checkpoint_block gauge");
+        let _ = writeln!(w, "skillchain_oracle_checkpoint_block {}", inner.checkpoint_block);
+        out
+    }
+}
+
+/// Serves `/metrics` and `/healthz` on `listener` until the task is aborted.
+pub async fn serve(listener: tokio::net::TcpListener, metrics: Arc<Metrics>) -> std::io::Result<()> {
+    let app = Router::new()
+        .route(
+            "/metrics",
+            get(move || {
+                let metrics = metrics.clone();
+                async move {
+                    (
+                        [("content-type", "text/plain; version=0.0.4")],
+                        metrics.render(),
+                    )
+                }
+            }),
+        )
+        .route("/healthz", get(|| async { "ok\n" }));
+    axum::serve(listener, app).await
+}
+
+/// Binds the metrics address (port 0 picks a free one) and returns the bound address.
+pub async fn bind(address: SocketAddr) -> std::io::Result<(tokio::net::TcpListener, SocketAddr)> {
+    let listener = tokio::net::TcpListener::bind(address).await?;
+    let bound = listener.local_addr()?;
+    Ok((listener, bound))
+}

@@ -1,0 +1,88 @@
+//! The prompt every provider gets: rendered from the on-ledger catalog (`planner.GetCatalog`), so
+//! registering a robot type changes what the LLMs are told, and optionally from a template file
+//! with rules and few-shot examples.
+//!
+//! Template rules:
+//! - `{{catalog}}` is replaced by the catalog section (robots, their roles and skills);
+//! - `{{request}}` is replaced by the citizen's request; a template without it gets the request
+//!   appended as the paper's scripts did: `"\n\nCitizen request:\n" + intent + "\n"`;
+//! - a template without `{{catalog}}` is used verbatim (this is how the paper's `PROMPT.txt`,
+//!   which describes its three robots in prose, is reproduced exactly); [`uncovered_robots`]
+//!   tells which catalog robot types such a template never mentions, so the daemon can warn.
+//!
+//! Without a template, [`DEFAULT_TEMPLATE`] is used.
+
+use skillchain_plan::Catalog;
+
+pub const CATALOG_PLACEHOLDER: &str = "{{catalog}}";
+pub const REQUEST_PLACEHOLDER: &str = "{{request}}";
+
+/// What the paper's scripts appended to `PROMPT.txt` before the task.
+pub const REQUEST_PREFIX: &str = "\n\nCitizen request:\n";
+
+/// The template used when a provider has none.
+pub const DEFAULT_TEMPLATE: &str = "You are the Central Task Planner for a multi-robot autonomous factory. \
+Break the user's request down into a strictly ordered sequence of atomic robot skills.\n\n\
+{{catalog}}\n\
+Output format: a single line of text, the steps as RobotName:Skill separated by semicolons (;). \
+Use only the robots and skills listed above. Do not include any explanations, markdown, or preamble.";
+
+/// The catalog as the LLMs read it: one block per robot type, one line per skill.
+pub fn render_catalog(catalog: &Catalog) -> String {
+    let mut out = String::from("The Robots and Skills\n");
+    for (i, robot) in catalog.robot_types.iter().enumerate() {
+        out.push_str(&format!("\n{}. {}", i + 1, robot.name));
+        if !robot.role.is_empty() {
+            out.push_str(&format!(" ({})", robot.role));
+        }
+        out.push('\n');
+        for skill in &robot.skills {
+            out.push_str(&format!("- {}:{}", robot.name, skill.name));
+            if !skill.parameter.is_empty() {
+                out.push_str(&format!("({})", skill.parameter));
+            }
+            if !skill.description.is_empty() {
+                out.push_str(&format!(": {}", skill.description));
+            }
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// The full prompt for `intent`.
+pub fn render(catalog: &Catalog, template: Option<&str>, intent: &str) -> String {
+    let template = template.unwrap_or(DEFAULT_TEMPLATE);
+    let body = if template.contains(CATALOG_PLACEHOLDER) {
+        template.replace(CATALOG_PLACEHOLDER, &render_catalog(catalog))
+    } else {
+        template.to_string()
+    };
+    if body.contains(REQUEST_PLACEHOLDER) {
+        body.replace(REQUEST_PLACEHOLDER, intent)
+    } else {
+        format!("{body}{REQUEST_PREFIX}{intent}\n")
+    }
+}
+
+/// Robot types of `catalog` that a verbatim template (one without `{{catalog}}`) never names.
+pub fn uncovered_robots<'a>(catalog: &'a Catalog, template: &str) -> Vec<&'a str> {
+    if template.contains(CATALOG_PLACEHOLDER) {
+        return Vec::new();
+    }
+    catalog
+        .robot_types
+        .iter()
+        .map(|r| r.name.as_str())
+        .filter(|name| !template.contains(name))
+        .collect()
+}
+
+/// The request text inside a prompt rendered by [`render`] without `{{request}}`: what follows
+/// the last "Citizen request:" line. Used by the stand-in provider to find the ground truth.
+pub fn extract_request(prompt: &str) -> &str {
+    match prompt.rfind(REQUEST_PREFIX.trim_start()) {
+        Some(at) => prompt[at + REQUEST_PREFIX.trim_start().len()..].trim(),
+        None => prompt.trim(),
+    }
+}

@@ -1,0 +1,283 @@
+//! The client of one OpenAI-compatible chat-completion provider (OpenRouter, OpenAI, Ollama, vLLM,
+//! llama.cpp server, or the stand-in): `POST {base_url}/chat/completions` with one user message.
+//!
+//! Each attempt has the provider's timeout (never past the round's deadline). 429 and 5xx
+//! answers and connection errors are retried with exponential backoff, honouring `Retry-After`
+//! (in seconds) up to `max_retry_wait_ms`; a timeout, another HTTP status, an unreadable body or
+//! an answer over `max_answer_bytes` ends the provider's part in the round. Whatever text the
+//! provider returned is kept verbatim: whether it is a plan is for `parse_plan` to say.
+
+use crate::config::{redact_url, ConfigError, ProviderConfig, Secret};
+use serde_json::{json, Value};
+use skillchain_chaincode::report::MissingReason;
+use std::time::Duration;
+use tokio::time::Instant;
+
+/// What went wrong with a provider, for logs and the `errors` metric.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum ErrorKind {
+    Timeout,
+    RateLimited,
+    ServerError,
+    HttpStatus,
+    Connection,
+    Garbage,
+    TooLarge,
+    InvalidPlan,
+}
+
+impl ErrorKind {
+    pub fn label(self) -> &'static str {
+        match self {
+            ErrorKind::Timeout => "timeout",
+            ErrorKind::RateLimited => "rate_limited",
+            ErrorKind::ServerError => "server_error",
+            ErrorKind::HttpStatus => "http_status",
+            ErrorKind::Connection => "connection",
+            ErrorKind::Garbage => "garbage",
+            ErrorKind::TooLarge => "too_large",
+            ErrorKind::InvalidPlan => "invalid_plan",
+        }
+    }
+
+    /// How the report says a provider gave no answer.
+    pub fn missing_reason(self) -> MissingReason {
+        match self {
+            ErrorKind::Timeout => MissingReason::Timeout,
+            _ => MissingReason::Error,
+        }
+    }
+}
+
+/// A provider's result in a round.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ProviderResult {
+    /// The answer text, verbatim (a plan or not).
+    Answered { raw: String, latency_ms: u64 },
+    /// No answer; `detail` says why (for the report, at most 1 KiB).
+    Missing {
+        kind: ErrorKind,
+        detail: String,
+        latency_ms: u64,
+    },
+}
+
+/// One failed attempt.
+struct Failure {
+    kind: ErrorKind,
+    detail: String,
+    retry: bool,
+    retry_after: Option<Duration>,
+}
+
+impl Failure {
+    fn fatal(kind: ErrorKind, detail: String) -> Self {
+        Failure {
+            kind,
+            detail,
+            retry: false,
+            retry_after: None,
+        }
+    }
+}
+
+/// A configured provider, ready to ask.
+#[derive(Clone)]
+pub struct ProviderClient {
+    pub name: String,
+    pub model: String,
+    pub template: Option<String>,
+    url: String,
+    api_key: Option<Secret>,
+    temperature: f64,
+    timeout: Duration,
+    max_answer_bytes: usize,
+    max_retries: u32,
+    backoff: Duration,
+    max_wait: Duration,
+    http: reqwest::Client,
+}
+
+impl std::fmt::Debug for ProviderClient {
+    /// Never shows the key, nor a password in the URL.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ProviderClient")
+            .field("name", &self.name)
+            .field("model", &self.model)
+            .field("url", &redact_url(&self.url))
+            .field("api_key", &self.api_key)
+            .field("timeout", &self.timeout)
+            .field("max_retries", &self.max_retries)
+            .finish_non_exhaustive()
+    }
+}
+
+impl ProviderClient {
+    /// `index` is the provider's place in the config, for error messages.
+    pub fn from_config(config: &ProviderConfig, index: usize) -> Result<Self, ConfigError> {
+        let api_key = config.api_key(index)?;
+        let http = reqwest::Client::builder()
+            .connect_timeout(Duration::from_millis(config.timeout_ms.min(10_000)))
+            .build()
+            .map_err(|e| ConfigError {
+                field: format!("providers[{index}]"),
+                problem: format!("cannot build an HTTP client: {e}"),
+            })?;
+        Ok(ProviderClient {
+            name: config.name.clone(),
+            model: config.model.clone(),
+            template: config.template_text.clone(),
+            url: format!("{}/chat/completions", config.base_url.trim_end_matches('/')),
+            api_key,
+            temperature: config.temperature,
+            timeout: Duration::from_millis(config.timeout_ms),
+            max_answer_bytes: config.max_answer_bytes,
+            max_retries: config.max_retries,
+            backoff: Duration::from_millis(config.retry_backoff_ms),
+            max_wait: Duration::from_millis(config.max_retry_wait_ms),
+            http,
+        })
+    }
+
+    /// Asks for `prompt`, giving up at `deadline`.
+    pub async fn ask(&self, prompt: &str, deadline: Instant) -> ProviderResult {
+        let started = Instant::now();
+        let elapsed = || started.elapsed().as_millis() as u64;
+        let mut attempt = 0;
+        loop {
+            let remaining = deadline.saturating_duration_since(Instant::now());
+            let timeout = self.timeout.min(remaining);
+            let failure = match tokio::time::timeout(timeout, self.attempt(prompt)).await {
+                Ok(Ok(raw)) => {
+                    return ProviderResult::Answered {
+                        raw,
+                        latency_ms: elapsed(),
+                    }
+                }
+                Ok(Err(failure)) => failure,
+                Err(_) => Failure::fatal(
+                    ErrorKind::Timeout,
+                    format!("no answer within {} ms", timeout.as_millis()),
+                ),
+            };
+            let wait = failure
+                .retry_after
+                .unwrap_or_else(|| self.backoff.saturating_mul(1 << attempt.min(16)))
+                .min(self.max_wait);
+            let retry = failure.retry
+                && attempt < self.max_retries
+                && Instant::now() + wait < deadline;
+            tracing::debug!(
+                provider = %self.name,
+                attempt,
+                kind = failure.kind.label(),
+                detail = %failure.detail,
+                retry,
+                "provider attempt failed"
+            );
+            if !retry {
+                let mut detail = if attempt > 0 {
+                    format!("{} (after {} attempts)", failure.detail, attempt + 1)
+                } else {
+                    failure.detail
+                };
+                truncate(&mut detail, skillchain_chaincode::report::MAX_DETAIL_BYTES);
+                return ProviderResult::Missing {
+                    kind: failure.kind,
+                    detail,
+                    latency_ms: elapsed(),
+                };
+            }
+            tokio::time::sleep(wait).await;
+            attempt += 1;
+        }
+    }
+
+    async fn attempt(&self, prompt: &str) -> Result<String, Failure> {
+        let body = json!({
+            "model": self.model,
+            "messages": [{"role": "user", "content": prompt}],
+            "temperature": self.temperature,
+        });
+        let mut request = self.http.post(&self.url).json(&body);
+        if let Some(key) = &self.api_key {
+            request = request.bearer_auth(key.expose());
+        }
+        let mut response = request.send().await.map_err(|e| Failure {
+            kind: ErrorKind::Connection,
+            detail: format!("cannot reach {}: {}", redact_url(&self.url), e),
+            retry: true,
+            retry_after: None,
+        })?;
+        let status = response.status();
+        if !status.is_success() {
+            let retry_after = response
+                .headers()
+                .get(reqwest::header::RETRY_AFTER)
+                .and_then(|v| v.to_str().ok())
+                .and_then(|v| v.trim().parse::<u64>().ok())
+                .map(Duration::from_secs);
+            let (kind, retry) = match status.as_u16() {
+                429 => (ErrorKind::RateLimited, true),
+                500..=599 => (ErrorKind::ServerError, true),
+                _ => (ErrorKind::HttpStatus, false),
+            };
+            return Err(Failure {
+                kind,
+                detail: format!("HTTP {status}"),
+                retry,
+                retry_after,
+            });
+        }
+        // JSON may escape every byte of the answer as \uXXXX: allow for that, and no more.
+        let body_cap = self.max_answer_bytes * 6 + (16 << 10);
+        let mut bytes = Vec::new();
+        while let Some(chunk) = response.chunk().await.map_err(|e| Failure {
+            kind: ErrorKind::Connection,
+            detail: format!("the answer was cut off: {e}"),
+            retry: true,
+            retry_after: None,
+        })? {
+            bytes.extend_from_slice(&chunk);
+            if bytes.len() > body_cap {
+                return Err(Failure::fatal(
+                    ErrorKind::TooLarge,
+                    format!("response body over {body_cap} bytes"),
+                ));
+            }
+        }
+        let content = answer_content(&bytes).map_err(|d| Failure::fatal(ErrorKind::Garbage, d))?;
+        if content.len() > self.max_answer_bytes {
+            return Err(Failure::fatal(
+                ErrorKind::TooLarge,
+                format!(
+                    "answer of {} bytes, over max_answer_bytes = {}",
+                    content.len(),
+                    self.max_answer_bytes
+                ),
+            ));
+        }
+        Ok(content)
+    }
+}
+
+/// `choices[0].message.content` of a chat-completion response.
+fn answer_content(body: &[u8]) -> Result<String, String> {
+    let value: Value = serde_json::from_slice(body)
+        .map_err(|e| format!("the response is not JSON ({e})"))?;
+    value["choices"][0]["message"]["content"]
+        .as_str()
+        .map(str::to_string)
+        .ok_or_else(|| "the response has no choices[0].message.content text".to_string())
+}
+
+/// Cuts `text` to at most `max` bytes, on a character boundary.
+fn truncate(text: &mut String, max: usize) {
+    if text.len() > max {
+        let mut end = max;
+        while !text.is_char_boundary(end) {
+            end -= 1;
+        }
+        text.truncate(end);
+    }
+}

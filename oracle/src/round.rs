@@ -1,0 +1,162 @@
+//! One oracle round: every provider asked at once, the round closed when all answered or at the
+//! deadline, and the report built exactly as `SubmitPlan` re-derives it.
+
+use crate::ledger::Standing;
+use crate::metrics::Metrics;
+use crate::prompt;
+use crate::provider::{ErrorKind, ProviderClient, ProviderResult};
+use futures::stream::{FuturesUnordered, StreamExt};
+use skillchain_chaincode::oracle::Request;
+use skillchain_chaincode::report::{ClaimedWinner, MissingReason, Report, ReportAnswer};
+use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Lcs, Selection};
+use std::collections::BTreeMap;
+use tokio::time::Instant;
+
+/// Asks every provider for `intent`; a provider without a result by `deadline` timed out.
+/// Results are keyed by provider name.
+pub async fn ask_all(
+    providers: &[ProviderClient],
+    catalog: &Catalog,
+    intent: &str,
+    deadline: Instant,
+    metrics: &Metrics,
+) -> BTreeMap<String, ProviderResult> {
+    let started = Instant::now();
+    let mut pending: FuturesUnordered<_> = providers
+        .iter()
+        .map(|p| async move {
+            let text = prompt::render(catalog, p.template.as_deref(), intent);
+            (p.name.clone(), p.ask(&text, deadline).await)
+        })
+        .collect();
+    let mut results = BTreeMap::new();
+    let collect = async {
+        while let Some((name, result)) = pending.next().await {
+            results.insert(name, result);
+        }
+    };
+    let closed_early = tokio::time::timeout_at(deadline, collect).await.is_err();
+    for p in providers {
+        let result = results
+            .entry(p.name.clone())
+            .or_insert_with(|| ProviderResult::Missing {
+                kind: ErrorKind::Timeout,
+                detail: "no answer before the round deadline".into(),
+                latency_ms: started.elapsed().as_millis() as u64,
+            });
+        let (kind, latency_ms) = match result {
+            ProviderResult::Answered { raw, latency_ms } => (
+                parse_plan(raw, catalog).err().map(|_| ErrorKind::InvalidPlan),
+                *latency_ms,
+            ),
+            ProviderResult::Missing {
+                kind, latency_ms, ..
+            } => (Some(*kind), *latency_ms),
+        };
+        if let Some(kind) = kind {
+            metrics.error(&p.name, kind.label());
+        }
+        metrics.latency(&p.name, latency_ms as f64 / 1000.0);
+    }
+    if closed_early {
+        tracing::info!("round closed at the deadline");
+    }
+    results
+}
+
+/// Why no report is built.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum NoReport {
+    #[error("only {answered} of {registered} registered providers answered; the quorum is {quorum}")]
+    NoQuorum {
+        answered: usize,
+        registered: usize,
+        quorum: usize,
+    },
+    #[error("no answer is a valid plan")]
+    NoValidPlan,
+    #[error("no provider is registered on the ledger")]
+    NoProviders,
+}
+
+/// Builds the report for `request` over every registered provider (`standings`, with the
+/// on-ledger reputations). A registered provider this node has no result for is reported as an
+/// error. At least `quorum` providers must have answered (valid plan or not).
+pub fn build_report(
+    request: &Request,
+    standings: &[Standing],
+    results: &BTreeMap<String, ProviderResult>,
+    catalog: &Catalog,
+    quorum: usize,
+) -> Result<Report, NoReport> {
+    if standings.is_empty() {
+        return Err(NoReport::NoProviders);
+    }
+    let mut answers = Vec::new();
+    let mut for_consensus = Vec::new();
+    for s in standings {
+        let answer = match results.get(&s.provider) {
+            Some(ProviderResult::Answered { raw, latency_ms }) => ReportAnswer {
+                provider: s.provider.clone(),
+                model: s.model.clone(),
+                raw_answer: Some(raw.clone()),
+                reason: None,
+                detail: None,
+                latency_ms: Some(*latency_ms),
+            },
+            Some(ProviderResult::Missing {
+                kind,
+                detail,
+                latency_ms,
+            }) => ReportAnswer {
+                provider: s.provider.clone(),
+                model: s.model.clone(),
+                raw_answer: None,
+                reason: Some(kind.missing_reason()),
+                detail: Some(detail.clone()),
+                latency_ms: Some(*latency_ms),
+            },
+            None => ReportAnswer {
+                provider: s.provider.clone(),
+                model: s.model.clone(),
+                raw_answer: None,
+                reason: Some(MissingReason::Error),
+                detail: Some("this provider is not configured on the reporting oracle node".into()),
+                latency_ms: None,
+            },
+        };
+        for_consensus.push(Answer {
+            provider: s.provider.clone(),
+            plan: answer
+                .raw_answer
+                .as_ref()
+                .and_then(|raw| parse_plan(raw, catalog).ok()),
+        });
+        answers.push(answer);
+    }
+    let answered = answers.iter().filter(|a| a.raw_answer.is_some()).count();
+    if answered < quorum {
+        return Err(NoReport::NoQuorum {
+            answered,
+            registered: standings.len(),
+            quorum,
+        });
+    }
+    let reputations: Vec<_> = standings.iter().map(Standing::reputation).collect();
+    let outcome = aggregate(&for_consensus, &reputations, &Lcs)
+        .expect("registered provider names are unique and one reputation each is given");
+    let winner = match &outcome.selection {
+        Selection::Winner { provider, plan, .. } => ClaimedWinner {
+            provider: provider.clone(),
+            plan: plan.clone(),
+        },
+        Selection::NoValidPlan => return Err(NoReport::NoValidPlan),
+    };
+    Ok(Report {
+        request_id: request.id.clone(),
+        intent_hash: request.intent_hash.clone(),
+        answers,
+        matrix: outcome.matrix,
+        winner,
+    })
+}

@@ -1,0 +1,158 @@
+//! Shared test setup: the SkillChain-RTD tasks, stand-in servers on 127.0.0.1 (random ports,
+//! stopped by handle), an in-memory channel with the real contracts, and daemon configs.
+#![allow(dead_code)] // each test file uses its own subset
+
+use serde_json::{json, Value};
+use skillchain_chaincode::ledger::Caller;
+use skillchain_chaincode::memory::MemoryNetwork;
+use skillchain_chaincode::time::Timestamp;
+use skillchain_chaincode::{OracleContract, PlannerContract};
+use skillchain_oracle::config::Config;
+use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer, Tasks};
+use skillchain_plan::Catalog;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// SkillChain-RTD's tasks file: `$SKILLCHAIN_RTD_TASKS`, or the shared copy beside the checkout.
+pub fn tasks_path() -> PathBuf {
+    let path = std::env::var_os("SKILLCHAIN_RTD_TASKS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/skillchain-rtd/tasks.csv")
+        });
+    assert!(
+        path.exists(),
+        "SkillChain-RTD tasks not found at {}; set SKILLCHAIN_RTD_TASKS",
+        path.display()
+    );
+    path
+}
+
+/// The paper's PROMPT.txt, beside the tasks file.
+pub fn prompt_txt_path() -> PathBuf {
+    tasks_path().with_file_name("PROMPT.txt")
+}
+
+pub fn tasks() -> Tasks {
+    load_tasks(&tasks_path(), &Catalog::skillchain_rtd()).unwrap()
+}
+
+/// The 30 intents in file order, with their ground truth text.
+pub fn intents() -> Vec<(String, String)> {
+    let mut reader = csv::Reader::from_path(tasks_path()).unwrap();
+    reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            let truth = skillchain_plan::parse_plan(&r[2], &Catalog::skillchain_rtd()).unwrap();
+            (r[1].trim().to_string(), truth.to_text())
+        })
+        .collect()
+}
+
+/// A stand-in on a free loopback port.
+pub async fn stand_in(persona: &str, name: &str, tweak: impl FnOnce(&mut StandInOptions)) -> StandInServer {
+    let mut options = StandInOptions::new(persona.parse().unwrap(), tasks());
+    options.name = name.into();
+    options.seed = 42;
+    tweak(&mut options);
+    options.validate().unwrap();
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    StandInServer::start(listener, options).unwrap()
+}
+
+pub fn caller(msp: &str, id: &str, role: &str) -> Caller {
+    let mut attributes = BTreeMap::new();
+    attributes.insert("skillchain.role".to_string(), role.to_string());
+    Caller {
+        msp_id: msp.into(),
+        enrollment_id: id.into(),
+        attributes,
+    }
+}
+
+pub fn user() -> Caller {
+    caller("UsersMSP", "user1", "user")
+}
+
+pub fn oracle_identity() -> Caller {
+    caller("OracleMSP", "oracle1", "oracle")
+}
+
+pub fn model(provider: &str) -> String {
+    format!("{provider}-model")
+}
+
+/// Both contracts, the paper's fleet (one robot per type) and `providers` registered to
+/// `oracle1`.
+pub async fn network(providers: &[&str]) -> Arc<MemoryNetwork> {
+    let net = MemoryNetwork::new();
+    net.deploy("oracle", Arc::new(OracleContract::default()));
+    net.deploy("planner", Arc::new(PlannerContract::default()));
+    net.set_time(Timestamp::new(1_781_768_896, 0));
+    let fleet_admin = caller("FleetMSP", "fleet-admin", "admin");
+    let catalog = Catalog::skillchain_rtd();
+    for t in &catalog.robot_types {
+        let skills: Vec<Value> = t.skills.iter().map(|s| json!({"name": s.name, "parameter": s.parameter, "description": s.description})).collect();
+        let skills = json!({"role": t.role, "skills": skills}).to_string();
+        let id = format!("{}-1", t.name.to_lowercase());
+        let r = net.submit("planner", &fleet_admin, "RegisterRobot", &[&id, &t.name, &skills]).await;
+        r.result.unwrap();
+    }
+    let oracle_admin = caller("OracleMSP", "oracle-admin", "admin");
+    for p in providers {
+        let r = net.submit("oracle", &oracle_admin, "RegisterOracle", &["oracle1", p, &model(p)]).await;
+        r.result.unwrap();
+    }
+    Arc::new(net)
+}
+
+/// A user submits `intent`; the request id.
+pub async fn submit_intent(net: &MemoryNetwork, intent: &str) -> String {
+    let r = net.submit("oracle", &user(), "SubmitIntent", &[intent]).await;
+    r.json()["id"].as_str().unwrap().to_string()
+}
+
+pub async fn request(net: &MemoryNetwork, id: &str) -> Value {
+    net.submit("oracle", &user(), "GetRequest", &[id]).await.json()
+}
+
+/// How many PlanCommitted events each request got.
+pub fn plans_committed(net: &MemoryNetwork) -> BTreeMap<String, usize> {
+    let mut counts = BTreeMap::new();
+    for e in net.events() {
+        if e.name == "PlanCommitted" {
+            *counts.entry(e.json()["requestId"].as_str().unwrap().to_string()).or_default() += 1;
+        }
+    }
+    counts
+}
+
+/// A daemon config over `servers` (provider name, base URL).
+pub fn config(servers: &[(&str, String)], checkpoint: &Path, extra: &str, provider_extra: &str) -> Config {
+    let mut text = format!(
+        "channel = \"skillchain\"\nconnection_file = \"unused.json\"\ncheckpoint_file = {:?}\n{extra}\n{}",
+        checkpoint.display().to_string(),
+        if extra.contains("round_deadline_ms") { "" } else { "round_deadline_ms = 5000\n" }
+    );
+    let timeout = if provider_extra.contains("timeout_ms") { "" } else { "timeout_ms = 2000\n" };
+    for (name, url) in servers {
+        text += &format!(
+            "[[providers]]\nname = \"{name}\"\nbase_url = \"{url}\"\nmodel = \"{}\"\nretry_backoff_ms = 20\n{timeout}{provider_extra}\n",
+            model(name)
+        );
+    }
+    Config::from_toml(&text, Path::new(".")).unwrap()
+}
+
+/// Polls `done` every 20 ms for at most `seconds`.
+pub async fn wait_until(seconds: u64, mut done: impl AsyncFnMut() -> bool) -> bool {
+    for _ in 0..seconds * 50 {
+        if done().await {
+            return true;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(20)).await;
+    }
+    false
+}

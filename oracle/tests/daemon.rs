@@ -1,0 +1,292 @@
+//! The daemon loop over the in-memory channel with the real OracleSC and PlannerSC, with stand-in
+//! providers on 127.0.0.1: SkillChain-RTD's 30 intents, crashes and restarts, shutdown, several
+//! daemons, lost connections, failed submissions, no quorum, and the metrics endpoint.
+
+mod common;
+
+use common::{config, network, plans_committed, request, stand_in, submit_intent, wait_until};
+use skillchain_chaincode::memory::MemoryNetwork;
+use skillchain_oracle::checkpoint::CheckpointFile;
+use skillchain_oracle::config::Config;
+use skillchain_oracle::daemon::Daemon;
+use skillchain_oracle::ledger::{OracleLedger, SubmitError};
+use skillchain_oracle::memory::MemoryLedger;
+use skillchain_oracle::metrics::{self, Metrics};
+use skillchain_oracle::standin::{StandInOptions, StandInServer};
+use std::sync::Arc;
+use std::time::Duration;
+use tokio::sync::watch;
+use tokio::task::JoinHandle;
+
+const PROVIDERS: [&str; 4] = ["claude", "gemini", "gpt", "mistral"];
+
+/// Three error-free benign providers and one adversarial one, as in the paper.
+async fn paper_fleet(tweak: impl Fn(&mut StandInOptions)) -> Vec<StandInServer> {
+    let mut servers = Vec::new();
+    for name in PROVIDERS {
+        let persona = if name == "mistral" { "adversarial" } else { "benign:error=0" };
+        servers.push(stand_in(persona, name, &tweak).await);
+    }
+    servers
+}
+
+fn urls(servers: &[StandInServer]) -> Vec<(&'static str, String)> {
+    PROVIDERS.iter().zip(servers).map(|(n, s)| (*n, s.base_url())).collect()
+}
+
+fn ledger(net: &Arc<MemoryNetwork>) -> Arc<MemoryLedger> {
+    Arc::new(MemoryLedger::new(net.clone(), common::oracle_identity(), "oracle", "planner"))
+}
+
+struct Running {
+    task: JoinHandle<std::io::Result<()>>,
+    stop: watch::Sender<bool>,
+    metrics: Arc<Metrics>,
+}
+
+fn start(config: &Config, ledger: Arc<dyn OracleLedger>) -> Running {
+    let metrics = Metrics::new();
+    let daemon = Daemon::new(config, ledger, metrics.clone()).unwrap();
+    let (stop, shutdown) = watch::channel(false);
+    let task = tokio::spawn(async move { daemon.run(shutdown).await });
+    Running { task, stop, metrics }
+}
+
+impl Running {
+    /// SIGTERM: asks it to stop and waits (at most 5 s).
+    async fn terminate(self) -> Arc<Metrics> {
+        self.stop.send(true).unwrap();
+        tokio::time::timeout(Duration::from_secs(5), self.task)
+            .await
+            .expect("the daemon stops promptly")
+            .unwrap()
+            .unwrap();
+        self.metrics
+    }
+
+    /// kill -9: the task is dropped wherever it is.
+    async fn kill(self) {
+        self.task.abort();
+        let _ = self.task.await;
+    }
+}
+
+async fn all_planned(net: &MemoryNetwork, ids: &[String]) -> bool {
+    for id in ids {
+        if request(net, id).await["status"] != "PLANNED" {
+            return false;
+        }
+    }
+    true
+}
+
+async fn planned_count(net: &MemoryNetwork, ids: &[String]) -> usize {
+    let mut n = 0;
+    for id in ids {
+        if request(net, id).await["status"] == "PLANNED" {
+            n += 1;
+        }
+    }
+    n
+}
+
+/// Every request planned exactly once: one PlanCommitted event and one PLANNED change each.
+async fn planned_once(net: &MemoryNetwork, ids: &[String]) {
+    let committed = plans_committed(net);
+    assert_eq!(committed.len(), ids.len(), "{committed:?}");
+    for id in ids {
+        assert_eq!(committed.get(id), Some(&1), "request {id}");
+        let history = net.submit("oracle", &common::user(), "GetHistory", &[id]).await.json();
+        let planned = history.as_array().unwrap().iter().filter(|h| h["status"] == "PLANNED").count();
+        assert_eq!(planned, 1, "request {id} history {history}");
+    }
+}
+
+#[tokio::test]
+async fn thirty_rtd_intents_are_planned_equal_to_the_ground_truth() {
+    let net = network(&PROVIDERS).await;
+    let servers = paper_fleet(|_| {}).await;
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(&urls(&servers), &dir.path().join("cp.json"), "", "");
+    let intents = common::intents();
+    assert_eq!(intents.len(), 30);
+    let mut ids = Vec::new();
+    // A third before the daemon starts (picked up as PENDING), the rest as events.
+    for (intent, _) in &intents[..10] {
+        ids.push(submit_intent(&net, intent).await);
+    }
+    let running = start(&cfg, ledger(&net));
+    for (intent, _) in &intents[10..] {
+        ids.push(submit_intent(&net, intent).await);
+    }
+    assert!(wait_until(60, async || all_planned(&net, &ids).await).await, "not all planned");
+    for (id, (intent, truth)) in ids.iter().zip(&intents) {
+        let r = request(&net, id).await;
+        assert_eq!(r["plan"], truth.as_str(), "{intent}");
+        assert_ne!(r["winner"], "mistral", "the adversary won {intent}");
+    }
+    planned_once(&net, &ids).await;
+
+    let (listener, addr) = metrics::bind("127.0.0.1:0".parse().unwrap()).await.unwrap();
+    let serving = tokio::spawn(metrics::serve(listener, running.metrics.clone()));
+    let text = reqwest::get(format!("http://{addr}/metrics")).await.unwrap().text().await.unwrap();
+    let health = reqwest::get(format!("http://{addr}/healthz")).await.unwrap().text().await.unwrap();
+    serving.abort();
+    assert_eq!(health.trim(), "ok");
+    assert!(text.contains("skillchain_oracle_requests_total{outcome=\"planned\"} 30"), "{text}");
+    assert!(text.contains("skillchain_oracle_provider_latency_seconds_bucket{provider=\"gpt\",le=\"+Inf\"} 30"), "{text}");
+    let reputation = |p: &str| -> f64 {
+        let prefix = format!("skillchain_oracle_reputation{{provider=\"{p}\"}} ");
+        text.lines().find_map(|l| l.strip_prefix(&prefix)).unwrap().parse().unwrap()
+    };
+    assert!(reputation("mistral") < reputation("gpt"), "{text}");
+    let checkpoint = CheckpointFile::new(dir.path().join("cp.json")).load().unwrap().unwrap();
+    assert!(text.contains(&format!("skillchain_oracle_checkpoint_block {}", checkpoint.block)));
+
+    let metrics = running.terminate().await;
+    assert_eq!(metrics.requests("planned"), 30);
+    for s in servers {
+        s.stop().await;
+    }
+}
+
+#[tokio::test]
+async fn killed_and_restarted_it_loses_nothing_and_plans_nothing_twice() {
+    let net = network(&PROVIDERS).await;
+    let servers = paper_fleet(|o| o.latency_ms = 15).await;
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(&urls(&servers), &dir.path().join("cp.json"), "", "");
+    let intents = common::intents();
+    let mut ids = Vec::new();
+    let mut running = start(&cfg, ledger(&net));
+    // Three kills at different moments while intents keep coming.
+    for (round, chunk) in intents.chunks(10).enumerate() {
+        for (intent, _) in chunk {
+            ids.push(submit_intent(&net, intent).await);
+        }
+        let target = round * 10 + 3 + round * 2;
+        assert!(wait_until(30, async || planned_count(&net, &ids).await >= target).await);
+        running.kill().await;
+        running = start(&cfg, ledger(&net));
+    }
+    assert!(wait_until(60, async || all_planned(&net, &ids).await).await, "an intent was lost");
+    planned_once(&net, &ids).await;
+    for (id, (_, truth)) in ids.iter().zip(&intents) {
+        assert_eq!(request(&net, id).await["plan"], truth.as_str());
+    }
+    running.terminate().await;
+
+    // Restarted once more with nothing new: it replays from its checkpoint and plans nothing.
+    let again = start(&cfg, ledger(&net));
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let metrics = again.terminate().await;
+    assert_eq!(metrics.requests("planned"), 0);
+    planned_once(&net, &ids).await;
+    for s in servers {
+        s.stop().await;
+    }
+}
+
+#[tokio::test]
+async fn sigterm_abandons_the_round_and_the_next_start_plans_it() {
+    let net = network(&PROVIDERS).await;
+    let slow = paper_fleet(|o| o.latency_ms = 3000).await;
+    let dir = tempfile::tempdir().unwrap();
+    let cp = dir.path().join("cp.json");
+    let running = start(&config(&urls(&slow), &cp, "", "timeout_ms = 4000"), ledger(&net));
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    let (intent, truth) = common::intents().remove(4);
+    let id = submit_intent(&net, &intent).await;
+    assert!(wait_until(10, async || slow.iter().all(|s| s.served() > 0)).await, "the round did not start");
+    let metrics = running.terminate().await;
+    assert_eq!(metrics.requests("abandoned"), 1);
+    assert_eq!(request(&net, &id).await["status"], "PENDING");
+    assert_eq!(CheckpointFile::new(&cp).load().unwrap(), None, "the checkpoint moved past an unhandled request");
+
+    let fast = paper_fleet(|_| {}).await;
+    let running = start(&config(&urls(&fast), &cp, "", ""), ledger(&net));
+    assert!(wait_until(20, async || request(&net, &id).await["status"] == "PLANNED").await);
+    assert_eq!(request(&net, &id).await["plan"], truth.as_str());
+    running.terminate().await;
+    for s in slow.into_iter().chain(fast) {
+        s.stop().await;
+    }
+}
+
+#[tokio::test]
+async fn two_daemons_share_the_channel_and_each_request_is_planned_once() {
+    let net = network(&PROVIDERS).await;
+    let servers = paper_fleet(|o| o.latency_ms = 5).await;
+    let dir = tempfile::tempdir().unwrap();
+    let a = start(&config(&urls(&servers), &dir.path().join("a.json"), "", ""), ledger(&net));
+    let b = start(&config(&urls(&servers), &dir.path().join("b.json"), "", ""), ledger(&net));
+    let mut ids = Vec::new();
+    for (intent, _) in common::intents().iter().take(12) {
+        ids.push(submit_intent(&net, intent).await);
+    }
+    assert!(wait_until(60, async || all_planned(&net, &ids).await).await);
+    planned_once(&net, &ids).await;
+    let (ma, mb) = (a.terminate().await, b.terminate().await);
+    assert_eq!(ma.requests("planned") + mb.requests("planned"), 12);
+    assert_eq!(ma.requests("refused") + mb.requests("refused"), 0, "someone else's plan is not an error");
+    for s in servers {
+        s.stop().await;
+    }
+}
+
+#[tokio::test]
+async fn lost_connections_and_failed_submissions_are_retried() {
+    let net = network(&PROVIDERS).await;
+    let servers = paper_fleet(|_| {}).await;
+    let dir = tempfile::tempdir().unwrap();
+    let memory = ledger(&net);
+    memory.fail_next_submissions([
+        SubmitError::Transient("peer unavailable".into()),
+        SubmitError::Conflict("MVCC_READ_CONFLICT".into()),
+    ]);
+    let running = start(&config(&urls(&servers), &dir.path().join("cp.json"), "", ""), memory.clone());
+    let intents = common::intents();
+    let mut ids = Vec::new();
+    for (intent, _) in &intents[..3] {
+        ids.push(submit_intent(&net, intent).await);
+    }
+    assert!(wait_until(20, async || all_planned(&net, &ids).await).await);
+    memory.disconnect();
+    for (intent, _) in &intents[3..6] {
+        ids.push(submit_intent(&net, intent).await);
+    }
+    assert!(wait_until(20, async || all_planned(&net, &ids).await).await, "nothing planned after the reconnect");
+    planned_once(&net, &ids).await;
+    let text = running.metrics.render();
+    assert!(text.contains("skillchain_oracle_errors_total{source=\"ledger\",kind=\"transient\"} 1"), "{text}");
+    assert!(text.contains("skillchain_oracle_errors_total{source=\"ledger\",kind=\"mvcc_conflict\"} 1"), "{text}");
+    running.terminate().await;
+    for s in servers {
+        s.stop().await;
+    }
+}
+
+#[tokio::test]
+async fn without_a_quorum_nothing_is_submitted() {
+    let net = network(&PROVIDERS).await;
+    let servers = vec![
+        stand_in("benign:error=0", "claude", |_| {}).await,
+        stand_in("benign:error=0", "gemini", |_| {}).await,
+        stand_in("benign", "gpt", |o| o.timeout_rate = 1.0).await,
+        stand_in("adversarial", "mistral", |o| o.fail_rate_500 = 1.0).await,
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    let cp = dir.path().join("cp.json");
+    let running = start(&config(&urls(&servers), &cp, "round_deadline_ms = 800", "max_retries = 0"), ledger(&net));
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    let id = submit_intent(&net, &common::intents()[0].0).await;
+    assert!(wait_until(10, async || running.metrics.requests("no_quorum") == 1).await);
+    assert_eq!(request(&net, &id).await["status"], "PENDING");
+    assert!(plans_committed(&net).is_empty());
+    let checkpoint = CheckpointFile::new(&cp).load().unwrap().expect("the event was handled");
+    assert_eq!(checkpoint.tx_id, id, "the request is left to expire, not retried forever");
+    running.terminate().await;
+    for s in servers {
+        s.stop().await;
+    }
+}
