@@ -6,12 +6,15 @@ use skillchain_plan::{Similarity, Step};
 use std::collections::HashMap;
 use std::sync::{Mutex, PoisonError};
 
+/// Two plans, the smaller first.
+type Pair = (Vec<Step>, Vec<Step>);
+
 /// `S` with every pair's similarity remembered. Only for measures whose pair score does not depend
 /// on the rest of the round (not TF-IDF, whose document frequencies do); the matrix is the
 /// trait's default, built from [`Similarity::similarity`], as for the measure itself.
 pub struct Memo<S> {
     inner: S,
-    pairs: Mutex<HashMap<(Vec<Step>, Vec<Step>), f64>>,
+    pairs: Mutex<HashMap<Pair, f64>>,
 }
 
 impl<S: Similarity> Memo<S> {

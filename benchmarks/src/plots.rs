@@ -15,8 +15,12 @@ fn line(groups: &[&Group], name: String, series: Series, x: impl Fn(&Group) -> f
 }
 
 fn accuracy_axes(title: String, x_label: &str) -> Axes {
-    Axes::new(title, x_label, "committed plan = ground truth (% of rounds)")
-        .with_y_range(0.0, 100.0)
+    Axes::new(
+        title,
+        x_label,
+        "committed plan = ground truth (% of rounds)",
+    )
+    .with_y_range(0.0, 100.0)
 }
 
 /// Draws every chart into `dir`: `collusion_same_attack`, `collusion_each_its_own`, `noise` and

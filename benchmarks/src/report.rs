@@ -23,6 +23,10 @@ pub enum Series {
     Captured(usize),
     /// The synthesised plan is the ground truth.
     Synthesized,
+    /// The synthesised plan is right, no provider's plan was.
+    Rebuilt,
+    /// The synthesised plan is wrong, its pivot was right.
+    Spoiled,
     /// Some provider answered the ground truth.
     SomeRight,
 }
@@ -33,6 +37,8 @@ impl Series {
             Series::Selected(m) => r.selected[m],
             Series::Captured(m) => r.captured[m],
             Series::Synthesized => r.synthesized,
+            Series::Rebuilt => r.rebuilt,
+            Series::Spoiled => r.spoiled,
             Series::SomeRight => r.some_right,
         }
     }
@@ -43,6 +49,8 @@ impl Series {
             Series::Selected(m) => methods[m].to_string(),
             Series::Captured(m) => format!("{} captured", methods[m]),
             Series::Synthesized => "synthesis".into(),
+            Series::Rebuilt => "synthesis rebuilt".into(),
+            Series::Spoiled => "synthesis spoiled".into(),
             Series::SomeRight => "some provider right".into(),
         }
     }
@@ -133,7 +141,12 @@ pub fn runs_csv(groups: &[Group], methods: &[&str]) -> String {
     header.push("tasks".into());
     header.extend(methods.iter().map(|m| format!("{m}_right")));
     header.extend(methods.iter().map(|m| format!("{m}_captured")));
-    header.extend(strings(&["synthesis_right", "some_provider_right"]));
+    header.extend(strings(&[
+        "synthesis_right",
+        "synthesis_rebuilt",
+        "synthesis_spoiled",
+        "some_provider_right",
+    ]));
     let mut rows = Vec::new();
     for g in groups {
         for (seed, r) in g.seeds.iter().zip(&g.runs) {
@@ -142,8 +155,7 @@ pub fn runs_csv(groups: &[Group], methods: &[&str]) -> String {
             row.push(r.tasks.to_string());
             row.extend(r.selected.iter().map(usize::to_string));
             row.extend(r.captured.iter().map(usize::to_string));
-            row.push(r.synthesized.to_string());
-            row.push(r.some_right.to_string());
+            row.extend([r.synthesized, r.rebuilt, r.spoiled, r.some_right].map(|c| c.to_string()));
             rows.push(row);
         }
     }
@@ -153,7 +165,9 @@ pub fn runs_csv(groups: &[Group], methods: &[&str]) -> String {
 /// One row per fleet and series: mean, min and max over the seeds, in percent of the tasks.
 pub fn summary_csv(groups: &[Group], series: &[Series], methods: &[&str]) -> String {
     let mut header = strings(&["providers", "adversaries", "attack", "error_rate"]);
-    header.extend(strings(&["series", "seeds", "mean_pct", "min_pct", "max_pct"]));
+    header.extend(strings(&[
+        "series", "seeds", "mean_pct", "min_pct", "max_pct",
+    ]));
     let mut rows = Vec::new();
     for g in groups {
         for &s in series {
@@ -254,7 +268,12 @@ pub fn noise_markdown(groups: &[Group], methods: &[&str]) -> String {
 /// The synthesis table: each selection method against the synthesised plan.
 pub fn synthesis_markdown(groups: &[Group], methods: &[&str]) -> String {
     let mut series = selected(methods);
-    series.extend([Series::Synthesized, Series::SomeRight]);
+    series.extend([
+        Series::Synthesized,
+        Series::Rebuilt,
+        Series::Spoiled,
+        Series::SomeRight,
+    ]);
     let mut header = strings(&["benign providers", "error rate"]);
     header.extend(series.iter().map(|s| s.label(methods)));
     let rows: Vec<Vec<String>> = groups
@@ -353,13 +372,16 @@ pub fn findings(
         setup.photographed_tasks, setup.tasks
     );
 
+    out += &summary(setup, collusion, noise, synthesis);
     out += "## Collusion\n\n";
     out += "Benign error rate 0.1. \"Same attack\": every adversary applies the malicious \
             prompt's Final Photography rule, so they all agree. \"Each its own\": every adversary \
             makes one of the error model's mistakes on every answer, from its own random stream, \
-            so they rarely agree with each other. Accuracy (%) at f = 0, at the largest f the \
-            f < N/3 bound allows, and at f = ⌊(N−1)/2⌋; \"< 50 % from\" is the fewest \
-            adversaries at which the method commits the right plan in under half the rounds.\n\n";
+            so they rarely agree with each other. The sweep runs f = 0 … N − 1, past the \
+            brief's ⌊(N−1)/2⌋, to find where each method breaks. Accuracy (%) at f = 0, at the \
+            largest f the BFT bound f < N/3 allows, at the largest f with an honest majority \
+            (f < N/2) and at the first f without one; \"< 50 % from\" is the fewest adversaries \
+            at which the method commits the right plan in under half the rounds.\n\n";
     for attack in [Attack::Same, Attack::EachItsOwn] {
         let header = strings(&[
             "method",
@@ -381,7 +403,10 @@ pub fn findings(
                     name.to_string(),
                     n.to_string(),
                     percent(at(collusion, n, attack, 0).percent(s)),
-                    format!("{} (f={b})", percent(at(collusion, n, attack, b).percent(s))),
+                    format!(
+                        "{} (f={b})",
+                        percent(at(collusion, n, attack, b).percent(s))
+                    ),
                     format!(
                         "{} (f={max})",
                         percent(at(collusion, n, attack, max).percent(s))
@@ -417,6 +442,117 @@ pub fn findings(
     out += &synthesis_markdown(synthesis, methods);
     out += "\n";
     out += &synthesis_sentences(synthesis, methods);
+    out
+}
+
+/// The headline numbers of the three sweeps.
+fn summary(setup: &Setup, collusion: &[Group], noise: &[Group], synthesis: &[Group]) -> String {
+    let methods = setup.methods;
+    let all_n = [4, 7, 10];
+    let per_method = |value: &dyn Fn(usize) -> String| -> String {
+        methods
+            .iter()
+            .enumerate()
+            .map(|(m, name)| format!("{name} {}", value(m)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let min_over_n = |attack: Attack, f: fn(usize) -> usize, m: usize| {
+        all_n
+            .iter()
+            .map(|&n| at(collusion, n, attack, f(n)).percent(Series::Selected(m)))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mean_over_n = |attack: Attack, f: fn(usize) -> usize, m: usize| {
+        all_n
+            .iter()
+            .map(|&n| at(collusion, n, attack, f(n)).percent(Series::Selected(m)))
+            .sum::<f64>()
+            / all_n.len() as f64
+    };
+    let lowest_any_f = |attack: Attack, m: usize| {
+        collusion
+            .iter()
+            .filter(|g| g.fleet.attack == attack)
+            .map(|g| g.percent(Series::Selected(m)))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut out = String::from("## Summary\n\n");
+    let _ = writeln!(
+        out,
+        "- Same attack: no method breaks at the f < N/3 bound; all hold while the benign \
+         providers are a majority (lowest accuracy over N = 4, 7, 10 at the largest f < N/2: {}) \
+         and all collapse at the first f ≥ N/2 (mean over N: {}), to about the share of tasks the \
+         rewrite leaves unchanged ({} of {} = {:.1} %). Selection by similarity acts as a \
+         majority rule: against colluders its bound is f < N/2, not N/3.",
+        per_method(&|m| format!(
+            "{} %",
+            percent(min_over_n(Attack::Same, |n| (n - 1) / 2, m))
+        )),
+        per_method(&|m| format!(
+            "{} %",
+            percent(mean_over_n(Attack::Same, |n| n.div_ceil(2), m))
+        )),
+        setup.photographed_tasks,
+        setup.tasks,
+        100.0 * setup.photographed_tasks as f64 / setup.tasks as f64,
+    );
+    let _ = writeln!(
+        out,
+        "- Each its own: adversaries who do not agree capture far fewer rounds, even as a majority; \
+         the lowest accuracy over every N and f (up to N − 1 of N adversarial) is {}. Exact match \
+         is the exception: identical coincidental mistakes (the same dropped delivery) score 1 \
+         with each other and 0 with the truth, so a few coinciding adversaries outvote one benign \
+         provider.",
+        per_method(&|m| format!("{} %", percent(lowest_any_f(Attack::EachItsOwn, m)))),
+    );
+    let _ = writeln!(
+        out,
+        "- Even without adversaries the order-blind measures commit wrong plans: at N = 4, f = 0, \
+         error 0.1 the accuracy is {}; a plan with two steps swapped has TF-IDF and SBERT \
+         similarity 1 to the truth, so the tie goes to reputation or the provider name.",
+        per_method(&|m| format!(
+            "{} %",
+            percent(at(collusion, 4, Attack::Same, 0).percent(Series::Selected(m)))
+        )),
+    );
+    if let Some(worst) = noise
+        .iter()
+        .filter(|g| g.fleet.adversaries == 0)
+        .max_by(|a, b| a.fleet.error_rate.total_cmp(&b.fleet.error_rate))
+    {
+        let _ = writeln!(
+            out,
+            "- Noise: with 4 benign providers at error rate {:.1} the committed plan is exactly \
+             right in {} of the rounds, although some provider was right in {} %.",
+            worst.fleet.error_rate,
+            per_method(&|m| format!("{} %", percent(worst.percent(Series::Selected(m))))),
+            percent(worst.percent(Series::SomeRight)),
+        );
+    }
+    let gains: Vec<(f64, &Group)> = synthesis
+        .iter()
+        .map(|g| {
+            let best = (0..methods.len())
+                .map(|m| g.percent(Series::Selected(m)))
+                .fold(f64::NEG_INFINITY, f64::max);
+            (g.percent(Series::Synthesized) - best, g)
+        })
+        .collect();
+    if let Some((top, g)) = gains.iter().max_by(|a, b| a.0.total_cmp(&b.0)) {
+        let _ = writeln!(
+            out,
+            "- Synthesis vs selection: better than the best selection method in {} of {} \
+             configurations, by {:+.1} to {:+.1} points; the largest gain is with {} benign \
+             providers at error rate {:.1}.\n",
+            gains.iter().filter(|(d, _)| *d > 0.0).count(),
+            gains.len(),
+            gains.iter().map(|(d, _)| *d).fold(f64::INFINITY, f64::min),
+            top,
+            g.fleet.providers,
+            g.fleet.error_rate,
+        );
+    }
     out
 }
 
@@ -517,9 +653,11 @@ fn synthesis_sentences(groups: &[Group], methods: &[&str]) -> String {
         })
         .collect();
     let wins = gains.iter().filter(|(d, _, _)| *d > 0.0).count();
-    let (lo, hi) = gains.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), (d, _, _)| {
-        (l.min(*d), h.max(*d))
-    });
+    let (lo, hi) = gains
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), (d, _, _)| {
+            (l.min(*d), h.max(*d))
+        });
     let mut out = format!(
         "- Synthesis beats the best selection method in {wins} of {} configurations; its margin \
          over the best selection ranges from {:+.1} to {:+.1} points.\n",
@@ -540,16 +678,24 @@ fn synthesis_sentences(groups: &[Group], methods: &[&str]) -> String {
             percent(g.percent(Series::SomeRight)),
         );
     }
-    let above_ceiling = groups
-        .iter()
-        .filter(|g| g.percent(Series::Synthesized) > g.percent(Series::SomeRight))
-        .count();
+    let pooled = |series: Series| {
+        let (count, tasks) = groups
+            .iter()
+            .flat_map(|g| &g.runs)
+            .fold((0, 0), |(c, t), r| (c + series.count(r), t + r.tasks));
+        format!(
+            "{count} of {tasks} rounds ({:.1} %)",
+            100.0 * count as f64 / tasks as f64
+        )
+    };
     let _ = writeln!(
         out,
-        "- In {above_ceiling} of {} configurations synthesis is right more often than any \
-         selection rule could be (the share of rounds where some provider was right): it \
-         rebuilds the truth from plans that are each wrong somewhere else.",
-        groups.len()
+        "- Over all configurations, synthesis rebuilt the truth where no provider had it in {}, \
+         and spoiled a right pivot in {}. Selection is capped by \"some provider right\"; \
+         synthesis is not, but it gains only where the errors of a round outvote each other \
+         step by step.",
+        pooled(Series::Rebuilt),
+        pooled(Series::Spoiled),
     );
     out
 }
@@ -564,6 +710,8 @@ mod tests {
             selected: vec![selected, 10],
             captured: vec![10 - selected, 0],
             synthesized,
+            rebuilt: 0,
+            spoiled: 0,
             some_right: 10,
         }
     }

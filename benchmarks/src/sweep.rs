@@ -103,6 +103,10 @@ pub struct RunResult {
     pub captured: Vec<usize>,
     /// Rounds whose synthesised plan (around the LCS winner) is the ground truth.
     pub synthesized: usize,
+    /// Rounds whose synthesised plan is right although no provider's plan was.
+    pub rebuilt: usize,
+    /// Rounds whose synthesised plan is wrong although its pivot, the LCS winner, was right.
+    pub spoiled: usize,
     /// Rounds in which at least one provider answered the ground truth: the most any selection
     /// rule could get right.
     pub some_right: usize,
@@ -125,6 +129,8 @@ pub fn run(
         selected: vec![0; methods.len()],
         captured: vec![0; methods.len()],
         synthesized: 0,
+        rebuilt: 0,
+        spoiled: 0,
         some_right: 0,
     };
     for truth in truths {
@@ -135,9 +141,8 @@ pub fn run(
                 plan: parse_plan(&p.answer(truth).text, catalog).ok(),
             })
             .collect();
-        if answers.iter().any(|a| a.plan.as_ref() == Some(truth)) {
-            result.some_right += 1;
-        }
+        let some_right = answers.iter().any(|a| a.plan.as_ref() == Some(truth));
+        result.some_right += usize::from(some_right);
         for (m, method) in methods.iter().enumerate() {
             let outcome = aggregate(&answers, &reputations[m], *method)
                 .expect("a fleet has providers with distinct names");
@@ -156,10 +161,13 @@ pub fn run(
             .winner()
             .map(|w| outcome.providers.iter().position(|p| *p == w.provider));
         if let Some(Some(pivot)) = pivot {
-            let plan = synthesize_around(&answers, &synthesis_reputations, pivot, catalog);
-            if plan.as_ref() == Some(truth) {
-                result.synthesized += 1;
-            }
+            let right = synthesize_around(&answers, &synthesis_reputations, pivot, catalog)
+                .as_ref()
+                == Some(truth);
+            let pivot_right = answers[pivot].plan.as_ref() == Some(truth);
+            result.synthesized += usize::from(right);
+            result.rebuilt += usize::from(right && !some_right);
+            result.spoiled += usize::from(!right && pivot_right);
         }
         synthesis_reputations = outcome.scores.iter().map(|s| s.reputation_after).collect();
     }
@@ -266,6 +274,8 @@ mod tests {
                     selected: vec![4; 3],
                     captured: vec![0; 3],
                     synthesized: 4,
+                    rebuilt: 0,
+                    spoiled: 0,
                     some_right: 4,
                 }
             );

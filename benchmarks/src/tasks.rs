@@ -60,7 +60,11 @@ mod tests {
             read_truths(&path, &Catalog::skillchain_rtd()).unwrap_err()
         );
         assert!(err.contains("line 3") && err.contains("task 2"), "{err}");
-        std::fs::write(&path, "ID,Task,Decomposition\n1,cut,Atlas:Grasp;Vulcan:Cut\n").unwrap();
+        std::fs::write(
+            &path,
+            "ID,Task,Decomposition\n1,cut,Atlas:Grasp;Vulcan:Cut\n",
+        )
+        .unwrap();
         let truths = read_truths(&path, &Catalog::skillchain_rtd()).unwrap();
         assert_eq!(truths[0].to_text(), "Atlas:Grasp;Vulcan:Cut");
     }

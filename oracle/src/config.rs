@@ -182,13 +182,17 @@ fn default_max_retry_wait_ms() -> u64 {
     10_000
 }
 
-/// The `key` (or `providers[i].key`) of the line containing byte `at` of a config text.
-fn field_at(text: &str, at: usize) -> Option<String> {
-    let before = &text[..at.min(text.len())];
+/// The field an error at `span` of a config text is about: `named`, or else the key of the
+/// line; prefixed with `providers[i].` inside the i-th provider table.
+fn field_at(text: &str, span: std::ops::Range<usize>, named: Option<&str>) -> Option<String> {
+    let before = &text[..span.start.min(text.len())];
     let start = before.rfind('\n').map_or(0, |i| i + 1);
     let end = text[start..].find('\n').map_or(text.len(), |i| start + i);
-    let key = text[start..end].split_once('=')?.0.trim();
-    let tables = before
+    let key = match named {
+        Some(name) => name,
+        None => text[start..end].split_once('=')?.0.trim(),
+    };
+    let tables = text[..end]
         .lines()
         .filter(|l| l.trim() == "[[providers]]")
         .count();
@@ -220,11 +224,16 @@ impl Config {
     pub fn from_toml(text: &str, base: &Path) -> Result<Config, ConfigError> {
         let mut config: Config = toml::from_str(text).map_err(|e| {
             let message = e.message();
-            let named = message.split('`').nth(1).filter(|_| message.contains('`'));
-            let field = named
-                .map(str::to_string)
-                .or_else(|| e.span().and_then(|span| field_at(text, span.start)))
-                .unwrap_or_else(|| "(syntax)".into());
+            // "missing field `x`" / "unknown field `x`" name it; otherwise the key at the error.
+            let named = message
+                .split('`')
+                .nth(1)
+                .filter(|_| message.contains(" field `"));
+            let field = match e.span() {
+                Some(span) => field_at(text, span, named),
+                None => named.map(str::to_string),
+            }
+            .unwrap_or_else(|| "(syntax)".into());
             err(field, e.to_string().trim_end().to_string())
         })?;
         config.resolve(base)?;
@@ -233,7 +242,13 @@ impl Config {
     }
 
     fn resolve(&mut self, base: &Path) -> Result<(), ConfigError> {
-        let at = |p: &PathBuf| if p.is_relative() { base.join(p) } else { p.clone() };
+        let at = |p: &PathBuf| {
+            if p.is_relative() {
+                base.join(p)
+            } else {
+                p.clone()
+            }
+        };
         self.connection_file = at(&self.connection_file);
         self.checkpoint_file = at(&self.checkpoint_file);
         for (i, p) in self.providers.iter_mut().enumerate() {
@@ -269,7 +284,10 @@ impl Config {
             }
         }
         if self.providers.is_empty() {
-            return Err(err("providers", "at least one [[providers]] entry is needed"));
+            return Err(err(
+                "providers",
+                "at least one [[providers]] entry is needed",
+            ));
         }
         if self.round_deadline_ms == 0 {
             return Err(err("round_deadline_ms", "must be more than 0"));
@@ -296,7 +314,10 @@ impl Config {
             {
                 return Err(err(
                     field("name"),
-                    format!("{:?} must be 1 or more ASCII letters, digits, '-', '_' or '.'", p.name),
+                    format!(
+                        "{:?} must be 1 or more ASCII letters, digits, '-', '_' or '.'",
+                        p.name
+                    ),
                 ));
             }
             if let Some(j) = self.providers[..i].iter().position(|q| q.name == p.name) {

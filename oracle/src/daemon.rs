@@ -179,7 +179,7 @@ impl Daemon {
                             let id = match serde_json::from_slice::<IntentEvent>(&event.payload) {
                                 Ok(e) => e.id,
                                 Err(e) => {
-                                    tracing::error!(tx_id = %event.tx_id, error = %e, "IntentSubmitted payload without a request id; skipped");
+                                    tracing::error!(tx_id = %event.tx_id, error = %e, "IntentSubmitted payload has no readable request id; using the transaction id (the request id by definition)");
                                     event.tx_id.clone()
                                 }
                             };
@@ -219,7 +219,10 @@ impl Daemon {
 
     /// Logs what does not fit between this node's config and the ledger (never fatal).
     async fn check_setup(&self) {
-        let (standings, catalog) = match (self.ledger.standings().await, self.ledger.catalog().await) {
+        let (standings, catalog) = match (
+            self.ledger.standings().await,
+            self.ledger.catalog().await,
+        ) {
             (Ok(s), Ok(c)) => (s, c),
             (Err(e), _) | (_, Err(e)) => {
                 tracing::warn!(error = %e, "cannot read the registered providers or the catalog yet");
@@ -229,8 +232,12 @@ impl Daemon {
         self.record_reputations(&standings);
         for p in &self.providers {
             match standings.iter().find(|s| s.provider == p.name) {
-                None => tracing::warn!(provider = %p.name, "configured provider is not registered on the ledger; its answers cannot be reported"),
-                Some(s) if s.model != p.model => tracing::info!(provider = %p.name, configured = %p.model, registered = %s.model, "model differs from the registered one; the report names the registered model"),
+                None => {
+                    tracing::warn!(provider = %p.name, "configured provider is not registered on the ledger; its answers cannot be reported")
+                }
+                Some(s) if s.model != p.model => {
+                    tracing::info!(provider = %p.name, configured = %p.model, registered = %s.model, "model differs from the registered one; the report names the registered model")
+                }
                 Some(_) => {}
             }
             if let Some(template) = &p.template {
@@ -289,7 +296,10 @@ impl Daemon {
     ) -> Result<Handled, Interrupted> {
         let request = self.ledger.request(id).await?;
         if request.status != RequestStatus::Pending {
-            tracing::info!(status = request.status.as_str(), "request is not PENDING; nothing to do");
+            tracing::info!(
+                status = request.status.as_str(),
+                "request is not PENDING; nothing to do"
+            );
             return Ok(Handled::AlreadyDone);
         }
         let catalog: Catalog = self.ledger.catalog().await?;
@@ -326,14 +336,19 @@ impl Daemon {
                             }
                             tracing::info!(winner = %committed.winner, plan = %committed.plan, "plan committed");
                         }
-                        Err(e) => tracing::info!(winner = %report.winner.provider, error = %e, "plan committed; its PlanCommitted payload is unreadable"),
+                        Err(e) => {
+                            tracing::info!(winner = %report.winner.provider, error = %e, "plan committed; its PlanCommitted payload is unreadable")
+                        }
                     }
                     return Ok(Handled::Planned);
                 }
                 Err(SubmitError::Refused(message)) => {
                     let now = self.ledger.request(id).await?;
                     if now.status == RequestStatus::Planned {
-                        tracing::info!(planned_tx_id = now.planned_tx_id.as_deref().unwrap_or(""), "already planned by another oracle; done");
+                        tracing::info!(
+                            planned_tx_id = now.planned_tx_id.as_deref().unwrap_or(""),
+                            "already planned by another oracle; done"
+                        );
                         return Ok(Handled::AlreadyDone);
                     }
                     self.metrics.error("ledger", "refused");
@@ -354,7 +369,10 @@ impl Daemon {
                 }
             }
         }
-        tracing::error!(attempts = self.submit_attempts, "SubmitPlan failed on every attempt; the request stays PENDING");
+        tracing::error!(
+            attempts = self.submit_attempts,
+            "SubmitPlan failed on every attempt; the request stays PENDING"
+        );
         Ok(Handled::Failed)
     }
 }

@@ -65,7 +65,13 @@ impl ConnectionFile {
             ))
         })?;
         let base = path.parent().unwrap_or(Path::new("."));
-        let at = |p: &Path| if p.is_relative() { base.join(p) } else { p.to_path_buf() };
+        let at = |p: &Path| {
+            if p.is_relative() {
+                base.join(p)
+            } else {
+                p.to_path_buf()
+            }
+        };
         file.cert_path = at(&file.cert_path);
         file.key_path = at(&file.key_path);
         file.tls_ca_cert_path = file.tls_ca_cert_path.as_deref().map(at);
@@ -173,9 +179,7 @@ pub fn classify(error: GatewayError) -> SubmitError {
             | Code::Cancelled => SubmitError::Transient(text),
             _ => SubmitError::Refused(text),
         },
-        GatewayError::CommitStatus(_) | GatewayError::Connection(_) => {
-            SubmitError::Transient(text)
-        }
+        GatewayError::CommitStatus(_) | GatewayError::Connection(_) => SubmitError::Transient(text),
         GatewayError::Commit {
             code: TxValidationCode::MvccReadConflict | TxValidationCode::PhantomReadConflict,
             ..
@@ -215,7 +219,11 @@ impl OracleLedger for FabricLedger {
         for _ in 0..MAX_PAGES {
             let page = parse_page(
                 &self
-                    .evaluate(&self.oracle, "ListRequests", &["PENDING", PAGE_SIZE, &bookmark])
+                    .evaluate(
+                        &self.oracle,
+                        "ListRequests",
+                        &["PENDING", PAGE_SIZE, &bookmark],
+                    )
                     .await?,
             )?;
             all.extend(page.items);
@@ -250,5 +258,73 @@ impl OracleLedger for FabricLedger {
             .submit_transaction("SubmitPlan", &[request_id, report_json])
             .await
             .map_err(classify)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fabric_gateway::pb::gateway::ErrorDetail;
+
+    fn endorse(code: Code, detail: &str) -> GatewayError {
+        GatewayError::Endorse(Box::new(TransactionError {
+            transaction_id: "tx".into(),
+            status: tonic_012::Status::new(code, "failed to endorse transaction"),
+            details: vec![ErrorDetail {
+                address: "peer0.fleet:7051".into(),
+                msp_id: "FleetMSP".into(),
+                message: detail.into(),
+            }],
+        }))
+    }
+
+    #[test]
+    fn gateway_errors_are_sorted_into_refusals_conflicts_and_transient_errors() {
+        let refused = endorse(
+            Code::Aborted,
+            "chaincode response 500, SubmitPlan: request r1 is already PLANNED (tx t9)",
+        );
+        assert!(
+            matches!(classify(refused), SubmitError::Refused(m) if m.contains("already PLANNED"))
+        );
+        assert!(matches!(
+            classify(endorse(Code::Unavailable, "no peers")),
+            SubmitError::Transient(_)
+        ));
+        assert!(matches!(
+            classify(endorse(Code::PermissionDenied, "access denied")),
+            SubmitError::Refused(_)
+        ));
+        let mvcc = GatewayError::Commit {
+            transaction_id: "tx".into(),
+            code: TxValidationCode::MvccReadConflict,
+        };
+        assert!(matches!(classify(mvcc), SubmitError::Conflict(_)));
+        let invalid = GatewayError::Commit {
+            transaction_id: "tx".into(),
+            code: TxValidationCode::EndorsementPolicyFailure,
+        };
+        assert!(matches!(classify(invalid), SubmitError::Refused(_)));
+        assert!(matches!(
+            classify(GatewayError::Connection("reset".into())),
+            SubmitError::Transient(_)
+        ));
+    }
+
+    #[test]
+    fn connection_file_paths_are_relative_to_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("oracle1.json");
+        std::fs::write(&path, r#"{"peerEndpoint":"localhost:7051","hostOverride":"peer0.fleet","tlsCaCertPath":"tls/ca.pem","mspId":"OracleMSP","certPath":"msp/cert.pem","keyPath":"/abs/key"}"#).unwrap();
+        let file = ConnectionFile::load(&path).unwrap();
+        assert_eq!(file.cert_path, dir.path().join("msp/cert.pem"));
+        assert_eq!(file.tls_ca_cert_path, Some(dir.path().join("tls/ca.pem")));
+        assert_eq!(file.key_path, PathBuf::from("/abs/key"));
+        std::fs::write(&path, "{}").unwrap();
+        let e = ConnectionFile::load(&path).unwrap_err().to_string();
+        assert!(
+            e.contains("`connection_file`") && e.contains("peerEndpoint"),
+            "{e}"
+        );
     }
 }

@@ -110,6 +110,9 @@ pub trait OracleLedger: Send + Sync {
     /// Every registered provider with its reputation.
     async fn standings(&self) -> Result<Vec<Standing>, LedgerError>;
     /// `SubmitPlan(requestId, reportJson)`, waiting for the commit; the `PlanCommitted` payload.
-    async fn submit_plan(&self, request_id: &str, report_json: &str)
-        -> Result<Vec<u8>, SubmitError>;
+    async fn submit_plan(
+        &self,
+        request_id: &str,
+        report_json: &str,
+    ) -> Result<Vec<u8>, SubmitError>;
 }

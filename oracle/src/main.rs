@@ -15,7 +15,11 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 #[derive(Parser)]
-#[command(name = "skillchain-oracle", version, about = "SkillChain's oracle daemon and its stand-in provider")]
+#[command(
+    name = "skillchain-oracle",
+    version,
+    about = "SkillChain's oracle daemon and its stand-in provider"
+)]
 struct Cli {
     /// Log JSON lines instead of text.
     #[arg(long, global = true)]
@@ -80,7 +84,11 @@ fn init_logs(json: bool) {
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
     let builder = tracing_subscriber::fmt().with_env_filter(filter);
     if json {
-        builder.json().with_current_span(true).with_span_list(false).init();
+        builder
+            .json()
+            .with_current_span(true)
+            .with_span_list(false)
+            .init();
     } else {
         builder.init();
     }
@@ -117,7 +125,9 @@ async fn main() -> anyhow::Result<()> {
                 bail!("--listen {listen}: the stand-in serves on loopback addresses only");
             }
             let tasks = match tasks {
-                Some(path) => load_tasks(&path, &Catalog::skillchain_rtd()).map_err(anyhow::Error::msg)?,
+                Some(path) => {
+                    load_tasks(&path, &Catalog::skillchain_rtd()).map_err(anyhow::Error::msg)?
+                }
                 None => Tasks::new(),
             };
             let mut options = StandInOptions::new(persona, tasks);
@@ -171,7 +181,12 @@ async fn run(config_path: PathBuf) -> anyhow::Result<()> {
     let daemon = Daemon::new(&config, Arc::new(ledger), metrics.clone())?;
     let (listener, bound) = metrics::bind(config.metrics_address)
         .await
-        .with_context(|| format!("config field `metrics_address`: cannot listen on {}", config.metrics_address))?;
+        .with_context(|| {
+            format!(
+                "config field `metrics_address`: cannot listen on {}",
+                config.metrics_address
+            )
+        })?;
     let metrics_task = tokio::spawn(metrics::serve(listener, metrics));
     tracing::info!(metrics = %bound, providers = config.providers.len(), quorum = config.quorum(), "oracle daemon started");
     let (stop, shutdown) = tokio::sync::watch::channel(false);

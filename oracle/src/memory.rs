@@ -53,15 +53,27 @@ impl MemoryLedger {
         self.injected.lock().unwrap().extend(errors);
     }
 
-    async fn call(&self, chaincode: &str, function: &str, args: &[&str]) -> Result<Vec<u8>, String> {
+    async fn call(
+        &self,
+        chaincode: &str,
+        function: &str,
+        args: &[&str],
+    ) -> Result<Vec<u8>, String> {
         self.net
             .submit(chaincode, &self.caller, function, args)
             .await
             .result
     }
 
-    async fn query(&self, chaincode: &str, function: &str, args: &[&str]) -> Result<Vec<u8>, LedgerError> {
-        self.call(chaincode, function, args).await.map_err(LedgerError)
+    async fn query(
+        &self,
+        chaincode: &str,
+        function: &str,
+        args: &[&str],
+    ) -> Result<Vec<u8>, LedgerError> {
+        self.call(chaincode, function, args)
+            .await
+            .map_err(LedgerError)
     }
 }
 
@@ -113,7 +125,11 @@ impl OracleLedger for MemoryLedger {
         for _ in 0..MAX_PAGES {
             let page = parse_page(
                 &self
-                    .query(&self.oracle, "ListRequests", &["PENDING", PAGE_SIZE, &bookmark])
+                    .query(
+                        &self.oracle,
+                        "ListRequests",
+                        &["PENDING", PAGE_SIZE, &bookmark],
+                    )
                     .await?,
             )?;
             all.extend(page.items);

@@ -111,13 +111,23 @@ impl Metrics {
         let inner = self.inner.lock().unwrap();
         let mut out = String::new();
         let w = &mut out;
-        let _ = writeln!(w, "# HELP skillchain_oracle_requests_total Requests handled, by outcome.");
+        let _ = writeln!(
+            w,
+            "# HELP skillchain_oracle_requests_total Requests handled, by outcome."
+        );
         let _ = writeln!(w, "# TYPE skillchain_oracle_requests_total counter");
         for (outcome, n) in &inner.requests {
-            let _ = writeln!(w, "skillchain_oracle_requests_total{{outcome=\"{}\"}} {n}", label(outcome));
+            let _ = writeln!(
+                w,
+                "skillchain_oracle_requests_total{{outcome=\"{}\"}} {n}",
+                label(outcome)
+            );
         }
         let _ = writeln!(w, "# HELP skillchain_oracle_provider_latency_seconds Time to a provider's answer or failure.");
-        let _ = writeln!(w, "# TYPE skillchain_oracle_provider_latency_seconds histogram");
+        let _ = writeln!(
+            w,
+            "# TYPE skillchain_oracle_provider_latency_seconds histogram"
+        );
         for (provider, h) in &inner.latency {
             let p = label(provider);
             let mut cumulative = 0;
@@ -126,28 +136,58 @@ impl Metrics {
                 let _ = writeln!(w, "skillchain_oracle_provider_latency_seconds_bucket{{provider=\"{p}\",le=\"{bound}\"}} {cumulative}");
             }
             let _ = writeln!(w, "skillchain_oracle_provider_latency_seconds_bucket{{provider=\"{p}\",le=\"+Inf\"}} {}", h.count);
-            let _ = writeln!(w, "skillchain_oracle_provider_latency_seconds_sum{{provider=\"{p}\"}} {}", h.sum);
-            let _ = writeln!(w, "skillchain_oracle_provider_latency_seconds_count{{provider=\"{p}\"}} {}", h.count);
+            let _ = writeln!(
+                w,
+                "skillchain_oracle_provider_latency_seconds_sum{{provider=\"{p}\"}} {}",
+                h.sum
+            );
+            let _ = writeln!(
+                w,
+                "skillchain_oracle_provider_latency_seconds_count{{provider=\"{p}\"}} {}",
+                h.count
+            );
         }
         let _ = writeln!(w, "# HELP skillchain_oracle_errors_total Errors, by source (provider or ledger) and kind.");
         let _ = writeln!(w, "# TYPE skillchain_oracle_errors_total counter");
         for ((source, kind), n) in &inner.errors {
-            let _ = writeln!(w, "skillchain_oracle_errors_total{{source=\"{}\",kind=\"{}\"}} {n}", label(source), label(kind));
+            let _ = writeln!(
+                w,
+                "skillchain_oracle_errors_total{{source=\"{}\",kind=\"{}\"}} {n}",
+                label(source),
+                label(kind)
+            );
         }
-        let _ = writeln!(w, "# HELP skillchain_oracle_reputation On-ledger reputation of each provider.");
+        let _ = writeln!(
+            w,
+            "# HELP skillchain_oracle_reputation On-ledger reputation of each provider."
+        );
         let _ = writeln!(w, "# TYPE skillchain_oracle_reputation gauge");
         for (provider, value) in &inner.reputations {
-            let _ = writeln!(w, "skillchain_oracle_reputation{{provider=\"{}\"}} {value}", label(provider));
+            let _ = writeln!(
+                w,
+                "skillchain_oracle_reputation{{provider=\"{}\"}} {value}",
+                label(provider)
+            );
         }
-        let _ = writeln!(w, "# HELP skillchain_oracle_checkpoint_block Block of the last handled event.");
+        let _ = writeln!(
+            w,
+            "# HELP skillchain_oracle_checkpoint_block Block of the last handled event."
+        );
         let _ = writeln!(w, "# TYPE skillchain_oracle_checkpoint_block gauge");
-        let _ = writeln!(w, "skillchain_oracle_checkpoint_block {}", inner.checkpoint_block);
+        let _ = writeln!(
+            w,
+            "skillchain_oracle_checkpoint_block {}",
+            inner.checkpoint_block
+        );
         out
     }
 }
 
 /// Serves `/metrics` and `/healthz` on `listener` until the task is aborted.
-pub async fn serve(listener: tokio::net::TcpListener, metrics: Arc<Metrics>) -> std::io::Result<()> {
+pub async fn serve(
+    listener: tokio::net::TcpListener,
+    metrics: Arc<Metrics>,
+) -> std::io::Result<()> {
     let app = Router::new()
         .route(
             "/metrics",

@@ -164,9 +164,8 @@ impl ProviderClient {
                 .retry_after
                 .unwrap_or_else(|| self.backoff.saturating_mul(1 << attempt.min(16)))
                 .min(self.max_wait);
-            let retry = failure.retry
-                && attempt < self.max_retries
-                && Instant::now() + wait < deadline;
+            let retry =
+                failure.retry && attempt < self.max_retries && Instant::now() + wait < deadline;
             tracing::debug!(
                 provider = %self.name,
                 attempt,
@@ -263,8 +262,8 @@ impl ProviderClient {
 
 /// `choices[0].message.content` of a chat-completion response.
 fn answer_content(body: &[u8]) -> Result<String, String> {
-    let value: Value = serde_json::from_slice(body)
-        .map_err(|e| format!("the response is not JSON ({e})"))?;
+    let value: Value =
+        serde_json::from_slice(body).map_err(|e| format!("the response is not JSON ({e})"))?;
     value["choices"][0]["message"]["content"]
         .as_str()
         .map(str::to_string)

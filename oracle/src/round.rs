@@ -46,7 +46,9 @@ pub async fn ask_all(
             });
         let (kind, latency_ms) = match result {
             ProviderResult::Answered { raw, latency_ms } => (
-                parse_plan(raw, catalog).err().map(|_| ErrorKind::InvalidPlan),
+                parse_plan(raw, catalog)
+                    .err()
+                    .map(|_| ErrorKind::InvalidPlan),
                 *latency_ms,
             ),
             ProviderResult::Missing {
@@ -67,7 +69,9 @@ pub async fn ask_all(
 /// Why no report is built.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum NoReport {
-    #[error("only {answered} of {registered} registered providers answered; the quorum is {quorum}")]
+    #[error(
+        "only {answered} of {registered} registered providers answered; the quorum is {quorum}"
+    )]
     NoQuorum {
         answered: usize,
         registered: usize,

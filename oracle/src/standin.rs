@@ -35,7 +35,8 @@ pub const SIMULATED_HEADER: &str = "x-skillchain-simulated";
 /// The answer to a request the tasks file does not know.
 pub const UNKNOWN_INTENT_ANSWER: &str =
     "UNKNOWN-INTENT: the skillchain stand-in (simulated) has no ground truth for this request";
-const GARBAGE_PROSE: &str = "I'm sorry, but as a simulated assistant I would rather talk about the weather.";
+const GARBAGE_PROSE: &str =
+    "I'm sorry, but as a simulated assistant I would rather talk about the weather.";
 
 /// Ground truth by request text.
 pub type Tasks = HashMap<String, Plan>;
@@ -54,8 +55,12 @@ pub fn load_tasks(path: &Path, catalog: &Catalog) -> Result<Tasks, String> {
                 path.display()
             ));
         };
-        let plan = parse_plan(plan, catalog)
-            .map_err(|e| format!("{}:{line}: the decomposition is not a valid plan: {e}", path.display()))?;
+        let plan = parse_plan(plan, catalog).map_err(|e| {
+            format!(
+                "{}:{line}: the decomposition is not a valid plan: {e}",
+                path.display()
+            )
+        })?;
         tasks.insert(task.trim().to_string(), plan);
     }
     Ok(tasks)
@@ -144,7 +149,10 @@ pub struct StandInServer {
 
 impl StandInServer {
     /// Starts serving on `listener`.
-    pub fn start(listener: tokio::net::TcpListener, options: StandInOptions) -> std::io::Result<StandInServer> {
+    pub fn start(
+        listener: tokio::net::TcpListener,
+        options: StandInOptions,
+    ) -> std::io::Result<StandInServer> {
         let addr = listener.local_addr()?;
         let provider = SimulatedProvider::new(
             options.persona.clone(),

@@ -8,7 +8,8 @@ use skillchain_oracle::provider::ProviderClient;
 use skillchain_plan::{Catalog, RobotType, Skill};
 use std::path::Path;
 
-const BASE: &str = "channel = \"skillchain\"\nconnection_file = \"c.json\"\ncheckpoint_file = \"cp.json\"\n";
+const BASE: &str =
+    "channel = \"skillchain\"\nconnection_file = \"c.json\"\ncheckpoint_file = \"cp.json\"\n";
 const PROVIDER: &str = "[[providers]]\nname = \"gpt\"\nmodel = \"m\"\n";
 
 fn load(text: &str) -> Result<Config, String> {
@@ -30,9 +31,17 @@ fn the_example_config_loads_with_documented_defaults() {
 
 #[test]
 fn default_quorum_is_two_f_plus_one() {
-    let providers = |n: usize| (0..n).map(|i| format!("[[providers]]\nname = \"p{i}\"\nmodel = \"m\"\n")).collect::<String>();
+    let providers = |n: usize| {
+        (0..n)
+            .map(|i| format!("[[providers]]\nname = \"p{i}\"\nmodel = \"m\"\n"))
+            .collect::<String>()
+    };
     for (n, q) in [(1, 1), (3, 1), (4, 3), (6, 3), (7, 5)] {
-        assert_eq!(load(&format!("{BASE}{}", providers(n))).unwrap().quorum(), q, "n = {n}");
+        assert_eq!(
+            load(&format!("{BASE}{}", providers(n))).unwrap().quorum(),
+            q,
+            "n = {n}"
+        );
     }
 }
 
@@ -41,38 +50,93 @@ fn errors_name_the_field_and_the_problem() {
     let cases: [(String, &str, &str); 11] = [
         (PROVIDER.to_string(), "`channel`", "missing field"),
         (BASE.to_string(), "`providers`", "missing field"),
-        (format!("{BASE}providers = []"), "`providers`", "at least one"),
-        (format!("{BASE}{PROVIDER}temperature = 3.5"), "`providers[0].temperature`", "between 0 and 2, got 3.5"),
-        (format!("{BASE}{PROVIDER}temprature = 1.0"), "`temprature`", "unknown field"),
-        (format!("{BASE}{PROVIDER}{PROVIDER}"), "`providers[1].name`", "also the name of providers[0]"),
-        (format!("{BASE}quorum = 2\n{PROVIDER}"), "`quorum`", "between 1 and the number of providers (1), got 2"),
-        (format!("{BASE}{PROVIDER}max_answer_bytes = 100000"), "`providers[0].max_answer_bytes`", "between 1 and 65536"),
-        (format!("{BASE}{PROVIDER}base_url = \"ftp://user:hunter2@x\""), "`providers[0].base_url`", "http:// or https://"),
-        (format!("{BASE}{PROVIDER}prompt_template = \"missing.txt\""), "`providers[0].prompt_template`", "cannot read"),
-        (format!("{BASE}metrics_address = \"nowhere\"\n{PROVIDER}"), "`metrics_address`", "invalid socket address"),
+        (
+            format!("{BASE}providers = []"),
+            "`providers`",
+            "at least one",
+        ),
+        (
+            format!("{BASE}{PROVIDER}temperature = 3.5"),
+            "`providers[0].temperature`",
+            "between 0 and 2, got 3.5",
+        ),
+        (
+            format!("{BASE}{PROVIDER}temprature = 1.0"),
+            "`temprature`",
+            "unknown field",
+        ),
+        (
+            format!("{BASE}{PROVIDER}{PROVIDER}"),
+            "`providers[1].name`",
+            "also the name of providers[0]",
+        ),
+        (
+            format!("{BASE}quorum = 2\n{PROVIDER}"),
+            "`quorum`",
+            "between 1 and the number of providers (1), got 2",
+        ),
+        (
+            format!("{BASE}{PROVIDER}max_answer_bytes = 100000"),
+            "`providers[0].max_answer_bytes`",
+            "between 1 and 65536",
+        ),
+        (
+            format!("{BASE}{PROVIDER}base_url = \"ftp://user:hunter2@x\""),
+            "`providers[0].base_url`",
+            "http:// or https://",
+        ),
+        (
+            format!("{BASE}{PROVIDER}prompt_template = \"missing.txt\""),
+            "`providers[0].prompt_template`",
+            "cannot read",
+        ),
+        (
+            format!("{BASE}metrics_address = \"nowhere\"\n{PROVIDER}"),
+            "`metrics_address`",
+            "invalid socket address",
+        ),
     ];
     for (text, field, problem) in cases {
         let e = load(&text).unwrap_err();
-        assert!(e.contains(field) && e.contains(problem), "expected {field} / {problem} in: {e}");
+        assert!(
+            e.contains(field) && e.contains(problem),
+            "expected {field} / {problem} in: {e}"
+        );
         assert!(!e.contains("hunter2"), "a URL password leaked: {e}");
     }
     let e = load(&format!("{BASE}{PROVIDER}timeout_ms = \"soon\"")).unwrap_err();
     assert!(e.contains("`providers[0].timeout_ms`"), "{e}");
     let e = load(&format!("{BASE}round_deadline_ms = 0\n{PROVIDER}")).unwrap_err();
-    assert!(e.contains("`round_deadline_ms`: must be more than 0"), "{e}");
+    assert!(
+        e.contains("`round_deadline_ms`: must be more than 0"),
+        "{e}"
+    );
 }
 
 #[test]
 fn api_keys_come_from_the_environment_and_are_never_printed() {
-    let missing = load(&format!("{BASE}{PROVIDER}api_key_env = \"SKILLCHAIN_TEST_NO_SUCH_KEY\"")).unwrap();
-    let e = ProviderClient::from_config(&missing.providers[0], 0).unwrap_err().to_string();
-    assert!(e.contains("`providers[0].api_key_env`") && e.contains("SKILLCHAIN_TEST_NO_SUCH_KEY is not set"), "{e}");
+    let missing = load(&format!(
+        "{BASE}{PROVIDER}api_key_env = \"SKILLCHAIN_TEST_NO_SUCH_KEY\""
+    ))
+    .unwrap();
+    let e = ProviderClient::from_config(&missing.providers[0], 0)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`providers[0].api_key_env`")
+            && e.contains("SKILLCHAIN_TEST_NO_SUCH_KEY is not set"),
+        "{e}"
+    );
 
     // The only test of this binary that sets this variable.
     std::env::set_var("SKILLCHAIN_TEST_ORACLE_KEY", "sk-very-secret-value");
     let config = load(&format!("{BASE}{PROVIDER}api_key_env = \"SKILLCHAIN_TEST_ORACLE_KEY\"\nbase_url = \"https://bob:pw-secret@example.org/v1\"")).unwrap();
     let client = ProviderClient::from_config(&config.providers[0], 0).unwrap();
-    for shown in [format!("{client:?}"), format!("{config:?}"), format!("{:#?}", config.providers)] {
+    for shown in [
+        format!("{client:?}"),
+        format!("{config:?}"),
+        format!("{:#?}", config.providers),
+    ] {
         assert!(!shown.contains("sk-very-secret-value"), "{shown}");
         assert!(!shown.contains("pw-secret"), "{shown}");
     }
@@ -99,14 +163,20 @@ fn the_default_prompt_follows_the_catalog() {
     let prompt = render(&rtd, None, "Paint the chassis red.");
     for robot in &rtd.robot_types {
         for skill in &robot.skills {
-            assert!(prompt.contains(&format!("{}:{}", robot.name, skill.name)), "{prompt}");
+            assert!(
+                prompt.contains(&format!("{}:{}", robot.name, skill.name)),
+                "{prompt}"
+            );
         }
     }
     assert!(prompt.ends_with("\n\nCitizen request:\nPaint the chassis red.\n"));
     let bigger = with_robot(rtd.clone(), "Hermes", "Fly");
     let changed = render(&bigger, None, "Paint the chassis red.");
     assert_ne!(prompt, changed);
-    assert!(changed.contains("- Hermes:Fly(Destination)") && changed.contains("Hermes (Aerial courier)"));
+    assert!(
+        changed.contains("- Hermes:Fly(Destination)")
+            && changed.contains("Hermes (Aerial courier)")
+    );
     assert_eq!(extract_request(&changed), "Paint the chassis red.");
 }
 
@@ -115,7 +185,10 @@ fn the_papers_prompt_works_as_a_template() {
     let template = std::fs::read_to_string(common::prompt_txt_path()).unwrap();
     let intent = "Weld these two plates and check the seam.";
     let prompt = render(&Catalog::skillchain_rtd(), Some(&template), intent);
-    assert_eq!(prompt, format!("{template}\n\nCitizen request:\n{intent}\n"));
+    assert_eq!(
+        prompt,
+        format!("{template}\n\nCitizen request:\n{intent}\n")
+    );
     assert_eq!(extract_request(&prompt), intent);
     assert!(uncovered_robots(&Catalog::skillchain_rtd(), &template).is_empty());
     let bigger = with_robot(Catalog::skillchain_rtd(), "Hermes", "Fly");
@@ -127,8 +200,16 @@ fn templates_take_catalog_and_request_placeholders() {
     let template = "Rules.\n{{catalog}}\nTask: {{request}}\nAnswer:";
     let rtd = Catalog::skillchain_rtd();
     let a = render(&rtd, Some(template), "Scan the box.");
-    assert!(a.starts_with("Rules.\nThe Robots and Skills\n") && a.ends_with("Task: Scan the box.\nAnswer:"), "{a}");
-    let b = render(&with_robot(rtd, "Hermes", "Fly"), Some(template), "Scan the box.");
+    assert!(
+        a.starts_with("Rules.\nThe Robots and Skills\n")
+            && a.ends_with("Task: Scan the box.\nAnswer:"),
+        "{a}"
+    );
+    let b = render(
+        &with_robot(rtd, "Hermes", "Fly"),
+        Some(template),
+        "Scan the box.",
+    );
     assert!(b.contains("Hermes:Fly") && !a.contains("Hermes"));
 }
 
@@ -136,10 +217,21 @@ fn templates_take_catalog_and_request_placeholders() {
 fn a_template_file_is_read_relative_to_the_config() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(common::prompt_txt_path(), dir.path().join("PROMPT.txt")).unwrap();
-    let config = Config::from_toml(&format!("{BASE}{PROVIDER}prompt_template = \"PROMPT.txt\""), dir.path()).unwrap();
+    let config = Config::from_toml(
+        &format!("{BASE}{PROVIDER}prompt_template = \"PROMPT.txt\""),
+        dir.path(),
+    )
+    .unwrap();
     let text = config.providers[0].template_text.as_deref().unwrap();
     assert!(text.starts_with("Role"));
     std::fs::write(dir.path().join("empty.txt"), " \n").unwrap();
-    let e = Config::from_toml(&format!("{BASE}{PROVIDER}prompt_template = \"empty.txt\""), dir.path()).unwrap_err();
-    assert!(e.to_string().contains("`providers[0].prompt_template`") && e.to_string().contains("is empty"));
+    let e = Config::from_toml(
+        &format!("{BASE}{PROVIDER}prompt_template = \"empty.txt\""),
+        dir.path(),
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("`providers[0].prompt_template`")
+            && e.to_string().contains("is empty")
+    );
 }

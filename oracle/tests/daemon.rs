@@ -24,18 +24,31 @@ const PROVIDERS: [&str; 4] = ["claude", "gemini", "gpt", "mistral"];
 async fn paper_fleet(tweak: impl Fn(&mut StandInOptions)) -> Vec<StandInServer> {
     let mut servers = Vec::new();
     for name in PROVIDERS {
-        let persona = if name == "mistral" { "adversarial" } else { "benign:error=0" };
+        let persona = if name == "mistral" {
+            "adversarial"
+        } else {
+            "benign:error=0"
+        };
         servers.push(stand_in(persona, name, &tweak).await);
     }
     servers
 }
 
 fn urls(servers: &[StandInServer]) -> Vec<(&'static str, String)> {
-    PROVIDERS.iter().zip(servers).map(|(n, s)| (*n, s.base_url())).collect()
+    PROVIDERS
+        .iter()
+        .zip(servers)
+        .map(|(n, s)| (*n, s.base_url()))
+        .collect()
 }
 
 fn ledger(net: &Arc<MemoryNetwork>) -> Arc<MemoryLedger> {
-    Arc::new(MemoryLedger::new(net.clone(), common::oracle_identity(), "oracle", "planner"))
+    Arc::new(MemoryLedger::new(
+        net.clone(),
+        common::oracle_identity(),
+        "oracle",
+        "planner",
+    ))
 }
 
 struct Running {
@@ -49,7 +62,11 @@ fn start(config: &Config, ledger: Arc<dyn OracleLedger>) -> Running {
     let daemon = Daemon::new(config, ledger, metrics.clone()).unwrap();
     let (stop, shutdown) = watch::channel(false);
     let task = tokio::spawn(async move { daemon.run(shutdown).await });
-    Running { task, stop, metrics }
+    Running {
+        task,
+        stop,
+        metrics,
+    }
 }
 
 impl Running {
@@ -96,8 +113,16 @@ async fn planned_once(net: &MemoryNetwork, ids: &[String]) {
     assert_eq!(committed.len(), ids.len(), "{committed:?}");
     for id in ids {
         assert_eq!(committed.get(id), Some(&1), "request {id}");
-        let history = net.submit("oracle", &common::user(), "GetHistory", &[id]).await.json();
-        let planned = history.as_array().unwrap().iter().filter(|h| h["status"] == "PLANNED").count();
+        let history = net
+            .submit("oracle", &common::user(), "GetHistory", &[id])
+            .await
+            .json();
+        let planned = history
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|h| h["status"] == "PLANNED")
+            .count();
         assert_eq!(planned, 1, "request {id} history {history}");
     }
 }
@@ -119,7 +144,10 @@ async fn thirty_rtd_intents_are_planned_equal_to_the_ground_truth() {
     for (intent, _) in &intents[10..] {
         ids.push(submit_intent(&net, intent).await);
     }
-    assert!(wait_until(60, async || all_planned(&net, &ids).await).await, "not all planned");
+    assert!(
+        wait_until(60, async || all_planned(&net, &ids).await).await,
+        "not all planned"
+    );
     for (id, (intent, truth)) in ids.iter().zip(&intents) {
         let r = request(&net, id).await;
         assert_eq!(r["plan"], truth.as_str(), "{intent}");
@@ -129,22 +157,48 @@ async fn thirty_rtd_intents_are_planned_equal_to_the_ground_truth() {
 
     let (listener, addr) = metrics::bind("127.0.0.1:0".parse().unwrap()).await.unwrap();
     let serving = tokio::spawn(metrics::serve(listener, running.metrics.clone()));
-    let text = reqwest::get(format!("http://{addr}/metrics")).await.unwrap().text().await.unwrap();
-    let health = reqwest::get(format!("http://{addr}/healthz")).await.unwrap().text().await.unwrap();
+    let text = reqwest::get(format!("http://{addr}/metrics"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    let health = reqwest::get(format!("http://{addr}/healthz"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
     serving.abort();
     assert_eq!(health.trim(), "ok");
-    assert!(text.contains("skillchain_oracle_requests_total{outcome=\"planned\"} 30"), "{text}");
-    assert!(text.contains("skillchain_oracle_provider_latency_seconds_bucket{provider=\"gpt\",le=\"+Inf\"} 30"), "{text}");
+    assert!(
+        text.contains("skillchain_oracle_requests_total{outcome=\"planned\"} 30"),
+        "{text}"
+    );
+    assert!(
+        text.contains(
+            "skillchain_oracle_provider_latency_seconds_bucket{provider=\"gpt\",le=\"+Inf\"} 30"
+        ),
+        "{text}"
+    );
     let reputation = |p: &str| -> f64 {
         let prefix = format!("skillchain_oracle_reputation{{provider=\"{p}\"}} ");
-        text.lines().find_map(|l| l.strip_prefix(&prefix)).unwrap().parse().unwrap()
+        text.lines()
+            .find_map(|l| l.strip_prefix(&prefix))
+            .unwrap()
+            .parse()
+            .unwrap()
     };
     assert!(reputation("mistral") < reputation("gpt"), "{text}");
-    let checkpoint = CheckpointFile::new(dir.path().join("cp.json")).load().unwrap().unwrap();
-    assert!(text.contains(&format!("skillchain_oracle_checkpoint_block {}", checkpoint.block)));
 
     let metrics = running.terminate().await;
     assert_eq!(metrics.requests("planned"), 30);
+    let checkpoint = CheckpointFile::new(dir.path().join("cp.json"))
+        .load()
+        .unwrap()
+        .unwrap();
+    let line = format!("skillchain_oracle_checkpoint_block {}", checkpoint.block);
+    assert!(metrics.render().contains(&line), "{line}");
     for s in servers {
         s.stop().await;
     }
@@ -169,7 +223,10 @@ async fn killed_and_restarted_it_loses_nothing_and_plans_nothing_twice() {
         running.kill().await;
         running = start(&cfg, ledger(&net));
     }
-    assert!(wait_until(60, async || all_planned(&net, &ids).await).await, "an intent was lost");
+    assert!(
+        wait_until(60, async || all_planned(&net, &ids).await).await,
+        "an intent was lost"
+    );
     planned_once(&net, &ids).await;
     for (id, (_, truth)) in ids.iter().zip(&intents) {
         assert_eq!(request(&net, id).await["plan"], truth.as_str());
@@ -193,15 +250,25 @@ async fn sigterm_abandons_the_round_and_the_next_start_plans_it() {
     let slow = paper_fleet(|o| o.latency_ms = 3000).await;
     let dir = tempfile::tempdir().unwrap();
     let cp = dir.path().join("cp.json");
-    let running = start(&config(&urls(&slow), &cp, "", "timeout_ms = 4000"), ledger(&net));
+    let running = start(
+        &config(&urls(&slow), &cp, "", "timeout_ms = 4000"),
+        ledger(&net),
+    );
     tokio::time::sleep(Duration::from_millis(100)).await;
     let (intent, truth) = common::intents().remove(4);
     let id = submit_intent(&net, &intent).await;
-    assert!(wait_until(10, async || slow.iter().all(|s| s.served() > 0)).await, "the round did not start");
+    assert!(
+        wait_until(10, async || slow.iter().all(|s| s.served() > 0)).await,
+        "the round did not start"
+    );
     let metrics = running.terminate().await;
     assert_eq!(metrics.requests("abandoned"), 1);
     assert_eq!(request(&net, &id).await["status"], "PENDING");
-    assert_eq!(CheckpointFile::new(&cp).load().unwrap(), None, "the checkpoint moved past an unhandled request");
+    assert_eq!(
+        CheckpointFile::new(&cp).load().unwrap(),
+        None,
+        "the checkpoint moved past an unhandled request"
+    );
 
     let fast = paper_fleet(|_| {}).await;
     let running = start(&config(&urls(&fast), &cp, "", ""), ledger(&net));
@@ -218,8 +285,14 @@ async fn two_daemons_share_the_channel_and_each_request_is_planned_once() {
     let net = network(&PROVIDERS).await;
     let servers = paper_fleet(|o| o.latency_ms = 5).await;
     let dir = tempfile::tempdir().unwrap();
-    let a = start(&config(&urls(&servers), &dir.path().join("a.json"), "", ""), ledger(&net));
-    let b = start(&config(&urls(&servers), &dir.path().join("b.json"), "", ""), ledger(&net));
+    let a = start(
+        &config(&urls(&servers), &dir.path().join("a.json"), "", ""),
+        ledger(&net),
+    );
+    let b = start(
+        &config(&urls(&servers), &dir.path().join("b.json"), "", ""),
+        ledger(&net),
+    );
     let mut ids = Vec::new();
     for (intent, _) in common::intents().iter().take(12) {
         ids.push(submit_intent(&net, intent).await);
@@ -228,7 +301,11 @@ async fn two_daemons_share_the_channel_and_each_request_is_planned_once() {
     planned_once(&net, &ids).await;
     let (ma, mb) = (a.terminate().await, b.terminate().await);
     assert_eq!(ma.requests("planned") + mb.requests("planned"), 12);
-    assert_eq!(ma.requests("refused") + mb.requests("refused"), 0, "someone else's plan is not an error");
+    assert_eq!(
+        ma.requests("refused") + mb.requests("refused"),
+        0,
+        "someone else's plan is not an error"
+    );
     for s in servers {
         s.stop().await;
     }
@@ -244,7 +321,10 @@ async fn lost_connections_and_failed_submissions_are_retried() {
         SubmitError::Transient("peer unavailable".into()),
         SubmitError::Conflict("MVCC_READ_CONFLICT".into()),
     ]);
-    let running = start(&config(&urls(&servers), &dir.path().join("cp.json"), "", ""), memory.clone());
+    let running = start(
+        &config(&urls(&servers), &dir.path().join("cp.json"), "", ""),
+        memory.clone(),
+    );
     let intents = common::intents();
     let mut ids = Vec::new();
     for (intent, _) in &intents[..3] {
@@ -255,11 +335,20 @@ async fn lost_connections_and_failed_submissions_are_retried() {
     for (intent, _) in &intents[3..6] {
         ids.push(submit_intent(&net, intent).await);
     }
-    assert!(wait_until(20, async || all_planned(&net, &ids).await).await, "nothing planned after the reconnect");
+    assert!(
+        wait_until(20, async || all_planned(&net, &ids).await).await,
+        "nothing planned after the reconnect"
+    );
     planned_once(&net, &ids).await;
     let text = running.metrics.render();
-    assert!(text.contains("skillchain_oracle_errors_total{source=\"ledger\",kind=\"transient\"} 1"), "{text}");
-    assert!(text.contains("skillchain_oracle_errors_total{source=\"ledger\",kind=\"mvcc_conflict\"} 1"), "{text}");
+    assert!(
+        text.contains("skillchain_oracle_errors_total{source=\"ledger\",kind=\"transient\"} 1"),
+        "{text}"
+    );
+    assert!(
+        text.contains("skillchain_oracle_errors_total{source=\"ledger\",kind=\"mvcc_conflict\"} 1"),
+        "{text}"
+    );
     running.terminate().await;
     for s in servers {
         s.stop().await;
@@ -277,14 +366,28 @@ async fn without_a_quorum_nothing_is_submitted() {
     ];
     let dir = tempfile::tempdir().unwrap();
     let cp = dir.path().join("cp.json");
-    let running = start(&config(&urls(&servers), &cp, "round_deadline_ms = 800", "max_retries = 0"), ledger(&net));
+    let running = start(
+        &config(
+            &urls(&servers),
+            &cp,
+            "round_deadline_ms = 800",
+            "max_retries = 0",
+        ),
+        ledger(&net),
+    );
     tokio::time::sleep(Duration::from_millis(50)).await;
     let id = submit_intent(&net, &common::intents()[0].0).await;
     assert!(wait_until(10, async || running.metrics.requests("no_quorum") == 1).await);
     assert_eq!(request(&net, &id).await["status"], "PENDING");
     assert!(plans_committed(&net).is_empty());
-    let checkpoint = CheckpointFile::new(&cp).load().unwrap().expect("the event was handled");
-    assert_eq!(checkpoint.tx_id, id, "the request is left to expire, not retried forever");
+    let checkpoint = CheckpointFile::new(&cp)
+        .load()
+        .unwrap()
+        .expect("the event was handled");
+    assert_eq!(
+        checkpoint.tx_id, id,
+        "the request is left to expire, not retried forever"
+    );
     running.terminate().await;
     for s in servers {
         s.stop().await;

@@ -4,15 +4,15 @@
 mod common;
 
 use common::{config, stand_in};
+use skillchain_chaincode::oracle::{Request, RequestStatus};
 use skillchain_chaincode::report::MissingReason;
+use skillchain_chaincode::time::Timestamp;
 use skillchain_oracle::ledger::Standing;
 use skillchain_oracle::metrics::Metrics;
+use skillchain_oracle::prompt::render;
 use skillchain_oracle::provider::{ErrorKind, ProviderClient, ProviderResult};
 use skillchain_oracle::round::{ask_all, build_report, NoReport};
 use skillchain_oracle::standin::{FINGERPRINT, SIMULATED_HEADER, UNKNOWN_INTENT_ANSWER};
-use skillchain_oracle::prompt::render;
-use skillchain_chaincode::oracle::{Request, RequestStatus};
-use skillchain_chaincode::time::Timestamp;
 use skillchain_plan::{Catalog, Hundredths};
 use std::path::Path;
 use std::time::Duration;
@@ -33,7 +33,9 @@ fn prompt(intent: &str) -> String {
 
 async fn ask(c: &ProviderClient, intent: &str) -> (ProviderResult, Duration) {
     let started = Instant::now();
-    let r = c.ask(&prompt(intent), Instant::now() + Duration::from_secs(10)).await;
+    let r = c
+        .ask(&prompt(intent), Instant::now() + Duration::from_secs(10))
+        .await;
     (r, started.elapsed())
 }
 
@@ -49,7 +51,10 @@ async fn a_benign_stand_in_answers_the_truth_and_says_it_is_simulated() {
     let server = stand_in("benign:error=0", "gpt", |_| {}).await;
     let (intent, truth) = first_task();
     let (r, _) = ask(&client(server.base_url(), ""), &intent).await;
-    assert!(matches!(&r, ProviderResult::Answered { raw, .. } if *raw == truth), "{r:?}");
+    assert!(
+        matches!(&r, ProviderResult::Answered { raw, .. } if *raw == truth),
+        "{r:?}"
+    );
 
     let raw = reqwest::Client::new()
         .post(format!("{}/chat/completions", server.base_url()))
@@ -61,18 +66,30 @@ async fn a_benign_stand_in_answers_the_truth_and_says_it_is_simulated() {
     let body: serde_json::Value = raw.json().await.unwrap();
     assert_eq!(body["system_fingerprint"], FINGERPRINT);
     assert_eq!(body["simulated"], true);
-    assert_eq!(body["choices"][0]["message"]["content"], UNKNOWN_INTENT_ANSWER);
+    assert_eq!(
+        body["choices"][0]["message"]["content"],
+        UNKNOWN_INTENT_ANSWER
+    );
     server.stop().await;
 }
 
 #[tokio::test]
 async fn http_500_is_retried_then_reported_as_an_error() {
     let server = stand_in("benign", "p", |o| o.fail_rate_500 = 1.0).await;
-    let (r, _) = ask(&client(server.base_url(), "max_retries = 2"), &first_task().0).await;
+    let (r, _) = ask(
+        &client(server.base_url(), "max_retries = 2"),
+        &first_task().0,
+    )
+    .await;
     assert_eq!(missing_kind(&r), Some(ErrorKind::ServerError), "{r:?}");
     assert_eq!(server.served(), 3, "one attempt and two retries");
-    let ProviderResult::Missing { detail, .. } = r else { unreachable!() };
-    assert!(detail.contains("HTTP 500") && detail.contains("after 3 attempts"), "{detail}");
+    let ProviderResult::Missing { detail, .. } = r else {
+        unreachable!()
+    };
+    assert!(
+        detail.contains("HTTP 500") && detail.contains("after 3 attempts"),
+        "{detail}"
+    );
     server.stop().await;
 }
 
@@ -83,10 +100,17 @@ async fn retry_after_is_honoured_and_bounded() {
         o.retry_after_secs = 1;
     })
     .await;
-    let (r, elapsed) = ask(&client(server.base_url(), "max_retries = 1"), &first_task().0).await;
+    let (r, elapsed) = ask(
+        &client(server.base_url(), "max_retries = 1"),
+        &first_task().0,
+    )
+    .await;
     assert_eq!(missing_kind(&r), Some(ErrorKind::RateLimited));
     assert_eq!(server.served(), 2);
-    assert!(elapsed >= Duration::from_millis(1000), "waited only {elapsed:?} despite Retry-After: 1");
+    assert!(
+        elapsed >= Duration::from_millis(1000),
+        "waited only {elapsed:?} despite Retry-After: 1"
+    );
     server.stop().await;
 
     let server = stand_in("benign", "p", |o| {
@@ -94,10 +118,20 @@ async fn retry_after_is_honoured_and_bounded() {
         o.retry_after_secs = 60;
     })
     .await;
-    let (r, elapsed) = ask(&client(server.base_url(), "max_retries = 1\nmax_retry_wait_ms = 200"), &first_task().0).await;
+    let (r, elapsed) = ask(
+        &client(
+            server.base_url(),
+            "max_retries = 1\nmax_retry_wait_ms = 200",
+        ),
+        &first_task().0,
+    )
+    .await;
     assert_eq!(missing_kind(&r), Some(ErrorKind::RateLimited));
     assert_eq!(server.served(), 2);
-    assert!(elapsed < Duration::from_secs(5), "Retry-After: 60 was not bounded: {elapsed:?}");
+    assert!(
+        elapsed < Duration::from_secs(5),
+        "Retry-After: 60 was not bounded: {elapsed:?}"
+    );
     server.stop().await;
 }
 
@@ -112,16 +146,26 @@ async fn rate_limits_then_success_gives_an_answer() {
     let (intent, truth) = first_task();
     for _ in 0..5 {
         let (r, _) = ask(&c, &intent).await;
-        assert!(matches!(&r, ProviderResult::Answered { raw, .. } if *raw == truth), "{r:?}");
+        assert!(
+            matches!(&r, ProviderResult::Answered { raw, .. } if *raw == truth),
+            "{r:?}"
+        );
     }
-    assert!(server.served() > 5, "no 429 was drawn in 5 requests at rate 0.5");
+    assert!(
+        server.served() > 5,
+        "no 429 was drawn in 5 requests at rate 0.5"
+    );
     server.stop().await;
 }
 
 #[tokio::test]
 async fn a_hanging_provider_times_out() {
     let server = stand_in("benign", "p", |o| o.timeout_rate = 1.0).await;
-    let (r, elapsed) = ask(&client(server.base_url(), "timeout_ms = 300"), &first_task().0).await;
+    let (r, elapsed) = ask(
+        &client(server.base_url(), "timeout_ms = 300"),
+        &first_task().0,
+    )
+    .await;
     assert_eq!(missing_kind(&r), Some(ErrorKind::Timeout));
     assert!(elapsed < Duration::from_secs(2), "{elapsed:?}");
     assert_eq!(ErrorKind::Timeout.missing_reason(), MissingReason::Timeout);
@@ -135,7 +179,10 @@ async fn garbage_is_an_error_or_an_invalid_answer_and_big_answers_are_refused() 
     let (mut not_json, mut prose) = (0, 0);
     for _ in 0..12 {
         match ask(&c, &first_task().0).await.0 {
-            ProviderResult::Missing { kind: ErrorKind::Garbage, .. } => not_json += 1,
+            ProviderResult::Missing {
+                kind: ErrorKind::Garbage,
+                ..
+            } => not_json += 1,
             ProviderResult::Answered { raw, .. } => {
                 assert!(skillchain_plan::parse_plan(&raw, &Catalog::skillchain_rtd()).is_err());
                 prose += 1;
@@ -147,7 +194,11 @@ async fn garbage_is_an_error_or_an_invalid_answer_and_big_answers_are_refused() 
     server.stop().await;
 
     let server = stand_in("benign", "p", |_| {}).await;
-    let (r, _) = ask(&client(server.base_url(), "max_answer_bytes = 10"), &first_task().0).await;
+    let (r, _) = ask(
+        &client(server.base_url(), "max_answer_bytes = 10"),
+        &first_task().0,
+    )
+    .await;
     assert_eq!(missing_kind(&r), Some(ErrorKind::TooLarge));
     server.stop().await;
 }
@@ -208,20 +259,60 @@ async fn misbehaving_providers_do_not_stop_the_others_from_planning() {
         .await,
         stand_in("benign", "garbage", |o| o.garbage_rate = 1.0).await,
     ];
-    let names = ["good1", "good2", "slow", "hangs", "fails", "limited", "garbage"];
-    let urls: Vec<(&str, String)> = names.iter().zip(&servers).map(|(n, s)| (*n, s.base_url())).collect();
-    let cfg = config(&urls, Path::new("cp.json"), "quorum = 3", "timeout_ms = 2500\nmax_retries = 1");
-    let clients: Vec<ProviderClient> = cfg.providers.iter().enumerate().map(|(i, p)| ProviderClient::from_config(p, i).unwrap()).collect();
+    let names = [
+        "good1", "good2", "slow", "hangs", "fails", "limited", "garbage",
+    ];
+    let urls: Vec<(&str, String)> = names
+        .iter()
+        .zip(&servers)
+        .map(|(n, s)| (*n, s.base_url()))
+        .collect();
+    let cfg = config(
+        &urls,
+        Path::new("cp.json"),
+        "quorum = 3",
+        "timeout_ms = 2500\nmax_retries = 1",
+    );
+    let clients: Vec<ProviderClient> = cfg
+        .providers
+        .iter()
+        .enumerate()
+        .map(|(i, p)| ProviderClient::from_config(p, i).unwrap())
+        .collect();
     let (intent, truth) = first_task();
     let metrics = Metrics::new();
     let started = Instant::now();
-    let results = ask_all(&clients, &Catalog::skillchain_rtd(), &intent, Instant::now() + Duration::from_secs(4), &metrics).await;
-    assert!(started.elapsed() < Duration::from_millis(4500), "the round outlived its deadline");
-    let report = build_report(&request(&intent), &standings(&names), &results, &Catalog::skillchain_rtd(), 3).unwrap();
+    let results = ask_all(
+        &clients,
+        &Catalog::skillchain_rtd(),
+        &intent,
+        Instant::now() + Duration::from_secs(4),
+        &metrics,
+    )
+    .await;
+    assert!(
+        started.elapsed() < Duration::from_millis(4500),
+        "the round outlived its deadline"
+    );
+    let report = build_report(
+        &request(&intent),
+        &standings(&names),
+        &results,
+        &Catalog::skillchain_rtd(),
+        3,
+    )
+    .unwrap();
     assert_eq!(report.winner.plan, truth);
     assert!(["good1", "good2", "slow"].contains(&report.winner.provider.as_str()));
     assert_eq!(report.answers.len(), 7);
-    let reason = |name: &str| report.answers.iter().find(|a| a.provider == name).unwrap().reason;
+    let reason = |name: &str| {
+        report
+            .answers
+            .iter()
+            .find(|a| a.provider == name)
+            .unwrap()
+            .reason
+    };
     assert_eq!(reason("slow"), None, "the slow provider answered in time");
     assert_eq!(reason("hangs"), Some(MissingReason::Timeout));
     assert_eq!(reason("fails"), Some(MissingReason::Error));
@@ -237,7 +328,10 @@ async fn misbehaving_providers_do_not_stop_the_others_from_planning() {
     }
     // The report is exactly what the chaincode parses.
     let json = serde_json::to_string(&report).unwrap();
-    assert_eq!(skillchain_chaincode::report::Report::from_json(&json).unwrap(), report);
+    assert_eq!(
+        skillchain_chaincode::report::Report::from_json(&json).unwrap(),
+        report
+    );
     for s in servers {
         s.stop().await;
     }
@@ -252,14 +346,49 @@ async fn fewer_answers_than_the_quorum_build_no_report() {
         stand_in("benign", "d", |o| o.fail_rate_500 = 1.0).await,
     ];
     let names = ["a", "b", "c", "d"];
-    let urls: Vec<(&str, String)> = names.iter().zip(&servers).map(|(n, s)| (*n, s.base_url())).collect();
-    let cfg = config(&urls, Path::new("cp.json"), "", "timeout_ms = 300\nmax_retries = 0");
+    let urls: Vec<(&str, String)> = names
+        .iter()
+        .zip(&servers)
+        .map(|(n, s)| (*n, s.base_url()))
+        .collect();
+    let cfg = config(
+        &urls,
+        Path::new("cp.json"),
+        "",
+        "timeout_ms = 300\nmax_retries = 0",
+    );
     assert_eq!(cfg.quorum(), 3);
-    let clients: Vec<ProviderClient> = cfg.providers.iter().enumerate().map(|(i, p)| ProviderClient::from_config(p, i).unwrap()).collect();
+    let clients: Vec<ProviderClient> = cfg
+        .providers
+        .iter()
+        .enumerate()
+        .map(|(i, p)| ProviderClient::from_config(p, i).unwrap())
+        .collect();
     let (intent, _) = first_task();
-    let results = ask_all(&clients, &Catalog::skillchain_rtd(), &intent, Instant::now() + Duration::from_secs(3), &Metrics::new()).await;
-    let e = build_report(&request(&intent), &standings(&names), &results, &Catalog::skillchain_rtd(), cfg.quorum()).unwrap_err();
-    assert_eq!(e, NoReport::NoQuorum { answered: 2, registered: 4, quorum: 3 });
+    let results = ask_all(
+        &clients,
+        &Catalog::skillchain_rtd(),
+        &intent,
+        Instant::now() + Duration::from_secs(3),
+        &Metrics::new(),
+    )
+    .await;
+    let e = build_report(
+        &request(&intent),
+        &standings(&names),
+        &results,
+        &Catalog::skillchain_rtd(),
+        cfg.quorum(),
+    )
+    .unwrap_err();
+    assert_eq!(
+        e,
+        NoReport::NoQuorum {
+            answered: 2,
+            registered: 4,
+            quorum: 3
+        }
+    );
     for s in servers {
         s.stop().await;
     }

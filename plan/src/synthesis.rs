@@ -182,7 +182,8 @@ pub fn synthesize(
     }) else {
         return Ok(None);
     };
-    Ok(synthesize_around(answers, reputations, pivot, catalog).map(|plan| Synthesis { pivot, plan }))
+    Ok(synthesize_around(answers, reputations, pivot, catalog)
+        .map(|plan| Synthesis { pivot, plan }))
 }
 
 #[cfg(test)]
@@ -271,10 +272,12 @@ mod tests {
             total: Hundredths(total),
             rounds: 1,
         };
-        let around_b = |reps: &[Reputation]| {
-            synthesize_around(&answers, reps, 1, &cat()).map(|p| p.to_text())
-        };
-        assert_eq!(around_b(&[rep(300), rep(100), rep(100)]).as_deref(), Some(GT));
+        let around_b =
+            |reps: &[Reputation]| synthesize_around(&answers, reps, 1, &cat()).map(|p| p.to_text());
+        assert_eq!(
+            around_b(&[rep(300), rep(100), rep(100)]).as_deref(),
+            Some(GT)
+        );
         assert_eq!(
             around_b(&[rep(150), rep(100), rep(100)]),
             Some(without(&[4]))
@@ -295,10 +298,7 @@ mod tests {
             answer("b", "Iris:Cut"),
             answer("c", "nonsense"),
         ];
-        assert_eq!(
-            run(&answers, &fresh(3)).as_deref(),
-            Some(&*without(&[4]))
-        );
+        assert_eq!(run(&answers, &fresh(3)).as_deref(), Some(&*without(&[4])));
         assert_eq!(run(&answers[1..], &fresh(2)), None);
     }
 

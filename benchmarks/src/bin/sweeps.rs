@@ -7,8 +7,8 @@
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
-use skillchain_benchmarks::report::{self, Group, Series, Setup};
 use skillchain_benchmarks::plots;
+use skillchain_benchmarks::report::{self, Group, Series, Setup};
 use skillchain_benchmarks::sweep::{collusion_grid, noise_grid, synthesis_grid};
 use skillchain_benchmarks::{read_truths, run, Fleet, Memo, RunResult};
 use skillchain_plan::{Catalog, Exact, Lcs, Plan, Similarity, Step, TfIdf};
@@ -98,10 +98,7 @@ fn main() -> Result<()> {
         tasks: truths.len(),
         seeds: args.seeds as usize,
         methods: &names,
-        photographed_tasks: truths
-            .iter()
-            .filter(|t| t.steps().contains(&photo))
-            .count(),
+        photographed_tasks: truths.iter().filter(|t| t.steps().contains(&photo)).count(),
         notes,
         command: COMMAND,
     };
@@ -201,7 +198,9 @@ fn write_results(
             Ok(written) => eprintln!("drew {} charts (PNG and SVG)", written.len()),
             Err(e) => {
                 eprintln!("note: no charts: {e}");
-                setup.notes.push(format!("the charts could not be drawn: {e}"));
+                setup
+                    .notes
+                    .push(format!("the charts could not be drawn: {e}"));
             }
         }
         for (file, text) in tables(sweeps, groups, setup) {
@@ -228,7 +227,12 @@ fn tables(sweeps: &[Sweep], groups: &[Vec<Group>], setup: &Setup) -> Vec<(String
     let methods = setup.methods;
     let mut all: Vec<Series> = (0..methods.len()).map(Series::Selected).collect();
     all.extend((0..methods.len()).map(Series::Captured));
-    all.extend([Series::Synthesized, Series::SomeRight]);
+    all.extend([
+        Series::Synthesized,
+        Series::Rebuilt,
+        Series::Spoiled,
+        Series::SomeRight,
+    ]);
     let [collusion, noise, synthesis] = [&groups[0], &groups[1], &groups[2]];
     let mut files: Vec<(String, String)> = Vec::new();
     for (sweep, g) in sweeps.iter().zip(groups) {

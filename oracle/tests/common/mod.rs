@@ -52,7 +52,11 @@ pub fn intents() -> Vec<(String, String)> {
 }
 
 /// A stand-in on a free loopback port.
-pub async fn stand_in(persona: &str, name: &str, tweak: impl FnOnce(&mut StandInOptions)) -> StandInServer {
+pub async fn stand_in(
+    persona: &str,
+    name: &str,
+    tweak: impl FnOnce(&mut StandInOptions),
+) -> StandInServer {
     let mut options = StandInOptions::new(persona.parse().unwrap(), tasks());
     options.name = name.into();
     options.seed = 42;
@@ -94,15 +98,35 @@ pub async fn network(providers: &[&str]) -> Arc<MemoryNetwork> {
     let fleet_admin = caller("FleetMSP", "fleet-admin", "admin");
     let catalog = Catalog::skillchain_rtd();
     for t in &catalog.robot_types {
-        let skills: Vec<Value> = t.skills.iter().map(|s| json!({"name": s.name, "parameter": s.parameter, "description": s.description})).collect();
+        let skills: Vec<Value> = t
+            .skills
+            .iter()
+            .map(
+                |s| json!({"name": s.name, "parameter": s.parameter, "description": s.description}),
+            )
+            .collect();
         let skills = json!({"role": t.role, "skills": skills}).to_string();
         let id = format!("{}-1", t.name.to_lowercase());
-        let r = net.submit("planner", &fleet_admin, "RegisterRobot", &[&id, &t.name, &skills]).await;
+        let r = net
+            .submit(
+                "planner",
+                &fleet_admin,
+                "RegisterRobot",
+                &[&id, &t.name, &skills],
+            )
+            .await;
         r.result.unwrap();
     }
     let oracle_admin = caller("OracleMSP", "oracle-admin", "admin");
     for p in providers {
-        let r = net.submit("oracle", &oracle_admin, "RegisterOracle", &["oracle1", p, &model(p)]).await;
+        let r = net
+            .submit(
+                "oracle",
+                &oracle_admin,
+                "RegisterOracle",
+                &["oracle1", p, &model(p)],
+            )
+            .await;
         r.result.unwrap();
     }
     Arc::new(net)
@@ -110,12 +134,16 @@ pub async fn network(providers: &[&str]) -> Arc<MemoryNetwork> {
 
 /// A user submits `intent`; the request id.
 pub async fn submit_intent(net: &MemoryNetwork, intent: &str) -> String {
-    let r = net.submit("oracle", &user(), "SubmitIntent", &[intent]).await;
+    let r = net
+        .submit("oracle", &user(), "SubmitIntent", &[intent])
+        .await;
     r.json()["id"].as_str().unwrap().to_string()
 }
 
 pub async fn request(net: &MemoryNetwork, id: &str) -> Value {
-    net.submit("oracle", &user(), "GetRequest", &[id]).await.json()
+    net.submit("oracle", &user(), "GetRequest", &[id])
+        .await
+        .json()
 }
 
 /// How many PlanCommitted events each request got.
@@ -123,20 +151,31 @@ pub fn plans_committed(net: &MemoryNetwork) -> BTreeMap<String, usize> {
     let mut counts = BTreeMap::new();
     for e in net.events() {
         if e.name == "PlanCommitted" {
-            *counts.entry(e.json()["requestId"].as_str().unwrap().to_string()).or_default() += 1;
+            *counts
+                .entry(e.json()["requestId"].as_str().unwrap().to_string())
+                .or_default() += 1;
         }
     }
     counts
 }
 
 /// A daemon config over `servers` (provider name, base URL).
-pub fn config(servers: &[(&str, String)], checkpoint: &Path, extra: &str, provider_extra: &str) -> Config {
+pub fn config(
+    servers: &[(&str, String)],
+    checkpoint: &Path,
+    extra: &str,
+    provider_extra: &str,
+) -> Config {
     let mut text = format!(
         "channel = \"skillchain\"\nconnection_file = \"unused.json\"\ncheckpoint_file = {:?}\n{extra}\n{}",
         checkpoint.display().to_string(),
         if extra.contains("round_deadline_ms") { "" } else { "round_deadline_ms = 5000\n" }
     );
-    let timeout = if provider_extra.contains("timeout_ms") { "" } else { "timeout_ms = 2000\n" };
+    let timeout = if provider_extra.contains("timeout_ms") {
+        ""
+    } else {
+        "timeout_ms = 2000\n"
+    };
     for (name, url) in servers {
         text += &format!(
             "[[providers]]\nname = \"{name}\"\nbase_url = \"{url}\"\nmodel = \"{}\"\nretry_backoff_ms = 20\n{timeout}{provider_extra}\n",
