@@ -3,46 +3,11 @@
 //! with their reputations, and `SubmitPlan`. [`crate::fabric`] implements it over the Fabric
 //! Gateway, [`crate::memory`] over the in-memory channel of `skillchain-chaincode`.
 
-use crate::checkpoint::Checkpoint;
 use async_trait::async_trait;
 use serde::Deserialize;
 use skillchain_chaincode::oracle::Request;
 use skillchain_plan::{Catalog, Hundredths, Reputation};
-use std::pin::Pin;
-use tokio_stream::Stream;
-
-/// A chaincode event of the `oracle` chaincode.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct LedgerEvent {
-    pub block: u64,
-    pub tx_id: String,
-    pub name: String,
-    pub payload: Vec<u8>,
-}
-
-/// Events in ledger order; the stream ends when the connection is lost (reopen from the
-/// checkpoint).
-pub type EventStream = Pin<Box<dyn Stream<Item = LedgerEvent> + Send>>;
-
-/// A read that failed (connection, peer, or an unreadable answer).
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct LedgerError(pub String);
-
-/// Why `SubmitPlan` did not commit.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum SubmitError {
-    /// The gateway, a peer or the orderer could not be reached or timed out: try again.
-    #[error("transient gateway error: {0}")]
-    Transient(String),
-    /// The transaction was ordered but invalidated by an MVCC (or phantom) read conflict: another
-    /// plan changed the reputations first, so the report must be rebuilt and resubmitted.
-    #[error("MVCC read conflict: {0}")]
-    Conflict(String),
-    /// The chaincode refused the report: final.
-    #[error("refused by the chaincode: {0}")]
-    Refused(String),
-}
+pub use skillchain_client::{Checkpoint, EventStream, LedgerError, LedgerEvent, SubmitError};
 
 /// A registered provider and its on-ledger reputation (one entry of `GetReputations`).
 #[derive(Debug, Clone, PartialEq, Eq, Deserialize)]

@@ -82,7 +82,7 @@ fn lcs_algorithms(c: &mut Criterion) {
 
 fn rounds(c: &mut Criterion) {
     let mut g = c.benchmark_group("round");
-    for n in [4, 16, 64] {
+    for n in [4, 8, 16, 32, 64] {
         for len in [12, 50, 200] {
             let a = answers(n, len);
             let reps = vec![Reputation::default(); n];

@@ -1,15 +1,16 @@
-//! The event checkpoint: the block and transaction of the last event the daemon has handled,
-//! persisted after each one so that a restarted daemon resumes right after it.
+//! The event checkpoint (the block and transaction of the last event a program has handled,
+//! persisted after each one so that a restarted program resumes right after it) and the atomic
+//! file replacement it, and any other small state file, is written with.
 //!
-//! The file is replaced atomically (written to a temporary file next to it, synced, renamed over
-//! it, and the folder synced), so a crash at any moment leaves either the old or the new
-//! checkpoint, never a torn one.
+//! A file is replaced atomically: written to a temporary file next to it, synced, renamed over
+//! it, and the folder synced, so a crash at any moment leaves either the old or the new content,
+//! never a torn one.
 
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Position in the event stream: everything up to and including `tx_id` of `block` is handled.
+/// Position in an event stream: everything up to and including `tx_id` of `block` is handled.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 pub struct Checkpoint {
@@ -17,7 +18,26 @@ pub struct Checkpoint {
     pub tx_id: String,
 }
 
-/// A checkpoint file.
+/// Replaces `path` with `bytes` atomically (module docs), creating its folder if needed.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir)?;
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".tmp");
+    let tmp = dir.join(name);
+    {
+        let mut file = std::fs::File::create(&tmp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)?;
+    std::fs::File::open(&dir)?.sync_all()
+}
+
+/// A checkpoint file (`{"block": 7, "txId": "…"}`).
 #[derive(Debug, Clone)]
 pub struct CheckpointFile {
     path: PathBuf,
@@ -48,21 +68,10 @@ impl CheckpointFile {
 
     /// Replaces the saved checkpoint atomically.
     pub fn save(&self, checkpoint: &Checkpoint) -> std::io::Result<()> {
-        let dir = match self.path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        std::fs::create_dir_all(&dir)?;
-        let mut name = self.path.file_name().unwrap_or_default().to_os_string();
-        name.push(".tmp");
-        let tmp = dir.join(name);
-        {
-            let mut file = std::fs::File::create(&tmp)?;
-            file.write_all(&serde_json::to_vec(checkpoint).expect("a checkpoint serialises"))?;
-            file.sync_all()?;
-        }
-        std::fs::rename(&tmp, &self.path)?;
-        std::fs::File::open(&dir)?.sync_all()
+        write_atomic(
+            &self.path,
+            &serde_json::to_vec(checkpoint).expect("a checkpoint serialises"),
+        )
     }
 }
 
@@ -90,5 +99,15 @@ mod tests {
         assert!(!dir.path().join("sub/cp.json.tmp").exists());
         std::fs::write(file.path(), "{").unwrap();
         assert!(file.load().unwrap_err().to_string().contains("unreadable"));
+    }
+
+    #[test]
+    fn write_atomic_replaces_a_file_in_the_current_folder_too() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("state.json");
+        write_atomic(&path, b"one").unwrap();
+        write_atomic(&path, b"two").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"two");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 }

@@ -1,0 +1,137 @@
+//! The connection file of one identity (JSON, documented in the crate's README): which gateway
+//! peer to talk to, how to trust its TLS certificate, and the identity's MSP ID, certificate and
+//! private key.
+
+use crate::error::LedgerError;
+use fabric_gateway::{EcdsaP256Signer, Gateway, GatewayError, Identity};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use tonic_012::transport::{Certificate, Channel, ClientTlsConfig};
+
+/// The connection file of one identity; relative paths are resolved against the file's folder
+/// by [`ConnectionFile::load`].
+#[derive(Debug, Clone, Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct ConnectionFile {
+    /// `host:port` of the gateway peer.
+    pub peer_endpoint: String,
+    /// TLS server name to expect, when it differs from the endpoint's host.
+    #[serde(default)]
+    pub host_override: Option<String>,
+    /// PEM of the CA that signed the peer's TLS certificate; absent: plaintext gRPC.
+    #[serde(default)]
+    pub tls_ca_cert_path: Option<PathBuf>,
+    pub msp_id: String,
+    /// The identity's enrollment certificate (PEM).
+    pub cert_path: PathBuf,
+    /// Its private key: a PEM file, or a keystore folder holding exactly one key.
+    pub key_path: PathBuf,
+}
+
+fn gateway_error(context: &str) -> impl Fn(GatewayError) -> LedgerError + '_ {
+    move |e| LedgerError(format!("{context}: {e}"))
+}
+
+impl ConnectionFile {
+    /// Reads the file; relative paths in it become relative to its folder.
+    pub fn load(path: &Path) -> Result<ConnectionFile, LedgerError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| LedgerError(format!("cannot read {}: {e}", path.display())))?;
+        let mut file: ConnectionFile = serde_json::from_str(&text).map_err(|e| {
+            LedgerError(format!("{} is not a connection file: {e}", path.display()))
+        })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let at = |p: &Path| {
+            if p.is_relative() {
+                base.join(p)
+            } else {
+                p.to_path_buf()
+            }
+        };
+        file.cert_path = at(&file.cert_path);
+        file.key_path = at(&file.key_path);
+        file.tls_ca_cert_path = file.tls_ca_cert_path.as_deref().map(at);
+        Ok(file)
+    }
+
+    /// The identity's certificate (PEM bytes).
+    pub fn certificate(&self) -> Result<Vec<u8>, LedgerError> {
+        std::fs::read(&self.cert_path).map_err(|e| {
+            LedgerError(format!(
+                "certificate {}: {e}",
+                self.cert_path.display()
+            ))
+        })
+    }
+
+    /// Connects a Gateway to the peer as this identity.
+    pub async fn connect(&self) -> Result<Gateway, LedgerError> {
+        let identity = Identity::from_cert_file(&self.msp_id, &self.cert_path)
+            .map_err(gateway_error("identity"))?;
+        let signer = if self.key_path.is_dir() {
+            EcdsaP256Signer::from_keystore_dir(&self.key_path)
+        } else {
+            EcdsaP256Signer::from_file(&self.key_path)
+        }
+        .map_err(gateway_error("identity key"))?;
+        let scheme = if self.tls_ca_cert_path.is_some() {
+            "https"
+        } else {
+            "http"
+        };
+        let mut endpoint = Channel::from_shared(format!("{scheme}://{}", self.peer_endpoint))
+            .map_err(|e| LedgerError(format!("peerEndpoint {}: {e}", self.peer_endpoint)))?;
+        if let Some(ca) = &self.tls_ca_cert_path {
+            let pem = std::fs::read(ca)
+                .map_err(|e| LedgerError(format!("TLS CA {}: {e}", ca.display())))?;
+            let mut tls = ClientTlsConfig::new().ca_certificate(Certificate::from_pem(pem));
+            if let Some(host) = &self.host_override {
+                tls = tls.domain_name(host.clone());
+            }
+            endpoint = endpoint
+                .tls_config(tls)
+                .map_err(|e| LedgerError(format!("TLS configuration: {e}")))?;
+        }
+        let grpc = endpoint.connect().await.map_err(|e| {
+            LedgerError(format!("cannot connect to peer {}: {e}", self.peer_endpoint))
+        })?;
+        Gateway::connect(identity, Arc::new(signer), grpc).map_err(gateway_error("gateway"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paths_are_relative_to_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("oracle1.json");
+        std::fs::write(&path, r#"{"peerEndpoint":"localhost:7051","hostOverride":"peer0.fleet","tlsCaCertPath":"tls/ca.pem","mspId":"OracleMSP","certPath":"msp/cert.pem","keyPath":"/abs/key"}"#).unwrap();
+        let file = ConnectionFile::load(&path).unwrap();
+        assert_eq!(file.peer_endpoint, "localhost:7051");
+        assert_eq!(file.host_override.as_deref(), Some("peer0.fleet"));
+        assert_eq!(file.cert_path, dir.path().join("msp/cert.pem"));
+        assert_eq!(file.tls_ca_cert_path, Some(dir.path().join("tls/ca.pem")));
+        assert_eq!(file.key_path, PathBuf::from("/abs/key"));
+        let e = file.certificate().unwrap_err().to_string();
+        assert!(e.contains("msp/cert.pem"), "{e}");
+    }
+
+    #[test]
+    fn a_bad_file_is_named_with_what_is_missing() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("robot.json");
+        std::fs::write(&path, "{}").unwrap();
+        let e = ConnectionFile::load(&path).unwrap_err().to_string();
+        assert!(e.contains("robot.json") && e.contains("peerEndpoint"), "{e}");
+        std::fs::write(&path, r#"{"peerEndpoint":"p:1","mspId":"M","certPath":"c","keyPath":"k","peer":"typo"}"#).unwrap();
+        let e = ConnectionFile::load(&path).unwrap_err().to_string();
+        assert!(e.contains("peer"), "{e}");
+        let e = ConnectionFile::load(&dir.path().join("absent.json"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cannot read") && e.contains("absent.json"), "{e}");
+    }
+}

@@ -1,0 +1,117 @@
+//! What can go wrong talking to the ledger, and how a Gateway error is sorted.
+//!
+//! [`classify`] sorts a failed submission: an endorsement the chaincode answered with an error
+//! response ("chaincode response …") and any client-side mistake (invalid argument, permission)
+//! are refusals; unreachable or overloaded peers and orderers (unavailable, deadline exceeded,
+//! resource exhausted, aborted without a chaincode response) and commit-status failures are
+//! transient; a transaction invalidated with `MVCC_READ_CONFLICT` or `PHANTOM_READ_CONFLICT` is a
+//! conflict; any other validation code is a refusal.
+
+use fabric_gateway::pb::protos::TxValidationCode;
+use fabric_gateway::{GatewayError, TransactionError};
+use tonic_012::Code;
+
+/// A read that failed (connection, peer, or an unreadable answer), or a connection that could not
+/// be set up.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct LedgerError(pub String);
+
+/// Why a submitted transaction did not commit.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SubmitError {
+    /// The gateway, a peer or the orderer could not be reached or timed out: try again.
+    #[error("transient gateway error: {0}")]
+    Transient(String),
+    /// The transaction was ordered but invalidated by an MVCC (or phantom) read conflict: what it
+    /// read changed first, so it must be rebuilt from fresh reads and resubmitted.
+    #[error("MVCC read conflict: {0}")]
+    Conflict(String),
+    /// The chaincode (or the client's own request) was refused: final.
+    #[error("refused by the chaincode: {0}")]
+    Refused(String),
+}
+
+/// Whether a gateway error carries the chaincode's own error response.
+fn is_chaincode_response(error: &TransactionError) -> bool {
+    error.status.message().contains("chaincode response")
+        || error
+            .details
+            .iter()
+            .any(|d| d.message.contains("chaincode response"))
+}
+
+/// Sorts a submission failure into refusal, conflict or transient error (module docs).
+pub fn classify(error: GatewayError) -> SubmitError {
+    let text = error.to_string();
+    match &error {
+        GatewayError::Endorse(e) if is_chaincode_response(e) => SubmitError::Refused(text),
+        GatewayError::Endorse(e) | GatewayError::Submit(e) => match e.status.code() {
+            Code::Unavailable
+            | Code::DeadlineExceeded
+            | Code::ResourceExhausted
+            | Code::Aborted
+            | Code::Internal
+            | Code::Unknown
+            | Code::Cancelled => SubmitError::Transient(text),
+            _ => SubmitError::Refused(text),
+        },
+        GatewayError::CommitStatus(_) | GatewayError::Connection(_) => SubmitError::Transient(text),
+        GatewayError::Commit {
+            code: TxValidationCode::MvccReadConflict | TxValidationCode::PhantomReadConflict,
+            ..
+        } => SubmitError::Conflict(text),
+        _ => SubmitError::Refused(text),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fabric_gateway::pb::gateway::ErrorDetail;
+
+    fn endorse(code: Code, detail: &str) -> GatewayError {
+        GatewayError::Endorse(Box::new(TransactionError {
+            transaction_id: "tx".into(),
+            status: tonic_012::Status::new(code, "failed to endorse transaction"),
+            details: vec![ErrorDetail {
+                address: "peer0.fleet:7051".into(),
+                msp_id: "FleetMSP".into(),
+                message: detail.into(),
+            }],
+        }))
+    }
+
+    #[test]
+    fn gateway_errors_are_sorted_into_refusals_conflicts_and_transient_errors() {
+        let refused = endorse(
+            Code::Aborted,
+            "chaincode response 500, SubmitPlan: request r1 is already PLANNED (tx t9)",
+        );
+        assert!(
+            matches!(classify(refused), SubmitError::Refused(m) if m.contains("already PLANNED"))
+        );
+        assert!(matches!(
+            classify(endorse(Code::Unavailable, "no peers")),
+            SubmitError::Transient(_)
+        ));
+        assert!(matches!(
+            classify(endorse(Code::PermissionDenied, "access denied")),
+            SubmitError::Refused(_)
+        ));
+        let mvcc = GatewayError::Commit {
+            transaction_id: "tx".into(),
+            code: TxValidationCode::MvccReadConflict,
+        };
+        assert!(matches!(classify(mvcc), SubmitError::Conflict(_)));
+        let invalid = GatewayError::Commit {
+            transaction_id: "tx".into(),
+            code: TxValidationCode::EndorsementPolicyFailure,
+        };
+        assert!(matches!(classify(invalid), SubmitError::Refused(_)));
+        assert!(matches!(
+            classify(GatewayError::Connection("reset".into())),
+            SubmitError::Transient(_)
+        ));
+    }
+}

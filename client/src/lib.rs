@@ -1,0 +1,22 @@
+//! SkillChain's Fabric client plumbing, shared by every off-chain program (the oracle daemon, the
+//! robot DApps): the per-identity [`ConnectionFile`], a [`FabricClient`] over one channel of a
+//! peer's Fabric Gateway (evaluate, submit with errors sorted by [`classify`] into refused / MVCC
+//! conflict / transient, chaincode event streams resumed from a [`Checkpoint`]), and atomically
+//! replaced state files ([`CheckpointFile`], [`write_atomic`]).
+//!
+//! With the `memory` feature, [`memory::MemoryEvents`] gives the same event stream over
+//! `skillchain-chaincode`'s in-memory channel, for tests.
+
+pub mod checkpoint;
+pub mod connection;
+pub mod error;
+pub mod events;
+pub mod fabric;
+#[cfg(feature = "memory")]
+pub mod memory;
+
+pub use checkpoint::{write_atomic, Checkpoint, CheckpointFile};
+pub use connection::ConnectionFile;
+pub use error::{classify, LedgerError, SubmitError};
+pub use events::{EventStream, LedgerEvent};
+pub use fabric::FabricClient;
