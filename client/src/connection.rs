@@ -57,12 +57,8 @@ impl ConnectionFile {
 
     /// The identity's certificate (PEM bytes).
     pub fn certificate(&self) -> Result<Vec<u8>, LedgerError> {
-        std::fs::read(&self.cert_path).map_err(|e| {
-            LedgerError(format!(
-                "certificate {}: {e}",
-                self.cert_path.display()
-            ))
-        })
+        std::fs::read(&self.cert_path)
+            .map_err(|e| LedgerError(format!("certificate {}: {e}", self.cert_path.display())))
     }
 
     /// Connects a Gateway to the peer as this identity.
@@ -94,7 +90,10 @@ impl ConnectionFile {
                 .map_err(|e| LedgerError(format!("TLS configuration: {e}")))?;
         }
         let grpc = endpoint.connect().await.map_err(|e| {
-            LedgerError(format!("cannot connect to peer {}: {e}", self.peer_endpoint))
+            LedgerError(format!(
+                "cannot connect to peer {}: {e}",
+                self.peer_endpoint
+            ))
         })?;
         Gateway::connect(identity, Arc::new(signer), grpc).map_err(gateway_error("gateway"))
     }
@@ -125,13 +124,23 @@ mod tests {
         let path = dir.path().join("robot.json");
         std::fs::write(&path, "{}").unwrap();
         let e = ConnectionFile::load(&path).unwrap_err().to_string();
-        assert!(e.contains("robot.json") && e.contains("peerEndpoint"), "{e}");
-        std::fs::write(&path, r#"{"peerEndpoint":"p:1","mspId":"M","certPath":"c","keyPath":"k","peer":"typo"}"#).unwrap();
+        assert!(
+            e.contains("robot.json") && e.contains("peerEndpoint"),
+            "{e}"
+        );
+        std::fs::write(
+            &path,
+            r#"{"peerEndpoint":"p:1","mspId":"M","certPath":"c","keyPath":"k","peer":"typo"}"#,
+        )
+        .unwrap();
         let e = ConnectionFile::load(&path).unwrap_err().to_string();
         assert!(e.contains("peer"), "{e}");
         let e = ConnectionFile::load(&dir.path().join("absent.json"))
             .unwrap_err()
             .to_string();
-        assert!(e.contains("cannot read") && e.contains("absent.json"), "{e}");
+        assert!(
+            e.contains("cannot read") && e.contains("absent.json"),
+            "{e}"
+        );
     }
 }

@@ -128,7 +128,11 @@ mod tests {
         assert_eq!(next(&mut resumed).await.unwrap().block, 2);
         assert_eq!(next(&mut resumed).await.unwrap().block, 3);
         events.disconnect();
-        assert_eq!(next(&mut planner).await, None, "no oracle event on the planner stream");
+        assert_eq!(
+            next(&mut planner).await,
+            None,
+            "no oracle event on the planner stream"
+        );
         while let Some(e) = next(&mut live).await {
             assert!(e.block == 2 || e.block == 3);
         }

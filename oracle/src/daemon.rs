@@ -19,7 +19,6 @@
 //!   reputations read afresh and the report rebuilt (the chaincode re-derives the winner from
 //!   the reputations current at endorsement).
 
-use crate::checkpoint::{Checkpoint, CheckpointFile};
 use crate::config::{Config, ConfigError};
 use crate::ledger::{LedgerError, OracleLedger, Standing, SubmitError};
 use crate::metrics::Metrics;
@@ -28,6 +27,7 @@ use crate::provider::ProviderClient;
 use crate::round::{ask_all, build_report, NoReport};
 use serde::Deserialize;
 use skillchain_chaincode::oracle::RequestStatus;
+use skillchain_client::{Checkpoint, CheckpointFile};
 use skillchain_plan::{Catalog, Hundredths};
 use std::sync::Arc;
 use std::time::Duration;

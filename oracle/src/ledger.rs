@@ -6,8 +6,8 @@
 use async_trait::async_trait;
 use serde::Deserialize;
 use skillchain_chaincode::oracle::Request;
-use skillchain_plan::{Catalog, Hundredths, Reputation};
 pub use skillchain_client::{Checkpoint, EventStream, LedgerError, LedgerEvent, SubmitError};
+use skillchain_plan::{Catalog, Hundredths, Reputation};
 
 /// A registered provider and its on-ledger reputation (one entry of `GetReputations`).
 #[derive(Debug, Clone, PartialEq, Eq, Deserialize)]

@@ -8,10 +8,9 @@
 //! - [`provider`]: the OpenAI-compatible client; [`round`]: one round and its report;
 //! - [`ledger`]: what the daemon needs from the ledger, implemented over the Fabric Gateway
 //!   ([`fabric`]) and over the in-memory channel with the real contracts ([`memory`]);
-//! - [`checkpoint`]: the persisted event position; [`daemon`]: the loop; [`metrics`]: `/metrics`;
+//! - [`daemon`]: the loop, with `skillchain-client`'s checkpoint file; [`metrics`]: `/metrics`;
 //! - [`standin`]: the simulated OpenAI-compatible provider for tests, benchmarks and the demo.
 
-pub mod checkpoint;
 pub mod config;
 pub mod daemon;
 pub mod fabric;

@@ -6,7 +6,7 @@ mod common;
 
 use common::{config, network, plans_committed, request, stand_in, submit_intent, wait_until};
 use skillchain_chaincode::memory::MemoryNetwork;
-use skillchain_oracle::checkpoint::CheckpointFile;
+use skillchain_client::CheckpointFile;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
 use skillchain_oracle::ledger::{OracleLedger, SubmitError};

@@ -1,0 +1,91 @@
+//! [`RobotLedger`] over a peer's Fabric Gateway, with `skillchain-client` (connection file,
+//! gateway calls, error classification and event streams are documented there).
+
+use crate::ledger::{
+    parse_job, parse_robot, Chaincode, Checkpoint, EventStream, LedgerError, RobotLedger,
+    SubmitError,
+};
+use async_trait::async_trait;
+use skillchain_chaincode::planner::{Job, Robot};
+use skillchain_client::FabricClient;
+
+/// One robot identity's gateway connection.
+pub struct FabricRobotLedger {
+    client: FabricClient,
+    oracle: String,
+    planner: String,
+}
+
+impl FabricRobotLedger {
+    /// `oracle` and `planner` are the names the two chaincodes are deployed under.
+    pub fn new(client: FabricClient, oracle: &str, planner: &str) -> Self {
+        FabricRobotLedger {
+            client,
+            oracle: oracle.into(),
+            planner: planner.into(),
+        }
+    }
+}
+
+#[async_trait]
+impl RobotLedger for FabricRobotLedger {
+    async fn events(
+        &self,
+        chaincode: Chaincode,
+        checkpoint: Option<&Checkpoint>,
+    ) -> Result<EventStream, LedgerError> {
+        let name = match chaincode {
+            Chaincode::Oracle => &self.oracle,
+            Chaincode::Planner => &self.planner,
+        };
+        self.client.events(name, checkpoint).await
+    }
+
+    async fn robot(&self, robot_id: &str) -> Result<Robot, LedgerError> {
+        parse_robot(
+            &self
+                .client
+                .evaluate(&self.planner, "GetRobot", &[robot_id])
+                .await?,
+        )
+    }
+
+    async fn job(&self, request_id: &str) -> Result<Job, LedgerError> {
+        parse_job(
+            &self
+                .client
+                .evaluate(&self.planner, "GetJob", &[request_id])
+                .await?,
+        )
+    }
+
+    async fn complete_task(
+        &self,
+        request_id: &str,
+        step_index: usize,
+        result_json: &str,
+    ) -> Result<(), SubmitError> {
+        let index = step_index.to_string();
+        self.client
+            .submit(
+                &self.planner,
+                "CompleteTask",
+                &[request_id, &index, result_json],
+            )
+            .await
+            .map(drop)
+    }
+
+    async fn fail_task(
+        &self,
+        request_id: &str,
+        step_index: usize,
+        reason: &str,
+    ) -> Result<(), SubmitError> {
+        let index = step_index.to_string();
+        self.client
+            .submit(&self.planner, "FailTask", &[request_id, &index, reason])
+            .await
+            .map(drop)
+    }
+}

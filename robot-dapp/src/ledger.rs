@@ -1,0 +1,124 @@
+//! What a robot DApp needs from the ledger, as a trait: the event streams of both chaincodes
+//! (assignments ride in the planner's events and in the oracle's `PlanCommitted`, since Fabric
+//! keeps only the outermost chaincode's event), the robot's record and a job (to learn which step
+//! is assigned to it), and `CompleteTask` / `FailTask`. [`crate::fabric`] implements it over the
+//! Fabric Gateway, [`crate::memory`] over `skillchain-chaincode`'s in-memory channel.
+
+use async_trait::async_trait;
+use serde::Deserialize;
+use skillchain_chaincode::planner::{Job, Robot};
+pub use skillchain_client::{Checkpoint, EventStream, LedgerError, LedgerEvent, SubmitError};
+
+/// The two chaincodes whose events may assign a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Chaincode {
+    Oracle,
+    Planner,
+}
+
+impl Chaincode {
+    pub const BOTH: [Chaincode; 2] = [Chaincode::Oracle, Chaincode::Planner];
+
+    /// Short name, for file names and logs.
+    pub fn label(self) -> &'static str {
+        match self {
+            Chaincode::Oracle => "oracle",
+            Chaincode::Planner => "planner",
+        }
+    }
+}
+
+#[async_trait]
+pub trait RobotLedger: Send + Sync {
+    /// Events of `chaincode` after `checkpoint` (or from the next commit without one).
+    async fn events(
+        &self,
+        chaincode: Chaincode,
+        checkpoint: Option<&Checkpoint>,
+    ) -> Result<EventStream, LedgerError>;
+    /// `planner.GetRobot(robotId)`.
+    async fn robot(&self, robot_id: &str) -> Result<Robot, LedgerError>;
+    /// `planner.GetJob(requestId)`.
+    async fn job(&self, request_id: &str) -> Result<Job, LedgerError>;
+    /// `planner.CompleteTask(requestId, stepIndex, resultJson)`, waiting for the commit.
+    async fn complete_task(
+        &self,
+        request_id: &str,
+        step_index: usize,
+        result_json: &str,
+    ) -> Result<(), SubmitError>;
+    /// `planner.FailTask(requestId, stepIndex, reason)`, waiting for the commit.
+    async fn fail_task(
+        &self,
+        request_id: &str,
+        step_index: usize,
+        reason: &str,
+    ) -> Result<(), SubmitError>;
+}
+
+pub fn parse_robot(payload: &[u8]) -> Result<Robot, LedgerError> {
+    serde_json::from_slice(payload)
+        .map_err(|e| LedgerError(format!("GetRobot answered unreadable JSON: {e}")))
+}
+
+pub fn parse_job(payload: &[u8]) -> Result<Job, LedgerError> {
+    serde_json::from_slice(payload)
+        .map_err(|e| LedgerError(format!("GetJob answered unreadable JSON: {e}")))
+}
+
+/// The fields of any planner event payload (and of `PlanCommitted`) a DApp looks at.
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct EventPayload {
+    #[serde(default)]
+    robot_id: Option<String>,
+    #[serde(default)]
+    assignments: Vec<NamedRobot>,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct NamedRobot {
+    robot_id: String,
+}
+
+/// Whether an event may change what `robot_id` has to do: it assigns a step to the robot, or it
+/// is about the robot's own step (completed, failed, expired). Unreadable payloads count, so
+/// the DApp looks at the ledger rather than miss something.
+pub fn concerns(event: &LedgerEvent, robot_id: &str) -> bool {
+    match serde_json::from_slice::<EventPayload>(&event.payload) {
+        Ok(p) => {
+            p.robot_id.as_deref() == Some(robot_id)
+                || p.assignments.iter().any(|a| a.robot_id == robot_id)
+        }
+        Err(_) => true,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn event(payload: &str) -> LedgerEvent {
+        LedgerEvent {
+            block: 1,
+            tx_id: "t".into(),
+            chaincode: "planner".into(),
+            name: "TaskCompleted".into(),
+            payload: payload.as_bytes().to_vec(),
+        }
+    }
+
+    #[test]
+    fn an_event_concerns_the_robots_it_assigns_or_names() {
+        let assigned = event(
+            r#"{"requestId":"r","jobStatus":"RUNNING","stepIndex":0,"robotId":"vulcan-1","assignments":[{"requestId":"r","stepIndex":1,"robotId":"atlas-1","robotType":"Atlas","skill":"Grasp","assignedAt":"2026-06-18T07:48:16Z","deadline":"2026-06-18T07:53:16Z"}]}"#,
+        );
+        assert!(concerns(&assigned, "atlas-1"));
+        assert!(concerns(&assigned, "vulcan-1"));
+        assert!(!concerns(&assigned, "iris-1"));
+        let intent = event(r#"{"id":"r","intent":"weld","status":"PENDING"}"#);
+        assert!(!concerns(&intent, "atlas-1"));
+        assert!(concerns(&event("not json"), "atlas-1"));
+    }
+}

@@ -1,0 +1,16 @@
+//! SkillChain's robot DApp (`robot-dapp`), step 8 of the paper: one process per robot instance,
+//! with that robot's identity. It hears its assignments (events of both chaincodes, checkpointed),
+//! asks the ledger which step is assigned to it, executes the step and reports `CompleteTask` or
+//! `FailTask`; after a crash it neither skips nor repeats a step.
+//!
+//! - [`ledger`]: what the DApp needs from the ledger, implemented over the Fabric Gateway
+//!   ([`fabric`]) and over the in-memory channel with the real contracts ([`memory`]);
+//! - [`executor`]: simulated durations, or a command with the step in its environment;
+//! - [`journal`]: the local record of the step under way; [`dapp`]: the loop.
+
+pub mod dapp;
+pub mod executor;
+pub mod fabric;
+pub mod journal;
+pub mod ledger;
+pub mod memory;

@@ -1,0 +1,302 @@
+//! Shared test setup: an in-memory channel with the real contracts, the paper's fleet (atlas-1,
+//! atlas-2, vulcan-1, iris-1) and one provider; committed plans; robot DApps on tasks that tests
+//! stop, abort (like kill -9) and restart; and an executor that records every run.
+#![allow(dead_code)] // each test file uses its own subset
+
+use async_trait::async_trait;
+use serde_json::{json, Value};
+use skillchain_chaincode::ledger::Caller;
+use skillchain_chaincode::memory::MemoryNetwork;
+use skillchain_chaincode::time::Timestamp;
+use skillchain_chaincode::{OracleContract, PlannerContract};
+use skillchain_client::memory::MemoryEvents;
+use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Lcs, Reputation};
+use skillchain_robot_dapp::dapp::RobotDapp;
+use skillchain_robot_dapp::executor::{Executor, Step};
+use skillchain_robot_dapp::journal::{Journal, JournalFile, Outcome};
+use skillchain_robot_dapp::memory::MemoryRobotLedger;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use tokio::sync::watch;
+use tokio::task::JoinHandle;
+
+pub const ROBOTS: [(&str, &str); 4] = [
+    ("atlas-1", "Atlas"),
+    ("atlas-2", "Atlas"),
+    ("vulcan-1", "Vulcan"),
+    ("iris-1", "Iris"),
+];
+
+pub fn caller(msp: &str, id: &str, role: &str, robot: Option<&str>) -> Caller {
+    let mut attributes = BTreeMap::new();
+    attributes.insert("skillchain.role".to_string(), role.to_string());
+    if let Some(robot) = robot {
+        attributes.insert("skillchain.robot".to_string(), robot.to_string());
+    }
+    Caller {
+        msp_id: msp.into(),
+        enrollment_id: id.into(),
+        attributes,
+    }
+}
+
+/// A robot identity, as Fabric CA enrolls it (`skillchain.role=robot`, `skillchain.robot=id`).
+pub fn robot(id: &str) -> Caller {
+    caller("FleetMSP", id, "robot", Some(id))
+}
+
+pub fn user() -> Caller {
+    caller("UsersMSP", "user1", "user", None)
+}
+
+/// The channel, the fleet (every skill with a 60 s deadline) and provider `gpt` served by
+/// `oracle1`.
+pub struct Fleet {
+    pub net: Arc<MemoryNetwork>,
+    pub events: MemoryEvents,
+}
+
+impl Fleet {
+    pub async fn new() -> Fleet {
+        let net = MemoryNetwork::new();
+        net.deploy("oracle", Arc::new(OracleContract::default()));
+        net.deploy("planner", Arc::new(PlannerContract::default()));
+        net.set_time(Timestamp::new(1_781_768_896, 0));
+        let catalog = Catalog::skillchain_rtd();
+        let admin = caller("FleetMSP", "fleet-admin", "admin", None);
+        for (id, robot_type) in ROBOTS {
+            let t = catalog.robot(robot_type).unwrap();
+            let skills: Vec<Value> = t
+                .skills
+                .iter()
+                .map(|s| json!({"name": s.name, "parameter": s.parameter, "deadlineSeconds": 60}))
+                .collect();
+            let skills = json!({"role": t.role, "skills": skills}).to_string();
+            net.submit(
+                "planner",
+                &admin,
+                "RegisterRobot",
+                &[id, robot_type, &skills],
+            )
+            .await
+            .result
+            .unwrap();
+        }
+        let oracle_admin = caller("OracleMSP", "oracle-admin", "admin", None);
+        net.submit(
+            "oracle",
+            &oracle_admin,
+            "RegisterOracle",
+            &["oracle1", "gpt", "gpt-model"],
+        )
+        .await
+        .result
+        .unwrap();
+        let net = Arc::new(net);
+        Fleet {
+            events: MemoryEvents::new(net.clone()),
+            net,
+        }
+    }
+
+    /// A user submits `intent` and the oracle commits `plan` for it; the request id.
+    pub async fn plan(&self, intent: &str, plan: &str) -> String {
+        let request = self
+            .net
+            .submit("oracle", &user(), "SubmitIntent", &[intent])
+            .await
+            .json();
+        let id = request["id"].as_str().unwrap().to_string();
+        let catalog = Catalog::skillchain_rtd();
+        let answers = [Answer {
+            provider: "gpt".into(),
+            plan: Some(parse_plan(plan, &catalog).unwrap()),
+        }];
+        let outcome = aggregate(&answers, &[Reputation::default()], &Lcs).unwrap();
+        let report = json!({
+            "requestId": id,
+            "intentHash": request["intentHash"],
+            "answers": [{"provider": "gpt", "model": "gpt-model", "rawAnswer": plan}],
+            "matrix": outcome.matrix,
+            "winner": {"provider": "gpt", "plan": plan},
+        });
+        let oracle = caller("OracleMSP", "oracle1", "oracle", None);
+        let r = self
+            .net
+            .submit("oracle", &oracle, "SubmitPlan", &[&id, &report.to_string()])
+            .await;
+        r.result.unwrap();
+        id
+    }
+
+    pub async fn query(&self, function: &str, args: &[&str]) -> Value {
+        self.net
+            .submit("planner", &user(), function, args)
+            .await
+            .json()
+    }
+
+    pub async fn job(&self, id: &str) -> Value {
+        self.query("GetJob", &[id]).await
+    }
+
+    /// A robot DApp for `robot_id` (identity `caller`) on a task, once it listens.
+    pub async fn start(
+        &self,
+        caller: Caller,
+        robot_id: &str,
+        state: &Path,
+        executor: Arc<dyn Executor>,
+        grace: Duration,
+    ) -> Running {
+        let ledger = Arc::new(MemoryRobotLedger::new(
+            self.net.clone(),
+            self.events.clone(),
+            caller,
+            "oracle",
+            "planner",
+        ));
+        let dapp = RobotDapp::new(ledger.clone(), executor, robot_id, state, grace);
+        let (stop, shutdown) = watch::channel(false);
+        let task = tokio::spawn(async move { dapp.run(shutdown).await });
+        wait_until("the DApp listens", async || ledger.streams_opened() >= 2).await;
+        Running { ledger, stop, task }
+    }
+}
+
+/// A DApp on a task.
+pub struct Running {
+    pub ledger: Arc<MemoryRobotLedger>,
+    pub stop: watch::Sender<bool>,
+    pub task: JoinHandle<std::io::Result<()>>,
+}
+
+impl Running {
+    /// Kills it at once, wherever it is (like kill -9).
+    pub async fn abort(self) {
+        self.task.abort();
+        assert!(self.task.await.unwrap_err().is_cancelled());
+    }
+
+    /// Asks it to stop and waits for it.
+    pub async fn shutdown(self) {
+        self.stop.send(true).unwrap();
+        tokio::time::timeout(Duration::from_secs(10), self.task)
+            .await
+            .expect("the DApp stops")
+            .unwrap()
+            .unwrap();
+    }
+}
+
+/// The state folder of one robot.
+pub fn state(dir: &Path, robot_id: &str) -> PathBuf {
+    dir.join(robot_id)
+}
+
+pub fn journal(dir: &Path, robot_id: &str) -> Journal {
+    JournalFile::new(state(dir, robot_id).join("journal.json"))
+        .load(robot_id)
+        .unwrap()
+}
+
+/// Polls `condition` every 10 ms for up to 10 s.
+pub async fn wait_until(what: &str, mut condition: impl AsyncFnMut() -> bool) {
+    for _ in 0..1000 {
+        if condition().await {
+            return;
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    panic!("timed out waiting until {what}");
+}
+
+pub async fn wait_for_status(fleet: &Fleet, id: &str, status: &str) -> Value {
+    let mut last = Value::Null;
+    wait_until(&format!("job {id} is {status}"), async || {
+        last = fleet.job(id).await;
+        last["status"] == status
+    })
+    .await;
+    last
+}
+
+/// One run of the recording executor.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Run {
+    pub robot_id: String,
+    pub request_id: String,
+    pub step_index: usize,
+    pub resumed: bool,
+    pub finished: bool,
+}
+
+/// An executor that records its runs, takes `duration` per step, and holds the steps whose
+/// index is in its held set until they are released.
+pub struct Recorder {
+    runs: Mutex<Vec<Run>>,
+    held: watch::Sender<BTreeSet<usize>>,
+    duration: Duration,
+}
+
+impl Recorder {
+    pub fn new(duration: Duration) -> Arc<Recorder> {
+        Arc::new(Recorder {
+            runs: Mutex::new(Vec::new()),
+            held: watch::channel(BTreeSet::new()).0,
+            duration,
+        })
+    }
+
+    pub fn hold(&self, step_index: usize) {
+        self.held.send_modify(|h| {
+            h.insert(step_index);
+        });
+    }
+
+    pub fn release(&self, step_index: usize) {
+        self.held.send_modify(|h| {
+            h.remove(&step_index);
+        });
+    }
+
+    pub fn runs(&self) -> Vec<Run> {
+        self.runs.lock().unwrap().clone()
+    }
+
+    /// Runs of one step: (started, finished).
+    pub fn count(&self, request_id: &str, step_index: usize) -> (usize, usize) {
+        let runs = self.runs();
+        let of: Vec<_> = runs
+            .iter()
+            .filter(|r| r.request_id == request_id && r.step_index == step_index)
+            .collect();
+        (of.len(), of.iter().filter(|r| r.finished).count())
+    }
+}
+
+#[async_trait]
+impl Executor for Recorder {
+    async fn execute(&self, step: &Step) -> Outcome {
+        let index = {
+            let mut runs = self.runs.lock().unwrap();
+            runs.push(Run {
+                robot_id: step.robot_id.clone(),
+                request_id: step.request_id.clone(),
+                step_index: step.step_index,
+                resumed: step.resumed,
+                finished: false,
+            });
+            runs.len() - 1
+        };
+        let mut held = self.held.subscribe();
+        let _ = held.wait_for(|h| !h.contains(&step.step_index)).await;
+        tokio::time::sleep(self.duration).await;
+        self.runs.lock().unwrap()[index].finished = true;
+        Outcome::Completed {
+            result: json!({"by": step.robot_id, "skill": step.skill}),
+        }
+    }
+}
