@@ -98,8 +98,13 @@ PY
         local why="exit $rc"
         ((rc == 139)) && why="SIGSEGV"
         ((rc == 132)) && why="SIGILL: an instruction this CPU lacks"
-        echo "setup-smollm2: a test generation failed ($why):" >&2
-        grep -v '^llama_graph_n_input' <<<"$out" | tail -n 15 >&2
+        out="$(grep -v '^llama_graph_n_input' <<<"$out" | tail -n 15)"
+        if [[ -n "$out" ]]; then
+            echo "setup-smollm2: a test generation failed ($why):" >&2
+            echo "$out" >&2
+        else
+            echo "setup-smollm2: a test generation failed ($why)" >&2
+        fi
         return 1
     fi
     say "test generation: $(grep '^smoke answer:' <<<"$out" | cut -c15-)"

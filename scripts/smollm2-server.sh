@@ -12,6 +12,9 @@
 #   --threads N     CPU threads for inference (default: nproc)
 #   --timeout S     seconds to wait for the server to answer (default 120)
 #   --model PATH    another GGUF file (default: the SmolLM2 file of setup-smollm2.sh)
+#   --chat_format F llama-cpp-python chat format (default chatml, what SmolLM2-Instruct is trained
+#                   on); "gguf" uses the template inside the GGUF file instead (ChatML plus a
+#                   default "You are a helpful AI assistant named SmolLM" system message)
 #
 # Then: base URL http://127.0.0.1:PORT/v1, model "SmolLM2-135M-Instruct", no API key.
 # The PID file and the log are under ${SKILLCHAIN_CACHE:-$HOME/.cache/skillchain}/run/.
@@ -31,6 +34,7 @@ PORT_GIVEN=0
 N_CTX=2048
 THREADS="$(nproc 2>/dev/null || echo 2)"
 TIMEOUT=120
+CHAT_FORMAT=chatml
 
 usage() {
     sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'
@@ -49,6 +53,7 @@ while [[ $# -gt 0 ]]; do
         --threads) THREADS="${2:?--threads needs a value}"; shift 2 ;;
         --timeout) TIMEOUT="${2:?--timeout needs a value}"; shift 2 ;;
         --model) MODEL="${2:?--model needs a value}"; shift 2 ;;
+        --chat_format | --chat-format) CHAT_FORMAT="${2:?--chat_format needs a value}"; shift 2 ;;
         -h | --help) usage 0 ;;
         *) die "unknown argument '$1' (see --help)" ;;
     esac
@@ -113,16 +118,18 @@ start)
     mkdir -p "$RUN_DIR"
     LOG="$(log_file "$PORT")"
     # SmolLM2-Instruct is trained on the ChatML format (<|im_start|>role ... <|im_end|>), which is
-    # also the chat template its GGUF carries; chatml keeps the prompt exactly as the messages
-    # say (the GGUF template would add a default "You are a helpful AI assistant named SmolLM"
-    # system message when there is none).
-    say "starting llama.cpp's server on 127.0.0.1:$PORT with $(basename "$MODEL") (n_ctx $N_CTX, $THREADS threads)"
+    # also what the chat template inside its GGUF writes; chatml keeps the prompt to what the
+    # messages say (the GGUF template adds a default "You are a helpful AI assistant named
+    # SmolLM, trained by Hugging Face" system message when there is none).
+    FORMAT_ARGS=(--chat_format "$CHAT_FORMAT")
+    [[ "$CHAT_FORMAT" == gguf ]] && FORMAT_ARGS=()
+    say "starting llama.cpp's server on 127.0.0.1:$PORT with $(basename "$MODEL") (n_ctx $N_CTX, $THREADS threads, chat format $CHAT_FORMAT)"
     # setsid: its own session, so a terminal's Ctrl-C or hang-up does not reach it; as the shell's
     # background child it is no group leader, so setsid execs in place and $! is the server itself.
     setsid "$VENV/bin/python" -m llama_cpp.server \
         --model "$MODEL" --model_alias "$ALIAS" \
         --host 127.0.0.1 --port "$PORT" \
-        --chat_format chatml --n_ctx "$N_CTX" \
+        "${FORMAT_ARGS[@]}" --n_ctx "$N_CTX" \
         --n_threads "$THREADS" --n_threads_batch "$THREADS" \
         </dev/null >"$LOG" 2>&1 &
     pid=$!

@@ -301,7 +301,7 @@ async fn load_reputations(ledger: &dyn Ledger) -> Outcome<BTreeMap<String, Reput
 #[derive(Debug, Serialize)]
 #[serde(rename_all = "camelCase")]
 struct PlanCommitted<'a> {
-    request_id: &'a str,
+    // The request id comes with the flattened job update; a second field would repeat the key.
     plan: String,
     winner: &'a str,
     #[serde(flatten)]
@@ -430,7 +430,6 @@ impl OracleContract {
         }
         writes.flush(ledger).await?;
         let event = PlanCommitted {
-            request_id: id,
             plan: plan_text,
             winner: &verified.winner,
             job,

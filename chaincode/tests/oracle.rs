@@ -181,6 +181,19 @@ async fn an_honest_report_is_verified_stored_and_starts_the_job_in_the_same_tran
     );
     let payload = event.json();
     assert_eq!(payload["plan"], GT);
+    assert_eq!(payload["requestId"], id.as_str());
+    // Strict clients (serde's derive) refuse a JSON object that repeats a key.
+    #[derive(serde::Deserialize)]
+    #[serde(rename_all = "camelCase")]
+    struct Strict {
+        request_id: String,
+        plan: String,
+    }
+    let strict: Strict = serde_json::from_slice(&event.payload).expect("each key once");
+    assert_eq!(
+        (strict.request_id.as_str(), strict.plan.as_str()),
+        (id.as_str(), GT)
+    );
     assert_eq!(
         assignments(&payload),
         vec![(id.clone(), 0, "atlas-1".to_string())]

@@ -1,5 +1,7 @@
-//! `skillchain`: the SkillChain command line — offline evaluation of LLM oracle rounds on the
-//! SkillChain-RTD benchmark, simulated providers, and the demo.
+//! `skillchain`: the SkillChain command line — the user's and operator's ledger commands
+//! (intents, robots, reputations, a live event tail; see the `skillchain_cli` library), offline
+//! evaluation of LLM oracle rounds on the SkillChain-RTD benchmark, simulated providers, and the
+//! demo.
 
 mod data;
 mod eval;
@@ -8,25 +10,70 @@ mod simulate;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
+use skillchain_cli::commands::LedgerCommands;
+use skillchain_cli::fabric::FabricLedger;
+use skillchain_cli::ledger::Chaincodes;
+use skillchain_client::{ConnectionFile, FabricClient};
 use skillchain_plan::{Catalog, Exact, Lcs, Similarity, TfIdf};
+use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 #[derive(Parser)]
 #[command(
     name = "skillchain",
     version,
-    about = "Decentralized LLM-planned multi-robot work: evaluation, simulation, demo"
+    about = "Decentralized LLM-planned multi-robot work: submit and follow intents on the SkillChain ledger, inspect robots and reputations; offline evaluation, simulation, demo"
 )]
 struct Cli {
-    /// Skill catalog (JSON); the paper's fleet when omitted.
+    /// Skill catalog (JSON) of the offline commands; the paper's fleet when omitted.
     #[arg(long, global = true, value_name = "FILE")]
     catalog: Option<PathBuf>,
+    #[command(flatten)]
+    ledger: LedgerArgs,
     #[command(subcommand)]
     command: Command,
 }
 
+/// Where the ledger commands find the network.
+#[derive(clap::Args)]
+struct LedgerArgs {
+    /// Connection file of the identity to act as (peer endpoint, TLS CA, MSP ID, certificate,
+    /// key; one per identity, as fabric-network/ writes them). Needed by the ledger commands.
+    #[arg(
+        long,
+        global = true,
+        env = "SKILLCHAIN_CONNECTION",
+        value_name = "FILE"
+    )]
+    connection: Option<PathBuf>,
+    #[arg(
+        long,
+        global = true,
+        env = "SKILLCHAIN_CHANNEL",
+        default_value = "skillchain"
+    )]
+    channel: String,
+    #[arg(
+        long,
+        global = true,
+        env = "SKILLCHAIN_ORACLE_CHAINCODE",
+        default_value = "oracle"
+    )]
+    oracle_chaincode: String,
+    #[arg(
+        long,
+        global = true,
+        env = "SKILLCHAIN_PLANNER_CHAINCODE",
+        default_value = "planner"
+    )]
+    planner_chaincode: String,
+}
+
 #[derive(Subcommand)]
 enum Command {
+    #[command(flatten)]
+    Ledger(LedgerCommand),
     /// Run the oracle round by round over model outputs and write the paper's result files.
     Eval {
         /// Tasks CSV: ID,Task,Decomposition (the decomposition is the ground truth).
@@ -75,6 +122,137 @@ enum Command {
         #[command(flatten)]
         sbert: SbertArgs,
     },
+}
+
+/// The ledger commands.
+#[derive(Subcommand)]
+enum LedgerCommand {
+    /// Submit, show and list intents (submitting needs a user identity).
+    Intent {
+        #[command(subcommand)]
+        command: IntentCommand,
+    },
+    /// The robot instances: type, availability, current step.
+    Robots,
+    /// Every LLM provider's on-ledger reputation and how many rounds it rests on.
+    Reputation,
+    /// Live tail of the events of both chaincodes, one line each, until Ctrl-C.
+    Watch {
+        /// Print each event as a JSON object instead (payload included as JSON).
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum IntentCommand {
+    /// Submit an intent (oracle SubmitIntent) and print its request id.
+    Submit {
+        /// What the robots should do, in plain words.
+        text: String,
+        /// Then follow the request: its plan, each step as it is assigned and completed, until
+        /// JobCompleted (exit 0) or JobFailed (exit 1).
+        #[arg(long)]
+        wait: bool,
+        /// With --wait: give up (exit 1) after this many seconds.
+        #[arg(long, value_name = "SECONDS", default_value_t = 600, requires = "wait")]
+        timeout: u64,
+    },
+    /// A request: its intent and status, the oracle's report (answers, similarity matrix,
+    /// winner and why) and the job with its steps.
+    Show {
+        /// The request id (the SubmitIntent transaction id).
+        id: String,
+    },
+    /// A page of requests, oldest first by status, or all in id order.
+    List {
+        #[arg(long, value_enum)]
+        status: Option<StatusArg>,
+        /// Requests per page (1-100) [chaincode default: 20].
+        #[arg(long, value_name = "N")]
+        page_size: Option<u32>,
+        /// Where the page starts: the bookmark the previous page printed.
+        #[arg(long, value_name = "B")]
+        bookmark: Option<String>,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum StatusArg {
+    Pending,
+    Planned,
+    Failed,
+}
+
+impl StatusArg {
+    fn as_ledger(self) -> &'static str {
+        match self {
+            StatusArg::Pending => "PENDING",
+            StatusArg::Planned => "PLANNED",
+            StatusArg::Failed => "FAILED",
+        }
+    }
+}
+
+/// The ledger commands, run on the Fabric Gateway as the identity of `--connection`.
+async fn run_ledger(args: LedgerArgs, command: LedgerCommand) -> Result<()> {
+    let path = args.connection.as_deref().context(
+        "this command talks to the ledger: give --connection FILE (or SKILLCHAIN_CONNECTION), the connection file of your identity",
+    )?;
+    let connection = ConnectionFile::load(path).context("--connection")?;
+    let client = FabricClient::connect(&connection, &args.channel)
+        .await
+        .with_context(|| {
+            format!(
+                "cannot connect to {} as {} (channel {})",
+                connection.peer_endpoint, connection.msp_id, args.channel
+            )
+        })?;
+    let chaincodes = Chaincodes {
+        oracle: args.oracle_chaincode,
+        planner: args.planner_chaincode,
+    };
+    let commands = LedgerCommands::new(FabricLedger::new(client, chaincodes));
+    let mut out = std::io::stdout();
+    let text = match command {
+        LedgerCommand::Intent { command } => match command {
+            IntentCommand::Submit {
+                text, wait: false, ..
+            } => format!("{}\n", commands.submit(&text).await?),
+            IntentCommand::Submit { text, timeout, .. } => {
+                commands
+                    .submit_and_wait(&text, Duration::from_secs(timeout), &mut out)
+                    .await?;
+                String::new()
+            }
+            IntentCommand::Show { id } => commands.show(&id).await?,
+            IntentCommand::List {
+                status,
+                page_size,
+                bookmark,
+            } => {
+                commands
+                    .list(
+                        status.map(StatusArg::as_ledger),
+                        page_size,
+                        bookmark.as_deref(),
+                    )
+                    .await?
+            }
+        },
+        LedgerCommand::Robots => commands.robots().await?,
+        LedgerCommand::Reputation => commands.reputation().await?,
+        LedgerCommand::Watch { json } => {
+            let stop = async {
+                let _ = tokio::signal::ctrl_c().await;
+            };
+            commands.watch(json, &mut out, stop).await?;
+            String::new()
+        }
+    };
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .context("cannot write to the output")
 }
 
 #[derive(clap::Args)]
@@ -206,19 +384,19 @@ const DEMO_PROVIDERS: [&str; 4] = [
 ];
 
 fn main() -> std::process::ExitCode {
-    match run(Cli::parse()) {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            // The whole chain on one line, without a backtrace: this is read by people.
-            eprintln!("error: {e:#}");
-            std::process::ExitCode::FAILURE
-        }
-    }
+    skillchain_cli::finish(run(Cli::parse()), &mut std::io::stderr())
 }
 
 fn run(cli: Cli) -> Result<()> {
-    let catalog = load_catalog(cli.catalog.as_deref())?;
+    let catalog = || load_catalog(cli.catalog.as_deref());
     match cli.command {
+        Command::Ledger(command) => {
+            let runtime = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+                .context("cannot start the async runtime")?;
+            runtime.block_on(run_ledger(cli.ledger, command))
+        }
         Command::Eval {
             tasks,
             outputs,
@@ -234,20 +412,21 @@ fn run(cli: Cli) -> Result<()> {
             &sbert.sbert_model,
             &out,
             plots.as_deref().map(|dir| (dir, heatmap_task.as_str())),
-            &catalog,
+            &catalog()?,
         ),
         Command::Simulate {
             tasks,
             out,
             providers,
             seed,
-        } => run_simulate(&tasks, &out, &providers, seed, &catalog),
+        } => run_simulate(&tasks, &out, &providers, seed, &catalog()?),
         Command::Demo {
             tasks,
             out,
             seed,
             sbert,
         } => {
+            let catalog = catalog()?;
             let providers = DEMO_PROVIDERS
                 .iter()
                 .map(|p| p.parse())

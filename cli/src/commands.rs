@@ -1,0 +1,355 @@
+//! The ledger commands of `skillchain` (`intent submit|show|list`, `robots`, `reputation`,
+//! `watch`) over any [`Ledger`]: the binary runs them on the Fabric Gateway, the tests on the
+//! in-memory channel with the real contracts. A chaincode's refusal becomes an error whose text
+//! is the chaincode's own message.
+
+use crate::follow::Follower;
+use crate::ledger::{CallError, Chaincode, Ledger, LedgerEvent};
+use crate::render;
+use crate::views::{parse, EventPayload, Page, ReputationView, RequestWithReport};
+use anyhow::{anyhow, bail, Context, Result};
+use skillchain_chaincode::oracle::Request;
+use skillchain_chaincode::planner::{Job, JobStatus, Robot};
+use std::collections::BTreeMap;
+use std::future::Future;
+use std::io::Write;
+use std::time::Duration;
+
+/// A refusal as the chaincode worded it; an unreachable ledger with what was asked.
+fn call_error(chaincode: Chaincode, function: &str, e: CallError) -> anyhow::Error {
+    match e {
+        CallError::Refused(message) => anyhow!(message),
+        CallError::Unavailable(text) => {
+            anyhow!("cannot reach the ledger ({chaincode:?}.{function}): {text}")
+        }
+    }
+}
+
+/// A page bookmark as the commands print it: the ledger's bookmark is a state key with NUL
+/// separators, so it is shown in hex to survive a shell.
+fn bookmark_text(raw: &str) -> String {
+    raw.bytes().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The ledger's bookmark from one [`bookmark_text`] printed.
+fn bookmark_raw(text: &str) -> Result<String> {
+    let bad = || anyhow!("--bookmark {text:?} is not a bookmark `intent list` printed");
+    if text.len() % 2 != 0 {
+        return Err(bad());
+    }
+    let bytes = (0..text.len())
+        .step_by(2)
+        .map(|i| u8::from_str_radix(text.get(i..i + 2).ok_or_else(bad)?, 16).map_err(|_| bad()))
+        .collect::<Result<Vec<u8>>>()?;
+    String::from_utf8(bytes).map_err(|_| bad())
+}
+
+fn write_out(out: &mut dyn Write, text: &str) -> Result<()> {
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .context("cannot write to the output")
+}
+
+/// The ledger commands, on one identity's view of the channel.
+pub struct LedgerCommands<L> {
+    ledger: L,
+}
+
+impl<L: Ledger> LedgerCommands<L> {
+    pub fn new(ledger: L) -> Self {
+        LedgerCommands { ledger }
+    }
+
+    async fn evaluate(
+        &self,
+        chaincode: Chaincode,
+        function: &str,
+        args: &[&str],
+    ) -> Result<Vec<u8>> {
+        self.ledger
+            .evaluate(chaincode, function, args)
+            .await
+            .map_err(|e| call_error(chaincode, function, e))
+    }
+
+    async fn get_job(&self, request_id: &str) -> Result<Option<Job>> {
+        match self
+            .ledger
+            .evaluate(Chaincode::Planner, "GetJob", &[request_id])
+            .await
+        {
+            Ok(bytes) => parse("GetJob", &bytes).map(Some),
+            // Before its plan is committed a request has no job; the planner says so.
+            Err(CallError::Refused(_)) => Ok(None),
+            Err(e) => Err(call_error(Chaincode::Planner, "GetJob", e)),
+        }
+    }
+
+    async fn submit_intent(&self, intent: &str) -> Result<Request> {
+        let bytes = self
+            .ledger
+            .submit(Chaincode::Oracle, "SubmitIntent", &[intent])
+            .await
+            .map_err(|e| call_error(Chaincode::Oracle, "SubmitIntent", e))?;
+        parse("SubmitIntent", &bytes)
+    }
+
+    /// `intent submit TEXT`: submits the intent; its request id.
+    pub async fn submit(&self, intent: &str) -> Result<String> {
+        Ok(self.submit_intent(intent).await?.id)
+    }
+
+    /// `intent submit TEXT --wait`: submits the intent, writes its request id, then follows the
+    /// request through its plan and every step until `JobCompleted` (success) or `JobFailed`
+    /// (an error with the reason), for at most `timeout`.
+    pub async fn submit_and_wait(
+        &self,
+        intent: &str,
+        timeout: Duration,
+        out: &mut dyn Write,
+    ) -> Result<String> {
+        // Listen first, so no event of the new request is missed.
+        let mut follower = Follower::open(&self.ledger).await?;
+        let id = self.submit_intent(intent).await?.id;
+        write_out(out, &format!("{id}\n"))?;
+        let mut progress = Progress::new(&id);
+        let deadline = tokio::time::Instant::now() + timeout;
+        loop {
+            let event = match tokio::time::timeout_at(deadline, follower.next()).await {
+                Ok(event) => event?,
+                Err(_) => bail!(
+                    "gave up after {} s: request {id} has not finished; follow it with `skillchain intent show {id}`",
+                    timeout.as_secs()
+                ),
+            };
+            let Some(payload) = EventPayload::parse(&event.payload) else {
+                continue;
+            };
+            let lines = progress.lines(self, &event, &payload).await?;
+            write_out(out, &lines)?;
+            if let Some(end) = progress.end(&event, &payload) {
+                return end.map(|()| id);
+            }
+        }
+    }
+
+    /// `intent show ID`: the request, its report and its job.
+    pub async fn show(&self, id: &str) -> Result<String> {
+        let bytes = self
+            .evaluate(Chaincode::Oracle, "GetRequest", &[id])
+            .await?;
+        let shown: RequestWithReport = parse("GetRequest", &bytes)?;
+        let job = match shown.request.plan {
+            Some(_) => self.get_job(id).await?,
+            None => None,
+        };
+        Ok(render::request(&shown, job.as_ref()))
+    }
+
+    /// `intent list`: one page of requests, of one status or all.
+    pub async fn list(
+        &self,
+        status: Option<&str>,
+        page_size: Option<u32>,
+        bookmark: Option<&str>,
+    ) -> Result<String> {
+        let size = page_size.map(|n| n.to_string()).unwrap_or_default();
+        let bookmark = bookmark.map(bookmark_raw).transpose()?.unwrap_or_default();
+        let args = [status.unwrap_or_default(), size.as_str(), bookmark.as_str()];
+        let bytes = self
+            .evaluate(Chaincode::Oracle, "ListRequests", &args)
+            .await?;
+        let page: Page<Request> = parse("ListRequests", &bytes)?;
+        Ok(render::request_list(
+            &page.items,
+            &bookmark_text(&page.bookmark),
+        ))
+    }
+
+    /// `robots`: every robot instance with its type, availability and current step.
+    pub async fn robots(&self) -> Result<String> {
+        let bytes = self.evaluate(Chaincode::Planner, "ListRobots", &[]).await?;
+        let robots: Vec<Robot> = parse("ListRobots", &bytes)?;
+        let mut jobs = BTreeMap::new();
+        for step in robots.iter().filter_map(|r| r.current.as_ref()) {
+            if !jobs.contains_key(&step.request_id) {
+                if let Some(job) = self.get_job(&step.request_id).await? {
+                    jobs.insert(step.request_id.clone(), job);
+                }
+            }
+        }
+        Ok(render::robots(&robots, &jobs))
+    }
+
+    /// `reputation`: every provider's reputation and how many rounds it rests on.
+    pub async fn reputation(&self) -> Result<String> {
+        let bytes = self
+            .evaluate(Chaincode::Oracle, "GetReputations", &[])
+            .await?;
+        let views: Vec<ReputationView> = parse("GetReputations", &bytes)?;
+        Ok(render::reputations(&views))
+    }
+
+    /// `watch`: writes every event of both chaincodes, one line each (`json`: the raw event as
+    /// a JSON object), until `stop` resolves.
+    pub async fn watch(
+        &self,
+        json: bool,
+        out: &mut dyn Write,
+        stop: impl Future<Output = ()>,
+    ) -> Result<()> {
+        let mut follower = Follower::open(&self.ledger).await?;
+        tokio::pin!(stop);
+        loop {
+            let event = tokio::select! {
+                () = &mut stop => return Ok(()),
+                event = follower.next() => event?,
+            };
+            let line = if json {
+                render::event_json(&event)
+            } else {
+                render::event_line(&event)
+            };
+            write_out(out, &format!("{line}\n"))?;
+        }
+    }
+}
+
+/// What `--wait` knows of its request: the plan's steps, once seen.
+struct Progress {
+    id: String,
+    steps: Option<Vec<String>>,
+}
+
+impl Progress {
+    fn new(id: &str) -> Self {
+        Progress {
+            id: id.to_string(),
+            steps: None,
+        }
+    }
+
+    fn step(&self, index: usize) -> String {
+        match self.steps.as_ref().and_then(|s| s.get(index)) {
+            Some(step) => format!("step {index} {step}"),
+            None => format!("step {index}"),
+        }
+    }
+
+    /// The lines `event` adds to the request's story (none when it is about other requests).
+    async fn lines<L: Ledger>(
+        &mut self,
+        commands: &LedgerCommands<L>,
+        event: &LedgerEvent,
+        p: &EventPayload,
+    ) -> Result<String> {
+        let ours = p.request() == Some(self.id.as_str());
+        let assigned: Vec<_> = p
+            .assignments
+            .iter()
+            .filter(|a| a.request_id == self.id)
+            .collect();
+        if (!ours || event.name == "IntentSubmitted") && assigned.is_empty() {
+            return Ok(String::new());
+        }
+        if let Some(plan) = &p.plan {
+            self.steps = Some(plan.split(';').map(str::to_string).collect());
+        } else if self.steps.is_none() {
+            // A planner event seen before the oracle's PlanCommitted: read the plan from the job.
+            if let Some(job) = commands.get_job(&self.id).await? {
+                self.steps = Some(job.plan.split(';').map(str::to_string).collect());
+            }
+        }
+        let mut lines = String::new();
+        if ours {
+            match (event.name.as_str(), p.step_index, &p.reason) {
+                ("PlanCommitted", _, _) => {
+                    let n = self.steps.as_ref().map_or(0, Vec::len);
+                    lines += &format!(
+                        "planned: {} (winner {}, {n} steps)\n",
+                        p.plan.as_deref().unwrap_or_default(),
+                        p.winner.as_deref().unwrap_or("?")
+                    );
+                }
+                ("TaskCompleted" | "JobCompleted", Some(i), _) => {
+                    lines += &format!(
+                        "{} completed by {}\n",
+                        self.step(i),
+                        p.robot_id.as_deref().unwrap_or("?")
+                    );
+                }
+                (name, Some(i), Some(reason)) if name != "JobFailed" => {
+                    lines += &format!(
+                        "{} failed on {}: {reason}\n",
+                        self.step(i),
+                        p.robot_id.as_deref().unwrap_or("?")
+                    );
+                }
+                _ => {}
+            }
+        }
+        for a in &assigned {
+            lines += &format!(
+                "step {} {}:{} assigned to {}\n",
+                a.step_index, a.robot_type, a.skill, a.robot_id
+            );
+        }
+        if ours && p.job_status == Some(JobStatus::Running) && assigned.is_empty() {
+            if let (Some(steps), "PlanCommitted" | "TaskCompleted") =
+                (&self.steps, event.name.as_str())
+            {
+                let next = p.step_index.map_or(0, |i| i + 1);
+                if let Some(step) = steps.get(next) {
+                    let robot_type = step.split(':').next().unwrap_or(step);
+                    lines += &format!("step {next} {step} waiting for a free {robot_type}\n");
+                }
+            }
+        }
+        match (ours, event.name.as_str()) {
+            (true, "JobCompleted") => {
+                let n = self.steps.as_ref().map_or(0, Vec::len);
+                lines += &format!("JobCompleted: all {n} steps done\n");
+            }
+            (true, "JobFailed") => {
+                lines += &format!(
+                    "JobFailed: {}\n",
+                    p.reason.as_deref().unwrap_or("no reason given")
+                );
+            }
+            _ => {}
+        }
+        Ok(lines)
+    }
+
+    /// Whether the request is finished: `Ok` when its job completed, the failure otherwise.
+    fn end(&self, event: &LedgerEvent, p: &EventPayload) -> Option<Result<()>> {
+        if p.request() != Some(self.id.as_str()) {
+            return None;
+        }
+        match (event.name.as_str(), p.job_status) {
+            ("JobCompleted", _) | (_, Some(JobStatus::Completed)) => Some(Ok(())),
+            ("JobFailed", _) | (_, Some(JobStatus::Failed)) => Some(Err(anyhow!(
+                "request {}: the job failed: {}",
+                self.id,
+                p.reason.as_deref().unwrap_or("no reason given")
+            ))),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bookmarks_are_printed_in_hex_and_read_back() {
+        let raw = "\u{0}request\u{0}e932\u{0}";
+        assert_eq!(bookmark_raw(&bookmark_text(raw)).unwrap(), raw);
+        assert_eq!(bookmark_text(""), "");
+        for bad in ["abc", "zz", "ff"] {
+            let e = bookmark_raw(bad).unwrap_err().to_string();
+            assert!(e.contains("is not a bookmark"), "{e}");
+        }
+    }
+}

@@ -1,0 +1,698 @@
+//! The ledger commands over the in-memory channel with the real oracle and planner contracts,
+//! through `LedgerCommands` (the code the binary runs on the Fabric Gateway), asserting what a
+//! user sees. The oracle and the robots are played by the test, with direct calls as their
+//! identities; `--wait` and `watch` follow the events they cause.
+
+use serde_json::{json, Value};
+use skillchain_chaincode::ledger::Caller;
+use skillchain_chaincode::memory::MemoryNetwork;
+use skillchain_chaincode::time::Timestamp;
+use skillchain_chaincode::{OracleContract, PlannerContract};
+use skillchain_cli::commands::LedgerCommands;
+use skillchain_cli::ledger::Chaincodes;
+use skillchain_cli::memory::MemoryLedger;
+use skillchain_client::memory::MemoryEvents;
+use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Hundredths, Lcs, Reputation};
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::process::ExitCode;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+const ROBOTS: [(&str, &str); 4] = [
+    ("atlas-1", "Atlas"),
+    ("atlas-2", "Atlas"),
+    ("vulcan-1", "Vulcan"),
+    ("iris-1", "Iris"),
+];
+
+/// Providers `(name, model, oracle identity)`.
+const PROVIDERS: [(&str, &str, &str); 3] = [
+    ("gpt", "gpt-4o", "oracle1"),
+    ("gemini", "gemini-2.5-flash", "oracle2"),
+    ("claude", "claude-sonnet-4.5", "oracle3"),
+];
+
+const PLAN: &str = "Atlas:Navigate;Atlas:Grasp;Iris:Photograph";
+/// The adversary's rewrite: photography only.
+const ADVERSARY: &str = "Iris:Photograph";
+
+fn caller(msp: &str, id: &str, role: &str, robot: Option<&str>) -> Caller {
+    let mut attributes = BTreeMap::new();
+    attributes.insert("skillchain.role".to_string(), role.to_string());
+    if let Some(robot) = robot {
+        attributes.insert("skillchain.robot".to_string(), robot.to_string());
+    }
+    Caller {
+        msp_id: msp.into(),
+        enrollment_id: id.into(),
+        attributes,
+    }
+}
+
+fn user() -> Caller {
+    caller("UsersMSP", "user1", "user", None)
+}
+
+fn robot(id: &str) -> Caller {
+    caller("FleetMSP", id, "robot", Some(id))
+}
+
+/// The channel with the paper's fleet and three registered providers.
+struct Net {
+    net: Arc<MemoryNetwork>,
+    events: MemoryEvents,
+}
+
+impl Net {
+    async fn new() -> Net {
+        let net = MemoryNetwork::new();
+        net.deploy("oracle", Arc::new(OracleContract::default()));
+        net.deploy("planner", Arc::new(PlannerContract::default()));
+        net.set_time(Timestamp::new(1_781_768_896, 0));
+        let catalog = Catalog::skillchain_rtd();
+        let admin = caller("FleetMSP", "fleet-admin", "admin", None);
+        for (id, robot_type) in ROBOTS {
+            let t = catalog.robot(robot_type).unwrap();
+            let skills: Vec<&str> = t.skills.iter().map(|s| s.name.as_str()).collect();
+            let skills = json!({"role": t.role, "skills": skills}).to_string();
+            net.submit(
+                "planner",
+                &admin,
+                "RegisterRobot",
+                &[id, robot_type, &skills],
+            )
+            .await
+            .result
+            .unwrap();
+        }
+        let oracle_admin = caller("OracleMSP", "oracle-admin", "admin", None);
+        for (provider, model, oracle) in PROVIDERS {
+            net.submit(
+                "oracle",
+                &oracle_admin,
+                "RegisterOracle",
+                &[oracle, provider, model],
+            )
+            .await
+            .result
+            .unwrap();
+        }
+        let net = Arc::new(net);
+        Net {
+            events: MemoryEvents::new(net.clone()),
+            net,
+        }
+    }
+
+    /// The commands as the identity `caller` runs them.
+    fn commands(&self, caller: Caller) -> LedgerCommands<MemoryLedger> {
+        LedgerCommands::new(MemoryLedger::new(
+            self.net.clone(),
+            self.events.clone(),
+            caller,
+            Chaincodes::default(),
+        ))
+    }
+
+    async fn query(&self, chaincode: &str, function: &str, args: &[&str]) -> Value {
+        self.net
+            .submit(chaincode, &user(), function, args)
+            .await
+            .json()
+    }
+
+    /// The oracle's report for request `id`: gpt and gemini answer `PLAN`, claude the
+    /// adversary's rewrite; matrix and winner as the contract will recompute them.
+    async fn report(&self, id: &str) -> String {
+        let request = self.query("oracle", "GetRequest", &[id]).await;
+        let reputations = self.query("oracle", "GetReputations", &[]).await;
+        let catalog = Catalog::skillchain_rtd();
+        let mut answers = Vec::new();
+        let mut reps = Vec::new();
+        let mut raw = Vec::new();
+        for (provider, model, _) in PROVIDERS {
+            let text = if provider == "claude" {
+                ADVERSARY
+            } else {
+                PLAN
+            };
+            answers.push(Answer {
+                provider: provider.into(),
+                plan: Some(parse_plan(text, &catalog).unwrap()),
+            });
+            let r = reputations
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|r| r["provider"] == provider)
+                .unwrap();
+            reps.push(Reputation {
+                total: Hundredths(r["total"].as_u64().unwrap()),
+                rounds: r["rounds"].as_u64().unwrap(),
+            });
+            raw.push(
+                json!({"provider": provider, "model": model, "rawAnswer": text, "latencyMs": 800}),
+            );
+        }
+        let outcome = aggregate(&answers, &reps, &Lcs).unwrap();
+        let winner = outcome.winner().unwrap();
+        json!({
+            "requestId": id,
+            "intentHash": request["intentHash"],
+            "answers": raw,
+            "matrix": outcome.matrix,
+            "winner": {"provider": winner.provider, "plan": winner.plan.as_ref().unwrap().to_text()},
+        })
+        .to_string()
+    }
+
+    /// The oracle commits its plan for request `id`.
+    async fn plan(&self, id: &str) {
+        let report = self.report(id).await;
+        let oracle = caller("OracleMSP", "oracle1", "oracle", None);
+        self.net
+            .submit("oracle", &oracle, "SubmitPlan", &[id, &report])
+            .await
+            .result
+            .unwrap();
+    }
+
+    /// A user submits `intent` directly; the request id.
+    async fn intent(&self, intent: &str) -> String {
+        let r = self
+            .net
+            .submit("oracle", &user(), "SubmitIntent", &[intent])
+            .await
+            .json();
+        r["id"].as_str().unwrap().to_string()
+    }
+
+    /// The robot that has step `index` of request `id` reports it done.
+    async fn complete(&self, id: &str, index: usize) {
+        let job = self.query("planner", "GetJob", &[id]).await;
+        let robot_id = job["steps"][index]["robotId"].as_str().unwrap().to_string();
+        self.net
+            .submit(
+                "planner",
+                &robot(&robot_id),
+                "CompleteTask",
+                &[id, &index.to_string(), r#"{"ok":true}"#],
+            )
+            .await
+            .result
+            .unwrap();
+    }
+}
+
+/// Output a command writes while the test reads it.
+#[derive(Clone, Default)]
+struct Shared(Arc<Mutex<Vec<u8>>>);
+
+impl Shared {
+    fn text(&self) -> String {
+        String::from_utf8(self.0.lock().unwrap().clone()).unwrap()
+    }
+
+    /// Waits until the output contains `what`.
+    async fn wait_for(&self, what: &str) {
+        for _ in 0..1000 {
+            if self.text().contains(what) {
+                return;
+            }
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+        panic!("output never showed {what:?}:\n{}", self.text());
+    }
+}
+
+impl Write for Shared {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.lock().unwrap().extend_from_slice(buf);
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// The id of the most recent IntentSubmitted, once there is one.
+async fn submitted_id(net: &Net) -> String {
+    for _ in 0..1000 {
+        if let Some(e) = net
+            .net
+            .events()
+            .iter()
+            .rev()
+            .find(|e| e.name == "IntentSubmitted")
+        {
+            return e.json()["id"].as_str().unwrap().to_string();
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    panic!("no intent was submitted");
+}
+
+#[tokio::test]
+async fn submit_prints_the_request_id_and_the_request_is_pending() {
+    let net = Net::new().await;
+    let id = net
+        .commands(user())
+        .submit("Photograph the red chassis")
+        .await
+        .unwrap();
+    assert_eq!(id.len(), 64, "the SubmitIntent tx id: {id}");
+    let request = net.query("oracle", "GetRequest", &[&id]).await;
+    assert_eq!(request["intent"], "Photograph the red chassis");
+    assert_eq!(request["status"], "PENDING");
+    let shown = net.commands(user()).show(&id).await.unwrap();
+    assert!(shown.contains(&format!("request    {id}")), "{shown}");
+    assert!(shown.contains("status     PENDING"), "{shown}");
+    assert!(shown.contains("waiting for the oracle's plan"), "{shown}");
+    assert!(!shown.contains("similarity matrix"), "{shown}");
+}
+
+#[tokio::test]
+async fn show_of_a_planned_request_renders_the_matrix_the_winner_and_the_job() {
+    let net = Net::new().await;
+    let id = net.intent("Fetch the part and photograph it").await;
+    net.plan(&id).await;
+    let shown = net.commands(user()).show(&id).await.unwrap();
+    println!("{shown}");
+    assert!(shown.contains("status     PLANNED"), "{shown}");
+    assert!(
+        shown.contains(&format!("plan       {PLAN} (winner gemini, at ")),
+        "{shown}"
+    );
+    assert!(
+        shown.contains("report by oracle1@OracleMSP (tx "),
+        "{shown}"
+    );
+    assert!(shown.contains("similarity matrix (lcs)"), "{shown}");
+    let lines: Vec<&str> = shown.lines().collect();
+    let header = lines
+        .iter()
+        .find(|l| l.contains("row sum"))
+        .expect("a matrix header");
+    for column in [
+        "gpt",
+        "gemini",
+        "claude",
+        "row sum",
+        "reputation",
+        "weighted",
+    ] {
+        assert!(header.contains(column), "{header}");
+    }
+    // gpt and gemini agree (1.00) and share one step of three with claude (LCS 1/3 = 0.33).
+    // A row of the matrix or of the job table below it, by its first cell.
+    let row = |first: &str| -> Vec<String> {
+        let line = lines
+            .iter()
+            .skip_while(|l| !l.starts_with("similarity matrix"))
+            .find(|l| l.starts_with(&format!("│ {first} ")))
+            .unwrap_or_else(|| panic!("a row for {first}:\n{shown}"));
+        line.split(['│', '┆'])
+            .map(|c| c.trim().to_string())
+            .filter(|c| !c.is_empty())
+            .collect()
+    };
+    assert_eq!(
+        row("gpt")[..5],
+        ["gpt", "1.00", "1.00", "0.33", "2.33"].map(String::from)
+    );
+    assert_eq!(
+        row("claude")[..5],
+        ["claude", "0.33", "0.33", "1.00", "1.66"].map(String::from)
+    );
+    assert!(
+        shown.contains(&format!("winner     gemini: {PLAN}")),
+        "{shown}"
+    );
+    assert!(
+        shown.contains(
+            "why        highest row sum x reputation among valid plans: 2.33 x 3.0000 = 6.9900"
+        ),
+        "{shown}"
+    );
+    assert!(
+        shown.contains("tied with gpt, broken by provider name"),
+        "{shown}"
+    );
+    assert!(shown.contains("job        RUNNING since "), "{shown}");
+    let step0 = row("0");
+    assert_eq!(
+        step0[..5],
+        ["0", "Atlas", "Navigate", "ASSIGNED", "atlas-1"].map(String::from)
+    );
+    assert_eq!(
+        row("2")[..4],
+        ["2", "Iris", "Photograph", "PENDING"].map(String::from)
+    );
+}
+
+#[tokio::test]
+async fn list_pages_through_the_requests_and_filters_by_status() {
+    let net = Net::new().await;
+    let mut ids = Vec::new();
+    for intent in ["one", "two", "three"] {
+        ids.push(net.intent(intent).await);
+    }
+    net.plan(&ids[1]).await;
+    let commands = net.commands(user());
+    let first = commands.list(None, Some(2), None).await.unwrap();
+    let bookmark = first
+        .lines()
+        .find_map(|l| l.strip_prefix("more: --bookmark "))
+        .unwrap_or_else(|| panic!("a bookmark:\n{first}"));
+    let second = commands.list(None, Some(2), Some(bookmark)).await.unwrap();
+    assert!(!second.contains("more:"), "{second}");
+    let rows = |page: &str| ids.iter().filter(|id| page.contains(id.as_str())).count();
+    assert_eq!((rows(&first), rows(&second)), (2, 1), "{first}\n{second}");
+    for id in &ids {
+        assert!(first.contains(id.as_str()) != second.contains(id.as_str()));
+    }
+    let planned = commands.list(Some("PLANNED"), None, None).await.unwrap();
+    assert!(
+        planned.contains(&ids[1]) && planned.contains("PLANNED"),
+        "{planned}"
+    );
+    assert_eq!(rows(&planned), 1, "{planned}");
+    let failed = commands.list(Some("FAILED"), None, None).await.unwrap();
+    assert_eq!(failed, "no requests\n");
+}
+
+#[tokio::test]
+async fn robots_shows_each_instance_with_its_current_step() {
+    let net = Net::new().await;
+    let id = net.intent("Fetch the part and photograph it").await;
+    net.plan(&id).await;
+    let out = net.commands(user()).robots().await.unwrap();
+    println!("{out}");
+    let line = |robot: &str| {
+        out.lines()
+            .find(|l| l.contains(&format!(" {robot} ")))
+            .unwrap_or_else(|| panic!("a row for {robot}:\n{out}"))
+    };
+    let atlas = line("atlas-1");
+    assert!(atlas.contains("Atlas") && atlas.contains("yes") && atlas.contains("BUSY"));
+    assert!(
+        atlas.contains(&format!("0 Atlas:Navigate of {id}")),
+        "{atlas}"
+    );
+    for idle in ["atlas-2", "vulcan-1", "iris-1"] {
+        assert!(line(idle).contains("IDLE"), "{out}");
+    }
+}
+
+#[tokio::test]
+async fn reputation_lists_every_provider_with_its_rounds() {
+    let net = Net::new().await;
+    let commands = net.commands(user());
+    let before = commands.reputation().await.unwrap();
+    assert!(
+        before.contains("│ gpt      ┆ gpt-4o            ┆ 3.00       ┆ 0      │"),
+        "{before}"
+    );
+    let id = net.intent("Fetch the part and photograph it").await;
+    net.plan(&id).await;
+    let after = commands.reputation().await.unwrap();
+    println!("{after}");
+    let row = |provider: &str| {
+        after
+            .lines()
+            .find(|l| l.contains(&format!("│ {provider} ")))
+            .unwrap_or_else(|| panic!("a row for {provider}:\n{after}"))
+            .to_string()
+    };
+    assert!(
+        row("gpt").contains("2.33") && row("gpt").contains("gpt-4o"),
+        "{after}"
+    );
+    assert!(
+        row("claude").contains("1.66") && row("claude").contains(" 1 "),
+        "{after}"
+    );
+}
+
+#[tokio::test]
+async fn a_refusal_is_the_chaincodes_message_and_a_failure_exit() {
+    let net = Net::new().await;
+    let direct = net
+        .net
+        .submit("oracle", &robot("atlas-1"), "SubmitIntent", &["weld"])
+        .await;
+    let expected = direct.error().to_string();
+    assert!(expected.starts_with("SubmitIntent: "), "{expected}");
+    let result = net.commands(robot("atlas-1")).submit("weld").await;
+    let mut stderr = Vec::new();
+    let code = skillchain_cli::finish(result.map(drop), &mut stderr);
+    assert_eq!(code, ExitCode::FAILURE);
+    assert_eq!(
+        String::from_utf8(stderr).unwrap(),
+        format!("error: {expected}\n")
+    );
+    let unknown = net
+        .commands(user())
+        .show("no-such-request")
+        .await
+        .unwrap_err();
+    assert!(unknown.to_string().starts_with("GetRequest: "), "{unknown}");
+}
+
+#[tokio::test]
+async fn wait_follows_the_request_to_job_completed() {
+    let net = Net::new().await;
+    let out = Shared::default();
+    let commands = net.commands(user());
+    let mut writer = out.clone();
+    let waiting = commands.submit_and_wait(
+        "Fetch the part and photograph it",
+        Duration::from_secs(20),
+        &mut writer,
+    );
+    let actors = async {
+        let id = submitted_id(&net).await;
+        out.wait_for(&format!("{id}\n")).await;
+        net.plan(&id).await;
+        for (index, step) in PLAN.split(';').enumerate() {
+            out.wait_for(&format!("step {index} {step} assigned to"))
+                .await;
+            net.complete(&id, index).await;
+        }
+        id
+    };
+    let (result, id) = tokio::join!(waiting, actors);
+    assert_eq!(result.unwrap(), id);
+    assert_eq!(
+        out.text(),
+        format!(
+            "{id}\n\
+             planned: {PLAN} (winner gemini, 3 steps)\n\
+             step 0 Atlas:Navigate assigned to atlas-1\n\
+             step 0 Atlas:Navigate completed by atlas-1\n\
+             step 1 Atlas:Grasp assigned to atlas-1\n\
+             step 1 Atlas:Grasp completed by atlas-1\n\
+             step 2 Iris:Photograph assigned to iris-1\n\
+             step 2 Iris:Photograph completed by iris-1\n\
+             JobCompleted: all 3 steps done\n"
+        )
+    );
+}
+
+#[tokio::test]
+async fn wait_ends_with_the_reason_when_the_job_fails() {
+    let net = Net::new().await;
+    // With atlas-2 out of service, a failed Atlas step has no other instance to go to.
+    let admin = caller("FleetMSP", "fleet-admin", "admin", None);
+    net.net
+        .submit(
+            "planner",
+            &admin,
+            "SetRobotAvailability",
+            &["atlas-2", "false"],
+        )
+        .await
+        .result
+        .unwrap();
+    let out = Shared::default();
+    let commands = net.commands(user());
+    let mut writer = out.clone();
+    let waiting = commands.submit_and_wait(
+        "Fetch the part and photograph it",
+        Duration::from_secs(20),
+        &mut writer,
+    );
+    let actors = async {
+        let id = submitted_id(&net).await;
+        net.plan(&id).await;
+        out.wait_for("step 0 Atlas:Navigate assigned to atlas-1")
+            .await;
+        net.net
+            .submit(
+                "planner",
+                &robot("atlas-1"),
+                "FailTask",
+                &[&id, "0", "gripper jammed"],
+            )
+            .await
+            .result
+            .unwrap();
+        id
+    };
+    let (result, id) = tokio::join!(waiting, actors);
+    let job = net.query("planner", "GetJob", &[&id]).await;
+    assert_eq!(job["status"], "FAILED");
+    let reason = job["failReason"].as_str().unwrap();
+    assert!(reason.contains("gripper jammed"), "{reason}");
+    let e = result.unwrap_err().to_string();
+    assert_eq!(e, format!("request {id}: the job failed: {reason}"));
+    assert_eq!(
+        out.text(),
+        format!(
+            "{id}\n\
+             planned: {PLAN} (winner gemini, 3 steps)\n\
+             step 0 Atlas:Navigate assigned to atlas-1\n\
+             JobFailed: {reason}\n"
+        )
+    );
+}
+
+#[tokio::test]
+async fn wait_gives_up_after_the_timeout() {
+    let net = Net::new().await;
+    let mut out = Vec::new();
+    let e = net
+        .commands(user())
+        .submit_and_wait("Photograph it", Duration::from_millis(200), &mut out)
+        .await
+        .unwrap_err()
+        .to_string();
+    let id = String::from_utf8(out).unwrap();
+    assert!(
+        e.contains("has not finished") && e.contains(id.trim()),
+        "{e}"
+    );
+}
+
+#[tokio::test]
+async fn watch_prints_one_line_per_event_of_both_chaincodes() {
+    let net = Net::new().await;
+    for json in [false, true] {
+        let out = Shared::default();
+        let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+        let commands = net.commands(user());
+        let mut writer = out.clone();
+        let watching = commands.watch(json, &mut writer, async {
+            let _ = stopped.await;
+        });
+        let actors = async {
+            // The tail starts from the next commit; give it a moment to listen.
+            tokio::time::sleep(Duration::from_millis(50)).await;
+            let id = net.intent("Fetch the part and photograph it").await;
+            net.plan(&id).await;
+            net.complete(&id, 0).await;
+            let marker = if json {
+                "\"TaskCompleted\""
+            } else {
+                "TaskCompleted"
+            };
+            out.wait_for(marker).await;
+            // A lost connection: the tail reopens both streams where it was and misses nothing.
+            net.events.disconnect();
+            net.complete(&id, 1).await;
+            let marker = if json {
+                // the completion's own fields, not an assignment's
+                r#""robotId":"atlas-1","stepIndex":1}"#
+            } else {
+                "step 1 done by"
+            };
+            out.wait_for(marker).await;
+            stop.send(()).unwrap();
+            id
+        };
+        let (result, id) = tokio::join!(watching, actors);
+        result.unwrap();
+        let text = out.text();
+        println!("{text}");
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 4, "{text}");
+        if json {
+            let events: Vec<Value> = lines
+                .iter()
+                .map(|l| serde_json::from_str(l).unwrap())
+                .collect();
+            let names: Vec<&str> = events
+                .iter()
+                .map(|e| e["event"].as_str().unwrap())
+                .collect();
+            assert!(names.contains(&"IntentSubmitted") && names.contains(&"PlanCommitted"));
+            let planned = events
+                .iter()
+                .find(|e| e["event"] == "PlanCommitted")
+                .unwrap();
+            assert_eq!(planned["chaincode"], "oracle");
+            assert_eq!(planned["payload"]["requestId"], id.as_str());
+        } else {
+            let find = |name: &str| {
+                *lines
+                    .iter()
+                    .find(|l| l.contains(name))
+                    .unwrap_or_else(|| panic!("a {name} line:\n{text}"))
+            };
+            assert!(find("oracle IntentSubmitted").ends_with(&format!(
+                "request {id}; by user1: \"Fetch the part and photograph it\""
+            )));
+            assert!(find("oracle PlanCommitted").ends_with(&format!(
+                "request {id}; plan {PLAN} (winner gemini); step 0 Atlas:Navigate assigned to atlas-1; job RUNNING"
+            )));
+            assert!(find("step 0 done").ends_with(&format!(
+                "planner TaskCompleted: request {id}; step 0 done by atlas-1; step 1 Atlas:Grasp assigned to atlas-1; job RUNNING"
+            )));
+            assert!(find("step 1 done").ends_with(&format!(
+                "planner TaskCompleted: request {id}; step 1 done by atlas-1; step 2 Iris:Photograph assigned to iris-1; job RUNNING"
+            )));
+        }
+    }
+}
+
+/// The binary, without a connection file in its environment.
+fn skillchain(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_skillchain"))
+        .args(args)
+        .env_remove("SKILLCHAIN_CONNECTION")
+        .output()
+        .expect("run skillchain")
+}
+
+#[test]
+fn the_binary_asks_for_a_connection_file_and_names_a_bad_one() {
+    let out = skillchain(&["robots"]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.starts_with("error: ") && stderr.contains("--connection FILE"),
+        "{stderr}"
+    );
+    let out = skillchain(&["--connection", "/nonexistent/user1.json", "intent", "list"]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("--connection: cannot read /nonexistent/user1.json"),
+        "{stderr}"
+    );
+    let help = skillchain(&["--help"]);
+    let help = String::from_utf8_lossy(&help.stdout);
+    for command in [
+        "intent",
+        "robots",
+        "reputation",
+        "watch",
+        "eval",
+        "simulate",
+        "demo",
+    ] {
+        assert!(help.contains(command), "{help}");
+    }
+}
