@@ -3,6 +3,7 @@
 //! evaluation of LLM oracle rounds on the SkillChain-RTD benchmark, simulated providers, and the
 //! demo.
 
+mod collect;
 mod data;
 mod eval;
 mod plots;
@@ -95,6 +96,17 @@ enum Command {
         heatmap_task: String,
         #[command(flatten)]
         sbert: SbertArgs,
+    },
+    /// Ask the providers of an oracle config (real LLMs or stand-ins) for every task, and write
+    /// one llm_<provider>.csv per provider for `eval`.
+    Collect {
+        /// Oracle daemon config (TOML); only its providers and round deadline are used.
+        #[arg(long, value_name = "FILE", env = "SKILLCHAIN_ORACLE_CONFIG")]
+        config: PathBuf,
+        #[arg(long, value_name = "FILE")]
+        tasks: PathBuf,
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
     },
     /// Write llm_<NAME>.csv files answered by simulated providers (marked as simulated).
     Simulate {
@@ -383,6 +395,14 @@ const DEMO_PROVIDERS: [&str; 4] = [
     "claude-sonnet-4.5=adversarial:latency=2100",
 ];
 
+/// The async runtime of the commands that talk to a network (ledger, providers).
+fn runtime() -> Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("cannot start the async runtime")
+}
+
 fn main() -> std::process::ExitCode {
     skillchain_cli::finish(run(Cli::parse()), &mut std::io::stderr())
 }
@@ -390,13 +410,7 @@ fn main() -> std::process::ExitCode {
 fn run(cli: Cli) -> Result<()> {
     let catalog = || load_catalog(cli.catalog.as_deref());
     match cli.command {
-        Command::Ledger(command) => {
-            let runtime = tokio::runtime::Builder::new_current_thread()
-                .enable_all()
-                .build()
-                .context("cannot start the async runtime")?;
-            runtime.block_on(run_ledger(cli.ledger, command))
-        }
+        Command::Ledger(command) => runtime()?.block_on(run_ledger(cli.ledger, command)),
         Command::Eval {
             tasks,
             outputs,
@@ -414,6 +428,20 @@ fn run(cli: Cli) -> Result<()> {
             plots.as_deref().map(|dir| (dir, heatmap_task.as_str())),
             &catalog()?,
         ),
+        Command::Collect { config, tasks, out } => {
+            let config = skillchain_oracle::config::Config::load(&config)
+                .with_context(|| format!("oracle config {}", config.display()))?;
+            let tasks = data::read_tasks(&tasks)?;
+            let files = runtime()?.block_on(collect::collect(&config, &tasks, &catalog()?))?;
+            data::write_atomically(&out, &files)?;
+            println!(
+                "wrote {} provider files ({} tasks each) to {}",
+                files.len(),
+                tasks.len(),
+                out.display()
+            );
+            Ok(())
+        }
         Command::Simulate {
             tasks,
             out,

@@ -1,0 +1,72 @@
+//! `skillchain collect`: asks the oracle config's providers for every task of a benchmark, as the
+//! paper's collection script did, and writes one `llm_<provider>.csv` per provider in the format
+//! `eval` reads. Real LLMs (OpenRouter, a local llama.cpp server) and stand-ins alike.
+
+use crate::data::{csv_text, Files, Task};
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use skillchain_oracle::config::Config;
+use skillchain_oracle::metrics::Metrics;
+use skillchain_oracle::provider::{ProviderClient, ProviderResult};
+use skillchain_oracle::round::ask_all;
+use skillchain_plan::Catalog;
+use std::path::PathBuf;
+
+/// One round per task, in order; every provider asked at once, as the daemon does.
+pub async fn collect(config: &Config, tasks: &[Task], catalog: &Catalog) -> Result<Files> {
+    let providers = config
+        .providers
+        .iter()
+        .enumerate()
+        .map(|(i, p)| ProviderClient::from_config(p, i))
+        .collect::<Result<Vec<_>, _>>()
+        .context("oracle config")?;
+    let metrics = Metrics::new();
+    let bar = ProgressBar::new(tasks.len() as u64).with_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} tasks {elapsed} {msg}")
+            .expect("a valid template"),
+    );
+    let mut rows: Vec<Vec<Vec<String>>> = vec![Vec::new(); providers.len()];
+    for task in tasks {
+        bar.set_message(format!("task {}", task.id));
+        let deadline = tokio::time::Instant::now() + config.round_deadline();
+        let results = ask_all(&providers, catalog, &task.intent, deadline, &metrics).await;
+        for (p, rows) in providers.iter().zip(&mut rows) {
+            let (answer, latency, error) = match &results[&p.name] {
+                ProviderResult::Answered { raw, latency_ms } => {
+                    (raw.clone(), *latency_ms, String::new())
+                }
+                ProviderResult::Missing {
+                    kind,
+                    detail,
+                    latency_ms,
+                } => (
+                    String::new(),
+                    *latency_ms,
+                    format!("{}: {detail}", kind.label()),
+                ),
+            };
+            rows.push(vec![
+                task.id.clone(),
+                task.intent.clone(),
+                answer,
+                latency.to_string(),
+                p.model.clone(),
+                error,
+            ]);
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let header = ["ID", "Task", "Decomposition", "Latency", "Model", "Error"].map(String::from);
+    Ok(providers
+        .iter()
+        .zip(&rows)
+        .map(|(p, rows)| {
+            (
+                PathBuf::from(format!("llm_{}.csv", p.name)),
+                csv_text(&header, rows, b','),
+            )
+        })
+        .collect())
+}
