@@ -9,7 +9,8 @@
 # Options for start:
 #   --port N        port on 127.0.0.1 (default $SMOLLM2_PORT or 8088)
 #   --n_ctx N       context window in tokens (default 2048; the paper's prompt is ~1,000 tokens)
-#   --threads N     CPU threads for inference (default: nproc)
+#   --threads N     CPU threads for inference (default: nproc; 1 gives steadier latency when
+#                   other processes share the cores, see docs/smollm2.md)
 #   --timeout S     seconds to wait for the server to answer (default 120)
 #   --model PATH    another GGUF file (default: the SmolLM2 file of setup-smollm2.sh)
 #   --chat_format F llama-cpp-python chat format (default chatml, what SmolLM2-Instruct is trained

@@ -96,6 +96,10 @@ pub struct ProviderConfig {
     pub api_key_env: Option<String>,
     #[serde(default = "default_temperature")]
     pub temperature: f64,
+    /// Longest answer to generate, in tokens (`max_tokens`); none: the server's own limit.
+    /// Small local models can otherwise ramble to the end of their context.
+    #[serde(default)]
+    pub max_tokens: Option<u32>,
     /// Per-attempt HTTP timeout.
     #[serde(default = "default_timeout_ms")]
     pub timeout_ms: u64,
@@ -127,6 +131,7 @@ impl fmt::Debug for ProviderConfig {
             .field("model", &self.model)
             .field("api_key_env", &self.api_key_env)
             .field("temperature", &self.temperature)
+            .field("max_tokens", &self.max_tokens)
             .field("timeout_ms", &self.timeout_ms)
             .field("max_answer_bytes", &self.max_answer_bytes)
             .field("max_retries", &self.max_retries)
@@ -350,6 +355,12 @@ impl Config {
                 return Err(err(
                     field("temperature"),
                     format!("must be between 0 and 2, got {}", p.temperature),
+                ));
+            }
+            if p.max_tokens == Some(0) {
+                return Err(err(
+                    field("max_tokens"),
+                    "must be more than 0 (or left out)",
                 ));
             }
             if p.timeout_ms == 0 {

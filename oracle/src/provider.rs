@@ -90,6 +90,7 @@ pub struct ProviderClient {
     url: String,
     api_key: Option<Secret>,
     temperature: f64,
+    max_tokens: Option<u32>,
     timeout: Duration,
     max_answer_bytes: usize,
     max_retries: u32,
@@ -130,6 +131,7 @@ impl ProviderClient {
             url: format!("{}/chat/completions", config.base_url.trim_end_matches('/')),
             api_key,
             temperature: config.temperature,
+            max_tokens: config.max_tokens,
             timeout: Duration::from_millis(config.timeout_ms),
             max_answer_bytes: config.max_answer_bytes,
             max_retries: config.max_retries,
@@ -193,11 +195,14 @@ impl ProviderClient {
     }
 
     async fn attempt(&self, prompt: &str) -> Result<String, Failure> {
-        let body = json!({
+        let mut body = json!({
             "model": self.model,
             "messages": [{"role": "user", "content": prompt}],
             "temperature": self.temperature,
         });
+        if let Some(max) = self.max_tokens {
+            body["max_tokens"] = max.into();
+        }
         let mut request = self.http.post(&self.url).json(&body);
         if let Some(key) = &self.api_key {
             request = request.bearer_auth(key.expose());

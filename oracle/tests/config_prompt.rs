@@ -47,7 +47,7 @@ fn default_quorum_is_two_f_plus_one() {
 
 #[test]
 fn errors_name_the_field_and_the_problem() {
-    let cases: [(String, &str, &str); 11] = [
+    let cases: [(String, &str, &str); 12] = [
         (PROVIDER.to_string(), "`channel`", "missing field"),
         (BASE.to_string(), "`providers`", "missing field"),
         (
@@ -59,6 +59,11 @@ fn errors_name_the_field_and_the_problem() {
             format!("{BASE}{PROVIDER}temperature = 3.5"),
             "`providers[0].temperature`",
             "between 0 and 2, got 3.5",
+        ),
+        (
+            format!("{BASE}{PROVIDER}max_tokens = 0"),
+            "`providers[0].max_tokens`",
+            "must be more than 0",
         ),
         (
             format!("{BASE}{PROVIDER}temprature = 1.0"),

@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# A weak real LLM among simulated providers: SmolLM2-135M-Instruct (llama.cpp, offline) and three
+# benign stand-ins answer the 30 SkillChain-RTD intents with the paper's prompt; the answers are
+# collected with `skillchain collect` and evaluated with every method, figures included, into
+# benchmarks/results/real-model/. Separate from regenerate.sh: it builds llama.cpp on first use
+# (minutes) and the model's answers take a few seconds each.
+#
+#   bash benchmarks/real-model.sh [TASKS_CSV]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+TASKS="${1:-${SKILLCHAIN_RTD_TASKS:-../shared/skillchain-rtd/tasks.csv}}"
+PROMPT="$(cd "$(dirname "$TASKS")" && pwd)/PROMPT.txt"
+WORK="$PWD/out/real-model"
+RESULTS=benchmarks/results/real-model
+SMOLLM2_PORT=8088
+[[ -f "$TASKS" && -f "$PROMPT" ]] || { echo "real-model: need $TASKS and PROMPT.txt beside it" >&2; exit 1; }
+
+bash scripts/setup-smollm2.sh
+bash scripts/fetch-sbert-model.sh
+cargo build --release --locked -q -p skillchain-cli -p skillchain-oracle
+
+rm -rf "$WORK" && mkdir -p "$WORK"
+pids=()
+cleanup() {
+  for pid in "${pids[@]}"; do kill "$pid" 2>/dev/null || true; done
+  bash scripts/smollm2-server.sh stop --port "$SMOLLM2_PORT" >/dev/null 2>&1 || true
+}
+trap cleanup EXIT
+
+# One thread keeps the model's latency steady when the stand-ins share the cores.
+bash scripts/smollm2-server.sh start --port "$SMOLLM2_PORT" --threads 1
+config="$WORK/oracle.toml"
+cat > "$config" <<TOML
+# Written by benchmarks/real-model.sh; only the providers matter to \`skillchain collect\`.
+channel = "skillchain"
+connection_file = "unused.json"
+checkpoint_file = "unused.checkpoint"
+round_deadline_ms = 120000
+[[providers]]
+name = "smollm2"
+base_url = "http://127.0.0.1:$SMOLLM2_PORT/v1"
+model = "SmolLM2-135M-Instruct"
+temperature = 1.0
+max_tokens = 256
+timeout_ms = 110000
+max_retries = 0
+prompt_template = "$PROMPT"
+TOML
+port=8711
+for spec in gpt=benign:error=0.05 gemini=benign:error=0.05 mistral=benign:error=0.1; do
+  name="${spec%%=*}"
+  target/release/skillchain-oracle stand-in --listen "127.0.0.1:$port" --name "$name" --seed 1 \
+    --persona "${spec#*=}" --tasks "$TASKS" > "$WORK/stand-in-$name.log" 2>&1 &
+  pids+=("$!")
+  cat >> "$config" <<TOML
+[[providers]]
+name = "$name"
+base_url = "http://127.0.0.1:$port/v1"
+model = "stand-in (simulated)"
+prompt_template = "$PROMPT"
+TOML
+  port=$((port + 1))
+done
+sleep 1
+
+target/release/skillchain collect --config "$config" --tasks "$TASKS" --out "$WORK/outputs"
+target/release/skillchain eval --tasks "$TASKS" --outputs "$WORK/outputs" --method all \
+  --out "$WORK/eval" --plots "$RESULTS" | tee "$WORK/eval.txt"
+cp "$WORK/eval.txt" "$RESULTS/eval.txt"
+cp "$WORK/outputs/llm_smollm2.csv" "$RESULTS/llm_smollm2.csv"
+echo "real-model: results in $RESULTS"
