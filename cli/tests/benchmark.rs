@@ -4,23 +4,11 @@
 //! the ground truth wherever three providers gave it; bad inputs fail with a clear message and
 //! write nothing.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+use common::tasks_file;
 
-/// SkillChain-RTD's tasks file: `$SKILLCHAIN_RTD_TASKS`, or the shared copy beside the checkout.
-fn tasks_file() -> PathBuf {
-    let path = std::env::var_os("SKILLCHAIN_RTD_TASKS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/skillchain-rtd/tasks.csv")
-        });
-    assert!(
-        path.is_file(),
-        "SkillChain-RTD tasks not found at {}; set SKILLCHAIN_RTD_TASKS",
-        path.display()
-    );
-    path
-}
+use std::path::Path;
+use std::process::Command;
 
 fn skillchain(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_skillchain"))

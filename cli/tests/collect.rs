@@ -2,24 +2,12 @@
 //! provider in the format `eval` reads, failures kept as empty answers with the reason, and the
 //! adversary outvoted when the collected files are evaluated.
 
+mod common;
+use common::tasks_file;
+
 use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer};
 use skillchain_plan::Catalog;
-use std::path::{Path, PathBuf};
 use std::process::Command;
-
-fn tasks_file() -> PathBuf {
-    let path = std::env::var_os("SKILLCHAIN_RTD_TASKS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/skillchain-rtd/tasks.csv")
-        });
-    assert!(
-        path.is_file(),
-        "SkillChain-RTD tasks not found at {}; set SKILLCHAIN_RTD_TASKS",
-        path.display()
-    );
-    path
-}
 
 async fn stand_in(name: &str, persona: &str, garbage_rate: f64) -> StandInServer {
     let tasks = load_tasks(&tasks_file(), &Catalog::skillchain_rtd()).unwrap();

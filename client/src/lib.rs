@@ -2,7 +2,8 @@
 //! robot DApps): the per-identity [`ConnectionFile`], a [`FabricClient`] over one channel of a
 //! peer's Fabric Gateway (evaluate, submit with errors sorted by [`classify`] into refused / MVCC
 //! conflict / transient, chaincode event streams resumed from a [`Checkpoint`]), and atomically
-//! replaced state files ([`CheckpointFile`], [`write_atomic`]).
+//! replaced state files ([`CheckpointFile`], [`write_atomic`]); and the logs and termination
+//! signal every long-running program shares ([`service`]).
 //!
 //! With the `memory` feature, [`memory::MemoryEvents`] gives the same event stream over
 //! `skillchain-chaincode`'s in-memory channel, for tests.
@@ -14,6 +15,7 @@ pub mod events;
 pub mod fabric;
 #[cfg(feature = "memory")]
 pub mod memory;
+pub mod service;
 
 pub use checkpoint::{write_atomic, Checkpoint, CheckpointFile};
 pub use connection::ConnectionFile;

@@ -80,25 +80,10 @@ enum Command {
     },
 }
 
-fn init_logs(json: bool) {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let builder = tracing_subscriber::fmt().with_env_filter(filter);
-    if json {
-        builder
-            .json()
-            .with_current_span(true)
-            .with_span_list(false)
-            .init();
-    } else {
-        builder.init();
-    }
-}
-
 #[tokio::main]
 async fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    init_logs(cli.json_logs);
+    skillchain_client::service::init_logs(cli.json_logs);
     match cli.command {
         Command::Run { config } => run(config).await,
         Command::CheckConfig { config } => {
@@ -151,20 +136,10 @@ async fn main() -> anyhow::Result<()> {
             tracing::info!(base_url = %server.base_url(), tasks = known, "stand-in provider (SIMULATED, not an LLM) listening");
             tokio::select! {
                 _ = server.wait() => {}
-                _ = terminated() => tracing::info!("stand-in stopped"),
+                _ = skillchain_client::service::terminated() => tracing::info!("stand-in stopped"),
             }
             Ok(())
         }
-    }
-}
-
-/// Resolves on SIGTERM or Ctrl-C.
-async fn terminated() {
-    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-        .expect("a SIGTERM handler can be installed");
-    tokio::select! {
-        _ = term.recv() => {}
-        _ = tokio::signal::ctrl_c() => {}
     }
 }
 
@@ -193,7 +168,7 @@ async fn run(config_path: PathBuf) -> anyhow::Result<()> {
     tracing::info!(metrics = %bound, providers = config.providers.len(), quorum = config.quorum(), "oracle daemon started");
     let (stop, shutdown) = tokio::sync::watch::channel(false);
     let signals = tokio::spawn(async move {
-        terminated().await;
+        skillchain_client::service::terminated().await;
         tracing::info!("termination requested; finishing the current step");
         let _ = stop.send(true);
     });

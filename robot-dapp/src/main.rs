@@ -55,31 +55,6 @@ struct Cli {
     json_logs: bool,
 }
 
-fn init_logs(json: bool) {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let builder = tracing_subscriber::fmt().with_env_filter(filter);
-    if json {
-        builder
-            .json()
-            .with_current_span(true)
-            .with_span_list(true)
-            .init();
-    } else {
-        builder.init();
-    }
-}
-
-/// Resolves on SIGTERM or Ctrl-C.
-async fn terminated() {
-    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-        .expect("a SIGTERM handler can be installed");
-    tokio::select! {
-        _ = term.recv() => {}
-        _ = tokio::signal::ctrl_c() => {}
-    }
-}
-
 /// The robot id the certificate speaks for, checked against `--robot-id`.
 fn robot_id(connection: &ConnectionFile, given: Option<String>) -> anyhow::Result<String> {
     let pem = connection.certificate()?;
@@ -101,7 +76,7 @@ fn robot_id(connection: &ConnectionFile, given: Option<String>) -> anyhow::Resul
 #[tokio::main]
 async fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    init_logs(cli.json_logs);
+    skillchain_client::service::init_logs(cli.json_logs);
     let connection =
         ConnectionFile::load(&cli.connection).map_err(|e| anyhow::anyhow!("--connection: {e}"))?;
     let robot = robot_id(&connection, cli.robot_id)?;
@@ -118,7 +93,7 @@ async fn main() -> anyhow::Result<()> {
     tracing::info!(robot_id = %robot, state_dir = %state_dir.display(), exec = cli.exec.as_deref().unwrap_or("(simulated)"), "robot DApp started");
     let (stop, shutdown) = tokio::sync::watch::channel(false);
     let signals = tokio::spawn(async move {
-        terminated().await;
+        skillchain_client::service::terminated().await;
         tracing::info!("termination requested");
         let _ = stop.send(true);
     });
