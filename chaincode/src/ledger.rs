@@ -33,6 +33,27 @@ pub struct Caller {
     pub attributes: BTreeMap<String, String>,
 }
 
+impl Caller {
+    /// An identity as Fabric CA enrolls SkillChain's: `skillchain.role` and, for robots,
+    /// `skillchain.robot` (either left out when `None`).
+    pub fn new(
+        msp_id: &str,
+        enrollment_id: &str,
+        role: Option<&str>,
+        robot: Option<&str>,
+    ) -> Caller {
+        let attributes = [("skillchain.role", role), ("skillchain.robot", robot)]
+            .into_iter()
+            .filter_map(|(k, v)| v.map(|v| (k.to_string(), v.to_string())))
+            .collect();
+        Caller {
+            msp_id: msp_id.into(),
+            enrollment_id: enrollment_id.into(),
+            attributes,
+        }
+    }
+}
+
 /// One committed change of a key, newest last.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct KeyChange {

@@ -14,8 +14,10 @@
 use crate::contract::Contract;
 use crate::ledger::{composite_key, Caller, ChaincodeReply, KeyChange, Ledger, LedgerError, Page};
 use crate::time::Timestamp;
+use crate::{OracleContract, PlannerContract};
 use async_trait::async_trait;
 use sha2::{Digest, Sha256};
+use skillchain_plan::Catalog;
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 
@@ -105,9 +107,51 @@ struct MemoryTx<'a> {
     event: Mutex<Option<(String, Vec<u8>)>>,
 }
 
+/// The paper's fleet as `(robot id, robot type)`: two Atlas, one Vulcan, one Iris.
+pub const PAPER_FLEET: [(&str, &str); 4] = [
+    ("atlas-1", "Atlas"),
+    ("atlas-2", "Atlas"),
+    ("vulcan-1", "Vulcan"),
+    ("iris-1", "Iris"),
+];
+
+/// The `skillsJson` argument of `RegisterRobot` for a type of `catalog`: its role and skills, each
+/// with `deadline_seconds` (none: the planner's default deadline).
+pub fn robot_skills_json(
+    catalog: &Catalog,
+    robot_type: &str,
+    deadline_seconds: Option<u64>,
+) -> String {
+    let t = catalog
+        .robot(robot_type)
+        .expect("a robot type of the catalog");
+    let skills: Vec<serde_json::Value> = t
+        .skills
+        .iter()
+        .map(|s| {
+            let mut skill = serde_json::json!({"name": s.name, "parameter": s.parameter, "description": s.description});
+            if let Some(d) = deadline_seconds {
+                skill["deadlineSeconds"] = d.into();
+            }
+            skill
+        })
+        .collect();
+    serde_json::json!({"role": t.role, "skills": skills}).to_string()
+}
+
 impl MemoryNetwork {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Both SkillChain contracts under their default names (`oracle`, `planner`), with the clock
+    /// at a fixed instant (2026-06-18T07:48:16Z): where every in-memory run starts.
+    pub fn skillchain() -> Self {
+        let net = Self::new();
+        net.deploy("oracle", Arc::new(OracleContract::default()));
+        net.deploy("planner", Arc::new(PlannerContract::default()));
+        net.set_time(Timestamp::new(1_781_768_896, 0));
+        net
     }
 
     /// Installs `contract` under `name`.

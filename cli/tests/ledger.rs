@@ -5,26 +5,18 @@
 
 use serde_json::{json, Value};
 use skillchain_chaincode::ledger::Caller;
-use skillchain_chaincode::memory::MemoryNetwork;
-use skillchain_chaincode::time::Timestamp;
-use skillchain_chaincode::{OracleContract, PlannerContract};
+use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, PAPER_FLEET};
 use skillchain_cli::commands::LedgerCommands;
 use skillchain_cli::ledger::Chaincodes;
 use skillchain_cli::memory::MemoryLedger;
 use skillchain_client::memory::MemoryEvents;
 use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Hundredths, Lcs, Reputation};
-use std::collections::BTreeMap;
 use std::io::Write;
 use std::process::ExitCode;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-const ROBOTS: [(&str, &str); 4] = [
-    ("atlas-1", "Atlas"),
-    ("atlas-2", "Atlas"),
-    ("vulcan-1", "Vulcan"),
-    ("iris-1", "Iris"),
-];
+const ROBOTS: [(&str, &str); 4] = PAPER_FLEET;
 
 /// Providers `(name, model, oracle identity)`.
 const PROVIDERS: [(&str, &str, &str); 3] = [
@@ -38,16 +30,7 @@ const PLAN: &str = "Atlas:Navigate;Atlas:Grasp;Iris:Photograph";
 const ADVERSARY: &str = "Iris:Photograph";
 
 fn caller(msp: &str, id: &str, role: &str, robot: Option<&str>) -> Caller {
-    let mut attributes = BTreeMap::new();
-    attributes.insert("skillchain.role".to_string(), role.to_string());
-    if let Some(robot) = robot {
-        attributes.insert("skillchain.robot".to_string(), robot.to_string());
-    }
-    Caller {
-        msp_id: msp.into(),
-        enrollment_id: id.into(),
-        attributes,
-    }
+    Caller::new(msp, id, Some(role), robot)
 }
 
 fn user() -> Caller {
@@ -66,16 +49,11 @@ struct Net {
 
 impl Net {
     async fn new() -> Net {
-        let net = MemoryNetwork::new();
-        net.deploy("oracle", Arc::new(OracleContract::default()));
-        net.deploy("planner", Arc::new(PlannerContract::default()));
-        net.set_time(Timestamp::new(1_781_768_896, 0));
+        let net = MemoryNetwork::skillchain();
         let catalog = Catalog::skillchain_rtd();
         let admin = caller("FleetMSP", "fleet-admin", "admin", None);
         for (id, robot_type) in ROBOTS {
-            let t = catalog.robot(robot_type).unwrap();
-            let skills: Vec<&str> = t.skills.iter().map(|s| s.name.as_str()).collect();
-            let skills = json!({"role": t.role, "skills": skills}).to_string();
+            let skills = robot_skills_json(&catalog, robot_type, None);
             net.submit(
                 "planner",
                 &admin,

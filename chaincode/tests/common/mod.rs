@@ -4,28 +4,14 @@
 
 use serde_json::{json, Value};
 use skillchain_chaincode::ledger::Caller;
-use skillchain_chaincode::memory::{MemoryNetwork, TxResult};
-use skillchain_chaincode::time::Timestamp;
-use skillchain_chaincode::{OracleContract, PlannerContract};
+use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, TxResult, PAPER_FLEET};
 use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Hundredths, Lcs, Reputation};
 use std::collections::BTreeMap;
-use std::sync::Arc;
 
 pub const PROVIDERS: [&str; 4] = ["claude", "gemini", "gpt", "mistral"];
 
 pub fn caller(msp: &str, id: &str, role: Option<&str>, robot: Option<&str>) -> Caller {
-    let mut attributes = BTreeMap::new();
-    if let Some(role) = role {
-        attributes.insert("skillchain.role".to_string(), role.to_string());
-    }
-    if let Some(robot) = robot {
-        attributes.insert("skillchain.robot".to_string(), robot.to_string());
-    }
-    Caller {
-        msp_id: msp.into(),
-        enrollment_id: id.into(),
-        attributes,
-    }
+    Caller::new(msp, id, role, robot)
 }
 
 pub fn user() -> Caller {
@@ -59,35 +45,21 @@ pub struct Net {
 
 /// The skills JSON of a type of the paper's catalog, with a 60 s deadline for every skill.
 pub fn skills_json(robot_type: &str) -> String {
-    let catalog = Catalog::skillchain_rtd();
-    let t = catalog.robot(robot_type).unwrap();
-    let skills: Vec<Value> = t
-        .skills
-        .iter()
-        .map(|s| json!({"name": s.name, "parameter": s.parameter, "description": s.description, "deadlineSeconds": 60}))
-        .collect();
-    json!({"role": t.role, "skills": skills}).to_string()
+    robot_skills_json(&Catalog::skillchain_rtd(), robot_type, Some(60))
 }
 
 impl Net {
     /// Both chaincodes, no robots, no providers.
     pub fn empty() -> Net {
-        let net = MemoryNetwork::new();
-        net.deploy("oracle", Arc::new(OracleContract::default()));
-        net.deploy("planner", Arc::new(PlannerContract::default()));
-        net.set_time(Timestamp::new(1_781_768_896, 0));
-        Net { net }
+        Net {
+            net: MemoryNetwork::skillchain(),
+        }
     }
 
     /// The fleet of the paper and four registered providers.
     pub async fn fleet() -> Net {
         let n = Net::empty();
-        for (id, t) in [
-            ("atlas-1", "Atlas"),
-            ("atlas-2", "Atlas"),
-            ("vulcan-1", "Vulcan"),
-            ("iris-1", "Iris"),
-        ] {
+        for (id, t) in PAPER_FLEET {
             n.ok(
                 "planner",
                 &fleet_admin(),

@@ -2,11 +2,9 @@
 //! stopped by handle), an in-memory channel with the real contracts, and daemon configs.
 #![allow(dead_code)] // each test file uses its own subset
 
-use serde_json::{json, Value};
+use serde_json::Value;
 use skillchain_chaincode::ledger::Caller;
-use skillchain_chaincode::memory::MemoryNetwork;
-use skillchain_chaincode::time::Timestamp;
-use skillchain_chaincode::{OracleContract, PlannerContract};
+use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork};
 use skillchain_oracle::config::Config;
 use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer, Tasks};
 use skillchain_plan::Catalog;
@@ -67,13 +65,7 @@ pub async fn stand_in(
 }
 
 pub fn caller(msp: &str, id: &str, role: &str) -> Caller {
-    let mut attributes = BTreeMap::new();
-    attributes.insert("skillchain.role".to_string(), role.to_string());
-    Caller {
-        msp_id: msp.into(),
-        enrollment_id: id.into(),
-        attributes,
-    }
+    Caller::new(msp, id, Some(role), None)
 }
 
 pub fn user() -> Caller {
@@ -91,21 +83,11 @@ pub fn model(provider: &str) -> String {
 /// Both contracts, the paper's fleet (one robot per type) and `providers` registered to
 /// `oracle1`.
 pub async fn network(providers: &[&str]) -> Arc<MemoryNetwork> {
-    let net = MemoryNetwork::new();
-    net.deploy("oracle", Arc::new(OracleContract::default()));
-    net.deploy("planner", Arc::new(PlannerContract::default()));
-    net.set_time(Timestamp::new(1_781_768_896, 0));
+    let net = MemoryNetwork::skillchain();
     let fleet_admin = caller("FleetMSP", "fleet-admin", "admin");
     let catalog = Catalog::skillchain_rtd();
     for t in &catalog.robot_types {
-        let skills: Vec<Value> = t
-            .skills
-            .iter()
-            .map(
-                |s| json!({"name": s.name, "parameter": s.parameter, "description": s.description}),
-            )
-            .collect();
-        let skills = json!({"role": t.role, "skills": skills}).to_string();
+        let skills = robot_skills_json(&catalog, &t.name, None);
         let id = format!("{}-1", t.name.to_lowercase());
         let r = net
             .submit(

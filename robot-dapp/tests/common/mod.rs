@@ -6,40 +6,24 @@
 use async_trait::async_trait;
 use serde_json::{json, Value};
 use skillchain_chaincode::ledger::Caller;
-use skillchain_chaincode::memory::MemoryNetwork;
-use skillchain_chaincode::time::Timestamp;
-use skillchain_chaincode::{OracleContract, PlannerContract};
+use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, PAPER_FLEET};
 use skillchain_client::memory::MemoryEvents;
 use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Lcs, Reputation};
 use skillchain_robot_dapp::dapp::RobotDapp;
 use skillchain_robot_dapp::executor::{Executor, Step};
 use skillchain_robot_dapp::journal::{Journal, JournalFile, Outcome};
 use skillchain_robot_dapp::memory::MemoryRobotLedger;
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
 
-pub const ROBOTS: [(&str, &str); 4] = [
-    ("atlas-1", "Atlas"),
-    ("atlas-2", "Atlas"),
-    ("vulcan-1", "Vulcan"),
-    ("iris-1", "Iris"),
-];
+pub const ROBOTS: [(&str, &str); 4] = PAPER_FLEET;
 
 pub fn caller(msp: &str, id: &str, role: &str, robot: Option<&str>) -> Caller {
-    let mut attributes = BTreeMap::new();
-    attributes.insert("skillchain.role".to_string(), role.to_string());
-    if let Some(robot) = robot {
-        attributes.insert("skillchain.robot".to_string(), robot.to_string());
-    }
-    Caller {
-        msp_id: msp.into(),
-        enrollment_id: id.into(),
-        attributes,
-    }
+    Caller::new(msp, id, Some(role), robot)
 }
 
 /// A robot identity, as Fabric CA enrolls it (`skillchain.role=robot`, `skillchain.robot=id`).
@@ -60,20 +44,11 @@ pub struct Fleet {
 
 impl Fleet {
     pub async fn new() -> Fleet {
-        let net = MemoryNetwork::new();
-        net.deploy("oracle", Arc::new(OracleContract::default()));
-        net.deploy("planner", Arc::new(PlannerContract::default()));
-        net.set_time(Timestamp::new(1_781_768_896, 0));
+        let net = MemoryNetwork::skillchain();
         let catalog = Catalog::skillchain_rtd();
         let admin = caller("FleetMSP", "fleet-admin", "admin", None);
         for (id, robot_type) in ROBOTS {
-            let t = catalog.robot(robot_type).unwrap();
-            let skills: Vec<Value> = t
-                .skills
-                .iter()
-                .map(|s| json!({"name": s.name, "parameter": s.parameter, "deadlineSeconds": 60}))
-                .collect();
-            let skills = json!({"role": t.role, "skills": skills}).to_string();
+            let skills = robot_skills_json(&catalog, robot_type, Some(60));
             net.submit(
                 "planner",
                 &admin,
