@@ -244,6 +244,39 @@ fn tick(v: &f64) -> String {
     }
 }
 
+/// A chart with one slot per category along x and values along y, captioned and meshed the same
+/// way for bar charts and box plots.
+fn categorical_chart<'a, DB: DrawingBackend>(
+    plot: &'a Area<DB>,
+    axes: &Axes,
+    categories: Categories,
+    y: std::ops::Range<f64>,
+) -> Result<
+    ChartContext<'a, DB, Cartesian2d<Categories, plotters::coord::types::RangedCoordf64>>,
+    String,
+> {
+    let mut chart = ChartBuilder::on(plot)
+        .caption(&axes.title, (FONT, CAPTION))
+        .margin(14)
+        .x_label_area_size(56)
+        .y_label_area_size(76)
+        .build_cartesian_2d(categories, y)
+        .map_err(msg)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_desc(&axes.x_label)
+        .y_desc(&axes.y_label)
+        .axis_desc_style((FONT, AXIS))
+        .label_style((FONT, TICK))
+        .y_label_formatter(&tick)
+        .bold_line_style(RGBColor(215, 215, 215))
+        .light_line_style(RGBColor(240, 240, 240))
+        .draw()
+        .map_err(msg)?;
+    Ok(chart)
+}
+
 fn longest(names: impl IntoIterator<Item = impl AsRef<str>>) -> u32 {
     names
         .into_iter()
@@ -447,25 +480,8 @@ impl Figure for Bars<'_> {
         } else {
             widen((y0, y1), 0.0)
         };
-        let mut chart = ChartBuilder::on(&plot)
-            .caption(&self.axes.title, (FONT, CAPTION))
-            .margin(14)
-            .x_label_area_size(56)
-            .y_label_area_size(76)
-            .build_cartesian_2d(Categories::new(self.categories), y0..y1)
-            .map_err(msg)?;
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .x_desc(&self.axes.x_label)
-            .y_desc(&self.axes.y_label)
-            .axis_desc_style((FONT, AXIS))
-            .label_style((FONT, TICK))
-            .y_label_formatter(&tick)
-            .bold_line_style(RGBColor(215, 215, 215))
-            .light_line_style(RGBColor(240, 240, 240))
-            .draw()
-            .map_err(msg)?;
+        let mut chart =
+            categorical_chart(&plot, self.axes, Categories::new(self.categories), y0..y1)?;
         let width = 0.8 / self.bars.len() as f64;
         let value_font =
             TextStyle::from((FONT, VALUE).into_font()).pos(Pos::new(HPos::Center, VPos::Bottom));
@@ -538,25 +554,7 @@ impl Figure for Boxes<'_> {
                 0.06,
             )
         });
-        let mut chart = ChartBuilder::on(&plot)
-            .caption(&self.axes.title, (FONT, CAPTION))
-            .margin(14)
-            .x_label_area_size(56)
-            .y_label_area_size(76)
-            .build_cartesian_2d(Categories::new(self.names()), y0..y1)
-            .map_err(msg)?;
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .x_desc(&self.axes.x_label)
-            .y_desc(&self.axes.y_label)
-            .axis_desc_style((FONT, AXIS))
-            .label_style((FONT, TICK))
-            .y_label_formatter(&tick)
-            .bold_line_style(RGBColor(215, 215, 215))
-            .light_line_style(RGBColor(240, 240, 240))
-            .draw()
-            .map_err(msg)?;
+        let mut chart = categorical_chart(&plot, self.axes, Categories::new(self.names()), y0..y1)?;
         let half = 0.28;
         for (i, (g, s)) in self.groups.iter().zip(&self.stats).enumerate() {
             let (x, c) = (i as f64, colour(i));
