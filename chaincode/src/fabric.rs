@@ -9,6 +9,8 @@ use async_trait::async_trait;
 use fabric_shim::protos::prost::Message;
 use fabric_shim::protos::{common, peer};
 use fabric_shim::{Chaincode, ChaincodeStub, Response};
+use std::time::Duration;
+use tokio::net::{TcpListener, TcpSocket};
 
 /// Fabric's largest Unicode scalar, which closes a partial composite key range.
 const MAX_UNICODE_RUNE: char = '\u{10FFFF}';
@@ -245,19 +247,83 @@ impl ServerConfig {
     }
 }
 
-/// Serves `contract` until SIGTERM or ctrl-c, configured from the environment.
+/// How long a stopping server lets transactions in flight finish before it drops the peers'
+/// streams (which the peers never close, so fabric-shim's own graceful shutdown never ends).
+pub const SHUTDOWN_GRACE: Duration = Duration::from_secs(2);
+
+/// A listener whose accepted connections have Nagle's algorithm off (Linux hands TCP_NODELAY on
+/// to accepted sockets). fabric-shim 0.1.1 leaves it on, and every state call of a transaction
+/// then waits ~40 ms for a delayed ACK.
+pub fn nodelay_listener(address: &str) -> Result<TcpListener, String> {
+    use std::net::ToSocketAddrs;
+    let addr = address
+        .to_socket_addrs()
+        .map_err(|e| format!("CHAINCODE_SERVER_ADDRESS {address:?}: {e}"))?
+        .next()
+        .ok_or_else(|| format!("CHAINCODE_SERVER_ADDRESS {address:?} resolves to no address"))?;
+    let socket = if addr.is_ipv4() {
+        TcpSocket::new_v4()
+    } else {
+        TcpSocket::new_v6()
+    }
+    .map_err(|e| format!("socket for {addr}: {e}"))?;
+    socket
+        .set_reuseaddr(true)
+        .and_then(|()| socket.set_nodelay(true))
+        .map_err(|e| format!("socket options for {addr}: {e}"))?;
+    socket
+        .bind(addr)
+        .map_err(|e| format!("cannot listen on {addr}: {e}"))?;
+    socket
+        .listen(1024)
+        .map_err(|e| format!("cannot listen on {addr}: {e}"))
+}
+
+/// Resolves on SIGTERM or ctrl-c.
+async fn termination() {
+    use tokio::signal::unix::{signal, SignalKind};
+    match signal(SignalKind::terminate()) {
+        Ok(mut term) => {
+            tokio::select! {
+                _ = term.recv() => {}
+                _ = tokio::signal::ctrl_c() => {}
+            }
+        }
+        Err(_) => {
+            let _ = tokio::signal::ctrl_c().await;
+        }
+    }
+}
+
+/// Serves `contract` until SIGTERM or ctrl-c, configured from the environment; then it stops
+/// accepting, gives transactions in flight [`SHUTDOWN_GRACE`], and returns.
 pub async fn serve<C: Contract + 'static>(contract: C) -> Result<(), String> {
     let config = ServerConfig::from_env(|k| std::env::var(k).ok())?;
+    let listener = nodelay_listener(&config.address)?;
     eprintln!(
         "serving chaincode {} on {}",
         config.chaincode_id, config.address
     );
     let server = fabric_shim::Server::new(config.chaincode_id, &config.address)
         .map_err(|e| e.to_string())?;
-    server
-        .start(FabricChaincode::new(contract))
-        .await
-        .map_err(|e| e.to_string())
+    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+    let serving = server.serve_with_listener(FabricChaincode::new(contract), listener, async {
+        let _ = stopped.await;
+    });
+    tokio::pin!(serving);
+    tokio::select! {
+        result = &mut serving => return result.map_err(|e| e.to_string()),
+        () = termination() => {}
+    }
+    eprintln!(
+        "stopping: {} s for transactions in flight",
+        SHUTDOWN_GRACE.as_secs()
+    );
+    let _ = stop.send(());
+    match tokio::time::timeout(SHUTDOWN_GRACE, serving).await {
+        Ok(result) => result.map_err(|e| e.to_string()),
+        Err(_) => Ok(()),
+    }
 }
 
 #[cfg(test)]
@@ -318,6 +384,20 @@ mod tests {
             .unwrap_err()
             .0
             .contains("cannot decode the proposal"));
+    }
+
+    #[tokio::test]
+    async fn accepted_connections_have_nagle_off() {
+        let listener = nodelay_listener("127.0.0.1:0").unwrap();
+        let addr = listener.local_addr().unwrap();
+        let _client = tokio::net::TcpStream::connect(addr).await.unwrap();
+        let (accepted, _) = listener.accept().await.unwrap();
+        assert!(accepted.nodelay().unwrap());
+        let taken = nodelay_listener(&addr.to_string()).unwrap_err();
+        assert!(taken.contains("cannot listen"), "{taken}");
+        assert!(nodelay_listener("no-such-host.invalid:1")
+            .unwrap_err()
+            .contains("CHAINCODE_SERVER_ADDRESS"));
     }
 
     #[test]

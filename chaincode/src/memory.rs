@@ -115,8 +115,8 @@ pub const PAPER_FLEET: [(&str, &str); 4] = [
     ("iris-1", "Iris"),
 ];
 
-/// The `skillsJson` argument of `RegisterRobot` for a type of `catalog`: its role and skills, each
-/// with `deadline_seconds` (none: the planner's default deadline).
+/// The `skillsJson` argument of `RegisterRobot` for a type of `catalog` (see
+/// [`crate::planner::skills_json`]).
 pub fn robot_skills_json(
     catalog: &Catalog,
     robot_type: &str,
@@ -125,18 +125,7 @@ pub fn robot_skills_json(
     let t = catalog
         .robot(robot_type)
         .expect("a robot type of the catalog");
-    let skills: Vec<serde_json::Value> = t
-        .skills
-        .iter()
-        .map(|s| {
-            let mut skill = serde_json::json!({"name": s.name, "parameter": s.parameter, "description": s.description});
-            if let Some(d) = deadline_seconds {
-                skill["deadlineSeconds"] = d.into();
-            }
-            skill
-        })
-        .collect();
-    serde_json::json!({"role": t.role, "skills": skills}).to_string()
+    crate::planner::skills_json(t, deadline_seconds)
 }
 
 impl MemoryNetwork {

@@ -799,6 +799,23 @@ fn parse_robot_type(name: &str, skills_json: &str) -> Outcome<RobotTypeRecord> {
     Ok(record)
 }
 
+/// The `skillsJson` argument of `RegisterRobot` for a catalog's robot type: its role and
+/// skills, each with `deadlineSeconds` when given (none: the planner's default deadline).
+pub fn skills_json(robot_type: &RobotType, deadline_seconds: Option<u64>) -> String {
+    let skills: Vec<serde_json::Value> = robot_type
+        .skills
+        .iter()
+        .map(|s| {
+            let mut skill = serde_json::json!({"name": s.name, "parameter": s.parameter, "description": s.description});
+            if let Some(d) = deadline_seconds {
+                skill["deadlineSeconds"] = d.into();
+            }
+            skill
+        })
+        .collect();
+    serde_json::json!({"role": robot_type.role, "skills": skills}).to_string()
+}
+
 fn catalog_entry(record: &RobotTypeRecord) -> RobotType {
     RobotType {
         name: record.name.clone(),
@@ -812,6 +829,7 @@ fn catalog_entry(record: &RobotTypeRecord) -> RobotType {
                 description: s.description.clone(),
             })
             .collect(),
+        instances: Vec::new(),
     }
 }
 

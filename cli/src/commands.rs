@@ -9,7 +9,8 @@ use crate::render;
 use crate::views::{parse, EventPayload, Page, ReputationView, RequestWithReport};
 use anyhow::{anyhow, bail, Context, Result};
 use skillchain_chaincode::oracle::Request;
-use skillchain_chaincode::planner::{Job, JobStatus, Robot};
+use skillchain_chaincode::planner::{skills_json, Job, JobStatus, Robot};
+use skillchain_plan::Catalog;
 use std::collections::BTreeMap;
 use std::future::Future;
 use std::io::Write;
@@ -179,6 +180,31 @@ impl<L: Ledger> LedgerCommands<L> {
             }
         }
         Ok(render::robots(&robots, &jobs))
+    }
+
+    /// `robots register`: registers (or updates) every instance of every robot type of
+    /// `catalog`, one RegisterRobot each; the table of what was registered.
+    pub async fn register_fleet(&self, catalog: &Catalog) -> Result<String> {
+        let mut registered = Vec::new();
+        for robot_type in &catalog.robot_types {
+            let skills = skills_json(robot_type, None);
+            for id in &robot_type.instances {
+                self.ledger
+                    .submit(
+                        Chaincode::Planner,
+                        "RegisterRobot",
+                        &[id, &robot_type.name, &skills],
+                    )
+                    .await
+                    .map_err(|e| call_error(Chaincode::Planner, "RegisterRobot", e))
+                    .with_context(|| format!("robot {id} ({})", robot_type.name))?;
+                registered.push((id.as_str(), robot_type));
+            }
+        }
+        if registered.is_empty() {
+            bail!("the catalog lists no robot instances: give each robot type an \"instances\" list of robot ids");
+        }
+        Ok(render::registered_robots(&registered))
     }
 
     /// `reputation`: every provider's reputation and how many rounds it rests on.

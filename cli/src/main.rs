@@ -144,8 +144,11 @@ enum LedgerCommand {
         #[command(subcommand)]
         command: IntentCommand,
     },
-    /// The robot instances: type, availability, current step.
-    Robots,
+    /// The robot instances: type, availability, current step; `robots register` adds a fleet.
+    Robots {
+        #[command(subcommand)]
+        command: Option<RobotsCommand>,
+    },
     /// Every LLM provider's on-ledger reputation and how many rounds it rests on.
     Reputation,
     /// Live tail of the events of both chaincodes, one line each, until Ctrl-C.
@@ -154,6 +157,13 @@ enum LedgerCommand {
         #[arg(long)]
         json: bool,
     },
+}
+
+#[derive(Subcommand)]
+enum RobotsCommand {
+    /// Register (or update) every robot instance of a catalog (`--catalog FILE`, the paper's
+    /// fleet when omitted) with its type's skills: planner RegisterRobot as a fleet admin.
+    Register,
 }
 
 #[derive(Subcommand)]
@@ -207,7 +217,7 @@ impl StatusArg {
 }
 
 /// The ledger commands, run on the Fabric Gateway as the identity of `--connection`.
-async fn run_ledger(args: LedgerArgs, command: LedgerCommand) -> Result<()> {
+async fn run_ledger(args: LedgerArgs, catalog: Catalog, command: LedgerCommand) -> Result<()> {
     let path = args.connection.as_deref().context(
         "this command talks to the ledger: give --connection FILE (or SKILLCHAIN_CONNECTION), the connection file of your identity",
     )?;
@@ -252,7 +262,10 @@ async fn run_ledger(args: LedgerArgs, command: LedgerCommand) -> Result<()> {
                     .await?
             }
         },
-        LedgerCommand::Robots => commands.robots().await?,
+        LedgerCommand::Robots { command: None } => commands.robots().await?,
+        LedgerCommand::Robots {
+            command: Some(RobotsCommand::Register),
+        } => commands.register_fleet(&catalog).await?,
         LedgerCommand::Reputation => commands.reputation().await?,
         LedgerCommand::Watch { json } => {
             let stop = async {
@@ -410,7 +423,9 @@ fn main() -> std::process::ExitCode {
 fn run(cli: Cli) -> Result<()> {
     let catalog = || load_catalog(cli.catalog.as_deref());
     match cli.command {
-        Command::Ledger(command) => runtime()?.block_on(run_ledger(cli.ledger, command)),
+        Command::Ledger(command) => {
+            runtime()?.block_on(run_ledger(cli.ledger, catalog()?, command))
+        }
         Command::Eval {
             tasks,
             outputs,

@@ -7,6 +7,7 @@ use skillchain_chaincode::oracle::Request;
 use skillchain_chaincode::planner::{Assignment, Job, Robot, StepStatus};
 use skillchain_chaincode::report::Report;
 use skillchain_client::LedgerEvent;
+use skillchain_plan::RobotType;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
@@ -234,6 +235,19 @@ pub fn request_list(requests: &[Request], bookmark: &str) -> String {
 }
 
 /// `robots`: one row per instance; `jobs` are the jobs of the robots' current steps.
+/// What `robots register` registered: one row per instance.
+pub fn registered_robots(registered: &[(&str, &RobotType)]) -> String {
+    let mut t = table(["robot", "type", "skills"]);
+    for (id, robot_type) in registered {
+        t.add_row([
+            id.to_string(),
+            robot_type.name.clone(),
+            robot_type.skill_names().join(", "),
+        ]);
+    }
+    format!("{t}\nregistered {} robots\n", registered.len())
+}
+
 pub fn robots(robots: &[Robot], jobs: &BTreeMap<String, Job>) -> String {
     if robots.is_empty() {
         return "no robots registered\n".to_string();

@@ -157,6 +157,7 @@ fn with_robot(mut catalog: Catalog, name: &str, skill: &str) -> Catalog {
             parameter: "Destination".into(),
             description: String::new(),
         }],
+        instances: Vec::new(),
     });
     catalog.validate().unwrap();
     catalog

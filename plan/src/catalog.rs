@@ -27,6 +27,10 @@ pub struct RobotType {
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub role: String,
     pub skills: Vec<Skill>,
+    /// Robot instances of this type (their ids), which `skillchain robots register` registers
+    /// on the ledger; plans name types, never instances.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub instances: Vec<String>,
 }
 
 /// Robot types and their skills, in a stable order (the order of the JSON file).
@@ -54,6 +58,8 @@ pub enum CatalogError {
     DuplicateSkill { robot: String, skill: String },
     #[error("robot type name {robot:?} is not a valid name (letters, digits, '_' or '-', no ':' or ';')")]
     BadRobotName { robot: String },
+    #[error("robot instance {instance:?} is listed twice (under {robot:?})")]
+    DuplicateInstance { robot: String, instance: String },
 }
 
 /// The catalog of the paper's fleet (Atlas, Vulcan, Iris), as shipped in the default catalog file.
@@ -106,6 +112,18 @@ impl Catalog {
                 return Err(CatalogError::NoSkills {
                     robot: robot.name.clone(),
                 });
+            }
+            for (i, instance) in robot.instances.iter().enumerate() {
+                let earlier = self.robot_types[..index]
+                    .iter()
+                    .flat_map(|r| &r.instances)
+                    .chain(&robot.instances[..i]);
+                if earlier.into_iter().any(|e| e == instance) {
+                    return Err(CatalogError::DuplicateInstance {
+                        robot: robot.name.clone(),
+                        instance: instance.clone(),
+                    });
+                }
             }
             for (i, skill) in robot.skills.iter().enumerate() {
                 if !valid_name(&skill.name) {

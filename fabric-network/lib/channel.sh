@@ -1,0 +1,238 @@
+# The ordering service, the peers and the channel: configtx.yaml written from the topology, one
+# launch script per node (environment overrides of the release's sampleconfig/), the channel
+# created through the channel participation API (Fabric 3 has no system channel).
+
+# Node configuration: the release's sampleconfig/ with the two changes a Docker-less peer needs.
+write_fabric_config() {
+  local cfg=$NET/config
+  mkdir -p "$cfg"
+  cp "$FABRIC_HOME/config/orderer.yaml" "$cfg/orderer.yaml"
+  # externalBuilders: the chaincode-as-a-service builder built by install.sh, instead of the path
+  # inside Fabric's Docker image. vm.endpoint: no Docker engine; chaincode runs as a service.
+  sed -e "s#path: /opt/hyperledger/ccaas_builder#path: $FABRIC_HOME/builder#" \
+      -e 's#endpoint: unix:///var/run/docker.sock#endpoint: ""#' \
+      "$FABRIC_HOME/config/core.yaml" >"$cfg/core.yaml"
+  grep -q "path: $FABRIC_HOME/builder" "$cfg/core.yaml" || fail "could not point core.yaml's externalBuilders at $FABRIC_HOME/builder"
+}
+
+org_block() {
+  local org=$1 msp=${MSP_OF[$1]} p anchors="" ords=""
+  for p in $(nodes_of peer); do
+    [ "${NODE_ORG[$p]}" = "$org" ] && anchors+="
+      - Host: ${HOST[$p]}
+        Port: ${PORT[$p]}"
+  done
+  if [ "$org" = orderer ]; then
+    for p in $(nodes_of orderer); do ords+="
+      - ${HOST[$p]}:${PORT[$p]}"; done
+  fi
+  cat <<YAML
+  - &$org
+    Name: $msp
+    ID: $msp
+    MSPDir: $(org_dir "$org")/msp
+    Policies:
+      Readers: {Type: Signature, Rule: "OR('$msp.member')"}
+      Writers: {Type: Signature, Rule: "OR('$msp.member')"}
+      Admins: {Type: Signature, Rule: "OR('$msp.admin')"}
+      Endorsement: {Type: Signature, Rule: "OR('$msp.peer')"}
+YAML
+  # Anchor peers in the genesis block: the Gateway finds the other org's endorser through them.
+  [ -n "$anchors" ] && echo "    AnchorPeers:$anchors"
+  [ -n "$ords" ] && echo "    OrdererEndpoints:$ords"
+  return 0
+}
+
+write_configtx() {
+  local batch_timeout=$1 mode o i=0 consenters=""
+  mode=$(consensus)
+  for o in $(nodes_of orderer); do
+    i=$((i + 1))
+    local tls; tls=$(node_dir "$o")/tls/server.crt
+    if [ "$mode" = bft ]; then
+      consenters+="
+      - {ID: $i, Host: ${HOST[$o]}, Port: ${PORT[$o]}, MSPID: OrdererMSP, Identity: $(node_dir "$o")/msp/signcerts/cert.pem, ClientTLSCert: $tls, ServerTLSCert: $tls}"
+    else
+      consenters+="
+        - {Host: ${HOST[$o]}, Port: ${PORT[$o]}, ClientTLSCert: $tls, ServerTLSCert: $tls}"
+    fi
+  done
+  {
+    echo "Organizations:"
+    for org in orderer fleet users oracle; do org_block "$org"; done
+    cat <<YAML
+Capabilities:
+  Channel: &ChannelCapabilities {V3_0: true}
+  Orderer: &OrdererCapabilities {V2_0: true}
+  Application: &ApplicationCapabilities {V2_5: true}
+Profiles:
+  SkillChain:
+    Policies:
+      Readers: {Type: ImplicitMeta, Rule: "ANY Readers"}
+      Writers: {Type: ImplicitMeta, Rule: "ANY Writers"}
+      Admins: {Type: ImplicitMeta, Rule: "MAJORITY Admins"}
+    Capabilities: *ChannelCapabilities
+    Orderer:
+YAML
+    if [ "$mode" = bft ]; then
+      cat <<YAML
+      OrdererType: BFT
+      ConsenterMapping:$consenters
+      SmartBFT:
+        # How long the leader waits to fill a batch: SmartBFT's BatchTimeout.
+        RequestBatchMaxInterval: $batch_timeout
+        RequestBatchMaxCount: 100
+        RequestForwardTimeout: 2s
+        RequestComplainTimeout: 20s
+        RequestAutoRemoveTimeout: 3m0s
+        ViewChangeResendInterval: 5s
+        ViewChangeTimeout: 20s
+        LeaderHeartbeatTimeout: 1m0s
+        CollectTimeout: 1s
+        RequestBatchMaxBytes: 10485760
+        IncomingMessageBufferSize: 200
+        RequestPoolSize: 100000
+        LeaderHeartbeatCount: 10
+YAML
+    else
+      cat <<YAML
+      OrdererType: etcdraft
+      EtcdRaft:
+        Consenters:$consenters
+        Options: {TickInterval: 500ms, ElectionTick: 10, HeartbeatTick: 1, MaxInflightBlocks: 5, SnapshotIntervalSize: 16 MB}
+YAML
+    fi
+    cat <<YAML
+      # Latency over batching: the sample's 2 s makes every transaction wait up to 2 s for its
+      # block on a quiet network; under load MaxMessageCount still cuts blocks early.
+      BatchTimeout: $batch_timeout
+      BatchSize: {MaxMessageCount: 500, AbsoluteMaxBytes: 10 MB, PreferredMaxBytes: 2 MB}
+      Organizations: [*orderer]
+      Policies:
+        Readers: {Type: ImplicitMeta, Rule: "ANY Readers"}
+        Writers: {Type: ImplicitMeta, Rule: "ANY Writers"}
+        Admins: {Type: ImplicitMeta, Rule: "MAJORITY Admins"}
+        BlockValidation: {Type: ImplicitMeta, Rule: "ANY Writers"}
+      Capabilities: *OrdererCapabilities
+    Application:
+      # The oracle org has no peer; its members are clients only.
+      Organizations: [*fleet, *users, *oracle]
+      Policies:
+        Readers: {Type: ImplicitMeta, Rule: "ANY Readers"}
+        Writers: {Type: ImplicitMeta, Rule: "ANY Writers"}
+        Admins: {Type: ImplicitMeta, Rule: "MAJORITY Admins"}
+        # Two of the three orgs: the fleet's and the users' admins approve a chaincode.
+        LifecycleEndorsement: {Type: ImplicitMeta, Rule: "MAJORITY Endorsement"}
+        Endorsement: {Type: ImplicitMeta, Rule: "MAJORITY Endorsement"}
+      Capabilities: *ApplicationCapabilities
+YAML
+  } >"$NET/config/configtx.yaml"
+}
+
+write_orderer_launcher() {
+  local o=$1 d; d=$(node_dir "$1")
+  mkdir -p "${STATE[$o]}"
+  cat >"${STATE[$o]}/run.sh" <<RUN
+# Orderer $o: the release's orderer.yaml, with these overrides.
+export FABRIC_CFG_PATH="$NET/config"
+export FABRIC_LOGGING_SPEC='$NODE_LOGGING_SPEC'
+export FABRIC_LOGGING_FORMAT='$NODE_LOGGING_FORMAT'
+export ORDERER_GENERAL_LISTENADDRESS=${HOST[$o]}
+export ORDERER_GENERAL_LISTENPORT=${PORT[$o]}
+export ORDERER_GENERAL_LOCALMSPID=OrdererMSP
+export ORDERER_GENERAL_LOCALMSPDIR="$d/msp"
+export ORDERER_GENERAL_TLS_ENABLED=true
+export ORDERER_GENERAL_TLS_CERTIFICATE="$d/tls/server.crt"
+export ORDERER_GENERAL_TLS_PRIVATEKEY="$d/tls/server.key"
+export ORDERER_GENERAL_TLS_ROOTCAS="[$d/tls/ca.crt]"
+# Consensus traffic shares the general listener (no separate cluster port), mutual TLS with the
+# node's own TLS certificate.
+export ORDERER_GENERAL_CLUSTER_CLIENTCERTIFICATE="$d/tls/server.crt"
+export ORDERER_GENERAL_CLUSTER_CLIENTPRIVATEKEY="$d/tls/server.key"
+export ORDERER_GENERAL_CLUSTER_ROOTCAS="[$d/tls/ca.crt]"
+export ORDERER_FILELEDGER_LOCATION="${STATE[$o]}/ledger"
+export ORDERER_CONSENSUS_WALDIR="${STATE[$o]}/etcdraft/wal"
+export ORDERER_CONSENSUS_SNAPDIR="${STATE[$o]}/etcdraft/snapshot"
+# Its own ports: the defaults (9443 for both admin and a peer's operations) clash on one host.
+export ORDERER_OPERATIONS_LISTENADDRESS=${HOST[$o]}:${OPS[$o]}
+export ORDERER_ADMIN_LISTENADDRESS=${HOST[$o]}:${ADMIN[$o]}
+# The channel participation API (osnadmin) over mutual TLS: only the orderer org's admin.
+export ORDERER_ADMIN_TLS_ENABLED=true
+export ORDERER_ADMIN_TLS_CERTIFICATE="$d/tls/server.crt"
+export ORDERER_ADMIN_TLS_PRIVATEKEY="$d/tls/server.key"
+export ORDERER_ADMIN_TLS_CLIENTAUTHREQUIRED=true
+export ORDERER_ADMIN_TLS_CLIENTROOTCAS="[$d/tls/ca.crt]"
+exec "$FABRIC_BIN/orderer"
+RUN
+}
+
+write_peer_launcher() {
+  local p=$1 d; d=$(node_dir "$1")
+  local org=${NODE_ORG[$p]}
+  mkdir -p "${STATE[$p]}"
+  cat >"${STATE[$p]}/run.sh" <<RUN
+# Peer $p of ${MSP_OF[$org]}: the release's core.yaml (externalBuilders and vm.endpoint changed,
+# see network.sh), with these overrides.
+export FABRIC_CFG_PATH="$NET/config"
+export FABRIC_LOGGING_SPEC='$NODE_LOGGING_SPEC'
+export FABRIC_LOGGING_FORMAT='$NODE_LOGGING_FORMAT'
+export CORE_PEER_ID=$p
+export CORE_PEER_LOCALMSPID=${MSP_OF[$org]}
+export CORE_PEER_MSPCONFIGPATH="$d/msp"
+export CORE_PEER_LISTENADDRESS=${HOST[$p]}:${PORT[$p]}
+export CORE_PEER_ADDRESS=${HOST[$p]}:${PORT[$p]}
+export CORE_PEER_CHAINCODELISTENADDRESS=${HOST[$p]}:${CC[$p]}
+export CORE_PEER_CHAINCODEADDRESS=${HOST[$p]}:${CC[$p]}
+# One peer per org: it bootstraps gossip from itself and is its org's anchor.
+export CORE_PEER_GOSSIP_BOOTSTRAP=${HOST[$p]}:${PORT[$p]}
+export CORE_PEER_GOSSIP_EXTERNALENDPOINT=${HOST[$p]}:${PORT[$p]}
+export CORE_PEER_TLS_ENABLED=true
+export CORE_PEER_TLS_CERT_FILE="$d/tls/server.crt"
+export CORE_PEER_TLS_KEY_FILE="$d/tls/server.key"
+export CORE_PEER_TLS_ROOTCERT_FILE="$d/tls/ca.crt"
+export CORE_OPERATIONS_LISTENADDRESS=${HOST[$p]}:${OPS[$p]}
+export CORE_PEER_FILESYSTEMPATH="${STATE[$p]}/ledger"
+export CORE_LEDGER_SNAPSHOTS_ROOTDIR="${STATE[$p]}/snapshots"
+exec "$FABRIC_BIN/peer" node start
+RUN
+}
+
+osnadmin_join() {
+  local o=$1 a; a=$(user_dir orderer admin)
+  local out
+  out=$("$FABRIC_BIN/osnadmin" channel join --channelID "$CHANNEL" --config-block "$NET/channel/$CHANNEL.block" \
+    -o "${HOST[$o]}:${ADMIN[$o]}" --ca-file "$(org_ca_cert orderer)" \
+    --client-cert "$a/tls/server.crt" --client-key "$a/tls/server.key" 2>&1) ||
+    { echo "$out" >&2; node_failed "$o" "refused to join channel $CHANNEL"; }
+  echo "$out" | grep -q '"status": *"active"\|Status: 201' || { echo "$out" >&2; node_failed "$o" "did not join channel $CHANNEL"; }
+}
+
+# Peer CLI as an org's admin against its peer: the environment env.sh gives.
+as_admin() {
+  local org=$1; shift
+  ( # shellcheck source=/dev/null
+    . "$FN_DIR/env.sh" "$org" admin >/dev/null 2>&1 && "$@" )
+}
+
+make_channel() {
+  local batch_timeout=$1 o p
+  write_fabric_config
+  write_configtx "$batch_timeout"
+  mkdir -p "$NET/channel"
+  "$FABRIC_BIN/configtxgen" -configPath "$NET/config" -profile SkillChain -channelID "$CHANNEL" \
+    -outputBlock "$NET/channel/$CHANNEL.block" >>"$(log_file configtxgen)" 2>&1 ||
+    { tail -n 5 "$(log_file configtxgen)" >&2; fail "configtxgen could not write the genesis block (log: $(log_file configtxgen))"; }
+  for o in $(nodes_of orderer); do
+    write_orderer_launcher "$o"
+    start_node "$o" "${HOST[$o]}:${ADMIN[$o]}"
+  done
+  for o in $(nodes_of orderer); do osnadmin_join "$o"; done
+  for p in $(nodes_of peer); do
+    write_peer_launcher "$p"
+    start_node "$p" "${HOST[$p]}:${PORT[$p]}"
+  done
+  for p in $(nodes_of peer); do
+    as_admin "${NODE_ORG[$p]}" "$FABRIC_BIN/peer" channel join -b "$NET/channel/$CHANNEL.block" >>"$(log_file "$p-cli")" 2>&1 ||
+      { tail -n 5 "$(log_file "$p-cli")" >&2; node_failed "$p" "could not join channel $CHANNEL"; }
+  done
+}

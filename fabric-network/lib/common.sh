@@ -1,0 +1,160 @@
+# Shared by network.sh and env.sh: where things are, the topology, and the processes network.sh
+# starts (each tracked by a pid file and stopped by that pid, never by name).
+
+shopt -s inherit_errexit 2>/dev/null || true
+FN_DIR=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+REPO_DIR=$(cd "$FN_DIR/.." && pwd)
+FABRIC_VERSION=3.1.5
+FABRIC_HOME=${SKILLCHAIN_FABRIC_HOME:-$HOME/.cache/skillchain/fabric-$FABRIC_VERSION}
+FABRIC_BIN=$FABRIC_HOME/bin
+# The network's state (crypto, ledgers, logs, pid files): inside the clone's ignored out/ folder
+# unless told otherwise.
+NET=${SKILLCHAIN_NETWORK_DIR:-$REPO_DIR/out/network}
+TOPOLOGY=${SKILLCHAIN_TOPOLOGY:-$FN_DIR/topology.conf}
+CHANNEL=skillchain
+CARGO_PROFILE=${SKILLCHAIN_CARGO_PROFILE:-release}
+# Node logs: Fabric's format without terminal colours; per-call gRPC and gossip lines only when
+# something goes wrong.
+NODE_LOGGING_FORMAT='%{time:2006-01-02 15:04:05.000 MST} [%{module}] %{shortfunc} -> %{level:.4s} %{message}'
+NODE_LOGGING_SPEC='info:grpc,comm.grpc.server,gossip=warning'
+
+declare -A MSP_OF=([orderer]=OrdererMSP [fleet]=FleetMSP [users]=UsersMSP [oracle]=OracleMSP)
+declare -A KIND NODE_ORG HOST PORT OPS CC ADMIN WHEN STATE
+NODES=()
+
+cargo_build() { (cd "$REPO_DIR" && cargo build --profile "$CARGO_PROFILE" --locked -q "$@"); }
+cargo_bin() {
+  local dir=$CARGO_PROFILE
+  [ "$dir" = dev ] && dir=debug
+  echo "${CARGO_TARGET_DIR:-$REPO_DIR/target}/$dir/$1"
+}
+
+fail() { printf 'network.sh: %s\n' "$*" >&2; exit 1; }
+
+load_topology() {
+  [ -f "$TOPOLOGY" ] || fail "no topology file at $TOPOLOGY"
+  local kind name org host port more kv n=0
+  while read -r kind name org host port more; do
+    n=$((n + 1))
+    case "$kind" in ''|\#*) continue ;; esac
+    case "$kind" in ca|orderer|peer|chaincode) ;; *) fail "$TOPOLOGY line $n: unknown node kind '$kind' (ca, orderer, peer, chaincode)" ;; esac
+    [[ "$port" =~ ^[0-9]+$ ]] || fail "$TOPOLOGY line $n: node $name has port '$port', not a number"
+    [ "$org" = - ] || [ -n "${MSP_OF[$org]:-}" ] || fail "$TOPOLOGY line $n: node $name names org '$org' (orderer, fleet, users, oracle)"
+    NODES+=("$name"); KIND[$name]=$kind; NODE_ORG[$name]=$org; HOST[$name]=$host; PORT[$name]=$port
+    STATE[$name]=$NET/nodes/$name
+    for kv in $more; do
+      case "$kv" in
+        ops=*) OPS[$name]=${kv#ops=} ;;
+        cc=*) CC[$name]=${kv#cc=} ;;
+        admin=*) ADMIN[$name]=${kv#admin=} ;;
+        when=*) WHEN[$name]=${kv#when=} ;;
+        state=*) STATE[$name]=${kv#state=} ;;
+        *) fail "$TOPOLOGY line $n: unknown setting '$kv' of node $name" ;;
+      esac
+    done
+  done < "$TOPOLOGY"
+}
+
+# The consensus the network was brought up with: raft (default) or bft.
+consensus() { cat "$NET/consensus" 2>/dev/null || echo raft; }
+
+# Nodes of a kind that this network runs (orderers marked when=bft only under BFT).
+nodes_of() {
+  local want=$1 mode n
+  mode=$(consensus)
+  for n in "${NODES[@]}"; do
+    [ "${KIND[$n]}" = "$want" ] || continue
+    [ "${WHEN[$n]:-}" = bft ] && [ "$mode" != bft ] && continue
+    echo "$n"
+  done
+}
+
+# The peer an org's clients talk to: its own first peer, else (the oracle org runs none) the
+# first peer of the topology.
+gateway_peer_of() {
+  local org=$1 p first=
+  for p in $(nodes_of peer); do
+    [ -n "$first" ] || first=$p
+    [ "${NODE_ORG[$p]}" = "$org" ] && { echo "$p"; return; }
+  done
+  echo "$first"
+}
+
+org_dir() { echo "$NET/crypto/$1"; }
+node_dir() { echo "$(org_dir "${NODE_ORG[$1]}")/nodes/$1"; }
+user_dir() { echo "$(org_dir "$1")/users/$2"; }
+org_ca_cert() { echo "$(org_dir "$1")/ca.pem"; }
+first_orderer() { nodes_of orderer | head -n 1; }
+orderer_endpoint() { local o; o=$(first_orderer); echo "${HOST[$o]}:${PORT[$o]}"; }
+
+pid_file() { echo "$NET/pids/$1.pid"; }
+log_file() { echo "$NET/logs/$1.log"; }
+
+# A process that has exited but not been reaped yet (its parent, network.sh, is gone) is a
+# zombie: it counts as stopped.
+alive() { kill -0 "$1" 2>/dev/null && [ "$(ps -o stat= -p "$1" 2>/dev/null | cut -c1)" != Z ]; }
+
+running_pid() {
+  local f pid
+  f=$(pid_file "$1")
+  [ -f "$f" ] || return 1
+  pid=$(cat "$f")
+  alive "$pid" && echo "$pid"
+}
+
+port_taken() { (exec 3<>"/dev/tcp/$1/$2") 2>/dev/null; }
+
+# Starts node $1 from its launch script (nodes/<name>/run.sh, which execs the binary, so the pid
+# recorded is the node's own) and waits until it listens on $2 (host:port).
+start_node() {
+  local name=$1 listen=$2 host port log i
+  host=${listen%:*}; port=${listen##*:}
+  if running_pid "$name" >/dev/null; then return 0; fi
+  port_taken "$host" "$port" && fail "cannot start $name: $listen is already taken by another process (change its port in $TOPOLOGY)"
+  log=$(log_file "$name")
+  mkdir -p "$NET/pids" "$NET/logs"
+  nohup bash "${STATE[$name]}/run.sh" >>"$log" 2>&1 </dev/null &
+  echo $! >"$(pid_file "$name")"
+  for i in $(seq 1 300); do
+    port_taken "$host" "$port" && return 0
+    if ! running_pid "$name" >/dev/null; then
+      node_failed "$name" "exited before listening on $listen"
+    fi
+    sleep 0.1
+  done
+  node_failed "$name" "did not listen on $listen within 30 s"
+}
+
+node_failed() {
+  local name=$1 why=$2
+  echo "network.sh: $name $why; last lines of $(log_file "$name"):" >&2
+  tail -n 15 "$(log_file "$name")" | sed 's/^/    /' >&2
+  exit 1
+}
+
+# SIGTERM, then SIGKILL after a grace period: fabric-shim 0.1.1 servers used to ignore SIGTERM,
+# and a node that hangs must not keep `down` from finishing.
+stop_node() {
+  local name=$1 grace=${2:-10} pid i
+  pid=$(running_pid "$name") || { rm -f "$(pid_file "$name")"; return 0; }
+  kill -TERM "$pid" 2>/dev/null || true
+  for i in $(seq 1 $((grace * 10))); do
+    alive "$pid" || break
+    sleep 0.1
+  done
+  if alive "$pid"; then
+    echo "  $name (pid $pid) still running after ${grace} s: SIGKILL" >&2
+    kill -KILL "$pid" 2>/dev/null || true
+  fi
+  rm -f "$(pid_file "$name")"
+}
+
+# A secret for a CA identity, made once per network and kept in its state folder only.
+secret_of() {
+  local f="$NET/secrets/$1"
+  if [ ! -f "$f" ]; then
+    mkdir -p "$NET/secrets" && chmod 700 "$NET/secrets"
+    (umask 077; head -c 18 /dev/urandom | od -An -tx1 | tr -d ' \n' >"$f")
+  fi
+  cat "$f"
+}

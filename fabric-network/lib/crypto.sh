@@ -1,0 +1,135 @@
+# Identities from Fabric CA: one CA per org (TLS on), which issues both its org's enrollment
+# certificates (with the skillchain.* attributes) and the TLS certificates of its nodes.
+# Layout under $NET/crypto/<org>/:
+#   ca.pem                  the org's CA certificate (also the root of its TLS certificates)
+#   msp/                    the org's MSP as the channel configuration holds it
+#   registrar/              the CA's bootstrap identity, which registers everyone else
+#   nodes/<node>/{msp,tls}  a peer's or orderer's signing identity and TLS server certificate
+#   users/<name>/{msp,tls,connection.json}  a client identity, its TLS client certificate, and
+#                           the connection file the Rust programs read
+
+ca_of() {
+  local n
+  for n in $(nodes_of ca); do
+    if [ "${NODE_ORG[$n]}" = "$1" ]; then echo "$n"; return 0; fi
+  done
+  fail "$TOPOLOGY has no CA for org $1"
+}
+
+ca_client() {
+  local org=$1; shift
+  local ca; ca=$(ca_of "$org")
+  FABRIC_CA_CLIENT_HOME=$(org_dir "$org")/registrar "$FABRIC_BIN/fabric-ca-client" "$@" \
+    --tls.certfiles "$(org_ca_cert "$org")" >>"$(log_file "$ca-client")" 2>&1 ||
+    { tail -n 5 "$(log_file "$ca-client")" >&2; fail "fabric-ca-client $1 at $ca failed (log: $(log_file "$ca-client"))"; }
+}
+
+ca_url() { local ca; ca=$(ca_of "$1"); echo "https://${2:+$2@}${HOST[$ca]}:${PORT[$ca]}"; }
+
+write_ca_launcher() {
+  local ca=$1 org=${NODE_ORG[$1]}
+  mkdir -p "${STATE[$ca]}"
+  cat >"${STATE[$ca]}/run.sh" <<RUN
+# Fabric CA of $org. --address: it would listen on every interface by default.
+exec "$FABRIC_BIN/fabric-ca-server" start --home "${STATE[$ca]}" \\
+  --tls.enabled --address ${HOST[$ca]} --port ${PORT[$ca]} \\
+  --operations.listenaddress ${HOST[$ca]}:${OPS[$ca]} \\
+  --csr.cn $ca --csr.hosts "$ca,${HOST[$ca]},localhost"
+RUN
+}
+
+start_ca() {
+  local ca=$1 org=${NODE_ORG[$1]}
+  write_ca_launcher "$ca"
+  if [ ! -f "${STATE[$ca]}/ca-cert.pem" ]; then
+    # The first start initialises the CA with its bootstrap registrar.
+    "$FABRIC_BIN/fabric-ca-server" init --home "${STATE[$ca]}" -b "registrar:$(secret_of "$ca.registrar")" \
+      --tls.enabled --csr.cn "$ca" --csr.hosts "$ca,${HOST[$ca]},localhost" >>"$(log_file "$ca")" 2>&1 ||
+      node_failed "$ca" "could not be initialised"
+  fi
+  start_node "$ca" "${HOST[$ca]}:${PORT[$ca]}"
+  mkdir -p "$(org_dir "$org")"
+  cp "${STATE[$ca]}/ca-cert.pem" "$(org_ca_cert "$org")"
+}
+
+# NodeOUs: an identity's role in its org comes from the OU Fabric CA writes from its type.
+write_node_ous() {
+  cat >"$1/config.yaml" <<'YAML'
+NodeOUs:
+  Enable: true
+  ClientOUIdentifier: {Certificate: cacerts/ca.pem, OrganizationalUnitIdentifier: client}
+  PeerOUIdentifier: {Certificate: cacerts/ca.pem, OrganizationalUnitIdentifier: peer}
+  AdminOUIdentifier: {Certificate: cacerts/ca.pem, OrganizationalUnitIdentifier: admin}
+  OrdererOUIdentifier: {Certificate: cacerts/ca.pem, OrganizationalUnitIdentifier: orderer}
+YAML
+}
+
+# fabric-ca-client names files after the CA's address and the key's hash; give them fixed names.
+tidy_msp() {
+  local msp=$1
+  mv "$msp"/cacerts/*.pem "$msp/cacerts/ca.pem"
+  mv "$msp"/keystore/*_sk "$msp/keystore/priv_sk"
+  write_node_ous "$msp"
+}
+
+# Registers and enrolls $name of $org: msp/ always, tls/ for nodes and admins (a TLS client
+# certificate: osnadmin needs one for the orderer admin, peers for mutual TLS if turned on).
+enroll() {
+  local org=$1 name=$2 type=$3 attrs=$4 dir=$5 hosts=$6
+  local secret; secret=$(secret_of "$org.$name")
+  local attr_flag=()
+  if [ "$attrs" != - ]; then
+    # Every attribute goes into the enrollment certificate (:ecert), where the chaincode reads it.
+    attr_flag=(--id.attrs "$(echo "$attrs" | sed 's/\(,\|$\)/:ecert\1/g')")
+  fi
+  ca_client "$org" register --id.name "$name" --id.secret "$secret" --id.type "$type" "${attr_flag[@]}" -u "$(ca_url "$org")"
+  ca_client "$org" enroll -u "$(ca_url "$org" "$name:$secret")" --mspdir "$dir/msp" --csr.hosts "$hosts"
+  tidy_msp "$dir/msp"
+  if [ "$type" != client ]; then
+    ca_client "$org" enroll -u "$(ca_url "$org" "$name:$secret")" --mspdir "$dir/tls" --enrollment.profile tls --csr.hosts "$hosts"
+    cp "$dir"/tls/signcerts/cert.pem "$dir/tls/server.crt"
+    cp "$dir"/tls/keystore/*_sk "$dir/tls/server.key"
+    cp "$(org_ca_cert "$org")" "$dir/tls/ca.crt"
+  fi
+}
+
+org_msp() {
+  local org=$1 msp; msp=$(org_dir "$org")/msp
+  mkdir -p "$msp/cacerts" "$msp/tlscacerts"
+  cp "$(org_ca_cert "$org")" "$msp/cacerts/ca.pem"
+  cp "$(org_ca_cert "$org")" "$msp/tlscacerts/ca.pem"
+  write_node_ous "$msp"
+}
+
+# The connection file (the format client/src/connection.rs reads) of one client identity.
+write_connection_file() {
+  local org=$1 name=$2 dir peer
+  dir=$(user_dir "$org" "$name"); peer=$(gateway_peer_of "$org")
+  cat >"$dir/connection.json" <<JSON
+{
+  "peerEndpoint": "${HOST[$peer]}:${PORT[$peer]}",
+  "hostOverride": "$peer",
+  "tlsCaCertPath": "$(org_ca_cert "${NODE_ORG[$peer]}")",
+  "mspId": "${MSP_OF[$org]}",
+  "certPath": "msp/signcerts/cert.pem",
+  "keyPath": "msp/keystore/priv_sk"
+}
+JSON
+}
+
+make_crypto() {
+  local ca org name type attrs n
+  for ca in $(nodes_of ca); do start_ca "$ca"; done
+  for org in orderer fleet users oracle; do
+    ca_client "$org" enroll -u "$(ca_url "$org" "registrar:$(secret_of "$(ca_of "$org").registrar")")"
+    org_msp "$org"
+  done
+  for n in $(nodes_of orderer) $(nodes_of peer); do
+    enroll "${NODE_ORG[$n]}" "$n" "${KIND[$n]}" - "$(node_dir "$n")" "$n,${HOST[$n]},localhost"
+  done
+  while read -r org name type attrs; do
+    case "$org" in ''|\#*) continue ;; esac
+    enroll "$org" "$name" "$type" "$attrs" "$(user_dir "$org" "$name")" "$name"
+    write_connection_file "$org" "$name"
+  done <"$FN_DIR/identities.conf"
+}

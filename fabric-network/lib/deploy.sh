@@ -1,0 +1,98 @@
+# The oracle and planner chaincodes as a service: Rust servers from chaincode/, packaged as
+# `ccaas` (the package holds only where the server listens), installed on every peer, approved
+# by the fleet's and the users' admins, committed, and started with their package ids.
+#
+# Endorsement policy: AND('FleetMSP.peer','UsersMSP.peer'). Every transaction is executed by both
+# orgs' peers, so neither org alone can write the ledger, and OracleSC's re-verification of a
+# report runs on both sides. The price: a write needs both peers up.
+ENDORSEMENT_POLICY="AND('FleetMSP.peer','UsersMSP.peer')"
+
+chaincode_bin() { cargo_bin "$1-chaincode"; }
+
+build_chaincode_servers() {
+  echo "  building the chaincode servers (cargo build --profile $CARGO_PROFILE -p skillchain-chaincode)"
+  cargo_build -p skillchain-chaincode --bins || fail "the chaincode servers did not build"
+}
+
+# A ccaas package made reproducibly (fixed times, owners, order; gzip without a name or time),
+# so the same server address and label always give the same package id.
+make_package() {
+  local cc=$1 label=$2 out=$3 dir
+  dir=$(mktemp -d)
+  # fabric-shim 0.1.1 serves plaintext gRPC only, so the peer must not ask for TLS.
+  printf '{"address":"%s:%s","dial_timeout":"10s","tls_required":false}\n' "${HOST[$cc]}" "${PORT[$cc]}" >"$dir/connection.json"
+  printf '{"type":"ccaas","label":"%s"}\n' "$label" >"$dir/metadata.json"
+  local tar_flags=(--sort=name --mtime=@0 --owner=0 --group=0 --numeric-owner)
+  tar "${tar_flags[@]}" -C "$dir" -cf - connection.json | gzip -n >"$dir/code.tar.gz"
+  tar "${tar_flags[@]}" -C "$dir" -cf - metadata.json code.tar.gz | gzip -n >"$out"
+  rm -rf "$dir"
+}
+
+# The committed definition of chaincode $1 as "version sequence", or nothing.
+committed_definition() {
+  { as_admin fleet "$FABRIC_BIN/peer" lifecycle chaincode querycommitted -C "$CHANNEL" -n "$1" 2>/dev/null || true; } |
+    sed -n 's/.*Version: \([^,]*\), Sequence: \([0-9]*\).*/\1 \2/p'
+}
+
+write_chaincode_launcher() {
+  local cc=$1 package_id=$2 bin=$3
+  mkdir -p "${STATE[$cc]}"
+  cat >"${STATE[$cc]}/run.sh" <<RUN
+# The $cc chaincode server (CCaaS): the peers dial it at the address of its package.
+export CORE_CHAINCODE_ID_NAME="$package_id"
+export CHAINCODE_SERVER_ADDRESS=${HOST[$cc]}:${PORT[$cc]}
+exec "$bin"
+RUN
+}
+
+# Deploys chaincode $1 if its server binary changed since the committed definition (the
+# definition's version is the binary's hash): next sequence, the network stays up.
+deploy_chaincode() {
+  local cc=$1 bin hash label pkg package_id current version sequence p org
+  bin=$(chaincode_bin "$cc")
+  [ -x "$bin" ] || fail "no chaincode server at $bin"
+  hash=$(sha256sum "$bin" | cut -c1-12)
+  label=${cc}_$hash
+  mkdir -p "$NET/chaincode/$cc"
+  cp "$bin" "$NET/chaincode/$cc/$label"
+  pkg=$NET/chaincode/$cc/$label.tar.gz
+  make_package "$cc" "$label" "$pkg"
+  package_id=$(as_admin fleet "$FABRIC_BIN/peer" lifecycle chaincode calculatepackageid "$pkg")
+  current=$(committed_definition "$cc")
+  version=${current% *}; sequence=${current#* }
+  if [ "$version" = "$hash" ]; then
+    write_chaincode_launcher "$cc" "$package_id" "$NET/chaincode/$cc/$label"
+    start_node "$cc" "${HOST[$cc]}:${PORT[$cc]}"
+    echo "  $cc: unchanged (version $hash, sequence $sequence)"
+    return
+  fi
+  sequence=$(( ${sequence:-0} + 1 ))
+  for p in $(nodes_of peer); do
+    org=${NODE_ORG[$p]}
+    if ! as_admin "$org" "$FABRIC_BIN/peer" lifecycle chaincode queryinstalled 2>/dev/null | grep -q "Package ID: $package_id,"; then
+      as_admin "$org" "$FABRIC_BIN/peer" lifecycle chaincode install "$pkg" >>"$(log_file "$p-cli")" 2>&1 ||
+        { tail -n 5 "$(log_file "$p-cli")" >&2; fail "$cc could not be installed on $p"; }
+    fi
+  done
+  # The old server (if any) makes way on the same address for the new package id.
+  stop_node "$cc"
+  write_chaincode_launcher "$cc" "$package_id" "$NET/chaincode/$cc/$label"
+  start_node "$cc" "${HOST[$cc]}:${PORT[$cc]}"
+  local definition=(-C "$CHANNEL" -n "$cc" --version "$hash" --sequence "$sequence" --signature-policy "$ENDORSEMENT_POLICY")
+  for org in fleet users; do
+    # shellcheck disable=SC2086  # the orderer arguments are several words
+    as_admin "$org" sh -c '"$0" lifecycle chaincode approveformyorg $SKILLCHAIN_ORDERER_ARGS "$@"' \
+      "$FABRIC_BIN/peer" "${definition[@]}" --package-id "$package_id" >>"$(log_file "$cc-deploy")" 2>&1 ||
+      { tail -n 5 "$(log_file "$cc-deploy")" >&2; fail "$org could not approve $cc sequence $sequence"; }
+  done
+  as_admin fleet sh -c '"$0" lifecycle chaincode commit $SKILLCHAIN_ORDERER_ARGS $SKILLCHAIN_PEER_ARGS "$@"' \
+    "$FABRIC_BIN/peer" "${definition[@]}" >>"$(log_file "$cc-deploy")" 2>&1 ||
+    { tail -n 5 "$(log_file "$cc-deploy")" >&2; fail "$cc sequence $sequence could not be committed"; }
+  echo "  $cc: committed version $hash at sequence $sequence (package $package_id)"
+}
+
+deploy_chaincodes() {
+  build_chaincode_servers
+  local cc
+  for cc in $(nodes_of chaincode); do deploy_chaincode "$cc"; done
+}

@@ -1,0 +1,183 @@
+#!/usr/bin/env bash
+# The SkillChain Fabric network as native processes (no Docker): Fabric CA per org, Raft (or
+# SmartBFT) orderers, one peer per org, channel `skillchain`, the oracle and planner chaincodes
+# as services, the paper's fleet registered. Addresses come from topology.conf, identities from
+# identities.conf; state (crypto, ledgers, logs, pid files) goes to $SKILLCHAIN_NETWORK_DIR
+# (default out/network in the clone). Binaries: fabric-network/install.sh.
+#
+#   network.sh up [--bft] [--batch-timeout DURATION]   from nothing to a deployed channel
+#   network.sh down                                    stop what up started, remove its state
+#   network.sh status                                  what runs, what is committed
+#   network.sh deploy                                  (re)deploy changed chaincode servers
+#   network.sh logs NODE [-f]                          a node's log (NODE as in topology.conf)
+#   network.sh stop NODE | start NODE                  one node, e.g. to test a failure
+#
+# The Rust programs (chaincode servers, the CLI that registers the fleet) are built with cargo's
+# $SKILLCHAIN_CARGO_PROFILE (default release; the tests use dev, which they have built already).
+#
+# BatchTimeout (default 100ms): how long an orderer waits to fill a block. Fabric's sample value,
+# 2s, adds up to 2 s to every transaction on a quiet network; 100ms keeps invoke-to-commit near
+# 0.1 s. The trade: under sustained load below MaxMessageCount per 100 ms, more, smaller blocks
+# (each signed, delivered and validated on its own), so peak throughput is a little lower.
+set -euo pipefail
+. "$(dirname "$0")/lib/common.sh"
+. "$FN_DIR/lib/crypto.sh"
+. "$FN_DIR/lib/channel.sh"
+. "$FN_DIR/lib/deploy.sh"
+load_topology
+
+started=$SECONDS
+phase() { printf '[network %4ds] %s\n' "$((SECONDS - started))" "$*"; }
+
+require_binaries() {
+  local b
+  for b in peer orderer configtxgen osnadmin fabric-ca-server fabric-ca-client; do
+    [ -x "$FABRIC_BIN/$b" ] || fail "missing $FABRIC_BIN/$b: run bash fabric-network/install.sh first"
+  done
+  [ -x "$FABRIC_HOME/builder/bin/detect" ] || fail "missing the ccaas builder in $FABRIC_HOME/builder: run bash fabric-network/install.sh first"
+  command -v cargo >/dev/null || fail "cargo is needed to build the chaincode servers"
+}
+
+all_nodes() { nodes_of ca; nodes_of orderer; nodes_of peer; nodes_of chaincode; }
+
+node_ports() {
+  local n=$1
+  echo "${HOST[$n]}:${PORT[$n]}"
+  [ -n "${OPS[$n]:-}" ] && echo "${HOST[$n]}:${OPS[$n]}"
+  [ -n "${ADMIN[$n]:-}" ] && echo "${HOST[$n]}:${ADMIN[$n]}"
+  [ -n "${CC[$n]:-}" ] && echo "${HOST[$n]}:${CC[$n]}"
+  return 0
+}
+
+# The paper's fleet (plan/catalog/skillchain-rtd.json), registered by the fleet admin.
+register_fleet() {
+  local robot type
+  cargo_build -p skillchain-cli --bin skillchain || fail "the skillchain CLI did not build"
+  "$(cargo_bin skillchain)" robots register \
+    --catalog "$REPO_DIR/plan/catalog/skillchain-rtd.json" \
+    --connection "$(user_dir fleet admin)/connection.json" >>"$(log_file fleet-registration)" 2>&1 ||
+    { tail -n 5 "$(log_file fleet-registration)" >&2; fail "the fleet could not be registered (log: $(log_file fleet-registration))"; }
+  sed 's/^/  /' "$(log_file fleet-registration)"
+}
+
+stop_all() {
+  local n nodes
+  nodes=$(all_nodes | tac)
+  for n in $nodes; do
+    if running_pid "$n" >/dev/null; then
+      local t=$SECONDS
+      stop_node "$n"
+      echo "  stopped $n ($((SECONDS - t)) s)"
+    fi
+  done
+}
+
+cmd_up() {
+  local batch_timeout=100ms mode=raft
+  while [ $# -gt 0 ]; do
+    case "$1" in
+      --bft) mode=bft ;;
+      --batch-timeout) [ $# -gt 1 ] || fail "--batch-timeout needs a duration (e.g. 100ms, 2s)"; batch_timeout=$2; shift ;;
+      *) fail "up: unknown option '$1' (--bft, --batch-timeout DURATION)" ;;
+    esac
+    shift
+  done
+  [[ "$batch_timeout" =~ ^[0-9]+(ms|s)$ ]] || fail "--batch-timeout '$batch_timeout': give milliseconds or seconds, e.g. 100ms or 2s"
+  require_binaries
+  local n
+  for n in $(all_nodes); do
+    running_pid "$n" >/dev/null && fail "the network in $NET is already up ($n runs): network.sh down first"
+  done
+  rm -rf "$NET"
+  mkdir -p "$NET/logs" "$NET/pids"
+  echo "$mode" >"$NET/consensus"
+  local hp
+  for n in $(all_nodes); do
+    for hp in $(node_ports "$n"); do
+      port_taken "${hp%:*}" "${hp##*:}" && fail "port $hp of $n is already taken by another process: free it or change $n in $TOPOLOGY"
+    done
+  done
+  trap 'echo "network.sh: up failed; stopping what it started (state kept in $NET for inspection; network.sh down removes it)" >&2; stop_all >&2' EXIT
+  phase "Fabric CAs and identities (TLS on; attributes from identities.conf)"
+  make_crypto
+  phase "orderers ($mode, BatchTimeout $batch_timeout), peers, channel $CHANNEL"
+  make_channel "$batch_timeout"
+  phase "chaincodes (ccaas, endorsement $ENDORSEMENT_POLICY)"
+  deploy_chaincodes
+  phase "the paper's fleet"
+  register_fleet
+  trap - EXIT
+  phase "up: $(nodes_of orderer | wc -l) orderer(s) ($mode), $(nodes_of peer | tr '\n' ' ')on channel $CHANNEL; state in $NET"
+  echo "  try: . fabric-network/env.sh users user1 && peer chaincode query -C $CHANNEL -n planner -c '{\"function\":\"GetCatalog\",\"Args\":[]}'"
+}
+
+cmd_down() {
+  stop_all
+  rm -rf "$NET"
+  phase "down: nothing of the network runs; $NET removed"
+}
+
+cmd_status() {
+  [ -d "$NET" ] || { echo "no network in $NET (network.sh up)"; return 0; }
+  echo "network in $NET ($(consensus))"
+  local n pid
+  for n in $(all_nodes); do
+    if pid=$(running_pid "$n"); then
+      printf '  %-12s %-9s running  pid %-7s %s\n' "$n" "${KIND[$n]}" "$pid" "${HOST[$n]}:${PORT[$n]}"
+    else
+      printf '  %-12s %-9s stopped\n' "$n" "${KIND[$n]}"
+    fi
+  done
+  running_pid "$(gateway_peer_of fleet)" >/dev/null || return 0
+  echo "channel $CHANNEL: $(as_admin fleet "$FABRIC_BIN/peer" channel getinfo -c "$CHANNEL" 2>/dev/null | sed -n 's/.*"height":\([0-9]*\).*/height \1 blocks/p')"
+  for n in $(nodes_of chaincode); do
+    local def; def=$(committed_definition "$n")
+    if [ -n "$def" ]; then
+      echo "  chaincode $n: version ${def% *}, sequence ${def#* }"
+    else
+      echo "  chaincode $n: not committed"
+    fi
+  done
+}
+
+cmd_deploy() {
+  require_binaries
+  running_pid "$(gateway_peer_of fleet)" >/dev/null || fail "the network is not up (network.sh up)"
+  phase "chaincodes (ccaas, endorsement $ENDORSEMENT_POLICY)"
+  deploy_chaincodes
+}
+
+known_node() { [ -n "${KIND[${1:-}]:-}" ] || fail "unknown node '${1:-}': one of $(all_nodes | tr '\n' ' ')"; }
+
+cmd_logs() {
+  known_node "${1:-}"
+  local log; log=$(log_file "$1")
+  [ -f "$log" ] || fail "no log for $1 at $log"
+  if [ "${2:-}" = -f ]; then tail -n 50 -F "$log"; else tail -n 50 "$log"; fi
+}
+
+cmd_start() {
+  known_node "${1:-}"
+  [ -f "${STATE[$1]}/run.sh" ] || fail "$1 was never set up here (network.sh up first)"
+  local listen="${HOST[$1]}:${PORT[$1]}"
+  [ "${KIND[$1]}" = orderer ] && listen="${HOST[$1]}:${ADMIN[$1]}"
+  start_node "$1" "$listen"
+  phase "started $1 (pid $(running_pid "$1"))"
+}
+
+cmd_stop() {
+  known_node "${1:-}"
+  stop_node "$1"
+  phase "stopped $1"
+}
+
+case "${1:-}" in
+  up) shift; cmd_up "$@" ;;
+  down) cmd_down ;;
+  status) cmd_status ;;
+  deploy) cmd_deploy ;;
+  logs) shift; cmd_logs "$@" ;;
+  start) shift; cmd_start "$@" ;;
+  stop) shift; cmd_stop "$@" ;;
+  *) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
+esac
