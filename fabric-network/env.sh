@@ -25,7 +25,7 @@ __skillchain_env=$(
   cat <<VARS
 export PATH="$FABRIC_BIN:\${PATH//$FABRIC_BIN:/}"
 export FABRIC_CFG_PATH="$NET/config"
-export FABRIC_LOGGING_SPEC=info:grpc=warning
+export FABRIC_LOGGING_SPEC=info:grpc=error
 export CORE_PEER_LOCALMSPID=${MSP_OF[$org]}
 export CORE_PEER_MSPCONFIGPATH="$dir/msp"
 export CORE_PEER_ADDRESS=${HOST[$peer]}:${PORT[$peer]}

@@ -104,6 +104,7 @@ cmd_up() {
   make_channel "$batch_timeout"
   phase "chaincodes (ccaas, endorsement $ENDORSEMENT_POLICY)"
   deploy_chaincodes
+  wait_for_discovery $(nodes_of chaincode)
   phase "the paper's fleet"
   register_fleet
   trap - EXIT
@@ -145,6 +146,7 @@ cmd_deploy() {
   running_pid "$(gateway_peer_of fleet)" >/dev/null || fail "the network is not up (network.sh up)"
   phase "chaincodes (ccaas, endorsement $ENDORSEMENT_POLICY)"
   deploy_chaincodes
+  wait_for_discovery $(nodes_of chaincode)
 }
 
 known_node() { [ -n "${KIND[${1:-}]:-}" ] || fail "unknown node '${1:-}': one of $(all_nodes | tr '\n' ' ')"; }

@@ -186,6 +186,9 @@ export CORE_PEER_CHAINCODEADDRESS=${HOST[$p]}:${CC[$p]}
 # One peer per org: it bootstraps gossip from itself and is its org's anchor.
 export CORE_PEER_GOSSIP_BOOTSTRAP=${HOST[$p]}:${PORT[$p]}
 export CORE_PEER_GOSSIP_EXTERNALENDPOINT=${HOST[$p]}:${PORT[$p]}
+# The first contact with the other org's anchor fails while it has not joined the channel yet;
+# the sample's 25s before the next try is most of a bring-up's time.
+export CORE_PEER_GOSSIP_RECONNECTINTERVAL=2s
 export CORE_PEER_TLS_ENABLED=true
 export CORE_PEER_TLS_CERT_FILE="$d/tls/server.crt"
 export CORE_PEER_TLS_KEY_FILE="$d/tls/server.key"
@@ -234,5 +237,31 @@ make_channel() {
   for p in $(nodes_of peer); do
     as_admin "${NODE_ORG[$p]}" "$FABRIC_BIN/peer" channel join -b "$NET/channel/$CHANNEL.block" >>"$(log_file "$p-cli")" 2>&1 ||
       { tail -n 5 "$(log_file "$p-cli")" >&2; node_failed "$p" "could not join channel $CHANNEL"; }
+  done
+}
+
+# The peers' view of each other through discovery (what the Gateway uses to find endorsers):
+# gossip needs a few seconds after the join, and after an install, before a peer knows the other
+# org's peer and its chaincodes. Waits until every peer sees every peer with chaincodes $*.
+wait_for_discovery() {
+  local p q org admin seen i ok
+  for p in $(nodes_of peer); do
+    org=${NODE_ORG[$p]}; admin=$(user_dir "$org" admin)/msp
+    for i in $(seq 1 120); do
+      seen=$(FABRIC_LOGGING_SPEC=error "$FABRIC_BIN/discover" peers --channel "$CHANNEL" \
+        --server "${HOST[$p]}:${PORT[$p]}" --peerTLSCA "$(org_ca_cert "$org")" \
+        --userKey "$admin/keystore/priv_sk" --userCert "$admin/signcerts/cert.pem" --MSP "${MSP_OF[$org]}" 2>/dev/null | tr -d ' \t\n') || seen=""
+      ok=1
+      for q in $(nodes_of peer); do
+        grep -q "\"Endpoint\":\"${HOST[$q]}:${PORT[$q]}\"" <<<"$seen" || ok=0
+      done
+      for cc in "$@"; do
+        # Each peer lists the chaincodes installed on it.
+        [ "$(grep -o "\"$cc\"" <<<"$seen" | wc -l)" -ge "$(nodes_of peer | wc -l)" ] || ok=0
+      done
+      [ "$ok" = 1 ] && break
+      sleep 0.5
+    done
+    [ "$ok" = 1 ] || node_failed "$p" "does not see every peer${*:+ with chaincodes $*} through discovery after 60 s (it sees: $(grep -o '"Endpoint":"[^"]*"\|"Chaincodes":\[[^]]*\]' <<<"$seen" | tr '\n' ' '))"
   done
 }

@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# One life of a real network, checked from the outside with the peer CLI:
+#   tests/live/network.sh raft|bft [-- COMMAND...]
+# brings the network up (`--bft`: four SmartBFT orderers), checks as a Fabric user would that the
+# catalog reads the same from both orgs and that an intent commits, runs COMMAND against it (the
+# Rust end-to-end tests), then takes it down and checks that no process it started still runs.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+mode=${1:?usage: tests/live/network.sh raft|bft [-- COMMAND...]}; shift
+[ "${1:-}" = -- ] && shift
+NET=${SKILLCHAIN_NETWORK_DIR:?set SKILLCHAIN_NETWORK_DIR to the state folder the test network may use}
+step() { printf '\n--- live network (%s): %s\n' "$mode" "$*"; }
+fail() { echo "FAILED ($mode): $*" >&2; exit 1; }
+
+up_flags=()
+[ "$mode" = bft ] && up_flags=(--bft)
+step "network.sh up ${up_flags[*]}"
+t=$SECONDS
+bash fabric-network/network.sh up "${up_flags[@]}"
+echo "up took $((SECONDS - t)) s"
+trap 'bash fabric-network/network.sh down >/dev/null 2>&1 || true' EXIT
+
+query_catalog() {
+  ( . fabric-network/env.sh "$1" "$2" 2>/dev/null
+    peer chaincode query -C skillchain -n planner -c '{"function":"GetCatalog","Args":[]}' 2>/dev/null )
+}
+step "GetCatalog with the peer CLI as user1 and as the fleet admin"
+as_user=$(query_catalog users user1)
+as_admin=$(query_catalog fleet admin)
+[ "$as_user" = "$as_admin" ] || fail "the two orgs' peers answer different catalogs: $as_user / $as_admin"
+# The ledger lists robot types in key order; which skill belongs to which type the Rust tests check.
+names=$(grep -o '"name":"[A-Za-z]*"' <<<"$as_user" | cut -d'"' -f4 | sort | tr '\n' ' ')
+want=$(echo Atlas Navigate Grasp Deposit Vulcan Join Cut Paint Iris ScanQR Measure Photograph | tr ' ' '\n' | sort | tr '\n' ' ')
+[ "$names" = "$want" ] || fail "GetCatalog names '$names', not the paper's '$want'"
+echo "both orgs: $names"
+
+invoke_intent() {
+  ( . fabric-network/env.sh "$1" "$2" 2>/dev/null
+    # shellcheck disable=SC2086  # the orderer and peer arguments are several words each
+    peer chaincode invoke $SKILLCHAIN_ORDERER_ARGS $SKILLCHAIN_PEER_ARGS --waitForEvent \
+      -C skillchain -n oracle -c "{\"function\":\"SubmitIntent\",\"Args\":[\"$3\"]}" 2>&1 )
+}
+step "SubmitIntent with the peer CLI as user1 (--waitForEvent)"
+out=$(invoke_intent users user1 "Weld these two plates") || fail "user1's SubmitIntent failed: $out"
+[ "$(grep -c 'committed with status (VALID)' <<<"$out")" = 2 ] || fail "not committed VALID on both peers: $out"
+grep -q 'status:200' <<<"$out" || fail "no status 200 in: $out"
+id=$(sed -n 's/.*txid \[\([0-9a-f]*\)\].*/\1/p' <<<"$out" | head -n 1)
+echo "committed on both peers: request $id"
+listed=$( . fabric-network/env.sh fleet admin 2>/dev/null
+  peer chaincode query -C skillchain -n oracle -c "{\"function\":\"GetRequest\",\"Args\":[\"$id\"]}" 2>&1 ) ||
+  fail "GetRequest $id as the fleet admin failed: $listed"
+grep -q '"requester":"user1","requesterMsp":"UsersMSP","status":"PENDING"' <<<"$listed" ||
+  fail "the fleet's peer does not show user1's request $id: $listed"
+
+step "SubmitIntent as a robot is refused with the chaincode's message"
+if out=$(invoke_intent fleet atlas-1 "Weld these two plates"); then fail "a robot submitted an intent: $out"; fi
+grep -q 'only a user of UsersMSP may submit an intent' <<<"$out" || fail "refusal without its reason: $out"
+grep '^Error: ' <<<"$out" | head -n 1
+
+if [ $# -gt 0 ]; then
+  step "$*"
+  SKILLCHAIN_NETWORK_DIR=$NET "$@"
+fi
+
+step "network.sh down"
+pids=$(cat "$NET"/pids/*.pid)
+bash fabric-network/network.sh down
+trap - EXIT
+left=""
+for pid in $pids; do
+  if kill -0 "$pid" 2>/dev/null && [ "$(ps -o stat= -p "$pid" | cut -c1)" != Z ]; then left+=" $pid"; fi
+done
+[ -z "$left" ] || fail "still running after down:$left"
+[ ! -e "$NET" ] || fail "down left $NET behind"
+echo "no process of the network is left ($(wc -w <<<"$pids") stopped)"

@@ -1,0 +1,242 @@
+//! The Rust programs' way in (connection files, `skillchain-client` over the Fabric Gateway) on
+//! the real network: what the in-memory channel assumed about a peer, checked on one — TLS and
+//! identities from Fabric CA, the creator's certificate attributes, refusal texts, transaction
+//! ids and timestamps, history, page bookmarks, chaincode events and their resumption.
+
+use serde_json::Value;
+use skillchain_cli::ledger::chaincode_message;
+use skillchain_client::{Checkpoint, FabricClient, SubmitError};
+use skillchain_live::{within, LiveNetwork};
+use skillchain_plan::Catalog;
+use std::time::Duration;
+use tokio_stream::StreamExt;
+
+const WAIT: Duration = Duration::from_secs(30);
+
+fn json(bytes: &[u8]) -> Value {
+    serde_json::from_slice(bytes)
+        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(bytes)))
+}
+
+async fn submit_intent(client: &FabricClient, text: &str) -> Value {
+    json(
+        &client
+            .submit("oracle", "SubmitIntent", &[text])
+            .await
+            .unwrap(),
+    )
+}
+
+/// Robot types with their skill names, the part of a catalog plans are checked against.
+fn type_skills(catalog: &Value) -> Vec<(String, Vec<String>)> {
+    catalog["robotTypes"]
+        .as_array()
+        .expect("robotTypes")
+        .iter()
+        .map(|t| {
+            let skills = t["skills"].as_array().expect("skills");
+            (
+                t["name"].as_str().unwrap().to_string(),
+                skills
+                    .iter()
+                    .map(|s| s["name"].as_str().unwrap().to_string())
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
+#[tokio::test]
+async fn every_client_identity_reads_the_papers_catalog_over_tls() {
+    let net = LiveNetwork::get();
+    let paper: Value = serde_json::from_str(&Catalog::skillchain_rtd().to_json()).unwrap();
+    let mut want = type_skills(&paper);
+    want.sort();
+    for (org, name) in [
+        ("users", "user1"),
+        ("users", "admin"),
+        ("fleet", "admin"),
+        ("fleet", "atlas-1"),
+        ("oracle", "oracle1"),
+    ] {
+        let client = net.client(org, name).await;
+        let bytes = client.evaluate("planner", "GetCatalog", &[]).await.unwrap();
+        let mut got = type_skills(&json(&bytes));
+        got.sort();
+        assert_eq!(got, want, "GetCatalog as {name} of {org}");
+    }
+}
+
+#[tokio::test]
+async fn the_ledger_names_the_requester_from_the_certificate_fabric_ca_issued() {
+    let net = LiveNetwork::get();
+    let user2 = net.client("users", "user2").await;
+    let request = submit_intent(&user2, "Photograph the red chassis").await;
+    let id = request["id"].as_str().unwrap();
+    assert_eq!(id.len(), 64, "a Fabric transaction id: {id}");
+    assert_eq!(request["requester"], "user2");
+    assert_eq!(request["requesterMsp"], "UsersMSP");
+    assert_eq!(request["status"], "PENDING");
+
+    // Another org's peer answers the same committed record.
+    let fleet = net.client("fleet", "admin").await;
+    let stored = json(&fleet.evaluate("oracle", "GetRequest", &[id]).await.unwrap());
+    assert_eq!(stored["id"], request["id"]);
+    assert_eq!(stored["createdAt"], request["createdAt"]);
+
+    // One change so far: its transaction is the request's, at the transaction's timestamp.
+    let history = json(&fleet.evaluate("oracle", "GetHistory", &[id]).await.unwrap());
+    let changes = history.as_array().expect("GetHistory answers a list");
+    assert_eq!(changes.len(), 1, "{history}");
+    assert_eq!(changes[0]["txId"], request["id"], "{history}");
+    assert_eq!(changes[0]["status"], "PENDING", "{history}");
+    assert_eq!(changes[0]["timestamp"], request["createdAt"], "{history}");
+}
+
+#[tokio::test]
+async fn a_refusal_arrives_with_the_chaincodes_own_message_and_writes_nothing() {
+    let net = LiveNetwork::get();
+    let robot = net.client("fleet", "atlas-1").await;
+    let count = || async {
+        let page = robot
+            .evaluate("oracle", "ListRequests", &["", "100", ""])
+            .await
+            .unwrap();
+        json(&page)["items"].as_array().unwrap().len()
+    };
+    let before = count().await;
+    let refused = robot
+        .submit("oracle", "SubmitIntent", &["Weld these two plates"])
+        .await
+        .unwrap_err();
+    let SubmitError::Refused(text) = refused else {
+        panic!("a chaincode refusal is final, not {refused:?}")
+    };
+    assert_eq!(
+        chaincode_message(&text),
+        Some("SubmitIntent: caller atlas-1@FleetMSP has role robot; only a user of UsersMSP may submit an intent"),
+        "gateway text: {text}"
+    );
+    assert_eq!(
+        count().await,
+        before,
+        "a refused transaction wrote something"
+    );
+
+    // An evaluation's refusal carries the message the same way.
+    let missing = robot
+        .evaluate("oracle", "GetRequest", &["no-such-request"])
+        .await
+        .unwrap_err();
+    let message = chaincode_message(&missing.0).unwrap_or_else(|| panic!("{}", missing.0));
+    assert!(message.starts_with("GetRequest: "), "{message}");
+    assert!(message.contains("no-such-request"), "{message}");
+}
+
+#[tokio::test]
+async fn pages_of_requests_follow_the_peers_bookmarks() {
+    let net = LiveNetwork::get();
+    let user1 = net.client("users", "user1").await;
+    let mut submitted = Vec::new();
+    for text in ["Cut a steel sheet", "Measure the plate", "Scan the crate"] {
+        submitted.push(
+            submit_intent(&user1, text).await["id"]
+                .as_str()
+                .unwrap()
+                .to_string(),
+        );
+    }
+    for status in ["", "PENDING"] {
+        let (mut seen, mut bookmark, mut pages) = (Vec::new(), String::new(), 0);
+        loop {
+            let page = json(
+                &user1
+                    .evaluate("oracle", "ListRequests", &[status, "2", &bookmark])
+                    .await
+                    .unwrap(),
+            );
+            let items = page["items"].as_array().unwrap();
+            assert!(items.len() <= 2, "page size 2 gave {}", items.len());
+            seen.extend(items.iter().map(|r| r["id"].as_str().unwrap().to_string()));
+            pages += 1;
+            bookmark = page["bookmark"].as_str().unwrap().to_string();
+            if items.len() < 2 || bookmark.is_empty() {
+                break;
+            }
+            assert!(pages < 1000, "the bookmarks never end");
+        }
+        let mut unique = seen.clone();
+        unique.sort();
+        unique.dedup();
+        assert_eq!(
+            unique.len(),
+            seen.len(),
+            "a request on two pages ({status:?})"
+        );
+        for id in &submitted {
+            assert!(
+                seen.contains(id),
+                "{id} missing from the pages of {status:?}"
+            );
+        }
+    }
+}
+
+#[tokio::test]
+async fn chaincode_events_arrive_and_resume_after_a_checkpoint() {
+    let net = LiveNetwork::get();
+    let user1 = net.client("users", "user1").await;
+    let listener = net.client("oracle", "oracle2").await;
+    // Opening a stream returns only once the peer sends an event, so it opens beside the
+    // submission rather than before it.
+    let opened = tokio::spawn({
+        let listener = listener.clone();
+        async move { listener.events("oracle", None).await }
+    });
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let first = submit_intent(&user1, "Paint the chassis red").await;
+    let mut events = within(WAIT, "the events stream", opened)
+        .await
+        .unwrap()
+        .unwrap();
+    let event = loop {
+        let e = within(WAIT, "IntentSubmitted", events.next())
+            .await
+            .expect("stream ended");
+        if e.tx_id == first["id"].as_str().unwrap() {
+            break e;
+        }
+    };
+    assert_eq!(event.name, "IntentSubmitted");
+    assert_eq!(event.chaincode, "oracle");
+    assert_eq!(json(&event.payload)["id"], first["id"]);
+
+    // Resumed after that transaction: the next event is the next intent's, not a repeat.
+    let checkpoint = Checkpoint {
+        block: event.block,
+        tx_id: event.tx_id.clone(),
+    };
+    let second = submit_intent(&user1, "Photograph the painted chassis").await;
+    let mut resumed = within(
+        WAIT,
+        "the resumed stream",
+        listener.events("oracle", Some(&checkpoint)),
+    )
+    .await
+    .unwrap();
+    // Other tests submit at the same time: read on until the second intent's event.
+    let second_id = second["id"].as_str().unwrap();
+    loop {
+        let next = within(WAIT, "the second intent's event", resumed.next())
+            .await
+            .expect("stream ended");
+        assert_ne!(next.tx_id, event.tx_id, "the checkpointed event came again");
+        assert!(
+            next.block >= event.block,
+            "an event from before the checkpoint's block"
+        );
+        if next.tx_id == second_id {
+            break;
+        }
+    }
+}
