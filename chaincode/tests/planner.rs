@@ -16,9 +16,14 @@ async fn the_catalog_is_derived_from_the_registered_robot_types() {
     assert_eq!(names, ["Atlas", "Iris", "Vulcan"], "in name order");
     let paper = Catalog::skillchain_rtd();
     for t in &paper.robot_types {
+        // The ledger's catalog is the vocabulary of plans; its instances are ListRobots'.
+        let without_instances = skillchain_plan::RobotType {
+            instances: Vec::new(),
+            ..t.clone()
+        };
         assert_eq!(
             parsed.robot(&t.name).unwrap(),
-            t,
+            &without_instances,
             "same skills, parameters, descriptions and role"
         );
     }

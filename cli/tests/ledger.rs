@@ -674,3 +674,50 @@ fn the_binary_asks_for_a_connection_file_and_names_a_bad_one() {
         assert!(help.contains(command), "{help}");
     }
 }
+
+#[tokio::test]
+async fn robots_register_registers_every_instance_of_a_catalog() {
+    let net = MemoryNetwork::skillchain();
+    let net = Arc::new(net);
+    let events = MemoryEvents::new(net.clone());
+    let as_caller = |c: Caller| {
+        LedgerCommands::new(MemoryLedger::new(
+            net.clone(),
+            events.clone(),
+            c,
+            Chaincodes::default(),
+        ))
+    };
+    let catalog = Catalog::skillchain_rtd();
+
+    let refused = as_caller(user())
+        .register_fleet(&catalog)
+        .await
+        .unwrap_err();
+    let text = format!("{refused:#}");
+    assert!(
+        text.contains("robot atlas-1 (Atlas)") && text.contains("only an admin of FleetMSP"),
+        "{text}"
+    );
+
+    let admin = as_caller(caller("FleetMSP", "admin", "admin", None));
+    let table = admin.register_fleet(&catalog).await.unwrap();
+    assert!(table.contains("registered 4 robots"), "{table}");
+    for (id, robot_type) in ROBOTS {
+        assert!(table.contains(id) && table.contains(robot_type), "{table}");
+    }
+    let listed = admin.robots().await.unwrap();
+    for (id, _) in ROBOTS {
+        assert!(listed.contains(id), "{listed}");
+    }
+    // Registering again updates in place.
+    admin.register_fleet(&catalog).await.unwrap();
+
+    let mut no_instances = catalog.clone();
+    no_instances
+        .robot_types
+        .iter_mut()
+        .for_each(|t| t.instances.clear());
+    let e = admin.register_fleet(&no_instances).await.unwrap_err();
+    assert!(e.to_string().contains("\"instances\""), "{e}");
+}

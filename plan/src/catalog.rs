@@ -178,6 +178,30 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_robot_instance_belongs_to_one_type_only() {
+        let paper = Catalog::skillchain_rtd();
+        assert_eq!(
+            paper.robot("Atlas").unwrap().instances,
+            ["atlas-1", "atlas-2"]
+        );
+        let mut twice = paper.clone();
+        twice.robot_types[2].instances.push("atlas-2".into());
+        assert_eq!(
+            twice.validate(),
+            Err(CatalogError::DuplicateInstance {
+                robot: "Iris".into(),
+                instance: "atlas-2".into()
+            })
+        );
+        let mut repeated = paper;
+        repeated.robot_types[1].instances.push("vulcan-1".into());
+        assert!(matches!(
+            repeated.validate(),
+            Err(CatalogError::DuplicateInstance { .. })
+        ));
+    }
+
+    #[test]
     fn default_catalog_has_the_papers_fleet() {
         let c = Catalog::skillchain_rtd();
         let names: Vec<_> = c.robot_types.iter().map(|r| r.name.as_str()).collect();
