@@ -9,9 +9,8 @@ use std::sync::{Mutex, PoisonError};
 /// Two plans, the smaller first.
 type Pair = (Vec<Step>, Vec<Step>);
 
-/// `S` with every pair's similarity remembered. Only for measures whose pair score does not depend
-/// on the rest of the round (not TF-IDF, whose document frequencies do); the matrix is the
-/// trait's default, built from [`Similarity::similarity`], as for the measure itself.
+/// `S` with every pair's similarity remembered; the matrix is the trait's default, built from
+/// [`Similarity::similarity`], as for the measure itself.
 pub struct Memo<S> {
     inner: S,
     pairs: Mutex<HashMap<Pair, f64>>,

@@ -26,8 +26,8 @@ pub trait Similarity: Send + Sync {
     fn similarity(&self, a: &[Step], b: &[Step]) -> f64;
 
     /// The pairwise matrix of a round: 1 on the diagonal, every other entry rounded to hundredths.
-    /// Measures whose scores depend on the whole set of plans (TF-IDF's document frequencies)
-    /// override this.
+    /// Each entry depends on its two plans only, as in the paper's scripts; a measure overrides
+    /// this only to compute the same entries faster or more exactly (LCS, on integers).
     fn matrix(&self, plans: &[&[Step]]) -> SimilarityMatrix {
         symmetric_matrix(plans.len(), |i, j| {
             Hundredths::from_f64(self.similarity(plans[i], plans[j]))

@@ -1,72 +1,54 @@
-//! TF-IDF cosine, the paper's lexical baseline, with scikit-learn's conventions: each step is a
-//! token, raw term counts, smooth idf `ln((1 + n) / (1 + df)) + 1`, l2-normalised vectors.
-//! Document frequencies come from the plans being compared (the round, or a plan and its ground
-//! truth). It ignores step order, which is the weakness the paper shows.
+//! TF-IDF cosine, the paper's lexical baseline, computed as the paper's `tfidf_similarity(a, b)`
+//! does: a fresh scikit-learn `TfidfVectorizer` fitted on the two plans being compared (each step
+//! a token, raw term counts, smooth idf `ln(3 / (1 + df)) + 1` with df counted in those two plans,
+//! l2-normalised vectors), then their cosine. A pair's score therefore does not depend on the other
+//! plans of the round, and the matrix is the trait's default. It ignores step order, which is the
+//! weakness the paper shows.
 
-use super::{symmetric_matrix, Similarity, SimilarityMatrix};
-use crate::fixed::Hundredths;
+use super::Similarity;
 use crate::plan::Step;
 use std::collections::BTreeMap;
 
 #[derive(Debug, Clone, Copy, Default)]
 pub struct TfIdf;
 
-/// l2-normalised tf-idf vectors over a sorted vocabulary, one per plan.
-fn vectors(plans: &[&[Step]]) -> Vec<Vec<f64>> {
+/// The l2-normalised tf-idf vectors of two plans over their sorted common vocabulary.
+fn vectors(a: &[Step], b: &[Step]) -> [Vec<f64>; 2] {
     let mut vocabulary: BTreeMap<&Step, usize> = BTreeMap::new();
-    for plan in plans {
-        for step in plan.iter() {
-            vocabulary.entry(step).or_insert(0);
-        }
+    for step in a.iter().chain(b) {
+        vocabulary.entry(step).or_insert(0);
     }
     for (i, v) in vocabulary.values_mut().enumerate() {
         *v = i;
     }
-    let mut df = vec![0usize; vocabulary.len()];
-    let counts: Vec<Vec<f64>> = plans
-        .iter()
-        .map(|plan| {
-            let mut tf = vec![0.0; vocabulary.len()];
-            for step in plan.iter() {
-                tf[vocabulary[step]] += 1.0;
-            }
-            for (t, c) in tf.iter().enumerate() {
-                if *c > 0.0 {
-                    df[t] += 1;
-                }
-            }
-            tf
+    let counts = |plan: &[Step]| {
+        let mut tf = vec![0.0; vocabulary.len()];
+        for step in plan {
+            tf[vocabulary[step]] += 1.0;
+        }
+        tf
+    };
+    let tf = [counts(a), counts(b)];
+    // scikit-learn's smooth idf for two documents: ln((1 + 2) / (1 + df)) + 1.
+    let idf: Vec<f64> = (0..vocabulary.len())
+        .map(|t| {
+            let df = tf.iter().filter(|doc| doc[t] > 0.0).count() as f64;
+            (3.0 / (1.0 + df)).ln() + 1.0
         })
         .collect();
-    let n = plans.len() as f64;
-    let idf: Vec<f64> = df
-        .iter()
-        .map(|&d| ((1.0 + n) / (1.0 + d as f64)).ln() + 1.0)
-        .collect();
-    counts
-        .into_iter()
-        .map(|tf| {
-            let mut v: Vec<f64> = tf.iter().zip(&idf).map(|(t, i)| t * i).collect();
-            let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if norm > 0.0 {
-                v.iter_mut().for_each(|x| *x /= norm);
-            }
-            v
-        })
-        .collect()
+    tf.map(|doc| {
+        let weighted: Vec<f64> = doc.iter().zip(&idf).map(|(t, i)| t * i).collect();
+        let n = norm(&weighted);
+        weighted.iter().map(|x| x / n).collect()
+    })
 }
 
-fn cosine(a: &[f64], b: &[f64]) -> f64 {
+fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Cosine of two vectors of the same fit; two empty plans count as identical.
-fn entry(plans: &[&[Step]], vecs: &[Vec<f64>], i: usize, j: usize) -> f64 {
-    if plans[i].is_empty() && plans[j].is_empty() {
-        1.0
-    } else {
-        cosine(&vecs[i], &vecs[j]).clamp(0.0, 1.0)
-    }
+fn norm(a: &[f64]) -> f64 {
+    dot(a, a).sqrt()
 }
 
 impl Similarity for TfIdf {
@@ -74,16 +56,18 @@ impl Similarity for TfIdf {
         "tfidf"
     }
 
+    /// Two empty plans count as identical; an empty plan shares no step with any other.
     fn similarity(&self, a: &[Step], b: &[Step]) -> f64 {
-        let plans = [a, b];
-        entry(&plans, &vectors(&plans), 0, 1)
-    }
-
-    fn matrix(&self, plans: &[&[Step]]) -> SimilarityMatrix {
-        let vecs = vectors(plans);
-        symmetric_matrix(plans.len(), |i, j| {
-            Hundredths::from_f64(entry(plans, &vecs, i, j))
-        })
+        match (a.is_empty(), b.is_empty()) {
+            (true, true) => 1.0,
+            (true, false) | (false, true) => 0.0,
+            (false, false) => {
+                let [u, v] = vectors(a, b);
+                // The paper divides by the norms again although the vectors are normalised; doing
+                // the same keeps the float result, and so its rounding, identical.
+                (dot(&u, &v) / (norm(&u) * norm(&v))).clamp(0.0, 1.0)
+            }
+        }
     }
 }
 
