@@ -27,16 +27,20 @@ use std::time::Duration;
     about = "Decentralized LLM-planned multi-robot work: submit and follow intents on the SkillChain ledger, inspect robots and reputations; offline evaluation, simulation, demo"
 )]
 struct Cli {
-    /// Skill catalog (JSON) of the offline commands; the paper's fleet when omitted.
-    #[arg(long, global = true, value_name = "FILE")]
-    catalog: Option<PathBuf>,
-    #[command(flatten)]
-    ledger: LedgerArgs,
     #[command(subcommand)]
     command: Command,
 }
 
-/// Where the ledger commands find the network.
+/// The skill catalog, an option of the offline commands only.
+#[derive(clap::Args)]
+struct CatalogArg {
+    /// Skill catalog (JSON); the paper's fleet when omitted.
+    #[arg(long = "catalog", value_name = "FILE")]
+    path: Option<PathBuf>,
+}
+
+/// Where the ledger commands find the network: options of the ledger commands only (global so
+/// that `intent`'s subcommands take them too).
 #[derive(clap::Args)]
 struct LedgerArgs {
     /// Connection file of the identity to act as (peer endpoint, TLS CA, MSP ID, certificate,
@@ -96,6 +100,8 @@ enum Command {
         heatmap_task: String,
         #[command(flatten)]
         sbert: SbertArgs,
+        #[command(flatten)]
+        catalog: CatalogArg,
     },
     /// Ask the providers of an oracle config (real LLMs or stand-ins) for every task, and write
     /// one llm_<provider>.csv per provider for `eval`.
@@ -107,6 +113,8 @@ enum Command {
         tasks: PathBuf,
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        #[command(flatten)]
+        catalog: CatalogArg,
     },
     /// Write llm_<NAME>.csv files answered by simulated providers (marked as simulated).
     Simulate {
@@ -120,6 +128,8 @@ enum Command {
         providers: Vec<simulate::ProviderArg>,
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        #[command(flatten)]
+        catalog: CatalogArg,
     },
     /// Offline demo: three benign providers and one adversary answer every task, then every
     /// method aggregates them; prints who was trusted and whether the plans were right, and
@@ -133,6 +143,8 @@ enum Command {
         seed: u64,
         #[command(flatten)]
         sbert: SbertArgs,
+        #[command(flatten)]
+        catalog: CatalogArg,
     },
 }
 
@@ -143,17 +155,38 @@ enum LedgerCommand {
     Intent {
         #[command(subcommand)]
         command: IntentCommand,
+        #[command(flatten)]
+        ledger: LedgerArgs,
     },
     /// The robot instances: type, availability, current step.
-    Robots,
+    Robots {
+        #[command(flatten)]
+        ledger: LedgerArgs,
+    },
     /// Every LLM provider's on-ledger reputation and how many rounds it rests on.
-    Reputation,
+    Reputation {
+        #[command(flatten)]
+        ledger: LedgerArgs,
+    },
     /// Live tail of the events of both chaincodes, one line each, until Ctrl-C.
     Watch {
         /// Print each event as a JSON object instead (payload included as JSON).
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        ledger: LedgerArgs,
     },
+}
+
+impl LedgerCommand {
+    fn ledger_args(&self) -> &LedgerArgs {
+        match self {
+            LedgerCommand::Intent { ledger, .. }
+            | LedgerCommand::Robots { ledger }
+            | LedgerCommand::Reputation { ledger }
+            | LedgerCommand::Watch { ledger, .. } => ledger,
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -207,7 +240,8 @@ impl StatusArg {
 }
 
 /// The ledger commands, run on the Fabric Gateway as the identity of `--connection`.
-async fn run_ledger(args: LedgerArgs, command: LedgerCommand) -> Result<()> {
+async fn run_ledger(command: LedgerCommand) -> Result<()> {
+    let args = command.ledger_args();
     let path = args.connection.as_deref().context(
         "this command talks to the ledger: give --connection FILE (or SKILLCHAIN_CONNECTION), the connection file of your identity",
     )?;
@@ -221,13 +255,13 @@ async fn run_ledger(args: LedgerArgs, command: LedgerCommand) -> Result<()> {
             )
         })?;
     let chaincodes = Chaincodes {
-        oracle: args.oracle_chaincode,
-        planner: args.planner_chaincode,
+        oracle: args.oracle_chaincode.clone(),
+        planner: args.planner_chaincode.clone(),
     };
     let commands = LedgerCommands::new(FabricLedger::new(client, chaincodes));
     let mut out = std::io::stdout();
     let text = match command {
-        LedgerCommand::Intent { command } => match command {
+        LedgerCommand::Intent { command, .. } => match command {
             IntentCommand::Submit {
                 text, wait: false, ..
             } => format!("{}\n", commands.submit(&text).await?),
@@ -252,9 +286,9 @@ async fn run_ledger(args: LedgerArgs, command: LedgerCommand) -> Result<()> {
                     .await?
             }
         },
-        LedgerCommand::Robots => commands.robots().await?,
-        LedgerCommand::Reputation => commands.reputation().await?,
-        LedgerCommand::Watch { json } => {
+        LedgerCommand::Robots { .. } => commands.robots().await?,
+        LedgerCommand::Reputation { .. } => commands.reputation().await?,
+        LedgerCommand::Watch { json, .. } => {
             let stop = async {
                 let _ = tokio::signal::ctrl_c().await;
             };
@@ -408,9 +442,8 @@ fn main() -> std::process::ExitCode {
 }
 
 fn run(cli: Cli) -> Result<()> {
-    let catalog = || load_catalog(cli.catalog.as_deref());
     match cli.command {
-        Command::Ledger(command) => runtime()?.block_on(run_ledger(cli.ledger, command)),
+        Command::Ledger(command) => runtime()?.block_on(run_ledger(command)),
         Command::Eval {
             tasks,
             outputs,
@@ -419,6 +452,7 @@ fn run(cli: Cli) -> Result<()> {
             plots,
             heatmap_task,
             sbert,
+            catalog,
         } => run_eval(
             &tasks,
             &outputs,
@@ -426,13 +460,19 @@ fn run(cli: Cli) -> Result<()> {
             &sbert.sbert_model,
             &out,
             plots.as_deref().map(|dir| (dir, heatmap_task.as_str())),
-            &catalog()?,
+            &load_catalog(catalog.path.as_deref())?,
         ),
-        Command::Collect { config, tasks, out } => {
+        Command::Collect {
+            config,
+            tasks,
+            out,
+            catalog,
+        } => {
             let config = skillchain_oracle::config::Config::load(&config)
                 .with_context(|| format!("oracle config {}", config.display()))?;
             let tasks = data::read_tasks(&tasks)?;
-            let files = runtime()?.block_on(collect::collect(&config, &tasks, &catalog()?))?;
+            let catalog = load_catalog(catalog.path.as_deref())?;
+            let files = runtime()?.block_on(collect::collect(&config, &tasks, &catalog))?;
             data::write_atomically(&out, &files)?;
             println!(
                 "wrote {} provider files ({} tasks each) to {}",
@@ -447,14 +487,22 @@ fn run(cli: Cli) -> Result<()> {
             out,
             providers,
             seed,
-        } => run_simulate(&tasks, &out, &providers, seed, &catalog()?),
+            catalog,
+        } => run_simulate(
+            &tasks,
+            &out,
+            &providers,
+            seed,
+            &load_catalog(catalog.path.as_deref())?,
+        ),
         Command::Demo {
             tasks,
             out,
             seed,
             sbert,
+            catalog,
         } => {
-            let catalog = catalog()?;
+            let catalog = load_catalog(catalog.path.as_deref())?;
             let providers = DEMO_PROVIDERS
                 .iter()
                 .map(|p| p.parse())

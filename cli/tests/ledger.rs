@@ -653,7 +653,7 @@ fn the_binary_asks_for_a_connection_file_and_names_a_bad_one() {
         stderr.starts_with("error: ") && stderr.contains("--connection FILE"),
         "{stderr}"
     );
-    let out = skillchain(&["--connection", "/nonexistent/user1.json", "intent", "list"]);
+    let out = skillchain(&["intent", "list", "--connection", "/nonexistent/user1.json"]);
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -672,5 +672,45 @@ fn the_binary_asks_for_a_connection_file_and_names_a_bad_one() {
         "demo",
     ] {
         assert!(help.contains(command), "{help}");
+    }
+}
+
+#[test]
+fn each_command_lists_only_its_own_options() {
+    let help = |command: &[&str]| {
+        let out = skillchain(&[command, &["--help"]].concat());
+        assert!(out.status.success(), "{command:?}");
+        String::from_utf8(out.stdout).expect("utf-8 help")
+    };
+    let ledger_options = [
+        "--connection",
+        "--channel",
+        "--oracle-chaincode",
+        "--planner-chaincode",
+    ];
+    for offline in ["eval", "collect", "simulate", "demo"] {
+        let text = help(&[offline]);
+        assert!(text.contains("--catalog"), "{offline}:\n{text}");
+        for option in ledger_options {
+            assert!(!text.contains(option), "{offline} lists {option}:\n{text}");
+        }
+    }
+    let ledger_commands: [&[&str]; 6] = [
+        &["intent", "submit"],
+        &["intent", "show"],
+        &["intent", "list"],
+        &["robots"],
+        &["reputation"],
+        &["watch"],
+    ];
+    for command in ledger_commands {
+        let text = help(command);
+        assert!(
+            !text.contains("--catalog"),
+            "{command:?} lists --catalog:\n{text}"
+        );
+        for option in ledger_options {
+            assert!(text.contains(option), "{command:?} lacks {option}:\n{text}");
+        }
     }
 }
