@@ -22,7 +22,7 @@ RESULTS=benchmarks/results/paper
 [[ -f "$TASKS" ]] || { echo "paper-figures: no tasks file at $TASKS" >&2; exit 1; }
 bash scripts/fetch-sbert-model.sh
 cargo build --locked -q -p skillchain-cli
-skillchain() { target/debug/skillchain "$@"; }
+skillchain() { "${CARGO_TARGET_DIR:-target}/debug/skillchain" "$@"; }
 
 # A fresh provider folder: eval reads every llm_*.csv in it.
 rm -rf "$WORK/outputs"
