@@ -9,6 +9,7 @@
 #   network.sh down                                    stop what up started, remove its state
 #   network.sh status                                  what runs, what is committed
 #   network.sh deploy                                  (re)deploy changed chaincode servers
+#                                                      ($SKILLCHAIN_CHAINCODE_DIR: servers built elsewhere)
 #   network.sh logs NODE [-f]                          a node's log (NODE as in topology.conf)
 #   network.sh stop NODE | start NODE                  one node, e.g. to test a failure
 #

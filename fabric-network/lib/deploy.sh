@@ -7,9 +7,13 @@
 # report runs on both sides. The price: a write needs both peers up.
 ENDORSEMENT_POLICY="AND('FleetMSP.peer','UsersMSP.peer')"
 
-chaincode_bin() { cargo_bin "$1-chaincode"; }
+# $SKILLCHAIN_CHAINCODE_DIR: deploy the servers found there (built elsewhere) instead of building.
+chaincode_bin() {
+  if [ -n "${SKILLCHAIN_CHAINCODE_DIR:-}" ]; then echo "$SKILLCHAIN_CHAINCODE_DIR/$1-chaincode"; else cargo_bin "$1-chaincode"; fi
+}
 
 build_chaincode_servers() {
+  [ -z "${SKILLCHAIN_CHAINCODE_DIR:-}" ] || { echo "  chaincode servers from $SKILLCHAIN_CHAINCODE_DIR"; return 0; }
   echo "  building the chaincode servers (cargo build --profile $CARGO_PROFILE -p skillchain-chaincode)"
   cargo_build -p skillchain-chaincode --bins || fail "the chaincode servers did not build"
 }
@@ -54,7 +58,8 @@ deploy_chaincode() {
   hash=$(sha256sum "$bin" | cut -c1-12)
   label=${cc}_$hash
   mkdir -p "$NET/chaincode/$cc"
-  cp "$bin" "$NET/chaincode/$cc/$label"
+  # Same label, same bytes: a running server keeps its file.
+  [ -e "$NET/chaincode/$cc/$label" ] || cp "$bin" "$NET/chaincode/$cc/$label"
   pkg=$NET/chaincode/$cc/$label.tar.gz
   make_package "$cc" "$label" "$pkg"
   package_id=$(as_admin fleet "$FABRIC_BIN/peer" lifecycle chaincode calculatepackageid "$pkg")

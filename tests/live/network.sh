@@ -62,6 +62,19 @@ if [ $# -gt 0 ]; then
   SKILLCHAIN_NETWORK_DIR=$NET "$@"
 fi
 
+step "a changed chaincode server redeploys at the next sequence while the network runs"
+servers=$(mktemp -d)
+cp "$NET"/chaincode/oracle/oracle_*[^z] "$servers/oracle-chaincode"
+cp "$NET"/chaincode/planner/planner_*[^z] "$servers/planner-chaincode"
+printf 'x' >>"$servers/oracle-chaincode"  # another build of the same server
+out=$(SKILLCHAIN_CHAINCODE_DIR=$servers bash fabric-network/network.sh deploy) || fail "deploy failed: $out"
+rm -rf "$servers"
+echo "$out" | grep '^  oracle\|^  planner'
+grep -q '^  oracle: committed version .* at sequence 2 ' <<<"$out" || fail "oracle was not redeployed at sequence 2: $out"
+grep -q '^  planner: unchanged' <<<"$out" || fail "planner was redeployed though it did not change: $out"
+out=$(invoke_intent users user2 "Measure the plate") || fail "SubmitIntent after the redeploy failed: $out"
+echo "SubmitIntent after the redeploy: committed"
+
 step "network.sh down"
 pids=$(cat "$NET"/pids/*.pid)
 bash fabric-network/network.sh down
