@@ -5,8 +5,10 @@
 use crate::checkpoint::Checkpoint;
 use crate::connection::ConnectionFile;
 use crate::error::{classify, LedgerError, SubmitError};
-use crate::events::{EventStream, LedgerEvent};
+use crate::events::{open_beside, EventStream, LedgerEvent};
+use fabric_gateway::pb::common::BlockchainInfo;
 use fabric_gateway::Gateway;
+use prost::Message;
 use std::sync::Arc;
 use tokio_stream::StreamExt;
 
@@ -59,33 +61,59 @@ impl FabricClient {
             .map_err(classify)
     }
 
+    /// The number of blocks on the channel (the next block's number), from the peer's ledger.
+    pub async fn chain_height(&self) -> Result<u64, LedgerError> {
+        let bytes = self
+            .gateway
+            .get_network(&self.channel)
+            .get_contract("qscc")
+            .evaluate_transaction("GetChainInfo", &[self.channel.as_str()])
+            .await
+            .map_err(|e| LedgerError(format!("qscc.GetChainInfo: {e}")))?;
+        BlockchainInfo::decode(bytes.as_slice())
+            .map(|info| info.height)
+            .map_err(|e| LedgerError(format!("qscc.GetChainInfo answered no chain info: {e}")))
+    }
+
     /// Events of `chaincode`: after `checkpoint` (the events of its block that follow its
-    /// transaction, then every later block), or from the next commit without one.
+    /// transaction, then every later block), or, without one, from the block after those
+    /// committed now. The stream is returned at once ([`open_beside`]); anything read from the
+    /// ledger after this call sees every block the stream will not deliver.
     pub async fn events(
         &self,
         chaincode: &str,
         checkpoint: Option<&Checkpoint>,
     ) -> Result<EventStream, LedgerError> {
-        let mut builder = self
-            .gateway
-            .get_network(&self.channel)
-            .new_chaincode_events_request(chaincode);
-        if let Some(cp) = checkpoint {
-            builder = builder
-                .with_start_block(cp.block)
-                .with_after_transaction_id(cp.tx_id.clone());
-        }
-        let stream = builder
-            .build()
-            .events()
-            .await
-            .map_err(|e| LedgerError(format!("{chaincode} chaincode events: {e}")))?;
-        Ok(Box::pin(stream.map(|e| LedgerEvent {
-            block: e.block_number,
-            tx_id: e.transaction_id,
-            chaincode: e.chaincode_name,
-            name: e.event_name,
-            payload: e.payload,
-        })))
+        let (block, after) = match checkpoint {
+            Some(cp) => (cp.block, Some(cp.tx_id.clone())),
+            None => (self.chain_height().await?, None),
+        };
+        let gateway = self.gateway.clone();
+        let channel = self.channel.clone();
+        let name = chaincode.to_string();
+        Ok(open_beside(
+            format!("{chaincode} chaincode events"),
+            async move {
+                let mut builder = gateway
+                    .get_network(&channel)
+                    .new_chaincode_events_request(&name)
+                    .with_start_block(block);
+                if let Some(tx_id) = after {
+                    builder = builder.with_after_transaction_id(tx_id);
+                }
+                let stream = builder
+                    .build()
+                    .events()
+                    .await
+                    .map_err(|e| LedgerError(format!("{name} chaincode events: {e}")))?;
+                Ok::<EventStream, LedgerError>(Box::pin(stream.map(|e| LedgerEvent {
+                    block: e.block_number,
+                    tx_id: e.transaction_id,
+                    chaincode: e.chaincode_name,
+                    name: e.event_name,
+                    payload: e.payload,
+                })))
+            },
+        ))
     }
 }

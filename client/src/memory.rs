@@ -2,9 +2,11 @@
 //! checkpoint semantics of [`crate::FabricClient::events`]: each committed event counts as its
 //! own block (numbered from 1 in commit order, across chaincodes), open streams poll for new
 //! events, and [`MemoryEvents::disconnect`] ends every open stream as a lost connection would.
+//! Like the Fabric Gateway, the underlying opening completes only with the first event; the
+//! stream programs get is returned at once by the same [`open_beside`] the Gateway's is.
 
 use crate::checkpoint::Checkpoint;
-use crate::events::{EventStream, LedgerEvent};
+use crate::events::{open_beside, EventStream, LedgerEvent};
 use skillchain_chaincode::memory::MemoryNetwork;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -46,7 +48,9 @@ impl MemoryEvents {
             None => (net.events().len(), None),
         };
         let (tx, rx) = tokio::sync::mpsc::channel(16);
+        let (first, first_sent) = tokio::sync::oneshot::channel::<()>();
         tokio::spawn(async move {
+            let mut first = Some(first);
             while !tx.is_closed() && generation.load(Ordering::SeqCst) == opened {
                 let events = net.events();
                 while next < events.len() {
@@ -69,11 +73,21 @@ impl MemoryEvents {
                     if tx.send(event).await.is_err() {
                         return;
                     }
+                    if let Some(first) = first.take() {
+                        let _ = first.send(());
+                    }
                 }
                 tokio::time::sleep(POLL).await;
             }
         });
-        Box::pin(tokio_stream::wrappers::ReceiverStream::new(rx))
+        let raw: EventStream = Box::pin(tokio_stream::wrappers::ReceiverStream::new(rx));
+        // The opening completes with the first event, or fails when the stream is cut first.
+        open_beside("in-memory events".into(), async move {
+            first_sent
+                .await
+                .map(|()| raw)
+                .map_err(|_| "disconnected before the first event")
+        })
     }
 }
 

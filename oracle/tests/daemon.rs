@@ -393,3 +393,27 @@ async fn without_a_quorum_nothing_is_submitted() {
         s.stop().await;
     }
 }
+
+#[tokio::test]
+async fn on_a_quiet_network_the_requests_waiting_at_start_are_planned() {
+    // Event streams open only with the next event (as the Fabric Gateway's do) and no one
+    // submits anything once the daemon runs: the start-up sweep alone must plan them.
+    let net = network(&PROVIDERS).await;
+    let servers = paper_fleet(|_| {}).await;
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(&urls(&servers), &dir.path().join("cp.json"), "", "");
+    let mut ids = Vec::new();
+    for (intent, _) in common::intents().iter().take(3) {
+        ids.push(submit_intent(&net, intent).await);
+    }
+    let running = start(&cfg, ledger(&net));
+    assert!(
+        wait_until(20, async || all_planned(&net, &ids).await).await,
+        "the start-up sweep waited for an event"
+    );
+    planned_once(&net, &ids).await;
+    running.terminate().await;
+    for s in servers {
+        s.stop().await;
+    }
+}

@@ -524,3 +524,26 @@ async fn a_lost_event_stream_is_reopened_from_the_checkpoints() {
     assert_eq!(recorder.count(&second, 0), (1, 1));
     iris.shutdown().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_dapp_started_after_its_step_was_assigned_runs_it_on_a_quiet_network() {
+    // The event streams open only with the next event (as the Fabric Gateway's do) and nothing
+    // else happens on the channel: the start-up reconcile alone must find the step.
+    let fleet = Fleet::new().await;
+    let dir = tempfile::tempdir().unwrap();
+    let id = fleet.plan("look at the crate", "Iris:Photograph").await;
+    let recorder = Recorder::new(Duration::from_millis(10));
+    let iris = fleet
+        .start(
+            common::robot("iris-1"),
+            "iris-1",
+            &state(dir.path(), "iris-1"),
+            recorder.clone(),
+            GRACE,
+        )
+        .await;
+    let job = wait_for_status(&fleet, &id, "COMPLETED").await;
+    assert_eq!(robot_ids(&job), ["iris-1"]);
+    assert_eq!(recorder.count(&id, 0), (1, 1), "run once, finished");
+    iris.shutdown().await;
+}
