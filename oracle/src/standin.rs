@@ -5,8 +5,10 @@
 //!
 //! The persona needs the correct plan: the request text (what follows the last
 //! "Citizen request:" line of the prompt, or the whole message) is looked up in a tasks CSV
-//! (`ID,Task,Decomposition`, SkillChain-RTD's format). A request that is not in it gets
-//! [`UNKNOWN_INTENT_ANSWER`], which is not a plan.
+//! (`ID,Task,Decomposition`, SkillChain-RTD's format). A request that is not in it is planned by
+//! the small rule-based planner of `skillchain_sim::rule_plan` (documented there), and the persona
+//! applies to that plan; one the rules cannot plan gets [`UNKNOWN_INTENT_ANSWER`], which is not a
+//! plan.
 //!
 //! Faults, drawn per request from the seeded generator, in this order: `timeout_rate` (answers
 //! only after `hang_ms`), `fail_rate_500` (HTTP 500), `rate_429` (HTTP 429 with `Retry-After`),
@@ -32,7 +34,7 @@ use std::time::Duration;
 
 pub const FINGERPRINT: &str = "skillchain-stand-in (simulated)";
 pub const SIMULATED_HEADER: &str = "x-skillchain-simulated";
-/// The answer to a request the tasks file does not know.
+/// The answer to a request neither the tasks file nor the rule-based planner can plan.
 pub const UNKNOWN_INTENT_ANSWER: &str =
     "UNKNOWN-INTENT: the skillchain stand-in (simulated) has no ground truth for this request";
 const GARBAGE_PROSE: &str =
@@ -258,7 +260,10 @@ async fn chat(State(inner): State<Arc<Inner>>, Json(body): Json<Value>) -> Respo
                 let a = provider.answer(truth);
                 (fault, a.text, a.latency_ms)
             }
-            None => (fault, UNKNOWN_INTENT_ANSWER.to_string(), 0),
+            None => match provider.answer_unknown(intent) {
+                Some(a) => (fault, a.text, a.latency_ms),
+                None => (fault, UNKNOWN_INTENT_ANSWER.to_string(), 0),
+            },
         }
     };
     let mut delay = o.latency_ms;

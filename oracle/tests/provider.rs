@@ -74,6 +74,22 @@ async fn a_benign_stand_in_answers_the_truth_and_says_it_is_simulated() {
 }
 
 #[tokio::test]
+async fn an_intent_no_tasks_file_knows_is_planned_by_the_rules() {
+    let server = stand_in("benign:error=0", "gpt", |_| {}).await;
+    let (r, _) = ask(
+        &client(server.base_url(), ""),
+        "Weld these two plates, then photograph the seam",
+    )
+    .await;
+    assert!(
+        matches!(&r, ProviderResult::Answered { raw, .. }
+            if raw == "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Join;Iris:Photograph"),
+        "{r:?}"
+    );
+    server.stop().await;
+}
+
+#[tokio::test]
 async fn http_500_is_retried_then_reported_as_an_error() {
     let server = stand_in("benign", "p", |o| o.fail_rate_500 = 1.0).await;
     let (r, _) = ask(

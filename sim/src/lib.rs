@@ -5,9 +5,11 @@
 //! callers (the `skillchain simulate` command, the oracle's stand-in server) say so in their output.
 
 mod mistakes;
+mod rules;
 mod spec;
 
 pub use mistakes::{apply_final_photography, Mistake};
+pub use rules::{rule_plan, SYNONYMS, TRANSFER_WORDS};
 pub use spec::{PersonaKind, PersonaSpec, SpecError};
 
 use rand::{Rng, SeedableRng};
@@ -101,6 +103,13 @@ impl SimulatedProvider {
     }
 
     /// The answer to a request whose correct plan is `truth`.
+    /// The answer to an intent no tasks file knows: the persona applied to the plan of the
+    /// [`rule_plan`] rules over this provider's catalog, or `None` when they give none.
+    pub fn answer_unknown(&mut self, intent: &str) -> Option<SimulatedAnswer> {
+        let plan = rule_plan(intent, &self.catalog, &self.roles)?;
+        Some(self.answer(&plan))
+    }
+
     pub fn answer(&mut self, truth: &Plan) -> SimulatedAnswer {
         let (steps, mistake) = match self.spec.kind {
             PersonaKind::Adversarial => (apply_final_photography(truth.steps(), &self.roles), None),

@@ -76,3 +76,120 @@ pub async fn within<T>(
         .await
         .unwrap_or_else(|_| panic!("{what}: nothing within {limit:?}"))
 }
+
+/// The repository's root.
+pub fn repo_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A program of the workspace as the tests built it (`target/debug`, or `$CARGO_TARGET_DIR`).
+pub fn binary(name: &str) -> PathBuf {
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repo_dir().join("target"));
+    let path = target.join("debug").join(name);
+    assert!(
+        path.is_file(),
+        "{} is not built: cargo build -p skillchain-oracle -p skillchain-robot-dapp (tests/run does)",
+        path.display()
+    );
+    path
+}
+
+/// SkillChain-RTD's tasks file: `$SKILLCHAIN_RTD_TASKS`, else the shared copy beside the clone.
+pub fn tasks_path() -> PathBuf {
+    std::env::var_os("SKILLCHAIN_RTD_TASKS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repo_dir().join("../shared/skillchain-rtd/tasks.csv"))
+}
+
+/// A loopback port free at the time of asking.
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free loopback port")
+        .port()
+}
+
+/// A child process the test started; stopped by its PID (SIGTERM, then SIGKILL after `grace`)
+/// when [`Service::stop`] is called or the value is dropped.
+pub struct Service {
+    pub name: String,
+    child: std::process::Child,
+    pub log: PathBuf,
+}
+
+impl Service {
+    /// Starts `program args`, its output appended to `log`.
+    pub fn start(name: &str, program: &Path, args: &[&str], log: &Path) -> Service {
+        let out = std::fs::File::create(log).expect("a log file");
+        let child = std::process::Command::new(program)
+            .args(args)
+            .stdout(out.try_clone().unwrap())
+            .stderr(out)
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {name} ({}): {e}", program.display()));
+        Service {
+            name: name.into(),
+            child,
+            log: log.to_path_buf(),
+        }
+    }
+
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// Waits until it accepts connections on `port`, or panics with its log.
+    pub async fn wait_listening(&mut self, port: u16) {
+        for _ in 0..300 {
+            if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
+                return;
+            }
+            if let Some(status) = self.child.try_wait().unwrap() {
+                panic!("{} exited ({status}): {}", self.name, self.log_text());
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+        panic!(
+            "{} does not listen on {port}: {}",
+            self.name,
+            self.log_text()
+        );
+    }
+
+    pub fn log_text(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+
+    /// kill -9.
+    pub fn kill(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+
+    /// SIGTERM, then SIGKILL after `grace`; whether it stopped on SIGTERM.
+    pub fn stop(&mut self, grace: Duration) -> bool {
+        if self.child.try_wait().ok().flatten().is_some() {
+            return true;
+        }
+        let _ = std::process::Command::new("kill")
+            .args(["-TERM", &self.pid().to_string()])
+            .status();
+        let started = std::time::Instant::now();
+        while started.elapsed() < grace {
+            if self.child.try_wait().ok().flatten().is_some() {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        self.kill();
+        false
+    }
+}
+
+impl Drop for Service {
+    fn drop(&mut self) {
+        self.stop(Duration::from_secs(5));
+    }
+}

@@ -1,0 +1,165 @@
+//! A small rule-based planner, so that a stand-in provider can answer an intent no tasks file
+//! knows (a hand-typed one). It is no LLM and no planner worth the name; its rules, in order:
+//!
+//! 1. The actions are the skills of the non-moving robot types that the intent names, in the
+//!    order it names them: a skill's own name, or one of a few words for it (`weld` → Join,
+//!    `photo` → Photograph; [`SYNONYMS`]). A skill named twice in a row counts once.
+//! 2. Objects come to the robots that act on them: before the first action the mover brings the
+//!    object (`Navigate;Grasp;Navigate;Deposit`).
+//! 3. If the intent names a destination after its last action (`move`, `leave`, `bring`, ...;
+//!    [`TRANSFER_WORDS`]), the mover takes the object there at the end (`Grasp;Navigate;Deposit`).
+//!    An intent with no action but a transfer is a plain move.
+//! 4. Anything else has no plan.
+//!
+//! On SkillChain-RTD's 30 intents these rules give a valid plan for all 30 and the ground truth
+//! for 10; the rest differ mostly by transfers the text implies without naming them.
+
+use crate::FleetRoles;
+use skillchain_plan::{parse_plan, Catalog, Plan};
+
+/// Words for the paper's skills besides their names.
+pub const SYNONYMS: &[(&str, &[&str])] = &[
+    ("Cut", &["cut", "cuts", "trim", "saw"]),
+    (
+        "Join",
+        &[
+            "join", "weld", "welds", "glue", "fasten", "attach", "assemble",
+        ],
+    ),
+    (
+        "Paint",
+        &["paint", "painted", "color", "colour", "coat", "spray"],
+    ),
+    ("ScanQR", &["scan", "barcode", "qr", "id"]),
+    (
+        "Measure",
+        &["measure", "weigh", "dimensions", "temperature", "check"],
+    ),
+    (
+        "Photograph",
+        &["photograph", "photo", "picture", "image", "snapshot"],
+    ),
+];
+
+/// Words that name a destination for the object.
+pub const TRANSFER_WORDS: &[&str] = &[
+    "move", "bring", "take", "put", "leave", "deliver", "return", "store", "place", "carry",
+    "send", "drop", "transfer",
+];
+
+fn words(text: &str) -> Vec<String> {
+    text.split(|c: char| !c.is_alphanumeric())
+        .filter(|w| !w.is_empty())
+        .map(str::to_lowercase)
+        .collect()
+}
+
+/// The plan the rules give `intent` over `catalog`, or `None`.
+pub fn rule_plan(intent: &str, catalog: &Catalog, roles: &FleetRoles) -> Option<Plan> {
+    let words = words(intent);
+    let mut actions: Vec<(usize, String)> = Vec::new();
+    for (at, word) in words.iter().enumerate() {
+        let skill = catalog
+            .robot_types
+            .iter()
+            .filter(|t| t.name != roles.mover)
+            .flat_map(|t| t.skills.iter().map(move |s| (t, s)))
+            .find(|(_, s)| {
+                s.name.eq_ignore_ascii_case(word)
+                    || SYNONYMS
+                        .iter()
+                        .any(|(name, ws)| s.name == *name && ws.contains(&word.as_str()))
+            });
+        if let Some((t, s)) = skill {
+            let step = format!("{}:{}", t.name, s.name);
+            if actions.last().map(|(_, last)| last) != Some(&step) {
+                actions.push((at, step));
+            }
+        }
+    }
+    let after_last = actions.last().map_or(0, |(at, _)| at + 1);
+    let transfer = words[after_last..]
+        .iter()
+        .any(|w| TRANSFER_WORDS.contains(&w.as_str()));
+    let m = &roles.mover;
+    let bring = [
+        &roles.navigate,
+        &roles.grasp,
+        &roles.navigate,
+        &roles.deposit,
+    ];
+    let take_away = [&roles.grasp, &roles.navigate, &roles.deposit];
+    let mut steps: Vec<String> = Vec::new();
+    if actions.is_empty() {
+        if !transfer {
+            return None;
+        }
+        steps.extend(bring.iter().map(|s| format!("{m}:{s}")));
+    } else {
+        steps.extend(bring.iter().map(|s| format!("{m}:{s}")));
+        steps.extend(actions.into_iter().map(|(_, s)| s));
+        if transfer {
+            steps.extend(take_away.iter().map(|s| format!("{m}:{s}")));
+        }
+    }
+    parse_plan(&steps.join(";"), catalog).ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(intent: &str) -> Option<String> {
+        rule_plan(
+            intent,
+            &Catalog::skillchain_rtd(),
+            &FleetRoles::skillchain_rtd(),
+        )
+        .map(|p| p.to_text())
+    }
+
+    #[test]
+    fn a_fabrication_brings_the_object_and_a_destination_takes_it_away() {
+        assert_eq!(
+            plan("Retrieve the raw metal from the depot cut it to size and leave it at the workbench.").as_deref(),
+            Some("Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Cut;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit")
+        );
+        assert_eq!(
+            plan("Weld these two plates, then photograph the seam").as_deref(),
+            Some("Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Join;Iris:Photograph")
+        );
+        assert_eq!(
+            plan("Move the crate to bay 4").as_deref(),
+            Some("Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit")
+        );
+        assert_eq!(plan("What a lovely day"), None);
+    }
+
+    #[test]
+    fn the_rules_on_skillchain_rtd() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../shared/skillchain-rtd/tasks.csv");
+        let path = std::env::var_os("SKILLCHAIN_RTD_TASKS").map_or(path, Into::into);
+        let text = std::fs::read_to_string(&path).expect("SkillChain-RTD's tasks.csv");
+        let catalog = Catalog::skillchain_rtd();
+        let (mut right, mut planned, mut total) = (0, 0, 0);
+        for line in text.lines().skip(1) {
+            let (intent, truth) = line
+                .split_once(',')
+                .and_then(|(_, rest)| rest.rsplit_once(','))
+                .expect("ID,Task,Decomposition");
+            total += 1;
+            if let Some(p) = rule_plan(
+                intent.trim_matches('"'),
+                &catalog,
+                &FleetRoles::skillchain_rtd(),
+            ) {
+                planned += 1;
+                right += usize::from(p.to_text() == truth);
+            }
+        }
+        println!("rule planner on SkillChain-RTD: {right} of {total} right, {planned} planned");
+        assert_eq!(total, 30);
+        assert_eq!((planned, right), (30, 10), "planned, right");
+    }
+}
