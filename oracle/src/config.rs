@@ -79,6 +79,10 @@ pub struct Config {
     /// How many times SubmitPlan is tried on transient errors and MVCC conflicts.
     #[serde(default = "default_submit_attempts")]
     pub submit_attempts: u32,
+    /// A request whose every SubmitPlan attempt failed (the planner's keys are hot while robots
+    /// report) is tried again this long after, until it is planned or no longer PENDING.
+    #[serde(default = "default_retry_interval_ms")]
+    pub retry_interval_ms: u64,
     pub providers: Vec<ProviderConfig>,
 }
 
@@ -164,6 +168,9 @@ fn default_round_deadline_ms() -> u64 {
 }
 fn default_submit_attempts() -> u32 {
     5
+}
+fn default_retry_interval_ms() -> u64 {
+    5_000
 }
 fn default_base_url() -> String {
     DEFAULT_BASE_URL.into()
@@ -300,6 +307,9 @@ impl Config {
         if self.submit_attempts == 0 {
             return Err(err("submit_attempts", "must be at least 1"));
         }
+        if self.retry_interval_ms == 0 {
+            return Err(err("retry_interval_ms", "must be more than 0"));
+        }
         let n = self.providers.len();
         if let Some(q) = self.quorum {
             if q == 0 || q > n {
@@ -393,6 +403,10 @@ impl Config {
 
     pub fn round_deadline(&self) -> Duration {
         Duration::from_millis(self.round_deadline_ms)
+    }
+
+    pub fn retry_interval(&self) -> Duration {
+        Duration::from_millis(self.retry_interval_ms)
     }
 }
 

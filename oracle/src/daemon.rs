@@ -17,7 +17,9 @@
 //!   way is finished first.
 //! - A transient submission error or an MVCC conflict is retried with backoff, each time with the
 //!   reputations read afresh and the report rebuilt (the chaincode re-derives the winner from
-//!   the reputations current at endorsement).
+//!   the reputations current at endorsement). A request whose every attempt failed is handled
+//!   again every `retry_interval` (providers asked anew) until it is planned or no longer
+//!   PENDING; a restart's sweep finds it too, so moving the checkpoint past it loses nothing.
 
 use crate::config::{Config, ConfigError};
 use crate::ledger::{LedgerError, OracleLedger, Standing, SubmitError};
@@ -88,6 +90,7 @@ pub struct Daemon {
     quorum: usize,
     round_deadline: Duration,
     submit_attempts: u32,
+    retry_interval: Duration,
     checkpoint: CheckpointFile,
     metrics: Arc<Metrics>,
 }
@@ -136,6 +139,7 @@ impl Daemon {
             quorum: config.quorum(),
             round_deadline: config.round_deadline(),
             submit_attempts: config.submit_attempts,
+            retry_interval: config.retry_interval(),
             checkpoint: CheckpointFile::new(&config.checkpoint_file),
             metrics,
         })
@@ -157,7 +161,10 @@ impl Daemon {
             };
             match opened {
                 Ok(mut events) => {
-                    match self.sweep(&mut shutdown).await {
+                    let mut failed = Vec::new();
+                    let mut retry = tokio::time::interval(self.retry_interval);
+                    retry.reset();
+                    match self.sweep(&mut shutdown, &mut failed).await {
                         Err(Interrupted::Shutdown) => break,
                         Err(Interrupted::Ledger(e)) => {
                             self.metrics.error("ledger", "read");
@@ -169,6 +176,19 @@ impl Daemon {
                         let event = tokio::select! {
                             _ = stopped(&mut shutdown) => return Ok(()),
                             event = events.next() => event,
+                            _ = retry.tick(), if !failed.is_empty() => {
+                                let again = std::mem::take(&mut failed);
+                                tracing::info!(count = again.len(), "trying the failed requests again");
+                                match self.handle_all(&again, &mut shutdown, &mut failed).await {
+                                    Ok(()) => continue,
+                                    Err(Interrupted::Shutdown) => return Ok(()),
+                                    Err(Interrupted::Ledger(e)) => {
+                                        self.metrics.error("ledger", "read");
+                                        tracing::warn!(error = %e, "ledger read failed; reconnecting");
+                                        break;
+                                    }
+                                }
+                            }
                         };
                         let Some(event) = event else {
                             tracing::warn!("event stream ended; reconnecting from the checkpoint");
@@ -184,6 +204,7 @@ impl Daemon {
                                 }
                             };
                             match self.handle(&id, &mut shutdown).await {
+                                Ok(Handled::Failed) => failed.push(id),
                                 Ok(_) => {}
                                 Err(Interrupted::Shutdown) => return Ok(()),
                                 Err(Interrupted::Ledger(e)) => {
@@ -262,14 +283,31 @@ impl Daemon {
         }
     }
 
-    /// Handles every PENDING request.
-    async fn sweep(&self, shutdown: &mut watch::Receiver<bool>) -> Result<(), Interrupted> {
+    /// Handles every PENDING request; those whose submissions all failed go to `failed`.
+    async fn sweep(
+        &self,
+        shutdown: &mut watch::Receiver<bool>,
+        failed: &mut Vec<String>,
+    ) -> Result<(), Interrupted> {
         let pending = self.ledger.pending_requests().await?;
         if !pending.is_empty() {
             tracing::info!(count = pending.len(), "picking up PENDING requests");
         }
-        for request in pending {
-            self.handle(&request.id, shutdown).await?;
+        let ids: Vec<String> = pending.into_iter().map(|r| r.id).collect();
+        self.handle_all(&ids, shutdown, failed).await
+    }
+
+    /// Handles `ids` in order; those whose submissions all failed go to `failed`.
+    async fn handle_all(
+        &self,
+        ids: &[String],
+        shutdown: &mut watch::Receiver<bool>,
+        failed: &mut Vec<String>,
+    ) -> Result<(), Interrupted> {
+        for id in ids {
+            if self.handle(id, shutdown).await? == Handled::Failed {
+                failed.push(id.clone());
+            }
         }
         Ok(())
     }

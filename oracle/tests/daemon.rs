@@ -417,3 +417,35 @@ async fn on_a_quiet_network_the_requests_waiting_at_start_are_planned() {
         s.stop().await;
     }
 }
+
+#[tokio::test]
+async fn a_request_whose_submissions_all_failed_is_tried_again_without_a_restart() {
+    let net = network(&PROVIDERS).await;
+    let servers = paper_fleet(|_| {}).await;
+    let dir = tempfile::tempdir().unwrap();
+    let memory = ledger(&net);
+    // Busy robots keep the planner's keys hot: more conflicts in a row than attempts.
+    memory.fail_next_submissions(
+        std::iter::repeat_with(|| SubmitError::Conflict("MVCC_READ_CONFLICT".into())).take(3),
+    );
+    let cfg = config(
+        &urls(&servers),
+        &dir.path().join("cp.json"),
+        "submit_attempts = 2\nretry_interval_ms = 300",
+        "",
+    );
+    let running = start(&cfg, memory.clone());
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let ids = vec![submit_intent(&net, &common::intents()[0].0).await];
+    assert!(
+        wait_until(20, async || all_planned(&net, &ids).await).await,
+        "the request stayed PENDING after its attempts failed"
+    );
+    planned_once(&net, &ids).await;
+    let metrics = running.terminate().await;
+    assert_eq!(metrics.requests("failed"), 1);
+    assert_eq!(metrics.requests("planned"), 1);
+    for s in servers {
+        s.stop().await;
+    }
+}
