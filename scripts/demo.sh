@@ -1,11 +1,19 @@
 #!/usr/bin/env bash
-# The README's first command: the offline demo on the embedded defaults. Installs what the build
-# needs, fetches the SBERT model, then runs `skillchain demo` on SkillChain-RTD (results in out/demo/).
+# The README's first command: SkillChain live on the embedded defaults. Installs what the build
+# needs, builds Fabric v3.1.5 (cached in ~/.cache/skillchain after the first time), then runs
+# `skillchain demo`: a local Fabric network, four stand-in providers (simulated, not LLMs), the
+# oracle daemon and the robot DApps; the 30 SkillChain-RTD intents planned and executed to the end,
+# tables on the terminal, a report in out/demo/live/; everything it started is stopped at the end.
 #
-#   bash scripts/demo.sh [TASKS_CSV]
+#   bash scripts/demo.sh [TASKS_CSV] [-- more skillchain demo options, e.g. --keep, --intent TEXT, --offline]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-TASKS="${1:-${SKILLCHAIN_RTD_TASKS:-../shared/skillchain-rtd/tasks.csv}}"
+TASKS="${SKILLCHAIN_RTD_TASKS:-../shared/skillchain-rtd/tasks.csv}"
+if [ $# -gt 0 ] && [ "$1" != -- ]; then TASKS=$1; shift; fi
+[ "${1:-}" = -- ] && shift
 bash scripts/ensure-tools.sh
 bash scripts/fetch-sbert-model.sh
-cargo run --release --locked -q -p skillchain-cli -- demo --tasks "$TASKS"
+echo "building skillchain (cargo build --release; a few minutes the first time)"
+cargo build --release --locked -q -p skillchain-cli -p skillchain-chaincode
+export SKILLCHAIN_CARGO_PROFILE=release
+exec "${CARGO_TARGET_DIR:-target}/release/skillchain" demo --tasks "$TASKS" "$@"

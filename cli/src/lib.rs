@@ -8,6 +8,7 @@ pub mod commands;
 pub mod fabric;
 pub mod follow;
 pub mod ledger;
+pub mod live;
 pub mod memory;
 mod render;
 mod views;

@@ -131,12 +131,26 @@ enum Command {
         #[command(flatten)]
         catalog: CatalogArg,
     },
-    /// Offline demo: three benign providers and one adversary answer every task, then every
-    /// method aggregates them; prints who was trusted and whether the plans were right, and
-    /// draws the paper's figures into OUT/plots.
+    /// The whole system live: a local Fabric network, four stand-in providers (three benign, one
+    /// adversarial), the oracle daemon and the robot DApps; every intent submitted, planned and
+    /// executed to the end, with tables and a report in OUT/live. Run from the clone's root.
+    ///
+    /// --offline: no network; the providers' answers are simulated into files, every method
+    /// aggregates them, and the paper's figures are drawn into OUT/plots.
     Demo {
+        /// SkillChain-RTD's tasks: the intents and their ground truth.
         #[arg(long, value_name = "FILE")]
         tasks: PathBuf,
+        /// Submit this intent instead of the tasks (repeatable; the stand-ins plan unknown text
+        /// with a small rule planner).
+        #[arg(long = "intent", value_name = "TEXT", conflicts_with = "offline")]
+        intents: Vec<String>,
+        /// Leave the network running at the end and print how to explore it.
+        #[arg(long, conflicts_with = "offline")]
+        keep: bool,
+        /// The offline evaluator instead of the live system.
+        #[arg(long)]
+        offline: bool,
         #[arg(long, value_name = "DIR", default_value = "out/demo")]
         out: PathBuf,
         #[arg(long, default_value_t = 1)]
@@ -443,14 +457,6 @@ fn run_simulate(
     Ok(())
 }
 
-/// The demo's providers: the paper's four models, with Claude as the adversary as in the paper.
-const DEMO_PROVIDERS: [&str; 4] = [
-    "gpt-4o-mini=benign:error=0.05,latency=1900",
-    "gemini-2.5-flash=benign:error=0.05,latency=1600",
-    "mistral-large=benign:error=0.1,latency=2300",
-    "claude-sonnet-4.5=adversarial:latency=2100",
-];
-
 /// The async runtime of the commands that talk to a network (ledger, providers).
 fn runtime() -> Result<tokio::runtime::Runtime> {
     tokio::runtime::Builder::new_current_thread()
@@ -519,13 +525,33 @@ fn run(cli: Cli) -> Result<()> {
         ),
         Command::Demo {
             tasks,
+            intents,
+            keep,
+            offline: false,
+            out,
+            seed,
+            ..
+        } => {
+            let demo = skillchain_cli::live::LiveDemo {
+                tasks,
+                intents,
+                out,
+                seed,
+                keep,
+            };
+            let repo = std::env::current_dir().context("the current folder")?;
+            runtime()?.block_on(demo.run(&repo))
+        }
+        Command::Demo {
+            tasks,
             out,
             seed,
             sbert,
             catalog,
+            ..
         } => {
             let catalog = load_catalog(catalog.path.as_deref())?;
-            let providers = DEMO_PROVIDERS
+            let providers = skillchain_cli::live::DEMO_PROVIDERS
                 .iter()
                 .map(|p| p.parse())
                 .collect::<Result<Vec<_>>>()?;

@@ -11,7 +11,7 @@ use skillchain_plan::RobotType;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
-fn table<const N: usize>(header: [&str; N]) -> Table {
+pub(crate) fn table<const N: usize>(header: [&str; N]) -> Table {
     let mut t = Table::new();
     t.load_preset(UTF8_FULL_CONDENSED);
     t.set_header(header);

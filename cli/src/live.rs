@@ -1,0 +1,508 @@
+//! `skillchain demo`: the whole system live on a local Fabric network. It installs Fabric
+//! (cached), brings the network up (`fabric-network/`), starts four stand-in providers (simulated,
+//! not LLMs: three benign with small seeded error rates, one adversarial), the oracle daemon as
+//! oracle1 and one robot DApp per robot of the fleet, submits the intents as user1, follows every
+//! job to its end, prints a table per intent and the reputations as the ledger holds them, writes
+//! a report folder, and stops everything it started (`--keep` leaves it running).
+
+use crate::render;
+use crate::views::{parse, ReputationView, RequestWithReport, Selection};
+use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use skillchain_client::{ConnectionFile, FabricClient};
+use skillchain_oracle::config::Config;
+use skillchain_oracle::daemon::Daemon;
+use skillchain_oracle::metrics::Metrics;
+use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer};
+use skillchain_plan::{Catalog, Hundredths};
+use skillchain_robot_dapp::dapp::RobotDapp;
+use skillchain_robot_dapp::executor::Simulated;
+use skillchain_robot_dapp::fabric::FabricRobotLedger;
+use skillchain_sim::PersonaSpec;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::sync::watch;
+
+/// The demo's providers, `name=persona`: the paper's four models, with Claude as the adversary as
+/// in the paper.
+pub const DEMO_PROVIDERS: [&str; 4] = [
+    "gpt-4o-mini=benign:error=0.05,latency=1900",
+    "gemini-2.5-flash=benign:error=0.05,latency=1600",
+    "mistral-large=benign:error=0.1,latency=2300",
+    "claude-sonnet-4.5=adversarial:latency=2100",
+];
+/// How long one simulated robot step takes.
+const STEP_DURATION: Duration = Duration::from_millis(300);
+/// Longest the demo waits for every job to end.
+const JOBS_TIMEOUT: Duration = Duration::from_secs(900);
+
+/// What the live demo does.
+pub struct LiveDemo {
+    /// SkillChain-RTD's tasks: the stand-ins' ground truth, and the intents unless `intents`.
+    pub tasks: PathBuf,
+    /// Intents to submit instead of the tasks file's.
+    pub intents: Vec<String>,
+    /// The report folder (`live/` inside it).
+    pub out: PathBuf,
+    pub seed: u64,
+    /// Leave everything running at the end.
+    pub keep: bool,
+}
+
+/// One intent of the run and what became of it.
+struct Tracked {
+    intent: String,
+    truth: Option<String>,
+    id: String,
+    submitted: Instant,
+    seconds: Option<f64>,
+    status: String,
+}
+
+fn spinner(message: &str) -> ProgressBar {
+    let bar = ProgressBar::new_spinner();
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {msg} ({elapsed})").expect("a valid template"),
+    );
+    bar.set_message(message.to_string());
+    bar.enable_steady_tick(Duration::from_millis(120));
+    bar
+}
+
+/// Runs `bash script args` from `repo`, its output to `log`; on failure, the log's end.
+async fn script(repo: &Path, what: &str, script: &str, args: &[&str], log: &Path) -> Result<()> {
+    let bar = spinner(what);
+    let file = std::fs::File::create(log).with_context(|| format!("{}", log.display()))?;
+    let status = tokio::process::Command::new("bash")
+        .arg(script)
+        .args(args)
+        .current_dir(repo)
+        .stdout(file.try_clone()?)
+        .stderr(file)
+        .status()
+        .await
+        .with_context(|| format!("cannot run {script}"))?;
+    bar.finish_and_clear();
+    if !status.success() {
+        let text = std::fs::read_to_string(log).unwrap_or_default();
+        let tail: Vec<&str> = text.lines().rev().take(12).collect();
+        let tail: Vec<&str> = tail.into_iter().rev().collect();
+        bail!(
+            "{what} failed ({status}); last lines of {}:\n{}",
+            log.display(),
+            tail.join("\n")
+        );
+    }
+    println!("✓ {what}");
+    Ok(())
+}
+
+/// The network's state folder, as `fabric-network/network.sh` chooses it.
+fn network_dir(repo: &Path) -> PathBuf {
+    std::env::var_os("SKILLCHAIN_NETWORK_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repo.join("out/network"))
+}
+
+fn connection_path(net: &Path, org: &str, name: &str) -> PathBuf {
+    net.join("crypto")
+        .join(org)
+        .join("users")
+        .join(name)
+        .join("connection.json")
+}
+
+async fn client(net: &Path, org: &str, name: &str) -> Result<FabricClient> {
+    let path = connection_path(net, org, name);
+    let connection = ConnectionFile::load(&path).with_context(|| format!("{}", path.display()))?;
+    FabricClient::connect(&connection, "skillchain")
+        .await
+        .with_context(|| format!("{name} of {org} cannot reach the network"))
+}
+
+/// The intents of the run: `intents`, else every task (with its ground truth).
+fn work(demo: &LiveDemo) -> Result<Vec<(String, Option<String>)>> {
+    if !demo.intents.is_empty() {
+        return Ok(demo.intents.iter().map(|i| (i.clone(), None)).collect());
+    }
+    let mut reader = csv::Reader::from_path(&demo.tasks)
+        .with_context(|| format!("cannot read tasks file {}", demo.tasks.display()))?;
+    let mut all = Vec::new();
+    for (i, row) in reader.records().enumerate() {
+        let row = row.with_context(|| format!("{} line {}", demo.tasks.display(), i + 2))?;
+        all.push((row[1].to_string(), Some(row[2].to_string())));
+    }
+    Ok(all)
+}
+
+impl LiveDemo {
+    /// Runs the demo from the clone's root `repo`; stops what it started, also on Ctrl-C.
+    pub async fn run(&self, repo: &Path) -> Result<()> {
+        if !repo.join("fabric-network/network.sh").is_file() {
+            bail!("run the live demo from the clone's root (no fabric-network/network.sh in {}); skillchain demo --offline needs no network", repo.display());
+        }
+        let live = self.out.join("live");
+        let logs = live.join("logs");
+        let _ = std::fs::remove_dir_all(&live);
+        std::fs::create_dir_all(&logs).with_context(|| format!("{}", logs.display()))?;
+        let services_log = std::fs::File::create(logs.join("services.log"))?;
+        let _ = tracing_subscriber::fmt()
+            .with_writer(std::sync::Mutex::new(services_log))
+            .with_ansi(false)
+            .with_env_filter(tracing_subscriber::EnvFilter::new("info"))
+            .try_init();
+        let work = work(self)?;
+        script(
+            repo,
+            "Fabric v3.1.5 installed (fabric-network/install.sh; cached after the first time)",
+            "fabric-network/install.sh",
+            &[],
+            &logs.join("install.log"),
+        )
+        .await?;
+        script(repo, "network up: CAs, orderer, two peers, both chaincodes, the paper's fleet (fabric-network/network.sh up)", "fabric-network/network.sh", &["up"], &logs.join("network.log")).await?;
+        let (stop, shutdown) = watch::channel(false);
+        let outcome = tokio::select! {
+            r = self.live(repo, &live, work, shutdown) => r,
+            _ = tokio::signal::ctrl_c() => Err(anyhow::anyhow!("interrupted")),
+        };
+        let _ = stop.send(true);
+        // The in-process daemon and DApps see `stop`; give them a moment to finish a report.
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        if self.keep && outcome.is_ok() {
+            println!(
+                "\nThe network keeps running (the oracle and robots stopped with this command):"
+            );
+            println!("  . fabric-network/env.sh users user1     # the peer CLI as user1");
+            println!("  skillchain intent list                  # the ledger commands ($SKILLCHAIN_CONNECTION)");
+            println!("  skillchain reputation; skillchain robots; skillchain watch");
+            println!("  bash fabric-network/network.sh down      # when done");
+        } else {
+            script(
+                repo,
+                "network down",
+                "fabric-network/network.sh",
+                &["down"],
+                &logs.join("network-down.log"),
+            )
+            .await?;
+        }
+        outcome
+    }
+
+    async fn live(
+        &self,
+        repo: &Path,
+        live: &Path,
+        work: Vec<(String, Option<String>)>,
+        shutdown: watch::Receiver<bool>,
+    ) -> Result<()> {
+        let net = network_dir(repo);
+        let catalog = Catalog::skillchain_rtd();
+        let tasks = load_tasks(&self.tasks, &catalog).map_err(anyhow::Error::msg)?;
+        let oracle_admin = client(&net, "oracle", "admin").await?;
+        let mut providers_toml = String::new();
+        let mut servers = Vec::new();
+        for entry in DEMO_PROVIDERS {
+            let (name, persona) = entry.split_once('=').expect("name=persona");
+            let spec: PersonaSpec = persona.parse().map_err(|e| anyhow::anyhow!("{e}"))?;
+            let mut options = StandInOptions::new(spec, tasks.clone());
+            options.name = name.into();
+            options.seed = self.seed;
+            options.persona_latency = true;
+            let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
+            let server = StandInServer::start(listener, options)?;
+            providers_toml += &format!(
+                "[[providers]]\nname = \"{name}\"\nmodel = \"{name} (simulated)\"\nbase_url = \"{}\"\ntimeout_ms = 10000\n\n",
+                server.base_url()
+            );
+            oracle_admin
+                .submit(
+                    "oracle",
+                    "RegisterOracle",
+                    &["oracle1", name, &format!("{name} (simulated)")],
+                )
+                .await
+                .with_context(|| format!("RegisterOracle {name}"))?;
+            servers.push(server);
+        }
+        println!("✓ four stand-in providers (simulated, not LLMs) registered for oracle1");
+        let state = live.join("state");
+        let config_text = format!(
+            "channel = \"skillchain\"\nconnection_file = {:?}\ncheckpoint_file = {:?}\nround_deadline_ms = 15000\n\n{providers_toml}",
+            connection_path(&net, "oracle", "oracle1").display().to_string(),
+            state.join("oracle1.checkpoint.json").display().to_string()
+        );
+        let config = Config::from_toml(&config_text, live).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let oracle_connection = ConnectionFile::load(&config.connection_file)?;
+        let ledger = skillchain_oracle::fabric::FabricLedger::connect(
+            &oracle_connection,
+            "skillchain",
+            "oracle",
+            "planner",
+        )
+        .await?;
+        let daemon = Daemon::new(&config, Arc::new(ledger), Metrics::new())
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let mut tasks_running = Vec::new();
+        let daemon_stop = shutdown.clone();
+        tasks_running.push(tokio::spawn(async move { daemon.run(daemon_stop).await }));
+        let robots: Vec<&String> = catalog
+            .robot_types
+            .iter()
+            .flat_map(|t| &t.instances)
+            .collect();
+        for robot in &robots {
+            let client = client(&net, "fleet", robot).await?;
+            let ledger = FabricRobotLedger::new(client, "oracle", "planner");
+            let executor = Arc::new(Simulated::new(&[], STEP_DURATION));
+            let dapp = RobotDapp::new(
+                Arc::new(ledger),
+                executor,
+                robot,
+                &state.join(robot.as_str()),
+                Duration::from_secs(5),
+            );
+            let stop = shutdown.clone();
+            tasks_running.push(tokio::spawn(async move { dapp.run(stop).await }));
+        }
+        println!(
+            "✓ the oracle daemon (oracle1) and {} robot DApps ({})",
+            robots.len(),
+            robots
+                .iter()
+                .map(|r| r.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+
+        let user = client(&net, "users", "user1").await?;
+        let bar = ProgressBar::new(work.len() as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} ({elapsed})")
+                .expect("a valid template")
+                .progress_chars("=> "),
+        );
+        bar.set_message("submitted");
+        let mut tracked = Vec::new();
+        for (intent, truth) in work {
+            let bytes = user
+                .submit("oracle", "SubmitIntent", &[&intent])
+                .await
+                .with_context(|| format!("SubmitIntent {intent:?}"))?;
+            let request: serde_json::Value = serde_json::from_slice(&bytes)?;
+            tracked.push(Tracked {
+                intent,
+                truth,
+                id: request["id"].as_str().unwrap_or_default().to_string(),
+                submitted: Instant::now(),
+                seconds: None,
+                status: "PENDING".into(),
+            });
+            bar.inc(1);
+        }
+        bar.set_position(0);
+        bar.set_message("finished");
+        let started = Instant::now();
+        while tracked.iter().any(|t| t.seconds.is_none()) {
+            if started.elapsed() > JOBS_TIMEOUT {
+                bar.abandon();
+                bail!(
+                    "not every job ended within {JOBS_TIMEOUT:?}; logs in {}",
+                    live.join("logs").display()
+                );
+            }
+            for t in tracked.iter_mut().filter(|t| t.seconds.is_none()) {
+                let status = match user.evaluate("planner", "GetJob", &[&t.id]).await {
+                    Ok(bytes) => serde_json::from_slice::<serde_json::Value>(&bytes)?["status"]
+                        .as_str()
+                        .unwrap_or_default()
+                        .to_string(),
+                    // No job yet: still PENDING, or FAILED when it expired unplanned.
+                    Err(_) => parse::<RequestWithReport>(
+                        "GetRequest",
+                        &user.evaluate("oracle", "GetRequest", &[&t.id]).await?,
+                    )?
+                    .request
+                    .status
+                    .as_str()
+                    .to_string(),
+                };
+                if matches!(status.as_str(), "COMPLETED" | "FAILED") {
+                    t.seconds = Some(t.submitted.elapsed().as_secs_f64());
+                    bar.inc(1);
+                }
+                t.status = status;
+            }
+            tokio::time::sleep(Duration::from_millis(300)).await;
+        }
+        bar.finish_and_clear();
+        for s in servers {
+            s.stop().await;
+        }
+        report(&user, &tracked, live).await
+    }
+}
+
+/// The closing tables on stdout and the report folder: summary.md and the plots.
+async fn report(user: &FabricClient, tracked: &[Tracked], live: &Path) -> Result<()> {
+    let mut rows = render::table([
+        "#",
+        "intent",
+        "winner",
+        "score",
+        "plan right",
+        "steps",
+        "job",
+        "s",
+    ]);
+    let mut reputations: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    let mut latencies: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    let mut first_round = None;
+    let (mut right, mut known, mut completed) = (0, 0, 0);
+    for (n, t) in tracked.iter().enumerate() {
+        let shown: RequestWithReport = parse(
+            "GetRequest",
+            &user.evaluate("oracle", "GetRequest", &[&t.id]).await?,
+        )?;
+        let steps = shown
+            .request
+            .plan
+            .as_deref()
+            .map_or(0, |p| p.split(';').count());
+        let mut winner = String::from("-");
+        let mut score = String::from("-");
+        if let Some(report) = &shown.report {
+            let round = &report.verified;
+            if let Selection::Winner { provider, .. } = &round.selection {
+                winner = provider.clone();
+                if let Some(s) = round.scores.iter().find(|s| &s.provider == provider) {
+                    score = format!("{:.2}", s.weighted);
+                }
+            }
+            for s in &round.scores {
+                let value = s.reputation_after.value(round.initial_reputation).as_f64();
+                reputations
+                    .entry(s.provider.clone())
+                    .or_default()
+                    .push(((n + 1) as f64, value));
+            }
+            for a in &report.submitted.answers {
+                if let Some(ms) = a.latency_ms {
+                    latencies
+                        .entry(a.provider.clone())
+                        .or_default()
+                        .push(ms as f64 / 1000.0);
+                }
+            }
+            if first_round.is_none() {
+                first_round = Some(round.clone());
+            }
+        }
+        let plan_right = match (&t.truth, &shown.request.plan) {
+            (Some(truth), Some(plan)) => {
+                known += 1;
+                right += usize::from(truth == plan);
+                if truth == plan {
+                    "yes"
+                } else {
+                    "NO"
+                }
+            }
+            (Some(_), None) => {
+                known += 1;
+                "no plan"
+            }
+            (None, _) => "(no ground truth)",
+        };
+        completed += usize::from(t.status == "COMPLETED");
+        let intent: String = t.intent.chars().take(48).collect();
+        rows.add_row([
+            (n + 1).to_string(),
+            intent,
+            winner,
+            score,
+            plan_right.to_string(),
+            steps.to_string(),
+            t.status.clone(),
+            t.seconds.map_or("-".into(), |s| format!("{s:.1}")),
+        ]);
+    }
+    let views: Vec<ReputationView> = parse(
+        "GetReputations",
+        &user.evaluate("oracle", "GetReputations", &[]).await?,
+    )?;
+    let reputation_table = render::reputations(&views);
+    println!("\n{rows}\n");
+    println!("Reputations on the ledger:\n{reputation_table}");
+    let verdict = format!(
+        "{completed} of {} jobs completed; the committed plan is the ground truth for {right} of {known} intents with one.",
+        tracked.len()
+    );
+    println!("{verdict}");
+
+    let plots = live.join("plots");
+    std::fs::create_dir_all(&plots)?;
+    let bound = reputations.len() as f64;
+    let series: Vec<skillchain_report::Series> = reputations
+        .into_iter()
+        .map(|(p, points)| skillchain_report::Series::new(p, points))
+        .collect();
+    let mut md = format!("# SkillChain live demo\n\nEvery provider is a stand-in (simulated, not an LLM). {verdict}\n\n## Intents\n\n```\n{rows}\n```\n\n## Reputations on the ledger\n\n```\n{reputation_table}```\n\n## Plots\n\n");
+    if !series.is_empty() {
+        let axes = skillchain_report::Axes::new(
+            "Reputation after each request (from the ledger's reports)",
+            "request (in submission order)",
+            "reputation",
+        )
+        .with_y_range(0.0, bound);
+        skillchain_report::line_chart(&plots.join("reputation"), &axes, &series)?;
+        md += "- `plots/reputation.png` / `.svg`: each provider's reputation after each request.\n";
+    }
+    if let Some(round) = first_round {
+        let values = round
+            .matrix
+            .iter()
+            .map(|r| r.iter().map(|h: &Hundredths| h.as_f64()).collect())
+            .collect();
+        let matrix = skillchain_report::Matrix::new(
+            "LCS similarity, first request",
+            round.providers.clone(),
+            round.providers.clone(),
+            values,
+        )
+        .with_range(0.0, 1.0);
+        skillchain_report::heatmap(&plots.join("similarity_first_request"), &matrix)?;
+        md += "- `plots/similarity_first_request.png` / `.svg`: the pairwise LCS matrix of the first request.\n";
+    }
+    if !latencies.is_empty() {
+        let names: Vec<String> = latencies.keys().cloned().collect();
+        let groups: Vec<skillchain_report::Group> = vec![skillchain_report::Group::new(
+            "mean answer time (s)",
+            latencies
+                .values()
+                .map(|v| v.iter().sum::<f64>() / v.len() as f64)
+                .collect(),
+        )];
+        let axes = skillchain_report::Axes::new(
+            "Mean answer time per provider (simulated latency)",
+            "provider",
+            "seconds",
+        );
+        skillchain_report::bar_chart(&plots.join("latency"), &axes, &names, &groups)?;
+        md += "- `plots/latency.png` / `.svg`: the providers' mean answer time.\n";
+    }
+    let _ = writeln!(
+        md,
+        "\nLogs: `logs/` (install, network, the in-process services)."
+    );
+    std::fs::write(live.join("summary.md"), md)?;
+    println!("Report: {}", live.join("summary.md").display());
+    if completed < tracked.len() {
+        bail!("{} jobs did not complete", tracked.len() - completed);
+    }
+    Ok(())
+}
