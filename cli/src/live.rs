@@ -148,6 +148,11 @@ impl LiveDemo {
         let logs = live.join("logs");
         let _ = std::fs::remove_dir_all(&live);
         std::fs::create_dir_all(&logs).with_context(|| format!("{}", logs.display()))?;
+        // Absolute, as the daemon's config resolves relative paths against its own folder.
+        let live = live
+            .canonicalize()
+            .with_context(|| format!("{}", live.display()))?;
+        let logs = live.join("logs");
         let services_log = std::fs::File::create(logs.join("services.log"))?;
         let _ = tracing_subscriber::fmt()
             .with_writer(std::sync::Mutex::new(services_log))
@@ -438,10 +443,11 @@ async fn report(user: &FabricClient, tracked: &[Tracked], live: &Path) -> Result
     let reputation_table = render::reputations(&views);
     println!("\n{rows}\n");
     println!("Reputations on the ledger:\n{reputation_table}");
-    let verdict = format!(
-        "{completed} of {} jobs completed; the committed plan is the ground truth for {right} of {known} intents with one.",
-        tracked.len()
-    );
+    let mut verdict = format!("{completed} of {} jobs completed", tracked.len());
+    if known > 0 {
+        let _ = write!(verdict, "; the committed plan equals the ground truth for {right} of the {known} intents that have one");
+    }
+    verdict.push('.');
     println!("{verdict}");
 
     let plots = live.join("plots");
