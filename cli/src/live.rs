@@ -170,21 +170,20 @@ impl LiveDemo {
         .await?;
         script(repo, "network up: CAs, orderer, two peers, both chaincodes, the paper's fleet (fabric-network/network.sh up)", "fabric-network/network.sh", &["up"], &logs.join("network.log")).await?;
         let (stop, shutdown) = watch::channel(false);
-        let outcome = tokio::select! {
-            r = self.live(repo, &live, work, shutdown) => r,
-            _ = tokio::signal::ctrl_c() => Err(anyhow::anyhow!("interrupted")),
+        // With --keep the run itself waits for Ctrl-C once it has reported.
+        let outcome = if self.keep {
+            self.live(repo, &live, work, shutdown).await
+        } else {
+            tokio::select! {
+                r = self.live(repo, &live, work, shutdown) => r,
+                _ = tokio::signal::ctrl_c() => Err(anyhow::anyhow!("interrupted")),
+            }
         };
         let _ = stop.send(true);
         // The in-process daemon and DApps see `stop`; give them a moment to finish a report.
         tokio::time::sleep(Duration::from_millis(500)).await;
         if self.keep && outcome.is_ok() {
-            println!(
-                "\nThe network keeps running (the oracle and robots stopped with this command):"
-            );
-            println!("  . fabric-network/env.sh users user1     # the peer CLI as user1");
-            println!("  skillchain intent list                  # the ledger commands ($SKILLCHAIN_CONNECTION)");
-            println!("  skillchain reputation; skillchain robots; skillchain watch");
-            println!("  bash fabric-network/network.sh down      # when done");
+            println!("The network keeps running: bash fabric-network/network.sh down when done.");
         } else {
             script(
                 repo,
@@ -345,10 +344,19 @@ impl LiveDemo {
             tokio::time::sleep(Duration::from_millis(300)).await;
         }
         bar.finish_and_clear();
+        let reported = report(&user, &tracked, live).await;
+        if self.keep && reported.is_ok() {
+            println!("\nEverything keeps running until Ctrl-C (then the oracle, the robots and the stand-ins stop; the network stays up). In another terminal:");
+            println!("  . fabric-network/env.sh users user1              # the peer CLI as user1, and $SKILLCHAIN_CONNECTION");
+            println!("  skillchain intent submit --wait \"Weld these two plates\"");
+            println!("  skillchain intent list; skillchain reputation; skillchain robots; skillchain watch");
+            println!("  bash fabric-network/network.sh down              # when done");
+            let _ = tokio::signal::ctrl_c().await;
+        }
         for s in servers {
             s.stop().await;
         }
-        report(&user, &tracked, live).await
+        reported
     }
 }
 

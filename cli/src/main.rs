@@ -145,7 +145,8 @@ enum Command {
         /// with a small rule planner).
         #[arg(long = "intent", value_name = "TEXT", conflicts_with = "offline")]
         intents: Vec<String>,
-        /// Leave the network running at the end and print how to explore it.
+        /// At the end, print how to explore, keep the oracle and the robots working until Ctrl-C,
+        /// and leave the network up.
         #[arg(long, conflicts_with = "offline")]
         keep: bool,
         /// The offline evaluator instead of the live system.

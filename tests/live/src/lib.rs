@@ -193,3 +193,4 @@ impl Drop for Service {
         self.stop(Duration::from_secs(5));
     }
 }
+pub mod pipeline;

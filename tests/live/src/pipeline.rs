@@ -1,0 +1,212 @@
+//! The pipeline's programs as processes on the live network: stand-in providers (three benign,
+//! one adversarial), the oracle daemon as oracle1, one robot DApp per robot, all stopped by PID.
+
+use crate::{binary, free_port, tasks_path, LiveNetwork, Service};
+use serde_json::Value;
+use skillchain_client::FabricClient;
+use std::time::{Duration, Instant};
+
+/// (provider, model, stand-in persona)
+pub const PROVIDERS: [(&str, &str, &str); 4] = [
+    ("claude", "anthropic/claude-sonnet-4.5", "benign:error=0"),
+    ("gemini", "google/gemini-2.5-flash", "benign:error=0"),
+    ("gpt", "openai/gpt-4o-mini", "benign:error=0"),
+    ("mistral", "mistralai/mistral-large", "adversarial"),
+];
+pub const ROBOTS: [&str; 4] = ["atlas-1", "atlas-2", "vulcan-1", "iris-1"];
+
+pub fn json(bytes: &[u8]) -> Value {
+    serde_json::from_slice(bytes).expect("JSON")
+}
+
+/// The first `n` SkillChain-RTD tasks as (intent, ground truth).
+pub fn tasks(n: usize) -> Vec<(String, String)> {
+    let mut reader = csv::Reader::from_path(tasks_path()).expect("the SkillChain-RTD tasks file");
+    reader
+        .records()
+        .take(n)
+        .map(|r| {
+            let r = r.unwrap();
+            (r[1].to_string(), r[2].to_string())
+        })
+        .collect()
+}
+
+pub async fn submit(user: &FabricClient, intent: &str) -> String {
+    let request = json(
+        &user
+            .submit("oracle", "SubmitIntent", &[intent])
+            .await
+            .unwrap(),
+    );
+    request["id"].as_str().unwrap().to_string()
+}
+
+/// The job of request `id` once it is COMPLETED (or FAILED: a panic), within `limit`.
+pub async fn finished_job(client: &FabricClient, id: &str, limit: Duration, logs: &str) -> Value {
+    let started = Instant::now();
+    loop {
+        // GetJob refuses until the plan is committed.
+        if let Ok(bytes) = client.evaluate("planner", "GetJob", &[id]).await {
+            let job = json(&bytes);
+            match job["status"].as_str() {
+                Some("COMPLETED") => return job,
+                Some("FAILED") => panic!("job {id} failed: {job}"),
+                _ => {}
+            }
+        }
+        if started.elapsed() > limit {
+            let request = client.evaluate("oracle", "GetRequest", &[id]).await;
+            panic!(
+                "job {id} not completed within {limit:?}; request: {:?}\n{logs}",
+                request.map(|b| String::from_utf8_lossy(&b).into_owned())
+            );
+        }
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    }
+}
+
+/// Everything the test starts, stopped by PID when dropped.
+pub struct Pipeline {
+    pub dir: tempfile::TempDir,
+    pub stand_ins: Vec<Service>,
+    pub robots: Vec<Service>,
+    pub daemon: Option<Service>,
+    config: std::path::PathBuf,
+    daemon_runs: usize,
+}
+
+impl Pipeline {
+    /// Everything started; each robot DApp also gets `robot_args` (e.g. step durations).
+    pub async fn start(net: &LiveNetwork, robot_args: &[&str]) -> Pipeline {
+        let dir = tempfile::tempdir().unwrap();
+        let tasks_file = tasks_path();
+        let mut stand_ins = Vec::new();
+        let mut providers_toml = String::new();
+        for (provider, model, persona) in PROVIDERS {
+            let port = free_port();
+            let mut s = Service::start(
+                provider,
+                &binary("skillchain-oracle"),
+                &[
+                    "stand-in",
+                    "--listen",
+                    &format!("127.0.0.1:{port}"),
+                    "--persona",
+                    persona,
+                    "--name",
+                    provider,
+                    "--tasks",
+                    tasks_file.to_str().unwrap(),
+                ],
+                &dir.path().join(format!("{provider}.log")),
+            );
+            s.wait_listening(port).await;
+            stand_ins.push(s);
+            providers_toml += &format!(
+                "[[providers]]\nname = \"{provider}\"\nmodel = \"{model}\"\nbase_url = \"http://127.0.0.1:{port}/v1\"\ntimeout_ms = 5000\n\n"
+            );
+        }
+        let config = dir.path().join("oracle1.toml");
+        std::fs::write(
+            &config,
+            format!(
+                "channel = \"skillchain\"\nconnection_file = {:?}\ncheckpoint_file = {:?}\nmetrics_address = \"127.0.0.1:{}\"\nround_deadline_ms = 10000\n\n{providers_toml}",
+                net.connection_path("oracle", "oracle1").display().to_string(),
+                dir.path().join("oracle1.checkpoint.json").display().to_string(),
+                free_port()
+            ),
+        )
+        .unwrap();
+        let robot_args: Vec<String> = robot_args.iter().map(|a| a.to_string()).collect();
+        let mut pipeline = Pipeline {
+            dir,
+            stand_ins,
+            robots: Vec::new(),
+            daemon: None,
+            config,
+            daemon_runs: 0,
+        };
+        for robot in ROBOTS {
+            let dapp = pipeline.robot(net, robot, &robot_args);
+            pipeline.robots.push(dapp);
+        }
+        pipeline.start_daemon();
+        pipeline
+    }
+
+    /// The DApp of `robot` (its state folder kept across restarts), 50 ms a step unless
+    /// `extra` says otherwise.
+    pub fn robot(&self, net: &LiveNetwork, robot: &str, extra: &[String]) -> Service {
+        let connection = net.connection_path("fleet", robot);
+        let state = self.dir.path().join(robot);
+        let mut args = vec![
+            "--connection",
+            connection.to_str().unwrap(),
+            "--state-dir",
+            state.to_str().unwrap(),
+            "--default-duration",
+            "50ms",
+            "--grace",
+            "5s",
+        ];
+        args.extend(extra.iter().map(String::as_str));
+        Service::start(
+            robot,
+            &binary("robot-dapp"),
+            &args,
+            &self.dir.path().join(format!("{robot}.log")),
+        )
+    }
+
+    /// Registers the stand-ins' providers for oracle1 (the oracle org's admin).
+    pub async fn register_providers(net: &LiveNetwork) {
+        let oracle_admin = net.client("oracle", "admin").await;
+        for (provider, model, _) in PROVIDERS {
+            oracle_admin
+                .submit("oracle", "RegisterOracle", &["oracle1", provider, model])
+                .await
+                .unwrap();
+        }
+    }
+
+    /// Stops every process with SIGTERM; panics naming one that ignored it.
+    pub fn stop(&mut self) {
+        for s in self
+            .robots
+            .iter_mut()
+            .chain(self.daemon.iter_mut())
+            .chain(self.stand_ins.iter_mut())
+        {
+            assert!(
+                s.stop(Duration::from_secs(10)),
+                "{} ignored SIGTERM",
+                s.name
+            );
+        }
+    }
+
+    pub fn start_daemon(&mut self) {
+        self.daemon_runs += 1;
+        let log = self
+            .dir
+            .path()
+            .join(format!("oracle1.run{}.log", self.daemon_runs));
+        self.daemon = Some(Service::start(
+            "oracle daemon",
+            &binary("skillchain-oracle"),
+            &["run", "--config", self.config.to_str().unwrap()],
+            &log,
+        ));
+    }
+
+    pub fn logs(&self) -> String {
+        self.stand_ins
+            .iter()
+            .chain(&self.robots)
+            .chain(&self.daemon)
+            .map(|s| format!("--- {}:\n{}", s.name, s.log_text()))
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+}
