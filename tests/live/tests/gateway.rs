@@ -240,3 +240,68 @@ async fn chaincode_events_arrive_and_resume_after_a_checkpoint() {
         }
     }
 }
+
+#[tokio::test]
+async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
+    let net = LiveNetwork::get();
+    let user1 = net.client("users", "user1").await;
+    let request = submit_intent(&user1, "Scan the pallet").await;
+    let id = request["id"].as_str().unwrap();
+    let before = user1.evaluate("oracle", "GetRequest", &[id]).await.unwrap();
+    // (org, identity, chaincode, function, args, what the refusal says)
+    type Refusal<'a> = (&'a str, &'a str, &'a str, &'a str, Vec<&'a str>, &'a str);
+    let refusals: [Refusal; 4] = [
+        // A user cannot report a plan, whatever the report says.
+        (
+            "users",
+            "user1",
+            "oracle",
+            "SubmitPlan",
+            vec![id, "{}"],
+            "only an oracle of OracleMSP may submit a plan",
+        ),
+        // The users' admin is an MSP admin but not a user.
+        (
+            "users",
+            "admin",
+            "oracle",
+            "SubmitIntent",
+            vec!["Paint it"],
+            "has role admin; only a user of UsersMSP may submit an intent",
+        ),
+        // Even an oracle cannot call the planner directly: only the oracle chaincode's SubmitPlan does.
+        (
+            "oracle",
+            "oracle1",
+            "planner",
+            "AssignPlan",
+            vec![id, "Atlas:Navigate"],
+            "only the oracle chaincode may assign a plan",
+        ),
+        // A robot's certificate does not make it the fleet's admin.
+        (
+            "fleet",
+            "atlas-2",
+            "planner",
+            "RegisterRobot",
+            vec!["atlas-9", "Atlas", "[\"Navigate\"]"],
+            "only an admin of FleetMSP may register a robot",
+        ),
+    ];
+    for (org, name, chaincode, function, args, want) in refusals {
+        let client = net.client(org, name).await;
+        let error = client.submit(chaincode, function, &args).await.unwrap_err();
+        let SubmitError::Refused(text) = &error else {
+            panic!("{function} as {name}: not a refusal: {error:?}")
+        };
+        let message = chaincode_message(text).unwrap_or_else(|| panic!("{text}"));
+        assert!(message.contains(want), "{function} as {name}: {message}");
+    }
+    let after = user1.evaluate("oracle", "GetRequest", &[id]).await.unwrap();
+    assert_eq!(after, before, "a refused call changed the request");
+    let robots = user1.evaluate("planner", "ListRobots", &[]).await.unwrap();
+    assert!(
+        !String::from_utf8_lossy(&robots).contains("atlas-9"),
+        "a refused registration wrote a robot"
+    );
+}
