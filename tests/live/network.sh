@@ -9,6 +9,8 @@ cd "$(dirname "$0")/../.."
 mode=${1:?usage: tests/live/network.sh raft|bft [-- COMMAND...]}; shift
 [ "${1:-}" = -- ] && shift
 NET=${SKILLCHAIN_NETWORK_DIR:?set SKILLCHAIN_NETWORK_DIR to the state folder the test network may use}
+# The network scripts' helpers, for `alive PID` (running, not a zombie).
+. fabric-network/lib/common.sh
 step() { printf '\n--- live network (%s): %s\n' "$mode" "$*"; }
 fail() { echo "FAILED ($mode): $*" >&2; exit 1; }
 
@@ -81,7 +83,7 @@ bash fabric-network/network.sh down
 trap - EXIT
 left=""
 for pid in $pids; do
-  if kill -0 "$pid" 2>/dev/null && [ "$(ps -o stat= -p "$pid" | cut -c1)" != Z ]; then left+=" $pid"; fi
+  if alive "$pid"; then left+=" $pid"; fi
 done
 [ -z "$left" ] || fail "still running after down:$left"
 [ ! -e "$NET" ] || fail "down left $NET behind"
