@@ -7,7 +7,7 @@ use crate::connection::ConnectionFile;
 use crate::error::{classify, LedgerError, SubmitError};
 use crate::events::{open_beside, EventStream, LedgerEvent};
 use fabric_gateway::pb::common::BlockchainInfo;
-use fabric_gateway::Gateway;
+use fabric_gateway::{Gateway, GatewayError};
 use prost::Message;
 use std::sync::Arc;
 use tokio_stream::StreamExt;
@@ -47,18 +47,40 @@ impl FabricClient {
     }
 
     /// Submits `chaincode.function(args)` and waits until it is committed; its response payload.
-    pub async fn submit(
+    /// Arguments are bytes: text for every SkillChain function, anything at all for a test of
+    /// what the chaincode refuses.
+    pub async fn submit<A: AsRef<[u8]>>(
         &self,
         chaincode: &str,
         function: &str,
-        args: &[&str],
+        args: &[A],
     ) -> Result<Vec<u8>, SubmitError> {
-        self.gateway
+        let transaction = self
+            .gateway
             .get_network(&self.channel)
             .get_contract(chaincode)
-            .submit_transaction(function, args)
+            .new_proposal(function)
+            .with_bytes_arguments(args.iter().map(|a| a.as_ref().to_vec()))
+            .build()
+            .map_err(classify)?
+            .endorse()
             .await
-            .map_err(classify)
+            .map_err(classify)?;
+        let result = transaction.result().to_vec();
+        let status = transaction
+            .submit()
+            .await
+            .map_err(classify)?
+            .status()
+            .await
+            .map_err(classify)?;
+        if !status.successful {
+            return Err(classify(GatewayError::Commit {
+                transaction_id: status.transaction_id,
+                code: status.code,
+            }));
+        }
+        Ok(result)
     }
 
     /// The number of blocks on the channel (the next block's number), from the peer's ledger.

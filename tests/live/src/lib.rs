@@ -4,6 +4,11 @@
 //! network every test fails and says how to bring one up.
 
 use skillchain_client::{ConnectionFile, FabricClient};
+use skillchain_oracle::fabric::FabricLedger;
+use skillchain_oracle::ledger::OracleLedger;
+use skillchain_oracle::provider::ProviderResult;
+use skillchain_oracle::round::build_report;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -57,6 +62,118 @@ impl LiveNetwork {
         FabricClient::connect(&self.connection(org, name), CHANNEL)
             .await
             .unwrap_or_else(|e| panic!("{name} of {org} cannot connect: {e}"))
+    }
+
+    /// The report an honest oracle node would submit for request `id` when each provider of
+    /// `answers` gave that raw answer: the request, catalog and reputations read from the ledger
+    /// now, the similarity matrix and winner computed as the daemon does. As JSON, so a test can
+    /// alter it.
+    pub async fn honest_report(&self, id: &str, answers: &[(&str, &str)]) -> serde_json::Value {
+        let ledger = FabricLedger::connect(
+            &self.connection("oracle", "oracle1"),
+            CHANNEL,
+            "oracle",
+            "planner",
+        )
+        .await
+        .expect("oracle1's gateway");
+        let request = ledger.request(id).await.expect("the request");
+        let catalog = ledger.catalog().await.expect("the catalog");
+        let standings = ledger.standings().await.expect("the reputations");
+        let results: BTreeMap<String, ProviderResult> = answers
+            .iter()
+            .map(|(provider, raw)| {
+                let answered = ProviderResult::Answered {
+                    raw: raw.to_string(),
+                    latency_ms: 1,
+                };
+                (provider.to_string(), answered)
+            })
+            .collect();
+        let report = build_report(&request, &standings, &results, &catalog, answers.len())
+            .unwrap_or_else(|e| panic!("no report for {id}: {e}"));
+        serde_json::to_value(report).unwrap()
+    }
+
+    /// Runs the peer CLI as identity `who` of `org` (`fabric-network/env.sh` sets its
+    /// environment): its stdout and stderr, or, when it fails, both as the error.
+    pub fn peer(&self, org: &str, who: &str, args: &[&str]) -> Result<(String, String), String> {
+        let script = repo_dir().join("fabric-network/env.sh");
+        let out = std::process::Command::new("bash")
+            .arg("-c")
+            // The orderer and peer arguments are several words each: unquoted on purpose.
+            .arg(r#"env=$1 org=$2 who=$3; shift 3; . "$env" "$org" "$who" 2>/dev/null || exit 1
+               case $1 in invoke) shift; set -- chaincode invoke $SKILLCHAIN_ORDERER_ARGS $SKILLCHAIN_PEER_ARGS --waitForEvent "$@";; esac
+               exec peer "$@""#)
+            .arg("peer-cli")
+            .args([script.to_str().unwrap(), org, who])
+            .args(args)
+            .env("SKILLCHAIN_NETWORK_DIR", &self.dir)
+            .output()
+            .expect("bash runs");
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        if out.status.success() {
+            Ok((stdout, stderr))
+        } else {
+            Err(format!("{stdout}{stderr}"))
+        }
+    }
+
+    /// `peer chaincode invoke ... --waitForEvent` of `chaincode.function(args)` as `who`: the
+    /// transaction id once it committed VALID on every peer, or the CLI's output.
+    pub fn peer_invoke(
+        &self,
+        org: &str,
+        who: &str,
+        chaincode: &str,
+        function: &str,
+        args: &[&str],
+    ) -> Result<String, String> {
+        let call = serde_json::json!({ "function": function, "Args": args }).to_string();
+        let (stdout, stderr) = self.peer(
+            org,
+            who,
+            &["invoke", "-C", CHANNEL, "-n", chaincode, "-c", &call],
+        )?;
+        let out = stdout + &stderr;
+        let tx_id = out
+            .split("txid [")
+            .nth(1)
+            .and_then(|rest| rest.split(']').next())
+            .ok_or_else(|| format!("no transaction id in: {out}"))?;
+        // One line per peer of the endorsement policy, both orgs'.
+        if out.matches("committed with status (VALID)").count() != 2 {
+            return Err(format!("not committed VALID on both peers: {out}"));
+        }
+        Ok(tx_id.to_string())
+    }
+
+    /// `peer chaincode query` of `chaincode.function(args)` as `who`: the answer, as JSON.
+    pub fn peer_query(
+        &self,
+        org: &str,
+        who: &str,
+        chaincode: &str,
+        function: &str,
+        args: &[&str],
+    ) -> Result<serde_json::Value, String> {
+        let call = serde_json::json!({ "function": function, "Args": args }).to_string();
+        let (answer, _) = self.peer(
+            org,
+            who,
+            &[
+                "chaincode",
+                "query",
+                "-C",
+                CHANNEL,
+                "-n",
+                chaincode,
+                "-c",
+                &call,
+            ],
+        )?;
+        serde_json::from_str(answer.trim()).map_err(|e| format!("not JSON ({e}): {answer}"))
     }
 
     /// The log of node `name` (as topology.conf names it).

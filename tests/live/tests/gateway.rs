@@ -250,7 +250,25 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
     let before = user1.evaluate("oracle", "GetRequest", &[id]).await.unwrap();
     // (org, identity, chaincode, function, args, what the refusal says)
     type Refusal<'a> = (&'a str, &'a str, &'a str, &'a str, Vec<&'a str>, &'a str);
-    let refusals: [Refusal; 4] = [
+    let refusals: [Refusal; 6] = [
+        // An oracle plans intents; it does not state them.
+        (
+            "oracle",
+            "oracle1",
+            "oracle",
+            "SubmitIntent",
+            vec!["Paint it"],
+            "caller oracle1@OracleMSP has role oracle; only a user of UsersMSP may submit an intent",
+        ),
+        // A member of UsersMSP whose certificate carries no role is not a user.
+        (
+            "users",
+            "guest",
+            "oracle",
+            "SubmitIntent",
+            vec!["Paint it"],
+            "caller guest@UsersMSP has no skillchain.role attribute in its certificate; only a user of UsersMSP may submit an intent",
+        ),
         // A user cannot report a plan, whatever the report says.
         (
             "users",
