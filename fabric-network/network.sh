@@ -10,6 +10,7 @@
 #   network.sh status                                  what runs, what is committed
 #   network.sh deploy                                  (re)deploy changed chaincode servers
 #                                                      ($SKILLCHAIN_CHAINCODE_DIR: servers built elsewhere)
+#   network.sh enroll ORG NAME TYPE ATTRIBUTES         one more identity, as in identities.conf
 #   network.sh logs NODE [-f]                          a node's log (NODE as in topology.conf)
 #   network.sh stop NODE | start NODE                  one node, e.g. to test a failure
 #
@@ -150,6 +151,24 @@ cmd_deploy() {
   wait_for_discovery $(nodes_of chaincode)
 }
 
+# A new identity on the running network, as identities.conf describes one: registered and
+# enrolled with its org's Fabric CA, with its connection file.
+cmd_enroll() {
+  local usage="usage: network.sh enroll ORG NAME TYPE ATTRIBUTES   e.g. enroll fleet atlas-3 client skillchain.role=robot,skillchain.robot=atlas-3 (ATTRIBUTES - for none)"
+  [ $# -eq 4 ] || fail "$usage"
+  local org=$1 name=$2 type=$3 attrs=$4
+  case "$org" in fleet|users|oracle) ;; *) fail "enroll: org '$org' has no client identities: fleet, users or oracle" ;; esac
+  [[ "$name" =~ ^[A-Za-z0-9][A-Za-z0-9._@-]{0,63}$ ]] || fail "enroll: name '$name': 1 to 64 letters, digits, '.', '_', '@' or '-'"
+  case "$type" in client|admin) ;; *) fail "enroll: type '$type': client, or admin for an MSP admin" ;; esac
+  [[ "$attrs" == - || "$attrs" =~ ^[A-Za-z0-9._-]+=[^,:]*(,[A-Za-z0-9._-]+=[^,:]*)*$ ]] ||
+    fail "enroll: attributes '$attrs': name=value[,name=value...], or - for none"
+  running_pid "$(ca_of "$org")" >/dev/null || fail "enroll: $(ca_of "$org") does not run (network.sh up first)"
+  [ ! -e "$(user_dir "$org" "$name")" ] || fail "enroll: $name of $org exists already ($(user_dir "$org" "$name"))"
+  enroll "$org" "$name" "$type" "$attrs" "$(user_dir "$org" "$name")" "$name"
+  write_connection_file "$org" "$name"
+  echo "enrolled $name of ${MSP_OF[$org]} ($type, $attrs): $(user_dir "$org" "$name")/connection.json"
+}
+
 known_node() { [ -n "${KIND[${1:-}]:-}" ] || fail "unknown node '${1:-}': one of $(all_nodes | tr '\n' ' ')"; }
 
 cmd_logs() {
@@ -179,8 +198,9 @@ case "${1:-}" in
   down) cmd_down ;;
   status) cmd_status ;;
   deploy) cmd_deploy ;;
+  enroll) shift; cmd_enroll "$@" ;;
   logs) shift; cmd_logs "$@" ;;
   start) shift; cmd_start "$@" ;;
   stop) shift; cmd_stop "$@" ;;
-  *) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
+  *) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
 esac

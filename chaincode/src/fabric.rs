@@ -9,7 +9,8 @@ use async_trait::async_trait;
 use fabric_shim::protos::prost::Message;
 use fabric_shim::protos::{common, peer};
 use fabric_shim::{Chaincode, ChaincodeStub, Response};
-use std::time::Duration;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 use tokio::net::{TcpListener, TcpSocket};
 
 /// Fabric's largest Unicode scalar, which closes a partial composite key range.
@@ -19,14 +20,70 @@ fn ledger_error(e: fabric_shim::Error) -> LedgerError {
     LedgerError(e.to_string())
 }
 
-/// One transaction's stub, seen as a [`Ledger`].
+/// One transaction's stub, seen as a [`Ledger`], timing the calls it makes to the peer.
 pub struct StubLedger<'a> {
     stub: &'a ChaincodeStub,
+    timings: Mutex<CallTimings>,
+}
+
+/// Where a transaction's time went outside the contract's own code: the peer's state calls and
+/// the calls to other chaincodes (which include the callee's whole execution).
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+pub struct CallTimings {
+    pub state_calls: u32,
+    pub state_time: Duration,
+    pub chaincode_calls: u32,
+    pub chaincode_time: Duration,
+}
+
+impl CallTimings {
+    /// The log line of one transaction that took `total`, `outcome` being "ok" or "refused".
+    pub fn line(&self, tx_id: &str, function: &str, outcome: &str, total: Duration) -> String {
+        let ms = |d: Duration| d.as_secs_f64() * 1000.0;
+        let contract = total.saturating_sub(self.state_time + self.chaincode_time);
+        format!(
+            "tx {} {function} {outcome}: total {:.2} ms, contract {:.2} ms, state {:.2} ms ({} calls), chaincode {:.2} ms ({} calls)",
+            tx_id.get(..8).unwrap_or(tx_id),
+            ms(total),
+            ms(contract),
+            ms(self.state_time),
+            self.state_calls,
+            ms(self.chaincode_time),
+            self.chaincode_calls
+        )
+    }
 }
 
 impl<'a> StubLedger<'a> {
     pub fn new(stub: &'a ChaincodeStub) -> Self {
-        StubLedger { stub }
+        StubLedger {
+            stub,
+            timings: Mutex::new(CallTimings::default()),
+        }
+    }
+
+    pub fn timings(&self) -> CallTimings {
+        *self.timings.lock().unwrap()
+    }
+
+    /// Runs one call to the peer, counting its time as a state call or a chaincode call.
+    async fn timed<T>(
+        &self,
+        chaincode_call: bool,
+        call: impl std::future::Future<Output = T>,
+    ) -> T {
+        let started = Instant::now();
+        let result = call.await;
+        let took = started.elapsed();
+        let mut t = self.timings.lock().unwrap();
+        if chaincode_call {
+            t.chaincode_calls += 1;
+            t.chaincode_time += took;
+        } else {
+            t.state_calls += 1;
+            t.state_time += took;
+        }
+        result
     }
 }
 
@@ -44,16 +101,23 @@ fn timestamp(t: &fabric_shim::protos::prost_types::Timestamp) -> Timestamp {
 impl Ledger for StubLedger<'_> {
     async fn get_state(&self, key: &str) -> Result<Option<Vec<u8>>, LedgerError> {
         // Fabric answers an empty value for a missing key.
-        let value = self.stub.get_state(key).await.map_err(ledger_error)?;
+        let value = self
+            .timed(false, self.stub.get_state(key))
+            .await
+            .map_err(ledger_error)?;
         Ok((!value.is_empty()).then_some(value))
     }
 
     async fn put_state(&self, key: &str, value: Vec<u8>) -> Result<(), LedgerError> {
-        self.stub.put_state(key, value).await.map_err(ledger_error)
+        self.timed(false, self.stub.put_state(key, value))
+            .await
+            .map_err(ledger_error)
     }
 
     async fn delete_state(&self, key: &str) -> Result<(), LedgerError> {
-        self.stub.del_state(key).await.map_err(ledger_error)
+        self.timed(false, self.stub.del_state(key))
+            .await
+            .map_err(ledger_error)
     }
 
     async fn get_by_partial_key(
@@ -62,12 +126,13 @@ impl Ledger for StubLedger<'_> {
         attributes: &[&str],
     ) -> Result<Vec<(String, Vec<u8>)>, LedgerError> {
         let (start, end) = range_of(object_type, attributes);
-        let iterator = self
-            .stub
-            .get_state_by_range(&start, &end)
+        let entries = self
+            .timed(false, async {
+                let iterator = self.stub.get_state_by_range(&start, &end).await?;
+                iterator.collect_remaining().await
+            })
             .await
             .map_err(ledger_error)?;
-        let entries = iterator.collect_remaining().await.map_err(ledger_error)?;
         Ok(entries.into_iter().map(|kv| (kv.key, kv.value)).collect())
     }
 
@@ -81,12 +146,16 @@ impl Ledger for StubLedger<'_> {
         let (start, end) = range_of(object_type, attributes);
         let size = i32::try_from(page_size)
             .map_err(|_| LedgerError(format!("page size {page_size} is too large")))?;
-        let (iterator, metadata) = self
-            .stub
-            .get_state_by_range_with_pagination(&start, &end, size, bookmark)
+        let (entries, metadata) = self
+            .timed(false, async {
+                let (iterator, metadata) = self
+                    .stub
+                    .get_state_by_range_with_pagination(&start, &end, size, bookmark)
+                    .await?;
+                Ok::<_, fabric_shim::Error>((iterator.collect_remaining().await?, metadata))
+            })
             .await
             .map_err(ledger_error)?;
-        let entries = iterator.collect_remaining().await.map_err(ledger_error)?;
         Ok(Page {
             entries: entries.into_iter().map(|kv| (kv.key, kv.value)).collect(),
             bookmark: metadata.bookmark,
@@ -94,20 +163,22 @@ impl Ledger for StubLedger<'_> {
     }
 
     async fn history(&self, key: &str) -> Result<Vec<KeyChange>, LedgerError> {
-        let mut iterator = self
-            .stub
-            .get_history_for_key(key)
+        let mut changes = self
+            .timed(false, async {
+                let mut iterator = self.stub.get_history_for_key(key).await?;
+                let mut changes = Vec::new();
+                while let Some(m) = iterator.next().await? {
+                    changes.push(KeyChange {
+                        tx_id: m.tx_id,
+                        timestamp: m.timestamp.as_ref().map(timestamp),
+                        value: (!m.is_delete).then_some(m.value),
+                    });
+                }
+                iterator.close().await?;
+                Ok::<_, fabric_shim::Error>(changes)
+            })
             .await
             .map_err(ledger_error)?;
-        let mut changes = Vec::new();
-        while let Some(m) = iterator.next().await.map_err(ledger_error)? {
-            changes.push(KeyChange {
-                tx_id: m.tx_id,
-                timestamp: m.timestamp.as_ref().map(timestamp),
-                value: (!m.is_delete).then_some(m.value),
-            });
-        }
-        iterator.close().await.map_err(ledger_error)?;
         // Fabric lists the newest change first.
         changes.reverse();
         Ok(changes)
@@ -119,8 +190,7 @@ impl Ledger for StubLedger<'_> {
         args: Vec<Vec<u8>>,
     ) -> Result<ChaincodeReply, LedgerError> {
         let response = self
-            .stub
-            .invoke_chaincode(chaincode, args, "")
+            .timed(true, self.stub.invoke_chaincode(chaincode, args, ""))
             .await
             .map_err(ledger_error)?;
         Ok(ChaincodeReply {
@@ -204,9 +274,30 @@ impl<C: Contract> FabricChaincode<C> {
 
 #[async_trait]
 impl<C: Contract + 'static> Chaincode for FabricChaincode<C> {
+    /// Runs the transaction and logs one line of where its time went (see [`CallTimings`]).
     async fn invoke(&self, stub: ChaincodeStub) -> Response {
+        let started = Instant::now();
         let ledger = StubLedger::new(&stub);
-        match self.contract.invoke(&ledger, stub.get_args()).await {
+        let result = self.contract.invoke(&ledger, stub.get_args()).await;
+        let function = stub
+            .get_args()
+            .first()
+            // Whatever the caller sent: escaped and cut short, so it cannot forge log lines.
+            .map(|f| {
+                String::from_utf8_lossy(f)
+                    .escape_debug()
+                    .take(64)
+                    .collect::<String>()
+            })
+            .unwrap_or_default();
+        let outcome = if result.is_ok() { "ok" } else { "refused" };
+        eprintln!(
+            "{}",
+            ledger
+                .timings()
+                .line(stub.get_tx_id(), &function, outcome, started.elapsed())
+        );
+        match result {
             Ok(payload) => Response::success(payload),
             Err(message) => Response::error(message),
         }
@@ -328,6 +419,20 @@ pub async fn serve<C: Contract + 'static>(contract: C) -> Result<(), String> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_transactions_log_line_splits_its_time_between_contract_state_and_chaincode_calls() {
+        let timings = super::CallTimings {
+            state_calls: 12,
+            state_time: Duration::from_micros(4_500),
+            chaincode_calls: 2,
+            chaincode_time: Duration::from_micros(6_000),
+        };
+        assert_eq!(
+            timings.line("0123456789abcdef", "SubmitPlan", "ok", Duration::from_micros(13_250)),
+            "tx 01234567 SubmitPlan ok: total 13.25 ms, contract 2.75 ms, state 4.50 ms (12 calls), chaincode 6.00 ms (2 calls)"
+        );
+    }
+
     use super::*;
 
     fn proposal(spec_name: &str, header_name: &str) -> Vec<u8> {

@@ -4,7 +4,8 @@
 //!
 //! The oracle re-derives every plan it commits from the raw LLM answers ([`report`]), so an
 //! endorsing peer never takes an off-chain aggregator's choice on faith; the planner runs each
-//! committed plan step by step on the registered robots ([`planner`]).
+//! committed plan step by step on the registered robots ([`planner`]). A third, [`probe`], is a
+//! rule-free one-key write: the benchmarks' baseline.
 
 pub mod contract;
 pub mod fabric;
@@ -13,6 +14,7 @@ pub mod ledger;
 pub mod memory;
 pub mod oracle;
 pub mod planner;
+pub mod probe;
 pub mod report;
 pub mod time;
 
@@ -20,3 +22,4 @@ pub use contract::{Contract, Refusal};
 pub use ledger::{Caller, Ledger};
 pub use oracle::OracleContract;
 pub use planner::PlannerContract;
+pub use probe::ProbeContract;

@@ -68,12 +68,15 @@ step "a changed chaincode server redeploys at the next sequence while the networ
 servers=$(mktemp -d)
 cp "$NET"/chaincode/oracle/oracle_*[^z] "$servers/oracle-chaincode"
 cp "$NET"/chaincode/planner/planner_*[^z] "$servers/planner-chaincode"
+cp "$NET"/chaincode/probe/probe_*[^z] "$servers/probe-chaincode"
 printf 'x' >>"$servers/oracle-chaincode"  # another build of the same server
 out=$(SKILLCHAIN_CHAINCODE_DIR=$servers bash fabric-network/network.sh deploy) || fail "deploy failed: $out"
 rm -rf "$servers"
-echo "$out" | grep '^  oracle\|^  planner'
+echo "$out" | grep '^  oracle\|^  planner\|^  probe'
 grep -q '^  oracle: committed version .* at sequence 2 ' <<<"$out" || fail "oracle was not redeployed at sequence 2: $out"
-grep -q '^  planner: unchanged' <<<"$out" || fail "planner was redeployed though it did not change: $out"
+for cc in planner probe; do
+  grep -q "^  $cc: unchanged" <<<"$out" || fail "$cc was redeployed though it did not change: $out"
+done
 out=$(invoke_intent users user2 "Measure the plate") || fail "SubmitIntent after the redeploy failed: $out"
 echo "SubmitIntent after the redeploy: committed"
 

@@ -64,11 +64,8 @@ impl LiveNetwork {
             .unwrap_or_else(|e| panic!("{name} of {org} cannot connect: {e}"))
     }
 
-    /// The report an honest oracle node would submit for request `id` when each provider of
-    /// `answers` gave that raw answer: the request, catalog and reputations read from the ledger
-    /// now, the similarity matrix and winner computed as the daemon does. As JSON, so a test can
-    /// alter it.
-    pub async fn honest_report(&self, id: &str, answers: &[(&str, &str)]) -> serde_json::Value {
+    /// A [`Reporter`] reading the ledger as oracle1.
+    pub async fn reporter(&self) -> Reporter {
         let ledger = FabricLedger::connect(
             &self.connection("oracle", "oracle1"),
             CHANNEL,
@@ -77,22 +74,12 @@ impl LiveNetwork {
         )
         .await
         .expect("oracle1's gateway");
-        let request = ledger.request(id).await.expect("the request");
-        let catalog = ledger.catalog().await.expect("the catalog");
-        let standings = ledger.standings().await.expect("the reputations");
-        let results: BTreeMap<String, ProviderResult> = answers
-            .iter()
-            .map(|(provider, raw)| {
-                let answered = ProviderResult::Answered {
-                    raw: raw.to_string(),
-                    latency_ms: 1,
-                };
-                (provider.to_string(), answered)
-            })
-            .collect();
-        let report = build_report(&request, &standings, &results, &catalog, answers.len())
-            .unwrap_or_else(|e| panic!("no report for {id}: {e}"));
-        serde_json::to_value(report).unwrap()
+        Reporter { ledger }
+    }
+
+    /// [`Reporter::honest_report`] with a reporter of its own.
+    pub async fn honest_report(&self, id: &str, answers: &[(&str, &str)]) -> serde_json::Value {
+        self.reporter().await.honest_report(id, answers).await
     }
 
     /// Runs the peer CLI as identity `who` of `org` (`fabric-network/env.sh` sets its
@@ -180,6 +167,35 @@ impl LiveNetwork {
     pub fn log(&self, name: &str) -> String {
         let path = self.dir.join("logs").join(format!("{name}.log"));
         std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    }
+}
+
+/// Builds the reports an honest oracle node would, from the ledger as it is at the time.
+pub struct Reporter {
+    ledger: FabricLedger,
+}
+
+impl Reporter {
+    /// The report for request `id` when each provider of `answers` gave that raw answer: the
+    /// request, catalog and reputations read from the ledger now, the similarity matrix and
+    /// winner computed as the daemon does. As JSON, so a test can alter it.
+    pub async fn honest_report(&self, id: &str, answers: &[(&str, &str)]) -> serde_json::Value {
+        let request = self.ledger.request(id).await.expect("the request");
+        let catalog = self.ledger.catalog().await.expect("the catalog");
+        let standings = self.ledger.standings().await.expect("the reputations");
+        let results: BTreeMap<String, ProviderResult> = answers
+            .iter()
+            .map(|(provider, raw)| {
+                let answered = ProviderResult::Answered {
+                    raw: raw.to_string(),
+                    latency_ms: 1,
+                };
+                (provider.to_string(), answered)
+            })
+            .collect();
+        let report = build_report(&request, &standings, &results, &catalog, answers.len())
+            .unwrap_or_else(|e| panic!("no report for {id}: {e}"));
+        serde_json::to_value(report).unwrap()
     }
 }
 

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Throughput and latency of SubmitIntent, CompleteTask and SubmitPlan through the Gateway at 1, 8
+# and 32 concurrent clients, beside the probe chaincode's rule-free one-key write in the same run,
+# on a fresh Raft network (BatchTimeout 100ms) taken down afterwards, with where the chaincodes'
+# time goes (their per-transaction log lines).
+#   bash benchmarks/ledger-throughput.sh [CONCURRENCY,...]   -> benchmarks/results/ledger/throughput.md
+set -euo pipefail
+cd "$(dirname "$0")/.."
+concurrency=${1:-1,8,32}
+export SKILLCHAIN_NETWORK_DIR=${SKILLCHAIN_NETWORK_DIR:-$PWD/out/bench-network}
+bash fabric-network/install.sh
+cargo build --release --locked -q -p skillchain-benchmarks --bin ledger-throughput
+out=benchmarks/results/ledger
+mkdir -p "$out"
+trap 'bash fabric-network/network.sh down >/dev/null 2>&1 || true' EXIT
+bash fabric-network/network.sh up >/dev/null
+robots=$(tr ',' '\n' <<<"$concurrency" | sort -n | tail -n 1)
+for n in $(seq 1 "$robots"); do
+  bash fabric-network/network.sh enroll fleet "bench-$n" client "skillchain.role=robot,skillchain.robot=bench-$n" >/dev/null
+done
+settings="Measured $(date -u +%Y-%m-%d) on $(nproc) cores, one run, every row in it; clients, peers, orderer and chaincode servers on this one machine.
+Network: one Raft orderer, BatchTimeout 100ms, MaxMessageCount 500, endorsement AND(FleetMSP.peer, UsersMSP.peer), chaincode servers built --release; Gateway client skillchain-client (one connection per identity)."
+"${CARGO_TARGET_DIR:-target}/release/ledger-throughput" --concurrency "$concurrency" --settings "$settings" >"$out/throughput.md.new"
+mv "$out/throughput.md.new" "$out/throughput.md"
+cat "$out/throughput.md"
