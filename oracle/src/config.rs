@@ -13,6 +13,8 @@ use std::time::Duration;
 
 /// OpenRouter's OpenAI-compatible API, the default provider base URL.
 pub const DEFAULT_BASE_URL: &str = "https://openrouter.ai/api/v1";
+/// Rounds asked at once, at most: each holds one connection per provider.
+pub const MAX_CONCURRENT_ROUNDS: usize = 256;
 /// The chaincode accepts raw answers of at most 64 KiB.
 pub const MAX_ANSWER_BYTES_LIMIT: usize = skillchain_chaincode::report::MAX_RAW_ANSWER_BYTES;
 
@@ -83,6 +85,10 @@ pub struct Config {
     /// report) is tried again this long after, until it is planned or no longer PENDING.
     #[serde(default = "default_retry_interval_ms")]
     pub retry_interval_ms: u64,
+    /// How many requests' rounds may ask the providers at once. Their reports are still
+    /// submitted one at a time in ledger order, each with the reputations of its moment.
+    #[serde(default = "default_concurrent_rounds")]
+    pub concurrent_rounds: usize,
     pub providers: Vec<ProviderConfig>,
 }
 
@@ -171,6 +177,9 @@ fn default_submit_attempts() -> u32 {
 }
 fn default_retry_interval_ms() -> u64 {
     5_000
+}
+fn default_concurrent_rounds() -> usize {
+    8
 }
 fn default_base_url() -> String {
     DEFAULT_BASE_URL.into()
@@ -294,6 +303,15 @@ impl Config {
             if value.trim().is_empty() {
                 return Err(err(field, "must not be empty"));
             }
+        }
+        if !(1..=MAX_CONCURRENT_ROUNDS).contains(&self.concurrent_rounds) {
+            return Err(err(
+                "concurrent_rounds",
+                format!(
+                    "is {}; give 1 (one request at a time) to {MAX_CONCURRENT_ROUNDS}",
+                    self.concurrent_rounds
+                ),
+            ));
         }
         if self.providers.is_empty() {
             return Err(err(

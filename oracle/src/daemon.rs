@@ -3,18 +3,20 @@
 //! - On start, and after every reconnect, the event stream is opened from the checkpoint (from
 //!   the next commit when there is none) and then every PENDING request is handled: nothing
 //!   submitted while the daemon was down, or before its first checkpoint, is missed.
-//! - Requests are handled one at a time, in ledger order: every `SubmitPlan` reads and writes
-//!   every reputation, so rounds are sequential on the ledger anyway, and the checkpoint stays a
-//!   single position.
+//! - Up to `concurrent_rounds` requests ask the providers at once (each round in a task of its
+//!   own), but their reports are submitted one at a time in ledger order: every `SubmitPlan`
+//!   reads and writes every reputation, so plans are sequential on the ledger anyway, each
+//!   report is built with the reputations current at its submission, and the checkpoint stays a
+//!   single position — it moves past an event only when it and every earlier one are handled.
 //! - Before a round the request is read again: one that is no longer PENDING (planned by another
 //!   oracle daemon, or expired) is done. A chaincode refusal of a request that turns out to be
 //!   PLANNED meanwhile is done too. Several daemons can therefore serve the same channel.
 //! - The checkpoint moves past an event only once its request is handled (planned, done, or
 //!   given up: no quorum, no valid plan, refused). A ledger read error leaves it where it is and
 //!   reconnects, so the event is handled again.
-//! - Shutdown during a round abandons the round (nothing is submitted, the checkpoint stays before
-//!   the request, which is still PENDING and is picked up on the next start); a submission under
-//!   way is finished first.
+//! - Shutdown abandons the rounds in flight (nothing is submitted, the checkpoint stays before
+//!   their requests, which are still PENDING and are picked up on the next start); a submission
+//!   under way is finished first.
 //! - A transient submission error or an MVCC conflict is retried with backoff, each time with the
 //!   reputations read afresh and the report rebuilt (the chaincode re-derives the winner from
 //!   the reputations current at endorsement). A request whose every attempt failed is handled
@@ -22,15 +24,16 @@
 //!   PENDING; a restart's sweep finds it too, so moving the checkpoint past it loses nothing.
 
 use crate::config::{Config, ConfigError};
-use crate::ledger::{LedgerError, OracleLedger, Standing, SubmitError};
+use crate::ledger::{LedgerError, LedgerEvent, OracleLedger, Standing, SubmitError};
 use crate::metrics::Metrics;
 use crate::prompt;
-use crate::provider::ProviderClient;
+use crate::provider::{ProviderClient, ProviderResult};
 use crate::round::{ask_all, build_report, NoReport};
 use serde::Deserialize;
-use skillchain_chaincode::oracle::RequestStatus;
+use skillchain_chaincode::oracle::{Request, RequestStatus};
 use skillchain_client::{Checkpoint, CheckpointFile};
 use skillchain_plan::{Catalog, Hundredths};
+use std::collections::{BTreeMap, VecDeque};
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::watch;
@@ -86,13 +89,73 @@ impl From<LedgerError> for Interrupted {
 /// The oracle daemon over some ledger.
 pub struct Daemon {
     ledger: Arc<dyn OracleLedger>,
-    providers: Vec<ProviderClient>,
+    providers: Arc<[ProviderClient]>,
     quorum: usize,
+    concurrent_rounds: usize,
     round_deadline: Duration,
     submit_attempts: u32,
     retry_interval: Duration,
     checkpoint: CheckpointFile,
     metrics: Arc<Metrics>,
+}
+
+/// What asking the providers found for one request.
+enum Asked {
+    /// Nothing to ask: the request is no longer PENDING.
+    NotPending,
+    Answers {
+        request: Box<Request>,
+        catalog: Catalog,
+        results: BTreeMap<String, ProviderResult>,
+    },
+}
+
+/// One request's round, asked in a task of its own so that later rounds' providers are asked
+/// while an earlier report is submitted; aborted when dropped (shutdown, reconnect).
+struct Round {
+    id: String,
+    task: tokio::task::JoinHandle<Result<Asked, LedgerError>>,
+}
+
+impl Round {
+    async fn finish(&mut self) -> Result<Asked, LedgerError> {
+        match (&mut self.task).await {
+            Ok(asked) => asked,
+            Err(e) => Err(LedgerError(format!(
+                "the round of {} stopped: {e}",
+                self.id
+            ))),
+        }
+    }
+}
+
+impl Drop for Round {
+    fn drop(&mut self) {
+        self.task.abort();
+    }
+}
+
+/// Waits for the oldest in-flight event's round (at once for an event without one); `None`
+/// for an event without a round.
+async fn head_finished(
+    in_flight: &mut VecDeque<(LedgerEvent, Option<Round>)>,
+) -> Option<Result<Asked, LedgerError>> {
+    match in_flight.front_mut() {
+        Some((_, Some(round))) => Some(round.finish().await),
+        _ => None,
+    }
+}
+
+/// The request id of an `IntentSubmitted` event: its payload's, else its transaction's (the
+/// request id by definition).
+fn request_id_of(event: &LedgerEvent) -> String {
+    match serde_json::from_slice::<IntentEvent>(&event.payload) {
+        Ok(e) => e.id,
+        Err(e) => {
+            tracing::error!(tx_id = %event.tx_id, error = %e, "IntentSubmitted payload has no readable request id; using the transaction id");
+            event.tx_id.clone()
+        }
+    }
 }
 
 /// Resolves when shutdown is requested (or whoever could request it is gone).
@@ -137,6 +200,7 @@ impl Daemon {
             ledger,
             providers,
             quorum: config.quorum(),
+            concurrent_rounds: config.concurrent_rounds,
             round_deadline: config.round_deadline(),
             submit_attempts: config.submit_attempts,
             retry_interval: config.retry_interval(),
@@ -159,57 +223,50 @@ impl Daemon {
                 _ = stopped(&mut shutdown) => break,
                 opened = self.ledger.events(checkpoint.as_ref()) => opened,
             };
-            match opened {
-                Ok(mut events) => {
-                    let mut failed = Vec::new();
-                    let mut retry = tokio::time::interval(self.retry_interval);
-                    retry.reset();
-                    match self.sweep(&mut shutdown, &mut failed).await {
-                        Err(Interrupted::Shutdown) => break,
-                        Err(Interrupted::Ledger(e)) => {
-                            self.metrics.error("ledger", "read");
-                            tracing::warn!(error = %e, "cannot list PENDING requests; will retry after reconnecting");
-                        }
-                        Ok(()) => {}
+            let mut events = match opened {
+                Ok(events) => events,
+                Err(e) => {
+                    self.metrics.error("ledger", "events");
+                    tracing::warn!(error = %e, retry_in_ms = delay.as_millis() as u64, "cannot open the event stream");
+                    tokio::select! {
+                        _ = stopped(&mut shutdown) => break,
+                        _ = tokio::time::sleep(delay) => {}
                     }
-                    loop {
-                        let event = tokio::select! {
-                            _ = stopped(&mut shutdown) => return Ok(()),
-                            event = events.next() => event,
-                            _ = retry.tick(), if !failed.is_empty() => {
-                                let again = std::mem::take(&mut failed);
-                                tracing::info!(count = again.len(), "trying the failed requests again");
-                                match self.handle_all(&again, &mut shutdown, &mut failed).await {
-                                    Ok(()) => continue,
-                                    Err(Interrupted::Shutdown) => return Ok(()),
-                                    Err(Interrupted::Ledger(e)) => {
-                                        self.metrics.error("ledger", "read");
-                                        tracing::warn!(error = %e, "ledger read failed; reconnecting");
-                                        break;
-                                    }
-                                }
-                            }
-                        };
-                        let Some(event) = event else {
-                            tracing::warn!("event stream ended; reconnecting from the checkpoint");
-                            break;
-                        };
-                        delay = Duration::from_millis(100);
-                        if event.name == INTENT_SUBMITTED {
-                            let id = match serde_json::from_slice::<IntentEvent>(&event.payload) {
-                                Ok(e) => e.id,
-                                Err(e) => {
-                                    tracing::error!(tx_id = %event.tx_id, error = %e, "IntentSubmitted payload has no readable request id; using the transaction id (the request id by definition)");
-                                    event.tx_id.clone()
-                                }
-                            };
-                            match self.handle(&id, &mut shutdown).await {
-                                Ok(Handled::Failed) => failed.push(id),
+                    delay = (delay * 2).min(MAX_RECONNECT_DELAY);
+                    continue;
+                }
+            };
+            let mut failed = Vec::new();
+            let mut retry = tokio::time::interval(self.retry_interval);
+            retry.reset();
+            match self.sweep(&mut shutdown, &mut failed).await {
+                Err(Interrupted::Shutdown) => break,
+                Err(Interrupted::Ledger(e)) => {
+                    self.metrics.error("ledger", "read");
+                    tracing::warn!(error = %e, "cannot list PENDING requests; will retry after reconnecting");
+                }
+                Ok(()) => {}
+            }
+            // Events in ledger order, each with the round started for it (IntentSubmitted only).
+            let mut in_flight: VecDeque<(LedgerEvent, Option<Round>)> = VecDeque::new();
+            loop {
+                let rounds = in_flight.iter().filter(|(_, r)| r.is_some()).count();
+                tokio::select! {
+                    biased;
+                    _ = stopped(&mut shutdown) => {
+                        self.abandon(in_flight.iter().filter_map(|(_, r)| r.as_ref()));
+                        return Ok(());
+                    }
+                    // The oldest event's round has its answers: submit, then move the checkpoint.
+                    asked = head_finished(&mut in_flight), if !in_flight.is_empty() => {
+                        let (event, round) = in_flight.pop_front().expect("a head");
+                        if let (Some(round), Some(asked)) = (round, asked) {
+                            match self.conclude(&round.id, asked).await {
+                                Ok(Handled::Failed) => failed.push(round.id.clone()),
                                 Ok(_) => {}
-                                Err(Interrupted::Shutdown) => return Ok(()),
-                                Err(Interrupted::Ledger(e)) => {
+                                Err(e) => {
                                     self.metrics.error("ledger", "read");
-                                    tracing::warn!(request_id = %id, error = %e, "ledger read failed; reconnecting, the event will be handled again");
+                                    tracing::warn!(request_id = %round.id, error = %e, "ledger read failed; reconnecting, the event will be handled again");
                                     break;
                                 }
                             }
@@ -222,12 +279,32 @@ impl Daemon {
                         self.metrics.checkpoint(cp.block);
                         checkpoint = Some(cp);
                     }
-                }
-                Err(e) => {
-                    self.metrics.error("ledger", "events");
-                    tracing::warn!(error = %e, retry_in_ms = delay.as_millis() as u64, "cannot open the event stream");
+                    event = events.next(), if rounds < self.concurrent_rounds => {
+                        let Some(event) = event else {
+                            tracing::warn!("event stream ended; reconnecting from the checkpoint");
+                            break;
+                        };
+                        delay = Duration::from_millis(100);
+                        let round = (event.name == INTENT_SUBMITTED).then(|| self.start_round(request_id_of(&event)));
+                        in_flight.push_back((event, round));
+                    }
+                    _ = retry.tick(), if !failed.is_empty() && in_flight.is_empty() => {
+                        let again = std::mem::take(&mut failed);
+                        tracing::info!(count = again.len(), "trying the failed requests again");
+                        match self.handle_all(&again, &mut shutdown, &mut failed).await {
+                            Ok(()) => {}
+                            Err(Interrupted::Shutdown) => return Ok(()),
+                            Err(Interrupted::Ledger(e)) => {
+                                self.metrics.error("ledger", "read");
+                                tracing::warn!(error = %e, "ledger read failed; reconnecting");
+                                break;
+                            }
+                        }
+                    }
                 }
             }
+            // Unfinished rounds are dropped (aborted): their events come again from the checkpoint.
+            drop(in_flight);
             tokio::select! {
                 _ = stopped(&mut shutdown) => break,
                 _ = tokio::time::sleep(delay) => {}
@@ -251,7 +328,7 @@ impl Daemon {
             }
         };
         self.record_reputations(&standings);
-        for p in &self.providers {
+        for p in self.providers.iter() {
             match standings.iter().find(|s| s.provider == p.name) {
                 None => {
                     tracing::warn!(provider = %p.name, "configured provider is not registered on the ledger; its answers cannot be reported")
@@ -297,64 +374,125 @@ impl Daemon {
         self.handle_all(&ids, shutdown, failed).await
     }
 
-    /// Handles `ids` in order; those whose submissions all failed go to `failed`.
+    /// Handles `ids`, up to `concurrent_rounds` asked at once, submitted in order; those whose
+    /// submissions all failed go to `failed`.
     async fn handle_all(
         &self,
         ids: &[String],
         shutdown: &mut watch::Receiver<bool>,
         failed: &mut Vec<String>,
     ) -> Result<(), Interrupted> {
-        for id in ids {
-            if self.handle(id, shutdown).await? == Handled::Failed {
-                failed.push(id.clone());
+        let mut waiting = ids.iter();
+        let mut in_flight: VecDeque<Round> = VecDeque::new();
+        loop {
+            while in_flight.len() < self.concurrent_rounds {
+                match waiting.next() {
+                    Some(id) => in_flight.push_back(self.start_round(id.clone())),
+                    None => break,
+                }
+            }
+            let Some(mut round) = in_flight.pop_front() else {
+                return Ok(());
+            };
+            let asked = tokio::select! {
+                _ = stopped(shutdown) => {
+                    self.abandon(std::iter::once(&round).chain(&in_flight));
+                    return Err(Interrupted::Shutdown);
+                }
+                asked = round.finish() => asked,
+            };
+            if self.conclude(&round.id, asked).await? == Handled::Failed {
+                failed.push(round.id.clone());
             }
         }
-        Ok(())
     }
 
-    async fn handle(
+    /// Starts asking the providers about request `id` in the background.
+    fn start_round(&self, id: String) -> Round {
+        let span = tracing::info_span!("request", request_id = %id);
+        let (ledger, providers, metrics) = (
+            self.ledger.clone(),
+            self.providers.clone(),
+            self.metrics.clone(),
+        );
+        let round_deadline = self.round_deadline;
+        let request_id = id.clone();
+        let task = tokio::spawn(
+            async move {
+                let request = ledger.request(&request_id).await?;
+                if request.status != RequestStatus::Pending {
+                    tracing::info!(
+                        status = request.status.as_str(),
+                        "request is not PENDING; nothing to do"
+                    );
+                    return Ok(Asked::NotPending);
+                }
+                let catalog = ledger.catalog().await?;
+                let deadline = tokio::time::Instant::now() + round_deadline;
+                tracing::info!(providers = providers.len(), "round started");
+                let results =
+                    ask_all(&providers, &catalog, &request.intent, deadline, &metrics).await;
+                Ok(Asked::Answers {
+                    request: Box::new(request),
+                    catalog,
+                    results,
+                })
+            }
+            .instrument(span),
+        );
+        Round { id, task }
+    }
+
+    /// Counts rounds dropped at shutdown: their requests stay PENDING for the next start.
+    fn abandon<'a>(&self, rounds: impl Iterator<Item = &'a Round>) {
+        let count = rounds.map(|_| self.metrics.request("abandoned")).count();
+        if count > 0 {
+            tracing::warn!(
+                count,
+                "shutting down: rounds abandoned, their requests stay PENDING"
+            );
+        }
+    }
+
+    /// Ends a round: a report from its answers, submitted with the reputations of the moment.
+    async fn conclude(
         &self,
         id: &str,
-        shutdown: &mut watch::Receiver<bool>,
-    ) -> Result<Handled, Interrupted> {
+        asked: Result<Asked, LedgerError>,
+    ) -> Result<Handled, LedgerError> {
         let span = tracing::info_span!("request", request_id = %id);
-        let handled = self.handle_inner(id, shutdown).instrument(span).await;
-        match &handled {
-            Ok(h) => self.metrics.request(h.label()),
-            Err(Interrupted::Shutdown) => self.metrics.request("abandoned"),
-            Err(Interrupted::Ledger(_)) => {}
+        let handled = async {
+            match asked? {
+                Asked::NotPending => Ok(Handled::AlreadyDone),
+                Asked::Answers {
+                    request,
+                    catalog,
+                    results,
+                } => self.submit(id, &request, &catalog, &results).await,
+            }
+        }
+        .instrument(span)
+        .await;
+        if let Ok(h) = &handled {
+            self.metrics.request(h.label());
         }
         handled
     }
 
-    async fn handle_inner(
+    /// Builds the report and submits it, retrying transient errors and conflicts with fresh
+    /// reputations.
+    async fn submit(
         &self,
         id: &str,
-        shutdown: &mut watch::Receiver<bool>,
-    ) -> Result<Handled, Interrupted> {
-        let request = self.ledger.request(id).await?;
-        if request.status != RequestStatus::Pending {
-            tracing::info!(
-                status = request.status.as_str(),
-                "request is not PENDING; nothing to do"
-            );
-            return Ok(Handled::AlreadyDone);
-        }
-        let catalog: Catalog = self.ledger.catalog().await?;
-        let deadline = tokio::time::Instant::now() + self.round_deadline;
-        tracing::info!(providers = self.providers.len(), "round started");
-        let results = tokio::select! {
-            _ = stopped(shutdown) => {
-                tracing::warn!("shutting down: round abandoned, the request stays PENDING");
-                return Err(Interrupted::Shutdown);
-            }
-            results = ask_all(&self.providers, &catalog, &request.intent, deadline, &self.metrics) => results,
-        };
+        request: &Request,
+        catalog: &Catalog,
+        results: &BTreeMap<String, ProviderResult>,
+    ) -> Result<Handled, LedgerError> {
         let mut backoff = Duration::from_millis(200);
         for attempt in 1..=self.submit_attempts {
             let standings = self.ledger.standings().await?;
             self.record_reputations(&standings);
-            let report = match build_report(&request, &standings, &results, &catalog, self.quorum) {
+            let report = match build_report(request, &standings, results, catalog, self.quorum) {
                 Ok(report) => report,
                 Err(why) => {
                     tracing::warn!(reason = %why, "no plan submitted; the request is left to expire");

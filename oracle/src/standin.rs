@@ -140,6 +140,26 @@ struct Inner {
     options: StandInOptions,
     provider: Mutex<(SimulatedProvider, ChaCha8Rng)>,
     served: AtomicU64,
+    /// Requests being answered now, and the most ever at once.
+    answering: AtomicU64,
+    most_at_once: AtomicU64,
+}
+
+/// Counts one request as being answered until dropped.
+struct Answering<'a>(&'a Inner);
+
+impl<'a> Answering<'a> {
+    fn start(inner: &'a Inner) -> Self {
+        let now = inner.answering.fetch_add(1, Ordering::SeqCst) + 1;
+        inner.most_at_once.fetch_max(now, Ordering::SeqCst);
+        Answering(inner)
+    }
+}
+
+impl Drop for Answering<'_> {
+    fn drop(&mut self) {
+        self.0.answering.fetch_sub(1, Ordering::SeqCst);
+    }
 }
 
 /// A running stand-in server; stopped (its task aborted) by [`StandInServer::stop`] or on drop.
@@ -168,6 +188,8 @@ impl StandInServer {
             options,
             provider: Mutex::new((provider, rng)),
             served: AtomicU64::new(0),
+            answering: AtomicU64::new(0),
+            most_at_once: AtomicU64::new(0),
         });
         let app = Router::new()
             .route("/v1/chat/completions", post(chat))
@@ -189,6 +211,11 @@ impl StandInServer {
     /// How many requests it has received.
     pub fn served(&self) -> u64 {
         self.inner.served.load(Ordering::SeqCst)
+    }
+
+    /// The most requests it was answering at the same time.
+    pub fn most_at_once(&self) -> u64 {
+        self.inner.most_at_once.load(Ordering::SeqCst)
     }
 
     /// Runs until the server fails (the `stand-in` command).
@@ -245,6 +272,7 @@ fn pick_fault(roll: f64, o: &StandInOptions) -> Option<Fault> {
 
 async fn chat(State(inner): State<Arc<Inner>>, Json(body): Json<Value>) -> Response {
     let n = inner.served.fetch_add(1, Ordering::SeqCst);
+    let _answering = Answering::start(&inner);
     let o = &inner.options;
     let message = user_message(&body);
     let intent = prompt::extract_request(&message);

@@ -449,3 +449,60 @@ async fn a_request_whose_submissions_all_failed_is_tried_again_without_a_restart
         s.stop().await;
     }
 }
+
+/// The request ids of the committed plans, in commit order.
+fn plan_order(net: &MemoryNetwork) -> Vec<String> {
+    net.events()
+        .iter()
+        .filter(|e| e.name == "PlanCommitted")
+        .map(|e| e.json()["requestId"].as_str().unwrap().to_string())
+        .collect()
+}
+
+#[tokio::test]
+async fn rounds_ask_the_providers_side_by_side_and_plans_commit_in_ledger_order() {
+    for (rounds, want_at_once) in [(1, 1), (4, 4)] {
+        let net = network(&PROVIDERS).await;
+        let servers = paper_fleet(|o| o.latency_ms = 300).await;
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = config(
+            &urls(&servers),
+            &dir.path().join("cp.json"),
+            &format!("concurrent_rounds = {rounds}"),
+            "",
+        );
+        let intents = common::intents();
+        let mut ids = Vec::new();
+        // Half waiting at start (the sweep: oldest first), half arriving as events; a second
+        // apart, as the in-memory clock stands still otherwise and the index breaks ties by id.
+        for (intent, _) in &intents[..6] {
+            net.advance(1);
+            ids.push(submit_intent(&net, intent).await);
+        }
+        let running = start(&cfg, ledger(&net));
+        for (intent, _) in &intents[6..12] {
+            net.advance(1);
+            ids.push(submit_intent(&net, intent).await);
+        }
+        assert!(
+            wait_until(60, async || all_planned(&net, &ids).await).await,
+            "not all planned with concurrent_rounds = {rounds}"
+        );
+        running.terminate().await;
+        for s in &servers {
+            assert_eq!(
+                s.most_at_once(),
+                want_at_once,
+                "concurrent_rounds = {rounds}: requests a provider answered at once"
+            );
+        }
+        assert_eq!(plan_order(&net), ids, "plans out of ledger order");
+        for (id, (_, truth)) in ids.iter().zip(&intents) {
+            assert_eq!(request(&net, id).await["plan"], truth.as_str());
+        }
+        planned_once(&net, &ids).await;
+        for s in servers {
+            s.stop().await;
+        }
+    }
+}
