@@ -5,7 +5,8 @@
 # identities.conf; state (crypto, ledgers, logs, pid files) goes to $SKILLCHAIN_NETWORK_DIR
 # (default out/network in the clone). Binaries: fabric-network/install.sh.
 #
-#   network.sh up [--bft] [--batch-timeout DURATION]   from nothing to a deployed channel
+#   network.sh up [--bft] [--batch-timeout DURATION] [--request-timeout SECONDS]
+#                                                      from nothing to a deployed channel
 #   network.sh down                                    stop what up started, remove its state
 #   network.sh status                                  what runs, what is committed
 #   network.sh deploy                                  (re)deploy changed chaincode servers
@@ -75,16 +76,18 @@ stop_all() {
 }
 
 cmd_up() {
-  local batch_timeout=100ms mode=raft
+  local batch_timeout=100ms mode=raft request_timeout=600
   while [ $# -gt 0 ]; do
     case "$1" in
       --bft) mode=bft ;;
       --batch-timeout) [ $# -gt 1 ] || fail "--batch-timeout needs a duration (e.g. 100ms, 2s)"; batch_timeout=$2; shift ;;
-      *) fail "up: unknown option '$1' (--bft, --batch-timeout DURATION)" ;;
+      --request-timeout) [ $# -gt 1 ] || fail "--request-timeout needs whole seconds (e.g. 600)"; request_timeout=$2; shift ;;
+      *) fail "up: unknown option '$1' (--bft, --batch-timeout DURATION, --request-timeout SECONDS)" ;;
     esac
     shift
   done
   [[ "$batch_timeout" =~ ^[0-9]+(ms|s)$ ]] || fail "--batch-timeout '$batch_timeout': give milliseconds or seconds, e.g. 100ms or 2s"
+  [[ "$request_timeout" =~ ^[1-9][0-9]{0,5}$ ]] || fail "--request-timeout '$request_timeout': give whole seconds, 1 to 604800"
   require_binaries
   local n
   for n in $(all_nodes); do
@@ -93,6 +96,8 @@ cmd_up() {
   rm -rf "$NET"
   mkdir -p "$NET/logs" "$NET/pids"
   echo "$mode" >"$NET/consensus"
+  # The chaincode servers' settings (every server of the channel must have the same).
+  echo "SKILLCHAIN_REQUEST_TIMEOUT_SECONDS=$request_timeout" >"$NET/chaincode.env"
   local hp
   for n in $(all_nodes); do
     for hp in $(node_ports "$n"); do
@@ -202,5 +207,5 @@ case "${1:-}" in
   logs) shift; cmd_logs "$@" ;;
   start) shift; cmd_start "$@" ;;
   stop) shift; cmd_stop "$@" ;;
-  *) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
+  *) sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
 esac

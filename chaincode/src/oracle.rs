@@ -24,8 +24,10 @@ use std::collections::BTreeMap;
 
 /// Longest intent accepted, in bytes of UTF-8.
 pub const MAX_INTENT_BYTES: usize = 4096;
-/// How long a request may wait for a plan before `ExpireRequest` may fail it.
+/// How long a request may wait for a plan before `ExpireRequest` may fail it, by default.
 pub const REQUEST_TIMEOUT_SECONDS: u64 = 600;
+/// The longest request timeout a server may be given (a week).
+pub const MAX_REQUEST_TIMEOUT_SECONDS: u64 = 7 * 24 * 3600;
 
 const REQUEST: &str = "request";
 const REQUEST_BY_STATUS: &str = "requestByStatus";
@@ -127,15 +129,18 @@ pub struct ReputationView {
     pub value: f64,
 }
 
-/// The oracle contract; `planner` is the name the planner chaincode is deployed under.
+/// The oracle contract; `planner` is the name the planner chaincode is deployed under, and a
+/// request may be expired once `request_timeout_seconds` passed without a plan.
 pub struct OracleContract {
     pub planner: String,
+    pub request_timeout_seconds: u64,
 }
 
 impl Default for OracleContract {
     fn default() -> Self {
         OracleContract {
             planner: "planner".into(),
+            request_timeout_seconds: REQUEST_TIMEOUT_SECONDS,
         }
     }
 }
@@ -158,7 +163,7 @@ impl Contract for OracleContract {
         let function = crate::contract::function_name(args)?;
         let rest = &args[1..];
         let result = match function.as_str() {
-            "SubmitIntent" => submit_intent(ledger, rest).await,
+            "SubmitIntent" => submit_intent(ledger, rest, self.request_timeout_seconds).await,
             "SubmitPlan" => self.submit_plan(ledger, rest).await,
             "GetRequest" => get_request(ledger, rest).await,
             "ListRequests" => list_requests(ledger, rest).await,
@@ -244,7 +249,11 @@ fn check_intent(raw: &[u8]) -> Outcome<&str> {
     Ok(intent)
 }
 
-async fn submit_intent(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn submit_intent(
+    ledger: &dyn Ledger,
+    args: &[Vec<u8>],
+    timeout_seconds: u64,
+) -> Outcome<Vec<u8>> {
     Args::expect(args, &["intent"])?;
     let caller = ledger.caller()?;
     require(&caller, USER, "submit an intent")?;
@@ -258,7 +267,7 @@ async fn submit_intent(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>
         requester_msp: caller.msp_id.clone(),
         status: RequestStatus::Pending,
         created_at: now,
-        expires_at: now.plus_seconds(REQUEST_TIMEOUT_SECONDS),
+        expires_at: now.plus_seconds(timeout_seconds),
         plan: None,
         winner: None,
         planned_tx_id: None,
@@ -575,7 +584,10 @@ async fn expire_request(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8
         );
     }
     let mut request = before.clone();
-    let reason = format!("no plan was committed within {REQUEST_TIMEOUT_SECONDS} s");
+    let reason = format!(
+        "no plan was committed within {} s",
+        before.created_at.seconds_until(before.expires_at)
+    );
     request.status = RequestStatus::Failed;
     request.failed_at = Some(now);
     request.fail_reason = Some(reason.clone());

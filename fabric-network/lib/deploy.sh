@@ -45,6 +45,7 @@ write_chaincode_launcher() {
 # The $cc chaincode server (CCaaS): the peers dial it at the address of its package.
 export CORE_CHAINCODE_ID_NAME="$package_id"
 export CHAINCODE_SERVER_ADDRESS=${HOST[$cc]}:${PORT[$cc]}
+$(sed 's/^/export /' "$NET/chaincode.env" 2>/dev/null)
 exec "$bin"
 RUN
 }

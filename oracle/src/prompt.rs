@@ -12,7 +12,7 @@
 //!
 //! Without a template, [`DEFAULT_TEMPLATE`] is used.
 
-use skillchain_plan::Catalog;
+use skillchain_plan::{Catalog, RobotType, Skill};
 
 pub const CATALOG_PLACEHOLDER: &str = "{{catalog}}";
 pub const REQUEST_PLACEHOLDER: &str = "{{request}}";
@@ -76,6 +76,50 @@ pub fn uncovered_robots<'a>(catalog: &'a Catalog, template: &str) -> Vec<&'a str
         .map(|r| r.name.as_str())
         .filter(|name| !template.contains(name))
         .collect()
+}
+
+/// The robot types and skills a prompt shows in the section [`render_catalog`] writes (its
+/// "- Robot:Skill(Parameter): description" lines), or `None` when it shows none: what a model
+/// reading the prompt knows of the fleet. The stand-in provider plans unknown intents over it.
+pub fn catalog_shown(prompt: &str) -> Option<Catalog> {
+    let mut types: Vec<RobotType> = Vec::new();
+    for line in prompt.lines() {
+        let Some(entry) = line.trim().strip_prefix("- ") else {
+            continue;
+        };
+        let (head, description) = match entry.split_once(": ") {
+            Some((head, description)) => (head, description.trim()),
+            None => (entry, ""),
+        };
+        let Some((robot, skill)) = head.split_once(':') else {
+            continue;
+        };
+        let (skill, parameter) = match skill.split_once('(') {
+            Some((name, rest)) => (name, rest.trim_end_matches(')')),
+            None => (skill, ""),
+        };
+        let word =
+            |w: &str| !w.is_empty() && w.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !word(robot) || !word(skill) {
+            continue;
+        }
+        let skill = Skill {
+            name: skill.to_string(),
+            parameter: parameter.to_string(),
+            description: description.to_string(),
+        };
+        match types.iter_mut().find(|t| t.name == robot) {
+            Some(t) => t.skills.push(skill),
+            None => types.push(RobotType {
+                name: robot.to_string(),
+                role: String::new(),
+                skills: vec![skill],
+                instances: Vec::new(),
+            }),
+        }
+    }
+    let catalog = Catalog { robot_types: types };
+    (!catalog.robot_types.is_empty() && catalog.validate().is_ok()).then_some(catalog)
 }
 
 /// The request text inside a prompt rendered by [`render`] without `{{request}}`: what follows

@@ -276,6 +276,7 @@ async fn chat(State(inner): State<Arc<Inner>>, Json(body): Json<Value>) -> Respo
     let o = &inner.options;
     let message = user_message(&body);
     let intent = prompt::extract_request(&message);
+    let shown = prompt::catalog_shown(&message);
     let (fault, text, persona_ms) = {
         let mut guard = inner.provider.lock().unwrap();
         let (provider, rng) = &mut *guard;
@@ -288,7 +289,7 @@ async fn chat(State(inner): State<Arc<Inner>>, Json(body): Json<Value>) -> Respo
                 let a = provider.answer(truth);
                 (fault, a.text, a.latency_ms)
             }
-            None => match provider.answer_unknown(intent) {
+            None => match provider.answer_unknown(intent, shown.as_ref()) {
                 Some(a) => (fault, a.text, a.latency_ms),
                 None => (fault, UNKNOWN_INTENT_ANSWER.to_string(), 0),
             },

@@ -3,7 +3,7 @@
 mod common;
 
 use skillchain_oracle::config::{Config, DEFAULT_BASE_URL};
-use skillchain_oracle::prompt::{extract_request, render, uncovered_robots};
+use skillchain_oracle::prompt::{catalog_shown, extract_request, render, uncovered_robots};
 use skillchain_oracle::provider::ProviderClient;
 use skillchain_plan::{Catalog, RobotType, Skill};
 use std::path::Path;
@@ -184,6 +184,23 @@ fn the_default_prompt_follows_the_catalog() {
             && changed.contains("Hermes (Aerial courier)")
     );
     assert_eq!(extract_request(&changed), "Paint the chassis red.");
+}
+
+#[test]
+fn the_catalog_a_prompt_shows_reads_back_from_it() {
+    let bigger = with_robot(Catalog::skillchain_rtd(), "Hermes", "Fly");
+    let shown = catalog_shown(&render(&bigger, None, "Fly the parcel over")).unwrap();
+    let skills = |c: &Catalog| {
+        c.robot_types
+            .iter()
+            .map(|t| (t.name.clone(), t.skills.clone()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(skills(&shown), skills(&bigger));
+    assert_eq!(
+        catalog_shown("Plan this: weld the plates\n- nothing: here"),
+        None
+    );
 }
 
 #[test]

@@ -13,7 +13,7 @@ use skillchain_oracle::prompt::render;
 use skillchain_oracle::provider::{ErrorKind, ProviderClient, ProviderResult};
 use skillchain_oracle::round::{ask_all, build_report, NoReport};
 use skillchain_oracle::standin::{FINGERPRINT, SIMULATED_HEADER, UNKNOWN_INTENT_ANSWER};
-use skillchain_plan::{Catalog, Hundredths};
+use skillchain_plan::{Catalog, Hundredths, RobotType, Skill};
 use std::path::Path;
 use std::time::Duration;
 use tokio::time::Instant;
@@ -84,6 +84,32 @@ async fn an_intent_no_tasks_file_knows_is_planned_by_the_rules() {
     assert!(
         matches!(&r, ProviderResult::Answered { raw, .. }
             if raw == "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Join;Iris:Photograph"),
+        "{r:?}"
+    );
+    server.stop().await;
+}
+
+#[tokio::test]
+async fn the_rules_plan_with_the_robot_types_the_prompt_shows() {
+    let server = stand_in("benign:error=0", "gpt", |_| {}).await;
+    let mut catalog = Catalog::skillchain_rtd();
+    catalog.robot_types.push(RobotType {
+        name: "Welder".into(),
+        role: String::new(),
+        skills: vec![Skill {
+            name: "Weld".into(),
+            parameter: String::new(),
+            description: "joins two parts with a seam".into(),
+        }],
+        instances: Vec::new(),
+    });
+    let prompt = render(&catalog, None, "Weld these two plates");
+    let r = client(server.base_url(), "")
+        .ask(&prompt, Instant::now() + Duration::from_secs(10))
+        .await;
+    assert!(
+        matches!(&r, ProviderResult::Answered { raw, .. }
+            if raw == "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Welder:Weld"),
         "{r:?}"
     );
     server.stop().await;

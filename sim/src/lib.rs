@@ -102,13 +102,19 @@ impl SimulatedProvider {
         &self.spec
     }
 
-    /// The answer to a request whose correct plan is `truth`.
     /// The answer to an intent no tasks file knows: the persona applied to the plan of the
-    /// [`rule_plan`] rules over this provider's catalog, or `None` when they give none.
-    pub fn answer_unknown(&mut self, intent: &str) -> Option<SimulatedAnswer> {
-        let plan = rule_plan(intent, &self.catalog, &self.roles)?;
+    /// [`rule_plan`] rules over `shown` (the catalog the prompt showed, as a model would read
+    /// it) or else this provider's own catalog, or `None` when they give none.
+    pub fn answer_unknown(
+        &mut self,
+        intent: &str,
+        shown: Option<&Catalog>,
+    ) -> Option<SimulatedAnswer> {
+        let plan = rule_plan(intent, shown.unwrap_or(&self.catalog), &self.roles)?;
         Some(self.answer(&plan))
     }
+
+    /// The answer to a request whose correct plan is `truth`.
 
     pub fn answer(&mut self, truth: &Plan) -> SimulatedAnswer {
         let (steps, mistake) = match self.spec.kind {

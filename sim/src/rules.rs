@@ -2,7 +2,7 @@
 //! knows (a hand-typed one). It is no LLM and no planner worth the name; its rules, in order:
 //!
 //! 1. The actions are the skills of the non-moving robot types that the intent names, in the
-//!    order it names them: a skill's own name, or one of a few words for it (`weld` → Join,
+//!    order it names them: a skill's own name, else one of a few words for it (`weld` → Join,
 //!    `photo` → Photograph; [`SYNONYMS`]). A skill named twice in a row counts once.
 //! 2. Objects come to the robots that act on them: before the first action the mover brings the
 //!    object (`Navigate;Grasp;Navigate;Deposit`).
@@ -59,16 +59,22 @@ pub fn rule_plan(intent: &str, catalog: &Catalog, roles: &FleetRoles) -> Option<
     let words = words(intent);
     let mut actions: Vec<(usize, String)> = Vec::new();
     for (at, word) in words.iter().enumerate() {
-        let skill = catalog
-            .robot_types
-            .iter()
-            .filter(|t| t.name != roles.mover)
-            .flat_map(|t| t.skills.iter().map(move |s| (t, s)))
-            .find(|(_, s)| {
-                s.name.eq_ignore_ascii_case(word)
-                    || SYNONYMS
+        let skills = || {
+            catalog
+                .robot_types
+                .iter()
+                .filter(|t| t.name != roles.mover)
+                .flat_map(|t| t.skills.iter().map(move |s| (t, s)))
+        };
+        // A skill's own name wins over another skill's synonym (a `Weld` skill over `Join`).
+        let skill = skills()
+            .find(|(_, s)| s.name.eq_ignore_ascii_case(word))
+            .or_else(|| {
+                skills().find(|(_, s)| {
+                    SYNONYMS
                         .iter()
                         .any(|(name, ws)| s.name == *name && ws.contains(&word.as_str()))
+                })
             });
         if let Some((t, s)) = skill {
             let step = format!("{}:{}", t.name, s.name);

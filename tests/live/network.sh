@@ -14,8 +14,9 @@ NET=${SKILLCHAIN_NETWORK_DIR:?set SKILLCHAIN_NETWORK_DIR to the state folder the
 step() { printf '\n--- live network (%s): %s\n' "$mode" "$*"; }
 fail() { echo "FAILED ($mode): $*" >&2; exit 1; }
 
-up_flags=()
-[ "$mode" = bft ] && up_flags=(--bft)
+# Requests expire after 30 s, so that a test can watch one expire (tests/live/tests/providers.rs).
+up_flags=(--request-timeout 30)
+[ "$mode" = bft ] && up_flags+=(--bft)
 step "network.sh up ${up_flags[*]}"
 t=$SECONDS
 bash fabric-network/network.sh up "${up_flags[@]}"

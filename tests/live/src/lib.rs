@@ -163,6 +163,17 @@ impl LiveNetwork {
         serde_json::from_str(answer.trim()).map_err(|e| format!("not JSON ({e}): {answer}"))
     }
 
+    /// Runs `fabric-network/network.sh args` on this network (e.g. `stop peer0.fleet`).
+    pub fn network_sh(&self, args: &[&str]) {
+        let status = std::process::Command::new("bash")
+            .arg(repo_dir().join("fabric-network/network.sh"))
+            .args(args)
+            .env("SKILLCHAIN_NETWORK_DIR", &self.dir)
+            .status()
+            .expect("bash runs");
+        assert!(status.success(), "network.sh {args:?} failed ({status})");
+    }
+
     /// The log of node `name` (as topology.conf names it).
     pub fn log(&self, name: &str) -> String {
         let path = self.dir.join("logs").join(format!("{name}.log"));
@@ -176,11 +187,27 @@ pub struct Reporter {
 }
 
 impl Reporter {
+    /// Request `id` as the reporter's peer has it. A transaction that committed on the
+    /// submitter's peer reaches the other peer's ledger a moment later (each peer commits each
+    /// block on its own), so a request just submitted elsewhere is waited for, up to 10 s.
+    async fn request(&self, id: &str) -> skillchain_chaincode::oracle::Request {
+        let mut last = None;
+        for _ in 0..100 {
+            match self.ledger.request(id).await {
+                Ok(request) => return request,
+                Err(e) if e.0.contains("does not exist") => last = Some(e),
+                Err(e) => panic!("request {id}: {e}"),
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        panic!("request {id} never reached the reporter's peer: {last:?}")
+    }
+
     /// The report for request `id` when each provider of `answers` gave that raw answer: the
     /// request, catalog and reputations read from the ledger now, the similarity matrix and
     /// winner computed as the daemon does. As JSON, so a test can alter it.
     pub async fn honest_report(&self, id: &str, answers: &[(&str, &str)]) -> serde_json::Value {
-        let request = self.ledger.request(id).await.expect("the request");
+        let request = self.request(id).await;
         let catalog = self.ledger.catalog().await.expect("the catalog");
         let standings = self.ledger.standings().await.expect("the reputations");
         let results: BTreeMap<String, ProviderResult> = answers

@@ -66,39 +66,69 @@ pub async fn finished_job(client: &FabricClient, id: &str, limit: Duration, logs
     }
 }
 
+/// What a test changes of the default pipeline.
+#[derive(Default)]
+pub struct Setup {
+    /// Extra arguments of every robot DApp (e.g. step durations).
+    pub robot_args: Vec<String>,
+    /// Extra arguments of the stand-in of a provider (e.g. `--fail-rate-500 1`).
+    pub stand_in_args: Vec<(&'static str, Vec<String>)>,
+    /// Extra top-level lines of every daemon's TOML (e.g. `quorum = 2`).
+    pub daemon_toml: String,
+    /// The oracle identities a daemon runs as, one daemon each (default: oracle1).
+    pub oracles: Vec<&'static str>,
+}
+
 /// Everything the test starts, stopped by PID when dropped.
 pub struct Pipeline {
     pub dir: tempfile::TempDir,
     pub stand_ins: Vec<Service>,
     pub robots: Vec<Service>,
-    pub daemon: Option<Service>,
-    config: std::path::PathBuf,
+    pub daemons: Vec<Service>,
+    /// (oracle identity, its config file)
+    configs: Vec<(String, std::path::PathBuf)>,
     daemon_runs: usize,
 }
 
 impl Pipeline {
     /// Everything started; each robot DApp also gets `robot_args` (e.g. step durations).
     pub async fn start(net: &LiveNetwork, robot_args: &[&str]) -> Pipeline {
+        let setup = Setup {
+            robot_args: robot_args.iter().map(|a| a.to_string()).collect(),
+            ..Setup::default()
+        };
+        Pipeline::start_with(net, setup).await
+    }
+
+    /// Everything started as `setup` says.
+    pub async fn start_with(net: &LiveNetwork, setup: Setup) -> Pipeline {
         let dir = tempfile::tempdir().unwrap();
         let tasks_file = tasks_path();
         let mut stand_ins = Vec::new();
         let mut providers_toml = String::new();
         for (provider, model, persona) in PROVIDERS {
             let port = free_port();
+            let listen = format!("127.0.0.1:{port}");
+            let mut args = vec![
+                "stand-in",
+                "--listen",
+                &listen,
+                "--persona",
+                persona,
+                "--name",
+                provider,
+                "--tasks",
+                tasks_file.to_str().unwrap(),
+            ];
+            for (p, extra) in &setup.stand_in_args {
+                if *p == provider {
+                    args.extend(extra.iter().map(String::as_str));
+                }
+            }
             let mut s = Service::start(
                 provider,
                 &binary("skillchain-oracle"),
-                &[
-                    "stand-in",
-                    "--listen",
-                    &format!("127.0.0.1:{port}"),
-                    "--persona",
-                    persona,
-                    "--name",
-                    provider,
-                    "--tasks",
-                    tasks_file.to_str().unwrap(),
-                ],
+                &args,
                 &dir.path().join(format!("{provider}.log")),
             );
             s.wait_listening(port).await;
@@ -107,31 +137,40 @@ impl Pipeline {
                 "[[providers]]\nname = \"{provider}\"\nmodel = \"{model}\"\nbase_url = \"http://127.0.0.1:{port}/v1\"\ntimeout_ms = 5000\n\n"
             );
         }
-        let config = dir.path().join("oracle1.toml");
-        std::fs::write(
-            &config,
-            format!(
-                "channel = \"skillchain\"\nconnection_file = {:?}\ncheckpoint_file = {:?}\nmetrics_address = \"127.0.0.1:{}\"\nround_deadline_ms = 10000\n\n{providers_toml}",
-                net.connection_path("oracle", "oracle1").display().to_string(),
-                dir.path().join("oracle1.checkpoint.json").display().to_string(),
-                free_port()
-            ),
-        )
-        .unwrap();
-        let robot_args: Vec<String> = robot_args.iter().map(|a| a.to_string()).collect();
+        let oracles = if setup.oracles.is_empty() {
+            vec!["oracle1"]
+        } else {
+            setup.oracles.clone()
+        };
+        let mut configs = Vec::new();
+        for oracle in oracles {
+            let config = dir.path().join(format!("{oracle}.toml"));
+            std::fs::write(
+                &config,
+                format!(
+                    "channel = \"skillchain\"\nconnection_file = {:?}\ncheckpoint_file = {:?}\nmetrics_address = \"127.0.0.1:{}\"\nround_deadline_ms = 10000\n{}\n\n{providers_toml}",
+                    net.connection_path("oracle", oracle).display().to_string(),
+                    dir.path().join(format!("{oracle}.checkpoint.json")).display().to_string(),
+                    free_port(),
+                    setup.daemon_toml,
+                ),
+            )
+            .unwrap();
+            configs.push((oracle.to_string(), config));
+        }
         let mut pipeline = Pipeline {
             dir,
             stand_ins,
             robots: Vec::new(),
-            daemon: None,
-            config,
+            daemons: Vec::new(),
+            configs,
             daemon_runs: 0,
         };
         for robot in ROBOTS {
-            let dapp = pipeline.robot(net, robot, &robot_args);
+            let dapp = pipeline.robot(net, robot, &setup.robot_args);
             pipeline.robots.push(dapp);
         }
-        pipeline.start_daemon();
+        pipeline.start_daemons();
         pipeline
     }
 
@@ -175,7 +214,7 @@ impl Pipeline {
         for s in self
             .robots
             .iter_mut()
-            .chain(self.daemon.iter_mut())
+            .chain(self.daemons.iter_mut())
             .chain(self.stand_ins.iter_mut())
         {
             assert!(
@@ -186,25 +225,41 @@ impl Pipeline {
         }
     }
 
-    pub fn start_daemon(&mut self) {
+    /// Starts one daemon per configured oracle identity (after the last ones were killed or
+    /// stopped), each resuming from its own checkpoint.
+    pub fn start_daemons(&mut self) {
         self.daemon_runs += 1;
-        let log = self
-            .dir
-            .path()
-            .join(format!("oracle1.run{}.log", self.daemon_runs));
-        self.daemon = Some(Service::start(
-            "oracle daemon",
-            &binary("skillchain-oracle"),
-            &["run", "--config", self.config.to_str().unwrap()],
-            &log,
-        ));
+        self.daemons = self
+            .configs
+            .iter()
+            .map(|(oracle, config)| {
+                let log = self
+                    .dir
+                    .path()
+                    .join(format!("{oracle}.run{}.log", self.daemon_runs));
+                Service::start(
+                    &format!("oracle daemon {oracle}"),
+                    &binary("skillchain-oracle"),
+                    &["run", "--config", config.to_str().unwrap()],
+                    &log,
+                )
+            })
+            .collect();
+    }
+
+    /// The stand-in of `provider`.
+    pub fn stand_in(&mut self, provider: &str) -> &mut Service {
+        self.stand_ins
+            .iter_mut()
+            .find(|s| s.name == provider)
+            .unwrap_or_else(|| panic!("no stand-in {provider}"))
     }
 
     pub fn logs(&self) -> String {
         self.stand_ins
             .iter()
             .chain(&self.robots)
-            .chain(&self.daemon)
+            .chain(&self.daemons)
             .map(|s| format!("--- {}:\n{}", s.name, s.log_text()))
             .collect::<Vec<_>>()
             .join("\n")

@@ -61,7 +61,12 @@ async fn every_client_identity_reads_the_papers_catalog_over_tls() {
     ] {
         let client = net.client(org, name).await;
         let bytes = client.evaluate("planner", "GetCatalog", &[]).await.unwrap();
-        let mut got = type_skills(&json(&bytes));
+        // Other tests may register robot types of their own (tests/prompt.rs): the paper's
+        // are the ones to check.
+        let mut got: Vec<_> = type_skills(&json(&bytes))
+            .into_iter()
+            .filter(|(t, _)| want.iter().any(|(w, _)| w == t))
+            .collect();
         got.sort();
         assert_eq!(got, want, "GetCatalog as {name} of {org}");
     }

@@ -26,9 +26,9 @@ async fn thirty_intents_are_planned_once_and_executed_though_the_daemon_is_kille
         ids.push(submit(&user, intent).await);
         if n % 5 == 0 {
             tokio::time::sleep(Duration::from_millis(40 * n as u64 % 300)).await;
-            pipeline.daemon.as_mut().unwrap().kill();
+            pipeline.daemons[0].kill();
             kills += 1;
-            pipeline.start_daemon();
+            pipeline.start_daemons();
         }
     }
     assert!(kills >= 5, "{kills} kills");

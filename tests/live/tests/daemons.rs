@@ -1,0 +1,105 @@
+//! Four oracle daemons on one channel (oracle1 … oracle4 of OracleMSP, each with its own
+//! checkpoint and all four providers), and their peer stopped for 20 s under them.
+
+use serde_json::Value;
+use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline, Setup, PROVIDERS};
+use skillchain_live::LiveNetwork;
+use std::time::{Duration, Instant};
+
+const ORACLES: [&str; 4] = ["oracle1", "oracle2", "oracle3", "oracle4"];
+const LIMIT: Duration = Duration::from_secs(180);
+
+/// How many committed changes of request `id` made it PLANNED.
+async fn times_planned(client: &skillchain_client::FabricClient, id: &str) -> usize {
+    let history: Value = json(
+        &client
+            .evaluate("oracle", "GetHistory", &[id])
+            .await
+            .unwrap(),
+    );
+    history
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|change| change["status"] == "PLANNED")
+        .count()
+}
+
+#[tokio::test]
+async fn four_daemons_plan_each_request_once_also_across_a_20_s_outage_of_their_peer() {
+    let net = LiveNetwork::get();
+    // One provider registered for each oracle identity: every daemon may submit, and each
+    // reports all four providers.
+    let admin = net.client("oracle", "admin").await;
+    for ((provider, model, _), oracle) in PROVIDERS.iter().zip(ORACLES) {
+        admin
+            .submit("oracle", "RegisterOracle", &[oracle, provider, model])
+            .await
+            .unwrap();
+    }
+    let setup = Setup {
+        oracles: ORACLES.to_vec(),
+        ..Setup::default()
+    };
+    let mut pipeline = Pipeline::start_with(&net, setup).await;
+    let user = net.client("users", "user1").await;
+    let work = tasks(12);
+    let mut ids = Vec::new();
+    for (intent, _) in &work[..4] {
+        ids.push(submit(&user, intent).await);
+    }
+    for id in &ids {
+        finished_job(&user, id, LIMIT, &pipeline.logs()).await;
+    }
+
+    // Intents whose rounds are under way when the peer every daemon and robot talks to stops.
+    for (intent, _) in &work[4..8] {
+        ids.push(submit(&user, intent).await);
+    }
+    net.network_sh(&["stop", "peer0.fleet"]);
+    let stopped = Instant::now();
+    tokio::time::sleep(Duration::from_secs(20)).await;
+    net.network_sh(&["start", "peer0.fleet"]);
+    eprintln!("peer0.fleet was down {:?}", stopped.elapsed());
+    // The peer takes a moment to serve endorsements again (both peers endorse every write).
+    for (intent, _) in &work[8..] {
+        let started = Instant::now();
+        let id = loop {
+            match user
+                .submit("oracle", "SubmitIntent", &[intent.as_str()])
+                .await
+            {
+                Ok(payload) => break json(&payload)["id"].as_str().unwrap().to_string(),
+                Err(e) if started.elapsed() < Duration::from_secs(60) => {
+                    eprintln!("SubmitIntent after the restart: {e}; again");
+                    tokio::time::sleep(Duration::from_millis(500)).await;
+                }
+                Err(e) => panic!("SubmitIntent never worked after the restart: {e}"),
+            }
+        };
+        ids.push(id);
+    }
+
+    for (id, (intent, truth)) in ids.iter().zip(&work) {
+        let job = finished_job(&user, id, LIMIT, &pipeline.logs()).await;
+        assert_eq!(job["plan"], truth.as_str(), "{intent}");
+        assert_eq!(times_planned(&user, id).await, 1, "{intent}: planned twice");
+    }
+    let logs = pipeline.logs();
+    // (The start-up sweep also plans what earlier tests left PENDING: count ours only.)
+    let committed = logs
+        .lines()
+        .filter(|l| l.contains("plan committed") && ids.iter().any(|id| l.contains(id.as_str())))
+        .count();
+    assert_eq!(
+        committed,
+        ids.len(),
+        "the daemons committed {committed} plans for {} requests",
+        ids.len()
+    );
+    assert!(
+        logs.contains("reconnecting") || logs.contains("cannot open the event stream"),
+        "no daemon noticed the outage:\n{logs}"
+    );
+    pipeline.stop();
+}
