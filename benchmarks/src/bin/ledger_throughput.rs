@@ -107,11 +107,16 @@ struct Bench {
     tasks: Vec<(String, String)>,
 }
 
-/// What to do after a failed submission: count the lost race and go again, or stop.
-fn lost_race(what: &str, error: SubmitError, lost: &mut usize) -> Result<()> {
+/// What to do after a failed submission: count the lost race and go again after a short random
+/// pause (so that the losers of one block do not all meet again in the next), or stop. Only
+/// SubmitPlan loses often: every plan updates the same four reputations, so one commits per
+/// block, and among 32 racing clients one may lose dozens of times in a row.
+async fn lost_race(what: &str, error: SubmitError, lost: &mut usize) -> Result<()> {
     match error {
-        SubmitError::Conflict(_) | SubmitError::Transient(_) if *lost < 50 => {
+        SubmitError::Conflict(_) | SubmitError::Transient(_) if *lost < 1000 => {
             *lost += 1;
+            let pause = rand::random_range(0..50);
+            tokio::time::sleep(Duration::from_millis(pause)).await;
             Ok(())
         }
         SubmitError::Refused(text) => bail!("{what} refused: {text}"),
@@ -130,7 +135,7 @@ async fn until_committed(
     loop {
         match client.submit(chaincode, function, args).await {
             Ok(_) => return Ok(lost),
-            Err(e) => lost_race(function, e, &mut lost)?,
+            Err(e) => lost_race(function, e, &mut lost).await?,
         }
     }
 }
@@ -195,7 +200,7 @@ impl Bench {
                 .await
             {
                 Ok(_) => return Ok(lost),
-                Err(e) => lost_race("SubmitPlan", e, &mut lost)?,
+                Err(e) => lost_race("SubmitPlan", e, &mut lost).await?,
             }
         }
     }
