@@ -46,6 +46,10 @@ pub struct TxResult {
     pub event: Option<Event>,
     /// How many puts and deletes the chaincodes attempted, committed or not.
     pub attempted_writes: usize,
+    /// The key ranges the chaincodes read, as `namespace/prefix` (composite-key separators
+    /// shown as `~`). On a peer a transaction whose range another transaction of the same block
+    /// changed first is invalidated (a phantom read), so these are where transactions collide.
+    pub ranges_read: Vec<String>,
 }
 
 impl TxResult {
@@ -97,6 +101,7 @@ struct TxContext {
     proposal_chaincode: String,
     writes: Mutex<PendingWrites>,
     attempted_writes: Mutex<usize>,
+    ranges_read: Mutex<Vec<String>>,
 }
 
 /// One chaincode's view of a transaction.
@@ -199,6 +204,7 @@ impl MemoryNetwork {
             proposal_chaincode: chaincode.to_string(),
             writes: Mutex::new(BTreeMap::new()),
             attempted_writes: Mutex::new(0),
+            ranges_read: Mutex::new(Vec::new()),
         };
         let tx = MemoryTx {
             network: self,
@@ -211,6 +217,7 @@ impl MemoryNetwork {
             None => Err(format!("chaincode {chaincode} is not deployed")),
         };
         let attempted_writes = *context.attempted_writes.lock().unwrap();
+        let ranges_read = std::mem::take(&mut *context.ranges_read.lock().unwrap());
         let own_event = tx.event.into_inner().unwrap();
         let mut event = None;
         if result.is_ok() {
@@ -245,6 +252,7 @@ impl MemoryNetwork {
             result,
             event,
             attempted_writes,
+            ranges_read,
         }
     }
 
@@ -293,6 +301,11 @@ impl MemoryTx<'_> {
     }
 
     fn range(&self, prefix: &str) -> Vec<(String, Vec<u8>)> {
+        self.context.ranges_read.lock().unwrap().push(format!(
+            "{}/{}",
+            self.namespace,
+            prefix.trim_matches('\u{0}').replace('\u{0}', "~")
+        ));
         let committed = self.network.committed.lock().unwrap();
         committed
             .state

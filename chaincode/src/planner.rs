@@ -622,14 +622,24 @@ impl<'a> Scheduler<'a> {
     }
 
     /// Frees a robot whose step ended; in service, it takes the head of its type's queue.
+    ///
+    /// Only this robot is free now (a step waits only while every instance of its type is busy),
+    /// so it takes the head itself, without reading the other instances: their records change
+    /// with every step they do, and reading them would make each step's end conflict with the
+    /// whole fleet's (found by benchmarks/ledger-throughput.sh: CompleteTask at 8 robots).
     async fn release(&mut self, robot_id: &str) -> Outcome<()> {
         let mut robot = self.existing_robot(robot_id).await?;
         robot.status = RobotStatus::Idle;
         robot.current = None;
         let (available, robot_type) = (robot.available, robot.robot_type.clone());
-        self.put_robot(robot);
+        self.put_robot(robot.clone());
         if available {
-            self.serve_queue(&robot_type).await?;
+            if let Some((key, entry)) = self.queue_head(&robot_type).await? {
+                self.remove_from_queue(key);
+                let mut job = self.existing_job(&entry.request_id).await?;
+                self.assign(&mut job, entry.step_index, robot).await?;
+                self.put_job(job);
+            }
         }
         Ok(())
     }

@@ -26,6 +26,26 @@ impl Timestamp {
         }
     }
 
+    pub fn plus(self, d: std::time::Duration) -> Timestamp {
+        Timestamp::new(
+            self.seconds.saturating_add(d.as_secs() as i64),
+            self.nanos + d.subsec_nanos(),
+        )
+    }
+
+    /// How long from `self` until `later`; zero when `later` is not after it.
+    pub fn duration_until(self, later: Timestamp) -> std::time::Duration {
+        let nanos = |t: Timestamp| i128::from(t.seconds) * 1_000_000_000 + i128::from(t.nanos);
+        let gap = (nanos(later) - nanos(self)).max(0);
+        std::time::Duration::from_nanos(u64::try_from(gap).unwrap_or(u64::MAX))
+    }
+
+    /// A clock reading, as a client stamps its proposals (never used by the contracts).
+    pub fn from_system_time(t: std::time::SystemTime) -> Timestamp {
+        let since = t.duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
+        Timestamp::new(since.as_secs() as i64, since.subsec_nanos())
+    }
+
     /// Fixed-width text that sorts like the instant, for composite keys (FIFO order).
     pub fn sort_key(self) -> String {
         format!("{:020}.{:09}", self.seconds.max(0), self.nanos)

@@ -816,3 +816,24 @@ async fn queries_are_for_members_only() {
     )
     .await;
 }
+
+#[tokio::test]
+async fn ending_a_step_reads_no_other_robot_so_a_busy_fleet_does_not_collide() {
+    let n = Net::fleet().await;
+    // Both Atlases busy; a third Atlas job waits in the queue.
+    let (a, _) = n.planned("Atlas:Navigate").await;
+    let (_b, _) = n.planned("Atlas:Navigate").await;
+    let (c, _) = n.planned("Atlas:Navigate").await;
+    assert_eq!(n.job(&c).await["steps"][0]["status"], "WAITING");
+    let robot = n.assignee(&a, 0).await;
+    let done = n.complete(&a, 0).await;
+    // The freed robot takes the waiting step; it read the queue, never the other robots, whose
+    // records every step of theirs rewrites (on a peer: a phantom read, the end invalidated).
+    assert_eq!(n.assignee(&c, 0).await, robot);
+    assert_eq!(
+        done.ranges_read,
+        ["planner/queue~Atlas"],
+        "{:?}",
+        done.ranges_read
+    );
+}

@@ -18,6 +18,7 @@
 //! - Shutdown: no new step is started; a step under way gets `grace` to finish and be reported,
 //!   then it is interrupted and resumed on the next start.
 
+use crate::deadlines::DeadlineWatch;
 use crate::executor::{Executor, Step};
 use crate::journal::{now_ms, Entry, Journal, JournalFile, Outcome, StepKey};
 use crate::ledger::{concerns, Chaincode, Checkpoint, LedgerError, RobotLedger, SubmitError};
@@ -83,6 +84,8 @@ pub struct RobotDapp {
     journal: JournalFile,
     checkpoints: [CheckpointFile; 2],
     grace: Duration,
+    /// Expire other robots' overdue steps this long after their deadlines ([`DeadlineWatch`]).
+    deadline_margin: Option<Duration>,
 }
 
 impl RobotDapp {
@@ -105,14 +108,35 @@ impl RobotDapp {
             journal: JournalFile::new(state_dir.join("journal.json")),
             checkpoints: Chaincode::BOTH.map(checkpoint),
             grace,
+            deadline_margin: None,
         }
+    }
+
+    /// Also runs a [`DeadlineWatch`] beside the DApp, expiring other robots' steps `margin`
+    /// after their deadlines.
+    pub fn with_deadline_watch(mut self, margin: Duration) -> Self {
+        self.deadline_margin = Some(margin);
+        self
     }
 
     /// Runs until `shutdown` becomes true. Fails only if the journal or a checkpoint cannot be
     /// read or written.
     pub async fn run(&self, shutdown: watch::Receiver<bool>) -> std::io::Result<()> {
         let span = tracing::info_span!("robot", robot_id = %self.robot_id);
-        self.run_inner(shutdown).instrument(span).await
+        let watching = async {
+            if let Some(margin) = self.deadline_margin {
+                DeadlineWatch::new(self.ledger.clone(), &self.robot_id, margin)
+                    .run(shutdown.clone())
+                    .await
+            }
+        };
+        let dapp = self.run_inner(shutdown.clone()).instrument(span.clone());
+        tokio::pin!(dapp);
+        // The watch ends with the DApp; it stops by itself only at shutdown (or at once when off).
+        tokio::select! {
+            result = &mut dapp => result,
+            () = watching.instrument(span) => dapp.await,
+        }
     }
 
     async fn run_inner(&self, mut shutdown: watch::Receiver<bool>) -> std::io::Result<()> {

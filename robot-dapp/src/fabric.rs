@@ -2,11 +2,12 @@
 //! gateway calls, error classification and event streams are documented there).
 
 use crate::ledger::{
-    parse_job, parse_robot, Chaincode, Checkpoint, EventStream, LedgerError, RobotLedger,
-    SubmitError,
+    all_running, parse_job, parse_robot, Chaincode, Checkpoint, EventStream, LedgerError,
+    RobotLedger, SubmitError,
 };
 use async_trait::async_trait;
 use skillchain_chaincode::planner::{Job, Robot};
+use skillchain_chaincode::time::Timestamp;
 use skillchain_client::FabricClient;
 
 /// One robot identity's gateway connection.
@@ -74,6 +75,28 @@ impl RobotLedger for FabricRobotLedger {
             )
             .await
             .map(drop)
+    }
+
+    async fn running_jobs(&self) -> Result<Vec<Job>, LedgerError> {
+        all_running(|bookmark| async move {
+            self.client
+                .evaluate(&self.planner, "ListJobs", &["RUNNING", "100", &bookmark])
+                .await
+        })
+        .await
+    }
+
+    async fn expire_task(&self, request_id: &str, step_index: usize) -> Result<(), SubmitError> {
+        let index = step_index.to_string();
+        self.client
+            .submit(&self.planner, "ExpireTask", &[request_id, &index])
+            .await
+            .map(drop)
+    }
+
+    /// The Gateway client stamps proposals with this machine's clock.
+    fn now(&self) -> Timestamp {
+        Timestamp::from_system_time(std::time::SystemTime::now())
     }
 
     async fn fail_task(

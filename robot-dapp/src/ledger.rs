@@ -7,6 +7,7 @@
 use async_trait::async_trait;
 use serde::Deserialize;
 use skillchain_chaincode::planner::{Job, Robot};
+use skillchain_chaincode::time::Timestamp;
 pub use skillchain_client::{Checkpoint, EventStream, LedgerError, LedgerEvent, SubmitError};
 
 /// The two chaincodes whose events may assign a step.
@@ -47,6 +48,12 @@ pub trait RobotLedger: Send + Sync {
         step_index: usize,
         result_json: &str,
     ) -> Result<(), SubmitError>;
+    /// Every RUNNING job (`planner.ListJobs`, all pages).
+    async fn running_jobs(&self) -> Result<Vec<Job>, LedgerError>;
+    /// `planner.ExpireTask(requestId, stepIndex)`, waiting for the commit.
+    async fn expire_task(&self, request_id: &str, step_index: usize) -> Result<(), SubmitError>;
+    /// The time this client stamps its transactions with: the ledger's clock as it sees it.
+    fn now(&self) -> Timestamp;
     /// `planner.FailTask(requestId, stepIndex, reason)`, waiting for the commit.
     async fn fail_task(
         &self,
@@ -59,6 +66,39 @@ pub trait RobotLedger: Send + Sync {
 pub fn parse_robot(payload: &[u8]) -> Result<Robot, LedgerError> {
     serde_json::from_slice(payload)
         .map_err(|e| LedgerError(format!("GetRobot answered unreadable JSON: {e}")))
+}
+
+/// One page of `ListJobs`.
+#[derive(Deserialize)]
+pub struct JobPage {
+    pub items: Vec<Job>,
+    pub bookmark: String,
+}
+
+pub fn parse_job_page(payload: &[u8]) -> Result<JobPage, LedgerError> {
+    serde_json::from_slice(payload)
+        .map_err(|e| LedgerError(format!("ListJobs answered unreadable JSON: {e}")))
+}
+
+/// Every RUNNING job, read page by page with `list_page(bookmark)`.
+pub async fn all_running<F, Fut>(mut list_page: F) -> Result<Vec<Job>, LedgerError>
+where
+    F: FnMut(String) -> Fut,
+    Fut: std::future::Future<Output = Result<Vec<u8>, LedgerError>>,
+{
+    let mut jobs = Vec::new();
+    let mut bookmark = String::new();
+    // 1000 pages of 100: more running jobs than any fleet holds.
+    for _ in 0..1000 {
+        let page = parse_job_page(&list_page(bookmark).await?)?;
+        let last = page.items.is_empty() || page.bookmark.is_empty();
+        jobs.extend(page.items);
+        if last {
+            break;
+        }
+        bookmark = page.bookmark;
+    }
+    Ok(jobs)
 }
 
 pub fn parse_job(payload: &[u8]) -> Result<Job, LedgerError> {

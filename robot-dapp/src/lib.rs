@@ -6,9 +6,11 @@
 //! - [`ledger`]: what the DApp needs from the ledger, implemented over the Fabric Gateway
 //!   ([`fabric`]) and over the in-memory channel with the real contracts ([`memory`]);
 //! - [`executor`]: simulated durations, or a command with the step in its environment;
-//! - [`journal`]: the local record of the step under way; [`dapp`]: the loop.
+//! - [`journal`]: the local record of the step under way; [`dapp`]: the loop;
+//! - [`deadlines`]: expires the steps other robots left past their deadlines (a robot gone for good).
 
 pub mod dapp;
+pub mod deadlines;
 pub mod executor;
 pub mod fabric;
 pub mod journal;

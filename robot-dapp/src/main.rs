@@ -50,6 +50,13 @@ struct Cli {
     /// On SIGTERM, how long a step under way may take to finish before it is interrupted.
     #[arg(long, default_value = "30s", value_parser = parse_duration)]
     grace: Duration,
+    /// Expire a step another robot left this long past its deadline (ExpireTask), so that a
+    /// robot gone for good does not hold its job forever.
+    #[arg(long, default_value = "5s", value_parser = parse_duration)]
+    deadline_margin: Duration,
+    /// Leave other robots' overdue steps alone.
+    #[arg(long)]
+    no_deadline_watch: bool,
     /// Log JSON lines instead of text.
     #[arg(long)]
     json_logs: bool,
@@ -89,7 +96,10 @@ async fn main() -> anyhow::Result<()> {
     };
     let client = FabricClient::connect(&connection, &cli.channel).await?;
     let ledger = FabricRobotLedger::new(client, &cli.oracle_chaincode, &cli.planner_chaincode);
-    let dapp = RobotDapp::new(Arc::new(ledger), executor, &robot, &state_dir, cli.grace);
+    let mut dapp = RobotDapp::new(Arc::new(ledger), executor, &robot, &state_dir, cli.grace);
+    if !cli.no_deadline_watch {
+        dapp = dapp.with_deadline_watch(cli.deadline_margin);
+    }
     tracing::info!(robot_id = %robot, state_dir = %state_dir.display(), exec = cli.exec.as_deref().unwrap_or("(simulated)"), "robot DApp started");
     let (stop, shutdown) = tokio::sync::watch::channel(false);
     let signals = tokio::spawn(async move {

@@ -4,13 +4,14 @@
 //! moment), as a gateway would.
 
 use crate::ledger::{
-    parse_job, parse_robot, Chaincode, Checkpoint, EventStream, LedgerError, RobotLedger,
-    SubmitError,
+    all_running, parse_job, parse_robot, Chaincode, Checkpoint, EventStream, LedgerError,
+    RobotLedger, SubmitError,
 };
 use async_trait::async_trait;
 use skillchain_chaincode::ledger::Caller;
 use skillchain_chaincode::memory::MemoryNetwork;
 use skillchain_chaincode::planner::{Job, Robot};
+use skillchain_chaincode::time::Timestamp;
 use skillchain_client::memory::MemoryEvents;
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -129,6 +130,33 @@ impl RobotLedger for MemoryRobotLedger {
         let index = step_index.to_string();
         self.report("CompleteTask", &[request_id, &index, result_json])
             .await
+    }
+
+    async fn running_jobs(&self) -> Result<Vec<Job>, LedgerError> {
+        all_running(|bookmark| async move {
+            self.query("ListJobs", &["RUNNING", "100", &bookmark]).await
+        })
+        .await
+    }
+
+    async fn expire_task(&self, request_id: &str, step_index: usize) -> Result<(), SubmitError> {
+        let index = step_index.to_string();
+        self.net
+            .submit(
+                &self.planner,
+                &self.caller,
+                "ExpireTask",
+                &[request_id, &index],
+            )
+            .await
+            .result
+            .map(drop)
+            .map_err(SubmitError::Refused)
+    }
+
+    /// The in-memory channel's clock, which tests set and advance.
+    fn now(&self) -> Timestamp {
+        self.net.now()
     }
 
     async fn fail_task(

@@ -547,3 +547,60 @@ async fn a_dapp_started_after_its_step_was_assigned_runs_it_on_a_quiet_network()
     assert_eq!(recorder.count(&id, 0), (1, 1), "run once, finished");
     iris.shutdown().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_robot_gone_for_good_loses_its_step_to_a_free_instance_or_fails_the_job() {
+    let fleet = Fleet::new().await;
+    let dir = tempfile::tempdir().unwrap();
+    // atlas-1 and vulcan-1 take steps and never come back: they have no DApp at all.
+    let waiting = fleet.plan("go to the dock", "Atlas:Navigate").await;
+    assert_eq!(fleet.job(&waiting).await["steps"][0]["robotId"], "atlas-1");
+    // atlas-2's DApp starts afterwards: it finds atlas-1's step among the running jobs.
+    let recorder = Recorder::new(Duration::from_millis(10));
+    let atlas2 = fleet
+        .start_watching(
+            common::robot("atlas-2"),
+            "atlas-2",
+            &state(dir.path(), "atlas-2"),
+            recorder.clone(),
+            Duration::ZERO,
+        )
+        .await;
+    // vulcan-1's step is planned while it watches: it hears of it in PlanCommitted.
+    let cut = fleet.plan("cut the sheet", "Vulcan:Cut").await;
+    assert_eq!(fleet.job(&cut).await["steps"][0]["robotId"], "vulcan-1");
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    assert_eq!(
+        fleet.job(&waiting).await["steps"][0]["status"],
+        "ASSIGNED",
+        "expired before its deadline"
+    );
+
+    // Past the 60 s deadlines: atlas-1's step moves to atlas-2, which does it; no other Vulcan
+    // exists, so the cut fails, saying why.
+    fleet.net.advance(61);
+    let done = wait_for_status(&fleet, &waiting, "COMPLETED").await;
+    let step = &done["steps"][0];
+    assert_eq!(step["robotId"], "atlas-2");
+    assert_eq!(step["attempts"][0]["outcome"], "EXPIRED");
+    assert_eq!(step["attempts"][1]["outcome"], "COMPLETED");
+    assert_eq!(recorder.count(&waiting, 0), (1, 1));
+    let failed = wait_for_status(&fleet, &cut, "FAILED").await;
+    assert!(
+        failed["failReason"]
+            .as_str()
+            .unwrap()
+            .contains("no other Vulcan instance is free and in service"),
+        "{failed}"
+    );
+    let gone = fleet.query("GetRobot", &["atlas-1"]).await;
+    assert_eq!(gone["available"], false, "{gone}");
+    assert!(
+        gone["unavailableReason"]
+            .as_str()
+            .unwrap()
+            .contains("missed the deadline"),
+        "{gone}"
+    );
+    atlas2.shutdown().await;
+}

@@ -115,7 +115,6 @@ impl SimulatedProvider {
     }
 
     /// The answer to a request whose correct plan is `truth`.
-
     pub fn answer(&mut self, truth: &Plan) -> SimulatedAnswer {
         let (steps, mistake) = match self.spec.kind {
             PersonaKind::Adversarial => (apply_final_photography(truth.steps(), &self.roles), None),

@@ -126,6 +126,39 @@ impl Fleet {
         executor: Arc<dyn Executor>,
         grace: Duration,
     ) -> Running {
+        self.start_dapp(caller, robot_id, state, executor, grace, None)
+            .await
+    }
+
+    /// [`Fleet::start`] with a deadline watch expiring other robots' steps `margin` late.
+    pub async fn start_watching(
+        &self,
+        caller: Caller,
+        robot_id: &str,
+        state: &Path,
+        executor: Arc<dyn Executor>,
+        margin: Duration,
+    ) -> Running {
+        self.start_dapp(
+            caller,
+            robot_id,
+            state,
+            executor,
+            Duration::from_secs(5),
+            Some(margin),
+        )
+        .await
+    }
+
+    async fn start_dapp(
+        &self,
+        caller: Caller,
+        robot_id: &str,
+        state: &Path,
+        executor: Arc<dyn Executor>,
+        grace: Duration,
+        margin: Option<Duration>,
+    ) -> Running {
         let ledger = Arc::new(MemoryRobotLedger::new(
             self.net.clone(),
             self.events.clone(),
@@ -133,10 +166,19 @@ impl Fleet {
             "oracle",
             "planner",
         ));
-        let dapp = RobotDapp::new(ledger.clone(), executor, robot_id, state, grace);
+        let mut dapp = RobotDapp::new(ledger.clone(), executor, robot_id, state, grace);
+        // The DApp opens two streams, and its watch two more.
+        let mut streams = 2;
+        if let Some(margin) = margin {
+            dapp = dapp.with_deadline_watch(margin);
+            streams = 4;
+        }
         let (stop, shutdown) = watch::channel(false);
         let task = tokio::spawn(async move { dapp.run(shutdown).await });
-        wait_until("the DApp listens", async || ledger.streams_opened() >= 2).await;
+        wait_until("the DApp listens", async || {
+            ledger.streams_opened() >= streams
+        })
+        .await;
         Running { ledger, stop, task }
     }
 }
