@@ -103,11 +103,17 @@ pub struct Daemon {
 enum Asked {
     /// Nothing to ask: the request is no longer PENDING.
     NotPending,
-    Answers {
-        request: Box<Request>,
-        catalog: Catalog,
-        results: BTreeMap<String, ProviderResult>,
-    },
+    Answers(Box<Answers>),
+}
+
+/// A finished round: the request as read at its start, the catalog its prompts showed, what
+/// each provider gave, and when the round started and ended.
+struct Answers {
+    request: Request,
+    catalog: Catalog,
+    results: BTreeMap<String, ProviderResult>,
+    started: tokio::time::Instant,
+    asked: tokio::time::Instant,
 }
 
 /// One request's round, asked in a task of its own so that later rounds' providers are asked
@@ -419,6 +425,7 @@ impl Daemon {
         let request_id = id.clone();
         let task = tokio::spawn(
             async move {
+                let started = tokio::time::Instant::now();
                 let request = ledger.request(&request_id).await?;
                 if request.status != RequestStatus::Pending {
                     tracing::info!(
@@ -432,11 +439,15 @@ impl Daemon {
                 tracing::info!(providers = providers.len(), "round started");
                 let results =
                     ask_all(&providers, &catalog, &request.intent, deadline, &metrics).await;
-                Ok(Asked::Answers {
-                    request: Box::new(request),
+                let asked = tokio::time::Instant::now();
+                metrics.stage("providers", (asked - started).as_secs_f64());
+                Ok(Asked::Answers(Box::new(Answers {
+                    request,
                     catalog,
                     results,
-                })
+                    started,
+                    asked,
+                })))
             }
             .instrument(span),
         );
@@ -464,11 +475,7 @@ impl Daemon {
         let handled = async {
             match asked? {
                 Asked::NotPending => Ok(Handled::AlreadyDone),
-                Asked::Answers {
-                    request,
-                    catalog,
-                    results,
-                } => self.submit(id, &request, &catalog, &results).await,
+                Asked::Answers(answers) => self.submit(id, &answers).await,
             }
         }
         .instrument(span)
@@ -481,18 +488,24 @@ impl Daemon {
 
     /// Builds the report and submits it, retrying transient errors and conflicts with fresh
     /// reputations.
-    async fn submit(
-        &self,
-        id: &str,
-        request: &Request,
-        catalog: &Catalog,
-        results: &BTreeMap<String, ProviderResult>,
-    ) -> Result<Handled, LedgerError> {
+    async fn submit(&self, id: &str, answers: &Answers) -> Result<Handled, LedgerError> {
+        let stage = |name: &str, since: tokio::time::Instant| {
+            self.metrics.stage(name, since.elapsed().as_secs_f64())
+        };
+        stage("queued", answers.asked);
         let mut backoff = Duration::from_millis(200);
         for attempt in 1..=self.submit_attempts {
+            let building = tokio::time::Instant::now();
             let standings = self.ledger.standings().await?;
             self.record_reputations(&standings);
-            let report = match build_report(request, &standings, results, catalog, self.quorum) {
+            let built = build_report(
+                &answers.request,
+                &standings,
+                &answers.results,
+                &answers.catalog,
+                self.quorum,
+            );
+            let report = match built {
                 Ok(report) => report,
                 Err(why) => {
                     tracing::warn!(reason = %why, "no plan submitted; the request is left to expire");
@@ -503,8 +516,14 @@ impl Daemon {
                 }
             };
             let json = serde_json::to_string(&report).expect("a report serialises");
+            stage("report", building);
+            if attempt == 1 {
+                stage("event_to_submit", answers.started);
+            }
+            let submitting = tokio::time::Instant::now();
             match self.ledger.submit_plan(id, &json).await {
                 Ok(payload) => {
+                    stage("submit", submitting);
                     match serde_json::from_slice::<PlanCommitted>(&payload) {
                         Ok(committed) => {
                             for r in &committed.reputations {

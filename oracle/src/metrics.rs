@@ -7,6 +7,7 @@
 //! | `skillchain_oracle_errors_total` | counter | `provider` (or `ledger`), `kind` |
 //! | `skillchain_oracle_reputation` | gauge | `provider`: the on-ledger value last read or committed |
 //! | `skillchain_oracle_checkpoint_block` | gauge | block of the last handled event |
+//! | `skillchain_oracle_stage_seconds` | histogram | `stage` of a planned request: `providers` (its round), `queued` (answers in hand, waiting for the earlier requests' submissions), `report` (reputations read, report built), `submit` (SubmitPlan sent → committed), `event_to_submit` (the round's start → SubmitPlan sent) |
 
 use axum::routing::get;
 use axum::Router;
@@ -16,7 +17,11 @@ use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 
 /// Upper bounds of the latency buckets, in seconds.
-const BUCKETS: [f64; 11] = [0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0, 30.0, 60.0, 120.0];
+const BUCKETS: [f64; 15] = [
+    0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0, 30.0, 120.0,
+];
+/// Raw stage durations kept for [`Metrics::stage_samples`], per stage (the oldest are dropped).
+const MAX_SAMPLES: usize = 100_000;
 
 #[derive(Default, Clone)]
 struct Histogram {
@@ -25,10 +30,34 @@ struct Histogram {
     sum: f64,
 }
 
+impl Histogram {
+    fn observe(&mut self, seconds: f64) {
+        if let Some(i) = BUCKETS.iter().position(|&b| seconds <= b) {
+            self.counts[i] += 1;
+        }
+        self.count += 1;
+        self.sum += seconds;
+    }
+
+    /// Writes the `_bucket`, `_sum` and `_count` lines of `name` for the label `key="value"`.
+    fn render(&self, w: &mut String, name: &str, key: &str, value: &str) {
+        let v = label(value);
+        let mut cumulative = 0;
+        for (bound, n) in BUCKETS.iter().zip(self.counts) {
+            cumulative += n;
+            let _ = writeln!(w, "{name}_bucket{{{key}=\"{v}\",le=\"{bound}\"}} {cumulative}");
+        }
+        let _ = writeln!(w, "{name}_bucket{{{key}=\"{v}\",le=\"+Inf\"}} {}", self.count);
+        let _ = writeln!(w, "{name}_sum{{{key}=\"{v}\"}} {}", self.sum);
+        let _ = writeln!(w, "{name}_count{{{key}=\"{v}\"}} {}", self.count);
+    }
+}
+
 #[derive(Default)]
 struct Inner {
     requests: BTreeMap<String, u64>,
     latency: BTreeMap<String, Histogram>,
+    stages: BTreeMap<String, (Histogram, std::collections::VecDeque<f64>)>,
     errors: BTreeMap<(String, String), u64>,
     reputations: BTreeMap<String, f64>,
     checkpoint_block: u64,
@@ -65,12 +94,32 @@ impl Metrics {
 
     pub fn latency(&self, provider: &str, seconds: f64) {
         let mut inner = self.inner.lock().unwrap();
-        let h = inner.latency.entry(provider.into()).or_default();
-        if let Some(i) = BUCKETS.iter().position(|&b| seconds <= b) {
-            h.counts[i] += 1;
+        inner
+            .latency
+            .entry(provider.into())
+            .or_default()
+            .observe(seconds);
+    }
+
+    /// How long one planned request spent in `stage` (see the module table).
+    pub fn stage(&self, stage: &str, seconds: f64) {
+        let mut inner = self.inner.lock().unwrap();
+        let (h, samples) = inner.stages.entry(stage.into()).or_default();
+        h.observe(seconds);
+        if samples.len() == MAX_SAMPLES {
+            samples.pop_front();
         }
-        h.count += 1;
-        h.sum += seconds;
+        samples.push_back(seconds);
+    }
+
+    /// The durations recorded for `stage`, oldest first, for benchmarks.
+    pub fn stage_samples(&self, stage: &str) -> Vec<f64> {
+        let inner = self.inner.lock().unwrap();
+        inner
+            .stages
+            .get(stage)
+            .map(|(_, s)| s.iter().copied().collect())
+            .unwrap_or_default()
     }
 
     pub fn error(&self, source: &str, kind: &str) {
@@ -129,23 +178,12 @@ impl Metrics {
             "# TYPE skillchain_oracle_provider_latency_seconds histogram"
         );
         for (provider, h) in &inner.latency {
-            let p = label(provider);
-            let mut cumulative = 0;
-            for (bound, n) in BUCKETS.iter().zip(h.counts) {
-                cumulative += n;
-                let _ = writeln!(w, "skillchain_oracle_provider_latency_seconds_bucket{{provider=\"{p}\",le=\"{bound}\"}} {cumulative}");
-            }
-            let _ = writeln!(w, "skillchain_oracle_provider_latency_seconds_bucket{{provider=\"{p}\",le=\"+Inf\"}} {}", h.count);
-            let _ = writeln!(
-                w,
-                "skillchain_oracle_provider_latency_seconds_sum{{provider=\"{p}\"}} {}",
-                h.sum
-            );
-            let _ = writeln!(
-                w,
-                "skillchain_oracle_provider_latency_seconds_count{{provider=\"{p}\"}} {}",
-                h.count
-            );
+            h.render(w, "skillchain_oracle_provider_latency_seconds", "provider", provider);
+        }
+        let _ = writeln!(w, "# HELP skillchain_oracle_stage_seconds Time a planned request spent in each stage.");
+        let _ = writeln!(w, "# TYPE skillchain_oracle_stage_seconds histogram");
+        for (stage, (h, _)) in &inner.stages {
+            h.render(w, "skillchain_oracle_stage_seconds", "stage", stage);
         }
         let _ = writeln!(w, "# HELP skillchain_oracle_errors_total Errors, by source (provider or ledger) and kind.");
         let _ = writeln!(w, "# TYPE skillchain_oracle_errors_total counter");

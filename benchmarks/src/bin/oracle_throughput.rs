@@ -1,0 +1,248 @@
+//! The oracle daemon on a live network, in this process with stand-in providers (three benign,
+//! one adversarial) as oracle1: intents planned per second with the stand-ins answering after
+//! 2 s, at 1, 4 and 16 rounds at once (`concurrent_rounds`); then, with the stand-ins answering at
+//! once and one round at a time, SubmitIntent committed → PlanCommitted heard and the daemon's
+//! own stages (its `skillchain_oracle_stage_seconds` samples).
+//!
+//!   oracle-throughput [--network DIR] [--rounds 1,4,16] [--intents 32] [--latency-only] [--label TEXT]
+//!
+//! Prints Markdown tables. No robot DApp runs: the plans' jobs wait for robots, which changes
+//! nothing the oracle does.
+
+use anyhow::{bail, Context, Result};
+use clap::Parser;
+use skillchain_client::{FabricClient, LedgerEvent};
+use skillchain_live::pipeline::{tasks, Pipeline, PROVIDERS};
+use skillchain_live::{tasks_path, LiveNetwork, CHANNEL};
+use skillchain_oracle::config::Config;
+use skillchain_oracle::daemon::Daemon;
+use skillchain_oracle::fabric::FabricLedger;
+use skillchain_oracle::metrics::Metrics;
+use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer};
+use skillchain_plan::Catalog;
+use std::collections::HashSet;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio_stream::StreamExt;
+
+#[derive(Parser)]
+struct Args {
+    /// The network's state folder (default: $SKILLCHAIN_NETWORK_DIR, else out/network).
+    #[arg(long, value_name = "DIR")]
+    network: Option<PathBuf>,
+    /// `concurrent_rounds` settings to measure, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,4,16")]
+    rounds: Vec<usize>,
+    /// Intents per throughput measurement.
+    #[arg(long, default_value_t = 32)]
+    intents: usize,
+    /// Intents of the latency measurement (one at a time).
+    #[arg(long, default_value_t = 20)]
+    latency_intents: usize,
+    /// Only the latency measurement.
+    #[arg(long)]
+    latency_only: bool,
+    /// Names the network in the tables (e.g. its BatchTimeout).
+    #[arg(long, default_value = "")]
+    label: String,
+}
+
+/// The daemon and its stand-ins, stopped by [`Running::stop`].
+struct Running {
+    stand_ins: Vec<StandInServer>,
+    stop: tokio::sync::watch::Sender<bool>,
+    task: tokio::task::JoinHandle<std::io::Result<()>>,
+    metrics: Arc<Metrics>,
+    _dir: tempfile::TempDir,
+}
+
+impl Running {
+    async fn start(net: &LiveNetwork, latency_ms: u64, rounds: usize) -> Result<Running> {
+        let tasks = load_tasks(&tasks_path(), &Catalog::skillchain_rtd()).map_err(anyhow::Error::msg)?;
+        let mut stand_ins = Vec::new();
+        let mut providers = String::new();
+        for (name, model, persona) in PROVIDERS {
+            let mut options = StandInOptions::new(persona.parse().map_err(anyhow::Error::msg)?, tasks.clone());
+            options.name = name.into();
+            options.latency_ms = latency_ms;
+            let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
+            let server = StandInServer::start(listener, options).map_err(anyhow::Error::msg)?;
+            providers += &format!(
+                "[[providers]]\nname = \"{name}\"\nmodel = \"{model}\"\nbase_url = \"{}\"\ntimeout_ms = 10000\n\n",
+                server.base_url()
+            );
+            stand_ins.push(server);
+        }
+        let dir = tempfile::tempdir()?;
+        let text = format!(
+            "channel = \"{CHANNEL}\"\nconnection_file = {:?}\ncheckpoint_file = {:?}\nmetrics_address = \"127.0.0.1:0\"\nconcurrent_rounds = {rounds}\n\n{providers}",
+            net.connection_path("oracle", "oracle1").display().to_string(),
+            dir.path().join("checkpoint.json").display().to_string(),
+        );
+        let config = Config::from_toml(&text, dir.path()).context("the daemon's config")?;
+        let ledger = FabricLedger::connect(
+            &net.connection("oracle", "oracle1"),
+            CHANNEL,
+            "oracle",
+            "planner",
+        )
+        .await
+        .context("oracle1's gateway")?;
+        let metrics = Metrics::new();
+        let daemon = Daemon::new(&config, Arc::new(ledger), metrics.clone())?;
+        let (stop, shutdown) = tokio::sync::watch::channel(false);
+        let task = tokio::spawn(async move { daemon.run(shutdown).await });
+        Ok(Running {
+            stand_ins,
+            stop,
+            task,
+            metrics,
+            _dir: dir,
+        })
+    }
+
+    async fn stop(self) -> Result<()> {
+        let _ = self.stop.send(true);
+        self.task.await.context("the daemon panicked")??;
+        for s in self.stand_ins {
+            s.stop().await;
+        }
+        Ok(())
+    }
+}
+
+/// Waits until a `PlanCommitted` for each of `ids` was heard; when each was heard.
+async fn heard_plans(
+    events: &mut skillchain_client::EventStream,
+    ids: &HashSet<String>,
+    limit: Duration,
+) -> Result<Vec<(String, Instant)>> {
+    let mut heard = Vec::new();
+    let deadline = tokio::time::Instant::now() + limit;
+    while heard.len() < ids.len() {
+        let event: LedgerEvent = tokio::time::timeout_at(deadline, events.next())
+            .await
+            .context("not every intent was planned in time")?
+            .context("the event stream ended")?;
+        if event.name != "PlanCommitted" {
+            continue;
+        }
+        let payload: serde_json::Value = serde_json::from_slice(&event.payload)?;
+        let id = payload["requestId"].as_str().unwrap_or_default().to_string();
+        if ids.contains(&id) {
+            heard.push((id, Instant::now()));
+        }
+    }
+    Ok(heard)
+}
+
+async fn submit(user: &FabricClient, intent: &str) -> Result<String> {
+    let payload = user
+        .submit("oracle", "SubmitIntent", &[intent])
+        .await
+        .context("SubmitIntent")?;
+    let request: serde_json::Value = serde_json::from_slice(&payload)?;
+    Ok(request["id"].as_str().context("no request id")?.to_string())
+}
+
+/// Intents planned per second with `rounds` rounds at once, the stand-ins answering after 2 s.
+async fn throughput(net: &LiveNetwork, rounds: usize, count: usize) -> Result<f64> {
+    let running = Running::start(net, 2000, rounds).await?;
+    let user = net.client("users", "user1").await;
+    let mut events = user.events("oracle", None).await?;
+    let work = tasks(30);
+    let started = Instant::now();
+    let mut submitting = tokio::task::JoinSet::new();
+    for i in 0..count {
+        let (user, intent) = (user.clone(), work[i % work.len()].0.clone());
+        submitting.spawn(async move { submit(&user, &intent).await });
+    }
+    let mut ids = HashSet::new();
+    while let Some(id) = submitting.join_next().await {
+        ids.insert(id??);
+    }
+    let heard = heard_plans(&mut events, &ids, Duration::from_secs(600)).await?;
+    let last = heard.iter().map(|(_, t)| *t).max().unwrap_or(started);
+    running.stop().await?;
+    Ok(count as f64 / (last - started).as_secs_f64())
+}
+
+fn percentiles(mut v: Vec<f64>) -> (f64, f64) {
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    v.sort_by(f64::total_cmp);
+    let at = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+    (at(0.5), at(0.95))
+}
+
+fn ms((p50, p95): (f64, f64)) -> String {
+    format!("{:.1} / {:.1} ms", p50 * 1000.0, p95 * 1000.0)
+}
+
+/// One intent at a time, the stand-ins answering at once: the latency table's rows.
+async fn latency(net: &LiveNetwork, count: usize, label: &str) -> Result<String> {
+    let running = Running::start(net, 0, 1).await?;
+    let user = net.client("users", "user1").await;
+    let mut events = user.events("oracle", None).await?;
+    let work = tasks(30);
+    let mut end_to_end = Vec::new();
+    for i in 0..count {
+        let id = submit(&user, &work[i % work.len()].0).await?;
+        let committed = Instant::now();
+        let heard = heard_plans(&mut events, &HashSet::from([id]), Duration::from_secs(60)).await?;
+        end_to_end.push((heard[0].1 - committed).as_secs_f64());
+    }
+    let metrics = running.metrics.clone();
+    running.stop().await?;
+    let samples = |stage: &str| metrics.stage_samples(stage);
+    let providers = samples("providers");
+    let overhead: Vec<f64> = samples("event_to_submit")
+        .iter()
+        .zip(&providers)
+        .map(|(total, asked)| total - asked)
+        .collect();
+    let submit = samples("submit");
+    let delivery: Vec<f64> = end_to_end
+        .iter()
+        .zip(samples("event_to_submit").iter().zip(&submit))
+        .map(|(e2e, (before, sub))| e2e - before - sub)
+        .collect();
+    Ok(format!(
+        "| {label} | {count} | {} | {} | {} | {} | {} |",
+        ms(percentiles(end_to_end.clone())),
+        ms(percentiles(providers)),
+        ms(percentiles(overhead)),
+        ms(percentiles(submit)),
+        ms(percentiles(delivery)),
+    ))
+}
+
+#[tokio::main]
+async fn main() -> Result<()> {
+    let args = Args::parse();
+    if args.rounds.contains(&0) || args.intents == 0 || args.latency_intents == 0 {
+        bail!("--rounds, --intents and --latency-intents take positive numbers");
+    }
+    let net = match args.network {
+        Some(dir) => LiveNetwork { dir },
+        None => LiveNetwork::get(),
+    };
+    Pipeline::register_providers(&net).await;
+    if !args.latency_only {
+        println!("| concurrent_rounds | intents | planned per second | × one round at a time |");
+        println!("|---:|---:|---:|---:|");
+        let mut base = None;
+        for &rounds in &args.rounds {
+            let rate = throughput(&net, rounds, args.intents).await?;
+            let base = *base.get_or_insert(rate);
+            println!("| {rounds} | {} | {rate:.2} | {:.1} |", args.intents, rate / base);
+        }
+        println!();
+    }
+    println!("| network | intents | SubmitIntent committed → PlanCommitted heard (p50 / p95) | providers' round | daemon's own time (event → SubmitPlan sent, less the round) | SubmitPlan sent → committed | the rest: event deliveries |");
+    println!("|---|---:|---:|---:|---:|---:|---:|");
+    println!("{}", latency(&net, args.latency_intents, &args.label).await?);
+    Ok(())
+}
