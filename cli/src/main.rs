@@ -14,6 +14,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use skillchain_cli::commands::LedgerCommands;
 use skillchain_cli::fabric::FabricLedger;
 use skillchain_cli::ledger::Chaincodes;
+use skillchain_cli::live::DemoProviders;
 use skillchain_client::{ConnectionFile, FabricClient};
 use skillchain_plan::{Catalog, Exact, Lcs, Similarity, TfIdf};
 use std::io::Write;
@@ -149,6 +150,15 @@ enum Command {
         /// and leave the network up.
         #[arg(long, conflicts_with = "offline")]
         keep: bool,
+        /// Where the four providers come from: simulated stand-ins, or the paper's models
+        /// through OpenRouter (needs OPENROUTER_API_KEY).
+        #[arg(
+            long,
+            value_enum,
+            default_value = "stand-ins",
+            conflicts_with = "offline"
+        )]
+        providers: ProvidersArg,
         /// The offline evaluator instead of the live system.
         #[arg(long)]
         offline: bool,
@@ -345,6 +355,13 @@ struct SbertArgs {
     sbert_model: PathBuf,
 }
 
+/// `demo --providers`.
+#[derive(Clone, Copy, ValueEnum)]
+enum ProvidersArg {
+    StandIns,
+    Openrouter,
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum MethodArg {
     Lcs,
@@ -528,6 +545,7 @@ fn run(cli: Cli) -> Result<()> {
             tasks,
             intents,
             keep,
+            providers,
             offline: false,
             out,
             seed,
@@ -539,6 +557,10 @@ fn run(cli: Cli) -> Result<()> {
                 out,
                 seed,
                 keep,
+                providers: match providers {
+                    ProvidersArg::StandIns => DemoProviders::StandIns,
+                    ProvidersArg::Openrouter => DemoProviders::OpenRouter,
+                },
             };
             let repo = std::env::current_dir().context("the current folder")?;
             runtime()?.block_on(demo.run(&repo))

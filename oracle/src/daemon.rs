@@ -4,7 +4,8 @@
 //!   the next commit when there is none) and then every PENDING request is handled: nothing
 //!   submitted while the daemon was down, or before its first checkpoint, is missed.
 //! - Up to `concurrent_rounds` requests ask the providers at once (each round in a task of its
-//!   own), but their reports are submitted one at a time in ledger order: every `SubmitPlan`
+//!   own; one that has its answers no longer counts), but their reports are submitted one at a
+//!   time in ledger order: every `SubmitPlan`
 //!   reads and writes every reputation, so plans are sequential on the ledger anyway, each
 //!   report is built with the reputations current at its submission, and the checkpoint stays a
 //!   single position — it moves past an event only when it and every earlier one are handled.
@@ -44,6 +45,8 @@ use tracing::Instrument;
 pub const INTENT_SUBMITTED: &str = "IntentSubmitted";
 /// Longest wait between reconnection attempts.
 const MAX_RECONNECT_DELAY: Duration = Duration::from_secs(30);
+/// Rounds with their answers that may wait for their submission (a bound on memory).
+const MAX_ANSWERED_WAITING: usize = 4096;
 /// Longest wait between submission attempts.
 const MAX_SUBMIT_BACKOFF: Duration = Duration::from_secs(5);
 
@@ -139,6 +142,19 @@ impl Drop for Round {
     fn drop(&mut self) {
         self.task.abort();
     }
+}
+
+/// How many `rounds` are still asking their providers, and how many have their answers and
+/// wait for their turn to be submitted. Only the first count is bounded by `concurrent_rounds`:
+/// a round that has its answers holds no provider connection, and the next ones may ask.
+fn load<'a>(rounds: impl Iterator<Item = &'a Round>) -> (usize, usize) {
+    rounds.fold((0, 0), |(asking, waiting), r| {
+        if r.task.is_finished() {
+            (asking, waiting + 1)
+        } else {
+            (asking + 1, waiting)
+        }
+    })
 }
 
 /// Waits for the oldest in-flight event's round (at once for an event without one); `None`
@@ -256,7 +272,7 @@ impl Daemon {
             // Events in ledger order, each with the round started for it (IntentSubmitted only).
             let mut in_flight: VecDeque<(LedgerEvent, Option<Round>)> = VecDeque::new();
             loop {
-                let rounds = in_flight.iter().filter(|(_, r)| r.is_some()).count();
+                let (asking, waiting) = load(in_flight.iter().filter_map(|(_, r)| r.as_ref()));
                 tokio::select! {
                     biased;
                     _ = stopped(&mut shutdown) => {
@@ -285,7 +301,7 @@ impl Daemon {
                         self.metrics.checkpoint(cp.block);
                         checkpoint = Some(cp);
                     }
-                    event = events.next(), if rounds < self.concurrent_rounds => {
+                    event = events.next(), if asking < self.concurrent_rounds && waiting < MAX_ANSWERED_WAITING => {
                         let Some(event) = event else {
                             tracing::warn!("event stream ended; reconnecting from the checkpoint");
                             break;
@@ -391,7 +407,9 @@ impl Daemon {
         let mut waiting = ids.iter();
         let mut in_flight: VecDeque<Round> = VecDeque::new();
         loop {
-            while in_flight.len() < self.concurrent_rounds {
+            while load(in_flight.iter()).0 < self.concurrent_rounds
+                && in_flight.len() < MAX_ANSWERED_WAITING
+            {
                 match waiting.next() {
                     Some(id) => in_flight.push_back(self.start_round(id.clone())),
                     None => break,

@@ -45,9 +45,16 @@ impl Histogram {
         let mut cumulative = 0;
         for (bound, n) in BUCKETS.iter().zip(self.counts) {
             cumulative += n;
-            let _ = writeln!(w, "{name}_bucket{{{key}=\"{v}\",le=\"{bound}\"}} {cumulative}");
+            let _ = writeln!(
+                w,
+                "{name}_bucket{{{key}=\"{v}\",le=\"{bound}\"}} {cumulative}"
+            );
         }
-        let _ = writeln!(w, "{name}_bucket{{{key}=\"{v}\",le=\"+Inf\"}} {}", self.count);
+        let _ = writeln!(
+            w,
+            "{name}_bucket{{{key}=\"{v}\",le=\"+Inf\"}} {}",
+            self.count
+        );
         let _ = writeln!(w, "{name}_sum{{{key}=\"{v}\"}} {}", self.sum);
         let _ = writeln!(w, "{name}_count{{{key}=\"{v}\"}} {}", self.count);
     }
@@ -178,9 +185,17 @@ impl Metrics {
             "# TYPE skillchain_oracle_provider_latency_seconds histogram"
         );
         for (provider, h) in &inner.latency {
-            h.render(w, "skillchain_oracle_provider_latency_seconds", "provider", provider);
+            h.render(
+                w,
+                "skillchain_oracle_provider_latency_seconds",
+                "provider",
+                provider,
+            );
         }
-        let _ = writeln!(w, "# HELP skillchain_oracle_stage_seconds Time a planned request spent in each stage.");
+        let _ = writeln!(
+            w,
+            "# HELP skillchain_oracle_stage_seconds Time a planned request spent in each stage."
+        );
         let _ = writeln!(w, "# TYPE skillchain_oracle_stage_seconds histogram");
         for (stage, (h, _)) in &inner.stages {
             h.render(w, "skillchain_oracle_stage_seconds", "stage", stage);

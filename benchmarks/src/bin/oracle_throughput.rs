@@ -59,11 +59,13 @@ struct Running {
 
 impl Running {
     async fn start(net: &LiveNetwork, latency_ms: u64, rounds: usize) -> Result<Running> {
-        let tasks = load_tasks(&tasks_path(), &Catalog::skillchain_rtd()).map_err(anyhow::Error::msg)?;
+        let tasks =
+            load_tasks(&tasks_path(), &Catalog::skillchain_rtd()).map_err(anyhow::Error::msg)?;
         let mut stand_ins = Vec::new();
         let mut providers = String::new();
         for (name, model, persona) in PROVIDERS {
-            let mut options = StandInOptions::new(persona.parse().map_err(anyhow::Error::msg)?, tasks.clone());
+            let mut options =
+                StandInOptions::new(persona.parse().map_err(anyhow::Error::msg)?, tasks.clone());
             options.name = name.into();
             options.latency_ms = latency_ms;
             let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
@@ -129,7 +131,10 @@ async fn heard_plans(
             continue;
         }
         let payload: serde_json::Value = serde_json::from_slice(&event.payload)?;
-        let id = payload["requestId"].as_str().unwrap_or_default().to_string();
+        let id = payload["requestId"]
+            .as_str()
+            .unwrap_or_default()
+            .to_string();
         if ids.contains(&id) {
             heard.push((id, Instant::now()));
         }
@@ -237,12 +242,19 @@ async fn main() -> Result<()> {
         for &rounds in &args.rounds {
             let rate = throughput(&net, rounds, args.intents).await?;
             let base = *base.get_or_insert(rate);
-            println!("| {rounds} | {} | {rate:.2} | {:.1} |", args.intents, rate / base);
+            println!(
+                "| {rounds} | {} | {rate:.2} | {:.1} |",
+                args.intents,
+                rate / base
+            );
         }
         println!();
     }
     println!("| network | intents | SubmitIntent committed → PlanCommitted heard (p50 / p95) | providers' round | daemon's own time (event → SubmitPlan sent, less the round) | SubmitPlan sent → committed | the rest: event deliveries |");
     println!("|---|---:|---:|---:|---:|---:|---:|");
-    println!("{}", latency(&net, args.latency_intents, &args.label).await?);
+    println!(
+        "{}",
+        latency(&net, args.latency_intents, &args.label).await?
+    );
     Ok(())
 }
