@@ -176,6 +176,8 @@ impl LiveDemo {
         if !repo.join("fabric-network/network.sh").is_file() {
             bail!("run the live demo from the clone's root (no fabric-network/network.sh in {}); skillchain demo --offline needs no network", repo.display());
         }
+        // Before anything is started or the last run's report is replaced.
+        check_providers(self.providers, std::env::var(OPENROUTER_KEY).ok().as_deref())?;
         let live = self.out.join("live");
         let logs = live.join("logs");
         let _ = std::fs::remove_dir_all(&live);
