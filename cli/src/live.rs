@@ -178,6 +178,7 @@ impl LiveDemo {
         }
         // Before anything is started or the last run's report is replaced.
         check_providers(self.providers, std::env::var(OPENROUTER_KEY).ok().as_deref())?;
+        let work = work(self)?;
         let live = self.out.join("live");
         let logs = live.join("logs");
         let _ = std::fs::remove_dir_all(&live);
@@ -197,7 +198,6 @@ impl LiveDemo {
             self.providers,
             std::env::var(OPENROUTER_KEY).ok().as_deref(),
         )?;
-        let work = work(self)?;
         script(
             repo,
             "Fabric v3.1.5 installed (fabric-network/install.sh; cached after the first time)",
