@@ -177,7 +177,10 @@ impl LiveDemo {
             bail!("run the live demo from the clone's root (no fabric-network/network.sh in {}); skillchain demo --offline needs no network", repo.display());
         }
         // Before anything is started or the last run's report is replaced.
-        check_providers(self.providers, std::env::var(OPENROUTER_KEY).ok().as_deref())?;
+        check_providers(
+            self.providers,
+            std::env::var(OPENROUTER_KEY).ok().as_deref(),
+        )?;
         let work = work(self)?;
         let live = self.out.join("live");
         let logs = live.join("logs");

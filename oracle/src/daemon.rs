@@ -279,6 +279,16 @@ impl Daemon {
                         self.abandon(in_flight.iter().filter_map(|(_, r)| r.as_ref()));
                         return Ok(());
                     }
+                    // New events first: their rounds ask while earlier answers are submitted.
+                    event = events.next(), if asking < self.concurrent_rounds && waiting < MAX_ANSWERED_WAITING => {
+                        let Some(event) = event else {
+                            tracing::warn!("event stream ended; reconnecting from the checkpoint");
+                            break;
+                        };
+                        delay = Duration::from_millis(100);
+                        let round = (event.name == INTENT_SUBMITTED).then(|| self.start_round(request_id_of(&event)));
+                        in_flight.push_back((event, round));
+                    }
                     // The oldest event's round has its answers: submit, then move the checkpoint.
                     asked = head_finished(&mut in_flight), if !in_flight.is_empty() => {
                         let (event, round) = in_flight.pop_front().expect("a head");
@@ -300,15 +310,6 @@ impl Daemon {
                         self.checkpoint.save(&cp)?;
                         self.metrics.checkpoint(cp.block);
                         checkpoint = Some(cp);
-                    }
-                    event = events.next(), if asking < self.concurrent_rounds && waiting < MAX_ANSWERED_WAITING => {
-                        let Some(event) = event else {
-                            tracing::warn!("event stream ended; reconnecting from the checkpoint");
-                            break;
-                        };
-                        delay = Duration::from_millis(100);
-                        let round = (event.name == INTENT_SUBMITTED).then(|| self.start_round(request_id_of(&event)));
-                        in_flight.push_back((event, round));
                     }
                     _ = retry.tick(), if !failed.is_empty() && in_flight.is_empty() => {
                         let again = std::mem::take(&mut failed);
