@@ -422,6 +422,25 @@ impl<'a> Scheduler<'a> {
         Ok(Some(robot))
     }
 
+    /// Robot `id`, which a step says is of type `robot_type`: read straight from its record,
+    /// one state call fewer than through the id index (every step's report pays it).
+    async fn robot_of_type(&mut self, id: &str, robot_type: &str) -> Outcome<Robot> {
+        if let Some(robot) = self.robots.get(id) {
+            return Ok(robot.clone());
+        }
+        match self.ledger.get_state(&robot_key(robot_type, id)).await? {
+            Some(bytes) => {
+                let robot: Robot = decode("robot", &bytes)?;
+                self.stored_robot_type
+                    .insert(id.to_string(), robot_type.to_string());
+                self.robots.insert(id.to_string(), robot.clone());
+                Ok(robot)
+            }
+            // Re-registered under another type since: the index knows where it is.
+            None => self.existing_robot(id).await,
+        }
+    }
+
     async fn existing_robot(&mut self, id: &str) -> Outcome<Robot> {
         match self.robot(id).await? {
             Some(robot) => Ok(robot),
@@ -1219,7 +1238,7 @@ async fn complete_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>
     }
     let sticky = !last && job.steps[index + 1].robot_type == robot_type;
     s.put_job(job);
-    let mut robot = s.existing_robot(&robot_id).await?;
+    let mut robot = s.robot_of_type(&robot_id, &robot_type).await?;
     robot.completed_steps += 1;
     s.put_robot(robot);
     if sticky {
