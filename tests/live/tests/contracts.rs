@@ -466,10 +466,11 @@ async fn planned_elsewhere(net: &LiveNetwork, id: &str, plan: &str) {
 async fn two_jobs_competing_for_the_fleet_both_finish_in_order_one_step_per_robot_at_a_time() {
     let net = LiveNetwork::get();
     Pipeline::register_providers(&net).await;
-    // Both start on an Atlas and then want the one Vulcan.
+    // Both start on the one Vulcan, so the second waits for it from the start (whatever the
+    // timing of the steps), then both want the two Atlases.
     let plans = [
-        "Atlas:Navigate;Atlas:Grasp;Vulcan:Cut;Atlas:Navigate;Atlas:Deposit",
-        "Atlas:Navigate;Vulcan:Paint;Vulcan:Join;Atlas:Deposit",
+        "Vulcan:Cut;Atlas:Navigate;Atlas:Deposit",
+        "Vulcan:Paint;Vulcan:Join;Atlas:Navigate;Atlas:Grasp;Atlas:Deposit",
     ];
     let mut ids = Vec::new();
     for (n, plan) in plans.iter().enumerate() {
