@@ -14,6 +14,7 @@ if [ $# -gt 0 ] && [ "$1" != -- ]; then TASKS=$1; shift; fi
 bash scripts/ensure-tools.sh
 bash scripts/fetch-sbert-model.sh
 echo "building skillchain (cargo build --release; a few minutes the first time)"
-cargo build --release --locked -q -p skillchain-cli -p skillchain-chaincode
+# Not -q: on a terminal cargo shows its progress bar, so a first build is never a silent wait.
+cargo build --release --locked -p skillchain-cli -p skillchain-chaincode
 export SKILLCHAIN_CARGO_PROFILE=release
 exec "${CARGO_TARGET_DIR:-target}/release/skillchain" demo --tasks "$TASKS" "$@"
