@@ -311,8 +311,12 @@ impl LiveDemo {
             DemoProviders::StandIns => 15_000,
             DemoProviders::OpenRouter => 90_000,
         };
+        // One round at a time: each stand-in then answers the intents in ledger order, so a seed
+        // gives the same answers, plans and reputations as the offline evaluator (with rounds
+        // side by side they would arrive in whichever order, and draw differently). The robots,
+        // not the oracle, bound the demo's time.
         let config_text = format!(
-            "channel = \"skillchain\"\nconnection_file = {:?}\ncheckpoint_file = {:?}\nround_deadline_ms = {round_deadline_ms}\n\n{providers_toml}",
+            "channel = \"skillchain\"\nconnection_file = {:?}\ncheckpoint_file = {:?}\nround_deadline_ms = {round_deadline_ms}\nconcurrent_rounds = 1\n\n{providers_toml}",
             connection_path(&net, "oracle", "oracle1").display().to_string(),
             state.join("oracle1.checkpoint.json").display().to_string()
         );
