@@ -82,19 +82,29 @@ impl LiveNetwork {
         self.reporter().await.honest_report(id, answers).await
     }
 
-    /// Runs the peer CLI as identity `who` of `org` (`fabric-network/env.sh` sets its
-    /// environment): its stdout and stderr, or, when it fails, both as the error.
-    pub fn peer(&self, org: &str, who: &str, args: &[&str]) -> Result<(String, String), String> {
+    /// Runs `peer chaincode <action>` (`invoke`: with the orderer, both peers and
+    /// `--waitForEvent`; `query`) of `chaincode.function(args)` as identity `who` of `org`, in the
+    /// environment `fabric-network/env.sh` sets: its stdout and stderr, or, when it fails, both
+    /// as the error.
+    fn peer_chaincode(
+        &self,
+        action: &str,
+        (org, who): (&str, &str),
+        chaincode: &str,
+        function: &str,
+        args: &[&str],
+    ) -> Result<(String, String), String> {
+        let call = serde_json::json!({ "function": function, "Args": args }).to_string();
         let script = repo_dir().join("fabric-network/env.sh");
         let out = std::process::Command::new("bash")
             .arg("-c")
             // The orderer and peer arguments are several words each: unquoted on purpose.
-            .arg(r#"env=$1 org=$2 who=$3; shift 3; . "$env" "$org" "$who" 2>/dev/null || exit 1
-               case $1 in invoke) shift; set -- chaincode invoke $SKILLCHAIN_ORDERER_ARGS $SKILLCHAIN_PEER_ARGS --waitForEvent "$@";; esac
-               exec peer "$@""#)
+            .arg(r#"env=$1 org=$2 who=$3 action=$4; shift 4; . "$env" "$org" "$who" 2>/dev/null || exit 1
+               extra=; [ "$action" = invoke ] && extra="$SKILLCHAIN_ORDERER_ARGS $SKILLCHAIN_PEER_ARGS --waitForEvent"
+               exec peer chaincode "$action" $extra "$@""#)
             .arg("peer-cli")
-            .args([script.to_str().unwrap(), org, who])
-            .args(args)
+            .args([script.to_str().unwrap(), org, who, action])
+            .args(["-C", CHANNEL, "-n", chaincode, "-c", &call])
             .env("SKILLCHAIN_NETWORK_DIR", &self.dir)
             .output()
             .expect("bash runs");
@@ -117,12 +127,8 @@ impl LiveNetwork {
         function: &str,
         args: &[&str],
     ) -> Result<String, String> {
-        let call = serde_json::json!({ "function": function, "Args": args }).to_string();
-        let (stdout, stderr) = self.peer(
-            org,
-            who,
-            &["invoke", "-C", CHANNEL, "-n", chaincode, "-c", &call],
-        )?;
+        let (stdout, stderr) =
+            self.peer_chaincode("invoke", (org, who), chaincode, function, args)?;
         let out = stdout + &stderr;
         let tx_id = out
             .split("txid [")
@@ -145,21 +151,7 @@ impl LiveNetwork {
         function: &str,
         args: &[&str],
     ) -> Result<serde_json::Value, String> {
-        let call = serde_json::json!({ "function": function, "Args": args }).to_string();
-        let (answer, _) = self.peer(
-            org,
-            who,
-            &[
-                "chaincode",
-                "query",
-                "-C",
-                CHANNEL,
-                "-n",
-                chaincode,
-                "-c",
-                &call,
-            ],
-        )?;
+        let (answer, _) = self.peer_chaincode("query", (org, who), chaincode, function, args)?;
         serde_json::from_str(answer.trim()).map_err(|e| format!("not JSON ({e}): {answer}"))
     }
 
