@@ -50,6 +50,9 @@ pub struct TxResult {
     /// shown as `~`). On a peer a transaction whose range another transaction of the same block
     /// changed first is invalidated (a phantom read), so these are where transactions collide.
     pub ranges_read: Vec<String>,
+    /// The keys the chaincodes read one by one, in the same form: each is a state call to the
+    /// peer, and with the writes the bulk of a transaction's time in the chaincode.
+    pub keys_read: Vec<String>,
 }
 
 impl TxResult {
@@ -102,6 +105,7 @@ struct TxContext {
     writes: Mutex<PendingWrites>,
     attempted_writes: Mutex<usize>,
     ranges_read: Mutex<Vec<String>>,
+    keys_read: Mutex<Vec<String>>,
 }
 
 /// One chaincode's view of a transaction.
@@ -205,6 +209,7 @@ impl MemoryNetwork {
             writes: Mutex::new(BTreeMap::new()),
             attempted_writes: Mutex::new(0),
             ranges_read: Mutex::new(Vec::new()),
+            keys_read: Mutex::new(Vec::new()),
         };
         let tx = MemoryTx {
             network: self,
@@ -218,6 +223,7 @@ impl MemoryNetwork {
         };
         let attempted_writes = *context.attempted_writes.lock().unwrap();
         let ranges_read = std::mem::take(&mut *context.ranges_read.lock().unwrap());
+        let keys_read = std::mem::take(&mut *context.keys_read.lock().unwrap());
         let own_event = tx.event.into_inner().unwrap();
         let mut event = None;
         if result.is_ok() {
@@ -253,6 +259,7 @@ impl MemoryNetwork {
             event,
             attempted_writes,
             ranges_read,
+            keys_read,
         }
     }
 
@@ -300,12 +307,21 @@ impl MemoryTx<'_> {
         Ok(())
     }
 
-    fn range(&self, prefix: &str) -> Vec<(String, Vec<u8>)> {
-        self.context.ranges_read.lock().unwrap().push(format!(
+    /// `key` as `namespace/key`, composite-key separators shown as `~`.
+    fn shown(&self, key: &str) -> String {
+        format!(
             "{}/{}",
             self.namespace,
-            prefix.trim_matches('\u{0}').replace('\u{0}', "~")
-        ));
+            key.trim_matches('\u{0}').replace('\u{0}', "~")
+        )
+    }
+
+    fn range(&self, prefix: &str) -> Vec<(String, Vec<u8>)> {
+        self.context
+            .ranges_read
+            .lock()
+            .unwrap()
+            .push(self.shown(prefix));
         let committed = self.network.committed.lock().unwrap();
         committed
             .state
@@ -324,6 +340,7 @@ impl MemoryTx<'_> {
 #[async_trait]
 impl Ledger for MemoryTx<'_> {
     async fn get_state(&self, key: &str) -> Result<Option<Vec<u8>>, LedgerError> {
+        self.context.keys_read.lock().unwrap().push(self.shown(key));
         Ok(self.network.get(&self.namespace, key))
     }
 

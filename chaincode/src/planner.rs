@@ -7,9 +7,13 @@
 //!   object held by one Atlas is never deposited by another), even if that instance was taken out
 //!   of service meanwhile: it finishes the run it holds, then takes no new work.
 //! - Any other step goes to a free in-service instance of its type (the first by robot id) or, if
-//!   none is free, waits in that type's FIFO queue; an instance that frees up (or comes into
-//!   service, or is registered) takes the head of its type's queue in the same transaction. So a
-//!   queue is never waiting while an instance of its type is free.
+//!   none is free, waits in that type's queue, bound to the in-service instance with the fewest
+//!   steps waiting for it (ties: the first by id). An instance that frees up (or comes into
+//!   service, or is registered) takes, in the same transaction, the oldest step waiting for it,
+//!   else the oldest waiting for its type: so nothing waits while an instance of its type is
+//!   free, and robots freed in one block each read their own part of the queue. An instance
+//!   leaving service hands the steps waiting for it to the least loaded in-service ones (with
+//!   none, they wait for it, and the first instance back in service takes them over).
 //! - A robot does one step at a time: a busy robot is never given another job's step.
 //! - `FailTask` and `ExpireTask` re-assign the step to another free in-service instance of its
 //!   type when the step starts its run (the previous step is of another type), it has been tried
@@ -18,7 +22,8 @@
 //!   also takes the late robot out of service (the fleet admin or the robot brings it back with
 //!   `SetRobotAvailability`).
 //! - Deadlines are per skill (`deadlineSeconds` at `RegisterRobot`, default
-//!   [`DEFAULT_DEADLINE_SECONDS`]), counted from the assigning transaction's timestamp.
+//!   [`DEFAULT_DEADLINE_SECONDS`]), fixed in the job when its plan is assigned and counted from
+//!   the assigning transaction's timestamp.
 //!
 //! # Catalog
 //! The catalog is derived from the robot registry: every robot type that `RegisterRobot` has
@@ -27,9 +32,10 @@
 //!
 //! # Keys
 //! `robotType/{type}` · `robot/{type}/{id}` · `robotIndex/{id}` → type · `job/{requestId}` ·
-//! `jobByStatus/{status}/{requestId}` · `queue/{type}/{since}/{requestId}`. A job's steps live in
-//! its own key and each robot in its own, so jobs that use different robots never write the same
-//! key; jobs competing for one robot type do read the same robot range, as they must.
+//! `jobByStatus/{status}/{requestId}` · `queue/{type}/{robotId}/{since}/{requestId}`. A job's
+//! steps live in its own key and each robot in its own, so jobs that use different robots never
+//! write the same key; a step that continues a run writes only its job. Jobs competing for one
+//! robot type do read the same robot range when a run starts, as they must.
 
 use crate::contract::{
     check_id, decode, json, page_size, Args, Contract, ListPage, Outcome, Refusal,
@@ -103,7 +109,9 @@ pub struct StepRef {
     pub step_index: usize,
 }
 
-/// A robot instance.
+/// A robot instance. Its ledger record is as of the moment it was last given a run or freed: the
+/// steps of a run change only the job (one write per step's end, not two), so queries and the
+/// answers of robot changes bring `current` and `completed_steps` up to date from the job.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub struct Robot {
@@ -114,11 +122,26 @@ pub struct Robot {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub unavailable_reason: Option<String>,
     pub status: RobotStatus,
+    /// The step it is doing (on the ledger: the first step of its run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub current: Option<StepRef>,
     pub completed_steps: u64,
     pub registered_by: String,
     pub updated_at: Timestamp,
+}
+
+impl Robot {
+    /// This robot as of `job`, the job its run is on: at the job's current step, with the steps
+    /// it completed since the run began.
+    fn caught_up(mut self, job: &Job) -> Robot {
+        if let Some(run) = &mut self.current {
+            if job.current_step > run.step_index {
+                self.completed_steps += (job.current_step - run.step_index) as u64;
+                run.step_index = job.current_step;
+            }
+        }
+        self
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -203,6 +226,8 @@ pub struct JobStep {
     pub index: usize,
     pub robot_type: String,
     pub skill: String,
+    /// The skill's deadline when the plan was assigned.
+    pub deadline_seconds: u64,
     pub status: StepStatus,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robot_id: Option<String>,
@@ -268,12 +293,14 @@ pub struct JobUpdate {
     pub assignments: Vec<Assignment>,
 }
 
-/// A waiting step in its type's queue.
+/// A waiting step in its type's queue, bound to the instance expected to take it.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
 struct QueueEntry {
     request_id: String,
     step_index: usize,
+    robot_id: String,
+    since: Timestamp,
 }
 
 /// The planner contract; `oracle` is the name the oracle chaincode is deployed under, the only
@@ -337,8 +364,8 @@ fn robot_key(robot_type: &str, id: &str) -> String {
     composite_key(ROBOT_KEY, &[robot_type, id])
 }
 
-fn queue_key(robot_type: &str, since: Timestamp, request_id: &str) -> String {
-    composite_key(QUEUE, &[robot_type, &since.sort_key(), request_id])
+fn queue_key(robot_type: &str, robot_id: &str, since: Timestamp, request_id: &str) -> String {
+    composite_key(QUEUE, &[robot_type, robot_id, &since.sort_key(), request_id])
 }
 
 /// The unit of work of one planner transaction: every job, robot and queue entry it reads, as it
@@ -520,13 +547,19 @@ impl<'a> Scheduler<'a> {
         self.jobs.insert(job.request_id.clone(), job);
     }
 
-    /// The oldest waiting step of `robot_type`'s queue, with its key.
-    async fn queue_head(&mut self, robot_type: &str) -> Outcome<Option<(String, QueueEntry)>> {
-        let prefix = composite_key(QUEUE, &[robot_type]);
-        let mut entries: BTreeMap<String, QueueEntry> = BTreeMap::new();
-        for (key, bytes) in self.ledger.get_by_partial_key(QUEUE, &[robot_type]).await? {
+    /// The steps waiting for `robot_type` (those bound to `robot_id` only, when given) as this
+    /// transaction sees them, oldest first, with their keys.
+    async fn waiting(
+        &mut self,
+        robot_type: &str,
+        robot_id: Option<&str>,
+    ) -> Outcome<Vec<(String, QueueEntry)>> {
+        let attributes: Vec<&str> = std::iter::once(robot_type).chain(robot_id).collect();
+        let prefix = composite_key(QUEUE, &attributes);
+        let mut entries: Vec<(String, QueueEntry)> = Vec::new();
+        for (key, bytes) in self.ledger.get_by_partial_key(QUEUE, &attributes).await? {
             if !self.queue_removed.contains(&key) {
-                entries.insert(key, decode("queue entry", &bytes)?);
+                entries.push((key, decode("queue entry", &bytes)?));
             }
         }
         entries.extend(
@@ -535,7 +568,59 @@ impl<'a> Scheduler<'a> {
                 .filter(|(k, _)| k.starts_with(&prefix))
                 .map(|(k, v)| (k.clone(), v.clone())),
         );
-        Ok(entries.into_iter().next())
+        entries.sort_by(|(_, a), (_, b)| {
+            (a.since, &a.request_id, a.step_index).cmp(&(b.since, &b.request_id, b.step_index))
+        });
+        Ok(entries)
+    }
+
+    /// The instance of `robot_type` other than `except` that a waiting step is bound to: the
+    /// in-service one with the fewest steps waiting for it (ties: the first by id), else, with
+    /// none in service, any by the same rule.
+    async fn least_loaded(
+        &mut self,
+        robot_type: &str,
+        except: Option<&str>,
+    ) -> Outcome<Option<String>> {
+        let mut load: BTreeMap<String, usize> = BTreeMap::new();
+        for (_, entry) in self.waiting(robot_type, None).await? {
+            *load.entry(entry.robot_id).or_default() += 1;
+        }
+        Ok(self
+            .robots_of_type(robot_type)
+            .await?
+            .into_iter()
+            .filter(|r| Some(r.id.as_str()) != except)
+            .min_by_key(|r| {
+                (
+                    !r.available,
+                    load.get(&r.id).copied().unwrap_or(0),
+                    r.id.clone(),
+                )
+            })
+            .map(|r| r.id))
+    }
+
+    /// Puts step `index` of `job` in its type's queue, bound to the least loaded instance.
+    async fn enqueue(&mut self, job: &mut Job, index: usize) -> Outcome<()> {
+        let robot_type = job.steps[index].robot_type.clone();
+        let robot_id = self
+            .least_loaded(&robot_type, None)
+            .await?
+            .unwrap_or_default();
+        let step = &mut job.steps[index];
+        step.status = StepStatus::Waiting;
+        step.waiting_since = Some(self.now);
+        self.queue_added.insert(
+            queue_key(&robot_type, &robot_id, self.now, &job.request_id),
+            QueueEntry {
+                request_id: job.request_id.clone(),
+                step_index: index,
+                robot_id,
+                since: self.now,
+            },
+        );
+        Ok(())
     }
 
     fn remove_from_queue(&mut self, key: String) {
@@ -544,26 +629,26 @@ impl<'a> Scheduler<'a> {
         }
     }
 
-    async fn deadline_seconds(&mut self, robot_type: &str, skill: &str) -> Outcome<u64> {
-        let record = self.robot_type(robot_type).await?;
-        match record.and_then(|t| t.skills.into_iter().find(|s| s.name == skill)) {
-            Some(spec) => Ok(spec.deadline_seconds),
-            None => refuse!("robot type {robot_type} has no skill {skill} in the registry"),
-        }
+    /// Moves a waiting step of `robot_type` to the part of the queue of `robot_id`.
+    fn rebind(&mut self, robot_type: &str, key: String, mut entry: QueueEntry, robot_id: &str) {
+        self.remove_from_queue(key);
+        entry.robot_id = robot_id.to_string();
+        self.queue_added.insert(
+            queue_key(robot_type, robot_id, entry.since, &entry.request_id),
+            entry,
+        );
     }
 
-    /// Gives step `index` of `job` to `robot` (the caller stores the job).
-    async fn assign(&mut self, job: &mut Job, index: usize, mut robot: Robot) -> Outcome<()> {
-        let step = &job.steps[index];
-        let deadline = self
-            .now
-            .plus_seconds(self.deadline_seconds(&step.robot_type, &step.skill).await?);
+    /// Gives step `index` of `job` to robot `robot_id`, with its skill's deadline (the caller
+    /// stores the job and, when the robot starts a run here, the robot).
+    fn give_step(&mut self, job: &mut Job, index: usize, robot_id: &str) {
         let step = &mut job.steps[index];
+        let deadline = self.now.plus_seconds(step.deadline_seconds);
         step.status = StepStatus::Assigned;
-        step.robot_id = Some(robot.id.clone());
+        step.robot_id = Some(robot_id.to_string());
         step.waiting_since = None;
         step.attempts.push(Attempt {
-            robot_id: robot.id.clone(),
+            robot_id: robot_id.to_string(),
             assigned_at: self.now,
             deadline,
             ended_at: None,
@@ -574,23 +659,28 @@ impl<'a> Scheduler<'a> {
         self.assignments.push(Assignment {
             request_id: job.request_id.clone(),
             step_index: index,
-            robot_id: robot.id.clone(),
+            robot_id: robot_id.to_string(),
             robot_type: step.robot_type.clone(),
             skill: step.skill.clone(),
             assigned_at: self.now,
             deadline,
         });
+    }
+
+    /// Gives step `index` of `job` to the free `robot`, which starts a run there.
+    fn assign(&mut self, job: &mut Job, index: usize, mut robot: Robot) {
+        self.give_step(job, index, &robot.id);
         robot.status = RobotStatus::Busy;
         robot.current = Some(StepRef {
             request_id: job.request_id.clone(),
             step_index: index,
         });
         self.put_robot(robot);
-        Ok(())
     }
 
     /// Starts step `index` of a stored job: on `sticky` (the robot that did the previous step of
-    /// the same type), else on a free instance, else in the queue.
+    /// the same type, whose record does not change: it holds the job already), else on a free
+    /// instance, else in the queue.
     async fn start_step(
         &mut self,
         request_id: &str,
@@ -599,68 +689,106 @@ impl<'a> Scheduler<'a> {
     ) -> Outcome<()> {
         let mut job = self.existing_job(request_id).await?;
         job.current_step = index;
-        let robot = match sticky {
-            Some(id) => Some(self.existing_robot(id).await?),
+        match sticky {
+            Some(id) => self.give_step(&mut job, index, id),
             None => {
-                self.free_robot(&job.steps[index].robot_type.clone(), None)
-                    .await?
-            }
-        };
-        match robot {
-            Some(robot) => self.assign(&mut job, index, robot).await?,
-            None => {
-                let step = &mut job.steps[index];
-                step.status = StepStatus::Waiting;
-                step.waiting_since = Some(self.now);
-                let key = queue_key(&step.robot_type, self.now, request_id);
-                self.queue_added.insert(
-                    key,
-                    QueueEntry {
-                        request_id: request_id.to_string(),
-                        step_index: index,
-                    },
-                );
+                let robot_type = job.steps[index].robot_type.clone();
+                match self.free_robot(&robot_type, None).await? {
+                    Some(robot) => self.assign(&mut job, index, robot),
+                    None => self.enqueue(&mut job, index).await?,
+                }
             }
         }
         self.put_job(job);
         Ok(())
     }
 
-    /// Gives free in-service instances of `robot_type` to its waiting steps, oldest first.
-    async fn serve_queue(&mut self, robot_type: &str) -> Outcome<()> {
-        while let Some((key, entry)) = self.queue_head(robot_type).await? {
-            let Some(robot) = self.free_robot(robot_type, None).await? else {
-                break;
-            };
+    /// A free in-service robot takes the oldest step waiting for it, else the oldest waiting
+    /// for its type: its own part of the queue is all it reads while it has work there, so
+    /// robots freed in one block do not collide over one queue head (found by
+    /// benchmarks/ledger-throughput.sh: CompleteTask at 32 robots).
+    async fn take_waiting_step(&mut self, robot_id: &str) -> Outcome<()> {
+        let robot = self.existing_robot(robot_id).await?;
+        if !robot.available || robot.current.is_some() {
+            return Ok(());
+        }
+        let mut waiting = self.waiting(&robot.robot_type, Some(robot_id)).await?;
+        if waiting.is_empty() {
+            waiting = self.waiting(&robot.robot_type, None).await?;
+        }
+        if let Some((key, entry)) = waiting.into_iter().next() {
             self.remove_from_queue(key);
             let mut job = self.existing_job(&entry.request_id).await?;
-            self.assign(&mut job, entry.step_index, robot).await?;
+            self.assign(&mut job, entry.step_index, robot);
             self.put_job(job);
         }
         Ok(())
     }
 
-    /// Frees a robot whose step ended; in service, it takes the head of its type's queue.
-    ///
-    /// Only this robot is free now (a step waits only while every instance of its type is busy),
-    /// so it takes the head itself, without reading the other instances: their records change
-    /// with every step they do, and reading them would make each step's end conflict with the
-    /// whole fleet's (found by benchmarks/ledger-throughput.sh: CompleteTask at 8 robots).
-    async fn release(&mut self, robot_id: &str) -> Outcome<()> {
-        let mut robot = self.existing_robot(robot_id).await?;
-        robot.status = RobotStatus::Idle;
-        robot.current = None;
-        let (available, robot_type) = (robot.available, robot.robot_type.clone());
-        self.put_robot(robot.clone());
-        if available {
-            if let Some((key, entry)) = self.queue_head(&robot_type).await? {
-                self.remove_from_queue(key);
-                let mut job = self.existing_job(&entry.request_id).await?;
-                self.assign(&mut job, entry.step_index, robot).await?;
-                self.put_job(job);
+    /// A robot (re)entering service: it takes over the steps bound to instances of its type
+    /// that are out of service (bound there while none was in), then takes a step if free.
+    async fn enter_service(&mut self, robot_id: &str) -> Outcome<()> {
+        let robot = self.existing_robot(robot_id).await?;
+        let robot_type = robot.robot_type.clone();
+        let in_service: BTreeSet<String> = self
+            .robots_of_type(&robot_type)
+            .await?
+            .into_iter()
+            .filter(|r| r.available)
+            .map(|r| r.id)
+            .collect();
+        for (key, entry) in self.waiting(&robot_type, None).await? {
+            if !in_service.contains(&entry.robot_id) {
+                self.rebind(&robot_type, key, entry, robot_id);
             }
         }
+        self.take_waiting_step(robot_id).await
+    }
+
+    /// A robot leaving the service of `robot_type` (out of service, or registered under another
+    /// type): the steps bound to it move to the least loaded other in-service instances; with
+    /// none in service they stay until one enters service.
+    async fn leave_service(&mut self, robot_id: &str, robot_type: &str) -> Outcome<()> {
+        for (key, entry) in self.waiting(robot_type, Some(robot_id)).await? {
+            let Some(other) = self.least_loaded(robot_type, Some(robot_id)).await? else {
+                break;
+            };
+            if !self.robots[&other].available {
+                break;
+            }
+            self.rebind(robot_type, key, entry, &other);
+        }
         Ok(())
+    }
+
+    /// Frees the robot of `robot_type` whose run on a job ended before step `run_end` (the
+    /// steps it completed in the run are counted now); in service, it takes a waiting step.
+    async fn release(&mut self, robot_id: &str, robot_type: &str, run_end: usize) -> Outcome<()> {
+        let mut robot = self.robot_of_type(robot_id, robot_type).await?;
+        if let Some(run) = robot.current.take() {
+            robot.completed_steps += run_end.saturating_sub(run.step_index) as u64;
+        }
+        robot.status = RobotStatus::Idle;
+        self.put_robot(robot);
+        self.take_waiting_step(robot_id).await
+    }
+
+    /// Robot `id` as queries show it.
+    async fn robot_now(&mut self, id: &str) -> Outcome<Robot> {
+        let robot = self.existing_robot(id).await?;
+        self.shown(robot).await
+    }
+
+    /// `robot` as queries show it: brought up to date with the job it holds.
+    async fn shown(&mut self, robot: Robot) -> Outcome<Robot> {
+        let job = match &robot.current {
+            Some(run) => self.job(&run.request_id).await?,
+            None => None,
+        };
+        Ok(match job {
+            Some(job) => robot.caught_up(&job),
+            None => robot,
+        })
     }
 
     /// After step `index` of a stored job failed or expired on `robot_id` (already released):
@@ -691,7 +819,7 @@ impl<'a> Scheduler<'a> {
         };
         match replacement {
             Some(robot) => {
-                self.assign(&mut job, index, robot).await?;
+                self.assign(&mut job, index, robot);
                 self.put_job(job);
                 Ok(true)
             }
@@ -944,11 +1072,14 @@ async fn register_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8
     let robot =
         match existing {
             Some(mut robot) => {
-                if robot.robot_type != record.name && robot.current.is_some() {
-                    refuse!(
-                    "robot {id} is busy with a step of job {}; it can change type only when idle",
-                    robot.current.as_ref().map(|c| c.request_id.as_str()).unwrap_or_default()
-                );
+                if robot.robot_type != record.name {
+                    if let Some(run) = &robot.current {
+                        refuse!(
+                            "robot {id} is busy with a step of job {}; it can change type only when idle",
+                            run.request_id
+                        );
+                    }
+                    s.leave_service(id, &robot.robot_type).await?;
                 }
                 robot.robot_type = record.name.clone();
                 robot.registered_by = caller.name();
@@ -967,8 +1098,8 @@ async fn register_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8
             },
         };
     s.put_robot(robot);
-    s.serve_queue(&record.name).await?;
-    let robot = s.robots[id].clone();
+    s.enter_service(id).await?;
+    let robot = s.robot_now(id).await?;
     let assignments = s.commit().await?;
     robot_update(ledger, robot, assignments)
 }
@@ -996,9 +1127,11 @@ async fn set_robot_availability(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcom
     let robot_type = robot.robot_type.clone();
     s.put_robot(robot);
     if available {
-        s.serve_queue(&robot_type).await?;
+        s.enter_service(id).await?;
+    } else {
+        s.leave_service(id, &robot_type).await?;
     }
-    let robot = s.robots[id].clone();
+    let robot = s.robot_now(id).await?;
     let assignments = s.commit().await?;
     robot_update(ledger, robot, assignments)
 }
@@ -1020,12 +1153,11 @@ async fn get_catalog(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> 
 async fn list_robots(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     Args::expect(args, &[])?;
     require_member(&ledger.caller()?)?;
-    let robots: Vec<Robot> = ledger
-        .get_by_partial_key(ROBOT_KEY, &[])
-        .await?
-        .iter()
-        .map(|(_, bytes)| decode("robot", bytes))
-        .collect::<Outcome<_>>()?;
+    let mut s = Scheduler::new(ledger)?;
+    let mut robots = Vec::new();
+    for (_, bytes) in ledger.get_by_partial_key(ROBOT_KEY, &[]).await? {
+        robots.push(s.shown(decode("robot", &bytes)?).await?);
+    }
     json(&robots)
 }
 
@@ -1034,7 +1166,7 @@ async fn get_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     require_member(&ledger.caller()?)?;
     let id = a.text(0, "robotId")?;
     check_id("the robot id", id)?;
-    json(&Scheduler::new(ledger)?.existing_robot(id).await?)
+    json(&Scheduler::new(ledger)?.robot_now(id).await?)
 }
 
 /// `planJson` of `AssignPlan`.
@@ -1092,6 +1224,11 @@ impl PlannerContract {
                     index,
                     robot_type: step.robot.clone(),
                     skill: step.skill.clone(),
+                    deadline_seconds: types
+                        .iter()
+                        .find(|t| t.name == step.robot)
+                        .and_then(|t| t.skills.iter().find(|k| k.name == step.skill))
+                        .map_or(DEFAULT_DEADLINE_SECONDS, |k| k.deadline_seconds),
                     status: StepStatus::Pending,
                     robot_id: None,
                     waiting_since: None,
@@ -1238,13 +1375,10 @@ async fn complete_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>
     }
     let sticky = !last && job.steps[index + 1].robot_type == robot_type;
     s.put_job(job);
-    let mut robot = s.robot_of_type(&robot_id, &robot_type).await?;
-    robot.completed_steps += 1;
-    s.put_robot(robot);
     if sticky {
         s.start_step(request_id, index + 1, Some(&robot_id)).await?;
     } else {
-        s.release(&robot_id).await?;
+        s.release(&robot_id, &robot_type, index + 1).await?;
         if !last {
             s.start_step(request_id, index + 1, None).await?;
         }
@@ -1307,8 +1441,9 @@ async fn fail_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
         "step {index} ({}) failed on {robot_id}: {reason}",
         job.steps[index].label()
     );
+    let robot_type = job.steps[index].robot_type.clone();
     s.put_job(job);
-    s.release(&robot_id).await?;
+    s.release(&robot_id, &robot_type, index).await?;
     finish_retry(ledger, s, request_id, index, &robot_id, what).await
 }
 
@@ -1352,14 +1487,16 @@ async fn expire_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> 
         AttemptOutcome::Expired,
         Some("deadline passed".into()),
     );
+    let robot_type = job.steps[index].robot_type.clone();
     s.put_job(job);
-    let mut robot = s.existing_robot(&robot_id).await?;
+    let mut robot = s.robot_of_type(&robot_id, &robot_type).await?;
     robot.available = false;
     robot.unavailable_reason = Some(format!(
         "missed the deadline of step {index} of job {request_id}"
     ));
     s.put_robot(robot);
-    s.release(&robot_id).await?;
+    s.leave_service(&robot_id, &robot_type).await?;
+    s.release(&robot_id, &robot_type, index).await?;
     finish_retry(ledger, s, request_id, index, &robot_id, what).await
 }
 

@@ -830,10 +830,115 @@ async fn ending_a_step_reads_no_other_robot_so_a_busy_fleet_does_not_collide() {
     // The freed robot takes the waiting step; it read the queue, never the other robots, whose
     // records every step of theirs rewrites (on a peer: a phantom read, the end invalidated).
     assert_eq!(n.assignee(&c, 0).await, robot);
+    // c waited bound to the freed robot (the least loaded, first by id): the robot read only its
+    // own part of the queue, so robots freed in one block do not collide over one queue head.
     assert_eq!(
         done.ranges_read,
-        ["planner/queue~Atlas"],
+        [format!("planner/queue~Atlas~{robot}")],
         "{:?}",
         done.ranges_read
     );
+}
+
+#[tokio::test]
+async fn a_step_of_a_run_reads_and_writes_only_its_job() {
+    let n = Net::fleet().await;
+    let (id, _) = n.planned("Atlas:Navigate;Atlas:Grasp;Atlas:Deposit").await;
+    let done = n.complete(&id, 0).await;
+    assert_eq!(done.keys_read, [format!("planner/job~{id}")]);
+    assert!(done.ranges_read.is_empty(), "{:?}", done.ranges_read);
+    assert_eq!(done.attempted_writes, 1, "the job, not the robot");
+    // Queries show the robot as of the job all the same.
+    let robot = n.robot("atlas-1").await;
+    assert_eq!(robot["current"]["stepIndex"], 1);
+    assert_eq!(robot["completedSteps"], 1);
+    let listed = n.query("planner", "ListRobots", &[]).await;
+    let listed = listed
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["id"] == "atlas-1")
+        .unwrap()
+        .clone();
+    assert_eq!(listed, robot);
+    n.complete(&id, 1).await;
+    n.complete(&id, 2).await;
+    let robot = n.robot("atlas-1").await;
+    assert!(robot.get("current").is_none());
+    assert_eq!(robot["completedSteps"], 3);
+}
+
+#[tokio::test]
+async fn a_robot_with_nothing_waiting_for_it_takes_the_oldest_waiting_step_of_its_type() {
+    let n = Net::fleet().await;
+    let (a, _) = n.planned("Atlas:Navigate").await;
+    let (b, _) = n.planned("Atlas:Navigate").await;
+    // Three wait, bound in turn to the least loaded Atlas: c and e to atlas-1, d to atlas-2.
+    let mut waiting = Vec::new();
+    for _ in 0..3 {
+        n.net.advance(1);
+        waiting.push(n.planned("Atlas:Navigate").await.0);
+    }
+    let [c, d, e] = [&waiting[0], &waiting[1], &waiting[2]];
+    assert_eq!(n.assignee(&b, 0).await, "atlas-2");
+    n.complete(&b, 0).await;
+    assert_eq!(n.assignee(d, 0).await, "atlas-2", "its own first");
+    let stolen = n.complete(d, 0).await;
+    assert_eq!(
+        n.assignee(c, 0).await,
+        "atlas-2",
+        "then the oldest of the type, though bound to the busy atlas-1"
+    );
+    assert_eq!(
+        stolen.ranges_read,
+        ["planner/queue~Atlas~atlas-2", "planner/queue~Atlas"]
+    );
+    n.complete(&a, 0).await;
+    assert_eq!(n.assignee(e, 0).await, "atlas-1");
+}
+
+#[tokio::test]
+async fn steps_waiting_for_a_robot_leaving_service_go_to_one_in_service() {
+    let n = Net::fleet().await;
+    let (a, _) = n.planned("Atlas:Navigate").await;
+    let (b, _) = n.planned("Atlas:Navigate").await;
+    let (c, _) = n.planned("Atlas:Navigate").await;
+    assert_eq!(n.assignee(&a, 0).await, "atlas-1");
+    // c waits for atlas-1, which is taken out of service: c moves to atlas-2.
+    n.ok(
+        "planner",
+        &fleet_admin(),
+        "SetRobotAvailability",
+        &["atlas-1", "false"],
+    )
+    .await;
+    n.complete(&a, 0).await;
+    assert_eq!(n.job(&c).await["steps"][0]["status"], "WAITING");
+    n.complete(&b, 0).await;
+    assert_eq!(n.assignee(&c, 0).await, "atlas-2");
+
+    // With no Atlas in service a step waits bound to one out of service; an Atlas coming back
+    // into service takes it over, before the steps bound to it later.
+    n.ok(
+        "planner",
+        &fleet_admin(),
+        "SetRobotAvailability",
+        &["atlas-2", "false"],
+    )
+    .await;
+    n.net.advance(1);
+    let (d, _) = n.planned("Atlas:Navigate").await;
+    assert_eq!(n.job(&d).await["steps"][0]["status"], "WAITING");
+    n.ok(
+        "planner",
+        &fleet_admin(),
+        "SetRobotAvailability",
+        &["atlas-2", "true"],
+    )
+    .await;
+    n.net.advance(1);
+    let (e, _) = n.planned("Atlas:Navigate").await;
+    n.complete(&c, 0).await;
+    assert_eq!(n.assignee(&d, 0).await, "atlas-2");
+    assert_eq!(n.job(&e).await["steps"][0]["status"], "WAITING");
 }
