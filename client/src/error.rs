@@ -2,7 +2,10 @@
 //!
 //! [`classify`] sorts a failed submission: an endorsement the chaincode answered with an error
 //! response ("chaincode response …") and any client-side mistake (invalid argument, permission)
-//! are refusals; unreachable or overloaded peers and orderers (unavailable, deadline exceeded,
+//! are refusals — except when the gateway's own org endorsed and only another org's peer refused:
+//! the two peers then disagree because one has not committed the latest block yet (a robot that
+//! reports a step the moment its peer announced it meets the other org's peer a block behind),
+//! which is transient; unreachable or overloaded peers and orderers (unavailable, deadline exceeded,
 //! resource exhausted, aborted without a chaincode response) and commit-status failures are
 //! transient; a transaction invalidated with `MVCC_READ_CONFLICT` or `PHANTOM_READ_CONFLICT` is a
 //! conflict; any other validation code is a refusal.
@@ -41,11 +44,26 @@ fn is_chaincode_response(error: &TransactionError) -> bool {
             .any(|d| d.message.contains("chaincode response"))
 }
 
+/// Whether the refusal came after the gateway's first (own org's) endorsement succeeded: Fabric's
+/// gateway says "failed to endorse transaction" when its first endorser refuses, and "failed to
+/// collect enough transaction endorsements" when a later one of the plan does.
+fn peers_disagree(error: &TransactionError) -> bool {
+    error
+        .status
+        .message()
+        .starts_with("failed to collect enough transaction endorsements")
+}
+
 /// Sorts a submission failure into refusal, conflict or transient error (module docs).
 pub fn classify(error: GatewayError) -> SubmitError {
     let text = error.to_string();
     match &error {
-        GatewayError::Endorse(e) if is_chaincode_response(e) => SubmitError::Refused(text),
+        GatewayError::Endorse(e) if is_chaincode_response(e) && !peers_disagree(e) => {
+            SubmitError::Refused(text)
+        }
+        GatewayError::Endorse(e) if is_chaincode_response(e) => SubmitError::Transient(format!(
+            "the gateway's peer endorsed but another org's peer refused, most likely a block behind: {text}"
+        )),
         GatewayError::Endorse(e) | GatewayError::Submit(e) => match e.status.code() {
             Code::Unavailable
             | Code::DeadlineExceeded
@@ -71,9 +89,13 @@ mod tests {
     use fabric_gateway::pb::gateway::ErrorDetail;
 
     fn endorse(code: Code, detail: &str) -> GatewayError {
+        endorse_with(code, "failed to endorse transaction", detail)
+    }
+
+    fn endorse_with(code: Code, message: &str, detail: &str) -> GatewayError {
         GatewayError::Endorse(Box::new(TransactionError {
             transaction_id: "tx".into(),
-            status: tonic_012::Status::new(code, "failed to endorse transaction"),
+            status: tonic_012::Status::new(code, message),
             details: vec![ErrorDetail {
                 address: "peer0.fleet:7051".into(),
                 msp_id: "FleetMSP".into(),
@@ -113,5 +135,18 @@ mod tests {
             classify(GatewayError::Connection("reset".into())),
             SubmitError::Transient(_)
         ));
+    }
+
+    #[test]
+    fn a_refusal_by_another_orgs_peer_after_the_gateways_own_endorsed_is_transient() {
+        // As peer0.users answered a robot whose CompleteTask peer0.fleet had just announced.
+        let lagging = endorse_with(
+            Code::Aborted,
+            "failed to collect enough transaction endorsements, see attached details for more info",
+            "chaincode response 500, CompleteTask: step 8 is not the current step of job j1",
+        );
+        assert!(
+            matches!(classify(lagging), SubmitError::Transient(m) if m.contains("a block behind"))
+        );
     }
 }
