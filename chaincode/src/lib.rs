@@ -7,6 +7,7 @@
 //! committed plan step by step on the registered robots ([`planner`]). A third, [`probe`], is a
 //! rule-free one-key write: the benchmarks' baseline.
 
+pub mod committee;
 pub mod contract;
 pub mod fabric;
 pub mod identity;

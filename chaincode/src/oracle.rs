@@ -7,6 +7,7 @@
 //! every provider's reputation, so two plans committed in the same block conflict: the running
 //! mean is sequential by nature.
 
+use crate::committee::{self, Finalize, OracleMode, RequestCommittee};
 use crate::contract::{
     check_id, decode, json, page_size, Args, Contract, ListPage, Outcome, Refusal,
 };
@@ -14,7 +15,7 @@ use crate::identity::{require, require_member, ORACLE, ORACLE_ADMIN, USER};
 use crate::ledger::{composite_key, Ledger, WriteSet};
 use crate::planner::JobUpdate;
 use crate::refuse;
-use crate::report::{verify, Context, ProviderRegistration, Report};
+use crate::report::{report_of, verify, Context, ProviderRegistration, Report};
 use crate::time::Timestamp;
 use async_trait::async_trait;
 use serde::{Deserialize, Serialize};
@@ -93,6 +94,9 @@ pub struct Request {
     pub failed_at: Option<Timestamp>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fail_reason: Option<String>,
+    /// Submitted in committee mode: the nodes that answer, the quorum and the deadlines.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub committee: Option<RequestCommittee>,
 }
 
 /// A report as stored: what the oracle submitted and what the contract derived from it.
@@ -146,7 +150,7 @@ impl Default for OracleContract {
 }
 
 /// The functions of the contract, as the peer CLI calls them.
-pub const ORACLE_FUNCTIONS: [&str; 8] = [
+pub const ORACLE_FUNCTIONS: [&str; 13] = [
     "SubmitIntent",
     "SubmitPlan",
     "GetRequest",
@@ -155,6 +159,11 @@ pub const ORACLE_FUNCTIONS: [&str; 8] = [
     "RegisterOracle",
     "ExpireRequest",
     "GetHistory",
+    "SetOracleMode",
+    "GetCommittee",
+    "CommitAnswer",
+    "RevealAnswer",
+    "FinalizePlan",
 ];
 
 #[async_trait]
@@ -171,6 +180,11 @@ impl Contract for OracleContract {
             "RegisterOracle" => register_oracle(ledger, rest).await,
             "ExpireRequest" => expire_request(ledger, rest).await,
             "GetHistory" => get_history(ledger, rest).await,
+            "SetOracleMode" => set_oracle_mode(ledger, rest).await,
+            "GetCommittee" => get_committee(ledger, rest).await,
+            "CommitAnswer" => commit_answer(ledger, rest).await,
+            "RevealAnswer" => reveal_answer(ledger, rest).await,
+            "FinalizePlan" => self.finalize_plan(ledger, rest).await,
             other => {
                 return Err(format!(
                     "unknown function {other:?}; the oracle chaincode has {}",
@@ -216,7 +230,7 @@ fn store_request(writes: &mut WriteSet, before: Option<&Request>, request: &Requ
     writes.put_json(request_key(&request.id), request);
 }
 
-fn sha256_hex(bytes: &[u8]) -> String {
+pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
     Sha256::digest(bytes)
         .iter()
         .map(|b| format!("{b:02x}"))
@@ -259,6 +273,15 @@ async fn submit_intent(
     require(&caller, USER, "submit an intent")?;
     let intent = check_intent(&args[0])?;
     let now = ledger.tx_timestamp()?;
+    let settings = committee::load_settings(ledger).await?;
+    let committee = match settings.mode {
+        OracleMode::Report => None,
+        OracleMode::Committee => Some(committee::committee_for_new_request(
+            &settings,
+            &load_providers(ledger).await?,
+            now,
+        )?),
+    };
     let request = Request {
         id: ledger.tx_id(),
         intent: intent.to_string(),
@@ -274,6 +297,7 @@ async fn submit_intent(
         planned_at: None,
         failed_at: None,
         fail_reason: None,
+        committee,
     };
     let mut writes = WriteSet::default();
     store_request(&mut writes, None, &request);
@@ -352,38 +376,72 @@ impl OracleContract {
             );
         }
         let id = a.text(0, "requestId")?;
-        let before = load_request(ledger, id).await?;
-        match before.status {
-            RequestStatus::Pending => {}
-            RequestStatus::Planned => refuse!(
-                "request {id} is already PLANNED (tx {})",
-                before.planned_tx_id.as_deref().unwrap_or("unknown")
-            ),
-            RequestStatus::Failed => refuse!(
-                "request {id} is FAILED ({}); it takes no plan",
-                before
-                    .fail_reason
-                    .as_deref()
-                    .unwrap_or("no reason recorded")
-            ),
+        let before = pending_request(ledger, id).await?;
+        if before.committee.is_some() {
+            refuse!("request {id} was submitted in committee mode: its plan comes from FinalizePlan over the committee's revealed answers, not from a report");
         }
         let report = Report::from_json(a.text(1, "reportJson")?)?;
+        self.commit_plan(
+            ledger,
+            before,
+            &providers,
+            |_| Ok(Some(report)),
+            caller.name(),
+        )
+        .await
+    }
+
+    /// FinalizePlan: the committee's revealed answers scored and planned as a verified report,
+    /// or the request failed when the quorum can no longer be reached.
+    async fn finalize_plan(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+        let a = Args::expect(args, &["requestId"])?;
+        let before = pending_request(ledger, a.text(0, "requestId")?).await?;
+        let providers = load_providers(ledger).await?;
+        let answers = match committee::finalize(ledger, &before, &providers).await? {
+            Finalize::Score(answers) => answers,
+            Finalize::Fail(reason) => return fail_request(ledger, &before, reason).await,
+        };
+        let caller = ledger.caller()?;
+        self.commit_plan(
+            ledger,
+            before,
+            &providers,
+            |ctx| report_of(answers, ctx),
+            caller.name(),
+        )
+        .await
+    }
+
+    /// Verifies the report `report` makes from the on-ledger facts, stores it, updates the
+    /// reputations and assigns its plan; `Ok(None)` from `report` (no valid answer) fails the
+    /// request.
+    async fn commit_plan(
+        &self,
+        ledger: &dyn Ledger,
+        before: Request,
+        providers: &BTreeMap<String, ProviderRecord>,
+        report: impl FnOnce(&Context) -> Outcome<Option<Report>>,
+        submitted_by: String,
+    ) -> Outcome<Vec<u8>> {
+        let id = before.id.as_str();
         let catalog = self.catalog(ledger).await?;
         let reputations = load_reputations(ledger).await?;
         let registrations: BTreeMap<String, ProviderRegistration> = providers
             .iter()
             .map(|(k, v)| (k.clone(), v.registration.clone()))
             .collect();
-        let verified = verify(
-            &report,
-            &Context {
-                request_id: id,
-                intent_hash: &before.intent_hash,
-                catalog: &catalog,
-                providers: &registrations,
-                reputations: &reputations,
-            },
-        )?;
+        let ctx = Context {
+            request_id: id,
+            intent_hash: &before.intent_hash,
+            catalog: &catalog,
+            providers: &registrations,
+            reputations: &reputations,
+        };
+        let Some(report) = report(&ctx)? else {
+            return fail_request(ledger, &before, "no revealed answer is a valid plan".into())
+                .await;
+        };
+        let verified = verify(&report, &ctx)?;
 
         let plan_text = verified.plan.to_text();
         let plan_json = serde_json::json!({ "plan": plan_text }).to_string();
@@ -420,7 +478,7 @@ impl OracleContract {
         let stored = StoredReport {
             submitted: &report,
             verified: &verified.round,
-            submitted_by: caller.name(),
+            submitted_by,
             tx_id,
         };
         writes.put_json(composite_key(REPORT, &[id]), &stored);
@@ -472,6 +530,11 @@ struct RequestWithReport {
     #[serde(flatten)]
     request: Request,
     report: Option<serde_json::Value>,
+    /// Committee mode: the commitments and reveals so far.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    commitments: Option<Vec<committee::Commitment>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reveals: Option<Vec<committee::Reveal>>,
 }
 
 async fn get_request(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
@@ -483,7 +546,19 @@ async fn get_request(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> 
         Some(bytes) => Some(decode("report", &bytes)?),
         None => None,
     };
-    json(&RequestWithReport { request, report })
+    let (commitments, reveals) = match request.committee {
+        Some(_) => {
+            let (commits, reveals) = committee::round_state(ledger, id).await?;
+            (Some(commits), Some(reveals))
+        }
+        None => (None, None),
+    };
+    json(&RequestWithReport {
+        request,
+        report,
+        commitments,
+        reveals,
+    })
 }
 
 async fn list_requests(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
@@ -583,21 +658,67 @@ async fn expire_request(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8
             now.seconds_until(before.expires_at)
         );
     }
-    let mut request = before.clone();
     let reason = format!(
         "no plan was committed within {} s",
         before.created_at.seconds_until(before.expires_at)
     );
+    fail_request(ledger, &before, reason).await
+}
+
+/// Turns a PENDING request FAILED for `reason`.
+async fn fail_request(ledger: &dyn Ledger, before: &Request, reason: String) -> Outcome<Vec<u8>> {
+    let mut request = before.clone();
     request.status = RequestStatus::Failed;
-    request.failed_at = Some(now);
+    request.failed_at = Some(ledger.tx_timestamp()?);
     request.fail_reason = Some(reason.clone());
     let mut writes = WriteSet::default();
-    store_request(&mut writes, Some(&before), &request);
+    store_request(&mut writes, Some(before), &request);
     writes.flush(ledger).await?;
     // The request never became a job, but whoever waits for its outcome listens for JobFailed.
-    let event = serde_json::json!({ "requestId": id, "jobStatus": "FAILED", "reason": reason, "assignments": [] });
+    let event = serde_json::json!({ "requestId": request.id, "jobStatus": "FAILED", "reason": reason, "assignments": [] });
     ledger.set_event("JobFailed", event.to_string().into_bytes())?;
     json(&request)
+}
+
+/// Request `id`, which must still wait for a plan.
+async fn pending_request(ledger: &dyn Ledger, id: &str) -> Outcome<Request> {
+    let request = load_request(ledger, id).await?;
+    match request.status {
+        RequestStatus::Pending => Ok(request),
+        RequestStatus::Planned => refuse!(
+            "request {id} is already PLANNED (tx {})",
+            request.planned_tx_id.as_deref().unwrap_or("unknown")
+        ),
+        RequestStatus::Failed => refuse!(
+            "request {id} is FAILED ({}); it takes no plan",
+            request
+                .fail_reason
+                .as_deref()
+                .unwrap_or("no reason recorded")
+        ),
+    }
+}
+
+async fn set_oracle_mode(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    committee::set_oracle_mode(ledger, args, &load_providers(ledger).await?).await
+}
+
+async fn get_committee(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    Args::expect(args, &[])?;
+    require_member(&ledger.caller()?)?;
+    committee::get_committee(ledger, &load_providers(ledger).await?).await
+}
+
+async fn commit_answer(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["requestId", "commitment"])?;
+    let request = pending_request(ledger, a.text(0, "requestId")?).await?;
+    committee::commit_answer(ledger, &request, a.text(1, "commitment")?.trim()).await
+}
+
+async fn reveal_answer(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["requestId", "raw", "salt"])?;
+    let request = pending_request(ledger, a.text(0, "requestId")?).await?;
+    committee::reveal_answer(ledger, &request, a.text(1, "raw")?, a.text(2, "salt")?).await
 }
 
 /// One committed change of a request, as `GetHistory` lists it.

@@ -365,7 +365,10 @@ fn robot_key(robot_type: &str, id: &str) -> String {
 }
 
 fn queue_key(robot_type: &str, robot_id: &str, since: Timestamp, request_id: &str) -> String {
-    composite_key(QUEUE, &[robot_type, robot_id, &since.sort_key(), request_id])
+    composite_key(
+        QUEUE,
+        &[robot_type, robot_id, &since.sort_key(), request_id],
+    )
 }
 
 /// The unit of work of one planner transaction: every job, robot and queue entry it reads, as it
@@ -1069,34 +1072,33 @@ async fn register_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8
         ),
         _ => s.put_robot_type(record.clone()),
     }
-    let robot =
-        match existing {
-            Some(mut robot) => {
-                if robot.robot_type != record.name {
-                    if let Some(run) = &robot.current {
-                        refuse!(
+    let robot = match existing {
+        Some(mut robot) => {
+            if robot.robot_type != record.name {
+                if let Some(run) = &robot.current {
+                    refuse!(
                             "robot {id} is busy with a step of job {}; it can change type only when idle",
                             run.request_id
                         );
-                    }
-                    s.leave_service(id, &robot.robot_type).await?;
                 }
-                robot.robot_type = record.name.clone();
-                robot.registered_by = caller.name();
-                robot
+                s.leave_service(id, &robot.robot_type).await?;
             }
-            None => Robot {
-                id: id.to_string(),
-                robot_type: record.name.clone(),
-                available: true,
-                unavailable_reason: None,
-                status: RobotStatus::Idle,
-                current: None,
-                completed_steps: 0,
-                registered_by: caller.name(),
-                updated_at: s.now,
-            },
-        };
+            robot.robot_type = record.name.clone();
+            robot.registered_by = caller.name();
+            robot
+        }
+        None => Robot {
+            id: id.to_string(),
+            robot_type: record.name.clone(),
+            available: true,
+            unavailable_reason: None,
+            status: RobotStatus::Idle,
+            current: None,
+            completed_steps: 0,
+            registered_by: caller.name(),
+            updated_at: s.now,
+        },
+    };
     s.put_robot(robot);
     s.enter_service(id).await?;
     let robot = s.robot_now(id).await?;

@@ -150,16 +150,7 @@ pub fn verify(report: &Report, ctx: &Context) -> Outcome<Verified> {
         );
     }
     check_answers(report, ctx.providers)?;
-
-    let parsed: Vec<Option<Result<Plan, String>>> = report
-        .answers
-        .iter()
-        .map(|a| {
-            a.raw_answer
-                .as_ref()
-                .map(|raw| parse_plan(raw, ctx.catalog).map_err(|e| e.to_string()))
-        })
-        .collect();
+    let (parsed, round) = score(&report.answers, ctx)?;
     let Some(winner_index) = report
         .answers
         .iter()
@@ -191,27 +182,6 @@ pub fn verify(report: &Report, ctx: &Context) -> Outcome<Verified> {
         );
     }
 
-    let answers: Vec<Answer> = report
-        .answers
-        .iter()
-        .zip(&parsed)
-        .map(|(a, p)| Answer {
-            provider: a.provider.clone(),
-            plan: p.clone().and_then(Result::ok),
-        })
-        .collect();
-    let reputations: Vec<Reputation> = report
-        .answers
-        .iter()
-        .map(|a| {
-            ctx.reputations
-                .get(&a.provider)
-                .copied()
-                .unwrap_or_default()
-        })
-        .collect();
-    let round = aggregate(&answers, &reputations, &Lcs)
-        .map_err(|e| Refusal(format!("the round cannot be scored: {e}")))?;
     check_matrix(report, &round)?;
 
     match &round.selection {
@@ -232,6 +202,57 @@ pub fn verify(report: &Report, ctx: &Context) -> Outcome<Verified> {
         plan: winner_plan,
         winner,
     })
+}
+
+/// An answer parsed against the catalog: `None` when missing, the reason when invalid.
+type Parsed = Option<Result<Plan, String>>;
+
+/// Every answer parsed, and the round they make with the on-ledger reputations.
+fn score(answers: &[ReportAnswer], ctx: &Context) -> Outcome<(Vec<Parsed>, Round)> {
+    let parsed: Vec<Parsed> = answers
+        .iter()
+        .map(|a| {
+            a.raw_answer
+                .as_ref()
+                .map(|raw| parse_plan(raw, ctx.catalog).map_err(|e| e.to_string()))
+        })
+        .collect();
+    let for_consensus: Vec<Answer> = answers
+        .iter()
+        .zip(&parsed)
+        .map(|(a, p)| Answer {
+            provider: a.provider.clone(),
+            plan: p.clone().and_then(Result::ok),
+        })
+        .collect();
+    let reputations: Vec<Reputation> = answers
+        .iter()
+        .map(|a| {
+            ctx.reputations
+                .get(&a.provider)
+                .copied()
+                .unwrap_or_default()
+        })
+        .collect();
+    let round = aggregate(&for_consensus, &reputations, &Lcs)
+        .map_err(|e| Refusal(format!("the round cannot be scored: {e}")))?;
+    Ok((parsed, round))
+}
+
+/// The report the contract itself makes of `answers` (committee mode: the revealed answers),
+/// with the matrix and the winner they select; `None` when no answer is a valid plan.
+pub fn report_of(answers: Vec<ReportAnswer>, ctx: &Context) -> Outcome<Option<Report>> {
+    let (_, round) = score(&answers, ctx)?;
+    let Selection::Winner { provider, plan, .. } = round.selection else {
+        return Ok(None);
+    };
+    Ok(Some(Report {
+        request_id: ctx.request_id.to_string(),
+        intent_hash: ctx.intent_hash.to_string(),
+        answers,
+        matrix: round.matrix,
+        winner: ClaimedWinner { provider, plan },
+    }))
 }
 
 fn reason_text(reason: Option<MissingReason>) -> &'static str {

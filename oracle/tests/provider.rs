@@ -271,6 +271,7 @@ fn request(intent: &str) -> Request {
         planned_at: None,
         failed_at: None,
         fail_reason: None,
+        committee: None,
     }
 }
 

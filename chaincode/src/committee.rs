@@ -1,0 +1,620 @@
+//! Committee mode of OracleSC: no node speaks for another. Every registered provider is bound
+//! to one oracle node (its `RegisterOracle` oracle id); each node commits to its own provider's
+//! answer, reveals it once every commitment is fixed, and any node finalizes: the contract runs
+//! the same consensus as `SubmitPlan` over the revealed answers, so the answers themselves, not
+//! only their aggregation, are on the ledger under each node's own signature.
+//!
+//! # Rules
+//! - `SetOracleMode(mode, quorum, commitSeconds, revealSeconds)` (oracle admin) applies to
+//!   requests submitted afterwards: each request keeps the committee, quorum and deadlines of
+//!   its submission. Empty arguments take the defaults: quorum 2f+1 of n = 3f+1 nodes (rounded
+//!   as `2 * ((n - 1) / 3) + 1`), 60 s to commit, 60 s to reveal.
+//! - `CommitAnswer(requestId, commitment)`: a node of the request's committee, once, no later
+//!   than the commit deadline; the commitment is the lowercase hex SHA-256 of
+//!   `requestId \n nodeId \n salt \n raw` ([`commitment_of`]). Naming the node inside the hash
+//!   means a copied commitment cannot be revealed by the copier.
+//! - The commit phase closes when every node has committed (at the last commitment's time) or
+//!   at the commit deadline; with fewer than the quorum committed by then the request fails.
+//! - `RevealAnswer(requestId, raw, salt)`: a node that committed, after the commit phase closed
+//!   and no later than `revealSeconds` after it closed, matching its commitment. Each commit and
+//!   reveal is a key of its own and reads no other node's reveal, so nodes never collide.
+//! - `FinalizePlan(requestId)`: a node of the committee, once every committed node revealed or
+//!   the reveal deadline passed. With at least the quorum revealed, the revealed answers are
+//!   scored and the plan assigned exactly as a verified report of `SubmitPlan` (a node that
+//!   committed and did not reveal, or did not commit, is scored as an empty plan, and so loses
+//!   reputation as an invalid answer would); with fewer, the request fails with that reason.
+//!   A second `FinalizePlan` is refused because the request is no longer PENDING.
+//!
+//! # Keys
+//! `oracleMode` the settings · `commit/{requestId}/{provider}` · `reveal/{requestId}/{provider}`.
+
+use crate::contract::{decode, json, Args, Outcome};
+use crate::identity::{require, ORACLE, ORACLE_ADMIN};
+use crate::ledger::{composite_key, Caller, Ledger, WriteSet};
+use crate::oracle::{sha256_hex, ProviderRecord, Request};
+use crate::refuse;
+use crate::report::{MissingReason, ReportAnswer, MAX_RAW_ANSWER_BYTES};
+use crate::time::Timestamp;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Seconds the nodes have to commit, by default.
+pub const COMMIT_SECONDS: u64 = 60;
+/// Seconds the nodes have to reveal once the commit phase closed, by default.
+pub const REVEAL_SECONDS: u64 = 60;
+/// Longest phase an admin may set (a day).
+pub const MAX_PHASE_SECONDS: u64 = 24 * 3600;
+/// Longest salt accepted.
+pub const MAX_SALT_BYTES: usize = 256;
+
+const MODE: &str = "oracleMode";
+const COMMIT: &str = "commit";
+const REVEAL: &str = "reveal";
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum OracleMode {
+    /// The paper's: one oracle node submits a report with every provider's answer.
+    #[default]
+    Report,
+    Committee,
+}
+
+/// What `SetOracleMode` stored (absent: report mode with the defaults).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct ModeSettings {
+    pub mode: OracleMode,
+    /// `None`: 2f+1 of the nodes registered when a request is submitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quorum: Option<usize>,
+    pub commit_seconds: u64,
+    pub reveal_seconds: u64,
+    #[serde(default)]
+    pub set_by: String,
+}
+
+impl Default for ModeSettings {
+    fn default() -> Self {
+        ModeSettings {
+            mode: OracleMode::Report,
+            quorum: None,
+            commit_seconds: COMMIT_SECONDS,
+            reveal_seconds: REVEAL_SECONDS,
+            set_by: String::new(),
+        }
+    }
+}
+
+/// A node of a committee: the oracle identity and the one provider it answers for.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct CommitteeNode {
+    pub oracle_id: String,
+    pub provider: String,
+}
+
+/// The committee a request was submitted under, with its quorum and deadlines.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct RequestCommittee {
+    pub nodes: Vec<CommitteeNode>,
+    pub quorum: usize,
+    pub commit_deadline: Timestamp,
+    pub reveal_seconds: u64,
+}
+
+impl RequestCommittee {
+    fn node_of(&self, caller: &Caller) -> Option<&CommitteeNode> {
+        self.nodes
+            .iter()
+            .find(|n| n.oracle_id == caller.enrollment_id)
+    }
+}
+
+/// A node's commitment as stored.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Commitment {
+    pub oracle_id: String,
+    pub provider: String,
+    pub commitment: String,
+    pub committed_at: Timestamp,
+    pub tx_id: String,
+}
+
+/// A node's revealed answer as stored.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Reveal {
+    pub oracle_id: String,
+    pub provider: String,
+    pub raw_answer: String,
+    pub salt: String,
+    pub revealed_at: Timestamp,
+    pub tx_id: String,
+}
+
+/// The commitment to `raw` of node `node_id` for request `request_id`, as DESIGN.md defines it.
+pub fn commitment_of(request_id: &str, node_id: &str, salt: &str, raw: &str) -> String {
+    sha256_hex(format!("{request_id}\n{node_id}\n{salt}\n{raw}").as_bytes())
+}
+
+/// 2f+1 of n nodes, f = ⌊(n − 1) / 3⌋ the faults n tolerates.
+pub fn default_quorum(nodes: usize) -> usize {
+    2 * (nodes.saturating_sub(1) / 3) + 1
+}
+
+/// Where a committee round stands, from what is on the ledger at `now`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Phase {
+    /// Commitments are still accepted.
+    Committing,
+    /// Committed nodes may reveal until `deadline`.
+    Revealing {
+        closed_at: Timestamp,
+        deadline: Timestamp,
+    },
+    /// Ready for `FinalizePlan`.
+    Finalizable,
+    /// The quorum can no longer be reached.
+    Failed(String),
+}
+
+/// The phase of `committee`'s round given its commitments and reveals.
+pub fn phase(
+    committee: &RequestCommittee,
+    commits: &[Commitment],
+    reveals: &[Reveal],
+    now: Timestamp,
+) -> Phase {
+    let closed_at = if commits.len() == committee.nodes.len() {
+        commits
+            .iter()
+            .map(|c| c.committed_at)
+            .max()
+            .unwrap_or(committee.commit_deadline)
+    } else if now > committee.commit_deadline {
+        committee.commit_deadline
+    } else {
+        return Phase::Committing;
+    };
+    if commits.len() < committee.quorum {
+        return Phase::Failed(format!(
+            "only {} of {} committee nodes committed by the commit deadline {}; the quorum is {}",
+            commits.len(),
+            committee.nodes.len(),
+            committee.commit_deadline,
+            committee.quorum
+        ));
+    }
+    let deadline = closed_at.plus_seconds(committee.reveal_seconds);
+    if reveals.len() == commits.len() {
+        Phase::Finalizable
+    } else if now <= deadline {
+        Phase::Revealing {
+            closed_at,
+            deadline,
+        }
+    } else if reveals.len() >= committee.quorum {
+        Phase::Finalizable
+    } else {
+        Phase::Failed(format!(
+            "only {} of the {} committed nodes revealed by the reveal deadline {deadline}; the quorum is {}",
+            reveals.len(),
+            commits.len(),
+            committee.quorum
+        ))
+    }
+}
+
+/// The answers a finalized round is scored on: every registered provider, in name order, with
+/// its revealed answer, or missing with why.
+pub fn answers(
+    providers: &BTreeMap<String, ProviderRecord>,
+    committee: &RequestCommittee,
+    commits: &[Commitment],
+    reveals: &[Reveal],
+) -> Vec<ReportAnswer> {
+    providers
+        .values()
+        .map(|p| {
+            let name = &p.registration.provider;
+            let missing = |reason, detail: &str| ReportAnswer {
+                provider: name.clone(),
+                model: p.registration.model.clone(),
+                raw_answer: None,
+                reason: Some(reason),
+                detail: Some(detail.to_string()),
+                latency_ms: None,
+            };
+            if let Some(reveal) = reveals.iter().find(|r| &r.provider == name) {
+                ReportAnswer {
+                    raw_answer: Some(reveal.raw_answer.clone()),
+                    reason: None,
+                    detail: None,
+                    ..missing(MissingReason::Error, "")
+                }
+            } else if commits.iter().any(|c| &c.provider == name) {
+                missing(
+                    MissingReason::Error,
+                    "committed an answer and did not reveal it",
+                )
+            } else if committee.nodes.iter().any(|n| &n.provider == name) {
+                missing(
+                    MissingReason::Timeout,
+                    "no commitment by the commit deadline",
+                )
+            } else {
+                missing(MissingReason::Error, "not in this request's committee")
+            }
+        })
+        .collect()
+}
+
+/// The settings `SetOracleMode` stored, or the defaults.
+pub async fn load_settings(ledger: &dyn Ledger) -> Outcome<ModeSettings> {
+    match ledger.get_state(&composite_key(MODE, &[])).await? {
+        Some(bytes) => decode("oracle mode", &bytes),
+        None => Ok(ModeSettings::default()),
+    }
+}
+
+/// The committee of a request submitted at `now` under `settings` in committee mode.
+pub fn committee_for_new_request(
+    settings: &ModeSettings,
+    providers: &BTreeMap<String, ProviderRecord>,
+    now: Timestamp,
+) -> Outcome<RequestCommittee> {
+    let nodes = nodes_of(providers)?;
+    Ok(RequestCommittee {
+        quorum: settings.quorum.unwrap_or(default_quorum(nodes.len())),
+        nodes,
+        commit_deadline: now.plus_seconds(settings.commit_seconds),
+        reveal_seconds: settings.reveal_seconds,
+    })
+}
+
+/// The committee the registered providers make: one node per provider, no node for two.
+fn nodes_of(providers: &BTreeMap<String, ProviderRecord>) -> Outcome<Vec<CommitteeNode>> {
+    let mut by_node: BTreeMap<&str, &str> = BTreeMap::new();
+    for p in providers.values() {
+        let r = &p.registration;
+        if let Some(other) = by_node.insert(&r.oracle_id, &r.provider) {
+            refuse!(
+                "oracle node {} serves providers {other} and {}; committee mode needs one provider per node (RegisterOracle one of them to another node)",
+                r.oracle_id,
+                r.provider
+            );
+        }
+    }
+    if by_node.is_empty() {
+        refuse!("no provider is registered; committee mode needs at least one (RegisterOracle)");
+    }
+    Ok(providers
+        .values()
+        .map(|p| CommitteeNode {
+            oracle_id: p.registration.oracle_id.clone(),
+            provider: p.registration.provider.clone(),
+        })
+        .collect())
+}
+
+fn seconds(text: &str, name: &str, default: u64) -> Outcome<u64> {
+    let text = text.trim();
+    if text.is_empty() {
+        return Ok(default);
+    }
+    match text.parse::<u64>() {
+        Ok(s) if (1..=MAX_PHASE_SECONDS).contains(&s) => Ok(s),
+        _ => refuse!("{name} {text:?} must be a number of seconds from 1 to {MAX_PHASE_SECONDS} (or empty for {default})"),
+    }
+}
+
+pub async fn set_oracle_mode(
+    ledger: &dyn Ledger,
+    args: &[Vec<u8>],
+    providers: &BTreeMap<String, ProviderRecord>,
+) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["mode", "quorum", "commitSeconds", "revealSeconds"])?;
+    let caller = ledger.caller()?;
+    require(&caller, ORACLE_ADMIN, "set the oracle mode")?;
+    let mode = match a.text(0, "mode")?.trim() {
+        "report" => OracleMode::Report,
+        "committee" => OracleMode::Committee,
+        other => refuse!("mode {other:?} is not report or committee"),
+    };
+    let quorum = match a.text(1, "quorum")?.trim() {
+        "" => None,
+        text => match text.parse::<usize>() {
+            Ok(q) if q >= 1 => Some(q),
+            _ => refuse!(
+                "quorum {text:?} must be a number of nodes, at least 1 (or empty for 2f+1 of 3f+1)"
+            ),
+        },
+    };
+    if mode == OracleMode::Committee {
+        let nodes = nodes_of(providers)?;
+        if let Some(q) = quorum.filter(|q| *q > nodes.len()) {
+            refuse!(
+                "quorum {q} is more than the {} nodes of the committee",
+                nodes.len()
+            );
+        }
+    }
+    let settings = ModeSettings {
+        mode,
+        quorum,
+        commit_seconds: seconds(a.text(2, "commitSeconds")?, "commitSeconds", COMMIT_SECONDS)?,
+        reveal_seconds: seconds(a.text(3, "revealSeconds")?, "revealSeconds", REVEAL_SECONDS)?,
+        set_by: caller.name(),
+    };
+    let mut writes = WriteSet::default();
+    writes.put_json(composite_key(MODE, &[]), &settings);
+    writes.flush(ledger).await?;
+    json(&settings)
+}
+
+/// `GetCommittee`'s answer: the settings and the committee a request submitted now would get.
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct CommitteeView {
+    #[serde(flatten)]
+    settings: ModeSettings,
+    nodes: Vec<CommitteeNode>,
+    /// The quorum a request submitted now would need.
+    effective_quorum: usize,
+}
+
+pub async fn get_committee(
+    ledger: &dyn Ledger,
+    providers: &BTreeMap<String, ProviderRecord>,
+) -> Outcome<Vec<u8>> {
+    let settings = load_settings(ledger).await?;
+    let nodes: Vec<CommitteeNode> = providers
+        .values()
+        .map(|p| CommitteeNode {
+            oracle_id: p.registration.oracle_id.clone(),
+            provider: p.registration.provider.clone(),
+        })
+        .collect();
+    json(&CommitteeView {
+        effective_quorum: settings.quorum.unwrap_or(default_quorum(nodes.len())),
+        settings,
+        nodes,
+    })
+}
+
+/// Every commitment and reveal of request `id`, by provider name order.
+pub async fn round_state(ledger: &dyn Ledger, id: &str) -> Outcome<(Vec<Commitment>, Vec<Reveal>)> {
+    let mut commits = Vec::new();
+    for (_, bytes) in ledger.get_by_partial_key(COMMIT, &[id]).await? {
+        commits.push(decode("commitment", &bytes)?);
+    }
+    let mut reveals = Vec::new();
+    for (_, bytes) in ledger.get_by_partial_key(REVEAL, &[id]).await? {
+        reveals.push(decode("reveal", &bytes)?);
+    }
+    Ok((commits, reveals))
+}
+
+/// The request's committee and the caller's node in it.
+fn caller_node<'r>(
+    request: &'r Request,
+    caller: &Caller,
+    action: &str,
+) -> Outcome<(&'r RequestCommittee, &'r CommitteeNode)> {
+    require(caller, ORACLE, action)?;
+    let Some(committee) = &request.committee else {
+        refuse!(
+            "request {} was submitted in report mode: its plan comes from SubmitPlan, not from a committee",
+            request.id
+        );
+    };
+    let Some(node) = committee.node_of(caller) else {
+        refuse!(
+            "oracle identity {} is not a node of request {}'s committee ({})",
+            caller.name(),
+            request.id,
+            committee
+                .nodes
+                .iter()
+                .map(|n| n.oracle_id.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    };
+    Ok((committee, node))
+}
+
+fn committee_event(
+    ledger: &dyn Ledger,
+    name: &str,
+    request_id: &str,
+    node: &CommitteeNode,
+) -> Outcome<Vec<u8>> {
+    let payload = json(&serde_json::json!({
+        "requestId": request_id,
+        "oracleId": node.oracle_id,
+        "provider": node.provider,
+    }))?;
+    ledger.set_event(name, payload.clone())?;
+    Ok(payload)
+}
+
+pub async fn commit_answer(
+    ledger: &dyn Ledger,
+    request: &Request,
+    commitment: &str,
+) -> Outcome<Vec<u8>> {
+    let caller = ledger.caller()?;
+    let (committee, node) = caller_node(request, &caller, "commit an answer")?;
+    let now = ledger.tx_timestamp()?;
+    if commitment.len() != 64
+        || !commitment
+            .bytes()
+            .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+    {
+        refuse!("the commitment {commitment:?} is not 64 lowercase hex digits (SHA-256 of requestId, nodeId, salt and answer, one per line)");
+    }
+    let key = composite_key(COMMIT, &[&request.id, &node.provider]);
+    if let Some(bytes) = ledger.get_state(&key).await? {
+        let earlier: Commitment = decode("commitment", &bytes)?;
+        refuse!(
+            "node {} already committed for request {} (tx {}); a node commits once",
+            node.oracle_id,
+            request.id,
+            earlier.tx_id
+        );
+    }
+    if now > committee.commit_deadline {
+        refuse!(
+            "the commit phase of request {} ended at {}; it is {now}",
+            request.id,
+            committee.commit_deadline
+        );
+    }
+    let record = Commitment {
+        oracle_id: node.oracle_id.clone(),
+        provider: node.provider.clone(),
+        commitment: commitment.to_string(),
+        committed_at: now,
+        tx_id: ledger.tx_id(),
+    };
+    let mut writes = WriteSet::default();
+    writes.put_json(key, &record);
+    writes.flush(ledger).await?;
+    committee_event(ledger, "AnswerCommitted", &request.id, node)
+}
+
+pub async fn reveal_answer(
+    ledger: &dyn Ledger,
+    request: &Request,
+    raw: &str,
+    salt: &str,
+) -> Outcome<Vec<u8>> {
+    let caller = ledger.caller()?;
+    let (committee, node) = caller_node(request, &caller, "reveal an answer")?;
+    if raw.len() > MAX_RAW_ANSWER_BYTES {
+        refuse!(
+            "the answer is {} bytes; at most {MAX_RAW_ANSWER_BYTES} are accepted",
+            raw.len()
+        );
+    }
+    if salt.is_empty() || salt.len() > MAX_SALT_BYTES {
+        refuse!("the salt must be 1 to {MAX_SALT_BYTES} bytes");
+    }
+    let now = ledger.tx_timestamp()?;
+    let (commits, reveals) = round_state(ledger, &request.id).await?;
+    let Some(commit) = commits.iter().find(|c| c.provider == node.provider) else {
+        refuse!(
+            "node {} did not commit for request {}; only a committed answer can be revealed",
+            node.oracle_id,
+            request.id
+        );
+    };
+    if let Some(earlier) = reveals.iter().find(|r| r.provider == node.provider) {
+        refuse!(
+            "node {} already revealed for request {} (tx {})",
+            node.oracle_id,
+            request.id,
+            earlier.tx_id
+        );
+    }
+    match phase(committee, &commits, &reveals, now) {
+        Phase::Committing => refuse!(
+            "the commit phase of request {} is still open ({} of {} nodes committed, deadline {}): reveal after every node committed or the deadline passed",
+            request.id,
+            commits.len(),
+            committee.nodes.len(),
+            committee.commit_deadline
+        ),
+        Phase::Failed(reason) => refuse!("request {} cannot be planned: {reason}", request.id),
+        Phase::Finalizable => refuse!(
+            "the reveal phase of request {} is over; FinalizePlan it",
+            request.id
+        ),
+        Phase::Revealing { .. } => {}
+    }
+    let computed = commitment_of(&request.id, &node.oracle_id, salt, raw);
+    if computed != commit.commitment {
+        refuse!(
+            "the answer and salt do not match node {}'s commitment {} for request {} (they hash to {computed}); reveal exactly what was committed",
+            node.oracle_id,
+            commit.commitment,
+            request.id
+        );
+    }
+    let record = Reveal {
+        oracle_id: node.oracle_id.clone(),
+        provider: node.provider.clone(),
+        raw_answer: raw.to_string(),
+        salt: salt.to_string(),
+        revealed_at: now,
+        tx_id: ledger.tx_id(),
+    };
+    let mut writes = WriteSet::default();
+    writes.put_json(
+        composite_key(REVEAL, &[&request.id, &node.provider]),
+        &record,
+    );
+    writes.flush(ledger).await?;
+    committee_event(ledger, "AnswerRevealed", &request.id, node)
+}
+
+/// What `FinalizePlan` may do with a request: score these answers, or fail it for this reason.
+pub enum Finalize {
+    Score(Vec<ReportAnswer>),
+    Fail(String),
+}
+
+/// Checks that the caller may finalize `request` now and says what to do.
+pub async fn finalize(
+    ledger: &dyn Ledger,
+    request: &Request,
+    providers: &BTreeMap<String, ProviderRecord>,
+) -> Outcome<Finalize> {
+    let caller = ledger.caller()?;
+    let (committee, _) = caller_node(request, &caller, "finalize a plan")?;
+    let now = ledger.tx_timestamp()?;
+    let (commits, reveals) = round_state(ledger, &request.id).await?;
+    match phase(committee, &commits, &reveals, now) {
+        Phase::Committing => refuse!(
+            "request {} is still in its commit phase ({} of {} nodes committed, deadline {})",
+            request.id,
+            commits.len(),
+            committee.nodes.len(),
+            committee.commit_deadline
+        ),
+        Phase::Revealing { deadline, .. } => refuse!(
+            "request {} is still in its reveal phase ({} of {} committed nodes revealed, deadline {deadline})",
+            request.id,
+            reveals.len(),
+            commits.len()
+        ),
+        Phase::Failed(reason) => Ok(Finalize::Fail(reason)),
+        Phase::Finalizable => Ok(Finalize::Score(answers(
+            providers, committee, &commits, &reveals,
+        ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_commitment_is_the_sha256_of_the_four_lines_design_md_defines() {
+        // printf 'r1\noracle1\ns\nAtlas:Navigate' | sha256sum
+        assert_eq!(
+            commitment_of("r1", "oracle1", "s", "Atlas:Navigate"),
+            "e02ad55b82769a6588acaa1dc0a25d5b0044bd2d74e059c34a00801ab2813b83"
+        );
+    }
+
+    #[test]
+    fn the_default_quorum_is_2f_plus_1_of_3f_plus_1() {
+        let quorums: Vec<usize> = (1..=7).map(default_quorum).collect();
+        assert_eq!(quorums, [1, 1, 1, 3, 3, 3, 5]);
+    }
+}
