@@ -223,10 +223,9 @@ fn field_at(text: &str, span: std::ops::Range<usize>, named: Option<&str>) -> Op
     })
 }
 
-/// 2f+1 where f = ⌊(n−1)/3⌋ providers may be faulty: 3 of 4, 1 of 1..3, 5 of 7.
-pub fn default_quorum(providers: usize) -> usize {
-    2 * (providers.saturating_sub(1) / 3) + 1
-}
+/// 2f+1 where f = ⌊(n−1)/3⌋ providers may be faulty: 3 of 4, 1 of 1..3, 5 of 7 (the rule the
+/// oracle chaincode's committee mode applies to its nodes too).
+pub use skillchain_chaincode::committee::default_quorum;
 
 impl Config {
     /// Reads and validates the file at `path`; relative paths in it are relative to its folder.
@@ -417,6 +416,13 @@ impl Config {
     pub fn quorum(&self) -> usize {
         self.quorum
             .unwrap_or_else(|| default_quorum(self.providers.len()))
+    }
+
+    /// Where committee mode journals this node's answers: beside the checkpoint file.
+    pub fn committee_journal(&self) -> PathBuf {
+        let mut name = self.checkpoint_file.clone().into_os_string();
+        name.push(".committee");
+        PathBuf::from(name)
     }
 
     pub fn round_deadline(&self) -> Duration {

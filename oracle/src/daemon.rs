@@ -24,6 +24,7 @@
 //!   again every `retry_interval` (providers asked anew) until it is planned or no longer
 //!   PENDING; a restart's sweep finds it too, so moving the checkpoint past it loses nothing.
 
+use crate::committee::CommitteeNode;
 use crate::config::{Config, ConfigError};
 use crate::ledger::{LedgerError, LedgerEvent, OracleLedger, Standing, SubmitError};
 use crate::metrics::Metrics;
@@ -43,6 +44,8 @@ use tracing::Instrument;
 
 /// The event the daemon acts on.
 pub const INTENT_SUBMITTED: &str = "IntentSubmitted";
+/// The events that move a committee round on.
+const COMMITTEE_EVENTS: [&str; 2] = ["AnswerCommitted", "AnswerRevealed"];
 /// Longest wait between reconnection attempts.
 const MAX_RECONNECT_DELAY: Duration = Duration::from_secs(30);
 /// Rounds with their answers that may wait for their submission (a bound on memory).
@@ -62,6 +65,8 @@ pub enum Handled {
     Refused,
     /// Every submission attempt failed on transient errors or conflicts.
     Failed,
+    /// Submitted in committee mode: handed to this node's committee task.
+    Committee,
 }
 
 impl Handled {
@@ -73,6 +78,7 @@ impl Handled {
             Handled::NoValidPlan => "no_valid_plan",
             Handled::Refused => "refused",
             Handled::Failed => "failed",
+            Handled::Committee => "committee",
         }
     }
 }
@@ -100,12 +106,15 @@ pub struct Daemon {
     retry_interval: Duration,
     checkpoint: CheckpointFile,
     metrics: Arc<Metrics>,
+    committee: Arc<CommitteeNode>,
 }
 
 /// What asking the providers found for one request.
 enum Asked {
     /// Nothing to ask: the request is no longer PENDING.
     NotPending,
+    /// A committee-mode request: this node's committee task serves it.
+    Committee,
     Answers(Box<Answers>),
 }
 
@@ -191,6 +200,13 @@ struct IntentEvent {
     id: String,
 }
 
+/// The payload field of a committee event the daemon needs.
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct CommitteeEvent {
+    request_id: String,
+}
+
 /// The reputations of a `PlanCommitted` payload.
 #[derive(Deserialize)]
 struct PlanCommitted {
@@ -217,8 +233,16 @@ impl Daemon {
             .iter()
             .enumerate()
             .map(|(i, p)| ProviderClient::from_config(p, i))
-            .collect::<Result<_, _>>()?;
+            .collect::<Result<Arc<[ProviderClient]>, _>>()?;
+        let committee = Arc::new(CommitteeNode::new(
+            ledger.clone(),
+            providers.clone(),
+            config.committee_journal(),
+            config.round_deadline(),
+            metrics.clone(),
+        ));
         Ok(Daemon {
+            committee,
             ledger,
             providers,
             quorum: config.quorum(),
@@ -287,6 +311,11 @@ impl Daemon {
                         };
                         delay = Duration::from_millis(100);
                         let round = (event.name == INTENT_SUBMITTED).then(|| self.start_round(request_id_of(&event)));
+                        if COMMITTEE_EVENTS.contains(&event.name.as_str()) {
+                            if let Ok(e) = serde_json::from_slice::<CommitteeEvent>(&event.payload) {
+                                self.committee.serve(&e.request_id);
+                            }
+                        }
                         in_flight.push_back((event, round));
                     }
                     // The oldest event's round has its answers: submit, then move the checkpoint.
@@ -435,10 +464,11 @@ impl Daemon {
     /// Starts asking the providers about request `id` in the background.
     fn start_round(&self, id: String) -> Round {
         let span = tracing::info_span!("request", request_id = %id);
-        let (ledger, providers, metrics) = (
+        let (ledger, providers, metrics, committee) = (
             self.ledger.clone(),
             self.providers.clone(),
             self.metrics.clone(),
+            self.committee.clone(),
         );
         let round_deadline = self.round_deadline;
         let request_id = id.clone();
@@ -452,6 +482,10 @@ impl Daemon {
                         "request is not PENDING; nothing to do"
                     );
                     return Ok(Asked::NotPending);
+                }
+                if request.committee.is_some() {
+                    committee.serve(&request_id);
+                    return Ok(Asked::Committee);
                 }
                 let catalog = ledger.catalog().await?;
                 let deadline = tokio::time::Instant::now() + round_deadline;
@@ -494,6 +528,7 @@ impl Daemon {
         let handled = async {
             match asked? {
                 Asked::NotPending => Ok(Handled::AlreadyDone),
+                Asked::Committee => Ok(Handled::Committee),
                 Asked::Answers(answers) => self.submit(id, &answers).await,
             }
         }

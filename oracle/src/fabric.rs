@@ -3,8 +3,9 @@
 //! transient error are documented there).
 
 use crate::ledger::{
-    parse_catalog, parse_page, parse_request, parse_standings, Checkpoint, EventStream,
-    LedgerError, OracleLedger, Standing, SubmitError, MAX_PAGES, PAGE_SIZE,
+    parse_catalog, parse_page, parse_request, parse_round, parse_standings, Checkpoint,
+    CommitteeRound, EventStream, LedgerError, OracleLedger, Standing, SubmitError, MAX_PAGES,
+    PAGE_SIZE,
 };
 use async_trait::async_trait;
 use skillchain_chaincode::oracle::Request;
@@ -14,6 +15,7 @@ use skillchain_plan::Catalog;
 /// One oracle identity's gateway connection to a channel.
 pub struct FabricLedger {
     client: FabricClient,
+    identity: String,
     oracle: String,
     planner: String,
 }
@@ -25,8 +27,15 @@ impl FabricLedger {
         oracle: &str,
         planner: &str,
     ) -> Result<FabricLedger, LedgerError> {
+        let identity = skillchain_chaincode::identity::caller_from_certificate(
+            &connection.msp_id,
+            &connection.certificate()?,
+        )
+        .map_err(|e| LedgerError(format!("{}: {e}", connection.cert_path.display())))?
+        .enrollment_id;
         Ok(FabricLedger {
             client: FabricClient::connect(connection, channel).await?,
+            identity,
             oracle: oracle.into(),
             planner: planner.into(),
         })
@@ -35,6 +44,10 @@ impl FabricLedger {
 
 #[async_trait]
 impl OracleLedger for FabricLedger {
+    fn identity(&self) -> &str {
+        &self.identity
+    }
+
     async fn events(&self, checkpoint: Option<&Checkpoint>) -> Result<EventStream, LedgerError> {
         self.client.events(&self.oracle, checkpoint).await
     }
@@ -71,6 +84,15 @@ impl OracleLedger for FabricLedger {
         )
     }
 
+    async fn committee_round(&self, id: &str) -> Result<CommitteeRound, LedgerError> {
+        parse_round(
+            &self
+                .client
+                .evaluate(&self.oracle, "GetRequest", &[id])
+                .await?,
+        )
+    }
+
     async fn catalog(&self) -> Result<Catalog, LedgerError> {
         parse_catalog(
             &self
@@ -89,13 +111,7 @@ impl OracleLedger for FabricLedger {
         )
     }
 
-    async fn submit_plan(
-        &self,
-        request_id: &str,
-        report_json: &str,
-    ) -> Result<Vec<u8>, SubmitError> {
-        self.client
-            .submit(&self.oracle, "SubmitPlan", &[request_id, report_json])
-            .await
+    async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {
+        self.client.submit(&self.oracle, function, args).await
     }
 }

@@ -5,7 +5,9 @@
 
 use async_trait::async_trait;
 use serde::Deserialize;
+use skillchain_chaincode::committee::{Commitment, Reveal};
 use skillchain_chaincode::oracle::Request;
+use skillchain_chaincode::time::Timestamp;
 pub use skillchain_client::{Checkpoint, EventStream, LedgerError, LedgerEvent, SubmitError};
 use skillchain_plan::{Catalog, Hundredths, Reputation};
 
@@ -39,6 +41,22 @@ pub fn parse_request(payload: &[u8]) -> Result<Request, LedgerError> {
         .map_err(|e| LedgerError(format!("GetRequest answered unreadable JSON: {e}")))
 }
 
+/// A request with its committee round so far, as `GetRequest` shows it.
+#[derive(Debug, Clone, Deserialize)]
+pub struct CommitteeRound {
+    #[serde(flatten)]
+    pub request: Request,
+    #[serde(default)]
+    pub commitments: Vec<Commitment>,
+    #[serde(default)]
+    pub reveals: Vec<Reveal>,
+}
+
+pub fn parse_round(payload: &[u8]) -> Result<CommitteeRound, LedgerError> {
+    serde_json::from_slice(payload)
+        .map_err(|e| LedgerError(format!("GetRequest answered unreadable JSON: {e}")))
+}
+
 /// `GetCatalog`'s JSON.
 pub fn parse_catalog(payload: &[u8]) -> Result<Catalog, LedgerError> {
     Catalog::from_json(&String::from_utf8_lossy(payload))
@@ -64,12 +82,20 @@ pub const MAX_PAGES: usize = 1000;
 
 #[async_trait]
 pub trait OracleLedger: Send + Sync {
+    /// The enrollment id of this daemon's identity: the oracle id it is registered under.
+    fn identity(&self) -> &str;
+    /// The time a transaction submitted now carries (Fabric: the client's clock).
+    fn now(&self) -> Timestamp {
+        Timestamp::from_system_time(std::time::SystemTime::now())
+    }
     /// Events of the oracle chaincode: after `checkpoint` (the events of its block that follow
     /// its transaction, then every later block), or from the next commit without one.
     async fn events(&self, checkpoint: Option<&Checkpoint>) -> Result<EventStream, LedgerError>;
     /// Every PENDING request, oldest first.
     async fn pending_requests(&self) -> Result<Vec<Request>, LedgerError>;
     async fn request(&self, id: &str) -> Result<Request, LedgerError>;
+    /// A committee-mode request with its commitments and reveals.
+    async fn committee_round(&self, id: &str) -> Result<CommitteeRound, LedgerError>;
     /// The planner's catalog.
     async fn catalog(&self) -> Result<Catalog, LedgerError>;
     /// Every registered provider with its reputation.
@@ -79,5 +105,11 @@ pub trait OracleLedger: Send + Sync {
         &self,
         request_id: &str,
         report_json: &str,
-    ) -> Result<Vec<u8>, SubmitError>;
+    ) -> Result<Vec<u8>, SubmitError> {
+        self.submit_oracle("SubmitPlan", &[request_id, report_json])
+            .await
+    }
+    /// Any function of the `oracle` chaincode (committee mode: `CommitAnswer`, `RevealAnswer`,
+    /// `FinalizePlan`), waiting for the commit; its response payload.
+    async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError>;
 }

@@ -9,8 +9,11 @@
 //! - [`ledger`]: what the daemon needs from the ledger, implemented over the Fabric Gateway
 //!   ([`fabric`]) and over the in-memory channel with the real contracts ([`memory`]);
 //! - [`daemon`]: the loop, with `skillchain-client`'s checkpoint file; [`metrics`]: `/metrics`;
+//! - [`committee`]: committee mode, this daemon as one node that commits to and reveals its own
+//!   provider's answer;
 //! - [`standin`]: the simulated OpenAI-compatible provider for tests, benchmarks and the demo.
 
+pub mod committee;
 pub mod config;
 pub mod daemon;
 pub mod fabric;

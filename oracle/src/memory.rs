@@ -4,8 +4,9 @@
 //! connection) or make the next submissions fail as a gateway would.
 
 use crate::ledger::{
-    parse_catalog, parse_page, parse_request, parse_standings, Checkpoint, EventStream,
-    LedgerError, OracleLedger, Standing, SubmitError, MAX_PAGES, PAGE_SIZE,
+    parse_catalog, parse_page, parse_request, parse_round, parse_standings, Checkpoint,
+    CommitteeRound, EventStream, LedgerError, OracleLedger, Standing, SubmitError, MAX_PAGES,
+    PAGE_SIZE,
 };
 use async_trait::async_trait;
 use skillchain_chaincode::ledger::Caller;
@@ -74,6 +75,14 @@ impl MemoryLedger {
 
 #[async_trait]
 impl OracleLedger for MemoryLedger {
+    fn identity(&self) -> &str {
+        &self.caller.enrollment_id
+    }
+
+    fn now(&self) -> skillchain_chaincode::time::Timestamp {
+        self.net.now()
+    }
+
     async fn events(&self, checkpoint: Option<&Checkpoint>) -> Result<EventStream, LedgerError> {
         Ok(self.events.open(&self.oracle, checkpoint))
     }
@@ -104,6 +113,10 @@ impl OracleLedger for MemoryLedger {
         parse_request(&self.query(&self.oracle, "GetRequest", &[id]).await?)
     }
 
+    async fn committee_round(&self, id: &str) -> Result<CommitteeRound, LedgerError> {
+        parse_round(&self.query(&self.oracle, "GetRequest", &[id]).await?)
+    }
+
     async fn catalog(&self) -> Result<Catalog, LedgerError> {
         parse_catalog(&self.query(&self.planner, "GetCatalog", &[]).await?)
     }
@@ -112,15 +125,11 @@ impl OracleLedger for MemoryLedger {
         parse_standings(&self.query(&self.oracle, "GetReputations", &[]).await?)
     }
 
-    async fn submit_plan(
-        &self,
-        request_id: &str,
-        report_json: &str,
-    ) -> Result<Vec<u8>, SubmitError> {
+    async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {
         if let Some(error) = self.injected.lock().unwrap().pop_front() {
             return Err(error);
         }
-        self.call(&self.oracle, "SubmitPlan", &[request_id, report_json])
+        self.call(&self.oracle, function, args)
             .await
             .map_err(SubmitError::Refused)
     }

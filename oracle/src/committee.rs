@@ -1,0 +1,284 @@
+//! This daemon as one node of the oracle committee (requests submitted in committee mode, see
+//! `skillchain_chaincode::committee`): it asks only its own provider, commits to the answer,
+//! reveals it once the commit phase closed, and finalizes when the reveals are in.
+//!
+//! - Each committee request is served by a task of its own that reads the round from the ledger,
+//!   does this node's next step, and sleeps until an event about the request (`AnswerCommitted`,
+//!   `AnswerRevealed`, which the daemon's event loop passes on) or the next deadline, at most
+//!   [`MAX_WAIT`]: the ledger is the state, so a restarted node picks up where it was.
+//! - The answer and its salt are journaled (atomically, one file per request) before the
+//!   commitment is submitted: a node killed between commit and reveal reveals the same answer
+//!   after its restart, and one killed before its commitment landed commits the journaled one.
+//!   A provider that gave no answer is journaled too, so it is not asked again: the node then
+//!   only helps finalize.
+//! - Every node finalizes once the round allows it; the first `FinalizePlan` wins, the others
+//!   are refused because the request is no longer PENDING, which is logged as done.
+
+use crate::ledger::{CommitteeRound, LedgerError, OracleLedger, SubmitError};
+use crate::metrics::Metrics;
+use crate::provider::{ProviderClient, ProviderResult};
+use crate::round::ask_all;
+use rand::RngCore;
+use serde::{Deserialize, Serialize};
+use skillchain_chaincode::committee::{commitment_of, phase, Phase};
+use skillchain_chaincode::oracle::RequestStatus;
+use skillchain_client::write_atomic;
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use tokio::sync::Notify;
+use tracing::Instrument;
+
+/// Longest sleep of a request's task without an event (events can be missed over a reconnect).
+pub const MAX_WAIT: Duration = Duration::from_secs(2);
+/// Submission attempts of one commitment, reveal or finalize on transient errors and conflicts.
+const SUBMIT_ATTEMPTS: u32 = 5;
+
+/// What this node answered for a request, kept until the request is decided.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct Journaled {
+    /// `None`: its provider gave no answer; nothing is committed.
+    raw: Option<String>,
+    salt: String,
+}
+
+/// What a request's task does next.
+enum Next {
+    Done,
+    Wait(Duration),
+}
+
+/// One committee node: its identity's oracle id, the providers configured here (it asks the one
+/// the committee binds to it) and the journal folder.
+pub struct CommitteeNode {
+    ledger: Arc<dyn OracleLedger>,
+    node_id: String,
+    providers: Arc<[ProviderClient]>,
+    journal: PathBuf,
+    round_deadline: Duration,
+    metrics: Arc<Metrics>,
+    serving: Mutex<HashMap<String, Arc<Notify>>>,
+}
+
+impl CommitteeNode {
+    pub fn new(
+        ledger: Arc<dyn OracleLedger>,
+        providers: Arc<[ProviderClient]>,
+        journal: PathBuf,
+        round_deadline: Duration,
+        metrics: Arc<Metrics>,
+    ) -> CommitteeNode {
+        CommitteeNode {
+            node_id: ledger.identity().to_string(),
+            ledger,
+            providers,
+            journal,
+            round_deadline,
+            metrics,
+            serving: Mutex::new(HashMap::new()),
+        }
+    }
+
+    /// Serves committee request `id` in a task of its own, or wakes the task that does.
+    pub fn serve(self: &Arc<Self>, id: &str) {
+        let mut serving = self.serving.lock().unwrap();
+        if let Some(notify) = serving.get(id) {
+            notify.notify_one();
+            return;
+        }
+        let notify = Arc::new(Notify::new());
+        serving.insert(id.to_string(), notify.clone());
+        let (node, id) = (self.clone(), id.to_string());
+        let span = tracing::info_span!("committee", request_id = %id, node = %node.node_id);
+        tokio::spawn(
+            async move {
+                loop {
+                    let wait = match node.step(&id).await {
+                        Ok(Next::Done) => break,
+                        Ok(Next::Wait(wait)) => wait.min(MAX_WAIT),
+                        Err(e) => {
+                            node.metrics.error("ledger", "read");
+                            tracing::warn!(error = %e, "ledger read failed; trying again");
+                            MAX_WAIT
+                        }
+                    };
+                    tokio::select! {
+                        _ = notify.notified() => {}
+                        _ = tokio::time::sleep(wait) => {}
+                    }
+                }
+                node.serving.lock().unwrap().remove(&id);
+                node.forget(&id);
+            }
+            .instrument(span),
+        );
+    }
+
+    /// This node's next step for request `id`, from the round on the ledger.
+    async fn step(&self, id: &str) -> Result<Next, LedgerError> {
+        let round = self.ledger.committee_round(id).await?;
+        let request = &round.request;
+        let Some(committee) = &request.committee else {
+            return Ok(Next::Done);
+        };
+        if request.status != RequestStatus::Pending {
+            return Ok(Next::Done);
+        }
+        let Some(me) = committee.nodes.iter().find(|n| n.oracle_id == self.node_id) else {
+            tracing::info!("this node is not in the request's committee");
+            return Ok(Next::Done);
+        };
+        let committed = round.commitments.iter().any(|c| c.provider == me.provider);
+        let revealed = round.reveals.iter().any(|r| r.provider == me.provider);
+        let now = self.ledger.now();
+        match phase(committee, &round.commitments, &round.reveals, now) {
+            Phase::Committing if !committed => self.commit(&round, &me.provider).await,
+            Phase::Committing => Ok(Next::Wait(now.duration_until(committee.commit_deadline))),
+            Phase::Revealing { deadline, .. } => {
+                if committed && !revealed {
+                    self.reveal(id).await
+                } else {
+                    Ok(Next::Wait(now.duration_until(deadline)))
+                }
+            }
+            Phase::Finalizable | Phase::Failed(_) => self.finalize(id).await,
+        }
+    }
+
+    fn journal_file(&self, id: &str) -> PathBuf {
+        self.journal.join(format!("{id}.json"))
+    }
+
+    fn journaled(&self, id: &str) -> Option<Journaled> {
+        let text = std::fs::read(self.journal_file(id)).ok()?;
+        serde_json::from_slice(&text).ok()
+    }
+
+    /// Drops the journal of a decided request.
+    fn forget(&self, id: &str) {
+        let _ = std::fs::remove_file(self.journal_file(id));
+    }
+
+    /// Asks this node's provider (unless journaled already), journals, commits.
+    async fn commit(&self, round: &CommitteeRound, provider: &str) -> Result<Next, LedgerError> {
+        let id = round.request.id.as_str();
+        let journaled = match self.journaled(id) {
+            Some(journaled) => journaled,
+            None => {
+                let Some(client) = self.providers.iter().find(|p| p.name == provider) else {
+                    tracing::error!(provider, "the committee binds this node to a provider that is not configured here; not answering");
+                    return Ok(Next::Done);
+                };
+                let catalog = self.ledger.catalog().await?;
+                let deadline = tokio::time::Instant::now() + self.round_deadline;
+                let results = ask_all(
+                    std::slice::from_ref(client),
+                    &catalog,
+                    &round.request.intent,
+                    deadline,
+                    &self.metrics,
+                )
+                .await;
+                let raw = match results.get(provider) {
+                    Some(ProviderResult::Answered { raw, .. }) => Some(raw.clone()),
+                    Some(ProviderResult::Missing { kind, detail, .. }) => {
+                        tracing::warn!(provider, reason = kind.label(), detail = %detail, "no answer; this node commits nothing");
+                        None
+                    }
+                    None => None,
+                };
+                let mut salt = [0u8; 16];
+                rand::rng().fill_bytes(&mut salt);
+                let journaled = Journaled {
+                    raw,
+                    salt: salt.iter().map(|b| format!("{b:02x}")).collect(),
+                };
+                std::fs::create_dir_all(&self.journal)
+                    .and_then(|()| {
+                        write_atomic(
+                            &self.journal_file(id),
+                            &serde_json::to_vec(&journaled).expect("a journal entry serialises"),
+                        )
+                    })
+                    .map_err(|e| {
+                        LedgerError(format!(
+                            "cannot journal the answer in {}: {e}",
+                            self.journal.display()
+                        ))
+                    })?;
+                journaled
+            }
+        };
+        let Some(raw) = &journaled.raw else {
+            return Ok(Next::Wait(MAX_WAIT));
+        };
+        let commitment = commitment_of(id, &self.node_id, &journaled.salt, raw);
+        match self.submit("CommitAnswer", &[id, &commitment]).await? {
+            Ok(_) => tracing::info!("answer committed"),
+            Err(refusal) => tracing::warn!(reason = %refusal, "commitment refused"),
+        }
+        Ok(Next::Wait(Duration::ZERO))
+    }
+
+    async fn reveal(&self, id: &str) -> Result<Next, LedgerError> {
+        let Some(Journaled {
+            raw: Some(raw),
+            salt,
+        }) = self.journaled(id)
+        else {
+            tracing::error!(journal = %self.journal_file(id).display(), "committed, but the journaled answer is gone: it cannot be revealed");
+            return Ok(Next::Done);
+        };
+        match self.submit("RevealAnswer", &[id, &raw, &salt]).await? {
+            Ok(_) => tracing::info!("answer revealed"),
+            Err(refusal) => tracing::warn!(reason = %refusal, "reveal refused"),
+        }
+        Ok(Next::Wait(Duration::ZERO))
+    }
+
+    async fn finalize(&self, id: &str) -> Result<Next, LedgerError> {
+        match self.submit("FinalizePlan", &[id]).await? {
+            Ok(_) => {
+                tracing::info!("plan finalized");
+                self.metrics.request("planned");
+                Ok(Next::Done)
+            }
+            Err(refusal)
+                if refusal.contains("already PLANNED") || refusal.contains("is FAILED") =>
+            {
+                tracing::info!("finalized by another node: done");
+                Ok(Next::Done)
+            }
+            Err(refusal) => {
+                // This node's clock ran ahead of the transaction's: try again shortly.
+                tracing::info!(reason = %refusal, "not finalizable yet");
+                Ok(Next::Wait(Duration::from_millis(500)))
+            }
+        }
+    }
+
+    /// Submits, retrying transient errors and conflicts; the chaincode's refusal as `Err`.
+    async fn submit(
+        &self,
+        function: &str,
+        args: &[&str],
+    ) -> Result<Result<Vec<u8>, String>, LedgerError> {
+        let mut backoff = Duration::from_millis(200);
+        for attempt in 1..=SUBMIT_ATTEMPTS {
+            match self.ledger.submit_oracle(function, args).await {
+                Ok(payload) => return Ok(Ok(payload)),
+                Err(SubmitError::Refused(text)) => return Ok(Err(text)),
+                Err(e) => {
+                    tracing::warn!(attempt, function, error = %e, "submission failed; retrying");
+                    tokio::time::sleep(backoff).await;
+                    backoff *= 2;
+                }
+            }
+        }
+        Err(LedgerError(format!(
+            "{function} failed {SUBMIT_ATTEMPTS} times"
+        )))
+    }
+}
