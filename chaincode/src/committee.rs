@@ -385,12 +385,18 @@ pub async fn get_committee(
     })
 }
 
-/// Every commitment and reveal of request `id`, by provider name order.
-pub async fn round_state(ledger: &dyn Ledger, id: &str) -> Outcome<(Vec<Commitment>, Vec<Reveal>)> {
+/// Every commitment of request `id`, by provider name order.
+async fn commitments(ledger: &dyn Ledger, id: &str) -> Outcome<Vec<Commitment>> {
     let mut commits = Vec::new();
     for (_, bytes) in ledger.get_by_partial_key(COMMIT, &[id]).await? {
         commits.push(decode("commitment", &bytes)?);
     }
+    Ok(commits)
+}
+
+/// Every commitment and reveal of request `id`, by provider name order.
+pub async fn round_state(ledger: &dyn Ledger, id: &str) -> Outcome<(Vec<Commitment>, Vec<Reveal>)> {
+    let commits = commitments(ledger, id).await?;
     let mut reveals = Vec::new();
     for (_, bytes) in ledger.get_by_partial_key(REVEAL, &[id]).await? {
         reveals.push(decode("reveal", &bytes)?);
@@ -505,7 +511,10 @@ pub async fn reveal_answer(
         refuse!("the salt must be 1 to {MAX_SALT_BYTES} bytes");
     }
     let now = ledger.tx_timestamp()?;
-    let (commits, reveals) = round_state(ledger, &request.id).await?;
+    // The commitments, but only this node's reveal: reading the others' would make reveals of
+    // one block collide (a phantom read), found on the peer with four nodes revealing at once.
+    let commits = commitments(ledger, &request.id).await?;
+    let key = composite_key(REVEAL, &[&request.id, &node.provider]);
     let Some(commit) = commits.iter().find(|c| c.provider == node.provider) else {
         refuse!(
             "node {} did not commit for request {}; only a committed answer can be revealed",
@@ -513,7 +522,8 @@ pub async fn reveal_answer(
             request.id
         );
     };
-    if let Some(earlier) = reveals.iter().find(|r| r.provider == node.provider) {
+    if let Some(bytes) = ledger.get_state(&key).await? {
+        let earlier: Reveal = decode("reveal", &bytes)?;
         refuse!(
             "node {} already revealed for request {} (tx {})",
             node.oracle_id,
@@ -521,7 +531,8 @@ pub async fn reveal_answer(
             earlier.tx_id
         );
     }
-    match phase(committee, &commits, &reveals, now) {
+    // Without the others' reveals the phase is still Revealing until its deadline.
+    match phase(committee, &commits, &[], now) {
         Phase::Committing => refuse!(
             "the commit phase of request {} is still open ({} of {} nodes committed, deadline {}): reveal after every node committed or the deadline passed",
             request.id,
@@ -554,10 +565,7 @@ pub async fn reveal_answer(
         tx_id: ledger.tx_id(),
     };
     let mut writes = WriteSet::default();
-    writes.put_json(
-        composite_key(REVEAL, &[&request.id, &node.provider]),
-        &record,
-    );
+    writes.put_json(key, &record);
     writes.flush(ledger).await?;
     committee_event(ledger, "AnswerRevealed", &request.id, node)
 }

@@ -73,6 +73,13 @@ async fn the_committee_plans_from_its_nodes_own_answers_and_the_adversary_loses_
     for (i, raw) in answers.iter().enumerate() {
         let r = n.reveal(&id, i + 1, raw).await;
         assert_eq!(r.event.unwrap().name, "AnswerRevealed");
+        // No other node's reveal is read, so reveals in one block never collide on a peer.
+        assert_eq!(
+            r.ranges_read,
+            [format!("oracle/commit~{id}")],
+            "{:?}",
+            r.ranges_read
+        );
     }
     let done = n.ok("oracle", &node(2), "FinalizePlan", &[&id]).await;
     let event = done.event.unwrap();

@@ -11,8 +11,9 @@
 //!   after its restart, and one killed before its commitment landed commits the journaled one.
 //!   A provider that gave no answer is journaled too, so it is not asked again: the node then
 //!   only helps finalize.
-//! - Every node finalizes once the round allows it; the first `FinalizePlan` wins, the others
-//!   are refused because the request is no longer PENDING, which is logged as done.
+//! - Every node finalizes once the round allows it, the n-th node of the committee
+//!   [`FINALIZE_STAGGER`] × n later, so that usually the first one alone does; a later
+//!   `FinalizePlan` is refused because the request is no longer PENDING, which is logged as done.
 
 use crate::ledger::{CommitteeRound, LedgerError, OracleLedger, SubmitError};
 use crate::metrics::Metrics;
@@ -34,6 +35,9 @@ use tracing::Instrument;
 pub const MAX_WAIT: Duration = Duration::from_secs(2);
 /// Submission attempts of one commitment, reveal or finalize on transient errors and conflicts.
 const SUBMIT_ATTEMPTS: u32 = 5;
+/// How much later than the node before it in the committee a node finalizes: the first node
+/// finalizes at once, the others only if it has not (finalizing nodes collide in MVCC).
+const FINALIZE_STAGGER: Duration = Duration::from_millis(700);
 
 /// What this node answered for a request, kept until the request is decided.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -94,13 +98,14 @@ impl CommitteeNode {
         let span = tracing::info_span!("committee", request_id = %id, node = %node.node_id);
         tokio::spawn(
             async move {
+                let mut finalizable_since = None;
                 loop {
-                    let wait = match node.step(&id).await {
+                    let wait = match node.step(&id, &mut finalizable_since).await {
                         Ok(Next::Done) => break,
                         Ok(Next::Wait(wait)) => wait.min(MAX_WAIT),
                         Err(e) => {
                             node.metrics.error("ledger", "read");
-                            tracing::warn!(error = %e, "ledger read failed; trying again");
+                            tracing::warn!(error = %e, "ledger call failed; trying again");
                             MAX_WAIT
                         }
                     };
@@ -116,8 +121,13 @@ impl CommitteeNode {
         );
     }
 
-    /// This node's next step for request `id`, from the round on the ledger.
-    async fn step(&self, id: &str) -> Result<Next, LedgerError> {
+    /// This node's next step for request `id`, from the round on the ledger (`finalizable_since`:
+    /// when this task first saw it ready to finalize).
+    async fn step(
+        &self,
+        id: &str,
+        finalizable_since: &mut Option<tokio::time::Instant>,
+    ) -> Result<Next, LedgerError> {
         let round = self.ledger.committee_round(id).await?;
         let request = &round.request;
         let Some(committee) = &request.committee else {
@@ -126,10 +136,15 @@ impl CommitteeNode {
         if request.status != RequestStatus::Pending {
             return Ok(Next::Done);
         }
-        let Some(me) = committee.nodes.iter().find(|n| n.oracle_id == self.node_id) else {
+        let Some(position) = committee
+            .nodes
+            .iter()
+            .position(|n| n.oracle_id == self.node_id)
+        else {
             tracing::info!("this node is not in the request's committee");
             return Ok(Next::Done);
         };
+        let me = &committee.nodes[position];
         let committed = round.commitments.iter().any(|c| c.provider == me.provider);
         let revealed = round.reveals.iter().any(|r| r.provider == me.provider);
         let now = self.ledger.now();
@@ -143,7 +158,14 @@ impl CommitteeNode {
                     Ok(Next::Wait(now.duration_until(deadline)))
                 }
             }
-            Phase::Finalizable | Phase::Failed(_) => self.finalize(id).await,
+            Phase::Finalizable | Phase::Failed(_) => {
+                let since = *finalizable_since.get_or_insert_with(tokio::time::Instant::now);
+                let turn = since + FINALIZE_STAGGER * position as u32;
+                if tokio::time::Instant::now() < turn {
+                    return Ok(Next::Wait(turn - tokio::time::Instant::now()));
+                }
+                self.finalize(id).await
+            }
         }
     }
 

@@ -13,6 +13,8 @@
 //! - `SubmitIntent`: a new intent as user1;
 //! - `CompleteTask`: the worker is robot bench-w; its jobs are "Bench:Step" × 12, two per
 //!   robot, planned before the clock starts (the second waits in the queue for a free robot);
+//!   it learns its next step from the answer of its last CompleteTask, as a robot DApp learns it
+//!   from that transaction's event, and asks GetRobot only when it was given none;
 //! - `SubmitPlan`: PENDING SkillChain-RTD intents, each with a 4-provider report built from the
 //!   ledger's reputations (three providers give the ground truth, one another plan); a report
 //!   that loses an MVCC race (every plan updates the same four reputations) is rebuilt from the
@@ -22,13 +24,14 @@ use anyhow::{bail, Context, Result};
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::Value;
+use skillchain_chaincode::planner::{JobUpdate, StepRef};
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{tasks, Pipeline};
 use skillchain_live::{LiveNetwork, Reporter};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 #[derive(Parser)]
@@ -328,21 +331,29 @@ impl Bench {
         setup.finish_and_clear();
         let steps = jobs * JOB_STEPS;
         let remaining = Arc::new(AtomicUsize::new(steps));
+        let given: Arc<Vec<Mutex<Option<StepRef>>>> =
+            Arc::new((0..workers).map(|_| Mutex::new(None)).collect());
         let bench = self.clone();
         // Each worker plays robot bench-(w+1): it completes what the ledger gives it until all
         // steps of the cell are done (a robot may get fewer or more than its share).
         let cell = self
             .measure(workers, steps, steps, "CompleteTask", move |w, _| {
-                let (bench, remaining) = (bench.clone(), remaining.clone());
-                async move { bench.complete_next(w + 1, &remaining).await }
+                let (bench, remaining, given) = (bench.clone(), remaining.clone(), given.clone());
+                async move { bench.complete_next(w + 1, &remaining, &given[w]).await }
             })
             .await?;
         Ok(cell)
     }
 
-    /// Robot bench-`n` completes the step it is given, waiting for one if it has none: the
-    /// races it lost, or `None` once every step of the cell is done.
-    async fn complete_next(&self, n: usize, remaining: &AtomicUsize) -> Result<Option<usize>> {
+    /// Robot bench-`n` completes the step it is `given` (by its last CompleteTask), else the
+    /// one GetRobot shows, waiting for one if it has none: the races it lost, or `None` once
+    /// every step of the cell is done.
+    async fn complete_next(
+        &self,
+        n: usize,
+        remaining: &AtomicUsize,
+        given: &Mutex<Option<StepRef>>,
+    ) -> Result<Option<usize>> {
         let robot = &self.robots[&n];
         let id = format!("bench-{n}");
         let mut lost = 0;
@@ -350,25 +361,42 @@ impl Bench {
             if remaining.load(Ordering::SeqCst) == 0 {
                 return Ok(None);
             }
-            let state = json(&robot.evaluate("planner", "GetRobot", &[&id]).await?)?;
-            let Some(current) = state.get("current") else {
-                tokio::time::sleep(Duration::from_millis(20)).await;
-                continue;
+            let next = given.lock().unwrap().take();
+            let step = match next {
+                Some(step) => step,
+                None => {
+                    let state = json(&robot.evaluate("planner", "GetRobot", &[&id]).await?)?;
+                    match state.get("current") {
+                        Some(current) => serde_json::from_value(current.clone())
+                            .context("GetRobot's current step")?,
+                        None => {
+                            tokio::time::sleep(Duration::from_millis(20)).await;
+                            continue;
+                        }
+                    }
+                }
             };
-            let request = current["requestId"]
-                .as_str()
-                .context("requestId")?
-                .to_string();
-            let step = current["stepIndex"]
-                .as_u64()
-                .context("stepIndex")?
-                .to_string();
+            let index = step.step_index.to_string();
             match robot
-                .submit("planner", "CompleteTask", &[request.as_str(), &step, "{}"])
+                .submit(
+                    "planner",
+                    "CompleteTask",
+                    &[step.request_id.as_str(), &index, "{}"],
+                )
                 .await
             {
-                Ok(_) => {
+                Ok(payload) => {
                     remaining.fetch_sub(1, Ordering::SeqCst);
+                    let update: JobUpdate =
+                        serde_json::from_slice(&payload).context("CompleteTask's answer")?;
+                    *given.lock().unwrap() = update
+                        .assignments
+                        .into_iter()
+                        .find(|a| a.robot_id == id)
+                        .map(|a| StepRef {
+                            request_id: a.request_id,
+                            step_index: a.step_index,
+                        });
                     return Ok(Some(lost));
                 }
                 Err(SubmitError::Conflict(_) | SubmitError::Transient(_)) => lost += 1,
@@ -528,7 +556,7 @@ async fn main() -> Result<()> {
     }
 
     println!("{}\n", args.settings);
-    println!("| function | clients | committed | throughput | ratio to probe.Put | latency p50 / p95 | races lost |");
+    println!("| function | clients | committed | throughput | ratio to probe.Put | latency p50 / p95 | retried (conflict, lagging peer) |");
     println!("|---|---:|---:|---:|---:|---:|---:|");
     for (&(c, function), cell) in &cells {
         let baseline = cells[&(c, Function::ProbePut)].throughput();

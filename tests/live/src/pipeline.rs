@@ -229,22 +229,29 @@ impl Pipeline {
     /// stopped), each resuming from its own checkpoint.
     pub fn start_daemons(&mut self) {
         self.daemon_runs += 1;
-        self.daemons = self
-            .configs
-            .iter()
-            .map(|(oracle, config)| {
-                let log = self
-                    .dir
-                    .path()
-                    .join(format!("{oracle}.run{}.log", self.daemon_runs));
-                Service::start(
-                    &format!("oracle daemon {oracle}"),
-                    &binary("skillchain-oracle"),
-                    &["run", "--config", config.to_str().unwrap()],
-                    &log,
-                )
-            })
-            .collect();
+        self.daemons = (0..self.configs.len()).map(|i| self.daemon(i)).collect();
+    }
+
+    /// Kills daemon `i` (kill -9) and starts it again from its checkpoint.
+    pub fn restart_daemon(&mut self, i: usize) {
+        self.daemons[i].kill();
+        self.daemon_runs += 1;
+        self.daemons[i] = self.daemon(i);
+    }
+
+    /// The daemon of the `i`-th configured oracle identity, its log named by this run.
+    fn daemon(&self, i: usize) -> Service {
+        let (oracle, config) = &self.configs[i];
+        let log = self
+            .dir
+            .path()
+            .join(format!("{oracle}.run{}.log", self.daemon_runs));
+        Service::start(
+            &format!("oracle daemon {oracle}"),
+            &binary("skillchain-oracle"),
+            &["run", "--config", config.to_str().unwrap()],
+            &log,
+        )
     }
 
     /// The stand-in of `provider`.

@@ -1,0 +1,304 @@
+//! Committee mode on the real network: four oracle daemons (oracle1 … oracle4), each the node of
+//! one provider, plan SkillChain-RTD's intents from their own signed answers while one of them
+//! at a time is killed with SIGKILL at random moments; then every attack on the commit–reveal
+//! protocol, made at the Gateway by the nodes' own identities, with what the ledger kept.
+//!
+//! One test: the oracle mode is the channel's, so the report mode is set back at the end.
+
+use serde_json::Value;
+use skillchain_chaincode::committee::commitment_of;
+use skillchain_client::{FabricClient, SubmitError};
+use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline, Setup, PROVIDERS};
+use skillchain_live::LiveNetwork;
+use std::time::{Duration, Instant, SystemTime};
+
+const ORACLES: [&str; 4] = ["oracle1", "oracle2", "oracle3", "oracle4"];
+const LIMIT: Duration = Duration::from_secs(240);
+/// Seconds to commit and to reveal in this test's committee.
+const PHASE_SECONDS: &str = "10";
+
+async fn request(client: &FabricClient, id: &str) -> Value {
+    json(
+        &client
+            .evaluate("oracle", "GetRequest", &[id])
+            .await
+            .unwrap(),
+    )
+}
+
+/// Submits and expects the chaincode's refusal containing `expected`; returns its text.
+async fn refused(client: &FabricClient, function: &str, args: &[&str], expected: &str) -> String {
+    match client.submit("oracle", function, args).await {
+        Err(SubmitError::Refused(text)) => {
+            assert!(
+                text.contains(expected),
+                "{function}: expected {expected:?} in {text}"
+            );
+            text
+        }
+        other => panic!("{function} {args:?}: expected a refusal, got {other:?}"),
+    }
+}
+
+/// A small xorshift, seeded from the clock and printed, for the moments of the kills.
+struct Moments(u64);
+
+impl Moments {
+    fn next_millis(&mut self, below: u64) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0 % below
+    }
+}
+
+#[tokio::test]
+async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails() {
+    let net = LiveNetwork::get();
+    let admin = net.client("oracle", "admin").await;
+    for ((provider, model, _), oracle) in PROVIDERS.iter().zip(ORACLES) {
+        admin
+            .submit("oracle", "RegisterOracle", &[oracle, provider, model])
+            .await
+            .unwrap();
+    }
+    admin
+        .submit(
+            "oracle",
+            "SetOracleMode",
+            &["committee", "", PHASE_SECONDS, PHASE_SECONDS],
+        )
+        .await
+        .unwrap();
+    let user = net.client("users", "user1").await;
+    let committee = json(&user.evaluate("oracle", "GetCommittee", &[]).await.unwrap());
+    assert_eq!(committee["effectiveQuorum"], 3, "{committee}");
+
+    // The pipeline: every daemon has the four stand-ins configured, and asks only its own.
+    let setup = Setup {
+        oracles: ORACLES.to_vec(),
+        ..Setup::default()
+    };
+    let mut pipeline = Pipeline::start_with(&net, setup).await;
+    let work = tasks(30);
+    let mut ids = Vec::new();
+    for (intent, _) in &work {
+        ids.push(submit(&user, intent).await);
+    }
+    let seed = SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as u64
+        | 1;
+    eprintln!("kill moments seeded with {seed}");
+    let mut moments = Moments(seed);
+    let started = Instant::now();
+    let mut kills = 0;
+    loop {
+        let (mut planned, mut pending) = (0, 0);
+        for id in &ids {
+            match request(&user, id).await["status"].as_str() {
+                Some("PLANNED") => planned += 1,
+                Some("PENDING") => pending += 1,
+                _ => {}
+            }
+        }
+        if pending == 0 || started.elapsed() > LIMIT {
+            break;
+        }
+        if kills < 6 {
+            tokio::time::sleep(Duration::from_millis(500 + moments.next_millis(2500))).await;
+            let victim = moments.next_millis(4) as usize;
+            eprintln!(
+                "kill -9 {} ({planned} of {} planned)",
+                ORACLES[victim],
+                ids.len()
+            );
+            pipeline.restart_daemon(victim);
+            kills += 1;
+        } else {
+            tokio::time::sleep(Duration::from_millis(500)).await;
+        }
+    }
+    for (id, (intent, truth)) in ids.iter().zip(&work) {
+        let r = request(&user, id).await;
+        assert_eq!(r["status"], "PLANNED", "{intent}: {r}");
+        let job = finished_job(&user, id, LIMIT, &pipeline.logs()).await;
+        assert_eq!(job["plan"], truth.as_str(), "{intent}");
+        assert!(
+            r["reveals"].as_array().unwrap().len() >= 3,
+            "planned with the quorum of reveals: {r}"
+        );
+        let by = r["report"]["submittedBy"].as_str().unwrap();
+        assert!(ORACLES.iter().any(|o| by.starts_with(o)), "{by}");
+    }
+    let reputations = json(
+        &user
+            .evaluate("oracle", "GetReputations", &[])
+            .await
+            .unwrap(),
+    );
+    let value = |p: &str| {
+        reputations
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["provider"] == p)
+            .unwrap()["value"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(value("mistral") < value("gpt"), "{reputations}");
+    pipeline.stop();
+
+    attacks(&net, &user).await;
+    admin
+        .submit("oracle", "SetOracleMode", &["report", "", "", ""])
+        .await
+        .unwrap();
+}
+
+/// The nodes' own identities at the Gateway, no daemon running: each attack refused with its
+/// message and the ledger unchanged, or the attacker penalized.
+async fn attacks(net: &LiveNetwork, user: &FabricClient) {
+    let mut nodes = Vec::new();
+    for oracle in ORACLES {
+        nodes.push(net.client("oracle", oracle).await);
+    }
+    net.network_sh(&[
+        "enroll",
+        "oracle",
+        "oracle9",
+        "client",
+        "skillchain.role=oracle",
+    ]);
+    let outsider = net.client("oracle", "oracle9").await;
+    let (truth, other) = ("Atlas:Navigate;Atlas:Grasp;Vulcan:Paint", "Iris:Photograph");
+    let id = submit(user, "Paint the chassis red").await;
+    let salt = |n: usize| format!("live-salt-{n}");
+    let commit = |n: usize, raw: &str| commitment_of(&id, ORACLES[n], &salt(n), raw);
+
+    nodes[0]
+        .submit("oracle", "CommitAnswer", &[id.as_str(), &commit(0, truth)])
+        .await
+        .unwrap();
+    refused(
+        &nodes[0],
+        "RevealAnswer",
+        &[&id, truth, &salt(0)],
+        "the commit phase of request",
+    )
+    .await;
+    refused(
+        &nodes[0],
+        "CommitAnswer",
+        &[&id, &commit(0, other)],
+        "node oracle1 already committed",
+    )
+    .await;
+    refused(
+        &outsider,
+        "CommitAnswer",
+        &[&id, &commitment_of(&id, "oracle2", &salt(1), truth)],
+        "oracle identity oracle9@OracleMSP is not a node of request",
+    )
+    .await;
+    // Commitments are public: oracle4 copies oracle1's.
+    let copied = request(user, &id).await["commitments"][0]["commitment"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    nodes[3]
+        .submit("oracle", "CommitAnswer", &[id.as_str(), &copied])
+        .await
+        .unwrap();
+    for n in [1, 2] {
+        nodes[n]
+            .submit("oracle", "CommitAnswer", &[id.as_str(), &commit(n, truth)])
+            .await
+            .unwrap();
+    }
+    nodes[0]
+        .submit("oracle", "RevealAnswer", &[id.as_str(), truth, &salt(0)])
+        .await
+        .unwrap();
+    // The copier cannot reveal what it copied: the commitment names oracle1.
+    refused(
+        &nodes[3],
+        "RevealAnswer",
+        &[&id, truth, &salt(0)],
+        "do not match node oracle4's commitment",
+    )
+    .await;
+    refused(
+        &nodes[1],
+        "RevealAnswer",
+        &[&id, other, &salt(1)],
+        "do not match node oracle2's commitment",
+    )
+    .await;
+    for n in [1, 2] {
+        nodes[n]
+            .submit("oracle", "RevealAnswer", &[id.as_str(), truth, &salt(n)])
+            .await
+            .unwrap();
+    }
+    refused(
+        &nodes[2],
+        "RevealAnswer",
+        &[&id, truth, &salt(2)],
+        "node oracle3 already revealed",
+    )
+    .await;
+    let kept = request(user, &id).await;
+    assert_eq!(kept["status"], "PENDING");
+    assert_eq!(kept["commitments"].as_array().unwrap().len(), 4);
+    assert_eq!(
+        kept["reveals"].as_array().unwrap().len(),
+        3,
+        "the refusals wrote nothing"
+    );
+    refused(
+        &nodes[0],
+        "FinalizePlan",
+        &[&id],
+        "is still in its reveal phase",
+    )
+    .await;
+
+    // Past the reveal deadline, two nodes finalize at once: one plan, the other harmlessly done.
+    let deadline = Instant::now() + Duration::from_secs(PHASE_SECONDS.parse::<u64>().unwrap() + 2);
+    tokio::time::sleep_until(tokio::time::Instant::from_std(deadline)).await;
+    let args = [id.as_str()];
+    let (a, b) = tokio::join!(
+        nodes[0].submit("oracle", "FinalizePlan", &args),
+        nodes[1].submit("oracle", "FinalizePlan", &args),
+    );
+    let outcomes = [&a, &b];
+    assert_eq!(
+        outcomes.iter().filter(|o| o.is_ok()).count(),
+        1,
+        "{a:?} {b:?}"
+    );
+    for o in outcomes.iter().filter(|o| o.is_err()) {
+        match o {
+            Err(SubmitError::Conflict(_)) => {}
+            Err(SubmitError::Refused(text)) => assert!(text.contains("already PLANNED"), "{text}"),
+            other => panic!("{other:?}"),
+        }
+    }
+    refused(&nodes[2], "FinalizePlan", &[&id], "is already PLANNED").await;
+    let done = request(user, &id).await;
+    assert_eq!(done["plan"], truth);
+    let mistral = done["report"]["submitted"]["answers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|a| a["provider"] == "mistral")
+        .unwrap()
+        .clone();
+    assert_eq!(
+        mistral["detail"], "committed an answer and did not reveal it",
+        "{done}"
+    );
+}
