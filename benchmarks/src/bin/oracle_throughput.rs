@@ -2,9 +2,12 @@
 //! one adversarial) as oracle1: intents planned per second with the stand-ins answering after
 //! 2 s, at 1, 4 and 16 rounds at once (`concurrent_rounds`); then, with the stand-ins answering at
 //! once and one round at a time, SubmitIntent committed → PlanCommitted heard and the daemon's
-//! own stages (its `skillchain_oracle_stage_seconds` samples).
+//! own stages (its `skillchain_oracle_stage_seconds` samples). `--committee` compares instead the
+//! two oracle modes, one intent at a time in the same run: report mode (one daemon) and
+//! committee mode (four daemons, oracle1 … oracle4, each the node of one provider), end to end
+//! and in committed transactions per intent.
 //!
-//!   oracle-throughput [--network DIR] [--rounds 1,4,16] [--intents 32] [--latency-only] [--label TEXT]
+//!   oracle-throughput [--network DIR] [--rounds 1,4,16] [--intents 32] [--latency-only] [--committee] [--label TEXT]
 //!
 //! Prints Markdown tables. No robot DApp runs: the plans' jobs wait for robots, which changes
 //! nothing the oracle does.
@@ -43,6 +46,9 @@ struct Args {
     /// Only the latency measurement.
     #[arg(long)]
     latency_only: bool,
+    /// Only the comparison of report and committee mode.
+    #[arg(long)]
+    committee: bool,
     /// Names the network in the tables (e.g. its BatchTimeout).
     #[arg(long, default_value = "")]
     label: String,
@@ -58,7 +64,13 @@ struct Running {
 }
 
 impl Running {
-    async fn start(net: &LiveNetwork, latency_ms: u64, rounds: usize) -> Result<Running> {
+    /// The daemon as `oracle` with its own four stand-ins.
+    async fn start(
+        net: &LiveNetwork,
+        latency_ms: u64,
+        rounds: usize,
+        oracle: &str,
+    ) -> Result<Running> {
         let tasks =
             load_tasks(&tasks_path(), &Catalog::skillchain_rtd()).map_err(anyhow::Error::msg)?;
         let mut stand_ins = Vec::new();
@@ -79,18 +91,18 @@ impl Running {
         let dir = tempfile::tempdir()?;
         let text = format!(
             "channel = \"{CHANNEL}\"\nconnection_file = {:?}\ncheckpoint_file = {:?}\nmetrics_address = \"127.0.0.1:0\"\nconcurrent_rounds = {rounds}\n\n{providers}",
-            net.connection_path("oracle", "oracle1").display().to_string(),
+            net.connection_path("oracle", oracle).display().to_string(),
             dir.path().join("checkpoint.json").display().to_string(),
         );
         let config = Config::from_toml(&text, dir.path()).context("the daemon's config")?;
         let ledger = FabricLedger::connect(
-            &net.connection("oracle", "oracle1"),
+            &net.connection("oracle", oracle),
             CHANNEL,
             "oracle",
             "planner",
         )
         .await
-        .context("oracle1's gateway")?;
+        .with_context(|| format!("{oracle}'s gateway"))?;
         let metrics = Metrics::new();
         let daemon = Daemon::new(&config, Arc::new(ledger), metrics.clone())?;
         let (stop, shutdown) = tokio::sync::watch::channel(false);
@@ -153,7 +165,7 @@ async fn submit(user: &FabricClient, intent: &str) -> Result<String> {
 
 /// Intents planned per second with `rounds` rounds at once, the stand-ins answering after 2 s.
 async fn throughput(net: &LiveNetwork, rounds: usize, count: usize) -> Result<f64> {
-    let running = Running::start(net, 2000, rounds).await?;
+    let running = Running::start(net, 2000, rounds, "oracle1").await?;
     let user = net.client("users", "user1").await;
     let mut events = user.events("oracle", None).await?;
     let work = tasks(30);
@@ -188,7 +200,7 @@ fn ms((p50, p95): (f64, f64)) -> String {
 
 /// One intent at a time, the stand-ins answering at once: the latency table's rows.
 async fn latency(net: &LiveNetwork, count: usize, label: &str) -> Result<String> {
-    let running = Running::start(net, 0, 1).await?;
+    let running = Running::start(net, 0, 1, "oracle1").await?;
     let user = net.client("users", "user1").await;
     let mut events = user.events("oracle", None).await?;
     let work = tasks(30);
@@ -224,6 +236,76 @@ async fn latency(net: &LiveNetwork, count: usize, label: &str) -> Result<String>
     ))
 }
 
+const NODES: [&str; 4] = ["oracle1", "oracle2", "oracle3", "oracle4"];
+
+/// One intent at a time, the stand-ins answering at once, with the daemons of `oracles`: the end
+/// to end times and the oracle chaincode's committed transactions per intent (its SubmitIntent
+/// and every transaction with an event about it: each committed oracle transaction has one).
+async fn mode_row(net: &LiveNetwork, oracles: &[&str], count: usize, mode: &str) -> Result<String> {
+    let mut running = Vec::new();
+    for oracle in oracles {
+        running.push(Running::start(net, 0, 1, oracle).await?);
+    }
+    let user = net.client("users", "user1").await;
+    let mut events = user.events("oracle", None).await?;
+    let work = tasks(30);
+    let (mut end_to_end, mut transactions) = (Vec::new(), 0);
+    for i in 0..count {
+        let id = submit(&user, &work[i % work.len()].0).await?;
+        let committed = Instant::now();
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(60);
+        loop {
+            let event = tokio::time::timeout_at(deadline, events.next())
+                .await
+                .context("the intent was not planned in time")?
+                .context("the event stream ended")?;
+            let payload: serde_json::Value = serde_json::from_slice(&event.payload)?;
+            if payload["requestId"] == id.as_str() || payload["id"] == id.as_str() {
+                transactions += 1;
+                if event.name == "PlanCommitted" {
+                    end_to_end.push(committed.elapsed().as_secs_f64());
+                    break;
+                }
+            }
+        }
+    }
+    for r in running {
+        r.stop().await?;
+    }
+    Ok(format!(
+        "| {mode} | {} | {count} | {} | {:.1} |",
+        oracles.len(),
+        ms(percentiles(end_to_end)),
+        transactions as f64 / count as f64
+    ))
+}
+
+/// Report mode, then committee mode (each provider bound to its own node), then report mode
+/// again as the channel was.
+async fn compare_modes(net: &LiveNetwork, count: usize) -> Result<()> {
+    println!("| oracle mode | daemons | intents | SubmitIntent committed → PlanCommitted heard (p50 / p95) | committed oracle transactions per intent |");
+    println!("|---|---:|---:|---:|---:|");
+    println!(
+        "{}",
+        mode_row(net, &NODES[..1], count, "report (SubmitPlan)").await?
+    );
+    let admin = net.client("oracle", "admin").await;
+    for ((provider, model, _), oracle) in PROVIDERS.iter().zip(NODES) {
+        admin
+            .submit("oracle", "RegisterOracle", &[oracle, provider, model])
+            .await?;
+    }
+    admin
+        .submit("oracle", "SetOracleMode", &["committee", "", "10", "10"])
+        .await?;
+    let row = mode_row(net, &NODES, count, "committee (commit, reveal, finalize)").await;
+    admin
+        .submit("oracle", "SetOracleMode", &["report", "", "", ""])
+        .await?;
+    println!("{}", row?);
+    Ok(())
+}
+
 #[tokio::main]
 async fn main() -> Result<()> {
     let args = Args::parse();
@@ -235,6 +317,9 @@ async fn main() -> Result<()> {
         None => LiveNetwork::get(),
     };
     Pipeline::register_providers(&net).await;
+    if args.committee {
+        return compare_modes(&net, args.latency_intents).await;
+    }
     if !args.latency_only {
         println!("| concurrent_rounds | intents | planned per second | × one round at a time |");
         println!("|---:|---:|---:|---:|");
