@@ -19,6 +19,48 @@ struct Source {
     checkpoint: Option<Checkpoint>,
 }
 
+/// The last event seen of each chaincode. As text (an event id of the console's event stream):
+/// `ORACLE/PLANNER`, each `BLOCK:TXID` or `-` for none.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Position {
+    pub oracle: Option<Checkpoint>,
+    pub planner: Option<Checkpoint>,
+}
+
+impl std::fmt::Display for Position {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let one = |c: &Option<Checkpoint>| match c {
+            Some(c) => format!("{}:{}", c.block, c.tx_id),
+            None => "-".to_string(),
+        };
+        write!(f, "{}/{}", one(&self.oracle), one(&self.planner))
+    }
+}
+
+impl std::str::FromStr for Position {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Position, String> {
+        let bad = || format!("{text:?} is not a position (ORACLE/PLANNER, each BLOCK:TXID or -)");
+        let one = |part: &str| -> Result<Option<Checkpoint>, String> {
+            if part == "-" {
+                return Ok(None);
+            }
+            let (block, tx_id) = part.split_once(':').ok_or_else(bad)?;
+            let ok = !tx_id.is_empty() && tx_id.bytes().all(|b| b.is_ascii_hexdigit());
+            Ok(Some(Checkpoint {
+                block: block.parse().map_err(|_| bad())?,
+                tx_id: ok.then(|| tx_id.to_string()).ok_or_else(bad)?,
+            }))
+        };
+        let (oracle, planner) = text.split_once('/').ok_or_else(bad)?;
+        Ok(Position {
+            oracle: one(oracle)?,
+            planner: one(planner)?,
+        })
+    }
+}
+
 /// Both chaincodes' events, from the moment [`Follower::open`] returns.
 pub struct Follower<'a> {
     ledger: &'a dyn Ledger,
@@ -40,22 +82,46 @@ async fn open(
 impl<'a> Follower<'a> {
     /// Listens to both chaincodes from the next commit on.
     pub async fn open(ledger: &'a dyn Ledger) -> Result<Follower<'a>> {
+        Follower::resume(ledger, &Position::default()).await
+    }
+
+    /// Listens to both chaincodes right after `position`. A chaincode with no checkpoint there
+    /// is heard from the block of the other's checkpoint (none of its events was seen since),
+    /// or from the next commit when neither has one.
+    pub async fn resume(ledger: &'a dyn Ledger, position: &Position) -> Result<Follower<'a>> {
         let [oracle, planner] = Chaincode::BOTH;
+        let start = |own: &Option<Checkpoint>, other: &Option<Checkpoint>| {
+            own.clone().or(other.as_ref().map(|c| Checkpoint {
+                block: c.block,
+                tx_id: String::new(),
+            }))
+        };
+        let from_oracle = start(&position.oracle, &position.planner);
+        let from_planner = start(&position.planner, &position.oracle);
         Ok(Follower {
             ledger,
             sources: [
                 Source {
                     chaincode: oracle,
-                    stream: Some(open(ledger, oracle, None).await?),
-                    checkpoint: None,
+                    stream: Some(open(ledger, oracle, from_oracle.as_ref()).await?),
+                    checkpoint: position.oracle.clone(),
                 },
                 Source {
                     chaincode: planner,
-                    stream: Some(open(ledger, planner, None).await?),
-                    checkpoint: None,
+                    stream: Some(open(ledger, planner, from_planner.as_ref()).await?),
+                    checkpoint: position.planner.clone(),
                 },
             ],
         })
+    }
+
+    /// Where the follower got to: give it to [`Follower::resume`] to go on after it.
+    pub fn position(&self) -> Position {
+        let [oracle, planner] = &self.sources;
+        Position {
+            oracle: oracle.checkpoint.clone(),
+            planner: planner.checkpoint.clone(),
+        }
     }
 
     /// The next event of either chaincode.
@@ -97,6 +163,28 @@ impl<'a> Follower<'a> {
                 }
                 None => source.stream = None,
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_position_reads_back_what_it_printed_and_refuses_anything_else() {
+        let position = Position {
+            oracle: Some(Checkpoint {
+                block: 12,
+                tx_id: "ab12".into(),
+            }),
+            planner: None,
+        };
+        assert_eq!(position.to_string(), "12:ab12/-");
+        assert_eq!("12:ab12/-".parse::<Position>(), Ok(position));
+        assert_eq!("-/-".parse::<Position>(), Ok(Position::default()));
+        for bad in ["", "12:ab", "x:ab/-", "12:/-", "12:zz/-", "-/3"] {
+            assert!(bad.parse::<Position>().is_err(), "{bad}");
         }
     }
 }

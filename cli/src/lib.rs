@@ -2,9 +2,10 @@
 //! show requests with their reports and jobs, list robots and reputations, and tail the events of
 //! both chaincodes. The commands ([`commands::LedgerCommands`]) run over a [`ledger::Ledger`]:
 //! the Fabric Gateway ([`fabric`]) in the binary, the in-memory channel with the real contracts
-//! ([`memory`]) in tests.
+//! ([`memory`]) in tests. [`console`] serves the same ledger as a web console.
 
 pub mod commands;
+pub mod console;
 pub mod fabric;
 pub mod follow;
 pub mod ledger;

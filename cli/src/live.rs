@@ -133,13 +133,14 @@ async fn script(repo: &Path, what: &str, script: &str, args: &[&str], log: &Path
 }
 
 /// The network's state folder, as `fabric-network/network.sh` chooses it.
-fn network_dir(repo: &Path) -> PathBuf {
+pub fn network_dir(repo: &Path) -> PathBuf {
     std::env::var_os("SKILLCHAIN_NETWORK_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| repo.join("out/network"))
 }
 
-fn connection_path(net: &Path, org: &str, name: &str) -> PathBuf {
+/// The connection file `network.sh` wrote for identity `name` of `org`.
+pub fn connection_path(net: &Path, org: &str, name: &str) -> PathBuf {
     net.join("crypto")
         .join(org)
         .join("users")

@@ -11,14 +11,19 @@ mod simulate;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
+use skillchain_chaincode::identity::caller_from_certificate;
 use skillchain_cli::commands::LedgerCommands;
+use skillchain_cli::console::blocks::QsccBlocks;
+use skillchain_cli::console::server::{serve, Console};
 use skillchain_cli::fabric::FabricLedger;
 use skillchain_cli::ledger::Chaincodes;
 use skillchain_cli::live::DemoProviders;
 use skillchain_client::{ConnectionFile, FabricClient};
 use skillchain_plan::{Catalog, Exact, Lcs, Similarity, TfIdf};
 use std::io::Write;
+use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Duration;
 
 #[derive(Parser)]
@@ -80,6 +85,20 @@ struct LedgerArgs {
 enum Command {
     #[command(flatten)]
     Ledger(LedgerCommand),
+    /// A web console on the ledger, live: the intents (and a form to submit one), each intent's
+    /// vote and job, the robots at work, the reputations and the latest blocks.
+    Console {
+        /// Where to serve. Loopback by default: whoever reaches the console acts as its identity.
+        #[arg(long, value_name = "ADDRESS", default_value = "127.0.0.1:8080")]
+        listen: std::net::SocketAddr,
+        /// The identity to act as, ORG/NAME in the network's state folder
+        /// ($SKILLCHAIN_NETWORK_DIR, default out/network) [default: users/user1, or
+        /// --connection when given].
+        #[arg(long, value_name = "ORG/NAME")]
+        identity: Option<String>,
+        #[command(flatten)]
+        ledger: LedgerArgs,
+    },
     /// Run the oracle round by round over model outputs and write the paper's result files.
     Eval {
         /// Tasks CSV: ID,Task,Decomposition (the decomposition is the ground truth).
@@ -278,12 +297,12 @@ impl StatusArg {
     }
 }
 
-/// The ledger commands, run on the Fabric Gateway as the identity of `--connection`.
-async fn run_ledger(command: LedgerCommand) -> Result<()> {
-    let args = command.ledger_args();
-    let path = args.connection.as_deref().context(
-        "this command talks to the ledger: give --connection FILE (or SKILLCHAIN_CONNECTION), the connection file of your identity",
-    )?;
+/// A gateway connection as the identity of the connection file `path`, on the channel and
+/// chaincodes of `args`.
+async fn connect(
+    args: &LedgerArgs,
+    path: &Path,
+) -> Result<(ConnectionFile, FabricClient, Chaincodes)> {
     let connection = ConnectionFile::load(path).context("--connection")?;
     let client = FabricClient::connect(&connection, &args.channel)
         .await
@@ -297,6 +316,16 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
         oracle: args.oracle_chaincode.clone(),
         planner: args.planner_chaincode.clone(),
     };
+    Ok((connection, client, chaincodes))
+}
+
+/// The ledger commands, run on the Fabric Gateway as the identity of `--connection`.
+async fn run_ledger(command: LedgerCommand) -> Result<()> {
+    let args = command.ledger_args();
+    let path = args.connection.as_deref().context(
+        "this command talks to the ledger: give --connection FILE (or SKILLCHAIN_CONNECTION), the connection file of your identity",
+    )?;
+    let (_, client, chaincodes) = connect(args, path).await?;
     let commands = LedgerCommands::new(FabricLedger::new(client, chaincodes));
     let mut out = std::io::stdout();
     let text = match command {
@@ -346,6 +375,68 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
     out.write_all(text.as_bytes())
         .and_then(|()| out.flush())
         .context("cannot write to the output")
+}
+
+/// `skillchain console`: serves the console as `identity` (ORG/NAME of the network's state
+/// folder) or the identity of `--connection`, until SIGTERM or Ctrl-C.
+async fn run_console(listen: SocketAddr, identity: Option<String>, args: LedgerArgs) -> Result<()> {
+    let path = match (identity, &args.connection) {
+        (Some(identity), _) => {
+            let (org, name) = identity
+                .split_once('/')
+                .filter(|(org, name)| !org.is_empty() && !name.is_empty() && !name.contains('/'))
+                .with_context(|| {
+                    format!("--identity {identity:?} is not ORG/NAME, such as users/user1")
+                })?;
+            let repo = std::env::current_dir().context("the current folder")?;
+            skillchain_cli::live::connection_path(
+                &skillchain_cli::live::network_dir(&repo),
+                org,
+                name,
+            )
+        }
+        (None, Some(path)) => path.clone(),
+        (None, None) => {
+            let repo = std::env::current_dir().context("the current folder")?;
+            skillchain_cli::live::connection_path(
+                &skillchain_cli::live::network_dir(&repo),
+                "users",
+                "user1",
+            )
+        }
+    };
+    let (connection, client, chaincodes) = connect(&args, &path)
+        .await
+        .with_context(|| format!("the console's identity ({})", path.display()))?;
+    let caller = caller_from_certificate(&connection.msp_id, &connection.certificate()?)
+        .map_err(anyhow::Error::msg)
+        .with_context(|| format!("the certificate of {}", path.display()))?;
+    let blocks = QsccBlocks {
+        client: client.clone(),
+        channel: args.channel.clone(),
+    };
+    let console = Console::new(
+        Arc::new(FabricLedger::new(client, chaincodes)),
+        Arc::new(blocks),
+        caller.name(),
+    );
+    let listener = tokio::net::TcpListener::bind(listen)
+        .await
+        .with_context(|| format!("cannot listen on {listen}"))?;
+    let address = listener.local_addr().context("the console's address")?;
+    if !address.ip().is_loopback() {
+        eprintln!(
+            "note: serving on {address}, beyond this machine: whoever reaches it submits as {}",
+            caller.name()
+        );
+    }
+    println!(
+        "SkillChain console on http://{address} as {} (Ctrl-C to stop)",
+        caller.name()
+    );
+    serve(listener, console, skillchain_client::service::terminated())
+        .await
+        .context("the console's server")
 }
 
 #[derive(clap::Args)]
@@ -490,6 +581,11 @@ fn main() -> std::process::ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Ledger(command) => runtime()?.block_on(run_ledger(command)),
+        Command::Console {
+            listen,
+            identity,
+            ledger,
+        } => runtime()?.block_on(run_console(listen, identity, ledger)),
         Command::Eval {
             tasks,
             outputs,

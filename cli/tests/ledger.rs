@@ -3,183 +3,28 @@
 //! user sees. The oracle and the robots are played by the test, with direct calls as their
 //! identities; `--wait` and `watch` follow the events they cause.
 
-use serde_json::{json, Value};
+use serde_json::Value;
 use skillchain_chaincode::ledger::Caller;
-use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, PAPER_FLEET};
+use skillchain_chaincode::memory::MemoryNetwork;
 use skillchain_cli::commands::LedgerCommands;
 use skillchain_cli::ledger::Chaincodes;
 use skillchain_cli::memory::MemoryLedger;
 use skillchain_client::memory::MemoryEvents;
-use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Hundredths, Lcs, Reputation};
+use skillchain_plan::Catalog;
 use std::io::Write;
 use std::process::ExitCode;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-const ROBOTS: [(&str, &str); 4] = PAPER_FLEET;
+#[path = "common/channel.rs"]
+mod channel;
 
-/// Providers `(name, model, oracle identity)`.
-const PROVIDERS: [(&str, &str, &str); 3] = [
-    ("gpt", "gpt-4o", "oracle1"),
-    ("gemini", "gemini-2.5-flash", "oracle2"),
-    ("claude", "claude-sonnet-4.5", "oracle3"),
-];
-
-const PLAN: &str = "Atlas:Navigate;Atlas:Grasp;Iris:Photograph";
-/// The adversary's rewrite: photography only.
-const ADVERSARY: &str = "Iris:Photograph";
-
-fn caller(msp: &str, id: &str, role: &str, robot: Option<&str>) -> Caller {
-    Caller::new(msp, id, Some(role), robot)
-}
-
-fn user() -> Caller {
-    caller("UsersMSP", "user1", "user", None)
-}
-
-fn robot(id: &str) -> Caller {
-    caller("FleetMSP", id, "robot", Some(id))
-}
-
-/// The channel with the paper's fleet and three registered providers.
-struct Net {
-    net: Arc<MemoryNetwork>,
-    events: MemoryEvents,
-}
+use channel::*;
 
 impl Net {
-    async fn new() -> Net {
-        let net = MemoryNetwork::skillchain();
-        let catalog = Catalog::skillchain_rtd();
-        let admin = caller("FleetMSP", "fleet-admin", "admin", None);
-        for (id, robot_type) in ROBOTS {
-            let skills = robot_skills_json(&catalog, robot_type, None);
-            net.submit(
-                "planner",
-                &admin,
-                "RegisterRobot",
-                &[id, robot_type, &skills],
-            )
-            .await
-            .result
-            .unwrap();
-        }
-        let oracle_admin = caller("OracleMSP", "oracle-admin", "admin", None);
-        for (provider, model, oracle) in PROVIDERS {
-            net.submit(
-                "oracle",
-                &oracle_admin,
-                "RegisterOracle",
-                &[oracle, provider, model],
-            )
-            .await
-            .result
-            .unwrap();
-        }
-        let net = Arc::new(net);
-        Net {
-            events: MemoryEvents::new(net.clone()),
-            net,
-        }
-    }
-
     /// The commands as the identity `caller` runs them.
     fn commands(&self, caller: Caller) -> LedgerCommands<MemoryLedger> {
-        LedgerCommands::new(MemoryLedger::new(
-            self.net.clone(),
-            self.events.clone(),
-            caller,
-            Chaincodes::default(),
-        ))
-    }
-
-    async fn query(&self, chaincode: &str, function: &str, args: &[&str]) -> Value {
-        self.net
-            .submit(chaincode, &user(), function, args)
-            .await
-            .json()
-    }
-
-    /// The oracle's report for request `id`: gpt and gemini answer `PLAN`, claude the
-    /// adversary's rewrite; matrix and winner as the contract will recompute them.
-    async fn report(&self, id: &str) -> String {
-        let request = self.query("oracle", "GetRequest", &[id]).await;
-        let reputations = self.query("oracle", "GetReputations", &[]).await;
-        let catalog = Catalog::skillchain_rtd();
-        let mut answers = Vec::new();
-        let mut reps = Vec::new();
-        let mut raw = Vec::new();
-        for (provider, model, _) in PROVIDERS {
-            let text = if provider == "claude" {
-                ADVERSARY
-            } else {
-                PLAN
-            };
-            answers.push(Answer {
-                provider: provider.into(),
-                plan: Some(parse_plan(text, &catalog).unwrap()),
-            });
-            let r = reputations
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|r| r["provider"] == provider)
-                .unwrap();
-            reps.push(Reputation {
-                total: Hundredths(r["total"].as_u64().unwrap()),
-                rounds: r["rounds"].as_u64().unwrap(),
-            });
-            raw.push(
-                json!({"provider": provider, "model": model, "rawAnswer": text, "latencyMs": 800}),
-            );
-        }
-        let outcome = aggregate(&answers, &reps, &Lcs).unwrap();
-        let winner = outcome.winner().unwrap();
-        json!({
-            "requestId": id,
-            "intentHash": request["intentHash"],
-            "answers": raw,
-            "matrix": outcome.matrix,
-            "winner": {"provider": winner.provider, "plan": winner.plan.as_ref().unwrap().to_text()},
-        })
-        .to_string()
-    }
-
-    /// The oracle commits its plan for request `id`.
-    async fn plan(&self, id: &str) {
-        let report = self.report(id).await;
-        let oracle = caller("OracleMSP", "oracle1", "oracle", None);
-        self.net
-            .submit("oracle", &oracle, "SubmitPlan", &[id, &report])
-            .await
-            .result
-            .unwrap();
-    }
-
-    /// A user submits `intent` directly; the request id.
-    async fn intent(&self, intent: &str) -> String {
-        let r = self
-            .net
-            .submit("oracle", &user(), "SubmitIntent", &[intent])
-            .await
-            .json();
-        r["id"].as_str().unwrap().to_string()
-    }
-
-    /// The robot that has step `index` of request `id` reports it done.
-    async fn complete(&self, id: &str, index: usize) {
-        let job = self.query("planner", "GetJob", &[id]).await;
-        let robot_id = job["steps"][index]["robotId"].as_str().unwrap().to_string();
-        self.net
-            .submit(
-                "planner",
-                &robot(&robot_id),
-                "CompleteTask",
-                &[id, &index.to_string(), r#"{"ok":true}"#],
-            )
-            .await
-            .result
-            .unwrap();
+        LedgerCommands::new(self.ledger(caller))
     }
 }
 

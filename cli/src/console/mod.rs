@@ -1,0 +1,30 @@
+//! `skillchain console`: a web console over one identity's view of the channel. Pages for the
+//! intents (with a form to submit one), each intent's vote and job, the robots, the
+//! reputations and the latest blocks, rendered on the server ([`html`], charts as inline SVG
+//! by [`svg`]) from view models that read the ledger and nothing else ([`model`], [`blocks`]);
+//! the browser follows the chaincode events over server-sent events ([`server`]). Nothing is
+//! kept between requests, so consoles on one channel agree; what the console submits is signed
+//! by its configured identity, whose key never leaves the server.
+
+pub mod blocks;
+mod html;
+pub mod model;
+pub mod server;
+mod svg;
+
+use crate::ledger::CallError;
+
+/// Why a page could not be built.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ConsoleError {
+    #[error("{function}: {error}")]
+    Ledger {
+        function: &'static str,
+        error: CallError,
+    },
+    #[error("{function} answered what this console cannot read: {detail}")]
+    Unreadable {
+        function: &'static str,
+        detail: String,
+    },
+}
