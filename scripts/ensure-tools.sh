@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
-# Installs the system tools the build needs when they are missing, from Debian's packages:
-# protoc (the Fabric Gateway client compiles Fabric's protobufs) and DejaVu Sans (the charts).
-# Idempotent; does nothing when both are there.
+# Installs the system tools the build and the tests need when they are missing, from Debian's
+# packages: protoc (the Fabric Gateway client compiles Fabric's protobufs), DejaVu Sans (the
+# charts), and headless Chromium with its WebDriver (the console's browser test,
+# tests/live/tests/console.rs). Idempotent; does nothing when all are there.
 set -euo pipefail
 need=()
 command -v protoc >/dev/null || need+=(protobuf-compiler)
 [ -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] || need+=(fonts-dejavu-core)
+command -v chromium >/dev/null || need+=(chromium)
+command -v chromedriver >/dev/null || need+=(chromium-driver)
 [ ${#need[@]} -eq 0 ] && exit 0
 if [ "$(id -u)" -ne 0 ]; then
   echo "ensure-tools: missing ${need[*]}; install them (sudo apt-get install -y ${need[*]}) and run again" >&2
@@ -13,4 +16,4 @@ if [ "$(id -u)" -ne 0 ]; then
 fi
 echo "ensure-tools: installing ${need[*]}"
 apt-get update -qq
-apt-get install -y -qq "${need[@]}" >/dev/null
+DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null

@@ -345,4 +345,5 @@ impl Drop for Service {
         self.stop(Duration::from_secs(5));
     }
 }
+pub mod browser;
 pub mod pipeline;
