@@ -431,6 +431,7 @@ impl LiveDemo {
             println!("  . fabric-network/env.sh users user1              # the peer CLI as user1, and $SKILLCHAIN_CONNECTION");
             println!("  skillchain intent submit --wait \"Weld these two plates\"");
             println!("  skillchain intent list; skillchain reputation; skillchain robots; skillchain watch");
+            println!("  skillchain console                               # the web console: http://127.0.0.1:8080");
             println!("  bash fabric-network/network.sh down              # when done");
             let _ = tokio::signal::ctrl_c().await;
         }
