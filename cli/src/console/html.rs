@@ -228,7 +228,12 @@ impl Chrome {
                 h.status.map(|s| badge(s.as_str())).unwrap_or_default()
             );
         }
-        if let Some(job) = &d.job {
+        // AssignPlan runs inside SubmitPlan (chaincode to chaincode): usually a transaction above.
+        if let Some(job) = d
+            .job
+            .as_ref()
+            .filter(|j| d.history.iter().all(|h| h.tx_id != j.created_tx_id))
+        {
             let _ = write!(
                 live,
                 "<tr><td>{}</td><td>{}</td><td>the job created (AssignPlan, called by OracleSC)</td></tr>",
@@ -266,7 +271,7 @@ fn vote_html(v: &VoteView) -> String {
         let plan = match &a.plan {
             Ok(plan) => format!("<code>{}</code>", esc(plan)),
             Err(why) => format!(
-                r#"<span class="status invalid">invalid</span> <span class="invalid-text">{}</span><br><span class="muted">scored as an empty plan</span>"#,
+                r#"<span class="invalid-text">{}</span><br><span class="muted">scored as an empty plan</span>"#,
                 esc(why)
             ),
         };

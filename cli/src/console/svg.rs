@@ -104,7 +104,7 @@ fn tick_step(span: f64) -> f64 {
     ]
     .into_iter()
     .find(|s| span / s <= 8.0)
-    .unwrap_or(7200.0)
+    .unwrap_or((span / 6.0).ceil())
 }
 
 /// The job's attempts on a time axis from the job's creation: one lane per robot instance that
@@ -213,6 +213,15 @@ pub fn reputation(providers: &[String], initial: f64, rounds: &[RoundPoint]) -> 
             y(v) + 4.0
         );
     }
+    let every = (rounds.len() / 10).max(1);
+    for i in (0..=rounds.len()).step_by(every) {
+        let _ = write!(
+            svg,
+            r#"<text x="{:.1}" y="{}" text-anchor="middle" class="tick">{i}</text>"#,
+            x(i),
+            TOP + PLOT_H + 14.0
+        );
+    }
     let _ = write!(
         svg,
         r#"<text x="{}" y="{}" text-anchor="middle" class="tick">round (in commit order)</text>"#,
@@ -279,7 +288,7 @@ mod tests {
 
     #[test]
     fn ticks_stay_few() {
-        for span in [1.0, 7.0, 45.0, 400.0, 5000.0] {
+        for span in [1.0, 7.0, 45.0, 400.0, 5000.0, 1.6e7] {
             assert!(span / tick_step(span) <= 8.0, "{span}");
         }
     }
