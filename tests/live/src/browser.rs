@@ -147,6 +147,7 @@ impl Browser {
     }
 
     /// Waits up to `limit` until `script` returns true, or fails with what it last returned.
+    /// A script that fails (as while a page is being replaced by the next) is tried again.
     pub async fn wait_for(
         &self,
         what: &str,
@@ -156,7 +157,10 @@ impl Browser {
     ) -> Result<()> {
         let started = Instant::now();
         loop {
-            let last = self.run(script, args.clone()).await?;
+            let last = match self.run(script, args.clone()).await {
+                Ok(value) => value,
+                Err(e) => Value::String(e),
+            };
             if last == Value::Bool(true) {
                 return Ok(());
             }
