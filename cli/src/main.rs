@@ -405,6 +405,12 @@ async fn run_console(listen: SocketAddr, identity: Option<String>, args: LedgerA
             )
         }
     };
+    if !path.is_file() {
+        anyhow::bail!(
+            "no connection file {}: is the network up? (bash scripts/demo.sh -- --keep, or bash fabric-network/network.sh up; --identity ORG/NAME or --connection FILE pick another identity)",
+            path.display()
+        );
+    }
     let (connection, client, chaincodes) = connect(&args, &path)
         .await
         .with_context(|| format!("the console's identity ({})", path.display()))?;
