@@ -101,8 +101,13 @@ fn request_link(id: &str) -> String {
     format!(
         r#"<a class="id" href="/intents/{0}">{1}</a>"#,
         esc(id),
-        esc(&id[..id.len().min(12)])
+        esc(&short_id(id))
     )
+}
+
+/// The first characters of an id, enough to tell requests apart on a page.
+fn short_id(id: &str) -> String {
+    id.chars().take(12).collect()
 }
 
 fn tx_link(tx_id: &str) -> String {
@@ -249,10 +254,6 @@ impl Chrome {
             &live,
         )
     }
-}
-
-fn short_id(id: &str) -> &str {
-    &id[..id.len().min(12)]
 }
 
 fn vote_html(v: &VoteView) -> String {

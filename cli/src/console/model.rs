@@ -12,6 +12,7 @@ use skillchain_chaincode::oracle::{Request, RequestStatus};
 use skillchain_chaincode::planner::{Job, JobStatus, JobStep, Robot, RobotTypeRecord, StepStatus};
 use skillchain_chaincode::report::MissingReason;
 use skillchain_chaincode::time::Timestamp;
+use skillchain_oracle::ledger::parse_catalog;
 use skillchain_plan::{parse_plan, Catalog, Hundredths};
 use std::collections::BTreeMap;
 
@@ -267,9 +268,9 @@ async fn catalog(ledger: &dyn Ledger) -> Result<Catalog, ConsoleError> {
             function: "GetCatalog",
             error,
         })?;
-    Catalog::from_json(&String::from_utf8_lossy(&bytes)).map_err(|e| ConsoleError::Unreadable {
+    parse_catalog(&bytes).map_err(|e| ConsoleError::Unreadable {
         function: "GetCatalog",
-        detail: e.to_string(),
+        detail: e.0,
     })
 }
 
