@@ -198,7 +198,7 @@ pub fn reputation(providers: &[String], initial: f64, rounds: &[RoundPoint]) -> 
     let n = rounds.len().max(1) as f64;
     let x = |i: usize| LEFT + i as f64 / n * PLOT_W;
     let y = |v: f64| TOP + (high - v) / (high - low) * PLOT_H;
-    let (width, height) = (LEFT + PLOT_W + 160.0, TOP + PLOT_H + 40.0);
+    let (width, height) = (LEFT + PLOT_W + 240.0, TOP + PLOT_H + 40.0);
     let mut svg = format!(
         r#"<svg id="reputation-chart" class="chart" xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" role="img" aria-label="reputation over the rounds">"#
     );
@@ -259,7 +259,7 @@ pub fn reputation(providers: &[String], initial: f64, rounds: &[RoundPoint]) -> 
             colour(p),
             LEFT + PLOT_W + 30.0,
             TOP + 20.0 * p as f64 + 11.0,
-            esc(&short(provider, 16)),
+            esc(&short(provider, 20)),
             last.map(|v| format!("{v:.2}")).unwrap_or_default()
         );
     }
