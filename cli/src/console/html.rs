@@ -162,7 +162,7 @@ impl Chrome {
             let r = &row.request;
             let _ = write!(
                 live,
-                r#"<tr data-request="{id}"><td class="intent-status">{}</td><td><a href="/intents/{id}">{}</a></td><td>{} <span class="muted">{}</span></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>"#,
+                r#"<tr data-request="{id}"><td class="intent-status">{}</td><td><a href="/intents/{id}">{}</a></td><td>{} <span class="muted">{}</span></td><td class="age">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>"#,
                 badge(row.status.as_str()),
                 esc(&r.intent),
                 esc(&r.requester),
