@@ -133,13 +133,14 @@ async fn script(repo: &Path, what: &str, script: &str, args: &[&str], log: &Path
 }
 
 /// The network's state folder, as `fabric-network/network.sh` chooses it.
-fn network_dir(repo: &Path) -> PathBuf {
+pub fn network_dir(repo: &Path) -> PathBuf {
     std::env::var_os("SKILLCHAIN_NETWORK_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| repo.join("out/network"))
 }
 
-fn connection_path(net: &Path, org: &str, name: &str) -> PathBuf {
+/// The connection file `network.sh` wrote for identity `name` of `org`.
+pub fn connection_path(net: &Path, org: &str, name: &str) -> PathBuf {
     net.join("crypto")
         .join(org)
         .join("users")
@@ -430,6 +431,7 @@ impl LiveDemo {
             println!("  . fabric-network/env.sh users user1              # the peer CLI as user1, and $SKILLCHAIN_CONNECTION");
             println!("  skillchain intent submit --wait \"Weld these two plates\"");
             println!("  skillchain intent list; skillchain reputation; skillchain robots; skillchain watch");
+            println!("  skillchain console                               # the web console: http://127.0.0.1:8080");
             println!("  bash fabric-network/network.sh down              # when done");
             let _ = tokio::signal::ctrl_c().await;
         }
