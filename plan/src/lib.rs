@@ -1,5 +1,6 @@
 //! The pure domain of SkillChain: the skill catalog, plans and their parsing, plan similarity,
-//! reputation-weighted consensus and the reputation update of the paper.
+//! reputation-weighted consensus and the reputation update of the paper, and the feasibility
+//! check of a plan against the conditions its catalog declares for its skills.
 //!
 //! Everything here is deterministic and free of I/O, so that the oracle daemon and every
 //! endorsing peer (inside the chaincode) reach bit-identical results. Values that peers must agree
@@ -10,6 +11,7 @@
 
 pub mod catalog;
 pub mod consensus;
+pub mod feasibility;
 pub mod fixed;
 pub mod plan;
 pub mod reputation;
@@ -18,6 +20,10 @@ pub mod synthesis;
 
 pub use catalog::{Catalog, CatalogError, RobotType, Skill};
 pub use consensus::{aggregate, Answer, Outcome, ProviderScore, Selection};
+pub use feasibility::{
+    parse_answer, AnswerError, Conditions, ConditionsError, Effect, Fact, Infeasible,
+    SkillConditions,
+};
 pub use fixed::Hundredths;
 pub use plan::{parse_plan, Plan, PlanError, Step, MAX_PLAN_STEPS};
 pub use reputation::Reputation;
