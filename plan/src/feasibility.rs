@@ -167,8 +167,15 @@ impl Infeasible {
 pub enum AnswerError {
     #[error(transparent)]
     Invalid(#[from] PlanError),
+    /// Not a source: the message is the violation's own, quoted once.
     #[error("infeasible: {0}")]
-    Infeasible(#[from] Infeasible),
+    Infeasible(Infeasible),
+}
+
+impl From<Infeasible> for AnswerError {
+    fn from(e: Infeasible) -> Self {
+        AnswerError::Infeasible(e)
+    }
 }
 
 /// Parses an answer and checks it against the catalog's conditions: the plan a round may select.
