@@ -8,7 +8,7 @@ mod mistakes;
 mod rules;
 mod spec;
 
-pub use mistakes::{apply_final_photography, Mistake};
+pub use mistakes::{apply_final_photography, Mistake, MistakeModel};
 pub use rules::{rule_plan, SYNONYMS, TRANSFER_WORDS};
 pub use spec::{PersonaKind, PersonaSpec, SpecError};
 
@@ -120,7 +120,12 @@ impl SimulatedProvider {
             PersonaKind::Adversarial => (apply_final_photography(truth.steps(), &self.roles), None),
             PersonaKind::Benign => {
                 if self.rng.random_bool(self.spec.error_rate) {
-                    let mistake = Mistake::pick(&mut self.rng, truth.steps(), &self.roles);
+                    let mistake = Mistake::pick(
+                        &mut self.rng,
+                        truth.steps(),
+                        &self.roles,
+                        self.spec.mistakes,
+                    );
                     let steps = mistake.map_or_else(
                         || truth.steps().to_vec(),
                         |m| m.apply(truth.steps(), &mut self.rng, &self.roles, &self.catalog),

@@ -2,7 +2,10 @@
 //!
 //! A "transfer" is a maximal run of consecutive mover steps (Atlas: Navigate, Grasp, Navigate,
 //! Deposit …): the unit LLMs most often get wrong on SkillChain-RTD by leaving one out, doubling
-//! it, or forgetting the final delivery.
+//! it, or forgetting the final delivery. That is the project's own model of what LLMs get wrong
+//! ([`MistakeModel::Observed`]); [`MistakeModel::Generic`] makes mistakes no rule of the fleet was
+//! written around — a random step of the catalog inserted or put in place of another, or a step
+//! moved elsewhere — to measure checks on errors they were not designed for.
 
 use crate::FleetRoles;
 use rand::Rng;
@@ -22,15 +25,72 @@ pub enum Mistake {
     WrongRobot,
     /// The plan stops before the final transfer that delivers the object.
     MissingFinalDelivery,
+    /// A random step of the catalog is inserted anywhere.
+    InsertedStep,
+    /// A step is replaced by a different random step of the catalog.
+    ReplacedStep,
+    /// A step is moved to another position.
+    MovedStep,
 }
 
-const ALL: [Mistake; 5] = [
-    Mistake::DroppedTransfer,
-    Mistake::DoubledTransfer,
-    Mistake::SwappedSteps,
-    Mistake::WrongRobot,
-    Mistake::MissingFinalDelivery,
-];
+/// Which mistakes a benign provider makes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MistakeModel {
+    /// The mistakes observed on SkillChain-RTD (dropped, doubled, swapped, wrong robot, missing
+    /// final delivery).
+    #[default]
+    Observed,
+    /// Inserted, replaced and moved steps at random.
+    Generic,
+}
+
+impl MistakeModel {
+    fn mistakes(self) -> &'static [Mistake] {
+        match self {
+            MistakeModel::Observed => &[
+                Mistake::DroppedTransfer,
+                Mistake::DoubledTransfer,
+                Mistake::SwappedSteps,
+                Mistake::WrongRobot,
+                Mistake::MissingFinalDelivery,
+            ],
+            MistakeModel::Generic => &[
+                Mistake::InsertedStep,
+                Mistake::ReplacedStep,
+                Mistake::MovedStep,
+            ],
+        }
+    }
+}
+
+impl Mistake {
+    /// What the mistake did, as the findings name it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Mistake::DroppedTransfer => "dropped transfer",
+            Mistake::DoubledTransfer => "doubled transfer",
+            Mistake::SwappedSteps => "swapped steps",
+            Mistake::WrongRobot => "wrong robot",
+            Mistake::MissingFinalDelivery => "missing final delivery",
+            Mistake::InsertedStep => "inserted step",
+            Mistake::ReplacedStep => "replaced step",
+            Mistake::MovedStep => "moved step",
+        }
+    }
+}
+
+/// Every step of the catalog.
+fn catalog_steps(catalog: &Catalog) -> Vec<Step> {
+    catalog
+        .robot_types
+        .iter()
+        .flat_map(|r| {
+            r.skills
+                .iter()
+                .map(|s| Step::new(r.name.clone(), s.name.clone()))
+        })
+        .collect()
+}
 
 /// Index ranges of the maximal runs of mover steps.
 fn transfers(steps: &[Step], roles: &FleetRoles) -> Vec<Range<usize>> {
@@ -58,7 +118,8 @@ impl Mistake {
         match self {
             Mistake::DroppedTransfer => runs.len() >= 2,
             Mistake::DoubledTransfer => !runs.is_empty(),
-            Mistake::SwappedSteps => steps.windows(2).any(|w| w[0] != w[1]),
+            Mistake::SwappedSteps | Mistake::MovedStep => steps.windows(2).any(|w| w[0] != w[1]),
+            Mistake::InsertedStep | Mistake::ReplacedStep => !steps.is_empty(),
             Mistake::WrongRobot => !steps.is_empty(),
             Mistake::MissingFinalDelivery => {
                 runs.len() >= 2 && runs.last().is_some_and(|r| r.end == steps.len())
@@ -66,10 +127,17 @@ impl Mistake {
         }
     }
 
-    /// A mistake chosen uniformly among those that change this plan, if any does.
-    pub fn pick(rng: &mut impl Rng, steps: &[Step], roles: &FleetRoles) -> Option<Mistake> {
-        let options: Vec<Mistake> = ALL
-            .into_iter()
+    /// A mistake of `model` chosen uniformly among those that change this plan, if any does.
+    pub fn pick(
+        rng: &mut impl Rng,
+        steps: &[Step],
+        roles: &FleetRoles,
+        model: MistakeModel,
+    ) -> Option<Mistake> {
+        let options: Vec<Mistake> = model
+            .mistakes()
+            .iter()
+            .copied()
             .filter(|m| m.applies_to(steps, roles))
             .collect();
         (!options.is_empty()).then(|| options[rng.random_range(0..options.len())])
@@ -120,6 +188,27 @@ impl Mistake {
                     .expect("applies: at least two transfers")
                     .clone();
                 out.truncate(last.start);
+            }
+            Mistake::InsertedStep => {
+                let all = catalog_steps(catalog);
+                let step = all[rng.random_range(0..all.len())].clone();
+                out.insert(rng.random_range(0..=steps.len()), step);
+            }
+            Mistake::ReplacedStep => {
+                let i = rng.random_range(0..steps.len());
+                let others: Vec<Step> = catalog_steps(catalog)
+                    .into_iter()
+                    .filter(|s| *s != steps[i])
+                    .collect();
+                out[i] = others[rng.random_range(0..others.len())].clone();
+            }
+            Mistake::MovedStep => {
+                // Applies only when two steps differ, so some move changes the plan.
+                while out == steps {
+                    out = steps.to_vec();
+                    let step = out.remove(rng.random_range(0..steps.len()));
+                    out.insert(rng.random_range(0..steps.len()), step);
+                }
             }
         }
         out
@@ -213,7 +302,11 @@ mod tests {
         let gt = plan("Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit");
         let cat = Catalog::skillchain_rtd();
         let mut rng = ChaCha8Rng::seed_from_u64(1);
-        for m in ALL {
+        for &m in MistakeModel::Observed
+            .mistakes()
+            .iter()
+            .chain(MistakeModel::Generic.mistakes())
+        {
             assert!(m.applies_to(&gt, &ROLES()), "{m:?}");
             let out = m.apply(&gt, &mut rng, &ROLES(), &cat);
             assert_ne!(out, gt, "{m:?}");
@@ -225,6 +318,10 @@ mod tests {
                 Mistake::DoubledTransfer => assert!(out.len() == 12 || out.len() == 11, "{m:?}"),
                 Mistake::SwappedSteps => assert_eq!(out.len(), gt.len()),
                 Mistake::WrongRobot => assert!(!valid, "a wrong robot makes the plan invalid"),
+                Mistake::InsertedStep => assert!(valid && out.len() == gt.len() + 1),
+                Mistake::ReplacedStep | Mistake::MovedStep => {
+                    assert!(valid && out.len() == gt.len(), "{m:?}")
+                }
             }
         }
     }
@@ -235,7 +332,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(2);
         for _ in 0..50 {
             assert_eq!(
-                Mistake::pick(&mut rng, &one, &ROLES()),
+                Mistake::pick(&mut rng, &one, &ROLES(), MistakeModel::Observed),
                 Some(Mistake::WrongRobot)
             );
         }

@@ -1,6 +1,9 @@
 //! The text form of a persona, as given on command lines and in configs:
-//! `benign`, `benign:error=0.1,latency=1800,sigma=0.35`, `adversarial:latency=2500`.
+//! `benign`, `benign:error=0.1,latency=1800,sigma=0.35`, `adversarial:latency=2500`;
+//! `benign:error=0.1,mistakes=generic` errs with random inserted, replaced or moved steps instead
+//! of the mistakes observed on SkillChain-RTD.
 
+use crate::MistakeModel;
 use std::fmt;
 use std::str::FromStr;
 use thiserror::Error;
@@ -19,6 +22,8 @@ pub struct PersonaSpec {
     pub kind: PersonaKind,
     /// Probability in [0, 1] that a benign answer contains one mistake.
     pub error_rate: f64,
+    /// Which mistakes a benign answer makes.
+    pub mistakes: MistakeModel,
     /// Median simulated latency.
     pub latency_ms: u64,
     /// Spread of the log-normal latency (0 = always the median).
@@ -34,6 +39,7 @@ impl PersonaSpec {
         PersonaSpec {
             kind,
             error_rate: 0.0,
+            mistakes: MistakeModel::Observed,
             latency_ms: DEFAULT_LATENCY_MS,
             latency_sigma: DEFAULT_SIGMA,
         }
@@ -46,7 +52,7 @@ pub enum SpecError {
     UnknownPersona(String),
     #[error("persona option {0:?} is not of the form key=value")]
     Malformed(String),
-    #[error("unknown persona option {0:?}: use error, latency or sigma")]
+    #[error("unknown persona option {0:?}: use error, mistakes, latency or sigma")]
     UnknownOption(String),
     #[error("persona option {key}={value:?}: {why}")]
     BadValue {
@@ -54,8 +60,8 @@ pub enum SpecError {
         value: String,
         why: &'static str,
     },
-    #[error("option error applies to benign personas only")]
-    ErrorRateOnAdversary,
+    #[error("option {0} applies to benign personas only")]
+    BenignOnly(&'static str),
 }
 
 fn bad(key: &str, value: &str, why: &'static str) -> SpecError {
@@ -85,13 +91,23 @@ impl FromStr for PersonaSpec {
             match key {
                 "error" => {
                     if kind == PersonaKind::Adversarial {
-                        return Err(SpecError::ErrorRateOnAdversary);
+                        return Err(SpecError::BenignOnly("error"));
                     }
                     let rate: f64 = value.parse().map_err(|_| bad(key, value, "not a number"))?;
                     if !(0.0..=1.0).contains(&rate) {
                         return Err(bad(key, value, "a rate must be between 0 and 1"));
                     }
                     spec.error_rate = rate;
+                }
+                "mistakes" => {
+                    if kind == PersonaKind::Adversarial {
+                        return Err(SpecError::BenignOnly("mistakes"));
+                    }
+                    spec.mistakes = match value {
+                        "observed" => MistakeModel::Observed,
+                        "generic" => MistakeModel::Generic,
+                        _ => return Err(bad(key, value, "observed or generic")),
+                    };
                 }
                 "latency" => {
                     spec.latency_ms = value
@@ -115,7 +131,12 @@ impl FromStr for PersonaSpec {
 impl fmt::Display for PersonaSpec {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.kind {
-            PersonaKind::Benign => write!(f, "benign:error={},", self.error_rate)?,
+            PersonaKind::Benign => {
+                write!(f, "benign:error={},", self.error_rate)?;
+                if self.mistakes == MistakeModel::Generic {
+                    f.write_str("mistakes=generic,")?;
+                }
+            }
             PersonaKind::Adversarial => write!(f, "adversarial:")?,
         }
         write!(
@@ -138,6 +159,9 @@ mod tests {
             (PersonaKind::Benign, 0.1, 1500)
         );
         assert_eq!(s.to_string().parse::<PersonaSpec>().unwrap(), s);
+        let g: PersonaSpec = "benign:error=0.2,mistakes=generic".parse().unwrap();
+        assert_eq!(g.mistakes, MistakeModel::Generic);
+        assert_eq!(g.to_string().parse::<PersonaSpec>().unwrap(), g);
         let a: PersonaSpec = "adversarial".parse().unwrap();
         assert_eq!(a.kind, PersonaKind::Adversarial);
         assert_eq!(a.to_string().parse::<PersonaSpec>().unwrap(), a);
@@ -153,6 +177,8 @@ mod tests {
             ("benign:speed=3", "unknown persona option"),
             ("adversarial:error=0.1", "benign personas only"),
             ("benign:latency=-4", "whole number"),
+            ("benign:mistakes=odd", "observed or generic"),
+            ("adversarial:mistakes=generic", "benign personas only"),
         ] {
             let e = text.parse::<PersonaSpec>().unwrap_err().to_string();
             assert!(e.contains(want), "{text}: {e}");
