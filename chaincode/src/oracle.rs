@@ -3,23 +3,25 @@
 //! Keys (composite, so that independent requests never touch the same key):
 //! `request/{id}` the request · `requestByStatus/{status}/{createdAt}/{id}` index for listing ·
 //! `report/{id}` the stored report with the contract's own derivation · `provider/{name}` a
-//! registered provider · `reputation/{name}` its running mean. Every SubmitPlan reads and writes
+//! registered provider · `reputation/{name}` its running mean · `conditions` the conditions of
+//! the catalog's skills (`SetConditions`), which every SubmitPlan checks each answer against.
+//! Every SubmitPlan reads and writes
 //! every provider's reputation, so two plans committed in the same block conflict: the running
 //! mean is sequential by nature.
 
 use crate::contract::{
     check_id, decode, json, page_size, Args, Contract, ListPage, Outcome, Refusal,
 };
-use crate::identity::{require, require_member, ORACLE, ORACLE_ADMIN, USER};
+use crate::identity::{require, require_member, FLEET_ADMIN, ORACLE, ORACLE_ADMIN, USER};
 use crate::ledger::{composite_key, Ledger, WriteSet};
 use crate::planner::JobUpdate;
 use crate::refuse;
-use crate::report::{verify, Context, ProviderRegistration, Report};
+use crate::report::{verify, Context, Decision, ProviderRegistration, Report};
 use crate::time::Timestamp;
 use async_trait::async_trait;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use skillchain_plan::{Catalog, Hundredths, Reputation};
+use skillchain_plan::{Catalog, Conditions, Hundredths, Reputation};
 use std::collections::BTreeMap;
 
 /// Longest intent accepted, in bytes of UTF-8.
@@ -34,6 +36,7 @@ const REQUEST_BY_STATUS: &str = "requestByStatus";
 const REPORT: &str = "report";
 const PROVIDER: &str = "provider";
 const REPUTATION: &str = "reputation";
+const CONDITIONS: &str = "conditions";
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "SCREAMING_SNAKE_CASE")]
@@ -146,7 +149,7 @@ impl Default for OracleContract {
 }
 
 /// The functions of the contract, as the peer CLI calls them.
-pub const ORACLE_FUNCTIONS: [&str; 8] = [
+pub const ORACLE_FUNCTIONS: [&str; 10] = [
     "SubmitIntent",
     "SubmitPlan",
     "GetRequest",
@@ -155,6 +158,8 @@ pub const ORACLE_FUNCTIONS: [&str; 8] = [
     "RegisterOracle",
     "ExpireRequest",
     "GetHistory",
+    "SetConditions",
+    "GetConditions",
 ];
 
 #[async_trait]
@@ -171,6 +176,8 @@ impl Contract for OracleContract {
             "RegisterOracle" => register_oracle(ledger, rest).await,
             "ExpireRequest" => expire_request(ledger, rest).await,
             "GetHistory" => get_history(ledger, rest).await,
+            "SetConditions" => self.set_conditions(ledger, rest).await,
+            "GetConditions" => get_conditions(ledger, rest).await,
             other => {
                 return Err(format!(
                     "unknown function {other:?}; the oracle chaincode has {}",
@@ -337,6 +344,24 @@ impl OracleContract {
         })
     }
 
+    /// `SetConditions(conditionsJson)`: the fleet admin declares what must hold before and after
+    /// each skill (the `conditions` section of a catalog file; `{}` removes them). They must fit
+    /// the planner's catalog; answers are checked against them from the next SubmitPlan on.
+    async fn set_conditions(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+        let a = Args::expect(args, &["conditionsJson"])?;
+        require(&ledger.caller()?, FLEET_ADMIN, "set the skill conditions")?;
+        let catalog = self.catalog(ledger).await?;
+        let conditions = Conditions::from_json(a.text(0, "conditionsJson")?, &catalog).map_err(|e| {
+            Refusal(format!(
+                "{e}; give the conditions section of a catalog file, e.g. {{\"mobile\":[\"Atlas\"],\"skills\":{{\"Atlas:Grasp\":{{\"requires\":[\"handsFree\",\"objectHere\"],\"effects\":[\"picksUp\"]}}}}}}, for robot types the planner has registered"
+            ))
+        })?;
+        let mut writes = WriteSet::default();
+        writes.put_json(CONDITIONS.to_string(), &conditions);
+        writes.flush(ledger).await?;
+        json(&conditions)
+    }
+
     async fn submit_plan(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
         let a = Args::expect(args, &["requestId", "reportJson"])?;
         let caller = ledger.caller()?;
@@ -369,6 +394,7 @@ impl OracleContract {
         }
         let report = Report::from_json(a.text(1, "reportJson")?)?;
         let catalog = self.catalog(ledger).await?;
+        let conditions = load_conditions(ledger).await?;
         let reputations = load_reputations(ledger).await?;
         let registrations: BTreeMap<String, ProviderRegistration> = providers
             .iter()
@@ -380,12 +406,36 @@ impl OracleContract {
                 request_id: id,
                 intent_hash: &before.intent_hash,
                 catalog: &catalog,
+                conditions: &conditions,
                 providers: &registrations,
                 reputations: &reputations,
             },
         )?;
 
-        let plan_text = verified.plan.to_text();
+        let now = ledger.tx_timestamp()?;
+        let tx_id = ledger.tx_id();
+        let mut request = before.clone();
+        let mut writes = WriteSet::default();
+        let stored = StoredReport {
+            submitted: &report,
+            verified: &verified.round,
+            submitted_by: caller.name(),
+            tx_id: tx_id.clone(),
+        };
+        writes.put_json(composite_key(REPORT, &[id]), &stored);
+        let views = update_reputations(&mut writes, &verified.round, &registrations);
+        let (winner, plan) = match verified.decision {
+            Decision::Plan { winner, plan } => (winner, plan),
+            Decision::Nothing { reason } => {
+                request.status = RequestStatus::Failed;
+                request.failed_at = Some(now);
+                request.fail_reason = Some(reason.clone());
+                store_request(&mut writes, Some(&before), &request);
+                writes.flush(ledger).await?;
+                return fail_unplanned(ledger, &request.id, &reason, &request);
+            }
+        };
+        let plan_text = plan.to_text();
         let plan_json = serde_json::json!({ "plan": plan_text }).to_string();
         let reply = ledger
             .invoke_chaincode(
@@ -406,41 +456,16 @@ impl OracleContract {
             ))
         })?;
 
-        let now = ledger.tx_timestamp()?;
-        let tx_id = ledger.tx_id();
-        let mut request = before.clone();
         request.status = RequestStatus::Planned;
         request.plan = Some(plan_text.clone());
-        request.winner = Some(verified.winner.clone());
-        request.planned_tx_id = Some(tx_id.clone());
+        request.winner = Some(winner.clone());
+        request.planned_tx_id = Some(tx_id);
         request.planned_at = Some(now);
-
-        let mut writes = WriteSet::default();
         store_request(&mut writes, Some(&before), &request);
-        let stored = StoredReport {
-            submitted: &report,
-            verified: &verified.round,
-            submitted_by: caller.name(),
-            tx_id,
-        };
-        writes.put_json(composite_key(REPORT, &[id]), &stored);
-        let mut views = Vec::new();
-        for score in &verified.round.scores {
-            writes.put_json(
-                composite_key(REPUTATION, &[&score.provider]),
-                &score.reputation_after,
-            );
-            views.push(reputation_view(
-                &score.provider,
-                &registrations[&score.provider].model,
-                score.reputation_after,
-                verified.round.initial_reputation,
-            ));
-        }
         writes.flush(ledger).await?;
         let event = PlanCommitted {
             plan: plan_text,
-            winner: &verified.winner,
+            winner: &winner,
             job,
             reputations: views,
         };
@@ -448,6 +473,56 @@ impl OracleContract {
         ledger.set_event("PlanCommitted", payload.clone())?;
         Ok(payload)
     }
+}
+
+/// Writes every provider's reputation after `round`; the views `PlanCommitted` shows.
+fn update_reputations(
+    writes: &mut WriteSet,
+    round: &skillchain_plan::Outcome,
+    registrations: &BTreeMap<String, ProviderRegistration>,
+) -> Vec<ReputationView> {
+    round
+        .scores
+        .iter()
+        .map(|score| {
+            writes.put_json(
+                composite_key(REPUTATION, &[&score.provider]),
+                &score.reputation_after,
+            );
+            reputation_view(
+                &score.provider,
+                &registrations[&score.provider].model,
+                score.reputation_after,
+                round.initial_reputation,
+            )
+        })
+        .collect()
+}
+
+/// A request that will never be a job: whoever waits for its outcome listens for JobFailed.
+fn fail_unplanned(
+    ledger: &dyn Ledger,
+    id: &str,
+    reason: &str,
+    request: &Request,
+) -> Outcome<Vec<u8>> {
+    let event = serde_json::json!({ "requestId": id, "jobStatus": "FAILED", "reason": reason, "assignments": [] });
+    ledger.set_event("JobFailed", event.to_string().into_bytes())?;
+    json(request)
+}
+
+/// The conditions SubmitPlan checks answers against (none set: every plan is feasible).
+async fn load_conditions(ledger: &dyn Ledger) -> Outcome<Conditions> {
+    match ledger.get_state(CONDITIONS).await? {
+        Some(bytes) => decode("conditions", &bytes),
+        None => Ok(Conditions::default()),
+    }
+}
+
+async fn get_conditions(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    Args::expect(args, &[])?;
+    require_member(&ledger.caller()?)?;
+    json(&load_conditions(ledger).await?)
 }
 
 fn reputation_view(
@@ -594,10 +669,7 @@ async fn expire_request(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8
     let mut writes = WriteSet::default();
     store_request(&mut writes, Some(&before), &request);
     writes.flush(ledger).await?;
-    // The request never became a job, but whoever waits for its outcome listens for JobFailed.
-    let event = serde_json::json!({ "requestId": id, "jobStatus": "FAILED", "reason": reason, "assignments": [] });
-    ledger.set_event("JobFailed", event.to_string().into_bytes())?;
-    json(&request)
+    fail_unplanned(ledger, id, &reason, &request)
 }
 
 /// One committed change of a request, as `GetHistory` lists it.

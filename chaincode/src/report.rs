@@ -18,7 +18,8 @@
 //!                                              // rows and columns in the order of "answers";
 //!                                              // a missing or invalid answer is an empty plan
 //!   "winner": { "provider": "gpt",             // the provider whose plan the oracle selected
-//!               "plan": "Atlas:Navigate;Atlas:Grasp" }  // its plan in canonical text form
+//!               "plan": "Atlas:Navigate;Atlas:Grasp" }  // its plan in canonical text form;
+//!                                              // null: no answer is a feasible plan
 //! }
 //! ```
 //!
@@ -28,18 +29,22 @@
 //! The report must be for this request and intent; name only registered providers, each once,
 //! with its registered model; list every registered provider (a missing answer with reason
 //! `timeout` or `error`); and keep the size limits below. The contract then parses every raw
-//! answer against the on-ledger catalog with [`skillchain_plan::parse_plan`], recomputes the
+//! answer against the on-ledger catalog and the skill conditions (`GetConditions`) with
+//! [`skillchain_plan::parse_answer`] — an infeasible plan counts as invalid — recomputes the
 //! matrix with [`skillchain_plan::Lcs`] and the selection with [`skillchain_plan::aggregate`] from
 //! the on-ledger reputations, and accepts the report only if the claimed winner's answer is a
-//! valid plan equal to the claimed plan, the matrix equals its own entry for entry, and its own
-//! winner is the claimed one. A lying aggregator therefore cannot get a plan committed.
+//! valid, feasible plan equal to the claimed plan, the matrix equals its own entry for entry, and
+//! its own winner is the claimed one. A lying aggregator therefore cannot get a plan committed,
+//! nor one the fleet's rules forbid. A report with no winner is accepted only when some provider
+//! answered and no answer is a valid, feasible plan: the request then plans nothing, with every
+//! answer's reason on the ledger.
 
 use crate::contract::{Outcome, Refusal};
 use crate::refuse;
 use serde::{Deserialize, Serialize};
 use skillchain_plan::{
-    aggregate, parse_plan, Answer, Catalog, Hundredths, Lcs, Outcome as Round, Plan, Reputation,
-    Selection,
+    aggregate, parse_answer, Answer, Catalog, Conditions, Hundredths, Lcs, Outcome as Round, Plan,
+    Reputation, Selection,
 };
 use std::collections::BTreeMap;
 
@@ -57,7 +62,9 @@ pub struct Report {
     pub intent_hash: String,
     pub answers: Vec<ReportAnswer>,
     pub matrix: Vec<Vec<Hundredths>>,
-    pub winner: ClaimedWinner,
+    /// `None`: the report claims that no answer is a valid, feasible plan.
+    #[serde(default)]
+    pub winner: Option<ClaimedWinner>,
 }
 
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -104,8 +111,16 @@ pub struct ProviderRegistration {
 #[derive(Debug, Clone)]
 pub struct Verified {
     pub round: Round,
-    pub plan: Plan,
-    pub winner: String,
+    pub decision: Decision,
+}
+
+/// What a verified round decides.
+#[derive(Debug, Clone)]
+pub enum Decision {
+    /// The winner's plan is committed.
+    Plan { winner: String, plan: Plan },
+    /// No answer is a valid, feasible plan; `reason` says what each provider's answer was.
+    Nothing { reason: String },
 }
 
 impl Report {
@@ -126,6 +141,8 @@ pub struct Context<'a> {
     pub request_id: &'a str,
     pub intent_hash: &'a str,
     pub catalog: &'a Catalog,
+    /// The conditions of the catalog's skills (empty: every plan is feasible).
+    pub conditions: &'a Conditions,
     /// Registered providers by name.
     pub providers: &'a BTreeMap<String, ProviderRegistration>,
     /// Current reputation by provider (absent: no round yet).
@@ -155,41 +172,18 @@ pub fn verify(report: &Report, ctx: &Context) -> Outcome<Verified> {
         .answers
         .iter()
         .map(|a| {
-            a.raw_answer
-                .as_ref()
-                .map(|raw| parse_plan(raw, ctx.catalog).map_err(|e| e.to_string()))
+            a.raw_answer.as_ref().map(|raw| {
+                parse_answer(raw, ctx.catalog, ctx.conditions).map_err(|e| e.to_string())
+            })
         })
         .collect();
-    let Some(winner_index) = report
-        .answers
-        .iter()
-        .position(|a| a.provider == report.winner.provider)
-    else {
-        refuse!(
-            "the report names winner {}, which is not among its answers",
-            report.winner.provider
-        );
+    let claimed = match &report.winner {
+        Some(claimed) => {
+            let (plan, index) = claimed_plan(report, claimed, &parsed)?;
+            Some((claimed, plan, index))
+        }
+        None => None,
     };
-    let winner_plan = match &parsed[winner_index] {
-        None => refuse!(
-            "the report names winner {}, which did not answer (reason {})",
-            report.winner.provider,
-            reason_text(report.answers[winner_index].reason)
-        ),
-        Some(Err(e)) => refuse!(
-            "winner {}'s answer is not a valid plan: {e}",
-            report.winner.provider
-        ),
-        Some(Ok(plan)) => plan.clone(),
-    };
-    if winner_plan.to_text() != report.winner.plan {
-        refuse!(
-            "the report says winner {}'s plan is {:?}, but its raw answer parses to {:?}",
-            report.winner.provider,
-            report.winner.plan,
-            winner_plan.to_text()
-        );
-    }
 
     let answers: Vec<Answer> = report
         .answers
@@ -214,24 +208,94 @@ pub fn verify(report: &Report, ctx: &Context) -> Outcome<Verified> {
         .map_err(|e| Refusal(format!("the round cannot be scored: {e}")))?;
     check_matrix(report, &round)?;
 
-    match &round.selection {
-        Selection::Winner { index, .. } if *index == winner_index => {}
-        Selection::Winner { index, reason, .. } => refuse!(
+    let decision = match (&round.selection, claimed) {
+        (Selection::Winner { index, .. }, Some((claimed, plan, claimed_index)))
+            if *index == claimed_index =>
+        {
+            Decision::Plan {
+                winner: claimed.provider.clone(),
+                plan,
+            }
+        }
+        (Selection::Winner { index, reason, .. }, Some((claimed, _, claimed_index))) => refuse!(
             "the report claims winner {}, but the answers and on-ledger reputations select {} ({reason}; {} has row sum {} x reputation {:.4})",
-            report.winner.provider,
+            claimed.provider,
             round.scores[*index].provider,
-            report.winner.provider,
-            round.scores[winner_index].row_sum,
-            round.scores[winner_index].reputation_before.value(round.initial_reputation).as_f64()
+            claimed.provider,
+            round.scores[claimed_index].row_sum,
+            round.scores[claimed_index].reputation_before.value(round.initial_reputation).as_f64()
         ),
-        Selection::NoValidPlan => refuse!("no answer of the report is a valid plan"),
+        (Selection::Winner { provider, plan, .. }, None) => refuse!(
+            "the report claims no answer is a feasible plan, but {provider}'s answer {plan:?} is one and wins; name it as the winner"
+        ),
+        (Selection::NoValidPlan, Some(_)) => {
+            unreachable!("the claimed winner's answer is a valid, feasible plan, so the round has a winner")
+        }
+        (Selection::NoValidPlan, None) => {
+            if report.answers.iter().all(|a| a.raw_answer.is_none()) {
+                refuse!("no provider answered, so the report shows nothing to decide; submit once a provider answered, or let the request expire (ExpireRequest)");
+            }
+            Decision::Nothing {
+                reason: nothing_reason(report, &parsed),
+            }
+        }
+    };
+    Ok(Verified { round, decision })
+}
+
+/// The claimed winner's plan and position, checked: it answered, its answer is a valid, feasible
+/// plan, and that plan is the one claimed.
+fn claimed_plan(
+    report: &Report,
+    claimed: &ClaimedWinner,
+    parsed: &[Option<Result<Plan, String>>],
+) -> Outcome<(Plan, usize)> {
+    let Some(index) = report
+        .answers
+        .iter()
+        .position(|a| a.provider == claimed.provider)
+    else {
+        refuse!(
+            "the report names winner {}, which is not among its answers",
+            claimed.provider
+        );
+    };
+    let plan = match &parsed[index] {
+        None => refuse!(
+            "the report names winner {}, which did not answer (reason {})",
+            claimed.provider,
+            reason_text(report.answers[index].reason)
+        ),
+        Some(Err(e)) => refuse!(
+            "winner {}'s answer is not a valid, feasible plan: {e}; a report selects its winner among valid, feasible plans only (the planner's GetCatalog, the oracle's GetConditions)",
+            claimed.provider
+        ),
+        Some(Ok(plan)) => plan.clone(),
+    };
+    if plan.to_text() != claimed.plan {
+        refuse!(
+            "the report says winner {}'s plan is {:?}, but its raw answer parses to {:?}",
+            claimed.provider,
+            claimed.plan,
+            plan.to_text()
+        );
     }
-    let winner = report.winner.provider.clone();
-    Ok(Verified {
-        round,
-        plan: winner_plan,
-        winner,
-    })
+    Ok((plan, index))
+}
+
+/// Why a round plans nothing: what each provider's answer was.
+fn nothing_reason(report: &Report, parsed: &[Option<Result<Plan, String>>]) -> String {
+    let each: Vec<String> = report
+        .answers
+        .iter()
+        .zip(parsed)
+        .map(|(a, p)| match p {
+            Some(Err(e)) => format!("{}: {e}", a.provider),
+            None => format!("{}: no answer ({})", a.provider, reason_text(a.reason)),
+            Some(Ok(_)) => unreachable!("a round without a winner has no valid, feasible answer"),
+        })
+        .collect();
+    format!("no answer is a valid, feasible plan ({})", each.join("; "))
 }
 
 fn reason_text(reason: Option<MissingReason>) -> &'static str {

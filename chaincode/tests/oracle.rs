@@ -385,7 +385,7 @@ async fn submit_plan_refuses_altered_reports() {
     invalid_winner["answers"][1]["rawAnswer"] = json!("Atlas:Fly;Iris:Photograph");
     cases.push((
         invalid_winner,
-        "winner gemini's answer is not a valid plan: step 1: robot Atlas has no skill \"Fly\"",
+        "winner gemini's answer is not a valid, feasible plan: step 1: robot Atlas has no skill \"Fly\"",
     ));
 
     let mut omitted = report.clone();

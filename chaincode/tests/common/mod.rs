@@ -5,7 +5,9 @@
 use serde_json::{json, Value};
 use skillchain_chaincode::ledger::Caller;
 use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, TxResult, PAPER_FLEET};
-use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Hundredths, Lcs, Reputation};
+use skillchain_plan::{
+    aggregate, parse_answer, Answer, Catalog, Conditions, Hundredths, Lcs, Reputation,
+};
 use std::collections::BTreeMap;
 
 pub const PROVIDERS: [&str; 4] = ["claude", "gemini", "gpt", "mistral"];
@@ -167,8 +169,24 @@ impl Net {
             .collect()
     }
 
-    /// The report an honest oracle daemon builds for `answers` (None: timed out).
+    /// The report an honest oracle daemon builds for `answers` (None: timed out), checking them
+    /// against the on-ledger conditions.
     pub async fn honest_report(&self, request_id: &str, answers: &[(&str, Option<&str>)]) -> Value {
+        let conditions: Conditions =
+            serde_json::from_value(self.query("oracle", "GetConditions", &[]).await).unwrap();
+        self.report_checked_against(request_id, answers, &conditions)
+            .await
+    }
+
+    /// The report a daemon builds for `answers` when it checks them against `conditions`
+    /// (`Conditions::default()`: a daemon that checks no feasibility); no winner when no answer
+    /// is a valid, feasible plan.
+    pub async fn report_checked_against(
+        &self,
+        request_id: &str,
+        answers: &[(&str, Option<&str>)],
+        conditions: &Conditions,
+    ) -> Value {
         let request = self.request(request_id).await;
         let catalog = Catalog::skillchain_rtd();
         let reputations = self.reputations().await;
@@ -176,7 +194,7 @@ impl Net {
             .iter()
             .map(|(p, raw)| Answer {
                 provider: p.to_string(),
-                plan: raw.and_then(|r| parse_plan(r, &catalog).ok()),
+                plan: raw.and_then(|r| parse_answer(r, &catalog, conditions).ok()),
             })
             .collect();
         let reps: Vec<Reputation> = answers
@@ -184,7 +202,9 @@ impl Net {
             .map(|(p, _)| reputations.get(*p).copied().unwrap_or_default())
             .collect();
         let outcome = aggregate(&parsed, &reps, &Lcs).unwrap();
-        let winner = outcome.winner().expect("a valid plan");
+        let winner = outcome
+            .winner()
+            .map(|w| json!({"provider": w.provider, "plan": w.plan.as_ref().unwrap().to_text()}));
         let entries: Vec<Value> = answers
             .iter()
             .map(|(p, raw)| match raw {
@@ -197,7 +217,7 @@ impl Net {
             "intentHash": request["intentHash"],
             "answers": entries,
             "matrix": outcome.matrix,
-            "winner": {"provider": winner.provider, "plan": winner.plan.as_ref().unwrap().to_text()},
+            "winner": winner,
         })
     }
 
