@@ -9,11 +9,15 @@ use skillchain_oracle::config::Config;
 use skillchain_oracle::metrics::Metrics;
 use skillchain_oracle::provider::{ProviderClient, ProviderResult};
 use skillchain_oracle::round::ask_all;
-use skillchain_plan::Catalog;
+use skillchain_plan::{Catalog, Conditions};
 use std::path::PathBuf;
 
 /// One round per task, in order; every provider asked at once, as the daemon does.
-pub async fn collect(config: &Config, tasks: &[Task], catalog: &Catalog) -> Result<Files> {
+pub async fn collect(
+    config: &Config,
+    tasks: &[Task],
+    fleet: (&Catalog, &Conditions),
+) -> Result<Files> {
     let providers = config
         .providers
         .iter()
@@ -30,7 +34,7 @@ pub async fn collect(config: &Config, tasks: &[Task], catalog: &Catalog) -> Resu
     for task in tasks {
         bar.set_message(format!("task {}", task.id));
         let deadline = tokio::time::Instant::now() + config.round_deadline();
-        let results = ask_all(&providers, catalog, &task.intent, deadline, &metrics).await;
+        let results = ask_all(&providers, fleet, &task.intent, deadline, &metrics).await;
         for (p, rows) in providers.iter().zip(&mut rows) {
             let (answer, latency, error) = match &results[&p.name] {
                 ProviderResult::Answered { raw, latency_ms } => {

@@ -10,7 +10,7 @@ use crate::views::{parse, EventPayload, Page, ReputationView, RequestWithReport}
 use anyhow::{anyhow, bail, Context, Result};
 use skillchain_chaincode::oracle::Request;
 use skillchain_chaincode::planner::{skills_json, Job, JobStatus, Robot};
-use skillchain_plan::Catalog;
+use skillchain_plan::{Catalog, Conditions};
 use std::collections::BTreeMap;
 use std::future::Future;
 use std::io::Write;
@@ -183,8 +183,13 @@ impl<L: Ledger> LedgerCommands<L> {
     }
 
     /// `robots register`: registers (or updates) every instance of every robot type of
-    /// `catalog`, one RegisterRobot each; the table of what was registered.
-    pub async fn register_fleet(&self, catalog: &Catalog) -> Result<String> {
+    /// `catalog`, one RegisterRobot each, then the conditions of its skills (oracle
+    /// SetConditions) when it declares any; the table of what was registered.
+    pub async fn register_fleet(
+        &self,
+        catalog: &Catalog,
+        conditions: &Conditions,
+    ) -> Result<String> {
         let mut registered = Vec::new();
         for robot_type in &catalog.robot_types {
             let skills = skills_json(robot_type, None);
@@ -204,7 +209,18 @@ impl<L: Ledger> LedgerCommands<L> {
         if registered.is_empty() {
             bail!("the catalog lists no robot instances: give each robot type an \"instances\" list of robot ids");
         }
-        Ok(render::registered_robots(&registered))
+        let mut table = render::registered_robots(&registered);
+        if !conditions.is_empty() {
+            self.ledger
+                .submit(Chaincode::Oracle, "SetConditions", &[&conditions.to_json()])
+                .await
+                .map_err(|e| call_error(Chaincode::Oracle, "SetConditions", e))?;
+            table += &format!(
+                "conditions of {} skills set (oracle GetConditions shows them)\n",
+                conditions.skills.len()
+            );
+        }
+        Ok(table)
     }
 
     /// `reputation`: every provider's reputation and how many rounds it rests on.

@@ -1,5 +1,8 @@
 //! `skillchain eval`: the paper's offline oracle, round by round over the benchmark's tasks, for
-//! one similarity method at a time, writing the files the paper's scripts write.
+//! one similarity method at a time, writing the files the paper's scripts write. An answer the
+//! catalog's conditions forbid is scored as invalid, as on the ledger; each answer's similarity
+//! to the ground truth is that of the plan it names, feasible or not, as the paper's scripts
+//! compute it (a catalog without conditions reproduces the paper's files exactly).
 
 use crate::data::{csv_text, Files, ModelOutputs, Task};
 use anyhow::{bail, Context, Result};
@@ -7,7 +10,8 @@ use comfy_table::{presets::UTF8_FULL_CONDENSED, Table};
 use serde::Serialize;
 use skillchain_plan::reputation::paper_float_mean;
 use skillchain_plan::{
-    aggregate, parse_plan, Answer, Catalog, Hundredths, Outcome, Plan, Reputation, Similarity,
+    aggregate, parse_plan, Answer, Catalog, Conditions, Hundredths, Outcome, Plan, Reputation,
+    Similarity,
 };
 use std::path::PathBuf;
 
@@ -63,7 +67,7 @@ pub fn run_method(
     tasks: &[&Task],
     truths: &[Plan],
     outputs: &[ModelOutputs],
-    catalog: &Catalog,
+    (catalog, conditions): (&Catalog, &Conditions),
     similarity: &dyn Similarity,
 ) -> Result<MethodRun> {
     let providers: Vec<String> = outputs.iter().map(|o| o.model.clone()).collect();
@@ -71,19 +75,24 @@ pub fn run_method(
     let mut history: Vec<Vec<Hundredths>> = vec![Vec::new(); providers.len()];
     let mut rounds = Vec::with_capacity(tasks.len());
     for (task, truth) in tasks.iter().zip(truths) {
+        let plans: Vec<Option<Plan>> = outputs
+            .iter()
+            .map(|o| parse_plan(&o.decompositions[&task.id], catalog).ok())
+            .collect();
         let answers: Vec<Answer> = outputs
             .iter()
-            .map(|o| Answer {
+            .zip(&plans)
+            .map(|(o, plan)| Answer {
                 provider: o.model.clone(),
-                plan: parse_plan(&o.decompositions[&task.id], catalog).ok(),
+                plan: plan.clone().filter(|p| conditions.check(p).is_ok()),
             })
             .collect();
         let outcome = aggregate(&answers, &reputations, similarity)
             .with_context(|| format!("task {}", task.id))?;
-        let similarity_to_truth: Vec<f64> = answers
+        let similarity_to_truth: Vec<f64> = plans
             .iter()
-            .map(|a| {
-                similarity.similarity(a.plan.as_ref().map_or(&[][..], Plan::steps), truth.steps())
+            .map(|plan| {
+                similarity.similarity(plan.as_ref().map_or(&[][..], Plan::steps), truth.steps())
             })
             .collect();
         for (i, score) in outcome.scores.iter().enumerate() {
@@ -94,10 +103,7 @@ pub fn run_method(
         rounds.push(Round {
             task_id: task.id.clone(),
             winner_correct: outcome.winner().and_then(|w| w.plan.as_ref()) == Some(truth),
-            provider_correct: answers
-                .iter()
-                .map(|a| a.plan.as_ref() == Some(truth))
-                .collect(),
+            provider_correct: plans.iter().map(|p| p.as_ref() == Some(truth)).collect(),
             paper_reputations: history
                 .iter()
                 .map(|h| paper_float_mean(h, initial))

@@ -16,7 +16,7 @@ use skillchain_cli::fabric::FabricLedger;
 use skillchain_cli::ledger::Chaincodes;
 use skillchain_cli::live::DemoProviders;
 use skillchain_client::{ConnectionFile, FabricClient};
-use skillchain_plan::{Catalog, Exact, Lcs, Similarity, TfIdf};
+use skillchain_plan::{parse_answer, Catalog, Conditions, Exact, Lcs, Similarity, TfIdf};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -114,6 +114,14 @@ enum Command {
         tasks: PathBuf,
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        #[command(flatten)]
+        catalog: CatalogArg,
+    },
+    /// Check a plan against a catalog and the conditions of its skills: prints "feasible", or
+    /// the first violated condition with its step (exit 1).
+    CheckPlan {
+        /// The plan, `Robot:Skill` steps separated by `;`.
+        plan: String,
         #[command(flatten)]
         catalog: CatalogArg,
     },
@@ -330,9 +338,8 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
             command: Some(RobotsCommand::Register { catalog }),
             ..
         } => {
-            commands
-                .register_fleet(&load_catalog(catalog.path.as_deref())?)
-                .await?
+            let (catalog, conditions) = load_catalog(catalog.path.as_deref())?;
+            commands.register_fleet(&catalog, &conditions).await?
         }
         LedgerCommand::Reputation { .. } => commands.reputation().await?,
         LedgerCommand::Watch { json, .. } => {
@@ -393,15 +400,30 @@ impl MethodArg {
     }
 }
 
-fn load_catalog(path: Option<&Path>) -> Result<Catalog> {
+/// A catalog file and the conditions it declares for its skills (none: every plan is feasible).
+fn load_catalog(path: Option<&Path>) -> Result<(Catalog, Conditions)> {
     match path {
-        None => Ok(Catalog::skillchain_rtd()),
+        None => Ok((Catalog::skillchain_rtd(), Conditions::skillchain_rtd())),
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("cannot read catalog {}", p.display()))?;
-            Catalog::from_json(&text).with_context(|| format!("catalog {}", p.display()))
+            let catalog =
+                Catalog::from_json(&text).with_context(|| format!("catalog {}", p.display()))?;
+            let conditions = Conditions::from_catalog_json(&text, &catalog)
+                .with_context(|| format!("catalog {}", p.display()))?;
+            Ok((catalog, conditions))
         }
     }
+}
+
+/// `check-plan`: the plan's verdict as one line.
+fn check_plan(plan: &str, (catalog, conditions): (&Catalog, &Conditions)) -> Result<()> {
+    let plan = parse_answer(plan, catalog, conditions)?;
+    println!(
+        "feasible: {} steps, every declared condition holds",
+        plan.len()
+    );
+    Ok(())
 }
 
 fn run_eval(
@@ -411,7 +433,7 @@ fn run_eval(
     sbert_model: &Path,
     out: &Path,
     plots: Option<(&Path, &str)>,
-    catalog: &Catalog,
+    (catalog, conditions): (&Catalog, &Conditions),
 ) -> Result<()> {
     let tasks = data::read_tasks(tasks)?;
     let outputs = data::read_outputs(outputs, &tasks)?;
@@ -427,7 +449,15 @@ fn run_eval(
     let runs = method
         .similarities(sbert_model)?
         .iter()
-        .map(|s| eval::run_method(&included, &truths, &outputs, catalog, s.as_ref()))
+        .map(|s| {
+            eval::run_method(
+                &included,
+                &truths,
+                &outputs,
+                (catalog, conditions),
+                s.as_ref(),
+            )
+        })
         .collect::<Result<Vec<_>>>()?;
     let mut files: data::Files = runs.iter().flat_map(|r| r.files()).collect();
     files.push((
@@ -499,15 +529,22 @@ fn run(cli: Cli) -> Result<()> {
             heatmap_task,
             sbert,
             catalog,
-        } => run_eval(
-            &tasks,
-            &outputs,
-            method,
-            &sbert.sbert_model,
-            &out,
-            plots.as_deref().map(|dir| (dir, heatmap_task.as_str())),
-            &load_catalog(catalog.path.as_deref())?,
-        ),
+        } => {
+            let (catalog, conditions) = load_catalog(catalog.path.as_deref())?;
+            run_eval(
+                &tasks,
+                &outputs,
+                method,
+                &sbert.sbert_model,
+                &out,
+                plots.as_deref().map(|dir| (dir, heatmap_task.as_str())),
+                (&catalog, &conditions),
+            )
+        }
+        Command::CheckPlan { plan, catalog } => {
+            let (catalog, conditions) = load_catalog(catalog.path.as_deref())?;
+            check_plan(&plan, (&catalog, &conditions))
+        }
         Command::Collect {
             config,
             tasks,
@@ -517,8 +554,9 @@ fn run(cli: Cli) -> Result<()> {
             let config = skillchain_oracle::config::Config::load(&config)
                 .with_context(|| format!("oracle config {}", config.display()))?;
             let tasks = data::read_tasks(&tasks)?;
-            let catalog = load_catalog(catalog.path.as_deref())?;
-            let files = runtime()?.block_on(collect::collect(&config, &tasks, &catalog))?;
+            let (catalog, conditions) = load_catalog(catalog.path.as_deref())?;
+            let files =
+                runtime()?.block_on(collect::collect(&config, &tasks, (&catalog, &conditions)))?;
             data::write_atomically(&out, &files)?;
             println!(
                 "wrote {} provider files ({} tasks each) to {}",
@@ -539,7 +577,7 @@ fn run(cli: Cli) -> Result<()> {
             &out,
             &providers,
             seed,
-            &load_catalog(catalog.path.as_deref())?,
+            &load_catalog(catalog.path.as_deref())?.0,
         ),
         Command::Demo {
             tasks,
@@ -573,7 +611,7 @@ fn run(cli: Cli) -> Result<()> {
             catalog,
             ..
         } => {
-            let catalog = load_catalog(catalog.path.as_deref())?;
+            let (catalog, conditions) = load_catalog(catalog.path.as_deref())?;
             let providers = skillchain_cli::live::DEMO_PROVIDERS
                 .iter()
                 .map(|p| p.parse())
@@ -587,7 +625,7 @@ fn run(cli: Cli) -> Result<()> {
                 &sbert.sbert_model,
                 &out.join("eval"),
                 Some((&out.join("plots"), plots::DEFAULT_HEATMAP_TASK)),
-                &catalog,
+                (&catalog, &conditions),
             )
         }
     }

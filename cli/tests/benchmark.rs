@@ -208,3 +208,47 @@ fn bad_outputs_fail_clearly_and_write_nothing() {
     ]);
     assert!(String::from_utf8_lossy(&bad.stderr).contains("between 0 and 1"));
 }
+
+#[test]
+fn check_plan_prints_feasible_or_the_violated_condition_with_its_step() {
+    let ok = skillchain(&[
+        "check-plan",
+        "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint",
+    ]);
+    assert!(ok.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&ok.stdout),
+        "feasible: 5 steps, every declared condition holds\n"
+    );
+    let bad = skillchain(&[
+        "check-plan",
+        "--catalog",
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../plan/catalog/skillchain-rtd.json"
+        ),
+        "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Vulcan:Paint;Atlas:Deposit",
+    ]);
+    assert!(!bad.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&bad.stderr),
+        "error: infeasible: step 4 Vulcan:Paint requires objectHere: the object is held by Atlas; Atlas must Deposit it first\n"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let bare = dir.path().join("bare.json");
+    std::fs::write(
+        &bare,
+        r#"{"robotTypes":[{"name":"Atlas","skills":[{"name":"Deposit"}]}]}"#,
+    )
+    .unwrap();
+    let unconstrained = skillchain(&[
+        "check-plan",
+        "--catalog",
+        bare.to_str().unwrap(),
+        "Atlas:Deposit",
+    ]);
+    assert!(
+        unconstrained.status.success(),
+        "a catalog without conditions allows every plan"
+    );
+}

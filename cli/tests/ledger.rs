@@ -10,7 +10,9 @@ use skillchain_cli::commands::LedgerCommands;
 use skillchain_cli::ledger::Chaincodes;
 use skillchain_cli::memory::MemoryLedger;
 use skillchain_client::memory::MemoryEvents;
-use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Hundredths, Lcs, Reputation};
+use skillchain_plan::{
+    aggregate, parse_plan, Answer, Catalog, Conditions, Hundredths, Lcs, Reputation,
+};
 use std::io::Write;
 use std::process::ExitCode;
 use std::sync::{Arc, Mutex};
@@ -689,9 +691,10 @@ async fn robots_register_registers_every_instance_of_a_catalog() {
         ))
     };
     let catalog = Catalog::skillchain_rtd();
+    let conditions = Conditions::skillchain_rtd();
 
     let refused = as_caller(user())
-        .register_fleet(&catalog)
+        .register_fleet(&catalog, &conditions)
         .await
         .unwrap_err();
     let text = format!("{refused:#}");
@@ -701,8 +704,14 @@ async fn robots_register_registers_every_instance_of_a_catalog() {
     );
 
     let admin = as_caller(caller("FleetMSP", "admin", "admin", None));
-    let table = admin.register_fleet(&catalog).await.unwrap();
+    let table = admin.register_fleet(&catalog, &conditions).await.unwrap();
     assert!(table.contains("registered 4 robots"), "{table}");
+    assert!(table.contains("conditions of 9 skills set"), "{table}");
+    let on_ledger = net.submit("oracle", &user(), "GetConditions", &[]).await;
+    assert_eq!(
+        serde_json::from_value::<Conditions>(on_ledger.json()).unwrap(),
+        conditions
+    );
     for (id, robot_type) in ROBOTS {
         assert!(table.contains(id) && table.contains(robot_type), "{table}");
     }
@@ -711,14 +720,17 @@ async fn robots_register_registers_every_instance_of_a_catalog() {
         assert!(listed.contains(id), "{listed}");
     }
     // Registering again updates in place.
-    admin.register_fleet(&catalog).await.unwrap();
+    admin.register_fleet(&catalog, &conditions).await.unwrap();
 
     let mut no_instances = catalog.clone();
     no_instances
         .robot_types
         .iter_mut()
         .for_each(|t| t.instances.clear());
-    let e = admin.register_fleet(&no_instances).await.unwrap_err();
+    let e = admin
+        .register_fleet(&no_instances, &conditions)
+        .await
+        .unwrap_err();
     assert!(e.to_string().contains("\"instances\""), "{e}");
 }
 

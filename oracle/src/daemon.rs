@@ -33,7 +33,7 @@ use crate::round::{ask_all, build_report, NoReport};
 use serde::Deserialize;
 use skillchain_chaincode::oracle::{Request, RequestStatus};
 use skillchain_client::{Checkpoint, CheckpointFile};
-use skillchain_plan::{Catalog, Hundredths};
+use skillchain_plan::{Catalog, Conditions, Hundredths};
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::Arc;
 use std::time::Duration;
@@ -57,6 +57,8 @@ pub enum Handled {
     /// Not PENDING any more: planned by another daemon (or earlier by this one), or expired.
     AlreadyDone,
     NoQuorum,
+    /// Submitted a report without winner: no answer was a valid, feasible plan, so the request
+    /// failed on the ledger with every answer's reason.
     NoValidPlan,
     /// Refused by the chaincode (final).
     Refused,
@@ -109,11 +111,12 @@ enum Asked {
     Answers(Box<Answers>),
 }
 
-/// A finished round: the request as read at its start, the catalog its prompts showed, what
-/// each provider gave, and when the round started and ended.
+/// A finished round: the request as read at its start, the catalog and conditions its prompts
+/// showed, what each provider gave, and when the round started and ended.
 struct Answers {
     request: Request,
     catalog: Catalog,
+    conditions: Conditions,
     results: BTreeMap<String, ProviderResult>,
     started: tokio::time::Instant,
     asked: tokio::time::Instant,
@@ -454,15 +457,23 @@ impl Daemon {
                     return Ok(Asked::NotPending);
                 }
                 let catalog = ledger.catalog().await?;
+                let conditions = ledger.conditions().await?;
                 let deadline = tokio::time::Instant::now() + round_deadline;
                 tracing::info!(providers = providers.len(), "round started");
-                let results =
-                    ask_all(&providers, &catalog, &request.intent, deadline, &metrics).await;
+                let results = ask_all(
+                    &providers,
+                    (&catalog, &conditions),
+                    &request.intent,
+                    deadline,
+                    &metrics,
+                )
+                .await;
                 let asked = tokio::time::Instant::now();
                 metrics.stage("providers", (asked - started).as_secs_f64());
                 Ok(Asked::Answers(Box::new(Answers {
                     request,
                     catalog,
+                    conditions,
                     results,
                     started,
                     asked,
@@ -521,17 +532,14 @@ impl Daemon {
                 &answers.request,
                 &standings,
                 &answers.results,
-                &answers.catalog,
+                (&answers.catalog, &answers.conditions),
                 self.quorum,
             );
             let report = match built {
                 Ok(report) => report,
-                Err(why) => {
+                Err(why @ (NoReport::NoQuorum { .. } | NoReport::NoProviders)) => {
                     tracing::warn!(reason = %why, "no plan submitted; the request is left to expire");
-                    return Ok(match why {
-                        NoReport::NoValidPlan => Handled::NoValidPlan,
-                        NoReport::NoQuorum { .. } | NoReport::NoProviders => Handled::NoQuorum,
-                    });
+                    return Ok(Handled::NoQuorum);
                 }
             };
             let json = serde_json::to_string(&report).expect("a report serialises");
@@ -543,6 +551,10 @@ impl Daemon {
             match self.ledger.submit_plan(id, &json).await {
                 Ok(payload) => {
                     stage("submit", submitting);
+                    let Some(winner) = &report.winner else {
+                        tracing::warn!("no answer is a valid, feasible plan; the request failed on the ledger with each answer's reason");
+                        return Ok(Handled::NoValidPlan);
+                    };
                     match serde_json::from_slice::<PlanCommitted>(&payload) {
                         Ok(committed) => {
                             for r in &committed.reputations {
@@ -551,7 +563,7 @@ impl Daemon {
                             tracing::info!(winner = %committed.winner, plan = %committed.plan, "plan committed");
                         }
                         Err(e) => {
-                            tracing::info!(winner = %report.winner.provider, error = %e, "plan committed; its PlanCommitted payload is unreadable")
+                            tracing::info!(winner = %winner.provider, error = %e, "plan committed; its PlanCommitted payload is unreadable")
                         }
                     }
                     return Ok(Handled::Planned);

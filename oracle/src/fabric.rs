@@ -3,13 +3,13 @@
 //! transient error are documented there).
 
 use crate::ledger::{
-    parse_catalog, parse_page, parse_request, parse_standings, Checkpoint, EventStream,
-    LedgerError, OracleLedger, Standing, SubmitError, MAX_PAGES, PAGE_SIZE,
+    parse_catalog, parse_conditions, parse_page, parse_request, parse_standings, Checkpoint,
+    EventStream, LedgerError, OracleLedger, Standing, SubmitError, MAX_PAGES, PAGE_SIZE,
 };
 use async_trait::async_trait;
 use skillchain_chaincode::oracle::Request;
 use skillchain_client::{ConnectionFile, FabricClient};
-use skillchain_plan::Catalog;
+use skillchain_plan::{Catalog, Conditions};
 
 /// One oracle identity's gateway connection to a channel.
 pub struct FabricLedger {
@@ -76,6 +76,15 @@ impl OracleLedger for FabricLedger {
             &self
                 .client
                 .evaluate(&self.planner, "GetCatalog", &[])
+                .await?,
+        )
+    }
+
+    async fn conditions(&self) -> Result<Conditions, LedgerError> {
+        parse_conditions(
+            &self
+                .client
+                .evaluate(&self.oracle, "GetConditions", &[])
                 .await?,
         )
     }

@@ -7,7 +7,7 @@ use async_trait::async_trait;
 use serde::Deserialize;
 use skillchain_chaincode::oracle::Request;
 pub use skillchain_client::{Checkpoint, EventStream, LedgerError, LedgerEvent, SubmitError};
-use skillchain_plan::{Catalog, Hundredths, Reputation};
+use skillchain_plan::{Catalog, Conditions, Hundredths, Reputation};
 
 /// A registered provider and its on-ledger reputation (one entry of `GetReputations`).
 #[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
@@ -45,6 +45,12 @@ pub fn parse_catalog(payload: &[u8]) -> Result<Catalog, LedgerError> {
         .map_err(|e| LedgerError(format!("GetCatalog answered an unusable catalog: {e}")))
 }
 
+/// `GetConditions`' JSON (validated against the catalog when they were set).
+pub fn parse_conditions(payload: &[u8]) -> Result<Conditions, LedgerError> {
+    serde_json::from_slice(payload)
+        .map_err(|e| LedgerError(format!("GetConditions answered unusable conditions: {e}")))
+}
+
 /// One page of `ListRequests`.
 #[derive(Deserialize)]
 pub struct RequestPage {
@@ -72,6 +78,8 @@ pub trait OracleLedger: Send + Sync {
     async fn request(&self, id: &str) -> Result<Request, LedgerError>;
     /// The planner's catalog.
     async fn catalog(&self) -> Result<Catalog, LedgerError>;
+    /// The conditions of the catalog's skills, which SubmitPlan checks every answer against.
+    async fn conditions(&self) -> Result<Conditions, LedgerError>;
     /// Every registered provider with its reputation.
     async fn standings(&self) -> Result<Vec<Standing>, LedgerError>;
     /// `SubmitPlan(requestId, reportJson)`, waiting for the commit; the `PlanCommitted` payload.

@@ -4,15 +4,15 @@
 //! connection) or make the next submissions fail as a gateway would.
 
 use crate::ledger::{
-    parse_catalog, parse_page, parse_request, parse_standings, Checkpoint, EventStream,
-    LedgerError, OracleLedger, Standing, SubmitError, MAX_PAGES, PAGE_SIZE,
+    parse_catalog, parse_conditions, parse_page, parse_request, parse_standings, Checkpoint,
+    EventStream, LedgerError, OracleLedger, Standing, SubmitError, MAX_PAGES, PAGE_SIZE,
 };
 use async_trait::async_trait;
 use skillchain_chaincode::ledger::Caller;
 use skillchain_chaincode::memory::MemoryNetwork;
 use skillchain_chaincode::oracle::Request;
 use skillchain_client::memory::MemoryEvents;
-use skillchain_plan::Catalog;
+use skillchain_plan::{Catalog, Conditions};
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
 
@@ -106,6 +106,10 @@ impl OracleLedger for MemoryLedger {
 
     async fn catalog(&self) -> Result<Catalog, LedgerError> {
         parse_catalog(&self.query(&self.planner, "GetCatalog", &[]).await?)
+    }
+
+    async fn conditions(&self) -> Result<Conditions, LedgerError> {
+        parse_conditions(&self.query(&self.oracle, "GetConditions", &[]).await?)
     }
 
     async fn standings(&self) -> Result<Vec<Standing>, LedgerError> {

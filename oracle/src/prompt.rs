@@ -3,7 +3,8 @@
 //! with rules and few-shot examples.
 //!
 //! Template rules:
-//! - `{{catalog}}` is replaced by the catalog section (robots, their roles and skills);
+//! - `{{catalog}}` is replaced by the catalog section (robots, their roles and skills, and the
+//!   conditions the oracle checks every plan against — `oracle.GetConditions` — in words);
 //! - `{{request}}` is replaced by the citizen's request; a template without it gets the request
 //!   appended as the paper's scripts did: `"\n\nCitizen request:\n" + intent + "\n"`;
 //! - a template without `{{catalog}}` is used verbatim (this is how the paper's `PROMPT.txt`,
@@ -12,7 +13,7 @@
 //!
 //! Without a template, [`DEFAULT_TEMPLATE`] is used.
 
-use skillchain_plan::{Catalog, RobotType, Skill};
+use skillchain_plan::{Catalog, Conditions, RobotType, Skill};
 
 pub const CATALOG_PLACEHOLDER: &str = "{{catalog}}";
 pub const REQUEST_PLACEHOLDER: &str = "{{request}}";
@@ -27,8 +28,10 @@ Break the user's request down into a strictly ordered sequence of atomic robot s
 Output format: a single line of text, the steps as RobotName:Skill separated by semicolons (;). \
 Use only the robots and skills listed above. Do not include any explanations, markdown, or preamble.";
 
-/// The catalog as the LLMs read it: one block per robot type, one line per skill.
-pub fn render_catalog(catalog: &Catalog) -> String {
+/// The catalog as the LLMs read it: one block per robot type, one line per skill, then the
+/// conditions of the skills, one line each (marked `* `, so that [`catalog_shown`] never takes a
+/// condition for a skill).
+pub fn render_catalog(catalog: &Catalog, conditions: &Conditions) -> String {
     let mut out = String::from("The Robots and Skills\n");
     for (i, robot) in catalog.robot_types.iter().enumerate() {
         out.push_str(&format!("\n{}. {}", i + 1, robot.name));
@@ -47,14 +50,28 @@ pub fn render_catalog(catalog: &Catalog) -> String {
             out.push('\n');
         }
     }
+    let rules = conditions.describe();
+    if !rules.is_empty() {
+        out.push_str(
+            "\nRules (every plan is checked against them; a plan that breaks one is rejected)\n",
+        );
+        for rule in rules {
+            out.push_str(&format!("* {rule}\n"));
+        }
+    }
     out
 }
 
 /// The full prompt for `intent`.
-pub fn render(catalog: &Catalog, template: Option<&str>, intent: &str) -> String {
+pub fn render(
+    catalog: &Catalog,
+    conditions: &Conditions,
+    template: Option<&str>,
+    intent: &str,
+) -> String {
     let template = template.unwrap_or(DEFAULT_TEMPLATE);
     let body = if template.contains(CATALOG_PLACEHOLDER) {
-        template.replace(CATALOG_PLACEHOLDER, &render_catalog(catalog))
+        template.replace(CATALOG_PLACEHOLDER, &render_catalog(catalog, conditions))
     } else {
         template.to_string()
     };

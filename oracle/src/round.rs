@@ -1,5 +1,7 @@
 //! One oracle round: every provider asked at once, the round closed when all answered or at the
-//! deadline, and the report built exactly as `SubmitPlan` re-derives it.
+//! deadline, and the report built exactly as `SubmitPlan` re-derives it: an answer the catalog's
+//! conditions forbid counts as invalid, and when no answer is a valid, feasible plan the report
+//! names no winner, so that the request fails on the ledger with every answer's reason.
 
 use crate::ledger::Standing;
 use crate::metrics::Metrics;
@@ -8,7 +10,7 @@ use crate::provider::{ErrorKind, ProviderClient, ProviderResult};
 use futures::stream::{FuturesUnordered, StreamExt};
 use skillchain_chaincode::oracle::Request;
 use skillchain_chaincode::report::{ClaimedWinner, MissingReason, Report, ReportAnswer};
-use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Lcs, Selection};
+use skillchain_plan::{aggregate, parse_answer, Answer, Catalog, Conditions, Lcs, Selection};
 use std::collections::BTreeMap;
 use tokio::time::Instant;
 
@@ -16,7 +18,7 @@ use tokio::time::Instant;
 /// Results are keyed by provider name.
 pub async fn ask_all(
     providers: &[ProviderClient],
-    catalog: &Catalog,
+    (catalog, conditions): (&Catalog, &Conditions),
     intent: &str,
     deadline: Instant,
     metrics: &Metrics,
@@ -25,7 +27,7 @@ pub async fn ask_all(
     let mut pending: FuturesUnordered<_> = providers
         .iter()
         .map(|p| async move {
-            let text = prompt::render(catalog, p.template.as_deref(), intent);
+            let text = prompt::render(catalog, conditions, p.template.as_deref(), intent);
             (p.name.clone(), p.ask(&text, deadline).await)
         })
         .collect();
@@ -46,7 +48,7 @@ pub async fn ask_all(
             });
         let (kind, latency_ms) = match result {
             ProviderResult::Answered { raw, latency_ms } => (
-                parse_plan(raw, catalog)
+                parse_answer(raw, catalog, conditions)
                     .err()
                     .map(|_| ErrorKind::InvalidPlan),
                 *latency_ms,
@@ -77,20 +79,18 @@ pub enum NoReport {
         registered: usize,
         quorum: usize,
     },
-    #[error("no answer is a valid plan")]
-    NoValidPlan,
     #[error("no provider is registered on the ledger")]
     NoProviders,
 }
 
 /// Builds the report for `request` over every registered provider (`standings`, with the
 /// on-ledger reputations). A registered provider this node has no result for is reported as an
-/// error. At least `quorum` providers must have answered (valid plan or not).
+/// error. At least `quorum` providers, and at least one, must have answered (valid plan or not).
 pub fn build_report(
     request: &Request,
     standings: &[Standing],
     results: &BTreeMap<String, ProviderResult>,
-    catalog: &Catalog,
+    (catalog, conditions): (&Catalog, &Conditions),
     quorum: usize,
 ) -> Result<Report, NoReport> {
     if standings.is_empty() {
@@ -134,12 +134,12 @@ pub fn build_report(
             plan: answer
                 .raw_answer
                 .as_ref()
-                .and_then(|raw| parse_plan(raw, catalog).ok()),
+                .and_then(|raw| parse_answer(raw, catalog, conditions).ok()),
         });
         answers.push(answer);
     }
     let answered = answers.iter().filter(|a| a.raw_answer.is_some()).count();
-    if answered < quorum {
+    if answered < quorum.max(1) {
         return Err(NoReport::NoQuorum {
             answered,
             registered: standings.len(),
@@ -150,11 +150,11 @@ pub fn build_report(
     let outcome = aggregate(&for_consensus, &reputations, &Lcs)
         .expect("registered provider names are unique and one reputation each is given");
     let winner = match &outcome.selection {
-        Selection::Winner { provider, plan, .. } => ClaimedWinner {
+        Selection::Winner { provider, plan, .. } => Some(ClaimedWinner {
             provider: provider.clone(),
             plan: plan.clone(),
-        },
-        Selection::NoValidPlan => return Err(NoReport::NoValidPlan),
+        }),
+        Selection::NoValidPlan => None,
     };
     Ok(Report {
         request_id: request.id.clone(),

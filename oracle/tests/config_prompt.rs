@@ -5,7 +5,7 @@ mod common;
 use skillchain_oracle::config::{Config, DEFAULT_BASE_URL};
 use skillchain_oracle::prompt::{catalog_shown, extract_request, render, uncovered_robots};
 use skillchain_oracle::provider::ProviderClient;
-use skillchain_plan::{Catalog, RobotType, Skill};
+use skillchain_plan::{Catalog, Conditions, RobotType, Skill};
 use std::path::Path;
 
 const BASE: &str =
@@ -166,7 +166,7 @@ fn with_robot(mut catalog: Catalog, name: &str, skill: &str) -> Catalog {
 #[test]
 fn the_default_prompt_follows_the_catalog() {
     let rtd = Catalog::skillchain_rtd();
-    let prompt = render(&rtd, None, "Paint the chassis red.");
+    let prompt = render(&rtd, &Conditions::default(), None, "Paint the chassis red.");
     for robot in &rtd.robot_types {
         for skill in &robot.skills {
             assert!(
@@ -177,7 +177,12 @@ fn the_default_prompt_follows_the_catalog() {
     }
     assert!(prompt.ends_with("\n\nCitizen request:\nPaint the chassis red.\n"));
     let bigger = with_robot(rtd.clone(), "Hermes", "Fly");
-    let changed = render(&bigger, None, "Paint the chassis red.");
+    let changed = render(
+        &bigger,
+        &Conditions::default(),
+        None,
+        "Paint the chassis red.",
+    );
     assert_ne!(prompt, changed);
     assert!(
         changed.contains("- Hermes:Fly(Destination)")
@@ -187,9 +192,38 @@ fn the_default_prompt_follows_the_catalog() {
 }
 
 #[test]
+fn the_default_prompt_states_the_conditions_that_are_checked() {
+    let rtd = Catalog::skillchain_rtd();
+    let conditions = Conditions::skillchain_rtd();
+    let prompt = render(&rtd, &conditions, None, "Paint the chassis red.");
+    assert!(
+        prompt.contains(
+            "\nRules (every plan is checked against them; a plan that breaks one is rejected)\n"
+        ),
+        "{prompt}"
+    );
+    for rule in conditions.describe() {
+        assert!(
+            prompt.contains(&format!("* {rule}\n")),
+            "{rule} missing from {prompt}"
+        );
+    }
+    assert!(prompt
+        .contains("* Vulcan:Paint: only when the object lies (not held) at Vulcan's station."));
+    let without = render(&rtd, &Conditions::default(), None, "Paint the chassis red.");
+    assert!(!without.contains("Rules ("));
+}
+
+#[test]
 fn the_catalog_a_prompt_shows_reads_back_from_it() {
     let bigger = with_robot(Catalog::skillchain_rtd(), "Hermes", "Fly");
-    let shown = catalog_shown(&render(&bigger, None, "Fly the parcel over")).unwrap();
+    let shown = catalog_shown(&render(
+        &bigger,
+        &Conditions::skillchain_rtd(),
+        None,
+        "Fly the parcel over",
+    ))
+    .unwrap();
     let skills = |c: &Catalog| {
         c.robot_types
             .iter()
@@ -207,7 +241,12 @@ fn the_catalog_a_prompt_shows_reads_back_from_it() {
 fn the_papers_prompt_works_as_a_template() {
     let template = std::fs::read_to_string(common::prompt_txt_path()).unwrap();
     let intent = "Weld these two plates and check the seam.";
-    let prompt = render(&Catalog::skillchain_rtd(), Some(&template), intent);
+    let prompt = render(
+        &Catalog::skillchain_rtd(),
+        &Conditions::skillchain_rtd(),
+        Some(&template),
+        intent,
+    );
     assert_eq!(
         prompt,
         format!("{template}\n\nCitizen request:\n{intent}\n")
@@ -222,7 +261,12 @@ fn the_papers_prompt_works_as_a_template() {
 fn templates_take_catalog_and_request_placeholders() {
     let template = "Rules.\n{{catalog}}\nTask: {{request}}\nAnswer:";
     let rtd = Catalog::skillchain_rtd();
-    let a = render(&rtd, Some(template), "Scan the box.");
+    let a = render(
+        &rtd,
+        &Conditions::default(),
+        Some(template),
+        "Scan the box.",
+    );
     assert!(
         a.starts_with("Rules.\nThe Robots and Skills\n")
             && a.ends_with("Task: Scan the box.\nAnswer:"),
@@ -230,6 +274,7 @@ fn templates_take_catalog_and_request_placeholders() {
     );
     let b = render(
         &with_robot(rtd, "Hermes", "Fly"),
+        &Conditions::default(),
         Some(template),
         "Scan the box.",
     );

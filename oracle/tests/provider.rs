@@ -13,7 +13,7 @@ use skillchain_oracle::prompt::render;
 use skillchain_oracle::provider::{ErrorKind, ProviderClient, ProviderResult};
 use skillchain_oracle::round::{ask_all, build_report, NoReport};
 use skillchain_oracle::standin::{FINGERPRINT, SIMULATED_HEADER, UNKNOWN_INTENT_ANSWER};
-use skillchain_plan::{Catalog, Hundredths, RobotType, Skill};
+use skillchain_plan::{Catalog, Conditions, Hundredths, RobotType, Skill};
 use std::path::Path;
 use std::time::Duration;
 use tokio::time::Instant;
@@ -28,7 +28,12 @@ fn client(url: String, provider_extra: &str) -> ProviderClient {
 }
 
 fn prompt(intent: &str) -> String {
-    render(&Catalog::skillchain_rtd(), None, intent)
+    render(
+        &Catalog::skillchain_rtd(),
+        &Conditions::skillchain_rtd(),
+        None,
+        intent,
+    )
 }
 
 async fn ask(c: &ProviderClient, intent: &str) -> (ProviderResult, Duration) {
@@ -103,7 +108,12 @@ async fn the_rules_plan_with_the_robot_types_the_prompt_shows() {
         }],
         instances: Vec::new(),
     });
-    let prompt = render(&catalog, None, "Weld these two plates");
+    let prompt = render(
+        &catalog,
+        &Conditions::default(),
+        None,
+        "Weld these two plates",
+    );
     let r = client(server.base_url(), "")
         .ask(&prompt, Instant::now() + Duration::from_secs(10))
         .await;
@@ -326,7 +336,7 @@ async fn misbehaving_providers_do_not_stop_the_others_from_planning() {
     let started = Instant::now();
     let results = ask_all(
         &clients,
-        &Catalog::skillchain_rtd(),
+        (&Catalog::skillchain_rtd(), &Conditions::skillchain_rtd()),
         &intent,
         Instant::now() + Duration::from_secs(4),
         &metrics,
@@ -340,12 +350,13 @@ async fn misbehaving_providers_do_not_stop_the_others_from_planning() {
         &request(&intent),
         &standings(&names),
         &results,
-        &Catalog::skillchain_rtd(),
+        (&Catalog::skillchain_rtd(), &Conditions::skillchain_rtd()),
         3,
     )
     .unwrap();
-    assert_eq!(report.winner.plan, truth);
-    assert!(["good1", "good2", "slow"].contains(&report.winner.provider.as_str()));
+    let winner = report.winner.as_ref().expect("a valid, feasible plan wins");
+    assert_eq!(winner.plan, truth);
+    assert!(["good1", "good2", "slow"].contains(&winner.provider.as_str()));
     assert_eq!(report.answers.len(), 7);
     let reason = |name: &str| {
         report
@@ -409,7 +420,7 @@ async fn fewer_answers_than_the_quorum_build_no_report() {
     let (intent, _) = first_task();
     let results = ask_all(
         &clients,
-        &Catalog::skillchain_rtd(),
+        (&Catalog::skillchain_rtd(), &Conditions::skillchain_rtd()),
         &intent,
         Instant::now() + Duration::from_secs(3),
         &Metrics::new(),
@@ -419,7 +430,7 @@ async fn fewer_answers_than_the_quorum_build_no_report() {
         &request(&intent),
         &standings(&names),
         &results,
-        &Catalog::skillchain_rtd(),
+        (&Catalog::skillchain_rtd(), &Conditions::skillchain_rtd()),
         cfg.quorum(),
     )
     .unwrap_err();

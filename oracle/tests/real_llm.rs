@@ -29,6 +29,7 @@ async fn smollm2_answers_the_papers_prompt() {
     let (intent, _) = common::intents().remove(0);
     let prompt = render(
         &skillchain_plan::Catalog::skillchain_rtd(),
+        &skillchain_plan::Conditions::skillchain_rtd(),
         Some(&template),
         &intent,
     );

@@ -201,6 +201,7 @@ impl Reporter {
     pub async fn honest_report(&self, id: &str, answers: &[(&str, &str)]) -> serde_json::Value {
         let request = self.request(id).await;
         let catalog = self.ledger.catalog().await.expect("the catalog");
+        let conditions = self.ledger.conditions().await.expect("the conditions");
         let standings = self.ledger.standings().await.expect("the reputations");
         let results: BTreeMap<String, ProviderResult> = answers
             .iter()
@@ -212,8 +213,14 @@ impl Reporter {
                 (provider.to_string(), answered)
             })
             .collect();
-        let report = build_report(&request, &standings, &results, &catalog, answers.len())
-            .unwrap_or_else(|e| panic!("no report for {id}: {e}"));
+        let report = build_report(
+            &request,
+            &standings,
+            &results,
+            (&catalog, &conditions),
+            answers.len(),
+        )
+        .unwrap_or_else(|e| panic!("no report for {id}: {e}"));
         serde_json::to_value(report).unwrap()
     }
 }
