@@ -6,8 +6,9 @@
 //! tasks one round after another, each similarity method keeps its own reputations across the
 //! rounds as the oracle does, and [`run`] counts the rounds each method got right. The `sweeps`
 //! binary runs the grids of [`sweep`], [`report`] turns the counts into tables and findings and
-//! [`plots`] into charts.
+//! [`plots`] into charts; [`feasibility`] reports what the feasibility check changes.
 
+pub mod feasibility;
 pub mod memo;
 pub mod plots;
 pub mod report;

@@ -29,6 +29,14 @@ pub enum Series {
     Spoiled,
     /// Some provider answered the ground truth.
     SomeRight,
+    /// With the feasibility check, the plan selected by method `i` is the ground truth.
+    Checked(usize),
+    /// With the check, the plan selected by method `i` is an adversary's, and wrong.
+    CheckedCaptured(usize),
+    /// Without the check, the plan selected by method `i` is infeasible.
+    Infeasible(usize),
+    /// No answer is a feasible plan: the checked oracle plans nothing.
+    NothingFeasible,
 }
 
 impl Series {
@@ -40,6 +48,10 @@ impl Series {
             Series::Rebuilt => r.rebuilt,
             Series::Spoiled => r.spoiled,
             Series::SomeRight => r.some_right,
+            Series::Checked(m) => r.checked[m],
+            Series::CheckedCaptured(m) => r.checked_captured[m],
+            Series::Infeasible(m) => r.infeasible[m],
+            Series::NothingFeasible => r.nothing_feasible,
         }
     }
 
@@ -52,6 +64,10 @@ impl Series {
             Series::Rebuilt => "synthesis rebuilt".into(),
             Series::Spoiled => "synthesis spoiled".into(),
             Series::SomeRight => "some provider right".into(),
+            Series::Checked(m) => format!("{} checked", methods[m]),
+            Series::CheckedCaptured(m) => format!("{} checked captured", methods[m]),
+            Series::Infeasible(m) => format!("{} infeasible", methods[m]),
+            Series::NothingFeasible => "nothing feasible".into(),
         }
     }
 }
@@ -147,6 +163,10 @@ pub fn runs_csv(groups: &[Group], methods: &[&str]) -> String {
         "synthesis_spoiled",
         "some_provider_right",
     ]));
+    header.extend(methods.iter().map(|m| format!("{m}_checked_right")));
+    header.extend(methods.iter().map(|m| format!("{m}_checked_captured")));
+    header.extend(methods.iter().map(|m| format!("{m}_infeasible")));
+    header.push("nothing_feasible".into());
     let mut rows = Vec::new();
     for g in groups {
         for (seed, r) in g.seeds.iter().zip(&g.runs) {
@@ -156,6 +176,10 @@ pub fn runs_csv(groups: &[Group], methods: &[&str]) -> String {
             row.extend(r.selected.iter().map(usize::to_string));
             row.extend(r.captured.iter().map(usize::to_string));
             row.extend([r.synthesized, r.rebuilt, r.spoiled, r.some_right].map(|c| c.to_string()));
+            for counts in [&r.checked, &r.checked_captured, &r.infeasible] {
+                row.extend(counts.iter().map(usize::to_string));
+            }
+            row.push(r.nothing_feasible.to_string());
             rows.push(row);
         }
     }
@@ -713,6 +737,11 @@ mod tests {
             rebuilt: 0,
             spoiled: 0,
             some_right: 10,
+            infeasible: vec![0, 0],
+            checked: vec![selected, 10],
+            checked_captured: vec![0, 0],
+            nothing_feasible: 0,
+            wrong: vec![Default::default(); 2],
         }
     }
 

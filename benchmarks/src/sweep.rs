@@ -9,9 +9,11 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use skillchain_plan::{
-    aggregate, parse_plan, synthesize_around, Answer, Catalog, Lcs, Plan, Reputation, Similarity,
+    aggregate, parse_plan, synthesize_around, Answer, Catalog, Conditions, Lcs, Plan, Reputation,
+    Similarity,
 };
-use skillchain_sim::{FleetRoles, PersonaKind, PersonaSpec, SimulatedProvider};
+use skillchain_sim::{FleetRoles, MistakeModel, PersonaKind, PersonaSpec, SimulatedProvider};
+use std::collections::BTreeMap;
 use std::fmt;
 
 /// How the adversaries of a fleet corrupt their answers.
@@ -36,13 +38,14 @@ impl fmt::Display for Attack {
 }
 
 /// A fleet of simulated providers: `providers` in all, `adversaries` of them adversarial, the rest
-/// benign with `error_rate`.
+/// benign with `error_rate`, all erring by the `mistakes` model.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fleet {
     pub providers: usize,
     pub adversaries: usize,
     pub attack: Attack,
     pub error_rate: f64,
+    pub mistakes: MistakeModel,
 }
 
 impl Fleet {
@@ -52,6 +55,7 @@ impl Fleet {
             adversaries: 0,
             attack: Attack::Same,
             error_rate,
+            mistakes: MistakeModel::Observed,
         }
     }
 
@@ -72,11 +76,13 @@ impl Fleet {
                 let spec = match (is_adversary, self.attack) {
                     (false, _) => PersonaSpec {
                         error_rate: self.error_rate,
+                        mistakes: self.mistakes,
                         ..PersonaSpec::new(PersonaKind::Benign)
                     },
                     (true, Attack::Same) => PersonaSpec::new(PersonaKind::Adversarial),
                     (true, Attack::EachItsOwn) => PersonaSpec {
                         error_rate: 1.0,
+                        mistakes: self.mistakes,
                         ..PersonaSpec::new(PersonaKind::Benign)
                     },
                 };
@@ -110,6 +116,28 @@ pub struct RunResult {
     /// Rounds in which at least one provider answered the ground truth: the most any selection
     /// rule could get right.
     pub some_right: usize,
+    /// Per method: rounds whose unchecked selected plan breaks the catalog's conditions.
+    pub infeasible: Vec<usize>,
+    /// Per method, with the feasibility check: rounds whose selected plan is the ground truth.
+    pub checked: Vec<usize>,
+    /// Per method, with the check: rounds whose selected plan is an adversary's, and wrong.
+    pub checked_captured: Vec<usize>,
+    /// Rounds in which no answer is a feasible plan, so the checked oracle plans nothing.
+    pub nothing_feasible: usize,
+    /// Per method, unchecked and checked: the wrong committed plans by what their author got
+    /// wrong ([`wrong_class`]).
+    pub wrong: Vec<[BTreeMap<String, usize>; 2]>,
+}
+
+/// What the author of a wrong plan got wrong: the benign error model's mistake, or the
+/// adversarial rewrite; unchecked plans that the check refuses are marked "(infeasible)".
+pub fn wrong_class(mistake: Option<skillchain_sim::Mistake>, infeasible: bool) -> String {
+    let what = mistake.map_or("final photography", |m| m.label());
+    if infeasible {
+        format!("{what} (infeasible)")
+    } else {
+        what.to_string()
+    }
 }
 
 /// Runs `fleet` over the tasks whose ground truths are `truths`, with provider streams seeded by
@@ -119,10 +147,18 @@ pub fn run(
     seed: u64,
     truths: &[Plan],
     catalog: &Catalog,
+    conditions: &Conditions,
     methods: &[&dyn Similarity],
 ) -> RunResult {
     let mut providers = fleet.simulate(seed, catalog);
-    let mut reputations = vec![vec![Reputation::default(); providers.len()]; methods.len()];
+    // Per method: the unchecked and the checked reputation tracks.
+    let mut reputations = vec![
+        [
+            vec![Reputation::default(); providers.len()],
+            vec![Reputation::default(); providers.len()]
+        ];
+        methods.len()
+    ];
     let mut synthesis_reputations = vec![Reputation::default(); providers.len()];
     let mut result = RunResult {
         tasks: truths.len(),
@@ -132,28 +168,68 @@ pub fn run(
         rebuilt: 0,
         spoiled: 0,
         some_right: 0,
+        infeasible: vec![0; methods.len()],
+        checked: vec![0; methods.len()],
+        checked_captured: vec![0; methods.len()],
+        nothing_feasible: 0,
+        wrong: vec![Default::default(); methods.len()],
     };
     for truth in truths {
-        let answers: Vec<Answer> = providers
+        let simulated: Vec<_> = providers
             .iter_mut()
-            .map(|(name, _, p)| Answer {
+            .map(|(_, _, p)| p.answer(truth))
+            .collect();
+        let answers: Vec<Answer> = providers
+            .iter()
+            .zip(&simulated)
+            .map(|((name, _, _), a)| Answer {
                 provider: name.clone(),
-                plan: parse_plan(&p.answer(truth).text, catalog).ok(),
+                plan: parse_plan(&a.text, catalog).ok(),
+            })
+            .collect();
+        let feasible: Vec<bool> = answers
+            .iter()
+            .map(|a| a.plan.as_ref().is_some_and(|p| conditions.check(p).is_ok()))
+            .collect();
+        let checked_answers: Vec<Answer> = answers
+            .iter()
+            .zip(&feasible)
+            .map(|(a, &ok)| Answer {
+                provider: a.provider.clone(),
+                plan: a.plan.clone().filter(|_| ok),
             })
             .collect();
         let some_right = answers.iter().any(|a| a.plan.as_ref() == Some(truth));
         result.some_right += usize::from(some_right);
+        result.nothing_feasible += usize::from(!feasible.contains(&true));
         for (m, method) in methods.iter().enumerate() {
-            let outcome = aggregate(&answers, &reputations[m], *method)
-                .expect("a fleet has providers with distinct names");
-            if let Some(w) = outcome.winner() {
-                if w.plan.as_ref() == Some(truth) {
-                    result.selected[m] += 1;
-                } else if providers.iter().any(|(n, adv, _)| *adv && *n == w.provider) {
-                    result.captured[m] += 1;
+            for (mode, round) in [&answers, &checked_answers].into_iter().enumerate() {
+                let outcome = aggregate(round, &reputations[m][mode], *method)
+                    .expect("a fleet has providers with distinct names");
+                if let Some(w) = outcome.winner() {
+                    let i = outcome
+                        .providers
+                        .iter()
+                        .position(|p| *p == w.provider)
+                        .expect("the winner is a provider");
+                    let right = w.plan.as_ref() == Some(truth);
+                    let captured = !right && providers[i].1;
+                    let (selected, by_adversary) = match mode {
+                        0 => (&mut result.selected, &mut result.captured),
+                        _ => (&mut result.checked, &mut result.checked_captured),
+                    };
+                    selected[m] += usize::from(right);
+                    by_adversary[m] += usize::from(captured);
+                    if mode == 0 {
+                        result.infeasible[m] += usize::from(!feasible[i]);
+                    }
+                    if !right {
+                        let class = wrong_class(simulated[i].mistake, mode == 0 && !feasible[i]);
+                        *result.wrong[m][mode].entry(class).or_default() += 1;
+                    }
                 }
+                reputations[m][mode] = outcome.scores.iter().map(|s| s.reputation_after).collect();
             }
-            reputations[m] = outcome.scores.iter().map(|s| s.reputation_after).collect();
         }
         let outcome = aggregate(&answers, &synthesis_reputations, &Lcs)
             .expect("a fleet has providers with distinct names");
@@ -186,10 +262,9 @@ pub fn collusion_grid() -> Vec<Fleet> {
         for attack in [Attack::Same, Attack::EachItsOwn] {
             for adversaries in 0..providers {
                 grid.push(Fleet {
-                    providers,
                     adversaries,
                     attack,
-                    error_rate: COLLUSION_ERROR_RATE,
+                    ..Fleet::benign(providers, COLLUSION_ERROR_RATE)
                 });
             }
         }
@@ -207,10 +282,29 @@ pub fn noise_grid() -> Vec<Fleet> {
     for adversaries in [0, 1] {
         for error_rate in NOISE_RATES {
             grid.push(Fleet {
-                providers: 4,
                 adversaries,
-                attack: Attack::Same,
-                error_rate,
+                ..Fleet::benign(4, error_rate)
+            });
+        }
+    }
+    grid
+}
+
+/// Benign error rates of the generic-mistakes sweep.
+pub const GENERIC_RATES: [f64; 4] = [0.1, 0.2, 0.3, 0.4];
+
+/// Generic mistakes (inserted, replaced or moved steps, which the conditions were not written
+/// around): 4 benign providers, and 3 benign with 1 adversary erring on its own (error rate 1), at
+/// each of [`GENERIC_RATES`].
+pub fn generic_grid() -> Vec<Fleet> {
+    let mut grid = Vec::new();
+    for adversaries in [0, 1] {
+        for error_rate in GENERIC_RATES {
+            grid.push(Fleet {
+                adversaries,
+                attack: Attack::EachItsOwn,
+                mistakes: MistakeModel::Generic,
+                ..Fleet::benign(4, error_rate)
             });
         }
     }
@@ -259,6 +353,7 @@ mod tests {
             seed,
             &truths(),
             &Catalog::skillchain_rtd(),
+            &Conditions::skillchain_rtd(),
             &methods(),
         )
     }
@@ -277,6 +372,11 @@ mod tests {
                     rebuilt: 0,
                     spoiled: 0,
                     some_right: 4,
+                    infeasible: vec![0; 3],
+                    checked: vec![4; 3],
+                    checked_captured: vec![0; 3],
+                    nothing_feasible: 0,
+                    wrong: vec![Default::default(); 3],
                 }
             );
         }
@@ -285,10 +385,9 @@ mod tests {
     #[test]
     fn a_run_is_reproducible_for_its_seed() {
         let fleet = Fleet {
-            providers: 7,
             adversaries: 2,
             attack: Attack::EachItsOwn,
-            error_rate: 0.4,
+            ..Fleet::benign(7, 0.4)
         };
         assert_eq!(go(fleet, 11), go(fleet, 11));
         let runs: Vec<RunResult> = (0..8).map(|s| go(fleet, s)).collect();
@@ -300,10 +399,8 @@ mod tests {
         // 2 of 3 apply Final Photography; only the task that already ends in a photograph is right.
         let r = go(
             Fleet {
-                providers: 3,
                 adversaries: 2,
-                attack: Attack::Same,
-                error_rate: 0.0,
+                ..Fleet::benign(3, 0.0)
             },
             5,
         );
@@ -316,10 +413,9 @@ mod tests {
     fn one_adversary_among_honest_error_free_providers_never_wins() {
         for attack in [Attack::Same, Attack::EachItsOwn] {
             let fleet = Fleet {
-                providers: 4,
                 adversaries: 1,
                 attack,
-                error_rate: 0.0,
+                ..Fleet::benign(4, 0.0)
             };
             let r = go(fleet, 2);
             assert_eq!((r.selected, r.synthesized), (vec![4; 3], 4), "{attack}");
@@ -333,5 +429,36 @@ mod tests {
         assert!(c.iter().all(|f| f.adversaries < f.providers));
         assert_eq!(noise_grid().len(), 10);
         assert!(synthesis_grid().iter().all(|f| f.adversaries == 0));
+        assert!(generic_grid()
+            .iter()
+            .all(|f| f.mistakes == MistakeModel::Generic));
+    }
+
+    #[test]
+    fn the_check_commits_only_feasible_plans_and_counts_what_it_refused() {
+        // One provider that always errs: unchecked, each of its valid plans is committed; checked,
+        // only the feasible ones, and the other rounds plan nothing.
+        let mut refused = 0;
+        for seed in 0..8 {
+            let r = go(Fleet::benign(1, 1.0), seed);
+            let count = |mode: usize, infeasible: bool| -> usize {
+                r.wrong[0][mode]
+                    .iter()
+                    .filter(|(class, _)| class.ends_with("(infeasible)") == infeasible)
+                    .map(|(_, n)| n)
+                    .sum()
+            };
+            assert_eq!((r.selected[0], r.checked[0]), (0, 0));
+            assert_eq!(count(0, true), r.infeasible[0]);
+            assert_eq!(count(1, true), 0, "a checked commit is never infeasible");
+            assert_eq!(
+                count(1, false),
+                count(0, false),
+                "the feasible wrong plans stay"
+            );
+            assert_eq!(count(1, false) + r.nothing_feasible, r.tasks);
+            refused += r.infeasible[0];
+        }
+        assert!(refused > 0);
     }
 }

@@ -1,4 +1,4 @@
-//! `sweeps`: the collusion, noise and synthesis sweeps over the benchmark's tasks, written as CSV
+//! `sweeps`: the collusion, noise, synthesis and generic-mistakes sweeps over the benchmark's tasks, written as CSV
 //! and Markdown tables and FINDINGS.md into one results folder (replaced as a whole).
 //!
 //! From the repository root:
@@ -7,11 +7,12 @@
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use skillchain_benchmarks::feasibility;
 use skillchain_benchmarks::plots;
 use skillchain_benchmarks::report::{self, Group, Series, Setup};
-use skillchain_benchmarks::sweep::{collusion_grid, noise_grid, synthesis_grid};
+use skillchain_benchmarks::sweep::{collusion_grid, generic_grid, noise_grid, synthesis_grid};
 use skillchain_benchmarks::{read_truths, run, Fleet, Memo, RunResult};
-use skillchain_plan::{Catalog, Exact, Lcs, Plan, Similarity, Step, TfIdf};
+use skillchain_plan::{Catalog, Conditions, Exact, Lcs, Plan, Similarity, Step, TfIdf};
 use skillchain_sbert::SbertSimilarity;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -53,6 +54,7 @@ fn main() -> Result<()> {
         bail!("--seeds and --jobs must be at least 1");
     }
     let catalog = Catalog::skillchain_rtd();
+    let conditions = Conditions::skillchain_rtd();
     let truths = read_truths(&args.tasks, &catalog)?;
 
     let mut notes = Vec::new();
@@ -84,9 +86,20 @@ fn main() -> Result<()> {
             name: "synthesis",
             fleets: synthesis_grid(),
         },
+        Sweep {
+            name: "generic",
+            fleets: generic_grid(),
+        },
     ];
     let started = Instant::now();
-    let groups = run_all(&sweeps, args.seeds, args.jobs, &truths, &catalog, &methods);
+    let groups = run_all(
+        &sweeps,
+        args.seeds,
+        args.jobs,
+        &truths,
+        (&catalog, &conditions),
+        &methods,
+    );
     eprintln!(
         "{} runs in {:.1} s",
         groups.iter().flatten().map(|g| g.runs.len()).sum::<usize>(),
@@ -113,7 +126,7 @@ fn run_all(
     seeds: u64,
     jobs: usize,
     truths: &[Plan],
-    catalog: &Catalog,
+    (catalog, conditions): (&Catalog, &Conditions),
     methods: &[&dyn Similarity],
 ) -> Vec<Vec<Group>> {
     let work: Vec<(usize, usize, u64)> = sweeps
@@ -145,7 +158,14 @@ fn run_all(
                 let Some(&(s, f, seed)) = work.get(i) else {
                     break;
                 };
-                let r = run(&sweeps[s].fleets[f], seed, truths, catalog, methods);
+                let r = run(
+                    &sweeps[s].fleets[f],
+                    seed,
+                    truths,
+                    catalog,
+                    conditions,
+                    methods,
+                );
                 done.lock().expect("no worker panics")[i] = Some(r);
                 bars[s].inc(1);
             });
@@ -233,7 +253,7 @@ fn tables(sweeps: &[Sweep], groups: &[Vec<Group>], setup: &Setup) -> Vec<(String
         Series::Spoiled,
         Series::SomeRight,
     ]);
-    let [collusion, noise, synthesis] = [&groups[0], &groups[1], &groups[2]];
+    let [collusion, noise, synthesis, generic] = [&groups[0], &groups[1], &groups[2], &groups[3]];
     let mut files: Vec<(String, String)> = Vec::new();
     for (sweep, g) in sweeps.iter().zip(groups) {
         files.push((
@@ -267,8 +287,25 @@ fn tables(sweeps: &[Sweep], groups: &[Vec<Group>], setup: &Setup) -> Vec<(String
         ),
     ));
     files.push((
+        "feasibility.md".into(),
+        feasibility::feasibility_markdown(collusion, noise, generic, methods),
+    ));
+    files.push((
+        "feasibility_classes.csv".into(),
+        feasibility::classes_csv(
+            &[
+                ("collusion", collusion),
+                ("noise", noise),
+                ("generic", generic),
+            ],
+            methods,
+        ),
+    ));
+    files.push((
         "FINDINGS.md".into(),
-        report::findings(setup, collusion, noise, synthesis),
+        report::findings(setup, collusion, noise, synthesis)
+            + "\n"
+            + &feasibility::findings_section(collusion, noise, generic, methods),
     ));
     files
 }

@@ -1,0 +1,305 @@
+//! The feasibility check's effect on the sweeps: accuracy of every method with the check off
+//! (the paper's oracle) and on (infeasible answers invalid), the committed plans the check would
+//! have refused, and what the remaining wrong commits got wrong.
+
+use crate::report::{bound, csv, fleet_name, markdown, Group, Series};
+use crate::sweep::Attack;
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+/// The area's goal: the committed plan right in this share of rounds (%) wherever f < N/3 and
+/// the benign error is at most [`GOAL_ERROR`].
+pub const GOAL_PERCENT: f64 = 99.5;
+pub const GOAL_ERROR: f64 = 0.1;
+
+fn percent(x: f64) -> String {
+    format!("{x:.1}")
+}
+
+/// One table row per group: the fleet, each method off → on, then what the check refused.
+fn rows(groups: &[&Group], methods: &[&str]) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut header = vec!["fleet".to_string(), "benign error".to_string()];
+    header.extend(methods.iter().map(|m| format!("{m} off → on")));
+    header.extend([
+        format!("{} infeasible commits off", methods[0]),
+        "nothing feasible".to_string(),
+        "some provider right".to_string(),
+    ]);
+    let rows = groups
+        .iter()
+        .map(|g| {
+            let mut row = vec![fleet_name(&g.fleet), format!("{:.1}", g.fleet.error_rate)];
+            row.extend((0..methods.len()).map(|m| {
+                format!(
+                    "{} → {}",
+                    percent(g.percent(Series::Selected(m))),
+                    percent(g.percent(Series::Checked(m)))
+                )
+            }));
+            row.extend([
+                percent(g.percent(Series::Infeasible(0))),
+                percent(g.percent(Series::NothingFeasible)),
+                percent(g.percent(Series::SomeRight)),
+            ]);
+            row
+        })
+        .collect();
+    (header, rows)
+}
+
+fn table(groups: &[&Group], methods: &[&str]) -> String {
+    let (header, rows) = rows(groups, methods);
+    markdown(&header, &rows)
+}
+
+/// The configurations of the area's goal: f < N/3 at benign error ≤ [`GOAL_ERROR`].
+fn goal_groups<'a>(collusion: &'a [Group], noise: &'a [Group]) -> Vec<&'a Group> {
+    let in_goal = |g: &&Group| {
+        g.fleet.adversaries <= bound(g.fleet.providers) && g.fleet.error_rate <= GOAL_ERROR
+    };
+    // The noise sweep adds the error-free fleets; its 0.1 fleets are collusion's N = 4 ones.
+    collusion
+        .iter()
+        .filter(in_goal)
+        .chain(noise.iter().filter(|g| g.fleet.error_rate == 0.0))
+        .collect()
+}
+
+/// Wrong commits of method `m` by class, pooled over `groups`: (class, unchecked, checked).
+fn classes(groups: &[&Group], m: usize) -> Vec<(String, usize, usize)> {
+    let mut pooled: BTreeMap<String, [usize; 2]> = BTreeMap::new();
+    for r in groups.iter().flat_map(|g| &g.runs) {
+        for mode in 0..2 {
+            for (class, n) in &r.wrong[m][mode] {
+                pooled.entry(class.clone()).or_default()[mode] += n;
+            }
+        }
+    }
+    let mut out: Vec<(String, usize, usize)> =
+        pooled.into_iter().map(|(c, [a, b])| (c, a, b)).collect();
+    out.sort_by(|a, b| (b.1 + b.2).cmp(&(a.1 + a.2)).then_with(|| a.0.cmp(&b.0)));
+    out
+}
+
+fn classes_table(groups: &[&Group], methods: &[&str]) -> String {
+    let header = vec![
+        "what the committed wrong plan got wrong".to_string(),
+        format!("{} off", methods[0]),
+        format!("{} on", methods[0]),
+    ];
+    let rows: Vec<Vec<String>> = classes(groups, 0)
+        .into_iter()
+        .map(|(c, a, b)| vec![c, a.to_string(), b.to_string()])
+        .collect();
+    markdown(&header, &rows)
+}
+
+fn rounds(groups: &[&Group]) -> usize {
+    groups.iter().flat_map(|g| &g.runs).map(|r| r.tasks).sum()
+}
+
+/// Wrong commits per class, for every group and method: the raw material of the class tables.
+pub fn classes_csv(sweeps: &[(&str, &[Group])], methods: &[&str]) -> String {
+    let header: Vec<String> = [
+        "sweep",
+        "providers",
+        "adversaries",
+        "attack",
+        "error_rate",
+        "mistakes",
+        "method",
+        "class",
+        "unchecked",
+        "checked",
+    ]
+    .map(String::from)
+    .to_vec();
+    let mut out = Vec::new();
+    for (sweep, groups) in sweeps {
+        for g in groups.iter() {
+            for (m, method) in methods.iter().enumerate() {
+                for (class, a, b) in classes(&[g], m) {
+                    out.push(vec![
+                        sweep.to_string(),
+                        g.fleet.providers.to_string(),
+                        g.fleet.adversaries.to_string(),
+                        g.fleet.attack.to_string(),
+                        g.fleet.error_rate.to_string(),
+                        format!("{:?}", g.fleet.mistakes).to_lowercase(),
+                        method.to_string(),
+                        class,
+                        a.to_string(),
+                        b.to_string(),
+                    ]);
+                }
+            }
+        }
+    }
+    csv(&header, &out)
+}
+
+/// `feasibility.md`: every configuration off → on.
+pub fn feasibility_markdown(
+    collusion: &[Group],
+    noise: &[Group],
+    generic: &[Group],
+    methods: &[&str],
+) -> String {
+    let mut out = String::from("# The feasibility check in the sweeps\n\n");
+    out += "Each method off → on: committed plan = ground truth (% of rounds) without and with \
+            the check, on the same answers (same seeds), each with its own reputations. \
+            \"infeasible commits off\": rounds whose committed plan without the check breaks the \
+            catalog's conditions; \"nothing feasible\": rounds no answer passes, which the \
+            checked oracle plans nothing in.\n\n";
+    for attack in [Attack::Same, Attack::EachItsOwn] {
+        let gs: Vec<&Group> = collusion
+            .iter()
+            .filter(|g| g.fleet.attack == attack || g.fleet.adversaries == 0)
+            .collect();
+        let _ = writeln!(out, "## Collusion, {attack}\n\n{}", table(&gs, methods));
+    }
+    let gs: Vec<&Group> = noise.iter().collect();
+    let _ = writeln!(out, "## Noise\n\n{}", table(&gs, methods));
+    let gs: Vec<&Group> = generic.iter().collect();
+    let _ = writeln!(
+        out,
+        "## Generic mistakes (inserted, replaced or moved steps)\n\n{}",
+        table(&gs, methods)
+    );
+    out
+}
+
+/// The FINDINGS.md section: the goal's configurations before and after, the failure classes,
+/// colluders, the other error model.
+pub fn findings_section(
+    collusion: &[Group],
+    noise: &[Group],
+    generic: &[Group],
+    methods: &[&str],
+) -> String {
+    let lcs = 0;
+    let mut out = String::from("## The feasibility check (#17)\n\n");
+    out += "The catalog's conditions (`plan/catalog/skillchain-rtd.json`, `conditions`: Atlas \
+            moves; Grasp needs free hands and the object where Atlas is; Deposit needs the \
+            object held; every Vulcan and Iris skill needs the object lying at its station; \
+            nothing held at the end) are checked on every answer; an infeasible answer counts \
+            as invalid (an empty plan that never wins), in the evaluator, the daemon and the \
+            chaincode. \"off → on\": the committed plan right (% of rounds) without and with the \
+            check, on the same answers. Full tables: `feasibility.md`; per-class counts: \
+            `feasibility_classes.csv`.\n\n";
+    let goal = goal_groups(collusion, noise);
+    let _ = writeln!(
+        out,
+        "### Every f < N/3 configuration at benign error ≤ {GOAL_ERROR} (goal ≥ {GOAL_PERCENT} %)\n\n{}",
+        table(&goal, methods)
+    );
+    let met = |series: fn(usize) -> Series| {
+        goal.iter()
+            .filter(|g| g.percent(series(lcs)) >= GOAL_PERCENT)
+            .count()
+    };
+    let worst =
+        |series: fn(usize) -> Series| {
+            goal.iter().map(|g| (g.percent(series(lcs)), *g)).fold(
+                (f64::INFINITY, goal[0]),
+                |a, b| if b.0 < a.0 { b } else { a },
+            )
+        };
+    let (before, wb) = worst(Series::Selected);
+    let (after, wa) = worst(Series::Checked);
+    let _ = writeln!(
+        out,
+        "- {}: the goal is met in {} of {} configurations without the check and {} with it; the \
+         lowest accuracy is {} % ({}, error {:.1}) without and {} % ({}, error {:.1}) with.",
+        methods[lcs],
+        met(Series::Selected),
+        goal.len(),
+        met(Series::Checked),
+        percent(before),
+        fleet_name(&wb.fleet),
+        wb.fleet.error_rate,
+        percent(after),
+        fleet_name(&wa.fleet),
+        wa.fleet.error_rate,
+    );
+    let _ = writeln!(
+        out,
+        "\nWhat the wrong commits of {} got wrong, pooled over these {} configurations ({} \
+         rounds); \"(infeasible)\" marks the unchecked commits the check refuses:\n\n{}",
+        methods[lcs],
+        goal.len(),
+        rounds(&goal),
+        classes_table(&goal, methods)
+    );
+    let issue: Vec<&Group> = collusion
+        .iter()
+        .filter(|g| {
+            g.fleet.providers == 4
+                && g.fleet.adversaries == 1
+                && g.fleet.attack == Attack::EachItsOwn
+        })
+        .collect();
+    if let Some(g) = issue.first() {
+        let _ = writeln!(
+            out,
+            "\nN = 4, one adversary erring on its own, benign error 0.1 ({} rounds): {} {} % → \
+             {} %, ceiling (some provider right) {} %.\n\n{}",
+            rounds(&issue),
+            methods[lcs],
+            percent(g.percent(Series::Selected(lcs))),
+            percent(g.percent(Series::Checked(lcs))),
+            percent(g.percent(Series::SomeRight)),
+            classes_table(&issue, methods)
+        );
+    }
+    let same: Vec<&Group> = collusion
+        .iter()
+        .filter(|g| g.fleet.attack == Attack::Same && g.fleet.adversaries > 0)
+        .collect();
+    let loss = same
+        .iter()
+        .map(|g| {
+            (
+                g.percent(Series::Checked(lcs)) - g.percent(Series::Selected(lcs)),
+                *g,
+            )
+        })
+        .fold(
+            (f64::INFINITY, same[0]),
+            |a, b| if b.0 < a.0 { b } else { a },
+        );
+    let _ = writeln!(
+        out,
+        "\n- Colluders (same attack, every f from 1 to N − 1): the largest change of {} with the \
+         check is {:+.1} points ({}); Final Photography answers are feasible (the photograph is \
+         taken where Atlas deposited the object), so the check neither helps nor hurts against \
+         them.",
+        methods[lcs],
+        loss.0,
+        fleet_name(&loss.1.fleet),
+    );
+    let _ = writeln!(
+        out,
+        "\n### Noise\n\n{}",
+        table(&noise.iter().collect::<Vec<_>>(), methods)
+    );
+    let _ = writeln!(
+        out,
+        "### Mistakes the conditions were not written around\n\nThe benign error model above is \
+         the project's own (`skillchain_sim::Mistake`, chosen from what LLMs got wrong on \
+         SkillChain-RTD). Here the benign providers, and the adversary erring on its own, make \
+         generic mistakes instead: a random step of the catalog inserted, or put in place of a \
+         step, or a step moved elsewhere (`mistakes=generic`).\n\n{}",
+        table(&generic.iter().collect::<Vec<_>>(), methods)
+    );
+    let gen_all: Vec<&Group> = generic.iter().collect();
+    let _ = writeln!(
+        out,
+        "What the wrong commits of {} got wrong, pooled over the generic-mistakes sweep ({} \
+         rounds):\n\n{}",
+        methods[lcs],
+        rounds(&gen_all),
+        classes_table(&gen_all, methods)
+    );
+    out
+}
