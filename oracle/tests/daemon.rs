@@ -4,7 +4,9 @@
 
 mod common;
 
-use common::{config, network, plans_committed, request, stand_in, submit_intent, wait_until};
+use common::{
+    config, network, plans_committed, request, set_conditions, stand_in, submit_intent, wait_until,
+};
 use skillchain_chaincode::memory::MemoryNetwork;
 use skillchain_client::CheckpointFile;
 use skillchain_oracle::config::Config;
@@ -388,6 +390,48 @@ async fn without_a_quorum_nothing_is_submitted() {
         checkpoint.tx_id, id,
         "the request is left to expire, not retried forever"
     );
+    running.terminate().await;
+    for s in servers {
+        s.stop().await;
+    }
+}
+
+#[tokio::test]
+async fn when_no_answer_is_feasible_the_request_fails_with_every_answers_reason() {
+    let net = network(&PROVIDERS).await;
+    // A fleet whose Atlas may only move what it holds: every answer starts with a Navigate.
+    let conditions = skillchain_plan::Conditions::from_json(
+        r#"{"mobile":["Atlas"],"skills":{"Atlas:Navigate":{"requires":["holding"],"effects":["moves"]}}}"#,
+        &skillchain_plan::Catalog::skillchain_rtd(),
+    )
+    .unwrap();
+    set_conditions(&net, &conditions).await;
+    let servers = paper_fleet(|_| {}).await;
+    let dir = tempfile::tempdir().unwrap();
+    let running = start(
+        &config(
+            &urls(&servers),
+            &dir.path().join("cp.json"),
+            "round_deadline_ms = 5000",
+            "max_retries = 0",
+        ),
+        ledger(&net),
+    );
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    let id = submit_intent(&net, &common::intents()[0].0).await;
+    assert!(wait_until(10, async || running.metrics.requests("no_valid_plan") == 1).await);
+    let failed = request(&net, &id).await;
+    assert_eq!(failed["status"], "FAILED");
+    let reason = failed["failReason"].as_str().unwrap();
+    for p in PROVIDERS {
+        assert!(
+            reason.contains(&format!(
+                "{p}: infeasible: step 1 Atlas:Navigate requires holding: Atlas holds nothing"
+            )),
+            "{reason}"
+        );
+    }
+    assert!(plans_committed(&net).is_empty());
     running.terminate().await;
     for s in servers {
         s.stop().await;

@@ -7,7 +7,7 @@ use skillchain_chaincode::ledger::Caller;
 use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork};
 use skillchain_oracle::config::Config;
 use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer, Tasks};
-use skillchain_plan::Catalog;
+use skillchain_plan::{Catalog, Conditions};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -80,8 +80,8 @@ pub fn model(provider: &str) -> String {
     format!("{provider}-model")
 }
 
-/// Both contracts, the paper's fleet (one robot per type) and `providers` registered to
-/// `oracle1`.
+/// Both contracts, the paper's fleet (one robot per type) with the conditions of its skills,
+/// and `providers` registered to `oracle1`.
 pub async fn network(providers: &[&str]) -> Arc<MemoryNetwork> {
     let net = MemoryNetwork::skillchain();
     let fleet_admin = caller("FleetMSP", "fleet-admin", "admin");
@@ -99,6 +99,7 @@ pub async fn network(providers: &[&str]) -> Arc<MemoryNetwork> {
             .await;
         r.result.unwrap();
     }
+    set_conditions(&net, &Conditions::skillchain_rtd()).await;
     let oracle_admin = caller("OracleMSP", "oracle-admin", "admin");
     for p in providers {
         let r = net
@@ -112,6 +113,20 @@ pub async fn network(providers: &[&str]) -> Arc<MemoryNetwork> {
         r.result.unwrap();
     }
     Arc::new(net)
+}
+
+/// The fleet admin sets the conditions SubmitPlan checks answers against.
+pub async fn set_conditions(net: &MemoryNetwork, conditions: &Conditions) {
+    let fleet_admin = caller("FleetMSP", "fleet-admin", "admin");
+    net.submit(
+        "oracle",
+        &fleet_admin,
+        "SetConditions",
+        &[&conditions.to_json()],
+    )
+    .await
+    .result
+    .unwrap();
 }
 
 /// A user submits `intent`; the request id.
