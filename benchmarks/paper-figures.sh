@@ -9,8 +9,9 @@
 # TASKS_CSV defaults to $SKILLCHAIN_RTD_TASKS, else ../shared/skillchain-rtd/tasks.csv. The run
 # is the paper's setup with simulated providers (seed 1): gpt-4o-mini, gemini-2.5-flash and
 # mistral-large benign, claude-sonnet-4.5 adversarial ("Final Photography"), the same as
-# `skillchain demo`. The SBERT model is fetched first (scripts/fetch-sbert-model.sh); the
-# charts need DejaVu Sans (fonts-dejavu-core). Intermediate files go to out/paper/.
+# `skillchain demo`, scored as the paper's oracle did: without the catalog's skill conditions
+# (--no-conditions; the feasibility check's effect is in results/sweeps/). The SBERT model is
+# fetched first (scripts/fetch-sbert-model.sh); the charts need DejaVu Sans (fonts-dejavu-core). Intermediate files go to out/paper/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -32,7 +33,7 @@ skillchain simulate --tasks "$TASKS" --out "$WORK/outputs" --seed "$SEED" \
     --provider mistral-large=benign:error=0.1,latency=2300 \
     --provider claude-sonnet-4.5=adversarial:latency=2100
 mkdir -p "$RESULTS"
-skillchain eval --tasks "$TASKS" --outputs "$WORK/outputs" --method all \
+skillchain eval --tasks "$TASKS" --outputs "$WORK/outputs" --method all --no-conditions \
     --out "$WORK/eval" --plots "$RESULTS" --heatmap-task 17 | tee "$RESULTS/eval.txt"
 
 grep -q '^| provider | lcs | tfidf | sbert | exact |$' "$RESULTS/README.md" || {

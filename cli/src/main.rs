@@ -38,6 +38,10 @@ struct CatalogArg {
     /// Skill catalog (JSON); the paper's fleet when omitted.
     #[arg(long = "catalog", value_name = "FILE")]
     path: Option<PathBuf>,
+    /// Leave out the catalog's skill conditions: every plan is feasible, as in the paper's
+    /// oracle (which reproduces the paper's files exactly).
+    #[arg(long)]
+    no_conditions: bool,
 }
 
 /// Where the ledger commands find the network: options of the ledger commands only (global so
@@ -338,7 +342,7 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
             command: Some(RobotsCommand::Register { catalog }),
             ..
         } => {
-            let (catalog, conditions) = load_catalog(catalog.path.as_deref())?;
+            let (catalog, conditions) = load_catalog(&catalog)?;
             commands.register_fleet(&catalog, &conditions).await?
         }
         LedgerCommand::Reputation { .. } => commands.reputation().await?,
@@ -400,10 +404,11 @@ impl MethodArg {
     }
 }
 
-/// A catalog file and the conditions it declares for its skills (none: every plan is feasible).
-fn load_catalog(path: Option<&Path>) -> Result<(Catalog, Conditions)> {
-    match path {
-        None => Ok((Catalog::skillchain_rtd(), Conditions::skillchain_rtd())),
+/// A catalog file and the conditions it declares for its skills (none, or `--no-conditions`:
+/// every plan is feasible).
+fn load_catalog(arg: &CatalogArg) -> Result<(Catalog, Conditions)> {
+    let (catalog, conditions) = match &arg.path {
+        None => (Catalog::skillchain_rtd(), Conditions::skillchain_rtd()),
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("cannot read catalog {}", p.display()))?;
@@ -411,9 +416,13 @@ fn load_catalog(path: Option<&Path>) -> Result<(Catalog, Conditions)> {
                 Catalog::from_json(&text).with_context(|| format!("catalog {}", p.display()))?;
             let conditions = Conditions::from_catalog_json(&text, &catalog)
                 .with_context(|| format!("catalog {}", p.display()))?;
-            Ok((catalog, conditions))
+            (catalog, conditions)
         }
-    }
+    };
+    Ok(match arg.no_conditions {
+        true => (catalog, Conditions::default()),
+        false => (catalog, conditions),
+    })
 }
 
 /// `check-plan`: the plan's verdict as one line.
@@ -530,7 +539,7 @@ fn run(cli: Cli) -> Result<()> {
             sbert,
             catalog,
         } => {
-            let (catalog, conditions) = load_catalog(catalog.path.as_deref())?;
+            let (catalog, conditions) = load_catalog(&catalog)?;
             run_eval(
                 &tasks,
                 &outputs,
@@ -542,7 +551,7 @@ fn run(cli: Cli) -> Result<()> {
             )
         }
         Command::CheckPlan { plan, catalog } => {
-            let (catalog, conditions) = load_catalog(catalog.path.as_deref())?;
+            let (catalog, conditions) = load_catalog(&catalog)?;
             check_plan(&plan, (&catalog, &conditions))
         }
         Command::Collect {
@@ -554,7 +563,7 @@ fn run(cli: Cli) -> Result<()> {
             let config = skillchain_oracle::config::Config::load(&config)
                 .with_context(|| format!("oracle config {}", config.display()))?;
             let tasks = data::read_tasks(&tasks)?;
-            let (catalog, conditions) = load_catalog(catalog.path.as_deref())?;
+            let (catalog, conditions) = load_catalog(&catalog)?;
             let files =
                 runtime()?.block_on(collect::collect(&config, &tasks, (&catalog, &conditions)))?;
             data::write_atomically(&out, &files)?;
@@ -577,7 +586,7 @@ fn run(cli: Cli) -> Result<()> {
             &out,
             &providers,
             seed,
-            &load_catalog(catalog.path.as_deref())?.0,
+            &load_catalog(&catalog)?.0,
         ),
         Command::Demo {
             tasks,
@@ -611,7 +620,7 @@ fn run(cli: Cli) -> Result<()> {
             catalog,
             ..
         } => {
-            let (catalog, conditions) = load_catalog(catalog.path.as_deref())?;
+            let (catalog, conditions) = load_catalog(&catalog)?;
             let providers = skillchain_cli::live::DEMO_PROVIDERS
                 .iter()
                 .map(|p| p.parse())
