@@ -1,6 +1,7 @@
 //! The feasibility check's effect on the sweeps: accuracy of every method with the check off
-//! (the paper's oracle) and on (infeasible answers invalid), the committed plans the check would
-//! have refused, and what the remaining wrong commits got wrong.
+//! (the paper's oracle), on (an infeasible answer votes but cannot win: the system's rule) and
+//! emptied (an infeasible answer scored as an empty plan), the committed plans the check refuses,
+//! and what the remaining wrong commits got wrong.
 
 use crate::report::{bound, csv, fleet_name, markdown, Group, Series};
 use crate::sweep::Attack;
@@ -21,6 +22,7 @@ fn rows(groups: &[&Group], methods: &[&str]) -> (Vec<String>, Vec<Vec<String>>) 
     let mut header = vec!["fleet".to_string(), "benign error".to_string()];
     header.extend(methods.iter().map(|m| format!("{m} off → on")));
     header.extend([
+        format!("{} emptied", methods[0]),
         format!("{} infeasible commits off", methods[0]),
         "nothing feasible".to_string(),
         "some provider right".to_string(),
@@ -37,6 +39,7 @@ fn rows(groups: &[&Group], methods: &[&str]) -> (Vec<String>, Vec<Vec<String>>) 
                 )
             }));
             row.extend([
+                percent(g.percent(Series::Emptied(0))),
                 percent(g.percent(Series::Infeasible(0))),
                 percent(g.percent(Series::NothingFeasible)),
                 percent(g.percent(Series::SomeRight)),
@@ -57,27 +60,32 @@ fn goal_groups<'a>(collusion: &'a [Group], noise: &'a [Group]) -> Vec<&'a Group>
     let in_goal = |g: &&Group| {
         g.fleet.adversaries <= bound(g.fleet.providers) && g.fleet.error_rate <= GOAL_ERROR
     };
-    // The noise sweep adds the error-free fleets; its 0.1 fleets are collusion's N = 4 ones.
+    // The noise sweep adds the error-free fleets; its 0.1 fleets are collusion's N = 4 ones, and
+    // collusion's f = 0 fleet is the same under both attacks.
     collusion
         .iter()
         .filter(in_goal)
+        .filter(|g| g.fleet.adversaries > 0 || g.fleet.attack == Attack::Same)
         .chain(noise.iter().filter(|g| g.fleet.error_rate == 0.0))
         .collect()
 }
 
-/// Wrong commits of method `m` by class, pooled over `groups`: (class, unchecked, checked).
-fn classes(groups: &[&Group], m: usize) -> Vec<(String, usize, usize)> {
-    let mut pooled: BTreeMap<String, [usize; 2]> = BTreeMap::new();
+/// Wrong commits of method `m` by class, pooled over `groups`: per class, the count unchecked,
+/// checked and emptied; the most frequent first.
+fn classes(groups: &[&Group], m: usize) -> Vec<(String, [usize; 3])> {
+    let mut pooled: BTreeMap<String, [usize; 3]> = BTreeMap::new();
     for r in groups.iter().flat_map(|g| &g.runs) {
-        for mode in 0..2 {
-            for (class, n) in &r.wrong[m][mode] {
+        for (mode, wrong) in r.wrong[m].iter().enumerate() {
+            for (class, n) in wrong {
                 pooled.entry(class.clone()).or_default()[mode] += n;
             }
         }
     }
-    let mut out: Vec<(String, usize, usize)> =
-        pooled.into_iter().map(|(c, [a, b])| (c, a, b)).collect();
-    out.sort_by(|a, b| (b.1 + b.2).cmp(&(a.1 + a.2)).then_with(|| a.0.cmp(&b.0)));
+    let mut out: Vec<(String, [usize; 3])> = pooled.into_iter().collect();
+    out.sort_by(|a, b| {
+        let total = |c: &[usize; 3]| c.iter().sum::<usize>();
+        total(&b.1).cmp(&total(&a.1)).then_with(|| a.0.cmp(&b.0))
+    });
     out
 }
 
@@ -86,10 +94,15 @@ fn classes_table(groups: &[&Group], methods: &[&str]) -> String {
         "what the committed wrong plan got wrong".to_string(),
         format!("{} off", methods[0]),
         format!("{} on", methods[0]),
+        format!("{} emptied", methods[0]),
     ];
     let rows: Vec<Vec<String>> = classes(groups, 0)
         .into_iter()
-        .map(|(c, a, b)| vec![c, a.to_string(), b.to_string()])
+        .map(|(c, counts)| {
+            let mut row = vec![c];
+            row.extend(counts.map(|n| n.to_string()));
+            row
+        })
         .collect();
     markdown(&header, &rows)
 }
@@ -111,6 +124,7 @@ pub fn classes_csv(sweeps: &[(&str, &[Group])], methods: &[&str]) -> String {
         "class",
         "unchecked",
         "checked",
+        "emptied",
     ]
     .map(String::from)
     .to_vec();
@@ -118,7 +132,7 @@ pub fn classes_csv(sweeps: &[(&str, &[Group])], methods: &[&str]) -> String {
     for (sweep, groups) in sweeps {
         for g in groups.iter() {
             for (m, method) in methods.iter().enumerate() {
-                for (class, a, b) in classes(&[g], m) {
+                for (class, [a, b, c]) in classes(&[g], m) {
                     out.push(vec![
                         sweep.to_string(),
                         g.fleet.providers.to_string(),
@@ -130,6 +144,7 @@ pub fn classes_csv(sweeps: &[(&str, &[Group])], methods: &[&str]) -> String {
                         class,
                         a.to_string(),
                         b.to_string(),
+                        c.to_string(),
                     ]);
                 }
             }
@@ -147,14 +162,15 @@ pub fn feasibility_markdown(
 ) -> String {
     let mut out = String::from("# The feasibility check in the sweeps\n\n");
     out += "Each method off → on: committed plan = ground truth (% of rounds) without and with \
-            the check, on the same answers (same seeds), each with its own reputations. \
-            \"infeasible commits off\": rounds whose committed plan without the check breaks the \
-            catalog's conditions; \"nothing feasible\": rounds no answer passes, which the \
-            checked oracle plans nothing in.\n\n";
+            the check (an infeasible answer votes but cannot win), on the same answers (same \
+            seeds), each with its own reputations; \"emptied\": with infeasible answers scored \
+            as empty plans instead. \"infeasible commits off\": rounds whose committed plan \
+            without the check breaks the catalog's conditions; \"nothing feasible\": rounds no \
+            answer passes, which the checked oracle plans nothing in.\n\n";
     for attack in [Attack::Same, Attack::EachItsOwn] {
         let gs: Vec<&Group> = collusion
             .iter()
-            .filter(|g| g.fleet.attack == attack || g.fleet.adversaries == 0)
+            .filter(|g| g.fleet.attack == attack)
             .collect();
         let _ = writeln!(out, "## Collusion, {attack}\n\n{}", table(&gs, methods));
     }
@@ -182,11 +198,12 @@ pub fn findings_section(
     out += "The catalog's conditions (`plan/catalog/skillchain-rtd.json`, `conditions`: Atlas \
             moves; Grasp needs free hands and the object where Atlas is; Deposit needs the \
             object held; every Vulcan and Iris skill needs the object lying at its station; \
-            nothing held at the end) are checked on every answer; an infeasible answer counts \
-            as invalid (an empty plan that never wins), in the evaluator, the daemon and the \
-            chaincode. \"off → on\": the committed plan right (% of rounds) without and with the \
-            check, on the same answers. Full tables: `feasibility.md`; per-class counts: \
-            `feasibility_classes.csv`.\n\n";
+            nothing held at the end) are checked on every answer; an infeasible answer keeps its \
+            place in the similarity matrix (it votes, and earns reputation, like any plan) but \
+            can never win, in the evaluator, the daemon and the chaincode. \"off → on\": the \
+            committed plan right (% of rounds) without and with the check, on the same answers; \
+            \"emptied\": the rule first proposed, an infeasible answer scored as an empty plan. \
+            Full tables: `feasibility.md`; per-class counts: `feasibility_classes.csv`.\n\n";
     let goal = goal_groups(collusion, noise);
     let _ = writeln!(
         out,
@@ -205,23 +222,24 @@ pub fn findings_section(
                 |a, b| if b.0 < a.0 { b } else { a },
             )
         };
-    let (before, wb) = worst(Series::Selected);
-    let (after, wa) = worst(Series::Checked);
-    let _ = writeln!(
-        out,
-        "- {}: the goal is met in {} of {} configurations without the check and {} with it; the \
-         lowest accuracy is {} % ({}, error {:.1}) without and {} % ({}, error {:.1}) with.",
-        methods[lcs],
-        met(Series::Selected),
-        goal.len(),
-        met(Series::Checked),
-        percent(before),
-        fleet_name(&wb.fleet),
-        wb.fleet.error_rate,
-        percent(after),
-        fleet_name(&wa.fleet),
-        wa.fleet.error_rate,
-    );
+    for (label, series) in [
+        ("without the check", Series::Selected as fn(usize) -> Series),
+        ("with it", Series::Checked),
+        ("emptied", Series::Emptied),
+    ] {
+        let (low, g) = worst(series);
+        let _ = writeln!(
+            out,
+            "- {} {label}: the goal is met in {} of {} configurations; the lowest accuracy is {} % \
+             ({}, error {:.1}).",
+            methods[lcs],
+            met(series),
+            goal.len(),
+            percent(low),
+            fleet_name(&g.fleet),
+            g.fleet.error_rate,
+        );
+    }
     let _ = writeln!(
         out,
         "\nWhat the wrong commits of {} got wrong, pooled over these {} configurations ({} \
@@ -243,11 +261,12 @@ pub fn findings_section(
         let _ = writeln!(
             out,
             "\nN = 4, one adversary erring on its own, benign error 0.1 ({} rounds): {} {} % → \
-             {} %, ceiling (some provider right) {} %.\n\n{}",
+             {} % (emptied {} %), ceiling (some provider right) {} %.\n\n{}",
             rounds(&issue),
             methods[lcs],
             percent(g.percent(Series::Selected(lcs))),
             percent(g.percent(Series::Checked(lcs))),
+            percent(g.percent(Series::Emptied(lcs))),
             percent(g.percent(Series::SomeRight)),
             classes_table(&issue, methods)
         );
@@ -256,27 +275,35 @@ pub fn findings_section(
         .iter()
         .filter(|g| g.fleet.attack == Attack::Same && g.fleet.adversaries > 0)
         .collect();
-    let loss = same
-        .iter()
-        .map(|g| {
-            (
-                g.percent(Series::Checked(lcs)) - g.percent(Series::Selected(lcs)),
-                *g,
+    let largest_loss = |series: fn(usize) -> Series| {
+        same.iter()
+            .map(|g| {
+                (
+                    g.percent(series(lcs)) - g.percent(Series::Selected(lcs)),
+                    *g,
+                )
+            })
+            .fold(
+                (f64::INFINITY, same[0]),
+                |a, b| if b.0 < a.0 { b } else { a },
             )
-        })
-        .fold(
-            (f64::INFINITY, same[0]),
-            |a, b| if b.0 < a.0 { b } else { a },
-        );
+    };
+    let (on, g_on) = largest_loss(Series::Checked);
+    let (emptied, g_emptied) = largest_loss(Series::Emptied);
     let _ = writeln!(
         out,
-        "\n- Colluders (same attack, every f from 1 to N − 1): the largest change of {} with the \
-         check is {:+.1} points ({}); Final Photography answers are feasible (the photograph is \
-         taken where Atlas deposited the object), so the check neither helps nor hurts against \
-         them.",
+        "\n- Colluders (same attack, every f from 1 to N − 1): the largest loss of {} against the \
+         unchecked oracle is {:+.1} points with the check ({}) and {:+.1} emptied ({}). Final \
+         Photography answers are feasible (the photograph is taken where Atlas deposited the \
+         object), so the check cannot refuse them; with the check an infeasible answer keeps its \
+         vote, so a round's scores and reputations are those of the unchecked oracle and only an \
+         infeasible winner is replaced (property-tested in `plan/tests/feasibility.rs`), whereas \
+         an emptied answer loses its vote and its author's reputation.",
         methods[lcs],
-        loss.0,
-        fleet_name(&loss.1.fleet),
+        on,
+        fleet_name(&g_on.fleet),
+        emptied,
+        fleet_name(&g_emptied.fleet),
     );
     let _ = writeln!(
         out,

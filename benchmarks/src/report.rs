@@ -35,6 +35,8 @@ pub enum Series {
     CheckedCaptured(usize),
     /// Without the check, the plan selected by method `i` is infeasible.
     Infeasible(usize),
+    /// Infeasible answers scored as empty plans: the plan selected by method `i` is right.
+    Emptied(usize),
     /// No answer is a feasible plan: the checked oracle plans nothing.
     NothingFeasible,
 }
@@ -51,6 +53,7 @@ impl Series {
             Series::Checked(m) => r.checked[m],
             Series::CheckedCaptured(m) => r.checked_captured[m],
             Series::Infeasible(m) => r.infeasible[m],
+            Series::Emptied(m) => r.emptied[m],
             Series::NothingFeasible => r.nothing_feasible,
         }
     }
@@ -67,6 +70,7 @@ impl Series {
             Series::Checked(m) => format!("{} checked", methods[m]),
             Series::CheckedCaptured(m) => format!("{} checked captured", methods[m]),
             Series::Infeasible(m) => format!("{} infeasible", methods[m]),
+            Series::Emptied(m) => format!("{} emptied", methods[m]),
             Series::NothingFeasible => "nothing feasible".into(),
         }
     }
@@ -166,6 +170,7 @@ pub fn runs_csv(groups: &[Group], methods: &[&str]) -> String {
     header.extend(methods.iter().map(|m| format!("{m}_checked_right")));
     header.extend(methods.iter().map(|m| format!("{m}_checked_captured")));
     header.extend(methods.iter().map(|m| format!("{m}_infeasible")));
+    header.extend(methods.iter().map(|m| format!("{m}_emptied_right")));
     header.push("nothing_feasible".into());
     let mut rows = Vec::new();
     for g in groups {
@@ -176,7 +181,7 @@ pub fn runs_csv(groups: &[Group], methods: &[&str]) -> String {
             row.extend(r.selected.iter().map(usize::to_string));
             row.extend(r.captured.iter().map(usize::to_string));
             row.extend([r.synthesized, r.rebuilt, r.spoiled, r.some_right].map(|c| c.to_string()));
-            for counts in [&r.checked, &r.checked_captured, &r.infeasible] {
+            for counts in [&r.checked, &r.checked_captured, &r.infeasible, &r.emptied] {
                 row.extend(counts.iter().map(usize::to_string));
             }
             row.push(r.nothing_feasible.to_string());
@@ -740,6 +745,7 @@ mod tests {
             infeasible: vec![0, 0],
             checked: vec![selected, 10],
             checked_captured: vec![0, 0],
+            emptied: vec![selected, 10],
             nothing_feasible: 0,
             wrong: vec![Default::default(); 2],
         }

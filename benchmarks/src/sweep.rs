@@ -9,8 +9,8 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use skillchain_plan::{
-    aggregate, parse_plan, synthesize_around, Answer, Catalog, Conditions, Lcs, Plan, Reputation,
-    Similarity,
+    aggregate, aggregate_feasible, parse_plan, synthesize_around, Answer, Catalog, Conditions, Lcs,
+    Plan, Reputation, Similarity,
 };
 use skillchain_sim::{FleetRoles, MistakeModel, PersonaKind, PersonaSpec, SimulatedProvider};
 use std::collections::BTreeMap;
@@ -122,11 +122,14 @@ pub struct RunResult {
     pub checked: Vec<usize>,
     /// Per method, with the check: rounds whose selected plan is an adversary's, and wrong.
     pub checked_captured: Vec<usize>,
+    /// Per method, infeasible answers scored as empty plans: rounds whose selected plan is the
+    /// ground truth.
+    pub emptied: Vec<usize>,
     /// Rounds in which no answer is a feasible plan, so the checked oracle plans nothing.
     pub nothing_feasible: usize,
-    /// Per method, unchecked and checked: the wrong committed plans by what their author got
-    /// wrong ([`wrong_class`]).
-    pub wrong: Vec<[BTreeMap<String, usize>; 2]>,
+    /// Per method, unchecked, checked and emptied: the wrong committed plans by what their
+    /// author got wrong ([`wrong_class`]).
+    pub wrong: Vec<[BTreeMap<String, usize>; 3]>,
 }
 
 /// What the author of a wrong plan got wrong: the benign error model's mistake, or the
@@ -151,14 +154,10 @@ pub fn run(
     methods: &[&dyn Similarity],
 ) -> RunResult {
     let mut providers = fleet.simulate(seed, catalog);
-    // Per method: the unchecked and the checked reputation tracks.
-    let mut reputations = vec![
-        [
-            vec![Reputation::default(); providers.len()],
-            vec![Reputation::default(); providers.len()]
-        ];
-        methods.len()
-    ];
+    // Per method: the unchecked, checked and emptied reputation tracks.
+    let fresh = vec![Reputation::default(); providers.len()];
+    let mut reputations = vec![[fresh.clone(), fresh.clone(), fresh]; methods.len()];
+    let none = Conditions::default();
     let mut synthesis_reputations = vec![Reputation::default(); providers.len()];
     let mut result = RunResult {
         tasks: truths.len(),
@@ -171,6 +170,7 @@ pub fn run(
         infeasible: vec![0; methods.len()],
         checked: vec![0; methods.len()],
         checked_captured: vec![0; methods.len()],
+        emptied: vec![0; methods.len()],
         nothing_feasible: 0,
         wrong: vec![Default::default(); methods.len()],
     };
@@ -191,7 +191,7 @@ pub fn run(
             .iter()
             .map(|a| a.plan.as_ref().is_some_and(|p| conditions.check(p).is_ok()))
             .collect();
-        let checked_answers: Vec<Answer> = answers
+        let emptied_answers: Vec<Answer> = answers
             .iter()
             .zip(&feasible)
             .map(|(a, &ok)| Answer {
@@ -203,8 +203,13 @@ pub fn run(
         result.some_right += usize::from(some_right);
         result.nothing_feasible += usize::from(!feasible.contains(&true));
         for (m, method) in methods.iter().enumerate() {
-            for (mode, round) in [&answers, &checked_answers].into_iter().enumerate() {
-                let outcome = aggregate(round, &reputations[m][mode], *method)
+            let modes = [
+                (&answers, &none),
+                (&answers, conditions),
+                (&emptied_answers, &none),
+            ];
+            for (mode, (round, rules)) in modes.into_iter().enumerate() {
+                let outcome = aggregate_feasible(round, &reputations[m][mode], *method, rules)
                     .expect("a fleet has providers with distinct names");
                 if let Some(w) = outcome.winner() {
                     let i = outcome
@@ -214,12 +219,17 @@ pub fn run(
                         .expect("the winner is a provider");
                     let right = w.plan.as_ref() == Some(truth);
                     let captured = !right && providers[i].1;
-                    let (selected, by_adversary) = match mode {
-                        0 => (&mut result.selected, &mut result.captured),
-                        _ => (&mut result.checked, &mut result.checked_captured),
-                    };
-                    selected[m] += usize::from(right);
-                    by_adversary[m] += usize::from(captured);
+                    match mode {
+                        0 => {
+                            result.selected[m] += usize::from(right);
+                            result.captured[m] += usize::from(captured);
+                        }
+                        1 => {
+                            result.checked[m] += usize::from(right);
+                            result.checked_captured[m] += usize::from(captured);
+                        }
+                        _ => result.emptied[m] += usize::from(right),
+                    }
                     if mode == 0 {
                         result.infeasible[m] += usize::from(!feasible[i]);
                     }
@@ -375,6 +385,7 @@ mod tests {
                     infeasible: vec![0; 3],
                     checked: vec![4; 3],
                     checked_captured: vec![0; 3],
+                    emptied: vec![4; 3],
                     nothing_feasible: 0,
                     wrong: vec![Default::default(); 3],
                 }
@@ -448,15 +459,17 @@ mod tests {
                     .map(|(_, n)| n)
                     .sum()
             };
-            assert_eq!((r.selected[0], r.checked[0]), (0, 0));
+            assert_eq!((r.selected[0], r.checked[0], r.emptied[0]), (0, 0, 0));
             assert_eq!(count(0, true), r.infeasible[0]);
-            assert_eq!(count(1, true), 0, "a checked commit is never infeasible");
-            assert_eq!(
-                count(1, false),
-                count(0, false),
-                "the feasible wrong plans stay"
-            );
-            assert_eq!(count(1, false) + r.nothing_feasible, r.tasks);
+            for mode in [1, 2] {
+                assert_eq!(count(mode, true), 0, "a checked commit is never infeasible");
+                assert_eq!(
+                    count(mode, false),
+                    count(0, false),
+                    "the feasible wrong plans stay"
+                );
+                assert_eq!(count(mode, false) + r.nothing_feasible, r.tasks);
+            }
             refused += r.infeasible[0];
         }
         assert!(refused > 0);

@@ -29,10 +29,10 @@
 //! The report must be for this request and intent; name only registered providers, each once,
 //! with its registered model; list every registered provider (a missing answer with reason
 //! `timeout` or `error`); and keep the size limits below. The contract then parses every raw
-//! answer against the on-ledger catalog and the skill conditions (`GetConditions`) with
-//! [`skillchain_plan::parse_answer`] — an infeasible plan counts as invalid — recomputes the
-//! matrix with [`skillchain_plan::Lcs`] and the selection with [`skillchain_plan::aggregate`] from
-//! the on-ledger reputations, and accepts the report only if the claimed winner's answer is a
+//! answer against the on-ledger catalog with [`skillchain_plan::parse_plan`], recomputes the
+//! matrix with [`skillchain_plan::Lcs`] and the selection with
+//! [`skillchain_plan::aggregate_feasible`] from the on-ledger reputations and the skill conditions
+//! (`GetConditions`; an infeasible plan votes but cannot win), and accepts the report only if the claimed winner's answer is a
 //! valid, feasible plan equal to the claimed plan, the matrix equals its own entry for entry, and
 //! its own winner is the claimed one. A lying aggregator therefore cannot get a plan committed,
 //! nor one the fleet's rules forbid. A report with no winner is accepted only when some provider
@@ -43,8 +43,8 @@ use crate::contract::{Outcome, Refusal};
 use crate::refuse;
 use serde::{Deserialize, Serialize};
 use skillchain_plan::{
-    aggregate, parse_answer, Answer, Catalog, Conditions, Hundredths, Lcs, Outcome as Round, Plan,
-    Reputation, Selection,
+    aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Hundredths, Lcs, Outcome as Round,
+    Plan, Reputation, Selection,
 };
 use std::collections::BTreeMap;
 
@@ -172,14 +172,14 @@ pub fn verify(report: &Report, ctx: &Context) -> Outcome<Verified> {
         .answers
         .iter()
         .map(|a| {
-            a.raw_answer.as_ref().map(|raw| {
-                parse_answer(raw, ctx.catalog, ctx.conditions).map_err(|e| e.to_string())
-            })
+            a.raw_answer
+                .as_ref()
+                .map(|raw| parse_plan(raw, ctx.catalog).map_err(|e| e.to_string()))
         })
         .collect();
     let claimed = match &report.winner {
         Some(claimed) => {
-            let (plan, index) = claimed_plan(report, claimed, &parsed)?;
+            let (plan, index) = claimed_plan(report, claimed, &parsed, ctx.conditions)?;
             Some((claimed, plan, index))
         }
         None => None,
@@ -204,7 +204,7 @@ pub fn verify(report: &Report, ctx: &Context) -> Outcome<Verified> {
                 .unwrap_or_default()
         })
         .collect();
-    let round = aggregate(&answers, &reputations, &Lcs)
+    let round = aggregate_feasible(&answers, &reputations, &Lcs, ctx.conditions)
         .map_err(|e| Refusal(format!("the round cannot be scored: {e}")))?;
     check_matrix(report, &round)?;
 
@@ -236,7 +236,7 @@ pub fn verify(report: &Report, ctx: &Context) -> Outcome<Verified> {
                 refuse!("no provider answered, so the report shows nothing to decide; submit once a provider answered, or let the request expire (ExpireRequest)");
             }
             Decision::Nothing {
-                reason: nothing_reason(report, &parsed),
+                reason: nothing_reason(report, &parsed, &round),
             }
         }
     };
@@ -249,6 +249,7 @@ fn claimed_plan(
     report: &Report,
     claimed: &ClaimedWinner,
     parsed: &[Option<Result<Plan, String>>],
+    conditions: &Conditions,
 ) -> Outcome<(Plan, usize)> {
     let Some(index) = report
         .answers
@@ -260,7 +261,13 @@ fn claimed_plan(
             claimed.provider
         );
     };
-    let plan = match &parsed[index] {
+    let checked = parsed[index].as_ref().map(|p| {
+        p.clone().and_then(|plan| match conditions.check(&plan) {
+            Ok(()) => Ok(plan),
+            Err(e) => Err(format!("infeasible: {e}")),
+        })
+    });
+    let plan = match checked {
         None => refuse!(
             "the report names winner {}, which did not answer (reason {})",
             claimed.provider,
@@ -284,15 +291,23 @@ fn claimed_plan(
 }
 
 /// Why a round plans nothing: what each provider's answer was.
-fn nothing_reason(report: &Report, parsed: &[Option<Result<Plan, String>>]) -> String {
+fn nothing_reason(
+    report: &Report,
+    parsed: &[Option<Result<Plan, String>>],
+    round: &Round,
+) -> String {
     let each: Vec<String> = report
         .answers
         .iter()
         .zip(parsed)
-        .map(|(a, p)| match p {
-            Some(Err(e)) => format!("{}: {e}", a.provider),
-            None => format!("{}: no answer ({})", a.provider, reason_text(a.reason)),
-            Some(Ok(_)) => unreachable!("a round without a winner has no valid, feasible answer"),
+        .zip(&round.scores)
+        .map(|((a, p), score)| match (p, &score.infeasible) {
+            (Some(Err(e)), _) => format!("{}: {e}", a.provider),
+            (None, _) => format!("{}: no answer ({})", a.provider, reason_text(a.reason)),
+            (Some(Ok(_)), Some(why)) => format!("{}: infeasible: {why}", a.provider),
+            (Some(Ok(_)), None) => {
+                unreachable!("a round without a winner has no valid, feasible answer")
+            }
         })
         .collect();
     format!("no answer is a valid, feasible plan ({})", each.join("; "))

@@ -1,8 +1,7 @@
 //! `skillchain eval`: the paper's offline oracle, round by round over the benchmark's tasks, for
 //! one similarity method at a time, writing the files the paper's scripts write. An answer the
-//! catalog's conditions forbid is scored as invalid, as on the ledger; each answer's similarity
-//! to the ground truth is that of the plan it names, feasible or not, as the paper's scripts
-//! compute it (a catalog without conditions reproduces the paper's files exactly).
+//! catalog's conditions forbid votes but cannot win, as on the ledger (`--no-conditions`, or a
+//! catalog without conditions, reproduces the paper's files exactly).
 
 use crate::data::{csv_text, Files, ModelOutputs, Task};
 use anyhow::{bail, Context, Result};
@@ -10,8 +9,8 @@ use comfy_table::{presets::UTF8_FULL_CONDENSED, Table};
 use serde::Serialize;
 use skillchain_plan::reputation::paper_float_mean;
 use skillchain_plan::{
-    aggregate, parse_plan, Answer, Catalog, Conditions, Hundredths, Outcome, Plan, Reputation,
-    Similarity,
+    aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Hundredths, Outcome, Plan,
+    Reputation, Similarity,
 };
 use std::path::PathBuf;
 
@@ -75,24 +74,19 @@ pub fn run_method(
     let mut history: Vec<Vec<Hundredths>> = vec![Vec::new(); providers.len()];
     let mut rounds = Vec::with_capacity(tasks.len());
     for (task, truth) in tasks.iter().zip(truths) {
-        let plans: Vec<Option<Plan>> = outputs
-            .iter()
-            .map(|o| parse_plan(&o.decompositions[&task.id], catalog).ok())
-            .collect();
         let answers: Vec<Answer> = outputs
             .iter()
-            .zip(&plans)
-            .map(|(o, plan)| Answer {
+            .map(|o| Answer {
                 provider: o.model.clone(),
-                plan: plan.clone().filter(|p| conditions.check(p).is_ok()),
+                plan: parse_plan(&o.decompositions[&task.id], catalog).ok(),
             })
             .collect();
-        let outcome = aggregate(&answers, &reputations, similarity)
+        let outcome = aggregate_feasible(&answers, &reputations, similarity, conditions)
             .with_context(|| format!("task {}", task.id))?;
-        let similarity_to_truth: Vec<f64> = plans
+        let similarity_to_truth: Vec<f64> = answers
             .iter()
-            .map(|plan| {
-                similarity.similarity(plan.as_ref().map_or(&[][..], Plan::steps), truth.steps())
+            .map(|a| {
+                similarity.similarity(a.plan.as_ref().map_or(&[][..], Plan::steps), truth.steps())
             })
             .collect();
         for (i, score) in outcome.scores.iter().enumerate() {
@@ -103,7 +97,10 @@ pub fn run_method(
         rounds.push(Round {
             task_id: task.id.clone(),
             winner_correct: outcome.winner().and_then(|w| w.plan.as_ref()) == Some(truth),
-            provider_correct: plans.iter().map(|p| p.as_ref() == Some(truth)).collect(),
+            provider_correct: answers
+                .iter()
+                .map(|a| a.plan.as_ref() == Some(truth))
+                .collect(),
             paper_reputations: history
                 .iter()
                 .map(|h| paper_float_mean(h, initial))

@@ -581,13 +581,7 @@ fn run(cli: Cli) -> Result<()> {
             providers,
             seed,
             catalog,
-        } => run_simulate(
-            &tasks,
-            &out,
-            &providers,
-            seed,
-            &load_catalog(&catalog)?.0,
-        ),
+        } => run_simulate(&tasks, &out, &providers, seed, &load_catalog(&catalog)?.0),
         Command::Demo {
             tasks,
             intents,

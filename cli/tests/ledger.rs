@@ -312,7 +312,7 @@ async fn show_of_a_planned_request_renders_the_matrix_the_winner_and_the_job() {
     );
     assert!(
         shown.contains(
-            "why        highest row sum x reputation among valid plans: 2.33 x 3.0000 = 6.9900"
+            "why        highest row sum x reputation among valid, feasible plans: 2.33 x 3.0000 = 6.9900"
         ),
         "{shown}"
     );

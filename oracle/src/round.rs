@@ -1,7 +1,7 @@
 //! One oracle round: every provider asked at once, the round closed when all answered or at the
 //! deadline, and the report built exactly as `SubmitPlan` re-derives it: an answer the catalog's
-//! conditions forbid counts as invalid, and when no answer is a valid, feasible plan the report
-//! names no winner, so that the request fails on the ledger with every answer's reason.
+//! conditions forbid votes but cannot win, and when no answer is a valid, feasible plan the
+//! report names no winner, so that the request fails on the ledger with every answer's reason.
 
 use crate::ledger::Standing;
 use crate::metrics::Metrics;
@@ -10,7 +10,9 @@ use crate::provider::{ErrorKind, ProviderClient, ProviderResult};
 use futures::stream::{FuturesUnordered, StreamExt};
 use skillchain_chaincode::oracle::Request;
 use skillchain_chaincode::report::{ClaimedWinner, MissingReason, Report, ReportAnswer};
-use skillchain_plan::{aggregate, parse_answer, Answer, Catalog, Conditions, Lcs, Selection};
+use skillchain_plan::{
+    aggregate_feasible, parse_answer, parse_plan, Answer, Catalog, Conditions, Lcs, Selection,
+};
 use std::collections::BTreeMap;
 use tokio::time::Instant;
 
@@ -134,7 +136,7 @@ pub fn build_report(
             plan: answer
                 .raw_answer
                 .as_ref()
-                .and_then(|raw| parse_answer(raw, catalog, conditions).ok()),
+                .and_then(|raw| parse_plan(raw, catalog).ok()),
         });
         answers.push(answer);
     }
@@ -147,7 +149,7 @@ pub fn build_report(
         });
     }
     let reputations: Vec<_> = standings.iter().map(Standing::reputation).collect();
-    let outcome = aggregate(&for_consensus, &reputations, &Lcs)
+    let outcome = aggregate_feasible(&for_consensus, &reputations, &Lcs, conditions)
         .expect("registered provider names are unique and one reputation each is given");
     let winner = match &outcome.selection {
         Selection::Winner { provider, plan, .. } => Some(ClaimedWinner {

@@ -1,12 +1,17 @@
 //! One oracle round: the pairwise similarity matrix of every provider's plan, consensus scores
 //! (row sums), reputation-weighted selection and the reputation update, as in the paper.
 //!
-//! Selection rule, identical on every peer: among providers whose answer is a valid plan, the
-//! highest `row sum × reputation` wins (compared exactly); on a tie, the provider whose name is
-//! first in byte order. Names are unique, so the winner does not depend on the order in which
-//! providers are listed. Invalid or missing answers are scored as empty plans (paper mode) but can
-//! never win; when no answer is valid there is no winner.
+//! Selection rule, identical on every peer: among providers whose answer is a valid plan that the
+//! catalog's conditions allow, the highest `row sum × reputation` wins (compared exactly); on a
+//! tie, the provider whose name is first in byte order. Names are unique, so the winner does not
+//! depend on the order in which providers are listed. Invalid or missing answers are scored as
+//! empty plans (paper mode) but can never win. An infeasible answer keeps its place in the matrix
+//! — it votes, and earns reputation, like any plan — but can never win either, so the check only
+//! ever replaces an infeasible winner and never changes a feasible one (measured against scoring
+//! it as an empty plan in `benchmarks/results/sweeps/FINDINGS.md`). When no answer is valid and
+//! feasible there is no winner.
 
+use crate::feasibility::Conditions;
 use crate::fixed::Hundredths;
 use crate::plan::{Plan, Step};
 use crate::reputation::{Ratio, Reputation};
@@ -43,6 +48,9 @@ pub struct ProviderScore {
     /// `row_sum × reputation_before`, for display; selection compares the exact value.
     pub weighted: f64,
     pub reputation_after: Reputation,
+    /// Why this valid plan could not win: the first condition it breaks.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub infeasible: Option<String>,
 }
 
 /// Which provider's plan the round selects, and why.
@@ -81,11 +89,22 @@ impl Outcome {
     }
 }
 
-/// Runs one round. `reputations[i]` belongs to `answers[i]`.
+/// Runs one round without conditions (every valid plan may win). `reputations[i]` belongs to
+/// `answers[i]`.
 pub fn aggregate(
     answers: &[Answer],
     reputations: &[Reputation],
     similarity: &dyn Similarity,
+) -> Result<Outcome, ConsensusError> {
+    aggregate_feasible(answers, reputations, similarity, &Conditions::default())
+}
+
+/// Runs one round in which only plans that satisfy `conditions` may win.
+pub fn aggregate_feasible(
+    answers: &[Answer],
+    reputations: &[Reputation],
+    similarity: &dyn Similarity,
+    conditions: &Conditions,
 ) -> Result<Outcome, ConsensusError> {
     if answers.is_empty() {
         return Err(ConsensusError::NoProviders);
@@ -113,8 +132,18 @@ pub fn aggregate(
         .zip(reputations)
         .map(|(row, rep)| rep.value(initial).times(row.iter().copied().sum()))
         .collect();
+    let infeasible: Vec<Option<String>> = answers
+        .iter()
+        .map(|a| {
+            a.plan
+                .as_ref()
+                .and_then(|p| conditions.check(p).err())
+                .map(|e| e.to_string())
+        })
+        .collect();
+    let eligible = |i: usize| answers[i].plan.is_some() && infeasible[i].is_none();
     let best = (0..answers.len())
-        .filter(|&i| answers[i].plan.is_some())
+        .filter(|&i| eligible(i))
         .max_by(|&i, &j| {
             weighted[i]
                 .cmp(&weighted[j])
@@ -127,7 +156,8 @@ pub fn aggregate(
         .zip(reputations)
         .zip(&matrix)
         .zip(&weighted)
-        .map(|(((a, rep), row), w)| {
+        .zip(&infeasible)
+        .map(|((((a, rep), row), w), infeasible)| {
             let row_sum: Hundredths = row.iter().copied().sum();
             ProviderScore {
                 provider: a.provider.clone(),
@@ -136,6 +166,7 @@ pub fn aggregate(
                 reputation_before: *rep,
                 weighted: w.as_f64() / 100.0,
                 reputation_after: rep.record(row_sum),
+                infeasible: infeasible.clone(),
             }
         })
         .collect();
@@ -144,14 +175,12 @@ pub fn aggregate(
         None => Selection::NoValidPlan,
         Some(index) => {
             let tied: Vec<&str> = (0..answers.len())
-                .filter(|&i| {
-                    i != index && answers[i].plan.is_some() && weighted[i] == weighted[index]
-                })
+                .filter(|&i| i != index && eligible(i) && weighted[i] == weighted[index])
                 .map(|i| answers[i].provider.as_str())
                 .collect();
             let s = &scores[index];
             let mut reason = format!(
-                "highest row sum x reputation among valid plans: {} x {:.4} = {:.4}",
+                "highest row sum x reputation among valid, feasible plans: {} x {:.4} = {:.4}",
                 s.row_sum,
                 s.reputation_before.value(initial).as_f64(),
                 s.weighted

@@ -19,7 +19,7 @@ pub mod similarity;
 pub mod synthesis;
 
 pub use catalog::{Catalog, CatalogError, RobotType, Skill};
-pub use consensus::{aggregate, Answer, Outcome, ProviderScore, Selection};
+pub use consensus::{aggregate, aggregate_feasible, Answer, Outcome, ProviderScore, Selection};
 pub use feasibility::{
     parse_answer, AnswerError, Conditions, ConditionsError, Effect, Fact, Infeasible,
     SkillConditions,

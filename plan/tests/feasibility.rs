@@ -2,7 +2,7 @@
 
 use proptest::prelude::*;
 use skillchain_plan::{
-    aggregate, parse_answer, parse_plan, Answer, Catalog, Conditions, Lcs, Reputation, Step,
+    aggregate, aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Lcs, Reputation, Step,
 };
 use std::path::Path;
 
@@ -97,19 +97,34 @@ proptest! {
         }
     }
 
-    /// With answers parsed by `parse_answer`, the winner of a round is always feasible.
+    /// The winner of a checked round is always feasible; the check never changes a feasible
+    /// winner, nor any score or reputation: it only replaces an infeasible winner.
     #[test]
-    fn an_infeasible_answer_never_wins(plans in prop::collection::vec(prop::collection::vec(step(), 1..12), 1..6)) {
+    fn the_check_only_ever_replaces_an_infeasible_winner(plans in prop::collection::vec(prop::collection::vec(step(), 1..12), 1..6), reps in prop::collection::vec(0u64..400, 6)) {
         let catalog = Catalog::skillchain_rtd();
         let conditions = Conditions::skillchain_rtd();
         let answers: Vec<Answer> = plans.iter().enumerate().map(|(i, p)| Answer {
             provider: format!("p{i}"),
-            plan: parse_answer(&text(p), &catalog, &conditions).ok(),
+            plan: parse_plan(&text(p), &catalog).ok(),
         }).collect();
-        let out = aggregate(&answers, &vec![Reputation::default(); answers.len()], &Lcs).unwrap();
-        match out.winner() {
-            Some(w) => prop_assert!(conditions.check(w.plan.as_ref().unwrap()).is_ok()),
-            None => prop_assert!(answers.iter().all(|a| a.plan.is_none())),
+        let reputations: Vec<Reputation> = reps[..answers.len()].iter().map(|&total| Reputation { total: skillchain_plan::Hundredths(total), rounds: 1 }).collect();
+        let unchecked = aggregate(&answers, &reputations, &Lcs).unwrap();
+        let checked = aggregate_feasible(&answers, &reputations, &Lcs, &conditions).unwrap();
+        prop_assert_eq!(&checked.matrix, &unchecked.matrix);
+        for (c, u) in checked.scores.iter().zip(&unchecked.scores) {
+            prop_assert_eq!(c.reputation_after, u.reputation_after);
+        }
+        match (checked.winner(), unchecked.winner()) {
+            (Some(c), Some(u)) => {
+                prop_assert!(conditions.check(c.plan.as_ref().unwrap()).is_ok());
+                if conditions.check(u.plan.as_ref().unwrap()).is_ok() {
+                    prop_assert_eq!(&c.provider, &u.provider);
+                } else {
+                    prop_assert!(u.infeasible.is_none() && unchecked.scores.iter().all(|s| s.infeasible.is_none()));
+                }
+            }
+            (None, _) => prop_assert!(answers.iter().all(|a| a.plan.as_ref().is_none_or(|p| conditions.check(p).is_err()))),
+            (Some(_), None) => prop_assert!(false, "the check never adds a winner"),
         }
     }
 }

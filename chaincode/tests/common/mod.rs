@@ -6,7 +6,7 @@ use serde_json::{json, Value};
 use skillchain_chaincode::ledger::Caller;
 use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, TxResult, PAPER_FLEET};
 use skillchain_plan::{
-    aggregate, parse_answer, Answer, Catalog, Conditions, Hundredths, Lcs, Reputation,
+    aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Hundredths, Lcs, Reputation,
 };
 use std::collections::BTreeMap;
 
@@ -194,14 +194,14 @@ impl Net {
             .iter()
             .map(|(p, raw)| Answer {
                 provider: p.to_string(),
-                plan: raw.and_then(|r| parse_answer(r, &catalog, conditions).ok()),
+                plan: raw.and_then(|r| parse_plan(r, &catalog).ok()),
             })
             .collect();
         let reps: Vec<Reputation> = answers
             .iter()
             .map(|(p, _)| reputations.get(*p).copied().unwrap_or_default())
             .collect();
-        let outcome = aggregate(&parsed, &reps, &Lcs).unwrap();
+        let outcome = aggregate_feasible(&parsed, &reps, &Lcs, conditions).unwrap();
         let winner = outcome
             .winner()
             .map(|w| json!({"provider": w.provider, "plan": w.plan.as_ref().unwrap().to_text()}));
