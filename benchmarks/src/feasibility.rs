@@ -305,6 +305,16 @@ pub fn findings_section(
         emptied,
         fleet_name(&g_emptied.fleet),
     );
+    out += "\n- What limits the rest: every wrong plan the check lets through is feasible. A \
+            doubled transfer cycle is the plan of a two-object task (tasks 4, 12, 20, 28, 29); a \
+            missing final delivery leaves the object at a station, where four ground truths end \
+            (17, 21 at Vulcan, 13, 25 at Iris); a dropped cycle or swapped steps that still move \
+            the object where each robot needs it break no condition either. `Robot:Skill` plans \
+            name no object and no place, so how many objects the intent is about and where it \
+            wants them is in the intent, not the plan: no condition on the state can tell these \
+            from the right plan. Selection is also capped by \"some provider right\". The \
+            error model here is the project's own (observed mistakes, one per wrong answer); the \
+            generic mistakes below are the check's test on errors it was not written around.\n";
     let _ = writeln!(
         out,
         "\n### Noise\n\n{}",

@@ -380,7 +380,8 @@ pub fn findings(
          per method, as the oracle keeps them. Methods: {}. \"Right\" means the committed plan \
          equals the ground truth step for step. Tables: `collusion.md`, `noise.md`, \
          `synthesis.md`; raw counts per seed: `*_runs.csv`; mean/min/max per configuration: \
-         `*_summary.csv`.\n",
+         `*_summary.csv`. Every section but the last is the paper's oracle, without the \
+         feasibility check; the last compares it with the check.\n",
         setup.command,
         setup.tasks,
         setup.seeds,

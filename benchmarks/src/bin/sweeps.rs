@@ -31,7 +31,7 @@ struct Args {
     #[arg(long, default_value = "benchmarks/results/sweeps")]
     out: PathBuf,
     /// Seeds per configuration (0, 1, …).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 100)]
     seeds: u64,
     /// Folder of the all-MiniLM-L6-v2 model (scripts/fetch-sbert-model.sh fills the default);
     /// without it the sweeps run without SBERT and say so.
