@@ -538,14 +538,21 @@ impl Conditions {
             .collect();
         let mut lines = Vec::new();
         if !stations.is_empty() {
+            let stand = match stations.len() {
+                1 => "stands at a fixed station of its own",
+                _ => "stand at fixed stations of their own",
+            };
+            let movers = match self.mobile.len() {
+                0 => String::new(),
+                1 => format!("; only {} moves, carrying what it holds", self.mobile[0]),
+                _ => format!(
+                    "; only {} move, carrying what they hold",
+                    self.mobile.join(", ")
+                ),
+            };
             lines.push(format!(
-                "{} stand(s) at fixed stations of their own{}; at the start the object lies at none of them.",
-                stations.join(", "),
-                if self.mobile.is_empty() {
-                    String::new()
-                } else {
-                    format!(" and only {} move(s), carrying what they hold", self.mobile.join(", "))
-                }
+                "{} {stand}{movers}; at the start the object lies at no station.",
+                stations.join(" and ")
             ));
         }
         for (key, declared) in &self.skills {
@@ -762,7 +769,7 @@ mod tests {
     fn the_papers_conditions_read_as_rules() {
         let (_, conditions) = rtd();
         let words = conditions.describe();
-        assert_eq!(words[0], "Iris, Vulcan stand(s) at fixed stations of their own and only Atlas move(s), carrying what they hold; at the start the object lies at none of them.");
+        assert_eq!(words[0], "Iris and Vulcan stand at fixed stations of their own; only Atlas moves, carrying what it holds; at the start the object lies at no station.");
         assert!(words.contains(&"Atlas:Grasp: only when Atlas holds nothing and the object lies (not held) where Atlas is; afterwards Atlas holds the object.".to_string()), "{words:?}");
         assert!(words.contains(
             &"Vulcan:Paint: only when the object lies (not held) at Vulcan's station.".to_string()
