@@ -3,7 +3,9 @@
 //! Keys (composite, so that independent requests never touch the same key):
 //! `request/{id}` the request · `requestByStatus/{status}/{createdAt}/{id}` index for listing ·
 //! `report/{id}` the stored report with the contract's own derivation · `provider/{name}` a
-//! registered provider · `reputation/{name}` its running mean. Every SubmitPlan reads and writes
+//! registered provider · `reputation/{name}` its running mean · `conditions` the conditions of
+//! the catalog's skills (`SetConditions`), which every SubmitPlan checks each answer against.
+//! Every SubmitPlan reads and writes
 //! every provider's reputation, so two plans committed in the same block conflict: the running
 //! mean is sequential by nature.
 
@@ -11,16 +13,16 @@ use crate::committee::{self, Finalize, OracleMode, RequestCommittee};
 use crate::contract::{
     check_id, decode, json, page_size, Args, Contract, ListPage, Outcome, Refusal,
 };
-use crate::identity::{require, require_member, ORACLE, ORACLE_ADMIN, USER};
+use crate::identity::{require, require_member, FLEET_ADMIN, ORACLE, ORACLE_ADMIN, USER};
 use crate::ledger::{composite_key, Ledger, WriteSet};
 use crate::planner::JobUpdate;
 use crate::refuse;
-use crate::report::{report_of, verify, Context, ProviderRegistration, Report};
+use crate::report::{report_of, verify, Context, Decision, ProviderRegistration, Report};
 use crate::time::Timestamp;
 use async_trait::async_trait;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use skillchain_plan::{Catalog, Hundredths, Reputation};
+use skillchain_plan::{Catalog, Conditions, Hundredths, Reputation};
 use std::collections::BTreeMap;
 
 /// Longest intent accepted, in bytes of UTF-8.
@@ -35,6 +37,7 @@ const REQUEST_BY_STATUS: &str = "requestByStatus";
 const REPORT: &str = "report";
 const PROVIDER: &str = "provider";
 const REPUTATION: &str = "reputation";
+const CONDITIONS: &str = "conditions";
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "SCREAMING_SNAKE_CASE")]
@@ -150,7 +153,7 @@ impl Default for OracleContract {
 }
 
 /// The functions of the contract, as the peer CLI calls them.
-pub const ORACLE_FUNCTIONS: [&str; 13] = [
+pub const ORACLE_FUNCTIONS: [&str; 15] = [
     "SubmitIntent",
     "SubmitPlan",
     "GetRequest",
@@ -164,6 +167,8 @@ pub const ORACLE_FUNCTIONS: [&str; 13] = [
     "CommitAnswer",
     "RevealAnswer",
     "FinalizePlan",
+    "SetConditions",
+    "GetConditions",
 ];
 
 #[async_trait]
@@ -185,6 +190,8 @@ impl Contract for OracleContract {
             "CommitAnswer" => commit_answer(ledger, rest).await,
             "RevealAnswer" => reveal_answer(ledger, rest).await,
             "FinalizePlan" => self.finalize_plan(ledger, rest).await,
+            "SetConditions" => self.set_conditions(ledger, rest).await,
+            "GetConditions" => get_conditions(ledger, rest).await,
             other => {
                 return Err(format!(
                     "unknown function {other:?}; the oracle chaincode has {}",
@@ -361,6 +368,24 @@ impl OracleContract {
         })
     }
 
+    /// `SetConditions(conditionsJson)`: the fleet admin declares what must hold before and after
+    /// each skill (the `conditions` section of a catalog file; `{}` removes them). They must fit
+    /// the planner's catalog; answers are checked against them from the next SubmitPlan on.
+    async fn set_conditions(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+        let a = Args::expect(args, &["conditionsJson"])?;
+        require(&ledger.caller()?, FLEET_ADMIN, "set the skill conditions")?;
+        let catalog = self.catalog(ledger).await?;
+        let conditions = Conditions::from_json(a.text(0, "conditionsJson")?, &catalog).map_err(|e| {
+            Refusal(format!(
+                "{e}; give the conditions section of a catalog file, e.g. {{\"mobile\":[\"Atlas\"],\"skills\":{{\"Atlas:Grasp\":{{\"requires\":[\"handsFree\",\"objectHere\"],\"effects\":[\"picksUp\"]}}}}}}, for robot types the planner has registered"
+            ))
+        })?;
+        let mut writes = WriteSet::default();
+        writes.put_json(CONDITIONS.to_string(), &conditions);
+        writes.flush(ledger).await?;
+        json(&conditions)
+    }
+
     async fn submit_plan(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
         let a = Args::expect(args, &["requestId", "reportJson"])?;
         let caller = ledger.caller()?;
@@ -381,14 +406,8 @@ impl OracleContract {
             refuse!("request {id} was submitted in committee mode: its plan comes from FinalizePlan over the committee's revealed answers, not from a report");
         }
         let report = Report::from_json(a.text(1, "reportJson")?)?;
-        self.commit_plan(
-            ledger,
-            before,
-            &providers,
-            |_| Ok(Some(report)),
-            caller.name(),
-        )
-        .await
+        self.commit_plan(ledger, before, &providers, |_| Ok(report), caller.name())
+            .await
     }
 
     /// FinalizePlan: the committee's revealed answers scored and planned as a verified report,
@@ -413,18 +432,19 @@ impl OracleContract {
     }
 
     /// Verifies the report `report` makes from the on-ledger facts, stores it, updates the
-    /// reputations and assigns its plan; `Ok(None)` from `report` (no valid answer) fails the
-    /// request.
+    /// reputations and assigns its plan; a report without winner (no valid, feasible answer)
+    /// fails the request with every answer's reason.
     async fn commit_plan(
         &self,
         ledger: &dyn Ledger,
         before: Request,
         providers: &BTreeMap<String, ProviderRecord>,
-        report: impl FnOnce(&Context) -> Outcome<Option<Report>>,
+        report: impl FnOnce(&Context) -> Outcome<Report>,
         submitted_by: String,
     ) -> Outcome<Vec<u8>> {
         let id = before.id.as_str();
         let catalog = self.catalog(ledger).await?;
+        let conditions = load_conditions(ledger).await?;
         let reputations = load_reputations(ledger).await?;
         let registrations: BTreeMap<String, ProviderRegistration> = providers
             .iter()
@@ -434,16 +454,37 @@ impl OracleContract {
             request_id: id,
             intent_hash: &before.intent_hash,
             catalog: &catalog,
+            conditions: &conditions,
             providers: &registrations,
             reputations: &reputations,
         };
-        let Some(report) = report(&ctx)? else {
-            return fail_request(ledger, &before, "no revealed answer is a valid plan".into())
-                .await;
-        };
+        let report = report(&ctx)?;
         let verified = verify(&report, &ctx)?;
 
-        let plan_text = verified.plan.to_text();
+        let now = ledger.tx_timestamp()?;
+        let tx_id = ledger.tx_id();
+        let mut request = before.clone();
+        let mut writes = WriteSet::default();
+        let stored = StoredReport {
+            submitted: &report,
+            verified: &verified.round,
+            submitted_by,
+            tx_id: tx_id.clone(),
+        };
+        writes.put_json(composite_key(REPORT, &[id]), &stored);
+        let views = update_reputations(&mut writes, &verified.round, &registrations);
+        let (winner, plan) = match verified.decision {
+            Decision::Plan { winner, plan } => (winner, plan),
+            Decision::Nothing { reason } => {
+                request.status = RequestStatus::Failed;
+                request.failed_at = Some(now);
+                request.fail_reason = Some(reason.clone());
+                store_request(&mut writes, Some(&before), &request);
+                writes.flush(ledger).await?;
+                return fail_unplanned(ledger, &request.id, &reason, &request);
+            }
+        };
+        let plan_text = plan.to_text();
         let plan_json = serde_json::json!({ "plan": plan_text }).to_string();
         let reply = ledger
             .invoke_chaincode(
@@ -464,41 +505,16 @@ impl OracleContract {
             ))
         })?;
 
-        let now = ledger.tx_timestamp()?;
-        let tx_id = ledger.tx_id();
-        let mut request = before.clone();
         request.status = RequestStatus::Planned;
         request.plan = Some(plan_text.clone());
-        request.winner = Some(verified.winner.clone());
-        request.planned_tx_id = Some(tx_id.clone());
+        request.winner = Some(winner.clone());
+        request.planned_tx_id = Some(tx_id);
         request.planned_at = Some(now);
-
-        let mut writes = WriteSet::default();
         store_request(&mut writes, Some(&before), &request);
-        let stored = StoredReport {
-            submitted: &report,
-            verified: &verified.round,
-            submitted_by,
-            tx_id,
-        };
-        writes.put_json(composite_key(REPORT, &[id]), &stored);
-        let mut views = Vec::new();
-        for score in &verified.round.scores {
-            writes.put_json(
-                composite_key(REPUTATION, &[&score.provider]),
-                &score.reputation_after,
-            );
-            views.push(reputation_view(
-                &score.provider,
-                &registrations[&score.provider].model,
-                score.reputation_after,
-                verified.round.initial_reputation,
-            ));
-        }
         writes.flush(ledger).await?;
         let event = PlanCommitted {
             plan: plan_text,
-            winner: &verified.winner,
+            winner: &winner,
             job,
             reputations: views,
         };
@@ -506,6 +522,56 @@ impl OracleContract {
         ledger.set_event("PlanCommitted", payload.clone())?;
         Ok(payload)
     }
+}
+
+/// Writes every provider's reputation after `round`; the views `PlanCommitted` shows.
+fn update_reputations(
+    writes: &mut WriteSet,
+    round: &skillchain_plan::Outcome,
+    registrations: &BTreeMap<String, ProviderRegistration>,
+) -> Vec<ReputationView> {
+    round
+        .scores
+        .iter()
+        .map(|score| {
+            writes.put_json(
+                composite_key(REPUTATION, &[&score.provider]),
+                &score.reputation_after,
+            );
+            reputation_view(
+                &score.provider,
+                &registrations[&score.provider].model,
+                score.reputation_after,
+                round.initial_reputation,
+            )
+        })
+        .collect()
+}
+
+/// A request that will never be a job: whoever waits for its outcome listens for JobFailed.
+fn fail_unplanned(
+    ledger: &dyn Ledger,
+    id: &str,
+    reason: &str,
+    request: &Request,
+) -> Outcome<Vec<u8>> {
+    let event = serde_json::json!({ "requestId": id, "jobStatus": "FAILED", "reason": reason, "assignments": [] });
+    ledger.set_event("JobFailed", event.to_string().into_bytes())?;
+    json(request)
+}
+
+/// The conditions SubmitPlan checks answers against (none set: every plan is feasible).
+async fn load_conditions(ledger: &dyn Ledger) -> Outcome<Conditions> {
+    match ledger.get_state(CONDITIONS).await? {
+        Some(bytes) => decode("conditions", &bytes),
+        None => Ok(Conditions::default()),
+    }
+}
+
+async fn get_conditions(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    Args::expect(args, &[])?;
+    require_member(&ledger.caller()?)?;
+    json(&load_conditions(ledger).await?)
 }
 
 fn reputation_view(
@@ -674,10 +740,7 @@ async fn fail_request(ledger: &dyn Ledger, before: &Request, reason: String) -> 
     let mut writes = WriteSet::default();
     store_request(&mut writes, Some(before), &request);
     writes.flush(ledger).await?;
-    // The request never became a job, but whoever waits for its outcome listens for JobFailed.
-    let event = serde_json::json!({ "requestId": request.id, "jobStatus": "FAILED", "reason": reason, "assignments": [] });
-    ledger.set_event("JobFailed", event.to_string().into_bytes())?;
-    json(&request)
+    fail_unplanned(ledger, &request.id, &reason, &request)
 }
 
 /// Request `id`, which must still wait for a plan.

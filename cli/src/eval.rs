@@ -1,5 +1,7 @@
 //! `skillchain eval`: the paper's offline oracle, round by round over the benchmark's tasks, for
-//! one similarity method at a time, writing the files the paper's scripts write.
+//! one similarity method at a time, writing the files the paper's scripts write. An answer the
+//! catalog's conditions forbid votes but cannot win, as on the ledger (`--no-conditions`, or a
+//! catalog without conditions, reproduces the paper's files exactly).
 
 use crate::data::{csv_text, Files, ModelOutputs, Task};
 use anyhow::{bail, Context, Result};
@@ -7,7 +9,8 @@ use comfy_table::{presets::UTF8_FULL_CONDENSED, Table};
 use serde::Serialize;
 use skillchain_plan::reputation::paper_float_mean;
 use skillchain_plan::{
-    aggregate, parse_plan, Answer, Catalog, Hundredths, Outcome, Plan, Reputation, Similarity,
+    aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Hundredths, Outcome, Plan,
+    Reputation, Similarity,
 };
 use std::path::PathBuf;
 
@@ -63,7 +66,7 @@ pub fn run_method(
     tasks: &[&Task],
     truths: &[Plan],
     outputs: &[ModelOutputs],
-    catalog: &Catalog,
+    (catalog, conditions): (&Catalog, &Conditions),
     similarity: &dyn Similarity,
 ) -> Result<MethodRun> {
     let providers: Vec<String> = outputs.iter().map(|o| o.model.clone()).collect();
@@ -78,7 +81,7 @@ pub fn run_method(
                 plan: parse_plan(&o.decompositions[&task.id], catalog).ok(),
             })
             .collect();
-        let outcome = aggregate(&answers, &reputations, similarity)
+        let outcome = aggregate_feasible(&answers, &reputations, similarity, conditions)
             .with_context(|| format!("task {}", task.id))?;
         let similarity_to_truth: Vec<f64> = answers
             .iter()

@@ -194,10 +194,11 @@ impl CommitteeNode {
                     return Ok(Next::Done);
                 };
                 let catalog = self.ledger.catalog().await?;
+                let conditions = self.ledger.conditions().await?;
                 let deadline = tokio::time::Instant::now() + self.round_deadline;
                 let results = ask_all(
                     std::slice::from_ref(client),
-                    &catalog,
+                    (&catalog, &conditions),
                     &round.request.intent,
                     deadline,
                     &self.metrics,
