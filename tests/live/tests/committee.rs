@@ -173,7 +173,10 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
         "skillchain.role=oracle",
     ]);
     let outsider = net.client("oracle", "oracle9").await;
-    let (truth, other) = ("Atlas:Navigate;Atlas:Grasp;Vulcan:Paint", "Iris:Photograph");
+    let (truth, other) = (
+        "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint",
+        "Iris:Photograph",
+    );
     let id = submit(user, "Paint the chassis red").await;
     let salt = |n: usize| format!("live-salt-{n}");
     let commit = |n: usize, raw: &str| commitment_of(&id, ORACLES[n], &salt(n), raw);

@@ -20,7 +20,7 @@ static PLANNING: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
 
 const LIMIT: Duration = Duration::from_secs(120);
 /// An answer no other provider gives: its plan is valid, but it is not the majority's.
-const OTHER: &str = "Iris:Photograph";
+const OTHER: &str = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:Photograph";
 
 fn json(bytes: &[u8]) -> Value {
     serde_json::from_slice(bytes)
@@ -180,7 +180,9 @@ fn refusal(result: Result<Vec<u8>, SubmitError>, what: &str) -> String {
 async fn a_whole_job_through_the_peer_cli() {
     let net = LiveNetwork::get();
     Pipeline::register_providers(&net).await;
-    let plan = "Atlas:Navigate;Vulcan:Paint;Iris:Photograph";
+    // Feasible under the paper's conditions, which the network holds: Atlas brings the crate to
+    // Vulcan's station before Vulcan paints it.
+    let plan = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint";
     let id = net
         .peer_invoke(
             "users",
@@ -256,8 +258,11 @@ async fn a_whole_job_through_the_peer_cli() {
         }
     };
     let steps = job["steps"].as_array().unwrap();
-    assert_eq!(steps.len(), 3, "{job}");
-    for (step, robot_type) in steps.iter().zip(["Atlas", "Vulcan", "Iris"]) {
+    assert_eq!(steps.len(), 5, "{job}");
+    for (step, robot_type) in steps
+        .iter()
+        .zip(["Atlas", "Atlas", "Atlas", "Atlas", "Vulcan"])
+    {
         assert_eq!(step["status"], "COMPLETED", "{job}");
         assert!(
             step["robotId"]
@@ -273,7 +278,7 @@ async fn a_whole_job_through_the_peer_cli() {
 async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     let net = LiveNetwork::get();
     Pipeline::register_providers(&net).await;
-    let plan = "Atlas:Navigate;Atlas:Grasp;Vulcan:Cut;Atlas:Deposit";
+    let plan = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Cut;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit";
     let user1 = net.client("users", "user1").await;
     let oracle1 = net.client("oracle", "oracle1").await;
     let id = submit(&user1, "Cut the steel sheet and put it back").await;
@@ -463,14 +468,16 @@ async fn planned_elsewhere(net: &LiveNetwork, id: &str, plan: &str) {
 }
 
 #[tokio::test]
-async fn two_jobs_competing_for_the_fleet_both_finish_in_order_one_step_per_robot_at_a_time() {
+async fn jobs_competing_for_the_fleet_all_finish_in_order_one_step_per_robot_at_a_time() {
     let net = LiveNetwork::get();
     Pipeline::register_providers(&net).await;
-    // Both start on the one Vulcan, so the second waits for it from the start (whatever the
-    // timing of the steps), then both want the two Atlases.
+    // Feasible plans (an Atlas brings the part to Vulcan and takes it away): the first two take
+    // the two Atlases and then compete for the one Vulcan; the third waits for an Atlas from the
+    // start (both hold four-step runs before any step is done), whatever the timing of the steps.
     let plans = [
-        "Vulcan:Cut;Atlas:Navigate;Atlas:Deposit",
-        "Vulcan:Paint;Vulcan:Join;Atlas:Navigate;Atlas:Grasp;Atlas:Deposit",
+        "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Cut;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit",
+        "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint;Vulcan:Join;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit",
+        "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:ScanQR",
     ];
     let mut ids = Vec::new();
     for (n, plan) in plans.iter().enumerate() {
@@ -583,7 +590,8 @@ async fn the_plans_one_event_is_the_oracles_plan_committed_with_the_planners_fir
     Pipeline::register_providers(&net).await;
     let listener = net.client("fleet", "iris-1").await;
     let mut events = listener.events("oracle", None).await.unwrap();
-    let id = planned_job(&net, "Scan the crate's code", "Iris:ScanQR").await;
+    let plan = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:ScanQR";
+    let id = planned_job(&net, "Scan the crate's code", plan).await;
     let reader = net.client("fleet", "admin").await;
     let request = json(
         &reader
@@ -606,7 +614,7 @@ async fn the_plans_one_event_is_the_oracles_plan_committed_with_the_planners_fir
     assert_eq!(event.chaincode, "oracle");
     let payload = json(&event.payload);
     assert_eq!(payload["requestId"], id.as_str(), "{payload}");
-    assert_eq!(payload["plan"], "Iris:ScanQR", "{payload}");
+    assert_eq!(payload["plan"], plan, "{payload}");
     let job = job(&reader, &id).await;
     let first = &job.steps[0].attempts[0];
     let assignments = payload["assignments"].as_array().unwrap();
@@ -617,9 +625,12 @@ async fn the_plans_one_event_is_the_oracles_plan_committed_with_the_planners_fir
             first.robot_id.as_str(),
             "{payload}"
         );
-        assert_eq!(assignments[0]["skill"], "ScanQR", "{payload}");
+        assert_eq!(assignments[0]["skill"], "Navigate", "{payload}");
     } else {
-        assert!(assignments.is_empty(), "Iris was busy, yet: {payload}");
+        assert!(
+            assignments.is_empty(),
+            "both Atlases were busy, yet: {payload}"
+        );
     }
     work_through(&net, &[id], Duration::ZERO).await;
 }
