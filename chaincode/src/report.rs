@@ -312,11 +312,7 @@ fn claimed_plan(
 }
 
 /// Why a round plans nothing: what each provider's answer was.
-fn nothing_reason(
-    report: &Report,
-    parsed: &[Parsed],
-    round: &Round,
-) -> String {
+fn nothing_reason(report: &Report, parsed: &[Parsed], round: &Round) -> String {
     let each: Vec<String> = report
         .answers
         .iter()
