@@ -616,21 +616,23 @@ async fn the_plans_one_event_is_the_oracles_plan_committed_with_the_planners_fir
     assert_eq!(payload["requestId"], id.as_str(), "{payload}");
     assert_eq!(payload["plan"], plan, "{payload}");
     let job = job(&reader, &id).await;
-    let first = &job.steps[0].attempts[0];
     let assignments = payload["assignments"].as_array().unwrap();
-    if first.assigned_at == job.created_at {
-        assert_eq!(assignments.len(), 1, "{payload}");
-        assert_eq!(
-            assignments[0]["robotId"],
-            first.robot_id.as_str(),
-            "{payload}"
-        );
-        assert_eq!(assignments[0]["skill"], "Navigate", "{payload}");
-    } else {
-        assert!(
+    // Other tests of this file run beside it on the same two Atlases: the first step started in
+    // the plan's transaction, or it waited (then the plan's event assigns nothing).
+    match job.steps[0].attempts.first() {
+        Some(first) if first.assigned_at == job.created_at => {
+            assert_eq!(assignments.len(), 1, "{payload}");
+            assert_eq!(
+                assignments[0]["robotId"],
+                first.robot_id.as_str(),
+                "{payload}"
+            );
+            assert_eq!(assignments[0]["skill"], "Navigate", "{payload}");
+        }
+        _ => assert!(
             assignments.is_empty(),
             "both Atlases were busy, yet: {payload}"
-        );
+        ),
     }
     work_through(&net, &[id], Duration::ZERO).await;
 }
