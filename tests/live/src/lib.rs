@@ -3,7 +3,7 @@
 //! connection files and its nodes' logs. Nothing here starts or fakes a node: without a running
 //! network every test fails and says how to bring one up.
 
-use skillchain_client::{ConnectionFile, FabricClient};
+use skillchain_client::{ConnectionFile, FabricClient, SubmitError};
 use skillchain_oracle::fabric::FabricLedger;
 use skillchain_oracle::ledger::OracleLedger;
 use skillchain_oracle::provider::ProviderResult;
@@ -222,6 +222,27 @@ impl Reporter {
         )
         .unwrap_or_else(|e| panic!("no report for {id}: {e}"));
         serde_json::to_value(report).unwrap()
+    }
+}
+
+/// Submits as a client of this network must: again while the transaction loses an MVCC race or
+/// meets the other org's peer a block behind (its endorsement then differs or refuses: transient,
+/// see `skillchain_client::classify`), at most 10 times; a refusal is returned at once.
+pub async fn submit_settled(
+    client: &FabricClient,
+    chaincode: &str,
+    function: &str,
+    args: &[&str],
+) -> Result<Vec<u8>, SubmitError> {
+    let mut attempt = 1;
+    loop {
+        match client.submit(chaincode, function, args).await {
+            Err(SubmitError::Conflict(_) | SubmitError::Transient(_)) if attempt < 10 => {
+                attempt += 1;
+                tokio::time::sleep(Duration::from_millis(200)).await;
+            }
+            other => return other,
+        }
     }
 }
 

@@ -9,7 +9,7 @@ use serde_json::Value;
 use skillchain_chaincode::committee::commitment_of;
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline, Setup, PROVIDERS};
-use skillchain_live::LiveNetwork;
+use skillchain_live::{submit_settled, LiveNetwork};
 use std::time::{Duration, Instant, SystemTime};
 
 const ORACLES: [&str; 4] = ["oracle1", "oracle2", "oracle3", "oracle4"];
@@ -28,7 +28,7 @@ async fn request(client: &FabricClient, id: &str) -> Value {
 
 /// Submits and expects the chaincode's refusal containing `expected`; returns its text.
 async fn refused(client: &FabricClient, function: &str, args: &[&str], expected: &str) -> String {
-    match client.submit("oracle", function, args).await {
+    match submit_settled(client, "oracle", function, args).await {
         Err(SubmitError::Refused(text)) => {
             assert!(
                 text.contains(expected),
@@ -57,19 +57,23 @@ async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails()
     let net = LiveNetwork::get();
     let admin = net.client("oracle", "admin").await;
     for ((provider, model, _), oracle) in PROVIDERS.iter().zip(ORACLES) {
-        admin
-            .submit("oracle", "RegisterOracle", &[oracle, provider, model])
-            .await
-            .unwrap();
-    }
-    admin
-        .submit(
+        submit_settled(
+            &admin,
             "oracle",
-            "SetOracleMode",
-            &["committee", "", PHASE_SECONDS, PHASE_SECONDS],
+            "RegisterOracle",
+            &[oracle, provider, model],
         )
         .await
         .unwrap();
+    }
+    submit_settled(
+        &admin,
+        "oracle",
+        "SetOracleMode",
+        &["committee", "", PHASE_SECONDS, PHASE_SECONDS],
+    )
+    .await
+    .unwrap();
     let user = net.client("users", "user1").await;
     let committee = json(&user.evaluate("oracle", "GetCommittee", &[]).await.unwrap());
     assert_eq!(committee["effectiveQuorum"], 3, "{committee}");
@@ -152,8 +156,7 @@ async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails()
     pipeline.stop();
 
     attacks(&net, &user).await;
-    admin
-        .submit("oracle", "SetOracleMode", &["report", "", "", ""])
+    submit_settled(&admin, "oracle", "SetOracleMode", &["report", "", "", ""])
         .await
         .unwrap();
 }
@@ -181,10 +184,14 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
     let salt = |n: usize| format!("live-salt-{n}");
     let commit = |n: usize, raw: &str| commitment_of(&id, ORACLES[n], &salt(n), raw);
 
-    nodes[0]
-        .submit("oracle", "CommitAnswer", &[id.as_str(), &commit(0, truth)])
-        .await
-        .unwrap();
+    submit_settled(
+        &nodes[0],
+        "oracle",
+        "CommitAnswer",
+        &[id.as_str(), &commit(0, truth)],
+    )
+    .await
+    .unwrap();
     refused(
         &nodes[0],
         "RevealAnswer",
@@ -211,20 +218,27 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
         .as_str()
         .unwrap()
         .to_string();
-    nodes[3]
-        .submit("oracle", "CommitAnswer", &[id.as_str(), &copied])
+    submit_settled(&nodes[3], "oracle", "CommitAnswer", &[id.as_str(), &copied])
         .await
         .unwrap();
     for n in [1, 2] {
-        nodes[n]
-            .submit("oracle", "CommitAnswer", &[id.as_str(), &commit(n, truth)])
-            .await
-            .unwrap();
-    }
-    nodes[0]
-        .submit("oracle", "RevealAnswer", &[id.as_str(), truth, &salt(0)])
+        submit_settled(
+            &nodes[n],
+            "oracle",
+            "CommitAnswer",
+            &[id.as_str(), &commit(n, truth)],
+        )
         .await
         .unwrap();
+    }
+    submit_settled(
+        &nodes[0],
+        "oracle",
+        "RevealAnswer",
+        &[id.as_str(), truth, &salt(0)],
+    )
+    .await
+    .unwrap();
     // The copier cannot reveal what it copied: the commitment names oracle1.
     refused(
         &nodes[3],
@@ -241,10 +255,14 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
     )
     .await;
     for n in [1, 2] {
-        nodes[n]
-            .submit("oracle", "RevealAnswer", &[id.as_str(), truth, &salt(n)])
-            .await
-            .unwrap();
+        submit_settled(
+            &nodes[n],
+            "oracle",
+            "RevealAnswer",
+            &[id.as_str(), truth, &salt(n)],
+        )
+        .await
+        .unwrap();
     }
     refused(
         &nodes[2],
@@ -274,8 +292,8 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
     tokio::time::sleep_until(tokio::time::Instant::from_std(deadline)).await;
     let args = [id.as_str()];
     let (a, b) = tokio::join!(
-        nodes[0].submit("oracle", "FinalizePlan", &args),
-        nodes[1].submit("oracle", "FinalizePlan", &args),
+        submit_settled(&nodes[0], "oracle", "FinalizePlan", &args),
+        submit_settled(&nodes[1], "oracle", "FinalizePlan", &args),
     );
     let outcomes = [&a, &b];
     assert_eq!(
@@ -285,9 +303,8 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
     );
     for o in outcomes.iter().filter(|o| o.is_err()) {
         match o {
-            Err(SubmitError::Conflict(_)) => {}
             Err(SubmitError::Refused(text)) => assert!(text.contains("already PLANNED"), "{text}"),
-            other => panic!("{other:?}"),
+            other => panic!("the second finalize: {other:?}"),
         }
     }
     refused(&nodes[2], "FinalizePlan", &[&id], "is already PLANNED").await;

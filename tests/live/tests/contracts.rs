@@ -9,7 +9,7 @@ use skillchain_chaincode::planner::{Job, JobStatus, StepStatus};
 use skillchain_cli::ledger::chaincode_message;
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{submit, Pipeline, ROBOTS};
-use skillchain_live::{within, LiveNetwork};
+use skillchain_live::{submit_settled, within, LiveNetwork};
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 use tokio_stream::StreamExt;
@@ -50,27 +50,10 @@ async fn planned_job(net: &LiveNetwork, intent: &str, plan: &str) -> String {
     let id = submit(&user1, intent).await;
     let _one_at_a_time = PLANNING.lock().await;
     let report = report_for(net, &id, plan).await.to_string();
-    submit_until_valid(&oracle1, "oracle", "SubmitPlan", &[id.as_str(), &report])
+    submit_settled(&oracle1, "oracle", "SubmitPlan", &[id.as_str(), &report])
         .await
         .unwrap_or_else(|e| panic!("the honest report for {id} was refused: {e:?}"));
     id
-}
-
-/// Submits, sending it again while it loses MVCC or phantom-read races (a plan reads the robots
-/// of its types, which other jobs' steps keep changing); a refusal is returned at once.
-async fn submit_until_valid(
-    client: &FabricClient,
-    chaincode: &str,
-    function: &str,
-    args: &[&str],
-) -> Result<Vec<u8>, SubmitError> {
-    for _ in 0..10 {
-        match client.submit(chaincode, function, args).await {
-            Err(SubmitError::Conflict(_)) => continue,
-            other => return other,
-        }
-    }
-    panic!("{chaincode}.{function} lost 10 races in a row")
 }
 
 /// `peer chaincode invoke` as `who`, sent again while it loses a read race: the transaction id.
@@ -366,7 +349,7 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     );
 
     // The untouched report goes through, once.
-    submit_until_valid(
+    submit_settled(
         &oracle1,
         "oracle",
         "SubmitPlan",
@@ -460,7 +443,7 @@ async fn planned_elsewhere(net: &LiveNetwork, id: &str, plan: &str) {
     {
         let _one_at_a_time = PLANNING.lock().await;
         let report = report_for(net, id, plan).await.to_string();
-        submit_until_valid(&oracle1, "oracle", "SubmitPlan", &[id, &report])
+        submit_settled(&oracle1, "oracle", "SubmitPlan", &[id, &report])
             .await
             .expect("the honest report");
     }
