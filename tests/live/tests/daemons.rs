@@ -86,17 +86,22 @@ async fn four_daemons_plan_each_request_once_also_across_a_20_s_outage_of_their_
         assert_eq!(times_planned(&user, id).await, 1, "{intent}: planned twice");
     }
     let logs = pipeline.logs();
+    // Every request above was planned exactly once (its history). In the logs, each request
+    // planned away from the outage has exactly one "plan committed"; one in flight when the peer
+    // stopped has at most one: a SubmitPlan whose commit the stopped peer could not confirm is
+    // sent again and then finds its request PLANNED — by that first, unconfirmed attempt.
     // (The start-up sweep also plans what earlier tests left PENDING: count ours only.)
-    let committed = logs
-        .lines()
-        .filter(|l| l.contains("plan committed") && ids.iter().any(|id| l.contains(id.as_str())))
-        .count();
-    assert_eq!(
-        committed,
-        ids.len(),
-        "the daemons committed {committed} plans for {} requests",
-        ids.len()
-    );
+    for (n, id) in ids.iter().enumerate() {
+        let committed = logs
+            .lines()
+            .filter(|l| l.contains("plan committed") && l.contains(id.as_str()))
+            .count();
+        let during_the_outage = (4..8).contains(&n);
+        assert!(
+            committed == 1 || (during_the_outage && committed == 0),
+            "request {n} ({id}): {committed} \"plan committed\" lines"
+        );
+    }
     assert!(
         logs.contains("reconnecting") || logs.contains("cannot open the event stream"),
         "no daemon noticed the outage:\n{logs}"
