@@ -32,6 +32,24 @@ pub fn tasks(n: usize) -> Vec<(String, String)> {
         .collect()
 }
 
+/// Every provider's reputation (`GetReputations`' `value`) by name.
+pub async fn reputations(client: &FabricClient) -> std::collections::BTreeMap<String, f64> {
+    json(
+        &client
+            .evaluate("oracle", "GetReputations", &[])
+            .await
+            .unwrap(),
+    )
+    .as_array()
+    .unwrap()
+    .iter()
+    .map(|r| {
+        let value = r["value"].as_f64().unwrap();
+        (r["provider"].as_str().unwrap().to_string(), value)
+    })
+    .collect()
+}
+
 pub async fn submit(user: &FabricClient, intent: &str) -> String {
     let request = json(
         &user

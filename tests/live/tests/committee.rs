@@ -8,7 +8,9 @@
 use serde_json::Value;
 use skillchain_chaincode::committee::commitment_of;
 use skillchain_client::{FabricClient, SubmitError};
-use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline, Setup, PROVIDERS};
+use skillchain_live::pipeline::{
+    finished_job, json, reputations, submit, tasks, Pipeline, Setup, PROVIDERS,
+};
 use skillchain_live::{submit_settled, LiveNetwork};
 use std::time::{Duration, Instant, SystemTime};
 
@@ -136,23 +138,9 @@ async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails()
         let by = r["report"]["submittedBy"].as_str().unwrap();
         assert!(ORACLES.iter().any(|o| by.starts_with(o)), "{by}");
     }
-    let reputations = json(
-        &user
-            .evaluate("oracle", "GetReputations", &[])
-            .await
-            .unwrap(),
-    );
-    let value = |p: &str| {
-        reputations
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|r| r["provider"] == p)
-            .unwrap()["value"]
-            .as_f64()
-            .unwrap()
-    };
-    assert!(value("mistral") < value("gpt"), "{reputations}");
+    let reputations = reputations(&user).await;
+    let value = |p: &str| reputations[p];
+    assert!(value("mistral") < value("gpt"), "{reputations:?}");
     pipeline.stop();
 
     attacks(&net, &user).await;

@@ -5,7 +5,9 @@
 //! the daemon is killed -9 and restarted.
 
 use skillchain_chaincode::time::Timestamp;
-use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline, PROVIDERS};
+use skillchain_live::pipeline::{
+    finished_job, json, reputations, submit, tasks, Pipeline, PROVIDERS,
+};
 use skillchain_live::LiveNetwork;
 use std::time::Duration;
 
@@ -76,24 +78,10 @@ async fn thirty_intents_are_planned_once_and_executed_though_the_daemon_is_kille
             last_done = done;
         }
     }
-    let reputations = json(
-        &user
-            .evaluate("oracle", "GetReputations", &[])
-            .await
-            .unwrap(),
-    );
-    let value = |p: &str| {
-        reputations
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|r| r["provider"] == p)
-            .unwrap_or_else(|| panic!("no reputation of {p}: {reputations}"))["value"]
-            .as_f64()
-            .unwrap()
-    };
+    let reputations = reputations(&user).await;
+    let value = |p: &str| reputations[p];
     for (benign, _, _) in &PROVIDERS[..3] {
-        assert!(value("mistral") < value(benign), "{reputations}");
+        assert!(value("mistral") < value(benign), "{reputations:?}");
     }
     pipeline.stop();
 }
