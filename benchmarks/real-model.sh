@@ -6,8 +6,19 @@
 # (minutes) and the model's answers take a few seconds each.
 #
 #   bash benchmarks/real-model.sh [TASKS_CSV]
+#   bash benchmarks/real-model.sh --structured [TASKS_CSV]
+#
+# --structured: SmolLM2 alone, without and with structured answers (the oracle's `structured`
+# setting: no constraint, json_object, grammar), asked through the daemon's provider client by
+# the oracle example structured_bench; valid / feasible / exactly right / latency per mode into
+# benchmarks/results/real-model/structured.csv and the table printed (structured.md holds it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+STRUCTURED=0
+if [[ "${1:-}" == --structured ]]; then
+  STRUCTURED=1
+  shift
+fi
 TASKS="${1:-${SKILLCHAIN_RTD_TASKS:-../shared/skillchain-rtd/tasks.csv}}"
 PROMPT="$(cd "$(dirname "$TASKS")" && pwd)/PROMPT.txt"
 WORK="$PWD/out/real-model"
@@ -16,8 +27,12 @@ SMOLLM2_PORT=8088
 [[ -f "$TASKS" && -f "$PROMPT" ]] || { echo "real-model: need $TASKS and PROMPT.txt beside it" >&2; exit 1; }
 
 bash scripts/setup-smollm2.sh
-bash scripts/fetch-sbert-model.sh
-cargo build --release --locked -q -p skillchain-cli -p skillchain-oracle
+if [[ $STRUCTURED -eq 0 ]]; then
+  bash scripts/fetch-sbert-model.sh
+  cargo build --release --locked -q -p skillchain-cli -p skillchain-oracle
+else
+  cargo build --locked -q -p skillchain-oracle --example structured_bench
+fi
 
 rm -rf "$WORK" && mkdir -p "$WORK"
 pids=()
@@ -29,6 +44,17 @@ trap cleanup EXIT
 
 # One thread keeps the model's latency steady when the stand-ins share the cores.
 bash scripts/smollm2-server.sh start --port "$SMOLLM2_PORT" --threads 1
+if [[ $STRUCTURED -eq 1 ]]; then
+  # The paper's ground truths have at most 20 steps: the plan limit a fleet admin would set
+  # (planner SetPlanLimit), which bounds what the schema and the grammar admit, so that a whole
+  # plan fits in max_tokens = 256.
+  cargo run --locked -q -p skillchain-oracle --example structured_bench -- \
+    --url "http://127.0.0.1:$SMOLLM2_PORT/v1" --tasks "$TASKS" --template "$PROMPT" \
+    --modes "${STRUCTURED_MODES:-none,json_object,grammar}" --max-tokens 256 --max-plan-steps 20 \
+    --csv "$RESULTS/structured.csv" 2> "$WORK/structured.log" | tee "$WORK/structured-table.md"
+  echo "real-model: per-answer rows in $RESULTS/structured.csv, the table in $WORK/structured-table.md"
+  exit 0
+fi
 config="$WORK/oracle.toml"
 cat > "$config" <<TOML
 # Written by benchmarks/real-model.sh; only the providers matter to \`skillchain collect\`.

@@ -23,6 +23,11 @@
 # 0.1 s. The trade: under sustained load below MaxMessageCount per 100 ms, more, smaller blocks
 # (each signed, delivered and validated on its own), so peak throughput is a little lower.
 set -euo pipefail
+# The state folder is one user's: private keys, the Fabric CAs' configs (the registrar's
+# password) and databases, the identities' passwords. Every file this script and the nodes it
+# starts write is 0600 in 0700 folders (make_private fixes what a tool chmods itself);
+# tests/live/network.sh checks that no secret is readable by anyone else.
+umask 077
 . "$(dirname "$0")/lib/common.sh"
 . "$FN_DIR/lib/crypto.sh"
 . "$FN_DIR/lib/channel.sh"
@@ -62,6 +67,9 @@ register_fleet() {
     { tail -n 5 "$(log_file fleet-registration)" >&2; fail "the fleet could not be registered (log: $(log_file fleet-registration))"; }
   sed 's/^/  /' "$(log_file fleet-registration)"
 }
+
+# Nothing of the state folder for anyone but its owner, whatever mode a tool gave a file.
+make_private() { chmod -R go-rwx "$NET"; }
 
 stop_all() {
   local n nodes
@@ -107,6 +115,7 @@ cmd_up() {
   trap 'echo "network.sh: up failed; stopping what it started (state kept in $NET for inspection; network.sh down removes it)" >&2; stop_all >&2' EXIT
   phase "Fabric CAs and identities (TLS on; attributes from identities.conf)"
   make_crypto
+  make_private
   phase "orderers ($mode, BatchTimeout $batch_timeout), peers, channel $CHANNEL"
   make_channel "$batch_timeout"
   phase "chaincodes (ccaas, endorsement $ENDORSEMENT_POLICY)"
@@ -153,6 +162,7 @@ cmd_deploy() {
   running_pid "$(gateway_peer_of fleet)" >/dev/null || fail "the network is not up (network.sh up)"
   phase "chaincodes (ccaas, endorsement $ENDORSEMENT_POLICY)"
   deploy_chaincodes
+  make_private
   wait_for_discovery $(nodes_of chaincode)
 }
 
@@ -171,6 +181,7 @@ cmd_enroll() {
   [ ! -e "$(user_dir "$org" "$name")" ] || fail "enroll: $name of $org exists already ($(user_dir "$org" "$name"))"
   enroll "$org" "$name" "$type" "$attrs" "$(user_dir "$org" "$name")" "$name"
   write_connection_file "$org" "$name"
+  make_private
   echo "enrolled $name of ${MSP_OF[$org]} ($type, $attrs): $(user_dir "$org" "$name")/connection.json"
 }
 

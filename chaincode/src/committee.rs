@@ -12,10 +12,14 @@
 //! - `CommitAnswer(requestId, commitment)`: a node of the request's committee, once, no later
 //!   than the commit deadline; the commitment is the lowercase hex SHA-256 of
 //!   `requestId \n nodeId \n salt \n raw` ([`commitment_of`]). Naming the node inside the hash
-//!   means a copied commitment cannot be revealed by the copier.
+//!   means a copied commitment cannot be revealed by the copier. The salt is hex digits only:
+//!   the request id and node id are the contract's, so with no newline in the salt the four
+//!   fields split one way only, and a node committed to `A \n B` cannot reveal `B` under the
+//!   salt `salt \n A`.
 //! - The commit phase closes when every node has committed (at the last commitment's time) or
 //!   at the commit deadline; with fewer than the quorum committed by then the request fails.
-//! - `RevealAnswer(requestId, raw, salt)`: a node that committed, after the commit phase closed
+//! - `RevealAnswer(requestId, raw, salt)` (salt: 1 to [`MAX_SALT_BYTES`] hex digits, either
+//!   case): a node that committed, after the commit phase closed
 //!   and no later than `revealSeconds` after it closed, matching its commitment. Each commit and
 //!   reveal is a key of its own and reads no other node's reveal, so nodes never collide.
 //! - `FinalizePlan(requestId)`: a node of the committee, once every committed node revealed or
@@ -28,13 +32,13 @@
 //! # Keys
 //! `oracleMode` the settings · `commit/{requestId}/{provider}` · `reveal/{requestId}/{provider}`.
 
-use crate::contract::{decode, json, Args, Outcome};
+use crate::contract::{decode, json, not_before, Args, Outcome};
 use crate::identity::{require, ORACLE, ORACLE_ADMIN};
 use crate::ledger::{composite_key, Caller, Ledger, WriteSet};
 use crate::oracle::{sha256_hex, ProviderRecord, Request};
 use crate::refuse;
 use crate::report::{MissingReason, ReportAnswer, MAX_RAW_ANSWER_BYTES};
-use crate::time::Timestamp;
+use crate::time::{Clocks, Timestamp};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -44,7 +48,7 @@ pub const COMMIT_SECONDS: u64 = 60;
 pub const REVEAL_SECONDS: u64 = 60;
 /// Longest phase an admin may set (a day).
 pub const MAX_PHASE_SECONDS: u64 = 24 * 3600;
-/// Longest salt accepted.
+/// Longest salt accepted, in hex digits.
 pub const MAX_SALT_BYTES: usize = 256;
 
 const MODE: &str = "oracleMode";
@@ -105,6 +109,12 @@ pub struct RequestCommittee {
 }
 
 impl RequestCommittee {
+    /// The latest the reveal phase can end: commitments close at the commit deadline at the
+    /// latest, and reveals are open for `reveal_seconds` after that.
+    pub fn last_reveal_deadline(&self) -> Timestamp {
+        self.commit_deadline.plus_seconds(self.reveal_seconds)
+    }
+
     fn node_of(&self, caller: &Caller) -> Option<&CommitteeNode> {
         self.nodes
             .iter()
@@ -135,9 +145,16 @@ pub struct Reveal {
     pub tx_id: String,
 }
 
-/// The commitment to `raw` of node `node_id` for request `request_id`, as DESIGN.md defines it.
+/// The commitment to `raw` of node `node_id` for request `request_id`: SHA-256 of the four
+/// fields, one per line. Unambiguous only because [`valid_salt`] keeps newlines out of the salt
+/// (the ids are the contract's own, and the answer is last).
 pub fn commitment_of(request_id: &str, node_id: &str, salt: &str, raw: &str) -> String {
     sha256_hex(format!("{request_id}\n{node_id}\n{salt}\n{raw}").as_bytes())
+}
+
+/// Whether `salt` may be revealed: 1 to [`MAX_SALT_BYTES`] ASCII hex digits.
+pub fn valid_salt(salt: &str) -> bool {
+    !salt.is_empty() && salt.len() <= MAX_SALT_BYTES && salt.bytes().all(|b| b.is_ascii_hexdigit())
 }
 
 /// 2f+1 of n nodes, f = ⌊(n − 1) / 3⌋ the faults n tolerates.
@@ -161,12 +178,14 @@ pub enum Phase {
     Failed(String),
 }
 
-/// The phase of `committee`'s round given its commitments and reveals.
+/// The phase of `committee`'s round given its commitments and reveals, at `clocks`: a deadline
+/// ends a phase only when it passed on both clocks (a client's can neither end one early nor,
+/// for the contract's own refusals, stretch one: [`commit_answer`] closes on either clock).
 pub fn phase(
     committee: &RequestCommittee,
     commits: &[Commitment],
     reveals: &[Reveal],
-    now: Timestamp,
+    clocks: Clocks,
 ) -> Phase {
     let closed_at = if commits.len() == committee.nodes.len() {
         commits
@@ -174,7 +193,7 @@ pub fn phase(
             .map(|c| c.committed_at)
             .max()
             .unwrap_or(committee.commit_deadline)
-    } else if now > committee.commit_deadline {
+    } else if clocks.passed(committee.commit_deadline) {
         committee.commit_deadline
     } else {
         return Phase::Committing;
@@ -191,7 +210,7 @@ pub fn phase(
     let deadline = closed_at.plus_seconds(committee.reveal_seconds);
     if reveals.len() == commits.len() {
         Phase::Finalizable
-    } else if now <= deadline {
+    } else if !clocks.passed(deadline) {
         Phase::Revealing {
             closed_at,
             deadline,
@@ -227,6 +246,7 @@ pub fn answers(
                 reason: Some(reason),
                 detail: Some(detail.to_string()),
                 latency_ms: None,
+                attempts: None,
             };
             if let Some(reveal) = reveals.iter().find(|r| &r.provider == name) {
                 ReportAnswer {
@@ -455,13 +475,15 @@ pub async fn commit_answer(
 ) -> Outcome<Vec<u8>> {
     let caller = ledger.caller()?;
     let (committee, node) = caller_node(request, &caller, "commit an answer")?;
-    let now = ledger.tx_timestamp()?;
+    let clocks = ledger.clocks()?;
+    not_before(&clocks, request.created_at, "the request it answers")?;
+    let now = clocks.stamped;
     if commitment.len() != 64
         || !commitment
             .bytes()
             .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
     {
-        refuse!("the commitment {commitment:?} is not 64 lowercase hex digits (SHA-256 of requestId, nodeId, salt and answer, one per line)");
+        refuse!("the commitment {commitment:?} is not 64 lowercase hex digits (SHA-256 of requestId, nodeId, a hex salt and the answer, one per line)");
     }
     let key = composite_key(COMMIT, &[&request.id, &node.provider]);
     if let Some(bytes) = ledger.get_state(&key).await? {
@@ -473,11 +495,12 @@ pub async fn commit_answer(
             earlier.tx_id
         );
     }
-    if now > committee.commit_deadline {
+    if !clocks.open(committee.commit_deadline) {
         refuse!(
-            "the commit phase of request {} ended at {}; it is {now}",
+            "the commit phase of request {} ended at {}; it is {} by this peer's clock",
             request.id,
-            committee.commit_deadline
+            committee.commit_deadline,
+            clocks.peer
         );
     }
     let record = Commitment {
@@ -507,10 +530,12 @@ pub async fn reveal_answer(
             raw.len()
         );
     }
-    if salt.is_empty() || salt.len() > MAX_SALT_BYTES {
-        refuse!("the salt must be 1 to {MAX_SALT_BYTES} bytes");
+    if !valid_salt(salt) {
+        refuse!("the salt must be 1 to {MAX_SALT_BYTES} hex digits (0-9, a-f), such as 32 random hex digits, and the same salt the commitment was computed with; {} bytes were sent", salt.len());
     }
-    let now = ledger.tx_timestamp()?;
+    let clocks = ledger.clocks()?;
+    not_before(&clocks, request.created_at, "the request it answers")?;
+    let now = clocks.stamped;
     // The commitments, but only this node's reveal: reading the others' would make reveals of
     // one block collide (a phantom read), found on the peer with four nodes revealing at once.
     let commits = commitments(ledger, &request.id).await?;
@@ -532,7 +557,7 @@ pub async fn reveal_answer(
         );
     }
     // Without the others' reveals the phase is still Revealing until its deadline.
-    match phase(committee, &commits, &[], now) {
+    match phase(committee, &commits, &[], clocks) {
         Phase::Committing => refuse!(
             "the commit phase of request {} is still open ({} of {} nodes committed, deadline {}): reveal after every node committed or the deadline passed",
             request.id,
@@ -544,6 +569,11 @@ pub async fn reveal_answer(
         Phase::Finalizable => refuse!(
             "the reveal phase of request {} is over; FinalizePlan it",
             request.id
+        ),
+        Phase::Revealing { deadline, .. } if !clocks.open(deadline) => refuse!(
+            "the reveal phase of request {} ended at {deadline}; it is {} by this peer's clock",
+            request.id,
+            clocks.peer
         ),
         Phase::Revealing { .. } => {}
     }
@@ -584,9 +614,10 @@ pub async fn finalize(
 ) -> Outcome<Finalize> {
     let caller = ledger.caller()?;
     let (committee, _) = caller_node(request, &caller, "finalize a plan")?;
-    let now = ledger.tx_timestamp()?;
+    let clocks = ledger.clocks()?;
+    not_before(&clocks, request.created_at, "the request it plans")?;
     let (commits, reveals) = round_state(ledger, &request.id).await?;
-    match phase(committee, &commits, &reveals, now) {
+    match phase(committee, &commits, &reveals, clocks) {
         Phase::Committing => refuse!(
             "request {} is still in its commit phase ({} of {} nodes committed, deadline {})",
             request.id,
@@ -618,6 +649,16 @@ mod tests {
             commitment_of("r1", "oracle1", "s", "Atlas:Navigate"),
             "e02ad55b82769a6588acaa1dc0a25d5b0044bd2d74e059c34a00801ab2813b83"
         );
+    }
+
+    #[test]
+    fn a_salt_is_hex_digits_only_so_it_holds_no_newline() {
+        assert!(valid_salt("00ff") && valid_salt("DEADbeef"));
+        for bad in ["", "s\nA", "salt-of-node", "0x12", "ab cd"] {
+            assert!(!valid_salt(bad), "{bad:?}");
+        }
+        assert!(valid_salt(&"a".repeat(MAX_SALT_BYTES)));
+        assert!(!valid_salt(&"a".repeat(MAX_SALT_BYTES + 1)));
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! What both contracts share: the dispatch interface, argument decoding, refusals, pagination.
 
 use crate::ledger::{Ledger, LedgerError};
+use crate::time::{Clocks, Timestamp};
 use async_trait::async_trait;
 use serde::Serialize;
 use std::fmt;
@@ -78,6 +79,18 @@ pub fn function_name(args: &[Vec<u8>]) -> Result<String, String> {
     String::from_utf8(first.clone()).map_err(|_| "the function name is not valid UTF-8".to_string())
 }
 
+/// Refuses a transaction stamped before `record_time`, the time of the record it acts on: a
+/// client's clock set back must not reorder what the ledger already holds.
+pub fn not_before(clocks: &Clocks, record_time: Timestamp, what: &str) -> Outcome<()> {
+    if clocks.stamped < record_time {
+        refuse!(
+            "the proposal is stamped {}, before {what} ({record_time}); set the client's clock right (NTP) and submit again",
+            clocks.stamped
+        );
+    }
+    Ok(())
+}
+
 /// Serialises a result for the response payload.
 pub fn json<T: Serialize>(value: &T) -> Outcome<Vec<u8>> {
     Ok(serde_json::to_vec(value).expect("results always serialise"))
@@ -127,8 +140,19 @@ pub fn page_size(text: &str) -> Outcome<u32> {
 pub struct ListPage<T> {
     pub items: Vec<T>,
     pub fetched_count: usize,
+    /// Records of the page that could not be read, with why: listed, never fatal, so that one
+    /// bad record costs only itself and not every reader's page.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub unreadable: Vec<UnreadableRecord>,
     /// Pass it back as `bookmark` for the next page; empty on the last page.
     pub bookmark: String,
+}
+
+/// A stored record a List function skipped.
+#[derive(Debug, Serialize)]
+pub struct UnreadableRecord {
+    pub id: String,
+    pub reason: String,
 }
 
 impl<T> ListPage<T> {
@@ -136,7 +160,20 @@ impl<T> ListPage<T> {
         ListPage {
             fetched_count: items.len(),
             items,
+            unreadable: Vec::new(),
             bookmark,
+        }
+    }
+
+    /// Adds the record `id` read as `read`, or notes it unreadable.
+    pub fn push(&mut self, id: &str, read: Outcome<T>) {
+        self.fetched_count += 1;
+        match read {
+            Ok(item) => self.items.push(item),
+            Err(Refusal(reason)) => self.unreadable.push(UnreadableRecord {
+                id: id.to_string(),
+                reason,
+            }),
         }
     }
 }

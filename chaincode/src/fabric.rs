@@ -4,7 +4,7 @@
 use crate::contract::Contract;
 use crate::identity::caller_from_certificate;
 use crate::ledger::{composite_key, Caller, ChaincodeReply, KeyChange, Ledger, LedgerError, Page};
-use crate::time::Timestamp;
+use crate::time::{Timestamp, DEFAULT_CLOCK_TOLERANCE};
 use async_trait::async_trait;
 use fabric_shim::protos::prost::Message;
 use fabric_shim::protos::{common, peer};
@@ -24,6 +24,8 @@ fn ledger_error(e: fabric_shim::Error) -> LedgerError {
 pub struct StubLedger<'a> {
     stub: &'a ChaincodeStub,
     timings: Mutex<CallTimings>,
+    peer_clock: Timestamp,
+    clock_tolerance: Duration,
 }
 
 /// Where a transaction's time went outside the contract's own code: the peer's state calls and
@@ -55,10 +57,14 @@ impl CallTimings {
 }
 
 impl<'a> StubLedger<'a> {
-    pub fn new(stub: &'a ChaincodeStub) -> Self {
+    /// The stub of a transaction that starts now, whose stamp may be `clock_tolerance` off this
+    /// host's clock (the chaincode server runs beside its peer, on its org's clock).
+    pub fn new(stub: &'a ChaincodeStub, clock_tolerance: Duration) -> Self {
         StubLedger {
             stub,
             timings: Mutex::new(CallTimings::default()),
+            peer_clock: Timestamp::from_system_time(std::time::SystemTime::now()),
+            clock_tolerance,
         }
     }
 
@@ -209,11 +215,19 @@ impl Ledger for StubLedger<'_> {
         self.stub.get_tx_id().to_string()
     }
 
-    fn tx_timestamp(&self) -> Result<Timestamp, LedgerError> {
+    fn proposal_timestamp(&self) -> Result<Timestamp, LedgerError> {
         self.stub
             .get_tx_timestamp()
             .map(|t| timestamp(&t))
             .map_err(ledger_error)
+    }
+
+    fn peer_clock(&self) -> Timestamp {
+        self.peer_clock
+    }
+
+    fn clock_tolerance(&self) -> Duration {
+        self.clock_tolerance
     }
 
     fn set_event(&self, name: &str, payload: Vec<u8>) -> Result<(), LedgerError> {
@@ -229,46 +243,40 @@ impl Ledger for StubLedger<'_> {
     }
 }
 
-/// The chaincode name a proposal's invocation spec targets.
+/// The chaincode a proposal targets, as the peer routes it: the name in the channel header's
+/// `ChaincodeHeaderExtension`. The invocation spec in the payload names a chaincode too, but
+/// the peer never compares the two (`core/endorser/msgvalidation.go`), so a hand-built proposal
+/// could name `planner` in its header and `oracle` in its spec: only the header is the truth.
 pub fn proposal_target(proposal_bytes: &[u8]) -> Result<String, LedgerError> {
     let decode = |what: &str, e: fabric_shim::protos::prost::DecodeError| {
         LedgerError(format!("cannot decode the {what}: {e}"))
     };
     let proposal = peer::Proposal::decode(proposal_bytes).map_err(|e| decode("proposal", e))?;
-    let payload = peer::ChaincodeProposalPayload::decode(proposal.payload.as_slice())
-        .map_err(|e| decode("proposal payload", e))?;
-    let spec = peer::ChaincodeInvocationSpec::decode(payload.input.as_slice())
-        .map_err(|e| decode("invocation spec", e))?;
-    let name = spec
-        .chaincode_spec
-        .and_then(|s| s.chaincode_id)
+    let header = common::Header::decode(proposal.header.as_slice())
+        .map_err(|e| decode("proposal header", e))?;
+    let channel = common::ChannelHeader::decode(header.channel_header.as_slice())
+        .map_err(|e| decode("channel header", e))?;
+    let extension = peer::ChaincodeHeaderExtension::decode(channel.extension.as_slice())
+        .map_err(|e| decode("chaincode header extension", e))?;
+    extension
+        .chaincode_id
         .map(|id| id.name)
-        .unwrap_or_default();
-    if name.is_empty() {
-        // The header names the chaincode too; older clients may leave the spec's id empty.
-        let header = common::Header::decode(proposal.header.as_slice())
-            .map_err(|e| decode("proposal header", e))?;
-        let channel = common::ChannelHeader::decode(header.channel_header.as_slice())
-            .map_err(|e| decode("channel header", e))?;
-        let extension = peer::ChaincodeHeaderExtension::decode(channel.extension.as_slice())
-            .map_err(|e| decode("chaincode header extension", e))?;
-        return extension
-            .chaincode_id
-            .map(|id| id.name)
-            .filter(|n| !n.is_empty())
-            .ok_or_else(|| LedgerError("the proposal names no chaincode".into()));
-    }
-    Ok(name)
+        .filter(|n| !n.is_empty())
+        .ok_or_else(|| LedgerError("the proposal's header names no chaincode".into()))
 }
 
 /// A [`Contract`] served to a Fabric peer.
 pub struct FabricChaincode<C> {
     contract: C,
+    clock_tolerance: Duration,
 }
 
 impl<C: Contract> FabricChaincode<C> {
-    pub fn new(contract: C) -> Self {
-        FabricChaincode { contract }
+    pub fn new(contract: C, clock_tolerance: Duration) -> Self {
+        FabricChaincode {
+            contract,
+            clock_tolerance,
+        }
     }
 }
 
@@ -277,7 +285,7 @@ impl<C: Contract + 'static> Chaincode for FabricChaincode<C> {
     /// Runs the transaction and logs one line of where its time went (see [`CallTimings`]).
     async fn invoke(&self, stub: ChaincodeStub) -> Response {
         let started = Instant::now();
-        let ledger = StubLedger::new(&stub);
+        let ledger = StubLedger::new(&stub, self.clock_tolerance);
         let result = self.contract.invoke(&ledger, stub.get_args()).await;
         let function = stub
             .get_args()
@@ -309,13 +317,16 @@ impl<C: Contract + 'static> Chaincode for FabricChaincode<C> {
 pub struct ServerConfig {
     pub chaincode_id: String,
     pub address: String,
+    /// How far a proposal's stamp may be from this host's clock.
+    pub clock_tolerance: Duration,
 }
 
 impl ServerConfig {
     /// `CORE_CHAINCODE_ID_NAME` (the package id; `CHAINCODE_ID` is accepted too) and
     /// `CHAINCODE_SERVER_ADDRESS` (default `0.0.0.0:9999`). TLS variables are refused because
     /// fabric-shim 0.1.1 serves plaintext gRPC only: the peer's connection.json must say
-    /// `"tls_required": false`.
+    /// `"tls_required": false`. `SKILLCHAIN_CLOCK_TOLERANCE_SECONDS` (default 30) bounds how far
+    /// a proposal's stamp may be from this host's clock.
     pub fn from_env(get: impl Fn(&str) -> Option<String>) -> Result<ServerConfig, String> {
         let chaincode_id = get("CORE_CHAINCODE_ID_NAME")
             .or_else(|| get("CHAINCODE_ID"))
@@ -331,9 +342,17 @@ impl ServerConfig {
         if let Some((key, _)) = tls {
             return Err(format!("{key}=false asks for TLS, which fabric-shim 0.1.1 does not serve; set it to true and tls_required to false in connection.json"));
         }
+        let clock_tolerance = match get("SKILLCHAIN_CLOCK_TOLERANCE_SECONDS").filter(|v| !v.is_empty()) {
+            None => DEFAULT_CLOCK_TOLERANCE,
+            Some(v) => match v.trim().parse::<u64>() {
+                Ok(s) if (1..=900).contains(&s) => Duration::from_secs(s),
+                _ => return Err(format!("SKILLCHAIN_CLOCK_TOLERANCE_SECONDS={v:?}: give whole seconds from 1 to 900 (the peer's own window)")),
+            },
+        };
         Ok(ServerConfig {
             chaincode_id,
             address,
+            clock_tolerance,
         })
     }
 }
@@ -398,9 +417,13 @@ pub async fn serve<C: Contract + 'static>(contract: C) -> Result<(), String> {
     let server = fabric_shim::Server::new(config.chaincode_id, &config.address)
         .map_err(|e| e.to_string())?;
     let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-    let serving = server.serve_with_listener(FabricChaincode::new(contract), listener, async {
-        let _ = stopped.await;
-    });
+    let serving = server.serve_with_listener(
+        FabricChaincode::new(contract, config.clock_tolerance),
+        listener,
+        async {
+            let _ = stopped.await;
+        },
+    );
     tokio::pin!(serving);
     tokio::select! {
         result = &mut serving => return result.map_err(|e| e.to_string()),
@@ -472,7 +495,7 @@ mod tests {
     }
 
     #[test]
-    fn reads_the_target_chaincode_of_a_proposal() {
+    fn reads_the_target_chaincode_of_a_proposal_from_its_header() {
         assert_eq!(
             proposal_target(&proposal("oracle", "oracle")).unwrap(),
             "oracle"
@@ -481,14 +504,24 @@ mod tests {
             proposal_target(&proposal("", "planner")).unwrap(),
             "planner"
         );
-        assert!(proposal_target(&proposal("", ""))
+        assert!(proposal_target(&proposal("planner", ""))
             .unwrap_err()
             .0
-            .contains("names no chaincode"));
+            .contains("header names no chaincode"));
         assert!(proposal_target(b"\xff\xff")
             .unwrap_err()
             .0
             .contains("cannot decode the proposal"));
+    }
+
+    /// The spoof found live: the peer routes by the header (`planner`), the spec says `oracle`.
+    /// Read from the spec, a direct AssignPlan passed as the oracle chaincode's call.
+    #[test]
+    fn a_spec_that_names_another_chaincode_than_the_header_does_not_count() {
+        assert_eq!(
+            proposal_target(&proposal("oracle", "planner")).unwrap(),
+            "planner"
+        );
     }
 
     #[tokio::test]
@@ -524,7 +557,8 @@ mod tests {
             config,
             ServerConfig {
                 chaincode_id: "oracle_1:ab".into(),
-                address: "127.0.0.1:7052".into()
+                address: "127.0.0.1:7052".into(),
+                clock_tolerance: DEFAULT_CLOCK_TOLERANCE,
             }
         );
         assert_eq!(
@@ -536,6 +570,16 @@ mod tests {
         assert!(ServerConfig::from_env(env(&[]))
             .unwrap_err()
             .contains("CORE_CHAINCODE_ID_NAME"));
+        let tolerance = ServerConfig::from_env(env(&[
+            ("CORE_CHAINCODE_ID_NAME", "x:1"),
+            ("SKILLCHAIN_CLOCK_TOLERANCE_SECONDS", "5"),
+        ]));
+        assert_eq!(tolerance.unwrap().clock_tolerance, Duration::from_secs(5));
+        let bad = ServerConfig::from_env(env(&[
+            ("CORE_CHAINCODE_ID_NAME", "x:1"),
+            ("SKILLCHAIN_CLOCK_TOLERANCE_SECONDS", "0"),
+        ]));
+        assert!(bad.unwrap_err().contains("1 to 900"));
         let tls = ServerConfig::from_env(env(&[
             ("CORE_CHAINCODE_ID_NAME", "x:1"),
             ("CHAINCODE_TLS_DISABLED", "false"),

@@ -34,6 +34,10 @@ pub const USER: Principal = Principal {
     role: "user",
     msp: USERS_MSP,
 };
+pub const USERS_ADMIN: Principal = Principal {
+    role: "admin",
+    msp: USERS_MSP,
+};
 pub const ORACLE: Principal = Principal {
     role: "oracle",
     msp: ORACLE_MSP,

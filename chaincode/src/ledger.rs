@@ -6,10 +6,11 @@
 //! contracts therefore buffer their writes in a [`WriteSet`] and flush it once, after every check
 //! has passed, which is also why a refused call writes nothing.
 
-use crate::time::Timestamp;
+use crate::time::{Clocks, Timestamp};
 use async_trait::async_trait;
 use std::collections::BTreeMap;
 use std::fmt;
+use std::time::Duration;
 
 /// A failure of the ledger itself (peer, protocol, encoding), as opposed to a refused call.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -117,12 +118,39 @@ pub trait Ledger: Send + Sync {
     ) -> Result<ChaincodeReply, LedgerError>;
     fn caller(&self) -> Result<Caller, LedgerError>;
     fn tx_id(&self) -> String;
-    fn tx_timestamp(&self) -> Result<Timestamp, LedgerError>;
+    /// The timestamp the client stamped on its proposal, unchecked (see [`Ledger::clocks`]).
+    fn proposal_timestamp(&self) -> Result<Timestamp, LedgerError>;
+    /// The endorsing peer's clock, one reading per transaction; read only to refuse.
+    fn peer_clock(&self) -> Timestamp;
+    /// How far the proposal's stamp may be from [`Ledger::peer_clock`].
+    fn clock_tolerance(&self) -> Duration;
+    /// The transaction's clocks, or a refusal when its stamp is outside 1970–9999 or further
+    /// from the peer's clock than the tolerance (see [`crate::time`]).
+    fn clocks(&self) -> Result<Clocks, LedgerError> {
+        Clocks::check(
+            self.proposal_timestamp()?,
+            self.peer_clock(),
+            self.clock_tolerance(),
+        )
+        .map_err(LedgerError)
+    }
+    /// The time the transaction writes: its checked stamp.
+    fn tx_timestamp(&self) -> Result<Timestamp, LedgerError> {
+        Ok(self.clocks()?.stamped)
+    }
     /// Sets the transaction's one chaincode event (a later call replaces it).
     fn set_event(&self, name: &str, payload: Vec<u8>) -> Result<(), LedgerError>;
     /// The chaincode the client's signed proposal targets: the outermost chaincode of a
     /// chaincode-to-chaincode call, which is how a callee knows who called it.
     fn proposal_chaincode(&self) -> Result<String, LedgerError>;
+}
+
+/// The last attribute of a composite key (a record's id), empty for a key with none.
+pub fn last_attribute(key: &str) -> &str {
+    key.trim_end_matches('\u{0}')
+        .rsplit('\u{0}')
+        .next()
+        .unwrap_or_default()
 }
 
 /// Fabric's composite key: `U+0000 objectType U+0000 attr U+0000 ...`. Attributes never contain

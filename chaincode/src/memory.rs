@@ -13,13 +13,14 @@
 
 use crate::contract::Contract;
 use crate::ledger::{composite_key, Caller, ChaincodeReply, KeyChange, Ledger, LedgerError, Page};
-use crate::time::Timestamp;
+use crate::time::{Timestamp, DEFAULT_CLOCK_TOLERANCE};
 use crate::{OracleContract, PlannerContract};
 use async_trait::async_trait;
 use sha2::{Digest, Sha256};
 use skillchain_plan::Catalog;
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 /// A committed chaincode event.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -87,6 +88,8 @@ struct Committed {
     events: Vec<Event>,
     tx_count: u64,
     now: Timestamp,
+    /// How far the next proposals' stamps are from the peers' clock (`now`), in seconds.
+    client_skew: i64,
 }
 
 /// A channel with deployed chaincodes.
@@ -100,6 +103,7 @@ pub struct MemoryNetwork {
 struct TxContext {
     tx_id: String,
     timestamp: Timestamp,
+    peer_clock: Timestamp,
     caller: Caller,
     proposal_chaincode: String,
     writes: Mutex<PendingWrites>,
@@ -160,13 +164,20 @@ impl MemoryNetwork {
             .insert(name.to_string(), contract);
     }
 
-    /// Sets the timestamp the next transactions carry.
+    /// Sets the peers' clock, which the next transactions are stamped with (see
+    /// [`MemoryNetwork::set_client_skew`]).
     pub fn set_time(&self, now: Timestamp) {
         self.committed.lock().unwrap().now = now;
     }
 
     pub fn now(&self) -> Timestamp {
         self.committed.lock().unwrap().now
+    }
+
+    /// Stamps the next proposals `seconds` off the peers' clock (negative: behind it), as a
+    /// client whose clock is wrong, or an attacker's, would; 0 again for an honest client.
+    pub fn set_client_skew(&self, seconds: i64) {
+        self.committed.lock().unwrap().client_skew = seconds;
     }
 
     /// Moves the clock forward.
@@ -195,15 +206,19 @@ impl MemoryNetwork {
         caller: &Caller,
         args: Vec<Vec<u8>>,
     ) -> TxResult {
-        let (tx_id, timestamp) = {
+        let (tx_id, timestamp, peer_clock) = {
             let mut committed = self.committed.lock().unwrap();
             committed.tx_count += 1;
             let digest = Sha256::digest(format!("memory-tx-{}", committed.tx_count));
-            (hex(&digest), committed.now)
+            let now = committed.now;
+            let stamped =
+                Timestamp::new(now.seconds.saturating_add(committed.client_skew), now.nanos);
+            (hex(&digest), stamped, now)
         };
         let context = TxContext {
             tx_id: tx_id.clone(),
             timestamp,
+            peer_clock,
             caller: caller.clone(),
             proposal_chaincode: chaincode.to_string(),
             writes: Mutex::new(BTreeMap::new()),
@@ -421,8 +436,16 @@ impl Ledger for MemoryTx<'_> {
         self.context.tx_id.clone()
     }
 
-    fn tx_timestamp(&self) -> Result<Timestamp, LedgerError> {
+    fn proposal_timestamp(&self) -> Result<Timestamp, LedgerError> {
         Ok(self.context.timestamp)
+    }
+
+    fn peer_clock(&self) -> Timestamp {
+        self.context.peer_clock
+    }
+
+    fn clock_tolerance(&self) -> Duration {
+        DEFAULT_CLOCK_TOLERANCE
     }
 
     fn set_event(&self, name: &str, payload: Vec<u8>) -> Result<(), LedgerError> {

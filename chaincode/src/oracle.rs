@@ -11,10 +11,12 @@
 
 use crate::committee::{self, Finalize, OracleMode, RequestCommittee};
 use crate::contract::{
-    check_id, decode, json, page_size, Args, Contract, ListPage, Outcome, Refusal,
+    check_id, decode, json, not_before, page_size, Args, Contract, ListPage, Outcome, Refusal,
 };
-use crate::identity::{require, require_member, FLEET_ADMIN, ORACLE, ORACLE_ADMIN, USER};
-use crate::ledger::{composite_key, Ledger, WriteSet};
+use crate::identity::{
+    require, require_member, FLEET_ADMIN, ORACLE, ORACLE_ADMIN, USER, USERS_ADMIN,
+};
+use crate::ledger::{composite_key, last_attribute, Ledger, WriteSet};
 use crate::planner::JobUpdate;
 use crate::refuse;
 use crate::report::{report_of, verify, Context, Decision, ProviderRegistration, Report};
@@ -34,6 +36,11 @@ pub const MAX_REQUEST_TIMEOUT_SECONDS: u64 = 7 * 24 * 3600;
 
 const REQUEST: &str = "request";
 const REQUEST_BY_STATUS: &str = "requestByStatus";
+/// `openRequest/{requesterMsp}/{requester}/{id}` while the request is PENDING: what a requester's
+/// quota counts.
+const OPEN_REQUEST: &str = "openRequest";
+/// The users' admin's limit of open requests per requester (`SetRequestQuota`); absent: none.
+const REQUEST_QUOTA: &str = "requestQuota";
 const REPORT: &str = "report";
 const PROVIDER: &str = "provider";
 const REPUTATION: &str = "reputation";
@@ -153,7 +160,7 @@ impl Default for OracleContract {
 }
 
 /// The functions of the contract, as the peer CLI calls them.
-pub const ORACLE_FUNCTIONS: [&str; 15] = [
+pub const ORACLE_FUNCTIONS: [&str; 16] = [
     "SubmitIntent",
     "SubmitPlan",
     "GetRequest",
@@ -169,6 +176,7 @@ pub const ORACLE_FUNCTIONS: [&str; 15] = [
     "FinalizePlan",
     "SetConditions",
     "GetConditions",
+    "SetRequestQuota",
 ];
 
 #[async_trait]
@@ -192,6 +200,7 @@ impl Contract for OracleContract {
             "FinalizePlan" => self.finalize_plan(ledger, rest).await,
             "SetConditions" => self.set_conditions(ledger, rest).await,
             "GetConditions" => get_conditions(ledger, rest).await,
+            "SetRequestQuota" => set_request_quota(ledger, rest).await,
             other => {
                 return Err(format!(
                     "unknown function {other:?}; the oracle chaincode has {}",
@@ -205,6 +214,13 @@ impl Contract for OracleContract {
 
 fn request_key(id: &str) -> String {
     composite_key(REQUEST, &[id])
+}
+
+fn open_request_key(request: &Request) -> String {
+    composite_key(
+        OPEN_REQUEST,
+        &[&request.requester_msp, &request.requester, &request.id],
+    )
 }
 
 fn status_key(request: &Request) -> String {
@@ -231,7 +247,12 @@ fn store_request(writes: &mut WriteSet, before: Option<&Request>, request: &Requ
     if let Some(before) = before {
         if before.status != request.status {
             writes.delete(status_key(before));
+            if before.status == RequestStatus::Pending {
+                writes.delete(open_request_key(before));
+            }
         }
+    } else {
+        writes.put(open_request_key(request), Vec::new());
     }
     writes.put(status_key(request), request.id.as_bytes().to_vec());
     writes.put_json(request_key(&request.id), request);
@@ -280,6 +301,7 @@ async fn submit_intent(
     require(&caller, USER, "submit an intent")?;
     let intent = check_intent(&args[0])?;
     let now = ledger.tx_timestamp()?;
+    check_quota(ledger, &caller.msp_id, &caller.enrollment_id).await?;
     let settings = committee::load_settings(ledger).await?;
     let committee = match settings.mode {
         OracleMode::Report => None,
@@ -289,6 +311,13 @@ async fn submit_intent(
             now,
         )?),
     };
+    // A committee's round may run to its last reveal deadline: expiry never cuts it short.
+    let expires_at = committee
+        .as_ref()
+        .map(RequestCommittee::last_reveal_deadline)
+        .map_or(now.plus_seconds(timeout_seconds), |last| {
+            last.max(now.plus_seconds(timeout_seconds))
+        });
     let request = Request {
         id: ledger.tx_id(),
         intent: intent.to_string(),
@@ -297,7 +326,7 @@ async fn submit_intent(
         requester_msp: caller.msp_id.clone(),
         status: RequestStatus::Pending,
         created_at: now,
-        expires_at: now.plus_seconds(timeout_seconds),
+        expires_at,
         plan: None,
         winner: None,
         planned_tx_id: None,
@@ -314,6 +343,50 @@ async fn submit_intent(
     Ok(payload)
 }
 
+/// Refuses a requester who already has as many PENDING requests as the users' admin allows.
+/// Without a quota nothing is read; with one, the requester's open requests are a range read,
+/// so that requester's submissions in one block collide (one commits, the others retry).
+async fn check_quota(ledger: &dyn Ledger, msp: &str, requester: &str) -> Outcome<()> {
+    let Some(bytes) = ledger.get_state(&composite_key(REQUEST_QUOTA, &[])).await? else {
+        return Ok(());
+    };
+    let quota: usize = decode("request quota", &bytes)?;
+    let open = ledger
+        .get_by_partial_key(OPEN_REQUEST, &[msp, requester])
+        .await?
+        .len();
+    if open >= quota {
+        refuse!(
+            "{requester} of {msp} already has {open} requests waiting for a plan, the most the users' admin allows ({quota}); submit again once one is planned or has failed"
+        );
+    }
+    Ok(())
+}
+
+/// SetRequestQuota(maxOpen): the most PENDING requests one requester may have; empty: no limit.
+async fn set_request_quota(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["maxOpen"])?;
+    require(&ledger.caller()?, USERS_ADMIN, "set the request quota")?;
+    let text = a.text(0, "maxOpen")?.trim();
+    let key = composite_key(REQUEST_QUOTA, &[]);
+    let mut writes = WriteSet::default();
+    let quota = if text.is_empty() {
+        writes.delete(key);
+        None
+    } else {
+        let quota = match text.parse::<usize>() {
+            Ok(n) if (1..=1_000_000).contains(&n) => n,
+            _ => {
+                refuse!("maxOpen {text:?} is not a count: give 1 to 1000000, or empty for no limit")
+            }
+        };
+        writes.put_json(key, &quota);
+        Some(quota)
+    };
+    writes.flush(ledger).await?;
+    json(&serde_json::json!({ "maxOpenRequests": quota }))
+}
+
 async fn load_providers(ledger: &dyn Ledger) -> Outcome<BTreeMap<String, ProviderRecord>> {
     let mut providers = BTreeMap::new();
     for (_, bytes) in ledger.get_by_partial_key(PROVIDER, &[]).await? {
@@ -326,13 +399,10 @@ async fn load_providers(ledger: &dyn Ledger) -> Outcome<BTreeMap<String, Provide
 async fn load_reputations(ledger: &dyn Ledger) -> Outcome<BTreeMap<String, Reputation>> {
     let mut reputations = BTreeMap::new();
     for (key, bytes) in ledger.get_by_partial_key(REPUTATION, &[]).await? {
-        let provider = key
-            .trim_matches('\u{0}')
-            .rsplit('\u{0}')
-            .next()
-            .unwrap_or_default()
-            .to_string();
-        reputations.insert(provider, decode("reputation", &bytes)?);
+        reputations.insert(
+            last_attribute(&key).to_string(),
+            decode("reputation", &bytes)?,
+        );
     }
     Ok(reputations)
 }
@@ -633,26 +703,27 @@ async fn list_requests(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>
     let status = a.text(0, "status")?.trim();
     let size = page_size(a.text(1, "pageSize")?)?;
     let bookmark = a.text(2, "bookmark")?;
-    let mut requests = Vec::new();
-    let page = if status.is_empty() {
+    let mut list = ListPage::new(Vec::new(), String::new());
+    if status.is_empty() {
         let page = ledger
             .get_by_partial_key_page(REQUEST, &[], size, bookmark)
             .await?;
-        for (_, bytes) in &page.entries {
-            requests.push(decode::<Request>("request", bytes)?);
+        for (key, bytes) in &page.entries {
+            list.push(last_attribute(key), decode::<Request>("request", bytes));
         }
-        page
+        list.bookmark = page.bookmark;
     } else {
         let status = RequestStatus::parse(status)?;
         let page = ledger
             .get_by_partial_key_page(REQUEST_BY_STATUS, &[status.as_str()], size, bookmark)
             .await?;
         for (_, id) in &page.entries {
-            requests.push(load_request(ledger, &String::from_utf8_lossy(id)).await?);
+            let id = String::from_utf8_lossy(id);
+            list.push(&id, load_request(ledger, &id).await);
         }
-        page
-    };
-    json(&ListPage::new(requests, page.bookmark))
+        list.bookmark = page.bookmark;
+    }
+    json(&list)
 }
 
 async fn get_reputations(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
@@ -716,12 +787,14 @@ async fn expire_request(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8
             before.status.as_str()
         );
     }
-    let now = ledger.tx_timestamp()?;
-    if now <= before.expires_at {
+    let clocks = ledger.clocks()?;
+    not_before(&clocks, before.created_at, "the request it expires")?;
+    if !clocks.passed(before.expires_at) {
         refuse!(
-            "request {id} expires at {}, {} s from now ({now}); it is still waiting for a plan",
+            "request {id} expires at {}, {} s from now by this peer's clock ({}); it is still waiting for a plan",
             before.expires_at,
-            now.seconds_until(before.expires_at)
+            clocks.peer.seconds_until(before.expires_at),
+            clocks.peer
         );
     }
     let reason = format!(

@@ -38,15 +38,17 @@
 //! robot type do read the same robot range when a run starts, as they must.
 
 use crate::contract::{
-    check_id, decode, json, page_size, Args, Contract, ListPage, Outcome, Refusal,
+    check_id, decode, json, not_before, page_size, Args, Contract, ListPage, Outcome, Refusal,
 };
 use crate::identity::{require, require_either, require_member, FLEET_ADMIN, ORACLE, ROBOT};
 use crate::ledger::{composite_key, Caller, Ledger, WriteSet};
 use crate::refuse;
-use crate::time::Timestamp;
+use crate::time::{Clocks, Timestamp};
 use async_trait::async_trait;
 use serde::{Deserialize, Serialize};
-use skillchain_plan::{parse_plan, Catalog, RobotType, Skill};
+use skillchain_plan::{
+    parse_plan, Catalog, RobotType, Skill, DEFAULT_MAX_PLAN_STEPS, MAX_PLAN_STEPS,
+};
 use std::collections::{BTreeMap, BTreeSet};
 
 /// Deadline of a skill registered without one.
@@ -57,6 +59,10 @@ pub const MAX_DEADLINE_SECONDS: u64 = 7 * 24 * 3600;
 pub const MAX_STEP_ATTEMPTS: usize = 3;
 /// Largest `resultJson` of `CompleteTask`.
 pub const MAX_RESULT_BYTES: usize = 16 << 10;
+/// Most bytes of results one job may hold, all steps together: every step rewrites the whole
+/// job, which must stay far below the orderer's block limit (10 MB). Results only, so that a
+/// robot refused for a long result can always report a short one.
+pub const MAX_JOB_RESULT_BYTES: usize = 256 << 10;
 /// Largest `reason` of `FailTask`.
 pub const MAX_REASON_BYTES: usize = 1 << 10;
 
@@ -66,6 +72,8 @@ const ROBOT_INDEX: &str = "robotIndex";
 const JOB: &str = "job";
 const JOB_BY_STATUS: &str = "jobByStatus";
 const QUEUE: &str = "queue";
+/// The fleet admin's plan-length limit (`SetPlanLimit`); absent: the catalog's default.
+const PLAN_LIMIT: &str = "planLimit";
 
 /// A skill of a robot type, with how long one execution may take.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -78,6 +86,10 @@ pub struct SkillSpec {
     pub description: String,
     #[serde(default = "default_deadline")]
     pub deadline_seconds: u64,
+    /// The words an intent uses for the skill (the catalog planner's; optional, and records
+    /// written before phrases existed have none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub phrases: Vec<String>,
 }
 
 fn default_deadline() -> u64 {
@@ -318,10 +330,11 @@ impl Default for PlannerContract {
 }
 
 /// The functions of the contract, as the peer CLI calls them.
-pub const PLANNER_FUNCTIONS: [&str; 11] = [
+pub const PLANNER_FUNCTIONS: [&str; 12] = [
     "RegisterRobot",
     "SetRobotAvailability",
     "GetCatalog",
+    "SetPlanLimit",
     "ListRobots",
     "GetRobot",
     "AssignPlan",
@@ -341,6 +354,7 @@ impl Contract for PlannerContract {
             "RegisterRobot" => register_robot(ledger, rest).await,
             "SetRobotAvailability" => set_robot_availability(ledger, rest).await,
             "GetCatalog" => get_catalog(ledger, rest).await,
+            "SetPlanLimit" => set_plan_limit(ledger, rest).await,
             "ListRobots" => list_robots(ledger, rest).await,
             "GetRobot" => get_robot(ledger, rest).await,
             "AssignPlan" => self.assign_plan(ledger, rest).await,
@@ -376,6 +390,8 @@ fn queue_key(robot_type: &str, robot_id: &str, since: Timestamp, request_id: &st
 /// own changes, which Fabric's ledger does not show it.
 struct Scheduler<'a> {
     ledger: &'a dyn Ledger,
+    /// The transaction's clocks; `now` is their stamp, the time it writes.
+    clocks: Clocks,
     now: Timestamp,
     types: BTreeMap<String, Option<RobotTypeRecord>>,
     robots: BTreeMap<String, Robot>,
@@ -393,9 +409,11 @@ struct Scheduler<'a> {
 
 impl<'a> Scheduler<'a> {
     fn new(ledger: &'a dyn Ledger) -> Outcome<Self> {
+        let clocks = ledger.clocks()?;
         Ok(Scheduler {
             ledger,
-            now: ledger.tx_timestamp()?,
+            clocks,
+            now: clocks.stamped,
             types: BTreeMap::new(),
             robots: BTreeMap::new(),
             stored_robot_type: BTreeMap::new(),
@@ -932,6 +950,7 @@ fn parse_robot_type(name: &str, skills_json: &str) -> Outcome<RobotTypeRecord> {
                 parameter: String::new(),
                 description: String::new(),
                 deadline_seconds: DEFAULT_DEADLINE_SECONDS,
+                phrases: Vec::new(),
             },
             SkillInput::Spec(spec) => spec,
         })
@@ -953,6 +972,7 @@ fn parse_robot_type(name: &str, skills_json: &str) -> Outcome<RobotTypeRecord> {
     };
     Catalog {
         robot_types: vec![catalog_entry(&record)],
+        max_plan_steps: None,
     }
     .validate()
     .map_err(|e| Refusal(e.to_string()))?;
@@ -960,7 +980,8 @@ fn parse_robot_type(name: &str, skills_json: &str) -> Outcome<RobotTypeRecord> {
 }
 
 /// The `skillsJson` argument of `RegisterRobot` for a catalog's robot type: its role and
-/// skills, each with `deadlineSeconds` when given (none: the planner's default deadline).
+/// skills, each with `deadlineSeconds` when given (none: the planner's default deadline) and its
+/// `phrases` when it has any.
 pub fn skills_json(robot_type: &RobotType, deadline_seconds: Option<u64>) -> String {
     let skills: Vec<serde_json::Value> = robot_type
         .skills
@@ -969,6 +990,9 @@ pub fn skills_json(robot_type: &RobotType, deadline_seconds: Option<u64>) -> Str
             let mut skill = serde_json::json!({"name": s.name, "parameter": s.parameter, "description": s.description});
             if let Some(d) = deadline_seconds {
                 skill["deadlineSeconds"] = d.into();
+            }
+            if !s.phrases.is_empty() {
+                skill["phrases"] = s.phrases.clone().into();
             }
             skill
         })
@@ -987,6 +1011,7 @@ fn catalog_entry(record: &RobotTypeRecord) -> RobotType {
                 name: s.name.clone(),
                 parameter: s.parameter.clone(),
                 description: s.description.clone(),
+                phrases: s.phrases.clone(),
             })
             .collect(),
         instances: Vec::new(),
@@ -1149,7 +1174,42 @@ fn check_robot_identity(caller: &Caller, robot_id: &str, action: &str) -> Outcom
 async fn get_catalog(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     Args::expect(args, &[])?;
     require_member(&ledger.caller()?)?;
-    json(&serde_json::json!({ "robotTypes": all_robot_types(ledger).await? }))
+    let mut catalog = serde_json::json!({ "robotTypes": all_robot_types(ledger).await? });
+    if let Some(max) = plan_limit(ledger).await? {
+        catalog["maxPlanSteps"] = max.into();
+    }
+    json(&catalog)
+}
+
+/// The plan-length limit the fleet admin set, if any.
+async fn plan_limit(ledger: &dyn Ledger) -> Outcome<Option<usize>> {
+    match ledger.get_state(&composite_key(PLAN_LIMIT, &[])).await? {
+        Some(bytes) => decode("plan limit", &bytes).map(Some),
+        None => Ok(None),
+    }
+}
+
+/// SetPlanLimit(maxSteps): the most steps a plan may have, for the fleet's robots' time; empty
+/// restores the default. The oracle scores longer answers invalid, so they never win.
+async fn set_plan_limit(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["maxSteps"])?;
+    require(&ledger.caller()?, FLEET_ADMIN, "set the plan-length limit")?;
+    let text = a.text(0, "maxSteps")?.trim();
+    let key = composite_key(PLAN_LIMIT, &[]);
+    let mut writes = WriteSet::default();
+    let max = if text.is_empty() {
+        writes.delete(key);
+        DEFAULT_MAX_PLAN_STEPS
+    } else {
+        let max = match text.parse::<usize>() {
+            Ok(n) if (1..=MAX_PLAN_STEPS).contains(&n) => n,
+            _ => refuse!("maxSteps {text:?} is not a step count: give 1 to {MAX_PLAN_STEPS}, or empty for the default {DEFAULT_MAX_PLAN_STEPS}"),
+        };
+        writes.put_json(key, &max);
+        max
+    };
+    writes.flush(ledger).await?;
+    json(&serde_json::json!({ "maxPlanSteps": max }))
 }
 
 async fn list_robots(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
@@ -1199,6 +1259,7 @@ impl PlannerContract {
         let types = all_robot_types(ledger).await?;
         let catalog = Catalog {
             robot_types: types.iter().map(catalog_entry).collect(),
+            max_plan_steps: plan_limit(ledger).await?,
         };
         let plan = parse_plan(&input.plan, &catalog).map_err(|e| {
             Refusal(format!(
@@ -1320,6 +1381,9 @@ async fn current_step(
             current.status.as_str()
         );
     }
+    if let Some(attempt) = job.steps[index].attempts.last() {
+        not_before(&s.clocks, attempt.assigned_at, "the step's assignment")?;
+    }
     Ok((job, index))
 }
 
@@ -1369,7 +1433,18 @@ async fn complete_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>
     step.completed_at = Some(now);
     step.result = Some(result);
     end_attempt(step, now, AttemptOutcome::Completed, None);
-    let robot_type = step.robot_type.clone();
+    let results: usize = job
+        .steps
+        .iter()
+        .filter_map(|s| s.result.as_ref())
+        .map(|r| r.to_string().len())
+        .sum();
+    if results > MAX_JOB_RESULT_BYTES {
+        refuse!(
+            "with this result job {request_id} would hold {results} bytes of results, above the {MAX_JOB_RESULT_BYTES} a job may hold (every step rewrites it): report a shorter result and keep the rest off the ledger (e.g. its hash and where it is stored)"
+        );
+    }
+    let robot_type = job.steps[index].robot_type.clone();
     let last = index + 1 == job.steps.len();
     if last {
         job.status = JobStatus::Completed;
@@ -1451,7 +1526,8 @@ async fn fail_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
 
 async fn expire_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["requestId", "stepIndex"])?;
-    require_member(&ledger.caller()?)?;
+    // Expiry takes a robot out of service: the fleet's own decision, never a user's.
+    require_either(&ledger.caller()?, ROBOT, FLEET_ADMIN, "expire a step")?;
     let request_id = a.text(0, "requestId")?;
     let mut s = Scheduler::new(ledger)?;
     let (mut job, index) = current_step(&mut s, request_id, a.text(1, "stepIndex")?).await?;
@@ -1468,13 +1544,13 @@ async fn expire_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> 
         .last()
         .cloned()
         .ok_or_else(|| Refusal(format!("step {index} has no attempt")))?;
-    if s.now <= attempt.deadline {
+    if !s.clocks.passed(attempt.deadline) {
         refuse!(
-            "step {index} ({}) of job {request_id} is due at {}, {} s from now ({}); it has not expired",
+            "step {index} ({}) of job {request_id} is due at {}, {} s from now by this peer's clock ({}); it has not expired",
             step.label(),
             attempt.deadline,
-            s.now.seconds_until(attempt.deadline),
-            s.now
+            s.clocks.peer.seconds_until(attempt.deadline),
+            s.clocks.peer
         );
     }
     let robot_id = attempt.robot_id.clone();

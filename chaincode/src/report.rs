@@ -9,7 +9,10 @@
 //!   "answers": [                               // exactly one per registered provider, any order
 //!     { "provider": "gpt", "model": "gpt-4o",   // both as registered with RegisterOracle
 //!       "rawAnswer": "Atlas:Navigate;Atlas:Grasp",  // the provider's answer, verbatim
-//!       "latencyMs": 812 },                    // optional, informational
+//!       "latencyMs": 812,                      // optional, informational
+//!       "attempts": 2 },                       // optional, informational: questions asked
+//!                                              // (over 1: the oracle's feedback rounds asked
+//!                                              // again after an invalid or infeasible answer)
 //!     { "provider": "claude", "model": "claude-3-5-sonnet",
 //!       "reason": "timeout",                   // instead of rawAnswer: "timeout" or "error"
 //!       "detail": "no answer within 30 s" }    // optional, at most 1 KiB
@@ -80,6 +83,9 @@ pub struct ReportAnswer {
     pub detail: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub latency_ms: Option<u64>,
+    /// How many times the provider was asked before this answer; never scored.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attempts: Option<u32>,
 }
 
 /// Why a provider has no answer in the report.

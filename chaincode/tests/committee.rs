@@ -16,13 +16,19 @@ fn node(n: usize) -> Caller {
     caller("OracleMSP", &format!("oracle{n}"), Some("oracle"), None)
 }
 
+/// Node `n`'s salt: hex, as the contract requires.
 fn salt(n: usize) -> String {
-    format!("salt-of-node-{n}")
+    format!("5a17{n:04x}")
 }
 
 /// The paper's fleet with each provider bound to its own node, in committee mode with quorum
 /// `quorum` ("" for the default), 30 s to commit and 30 s to reveal.
 async fn committee(quorum: &str) -> Net {
+    committee_with_phases(quorum, "30").await
+}
+
+/// [`committee`] with `seconds` to commit and as many to reveal.
+async fn committee_with_phases(quorum: &str, seconds: &str) -> Net {
     let n = Net::fleet().await;
     for (i, p) in PROVIDERS.iter().enumerate() {
         n.ok(
@@ -37,7 +43,7 @@ async fn committee(quorum: &str) -> Net {
         "oracle",
         &oracle_admin(),
         "SetOracleMode",
-        &["committee", quorum, "30", "30"],
+        &["committee", quorum, seconds, seconds],
     )
     .await;
     n
@@ -223,6 +229,48 @@ async fn every_attack_on_the_commit_reveal_protocol_is_refused_or_penalized() {
     );
 }
 
+/// The fields of a commitment are joined by newlines. With a salt that may hold a newline, a
+/// node committed to `A\nB` could choose, once it saw the others' reveals, to reveal `B` alone
+/// under the salt `salt\nA`: the same bytes hash to the same commitment.
+#[tokio::test]
+async fn a_node_cannot_reveal_a_suffix_of_its_committed_text_by_moving_a_newline_into_the_salt() {
+    let n = committee("").await;
+    let id = n.intent("paint the part").await;
+    // Node 4 commits to two plans, one per line, and the others to the truth.
+    let both = format!("{ADVERSARY}\n{TRUTH}");
+    n.commit(&id, 4, &both).await;
+    for node_number in 1..=3 {
+        n.commit(&id, node_number, TRUTH).await;
+    }
+    let shifted_salt = format!("{}\n{ADVERSARY}", salt(4));
+    assert_eq!(
+        commitment_of(&id, "oracle4", &shifted_salt, TRUTH),
+        commitment_of(&id, "oracle4", &salt(4), &both),
+        "the ambiguity this test is about"
+    );
+    n.refused(
+        "oracle",
+        &node(4),
+        "RevealAnswer",
+        &[&id, TRUTH, &shifted_salt],
+        "the salt must be 1 to 256 hex digits",
+    )
+    .await;
+    // Any other character outside 0-9, a-f is refused too, with what to send instead.
+    n.refused(
+        "oracle",
+        &node(4),
+        "RevealAnswer",
+        &[&id, &both, "not hex"],
+        "such as 32 random hex digits",
+    )
+    .await;
+    // What it committed to, it can still reveal.
+    n.reveal(&id, 4, &both).await;
+    let request = n.request(&id).await;
+    assert_eq!(request["reveals"][0]["rawAnswer"], both.as_str());
+}
+
 #[tokio::test]
 async fn below_the_quorum_the_request_fails_with_the_reason() {
     let n = committee("3").await;
@@ -305,4 +353,72 @@ async fn committee_mode_is_set_by_the_oracle_admin_and_applies_to_later_requests
     let later = n.intent("back in report mode").await;
     assert!(n.request(&later).await.get("committee").is_none());
     assert!(n.request(&id).await["committee"].is_object());
+}
+
+/// A committee node's clock ends no phase and stretches none: a stamp ahead does not close the
+/// commit phase early (to reveal, or finalize, before the others committed), a stamp behind does
+/// not reopen it (to commit after seeing the reveals). Both were accepted when the phases were
+/// judged by the stamp alone.
+#[tokio::test]
+async fn a_nodes_clock_neither_ends_a_phase_early_nor_stretches_it() {
+    let n = committee("").await;
+    let id = n.intent("paint the part").await;
+    for node in 1..=3 {
+        n.commit(&id, node, TRUTH).await;
+    }
+    n.net.advance(20);
+    n.net.set_client_skew(29);
+    n.refused(
+        "oracle",
+        &node(1),
+        "RevealAnswer",
+        &[&id, TRUTH, &salt(1)],
+        "the commit phase of request",
+    )
+    .await;
+    n.refused(
+        "oracle",
+        &node(2),
+        "FinalizePlan",
+        &[&id],
+        "is still in its commit phase",
+    )
+    .await;
+    n.net.advance(11);
+    n.net.set_client_skew(-20);
+    let late = commitment_of(&id, "oracle4", &salt(4), ADVERSARY);
+    n.refused(
+        "oracle",
+        &node(4),
+        "CommitAnswer",
+        &[&id, &late],
+        "the commit phase of request",
+    )
+    .await;
+    n.net.set_client_skew(0);
+    n.reveal(&id, 1, TRUTH).await;
+}
+
+/// A committee round may take longer than the request timeout: the request never expires before
+/// its last reveal deadline, so expiry cannot cut a round short.
+#[tokio::test]
+async fn a_committee_request_expires_no_earlier_than_its_last_reveal_deadline() {
+    let n = committee_with_phases("", "900").await;
+    let id = n.intent("paint the part").await;
+    let request = n.request(&id).await;
+    assert_eq!(
+        request["expiresAt"], "2026-06-18T08:18:16Z",
+        "30 min after submission, not 10"
+    );
+    n.net.advance(601);
+    n.refused(
+        "oracle",
+        &user(),
+        "ExpireRequest",
+        &[&id],
+        "it is still waiting for a plan",
+    )
+    .await;
+    n.net.advance(1200);
+    n.ok("oracle", &user(), "ExpireRequest", &[&id]).await;
 }

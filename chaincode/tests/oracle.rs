@@ -253,6 +253,49 @@ async fn a_provider_that_timed_out_is_listed_with_its_reason_and_scored_as_an_em
 }
 
 #[tokio::test]
+async fn the_attempts_an_answer_took_are_kept_in_the_report_and_never_scored() {
+    let answers = [
+        ("claude", Some(OTHER)),
+        ("gemini", Some(GT)),
+        ("gpt", Some(GT)),
+        ("mistral", Some(GT)),
+    ];
+    let plain = Net::fleet().await;
+    let id = plain.intent("paint and photograph").await;
+    let report = plain.honest_report(&id, &answers).await;
+    plain
+        .ok(
+            "oracle",
+            &oracle_node(),
+            "SubmitPlan",
+            &[&id, &report.to_string()],
+        )
+        .await;
+
+    let with_attempts = Net::fleet().await;
+    let id = with_attempts.intent("paint and photograph").await;
+    let mut report = with_attempts.honest_report(&id, &answers).await;
+    report["answers"][0]["attempts"] = 2.into();
+    report["answers"][1]["attempts"] = 1.into();
+    with_attempts
+        .ok(
+            "oracle",
+            &oracle_node(),
+            "SubmitPlan",
+            &[&id, &report.to_string()],
+        )
+        .await;
+    let request = with_attempts.request(&id).await;
+    assert_eq!(request["report"]["submitted"]["answers"][0]["attempts"], 2);
+    assert_eq!(request["winner"], "gemini");
+    assert_eq!(
+        with_attempts.reputations().await,
+        plain.reputations().await,
+        "attempts change no score"
+    );
+}
+
+#[tokio::test]
 async fn reputations_carry_over_and_weigh_later_rounds() {
     let n = Net::fleet().await;
     // Round 1: claude alone disagrees and loses reputation.
@@ -787,4 +830,62 @@ async fn unknown_functions_name_the_real_ones() {
         "{}",
         r.error()
     );
+}
+
+/// One user cannot make the providers plan without end: the users' admin bounds how many of a
+/// requester's requests may wait for a plan at once, and a request planned or failed frees its
+/// slot.
+#[tokio::test]
+async fn the_users_admin_bounds_each_requesters_open_requests() {
+    let n = Net::fleet().await;
+    let users_admin = caller("UsersMSP", "admin", Some("admin"), None);
+    for who in [user(), fleet_admin()] {
+        n.refused(
+            "oracle",
+            &who,
+            "SetRequestQuota",
+            &["2"],
+            "may set the request quota",
+        )
+        .await;
+    }
+    n.refused(
+        "oracle",
+        &users_admin,
+        "SetRequestQuota",
+        &["0"],
+        "give 1 to 1000000, or empty for no limit",
+    )
+    .await;
+    let r = n
+        .ok("oracle", &users_admin, "SetRequestQuota", &["2"])
+        .await;
+    assert_eq!(r.json()["maxOpenRequests"], 2);
+    let first = n.intent("paint the chassis").await;
+    n.intent("weld the plates").await;
+    n.refused(
+        "oracle",
+        &user(),
+        "SubmitIntent",
+        &["photograph the crate"],
+        "already has 2 requests waiting for a plan, the most the users' admin allows (2)",
+    )
+    .await;
+    // Another requester has a quota of its own.
+    let other = caller("UsersMSP", "user2", Some("user"), None);
+    n.ok("oracle", &other, "SubmitIntent", &["photograph the crate"])
+        .await;
+    // A request planned frees its requester's slot.
+    let report = n.honest_report(&first, &all_answer(GT)).await;
+    n.ok(
+        "oracle",
+        &oracle_node(),
+        "SubmitPlan",
+        &[&first, &report.to_string()],
+    )
+    .await;
+    n.intent("photograph the crate").await;
+    let r = n.ok("oracle", &users_admin, "SetRequestQuota", &[""]).await;
+    assert_eq!(r.json()["maxOpenRequests"], serde_json::Value::Null);
+    n.intent("measure the crate").await;
 }

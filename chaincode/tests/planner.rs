@@ -24,7 +24,7 @@ async fn the_catalog_is_derived_from_the_registered_robot_types() {
         assert_eq!(
             parsed.robot(&t.name).unwrap(),
             &without_instances,
-            "same skills, parameters, descriptions and role"
+            "same skills, parameters, descriptions, phrases and role"
         );
     }
     assert_eq!(catalog["robotTypes"][0]["skills"][1]["deadlineSeconds"], 60);
@@ -605,17 +605,19 @@ async fn an_expired_step_is_reassigned_by_the_transaction_clock_and_the_late_rob
     let n = Net::fleet().await;
     let (id, _) = n.planned("Atlas:Navigate;Iris:Photograph").await;
     n.net.advance(60);
-    n.refused("planner", &user(), "ExpireTask", &[&id, "0"], &format!("step 0 (Atlas:Navigate) of job {id} is due at 2026-06-18T07:49:16Z, 0 s from now (2026-06-18T07:49:16Z); it has not expired")).await;
+    n.refused("planner", &robot("iris-1"), "ExpireTask", &[&id, "0"], &format!("step 0 (Atlas:Navigate) of job {id} is due at 2026-06-18T07:49:16Z, 0 s from now by this peer's clock (2026-06-18T07:49:16Z); it has not expired")).await;
     n.refused(
         "planner",
-        &user(),
+        &robot("iris-1"),
         "ExpireTask",
         &[&id, "1"],
         "step 1 is not the current step",
     )
     .await;
     n.net.advance(1);
-    let r = n.ok("planner", &user(), "ExpireTask", &[&id, "0"]).await;
+    let r = n
+        .ok("planner", &robot("iris-1"), "ExpireTask", &[&id, "0"])
+        .await;
     let event = r.event.unwrap();
     assert_eq!(event.name, "TaskAssigned");
     assert_eq!(
@@ -661,7 +663,7 @@ async fn a_waiting_step_has_no_deadline_to_expire() {
     n.net.advance(3600);
     n.refused(
         "planner",
-        &user(),
+        &fleet_admin(),
         "ExpireTask",
         &[&waiting, "0"],
         "is WAITING; only an ASSIGNED step has a deadline",
@@ -941,4 +943,116 @@ async fn steps_waiting_for_a_robot_leaving_service_go_to_one_in_service() {
     n.complete(&c, 0).await;
     assert_eq!(n.assignee(&d, 0).await, "atlas-2");
     assert_eq!(n.job(&e).await["steps"][0]["status"], "WAITING");
+}
+
+/// Every step rewrites the whole job: results that add up past the cap are refused with what to
+/// do, long before the job's record could outgrow an orderer's block.
+#[tokio::test]
+async fn a_job_cannot_grow_past_its_cap_one_result_at_a_time() {
+    let n = Net::fleet().await;
+    let (id, _) = n.planned(&vec!["Vulcan:Cut"; 20].join(";")).await;
+    let result = format!(r#"{{"log":"{}"}}"#, "x".repeat(16_000));
+    let mut step = 0;
+    let refusal = loop {
+        let r = n
+            .submit(
+                "planner",
+                &robot("vulcan-1"),
+                "CompleteTask",
+                &[&id, &step.to_string(), &result],
+            )
+            .await;
+        match r.result {
+            Ok(_) => step += 1,
+            Err(e) => break e,
+        }
+    };
+    assert_eq!(
+        step, 16,
+        "16 results of 16 000 bytes fit in 256 KiB, a 17th does not"
+    );
+    assert!(
+        refusal.contains("bytes of results, above the 262144 a job may hold"),
+        "{refusal}"
+    );
+    assert!(refusal.contains("report a shorter result"), "{refusal}");
+    n.ok(
+        "planner",
+        &robot("vulcan-1"),
+        "CompleteTask",
+        &[&id, &step.to_string(), "{}"],
+    )
+    .await;
+}
+
+/// The fleet bounds how much of its robots' time one plan may claim: longer answers are invalid
+/// (so they never win) and the limit reaches every reader through GetCatalog.
+#[tokio::test]
+async fn the_fleet_admin_sets_the_plan_length_limit_and_longer_answers_never_win() {
+    let n = Net::fleet().await;
+    assert_eq!(
+        n.query("planner", "GetCatalog", &[])
+            .await
+            .get("maxPlanSteps"),
+        None
+    );
+    for who in [user(), robot("atlas-1")] {
+        n.refused(
+            "planner",
+            &who,
+            "SetPlanLimit",
+            &["2"],
+            "only an admin of FleetMSP may set the plan-length limit",
+        )
+        .await;
+    }
+    for bad in ["0", "1025", "many"] {
+        n.refused(
+            "planner",
+            &fleet_admin(),
+            "SetPlanLimit",
+            &[bad],
+            "give 1 to 1024, or empty for the default 64",
+        )
+        .await;
+    }
+    let r = n
+        .ok("planner", &fleet_admin(), "SetPlanLimit", &["2"])
+        .await;
+    assert_eq!(r.json()["maxPlanSteps"], 2);
+    assert_eq!(
+        n.query("planner", "GetCatalog", &[]).await["maxPlanSteps"],
+        2
+    );
+    let id = n.intent("navigate, photograph and measure").await;
+    let three = "Atlas:Navigate;Iris:Photograph;Iris:Measure";
+    let answers: Vec<(&str, Option<&str>)> = PROVIDERS.iter().map(|p| (*p, Some(three))).collect();
+    let report = n.honest_report(&id, &answers).await;
+    assert_eq!(report["winner"], Value::Null);
+    n.ok(
+        "oracle",
+        &oracle_node(),
+        "SubmitPlan",
+        &[&id, &report.to_string()],
+    )
+    .await;
+    let request = n.request(&id).await;
+    assert_eq!(request["status"], "FAILED");
+    assert!(
+        request["failReason"]
+            .as_str()
+            .unwrap()
+            .contains("at most 2 are allowed"),
+        "{request}"
+    );
+    let (planned, _) = n.planned("Atlas:Navigate;Iris:Photograph").await;
+    assert_eq!(n.job(&planned).await["status"], "RUNNING");
+    let r = n.ok("planner", &fleet_admin(), "SetPlanLimit", &[""]).await;
+    assert_eq!(r.json()["maxPlanSteps"], 64);
+    assert_eq!(
+        n.query("planner", "GetCatalog", &[])
+            .await
+            .get("maxPlanSteps"),
+        None
+    );
 }

@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use skillchain_oracle::config::Config;
 use skillchain_oracle::metrics::Metrics;
-use skillchain_oracle::provider::{ProviderClient, ProviderResult};
+use skillchain_oracle::provider::{Provider, ProviderResult};
 use skillchain_oracle::round::ask_all;
 use skillchain_plan::{Catalog, Conditions};
 use std::path::PathBuf;
@@ -22,7 +22,7 @@ pub async fn collect(
         .providers
         .iter()
         .enumerate()
-        .map(|(i, p)| ProviderClient::from_config(p, i))
+        .map(|(i, p)| Provider::from_config(p, i))
         .collect::<Result<Vec<_>, _>>()
         .context("oracle config")?;
     let metrics = Metrics::new();
@@ -34,12 +34,13 @@ pub async fn collect(
     for task in tasks {
         bar.set_message(format!("task {}", task.id));
         let deadline = tokio::time::Instant::now() + config.round_deadline();
-        let results = ask_all(&providers, fleet, &task.intent, deadline, &metrics).await;
+        // The paper's files hold each model's first answer: no feedback rounds.
+        let results = ask_all(&providers, fleet, &task.intent, 0, deadline, &metrics).await;
         for (p, rows) in providers.iter().zip(&mut rows) {
-            let (answer, latency, error) = match &results[&p.name] {
-                ProviderResult::Answered { raw, latency_ms } => {
-                    (raw.clone(), *latency_ms, String::new())
-                }
+            let (answer, latency, error) = match &results[p.name()] {
+                ProviderResult::Answered {
+                    raw, latency_ms, ..
+                } => (raw.clone(), *latency_ms, String::new()),
                 ProviderResult::Missing {
                     kind,
                     detail,
@@ -55,7 +56,7 @@ pub async fn collect(
                 task.intent.clone(),
                 answer,
                 latency.to_string(),
-                p.model.clone(),
+                p.model().to_string(),
                 error,
             ]);
         }
@@ -68,7 +69,7 @@ pub async fn collect(
         .zip(&rows)
         .map(|(p, rows)| {
             (
-                PathBuf::from(format!("llm_{}.csv", p.name)),
+                PathBuf::from(format!("llm_{}.csv", p.name())),
                 csv_text(&header, rows, b','),
             )
         })

@@ -3,7 +3,11 @@
 //! not LLMs: three benign with small seeded error rates, one adversarial), the oracle daemon as
 //! oracle1 and one robot DApp per robot of the fleet, submits the intents as user1, follows every
 //! job to its end, prints a table per intent and the reputations as the ledger holds them, writes
-//! a report folder, and stops everything it started (`--keep` leaves it running).
+//! a report folder, and stops everything it started (`--keep` leaves it running, also when some
+//! jobs did not complete: that is when a user most wants to look).
+//!
+//! The stand-ins answer an intent of the tasks file from its ground truth, and plan any other text
+//! with the catalog planner (`--intent` needs no tasks file); the summary says which was which.
 
 use crate::render;
 use crate::views::{parse, ReputationView, RequestWithReport, Selection};
@@ -14,7 +18,7 @@ use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
 use skillchain_oracle::metrics::Metrics;
 use skillchain_oracle::prompt;
-use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer};
+use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer, Tasks};
 use skillchain_plan::{Catalog, Hundredths};
 use skillchain_robot_dapp::dapp::RobotDapp;
 use skillchain_robot_dapp::executor::Simulated;
@@ -73,7 +77,8 @@ const JOBS_TIMEOUT: Duration = Duration::from_secs(900);
 /// What the live demo does.
 pub struct LiveDemo {
     /// SkillChain-RTD's tasks: the stand-ins' ground truth, and the intents unless `intents`.
-    pub tasks: PathBuf,
+    /// None: `intents` only, every one planned by the stand-ins' catalog planner.
+    pub tasks: Option<PathBuf>,
     /// Intents to submit instead of the tasks file's.
     pub intents: Vec<String>,
     /// The report folder (`live/` inside it).
@@ -84,10 +89,46 @@ pub struct LiveDemo {
     pub providers: DemoProviders,
 }
 
+/// Where the providers' answers to an intent came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Source {
+    /// The stand-ins knew the intent's ground truth from the tasks file.
+    GroundTruth,
+    /// The stand-ins planned it with the catalog planner.
+    Planned,
+    /// Real models answered.
+    Models,
+}
+
+impl Source {
+    fn label(self) -> &'static str {
+        match self {
+            Source::GroundTruth => "ground truth",
+            Source::Planned => "planned",
+            Source::Models => "models",
+        }
+    }
+}
+
+/// Jobs that did not end COMPLETED; with `--keep` the demo goes on serving regardless.
+#[derive(Debug, thiserror::Error)]
+#[error("{0} jobs did not complete")]
+struct Incomplete(usize);
+
+/// Whether `--keep` keeps serving after `outcome`: when every job completed, and when some did
+/// not (not when the demo itself broke).
+fn keeps_serving(outcome: &Result<()>) -> bool {
+    match outcome {
+        Ok(()) => true,
+        Err(e) => e.is::<Incomplete>(),
+    }
+}
+
 /// One intent of the run and what became of it.
 struct Tracked {
     intent: String,
     truth: Option<String>,
+    source: Source,
     id: String,
     submitted: Instant,
     seconds: Option<f64>,
@@ -156,17 +197,46 @@ async fn client(net: &Path, org: &str, name: &str) -> Result<FabricClient> {
         .with_context(|| format!("{name} of {org} cannot reach the network"))
 }
 
-/// The intents of the run: `intents`, else every task (with its ground truth).
-fn work(demo: &LiveDemo) -> Result<Vec<(String, Option<String>)>> {
-    if !demo.intents.is_empty() {
-        return Ok(demo.intents.iter().map(|i| (i.clone(), None)).collect());
-    }
-    let mut reader = csv::Reader::from_path(&demo.tasks)
-        .with_context(|| format!("cannot read tasks file {}", demo.tasks.display()))?;
+/// The intents of the run: `intents`, else every task; each with its ground truth when the tasks
+/// file has it, and where the providers' answers come from.
+fn work(
+    intents: &[String],
+    tasks: &[(String, String)],
+    providers: DemoProviders,
+) -> Vec<(String, Option<String>, Source)> {
+    let chosen: Vec<String> = if intents.is_empty() {
+        tasks.iter().map(|(intent, _)| intent.clone()).collect()
+    } else {
+        intents.to_vec()
+    };
+    chosen
+        .into_iter()
+        .map(|intent| {
+            let truth = tasks
+                .iter()
+                .find(|(task, _)| task.trim() == intent.trim())
+                .map(|(_, truth)| truth.clone());
+            let source = match (providers, &truth) {
+                (DemoProviders::OpenRouter, _) => Source::Models,
+                (DemoProviders::StandIns, Some(_)) => Source::GroundTruth,
+                (DemoProviders::StandIns, None) => Source::Planned,
+            };
+            (intent, truth, source)
+        })
+        .collect()
+}
+
+/// The tasks file's intents and ground truths in file order (none without a file).
+fn read_tasks(path: Option<&Path>) -> Result<Vec<(String, String)>> {
+    let Some(path) = path else {
+        return Ok(Vec::new());
+    };
+    let mut reader = csv::Reader::from_path(path)
+        .with_context(|| format!("cannot read tasks file {}", path.display()))?;
     let mut all = Vec::new();
     for (i, row) in reader.records().enumerate() {
-        let row = row.with_context(|| format!("{} line {}", demo.tasks.display(), i + 2))?;
-        all.push((row[1].to_string(), Some(row[2].to_string())));
+        let row = row.with_context(|| format!("{} line {}", path.display(), i + 2))?;
+        all.push((row[1].to_string(), row[2].to_string()));
     }
     Ok(all)
 }
@@ -182,7 +252,14 @@ impl LiveDemo {
             self.providers,
             std::env::var(OPENROUTER_KEY).ok().as_deref(),
         )?;
-        let work = work(self)?;
+        if self.tasks.is_none() && self.intents.is_empty() {
+            bail!("nothing to submit: give --tasks FILE (its intents, with their ground truth) or --intent TEXT");
+        }
+        let work = work(
+            &self.intents,
+            &read_tasks(self.tasks.as_deref())?,
+            self.providers,
+        );
         let live = self.out.join("live");
         let logs = live.join("logs");
         let _ = std::fs::remove_dir_all(&live);
@@ -224,7 +301,7 @@ impl LiveDemo {
         let _ = stop.send(true);
         // The in-process daemon and DApps see `stop`; give them a moment to finish a report.
         tokio::time::sleep(Duration::from_millis(500)).await;
-        if self.keep && outcome.is_ok() {
+        if self.keep && keeps_serving(&outcome) {
             println!("The network keeps running: bash fabric-network/network.sh down when done.");
         } else {
             script(
@@ -243,12 +320,15 @@ impl LiveDemo {
         &self,
         repo: &Path,
         live: &Path,
-        work: Vec<(String, Option<String>)>,
+        work: Vec<(String, Option<String>, Source)>,
         shutdown: watch::Receiver<bool>,
     ) -> Result<()> {
         let net = network_dir(repo);
         let catalog = Catalog::skillchain_rtd();
-        let tasks = load_tasks(&self.tasks, &catalog).map_err(anyhow::Error::msg)?;
+        let tasks = match &self.tasks {
+            Some(path) => load_tasks(path, &catalog).map_err(anyhow::Error::msg)?,
+            None => Tasks::new(),
+        };
         let oracle_admin = client(&net, "oracle", "admin").await?;
         let mut providers_toml = String::new();
         let mut servers = Vec::new();
@@ -373,7 +453,7 @@ impl LiveDemo {
         );
         bar.set_message("submitted");
         let mut tracked = Vec::new();
-        for (intent, truth) in work {
+        for (intent, truth, source) in work {
             let bytes = user
                 .submit("oracle", "SubmitIntent", &[&intent])
                 .await
@@ -382,6 +462,7 @@ impl LiveDemo {
             tracked.push(Tracked {
                 intent,
                 truth,
+                source,
                 id: request["id"].as_str().unwrap_or_default().to_string(),
                 submitted: Instant::now(),
                 seconds: None,
@@ -395,10 +476,11 @@ impl LiveDemo {
         while tracked.iter().any(|t| t.seconds.is_none()) {
             if started.elapsed() > JOBS_TIMEOUT {
                 bar.abandon();
-                bail!(
-                    "not every job ended within {JOBS_TIMEOUT:?}; logs in {}",
+                println!(
+                    "Not every job ended within {JOBS_TIMEOUT:?}; logs in {}",
                     live.join("logs").display()
                 );
+                break;
             }
             for t in tracked.iter_mut().filter(|t| t.seconds.is_none()) {
                 let status = match user.evaluate("planner", "GetJob", &[&t.id]).await {
@@ -426,7 +508,7 @@ impl LiveDemo {
         }
         bar.finish_and_clear();
         let reported = report(&user, &tracked, live).await;
-        if self.keep && reported.is_ok() {
+        if self.keep && keeps_serving(&reported) {
             println!("\nEverything keeps running until Ctrl-C (then the oracle, the robots and the stand-ins stop; the network stays up). In another terminal:");
             println!("  . fabric-network/env.sh users user1              # the peer CLI as user1, and $SKILLCHAIN_CONNECTION");
             println!("  skillchain intent submit --wait \"Weld these two plates\"");
@@ -450,6 +532,7 @@ async fn report(user: &FabricClient, tracked: &[Tracked], live: &Path) -> Result
         "winner",
         "score",
         "plan right",
+        "source",
         "steps",
         "job",
         "s",
@@ -458,6 +541,10 @@ async fn report(user: &FabricClient, tracked: &[Tracked], live: &Path) -> Result
     let mut latencies: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     let mut first_round = None;
     let (mut right, mut known, mut completed) = (0, 0, 0);
+    let mut failures = Vec::new();
+    // One row per intent, whole: the terminal table cuts the intent and leaves out the plan.
+    let mut requests = csv::Writer::from_path(live.join("requests.csv"))?;
+    requests.write_record(["intent", "request", "source", "status", "plan", "reason"])?;
     for (n, t) in tracked.iter().enumerate() {
         let shown: RequestWithReport = parse(
             "GetRequest",
@@ -513,7 +600,23 @@ async fn report(user: &FabricClient, tracked: &[Tracked], live: &Path) -> Result
             }
             (None, _) => "(no ground truth)",
         };
+        requests.write_record([
+            t.intent.as_str(),
+            t.id.as_str(),
+            t.source.label(),
+            t.status.as_str(),
+            shown.request.plan.as_deref().unwrap_or_default(),
+            shown.request.fail_reason.as_deref().unwrap_or_default(),
+        ])?;
         completed += usize::from(t.status == "COMPLETED");
+        if t.status != "COMPLETED" {
+            let why = match &shown.request.fail_reason {
+                Some(reason) => reason.clone(),
+                None if t.seconds.is_none() => format!("still {} at the end", t.status),
+                None => format!("the job is {}", t.status),
+            };
+            failures.push(format!("#{} {:?}: {why}", n + 1, t.intent));
+        }
         let intent: String = t.intent.chars().take(48).collect();
         rows.add_row([
             (n + 1).to_string(),
@@ -521,11 +624,13 @@ async fn report(user: &FabricClient, tracked: &[Tracked], live: &Path) -> Result
             winner,
             score,
             plan_right.to_string(),
+            t.source.label().to_string(),
             steps.to_string(),
             t.status.clone(),
             t.seconds.map_or("-".into(), |s| format!("{s:.1}")),
         ]);
     }
+    requests.flush()?;
     let views: Vec<ReputationView> = parse(
         "GetReputations",
         &user.evaluate("oracle", "GetReputations", &[]).await?,
@@ -538,7 +643,37 @@ async fn report(user: &FabricClient, tracked: &[Tracked], live: &Path) -> Result
         let _ = write!(verdict, "; the committed plan equals the ground truth for {right} of the {known} intents that have one");
     }
     verdict.push('.');
+    let sources: Vec<String> = [Source::GroundTruth, Source::Planned, Source::Models]
+        .iter()
+        .filter_map(|source| {
+            let count = tracked.iter().filter(|t| t.source == *source).count();
+            (count > 0).then(|| format!("{count} {}", source.label()))
+        })
+        .collect();
+    let _ = write!(
+        verdict,
+        " Answers: {} (ground truth: the stand-ins knew the benchmark's plan; planned: they planned the text with the catalog planner).",
+        sources.join(", ")
+    );
     println!("{verdict}");
+    let failure_summary = if failures.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "\n## Did not complete\n\n{}\n",
+            failures
+                .iter()
+                .map(|f| format!("- {f}"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        )
+    };
+    if !failures.is_empty() {
+        println!("\nDid not complete:");
+        for f in &failures {
+            println!("  {f}");
+        }
+    }
 
     let plots = live.join("plots");
     std::fs::create_dir_all(&plots)?;
@@ -547,7 +682,12 @@ async fn report(user: &FabricClient, tracked: &[Tracked], live: &Path) -> Result
         .into_iter()
         .map(|(p, points)| skillchain_report::Series::new(p, points))
         .collect();
-    let mut md = format!("# SkillChain live demo\n\nEvery provider is a stand-in (simulated, not an LLM). {verdict}\n\n## Intents\n\n```\n{rows}\n```\n\n## Reputations on the ledger\n\n```\n{reputation_table}```\n\n## Plots\n\n");
+    let who = if tracked.iter().any(|t| t.source == Source::Models) {
+        "The providers are the paper's models through OpenRouter."
+    } else {
+        "Every provider is a stand-in (simulated, not an LLM)."
+    };
+    let mut md = format!("# SkillChain live demo\n\n{who} {verdict}\n\n## Intents\n\n```\n{rows}\n```\n{failure_summary}\n## Reputations on the ledger\n\n```\n{reputation_table}```\n\n## Plots\n\n");
     if !series.is_empty() {
         let axes = skillchain_report::Axes::new(
             "Reputation after each request (from the ledger's reports)",
@@ -593,12 +733,12 @@ async fn report(user: &FabricClient, tracked: &[Tracked], live: &Path) -> Result
     }
     let _ = writeln!(
         md,
-        "\nLogs: `logs/` (install, network, the in-process services)."
+        "\nEvery intent whole, with its request id, source, status, committed plan and reason: `requests.csv`.\n\nLogs: `logs/` (install, network, the in-process services)."
     );
     std::fs::write(live.join("summary.md"), md)?;
     println!("Report: {}", live.join("summary.md").display());
     if completed < tracked.len() {
-        bail!("{} jobs did not complete", tracked.len() - completed);
+        return Err(Incomplete(tracked.len() - completed).into());
     }
     Ok(())
 }
@@ -606,6 +746,47 @@ async fn report(user: &FabricClient, tracked: &[Tracked], live: &Path) -> Result
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn intents_without_a_tasks_file_are_planned_and_known_ones_keep_their_ground_truth() {
+        let tasks = vec![(
+            "Paint the chassis red.".to_string(),
+            "Atlas:Navigate;Vulcan:Paint".to_string(),
+        )];
+        let own = vec!["Weld these two plates".to_string()];
+        let run = work(&own, &[], DemoProviders::StandIns);
+        assert_eq!(
+            run,
+            vec![("Weld these two plates".to_string(), None, Source::Planned)]
+        );
+        let mixed = vec![
+            "Weld these two plates".to_string(),
+            " Paint the chassis red.".into(),
+        ];
+        let run = work(&mixed, &tasks, DemoProviders::StandIns);
+        assert_eq!(
+            (run[0].2, run[1].2, run[1].1.as_deref()),
+            (
+                Source::Planned,
+                Source::GroundTruth,
+                Some("Atlas:Navigate;Vulcan:Paint")
+            )
+        );
+        let all = work(&[], &tasks, DemoProviders::StandIns);
+        assert_eq!(all.len(), 1);
+        assert_eq!(all[0].2.label(), "ground truth");
+        assert_eq!(
+            work(&[], &tasks, DemoProviders::OpenRouter)[0].2,
+            Source::Models
+        );
+    }
+
+    #[test]
+    fn keep_goes_on_serving_when_jobs_failed_but_not_when_the_demo_broke() {
+        assert!(keeps_serving(&Ok(())));
+        assert!(keeps_serving(&Err(Incomplete(3).into())));
+        assert!(!keeps_serving(&Err(anyhow::anyhow!("the network is down"))));
+    }
 
     #[test]
     fn openrouter_without_a_key_stops_before_anything_starts_and_says_what_to_do() {

@@ -100,6 +100,11 @@ enum Command {
         /// --connection when given].
         #[arg(long, value_name = "ORG/NAME")]
         identity: Option<String>,
+        /// Also answer to this host name (repeatable): the console refuses any request whose
+        /// Host is not the listen address (on loopback also localhost), so that a site rebinding
+        /// its name to this address cannot act as the console's identity. NAME or NAME:PORT.
+        #[arg(long = "allow-host", value_name = "NAME", value_parser = parse_allowed_host)]
+        allow_host: Vec<String>,
         #[command(flatten)]
         ledger: LedgerArgs,
     },
@@ -170,15 +175,17 @@ enum Command {
     /// --offline: no network; the providers' answers are simulated into files, every method
     /// aggregates them, and the paper's figures are drawn into OUT/plots.
     Demo {
-        /// SkillChain-RTD's tasks: the intents and their ground truth.
-        #[arg(long, value_name = "FILE")]
-        tasks: PathBuf,
-        /// Submit this intent instead of the tasks (repeatable; the stand-ins plan unknown text
-        /// with a small rule planner).
+        /// SkillChain-RTD's tasks: the intents and their ground truth (not needed with --intent).
+        #[arg(long, value_name = "FILE", required_unless_present = "intents")]
+        tasks: Option<PathBuf>,
+        /// Submit this intent instead of the tasks (repeatable). The stand-ins answer an intent
+        /// of --tasks from its ground truth and plan any other text with the catalog planner;
+        /// the summary's "source" column says which.
         #[arg(long = "intent", value_name = "TEXT", conflicts_with = "offline")]
         intents: Vec<String>,
         /// At the end, print how to explore, keep the oracle and the robots working until Ctrl-C,
-        /// and leave the network up.
+        /// and leave the network up — also when some jobs did not complete (their reasons are
+        /// printed first).
         #[arg(long, conflicts_with = "offline")]
         keep: bool,
         /// Where the four providers come from: simulated stand-ins, or the paper's models
@@ -390,7 +397,16 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
 
 /// `skillchain console`: serves the console as `identity` (ORG/NAME of the network's state
 /// folder) or the identity of `--connection`, until SIGTERM or Ctrl-C.
-async fn run_console(listen: SocketAddr, identity: Option<String>, args: LedgerArgs) -> Result<()> {
+fn parse_allowed_host(name: &str) -> Result<String, String> {
+    skillchain_cli::console::server::check_allowed_host(name).map(|()| name.to_string())
+}
+
+async fn run_console(
+    listen: SocketAddr,
+    identity: Option<String>,
+    allow_host: Vec<String>,
+    args: LedgerArgs,
+) -> Result<()> {
     let path = match (identity, &args.connection) {
         (Some(identity), _) => {
             let (org, name) = identity
@@ -436,7 +452,8 @@ async fn run_console(listen: SocketAddr, identity: Option<String>, args: LedgerA
         Arc::new(FabricLedger::new(client, chaincodes)),
         Arc::new(blocks),
         caller.name(),
-    );
+    )
+    .allowing_hosts(allow_host.iter().cloned());
     let listener = tokio::net::TcpListener::bind(listen)
         .await
         .with_context(|| format!("cannot listen on {listen}"))?;
@@ -445,6 +462,11 @@ async fn run_console(listen: SocketAddr, identity: Option<String>, args: LedgerA
         eprintln!(
             "note: serving on {address}, beyond this machine: whoever reaches it submits as {}",
             caller.name()
+        );
+    }
+    if address.ip().is_unspecified() && allow_host.is_empty() {
+        eprintln!(
+            "note: listening on {address}, the console answers only to Host names given with --allow-host (and localhost); add the name or address browsers use to reach it"
         );
     }
     println!(
@@ -629,8 +651,9 @@ fn run(cli: Cli) -> Result<()> {
         Command::Console {
             listen,
             identity,
+            allow_host,
             ledger,
-        } => runtime()?.block_on(run_console(listen, identity, ledger)),
+        } => runtime()?.block_on(run_console(listen, identity, allow_host, ledger)),
         Command::Eval {
             tasks,
             outputs,
@@ -716,6 +739,7 @@ fn run(cli: Cli) -> Result<()> {
             catalog,
             ..
         } => {
+            let tasks = tasks.context("the offline demo needs --tasks FILE")?;
             let (catalog, conditions) = load_catalog(&catalog)?;
             let providers = skillchain_cli::live::DEMO_PROVIDERS
                 .iter()

@@ -253,9 +253,20 @@ async fn every_page_renders_from_the_ledger_and_says_what_it_cannot_show() {
 }
 
 async fn post(base: &str, form: &[(&str, &str)], origin: Option<&str>) -> reqwest::Response {
+    post_with(base, form, &[("Origin", origin)]).await
+}
+
+/// A form post with these headers (`None`: not sent).
+async fn post_with(
+    base: &str,
+    form: &[(&str, &str)],
+    headers: &[(&str, Option<&str>)],
+) -> reqwest::Response {
     let mut request = client().post(format!("{base}/intents")).form(form);
-    if let Some(origin) = origin {
-        request = request.header("Origin", origin);
+    for (name, value) in headers {
+        if let Some(value) = value {
+            request = request.header(*name, *value);
+        }
     }
     request.send().await.unwrap()
 }
@@ -273,7 +284,7 @@ async fn the_form_submits_as_the_console_identity_and_keeps_a_refused_intent() {
     let (_, page) = get(&format!("{base}{location}")).await;
     assert!(page.contains(r#"id="submitted""#) && page.contains("Weld these two plates"));
 
-    let response = post(&base, &[("intent", "   ")], None).await;
+    let response = post(&base, &[("intent", "   ")], Some(&base)).await;
     assert_eq!(response.status().as_u16(), 400);
     assert!(response
         .text()
@@ -295,7 +306,7 @@ async fn the_form_submits_as_the_console_identity_and_keeps_a_refused_intent() {
 
     // A robot may not submit intents: the chaincode's refusal, the text kept for another try.
     let as_robot = console(&net, robot("atlas-1")).await;
-    let response = post(&as_robot, &[("intent", "Weld & paint")], None).await;
+    let response = post(&as_robot, &[("intent", "Weld & paint")], Some(&as_robot)).await;
     assert_eq!(response.status().as_u16(), 422);
     let page = response.text().await.unwrap();
     assert!(
@@ -305,6 +316,126 @@ async fn the_form_submits_as_the_console_identity_and_keeps_a_refused_intent() {
     assert!(page.contains("Weld &amp; paint</textarea>"), "{page}");
     let rows = model::intents(&net.ledger(user())).await.unwrap();
     assert_eq!(rows.len(), 1, "only the accepted intent is on the ledger");
+}
+
+/// DNS rebinding: another site's name resolved to the console's address. The browser then sends
+/// that name in both Host and Origin, so comparing the two proves nothing; the console answers
+/// only to its own names, on every page.
+#[tokio::test]
+async fn a_request_naming_another_host_is_refused_and_submits_nothing() {
+    let net = Net::new().await;
+    let base = console(&net, user()).await;
+    let response = post_with(
+        &base,
+        &[("intent", "Weld these two plates")],
+        &[
+            ("Host", Some("evil.test")),
+            ("Origin", Some("http://evil.test")),
+        ],
+    )
+    .await;
+    assert_eq!(response.status().as_u16(), 421);
+    let text = response.text().await.unwrap();
+    assert!(
+        text.contains(r#"Host "evil.test""#) && text.contains("--allow-host"),
+        "{text}"
+    );
+    let page = client()
+        .get(format!("{base}/intents"))
+        .header("Host", "evil.test:80")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(page.status().as_u16(), 421, "a page read is refused too");
+    // The console's own names on loopback, with its port.
+    let port = base.rsplit(':').next().unwrap();
+    for host in [format!("localhost:{port}"), format!("127.0.0.1:{port}")] {
+        let page = client()
+            .get(format!("{base}/intents"))
+            .header("Host", &host)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(page.status().as_u16(), 200, "{host}");
+    }
+    assert!(model::intents(&net.ledger(user()))
+        .await
+        .unwrap()
+        .is_empty());
+}
+
+/// A post that names no page (no Origin, no Referer) may come from anywhere: refused. The
+/// console's own page (Origin, or Referer alone) is accepted.
+#[tokio::test]
+async fn a_post_must_name_the_console_in_origin_or_referer() {
+    let net = Net::new().await;
+    let base = console(&net, user()).await;
+    let response = post_with(&base, &[("intent", "Weld these two plates")], &[]).await;
+    assert_eq!(response.status().as_u16(), 403);
+    let page = response.text().await.unwrap();
+    assert!(page.contains("neither Origin nor Referer"), "{page}");
+    let response = post_with(
+        &base,
+        &[("intent", "Weld these two plates")],
+        &[("Referer", Some("http://evil.example/intents"))],
+    )
+    .await;
+    assert_eq!(response.status().as_u16(), 403);
+    assert!(model::intents(&net.ledger(user()))
+        .await
+        .unwrap()
+        .is_empty());
+
+    let response = post_with(
+        &base,
+        &[("intent", "Weld these two plates")],
+        &[("Referer", Some(&format!("{base}/intents?submitted=x")))],
+    )
+    .await;
+    assert_eq!(response.status().as_u16(), 303);
+    let response = post(&base, &[("intent", "Measure the plate")], Some(&base)).await;
+    assert_eq!(response.status().as_u16(), 303);
+    assert_eq!(model::intents(&net.ledger(user())).await.unwrap().len(), 2);
+}
+
+/// `--allow-host` names, for a console behind a proxy or reached by a name of its own.
+#[tokio::test]
+async fn a_console_answers_to_the_names_it_is_given() {
+    let net = Net::new().await;
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let address = listener.local_addr().unwrap();
+    let console = Console::new(
+        Arc::new(net.ledger(user())),
+        Arc::new(NoBlocks),
+        "user1@UsersMSP".into(),
+    )
+    .allowing_hosts(["Robots.LAN".to_string()]);
+    tokio::spawn(serve(listener, console, std::future::pending()));
+    let base = format!("http://{address}");
+    for (host, status) in [
+        ("robots.lan".to_string(), 200),
+        (format!("robots.lan:{}", address.port()), 200),
+        ("robots.lan:1".to_string(), 421),
+        ("other.lan".to_string(), 421),
+    ] {
+        let page = client()
+            .get(format!("{base}/robots"))
+            .header("Host", &host)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(page.status().as_u16(), status, "{host}");
+    }
+    let response = post_with(
+        &base,
+        &[("intent", "Measure the plate")],
+        &[
+            ("Host", Some("robots.lan")),
+            ("Origin", Some("https://robots.lan")),
+        ],
+    )
+    .await;
+    assert_eq!(response.status().as_u16(), 303);
 }
 
 /// The next event of an event stream response as (event type, id, data).

@@ -490,6 +490,29 @@ fn skillchain(args: &[&str]) -> std::process::Output {
 }
 
 #[test]
+fn the_live_demo_takes_intents_without_a_tasks_file_and_needs_one_or_the_other() {
+    // Outside a clone it stops before starting anything; the arguments were accepted.
+    let dir = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_skillchain"))
+        .args(["demo", "--intent", "Weld these two plates"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("run the live demo from the clone's root"),
+        "{stderr}"
+    );
+    let out = skillchain(&["demo"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("--tasks <FILE>"), "{stderr}");
+    let out = skillchain(&["demo", "--offline"]);
+    assert!(!out.status.success(), "the offline demo needs the tasks");
+}
+
+#[test]
 fn the_binary_asks_for_a_connection_file_and_names_a_bad_one() {
     let out = skillchain(&["robots"]);
     assert!(!out.status.success());

@@ -61,16 +61,18 @@ impl ConnectionFile {
             .map_err(|e| LedgerError(format!("certificate {}: {e}", self.cert_path.display())))
     }
 
-    /// Connects a Gateway to the peer as this identity.
-    pub async fn connect(&self) -> Result<Gateway, LedgerError> {
-        let identity = Identity::from_cert_file(&self.msp_id, &self.cert_path)
-            .map_err(gateway_error("identity"))?;
-        let signer = if self.key_path.is_dir() {
+    /// The identity's signing key.
+    pub fn signer(&self) -> Result<EcdsaP256Signer, LedgerError> {
+        if self.key_path.is_dir() {
             EcdsaP256Signer::from_keystore_dir(&self.key_path)
         } else {
             EcdsaP256Signer::from_file(&self.key_path)
         }
-        .map_err(gateway_error("identity key"))?;
+        .map_err(gateway_error("identity key"))
+    }
+
+    /// A gRPC channel to the peer, over TLS when the file names a TLS CA.
+    pub async fn channel(&self) -> Result<Channel, LedgerError> {
         let scheme = if self.tls_ca_cert_path.is_some() {
             "https"
         } else {
@@ -89,12 +91,20 @@ impl ConnectionFile {
                 .tls_config(tls)
                 .map_err(|e| LedgerError(format!("TLS configuration: {e}")))?;
         }
-        let grpc = endpoint.connect().await.map_err(|e| {
+        endpoint.connect().await.map_err(|e| {
             LedgerError(format!(
                 "cannot connect to peer {}: {e}",
                 self.peer_endpoint
             ))
-        })?;
+        })
+    }
+
+    /// Connects a Gateway to the peer as this identity.
+    pub async fn connect(&self) -> Result<Gateway, LedgerError> {
+        let identity = Identity::from_cert_file(&self.msp_id, &self.cert_path)
+            .map_err(gateway_error("identity"))?;
+        let signer = self.signer()?;
+        let grpc = self.channel().await?;
         Gateway::connect(identity, Arc::new(signer), grpc).map_err(gateway_error("gateway"))
     }
 }

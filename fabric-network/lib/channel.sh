@@ -207,7 +207,9 @@ osnadmin_join() {
     -o "${HOST[$o]}:${ADMIN[$o]}" --ca-file "$(org_ca_cert orderer)" \
     --client-cert "$a/tls/server.crt" --client-key "$a/tls/server.key" 2>&1) ||
     { echo "$out" >&2; node_failed "$o" "refused to join channel $CHANNEL"; }
-  echo "$out" | grep -q '"status": *"active"\|Status: 201' || { echo "$out" >&2; node_failed "$o" "did not join channel $CHANNEL"; }
+  # A here-string, not `echo | grep -q`: grep quits at the first match, and under pipefail the
+  # echo's SIGPIPE would fail a join that succeeded.
+  grep -q '"status": *"active"\|Status: 201' <<<"$out" || { echo "$out" >&2; node_failed "$o" "did not join channel $CHANNEL"; }
 }
 
 # Peer CLI as an org's admin against its peer: the environment env.sh gives.

@@ -22,7 +22,8 @@ declare -A MSP_OF=([orderer]=OrdererMSP [fleet]=FleetMSP [users]=UsersMSP [oracl
 declare -A KIND NODE_ORG HOST PORT OPS CC ADMIN WHEN STATE
 NODES=()
 
-cargo_build() { (cd "$REPO_DIR" && cargo build --profile "$CARGO_PROFILE" --locked -q "$@"); }
+# The build's own umask: network.sh's 077 is for the network's state, not for target/.
+cargo_build() { (cd "$REPO_DIR" && umask 022 && cargo build --profile "$CARGO_PROFILE" --locked -q "$@"); }
 cargo_bin() {
   local dir=$CARGO_PROFILE
   [ "$dir" = dev ] && dir=debug

@@ -6,6 +6,9 @@
 //!   does this node's next step, and sleeps until an event about the request (`AnswerCommitted`,
 //!   `AnswerRevealed`, which the daemon's event loop passes on) or the next deadline, at most
 //!   [`MAX_WAIT`]: the ledger is the state, so a restarted node picks up where it was.
+//! - An answer that is not a valid, feasible plan is asked for again with the checker's reason
+//!   (`feedback_rounds`, as in report mode) before anything is committed: the commitment binds
+//!   the last answer.
 //! - The answer and its salt are journaled (atomically, one file per request) before the
 //!   commitment is submitted: a node killed between commit and reveal reveals the same answer
 //!   after its restart, and one killed before its commitment landed commits the journaled one.
@@ -14,15 +17,21 @@
 //! - Every node finalizes once the round allows it, the n-th node of the committee
 //!   [`FINALIZE_STAGGER`] × n later, so that usually the first one alone does; a later
 //!   `FinalizePlan` is refused because the request is no longer PENDING, which is logged as done.
+//! - Any other refusal of this node's commitment, reveal or finalize may persist (a node the
+//!   chaincode no longer accepts, a clock far from the peers'): the task tries again after
+//!   [`FIRST_REFUSAL_BACKOFF`], doubled on each refusal up to [`MAX_REFUSAL_BACKOFF`] and never
+//!   past the phase's deadline; it logs a refusal once per request and step, and gives up once
+//!   the request's own deadline (`expiresAt`) has passed, when ExpireRequest may end it anyway.
 
 use crate::ledger::{CommitteeRound, LedgerError, OracleLedger, SubmitError};
 use crate::metrics::Metrics;
-use crate::provider::{ProviderClient, ProviderResult};
+use crate::provider::{Provider, ProviderResult};
 use crate::round::ask_all;
 use rand::RngCore;
 use serde::{Deserialize, Serialize};
 use skillchain_chaincode::committee::{commitment_of, phase, Phase};
 use skillchain_chaincode::oracle::RequestStatus;
+use skillchain_chaincode::time::{Clocks, Timestamp};
 use skillchain_client::write_atomic;
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -33,6 +42,10 @@ use tracing::Instrument;
 
 /// Longest sleep of a request's task without an event (events can be missed over a reconnect).
 pub const MAX_WAIT: Duration = Duration::from_secs(2);
+/// First wait after the chaincode refused this node's step, doubled on each further refusal.
+pub const FIRST_REFUSAL_BACKOFF: Duration = Duration::from_millis(250);
+/// Longest wait between two tries of a refused step.
+pub const MAX_REFUSAL_BACKOFF: Duration = Duration::from_secs(30);
 /// Submission attempts of one commitment, reveal or finalize on transient errors and conflicts.
 const SUBMIT_ATTEMPTS: u32 = 5;
 /// How much later than the node before it in the committee a node finalizes: the first node
@@ -52,6 +65,51 @@ struct Journaled {
 enum Next {
     Done,
     Wait(Duration),
+    /// The chaincode refused `function` of this node: try again after a backoff, no later than
+    /// `phase_ends` (past it the round needs another step), unless the request's `expires_at`
+    /// has passed.
+    Refused {
+        function: &'static str,
+        reason: String,
+        phase_ends: Option<Timestamp>,
+        expires_at: Timestamp,
+    },
+}
+
+/// The refusals a request's task met in a row, and which steps' refusals it has logged.
+#[derive(Default)]
+struct Refusals {
+    in_a_row: u32,
+    logged: Vec<&'static str>,
+}
+
+impl Refusals {
+    /// How long to wait before trying the refused step again, or `None` to give up.
+    fn next(
+        &mut self,
+        function: &'static str,
+        reason: &str,
+        phase_ends: Option<Timestamp>,
+        expires_at: Timestamp,
+        now: Timestamp,
+    ) -> Option<Duration> {
+        if now > expires_at {
+            tracing::warn!(function, reason, %expires_at, "still refused after the request's deadline; giving up on it");
+            return None;
+        }
+        let backoff = FIRST_REFUSAL_BACKOFF
+            .saturating_mul(1 << self.in_a_row.min(16))
+            .min(MAX_REFUSAL_BACKOFF);
+        self.in_a_row += 1;
+        if self.logged.contains(&function) {
+            tracing::debug!(function, reason, attempts = self.in_a_row, "refused again");
+        } else {
+            self.logged.push(function);
+            tracing::warn!(function, reason, %expires_at, "refused; trying again with a growing wait until the request's deadline (logged once)");
+        }
+        let until_phase_ends = phase_ends.map_or(backoff, |end| now.duration_until(end));
+        Some(backoff.min(until_phase_ends).max(FIRST_REFUSAL_BACKOFF))
+    }
 }
 
 /// One committee node: its identity's oracle id, the providers configured here (it asks the one
@@ -59,9 +117,11 @@ enum Next {
 pub struct CommitteeNode {
     ledger: Arc<dyn OracleLedger>,
     node_id: String,
-    providers: Arc<[ProviderClient]>,
+    providers: Arc<[Provider]>,
     journal: PathBuf,
     round_deadline: Duration,
+    /// Asked again before committing when the answer is not a valid, feasible plan.
+    feedback_rounds: u32,
     metrics: Arc<Metrics>,
     serving: Mutex<HashMap<String, Arc<Notify>>>,
 }
@@ -69,9 +129,9 @@ pub struct CommitteeNode {
 impl CommitteeNode {
     pub fn new(
         ledger: Arc<dyn OracleLedger>,
-        providers: Arc<[ProviderClient]>,
+        providers: Arc<[Provider]>,
         journal: PathBuf,
-        round_deadline: Duration,
+        (round_deadline, feedback_rounds): (Duration, u32),
         metrics: Arc<Metrics>,
     ) -> CommitteeNode {
         CommitteeNode {
@@ -80,6 +140,7 @@ impl CommitteeNode {
             providers,
             journal,
             round_deadline,
+            feedback_rounds,
             metrics,
             serving: Mutex::new(HashMap::new()),
         }
@@ -99,10 +160,31 @@ impl CommitteeNode {
         tokio::spawn(
             async move {
                 let mut finalizable_since = None;
+                let mut refusals = Refusals::default();
                 loop {
                     let wait = match node.step(&id, &mut finalizable_since).await {
                         Ok(Next::Done) => break,
-                        Ok(Next::Wait(wait)) => wait.min(MAX_WAIT),
+                        Ok(Next::Wait(wait)) => {
+                            refusals.in_a_row = 0;
+                            wait.min(MAX_WAIT)
+                        }
+                        Ok(Next::Refused {
+                            function,
+                            reason,
+                            phase_ends,
+                            expires_at,
+                        }) => {
+                            let now = node.ledger.now();
+                            match refusals.next(function, &reason, phase_ends, expires_at, now) {
+                                // Not woken by events: the others' steps do not lift this
+                                // refusal, and the wait never passes the phase's end.
+                                Some(backoff) => {
+                                    tokio::time::sleep(backoff).await;
+                                    continue;
+                                }
+                                None => break,
+                            }
+                        }
                         Err(e) => {
                             node.metrics.error("ledger", "read");
                             tracing::warn!(error = %e, "ledger call failed; trying again");
@@ -148,12 +230,31 @@ impl CommitteeNode {
         let committed = round.commitments.iter().any(|c| c.provider == me.provider);
         let revealed = round.reveals.iter().any(|r| r.provider == me.provider);
         let now = self.ledger.now();
-        match phase(committee, &round.commitments, &round.reveals, now) {
-            Phase::Committing if !committed => self.commit(&round, &me.provider).await,
+        let refused = |function, reason, phase_ends| Next::Refused {
+            function,
+            reason,
+            phase_ends,
+            expires_at: request.expires_at,
+        };
+        // This node's own clock is both clocks of the round as it sees it.
+        let clocks = Clocks {
+            stamped: now,
+            peer: now,
+        };
+        match phase(committee, &round.commitments, &round.reveals, clocks) {
+            Phase::Committing if !committed => Ok(self
+                .commit(&round, &me.provider)
+                .await?
+                .unwrap_or_else(|reason| {
+                    refused("CommitAnswer", reason, Some(committee.commit_deadline))
+                })),
             Phase::Committing => Ok(Next::Wait(now.duration_until(committee.commit_deadline))),
             Phase::Revealing { deadline, .. } => {
                 if committed && !revealed {
-                    self.reveal(id).await
+                    Ok(self
+                        .reveal(id)
+                        .await?
+                        .unwrap_or_else(|reason| refused("RevealAnswer", reason, Some(deadline))))
                 } else {
                     Ok(Next::Wait(now.duration_until(deadline)))
                 }
@@ -164,7 +265,10 @@ impl CommitteeNode {
                 if tokio::time::Instant::now() < turn {
                     return Ok(Next::Wait(turn - tokio::time::Instant::now()));
                 }
-                self.finalize(id).await
+                Ok(self
+                    .finalize(id)
+                    .await?
+                    .unwrap_or_else(|reason| refused("FinalizePlan", reason, None)))
             }
         }
     }
@@ -183,15 +287,20 @@ impl CommitteeNode {
         let _ = std::fs::remove_file(self.journal_file(id));
     }
 
-    /// Asks this node's provider (unless journaled already), journals, commits.
-    async fn commit(&self, round: &CommitteeRound, provider: &str) -> Result<Next, LedgerError> {
+    /// Asks this node's provider (unless journaled already), journals, commits; the chaincode's
+    /// refusal as `Err`.
+    async fn commit(
+        &self,
+        round: &CommitteeRound,
+        provider: &str,
+    ) -> Result<Result<Next, String>, LedgerError> {
         let id = round.request.id.as_str();
         let journaled = match self.journaled(id) {
             Some(journaled) => journaled,
             None => {
-                let Some(client) = self.providers.iter().find(|p| p.name == provider) else {
+                let Some(client) = self.providers.iter().find(|p| p.name() == provider) else {
                     tracing::error!(provider, "the committee binds this node to a provider that is not configured here; not answering");
-                    return Ok(Next::Done);
+                    return Ok(Ok(Next::Done));
                 };
                 let catalog = self.ledger.catalog().await?;
                 let conditions = self.ledger.conditions().await?;
@@ -200,6 +309,7 @@ impl CommitteeNode {
                     std::slice::from_ref(client),
                     (&catalog, &conditions),
                     &round.request.intent,
+                    self.feedback_rounds,
                     deadline,
                     &self.metrics,
                 )
@@ -235,50 +345,49 @@ impl CommitteeNode {
             }
         };
         let Some(raw) = &journaled.raw else {
-            return Ok(Next::Wait(MAX_WAIT));
+            return Ok(Ok(Next::Wait(MAX_WAIT)));
         };
         let commitment = commitment_of(id, &self.node_id, &journaled.salt, raw);
-        match self.submit("CommitAnswer", &[id, &commitment]).await? {
-            Ok(_) => tracing::info!("answer committed"),
-            Err(refusal) => tracing::warn!(reason = %refusal, "commitment refused"),
-        }
-        Ok(Next::Wait(Duration::ZERO))
+        let committed = self.submit("CommitAnswer", &[id, &commitment]).await?;
+        Ok(committed.map(|_| {
+            tracing::info!("answer committed");
+            Next::Wait(Duration::ZERO)
+        }))
     }
 
-    async fn reveal(&self, id: &str) -> Result<Next, LedgerError> {
+    /// Reveals the journaled answer; the chaincode's refusal as `Err`.
+    async fn reveal(&self, id: &str) -> Result<Result<Next, String>, LedgerError> {
         let Some(Journaled {
             raw: Some(raw),
             salt,
         }) = self.journaled(id)
         else {
             tracing::error!(journal = %self.journal_file(id).display(), "committed, but the journaled answer is gone: it cannot be revealed");
-            return Ok(Next::Done);
+            return Ok(Ok(Next::Done));
         };
-        match self.submit("RevealAnswer", &[id, &raw, &salt]).await? {
-            Ok(_) => tracing::info!("answer revealed"),
-            Err(refusal) => tracing::warn!(reason = %refusal, "reveal refused"),
-        }
-        Ok(Next::Wait(Duration::ZERO))
+        let revealed = self.submit("RevealAnswer", &[id, &raw, &salt]).await?;
+        Ok(revealed.map(|_| {
+            tracing::info!("answer revealed");
+            Next::Wait(Duration::ZERO)
+        }))
     }
 
-    async fn finalize(&self, id: &str) -> Result<Next, LedgerError> {
+    /// Finalizes; a refusal other than "decided already" as `Err` (this node's clock may run
+    /// ahead of the transaction's, so the round is not finalizable yet).
+    async fn finalize(&self, id: &str) -> Result<Result<Next, String>, LedgerError> {
         match self.submit("FinalizePlan", &[id]).await? {
             Ok(_) => {
                 tracing::info!("plan finalized");
                 self.metrics.request("planned");
-                Ok(Next::Done)
+                Ok(Ok(Next::Done))
             }
             Err(refusal)
                 if refusal.contains("already PLANNED") || refusal.contains("is FAILED") =>
             {
                 tracing::info!("finalized by another node: done");
-                Ok(Next::Done)
+                Ok(Ok(Next::Done))
             }
-            Err(refusal) => {
-                // This node's clock ran ahead of the transaction's: try again shortly.
-                tracing::info!(reason = %refusal, "not finalizable yet");
-                Ok(Next::Wait(Duration::from_millis(500)))
-            }
+            Err(refusal) => Ok(Err(refusal)),
         }
     }
 

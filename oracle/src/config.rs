@@ -5,6 +5,7 @@
 //! configuration holds only the *names* of the environment variables with API keys; the keys
 //! themselves are read into [`Secret`]s, whose `Debug` never shows them.
 
+use crate::structured::Structured;
 use serde::Deserialize;
 use std::fmt;
 use std::net::SocketAddr;
@@ -15,6 +16,8 @@ use std::time::Duration;
 pub const DEFAULT_BASE_URL: &str = "https://openrouter.ai/api/v1";
 /// Rounds asked at once, at most: each holds one connection per provider.
 pub const MAX_CONCURRENT_ROUNDS: usize = 256;
+/// Most feedback rounds per provider and round: each is a whole new answer within the deadline.
+pub const MAX_FEEDBACK_ROUNDS: u32 = 5;
 /// The chaincode accepts raw answers of at most 64 KiB.
 pub const MAX_ANSWER_BYTES_LIMIT: usize = skillchain_chaincode::report::MAX_RAW_ANSWER_BYTES;
 
@@ -89,8 +92,27 @@ pub struct Config {
     /// submitted one at a time in ledger order, each with the reputations of its moment.
     #[serde(default = "default_concurrent_rounds")]
     pub concurrent_rounds: usize,
+    /// How many times a provider whose answer is not a valid, feasible plan is asked again in a
+    /// round, with the checker's reason appended to its prompt (0: never).
+    #[serde(default = "default_feedback_rounds")]
+    pub feedback_rounds: u32,
     pub providers: Vec<ProviderConfig>,
 }
+
+/// What answers for a provider.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ProviderKind {
+    /// An OpenAI-compatible chat-completion server.
+    #[default]
+    Openai,
+    /// The catalog planner (`skillchain_plan::plan_intent`) in the daemon itself: no LLM, no key,
+    /// no HTTP.
+    Catalog,
+}
+
+/// The model name a catalog provider reports when its config gives none.
+pub const CATALOG_MODEL: &str = "catalog-planner";
 
 /// One OpenAI-compatible chat-completion provider.
 #[derive(Clone, Deserialize)]
@@ -98,8 +120,14 @@ pub struct Config {
 pub struct ProviderConfig {
     /// Provider name, as registered on the ledger with `RegisterOracle`.
     pub name: String,
-    #[serde(default = "default_base_url")]
-    pub base_url: String,
+    #[serde(default)]
+    pub kind: ProviderKind,
+    /// None: [`DEFAULT_BASE_URL`] (see [`ProviderConfig::base_url`]); a catalog provider has none.
+    #[serde(default)]
+    pub base_url: Option<String>,
+    /// Required of an OpenAI-compatible provider; a catalog provider's defaults to
+    /// [`CATALOG_MODEL`].
+    #[serde(default)]
     pub model: String,
     /// Name of the environment variable holding the API key; none: no `Authorization` header.
     #[serde(default)]
@@ -130,6 +158,23 @@ pub struct ProviderConfig {
     /// The template's text, read when the configuration is loaded.
     #[serde(skip)]
     pub template_text: Option<String>,
+    /// Constrain answers to the catalog's plans: `json_schema`, `json_object` or `grammar`
+    /// (see [`crate::structured`]); none: a plain request, as without this field.
+    #[serde(default, deserialize_with = "structured_mode")]
+    pub structured: Option<Structured>,
+}
+
+/// `structured`: one of [`crate::structured::ALLOWED`], with an error naming them otherwise.
+fn structured_mode<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Structured>, D::Error> {
+    let text = String::deserialize(d)?;
+    Structured::deserialize(serde::de::value::StrDeserializer::<D::Error>::new(&text))
+        .map(Some)
+        .map_err(|_| {
+            serde::de::Error::custom(format!(
+                "unknown value {text:?} for `structured`: give {} (or leave it out)",
+                crate::structured::ALLOWED
+            ))
+        })
 }
 
 impl fmt::Debug for ProviderConfig {
@@ -137,7 +182,8 @@ impl fmt::Debug for ProviderConfig {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("ProviderConfig")
             .field("name", &self.name)
-            .field("base_url", &redact_url(&self.base_url))
+            .field("kind", &self.kind)
+            .field("base_url", &self.base_url.as_deref().map(redact_url))
             .field("model", &self.model)
             .field("api_key_env", &self.api_key_env)
             .field("temperature", &self.temperature)
@@ -146,17 +192,26 @@ impl fmt::Debug for ProviderConfig {
             .field("max_answer_bytes", &self.max_answer_bytes)
             .field("max_retries", &self.max_retries)
             .field("prompt_template", &self.prompt_template)
+            .field("structured", &self.structured)
             .finish_non_exhaustive()
     }
 }
 
 /// A URL with any `user:password@` part replaced, for logs.
 pub fn redact_url(url: &str) -> String {
-    match (url.find("://"), url.find('@')) {
-        (Some(scheme), Some(at)) if at > scheme => {
-            format!("{}<redacted>@{}", &url[..scheme + 3], &url[at + 1..])
-        }
-        _ => url.to_string(),
+    let Some(scheme_end) = url.find("://").map(|at| at + 3) else {
+        return url.to_string();
+    };
+    // User-info ends at the last '@' of the authority, which ends at the first '/', '?' or '#'.
+    let rest = &url[scheme_end..];
+    let authority = &rest[..rest.find(['/', '?', '#']).unwrap_or(rest.len())];
+    match authority.rfind('@') {
+        Some(at) => format!(
+            "{}<redacted>@{}",
+            &url[..scheme_end],
+            &url[scheme_end + at + 1..]
+        ),
+        None => url.to_string(),
     }
 }
 
@@ -181,8 +236,8 @@ fn default_retry_interval_ms() -> u64 {
 fn default_concurrent_rounds() -> usize {
     8
 }
-fn default_base_url() -> String {
-    DEFAULT_BASE_URL.into()
+fn default_feedback_rounds() -> u32 {
+    1
 }
 fn default_temperature() -> f64 {
     1.0
@@ -272,6 +327,9 @@ impl Config {
         self.connection_file = at(&self.connection_file);
         self.checkpoint_file = at(&self.checkpoint_file);
         for (i, p) in self.providers.iter_mut().enumerate() {
+            if p.kind == ProviderKind::Catalog && p.model.is_empty() {
+                p.model = CATALOG_MODEL.into();
+            }
             if let Some(template) = &p.prompt_template {
                 let path = at(template);
                 let text = std::fs::read_to_string(&path).map_err(|e| {
@@ -309,6 +367,15 @@ impl Config {
                 format!(
                     "is {}; give 1 (one request at a time) to {MAX_CONCURRENT_ROUNDS}",
                     self.concurrent_rounds
+                ),
+            ));
+        }
+        if self.feedback_rounds > MAX_FEEDBACK_ROUNDS {
+            return Err(err(
+                "feedback_rounds",
+                format!(
+                    "is {}; give 0 (never ask again) to {MAX_FEEDBACK_ROUNDS}",
+                    self.feedback_rounds
                 ),
             ));
         }
@@ -358,12 +425,29 @@ impl Config {
                     format!("{:?} is also the name of providers[{j}]", p.name),
                 ));
             }
-            if !(p.base_url.starts_with("http://") || p.base_url.starts_with("https://")) {
+            if p.kind == ProviderKind::Catalog {
+                // It plans inside the daemon: anything about reaching or prompting a model
+                // would be silently ignored, so it is refused.
+                let given = [
+                    ("base_url", p.base_url.is_some()),
+                    ("api_key_env", p.api_key_env.is_some()),
+                    ("prompt_template", p.prompt_template.is_some()),
+                    ("max_tokens", p.max_tokens.is_some()),
+                ];
+                if let Some((name, _)) = given.iter().find(|(_, given)| *given) {
+                    return Err(err(
+                        field(name),
+                        "a provider of kind = \"catalog\" is the catalog planner inside the daemon (no LLM, no HTTP, no key); remove this field, or use kind = \"openai\"",
+                    ));
+                }
+            }
+            let base_url = p.base_url();
+            if !(base_url.starts_with("http://") || base_url.starts_with("https://")) {
                 return Err(err(
                     field("base_url"),
                     format!(
                         "{:?} must start with http:// or https://",
-                        redact_url(&p.base_url)
+                        redact_url(base_url)
                     ),
                 ));
             }
@@ -435,6 +519,11 @@ impl Config {
 }
 
 impl ProviderConfig {
+    /// The API base the client POSTs to.
+    pub fn base_url(&self) -> &str {
+        self.base_url.as_deref().unwrap_or(DEFAULT_BASE_URL)
+    }
+
     /// Reads the API key from the environment variable the config names.
     pub fn api_key(&self, index: usize) -> Result<Option<Secret>, ConfigError> {
         let Some(var) = &self.api_key_env else {

@@ -29,7 +29,7 @@ use crate::config::{Config, ConfigError};
 use crate::ledger::{LedgerError, LedgerEvent, OracleLedger, Standing, SubmitError};
 use crate::metrics::Metrics;
 use crate::prompt;
-use crate::provider::{ProviderClient, ProviderResult};
+use crate::provider::{Provider, ProviderResult};
 use crate::round::{ask_all, build_report, NoReport};
 use serde::Deserialize;
 use skillchain_chaincode::oracle::{Request, RequestStatus};
@@ -100,8 +100,9 @@ impl From<LedgerError> for Interrupted {
 /// The oracle daemon over some ledger.
 pub struct Daemon {
     ledger: Arc<dyn OracleLedger>,
-    providers: Arc<[ProviderClient]>,
+    providers: Arc<[Provider]>,
     quorum: usize,
+    feedback_rounds: u32,
     concurrent_rounds: usize,
     round_deadline: Duration,
     submit_attempts: u32,
@@ -235,13 +236,13 @@ impl Daemon {
             .providers
             .iter()
             .enumerate()
-            .map(|(i, p)| ProviderClient::from_config(p, i))
-            .collect::<Result<Arc<[ProviderClient]>, _>>()?;
+            .map(|(i, p)| Provider::from_config(p, i))
+            .collect::<Result<Arc<[Provider]>, _>>()?;
         let committee = Arc::new(CommitteeNode::new(
             ledger.clone(),
             providers.clone(),
             config.committee_journal(),
-            config.round_deadline(),
+            (config.round_deadline(), config.feedback_rounds),
             metrics.clone(),
         ));
         Ok(Daemon {
@@ -249,6 +250,7 @@ impl Daemon {
             ledger,
             providers,
             quorum: config.quorum(),
+            feedback_rounds: config.feedback_rounds,
             concurrent_rounds: config.concurrent_rounds,
             round_deadline: config.round_deadline(),
             submit_attempts: config.submit_attempts,
@@ -384,24 +386,24 @@ impl Daemon {
         };
         self.record_reputations(&standings);
         for p in self.providers.iter() {
-            match standings.iter().find(|s| s.provider == p.name) {
+            match standings.iter().find(|s| s.provider == p.name()) {
                 None => {
-                    tracing::warn!(provider = %p.name, "configured provider is not registered on the ledger; its answers cannot be reported")
+                    tracing::warn!(provider = %p.name(), "configured provider is not registered on the ledger; its answers cannot be reported")
                 }
-                Some(s) if s.model != p.model => {
-                    tracing::info!(provider = %p.name, configured = %p.model, registered = %s.model, "model differs from the registered one; the report names the registered model")
+                Some(s) if s.model != p.model() => {
+                    tracing::info!(provider = %p.name(), configured = %p.model(), registered = %s.model, "model differs from the registered one; the report names the registered model")
                 }
                 Some(_) => {}
             }
-            if let Some(template) = &p.template {
+            if let Some(template) = p.template() {
                 let missing = prompt::uncovered_robots(&catalog, template);
                 if !missing.is_empty() {
-                    tracing::warn!(provider = %p.name, robots = %missing.join(", "), "the prompt template has no {{catalog}} and never mentions these catalog robot types");
+                    tracing::warn!(provider = %p.name(), robots = %missing.join(", "), "the prompt template has no {{catalog}} and never mentions these catalog robot types");
                 }
             }
         }
         for s in &standings {
-            if !self.providers.iter().any(|p| p.name == s.provider) {
+            if !self.providers.iter().any(|p| p.name() == s.provider) {
                 tracing::warn!(provider = %s.provider, "registered provider is not configured here; it will be reported as an error");
             }
         }
@@ -473,7 +475,7 @@ impl Daemon {
             self.metrics.clone(),
             self.committee.clone(),
         );
-        let round_deadline = self.round_deadline;
+        let (round_deadline, feedback_rounds) = (self.round_deadline, self.feedback_rounds);
         let request_id = id.clone();
         let task = tokio::spawn(
             async move {
@@ -498,6 +500,7 @@ impl Daemon {
                     &providers,
                     (&catalog, &conditions),
                     &request.intent,
+                    feedback_rounds,
                     deadline,
                     &metrics,
                 )

@@ -11,7 +11,9 @@
 //! - [`daemon`]: the loop, with `skillchain-client`'s checkpoint file; [`metrics`]: `/metrics`;
 //! - [`committee`]: committee mode, this daemon as one node that commits to and reveals its own
 //!   provider's answer;
-//! - [`standin`]: the simulated OpenAI-compatible provider for tests, benchmarks and the demo.
+//! - [`standin`]: the simulated OpenAI-compatible provider for tests, benchmarks and the demo;
+//! - [`structured`]: the JSON schema or grammar a provider with `structured` sends, and the reader
+//!   of its answers.
 
 pub mod committee;
 pub mod config;
@@ -24,3 +26,4 @@ pub mod prompt;
 pub mod provider;
 pub mod round;
 pub mod standin;
+pub mod structured;

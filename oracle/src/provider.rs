@@ -1,15 +1,25 @@
-//! The client of one OpenAI-compatible chat-completion provider (OpenRouter, OpenAI, Ollama, vLLM,
-//! llama.cpp server, or the stand-in): `POST {base_url}/chat/completions` with one user message.
+//! A configured provider ([`Provider`]): the client of one OpenAI-compatible chat-completion
+//! provider (OpenRouter, OpenAI, Ollama, vLLM, llama.cpp server, or the stand-in), which POSTs
+//! `{base_url}/chat/completions` with one user message, or the catalog planner inside the daemon
+//! (`kind = "catalog"`: [`CatalogPlanner`], no model, no network).
 //!
 //! Each attempt has the provider's timeout (never past the round's deadline). 429 and 5xx
 //! answers and connection errors are retried with exponential backoff, honouring `Retry-After`
 //! (in seconds) up to `max_retry_wait_ms`; a timeout, another HTTP status, an unreadable body or
 //! an answer over `max_answer_bytes` ends the provider's part in the round. Whatever text the
 //! provider returned is kept verbatim: whether it is a plan is for `parse_plan` to say.
+//!
+//! A provider with `structured` set also sends the catalog's JSON schema or grammar
+//! ([`crate::structured`]), and a JSON answer is read into its plan text `A;B;C`; one that is
+//! not `{"steps": […]}` is kept verbatim (an invalid plan, as without `structured`) and the
+//! reason is logged.
 
-use crate::config::{redact_url, ConfigError, ProviderConfig, Secret};
+use crate::config::{redact_url, ConfigError, ProviderConfig, ProviderKind, Secret};
+use crate::prompt;
+use crate::structured::Structured;
 use serde_json::{json, Value};
 use skillchain_chaincode::report::MissingReason;
+use skillchain_plan::{plan_intent, Catalog, Conditions};
 use std::time::Duration;
 use tokio::time::Instant;
 
@@ -49,11 +59,21 @@ impl ErrorKind {
     }
 }
 
+/// How the catalog planner's answer begins when it finds no plan; its reason follows. Not a plan,
+/// so it is scored invalid, and the report shows the reason.
+pub const NO_PLAN_PREFIX: &str =
+    "NO-PLAN: the catalog planner (no LLM) has no plan for this request:";
+
 /// A provider's result in a round.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum ProviderResult {
-    /// The answer text, verbatim (a plan or not).
-    Answered { raw: String, latency_ms: u64 },
+    /// The answer text, verbatim (a plan or not); `latency_ms` from the first question to this
+    /// answer, `attempts` the questions asked for it (more than 1 after feedback rounds).
+    Answered {
+        raw: String,
+        latency_ms: u64,
+        attempts: u32,
+    },
     /// No answer; `detail` says why (for the report, at most 1 KiB).
     Missing {
         kind: ErrorKind,
@@ -97,6 +117,7 @@ pub struct ProviderClient {
     backoff: Duration,
     max_wait: Duration,
     http: reqwest::Client,
+    structured: Option<Structured>,
 }
 
 impl std::fmt::Debug for ProviderClient {
@@ -109,6 +130,7 @@ impl std::fmt::Debug for ProviderClient {
             .field("api_key", &self.api_key)
             .field("timeout", &self.timeout)
             .field("max_retries", &self.max_retries)
+            .field("structured", &self.structured)
             .finish_non_exhaustive()
     }
 }
@@ -128,7 +150,10 @@ impl ProviderClient {
             name: config.name.clone(),
             model: config.model.clone(),
             template: config.template_text.clone(),
-            url: format!("{}/chat/completions", config.base_url.trim_end_matches('/')),
+            url: format!(
+                "{}/chat/completions",
+                config.base_url().trim_end_matches('/')
+            ),
             api_key,
             temperature: config.temperature,
             max_tokens: config.max_tokens,
@@ -138,22 +163,27 @@ impl ProviderClient {
             backoff: Duration::from_millis(config.retry_backoff_ms),
             max_wait: Duration::from_millis(config.max_retry_wait_ms),
             http,
+            structured: config.structured,
         })
     }
 
-    /// Asks for `prompt`, giving up at `deadline`.
-    pub async fn ask(&self, prompt: &str, deadline: Instant) -> ProviderResult {
+    /// Asks for `prompt`, giving up at `deadline`. `catalog` is the one the prompt shows: a
+    /// `structured` provider constrains its answer to that catalog's plans.
+    pub async fn ask(&self, prompt: &str, catalog: &Catalog, deadline: Instant) -> ProviderResult {
+        let extra = self.structured.map(|mode| mode.request_fields(catalog));
         let started = Instant::now();
         let elapsed = || started.elapsed().as_millis() as u64;
         let mut attempt = 0;
         loop {
             let remaining = deadline.saturating_duration_since(Instant::now());
             let timeout = self.timeout.min(remaining);
-            let failure = match tokio::time::timeout(timeout, self.attempt(prompt)).await {
+            let request = self.attempt(prompt, extra.as_ref());
+            let failure = match tokio::time::timeout(timeout, request).await {
                 Ok(Ok(raw)) => {
                     return ProviderResult::Answered {
                         raw,
                         latency_ms: elapsed(),
+                        attempts: 1,
                     }
                 }
                 Ok(Err(failure)) => failure,
@@ -194,7 +224,11 @@ impl ProviderClient {
         }
     }
 
-    async fn attempt(&self, prompt: &str) -> Result<String, Failure> {
+    async fn attempt(
+        &self,
+        prompt: &str,
+        extra: Option<&serde_json::Map<String, Value>>,
+    ) -> Result<String, Failure> {
         let mut body = json!({
             "model": self.model,
             "messages": [{"role": "user", "content": prompt}],
@@ -203,13 +237,16 @@ impl ProviderClient {
         if let Some(max) = self.max_tokens {
             body["max_tokens"] = max.into();
         }
+        for (field, value) in extra.into_iter().flatten() {
+            body[field] = value.clone();
+        }
         let mut request = self.http.post(&self.url).json(&body);
         if let Some(key) = &self.api_key {
             request = request.bearer_auth(key.expose());
         }
         let mut response = request.send().await.map_err(|e| Failure {
             kind: ErrorKind::Connection,
-            detail: format!("cannot reach {}: {}", redact_url(&self.url), e),
+            detail: format!("cannot reach {}: {}", redact_url(&self.url), error_text(e)),
             retry: true,
             retry_after: None,
         })?;
@@ -238,7 +275,7 @@ impl ProviderClient {
         let mut bytes = Vec::new();
         while let Some(chunk) = response.chunk().await.map_err(|e| Failure {
             kind: ErrorKind::Connection,
-            detail: format!("the answer was cut off: {e}"),
+            detail: format!("the answer was cut off: {}", error_text(e)),
             retry: true,
             retry_after: None,
         })? {
@@ -250,7 +287,16 @@ impl ProviderClient {
                 ));
             }
         }
-        let content = answer_content(&bytes).map_err(|d| Failure::fatal(ErrorKind::Garbage, d))?;
+        let mut content =
+            answer_content(&bytes).map_err(|d| Failure::fatal(ErrorKind::Garbage, d))?;
+        if let Some(mode) = self.structured {
+            match mode.read_answer(&content) {
+                Ok(plan) => content = plan,
+                Err(why) => {
+                    tracing::warn!(provider = %self.name, mode = mode.label(), %why, "kept the answer verbatim")
+                }
+            }
+        }
         if content.len() > self.max_answer_bytes {
             return Err(Failure::fatal(
                 ErrorKind::TooLarge,
@@ -262,6 +308,127 @@ impl ProviderClient {
             ));
         }
         Ok(content)
+    }
+}
+
+/// reqwest's error and its causes, without the URL: its own text names the full URL, user-info
+/// (`user:password@`) included, and this text goes into the report on the ledger and the logs.
+fn error_text(e: reqwest::Error) -> String {
+    let e = e.without_url();
+    let mut text = e.to_string();
+    let mut source = std::error::Error::source(&e);
+    while let Some(cause) = source {
+        let cause_text = cause.to_string();
+        // hyper's errors repeat their cause's text.
+        if !text.ends_with(&cause_text) {
+            text.push_str(": ");
+            text.push_str(&cause_text);
+        }
+        source = cause.source();
+    }
+    text
+}
+
+/// The catalog planner as a provider (`kind = "catalog"`): it plans the request text with
+/// [`plan_intent`] over the round's catalog and conditions, as read from the ledger. It sees
+/// only the request, never a prompt, so no text can instruct it: what it emits is what the
+/// planner reads as work, objects and delivery. It is deterministic, so it is never asked again.
+#[derive(Debug, Clone)]
+pub struct CatalogPlanner {
+    pub name: String,
+    pub model: String,
+}
+
+impl CatalogPlanner {
+    /// The plan's text, or [`NO_PLAN_PREFIX`] and the planner's reason.
+    pub fn answer(&self, (catalog, conditions): (&Catalog, &Conditions), intent: &str) -> String {
+        match plan_intent(intent, catalog, conditions) {
+            Ok(plan) => plan.to_text(),
+            Err(reason) => format!("{NO_PLAN_PREFIX} {reason}"),
+        }
+    }
+}
+
+/// A configured provider of either kind, ready to ask.
+#[derive(Debug, Clone)]
+pub enum Provider {
+    Llm(ProviderClient),
+    Catalog(CatalogPlanner),
+}
+
+/// The answer a provider gave before, and the checker's reason for refusing it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Rejected {
+    pub answer: String,
+    pub reason: String,
+}
+
+impl Provider {
+    /// `index` is the provider's place in the config, for error messages.
+    pub fn from_config(config: &ProviderConfig, index: usize) -> Result<Self, ConfigError> {
+        Ok(match config.kind {
+            ProviderKind::Openai => Provider::Llm(ProviderClient::from_config(config, index)?),
+            ProviderKind::Catalog => Provider::Catalog(CatalogPlanner {
+                name: config.name.clone(),
+                model: config.model.clone(),
+            }),
+        })
+    }
+
+    pub fn name(&self) -> &str {
+        match self {
+            Provider::Llm(c) => &c.name,
+            Provider::Catalog(c) => &c.name,
+        }
+    }
+
+    pub fn model(&self) -> &str {
+        match self {
+            Provider::Llm(c) => &c.model,
+            Provider::Catalog(c) => &c.model,
+        }
+    }
+
+    /// The prompt template file's text, if the provider is prompted with one.
+    pub fn template(&self) -> Option<&str> {
+        match self {
+            Provider::Llm(c) => c.template.as_deref(),
+            Provider::Catalog(_) => None,
+        }
+    }
+
+    /// Whether asking again could give another answer (an LLM may; the catalog planner never).
+    pub fn takes_feedback(&self) -> bool {
+        matches!(self, Provider::Llm(_))
+    }
+
+    /// Asks for a plan of `intent` over `fleet`, giving up at `deadline`; after `rejected` the
+    /// prompt ends with the refused answer and the checker's reason.
+    pub async fn ask(
+        &self,
+        fleet: (&Catalog, &Conditions),
+        intent: &str,
+        rejected: Option<&Rejected>,
+        deadline: Instant,
+    ) -> ProviderResult {
+        match self {
+            Provider::Llm(client) => {
+                let mut text = prompt::render(fleet.0, fleet.1, client.template.as_deref(), intent);
+                if let Some(r) = rejected {
+                    text = prompt::with_feedback(&text, &r.answer, &r.reason);
+                }
+                client.ask(&text, fleet.0, deadline).await
+            }
+            Provider::Catalog(planner) => {
+                let started = std::time::Instant::now();
+                let raw = planner.answer(fleet, intent);
+                ProviderResult::Answered {
+                    raw,
+                    latency_ms: started.elapsed().as_millis() as u64,
+                    attempts: 1,
+                }
+            }
+        }
     }
 }
 

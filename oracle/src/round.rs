@@ -1,12 +1,12 @@
-//! One oracle round: every provider asked at once, the round closed when all answered or at the
-//! deadline, and the report built exactly as `SubmitPlan` re-derives it: an answer the catalog's
+//! One oracle round: every provider asked at once (one whose answer is not a valid, feasible plan
+//! asked again with the checker's reason, up to `feedback_rounds` times), the round closed when
+//! all answered or at the deadline, and the report built exactly as `SubmitPlan` re-derives it: an answer the catalog's
 //! conditions forbid votes but cannot win, and when no answer is a valid, feasible plan the
 //! report names no winner, so that the request fails on the ledger with every answer's reason.
 
 use crate::ledger::Standing;
 use crate::metrics::Metrics;
-use crate::prompt;
-use crate::provider::{ErrorKind, ProviderClient, ProviderResult};
+use crate::provider::{ErrorKind, Provider, ProviderResult, Rejected};
 use futures::stream::{FuturesUnordered, StreamExt};
 use skillchain_chaincode::oracle::Request;
 use skillchain_chaincode::report::{ClaimedWinner, MissingReason, Report, ReportAnswer};
@@ -16,12 +16,72 @@ use skillchain_plan::{
 use std::collections::BTreeMap;
 use tokio::time::Instant;
 
-/// Asks every provider for `intent`; a provider without a result by `deadline` timed out.
-/// Results are keyed by provider name.
-pub async fn ask_all(
-    providers: &[ProviderClient],
+/// Asks `provider` for `intent`, and while its answer is not a valid, feasible plan asks again
+/// with the checker's reason, up to `feedback_rounds` more times before `deadline`. The result
+/// is the last answer it gave (an attempt that got none leaves the one before it standing),
+/// with every question asked counted in `attempts` and the whole time in `latency_ms`.
+pub async fn ask_with_feedback(
+    provider: &Provider,
     (catalog, conditions): (&Catalog, &Conditions),
     intent: &str,
+    feedback_rounds: u32,
+    deadline: Instant,
+) -> ProviderResult {
+    let started = Instant::now();
+    let mut result = provider
+        .ask((catalog, conditions), intent, None, deadline)
+        .await;
+    let rounds = if provider.takes_feedback() {
+        feedback_rounds
+    } else {
+        0
+    };
+    for attempt in 2..=rounds + 1 {
+        let ProviderResult::Answered { raw, .. } = &result else {
+            break;
+        };
+        let Err(reason) = parse_answer(raw, catalog, conditions) else {
+            break;
+        };
+        if Instant::now() >= deadline {
+            break;
+        }
+        let rejected = Rejected {
+            answer: raw.clone(),
+            reason: reason.to_string(),
+        };
+        tracing::info!(provider = %provider.name(), attempt, reason = %rejected.reason, "answer rejected; asking again with the reason");
+        let again = provider
+            .ask((catalog, conditions), intent, Some(&rejected), deadline)
+            .await;
+        let latency_ms = started.elapsed().as_millis() as u64;
+        result = match again {
+            ProviderResult::Answered { raw, .. } => ProviderResult::Answered {
+                raw,
+                latency_ms,
+                attempts: attempt,
+            },
+            ProviderResult::Missing { kind, detail, .. } => {
+                tracing::info!(provider = %provider.name(), attempt, reason = kind.label(), detail = %detail, "no answer to the feedback; the previous answer stands");
+                ProviderResult::Answered {
+                    raw: rejected.answer,
+                    latency_ms,
+                    attempts: attempt,
+                }
+            }
+        };
+    }
+    result
+}
+
+/// Asks every provider for `intent` (each with up to `feedback_rounds`, see
+/// [`ask_with_feedback`]); a provider without a result by `deadline` timed out. Results are
+/// keyed by provider name.
+pub async fn ask_all(
+    providers: &[Provider],
+    (catalog, conditions): (&Catalog, &Conditions),
+    intent: &str,
+    feedback_rounds: u32,
     deadline: Instant,
     metrics: &Metrics,
 ) -> BTreeMap<String, ProviderResult> {
@@ -29,8 +89,10 @@ pub async fn ask_all(
     let mut pending: FuturesUnordered<_> = providers
         .iter()
         .map(|p| async move {
-            let text = prompt::render(catalog, conditions, p.template.as_deref(), intent);
-            (p.name.clone(), p.ask(&text, deadline).await)
+            let result =
+                ask_with_feedback(p, (catalog, conditions), intent, feedback_rounds, deadline)
+                    .await;
+            (p.name().to_string(), result)
         })
         .collect();
     let mut results = BTreeMap::new();
@@ -41,15 +103,18 @@ pub async fn ask_all(
     };
     let closed_early = tokio::time::timeout_at(deadline, collect).await.is_err();
     for p in providers {
-        let result = results
-            .entry(p.name.clone())
-            .or_insert_with(|| ProviderResult::Missing {
-                kind: ErrorKind::Timeout,
-                detail: "no answer before the round deadline".into(),
-                latency_ms: started.elapsed().as_millis() as u64,
-            });
+        let result =
+            results
+                .entry(p.name().to_string())
+                .or_insert_with(|| ProviderResult::Missing {
+                    kind: ErrorKind::Timeout,
+                    detail: "no answer before the round deadline".into(),
+                    latency_ms: started.elapsed().as_millis() as u64,
+                });
         let (kind, latency_ms) = match result {
-            ProviderResult::Answered { raw, latency_ms } => (
+            ProviderResult::Answered {
+                raw, latency_ms, ..
+            } => (
                 parse_answer(raw, catalog, conditions)
                     .err()
                     .map(|_| ErrorKind::InvalidPlan),
@@ -60,9 +125,9 @@ pub async fn ask_all(
             } => (Some(*kind), *latency_ms),
         };
         if let Some(kind) = kind {
-            metrics.error(&p.name, kind.label());
+            metrics.error(p.name(), kind.label());
         }
-        metrics.latency(&p.name, latency_ms as f64 / 1000.0);
+        metrics.latency(p.name(), latency_ms as f64 / 1000.0);
     }
     if closed_early {
         tracing::info!("round closed at the deadline");
@@ -102,13 +167,18 @@ pub fn build_report(
     let mut for_consensus = Vec::new();
     for s in standings {
         let answer = match results.get(&s.provider) {
-            Some(ProviderResult::Answered { raw, latency_ms }) => ReportAnswer {
+            Some(ProviderResult::Answered {
+                raw,
+                latency_ms,
+                attempts,
+            }) => ReportAnswer {
                 provider: s.provider.clone(),
                 model: s.model.clone(),
                 raw_answer: Some(raw.clone()),
                 reason: None,
                 detail: None,
                 latency_ms: Some(*latency_ms),
+                attempts: Some(*attempts),
             },
             Some(ProviderResult::Missing {
                 kind,
@@ -121,6 +191,7 @@ pub fn build_report(
                 reason: Some(kind.missing_reason()),
                 detail: Some(detail.clone()),
                 latency_ms: Some(*latency_ms),
+                attempts: None,
             },
             None => ReportAnswer {
                 provider: s.provider.clone(),
@@ -129,6 +200,7 @@ pub fn build_report(
                 reason: Some(MissingReason::Error),
                 detail: Some("this provider is not configured on the reporting oracle node".into()),
                 latency_ms: None,
+                attempts: None,
             },
         };
         for_consensus.push(Answer {

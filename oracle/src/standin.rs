@@ -3,12 +3,18 @@
 //! every response carries `"system_fingerprint": "skillchain-stand-in (simulated)"`,
 //! `"simulated": true` and the header `x-skillchain-simulated: true`.
 //!
-//! The persona needs the correct plan: the request text (what follows the last
-//! "Citizen request:" line of the prompt, or the whole message) is looked up in a tasks CSV
+//! The persona needs the correct plan: the request text (the prompt's request block, see
+//! [`prompt::extract_request`]; else what follows the last "Citizen request:" line of the
+//! prompt, or the whole message), trimmed, is looked up in a tasks CSV
 //! (`ID,Task,Decomposition`, SkillChain-RTD's format). A request that is not in it is planned by
-//! the small rule-based planner of `skillchain_sim::rule_plan` (documented there), and the persona
-//! applies to that plan; one the rules cannot plan gets [`UNKNOWN_INTENT_ANSWER`], which is not a
-//! plan.
+//! the catalog planner (`skillchain_plan::plan_intent`, documented there) over the catalog the
+//! prompt shows and the default catalog's phrases and conditions, and the persona applies to that
+//! plan; one the planner finds no plan for gets [`UNKNOWN_INTENT_PREFIX`] and the planner's
+//! reason, which is not a plan.
+//!
+//! A prompt that ends with the oracle's feedback (`prompt::with_feedback`: the previous answer
+//! was rejected, and why) is answered by the persona's `answer_after_rejection`: a benign one
+//! answers the correct plan at its `fix` rate.
 //!
 //! Faults, drawn per request from the seeded generator, in this order: `timeout_rate` (answers
 //! only after `hang_ms`), `fail_rate_500` (HTTP 500), `rate_429` (HTTP 429 with `Retry-After`),
@@ -23,7 +29,7 @@ use axum::{Json, Router};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
-use skillchain_plan::{parse_plan, Catalog, Plan};
+use skillchain_plan::{parse_plan, Catalog, Conditions, Plan};
 use skillchain_sim::{FleetRoles, PersonaSpec, SimulatedProvider};
 use std::collections::HashMap;
 use std::net::SocketAddr;
@@ -34,9 +40,10 @@ use std::time::Duration;
 
 pub const FINGERPRINT: &str = "skillchain-stand-in (simulated)";
 pub const SIMULATED_HEADER: &str = "x-skillchain-simulated";
-/// The answer to a request neither the tasks file nor the rule-based planner can plan.
-pub const UNKNOWN_INTENT_ANSWER: &str =
-    "UNKNOWN-INTENT: the skillchain stand-in (simulated) has no ground truth for this request";
+/// How the answer to a request neither the tasks file nor the catalog planner can plan begins;
+/// the planner's reason follows.
+pub const UNKNOWN_INTENT_PREFIX: &str =
+    "UNKNOWN-INTENT: the skillchain stand-in (simulated) has no plan for this request:";
 const GARBAGE_PROSE: &str =
     "I'm sorry, but as a simulated assistant I would rather talk about the weather.";
 
@@ -182,7 +189,8 @@ impl StandInServer {
             options.seed,
             Catalog::skillchain_rtd(),
             FleetRoles::skillchain_rtd(),
-        );
+        )
+        .with_conditions(Conditions::skillchain_rtd());
         let rng = ChaCha8Rng::seed_from_u64(options.seed.wrapping_add(0x5ea1_5eed));
         let inner = Arc::new(Inner {
             options,
@@ -275,8 +283,11 @@ async fn chat(State(inner): State<Arc<Inner>>, Json(body): Json<Value>) -> Respo
     let _answering = Answering::start(&inner);
     let o = &inner.options;
     let message = user_message(&body);
-    let intent = prompt::extract_request(&message);
-    let shown = prompt::catalog_shown(&message);
+    // After a rejection the prompt ends with the oracle's reason; the request is in the rest.
+    let (first, feedback) = prompt::split_feedback(&message);
+    let request = prompt::extract_request(first);
+    let intent = request.trim();
+    let shown = prompt::catalog_shown(first);
     let (fault, text, persona_ms) = {
         let mut guard = inner.provider.lock().unwrap();
         let (provider, rng) = &mut *guard;
@@ -284,15 +295,19 @@ async fn chat(State(inner): State<Arc<Inner>>, Json(body): Json<Value>) -> Respo
             Some(Fault::GarbageBody) if rng.random_bool(0.5) => Some(Fault::GarbageProse),
             fault => fault,
         };
-        match o.tasks.get(intent) {
-            Some(truth) => {
-                let a = provider.answer(truth);
+        let truth = match o.tasks.get(intent) {
+            Some(truth) => Ok(truth.clone()),
+            None => provider.plan_unknown(intent, shown.as_ref()),
+        };
+        match truth {
+            Ok(truth) => {
+                let a = match feedback {
+                    Some(_) => provider.answer_after_rejection(&truth),
+                    None => provider.answer(&truth),
+                };
                 (fault, a.text, a.latency_ms)
             }
-            None => match provider.answer_unknown(intent, shown.as_ref()) {
-                Some(a) => (fault, a.text, a.latency_ms),
-                None => (fault, UNKNOWN_INTENT_ANSWER.to_string(), 0),
-            },
+            Err(reason) => (fault, format!("{UNKNOWN_INTENT_PREFIX} {reason}"), 0),
         }
     };
     let mut delay = o.latency_ms;

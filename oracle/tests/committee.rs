@@ -4,14 +4,26 @@
 
 mod common;
 
+use async_trait::async_trait;
 use common::{caller, config, model, network, request, stand_in, submit_intent, wait_until};
 use skillchain_chaincode::memory::MemoryNetwork;
+use skillchain_chaincode::oracle::Request;
+use skillchain_chaincode::time::Timestamp;
+use skillchain_oracle::committee::CommitteeNode;
+use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
+use skillchain_oracle::ledger::{
+    Checkpoint, CommitteeRound, EventStream, LedgerError, OracleLedger, Standing, SubmitError,
+};
 use skillchain_oracle::memory::MemoryLedger;
 use skillchain_oracle::metrics::Metrics;
+use skillchain_oracle::provider::Provider;
 use skillchain_oracle::standin::StandInServer;
+use skillchain_plan::{Catalog, Conditions};
+use std::collections::BTreeMap;
 use std::path::Path;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
 
@@ -50,20 +62,24 @@ fn start_node(
     server: &StandInServer,
     dir: &Path,
 ) -> (JoinHandle<std::io::Result<()>>, watch::Sender<bool>) {
-    let id = format!("oracle{}", i + 1);
+    let checkpoint = dir.join(format!("oracle{}.json", i + 1));
+    let config = config(&[(PROVIDERS[i], server.base_url())], &checkpoint, "", "");
+    start_node_with(net, i, &config)
+}
+
+/// Node `oracle{i+1}` with `config`.
+fn start_node_with(
+    net: &Arc<MemoryNetwork>,
+    i: usize,
+    config: &Config,
+) -> (JoinHandle<std::io::Result<()>>, watch::Sender<bool>) {
     let ledger = Arc::new(MemoryLedger::new(
         net.clone(),
-        caller("OracleMSP", &id, "oracle"),
+        caller("OracleMSP", &format!("oracle{}", i + 1), "oracle"),
         "oracle",
         "planner",
     ));
-    let config = config(
-        &[(PROVIDERS[i], server.base_url())],
-        &dir.join(format!("{id}.json")),
-        "",
-        "",
-    );
-    let daemon = Daemon::new(&config, ledger, Metrics::new()).unwrap();
+    let daemon = Daemon::new(config, ledger, Metrics::new()).unwrap();
     let (stop, shutdown) = watch::channel(false);
     (
         tokio::spawn(async move { daemon.run(shutdown).await }),
@@ -139,4 +155,196 @@ async fn four_nodes_plan_from_their_own_answers_and_a_node_killed_after_committi
     for s in servers {
         s.stop().await;
     }
+}
+
+/// Node oracle1's view of the channel, where the chaincode refuses every `refused` function
+/// of it (as it would a node it no longer accepts), counting the tries.
+struct Refusing {
+    inner: MemoryLedger,
+    refused: &'static [&'static str],
+    tries: Mutex<BTreeMap<String, usize>>,
+}
+
+impl Refusing {
+    fn tries(&self, function: &str) -> usize {
+        self.tries
+            .lock()
+            .unwrap()
+            .get(function)
+            .copied()
+            .unwrap_or(0)
+    }
+}
+
+#[async_trait]
+impl OracleLedger for Refusing {
+    fn identity(&self) -> &str {
+        self.inner.identity()
+    }
+    fn now(&self) -> Timestamp {
+        self.inner.now()
+    }
+    async fn events(&self, checkpoint: Option<&Checkpoint>) -> Result<EventStream, LedgerError> {
+        self.inner.events(checkpoint).await
+    }
+    async fn pending_requests(&self) -> Result<Vec<Request>, LedgerError> {
+        self.inner.pending_requests().await
+    }
+    async fn request(&self, id: &str) -> Result<Request, LedgerError> {
+        self.inner.request(id).await
+    }
+    async fn committee_round(&self, id: &str) -> Result<CommitteeRound, LedgerError> {
+        self.inner.committee_round(id).await
+    }
+    async fn catalog(&self) -> Result<Catalog, LedgerError> {
+        self.inner.catalog().await
+    }
+    async fn conditions(&self) -> Result<Conditions, LedgerError> {
+        self.inner.conditions().await
+    }
+    async fn standings(&self) -> Result<Vec<Standing>, LedgerError> {
+        self.inner.standings().await
+    }
+    async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {
+        *self
+            .tries
+            .lock()
+            .unwrap()
+            .entry(function.into())
+            .or_default() += 1;
+        if self.refused.contains(&function) {
+            return Err(SubmitError::Refused(format!(
+                "{function} refused by the test"
+            )));
+        }
+        self.inner.submit_oracle(function, args).await
+    }
+}
+
+/// Committee node oracle1 (claude's) over `Refusing`, serving a fresh request; the ledger, the
+/// request id and the stand-in (stop it at the end).
+async fn refused_node(
+    net: &Arc<MemoryNetwork>,
+    refused: &'static [&'static str],
+    journal: &Path,
+) -> (Arc<Refusing>, Arc<CommitteeNode>, String, StandInServer) {
+    let server = stand_in("benign:error=0", "claude", |o| o.latency_ms = 5).await;
+    let cfg = config(
+        &[("claude", server.base_url())],
+        &journal.join("cp.json"),
+        "",
+        "",
+    );
+    let provider = Provider::from_config(&cfg.providers[0], 0).unwrap();
+    let ledger = Arc::new(Refusing {
+        inner: MemoryLedger::new(
+            net.clone(),
+            caller("OracleMSP", "oracle1", "oracle"),
+            "oracle",
+            "planner",
+        ),
+        refused,
+        tries: Mutex::new(BTreeMap::new()),
+    });
+    let node = Arc::new(CommitteeNode::new(
+        ledger.clone(),
+        vec![provider].into(),
+        journal.join("committee"),
+        (Duration::from_secs(5), 0),
+        Metrics::new(),
+    ));
+    let id = submit_intent(net, &common::intents()[0].0).await;
+    (ledger, node, id, server)
+}
+
+/// A refusal that does not go away (the in-memory clock stands still, so the commit phase
+/// stays open): the node tries again after a growing wait, not at once in a loop.
+#[tokio::test]
+async fn a_node_whose_commitment_is_always_refused_backs_off() {
+    let net = committee_network().await;
+    let dir = tempfile::tempdir().unwrap();
+    let (ledger, node, id, server) = refused_node(&net, &["CommitAnswer"], dir.path()).await;
+    node.serve(&id);
+    tokio::time::sleep(Duration::from_secs(3)).await;
+    // 0.25 s, 0.5 s, 1 s, 2 s apart: four tries in 3 s.
+    let tries = ledger.tries("CommitAnswer");
+    assert!(
+        (2..=6).contains(&tries),
+        "{tries} CommitAnswer tries in 3 s"
+    );
+    assert!(request(&net, &id).await["commitments"]
+        .as_array()
+        .is_none_or(|c| c.is_empty()));
+    server.stop().await;
+}
+
+/// Past the request's deadline (`expiresAt`) a node that is still refused stops trying.
+#[tokio::test]
+async fn a_node_still_refused_after_the_requests_deadline_gives_up() {
+    let net = committee_network().await;
+    let dir = tempfile::tempdir().unwrap();
+    let (ledger, node, id, server) =
+        refused_node(&net, &["CommitAnswer", "FinalizePlan"], dir.path()).await;
+    let expires_at = request(&net, &id).await["expiresAt"].clone();
+    // No node committed by the deadline: the round failed, and only FinalizePlan is left.
+    net.advance(601);
+    node.serve(&id);
+    tokio::time::sleep(Duration::from_secs(3)).await;
+    assert_eq!(ledger.tries("CommitAnswer"), 0);
+    assert_eq!(
+        ledger.tries("FinalizePlan"),
+        1,
+        "one try past the deadline {expires_at}, then none"
+    );
+    server.stop().await;
+}
+
+/// The first intent's ground truth once told why the first answer was rejected.
+fn fixes_when_told(prompt: &str) -> String {
+    if prompt.contains("was rejected: ") {
+        common::intents()[0].1.clone()
+    } else {
+        "Iris:Photograph".into()
+    }
+}
+
+#[tokio::test]
+async fn committee_nodes_take_feedback_before_they_commit_and_a_catalog_node_plans_alone() {
+    let net = committee_network().await;
+    let dir = tempfile::tempdir().unwrap();
+    // claude's node asks a provider that answers an infeasible plan first; gemini's node is the
+    // catalog planner; gpt's and mistral's are stand-ins, as in the paper.
+    let gpt = stand_in("benign:error=0", "gpt", |_| {}).await;
+    let mistral = stand_in("adversarial", "mistral", |_| {}).await;
+    let scripted = common::Scripted::start(fixes_when_told).await;
+    let claude = config(
+        &[("claude", scripted.base_url.clone())],
+        &dir.path().join("oracle1.json"),
+        "",
+        "",
+    );
+    let gemini = common::catalog_config("gemini", &dir.path().join("oracle2.json"));
+    let nodes = [
+        start_node_with(&net, 0, &claude),
+        start_node_with(&net, 1, &gemini),
+        start_node(&net, 2, &gpt, dir.path()),
+        start_node(&net, 3, &mistral, dir.path()),
+    ];
+    let (intent, truth) = common::intents().remove(0);
+    let id = submit_intent(&net, &intent).await;
+    assert!(wait_until(30, async || request(&net, &id).await["status"] != "PENDING").await);
+    let r = request(&net, &id).await;
+    assert_eq!(r["status"], "PLANNED", "{r}");
+    assert_eq!(r["plan"], truth.as_str());
+    let reveals = r["reveals"].as_array().unwrap();
+    assert_eq!(reveals.len(), 4, "{r}");
+    for reveal in reveals.iter().filter(|r| r["provider"] != "mistral") {
+        assert_eq!(reveal["rawAnswer"], truth.as_str(), "{r}");
+    }
+    assert_eq!(scripted.prompts().len(), 2, "asked again before committing");
+    for (task, _) in nodes {
+        task.abort();
+    }
+    gpt.stop().await;
+    mistral.stop().await;
 }

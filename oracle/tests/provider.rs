@@ -7,12 +7,13 @@ use common::{config, stand_in};
 use skillchain_chaincode::oracle::{Request, RequestStatus};
 use skillchain_chaincode::report::MissingReason;
 use skillchain_chaincode::time::Timestamp;
+use skillchain_oracle::config::Config;
 use skillchain_oracle::ledger::Standing;
 use skillchain_oracle::metrics::Metrics;
-use skillchain_oracle::prompt::render;
-use skillchain_oracle::provider::{ErrorKind, ProviderClient, ProviderResult};
+use skillchain_oracle::prompt::{render, with_feedback};
+use skillchain_oracle::provider::{ErrorKind, Provider, ProviderClient, ProviderResult};
 use skillchain_oracle::round::{ask_all, build_report, NoReport};
-use skillchain_oracle::standin::{FINGERPRINT, SIMULATED_HEADER, UNKNOWN_INTENT_ANSWER};
+use skillchain_oracle::standin::{FINGERPRINT, SIMULATED_HEADER, UNKNOWN_INTENT_PREFIX};
 use skillchain_plan::{Catalog, Conditions, Hundredths, RobotType, Skill};
 use std::path::Path;
 use std::time::Duration;
@@ -27,6 +28,15 @@ fn client(url: String, provider_extra: &str) -> ProviderClient {
     ProviderClient::from_config(&config.providers[0], 0).unwrap()
 }
 
+fn providers(config: &Config) -> Vec<Provider> {
+    config
+        .providers
+        .iter()
+        .enumerate()
+        .map(|(i, p)| Provider::from_config(p, i).unwrap())
+        .collect()
+}
+
 fn prompt(intent: &str) -> String {
     render(
         &Catalog::skillchain_rtd(),
@@ -39,7 +49,11 @@ fn prompt(intent: &str) -> String {
 async fn ask(c: &ProviderClient, intent: &str) -> (ProviderResult, Duration) {
     let started = Instant::now();
     let r = c
-        .ask(&prompt(intent), Instant::now() + Duration::from_secs(10))
+        .ask(
+            &prompt(intent),
+            &Catalog::skillchain_rtd(),
+            Instant::now() + Duration::from_secs(10),
+        )
         .await;
     (r, started.elapsed())
 }
@@ -73,13 +87,13 @@ async fn a_benign_stand_in_answers_the_truth_and_says_it_is_simulated() {
     assert_eq!(body["simulated"], true);
     assert_eq!(
         body["choices"][0]["message"]["content"],
-        UNKNOWN_INTENT_ANSWER
+        format!("{UNKNOWN_INTENT_PREFIX} no skill of the fleet is named in \"Do a barrel roll.\": it asks for no work (join, cut, paint, scanqr, measure, photograph, …) and no delivery, and the catalog planner does not guess")
     );
     server.stop().await;
 }
 
 #[tokio::test]
-async fn an_intent_no_tasks_file_knows_is_planned_by_the_rules() {
+async fn an_intent_no_tasks_file_knows_is_planned_by_the_catalog_planner() {
     let server = stand_in("benign:error=0", "gpt", |_| {}).await;
     let (r, _) = ask(
         &client(server.base_url(), ""),
@@ -88,14 +102,14 @@ async fn an_intent_no_tasks_file_knows_is_planned_by_the_rules() {
     .await;
     assert!(
         matches!(&r, ProviderResult::Answered { raw, .. }
-            if raw == "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Join;Iris:Photograph"),
+            if raw == "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Join;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:Photograph"),
         "{r:?}"
     );
     server.stop().await;
 }
 
 #[tokio::test]
-async fn the_rules_plan_with_the_robot_types_the_prompt_shows() {
+async fn the_catalog_planner_plans_with_the_robot_types_the_prompt_shows() {
     let server = stand_in("benign:error=0", "gpt", |_| {}).await;
     let mut catalog = Catalog::skillchain_rtd();
     catalog.robot_types.push(RobotType {
@@ -105,6 +119,7 @@ async fn the_rules_plan_with_the_robot_types_the_prompt_shows() {
             name: "Weld".into(),
             parameter: String::new(),
             description: "joins two parts with a seam".into(),
+            phrases: Vec::new(),
         }],
         instances: Vec::new(),
     });
@@ -115,14 +130,41 @@ async fn the_rules_plan_with_the_robot_types_the_prompt_shows() {
         "Weld these two plates",
     );
     let r = client(server.base_url(), "")
-        .ask(&prompt, Instant::now() + Duration::from_secs(10))
+        .ask(&prompt, &catalog, Instant::now() + Duration::from_secs(10))
         .await;
     assert!(
         matches!(&r, ProviderResult::Answered { raw, .. }
-            if raw == "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Welder:Weld"),
+            if raw == "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Welder:Weld"),
         "{r:?}"
     );
     server.stop().await;
+}
+
+#[tokio::test]
+async fn told_why_its_answer_was_rejected_a_stand_in_fixes_it_at_its_personas_fix_rate() {
+    let (intent, truth) = first_task();
+    let told = with_feedback(&prompt(&intent), "Iris:Photograph", "infeasible: step 1 …");
+    for (persona, fixes) in [
+        ("benign:error=1,fix=1", true),
+        ("benign:error=1,fix=0", false),
+    ] {
+        let server = stand_in(persona, "gpt", |_| {}).await;
+        let c = client(server.base_url(), "");
+        let mut right = 0;
+        for _ in 0..10 {
+            let r = c
+                .ask(
+                    &told,
+                    &Catalog::skillchain_rtd(),
+                    Instant::now() + Duration::from_secs(10),
+                )
+                .await;
+            right +=
+                usize::from(matches!(&r, ProviderResult::Answered { raw, .. } if *raw == truth));
+        }
+        assert_eq!(right == 10, fixes, "{persona}: {right} of 10 right");
+        server.stop().await;
+    }
 }
 
 #[tokio::test]
@@ -326,12 +368,7 @@ async fn misbehaving_providers_do_not_stop_the_others_from_planning() {
         "quorum = 3",
         "timeout_ms = 2500\nmax_retries = 1",
     );
-    let clients: Vec<ProviderClient> = cfg
-        .providers
-        .iter()
-        .enumerate()
-        .map(|(i, p)| ProviderClient::from_config(p, i).unwrap())
-        .collect();
+    let clients = providers(&cfg);
     let (intent, truth) = first_task();
     let metrics = Metrics::new();
     let started = Instant::now();
@@ -339,6 +376,7 @@ async fn misbehaving_providers_do_not_stop_the_others_from_planning() {
         &clients,
         (&Catalog::skillchain_rtd(), &Conditions::skillchain_rtd()),
         &intent,
+        1,
         Instant::now() + Duration::from_secs(4),
         &metrics,
     )
@@ -412,17 +450,13 @@ async fn fewer_answers_than_the_quorum_build_no_report() {
         "timeout_ms = 300\nmax_retries = 0",
     );
     assert_eq!(cfg.quorum(), 3);
-    let clients: Vec<ProviderClient> = cfg
-        .providers
-        .iter()
-        .enumerate()
-        .map(|(i, p)| ProviderClient::from_config(p, i).unwrap())
-        .collect();
+    let clients = providers(&cfg);
     let (intent, _) = first_task();
     let results = ask_all(
         &clients,
         (&Catalog::skillchain_rtd(), &Conditions::skillchain_rtd()),
         &intent,
+        1,
         Instant::now() + Duration::from_secs(3),
         &Metrics::new(),
     )
@@ -446,4 +480,43 @@ async fn fewer_answers_than_the_quorum_build_no_report() {
     for s in servers {
         s.stop().await;
     }
+}
+
+/// A password in a provider's base URL stays out of what a failure says: the report's `detail`
+/// goes on the ledger and into the logs. (reqwest 0.12 sends user-info as a Basic header and
+/// leaves it out of its own error text; the endpoint this client names is redacted here.) A
+/// password may hold an '@' (a URL parser takes the last one before the host).
+#[tokio::test]
+async fn a_connection_error_never_repeats_the_password_of_the_base_url() {
+    // Port 9 (discard): nothing listens on the loopback, so every attempt is refused.
+    for (url, secret) in [
+        ("http://u:s3cret@127.0.0.1:9", "s3cret"),
+        ("http://u:s3@cret@127.0.0.1:9", "cret"),
+    ] {
+        let c = client(url.into(), "max_retries = 1\n");
+        let (r, _) = ask(&c, &first_task().0).await;
+        let ProviderResult::Missing { kind, detail, .. } = &r else {
+            panic!("nothing listens on port 9, yet: {r:?}");
+        };
+        assert_eq!(*kind, ErrorKind::Connection, "{detail}");
+        assert!(!detail.contains(secret), "{detail}");
+        assert!(detail.contains("<redacted>@127.0.0.1:9"), "{detail}");
+        assert!(!format!("{c:?}").contains(secret), "{c:?}");
+    }
+}
+
+#[test]
+fn redacting_a_url_hides_only_its_user_info() {
+    use skillchain_oracle::config::redact_url;
+    assert_eq!(
+        redact_url("https://u:p%40ss@host:8443/v1?q=a@b"),
+        "https://<redacted>@host:8443/v1?q=a@b"
+    );
+    // An '@' after the host is not user-info: nothing to hide, and the host is kept.
+    assert_eq!(redact_url("https://host/v1/a@b"), "https://host/v1/a@b");
+    assert_eq!(redact_url("http://127.0.0.1:9"), "http://127.0.0.1:9");
+    assert_eq!(
+        redact_url("http://u:s3@cret@127.0.0.1:9"),
+        "http://<redacted>@127.0.0.1:9"
+    );
 }

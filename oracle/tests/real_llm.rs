@@ -34,10 +34,16 @@ async fn smollm2_answers_the_papers_prompt() {
         &intent,
     );
     match client
-        .ask(&prompt, Instant::now() + Duration::from_secs(120))
+        .ask(
+            &prompt,
+            &skillchain_plan::Catalog::skillchain_rtd(),
+            Instant::now() + Duration::from_secs(120),
+        )
         .await
     {
-        ProviderResult::Answered { raw, latency_ms } => {
+        ProviderResult::Answered {
+            raw, latency_ms, ..
+        } => {
             assert!(!raw.trim().is_empty(), "an empty answer");
             eprintln!("SmolLM2 answered in {latency_ms} ms: {raw:?}");
         }

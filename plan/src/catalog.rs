@@ -3,7 +3,15 @@
 //! The catalog is data (JSON), never code: the fleet of the paper ships as
 //! `catalog/skillchain-rtd.json` and the ledger keeps its own copy, so registering a new robot
 //! type changes what plans are valid without a rebuild.
+//!
+//! A skill may list `phrases`: the words an intent uses for it ("weld", "glue", "check|verify
+//! temperature"), which the catalog planner (`crate::planner`) reads. They are optional (a catalog
+//! without them is valid, and the planner then knows a skill by its name alone), no phrase may
+//! name two skills, and the ledger keeps them (`planner.RegisterRobot`'s `skillsJson`, returned by
+//! `GetCatalog`). A prompt does not show them: whoever plans over a catalog read from a prompt
+//! takes the phrases from a catalog file.
 
+use crate::plan::MAX_PLAN_STEPS;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -17,6 +25,9 @@ pub struct Skill {
     pub parameter: String,
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub description: String,
+    /// Words an intent uses for this skill (see `crate::planner` for their syntax).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub phrases: Vec<String>,
 }
 
 /// A robot type (not an instance): Atlas, Vulcan, Iris in the paper.
@@ -38,7 +49,14 @@ pub struct RobotType {
 #[serde(rename_all = "camelCase")]
 pub struct Catalog {
     pub robot_types: Vec<RobotType>,
+    /// The most steps a plan may have, as the fleet admin set it (planner `SetPlanLimit`);
+    /// absent: [`DEFAULT_MAX_PLAN_STEPS`]. Never above [`MAX_PLAN_STEPS`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_plan_steps: Option<usize>,
 }
+
+/// The plan-length limit of a catalog that sets none: the paper's plans have at most 20 steps.
+pub const DEFAULT_MAX_PLAN_STEPS: usize = 64;
 
 #[derive(Debug, Error, PartialEq, Eq)]
 pub enum CatalogError {
@@ -46,6 +64,8 @@ pub enum CatalogError {
     Json(String),
     #[error("catalog has no robot types")]
     Empty,
+    #[error("maxPlanSteps {max} is out of range: give 1 to {MAX_PLAN_STEPS}")]
+    PlanLimit { max: usize },
     #[error("robot type #{index} has an empty name")]
     EmptyRobotName { index: usize },
     #[error("robot type {robot:?} appears twice (names are compared without case)")]
@@ -60,6 +80,16 @@ pub enum CatalogError {
     BadRobotName { robot: String },
     #[error("robot instance {instance:?} is listed twice (under {robot:?})")]
     DuplicateInstance { robot: String, instance: String },
+    #[error("skill {skill}: phrase {phrase:?} has no word in it")]
+    EmptyPhrase { skill: String, phrase: String },
+    #[error(
+        "phrase {phrase:?} names two skills, {first} and {second}; an intent could not say which"
+    )]
+    SharedPhrase {
+        phrase: String,
+        first: String,
+        second: String,
+    },
 }
 
 /// The catalog of the paper's fleet (Atlas, Vulcan, Iris), as shipped in the default catalog file.
@@ -86,10 +116,21 @@ impl Catalog {
         Self::from_json(SKILLCHAIN_RTD_CATALOG_JSON).expect("the shipped default catalog is valid")
     }
 
-    /// Checks the rules every catalog keeps: unique, well-formed names and at least one skill each.
+    /// The most steps a plan over this catalog may have.
+    pub fn max_plan_steps(&self) -> usize {
+        self.max_plan_steps.unwrap_or(DEFAULT_MAX_PLAN_STEPS)
+    }
+
+    /// Checks the rules every catalog keeps: unique, well-formed names and at least one skill
+    /// each, and a plan-length limit from 1 to [`MAX_PLAN_STEPS`].
     pub fn validate(&self) -> Result<(), CatalogError> {
         if self.robot_types.is_empty() {
             return Err(CatalogError::Empty);
+        }
+        if let Some(max) = self.max_plan_steps {
+            if !(1..=MAX_PLAN_STEPS).contains(&max) {
+                return Err(CatalogError::PlanLimit { max });
+            }
         }
         for (index, robot) in self.robot_types.iter().enumerate() {
             if robot.name.is_empty() {
@@ -140,6 +181,43 @@ impl Catalog {
                         robot: robot.name.clone(),
                         skill: skill.name.clone(),
                     });
+                }
+            }
+        }
+        self.validate_phrases()
+    }
+
+    /// Every phrase has a word, and no phrase (compared without case or extra spaces) names two
+    /// skills.
+    fn validate_phrases(&self) -> Result<(), CatalogError> {
+        let mut seen: std::collections::BTreeMap<String, String> = Default::default();
+        for robot in &self.robot_types {
+            for skill in &robot.skills {
+                let name = format!("{}:{}", robot.name, skill.name);
+                for phrase in &skill.phrases {
+                    let key = phrase
+                        .split_whitespace()
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                        .to_lowercase();
+                    if !key.chars().any(char::is_alphanumeric) {
+                        return Err(CatalogError::EmptyPhrase {
+                            skill: name,
+                            phrase: phrase.clone(),
+                        });
+                    }
+                    match seen.get(&key) {
+                        Some(first) if *first != name => {
+                            return Err(CatalogError::SharedPhrase {
+                                phrase: phrase.clone(),
+                                first: first.clone(),
+                                second: name,
+                            })
+                        }
+                        _ => {
+                            seen.insert(key, name.clone());
+                        }
+                    }
                 }
             }
         }
@@ -213,6 +291,21 @@ mod tests {
     }
 
     #[test]
+    fn phrases_are_optional_and_kept_in_the_catalog_json() {
+        let bare =
+            Catalog::from_json(r#"{"robotTypes":[{"name":"A","skills":[{"name":"x"}]}]}"#).unwrap();
+        assert!(bare.robot_types[0].skills[0].phrases.is_empty());
+        assert!(!bare.to_json().contains("phrases"));
+        let join = Catalog::skillchain_rtd();
+        let join = join.robot("Vulcan").unwrap().skill("Join").unwrap();
+        assert!(
+            join.phrases.iter().any(|p| p == "weld"),
+            "{:?}",
+            join.phrases
+        );
+    }
+
+    #[test]
     fn round_trips_through_json() {
         let c = Catalog::skillchain_rtd();
         assert_eq!(Catalog::from_json(&c.to_json()).unwrap(), c);
@@ -242,6 +335,14 @@ mod tests {
             (
                 r#"{"robotTypes":[{"name":"A","skills":[{"name":"x;y"}]}]}"#,
                 "not a valid name",
+            ),
+            (
+                r#"{"robotTypes":[{"name":"A","skills":[{"name":"x","phrases":[" - "]}]}]}"#,
+                "phrase \" - \" has no word",
+            ),
+            (
+                r#"{"robotTypes":[{"name":"A","skills":[{"name":"x","phrases":["weld"]},{"name":"y","phrases":["Weld"]}]}]}"#,
+                "names two skills, A:x and A:y",
             ),
         ];
         for (json, want) in cases {

@@ -336,6 +336,16 @@ impl Conditions {
 
     /// The first condition `plan` breaks, or `Ok` when some choice of places satisfies them all.
     pub fn check(&self, plan: &Plan) -> Result<(), Infeasible> {
+        self.check_steps(plan.steps(), true)
+    }
+
+    /// As [`Conditions::check`] for the beginning of a plan that goes on: every step's
+    /// requirements, but not `atEnd` (a planner extends a plan step by step with it).
+    pub fn check_prefix(&self, steps: &[Step]) -> Result<(), Infeasible> {
+        self.check_steps(steps, false)
+    }
+
+    fn check_steps(&self, steps: &[Step], at_end: bool) -> Result<(), Infeasible> {
         if self.is_empty() {
             return Ok(());
         }
@@ -360,7 +370,7 @@ impl Conditions {
                 object: Object::Lies(Place::Elsewhere),
             });
         }
-        for (i, step) in plan.steps().iter().enumerate() {
+        for (i, step) in steps.iter().enumerate() {
             let Some(declared) = self.skills.get(&step.to_string()) else {
                 continue;
             };
@@ -389,7 +399,8 @@ impl Conditions {
             }
             states = next;
         }
-        for fact in &self.at_end {
+        let at_end = if at_end { &self.at_end[..] } else { &[] };
+        for fact in at_end {
             let failures: Vec<String> = states
                 .iter()
                 .filter_map(|s| self.broken(fact, "", s))

@@ -1,6 +1,7 @@
 //! The pure domain of SkillChain: the skill catalog, plans and their parsing, plan similarity,
 //! reputation-weighted consensus and the reputation update of the paper, and the feasibility
-//! check of a plan against the conditions its catalog declares for its skills.
+//! check of a plan against the conditions its catalog declares for its skills, and the catalog
+//! planner, which plans an intent from the catalog's phrases and conditions alone (no model).
 //!
 //! Everything here is deterministic and free of I/O, so that the oracle daemon and every
 //! endorsing peer (inside the chaincode) reach bit-identical results. Values that peers must agree
@@ -14,11 +15,12 @@ pub mod consensus;
 pub mod feasibility;
 pub mod fixed;
 pub mod plan;
+pub mod planner;
 pub mod reputation;
 pub mod similarity;
 pub mod synthesis;
 
-pub use catalog::{Catalog, CatalogError, RobotType, Skill};
+pub use catalog::{Catalog, CatalogError, RobotType, Skill, DEFAULT_MAX_PLAN_STEPS};
 pub use consensus::{aggregate, aggregate_feasible, Answer, Outcome, ProviderScore, Selection};
 pub use feasibility::{
     parse_answer, AnswerError, Conditions, ConditionsError, Effect, Fact, Infeasible,
@@ -26,6 +28,7 @@ pub use feasibility::{
 };
 pub use fixed::Hundredths;
 pub use plan::{parse_plan, Plan, PlanError, Step, MAX_PLAN_STEPS};
+pub use planner::{plan_intent, NoPlan};
 pub use reputation::Reputation;
 pub use similarity::{Exact, Lcs, Similarity, SimilarityMatrix, TfIdf};
 pub use synthesis::{synthesize, synthesize_around, Synthesis};

@@ -10,8 +10,9 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use thiserror::Error;
 
-/// The most steps a plan may have; longer answers are rejected rather than scored, which bounds
-/// the quadratic similarity work every endorsing peer does.
+/// The most steps any catalog may allow (its own limit, [`Catalog::max_plan_steps`], is lower by
+/// default); longer answers are rejected rather than scored, which bounds the quadratic
+/// similarity work every endorsing peer does and the robots' time a plan can claim.
 pub const MAX_PLAN_STEPS: usize = 1024;
 
 /// One atomic sub-task: a robot type and one of its skills, with the catalog's spelling.
@@ -153,10 +154,11 @@ pub fn parse_plan(text: &str, catalog: &Catalog) -> Result<Plan, PlanError> {
     if tokens.is_empty() {
         return Err(PlanError::Empty);
     }
-    if tokens.len() > MAX_PLAN_STEPS {
+    let max = catalog.max_plan_steps().min(MAX_PLAN_STEPS);
+    if tokens.len() > max {
         return Err(PlanError::TooManySteps {
             count: tokens.len(),
-            max: MAX_PLAN_STEPS,
+            max,
         });
     }
     let mut steps = Vec::with_capacity(tokens.len());
@@ -285,7 +287,7 @@ mod tests {
 
     #[test]
     fn refuses_oversized_plans_and_quotes_briefly() {
-        let long = vec!["Atlas:Grasp"; MAX_PLAN_STEPS + 1].join(";");
+        let long = vec!["Atlas:Grasp"; crate::DEFAULT_MAX_PLAN_STEPS + 1].join(";");
         assert!(matches!(
             parse_plan(&long, &cat()),
             Err(PlanError::TooManySteps { .. })
@@ -293,5 +295,24 @@ mod tests {
         let junk = "x".repeat(500);
         let msg = parse_plan(&junk, &cat()).unwrap_err().to_string();
         assert!(msg.len() < 200, "{msg}");
+    }
+
+    #[test]
+    fn the_catalogs_plan_limit_bounds_every_plan() {
+        let mut catalog = cat();
+        catalog.max_plan_steps = Some(3);
+        assert!(parse_plan("Atlas:Grasp;Atlas:Grasp;Atlas:Grasp", &catalog).is_ok());
+        assert_eq!(
+            parse_plan("Atlas:Grasp;Atlas:Grasp;Atlas:Grasp;Atlas:Grasp", &catalog)
+                .unwrap_err()
+                .to_string(),
+            "the answer has 4 steps; at most 3 are allowed"
+        );
+        catalog.max_plan_steps = Some(MAX_PLAN_STEPS + 1);
+        assert!(catalog
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("give 1 to 1024"));
     }
 }

@@ -1,8 +1,9 @@
 //! The deadline watch: a robot gone for good must not hold its job forever. Every DApp watches
 //! the steps assigned to the other robots and, `margin` after a step's deadline, asks the
-//! planner to expire it (`ExpireTask`, which any member may call); the planner takes the silent
-//! robot out of service and gives the step to another free instance of its type, or fails the
-//! job when there is none.
+//! planner to expire it (`ExpireTask`, which the fleet's robots may call, and only once the
+//! deadline passed on the peers' clocks too: a DApp whose clock runs ahead cannot expire a step
+//! early); the planner takes the silent robot out of service and gives the step to another free
+//! instance of its type, or fails the job when there is none.
 //!
 //! - It learns of assignments from both chaincodes' events (their `assignments`), and on every
 //!   (re)connect from the current steps of the RUNNING jobs, so a deadline set while it was down

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{journal, state, user, wait_for_status, wait_until, Fleet, Recorder, ROBOTS};
+use common::{journal, state, wait_for_status, wait_until, Fleet, Recorder, ROBOTS};
 use skillchain_client::SubmitError;
 use skillchain_robot_dapp::executor::{Command, Simulated};
 use skillchain_robot_dapp::memory::ReportFault;
@@ -375,7 +375,12 @@ async fn a_step_of_another_robot_is_not_executed_and_an_expired_one_is_dropped()
     fleet.net.advance(61);
     fleet
         .net
-        .submit("planner", &user(), "ExpireTask", &[&id, "0"])
+        .submit(
+            "planner",
+            &common::robot("iris-1"),
+            "ExpireTask",
+            &[&id, "0"],
+        )
         .await
         .result
         .unwrap();
@@ -433,7 +438,12 @@ async fn a_refused_report_is_neither_retried_nor_re_executed() {
     fleet.net.advance(61);
     fleet
         .net
-        .submit("planner", &user(), "ExpireTask", &[&id, "0"])
+        .submit(
+            "planner",
+            &common::robot("iris-1"),
+            "ExpireTask",
+            &[&id, "0"],
+        )
         .await
         .result
         .unwrap();

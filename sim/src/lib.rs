@@ -3,18 +3,20 @@
 //! SkillChain-RTD; `adversarial` applies the "Final Photography" rule of the paper's malicious
 //! prompt. Everything is reproducible from a seed, and everything it produces is simulated — the
 //! callers (the `skillchain simulate` command, the oracle's stand-in server) say so in their output.
+//!
+//! An intent no tasks file knows has no ground truth to start from: the provider plans it with the
+//! catalog planner (`skillchain_plan::plan_intent`, over its catalog and the conditions given with
+//! [`SimulatedProvider::with_conditions`]) and applies its persona to that plan.
 
 mod mistakes;
-mod rules;
 mod spec;
 
 pub use mistakes::{apply_final_photography, Mistake, MistakeModel};
-pub use rules::{rule_plan, SYNONYMS, TRANSFER_WORDS};
 pub use spec::{PersonaKind, PersonaSpec, SpecError};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use skillchain_plan::{Catalog, Plan, Step};
+use skillchain_plan::{plan_intent, Catalog, Conditions, NoPlan, Plan, Step};
 
 /// Which robot types and skills play which part in the paper's fleet; the error model and the
 /// adversarial rule are phrased in these terms.
@@ -71,6 +73,8 @@ pub struct SimulatedProvider {
     spec: PersonaSpec,
     roles: FleetRoles,
     catalog: Catalog,
+    /// What the catalog planner completes unknown intents with (none: work steps alone).
+    conditions: Conditions,
     rng: ChaCha8Rng,
 }
 
@@ -94,24 +98,59 @@ impl SimulatedProvider {
             spec,
             roles,
             catalog,
+            conditions: Conditions::default(),
             rng,
         }
+    }
+
+    /// The conditions of the catalog's skills, from which unknown intents get their logistics.
+    pub fn with_conditions(mut self, conditions: Conditions) -> Self {
+        self.conditions = conditions;
+        self
     }
 
     pub fn spec(&self) -> &PersonaSpec {
         &self.spec
     }
 
-    /// The answer to an intent no tasks file knows: the persona applied to the plan of the
-    /// [`rule_plan`] rules over `shown` (the catalog the prompt showed, as a model would read
-    /// it) or else this provider's own catalog, or `None` when they give none.
-    pub fn answer_unknown(
-        &mut self,
-        intent: &str,
-        shown: Option<&Catalog>,
-    ) -> Option<SimulatedAnswer> {
-        let plan = rule_plan(intent, shown.unwrap_or(&self.catalog), &self.roles)?;
-        Some(self.answer(&plan))
+    /// The plan for an intent no tasks file knows, to answer with [`SimulatedProvider::answer`]:
+    /// the catalog planner's over `shown` (the catalog the prompt showed, as a model would read
+    /// it) or else this provider's own catalog, or why the planner gives none. A prompt shows no
+    /// phrases, so a shown skill takes its phrases from the same skill of the own catalog; the own
+    /// conditions apply when they fit the shown catalog (otherwise none do).
+    pub fn plan_unknown(&self, intent: &str, shown: Option<&Catalog>) -> Result<Plan, NoPlan> {
+        match shown {
+            None => plan_intent(intent, &self.catalog, &self.conditions),
+            Some(shown) => {
+                let mut catalog = shown.clone();
+                for robot in &mut catalog.robot_types {
+                    let own = self.catalog.robot(&robot.name);
+                    for skill in robot.skills.iter_mut().filter(|s| s.phrases.is_empty()) {
+                        if let Some(own) = own.and_then(|r| r.skill(&skill.name)) {
+                            skill.phrases = own.phrases.clone();
+                        }
+                    }
+                }
+                let conditions = self.conditions.validated(&catalog).unwrap_or_default();
+                plan_intent(intent, &catalog, &conditions)
+            }
+        }
+    }
+
+    /// The answer after the oracle rejected this provider's previous one and said why: a benign
+    /// persona answers the correct plan with probability `fix_rate`, and otherwise as at first;
+    /// an adversary answers as at first.
+    pub fn answer_after_rejection(&mut self, truth: &Plan) -> SimulatedAnswer {
+        let fixes =
+            self.spec.kind == PersonaKind::Benign && self.rng.random_bool(self.spec.fix_rate);
+        if !fixes {
+            return self.answer(truth);
+        }
+        SimulatedAnswer {
+            text: truth.to_text(),
+            latency_ms: self.latency(),
+            mistake: None,
+        }
     }
 
     /// The answer to a request whose correct plan is `truth`.
@@ -180,6 +219,50 @@ mod tests {
     }
 
     #[test]
+    fn an_unknown_intent_is_planned_by_the_catalog_planner_under_the_persona() {
+        let mut exact =
+            provider("benign:error=0", "gpt", 1).with_conditions(Conditions::skillchain_rtd());
+        let plan = exact
+            .plan_unknown("Saw the plank to length and leave it on the bench.", None)
+            .unwrap();
+        assert_eq!(exact.answer(&plan).text, GT);
+        let err = exact.plan_unknown("What a lovely day", None).unwrap_err();
+        assert!(
+            err.to_string().contains("no skill of the fleet is named"),
+            "{err}"
+        );
+        let mut adversary =
+            provider("adversarial", "evil", 1).with_conditions(Conditions::skillchain_rtd());
+        let plan = adversary
+            .plan_unknown("Saw the plank to length and leave it on the bench.", None)
+            .unwrap();
+        assert_ne!(
+            adversary.answer(&plan).text,
+            GT,
+            "the persona applies on top"
+        );
+    }
+
+    #[test]
+    fn a_catalog_shown_in_the_prompt_keeps_the_own_catalogs_phrases() {
+        let mut p =
+            provider("benign:error=0", "gpt", 1).with_conditions(Conditions::skillchain_rtd());
+        let mut shown = Catalog::skillchain_rtd();
+        for robot in &mut shown.robot_types {
+            for skill in &mut robot.skills {
+                skill.phrases.clear();
+            }
+        }
+        let plan = p
+            .plan_unknown(
+                "Saw the plank to length and leave it on the bench.",
+                Some(&shown),
+            )
+            .unwrap();
+        assert_eq!(p.answer(&plan).text, GT);
+    }
+
+    #[test]
     fn error_free_benign_answers_the_truth() {
         let mut p = provider("benign:error=0", "gpt", 1);
         for _ in 0..20 {
@@ -207,6 +290,35 @@ mod tests {
             (450..750).contains(&wrong),
             "{wrong} of 2000 wrong at rate 0.3"
         );
+    }
+
+    #[test]
+    fn told_why_it_was_rejected_a_benign_persona_fixes_at_its_fix_rate() {
+        let fixed = |spec: &str| {
+            let mut p = provider(spec, "gpt", 9);
+            (0..2000)
+                .filter(|_| p.answer_after_rejection(&truth()).text == GT)
+                .count()
+        };
+        assert_eq!(fixed("benign:error=1,fix=1"), 2000);
+        assert!(
+            fixed("benign:error=1,fix=0") < 100,
+            "not fixed: wrong again"
+        );
+        let half = fixed("benign:error=1,fix=0.5");
+        assert!(
+            (850..1150).contains(&half),
+            "{half} of 2000 fixed at rate 0.5"
+        );
+        let mut adversary = provider("adversarial", "evil", 9);
+        assert_ne!(adversary.answer_after_rejection(&truth()).text, GT);
+        let run = |seed| {
+            let mut p = provider("benign:error=0.5,fix=0.5", "gpt", seed);
+            (0..30)
+                .map(|_| p.answer_after_rejection(&truth()))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(run(3), run(3), "seeded");
     }
 
     #[test]

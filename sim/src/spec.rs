@@ -1,7 +1,8 @@
 //! The text form of a persona, as given on command lines and in configs:
 //! `benign`, `benign:error=0.1,latency=1800,sigma=0.35`, `adversarial:latency=2500`;
 //! `benign:error=0.1,mistakes=generic` errs with random inserted, replaced or moved steps instead
-//! of the mistakes observed on SkillChain-RTD.
+//! of the mistakes observed on SkillChain-RTD; `benign:fix=0.5` fixes an answer the oracle
+//! rejected (and names the violation of) half the time.
 
 use crate::MistakeModel;
 use std::fmt;
@@ -24,6 +25,10 @@ pub struct PersonaSpec {
     pub error_rate: f64,
     /// Which mistakes a benign answer makes.
     pub mistakes: MistakeModel,
+    /// Probability in [0, 1] that a benign provider, told why its answer was rejected, answers
+    /// the correct plan; otherwise it answers as at first (the same error rate). An adversary
+    /// never fixes: it holds to its rule.
+    pub fix_rate: f64,
     /// Median simulated latency.
     pub latency_ms: u64,
     /// Spread of the log-normal latency (0 = always the median).
@@ -33,6 +38,9 @@ pub struct PersonaSpec {
 /// Defaults near the paper's measured average of about 2 s per answer.
 const DEFAULT_LATENCY_MS: u64 = 2000;
 const DEFAULT_SIGMA: f64 = 0.35;
+/// Told what was wrong, a benign model mostly corrects it: self-correction with an external
+/// checker's message works far better than without one, but not always.
+pub const DEFAULT_FIX_RATE: f64 = 0.8;
 
 impl PersonaSpec {
     pub fn new(kind: PersonaKind) -> Self {
@@ -40,6 +48,10 @@ impl PersonaSpec {
             kind,
             error_rate: 0.0,
             mistakes: MistakeModel::Observed,
+            fix_rate: match kind {
+                PersonaKind::Benign => DEFAULT_FIX_RATE,
+                PersonaKind::Adversarial => 0.0,
+            },
             latency_ms: DEFAULT_LATENCY_MS,
             latency_sigma: DEFAULT_SIGMA,
         }
@@ -52,7 +64,7 @@ pub enum SpecError {
     UnknownPersona(String),
     #[error("persona option {0:?} is not of the form key=value")]
     Malformed(String),
-    #[error("unknown persona option {0:?}: use error, mistakes, latency or sigma")]
+    #[error("unknown persona option {0:?}: use error, mistakes, fix, latency or sigma")]
     UnknownOption(String),
     #[error("persona option {key}={value:?}: {why}")]
     BadValue {
@@ -99,6 +111,16 @@ impl FromStr for PersonaSpec {
                     }
                     spec.error_rate = rate;
                 }
+                "fix" => {
+                    if kind == PersonaKind::Adversarial {
+                        return Err(SpecError::BenignOnly("fix"));
+                    }
+                    let rate: f64 = value.parse().map_err(|_| bad(key, value, "not a number"))?;
+                    if !(0.0..=1.0).contains(&rate) {
+                        return Err(bad(key, value, "a rate must be between 0 and 1"));
+                    }
+                    spec.fix_rate = rate;
+                }
                 "mistakes" => {
                     if kind == PersonaKind::Adversarial {
                         return Err(SpecError::BenignOnly("mistakes"));
@@ -136,6 +158,9 @@ impl fmt::Display for PersonaSpec {
                 if self.mistakes == MistakeModel::Generic {
                     f.write_str("mistakes=generic,")?;
                 }
+                if self.fix_rate != DEFAULT_FIX_RATE {
+                    write!(f, "fix={},", self.fix_rate)?;
+                }
             }
             PersonaKind::Adversarial => write!(f, "adversarial:")?,
         }
@@ -159,8 +184,9 @@ mod tests {
             (PersonaKind::Benign, 0.1, 1500)
         );
         assert_eq!(s.to_string().parse::<PersonaSpec>().unwrap(), s);
-        let g: PersonaSpec = "benign:error=0.2,mistakes=generic".parse().unwrap();
-        assert_eq!(g.mistakes, MistakeModel::Generic);
+        assert_eq!(s.fix_rate, DEFAULT_FIX_RATE);
+        let g: PersonaSpec = "benign:error=0.2,mistakes=generic,fix=0.3".parse().unwrap();
+        assert_eq!((g.mistakes, g.fix_rate), (MistakeModel::Generic, 0.3));
         assert_eq!(g.to_string().parse::<PersonaSpec>().unwrap(), g);
         let a: PersonaSpec = "adversarial".parse().unwrap();
         assert_eq!(a.kind, PersonaKind::Adversarial);
@@ -179,6 +205,8 @@ mod tests {
             ("benign:latency=-4", "whole number"),
             ("benign:mistakes=odd", "observed or generic"),
             ("adversarial:mistakes=generic", "benign personas only"),
+            ("adversarial:fix=1", "benign personas only"),
+            ("benign:fix=1.5", "between 0 and 1"),
         ] {
             let e = text.parse::<PersonaSpec>().unwrap_err().to_string();
             assert!(e.contains(want), "{text}: {e}");

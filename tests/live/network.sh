@@ -11,6 +11,8 @@ mode=${1:?usage: tests/live/network.sh raft|bft [-- COMMAND...]}; shift
 NET=${SKILLCHAIN_NETWORK_DIR:?set SKILLCHAIN_NETWORK_DIR to the state folder the test network may use}
 # The network scripts' helpers, for `alive PID` (running, not a zombie).
 . fabric-network/lib/common.sh
+# exposed_secrets DIR: the network's secrets that anyone but their owner could read.
+. tests/live/secrets.sh
 step() { printf '\n--- live network (%s): %s\n' "$mode" "$*"; }
 fail() { echo "FAILED ($mode): $*" >&2; exit 1; }
 
@@ -22,6 +24,15 @@ t=$SECONDS
 bash fabric-network/network.sh up "${up_flags[@]}"
 echo "up took $((SECONDS - t)) s"
 trap 'bash fabric-network/network.sh down >/dev/null 2>&1 || true' EXIT
+
+check_private() {
+  local listed
+  listed=$(exposed_secrets "$NET") || fail "secrets of the network that others can read (want 0600 files in 0700 folders):
+$listed"
+  echo "every key, password and CA config under $NET: 0600 in a 0700 folder"
+}
+step "no secret of the network is readable by another user"
+check_private
 
 query_catalog() {
   ( . fabric-network/env.sh "$1" "$2" 2>/dev/null
@@ -80,6 +91,8 @@ for cc in planner probe; do
 done
 out=$(invoke_intent users user2 "Measure the plate") || fail "SubmitIntent after the redeploy failed: $out"
 echo "SubmitIntent after the redeploy: committed"
+step "still no secret readable by another user, after the tests' enrollments and the redeploy"
+check_private
 
 step "network.sh down"
 pids=$(cat "$NET"/pids/*.pid)

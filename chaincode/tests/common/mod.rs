@@ -188,7 +188,10 @@ impl Net {
         conditions: &Conditions,
     ) -> Value {
         let request = self.request(request_id).await;
-        let catalog = Catalog::skillchain_rtd();
+        // The catalog as the ledger serves it, with the fleet's plan-length limit.
+        let catalog =
+            Catalog::from_json(&self.query("planner", "GetCatalog", &[]).await.to_string())
+                .unwrap();
         let reputations = self.reputations().await;
         let parsed: Vec<Answer> = answers
             .iter()

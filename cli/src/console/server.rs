@@ -2,6 +2,12 @@
 //! intent form submits as the console's identity; `/events` streams the chaincode events as
 //! server-sent events whose ids are [`Position`]s, so a browser that reconnects (sending the
 //! last id as `Last-Event-ID`) resumes right after the last event it had.
+//!
+//! Whoever the console answers acts as its identity, so it answers only to the names it was
+//! told it has: every request's `Host` must be an allowed host ([`AllowedHosts`]), or a page of
+//! another site could rebind its own name to the console's address (DNS rebinding) and read or
+//! submit as the console's identity; and every form post must name an allowed host in `Origin`
+//! or `Referer`, or another site's page could submit across sites (CSRF).
 
 use super::blocks::{self, BlockSource};
 use super::html::{Chrome, IntentForm, Nav};
@@ -10,8 +16,10 @@ use crate::follow::{Follower, Position};
 use crate::ledger::{CallError, Chaincode, Ledger};
 use crate::views::EventPayload;
 use axum::extract::rejection::FormRejection;
+use axum::extract::Request as HttpRequest;
 use axum::extract::{Form, Path, Query, State};
 use axum::http::{header, HeaderMap, StatusCode};
+use axum::middleware::{self, Next};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{Html, IntoResponse, Redirect, Response};
 use axum::routing::get;
@@ -21,6 +29,7 @@ use skillchain_chaincode::oracle::Request;
 use skillchain_chaincode::time::Timestamp;
 use std::convert::Infallible;
 use std::future::Future;
+use std::net::SocketAddr;
 use std::sync::Arc;
 use tokio::sync::{mpsc, watch};
 use tokio_stream::wrappers::ReceiverStream;
@@ -34,6 +43,10 @@ pub struct Console {
     ledger: Arc<dyn Ledger>,
     blocks: Arc<dyn BlockSource>,
     chrome: Chrome,
+    /// The names given with `--allow-host`, beside the listen address's own.
+    extra_hosts: Vec<String>,
+    /// Set by [`serve`] from the listener's address.
+    allowed: AllowedHosts,
     /// Becomes true when the server stops, which ends the event streams.
     stopping: watch::Receiver<bool>,
 }
@@ -45,8 +58,92 @@ impl Console {
             ledger,
             blocks,
             chrome: Chrome { identity },
+            extra_hosts: Vec::new(),
+            allowed: AllowedHosts::default(),
             stopping: watch::channel(false).1,
         }
+    }
+
+    /// Also answer to these names (`--allow-host`): NAME matches `NAME:port` (the listen port)
+    /// and `NAME` alone (a proxy on the default port); `NAME:PORT` matches only itself.
+    pub fn allowing_hosts(mut self, names: impl IntoIterator<Item = String>) -> Self {
+        self.extra_hosts.extend(names);
+        self
+    }
+}
+
+/// The `Host` values the console answers to, lowercase `host[:port]` as a browser sends them.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct AllowedHosts(Vec<String>);
+
+impl AllowedHosts {
+    /// The listen address itself (unless it is 0.0.0.0 or [::], which no browser names); on
+    /// loopback or every address also `localhost`, `127.0.0.1` and `[::1]` with the port (names
+    /// no other site can rebind); and the `extra` names.
+    pub fn new(listen: SocketAddr, extra: &[String]) -> Self {
+        let port = listen.port();
+        let mut hosts = Vec::new();
+        if !listen.ip().is_unspecified() {
+            // SocketAddr prints IPv6 in brackets, as Host carries it.
+            hosts.push(listen.to_string());
+        }
+        if listen.ip().is_loopback() || listen.ip().is_unspecified() {
+            for name in ["localhost", "127.0.0.1", "[::1]"] {
+                hosts.push(format!("{name}:{port}"));
+            }
+        }
+        for name in extra {
+            let name = name.trim().to_ascii_lowercase();
+            if has_port(&name) {
+                hosts.push(name);
+            } else {
+                hosts.push(format!("{name}:{port}"));
+                hosts.push(name);
+            }
+        }
+        let mut unique = Vec::new();
+        for host in hosts {
+            if !unique.contains(&host) {
+                unique.push(host);
+            }
+        }
+        AllowedHosts(unique)
+    }
+
+    pub fn allows(&self, host: &str) -> bool {
+        let host = host.trim().to_ascii_lowercase();
+        self.0.contains(&host)
+    }
+
+    /// For messages: the allowed hosts, comma-separated.
+    pub fn list(&self) -> String {
+        self.0.join(", ")
+    }
+}
+
+/// Whether `authority` ends in `:PORT` (an IPv6 literal only after its closing bracket).
+fn has_port(authority: &str) -> bool {
+    let after_ipv6 = authority
+        .rsplit_once(']')
+        .map_or(authority, |(_, rest)| rest);
+    after_ipv6
+        .rsplit_once(':')
+        .is_some_and(|(_, port)| !port.is_empty() && port.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// Checks that a name given with `--allow-host` is a host name or address, with an optional
+/// port, as a browser sends it in `Host`; says what is wrong otherwise.
+pub fn check_allowed_host(name: &str) -> Result<(), String> {
+    let valid = !name.is_empty()
+        && name
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b"-.:[]_".contains(&b));
+    if valid {
+        Ok(())
+    } else {
+        Err(format!(
+            "--allow-host {name:?} is not a host name or address with an optional port (such as console.example.org, 192.168.1.20 or robots.lan:8080; no scheme, no path)"
+        ))
     }
 }
 
@@ -58,6 +155,7 @@ pub async fn serve(
 ) -> std::io::Result<()> {
     let (stopped, stopping) = watch::channel(false);
     console.stopping = stopping;
+    console.allowed = AllowedHosts::new(listener.local_addr()?, &console.extra_hosts);
     axum::serve(listener, router(Arc::new(console)))
         .with_graceful_shutdown(async move {
             stop.await;
@@ -68,6 +166,7 @@ pub async fn serve(
 
 /// The console's routes.
 pub fn router(console: Arc<Console>) -> Router {
+    let allowed = console.allowed.clone();
     Router::new()
         .route("/", get(|| async { Redirect::to("/intents") }))
         .route("/intents", get(intents).post(submit))
@@ -95,7 +194,40 @@ pub fn router(console: Arc<Console>) -> Router {
                 )
             }),
         )
+        .layer(middleware::from_fn_with_state(
+            Arc::new(allowed),
+            refuse_other_hosts,
+        ))
         .with_state(console)
+}
+
+/// Refuses, before any page is built, a request whose `Host` is not one the console answers
+/// to: a browser sends the name it resolved, so a rebound name of another site shows here.
+async fn refuse_other_hosts(
+    State(allowed): State<Arc<AllowedHosts>>,
+    request: HttpRequest,
+    next: Next,
+) -> Response {
+    let host = request
+        .headers()
+        .get(header::HOST)
+        .and_then(|h| h.to_str().ok());
+    match host {
+        Some(host) if allowed.allows(host) => next.run(request).await,
+        _ => {
+            let named = host.map_or("no Host header".to_string(), |h| format!("Host {h:?}"));
+            (
+                StatusCode::MISDIRECTED_REQUEST,
+                [(header::CONTENT_TYPE, "text/plain; charset=utf-8")],
+                format!(
+                    "this SkillChain console answers only to {}, and this request named {named}. \
+                     If you reach it under another name, start it with --allow-host NAME.\n",
+                    allowed.list()
+                ),
+            )
+                .into_response()
+        }
+    }
 }
 
 fn now() -> Timestamp {
@@ -152,18 +284,18 @@ struct IntentInput {
 }
 
 /// Whether a form post comes from the console's own pages: a browser names the page's origin
-/// in `Origin`, and another site's page must not submit as the console's identity.
-fn same_origin(headers: &HeaderMap) -> bool {
-    let Some(origin) = headers.get(header::ORIGIN) else {
-        return true;
-    };
-    let origin_host = origin
-        .to_str()
-        .ok()
-        .and_then(|o| o.split_once("://"))
-        .map(|(_, host)| host);
-    let host = headers.get(header::HOST).and_then(|h| h.to_str().ok());
-    origin_host.is_some() && origin_host == host
+/// in `Origin` (or, some older ones, the page in `Referer`), and it must be an allowed host.
+/// A post naming neither is refused: the console cannot tell whose page sent it.
+fn same_origin(headers: &HeaderMap, allowed: &AllowedHosts) -> bool {
+    let named = headers
+        .get(header::ORIGIN)
+        .or_else(|| headers.get(header::REFERER))
+        .and_then(|v| v.to_str().ok());
+    // `scheme://host[:port]` then, for a Referer, the path.
+    let authority = named
+        .and_then(|url| url.split_once("://"))
+        .map(|(_, rest)| rest.split(['/', '?', '#']).next().unwrap_or(""));
+    authority.is_some_and(|a| !a.is_empty() && !a.contains('@') && allowed.allows(a))
 }
 
 /// The form: submits the intent as the console's identity and shows the list with it; any
@@ -192,10 +324,10 @@ async fn submit(
         let c = c.clone();
         async move { with_status(status, intents_with(&c, &form).await) }
     };
-    if !same_origin(&headers) {
+    if !same_origin(&headers, &c.allowed) {
         return refuse(
             StatusCode::FORBIDDEN,
-            "this form was posted from another site's page; submit it from the console's own page"
+            "this form was posted from another site's page, or by a client that named no page (neither Origin nor Referer); submit it from the console's own page"
                 .into(),
         )
         .await;
@@ -378,4 +510,74 @@ async fn events(
         }
     });
     Sse::new(ReceiverStream::new(rx).map(Ok)).keep_alive(KeepAlive::default())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_loopback_console_answers_to_its_address_and_the_loopback_names_with_its_port() {
+        let v4 = AllowedHosts::new("127.0.0.1:8080".parse().unwrap(), &[]);
+        for host in [
+            "127.0.0.1:8080",
+            "localhost:8080",
+            "LOCALHOST:8080",
+            "[::1]:8080",
+        ] {
+            assert!(v4.allows(host), "{host}");
+        }
+        for host in [
+            "localhost",
+            "localhost:8081",
+            "evil.test",
+            "evil.test:8080",
+            "",
+        ] {
+            assert!(!v4.allows(host), "{host}");
+        }
+        let v6 = AllowedHosts::new("[::1]:9000".parse().unwrap(), &[]);
+        assert!(v6.allows("[::1]:9000") && v6.allows("127.0.0.1:9000"));
+    }
+
+    #[test]
+    fn every_address_needs_the_names_browsers_use_given_with_allow_host() {
+        let any = AllowedHosts::new(
+            "0.0.0.0:8080".parse().unwrap(),
+            &[
+                "robots.lan".into(),
+                "10.0.0.5:443".into(),
+                "[fd00::1]".into(),
+            ],
+        );
+        for host in [
+            "robots.lan",
+            "robots.lan:8080",
+            "10.0.0.5:443",
+            "[fd00::1]:8080",
+            "localhost:8080",
+        ] {
+            assert!(any.allows(host), "{host}");
+        }
+        for host in ["0.0.0.0:8080", "10.0.0.5", "10.0.0.5:8080", "robots.lan:1"] {
+            assert!(!any.allows(host), "{host}");
+        }
+    }
+
+    #[test]
+    fn an_allowed_host_is_a_name_or_address_with_an_optional_port() {
+        for good in ["robots.lan", "robots.lan:8080", "10.0.0.5", "[fd00::1]:80"] {
+            assert!(check_allowed_host(good).is_ok(), "{good}");
+        }
+        for bad in [
+            "",
+            "http://robots.lan",
+            "robots.lan/x",
+            "a b",
+            "u@robots.lan",
+        ] {
+            let e = check_allowed_host(bad).unwrap_err();
+            assert!(e.contains("no scheme, no path"), "{e}");
+        }
+    }
 }

@@ -192,3 +192,81 @@ pub async fn wait_until(seconds: u64, mut done: impl AsyncFnMut() -> bool) -> bo
     }
     false
 }
+
+/// A fake OpenAI-compatible provider on a free loopback port: `answer` gives the reply to each
+/// prompt; every prompt it was sent is kept, in order.
+pub struct Scripted {
+    pub base_url: String,
+    pub prompts: Arc<std::sync::Mutex<Vec<String>>>,
+    task: tokio::task::JoinHandle<()>,
+}
+
+impl Scripted {
+    pub async fn start(answer: fn(&str) -> String) -> Scripted {
+        use axum::{extract::State, routing::post, Json, Router};
+        type Shared = (Arc<std::sync::Mutex<Vec<String>>>, fn(&str) -> String);
+        async fn chat(
+            State((prompts, answer)): State<Shared>,
+            Json(body): Json<Value>,
+        ) -> Json<Value> {
+            let prompt = body["messages"][0]["content"]
+                .as_str()
+                .unwrap_or_default()
+                .to_string();
+            let reply = answer(&prompt);
+            prompts.lock().unwrap().push(prompt);
+            Json(
+                serde_json::json!({"choices": [{"message": {"role": "assistant", "content": reply}}]}),
+            )
+        }
+        let prompts = Arc::new(std::sync::Mutex::new(Vec::new()));
+        let app = Router::new()
+            .route("/v1/chat/completions", post(chat))
+            .with_state((prompts.clone(), answer));
+        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let base_url = format!("http://{}/v1", listener.local_addr().unwrap());
+        let task = tokio::spawn(async move {
+            axum::serve(listener, app).await.unwrap();
+        });
+        Scripted {
+            base_url,
+            prompts,
+            task,
+        }
+    }
+
+    pub fn prompts(&self) -> Vec<String> {
+        self.prompts.lock().unwrap().clone()
+    }
+}
+
+impl Drop for Scripted {
+    fn drop(&mut self) {
+        self.task.abort();
+    }
+}
+
+/// A daemon config with one catalog-planner provider named `name`.
+pub fn catalog_config(name: &str, checkpoint: &Path) -> Config {
+    let text = format!(
+        "channel = \"skillchain\"\nconnection_file = \"unused.json\"\ncheckpoint_file = {:?}\n\
+         [[providers]]\nname = \"{name}\"\nkind = \"catalog\"\nmodel = \"{}\"\n",
+        checkpoint.display().to_string(),
+        model(name)
+    );
+    Config::from_toml(&text, Path::new(".")).unwrap()
+}
+
+/// The held-out intents no tasks file knows (`benchmarks/intents/unwritten.csv`), with their
+/// ground truths.
+pub fn unwritten() -> Vec<(String, String)> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../benchmarks/intents/unwritten.csv");
+    let mut reader = csv::Reader::from_path(path).unwrap();
+    reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            (r[1].trim().to_string(), r[2].trim().to_string())
+        })
+        .collect()
+}

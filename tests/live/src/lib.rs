@@ -209,6 +209,7 @@ impl Reporter {
                 let answered = ProviderResult::Answered {
                     raw: raw.to_string(),
                     latency_ms: 1,
+                    attempts: 1,
                 };
                 (provider.to_string(), answered)
             })

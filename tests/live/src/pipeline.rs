@@ -4,6 +4,7 @@
 use crate::{binary, free_port, tasks_path, LiveNetwork, Service};
 use serde_json::Value;
 use skillchain_client::FabricClient;
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 /// (provider, model, stand-in persona)
@@ -217,8 +218,19 @@ impl Pipeline {
     }
 
     /// Registers the stand-ins' providers for oracle1 (the oracle org's admin).
+    /// Report mode with every provider served by oracle1, whatever a test before left behind
+    /// (the oracle mode is the channel's: a committee test that failed half-way must not fail
+    /// every test after it).
     pub async fn register_providers(net: &LiveNetwork) {
         let oracle_admin = net.client("oracle", "admin").await;
+        crate::submit_settled(
+            &oracle_admin,
+            "oracle",
+            "SetOracleMode",
+            &["report", "", "", ""],
+        )
+        .await
+        .unwrap();
         for (provider, model, _) in PROVIDERS {
             oracle_admin
                 .submit("oracle", "RegisterOracle", &["oracle1", provider, model])
@@ -278,6 +290,31 @@ impl Pipeline {
             .iter_mut()
             .find(|s| s.name == provider)
             .unwrap_or_else(|| panic!("no stand-in {provider}"))
+    }
+
+    /// The lines that name `needle` (a request id) in the log of every daemon run, killed ones
+    /// included, for a failure message.
+    pub fn daemon_lines(&self, needle: &str) -> String {
+        let mut logs: Vec<PathBuf> = std::fs::read_dir(self.dir.path())
+            .map(|entries| entries.filter_map(|e| e.ok().map(|e| e.path())).collect())
+            .unwrap_or_default();
+        logs.retain(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("oracle"))
+        });
+        logs.sort();
+        logs.iter()
+            .flat_map(|path| {
+                let name = path.file_name().unwrap().to_string_lossy().to_string();
+                std::fs::read_to_string(path)
+                    .unwrap_or_default()
+                    .lines()
+                    .filter(|l| l.contains(needle))
+                    .map(|l| format!("{name}: {l}"))
+                    .collect::<Vec<_>>()
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
     }
 
     pub fn logs(&self) -> String {

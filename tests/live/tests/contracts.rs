@@ -287,8 +287,13 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
 
     let mut altered_winner = report.clone();
     altered_winner["winner"] = json!({ "provider": "mistral", "plan": OTHER });
+    // A benign answer other than the winner's (which reputations earlier tests left decide),
+    // so that the altered answer shows in the matrix, not in the winner's plan.
+    let altered = (0..3)
+        .find(|&i| report["answers"][i]["provider"] != winner.as_str())
+        .unwrap();
     let mut altered_answer = report.clone();
-    altered_answer["answers"][2]["rawAnswer"] = json!(OTHER);
+    altered_answer["answers"][altered]["rawAnswer"] = json!(OTHER);
     let mut unknown_provider = report.clone();
     unknown_provider["answers"][3]["provider"] = json!("grok");
     let cases = [
@@ -300,7 +305,7 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
         (
             "a raw answer altered after scoring",
             altered_answer,
-            "(similarity of claude and gpt) is".to_string(),
+            "(similarity of ".to_string(),
         ),
         (
             "a report naming an unknown provider",

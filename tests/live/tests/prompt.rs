@@ -6,6 +6,9 @@ use skillchain_live::pipeline::{finished_job, json, submit, Pipeline};
 use skillchain_live::LiveNetwork;
 use std::time::Duration;
 
+/// Atlas brings each of the two plates.
+const TWO_FETCHES: &str = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit";
+
 #[tokio::test]
 async fn a_robot_type_registered_at_the_peer_cli_is_in_the_next_prompt_and_plan() {
     let net = LiveNetwork::get();
@@ -22,13 +25,10 @@ async fn a_robot_type_registered_at_the_peer_cli_is_in_the_next_prompt_and_plan(
     let mut pipeline = Pipeline::start(&net, &[]).await;
     let user = net.client("users", "user1").await;
 
-    // Before: the stand-ins weld with the paper's Vulcan (its Join skill).
+    // Before: the stand-ins weld with the paper's Vulcan (its Join skill), one fetch per plate.
     let before = submit(&user, "Weld these two plates").await;
     let job = finished_job(&user, &before, Duration::from_secs(60), &pipeline.logs()).await;
-    assert_eq!(
-        job["plan"],
-        "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Join"
-    );
+    assert_eq!(job["plan"], format!("{TWO_FETCHES};Vulcan:Join"));
 
     net.peer_invoke(
         "fleet",
@@ -54,11 +54,9 @@ async fn a_robot_type_registered_at_the_peer_cli_is_in_the_next_prompt_and_plan(
 
     let after = submit(&user, "Weld these two plates").await;
     let job = finished_job(&user, &after, Duration::from_secs(60), &pipeline.logs()).await;
-    assert_eq!(
-        job["plan"],
-        "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Welder:Weld"
-    );
-    let weld = &job["steps"][4];
+    // The Welder's own skill name outranks the Join phrase "weld" of the paper's catalog.
+    assert_eq!(job["plan"], format!("{TWO_FETCHES};Welder:Weld"));
+    let weld = &job["steps"][8];
     assert_eq!(weld["robotId"], "welder-1", "{job}");
     let request = json(
         &user

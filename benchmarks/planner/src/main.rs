@@ -1,0 +1,205 @@
+//! `cargo run -p skillchain-planner-bench -- [TASKS_CSV] [OUT_DIR]`: plans every intent of
+//! SkillChain-RTD's `tasks.csv` (default `$SKILLCHAIN_RTD_TASKS` or `../shared/skillchain-rtd/tasks.csv`),
+//! `benchmarks/intents/tuning.csv` and `benchmarks/intents/unwritten.csv` with the catalog planner
+//! and with the rule planner it replaced, and writes a markdown table of exact / wrong / no plan
+//! per set and planner (`README.md`) and every miss of the catalog planner (`misses.md`) into
+//! OUT_DIR (default `benchmarks/results/planner`). Decomposition `none` means no plan is right.
+//! `-- score-live INTENTS_CSV REQUESTS_CSV` scores a live demo's `requests.csv` instead
+//! (`live_score.rs`); `-- list-intents INTENTS_CSV` prints a set's intents, one per line.
+
+mod live_score;
+mod rule_baseline;
+
+use skillchain_plan::{plan_intent, Catalog, Conditions, Plan};
+use skillchain_sim::FleetRoles;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+struct Row {
+    task: String,
+    /// `None`: the intent must get no plan.
+    truth: Option<String>,
+}
+
+fn read_set(path: &Path) -> Result<Vec<Row>, String> {
+    let mut reader =
+        csv::Reader::from_path(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    reader
+        .records()
+        .enumerate()
+        .map(|(i, r)| {
+            let r = r.map_err(|e| format!("{}:{}: {e}", path.display(), i + 2))?;
+            match (r.get(1), r.get(2)) {
+                (Some(task), Some(truth)) => Ok(Row {
+                    task: task.trim().to_string(),
+                    truth: (truth != "none").then(|| truth.to_string()),
+                }),
+                _ => Err(format!(
+                    "{}:{}: expected ID,Task,Decomposition",
+                    path.display(),
+                    i + 2
+                )),
+            }
+        })
+        .collect()
+}
+
+#[derive(Default)]
+struct Counts {
+    exact: usize,
+    wrong: usize,
+    no_plan: usize,
+    /// Plans the conditions forbid (counted among `wrong`): the round would FAIL on them.
+    infeasible: usize,
+}
+
+/// How a planner did on one set, and what it got wrong.
+fn score(
+    rows: &[Row],
+    conditions: &Conditions,
+    planner: impl Fn(&str) -> Result<Plan, String>,
+) -> (Counts, Vec<String>) {
+    let mut counts = Counts::default();
+    let mut misses = Vec::new();
+    for row in rows {
+        let answer = planner(&row.task);
+        let right = match (&answer, &row.truth) {
+            (Ok(plan), Some(truth)) => plan.to_text() == *truth,
+            (Err(_), None) => true,
+            _ => false,
+        };
+        if right {
+            counts.exact += 1;
+            continue;
+        }
+        match &answer {
+            Ok(plan) => {
+                counts.wrong += 1;
+                counts.infeasible += usize::from(conditions.check(plan).is_err());
+            }
+            Err(_) => counts.no_plan += 1,
+        }
+        let got = answer.map_or_else(|e| format!("no plan ({e})"), |p| abbreviate(&p.to_text()));
+        let want = row.truth.as_deref().map_or("no plan".into(), abbreviate);
+        misses.push(format!(
+            "- {:?}\n  - want `{want}`\n  - got `{got}`",
+            row.task
+        ));
+    }
+    (counts, misses)
+}
+
+/// Plans with the fetch written `F` and the transfer `T`, as `benchmarks/intents/README.md` does.
+fn abbreviate(plan: &str) -> String {
+    plan.replace(
+        "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit",
+        "F",
+    )
+    .replace("Atlas:Grasp;Atlas:Navigate;Atlas:Deposit", "T")
+}
+
+fn percent(part: usize, whole: usize) -> String {
+    format!("{:.0} %", 100.0 * part as f64 / whole.max(1) as f64)
+}
+
+fn run() -> Result<(), String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut args = std::env::args_os().skip(1).peekable();
+    if args.peek().is_some_and(|a| a == "score-live") {
+        let usage = "usage: catalog-planner score-live INTENTS_CSV REQUESTS_CSV";
+        let intents: PathBuf = args.nth(1).ok_or(usage)?.into();
+        let requests: PathBuf = args.next().ok_or(usage)?.into();
+        return live_score::run(&intents, &requests);
+    }
+    if args.peek().is_some_and(|a| a == "list-intents") {
+        let file: PathBuf = args
+            .nth(1)
+            .ok_or("usage: catalog-planner list-intents INTENTS_CSV")?
+            .into();
+        for row in read_set(&file)? {
+            println!("{}", row.task);
+        }
+        return Ok(());
+    }
+    let tasks: PathBuf = args
+        .next()
+        .map(Into::into)
+        .or_else(|| std::env::var_os("SKILLCHAIN_RTD_TASKS").map(Into::into))
+        .unwrap_or_else(|| root.join("../shared/skillchain-rtd/tasks.csv"));
+    let out: PathBuf = args
+        .next()
+        .map_or_else(|| root.join("benchmarks/results/planner"), Into::into);
+    let sets = [
+        ("SkillChain-RTD tasks.csv", tasks),
+        ("tuning.csv", root.join("benchmarks/intents/tuning.csv")),
+        (
+            "unwritten.csv",
+            root.join("benchmarks/intents/unwritten.csv"),
+        ),
+    ];
+    let (catalog, conditions) = (Catalog::skillchain_rtd(), Conditions::skillchain_rtd());
+    let roles = FleetRoles::skillchain_rtd();
+    let mut table = String::from(
+        "| set | intents | planner | exact | wrong (infeasible) | no plan |\n|---|---:|---|---:|---:|---:|\n",
+    );
+    let mut misses = String::from("# The catalog planner's misses\n\n`F` is a fetch (`Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit`), `T` a transfer (`Atlas:Grasp;Atlas:Navigate;Atlas:Deposit`).\n");
+    for (name, path) in &sets {
+        let rows = read_set(path)?;
+        let rules = score(&rows, &conditions, |t| {
+            rule_baseline::rule_plan(t, &catalog, &roles)
+                .ok_or_else(|| "the rules give none".into())
+        });
+        let planned = score(&rows, &conditions, |t| {
+            plan_intent(t, &catalog, &conditions).map_err(|e| e.to_string())
+        });
+        for (planner, (c, _)) in [
+            ("rule planner (before)", &rules),
+            ("catalog planner", &planned),
+        ] {
+            let _ = writeln!(
+                table,
+                "| {name} | {} | {planner} | {} ({}) | {} ({}) | {} |",
+                rows.len(),
+                c.exact,
+                percent(c.exact, rows.len()),
+                c.wrong,
+                c.infeasible,
+                c.no_plan
+            );
+        }
+        let _ = write!(
+            misses,
+            "\n## {name}: {} of {}\n\n",
+            planned.1.len(),
+            rows.len()
+        );
+        for m in &planned.1 {
+            let _ = writeln!(misses, "{m}");
+        }
+    }
+    print!("{table}");
+    std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let readme = format!(
+        "# The catalog planner, before and after\n\n`cargo run -p skillchain-planner-bench` (deterministic: the same table every run).\n\
+Exact: the plan equals the ground truth (for a `none` row: no plan). Wrong: another plan; in brackets how many of\n\
+those the catalog's conditions forbid (a round whose answers are all such FAILS). No plan: none where one was expected.\n\
+`tuning.csv` was looked at while the planner was written; `unwritten.csv` was committed before the planner and only\n\
+measured; `tasks.csv` was read for its conventions, not tuned to.\n\n{table}\nEvery miss of the catalog planner: `misses.md`; the held-out numbers and what was fixed after them: `FINDINGS.md`.\n"
+    );
+    for (file, text) in [("README.md", readme), ("misses.md", misses)] {
+        let path = out.join(file);
+        std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("catalog-planner: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,252 @@
+//! The audit's attacks on the real peers (issue #23), played as the attacker would: proposals
+//! built by hand from the official Gateway client's own, altered, signed with a member's key, and
+//! sent through the Gateway and straight to each org's peer. Each was endorsed before its fix:
+//! - a direct `planner.AssignPlan` whose invocation spec names `oracle` while its header (which
+//!   the peer routes by) names `planner`, signed by oracle1: endorsed with `jobStatus: RUNNING`;
+//! - `ExpireTask` stamped 14 minutes ahead (the peer's own window is 15) on a step assigned a
+//!   second before, and the same by user1: endorsed, the robot taken out of service;
+//! - `ExpireRequest` stamped 14 minutes ahead on a request just submitted.
+//!
+//! Now every one is refused by both orgs' peers with a message that says why, and the ledger
+//! shows no job for the spoofed request and the step still assigned.
+
+use fabric_gateway::pb::common::{ChannelHeader, Header};
+use fabric_gateway::pb::gateway::ProposedTransaction;
+use fabric_gateway::pb::protos::{
+    endorser_client::EndorserClient, ChaincodeInvocationSpec, ChaincodeProposalPayload, Proposal,
+    SignedProposal,
+};
+use fabric_gateway::{Gateway, Signer};
+use prost::Message;
+use skillchain_chaincode::planner::{Job, StepStatus};
+use skillchain_client::FabricClient;
+use skillchain_live::pipeline::{submit, Pipeline};
+use skillchain_live::{submit_settled, LiveNetwork, CHANNEL};
+use std::time::{Duration, Instant};
+
+/// Fourteen minutes: inside the peer's `peer.authentication.timewindow` of fifteen.
+const AHEAD: i64 = 14 * 60;
+
+/// A proposal built by the Gateway client as identity `org`/`name`, then altered by `edit`,
+/// which gets its channel header and its invocation spec: the `ProposedTransaction` bytes, not
+/// signed yet.
+async fn forged(
+    net: &LiveNetwork,
+    (org, name): (&str, &str),
+    (chaincode, function, args): (&str, &str, &[&str]),
+    edit: impl FnOnce(&mut ChannelHeader, &mut ChaincodeInvocationSpec),
+) -> (Gateway, Vec<u8>) {
+    let gateway = net.connection(org, name).connect().await.unwrap();
+    let proposal = gateway
+        .get_network(CHANNEL)
+        .get_contract(chaincode)
+        .new_proposal(function)
+        .with_arguments(args.iter().copied())
+        .build()
+        .unwrap();
+    let mut proposed = ProposedTransaction::decode(proposal.bytes().as_slice()).unwrap();
+    let signed = proposed.proposal.as_mut().unwrap();
+    let mut inner = Proposal::decode(signed.proposal_bytes.as_slice()).unwrap();
+    let mut header = Header::decode(inner.header.as_slice()).unwrap();
+    let mut channel = ChannelHeader::decode(header.channel_header.as_slice()).unwrap();
+    let mut payload = ChaincodeProposalPayload::decode(inner.payload.as_slice()).unwrap();
+    let mut spec = ChaincodeInvocationSpec::decode(payload.input.as_slice()).unwrap();
+    edit(&mut channel, &mut spec);
+    header.channel_header = channel.encode_to_vec();
+    payload.input = spec.encode_to_vec();
+    inner.header = header.encode_to_vec();
+    inner.payload = payload.encode_to_vec();
+    signed.proposal_bytes = inner.encode_to_vec();
+    signed.signature.clear();
+    (gateway, proposed.encode_to_vec())
+}
+
+/// Endorses the forged proposal through the gateway that built it: the refusal's full text, or
+/// a panic when it was endorsed.
+async fn endorse_refused(gateway: &Gateway, proposed: &[u8], what: &str) -> String {
+    let proposal = gateway.new_proposal_from_bytes(proposed).unwrap();
+    match proposal.endorse().await {
+        Ok(_) => panic!("{what}: ENDORSED through the gateway"),
+        Err(e) => format!("{e:?}"),
+    }
+}
+
+/// Sends the forged proposal, signed by `signer`, straight to the peer of each org's connection
+/// file: each peer's answer (status, message).
+async fn to_each_peer(
+    net: &LiveNetwork,
+    proposed: &[u8],
+    signer: &dyn Signer,
+) -> Vec<(String, i32, String)> {
+    let proposal = ProposedTransaction::decode(proposed)
+        .unwrap()
+        .proposal
+        .unwrap();
+    let digest = fabric_gateway::hash::sha256(&proposal.proposal_bytes);
+    let signed = SignedProposal {
+        proposal_bytes: proposal.proposal_bytes,
+        signature: signer.sign(&digest).unwrap(),
+    };
+    let mut answers = Vec::new();
+    for (org, name) in [("fleet", "admin"), ("users", "user1")] {
+        let connection = net.connection(org, name);
+        let mut endorser = EndorserClient::new(connection.channel().await.unwrap());
+        let response = endorser
+            .process_proposal(signed.clone())
+            .await
+            .unwrap_or_else(|e| panic!("peer {}: {e}", connection.peer_endpoint))
+            .into_inner()
+            .response
+            .unwrap_or_default();
+        answers.push((
+            connection.peer_endpoint.clone(),
+            response.status,
+            response.message,
+        ));
+    }
+    answers
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_direct_assign_plan_dressed_as_the_oracles_call_is_refused_by_both_peers() {
+    let net = LiveNetwork::get();
+    let request_id = format!("spoofed-{}", std::process::id());
+    let spoof = |_: &mut ChannelHeader, spec: &mut ChaincodeInvocationSpec| {
+        let id = spec
+            .chaincode_spec
+            .as_mut()
+            .unwrap()
+            .chaincode_id
+            .as_mut()
+            .unwrap();
+        assert_eq!(id.name, "planner");
+        id.name = "oracle".into();
+    };
+    let (gateway, proposed) = forged(
+        &net,
+        ("oracle", "oracle1"),
+        (
+            "planner",
+            "AssignPlan",
+            &[&request_id, r#"{"plan":"Atlas:Navigate"}"#],
+        ),
+        spoof,
+    )
+    .await;
+    let refusal = endorse_refused(&gateway, &proposed, "the spoofed AssignPlan").await;
+    assert!(
+        refusal.contains("only the oracle chaincode may assign a plan")
+            && refusal.contains("this proposal targets planner"),
+        "{refusal}"
+    );
+    let signer = net.connection("oracle", "oracle1").signer().unwrap();
+    for (peer, status, message) in to_each_peer(&net, &proposed, &signer).await {
+        assert_eq!(
+            status, 500,
+            "peer {peer} endorsed the spoofed AssignPlan: {message}"
+        );
+        assert!(
+            message.contains("this proposal targets planner"),
+            "peer {peer}: {message}"
+        );
+    }
+    let user1 = net.client("users", "user1").await;
+    let job = user1
+        .evaluate("planner", "GetJob", &[&request_id])
+        .await
+        .unwrap_err();
+    assert!(job.to_string().contains("has no job"), "{job}");
+}
+
+/// Plans request `id` with an honest report in which every provider answers `Atlas:Navigate`
+/// (one step, 60 s deadline); the robot its step was assigned to.
+async fn plan_one_step(net: &LiveNetwork, user1: &FabricClient, id: &str) -> String {
+    let oracle1 = net.client("oracle", "oracle1").await;
+    let plan = "Atlas:Navigate";
+    let answers = [
+        ("claude", plan),
+        ("gemini", plan),
+        ("gpt", plan),
+        ("mistral", plan),
+    ];
+    let report = net.honest_report(id, &answers).await.to_string();
+    submit_settled(&oracle1, "oracle", "SubmitPlan", &[id, &report])
+        .await
+        .unwrap_or_else(|e| panic!("the honest report for {id} was refused: {e:?}"));
+    let started = Instant::now();
+    loop {
+        let step = &job(user1, id).await.steps[0];
+        if step.status == StepStatus::Assigned {
+            return step.robot_id.clone().unwrap();
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(120),
+            "step 0 of {id} never assigned: {step:?}"
+        );
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    }
+}
+
+async fn job(client: &FabricClient, id: &str) -> Job {
+    let bytes = client.evaluate("planner", "GetJob", &[id]).await.unwrap();
+    serde_json::from_slice(&bytes).unwrap()
+}
+
+fn stamped_ahead(channel: &mut ChannelHeader, _: &mut ChaincodeInvocationSpec) {
+    channel.timestamp.as_mut().unwrap().seconds += AHEAD;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn deadlines_cannot_be_brought_forward_by_a_clients_clock() {
+    let net = LiveNetwork::get();
+    Pipeline::register_providers(&net).await;
+    let user1 = net.client("users", "user1").await;
+    let id = submit(&user1, "Go to the loading dock (attack test)").await;
+    // The request just submitted, expired by a stamp from the future.
+    let (gateway, proposed) = forged(
+        &net,
+        ("users", "user1"),
+        ("oracle", "ExpireRequest", &[&id]),
+        stamped_ahead,
+    )
+    .await;
+    let refusal = endorse_refused(&gateway, &proposed, "ExpireRequest stamped 14 min ahead").await;
+    assert!(
+        refusal.contains("ahead of this peer's clock")
+            && refusal.contains("at most 30 s are tolerated"),
+        "{refusal}"
+    );
+
+    let robot = plan_one_step(&net, &user1, &id).await;
+    // The fleet's own robot, stamped ahead: refused for its clock.
+    let (gateway, proposed) = forged(
+        &net,
+        ("fleet", "iris-1"),
+        ("planner", "ExpireTask", &[&id, "0"]),
+        stamped_ahead,
+    )
+    .await;
+    let refusal = endorse_refused(&gateway, &proposed, "ExpireTask stamped 14 min ahead").await;
+    assert!(refusal.contains("ahead of this peer's clock"), "{refusal}");
+    // A user, on time or not: refused for who it is.
+    let (gateway, proposed) = forged(
+        &net,
+        ("users", "user1"),
+        ("planner", "ExpireTask", &[&id, "0"]),
+        |_, _| {},
+    )
+    .await;
+    let refusal = endorse_refused(&gateway, &proposed, "ExpireTask by user1").await;
+    assert!(refusal.contains("may expire a step"), "{refusal}");
+    assert_eq!(
+        job(&user1, &id).await.steps[0].status,
+        StepStatus::Assigned,
+        "the step is still its robot's"
+    );
+
+    // Leave the fleet as it was: the robot finishes its step.
+    let owner = net.client("fleet", &robot).await;
+    submit_settled(&owner, "planner", "CompleteTask", &[&id, "0", "{}"])
+        .await
+        .unwrap_or_else(|e| panic!("{robot} completes step 0 of {id}: {e:?}"));
+}
