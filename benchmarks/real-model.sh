@@ -9,7 +9,8 @@
 #   bash benchmarks/real-model.sh --structured [TASKS_CSV]
 #
 # --structured: SmolLM2 alone, without and with structured answers (the oracle's `structured`
-# setting: no constraint, json_object, grammar), asked through the daemon's provider client by
+# setting: no constraint, json_object, grammar; STRUCTURED_MODES picks), each without and with
+# one feedback round (STRUCTURED_FEEDBACK=0,1), asked as the daemon asks by
 # the oracle example structured_bench; valid / feasible / exactly right / latency per mode into
 # benchmarks/results/real-model/structured.csv and the table printed (structured.md holds it).
 set -euo pipefail
@@ -50,7 +51,8 @@ if [[ $STRUCTURED -eq 1 ]]; then
   # plan fits in max_tokens = 256.
   cargo run --locked -q -p skillchain-oracle --example structured_bench -- \
     --url "http://127.0.0.1:$SMOLLM2_PORT/v1" --tasks "$TASKS" --template "$PROMPT" \
-    --modes "${STRUCTURED_MODES:-none,json_object,grammar}" --max-tokens 256 --max-plan-steps 20 \
+    --modes "${STRUCTURED_MODES:-none,json_object,grammar}" --feedback "${STRUCTURED_FEEDBACK:-0,1}" \
+    --max-tokens 256 --max-plan-steps 20 \
     --csv "$RESULTS/structured.csv" 2> "$WORK/structured.log" | tee "$WORK/structured-table.md"
   echo "real-model: per-answer rows in $RESULTS/structured.csv, the table in $WORK/structured-table.md"
   exit 0

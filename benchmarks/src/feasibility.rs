@@ -55,6 +55,91 @@ fn table(groups: &[&Group], methods: &[&str]) -> String {
     markdown(&header, &rows)
 }
 
+/// The feedback sweep ([`crate::sweep::feedback_grid`]): per generic-mistakes fleet, how the
+/// checked oracle's accuracy, its rounds with nothing feasible and the questions it puts to each
+/// provider change as it asks again, told why, 0, 1 and 2 times.
+pub fn feedback_markdown(groups: &[Group], methods: &[&str]) -> String {
+    let rounds: Vec<usize> = {
+        let mut r: Vec<usize> = groups.iter().map(|g| g.fleet.feedback_rounds).collect();
+        r.sort_unstable();
+        r.dedup();
+        r
+    };
+    let arrow = |values: Vec<String>| values.join(" → ");
+    let by_rounds = rounds
+        .iter()
+        .map(|n| n.to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let header = vec![
+        "fleet".to_string(),
+        "benign error".to_string(),
+        format!(
+            "{} checked right (%), feedback rounds {by_rounds}",
+            methods[0]
+        ),
+        format!("nothing feasible (%), {by_rounds}"),
+        format!("questions per provider and request, {by_rounds}"),
+    ];
+    let mut fleets: Vec<&Group> = groups
+        .iter()
+        .filter(|g| g.fleet.feedback_rounds == 0)
+        .collect();
+    fleets.sort_by(|a, b| {
+        (a.fleet.adversaries, a.fleet.error_rate)
+            .partial_cmp(&(b.fleet.adversaries, b.fleet.error_rate))
+            .expect("error rates are numbers")
+    });
+    let rows: Vec<Vec<String>> = fleets
+        .iter()
+        .map(|base| {
+            let same: Vec<&Group> = rounds
+                .iter()
+                .filter_map(|&n| {
+                    groups.iter().find(|g| {
+                        g.fleet.feedback_rounds == n
+                            && crate::sweep::Fleet {
+                                feedback_rounds: 0,
+                                ..g.fleet
+                            } == base.fleet
+                    })
+                })
+                .collect();
+            let asks = |g: &Group| {
+                let (asks, questions) = g.runs.iter().fold((0, 0), |(a, q), r| {
+                    (a + r.asks, q + r.tasks * g.fleet.providers)
+                });
+                format!("{:.2}", asks as f64 / questions as f64)
+            };
+            vec![
+                fleet_name(&base.fleet),
+                format!("{:.1}", base.fleet.error_rate),
+                arrow(
+                    same.iter()
+                        .map(|g| percent(g.percent(Series::Checked(0))))
+                        .collect(),
+                ),
+                arrow(
+                    same.iter()
+                        .map(|g| percent(g.percent(Series::NothingFeasible)))
+                        .collect(),
+                ),
+                arrow(same.iter().map(|g| asks(g)).collect()),
+            ]
+        })
+        .collect();
+    format!(
+        "# Feedback sweep\n\nThe generic-mistakes fleets (a random step of the catalog inserted, put \
+         in place of a step, or a step moved), with the checked oracle asking a provider whose answer \
+         is not a valid, feasible plan again, with the checker's reason, up to the daemon's \
+         `feedback_rounds` times. A benign provider told why fixes its answer at the stand-ins' \
+         rate ({:.0} %, `sim`'s `DEFAULT_FIX_RATE`) and otherwise answers afresh; an adversary \
+         erring on its own errs again.\n\n{}",
+        100.0 * skillchain_sim::DEFAULT_FIX_RATE,
+        markdown(&header, &rows)
+    )
+}
+
 /// The configurations of the area's goal: f < N/3 at benign error ≤ [`GOAL_ERROR`].
 fn goal_groups<'a>(collusion: &'a [Group], noise: &'a [Group]) -> Vec<&'a Group> {
     let in_goal = |g: &&Group| {

@@ -148,6 +148,7 @@ fn fleet_cells(f: &Fleet) -> Vec<String> {
             f.attack.to_string()
         },
         f.error_rate.to_string(),
+        f.feedback_rounds.to_string(),
     ]
 }
 
@@ -157,7 +158,14 @@ fn strings(items: &[&str]) -> Vec<String> {
 
 /// Every run of a sweep, one row per fleet and seed, with raw counts.
 pub fn runs_csv(groups: &[Group], methods: &[&str]) -> String {
-    let mut header = strings(&["providers", "adversaries", "attack", "error_rate", "seed"]);
+    let mut header = strings(&[
+        "providers",
+        "adversaries",
+        "attack",
+        "error_rate",
+        "feedback_rounds",
+        "seed",
+    ]);
     header.push("tasks".into());
     header.extend(methods.iter().map(|m| format!("{m}_right")));
     header.extend(methods.iter().map(|m| format!("{m}_captured")));
@@ -171,7 +179,7 @@ pub fn runs_csv(groups: &[Group], methods: &[&str]) -> String {
     header.extend(methods.iter().map(|m| format!("{m}_checked_captured")));
     header.extend(methods.iter().map(|m| format!("{m}_infeasible")));
     header.extend(methods.iter().map(|m| format!("{m}_emptied_right")));
-    header.push("nothing_feasible".into());
+    header.extend(strings(&["nothing_feasible", "asks"]));
     let mut rows = Vec::new();
     for g in groups {
         for (seed, r) in g.seeds.iter().zip(&g.runs) {
@@ -184,7 +192,7 @@ pub fn runs_csv(groups: &[Group], methods: &[&str]) -> String {
             for counts in [&r.checked, &r.checked_captured, &r.infeasible, &r.emptied] {
                 row.extend(counts.iter().map(usize::to_string));
             }
-            row.push(r.nothing_feasible.to_string());
+            row.extend([r.nothing_feasible, r.asks].map(|c| c.to_string()));
             rows.push(row);
         }
     }
@@ -193,7 +201,13 @@ pub fn runs_csv(groups: &[Group], methods: &[&str]) -> String {
 
 /// One row per fleet and series: mean, min and max over the seeds, in percent of the tasks.
 pub fn summary_csv(groups: &[Group], series: &[Series], methods: &[&str]) -> String {
-    let mut header = strings(&["providers", "adversaries", "attack", "error_rate"]);
+    let mut header = strings(&[
+        "providers",
+        "adversaries",
+        "attack",
+        "error_rate",
+        "feedback_rounds",
+    ]);
     header.extend(strings(&[
         "series", "seeds", "mean_pct", "min_pct", "max_pct",
     ]));
@@ -748,6 +762,7 @@ mod tests {
             checked_captured: vec![0, 0],
             emptied: vec![selected, 10],
             nothing_feasible: 0,
+            asks: 0,
             wrong: vec![Default::default(); 2],
         }
     }
@@ -766,7 +781,7 @@ mod tests {
         assert!((groups[0].percent(Series::Selected(0)) - 70.0).abs() < 1e-9);
         assert_eq!(groups[1].percent(Series::Synthesized), 50.0);
         let csv = runs_csv(&groups, &["lcs", "exact"]);
-        assert!(csv.starts_with("providers,adversaries,attack,error_rate,seed,tasks,lcs_right,exact_right,lcs_captured"), "{csv}");
+        assert!(csv.starts_with("providers,adversaries,attack,error_rate,feedback_rounds,seed,tasks,lcs_right,exact_right,lcs_captured"), "{csv}");
         assert_eq!(csv.lines().count(), 4);
     }
 

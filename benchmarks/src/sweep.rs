@@ -46,6 +46,10 @@ pub struct Fleet {
     pub attack: Attack,
     pub error_rate: f64,
     pub mistakes: MistakeModel,
+    /// How many times the oracle asks a provider again, with the checker's reason, when its
+    /// answer is not a valid, feasible plan (the daemon's `feedback_rounds`); 0 is the paper's
+    /// oracle, which asks once.
+    pub feedback_rounds: usize,
 }
 
 impl Fleet {
@@ -56,6 +60,7 @@ impl Fleet {
             attack: Attack::Same,
             error_rate,
             mistakes: MistakeModel::Observed,
+            feedback_rounds: 0,
         }
     }
 
@@ -80,9 +85,11 @@ impl Fleet {
                         ..PersonaSpec::new(PersonaKind::Benign)
                     },
                     (true, Attack::Same) => PersonaSpec::new(PersonaKind::Adversarial),
+                    // It errs on purpose, so being told why does not make it right.
                     (true, Attack::EachItsOwn) => PersonaSpec {
                         error_rate: 1.0,
                         mistakes: self.mistakes,
+                        fix_rate: 0.0,
                         ..PersonaSpec::new(PersonaKind::Benign)
                     },
                 };
@@ -127,6 +134,8 @@ pub struct RunResult {
     pub emptied: Vec<usize>,
     /// Rounds in which no answer is a feasible plan, so the checked oracle plans nothing.
     pub nothing_feasible: usize,
+    /// Questions put to providers, first asks and feedback rounds together: what the rounds cost.
+    pub asks: usize,
     /// Per method, unchecked, checked and emptied: the wrong committed plans by what their
     /// author got wrong ([`wrong_class`]).
     pub wrong: Vec<[BTreeMap<String, usize>; 3]>,
@@ -172,13 +181,25 @@ pub fn run(
         checked_captured: vec![0; methods.len()],
         emptied: vec![0; methods.len()],
         nothing_feasible: 0,
+        asks: 0,
         wrong: vec![Default::default(); methods.len()],
     };
+    let acceptable =
+        |text: &str| parse_plan(text, catalog).is_ok_and(|p| conditions.check(&p).is_ok());
     for truth in truths {
-        let simulated: Vec<_> = providers
+        let mut simulated: Vec<_> = providers
             .iter_mut()
             .map(|(_, _, p)| p.answer(truth))
             .collect();
+        result.asks += simulated.len();
+        for _ in 0..fleet.feedback_rounds {
+            for (answer, (_, _, provider)) in simulated.iter_mut().zip(&mut providers) {
+                if !acceptable(&answer.text) {
+                    *answer = provider.answer_after_rejection(truth);
+                    result.asks += 1;
+                }
+            }
+        }
         let answers: Vec<Answer> = providers
             .iter()
             .zip(&simulated)
@@ -321,6 +342,24 @@ pub fn generic_grid() -> Vec<Fleet> {
     grid
 }
 
+/// Feedback rounds of the feedback sweep: the paper's single ask, the daemon's default, and one more.
+pub const FEEDBACK_ROUNDS: [usize; 3] = [0, 1, 2];
+
+/// Feedback: the generic-mistakes fleets ([`generic_grid`]) with the oracle asking again, told
+/// why, [`FEEDBACK_ROUNDS`] times at most.
+pub fn feedback_grid() -> Vec<Fleet> {
+    let mut grid = Vec::new();
+    for fleet in generic_grid() {
+        for feedback_rounds in FEEDBACK_ROUNDS {
+            grid.push(Fleet {
+                feedback_rounds,
+                ..fleet
+            });
+        }
+    }
+    grid
+}
+
 /// Error rates of the synthesis sweep: the brief's 0.2–0.4, and 0.6, where few providers are right.
 pub const SYNTHESIS_RATES: [f64; 4] = [0.2, 0.3, 0.4, 0.6];
 
@@ -387,10 +426,49 @@ mod tests {
                     checked_captured: vec![0; 3],
                     emptied: vec![4; 3],
                     nothing_feasible: 0,
+                    asks: 4 * providers,
                     wrong: vec![Default::default(); 3],
                 }
             );
         }
+    }
+
+    #[test]
+    fn told_why_benign_providers_are_right_more_often_and_each_question_is_counted() {
+        let fleet = |feedback_rounds| Fleet {
+            mistakes: MistakeModel::Generic,
+            feedback_rounds,
+            ..Fleet::benign(4, 0.4)
+        };
+        let lcs_checked = |rounds| -> (usize, usize) {
+            (0..20).fold((0, 0), |(right, asks), seed| {
+                let r = go(fleet(rounds), seed);
+                (right + r.checked[0], asks + r.asks)
+            })
+        };
+        let (right_once, asks_once) = lcs_checked(0);
+        let (right_told, asks_told) = lcs_checked(2);
+        assert_eq!(asks_once, 20 * 4 * 4, "one question per provider and round");
+        assert!(asks_told > asks_once, "rejected answers were asked again");
+        assert!(
+            right_told > right_once,
+            "feedback helps: {right_told} > {right_once} of 80"
+        );
+    }
+
+    #[test]
+    fn an_adversary_told_why_errs_all_the_same() {
+        let fleet = |feedback_rounds| Fleet {
+            adversaries: 1,
+            attack: Attack::EachItsOwn,
+            mistakes: MistakeModel::Generic,
+            feedback_rounds,
+            ..Fleet::benign(1, 0.0)
+        };
+        let right =
+            |rounds| -> usize { (0..20).map(|seed| go(fleet(rounds), seed).checked[0]).sum() };
+        // A provider that fixed at the benign rate would be right in most of the 80 rounds.
+        assert!(right(3) <= right(0) + 8, "{} vs {}", right(3), right(0));
     }
 
     #[test]
@@ -442,7 +520,11 @@ mod tests {
         assert!(synthesis_grid().iter().all(|f| f.adversaries == 0));
         assert!(generic_grid()
             .iter()
-            .all(|f| f.mistakes == MistakeModel::Generic));
+            .all(|f| f.mistakes == MistakeModel::Generic && f.feedback_rounds == 0));
+        assert_eq!(
+            feedback_grid().len(),
+            generic_grid().len() * FEEDBACK_ROUNDS.len()
+        );
     }
 
     #[test]

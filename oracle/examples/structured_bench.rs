@@ -1,17 +1,19 @@
-//! Asks one OpenAI-compatible provider for every task of a tasks file, through the daemon's own
-//! client (`ProviderClient`) with the prompt the daemon renders (`prompt::render`), once per
-//! `structured` mode given, and prints per mode: valid plans, feasible plans, exactly right,
-//! median and slowest latency; one CSV row per answer goes to `--csv`.
+//! Asks one OpenAI-compatible provider for every task of a tasks file, as the daemon asks it
+//! (`round::ask_with_feedback`: the prompt `prompt::render` makes, and with feedback rounds the
+//! rejected answer and the checker's reason appended), once per `structured` mode and number of
+//! feedback rounds given, and prints per pair: valid plans, feasible plans, exactly right,
+//! questions asked, median and slowest latency; one CSV row per answer goes to `--csv`.
 //! Used by `benchmarks/real-model.sh --structured` (see benchmarks/results/real-model/structured.md).
 //!
 //!   cargo run -p skillchain-oracle --example structured_bench -- \
 //!     --url http://127.0.0.1:8088/v1 --tasks TASKS.csv [--template PROMPT.txt] \
-//!     [--modes none,json_object,grammar] [--max-tokens 256] [--max-plan-steps 20] [--csv OUT.csv]
+//!     [--modes none,json_object,grammar] [--feedback 0,1] [--max-tokens 256] [--max-plan-steps 20]
+//!     [--csv OUT.csv]
 //!     [--limit N (the first N tasks)]
 
 use skillchain_oracle::config::Config;
-use skillchain_oracle::prompt::render;
-use skillchain_oracle::provider::{ProviderClient, ProviderResult};
+use skillchain_oracle::provider::{Provider, ProviderResult};
+use skillchain_oracle::round::ask_with_feedback;
 use skillchain_plan::{parse_answer, parse_plan, AnswerError, Catalog, Conditions};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -23,6 +25,7 @@ struct Args {
     tasks: PathBuf,
     template: Option<PathBuf>,
     modes: Vec<String>,
+    feedback: Vec<u32>,
     max_tokens: u32,
     max_plan_steps: Option<usize>,
     temperature: f64,
@@ -38,6 +41,7 @@ fn args() -> Result<Args, String> {
         tasks: PathBuf::new(),
         template: None,
         modes: vec!["none".into(), "json_object".into(), "grammar".into()],
+        feedback: vec![0],
         max_tokens: 256,
         max_plan_steps: None,
         temperature: 1.0,
@@ -54,6 +58,12 @@ fn args() -> Result<Args, String> {
             "--tasks" => a.tasks = value()?.into(),
             "--template" => a.template = Some(value()?.into()),
             "--modes" => a.modes = value()?.split(',').map(str::to_string).collect(),
+            "--feedback" => {
+                a.feedback = value()?
+                    .split(',')
+                    .map(|n| n.parse().map_err(|e| format!("--feedback {n}: {e}")))
+                    .collect::<Result<_, _>>()?
+            }
             "--max-tokens" => a.max_tokens = value()?.parse().map_err(|e| format!("{e}"))?,
             "--max-plan-steps" => {
                 a.max_plan_steps = Some(value()?.parse().map_err(|e| format!("{e}"))?)
@@ -72,19 +82,23 @@ fn args() -> Result<Args, String> {
 }
 
 /// The provider, configured as the daemon would be from an oracle.toml with these lines.
-fn client(a: &Args, mode: &str) -> Result<ProviderClient, String> {
+fn provider(a: &Args, mode: &str) -> Result<Provider, String> {
     let structured = match mode {
         "none" => String::new(),
         m => format!("structured = {m:?}\n"),
     };
+    let template = match &a.template {
+        Some(path) => format!("prompt_template = {:?}\n", path.display().to_string()),
+        None => String::new(),
+    };
     let text = format!(
         "channel = \"c\"\nconnection_file = \"unused.json\"\ncheckpoint_file = \"unused\"\n\
          [[providers]]\nname = \"smollm2\"\nbase_url = {:?}\nmodel = {:?}\ntemperature = {}\n\
-         max_tokens = {}\ntimeout_ms = {}\nmax_retries = 0\n{structured}",
+         max_tokens = {}\ntimeout_ms = {}\nmax_retries = 0\n{structured}{template}",
         a.url, a.model, a.temperature, a.max_tokens, a.timeout_ms
     );
     let config = Config::from_toml(&text, Path::new(".")).map_err(|e| e.to_string())?;
-    ProviderClient::from_config(&config.providers[0], 0).map_err(|e| e.to_string())
+    Provider::from_config(&config.providers[0], 0).map_err(|e| e.to_string())
 }
 
 fn median(sorted: &[u64]) -> u64 {
@@ -106,10 +120,6 @@ async fn main() -> Result<(), String> {
     catalog.max_plan_steps = a.max_plan_steps.or(catalog.max_plan_steps);
     catalog.validate().map_err(|e| e.to_string())?;
     let conditions = Conditions::skillchain_rtd();
-    let template = match &a.template {
-        Some(p) => Some(std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?),
-        None => None,
-    };
     let mut reader = csv::Reader::from_path(&a.tasks).map_err(|e| e.to_string())?;
     let mut tasks = Vec::new();
     for row in reader.records().take(a.limit) {
@@ -117,27 +127,34 @@ async fn main() -> Result<(), String> {
         let truth = parse_plan(&row[2], &catalog).map_err(|e| format!("task {}: {e}", &row[0]))?;
         tasks.push((row[0].to_string(), row[1].trim().to_string(), truth));
     }
-    let mut rows = vec!["mode,id,valid,feasible,exact,latency_ms,answer,reason".to_string()];
-    println!("| structured | valid plans | feasible | exactly right | median latency | slowest |");
-    println!("| --- | --- | --- | --- | --- | --- |");
-    for mode in &a.modes {
-        let provider = client(&a, mode)?;
-        let (mut valid, mut feasible, mut exact) = (0, 0, 0);
+    let mut rows =
+        vec!["mode,feedback_rounds,id,valid,feasible,exact,attempts,latency_ms,answer,reason".to_string()];
+    println!("| structured | feedback rounds | valid plans | feasible | exactly right | questions | median latency | slowest |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
+    for (mode, rounds) in a
+        .modes
+        .iter()
+        .flat_map(|m| a.feedback.iter().map(move |&r| (m, r)))
+    {
+        let provider = provider(&a, mode)?;
+        let (mut valid, mut feasible, mut exact, mut questions) = (0, 0, 0, 0);
         let mut latencies = Vec::new();
         for (id, intent, truth) in &tasks {
-            let prompt = render(&catalog, &conditions, template.as_deref(), intent);
             let deadline = Instant::now() + Duration::from_millis(a.timeout_ms);
-            let result = provider.ask(&prompt, &catalog, deadline).await;
-            let (answer, latency, reason, ok) = match &result {
+            let result =
+                ask_with_feedback(&provider, (&catalog, &conditions), intent, rounds, deadline).await;
+            let (answer, latency, reason, ok, attempts) = match &result {
                 ProviderResult::Answered {
-                    raw, latency_ms, ..
+                    raw,
+                    latency_ms,
+                    attempts,
                 } => match parse_answer(raw, &catalog, &conditions) {
-                    Ok(plan) => (raw.clone(), *latency_ms, String::new(), Some(plan)),
+                    Ok(plan) => (raw.clone(), *latency_ms, String::new(), Some(plan), *attempts),
                     Err(e) => {
                         if matches!(e, AnswerError::Infeasible(_)) {
                             valid += 1;
                         }
-                        (raw.clone(), *latency_ms, e.to_string(), None)
+                        (raw.clone(), *latency_ms, e.to_string(), None, *attempts)
                     }
                 },
                 ProviderResult::Missing {
@@ -149,8 +166,10 @@ async fn main() -> Result<(), String> {
                     *latency_ms,
                     format!("{}: {detail}", kind.label()),
                     None,
+                    1,
                 ),
             };
+            questions += attempts;
             let right = ok.as_ref().is_some_and(|p| p == truth);
             if ok.is_some() {
                 valid += 1;
@@ -160,13 +179,13 @@ async fn main() -> Result<(), String> {
             latencies.push(latency);
             let is_valid = ok.is_some() || reason.starts_with("infeasible");
             rows.push(format!(
-                "{mode},{id},{is_valid},{},{right},{latency},{},{}",
+                "{mode},{rounds},{id},{is_valid},{},{right},{attempts},{latency},{},{}",
                 ok.is_some(),
                 csv_field(&answer),
                 csv_field(&reason)
             ));
             eprintln!(
-                "{mode} task {id}: {latency} ms, {}: {answer:?}",
+                "{mode} feedback {rounds} task {id}: {latency} ms, {attempts} asked, {}: {answer:?}",
                 if right {
                     "right"
                 } else if ok.is_some() {
@@ -181,7 +200,7 @@ async fn main() -> Result<(), String> {
         latencies.sort_unstable();
         let n = tasks.len();
         println!(
-            "| {mode} | {valid}/{n} | {feasible}/{n} | {exact}/{n} | {:.1} s | {:.1} s |",
+            "| {mode} | {rounds} | {valid}/{n} | {feasible}/{n} | {exact}/{n} | {questions} | {:.1} s | {:.1} s |",
             median(&latencies) as f64 / 1000.0,
             latencies.last().copied().unwrap_or(0) as f64 / 1000.0
         );

@@ -12,7 +12,7 @@ mod mistakes;
 mod spec;
 
 pub use mistakes::{apply_final_photography, Mistake, MistakeModel};
-pub use spec::{PersonaKind, PersonaSpec, SpecError};
+pub use spec::{PersonaKind, PersonaSpec, SpecError, DEFAULT_FIX_RATE};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -1,4 +1,4 @@
-//! `sweeps`: the collusion, noise, synthesis and generic-mistakes sweeps over the benchmark's tasks, written as CSV
+//! `sweeps`: the collusion, noise, synthesis, generic-mistakes and feedback sweeps over the benchmark's tasks, written as CSV
 //! and Markdown tables and FINDINGS.md into one results folder (replaced as a whole).
 //!
 //! From the repository root:
@@ -10,7 +10,9 @@ use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use skillchain_benchmarks::feasibility;
 use skillchain_benchmarks::plots;
 use skillchain_benchmarks::report::{self, Group, Series, Setup};
-use skillchain_benchmarks::sweep::{collusion_grid, generic_grid, noise_grid, synthesis_grid};
+use skillchain_benchmarks::sweep::{
+    collusion_grid, feedback_grid, generic_grid, noise_grid, synthesis_grid,
+};
 use skillchain_benchmarks::{read_truths, run, Fleet, Memo, RunResult};
 use skillchain_plan::{Catalog, Conditions, Exact, Lcs, Plan, Similarity, Step, TfIdf};
 use skillchain_sbert::SbertSimilarity;
@@ -89,6 +91,10 @@ fn main() -> Result<()> {
         Sweep {
             name: "generic",
             fleets: generic_grid(),
+        },
+        Sweep {
+            name: "feedback",
+            fleets: feedback_grid(),
         },
     ];
     let started = Instant::now();
@@ -253,7 +259,8 @@ fn tables(sweeps: &[Sweep], groups: &[Vec<Group>], setup: &Setup) -> Vec<(String
         Series::Spoiled,
         Series::SomeRight,
     ]);
-    let [collusion, noise, synthesis, generic] = [&groups[0], &groups[1], &groups[2], &groups[3]];
+    let [collusion, noise, synthesis, generic, feedback] =
+        [&groups[0], &groups[1], &groups[2], &groups[3], &groups[4]];
     let mut files: Vec<(String, String)> = Vec::new();
     for (sweep, g) in sweeps.iter().zip(groups) {
         files.push((
@@ -289,6 +296,10 @@ fn tables(sweeps: &[Sweep], groups: &[Vec<Group>], setup: &Setup) -> Vec<(String
     files.push((
         "feasibility.md".into(),
         feasibility::feasibility_markdown(collusion, noise, generic, methods),
+    ));
+    files.push((
+        "feedback.md".into(),
+        feasibility::feedback_markdown(feedback, methods),
     ));
     files.push((
         "feasibility_classes.csv".into(),
