@@ -5,10 +5,12 @@ use crate::contract::Contract;
 use crate::identity::caller_from_certificate;
 use crate::ledger::{composite_key, Caller, ChaincodeReply, KeyChange, Ledger, LedgerError, Page};
 use crate::time::{Timestamp, DEFAULT_CLOCK_TOLERANCE};
+use crate::tls::TlsFiles;
 use async_trait::async_trait;
 use fabric_shim::protos::prost::Message;
 use fabric_shim::protos::{common, peer};
 use fabric_shim::{Chaincode, ChaincodeStub, Response};
+use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 use tokio::net::{TcpListener, TcpSocket};
@@ -319,14 +321,28 @@ pub struct ServerConfig {
     pub address: String,
     /// How far a proposal's stamp may be from this host's clock.
     pub clock_tolerance: Duration,
+    /// Mutual TLS on `address` ([`crate::tls`]); `None` serves plaintext, on loopback only.
+    pub tls: Option<TlsFiles>,
+}
+
+/// Whether `address` (`host:port`) listens only on this host.
+fn is_loopback(address: &str) -> bool {
+    let host = address.rsplit_once(':').map_or(address, |(host, _)| host);
+    let host = host.trim_start_matches('[').trim_end_matches(']');
+    host.eq_ignore_ascii_case("localhost")
+        || host
+            .parse::<std::net::IpAddr>()
+            .is_ok_and(|ip| ip.is_loopback())
 }
 
 impl ServerConfig {
     /// `CORE_CHAINCODE_ID_NAME` (the package id; `CHAINCODE_ID` is accepted too) and
-    /// `CHAINCODE_SERVER_ADDRESS` (default `0.0.0.0:9999`). TLS variables are refused because
-    /// fabric-shim 0.1.1 serves plaintext gRPC only: the peer's connection.json must say
-    /// `"tls_required": false`. `SKILLCHAIN_CLOCK_TOLERANCE_SECONDS` (default 30) bounds how far
-    /// a proposal's stamp may be from this host's clock.
+    /// `CHAINCODE_SERVER_ADDRESS` (default `0.0.0.0:9999`). `CHAINCODE_TLS_DISABLED=false` (or
+    /// `CORE_CHAINCODE_TLS_DISABLED`) serves mutual TLS with `CHAINCODE_TLS_CERT`,
+    /// `CHAINCODE_TLS_KEY` and `CHAINCODE_CLIENT_CA_CERT` (PEM files; all three required: TLS
+    /// without client authentication would let anyone who reaches the port pose as a peer);
+    /// without TLS the address must be a loopback one. `SKILLCHAIN_CLOCK_TOLERANCE_SECONDS`
+    /// (default 30) bounds how far a proposal's stamp may be from this host's clock.
     pub fn from_env(get: impl Fn(&str) -> Option<String>) -> Result<ServerConfig, String> {
         let chaincode_id = get("CORE_CHAINCODE_ID_NAME")
             .or_else(|| get("CHAINCODE_ID"))
@@ -335,13 +351,26 @@ impl ServerConfig {
         let address = get("CHAINCODE_SERVER_ADDRESS")
             .filter(|v| !v.is_empty())
             .unwrap_or_else(|| "0.0.0.0:9999".into());
-        let tls = ["CHAINCODE_TLS_DISABLED", "CORE_CHAINCODE_TLS_DISABLED"]
+        let tls_on = ["CHAINCODE_TLS_DISABLED", "CORE_CHAINCODE_TLS_DISABLED"]
             .iter()
-            .filter_map(|k| get(k).map(|v| (k, v)))
-            .find(|(_, v)| v.eq_ignore_ascii_case("false"));
-        if let Some((key, _)) = tls {
-            return Err(format!("{key}=false asks for TLS, which fabric-shim 0.1.1 does not serve; set it to true and tls_required to false in connection.json"));
-        }
+            .filter_map(|k| get(k))
+            .any(|v| v.trim().eq_ignore_ascii_case("false"));
+        let tls = if tls_on {
+            let file = |key: &str| {
+                get(key).filter(|v| !v.is_empty()).map(PathBuf::from).ok_or_else(|| {
+                    format!("CHAINCODE_TLS_DISABLED=false needs {key}: set CHAINCODE_TLS_CERT and CHAINCODE_TLS_KEY to the server's PEM certificate and key, and CHAINCODE_CLIENT_CA_CERT to the CA that issued the peer's client certificate (connection.json's client_cert)")
+                })
+            };
+            Some(TlsFiles {
+                cert: file("CHAINCODE_TLS_CERT")?,
+                key: file("CHAINCODE_TLS_KEY")?,
+                client_ca: file("CHAINCODE_CLIENT_CA_CERT")?,
+            })
+        } else if !is_loopback(&address) {
+            return Err(format!("CHAINCODE_SERVER_ADDRESS={address} can be reached from other hosts, and TLS is off: serve mutual TLS (CHAINCODE_TLS_DISABLED=false with CHAINCODE_TLS_CERT, CHAINCODE_TLS_KEY and CHAINCODE_CLIENT_CA_CERT) or listen on 127.0.0.1"));
+        } else {
+            None
+        };
         let clock_tolerance = match get("SKILLCHAIN_CLOCK_TOLERANCE_SECONDS").filter(|v| !v.is_empty()) {
             None => DEFAULT_CLOCK_TOLERANCE,
             Some(v) => match v.trim().parse::<u64>() {
@@ -353,6 +382,7 @@ impl ServerConfig {
             chaincode_id,
             address,
             clock_tolerance,
+            tls,
         })
     }
 }
@@ -405,14 +435,41 @@ async fn termination() {
     }
 }
 
+/// Stops the TLS front when the server returns, however it returns.
+struct AbortOnDrop(tokio::task::JoinHandle<()>);
+
+impl Drop for AbortOnDrop {
+    fn drop(&mut self) {
+        self.0.abort();
+    }
+}
+
 /// Serves `contract` until SIGTERM or ctrl-c, configured from the environment; then it stops
 /// accepting, gives transactions in flight [`SHUTDOWN_GRACE`], and returns.
 pub async fn serve<C: Contract + 'static>(contract: C) -> Result<(), String> {
     let config = ServerConfig::from_env(|k| std::env::var(k).ok())?;
     let listener = nodelay_listener(&config.address)?;
+    let (listener, front) = match &config.tls {
+        None => (listener, None),
+        Some(files) => {
+            let acceptor = files.acceptor()?;
+            let inner = nodelay_listener("127.0.0.1:0")?;
+            let at = inner
+                .local_addr()
+                .map_err(|e| format!("the chaincode server's loopback listener: {e}"))?;
+            let front = tokio::spawn(crate::tls::front(listener, acceptor, at));
+            (inner, Some(AbortOnDrop(front)))
+        }
+    };
     eprintln!(
-        "serving chaincode {} on {}",
-        config.chaincode_id, config.address
+        "serving chaincode {} on {} ({})",
+        config.chaincode_id,
+        config.address,
+        if front.is_some() {
+            "mutual TLS"
+        } else {
+            "plaintext, loopback only"
+        }
     );
     let server = fabric_shim::Server::new(config.chaincode_id, &config.address)
         .map_err(|e| e.to_string())?;
@@ -559,31 +616,71 @@ mod tests {
                 chaincode_id: "oracle_1:ab".into(),
                 address: "127.0.0.1:7052".into(),
                 clock_tolerance: DEFAULT_CLOCK_TOLERANCE,
+                tls: None,
             }
         );
-        assert_eq!(
-            ServerConfig::from_env(env(&[("CHAINCODE_ID", "p:1")]))
-                .unwrap()
-                .address,
-            "0.0.0.0:9999"
+        let tls_files = [
+            ("CHAINCODE_TLS_CERT", "/tls/server.crt"),
+            ("CHAINCODE_TLS_KEY", "/tls/server.key"),
+            ("CHAINCODE_CLIENT_CA_CERT", "/tls/ca.crt"),
+        ];
+        let with_tls: &'static [(&str, &str)] = Box::leak(
+            [("CHAINCODE_ID", "p:1"), ("CHAINCODE_TLS_DISABLED", "false")]
+                .into_iter()
+                .chain(tls_files)
+                .collect::<Vec<_>>()
+                .into_boxed_slice(),
         );
+        let served = ServerConfig::from_env(env(with_tls)).unwrap();
+        assert_eq!(served.address, "0.0.0.0:9999");
+        assert_eq!(
+            served.tls,
+            Some(TlsFiles {
+                cert: "/tls/server.crt".into(),
+                key: "/tls/server.key".into(),
+                client_ca: "/tls/ca.crt".into(),
+            })
+        );
+        // Every address but a loopback one needs TLS.
+        let open = ServerConfig::from_env(env(&[("CHAINCODE_ID", "p:1")])).unwrap_err();
+        assert!(
+            open.contains("0.0.0.0:9999 can be reached from other hosts"),
+            "{open}"
+        );
+        for local in ["127.0.0.1:7052", "localhost:7052", "[::1]:7052"] {
+            let pairs: &'static [(&str, &str)] = Box::leak(Box::new([
+                ("CHAINCODE_ID", "p:1"),
+                ("CHAINCODE_SERVER_ADDRESS", local),
+            ]));
+            assert!(
+                ServerConfig::from_env(env(pairs)).unwrap().tls.is_none(),
+                "{local}"
+            );
+        }
         assert!(ServerConfig::from_env(env(&[]))
             .unwrap_err()
             .contains("CORE_CHAINCODE_ID_NAME"));
         let tolerance = ServerConfig::from_env(env(&[
             ("CORE_CHAINCODE_ID_NAME", "x:1"),
+            ("CHAINCODE_SERVER_ADDRESS", "127.0.0.1:7052"),
             ("SKILLCHAIN_CLOCK_TOLERANCE_SECONDS", "5"),
         ]));
         assert_eq!(tolerance.unwrap().clock_tolerance, Duration::from_secs(5));
         let bad = ServerConfig::from_env(env(&[
             ("CORE_CHAINCODE_ID_NAME", "x:1"),
+            ("CHAINCODE_SERVER_ADDRESS", "127.0.0.1:7052"),
             ("SKILLCHAIN_CLOCK_TOLERANCE_SECONDS", "0"),
         ]));
         assert!(bad.unwrap_err().contains("1 to 900"));
-        let tls = ServerConfig::from_env(env(&[
+        // TLS without client authentication is refused, naming what to set.
+        let no_ca = ServerConfig::from_env(env(&[
             ("CORE_CHAINCODE_ID_NAME", "x:1"),
             ("CHAINCODE_TLS_DISABLED", "false"),
+            ("CHAINCODE_TLS_CERT", "/tls/server.crt"),
+            ("CHAINCODE_TLS_KEY", "/tls/server.key"),
         ]));
-        assert!(tls.unwrap_err().contains("does not serve"));
+        assert!(no_ca
+            .unwrap_err()
+            .contains("needs CHAINCODE_CLIENT_CA_CERT"));
     }
 }

@@ -18,6 +18,7 @@ pub mod planner;
 pub mod probe;
 pub mod report;
 pub mod time;
+pub mod tls;
 
 pub use contract::{Contract, Refusal};
 pub use ledger::{Caller, Ledger};

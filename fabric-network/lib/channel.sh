@@ -154,7 +154,13 @@ export ORDERER_FILELEDGER_LOCATION="${STATE[$o]}/ledger"
 export ORDERER_CONSENSUS_WALDIR="${STATE[$o]}/etcdraft/wal"
 export ORDERER_CONSENSUS_SNAPDIR="${STATE[$o]}/etcdraft/snapshot"
 # Its own ports: the defaults (9443 for both admin and a peer's operations) clash on one host.
+# Operations (health, metrics, log levels) over mutual TLS: only identities of the node's org.
 export ORDERER_OPERATIONS_LISTENADDRESS=${HOST[$o]}:${OPS[$o]}
+export ORDERER_OPERATIONS_TLS_ENABLED=true
+export ORDERER_OPERATIONS_TLS_CERTIFICATE="$d/tls/server.crt"
+export ORDERER_OPERATIONS_TLS_PRIVATEKEY="$d/tls/server.key"
+export ORDERER_OPERATIONS_TLS_CLIENTAUTHREQUIRED=true
+export ORDERER_OPERATIONS_TLS_CLIENTROOTCAS="[$d/tls/ca.crt]"
 export ORDERER_ADMIN_LISTENADDRESS=${HOST[$o]}:${ADMIN[$o]}
 # The channel participation API (osnadmin) over mutual TLS: only the orderer org's admin.
 export ORDERER_ADMIN_TLS_ENABLED=true
@@ -193,7 +199,16 @@ export CORE_PEER_TLS_ENABLED=true
 export CORE_PEER_TLS_CERT_FILE="$d/tls/server.crt"
 export CORE_PEER_TLS_KEY_FILE="$d/tls/server.key"
 export CORE_PEER_TLS_ROOTCERT_FILE="$d/tls/ca.crt"
+# Operations (health, metrics, log levels) over mutual TLS: only identities of the peer's org.
 export CORE_OPERATIONS_LISTENADDRESS=${HOST[$p]}:${OPS[$p]}
+export CORE_OPERATIONS_TLS_ENABLED=true
+export CORE_OPERATIONS_TLS_CERT_FILE="$d/tls/server.crt"
+export CORE_OPERATIONS_TLS_KEY_FILE="$d/tls/server.key"
+export CORE_OPERATIONS_TLS_CLIENTAUTHREQUIRED=true
+export CORE_OPERATIONS_TLS_CLIENTROOTCAS_FILES="[$d/tls/ca.crt]"
+# The client certificate this peer shows the chaincode servers (mutual TLS, CCaaS): its own TLS
+# certificate, filled into the package's connection.json by the ccaas builder (crypto.sh).
+export CHAINCODE_AS_A_SERVICE_BUILDER_CONFIG="\$(cat "$d/tls/ccaas-builder.json")"
 export CORE_PEER_FILESYSTEMPATH="${STATE[$p]}/ledger"
 export CORE_LEDGER_SNAPSHOTS_ROOTDIR="${STATE[$p]}/snapshots"
 exec "$FABRIC_BIN/peer" node start

@@ -7,6 +7,8 @@
 #   nodes/<node>/{msp,tls}  a peer's or orderer's signing identity and TLS server certificate
 #   users/<name>/{msp,tls,connection.json}  a client identity, its TLS client certificate, and
 #                           the connection file the Rust programs read
+#   chaincode/<name>/tls/   (fleet) a chaincode server's TLS certificate; clients.pem beside it:
+#                           the CAs whose certificates the servers accept from peers
 
 ca_of() {
   local n
@@ -93,6 +95,30 @@ enroll() {
   fi
 }
 
+# A chaincode server's TLS identity from the fleet's CA (the fleet runs the servers): registered
+# as a client, enrolled with the TLS profile only, so it never holds an enrollment certificate
+# that could sign as a member of the org.
+enroll_chaincode_server() {
+  local name=$1 hosts=$2 dir secret
+  dir=$(org_dir fleet)/chaincode/$name
+  secret=$(secret_of "fleet.chaincode-$name")
+  ca_client fleet register --id.name "chaincode-$name" --id.secret "$secret" --id.type client -u "$(ca_url fleet)"
+  ca_client fleet enroll -u "$(ca_url fleet "chaincode-$name:$secret")" --mspdir "$dir/tls" --enrollment.profile tls --csr.hosts "$hosts"
+  cp "$dir"/tls/signcerts/cert.pem "$dir/tls/server.crt"
+  cp "$dir"/tls/keystore/*_sk "$dir/tls/server.key"
+}
+
+# PEM text as one JSON string (newlines escaped).
+json_pem() { awk '{printf "%s\\n", $0}' "$1"; }
+
+# The ccaas builder's template values of peer $1 (CHAINCODE_AS_A_SERVICE_BUILDER_CONFIG): its TLS
+# key and certificate, shown to the chaincode servers as its client identity.
+write_builder_config() {
+  local d; d=$(node_dir "$1")
+  printf '{"client_key":"%s","client_cert":"%s"}\n' "$(json_pem "$d/tls/server.key")" "$(json_pem "$d/tls/server.crt")" \
+    >"$d/tls/ccaas-builder.json"
+}
+
 org_msp() {
   local org=$1 msp; msp=$(org_dir "$org")/msp
   mkdir -p "$msp/cacerts" "$msp/tlscacerts"
@@ -127,6 +153,11 @@ make_crypto() {
   for n in $(nodes_of orderer) $(nodes_of peer); do
     enroll "${NODE_ORG[$n]}" "$n" "${KIND[$n]}" - "$(node_dir "$n")" "$n,${HOST[$n]},localhost"
   done
+  for n in $(nodes_of peer); do write_builder_config "$n"; done
+  for n in $(nodes_of chaincode); do enroll_chaincode_server "$n" "$n,${HOST[$n]},localhost"; done
+  local clients; clients=$(org_dir fleet)/chaincode/clients.pem
+  : >"$clients"
+  for n in $(nodes_of peer); do cat "$(org_ca_cert "${NODE_ORG[$n]}")" >>"$clients"; done
   while read -r org name type attrs; do
     case "$org" in ''|\#*) continue ;; esac
     enroll "$org" "$name" "$type" "$attrs" "$(user_dir "$org" "$name")" "$name"

@@ -23,8 +23,11 @@ build_chaincode_servers() {
 make_package() {
   local cc=$1 label=$2 out=$3 dir
   dir=$(mktemp -d)
-  # fabric-shim 0.1.1 serves plaintext gRPC only, so the peer must not ask for TLS.
-  printf '{"address":"%s:%s","dial_timeout":"10s","tls_required":false}\n' "${HOST[$cc]}" "${PORT[$cc]}" >"$dir/connection.json"
+  # Mutual TLS: the peer checks the server against the fleet's CA (root_cert) and shows its own
+  # TLS certificate, which the ccaas builder fills in from the peer's
+  # CHAINCODE_AS_A_SERVICE_BUILDER_CONFIG (crypto.sh), so the package holds no key.
+  printf '{"address":"%s:%s","dial_timeout":"10s","tls_required":true,"client_auth_required":true,"root_cert":"%s","client_key":"{{.client_key}}","client_cert":"{{.client_cert}}"}\n' \
+    "${HOST[$cc]}" "${PORT[$cc]}" "$(json_pem "$(org_ca_cert fleet)")" >"$dir/connection.json"
   printf '{"type":"ccaas","label":"%s"}\n' "$label" >"$dir/metadata.json"
   local tar_flags=(--sort=name --mtime=@0 --owner=0 --group=0 --numeric-owner)
   tar "${tar_flags[@]}" -C "$dir" -cf - connection.json | gzip -n >"$dir/code.tar.gz"
@@ -45,6 +48,11 @@ write_chaincode_launcher() {
 # The $cc chaincode server (CCaaS): the peers dial it at the address of its package.
 export CORE_CHAINCODE_ID_NAME="$package_id"
 export CHAINCODE_SERVER_ADDRESS=${HOST[$cc]}:${PORT[$cc]}
+# Mutual TLS (chaincode/src/tls.rs): only peers with a certificate of a channel org's CA.
+export CHAINCODE_TLS_DISABLED=false
+export CHAINCODE_TLS_CERT="$(org_dir fleet)/chaincode/$cc/tls/server.crt"
+export CHAINCODE_TLS_KEY="$(org_dir fleet)/chaincode/$cc/tls/server.key"
+export CHAINCODE_CLIENT_CA_CERT="$(org_dir fleet)/chaincode/clients.pem"
 $(sed 's/^/export /' "$NET/chaincode.env" 2>/dev/null)
 exec "$bin"
 RUN

@@ -71,6 +71,29 @@ if out=$(invoke_intent fleet atlas-1 "Weld these two plates"); then fail "a robo
 grep -q 'only a user of UsersMSP may submit an intent' <<<"$out" || fail "refusal without its reason: $out"
 grep '^Error: ' <<<"$out" | head -n 1
 
+step "chaincode servers and operations endpoints take mutual TLS only"
+# tls_only NAME URL CA CERT KEY: plaintext gets no HTTP answer, TLS without a client certificate
+# gets none, and TLS with one of the node's org gets an answer (any HTTP status).
+tls_only() {
+  local name=$1 url=$2 ca=$3 cert=$4 key=$5 code
+  code=$(curl -s -o /dev/null -w '%{http_code}' --max-time 5 --http2-prior-knowledge "http://${url#https://}") || true
+  [ "$code" = 000 ] || fail "$name answered plaintext HTTP ($code)"
+  code=$(curl -s -o /dev/null -w '%{http_code}' --max-time 5 --cacert "$ca" "$url") || true
+  [ "$code" = 000 ] || fail "$name answered a TLS client without a certificate ($code)"
+  code=$(curl -s -o /dev/null -w '%{http_code}' --max-time 5 --cacert "$ca" --cert "$cert" --key "$key" "$url") || true
+  [ "$code" != 000 ] || fail "$name did not answer a client with a certificate of its org"
+  echo "$name: refuses plaintext and clients without a certificate, answers its org's ($code)"
+}
+load_topology
+peer_tls=$(node_dir "$(gateway_peer_of fleet)")/tls
+for cc in $(nodes_of chaincode); do
+  tls_only "chaincode server $cc" "https://${HOST[$cc]}:${PORT[$cc]}/" "$(org_ca_cert fleet)" "$peer_tls/server.crt" "$peer_tls/server.key"
+done
+for n in $(nodes_of peer) $(nodes_of orderer); do
+  admin=$(user_dir "${NODE_ORG[$n]}" admin)/tls
+  tls_only "operations of $n" "https://${HOST[$n]}:${OPS[$n]}/healthz" "$(org_ca_cert "${NODE_ORG[$n]}")" "$admin/server.crt" "$admin/server.key"
+done
+
 if [ $# -gt 0 ]; then
   step "$*"
   SKILLCHAIN_NETWORK_DIR=$NET "$@"

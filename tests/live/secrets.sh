@@ -1,7 +1,8 @@
 # exposed_secrets DIR: lists (one per line, with its mode) every secret file under DIR that
 # anyone but its owner may read, or whose folder anyone but its owner may enter; returns 1 if
 # there is one. Secrets: private keys (keystores, *_sk, *.key, key.pem, the CAs' Idemix issuer
-# keys), the network's passwords (secrets/), and what Fabric CA keeps beside them — its server
+# keys), a peer's ccaas builder config (its TLS key, shown to the chaincode servers), the
+# network's passwords (secrets/), and what Fabric CA keeps beside them — its server
 # config (the registrar's password), its database and its client configs (the enrollment URL
 # with a password). Certificates and connection files (which only name key paths) may be read.
 exposed_secrets() {
@@ -19,6 +20,6 @@ exposed_secrets() {
     -o -name '*_sk' -o -name '*.key' -o -name 'key.pem' \
     -o -name 'IssuerSecretKey' -o -name 'IssuerRevocationPrivateKey' \
     -o -name 'fabric-ca-server-config.yaml' -o -name 'fabric-ca-server.db' \
-    -o -name 'fabric-ca-client-config.yaml' \) -print0)
+    -o -name 'fabric-ca-client-config.yaml' -o -name 'ccaas-builder.json' \) -print0)
   return "$found"
 }

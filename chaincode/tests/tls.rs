@@ -1,0 +1,176 @@
+//! The chaincode server's mutual-TLS front (`src/tls.rs`): a client with a certificate of the
+//! configured CA gets through to the server behind it, over h2; a client with no certificate, or
+//! with one of another CA, completes no handshake and not one byte of it reaches the server.
+
+use skillchain_chaincode::fabric::nodelay_listener;
+use skillchain_chaincode::tls::{front, TlsFiles};
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio::net::TcpStream;
+use tokio_rustls::rustls::pki_types::ServerName;
+use tokio_rustls::rustls::{self, ClientConfig, RootCertStore};
+use tokio_rustls::TlsConnector;
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/tls")
+        .join(name)
+}
+
+fn pem_certs(name: &str) -> Vec<rustls::pki_types::CertificateDer<'static>> {
+    let pem = std::fs::read(fixture(name)).unwrap();
+    rustls_pemfile::certs(&mut pem.as_slice())
+        .collect::<Result<_, _>>()
+        .unwrap()
+}
+
+/// An inner server that echoes what it reads and counts the bytes that reached it.
+async fn echo_server() -> (SocketAddr, Arc<AtomicUsize>) {
+    let listener = nodelay_listener("127.0.0.1:0").unwrap();
+    let at = listener.local_addr().unwrap();
+    let received = Arc::new(AtomicUsize::new(0));
+    let counter = received.clone();
+    tokio::spawn(async move {
+        loop {
+            let (mut conn, _) = listener.accept().await.unwrap();
+            let counter = counter.clone();
+            tokio::spawn(async move {
+                let mut buf = [0u8; 1024];
+                while let Ok(n) = conn.read(&mut buf).await {
+                    if n == 0 {
+                        break;
+                    }
+                    counter.fetch_add(n, Ordering::SeqCst);
+                    if conn.write_all(&buf[..n]).await.is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+    });
+    (at, received)
+}
+
+async fn fronted() -> (SocketAddr, Arc<AtomicUsize>) {
+    let (inner, received) = echo_server().await;
+    let files = TlsFiles {
+        cert: fixture("server.crt"),
+        key: fixture("server.key"),
+        client_ca: fixture("org-ca.crt"),
+    };
+    let acceptor = files.acceptor().unwrap();
+    let outer = nodelay_listener("127.0.0.1:0").unwrap();
+    let at = outer.local_addr().unwrap();
+    tokio::spawn(front(outer, acceptor, inner));
+    (at, received)
+}
+
+fn connector(client: Option<(&str, &str)>) -> TlsConnector {
+    let mut roots = RootCertStore::empty();
+    for ca in pem_certs("org-ca.crt") {
+        roots.add(ca).unwrap();
+    }
+    let provider = skillchain_chaincode::tls::crypto_provider();
+    let builder = ClientConfig::builder_with_provider(provider)
+        .with_safe_default_protocol_versions()
+        .unwrap()
+        .with_root_certificates(roots);
+    let mut config = match client {
+        None => builder.with_no_client_auth(),
+        Some((cert, key)) => {
+            let key_pem = std::fs::read(fixture(key)).unwrap();
+            let key = rustls_pemfile::private_key(&mut key_pem.as_slice())
+                .unwrap()
+                .unwrap();
+            builder.with_client_auth_cert(pem_certs(cert), key).unwrap()
+        }
+    };
+    config.alpn_protocols = vec![b"h2".to_vec()];
+    TlsConnector::from(Arc::new(config))
+}
+
+/// Connects, sends `ping`, and returns what came back (an error if the front refused).
+async fn ping(at: SocketAddr, client: Option<(&str, &str)>) -> Result<(Vec<u8>, Vec<u8>), String> {
+    let tcp = TcpStream::connect(at).await.map_err(|e| e.to_string())?;
+    let name = ServerName::try_from("localhost").unwrap();
+    let mut tls = connector(client)
+        .connect(name, tcp)
+        .await
+        .map_err(|e| e.to_string())?;
+    let alpn = tls.get_ref().1.alpn_protocol().unwrap_or_default().to_vec();
+    tls.write_all(b"ping").await.map_err(|e| e.to_string())?;
+    let mut back = [0u8; 4];
+    tls.read_exact(&mut back).await.map_err(|e| e.to_string())?;
+    Ok((back.to_vec(), alpn))
+}
+
+#[tokio::test]
+async fn a_peer_with_a_certificate_of_the_org_ca_reaches_the_server_over_h2() {
+    let (at, received) = fronted().await;
+    let (back, alpn) = ping(at, Some(("peer-client.crt", "peer-client.key")))
+        .await
+        .unwrap();
+    assert_eq!(back, b"ping");
+    assert_eq!(alpn, b"h2", "gRPC-Go needs the h2 protocol selected");
+    assert_eq!(received.load(Ordering::SeqCst), 4);
+}
+
+#[tokio::test]
+async fn a_client_without_a_certificate_or_with_a_strangers_gets_nothing_through() {
+    let (at, received) = fronted().await;
+    for client in [None, Some(("stranger-client.crt", "stranger-client.key"))] {
+        let refused = ping(at, client).await;
+        assert!(refused.is_err(), "{client:?} got through: {refused:?}");
+    }
+    assert_eq!(
+        received.load(Ordering::SeqCst),
+        0,
+        "no byte reached the server"
+    );
+}
+
+#[tokio::test]
+async fn a_plaintext_client_gets_nothing_through() {
+    let (at, received) = fronted().await;
+    let mut tcp = TcpStream::connect(at).await.unwrap();
+    // An HTTP/2 preface in the clear, as a plaintext gRPC client would send it.
+    tcp.write_all(b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n")
+        .await
+        .unwrap();
+    let mut buf = [0u8; 64];
+    let _ = tokio::time::timeout(std::time::Duration::from_secs(5), tcp.read(&mut buf)).await;
+    assert_eq!(received.load(Ordering::SeqCst), 0);
+}
+
+#[test]
+fn a_bad_file_is_named_with_its_variable() {
+    let files = |cert: &str, key: &str, ca: &str| TlsFiles {
+        cert: fixture(cert),
+        key: fixture(key),
+        client_ca: fixture(ca),
+    };
+    let missing = files("server.crt", "server.key", "no-such-ca.crt")
+        .acceptor()
+        .err()
+        .unwrap();
+    assert!(
+        missing.starts_with("CHAINCODE_CLIENT_CA_CERT="),
+        "{missing}"
+    );
+    let not_a_key = files("server.crt", "server.crt", "org-ca.crt")
+        .acceptor()
+        .err()
+        .unwrap();
+    assert!(not_a_key.contains("CHAINCODE_TLS_KEY"), "{not_a_key}");
+    let mismatched = files("server.crt", "peer-client.key", "org-ca.crt")
+        .acceptor()
+        .err()
+        .unwrap();
+    assert!(
+        mismatched.contains("do not make a TLS identity"),
+        "{mismatched}"
+    );
+}
