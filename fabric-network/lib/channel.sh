@@ -205,7 +205,7 @@ export CORE_OPERATIONS_TLS_ENABLED=true
 export CORE_OPERATIONS_TLS_CERT_FILE="$d/tls/server.crt"
 export CORE_OPERATIONS_TLS_KEY_FILE="$d/tls/server.key"
 export CORE_OPERATIONS_TLS_CLIENTAUTHREQUIRED=true
-export CORE_OPERATIONS_TLS_CLIENTROOTCAS_FILES="[$d/tls/ca.crt]"
+export CORE_OPERATIONS_TLS_CLIENTROOTCAS_FILES="$d/tls/ca.crt"
 # The client certificate this peer shows the chaincode servers (mutual TLS, CCaaS): its own TLS
 # certificate, filled into the package's connection.json by the ccaas builder (crypto.sh).
 export CHAINCODE_AS_A_SERVICE_BUILDER_CONFIG="\$(cat "$d/tls/ccaas-builder.json")"
