@@ -2,6 +2,11 @@
 //! wrote (`$SKILLCHAIN_NETWORK_DIR`, default `out/network` of the clone), its identities'
 //! connection files and its nodes' logs. Nothing here starts or fakes a node: without a running
 //! network every test fails and says how to bring one up.
+//!
+//! The rule for settings of the whole channel (the oracle mode, the request quota, the plan
+//! limit, the conditions…): a test that changes one holds [`exclusive`] from before the change
+//! until it has put the setting back, so that no other test of its binary (they run on threads)
+//! sees it; tests of different binaries never overlap, as cargo runs one binary at a time.
 
 use skillchain_client::{ConnectionFile, FabricClient, SubmitError};
 use skillchain_oracle::fabric::FabricLedger;
@@ -245,6 +250,13 @@ pub async fn submit_settled(
             other => return other,
         }
     }
+}
+
+/// The lock of the rule above: one holder at a time in this process. A test that panics while
+/// holding it releases it as it unwinds.
+pub async fn exclusive() -> tokio::sync::MutexGuard<'static, ()> {
+    static CHANNEL_SETTINGS: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+    CHANNEL_SETTINGS.lock().await
 }
 
 /// Waits up to `limit` for `future`, or panics naming `what`.

@@ -220,8 +220,9 @@ impl Pipeline {
     /// Registers the stand-ins' providers for oracle1 (the oracle org's admin).
     /// Report mode with every provider served by oracle1, whatever a test before left behind
     /// (the oracle mode is the channel's: a committee test that failed half-way must not fail
-    /// every test after it).
+    /// every test after it); under [`crate::exclusive`], as it sets the mode.
     pub async fn register_providers(net: &LiveNetwork) {
+        let _settings = crate::exclusive().await;
         let oracle_admin = net.client("oracle", "admin").await;
         crate::submit_settled(
             &oracle_admin,

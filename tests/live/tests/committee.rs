@@ -11,7 +11,7 @@ use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{
     finished_job, json, reputations, submit, tasks, Pipeline, Setup, PROVIDERS,
 };
-use skillchain_live::{submit_settled, LiveNetwork};
+use skillchain_live::{exclusive, submit_settled, LiveNetwork};
 use std::time::{Duration, Instant, SystemTime};
 
 const ORACLES: [&str; 4] = ["oracle1", "oracle2", "oracle3", "oracle4"];
@@ -57,6 +57,8 @@ impl Moments {
 
 #[tokio::test]
 async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails() {
+    // Committee mode is the channel's, until the report mode is set back at the end.
+    let _settings = exclusive().await;
     let net = LiveNetwork::get();
     let admin = net.client("oracle", "admin").await;
     for ((provider, model, _), oracle) in PROVIDERS.iter().zip(ORACLES) {
