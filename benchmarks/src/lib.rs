@@ -9,12 +9,8 @@
 //! [`plots`] into charts; [`feasibility`] reports what the feasibility check changes.
 
 pub mod feasibility;
-pub mod memo;
 pub mod plots;
 pub mod report;
 pub mod sweep;
-pub mod tasks;
 
-pub use memo::Memo;
 pub use sweep::{run, Attack, Fleet, RunResult};
-pub use tasks::read_truths;

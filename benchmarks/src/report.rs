@@ -126,16 +126,9 @@ pub fn markdown(header: &[String], rows: &[Vec<String>]) -> String {
     out
 }
 
-/// A CSV document.
+/// A CSV document (the evaluator's writer, comma-separated).
 pub fn csv(header: &[String], rows: &[Vec<String>]) -> String {
-    let mut w = csv::WriterBuilder::new()
-        .terminator(csv::Terminator::Any(b'\n'))
-        .from_writer(Vec::new());
-    w.write_record(header).expect("writing to memory");
-    for row in rows {
-        w.write_record(row).expect("writing to memory");
-    }
-    String::from_utf8(w.into_inner().expect("writing to memory")).expect("UTF-8 fields")
+    skillchain_eval::data::csv_text(header, rows, b',')
 }
 
 fn fleet_cells(f: &Fleet) -> Vec<String> {

@@ -2,14 +2,14 @@
 //! paper's collection script did, and writes one `llm_<provider>.csv` per provider in the format
 //! `eval` reads. Real LLMs (OpenRouter, a local llama.cpp server) and stand-ins alike.
 
-use crate::data::{csv_text, Files, Task};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
+use skillchain_eval::data::{csv_text, Files};
 use skillchain_oracle::config::Config;
 use skillchain_oracle::metrics::Metrics;
 use skillchain_oracle::provider::{Provider, ProviderResult};
 use skillchain_oracle::round::ask_all;
-use skillchain_plan::{Catalog, Conditions};
+use skillchain_plan::{Catalog, Conditions, Task};
 use std::path::PathBuf;
 
 /// One round per task, in order; every provider asked at once, as the daemon does.

@@ -231,14 +231,11 @@ fn read_tasks(path: Option<&Path>) -> Result<Vec<(String, String)>> {
     let Some(path) = path else {
         return Ok(Vec::new());
     };
-    let mut reader = csv::Reader::from_path(path)
-        .with_context(|| format!("cannot read tasks file {}", path.display()))?;
-    let mut all = Vec::new();
-    for (i, row) in reader.records().enumerate() {
-        let row = row.with_context(|| format!("{} line {}", path.display(), i + 2))?;
-        all.push((row[1].to_string(), row[2].to_string()));
-    }
-    Ok(all)
+    let tasks = skillchain_rtd::read_tasks(path)?;
+    Ok(tasks
+        .into_iter()
+        .map(|t| (t.intent, t.ground_truth))
+        .collect())
 }
 
 impl LiveDemo {

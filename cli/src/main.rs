@@ -4,10 +4,6 @@
 //! demo.
 
 mod collect;
-mod data;
-mod eval;
-mod plots;
-mod simulate;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -19,7 +15,9 @@ use skillchain_cli::fabric::FabricLedger;
 use skillchain_cli::ledger::Chaincodes;
 use skillchain_cli::live::DemoProviders;
 use skillchain_client::{ConnectionFile, FabricClient};
-use skillchain_plan::{parse_answer, Catalog, Conditions, Exact, Lcs, Similarity, TfIdf};
+use skillchain_eval::commands::{self as offline, Eval};
+use skillchain_eval::{plots, simulate, Method};
+use skillchain_plan::{parse_answer, Catalog, Conditions};
 use std::io::Write;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
@@ -116,8 +114,8 @@ enum Command {
         /// Folder with one llm_<model>.csv per provider (ID,Task,Decomposition,Latency).
         #[arg(long, value_name = "DIR")]
         outputs: PathBuf,
-        #[arg(long, value_enum, default_value_t = MethodArg::Lcs)]
-        method: MethodArg,
+        #[arg(long, value_enum, default_value_t = Method::Lcs)]
+        method: Method,
         /// Where to write pairwise_<method>/ and similarity_<method>.csv.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
@@ -174,41 +172,44 @@ enum Command {
     ///
     /// --offline: no network; the providers' answers are simulated into files, every method
     /// aggregates them, and the paper's figures are drawn into OUT/plots.
-    Demo {
-        /// SkillChain-RTD's tasks: the intents and their ground truth (not needed with --intent).
-        #[arg(long, value_name = "FILE", required_unless_present = "intents")]
-        tasks: Option<PathBuf>,
-        /// Submit this intent instead of the tasks (repeatable). The stand-ins answer an intent
-        /// of --tasks from its ground truth and plan any other text with the catalog planner;
-        /// the summary's "source" column says which.
-        #[arg(long = "intent", value_name = "TEXT", conflicts_with = "offline")]
-        intents: Vec<String>,
-        /// At the end, print how to explore, keep the oracle and the robots working until Ctrl-C,
-        /// and leave the network up — also when some jobs did not complete (their reasons are
-        /// printed first).
-        #[arg(long, conflicts_with = "offline")]
-        keep: bool,
-        /// Where the four providers come from: simulated stand-ins, or the paper's models
-        /// through OpenRouter (needs OPENROUTER_API_KEY).
-        #[arg(
-            long,
-            value_enum,
-            default_value = "stand-ins",
-            conflicts_with = "offline"
-        )]
-        providers: ProvidersArg,
-        /// The offline evaluator instead of the live system.
-        #[arg(long)]
-        offline: bool,
-        #[arg(long, value_name = "DIR", default_value = "out/demo")]
-        out: PathBuf,
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        #[command(flatten)]
-        sbert: SbertArgs,
-        #[command(flatten)]
-        catalog: CatalogArg,
-    },
+    Demo(DemoArgs),
+}
+
+#[derive(clap::Args)]
+struct DemoArgs {
+    /// SkillChain-RTD's tasks: the intents and their ground truth (not needed with --intent).
+    #[arg(long, value_name = "FILE", required_unless_present = "intents")]
+    tasks: Option<PathBuf>,
+    /// Submit this intent instead of the tasks (repeatable). The stand-ins answer an intent
+    /// of --tasks from its ground truth and plan any other text with the catalog planner;
+    /// the summary's "source" column says which.
+    #[arg(long = "intent", value_name = "TEXT", conflicts_with = "offline")]
+    intents: Vec<String>,
+    /// At the end, print how to explore, keep the oracle and the robots working until Ctrl-C,
+    /// and leave the network up — also when some jobs did not complete (their reasons are
+    /// printed first).
+    #[arg(long, conflicts_with = "offline")]
+    keep: bool,
+    /// Where the four providers come from: simulated stand-ins, or the paper's models
+    /// through OpenRouter (needs OPENROUTER_API_KEY).
+    #[arg(
+        long,
+        value_enum,
+        default_value = "stand-ins",
+        conflicts_with = "offline"
+    )]
+    providers: ProvidersArg,
+    /// The offline evaluator instead of the live system.
+    #[arg(long)]
+    offline: bool,
+    #[arg(long, value_name = "DIR", default_value = "out/demo")]
+    out: PathBuf,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    #[command(flatten)]
+    sbert: SbertArgs,
+    #[command(flatten)]
+    catalog: CatalogArg,
 }
 
 /// The ledger commands.
@@ -492,37 +493,6 @@ enum ProvidersArg {
     Openrouter,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum MethodArg {
-    Lcs,
-    Tfidf,
-    Sbert,
-    Exact,
-    /// lcs, tfidf, exact, and sbert when its model is installed.
-    All,
-}
-
-impl MethodArg {
-    fn similarities(self, sbert_model: &Path) -> Result<Vec<Box<dyn Similarity>>> {
-        let sbert = || skillchain_sbert::SbertSimilarity::load(sbert_model);
-        Ok(match self {
-            MethodArg::Lcs => vec![Box::new(Lcs)],
-            MethodArg::Tfidf => vec![Box::new(TfIdf)],
-            MethodArg::Exact => vec![Box::new(Exact)],
-            MethodArg::Sbert => vec![Box::new(sbert()?)],
-            MethodArg::All => {
-                let mut all: Vec<Box<dyn Similarity>> = vec![Box::new(Lcs), Box::new(TfIdf)];
-                match sbert() {
-                    Ok(s) => all.push(Box::new(s)),
-                    Err(e) => eprintln!("note: sbert left out: {e}"),
-                }
-                all.push(Box::new(Exact));
-                all
-            }
-        })
-    }
-}
-
 /// A catalog file and the conditions it declares for its skills (none, or `--no-conditions`:
 /// every plan is feasible).
 fn load_catalog(arg: &CatalogArg) -> Result<(Catalog, Conditions)> {
@@ -550,85 +520,6 @@ fn check_plan(plan: &str, (catalog, conditions): (&Catalog, &Conditions)) -> Res
     println!(
         "feasible: {} steps, every declared condition holds",
         plan.len()
-    );
-    Ok(())
-}
-
-fn run_eval(
-    tasks: &Path,
-    outputs: &Path,
-    method: MethodArg,
-    sbert_model: &Path,
-    out: &Path,
-    plots: Option<(&Path, &str)>,
-    (catalog, conditions): (&Catalog, &Conditions),
-) -> Result<()> {
-    let tasks = data::read_tasks(tasks)?;
-    let outputs = data::read_outputs(outputs, &tasks)?;
-    let included = eval::included_tasks(&tasks, &outputs);
-    if included.len() < tasks.len() {
-        eprintln!(
-            "note: {} of {} tasks are answered by every model; the others are left out",
-            included.len(),
-            tasks.len()
-        );
-    }
-    let truths = eval::ground_truths(&included, catalog)?;
-    let runs = method
-        .similarities(sbert_model)?
-        .iter()
-        .map(|s| {
-            eval::run_method(
-                &included,
-                &truths,
-                &outputs,
-                (catalog, conditions),
-                s.as_ref(),
-            )
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let mut files: data::Files = runs.iter().flat_map(|r| r.files()).collect();
-    files.push((
-        PathBuf::from("summary.json"),
-        serde_json::to_string_pretty(&runs).context("summary")?,
-    ));
-    data::write_atomically(out, &files)?;
-    for run in &runs {
-        println!(
-            "\n{} — {} tasks, {} providers\n{}",
-            run.method,
-            run.rounds.len(),
-            run.providers.len(),
-            run.table()
-        );
-    }
-    println!("\nlatency\n{}", eval::latency_table(&included, &outputs));
-    println!("\n{}", eval::comparison_table(&runs));
-    println!("\nwrote {} files under {}", files.len(), out.display());
-    if let Some((dir, heatmap_task)) = plots {
-        let n = plots::write(dir, &included, &outputs, &runs, heatmap_task)?;
-        println!("wrote {n} figure files and tables under {}", dir.display());
-    }
-    Ok(())
-}
-
-fn run_simulate(
-    tasks: &Path,
-    out: &Path,
-    providers: &[simulate::ProviderArg],
-    seed: u64,
-    catalog: &Catalog,
-) -> Result<()> {
-    let tasks = data::read_tasks(tasks)?;
-    let all: Vec<&data::Task> = tasks.iter().collect();
-    let truths = eval::ground_truths(&all, catalog)?;
-    let files = simulate::simulate(&tasks, &truths, providers, seed, catalog)?;
-    data::write_atomically(out, &files)?;
-    println!(
-        "wrote {} simulated provider files ({} tasks each) to {}",
-        files.len(),
-        tasks.len(),
-        out.display()
     );
     Ok(())
 }
@@ -665,15 +556,15 @@ fn run(cli: Cli) -> Result<()> {
             catalog,
         } => {
             let (catalog, conditions) = load_catalog(&catalog)?;
-            run_eval(
-                &tasks,
-                &outputs,
+            let eval = Eval {
+                tasks: &tasks,
+                outputs: &outputs,
                 method,
-                &sbert.sbert_model,
-                &out,
-                plots.as_deref().map(|dir| (dir, heatmap_task.as_str())),
-                (&catalog, &conditions),
-            )
+                sbert_model: &sbert.sbert_model,
+                out: &out,
+                plots: plots.as_deref().map(|dir| (dir, heatmap_task.as_str())),
+            };
+            offline::eval(&eval, (&catalog, &conditions))
         }
         Command::CheckPlan { plan, catalog } => {
             let (catalog, conditions) = load_catalog(&catalog)?;
@@ -687,11 +578,11 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let config = skillchain_oracle::config::Config::load(&config)
                 .with_context(|| format!("oracle config {}", config.display()))?;
-            let tasks = data::read_tasks(&tasks)?;
+            let tasks = skillchain_rtd::read_tasks(&tasks)?;
             let (catalog, conditions) = load_catalog(&catalog)?;
             let files =
                 runtime()?.block_on(collect::collect(&config, &tasks, (&catalog, &conditions)))?;
-            data::write_atomically(&out, &files)?;
+            skillchain_eval::data::write_atomically(&out, &files)?;
             println!(
                 "wrote {} provider files ({} tasks each) to {}",
                 files.len(),
@@ -706,56 +597,40 @@ fn run(cli: Cli) -> Result<()> {
             providers,
             seed,
             catalog,
-        } => run_simulate(&tasks, &out, &providers, seed, &load_catalog(&catalog)?.0),
-        Command::Demo {
-            tasks,
-            intents,
-            keep,
-            providers,
-            offline: false,
-            out,
-            seed,
-            ..
-        } => {
-            let demo = skillchain_cli::live::LiveDemo {
-                tasks,
-                intents,
-                out,
-                seed,
-                keep,
-                providers: match providers {
-                    ProvidersArg::StandIns => DemoProviders::StandIns,
-                    ProvidersArg::Openrouter => DemoProviders::OpenRouter,
-                },
-            };
-            let repo = std::env::current_dir().context("the current folder")?;
-            runtime()?.block_on(demo.run(&repo))
-        }
-        Command::Demo {
-            tasks,
-            out,
-            seed,
-            sbert,
-            catalog,
-            ..
-        } => {
-            let tasks = tasks.context("the offline demo needs --tasks FILE")?;
-            let (catalog, conditions) = load_catalog(&catalog)?;
-            let providers = skillchain_cli::live::DEMO_PROVIDERS
-                .iter()
-                .map(|p| p.parse())
-                .collect::<Result<Vec<_>>>()?;
-            let outputs = out.join("outputs");
-            run_simulate(&tasks, &outputs, &providers, seed, &catalog)?;
-            run_eval(
-                &tasks,
-                &outputs,
-                MethodArg::All,
-                &sbert.sbert_model,
-                &out.join("eval"),
-                Some((&out.join("plots"), plots::DEFAULT_HEATMAP_TASK)),
-                (&catalog, &conditions),
-            )
-        }
+        } => offline::simulate_files(&tasks, &out, &providers, seed, &load_catalog(&catalog)?.0),
+        Command::Demo(demo) => run_demo(demo),
     }
+}
+
+/// `skillchain demo`: the live system, or with `--offline` the evaluator.
+fn run_demo(demo: DemoArgs) -> Result<()> {
+    if demo.offline {
+        let tasks = demo.tasks.context("the offline demo needs --tasks FILE")?;
+        let providers = skillchain_cli::live::DEMO_PROVIDERS
+            .iter()
+            .map(|p| p.parse())
+            .collect::<Result<Vec<_>>>()?;
+        let (catalog, conditions) = load_catalog(&demo.catalog)?;
+        return offline::offline_demo(
+            &tasks,
+            &demo.out,
+            &providers,
+            demo.seed,
+            &demo.sbert.sbert_model,
+            (&catalog, &conditions),
+        );
+    }
+    let live = skillchain_cli::live::LiveDemo {
+        tasks: demo.tasks,
+        intents: demo.intents,
+        out: demo.out,
+        seed: demo.seed,
+        keep: demo.keep,
+        providers: match demo.providers {
+            ProvidersArg::StandIns => DemoProviders::StandIns,
+            ProvidersArg::Openrouter => DemoProviders::OpenRouter,
+        },
+    };
+    let repo = std::env::current_dir().context("the current folder")?;
+    runtime()?.block_on(live.run(&repo))
 }

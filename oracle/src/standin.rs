@@ -29,7 +29,7 @@ use axum::{Json, Router};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
-use skillchain_plan::{parse_plan, Catalog, Conditions, Plan};
+use skillchain_plan::{Catalog, Conditions, Plan};
 use skillchain_sim::{FleetRoles, PersonaSpec, SimulatedProvider};
 use std::collections::HashMap;
 use std::net::SocketAddr;
@@ -51,26 +51,16 @@ const GARBAGE_PROSE: &str =
 pub type Tasks = HashMap<String, Plan>;
 
 /// Reads a tasks CSV (`ID,Task,Decomposition`); a bad row names the file and line.
-pub fn load_tasks(path: &Path, catalog: &Catalog) -> Result<Tasks, String> {
-    let mut reader = csv::Reader::from_path(path)
-        .map_err(|e| format!("cannot read tasks file {}: {e}", path.display()))?;
+pub fn load_tasks(path: &Path, catalog: &Catalog) -> Result<Tasks, skillchain_rtd::RtdError> {
     let mut tasks = Tasks::new();
-    for (i, row) in reader.records().enumerate() {
-        let line = i + 2;
-        let row = row.map_err(|e| format!("{}:{line}: {e}", path.display()))?;
-        let (Some(task), Some(plan)) = (row.get(1), row.get(2)) else {
-            return Err(format!(
-                "{}:{line}: expected columns ID,Task,Decomposition",
-                path.display()
-            ));
-        };
-        let plan = parse_plan(plan, catalog).map_err(|e| {
-            format!(
-                "{}:{line}: the decomposition is not a valid plan: {e}",
-                path.display()
-            )
-        })?;
-        tasks.insert(task.trim().to_string(), plan);
+    for task in skillchain_rtd::read_tasks(path)? {
+        let plan = task
+            .truth(catalog)
+            .map_err(|source| skillchain_rtd::RtdError::Tasks {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        tasks.insert(task.intent.trim().to_string(), plan);
     }
     Ok(tasks)
 }

@@ -1,7 +1,8 @@
 //! The pure domain of SkillChain: the skill catalog, plans and their parsing, plan similarity,
 //! reputation-weighted consensus and the reputation update of the paper, and the feasibility
 //! check of a plan against the conditions its catalog declares for its skills, and the catalog
-//! planner, which plans an intent from the catalog's phrases and conditions alone (no model).
+//! planner, which plans an intent from the catalog's phrases and conditions alone (no model),
+//! and the benchmark's tasks parsed from text ([`tasks`]; opening the file is the caller's).
 //!
 //! Everything here is deterministic and free of I/O, so that the oracle daemon and every
 //! endorsing peer (inside the chaincode) reach bit-identical results. Values that peers must agree
@@ -19,6 +20,7 @@ pub mod planner;
 pub mod reputation;
 pub mod similarity;
 pub mod synthesis;
+pub mod tasks;
 
 pub use catalog::{Catalog, CatalogError, RobotType, Skill, DEFAULT_MAX_PLAN_STEPS};
 pub use consensus::{aggregate, aggregate_feasible, Answer, Outcome, ProviderScore, Selection};
@@ -32,3 +34,4 @@ pub use planner::{plan_intent, NoPlan};
 pub use reputation::Reputation;
 pub use similarity::{Exact, Lcs, Similarity, SimilarityMatrix, TfIdf};
 pub use synthesis::{synthesize, synthesize_around, Synthesis};
+pub use tasks::{parse_tasks, Task, TasksError};

@@ -4,26 +4,12 @@ use proptest::prelude::*;
 use skillchain_plan::{
     aggregate, aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Lcs, Reputation, Step,
 };
-use std::path::Path;
 
-/// SkillChain-RTD's ground truths: `$SKILLCHAIN_RTD_TASKS`, or the shared copy beside the checkout.
+/// SkillChain-RTD's ground truths, wherever `skillchain_rtd` finds the benchmark.
 fn ground_truths() -> Vec<String> {
-    let path = std::env::var_os("SKILLCHAIN_RTD_TASKS").map_or_else(
-        || Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/skillchain-rtd/tasks.csv"),
-        Into::into,
-    );
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
-        panic!(
-            "SkillChain-RTD tasks at {}: {e}; set SKILLCHAIN_RTD_TASKS",
-            path.display()
-        )
-    });
-    // The decomposition is the last column and has no commas.
-    text.lines()
-        .skip(1)
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.rsplit(',').next().unwrap().to_string())
-        .collect()
+    let path = skillchain_rtd::tasks_file().unwrap_or_else(|e| panic!("{e}"));
+    let tasks = skillchain_rtd::read_tasks(&path).unwrap_or_else(|e| panic!("{e}"));
+    tasks.into_iter().map(|t| t.ground_truth).collect()
 }
 
 #[test]

@@ -2,7 +2,8 @@
 //! and Markdown tables and FINDINGS.md into one results folder (replaced as a whole).
 //!
 //! From the repository root:
-//! `cargo run --release -p skillchain-benchmarks --bin sweeps -- --tasks ../shared/skillchain-rtd/tasks.csv --out benchmarks/results/sweeps`
+//! `cargo run --release -p skillchain-benchmarks --bin sweeps -- --out benchmarks/results/sweeps`
+//! (the tasks: `--tasks FILE`, else wherever `skillchain_rtd` finds SkillChain-RTD)
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
@@ -11,9 +12,9 @@ use skillchain_benchmarks::feasibility;
 use skillchain_benchmarks::plots;
 use skillchain_benchmarks::report::{self, Group, Series, Setup};
 use skillchain_benchmarks::sweep::{collusion_grid, generic_grid, noise_grid, synthesis_grid};
-use skillchain_benchmarks::{read_truths, run, Fleet, Memo, RunResult};
-use skillchain_plan::{Catalog, Conditions, Exact, Lcs, Plan, Similarity, Step, TfIdf};
-use skillchain_sbert::SbertSimilarity;
+use skillchain_benchmarks::{run, Fleet, RunResult};
+use skillchain_eval::{ground_truths, Method};
+use skillchain_plan::{Catalog, Conditions, Plan, Similarity, Step};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -24,9 +25,10 @@ const COMMAND: &str = "cargo run --release -p skillchain-benchmarks --bin sweeps
 #[derive(Parser)]
 #[command(about = "Collusion, noise and synthesis sweeps over the SkillChain-RTD tasks")]
 struct Args {
-    /// The benchmark's tasks file (ID,Task,Decomposition).
-    #[arg(long, default_value = "../shared/skillchain-rtd/tasks.csv")]
-    tasks: PathBuf,
+    /// The benchmark's tasks file (ID,Task,Decomposition) [default: SkillChain-RTD's, from
+    /// $SKILLCHAIN_RTD_TASKS, $SKILLCHAIN_RTD or ../shared/skillchain-rtd].
+    #[arg(long)]
+    tasks: Option<PathBuf>,
     /// Results folder, replaced as a whole.
     #[arg(long, default_value = "benchmarks/results/sweeps")]
     out: PathBuf,
@@ -55,22 +57,21 @@ fn main() -> Result<()> {
     }
     let catalog = Catalog::skillchain_rtd();
     let conditions = Conditions::skillchain_rtd();
-    let truths = read_truths(&args.tasks, &catalog)?;
+    let tasks_file = match args.tasks {
+        Some(path) => path,
+        None => skillchain_rtd::tasks_file()?,
+    };
+    let tasks = skillchain_rtd::read_tasks(&tasks_file)?;
+    let truths = ground_truths(&tasks.iter().collect::<Vec<_>>(), &catalog)
+        .with_context(|| tasks_file.display().to_string())?;
 
     let mut notes = Vec::new();
-    let sbert = match SbertSimilarity::load(&args.sbert_model) {
-        Ok(s) => Some(Memo::new(s)),
-        Err(e) => {
-            eprintln!("note: sbert left out: {e}");
-            notes.push(format!("SBERT was left out of this run: {e}"));
-            None
-        }
-    };
-    let mut methods: Vec<&dyn Similarity> = vec![&Lcs, &TfIdf];
-    if let Some(s) = &sbert {
-        methods.push(s);
+    let (similarities, note) = Method::All.similarities(&args.sbert_model)?;
+    if let Some(why) = note {
+        eprintln!("note: sbert left out: {why}");
+        notes.push(format!("SBERT was left out of this run: {why}"));
     }
-    methods.push(&Exact);
+    let methods: Vec<&dyn Similarity> = similarities.iter().map(AsRef::as_ref).collect();
     let names: Vec<&str> = methods.iter().map(|m| m.name()).collect();
 
     let sweeps = [

@@ -1,18 +1,8 @@
 //! What the CLI's integration tests share.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-/// SkillChain-RTD's tasks file: `$SKILLCHAIN_RTD_TASKS`, or the shared copy beside the checkout.
+/// SkillChain-RTD's tasks file, wherever `skillchain_rtd` finds it.
 pub fn tasks_file() -> PathBuf {
-    let path = std::env::var_os("SKILLCHAIN_RTD_TASKS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/skillchain-rtd/tasks.csv")
-        });
-    assert!(
-        path.is_file(),
-        "SkillChain-RTD tasks not found at {}; set SKILLCHAIN_RTD_TASKS",
-        path.display()
-    );
-    path
+    skillchain_rtd::tasks_file().unwrap_or_else(|e| panic!("{e}"))
 }

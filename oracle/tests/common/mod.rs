@@ -12,19 +12,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// SkillChain-RTD's tasks file: `$SKILLCHAIN_RTD_TASKS`, or the shared copy beside the checkout.
+/// SkillChain-RTD's tasks file, wherever `skillchain_rtd` finds it.
 pub fn tasks_path() -> PathBuf {
-    let path = std::env::var_os("SKILLCHAIN_RTD_TASKS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/skillchain-rtd/tasks.csv")
-        });
-    assert!(
-        path.exists(),
-        "SkillChain-RTD tasks not found at {}; set SKILLCHAIN_RTD_TASKS",
-        path.display()
-    );
-    path
+    skillchain_rtd::tasks_file().unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The paper's PROMPT.txt, beside the tasks file.
@@ -38,13 +28,15 @@ pub fn tasks() -> Tasks {
 
 /// The 30 intents in file order, with their ground truth text.
 pub fn intents() -> Vec<(String, String)> {
-    let mut reader = csv::Reader::from_path(tasks_path()).unwrap();
-    reader
-        .records()
-        .map(|r| {
-            let r = r.unwrap();
-            let truth = skillchain_plan::parse_plan(&r[2], &Catalog::skillchain_rtd()).unwrap();
-            (r[1].trim().to_string(), truth.to_text())
+    let catalog = Catalog::skillchain_rtd();
+    skillchain_rtd::read_tasks(&tasks_path())
+        .unwrap()
+        .into_iter()
+        .map(|t| {
+            (
+                t.intent.trim().to_string(),
+                t.truth(&catalog).unwrap().to_text(),
+            )
         })
         .collect()
 }

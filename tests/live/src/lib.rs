@@ -289,11 +289,9 @@ pub fn binary(name: &str) -> PathBuf {
     path
 }
 
-/// SkillChain-RTD's tasks file: `$SKILLCHAIN_RTD_TASKS`, else the shared copy beside the clone.
+/// SkillChain-RTD's tasks file, wherever `skillchain_rtd` finds it (or a panic saying what to set).
 pub fn tasks_path() -> PathBuf {
-    std::env::var_os("SKILLCHAIN_RTD_TASKS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| repo_dir().join("../shared/skillchain-rtd/tasks.csv"))
+    skillchain_rtd::tasks_file().unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// A loopback port free at the time of asking.

@@ -22,14 +22,11 @@ pub fn json(bytes: &[u8]) -> Value {
 
 /// The first `n` SkillChain-RTD tasks as (intent, ground truth).
 pub fn tasks(n: usize) -> Vec<(String, String)> {
-    let mut reader = csv::Reader::from_path(tasks_path()).expect("the SkillChain-RTD tasks file");
-    reader
-        .records()
+    let tasks = skillchain_rtd::read_tasks(&tasks_path()).unwrap_or_else(|e| panic!("{e}"));
+    tasks
+        .into_iter()
         .take(n)
-        .map(|r| {
-            let r = r.unwrap();
-            (r[1].to_string(), r[2].to_string())
-        })
+        .map(|t| (t.intent, t.ground_truth))
         .collect()
 }
 

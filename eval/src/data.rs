@@ -1,18 +1,12 @@
-//! Reading the benchmark's CSV files (tasks and model outputs in the paper's format) and writing
-//! result folders atomically. Every error names the file and, where there is one, the line.
+//! Reading the model outputs of the paper's format (the tasks are `skillchain_plan::tasks`, read
+//! by `skillchain_rtd`) and writing result folders atomically. Every error names the file and,
+//! where there is one, the line.
 
 use anyhow::{bail, Context, Result};
+use skillchain_plan::Task;
 use std::collections::{BTreeMap, HashMap};
 use std::fs;
 use std::path::{Path, PathBuf};
-
-/// One benchmark task: `ID,Task,Decomposition`.
-#[derive(Debug, Clone)]
-pub struct Task {
-    pub id: String,
-    pub intent: String,
-    pub ground_truth: String,
-}
 
 /// One model's answers: `llm_<model>.csv` with `ID,Task,Decomposition,Latency`.
 #[derive(Debug, Clone)]
@@ -76,30 +70,6 @@ impl Table {
     fn here(&self, line: u64) -> String {
         format!("{}: line {line}", self.path.display())
     }
-}
-
-/// Reads a tasks file; IDs must be unique and non-empty.
-pub fn read_tasks(path: &Path) -> Result<Vec<Task>> {
-    let table = Table::read(path, &["ID", "Task", "Decomposition"])?;
-    let mut tasks: Vec<Task> = Vec::new();
-    for (line, record) in &table.rows {
-        let id = table.get(record, "ID").unwrap_or("").trim().to_string();
-        if id.is_empty() {
-            bail!("{}: empty ID", table.here(*line));
-        }
-        if tasks.iter().any(|t| t.id == id) {
-            bail!("{}: task ID {id} appears twice", table.here(*line));
-        }
-        tasks.push(Task {
-            id,
-            intent: table.get(record, "Task").unwrap_or("").to_string(),
-            ground_truth: table.get(record, "Decomposition").unwrap_or("").to_string(),
-        });
-    }
-    if tasks.is_empty() {
-        bail!("{}: no tasks", path.display());
-    }
-    Ok(tasks)
 }
 
 /// Model name from `llm_<model>.csv`.
@@ -245,42 +215,10 @@ mod tests {
     }
 
     #[test]
-    fn reads_tasks_and_names_the_line_of_a_bad_one() {
-        let d = tempfile::tempdir().unwrap();
-        let p = write(
-            d.path(),
-            "t.csv",
-            "ID,Task,Decomposition\n1,a,Atlas:Grasp\n2,b,\"Iris:Measure\"\n",
-        );
-        assert_eq!(read_tasks(&p).unwrap().len(), 2);
-        let p = write(d.path(), "dup.csv", "ID,Task,Decomposition\n1,a,x\n1,b,y\n");
-        assert_eq!(
-            read_tasks(&p).unwrap_err().to_string(),
-            format!("{}: line 3: task ID 1 appears twice", p.display())
-        );
-        let p = write(d.path(), "cols.csv", "ID,Text\n1,a\n");
-        assert!(read_tasks(&p)
-            .unwrap_err()
-            .to_string()
-            .contains("line 1: missing column \"Task\""));
-        let p = write(
-            d.path(),
-            "ragged.csv",
-            "ID,Task,Decomposition\n1,a,x\n2,b\n",
-        );
-        let e = read_tasks(&p).unwrap_err().to_string();
-        assert!(e.contains("line 3: malformed CSV"), "{e}");
-    }
-
-    #[test]
     fn outputs_must_name_known_tasks_and_valid_latencies() {
         let d = tempfile::tempdir().unwrap();
-        let tasks = read_tasks(&write(
-            d.path(),
-            "t.csv",
-            "ID,Task,Decomposition\n1,a,Atlas:Grasp\n",
-        ))
-        .unwrap();
+        let tasks =
+            skillchain_plan::parse_tasks(&b"ID,Task,Decomposition\n1,a,Atlas:Grasp\n"[..]).unwrap();
         let out = d.path().join("out");
         fs::create_dir(&out).unwrap();
         write(

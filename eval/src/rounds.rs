@@ -1,16 +1,16 @@
-//! `skillchain eval`: the paper's offline oracle, round by round over the benchmark's tasks, for
+//! The paper's offline oracle (`skillchain eval`), round by round over the benchmark's tasks, for
 //! one similarity method at a time, writing the files the paper's scripts write. An answer the
 //! catalog's conditions forbid votes but cannot win, as on the ledger (`--no-conditions`, or a
 //! catalog without conditions, reproduces the paper's files exactly).
 
-use crate::data::{csv_text, Files, ModelOutputs, Task};
+use crate::data::{csv_text, Files, ModelOutputs};
 use anyhow::{bail, Context, Result};
 use comfy_table::{presets::UTF8_FULL_CONDENSED, Table};
 use serde::Serialize;
 use skillchain_plan::reputation::paper_float_mean;
 use skillchain_plan::{
     aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Hundredths, Outcome, Plan,
-    Reputation, Similarity,
+    Reputation, Similarity, Task, TasksError,
 };
 use std::path::PathBuf;
 
@@ -48,18 +48,8 @@ pub fn included_tasks<'t>(tasks: &'t [Task], outputs: &[ModelOutputs]) -> Vec<&'
 }
 
 /// Parses every task's ground truth; a benchmark whose truth is not a valid plan is refused.
-pub fn ground_truths(tasks: &[&Task], catalog: &Catalog) -> Result<Vec<Plan>> {
-    tasks
-        .iter()
-        .map(|t| {
-            parse_plan(&t.ground_truth, catalog).with_context(|| {
-                format!(
-                    "task {}: the ground-truth decomposition is not a valid plan",
-                    t.id
-                )
-            })
-        })
-        .collect()
+pub fn ground_truths(tasks: &[&Task], catalog: &Catalog) -> Result<Vec<Plan>, TasksError> {
+    tasks.iter().map(|t| t.truth(catalog)).collect()
 }
 
 pub fn run_method(

@@ -1,8 +1,8 @@
-//! `skillchain simulate`: model-output files in the paper's format from simulated personas.
+//! Model-output files (`skillchain simulate`) in the paper's format from simulated personas.
 
-use crate::data::{csv_text, Files, Task};
+use crate::data::{csv_text, Files};
 use anyhow::{bail, Context, Result};
-use skillchain_plan::{Catalog, Plan};
+use skillchain_plan::{Catalog, Plan, Task};
 use skillchain_sim::{FleetRoles, PersonaSpec, SimulatedProvider};
 use std::path::PathBuf;
 

@@ -1,11 +1,12 @@
-//! `skillchain eval --plots DIR`: the figures of the paper's section IV for one evaluation —
+//! The paper's section IV figures for one evaluation (`skillchain eval --plots DIR`) —
 //! latency per provider, each provider's mean similarity to the ground truth per method, one
 //! task's pairwise matrices under each method, and reputation over the tasks per method — as PNG
 //! and SVG (skillchain-report), with each figure's numbers as a Markdown table in `DIR/README.md`.
 
-use crate::data::{ModelOutputs, Task};
-use crate::eval::MethodRun;
+use crate::data::ModelOutputs;
+use crate::rounds::MethodRun;
 use anyhow::{Context, Result};
+use skillchain_plan::Task;
 use skillchain_report::{self as report, Axes, BoxStats, Group, Matrix, Series, Written};
 use std::fmt::Write as _;
 use std::fs;
