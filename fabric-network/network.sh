@@ -14,6 +14,8 @@
 #   network.sh enroll ORG NAME TYPE ATTRIBUTES         one more identity, as in identities.conf
 #   network.sh logs NODE [-f]                          a node's log (NODE as in topology.conf)
 #   network.sh stop NODE | start NODE                  one node, e.g. to test a failure
+#   network.sh render NODE                             what NODE runs (command line, environment;
+#                                                      secrets redacted), without starting it
 #
 # The Rust programs (chaincode servers, the CLI that registers the fleet) are built with cargo's
 # $SKILLCHAIN_CARGO_PROFILE (default release; the tests use dev, which they have built already).
@@ -32,6 +34,7 @@ umask 077
 . "$FN_DIR/lib/crypto.sh"
 . "$FN_DIR/lib/channel.sh"
 . "$FN_DIR/lib/deploy.sh"
+. "$FN_DIR/lib/nodes.sh"
 load_topology
 
 started=$SECONDS
@@ -185,7 +188,7 @@ cmd_enroll() {
   echo "enrolled $name of ${MSP_OF[$org]} ($type, $attrs): $(user_dir "$org" "$name")/connection.json"
 }
 
-known_node() { [ -n "${KIND[${1:-}]:-}" ] || fail "unknown node '${1:-}': one of $(all_nodes | tr '\n' ' ')"; }
+known_node() { { [ -n "${1:-}" ] && [ -n "${KIND[$1]:-}" ]; } || fail "unknown node '${1:-}': one of $(all_nodes | tr '\n' ' ')"; }
 
 cmd_logs() {
   known_node "${1:-}"
@@ -203,6 +206,11 @@ cmd_start() {
   phase "started $1 (pid $(running_pid "$1"))"
 }
 
+cmd_render() {
+  known_node "${1:-}"
+  render_node "$1"
+}
+
 cmd_stop() {
   known_node "${1:-}"
   stop_node "$1"
@@ -218,5 +226,6 @@ case "${1:-}" in
   logs) shift; cmd_logs "$@" ;;
   start) shift; cmd_start "$@" ;;
   stop) shift; cmd_stop "$@" ;;
-  *) sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
+  render) shift; cmd_render "$@" ;;
+  *) sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
 esac

@@ -1,6 +1,7 @@
-# The ordering service, the peers and the channel: configtx.yaml written from the topology, one
-# launch script per node (environment overrides of the release's sampleconfig/), the channel
-# created through the channel participation API (Fabric 3 has no system channel).
+# The ordering service, the peers and the channel: configtx.yaml written from the topology, the
+# nodes started from their launchers (lib/nodes.sh: environment overrides of the release's
+# sampleconfig/), the channel created through the channel participation API (Fabric 3 has no
+# system channel).
 
 # Node configuration: the release's sampleconfig/ with the two changes a Docker-less peer needs.
 write_fabric_config() {
@@ -129,77 +130,6 @@ YAML
   } >"$NET/config/configtx.yaml"
 }
 
-write_orderer_launcher() {
-  local o=$1 d; d=$(node_dir "$1")
-  mkdir -p "${STATE[$o]}"
-  cat >"${STATE[$o]}/run.sh" <<RUN
-# Orderer $o: the release's orderer.yaml, with these overrides.
-export FABRIC_CFG_PATH="$NET/config"
-export FABRIC_LOGGING_SPEC='$NODE_LOGGING_SPEC'
-export FABRIC_LOGGING_FORMAT='$NODE_LOGGING_FORMAT'
-export ORDERER_GENERAL_LISTENADDRESS=${HOST[$o]}
-export ORDERER_GENERAL_LISTENPORT=${PORT[$o]}
-export ORDERER_GENERAL_LOCALMSPID=OrdererMSP
-export ORDERER_GENERAL_LOCALMSPDIR="$d/msp"
-export ORDERER_GENERAL_TLS_ENABLED=true
-export ORDERER_GENERAL_TLS_CERTIFICATE="$d/tls/server.crt"
-export ORDERER_GENERAL_TLS_PRIVATEKEY="$d/tls/server.key"
-export ORDERER_GENERAL_TLS_ROOTCAS="[$d/tls/ca.crt]"
-# Consensus traffic shares the general listener (no separate cluster port), mutual TLS with the
-# node's own TLS certificate.
-export ORDERER_GENERAL_CLUSTER_CLIENTCERTIFICATE="$d/tls/server.crt"
-export ORDERER_GENERAL_CLUSTER_CLIENTPRIVATEKEY="$d/tls/server.key"
-export ORDERER_GENERAL_CLUSTER_ROOTCAS="[$d/tls/ca.crt]"
-export ORDERER_FILELEDGER_LOCATION="${STATE[$o]}/ledger"
-export ORDERER_CONSENSUS_WALDIR="${STATE[$o]}/etcdraft/wal"
-export ORDERER_CONSENSUS_SNAPDIR="${STATE[$o]}/etcdraft/snapshot"
-# Its own ports: the defaults (9443 for both admin and a peer's operations) clash on one host.
-export ORDERER_OPERATIONS_LISTENADDRESS=${HOST[$o]}:${OPS[$o]}
-export ORDERER_ADMIN_LISTENADDRESS=${HOST[$o]}:${ADMIN[$o]}
-# The channel participation API (osnadmin) over mutual TLS: only the orderer org's admin.
-export ORDERER_ADMIN_TLS_ENABLED=true
-export ORDERER_ADMIN_TLS_CERTIFICATE="$d/tls/server.crt"
-export ORDERER_ADMIN_TLS_PRIVATEKEY="$d/tls/server.key"
-export ORDERER_ADMIN_TLS_CLIENTAUTHREQUIRED=true
-export ORDERER_ADMIN_TLS_CLIENTROOTCAS="[$d/tls/ca.crt]"
-exec "$FABRIC_BIN/orderer"
-RUN
-}
-
-write_peer_launcher() {
-  local p=$1 d; d=$(node_dir "$1")
-  local org=${NODE_ORG[$p]}
-  mkdir -p "${STATE[$p]}"
-  cat >"${STATE[$p]}/run.sh" <<RUN
-# Peer $p of ${MSP_OF[$org]}: the release's core.yaml (externalBuilders and vm.endpoint changed,
-# see network.sh), with these overrides.
-export FABRIC_CFG_PATH="$NET/config"
-export FABRIC_LOGGING_SPEC='$NODE_LOGGING_SPEC'
-export FABRIC_LOGGING_FORMAT='$NODE_LOGGING_FORMAT'
-export CORE_PEER_ID=$p
-export CORE_PEER_LOCALMSPID=${MSP_OF[$org]}
-export CORE_PEER_MSPCONFIGPATH="$d/msp"
-export CORE_PEER_LISTENADDRESS=${HOST[$p]}:${PORT[$p]}
-export CORE_PEER_ADDRESS=${HOST[$p]}:${PORT[$p]}
-export CORE_PEER_CHAINCODELISTENADDRESS=${HOST[$p]}:${CC[$p]}
-export CORE_PEER_CHAINCODEADDRESS=${HOST[$p]}:${CC[$p]}
-# One peer per org: it bootstraps gossip from itself and is its org's anchor.
-export CORE_PEER_GOSSIP_BOOTSTRAP=${HOST[$p]}:${PORT[$p]}
-export CORE_PEER_GOSSIP_EXTERNALENDPOINT=${HOST[$p]}:${PORT[$p]}
-# The first contact with the other org's anchor fails while it has not joined the channel yet;
-# the sample's 25s before the next try is most of a bring-up's time.
-export CORE_PEER_GOSSIP_RECONNECTINTERVAL=2s
-export CORE_PEER_TLS_ENABLED=true
-export CORE_PEER_TLS_CERT_FILE="$d/tls/server.crt"
-export CORE_PEER_TLS_KEY_FILE="$d/tls/server.key"
-export CORE_PEER_TLS_ROOTCERT_FILE="$d/tls/ca.crt"
-export CORE_OPERATIONS_LISTENADDRESS=${HOST[$p]}:${OPS[$p]}
-export CORE_PEER_FILESYSTEMPATH="${STATE[$p]}/ledger"
-export CORE_LEDGER_SNAPSHOTS_ROOTDIR="${STATE[$p]}/snapshots"
-exec "$FABRIC_BIN/peer" node start
-RUN
-}
-
 osnadmin_join() {
   local o=$1 a; a=$(user_dir orderer admin)
   local out
@@ -228,12 +158,12 @@ make_channel() {
     -outputBlock "$NET/channel/$CHANNEL.block" >>"$(log_file configtxgen)" 2>&1 ||
     { tail -n 5 "$(log_file configtxgen)" >&2; fail "configtxgen could not write the genesis block (log: $(log_file configtxgen))"; }
   for o in $(nodes_of orderer); do
-    write_orderer_launcher "$o"
+    write_launcher "$o"
     start_node "$o" "${HOST[$o]}:${ADMIN[$o]}"
   done
   for o in $(nodes_of orderer); do osnadmin_join "$o"; done
   for p in $(nodes_of peer); do
-    write_peer_launcher "$p"
+    write_launcher "$p"
     start_node "$p" "${HOST[$p]}:${PORT[$p]}"
   done
   for p in $(nodes_of peer); do

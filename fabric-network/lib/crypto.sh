@@ -26,26 +26,13 @@ ca_client() {
 
 ca_url() { local ca; ca=$(ca_of "$1"); echo "https://${2:+$2@}${HOST[$ca]}:${PORT[$ca]}"; }
 
-write_ca_launcher() {
-  local ca=$1 org=${NODE_ORG[$1]}
-  mkdir -p "${STATE[$ca]}"
-  cat >"${STATE[$ca]}/run.sh" <<RUN
-# Fabric CA of $org. --address: it would listen on every interface by default.
-exec "$FABRIC_BIN/fabric-ca-server" start --home "${STATE[$ca]}" \\
-  --tls.enabled --address ${HOST[$ca]} --port ${PORT[$ca]} \\
-  --operations.listenaddress ${HOST[$ca]}:${OPS[$ca]} \\
-  --csr.cn $ca --csr.hosts "$ca,${HOST[$ca]},localhost"
-RUN
-}
-
 start_ca() {
   local ca=$1 org=${NODE_ORG[$1]}
-  write_ca_launcher "$ca"
+  write_launcher "$ca"
   if [ ! -f "${STATE[$ca]}/ca-cert.pem" ]; then
     # The first start initialises the CA with its bootstrap registrar.
-    "$FABRIC_BIN/fabric-ca-server" init --home "${STATE[$ca]}" -b "registrar:$(secret_of "$ca.registrar")" \
-      --tls.enabled --csr.cn "$ca" --csr.hosts "$ca,${HOST[$ca]},localhost" >>"$(log_file "$ca")" 2>&1 ||
-      node_failed "$ca" "could not be initialised"
+    ca_init_command "$ca" "$(secret_of "$ca.registrar")"
+    "${CA_INIT[@]}" >>"$(log_file "$ca")" 2>&1 || node_failed "$ca" "could not be initialised"
   fi
   start_node "$ca" "${HOST[$ca]}:${PORT[$ca]}"
   mkdir -p "$(org_dir "$org")"

@@ -38,18 +38,6 @@ committed_definition() {
     sed -n 's/.*Version: \([^,]*\), Sequence: \([0-9]*\).*/\1 \2/p'
 }
 
-write_chaincode_launcher() {
-  local cc=$1 package_id=$2 bin=$3
-  mkdir -p "${STATE[$cc]}"
-  cat >"${STATE[$cc]}/run.sh" <<RUN
-# The $cc chaincode server (CCaaS): the peers dial it at the address of its package.
-export CORE_CHAINCODE_ID_NAME="$package_id"
-export CHAINCODE_SERVER_ADDRESS=${HOST[$cc]}:${PORT[$cc]}
-$(sed 's/^/export /' "$NET/chaincode.env" 2>/dev/null)
-exec "$bin"
-RUN
-}
-
 # Deploys chaincode $1 if its server binary changed since the committed definition (the
 # definition's version is the binary's hash): next sequence, the network stays up.
 deploy_chaincode() {
@@ -67,7 +55,7 @@ deploy_chaincode() {
   current=$(committed_definition "$cc")
   version=${current% *}; sequence=${current#* }
   if [ "$version" = "$hash" ]; then
-    write_chaincode_launcher "$cc" "$package_id" "$NET/chaincode/$cc/$label"
+    write_launcher "$cc" "$package_id" "$NET/chaincode/$cc/$label"
     start_node "$cc" "${HOST[$cc]}:${PORT[$cc]}"
     echo "  $cc: unchanged (version $hash, sequence $sequence)"
     return
@@ -82,7 +70,7 @@ deploy_chaincode() {
   done
   # The old server (if any) makes way on the same address for the new package id.
   stop_node "$cc"
-  write_chaincode_launcher "$cc" "$package_id" "$NET/chaincode/$cc/$label"
+  write_launcher "$cc" "$package_id" "$NET/chaincode/$cc/$label"
   start_node "$cc" "${HOST[$cc]}:${PORT[$cc]}"
   local definition=(-C "$CHANNEL" -n "$cc" --version "$hash" --sequence "$sequence" --signature-policy "$ENDORSEMENT_POLICY")
   for org in fleet users; do
