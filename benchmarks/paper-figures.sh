@@ -6,7 +6,7 @@
 #
 #   bash benchmarks/paper-figures.sh [TASKS_CSV]
 #
-# TASKS_CSV defaults to $SKILLCHAIN_RTD_TASKS, else ../shared/skillchain-rtd/tasks.csv. The run
+# TASKS_CSV defaults to SkillChain-RTD's, wherever scripts/skillchain-rtd.sh finds (or fetches) it. The run
 # is the paper's setup with simulated providers (seed 1): gpt-4o-mini, gemini-2.5-flash and
 # mistral-large benign, claude-sonnet-4.5 adversarial ("Final Photography"), the same as
 # `skillchain demo`, scored as the paper's oracle did: without the catalog's skill conditions
@@ -15,7 +15,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-TASKS="${1:-${SKILLCHAIN_RTD_TASKS:-../shared/skillchain-rtd/tasks.csv}}"
+TASKS="${1:-$(bash scripts/skillchain-rtd.sh)}"
 SEED=1
 WORK=out/paper
 RESULTS=benchmarks/results/paper

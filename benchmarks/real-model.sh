@@ -19,7 +19,7 @@ if [[ "${1:-}" == --structured ]]; then
   STRUCTURED=1
   shift
 fi
-TASKS="${1:-${SKILLCHAIN_RTD_TASKS:-../shared/skillchain-rtd/tasks.csv}}"
+TASKS="${1:-$(bash scripts/skillchain-rtd.sh)}"
 PROMPT="$(cd "$(dirname "$TASKS")" && pwd)/PROMPT.txt"
 WORK="$PWD/out/real-model"
 RESULTS=benchmarks/results/real-model

@@ -4,9 +4,9 @@
 #
 #   bash benchmarks/regenerate.sh [TASKS_CSV]
 #
-# TASKS_CSV defaults to $SKILLCHAIN_RTD_TASKS, else ../shared/skillchain-rtd/tasks.csv.
+# TASKS_CSV defaults to SkillChain-RTD's, wherever scripts/skillchain-rtd.sh finds (or fetches) it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-TASKS="${1:-${SKILLCHAIN_RTD_TASKS:-../shared/skillchain-rtd/tasks.csv}}"
+TASKS="${1:-$(bash scripts/skillchain-rtd.sh)}"
 bash benchmarks/paper-figures.sh "$TASKS"
 cargo run --release --locked -q -p skillchain-benchmarks --bin sweeps -- --tasks "$TASKS" --out benchmarks/results/sweeps

@@ -6,22 +6,17 @@
 #   ${SKILLCHAIN_FABRIC_HOME:-~/.cache/skillchain/fabric-3.1.5}/config   the release's sampleconfig/
 # Each part is skipped when it is already built at the pinned version.
 #
-# The source: $FABRIC_SRC_TARBALL, else ../shared/fabric/fabric-3.1.5-src.tar.gz beside the clone.
-# Its SHA-256 is checked before anything is built. On a machine with internet and without the
-# tarball, set SKILLCHAIN_FABRIC_DOWNLOAD=1 to fetch the tag's source archive from GitHub instead
-# (that route cannot be tested on the machines this project is developed on: they reach package
-# registries only; GitHub's archive is not byte-identical to the vendored tarball, so its checksum
-# is not checked, but it has the same vendor/ tree and builds offline the same way).
+# The source: fabric-src.sh (the tarball from $FABRIC_SRC_TARBALL, $SKILLCHAIN_FABRIC_SRC or
+# ../shared/fabric/, its SHA-256 checked; else the commit's archive from GitHub, its files checked
+# against a pinned tree SHA-256), unpacked before anything is built.
 set -euo pipefail
 
 FABRIC_VERSION=3.1.5
 FABRIC_COMMIT=86c1172bec37e6590c6b1ae6f847833df48d65fc
-FABRIC_SHA256=db44e2c416d261aa31d5156da3c5eef1698b615ab1f4b32baeccff23cf596aa9
 CA_VERSION=1.5.21
 
 here=$(cd "$(dirname "$0")" && pwd)
 home=${SKILLCHAIN_FABRIC_HOME:-$HOME/.cache/skillchain/fabric-$FABRIC_VERSION}
-tarball=${FABRIC_SRC_TARBALL:-$here/../../shared/fabric/fabric-$FABRIC_VERSION-src.tar.gz}
 started=$SECONDS
 say() { printf '[install %4ds] %s\n' "$((SECONDS - started))" "$*" >&2; }
 fail() { printf 'install.sh: %s\n' "$*" >&2; exit 1; }
@@ -41,30 +36,12 @@ ca_built() {
     "$home/bin/fabric-ca-server" version 2>/dev/null | grep -q "Version: v\?$CA_VERSION"
 }
 
-source_dir() {
-  local work=$1
-  if [ -f "$tarball" ]; then
-    say "checking $(basename "$tarball") against its pinned SHA-256"
-    echo "$FABRIC_SHA256  $tarball" | sha256sum -c --quiet - ||
-      fail "$tarball does not have the SHA-256 of the official v$FABRIC_VERSION source ($FABRIC_SHA256)"
-    tar xzf "$tarball" -C "$work"
-  elif [ "${SKILLCHAIN_FABRIC_DOWNLOAD:-0}" = 1 ]; then
-    say "downloading the v$FABRIC_VERSION source archive from GitHub (untested route, see the header)"
-    curl -fsSL "https://github.com/hyperledger/fabric/archive/refs/tags/v$FABRIC_VERSION.tar.gz" | tar xz -C "$work"
-  else
-    fail "the Fabric v$FABRIC_VERSION source is missing. Put the official source tarball (git archive --prefix=fabric-$FABRIC_VERSION/ v$FABRIC_VERSION of github.com/hyperledger/fabric, commit $FABRIC_COMMIT) at
-  $tarball
-or point FABRIC_SRC_TARBALL at it; with internet access, SKILLCHAIN_FABRIC_DOWNLOAD=1 fetches the tag's archive from GitHub."
-  fi
-  echo "$work/fabric-$FABRIC_VERSION"
-}
-
 if fabric_built; then
   say "Fabric v$FABRIC_VERSION already built in $home (skipped)"
 else
   work=$(mktemp -d)
   trap 'rm -rf "$work"' EXIT
-  src=$(source_dir "$work")
+  src=$(bash "$here/fabric-src.sh" "$work")
   say "building peer, orderer, configtxgen, configtxlator, osnadmin, discover (vendored, offline; ~75 s on 2 cores)"
   t=$SECONDS
   ldflags="-X github.com/hyperledger/fabric/common/metadata.Version=$FABRIC_VERSION -X github.com/hyperledger/fabric/common/metadata.CommitSHA=${FABRIC_COMMIT:0:7}"

@@ -8,8 +8,10 @@
 #   bash scripts/demo.sh [TASKS_CSV] [-- more skillchain demo options, e.g. --keep, --intent TEXT, --offline]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-TASKS="${SKILLCHAIN_RTD_TASKS:-../shared/skillchain-rtd/tasks.csv}"
+# The tasks: TASKS_CSV, else SkillChain-RTD's wherever scripts/skillchain-rtd.sh finds (or fetches) it.
+TASKS=
 if [ $# -gt 0 ] && [ "$1" != -- ]; then TASKS=$1; shift; fi
+[ -n "$TASKS" ] || TASKS=$(bash scripts/skillchain-rtd.sh)
 [ "${1:-}" = -- ] && shift
 bash scripts/ensure-tools.sh
 bash scripts/fetch-sbert-model.sh
