@@ -22,14 +22,11 @@ pub fn json(bytes: &[u8]) -> Value {
 
 /// The first `n` SkillChain-RTD tasks as (intent, ground truth).
 pub fn tasks(n: usize) -> Vec<(String, String)> {
-    let mut reader = csv::Reader::from_path(tasks_path()).expect("the SkillChain-RTD tasks file");
-    reader
-        .records()
+    let tasks = skillchain_rtd::read_tasks(&tasks_path()).unwrap_or_else(|e| panic!("{e}"));
+    tasks
+        .into_iter()
         .take(n)
-        .map(|r| {
-            let r = r.unwrap();
-            (r[1].to_string(), r[2].to_string())
-        })
+        .map(|t| (t.intent, t.ground_truth))
         .collect()
 }
 
@@ -220,8 +217,9 @@ impl Pipeline {
     /// Registers the stand-ins' providers for oracle1 (the oracle org's admin).
     /// Report mode with every provider served by oracle1, whatever a test before left behind
     /// (the oracle mode is the channel's: a committee test that failed half-way must not fail
-    /// every test after it).
+    /// every test after it); under [`crate::exclusive`], as it sets the mode.
     pub async fn register_providers(net: &LiveNetwork) {
+        let _settings = crate::exclusive().await;
         let oracle_admin = net.client("oracle", "admin").await;
         crate::submit_settled(
             &oracle_admin,
