@@ -135,6 +135,15 @@ impl<'de> Deserialize<'de> for Fact {
     }
 }
 
+/// Where a step leaves its robot, in the check's witness ([`Conditions::witness`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Placement {
+    /// The station the robot is at, or `None`: elsewhere (at no station).
+    pub station: Option<String>,
+    /// The robot holds the object.
+    pub holding: bool,
+}
+
 /// Why a plan is infeasible: the first step (1-based) no choice of places survives, or the end.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 #[error("{}", self.describe())]
@@ -350,26 +359,7 @@ impl Conditions {
             return Ok(());
         }
         let places = self.places();
-        let mut states: BTreeSet<State> = BTreeSet::new();
-        let mut starts = vec![Vec::new()];
-        for _ in &self.mobile {
-            starts = starts
-                .into_iter()
-                .flat_map(|s: Vec<Place>| {
-                    places.iter().map(move |p| {
-                        let mut next = s.clone();
-                        next.push(*p);
-                        next
-                    })
-                })
-                .collect();
-        }
-        for positions in starts {
-            states.insert(State {
-                positions,
-                object: Object::Lies(Place::Elsewhere),
-            });
-        }
+        let mut states: BTreeSet<State> = self.starts(&places).into_iter().collect();
         for (i, step) in steps.iter().enumerate() {
             let Some(declared) = self.skills.get(&step.to_string()) else {
                 continue;
@@ -415,6 +405,79 @@ impl Conditions {
             }
         }
         Ok(())
+    }
+
+    /// Every state a plan may start in: the object elsewhere, each mobile robot at any place.
+    fn starts<'a>(&'a self, places: &[Place<'a>]) -> Vec<State<'a>> {
+        let mut starts = vec![Vec::new()];
+        for _ in &self.mobile {
+            starts = starts
+                .into_iter()
+                .flat_map(|s: Vec<Place>| {
+                    places.iter().map(move |p| {
+                        let mut next = s.clone();
+                        next.push(*p);
+                        next
+                    })
+                })
+                .collect();
+        }
+        starts
+            .into_iter()
+            .map(|positions| State {
+                positions,
+                object: Object::Lies(Place::Elsewhere),
+            })
+            .collect()
+    }
+
+    /// The check's witness: one choice of places that satisfies every condition of `steps` and
+    /// `atEnd`, as where each step leaves its robot. Of all such choices it is the first in a
+    /// fixed order (elsewhere before the stations, stations by name), so every machine grounds a
+    /// plan alike. Fails as [`Conditions::check`] does.
+    pub fn witness(&self, steps: &[Step]) -> Result<Vec<Placement>, Infeasible> {
+        self.check_steps(steps, true)?;
+        let places = self.places();
+        let mut paths: BTreeMap<State, Vec<Placement>> = self
+            .starts(&places)
+            .into_iter()
+            .map(|s| (s, Vec::new()))
+            .collect();
+        let none = SkillConditions::default();
+        for step in steps {
+            let declared = self.skills.get(&step.to_string()).unwrap_or(&none);
+            let mut next = BTreeMap::new();
+            for (state, path) in &paths {
+                if declared
+                    .requires
+                    .iter()
+                    .any(|f| self.broken(f, &step.robot, state).is_some())
+                {
+                    continue;
+                }
+                for after in self.apply(&declared.effects, &step.robot, state, &places) {
+                    let placement = Placement {
+                        station: match self.place_of(&step.robot, &after) {
+                            Place::Station(s) => Some(s.to_string()),
+                            Place::Elsewhere => None,
+                        },
+                        holding: after.object == Object::HeldBy(&step.robot),
+                    };
+                    next.entry(after).or_insert_with(|| {
+                        let mut extended = path.clone();
+                        extended.push(placement);
+                        extended
+                    });
+                }
+            }
+            paths = next;
+        }
+        let ends_well = |state: &State| self.at_end.iter().all(|f| self.broken(f, "", state).is_none());
+        let mut ends = paths.iter().filter(|(s, _)| ends_well(s)).chain(paths.iter());
+        Ok(ends
+            .next()
+            .map(|(_, path)| path.clone())
+            .expect("a feasible plan leaves some state"))
     }
 
     fn place_of<'a>(&'a self, robot: &'a str, state: &State<'a>) -> Place<'a> {

@@ -18,12 +18,13 @@ pub mod plan;
 pub mod planner;
 pub mod reputation;
 pub mod similarity;
+pub mod site;
 pub mod synthesis;
 
 pub use catalog::{Catalog, CatalogError, RobotType, Skill, DEFAULT_MAX_PLAN_STEPS};
 pub use consensus::{aggregate, aggregate_feasible, Answer, Outcome, ProviderScore, Selection};
 pub use feasibility::{
-    parse_answer, AnswerError, Conditions, ConditionsError, Effect, Fact, Infeasible,
+    parse_answer, AnswerError, Conditions, ConditionsError, Effect, Fact, Infeasible, Placement,
     SkillConditions,
 };
 pub use fixed::Hundredths;
@@ -31,4 +32,5 @@ pub use plan::{parse_plan, Plan, PlanError, Step, MAX_PLAN_STEPS};
 pub use planner::{plan_intent, NoPlan};
 pub use reputation::Reputation;
 pub use similarity::{Exact, Lcs, Similarity, SimilarityMatrix, TfIdf};
+pub use site::{SiteMap, SiteMapError, SiteNode, SkillAction, Target, Vehicle};
 pub use synthesis::{synthesize, synthesize_around, Synthesis};
