@@ -7,7 +7,8 @@
 //!   ([`fabric`]) and over the in-memory channel with the real contracts ([`memory`]);
 //! - [`executor`]: simulated durations, or a command with the step in its environment;
 //! - [`journal`]: the local record of the step under way; [`dapp`]: the loop;
-//! - [`deadlines`]: expires the steps other robots left past their deadlines (a robot gone for good).
+//! - [`deadlines`]: expires the steps other robots left past their deadlines (a robot gone for good);
+//! - [`vda5050`]: the executor of robots that speak VDA 5050 over MQTT (a step is an order).
 
 pub mod dapp;
 pub mod deadlines;
@@ -16,3 +17,4 @@ pub mod fabric;
 pub mod journal;
 pub mod ledger;
 pub mod memory;
+pub mod vda5050;

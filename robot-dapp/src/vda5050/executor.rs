@@ -1,0 +1,574 @@
+//! The `vda5050` executor: a step is one VDA 5050 order to the robot's vehicle.
+//!
+//! - Where: the plan is grounded on the catalog's site map ([`SiteMap::ground`], from the
+//!   feasibility witness), so each step has a node; the order drives from the vehicle's
+//!   `lastNodeId` to that node (one node when it is there already) and carries the skill's node
+//!   action (`pick`, `drop`, `Join`, …; none for Navigate) on the last node.
+//! - The order id is the step's key, `requestId:stepIndex:attempt`, so an order is never mistaken
+//!   for another, and before sending it the executor asks the vehicle for its state
+//!   (`stateRequest`): a vehicle already on this order (the DApp restarted mid-step) is followed,
+//!   never sent the order again, and one that finished it completes the step at once.
+//! - Then it follows `state` until every action of the order is FINISHED and no node or edge is
+//!   left (→ `CompleteTask` with what the vehicle reported), or an action is FAILED or the vehicle
+//!   refuses the order (→ `FailTask` with `actionStatus`, `resultDescription` and the errors).
+//! - The vehicle's connection going CONNECTIONBROKEN or OFFLINE (its MQTT last will) fails the
+//!   step if it is not ONLINE again within `reconnect_grace`.
+//! - Messages from the field are parsed defensively ([`hear`]): another topic, oversized,
+//!   malformed, another vehicle's header → ignored with a log line; a state about another order
+//!   is no news about this step. Nothing ignored reaches the ledger.
+
+use crate::executor::{Executor, Step};
+use crate::journal::Outcome;
+use crate::vda5050::link::{Inbound, VehicleLink};
+use crate::vda5050::messages::{
+    hear, Action, ActionParameter, ActionState, ActionStatus, BlockingType, ConnectionState,
+    Edge, Header, Heard, InstantActions, Node, NodePosition, Order, State, VehicleId,
+};
+use async_trait::async_trait;
+use serde_json::json;
+use skillchain_chaincode::planner::MAX_REASON_BYTES;
+use skillchain_plan::{parse_plan, Catalog, Conditions, SiteMap, SiteNode, Target};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::sync::{broadcast, watch};
+
+/// How long the vehicle has to answer a `stateRequest`.
+const STATE_WAIT: Duration = Duration::from_secs(10);
+
+/// What the DApp knows of its vehicle, from the messages it accepted.
+#[derive(Debug, Clone, Default)]
+pub struct View {
+    pub state: Option<Arc<State>>,
+    /// How many states were accepted so far (a fresh one is a higher count).
+    pub states_heard: u64,
+    pub connection: Option<ConnectionState>,
+}
+
+/// Where the vehicle's current state stands for one order.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Progress {
+    /// Not there yet (or the state is about another order).
+    Pending,
+    /// Every action FINISHED, no node or edge left.
+    Finished(Vec<ActionState>),
+    /// An action FAILED, or the vehicle refused the order: why, in the vehicle's words.
+    Failed(String),
+}
+
+/// How far `state` has brought `order` (module docs).
+pub fn judge(order: &Order, state: &State) -> Progress {
+    let actions: Vec<&Action> = order.nodes.iter().flat_map(|n| &n.actions).collect();
+    let errors_about = |key: &str, value: &str| -> String {
+        state
+            .errors
+            .iter()
+            .filter(|e| e.refers_to(key, value))
+            .map(|e| e.describe())
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    if state.order_id == order.order_id {
+        for action in &actions {
+            let Some(s) = state.action_states.iter().find(|s| s.action_id == action.action_id) else {
+                continue;
+            };
+            if s.action_status == ActionStatus::Failed {
+                let errors = errors_about("actionId", &action.action_id);
+                return Progress::Failed(format!(
+                    "the vehicle reported action {} ({}) FAILED: {}{}",
+                    action.action_type,
+                    action.action_id,
+                    s.result_description.as_deref().unwrap_or("no resultDescription"),
+                    if errors.is_empty() { String::new() } else { format!("; errors: {errors}") }
+                ));
+            }
+        }
+    }
+    let refusal = errors_about("orderId", &order.order_id);
+    if !refusal.is_empty() {
+        return Progress::Failed(format!(
+            "the vehicle refused order {}: {refusal}",
+            order.order_id
+        ));
+    }
+    if state.order_id != order.order_id || !state.node_states.is_empty() || !state.edge_states.is_empty() {
+        return Progress::Pending;
+    }
+    let mut finished = Vec::new();
+    for action in &actions {
+        match state.action_states.iter().find(|s| s.action_id == action.action_id) {
+            Some(s) if s.action_status == ActionStatus::Finished => finished.push(s.clone()),
+            _ => return Progress::Pending,
+        }
+    }
+    Progress::Finished(finished)
+}
+
+/// The start of `text`, at most `limit` bytes, cut at a character boundary.
+fn first_bytes(text: &str, limit: usize) -> &str {
+    let mut end = text.len().min(limit);
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    &text[..end]
+}
+
+/// Drives one robot instance's vehicle.
+pub struct Vda5050 {
+    link: Arc<dyn VehicleLink>,
+    vehicle: VehicleId,
+    robot_id: String,
+    catalog: Catalog,
+    conditions: Conditions,
+    site: SiteMap,
+    view: watch::Receiver<View>,
+    header_ids: AtomicU32,
+    reconnect_grace: Duration,
+}
+
+impl Vda5050 {
+    /// An executor for `robot_id`'s vehicle as the site map names it; it starts listening to the
+    /// vehicle at once.
+    pub fn new(
+        link: Arc<dyn VehicleLink>,
+        robot_id: &str,
+        catalog: Catalog,
+        conditions: Conditions,
+        site: SiteMap,
+        reconnect_grace: Duration,
+    ) -> Result<Self, String> {
+        let v = site.vehicles.get(robot_id).ok_or_else(|| {
+            format!("robot {robot_id} has no vehicle in the catalog's site map")
+        })?;
+        let vehicle = VehicleId {
+            manufacturer: v.manufacturer.clone(),
+            serial_number: v.serial_number.clone(),
+        };
+        let (tx, view) = watch::channel(View::default());
+        tokio::spawn(listen(link.subscribe(), vehicle.clone(), tx));
+        Ok(Vda5050 {
+            link,
+            vehicle,
+            robot_id: robot_id.into(),
+            catalog,
+            conditions,
+            site,
+            view,
+            header_ids: AtomicU32::new(0),
+            reconnect_grace,
+        })
+    }
+
+    /// The vehicle's connection as last heard, changing as it changes.
+    pub fn view(&self) -> watch::Receiver<View> {
+        self.view.clone()
+    }
+
+    fn header(&self) -> Header {
+        Header::new(&self.vehicle, self.header_ids.fetch_add(1, Ordering::Relaxed))
+    }
+
+    /// The node step `step` happens at.
+    fn node_of(&self, step: &Step) -> Result<&SiteNode, String> {
+        let plan = parse_plan(&step.plan, &self.catalog).map_err(|e| format!("the plan {:?} does not parse: {e}", step.plan))?;
+        let targets = self
+            .site
+            .ground(plan.steps(), &self.conditions)
+            .map_err(|e| format!("the plan cannot be grounded on the site map: {e}"))?;
+        let id = match targets.get(step.step_index) {
+            Some(Target::Node(id)) => id.clone(),
+            Some(Target::Home) => {
+                let v = &self.site.vehicles[&self.robot_id];
+                v.home.clone().or_else(|| self.site.stations.get(&step.robot_type).cloned()).ok_or_else(|| format!("vehicle of {} has no home", self.robot_id))?
+            }
+            None => return Err(format!("the plan has no step {}", step.step_index)),
+        };
+        self.site.node(&id).ok_or_else(|| format!("node {id} is not on the site map"))
+    }
+
+    fn position(&self, node: &SiteNode) -> NodePosition {
+        NodePosition {
+            x: node.x,
+            y: node.y,
+            theta: node.theta,
+            map_id: self.site.map_id.clone(),
+        }
+    }
+
+    /// The order of a step: from where the vehicle is to `target`, the skill's action there.
+    pub fn order(&self, order_id: &str, step: &Step, from: &str, target: &SiteNode) -> Order {
+        let skill = skillchain_plan::Step::new(step.robot_type.clone(), step.skill.clone());
+        let actions: Vec<Action> = self
+            .site
+            .action(&skill)
+            .and_then(|a| {
+                let action_type = a.action_type.clone()?;
+                Some(Action {
+                    action_id: format!("{order_id}:{action_type}"),
+                    action_type,
+                    blocking_type: BlockingType::Hard,
+                    action_parameters: a
+                        .action_parameters
+                        .iter()
+                        .map(|(key, value)| ActionParameter {
+                            key: key.clone(),
+                            value: value.clone(),
+                        })
+                        .collect(),
+                })
+            })
+            .into_iter()
+            .collect();
+        let start = Node {
+            node_id: from.to_string(),
+            sequence_id: 0,
+            released: true,
+            node_position: self.site.node(from).map(|n| self.position(n)),
+            actions: Vec::new(),
+        };
+        let (nodes, edges) = if from == target.id {
+            (vec![Node { actions, ..start }], Vec::new())
+        } else {
+            let end = Node {
+                node_id: target.id.clone(),
+                sequence_id: 2,
+                released: true,
+                node_position: Some(self.position(target)),
+                actions,
+            };
+            let edge = Edge {
+                edge_id: format!("{from}->{}", target.id),
+                sequence_id: 1,
+                released: true,
+                start_node_id: from.to_string(),
+                end_node_id: target.id.clone(),
+                actions: Vec::new(),
+            };
+            (vec![start, end], vec![edge])
+        };
+        Order {
+            header: self.header(),
+            order_id: order_id.to_string(),
+            order_update_id: 0,
+            nodes,
+            edges,
+        }
+    }
+
+    /// Asks for the vehicle's state and waits for a fresh one.
+    async fn fresh_state(&self) -> Result<Arc<State>, String> {
+        let mut view = self.view.clone();
+        let before = view.borrow_and_update().states_heard;
+        let request = InstantActions {
+            header: self.header(),
+            actions: vec![Action {
+                action_type: "stateRequest".into(),
+                action_id: format!("skillchain-state-{}", crate::journal::now_ms()),
+                blocking_type: BlockingType::None,
+                action_parameters: Vec::new(),
+            }],
+        };
+        let payload = serde_json::to_vec(&request).expect("instant actions serialise");
+        self.link.publish("instantActions", payload).await.map_err(|e| e.to_string())?;
+        let fresh = tokio::time::timeout(STATE_WAIT, view.wait_for(|v| v.states_heard > before)).await;
+        match fresh {
+            Ok(Ok(v)) => Ok(v.state.clone().expect("a state was heard")),
+            _ => Err(format!(
+                "vehicle {}/{} sent no state within {} s of a stateRequest (connection: {})",
+                self.vehicle.manufacturer,
+                self.vehicle.serial_number,
+                STATE_WAIT.as_secs(),
+                self.view.borrow().connection.map_or("never heard", ConnectionState::as_str)
+            )),
+        }
+    }
+
+    async fn run(&self, step: &Step) -> Result<serde_json::Value, String> {
+        let started = Instant::now();
+        let target = self.node_of(step)?;
+        let order_id = format!("{}:{}:{}", step.request_id, step.step_index, step.attempt);
+        let state = self.fresh_state().await?;
+        let mut order = self.order(&order_id, step, &state.last_node_id, target);
+        let sent = if state.order_id == order_id {
+            tracing::info!(order_id, "the vehicle has this order already; following it, not sending it again");
+            // The order as sent: the node it drives from is the one it started at.
+            if let Some(first) = state.node_states.first().and_then(|n| n.get("nodeId")).and_then(|n| n.as_str()) {
+                order = self.order(&order_id, step, first, target);
+            }
+            false
+        } else {
+            let payload = serde_json::to_vec(&order).expect("an order serialises");
+            self.link.publish("order", payload).await.map_err(|e| e.to_string())?;
+            tracing::info!(order_id, node = %target.id, from = %state.last_node_id, "order sent");
+            true
+        };
+        let mut accepted_ms = None;
+        let mut view = self.view.clone();
+        loop {
+            let current = view.borrow_and_update().clone();
+            if matches!(current.connection, Some(ConnectionState::Connectionbroken | ConnectionState::Offline)) {
+                let back = tokio::time::timeout(
+                    self.reconnect_grace,
+                    view.wait_for(|v| v.connection == Some(ConnectionState::Online)),
+                )
+                .await;
+                if !matches!(back, Ok(Ok(_))) {
+                    return Err(format!(
+                        "the vehicle's connection is {} (its MQTT last will) and was not ONLINE again within {} ms; order {order_id} is lost with it",
+                        current.connection.expect("matched").as_str(),
+                        self.reconnect_grace.as_millis()
+                    ));
+                }
+                continue;
+            }
+            if let Some(state) = &current.state {
+                if accepted_ms.is_none() && state.order_id == order_id {
+                    accepted_ms = Some(started.elapsed().as_millis() as u64);
+                }
+                match judge(&order, state) {
+                    Progress::Pending => {}
+                    Progress::Failed(reason) => return Err(reason),
+                    Progress::Finished(actions) => {
+                        let last = actions.last();
+                        return Ok(json!({
+                            "executor": "vda5050",
+                            "vehicle": format!("{}/{}", self.vehicle.manufacturer, self.vehicle.serial_number),
+                            "orderId": order_id,
+                            "node": target.id,
+                            "lastNodeId": state.last_node_id,
+                            "actionType": last.and_then(|a| a.action_type.clone()),
+                            "actionStatus": last.map(|a| a.action_status),
+                            "resultDescription": last.and_then(|a| a.result_description.clone()),
+                            "orderSent": sent,
+                            "resumed": step.resumed,
+                            "acceptedAfterMs": accepted_ms,
+                            "durationMs": started.elapsed().as_millis() as u64,
+                        }));
+                    }
+                }
+            }
+            if view.changed().await.is_err() {
+                return Err("the vehicle link closed".into());
+            }
+        }
+    }
+}
+
+#[async_trait]
+impl Executor for Vda5050 {
+    async fn execute(&self, step: &Step) -> Outcome {
+        match self.run(step).await {
+            Ok(result) => Outcome::Completed { result },
+            Err(reason) => Outcome::Failed {
+                reason: first_bytes(&reason, MAX_REASON_BYTES).to_string(),
+            },
+        }
+    }
+}
+
+/// Reads what the broker hands over into the [`View`]; logs what it ignores.
+async fn listen(mut inbound: broadcast::Receiver<Inbound>, vehicle: VehicleId, view: watch::Sender<View>) {
+    loop {
+        let message = match inbound.recv().await {
+            Ok(m) => m,
+            Err(broadcast::error::RecvError::Lagged(n)) => {
+                tracing::warn!(missed = n, "fell behind the vehicle's messages; the next state tells where it is");
+                continue;
+            }
+            Err(broadcast::error::RecvError::Closed) => return,
+        };
+        match hear(&vehicle, &message.topic, &message.payload) {
+            Ok(Heard::State(state)) => view.send_modify(|v| {
+                v.state = Some(Arc::from(state));
+                v.states_heard += 1;
+            }),
+            Ok(Heard::Connection(c)) => {
+                tracing::info!(connection = ?c, "vehicle connection");
+                view.send_modify(|v| v.connection = Some(c))
+            }
+            Err(why) => {
+                tracing::warn!(topic = %message.topic, bytes = message.payload.len(), reason = %why, "ignored a message from the field")
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vda5050::fake::FakeVehicle;
+    use skillchain_chaincode::time::Timestamp;
+    use skillchain_plan::catalog::SKILLCHAIN_RTD_CATALOG_JSON;
+    use std::time::SystemTime;
+
+    const PLAN: &str = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit";
+
+    fn vehicle(serial: &str) -> VehicleId {
+        VehicleId {
+            manufacturer: "SkillChain".into(),
+            serial_number: serial.into(),
+        }
+    }
+
+    fn executor(robot_id: &str, fake: &FakeVehicle) -> Vda5050 {
+        let catalog = Catalog::skillchain_rtd();
+        let conditions = Conditions::skillchain_rtd();
+        let site = SiteMap::from_catalog_json(SKILLCHAIN_RTD_CATALOG_JSON, &catalog, &conditions)
+            .unwrap()
+            .unwrap();
+        Vda5050::new(Arc::new(fake.clone()), robot_id, catalog, conditions, site, Duration::from_millis(200)).unwrap()
+    }
+
+    fn step(index: usize, robot_type: &str, skill: &str) -> Step {
+        Step {
+            request_id: "r1".into(),
+            step_index: index,
+            step_count: 8,
+            attempt: 1,
+            robot_id: "atlas-1".into(),
+            robot_type: robot_type.into(),
+            skill: skill.into(),
+            plan: PLAN.into(),
+            deadline: Timestamp::new(1_800_000_000, 0),
+            started_at: SystemTime::now(),
+            resumed: false,
+        }
+    }
+
+    async fn run(executor: &Vda5050, step: &Step) -> Outcome {
+        tokio::time::timeout(Duration::from_secs(5), executor.execute(step)).await.expect("the step ends")
+    }
+
+    #[tokio::test]
+    async fn a_navigate_is_an_order_to_the_grounded_node_and_completes_with_the_vehicles_report() {
+        let fake = FakeVehicle::new(vehicle("atlas-1"), "atlas-1-home", &[]);
+        let atlas = executor("atlas-1", &fake);
+        let Outcome::Completed { result } = run(&atlas, &step(2, "Atlas", "Navigate")).await else {
+            panic!("the step failed")
+        };
+        assert_eq!(result["node"], "vulcan-station");
+        assert_eq!(result["lastNodeId"], "vulcan-station");
+        assert_eq!(result["orderId"], "r1:2:1");
+        let orders = fake.orders();
+        assert_eq!(orders.len(), 1);
+        let order = &orders[0];
+        assert_eq!(order.nodes.iter().map(|n| n.node_id.as_str()).collect::<Vec<_>>(), ["atlas-1-home", "vulcan-station"]);
+        assert_eq!(order.edges[0].start_node_id, "atlas-1-home");
+        assert!(order.nodes.iter().all(|n| n.actions.is_empty()));
+        // Grasp at the node the vehicle is at: one node, the pick action with its parameters.
+        let Outcome::Completed { result } = run(&atlas, &step(5, "Atlas", "Grasp")).await else {
+            panic!("the grasp failed")
+        };
+        assert_eq!(result["actionType"], "pick");
+        assert_eq!(result["actionStatus"], "FINISHED");
+        assert_eq!(result["resultDescription"], "pick done");
+        let grasp = &fake.orders()[1];
+        assert_eq!(grasp.nodes.len(), 1);
+        assert_eq!(grasp.nodes[0].node_id, "vulcan-station");
+        assert_eq!(grasp.nodes[0].actions[0].action_parameters.len(), 2);
+    }
+
+    #[tokio::test]
+    async fn a_failed_action_fails_the_step_with_the_vehicles_words() {
+        let fake = FakeVehicle::new(vehicle("vulcan-1"), "vulcan-station", &["Paint"]);
+        let vulcan = executor("vulcan-1", &fake);
+        let Outcome::Failed { reason } = run(&vulcan, &step(4, "Vulcan", "Paint")).await else {
+            panic!("the step completed")
+        };
+        assert!(reason.contains("action Paint (r1:4:1:Paint) FAILED: Paint failed; errors: orderActionError: torch offline"), "{reason}");
+    }
+
+    #[tokio::test]
+    async fn a_restarted_dapp_follows_the_order_on_the_vehicle_and_never_sends_it_again() {
+        let fake = FakeVehicle::new(vehicle("atlas-1"), "pickup", &[]);
+        // The vehicle finished the order before the DApp came back.
+        fake.update(|s| {
+            s["orderId"] = json!("r1:1:1");
+            s["actionStates"] = json!([{"actionId": "r1:1:1:pick", "actionType": "pick", "actionStatus": "FINISHED", "resultDescription": "picked"}]);
+        });
+        let atlas = executor("atlas-1", &fake);
+        let mut resumed = step(1, "Atlas", "Grasp");
+        resumed.resumed = true;
+        let Outcome::Completed { result } = run(&atlas, &resumed).await else {
+            panic!("the step failed")
+        };
+        assert_eq!(result["orderSent"], false);
+        assert_eq!(result["resultDescription"], "picked");
+        assert!(fake.orders().is_empty(), "the order was sent again");
+    }
+
+    #[tokio::test]
+    async fn bad_messages_and_other_orders_states_never_end_a_step() {
+        let fake = FakeVehicle::new(vehicle("atlas-1"), "atlas-1-home", &[]);
+        let atlas = executor("atlas-1", &fake);
+        let mut view = atlas.view();
+        let finished_elsewhere = |s: &mut serde_json::Value| {
+            s["orderId"] = json!("someone-else");
+            s["nodeStates"] = json!([]);
+        };
+        fake.update(finished_elsewhere);
+        view.wait_for(|v| v.states_heard == 1).await.unwrap();
+        let state = view.borrow().state.clone().unwrap();
+        let order = atlas.order("r1:0:1", &step(0, "Atlas", "Navigate"), "atlas-1-home", atlas.site.node("pickup").unwrap());
+        assert_eq!(judge(&order, &state), Progress::Pending);
+        let topic = vehicle("atlas-1").topic("state");
+        fake.inject(&topic, b"{not json");
+        fake.inject(&topic, &vec![b' '; 70_000]);
+        fake.inject(&vehicle("atlas-2").topic("state"), state_json("r1:0:1").as_bytes());
+        fake.inject(&topic, state_json("r1:0:1").replace("atlas-1\"", "atlas-9\"").as_bytes());
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        assert_eq!(view.borrow().states_heard, 1, "a bad message was taken for a state");
+        // The step itself still runs to its end.
+        let Outcome::Completed { result } = run(&atlas, &step(0, "Atlas", "Navigate")).await else {
+            panic!("the step failed")
+        };
+        assert_eq!(result["node"], "pickup");
+    }
+
+    fn state_json(order_id: &str) -> String {
+        json!({"manufacturer": "SkillChain", "serialNumber": "atlas-1", "orderId": order_id,
+               "lastNodeId": "pickup", "nodeStates": [], "edgeStates": [], "actionStates": []}).to_string()
+    }
+
+    #[tokio::test]
+    async fn a_broken_connection_fails_the_step_unless_the_vehicle_comes_back() {
+        let fake = FakeVehicle::new(vehicle("vulcan-1"), "vulcan-station", &[]);
+        let vulcan = executor("vulcan-1", &fake);
+        fake.connection("CONNECTIONBROKEN");
+        let mut view = vulcan.view();
+        view.wait_for(|v| v.connection.is_some()).await.unwrap();
+        let Outcome::Failed { reason } = run(&vulcan, &step(4, "Vulcan", "Paint")).await else {
+            panic!("the step completed")
+        };
+        assert!(reason.starts_with("the vehicle's connection is CONNECTIONBROKEN (its MQTT last will)"), "{reason}");
+        // Back ONLINE within the grace: the step goes on.
+        let back = fake.clone();
+        tokio::spawn(async move {
+            tokio::time::sleep(Duration::from_millis(50)).await;
+            back.connection("ONLINE");
+        });
+        let mut again = step(4, "Vulcan", "Paint");
+        again.attempt = 2;
+        assert!(matches!(run(&vulcan, &again).await, Outcome::Completed { .. }));
+    }
+
+    #[test]
+    fn a_refused_order_fails_with_the_vehicles_error() {
+        let state: State = serde_json::from_value(json!({"manufacturer": "SkillChain", "serialNumber": "atlas-1",
+            "orderId": "", "errors": [{"errorType": "noRouteError", "errorLevel": "WARNING",
+            "errorDescription": "first node of new order not within deviation range",
+            "errorReferences": [{"referenceKey": "orderId", "referenceValue": "r1:0:1"}]}]})).unwrap();
+        let order = Order {
+            header: Header::new(&vehicle("atlas-1"), 0),
+            order_id: "r1:0:1".into(),
+            order_update_id: 0,
+            nodes: Vec::new(),
+            edges: Vec::new(),
+        };
+        assert_eq!(
+            judge(&order, &state),
+            Progress::Failed("the vehicle refused order r1:0:1: noRouteError: first node of new order not within deviation range".into())
+        );
+    }
+}

@@ -1,0 +1,46 @@
+// The observer: records every order and instantActions message anyone publishes to the fleet and
+// checks each against the VDA 5050 2.0 JSON schemas (vda-5050-lib's validators, generated from
+// them). One JSON line per message on stdout: {"topic", "valid", "error"?, "message"}.
+//   node observe.js --broker mqtt://127.0.0.1:PORT --credentials FILE
+// Also the field's bad input, on a vehicle's own topics with that vehicle's credentials:
+//   node observe.js --broker … --credentials FILE --inject ROBOT_TOPIC_PREFIX --as USER --payload TEXT
+"use strict";
+const fs = require("fs");
+const mqtt = require("mqtt");
+const { validateOrder, validateInstantActions } = require("vda-5050-lib/common/vda-5050-validators-2.0");
+
+const opts = {};
+for (let i = 2; i < process.argv.length; i += 2) opts[process.argv[i].replace(/^--/, "")] = process.argv[i + 1];
+const credentials = JSON.parse(fs.readFileSync(opts.credentials, "utf8"));
+const user = opts.as || "observer";
+const client = mqtt.connect(opts.broker, { username: user, password: credentials[user], reconnectPeriod: 500 });
+
+if (opts.inject) {
+  client.on("connect", () => {
+    client.publish(opts.inject, opts.payload, { qos: 1 }, err => {
+      if (err) { console.error(`inject: ${err}`); process.exit(1); }
+      client.end(false, () => process.exit(0));
+    });
+  });
+} else {
+  client.on("connect", () => {
+    client.subscribe(["uagv/v2/+/+/order", "uagv/v2/+/+/instantActions"], { qos: 1 }, err => {
+      if (err) { console.error(`observe: ${err}`); process.exit(1); }
+      console.log(JSON.stringify({ ready: true }));
+    });
+  });
+  client.on("message", (topic, payload) => {
+    let message, valid, error;
+    try {
+      message = JSON.parse(payload.toString("utf8"));
+      const validate = topic.endsWith("/order") ? validateOrder : validateInstantActions;
+      valid = validate(message);
+      if (!valid) error = JSON.stringify(validate.errors);
+    } catch (e) {
+      valid = false;
+      error = String(e);
+    }
+    console.log(JSON.stringify({ topic, valid, error, message }));
+  });
+}
+for (const signal of ["SIGTERM", "SIGINT"]) process.on(signal, () => client.end(true, () => process.exit(0)));
