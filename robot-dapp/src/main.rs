@@ -9,7 +9,12 @@ use skillchain_robot_dapp::executor::{
     parse_duration, Command, Executor, Simulated, SkillDuration,
 };
 use skillchain_robot_dapp::fabric::FabricRobotLedger;
-use std::path::PathBuf;
+use skillchain_robot_dapp::vda5050::executor::Vda5050;
+use skillchain_robot_dapp::vda5050::link::{BrokerUrl, MqttConfig, MqttLink};
+use skillchain_robot_dapp::vda5050::messages::VehicleId;
+use skillchain_robot_dapp::vda5050::service::{follow_connection, FabricAvailability};
+use std::os::unix::fs::PermissionsExt;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -47,6 +52,29 @@ struct Cli {
     /// exit 0 completes it, anything else fails it with the stderr tail.
     #[arg(long, value_name = "CMD", conflicts_with_all = ["durations"])]
     exec: Option<String>,
+    /// How steps are executed: simulated durations (`--duration`), or `vda5050`: each step is a
+    /// VDA 5050 order to the robot's vehicle over MQTT (`--mqtt`, `--catalog`).
+    #[arg(long, value_enum, default_value = "simulated", conflicts_with = "exec")]
+    executor: ExecutorKind,
+    /// The vehicles' MQTT broker: mqtt://HOST[:PORT] or mqtts://HOST[:PORT] (TLS, `--mqtt-ca`).
+    #[arg(long, env = "SKILLCHAIN_MQTT_URL", value_name = "URL")]
+    mqtt: Option<BrokerUrl>,
+    #[arg(long, env = "SKILLCHAIN_MQTT_USERNAME")]
+    mqtt_username: Option<String>,
+    /// File holding the MQTT password (mode 0600); else SKILLCHAIN_MQTT_PASSWORD.
+    #[arg(long, env = "SKILLCHAIN_MQTT_PASSWORD_FILE")]
+    mqtt_password_file: Option<PathBuf>,
+    /// PEM file of the CA that signed the broker's certificate (mqtts).
+    #[arg(long, env = "SKILLCHAIN_MQTT_CA")]
+    mqtt_ca: Option<PathBuf>,
+    /// The catalog file the fleet was registered from: its site map (nodes, vehicles, skill
+    /// actions) and conditions ground each step (vda5050).
+    #[arg(long, env = "SKILLCHAIN_CATALOG")]
+    catalog: Option<PathBuf>,
+    /// How long a vehicle whose connection broke during a step may take to be ONLINE again
+    /// before the step fails (vda5050).
+    #[arg(long, default_value = "5s", value_parser = parse_duration)]
+    vehicle_reconnect_grace: Duration,
     /// On SIGTERM, how long a step under way may take to finish before it is interrupted.
     #[arg(long, default_value = "30s", value_parser = parse_duration)]
     grace: Duration,
@@ -60,6 +88,69 @@ struct Cli {
     /// Log JSON lines instead of text.
     #[arg(long)]
     json_logs: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ExecutorKind {
+    Simulated,
+    Vda5050,
+}
+
+/// The MQTT password: from a file only its owner can read, or the environment.
+fn mqtt_password(file: Option<&Path>) -> anyhow::Result<Option<String>> {
+    let Some(file) = file else {
+        return Ok(std::env::var("SKILLCHAIN_MQTT_PASSWORD").ok());
+    };
+    let mode = std::fs::metadata(file)
+        .with_context(|| format!("--mqtt-password-file {}", file.display()))?
+        .permissions()
+        .mode();
+    if mode & 0o077 != 0 {
+        bail!(
+            "--mqtt-password-file {}: mode {:o} lets others read it; chmod 600 it",
+            file.display(),
+            mode & 0o777
+        );
+    }
+    let text = std::fs::read_to_string(file)
+        .with_context(|| format!("--mqtt-password-file {}", file.display()))?;
+    Ok(Some(text.trim_end_matches(['\n', '\r']).to_string()))
+}
+
+/// The vda5050 executor of `robot` (and its vehicle's connection, to follow on the ledger).
+fn vda5050(cli: &Cli, robot: &str) -> anyhow::Result<Vda5050> {
+    let url = cli.mqtt.clone().context("--executor vda5050 needs --mqtt URL")?;
+    let path = cli.catalog.as_deref().context("--executor vda5050 needs --catalog FILE (with a siteMap)")?;
+    let text = std::fs::read_to_string(path).with_context(|| format!("--catalog {}", path.display()))?;
+    let catalog = skillchain_plan::Catalog::from_json(&text).with_context(|| format!("--catalog {}", path.display()))?;
+    let conditions = skillchain_plan::Conditions::from_catalog_json(&text, &catalog)
+        .with_context(|| format!("--catalog {}", path.display()))?;
+    let site = skillchain_plan::SiteMap::from_catalog_json(&text, &catalog, &conditions)
+        .with_context(|| format!("--catalog {}", path.display()))?
+        .with_context(|| format!("--catalog {} has no siteMap section", path.display()))?;
+    let v = site
+        .vehicles
+        .get(robot)
+        .with_context(|| format!("--catalog {}: robot {robot} has no vehicle in the site map", path.display()))?;
+    let vehicle = VehicleId {
+        manufacturer: v.manufacturer.clone(),
+        serial_number: v.serial_number.clone(),
+    };
+    let password = mqtt_password(cli.mqtt_password_file.as_deref())?;
+    let credentials = match (&cli.mqtt_username, password) {
+        (Some(user), Some(password)) => Some((user.clone(), password)),
+        (None, None) => None,
+        _ => bail!("give the MQTT username and password together (--mqtt-username, --mqtt-password-file or SKILLCHAIN_MQTT_PASSWORD)"),
+    };
+    let config = MqttConfig {
+        url,
+        credentials,
+        ca: cli.mqtt_ca.clone(),
+        client_id: format!("skillchain-{robot}"),
+    };
+    let link = MqttLink::connect(&config, vehicle).map_err(anyhow::Error::msg)?;
+    Vda5050::new(Arc::new(link), robot, catalog, conditions, site, cli.vehicle_reconnect_grace)
+        .map_err(anyhow::Error::msg)
 }
 
 /// The robot id the certificate speaks for, checked against `--robot-id`.
@@ -86,22 +177,41 @@ async fn main() -> anyhow::Result<()> {
     skillchain_client::service::init_logs(cli.json_logs);
     let connection =
         ConnectionFile::load(&cli.connection).map_err(|e| anyhow::anyhow!("--connection: {e}"))?;
-    let robot = robot_id(&connection, cli.robot_id)?;
+    let robot = robot_id(&connection, cli.robot_id.clone())?;
     let state_dir = cli
         .state_dir
+        .clone()
         .unwrap_or_else(|| PathBuf::from("state").join(&robot));
-    let executor: Arc<dyn Executor> = match &cli.exec {
-        Some(command) => Arc::new(Command::new(command)),
-        None => Arc::new(Simulated::new(&cli.durations, cli.default_duration)),
-    };
     let client = FabricClient::connect(&connection, &cli.channel).await?;
+    let (stop, shutdown) = tokio::sync::watch::channel(false);
+    let mut connection_watch = None;
+    let executor: Arc<dyn Executor> = match (&cli.exec, cli.executor) {
+        (Some(command), _) => Arc::new(Command::new(command)),
+        (None, ExecutorKind::Simulated) => Arc::new(Simulated::new(&cli.durations, cli.default_duration)),
+        (None, ExecutorKind::Vda5050) => {
+            let executor = vda5050(&cli, &robot)?;
+            let availability = FabricAvailability {
+                client: client.clone(),
+                planner: cli.planner_chaincode.clone(),
+            };
+            let (view, robot, shutdown) = (executor.view(), robot.clone(), shutdown.clone());
+            connection_watch = Some(tokio::spawn(async move {
+                follow_connection(view, &availability, &robot, shutdown).await
+            }));
+            Arc::new(executor)
+        }
+    };
     let ledger = FabricRobotLedger::new(client, &cli.oracle_chaincode, &cli.planner_chaincode);
     let mut dapp = RobotDapp::new(Arc::new(ledger), executor, &robot, &state_dir, cli.grace);
     if !cli.no_deadline_watch {
         dapp = dapp.with_deadline_watch(cli.deadline_margin);
     }
-    tracing::info!(robot_id = %robot, state_dir = %state_dir.display(), exec = cli.exec.as_deref().unwrap_or("(simulated)"), "robot DApp started");
-    let (stop, shutdown) = tokio::sync::watch::channel(false);
+    let how = match (&cli.exec, cli.executor) {
+        (Some(command), _) => command.clone(),
+        (None, ExecutorKind::Simulated) => "(simulated)".into(),
+        (None, ExecutorKind::Vda5050) => format!("(vda5050 over {})", cli.mqtt.as_ref().map_or(String::new(), |u| format!("{}:{}", u.host, u.port))),
+    };
+    tracing::info!(robot_id = %robot, state_dir = %state_dir.display(), exec = %how, "robot DApp started");
     let signals = tokio::spawn(async move {
         skillchain_client::service::terminated().await;
         tracing::info!("termination requested");
@@ -109,5 +219,8 @@ async fn main() -> anyhow::Result<()> {
     });
     let result = dapp.run(shutdown).await;
     signals.abort();
+    if let Some(watch) = connection_watch {
+        watch.abort();
+    }
     result.with_context(|| format!("state folder {}", state_dir.display()))
 }

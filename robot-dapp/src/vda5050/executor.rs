@@ -123,7 +123,8 @@ pub struct Vda5050 {
     conditions: Conditions,
     site: SiteMap,
     view: watch::Receiver<View>,
-    header_ids: AtomicU32,
+    order_header_ids: AtomicU32,
+    instant_header_ids: AtomicU32,
     reconnect_grace: Duration,
 }
 
@@ -155,7 +156,8 @@ impl Vda5050 {
             conditions,
             site,
             view,
-            header_ids: AtomicU32::new(0),
+            order_header_ids: AtomicU32::new(0),
+            instant_header_ids: AtomicU32::new(0),
             reconnect_grace,
         })
     }
@@ -165,8 +167,9 @@ impl Vda5050 {
         self.view.clone()
     }
 
-    fn header(&self) -> Header {
-        Header::new(&self.vehicle, self.header_ids.fetch_add(1, Ordering::Relaxed))
+    /// The next header of a topic whose header ids come from `ids` (each topic counts its own).
+    fn header(&self, ids: &AtomicU32) -> Header {
+        Header::new(&self.vehicle, ids.fetch_add(1, Ordering::Relaxed))
     }
 
     /// The node step `step` happens at.
@@ -248,7 +251,7 @@ impl Vda5050 {
             (vec![start, end], vec![edge])
         };
         Order {
-            header: self.header(),
+            header: self.header(&self.order_header_ids),
             order_id: order_id.to_string(),
             order_update_id: 0,
             nodes,
@@ -261,8 +264,8 @@ impl Vda5050 {
         let mut view = self.view.clone();
         let before = view.borrow_and_update().states_heard;
         let request = InstantActions {
-            header: self.header(),
-            actions: vec![Action {
+            header: self.header(&self.instant_header_ids),
+            instant_actions: vec![Action {
                 action_type: "stateRequest".into(),
                 action_id: format!("skillchain-state-{}", crate::journal::now_ms()),
                 blocking_type: BlockingType::None,

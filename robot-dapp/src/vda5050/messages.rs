@@ -127,7 +127,8 @@ pub struct ActionParameter {
 pub struct InstantActions {
     #[serde(flatten)]
     pub header: Header,
-    pub actions: Vec<Action>,
+    /// `instantActions` in 2.0 (1.1 called it `actions`).
+    pub instant_actions: Vec<Action>,
 }
 
 /// The fields of a vehicle's `state` SkillChain acts on.

@@ -3,10 +3,12 @@
 //!
 //! - [`messages`]: the protocol's messages, and the defensive reading of what vehicles send;
 //! - [`link`]: the seam to a vehicle, over MQTT ([`link::MqttLink`]);
-//! - [`executor`]: a step as an order, followed to FINISHED or FAILED.
+//! - [`executor`]: a step as an order, followed to FINISHED or FAILED;
+//! - [`service`]: the vehicle's connection taking the robot out of service on the ledger and back.
 
 pub mod executor;
 #[cfg(test)]
 mod fake;
 pub mod link;
 pub mod messages;
+pub mod service;

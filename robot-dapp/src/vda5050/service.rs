@@ -1,0 +1,108 @@
+//! The vehicle's connection on the ledger: a vehicle whose `connection` goes CONNECTIONBROKEN or
+//! OFFLINE (its MQTT last will, or a clean goodbye) is taken out of service
+//! (`planner.SetRobotAvailability(robotId, false)`, as the robot itself), so the planner gives
+//! its work to the other instances of its type; once it is ONLINE again it is put back. Only
+//! changes this DApp sees are acted on: a vehicle first heard ONLINE changes nothing, so a robot
+//! the fleet admin took out of service stays out until something breaks and heals.
+
+use crate::vda5050::executor::View;
+use crate::vda5050::messages::ConnectionState;
+use async_trait::async_trait;
+use skillchain_client::{FabricClient, SubmitError};
+use std::time::Duration;
+use tokio::sync::watch;
+
+/// What the connection watch needs of the ledger.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Service {
+    In,
+    Out,
+}
+
+#[async_trait]
+pub trait Availability: Send + Sync {
+    /// `planner.SetRobotAvailability(robotId, in/out)`, waiting for the commit.
+    async fn set(&self, robot_id: &str, service: Service) -> Result<(), SubmitError>;
+}
+
+/// [`Availability`] over the robot's own Gateway connection.
+pub struct FabricAvailability {
+    pub client: FabricClient,
+    pub planner: String,
+}
+
+#[async_trait]
+impl Availability for FabricAvailability {
+    async fn set(&self, robot_id: &str, service: Service) -> Result<(), SubmitError> {
+        let available = if service == Service::In { "true" } else { "false" };
+        self.client
+            .submit(&self.planner, "SetRobotAvailability", &[robot_id, available])
+            .await
+            .map(drop)
+    }
+}
+
+/// The service a connection calls for, given the one this DApp last asked for.
+pub fn called_for(connection: Option<ConnectionState>, asked: Option<Service>) -> Option<Service> {
+    let wanted = match connection? {
+        ConnectionState::Online if asked == Some(Service::Out) => Service::In,
+        ConnectionState::Online => return None,
+        ConnectionState::Offline | ConnectionState::Connectionbroken => Service::Out,
+    };
+    (asked != Some(wanted)).then_some(wanted)
+}
+
+/// Follows the vehicle's connection until `shutdown`, asking the ledger for each change.
+pub async fn follow_connection(
+    mut view: watch::Receiver<View>,
+    ledger: &dyn Availability,
+    robot_id: &str,
+    mut shutdown: watch::Receiver<bool>,
+) {
+    let mut asked = None;
+    loop {
+        let connection = view.borrow_and_update().connection;
+        if let Some(wanted) = called_for(connection, asked) {
+            let mut backoff = Duration::from_millis(200);
+            for attempt in 1..=5 {
+                match ledger.set(robot_id, wanted).await {
+                    Ok(()) => {
+                        tracing::warn!(?wanted, connection = connection.map(ConnectionState::as_str), "robot service changed on the ledger for its vehicle's connection");
+                        asked = Some(wanted);
+                        break;
+                    }
+                    Err(SubmitError::Refused(e)) => {
+                        tracing::error!(error = %e, "the planner refused the robot's availability change");
+                        asked = Some(wanted);
+                        break;
+                    }
+                    Err(e) => {
+                        tracing::warn!(attempt, error = %e, "availability change failed; retrying");
+                        tokio::time::sleep(backoff).await;
+                        backoff *= 2;
+                    }
+                }
+            }
+        }
+        tokio::select! {
+            changed = view.changed() => if changed.is_err() { return },
+            _ = shutdown.wait_for(|s| *s) => return,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ConnectionState::*;
+
+    #[test]
+    fn broken_takes_the_robot_out_and_online_brings_back_only_what_it_took() {
+        assert_eq!(called_for(Some(Online), None), None);
+        assert_eq!(called_for(Some(Connectionbroken), None), Some(Service::Out));
+        assert_eq!(called_for(Some(Offline), Some(Service::Out)), None);
+        assert_eq!(called_for(Some(Online), Some(Service::Out)), Some(Service::In));
+        assert_eq!(called_for(Some(Online), Some(Service::In)), None);
+        assert_eq!(called_for(None, Some(Service::Out)), None);
+    }
+}
