@@ -1,13 +1,27 @@
 // The observer: records every order and instantActions message anyone publishes to the fleet and
-// checks each against the VDA 5050 2.0 JSON schemas (vda-5050-lib's validators, generated from
-// them). One JSON line per message on stdout: {"topic", "valid", "error"?, "message"}.
+// checks each against the VDA 5050 2.0 JSON schemas, twice: the schema files vda-5050-cli ships
+// (with Ajv) and vda-5050-lib's validators (generated from them, what its vehicles check).
+// One JSON line per message on stdout: {"topic", "valid", "error"?, "message"}.
 //   node observe.js --broker mqtt://127.0.0.1:PORT --credentials FILE
 // Also the field's bad input, on a vehicle's own topics with that vehicle's credentials:
 //   node observe.js --broker … --credentials FILE --inject ROBOT_TOPIC_PREFIX --as USER --payload TEXT
 "use strict";
 const fs = require("fs");
 const mqtt = require("mqtt");
-const { validateOrder, validateInstantActions } = require("vda-5050-lib/common/vda-5050-validators-2.0");
+const path = require("path");
+const Ajv = require("ajv");
+const addFormats = require("ajv-formats");
+const lib = require("vda-5050-lib/common/vda-5050-validators-2.0");
+
+const schemas = path.join(path.dirname(require.resolve("vda-5050-cli/package.json")), "schema", "v2.0");
+const ajv = new Ajv({ strict: false, allErrors: true });
+addFormats(ajv);
+for (const file of fs.readdirSync(schemas)) ajv.addSchema(JSON.parse(fs.readFileSync(path.join(schemas, file), "utf8")));
+const schemaOf = id => ajv.getSchema(`http://vda-5050-schema.org/v2.0/${id}.schema.json`);
+const validators = {
+  order: [schemaOf("order"), lib.validateOrder],
+  instantActions: [schemaOf("instant-actions"), lib.validateInstantActions],
+};
 
 const opts = {};
 for (let i = 2; i < process.argv.length; i += 2) opts[process.argv[i].replace(/^--/, "")] = process.argv[i + 1];
@@ -33,9 +47,10 @@ if (opts.inject) {
     let message, valid, error;
     try {
       message = JSON.parse(payload.toString("utf8"));
-      const validate = topic.endsWith("/order") ? validateOrder : validateInstantActions;
-      valid = validate(message);
-      if (!valid) error = JSON.stringify(validate.errors);
+      const checks = validators[topic.endsWith("/order") ? "order" : "instantActions"];
+      const failed = checks.find(validate => !validate(message));
+      valid = !failed;
+      if (failed) error = JSON.stringify(failed.errors);
     } catch (e) {
       valid = false;
       error = String(e);

@@ -14,8 +14,9 @@
 //! - The vehicle's connection going CONNECTIONBROKEN or OFFLINE (its MQTT last will) fails the
 //!   step if it is not ONLINE again within `reconnect_grace`.
 //! - Messages from the field are parsed defensively ([`hear`]): another topic, oversized,
-//!   malformed, another vehicle's header → ignored with a log line; a state about another order
-//!   is no news about this step. Nothing ignored reaches the ledger.
+//!   malformed, another vehicle's header → ignored with a log line; so is, once the vehicle has
+//!   been on an order of this DApp, a state about an orderId it never sent; and no state about
+//!   another order ends a step. Nothing ignored reaches the ledger.
 
 use crate::executor::{Executor, Step};
 use crate::journal::Outcome;
@@ -123,6 +124,7 @@ pub struct Vda5050 {
     conditions: Conditions,
     site: SiteMap,
     view: watch::Receiver<View>,
+    orders: Arc<Orders>,
     order_header_ids: AtomicU32,
     instant_header_ids: AtomicU32,
     reconnect_grace: Duration,
@@ -147,7 +149,8 @@ impl Vda5050 {
             serial_number: v.serial_number.clone(),
         };
         let (tx, view) = watch::channel(View::default());
-        tokio::spawn(listen(link.subscribe(), vehicle.clone(), tx));
+        let orders = Arc::new(Orders::default());
+        tokio::spawn(listen(link.subscribe(), vehicle.clone(), orders.clone(), tx));
         Ok(Vda5050 {
             link,
             vehicle,
@@ -156,6 +159,7 @@ impl Vda5050 {
             conditions,
             site,
             view,
+            orders,
             order_header_ids: AtomicU32::new(0),
             instant_header_ids: AtomicU32::new(0),
             reconnect_grace,
@@ -223,11 +227,13 @@ impl Vda5050 {
             })
             .into_iter()
             .collect();
+        // The first node is where the vehicle is: without a position, so that the vehicle
+        // starts from where it really stands, whatever a state said.
         let start = Node {
             node_id: from.to_string(),
             sequence_id: 0,
             released: true,
-            node_position: self.site.node(from).map(|n| self.position(n)),
+            node_position: None,
             actions: Vec::new(),
         };
         let (nodes, edges) = if from == target.id {
@@ -263,15 +269,15 @@ impl Vda5050 {
     async fn fresh_state(&self) -> Result<Arc<State>, String> {
         let mut view = self.view.clone();
         let before = view.borrow_and_update().states_heard;
-        let request = InstantActions {
-            header: self.header(&self.instant_header_ids),
-            instant_actions: vec![Action {
+        let request = InstantActions::new(
+            self.header(&self.instant_header_ids),
+            vec![Action {
                 action_type: "stateRequest".into(),
                 action_id: format!("skillchain-state-{}", crate::journal::now_ms()),
                 blocking_type: BlockingType::None,
                 action_parameters: Vec::new(),
             }],
-        };
+        );
         let payload = serde_json::to_vec(&request).expect("instant actions serialise");
         self.link.publish("instantActions", payload).await.map_err(|e| e.to_string())?;
         let fresh = tokio::time::timeout(STATE_WAIT, view.wait_for(|v| v.states_heard > before)).await;
@@ -291,6 +297,7 @@ impl Vda5050 {
         let started = Instant::now();
         let target = self.node_of(step)?;
         let order_id = format!("{}:{}:{}", step.request_id, step.step_index, step.attempt);
+        self.orders.ours.lock().expect("not poisoned").insert(order_id.clone());
         let state = self.fresh_state().await?;
         let mut order = self.order(&order_id, step, &state.last_node_id, target);
         let sent = if state.order_id == order_id {
@@ -370,8 +377,33 @@ impl Executor for Vda5050 {
     }
 }
 
+/// The orders this DApp run sent or follows, and whether the vehicle has been on one of them.
+/// Until it has, any state is taken (it says where the vehicle is, e.g. on an order of an
+/// earlier run); from then on a state about an order that is not one of ours is ignored.
+#[derive(Default)]
+struct Orders {
+    ours: std::sync::Mutex<std::collections::BTreeSet<String>>,
+    anchored: std::sync::atomic::AtomicBool,
+}
+
+impl Orders {
+    /// Whether a state about `order_id` is news (module docs).
+    fn admits(&self, order_id: &str) -> bool {
+        let ours = self.ours.lock().expect("not poisoned").contains(order_id);
+        if ours {
+            self.anchored.store(true, Ordering::Relaxed);
+        }
+        ours || order_id.is_empty() || !self.anchored.load(Ordering::Relaxed)
+    }
+}
+
 /// Reads what the broker hands over into the [`View`]; logs what it ignores.
-async fn listen(mut inbound: broadcast::Receiver<Inbound>, vehicle: VehicleId, view: watch::Sender<View>) {
+async fn listen(
+    mut inbound: broadcast::Receiver<Inbound>,
+    vehicle: VehicleId,
+    orders: Arc<Orders>,
+    view: watch::Sender<View>,
+) {
     loop {
         let message = match inbound.recv().await {
             Ok(m) => m,
@@ -382,6 +414,9 @@ async fn listen(mut inbound: broadcast::Receiver<Inbound>, vehicle: VehicleId, v
             Err(broadcast::error::RecvError::Closed) => return,
         };
         match hear(&vehicle, &message.topic, &message.payload) {
+            Ok(Heard::State(state)) if !orders.admits(&state.order_id) => {
+                tracing::warn!(topic = %message.topic, order_id = %state.order_id, "ignored a message from the field: a state for an orderId this DApp never sent")
+            }
             Ok(Heard::State(state)) => view.send_modify(|v| {
                 v.state = Some(Arc::from(state));
                 v.states_heard += 1;
@@ -527,6 +562,12 @@ mod tests {
             panic!("the step failed")
         };
         assert_eq!(result["node"], "pickup");
+        // Once the vehicle is on this DApp's orders, a state about another order is ignored.
+        let heard = view.borrow().states_heard;
+        fake.inject(&topic, state_json("forged:0:1").as_bytes());
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        assert_eq!(view.borrow().states_heard, heard, "a state of an unknown order was taken");
+        assert_eq!(view.borrow().state.as_ref().unwrap().order_id, "r1:0:1");
     }
 
     fn state_json(order_id: &str) -> String {

@@ -135,7 +135,7 @@ impl VehicleLink for FakeVehicle {
             }
             "instantActions" => {
                 let actions: InstantActions = serde_json::from_slice(&payload).map_err(|e| LinkError(e.to_string()))?;
-                if actions.instant_actions.iter().any(|a| a.action_type == "stateRequest") {
+                if actions.actions.iter().any(|a| a.action_type == "stateRequest") {
                     self.update(|_| {});
                 }
             }

@@ -127,8 +127,21 @@ pub struct ActionParameter {
 pub struct InstantActions {
     #[serde(flatten)]
     pub header: Header,
-    /// `instantActions` in 2.0 (1.1 called it `actions`).
+    /// The actions, as VDA 5050 2.0.0 names them.
+    pub actions: Vec<Action>,
+    /// The same actions under the name of 1.1 and of the 2.0 drafts, which vehicles built on
+    /// vda-5050-lib 1.4 still require; the 2.0.0 schema allows the extra property.
     pub instant_actions: Vec<Action>,
+}
+
+impl InstantActions {
+    pub fn new(header: Header, actions: Vec<Action>) -> Self {
+        InstantActions {
+            header,
+            instant_actions: actions.clone(),
+            actions,
+        }
+    }
 }
 
 /// The fields of a vehicle's `state` SkillChain acts on.
@@ -329,6 +342,22 @@ mod tests {
             hear(&atlas(), "uagv/v2/SkillChain/atlas-1/connection", online),
             Ok(Heard::Connection(ConnectionState::Connectionbroken))
         );
+    }
+
+    #[test]
+    fn instant_actions_carry_their_list_under_both_names() {
+        let stop = Action {
+            action_type: "stateRequest".into(),
+            action_id: "a1".into(),
+            blocking_type: BlockingType::None,
+            action_parameters: Vec::new(),
+        };
+        let text = serde_json::to_value(InstantActions::new(Header::new(&atlas(), 3), vec![stop])).unwrap();
+        assert_eq!(text["actions"][0]["actionType"], "stateRequest");
+        assert_eq!(text["instantActions"], text["actions"]);
+        assert_eq!(text["headerId"], 3);
+        assert_eq!(text["version"], "2.0.0");
+        assert_eq!(text["serialNumber"], "atlas-1");
     }
 
     #[test]

@@ -376,3 +376,4 @@ impl Drop for Service {
 }
 pub mod browser;
 pub mod pipeline;
+pub mod vda5050;

@@ -90,6 +90,8 @@ pub async fn finished_job(client: &FabricClient, id: &str, limit: Duration, logs
 pub struct Setup {
     /// Extra arguments of every robot DApp (e.g. step durations).
     pub robot_args: Vec<String>,
+    /// Extra arguments of one robot's DApp, by robot id (e.g. its vehicle's MQTT credentials).
+    pub robot_args_of: std::collections::BTreeMap<String, Vec<String>>,
     /// Extra arguments of the stand-in of a provider (e.g. `--fail-rate-500 1`).
     pub stand_in_args: Vec<(&'static str, Vec<String>)>,
     /// Extra top-level lines of every daemon's TOML (e.g. `quorum = 2`).
@@ -186,7 +188,9 @@ impl Pipeline {
             daemon_runs: 0,
         };
         for robot in ROBOTS {
-            let dapp = pipeline.robot(net, robot, &setup.robot_args);
+            let mut args = setup.robot_args.clone();
+            args.extend(setup.robot_args_of.get(robot).cloned().unwrap_or_default());
+            let dapp = pipeline.robot(net, robot, &args);
             pipeline.robots.push(dapp);
         }
         pipeline.start_daemons();
