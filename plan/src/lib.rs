@@ -19,13 +19,14 @@ pub mod plan;
 pub mod planner;
 pub mod reputation;
 pub mod similarity;
+pub mod site;
 pub mod synthesis;
 pub mod tasks;
 
 pub use catalog::{Catalog, CatalogError, RobotType, Skill, DEFAULT_MAX_PLAN_STEPS};
 pub use consensus::{aggregate, aggregate_feasible, Answer, Outcome, ProviderScore, Selection};
 pub use feasibility::{
-    parse_answer, AnswerError, Conditions, ConditionsError, Effect, Fact, Infeasible,
+    parse_answer, AnswerError, Conditions, ConditionsError, Effect, Fact, Infeasible, Placement,
     SkillConditions,
 };
 pub use fixed::Hundredths;
@@ -33,5 +34,6 @@ pub use plan::{parse_plan, Plan, PlanError, Step, MAX_PLAN_STEPS};
 pub use planner::{plan_intent, NoPlan};
 pub use reputation::Reputation;
 pub use similarity::{Exact, Lcs, Similarity, SimilarityMatrix, TfIdf};
+pub use site::{SiteMap, SiteMapError, SiteNode, SkillAction, Target, Vehicle};
 pub use synthesis::{synthesize, synthesize_around, Synthesis};
 pub use tasks::{parse_tasks, Task, TasksError};

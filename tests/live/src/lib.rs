@@ -386,3 +386,4 @@ impl Drop for Service {
 }
 pub mod browser;
 pub mod pipeline;
+pub mod vda5050;
