@@ -36,9 +36,31 @@ start_ca() {
     ca_init_command "$ca" "$(secret_of "$ca.registrar")"
     "${CA_INIT[@]}" >>"$(log_file "$ca")" 2>&1 || node_failed "$ca" "could not be initialised"
   fi
+  [ -f "${STATE[$ca]}/tls/server.crt" ] || issue_ca_tls "$ca"
   start_node "$ca" "${HOST[$ca]}:${PORT[$ca]}"
   mkdir -p "$(org_dir "$org")"
   cp "${STATE[$ca]}/ca-cert.pem" "$(org_ca_cert "$org")"
+}
+
+# The TLS certificate of CA $1 (server and operations listeners), signed with the CA's own key
+# as Fabric CA's self-made one would be, but at a path the launcher can name before the first
+# start (Fabric CA writes its own under a hashed key name, at start).
+issue_ca_tls() {
+  local ca=$1 home=${STATE[$1]} key pub k host=IP
+  [[ ${HOST[$1]} =~ ^[0-9.]+$ ]] || host=DNS
+  pub=$(openssl x509 -in "$home/ca-cert.pem" -noout -pubkey)
+  for k in "$home"/msp/keystore/*_sk; do
+    [ "$(openssl pkey -in "$k" -pubout 2>/dev/null)" = "$pub" ] && key=$k
+  done
+  [ -n "${key:-}" ] || node_failed "$ca" "has no key for its CA certificate in $home/msp/keystore"
+  mkdir -p "$home/tls"
+  openssl ecparam -name prime256v1 -genkey -noout | openssl pkcs8 -topk8 -nocrypt -out "$home/tls/server.key"
+  openssl req -new -key "$home/tls/server.key" -subj "/CN=$ca" |
+    openssl x509 -req -CA "$home/ca-cert.pem" -CAkey "$key" -set_serial "0x$(openssl rand -hex 16)" \
+      -days 3650 -sha256 -out "$home/tls/server.crt" -extfile <(printf '%s\n' \
+        "subjectAltName=DNS:$ca,DNS:localhost,$host:${HOST[$ca]}" "basicConstraints=critical,CA:FALSE" \
+        "keyUsage=critical,digitalSignature" "extendedKeyUsage=serverAuth") 2>>"$(log_file "$ca")" ||
+    node_failed "$ca" "could not be issued its TLS certificate"
 }
 
 # NodeOUs: an identity's role in its org comes from the OU Fabric CA writes from its type.

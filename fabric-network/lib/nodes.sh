@@ -20,11 +20,21 @@ write_launcher() {
 }
 
 ca_launcher() {
-  local ca=$1 org=${NODE_ORG[$1]}
+  local ca=$1 org=${NODE_ORG[$1]} tls=${STATE[$1]}/tls
   cat <<RUN
-# Fabric CA of $org. --address: it would listen on every interface by default.
+# Fabric CA of $org, its TLS certificate the one crypto.sh issued from the CA's key (for both
+# listeners). Operations (health, metrics) over mutual TLS: only identities of its org. These
+# variables are the names Fabric CA 1.5 reads (its config file's clientAuthRequired and
+# clientRootCAs keys are not read).
+export FABRIC_CA_SERVER_OPERATIONS_TLS_ENABLED=true
+export FABRIC_CA_SERVER_OPERATIONS_TLS_CERT_FILE="$tls/server.crt"
+export FABRIC_CA_SERVER_OPERATIONS_TLS_KEY_FILE="$tls/server.key"
+export FABRIC_CA_SERVER_OPERATIONS_TLS_CLIENTCERTREQUIRED=true
+export FABRIC_CA_SERVER_OPERATIONS_TLS_CLIENTCACERTFILES="${STATE[$ca]}/ca-cert.pem"
+# --address: it would listen on every interface by default.
 exec "$FABRIC_BIN/fabric-ca-server" start --home "${STATE[$ca]}" \\
-  --tls.enabled --address ${HOST[$ca]} --port ${PORT[$ca]} \\
+  --tls.enabled --tls.certfile "$tls/server.crt" --tls.keyfile "$tls/server.key" \\
+  --address ${HOST[$ca]} --port ${PORT[$ca]} \\
   --operations.listenaddress ${HOST[$ca]}:${OPS[$ca]} \\
   --csr.cn $ca --csr.hosts "$ca,${HOST[$ca]},localhost"
 RUN

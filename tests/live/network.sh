@@ -89,7 +89,7 @@ peer_tls=$(node_dir "$(gateway_peer_of fleet)")/tls
 for cc in $(nodes_of chaincode); do
   tls_only "chaincode server $cc" "https://${HOST[$cc]}:${PORT[$cc]}/" "$(org_ca_cert fleet)" "$peer_tls/server.crt" "$peer_tls/server.key"
 done
-for n in $(nodes_of peer) $(nodes_of orderer); do
+for n in $(nodes_of peer) $(nodes_of orderer) $(nodes_of ca); do
   admin=$(user_dir "${NODE_ORG[$n]}" admin)/tls
   tls_only "operations of $n" "https://${HOST[$n]}:${OPS[$n]}/healthz" "$(org_ca_cert "${NODE_ORG[$n]}")" "$admin/server.crt" "$admin/server.key"
 done
