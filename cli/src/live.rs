@@ -87,7 +87,23 @@ pub struct LiveDemo {
     /// Leave everything running at the end.
     pub keep: bool,
     pub providers: DemoProviders,
+    pub oracle_mode: OracleMode,
 }
+
+/// How the demo's oracle works (the channel's `SetOracleMode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OracleMode {
+    /// No trusted aggregator: one oracle node per provider (oracle1 … oracle4), each asking only
+    /// its own and committing to its answer before any is revealed; the contract aggregates.
+    Committee,
+    /// The paper's: one node (oracle1) asks every provider and writes every answer in its
+    /// report, so the channel trusts it to relay them unaltered (the contract re-checks the
+    /// aggregation, not the answers).
+    Report,
+}
+
+/// The oracle nodes of the committee, one per provider in the order the providers are given.
+const COMMITTEE: [&str; 4] = ["oracle1", "oracle2", "oracle3", "oracle4"];
 
 /// Where the providers' answers to an intent came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -370,48 +386,86 @@ impl LiveDemo {
                 }
             }
         }
-        for (name, model) in &registered {
+        let nodes: Vec<&str> = match self.oracle_mode {
+            OracleMode::Committee => COMMITTEE[..registered.len()].to_vec(),
+            OracleMode::Report => vec!["oracle1"; registered.len()],
+        };
+        for ((name, model), node) in registered.iter().zip(&nodes) {
             oracle_admin
-                .submit("oracle", "RegisterOracle", &["oracle1", name, model])
+                .submit(
+                    "oracle",
+                    "RegisterOracle",
+                    &[node, name.as_str(), model.as_str()],
+                )
                 .await
-                .with_context(|| format!("RegisterOracle {name}"))?;
+                .with_context(|| format!("RegisterOracle {node} {name}"))?;
         }
-        println!(
-            "✓ four providers registered for oracle1: {}",
-            match self.providers {
-                DemoProviders::StandIns => "stand-ins (simulated, not LLMs)",
-                DemoProviders::OpenRouter => "the paper's models through OpenRouter (Claude with the adversarial instruction)",
-            }
-        );
-        let state = live.join("state");
         // Real models answer in seconds, sometimes tens of them.
         let round_deadline_ms = match self.providers {
             DemoProviders::StandIns => 15_000,
             DemoProviders::OpenRouter => 90_000,
         };
+        // A phase has room for a round's answers and the blocks of the commits or reveals.
+        let phase_seconds = (round_deadline_ms / 1000 * 2).to_string();
+        let mode = match self.oracle_mode {
+            OracleMode::Committee => ["committee", "", &phase_seconds, &phase_seconds],
+            OracleMode::Report => ["report", "", "", ""],
+        };
+        oracle_admin
+            .submit("oracle", "SetOracleMode", &mode)
+            .await
+            .with_context(|| format!("SetOracleMode {}", mode[0]))?;
+        let providers_label = match self.providers {
+            DemoProviders::StandIns => "stand-ins (simulated, not LLMs)",
+            DemoProviders::OpenRouter => {
+                "the paper's models through OpenRouter (Claude with the adversarial instruction)"
+            }
+        };
+        match self.oracle_mode {
+            OracleMode::Committee => println!(
+                "✓ committee mode: four oracle nodes, one per provider ({}), {providers_label}",
+                registered
+                    .iter()
+                    .zip(&nodes)
+                    .map(|((name, _), node)| format!("{node} asks {name}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            OracleMode::Report => println!(
+                "✓ report mode (the paper's): four providers registered for oracle1, {providers_label}"
+            ),
+        }
+        let state = live.join("state");
         // One round at a time: each stand-in then answers the intents in ledger order, so a seed
         // gives the same answers, plans and reputations as the offline evaluator (with rounds
         // side by side they would arrive in whichever order, and draw differently). The robots,
-        // not the oracle, bound the demo's time.
-        let config_text = format!(
-            "channel = \"skillchain\"\nconnection_file = {:?}\ncheckpoint_file = {:?}\nround_deadline_ms = {round_deadline_ms}\nconcurrent_rounds = 1\n\n{providers_toml}",
-            connection_path(&net, "oracle", "oracle1").display().to_string(),
-            state.join("oracle1.checkpoint.json").display().to_string()
-        );
-        let config = Config::from_toml(&config_text, live).map_err(|e| anyhow::anyhow!("{e}"))?;
-        let oracle_connection = ConnectionFile::load(&config.connection_file)?;
-        let ledger = skillchain_oracle::fabric::FabricLedger::connect(
-            &oracle_connection,
-            "skillchain",
-            "oracle",
-            "planner",
-        )
-        .await?;
-        let daemon = Daemon::new(&config, Arc::new(ledger), Metrics::new())
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        // not the oracle, bound the demo's time. In committee mode every node is given every
+        // provider and asks only the one registered for it.
         let mut tasks_running = Vec::new();
-        let daemon_stop = shutdown.clone();
-        tasks_running.push(tokio::spawn(async move { daemon.run(daemon_stop).await }));
+        let mut daemons: Vec<&str> = nodes.clone();
+        daemons.dedup();
+        for node in &daemons {
+            let config_text = format!(
+                "channel = \"skillchain\"\nconnection_file = {:?}\ncheckpoint_file = {:?}\nround_deadline_ms = {round_deadline_ms}\nconcurrent_rounds = 1\n\n{providers_toml}",
+                connection_path(&net, "oracle", node).display().to_string(),
+                state.join(format!("{node}.checkpoint.json")).display().to_string()
+            );
+            let config =
+                Config::from_toml(&config_text, live).map_err(|e| anyhow::anyhow!("{e}"))?;
+            let oracle_connection = ConnectionFile::load(&config.connection_file)?;
+            let ledger = skillchain_oracle::fabric::FabricLedger::connect(
+                &oracle_connection,
+                "skillchain",
+                "oracle",
+                "planner",
+            )
+            .await
+            .with_context(|| format!("the Gateway as {node}"))?;
+            let daemon = Daemon::new(&config, Arc::new(ledger), Metrics::new())
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            let daemon_stop = shutdown.clone();
+            tasks_running.push(tokio::spawn(async move { daemon.run(daemon_stop).await }));
+        }
         let robots: Vec<&String> = catalog
             .robot_types
             .iter()
@@ -432,7 +486,8 @@ impl LiveDemo {
             tasks_running.push(tokio::spawn(async move { dapp.run(stop).await }));
         }
         println!(
-            "✓ the oracle daemon (oracle1) and {} robot DApps ({})",
+            "✓ oracle daemons ({}) and {} robot DApps ({})",
+            daemons.join(", "),
             robots.len(),
             robots
                 .iter()

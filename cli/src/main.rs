@@ -13,7 +13,7 @@ use skillchain_cli::console::blocks::QsccBlocks;
 use skillchain_cli::console::server::{serve, Console};
 use skillchain_cli::fabric::FabricLedger;
 use skillchain_cli::ledger::Chaincodes;
-use skillchain_cli::live::DemoProviders;
+use skillchain_cli::live::{DemoProviders, OracleMode};
 use skillchain_client::{ConnectionFile, FabricClient};
 use skillchain_eval::commands::{self as offline, Eval};
 use skillchain_eval::{plots, simulate, Method};
@@ -199,6 +199,16 @@ struct DemoArgs {
         conflicts_with = "offline"
     )]
     providers: ProvidersArg,
+    /// committee: one oracle node per provider, each committing to its own answer before any
+    /// is revealed, so no node can alter another's (no trusted aggregator). report: the
+    /// paper's, one node relays every provider's answer and is trusted to do so unaltered.
+    #[arg(
+        long,
+        value_enum,
+        default_value = "committee",
+        conflicts_with = "offline"
+    )]
+    oracle_mode: OracleModeArg,
     /// The offline evaluator instead of the live system.
     #[arg(long)]
     offline: bool,
@@ -486,6 +496,13 @@ struct SbertArgs {
     sbert_model: PathBuf,
 }
 
+/// `demo --oracle-mode`.
+#[derive(Clone, Copy, ValueEnum)]
+enum OracleModeArg {
+    Committee,
+    Report,
+}
+
 /// `demo --providers`.
 #[derive(Clone, Copy, ValueEnum)]
 enum ProvidersArg {
@@ -629,6 +646,10 @@ fn run_demo(demo: DemoArgs) -> Result<()> {
         providers: match demo.providers {
             ProvidersArg::StandIns => DemoProviders::StandIns,
             ProvidersArg::Openrouter => DemoProviders::OpenRouter,
+        },
+        oracle_mode: match demo.oracle_mode {
+            OracleModeArg::Committee => OracleMode::Committee,
+            OracleModeArg::Report => OracleMode::Report,
         },
     };
     let repo = std::env::current_dir().context("the current folder")?;
