@@ -48,10 +48,11 @@ pub async fn reputations(client: &FabricClient) -> std::collections::BTreeMap<St
     .collect()
 }
 
+/// SubmitIntent as `user`, retried as any client must when another transaction of its block
+/// wrote what it read (a test beside it resetting the oracle mode, say).
 pub async fn submit(user: &FabricClient, intent: &str) -> String {
     let request = json(
-        &user
-            .submit("oracle", "SubmitIntent", &[intent])
+        &crate::submit_settled(user, "oracle", "SubmitIntent", &[intent])
             .await
             .unwrap(),
     );
@@ -234,10 +235,14 @@ impl Pipeline {
         .await
         .unwrap();
         for (provider, model, _) in PROVIDERS {
-            oracle_admin
-                .submit("oracle", "RegisterOracle", &["oracle1", provider, model])
-                .await
-                .unwrap();
+            crate::submit_settled(
+                &oracle_admin,
+                "oracle",
+                "RegisterOracle",
+                &["oracle1", provider, model],
+            )
+            .await
+            .unwrap();
         }
     }
 

@@ -20,8 +20,7 @@ fn json(bytes: &[u8]) -> Value {
 
 async fn submit_intent(client: &FabricClient, text: &str) -> Value {
     json(
-        &client
-            .submit("oracle", "SubmitIntent", &[text])
+        &skillchain_live::submit_settled(client, "oracle", "SubmitIntent", &[text])
             .await
             .unwrap(),
     )
