@@ -36,6 +36,8 @@ pub const MAX_REQUEST_TIMEOUT_SECONDS: u64 = 7 * 24 * 3600;
 
 const REQUEST: &str = "request";
 const REQUEST_BY_STATUS: &str = "requestByStatus";
+/// Every request's id under its creation time, newest first (`ListNewestRequests`).
+const REQUEST_NEWEST_FIRST: &str = "requestNewestFirst";
 /// `openRequest/{requesterMsp}/{requester}/{id}` while the request is PENDING: what a requester's
 /// quota counts.
 const OPEN_REQUEST: &str = "openRequest";
@@ -160,11 +162,12 @@ impl Default for OracleContract {
 }
 
 /// The functions of the contract, as the peer CLI calls them.
-pub const ORACLE_FUNCTIONS: [&str; 16] = [
+pub const ORACLE_FUNCTIONS: [&str; 17] = [
     "SubmitIntent",
     "SubmitPlan",
     "GetRequest",
     "ListRequests",
+    "ListNewestRequests",
     "GetReputations",
     "RegisterOracle",
     "ExpireRequest",
@@ -189,6 +192,7 @@ impl Contract for OracleContract {
             "SubmitPlan" => self.submit_plan(ledger, rest).await,
             "GetRequest" => get_request(ledger, rest).await,
             "ListRequests" => list_requests(ledger, rest).await,
+            "ListNewestRequests" => list_newest_requests(ledger, rest).await,
             "GetReputations" => get_reputations(ledger, rest).await,
             "RegisterOracle" => register_oracle(ledger, rest).await,
             "ExpireRequest" => expire_request(ledger, rest).await,
@@ -253,6 +257,13 @@ fn store_request(writes: &mut WriteSet, before: Option<&Request>, request: &Requ
         }
     } else {
         writes.put(open_request_key(request), Vec::new());
+        writes.put(
+            composite_key(
+                REQUEST_NEWEST_FIRST,
+                &[&request.created_at.newest_first_key(), &request.id],
+            ),
+            request.id.as_bytes().to_vec(),
+        );
     }
     writes.put(status_key(request), request.id.as_bytes().to_vec());
     writes.put_json(request_key(&request.id), request);
@@ -722,6 +733,23 @@ async fn list_requests(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>
             list.push(&id, load_request(ledger, &id).await);
         }
         list.bookmark = page.bookmark;
+    }
+    json(&list)
+}
+
+/// ListNewestRequests(pageSize, bookmark): requests newest first, a page at a time, so that a
+/// reader showing the latest ones (the console) reads one page, not the whole ledger.
+async fn list_newest_requests(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["pageSize", "bookmark"])?;
+    require_member(&ledger.caller()?)?;
+    let size = page_size(a.text(0, "pageSize")?)?;
+    let page = ledger
+        .get_by_partial_key_page(REQUEST_NEWEST_FIRST, &[], size, a.text(1, "bookmark")?)
+        .await?;
+    let mut list = ListPage::new(Vec::new(), page.bookmark);
+    for (_, id) in &page.entries {
+        let id = String::from_utf8_lossy(id);
+        list.push(&id, load_request(ledger, &id).await);
     }
     json(&list)
 }

@@ -79,6 +79,16 @@ impl Timestamp {
         format!("{:020}.{:09}", self.seconds.max(0), self.nanos)
     }
 
+    /// Fixed-width text that sorts opposite to the instant: a range read of keys made with it
+    /// yields the newest first (Fabric reads ranges in ascending order only).
+    pub fn newest_first_key(self) -> String {
+        format!(
+            "{:020}.{:09}",
+            i64::MAX - self.seconds.max(0),
+            999_999_999 - self.nanos.min(999_999_999)
+        )
+    }
+
     /// Whole seconds from `self` to `later` (negative when `later` is earlier), for messages.
     pub fn seconds_until(self, later: Timestamp) -> i64 {
         later.seconds - self.seconds
@@ -375,5 +385,7 @@ mod tests {
         let b = Timestamp::new(100, 0);
         assert!(a.sort_key() < b.sort_key());
         assert_eq!(a.plus_seconds(1), Timestamp::new(100, 999_999_999));
+        assert!(a.newest_first_key() > b.newest_first_key());
+        assert_eq!(a.newest_first_key().len(), b.newest_first_key().len());
     }
 }

@@ -812,6 +812,51 @@ async fn list_requests_pages_with_a_bookmark_and_filters_by_status() {
     .await;
 }
 
+/// The console shows the latest requests: ListNewestRequests reads them newest first, a page at
+/// a time, whatever their status, each once.
+#[tokio::test]
+async fn list_newest_requests_pages_newest_first() {
+    let n = Net::fleet().await;
+    let mut ids = Vec::new();
+    for i in 0..5 {
+        n.net.advance(1);
+        ids.push(n.intent(&format!("intent {i}")).await);
+    }
+    n.net.advance(1);
+    let (planned, _) = n.planned(GT).await;
+    ids.push(planned);
+    let mut seen = Vec::new();
+    let mut bookmark = String::new();
+    let mut pages = 0;
+    loop {
+        let page = n
+            .query("oracle", "ListNewestRequests", &["4", &bookmark])
+            .await;
+        pages += 1;
+        seen.extend(
+            page["items"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|r| r["id"].as_str().unwrap().to_string()),
+        );
+        bookmark = page["bookmark"].as_str().unwrap().to_string();
+        if bookmark.is_empty() {
+            break;
+        }
+    }
+    ids.reverse();
+    assert_eq!((pages, seen), (2, ids), "newest first, each once");
+    n.refused(
+        "oracle",
+        &user(),
+        "ListNewestRequests",
+        &["0", ""],
+        "pageSize 0 is out of range: give 1 to 100",
+    )
+    .await;
+}
+
 #[tokio::test]
 async fn unknown_functions_name_the_real_ones() {
     let n = Net::fleet().await;

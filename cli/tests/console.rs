@@ -58,7 +58,7 @@ async fn four_requests(net: &Net) -> [String; 4] {
 async fn the_intents_list_shows_every_status_newest_first() {
     let net = Net::new().await;
     let [done, running, pending, expired] = four_requests(&net).await;
-    let rows = model::intents(&net.ledger(user())).await.unwrap();
+    let rows = model::intents(&net.ledger(user()), "").await.unwrap().rows;
     let seen: Vec<_> = rows
         .iter()
         .map(|r| (r.request.id.as_str(), r.status, r.progress))
@@ -73,6 +73,49 @@ async fn the_intents_list_shows_every_status_newest_first() {
         ]
     );
     assert_eq!(rows[0].request.requester, "user1");
+}
+
+/// A long history costs a page, not the ledger: the list shows the newest 50 and links to the
+/// older ones, which the link's page shows, each request once.
+#[tokio::test]
+async fn the_intents_list_pages_the_newest_first_with_a_link_to_older_ones() {
+    let net = Net::new().await;
+    let mut ids = Vec::new();
+    for i in 0..(model::INTENTS_PER_PAGE + 7) {
+        net.net.advance(1);
+        ids.push(net.intent(&format!("Measure plate {i}")).await);
+    }
+    ids.reverse();
+    let newest = model::intents(&net.ledger(user()), "").await.unwrap();
+    let shown: Vec<&str> = newest.rows.iter().map(|r| r.request.id.as_str()).collect();
+    assert_eq!(shown, ids[..model::INTENTS_PER_PAGE]);
+
+    let base = console(&net, user()).await;
+    let (status, page) = get(&format!("{base}/intents")).await;
+    assert_eq!(status, 200);
+    assert!(
+        page.contains(&format!("The newest {} intents", model::INTENTS_PER_PAGE)),
+        "{page}"
+    );
+    let link = page
+        .split(r#"<a id="older" href=""#)
+        .nth(1)
+        .and_then(|rest| rest.split('"').next())
+        .unwrap_or_else(|| panic!("no link to older intents in {page}"));
+    let (status, older) = get(&format!("{base}{}", link.replace("&amp;", "&"))).await;
+    assert_eq!(status, 200);
+    assert!(older.contains("Older: 7 intents"), "{older}");
+    for id in &ids[model::INTENTS_PER_PAGE..] {
+        assert!(
+            older.contains(id.as_str()),
+            "{id} missing on the older page"
+        );
+    }
+    assert!(!older.contains(&ids[0]), "the newest request shown again");
+    assert!(
+        !older.contains(r#"id="older""#),
+        "a link past the last page"
+    );
 }
 
 #[tokio::test]
@@ -214,7 +257,7 @@ async fn every_page_renders_from_the_ledger_and_says_what_it_cannot_show() {
         "{page}"
     );
     assert!(page.contains(r#"<span class="status EXPIRED">"#));
-    assert!(page.contains("4 intents on the ledger"));
+    assert!(page.contains("The newest 4 intents"));
     let (status, page) = get(&format!("{base}/intents/{done}")).await;
     assert_eq!(status, 200);
     for part in [
@@ -314,7 +357,7 @@ async fn the_form_submits_as_the_console_identity_and_keeps_a_refused_intent() {
         "{page}"
     );
     assert!(page.contains("Weld &amp; paint</textarea>"), "{page}");
-    let rows = model::intents(&net.ledger(user())).await.unwrap();
+    let rows = model::intents(&net.ledger(user()), "").await.unwrap().rows;
     assert_eq!(rows.len(), 1, "only the accepted intent is on the ledger");
 }
 
@@ -358,9 +401,10 @@ async fn a_request_naming_another_host_is_refused_and_submits_nothing() {
             .unwrap();
         assert_eq!(page.status().as_u16(), 200, "{host}");
     }
-    assert!(model::intents(&net.ledger(user()))
+    assert!(model::intents(&net.ledger(user()), "")
         .await
         .unwrap()
+        .rows
         .is_empty());
 }
 
@@ -381,9 +425,10 @@ async fn a_post_must_name_the_console_in_origin_or_referer() {
     )
     .await;
     assert_eq!(response.status().as_u16(), 403);
-    assert!(model::intents(&net.ledger(user()))
+    assert!(model::intents(&net.ledger(user()), "")
         .await
         .unwrap()
+        .rows
         .is_empty());
 
     let response = post_with(
@@ -395,7 +440,14 @@ async fn a_post_must_name_the_console_in_origin_or_referer() {
     assert_eq!(response.status().as_u16(), 303);
     let response = post(&base, &[("intent", "Measure the plate")], Some(&base)).await;
     assert_eq!(response.status().as_u16(), 303);
-    assert_eq!(model::intents(&net.ledger(user())).await.unwrap().len(), 2);
+    assert_eq!(
+        model::intents(&net.ledger(user()), "")
+            .await
+            .unwrap()
+            .rows
+            .len(),
+        2
+    );
 }
 
 /// `--allow-host` names, for a console behind a proxy or reached by a name of its own.

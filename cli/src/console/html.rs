@@ -2,7 +2,10 @@
 //! comes from the ledger is escaped; the part of a page that live updates replace is `#live`.
 
 use super::blocks::{BlockView, Field};
-use super::model::{IntentDetail, IntentRow, ReputationHistory, RobotTypeView, VoteView};
+use super::model::{
+    IntentDetail, IntentsPage, ReputationHistory, RobotTypeView, VoteView, INTENTS_PER_PAGE,
+    ROUNDS_SHOWN,
+};
 use super::svg;
 use skillchain_chaincode::oracle::RequestStatus;
 use skillchain_chaincode::planner::{Job, RobotStatus, StepStatus};
@@ -124,7 +127,15 @@ pub struct IntentForm {
 }
 
 impl Chrome {
-    pub fn intents(&self, rows: &[IntentRow], now: Timestamp, form: &IntentForm) -> String {
+    /// The form and one page of intents; `older_page`: not the newest page.
+    pub fn intents(
+        &self,
+        shown: &IntentsPage,
+        now: Timestamp,
+        form: &IntentForm,
+        older_page: bool,
+    ) -> String {
+        let rows = &shown.rows;
         let mut fixed = String::from("<h1>Intents</h1>");
         if let Some(id) = &form.submitted {
             let _ = write!(
@@ -153,9 +164,15 @@ impl Chrome {
         }
         let summary: Vec<String> = counts.iter().map(|(s, n)| format!("{n} {s}")).collect();
         let mut live = format!(
-            r#"<h2>{} intents on the ledger</h2><p class="muted">{}</p>"#,
+            r#"<h2>{} {} intents</h2><p class="muted">{} (at most {INTENTS_PER_PAGE} a page, newest first){}</p>"#,
+            if older_page { "Older:" } else { "The newest" },
             rows.len(),
-            summary.join(" · ")
+            summary.join(" · "),
+            if older_page {
+                r#" · <a id="newest" href="/intents">the newest</a>"#
+            } else {
+                ""
+            }
         );
         live += r#"<table id="intents"><tr><th>status</th><th>intent</th><th>requester</th><th>age</th><th>steps</th><th>winner</th><th>request</th></tr>"#;
         for row in rows {
@@ -177,6 +194,13 @@ impl Chrome {
             );
         }
         live += "</table>";
+        if let Some(bookmark) = &shown.older {
+            let _ = write!(
+                live,
+                r#"<p><a id="older" href="/intents?older={}">Older intents →</a></p>"#,
+                percent_encoding::utf8_percent_encode(bookmark, percent_encoding::NON_ALPHANUMERIC)
+            );
+        }
         self.page(Nav::Intents, "Intents", &fixed, &live)
     }
 
@@ -435,7 +459,7 @@ impl Chrome {
                 .then(a.provider.cmp(&b.provider))
         });
         let mut live = format!(
-            "<h1>Reputation</h1><p class=\"muted\">Each provider's reputation after every round, from the reports on the ledger (each holds the reputations before and after its round); all start at {:.2}. {} rounds.</p>",
+            "<h1>Reputation</h1><p class=\"muted\">Each provider's reputation after every round, from the reports on the ledger (each holds the reputations before and after its round); all start at {:.2}. {} rounds, of the newest {ROUNDS_SHOWN} requests.</p>",
             h.initial,
             h.rounds.len()
         );

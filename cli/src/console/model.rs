@@ -230,33 +230,59 @@ async fn job(ledger: &dyn Ledger, id: &str) -> Result<Option<Job>, ConsoleError>
     }
 }
 
-/// Every request, newest first, with its status and progress.
-pub async fn intents(ledger: &dyn Ledger) -> Result<Vec<IntentRow>, ConsoleError> {
-    let requests: Vec<Request> = all(ledger, Chaincode::Oracle, "ListRequests", "").await?;
-    let jobs: Vec<Job> = all(ledger, Chaincode::Planner, "ListJobs", "").await?;
-    let jobs: BTreeMap<&str, &Job> = jobs.iter().map(|j| (j.request_id.as_str(), j)).collect();
-    let mut rows: Vec<IntentRow> = requests
-        .into_iter()
-        .map(|request| {
-            let job = jobs.get(request.id.as_str()).copied();
-            IntentRow {
-                status: IntentStatus::of(&request, job),
-                progress: job.map(|j| {
-                    let done = j
-                        .steps
-                        .iter()
-                        .filter(|s| s.status == StepStatus::Completed)
-                        .count();
-                    (done, j.steps.len())
-                }),
-                request,
-            }
-        })
-        .collect();
-    rows.sort_by(|a, b| {
-        (b.request.created_at, &b.request.id).cmp(&(a.request.created_at, &a.request.id))
-    });
-    Ok(rows)
+/// How many requests a page of the console shows; older ones are a link away.
+pub const INTENTS_PER_PAGE: usize = 50;
+/// How many of the newest requests the reputation history is drawn from.
+pub const ROUNDS_SHOWN: usize = 100;
+
+/// One page of the intents list: the newest first, and the bookmark of the next older page.
+#[derive(Debug)]
+pub struct IntentsPage {
+    pub rows: Vec<IntentRow>,
+    /// `ListNewestRequests`' bookmark for the page after this one; `None` on the last.
+    pub older: Option<String>,
+}
+
+/// The newest requests from `bookmark` on (empty: the newest), one page of `size`.
+async fn newest(
+    ledger: &dyn Ledger,
+    size: usize,
+    bookmark: &str,
+) -> Result<(Vec<Request>, Option<String>), ConsoleError> {
+    let page: Page<Request> = ask(
+        ledger,
+        Chaincode::Oracle,
+        "ListNewestRequests",
+        &[&size.to_string(), bookmark],
+    )
+    .await?;
+    Ok((page.items, Some(page.bookmark).filter(|b| !b.is_empty())))
+}
+
+/// A page of requests, newest first, with their status and progress: one list read and one
+/// GetJob per planned request on it, however long the ledger's history.
+pub async fn intents(ledger: &dyn Ledger, bookmark: &str) -> Result<IntentsPage, ConsoleError> {
+    let (requests, older) = newest(ledger, INTENTS_PER_PAGE, bookmark).await?;
+    let mut rows = Vec::with_capacity(requests.len());
+    for request in requests {
+        let job = match request.status {
+            RequestStatus::Planned => job(ledger, &request.id).await?,
+            _ => None,
+        };
+        rows.push(IntentRow {
+            status: IntentStatus::of(&request, job.as_ref()),
+            progress: job.as_ref().map(|j| {
+                let done = j
+                    .steps
+                    .iter()
+                    .filter(|s| s.status == StepStatus::Completed)
+                    .count();
+                (done, j.steps.len())
+            }),
+            request,
+        });
+    }
+    Ok(IntentsPage { rows, older })
 }
 
 /// The catalog on the ledger, which raw answers are parsed against.
@@ -441,16 +467,19 @@ pub async fn robots(ledger: &dyn Ledger) -> Result<Vec<RobotTypeView>, ConsoleEr
     Ok(views)
 }
 
-/// The standings now, and every provider's reputation after each round: each stored report
-/// holds the reputations before and after its round, so the planned requests in commit order
-/// are the reputations' history.
+/// The standings now, and every provider's reputation after each round of the newest
+/// [`ROUNDS_SHOWN`] requests: each stored report holds the reputations before and after its
+/// round, so the planned requests in commit order are the reputations' history.
 pub async fn reputation(ledger: &dyn Ledger) -> Result<ReputationHistory, ConsoleError> {
     let standings: Vec<ReputationView> =
         ask(ledger, Chaincode::Oracle, "GetReputations", &[]).await?;
-    let planned: Vec<Request> = all(ledger, Chaincode::Oracle, "ListRequests", "PLANNED").await?;
+    let (recent, _) = newest(ledger, ROUNDS_SHOWN, "").await?;
     let mut rounds = Vec::new();
     let mut initial = standings.len() as f64;
-    for request in planned {
+    for request in recent
+        .into_iter()
+        .filter(|r| r.status == RequestStatus::Planned)
+    {
         let shown: RequestWithReport =
             ask(ledger, Chaincode::Oracle, "GetRequest", &[&request.id]).await?;
         let Some(stored) = shown.report else { continue };

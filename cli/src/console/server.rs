@@ -260,6 +260,8 @@ fn page(
 #[derive(Deserialize)]
 struct IntentsQuery {
     submitted: Option<String>,
+    /// The bookmark of an older page (the "older intents" link).
+    older: Option<String>,
 }
 
 async fn intents(State(c): State<Arc<Console>>, Query(q): Query<IntentsQuery>) -> Response {
@@ -267,13 +269,14 @@ async fn intents(State(c): State<Arc<Console>>, Query(q): Query<IntentsQuery>) -
         submitted: q.submitted,
         ..IntentForm::default()
     };
-    intents_with(&c, &form).await
+    intents_with(&c, &form, q.older.as_deref().unwrap_or_default()).await
 }
 
-async fn intents_with(c: &Console, form: &IntentForm) -> Response {
-    let built = model::intents(&*c.ledger)
+/// The intents page from `bookmark` on (empty: the newest).
+async fn intents_with(c: &Console, form: &IntentForm, bookmark: &str) -> Response {
+    let built = model::intents(&*c.ledger, bookmark)
         .await
-        .map(|rows| c.chrome.intents(&rows, now(), form));
+        .map(|shown| c.chrome.intents(&shown, now(), form, !bookmark.is_empty()));
     page(c, Nav::Intents, "Intents", built)
 }
 
@@ -312,7 +315,7 @@ async fn submit(
                 error: Some(format!("the form could not be read: {e}")),
                 ..IntentForm::default()
             };
-            return with_status(StatusCode::BAD_REQUEST, intents_with(&c, &form).await);
+            return with_status(StatusCode::BAD_REQUEST, intents_with(&c, &form, "").await);
         }
     };
     let refuse = |status, error: String| {
@@ -322,7 +325,7 @@ async fn submit(
             submitted: None,
         };
         let c = c.clone();
-        async move { with_status(status, intents_with(&c, &form).await) }
+        async move { with_status(status, intents_with(&c, &form, "").await) }
     };
     if !same_origin(&headers, &c.allowed) {
         return refuse(
