@@ -6,6 +6,9 @@ use skillchain_plan::{Exact, Lcs, Similarity, TfIdf};
 use skillchain_sbert::SbertSimilarity;
 use std::path::Path;
 
+/// The measures of a choice, and why SBERT was left out of it, if it was.
+pub type Chosen = (Vec<Box<dyn Similarity>>, Option<String>);
+
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
 pub enum Method {
     Lcs,
@@ -19,10 +22,7 @@ pub enum Method {
 impl Method {
     /// The measures of this choice, SBERT's pairs remembered (most answers repeat). With `All`,
     /// an SBERT model that cannot be loaded leaves SBERT out, and the second value is why.
-    pub fn similarities(
-        self,
-        sbert_model: &Path,
-    ) -> Result<(Vec<Box<dyn Similarity>>, Option<String>)> {
+    pub fn similarities(self, sbert_model: &Path) -> Result<Chosen> {
         let sbert = || -> Result<Box<dyn Similarity>> {
             Ok(Box::new(Memo::new(SbertSimilarity::load(sbert_model)?)))
         };

@@ -58,7 +58,7 @@ pub fn load_tasks(path: &Path, catalog: &Catalog) -> Result<Tasks, skillchain_rt
             .truth(catalog)
             .map_err(|source| skillchain_rtd::RtdError::Tasks {
                 path: path.to_path_buf(),
-                source,
+                source: Box::new(source),
             })?;
         tasks.insert(task.intent.trim().to_string(), plan);
     }

@@ -27,7 +27,10 @@ pub enum RtdError {
         source: std::io::Error,
     },
     #[error("{}: {source}", .path.display())]
-    Tasks { path: PathBuf, source: TasksError },
+    Tasks {
+        path: PathBuf,
+        source: Box<TasksError>,
+    },
 }
 
 fn list(paths: &[PathBuf]) -> String {
@@ -112,7 +115,7 @@ pub fn read_tasks(path: &Path) -> Result<Vec<Task>, RtdError> {
     })?;
     parse_tasks(&text[..]).map_err(|source| RtdError::Tasks {
         path: path.to_path_buf(),
-        source,
+        source: Box::new(source),
     })
 }
 
