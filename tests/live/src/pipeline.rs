@@ -226,14 +226,24 @@ impl Pipeline {
     pub async fn register_providers(net: &LiveNetwork) {
         let _settings = crate::exclusive().await;
         let oracle_admin = net.client("oracle", "admin").await;
-        crate::submit_settled(
-            &oracle_admin,
-            "oracle",
-            "SetOracleMode",
-            &["report", "", "", ""],
-        )
-        .await
-        .unwrap();
+        // Only when it is not report mode already: every SubmitIntent reads the mode, so a write
+        // of it fails the SubmitIntents of its block (MVCC), and a peer CLI user does not retry.
+        let committee = json(
+            &oracle_admin
+                .evaluate("oracle", "GetCommittee", &[])
+                .await
+                .unwrap(),
+        );
+        if committee["mode"] != "report" {
+            crate::submit_settled(
+                &oracle_admin,
+                "oracle",
+                "SetOracleMode",
+                &["report", "", "", ""],
+            )
+            .await
+            .unwrap();
+        }
         for (provider, model, _) in PROVIDERS {
             crate::submit_settled(
                 &oracle_admin,
