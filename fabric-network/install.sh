@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Builds the pinned Hyperledger Fabric release (v3.1.5) from its official source tarball, the
-# chaincode-as-a-service external builder and Fabric CA v1.5.21, into a cache outside the clone:
+# chaincode-as-a-service external builder, Fabric CA v1.5.21 and Toxiproxy v2.11.0 (the faults
+# between hosts of `network.sh up --hosts --links toxiproxy`: this machine's kernel has no netem),
+# into a cache outside the clone:
 #   ${SKILLCHAIN_FABRIC_HOME:-~/.cache/skillchain/fabric-3.1.5}/bin      peer, orderer, configtxgen, ...
 #   ${SKILLCHAIN_FABRIC_HOME:-~/.cache/skillchain/fabric-3.1.5}/builder  bin/{detect,build,release}
 #   ${SKILLCHAIN_FABRIC_HOME:-~/.cache/skillchain/fabric-3.1.5}/config   the release's sampleconfig/
@@ -14,6 +16,7 @@ set -euo pipefail
 FABRIC_VERSION=3.1.5
 FABRIC_COMMIT=86c1172bec37e6590c6b1ae6f847833df48d65fc
 CA_VERSION=1.5.21
+TOXIPROXY_VERSION=2.11.0
 
 here=$(cd "$(dirname "$0")" && pwd)
 home=${SKILLCHAIN_FABRIC_HOME:-$HOME/.cache/skillchain/fabric-$FABRIC_VERSION}
@@ -71,6 +74,26 @@ else
     -o "$home/bin/" ./cmd/fabric-ca-server ./cmd/fabric-ca-client)
   rm -rf "$cawork"
   ca_built || fail "fabric-ca-server was built but does not report version $CA_VERSION"
+  say "  done in $((SECONDS - t)) s"
+fi
+toxiproxy_built() {
+  [ -x "$home/bin/toxiproxy-server" ] && [ -x "$home/bin/toxiproxy-cli" ] &&
+    "$home/bin/toxiproxy-server" -version 2>/dev/null | grep -q "$TOXIPROXY_VERSION"
+}
+if toxiproxy_built; then
+  say "Toxiproxy v$TOXIPROXY_VERSION already built (skipped)"
+else
+  say "building toxiproxy-server and toxiproxy-cli v$TOXIPROXY_VERSION (Go module proxy; ~1 min)"
+  t=$SECONDS
+  dir=$(go mod download -json "github.com/Shopify/toxiproxy/v2@v$TOXIPROXY_VERSION" | sed -n 's/^\s*"Dir": "\(.*\)",$/\1/p')
+  [ -d "$dir" ] || fail "go mod download github.com/Shopify/toxiproxy/v2@v$TOXIPROXY_VERSION gave no module folder"
+  (cd "$dir" && GOFLAGS="-mod=readonly -buildvcs=false" go build \
+    -ldflags "-X github.com/Shopify/toxiproxy/v2.Version=$TOXIPROXY_VERSION" \
+    -o "$home/bin/toxiproxy-server" ./cmd/server &&
+    GOFLAGS="-mod=readonly -buildvcs=false" go build \
+    -ldflags "-X github.com/Shopify/toxiproxy/v2.Version=$TOXIPROXY_VERSION" \
+    -o "$home/bin/toxiproxy-cli" ./cmd/cli)
+  toxiproxy_built || fail "toxiproxy-server was built but does not report version $TOXIPROXY_VERSION"
   say "  done in $((SECONDS - t)) s"
 fi
 say "ready: $home (took $((SECONDS - started)) s)"

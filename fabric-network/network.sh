@@ -5,8 +5,14 @@
 # identities.conf; state (crypto, ledgers, logs, pid files) goes to $SKILLCHAIN_NETWORK_DIR
 # (default out/network in the clone). Binaries: fabric-network/install.sh.
 #
-#   network.sh up [--bft] [--batch-timeout DURATION] [--request-timeout SECONDS]
+#   network.sh up [--bft] [--hosts [--links toxiproxy]] [--batch-timeout DURATION] [--request-timeout SECONDS]
 #                                                      from nothing to a deployed channel
+#                                                      (--hosts: each host of topology.conf a
+#                                                      network namespace, lib/hosts.sh; root;
+#                                                      --links toxiproxy: every link into a host
+#                                                      through Toxiproxy, lib/links.sh)
+#   network.sh link HOST|all latency MS [JITTER] | bandwidth KB/S | cut | heal | clear | show
+#                                                      the links into a host (--links toxiproxy)
 #   network.sh down                                    stop what up started, remove its state
 #   network.sh status                                  what runs, what is committed
 #   network.sh deploy                                  (re)deploy changed chaincode servers
@@ -16,6 +22,8 @@
 #   network.sh stop NODE | start NODE                  one node, e.g. to test a failure
 #   network.sh render NODE                             what NODE runs (command line, environment;
 #                                                      secrets redacted), without starting it
+#   network.sh exec [--host HOST] -- COMMAND...        COMMAND where the host names resolve (on
+#                                                      hosts; in HOST's namespace with --host)
 #
 # The Rust programs (chaincode servers, the CLI that registers the fleet) are built with cargo's
 # $SKILLCHAIN_CARGO_PROFILE (default release; the tests use dev, which they have built already).
@@ -35,7 +43,21 @@ umask 077
 . "$FN_DIR/lib/channel.sh"
 . "$FN_DIR/lib/deploy.sh"
 . "$FN_DIR/lib/nodes.sh"
+. "$FN_DIR/lib/hosts.sh"
+. "$FN_DIR/lib/links.sh"
 load_topology
+# On hosts every command runs in a private mount namespace where $NET/hosts is /etc/hosts, so
+# that it and every tool it runs (peer CLI, fabric-ca-client, curl) dial host names.
+# (render and logs read files only.)
+if on_hosts || { [ "${1:-}" = up ] && [[ " $* " == *" --hosts "* ]]; }; then
+  case "${1:-}" in
+    render|logs|'') ;;
+    *)
+      in_hosts_view bash "$0" "$@"
+      # up and down remove $NET/hosts, which must not be mounted here then.
+      case "$1" in up|down) leave_hosts_view ;; *) on_hosts && mount_hosts_view ;; esac ;;
+  esac
+fi
 
 started=$SECONDS
 phase() { printf '[network %4ds] %s\n' "$((SECONDS - started))" "$*"; }
@@ -47,17 +69,6 @@ require_binaries() {
   done
   [ -x "$FABRIC_HOME/builder/bin/detect" ] || fail "missing the ccaas builder in $FABRIC_HOME/builder: run bash fabric-network/install.sh first"
   command -v cargo >/dev/null || fail "cargo is needed to build the chaincode servers"
-}
-
-all_nodes() { nodes_of ca; nodes_of orderer; nodes_of peer; nodes_of chaincode; }
-
-node_ports() {
-  local n=$1
-  echo "${HOST[$n]}:${PORT[$n]}"
-  [ -n "${OPS[$n]:-}" ] && echo "${HOST[$n]}:${OPS[$n]}"
-  [ -n "${ADMIN[$n]:-}" ] && echo "${HOST[$n]}:${ADMIN[$n]}"
-  [ -n "${CC[$n]:-}" ] && echo "${HOST[$n]}:${CC[$n]}"
-  return 0
 }
 
 # The paper's fleet (plan/catalog/skillchain-rtd.json), registered by the fleet admin.
@@ -87,16 +98,19 @@ stop_all() {
 }
 
 cmd_up() {
-  local batch_timeout=100ms mode=raft request_timeout=600
+  local batch_timeout=100ms mode=raft request_timeout=600 hosts=0 links=direct
   while [ $# -gt 0 ]; do
     case "$1" in
       --bft) mode=bft ;;
+      --hosts) hosts=1 ;;
+      --links) [ "${2:-}" = toxiproxy ] || fail "--links takes toxiproxy (the default: hosts linked directly)"; links=$2; shift ;;
       --batch-timeout) [ $# -gt 1 ] || fail "--batch-timeout needs a duration (e.g. 100ms, 2s)"; batch_timeout=$2; shift ;;
       --request-timeout) [ $# -gt 1 ] || fail "--request-timeout needs whole seconds (e.g. 600)"; request_timeout=$2; shift ;;
-      *) fail "up: unknown option '$1' (--bft, --batch-timeout DURATION, --request-timeout SECONDS)" ;;
+      *) fail "up: unknown option '$1' (--bft, --hosts, --links toxiproxy, --batch-timeout DURATION, --request-timeout SECONDS)" ;;
     esac
     shift
   done
+  [ "$links" = direct ] || [ "$hosts" = 1 ] || fail "--links toxiproxy routes the links between hosts: it needs --hosts"
   [[ "$batch_timeout" =~ ^[0-9]+(ms|s)$ ]] || fail "--batch-timeout '$batch_timeout': give milliseconds or seconds, e.g. 100ms or 2s"
   [[ "$request_timeout" =~ ^[1-9][0-9]{0,5}$ ]] || fail "--request-timeout '$request_timeout': give whole seconds, 1 to 604800"
   require_binaries
@@ -104,15 +118,30 @@ cmd_up() {
   for n in $(all_nodes); do
     running_pid "$n" >/dev/null && fail "the network in $NET is already up ($n runs): network.sh down first"
   done
+  ! on_hosts || fail "$NET holds a network on hosts: network.sh down first (it removes the namespaces too)"
   rm -rf "$NET"
   mkdir -p "$NET/logs" "$NET/pids"
   echo "$mode" >"$NET/consensus"
   # The chaincode servers' settings (every server of the channel must have the same).
   echo "SKILLCHAIN_REQUEST_TIMEOUT_SECONDS=$request_timeout" >"$NET/chaincode.env"
+  if [ "$hosts" = 1 ]; then
+    trap 'echo "network.sh: up --hosts failed; network.sh down removes what it made" >&2' EXIT
+    phase "hosts: $(hosts_list | wc -l) network namespaces on bridge $HOSTS_BRIDGE ($HOSTS_SUBNET.0/24)"
+    hosts_up
+    use_host_names
+    if [ "$links" = toxiproxy ]; then
+      phase "Toxiproxy: every link into a host through its listeners (API $TOXIPROXY_API)"
+      links_up
+    fi
+    write_hosts_files
+    write_org_hosts
+    mount_hosts_view
+    hosts_list | while read -r h; do echo "  $h $(host_address "$h")$(! links_proxied || echo ", reached at $(host_proxy_address "$h")")"; done
+  fi
   local hp
   for n in $(all_nodes); do
     for hp in $(node_ports "$n"); do
-      port_taken "${hp%:*}" "${hp##*:}" && fail "port $hp of $n is already taken by another process: free it or change $n in $TOPOLOGY"
+      port_taken "$(real_address "${hp%:*}")" "${hp##*:}" && fail "port $hp of $n is already taken by another process: free it or change $n in $TOPOLOGY"
     done
   done
   trap 'echo "network.sh: up failed; stopping what it started (state kept in $NET for inspection; network.sh down removes it)" >&2; stop_all >&2' EXIT
@@ -133,8 +162,11 @@ cmd_up() {
 
 cmd_down() {
   stop_all
+  links_down
+  local hosts=""
+  if on_hosts || [ -n "$(hosts_left)" ]; then hosts_down; hosts=", its hosts' namespaces, veths, bridge and hosts files"; fi
   rm -rf "$NET"
-  phase "down: nothing of the network runs; $NET removed"
+  phase "down: nothing of the network runs; $NET removed$hosts"
 }
 
 cmd_status() {
@@ -211,6 +243,21 @@ cmd_render() {
   render_node "$1"
 }
 
+# COMMAND where the network's host names resolve (it runs in this script's private mount
+# namespace, $NET/hosts over /etc/hosts), or with --host HOST inside that host's namespace.
+cmd_exec() {
+  local host=""
+  if [ "${1:-}" = --host ]; then
+    [ $# -gt 1 ] || fail "exec --host needs a host: one of $(hosts_list | tr '\n' ' ')"
+    host=$2; shift 2
+    hosts_list | grep -qx "$host" || fail "exec: no host '$host' in this network: $(hosts_list | tr '\n' ' ')"
+  fi
+  [ "${1:-}" = -- ] && shift
+  [ $# -gt 0 ] || fail "usage: network.sh exec [--host HOST] -- COMMAND..."
+  if [ -n "$host" ]; then exec ip netns exec "$host" "$@"; fi
+  exec "$@"
+}
+
 cmd_stop() {
   known_node "${1:-}"
   stop_node "$1"
@@ -227,5 +274,7 @@ case "${1:-}" in
   start) shift; cmd_start "$@" ;;
   stop) shift; cmd_stop "$@" ;;
   render) shift; cmd_render "$@" ;;
-  *) sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
+  exec) shift; cmd_exec "$@" ;;
+  link) shift; cmd_link "$@" ;;
+  *) sed -n '2,32p' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
 esac

@@ -2,7 +2,8 @@
 # `network.sh render NODE` on a topology of its own, no network and no Fabric binaries: a peer's
 # launcher with its listen address from the topology, a CA's first start with the registrar's
 # secret redacted, a secret of the chaincode servers' environment redacted, nothing written to
-# the state folder, and an unknown node refused naming the nodes there are.
+# the state folder, on hosts the node by its host's name in its host's namespace, and an unknown
+# node refused naming the nodes there are.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 fail() { echo "FAILED: $*" >&2; exit 1; }
@@ -34,6 +35,14 @@ out=$(render oracle) || fail "render oracle failed"
 grep -qx 'export SKILLCHAIN_REQUEST_TIMEOUT_SECONDS=600' <<<"$out" || fail "no chaincode environment in: $out"
 grep -qx 'export SKILLCHAIN_API_TOKEN=<redacted>' <<<"$out" || fail "a token is not redacted in: $out"
 ! grep -q hunter2 <<<"$out" || fail "a secret is printed: $out"
+
+# On hosts (a state folder with a hosts file): the node binds its host's name and runs inside
+# its host's network namespace.
+printf '10.77.0.12 fleet.skillchain.test\n' >"$work/net/hosts"
+out=$(render peer0.fleet) || fail "render peer0.fleet on hosts failed"
+grep -qx 'export CORE_PEER_LISTENADDRESS=fleet.skillchain.test:27051' <<<"$out" || fail "no listen address by host name in: $out"
+grep -qx "exec ip netns exec fleet.skillchain.test \"$work/no-fabric/bin/peer\" node start" <<<"$out" || fail "not run on its host in: $out"
+rm "$work/net/hosts"
 
 if err=$(render nowhere 2>&1); then fail "an unknown node was rendered: $err"; fi
 grep -q "unknown node 'nowhere': one of .*peer0.fleet" <<<"$err" || fail "unclear refusal of an unknown node: $err"

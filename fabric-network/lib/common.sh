@@ -19,7 +19,7 @@ NODE_LOGGING_FORMAT='%{time:2006-01-02 15:04:05.000 MST} [%{module}] %{shortfunc
 NODE_LOGGING_SPEC='info:grpc,comm.grpc.server,gossip=warning'
 
 declare -A MSP_OF=([orderer]=OrdererMSP [fleet]=FleetMSP [users]=UsersMSP [oracle]=OracleMSP)
-declare -A KIND NODE_ORG HOST PORT OPS CC ADMIN WHEN STATE
+declare -A KIND NODE_ORG HOST PORT OPS CC ADMIN WHEN STATE NET_HOST
 NODES=()
 
 # The build's own umask: network.sh's 077 is for the network's state, not for target/.
@@ -50,10 +50,24 @@ load_topology() {
         admin=*) ADMIN[$name]=${kv#admin=} ;;
         when=*) WHEN[$name]=${kv#when=} ;;
         state=*) STATE[$name]=${kv#state=} ;;
+        host=*) NET_HOST[$name]=${kv#host=} ;;
         *) fail "$TOPOLOGY line $n: unknown setting '$kv' of node $name" ;;
       esac
     done
   done < "$TOPOLOGY"
+  if on_hosts; then use_host_names; fi
+}
+
+# Whether this network runs on hosts (`up --hosts`, lib/hosts.sh): its hosts file says so.
+on_hosts() { [ -f "$NET/hosts" ]; }
+
+# On hosts every node's address is its host's name (on loopback: the topology's address).
+use_host_names() {
+  local n
+  for n in "${NODES[@]}"; do
+    [ -n "${NET_HOST[$n]:-}" ] || fail "$TOPOLOGY: node $n names no host (host=NAME), which up --hosts needs"
+    HOST[$n]=${NET_HOST[$n]}
+  done
 }
 
 # The consensus the network was brought up with: raft (default) or bft.
@@ -68,6 +82,18 @@ nodes_of() {
     [ "${WHEN[$n]:-}" = bft ] && [ "$mode" != bft ] && continue
     echo "$n"
   done
+}
+
+# Every node this network runs, and each listener of node $1 as host:port.
+all_nodes() { nodes_of ca; nodes_of orderer; nodes_of peer; nodes_of chaincode; }
+
+node_ports() {
+  local n=$1
+  echo "${HOST[$n]}:${PORT[$n]}"
+  [ -n "${OPS[$n]:-}" ] && echo "${HOST[$n]}:${OPS[$n]}"
+  [ -n "${ADMIN[$n]:-}" ] && echo "${HOST[$n]}:${ADMIN[$n]}"
+  [ -n "${CC[$n]:-}" ] && echo "${HOST[$n]}:${CC[$n]}"
+  return 0
 }
 
 # The peer an org's clients talk to: its own first peer, else (the oracle org runs none) the
@@ -110,6 +136,8 @@ port_taken() { (exec 3<>"/dev/tcp/$1/$2") 2>/dev/null; }
 start_node() {
   local name=$1 listen=$2 host port log i
   host=${listen%:*}; port=${listen##*:}
+  # On hosts the name may lead to a Toxiproxy listener: the node itself listens at its host's.
+  if on_hosts; then host=$(host_address "$host"); fi
   if running_pid "$name" >/dev/null; then return 0; fi
   port_taken "$host" "$port" && fail "cannot start $name: $listen is already taken by another process (change its port in $TOPOLOGY)"
   log=$(log_file "$name")

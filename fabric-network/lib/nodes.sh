@@ -32,7 +32,7 @@ export FABRIC_CA_SERVER_OPERATIONS_TLS_KEY_FILE="$tls/server.key"
 export FABRIC_CA_SERVER_OPERATIONS_TLS_CLIENTCERTREQUIRED=true
 export FABRIC_CA_SERVER_OPERATIONS_TLS_CLIENTCACERTFILES="${STATE[$ca]}/ca-cert.pem"
 # --address: it would listen on every interface by default.
-exec "$FABRIC_BIN/fabric-ca-server" start --home "${STATE[$ca]}" \\
+exec $(on_host_prefix "$ca")"$FABRIC_BIN/fabric-ca-server" start --home "${STATE[$ca]}" \\
   --tls.enabled --tls.certfile "$tls/server.crt" --tls.keyfile "$tls/server.key" \\
   --address ${HOST[$ca]} --port ${PORT[$ca]} \\
   --operations.listenaddress ${HOST[$ca]}:${OPS[$ca]} \\
@@ -86,7 +86,7 @@ export ORDERER_ADMIN_TLS_CERTIFICATE="$d/tls/server.crt"
 export ORDERER_ADMIN_TLS_PRIVATEKEY="$d/tls/server.key"
 export ORDERER_ADMIN_TLS_CLIENTAUTHREQUIRED=true
 export ORDERER_ADMIN_TLS_CLIENTROOTCAS="[$d/tls/ca.crt]"
-exec "$FABRIC_BIN/orderer"
+exec $(on_host_prefix "$o")"$FABRIC_BIN/orderer"
 RUN
 }
 
@@ -128,7 +128,7 @@ export CORE_OPERATIONS_TLS_CLIENTROOTCAS_FILES="$d/tls/ca.crt"
 export CHAINCODE_AS_A_SERVICE_BUILDER_CONFIG="\$(cat "$d/tls/ccaas-builder.json")"
 export CORE_PEER_FILESYSTEMPATH="${STATE[$p]}/ledger"
 export CORE_LEDGER_SNAPSHOTS_ROOTDIR="${STATE[$p]}/snapshots"
-exec "$FABRIC_BIN/peer" node start
+exec $(on_host_prefix "$p")"$FABRIC_BIN/peer" node start
 RUN
 }
 
@@ -144,7 +144,7 @@ export CHAINCODE_TLS_CERT="$(org_dir fleet)/chaincode/$cc/tls/server.crt"
 export CHAINCODE_TLS_KEY="$(org_dir fleet)/chaincode/$cc/tls/server.key"
 export CHAINCODE_CLIENT_CA_CERT="$(org_dir fleet)/chaincode/clients.pem"
 $(sed 's/^/export /' "$NET/chaincode.env" 2>/dev/null)
-exec "$bin"
+exec $(on_host_prefix "$cc")"$bin"
 RUN
 }
 

@@ -1,16 +1,27 @@
 #!/usr/bin/env bash
 # One life of a real network, checked from the outside with the peer CLI:
-#   tests/live/network.sh raft|bft [-- COMMAND...]
-# brings the network up (`--bft`: four SmartBFT orderers), checks as a Fabric user would that the
-# catalog reads the same from both orgs and that an intent commits, runs COMMAND against it (the
-# Rust end-to-end tests), then takes it down and checks that no process it started still runs.
+#   tests/live/network.sh raft|bft [--hosts] [-- COMMAND...]
+# brings the network up (`--bft`: four SmartBFT orderers; `--hosts`: every host of the topology
+# in a network namespace of its own, reached by name only), checks as a Fabric user would that
+# the catalog reads the same from both orgs and that an intent commits, runs COMMAND against it
+# (the Rust end-to-end tests; on hosts where the host names resolve), then takes it down and
+# checks that no process it started still runs (and, on hosts, that no namespace, veth, bridge or
+# hosts file is left).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-mode=${1:?usage: tests/live/network.sh raft|bft [-- COMMAND...]}; shift
+usage="usage: tests/live/network.sh raft|bft [--hosts] [-- COMMAND...]"
+mode=${1:?$usage}; shift
+hosts=0
+[ "${1:-}" = --hosts ] && { hosts=1; shift; }
 [ "${1:-}" = -- ] && shift
 NET=${SKILLCHAIN_NETWORK_DIR:?set SKILLCHAIN_NETWORK_DIR to the state folder the test network may use}
-# The network scripts' helpers, for `alive PID` (running, not a zombie).
+# The network scripts' helpers, for `alive PID` (running, not a zombie), and the hosts' (lib/hosts.sh).
 . fabric-network/lib/common.sh
+. fabric-network/lib/hosts.sh
+. fabric-network/lib/links.sh
+# On hosts this script and COMMAND see the host names ($NET/hosts over /etc/hosts, after up), in
+# a mount namespace of their own.
+[ "$hosts" = 0 ] || in_hosts_view bash "$0" "$mode" --hosts -- "$@"
 # exposed_secrets DIR: the network's secrets that anyone but their owner could read.
 . tests/live/secrets.sh
 step() { printf '\n--- live network (%s): %s\n' "$mode" "$*"; }
@@ -19,11 +30,32 @@ fail() { echo "FAILED ($mode): $*" >&2; exit 1; }
 # Requests expire after 30 s, so that a test can watch one expire (tests/live/tests/providers.rs).
 up_flags=(--request-timeout 30)
 [ "$mode" = bft ] && up_flags+=(--bft)
+[ "$hosts" = 1 ] && up_flags+=(--hosts)
 step "network.sh up ${up_flags[*]}"
 t=$SECONDS
+trap 'bash fabric-network/network.sh down >/dev/null 2>&1 || true' EXIT
 bash fabric-network/network.sh up "${up_flags[@]}"
 echo "up took $((SECONDS - t)) s"
-trap 'bash fabric-network/network.sh down >/dev/null 2>&1 || true' EXIT
+load_topology
+if [ "$hosts" = 1 ]; then
+  mount_hosts_view
+  step "every node listens on its host's address, by name, and nothing on loopback"
+  on_own_host() {
+    local n=$1 want; want=$(host_address "${HOST[$n]}")
+    [ "$(getent hosts "${HOST[$n]}" | cut -d' ' -f1)" = "$(address_for "${HOST[$n]}" -)" ] || fail "${HOST[$n]} does not resolve to $(address_for "${HOST[$n]}" -)"
+    ip netns exec "${HOST[$n]}" ss -Htln "sport = :${PORT[$n]}" | grep -q "$want:${PORT[$n]}" ||
+      fail "$n does not listen on $want:${PORT[$n]} in namespace ${HOST[$n]}: $(ip netns exec "${HOST[$n]}" ss -Htln)"
+    ! ss -Htln "sport = :${PORT[$n]}" | grep -q . || fail "something listens on port ${PORT[$n]} of $n in the root namespace"
+  }
+  for n in $(nodes_of ca) $(nodes_of orderer) $(nodes_of peer) $(nodes_of chaincode); do on_own_host "$n"; done
+  for h in $(hosts_list); do
+    ! ip netns exec "$h" ss -Htln | grep -q '127\.0\.0\.1' || fail "something listens on loopback on $h: $(ip netns exec "$h" ss -Htln)"
+    ! ip -n "$h" route | grep -q default || fail "host $h has a default route"
+  done
+  echo "$(hosts_list | wc -l) hosts, each node on its own: $(hosts_list | tr '\n' ' ')"
+  san=$(openssl x509 -noout -ext subjectAltName -in "$(node_dir "$(gateway_peer_of users)")/tls/server.crt")
+  grep -q "DNS:${HOST[$(gateway_peer_of users)]}" <<<"$san" || fail "the TLS certificate of $(gateway_peer_of users) does not name its host: $san"
+fi
 
 check_private() {
   local listed
@@ -84,7 +116,6 @@ tls_only() {
   [ "$code" != 000 ] || fail "$name did not answer a client with a certificate of its org"
   echo "$name: refuses plaintext and clients without a certificate, answers its org's ($code)"
 }
-load_topology
 peer_tls=$(node_dir "$(gateway_peer_of fleet)")/tls
 for cc in $(nodes_of chaincode); do
   tls_only "chaincode server $cc" "https://${HOST[$cc]}:${PORT[$cc]}/" "$(org_ca_cert fleet)" "$peer_tls/server.crt" "$peer_tls/server.key"
@@ -128,3 +159,6 @@ done
 [ -z "$left" ] || fail "still running after down:$left"
 [ ! -e "$NET" ] || fail "down left $NET behind"
 echo "no process of the network is left ($(wc -w <<<"$pids") stopped)"
+left=$(hosts_left)
+[ -z "$left" ] || fail "down left of the hosts: $left"
+[ "$hosts" = 0 ] || echo "no namespace, veth, bridge or hosts file of the hosts is left"

@@ -171,6 +171,37 @@ impl LiveNetwork {
         assert!(status.success(), "network.sh {args:?} failed ({status})");
     }
 
+    /// Each org's host when the network runs on hosts (`network.sh up --hosts` writes
+    /// `org-hosts`), and `root`: the root namespace's address on the hosts' bridge. Empty on
+    /// loopback.
+    fn org_hosts(&self) -> BTreeMap<String, String> {
+        let text = std::fs::read_to_string(self.dir.join("org-hosts")).unwrap_or_default();
+        text.lines()
+            .filter(|l| !l.starts_with('#'))
+            .filter_map(|l| l.split_once(' '))
+            .map(|(org, host)| (org.to_string(), host.trim().to_string()))
+            .collect()
+    }
+
+    /// The host (network namespace) `org`'s programs run on, when the network runs on hosts.
+    pub fn host_of(&self, org: &str) -> Option<String> {
+        self.org_hosts().remove(org).filter(|_| org != "root")
+    }
+
+    /// Where a program of this process's namespace listens so that every host reaches it: the
+    /// root namespace's address on the hosts' bridge, or loopback.
+    pub fn local_address(&self) -> String {
+        self.org_hosts()
+            .remove("root")
+            .unwrap_or_else(|| "127.0.0.1".into())
+    }
+
+    /// `program` as a command that runs on `org`'s host (`ip netns exec HOST`, which execs it:
+    /// the child's pid is the program's), or here on loopback.
+    pub fn command_on(&self, org: &str, program: &Path) -> std::process::Command {
+        command_on(self.host_of(org).as_deref(), program)
+    }
+
     /// The log of node `name` (as topology.conf names it).
     pub fn log(&self, name: &str) -> String {
         let path = self.dir.join("logs").join(format!("{name}.log"));
@@ -302,6 +333,18 @@ pub fn free_port() -> u16 {
         .port()
 }
 
+/// `program` on `host` (a network namespace of `network.sh up --hosts`), or here.
+pub fn command_on(host: Option<&str>, program: &Path) -> std::process::Command {
+    match host {
+        Some(host) => {
+            let mut command = std::process::Command::new("ip");
+            command.args(["netns", "exec", host]).arg(program);
+            command
+        }
+        None => std::process::Command::new(program),
+    }
+}
+
 /// A child process the test started; stopped by its PID (SIGTERM, then SIGKILL after `grace`)
 /// when [`Service::stop`] is called or the value is dropped.
 pub struct Service {
@@ -313,13 +356,19 @@ pub struct Service {
 impl Service {
     /// Starts `program args`, its output appended to `log`.
     pub fn start(name: &str, program: &Path, args: &[&str], log: &Path) -> Service {
+        let mut command = std::process::Command::new(program);
+        command.args(args);
+        Service::spawn(name, command, log)
+    }
+
+    /// Starts `command`, its output appended to `log`.
+    pub fn spawn(name: &str, mut command: std::process::Command, log: &Path) -> Service {
         let out = std::fs::File::create(log).expect("a log file");
-        let child = std::process::Command::new(program)
-            .args(args)
+        let child = command
             .stdout(out.try_clone().unwrap())
             .stderr(out)
             .spawn()
-            .unwrap_or_else(|e| panic!("cannot start {name} ({}): {e}", program.display()));
+            .unwrap_or_else(|e| panic!("cannot start {name} ({command:?}): {e}"));
         Service {
             name: name.into(),
             child,
@@ -331,10 +380,15 @@ impl Service {
         self.child.id()
     }
 
-    /// Waits until it accepts connections on `port`, or panics with its log.
+    /// Waits until it accepts connections on loopback `port`, or panics with its log.
     pub async fn wait_listening(&mut self, port: u16) {
+        self.wait_listening_on("127.0.0.1", port).await
+    }
+
+    /// Waits until it accepts connections on `address:port`, or panics with its log.
+    pub async fn wait_listening_on(&mut self, address: &str, port: u16) {
         for _ in 0..300 {
-            if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
+            if std::net::TcpStream::connect((address, port)).is_ok() {
                 return;
             }
             if let Some(status) = self.child.try_wait().unwrap() {

@@ -1,7 +1,10 @@
 //! The pipeline's programs as processes on the live network: stand-in providers (three benign,
 //! one adversarial), the oracle daemon as oracle1, one robot DApp per robot, all stopped by PID.
+//! On hosts (`network.sh up --hosts`) each runs where its org would: the daemons on the oracle
+//! org's host, the DApps on the fleet's (in their network namespaces), the stand-ins (the LLM
+//! vendors, outside every org) here, on the root namespace's address on the hosts' bridge.
 
-use crate::{binary, free_port, tasks_path, LiveNetwork, Service};
+use crate::{binary, command_on, free_port, tasks_path, LiveNetwork, Service};
 use serde_json::Value;
 use skillchain_client::FabricClient;
 use std::path::PathBuf;
@@ -107,6 +110,8 @@ pub struct Pipeline {
     /// (oracle identity, its config file)
     configs: Vec<(String, std::path::PathBuf)>,
     daemon_runs: usize,
+    /// The oracle org's host, where the daemons run (on hosts).
+    oracle_host: Option<String>,
 }
 
 impl Pipeline {
@@ -125,9 +130,10 @@ impl Pipeline {
         let tasks_file = tasks_path();
         let mut stand_ins = Vec::new();
         let mut providers_toml = String::new();
+        let address = net.local_address();
         for (provider, model, persona) in PROVIDERS {
             let port = free_port();
-            let listen = format!("127.0.0.1:{port}");
+            let listen = format!("{address}:{port}");
             let mut args = vec![
                 "stand-in",
                 "--listen",
@@ -150,10 +156,10 @@ impl Pipeline {
                 &args,
                 &dir.path().join(format!("{provider}.log")),
             );
-            s.wait_listening(port).await;
+            s.wait_listening_on(&address, port).await;
             stand_ins.push(s);
             providers_toml += &format!(
-                "[[providers]]\nname = \"{provider}\"\nmodel = \"{model}\"\nbase_url = \"http://127.0.0.1:{port}/v1\"\ntimeout_ms = 5000\n\n"
+                "[[providers]]\nname = \"{provider}\"\nmodel = \"{model}\"\nbase_url = \"http://{address}:{port}/v1\"\ntimeout_ms = 5000\n\n"
             );
         }
         let oracles = if setup.oracles.is_empty() {
@@ -184,6 +190,7 @@ impl Pipeline {
             daemons: Vec::new(),
             configs,
             daemon_runs: 0,
+            oracle_host: net.host_of("oracle"),
         };
         for robot in ROBOTS {
             let mut args = setup.robot_args.clone();
@@ -211,10 +218,11 @@ impl Pipeline {
             "5s",
         ];
         args.extend(extra.iter().map(String::as_str));
-        Service::start(
+        let mut command = net.command_on("fleet", &binary("robot-dapp"));
+        command.args(args);
+        Service::spawn(
             robot,
-            &binary("robot-dapp"),
-            &args,
+            command,
             &self.dir.path().join(format!("{robot}.log")),
         )
     }
@@ -283,12 +291,9 @@ impl Pipeline {
             .dir
             .path()
             .join(format!("{oracle}.run{}.log", self.daemon_runs));
-        Service::start(
-            &format!("oracle daemon {oracle}"),
-            &binary("skillchain-oracle"),
-            &["run", "--config", config.to_str().unwrap()],
-            &log,
-        )
+        let mut command = command_on(self.oracle_host.as_deref(), &binary("skillchain-oracle"));
+        command.args(["run", "--config", config.to_str().unwrap()]);
+        Service::spawn(&format!("oracle daemon {oracle}"), command, &log)
     }
 
     /// The stand-in of `provider`.

@@ -1,0 +1,77 @@
+//! Every org's programs where the network puts them, and the pipeline across them: on hosts
+//! (`network.sh up --hosts`, which tests/run runs this on) the oracle daemon runs in the oracle
+//! org's host's network namespace and each robot DApp in the fleet's, reaching the peers by host
+//! name over the hosts' bridge; on loopback all of them run here. Three SkillChain-RTD intents
+//! are planned with their ground truth and executed to the end.
+
+use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline};
+use skillchain_live::LiveNetwork;
+use std::os::unix::fs::MetadataExt;
+use std::time::Duration;
+
+/// The network namespace of process `pid`, as the inode of its nsfs file.
+fn netns_of(pid: u32) -> u64 {
+    std::fs::metadata(format!("/proc/{pid}/ns/net"))
+        .unwrap_or_else(|e| panic!("the network namespace of {pid}: {e}"))
+        .ino()
+}
+
+/// The namespace `host` names (`ip netns add` keeps it at /run/netns/HOST), or this process's.
+fn netns_named(host: Option<&str>) -> u64 {
+    match host {
+        Some(host) => std::fs::metadata(format!("/run/netns/{host}"))
+            .unwrap_or_else(|e| panic!("no namespace of host {host}: {e}"))
+            .ino(),
+        None => netns_of(std::process::id()),
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn intents_are_planned_and_executed_with_each_org_on_its_own_host() {
+    let net = LiveNetwork::get();
+    let (oracle_host, fleet_host) = (net.host_of("oracle"), net.host_of("fleet"));
+    assert_eq!(
+        oracle_host.is_some(),
+        fleet_host.is_some(),
+        "org-hosts names some orgs' hosts only"
+    );
+    Pipeline::register_providers(&net).await;
+    let mut pipeline = Pipeline::start(&net, &[]).await;
+    let daemon = &pipeline.daemons[0];
+    assert_eq!(
+        netns_of(daemon.pid()),
+        netns_named(oracle_host.as_deref()),
+        "the daemon is not on the oracle org's host {oracle_host:?}"
+    );
+    for robot in &pipeline.robots {
+        assert_eq!(
+            netns_of(robot.pid()),
+            netns_named(fleet_host.as_deref()),
+            "{} is not on the fleet's host {fleet_host:?}",
+            robot.name
+        );
+    }
+    if let (Some(oracle), Some(fleet)) = (&oracle_host, &fleet_host) {
+        assert_ne!(oracle, fleet, "the oracle org and the fleet share a host");
+        println!("the daemon runs on {oracle}, the robot DApps on {fleet}");
+    }
+
+    let user = net.client("users", "user1").await;
+    let work = tasks(3);
+    let mut ids = Vec::new();
+    for (intent, _) in &work {
+        ids.push(submit(&user, intent).await);
+    }
+    for (id, (intent, truth)) in ids.iter().zip(&work) {
+        let job = finished_job(&user, id, Duration::from_secs(120), &pipeline.logs()).await;
+        let request = json(&user.evaluate("oracle", "GetRequest", &[id]).await.unwrap());
+        assert_eq!(request["plan"], truth.as_str(), "{intent}: the committed plan");
+        let steps = job["steps"].as_array().unwrap();
+        assert_eq!(steps.len(), truth.split(';').count(), "{job}");
+        assert!(
+            steps.iter().all(|s| s["status"] == "COMPLETED"),
+            "{intent}: {job}"
+        );
+    }
+    pipeline.stop();
+}
