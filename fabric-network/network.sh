@@ -51,11 +51,11 @@ load_topology
 # (render and logs read files only.)
 if on_hosts || { [ "${1:-}" = up ] && [[ " $* " == *" --hosts "* ]]; }; then
   case "${1:-}" in
-    render|logs|'') ;;
+    render|logs|up|'') ;;
     *)
       in_hosts_view bash "$0" "$@"
-      # up and down remove $NET/hosts, which must not be mounted here then.
-      case "$1" in up|down) leave_hosts_view ;; *) on_hosts && mount_hosts_view ;; esac ;;
+      # down removes $NET/hosts, which must not be mounted here then. (up makes its view itself.)
+      case "$1" in down) leave_hosts_view ;; *) on_hosts && mount_hosts_view ;; esac ;;
   esac
 fi
 
@@ -98,7 +98,7 @@ stop_all() {
 }
 
 cmd_up() {
-  local batch_timeout=100ms mode=raft request_timeout=600 hosts=0 links=direct
+  local batch_timeout=100ms mode=raft request_timeout=600 hosts=0 links=direct args=("$@")
   while [ $# -gt 0 ]; do
     case "$1" in
       --bft) mode=bft ;;
@@ -115,19 +115,27 @@ cmd_up() {
   [[ "$request_timeout" =~ ^[1-9][0-9]{0,5}$ ]] || fail "--request-timeout '$request_timeout': give whole seconds, 1 to 604800"
   require_binaries
   local n
-  for n in $(all_nodes); do
-    running_pid "$n" >/dev/null && fail "the network in $NET is already up ($n runs): network.sh down first"
-  done
-  ! on_hosts || fail "$NET holds a network on hosts: network.sh down first (it removes the namespaces too)"
-  rm -rf "$NET"
-  mkdir -p "$NET/logs" "$NET/pids"
-  echo "$mode" >"$NET/consensus"
-  # The chaincode servers' settings (every server of the channel must have the same).
-  echo "SKILLCHAIN_REQUEST_TIMEOUT_SECONDS=$request_timeout" >"$NET/chaincode.env"
+  # On hosts the namespaces are made here, in the machine's mount namespace (where `ip netns add`
+  # must mount them for every later process to see), then this script goes on in its view.
+  if [ "${SKILLCHAIN_HOSTS_PREPARED:-}" != "$NET" ]; then
+    for n in $(all_nodes); do
+      running_pid "$n" >/dev/null && fail "the network in $NET is already up ($n runs): network.sh down first"
+    done
+    ! on_hosts || fail "$NET holds a network on hosts: network.sh down first (it removes the namespaces too)"
+    rm -rf "$NET"
+    mkdir -p "$NET/logs" "$NET/pids"
+    echo "$mode" >"$NET/consensus"
+    # The chaincode servers' settings (every server of the channel must have the same).
+    echo "SKILLCHAIN_REQUEST_TIMEOUT_SECONDS=$request_timeout" >"$NET/chaincode.env"
+    if [ "$hosts" = 1 ]; then
+      trap 'echo "network.sh: up --hosts failed; network.sh down removes what it made" >&2' EXIT
+      phase "hosts: $(hosts_list | wc -l) network namespaces on bridge $HOSTS_BRIDGE ($HOSTS_SUBNET.0/24)"
+      hosts_up
+      export SKILLCHAIN_HOSTS_PREPARED=$NET
+      in_hosts_view bash "$0" up "${args[@]}"
+    fi
+  fi
   if [ "$hosts" = 1 ]; then
-    trap 'echo "network.sh: up --hosts failed; network.sh down removes what it made" >&2' EXIT
-    phase "hosts: $(hosts_list | wc -l) network namespaces on bridge $HOSTS_BRIDGE ($HOSTS_SUBNET.0/24)"
-    hosts_up
     use_host_names
     if [ "$links" = toxiproxy ]; then
       phase "Toxiproxy: every link into a host through its listeners (API $TOXIPROXY_API)"

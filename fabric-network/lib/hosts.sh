@@ -94,13 +94,12 @@ write_hosts_files() {
 }
 
 # $NET/org-hosts for the programs of each org (tests/live: LiveNetwork::host_of): the host of
-# the org's CA, where it bootstraps; and the root namespace's address on the bridge.
+# the org's CA, where it bootstraps.
 write_org_hosts() {
   local org
   {
-    echo "# org host: where each org's programs run (its CA's host); root: the root namespace's address on the bridge"
+    echo "# org host: where each org's programs run (its CA's host)"
     for org in orderer fleet users oracle; do echo "$org ${HOST[$(ca_of "$org")]}"; done
-    echo "root $HOSTS_SUBNET.1"
   } >"$NET/org-hosts"
 }
 

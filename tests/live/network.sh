@@ -2,26 +2,25 @@
 # One life of a real network, checked from the outside with the peer CLI:
 #   tests/live/network.sh raft|bft [--hosts] [-- COMMAND...]
 # brings the network up (`--bft`: four SmartBFT orderers; `--hosts`: every host of the topology
-# in a network namespace of its own, reached by name only), checks as a Fabric user would that
+# in a network namespace of its own, reached by name only; `--links toxiproxy`: every link into
+# a host through Toxiproxy), checks as a Fabric user would that
 # the catalog reads the same from both orgs and that an intent commits, runs COMMAND against it
 # (the Rust end-to-end tests; on hosts where the host names resolve), then takes it down and
 # checks that no process it started still runs (and, on hosts, that no namespace, veth, bridge or
 # hosts file is left).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-usage="usage: tests/live/network.sh raft|bft [--hosts] [-- COMMAND...]"
+usage="usage: tests/live/network.sh raft|bft [--hosts [--links toxiproxy]] [-- COMMAND...]"
 mode=${1:?$usage}; shift
-hosts=0
+hosts=0 links=()
 [ "${1:-}" = --hosts ] && { hosts=1; shift; }
+[ "$hosts" = 1 ] && [ "${1:-}" = --links ] && { links=(--links "${2:?$usage}"); shift 2; }
 [ "${1:-}" = -- ] && shift
 NET=${SKILLCHAIN_NETWORK_DIR:?set SKILLCHAIN_NETWORK_DIR to the state folder the test network may use}
 # The network scripts' helpers, for `alive PID` (running, not a zombie), and the hosts' (lib/hosts.sh).
 . fabric-network/lib/common.sh
 . fabric-network/lib/hosts.sh
 . fabric-network/lib/links.sh
-# On hosts this script and COMMAND see the host names ($NET/hosts over /etc/hosts, after up), in
-# a mount namespace of their own.
-[ "$hosts" = 0 ] || in_hosts_view bash "$0" "$mode" --hosts -- "$@"
 # exposed_secrets DIR: the network's secrets that anyone but their owner could read.
 . tests/live/secrets.sh
 step() { printf '\n--- live network (%s): %s\n' "$mode" "$*"; }
@@ -30,12 +29,17 @@ fail() { echo "FAILED ($mode): $*" >&2; exit 1; }
 # Requests expire after 30 s, so that a test can watch one expire (tests/live/tests/providers.rs).
 up_flags=(--request-timeout 30)
 [ "$mode" = bft ] && up_flags+=(--bft)
-[ "$hosts" = 1 ] && up_flags+=(--hosts)
-step "network.sh up ${up_flags[*]}"
-t=$SECONDS
+[ "$hosts" = 1 ] && up_flags+=(--hosts "${links[@]}")
 trap 'bash fabric-network/network.sh down >/dev/null 2>&1 || true' EXIT
-bash fabric-network/network.sh up "${up_flags[@]}"
-echo "up took $((SECONDS - t)) s"
+if [ "${SKILLCHAIN_LIVE_NETWORK_UP:-}" != "$NET" ]; then
+  step "network.sh up ${up_flags[*]}"
+  t=$SECONDS
+  bash fabric-network/network.sh up "${up_flags[@]}"
+  echo "up took $((SECONDS - t)) s"
+  # On hosts the rest of this script and COMMAND see the host names ($NET/hosts over /etc/hosts)
+  # in a mount namespace of their own, made now that the hosts' namespaces exist.
+  [ "$hosts" = 0 ] || SKILLCHAIN_LIVE_NETWORK_UP=$NET in_hosts_view bash "$0" "$mode" --hosts "${links[@]}" -- "$@"
+fi
 load_topology
 if [ "$hosts" = 1 ]; then
   mount_hosts_view

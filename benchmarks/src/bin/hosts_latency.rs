@@ -70,7 +70,10 @@ async fn main() -> Result<()> {
         None => LiveNetwork::get(),
     };
     if net.host_of("oracle").is_none() {
-        bail!("the network in {} is not on hosts: network.sh up --hosts --links toxiproxy", net.dir.display());
+        bail!(
+            "the network in {} is not on hosts: network.sh up --hosts --links toxiproxy",
+            net.dir.display()
+        );
     }
     Pipeline::register_providers(&net).await;
     let mut pipeline = Pipeline::start(&net, &[]).await;

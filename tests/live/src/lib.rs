@@ -172,8 +172,7 @@ impl LiveNetwork {
     }
 
     /// Each org's host when the network runs on hosts (`network.sh up --hosts` writes
-    /// `org-hosts`), and `root`: the root namespace's address on the hosts' bridge. Empty on
-    /// loopback.
+    /// `org-hosts`); empty on loopback.
     fn org_hosts(&self) -> BTreeMap<String, String> {
         let text = std::fs::read_to_string(self.dir.join("org-hosts")).unwrap_or_default();
         text.lines()
@@ -185,15 +184,7 @@ impl LiveNetwork {
 
     /// The host (network namespace) `org`'s programs run on, when the network runs on hosts.
     pub fn host_of(&self, org: &str) -> Option<String> {
-        self.org_hosts().remove(org).filter(|_| org != "root")
-    }
-
-    /// Where a program of this process's namespace listens so that every host reaches it: the
-    /// root namespace's address on the hosts' bridge, or loopback.
-    pub fn local_address(&self) -> String {
-        self.org_hosts()
-            .remove("root")
-            .unwrap_or_else(|| "127.0.0.1".into())
+        self.org_hosts().remove(org)
     }
 
     /// `program` as a command that runs on `org`'s host (`ip netns exec HOST`, which execs it:
@@ -380,15 +371,37 @@ impl Service {
         self.child.id()
     }
 
-    /// Waits until it accepts connections on loopback `port`, or panics with its log.
-    pub async fn wait_listening(&mut self, port: u16) {
-        self.wait_listening_on("127.0.0.1", port).await
+    /// Waits until it accepts connections on loopback `port` of `host` (a network namespace of
+    /// `network.sh up --hosts`, asked with bash's /dev/tcp inside it), or of this process.
+    pub async fn wait_listening_in(&mut self, host: Option<&str>, port: u16) {
+        let Some(host) = host else {
+            return self.wait_listening(port).await;
+        };
+        for _ in 0..300 {
+            let probe = std::process::Command::new("ip")
+                .args(["netns", "exec", host, "bash", "-c"])
+                .arg(format!("exec 3<>/dev/tcp/127.0.0.1/{port}"))
+                .stderr(std::process::Stdio::null())
+                .status();
+            if probe.is_ok_and(|s| s.success()) {
+                return;
+            }
+            if let Some(status) = self.child.try_wait().unwrap() {
+                panic!("{} exited ({status}): {}", self.name, self.log_text());
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        panic!(
+            "{} does not listen on {port} of {host}: {}",
+            self.name,
+            self.log_text()
+        );
     }
 
-    /// Waits until it accepts connections on `address:port`, or panics with its log.
-    pub async fn wait_listening_on(&mut self, address: &str, port: u16) {
+    /// Waits until it accepts connections on loopback `port`, or panics with its log.
+    pub async fn wait_listening(&mut self, port: u16) {
         for _ in 0..300 {
-            if std::net::TcpStream::connect((address, port)).is_ok() {
+            if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
                 return;
             }
             if let Some(status) = self.child.try_wait().unwrap() {

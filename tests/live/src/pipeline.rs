@@ -1,8 +1,8 @@
 //! The pipeline's programs as processes on the live network: stand-in providers (three benign,
 //! one adversarial), the oracle daemon as oracle1, one robot DApp per robot, all stopped by PID.
-//! On hosts (`network.sh up --hosts`) each runs where its org would: the daemons on the oracle
-//! org's host, the DApps on the fleet's (in their network namespaces), the stand-ins (the LLM
-//! vendors, outside every org) here, on the root namespace's address on the hosts' bridge.
+//! On hosts (`network.sh up --hosts`) each runs where its org would, in its host's network
+//! namespace: the daemons and the stand-ins they ask (which serve on loopback only) on the oracle
+//! org's host, the DApps on the fleet's.
 
 use crate::{binary, command_on, free_port, tasks_path, LiveNetwork, Service};
 use serde_json::Value;
@@ -130,10 +130,10 @@ impl Pipeline {
         let tasks_file = tasks_path();
         let mut stand_ins = Vec::new();
         let mut providers_toml = String::new();
-        let address = net.local_address();
+        let oracle_host = net.host_of("oracle");
         for (provider, model, persona) in PROVIDERS {
             let port = free_port();
-            let listen = format!("{address}:{port}");
+            let listen = format!("127.0.0.1:{port}");
             let mut args = vec![
                 "stand-in",
                 "--listen",
@@ -150,16 +150,17 @@ impl Pipeline {
                     args.extend(extra.iter().map(String::as_str));
                 }
             }
-            let mut s = Service::start(
+            let mut command = command_on(oracle_host.as_deref(), &binary("skillchain-oracle"));
+            command.args(&args);
+            let mut s = Service::spawn(
                 provider,
-                &binary("skillchain-oracle"),
-                &args,
+                command,
                 &dir.path().join(format!("{provider}.log")),
             );
-            s.wait_listening_on(&address, port).await;
+            s.wait_listening_in(oracle_host.as_deref(), port).await;
             stand_ins.push(s);
             providers_toml += &format!(
-                "[[providers]]\nname = \"{provider}\"\nmodel = \"{model}\"\nbase_url = \"http://{address}:{port}/v1\"\ntimeout_ms = 5000\n\n"
+                "[[providers]]\nname = \"{provider}\"\nmodel = \"{model}\"\nbase_url = \"http://127.0.0.1:{port}/v1\"\ntimeout_ms = 5000\n\n"
             );
         }
         let oracles = if setup.oracles.is_empty() {
@@ -190,7 +191,7 @@ impl Pipeline {
             daemons: Vec::new(),
             configs,
             daemon_runs: 0,
-            oracle_host: net.host_of("oracle"),
+            oracle_host,
         };
         for robot in ROBOTS {
             let mut args = setup.robot_args.clone();

@@ -65,7 +65,11 @@ async fn intents_are_planned_and_executed_with_each_org_on_its_own_host() {
     for (id, (intent, truth)) in ids.iter().zip(&work) {
         let job = finished_job(&user, id, Duration::from_secs(120), &pipeline.logs()).await;
         let request = json(&user.evaluate("oracle", "GetRequest", &[id]).await.unwrap());
-        assert_eq!(request["plan"], truth.as_str(), "{intent}: the committed plan");
+        assert_eq!(
+            request["plan"],
+            truth.as_str(),
+            "{intent}: the committed plan"
+        );
         let steps = job["steps"].as_array().unwrap();
         assert_eq!(steps.len(), truth.split(';').count(), "{job}");
         assert!(

@@ -1,0 +1,96 @@
+//! A partition between hosts (`network.sh up --hosts --links toxiproxy`; tests/run runs it
+//! there, with `--include-ignored`): the users' host, with its peer, is cut off from every other host for 60 s while three
+//! intents are in flight. Its clients get a clear error at once; the fleet's peer still answers
+//! reads (no write commits meanwhile: the endorsement policy wants both peers). On heal the
+//! users' peer catches up: both peers report the same height, every intent is planned once and
+//! executed to the end with each step done once, and a new intent goes through.
+
+use skillchain_client::{FabricClient, SubmitError};
+use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline};
+use skillchain_live::{LiveNetwork, CHANNEL};
+use std::time::{Duration, Instant};
+
+const CUT: Duration = Duration::from_secs(60);
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs a network on hosts with Toxiproxy: tests/run runs it there with --include-ignored"]
+async fn a_peer_cut_off_for_a_minute_catches_up_and_nothing_is_lost_or_doubled() {
+    let net = LiveNetwork::get();
+    let users_host = net
+        .host_of("users")
+        .expect("this test needs a network on hosts with Toxiproxy: network.sh up --hosts --links toxiproxy");
+    Pipeline::register_providers(&net).await;
+    let mut pipeline = Pipeline::start(&net, &[]).await;
+    let user = net.client("users", "user1").await;
+    let work = tasks(3);
+    let mut ids = Vec::new();
+    for (intent, _) in &work {
+        ids.push(submit(&user, intent).await);
+    }
+
+    net.network_sh(&["link", &users_host, "cut"]);
+    let cut_at = Instant::now();
+    // The users' clients: their gateway peer is unreachable, and they hear so within seconds.
+    let asked = Instant::now();
+    let refused = tokio::time::timeout(
+        Duration::from_secs(30),
+        user.submit("oracle", "SubmitIntent", &["Measure the plate"]),
+    )
+    .await
+    .expect("a submit to a cut-off peer hung for 30 s");
+    match refused {
+        Err(SubmitError::Transient(e)) => {
+            println!("user1 during the cut, after {:?}: {e}", asked.elapsed())
+        }
+        other => panic!("user1 submitted through a cut-off peer: {other:?}"),
+    }
+    // The fleet's peer still answers.
+    let fleet = net.client("fleet", "admin").await;
+    fleet
+        .evaluate("planner", "GetCatalog", &[])
+        .await
+        .expect("the fleet's peer answers reads during the cut");
+    tokio::time::sleep(CUT.saturating_sub(cut_at.elapsed())).await;
+    net.network_sh(&["link", &users_host, "heal"]);
+
+    for (id, (intent, truth)) in ids.iter().zip(&work) {
+        let job = finished_job(&fleet, id, Duration::from_secs(240), &pipeline.logs()).await;
+        let request = json(&fleet.evaluate("oracle", "GetRequest", &[id]).await.unwrap());
+        assert_eq!(request["plan"], truth.as_str(), "{intent}");
+        let history = json(&fleet.evaluate("oracle", "GetHistory", &[id]).await.unwrap());
+        let statuses: Vec<&str> = history
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|h| h["status"].as_str().unwrap())
+            .collect();
+        assert_eq!(statuses, ["PENDING", "PLANNED"], "{intent}: {history}");
+        for step in job["steps"].as_array().unwrap() {
+            assert_eq!(step["status"], "COMPLETED", "{job}");
+            assert_eq!(step["attempts"].as_array().unwrap().len(), 1, "{job}");
+        }
+    }
+    let user = FabricClient::connect(&net.connection("users", "user2"), CHANNEL)
+        .await
+        .expect("user2 reaches the healed peer");
+    let after = submit(&user, &work[0].0).await;
+    finished_job(&user, &after, Duration::from_secs(120), &pipeline.logs()).await;
+    // Both peers' ledgers: the same height once the last block reached both.
+    let started = Instant::now();
+    loop {
+        let (f, u) = (
+            fleet.chain_height().await.unwrap(),
+            user.chain_height().await.unwrap(),
+        );
+        if f == u {
+            println!("both peers at height {f}");
+            break;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "the peers' heights differ: fleet {f}, users {u}"
+        );
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    }
+    pipeline.stop();
+}
