@@ -38,8 +38,8 @@ done
   echo
   echo "Measured $(date -u +%Y-%m-%d) on $(nproc) cores, one run. Every org on its own host (a network namespace;"
   echo "\`network.sh up --hosts --links toxiproxy\`), every connection between hosts through Toxiproxy v2.11.0 with the"
-  echo "latency below on both streams (one-way; a round trip is twice it); the oracle daemon on the oracle's host, four"
-  echo "robot DApps (50 ms a step) on the fleet's, user1 and four stand-in providers (answering at once) outside every"
+  echo "latency below on both streams (one-way; a round trip is twice it); the oracle daemon and four stand-in providers"
+  echo "(answering at once) on the oracle's host, four robot DApps (50 ms a step) on the fleet's, user1 outside every"
   echo "host. Endorsement AND(FleetMSP.peer, UsersMSP.peer), BatchTimeout 100ms; dev builds. $intents SkillChain-RTD"
   echo "intents per row, one at a time."
   echo

@@ -284,5 +284,5 @@ case "${1:-}" in
   render) shift; cmd_render "$@" ;;
   exec) shift; cmd_exec "$@" ;;
   link) shift; cmd_link "$@" ;;
-  *) sed -n '2,32p' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
+  *) sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
 esac

@@ -43,17 +43,18 @@ fi
 load_topology
 if [ "$hosts" = 1 ]; then
   mount_hosts_view
-  step "every node listens on its host's address, by name, and nothing on loopback"
+  step "every node listens on its host's address, by name, not on loopback"
   on_own_host() {
     local n=$1 want; want=$(host_address "${HOST[$n]}")
     [ "$(getent hosts "${HOST[$n]}" | cut -d' ' -f1)" = "$(address_for "${HOST[$n]}" -)" ] || fail "${HOST[$n]} does not resolve to $(address_for "${HOST[$n]}" -)"
     ip netns exec "${HOST[$n]}" ss -Htln "sport = :${PORT[$n]}" | grep -q "$want:${PORT[$n]}" ||
       fail "$n does not listen on $want:${PORT[$n]} in namespace ${HOST[$n]}: $(ip netns exec "${HOST[$n]}" ss -Htln)"
     ! ss -Htln "sport = :${PORT[$n]}" | grep -q . || fail "something listens on port ${PORT[$n]} of $n in the root namespace"
+    # (A chaincode server's plaintext side behind its TLS front stays on its host's loopback.)
+    ! ip netns exec "${HOST[$n]}" ss -Htln "sport = :${PORT[$n]}" | grep -q '127\.0\.0\.1' || fail "$n listens on loopback on ${HOST[$n]}"
   }
   for n in $(nodes_of ca) $(nodes_of orderer) $(nodes_of peer) $(nodes_of chaincode); do on_own_host "$n"; done
   for h in $(hosts_list); do
-    ! ip netns exec "$h" ss -Htln | grep -q '127\.0\.0\.1' || fail "something listens on loopback on $h: $(ip netns exec "$h" ss -Htln)"
     ! ip -n "$h" route | grep -q default || fail "host $h has a default route"
   done
   echo "$(hosts_list | wc -l) hosts, each node on its own: $(hosts_list | tr '\n' ' ')"

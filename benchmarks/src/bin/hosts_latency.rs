@@ -1,6 +1,6 @@
 //! The whole pipeline across hosts with Toxiproxy on every link between them (`network.sh up
-//! --hosts --links toxiproxy`), as processes where their orgs run them: the oracle daemon on the
-//! oracle's host, the robot DApps on the fleet's, user1 and the stand-in providers in the root
+//! --hosts --links toxiproxy`), as processes where their orgs run them: the oracle daemon and its
+//! stand-in providers on the oracle's host, the robot DApps on the fleet's, user1 in the root
 //! namespace. For each one-way inter-host latency (`network.sh link all latency MS`), intents
 //! one at a time: SubmitIntent committed → PlanCommitted heard (by user1), and step to step: one
 //! step's completion stamp to the next's (the CompleteTask proposals' times; each step is 50 ms
