@@ -29,7 +29,8 @@ for mode in $modes; do
   flags=(--hosts --links toxiproxy)
   [ "$mode" = bft ] && flags+=(--bft)
   bash fabric-network/network.sh up "${flags[@]}" >/dev/null
-  rows=$(bash fabric-network/network.sh exec -- "$bench" --intents "$intents" --label "$mode")
+  # (The table's lines only: network.sh link says what it set.)
+  rows=$(bash fabric-network/network.sh exec -- "$bench" --intents "$intents" --label "$mode" | grep '^|')
   table+=$(if [ -z "$table" ]; then echo "$rows"; else tail -n +3 <<<"$rows"; fi)$'\n'
   bash fabric-network/network.sh down >/dev/null
 done
