@@ -49,7 +49,9 @@ if [ "$hosts" = 1 ]; then
     [ "$(getent hosts "${HOST[$n]}" | cut -d' ' -f1)" = "$(address_for "${HOST[$n]}" -)" ] || fail "${HOST[$n]} does not resolve to $(address_for "${HOST[$n]}" -)"
     ip netns exec "${HOST[$n]}" ss -Htln "sport = :${PORT[$n]}" | grep -q "$want:${PORT[$n]}" ||
       fail "$n does not listen on $want:${PORT[$n]} in namespace ${HOST[$n]}: $(ip netns exec "${HOST[$n]}" ss -Htln)"
-    ! ss -Htln "sport = :${PORT[$n]}" | grep -q . || fail "something listens on port ${PORT[$n]} of $n in the root namespace"
+    # In the root namespace only Toxiproxy may (--links toxiproxy), at the host's second address.
+    ! ss -Htln "sport = :${PORT[$n]}" | grep -v "$(address_for "${HOST[$n]}" -):${PORT[$n]} " | grep -q . ||
+      fail "something listens on port ${PORT[$n]} of $n in the root namespace: $(ss -Htln "sport = :${PORT[$n]}")"
     # (A chaincode server's plaintext side behind its TLS front stays on its host's loopback.)
     ! ip netns exec "${HOST[$n]}" ss -Htln "sport = :${PORT[$n]}" | grep -q '127\.0\.0\.1' || fail "$n listens on loopback on ${HOST[$n]}"
   }
