@@ -9,8 +9,16 @@ use skillchain_live::LiveNetwork;
 use std::os::unix::fs::MetadataExt;
 use std::time::Duration;
 
-/// The network namespace of process `pid`, as the inode of its nsfs file.
+/// The network namespace of process `pid`, as the inode of its nsfs file, once it runs its
+/// program (a child started as `ip netns exec HOST PROGRAM` is `ip` until it has entered HOST).
 fn netns_of(pid: u32) -> u64 {
+    for _ in 0..100 {
+        let comm = std::fs::read_to_string(format!("/proc/{pid}/comm")).unwrap_or_default();
+        if comm.trim() != "ip" {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
     std::fs::metadata(format!("/proc/{pid}/ns/net"))
         .unwrap_or_else(|e| panic!("the network namespace of {pid}: {e}"))
         .ino()
