@@ -9,19 +9,28 @@ use skillchain_live::LiveNetwork;
 use std::os::unix::fs::MetadataExt;
 use std::time::Duration;
 
-/// The network namespace of process `pid`, as the inode of its nsfs file, once it runs its
-/// program (a child started as `ip netns exec HOST PROGRAM` is `ip` until it has entered HOST).
-fn netns_of(pid: u32) -> u64 {
+/// The network namespace of process `pid`, as the inode of its nsfs file, once it is `want`
+/// (a child started as `ip netns exec HOST PROGRAM` enters HOST first), or after 5 s.
+fn netns_of(pid: u32, want: u64) -> u64 {
+    let read = || {
+        std::fs::metadata(format!("/proc/{pid}/ns/net"))
+            .unwrap_or_else(|e| panic!("the network namespace of {pid}: {e}"))
+            .ino()
+    };
     for _ in 0..100 {
-        let comm = std::fs::read_to_string(format!("/proc/{pid}/comm")).unwrap_or_default();
-        if comm.trim() != "ip" {
+        if read() == want {
             break;
         }
         std::thread::sleep(Duration::from_millis(50));
     }
-    std::fs::metadata(format!("/proc/{pid}/ns/net"))
-        .unwrap_or_else(|e| panic!("the network namespace of {pid}: {e}"))
-        .ino()
+    read()
+}
+
+/// What process `pid` runs, for a failure message.
+fn cmdline(pid: u32) -> String {
+    std::fs::read(format!("/proc/{pid}/cmdline"))
+        .map(|b| String::from_utf8_lossy(&b).replace('\0', " "))
+        .unwrap_or_default()
 }
 
 /// The namespace `host` names (`ip netns add` keeps it at /run/netns/HOST), or this process's.
@@ -30,7 +39,9 @@ fn netns_named(host: Option<&str>) -> u64 {
         Some(host) => std::fs::metadata(format!("/run/netns/{host}"))
             .unwrap_or_else(|e| panic!("no namespace of host {host}: {e}"))
             .ino(),
-        None => netns_of(std::process::id()),
+        None => std::fs::metadata("/proc/self/ns/net")
+            .expect("this process's network namespace")
+            .ino(),
     }
 }
 
@@ -46,17 +57,22 @@ async fn intents_are_planned_and_executed_with_each_org_on_its_own_host() {
     Pipeline::register_providers(&net).await;
     let mut pipeline = Pipeline::start(&net, &[]).await;
     let daemon = &pipeline.daemons[0];
+    let want = netns_named(oracle_host.as_deref());
     assert_eq!(
-        netns_of(daemon.pid()),
-        netns_named(oracle_host.as_deref()),
-        "the daemon is not on the oracle org's host {oracle_host:?}"
+        netns_of(daemon.pid(), want),
+        want,
+        "the daemon ({}) is not on the oracle org's host {oracle_host:?}: {}",
+        cmdline(daemon.pid()),
+        daemon.log_text()
     );
+    let want = netns_named(fleet_host.as_deref());
     for robot in &pipeline.robots {
         assert_eq!(
-            netns_of(robot.pid()),
-            netns_named(fleet_host.as_deref()),
-            "{} is not on the fleet's host {fleet_host:?}",
-            robot.name
+            netns_of(robot.pid(), want),
+            want,
+            "{} ({}) is not on the fleet's host {fleet_host:?}",
+            robot.name,
+            cmdline(robot.pid())
         );
     }
     if let (Some(oracle), Some(fleet)) = (&oracle_host, &fleet_host) {
