@@ -1,9 +1,14 @@
-//! A partition between hosts (`network.sh up --hosts --links toxiproxy`; tests/run runs it
-//! there, with `--include-ignored`): the users' host, with its peer, is cut off from every other host for 60 s while three
-//! intents are in flight. Its clients get a clear error at once; the fleet's peer still answers
+//! A partition between hosts (`network.sh up --hosts --links toxiproxy`, then `cargo test -p
+//! skillchain-live --test partition -- --include-ignored`): the users' host, with its peer, is
+//! cut off from every other host for 60 s while three intents are in flight. Its clients get a clear error at once; the fleet's peer still answers
 //! reads (no write commits meanwhile: the endorsement policy wants both peers). On heal the
 //! users' peer catches up: both peers report the same height, every intent is planned once and
 //! executed to the end with each step done once, and a new intent goes through.
+//!
+//! Fails today (#26, left open): the cut is seen at once (user1: "tcp connect error" in 10 ms),
+//! but the daemon's SubmitPlan and the DApps' CompleteTask give up after their few retries
+//! (~10 s) and nothing resumes them after the heal (the request stays PENDING, the step
+//! ASSIGNED), so the jobs do not complete; hence not in tests/run yet.
 
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline};
@@ -13,7 +18,7 @@ use std::time::{Duration, Instant};
 const CUT: Duration = Duration::from_secs(60);
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "needs a network on hosts with Toxiproxy: tests/run runs it there with --include-ignored"]
+#[ignore = "needs a network on hosts with Toxiproxy (network.sh up --hosts --links toxiproxy), and fails today: see the header"]
 async fn a_peer_cut_off_for_a_minute_catches_up_and_nothing_is_lost_or_doubled() {
     let net = LiveNetwork::get();
     let users_host = net
