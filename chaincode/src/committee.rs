@@ -33,199 +33,24 @@
 //! `oracleMode` the settings · `commit/{requestId}/{provider}` · `reveal/{requestId}/{provider}`.
 
 use crate::contract::{decode, json, not_before, Args, Outcome};
-use crate::identity::{require, ORACLE, ORACLE_ADMIN};
-use crate::ledger::{composite_key, Caller, Ledger, WriteSet};
-use crate::oracle::{sha256_hex, ProviderRecord, Request};
+use crate::identity::require;
+use crate::ledger::{composite_key, Ledger, WriteSet};
 use crate::refuse;
-use crate::report::{MissingReason, ReportAnswer, MAX_RAW_ANSWER_BYTES};
-use crate::time::{Clocks, Timestamp};
-use serde::{Deserialize, Serialize};
+use skillchain_api::committee::{
+    commitment_of, default_quorum, phase, valid_salt, Commitment, CommitteeNode, CommitteeView,
+    ModeSettings, OracleMode, Phase, RequestCommittee, Reveal, COMMIT_SECONDS, MAX_PHASE_SECONDS,
+    MAX_SALT_BYTES, REVEAL_SECONDS,
+};
+use skillchain_api::events::{AnswerEvent, ANSWER_COMMITTED, ANSWER_REVEALED};
+use skillchain_api::identity::{Caller, ORACLE, ORACLE_ADMIN};
+use skillchain_api::oracle::{ProviderRecord, Request};
+use skillchain_api::report::{MissingReason, ReportAnswer, MAX_RAW_ANSWER_BYTES};
+use skillchain_api::time::Timestamp;
 use std::collections::BTreeMap;
-
-/// Seconds the nodes have to commit, by default.
-pub const COMMIT_SECONDS: u64 = 60;
-/// Seconds the nodes have to reveal once the commit phase closed, by default.
-pub const REVEAL_SECONDS: u64 = 60;
-/// Longest phase an admin may set (a day).
-pub const MAX_PHASE_SECONDS: u64 = 24 * 3600;
-/// Longest salt accepted, in hex digits.
-pub const MAX_SALT_BYTES: usize = 256;
 
 const MODE: &str = "oracleMode";
 const COMMIT: &str = "commit";
 const REVEAL: &str = "reveal";
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum OracleMode {
-    /// The paper's: one oracle node submits a report with every provider's answer.
-    #[default]
-    Report,
-    Committee,
-}
-
-/// What `SetOracleMode` stored (absent: report mode with the defaults).
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct ModeSettings {
-    pub mode: OracleMode,
-    /// `None`: 2f+1 of the nodes registered when a request is submitted.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub quorum: Option<usize>,
-    pub commit_seconds: u64,
-    pub reveal_seconds: u64,
-    #[serde(default)]
-    pub set_by: String,
-}
-
-impl Default for ModeSettings {
-    fn default() -> Self {
-        ModeSettings {
-            mode: OracleMode::Report,
-            quorum: None,
-            commit_seconds: COMMIT_SECONDS,
-            reveal_seconds: REVEAL_SECONDS,
-            set_by: String::new(),
-        }
-    }
-}
-
-/// A node of a committee: the oracle identity and the one provider it answers for.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct CommitteeNode {
-    pub oracle_id: String,
-    pub provider: String,
-}
-
-/// The committee a request was submitted under, with its quorum and deadlines.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct RequestCommittee {
-    pub nodes: Vec<CommitteeNode>,
-    pub quorum: usize,
-    pub commit_deadline: Timestamp,
-    pub reveal_seconds: u64,
-}
-
-impl RequestCommittee {
-    /// The latest the reveal phase can end: commitments close at the commit deadline at the
-    /// latest, and reveals are open for `reveal_seconds` after that.
-    pub fn last_reveal_deadline(&self) -> Timestamp {
-        self.commit_deadline.plus_seconds(self.reveal_seconds)
-    }
-
-    fn node_of(&self, caller: &Caller) -> Option<&CommitteeNode> {
-        self.nodes
-            .iter()
-            .find(|n| n.oracle_id == caller.enrollment_id)
-    }
-}
-
-/// A node's commitment as stored.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct Commitment {
-    pub oracle_id: String,
-    pub provider: String,
-    pub commitment: String,
-    pub committed_at: Timestamp,
-    pub tx_id: String,
-}
-
-/// A node's revealed answer as stored.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct Reveal {
-    pub oracle_id: String,
-    pub provider: String,
-    pub raw_answer: String,
-    pub salt: String,
-    pub revealed_at: Timestamp,
-    pub tx_id: String,
-}
-
-/// The commitment to `raw` of node `node_id` for request `request_id`: SHA-256 of the four
-/// fields, one per line. Unambiguous only because [`valid_salt`] keeps newlines out of the salt
-/// (the ids are the contract's own, and the answer is last).
-pub fn commitment_of(request_id: &str, node_id: &str, salt: &str, raw: &str) -> String {
-    sha256_hex(format!("{request_id}\n{node_id}\n{salt}\n{raw}").as_bytes())
-}
-
-/// Whether `salt` may be revealed: 1 to [`MAX_SALT_BYTES`] ASCII hex digits.
-pub fn valid_salt(salt: &str) -> bool {
-    !salt.is_empty() && salt.len() <= MAX_SALT_BYTES && salt.bytes().all(|b| b.is_ascii_hexdigit())
-}
-
-/// 2f+1 of n nodes, f = ⌊(n − 1) / 3⌋ the faults n tolerates.
-pub fn default_quorum(nodes: usize) -> usize {
-    2 * (nodes.saturating_sub(1) / 3) + 1
-}
-
-/// Where a committee round stands, from what is on the ledger at `now`.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Phase {
-    /// Commitments are still accepted.
-    Committing,
-    /// Committed nodes may reveal until `deadline`.
-    Revealing {
-        closed_at: Timestamp,
-        deadline: Timestamp,
-    },
-    /// Ready for `FinalizePlan`.
-    Finalizable,
-    /// The quorum can no longer be reached.
-    Failed(String),
-}
-
-/// The phase of `committee`'s round given its commitments and reveals, at `clocks`: a deadline
-/// ends a phase only when it passed on both clocks (a client's can neither end one early nor,
-/// for the contract's own refusals, stretch one: [`commit_answer`] closes on either clock).
-pub fn phase(
-    committee: &RequestCommittee,
-    commits: &[Commitment],
-    reveals: &[Reveal],
-    clocks: Clocks,
-) -> Phase {
-    let closed_at = if commits.len() == committee.nodes.len() {
-        commits
-            .iter()
-            .map(|c| c.committed_at)
-            .max()
-            .unwrap_or(committee.commit_deadline)
-    } else if clocks.passed(committee.commit_deadline) {
-        committee.commit_deadline
-    } else {
-        return Phase::Committing;
-    };
-    if commits.len() < committee.quorum {
-        return Phase::Failed(format!(
-            "only {} of {} committee nodes committed by the commit deadline {}; the quorum is {}",
-            commits.len(),
-            committee.nodes.len(),
-            committee.commit_deadline,
-            committee.quorum
-        ));
-    }
-    let deadline = closed_at.plus_seconds(committee.reveal_seconds);
-    if reveals.len() == commits.len() {
-        Phase::Finalizable
-    } else if !clocks.passed(deadline) {
-        Phase::Revealing {
-            closed_at,
-            deadline,
-        }
-    } else if reveals.len() >= committee.quorum {
-        Phase::Finalizable
-    } else {
-        Phase::Failed(format!(
-            "only {} of the {} committed nodes revealed by the reveal deadline {deadline}; the quorum is {}",
-            reveals.len(),
-            commits.len(),
-            committee.quorum
-        ))
-    }
-}
 
 /// The answers a finalized round is scored on: every registered provider, in name order, with
 /// its revealed answer, or missing with why.
@@ -375,17 +200,6 @@ pub async fn set_oracle_mode(
     json(&settings)
 }
 
-/// `GetCommittee`'s answer: the settings and the committee a request submitted now would get.
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
-struct CommitteeView {
-    #[serde(flatten)]
-    settings: ModeSettings,
-    nodes: Vec<CommitteeNode>,
-    /// The quorum a request submitted now would need.
-    effective_quorum: usize,
-}
-
 pub async fn get_committee(
     ledger: &dyn Ledger,
     providers: &BTreeMap<String, ProviderRecord>,
@@ -437,7 +251,7 @@ fn caller_node<'r>(
             request.id
         );
     };
-    let Some(node) = committee.node_of(caller) else {
+    let Some(node) = committee.node_of(&caller.enrollment_id) else {
         refuse!(
             "oracle identity {} is not a node of request {}'s committee ({})",
             caller.name(),
@@ -459,11 +273,11 @@ fn committee_event(
     request_id: &str,
     node: &CommitteeNode,
 ) -> Outcome<Vec<u8>> {
-    let payload = json(&serde_json::json!({
-        "requestId": request_id,
-        "oracleId": node.oracle_id,
-        "provider": node.provider,
-    }))?;
+    let payload = json(&AnswerEvent {
+        request_id: request_id.to_string(),
+        oracle_id: node.oracle_id.clone(),
+        provider: node.provider.clone(),
+    })?;
     ledger.set_event(name, payload.clone())?;
     Ok(payload)
 }
@@ -513,7 +327,7 @@ pub async fn commit_answer(
     let mut writes = WriteSet::default();
     writes.put_json(key, &record);
     writes.flush(ledger).await?;
-    committee_event(ledger, "AnswerCommitted", &request.id, node)
+    committee_event(ledger, ANSWER_COMMITTED, &request.id, node)
 }
 
 pub async fn reveal_answer(
@@ -597,7 +411,7 @@ pub async fn reveal_answer(
     let mut writes = WriteSet::default();
     writes.put_json(key, &record);
     writes.flush(ledger).await?;
-    committee_event(ledger, "AnswerRevealed", &request.id, node)
+    committee_event(ledger, ANSWER_REVEALED, &request.id, node)
 }
 
 /// What `FinalizePlan` may do with a request: score these answers, or fail it for this reason.

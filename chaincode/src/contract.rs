@@ -1,9 +1,9 @@
 //! What both contracts share: the dispatch interface, argument decoding, refusals, pagination.
 
 use crate::ledger::{Ledger, LedgerError};
-use crate::time::{Clocks, Timestamp};
 use async_trait::async_trait;
 use serde::Serialize;
+use skillchain_api::time::{Clocks, Timestamp};
 use std::fmt;
 
 /// Why a call was refused, in words for the person at the peer CLI. The dispatcher prefixes the
@@ -131,50 +131,6 @@ pub fn page_size(text: &str) -> Outcome<u32> {
         Ok(n) if (1..=MAX_PAGE_SIZE).contains(&n) => Ok(n),
         Ok(n) => refuse!("pageSize {n} is out of range: give 1 to {MAX_PAGE_SIZE}, or empty for {DEFAULT_PAGE_SIZE}"),
         Err(_) => refuse!("pageSize {text:?} is not a number: give 1 to {MAX_PAGE_SIZE}, or empty for {DEFAULT_PAGE_SIZE}"),
-    }
-}
-
-/// One page of a List function, as JSON.
-#[derive(Debug, Serialize)]
-#[serde(rename_all = "camelCase")]
-pub struct ListPage<T> {
-    pub items: Vec<T>,
-    pub fetched_count: usize,
-    /// Records of the page that could not be read, with why: listed, never fatal, so that one
-    /// bad record costs only itself and not every reader's page.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub unreadable: Vec<UnreadableRecord>,
-    /// Pass it back as `bookmark` for the next page; empty on the last page.
-    pub bookmark: String,
-}
-
-/// A stored record a List function skipped.
-#[derive(Debug, Serialize)]
-pub struct UnreadableRecord {
-    pub id: String,
-    pub reason: String,
-}
-
-impl<T> ListPage<T> {
-    pub fn new(items: Vec<T>, bookmark: String) -> Self {
-        ListPage {
-            fetched_count: items.len(),
-            items,
-            unreadable: Vec::new(),
-            bookmark,
-        }
-    }
-
-    /// Adds the record `id` read as `read`, or notes it unreadable.
-    pub fn push(&mut self, id: &str, read: Outcome<T>) {
-        self.fetched_count += 1;
-        match read {
-            Ok(item) => self.items.push(item),
-            Err(Refusal(reason)) => self.unreadable.push(UnreadableRecord {
-                id: id.to_string(),
-                reason,
-            }),
-        }
     }
 }
 

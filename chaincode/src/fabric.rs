@@ -2,14 +2,14 @@
 //! server around a [`Contract`].
 
 use crate::contract::Contract;
-use crate::identity::caller_from_certificate;
-use crate::ledger::{composite_key, Caller, ChaincodeReply, KeyChange, Ledger, LedgerError, Page};
-use crate::time::{Timestamp, DEFAULT_CLOCK_TOLERANCE};
+use crate::ledger::{composite_key, ChaincodeReply, KeyChange, Ledger, LedgerError, Page};
 use crate::tls::TlsFiles;
 use async_trait::async_trait;
 use fabric_shim::protos::prost::Message;
 use fabric_shim::protos::{common, peer};
 use fabric_shim::{Chaincode, ChaincodeStub, Response};
+use skillchain_api::identity::{caller_from_certificate, Caller};
+use skillchain_api::time::{Timestamp, DEFAULT_CLOCK_TOLERANCE};
 use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};

@@ -6,8 +6,9 @@
 //! contracts therefore buffer their writes in a [`WriteSet`] and flush it once, after every check
 //! has passed, which is also why a refused call writes nothing.
 
-use crate::time::{Clocks, Timestamp};
 use async_trait::async_trait;
+use skillchain_api::identity::Caller;
+use skillchain_api::time::{Clocks, Timestamp};
 use std::collections::BTreeMap;
 use std::fmt;
 use std::time::Duration;
@@ -23,37 +24,6 @@ impl fmt::Display for LedgerError {
 }
 
 impl std::error::Error for LedgerError {}
-
-/// The identity that signed the proposal: its MSP and what its certificate says.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Caller {
-    pub msp_id: String,
-    /// The enrollment id: the certificate subject's common name.
-    pub enrollment_id: String,
-    /// Fabric CA attributes from the certificate (`skillchain.role`, `skillchain.robot`, ...).
-    pub attributes: BTreeMap<String, String>,
-}
-
-impl Caller {
-    /// An identity as Fabric CA enrolls SkillChain's: `skillchain.role` and, for robots,
-    /// `skillchain.robot` (either left out when `None`).
-    pub fn new(
-        msp_id: &str,
-        enrollment_id: &str,
-        role: Option<&str>,
-        robot: Option<&str>,
-    ) -> Caller {
-        let attributes = [("skillchain.role", role), ("skillchain.robot", robot)]
-            .into_iter()
-            .filter_map(|(k, v)| v.map(|v| (k.to_string(), v.to_string())))
-            .collect();
-        Caller {
-            msp_id: msp_id.into(),
-            enrollment_id: enrollment_id.into(),
-            attributes,
-        }
-    }
-}
 
 /// One committed change of a key, newest last.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -125,7 +95,7 @@ pub trait Ledger: Send + Sync {
     /// How far the proposal's stamp may be from [`Ledger::peer_clock`].
     fn clock_tolerance(&self) -> Duration;
     /// The transaction's clocks, or a refusal when its stamp is outside 1970–9999 or further
-    /// from the peer's clock than the tolerance (see [`crate::time`]).
+    /// from the peer's clock than the tolerance (see [`skillchain_api::time`]).
     fn clocks(&self) -> Result<Clocks, LedgerError> {
         Clocks::check(
             self.proposal_timestamp()?,

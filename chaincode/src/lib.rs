@@ -6,6 +6,9 @@
 //! endorsing peer never takes an off-chain aggregator's choice on faith; the planner runs each
 //! committed plan step by step on the registered robots ([`planner`]). A third, [`probe`], is a
 //! rule-free one-key write: the benchmarks' baseline.
+//!
+//! What the contracts store, answer and emit, and the names of their functions and events, are
+//! `skillchain-api`'s: the contracts serialise those types and dispatch on those names.
 
 pub mod committee;
 pub mod contract;
@@ -17,11 +20,10 @@ pub mod oracle;
 pub mod planner;
 pub mod probe;
 pub mod report;
-pub mod time;
 pub mod tls;
 
 pub use contract::{Contract, Refusal};
-pub use ledger::{Caller, Ledger};
+pub use ledger::Ledger;
 pub use oracle::OracleContract;
 pub use planner::PlannerContract;
 pub use probe::ProbeContract;

@@ -12,11 +12,12 @@
 //! not even try to write.
 
 use crate::contract::Contract;
-use crate::ledger::{composite_key, Caller, ChaincodeReply, KeyChange, Ledger, LedgerError, Page};
-use crate::time::{Timestamp, DEFAULT_CLOCK_TOLERANCE};
+use crate::ledger::{composite_key, ChaincodeReply, KeyChange, Ledger, LedgerError, Page};
 use crate::{OracleContract, PlannerContract};
 use async_trait::async_trait;
 use sha2::{Digest, Sha256};
+use skillchain_api::identity::Caller;
+use skillchain_api::time::{Timestamp, DEFAULT_CLOCK_TOLERANCE};
 use skillchain_plan::Catalog;
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
@@ -129,7 +130,7 @@ pub const PAPER_FLEET: [(&str, &str); 4] = [
 ];
 
 /// The `skillsJson` argument of `RegisterRobot` for a type of `catalog` (see
-/// [`crate::planner::skills_json`]).
+/// [`skillchain_api::planner::skills_json`]).
 pub fn robot_skills_json(
     catalog: &Catalog,
     robot_type: &str,
@@ -138,7 +139,7 @@ pub fn robot_skills_json(
     let t = catalog
         .robot(robot_type)
         .expect("a robot type of the catalog");
-    crate::planner::skills_json(t, deadline_seconds)
+    skillchain_api::planner::skills_json(t, deadline_seconds)
 }
 
 impl MemoryNetwork {

@@ -9,21 +9,25 @@
 //! every provider's reputation, so two plans committed in the same block conflict: the running
 //! mean is sequential by nature.
 
-use crate::committee::{self, Finalize, OracleMode, RequestCommittee};
+use crate::committee::{self, Finalize};
 use crate::contract::{
-    check_id, decode, json, not_before, page_size, Args, Contract, ListPage, Outcome, Refusal,
+    check_id, decode, json, not_before, page_size, Args, Contract, Outcome, Refusal,
 };
-use crate::identity::{
-    require, require_member, FLEET_ADMIN, ORACLE, ORACLE_ADMIN, USER, USERS_ADMIN,
-};
+use crate::identity::{require, require_member};
 use crate::ledger::{composite_key, last_attribute, Ledger, WriteSet};
-use crate::planner::JobUpdate;
 use crate::refuse;
-use crate::report::{report_of, verify, Context, Decision, ProviderRegistration, Report};
-use crate::time::Timestamp;
+use crate::report::{report_of, verify, Context, Decision};
 use async_trait::async_trait;
-use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
+use skillchain_api::committee::{OracleMode, RequestCommittee};
+use skillchain_api::events::{PlanCommitted, INTENT_SUBMITTED, JOB_FAILED, PLAN_COMMITTED};
+use skillchain_api::identity::{FLEET_ADMIN, ORACLE, ORACLE_ADMIN, USER, USERS_ADMIN};
+use skillchain_api::oracle::{
+    self as api, HistoryEntry, ProviderRecord, ReputationView, Request, RequestStatus,
+    RequestWithReport,
+};
+use skillchain_api::planner::{JobStatus, JobUpdate};
+use skillchain_api::report::{ProviderRegistration, Report, StoredReport};
+use skillchain_api::{sha256_hex, Page};
 use skillchain_plan::{Catalog, Conditions, Hundredths, Reputation};
 use std::collections::BTreeMap;
 
@@ -46,103 +50,6 @@ const PROVIDER: &str = "provider";
 const REPUTATION: &str = "reputation";
 const CONDITIONS: &str = "conditions";
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
-pub enum RequestStatus {
-    Pending,
-    Planned,
-    Failed,
-}
-
-impl RequestStatus {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            RequestStatus::Pending => "PENDING",
-            RequestStatus::Planned => "PLANNED",
-            RequestStatus::Failed => "FAILED",
-        }
-    }
-
-    fn parse(text: &str) -> Outcome<RequestStatus> {
-        match text {
-            "PENDING" => Ok(RequestStatus::Pending),
-            "PLANNED" => Ok(RequestStatus::Planned),
-            "FAILED" => Ok(RequestStatus::Failed),
-            other => refuse!(
-                "status {other:?} is not one of PENDING, PLANNED, FAILED (or empty for all)"
-            ),
-        }
-    }
-}
-
-/// A user's intent and what became of it.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct Request {
-    /// The id of the transaction that submitted the intent.
-    pub id: String,
-    pub intent: String,
-    /// SHA-256 of the intent's UTF-8 bytes, lowercase hex.
-    pub intent_hash: String,
-    /// Enrollment id of the user who submitted it.
-    pub requester: String,
-    pub requester_msp: String,
-    pub status: RequestStatus,
-    pub created_at: Timestamp,
-    /// After this time a request still PENDING may be expired.
-    pub expires_at: Timestamp,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub plan: Option<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub winner: Option<String>,
-    /// The SubmitPlan transaction that planned it.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub planned_tx_id: Option<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub planned_at: Option<Timestamp>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub failed_at: Option<Timestamp>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub fail_reason: Option<String>,
-    /// Submitted in committee mode: the nodes that answer, the quorum and the deadlines.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub committee: Option<RequestCommittee>,
-}
-
-/// A report as stored: what the oracle submitted and what the contract derived from it.
-#[derive(Debug, Clone, Serialize)]
-#[serde(rename_all = "camelCase")]
-pub struct StoredReport<'a> {
-    pub submitted: &'a Report,
-    /// The contract's own round: providers, matrix, scores, reputations before and after, winner.
-    pub verified: &'a skillchain_plan::Outcome,
-    pub submitted_by: String,
-    pub tx_id: String,
-}
-
-/// A registered provider as stored.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct ProviderRecord {
-    #[serde(flatten)]
-    pub registration: ProviderRegistration,
-    pub registered_by: String,
-    pub registered_at: Timestamp,
-}
-
-/// A provider's reputation as `GetReputations` and `PlanCommitted` show it.
-#[derive(Debug, Clone, Serialize)]
-#[serde(rename_all = "camelCase")]
-pub struct ReputationView {
-    pub provider: String,
-    pub model: String,
-    /// Sum of every row sum received, in hundredths.
-    pub total: Hundredths,
-    pub rounds: u64,
-    /// `total / rounds` (the number of registered providers before any round), for display.
-    pub value: f64,
-}
-
 /// The oracle contract; `planner` is the name the planner chaincode is deployed under, and a
 /// request may be expired once `request_timeout_seconds` passed without a plan.
 pub struct OracleContract {
@@ -159,52 +66,32 @@ impl Default for OracleContract {
     }
 }
 
-/// The functions of the contract, as the peer CLI calls them.
-pub const ORACLE_FUNCTIONS: [&str; 16] = [
-    "SubmitIntent",
-    "SubmitPlan",
-    "GetRequest",
-    "ListRequests",
-    "GetReputations",
-    "RegisterOracle",
-    "ExpireRequest",
-    "GetHistory",
-    "SetOracleMode",
-    "GetCommittee",
-    "CommitAnswer",
-    "RevealAnswer",
-    "FinalizePlan",
-    "SetConditions",
-    "GetConditions",
-    "SetRequestQuota",
-];
-
 #[async_trait]
 impl Contract for OracleContract {
     async fn invoke(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
         let function = crate::contract::function_name(args)?;
         let rest = &args[1..];
         let result = match function.as_str() {
-            "SubmitIntent" => submit_intent(ledger, rest, self.request_timeout_seconds).await,
-            "SubmitPlan" => self.submit_plan(ledger, rest).await,
-            "GetRequest" => get_request(ledger, rest).await,
-            "ListRequests" => list_requests(ledger, rest).await,
-            "GetReputations" => get_reputations(ledger, rest).await,
-            "RegisterOracle" => register_oracle(ledger, rest).await,
-            "ExpireRequest" => expire_request(ledger, rest).await,
-            "GetHistory" => get_history(ledger, rest).await,
-            "SetOracleMode" => set_oracle_mode(ledger, rest).await,
-            "GetCommittee" => get_committee(ledger, rest).await,
-            "CommitAnswer" => commit_answer(ledger, rest).await,
-            "RevealAnswer" => reveal_answer(ledger, rest).await,
-            "FinalizePlan" => self.finalize_plan(ledger, rest).await,
-            "SetConditions" => self.set_conditions(ledger, rest).await,
-            "GetConditions" => get_conditions(ledger, rest).await,
-            "SetRequestQuota" => set_request_quota(ledger, rest).await,
+            api::SUBMIT_INTENT => submit_intent(ledger, rest, self.request_timeout_seconds).await,
+            api::SUBMIT_PLAN => self.submit_plan(ledger, rest).await,
+            api::GET_REQUEST => get_request(ledger, rest).await,
+            api::LIST_REQUESTS => list_requests(ledger, rest).await,
+            api::GET_REPUTATIONS => get_reputations(ledger, rest).await,
+            api::REGISTER_ORACLE => register_oracle(ledger, rest).await,
+            api::EXPIRE_REQUEST => expire_request(ledger, rest).await,
+            api::GET_HISTORY => get_history(ledger, rest).await,
+            api::SET_ORACLE_MODE => set_oracle_mode(ledger, rest).await,
+            api::GET_COMMITTEE => get_committee(ledger, rest).await,
+            api::COMMIT_ANSWER => commit_answer(ledger, rest).await,
+            api::REVEAL_ANSWER => reveal_answer(ledger, rest).await,
+            api::FINALIZE_PLAN => self.finalize_plan(ledger, rest).await,
+            api::SET_CONDITIONS => self.set_conditions(ledger, rest).await,
+            api::GET_CONDITIONS => get_conditions(ledger, rest).await,
+            api::SET_REQUEST_QUOTA => set_request_quota(ledger, rest).await,
             other => {
                 return Err(format!(
                     "unknown function {other:?}; the oracle chaincode has {}",
-                    ORACLE_FUNCTIONS.join(", ")
+                    api::FUNCTIONS.join(", ")
                 ))
             }
         };
@@ -256,13 +143,6 @@ fn store_request(writes: &mut WriteSet, before: Option<&Request>, request: &Requ
     }
     writes.put(status_key(request), request.id.as_bytes().to_vec());
     writes.put_json(request_key(&request.id), request);
-}
-
-pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
 }
 
 /// Checks an intent: not empty, not too long, no control characters but tab and newline.
@@ -339,7 +219,7 @@ async fn submit_intent(
     store_request(&mut writes, None, &request);
     writes.flush(ledger).await?;
     let payload = json(&request)?;
-    ledger.set_event("IntentSubmitted", payload.clone())?;
+    ledger.set_event(INTENT_SUBMITTED, payload.clone())?;
     Ok(payload)
 }
 
@@ -407,22 +287,13 @@ async fn load_reputations(ledger: &dyn Ledger) -> Outcome<BTreeMap<String, Reput
     Ok(reputations)
 }
 
-/// The reply of the planner's `AssignPlan`, echoed in `PlanCommitted`.
-#[derive(Debug, Serialize)]
-#[serde(rename_all = "camelCase")]
-struct PlanCommitted<'a> {
-    // The request id comes with the flattened job update; a second field would repeat the key.
-    plan: String,
-    winner: &'a str,
-    #[serde(flatten)]
-    job: JobUpdate,
-    reputations: Vec<ReputationView>,
-}
-
 impl OracleContract {
     async fn catalog(&self, ledger: &dyn Ledger) -> Outcome<Catalog> {
         let reply = ledger
-            .invoke_chaincode(&self.planner, vec![b"GetCatalog".to_vec()])
+            .invoke_chaincode(
+                &self.planner,
+                vec![skillchain_api::planner::GET_CATALOG.as_bytes().to_vec()],
+            )
             .await?;
         if reply.is_error() {
             refuse!(
@@ -475,7 +346,7 @@ impl OracleContract {
         if before.committee.is_some() {
             refuse!("request {id} was submitted in committee mode: its plan comes from FinalizePlan over the committee's revealed answers, not from a report");
         }
-        let report = Report::from_json(a.text(1, "reportJson")?)?;
+        let report = Report::from_json(a.text(1, "reportJson")?).map_err(Refusal)?;
         self.commit_plan(ledger, before, &providers, |_| Ok(report), caller.name())
             .await
     }
@@ -560,7 +431,7 @@ impl OracleContract {
             .invoke_chaincode(
                 &self.planner,
                 vec![
-                    b"AssignPlan".to_vec(),
+                    skillchain_api::planner::ASSIGN_PLAN.as_bytes().to_vec(),
                     id.as_bytes().to_vec(),
                     plan_json.into_bytes(),
                 ],
@@ -584,12 +455,12 @@ impl OracleContract {
         writes.flush(ledger).await?;
         let event = PlanCommitted {
             plan: plan_text,
-            winner: &winner,
+            winner,
             job,
             reputations: views,
         };
         let payload = json(&event)?;
-        ledger.set_event("PlanCommitted", payload.clone())?;
+        ledger.set_event(PLAN_COMMITTED, payload.clone())?;
         Ok(payload)
     }
 }
@@ -625,8 +496,15 @@ fn fail_unplanned(
     reason: &str,
     request: &Request,
 ) -> Outcome<Vec<u8>> {
-    let event = serde_json::json!({ "requestId": id, "jobStatus": "FAILED", "reason": reason, "assignments": [] });
-    ledger.set_event("JobFailed", event.to_string().into_bytes())?;
+    let event = JobUpdate {
+        request_id: id.to_string(),
+        job_status: JobStatus::Failed,
+        step_index: None,
+        robot_id: None,
+        reason: Some(reason.to_string()),
+        assignments: Vec::new(),
+    };
+    ledger.set_event(JOB_FAILED, json(&event)?)?;
     json(request)
 }
 
@@ -659,20 +537,6 @@ fn reputation_view(
     }
 }
 
-/// `GetRequest` answers the request with its stored report (null before a plan).
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
-struct RequestWithReport {
-    #[serde(flatten)]
-    request: Request,
-    report: Option<serde_json::Value>,
-    /// Committee mode: the commitments and reveals so far.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    commitments: Option<Vec<committee::Commitment>>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    reveals: Option<Vec<committee::Reveal>>,
-}
-
 async fn get_request(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["id"])?;
     require_member(&ledger.caller()?)?;
@@ -689,7 +553,7 @@ async fn get_request(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> 
         }
         None => (None, None),
     };
-    json(&RequestWithReport {
+    json(&RequestWithReport::<serde_json::Value> {
         request,
         report,
         commitments,
@@ -703,7 +567,7 @@ async fn list_requests(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>
     let status = a.text(0, "status")?.trim();
     let size = page_size(a.text(1, "pageSize")?)?;
     let bookmark = a.text(2, "bookmark")?;
-    let mut list = ListPage::new(Vec::new(), String::new());
+    let mut list = Page::new(Vec::new(), String::new());
     if status.is_empty() {
         let page = ledger
             .get_by_partial_key_page(REQUEST, &[], size, bookmark)
@@ -713,7 +577,9 @@ async fn list_requests(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>
         }
         list.bookmark = page.bookmark;
     } else {
-        let status = RequestStatus::parse(status)?;
+        let Some(status) = RequestStatus::parse(status) else {
+            refuse!("status {status:?} is not one of PENDING, PLANNED, FAILED (or empty for all)");
+        };
         let page = ledger
             .get_by_partial_key_page(REQUEST_BY_STATUS, &[status.as_str()], size, bookmark)
             .await?;
@@ -855,16 +721,6 @@ async fn reveal_answer(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>
     let a = Args::expect(args, &["requestId", "raw", "salt"])?;
     let request = pending_request(ledger, a.text(0, "requestId")?).await?;
     committee::reveal_answer(ledger, &request, a.text(1, "raw")?, a.text(2, "salt")?).await
-}
-
-/// One committed change of a request, as `GetHistory` lists it.
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
-struct HistoryEntry {
-    tx_id: String,
-    timestamp: Option<Timestamp>,
-    status: Option<RequestStatus>,
-    request: Option<Request>,
 }
 
 async fn get_history(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {

@@ -38,21 +38,27 @@
 //! robot type do read the same robot range when a run starts, as they must.
 
 use crate::contract::{
-    check_id, decode, json, not_before, page_size, Args, Contract, ListPage, Outcome, Refusal,
+    check_id, decode, json, not_before, page_size, Args, Contract, Outcome, Refusal,
 };
-use crate::identity::{require, require_either, require_member, FLEET_ADMIN, ORACLE, ROBOT};
-use crate::ledger::{composite_key, Caller, Ledger, WriteSet};
+use crate::identity::{require, require_either, require_member};
+use crate::ledger::{composite_key, Ledger, WriteSet};
 use crate::refuse;
-use crate::time::{Clocks, Timestamp};
 use async_trait::async_trait;
 use serde::{Deserialize, Serialize};
+use skillchain_api::events::{JOB_COMPLETED, JOB_FAILED, TASK_ASSIGNED, TASK_COMPLETED};
+use skillchain_api::identity::{Caller, FLEET_ADMIN, ORACLE, ROBOT};
+use skillchain_api::planner::{
+    self as api, Assignment, Attempt, AttemptOutcome, Job, JobStatus, JobStep, JobUpdate, Robot,
+    RobotStatus, RobotTypeRecord, RobotUpdate, SkillSpec, StepRef, StepStatus,
+    DEFAULT_DEADLINE_SECONDS, MAX_REASON_BYTES,
+};
+use skillchain_api::time::{Clocks, Timestamp};
+use skillchain_api::Page;
 use skillchain_plan::{
     parse_plan, Catalog, RobotType, Skill, DEFAULT_MAX_PLAN_STEPS, MAX_PLAN_STEPS,
 };
 use std::collections::{BTreeMap, BTreeSet};
 
-/// Deadline of a skill registered without one.
-pub const DEFAULT_DEADLINE_SECONDS: u64 = 300;
 /// Longest deadline a skill may have.
 pub const MAX_DEADLINE_SECONDS: u64 = 7 * 24 * 3600;
 /// How many robots may try one step before its job fails.
@@ -63,8 +69,6 @@ pub const MAX_RESULT_BYTES: usize = 16 << 10;
 /// job, which must stay far below the orderer's block limit (10 MB). Results only, so that a
 /// robot refused for a long result can always report a short one.
 pub const MAX_JOB_RESULT_BYTES: usize = 256 << 10;
-/// Largest `reason` of `FailTask`.
-pub const MAX_REASON_BYTES: usize = 1 << 10;
 
 const ROBOT_TYPE: &str = "robotType";
 const ROBOT_KEY: &str = "robot";
@@ -74,236 +78,6 @@ const JOB_BY_STATUS: &str = "jobByStatus";
 const QUEUE: &str = "queue";
 /// The fleet admin's plan-length limit (`SetPlanLimit`); absent: the catalog's default.
 const PLAN_LIMIT: &str = "planLimit";
-
-/// A skill of a robot type, with how long one execution may take.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase", deny_unknown_fields)]
-pub struct SkillSpec {
-    pub name: String,
-    #[serde(default)]
-    pub parameter: String,
-    #[serde(default)]
-    pub description: String,
-    #[serde(default = "default_deadline")]
-    pub deadline_seconds: u64,
-    /// The words an intent uses for the skill (the catalog planner's; optional, and records
-    /// written before phrases existed have none).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub phrases: Vec<String>,
-}
-
-fn default_deadline() -> u64 {
-    DEFAULT_DEADLINE_SECONDS
-}
-
-/// A robot type as the catalog shows it; its JSON is a valid `skillchain_plan::Catalog` entry.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct RobotTypeRecord {
-    pub name: String,
-    #[serde(default)]
-    pub role: String,
-    pub skills: Vec<SkillSpec>,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
-pub enum RobotStatus {
-    Idle,
-    Busy,
-}
-
-/// Which step of which job.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct StepRef {
-    pub request_id: String,
-    pub step_index: usize,
-}
-
-/// A robot instance. Its ledger record is as of the moment it was last given a run or freed: the
-/// steps of a run change only the job (one write per step's end, not two), so queries and the
-/// answers of robot changes bring `current` and `completed_steps` up to date from the job.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct Robot {
-    pub id: String,
-    pub robot_type: String,
-    /// In service: may be given new work.
-    pub available: bool,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub unavailable_reason: Option<String>,
-    pub status: RobotStatus,
-    /// The step it is doing (on the ledger: the first step of its run).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub current: Option<StepRef>,
-    pub completed_steps: u64,
-    pub registered_by: String,
-    pub updated_at: Timestamp,
-}
-
-impl Robot {
-    /// This robot as of `job`, the job its run is on: at the job's current step, with the steps
-    /// it completed since the run began.
-    fn caught_up(mut self, job: &Job) -> Robot {
-        if let Some(run) = &mut self.current {
-            if job.current_step > run.step_index {
-                self.completed_steps += (job.current_step - run.step_index) as u64;
-                run.step_index = job.current_step;
-            }
-        }
-        self
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
-pub enum JobStatus {
-    Running,
-    Completed,
-    Failed,
-}
-
-impl JobStatus {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            JobStatus::Running => "RUNNING",
-            JobStatus::Completed => "COMPLETED",
-            JobStatus::Failed => "FAILED",
-        }
-    }
-
-    fn parse(text: &str) -> Outcome<JobStatus> {
-        match text {
-            "RUNNING" => Ok(JobStatus::Running),
-            "COMPLETED" => Ok(JobStatus::Completed),
-            "FAILED" => Ok(JobStatus::Failed),
-            other => refuse!(
-                "status {other:?} is not one of RUNNING, COMPLETED, FAILED (or empty for all)"
-            ),
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
-pub enum StepStatus {
-    /// Not reached yet.
-    Pending,
-    /// Reached, in its type's queue for a free instance.
-    Waiting,
-    Assigned,
-    Completed,
-    Failed,
-}
-
-impl StepStatus {
-    fn as_str(self) -> &'static str {
-        match self {
-            StepStatus::Pending => "PENDING",
-            StepStatus::Waiting => "WAITING",
-            StepStatus::Assigned => "ASSIGNED",
-            StepStatus::Completed => "COMPLETED",
-            StepStatus::Failed => "FAILED",
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
-pub enum AttemptOutcome {
-    Completed,
-    Failed,
-    Expired,
-}
-
-/// One robot's try at a step: the step's history.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct Attempt {
-    pub robot_id: String,
-    pub assigned_at: Timestamp,
-    pub deadline: Timestamp,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ended_at: Option<Timestamp>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub outcome: Option<AttemptOutcome>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reason: Option<String>,
-}
-
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct JobStep {
-    pub index: usize,
-    pub robot_type: String,
-    pub skill: String,
-    /// The skill's deadline when the plan was assigned.
-    pub deadline_seconds: u64,
-    pub status: StepStatus,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub robot_id: Option<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub waiting_since: Option<Timestamp>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub completed_at: Option<Timestamp>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub result: Option<serde_json::Value>,
-    #[serde(default)]
-    pub attempts: Vec<Attempt>,
-}
-
-impl JobStep {
-    fn label(&self) -> String {
-        format!("{}:{}", self.robot_type, self.skill)
-    }
-}
-
-/// A plan being executed.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct Job {
-    pub request_id: String,
-    pub plan: String,
-    pub status: JobStatus,
-    pub current_step: usize,
-    pub steps: Vec<JobStep>,
-    pub created_at: Timestamp,
-    pub created_tx_id: String,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub finished_at: Option<Timestamp>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub fail_reason: Option<String>,
-}
-
-/// A step given to a robot: what a robot DApp acts on.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct Assignment {
-    pub request_id: String,
-    pub step_index: usize,
-    pub robot_id: String,
-    pub robot_type: String,
-    pub skill: String,
-    pub assigned_at: Timestamp,
-    pub deadline: Timestamp,
-}
-
-/// What a planner transaction did: its response and its event payload. `assignments` lists every
-/// step it gave to a robot, in this job or in jobs that were waiting in a queue.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct JobUpdate {
-    pub request_id: String,
-    pub job_status: JobStatus,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub step_index: Option<usize>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub robot_id: Option<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reason: Option<String>,
-    pub assignments: Vec<Assignment>,
-}
 
 /// A waiting step in its type's queue, bound to the instance expected to take it.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -329,44 +103,28 @@ impl Default for PlannerContract {
     }
 }
 
-/// The functions of the contract, as the peer CLI calls them.
-pub const PLANNER_FUNCTIONS: [&str; 12] = [
-    "RegisterRobot",
-    "SetRobotAvailability",
-    "GetCatalog",
-    "SetPlanLimit",
-    "ListRobots",
-    "GetRobot",
-    "AssignPlan",
-    "CompleteTask",
-    "FailTask",
-    "ExpireTask",
-    "GetJob",
-    "ListJobs",
-];
-
 #[async_trait]
 impl Contract for PlannerContract {
     async fn invoke(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
         let function = crate::contract::function_name(args)?;
         let rest = &args[1..];
         let result = match function.as_str() {
-            "RegisterRobot" => register_robot(ledger, rest).await,
-            "SetRobotAvailability" => set_robot_availability(ledger, rest).await,
-            "GetCatalog" => get_catalog(ledger, rest).await,
-            "SetPlanLimit" => set_plan_limit(ledger, rest).await,
-            "ListRobots" => list_robots(ledger, rest).await,
-            "GetRobot" => get_robot(ledger, rest).await,
-            "AssignPlan" => self.assign_plan(ledger, rest).await,
-            "CompleteTask" => complete_task(ledger, rest).await,
-            "FailTask" => fail_task(ledger, rest).await,
-            "ExpireTask" => expire_task(ledger, rest).await,
-            "GetJob" => get_job(ledger, rest).await,
-            "ListJobs" => list_jobs(ledger, rest).await,
+            api::REGISTER_ROBOT => register_robot(ledger, rest).await,
+            api::SET_ROBOT_AVAILABILITY => set_robot_availability(ledger, rest).await,
+            api::GET_CATALOG => get_catalog(ledger, rest).await,
+            api::SET_PLAN_LIMIT => set_plan_limit(ledger, rest).await,
+            api::LIST_ROBOTS => list_robots(ledger, rest).await,
+            api::GET_ROBOT => get_robot(ledger, rest).await,
+            api::ASSIGN_PLAN => self.assign_plan(ledger, rest).await,
+            api::COMPLETE_TASK => complete_task(ledger, rest).await,
+            api::FAIL_TASK => fail_task(ledger, rest).await,
+            api::EXPIRE_TASK => expire_task(ledger, rest).await,
+            api::GET_JOB => get_job(ledger, rest).await,
+            api::LIST_JOBS => list_jobs(ledger, rest).await,
             other => {
                 return Err(format!(
                     "unknown function {other:?}; the planner chaincode has {}",
-                    PLANNER_FUNCTIONS.join(", ")
+                    api::FUNCTIONS.join(", ")
                 ))
             }
         };
@@ -979,27 +737,6 @@ fn parse_robot_type(name: &str, skills_json: &str) -> Outcome<RobotTypeRecord> {
     Ok(record)
 }
 
-/// The `skillsJson` argument of `RegisterRobot` for a catalog's robot type: its role and
-/// skills, each with `deadlineSeconds` when given (none: the planner's default deadline) and its
-/// `phrases` when it has any.
-pub fn skills_json(robot_type: &RobotType, deadline_seconds: Option<u64>) -> String {
-    let skills: Vec<serde_json::Value> = robot_type
-        .skills
-        .iter()
-        .map(|s| {
-            let mut skill = serde_json::json!({"name": s.name, "parameter": s.parameter, "description": s.description});
-            if let Some(d) = deadline_seconds {
-                skill["deadlineSeconds"] = d.into();
-            }
-            if !s.phrases.is_empty() {
-                skill["phrases"] = s.phrases.clone().into();
-            }
-            skill
-        })
-        .collect();
-    serde_json::json!({"role": robot_type.role, "skills": skills}).to_string()
-}
-
 fn catalog_entry(record: &RobotTypeRecord) -> RobotType {
     RobotType {
         name: record.name.clone(),
@@ -1036,14 +773,6 @@ fn skill_names(record: &RobotTypeRecord) -> String {
         .join(", ")
 }
 
-/// `RegisterRobot` and `SetRobotAvailability` answer the robot and any steps it took.
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
-struct RobotUpdate {
-    robot: Robot,
-    assignments: Vec<Assignment>,
-}
-
 /// Answers a robot change and, when it gave waiting steps to robots, emits `TaskAssigned` with
 /// them (under the first one's job).
 fn robot_update(
@@ -1060,7 +789,7 @@ fn robot_update(
             reason: None,
             assignments: assignments.clone(),
         };
-        ledger.set_event("TaskAssigned", json(&update)?)?;
+        ledger.set_event(TASK_ASSIGNED, json(&update)?)?;
     }
     json(&RobotUpdate { robot, assignments })
 }
@@ -1475,11 +1204,7 @@ async fn complete_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>
     };
     emit(
         ledger,
-        if last {
-            "JobCompleted"
-        } else {
-            "TaskCompleted"
-        },
+        if last { JOB_COMPLETED } else { TASK_COMPLETED },
         &update,
     )
 }
@@ -1607,9 +1332,9 @@ async fn finish_retry(
     emit(
         ledger,
         if reassigned {
-            "TaskAssigned"
+            TASK_ASSIGNED
         } else {
-            "JobFailed"
+            JOB_FAILED
         },
         &update,
     )
@@ -1641,7 +1366,11 @@ async fn list_jobs(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
         }
         page
     } else {
-        let status = JobStatus::parse(status)?;
+        let Some(status) = JobStatus::parse(status) else {
+            refuse!(
+                "status {status:?} is not one of RUNNING, COMPLETED, FAILED (or empty for all)"
+            );
+        };
         let page = ledger
             .get_by_partial_key_page(JOB_BY_STATUS, &[status.as_str()], size, bookmark)
             .await?;
@@ -1651,5 +1380,5 @@ async fn list_jobs(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
         }
         page
     };
-    json(&ListPage::new(jobs, page.bookmark))
+    json(&Page::new(jobs, page.bookmark))
 }

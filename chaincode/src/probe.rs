@@ -62,7 +62,7 @@ async fn get(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
 mod tests {
     use super::*;
     use crate::memory::MemoryNetwork;
-    use crate::Caller;
+    use skillchain_api::identity::Caller;
     use std::sync::Arc;
 
     fn net() -> MemoryNetwork {

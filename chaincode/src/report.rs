@@ -1,32 +1,5 @@
-//! The oracle's report and its deterministic re-verification by every endorsing peer.
-//!
-//! # Report JSON (the `reportJson` argument of `SubmitPlan`)
-//!
-//! ```json
-//! {
-//!   "requestId": "9c1e…",                      // the request this report answers
-//!   "intentHash": "3f2a…",                     // SHA-256 (hex) of the request's intent, as stored
-//!   "answers": [                               // exactly one per registered provider, any order
-//!     { "provider": "gpt", "model": "gpt-4o",   // both as registered with RegisterOracle
-//!       "rawAnswer": "Atlas:Navigate;Atlas:Grasp",  // the provider's answer, verbatim
-//!       "latencyMs": 812,                      // optional, informational
-//!       "attempts": 2 },                       // optional, informational: questions asked
-//!                                              // (over 1: the oracle's feedback rounds asked
-//!                                              // again after an invalid or infeasible answer)
-//!     { "provider": "claude", "model": "claude-3-5-sonnet",
-//!       "reason": "timeout",                   // instead of rawAnswer: "timeout" or "error"
-//!       "detail": "no answer within 30 s" }    // optional, at most 1 KiB
-//!   ],
-//!   "matrix": [[100, 0], [0, 100]],            // LCS similarities in hundredths (67 = 0.67),
-//!                                              // rows and columns in the order of "answers";
-//!                                              // a missing or invalid answer is an empty plan
-//!   "winner": { "provider": "gpt",             // the provider whose plan the oracle selected
-//!               "plan": "Atlas:Navigate;Atlas:Grasp" }  // its plan in canonical text form;
-//!                                              // null: no answer is a feasible plan
-//! }
-//! ```
-//!
-//! Unknown fields are refused, so a misspelt field is reported rather than ignored.
+//! The oracle's report and its deterministic re-verification by every endorsing peer (the
+//! report's JSON: [`skillchain_api::report`]).
 //!
 //! # What the contract checks
 //! The report must be for this request and intent; name only registered providers, each once,
@@ -44,74 +17,15 @@
 
 use crate::contract::{Outcome, Refusal};
 use crate::refuse;
-use serde::{Deserialize, Serialize};
+use skillchain_api::report::{
+    ClaimedWinner, MissingReason, ProviderRegistration, Report, ReportAnswer, MAX_DETAIL_BYTES,
+    MAX_RAW_ANSWER_BYTES,
+};
 use skillchain_plan::{
-    aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Hundredths, Lcs, Outcome as Round,
-    Plan, Reputation, Selection,
+    aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Lcs, Outcome as Round, Plan,
+    Reputation, Selection,
 };
 use std::collections::BTreeMap;
-
-/// Largest report accepted, which bounds the work of every endorsing peer.
-pub const MAX_REPORT_BYTES: usize = 1 << 20;
-/// Largest raw answer accepted per provider.
-pub const MAX_RAW_ANSWER_BYTES: usize = 64 << 10;
-/// Largest `detail` text of a missing answer.
-pub const MAX_DETAIL_BYTES: usize = 1 << 10;
-
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase", deny_unknown_fields)]
-pub struct Report {
-    pub request_id: String,
-    pub intent_hash: String,
-    pub answers: Vec<ReportAnswer>,
-    pub matrix: Vec<Vec<Hundredths>>,
-    /// `None`: the report claims that no answer is a valid, feasible plan.
-    #[serde(default)]
-    pub winner: Option<ClaimedWinner>,
-}
-
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase", deny_unknown_fields)]
-pub struct ReportAnswer {
-    pub provider: String,
-    pub model: String,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub raw_answer: Option<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reason: Option<MissingReason>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub detail: Option<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub latency_ms: Option<u64>,
-    /// How many times the provider was asked before this answer; never scored.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub attempts: Option<u32>,
-}
-
-/// Why a provider has no answer in the report.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum MissingReason {
-    Timeout,
-    Error,
-}
-
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase", deny_unknown_fields)]
-pub struct ClaimedWinner {
-    pub provider: String,
-    pub plan: String,
-}
-
-/// A provider as registered with `RegisterOracle`.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct ProviderRegistration {
-    pub provider: String,
-    pub model: String,
-    /// Enrollment id of the oracle identity that serves this provider.
-    pub oracle_id: String,
-}
 
 /// A report that passed every check, with the contract's own derivation of it.
 #[derive(Debug, Clone)]
@@ -127,19 +41,6 @@ pub enum Decision {
     Plan { winner: String, plan: Plan },
     /// No answer is a valid, feasible plan; `reason` says what each provider's answer was.
     Nothing { reason: String },
-}
-
-impl Report {
-    pub fn from_json(text: &str) -> Outcome<Report> {
-        if text.len() > MAX_REPORT_BYTES {
-            refuse!(
-                "reportJson is {} bytes; at most {MAX_REPORT_BYTES} are accepted",
-                text.len()
-            );
-        }
-        serde_json::from_str(text)
-            .map_err(|e| Refusal(format!("reportJson is not a valid report: {e}")))
-    }
 }
 
 /// The on-ledger facts a report is checked against.

@@ -6,10 +6,10 @@
 mod common;
 
 use common::*;
+use skillchain_api::time::{Timestamp, LATEST};
 use skillchain_chaincode::contract::Contract;
 use skillchain_chaincode::ledger::{composite_key, Ledger};
 use skillchain_chaincode::oracle::OracleContract;
-use skillchain_chaincode::time::{Timestamp, LATEST};
 use std::sync::Arc;
 
 const FOURTEEN_MINUTES: i64 = 14 * 60;

@@ -4,8 +4,8 @@
 mod common;
 
 use common::*;
-use skillchain_chaincode::committee::commitment_of;
-use skillchain_chaincode::ledger::Caller;
+use skillchain_api::committee::commitment_of;
+use skillchain_api::identity::Caller;
 use skillchain_chaincode::memory::TxResult;
 
 const TRUTH: &str = "Atlas:Navigate;Atlas:Grasp;Vulcan:Paint";

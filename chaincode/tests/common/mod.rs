@@ -3,7 +3,7 @@
 #![allow(dead_code)] // each test file uses its own subset of the helpers
 
 use serde_json::{json, Value};
-use skillchain_chaincode::ledger::Caller;
+use skillchain_api::identity::Caller;
 use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, TxResult, PAPER_FLEET};
 use skillchain_plan::{
     aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Hundredths, Lcs, Reputation,

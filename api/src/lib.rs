@@ -1,0 +1,36 @@
+//! The ledger's wire types and names, shared by the contracts and every client.
+//!
+//! What the `oracle` and `planner` chaincodes store, answer and emit, as Rust types: the
+//! chaincode serialises exactly these, and every reader (the oracle daemon, the robot DApp, the
+//! CLI and its console, the benchmarks, the live tests) deserialises the same ones, so a field
+//! renamed here is renamed for both sides at once. Beside them, the names on the wire: every
+//! function of each contract ([`oracle`], [`planner`]) and every event ([`events`]) as a
+//! constant, which the contracts dispatch on and the clients call by.
+//!
+//! Invariants: serde and pure functions only — no I/O, no Fabric; a type's JSON is its
+//! contract's (camelCase fields, statuses in SCREAMING_SNAKE_CASE, RFC 3339 UTC times,
+//! [`time::Timestamp`]); the rules both sides must compute alike (a committee's
+//! [`committee::phase`] and [`committee::commitment_of`], the clocks' [`time::Clocks`]) live here
+//! once. Only `skillchain-plan` is ours to import.
+
+pub mod committee;
+pub mod events;
+pub mod identity;
+pub mod oracle;
+pub mod page;
+pub mod planner;
+pub mod report;
+pub mod time;
+
+pub use page::{Page, UnreadableRecord};
+pub use time::{Clocks, Timestamp};
+
+use sha2::{Digest, Sha256};
+
+/// SHA-256 of `bytes`, lowercase hex: how intents are hashed and commitments made.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}

@@ -1,0 +1,179 @@
+//! OracleSC's wire: its function names, the request and its status, registered providers and
+//! their reputations, and what `GetRequest` and `GetHistory` answer.
+
+use crate::committee::{Commitment, RequestCommittee, Reveal};
+use crate::report::{ProviderRegistration, StoredReport};
+use crate::time::Timestamp;
+use serde::{Deserialize, Serialize};
+use skillchain_plan::{Hundredths, Reputation};
+
+pub const SUBMIT_INTENT: &str = "SubmitIntent";
+pub const SUBMIT_PLAN: &str = "SubmitPlan";
+pub const GET_REQUEST: &str = "GetRequest";
+pub const LIST_REQUESTS: &str = "ListRequests";
+pub const GET_REPUTATIONS: &str = "GetReputations";
+pub const REGISTER_ORACLE: &str = "RegisterOracle";
+pub const EXPIRE_REQUEST: &str = "ExpireRequest";
+pub const GET_HISTORY: &str = "GetHistory";
+pub const SET_ORACLE_MODE: &str = "SetOracleMode";
+pub const GET_COMMITTEE: &str = "GetCommittee";
+pub const COMMIT_ANSWER: &str = "CommitAnswer";
+pub const REVEAL_ANSWER: &str = "RevealAnswer";
+pub const FINALIZE_PLAN: &str = "FinalizePlan";
+pub const SET_CONDITIONS: &str = "SetConditions";
+pub const GET_CONDITIONS: &str = "GetConditions";
+pub const SET_REQUEST_QUOTA: &str = "SetRequestQuota";
+
+/// Every function of the contract, as the peer CLI calls them.
+pub const FUNCTIONS: [&str; 16] = [
+    SUBMIT_INTENT,
+    SUBMIT_PLAN,
+    GET_REQUEST,
+    LIST_REQUESTS,
+    GET_REPUTATIONS,
+    REGISTER_ORACLE,
+    EXPIRE_REQUEST,
+    GET_HISTORY,
+    SET_ORACLE_MODE,
+    GET_COMMITTEE,
+    COMMIT_ANSWER,
+    REVEAL_ANSWER,
+    FINALIZE_PLAN,
+    SET_CONDITIONS,
+    GET_CONDITIONS,
+    SET_REQUEST_QUOTA,
+];
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
+pub enum RequestStatus {
+    Pending,
+    Planned,
+    Failed,
+}
+
+impl RequestStatus {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RequestStatus::Pending => "PENDING",
+            RequestStatus::Planned => "PLANNED",
+            RequestStatus::Failed => "FAILED",
+        }
+    }
+
+    /// The status `text` names (`PENDING`, `PLANNED`, `FAILED`), if any.
+    pub fn parse(text: &str) -> Option<RequestStatus> {
+        match text {
+            "PENDING" => Some(RequestStatus::Pending),
+            "PLANNED" => Some(RequestStatus::Planned),
+            "FAILED" => Some(RequestStatus::Failed),
+            _ => None,
+        }
+    }
+}
+
+/// A user's intent and what became of it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Request {
+    /// The id of the transaction that submitted the intent.
+    pub id: String,
+    pub intent: String,
+    /// SHA-256 of the intent's UTF-8 bytes, lowercase hex.
+    pub intent_hash: String,
+    /// Enrollment id of the user who submitted it.
+    pub requester: String,
+    pub requester_msp: String,
+    pub status: RequestStatus,
+    pub created_at: Timestamp,
+    /// After this time a request still PENDING may be expired.
+    pub expires_at: Timestamp,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plan: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub winner: Option<String>,
+    /// The SubmitPlan transaction that planned it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planned_tx_id: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planned_at: Option<Timestamp>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failed_at: Option<Timestamp>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fail_reason: Option<String>,
+    /// Submitted in committee mode: the nodes that answer, the quorum and the deadlines.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub committee: Option<RequestCommittee>,
+}
+
+/// A registered provider as stored.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct ProviderRecord {
+    #[serde(flatten)]
+    pub registration: ProviderRegistration,
+    pub registered_by: String,
+    pub registered_at: Timestamp,
+}
+
+/// A provider's reputation as `GetReputations` and `PlanCommitted` show it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct ReputationView {
+    pub provider: String,
+    pub model: String,
+    /// Sum of every row sum received, in hundredths.
+    pub total: Hundredths,
+    pub rounds: u64,
+    /// `total / rounds` (the number of registered providers before any round), for display.
+    pub value: f64,
+}
+
+/// `GetRequest`'s answer: the request with its stored report (null before a plan) and, in
+/// committee mode, the commitments and reveals so far. The contract passes the stored report
+/// through as it reads it (`RequestWithReport<serde_json::Value>`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct RequestWithReport<R = StoredReport> {
+    #[serde(flatten)]
+    pub request: Request,
+    #[serde(default)]
+    pub report: Option<R>,
+    /// Committee mode: the commitments and reveals so far.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub commitments: Option<Vec<Commitment>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reveals: Option<Vec<Reveal>>,
+}
+
+impl<R> RequestWithReport<R> {
+    /// The commitments so far (none outside committee mode).
+    pub fn commitments(&self) -> &[Commitment] {
+        self.commitments.as_deref().unwrap_or_default()
+    }
+
+    /// The reveals so far (none outside committee mode).
+    pub fn reveals(&self) -> &[Reveal] {
+        self.reveals.as_deref().unwrap_or_default()
+    }
+}
+
+/// One committed change of a request, as `GetHistory` lists it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct HistoryEntry {
+    pub tx_id: String,
+    pub timestamp: Option<Timestamp>,
+    pub status: Option<RequestStatus>,
+    pub request: Option<Request>,
+}
+
+impl ReputationView {
+    /// The reputation this view shows, as the consensus takes it.
+    pub fn reputation(&self) -> Reputation {
+        Reputation {
+            total: self.total,
+            rounds: self.rounds,
+        }
+    }
+}
