@@ -137,7 +137,7 @@ pub struct ReputationView {
 pub struct RequestWithReport<R = StoredReport> {
     #[serde(flatten)]
     pub request: Request,
-    #[serde(default)]
+    #[serde(default = "Option::default")]
     pub report: Option<R>,
     /// Committee mode: the commitments and reveals so far.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -71,6 +71,16 @@ pub struct RobotTypeRecord {
     pub skills: Vec<SkillSpec>,
 }
 
+/// `GetCatalog`'s answer: every robot type as registered (its JSON is a valid
+/// `skillchain_plan::Catalog`) and the plan-length limit, when the fleet admin set one.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct CatalogRecord {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_plan_steps: Option<usize>,
+    pub robot_types: Vec<RobotTypeRecord>,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "SCREAMING_SNAKE_CASE")]
 pub enum RobotStatus {

@@ -48,8 +48,8 @@ use serde::{Deserialize, Serialize};
 use skillchain_api::events::{JOB_COMPLETED, JOB_FAILED, TASK_ASSIGNED, TASK_COMPLETED};
 use skillchain_api::identity::{Caller, FLEET_ADMIN, ORACLE, ROBOT};
 use skillchain_api::planner::{
-    self as api, Assignment, Attempt, AttemptOutcome, Job, JobStatus, JobStep, JobUpdate, Robot,
-    RobotStatus, RobotTypeRecord, RobotUpdate, SkillSpec, StepRef, StepStatus,
+    self as api, Assignment, Attempt, AttemptOutcome, CatalogRecord, Job, JobStatus, JobStep,
+    JobUpdate, Robot, RobotStatus, RobotTypeRecord, RobotUpdate, SkillSpec, StepRef, StepStatus,
     DEFAULT_DEADLINE_SECONDS, MAX_REASON_BYTES,
 };
 use skillchain_api::time::{Clocks, Timestamp};
@@ -903,11 +903,10 @@ fn check_robot_identity(caller: &Caller, robot_id: &str, action: &str) -> Outcom
 async fn get_catalog(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     Args::expect(args, &[])?;
     require_member(&ledger.caller()?)?;
-    let mut catalog = serde_json::json!({ "robotTypes": all_robot_types(ledger).await? });
-    if let Some(max) = plan_limit(ledger).await? {
-        catalog["maxPlanSteps"] = max.into();
-    }
-    json(&catalog)
+    json(&CatalogRecord {
+        max_plan_steps: plan_limit(ledger).await?,
+        robot_types: all_robot_types(ledger).await?,
+    })
 }
 
 /// The plan-length limit the fleet admin set, if any.

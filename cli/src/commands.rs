@@ -6,10 +6,14 @@
 use crate::follow::Follower;
 use crate::ledger::{CallError, Chaincode, Ledger, LedgerEvent};
 use crate::render;
-use crate::views::{parse, EventPayload, Page, ReputationView, RequestWithReport};
+use crate::views::parse;
 use anyhow::{anyhow, bail, Context, Result};
-use skillchain_chaincode::oracle::Request;
-use skillchain_chaincode::planner::{skills_json, Job, JobStatus, Robot};
+use skillchain_api::events::EventFields;
+use skillchain_api::oracle::Request;
+use skillchain_api::oracle::{ReputationView, RequestWithReport};
+use skillchain_api::planner::{skills_json, Job, JobStatus, Robot};
+use skillchain_api::Page;
+use skillchain_api::{events, oracle, planner};
 use skillchain_plan::{Catalog, Conditions};
 use std::collections::BTreeMap;
 use std::future::Future;
@@ -76,23 +80,23 @@ impl<L: Ledger> LedgerCommands<L> {
     async fn get_job(&self, request_id: &str) -> Result<Option<Job>> {
         match self
             .ledger
-            .evaluate(Chaincode::Planner, "GetJob", &[request_id])
+            .evaluate(Chaincode::Planner, planner::GET_JOB, &[request_id])
             .await
         {
-            Ok(bytes) => parse("GetJob", &bytes).map(Some),
+            Ok(bytes) => parse(planner::GET_JOB, &bytes).map(Some),
             // Before its plan is committed a request has no job; the planner says so.
             Err(CallError::Refused(_)) => Ok(None),
-            Err(e) => Err(call_error(Chaincode::Planner, "GetJob", e)),
+            Err(e) => Err(call_error(Chaincode::Planner, planner::GET_JOB, e)),
         }
     }
 
     async fn submit_intent(&self, intent: &str) -> Result<Request> {
         let bytes = self
             .ledger
-            .submit(Chaincode::Oracle, "SubmitIntent", &[intent])
+            .submit(Chaincode::Oracle, oracle::SUBMIT_INTENT, &[intent])
             .await
-            .map_err(|e| call_error(Chaincode::Oracle, "SubmitIntent", e))?;
-        parse("SubmitIntent", &bytes)
+            .map_err(|e| call_error(Chaincode::Oracle, oracle::SUBMIT_INTENT, e))?;
+        parse(oracle::SUBMIT_INTENT, &bytes)
     }
 
     /// `intent submit TEXT`: submits the intent; its request id.
@@ -123,7 +127,7 @@ impl<L: Ledger> LedgerCommands<L> {
                     timeout.as_secs()
                 ),
             };
-            let Some(payload) = EventPayload::parse(&event.payload) else {
+            let Some(payload) = EventFields::parse(&event.payload) else {
                 continue;
             };
             let lines = progress.lines(self, &event, &payload).await?;
@@ -137,9 +141,9 @@ impl<L: Ledger> LedgerCommands<L> {
     /// `intent show ID`: the request, its report and its job.
     pub async fn show(&self, id: &str) -> Result<String> {
         let bytes = self
-            .evaluate(Chaincode::Oracle, "GetRequest", &[id])
+            .evaluate(Chaincode::Oracle, oracle::GET_REQUEST, &[id])
             .await?;
-        let shown: RequestWithReport = parse("GetRequest", &bytes)?;
+        let shown: RequestWithReport = parse(oracle::GET_REQUEST, &bytes)?;
         let job = match shown.request.plan {
             Some(_) => self.get_job(id).await?,
             None => None,
@@ -158,9 +162,9 @@ impl<L: Ledger> LedgerCommands<L> {
         let bookmark = bookmark.map(bookmark_raw).transpose()?.unwrap_or_default();
         let args = [status.unwrap_or_default(), size.as_str(), bookmark.as_str()];
         let bytes = self
-            .evaluate(Chaincode::Oracle, "ListRequests", &args)
+            .evaluate(Chaincode::Oracle, oracle::LIST_REQUESTS, &args)
             .await?;
-        let page: Page<Request> = parse("ListRequests", &bytes)?;
+        let page: Page<Request> = parse(oracle::LIST_REQUESTS, &bytes)?;
         Ok(render::request_list(
             &page.items,
             &bookmark_text(&page.bookmark),
@@ -169,8 +173,10 @@ impl<L: Ledger> LedgerCommands<L> {
 
     /// `robots`: every robot instance with its type, availability and current step.
     pub async fn robots(&self) -> Result<String> {
-        let bytes = self.evaluate(Chaincode::Planner, "ListRobots", &[]).await?;
-        let robots: Vec<Robot> = parse("ListRobots", &bytes)?;
+        let bytes = self
+            .evaluate(Chaincode::Planner, planner::LIST_ROBOTS, &[])
+            .await?;
+        let robots: Vec<Robot> = parse(planner::LIST_ROBOTS, &bytes)?;
         let mut jobs = BTreeMap::new();
         for step in robots.iter().filter_map(|r| r.current.as_ref()) {
             if !jobs.contains_key(&step.request_id) {
@@ -197,11 +203,11 @@ impl<L: Ledger> LedgerCommands<L> {
                 self.ledger
                     .submit(
                         Chaincode::Planner,
-                        "RegisterRobot",
+                        planner::REGISTER_ROBOT,
                         &[id, &robot_type.name, &skills],
                     )
                     .await
-                    .map_err(|e| call_error(Chaincode::Planner, "RegisterRobot", e))
+                    .map_err(|e| call_error(Chaincode::Planner, planner::REGISTER_ROBOT, e))
                     .with_context(|| format!("robot {id} ({})", robot_type.name))?;
                 registered.push((id.as_str(), robot_type));
             }
@@ -212,9 +218,13 @@ impl<L: Ledger> LedgerCommands<L> {
         let mut table = render::registered_robots(&registered);
         if !conditions.is_empty() {
             self.ledger
-                .submit(Chaincode::Oracle, "SetConditions", &[&conditions.to_json()])
+                .submit(
+                    Chaincode::Oracle,
+                    oracle::SET_CONDITIONS,
+                    &[&conditions.to_json()],
+                )
                 .await
-                .map_err(|e| call_error(Chaincode::Oracle, "SetConditions", e))?;
+                .map_err(|e| call_error(Chaincode::Oracle, oracle::SET_CONDITIONS, e))?;
             table += &format!(
                 "conditions of {} skills set (oracle GetConditions shows them)\n",
                 conditions.skills.len()
@@ -226,9 +236,9 @@ impl<L: Ledger> LedgerCommands<L> {
     /// `reputation`: every provider's reputation and how many rounds it rests on.
     pub async fn reputation(&self) -> Result<String> {
         let bytes = self
-            .evaluate(Chaincode::Oracle, "GetReputations", &[])
+            .evaluate(Chaincode::Oracle, oracle::GET_REPUTATIONS, &[])
             .await?;
-        let views: Vec<ReputationView> = parse("GetReputations", &bytes)?;
+        let views: Vec<ReputationView> = parse(oracle::GET_REPUTATIONS, &bytes)?;
         Ok(render::reputations(&views))
     }
 
@@ -283,7 +293,7 @@ impl Progress {
         &mut self,
         commands: &LedgerCommands<L>,
         event: &LedgerEvent,
-        p: &EventPayload,
+        p: &EventFields,
     ) -> Result<String> {
         let ours = p.request() == Some(self.id.as_str());
         let assigned: Vec<_> = p
@@ -291,7 +301,7 @@ impl Progress {
             .iter()
             .filter(|a| a.request_id == self.id)
             .collect();
-        if (!ours || event.name == "IntentSubmitted") && assigned.is_empty() {
+        if (!ours || event.name == events::INTENT_SUBMITTED) && assigned.is_empty() {
             return Ok(String::new());
         }
         if let Some(plan) = &p.plan {
@@ -305,7 +315,7 @@ impl Progress {
         let mut lines = String::new();
         if ours {
             match (event.name.as_str(), p.step_index, &p.reason) {
-                ("PlanCommitted", _, _) => {
+                (events::PLAN_COMMITTED, _, _) => {
                     let n = self.steps.as_ref().map_or(0, Vec::len);
                     lines += &format!(
                         "planned: {} (winner {}, {n} steps)\n",
@@ -313,14 +323,14 @@ impl Progress {
                         p.winner.as_deref().unwrap_or("?")
                     );
                 }
-                ("TaskCompleted" | "JobCompleted", Some(i), _) => {
+                (events::TASK_COMPLETED | events::JOB_COMPLETED, Some(i), _) => {
                     lines += &format!(
                         "{} completed by {}\n",
                         self.step(i),
                         p.robot_id.as_deref().unwrap_or("?")
                     );
                 }
-                (name, Some(i), Some(reason)) if name != "JobFailed" => {
+                (name, Some(i), Some(reason)) if name != events::JOB_FAILED => {
                     lines += &format!(
                         "{} failed on {}: {reason}\n",
                         self.step(i),
@@ -337,7 +347,7 @@ impl Progress {
             );
         }
         if ours && p.job_status == Some(JobStatus::Running) && assigned.is_empty() {
-            if let (Some(steps), "PlanCommitted" | "TaskCompleted") =
+            if let (Some(steps), events::PLAN_COMMITTED | events::TASK_COMPLETED) =
                 (&self.steps, event.name.as_str())
             {
                 let next = p.step_index.map_or(0, |i| i + 1);
@@ -348,11 +358,11 @@ impl Progress {
             }
         }
         match (ours, event.name.as_str()) {
-            (true, "JobCompleted") => {
+            (true, events::JOB_COMPLETED) => {
                 let n = self.steps.as_ref().map_or(0, Vec::len);
                 lines += &format!("JobCompleted: all {n} steps done\n");
             }
-            (true, "JobFailed") => {
+            (true, events::JOB_FAILED) => {
                 lines += &format!(
                     "JobFailed: {}\n",
                     p.reason.as_deref().unwrap_or("no reason given")
@@ -364,13 +374,13 @@ impl Progress {
     }
 
     /// Whether the request is finished: `Ok` when its job completed, the failure otherwise.
-    fn end(&self, event: &LedgerEvent, p: &EventPayload) -> Option<Result<()>> {
+    fn end(&self, event: &LedgerEvent, p: &EventFields) -> Option<Result<()>> {
         if p.request() != Some(self.id.as_str()) {
             return None;
         }
         match (event.name.as_str(), p.job_status) {
-            ("JobCompleted", _) | (_, Some(JobStatus::Completed)) => Some(Ok(())),
-            ("JobFailed", _) | (_, Some(JobStatus::Failed)) => Some(Err(anyhow!(
+            (events::JOB_COMPLETED, _) | (_, Some(JobStatus::Completed)) => Some(Ok(())),
+            (events::JOB_FAILED, _) | (_, Some(JobStatus::Failed)) => Some(Err(anyhow!(
                 "request {}: the job failed: {}",
                 self.id,
                 p.reason.as_deref().unwrap_or("no reason given")

@@ -10,6 +10,7 @@ pub mod fabric;
 pub mod follow;
 pub mod ledger;
 pub mod live;
+#[cfg(feature = "memory")]
 pub mod memory;
 mod render;
 mod views;

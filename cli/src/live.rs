@@ -10,9 +10,12 @@
 //! with the catalog planner (`--intent` needs no tasks file); the summary says which was which.
 
 use crate::render;
-use crate::views::{parse, ReputationView, RequestWithReport, Selection};
+use crate::views::parse;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
+use skillchain_api::oracle::{ReputationView, RequestWithReport};
+use skillchain_api::report::Selection;
+use skillchain_api::{oracle, planner};
 use skillchain_client::{ConnectionFile, FabricClient};
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
@@ -394,7 +397,7 @@ impl LiveDemo {
             oracle_admin
                 .submit(
                     "oracle",
-                    "RegisterOracle",
+                    oracle::REGISTER_ORACLE,
                     &[node, name.as_str(), model.as_str()],
                 )
                 .await
@@ -507,7 +510,7 @@ impl LiveDemo {
         let mut tracked = Vec::new();
         for (intent, truth, source) in work {
             let bytes = user
-                .submit("oracle", "SubmitIntent", &[&intent])
+                .submit("oracle", oracle::SUBMIT_INTENT, &[&intent])
                 .await
                 .with_context(|| format!("SubmitIntent {intent:?}"))?;
             let request: serde_json::Value = serde_json::from_slice(&bytes)?;
@@ -535,15 +538,17 @@ impl LiveDemo {
                 break;
             }
             for t in tracked.iter_mut().filter(|t| t.seconds.is_none()) {
-                let status = match user.evaluate("planner", "GetJob", &[&t.id]).await {
+                let status = match user.evaluate("planner", planner::GET_JOB, &[&t.id]).await {
                     Ok(bytes) => serde_json::from_slice::<serde_json::Value>(&bytes)?["status"]
                         .as_str()
                         .unwrap_or_default()
                         .to_string(),
                     // No job yet: still PENDING, or FAILED when it expired unplanned.
                     Err(_) => parse::<RequestWithReport>(
-                        "GetRequest",
-                        &user.evaluate("oracle", "GetRequest", &[&t.id]).await?,
+                        oracle::GET_REQUEST,
+                        &user
+                            .evaluate("oracle", oracle::GET_REQUEST, &[&t.id])
+                            .await?,
                     )?
                     .request
                     .status
@@ -599,8 +604,10 @@ async fn report(user: &FabricClient, tracked: &[Tracked], live: &Path) -> Result
     requests.write_record(["intent", "request", "source", "status", "plan", "reason"])?;
     for (n, t) in tracked.iter().enumerate() {
         let shown: RequestWithReport = parse(
-            "GetRequest",
-            &user.evaluate("oracle", "GetRequest", &[&t.id]).await?,
+            oracle::GET_REQUEST,
+            &user
+                .evaluate("oracle", oracle::GET_REQUEST, &[&t.id])
+                .await?,
         )?;
         let steps = shown
             .request
@@ -684,8 +691,10 @@ async fn report(user: &FabricClient, tracked: &[Tracked], live: &Path) -> Result
     }
     requests.flush()?;
     let views: Vec<ReputationView> = parse(
-        "GetReputations",
-        &user.evaluate("oracle", "GetReputations", &[]).await?,
+        oracle::GET_REPUTATIONS,
+        &user
+            .evaluate("oracle", oracle::GET_REPUTATIONS, &[])
+            .await?,
     )?;
     let reputation_table = render::reputations(&views);
     println!("\n{rows}\n");

@@ -7,7 +7,7 @@ mod collect;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
-use skillchain_chaincode::identity::caller_from_certificate;
+use skillchain_api::identity::caller_from_certificate;
 use skillchain_cli::commands::LedgerCommands;
 use skillchain_cli::console::blocks::QsccBlocks;
 use skillchain_cli::console::server::{serve, Console};

@@ -4,7 +4,7 @@
 
 use crate::ledger::{CallError, Chaincode, Chaincodes, Ledger};
 use async_trait::async_trait;
-use skillchain_chaincode::ledger::Caller;
+use skillchain_api::identity::Caller;
 use skillchain_chaincode::memory::MemoryNetwork;
 use skillchain_client::memory::MemoryEvents;
 use skillchain_client::{Checkpoint, EventStream};

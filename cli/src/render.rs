@@ -1,11 +1,14 @@
 //! What the ledger commands print: tables and one-line event descriptions, from the chaincodes'
 //! answers. Step indexes are the ledger's (from 0), the ones `CompleteTask` and `GetJob` use.
 
-use crate::views::{EventPayload, ReputationView, RequestWithReport, Round, Selection};
 use comfy_table::{presets::UTF8_FULL_CONDENSED, Table};
-use skillchain_chaincode::oracle::Request;
-use skillchain_chaincode::planner::{Assignment, Job, Robot, StepStatus};
-use skillchain_chaincode::report::Report;
+use skillchain_api::events;
+use skillchain_api::events::EventFields;
+use skillchain_api::oracle::Request;
+use skillchain_api::oracle::{ReputationView, RequestWithReport};
+use skillchain_api::planner::{Assignment, Job, Robot};
+use skillchain_api::report::Report;
+use skillchain_api::report::{Selection, VerifiedRound};
 use skillchain_client::LedgerEvent;
 use skillchain_plan::RobotType;
 use std::collections::BTreeMap;
@@ -26,16 +29,6 @@ fn cut(text: &str, max: usize) -> String {
     } else {
         let kept: String = one_line.chars().take(max.saturating_sub(1)).collect();
         format!("{kept}…")
-    }
-}
-
-fn step_status(status: StepStatus) -> &'static str {
-    match status {
-        StepStatus::Pending => "PENDING",
-        StepStatus::Waiting => "WAITING",
-        StepStatus::Assigned => "ASSIGNED",
-        StepStatus::Completed => "COMPLETED",
-        StepStatus::Failed => "FAILED",
     }
 }
 
@@ -91,7 +84,7 @@ pub fn request(shown: &RequestWithReport, job: Option<&Job>) -> String {
     out
 }
 
-fn answers(report: &Report, round: &Round) -> String {
+fn answers(report: &Report, round: &VerifiedRound) -> String {
     let mut t = table(["provider", "model", "answer", "parsed plan", "latency"]);
     for a in &report.answers {
         let parsed = round.scores.iter().find(|s| s.provider == a.provider);
@@ -126,7 +119,7 @@ fn answers(report: &Report, round: &Round) -> String {
 /// The pairwise similarities, one row and column per provider, with each row's consensus score
 /// (row sum), the reputation it was weighed by, the weighted score and the reputation after the
 /// round.
-pub fn matrix(round: &Round) -> String {
+pub fn matrix(round: &VerifiedRound) -> String {
     let mut header = vec!["".to_string()];
     header.extend(round.providers.iter().cloned());
     header.extend(["row sum", "reputation", "weighted", "new reputation"].map(String::from));
@@ -169,6 +162,7 @@ fn winner(selection: &Selection) -> String {
             provider,
             plan,
             reason,
+            ..
         } => format!("winner     {provider}: {plan}\nwhy        {reason}\n"),
         Selection::NoValidPlan => "winner     none: no provider gave a valid plan\n".to_string(),
     }
@@ -202,7 +196,7 @@ pub fn job_table(job: &Job) -> String {
             s.index.to_string(),
             s.robot_type.clone(),
             s.skill.clone(),
-            step_status(s.status).to_string(),
+            s.status.as_str().to_string(),
             s.robot_id.clone().unwrap_or_default(),
             s.attempts.len().to_string(),
             s.completed_at.map(|t| t.to_string()).unwrap_or_default(),
@@ -316,7 +310,7 @@ fn assignment(a: &Assignment) -> String {
 /// `watch`: one readable line per event.
 pub fn event_line(event: &LedgerEvent) -> String {
     let head = format!("block {} {} {}", event.block, event.chaincode, event.name);
-    let Some(p) = EventPayload::parse(&event.payload) else {
+    let Some(p) = EventFields::parse(&event.payload) else {
         return format!(
             "{head}: {}",
             cut(&String::from_utf8_lossy(&event.payload), 200)
@@ -337,7 +331,7 @@ pub fn event_line(event: &LedgerEvent) -> String {
     }
     let who = p.robot_id.as_deref().unwrap_or("?");
     match (event.name.as_str(), p.step_index, &p.reason) {
-        ("TaskCompleted" | "JobCompleted", Some(index), _) => {
+        (events::TASK_COMPLETED | events::JOB_COMPLETED, Some(index), _) => {
             parts.push(format!("step {index} done by {who}"))
         }
         (_, Some(index), Some(reason)) => {

@@ -2,11 +2,16 @@
 //! page shows, from the ledger alone) and its HTTP side (pages, the intent form and its
 //! refusals, the event stream resumed after a reconnect).
 
-use skillchain_chaincode::ledger::Caller;
+use serde_json::json;
+use skillchain_api::identity::Caller;
+use skillchain_api::oracle::RequestStatus;
+use skillchain_api::planner::JobStatus;
+use skillchain_api::{events, oracle};
 use skillchain_cli::console::blocks::BlockSource;
 use skillchain_cli::console::model::{self, IntentStatus};
 use skillchain_cli::console::server::{serve, Console};
 use skillchain_cli::ledger::CallError;
+use skillchain_plan::{Lcs, Similarity};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -36,7 +41,7 @@ async fn four_requests(net: &Net) -> [String; 4] {
     let expired = net.intent("Weld these two plates").await;
     net.net.advance(601);
     net.net
-        .submit("oracle", &user(), "ExpireRequest", &[&expired])
+        .submit("oracle", &user(), oracle::EXPIRE_REQUEST, &[&expired])
         .await
         .result
         .unwrap();
@@ -66,13 +71,59 @@ async fn the_intents_list_shows_every_status_newest_first() {
     assert_eq!(
         seen,
         [
-            (pending.as_str(), IntentStatus::Pending, None),
-            (running.as_str(), IntentStatus::Running, Some((0, 3))),
-            (done.as_str(), IntentStatus::Completed, Some((3, 3))),
-            (expired.as_str(), IntentStatus::Expired, None),
+            (
+                pending.as_str(),
+                IntentStatus::Request(RequestStatus::Pending),
+                None
+            ),
+            (
+                running.as_str(),
+                IntentStatus::Job(JobStatus::Running),
+                Some((0, 3))
+            ),
+            (
+                done.as_str(),
+                IntentStatus::Job(JobStatus::Completed),
+                Some((3, 3))
+            ),
+            // An expired request is FAILED on the ledger, and shown so.
+            (
+                expired.as_str(),
+                IntentStatus::Request(RequestStatus::Failed),
+                None
+            ),
         ]
     );
     assert_eq!(rows[0].request.requester, "user1");
+}
+
+#[tokio::test]
+async fn a_request_no_answer_could_plan_shows_failed_with_why() {
+    let net = Net::new().await;
+    let id = net.intent("Fly the part to the moon").await;
+    let request = net.query("oracle", oracle::GET_REQUEST, &[&id]).await;
+    let answers: Vec<_> = PROVIDERS
+        .iter()
+        .map(|(provider, model, _)| json!({"provider": provider, "model": model, "rawAnswer": "Atlas:Fly"}))
+        .collect();
+    // Every answer is invalid, so every one scores as the empty plan, and nothing wins.
+    let matrix = Lcs.matrix(&[&[][..]; PROVIDERS.len()]);
+    let report = json!({"requestId": id, "intentHash": request["intentHash"], "answers": answers, "matrix": matrix, "winner": null});
+    net.commit_report(&id, &report.to_string()).await;
+
+    let rows = model::intents(&net.ledger(user())).await.unwrap();
+    let row = rows.iter().find(|r| r.request.id == id).unwrap();
+    assert_eq!(row.status, IntentStatus::Request(RequestStatus::Failed));
+    assert_eq!(row.status.as_str(), "FAILED");
+    let base = console(&net, user()).await;
+    let (status, page) = get(&format!("{base}/intents/{id}")).await;
+    assert_eq!(status, 200);
+    assert!(page.contains(r#"<span class="status FAILED">"#), "{page}");
+    assert!(
+        !page.contains("EXPIRED") && !page.contains("<th>expired</th>"),
+        "{page}"
+    );
+    assert!(page.contains("<th>failed</th>"), "{page}");
 }
 
 #[tokio::test]
@@ -85,7 +136,7 @@ async fn an_intent_shows_every_answer_the_vote_the_job_and_its_transactions() {
     net.commit_report(&id, &report).await;
     net.complete(&id, 0).await;
     let detail = model::intent(&net.ledger(user()), &id).await.unwrap();
-    assert_eq!(detail.status, IntentStatus::Running);
+    assert_eq!(detail.status, IntentStatus::Job(JobStatus::Running));
     let vote = detail.vote.unwrap();
     assert_eq!(vote.providers.len(), 3);
     assert_eq!(vote.matrix.len(), 3);
@@ -213,7 +264,9 @@ async fn every_page_renders_from_the_ledger_and_says_what_it_cannot_show() {
         )),
         "{page}"
     );
-    assert!(page.contains(r#"<span class="status EXPIRED">"#));
+    assert!(page.contains(&format!(
+        r#"<tr data-request="{expired}"><td class="intent-status"><span class="status FAILED">"#
+    )));
     assert!(page.contains("4 intents on the ledger"));
     let (status, page) = get(&format!("{base}/intents/{done}")).await;
     assert_eq!(status, 200);
@@ -234,7 +287,7 @@ async fn every_page_renders_from_the_ledger_and_says_what_it_cannot_show() {
     );
     let (status, page) = get(&format!("{base}/intents/nope")).await;
     assert_eq!(status, 404);
-    assert!(page.contains("GetRequest"), "{page}");
+    assert!(page.contains(oracle::GET_REQUEST), "{page}");
     let (status, page) = get(&format!("{base}/robots")).await;
     assert_eq!(status, 200);
     assert!(
@@ -279,7 +332,7 @@ async fn the_form_submits_as_the_console_identity_and_keeps_a_refused_intent() {
     assert_eq!(response.status().as_u16(), 303);
     let location = response.headers()["location"].to_str().unwrap().to_string();
     let id = location.strip_prefix("/intents?submitted=").unwrap();
-    let request = net.query("oracle", "GetRequest", &[id]).await;
+    let request = net.query("oracle", oracle::GET_REQUEST, &[id]).await;
     assert_eq!(request["requester"], "user1");
     let (_, page) = get(&format!("{base}{location}")).await;
     assert!(page.contains(r#"id="submitted""#) && page.contains("Weld these two plates"));
@@ -487,7 +540,7 @@ async fn the_event_stream_resumes_after_the_last_event_id() {
     let second = net.intent("Photograph the plate").await;
     let (_, id, data) = next_event(&mut body, &mut buffer).await;
     assert!(
-        data.contains("IntentSubmitted") && data.contains(&first),
+        data.contains(events::INTENT_SUBMITTED) && data.contains(&first),
         "{data}"
     );
     drop(body);

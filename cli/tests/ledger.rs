@@ -4,7 +4,8 @@
 //! identities; `--wait` and `watch` follow the events they cause.
 
 use serde_json::Value;
-use skillchain_chaincode::ledger::Caller;
+use skillchain_api::identity::Caller;
+use skillchain_api::{events, oracle, planner};
 use skillchain_chaincode::memory::MemoryNetwork;
 use skillchain_cli::commands::LedgerCommands;
 use skillchain_cli::ledger::Chaincodes;
@@ -68,7 +69,7 @@ async fn submitted_id(net: &Net) -> String {
             .events()
             .iter()
             .rev()
-            .find(|e| e.name == "IntentSubmitted")
+            .find(|e| e.name == events::INTENT_SUBMITTED)
         {
             return e.json()["id"].as_str().unwrap().to_string();
         }
@@ -86,7 +87,7 @@ async fn submit_prints_the_request_id_and_the_request_is_pending() {
         .await
         .unwrap();
     assert_eq!(id.len(), 64, "the SubmitIntent tx id: {id}");
-    let request = net.query("oracle", "GetRequest", &[&id]).await;
+    let request = net.query("oracle", oracle::GET_REQUEST, &[&id]).await;
     assert_eq!(request["intent"], "Photograph the red chassis");
     assert_eq!(request["status"], "PENDING");
     let shown = net.commands(user()).show(&id).await.unwrap();
@@ -264,7 +265,12 @@ async fn a_refusal_is_the_chaincodes_message_and_a_failure_exit() {
     let net = Net::new().await;
     let direct = net
         .net
-        .submit("oracle", &robot("atlas-1"), "SubmitIntent", &["weld"])
+        .submit(
+            "oracle",
+            &robot("atlas-1"),
+            oracle::SUBMIT_INTENT,
+            &["weld"],
+        )
         .await;
     let expected = direct.error().to_string();
     assert!(expected.starts_with("SubmitIntent: "), "{expected}");
@@ -333,7 +339,7 @@ async fn wait_ends_with_the_reason_when_the_job_fails() {
         .submit(
             "planner",
             &admin,
-            "SetRobotAvailability",
+            planner::SET_ROBOT_AVAILABILITY,
             &["atlas-2", "false"],
         )
         .await
@@ -356,7 +362,7 @@ async fn wait_ends_with_the_reason_when_the_job_fails() {
             .submit(
                 "planner",
                 &robot("atlas-1"),
-                "FailTask",
+                planner::FAIL_TASK,
                 &[&id, "0", "gripper jammed"],
             )
             .await
@@ -365,7 +371,7 @@ async fn wait_ends_with_the_reason_when_the_job_fails() {
         id
     };
     let (result, id) = tokio::join!(waiting, actors);
-    let job = net.query("planner", "GetJob", &[&id]).await;
+    let job = net.query("planner", planner::GET_JOB, &[&id]).await;
     assert_eq!(job["status"], "FAILED");
     let reason = job["failReason"].as_str().unwrap();
     assert!(reason.contains("gripper jammed"), "{reason}");
@@ -419,7 +425,7 @@ async fn watch_prints_one_line_per_event_of_both_chaincodes() {
             let marker = if json {
                 "\"TaskCompleted\""
             } else {
-                "TaskCompleted"
+                events::TASK_COMPLETED
             };
             out.wait_for(marker).await;
             // A lost connection: the tail reopens both streams where it was and misses nothing.
@@ -450,10 +456,13 @@ async fn watch_prints_one_line_per_event_of_both_chaincodes() {
                 .iter()
                 .map(|e| e["event"].as_str().unwrap())
                 .collect();
-            assert!(names.contains(&"IntentSubmitted") && names.contains(&"PlanCommitted"));
+            assert!(
+                names.contains(&events::INTENT_SUBMITTED)
+                    && names.contains(&events::PLAN_COMMITTED)
+            );
             let planned = events
                 .iter()
-                .find(|e| e["event"] == "PlanCommitted")
+                .find(|e| e["event"] == events::PLAN_COMMITTED)
                 .unwrap();
             assert_eq!(planned["chaincode"], "oracle");
             assert_eq!(planned["payload"]["requestId"], id.as_str());
@@ -573,7 +582,9 @@ async fn robots_register_registers_every_instance_of_a_catalog() {
     let table = admin.register_fleet(&catalog, &conditions).await.unwrap();
     assert!(table.contains("registered 4 robots"), "{table}");
     assert!(table.contains("conditions of 9 skills set"), "{table}");
-    let on_ledger = net.submit("oracle", &user(), "GetConditions", &[]).await;
+    let on_ledger = net
+        .submit("oracle", &user(), oracle::GET_CONDITIONS, &[])
+        .await;
     assert_eq!(
         serde_json::from_value::<Conditions>(on_ledger.json()).unwrap(),
         conditions

@@ -58,6 +58,7 @@ pub fn open_beside<E: std::fmt::Display + Send + 'static>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use skillchain_api::events;
     use std::time::Duration;
 
     fn event(n: u64) -> LedgerEvent {
@@ -65,7 +66,7 @@ mod tests {
             block: n,
             tx_id: format!("tx{n}"),
             chaincode: "oracle".into(),
-            name: "IntentSubmitted".into(),
+            name: events::INTENT_SUBMITTED.into(),
             payload: Vec::new(),
         }
     }

@@ -94,8 +94,9 @@ impl MemoryEvents {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use skillchain_chaincode::ledger::Caller;
-    use skillchain_chaincode::time::Timestamp;
+    use skillchain_api::identity::Caller;
+    use skillchain_api::time::Timestamp;
+    use skillchain_api::{events, oracle};
     use skillchain_chaincode::{OracleContract, PlannerContract};
     use std::collections::BTreeMap;
     use tokio_stream::StreamExt;
@@ -126,13 +127,16 @@ mod tests {
         let mut live = events.open("oracle", None);
         let mut planner = events.open("planner", None);
         for intent in ["one", "two", "three"] {
-            net.submit("oracle", &user(), "SubmitIntent", &[intent])
+            net.submit("oracle", &user(), oracle::SUBMIT_INTENT, &[intent])
                 .await
                 .result
                 .unwrap();
         }
         let first = next(&mut live).await.unwrap();
-        assert_eq!((first.block, first.name.as_str()), (1, "IntentSubmitted"));
+        assert_eq!(
+            (first.block, first.name.as_str()),
+            (1, events::INTENT_SUBMITTED)
+        );
         assert_eq!(first.chaincode, "oracle");
         let checkpoint = Checkpoint {
             block: first.block,

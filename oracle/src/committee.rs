@@ -23,15 +23,17 @@
 //!   past the phase's deadline; it logs a refusal once per request and step, and gives up once
 //!   the request's own deadline (`expiresAt`) has passed, when ExpireRequest may end it anyway.
 
-use crate::ledger::{CommitteeRound, LedgerError, OracleLedger, SubmitError};
+use crate::ledger::{LedgerError, OracleLedger, SubmitError};
 use crate::metrics::Metrics;
 use crate::provider::{Provider, ProviderResult};
 use crate::round::ask_all;
 use rand::RngCore;
 use serde::{Deserialize, Serialize};
-use skillchain_chaincode::committee::{commitment_of, phase, Phase};
-use skillchain_chaincode::oracle::RequestStatus;
-use skillchain_chaincode::time::{Clocks, Timestamp};
+use skillchain_api::committee::{commitment_of, phase, Phase};
+use skillchain_api::oracle;
+use skillchain_api::oracle::RequestStatus;
+use skillchain_api::oracle::RequestWithReport;
+use skillchain_api::time::{Clocks, Timestamp};
 use skillchain_client::write_atomic;
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -227,8 +229,11 @@ impl CommitteeNode {
             return Ok(Next::Done);
         };
         let me = &committee.nodes[position];
-        let committed = round.commitments.iter().any(|c| c.provider == me.provider);
-        let revealed = round.reveals.iter().any(|r| r.provider == me.provider);
+        let committed = round
+            .commitments()
+            .iter()
+            .any(|c| c.provider == me.provider);
+        let revealed = round.reveals().iter().any(|r| r.provider == me.provider);
         let now = self.ledger.now();
         let refused = |function, reason, phase_ends| Next::Refused {
             function,
@@ -241,20 +246,23 @@ impl CommitteeNode {
             stamped: now,
             peer: now,
         };
-        match phase(committee, &round.commitments, &round.reveals, clocks) {
+        match phase(committee, round.commitments(), round.reveals(), clocks) {
             Phase::Committing if !committed => Ok(self
                 .commit(&round, &me.provider)
                 .await?
                 .unwrap_or_else(|reason| {
-                    refused("CommitAnswer", reason, Some(committee.commit_deadline))
+                    refused(
+                        oracle::COMMIT_ANSWER,
+                        reason,
+                        Some(committee.commit_deadline),
+                    )
                 })),
             Phase::Committing => Ok(Next::Wait(now.duration_until(committee.commit_deadline))),
             Phase::Revealing { deadline, .. } => {
                 if committed && !revealed {
-                    Ok(self
-                        .reveal(id)
-                        .await?
-                        .unwrap_or_else(|reason| refused("RevealAnswer", reason, Some(deadline))))
+                    Ok(self.reveal(id).await?.unwrap_or_else(|reason| {
+                        refused(oracle::REVEAL_ANSWER, reason, Some(deadline))
+                    }))
                 } else {
                     Ok(Next::Wait(now.duration_until(deadline)))
                 }
@@ -268,7 +276,7 @@ impl CommitteeNode {
                 Ok(self
                     .finalize(id)
                     .await?
-                    .unwrap_or_else(|reason| refused("FinalizePlan", reason, None)))
+                    .unwrap_or_else(|reason| refused(oracle::FINALIZE_PLAN, reason, None)))
             }
         }
     }
@@ -291,7 +299,7 @@ impl CommitteeNode {
     /// refusal as `Err`.
     async fn commit(
         &self,
-        round: &CommitteeRound,
+        round: &RequestWithReport,
         provider: &str,
     ) -> Result<Result<Next, String>, LedgerError> {
         let id = round.request.id.as_str();
@@ -348,7 +356,9 @@ impl CommitteeNode {
             return Ok(Ok(Next::Wait(MAX_WAIT)));
         };
         let commitment = commitment_of(id, &self.node_id, &journaled.salt, raw);
-        let committed = self.submit("CommitAnswer", &[id, &commitment]).await?;
+        let committed = self
+            .submit(oracle::COMMIT_ANSWER, &[id, &commitment])
+            .await?;
         Ok(committed.map(|_| {
             tracing::info!("answer committed");
             Next::Wait(Duration::ZERO)
@@ -365,7 +375,9 @@ impl CommitteeNode {
             tracing::error!(journal = %self.journal_file(id).display(), "committed, but the journaled answer is gone: it cannot be revealed");
             return Ok(Ok(Next::Done));
         };
-        let revealed = self.submit("RevealAnswer", &[id, &raw, &salt]).await?;
+        let revealed = self
+            .submit(oracle::REVEAL_ANSWER, &[id, &raw, &salt])
+            .await?;
         Ok(revealed.map(|_| {
             tracing::info!("answer revealed");
             Next::Wait(Duration::ZERO)
@@ -375,7 +387,7 @@ impl CommitteeNode {
     /// Finalizes; a refusal other than "decided already" as `Err` (this node's clock may run
     /// ahead of the transaction's, so the round is not finalizable yet).
     async fn finalize(&self, id: &str) -> Result<Result<Next, String>, LedgerError> {
-        match self.submit("FinalizePlan", &[id]).await? {
+        match self.submit(oracle::FINALIZE_PLAN, &[id]).await? {
             Ok(_) => {
                 tracing::info!("plan finalized");
                 self.metrics.request("planned");

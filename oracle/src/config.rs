@@ -19,7 +19,7 @@ pub const MAX_CONCURRENT_ROUNDS: usize = 256;
 /// Most feedback rounds per provider and round: each is a whole new answer within the deadline.
 pub const MAX_FEEDBACK_ROUNDS: u32 = 5;
 /// The chaincode accepts raw answers of at most 64 KiB.
-pub const MAX_ANSWER_BYTES_LIMIT: usize = skillchain_chaincode::report::MAX_RAW_ANSWER_BYTES;
+pub const MAX_ANSWER_BYTES_LIMIT: usize = skillchain_api::report::MAX_RAW_ANSWER_BYTES;
 
 /// A configuration problem: which field, and what is wrong with it.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -280,7 +280,7 @@ fn field_at(text: &str, span: std::ops::Range<usize>, named: Option<&str>) -> Op
 
 /// 2f+1 where f = ⌊(n−1)/3⌋ providers may be faulty: 3 of 4, 1 of 1..3, 5 of 7 (the rule the
 /// oracle chaincode's committee mode applies to its nodes too).
-pub use skillchain_chaincode::committee::default_quorum;
+pub use skillchain_api::committee::default_quorum;
 
 impl Config {
     /// Reads and validates the file at `path`; relative paths in it are relative to its folder.

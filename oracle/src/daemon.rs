@@ -26,13 +26,14 @@
 
 use crate::committee::CommitteeNode;
 use crate::config::{Config, ConfigError};
-use crate::ledger::{LedgerError, LedgerEvent, OracleLedger, Standing, SubmitError};
+use crate::ledger::{LedgerError, LedgerEvent, OracleLedger, SubmitError};
 use crate::metrics::Metrics;
 use crate::prompt;
 use crate::provider::{Provider, ProviderResult};
 use crate::round::{ask_all, build_report, NoReport};
-use serde::Deserialize;
-use skillchain_chaincode::oracle::{Request, RequestStatus};
+use skillchain_api::events::{self, AnswerEvent, PlanCommitted};
+use skillchain_api::oracle::ReputationView;
+use skillchain_api::oracle::{Request, RequestStatus};
 use skillchain_client::{Checkpoint, CheckpointFile};
 use skillchain_plan::{Catalog, Conditions, Hundredths};
 use std::collections::{BTreeMap, VecDeque};
@@ -42,10 +43,8 @@ use tokio::sync::watch;
 use tokio_stream::StreamExt;
 use tracing::Instrument;
 
-/// The event the daemon acts on.
-pub const INTENT_SUBMITTED: &str = "IntentSubmitted";
 /// The events that move a committee round on.
-const COMMITTEE_EVENTS: [&str; 2] = ["AnswerCommitted", "AnswerRevealed"];
+const COMMITTEE_EVENTS: [&str; 2] = [events::ANSWER_COMMITTED, events::ANSWER_REVEALED];
 /// Longest wait between reconnection attempts.
 const MAX_RECONNECT_DELAY: Duration = Duration::from_secs(30);
 /// Rounds with their answers that may wait for their submission (a bound on memory).
@@ -184,7 +183,7 @@ async fn head_finished(
 /// The request id of an `IntentSubmitted` event: its payload's, else its transaction's (the
 /// request id by definition).
 fn request_id_of(event: &LedgerEvent) -> String {
-    match serde_json::from_slice::<IntentEvent>(&event.payload) {
+    match serde_json::from_slice::<Request>(&event.payload) {
         Ok(e) => e.id,
         Err(e) => {
             tracing::error!(tx_id = %event.tx_id, error = %e, "IntentSubmitted payload has no readable request id; using the transaction id");
@@ -196,33 +195,6 @@ fn request_id_of(event: &LedgerEvent) -> String {
 /// Resolves when shutdown is requested (or whoever could request it is gone).
 async fn stopped(shutdown: &mut watch::Receiver<bool>) {
     let _ = shutdown.wait_for(|stop| *stop).await;
-}
-
-/// The payload fields of `IntentSubmitted` the daemon needs.
-#[derive(Deserialize)]
-struct IntentEvent {
-    id: String,
-}
-
-/// The payload field of a committee event the daemon needs.
-#[derive(Deserialize)]
-#[serde(rename_all = "camelCase")]
-struct CommitteeEvent {
-    request_id: String,
-}
-
-/// The reputations of a `PlanCommitted` payload.
-#[derive(Deserialize)]
-struct PlanCommitted {
-    plan: String,
-    winner: String,
-    reputations: Vec<CommittedReputation>,
-}
-
-#[derive(Deserialize)]
-struct CommittedReputation {
-    provider: String,
-    value: f64,
 }
 
 impl Daemon {
@@ -315,9 +287,9 @@ impl Daemon {
                             break;
                         };
                         delay = Duration::from_millis(100);
-                        let round = (event.name == INTENT_SUBMITTED).then(|| self.start_round(request_id_of(&event)));
+                        let round = (event.name == events::INTENT_SUBMITTED).then(|| self.start_round(request_id_of(&event)));
                         if COMMITTEE_EVENTS.contains(&event.name.as_str()) {
-                            if let Ok(e) = serde_json::from_slice::<CommitteeEvent>(&event.payload) {
+                            if let Ok(e) = serde_json::from_slice::<AnswerEvent>(&event.payload) {
                                 self.committee.serve(&e.request_id);
                             }
                         }
@@ -409,7 +381,7 @@ impl Daemon {
         }
     }
 
-    fn record_reputations(&self, standings: &[Standing]) {
+    fn record_reputations(&self, standings: &[ReputationView]) {
         let initial = Hundredths(100 * standings.len() as u64);
         for s in standings {
             self.metrics

@@ -4,11 +4,11 @@
 
 use crate::ledger::{
     parse_catalog, parse_conditions, parse_page, parse_request, parse_round, parse_standings,
-    Checkpoint, CommitteeRound, EventStream, LedgerError, OracleLedger, Standing, SubmitError,
-    MAX_PAGES, PAGE_SIZE,
+    Checkpoint, EventStream, LedgerError, OracleLedger, SubmitError, MAX_PAGES, PAGE_SIZE,
 };
 use async_trait::async_trait;
-use skillchain_chaincode::oracle::Request;
+use skillchain_api::oracle::{ReputationView, Request, RequestWithReport};
+use skillchain_api::{oracle, planner};
 use skillchain_client::{ConnectionFile, FabricClient};
 use skillchain_plan::{Catalog, Conditions};
 
@@ -27,7 +27,7 @@ impl FabricLedger {
         oracle: &str,
         planner: &str,
     ) -> Result<FabricLedger, LedgerError> {
-        let identity = skillchain_chaincode::identity::caller_from_certificate(
+        let identity = skillchain_api::identity::caller_from_certificate(
             &connection.msp_id,
             &connection.certificate()?,
         )
@@ -61,7 +61,7 @@ impl OracleLedger for FabricLedger {
                     .client
                     .evaluate(
                         &self.oracle,
-                        "ListRequests",
+                        oracle::LIST_REQUESTS,
                         &["PENDING", PAGE_SIZE, &bookmark],
                     )
                     .await?,
@@ -79,16 +79,16 @@ impl OracleLedger for FabricLedger {
         parse_request(
             &self
                 .client
-                .evaluate(&self.oracle, "GetRequest", &[id])
+                .evaluate(&self.oracle, oracle::GET_REQUEST, &[id])
                 .await?,
         )
     }
 
-    async fn committee_round(&self, id: &str) -> Result<CommitteeRound, LedgerError> {
+    async fn committee_round(&self, id: &str) -> Result<RequestWithReport, LedgerError> {
         parse_round(
             &self
                 .client
-                .evaluate(&self.oracle, "GetRequest", &[id])
+                .evaluate(&self.oracle, oracle::GET_REQUEST, &[id])
                 .await?,
         )
     }
@@ -97,7 +97,7 @@ impl OracleLedger for FabricLedger {
         parse_catalog(
             &self
                 .client
-                .evaluate(&self.planner, "GetCatalog", &[])
+                .evaluate(&self.planner, planner::GET_CATALOG, &[])
                 .await?,
         )
     }
@@ -106,16 +106,16 @@ impl OracleLedger for FabricLedger {
         parse_conditions(
             &self
                 .client
-                .evaluate(&self.oracle, "GetConditions", &[])
+                .evaluate(&self.oracle, oracle::GET_CONDITIONS, &[])
                 .await?,
         )
     }
 
-    async fn standings(&self) -> Result<Vec<Standing>, LedgerError> {
+    async fn standings(&self) -> Result<Vec<ReputationView>, LedgerError> {
         parse_standings(
             &self
                 .client
-                .evaluate(&self.oracle, "GetReputations", &[])
+                .evaluate(&self.oracle, oracle::GET_REPUTATIONS, &[])
                 .await?,
         )
     }

@@ -4,33 +4,14 @@
 //! Gateway, [`crate::memory`] over the in-memory channel of `skillchain-chaincode`.
 
 use async_trait::async_trait;
-use serde::Deserialize;
-use skillchain_chaincode::committee::{Commitment, Reveal};
-use skillchain_chaincode::oracle::Request;
-use skillchain_chaincode::time::Timestamp;
+use skillchain_api::oracle::{self, ReputationView, Request, RequestWithReport};
+use skillchain_api::time::Timestamp;
+use skillchain_api::Page;
 pub use skillchain_client::{Checkpoint, EventStream, LedgerError, LedgerEvent, SubmitError};
-use skillchain_plan::{Catalog, Conditions, Hundredths, Reputation};
+use skillchain_plan::{Catalog, Conditions};
 
-/// A registered provider and its on-ledger reputation (one entry of `GetReputations`).
-#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
-pub struct Standing {
-    pub provider: String,
-    pub model: String,
-    pub total: Hundredths,
-    pub rounds: u64,
-}
-
-impl Standing {
-    pub fn reputation(&self) -> Reputation {
-        Reputation {
-            total: self.total,
-            rounds: self.rounds,
-        }
-    }
-}
-
-/// `GetReputations`' JSON.
-pub fn parse_standings(payload: &[u8]) -> Result<Vec<Standing>, LedgerError> {
+/// `GetReputations`' JSON: every registered provider with its reputation.
+pub fn parse_standings(payload: &[u8]) -> Result<Vec<ReputationView>, LedgerError> {
     serde_json::from_slice(payload)
         .map_err(|e| LedgerError(format!("GetReputations answered unreadable JSON: {e}")))
 }
@@ -41,18 +22,8 @@ pub fn parse_request(payload: &[u8]) -> Result<Request, LedgerError> {
         .map_err(|e| LedgerError(format!("GetRequest answered unreadable JSON: {e}")))
 }
 
-/// A request with its committee round so far, as `GetRequest` shows it.
-#[derive(Debug, Clone, Deserialize)]
-pub struct CommitteeRound {
-    #[serde(flatten)]
-    pub request: Request,
-    #[serde(default)]
-    pub commitments: Vec<Commitment>,
-    #[serde(default)]
-    pub reveals: Vec<Reveal>,
-}
-
-pub fn parse_round(payload: &[u8]) -> Result<CommitteeRound, LedgerError> {
+/// `GetRequest`'s JSON with, in committee mode, the round so far.
+pub fn parse_round(payload: &[u8]) -> Result<RequestWithReport, LedgerError> {
     serde_json::from_slice(payload)
         .map_err(|e| LedgerError(format!("GetRequest answered unreadable JSON: {e}")))
 }
@@ -70,13 +41,7 @@ pub fn parse_conditions(payload: &[u8]) -> Result<Conditions, LedgerError> {
 }
 
 /// One page of `ListRequests`.
-#[derive(Deserialize)]
-pub struct RequestPage {
-    pub items: Vec<Request>,
-    pub bookmark: String,
-}
-
-pub fn parse_page(payload: &[u8]) -> Result<RequestPage, LedgerError> {
+pub fn parse_page(payload: &[u8]) -> Result<Page<Request>, LedgerError> {
     serde_json::from_slice(payload)
         .map_err(|e| LedgerError(format!("ListRequests answered unreadable JSON: {e}")))
 }
@@ -101,20 +66,20 @@ pub trait OracleLedger: Send + Sync {
     async fn pending_requests(&self) -> Result<Vec<Request>, LedgerError>;
     async fn request(&self, id: &str) -> Result<Request, LedgerError>;
     /// A committee-mode request with its commitments and reveals.
-    async fn committee_round(&self, id: &str) -> Result<CommitteeRound, LedgerError>;
+    async fn committee_round(&self, id: &str) -> Result<RequestWithReport, LedgerError>;
     /// The planner's catalog.
     async fn catalog(&self) -> Result<Catalog, LedgerError>;
     /// The conditions of the catalog's skills, which SubmitPlan checks every answer against.
     async fn conditions(&self) -> Result<Conditions, LedgerError>;
     /// Every registered provider with its reputation.
-    async fn standings(&self) -> Result<Vec<Standing>, LedgerError>;
+    async fn standings(&self) -> Result<Vec<ReputationView>, LedgerError>;
     /// `SubmitPlan(requestId, reportJson)`, waiting for the commit; the `PlanCommitted` payload.
     async fn submit_plan(
         &self,
         request_id: &str,
         report_json: &str,
     ) -> Result<Vec<u8>, SubmitError> {
-        self.submit_oracle("SubmitPlan", &[request_id, report_json])
+        self.submit_oracle(oracle::SUBMIT_PLAN, &[request_id, report_json])
             .await
     }
     /// Any function of the `oracle` chaincode (committee mode: `CommitAnswer`, `RevealAnswer`,

@@ -20,6 +20,7 @@ pub mod config;
 pub mod daemon;
 pub mod fabric;
 pub mod ledger;
+#[cfg(feature = "memory")]
 pub mod memory;
 pub mod metrics;
 pub mod prompt;

@@ -5,13 +5,13 @@
 
 use crate::ledger::{
     parse_catalog, parse_conditions, parse_page, parse_request, parse_round, parse_standings,
-    Checkpoint, CommitteeRound, EventStream, LedgerError, OracleLedger, Standing, SubmitError,
-    MAX_PAGES, PAGE_SIZE,
+    Checkpoint, EventStream, LedgerError, OracleLedger, SubmitError, MAX_PAGES, PAGE_SIZE,
 };
 use async_trait::async_trait;
-use skillchain_chaincode::ledger::Caller;
+use skillchain_api::identity::Caller;
+use skillchain_api::oracle::{ReputationView, Request, RequestWithReport};
+use skillchain_api::{oracle, planner};
 use skillchain_chaincode::memory::MemoryNetwork;
-use skillchain_chaincode::oracle::Request;
 use skillchain_client::memory::MemoryEvents;
 use skillchain_plan::{Catalog, Conditions};
 use std::collections::VecDeque;
@@ -79,7 +79,7 @@ impl OracleLedger for MemoryLedger {
         &self.caller.enrollment_id
     }
 
-    fn now(&self) -> skillchain_chaincode::time::Timestamp {
+    fn now(&self) -> skillchain_api::time::Timestamp {
         self.net.now()
     }
 
@@ -95,7 +95,7 @@ impl OracleLedger for MemoryLedger {
                 &self
                     .query(
                         &self.oracle,
-                        "ListRequests",
+                        oracle::LIST_REQUESTS,
                         &["PENDING", PAGE_SIZE, &bookmark],
                     )
                     .await?,
@@ -110,23 +110,31 @@ impl OracleLedger for MemoryLedger {
     }
 
     async fn request(&self, id: &str) -> Result<Request, LedgerError> {
-        parse_request(&self.query(&self.oracle, "GetRequest", &[id]).await?)
+        parse_request(&self.query(&self.oracle, oracle::GET_REQUEST, &[id]).await?)
     }
 
-    async fn committee_round(&self, id: &str) -> Result<CommitteeRound, LedgerError> {
-        parse_round(&self.query(&self.oracle, "GetRequest", &[id]).await?)
+    async fn committee_round(&self, id: &str) -> Result<RequestWithReport, LedgerError> {
+        parse_round(&self.query(&self.oracle, oracle::GET_REQUEST, &[id]).await?)
     }
 
     async fn catalog(&self) -> Result<Catalog, LedgerError> {
-        parse_catalog(&self.query(&self.planner, "GetCatalog", &[]).await?)
+        parse_catalog(&self.query(&self.planner, planner::GET_CATALOG, &[]).await?)
     }
 
     async fn conditions(&self) -> Result<Conditions, LedgerError> {
-        parse_conditions(&self.query(&self.oracle, "GetConditions", &[]).await?)
+        parse_conditions(
+            &self
+                .query(&self.oracle, oracle::GET_CONDITIONS, &[])
+                .await?,
+        )
     }
 
-    async fn standings(&self) -> Result<Vec<Standing>, LedgerError> {
-        parse_standings(&self.query(&self.oracle, "GetReputations", &[]).await?)
+    async fn standings(&self) -> Result<Vec<ReputationView>, LedgerError> {
+        parse_standings(
+            &self
+                .query(&self.oracle, oracle::GET_REPUTATIONS, &[])
+                .await?,
+        )
     }
 
     async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {

@@ -18,7 +18,7 @@ use crate::config::{redact_url, ConfigError, ProviderConfig, ProviderKind, Secre
 use crate::prompt;
 use crate::structured::Structured;
 use serde_json::{json, Value};
-use skillchain_chaincode::report::MissingReason;
+use skillchain_api::report::MissingReason;
 use skillchain_plan::{plan_intent, Catalog, Conditions};
 use std::time::Duration;
 use tokio::time::Instant;
@@ -212,7 +212,7 @@ impl ProviderClient {
                 } else {
                     failure.detail
                 };
-                truncate(&mut detail, skillchain_chaincode::report::MAX_DETAIL_BYTES);
+                truncate(&mut detail, skillchain_api::report::MAX_DETAIL_BYTES);
                 return ProviderResult::Missing {
                     kind: failure.kind,
                     detail,

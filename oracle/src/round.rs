@@ -4,12 +4,12 @@
 //! conditions forbid votes but cannot win, and when no answer is a valid, feasible plan the
 //! report names no winner, so that the request fails on the ledger with every answer's reason.
 
-use crate::ledger::Standing;
 use crate::metrics::Metrics;
 use crate::provider::{ErrorKind, Provider, ProviderResult, Rejected};
 use futures::stream::{FuturesUnordered, StreamExt};
-use skillchain_chaincode::oracle::Request;
-use skillchain_chaincode::report::{ClaimedWinner, MissingReason, Report, ReportAnswer};
+use skillchain_api::oracle::ReputationView;
+use skillchain_api::oracle::Request;
+use skillchain_api::report::{ClaimedWinner, MissingReason, Report, ReportAnswer};
 use skillchain_plan::{
     aggregate_feasible, parse_answer, parse_plan, Answer, Catalog, Conditions, Lcs, Selection,
 };
@@ -155,7 +155,7 @@ pub enum NoReport {
 /// error. At least `quorum` providers, and at least one, must have answered (valid plan or not).
 pub fn build_report(
     request: &Request,
-    standings: &[Standing],
+    standings: &[ReputationView],
     results: &BTreeMap<String, ProviderResult>,
     (catalog, conditions): (&Catalog, &Conditions),
     quorum: usize,
@@ -220,7 +220,7 @@ pub fn build_report(
             quorum,
         });
     }
-    let reputations: Vec<_> = standings.iter().map(Standing::reputation).collect();
+    let reputations: Vec<_> = standings.iter().map(ReputationView::reputation).collect();
     let outcome = aggregate_feasible(&for_consensus, &reputations, &Lcs, conditions)
         .expect("registered provider names are unique and one reputation each is given");
     let winner = match &outcome.selection {

@@ -6,15 +6,14 @@ mod common;
 
 use async_trait::async_trait;
 use common::{caller, config, model, network, request, stand_in, submit_intent, wait_until};
+use skillchain_api::oracle;
+use skillchain_api::oracle::{ReputationView, Request, RequestWithReport};
+use skillchain_api::time::Timestamp;
 use skillchain_chaincode::memory::MemoryNetwork;
-use skillchain_chaincode::oracle::Request;
-use skillchain_chaincode::time::Timestamp;
 use skillchain_oracle::committee::CommitteeNode;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
-use skillchain_oracle::ledger::{
-    Checkpoint, CommitteeRound, EventStream, LedgerError, OracleLedger, Standing, SubmitError,
-};
+use skillchain_oracle::ledger::{Checkpoint, EventStream, LedgerError, OracleLedger, SubmitError};
 use skillchain_oracle::memory::MemoryLedger;
 use skillchain_oracle::metrics::Metrics;
 use skillchain_oracle::provider::Provider;
@@ -38,7 +37,7 @@ async fn committee_network() -> Arc<MemoryNetwork> {
         net.submit(
             "oracle",
             &admin,
-            "RegisterOracle",
+            oracle::REGISTER_ORACLE,
             &[&format!("oracle{}", i + 1), p, &model(p)],
         )
         .await
@@ -47,7 +46,7 @@ async fn committee_network() -> Arc<MemoryNetwork> {
     net.submit(
         "oracle",
         &admin,
-        "SetOracleMode",
+        oracle::SET_ORACLE_MODE,
         &["committee", "", "5", "5"],
     )
     .await
@@ -193,7 +192,7 @@ impl OracleLedger for Refusing {
     async fn request(&self, id: &str) -> Result<Request, LedgerError> {
         self.inner.request(id).await
     }
-    async fn committee_round(&self, id: &str) -> Result<CommitteeRound, LedgerError> {
+    async fn committee_round(&self, id: &str) -> Result<RequestWithReport, LedgerError> {
         self.inner.committee_round(id).await
     }
     async fn catalog(&self) -> Result<Catalog, LedgerError> {
@@ -202,7 +201,7 @@ impl OracleLedger for Refusing {
     async fn conditions(&self) -> Result<Conditions, LedgerError> {
         self.inner.conditions().await
     }
-    async fn standings(&self) -> Result<Vec<Standing>, LedgerError> {
+    async fn standings(&self) -> Result<Vec<ReputationView>, LedgerError> {
         self.inner.standings().await
     }
     async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {
@@ -263,11 +262,11 @@ async fn refused_node(
 async fn a_node_whose_commitment_is_always_refused_backs_off() {
     let net = committee_network().await;
     let dir = tempfile::tempdir().unwrap();
-    let (ledger, node, id, server) = refused_node(&net, &["CommitAnswer"], dir.path()).await;
+    let (ledger, node, id, server) = refused_node(&net, &[oracle::COMMIT_ANSWER], dir.path()).await;
     node.serve(&id);
     tokio::time::sleep(Duration::from_secs(3)).await;
     // 0.25 s, 0.5 s, 1 s, 2 s apart: four tries in 3 s.
-    let tries = ledger.tries("CommitAnswer");
+    let tries = ledger.tries(oracle::COMMIT_ANSWER);
     assert!(
         (2..=6).contains(&tries),
         "{tries} CommitAnswer tries in 3 s"
@@ -283,16 +282,20 @@ async fn a_node_whose_commitment_is_always_refused_backs_off() {
 async fn a_node_still_refused_after_the_requests_deadline_gives_up() {
     let net = committee_network().await;
     let dir = tempfile::tempdir().unwrap();
-    let (ledger, node, id, server) =
-        refused_node(&net, &["CommitAnswer", "FinalizePlan"], dir.path()).await;
+    let (ledger, node, id, server) = refused_node(
+        &net,
+        &[oracle::COMMIT_ANSWER, oracle::FINALIZE_PLAN],
+        dir.path(),
+    )
+    .await;
     let expires_at = request(&net, &id).await["expiresAt"].clone();
     // No node committed by the deadline: the round failed, and only FinalizePlan is left.
     net.advance(601);
     node.serve(&id);
     tokio::time::sleep(Duration::from_secs(3)).await;
-    assert_eq!(ledger.tries("CommitAnswer"), 0);
+    assert_eq!(ledger.tries(oracle::COMMIT_ANSWER), 0);
     assert_eq!(
-        ledger.tries("FinalizePlan"),
+        ledger.tries(oracle::FINALIZE_PLAN),
         1,
         "one try past the deadline {expires_at}, then none"
     );

@@ -7,6 +7,7 @@ mod common;
 use common::{
     config, network, plans_committed, request, set_conditions, stand_in, submit_intent, wait_until,
 };
+use skillchain_api::oracle;
 use skillchain_chaincode::memory::MemoryNetwork;
 use skillchain_client::CheckpointFile;
 use skillchain_oracle::config::Config;
@@ -116,7 +117,7 @@ async fn planned_once(net: &MemoryNetwork, ids: &[String]) {
     for id in ids {
         assert_eq!(committed.get(id), Some(&1), "request {id}");
         let history = net
-            .submit("oracle", &common::user(), "GetHistory", &[id])
+            .submit("oracle", &common::user(), oracle::GET_HISTORY, &[id])
             .await
             .json();
         let planned = history
@@ -498,7 +499,7 @@ async fn a_request_whose_submissions_all_failed_is_tried_again_without_a_restart
 fn plan_order(net: &MemoryNetwork) -> Vec<String> {
     net.events()
         .iter()
-        .filter(|e| e.name == "PlanCommitted")
+        .filter(|e| e.name == skillchain_api::events::PLAN_COMMITTED)
         .map(|e| e.json()["requestId"].as_str().unwrap().to_string())
         .collect()
 }

@@ -4,11 +4,10 @@
 mod common;
 
 use common::{config, stand_in};
-use skillchain_chaincode::oracle::{Request, RequestStatus};
-use skillchain_chaincode::report::MissingReason;
-use skillchain_chaincode::time::Timestamp;
+use skillchain_api::oracle::{ReputationView, Request, RequestStatus};
+use skillchain_api::report::MissingReason;
+use skillchain_api::time::Timestamp;
 use skillchain_oracle::config::Config;
-use skillchain_oracle::ledger::Standing;
 use skillchain_oracle::metrics::Metrics;
 use skillchain_oracle::prompt::{render, with_feedback};
 use skillchain_oracle::provider::{ErrorKind, Provider, ProviderClient, ProviderResult};
@@ -327,14 +326,15 @@ fn request(intent: &str) -> Request {
     }
 }
 
-fn standings(names: &[&str]) -> Vec<Standing> {
+fn standings(names: &[&str]) -> Vec<ReputationView> {
     names
         .iter()
-        .map(|n| Standing {
+        .map(|n| ReputationView {
             provider: n.to_string(),
             model: common::model(n),
             total: Hundredths(0),
             rounds: 0,
+            value: 0.0,
         })
         .collect()
 }
@@ -421,7 +421,7 @@ async fn misbehaving_providers_do_not_stop_the_others_from_planning() {
     // The report is exactly what the chaincode parses.
     let json = serde_json::to_string(&report).unwrap();
     assert_eq!(
-        skillchain_chaincode::report::Report::from_json(&json).unwrap(),
+        skillchain_api::report::Report::from_json(&json).unwrap(),
         report
     );
     for s in servers {

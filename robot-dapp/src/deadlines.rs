@@ -17,9 +17,9 @@
 //! - Its own steps are not its business: the DApp reports those.
 
 use crate::ledger::{Chaincode, LedgerError, RobotLedger, SubmitError};
-use serde::Deserialize;
-use skillchain_chaincode::planner::{Assignment, JobStatus, StepStatus};
-use skillchain_chaincode::time::Timestamp;
+use skillchain_api::events::EventFields;
+use skillchain_api::planner::{Assignment, JobStatus, StepStatus};
+use skillchain_api::time::Timestamp;
 use std::collections::BTreeSet;
 use std::sync::Arc;
 use std::time::Duration;
@@ -37,13 +37,6 @@ struct Due {
     request_id: String,
     step_index: usize,
     robot_id: String,
-}
-
-/// The assignments an event payload carries (planner events and the oracle's `PlanCommitted`).
-#[derive(Deserialize)]
-struct Assignments {
-    #[serde(default)]
-    assignments: Vec<Assignment>,
 }
 
 pub struct DeadlineWatch {
@@ -193,7 +186,7 @@ async fn stopped(shutdown: &mut watch::Receiver<bool>) {
 
 /// The assignments of an event payload (none when it has none or is unreadable).
 fn assignments(payload: &[u8]) -> Vec<Assignment> {
-    serde_json::from_slice::<Assignments>(payload)
-        .map(|a| a.assignments)
+    EventFields::parse(payload)
+        .map(|e| e.assignments)
         .unwrap_or_default()
 }

@@ -23,8 +23,8 @@
 use crate::journal::Outcome;
 use async_trait::async_trait;
 use serde_json::json;
-use skillchain_chaincode::planner::MAX_REASON_BYTES;
-use skillchain_chaincode::time::Timestamp;
+use skillchain_api::planner::MAX_REASON_BYTES;
+use skillchain_api::time::Timestamp;
 use std::collections::BTreeMap;
 use std::os::unix::process::ExitStatusExt;
 use std::process::Stdio;

@@ -6,8 +6,9 @@ use crate::ledger::{
     RobotLedger, SubmitError,
 };
 use async_trait::async_trait;
-use skillchain_chaincode::planner::{Job, Robot};
-use skillchain_chaincode::time::Timestamp;
+use skillchain_api::planner;
+use skillchain_api::planner::{Job, Robot};
+use skillchain_api::time::Timestamp;
 use skillchain_client::FabricClient;
 
 /// One robot identity's gateway connection.
@@ -46,7 +47,7 @@ impl RobotLedger for FabricRobotLedger {
         parse_robot(
             &self
                 .client
-                .evaluate(&self.planner, "GetRobot", &[robot_id])
+                .evaluate(&self.planner, planner::GET_ROBOT, &[robot_id])
                 .await?,
         )
     }
@@ -55,7 +56,7 @@ impl RobotLedger for FabricRobotLedger {
         parse_job(
             &self
                 .client
-                .evaluate(&self.planner, "GetJob", &[request_id])
+                .evaluate(&self.planner, planner::GET_JOB, &[request_id])
                 .await?,
         )
     }
@@ -70,7 +71,7 @@ impl RobotLedger for FabricRobotLedger {
         self.client
             .submit(
                 &self.planner,
-                "CompleteTask",
+                planner::COMPLETE_TASK,
                 &[request_id, &index, result_json],
             )
             .await
@@ -80,7 +81,11 @@ impl RobotLedger for FabricRobotLedger {
     async fn running_jobs(&self) -> Result<Vec<Job>, LedgerError> {
         all_running(|bookmark| async move {
             self.client
-                .evaluate(&self.planner, "ListJobs", &["RUNNING", "100", &bookmark])
+                .evaluate(
+                    &self.planner,
+                    planner::LIST_JOBS,
+                    &["RUNNING", "100", &bookmark],
+                )
                 .await
         })
         .await
@@ -89,7 +94,7 @@ impl RobotLedger for FabricRobotLedger {
     async fn expire_task(&self, request_id: &str, step_index: usize) -> Result<(), SubmitError> {
         let index = step_index.to_string();
         self.client
-            .submit(&self.planner, "ExpireTask", &[request_id, &index])
+            .submit(&self.planner, planner::EXPIRE_TASK, &[request_id, &index])
             .await
             .map(drop)
     }
@@ -107,7 +112,11 @@ impl RobotLedger for FabricRobotLedger {
     ) -> Result<(), SubmitError> {
         let index = step_index.to_string();
         self.client
-            .submit(&self.planner, "FailTask", &[request_id, &index, reason])
+            .submit(
+                &self.planner,
+                planner::FAIL_TASK,
+                &[request_id, &index, reason],
+            )
             .await
             .map(drop)
     }

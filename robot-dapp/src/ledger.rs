@@ -5,9 +5,10 @@
 //! Fabric Gateway, [`crate::memory`] over `skillchain-chaincode`'s in-memory channel.
 
 use async_trait::async_trait;
-use serde::Deserialize;
-use skillchain_chaincode::planner::{Job, Robot};
-use skillchain_chaincode::time::Timestamp;
+use skillchain_api::events::EventFields;
+use skillchain_api::planner::{Job, Robot};
+use skillchain_api::time::Timestamp;
+use skillchain_api::Page;
 pub use skillchain_client::{Checkpoint, EventStream, LedgerError, LedgerEvent, SubmitError};
 
 /// The two chaincodes whose events may assign a step.
@@ -69,13 +70,7 @@ pub fn parse_robot(payload: &[u8]) -> Result<Robot, LedgerError> {
 }
 
 /// One page of `ListJobs`.
-#[derive(Deserialize)]
-pub struct JobPage {
-    pub items: Vec<Job>,
-    pub bookmark: String,
-}
-
-pub fn parse_job_page(payload: &[u8]) -> Result<JobPage, LedgerError> {
+pub fn parse_job_page(payload: &[u8]) -> Result<Page<Job>, LedgerError> {
     serde_json::from_slice(payload)
         .map_err(|e| LedgerError(format!("ListJobs answered unreadable JSON: {e}")))
 }
@@ -106,45 +101,30 @@ pub fn parse_job(payload: &[u8]) -> Result<Job, LedgerError> {
         .map_err(|e| LedgerError(format!("GetJob answered unreadable JSON: {e}")))
 }
 
-/// The fields of any planner event payload (and of `PlanCommitted`) a DApp looks at.
-#[derive(Deserialize)]
-#[serde(rename_all = "camelCase")]
-struct EventPayload {
-    #[serde(default)]
-    robot_id: Option<String>,
-    #[serde(default)]
-    assignments: Vec<NamedRobot>,
-}
-
-#[derive(Deserialize)]
-#[serde(rename_all = "camelCase")]
-struct NamedRobot {
-    robot_id: String,
-}
-
 /// Whether an event may change what `robot_id` has to do: it assigns a step to the robot, or it
 /// is about the robot's own step (completed, failed, expired). Unreadable payloads count, so
 /// the DApp looks at the ledger rather than miss something.
 pub fn concerns(event: &LedgerEvent, robot_id: &str) -> bool {
-    match serde_json::from_slice::<EventPayload>(&event.payload) {
-        Ok(p) => {
+    match EventFields::parse(&event.payload) {
+        Some(p) => {
             p.robot_id.as_deref() == Some(robot_id)
                 || p.assignments.iter().any(|a| a.robot_id == robot_id)
         }
-        Err(_) => true,
+        None => true,
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use skillchain_api::events;
 
     fn event(payload: &str) -> LedgerEvent {
         LedgerEvent {
             block: 1,
             tx_id: "t".into(),
             chaincode: "planner".into(),
-            name: "TaskCompleted".into(),
+            name: events::TASK_COMPLETED.into(),
             payload: payload.as_bytes().to_vec(),
         }
     }

@@ -16,5 +16,6 @@ pub mod executor;
 pub mod fabric;
 pub mod journal;
 pub mod ledger;
+#[cfg(feature = "memory")]
 pub mod memory;
 pub mod vda5050;

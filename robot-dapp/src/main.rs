@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Context};
 use clap::Parser;
-use skillchain_chaincode::identity::caller_from_certificate;
+use skillchain_api::identity::caller_from_certificate;
 use skillchain_client::{ConnectionFile, FabricClient};
 use skillchain_robot_dapp::dapp::RobotDapp;
 use skillchain_robot_dapp::executor::{

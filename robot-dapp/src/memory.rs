@@ -8,10 +8,11 @@ use crate::ledger::{
     RobotLedger, SubmitError,
 };
 use async_trait::async_trait;
-use skillchain_chaincode::ledger::Caller;
+use skillchain_api::identity::Caller;
+use skillchain_api::planner;
+use skillchain_api::planner::{Job, Robot};
+use skillchain_api::time::Timestamp;
 use skillchain_chaincode::memory::MemoryNetwork;
-use skillchain_chaincode::planner::{Job, Robot};
-use skillchain_chaincode::time::Timestamp;
 use skillchain_client::memory::MemoryEvents;
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -114,11 +115,11 @@ impl RobotLedger for MemoryRobotLedger {
     }
 
     async fn robot(&self, robot_id: &str) -> Result<Robot, LedgerError> {
-        parse_robot(&self.query("GetRobot", &[robot_id]).await?)
+        parse_robot(&self.query(planner::GET_ROBOT, &[robot_id]).await?)
     }
 
     async fn job(&self, request_id: &str) -> Result<Job, LedgerError> {
-        parse_job(&self.query("GetJob", &[request_id]).await?)
+        parse_job(&self.query(planner::GET_JOB, &[request_id]).await?)
     }
 
     async fn complete_task(
@@ -128,13 +129,14 @@ impl RobotLedger for MemoryRobotLedger {
         result_json: &str,
     ) -> Result<(), SubmitError> {
         let index = step_index.to_string();
-        self.report("CompleteTask", &[request_id, &index, result_json])
+        self.report(planner::COMPLETE_TASK, &[request_id, &index, result_json])
             .await
     }
 
     async fn running_jobs(&self) -> Result<Vec<Job>, LedgerError> {
         all_running(|bookmark| async move {
-            self.query("ListJobs", &["RUNNING", "100", &bookmark]).await
+            self.query(planner::LIST_JOBS, &["RUNNING", "100", &bookmark])
+                .await
         })
         .await
     }
@@ -145,7 +147,7 @@ impl RobotLedger for MemoryRobotLedger {
             .submit(
                 &self.planner,
                 &self.caller,
-                "ExpireTask",
+                planner::EXPIRE_TASK,
                 &[request_id, &index],
             )
             .await
@@ -166,6 +168,7 @@ impl RobotLedger for MemoryRobotLedger {
         reason: &str,
     ) -> Result<(), SubmitError> {
         let index = step_index.to_string();
-        self.report("FailTask", &[request_id, &index, reason]).await
+        self.report(planner::FAIL_TASK, &[request_id, &index, reason])
+            .await
     }
 }

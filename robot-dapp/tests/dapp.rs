@@ -3,6 +3,7 @@
 mod common;
 
 use common::{journal, state, wait_for_status, wait_until, Fleet, Recorder, ROBOTS};
+use skillchain_api::planner;
 use skillchain_client::SubmitError;
 use skillchain_robot_dapp::executor::{Command, Simulated};
 use skillchain_robot_dapp::memory::ReportFault;
@@ -378,7 +379,7 @@ async fn a_step_of_another_robot_is_not_executed_and_an_expired_one_is_dropped()
         .submit(
             "planner",
             &common::robot("iris-1"),
-            "ExpireTask",
+            planner::EXPIRE_TASK,
             &[&id, "0"],
         )
         .await
@@ -429,7 +430,7 @@ async fn a_refused_report_is_neither_retried_nor_re_executed() {
         .unwrap()
         .refused
         .unwrap();
-    assert!(refused.contains("CompleteTask"), "{refused}");
+    assert!(refused.contains(planner::COMPLETE_TASK), "{refused}");
     // More events naming atlas-1 do not make it run the step again.
     fleet.plan("go again", "Atlas:Navigate").await;
     tokio::time::sleep(Duration::from_millis(200)).await;
@@ -441,7 +442,7 @@ async fn a_refused_report_is_neither_retried_nor_re_executed() {
         .submit(
             "planner",
             &common::robot("iris-1"),
-            "ExpireTask",
+            planner::EXPIRE_TASK,
             &[&id, "0"],
         )
         .await
@@ -603,7 +604,7 @@ async fn a_robot_gone_for_good_loses_its_step_to_a_free_instance_or_fails_the_jo
             .contains("no other Vulcan instance is free and in service"),
         "{failed}"
     );
-    let gone = fleet.query("GetRobot", &["atlas-1"]).await;
+    let gone = fleet.query(planner::GET_ROBOT, &["atlas-1"]).await;
     assert_eq!(gone["available"], false, "{gone}");
     assert!(
         gone["unavailableReason"]

@@ -8,6 +8,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
+use skillchain_api::oracle;
 use skillchain_client::{ConnectionFile, FabricClient};
 use std::collections::HashSet;
 use std::path::PathBuf;
@@ -57,7 +58,7 @@ async fn main() -> Result<()> {
         .context("connecting to the gateway")?;
     // The first call opens the peers' chaincode streams: not part of the measurement.
     client
-        .submit("oracle", "SubmitIntent", &["warm-up"])
+        .submit("oracle", oracle::SUBMIT_INTENT, &["warm-up"])
         .await
         .context("warm-up SubmitIntent")?;
     let mut latencies = Vec::with_capacity(args.count);
@@ -65,7 +66,11 @@ async fn main() -> Result<()> {
     for i in 0..args.count {
         let started = Instant::now();
         let payload = client
-            .submit("oracle", "SubmitIntent", &[&format!("latency probe {i}")])
+            .submit(
+                "oracle",
+                oracle::SUBMIT_INTENT,
+                &[&format!("latency probe {i}")],
+            )
             .await
             .with_context(|| format!("SubmitIntent {i}"))?;
         latencies.push(started.elapsed().as_secs_f64() * 1000.0);

@@ -24,7 +24,8 @@ use anyhow::{bail, Context, Result};
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::Value;
-use skillchain_chaincode::planner::{JobUpdate, StepRef};
+use skillchain_api::planner::{JobUpdate, StepRef};
+use skillchain_api::{oracle, planner};
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{tasks, Pipeline};
 use skillchain_live::{LiveNetwork, Reporter};
@@ -157,7 +158,7 @@ impl Bench {
             fleet_admin
                 .submit(
                     "planner",
-                    "RegisterRobot",
+                    planner::REGISTER_ROBOT,
                     &[id.as_str(), BENCH_TYPE, r#"["Step"]"#],
                 )
                 .await
@@ -178,9 +179,9 @@ impl Bench {
         let request = json(
             &self
                 .user
-                .submit("oracle", "SubmitIntent", &[text])
+                .submit("oracle", oracle::SUBMIT_INTENT, &[text])
                 .await
-                .context("SubmitIntent")?,
+                .context(oracle::SUBMIT_INTENT)?,
         )?;
         Ok(request["id"].as_str().context("no request id")?.to_string())
     }
@@ -199,11 +200,11 @@ impl Bench {
             let report = reporter.honest_report(id, &answers).await.to_string();
             match self
                 .oracle
-                .submit("oracle", "SubmitPlan", &[id, &report])
+                .submit("oracle", oracle::SUBMIT_PLAN, &[id, &report])
                 .await
             {
                 Ok(_) => return Ok(lost),
-                Err(e) => lost_race("SubmitPlan", e, &mut lost).await?,
+                Err(e) => lost_race(oracle::SUBMIT_PLAN, e, &mut lost).await?,
             }
         }
     }
@@ -287,7 +288,7 @@ impl Bench {
             workers,
             per_worker,
             workers * per_worker,
-            "SubmitIntent",
+            oracle::SUBMIT_INTENT,
             move |w, k| {
                 let bench = bench.clone();
                 async move {
@@ -309,7 +310,7 @@ impl Bench {
             until_committed(
                 &self.fleet_admin,
                 "planner",
-                "SetRobotAvailability",
+                planner::SET_ROBOT_AVAILABILITY,
                 &[id.as_str(), available],
             )
             .await?;
@@ -337,10 +338,17 @@ impl Bench {
         // Each worker plays robot bench-(w+1): it completes what the ledger gives it until all
         // steps of the cell are done (a robot may get fewer or more than its share).
         let cell = self
-            .measure(workers, steps, steps, "CompleteTask", move |w, _| {
-                let (bench, remaining, given) = (bench.clone(), remaining.clone(), given.clone());
-                async move { bench.complete_next(w + 1, &remaining, &given[w]).await }
-            })
+            .measure(
+                workers,
+                steps,
+                steps,
+                planner::COMPLETE_TASK,
+                move |w, _| {
+                    let (bench, remaining, given) =
+                        (bench.clone(), remaining.clone(), given.clone());
+                    async move { bench.complete_next(w + 1, &remaining, &given[w]).await }
+                },
+            )
             .await?;
         Ok(cell)
     }
@@ -365,7 +373,11 @@ impl Bench {
             let step = match next {
                 Some(step) => step,
                 None => {
-                    let state = json(&robot.evaluate("planner", "GetRobot", &[&id]).await?)?;
+                    let state = json(
+                        &robot
+                            .evaluate("planner", planner::GET_ROBOT, &[&id])
+                            .await?,
+                    )?;
                     match state.get("current") {
                         Some(current) => serde_json::from_value(current.clone())
                             .context("GetRobot's current step")?,
@@ -380,7 +392,7 @@ impl Bench {
             match robot
                 .submit(
                     "planner",
-                    "CompleteTask",
+                    planner::COMPLETE_TASK,
                     &[step.request_id.as_str(), &index, "{}"],
                 )
                 .await
@@ -422,7 +434,7 @@ impl Bench {
             workers,
             count,
             workers * count,
-            "SubmitPlan",
+            oracle::SUBMIT_PLAN,
             move |w, k| {
                 let (bench, ids, reporters) = (bench.clone(), ids.clone(), reporters.clone());
                 async move {

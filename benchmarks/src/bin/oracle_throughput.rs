@@ -14,6 +14,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
+use skillchain_api::events;
 use skillchain_client::{FabricClient, LedgerEvent};
 use skillchain_live::pipeline::{tasks, Pipeline, PROVIDERS};
 use skillchain_live::{tasks_path, LiveNetwork, CHANNEL};
@@ -139,7 +140,7 @@ async fn heard_plans(
             .await
             .context("not every intent was planned in time")?
             .context("the event stream ended")?;
-        if event.name != "PlanCommitted" {
+        if event.name != events::PLAN_COMMITTED {
             continue;
         }
         let payload: serde_json::Value = serde_json::from_slice(&event.payload)?;
@@ -156,9 +157,9 @@ async fn heard_plans(
 
 async fn submit(user: &FabricClient, intent: &str) -> Result<String> {
     let payload = user
-        .submit("oracle", "SubmitIntent", &[intent])
+        .submit("oracle", skillchain_api::oracle::SUBMIT_INTENT, &[intent])
         .await
-        .context("SubmitIntent")?;
+        .context(skillchain_api::oracle::SUBMIT_INTENT)?;
     let request: serde_json::Value = serde_json::from_slice(&payload)?;
     Ok(request["id"].as_str().context("no request id")?.to_string())
 }
@@ -262,7 +263,7 @@ async fn mode_row(net: &LiveNetwork, oracles: &[&str], count: usize, mode: &str)
             let payload: serde_json::Value = serde_json::from_slice(&event.payload)?;
             if payload["requestId"] == id.as_str() || payload["id"] == id.as_str() {
                 transactions += 1;
-                if event.name == "PlanCommitted" {
+                if event.name == events::PLAN_COMMITTED {
                     end_to_end.push(committed.elapsed().as_secs_f64());
                     break;
                 }
@@ -292,15 +293,27 @@ async fn compare_modes(net: &LiveNetwork, count: usize) -> Result<()> {
     let admin = net.client("oracle", "admin").await;
     for ((provider, model, _), oracle) in PROVIDERS.iter().zip(NODES) {
         admin
-            .submit("oracle", "RegisterOracle", &[oracle, provider, model])
+            .submit(
+                "oracle",
+                skillchain_api::oracle::REGISTER_ORACLE,
+                &[oracle, provider, model],
+            )
             .await?;
     }
     admin
-        .submit("oracle", "SetOracleMode", &["committee", "", "10", "10"])
+        .submit(
+            "oracle",
+            skillchain_api::oracle::SET_ORACLE_MODE,
+            &["committee", "", "10", "10"],
+        )
         .await?;
     let row = mode_row(net, &NODES, count, "committee (commit, reveal, finalize)").await;
     admin
-        .submit("oracle", "SetOracleMode", &["report", "", "", ""])
+        .submit(
+            "oracle",
+            skillchain_api::oracle::SET_ORACLE_MODE,
+            &["report", "", "", ""],
+        )
         .await?;
     println!("{}", row?);
     Ok(())

@@ -14,8 +14,8 @@ use fabric_gateway::pb::protos::{
     ChaincodeProposalPayload, ProposalResponsePayload, Transaction, TxValidationCode,
 };
 use prost::Message;
-use skillchain_chaincode::identity::caller_from_certificate;
-use skillchain_chaincode::time::Timestamp;
+use skillchain_api::identity::caller_from_certificate;
+use skillchain_api::time::Timestamp;
 use skillchain_client::FabricClient;
 
 /// Where blocks come from.
@@ -245,6 +245,7 @@ pub(crate) mod tests {
     use fabric_gateway::pb::protos::{
         ChaincodeEndorsedAction, ChaincodeId, ChaincodeInput, ChaincodeSpec, TransactionAction,
     };
+    use skillchain_api::{events, oracle};
 
     /// A block of one endorser transaction of `chaincode.function` by `creator` of `msp` (a
     /// certificate in PEM, or anything to see it fail), with validation code `code`.
@@ -269,7 +270,7 @@ pub(crate) mod tests {
             }),
         };
         let event = ChaincodeEvent {
-            event_name: "IntentSubmitted".into(),
+            event_name: events::INTENT_SUBMITTED.into(),
             ..Default::default()
         };
         let response = ProposalResponsePayload {
@@ -347,7 +348,7 @@ pub(crate) mod tests {
         let bytes = endorser_block(
             7,
             "tx1",
-            ("oracle", "SubmitIntent"),
+            ("oracle", oracle::SUBMIT_INTENT),
             ("UsersMSP", b"not a certificate"),
             TxValidationCode::MvccReadConflict,
         );
@@ -359,8 +360,8 @@ pub(crate) mod tests {
         assert_eq!(tx.tx_id, "tx1");
         assert_eq!(tx.kind, "ENDORSER_TRANSACTION");
         assert_eq!(tx.chaincode.as_deref(), Ok("oracle"));
-        assert_eq!(tx.function.as_deref(), Ok("SubmitIntent"));
-        assert_eq!(tx.event.as_deref(), Some("IntentSubmitted"));
+        assert_eq!(tx.function.as_deref(), Ok(oracle::SUBMIT_INTENT));
+        assert_eq!(tx.event.as_deref(), Some(events::INTENT_SUBMITTED));
         assert_eq!(tx.creator_msp.as_deref(), Ok("UsersMSP"));
         assert!(tx.creator_name.as_ref().unwrap_err().contains("not PEM"));
         assert_eq!(tx.validation, "MVCC_READ_CONFLICT");

@@ -4,9 +4,9 @@
 use super::blocks::{BlockView, Field};
 use super::model::{IntentDetail, IntentRow, ReputationHistory, RobotTypeView, VoteView};
 use super::svg;
-use skillchain_chaincode::oracle::RequestStatus;
-use skillchain_chaincode::planner::{Job, RobotStatus, StepStatus};
-use skillchain_chaincode::time::Timestamp;
+use skillchain_api::oracle::RequestStatus;
+use skillchain_api::planner::{Job, RobotStatus};
+use skillchain_api::time::Timestamp;
 use std::fmt::Write;
 
 /// `text` safe inside HTML text and attribute values.
@@ -211,7 +211,7 @@ impl Chrome {
             RequestStatus::Failed => {
                 let _ = write!(
                     live,
-                    r#"<tr><th>expired</th><td class="invalid-text">{}</td></tr>"#,
+                    r#"<tr><th>failed</th><td class="invalid-text">{}</td></tr>"#,
                     esc(r.fail_reason.as_deref().unwrap_or(""))
                 );
             }
@@ -229,7 +229,7 @@ impl Chrome {
                 live,
                 "<tr><td>{}</td><td>{}</td><td>{}</td></tr>",
                 tx_link(&h.tx_id),
-                h.timestamp,
+                h.timestamp.map(|t| t.to_string()).unwrap_or_default(),
                 h.status.map(|s| badge(s.as_str())).unwrap_or_default()
             );
         }
@@ -320,16 +320,6 @@ fn vote_html(v: &VoteView) -> String {
     out
 }
 
-fn step_status(status: StepStatus) -> &'static str {
-    match status {
-        StepStatus::Pending => "PENDING",
-        StepStatus::Waiting => "WAITING",
-        StepStatus::Assigned => "ASSIGNED",
-        StepStatus::Completed => "COMPLETED",
-        StepStatus::Failed => "FAILED",
-    }
-}
-
 fn job_html(job: &Job, now: Timestamp) -> String {
     let mut out = format!(
         "<h2>The job {}</h2><p class=\"muted\">One lane per robot instance; each bar is an attempt at a step (green done, blue running, red failed, orange expired), in seconds since the job was created.</p>",
@@ -348,7 +338,7 @@ fn job_html(job: &Job, now: Timestamp) -> String {
             s.index,
             esc(&s.robot_type),
             esc(&s.skill),
-            badge(step_status(s.status)),
+            badge(s.status.as_str()),
             esc(s.robot_id.as_deref().unwrap_or("")),
             last.map(|a| a.assigned_at.to_string()).unwrap_or_default(),
             last.and_then(|a| a.ended_at).map(|t| t.to_string()).unwrap_or_default(),

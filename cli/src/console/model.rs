@@ -5,13 +5,17 @@
 
 use super::ConsoleError;
 use crate::ledger::{CallError, Chaincode, Ledger};
-use crate::views::{ReputationView, RequestWithReport, Round, Selection};
 use serde::de::DeserializeOwned;
-use serde::Deserialize;
-use skillchain_chaincode::oracle::{Request, RequestStatus};
-use skillchain_chaincode::planner::{Job, JobStatus, JobStep, Robot, RobotTypeRecord, StepStatus};
-use skillchain_chaincode::report::MissingReason;
-use skillchain_chaincode::time::Timestamp;
+use skillchain_api::oracle::{
+    HistoryEntry, ReputationView, Request, RequestStatus, RequestWithReport,
+};
+use skillchain_api::planner::{
+    CatalogRecord, Job, JobStatus, JobStep, Robot, RobotTypeRecord, StepStatus,
+};
+use skillchain_api::report::{MissingReason, Selection, StoredReport, VerifiedRound};
+use skillchain_api::time::Timestamp;
+use skillchain_api::Page;
+use skillchain_api::{oracle, planner};
 use skillchain_oracle::ledger::parse_catalog;
 use skillchain_plan::{parse_plan, Catalog, Hundredths};
 use std::collections::BTreeMap;
@@ -19,40 +23,29 @@ use std::collections::BTreeMap;
 /// Largest page the chaincodes' list functions give.
 const PAGE_SIZE: &str = "100";
 
-/// Where an intent is, from its request and its job together.
+/// Where an intent is, from its request and its job together, in the contracts' own words: the
+/// request's status until its job exists (a request fails when no plan was committed in time
+/// or when no answer was a valid, feasible plan), then the job's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum IntentStatus {
-    /// Waiting for the oracle's plan.
-    Pending,
-    /// Planned, its job not on the planner yet.
-    Planned,
-    Running,
-    Completed,
-    Failed,
-    /// No plan was committed in time (`ExpireRequest`, the only way a request fails).
-    Expired,
+    /// PENDING, FAILED, or PLANNED with its job not on the planner yet.
+    Request(RequestStatus),
+    /// RUNNING, COMPLETED or FAILED.
+    Job(JobStatus),
 }
 
 impl IntentStatus {
     pub fn of(request: &Request, job: Option<&Job>) -> IntentStatus {
-        match (request.status, job.map(|j| j.status)) {
-            (RequestStatus::Pending, _) => IntentStatus::Pending,
-            (RequestStatus::Failed, _) => IntentStatus::Expired,
-            (RequestStatus::Planned, None) => IntentStatus::Planned,
-            (RequestStatus::Planned, Some(JobStatus::Running)) => IntentStatus::Running,
-            (RequestStatus::Planned, Some(JobStatus::Completed)) => IntentStatus::Completed,
-            (RequestStatus::Planned, Some(JobStatus::Failed)) => IntentStatus::Failed,
+        match (request.status, job) {
+            (RequestStatus::Planned, Some(job)) => IntentStatus::Job(job.status),
+            (status, _) => IntentStatus::Request(status),
         }
     }
 
     pub fn as_str(self) -> &'static str {
         match self {
-            IntentStatus::Pending => "PENDING",
-            IntentStatus::Planned => "PLANNED",
-            IntentStatus::Running => "RUNNING",
-            IntentStatus::Completed => "COMPLETED",
-            IntentStatus::Failed => "FAILED",
-            IntentStatus::Expired => "EXPIRED",
+            IntentStatus::Request(status) => status.as_str(),
+            IntentStatus::Job(status) => status.as_str(),
         }
     }
 }
@@ -102,15 +95,6 @@ pub struct VoteView {
     pub rows: Vec<VoteRow>,
     /// The winner, its plan and why; `None` when no provider gave a valid plan.
     pub winner: Option<(String, String, String)>,
-}
-
-/// A committed change of the request: the transaction and the status it left.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub struct HistoryEntry {
-    pub tx_id: String,
-    pub timestamp: Timestamp,
-    pub status: Option<RequestStatus>,
 }
 
 /// Everything the page of one intent shows.
@@ -166,13 +150,6 @@ pub struct RoundPoint {
     pub after: BTreeMap<String, f64>,
 }
 
-/// A page of a list function.
-#[derive(Deserialize)]
-struct Page<T> {
-    items: Vec<T>,
-    bookmark: String,
-}
-
 fn read<T: DeserializeOwned>(function: &'static str, bytes: &[u8]) -> Result<T, ConsoleError> {
     serde_json::from_slice(bytes).map_err(|e| ConsoleError::Unreadable {
         function,
@@ -220,11 +197,14 @@ async fn all<T: DeserializeOwned>(
 
 /// The job of a request; `None` before its plan is committed (the planner refuses then).
 async fn job(ledger: &dyn Ledger, id: &str) -> Result<Option<Job>, ConsoleError> {
-    match ledger.evaluate(Chaincode::Planner, "GetJob", &[id]).await {
-        Ok(bytes) => read("GetJob", &bytes).map(Some),
+    match ledger
+        .evaluate(Chaincode::Planner, planner::GET_JOB, &[id])
+        .await
+    {
+        Ok(bytes) => read(planner::GET_JOB, &bytes).map(Some),
         Err(CallError::Refused(_)) => Ok(None),
         Err(error) => Err(ConsoleError::Ledger {
-            function: "GetJob",
+            function: planner::GET_JOB,
             error,
         }),
     }
@@ -232,8 +212,8 @@ async fn job(ledger: &dyn Ledger, id: &str) -> Result<Option<Job>, ConsoleError>
 
 /// Every request, newest first, with its status and progress.
 pub async fn intents(ledger: &dyn Ledger) -> Result<Vec<IntentRow>, ConsoleError> {
-    let requests: Vec<Request> = all(ledger, Chaincode::Oracle, "ListRequests", "").await?;
-    let jobs: Vec<Job> = all(ledger, Chaincode::Planner, "ListJobs", "").await?;
+    let requests: Vec<Request> = all(ledger, Chaincode::Oracle, oracle::LIST_REQUESTS, "").await?;
+    let jobs: Vec<Job> = all(ledger, Chaincode::Planner, planner::LIST_JOBS, "").await?;
     let jobs: BTreeMap<&str, &Job> = jobs.iter().map(|j| (j.request_id.as_str(), j)).collect();
     let mut rows: Vec<IntentRow> = requests
         .into_iter()
@@ -262,27 +242,28 @@ pub async fn intents(ledger: &dyn Ledger) -> Result<Vec<IntentRow>, ConsoleError
 /// The catalog on the ledger, which raw answers are parsed against.
 async fn catalog(ledger: &dyn Ledger) -> Result<Catalog, ConsoleError> {
     let bytes = ledger
-        .evaluate(Chaincode::Planner, "GetCatalog", &[])
+        .evaluate(Chaincode::Planner, planner::GET_CATALOG, &[])
         .await
         .map_err(|error| ConsoleError::Ledger {
-            function: "GetCatalog",
+            function: planner::GET_CATALOG,
             error,
         })?;
     parse_catalog(&bytes).map_err(|e| ConsoleError::Unreadable {
-        function: "GetCatalog",
+        function: planner::GET_CATALOG,
         detail: e.0,
     })
 }
 
 /// The vote of a stored report. An answer the contract scored as an empty plan is parsed again
 /// against the catalog to say why (the report keeps no reason).
-fn vote(stored: &crate::views::StoredReport, catalog: &Catalog) -> VoteView {
-    let round: &Round = &stored.verified;
+fn vote(stored: &StoredReport, catalog: &Catalog) -> VoteView {
+    let round: &VerifiedRound = &stored.verified;
     let winner = match &round.selection {
         Selection::Winner {
             provider,
             plan,
             reason,
+            ..
         } => Some((provider.clone(), plan.clone(), reason.clone())),
         Selection::NoValidPlan => None,
     };
@@ -350,7 +331,8 @@ fn with_detail(what: &str, detail: Option<&str>) -> String {
 
 /// One intent: the request, the vote, the job and the transactions that changed it.
 pub async fn intent(ledger: &dyn Ledger, id: &str) -> Result<IntentDetail, ConsoleError> {
-    let shown: RequestWithReport = ask(ledger, Chaincode::Oracle, "GetRequest", &[id]).await?;
+    let shown: RequestWithReport =
+        ask(ledger, Chaincode::Oracle, oracle::GET_REQUEST, &[id]).await?;
     let job = match shown.request.plan {
         Some(_) => job(ledger, id).await?,
         None => None,
@@ -359,7 +341,7 @@ pub async fn intent(ledger: &dyn Ledger, id: &str) -> Result<IntentDetail, Conso
         Some(stored) => Some(vote(stored, &catalog(ledger).await?)),
         None => None,
     };
-    let history = ask(ledger, Chaincode::Oracle, "GetHistory", &[id]).await?;
+    let history = ask(ledger, Chaincode::Oracle, oracle::GET_HISTORY, &[id]).await?;
     Ok(IntentDetail {
         status: IntentStatus::of(&shown.request, job.as_ref()),
         request: shown.request,
@@ -371,18 +353,18 @@ pub async fn intent(ledger: &dyn Ledger, id: &str) -> Result<IntentDetail, Conso
 
 /// The fleet by robot type: each instance with the step it works on, and each type's queue.
 pub async fn robots(ledger: &dyn Ledger) -> Result<Vec<RobotTypeView>, ConsoleError> {
-    #[derive(Deserialize)]
-    struct CatalogTypes {
-        #[serde(rename = "robotTypes")]
-        robot_types: Vec<RobotTypeRecord>,
-    }
-    let types: CatalogTypes = ask(ledger, Chaincode::Planner, "GetCatalog", &[]).await?;
-    let robots: Vec<Robot> = ask(ledger, Chaincode::Planner, "ListRobots", &[]).await?;
-    let running: Vec<Job> = all(ledger, Chaincode::Planner, "ListJobs", "RUNNING").await?;
+    let types: CatalogRecord = ask(ledger, Chaincode::Planner, planner::GET_CATALOG, &[]).await?;
+    let robots: Vec<Robot> = ask(ledger, Chaincode::Planner, planner::LIST_ROBOTS, &[]).await?;
+    let running: Vec<Job> = all(ledger, Chaincode::Planner, planner::LIST_JOBS, "RUNNING").await?;
     let mut intents = BTreeMap::new();
     for job in &running {
-        let request: Request =
-            ask(ledger, Chaincode::Oracle, "GetRequest", &[&job.request_id]).await?;
+        let request: Request = ask(
+            ledger,
+            Chaincode::Oracle,
+            oracle::GET_REQUEST,
+            &[&job.request_id],
+        )
+        .await?;
         intents.insert(job.request_id.clone(), request.intent);
     }
     let intent_of = |id: &str| intents.get(id).cloned().unwrap_or_default();
@@ -446,13 +428,19 @@ pub async fn robots(ledger: &dyn Ledger) -> Result<Vec<RobotTypeView>, ConsoleEr
 /// are the reputations' history.
 pub async fn reputation(ledger: &dyn Ledger) -> Result<ReputationHistory, ConsoleError> {
     let standings: Vec<ReputationView> =
-        ask(ledger, Chaincode::Oracle, "GetReputations", &[]).await?;
-    let planned: Vec<Request> = all(ledger, Chaincode::Oracle, "ListRequests", "PLANNED").await?;
+        ask(ledger, Chaincode::Oracle, oracle::GET_REPUTATIONS, &[]).await?;
+    let planned: Vec<Request> =
+        all(ledger, Chaincode::Oracle, oracle::LIST_REQUESTS, "PLANNED").await?;
     let mut rounds = Vec::new();
     let mut initial = standings.len() as f64;
     for request in planned {
-        let shown: RequestWithReport =
-            ask(ledger, Chaincode::Oracle, "GetRequest", &[&request.id]).await?;
+        let shown: RequestWithReport = ask(
+            ledger,
+            Chaincode::Oracle,
+            oracle::GET_REQUEST,
+            &[&request.id],
+        )
+        .await?;
         let Some(stored) = shown.report else { continue };
         let round = &stored.verified;
         initial = round.initial_reputation.as_f64();

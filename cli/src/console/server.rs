@@ -14,7 +14,6 @@ use super::html::{Chrome, IntentForm, Nav};
 use super::{model, ConsoleError};
 use crate::follow::{Follower, Position};
 use crate::ledger::{CallError, Chaincode, Ledger};
-use crate::views::EventPayload;
 use axum::extract::rejection::FormRejection;
 use axum::extract::Request as HttpRequest;
 use axum::extract::{Form, Path, Query, State};
@@ -25,8 +24,10 @@ use axum::response::{Html, IntoResponse, Redirect, Response};
 use axum::routing::get;
 use axum::Router;
 use serde::Deserialize;
-use skillchain_chaincode::oracle::Request;
-use skillchain_chaincode::time::Timestamp;
+use skillchain_api::events::EventFields;
+use skillchain_api::oracle;
+use skillchain_api::oracle::Request;
+use skillchain_api::time::Timestamp;
 use std::convert::Infallible;
 use std::future::Future;
 use std::net::SocketAddr;
@@ -341,7 +342,7 @@ async fn submit(
     }
     match c
         .ledger
-        .submit(Chaincode::Oracle, "SubmitIntent", &[&text])
+        .submit(Chaincode::Oracle, oracle::SUBMIT_INTENT, &[&text])
         .await
     {
         Ok(bytes) => match serde_json::from_slice::<Request>(&bytes) {
@@ -482,7 +483,7 @@ async fn events(
             };
             let sent = match event {
                 Ok(event) => {
-                    let payload = EventPayload::parse(&event.payload).unwrap_or_default();
+                    let payload = EventFields::parse(&event.payload).unwrap_or_default();
                     let data = serde_json::json!({
                         "name": event.name,
                         "chaincode": event.chaincode,

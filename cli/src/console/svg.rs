@@ -3,8 +3,8 @@
 
 use super::html::esc;
 use super::model::RoundPoint;
-use skillchain_chaincode::planner::{AttemptOutcome, Job};
-use skillchain_chaincode::time::Timestamp;
+use skillchain_api::planner::{AttemptOutcome, Job};
+use skillchain_api::time::Timestamp;
 use skillchain_plan::Hundredths;
 use std::fmt::Write;
 

@@ -3,7 +3,8 @@
 //! what the ledger commands' and the console's tests run on.
 
 use serde_json::{json, Value};
-use skillchain_chaincode::ledger::Caller;
+use skillchain_api::identity::Caller;
+use skillchain_api::{oracle, planner};
 use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, PAPER_FLEET};
 use skillchain_cli::ledger::Chaincodes;
 use skillchain_cli::memory::MemoryLedger;
@@ -52,7 +53,7 @@ impl Net {
             net.submit(
                 "planner",
                 &admin,
-                "RegisterRobot",
+                planner::REGISTER_ROBOT,
                 &[id, robot_type, &skills],
             )
             .await
@@ -64,7 +65,7 @@ impl Net {
             net.submit(
                 "oracle",
                 &oracle_admin,
-                "RegisterOracle",
+                oracle::REGISTER_ORACLE,
                 &[oracle, provider, model],
             )
             .await
@@ -104,8 +105,8 @@ impl Net {
     /// The report for request `id` when the providers (in [`PROVIDERS`]' order) answer `texts`,
     /// valid plans or not.
     pub async fn report_with(&self, id: &str, texts: [&str; 3]) -> String {
-        let request = self.query("oracle", "GetRequest", &[id]).await;
-        let reputations = self.query("oracle", "GetReputations", &[]).await;
+        let request = self.query("oracle", oracle::GET_REQUEST, &[id]).await;
+        let reputations = self.query("oracle", oracle::GET_REPUTATIONS, &[]).await;
         let catalog = Catalog::skillchain_rtd();
         let mut answers = Vec::new();
         let mut reps = Vec::new();
@@ -151,7 +152,7 @@ impl Net {
     pub async fn commit_report(&self, id: &str, report: &str) {
         let oracle = caller("OracleMSP", "oracle1", "oracle", None);
         self.net
-            .submit("oracle", &oracle, "SubmitPlan", &[id, report])
+            .submit("oracle", &oracle, oracle::SUBMIT_PLAN, &[id, report])
             .await
             .result
             .unwrap();
@@ -161,7 +162,7 @@ impl Net {
     pub async fn intent(&self, intent: &str) -> String {
         let r = self
             .net
-            .submit("oracle", &user(), "SubmitIntent", &[intent])
+            .submit("oracle", &user(), oracle::SUBMIT_INTENT, &[intent])
             .await
             .json();
         r["id"].as_str().unwrap().to_string()
@@ -169,13 +170,13 @@ impl Net {
 
     /// The robot that has step `index` of request `id` reports it done.
     pub async fn complete(&self, id: &str, index: usize) {
-        let job = self.query("planner", "GetJob", &[id]).await;
+        let job = self.query("planner", planner::GET_JOB, &[id]).await;
         let robot_id = job["steps"][index]["robotId"].as_str().unwrap().to_string();
         self.net
             .submit(
                 "planner",
                 &robot(&robot_id),
-                "CompleteTask",
+                planner::COMPLETE_TASK,
                 &[id, &index.to_string(), r#"{"ok":true}"#],
             )
             .await

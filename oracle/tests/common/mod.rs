@@ -3,7 +3,8 @@
 #![allow(dead_code)] // each test file uses its own subset
 
 use serde_json::Value;
-use skillchain_chaincode::ledger::Caller;
+use skillchain_api::identity::Caller;
+use skillchain_api::{events, oracle, planner};
 use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork};
 use skillchain_oracle::config::Config;
 use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer, Tasks};
@@ -85,7 +86,7 @@ pub async fn network(providers: &[&str]) -> Arc<MemoryNetwork> {
             .submit(
                 "planner",
                 &fleet_admin,
-                "RegisterRobot",
+                planner::REGISTER_ROBOT,
                 &[&id, &t.name, &skills],
             )
             .await;
@@ -98,7 +99,7 @@ pub async fn network(providers: &[&str]) -> Arc<MemoryNetwork> {
             .submit(
                 "oracle",
                 &oracle_admin,
-                "RegisterOracle",
+                oracle::REGISTER_ORACLE,
                 &["oracle1", p, &model(p)],
             )
             .await;
@@ -113,7 +114,7 @@ pub async fn set_conditions(net: &MemoryNetwork, conditions: &Conditions) {
     net.submit(
         "oracle",
         &fleet_admin,
-        "SetConditions",
+        oracle::SET_CONDITIONS,
         &[&conditions.to_json()],
     )
     .await
@@ -124,13 +125,13 @@ pub async fn set_conditions(net: &MemoryNetwork, conditions: &Conditions) {
 /// A user submits `intent`; the request id.
 pub async fn submit_intent(net: &MemoryNetwork, intent: &str) -> String {
     let r = net
-        .submit("oracle", &user(), "SubmitIntent", &[intent])
+        .submit("oracle", &user(), oracle::SUBMIT_INTENT, &[intent])
         .await;
     r.json()["id"].as_str().unwrap().to_string()
 }
 
 pub async fn request(net: &MemoryNetwork, id: &str) -> Value {
-    net.submit("oracle", &user(), "GetRequest", &[id])
+    net.submit("oracle", &user(), oracle::GET_REQUEST, &[id])
         .await
         .json()
 }
@@ -139,7 +140,7 @@ pub async fn request(net: &MemoryNetwork, id: &str) -> Value {
 pub fn plans_committed(net: &MemoryNetwork) -> BTreeMap<String, usize> {
     let mut counts = BTreeMap::new();
     for e in net.events() {
-        if e.name == "PlanCommitted" {
+        if e.name == events::PLAN_COMMITTED {
             *counts
                 .entry(e.json()["requestId"].as_str().unwrap().to_string())
                 .or_default() += 1;

@@ -5,7 +5,8 @@
 
 use async_trait::async_trait;
 use serde_json::{json, Value};
-use skillchain_chaincode::ledger::Caller;
+use skillchain_api::identity::Caller;
+use skillchain_api::{oracle, planner};
 use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, PAPER_FLEET};
 use skillchain_client::memory::MemoryEvents;
 use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Lcs, Reputation};
@@ -52,7 +53,7 @@ impl Fleet {
             net.submit(
                 "planner",
                 &admin,
-                "RegisterRobot",
+                planner::REGISTER_ROBOT,
                 &[id, robot_type, &skills],
             )
             .await
@@ -63,7 +64,7 @@ impl Fleet {
         net.submit(
             "oracle",
             &oracle_admin,
-            "RegisterOracle",
+            oracle::REGISTER_ORACLE,
             &["oracle1", "gpt", "gpt-model"],
         )
         .await
@@ -80,7 +81,7 @@ impl Fleet {
     pub async fn plan(&self, intent: &str, plan: &str) -> String {
         let request = self
             .net
-            .submit("oracle", &user(), "SubmitIntent", &[intent])
+            .submit("oracle", &user(), oracle::SUBMIT_INTENT, &[intent])
             .await
             .json();
         let id = request["id"].as_str().unwrap().to_string();
@@ -100,7 +101,12 @@ impl Fleet {
         let oracle = caller("OracleMSP", "oracle1", "oracle", None);
         let r = self
             .net
-            .submit("oracle", &oracle, "SubmitPlan", &[&id, &report.to_string()])
+            .submit(
+                "oracle",
+                &oracle,
+                oracle::SUBMIT_PLAN,
+                &[&id, &report.to_string()],
+            )
             .await;
         r.result.unwrap();
         id
@@ -114,7 +120,7 @@ impl Fleet {
     }
 
     pub async fn job(&self, id: &str) -> Value {
-        self.query("GetJob", &[id]).await
+        self.query(planner::GET_JOB, &[id]).await
     }
 
     /// A robot DApp for `robot_id` (identity `caller`) on a task, once it listens.

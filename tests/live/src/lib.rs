@@ -187,7 +187,7 @@ impl Reporter {
     /// Request `id` as the reporter's peer has it. A transaction that committed on the
     /// submitter's peer reaches the other peer's ledger a moment later (each peer commits each
     /// block on its own), so a request just submitted elsewhere is waited for, up to 10 s.
-    async fn request(&self, id: &str) -> skillchain_chaincode::oracle::Request {
+    async fn request(&self, id: &str) -> skillchain_api::oracle::Request {
         let mut last = None;
         for _ in 0..100 {
             match self.ledger.request(id).await {

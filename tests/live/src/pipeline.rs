@@ -3,6 +3,7 @@
 
 use crate::{binary, free_port, tasks_path, LiveNetwork, Service};
 use serde_json::Value;
+use skillchain_api::planner;
 use skillchain_client::FabricClient;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -34,7 +35,7 @@ pub fn tasks(n: usize) -> Vec<(String, String)> {
 pub async fn reputations(client: &FabricClient) -> std::collections::BTreeMap<String, f64> {
     json(
         &client
-            .evaluate("oracle", "GetReputations", &[])
+            .evaluate("oracle", skillchain_api::oracle::GET_REPUTATIONS, &[])
             .await
             .unwrap(),
     )
@@ -52,7 +53,7 @@ pub async fn reputations(client: &FabricClient) -> std::collections::BTreeMap<St
 /// wrote what it read (a test beside it resetting the oracle mode, say).
 pub async fn submit(user: &FabricClient, intent: &str) -> String {
     let request = json(
-        &crate::submit_settled(user, "oracle", "SubmitIntent", &[intent])
+        &crate::submit_settled(user, "oracle", skillchain_api::oracle::SUBMIT_INTENT, &[intent])
             .await
             .unwrap(),
     );
@@ -64,7 +65,7 @@ pub async fn finished_job(client: &FabricClient, id: &str, limit: Duration, logs
     let started = Instant::now();
     loop {
         // GetJob refuses until the plan is committed.
-        if let Ok(bytes) = client.evaluate("planner", "GetJob", &[id]).await {
+        if let Ok(bytes) = client.evaluate("planner", planner::GET_JOB, &[id]).await {
             let job = json(&bytes);
             match job["status"].as_str() {
                 Some("COMPLETED") => return job,
@@ -73,7 +74,9 @@ pub async fn finished_job(client: &FabricClient, id: &str, limit: Duration, logs
             }
         }
         if started.elapsed() > limit {
-            let request = client.evaluate("oracle", "GetRequest", &[id]).await;
+            let request = client
+                .evaluate("oracle", skillchain_api::oracle::GET_REQUEST, &[id])
+                .await;
             panic!(
                 "job {id} not completed within {limit:?}; request: {:?}\n{logs}",
                 request.map(|b| String::from_utf8_lossy(&b).into_owned())
@@ -229,7 +232,7 @@ impl Pipeline {
         crate::submit_settled(
             &oracle_admin,
             "oracle",
-            "SetOracleMode",
+            skillchain_api::oracle::SET_ORACLE_MODE,
             &["report", "", "", ""],
         )
         .await
@@ -238,7 +241,7 @@ impl Pipeline {
             crate::submit_settled(
                 &oracle_admin,
                 "oracle",
-                "RegisterOracle",
+                skillchain_api::oracle::REGISTER_ORACLE,
                 &["oracle1", provider, model],
             )
             .await

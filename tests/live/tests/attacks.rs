@@ -18,7 +18,8 @@ use fabric_gateway::pb::protos::{
 };
 use fabric_gateway::{Gateway, Signer};
 use prost::Message;
-use skillchain_chaincode::planner::{Job, StepStatus};
+use skillchain_api::planner::{Job, StepStatus};
+use skillchain_api::{oracle, planner};
 use skillchain_client::FabricClient;
 use skillchain_live::pipeline::{submit, Pipeline};
 use skillchain_live::{submit_settled, LiveNetwork, CHANNEL};
@@ -127,7 +128,7 @@ async fn a_direct_assign_plan_dressed_as_the_oracles_call_is_refused_by_both_pee
         ("oracle", "oracle1"),
         (
             "planner",
-            "AssignPlan",
+            planner::ASSIGN_PLAN,
             &[&request_id, r#"{"plan":"Atlas:Navigate"}"#],
         ),
         spoof,
@@ -152,7 +153,7 @@ async fn a_direct_assign_plan_dressed_as_the_oracles_call_is_refused_by_both_pee
     }
     let user1 = net.client("users", "user1").await;
     let job = user1
-        .evaluate("planner", "GetJob", &[&request_id])
+        .evaluate("planner", planner::GET_JOB, &[&request_id])
         .await
         .unwrap_err();
     assert!(job.to_string().contains("has no job"), "{job}");
@@ -170,7 +171,7 @@ async fn plan_one_step(net: &LiveNetwork, user1: &FabricClient, id: &str) -> Str
         ("mistral", plan),
     ];
     let report = net.honest_report(id, &answers).await.to_string();
-    submit_settled(&oracle1, "oracle", "SubmitPlan", &[id, &report])
+    submit_settled(&oracle1, "oracle", oracle::SUBMIT_PLAN, &[id, &report])
         .await
         .unwrap_or_else(|e| panic!("the honest report for {id} was refused: {e:?}"));
     let started = Instant::now();
@@ -188,7 +189,10 @@ async fn plan_one_step(net: &LiveNetwork, user1: &FabricClient, id: &str) -> Str
 }
 
 async fn job(client: &FabricClient, id: &str) -> Job {
-    let bytes = client.evaluate("planner", "GetJob", &[id]).await.unwrap();
+    let bytes = client
+        .evaluate("planner", planner::GET_JOB, &[id])
+        .await
+        .unwrap();
     serde_json::from_slice(&bytes).unwrap()
 }
 
@@ -206,7 +210,7 @@ async fn deadlines_cannot_be_brought_forward_by_a_clients_clock() {
     let (gateway, proposed) = forged(
         &net,
         ("users", "user1"),
-        ("oracle", "ExpireRequest", &[&id]),
+        ("oracle", oracle::EXPIRE_REQUEST, &[&id]),
         stamped_ahead,
     )
     .await;
@@ -222,7 +226,7 @@ async fn deadlines_cannot_be_brought_forward_by_a_clients_clock() {
     let (gateway, proposed) = forged(
         &net,
         ("fleet", "iris-1"),
-        ("planner", "ExpireTask", &[&id, "0"]),
+        ("planner", planner::EXPIRE_TASK, &[&id, "0"]),
         stamped_ahead,
     )
     .await;
@@ -232,7 +236,7 @@ async fn deadlines_cannot_be_brought_forward_by_a_clients_clock() {
     let (gateway, proposed) = forged(
         &net,
         ("users", "user1"),
-        ("planner", "ExpireTask", &[&id, "0"]),
+        ("planner", planner::EXPIRE_TASK, &[&id, "0"]),
         |_, _| {},
     )
     .await;
@@ -246,7 +250,7 @@ async fn deadlines_cannot_be_brought_forward_by_a_clients_clock() {
 
     // Leave the fleet as it was: the robot finishes its step.
     let owner = net.client("fleet", &robot).await;
-    submit_settled(&owner, "planner", "CompleteTask", &[&id, "0", "{}"])
+    submit_settled(&owner, "planner", planner::COMPLETE_TASK, &[&id, "0", "{}"])
         .await
         .unwrap_or_else(|e| panic!("{robot} completes step 0 of {id}: {e:?}"));
 }

@@ -6,7 +6,8 @@
 //! One test: the oracle mode is the channel's, so the report mode is set back at the end.
 
 use serde_json::Value;
-use skillchain_chaincode::committee::commitment_of;
+use skillchain_api::committee::commitment_of;
+use skillchain_api::oracle;
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{
     finished_job, json, reputations, submit, tasks, Pipeline, Setup, PROVIDERS,
@@ -23,7 +24,7 @@ const PHASE_SECONDS: &str = "20";
 async fn request(client: &FabricClient, id: &str) -> Value {
     json(
         &client
-            .evaluate("oracle", "GetRequest", &[id])
+            .evaluate("oracle", oracle::GET_REQUEST, &[id])
             .await
             .unwrap(),
     )
@@ -65,7 +66,7 @@ async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails()
         submit_settled(
             &admin,
             "oracle",
-            "RegisterOracle",
+            oracle::REGISTER_ORACLE,
             &[oracle, provider, model],
         )
         .await
@@ -74,13 +75,18 @@ async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails()
     submit_settled(
         &admin,
         "oracle",
-        "SetOracleMode",
+        oracle::SET_ORACLE_MODE,
         &["committee", "", PHASE_SECONDS, PHASE_SECONDS],
     )
     .await
     .unwrap();
     let user = net.client("users", "user1").await;
-    let committee = json(&user.evaluate("oracle", "GetCommittee", &[]).await.unwrap());
+    let committee = json(
+        &user
+            .evaluate("oracle", oracle::GET_COMMITTEE, &[])
+            .await
+            .unwrap(),
+    );
     assert_eq!(committee["effectiveQuorum"], 3, "{committee}");
 
     // The pipeline: every daemon has the four stand-ins configured, and asks only its own.
@@ -154,9 +160,14 @@ async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails()
     pipeline.stop();
 
     attacks(&net, &user).await;
-    submit_settled(&admin, "oracle", "SetOracleMode", &["report", "", "", ""])
-        .await
-        .unwrap();
+    submit_settled(
+        &admin,
+        "oracle",
+        oracle::SET_ORACLE_MODE,
+        &["report", "", "", ""],
+    )
+    .await
+    .unwrap();
 }
 
 /// The nodes' own identities at the Gateway, no daemon running: each attack refused with its
@@ -185,28 +196,28 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
     submit_settled(
         &nodes[0],
         "oracle",
-        "CommitAnswer",
+        oracle::COMMIT_ANSWER,
         &[id.as_str(), &commit(0, truth)],
     )
     .await
     .unwrap();
     refused(
         &nodes[0],
-        "RevealAnswer",
+        oracle::REVEAL_ANSWER,
         &[&id, truth, &salt(0)],
         "the commit phase of request",
     )
     .await;
     refused(
         &nodes[0],
-        "CommitAnswer",
+        oracle::COMMIT_ANSWER,
         &[&id, &commit(0, other)],
         "node oracle1 already committed",
     )
     .await;
     refused(
         &outsider,
-        "CommitAnswer",
+        oracle::COMMIT_ANSWER,
         &[&id, &commitment_of(&id, "oracle2", &salt(1), truth)],
         "oracle identity oracle9@OracleMSP is not a node of request",
     )
@@ -216,14 +227,19 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
         .as_str()
         .unwrap()
         .to_string();
-    submit_settled(&nodes[3], "oracle", "CommitAnswer", &[id.as_str(), &copied])
-        .await
-        .unwrap();
+    submit_settled(
+        &nodes[3],
+        "oracle",
+        oracle::COMMIT_ANSWER,
+        &[id.as_str(), &copied],
+    )
+    .await
+    .unwrap();
     for n in [1, 2] {
         submit_settled(
             &nodes[n],
             "oracle",
-            "CommitAnswer",
+            oracle::COMMIT_ANSWER,
             &[id.as_str(), &commit(n, truth)],
         )
         .await
@@ -232,7 +248,7 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
     submit_settled(
         &nodes[0],
         "oracle",
-        "RevealAnswer",
+        oracle::REVEAL_ANSWER,
         &[id.as_str(), truth, &salt(0)],
     )
     .await
@@ -240,14 +256,14 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
     // The copier cannot reveal what it copied: the commitment names oracle1.
     refused(
         &nodes[3],
-        "RevealAnswer",
+        oracle::REVEAL_ANSWER,
         &[&id, truth, &salt(0)],
         "do not match node oracle4's commitment",
     )
     .await;
     refused(
         &nodes[1],
-        "RevealAnswer",
+        oracle::REVEAL_ANSWER,
         &[&id, other, &salt(1)],
         "do not match node oracle2's commitment",
     )
@@ -256,7 +272,7 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
         submit_settled(
             &nodes[n],
             "oracle",
-            "RevealAnswer",
+            oracle::REVEAL_ANSWER,
             &[id.as_str(), truth, &salt(n)],
         )
         .await
@@ -264,7 +280,7 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
     }
     refused(
         &nodes[2],
-        "RevealAnswer",
+        oracle::REVEAL_ANSWER,
         &[&id, truth, &salt(2)],
         "node oracle3 already revealed",
     )
@@ -279,7 +295,7 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
     );
     refused(
         &nodes[0],
-        "FinalizePlan",
+        oracle::FINALIZE_PLAN,
         &[&id],
         "is still in its reveal phase",
     )
@@ -290,8 +306,8 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
     tokio::time::sleep_until(tokio::time::Instant::from_std(deadline)).await;
     let args = [id.as_str()];
     let (a, b) = tokio::join!(
-        submit_settled(&nodes[0], "oracle", "FinalizePlan", &args),
-        submit_settled(&nodes[1], "oracle", "FinalizePlan", &args),
+        submit_settled(&nodes[0], "oracle", oracle::FINALIZE_PLAN, &args),
+        submit_settled(&nodes[1], "oracle", oracle::FINALIZE_PLAN, &args),
     );
     let outcomes = [&a, &b];
     assert_eq!(
@@ -305,7 +321,13 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
             other => panic!("the second finalize: {other:?}"),
         }
     }
-    refused(&nodes[2], "FinalizePlan", &[&id], "is already PLANNED").await;
+    refused(
+        &nodes[2],
+        oracle::FINALIZE_PLAN,
+        &[&id],
+        "is already PLANNED",
+    )
+    .await;
     let done = request(user, &id).await;
     assert_eq!(done["plan"], truth);
     let mistral = done["report"]["submitted"]["answers"]

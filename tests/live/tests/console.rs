@@ -7,6 +7,7 @@
 //! docs/console/.
 
 use serde_json::json;
+use skillchain_api::oracle;
 use skillchain_live::browser::Browser;
 use skillchain_live::pipeline::{finished_job, submit, tasks, Pipeline};
 use skillchain_live::{binary, free_port, repo_dir, LiveNetwork, Service};
@@ -183,7 +184,13 @@ async fn the_console_shows_the_live_pipeline_in_a_browser() {
         .text(&format!("#tx-{id}"))
         .await
         .unwrap_or_else(|e| fail(e, &browser, &console));
-    for part in ["oracle", "SubmitIntent", "UsersMSP", "user1", "VALID"] {
+    for part in [
+        "oracle",
+        oracle::SUBMIT_INTENT,
+        "UsersMSP",
+        "user1",
+        "VALID",
+    ] {
         assert!(
             row.contains(part),
             "no {part} in the transaction's row: {row}"

@@ -5,7 +5,8 @@
 //! alter what an honest one would send.
 
 use serde_json::{json, Value};
-use skillchain_chaincode::planner::{Job, JobStatus, StepStatus};
+use skillchain_api::planner::{Job, JobStatus, StepStatus};
+use skillchain_api::{events, oracle, planner};
 use skillchain_cli::ledger::chaincode_message;
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{submit, Pipeline, ROBOTS};
@@ -50,9 +51,14 @@ async fn planned_job(net: &LiveNetwork, intent: &str, plan: &str) -> String {
     let id = submit(&user1, intent).await;
     let _one_at_a_time = PLANNING.lock().await;
     let report = report_for(net, &id, plan).await.to_string();
-    submit_settled(&oracle1, "oracle", "SubmitPlan", &[id.as_str(), &report])
-        .await
-        .unwrap_or_else(|e| panic!("the honest report for {id} was refused: {e:?}"));
+    submit_settled(
+        &oracle1,
+        "oracle",
+        oracle::SUBMIT_PLAN,
+        &[id.as_str(), &report],
+    )
+    .await
+    .unwrap_or_else(|e| panic!("the honest report for {id} was refused: {e:?}"));
     id
 }
 
@@ -75,7 +81,10 @@ fn peer_invoke_until_valid(
 }
 
 async fn job(client: &FabricClient, id: &str) -> Job {
-    let bytes = client.evaluate("planner", "GetJob", &[id]).await.unwrap();
+    let bytes = client
+        .evaluate("planner", planner::GET_JOB, &[id])
+        .await
+        .unwrap();
     serde_json::from_slice(&bytes).unwrap_or_else(|e| panic!("GetJob {id}: {e}"))
 }
 
@@ -128,7 +137,7 @@ async fn work_through(net: &LiveNetwork, ids: &[String], hold: Duration) -> Vec<
                 tokio::time::sleep(hold).await;
                 let result = json!({ "ok": true }).to_string();
                 match robot
-                    .submit("planner", "CompleteTask", &[&id, &index, &result])
+                    .submit("planner", planner::COMPLETE_TASK, &[&id, &index, &result])
                     .await
                 {
                     Ok(_) | Err(SubmitError::Conflict(_) | SubmitError::Transient(_)) => {}
@@ -171,12 +180,12 @@ async fn a_whole_job_through_the_peer_cli() {
             "users",
             "user1",
             "oracle",
-            "SubmitIntent",
+            oracle::SUBMIT_INTENT,
             &["Paint the crate, then photograph it"],
         )
         .expect("user1's SubmitIntent at the peer CLI");
     let request = net
-        .peer_query("fleet", "admin", "oracle", "GetRequest", &[&id])
+        .peer_query("fleet", "admin", "oracle", oracle::GET_REQUEST, &[&id])
         .unwrap();
     assert_eq!(request["status"], "PENDING", "{request}");
     assert_eq!(request["requester"], "user1", "{request}");
@@ -187,7 +196,7 @@ async fn a_whole_job_through_the_peer_cli() {
             "users",
             "user1",
             "oracle",
-            "SubmitIntent",
+            oracle::SUBMIT_INTENT,
             &["Paint\u{7}it"],
         )
         .unwrap_err();
@@ -204,12 +213,12 @@ async fn a_whole_job_through_the_peer_cli() {
             &net,
             ("oracle", "oracle1"),
             "oracle",
-            "SubmitPlan",
+            oracle::SUBMIT_PLAN,
             &[&id, &report],
         );
     }
     let request = net
-        .peer_query("users", "user1", "oracle", "GetRequest", &[&id])
+        .peer_query("users", "user1", "oracle", oracle::GET_REQUEST, &[&id])
         .unwrap();
     assert_eq!(request["status"], "PLANNED", "{request}");
     assert_eq!(request["plan"], plan, "{request}");
@@ -218,7 +227,7 @@ async fn a_whole_job_through_the_peer_cli() {
     let started = Instant::now();
     let job = loop {
         let job = net
-            .peer_query("fleet", "admin", "planner", "GetJob", &[&id])
+            .peer_query("fleet", "admin", "planner", planner::GET_JOB, &[&id])
             .unwrap();
         if job["status"] == "COMPLETED" {
             break job;
@@ -233,7 +242,7 @@ async fn a_whole_job_through_the_peer_cli() {
                 &net,
                 ("fleet", robot),
                 "planner",
-                "CompleteTask",
+                planner::COMPLETE_TASK,
                 &[&id, &index.to_string(), r#"{"photo":"crate.jpg"}"#],
             );
         } else {
@@ -269,11 +278,11 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     let snapshot = || async {
         (
             user1
-                .evaluate("oracle", "GetRequest", &[&id])
+                .evaluate("oracle", oracle::GET_REQUEST, &[&id])
                 .await
                 .unwrap(),
             user1
-                .evaluate("oracle", "GetReputations", &[])
+                .evaluate("oracle", oracle::GET_REPUTATIONS, &[])
                 .await
                 .unwrap(),
         )
@@ -328,7 +337,7 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
             oracle1
                 .submit(
                     "oracle",
-                    "SubmitPlan",
+                    oracle::SUBMIT_PLAN,
                     &[target.as_str(), &case.to_string()],
                 )
                 .await,
@@ -339,7 +348,11 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     }
     let user_plans = refusal(
         user1
-            .submit("oracle", "SubmitPlan", &[id.as_str(), &report.to_string()])
+            .submit(
+                "oracle",
+                oracle::SUBMIT_PLAN,
+                &[id.as_str(), &report.to_string()],
+            )
             .await,
         "a user's plan",
     );
@@ -357,14 +370,14 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     submit_settled(
         &oracle1,
         "oracle",
-        "SubmitPlan",
+        oracle::SUBMIT_PLAN,
         &[id.as_str(), &report.to_string()],
     )
     .await
     .expect("the honest report");
     let planned = json(
         &user1
-            .evaluate("oracle", "GetRequest", &[&id])
+            .evaluate("oracle", oracle::GET_REQUEST, &[&id])
             .await
             .unwrap(),
     );
@@ -372,7 +385,11 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     let after_plan = snapshot().await;
     let replayed = refusal(
         oracle1
-            .submit("oracle", "SubmitPlan", &[id.as_str(), &report.to_string()])
+            .submit(
+                "oracle",
+                oracle::SUBMIT_PLAN,
+                &[id.as_str(), &report.to_string()],
+            )
             .await,
         "a replayed report",
     );
@@ -387,7 +404,10 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     let reader = net.client("fleet", "admin").await;
     let (index, robot) = assigned_step(&reader, &id).await;
     assert_eq!(index, 0);
-    let job_before = reader.evaluate("planner", "GetJob", &[&id]).await.unwrap();
+    let job_before = reader
+        .evaluate("planner", planner::GET_JOB, &[&id])
+        .await
+        .unwrap();
     let stranger = ROBOTS.iter().find(|r| **r != robot).unwrap();
     let result = r#"{"ok":true}"#;
     let step_refusals = [
@@ -417,14 +437,21 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
         let client = net.client(org, who).await;
         let message = refusal(
             client
-                .submit("planner", "CompleteTask", &[id.as_str(), step, result])
+                .submit(
+                    "planner",
+                    planner::COMPLETE_TASK,
+                    &[id.as_str(), step, result],
+                )
                 .await,
             &format!("CompleteTask step {step} as {who}"),
         );
         assert!(message.contains(&want), "as {who}: {message}");
     }
     assert_eq!(
-        reader.evaluate("planner", "GetJob", &[&id]).await.unwrap(),
+        reader
+            .evaluate("planner", planner::GET_JOB, &[&id])
+            .await
+            .unwrap(),
         job_before,
         "a refused CompleteTask changed the job"
     );
@@ -434,7 +461,7 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     // The other request still waits for its own report.
     let other = json(
         &user1
-            .evaluate("oracle", "GetRequest", &[&other_id])
+            .evaluate("oracle", oracle::GET_REQUEST, &[&other_id])
             .await
             .unwrap(),
     );
@@ -448,7 +475,7 @@ async fn planned_elsewhere(net: &LiveNetwork, id: &str, plan: &str) {
     {
         let _one_at_a_time = PLANNING.lock().await;
         let report = report_for(net, id, plan).await.to_string();
-        submit_settled(&oracle1, "oracle", "SubmitPlan", &[id, &report])
+        submit_settled(&oracle1, "oracle", oracle::SUBMIT_PLAN, &[id, &report])
             .await
             .expect("the honest report");
     }
@@ -549,7 +576,7 @@ async fn oversized_invalid_and_control_character_intents_are_refused_and_not_sto
         loop {
             let page = json(
                 &user2
-                    .evaluate("oracle", "ListRequests", &["", "100", &bookmark])
+                    .evaluate("oracle", oracle::LIST_REQUESTS, &["", "100", &bookmark])
                     .await
                     .unwrap(),
             );
@@ -564,7 +591,9 @@ async fn oversized_invalid_and_control_character_intents_are_refused_and_not_sto
     let before = mine().await;
     for (what, intent, want) in cases {
         let message = refusal(
-            user2.submit("oracle", "SubmitIntent", &[intent]).await,
+            user2
+                .submit("oracle", oracle::SUBMIT_INTENT, &[intent])
+                .await,
             what,
         );
         assert_eq!(message, want, "{what}");
@@ -583,22 +612,26 @@ async fn the_plans_one_event_is_the_oracles_plan_committed_with_the_planners_fir
     let reader = net.client("fleet", "admin").await;
     let request = json(
         &reader
-            .evaluate("oracle", "GetRequest", &[&id])
+            .evaluate("oracle", oracle::GET_REQUEST, &[&id])
             .await
             .unwrap(),
     );
     let planned_tx = request["plannedTxId"].as_str().unwrap().to_string();
     let event = loop {
-        let event = within(Duration::from_secs(30), "PlanCommitted", events.next())
-            .await
-            .expect("the oracle's event stream ended");
+        let event = within(
+            Duration::from_secs(30),
+            events::PLAN_COMMITTED,
+            events.next(),
+        )
+        .await
+        .expect("the oracle's event stream ended");
         if event.tx_id == planned_tx {
             break event;
         }
     };
     // The planner's AssignPlan ran inside the oracle's transaction: its reply, not an event of
     // its own (Fabric keeps the outermost chaincode's event only), tells the robots.
-    assert_eq!(event.name, "PlanCommitted");
+    assert_eq!(event.name, events::PLAN_COMMITTED);
     assert_eq!(event.chaincode, "oracle");
     let payload = json(&event.payload);
     assert_eq!(payload["requestId"], id.as_str(), "{payload}");

@@ -2,6 +2,7 @@
 //! checkpoint and all four providers), and their peer stopped for 20 s under them.
 
 use serde_json::Value;
+use skillchain_api::oracle;
 use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline, Setup, PROVIDERS};
 use skillchain_live::LiveNetwork;
 use std::time::{Duration, Instant};
@@ -13,7 +14,7 @@ const LIMIT: Duration = Duration::from_secs(180);
 async fn times_planned(client: &skillchain_client::FabricClient, id: &str) -> usize {
     let history: Value = json(
         &client
-            .evaluate("oracle", "GetHistory", &[id])
+            .evaluate("oracle", oracle::GET_HISTORY, &[id])
             .await
             .unwrap(),
     );
@@ -33,7 +34,11 @@ async fn four_daemons_plan_each_request_once_also_across_a_20_s_outage_of_their_
     let admin = net.client("oracle", "admin").await;
     for ((provider, model, _), oracle) in PROVIDERS.iter().zip(ORACLES) {
         admin
-            .submit("oracle", "RegisterOracle", &[oracle, provider, model])
+            .submit(
+                "oracle",
+                oracle::REGISTER_ORACLE,
+                &[oracle, provider, model],
+            )
             .await
             .unwrap();
     }
@@ -66,7 +71,7 @@ async fn four_daemons_plan_each_request_once_also_across_a_20_s_outage_of_their_
         let started = Instant::now();
         let id = loop {
             match user
-                .submit("oracle", "SubmitIntent", &[intent.as_str()])
+                .submit("oracle", oracle::SUBMIT_INTENT, &[intent.as_str()])
                 .await
             {
                 Ok(payload) => break json(&payload)["id"].as_str().unwrap().to_string(),

@@ -2,6 +2,7 @@
 //! middle of it and started again on its state folder; it resumes that step (not a second
 //! attempt), and the job completes with every step done once.
 
+use skillchain_api::{oracle, planner};
 use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline, ROBOTS};
 use skillchain_live::LiveNetwork;
 use std::time::{Duration, Instant};
@@ -25,7 +26,7 @@ async fn a_robot_dapp_killed_mid_step_resumes_it_and_the_job_completes() {
             "step 0 was never assigned\n{}",
             pipeline.logs()
         );
-        if let Ok(bytes) = user.evaluate("planner", "GetJob", &[&id]).await {
+        if let Ok(bytes) = user.evaluate("planner", planner::GET_JOB, &[&id]).await {
             let step = &json(&bytes)["steps"][0];
             if step["status"] == "ASSIGNED" {
                 break step["robotId"].as_str().unwrap().to_string();
@@ -55,7 +56,12 @@ async fn a_robot_dapp_killed_mid_step_resumes_it_and_the_job_completes() {
     pipeline.robots[index] = pipeline.robot(&net, &robot, &extra);
 
     let job = finished_job(&user, &id, Duration::from_secs(180), &pipeline.logs()).await;
-    let request = json(&user.evaluate("oracle", "GetRequest", &[&id]).await.unwrap());
+    let request = json(
+        &user
+            .evaluate("oracle", oracle::GET_REQUEST, &[&id])
+            .await
+            .unwrap(),
+    );
     assert_eq!(request["plan"], truth.as_str());
     for step in job["steps"].as_array().unwrap() {
         assert_eq!(step["status"], "COMPLETED", "{job}");

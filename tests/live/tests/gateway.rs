@@ -4,6 +4,7 @@
 //! ids and timestamps, history, page bookmarks, chaincode events and their resumption.
 
 use serde_json::Value;
+use skillchain_api::{events, oracle, planner};
 use skillchain_cli::ledger::chaincode_message;
 use skillchain_client::{Checkpoint, FabricClient, SubmitError};
 use skillchain_live::{within, LiveNetwork};
@@ -20,7 +21,7 @@ fn json(bytes: &[u8]) -> Value {
 
 async fn submit_intent(client: &FabricClient, text: &str) -> Value {
     json(
-        &skillchain_live::submit_settled(client, "oracle", "SubmitIntent", &[text])
+        &skillchain_live::submit_settled(client, "oracle", oracle::SUBMIT_INTENT, &[text])
             .await
             .unwrap(),
     )
@@ -59,7 +60,10 @@ async fn every_client_identity_reads_the_papers_catalog_over_tls() {
         ("oracle", "oracle1"),
     ] {
         let client = net.client(org, name).await;
-        let bytes = client.evaluate("planner", "GetCatalog", &[]).await.unwrap();
+        let bytes = client
+            .evaluate("planner", planner::GET_CATALOG, &[])
+            .await
+            .unwrap();
         // Other tests may register robot types of their own (tests/prompt.rs): the paper's
         // are the ones to check.
         let mut got: Vec<_> = type_skills(&json(&bytes))
@@ -84,12 +88,22 @@ async fn the_ledger_names_the_requester_from_the_certificate_fabric_ca_issued() 
 
     // Another org's peer answers the same committed record.
     let fleet = net.client("fleet", "admin").await;
-    let stored = json(&fleet.evaluate("oracle", "GetRequest", &[id]).await.unwrap());
+    let stored = json(
+        &fleet
+            .evaluate("oracle", oracle::GET_REQUEST, &[id])
+            .await
+            .unwrap(),
+    );
     assert_eq!(stored["id"], request["id"]);
     assert_eq!(stored["createdAt"], request["createdAt"]);
 
     // One change so far: its transaction is the request's, at the transaction's timestamp.
-    let history = json(&fleet.evaluate("oracle", "GetHistory", &[id]).await.unwrap());
+    let history = json(
+        &fleet
+            .evaluate("oracle", oracle::GET_HISTORY, &[id])
+            .await
+            .unwrap(),
+    );
     let changes = history.as_array().expect("GetHistory answers a list");
     assert_eq!(changes.len(), 1, "{history}");
     assert_eq!(changes[0]["txId"], request["id"], "{history}");
@@ -103,14 +117,14 @@ async fn a_refusal_arrives_with_the_chaincodes_own_message_and_writes_nothing() 
     let robot = net.client("fleet", "atlas-1").await;
     let count = || async {
         let page = robot
-            .evaluate("oracle", "ListRequests", &["", "100", ""])
+            .evaluate("oracle", oracle::LIST_REQUESTS, &["", "100", ""])
             .await
             .unwrap();
         json(&page)["items"].as_array().unwrap().len()
     };
     let before = count().await;
     let refused = robot
-        .submit("oracle", "SubmitIntent", &["Weld these two plates"])
+        .submit("oracle", oracle::SUBMIT_INTENT, &["Weld these two plates"])
         .await
         .unwrap_err();
     let SubmitError::Refused(text) = refused else {
@@ -129,7 +143,7 @@ async fn a_refusal_arrives_with_the_chaincodes_own_message_and_writes_nothing() 
 
     // An evaluation's refusal carries the message the same way.
     let missing = robot
-        .evaluate("oracle", "GetRequest", &["no-such-request"])
+        .evaluate("oracle", oracle::GET_REQUEST, &["no-such-request"])
         .await
         .unwrap_err();
     let message = chaincode_message(&missing.0).unwrap_or_else(|| panic!("{}", missing.0));
@@ -155,7 +169,7 @@ async fn pages_of_requests_follow_the_peers_bookmarks() {
         loop {
             let page = json(
                 &user1
-                    .evaluate("oracle", "ListRequests", &[status, "2", &bookmark])
+                    .evaluate("oracle", oracle::LIST_REQUESTS, &[status, "2", &bookmark])
                     .await
                     .unwrap(),
             );
@@ -204,14 +218,14 @@ async fn chaincode_events_arrive_and_resume_after_a_checkpoint() {
         .unwrap()
         .unwrap();
     let event = loop {
-        let e = within(WAIT, "IntentSubmitted", events.next())
+        let e = within(WAIT, events::INTENT_SUBMITTED, events.next())
             .await
             .expect("stream ended");
         if e.tx_id == first["id"].as_str().unwrap() {
             break e;
         }
     };
-    assert_eq!(event.name, "IntentSubmitted");
+    assert_eq!(event.name, events::INTENT_SUBMITTED);
     assert_eq!(event.chaincode, "oracle");
     assert_eq!(json(&event.payload)["id"], first["id"]);
 
@@ -251,7 +265,10 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
     let user1 = net.client("users", "user1").await;
     let request = submit_intent(&user1, "Scan the pallet").await;
     let id = request["id"].as_str().unwrap();
-    let before = user1.evaluate("oracle", "GetRequest", &[id]).await.unwrap();
+    let before = user1
+        .evaluate("oracle", oracle::GET_REQUEST, &[id])
+        .await
+        .unwrap();
     // (org, identity, chaincode, function, args, what the refusal says)
     type Refusal<'a> = (&'a str, &'a str, &'a str, &'a str, Vec<&'a str>, &'a str);
     let refusals: [Refusal; 6] = [
@@ -260,7 +277,7 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
             "oracle",
             "oracle1",
             "oracle",
-            "SubmitIntent",
+            oracle::SUBMIT_INTENT,
             vec!["Paint it"],
             "caller oracle1@OracleMSP has role oracle; only a user of UsersMSP may submit an intent",
         ),
@@ -269,7 +286,7 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
             "users",
             "guest",
             "oracle",
-            "SubmitIntent",
+            oracle::SUBMIT_INTENT,
             vec!["Paint it"],
             "caller guest@UsersMSP has no skillchain.role attribute in its certificate; only a user of UsersMSP may submit an intent",
         ),
@@ -278,7 +295,7 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
             "users",
             "user1",
             "oracle",
-            "SubmitPlan",
+            oracle::SUBMIT_PLAN,
             vec![id, "{}"],
             "only an oracle of OracleMSP may submit a plan",
         ),
@@ -287,7 +304,7 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
             "users",
             "admin",
             "oracle",
-            "SubmitIntent",
+            oracle::SUBMIT_INTENT,
             vec!["Paint it"],
             "has role admin; only a user of UsersMSP may submit an intent",
         ),
@@ -296,7 +313,7 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
             "oracle",
             "oracle1",
             "planner",
-            "AssignPlan",
+            planner::ASSIGN_PLAN,
             vec![id, "Atlas:Navigate"],
             "only the oracle chaincode may assign a plan",
         ),
@@ -305,7 +322,7 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
             "fleet",
             "atlas-2",
             "planner",
-            "RegisterRobot",
+            planner::REGISTER_ROBOT,
             vec!["atlas-9", "Atlas", "[\"Navigate\"]"],
             "only an admin of FleetMSP may register a robot",
         ),
@@ -319,9 +336,15 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
         let message = chaincode_message(text).unwrap_or_else(|| panic!("{text}"));
         assert!(message.contains(want), "{function} as {name}: {message}");
     }
-    let after = user1.evaluate("oracle", "GetRequest", &[id]).await.unwrap();
+    let after = user1
+        .evaluate("oracle", oracle::GET_REQUEST, &[id])
+        .await
+        .unwrap();
     assert_eq!(after, before, "a refused call changed the request");
-    let robots = user1.evaluate("planner", "ListRobots", &[]).await.unwrap();
+    let robots = user1
+        .evaluate("planner", planner::LIST_ROBOTS, &[])
+        .await
+        .unwrap();
     assert!(
         !String::from_utf8_lossy(&robots).contains("atlas-9"),
         "a refused registration wrote a robot"

@@ -4,7 +4,8 @@
 //! idle pipeline are planned with their ground truth and executed step by step to the end, while
 //! the daemon is killed -9 and restarted.
 
-use skillchain_chaincode::time::Timestamp;
+use skillchain_api::oracle;
+use skillchain_api::time::Timestamp;
 use skillchain_live::pipeline::{
     finished_job, json, reputations, submit, tasks, Pipeline, PROVIDERS,
 };
@@ -37,7 +38,12 @@ async fn thirty_intents_are_planned_once_and_executed_though_the_daemon_is_kille
 
     for (id, (intent, truth)) in ids.iter().zip(&work) {
         let job = finished_job(&user, id, Duration::from_secs(240), &pipeline.logs()).await;
-        let request = json(&user.evaluate("oracle", "GetRequest", &[id]).await.unwrap());
+        let request = json(
+            &user
+                .evaluate("oracle", oracle::GET_REQUEST, &[id])
+                .await
+                .unwrap(),
+        );
         assert_eq!(request["status"], "PLANNED", "{intent}");
         assert_eq!(
             request["plan"],
@@ -46,7 +52,12 @@ async fn thirty_intents_are_planned_once_and_executed_though_the_daemon_is_kille
         );
         assert_ne!(request["winner"], "mistral", "{intent}: the adversary won");
         // Planned exactly once, the changes in commit order.
-        let history = json(&user.evaluate("oracle", "GetHistory", &[id]).await.unwrap());
+        let history = json(
+            &user
+                .evaluate("oracle", oracle::GET_HISTORY, &[id])
+                .await
+                .unwrap(),
+        );
         let statuses: Vec<&str> = history
             .as_array()
             .unwrap()

@@ -2,6 +2,7 @@
 //! fleet admin registers at the peer CLI is named in the very next prompt, and the plan the
 //! stand-ins make from that prompt puts the new robot to work.
 
+use skillchain_api::{oracle, planner};
 use skillchain_live::pipeline::{finished_job, json, submit, Pipeline};
 use skillchain_live::LiveNetwork;
 use std::time::Duration;
@@ -34,7 +35,7 @@ async fn a_robot_type_registered_at_the_peer_cli_is_in_the_next_prompt_and_plan(
         "fleet",
         "admin",
         "planner",
-        "RegisterRobot",
+        planner::REGISTER_ROBOT,
         &[
             "welder-1",
             "Welder",
@@ -45,7 +46,7 @@ async fn a_robot_type_registered_at_the_peer_cli_is_in_the_next_prompt_and_plan(
     let welder = pipeline.robot(&net, "welder-1", &[]);
     pipeline.robots.push(welder);
     let catalog = net
-        .peer_query("users", "user1", "planner", "GetCatalog", &[])
+        .peer_query("users", "user1", "planner", planner::GET_CATALOG, &[])
         .unwrap();
     assert!(
         catalog.to_string().contains("\"Welder\""),
@@ -60,7 +61,7 @@ async fn a_robot_type_registered_at_the_peer_cli_is_in_the_next_prompt_and_plan(
     assert_eq!(weld["robotId"], "welder-1", "{job}");
     let request = json(
         &user
-            .evaluate("oracle", "GetRequest", &[&after])
+            .evaluate("oracle", oracle::GET_REQUEST, &[&after])
             .await
             .unwrap(),
     );

@@ -3,6 +3,7 @@
 //! nothing is submitted, and the request expires as `ExpireRequest` says (the test network's
 //! requests expire 30 s after submission: `tests/live/network.sh` brings it up so).
 
+use skillchain_api::{oracle, planner};
 use skillchain_cli::ledger::chaincode_message;
 use skillchain_client::SubmitError;
 use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline, Setup};
@@ -43,7 +44,12 @@ async fn failing_providers_are_outvoted_and_without_a_quorum_the_request_expires
     for (id, (intent, truth)) in ids.iter().zip(&work) {
         let job = finished_job(&user, id, Duration::from_secs(120), &pipeline.logs()).await;
         assert_eq!(job["plan"], truth.as_str(), "{intent}");
-        let request = json(&user.evaluate("oracle", "GetRequest", &[id]).await.unwrap());
+        let request = json(
+            &user
+                .evaluate("oracle", oracle::GET_REQUEST, &[id])
+                .await
+                .unwrap(),
+        );
         let winner = request["winner"].as_str().unwrap();
         assert!(
             winner == "gemini" || winner == "gpt",
@@ -80,12 +86,19 @@ async fn failing_providers_are_outvoted_and_without_a_quorum_the_request_expires
         },
     )
     .await;
-    let request = json(&user.evaluate("oracle", "GetRequest", &[&id]).await.unwrap());
+    let request = json(
+        &user
+            .evaluate("oracle", oracle::GET_REQUEST, &[&id])
+            .await
+            .unwrap(),
+    );
     assert_eq!(request["status"], "PENDING", "{request}");
     assert!(request["report"].is_null(), "{request}");
 
     // Anyone may expire it, but only once its deadline has passed.
-    let early = user.submit("oracle", "ExpireRequest", &[id.as_str()]).await;
+    let early = user
+        .submit("oracle", oracle::EXPIRE_REQUEST, &[id.as_str()])
+        .await;
     let Err(SubmitError::Refused(text)) = early else {
         panic!("ExpireRequest before the deadline: {early:?}")
     };
@@ -96,7 +109,10 @@ async fn failing_providers_are_outvoted_and_without_a_quorum_the_request_expires
     );
     let expired = within(Duration::from_secs(60), "the request's deadline", async {
         loop {
-            match user.submit("oracle", "ExpireRequest", &[id.as_str()]).await {
+            match user
+                .submit("oracle", oracle::EXPIRE_REQUEST, &[id.as_str()])
+                .await
+            {
                 Ok(payload) => break json(&payload),
                 Err(SubmitError::Refused(text)) if text.contains("still waiting for a plan") => {
                     tokio::time::sleep(Duration::from_secs(1)).await
@@ -111,7 +127,7 @@ async fn failing_providers_are_outvoted_and_without_a_quorum_the_request_expires
         expired["failReason"], "no plan was committed within 30 s",
         "{expired}"
     );
-    let job = user.evaluate("planner", "GetJob", &[&id]).await;
+    let job = user.evaluate("planner", planner::GET_JOB, &[&id]).await;
     assert!(job.is_err(), "an expired request became a job: {job:?}");
     pipeline.stop();
 }

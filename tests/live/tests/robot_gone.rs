@@ -3,6 +3,7 @@
 //! (`ExpireTask`), the planner gives it to the other instance of the type, and the job
 //! completes. The robots here are two Rovers with 3 s deadlines, registered by this test.
 
+use skillchain_api::planner;
 use skillchain_live::pipeline::{finished_job, json, submit, Pipeline};
 use skillchain_live::LiveNetwork;
 use std::time::{Duration, Instant};
@@ -22,7 +23,7 @@ async fn a_robot_killed_for_good_loses_its_step_to_the_other_instance() {
         admin
             .submit(
                 "planner",
-                "RegisterRobot",
+                planner::REGISTER_ROBOT,
                 &[
                     rover,
                     "Rover",
@@ -51,7 +52,7 @@ async fn a_robot_killed_for_good_loses_its_step_to_the_other_instance() {
             "the Rover step never started on rover-1\n{}",
             pipeline.logs()
         );
-        if let Ok(bytes) = user.evaluate("planner", "GetJob", &[&id]).await {
+        if let Ok(bytes) = user.evaluate("planner", planner::GET_JOB, &[&id]).await {
             let job = json(&bytes);
             let current = job["currentStep"].as_u64().unwrap() as usize;
             let step = job["steps"][current].clone();
@@ -75,7 +76,7 @@ async fn a_robot_killed_for_good_loses_its_step_to_the_other_instance() {
     assert_eq!(attempts[1]["outcome"], "COMPLETED");
     let gone = json(
         &user
-            .evaluate("planner", "GetRobot", &["rover-1"])
+            .evaluate("planner", planner::GET_ROBOT, &["rover-1"])
             .await
             .unwrap(),
     );
