@@ -29,6 +29,7 @@
 //! Unknown fields are refused, so a misspelt field is reported rather than ignored.
 
 use serde::{Deserialize, Serialize};
+pub use skillchain_plan::Selection;
 use skillchain_plan::{Hundredths, Reputation};
 
 /// Largest report accepted, which bounds the work of every endorsing peer.
@@ -146,17 +147,4 @@ pub struct Score {
     /// Why this valid plan could not win: the first condition it breaks.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub infeasible: Option<String>,
-}
-
-/// Which provider's plan the round selected (`skillchain_plan::Selection` as JSON).
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase", tag = "kind")]
-pub enum Selection {
-    Winner {
-        index: usize,
-        provider: String,
-        plan: String,
-        reason: String,
-    },
-    NoValidPlan,
 }

@@ -415,7 +415,7 @@ impl LiveDemo {
             OracleMode::Report => ["report", "", "", ""],
         };
         oracle_admin
-            .submit("oracle", "SetOracleMode", &mode)
+            .submit("oracle", oracle::SET_ORACLE_MODE, &mode)
             .await
             .with_context(|| format!("SetOracleMode {}", mode[0]))?;
         let providers_label = match self.providers {

@@ -127,8 +127,10 @@ async fn main() -> Result<(), String> {
         let truth = parse_plan(&row[2], &catalog).map_err(|e| format!("task {}: {e}", &row[0]))?;
         tasks.push((row[0].to_string(), row[1].trim().to_string(), truth));
     }
-    let mut rows =
-        vec!["mode,feedback_rounds,id,valid,feasible,exact,attempts,latency_ms,answer,reason".to_string()];
+    let mut rows = vec![
+        "mode,feedback_rounds,id,valid,feasible,exact,attempts,latency_ms,answer,reason"
+            .to_string(),
+    ];
     println!("| structured | feedback rounds | valid plans | feasible | exactly right | questions | median latency | slowest |");
     println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
     for (mode, rounds) in a
@@ -142,14 +144,21 @@ async fn main() -> Result<(), String> {
         for (id, intent, truth) in &tasks {
             let deadline = Instant::now() + Duration::from_millis(a.timeout_ms);
             let result =
-                ask_with_feedback(&provider, (&catalog, &conditions), intent, rounds, deadline).await;
+                ask_with_feedback(&provider, (&catalog, &conditions), intent, rounds, deadline)
+                    .await;
             let (answer, latency, reason, ok, attempts) = match &result {
                 ProviderResult::Answered {
                     raw,
                     latency_ms,
                     attempts,
                 } => match parse_answer(raw, &catalog, &conditions) {
-                    Ok(plan) => (raw.clone(), *latency_ms, String::new(), Some(plan), *attempts),
+                    Ok(plan) => (
+                        raw.clone(),
+                        *latency_ms,
+                        String::new(),
+                        Some(plan),
+                        *attempts,
+                    ),
                     Err(e) => {
                         if matches!(e, AnswerError::Infeasible(_)) {
                             valid += 1;

@@ -16,7 +16,7 @@ use crate::fixed::Hundredths;
 use crate::plan::{Plan, Step};
 use crate::reputation::{Ratio, Reputation};
 use crate::similarity::{Similarity, SimilarityMatrix};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// One provider's answer in a round: a valid plan, or none (invalid, timed out, failed).
@@ -53,8 +53,8 @@ pub struct ProviderScore {
     pub infeasible: Option<String>,
 }
 
-/// Which provider's plan the round selects, and why.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+/// Which provider's plan the round selects, and why (the oracle's stored round names it so).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase", tag = "kind")]
 pub enum Selection {
     Winner {

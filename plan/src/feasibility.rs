@@ -472,8 +472,15 @@ impl Conditions {
             }
             paths = next;
         }
-        let ends_well = |state: &State| self.at_end.iter().all(|f| self.broken(f, "", state).is_none());
-        let mut ends = paths.iter().filter(|(s, _)| ends_well(s)).chain(paths.iter());
+        let ends_well = |state: &State| {
+            self.at_end
+                .iter()
+                .all(|f| self.broken(f, "", state).is_none())
+        };
+        let mut ends = paths
+            .iter()
+            .filter(|(s, _)| ends_well(s))
+            .chain(paths.iter());
         Ok(ends
             .next()
             .map(|(_, path)| path.clone())

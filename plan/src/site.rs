@@ -95,7 +95,9 @@ pub enum SiteMapError {
     NoHome(String),
     #[error("site map: vehicles {first:?} and {second:?} share manufacturer and serial number; each needs its own topics")]
     SharedTopic { first: String, second: String },
-    #[error("site map: {what} {value:?} is not a valid MQTT topic level (use A-Z a-z 0-9 _ . : -)")]
+    #[error(
+        "site map: {what} {value:?} is not a valid MQTT topic level (use A-Z a-z 0-9 _ . : -)"
+    )]
     BadTopicLevel { what: String, value: String },
     #[error("site map: {0:?} in \"skills\" is not a Robot:Skill of the catalog")]
     UnknownSkill(String),
@@ -156,7 +158,11 @@ impl SiteMap {
     /// Every name the map uses refers to a node, a robot type, an instance or a skill of the
     /// catalog, each instance is a vehicle with its own topics, each station robot type has a
     /// station, and each of their skills an action.
-    pub fn validated(&self, catalog: &Catalog, conditions: &Conditions) -> Result<(), SiteMapError> {
+    pub fn validated(
+        &self,
+        catalog: &Catalog,
+        conditions: &Conditions,
+    ) -> Result<(), SiteMapError> {
         for (i, node) in self.nodes.iter().enumerate() {
             if self.nodes[..i].iter().any(|n| n.id == node.id) {
                 return Err(SiteMapError::DuplicateNode(node.id.clone()));
@@ -226,7 +232,12 @@ impl SiteMap {
             let same = |v: &Vehicle| {
                 v.manufacturer == vehicle.manufacturer && v.serial_number == vehicle.serial_number
             };
-            if let Some((first, _)) = self.vehicles.iter().take_while(|(o, _)| *o != id).find(|(_, v)| same(v)) {
+            if let Some((first, _)) = self
+                .vehicles
+                .iter()
+                .take_while(|(o, _)| *o != id)
+                .find(|(_, v)| same(v))
+            {
                 return Err(SiteMapError::SharedTopic {
                     first: first.clone(),
                     second: id.clone(),
@@ -235,9 +246,9 @@ impl SiteMap {
         }
         for key in self.skills.keys() {
             let known_skill = key.split_once(':').is_some_and(|(robot, skill)| {
-                catalog
-                    .robot(robot)
-                    .is_some_and(|r| r.name == robot && r.skill(skill).is_some_and(|s| s.name == skill))
+                catalog.robot(robot).is_some_and(|r| {
+                    r.name == robot && r.skill(skill).is_some_and(|s| s.name == skill)
+                })
             });
             if !known_skill {
                 return Err(SiteMapError::UnknownSkill(key.clone()));
@@ -247,7 +258,11 @@ impl SiteMap {
     }
 
     /// Where each step of a feasible plan happens (module docs), from the conditions' witness.
-    pub fn ground(&self, steps: &[Step], conditions: &Conditions) -> Result<Vec<Target>, Infeasible> {
+    pub fn ground(
+        &self,
+        steps: &[Step],
+        conditions: &Conditions,
+    ) -> Result<Vec<Target>, Infeasible> {
         let witness = conditions.witness(steps)?;
         // Where the object physically lies (None: held), and where each mobile robot type is.
         let mut object: Option<Target> = Some(Target::Node(self.pickup.clone()));
@@ -280,7 +295,10 @@ impl SiteMap {
                         Target::Home
                     }
                 }
-                None => robots.get(step.robot.as_str()).cloned().unwrap_or(Target::Home),
+                None => robots
+                    .get(step.robot.as_str())
+                    .cloned()
+                    .unwrap_or(Target::Home),
             };
             if conditions.mobile.contains(&step.robot) {
                 robots.insert(step.robot.as_str(), target.clone());
@@ -369,9 +387,18 @@ mod tests {
                  Atlas:Grasp;Atlas:Navigate;Atlas:Deposit"
             ),
             [
-                "pickup", "pickup", "vulcan-station", "vulcan-station", "vulcan-station",
-                "vulcan-station", "iris-station", "iris-station", "iris-station",
-                "iris-station", "delivery", "delivery",
+                "pickup",
+                "pickup",
+                "vulcan-station",
+                "vulcan-station",
+                "vulcan-station",
+                "vulcan-station",
+                "iris-station",
+                "iris-station",
+                "iris-station",
+                "iris-station",
+                "delivery",
+                "delivery",
             ]
         );
         // A Navigate that picks nothing up next and carries nothing goes home.
@@ -382,7 +409,12 @@ mod tests {
         // Grasp with no Navigate before it happens where the object lies.
         assert_eq!(
             ground("Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Cut"),
-            ["pickup", "vulcan-station", "vulcan-station", "vulcan-station"]
+            [
+                "pickup",
+                "vulcan-station",
+                "vulcan-station",
+                "vulcan-station"
+            ]
         );
     }
 

@@ -22,12 +22,12 @@ use crate::executor::{Executor, Step};
 use crate::journal::Outcome;
 use crate::vda5050::link::{Inbound, VehicleLink};
 use crate::vda5050::messages::{
-    hear, Action, ActionParameter, ActionState, ActionStatus, BlockingType, ConnectionState,
-    Edge, Header, Heard, InstantActions, Node, NodePosition, Order, State, VehicleId,
+    hear, Action, ActionParameter, ActionState, ActionStatus, BlockingType, ConnectionState, Edge,
+    Header, Heard, InstantActions, Node, NodePosition, Order, State, VehicleId,
 };
 use async_trait::async_trait;
 use serde_json::json;
-use skillchain_chaincode::planner::MAX_REASON_BYTES;
+use skillchain_api::planner::MAX_REASON_BYTES;
 use skillchain_plan::{parse_plan, Catalog, Conditions, SiteMap, SiteNode, Target};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
@@ -71,7 +71,11 @@ pub fn judge(order: &Order, state: &State) -> Progress {
     };
     if state.order_id == order.order_id {
         for action in &actions {
-            let Some(s) = state.action_states.iter().find(|s| s.action_id == action.action_id) else {
+            let Some(s) = state
+                .action_states
+                .iter()
+                .find(|s| s.action_id == action.action_id)
+            else {
                 continue;
             };
             if s.action_status == ActionStatus::Failed {
@@ -80,8 +84,14 @@ pub fn judge(order: &Order, state: &State) -> Progress {
                     "the vehicle reported action {} ({}) FAILED: {}{}",
                     action.action_type,
                     action.action_id,
-                    s.result_description.as_deref().unwrap_or("no resultDescription"),
-                    if errors.is_empty() { String::new() } else { format!("; errors: {errors}") }
+                    s.result_description
+                        .as_deref()
+                        .unwrap_or("no resultDescription"),
+                    if errors.is_empty() {
+                        String::new()
+                    } else {
+                        format!("; errors: {errors}")
+                    }
                 ));
             }
         }
@@ -93,12 +103,19 @@ pub fn judge(order: &Order, state: &State) -> Progress {
             order.order_id
         ));
     }
-    if state.order_id != order.order_id || !state.node_states.is_empty() || !state.edge_states.is_empty() {
+    if state.order_id != order.order_id
+        || !state.node_states.is_empty()
+        || !state.edge_states.is_empty()
+    {
         return Progress::Pending;
     }
     let mut finished = Vec::new();
     for action in &actions {
-        match state.action_states.iter().find(|s| s.action_id == action.action_id) {
+        match state
+            .action_states
+            .iter()
+            .find(|s| s.action_id == action.action_id)
+        {
             Some(s) if s.action_status == ActionStatus::Finished => finished.push(s.clone()),
             _ => return Progress::Pending,
         }
@@ -141,16 +158,22 @@ impl Vda5050 {
         site: SiteMap,
         reconnect_grace: Duration,
     ) -> Result<Self, String> {
-        let v = site.vehicles.get(robot_id).ok_or_else(|| {
-            format!("robot {robot_id} has no vehicle in the catalog's site map")
-        })?;
+        let v = site
+            .vehicles
+            .get(robot_id)
+            .ok_or_else(|| format!("robot {robot_id} has no vehicle in the catalog's site map"))?;
         let vehicle = VehicleId {
             manufacturer: v.manufacturer.clone(),
             serial_number: v.serial_number.clone(),
         };
         let (tx, view) = watch::channel(View::default());
         let orders = Arc::new(Orders::default());
-        tokio::spawn(listen(link.subscribe(), vehicle.clone(), orders.clone(), tx));
+        tokio::spawn(listen(
+            link.subscribe(),
+            vehicle.clone(),
+            orders.clone(),
+            tx,
+        ));
         Ok(Vda5050 {
             link,
             vehicle,
@@ -178,7 +201,8 @@ impl Vda5050 {
 
     /// The node step `step` happens at.
     fn node_of(&self, step: &Step) -> Result<&SiteNode, String> {
-        let plan = parse_plan(&step.plan, &self.catalog).map_err(|e| format!("the plan {:?} does not parse: {e}", step.plan))?;
+        let plan = parse_plan(&step.plan, &self.catalog)
+            .map_err(|e| format!("the plan {:?} does not parse: {e}", step.plan))?;
         let targets = self
             .site
             .ground(plan.steps(), &self.conditions)
@@ -187,11 +211,16 @@ impl Vda5050 {
             Some(Target::Node(id)) => id.clone(),
             Some(Target::Home) => {
                 let v = &self.site.vehicles[&self.robot_id];
-                v.home.clone().or_else(|| self.site.stations.get(&step.robot_type).cloned()).ok_or_else(|| format!("vehicle of {} has no home", self.robot_id))?
+                v.home
+                    .clone()
+                    .or_else(|| self.site.stations.get(&step.robot_type).cloned())
+                    .ok_or_else(|| format!("vehicle of {} has no home", self.robot_id))?
             }
             None => return Err(format!("the plan has no step {}", step.step_index)),
         };
-        self.site.node(&id).ok_or_else(|| format!("node {id} is not on the site map"))
+        self.site
+            .node(&id)
+            .ok_or_else(|| format!("node {id} is not on the site map"))
     }
 
     fn position(&self, node: &SiteNode) -> NodePosition {
@@ -279,8 +308,12 @@ impl Vda5050 {
             }],
         );
         let payload = serde_json::to_vec(&request).expect("instant actions serialise");
-        self.link.publish("instantActions", payload).await.map_err(|e| e.to_string())?;
-        let fresh = tokio::time::timeout(STATE_WAIT, view.wait_for(|v| v.states_heard > before)).await;
+        self.link
+            .publish("instantActions", payload)
+            .await
+            .map_err(|e| e.to_string())?;
+        let fresh =
+            tokio::time::timeout(STATE_WAIT, view.wait_for(|v| v.states_heard > before)).await;
         match fresh {
             Ok(Ok(v)) => Ok(v.state.clone().expect("a state was heard")),
             _ => Err(format!(
@@ -288,7 +321,10 @@ impl Vda5050 {
                 self.vehicle.manufacturer,
                 self.vehicle.serial_number,
                 STATE_WAIT.as_secs(),
-                self.view.borrow().connection.map_or("never heard", ConnectionState::as_str)
+                self.view
+                    .borrow()
+                    .connection
+                    .map_or("never heard", ConnectionState::as_str)
             )),
         }
     }
@@ -297,19 +333,34 @@ impl Vda5050 {
         let started = Instant::now();
         let target = self.node_of(step)?;
         let order_id = format!("{}:{}:{}", step.request_id, step.step_index, step.attempt);
-        self.orders.ours.lock().expect("not poisoned").insert(order_id.clone());
+        self.orders
+            .ours
+            .lock()
+            .expect("not poisoned")
+            .insert(order_id.clone());
         let state = self.fresh_state().await?;
         let mut order = self.order(&order_id, step, &state.last_node_id, target);
         let sent = if state.order_id == order_id {
-            tracing::info!(order_id, "the vehicle has this order already; following it, not sending it again");
+            tracing::info!(
+                order_id,
+                "the vehicle has this order already; following it, not sending it again"
+            );
             // The order as sent: the node it drives from is the one it started at.
-            if let Some(first) = state.node_states.first().and_then(|n| n.get("nodeId")).and_then(|n| n.as_str()) {
+            if let Some(first) = state
+                .node_states
+                .first()
+                .and_then(|n| n.get("nodeId"))
+                .and_then(|n| n.as_str())
+            {
                 order = self.order(&order_id, step, first, target);
             }
             false
         } else {
             let payload = serde_json::to_vec(&order).expect("an order serialises");
-            self.link.publish("order", payload).await.map_err(|e| e.to_string())?;
+            self.link
+                .publish("order", payload)
+                .await
+                .map_err(|e| e.to_string())?;
             tracing::info!(order_id, node = %target.id, from = %state.last_node_id, "order sent");
             true
         };
@@ -317,7 +368,10 @@ impl Vda5050 {
         let mut view = self.view.clone();
         loop {
             let current = view.borrow_and_update().clone();
-            if matches!(current.connection, Some(ConnectionState::Connectionbroken | ConnectionState::Offline)) {
+            if matches!(
+                current.connection,
+                Some(ConnectionState::Connectionbroken | ConnectionState::Offline)
+            ) {
                 let back = tokio::time::timeout(
                     self.reconnect_grace,
                     view.wait_for(|v| v.connection == Some(ConnectionState::Online)),
@@ -408,7 +462,10 @@ async fn listen(
         let message = match inbound.recv().await {
             Ok(m) => m,
             Err(broadcast::error::RecvError::Lagged(n)) => {
-                tracing::warn!(missed = n, "fell behind the vehicle's messages; the next state tells where it is");
+                tracing::warn!(
+                    missed = n,
+                    "fell behind the vehicle's messages; the next state tells where it is"
+                );
                 continue;
             }
             Err(broadcast::error::RecvError::Closed) => return,
@@ -436,7 +493,7 @@ async fn listen(
 mod tests {
     use super::*;
     use crate::vda5050::fake::FakeVehicle;
-    use skillchain_chaincode::time::Timestamp;
+    use skillchain_api::time::Timestamp;
     use skillchain_plan::catalog::SKILLCHAIN_RTD_CATALOG_JSON;
     use std::time::SystemTime;
 
@@ -455,7 +512,15 @@ mod tests {
         let site = SiteMap::from_catalog_json(SKILLCHAIN_RTD_CATALOG_JSON, &catalog, &conditions)
             .unwrap()
             .unwrap();
-        Vda5050::new(Arc::new(fake.clone()), robot_id, catalog, conditions, site, Duration::from_millis(200)).unwrap()
+        Vda5050::new(
+            Arc::new(fake.clone()),
+            robot_id,
+            catalog,
+            conditions,
+            site,
+            Duration::from_millis(200),
+        )
+        .unwrap()
     }
 
     fn step(index: usize, robot_type: &str, skill: &str) -> Step {
@@ -475,7 +540,9 @@ mod tests {
     }
 
     async fn run(executor: &Vda5050, step: &Step) -> Outcome {
-        tokio::time::timeout(Duration::from_secs(5), executor.execute(step)).await.expect("the step ends")
+        tokio::time::timeout(Duration::from_secs(5), executor.execute(step))
+            .await
+            .expect("the step ends")
     }
 
     #[tokio::test]
@@ -491,7 +558,14 @@ mod tests {
         let orders = fake.orders();
         assert_eq!(orders.len(), 1);
         let order = &orders[0];
-        assert_eq!(order.nodes.iter().map(|n| n.node_id.as_str()).collect::<Vec<_>>(), ["atlas-1-home", "vulcan-station"]);
+        assert_eq!(
+            order
+                .nodes
+                .iter()
+                .map(|n| n.node_id.as_str())
+                .collect::<Vec<_>>(),
+            ["atlas-1-home", "vulcan-station"]
+        );
         assert_eq!(order.edges[0].start_node_id, "atlas-1-home");
         assert!(order.nodes.iter().all(|n| n.actions.is_empty()));
         // Grasp at the node the vehicle is at: one node, the pick action with its parameters.
@@ -548,15 +622,32 @@ mod tests {
         fake.update(finished_elsewhere);
         view.wait_for(|v| v.states_heard == 1).await.unwrap();
         let state = view.borrow().state.clone().unwrap();
-        let order = atlas.order("r1:0:1", &step(0, "Atlas", "Navigate"), "atlas-1-home", atlas.site.node("pickup").unwrap());
+        let order = atlas.order(
+            "r1:0:1",
+            &step(0, "Atlas", "Navigate"),
+            "atlas-1-home",
+            atlas.site.node("pickup").unwrap(),
+        );
         assert_eq!(judge(&order, &state), Progress::Pending);
         let topic = vehicle("atlas-1").topic("state");
         fake.inject(&topic, b"{not json");
         fake.inject(&topic, &vec![b' '; 70_000]);
-        fake.inject(&vehicle("atlas-2").topic("state"), state_json("r1:0:1").as_bytes());
-        fake.inject(&topic, state_json("r1:0:1").replace("atlas-1\"", "atlas-9\"").as_bytes());
+        fake.inject(
+            &vehicle("atlas-2").topic("state"),
+            state_json("r1:0:1").as_bytes(),
+        );
+        fake.inject(
+            &topic,
+            state_json("r1:0:1")
+                .replace("atlas-1\"", "atlas-9\"")
+                .as_bytes(),
+        );
         tokio::time::sleep(Duration::from_millis(50)).await;
-        assert_eq!(view.borrow().states_heard, 1, "a bad message was taken for a state");
+        assert_eq!(
+            view.borrow().states_heard,
+            1,
+            "a bad message was taken for a state"
+        );
         // The step itself still runs to its end.
         let Outcome::Completed { result } = run(&atlas, &step(0, "Atlas", "Navigate")).await else {
             panic!("the step failed")
@@ -566,13 +657,18 @@ mod tests {
         let heard = view.borrow().states_heard;
         fake.inject(&topic, state_json("forged:0:1").as_bytes());
         tokio::time::sleep(Duration::from_millis(50)).await;
-        assert_eq!(view.borrow().states_heard, heard, "a state of an unknown order was taken");
+        assert_eq!(
+            view.borrow().states_heard,
+            heard,
+            "a state of an unknown order was taken"
+        );
         assert_eq!(view.borrow().state.as_ref().unwrap().order_id, "r1:0:1");
     }
 
     fn state_json(order_id: &str) -> String {
         json!({"manufacturer": "SkillChain", "serialNumber": "atlas-1", "orderId": order_id,
-               "lastNodeId": "pickup", "nodeStates": [], "edgeStates": [], "actionStates": []}).to_string()
+               "lastNodeId": "pickup", "nodeStates": [], "edgeStates": [], "actionStates": []})
+        .to_string()
     }
 
     #[tokio::test]
@@ -585,7 +681,10 @@ mod tests {
         let Outcome::Failed { reason } = run(&vulcan, &step(4, "Vulcan", "Paint")).await else {
             panic!("the step completed")
         };
-        assert!(reason.starts_with("the vehicle's connection is CONNECTIONBROKEN (its MQTT last will)"), "{reason}");
+        assert!(
+            reason.starts_with("the vehicle's connection is CONNECTIONBROKEN (its MQTT last will)"),
+            "{reason}"
+        );
         // Back ONLINE within the grace: the step goes on.
         let back = fake.clone();
         tokio::spawn(async move {
@@ -594,15 +693,21 @@ mod tests {
         });
         let mut again = step(4, "Vulcan", "Paint");
         again.attempt = 2;
-        assert!(matches!(run(&vulcan, &again).await, Outcome::Completed { .. }));
+        assert!(matches!(
+            run(&vulcan, &again).await,
+            Outcome::Completed { .. }
+        ));
     }
 
     #[test]
     fn a_refused_order_fails_with_the_vehicles_error() {
-        let state: State = serde_json::from_value(json!({"manufacturer": "SkillChain", "serialNumber": "atlas-1",
+        let state: State = serde_json::from_value(
+            json!({"manufacturer": "SkillChain", "serialNumber": "atlas-1",
             "orderId": "", "errors": [{"errorType": "noRouteError", "errorLevel": "WARNING",
             "errorDescription": "first node of new order not within deviation range",
-            "errorReferences": [{"referenceKey": "orderId", "referenceValue": "r1:0:1"}]}]})).unwrap();
+            "errorReferences": [{"referenceKey": "orderId", "referenceValue": "r1:0:1"}]}]}),
+        )
+        .unwrap();
         let order = Order {
             header: Header::new(&vehicle("atlas-1"), 0),
             order_id: "r1:0:1".into(),

@@ -61,7 +61,10 @@ impl FakeVehicle {
             "manufacturer": self.0.vehicle.manufacturer, "serialNumber": self.0.vehicle.serial_number,
             "connectionState": state,
         });
-        self.inject(&self.0.vehicle.topic("connection"), message.to_string().as_bytes());
+        self.inject(
+            &self.0.vehicle.topic("connection"),
+            message.to_string().as_bytes(),
+        );
     }
 
     /// Changes its state and publishes it.
@@ -76,15 +79,28 @@ impl FakeVehicle {
 
     fn take(&self, order: Order) {
         let actions: Vec<_> = order.nodes.iter().flat_map(|n| n.actions.clone()).collect();
-        let last = order.nodes.last().expect("orders have nodes").node_id.clone();
+        let last = order
+            .nodes
+            .last()
+            .expect("orders have nodes")
+            .node_id
+            .clone();
         let status = |s: &str| -> Value {
             actions
                 .iter()
                 .map(|a| json!({"actionId": a.action_id, "actionType": a.action_type, "actionStatus": s}))
                 .collect()
         };
-        let nodes: Value = order.nodes.iter().map(|n| json!({"nodeId": n.node_id, "sequenceId": n.sequence_id, "released": true})).collect();
-        let edges: Value = order.edges.iter().map(|e| json!({"edgeId": e.edge_id, "sequenceId": e.sequence_id, "released": true})).collect();
+        let nodes: Value = order
+            .nodes
+            .iter()
+            .map(|n| json!({"nodeId": n.node_id, "sequenceId": n.sequence_id, "released": true}))
+            .collect();
+        let edges: Value = order
+            .edges
+            .iter()
+            .map(|e| json!({"edgeId": e.edge_id, "sequenceId": e.sequence_id, "released": true}))
+            .collect();
         let (waiting, running) = (status("WAITING"), status("RUNNING"));
         let id = order.order_id.clone();
         self.0.orders.lock().unwrap().push(order);
@@ -100,7 +116,10 @@ impl FakeVehicle {
             tokio::time::sleep(me.0.pace).await;
             me.update(|s| s["actionStates"] = running);
             tokio::time::sleep(me.0.pace).await;
-            let failed: Vec<_> = actions.iter().filter(|a| me.0.fail.contains(&a.action_type)).collect();
+            let failed: Vec<_> = actions
+                .iter()
+                .filter(|a| me.0.fail.contains(&a.action_type))
+                .collect();
             me.update(|s| {
                 s["lastNodeId"] = json!(last);
                 s["nodeStates"] = json!([]);
@@ -130,16 +149,26 @@ impl VehicleLink for FakeVehicle {
     async fn publish(&self, topic: &str, payload: Vec<u8>) -> Result<(), LinkError> {
         match topic {
             "order" => {
-                let order: Order = serde_json::from_slice(&payload).map_err(|e| LinkError(e.to_string()))?;
+                let order: Order =
+                    serde_json::from_slice(&payload).map_err(|e| LinkError(e.to_string()))?;
                 self.take(order);
             }
             "instantActions" => {
-                let actions: InstantActions = serde_json::from_slice(&payload).map_err(|e| LinkError(e.to_string()))?;
-                if actions.actions.iter().any(|a| a.action_type == "stateRequest") {
+                let actions: InstantActions =
+                    serde_json::from_slice(&payload).map_err(|e| LinkError(e.to_string()))?;
+                if actions
+                    .actions
+                    .iter()
+                    .any(|a| a.action_type == "stateRequest")
+                {
                     self.update(|_| {});
                 }
             }
-            other => return Err(LinkError(format!("a master control does not publish on {other}"))),
+            other => {
+                return Err(LinkError(format!(
+                    "a master control does not publish on {other}"
+                )))
+            }
         }
         Ok(())
     }

@@ -45,7 +45,9 @@ impl std::str::FromStr for BrokerUrl {
         } else if let Some(rest) = text.strip_prefix("mqtt://") {
             (false, rest)
         } else {
-            return Err(format!("{text:?} is not mqtt://HOST[:PORT] or mqtts://HOST[:PORT]"));
+            return Err(format!(
+                "{text:?} is not mqtt://HOST[:PORT] or mqtts://HOST[:PORT]"
+            ));
         };
         let rest = rest.trim_end_matches('/');
         let (host, port) = match rest.rsplit_once(':') {
@@ -132,9 +134,15 @@ impl MqttLink {
             loop {
                 match events.poll().await {
                     Ok(Event::Incoming(Packet::ConnAck(_))) => {
-                        tracing::info!(broker_down_ms = down_since.take().map(|t| t.elapsed().as_millis() as u64), "connected to the MQTT broker");
+                        tracing::info!(
+                            broker_down_ms =
+                                down_since.take().map(|t| t.elapsed().as_millis() as u64),
+                            "connected to the MQTT broker"
+                        );
                         for topic in ["state", "connection", "factsheet"] {
-                            if let Err(e) = client.try_subscribe(vehicle.topic(topic), QoS::AtLeastOnce) {
+                            if let Err(e) =
+                                client.try_subscribe(vehicle.topic(topic), QoS::AtLeastOnce)
+                            {
                                 tracing::warn!(error = %e, topic, "cannot subscribe");
                             }
                         }
@@ -182,10 +190,16 @@ mod tests {
     fn broker_urls_parse() {
         assert_eq!(
             "mqtt://127.0.0.1:18830".parse(),
-            Ok(BrokerUrl { host: "127.0.0.1".into(), port: 18830, tls: false })
+            Ok(BrokerUrl {
+                host: "127.0.0.1".into(),
+                port: 18830,
+                tls: false
+            })
         );
         assert_eq!(
-            "mqtts://broker.plant.example".parse::<BrokerUrl>().map(|u| (u.port, u.tls)),
+            "mqtts://broker.plant.example"
+                .parse::<BrokerUrl>()
+                .map(|u| (u.port, u.tls)),
             Ok((8883, true))
         );
         assert!("tcp://x:1".parse::<BrokerUrl>().is_err());

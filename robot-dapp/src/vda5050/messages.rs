@@ -7,7 +7,7 @@
 //! vehicle's header); nothing it ignores can reach the ledger.
 
 use serde::{Deserialize, Serialize};
-use skillchain_chaincode::time::Timestamp;
+use skillchain_api::time::Timestamp;
 use std::time::SystemTime;
 
 /// The protocol version SkillChain speaks (topics `uagv/v2/…`).
@@ -332,7 +332,11 @@ mod tests {
 
     #[test]
     fn a_state_of_this_vehicle_is_read() {
-        let Ok(Heard::State(state)) = hear(&atlas(), "uagv/v2/SkillChain/atlas-1/state", STATE.as_bytes()) else {
+        let Ok(Heard::State(state)) = hear(
+            &atlas(),
+            "uagv/v2/SkillChain/atlas-1/state",
+            STATE.as_bytes(),
+        ) else {
             panic!("the state was not read")
         };
         assert_eq!(state.order_id, "r1:0:1");
@@ -352,7 +356,8 @@ mod tests {
             blocking_type: BlockingType::None,
             action_parameters: Vec::new(),
         };
-        let text = serde_json::to_value(InstantActions::new(Header::new(&atlas(), 3), vec![stop])).unwrap();
+        let text = serde_json::to_value(InstantActions::new(Header::new(&atlas(), 3), vec![stop]))
+            .unwrap();
         assert_eq!(text["actions"][0]["actionType"], "stateRequest");
         assert_eq!(text["instantActions"], text["actions"]);
         assert_eq!(text["headerId"], 3);
@@ -376,9 +381,19 @@ mod tests {
             hear(&v, &state_topic, br#"{"manufacturer":"SkillChain"}"#),
             Err(Ignored::Malformed { .. })
         ));
-        let huge = format!("{}{}", STATE.trim_end_matches('}'), format_args!(",\"pad\":\"{}\"}}", "x".repeat(MAX_MESSAGE_BYTES)));
-        assert_eq!(hear(&v, &state_topic, huge.as_bytes()), Err(Ignored::Oversized(huge.len())));
-        let impostor = STATE.replace("\"serialNumber\":\"atlas-1\"", "\"serialNumber\":\"atlas-2\"");
+        let huge = format!(
+            "{}{}",
+            STATE.trim_end_matches('}'),
+            format_args!(",\"pad\":\"{}\"}}", "x".repeat(MAX_MESSAGE_BYTES))
+        );
+        assert_eq!(
+            hear(&v, &state_topic, huge.as_bytes()),
+            Err(Ignored::Oversized(huge.len()))
+        );
+        let impostor = STATE.replace(
+            "\"serialNumber\":\"atlas-1\"",
+            "\"serialNumber\":\"atlas-2\"",
+        );
         assert!(hear(&v, &state_topic, impostor.as_bytes())
             .unwrap_err()
             .to_string()

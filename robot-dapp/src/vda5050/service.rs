@@ -8,6 +8,7 @@
 use crate::vda5050::executor::View;
 use crate::vda5050::messages::ConnectionState;
 use async_trait::async_trait;
+use skillchain_api::planner;
 use skillchain_client::{FabricClient, SubmitError};
 use std::time::Duration;
 use tokio::sync::watch;
@@ -34,9 +35,17 @@ pub struct FabricAvailability {
 #[async_trait]
 impl Availability for FabricAvailability {
     async fn set(&self, robot_id: &str, service: Service) -> Result<(), SubmitError> {
-        let available = if service == Service::In { "true" } else { "false" };
+        let available = if service == Service::In {
+            "true"
+        } else {
+            "false"
+        };
         self.client
-            .submit(&self.planner, "SetRobotAvailability", &[robot_id, available])
+            .submit(
+                &self.planner,
+                planner::SET_ROBOT_AVAILABILITY,
+                &[robot_id, available],
+            )
             .await
             .map(drop)
     }
@@ -67,7 +76,11 @@ pub async fn follow_connection(
             for attempt in 1..=5 {
                 match ledger.set(robot_id, wanted).await {
                     Ok(()) => {
-                        tracing::warn!(?wanted, connection = connection.map(ConnectionState::as_str), "robot service changed on the ledger for its vehicle's connection");
+                        tracing::warn!(
+                            ?wanted,
+                            connection = connection.map(ConnectionState::as_str),
+                            "robot service changed on the ledger for its vehicle's connection"
+                        );
                         asked = Some(wanted);
                         break;
                     }
@@ -101,7 +114,10 @@ mod tests {
         assert_eq!(called_for(Some(Online), None), None);
         assert_eq!(called_for(Some(Connectionbroken), None), Some(Service::Out));
         assert_eq!(called_for(Some(Offline), Some(Service::Out)), None);
-        assert_eq!(called_for(Some(Online), Some(Service::Out)), Some(Service::In));
+        assert_eq!(
+            called_for(Some(Online), Some(Service::Out)),
+            Some(Service::In)
+        );
         assert_eq!(called_for(Some(Online), Some(Service::In)), None);
         assert_eq!(called_for(None, Some(Service::Out)), None);
     }

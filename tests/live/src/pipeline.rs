@@ -53,9 +53,14 @@ pub async fn reputations(client: &FabricClient) -> std::collections::BTreeMap<St
 /// wrote what it read (a test beside it resetting the oracle mode, say).
 pub async fn submit(user: &FabricClient, intent: &str) -> String {
     let request = json(
-        &crate::submit_settled(user, "oracle", skillchain_api::oracle::SUBMIT_INTENT, &[intent])
-            .await
-            .unwrap(),
+        &crate::submit_settled(
+            user,
+            "oracle",
+            skillchain_api::oracle::SUBMIT_INTENT,
+            &[intent],
+        )
+        .await
+        .unwrap(),
     );
     request["id"].as_str().unwrap().to_string()
 }

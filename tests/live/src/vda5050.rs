@@ -65,7 +65,10 @@ fn broker_sh(dir: &Path, port: u16, command: &str) {
     if command == "start" {
         args.extend([port.to_string(), catalog().to_str().unwrap().to_string()]);
     }
-    let out = std::process::Command::new("bash").args(&args).output().unwrap();
+    let out = std::process::Command::new("bash")
+        .args(&args)
+        .output()
+        .unwrap();
     assert!(
         out.status.success(),
         "broker.sh {command}: {}{}",
@@ -209,7 +212,11 @@ impl Fleet {
             .args(["--as", user, "--inject", topic, "--payload", payload])
             .output()
             .unwrap();
-        assert!(out.status.success(), "inject: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "inject: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
 
     pub fn logs(&self) -> String {
