@@ -27,7 +27,7 @@ use crate::vda5050::messages::{
 };
 use async_trait::async_trait;
 use serde_json::json;
-use skillchain_chaincode::planner::MAX_REASON_BYTES;
+use skillchain_api::planner::MAX_REASON_BYTES;
 use skillchain_plan::{parse_plan, Catalog, Conditions, SiteMap, SiteNode, Target};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
@@ -493,7 +493,7 @@ async fn listen(
 mod tests {
     use super::*;
     use crate::vda5050::fake::FakeVehicle;
-    use skillchain_chaincode::time::Timestamp;
+    use skillchain_api::time::Timestamp;
     use skillchain_plan::catalog::SKILLCHAIN_RTD_CATALOG_JSON;
     use std::time::SystemTime;
 

@@ -7,7 +7,7 @@
 //! vehicle's header); nothing it ignores can reach the ledger.
 
 use serde::{Deserialize, Serialize};
-use skillchain_chaincode::time::Timestamp;
+use skillchain_api::time::Timestamp;
 use std::time::SystemTime;
 
 /// The protocol version SkillChain speaks (topics `uagv/v2/…`).

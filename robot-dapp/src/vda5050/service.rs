@@ -8,6 +8,7 @@
 use crate::vda5050::executor::View;
 use crate::vda5050::messages::ConnectionState;
 use async_trait::async_trait;
+use skillchain_api::planner;
 use skillchain_client::{FabricClient, SubmitError};
 use std::time::Duration;
 use tokio::sync::watch;
@@ -42,7 +43,7 @@ impl Availability for FabricAvailability {
         self.client
             .submit(
                 &self.planner,
-                "SetRobotAvailability",
+                planner::SET_ROBOT_AVAILABILITY,
                 &[robot_id, available],
             )
             .await
