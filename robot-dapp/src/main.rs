@@ -10,8 +10,7 @@ use skillchain_robot_dapp::executor::{
 };
 use skillchain_robot_dapp::fabric::FabricRobotLedger;
 use skillchain_robot_dapp::vda5050::executor::Vda5050;
-use skillchain_robot_dapp::vda5050::link::{BrokerUrl, MqttConfig, MqttLink};
-use skillchain_robot_dapp::vda5050::messages::VehicleId;
+use skillchain_robot_dapp::vda5050::link::{BrokerUrl, MqttConfig};
 use skillchain_robot_dapp::vda5050::service::{follow_connection, FabricAvailability};
 use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
@@ -119,23 +118,16 @@ fn mqtt_password(file: Option<&Path>) -> anyhow::Result<Option<String>> {
 
 /// The vda5050 executor of `robot` (and its vehicle's connection, to follow on the ledger).
 fn vda5050(cli: &Cli, robot: &str) -> anyhow::Result<Vda5050> {
-    let url = cli.mqtt.clone().context("--executor vda5050 needs --mqtt URL")?;
-    let path = cli.catalog.as_deref().context("--executor vda5050 needs --catalog FILE (with a siteMap)")?;
-    let text = std::fs::read_to_string(path).with_context(|| format!("--catalog {}", path.display()))?;
-    let catalog = skillchain_plan::Catalog::from_json(&text).with_context(|| format!("--catalog {}", path.display()))?;
-    let conditions = skillchain_plan::Conditions::from_catalog_json(&text, &catalog)
-        .with_context(|| format!("--catalog {}", path.display()))?;
-    let site = skillchain_plan::SiteMap::from_catalog_json(&text, &catalog, &conditions)
-        .with_context(|| format!("--catalog {}", path.display()))?
-        .with_context(|| format!("--catalog {} has no siteMap section", path.display()))?;
-    let v = site
-        .vehicles
-        .get(robot)
-        .with_context(|| format!("--catalog {}: robot {robot} has no vehicle in the site map", path.display()))?;
-    let vehicle = VehicleId {
-        manufacturer: v.manufacturer.clone(),
-        serial_number: v.serial_number.clone(),
-    };
+    let url = cli
+        .mqtt
+        .clone()
+        .context("--executor vda5050 needs --mqtt URL")?;
+    let path = cli
+        .catalog
+        .as_deref()
+        .context("--executor vda5050 needs --catalog FILE (with a siteMap)")?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("--catalog {}", path.display()))?;
     let password = mqtt_password(cli.mqtt_password_file.as_deref())?;
     let credentials = match (&cli.mqtt_username, password) {
         (Some(user), Some(password)) => Some((user.clone(), password)),
@@ -148,9 +140,8 @@ fn vda5050(cli: &Cli, robot: &str) -> anyhow::Result<Vda5050> {
         ca: cli.mqtt_ca.clone(),
         client_id: format!("skillchain-{robot}"),
     };
-    let link = MqttLink::connect(&config, vehicle).map_err(anyhow::Error::msg)?;
-    Vda5050::new(Arc::new(link), robot, catalog, conditions, site, cli.vehicle_reconnect_grace)
-        .map_err(anyhow::Error::msg)
+    Vda5050::over_mqtt(&text, robot, &config, cli.vehicle_reconnect_grace)
+        .map_err(|e| anyhow::anyhow!("--executor vda5050 with --catalog {}: {e}", path.display()))
 }
 
 /// The robot id the certificate speaks for, checked against `--robot-id`.
@@ -187,9 +178,15 @@ async fn main() -> anyhow::Result<()> {
     let mut connection_watch = None;
     let executor: Arc<dyn Executor> = match (&cli.exec, cli.executor) {
         (Some(command), _) => Arc::new(Command::new(command)),
-        (None, ExecutorKind::Simulated) => Arc::new(Simulated::new(&cli.durations, cli.default_duration)),
+        (None, ExecutorKind::Simulated) => {
+            Arc::new(Simulated::new(&cli.durations, cli.default_duration))
+        }
         (None, ExecutorKind::Vda5050) => {
             let executor = vda5050(&cli, &robot)?;
+            executor
+                .check_factsheet()
+                .await
+                .map_err(anyhow::Error::msg)?;
             let availability = FabricAvailability {
                 client: client.clone(),
                 planner: cli.planner_chaincode.clone(),
@@ -209,7 +206,12 @@ async fn main() -> anyhow::Result<()> {
     let how = match (&cli.exec, cli.executor) {
         (Some(command), _) => command.clone(),
         (None, ExecutorKind::Simulated) => "(simulated)".into(),
-        (None, ExecutorKind::Vda5050) => format!("(vda5050 over {})", cli.mqtt.as_ref().map_or(String::new(), |u| format!("{}:{}", u.host, u.port))),
+        (None, ExecutorKind::Vda5050) => format!(
+            "(vda5050 over {})",
+            cli.mqtt
+                .as_ref()
+                .map_or(String::new(), |u| format!("{}:{}", u.host, u.port))
+        ),
     };
     tracing::info!(robot_id = %robot, state_dir = %state_dir.display(), exec = %how, "robot DApp started");
     let signals = tokio::spawn(async move {

@@ -18,8 +18,11 @@ start)
   if [[ -f "$dir/mosquitto.pid" ]] && kill -0 "$(cat "$dir/mosquitto.pid")" 2>/dev/null; then
     echo "a broker already runs from $dir (PID $(cat "$dir/mosquitto.pid"))" >&2; exit 1
   fi
-  [[ -f "$dir/credentials.json" ]] || node "$here/broker-config.js" "$catalog" "$dir"
-  mosquitto_passwd -U "$dir/passwd" 2>/dev/null || true   # hashes plain lines; hashed ones stay
+  # Once per folder: a restart keeps the credentials (and -U would hash the hashes again).
+  if [[ ! -f "$dir/credentials.json" ]]; then
+    node "$here/broker-config.js" "$catalog" "$dir"
+    mosquitto_passwd -U "$dir/passwd"
+  fi
   cat > "$dir/mosquitto.conf" <<CONF
 listener $port 127.0.0.1
 # run as whoever starts it (as root, mosquitto would switch to a user that cannot read DIR)

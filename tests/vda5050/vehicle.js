@@ -7,8 +7,8 @@
 //                   [--time-lapse N] [--fail ACTION,...] [--without ACTION,...]
 //
 // --fail: those action types run and then FAIL with an error ("… failed on the vehicle");
-// --without: the vehicle does not have those actions (its factsheet lacks them, orders using
-// them are rejected). Prints one line "ready <robotId>" once online.
+// --without: the vehicle does not have those actions (its factsheet, sent on a factsheetRequest,
+// lacks them; orders using them are rejected). Prints one line "ready <robotId>" once online.
 "use strict";
 const fs = require("fs");
 const { AgvController, VirtualAgvAdapter } = require("vda-5050-lib");
@@ -68,6 +68,27 @@ class WorkCellAdapter extends VirtualAgvAdapter {
       };
     });
     return [...super.actionDefinitions, ...own].filter(d => !opts.without.includes(d.actionType));
+  }
+
+  // The virtual adapter reports an empty factsheet; this one lists the actions it has, which the
+  // DApp checks against the catalog at start-up.
+  attach(context) {
+    super.attach(context);
+    const agvActions = this.actionDefinitions.map(d => ({
+      actionType: d.actionType,
+      actionScopes: [].concat(d.actionScopes).map(scope => scope.toUpperCase()),
+    }));
+    this.controller.updateFactsheet({
+      typeSpecification: {
+        seriesName: "vda-5050-lib VirtualAgvAdapter",
+        agvKinematic: "OMNI",
+        agvClass: "CARRIER",
+        maxLoadMass: 1,
+        localizationTypes: ["NATURAL"],
+        navigationTypes: ["AUTONOMOUS"],
+      },
+      protocolFeatures: { optionalParameters: [], agvActions },
+    });
   }
 }
 

@@ -13,6 +13,11 @@
 //!   refuses the order (→ `FailTask` with `actionStatus`, `resultDescription` and the errors).
 //! - The vehicle's connection going CONNECTIONBROKEN or OFFLINE (its MQTT last will) fails the
 //!   step if it is not ONLINE again within `reconnect_grace`.
+//! - At start-up ([`Vda5050::check_factsheet`]) the vehicle is asked for its factsheet
+//!   (`factsheetRequest`), and a vehicle that lacks the action of a skill its robot type is
+//!   registered with is refused, naming the skills.
+//! - While it follows an order, a vehicle silent for [`STATE_SILENCE`] is asked for its state
+//!   again: a state lost while the broker or the link was down is not waited for forever.
 //! - Messages from the field are parsed defensively ([`hear`]): another topic, oversized,
 //!   malformed, another vehicle's header → ignored with a log line; so is, once the vehicle has
 //!   been on an order of this DApp, a state about an orderId it never sent; and no state about
@@ -20,15 +25,15 @@
 
 use crate::executor::{Executor, Step};
 use crate::journal::Outcome;
-use crate::vda5050::link::{Inbound, VehicleLink};
+use crate::vda5050::link::{Inbound, MqttConfig, MqttLink, VehicleLink};
 use crate::vda5050::messages::{
-    hear, Action, ActionParameter, ActionState, ActionStatus, BlockingType, ConnectionState,
-    Edge, Header, Heard, InstantActions, Node, NodePosition, Order, State, VehicleId,
+    hear, Action, ActionParameter, ActionState, ActionStatus, BlockingType, ConnectionState, Edge,
+    Factsheet, Header, Heard, InstantActions, Node, NodePosition, Order, State, VehicleId,
 };
 use async_trait::async_trait;
 use serde_json::json;
 use skillchain_chaincode::planner::MAX_REASON_BYTES;
-use skillchain_plan::{parse_plan, Catalog, Conditions, SiteMap, SiteNode, Target};
+use skillchain_plan::{parse_plan, Catalog, Conditions, RobotType, SiteMap, SiteNode, Target};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -36,6 +41,10 @@ use tokio::sync::{broadcast, watch};
 
 /// How long the vehicle has to answer a `stateRequest`.
 const STATE_WAIT: Duration = Duration::from_secs(10);
+/// How long the vehicle has to send its factsheet at start-up (it may still be connecting).
+const FACTSHEET_WAIT: Duration = Duration::from_secs(30);
+/// How long a vehicle on an order may stay silent before it is asked for its state again.
+pub const STATE_SILENCE: Duration = Duration::from_secs(3);
 
 /// What the DApp knows of its vehicle, from the messages it accepted.
 #[derive(Debug, Clone, Default)]
@@ -44,6 +53,7 @@ pub struct View {
     /// How many states were accepted so far (a fresh one is a higher count).
     pub states_heard: u64,
     pub connection: Option<ConnectionState>,
+    pub factsheet: Option<Arc<Factsheet>>,
 }
 
 /// Where the vehicle's current state stands for one order.
@@ -71,7 +81,11 @@ pub fn judge(order: &Order, state: &State) -> Progress {
     };
     if state.order_id == order.order_id {
         for action in &actions {
-            let Some(s) = state.action_states.iter().find(|s| s.action_id == action.action_id) else {
+            let Some(s) = state
+                .action_states
+                .iter()
+                .find(|s| s.action_id == action.action_id)
+            else {
                 continue;
             };
             if s.action_status == ActionStatus::Failed {
@@ -80,8 +94,14 @@ pub fn judge(order: &Order, state: &State) -> Progress {
                     "the vehicle reported action {} ({}) FAILED: {}{}",
                     action.action_type,
                     action.action_id,
-                    s.result_description.as_deref().unwrap_or("no resultDescription"),
-                    if errors.is_empty() { String::new() } else { format!("; errors: {errors}") }
+                    s.result_description
+                        .as_deref()
+                        .unwrap_or("no resultDescription"),
+                    if errors.is_empty() {
+                        String::new()
+                    } else {
+                        format!("; errors: {errors}")
+                    }
                 ));
             }
         }
@@ -93,17 +113,39 @@ pub fn judge(order: &Order, state: &State) -> Progress {
             order.order_id
         ));
     }
-    if state.order_id != order.order_id || !state.node_states.is_empty() || !state.edge_states.is_empty() {
+    if state.order_id != order.order_id
+        || !state.node_states.is_empty()
+        || !state.edge_states.is_empty()
+    {
         return Progress::Pending;
     }
     let mut finished = Vec::new();
     for action in &actions {
-        match state.action_states.iter().find(|s| s.action_id == action.action_id) {
+        match state
+            .action_states
+            .iter()
+            .find(|s| s.action_id == action.action_id)
+        {
             Some(s) if s.action_status == ActionStatus::Finished => finished.push(s.clone()),
             _ => return Progress::Pending,
         }
     }
     Progress::Finished(finished)
+}
+
+/// The skills of `robot_type` whose node action (as the site map gives it) `factsheet` does not
+/// list, each as `Skill (actionType …)`.
+pub fn lacking(site: &SiteMap, robot_type: &RobotType, factsheet: &Factsheet) -> Vec<String> {
+    robot_type
+        .skills
+        .iter()
+        .filter_map(|skill| {
+            let step = skillchain_plan::Step::new(robot_type.name.clone(), skill.name.clone());
+            let action_type = site.action(&step)?.action_type.as_deref()?;
+            (!factsheet.can(action_type))
+                .then(|| format!("{} (actionType {action_type})", skill.name))
+        })
+        .collect()
 }
 
 /// The start of `text`, at most `limit` bytes, cut at a character boundary.
@@ -141,16 +183,22 @@ impl Vda5050 {
         site: SiteMap,
         reconnect_grace: Duration,
     ) -> Result<Self, String> {
-        let v = site.vehicles.get(robot_id).ok_or_else(|| {
-            format!("robot {robot_id} has no vehicle in the catalog's site map")
-        })?;
+        let v = site
+            .vehicles
+            .get(robot_id)
+            .ok_or_else(|| format!("robot {robot_id} has no vehicle in the catalog's site map"))?;
         let vehicle = VehicleId {
             manufacturer: v.manufacturer.clone(),
             serial_number: v.serial_number.clone(),
         };
         let (tx, view) = watch::channel(View::default());
         let orders = Arc::new(Orders::default());
-        tokio::spawn(listen(link.subscribe(), vehicle.clone(), orders.clone(), tx));
+        tokio::spawn(listen(
+            link.subscribe(),
+            vehicle.clone(),
+            orders.clone(),
+            tx,
+        ));
         Ok(Vda5050 {
             link,
             vehicle,
@@ -166,6 +214,39 @@ impl Vda5050 {
         })
     }
 
+    /// The executor of `robot_id` as a catalog file (`catalog_json`, with a `siteMap` naming
+    /// the vehicle) describes it, talking to the vehicle through the broker `mqtt` names.
+    pub fn over_mqtt(
+        catalog_json: &str,
+        robot_id: &str,
+        mqtt: &MqttConfig,
+        reconnect_grace: Duration,
+    ) -> Result<Self, String> {
+        let catalog = Catalog::from_json(catalog_json).map_err(|e| e.to_string())?;
+        let conditions =
+            Conditions::from_catalog_json(catalog_json, &catalog).map_err(|e| e.to_string())?;
+        let site = SiteMap::from_catalog_json(catalog_json, &catalog, &conditions)
+            .map_err(|e| e.to_string())?
+            .ok_or("the catalog has no siteMap section")?;
+        let v = site
+            .vehicles
+            .get(robot_id)
+            .ok_or_else(|| format!("robot {robot_id} has no vehicle in the catalog's site map"))?;
+        let vehicle = VehicleId {
+            manufacturer: v.manufacturer.clone(),
+            serial_number: v.serial_number.clone(),
+        };
+        let link = MqttLink::connect(mqtt, vehicle)?;
+        Vda5050::new(
+            Arc::new(link),
+            robot_id,
+            catalog,
+            conditions,
+            site,
+            reconnect_grace,
+        )
+    }
+
     /// The vehicle's connection as last heard, changing as it changes.
     pub fn view(&self) -> watch::Receiver<View> {
         self.view.clone()
@@ -178,7 +259,8 @@ impl Vda5050 {
 
     /// The node step `step` happens at.
     fn node_of(&self, step: &Step) -> Result<&SiteNode, String> {
-        let plan = parse_plan(&step.plan, &self.catalog).map_err(|e| format!("the plan {:?} does not parse: {e}", step.plan))?;
+        let plan = parse_plan(&step.plan, &self.catalog)
+            .map_err(|e| format!("the plan {:?} does not parse: {e}", step.plan))?;
         let targets = self
             .site
             .ground(plan.steps(), &self.conditions)
@@ -187,11 +269,16 @@ impl Vda5050 {
             Some(Target::Node(id)) => id.clone(),
             Some(Target::Home) => {
                 let v = &self.site.vehicles[&self.robot_id];
-                v.home.clone().or_else(|| self.site.stations.get(&step.robot_type).cloned()).ok_or_else(|| format!("vehicle of {} has no home", self.robot_id))?
+                v.home
+                    .clone()
+                    .or_else(|| self.site.stations.get(&step.robot_type).cloned())
+                    .ok_or_else(|| format!("vehicle of {} has no home", self.robot_id))?
             }
             None => return Err(format!("the plan has no step {}", step.step_index)),
         };
-        self.site.node(&id).ok_or_else(|| format!("node {id} is not on the site map"))
+        self.site
+            .node(&id)
+            .ok_or_else(|| format!("node {id} is not on the site map"))
     }
 
     fn position(&self, node: &SiteNode) -> NodePosition {
@@ -265,22 +352,80 @@ impl Vda5050 {
         }
     }
 
-    /// Asks for the vehicle's state and waits for a fresh one.
-    async fn fresh_state(&self) -> Result<Arc<State>, String> {
-        let mut view = self.view.clone();
-        let before = view.borrow_and_update().states_heard;
+    /// Publishes the instant action `action_type` (`stateRequest`, `factsheetRequest`).
+    async fn request(&self, action_type: &str) -> Result<(), String> {
         let request = InstantActions::new(
             self.header(&self.instant_header_ids),
             vec![Action {
-                action_type: "stateRequest".into(),
-                action_id: format!("skillchain-state-{}", crate::journal::now_ms()),
+                action_type: action_type.into(),
+                action_id: format!("skillchain-{action_type}-{}", crate::journal::now_ms()),
                 blocking_type: BlockingType::None,
                 action_parameters: Vec::new(),
             }],
         );
         let payload = serde_json::to_vec(&request).expect("instant actions serialise");
-        self.link.publish("instantActions", payload).await.map_err(|e| e.to_string())?;
-        let fresh = tokio::time::timeout(STATE_WAIT, view.wait_for(|v| v.states_heard > before)).await;
+        self.link
+            .publish("instantActions", payload)
+            .await
+            .map_err(|e| e.to_string())
+    }
+
+    /// Asks the vehicle for its factsheet and refuses a vehicle that cannot do a skill its
+    /// robot type is registered with (module docs).
+    pub async fn check_factsheet(&self) -> Result<(), String> {
+        let who = format!(
+            "{}/{}",
+            self.vehicle.manufacturer, self.vehicle.serial_number
+        );
+        let robot_type = self
+            .catalog
+            .robot_types
+            .iter()
+            .find(|t| t.instances.contains(&self.robot_id))
+            .ok_or_else(|| {
+                format!(
+                    "robot {} is no instance of a robot type of the catalog",
+                    self.robot_id
+                )
+            })?;
+        let mut view = self.view.clone();
+        let started = Instant::now();
+        // Asked again now and then: a vehicle still connecting does not hear the first request.
+        let factsheet = loop {
+            self.request("factsheetRequest").await?;
+            match tokio::time::timeout(STATE_SILENCE, view.wait_for(|v| v.factsheet.is_some())).await {
+                Ok(Ok(v)) => break v.factsheet.clone().expect("waited for it"),
+                Ok(Err(_)) => return Err("the vehicle link closed".into()),
+                Err(_) if started.elapsed() >= FACTSHEET_WAIT => {
+                    return Err(format!(
+                        "vehicle {who} sent no factsheet within {} s of asking (factsheetRequest); SkillChain cannot tell whether it can do {}'s skills",
+                        FACTSHEET_WAIT.as_secs(),
+                        robot_type.name
+                    ))
+                }
+                Err(_) => {}
+            }
+        };
+        let missing = lacking(&self.site, robot_type, &factsheet);
+        if missing.is_empty() {
+            tracing::info!(vehicle = %who, "the vehicle's factsheet lists the actions of every skill of {}", robot_type.name);
+            Ok(())
+        } else {
+            Err(format!(
+                "vehicle {who}'s factsheet lacks the actions of skills {} is registered with: {}; give the vehicle those actions or take the skills out of the catalog",
+                robot_type.name,
+                missing.join(", ")
+            ))
+        }
+    }
+
+    /// Asks for the vehicle's state and waits for a fresh one.
+    async fn fresh_state(&self) -> Result<Arc<State>, String> {
+        let mut view = self.view.clone();
+        let before = view.borrow_and_update().states_heard;
+        self.request("stateRequest").await?;
+        let fresh =
+            tokio::time::timeout(STATE_WAIT, view.wait_for(|v| v.states_heard > before)).await;
         match fresh {
             Ok(Ok(v)) => Ok(v.state.clone().expect("a state was heard")),
             _ => Err(format!(
@@ -288,7 +433,10 @@ impl Vda5050 {
                 self.vehicle.manufacturer,
                 self.vehicle.serial_number,
                 STATE_WAIT.as_secs(),
-                self.view.borrow().connection.map_or("never heard", ConnectionState::as_str)
+                self.view
+                    .borrow()
+                    .connection
+                    .map_or("never heard", ConnectionState::as_str)
             )),
         }
     }
@@ -297,19 +445,34 @@ impl Vda5050 {
         let started = Instant::now();
         let target = self.node_of(step)?;
         let order_id = format!("{}:{}:{}", step.request_id, step.step_index, step.attempt);
-        self.orders.ours.lock().expect("not poisoned").insert(order_id.clone());
+        self.orders
+            .ours
+            .lock()
+            .expect("not poisoned")
+            .insert(order_id.clone());
         let state = self.fresh_state().await?;
         let mut order = self.order(&order_id, step, &state.last_node_id, target);
         let sent = if state.order_id == order_id {
-            tracing::info!(order_id, "the vehicle has this order already; following it, not sending it again");
+            tracing::info!(
+                order_id,
+                "the vehicle has this order already; following it, not sending it again"
+            );
             // The order as sent: the node it drives from is the one it started at.
-            if let Some(first) = state.node_states.first().and_then(|n| n.get("nodeId")).and_then(|n| n.as_str()) {
+            if let Some(first) = state
+                .node_states
+                .first()
+                .and_then(|n| n.get("nodeId"))
+                .and_then(|n| n.as_str())
+            {
                 order = self.order(&order_id, step, first, target);
             }
             false
         } else {
             let payload = serde_json::to_vec(&order).expect("an order serialises");
-            self.link.publish("order", payload).await.map_err(|e| e.to_string())?;
+            self.link
+                .publish("order", payload)
+                .await
+                .map_err(|e| e.to_string())?;
             tracing::info!(order_id, node = %target.id, from = %state.last_node_id, "order sent");
             true
         };
@@ -317,7 +480,10 @@ impl Vda5050 {
         let mut view = self.view.clone();
         loop {
             let current = view.borrow_and_update().clone();
-            if matches!(current.connection, Some(ConnectionState::Connectionbroken | ConnectionState::Offline)) {
+            if matches!(
+                current.connection,
+                Some(ConnectionState::Connectionbroken | ConnectionState::Offline)
+            ) {
                 let back = tokio::time::timeout(
                     self.reconnect_grace,
                     view.wait_for(|v| v.connection == Some(ConnectionState::Online)),
@@ -358,8 +524,18 @@ impl Vda5050 {
                     }
                 }
             }
-            if view.changed().await.is_err() {
-                return Err("the vehicle link closed".into());
+            match tokio::time::timeout(STATE_SILENCE, view.changed()).await {
+                Ok(Ok(())) => {}
+                Ok(Err(_)) => return Err("the vehicle link closed".into()),
+                Err(_) => {
+                    tracing::info!(
+                        order_id,
+                        "the vehicle has been silent; asking for its state"
+                    );
+                    if let Err(e) = self.request("stateRequest").await {
+                        tracing::warn!(error = %e, "cannot ask the vehicle for its state");
+                    }
+                }
             }
         }
     }
@@ -408,7 +584,10 @@ async fn listen(
         let message = match inbound.recv().await {
             Ok(m) => m,
             Err(broadcast::error::RecvError::Lagged(n)) => {
-                tracing::warn!(missed = n, "fell behind the vehicle's messages; the next state tells where it is");
+                tracing::warn!(
+                    missed = n,
+                    "fell behind the vehicle's messages; the next state tells where it is"
+                );
                 continue;
             }
             Err(broadcast::error::RecvError::Closed) => return,
@@ -421,6 +600,7 @@ async fn listen(
                 v.state = Some(Arc::from(state));
                 v.states_heard += 1;
             }),
+            Ok(Heard::Factsheet(f)) => view.send_modify(|v| v.factsheet = Some(Arc::from(f))),
             Ok(Heard::Connection(c)) => {
                 tracing::info!(connection = ?c, "vehicle connection");
                 view.send_modify(|v| v.connection = Some(c))
@@ -455,7 +635,15 @@ mod tests {
         let site = SiteMap::from_catalog_json(SKILLCHAIN_RTD_CATALOG_JSON, &catalog, &conditions)
             .unwrap()
             .unwrap();
-        Vda5050::new(Arc::new(fake.clone()), robot_id, catalog, conditions, site, Duration::from_millis(200)).unwrap()
+        Vda5050::new(
+            Arc::new(fake.clone()),
+            robot_id,
+            catalog,
+            conditions,
+            site,
+            Duration::from_millis(200),
+        )
+        .unwrap()
     }
 
     fn step(index: usize, robot_type: &str, skill: &str) -> Step {
@@ -475,7 +663,9 @@ mod tests {
     }
 
     async fn run(executor: &Vda5050, step: &Step) -> Outcome {
-        tokio::time::timeout(Duration::from_secs(5), executor.execute(step)).await.expect("the step ends")
+        tokio::time::timeout(Duration::from_secs(5), executor.execute(step))
+            .await
+            .expect("the step ends")
     }
 
     #[tokio::test]
@@ -491,7 +681,14 @@ mod tests {
         let orders = fake.orders();
         assert_eq!(orders.len(), 1);
         let order = &orders[0];
-        assert_eq!(order.nodes.iter().map(|n| n.node_id.as_str()).collect::<Vec<_>>(), ["atlas-1-home", "vulcan-station"]);
+        assert_eq!(
+            order
+                .nodes
+                .iter()
+                .map(|n| n.node_id.as_str())
+                .collect::<Vec<_>>(),
+            ["atlas-1-home", "vulcan-station"]
+        );
         assert_eq!(order.edges[0].start_node_id, "atlas-1-home");
         assert!(order.nodes.iter().all(|n| n.actions.is_empty()));
         // Grasp at the node the vehicle is at: one node, the pick action with its parameters.
@@ -548,15 +745,32 @@ mod tests {
         fake.update(finished_elsewhere);
         view.wait_for(|v| v.states_heard == 1).await.unwrap();
         let state = view.borrow().state.clone().unwrap();
-        let order = atlas.order("r1:0:1", &step(0, "Atlas", "Navigate"), "atlas-1-home", atlas.site.node("pickup").unwrap());
+        let order = atlas.order(
+            "r1:0:1",
+            &step(0, "Atlas", "Navigate"),
+            "atlas-1-home",
+            atlas.site.node("pickup").unwrap(),
+        );
         assert_eq!(judge(&order, &state), Progress::Pending);
         let topic = vehicle("atlas-1").topic("state");
         fake.inject(&topic, b"{not json");
         fake.inject(&topic, &vec![b' '; 70_000]);
-        fake.inject(&vehicle("atlas-2").topic("state"), state_json("r1:0:1").as_bytes());
-        fake.inject(&topic, state_json("r1:0:1").replace("atlas-1\"", "atlas-9\"").as_bytes());
+        fake.inject(
+            &vehicle("atlas-2").topic("state"),
+            state_json("r1:0:1").as_bytes(),
+        );
+        fake.inject(
+            &topic,
+            state_json("r1:0:1")
+                .replace("atlas-1\"", "atlas-9\"")
+                .as_bytes(),
+        );
         tokio::time::sleep(Duration::from_millis(50)).await;
-        assert_eq!(view.borrow().states_heard, 1, "a bad message was taken for a state");
+        assert_eq!(
+            view.borrow().states_heard,
+            1,
+            "a bad message was taken for a state"
+        );
         // The step itself still runs to its end.
         let Outcome::Completed { result } = run(&atlas, &step(0, "Atlas", "Navigate")).await else {
             panic!("the step failed")
@@ -566,13 +780,18 @@ mod tests {
         let heard = view.borrow().states_heard;
         fake.inject(&topic, state_json("forged:0:1").as_bytes());
         tokio::time::sleep(Duration::from_millis(50)).await;
-        assert_eq!(view.borrow().states_heard, heard, "a state of an unknown order was taken");
+        assert_eq!(
+            view.borrow().states_heard,
+            heard,
+            "a state of an unknown order was taken"
+        );
         assert_eq!(view.borrow().state.as_ref().unwrap().order_id, "r1:0:1");
     }
 
     fn state_json(order_id: &str) -> String {
         json!({"manufacturer": "SkillChain", "serialNumber": "atlas-1", "orderId": order_id,
-               "lastNodeId": "pickup", "nodeStates": [], "edgeStates": [], "actionStates": []}).to_string()
+               "lastNodeId": "pickup", "nodeStates": [], "edgeStates": [], "actionStates": []})
+        .to_string()
     }
 
     #[tokio::test]
@@ -585,7 +804,10 @@ mod tests {
         let Outcome::Failed { reason } = run(&vulcan, &step(4, "Vulcan", "Paint")).await else {
             panic!("the step completed")
         };
-        assert!(reason.starts_with("the vehicle's connection is CONNECTIONBROKEN (its MQTT last will)"), "{reason}");
+        assert!(
+            reason.starts_with("the vehicle's connection is CONNECTIONBROKEN (its MQTT last will)"),
+            "{reason}"
+        );
         // Back ONLINE within the grace: the step goes on.
         let back = fake.clone();
         tokio::spawn(async move {
@@ -594,15 +816,63 @@ mod tests {
         });
         let mut again = step(4, "Vulcan", "Paint");
         again.attempt = 2;
-        assert!(matches!(run(&vulcan, &again).await, Outcome::Completed { .. }));
+        assert!(matches!(
+            run(&vulcan, &again).await,
+            Outcome::Completed { .. }
+        ));
+    }
+
+    #[tokio::test]
+    async fn a_vehicle_whose_factsheet_lacks_a_skills_action_is_refused_naming_it() {
+        let fake = FakeVehicle::new(vehicle("vulcan-1"), "vulcan-station", &[]);
+        let vulcan = executor("vulcan-1", &fake);
+        fake.offers(&["Join", "Cut", "noop"]);
+        let refused = vulcan.check_factsheet().await.unwrap_err();
+        assert!(
+            refused.starts_with("vehicle SkillChain/vulcan-1's factsheet lacks the actions of skills Vulcan is registered with: Paint (actionType Paint)"),
+            "{refused}"
+        );
+        let fake = FakeVehicle::new(vehicle("vulcan-1"), "vulcan-station", &[]);
+        let vulcan = executor("vulcan-1", &fake);
+        fake.offers(&["Join", "Cut", "Paint"]);
+        assert_eq!(vulcan.check_factsheet().await, Ok(()));
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn a_vehicle_silent_on_an_order_is_asked_for_its_state_again() {
+        let fake = FakeVehicle::new(vehicle("atlas-1"), "pickup", &[]);
+        let atlas = executor("atlas-1", &fake);
+        // The vehicle finished the order while its states were lost (a broker restart, say).
+        fake.update(|s| {
+            s["orderId"] = json!("r1:1:1");
+            s["nodeStates"] = json!([{"nodeId": "pickup", "sequenceId": 0, "released": true}]);
+            s["actionStates"] = json!([{"actionId": "r1:1:1:pick", "actionType": "pick", "actionStatus": "RUNNING"}]);
+        });
+        let lost = fake.clone();
+        tokio::spawn(async move {
+            tokio::time::sleep(Duration::from_millis(300)).await;
+            lost.quietly(|s| {
+                s["nodeStates"] = json!([]);
+                s["actionStates"] = json!([{"actionId": "r1:1:1:pick", "actionType": "pick", "actionStatus": "FINISHED"}]);
+            });
+        });
+        let mut resumed = step(1, "Atlas", "Grasp");
+        resumed.resumed = true;
+        let outcome = tokio::time::timeout(STATE_SILENCE * 3, atlas.execute(&resumed))
+            .await
+            .expect("asked again and heard it finished");
+        assert!(matches!(outcome, Outcome::Completed { .. }), "{outcome:?}");
     }
 
     #[test]
     fn a_refused_order_fails_with_the_vehicles_error() {
-        let state: State = serde_json::from_value(json!({"manufacturer": "SkillChain", "serialNumber": "atlas-1",
+        let state: State = serde_json::from_value(
+            json!({"manufacturer": "SkillChain", "serialNumber": "atlas-1",
             "orderId": "", "errors": [{"errorType": "noRouteError", "errorLevel": "WARNING",
             "errorDescription": "first node of new order not within deviation range",
-            "errorReferences": [{"referenceKey": "orderId", "referenceValue": "r1:0:1"}]}]})).unwrap();
+            "errorReferences": [{"referenceKey": "orderId", "referenceValue": "r1:0:1"}]}]}),
+        )
+        .unwrap();
         let order = Order {
             header: Header::new(&vehicle("atlas-1"), 0),
             order_id: "r1:0:1".into(),

@@ -1,7 +1,7 @@
 //! An in-memory vehicle for the unit tests: it takes orders as an AgvController does (state with
 //! the order's nodes, edges and WAITING actions; then RUNNING; then the last node reached and
 //! FINISHED, or FAILED with an `orderActionError` for the action types it is told to fail), and
-//! answers `stateRequest`.
+//! answers `stateRequest` and `factsheetRequest` (its factsheet lists the actions it is given).
 
 use crate::vda5050::link::{Inbound, LinkError, VehicleLink};
 use crate::vda5050::messages::{InstantActions, Order, VehicleId};
@@ -17,6 +17,7 @@ struct Shared {
     orders: Mutex<Vec<Order>>,
     inbound: broadcast::Sender<Inbound>,
     fail: Vec<String>,
+    actions: Mutex<Vec<String>>,
     pace: Duration,
 }
 
@@ -37,8 +38,14 @@ impl FakeVehicle {
             orders: Mutex::new(Vec::new()),
             inbound: broadcast::channel(64).0,
             fail: fail.iter().map(|s| s.to_string()).collect(),
+            actions: Mutex::new(Vec::new()),
             pace: Duration::from_millis(20),
         }))
+    }
+
+    /// The action types its factsheet lists.
+    pub fn offers(&self, action_types: &[&str]) {
+        *self.0.actions.lock().unwrap() = action_types.iter().map(|s| s.to_string()).collect();
     }
 
     /// Every order it was sent.
@@ -61,7 +68,15 @@ impl FakeVehicle {
             "manufacturer": self.0.vehicle.manufacturer, "serialNumber": self.0.vehicle.serial_number,
             "connectionState": state,
         });
-        self.inject(&self.0.vehicle.topic("connection"), message.to_string().as_bytes());
+        self.inject(
+            &self.0.vehicle.topic("connection"),
+            message.to_string().as_bytes(),
+        );
+    }
+
+    /// Changes its state without publishing it (the state is lost on its way).
+    pub fn quietly(&self, change: impl FnOnce(&mut Value)) {
+        change(&mut self.0.state.lock().unwrap());
     }
 
     /// Changes its state and publishes it.
@@ -76,15 +91,28 @@ impl FakeVehicle {
 
     fn take(&self, order: Order) {
         let actions: Vec<_> = order.nodes.iter().flat_map(|n| n.actions.clone()).collect();
-        let last = order.nodes.last().expect("orders have nodes").node_id.clone();
+        let last = order
+            .nodes
+            .last()
+            .expect("orders have nodes")
+            .node_id
+            .clone();
         let status = |s: &str| -> Value {
             actions
                 .iter()
                 .map(|a| json!({"actionId": a.action_id, "actionType": a.action_type, "actionStatus": s}))
                 .collect()
         };
-        let nodes: Value = order.nodes.iter().map(|n| json!({"nodeId": n.node_id, "sequenceId": n.sequence_id, "released": true})).collect();
-        let edges: Value = order.edges.iter().map(|e| json!({"edgeId": e.edge_id, "sequenceId": e.sequence_id, "released": true})).collect();
+        let nodes: Value = order
+            .nodes
+            .iter()
+            .map(|n| json!({"nodeId": n.node_id, "sequenceId": n.sequence_id, "released": true}))
+            .collect();
+        let edges: Value = order
+            .edges
+            .iter()
+            .map(|e| json!({"edgeId": e.edge_id, "sequenceId": e.sequence_id, "released": true}))
+            .collect();
         let (waiting, running) = (status("WAITING"), status("RUNNING"));
         let id = order.order_id.clone();
         self.0.orders.lock().unwrap().push(order);
@@ -100,7 +128,10 @@ impl FakeVehicle {
             tokio::time::sleep(me.0.pace).await;
             me.update(|s| s["actionStates"] = running);
             tokio::time::sleep(me.0.pace).await;
-            let failed: Vec<_> = actions.iter().filter(|a| me.0.fail.contains(&a.action_type)).collect();
+            let failed: Vec<_> = actions
+                .iter()
+                .filter(|a| me.0.fail.contains(&a.action_type))
+                .collect();
             me.update(|s| {
                 s["lastNodeId"] = json!(last);
                 s["nodeStates"] = json!([]);
@@ -130,16 +161,49 @@ impl VehicleLink for FakeVehicle {
     async fn publish(&self, topic: &str, payload: Vec<u8>) -> Result<(), LinkError> {
         match topic {
             "order" => {
-                let order: Order = serde_json::from_slice(&payload).map_err(|e| LinkError(e.to_string()))?;
+                let order: Order =
+                    serde_json::from_slice(&payload).map_err(|e| LinkError(e.to_string()))?;
                 self.take(order);
             }
             "instantActions" => {
-                let actions: InstantActions = serde_json::from_slice(&payload).map_err(|e| LinkError(e.to_string()))?;
-                if actions.actions.iter().any(|a| a.action_type == "stateRequest") {
+                let actions: InstantActions =
+                    serde_json::from_slice(&payload).map_err(|e| LinkError(e.to_string()))?;
+                if actions
+                    .actions
+                    .iter()
+                    .any(|a| a.action_type == "stateRequest")
+                {
                     self.update(|_| {});
                 }
+                if actions
+                    .actions
+                    .iter()
+                    .any(|a| a.action_type == "factsheetRequest")
+                {
+                    let agv_actions: Vec<Value> = self
+                        .0
+                        .actions
+                        .lock()
+                        .unwrap()
+                        .iter()
+                        .map(|a| json!({"actionType": a, "actionScopes": ["NODE"]}))
+                        .collect();
+                    let factsheet = json!({
+                        "headerId": 0, "timestamp": "2026-12-17T08:00:00Z", "version": "2.0.0",
+                        "manufacturer": self.0.vehicle.manufacturer, "serialNumber": self.0.vehicle.serial_number,
+                        "protocolFeatures": {"optionalParameters": [], "agvActions": agv_actions},
+                    });
+                    self.inject(
+                        &self.0.vehicle.topic("factsheet"),
+                        factsheet.to_string().as_bytes(),
+                    );
+                }
             }
-            other => return Err(LinkError(format!("a master control does not publish on {other}"))),
+            other => {
+                return Err(LinkError(format!(
+                    "a master control does not publish on {other}"
+                )))
+            }
         }
         Ok(())
     }

@@ -252,11 +252,45 @@ struct Connection {
     connection_state: ConnectionState,
 }
 
+/// The part of a vehicle's `factsheet` SkillChain checks: the actions it can do.
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Factsheet {
+    pub manufacturer: String,
+    pub serial_number: String,
+    #[serde(default)]
+    pub protocol_features: ProtocolFeatures,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct ProtocolFeatures {
+    #[serde(default)]
+    pub agv_actions: Vec<AgvAction>,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct AgvAction {
+    pub action_type: String,
+}
+
+impl Factsheet {
+    /// Whether the vehicle says it can do actions of `action_type`.
+    pub fn can(&self, action_type: &str) -> bool {
+        self.protocol_features
+            .agv_actions
+            .iter()
+            .any(|a| a.action_type == action_type)
+    }
+}
+
 /// A message of this vehicle, as SkillChain reads it.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Heard {
     State(Box<State>),
     Connection(ConnectionState),
+    Factsheet(Box<Factsheet>),
 }
 
 /// Why a message from the field is ignored.
@@ -277,11 +311,10 @@ pub enum Ignored {
 
 /// Reads one message heard on `topic` as a message of `vehicle`, or says why it is ignored.
 pub fn hear(vehicle: &VehicleId, topic: &str, payload: &[u8]) -> Result<Heard, Ignored> {
-    let which = if topic == vehicle.topic("state") {
-        "state"
-    } else if topic == vehicle.topic("connection") {
-        "connection"
-    } else {
+    let Some(which) = ["state", "connection", "factsheet"]
+        .into_iter()
+        .find(|t| topic == vehicle.topic(t))
+    else {
         return Err(Ignored::OtherTopic(topic.to_string()));
     };
     if payload.len() > MAX_MESSAGE_BYTES {
@@ -301,14 +334,22 @@ pub fn hear(vehicle: &VehicleId, topic: &str, payload: &[u8]) -> Result<Heard, I
             })
         }
     };
-    if which == "state" {
-        let state: State = serde_json::from_slice(payload).map_err(malformed)?;
-        check(&state.manufacturer, &state.serial_number)?;
-        Ok(Heard::State(Box::new(state)))
-    } else {
-        let connection: Connection = serde_json::from_slice(payload).map_err(malformed)?;
-        check(&connection.manufacturer, &connection.serial_number)?;
-        Ok(Heard::Connection(connection.connection_state))
+    match which {
+        "state" => {
+            let state: State = serde_json::from_slice(payload).map_err(malformed)?;
+            check(&state.manufacturer, &state.serial_number)?;
+            Ok(Heard::State(Box::new(state)))
+        }
+        "connection" => {
+            let connection: Connection = serde_json::from_slice(payload).map_err(malformed)?;
+            check(&connection.manufacturer, &connection.serial_number)?;
+            Ok(Heard::Connection(connection.connection_state))
+        }
+        _ => {
+            let factsheet: Factsheet = serde_json::from_slice(payload).map_err(malformed)?;
+            check(&factsheet.manufacturer, &factsheet.serial_number)?;
+            Ok(Heard::Factsheet(Box::new(factsheet)))
+        }
     }
 }
 
@@ -332,7 +373,11 @@ mod tests {
 
     #[test]
     fn a_state_of_this_vehicle_is_read() {
-        let Ok(Heard::State(state)) = hear(&atlas(), "uagv/v2/SkillChain/atlas-1/state", STATE.as_bytes()) else {
+        let Ok(Heard::State(state)) = hear(
+            &atlas(),
+            "uagv/v2/SkillChain/atlas-1/state",
+            STATE.as_bytes(),
+        ) else {
             panic!("the state was not read")
         };
         assert_eq!(state.order_id, "r1:0:1");
@@ -345,6 +390,20 @@ mod tests {
     }
 
     #[test]
+    fn a_factsheet_says_which_actions_the_vehicle_can_do() {
+        let text = br#"{"headerId":2,"timestamp":"2026-12-17T08:00:00Z","version":"2.0.0","manufacturer":"SkillChain",
+            "serialNumber":"atlas-1","typeSpecification":{"seriesName":"virtual"},
+            "protocolFeatures":{"optionalParameters":[],"agvActions":[{"actionType":"pick","actionScopes":["NODE"]}]}}"#;
+        let Ok(Heard::Factsheet(factsheet)) =
+            hear(&atlas(), "uagv/v2/SkillChain/atlas-1/factsheet", text)
+        else {
+            panic!("the factsheet was not read")
+        };
+        assert!(factsheet.can("pick"));
+        assert!(!factsheet.can("drop"));
+    }
+
+    #[test]
     fn instant_actions_carry_their_list_under_both_names() {
         let stop = Action {
             action_type: "stateRequest".into(),
@@ -352,7 +411,8 @@ mod tests {
             blocking_type: BlockingType::None,
             action_parameters: Vec::new(),
         };
-        let text = serde_json::to_value(InstantActions::new(Header::new(&atlas(), 3), vec![stop])).unwrap();
+        let text = serde_json::to_value(InstantActions::new(Header::new(&atlas(), 3), vec![stop]))
+            .unwrap();
         assert_eq!(text["actions"][0]["actionType"], "stateRequest");
         assert_eq!(text["instantActions"], text["actions"]);
         assert_eq!(text["headerId"], 3);
@@ -376,9 +436,19 @@ mod tests {
             hear(&v, &state_topic, br#"{"manufacturer":"SkillChain"}"#),
             Err(Ignored::Malformed { .. })
         ));
-        let huge = format!("{}{}", STATE.trim_end_matches('}'), format_args!(",\"pad\":\"{}\"}}", "x".repeat(MAX_MESSAGE_BYTES)));
-        assert_eq!(hear(&v, &state_topic, huge.as_bytes()), Err(Ignored::Oversized(huge.len())));
-        let impostor = STATE.replace("\"serialNumber\":\"atlas-1\"", "\"serialNumber\":\"atlas-2\"");
+        let huge = format!(
+            "{}{}",
+            STATE.trim_end_matches('}'),
+            format_args!(",\"pad\":\"{}\"}}", "x".repeat(MAX_MESSAGE_BYTES))
+        );
+        assert_eq!(
+            hear(&v, &state_topic, huge.as_bytes()),
+            Err(Ignored::Oversized(huge.len()))
+        );
+        let impostor = STATE.replace(
+            "\"serialNumber\":\"atlas-1\"",
+            "\"serialNumber\":\"atlas-2\"",
+        );
         assert!(hear(&v, &state_topic, impostor.as_bytes())
             .unwrap_err()
             .to_string()
