@@ -1,7 +1,10 @@
 // The observer: records every order and instantActions message anyone publishes to the fleet and
 // checks each against the VDA 5050 2.0 JSON schemas, twice: the schema files vda-5050-cli ships
 // (with Ajv) and vda-5050-lib's validators (generated from them, what its vehicles check).
-// One JSON line per message on stdout: {"topic", "valid", "error"?, "message"}.
+// One JSON line per message on stdout: {"topic", "at" (ms since the epoch, when heard), "valid",
+// "error"?, "message"}; the vehicles' state and connection messages too, as {"topic", "at",
+// "vehicle": {orderId, driving, nodes (how many left), actions (their statuses)}} (for the
+// benchmark's timings and message counts).
 //   node observe.js --broker mqtt://127.0.0.1:PORT --credentials FILE
 // Also the field's bad input, on a vehicle's own topics with that vehicle's credentials:
 //   node observe.js --broker … --credentials FILE --inject ROBOT_TOPIC_PREFIX --as USER --payload TEXT
@@ -38,12 +41,31 @@ if (opts.inject) {
   });
 } else {
   client.on("connect", () => {
-    client.subscribe(["uagv/v2/+/+/order", "uagv/v2/+/+/instantActions"], { qos: 1 }, err => {
+    const topics = ["order", "instantActions", "state", "connection"].map(t => `uagv/v2/+/+/${t}`);
+    client.subscribe(topics, { qos: 1 }, err => {
       if (err) { console.error(`observe: ${err}`); process.exit(1); }
       console.log(JSON.stringify({ ready: true }));
     });
   });
   client.on("message", (topic, payload) => {
+    const at = Date.now();
+    if (topic.endsWith("/state") || topic.endsWith("/connection")) {
+      let vehicle;
+      try {
+        const m = JSON.parse(payload.toString("utf8"));
+        vehicle = {
+          orderId: m.orderId,
+          driving: m.driving,
+          nodes: (m.nodeStates || []).length,
+          actions: (m.actionStates || []).map(a => a.actionStatus),
+          connectionState: m.connectionState,
+        };
+      } catch (e) {
+        vehicle = { error: String(e) };
+      }
+      console.log(JSON.stringify({ topic, at, vehicle }));
+      return;
+    }
     let message, valid, error;
     try {
       message = JSON.parse(payload.toString("utf8"));
@@ -55,7 +77,7 @@ if (opts.inject) {
       valid = false;
       error = String(e);
     }
-    console.log(JSON.stringify({ topic, valid, error, message }));
+    console.log(JSON.stringify({ topic, at, valid, error, message }));
   });
 }
 for (const signal of ["SIGTERM", "SIGINT"]) process.on(signal, () => client.end(true, () => process.exit(0)));

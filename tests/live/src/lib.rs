@@ -353,6 +353,20 @@ impl Service {
         std::fs::read_to_string(&self.log).unwrap_or_default()
     }
 
+    /// Its exit status once it has exited, waiting at most `limit`; None if it still runs.
+    pub fn exited(&mut self, limit: Duration) -> Option<std::process::ExitStatus> {
+        let started = std::time::Instant::now();
+        loop {
+            if let Some(status) = self.child.try_wait().ok().flatten() {
+                return Some(status);
+            }
+            if started.elapsed() > limit {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
     /// kill -9.
     pub fn kill(&mut self) {
         let _ = self.child.kill();
@@ -361,18 +375,14 @@ impl Service {
 
     /// SIGTERM, then SIGKILL after `grace`; whether it stopped on SIGTERM.
     pub fn stop(&mut self, grace: Duration) -> bool {
-        if self.child.try_wait().ok().flatten().is_some() {
+        if self.exited(Duration::ZERO).is_some() {
             return true;
         }
         let _ = std::process::Command::new("kill")
             .args(["-TERM", &self.pid().to_string()])
             .status();
-        let started = std::time::Instant::now();
-        while started.elapsed() < grace {
-            if self.child.try_wait().ok().flatten().is_some() {
-                return true;
-            }
-            std::thread::sleep(Duration::from_millis(50));
+        if self.exited(grace).is_some() {
+            return true;
         }
         self.kill();
         false

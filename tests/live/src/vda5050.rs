@@ -65,7 +65,10 @@ fn broker_sh(dir: &Path, port: u16, command: &str) {
     if command == "start" {
         args.extend([port.to_string(), catalog().to_str().unwrap().to_string()]);
     }
-    let out = std::process::Command::new("bash").args(&args).output().unwrap();
+    let out = std::process::Command::new("bash")
+        .args(&args)
+        .output()
+        .unwrap();
     assert!(
         out.status.success(),
         "broker.sh {command}: {}{}",
@@ -188,8 +191,17 @@ impl Fleet {
     }
 
     /// Every order and instant action published so far, as the observer recorded it
-    /// (`{"topic", "valid", "error"?, "message"}`).
+    /// (`{"topic", "at", "valid", "error"?, "message"}`).
     pub fn published(&self) -> Vec<Value> {
+        self.heard()
+            .into_iter()
+            .filter(|v| v.get("message").is_some())
+            .collect()
+    }
+
+    /// Every message the observer heard so far: [`Fleet::published`]'s, and the vehicles' state
+    /// and connection messages (`{"topic", "at", "vehicle": {orderId, driving, nodes, actions}}`).
+    pub fn heard(&self) -> Vec<Value> {
         self.observer
             .log_text()
             .lines()
@@ -209,7 +221,11 @@ impl Fleet {
             .args(["--as", user, "--inject", topic, "--payload", payload])
             .output()
             .unwrap();
-        assert!(out.status.success(), "inject: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "inject: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
 
     pub fn logs(&self) -> String {

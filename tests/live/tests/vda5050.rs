@@ -63,11 +63,24 @@ async fn intents_are_driven_to_completion_by_virtual_vda5050_vehicles() {
         let plan: Vec<&str> = truth.split(';').collect();
         for (i, step) in job["steps"].as_array().unwrap().iter().enumerate() {
             assert_eq!(step["status"], "COMPLETED", "{intent}: {job}");
-            assert_eq!(step["attempts"].as_array().unwrap().len(), 1, "a step repeated: {job}");
+            assert_eq!(
+                step["attempts"].as_array().unwrap().len(),
+                1,
+                "a step repeated: {job}"
+            );
             let result = &step["result"];
-            assert_eq!(result["executor"], "vda5050", "{intent}: step {i}: {result}");
-            assert!(result["node"].is_string(), "{intent}: step {i} names no node: {result}");
-            assert_eq!(result["lastNodeId"], result["node"], "{intent}: step {i}: {result}");
+            assert_eq!(
+                result["executor"], "vda5050",
+                "{intent}: step {i}: {result}"
+            );
+            assert!(
+                result["node"].is_string(),
+                "{intent}: step {i} names no node: {result}"
+            );
+            assert_eq!(
+                result["lastNodeId"], result["node"],
+                "{intent}: step {i}: {result}"
+            );
             let robot = step["robotId"].as_str().unwrap();
             assert_eq!(result["vehicle"], format!("SkillChain/{robot}"), "{result}");
             if plan[i].ends_with(":Grasp") {
@@ -84,12 +97,48 @@ async fn intents_are_driven_to_completion_by_virtual_vda5050_vehicles() {
 
     let published = fleet.published();
     let invalid: Vec<_> = published.iter().filter(|m| m["valid"] != true).collect();
-    assert!(invalid.is_empty(), "published messages that break the 2.0 schemas: {invalid:?}");
-    let orders = published.iter().filter(|m| m["topic"].as_str().unwrap().ends_with("/order")).count();
-    assert_eq!(orders, steps, "one order per step, none sent twice");
-    let atlas1 = pipeline.robots.iter().find(|r| r.name == "atlas-1").unwrap().log_text();
-    for why in ["not a VDA 5050 state message", "more than the 65536 bytes", "an orderId this DApp never sent"] {
-        assert!(atlas1.contains(why), "atlas-1's DApp did not log ignoring a message ({why})");
+    assert!(
+        invalid.is_empty(),
+        "published messages that break the 2.0 schemas: {invalid:?}"
+    );
+    // Only this test's jobs (network.sh's own check leaves an intent that is run too).
+    let ours = |m: &&serde_json::Value| {
+        let order_id = m["message"]["orderId"].as_str().unwrap_or_default();
+        ids.iter().any(|id| order_id.starts_with(&format!("{id}:")))
+    };
+    let orders: Vec<&serde_json::Value> = published
+        .iter()
+        .filter(|m| m["topic"].as_str().unwrap().ends_with("/order"))
+        .filter(ours)
+        .collect();
+    let mut by_id = std::collections::BTreeMap::<&str, Vec<&serde_json::Value>>::new();
+    for o in &orders {
+        by_id
+            .entry(o["message"]["orderId"].as_str().unwrap())
+            .or_default()
+            .push(&o["message"]);
+    }
+    let twice: Vec<_> = by_id.iter().filter(|(_, sent)| sent.len() > 1).collect();
+    assert!(
+        twice.is_empty(),
+        "orders published more than once: {twice:?}"
+    );
+    assert_eq!(orders.len(), steps, "one order per step");
+    let atlas1 = pipeline
+        .robots
+        .iter()
+        .find(|r| r.name == "atlas-1")
+        .unwrap()
+        .log_text();
+    for why in [
+        "not a VDA 5050 state message",
+        "more than the 65536 bytes",
+        "an orderId this DApp never sent",
+    ] {
+        assert!(
+            atlas1.contains(why),
+            "atlas-1's DApp did not log ignoring a message ({why})"
+        );
     }
     println!(
         "vda5050: {} intents, {steps} steps; step start → order on the vehicle p50 {} ms, p95 {} ms; step p50 {} ms, p95 {} ms; {:.2} messages published per step",
