@@ -192,8 +192,9 @@ async fn main() -> anyhow::Result<()> {
                 planner: cli.planner_chaincode.clone(),
             };
             let (view, robot, shutdown) = (executor.view(), robot.clone(), shutdown.clone());
+            let grace = cli.vehicle_reconnect_grace;
             connection_watch = Some(tokio::spawn(async move {
-                follow_connection(view, &availability, &robot, shutdown).await
+                follow_connection(view, &availability, &robot, grace, shutdown).await
             }));
             Arc::new(executor)
         }

@@ -12,7 +12,11 @@
 //!   left (→ `CompleteTask` with what the vehicle reported), or an action is FAILED or the vehicle
 //!   refuses the order (→ `FailTask` with `actionStatus`, `resultDescription` and the errors).
 //! - The vehicle's connection going CONNECTIONBROKEN or OFFLINE (its MQTT last will) fails the
-//!   step if it is not ONLINE again within `reconnect_grace`.
+//!   step if it is not ONLINE again within `reconnect_grace` of the DApp's own link being up
+//!   ([`online_again`]): a broker going down sends every vehicle's last will and takes the DApp's
+//!   link with it, and they all come back together. A state heard after the last will counts as
+//!   ONLINE (a vehicle on vda-5050-lib publishes ONLINE only when it starts, so after a broker
+//!   restart its states are the only sign), and the vehicle is asked for one while waiting.
 //! - At start-up ([`Vda5050::check_factsheet`]) the vehicle is asked for its factsheet
 //!   (`factsheetRequest`), and a vehicle that lacks the action of a skill its robot type is
 //!   registered with is refused, naming the skills.
@@ -54,6 +58,25 @@ pub struct View {
     pub states_heard: u64,
     pub connection: Option<ConnectionState>,
     pub factsheet: Option<Arc<Factsheet>>,
+    /// Whether the DApp's own link to the broker is up.
+    pub link_up: bool,
+}
+
+/// Whether the vehicle is ONLINE again within `grace` of the DApp's own link being up; the
+/// grace starts again each time the link comes back (module docs).
+pub async fn online_again(view: &mut watch::Receiver<View>, grace: Duration) -> bool {
+    loop {
+        if view.wait_for(|v| v.link_up).await.is_err() {
+            return false;
+        }
+        let online_or_down =
+            view.wait_for(|v| v.connection == Some(ConnectionState::Online) || !v.link_up);
+        match tokio::time::timeout(grace, online_or_down).await {
+            Ok(Ok(v)) if v.link_up => return true,
+            Ok(Ok(_)) => continue,
+            _ => return false,
+        }
+    }
 }
 
 /// Where the vehicle's current state stands for one order.
@@ -193,12 +216,23 @@ impl Vda5050 {
         };
         let (tx, view) = watch::channel(View::default());
         let orders = Arc::new(Orders::default());
+        let tx = Arc::new(tx);
         tokio::spawn(listen(
             link.subscribe(),
             vehicle.clone(),
             orders.clone(),
-            tx,
+            tx.clone(),
         ));
+        let mut connected = link.connected();
+        tokio::spawn(async move {
+            loop {
+                let up = *connected.borrow_and_update();
+                tx.send_modify(|v| v.link_up = up);
+                if connected.changed().await.is_err() {
+                    return;
+                }
+            }
+        });
         Ok(Vda5050 {
             link,
             vehicle,
@@ -419,6 +453,42 @@ impl Vda5050 {
         }
     }
 
+    /// When `current` says the vehicle's connection broke: whether it is back within the grace
+    /// (asked for its state meanwhile: a vehicle back on a restarted broker says so by its states,
+    /// as vda-5050-lib publishes ONLINE only when it starts), or why order `order_id` is lost.
+    /// False when the connection was not broken.
+    async fn back(
+        &self,
+        view: &mut watch::Receiver<View>,
+        current: &View,
+        order_id: &str,
+    ) -> Result<bool, String> {
+        let Some(broken @ (ConnectionState::Connectionbroken | ConnectionState::Offline)) =
+            current.connection
+        else {
+            return Ok(false);
+        };
+        let asking = async {
+            loop {
+                tokio::time::sleep(Duration::from_millis(500)).await;
+                let _ = self.request("stateRequest").await;
+            }
+        };
+        let back = tokio::select! {
+            back = online_again(view, self.reconnect_grace) => back,
+            _ = asking => unreachable!("asking never ends"),
+        };
+        if back {
+            Ok(true)
+        } else {
+            Err(format!(
+                "the vehicle's connection is {} (its MQTT last will) and was not ONLINE again within {} ms; order {order_id} is lost with it",
+                broken.as_str(),
+                self.reconnect_grace.as_millis()
+            ))
+        }
+    }
+
     /// Asks for the vehicle's state and waits for a fresh one.
     async fn fresh_state(&self) -> Result<Arc<State>, String> {
         let mut view = self.view.clone();
@@ -450,6 +520,8 @@ impl Vda5050 {
             .lock()
             .expect("not poisoned")
             .insert(order_id.clone());
+        let now = self.view.borrow().clone();
+        self.back(&mut self.view.clone(), &now, &order_id).await?;
         let state = self.fresh_state().await?;
         let mut order = self.order(&order_id, step, &state.last_node_id, target);
         let sent = if state.order_id == order_id {
@@ -480,22 +552,7 @@ impl Vda5050 {
         let mut view = self.view.clone();
         loop {
             let current = view.borrow_and_update().clone();
-            if matches!(
-                current.connection,
-                Some(ConnectionState::Connectionbroken | ConnectionState::Offline)
-            ) {
-                let back = tokio::time::timeout(
-                    self.reconnect_grace,
-                    view.wait_for(|v| v.connection == Some(ConnectionState::Online)),
-                )
-                .await;
-                if !matches!(back, Ok(Ok(_))) {
-                    return Err(format!(
-                        "the vehicle's connection is {} (its MQTT last will) and was not ONLINE again within {} ms; order {order_id} is lost with it",
-                        current.connection.expect("matched").as_str(),
-                        self.reconnect_grace.as_millis()
-                    ));
-                }
+            if self.back(&mut view, &current, &order_id).await? {
                 continue;
             }
             if let Some(state) = &current.state {
@@ -578,7 +635,7 @@ async fn listen(
     mut inbound: broadcast::Receiver<Inbound>,
     vehicle: VehicleId,
     orders: Arc<Orders>,
-    view: watch::Sender<View>,
+    view: Arc<watch::Sender<View>>,
 ) {
     loop {
         let message = match inbound.recv().await {
@@ -599,6 +656,13 @@ async fn listen(
             Ok(Heard::State(state)) => view.send_modify(|v| {
                 v.state = Some(Arc::from(state));
                 v.states_heard += 1;
+                // A vehicle that sends its state is connected, whatever its last will said.
+                if v.connection.is_some_and(|c| c != ConnectionState::Online) {
+                    tracing::info!(
+                        "the vehicle sends its state again after its last will; it is back"
+                    );
+                    v.connection = Some(ConnectionState::Online);
+                }
             }),
             Ok(Heard::Factsheet(f)) => view.send_modify(|v| v.factsheet = Some(Arc::from(f))),
             Ok(Heard::Connection(c)) => {
@@ -816,6 +880,25 @@ mod tests {
         });
         let mut again = step(4, "Vulcan", "Paint");
         again.attempt = 2;
+        assert!(matches!(
+            run(&vulcan, &again).await,
+            Outcome::Completed { .. }
+        ));
+        // The broker went down (every last will sent, the DApp's own link lost): the grace
+        // starts once the link is back, however long the broker took.
+        fake.link(false);
+        fake.connection("CONNECTIONBROKEN");
+        view.wait_for(|v| !v.link_up && v.connection == Some(ConnectionState::Connectionbroken))
+            .await
+            .unwrap();
+        let restarted = fake.clone();
+        tokio::spawn(async move {
+            tokio::time::sleep(Duration::from_millis(400)).await;
+            restarted.link(true);
+            tokio::time::sleep(Duration::from_millis(50)).await;
+            restarted.connection("ONLINE");
+        });
+        again.attempt = 3;
         assert!(matches!(
             run(&vulcan, &again).await,
             Outcome::Completed { .. }

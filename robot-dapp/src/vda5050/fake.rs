@@ -9,13 +9,16 @@ use async_trait::async_trait;
 use serde_json::{json, Value};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
-use tokio::sync::broadcast;
+use tokio::sync::{broadcast, watch};
 
 struct Shared {
     vehicle: VehicleId,
     state: Mutex<Value>,
     orders: Mutex<Vec<Order>>,
     inbound: broadcast::Sender<Inbound>,
+    link_up: watch::Sender<bool>,
+    /// Whether it is reachable: a vehicle whose connection broke hears nothing.
+    online: Mutex<bool>,
     fail: Vec<String>,
     actions: Mutex<Vec<String>>,
     pace: Duration,
@@ -37,10 +40,17 @@ impl FakeVehicle {
             state: Mutex::new(state),
             orders: Mutex::new(Vec::new()),
             inbound: broadcast::channel(64).0,
+            link_up: watch::channel(true).0,
+            online: Mutex::new(true),
             fail: fail.iter().map(|s| s.to_string()).collect(),
             actions: Mutex::new(Vec::new()),
             pace: Duration::from_millis(20),
         }))
+    }
+
+    /// The DApp's own link to the broker goes down or up.
+    pub fn link(&self, up: bool) {
+        self.0.link_up.send_replace(up);
     }
 
     /// The action types its factsheet lists.
@@ -63,6 +73,7 @@ impl FakeVehicle {
 
     /// Publishes its `connection` (e.g. the last will, CONNECTIONBROKEN).
     pub fn connection(&self, state: &str) {
+        *self.0.online.lock().unwrap() = state == "ONLINE";
         let message = json!({
             "headerId": 1, "timestamp": "2026-12-17T08:00:00Z", "version": "2.0.0",
             "manufacturer": self.0.vehicle.manufacturer, "serialNumber": self.0.vehicle.serial_number,
@@ -159,6 +170,9 @@ impl FakeVehicle {
 #[async_trait]
 impl VehicleLink for FakeVehicle {
     async fn publish(&self, topic: &str, payload: Vec<u8>) -> Result<(), LinkError> {
+        if !*self.0.online.lock().unwrap() {
+            return Ok(());
+        }
         match topic {
             "order" => {
                 let order: Order =
@@ -210,5 +224,9 @@ impl VehicleLink for FakeVehicle {
 
     fn subscribe(&self) -> broadcast::Receiver<Inbound> {
         self.0.inbound.subscribe()
+    }
+
+    fn connected(&self) -> watch::Receiver<bool> {
+        self.0.link_up.subscribe()
     }
 }

@@ -8,7 +8,7 @@ use rumqttc::{AsyncClient, Event, MqttOptions, Packet, QoS, TlsConfiguration, Tr
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
-use tokio::sync::broadcast;
+use tokio::sync::{broadcast, watch};
 
 /// A message heard from the broker, raw (see `messages::hear`).
 #[derive(Debug, Clone)]
@@ -27,6 +27,8 @@ pub trait VehicleLink: Send + Sync {
     async fn publish(&self, topic: &str, payload: Vec<u8>) -> Result<(), LinkError>;
     /// Everything heard from now on.
     fn subscribe(&self) -> broadcast::Receiver<Inbound>;
+    /// Whether this side's own connection to the broker is up, changing as it changes.
+    fn connected(&self) -> watch::Receiver<bool>;
 }
 
 /// Where the broker is: `mqtt://HOST[:PORT]` (1883) or `mqtts://HOST[:PORT]` (8883, TLS).
@@ -45,7 +47,9 @@ impl std::str::FromStr for BrokerUrl {
         } else if let Some(rest) = text.strip_prefix("mqtt://") {
             (false, rest)
         } else {
-            return Err(format!("{text:?} is not mqtt://HOST[:PORT] or mqtts://HOST[:PORT]"));
+            return Err(format!(
+                "{text:?} is not mqtt://HOST[:PORT] or mqtts://HOST[:PORT]"
+            ));
         };
         let rest = rest.trim_end_matches('/');
         let (host, port) = match rest.rsplit_once(':') {
@@ -84,6 +88,7 @@ pub struct MqttLink {
     client: AsyncClient,
     vehicle: VehicleId,
     inbound: broadcast::Sender<Inbound>,
+    connected: watch::Receiver<bool>,
 }
 
 fn tls(ca: &Path) -> Result<TlsConfiguration, String> {
@@ -122,19 +127,28 @@ impl MqttLink {
         }
         let (client, mut events) = AsyncClient::new(options, 64);
         let (inbound, _) = broadcast::channel(256);
+        let (up, connected) = watch::channel(false);
         let link = MqttLink {
             client: client.clone(),
             vehicle: vehicle.clone(),
             inbound: inbound.clone(),
+            connected,
         };
         tokio::spawn(async move {
             let mut down_since: Option<std::time::Instant> = None;
             loop {
                 match events.poll().await {
                     Ok(Event::Incoming(Packet::ConnAck(_))) => {
-                        tracing::info!(broker_down_ms = down_since.take().map(|t| t.elapsed().as_millis() as u64), "connected to the MQTT broker");
+                        up.send_replace(true);
+                        tracing::info!(
+                            broker_down_ms =
+                                down_since.take().map(|t| t.elapsed().as_millis() as u64),
+                            "connected to the MQTT broker"
+                        );
                         for topic in ["state", "connection", "factsheet"] {
-                            if let Err(e) = client.try_subscribe(vehicle.topic(topic), QoS::AtLeastOnce) {
+                            if let Err(e) =
+                                client.try_subscribe(vehicle.topic(topic), QoS::AtLeastOnce)
+                            {
                                 tracing::warn!(error = %e, topic, "cannot subscribe");
                             }
                         }
@@ -147,6 +161,7 @@ impl MqttLink {
                     }
                     Ok(_) => {}
                     Err(e) => {
+                        up.send_replace(false);
                         if down_since.is_none() {
                             tracing::warn!(error = %e, "MQTT connection lost; reconnecting");
                             down_since = Some(std::time::Instant::now());
@@ -172,6 +187,10 @@ impl VehicleLink for MqttLink {
     fn subscribe(&self) -> broadcast::Receiver<Inbound> {
         self.inbound.subscribe()
     }
+
+    fn connected(&self) -> watch::Receiver<bool> {
+        self.connected.clone()
+    }
 }
 
 #[cfg(test)]
@@ -182,10 +201,16 @@ mod tests {
     fn broker_urls_parse() {
         assert_eq!(
             "mqtt://127.0.0.1:18830".parse(),
-            Ok(BrokerUrl { host: "127.0.0.1".into(), port: 18830, tls: false })
+            Ok(BrokerUrl {
+                host: "127.0.0.1".into(),
+                port: 18830,
+                tls: false
+            })
         );
         assert_eq!(
-            "mqtts://broker.plant.example".parse::<BrokerUrl>().map(|u| (u.port, u.tls)),
+            "mqtts://broker.plant.example"
+                .parse::<BrokerUrl>()
+                .map(|u| (u.port, u.tls)),
             Ok((8883, true))
         );
         assert!("tcp://x:1".parse::<BrokerUrl>().is_err());

@@ -5,7 +5,7 @@
 //! changes this DApp sees are acted on: a vehicle first heard ONLINE changes nothing, so a robot
 //! the fleet admin took out of service stays out until something breaks and heals.
 
-use crate::vda5050::executor::View;
+use crate::vda5050::executor::{online_again, View};
 use crate::vda5050::messages::ConnectionState;
 use async_trait::async_trait;
 use skillchain_client::{FabricClient, SubmitError};
@@ -34,9 +34,17 @@ pub struct FabricAvailability {
 #[async_trait]
 impl Availability for FabricAvailability {
     async fn set(&self, robot_id: &str, service: Service) -> Result<(), SubmitError> {
-        let available = if service == Service::In { "true" } else { "false" };
+        let available = if service == Service::In {
+            "true"
+        } else {
+            "false"
+        };
         self.client
-            .submit(&self.planner, "SetRobotAvailability", &[robot_id, available])
+            .submit(
+                &self.planner,
+                "SetRobotAvailability",
+                &[robot_id, available],
+            )
             .await
             .map(drop)
     }
@@ -52,22 +60,38 @@ pub fn called_for(connection: Option<ConnectionState>, asked: Option<Service>) -
     (asked != Some(wanted)).then_some(wanted)
 }
 
-/// Follows the vehicle's connection until `shutdown`, asking the ledger for each change.
+/// Follows the vehicle's connection until `shutdown`, asking the ledger for each change; a
+/// vehicle ONLINE again within `grace` of the DApp's own link being up (a broker restart) is
+/// never taken out.
 pub async fn follow_connection(
     mut view: watch::Receiver<View>,
     ledger: &dyn Availability,
     robot_id: &str,
+    grace: Duration,
     mut shutdown: watch::Receiver<bool>,
 ) {
     let mut asked = None;
     loop {
         let connection = view.borrow_and_update().connection;
         if let Some(wanted) = called_for(connection, asked) {
+            if wanted == Service::Out {
+                let healed = tokio::select! {
+                    healed = online_again(&mut view, grace) => healed,
+                    _ = shutdown.wait_for(|s| *s) => return,
+                };
+                if healed {
+                    continue;
+                }
+            }
             let mut backoff = Duration::from_millis(200);
             for attempt in 1..=5 {
                 match ledger.set(robot_id, wanted).await {
                     Ok(()) => {
-                        tracing::warn!(?wanted, connection = connection.map(ConnectionState::as_str), "robot service changed on the ledger for its vehicle's connection");
+                        tracing::warn!(
+                            ?wanted,
+                            connection = connection.map(ConnectionState::as_str),
+                            "robot service changed on the ledger for its vehicle's connection"
+                        );
                         asked = Some(wanted);
                         break;
                     }
@@ -101,7 +125,10 @@ mod tests {
         assert_eq!(called_for(Some(Online), None), None);
         assert_eq!(called_for(Some(Connectionbroken), None), Some(Service::Out));
         assert_eq!(called_for(Some(Offline), Some(Service::Out)), None);
-        assert_eq!(called_for(Some(Online), Some(Service::Out)), Some(Service::In));
+        assert_eq!(
+            called_for(Some(Online), Some(Service::Out)),
+            Some(Service::In)
+        );
         assert_eq!(called_for(Some(Online), Some(Service::In)), None);
         assert_eq!(called_for(None, Some(Service::Out)), None);
     }
