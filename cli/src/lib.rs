@@ -7,6 +7,7 @@
 pub mod commands;
 pub mod console;
 pub mod fabric;
+pub mod fleet;
 pub mod follow;
 pub mod ledger;
 pub mod live;

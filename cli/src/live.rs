@@ -8,7 +8,11 @@
 //!
 //! The stand-ins answer an intent of the tasks file from its ground truth, and plan any other text
 //! with the catalog planner (`--intent` needs no tasks file); the summary says which was which.
+//!
+//! The robots are simulated (each step a fixed time), or with `--robots vda5050` VDA 5050 master
+//! controls of virtual vehicles the demo starts ([`crate::fleet`]): each step an order over MQTT.
 
+use crate::fleet::{VirtualFleet, VEHICLE_GRACE};
 use crate::render;
 use crate::views::{parse, ReputationView, RequestWithReport, Selection};
 use anyhow::{bail, Context, Result};
@@ -21,8 +25,9 @@ use skillchain_oracle::prompt;
 use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer, Tasks};
 use skillchain_plan::{Catalog, Hundredths};
 use skillchain_robot_dapp::dapp::RobotDapp;
-use skillchain_robot_dapp::executor::Simulated;
+use skillchain_robot_dapp::executor::{Executor, Simulated};
 use skillchain_robot_dapp::fabric::FabricRobotLedger;
+use skillchain_robot_dapp::vda5050::service::{follow_connection, FabricAvailability};
 use skillchain_sim::PersonaSpec;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -87,6 +92,16 @@ pub struct LiveDemo {
     /// Leave everything running at the end.
     pub keep: bool,
     pub providers: DemoProviders,
+    pub robots: DemoRobots,
+}
+
+/// How the demo's robots execute their steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DemoRobots {
+    /// Each step takes a fixed time in the DApp.
+    Simulated,
+    /// Each step is a VDA 5050 order to a vda-5050-lib virtual vehicle, through Mosquitto.
+    Vda5050,
 }
 
 /// Where the providers' answers to an intent came from.
@@ -285,19 +300,39 @@ impl LiveDemo {
         )
         .await?;
         script(repo, "network up: CAs, orderer, two peers, both chaincodes, the paper's fleet (fabric-network/network.sh up)", "fabric-network/network.sh", &["up"], &logs.join("network.log")).await?;
+        let fleet = match self.robots {
+            DemoRobots::Simulated => None,
+            DemoRobots::Vda5050 => {
+                let robots = robot_ids();
+                let fleet = VirtualFleet::start(
+                    repo,
+                    &live.join("fleet"),
+                    &robots.iter().collect::<Vec<_>>(),
+                )?;
+                println!(
+                    "✓ a virtual VDA 5050 fleet: Mosquitto on {} and {} vda-5050-lib vehicles (logs in {})",
+                    fleet.url(),
+                    robots.len(),
+                    live.join("fleet").display()
+                );
+                Some(fleet)
+            }
+        };
         let (stop, shutdown) = watch::channel(false);
         // With --keep the run itself waits for Ctrl-C once it has reported.
         let outcome = if self.keep {
-            self.live(repo, &live, work, shutdown).await
+            self.live(repo, &live, work, fleet.as_ref(), shutdown).await
         } else {
             tokio::select! {
-                r = self.live(repo, &live, work, shutdown) => r,
+                r = self.live(repo, &live, work, fleet.as_ref(), shutdown) => r,
                 _ = tokio::signal::ctrl_c() => Err(anyhow::anyhow!("interrupted")),
             }
         };
         let _ = stop.send(true);
         // The in-process daemon and DApps see `stop`; give them a moment to finish a report.
         tokio::time::sleep(Duration::from_millis(500)).await;
+        // The vehicles go after their DApps, so no DApp sees them leave.
+        drop(fleet);
         if self.keep && keeps_serving(&outcome) {
             println!("The network keeps running: bash fabric-network/network.sh down when done.");
         } else {
@@ -318,6 +353,7 @@ impl LiveDemo {
         repo: &Path,
         live: &Path,
         work: Vec<(String, Option<String>, Source)>,
+        fleet: Option<&VirtualFleet>,
         shutdown: watch::Receiver<bool>,
     ) -> Result<()> {
         let net = network_dir(repo);
@@ -412,15 +448,26 @@ impl LiveDemo {
         let mut tasks_running = Vec::new();
         let daemon_stop = shutdown.clone();
         tasks_running.push(tokio::spawn(async move { daemon.run(daemon_stop).await }));
-        let robots: Vec<&String> = catalog
-            .robot_types
-            .iter()
-            .flat_map(|t| &t.instances)
-            .collect();
+        let robots = robot_ids();
         for robot in &robots {
             let client = client(&net, "fleet", robot).await?;
+            let executor: Arc<dyn Executor> = match fleet {
+                None => Arc::new(Simulated::new(&[], STEP_DURATION)),
+                Some(fleet) => {
+                    let executor = fleet.executor(robot).await?;
+                    let availability = FabricAvailability {
+                        client: client.clone(),
+                        planner: "planner".into(),
+                    };
+                    let (view, robot, stop) = (executor.view(), robot.clone(), shutdown.clone());
+                    tasks_running.push(tokio::spawn(async move {
+                        follow_connection(view, &availability, &robot, VEHICLE_GRACE, stop).await;
+                        Ok(())
+                    }));
+                    Arc::new(executor)
+                }
+            };
             let ledger = FabricRobotLedger::new(client, "oracle", "planner");
-            let executor = Arc::new(Simulated::new(&[], STEP_DURATION));
             let dapp = RobotDapp::new(
                 Arc::new(ledger),
                 executor,
@@ -519,6 +566,15 @@ impl LiveDemo {
         }
         reported
     }
+}
+
+/// The robot instances of the default catalog, in its order.
+fn robot_ids() -> Vec<String> {
+    Catalog::skillchain_rtd()
+        .robot_types
+        .into_iter()
+        .flat_map(|t| t.instances)
+        .collect()
 }
 
 /// The closing tables on stdout and the report folder: summary.md and the plots.

@@ -13,7 +13,7 @@ use skillchain_cli::console::blocks::QsccBlocks;
 use skillchain_cli::console::server::{serve, Console};
 use skillchain_cli::fabric::FabricLedger;
 use skillchain_cli::ledger::Chaincodes;
-use skillchain_cli::live::DemoProviders;
+use skillchain_cli::live::{DemoProviders, DemoRobots};
 use skillchain_client::{ConnectionFile, FabricClient};
 use skillchain_eval::commands::{self as offline, Eval};
 use skillchain_eval::{plots, simulate, Method};
@@ -199,6 +199,16 @@ struct DemoArgs {
         conflicts_with = "offline"
     )]
     providers: ProvidersArg,
+    /// How the robots execute: simulated step times, or `vda5050`: each step a VDA 5050 order
+    /// to a vda-5050-lib virtual vehicle through Mosquitto, both started (and stopped) by the
+    /// demo (needs mosquitto and npm: scripts/ensure-tools.sh).
+    #[arg(
+        long,
+        value_enum,
+        default_value = "simulated",
+        conflicts_with = "offline"
+    )]
+    robots: RobotsArg,
     /// The offline evaluator instead of the live system.
     #[arg(long)]
     offline: bool,
@@ -493,6 +503,13 @@ enum ProvidersArg {
     Openrouter,
 }
 
+/// `demo --robots`.
+#[derive(Clone, Copy, ValueEnum)]
+enum RobotsArg {
+    Simulated,
+    Vda5050,
+}
+
 /// A catalog file and the conditions it declares for its skills (none, or `--no-conditions`:
 /// every plan is feasible).
 fn load_catalog(arg: &CatalogArg) -> Result<(Catalog, Conditions)> {
@@ -629,6 +646,10 @@ fn run_demo(demo: DemoArgs) -> Result<()> {
         providers: match demo.providers {
             ProvidersArg::StandIns => DemoProviders::StandIns,
             ProvidersArg::Openrouter => DemoProviders::OpenRouter,
+        },
+        robots: match demo.robots {
+            RobotsArg::Simulated => DemoRobots::Simulated,
+            RobotsArg::Vda5050 => DemoRobots::Vda5050,
         },
     };
     let repo = std::env::current_dir().context("the current folder")?;
