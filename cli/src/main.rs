@@ -13,7 +13,7 @@ use skillchain_cli::console::blocks::QsccBlocks;
 use skillchain_cli::console::server::{serve, Console};
 use skillchain_cli::fabric::FabricLedger;
 use skillchain_cli::ledger::Chaincodes;
-use skillchain_cli::live::{DemoProviders, DemoRobots};
+use skillchain_cli::live::{DemoProviders, DemoRobots, OracleMode};
 use skillchain_client::{ConnectionFile, FabricClient};
 use skillchain_eval::commands::{self as offline, Eval};
 use skillchain_eval::{plots, simulate, Method};
@@ -209,6 +209,16 @@ struct DemoArgs {
         conflicts_with = "offline"
     )]
     robots: RobotsArg,
+    /// committee: one oracle node per provider, each committing to its own answer before any
+    /// is revealed, so no node can alter another's (no trusted aggregator). report: the
+    /// paper's, one node relays every provider's answer and is trusted to do so unaltered.
+    #[arg(
+        long,
+        value_enum,
+        default_value = "committee",
+        conflicts_with = "offline"
+    )]
+    oracle_mode: OracleModeArg,
     /// The offline evaluator instead of the live system.
     #[arg(long)]
     offline: bool,
@@ -496,6 +506,13 @@ struct SbertArgs {
     sbert_model: PathBuf,
 }
 
+/// `demo --oracle-mode`.
+#[derive(Clone, Copy, ValueEnum)]
+enum OracleModeArg {
+    Committee,
+    Report,
+}
+
 /// `demo --providers`.
 #[derive(Clone, Copy, ValueEnum)]
 enum ProvidersArg {
@@ -650,6 +667,10 @@ fn run_demo(demo: DemoArgs) -> Result<()> {
         robots: match demo.robots {
             RobotsArg::Simulated => DemoRobots::Simulated,
             RobotsArg::Vda5050 => DemoRobots::Vda5050,
+        },
+        oracle_mode: match demo.oracle_mode {
+            OracleModeArg::Committee => OracleMode::Committee,
+            OracleModeArg::Report => OracleMode::Report,
         },
     };
     let repo = std::env::current_dir().context("the current folder")?;
