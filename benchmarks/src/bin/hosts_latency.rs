@@ -12,7 +12,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
-use skillchain_chaincode::time::Timestamp;
+use skillchain_api::time::Timestamp;
 use skillchain_live::pipeline::{finished_job, submit, tasks, Pipeline};
 use skillchain_live::LiveNetwork;
 use std::path::PathBuf;

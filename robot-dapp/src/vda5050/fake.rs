@@ -1,7 +1,7 @@
 //! An in-memory vehicle for the unit tests: it takes orders as an AgvController does (state with
 //! the order's nodes, edges and WAITING actions; then RUNNING; then the last node reached and
 //! FINISHED, or FAILED with an `orderActionError` for the action types it is told to fail), and
-//! answers `stateRequest`.
+//! answers `stateRequest` and `factsheetRequest` (its factsheet lists the actions it is given).
 
 use crate::vda5050::link::{Inbound, LinkError, VehicleLink};
 use crate::vda5050::messages::{InstantActions, Order, VehicleId};
@@ -9,14 +9,18 @@ use async_trait::async_trait;
 use serde_json::{json, Value};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
-use tokio::sync::broadcast;
+use tokio::sync::{broadcast, watch};
 
 struct Shared {
     vehicle: VehicleId,
     state: Mutex<Value>,
     orders: Mutex<Vec<Order>>,
     inbound: broadcast::Sender<Inbound>,
+    link_up: watch::Sender<bool>,
+    /// Whether it is reachable: a vehicle whose connection broke hears nothing.
+    online: Mutex<bool>,
     fail: Vec<String>,
+    actions: Mutex<Vec<String>>,
     pace: Duration,
 }
 
@@ -36,9 +40,22 @@ impl FakeVehicle {
             state: Mutex::new(state),
             orders: Mutex::new(Vec::new()),
             inbound: broadcast::channel(64).0,
+            link_up: watch::channel(true).0,
+            online: Mutex::new(true),
             fail: fail.iter().map(|s| s.to_string()).collect(),
+            actions: Mutex::new(Vec::new()),
             pace: Duration::from_millis(20),
         }))
+    }
+
+    /// The DApp's own link to the broker goes down or up.
+    pub fn link(&self, up: bool) {
+        self.0.link_up.send_replace(up);
+    }
+
+    /// The action types its factsheet lists.
+    pub fn offers(&self, action_types: &[&str]) {
+        *self.0.actions.lock().unwrap() = action_types.iter().map(|s| s.to_string()).collect();
     }
 
     /// Every order it was sent.
@@ -56,6 +73,7 @@ impl FakeVehicle {
 
     /// Publishes its `connection` (e.g. the last will, CONNECTIONBROKEN).
     pub fn connection(&self, state: &str) {
+        *self.0.online.lock().unwrap() = state == "ONLINE";
         let message = json!({
             "headerId": 1, "timestamp": "2026-12-17T08:00:00Z", "version": "2.0.0",
             "manufacturer": self.0.vehicle.manufacturer, "serialNumber": self.0.vehicle.serial_number,
@@ -65,6 +83,11 @@ impl FakeVehicle {
             &self.0.vehicle.topic("connection"),
             message.to_string().as_bytes(),
         );
+    }
+
+    /// Changes its state without publishing it (the state is lost on its way).
+    pub fn quietly(&self, change: impl FnOnce(&mut Value)) {
+        change(&mut self.0.state.lock().unwrap());
     }
 
     /// Changes its state and publishes it.
@@ -147,6 +170,9 @@ impl FakeVehicle {
 #[async_trait]
 impl VehicleLink for FakeVehicle {
     async fn publish(&self, topic: &str, payload: Vec<u8>) -> Result<(), LinkError> {
+        if !*self.0.online.lock().unwrap() {
+            return Ok(());
+        }
         match topic {
             "order" => {
                 let order: Order =
@@ -163,6 +189,29 @@ impl VehicleLink for FakeVehicle {
                 {
                     self.update(|_| {});
                 }
+                if actions
+                    .actions
+                    .iter()
+                    .any(|a| a.action_type == "factsheetRequest")
+                {
+                    let agv_actions: Vec<Value> = self
+                        .0
+                        .actions
+                        .lock()
+                        .unwrap()
+                        .iter()
+                        .map(|a| json!({"actionType": a, "actionScopes": ["NODE"]}))
+                        .collect();
+                    let factsheet = json!({
+                        "headerId": 0, "timestamp": "2026-12-17T08:00:00Z", "version": "2.0.0",
+                        "manufacturer": self.0.vehicle.manufacturer, "serialNumber": self.0.vehicle.serial_number,
+                        "protocolFeatures": {"optionalParameters": [], "agvActions": agv_actions},
+                    });
+                    self.inject(
+                        &self.0.vehicle.topic("factsheet"),
+                        factsheet.to_string().as_bytes(),
+                    );
+                }
             }
             other => {
                 return Err(LinkError(format!(
@@ -175,5 +224,9 @@ impl VehicleLink for FakeVehicle {
 
     fn subscribe(&self) -> broadcast::Receiver<Inbound> {
         self.0.inbound.subscribe()
+    }
+
+    fn connected(&self) -> watch::Receiver<bool> {
+        self.0.link_up.subscribe()
     }
 }

@@ -191,8 +191,17 @@ impl Fleet {
     }
 
     /// Every order and instant action published so far, as the observer recorded it
-    /// (`{"topic", "valid", "error"?, "message"}`).
+    /// (`{"topic", "at", "valid", "error"?, "message"}`).
     pub fn published(&self) -> Vec<Value> {
+        self.heard()
+            .into_iter()
+            .filter(|v| v.get("message").is_some())
+            .collect()
+    }
+
+    /// Every message the observer heard so far: [`Fleet::published`]'s, and the vehicles' state
+    /// and connection messages (`{"topic", "at", "vehicle": {orderId, driving, nodes, actions}}`).
+    pub fn heard(&self) -> Vec<Value> {
         self.observer
             .log_text()
             .lines()
