@@ -611,7 +611,7 @@ async fn list_newest_requests(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<
     let page = ledger
         .get_by_partial_key_page(REQUEST_NEWEST_FIRST, &[], size, a.text(1, "bookmark")?)
         .await?;
-    let mut list = ListPage::new(Vec::new(), page.bookmark);
+    let mut list = Page::new(Vec::new(), page.bookmark);
     for (_, id) in &page.entries {
         let id = String::from_utf8_lossy(id);
         list.push(&id, load_request(ledger, &id).await);

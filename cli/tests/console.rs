@@ -154,7 +154,7 @@ async fn a_request_no_answer_could_plan_shows_failed_with_why() {
     let report = json!({"requestId": id, "intentHash": request["intentHash"], "answers": answers, "matrix": matrix, "winner": null});
     net.commit_report(&id, &report.to_string()).await;
 
-    let rows = model::intents(&net.ledger(user())).await.unwrap();
+    let rows = model::intents(&net.ledger(user()), "").await.unwrap().rows;
     let row = rows.iter().find(|r| r.request.id == id).unwrap();
     assert_eq!(row.status, IntentStatus::Request(RequestStatus::Failed));
     assert_eq!(row.status.as_str(), "FAILED");

@@ -243,14 +243,25 @@ impl Pipeline {
     pub async fn register_providers(net: &LiveNetwork) {
         let _settings = crate::exclusive().await;
         let oracle_admin = net.client("oracle", "admin").await;
-        crate::submit_settled(
-            &oracle_admin,
-            "oracle",
-            skillchain_api::oracle::SET_ORACLE_MODE,
-            &["report", "", "", ""],
+        // Only when it is not report mode already: every SubmitIntent reads the mode, so a write
+        // of it fails the SubmitIntents of its block (MVCC), and a peer CLI user does not retry.
+        let committee: skillchain_api::committee::CommitteeView = serde_json::from_slice(
+            &oracle_admin
+                .evaluate("oracle", skillchain_api::oracle::GET_COMMITTEE, &[])
+                .await
+                .unwrap(),
         )
-        .await
         .unwrap();
+        if committee.settings.mode != skillchain_api::committee::OracleMode::Report {
+            crate::submit_settled(
+                &oracle_admin,
+                "oracle",
+                skillchain_api::oracle::SET_ORACLE_MODE,
+                &["report", "", "", ""],
+            )
+            .await
+            .unwrap();
+        }
         for (provider, model, _) in PROVIDERS {
             crate::submit_settled(
                 &oracle_admin,
