@@ -462,8 +462,13 @@ pub async fn reputation(ledger: &dyn Ledger) -> Result<ReputationHistory, Consol
         .into_iter()
         .filter(|r| r.status == RequestStatus::Planned)
     {
-        let shown: RequestWithReport =
-            ask(ledger, Chaincode::Oracle, oracle::GET_REQUEST, &[&request.id]).await?;
+        let shown: RequestWithReport = ask(
+            ledger,
+            Chaincode::Oracle,
+            oracle::GET_REQUEST,
+            &[&request.id],
+        )
+        .await?;
         let Some(stored) = shown.report else { continue };
         let round = &stored.verified;
         initial = round.initial_reputation.as_f64();
