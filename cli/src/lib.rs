@@ -7,9 +7,11 @@
 pub mod commands;
 pub mod console;
 pub mod fabric;
+pub mod fleet;
 pub mod follow;
 pub mod ledger;
 pub mod live;
+#[cfg(feature = "memory")]
 pub mod memory;
 mod render;
 mod views;

@@ -12,7 +12,16 @@
 //!   left (→ `CompleteTask` with what the vehicle reported), or an action is FAILED or the vehicle
 //!   refuses the order (→ `FailTask` with `actionStatus`, `resultDescription` and the errors).
 //! - The vehicle's connection going CONNECTIONBROKEN or OFFLINE (its MQTT last will) fails the
-//!   step if it is not ONLINE again within `reconnect_grace`.
+//!   step if it is not ONLINE again within `reconnect_grace` of the DApp's own link being up
+//!   ([`online_again`]): a broker going down sends every vehicle's last will and takes the DApp's
+//!   link with it, and they all come back together. A state heard after the last will counts as
+//!   ONLINE (a vehicle on vda-5050-lib publishes ONLINE only when it starts, so after a broker
+//!   restart its states are the only sign), and the vehicle is asked for one while waiting.
+//! - At start-up ([`Vda5050::check_factsheet`]) the vehicle is asked for its factsheet
+//!   (`factsheetRequest`), and a vehicle that lacks the action of a skill its robot type is
+//!   registered with is refused, naming the skills.
+//! - While it follows an order, a vehicle silent for [`STATE_SILENCE`] is asked for its state
+//!   again: a state lost while the broker or the link was down is not waited for forever.
 //! - Messages from the field are parsed defensively ([`hear`]): another topic, oversized,
 //!   malformed, another vehicle's header → ignored with a log line; so is, once the vehicle has
 //!   been on an order of this DApp, a state about an orderId it never sent; and no state about
@@ -20,15 +29,15 @@
 
 use crate::executor::{Executor, Step};
 use crate::journal::Outcome;
-use crate::vda5050::link::{Inbound, VehicleLink};
+use crate::vda5050::link::{Inbound, MqttConfig, MqttLink, VehicleLink};
 use crate::vda5050::messages::{
     hear, Action, ActionParameter, ActionState, ActionStatus, BlockingType, ConnectionState, Edge,
-    Header, Heard, InstantActions, Node, NodePosition, Order, State, VehicleId,
+    Factsheet, Header, Heard, InstantActions, Node, NodePosition, Order, State, VehicleId,
 };
 use async_trait::async_trait;
 use serde_json::json;
-use skillchain_chaincode::planner::MAX_REASON_BYTES;
-use skillchain_plan::{parse_plan, Catalog, Conditions, SiteMap, SiteNode, Target};
+use skillchain_api::planner::MAX_REASON_BYTES;
+use skillchain_plan::{parse_plan, Catalog, Conditions, RobotType, SiteMap, SiteNode, Target};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -36,6 +45,10 @@ use tokio::sync::{broadcast, watch};
 
 /// How long the vehicle has to answer a `stateRequest`.
 const STATE_WAIT: Duration = Duration::from_secs(10);
+/// How long the vehicle has to send its factsheet at start-up (it may still be connecting).
+const FACTSHEET_WAIT: Duration = Duration::from_secs(30);
+/// How long a vehicle on an order may stay silent before it is asked for its state again.
+pub const STATE_SILENCE: Duration = Duration::from_secs(3);
 
 /// What the DApp knows of its vehicle, from the messages it accepted.
 #[derive(Debug, Clone, Default)]
@@ -44,6 +57,26 @@ pub struct View {
     /// How many states were accepted so far (a fresh one is a higher count).
     pub states_heard: u64,
     pub connection: Option<ConnectionState>,
+    pub factsheet: Option<Arc<Factsheet>>,
+    /// Whether the DApp's own link to the broker is up.
+    pub link_up: bool,
+}
+
+/// Whether the vehicle is ONLINE again within `grace` of the DApp's own link being up; the
+/// grace starts again each time the link comes back (module docs).
+pub async fn online_again(view: &mut watch::Receiver<View>, grace: Duration) -> bool {
+    loop {
+        if view.wait_for(|v| v.link_up).await.is_err() {
+            return false;
+        }
+        let online_or_down =
+            view.wait_for(|v| v.connection == Some(ConnectionState::Online) || !v.link_up);
+        match tokio::time::timeout(grace, online_or_down).await {
+            Ok(Ok(v)) if v.link_up => return true,
+            Ok(Ok(_)) => continue,
+            _ => return false,
+        }
+    }
 }
 
 /// Where the vehicle's current state stands for one order.
@@ -123,6 +156,21 @@ pub fn judge(order: &Order, state: &State) -> Progress {
     Progress::Finished(finished)
 }
 
+/// The skills of `robot_type` whose node action (as the site map gives it) `factsheet` does not
+/// list, each as `Skill (actionType …)`.
+pub fn lacking(site: &SiteMap, robot_type: &RobotType, factsheet: &Factsheet) -> Vec<String> {
+    robot_type
+        .skills
+        .iter()
+        .filter_map(|skill| {
+            let step = skillchain_plan::Step::new(robot_type.name.clone(), skill.name.clone());
+            let action_type = site.action(&step)?.action_type.as_deref()?;
+            (!factsheet.can(action_type))
+                .then(|| format!("{} (actionType {action_type})", skill.name))
+        })
+        .collect()
+}
+
 /// The start of `text`, at most `limit` bytes, cut at a character boundary.
 fn first_bytes(text: &str, limit: usize) -> &str {
     let mut end = text.len().min(limit);
@@ -168,12 +216,23 @@ impl Vda5050 {
         };
         let (tx, view) = watch::channel(View::default());
         let orders = Arc::new(Orders::default());
+        let tx = Arc::new(tx);
         tokio::spawn(listen(
             link.subscribe(),
             vehicle.clone(),
             orders.clone(),
-            tx,
+            tx.clone(),
         ));
+        let mut connected = link.connected();
+        tokio::spawn(async move {
+            loop {
+                let up = *connected.borrow_and_update();
+                tx.send_modify(|v| v.link_up = up);
+                if connected.changed().await.is_err() {
+                    return;
+                }
+            }
+        });
         Ok(Vda5050 {
             link,
             vehicle,
@@ -187,6 +246,39 @@ impl Vda5050 {
             instant_header_ids: AtomicU32::new(0),
             reconnect_grace,
         })
+    }
+
+    /// The executor of `robot_id` as a catalog file (`catalog_json`, with a `siteMap` naming
+    /// the vehicle) describes it, talking to the vehicle through the broker `mqtt` names.
+    pub fn over_mqtt(
+        catalog_json: &str,
+        robot_id: &str,
+        mqtt: &MqttConfig,
+        reconnect_grace: Duration,
+    ) -> Result<Self, String> {
+        let catalog = Catalog::from_json(catalog_json).map_err(|e| e.to_string())?;
+        let conditions =
+            Conditions::from_catalog_json(catalog_json, &catalog).map_err(|e| e.to_string())?;
+        let site = SiteMap::from_catalog_json(catalog_json, &catalog, &conditions)
+            .map_err(|e| e.to_string())?
+            .ok_or("the catalog has no siteMap section")?;
+        let v = site
+            .vehicles
+            .get(robot_id)
+            .ok_or_else(|| format!("robot {robot_id} has no vehicle in the catalog's site map"))?;
+        let vehicle = VehicleId {
+            manufacturer: v.manufacturer.clone(),
+            serial_number: v.serial_number.clone(),
+        };
+        let link = MqttLink::connect(mqtt, vehicle)?;
+        Vda5050::new(
+            Arc::new(link),
+            robot_id,
+            catalog,
+            conditions,
+            site,
+            reconnect_grace,
+        )
     }
 
     /// The vehicle's connection as last heard, changing as it changes.
@@ -294,15 +386,13 @@ impl Vda5050 {
         }
     }
 
-    /// Asks for the vehicle's state and waits for a fresh one.
-    async fn fresh_state(&self) -> Result<Arc<State>, String> {
-        let mut view = self.view.clone();
-        let before = view.borrow_and_update().states_heard;
+    /// Publishes the instant action `action_type` (`stateRequest`, `factsheetRequest`).
+    async fn request(&self, action_type: &str) -> Result<(), String> {
         let request = InstantActions::new(
             self.header(&self.instant_header_ids),
             vec![Action {
-                action_type: "stateRequest".into(),
-                action_id: format!("skillchain-state-{}", crate::journal::now_ms()),
+                action_type: action_type.into(),
+                action_id: format!("skillchain-{action_type}-{}", crate::journal::now_ms()),
                 blocking_type: BlockingType::None,
                 action_parameters: Vec::new(),
             }],
@@ -311,7 +401,99 @@ impl Vda5050 {
         self.link
             .publish("instantActions", payload)
             .await
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| e.to_string())
+    }
+
+    /// Asks the vehicle for its factsheet and refuses a vehicle that cannot do a skill its
+    /// robot type is registered with (module docs).
+    pub async fn check_factsheet(&self) -> Result<(), String> {
+        let who = format!(
+            "{}/{}",
+            self.vehicle.manufacturer, self.vehicle.serial_number
+        );
+        let robot_type = self
+            .catalog
+            .robot_types
+            .iter()
+            .find(|t| t.instances.contains(&self.robot_id))
+            .ok_or_else(|| {
+                format!(
+                    "robot {} is no instance of a robot type of the catalog",
+                    self.robot_id
+                )
+            })?;
+        let mut view = self.view.clone();
+        let started = Instant::now();
+        // Asked again now and then: a vehicle still connecting does not hear the first request.
+        let factsheet = loop {
+            self.request("factsheetRequest").await?;
+            match tokio::time::timeout(STATE_SILENCE, view.wait_for(|v| v.factsheet.is_some())).await {
+                Ok(Ok(v)) => break v.factsheet.clone().expect("waited for it"),
+                Ok(Err(_)) => return Err("the vehicle link closed".into()),
+                Err(_) if started.elapsed() >= FACTSHEET_WAIT => {
+                    return Err(format!(
+                        "vehicle {who} sent no factsheet within {} s of asking (factsheetRequest); SkillChain cannot tell whether it can do {}'s skills",
+                        FACTSHEET_WAIT.as_secs(),
+                        robot_type.name
+                    ))
+                }
+                Err(_) => {}
+            }
+        };
+        let missing = lacking(&self.site, robot_type, &factsheet);
+        if missing.is_empty() {
+            tracing::info!(vehicle = %who, "the vehicle's factsheet lists the actions of every skill of {}", robot_type.name);
+            Ok(())
+        } else {
+            Err(format!(
+                "vehicle {who}'s factsheet lacks the actions of skills {} is registered with: {}; give the vehicle those actions or take the skills out of the catalog",
+                robot_type.name,
+                missing.join(", ")
+            ))
+        }
+    }
+
+    /// When `current` says the vehicle's connection broke: whether it is back within the grace
+    /// (asked for its state meanwhile: a vehicle back on a restarted broker says so by its states,
+    /// as vda-5050-lib publishes ONLINE only when it starts), or why order `order_id` is lost.
+    /// False when the connection was not broken.
+    async fn back(
+        &self,
+        view: &mut watch::Receiver<View>,
+        current: &View,
+        order_id: &str,
+    ) -> Result<bool, String> {
+        let Some(broken @ (ConnectionState::Connectionbroken | ConnectionState::Offline)) =
+            current.connection
+        else {
+            return Ok(false);
+        };
+        let asking = async {
+            loop {
+                tokio::time::sleep(Duration::from_millis(500)).await;
+                let _ = self.request("stateRequest").await;
+            }
+        };
+        let back = tokio::select! {
+            back = online_again(view, self.reconnect_grace) => back,
+            _ = asking => unreachable!("asking never ends"),
+        };
+        if back {
+            Ok(true)
+        } else {
+            Err(format!(
+                "the vehicle's connection is {} (its MQTT last will) and was not ONLINE again within {} ms; order {order_id} is lost with it",
+                broken.as_str(),
+                self.reconnect_grace.as_millis()
+            ))
+        }
+    }
+
+    /// Asks for the vehicle's state and waits for a fresh one.
+    async fn fresh_state(&self) -> Result<Arc<State>, String> {
+        let mut view = self.view.clone();
+        let before = view.borrow_and_update().states_heard;
+        self.request("stateRequest").await?;
         let fresh =
             tokio::time::timeout(STATE_WAIT, view.wait_for(|v| v.states_heard > before)).await;
         match fresh {
@@ -338,6 +520,8 @@ impl Vda5050 {
             .lock()
             .expect("not poisoned")
             .insert(order_id.clone());
+        let now = self.view.borrow().clone();
+        self.back(&mut self.view.clone(), &now, &order_id).await?;
         let state = self.fresh_state().await?;
         let mut order = self.order(&order_id, step, &state.last_node_id, target);
         let sent = if state.order_id == order_id {
@@ -368,22 +552,7 @@ impl Vda5050 {
         let mut view = self.view.clone();
         loop {
             let current = view.borrow_and_update().clone();
-            if matches!(
-                current.connection,
-                Some(ConnectionState::Connectionbroken | ConnectionState::Offline)
-            ) {
-                let back = tokio::time::timeout(
-                    self.reconnect_grace,
-                    view.wait_for(|v| v.connection == Some(ConnectionState::Online)),
-                )
-                .await;
-                if !matches!(back, Ok(Ok(_))) {
-                    return Err(format!(
-                        "the vehicle's connection is {} (its MQTT last will) and was not ONLINE again within {} ms; order {order_id} is lost with it",
-                        current.connection.expect("matched").as_str(),
-                        self.reconnect_grace.as_millis()
-                    ));
-                }
+            if self.back(&mut view, &current, &order_id).await? {
                 continue;
             }
             if let Some(state) = &current.state {
@@ -412,8 +581,18 @@ impl Vda5050 {
                     }
                 }
             }
-            if view.changed().await.is_err() {
-                return Err("the vehicle link closed".into());
+            match tokio::time::timeout(STATE_SILENCE, view.changed()).await {
+                Ok(Ok(())) => {}
+                Ok(Err(_)) => return Err("the vehicle link closed".into()),
+                Err(_) => {
+                    tracing::info!(
+                        order_id,
+                        "the vehicle has been silent; asking for its state"
+                    );
+                    if let Err(e) = self.request("stateRequest").await {
+                        tracing::warn!(error = %e, "cannot ask the vehicle for its state");
+                    }
+                }
             }
         }
     }
@@ -456,7 +635,7 @@ async fn listen(
     mut inbound: broadcast::Receiver<Inbound>,
     vehicle: VehicleId,
     orders: Arc<Orders>,
-    view: watch::Sender<View>,
+    view: Arc<watch::Sender<View>>,
 ) {
     loop {
         let message = match inbound.recv().await {
@@ -477,7 +656,15 @@ async fn listen(
             Ok(Heard::State(state)) => view.send_modify(|v| {
                 v.state = Some(Arc::from(state));
                 v.states_heard += 1;
+                // A vehicle that sends its state is connected, whatever its last will said.
+                if v.connection.is_some_and(|c| c != ConnectionState::Online) {
+                    tracing::info!(
+                        "the vehicle sends its state again after its last will; it is back"
+                    );
+                    v.connection = Some(ConnectionState::Online);
+                }
             }),
+            Ok(Heard::Factsheet(f)) => view.send_modify(|v| v.factsheet = Some(Arc::from(f))),
             Ok(Heard::Connection(c)) => {
                 tracing::info!(connection = ?c, "vehicle connection");
                 view.send_modify(|v| v.connection = Some(c))
@@ -493,7 +680,7 @@ async fn listen(
 mod tests {
     use super::*;
     use crate::vda5050::fake::FakeVehicle;
-    use skillchain_chaincode::time::Timestamp;
+    use skillchain_api::time::Timestamp;
     use skillchain_plan::catalog::SKILLCHAIN_RTD_CATALOG_JSON;
     use std::time::SystemTime;
 
@@ -697,6 +884,67 @@ mod tests {
             run(&vulcan, &again).await,
             Outcome::Completed { .. }
         ));
+        // The broker went down (every last will sent, the DApp's own link lost): the grace
+        // starts once the link is back, however long the broker took.
+        fake.link(false);
+        fake.connection("CONNECTIONBROKEN");
+        view.wait_for(|v| !v.link_up && v.connection == Some(ConnectionState::Connectionbroken))
+            .await
+            .unwrap();
+        let restarted = fake.clone();
+        tokio::spawn(async move {
+            tokio::time::sleep(Duration::from_millis(400)).await;
+            restarted.link(true);
+            tokio::time::sleep(Duration::from_millis(50)).await;
+            restarted.connection("ONLINE");
+        });
+        again.attempt = 3;
+        assert!(matches!(
+            run(&vulcan, &again).await,
+            Outcome::Completed { .. }
+        ));
+    }
+
+    #[tokio::test]
+    async fn a_vehicle_whose_factsheet_lacks_a_skills_action_is_refused_naming_it() {
+        let fake = FakeVehicle::new(vehicle("vulcan-1"), "vulcan-station", &[]);
+        let vulcan = executor("vulcan-1", &fake);
+        fake.offers(&["Join", "Cut", "noop"]);
+        let refused = vulcan.check_factsheet().await.unwrap_err();
+        assert!(
+            refused.starts_with("vehicle SkillChain/vulcan-1's factsheet lacks the actions of skills Vulcan is registered with: Paint (actionType Paint)"),
+            "{refused}"
+        );
+        let fake = FakeVehicle::new(vehicle("vulcan-1"), "vulcan-station", &[]);
+        let vulcan = executor("vulcan-1", &fake);
+        fake.offers(&["Join", "Cut", "Paint"]);
+        assert_eq!(vulcan.check_factsheet().await, Ok(()));
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn a_vehicle_silent_on_an_order_is_asked_for_its_state_again() {
+        let fake = FakeVehicle::new(vehicle("atlas-1"), "pickup", &[]);
+        let atlas = executor("atlas-1", &fake);
+        // The vehicle finished the order while its states were lost (a broker restart, say).
+        fake.update(|s| {
+            s["orderId"] = json!("r1:1:1");
+            s["nodeStates"] = json!([{"nodeId": "pickup", "sequenceId": 0, "released": true}]);
+            s["actionStates"] = json!([{"actionId": "r1:1:1:pick", "actionType": "pick", "actionStatus": "RUNNING"}]);
+        });
+        let lost = fake.clone();
+        tokio::spawn(async move {
+            tokio::time::sleep(Duration::from_millis(300)).await;
+            lost.quietly(|s| {
+                s["nodeStates"] = json!([]);
+                s["actionStates"] = json!([{"actionId": "r1:1:1:pick", "actionType": "pick", "actionStatus": "FINISHED"}]);
+            });
+        });
+        let mut resumed = step(1, "Atlas", "Grasp");
+        resumed.resumed = true;
+        let outcome = tokio::time::timeout(STATE_SILENCE * 3, atlas.execute(&resumed))
+            .await
+            .expect("asked again and heard it finished");
+        assert!(matches!(outcome, Outcome::Completed { .. }), "{outcome:?}");
     }
 
     #[test]

@@ -8,7 +8,7 @@ use rumqttc::{AsyncClient, Event, MqttOptions, Packet, QoS, TlsConfiguration, Tr
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
-use tokio::sync::broadcast;
+use tokio::sync::{broadcast, watch};
 
 /// A message heard from the broker, raw (see `messages::hear`).
 #[derive(Debug, Clone)]
@@ -27,6 +27,8 @@ pub trait VehicleLink: Send + Sync {
     async fn publish(&self, topic: &str, payload: Vec<u8>) -> Result<(), LinkError>;
     /// Everything heard from now on.
     fn subscribe(&self) -> broadcast::Receiver<Inbound>;
+    /// Whether this side's own connection to the broker is up, changing as it changes.
+    fn connected(&self) -> watch::Receiver<bool>;
 }
 
 /// Where the broker is: `mqtt://HOST[:PORT]` (1883) or `mqtts://HOST[:PORT]` (8883, TLS).
@@ -86,6 +88,7 @@ pub struct MqttLink {
     client: AsyncClient,
     vehicle: VehicleId,
     inbound: broadcast::Sender<Inbound>,
+    connected: watch::Receiver<bool>,
 }
 
 fn tls(ca: &Path) -> Result<TlsConfiguration, String> {
@@ -124,16 +127,19 @@ impl MqttLink {
         }
         let (client, mut events) = AsyncClient::new(options, 64);
         let (inbound, _) = broadcast::channel(256);
+        let (up, connected) = watch::channel(false);
         let link = MqttLink {
             client: client.clone(),
             vehicle: vehicle.clone(),
             inbound: inbound.clone(),
+            connected,
         };
         tokio::spawn(async move {
             let mut down_since: Option<std::time::Instant> = None;
             loop {
                 match events.poll().await {
                     Ok(Event::Incoming(Packet::ConnAck(_))) => {
+                        up.send_replace(true);
                         tracing::info!(
                             broker_down_ms =
                                 down_since.take().map(|t| t.elapsed().as_millis() as u64),
@@ -155,6 +161,7 @@ impl MqttLink {
                     }
                     Ok(_) => {}
                     Err(e) => {
+                        up.send_replace(false);
                         if down_since.is_none() {
                             tracing::warn!(error = %e, "MQTT connection lost; reconnecting");
                             down_since = Some(std::time::Instant::now());
@@ -179,6 +186,10 @@ impl VehicleLink for MqttLink {
 
     fn subscribe(&self) -> broadcast::Receiver<Inbound> {
         self.inbound.subscribe()
+    }
+
+    fn connected(&self) -> watch::Receiver<bool> {
+        self.connected.clone()
     }
 }
 

@@ -5,9 +5,10 @@
 //! changes this DApp sees are acted on: a vehicle first heard ONLINE changes nothing, so a robot
 //! the fleet admin took out of service stays out until something breaks and heals.
 
-use crate::vda5050::executor::View;
+use crate::vda5050::executor::{online_again, View};
 use crate::vda5050::messages::ConnectionState;
 use async_trait::async_trait;
+use skillchain_api::planner;
 use skillchain_client::{FabricClient, SubmitError};
 use std::time::Duration;
 use tokio::sync::watch;
@@ -42,7 +43,7 @@ impl Availability for FabricAvailability {
         self.client
             .submit(
                 &self.planner,
-                "SetRobotAvailability",
+                planner::SET_ROBOT_AVAILABILITY,
                 &[robot_id, available],
             )
             .await
@@ -60,17 +61,29 @@ pub fn called_for(connection: Option<ConnectionState>, asked: Option<Service>) -
     (asked != Some(wanted)).then_some(wanted)
 }
 
-/// Follows the vehicle's connection until `shutdown`, asking the ledger for each change.
+/// Follows the vehicle's connection until `shutdown`, asking the ledger for each change; a
+/// vehicle ONLINE again within `grace` of the DApp's own link being up (a broker restart) is
+/// never taken out.
 pub async fn follow_connection(
     mut view: watch::Receiver<View>,
     ledger: &dyn Availability,
     robot_id: &str,
+    grace: Duration,
     mut shutdown: watch::Receiver<bool>,
 ) {
     let mut asked = None;
     loop {
         let connection = view.borrow_and_update().connection;
         if let Some(wanted) = called_for(connection, asked) {
+            if wanted == Service::Out {
+                let healed = tokio::select! {
+                    healed = online_again(&mut view, grace) => healed,
+                    _ = shutdown.wait_for(|s| *s) => return,
+                };
+                if healed {
+                    continue;
+                }
+            }
             let mut backoff = Duration::from_millis(200);
             for attempt in 1..=5 {
                 match ledger.set(robot_id, wanted).await {

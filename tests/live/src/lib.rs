@@ -171,6 +171,28 @@ impl LiveNetwork {
         assert!(status.success(), "network.sh {args:?} failed ({status})");
     }
 
+    /// Each org's host when the network runs on hosts (`network.sh up --hosts` writes
+    /// `org-hosts`); empty on loopback.
+    fn org_hosts(&self) -> BTreeMap<String, String> {
+        let text = std::fs::read_to_string(self.dir.join("org-hosts")).unwrap_or_default();
+        text.lines()
+            .filter(|l| !l.starts_with('#'))
+            .filter_map(|l| l.split_once(' '))
+            .map(|(org, host)| (org.to_string(), host.trim().to_string()))
+            .collect()
+    }
+
+    /// The host (network namespace) `org`'s programs run on, when the network runs on hosts.
+    pub fn host_of(&self, org: &str) -> Option<String> {
+        self.org_hosts().remove(org)
+    }
+
+    /// `program` as a command that runs on `org`'s host (`ip netns exec HOST`, which execs it:
+    /// the child's pid is the program's), or here on loopback.
+    pub fn command_on(&self, org: &str, program: &Path) -> std::process::Command {
+        command_on(self.host_of(org).as_deref(), program)
+    }
+
     /// The log of node `name` (as topology.conf names it).
     pub fn log(&self, name: &str) -> String {
         let path = self.dir.join("logs").join(format!("{name}.log"));
@@ -187,7 +209,7 @@ impl Reporter {
     /// Request `id` as the reporter's peer has it. A transaction that committed on the
     /// submitter's peer reaches the other peer's ledger a moment later (each peer commits each
     /// block on its own), so a request just submitted elsewhere is waited for, up to 10 s.
-    async fn request(&self, id: &str) -> skillchain_chaincode::oracle::Request {
+    async fn request(&self, id: &str) -> skillchain_api::oracle::Request {
         let mut last = None;
         for _ in 0..100 {
             match self.ledger.request(id).await {
@@ -302,6 +324,18 @@ pub fn free_port() -> u16 {
         .port()
 }
 
+/// `program` on `host` (a network namespace of `network.sh up --hosts`), or here.
+pub fn command_on(host: Option<&str>, program: &Path) -> std::process::Command {
+    match host {
+        Some(host) => {
+            let mut command = std::process::Command::new("ip");
+            command.args(["netns", "exec", host]).arg(program);
+            command
+        }
+        None => std::process::Command::new(program),
+    }
+}
+
 /// A child process the test started; stopped by its PID (SIGTERM, then SIGKILL after `grace`)
 /// when [`Service::stop`] is called or the value is dropped.
 pub struct Service {
@@ -313,13 +347,19 @@ pub struct Service {
 impl Service {
     /// Starts `program args`, its output appended to `log`.
     pub fn start(name: &str, program: &Path, args: &[&str], log: &Path) -> Service {
+        let mut command = std::process::Command::new(program);
+        command.args(args);
+        Service::spawn(name, command, log)
+    }
+
+    /// Starts `command`, its output appended to `log`.
+    pub fn spawn(name: &str, mut command: std::process::Command, log: &Path) -> Service {
         let out = std::fs::File::create(log).expect("a log file");
-        let child = std::process::Command::new(program)
-            .args(args)
+        let child = command
             .stdout(out.try_clone().unwrap())
             .stderr(out)
             .spawn()
-            .unwrap_or_else(|e| panic!("cannot start {name} ({}): {e}", program.display()));
+            .unwrap_or_else(|e| panic!("cannot start {name} ({command:?}): {e}"));
         Service {
             name: name.into(),
             child,
@@ -331,7 +371,34 @@ impl Service {
         self.child.id()
     }
 
-    /// Waits until it accepts connections on `port`, or panics with its log.
+    /// Waits until it accepts connections on loopback `port` of `host` (a network namespace of
+    /// `network.sh up --hosts`, asked with bash's /dev/tcp inside it), or of this process.
+    pub async fn wait_listening_in(&mut self, host: Option<&str>, port: u16) {
+        let Some(host) = host else {
+            return self.wait_listening(port).await;
+        };
+        for _ in 0..300 {
+            let probe = std::process::Command::new("ip")
+                .args(["netns", "exec", host, "bash", "-c"])
+                .arg(format!("exec 3<>/dev/tcp/127.0.0.1/{port}"))
+                .stderr(std::process::Stdio::null())
+                .status();
+            if probe.is_ok_and(|s| s.success()) {
+                return;
+            }
+            if let Some(status) = self.child.try_wait().unwrap() {
+                panic!("{} exited ({status}): {}", self.name, self.log_text());
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        panic!(
+            "{} does not listen on {port} of {host}: {}",
+            self.name,
+            self.log_text()
+        );
+    }
+
+    /// Waits until it accepts connections on loopback `port`, or panics with its log.
     pub async fn wait_listening(&mut self, port: u16) {
         for _ in 0..300 {
             if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
@@ -353,6 +420,20 @@ impl Service {
         std::fs::read_to_string(&self.log).unwrap_or_default()
     }
 
+    /// Its exit status once it has exited, waiting at most `limit`; None if it still runs.
+    pub fn exited(&mut self, limit: Duration) -> Option<std::process::ExitStatus> {
+        let started = std::time::Instant::now();
+        loop {
+            if let Some(status) = self.child.try_wait().ok().flatten() {
+                return Some(status);
+            }
+            if started.elapsed() > limit {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
     /// kill -9.
     pub fn kill(&mut self) {
         let _ = self.child.kill();
@@ -361,18 +442,14 @@ impl Service {
 
     /// SIGTERM, then SIGKILL after `grace`; whether it stopped on SIGTERM.
     pub fn stop(&mut self, grace: Duration) -> bool {
-        if self.child.try_wait().ok().flatten().is_some() {
+        if self.exited(Duration::ZERO).is_some() {
             return true;
         }
         let _ = std::process::Command::new("kill")
             .args(["-TERM", &self.pid().to_string()])
             .status();
-        let started = std::time::Instant::now();
-        while started.elapsed() < grace {
-            if self.child.try_wait().ok().flatten().is_some() {
-                return true;
-            }
-            std::thread::sleep(Duration::from_millis(50));
+        if self.exited(grace).is_some() {
+            return true;
         }
         self.kill();
         false

@@ -1,8 +1,12 @@
 //! The pipeline's programs as processes on the live network: stand-in providers (three benign,
 //! one adversarial), the oracle daemon as oracle1, one robot DApp per robot, all stopped by PID.
+//! On hosts (`network.sh up --hosts`) each runs where its org would, in its host's network
+//! namespace: the daemons and the stand-ins they ask (which serve on loopback only) on the oracle
+//! org's host, the DApps on the fleet's.
 
-use crate::{binary, free_port, tasks_path, LiveNetwork, Service};
+use crate::{binary, command_on, free_port, tasks_path, LiveNetwork, Service};
 use serde_json::Value;
+use skillchain_api::planner;
 use skillchain_client::FabricClient;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -34,7 +38,7 @@ pub fn tasks(n: usize) -> Vec<(String, String)> {
 pub async fn reputations(client: &FabricClient) -> std::collections::BTreeMap<String, f64> {
     json(
         &client
-            .evaluate("oracle", "GetReputations", &[])
+            .evaluate("oracle", skillchain_api::oracle::GET_REPUTATIONS, &[])
             .await
             .unwrap(),
     )
@@ -52,9 +56,14 @@ pub async fn reputations(client: &FabricClient) -> std::collections::BTreeMap<St
 /// wrote what it read (a test beside it resetting the oracle mode, say).
 pub async fn submit(user: &FabricClient, intent: &str) -> String {
     let request = json(
-        &crate::submit_settled(user, "oracle", "SubmitIntent", &[intent])
-            .await
-            .unwrap(),
+        &crate::submit_settled(
+            user,
+            "oracle",
+            skillchain_api::oracle::SUBMIT_INTENT,
+            &[intent],
+        )
+        .await
+        .unwrap(),
     );
     request["id"].as_str().unwrap().to_string()
 }
@@ -64,7 +73,7 @@ pub async fn finished_job(client: &FabricClient, id: &str, limit: Duration, logs
     let started = Instant::now();
     loop {
         // GetJob refuses until the plan is committed.
-        if let Ok(bytes) = client.evaluate("planner", "GetJob", &[id]).await {
+        if let Ok(bytes) = client.evaluate("planner", planner::GET_JOB, &[id]).await {
             let job = json(&bytes);
             match job["status"].as_str() {
                 Some("COMPLETED") => return job,
@@ -73,7 +82,9 @@ pub async fn finished_job(client: &FabricClient, id: &str, limit: Duration, logs
             }
         }
         if started.elapsed() > limit {
-            let request = client.evaluate("oracle", "GetRequest", &[id]).await;
+            let request = client
+                .evaluate("oracle", skillchain_api::oracle::GET_REQUEST, &[id])
+                .await;
             panic!(
                 "job {id} not completed within {limit:?}; request: {:?}\n{logs}",
                 request.map(|b| String::from_utf8_lossy(&b).into_owned())
@@ -107,6 +118,8 @@ pub struct Pipeline {
     /// (oracle identity, its config file)
     configs: Vec<(String, std::path::PathBuf)>,
     daemon_runs: usize,
+    /// The oracle org's host, where the daemons run (on hosts).
+    oracle_host: Option<String>,
 }
 
 impl Pipeline {
@@ -125,6 +138,7 @@ impl Pipeline {
         let tasks_file = tasks_path();
         let mut stand_ins = Vec::new();
         let mut providers_toml = String::new();
+        let oracle_host = net.host_of("oracle");
         for (provider, model, persona) in PROVIDERS {
             let port = free_port();
             let listen = format!("127.0.0.1:{port}");
@@ -144,13 +158,14 @@ impl Pipeline {
                     args.extend(extra.iter().map(String::as_str));
                 }
             }
-            let mut s = Service::start(
+            let mut command = command_on(oracle_host.as_deref(), &binary("skillchain-oracle"));
+            command.args(&args);
+            let mut s = Service::spawn(
                 provider,
-                &binary("skillchain-oracle"),
-                &args,
+                command,
                 &dir.path().join(format!("{provider}.log")),
             );
-            s.wait_listening(port).await;
+            s.wait_listening_in(oracle_host.as_deref(), port).await;
             stand_ins.push(s);
             providers_toml += &format!(
                 "[[providers]]\nname = \"{provider}\"\nmodel = \"{model}\"\nbase_url = \"http://127.0.0.1:{port}/v1\"\ntimeout_ms = 5000\n\n"
@@ -184,6 +199,7 @@ impl Pipeline {
             daemons: Vec::new(),
             configs,
             daemon_runs: 0,
+            oracle_host,
         };
         for robot in ROBOTS {
             let mut args = setup.robot_args.clone();
@@ -211,10 +227,11 @@ impl Pipeline {
             "5s",
         ];
         args.extend(extra.iter().map(String::as_str));
-        Service::start(
+        let mut command = net.command_on("fleet", &binary("robot-dapp"));
+        command.args(args);
+        Service::spawn(
             robot,
-            &binary("robot-dapp"),
-            &args,
+            command,
             &self.dir.path().join(format!("{robot}.log")),
         )
     }
@@ -228,17 +245,18 @@ impl Pipeline {
         let oracle_admin = net.client("oracle", "admin").await;
         // Only when it is not report mode already: every SubmitIntent reads the mode, so a write
         // of it fails the SubmitIntents of its block (MVCC), and a peer CLI user does not retry.
-        let committee = json(
+        let committee: skillchain_api::committee::CommitteeView = serde_json::from_slice(
             &oracle_admin
-                .evaluate("oracle", "GetCommittee", &[])
+                .evaluate("oracle", skillchain_api::oracle::GET_COMMITTEE, &[])
                 .await
                 .unwrap(),
-        );
-        if committee["mode"] != "report" {
+        )
+        .unwrap();
+        if committee.settings.mode != skillchain_api::committee::OracleMode::Report {
             crate::submit_settled(
                 &oracle_admin,
                 "oracle",
-                "SetOracleMode",
+                skillchain_api::oracle::SET_ORACLE_MODE,
                 &["report", "", "", ""],
             )
             .await
@@ -248,7 +266,7 @@ impl Pipeline {
             crate::submit_settled(
                 &oracle_admin,
                 "oracle",
-                "RegisterOracle",
+                skillchain_api::oracle::REGISTER_ORACLE,
                 &["oracle1", provider, model],
             )
             .await
@@ -293,12 +311,9 @@ impl Pipeline {
             .dir
             .path()
             .join(format!("{oracle}.run{}.log", self.daemon_runs));
-        Service::start(
-            &format!("oracle daemon {oracle}"),
-            &binary("skillchain-oracle"),
-            &["run", "--config", config.to_str().unwrap()],
-            &log,
-        )
+        let mut command = command_on(self.oracle_host.as_deref(), &binary("skillchain-oracle"));
+        command.args(["run", "--config", config.to_str().unwrap()]);
+        Service::spawn(&format!("oracle daemon {oracle}"), command, &log)
     }
 
     /// The stand-in of `provider`.

@@ -101,11 +101,29 @@ async fn intents_are_driven_to_completion_by_virtual_vda5050_vehicles() {
         invalid.is_empty(),
         "published messages that break the 2.0 schemas: {invalid:?}"
     );
-    let orders = published
+    // Only this test's jobs (network.sh's own check leaves an intent that is run too).
+    let ours = |m: &&serde_json::Value| {
+        let order_id = m["message"]["orderId"].as_str().unwrap_or_default();
+        ids.iter().any(|id| order_id.starts_with(&format!("{id}:")))
+    };
+    let orders: Vec<&serde_json::Value> = published
         .iter()
         .filter(|m| m["topic"].as_str().unwrap().ends_with("/order"))
-        .count();
-    assert_eq!(orders, steps, "one order per step, none sent twice");
+        .filter(ours)
+        .collect();
+    let mut by_id = std::collections::BTreeMap::<&str, Vec<&serde_json::Value>>::new();
+    for o in &orders {
+        by_id
+            .entry(o["message"]["orderId"].as_str().unwrap())
+            .or_default()
+            .push(&o["message"]);
+    }
+    let twice: Vec<_> = by_id.iter().filter(|(_, sent)| sent.len() > 1).collect();
+    assert!(
+        twice.is_empty(),
+        "orders published more than once: {twice:?}"
+    );
+    assert_eq!(orders.len(), steps, "one order per step");
     let atlas1 = pipeline
         .robots
         .iter()
