@@ -747,6 +747,27 @@ async fn get_history_lists_every_committed_change() {
     .await;
 }
 
+/// Every page of list `function` (its arguments `args`, then the page size and the bookmark),
+/// each of at most `size` items it counts in `fetchedCount`: how many pages, and the ids in order.
+async fn every_page(n: &Net, function: &str, args: &[&str], size: usize) -> (usize, Vec<String>) {
+    let (size_text, mut seen, mut bookmark, mut pages) =
+        (size.to_string(), Vec::new(), String::new(), 0);
+    loop {
+        let mut full = args.to_vec();
+        full.extend([size_text.as_str(), bookmark.as_str()]);
+        let page = n.query("oracle", function, &full).await;
+        pages += 1;
+        let items = page["items"].as_array().unwrap();
+        assert!(items.len() <= size);
+        assert_eq!(page["fetchedCount"], items.len());
+        seen.extend(items.iter().map(|r| r["id"].as_str().unwrap().to_string()));
+        bookmark = page["bookmark"].as_str().unwrap().to_string();
+        if bookmark.is_empty() {
+            return (pages, seen);
+        }
+    }
+}
+
 #[tokio::test]
 async fn list_requests_pages_with_a_bookmark_and_filters_by_status() {
     let n = Net::fleet().await;
@@ -757,31 +778,7 @@ async fn list_requests_pages_with_a_bookmark_and_filters_by_status() {
     }
     let (planned, _) = n.planned(GT).await;
 
-    let mut seen = Vec::new();
-    let mut bookmark = String::new();
-    let mut pages = 0;
-    loop {
-        let page = n
-            .query("oracle", "ListRequests", &["PENDING", "2", &bookmark])
-            .await;
-        pages += 1;
-        assert!(page["items"].as_array().unwrap().len() <= 2);
-        assert_eq!(
-            page["fetchedCount"],
-            page["items"].as_array().unwrap().len()
-        );
-        seen.extend(
-            page["items"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|r| r["id"].as_str().unwrap().to_string()),
-        );
-        bookmark = page["bookmark"].as_str().unwrap().to_string();
-        if bookmark.is_empty() {
-            break;
-        }
-    }
+    let (pages, seen) = every_page(&n, "ListRequests", &["PENDING"], 2).await;
     assert_eq!(
         (pages, seen.clone()),
         (3, ids.clone()),
@@ -825,26 +822,7 @@ async fn list_newest_requests_pages_newest_first() {
     n.net.advance(1);
     let (planned, _) = n.planned(GT).await;
     ids.push(planned);
-    let mut seen = Vec::new();
-    let mut bookmark = String::new();
-    let mut pages = 0;
-    loop {
-        let page = n
-            .query("oracle", "ListNewestRequests", &["4", &bookmark])
-            .await;
-        pages += 1;
-        seen.extend(
-            page["items"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|r| r["id"].as_str().unwrap().to_string()),
-        );
-        bookmark = page["bookmark"].as_str().unwrap().to_string();
-        if bookmark.is_empty() {
-            break;
-        }
-    }
+    let (pages, seen) = every_page(&n, "ListNewestRequests", &[], 4).await;
     ids.reverse();
     assert_eq!((pages, seen), (2, ids), "newest first, each once");
     n.refused(
