@@ -169,6 +169,26 @@ async fn a_request_no_answer_could_plan_shows_failed_with_why() {
     assert!(page.contains("<th>failed</th>"), "{page}");
 }
 
+/// The `older` bookmark comes from the browser: any text there only selects what a list query
+/// shows (a page at most, never an error the console cannot render), and writes nothing.
+#[tokio::test]
+async fn a_made_up_bookmark_shows_at_most_a_page_and_writes_nothing() {
+    let net = Net::new().await;
+    let [done, ..] = four_requests(&net).await;
+    let base = console(&net, user()).await;
+    for bookmark in ["garbage", "%00request%00", "%FF%FE", &"x".repeat(5000)] {
+        let (status, page) = get(&format!("{base}/intents?older={bookmark}")).await;
+        assert!(
+            status == 200 || status == 404 || status == 400,
+            "{bookmark}: {status}"
+        );
+        assert!(!page.contains("panicked"), "{page}");
+    }
+    let rows = model::intents(&net.ledger(user()), "").await.unwrap().rows;
+    assert_eq!(rows.len(), 4, "a bookmark wrote or lost a request");
+    assert!(rows.iter().any(|r| r.request.id == done));
+}
+
 #[tokio::test]
 async fn an_intent_shows_every_answer_the_vote_the_job_and_its_transactions() {
     let net = Net::new().await;
