@@ -5,8 +5,13 @@
 # identities.conf; state (crypto, ledgers, logs, pid files) goes to $SKILLCHAIN_NETWORK_DIR
 # (default out/network in the clone). Binaries: fabric-network/install.sh.
 #
-#   network.sh up [--bft] [--hosts [--links toxiproxy]] [--batch-timeout DURATION] [--request-timeout SECONDS]
+#   network.sh up [--bft] [--hosts [--links toxiproxy]] [--oracle-mode committee|report]
+#                 [--batch-timeout DURATION] [--request-timeout SECONDS]
 #                                                      from nothing to a deployed channel
+#                                                      (--oracle-mode: committee, the default, has
+#                                                      no trusted aggregator: one oracle node per
+#                                                      provider; report is the paper's, one node
+#                                                      trusted to relay every answer)
 #                                                      (--hosts: each host of topology.conf a
 #                                                      network namespace, lib/hosts.sh; root;
 #                                                      --links toxiproxy: every link into a host
@@ -82,6 +87,16 @@ register_fleet() {
   sed 's/^/  /' "$(log_file fleet-registration)"
 }
 
+# The oracle mode requests are submitted under (SetOracleMode, as the oracle org's admin). In
+# committee mode the providers registered next (RegisterOracle) form each request's committee,
+# one provider per oracle node.
+set_oracle_mode() {
+  "$(cargo_bin skillchain)" oracle mode "$1" \
+    --connection "$(user_dir oracle admin)/connection.json" >>"$(log_file oracle-mode)" 2>&1 ||
+    { tail -n 5 "$(log_file oracle-mode)" >&2; fail "the oracle mode could not be set (log: $(log_file oracle-mode))"; }
+  sed 's/^/  /' "$(log_file oracle-mode)"
+}
+
 # Nothing of the state folder for anyone but its owner, whatever mode a tool gave a file.
 make_private() { chmod -R go-rwx "$NET"; }
 
@@ -98,15 +113,16 @@ stop_all() {
 }
 
 cmd_up() {
-  local batch_timeout=100ms mode=raft request_timeout=600 hosts=0 links=direct args=("$@")
+  local batch_timeout=100ms mode=raft request_timeout=600 hosts=0 links=direct oracle_mode=committee args=("$@")
   while [ $# -gt 0 ]; do
     case "$1" in
       --bft) mode=bft ;;
       --hosts) hosts=1 ;;
       --links) [ "${2:-}" = toxiproxy ] || fail "--links takes toxiproxy (the default: hosts linked directly)"; links=$2; shift ;;
+      --oracle-mode) case "${2:-}" in committee|report) oracle_mode=$2; shift ;; *) fail "--oracle-mode takes committee (the default) or report" ;; esac ;;
       --batch-timeout) [ $# -gt 1 ] || fail "--batch-timeout needs a duration (e.g. 100ms, 2s)"; batch_timeout=$2; shift ;;
       --request-timeout) [ $# -gt 1 ] || fail "--request-timeout needs whole seconds (e.g. 600)"; request_timeout=$2; shift ;;
-      *) fail "up: unknown option '$1' (--bft, --hosts, --links toxiproxy, --batch-timeout DURATION, --request-timeout SECONDS)" ;;
+      *) fail "up: unknown option '$1' (--bft, --hosts, --links toxiproxy, --oracle-mode committee|report, --batch-timeout DURATION, --request-timeout SECONDS)" ;;
     esac
     shift
   done
@@ -163,6 +179,8 @@ cmd_up() {
   wait_for_discovery $(nodes_of chaincode)
   phase "the paper's fleet"
   register_fleet
+  phase "the oracle: $oracle_mode mode"
+  set_oracle_mode "$oracle_mode"
   trap - EXIT
   phase "up: $(nodes_of orderer | wc -l) orderer(s) ($mode), $(nodes_of peer | tr '\n' ' ')on channel $CHANNEL; state in $NET"
   echo "  try: . fabric-network/env.sh users user1 && peer chaincode query -C $CHANNEL -n planner -c '{\"function\":\"GetCatalog\",\"Args\":[]}'"

@@ -19,10 +19,25 @@ pub const MAX_SALT_BYTES: usize = 256;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum OracleMode {
-    /// The paper's: one oracle node submits a report with every provider's answer.
+    /// The paper's: one oracle node (the demo's oracle1) asks every provider and writes every
+    /// answer in its report, so the channel trusts it to relay them unaltered (the contract
+    /// re-checks the aggregation, not the answers). The contract's default when no mode is set.
     #[default]
     Report,
+    /// No trusted aggregator: one oracle node per provider, each asking only its own and
+    /// committing to its answer before any is revealed; the contract aggregates.
+    /// `network.sh up` and the demo set it.
     Committee,
+}
+
+impl OracleMode {
+    /// The mode as `SetOracleMode` takes it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            OracleMode::Report => "report",
+            OracleMode::Committee => "committee",
+        }
+    }
 }
 
 /// What `SetOracleMode` stored (absent: report mode with the defaults).

@@ -145,6 +145,29 @@ fn nodes_of(providers: &BTreeMap<String, ProviderRecord>) -> Outcome<Vec<Committ
         .collect())
 }
 
+/// In committee mode a node serves one provider: `RegisterOracle(oracleId, provider)` is refused
+/// when `oracleId` already serves another provider (re-registering the same pair, or moving a
+/// provider to another node, is not).
+pub fn check_registration(
+    settings: &ModeSettings,
+    providers: &BTreeMap<String, ProviderRecord>,
+    oracle_id: &str,
+    provider: &str,
+) -> Outcome<()> {
+    if settings.mode != OracleMode::Committee {
+        return Ok(());
+    }
+    if let Some(other) = providers.values().find(|p| {
+        p.registration.oracle_id == oracle_id && p.registration.provider != provider
+    }) {
+        refuse!(
+            "oracle node {oracle_id} serves provider {} already, and in committee mode a node serves one provider: register {provider} for another node (e.g. an unused oracleN identity), or SetOracleMode report first",
+            other.registration.provider
+        );
+    }
+    Ok(())
+}
+
 fn seconds(text: &str, name: &str, default: u64) -> Outcome<u64> {
     let text = text.trim();
     if text.is_empty() {
@@ -178,7 +201,10 @@ pub async fn set_oracle_mode(
             ),
         },
     };
-    if mode == OracleMode::Committee {
+    // With no provider registered yet (a network just brought up), committee mode waits for
+    // the nodes: each RegisterOracle is then held to one provider per node, and SubmitIntent
+    // forms the committee of a request from those registered by then.
+    if mode == OracleMode::Committee && !providers.is_empty() {
         let nodes = nodes_of(providers)?;
         if let Some(q) = quorum.filter(|q| *q > nodes.len()) {
             refuse!(

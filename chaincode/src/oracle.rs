@@ -654,6 +654,12 @@ async fn register_oracle(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u
     if model.trim().is_empty() || model.len() > 256 || model.chars().any(char::is_control) {
         refuse!("the model {model:?} must be 1 to 256 bytes without control characters");
     }
+    committee::check_registration(
+        &committee::load_settings(ledger).await?,
+        &load_providers(ledger).await?,
+        oracle_id,
+        provider,
+    )?;
     let record = ProviderRecord {
         registration: ProviderRegistration {
             provider: provider.to_string(),

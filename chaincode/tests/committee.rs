@@ -296,6 +296,58 @@ async fn below_the_quorum_the_request_fails_with_the_reason() {
         .contains("only 2 of 4 committee nodes committed"));
 }
 
+/// `network.sh up` sets committee mode before any node is registered: the nodes registered
+/// afterwards form the committee, one provider each, and an intent before any is refused.
+#[tokio::test]
+async fn committee_mode_set_before_any_registration_takes_the_nodes_registered_after_it() {
+    let n = Net::empty();
+    n.ok(
+        "oracle",
+        &oracle_admin(),
+        "SetOracleMode",
+        &["committee", "", "", ""],
+    )
+    .await;
+    n.refused(
+        "oracle",
+        &user(),
+        "SubmitIntent",
+        &["paint the part"],
+        "no provider is registered; committee mode needs at least one (RegisterOracle)",
+    )
+    .await;
+    for (i, p) in PROVIDERS.iter().enumerate() {
+        n.ok(
+            "oracle",
+            &oracle_admin(),
+            "RegisterOracle",
+            &[&format!("oracle{}", i + 1), p, &model(p)],
+        )
+        .await;
+    }
+    // A second provider for a node is refused, saying what to do instead; the same pair again
+    // (a model update) is not.
+    n.refused(
+        "oracle",
+        &oracle_admin(),
+        "RegisterOracle",
+        &["oracle1", "gemini", &model("gemini")],
+        "oracle node oracle1 serves provider claude already, and in committee mode a node serves one provider: register gemini for another node",
+    )
+    .await;
+    n.ok(
+        "oracle",
+        &oracle_admin(),
+        "RegisterOracle",
+        &["oracle1", "claude", "anthropic/claude-opus-4"],
+    )
+    .await;
+    let id = n.intent("paint the part").await;
+    let request = n.request(&id).await;
+    assert_eq!(request["committee"]["quorum"], 3, "{request}");
+    assert_eq!(request["committee"]["nodes"].as_array().unwrap().len(), 4);
+}
+
 #[tokio::test]
 async fn committee_mode_is_set_by_the_oracle_admin_and_applies_to_later_requests() {
     let n = Net::fleet().await;

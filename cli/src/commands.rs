@@ -1,4 +1,4 @@
-//! The ledger commands of `skillchain` (`intent submit|show|list`, `robots`, `reputation`,
+//! The ledger commands of `skillchain` (`intent submit|show|list`, `robots`, `oracle`, `reputation`,
 //! `watch`) over any [`Ledger`]: the binary runs them on the Fabric Gateway, the tests on the
 //! in-memory channel with the real contracts. A chaincode's refusal becomes an error whose text
 //! is the chaincode's own message.
@@ -8,6 +8,7 @@ use crate::ledger::{CallError, Chaincode, Ledger, LedgerEvent};
 use crate::render;
 use crate::views::parse;
 use anyhow::{anyhow, bail, Context, Result};
+use skillchain_api::committee::{CommitteeView, OracleMode};
 use skillchain_api::events::EventFields;
 use skillchain_api::oracle::Request;
 use skillchain_api::oracle::{ReputationView, RequestWithReport};
@@ -242,6 +243,46 @@ impl<L: Ledger> LedgerCommands<L> {
         Ok(render::reputations(&views))
     }
 
+    /// `oracle`: the channel's oracle mode and which node asks which provider.
+    pub async fn oracle(&self) -> Result<String> {
+        let bytes = self
+            .evaluate(Chaincode::Oracle, oracle::GET_COMMITTEE, &[])
+            .await?;
+        let view: CommitteeView = parse(oracle::GET_COMMITTEE, &bytes)?;
+        Ok(render::committee(&view))
+    }
+
+    /// `oracle mode MODE`: SetOracleMode (the oracle org's admin) for requests submitted from
+    /// now on; empty settings take the contract's defaults. Then the view of [`Self::oracle`].
+    pub async fn set_oracle_mode(&self, mode: &ModeArgs) -> Result<String> {
+        let quorum = mode.quorum.map(|q| q.to_string()).unwrap_or_default();
+        let commit = mode.commit_seconds.map(|s| s.to_string()).unwrap_or_default();
+        let reveal = mode.reveal_seconds.map(|s| s.to_string()).unwrap_or_default();
+        self.ledger
+            .submit(
+                Chaincode::Oracle,
+                oracle::SET_ORACLE_MODE,
+                &[mode.mode.as_str(), &quorum, &commit, &reveal],
+            )
+            .await
+            .map_err(|e| call_error(Chaincode::Oracle, oracle::SET_ORACLE_MODE, e))?;
+        self.oracle().await
+    }
+
+    /// `oracle register NODE PROVIDER MODEL`: RegisterOracle (the oracle org's admin): `node`
+    /// reports (report mode) or commits to (committee mode) `provider`'s answers.
+    pub async fn register_oracle(&self, node: &str, provider: &str, model: &str) -> Result<String> {
+        self.ledger
+            .submit(
+                Chaincode::Oracle,
+                oracle::REGISTER_ORACLE,
+                &[node, provider, model],
+            )
+            .await
+            .map_err(|e| call_error(Chaincode::Oracle, oracle::REGISTER_ORACLE, e))?;
+        self.oracle().await
+    }
+
     /// `watch`: writes every event of both chaincodes, one line each (`json`: the raw event as
     /// a JSON object), until `stop` resolves.
     pub async fn watch(
@@ -265,6 +306,15 @@ impl<L: Ledger> LedgerCommands<L> {
             write_out(out, &format!("{line}\n"))?;
         }
     }
+}
+
+/// What `oracle mode` sets: the mode, and the settings left empty take the contract's defaults
+/// (quorum 2f+1 of the nodes, 60 s to commit, 60 s to reveal).
+pub struct ModeArgs {
+    pub mode: OracleMode,
+    pub quorum: Option<usize>,
+    pub commit_seconds: Option<u64>,
+    pub reveal_seconds: Option<u64>,
 }
 
 /// What `--wait` knows of its request: the plan's steps, once seen.

@@ -109,16 +109,7 @@ pub enum DemoRobots {
 }
 
 /// How the demo's oracle works (the channel's `SetOracleMode`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum OracleMode {
-    /// No trusted aggregator: one oracle node per provider (oracle1 … oracle4), each asking only
-    /// its own and committing to its answer before any is revealed; the contract aggregates.
-    Committee,
-    /// The paper's: one node (oracle1) asks every provider and writes every answer in its
-    /// report, so the channel trusts it to relay them unaltered (the contract re-checks the
-    /// aggregation, not the answers).
-    Report,
-}
+pub use skillchain_api::committee::OracleMode;
 
 /// The oracle nodes of the committee, one per provider in the order the providers are given.
 const COMMITTEE: [&str; 4] = ["oracle1", "oracle2", "oracle3", "oracle4"];
@@ -429,6 +420,12 @@ impl LiveDemo {
             OracleMode::Committee => COMMITTEE[..registered.len()].to_vec(),
             OracleMode::Report => vec!["oracle1"; registered.len()],
         };
+        // Report mode while registering: committee mode (`network.sh up`'s) holds a node to one
+        // provider, and the ledger may still bind the providers as another run did.
+        oracle_admin
+            .submit("oracle", oracle::SET_ORACLE_MODE, &["report", "", "", ""])
+            .await
+            .context("SetOracleMode report (to register the providers)")?;
         for ((name, model), node) in registered.iter().zip(&nodes) {
             oracle_admin
                 .submit(
@@ -446,14 +443,16 @@ impl LiveDemo {
         };
         // A phase has room for a round's answers and the blocks of the commits or reveals.
         let phase_seconds = (round_deadline_ms / 1000 * 2).to_string();
-        let mode = match self.oracle_mode {
-            OracleMode::Committee => ["committee", "", &phase_seconds, &phase_seconds],
-            OracleMode::Report => ["report", "", "", ""],
-        };
-        oracle_admin
-            .submit("oracle", oracle::SET_ORACLE_MODE, &mode)
-            .await
-            .with_context(|| format!("SetOracleMode {}", mode[0]))?;
+        if self.oracle_mode == OracleMode::Committee {
+            oracle_admin
+                .submit(
+                    "oracle",
+                    oracle::SET_ORACLE_MODE,
+                    &["committee", "", &phase_seconds, &phase_seconds],
+                )
+                .await
+                .context("SetOracleMode committee")?;
+        }
         let providers_label = match self.providers {
             DemoProviders::StandIns => "stand-ins (simulated, not LLMs)",
             DemoProviders::OpenRouter => {

@@ -8,7 +8,7 @@ mod collect;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use skillchain_api::identity::caller_from_certificate;
-use skillchain_cli::commands::LedgerCommands;
+use skillchain_cli::commands::{LedgerCommands, ModeArgs};
 use skillchain_cli::console::blocks::QsccBlocks;
 use skillchain_cli::console::server::{serve, Console};
 use skillchain_cli::fabric::FabricLedger;
@@ -249,6 +249,15 @@ enum LedgerCommand {
         #[command(flatten)]
         ledger: LedgerArgs,
     },
+    /// The oracle: its mode (committee or report), quorum and phases, and which oracle node
+    /// asks which provider; `oracle mode` and `oracle register` change them (the oracle org's
+    /// admin).
+    Oracle {
+        #[command(subcommand)]
+        command: Option<OracleCommand>,
+        #[command(flatten)]
+        ledger: LedgerArgs,
+    },
     /// Every LLM provider's on-ledger reputation and how many rounds it rests on.
     Reputation {
         #[command(flatten)]
@@ -269,6 +278,7 @@ impl LedgerCommand {
         match self {
             LedgerCommand::Intent { ledger, .. }
             | LedgerCommand::Robots { ledger, .. }
+            | LedgerCommand::Oracle { ledger, .. }
             | LedgerCommand::Reputation { ledger }
             | LedgerCommand::Watch { ledger, .. } => ledger,
         }
@@ -284,6 +294,38 @@ enum RobotsCommand {
     Register {
         #[command(flatten)]
         catalog: CatalogArg,
+    },
+}
+
+#[derive(Subcommand)]
+enum OracleCommand {
+    /// Set the oracle mode for requests submitted from now on (SetOracleMode).
+    ///
+    /// committee: no trusted aggregator, one oracle node per provider, commit then reveal.
+    /// report: the paper's, one node reports every provider's answer and is trusted to relay
+    /// them unaltered.
+    Mode {
+        #[arg(value_enum)]
+        mode: OracleModeArg,
+        /// Committee nodes whose reveals a plan needs [default: 2f+1 of the 3f+1 nodes].
+        #[arg(long, value_name = "N")]
+        quorum: Option<usize>,
+        /// Seconds the committee has to commit [default: 60].
+        #[arg(long, value_name = "SECONDS")]
+        commit_seconds: Option<u64>,
+        /// Seconds it has to reveal once the commit phase closed [default: 60].
+        #[arg(long, value_name = "SECONDS")]
+        reveal_seconds: Option<u64>,
+    },
+    /// Bind a provider (and the model it runs) to the oracle node that answers for it
+    /// (RegisterOracle); in committee mode a node serves one provider.
+    Register {
+        /// The oracle node's identity (its certificate's enrollment id, e.g. oracle2).
+        node: String,
+        /// The provider's name, as the node's oracle.toml names it.
+        provider: String,
+        /// The model, e.g. openai/gpt-4o-mini.
+        model: String,
     },
 }
 
@@ -402,6 +444,29 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
             let (catalog, conditions) = load_catalog(&catalog)?;
             commands.register_fleet(&catalog, &conditions).await?
         }
+        LedgerCommand::Oracle { command, .. } => match command {
+            None => commands.oracle().await?,
+            Some(OracleCommand::Mode {
+                mode,
+                quorum,
+                commit_seconds,
+                reveal_seconds,
+            }) => {
+                commands
+                    .set_oracle_mode(&ModeArgs {
+                        mode: mode.mode(),
+                        quorum,
+                        commit_seconds,
+                        reveal_seconds,
+                    })
+                    .await?
+            }
+            Some(OracleCommand::Register {
+                node,
+                provider,
+                model,
+            }) => commands.register_oracle(&node, &provider, &model).await?,
+        },
         LedgerCommand::Reputation { .. } => commands.reputation().await?,
         LedgerCommand::Watch { json, .. } => {
             let stop = async {
@@ -506,11 +571,20 @@ struct SbertArgs {
     sbert_model: PathBuf,
 }
 
-/// `demo --oracle-mode`.
+/// `demo --oracle-mode`, `oracle mode`.
 #[derive(Clone, Copy, ValueEnum)]
 enum OracleModeArg {
     Committee,
     Report,
+}
+
+impl OracleModeArg {
+    fn mode(self) -> OracleMode {
+        match self {
+            OracleModeArg::Committee => OracleMode::Committee,
+            OracleModeArg::Report => OracleMode::Report,
+        }
+    }
 }
 
 /// `demo --providers`.
@@ -668,10 +742,7 @@ fn run_demo(demo: DemoArgs) -> Result<()> {
             RobotsArg::Simulated => DemoRobots::Simulated,
             RobotsArg::Vda5050 => DemoRobots::Vda5050,
         },
-        oracle_mode: match demo.oracle_mode {
-            OracleModeArg::Committee => OracleMode::Committee,
-            OracleModeArg::Report => OracleMode::Report,
-        },
+        oracle_mode: demo.oracle_mode.mode(),
     };
     let repo = std::env::current_dir().context("the current folder")?;
     runtime()?.block_on(live.run(&repo))

@@ -2,6 +2,7 @@
 //! answers. Step indexes are the ledger's (from 0), the ones `CompleteTask` and `GetJob` use.
 
 use comfy_table::{presets::UTF8_FULL_CONDENSED, Table};
+use skillchain_api::committee::{CommitteeView, OracleMode};
 use skillchain_api::events;
 use skillchain_api::events::EventFields;
 use skillchain_api::oracle::Request;
@@ -298,6 +299,34 @@ pub fn reputations(views: &[ReputationView]) -> String {
         ]);
     }
     format!("{t}\n")
+}
+
+/// `oracle`: the mode with what it trusts, its quorum and phases, and which node asks which
+/// provider.
+pub fn committee(view: &CommitteeView) -> String {
+    let s = &view.settings;
+    let mut text = match s.mode {
+        OracleMode::Committee => format!(
+            "committee mode: each node commits to its own provider's answer before any is revealed (quorum {} of {} nodes, {} s to commit, {} s to reveal)\n",
+            view.effective_quorum,
+            view.nodes.len(),
+            s.commit_seconds,
+            s.reveal_seconds
+        ),
+        OracleMode::Report => "report mode (the paper's): one oracle node reports every provider's answer, and is trusted to report them as given\n".to_string(),
+    };
+    if !s.set_by.is_empty() {
+        text += &format!("set by {}\n", s.set_by);
+    }
+    if view.nodes.is_empty() {
+        text += "no providers registered (skillchain oracle register NODE PROVIDER MODEL)\n";
+        return text;
+    }
+    let mut t = table(["oracle node", "provider"]);
+    for n in &view.nodes {
+        t.add_row([n.oracle_id.clone(), n.provider.clone()]);
+    }
+    text + &format!("{t}\n")
 }
 
 fn assignment(a: &Assignment) -> String {

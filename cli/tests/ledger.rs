@@ -7,7 +7,8 @@ use serde_json::Value;
 use skillchain_api::identity::Caller;
 use skillchain_api::{events, oracle, planner};
 use skillchain_chaincode::memory::MemoryNetwork;
-use skillchain_cli::commands::LedgerCommands;
+use skillchain_api::committee::OracleMode;
+use skillchain_cli::commands::{LedgerCommands, ModeArgs};
 use skillchain_cli::ledger::Chaincodes;
 use skillchain_cli::memory::MemoryLedger;
 use skillchain_client::memory::MemoryEvents;
@@ -258,6 +259,49 @@ async fn reputation_lists_every_provider_with_its_rounds() {
         row("claude").contains("1.66") && row("claude").contains(" 1 "),
         "{after}"
     );
+}
+
+#[tokio::test]
+async fn oracle_shows_the_mode_and_the_oracle_admin_changes_it_and_binds_providers() {
+    let net = Net::new().await;
+    let shown = net.commands(user()).oracle().await.unwrap();
+    assert!(shown.starts_with("report mode (the paper's)"), "{shown}");
+    assert!(shown.contains("│ oracle3     ┆ claude   │"), "{shown}");
+    let admin = net.commands(caller("OracleMSP", "oracle-admin", "admin", None));
+    let committee = ModeArgs {
+        mode: OracleMode::Committee,
+        quorum: Some(2),
+        commit_seconds: Some(20),
+        reveal_seconds: None,
+    };
+    let set = admin.set_oracle_mode(&committee).await.unwrap();
+    assert!(
+        set.starts_with("committee mode: each node commits to its own provider's answer before any is revealed (quorum 2 of 3 nodes, 20 s to commit, 60 s to reveal)\nset by oracle-admin@OracleMSP\n"),
+        "{set}"
+    );
+    // In committee mode a node serves one provider: the chaincode's refusal, word for word.
+    let refused = admin
+        .register_oracle("oracle1", "mistral", "mistral-large")
+        .await
+        .unwrap_err()
+        .to_string();
+    assert!(
+        refused.starts_with("RegisterOracle: oracle node oracle1 serves provider gpt already"),
+        "{refused}"
+    );
+    let registered = admin
+        .register_oracle("oracle4", "mistral", "mistral-large")
+        .await
+        .unwrap();
+    assert!(registered.contains("│ oracle4     ┆ mistral  │"), "{registered}");
+    // A user may read the mode, not set it.
+    let denied = net
+        .commands(user())
+        .set_oracle_mode(&committee)
+        .await
+        .unwrap_err()
+        .to_string();
+    assert!(denied.starts_with("SetOracleMode: "), "{denied}");
 }
 
 #[tokio::test]

@@ -73,6 +73,25 @@ $listed"
 step "no secret of the network is readable by another user"
 check_private
 
+step "committee mode, network.sh up's default; the paper's four providers registered, one oracle node each"
+skillchain() { "$(cargo_bin skillchain)" "$@" --connection "$(user_dir oracle admin)/connection.json"; }
+out=$(skillchain oracle) || fail "skillchain oracle failed: $out"
+grep -q '^committee mode: ' <<<"$out" || fail "network.sh up did not leave committee mode: $out"
+grep -q '^no providers registered' <<<"$out" || fail "a fresh network has providers registered: $out"
+# The providers and models of the tests' stand-ins (tests/live/src/pipeline.rs, PROVIDERS).
+n=0
+for provider in claude=anthropic/claude-sonnet-4.5 gemini=google/gemini-2.5-flash gpt=openai/gpt-4o-mini mistral=mistralai/mistral-large; do
+  n=$((n + 1))
+  out=$(skillchain oracle register "oracle$n" "${provider%%=*}" "${provider#*=}") || fail "oracle register oracle$n ${provider%%=*}: $out"
+done
+if out=$(skillchain oracle register oracle1 gemini google/gemini-2.5-flash 2>&1); then
+  fail "committee mode let oracle1 serve a second provider: $out"
+fi
+grep -q 'in committee mode a node serves one provider' <<<"$out" || fail "refusal without its reason: $out"
+out=$(skillchain oracle)
+echo "$out"
+grep -q 'quorum 3 of 4 nodes' <<<"$out" || fail "not a committee of four with quorum 3: $out"
+
 query_catalog() {
   ( . fabric-network/env.sh "$1" "$2" 2>/dev/null
     peer chaincode query -C skillchain -n planner -c '{"function":"GetCatalog","Args":[]}' 2>/dev/null )
