@@ -7,7 +7,25 @@ use fabric_gateway::{EcdsaP256Signer, Gateway, GatewayError, Identity};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::time::Duration;
 use tonic_012::transport::{Certificate, Channel, ClientTlsConfig};
+
+/// How long a connection to the peer may take to open.
+const CONNECT_TIMEOUT: Duration = Duration::from_secs(5);
+/// An HTTP/2 ping a minute, also on an idle connection: as often as a Fabric peer allows
+/// (`peer.keepalive.minInterval`, 60 s; it closes a connection that pings more often). A peer
+/// that vanished without a word (a cut link drops packets, nothing resets the connection) is
+/// then noticed within a minute and a bit, and the streams on the connection end, so that their
+/// followers reconnect instead of waiting forever.
+const KEEPALIVE_INTERVAL: Duration = Duration::from_secs(60);
+const KEEPALIVE_TIMEOUT: Duration = Duration::from_secs(20);
+/// Deadlines of each Gateway call (Fabric's Gateway SDKs leave them to the client; without one
+/// a call on a dead connection never returns). Generous: a loaded 2-core machine endorses in
+/// well under a second, a SmartBFT orderer commits in a few.
+const EVALUATE_TIMEOUT: Duration = Duration::from_secs(30);
+const ENDORSE_TIMEOUT: Duration = Duration::from_secs(30);
+const SUBMIT_TIMEOUT: Duration = Duration::from_secs(30);
+const COMMIT_STATUS_TIMEOUT: Duration = Duration::from_secs(120);
 
 /// The connection file of one identity; relative paths are resolved against the file's folder
 /// by [`ConnectionFile::load`].
@@ -79,7 +97,11 @@ impl ConnectionFile {
             "http"
         };
         let mut endpoint = Channel::from_shared(format!("{scheme}://{}", self.peer_endpoint))
-            .map_err(|e| LedgerError(format!("peerEndpoint {}: {e}", self.peer_endpoint)))?;
+            .map_err(|e| LedgerError(format!("peerEndpoint {}: {e}", self.peer_endpoint)))?
+            .connect_timeout(CONNECT_TIMEOUT)
+            .http2_keep_alive_interval(KEEPALIVE_INTERVAL)
+            .keep_alive_timeout(KEEPALIVE_TIMEOUT)
+            .keep_alive_while_idle(true);
         if let Some(ca) = &self.tls_ca_cert_path {
             let pem = std::fs::read(ca)
                 .map_err(|e| LedgerError(format!("TLS CA {}: {e}", ca.display())))?;
@@ -105,7 +127,14 @@ impl ConnectionFile {
             .map_err(gateway_error("identity"))?;
         let signer = self.signer()?;
         let grpc = self.channel().await?;
-        Gateway::connect(identity, Arc::new(signer), grpc).map_err(gateway_error("gateway"))
+        Gateway::builder(identity, grpc)
+            .with_sign(Arc::new(signer))
+            .with_evaluate_timeout(EVALUATE_TIMEOUT)
+            .with_endorse_timeout(ENDORSE_TIMEOUT)
+            .with_submit_timeout(SUBMIT_TIMEOUT)
+            .with_commit_status_timeout(COMMIT_STATUS_TIMEOUT)
+            .connect()
+            .map_err(gateway_error("gateway"))
     }
 }
 

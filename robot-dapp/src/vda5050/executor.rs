@@ -6,8 +6,10 @@
 //!   action (`pick`, `drop`, `Join`, …; none for Navigate) on the last node.
 //! - The order id is the step's key, `requestId:stepIndex:attempt`, so an order is never mistaken
 //!   for another, and before sending it the executor asks the vehicle for its state
-//!   (`stateRequest`): a vehicle already on this order (the DApp restarted mid-step) is followed,
-//!   never sent the order again, and one that finished it completes the step at once.
+//!   (`stateRequest`) when the step was under way before the DApp restarted: a vehicle already on
+//!   this order is followed, never sent the order again, and one that finished it completes the
+//!   step at once. A step not under way before goes out on the vehicle's last state (connection
+//!   not broken, a state heard), sparing the round trip: only this DApp's orders move the vehicle.
 //! - Then it follows `state` until every action of the order is FINISHED and no node or edge is
 //!   left (→ `CompleteTask` with what the vehicle reported), or an action is FAILED or the vehicle
 //!   refuses the order (→ `FailTask` with `actionStatus`, `resultDescription` and the errors).
@@ -489,6 +491,22 @@ impl Vda5050 {
         }
     }
 
+    /// The vehicle's last state, when it is enough to send a new order: the step was not
+    /// under way before a restart of the DApp (then the vehicle may have its order already, and
+    /// only a fresh state tells), its connection was not broken, and a state was heard. A vehicle moves
+    /// only on an order of this DApp, so the last state still says where it stands; sparing the
+    /// stateRequest round trip shortens every step (the restart case asks, as before).
+    fn known_state(&self, step: &Step, now: &View) -> Option<Arc<State>> {
+        let broken = matches!(
+            now.connection,
+            Some(ConnectionState::Connectionbroken | ConnectionState::Offline)
+        );
+        if step.resumed || broken {
+            return None;
+        }
+        now.state.clone()
+    }
+
     /// Asks for the vehicle's state and waits for a fresh one.
     async fn fresh_state(&self) -> Result<Arc<State>, String> {
         let mut view = self.view.clone();
@@ -522,7 +540,10 @@ impl Vda5050 {
             .insert(order_id.clone());
         let now = self.view.borrow().clone();
         self.back(&mut self.view.clone(), &now, &order_id).await?;
-        let state = self.fresh_state().await?;
+        let state = match self.known_state(step, &now) {
+            Some(state) => state,
+            None => self.fresh_state().await?,
+        };
         let mut order = self.order(&order_id, step, &state.last_node_id, target);
         let sent = if state.order_id == order_id {
             tracing::info!(
@@ -766,6 +787,9 @@ mod tests {
         assert_eq!(grasp.nodes.len(), 1);
         assert_eq!(grasp.nodes[0].node_id, "vulcan-station");
         assert_eq!(grasp.nodes[0].actions[0].action_parameters.len(), 2);
+        // Asked for its state once, before the first order: the second went out on the state
+        // the first one ended with.
+        assert_eq!(fake.state_requests(), 1);
     }
 
     #[tokio::test]

@@ -21,6 +21,7 @@ struct Shared {
     online: Mutex<bool>,
     fail: Vec<String>,
     actions: Mutex<Vec<String>>,
+    state_requests: Mutex<usize>,
     pace: Duration,
 }
 
@@ -44,6 +45,7 @@ impl FakeVehicle {
             online: Mutex::new(true),
             fail: fail.iter().map(|s| s.to_string()).collect(),
             actions: Mutex::new(Vec::new()),
+            state_requests: Mutex::new(0),
             pace: Duration::from_millis(20),
         }))
     }
@@ -61,6 +63,11 @@ impl FakeVehicle {
     /// Every order it was sent.
     pub fn orders(&self) -> Vec<Order> {
         self.0.orders.lock().unwrap().clone()
+    }
+
+    /// How many `stateRequest`s it heard.
+    pub fn state_requests(&self) -> usize {
+        *self.0.state_requests.lock().unwrap()
     }
 
     /// Hands the DApp a raw message, as the broker would.
@@ -187,6 +194,7 @@ impl VehicleLink for FakeVehicle {
                     .iter()
                     .any(|a| a.action_type == "stateRequest")
                 {
+                    *self.0.state_requests.lock().unwrap() += 1;
                     self.update(|_| {});
                 }
                 if actions
