@@ -21,15 +21,8 @@ fn salt(n: usize) -> String {
     format!("5a17{n:04x}")
 }
 
-/// The paper's fleet with each provider bound to its own node, in committee mode with quorum
-/// `quorum` ("" for the default), 30 s to commit and 30 s to reveal.
-async fn committee(quorum: &str) -> Net {
-    committee_with_phases(quorum, "30").await
-}
-
-/// [`committee`] with `seconds` to commit and as many to reveal.
-async fn committee_with_phases(quorum: &str, seconds: &str) -> Net {
-    let n = Net::fleet().await;
+/// `PROVIDERS[i]` registered for node `oracle{i+1}`.
+async fn register_one_per_node(n: &Net) {
     for (i, p) in PROVIDERS.iter().enumerate() {
         n.ok(
             "oracle",
@@ -39,6 +32,18 @@ async fn committee_with_phases(quorum: &str, seconds: &str) -> Net {
         )
         .await;
     }
+}
+
+/// The paper's fleet with each provider bound to its own node, in committee mode with quorum
+/// `quorum` ("" for the default), 30 s to commit and 30 s to reveal.
+async fn committee(quorum: &str) -> Net {
+    committee_with_phases(quorum, "30").await
+}
+
+/// [`committee`] with `seconds` to commit and as many to reveal.
+async fn committee_with_phases(quorum: &str, seconds: &str) -> Net {
+    let n = Net::fleet().await;
+    register_one_per_node(&n).await;
     n.ok(
         "oracle",
         &oracle_admin(),
@@ -316,15 +321,7 @@ async fn committee_mode_set_before_any_registration_takes_the_nodes_registered_a
         "no provider is registered; committee mode needs at least one (RegisterOracle)",
     )
     .await;
-    for (i, p) in PROVIDERS.iter().enumerate() {
-        n.ok(
-            "oracle",
-            &oracle_admin(),
-            "RegisterOracle",
-            &[&format!("oracle{}", i + 1), p, &model(p)],
-        )
-        .await;
-    }
+    register_one_per_node(&n).await;
     // A second provider for a node is refused, saying what to do instead; the same pair again
     // (a model update) is not.
     n.refused(
