@@ -491,7 +491,7 @@ impl LiveDemo {
             let config =
                 Config::from_toml(&config_text, live).map_err(|e| anyhow::anyhow!("{e}"))?;
             let oracle_connection = ConnectionFile::load(&config.connection_file)?;
-            let ledger = skillchain_oracle::fabric::FabricLedger::connect(
+            let ledger = skillchain_oracle::ledger::ChannelLedger::connect(
                 &oracle_connection,
                 "skillchain",
                 "oracle",

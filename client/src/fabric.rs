@@ -2,12 +2,14 @@
 //! for the commit, failures sorted by [`classify`]) and chaincode event streams resumed from a
 //! checkpoint.
 
+use crate::channel::Channel;
 use crate::checkpoint::Checkpoint;
 use crate::connection::ConnectionFile;
 use crate::error::{classify, LedgerError, SubmitError};
 use crate::events::{open_beside, EventStream, LedgerEvent};
 use fabric_gateway::pb::common::BlockchainInfo;
 use fabric_gateway::{Gateway, GatewayError};
+use async_trait::async_trait;
 use prost::Message;
 use std::sync::Arc;
 use tokio_stream::StreamExt;
@@ -17,6 +19,8 @@ use tokio_stream::StreamExt;
 pub struct FabricClient {
     gateway: Arc<Gateway>,
     channel: String,
+    /// The enrollment id of the connection's certificate.
+    identity: String,
 }
 
 impl FabricClient {
@@ -25,9 +29,16 @@ impl FabricClient {
         connection: &ConnectionFile,
         channel: &str,
     ) -> Result<FabricClient, LedgerError> {
+        let identity = skillchain_api::identity::caller_from_certificate(
+            &connection.msp_id,
+            &connection.certificate()?,
+        )
+        .map_err(|e| LedgerError(format!("{}: {e}", connection.cert_path.display())))?
+        .enrollment_id;
         Ok(FabricClient {
             gateway: Arc::new(connection.connect().await?),
             channel: channel.into(),
+            identity,
         })
     }
 
@@ -137,5 +148,38 @@ impl FabricClient {
                 })))
             },
         ))
+    }
+}
+
+#[async_trait]
+impl Channel for FabricClient {
+    fn identity(&self) -> &str {
+        &self.identity
+    }
+
+    async fn evaluate(
+        &self,
+        chaincode: &str,
+        function: &str,
+        args: &[&str],
+    ) -> Result<Vec<u8>, LedgerError> {
+        FabricClient::evaluate(self, chaincode, function, args).await
+    }
+
+    async fn submit(
+        &self,
+        chaincode: &str,
+        function: &str,
+        args: &[&str],
+    ) -> Result<Vec<u8>, SubmitError> {
+        FabricClient::submit(self, chaincode, function, args).await
+    }
+
+    async fn events(
+        &self,
+        chaincode: &str,
+        checkpoint: Option<&Checkpoint>,
+    ) -> Result<EventStream, LedgerError> {
+        FabricClient::events(self, chaincode, checkpoint).await
     }
 }

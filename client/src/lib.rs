@@ -5,9 +5,11 @@
 //! replaced state files ([`CheckpointFile`], [`write_atomic`]); and the logs and termination
 //! signal every long-running program shares ([`service`]).
 //!
-//! With the `memory` feature, [`memory::MemoryEvents`] gives the same event stream over
-//! `skillchain-chaincode`'s in-memory channel, for tests.
+//! [`Channel`] is the seam every program's ledger is written over: [`FabricClient`] implements it,
+//! and with the `memory` feature [`memory::MemoryChannel`] does over `skillchain-chaincode`'s
+//! in-memory channel (with [`memory::MemoryEvents`], the same event stream), for tests.
 
+pub mod channel;
 pub mod checkpoint;
 pub mod connection;
 pub mod error;
@@ -17,6 +19,7 @@ pub mod fabric;
 pub mod memory;
 pub mod service;
 
+pub use channel::Channel;
 pub use checkpoint::{write_atomic, Checkpoint, CheckpointFile};
 pub use connection::ConnectionFile;
 pub use error::{classify, LedgerError, SubmitError};

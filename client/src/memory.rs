@@ -1,16 +1,156 @@
-//! The chaincode event stream over `skillchain-chaincode`'s in-memory channel, with the
-//! checkpoint semantics of [`crate::FabricClient::events`]: each committed event counts as its
-//! own block (numbered from 1 in commit order, across chaincodes), open streams poll for new
-//! events, and [`MemoryEvents::disconnect`] ends every open stream as a lost connection would.
-//! Like the Fabric Gateway, the underlying opening completes only with the first event; the
-//! stream programs get is returned at once by the same [`open_beside`] the Gateway's is.
+//! [`Channel`] over `skillchain-chaincode`'s in-memory channel with the real contracts
+//! ([`MemoryChannel`]), for tests and offline runs: a query runs as a transaction that writes
+//! nothing, as an evaluation does; a refusal is the chaincode's own message; the clock is the
+//! channel's, which tests set and advance. One queue of faults stands in for a gateway's
+//! failures: the next submissions of the functions named fail with an error, or hang before or
+//! after they commit (a program killed at that moment).
+//!
+//! Its event streams ([`MemoryEvents`]) have the checkpoint semantics of
+//! [`crate::FabricClient::events`]: each committed event counts as its own block (numbered from
+//! 1 in commit order, across chaincodes), open streams poll for new events, and
+//! [`MemoryEvents::disconnect`] ends every open stream as a lost connection would. Like the
+//! Fabric Gateway, the underlying opening completes only with the first event; the stream
+//! programs get is returned at once by the same [`open_beside`] the Gateway's is.
 
+use crate::channel::Channel;
 use crate::checkpoint::Checkpoint;
+use crate::error::{LedgerError, SubmitError};
 use crate::events::{open_beside, EventStream, LedgerEvent};
+use async_trait::async_trait;
+use skillchain_api::identity::Caller;
+use skillchain_api::time::Timestamp;
 use skillchain_chaincode::memory::MemoryNetwork;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
+use std::collections::VecDeque;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
+
+/// What happens to one upcoming submission.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Fault {
+    /// Fails with this error without reaching the chaincode.
+    Error(SubmitError),
+    /// Never returns and never reaches the chaincode.
+    HangBeforeCommit,
+    /// Commits, then never returns.
+    HangAfterCommit,
+}
+
+/// The in-memory channel seen by the identity `caller`.
+pub struct MemoryChannel {
+    net: Arc<MemoryNetwork>,
+    events: MemoryEvents,
+    caller: Caller,
+    /// (the functions a fault is for, empty: any; the fault), in order.
+    faults: Mutex<VecDeque<(Vec<String>, Fault)>>,
+    opened: AtomicUsize,
+}
+
+impl MemoryChannel {
+    /// `events` may be shared with other identities' channels, so that one
+    /// [`MemoryEvents::disconnect`] cuts them all.
+    pub fn new(net: Arc<MemoryNetwork>, events: MemoryEvents, caller: Caller) -> Self {
+        MemoryChannel {
+            net,
+            events,
+            caller,
+            faults: Mutex::new(VecDeque::new()),
+            opened: AtomicUsize::new(0),
+        }
+    }
+
+    /// The next submissions of any of `functions` (any function when empty) meet `faults`, in
+    /// order.
+    pub fn fault_next(&self, functions: &[&str], faults: impl IntoIterator<Item = Fault>) {
+        let functions: Vec<String> = functions.iter().map(|f| f.to_string()).collect();
+        self.faults
+            .lock()
+            .unwrap()
+            .extend(faults.into_iter().map(|f| (functions.clone(), f)));
+    }
+
+    /// Ends every event stream opened so far on this channel's [`MemoryEvents`].
+    pub fn disconnect(&self) {
+        self.events.disconnect();
+    }
+
+    /// How many event streams have been opened, so that tests know when a program listens.
+    pub fn streams_opened(&self) -> usize {
+        self.opened.load(Ordering::SeqCst)
+    }
+
+    async fn call(
+        &self,
+        chaincode: &str,
+        function: &str,
+        args: &[&str],
+    ) -> Result<Vec<u8>, String> {
+        self.net
+            .submit(chaincode, &self.caller, function, args)
+            .await
+            .result
+    }
+
+    /// The first queued fault meant for `function`, taken from the queue.
+    fn take_fault(&self, function: &str) -> Option<Fault> {
+        let mut faults = self.faults.lock().unwrap();
+        let at = faults
+            .iter()
+            .position(|(fs, _)| fs.is_empty() || fs.iter().any(|f| f == function))?;
+        faults.remove(at).map(|(_, fault)| fault)
+    }
+}
+
+#[async_trait]
+impl Channel for MemoryChannel {
+    fn identity(&self) -> &str {
+        &self.caller.enrollment_id
+    }
+
+    fn now(&self) -> Timestamp {
+        self.net.now()
+    }
+
+    async fn evaluate(
+        &self,
+        chaincode: &str,
+        function: &str,
+        args: &[&str],
+    ) -> Result<Vec<u8>, LedgerError> {
+        self.call(chaincode, function, args)
+            .await
+            .map_err(LedgerError)
+    }
+
+    async fn submit(
+        &self,
+        chaincode: &str,
+        function: &str,
+        args: &[&str],
+    ) -> Result<Vec<u8>, SubmitError> {
+        let fault = self.take_fault(function);
+        match fault {
+            Some(Fault::Error(e)) => return Err(e),
+            Some(Fault::HangBeforeCommit) => std::future::pending().await,
+            _ => {}
+        }
+        let result = self.call(chaincode, function, args).await;
+        if fault == Some(Fault::HangAfterCommit) {
+            std::future::pending::<()>().await;
+        }
+        result.map_err(SubmitError::Refused)
+    }
+
+    async fn events(
+        &self,
+        chaincode: &str,
+        checkpoint: Option<&Checkpoint>,
+    ) -> Result<EventStream, LedgerError> {
+        let stream = self.events.open(chaincode, checkpoint);
+        self.opened.fetch_add(1, Ordering::SeqCst);
+        Ok(stream)
+    }
+}
 
 /// How often an open event stream looks for new events.
 const POLL: Duration = Duration::from_millis(5);

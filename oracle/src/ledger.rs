@@ -1,14 +1,18 @@
 //! What the daemon needs from the ledger, as a trait: the `oracle` chaincode's event stream from a
 //! checkpoint, the PENDING requests, one request, the planner's catalog, the registered providers
-//! with their reputations, and `SubmitPlan`. [`crate::fabric`] implements it over the Fabric
-//! Gateway, [`crate::memory`] over the in-memory channel of `skillchain-chaincode`.
+//! with their reputations, and `SubmitPlan`. [`ChannelLedger`] is its one implementation, over
+//! any `skillchain-client` [`Channel`]: the Fabric Gateway ([`ChannelLedger::connect`]) or, in
+//! tests, the in-memory channel with the real contracts (`skillchain_client::memory`).
 
 use async_trait::async_trait;
 use skillchain_api::oracle::{self, ReputationView, Request, RequestWithReport};
+use skillchain_api::planner;
 use skillchain_api::time::Timestamp;
 use skillchain_api::Page;
 pub use skillchain_client::{Checkpoint, EventStream, LedgerError, LedgerEvent, SubmitError};
+use skillchain_client::{Channel, ConnectionFile, FabricClient};
 use skillchain_plan::{Catalog, Conditions};
+use std::sync::Arc;
 
 /// `GetReputations`' JSON: every registered provider with its reputation.
 pub fn parse_standings(payload: &[u8]) -> Result<Vec<ReputationView>, LedgerError> {
@@ -85,4 +89,99 @@ pub trait OracleLedger: Send + Sync {
     /// Any function of the `oracle` chaincode (committee mode: `CommitAnswer`, `RevealAnswer`,
     /// `FinalizePlan`), waiting for the commit; its response payload.
     async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError>;
+}
+
+/// [`OracleLedger`] over one oracle identity's [`Channel`], with the names the two chaincodes
+/// are deployed under.
+pub struct ChannelLedger {
+    channel: Arc<dyn Channel>,
+    oracle: String,
+    planner: String,
+}
+
+impl ChannelLedger {
+    pub fn new(channel: Arc<dyn Channel>, oracle: &str, planner: &str) -> Self {
+        ChannelLedger {
+            channel,
+            oracle: oracle.into(),
+            planner: planner.into(),
+        }
+    }
+
+    /// Over the Fabric Gateway, as the identity of `connection`.
+    pub async fn connect(
+        connection: &ConnectionFile,
+        channel: &str,
+        oracle: &str,
+        planner: &str,
+    ) -> Result<ChannelLedger, LedgerError> {
+        let client = FabricClient::connect(connection, channel).await?;
+        Ok(ChannelLedger::new(Arc::new(client), oracle, planner))
+    }
+
+    async fn oracle_query(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, LedgerError> {
+        self.channel.evaluate(&self.oracle, function, args).await
+    }
+}
+
+#[async_trait]
+impl OracleLedger for ChannelLedger {
+    fn identity(&self) -> &str {
+        self.channel.identity()
+    }
+
+    fn now(&self) -> Timestamp {
+        self.channel.now()
+    }
+
+    async fn events(&self, checkpoint: Option<&Checkpoint>) -> Result<EventStream, LedgerError> {
+        self.channel.events(&self.oracle, checkpoint).await
+    }
+
+    async fn pending_requests(&self) -> Result<Vec<Request>, LedgerError> {
+        let mut all = Vec::new();
+        let mut bookmark = String::new();
+        for _ in 0..MAX_PAGES {
+            let page = parse_page(
+                &self
+                    .oracle_query(oracle::LIST_REQUESTS, &["PENDING", PAGE_SIZE, &bookmark])
+                    .await?,
+            )?;
+            all.extend(page.items);
+            if page.bookmark.is_empty() {
+                break;
+            }
+            bookmark = page.bookmark;
+        }
+        Ok(all)
+    }
+
+    async fn request(&self, id: &str) -> Result<Request, LedgerError> {
+        parse_request(&self.oracle_query(oracle::GET_REQUEST, &[id]).await?)
+    }
+
+    async fn committee_round(&self, id: &str) -> Result<RequestWithReport, LedgerError> {
+        parse_round(&self.oracle_query(oracle::GET_REQUEST, &[id]).await?)
+    }
+
+    async fn catalog(&self) -> Result<Catalog, LedgerError> {
+        parse_catalog(
+            &self
+                .channel
+                .evaluate(&self.planner, planner::GET_CATALOG, &[])
+                .await?,
+        )
+    }
+
+    async fn conditions(&self) -> Result<Conditions, LedgerError> {
+        parse_conditions(&self.oracle_query(oracle::GET_CONDITIONS, &[]).await?)
+    }
+
+    async fn standings(&self) -> Result<Vec<ReputationView>, LedgerError> {
+        parse_standings(&self.oracle_query(oracle::GET_REPUTATIONS, &[]).await?)
+    }
+
+    async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {
+        self.channel.submit(&self.oracle, function, args).await
+    }
 }

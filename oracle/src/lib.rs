@@ -6,8 +6,9 @@
 //!
 //! - [`config`]: the TOML configuration; [`prompt`]: catalog → prompt;
 //! - [`provider`]: the OpenAI-compatible client; [`round`]: one round and its report;
-//! - [`ledger`]: what the daemon needs from the ledger, implemented over the Fabric Gateway
-//!   ([`fabric`]) and over the in-memory channel with the real contracts ([`memory`]);
+//! - [`ledger`]: what the daemon needs from the ledger, implemented once over
+//!   `skillchain-client`'s `Channel` (the Fabric Gateway, or in tests the in-memory channel with
+//!   the real contracts);
 //! - [`daemon`]: the loop, with `skillchain-client`'s checkpoint file; [`metrics`]: `/metrics`;
 //! - [`committee`]: committee mode, this daemon as one node that commits to and reveals its own
 //!   provider's answer;
@@ -18,10 +19,7 @@
 pub mod committee;
 pub mod config;
 pub mod daemon;
-pub mod fabric;
 pub mod ledger;
-#[cfg(feature = "memory")]
-pub mod memory;
 pub mod metrics;
 pub mod prompt;
 pub mod provider;

@@ -6,7 +6,7 @@ use clap::{Parser, Subcommand};
 use skillchain_client::ConnectionFile;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
-use skillchain_oracle::fabric::FabricLedger;
+use skillchain_oracle::ledger::ChannelLedger;
 use skillchain_oracle::metrics::{self, Metrics};
 use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer, Tasks};
 use skillchain_plan::Catalog;
@@ -147,7 +147,7 @@ async fn run(config_path: PathBuf) -> anyhow::Result<()> {
     let config = Config::load(&config_path)?;
     let connection = ConnectionFile::load(&config.connection_file)
         .map_err(|e| anyhow::anyhow!("config field `connection_file`: {e}"))?;
-    let ledger = FabricLedger::connect(
+    let ledger = ChannelLedger::connect(
         &connection,
         &config.channel,
         &config.oracle_chaincode,

@@ -14,7 +14,7 @@ use skillchain_oracle::committee::CommitteeNode;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
 use skillchain_oracle::ledger::{Checkpoint, EventStream, LedgerError, OracleLedger, SubmitError};
-use skillchain_oracle::memory::MemoryLedger;
+use skillchain_oracle::ledger::ChannelLedger;
 use skillchain_oracle::metrics::Metrics;
 use skillchain_oracle::provider::Provider;
 use skillchain_oracle::standin::StandInServer;
@@ -72,12 +72,8 @@ fn start_node_with(
     i: usize,
     config: &Config,
 ) -> (JoinHandle<std::io::Result<()>>, watch::Sender<bool>) {
-    let ledger = Arc::new(MemoryLedger::new(
-        net.clone(),
-        caller("OracleMSP", &format!("oracle{}", i + 1), "oracle"),
-        "oracle",
-        "planner",
-    ));
+    let (_, ledger) =
+        common::memory_ledger(net, caller("OracleMSP", &format!("oracle{}", i + 1), "oracle"));
     let daemon = Daemon::new(config, ledger, Metrics::new()).unwrap();
     let (stop, shutdown) = watch::channel(false);
     (
@@ -159,7 +155,7 @@ async fn four_nodes_plan_from_their_own_answers_and_a_node_killed_after_committi
 /// Node oracle1's view of the channel, where the chaincode refuses every `refused` function
 /// of it (as it would a node it no longer accepts), counting the tries.
 struct Refusing {
-    inner: MemoryLedger,
+    inner: Arc<ChannelLedger>,
     refused: &'static [&'static str],
     tries: Mutex<BTreeMap<String, usize>>,
 }
@@ -236,12 +232,7 @@ async fn refused_node(
     );
     let provider = Provider::from_config(&cfg.providers[0], 0).unwrap();
     let ledger = Arc::new(Refusing {
-        inner: MemoryLedger::new(
-            net.clone(),
-            caller("OracleMSP", "oracle1", "oracle"),
-            "oracle",
-            "planner",
-        ),
+        inner: common::memory_ledger(net, caller("OracleMSP", "oracle1", "oracle")).1,
         refused,
         tries: Mutex::new(BTreeMap::new()),
     });

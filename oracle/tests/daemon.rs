@@ -13,7 +13,8 @@ use skillchain_client::CheckpointFile;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
 use skillchain_oracle::ledger::{OracleLedger, SubmitError};
-use skillchain_oracle::memory::MemoryLedger;
+use skillchain_client::memory::Fault;
+use skillchain_oracle::ledger::ChannelLedger;
 use skillchain_oracle::metrics::{self, Metrics};
 use skillchain_oracle::standin::{StandInOptions, StandInServer};
 use std::sync::Arc;
@@ -45,13 +46,8 @@ fn urls(servers: &[StandInServer]) -> Vec<(&'static str, String)> {
         .collect()
 }
 
-fn ledger(net: &Arc<MemoryNetwork>) -> Arc<MemoryLedger> {
-    Arc::new(MemoryLedger::new(
-        net.clone(),
-        common::oracle_identity(),
-        "oracle",
-        "planner",
-    ))
+fn ledger(net: &Arc<MemoryNetwork>) -> Arc<ChannelLedger> {
+    common::memory_ledger(net, common::oracle_identity()).1
 }
 
 struct Running {
@@ -319,14 +315,17 @@ async fn lost_connections_and_failed_submissions_are_retried() {
     let net = network(&PROVIDERS).await;
     let servers = paper_fleet(|_| {}).await;
     let dir = tempfile::tempdir().unwrap();
-    let memory = ledger(&net);
-    memory.fail_next_submissions([
-        SubmitError::Transient("peer unavailable".into()),
-        SubmitError::Conflict("MVCC_READ_CONFLICT".into()),
-    ]);
+    let (memory, ledger) = common::memory_ledger(&net, common::oracle_identity());
+    memory.fault_next(
+        &[],
+        [
+            Fault::Error(SubmitError::Transient("peer unavailable".into())),
+            Fault::Error(SubmitError::Conflict("MVCC_READ_CONFLICT".into())),
+        ],
+    );
     let running = start(
         &config(&urls(&servers), &dir.path().join("cp.json"), "", ""),
-        memory.clone(),
+        ledger,
     );
     let intents = common::intents();
     let mut ids = Vec::new();
@@ -468,10 +467,12 @@ async fn a_request_whose_submissions_all_failed_is_tried_again_without_a_restart
     let net = network(&PROVIDERS).await;
     let servers = paper_fleet(|_| {}).await;
     let dir = tempfile::tempdir().unwrap();
-    let memory = ledger(&net);
+    let (memory, ledger) = common::memory_ledger(&net, common::oracle_identity());
     // Busy robots keep the planner's keys hot: more conflicts in a row than attempts.
-    memory.fail_next_submissions(
-        std::iter::repeat_with(|| SubmitError::Conflict("MVCC_READ_CONFLICT".into())).take(3),
+    memory.fault_next(
+        &[],
+        std::iter::repeat_with(|| Fault::Error(SubmitError::Conflict("MVCC_READ_CONFLICT".into())))
+            .take(3),
     );
     let cfg = config(
         &urls(&servers),
@@ -479,7 +480,7 @@ async fn a_request_whose_submissions_all_failed_is_tried_again_without_a_restart
         "submit_attempts = 2\nretry_interval_ms = 300",
         "",
     );
-    let running = start(&cfg, memory.clone());
+    let running = start(&cfg, ledger);
     tokio::time::sleep(Duration::from_millis(200)).await;
     let ids = vec![submit_intent(&net, &common::intents()[0].0).await];
     assert!(

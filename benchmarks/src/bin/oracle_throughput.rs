@@ -20,7 +20,7 @@ use skillchain_live::pipeline::{tasks, Pipeline, PROVIDERS};
 use skillchain_live::{tasks_path, LiveNetwork, CHANNEL};
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
-use skillchain_oracle::fabric::FabricLedger;
+use skillchain_oracle::ledger::ChannelLedger;
 use skillchain_oracle::metrics::Metrics;
 use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer};
 use skillchain_plan::Catalog;
@@ -96,7 +96,7 @@ impl Running {
             dir.path().join("checkpoint.json").display().to_string(),
         );
         let config = Config::from_toml(&text, dir.path()).context("the daemon's config")?;
-        let ledger = FabricLedger::connect(
+        let ledger = ChannelLedger::connect(
             &net.connection("oracle", oracle),
             CHANNEL,
             "oracle",

@@ -6,7 +6,9 @@ use serde_json::Value;
 use skillchain_api::identity::Caller;
 use skillchain_api::{events, oracle, planner};
 use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork};
+use skillchain_client::memory::{MemoryChannel, MemoryEvents};
 use skillchain_oracle::config::Config;
+use skillchain_oracle::ledger::ChannelLedger;
 use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer, Tasks};
 use skillchain_plan::{Catalog, Conditions};
 use std::collections::BTreeMap;
@@ -67,6 +69,20 @@ pub fn user() -> Caller {
 
 pub fn oracle_identity() -> Caller {
     caller("OracleMSP", "oracle1", "oracle")
+}
+
+/// The in-memory channel as `caller` (for faults and cuts), and the daemon's ledger over it.
+pub fn memory_ledger(
+    net: &Arc<MemoryNetwork>,
+    caller: Caller,
+) -> (Arc<MemoryChannel>, Arc<ChannelLedger>) {
+    let channel = Arc::new(MemoryChannel::new(
+        net.clone(),
+        MemoryEvents::new(net.clone()),
+        caller,
+    ));
+    let ledger = Arc::new(ChannelLedger::new(channel.clone(), "oracle", "planner"));
+    (channel, ledger)
 }
 
 pub fn model(provider: &str) -> String {

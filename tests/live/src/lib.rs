@@ -9,7 +9,7 @@
 //! sees it; tests of different binaries never overlap, as cargo runs one binary at a time.
 
 use skillchain_client::{ConnectionFile, FabricClient, SubmitError};
-use skillchain_oracle::fabric::FabricLedger;
+use skillchain_oracle::ledger::ChannelLedger;
 use skillchain_oracle::ledger::OracleLedger;
 use skillchain_oracle::provider::ProviderResult;
 use skillchain_oracle::round::build_report;
@@ -71,7 +71,7 @@ impl LiveNetwork {
 
     /// A [`Reporter`] reading the ledger as oracle1.
     pub async fn reporter(&self) -> Reporter {
-        let ledger = FabricLedger::connect(
+        let ledger = ChannelLedger::connect(
             &self.connection("oracle", "oracle1"),
             CHANNEL,
             "oracle",
@@ -202,7 +202,7 @@ impl LiveNetwork {
 
 /// Builds the reports an honest oracle node would, from the ledger as it is at the time.
 pub struct Reporter {
-    ledger: FabricLedger,
+    ledger: ChannelLedger,
 }
 
 impl Reporter {
