@@ -157,9 +157,10 @@ pub fn check_registration(
     if settings.mode != OracleMode::Committee {
         return Ok(());
     }
-    if let Some(other) = providers.values().find(|p| {
-        p.registration.oracle_id == oracle_id && p.registration.provider != provider
-    }) {
+    if let Some(other) = providers
+        .values()
+        .find(|p| p.registration.oracle_id == oracle_id && p.registration.provider != provider)
+    {
         refuse!(
             "oracle node {oracle_id} serves provider {} already, and in committee mode a node serves one provider: register {provider} for another node (e.g. an unused oracleN identity), or SetOracleMode report first",
             other.registration.provider

@@ -256,8 +256,14 @@ impl<L: Ledger> LedgerCommands<L> {
     /// now on; empty settings take the contract's defaults. Then the view of [`Self::oracle`].
     pub async fn set_oracle_mode(&self, mode: &ModeArgs) -> Result<String> {
         let quorum = mode.quorum.map(|q| q.to_string()).unwrap_or_default();
-        let commit = mode.commit_seconds.map(|s| s.to_string()).unwrap_or_default();
-        let reveal = mode.reveal_seconds.map(|s| s.to_string()).unwrap_or_default();
+        let commit = mode
+            .commit_seconds
+            .map(|s| s.to_string())
+            .unwrap_or_default();
+        let reveal = mode
+            .reveal_seconds
+            .map(|s| s.to_string())
+            .unwrap_or_default();
         self.ledger
             .submit(
                 Chaincode::Oracle,

@@ -1,10 +1,13 @@
 //! What the ledger commands need from a channel, as a trait: evaluate and submit a function of
-//! either chaincode, and either chaincode's event stream. [`crate::fabric`] implements it over the
-//! Fabric Gateway (`skillchain-client`), [`crate::memory`] over `skillchain-chaincode`'s in-memory
-//! channel with the real contracts, so the commands run the same code against both.
+//! either chaincode, and either chaincode's event stream, with the chaincode's refusals told
+//! apart from an unreachable ledger. [`ChannelLedger`] implements it once over
+//! `skillchain-client`'s `Channel`: the Fabric Gateway in the binary, the in-memory channel with
+//! the real contracts in tests, so the commands run the same code against both.
 
 use async_trait::async_trait;
+use skillchain_client::{Channel, SubmitError};
 pub use skillchain_client::{Checkpoint, EventStream, LedgerEvent};
+use std::sync::Arc;
 
 /// The two SkillChain chaincodes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -78,34 +81,78 @@ pub trait Ledger: Send + Sync {
     ) -> Result<EventStream, CallError>;
 }
 
-/// The chaincode's own message inside a Fabric Gateway error text, which carries it as
-/// `chaincode response 500, <message>` (in the status of an evaluation, in the endorsers'
-/// details of a submission); `None` when the chaincode did not answer.
-pub fn chaincode_message(gateway_text: &str) -> Option<&str> {
-    const MARK: &str = "chaincode response ";
-    let (_, after) = gateway_text.split_once(MARK)?;
-    let message = after.trim_start_matches(|c: char| c.is_ascii_digit());
-    let message = message.strip_prefix(',').unwrap_or(message).trim_start();
-    let message = message.lines().next().unwrap_or_default().trim_end();
-    (!message.is_empty()).then_some(message)
+pub use skillchain_client::chaincode_message;
+
+/// [`Ledger`] over one identity's `skillchain-client` [`Channel`] (the Fabric Gateway, or in tests
+/// the in-memory channel with the real contracts), on the chaincodes `chaincodes` names. A
+/// refusal is reduced to the chaincode's own message; anything else keeps the channel's text.
+pub struct ChannelLedger {
+    channel: Arc<dyn Channel>,
+    chaincodes: Chaincodes,
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+impl ChannelLedger {
+    pub fn new(channel: Arc<dyn Channel>, chaincodes: Chaincodes) -> Self {
+        ChannelLedger {
+            channel,
+            chaincodes,
+        }
+    }
+}
 
-    #[test]
-    fn the_chaincode_message_is_found_in_evaluate_and_endorse_errors() {
-        let evaluate = "oracle.GetRequest: evaluate error: evaluate call to endorser returned error: chaincode response 500, GetRequest: no request 42";
-        assert_eq!(
-            chaincode_message(evaluate),
-            Some("GetRequest: no request 42")
-        );
-        let endorse = "refused by the chaincode: endorse error: failed to endorse transaction, see attached details for more info\nDetails:\n  - Address: peer0.users:9051\n    MspId: UsersMSP\n    Message: chaincode response 500, SubmitIntent: caller atlas-1 is a robot of FleetMSP; only a user of UsersMSP may submit an intent\n  - Address: peer0.fleet:7051";
-        assert_eq!(
-            chaincode_message(endorse),
-            Some("SubmitIntent: caller atlas-1 is a robot of FleetMSP; only a user of UsersMSP may submit an intent")
-        );
-        assert_eq!(chaincode_message("connection error: transport error"), None);
+/// A failed evaluation as a [`CallError`]: the chaincode's message when it answered.
+fn from_evaluation(text: String) -> CallError {
+    match chaincode_message(&text) {
+        Some(message) => CallError::Refused(message.to_string()),
+        None => CallError::Unavailable(text),
+    }
+}
+
+#[async_trait]
+impl Ledger for ChannelLedger {
+    async fn evaluate(
+        &self,
+        chaincode: Chaincode,
+        function: &str,
+        args: &[&str],
+    ) -> Result<Vec<u8>, CallError> {
+        self.channel
+            .evaluate(self.chaincodes.name(chaincode), function, args)
+            .await
+            .map_err(|e| from_evaluation(e.0))
+    }
+
+    async fn submit(
+        &self,
+        chaincode: Chaincode,
+        function: &str,
+        args: &[&str],
+    ) -> Result<Vec<u8>, CallError> {
+        self.channel
+            .submit(self.chaincodes.name(chaincode), function, args)
+            .await
+            .map_err(|e| match e {
+                SubmitError::Refused(text) => match chaincode_message(&text) {
+                    Some(message) => CallError::Refused(message.to_string()),
+                    None => CallError::Refused(text),
+                },
+                SubmitError::Conflict(text) => CallError::Unavailable(format!(
+                    "{text} (the transaction did not commit; run the command again)"
+                )),
+                SubmitError::Transient(text) => CallError::Unavailable(format!(
+                    "{text} (the transaction may have committed anyway; look before submitting again)"
+                )),
+            })
+    }
+
+    async fn events(
+        &self,
+        chaincode: Chaincode,
+        checkpoint: Option<&Checkpoint>,
+    ) -> Result<EventStream, CallError> {
+        self.channel
+            .events(self.chaincodes.name(chaincode), checkpoint)
+            .await
+            .map_err(|e| CallError::Unavailable(e.0))
     }
 }

@@ -1,18 +1,15 @@
 //! The ledger side of `skillchain`, the user's and operator's CLI: submit and follow intents,
 //! show requests with their reports and jobs, list robots and reputations, and tail the events of
-//! both chaincodes. The commands ([`commands::LedgerCommands`]) run over a [`ledger::Ledger`]:
-//! the Fabric Gateway ([`fabric`]) in the binary, the in-memory channel with the real contracts
-//! ([`memory`]) in tests. [`console`] serves the same ledger as a web console.
+//! both chaincodes. The commands ([`commands::LedgerCommands`]) run over a [`ledger::Ledger`]
+//! ([`ledger::ChannelLedger`]): the Fabric Gateway in the binary, the in-memory channel with the
+//! real contracts in tests. [`console`] serves the same ledger as a web console.
 
 pub mod commands;
 pub mod console;
-pub mod fabric;
 pub mod fleet;
 pub mod follow;
 pub mod ledger;
 pub mod live;
-#[cfg(feature = "memory")]
-pub mod memory;
 mod render;
 mod views;
 

@@ -29,7 +29,7 @@ use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer, Task
 use skillchain_plan::{Catalog, Hundredths};
 use skillchain_robot_dapp::dapp::RobotDapp;
 use skillchain_robot_dapp::executor::{Executor, Simulated};
-use skillchain_robot_dapp::fabric::FabricRobotLedger;
+use skillchain_robot_dapp::ledger::ChannelRobotLedger;
 use skillchain_robot_dapp::vda5050::service::{follow_connection, FabricAvailability};
 use skillchain_sim::PersonaSpec;
 use std::collections::BTreeMap;
@@ -523,7 +523,7 @@ impl LiveDemo {
                     Arc::new(executor)
                 }
             };
-            let ledger = FabricRobotLedger::new(client, "oracle", "planner");
+            let ledger = ChannelRobotLedger::new(Arc::new(client), "oracle", "planner");
             let dapp = RobotDapp::new(
                 Arc::new(ledger),
                 executor,

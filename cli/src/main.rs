@@ -11,8 +11,8 @@ use skillchain_api::identity::caller_from_certificate;
 use skillchain_cli::commands::{LedgerCommands, ModeArgs};
 use skillchain_cli::console::blocks::QsccBlocks;
 use skillchain_cli::console::server::{serve, Console};
-use skillchain_cli::fabric::FabricLedger;
 use skillchain_cli::ledger::Chaincodes;
+use skillchain_cli::ledger::ChannelLedger;
 use skillchain_cli::live::{DemoProviders, DemoRobots, OracleMode};
 use skillchain_client::{ConnectionFile, FabricClient};
 use skillchain_eval::commands::{self as offline, Eval};
@@ -408,7 +408,7 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
         "this command talks to the ledger: give --connection FILE (or SKILLCHAIN_CONNECTION), the connection file of your identity",
     )?;
     let (_, client, chaincodes) = connect(args, path).await?;
-    let commands = LedgerCommands::new(FabricLedger::new(client, chaincodes));
+    let commands = LedgerCommands::new(ChannelLedger::new(Arc::new(client), chaincodes));
     let mut out = std::io::stdout();
     let text = match command {
         LedgerCommand::Intent { command, .. } => match command {
@@ -535,7 +535,7 @@ async fn run_console(
         channel: args.channel.clone(),
     };
     let console = Console::new(
-        Arc::new(FabricLedger::new(client, chaincodes)),
+        Arc::new(ChannelLedger::new(Arc::new(client), chaincodes)),
         Arc::new(blocks),
         caller.name(),
     )

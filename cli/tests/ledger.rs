@@ -4,13 +4,12 @@
 //! identities; `--wait` and `watch` follow the events they cause.
 
 use serde_json::Value;
+use skillchain_api::committee::OracleMode;
 use skillchain_api::identity::Caller;
 use skillchain_api::{events, oracle, planner};
 use skillchain_chaincode::memory::MemoryNetwork;
-use skillchain_api::committee::OracleMode;
 use skillchain_cli::commands::{LedgerCommands, ModeArgs};
-use skillchain_cli::ledger::Chaincodes;
-use skillchain_cli::memory::MemoryLedger;
+use skillchain_cli::ledger::ChannelLedger;
 use skillchain_client::memory::MemoryEvents;
 use skillchain_plan::{Catalog, Conditions};
 use std::io::Write;
@@ -25,7 +24,7 @@ use channel::*;
 
 impl Net {
     /// The commands as the identity `caller` runs them.
-    fn commands(&self, caller: Caller) -> LedgerCommands<MemoryLedger> {
+    fn commands(&self, caller: Caller) -> LedgerCommands<ChannelLedger> {
         LedgerCommands::new(self.ledger(caller))
     }
 }
@@ -293,7 +292,10 @@ async fn oracle_shows_the_mode_and_the_oracle_admin_changes_it_and_binds_provide
         .register_oracle("oracle4", "mistral", "mistral-large")
         .await
         .unwrap();
-    assert!(registered.contains("│ oracle4     ┆ mistral  │"), "{registered}");
+    assert!(
+        registered.contains("│ oracle4     ┆ mistral  │"),
+        "{registered}"
+    );
     // A user may read the mode, not set it.
     let denied = net
         .commands(user())
@@ -601,14 +603,7 @@ async fn robots_register_registers_every_instance_of_a_catalog() {
     let net = MemoryNetwork::skillchain();
     let net = Arc::new(net);
     let events = MemoryEvents::new(net.clone());
-    let as_caller = |c: Caller| {
-        LedgerCommands::new(MemoryLedger::new(
-            net.clone(),
-            events.clone(),
-            c,
-            Chaincodes::default(),
-        ))
-    };
+    let as_caller = |c: Caller| LedgerCommands::new(memory_ledger(&net, &events, c));
     let catalog = Catalog::skillchain_rtd();
     let conditions = Conditions::skillchain_rtd();
 

@@ -54,6 +54,24 @@ fn peers_disagree(error: &TransactionError) -> bool {
         .starts_with("failed to collect enough transaction endorsements")
 }
 
+/// The chaincode's own message inside a Fabric Gateway error text, which carries it as
+/// `chaincode response 500, <message>` (in the status of an evaluation, in the endorsers'
+/// details of a submission); `None` when the chaincode did not answer.
+pub fn chaincode_message(gateway_text: &str) -> Option<&str> {
+    const MARK: &str = "chaincode response ";
+    let (_, after) = gateway_text.split_once(MARK)?;
+    let message = after.trim_start_matches(|c: char| c.is_ascii_digit());
+    let message = message.strip_prefix(',').unwrap_or(message).trim_start();
+    let message = message.lines().next().unwrap_or_default().trim_end();
+    (!message.is_empty()).then_some(message)
+}
+
+/// A chaincode's refusal worded as a Fabric Gateway carries it (what [`chaincode_message`]
+/// reads): how the in-memory channel reports one, so that its clients read both alike.
+pub fn chaincode_refusal(message: &str) -> String {
+    format!("chaincode response 500, {message}")
+}
+
 /// Sorts a submission failure into refusal, conflict or transient error (module docs).
 pub fn classify(error: GatewayError) -> SubmitError {
     let text = error.to_string();
@@ -148,5 +166,20 @@ mod tests {
         assert!(
             matches!(classify(lagging), SubmitError::Transient(m) if m.contains("a block behind"))
         );
+    }
+
+    #[test]
+    fn the_chaincode_message_is_found_in_evaluate_and_endorse_errors() {
+        let evaluate = "oracle.GetRequest: evaluate error: evaluate call to endorser returned error: chaincode response 500, GetRequest: no request 42";
+        assert_eq!(
+            chaincode_message(evaluate),
+            Some("GetRequest: no request 42")
+        );
+        let endorse = "refused by the chaincode: endorse error: failed to endorse transaction, see attached details for more info\nDetails:\n  - Address: peer0.users:9051\n    MspId: UsersMSP\n    Message: chaincode response 500, SubmitIntent: caller atlas-1 is a robot of FleetMSP; only a user of UsersMSP may submit an intent\n  - Address: peer0.fleet:7051";
+        assert_eq!(
+            chaincode_message(endorse),
+            Some("SubmitIntent: caller atlas-1 is a robot of FleetMSP; only a user of UsersMSP may submit an intent")
+        );
+        assert_eq!(chaincode_message("connection error: transport error"), None);
     }
 }

@@ -22,6 +22,6 @@ pub mod service;
 pub use channel::Channel;
 pub use checkpoint::{write_atomic, Checkpoint, CheckpointFile};
 pub use connection::ConnectionFile;
-pub use error::{classify, LedgerError, SubmitError};
+pub use error::{chaincode_message, chaincode_refusal, classify, LedgerError, SubmitError};
 pub use events::{EventStream, LedgerEvent};
 pub use fabric::FabricClient;

@@ -1,6 +1,7 @@
 //! [`Channel`] over `skillchain-chaincode`'s in-memory channel with the real contracts
 //! ([`MemoryChannel`]), for tests and offline runs: a query runs as a transaction that writes
-//! nothing, as an evaluation does; a refusal is the chaincode's own message; the clock is the
+//! nothing, as an evaluation does; a refusal carries the chaincode's own message as the Fabric
+//! Gateway does ([`chaincode_refusal`], read by `chaincode_message`); the clock is the
 //! channel's, which tests set and advance. One queue of faults stands in for a gateway's
 //! failures: the next submissions of the functions named fail with an error, or hang before or
 //! after they commit (a program killed at that moment).
@@ -14,7 +15,7 @@
 
 use crate::channel::Channel;
 use crate::checkpoint::Checkpoint;
-use crate::error::{LedgerError, SubmitError};
+use crate::error::{chaincode_refusal, LedgerError, SubmitError};
 use crate::events::{open_beside, EventStream, LedgerEvent};
 use async_trait::async_trait;
 use skillchain_api::identity::Caller;
@@ -119,7 +120,12 @@ impl Channel for MemoryChannel {
     ) -> Result<Vec<u8>, LedgerError> {
         self.call(chaincode, function, args)
             .await
-            .map_err(LedgerError)
+            .map_err(|message| {
+                LedgerError(format!(
+                    "{chaincode}.{function}: {}",
+                    chaincode_refusal(&message)
+                ))
+            })
     }
 
     async fn submit(
@@ -138,7 +144,7 @@ impl Channel for MemoryChannel {
         if fault == Some(Fault::HangAfterCommit) {
             std::future::pending::<()>().await;
         }
-        result.map_err(SubmitError::Refused)
+        result.map_err(|message| SubmitError::Refused(chaincode_refusal(&message)))
     }
 
     async fn events(

@@ -9,8 +9,8 @@ use skillchain_api::oracle::{self, ReputationView, Request, RequestWithReport};
 use skillchain_api::planner;
 use skillchain_api::time::Timestamp;
 use skillchain_api::Page;
-pub use skillchain_client::{Checkpoint, EventStream, LedgerError, LedgerEvent, SubmitError};
 use skillchain_client::{Channel, ConnectionFile, FabricClient};
+pub use skillchain_client::{Checkpoint, EventStream, LedgerError, LedgerEvent, SubmitError};
 use skillchain_plan::{Catalog, Conditions};
 use std::sync::Arc;
 

@@ -13,8 +13,8 @@ use skillchain_chaincode::memory::MemoryNetwork;
 use skillchain_oracle::committee::CommitteeNode;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
-use skillchain_oracle::ledger::{Checkpoint, EventStream, LedgerError, OracleLedger, SubmitError};
 use skillchain_oracle::ledger::ChannelLedger;
+use skillchain_oracle::ledger::{Checkpoint, EventStream, LedgerError, OracleLedger, SubmitError};
 use skillchain_oracle::metrics::Metrics;
 use skillchain_oracle::provider::Provider;
 use skillchain_oracle::standin::StandInServer;
@@ -72,8 +72,10 @@ fn start_node_with(
     i: usize,
     config: &Config,
 ) -> (JoinHandle<std::io::Result<()>>, watch::Sender<bool>) {
-    let (_, ledger) =
-        common::memory_ledger(net, caller("OracleMSP", &format!("oracle{}", i + 1), "oracle"));
+    let (_, ledger) = common::memory_ledger(
+        net,
+        caller("OracleMSP", &format!("oracle{}", i + 1), "oracle"),
+    );
     let daemon = Daemon::new(config, ledger, Metrics::new()).unwrap();
     let (stop, shutdown) = watch::channel(false);
     (

@@ -9,12 +9,12 @@ use common::{
 };
 use skillchain_api::oracle;
 use skillchain_chaincode::memory::MemoryNetwork;
+use skillchain_client::memory::Fault;
 use skillchain_client::CheckpointFile;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
-use skillchain_oracle::ledger::{OracleLedger, SubmitError};
-use skillchain_client::memory::Fault;
 use skillchain_oracle::ledger::ChannelLedger;
+use skillchain_oracle::ledger::{OracleLedger, SubmitError};
 use skillchain_oracle::metrics::{self, Metrics};
 use skillchain_oracle::standin::{StandInOptions, StandInServer};
 use std::sync::Arc;

@@ -1,15 +1,19 @@
 //! What a robot DApp needs from the ledger, as a trait: the event streams of both chaincodes
 //! (assignments ride in the planner's events and in the oracle's `PlanCommitted`, since Fabric
 //! keeps only the outermost chaincode's event), the robot's record and a job (to learn which step
-//! is assigned to it), and `CompleteTask` / `FailTask`. [`crate::fabric`] implements it over the
-//! Fabric Gateway, [`crate::memory`] over `skillchain-chaincode`'s in-memory channel.
+//! is assigned to it), and `CompleteTask` / `FailTask`. [`ChannelRobotLedger`] is its one
+//! implementation, over any `skillchain-client` [`Channel`]: the Fabric Gateway, or in tests the
+//! in-memory channel with the real contracts (`skillchain_client::memory`).
 
 use async_trait::async_trait;
 use skillchain_api::events::EventFields;
+use skillchain_api::planner;
 use skillchain_api::planner::{Job, Robot};
 use skillchain_api::time::Timestamp;
 use skillchain_api::Page;
+use skillchain_client::Channel;
 pub use skillchain_client::{Checkpoint, EventStream, LedgerError, LedgerEvent, SubmitError};
+use std::sync::Arc;
 
 /// The two chaincodes whose events may assign a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,6 +66,98 @@ pub trait RobotLedger: Send + Sync {
         step_index: usize,
         reason: &str,
     ) -> Result<(), SubmitError>;
+}
+
+/// [`RobotLedger`] over one robot identity's [`Channel`], with the names the two chaincodes are
+/// deployed under.
+pub struct ChannelRobotLedger {
+    channel: Arc<dyn Channel>,
+    oracle: String,
+    planner: String,
+}
+
+impl ChannelRobotLedger {
+    pub fn new(channel: Arc<dyn Channel>, oracle: &str, planner: &str) -> Self {
+        ChannelRobotLedger {
+            channel,
+            oracle: oracle.into(),
+            planner: planner.into(),
+        }
+    }
+
+    async fn query(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, LedgerError> {
+        self.channel.evaluate(&self.planner, function, args).await
+    }
+
+    async fn submit(&self, function: &str, args: &[&str]) -> Result<(), SubmitError> {
+        self.channel
+            .submit(&self.planner, function, args)
+            .await
+            .map(drop)
+    }
+}
+
+#[async_trait]
+impl RobotLedger for ChannelRobotLedger {
+    async fn events(
+        &self,
+        chaincode: Chaincode,
+        checkpoint: Option<&Checkpoint>,
+    ) -> Result<EventStream, LedgerError> {
+        let name = match chaincode {
+            Chaincode::Oracle => &self.oracle,
+            Chaincode::Planner => &self.planner,
+        };
+        self.channel.events(name, checkpoint).await
+    }
+
+    async fn robot(&self, robot_id: &str) -> Result<Robot, LedgerError> {
+        parse_robot(&self.query(planner::GET_ROBOT, &[robot_id]).await?)
+    }
+
+    async fn job(&self, request_id: &str) -> Result<Job, LedgerError> {
+        parse_job(&self.query(planner::GET_JOB, &[request_id]).await?)
+    }
+
+    async fn complete_task(
+        &self,
+        request_id: &str,
+        step_index: usize,
+        result_json: &str,
+    ) -> Result<(), SubmitError> {
+        let index = step_index.to_string();
+        self.submit(planner::COMPLETE_TASK, &[request_id, &index, result_json])
+            .await
+    }
+
+    async fn running_jobs(&self) -> Result<Vec<Job>, LedgerError> {
+        all_running(|bookmark| async move {
+            self.query(planner::LIST_JOBS, &["RUNNING", "100", &bookmark])
+                .await
+        })
+        .await
+    }
+
+    async fn expire_task(&self, request_id: &str, step_index: usize) -> Result<(), SubmitError> {
+        let index = step_index.to_string();
+        self.submit(planner::EXPIRE_TASK, &[request_id, &index])
+            .await
+    }
+
+    fn now(&self) -> Timestamp {
+        self.channel.now()
+    }
+
+    async fn fail_task(
+        &self,
+        request_id: &str,
+        step_index: usize,
+        reason: &str,
+    ) -> Result<(), SubmitError> {
+        let index = step_index.to_string();
+        self.submit(planner::FAIL_TASK, &[request_id, &index, reason])
+            .await
+    }
 }
 
 pub fn parse_robot(payload: &[u8]) -> Result<Robot, LedgerError> {

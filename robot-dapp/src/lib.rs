@@ -3,8 +3,9 @@
 //! asks the ledger which step is assigned to it, executes the step and reports `CompleteTask` or
 //! `FailTask`; after a crash it neither skips nor repeats a step.
 //!
-//! - [`ledger`]: what the DApp needs from the ledger, implemented over the Fabric Gateway
-//!   ([`fabric`]) and over the in-memory channel with the real contracts ([`memory`]);
+//! - [`ledger`]: what the DApp needs from the ledger, implemented once over
+//!   `skillchain-client`'s `Channel` (the Fabric Gateway, or in tests the in-memory channel with
+//!   the real contracts);
 //! - [`executor`]: simulated durations, or a command with the step in its environment;
 //! - [`journal`]: the local record of the step under way; [`dapp`]: the loop;
 //! - [`deadlines`]: expires the steps other robots left past their deadlines (a robot gone for good);
@@ -13,9 +14,6 @@
 pub mod dapp;
 pub mod deadlines;
 pub mod executor;
-pub mod fabric;
 pub mod journal;
 pub mod ledger;
-#[cfg(feature = "memory")]
-pub mod memory;
 pub mod vda5050;

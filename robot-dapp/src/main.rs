@@ -8,7 +8,7 @@ use skillchain_robot_dapp::dapp::RobotDapp;
 use skillchain_robot_dapp::executor::{
     parse_duration, Command, Executor, Simulated, SkillDuration,
 };
-use skillchain_robot_dapp::fabric::FabricRobotLedger;
+use skillchain_robot_dapp::ledger::ChannelRobotLedger;
 use skillchain_robot_dapp::vda5050::executor::Vda5050;
 use skillchain_robot_dapp::vda5050::link::{BrokerUrl, MqttConfig};
 use skillchain_robot_dapp::vda5050::service::{follow_connection, FabricAvailability};
@@ -199,7 +199,11 @@ async fn main() -> anyhow::Result<()> {
             Arc::new(executor)
         }
     };
-    let ledger = FabricRobotLedger::new(client, &cli.oracle_chaincode, &cli.planner_chaincode);
+    let ledger = ChannelRobotLedger::new(
+        Arc::new(client),
+        &cli.oracle_chaincode,
+        &cli.planner_chaincode,
+    );
     let mut dapp = RobotDapp::new(Arc::new(ledger), executor, &robot, &state_dir, cli.grace);
     if !cli.no_deadline_watch {
         dapp = dapp.with_deadline_watch(cli.deadline_margin);

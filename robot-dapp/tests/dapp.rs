@@ -4,10 +4,13 @@ mod common;
 
 use common::{journal, state, wait_for_status, wait_until, Fleet, Recorder, ROBOTS};
 use skillchain_api::planner;
+use skillchain_client::memory::Fault;
 use skillchain_client::SubmitError;
 use skillchain_robot_dapp::executor::{Command, Simulated};
-use skillchain_robot_dapp::memory::ReportFault;
 use std::time::Duration;
+
+/// The reports a robot submits, which the faults of these tests meet.
+const REPORTS: &[&str] = &[planner::COMPLETE_TASK, planner::FAIL_TASK];
 
 const GRACE: Duration = Duration::from_secs(5);
 
@@ -178,10 +181,13 @@ async fn a_step_finished_but_not_reported_is_reported_after_a_restart_not_execut
         )
         .await;
     // The first report is lost in transit (transient), the second never comes back: killed there.
-    iris.ledger.fault_next_reports([
-        ReportFault::Error(SubmitError::Transient("peer unavailable".into())),
-        ReportFault::HangBeforeCommit,
-    ]);
+    iris.channel.fault_next(
+        REPORTS,
+        [
+            Fault::Error(SubmitError::Transient("peer unavailable".into())),
+            Fault::HangBeforeCommit,
+        ],
+    );
     let id = fleet
         .plan("scan then measure", "Iris:ScanQR;Atlas:Navigate")
         .await;
@@ -229,9 +235,7 @@ async fn a_report_committed_just_before_a_crash_is_neither_sent_again_nor_re_exe
             GRACE,
         )
         .await;
-    atlas
-        .ledger
-        .fault_next_reports([ReportFault::HangAfterCommit]);
+    atlas.channel.fault_next(REPORTS, [Fault::HangAfterCommit]);
     let id = fleet
         .plan("go and look", "Atlas:Navigate;Iris:Photograph")
         .await;

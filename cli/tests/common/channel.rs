@@ -7,7 +7,8 @@ use skillchain_api::identity::Caller;
 use skillchain_api::{oracle, planner};
 use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, PAPER_FLEET};
 use skillchain_cli::ledger::Chaincodes;
-use skillchain_cli::memory::MemoryLedger;
+use skillchain_cli::ledger::ChannelLedger;
+use skillchain_client::memory::MemoryChannel;
 use skillchain_client::memory::MemoryEvents;
 use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Hundredths, Lcs, Reputation};
 use std::sync::Arc;
@@ -35,6 +36,18 @@ pub fn user() -> Caller {
 
 pub fn robot(id: &str) -> Caller {
     caller("FleetMSP", id, "robot", Some(id))
+}
+
+/// The in-memory channel as `caller`, with its events from `events`.
+pub fn memory_ledger(
+    net: &Arc<MemoryNetwork>,
+    events: &MemoryEvents,
+    caller: Caller,
+) -> ChannelLedger {
+    ChannelLedger::new(
+        Arc::new(MemoryChannel::new(net.clone(), events.clone(), caller)),
+        Chaincodes::default(),
+    )
 }
 
 /// The channel with the paper's fleet and three registered providers.
@@ -80,13 +93,8 @@ impl Net {
     }
 
     /// The channel as the identity `caller` sees it.
-    pub fn ledger(&self, caller: Caller) -> MemoryLedger {
-        MemoryLedger::new(
-            self.net.clone(),
-            self.events.clone(),
-            caller,
-            Chaincodes::default(),
-        )
+    pub fn ledger(&self, caller: Caller) -> ChannelLedger {
+        memory_ledger(&self.net, &self.events, caller)
     }
 
     pub async fn query(&self, chaincode: &str, function: &str, args: &[&str]) -> Value {

@@ -8,12 +8,13 @@ use serde_json::{json, Value};
 use skillchain_api::identity::Caller;
 use skillchain_api::{oracle, planner};
 use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, PAPER_FLEET};
+use skillchain_client::memory::MemoryChannel;
 use skillchain_client::memory::MemoryEvents;
 use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Lcs, Reputation};
 use skillchain_robot_dapp::dapp::RobotDapp;
 use skillchain_robot_dapp::executor::{Executor, Step};
 use skillchain_robot_dapp::journal::{Journal, JournalFile, Outcome};
-use skillchain_robot_dapp::memory::MemoryRobotLedger;
+use skillchain_robot_dapp::ledger::ChannelRobotLedger;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -165,14 +166,17 @@ impl Fleet {
         grace: Duration,
         margin: Option<Duration>,
     ) -> Running {
-        let ledger = Arc::new(MemoryRobotLedger::new(
+        let channel = Arc::new(MemoryChannel::new(
             self.net.clone(),
             self.events.clone(),
             caller,
+        ));
+        let ledger = Arc::new(ChannelRobotLedger::new(
+            channel.clone(),
             "oracle",
             "planner",
         ));
-        let mut dapp = RobotDapp::new(ledger.clone(), executor, robot_id, state, grace);
+        let mut dapp = RobotDapp::new(ledger, executor, robot_id, state, grace);
         // The DApp opens two streams, and its watch two more.
         let mut streams = 2;
         if let Some(margin) = margin {
@@ -182,16 +186,21 @@ impl Fleet {
         let (stop, shutdown) = watch::channel(false);
         let task = tokio::spawn(async move { dapp.run(shutdown).await });
         wait_until("the DApp listens", async || {
-            ledger.streams_opened() >= streams
+            channel.streams_opened() >= streams
         })
         .await;
-        Running { ledger, stop, task }
+        Running {
+            channel,
+            stop,
+            task,
+        }
     }
 }
 
 /// A DApp on a task.
 pub struct Running {
-    pub ledger: Arc<MemoryRobotLedger>,
+    /// The DApp's view of the channel (faults, cuts).
+    pub channel: Arc<MemoryChannel>,
     pub stop: watch::Sender<bool>,
     pub task: JoinHandle<std::io::Result<()>>,
 }
