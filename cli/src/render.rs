@@ -307,9 +307,11 @@ pub fn committee(view: &CommitteeView) -> String {
     let s = &view.settings;
     let mut text = match s.mode {
         OracleMode::Committee => format!(
-            "committee mode: each node commits to its own provider's answer before any is revealed (quorum {} of {} nodes, {} s to commit, {} s to reveal)\n",
-            view.effective_quorum,
-            view.nodes.len(),
+            "committee mode: each node commits to its own provider's answer before any is revealed ({}, {} s to commit, {} s to reveal)\n",
+            match view.nodes.len() {
+                0 => "no node registered yet".to_string(),
+                n => format!("quorum {} of {n} nodes", view.effective_quorum),
+            },
             s.commit_seconds,
             s.reveal_seconds
         ),

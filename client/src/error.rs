@@ -6,8 +6,10 @@
 //! the two peers then disagree because one has not committed the latest block yet (a robot that
 //! reports a step the moment its peer announced it meets the other org's peer a block behind),
 //! which is transient; unreachable or overloaded peers and orderers (unavailable, deadline exceeded,
-//! resource exhausted, aborted without a chaincode response) and commit-status failures are
-//! transient; a transaction invalidated with `MVCC_READ_CONFLICT` or `PHANTOM_READ_CONFLICT` is a
+//! resource exhausted, aborted without a chaincode response), an endorsement plan the gateway
+//! cannot fill with the peers it reaches (failed precondition: "no combination of peers can be
+//! derived which satisfy the endorsement policy", while a peer is down or cut off) and
+//! commit-status failures are transient; a transaction invalidated with `MVCC_READ_CONFLICT` or `PHANTOM_READ_CONFLICT` is a
 //! conflict; any other validation code is a refusal.
 
 use fabric_gateway::pb::protos::TxValidationCode;
@@ -82,6 +84,13 @@ pub fn classify(error: GatewayError) -> SubmitError {
         GatewayError::Endorse(e) if is_chaincode_response(e) => SubmitError::Transient(format!(
             "the gateway's peer endorsed but another org's peer refused, most likely a block behind: {text}"
         )),
+        // The gateway found no set of reachable peers that satisfies the endorsement policy (a
+        // peer down or cut off, as discovery sees it): it heals when the peer is back.
+        GatewayError::Endorse(e) if e.status.code() == Code::FailedPrecondition => {
+            SubmitError::Transient(format!(
+                "too few peers are reachable to satisfy the endorsement policy (a peer down or cut off?): {text}"
+            ))
+        }
         GatewayError::Endorse(e) | GatewayError::Submit(e) => match e.status.code() {
             Code::Unavailable
             | Code::DeadlineExceeded
@@ -139,6 +148,16 @@ mod tests {
             classify(endorse(Code::PermissionDenied, "access denied")),
             SubmitError::Refused(_)
         ));
+        // A peer of the policy cut off: what peer0.fleet's gateway answered while peer0.users
+        // was (tests/live/tests/partition.rs).
+        let cut_off = endorse_with(
+            Code::FailedPrecondition,
+            "no combination of peers can be derived which satisfy the endorsement policy: no peer combination can satisfy the endorsement policy",
+            "",
+        );
+        assert!(
+            matches!(classify(cut_off), SubmitError::Transient(m) if m.contains("too few peers are reachable"))
+        );
         let mvcc = GatewayError::Commit {
             transaction_id: "tx".into(),
             code: TxValidationCode::MvccReadConflict,

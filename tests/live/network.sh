@@ -77,7 +77,8 @@ step "committee mode, network.sh up's default; the paper's four providers regist
 skillchain() { "$(cargo_bin skillchain)" "$@" --connection "$(user_dir oracle admin)/connection.json"; }
 out=$(skillchain oracle) || fail "skillchain oracle failed: $out"
 grep -q '^committee mode: ' <<<"$out" || fail "network.sh up did not leave committee mode: $out"
-grep -q '^no providers registered' <<<"$out" || fail "a fresh network has providers registered: $out"
+grep -q '(no node registered yet, ' <<<"$out" && grep -q '^no providers registered' <<<"$out" ||
+  fail "a fresh network has providers registered: $out"
 # The providers and models of the tests' stand-ins (tests/live/src/pipeline.rs, PROVIDERS).
 n=0
 for provider in claude=anthropic/claude-sonnet-4.5 gemini=google/gemini-2.5-flash gpt=openai/gpt-4o-mini mistral=mistralai/mistral-large; do

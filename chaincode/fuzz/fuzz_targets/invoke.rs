@@ -7,10 +7,9 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use skillchain_chaincode::ledger::Caller;
+use skillchain_api::identity::Caller;
+use skillchain_api::{oracle, planner};
 use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, PAPER_FLEET};
-use skillchain_chaincode::oracle::ORACLE_FUNCTIONS;
-use skillchain_chaincode::planner::PLANNER_FUNCTIONS;
 use skillchain_plan::Catalog;
 use std::sync::OnceLock;
 
@@ -69,10 +68,10 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let w = world();
-    let functions: Vec<(&str, &str)> = ORACLE_FUNCTIONS
+    let functions: Vec<(&str, &str)> = oracle::FUNCTIONS
         .iter()
         .map(|f| ("oracle", *f))
-        .chain(PLANNER_FUNCTIONS.iter().map(|f| ("planner", *f)))
+        .chain(planner::FUNCTIONS.iter().map(|f| ("planner", *f)))
         .collect();
     let (chaincode, function) = functions[*pick as usize % functions.len()];
     let caller = &w.callers[*who as usize % w.callers.len()];

@@ -5,10 +5,11 @@
 //! users' peer catches up: both peers report the same height, every intent is planned once and
 //! executed to the end with each step done once, and a new intent goes through.
 //!
-//! Fails today (#26, left open): the cut is seen at once (user1: "tcp connect error" in 10 ms),
-//! but the daemon's SubmitPlan and the DApps' CompleteTask give up after their few retries
-//! (~10 s) and nothing resumes them after the heal (the request stays PENDING, the step
-//! ASSIGNED), so the jobs do not complete; hence not in tests/run yet.
+//! Run by tests/run in its run on hosts. It failed until the gateway's answer while a peer of
+//! the endorsement policy is cut off ("no combination of peers can be derived which satisfy the
+//! endorsement policy", FailedPrecondition) counted as transient: the daemon took it for a
+//! refusal of SubmitPlan and dropped the request, the DApps for a refusal of CompleteTask and left
+//! the step to expire.
 
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline};
@@ -18,7 +19,7 @@ use std::time::{Duration, Instant};
 const CUT: Duration = Duration::from_secs(60);
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "needs a network on hosts with Toxiproxy (network.sh up --hosts --links toxiproxy), and fails today: see the header"]
+#[ignore = "needs a network on hosts with Toxiproxy (network.sh up --hosts --links toxiproxy)"]
 async fn a_peer_cut_off_for_a_minute_catches_up_and_nothing_is_lost_or_doubled() {
     let net = LiveNetwork::get();
     let users_host = net
