@@ -2,8 +2,9 @@
 //! SkillChain-RTD's `tasks.csv` (default `$SKILLCHAIN_RTD_TASKS` or `../shared/skillchain-rtd/tasks.csv`),
 //! `benchmarks/intents/tuning.csv` and `benchmarks/intents/unwritten.csv` with the catalog planner
 //! and with the rule planner it replaced, and writes a markdown table of exact / wrong / no plan
-//! per set and planner (`README.md`) and every miss of the catalog planner (`misses.md`) into
-//! OUT_DIR (default `benchmarks/results/planner`). Decomposition `none` means no plan is right.
+//! per set and planner (`README.md`), a chart of the exact share (`exact.png`, `exact.svg`) and
+//! every miss of the catalog planner (`misses.md`) into OUT_DIR (default
+//! `benchmarks/results/planner`). Decomposition `none` means no plan is right.
 //! `-- score-live INTENTS_CSV REQUESTS_CSV` scores a live demo's `requests.csv` instead
 //! (`live_score.rs`); `-- list-intents INTENTS_CSV` prints a set's intents, one per line.
 
@@ -11,6 +12,7 @@ mod live_score;
 mod rule_baseline;
 
 use skillchain_plan::{plan_intent, Catalog, Conditions, Plan};
+use skillchain_report::{bar_chart, Axes, Group};
 use skillchain_sim::FleetRoles;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -144,6 +146,11 @@ fn run() -> Result<(), String> {
         "| set | intents | planner | exact | wrong (infeasible) | no plan |\n|---|---:|---|---:|---:|---:|\n",
     );
     let mut misses = String::from("# The catalog planner's misses\n\n`F` is a fetch (`Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit`), `T` a transfer (`Atlas:Grasp;Atlas:Navigate;Atlas:Deposit`).\n");
+    // Exact plans in percent, per planner, one value per set (the chart).
+    let mut exact = [
+        Group::new("rule planner (before)", Vec::new()),
+        Group::new("catalog planner", Vec::new()),
+    ];
     for (name, path) in &sets {
         let rows = read_set(path)?;
         let rules = score(&rows, &conditions, |t| {
@@ -153,10 +160,12 @@ fn run() -> Result<(), String> {
         let planned = score(&rows, &conditions, |t| {
             plan_intent(t, &catalog, &conditions).map_err(|e| e.to_string())
         });
-        for (planner, (c, _)) in [
+        for (bars, (planner, (c, _))) in exact.iter_mut().zip([
             ("rule planner (before)", &rules),
             ("catalog planner", &planned),
-        ] {
+        ]) {
+            bars.values
+                .push((100.0 * c.exact as f64 / rows.len().max(1) as f64).round());
             let _ = writeln!(
                 table,
                 "| {name} | {} | {planner} | {} ({}) | {} ({}) | {} |",
@@ -180,12 +189,20 @@ fn run() -> Result<(), String> {
     }
     print!("{table}");
     std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let names: Vec<&str> = sets.iter().map(|(name, _)| *name).collect();
+    bar_chart(
+        &out.join("exact"),
+        &Axes::new("Plans exactly right", "intent set", "exact plans (%)").with_y_range(0.0, 110.0),
+        &names,
+        &exact,
+    )
+    .map_err(|e| e.to_string())?;
     let readme = format!(
         "# The catalog planner, before and after\n\n`cargo run -p skillchain-planner-bench` (deterministic: the same table every run).\n\
 Exact: the plan equals the ground truth (for a `none` row: no plan). Wrong: another plan; in brackets how many of\n\
 those the catalog's conditions forbid (a round whose answers are all such FAILS). No plan: none where one was expected.\n\
 `tuning.csv` was looked at while the planner was written; `unwritten.csv` was committed before the planner and only\n\
-measured; `tasks.csv` was read for its conventions, not tuned to.\n\n{table}\nEvery miss of the catalog planner: `misses.md`; the held-out numbers and what was fixed after them: `FINDINGS.md`.\n"
+measured; `tasks.csv` was read for its conventions, not tuned to.\n\n{table}\n![exact plans per set and planner](exact.png)\n\nEvery miss of the catalog planner: `misses.md`; the held-out numbers and what was fixed after them: `FINDINGS.md`.\n"
     );
     for (file, text) in [("README.md", readme), ("misses.md", misses)] {
         let path = out.join(file);
