@@ -59,6 +59,36 @@ fn table(groups: &[&Group], methods: &[&str]) -> String {
 /// checked oracle's accuracy, its rounds with nothing feasible and the questions it puts to each
 /// provider change as it asks again, told why, 0, 1 and 2 times.
 pub fn feedback_markdown(groups: &[Group], methods: &[&str]) -> String {
+    format!(
+        "# Feedback sweep\n\n{}\n\n{}",
+        feedback_intro(),
+        feedback_table(groups, methods)
+    )
+}
+
+/// The FINDINGS.md section of the feedback sweep: what it is, and its table.
+pub fn feedback_findings(groups: &[Group], methods: &[&str]) -> String {
+    format!(
+        "### Feedback rounds on those mistakes\n\n{} Each row is 100 seeds × the 30 tasks; the \
+         default of the daemon is `feedback_rounds = 1`.\n\n{}",
+        feedback_intro(),
+        feedback_table(groups, methods)
+    )
+}
+
+fn feedback_intro() -> String {
+    format!(
+        "The generic-mistakes fleets (a random step of the catalog inserted, put in place of a \
+         step, or a step moved), with the checked oracle asking a provider whose answer is not a \
+         valid, feasible plan again, with the checker's reason, up to the daemon's \
+         `feedback_rounds` times. A benign provider told why fixes its answer at the stand-ins' \
+         rate ({:.0} %, `sim`'s `DEFAULT_FIX_RATE`) and otherwise answers afresh; an adversary \
+         erring on its own errs again.",
+        100.0 * skillchain_sim::DEFAULT_FIX_RATE
+    )
+}
+
+fn feedback_table(groups: &[Group], methods: &[&str]) -> String {
     let rounds: Vec<usize> = {
         let mut r: Vec<usize> = groups.iter().map(|g| g.fleet.feedback_rounds).collect();
         r.sort_unstable();
@@ -128,16 +158,7 @@ pub fn feedback_markdown(groups: &[Group], methods: &[&str]) -> String {
             ]
         })
         .collect();
-    format!(
-        "# Feedback sweep\n\nThe generic-mistakes fleets (a random step of the catalog inserted, put \
-         in place of a step, or a step moved), with the checked oracle asking a provider whose answer \
-         is not a valid, feasible plan again, with the checker's reason, up to the daemon's \
-         `feedback_rounds` times. A benign provider told why fixes its answer at the stand-ins' \
-         rate ({:.0} %, `sim`'s `DEFAULT_FIX_RATE`) and otherwise answers afresh; an adversary \
-         erring on its own errs again.\n\n{}",
-        100.0 * skillchain_sim::DEFAULT_FIX_RATE,
-        markdown(&header, &rows)
-    )
+    markdown(&header, &rows)
 }
 
 /// The configurations of the area's goal: f < N/3 at benign error ≤ [`GOAL_ERROR`].

@@ -15,7 +15,7 @@ const { AgvController, VirtualAgvAdapter } = require("vda-5050-lib");
 const { loadSite } = require("./site");
 
 function args(argv) {
-  const out = { timeLapse: 1, fail: [], without: [] };
+  const out = { timeLapse: 1, tickRate: 5, fail: [], without: [] };
   for (let i = 0; i < argv.length; i += 2) {
     const [key, value] = [argv[i], argv[i + 1]];
     if (value === undefined) throw new Error(`${key} needs a value`);
@@ -25,6 +25,8 @@ function args(argv) {
       case "--broker": out.broker = value; break;
       case "--credentials": out.credentials = value; break;
       case "--time-lapse": out.timeLapse = Number(value); break;
+      // How often the virtual vehicle moves and updates its state (vda-5050-lib's default: 5 a second).
+      case "--tick-rate": out.tickRate = Number(value); break;
       case "--fail": out.fail = value.split(",").filter(Boolean); break;
       case "--without": out.without = value.split(",").filter(Boolean); break;
       default: throw new Error(`unknown option ${key}`);
@@ -109,6 +111,7 @@ const controller = new AgvController(
   {
     initialPosition: { mapId: site.mapId, x: node.x, y: node.y, theta: node.theta || 0, lastNodeId: nodeId },
     timeLapse: opts.timeLapse,
+    tickRate: opts.tickRate,
   },
 );
 

@@ -127,7 +127,8 @@ fn main() -> Result<()> {
     Ok(())
 }
 
-/// Runs every (sweep, fleet, seed) on `jobs` threads, with a progress bar per sweep.
+/// Runs every (sweep, fleet, seed) on `jobs` threads, with a progress bar per sweep (a line per
+/// tenth of it when stderr is not a terminal).
 fn run_all(
     sweeps: &[Sweep],
     seeds: u64,
@@ -156,6 +157,9 @@ fn run_all(
                 .with_prefix(s.name)
         })
         .collect();
+    // The bars draw only on a terminal; in a log, a line per tenth of each sweep instead.
+    let log_progress = !std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let started = std::time::Instant::now();
     let next = AtomicUsize::new(0);
     let done: Mutex<Vec<Option<RunResult>>> = Mutex::new(vec![None; work.len()]);
     std::thread::scope(|scope| {
@@ -175,6 +179,14 @@ fn run_all(
                 );
                 done.lock().expect("no worker panics")[i] = Some(r);
                 bars[s].inc(1);
+                let (pos, len) = (bars[s].position(), bars[s].length().unwrap_or(0));
+                if log_progress && (pos == len || pos % (len / 10).max(1) == 0) {
+                    eprintln!(
+                        "{}: {pos}/{len} runs ({:.0} s)",
+                        sweeps[s].name,
+                        started.elapsed().as_secs_f64()
+                    );
+                }
             });
         }
     });
@@ -317,7 +329,9 @@ fn tables(sweeps: &[Sweep], groups: &[Vec<Group>], setup: &Setup) -> Vec<(String
         "FINDINGS.md".into(),
         report::findings(setup, collusion, noise, synthesis)
             + "\n"
-            + &feasibility::findings_section(collusion, noise, generic, methods),
+            + &feasibility::findings_section(collusion, noise, generic, methods)
+            + "\n"
+            + &feasibility::feedback_findings(feedback, methods),
     ));
     files
 }

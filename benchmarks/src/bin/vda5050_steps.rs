@@ -7,7 +7,11 @@
 //! show it, or the simulated duration); MQTT messages per step; job makespan (PlanCommitted →
 //! JobCompleted, both heard as events).
 //!
-//!   vda5050-steps [--intents 5]      (on the network of $SKILLCHAIN_NETWORK_DIR)
+//! The vehicles run at each `--tick-rates` in turn: vda-5050-lib moves a virtual vehicle and
+//! updates its state on ticks (5 a second by default), so a step waits up to a tick to start and
+//! up to one to be seen finished; the faster rate shows what is left of the protocol's share.
+//!
+//!   vda5050-steps [--intents 5] [--tick-rates 5,50]     (on the network of $SKILLCHAIN_NETWORK_DIR)
 //!
 //! Prints a Markdown table.
 
@@ -28,6 +32,9 @@ struct Args {
     /// SkillChain-RTD intents per executor (the first N), one at a time.
     #[arg(long, default_value_t = 5)]
     intents: usize,
+    /// The virtual vehicles' tick rates (ticks a second), one run each.
+    #[arg(long, value_delimiter = ',', default_value = "5,50")]
+    tick_rates: Vec<u32>,
 }
 
 /// The simulated executor's step time (the live pipeline's DApps' `--default-duration`).
@@ -137,8 +144,9 @@ async fn run(
     net: &LiveNetwork,
     user: &FabricClient,
     work: &[(String, String)],
-    fleet: Option<&Fleet>,
+    fleet: Option<(&Fleet, u32)>,
 ) -> Result<Run> {
+    let (fleet, tick_rate) = (fleet.map(|(f, _)| f), fleet.map_or(0, |(_, t)| t));
     let heard = Arc::new(Mutex::new(Heard::default()));
     let listeners = listen(user, heard.clone()).await?;
     let setup = Setup {
@@ -171,7 +179,7 @@ async fn run(
         .collect();
     let mut out = Run {
         label: if fleet.is_some() {
-            "vda5050 (vda-5050-lib virtual AGVs, time lapse 20)".into()
+            format!("vda5050 (vda-5050-lib virtual AGVs, time lapse 20, {tick_rate} ticks/s)")
         } else {
             format!("simulated in the DApp ({SIMULATED_STEP_MS} ms a step)")
         },
@@ -237,12 +245,24 @@ async fn main() -> Result<()> {
     Pipeline::register_providers(&net).await;
     let user = net.client("users", "user1").await;
     let work = tasks(args.intents);
+    if args.tick_rates.is_empty() || args.tick_rates.contains(&0) {
+        bail!("--tick-rates must list rates of at least 1 tick a second");
+    }
     let simulated = run(&net, &user, &work, None).await?;
-    let fleet = Fleet::start(&[]);
-    let vda5050 = run(&net, &user, &work, Some(&fleet)).await?;
+    let mut vda5050 = Vec::new();
+    for rate in &args.tick_rates {
+        let rate_text = rate.to_string();
+        let extra: Vec<(&str, [&str; 2])> = skillchain_live::pipeline::ROBOTS
+            .iter()
+            .map(|r| (*r, ["--tick-rate", rate_text.as_str()]))
+            .collect();
+        let extra: Vec<(&str, &[&str])> = extra.iter().map(|(r, a)| (*r, &a[..])).collect();
+        let fleet = Fleet::start(&extra);
+        vda5050.push(run(&net, &user, &work, Some((&fleet, *rate))).await?);
+    }
     println!("| executor | jobs | steps | makespan p50 / max | a step beyond its own time p50 / p95 | committed → next vehicle under way p50 / p95 | own time per step p50 | MQTT messages per step |");
     println!("|---|---|---|---|---|---|---|---|");
-    for r in [&simulated, &vda5050] {
+    for r in std::iter::once(&simulated).chain(&vda5050) {
         println!(
             "| {} | {} | {} | {:.2} / {:.2} s | {} ms | {} | {} ms | {} |",
             r.label,
@@ -265,12 +285,14 @@ async fn main() -> Result<()> {
         );
     }
     println!();
-    if vda5050.unheard > 0 {
-        println!("({} VDA 5050 steps whose vehicle states were not heard are left out of the step timings.)\n", vda5050.unheard);
+    for (r, rate) in vda5050.iter().zip(&args.tick_rates) {
+        if r.unheard > 0 {
+            println!("({} VDA 5050 steps at {rate} ticks/s whose vehicle states were not heard are left out of the step timings.)\n", r.unheard);
+        }
+        println!(
+            "At {rate} ticks/s VDA 5050 adds {} ms to a step's median time beyond the vehicle's own driving and action time (target < 100 ms).\n",
+            percentile(&r.beyond_ms, 50) as i64 - percentile(&simulated.beyond_ms, 50) as i64
+        );
     }
-    println!(
-        "VDA 5050 adds {} ms to a step's median time beyond the vehicle's own driving and action time (target < 100 ms).",
-        percentile(&vda5050.beyond_ms, 50) as i64 - percentile(&simulated.beyond_ms, 50) as i64
-    );
     Ok(())
 }
