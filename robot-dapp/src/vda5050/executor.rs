@@ -197,6 +197,18 @@ pub struct Vda5050 {
     reconnect_grace: Duration,
 }
 
+/// The vehicle the site map gives `robot_id`.
+fn vehicle_of(site: &SiteMap, robot_id: &str) -> Result<VehicleId, String> {
+    let v = site
+        .vehicles
+        .get(robot_id)
+        .ok_or_else(|| format!("robot {robot_id} has no vehicle in the catalog's site map"))?;
+    Ok(VehicleId {
+        manufacturer: v.manufacturer.clone(),
+        serial_number: v.serial_number.clone(),
+    })
+}
+
 impl Vda5050 {
     /// An executor for `robot_id`'s vehicle as the site map names it; it starts listening to the
     /// vehicle at once.
@@ -208,14 +220,7 @@ impl Vda5050 {
         site: SiteMap,
         reconnect_grace: Duration,
     ) -> Result<Self, String> {
-        let v = site
-            .vehicles
-            .get(robot_id)
-            .ok_or_else(|| format!("robot {robot_id} has no vehicle in the catalog's site map"))?;
-        let vehicle = VehicleId {
-            manufacturer: v.manufacturer.clone(),
-            serial_number: v.serial_number.clone(),
-        };
+        let vehicle = vehicle_of(&site, robot_id)?;
         let (tx, view) = watch::channel(View::default());
         let orders = Arc::new(Orders::default());
         let tx = Arc::new(tx);
@@ -264,14 +269,7 @@ impl Vda5050 {
         let site = SiteMap::from_catalog_json(catalog_json, &catalog, &conditions)
             .map_err(|e| e.to_string())?
             .ok_or("the catalog has no siteMap section")?;
-        let v = site
-            .vehicles
-            .get(robot_id)
-            .ok_or_else(|| format!("robot {robot_id} has no vehicle in the catalog's site map"))?;
-        let vehicle = VehicleId {
-            manufacturer: v.manufacturer.clone(),
-            serial_number: v.serial_number.clone(),
-        };
+        let vehicle = vehicle_of(&site, robot_id)?;
         let link = MqttLink::connect(mqtt, vehicle)?;
         Vda5050::new(
             Arc::new(link),

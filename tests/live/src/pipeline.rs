@@ -34,6 +34,24 @@ pub fn tasks(n: usize) -> Vec<(String, String)> {
         .collect()
 }
 
+/// The statuses request `id` went through, oldest first (`GetHistory`), and the history itself
+/// for a failure message.
+pub async fn history_statuses(client: &FabricClient, id: &str) -> (Vec<String>, Value) {
+    let history = json(
+        &client
+            .evaluate("oracle", skillchain_api::oracle::GET_HISTORY, &[id])
+            .await
+            .unwrap(),
+    );
+    let statuses = history
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|h| h["status"].as_str().unwrap().to_string())
+        .collect();
+    (statuses, history)
+}
+
 /// Every provider's reputation (`GetReputations`' `value`) by name.
 pub async fn reputations(client: &FabricClient) -> std::collections::BTreeMap<String, f64> {
     json(

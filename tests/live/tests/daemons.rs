@@ -1,9 +1,10 @@
 //! Four oracle daemons on one channel (oracle1 … oracle4 of OracleMSP, each with its own
 //! checkpoint and all four providers), and their peer stopped for 20 s under them.
 
-use serde_json::Value;
 use skillchain_api::oracle;
-use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline, Setup, PROVIDERS};
+use skillchain_live::pipeline::{
+    finished_job, history_statuses, json, submit, tasks, Pipeline, Setup, PROVIDERS,
+};
 use skillchain_live::LiveNetwork;
 use std::time::{Duration, Instant};
 
@@ -12,18 +13,8 @@ const LIMIT: Duration = Duration::from_secs(180);
 
 /// How many committed changes of request `id` made it PLANNED.
 async fn times_planned(client: &skillchain_client::FabricClient, id: &str) -> usize {
-    let history: Value = json(
-        &client
-            .evaluate("oracle", oracle::GET_HISTORY, &[id])
-            .await
-            .unwrap(),
-    );
-    history
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|change| change["status"] == "PLANNED")
-        .count()
+    let (statuses, _) = history_statuses(client, id).await;
+    statuses.iter().filter(|s| *s == "PLANNED").count()
 }
 
 #[tokio::test]

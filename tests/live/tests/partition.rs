@@ -12,7 +12,7 @@
 //! the step to expire.
 
 use skillchain_client::{FabricClient, SubmitError};
-use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline};
+use skillchain_live::pipeline::{finished_job, history_statuses, json, submit, tasks, Pipeline};
 use skillchain_live::{LiveNetwork, CHANNEL};
 use std::time::{Duration, Instant};
 
@@ -63,13 +63,7 @@ async fn a_peer_cut_off_for_a_minute_catches_up_and_nothing_is_lost_or_doubled()
         let job = finished_job(&fleet, id, Duration::from_secs(240), &pipeline.logs()).await;
         let request = json(&fleet.evaluate("oracle", "GetRequest", &[id]).await.unwrap());
         assert_eq!(request["plan"], truth.as_str(), "{intent}");
-        let history = json(&fleet.evaluate("oracle", "GetHistory", &[id]).await.unwrap());
-        let statuses: Vec<&str> = history
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|h| h["status"].as_str().unwrap())
-            .collect();
+        let (statuses, history) = history_statuses(&fleet, id).await;
         assert_eq!(statuses, ["PENDING", "PLANNED"], "{intent}: {history}");
         for step in job["steps"].as_array().unwrap() {
             assert_eq!(step["status"], "COMPLETED", "{job}");

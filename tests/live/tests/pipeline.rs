@@ -7,7 +7,7 @@
 use skillchain_api::oracle;
 use skillchain_api::time::Timestamp;
 use skillchain_live::pipeline::{
-    finished_job, json, reputations, submit, tasks, Pipeline, PROVIDERS,
+    finished_job, history_statuses, json, reputations, submit, tasks, Pipeline, PROVIDERS,
 };
 use skillchain_live::LiveNetwork;
 use std::time::Duration;
@@ -52,18 +52,7 @@ async fn thirty_intents_are_planned_once_and_executed_though_the_daemon_is_kille
         );
         assert_ne!(request["winner"], "mistral", "{intent}: the adversary won");
         // Planned exactly once, the changes in commit order.
-        let history = json(
-            &user
-                .evaluate("oracle", oracle::GET_HISTORY, &[id])
-                .await
-                .unwrap(),
-        );
-        let statuses: Vec<&str> = history
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|h| h["status"].as_str().unwrap())
-            .collect();
+        let (statuses, history) = history_statuses(&user, id).await;
         assert_eq!(statuses, ["PENDING", "PLANNED"], "{intent}: {history}");
         assert_eq!(history[0]["txId"], request["id"]);
         assert_eq!(history[1]["txId"], request["plannedTxId"]);
