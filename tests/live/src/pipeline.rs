@@ -259,6 +259,12 @@ impl Pipeline {
     /// (the oracle mode is the channel's: a committee test that failed half-way must not fail
     /// every test after it); under [`crate::exclusive`], as it sets the mode.
     pub async fn register_providers(net: &LiveNetwork) {
+        Pipeline::register_providers_for(net, &["oracle1"]).await
+    }
+
+    /// [`Pipeline::register_providers`] with `PROVIDERS[i]` registered for `oracles[i]` (the
+    /// last one taking the rest): report mode, in which any of them may report every provider.
+    pub async fn register_providers_for(net: &LiveNetwork, oracles: &[&str]) {
         let _settings = crate::exclusive().await;
         let oracle_admin = net.client("oracle", "admin").await;
         // Only when it is not report mode already: every SubmitIntent reads the mode, so a write
@@ -280,12 +286,13 @@ impl Pipeline {
             .await
             .unwrap();
         }
-        for (provider, model, _) in PROVIDERS {
+        for (i, (provider, model, _)) in PROVIDERS.into_iter().enumerate() {
+            let oracle = oracles[i.min(oracles.len() - 1)];
             crate::submit_settled(
                 &oracle_admin,
                 "oracle",
                 skillchain_api::oracle::REGISTER_ORACLE,
-                &["oracle1", provider, model],
+                &[oracle, provider, model],
             )
             .await
             .unwrap();

@@ -3,7 +3,7 @@
 
 use skillchain_api::oracle;
 use skillchain_live::pipeline::{
-    finished_job, history_statuses, json, submit, tasks, Pipeline, Setup, PROVIDERS,
+    finished_job, history_statuses, json, submit, tasks, Pipeline, Setup,
 };
 use skillchain_live::LiveNetwork;
 use std::time::{Duration, Instant};
@@ -20,19 +20,9 @@ async fn times_planned(client: &skillchain_client::FabricClient, id: &str) -> us
 #[tokio::test]
 async fn four_daemons_plan_each_request_once_also_across_a_20_s_outage_of_their_peer() {
     let net = LiveNetwork::get();
-    // One provider registered for each oracle identity: every daemon may submit, and each
-    // reports all four providers.
-    let admin = net.client("oracle", "admin").await;
-    for ((provider, model, _), oracle) in PROVIDERS.iter().zip(ORACLES) {
-        admin
-            .submit(
-                "oracle",
-                oracle::REGISTER_ORACLE,
-                &[oracle, provider, model],
-            )
-            .await
-            .unwrap();
-    }
+    // One provider registered for each oracle identity, in report mode: every daemon may
+    // submit, and each reports all four providers.
+    Pipeline::register_providers_for(&net, &ORACLES).await;
     let setup = Setup {
         oracles: ORACLES.to_vec(),
         ..Setup::default()
