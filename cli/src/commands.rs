@@ -3,7 +3,7 @@
 //! in-memory channel with the real contracts. A chaincode's refusal becomes an error whose text
 //! is the chaincode's own message.
 
-use crate::follow::Follower;
+use crate::follow::{self, Position};
 use crate::ledger::{CallError, Chaincode, Ledger, LedgerEvent};
 use crate::render;
 use crate::views::parse;
@@ -115,13 +115,13 @@ impl<L: Ledger> LedgerCommands<L> {
         out: &mut dyn Write,
     ) -> Result<String> {
         // Listen first, so no event of the new request is missed.
-        let mut follower = Follower::open(&self.ledger).await?;
+        let mut follower = follow::open(&self.ledger, &Position::default()).await?;
         let id = self.submit_intent(intent).await?.id;
         write_out(out, &format!("{id}\n"))?;
         let mut progress = Progress::new(&id);
         let deadline = tokio::time::Instant::now() + timeout;
         loop {
-            let event = match tokio::time::timeout_at(deadline, follower.next()).await {
+            let event = match tokio::time::timeout_at(deadline, follow::next(&mut follower)).await {
                 Ok(event) => event?,
                 Err(_) => bail!(
                     "gave up after {} s: request {id} has not finished; follow it with `skillchain intent show {id}`",
@@ -297,12 +297,12 @@ impl<L: Ledger> LedgerCommands<L> {
         out: &mut dyn Write,
         stop: impl Future<Output = ()>,
     ) -> Result<()> {
-        let mut follower = Follower::open(&self.ledger).await?;
+        let mut follower = follow::open(&self.ledger, &Position::default()).await?;
         tokio::pin!(stop);
         loop {
             let event = tokio::select! {
                 () = &mut stop => return Ok(()),
-                event = follower.next() => event?,
+                event = follow::next(&mut follower) => event?,
             };
             let line = if json {
                 render::event_json(&event)

@@ -1,23 +1,10 @@
-//! The events of both chaincodes as one stream. Each chaincode's events come in ledger order
-//! (those of the two chaincodes may interleave slightly out of block order); a stream that ends,
-//! as on a lost connection, is reopened after the last event seen from it, so nothing is missed
-//! or shown twice. A stream that had delivered nothing yet is reopened from the latest block the
-//! other one delivered (or, before any event at all, from the next commit).
+//! The ledger commands' and the console's events: both chaincodes through one
+//! [`skillchain_client::Follower`] (which says in what order, and from where after a reconnect),
+//! and [`Position`], where it got to, as the console's event ids write it.
 
-use crate::ledger::{CallError, Chaincode, Checkpoint, EventStream, Ledger, LedgerEvent};
+use crate::ledger::{CallError, Checkpoint, Ledger, LedgerEvent};
 use anyhow::{Context, Result};
-use std::time::Duration;
-use tokio_stream::StreamExt;
-
-/// How long to wait before reopening an event stream that ended.
-const REOPEN_AFTER: Duration = Duration::from_secs(1);
-
-/// One chaincode's stream and where it got to.
-struct Source {
-    chaincode: Chaincode,
-    stream: Option<EventStream>,
-    checkpoint: Option<Checkpoint>,
-}
+use skillchain_client::Follower;
 
 /// The last event seen of each chaincode. As text (an event id of the console's event stream):
 /// `ORACLE/PLANNER`, each `BLOCK:TXID` or `-` for none.
@@ -61,110 +48,39 @@ impl std::str::FromStr for Position {
     }
 }
 
-/// Both chaincodes' events, from the moment [`Follower::open`] returns.
-pub struct Follower<'a> {
-    ledger: &'a dyn Ledger,
-    sources: [Source; 2],
+impl Position {
+    /// Where `follower` (following the oracle's chaincode, then the planner's, as
+    /// [`Ledger::follow`] opens it) got to.
+    pub fn of(follower: &Follower<'_>) -> Position {
+        match follower.checkpoints() {
+            [oracle, planner] => Position {
+                oracle: oracle.clone(),
+                planner: planner.clone(),
+            },
+            other => unreachable!("a follower of both chaincodes, not of {}", other.len()),
+        }
+    }
 }
 
-async fn open(
-    ledger: &dyn Ledger,
-    chaincode: Chaincode,
-    checkpoint: Option<&Checkpoint>,
-) -> Result<EventStream> {
+/// Both chaincodes' events, right after `position` ([`skillchain_client::follow`] says from
+/// where for a chaincode without a checkpoint there).
+pub async fn open<'a>(ledger: &'a dyn Ledger, position: &Position) -> Result<Follower<'a>> {
     ledger
-        .events(chaincode, checkpoint)
+        .follow(position)
         .await
         .map_err(|e: CallError| anyhow::anyhow!(e))
-        .with_context(|| format!("cannot listen to the {chaincode:?} chaincode's events"))
+        .context("cannot listen to the chaincodes' events")
 }
 
-impl<'a> Follower<'a> {
-    /// Listens to both chaincodes from the next commit on.
-    pub async fn open(ledger: &'a dyn Ledger) -> Result<Follower<'a>> {
-        Follower::resume(ledger, &Position::default()).await
-    }
-
-    /// Listens to both chaincodes right after `position`. A chaincode with no checkpoint there
-    /// is heard from the block of the other's checkpoint (none of its events was seen since),
-    /// or from the next commit when neither has one.
-    pub async fn resume(ledger: &'a dyn Ledger, position: &Position) -> Result<Follower<'a>> {
-        let [oracle, planner] = Chaincode::BOTH;
-        let start = |own: &Option<Checkpoint>, other: &Option<Checkpoint>| {
-            own.clone().or(other.as_ref().map(|c| Checkpoint {
-                block: c.block,
-                tx_id: String::new(),
-            }))
-        };
-        let from_oracle = start(&position.oracle, &position.planner);
-        let from_planner = start(&position.planner, &position.oracle);
-        Ok(Follower {
-            ledger,
-            sources: [
-                Source {
-                    chaincode: oracle,
-                    stream: Some(open(ledger, oracle, from_oracle.as_ref()).await?),
-                    checkpoint: position.oracle.clone(),
-                },
-                Source {
-                    chaincode: planner,
-                    stream: Some(open(ledger, planner, from_planner.as_ref()).await?),
-                    checkpoint: position.planner.clone(),
-                },
-            ],
-        })
-    }
-
-    /// Where the follower got to: give it to [`Follower::resume`] to go on after it.
-    pub fn position(&self) -> Position {
-        let [oracle, planner] = &self.sources;
-        Position {
-            oracle: oracle.checkpoint.clone(),
-            planner: planner.checkpoint.clone(),
-        }
-    }
-
-    /// The next event of either chaincode.
-    pub async fn next(&mut self) -> Result<LedgerEvent> {
-        loop {
-            let latest = self
-                .sources
-                .iter()
-                .filter_map(|s| s.checkpoint.as_ref())
-                .map(|c| c.block)
-                .max();
-            for source in &mut self.sources {
-                if source.stream.is_none() {
-                    tokio::time::sleep(REOPEN_AFTER).await;
-                    let from = source.checkpoint.clone().or(latest.map(|block| Checkpoint {
-                        block,
-                        tx_id: String::new(),
-                    }));
-                    source.stream = Some(open(self.ledger, source.chaincode, from.as_ref()).await?);
-                }
-            }
-            let [a, b] = &mut self.sources;
-            let (sa, sb) = (
-                a.stream.as_mut().expect("reopened above"),
-                b.stream.as_mut().expect("reopened above"),
-            );
-            let (index, event) = tokio::select! {
-                e = sa.next() => (0, e),
-                e = sb.next() => (1, e),
-            };
-            let source = &mut self.sources[index];
-            match event {
-                Some(event) => {
-                    source.checkpoint = Some(Checkpoint {
-                        block: event.block,
-                        tx_id: event.tx_id.clone(),
-                    });
-                    return Ok(event);
-                }
-                None => source.stream = None,
-            }
-        }
-    }
+/// The next event of either chaincode; a stream that ends, as on a lost connection, is reopened
+/// after its last event.
+pub async fn next(follower: &mut Follower<'_>) -> Result<LedgerEvent> {
+    let (_, event) = follower
+        .next_reopening()
+        .await
+        .map_err(|e| anyhow::anyhow!(e))
+        .context("lost the chaincodes' events and cannot listen again")?;
+    Ok(event)
 }
 
 #[cfg(test)]

@@ -1,12 +1,13 @@
 //! What the ledger commands need from a channel, as a trait: evaluate and submit a function of
-//! either chaincode, and either chaincode's event stream, with the chaincode's refusals told
+//! either chaincode, and both chaincodes' events, with the chaincode's refusals told
 //! apart from an unreachable ledger. [`ChannelLedger`] implements it once over
 //! `skillchain-client`'s `Channel`: the Fabric Gateway in the binary, the in-memory channel with
 //! the real contracts in tests, so the commands run the same code against both.
 
+use crate::follow::Position;
 use async_trait::async_trait;
-use skillchain_client::{Channel, SubmitError};
-pub use skillchain_client::{Checkpoint, EventStream, LedgerEvent};
+use skillchain_client::{Channel, Follower, SubmitError};
+pub use skillchain_client::{Checkpoint, LedgerEvent};
 use std::sync::Arc;
 
 /// The two SkillChain chaincodes.
@@ -73,12 +74,8 @@ pub trait Ledger: Send + Sync {
         function: &str,
         args: &[&str],
     ) -> Result<Vec<u8>, CallError>;
-    /// Events of `chaincode` after `checkpoint`, or from the next commit without one.
-    async fn events(
-        &self,
-        chaincode: Chaincode,
-        checkpoint: Option<&Checkpoint>,
-    ) -> Result<EventStream, CallError>;
+    /// Both chaincodes' events (the oracle's first), right after `position`.
+    async fn follow(&self, position: &Position) -> Result<Follower<'_>, CallError>;
 }
 
 pub use skillchain_client::chaincode_message;
@@ -145,13 +142,12 @@ impl Ledger for ChannelLedger {
             })
     }
 
-    async fn events(
-        &self,
-        chaincode: Chaincode,
-        checkpoint: Option<&Checkpoint>,
-    ) -> Result<EventStream, CallError> {
-        self.channel
-            .events(self.chaincodes.name(chaincode), checkpoint)
+    async fn follow(&self, position: &Position) -> Result<Follower<'_>, CallError> {
+        let from = [
+            (self.chaincodes.oracle.as_str(), position.oracle.clone()),
+            (self.chaincodes.planner.as_str(), position.planner.clone()),
+        ];
+        Follower::open(&*self.channel, from)
             .await
             .map_err(|e| CallError::Unavailable(e.0))
     }

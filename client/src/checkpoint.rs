@@ -6,6 +6,7 @@
 //! it, and the folder synced, so a crash at any moment leaves either the old or the new content,
 //! never a torn one.
 
+use crate::events::LedgerEvent;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -16,6 +17,16 @@ use std::path::{Path, PathBuf};
 pub struct Checkpoint {
     pub block: u64,
     pub tx_id: String,
+}
+
+impl Checkpoint {
+    /// Everything up to and including `event`.
+    pub fn after(event: &LedgerEvent) -> Checkpoint {
+        Checkpoint {
+            block: event.block,
+            tx_id: event.tx_id.clone(),
+        }
+    }
 }
 
 /// Replaces `path` with `bytes` atomically (module docs), creating its folder if needed.

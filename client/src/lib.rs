@@ -3,7 +3,11 @@
 //! peer's Fabric Gateway (evaluate, submit with errors sorted by [`classify`] into refused / MVCC
 //! conflict / transient, chaincode event streams resumed from a [`Checkpoint`]), and atomically
 //! replaced state files ([`CheckpointFile`], [`write_atomic`]); and the logs and termination
-//! signal every long-running program shares ([`service`]).
+//! signal every long-running program shares ([`service`]); following events with reconnection
+//! ([`follow`]: [`Follower`], [`Backoff`], [`Shutdown`]) and submitting until settled ([`retry`]).
+//!
+//! [`contracts`] holds the typed handles on the two contracts ([`contracts::OracleApi`],
+//! [`contracts::PlannerApi`]) over a [`Channel`].
 //!
 //! [`Channel`] is the seam every program's ledger is written over: [`FabricClient`] implements it,
 //! and with the `memory` feature [`memory::MemoryChannel`] does over `skillchain-chaincode`'s
@@ -12,11 +16,14 @@
 pub mod channel;
 pub mod checkpoint;
 pub mod connection;
+pub mod contracts;
 pub mod error;
 pub mod events;
 pub mod fabric;
+pub mod follow;
 #[cfg(feature = "memory")]
 pub mod memory;
+pub mod retry;
 pub mod service;
 
 pub use channel::Channel;
@@ -25,3 +32,4 @@ pub use connection::ConnectionFile;
 pub use error::{chaincode_message, chaincode_refusal, classify, LedgerError, SubmitError};
 pub use events::{EventStream, LedgerEvent};
 pub use fabric::FabricClient;
+pub use follow::{stopped, Backoff, Follower, Shutdown};

@@ -34,7 +34,8 @@ use skillchain_api::oracle;
 use skillchain_api::oracle::RequestStatus;
 use skillchain_api::oracle::RequestWithReport;
 use skillchain_api::time::{Clocks, Timestamp};
-use skillchain_client::write_atomic;
+use skillchain_client::retry::Attempts;
+use skillchain_client::{write_atomic, Backoff};
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
@@ -409,20 +410,20 @@ impl CommitteeNode {
         function: &str,
         args: &[&str],
     ) -> Result<Result<Vec<u8>, String>, LedgerError> {
-        let mut backoff = Duration::from_millis(200);
-        for attempt in 1..=SUBMIT_ATTEMPTS {
+        let mut attempts = Attempts::new(SUBMIT_ATTEMPTS, Backoff::resubmit());
+        loop {
             match self.ledger.submit_oracle(function, args).await {
                 Ok(payload) => return Ok(Ok(payload)),
                 Err(SubmitError::Refused(text)) => return Ok(Err(text)),
                 Err(e) => {
-                    tracing::warn!(attempt, function, error = %e, "submission failed; retrying");
-                    tokio::time::sleep(backoff).await;
-                    backoff *= 2;
+                    tracing::warn!(attempt = attempts.number(), function, error = %e, "submission failed");
+                    if !attempts.again(&e).await {
+                        return Err(LedgerError(format!(
+                            "{function} failed {SUBMIT_ATTEMPTS} times"
+                        )));
+                    }
                 }
             }
         }
-        Err(LedgerError(format!(
-            "{function} failed {SUBMIT_ATTEMPTS} times"
-        )))
     }
 }

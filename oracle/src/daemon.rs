@@ -34,23 +34,18 @@ use crate::round::{ask_all, build_report, NoReport};
 use skillchain_api::events::{self, AnswerEvent, PlanCommitted};
 use skillchain_api::oracle::ReputationView;
 use skillchain_api::oracle::{Request, RequestStatus};
-use skillchain_client::{Checkpoint, CheckpointFile};
+use skillchain_client::retry::Attempts;
+use skillchain_client::{stopped, Backoff, Checkpoint, CheckpointFile, Shutdown};
 use skillchain_plan::{Catalog, Conditions, Hundredths};
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::Arc;
 use std::time::Duration;
-use tokio::sync::watch;
-use tokio_stream::StreamExt;
 use tracing::Instrument;
 
 /// The events that move a committee round on.
 const COMMITTEE_EVENTS: [&str; 2] = [events::ANSWER_COMMITTED, events::ANSWER_REVEALED];
-/// Longest wait between reconnection attempts.
-const MAX_RECONNECT_DELAY: Duration = Duration::from_secs(30);
 /// Rounds with their answers that may wait for their submission (a bound on memory).
 const MAX_ANSWERED_WAITING: usize = 4096;
-/// Longest wait between submission attempts.
-const MAX_SUBMIT_BACKOFF: Duration = Duration::from_secs(5);
 
 /// What became of one request.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -133,12 +128,12 @@ struct Answers {
 
 /// One request's round, asked in a task of its own so that later rounds' providers are asked
 /// while an earlier report is submitted; aborted when dropped (shutdown, reconnect).
-struct Round {
+struct InFlight {
     id: String,
     task: tokio::task::JoinHandle<Result<Asked, LedgerError>>,
 }
 
-impl Round {
+impl InFlight {
     async fn finish(&mut self) -> Result<Asked, LedgerError> {
         match (&mut self.task).await {
             Ok(asked) => asked,
@@ -150,7 +145,7 @@ impl Round {
     }
 }
 
-impl Drop for Round {
+impl Drop for InFlight {
     fn drop(&mut self) {
         self.task.abort();
     }
@@ -159,7 +154,7 @@ impl Drop for Round {
 /// How many `rounds` are still asking their providers, and how many have their answers and
 /// wait for their turn to be submitted. Only the first count is bounded by `concurrent_rounds`:
 /// a round that has its answers holds no provider connection, and the next ones may ask.
-fn load<'a>(rounds: impl Iterator<Item = &'a Round>) -> (usize, usize) {
+fn load<'a>(rounds: impl Iterator<Item = &'a InFlight>) -> (usize, usize) {
     rounds.fold((0, 0), |(asking, waiting), r| {
         if r.task.is_finished() {
             (asking, waiting + 1)
@@ -172,7 +167,7 @@ fn load<'a>(rounds: impl Iterator<Item = &'a Round>) -> (usize, usize) {
 /// Waits for the oldest in-flight event's round (at once for an event without one); `None`
 /// for an event without a round.
 async fn head_finished(
-    in_flight: &mut VecDeque<(LedgerEvent, Option<Round>)>,
+    in_flight: &mut VecDeque<(LedgerEvent, Option<InFlight>)>,
 ) -> Option<Result<Asked, LedgerError>> {
     match in_flight.front_mut() {
         Some((_, Some(round))) => Some(round.finish().await),
@@ -190,11 +185,6 @@ fn request_id_of(event: &LedgerEvent) -> String {
             event.tx_id.clone()
         }
     }
-}
-
-/// Resolves when shutdown is requested (or whoever could request it is gone).
-async fn stopped(shutdown: &mut watch::Receiver<bool>) {
-    let _ = shutdown.wait_for(|stop| *stop).await;
 }
 
 impl Daemon {
@@ -233,29 +223,27 @@ impl Daemon {
     }
 
     /// Runs until `shutdown` becomes true. Fails only if the checkpoint cannot be read or written.
-    pub async fn run(&self, mut shutdown: watch::Receiver<bool>) -> std::io::Result<()> {
+    pub async fn run(&self, mut shutdown: Shutdown) -> std::io::Result<()> {
         let mut checkpoint = self.checkpoint.load()?;
         if let Some(cp) = &checkpoint {
             self.metrics.checkpoint(cp.block);
             tracing::info!(block = cp.block, tx_id = %cp.tx_id, "resuming from checkpoint");
         }
         self.check_setup().await;
-        let mut delay = Duration::from_millis(100);
+        let mut reconnect = Backoff::reconnect();
         while !*shutdown.borrow() {
             let opened = tokio::select! {
                 _ = stopped(&mut shutdown) => break,
-                opened = self.ledger.events(checkpoint.as_ref()) => opened,
+                opened = self.ledger.follow(checkpoint.clone()) => opened,
             };
             let mut events = match opened {
                 Ok(events) => events,
                 Err(e) => {
                     self.metrics.error("ledger", "events");
-                    tracing::warn!(error = %e, retry_in_ms = delay.as_millis() as u64, "cannot open the event stream");
-                    tokio::select! {
-                        _ = stopped(&mut shutdown) => break,
-                        _ = tokio::time::sleep(delay) => {}
+                    tracing::warn!(error = %e, retry_in_ms = reconnect.delay().as_millis() as u64, "cannot open the event stream");
+                    if !reconnect.sleep(&mut shutdown).await {
+                        break;
                     }
-                    delay = (delay * 2).min(MAX_RECONNECT_DELAY);
                     continue;
                 }
             };
@@ -271,7 +259,7 @@ impl Daemon {
                 Ok(()) => {}
             }
             // Events in ledger order, each with the round started for it (IntentSubmitted only).
-            let mut in_flight: VecDeque<(LedgerEvent, Option<Round>)> = VecDeque::new();
+            let mut in_flight: VecDeque<(LedgerEvent, Option<InFlight>)> = VecDeque::new();
             loop {
                 let (asking, waiting) = load(in_flight.iter().filter_map(|(_, r)| r.as_ref()));
                 tokio::select! {
@@ -282,11 +270,11 @@ impl Daemon {
                     }
                     // New events first: their rounds ask while earlier answers are submitted.
                     event = events.next(), if asking < self.concurrent_rounds && waiting < MAX_ANSWERED_WAITING => {
-                        let Some(event) = event else {
+                        let Some((_, event)) = event else {
                             tracing::warn!("event stream ended; reconnecting from the checkpoint");
                             break;
                         };
-                        delay = Duration::from_millis(100);
+                        reconnect.reset();
                         let round = (event.name == events::INTENT_SUBMITTED).then(|| self.start_round(request_id_of(&event)));
                         if COMMITTEE_EVENTS.contains(&event.name.as_str()) {
                             if let Ok(e) = serde_json::from_slice::<AnswerEvent>(&event.payload) {
@@ -309,10 +297,7 @@ impl Daemon {
                                 }
                             }
                         }
-                        let cp = Checkpoint {
-                            block: event.block,
-                            tx_id: event.tx_id,
-                        };
+                        let cp = Checkpoint::after(&event);
                         self.checkpoint.save(&cp)?;
                         self.metrics.checkpoint(cp.block);
                         checkpoint = Some(cp);
@@ -334,11 +319,9 @@ impl Daemon {
             }
             // Unfinished rounds are dropped (aborted): their events come again from the checkpoint.
             drop(in_flight);
-            tokio::select! {
-                _ = stopped(&mut shutdown) => break,
-                _ = tokio::time::sleep(delay) => {}
+            if !reconnect.sleep(&mut shutdown).await {
+                break;
             }
-            delay = (delay * 2).min(MAX_RECONNECT_DELAY);
         }
         tracing::info!("stopped");
         Ok(())
@@ -392,7 +375,7 @@ impl Daemon {
     /// Handles every PENDING request; those whose submissions all failed go to `failed`.
     async fn sweep(
         &self,
-        shutdown: &mut watch::Receiver<bool>,
+        shutdown: &mut Shutdown,
         failed: &mut Vec<String>,
     ) -> Result<(), Interrupted> {
         let pending = self.ledger.pending_requests().await?;
@@ -408,11 +391,11 @@ impl Daemon {
     async fn handle_all(
         &self,
         ids: &[String],
-        shutdown: &mut watch::Receiver<bool>,
+        shutdown: &mut Shutdown,
         failed: &mut Vec<String>,
     ) -> Result<(), Interrupted> {
         let mut waiting = ids.iter();
-        let mut in_flight: VecDeque<Round> = VecDeque::new();
+        let mut in_flight: VecDeque<InFlight> = VecDeque::new();
         loop {
             while load(in_flight.iter()).0 < self.concurrent_rounds
                 && in_flight.len() < MAX_ANSWERED_WAITING
@@ -439,7 +422,7 @@ impl Daemon {
     }
 
     /// Starts asking the providers about request `id` in the background.
-    fn start_round(&self, id: String) -> Round {
+    fn start_round(&self, id: String) -> InFlight {
         let span = tracing::info_span!("request", request_id = %id);
         let (ledger, providers, metrics, committee) = (
             self.ledger.clone(),
@@ -490,11 +473,11 @@ impl Daemon {
             }
             .instrument(span),
         );
-        Round { id, task }
+        InFlight { id, task }
     }
 
     /// Counts rounds dropped at shutdown: their requests stay PENDING for the next start.
-    fn abandon<'a>(&self, rounds: impl Iterator<Item = &'a Round>) {
+    fn abandon<'a>(&self, rounds: impl Iterator<Item = &'a InFlight>) {
         let count = rounds.map(|_| self.metrics.request("abandoned")).count();
         if count > 0 {
             tracing::warn!(
@@ -533,8 +516,9 @@ impl Daemon {
             self.metrics.stage(name, since.elapsed().as_secs_f64())
         };
         stage("queued", answers.asked);
-        let mut backoff = Duration::from_millis(200);
-        for attempt in 1..=self.submit_attempts {
+        let mut attempts = Attempts::new(self.submit_attempts, Backoff::resubmit());
+        loop {
+            let attempt = attempts.number();
             let building = tokio::time::Instant::now();
             let standings = self.ledger.standings().await?;
             self.record_reputations(&standings);
@@ -598,9 +582,8 @@ impl Daemon {
                     };
                     self.metrics.error("ledger", kind);
                     tracing::warn!(attempt, error = %e, "SubmitPlan failed; retrying with fresh reputations");
-                    if attempt < self.submit_attempts {
-                        tokio::time::sleep(backoff).await;
-                        backoff = (backoff * 2).min(MAX_SUBMIT_BACKOFF);
+                    if !attempts.again(&e).await {
+                        break;
                     }
                 }
             }

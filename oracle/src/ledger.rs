@@ -1,59 +1,17 @@
 //! What the daemon needs from the ledger, as a trait: the `oracle` chaincode's event stream from a
-//! checkpoint, the PENDING requests, one request, the planner's catalog, the registered providers
+//! checkpoint (a [`Follower`]), the PENDING requests, one request, the planner's catalog, the registered providers
 //! with their reputations, and `SubmitPlan`. [`ChannelLedger`] is its one implementation, over
 //! any `skillchain-client` [`Channel`]: the Fabric Gateway ([`ChannelLedger::connect`]) or, in
 //! tests, the in-memory channel with the real contracts (`skillchain_client::memory`).
 
 use async_trait::async_trait;
-use skillchain_api::oracle::{self, ReputationView, Request, RequestWithReport};
-use skillchain_api::planner;
+use skillchain_api::oracle::{self, ReputationView, Request, RequestStatus, RequestWithReport};
 use skillchain_api::time::Timestamp;
-use skillchain_api::Page;
-use skillchain_client::{Channel, ConnectionFile, FabricClient};
-pub use skillchain_client::{Checkpoint, EventStream, LedgerError, LedgerEvent, SubmitError};
+use skillchain_client::contracts::{OracleApi, PlannerApi};
+use skillchain_client::{Channel, ConnectionFile, FabricClient, Follower};
+pub use skillchain_client::{Checkpoint, LedgerError, LedgerEvent, SubmitError};
 use skillchain_plan::{Catalog, Conditions};
 use std::sync::Arc;
-
-/// `GetReputations`' JSON: every registered provider with its reputation.
-pub fn parse_standings(payload: &[u8]) -> Result<Vec<ReputationView>, LedgerError> {
-    serde_json::from_slice(payload)
-        .map_err(|e| LedgerError(format!("GetReputations answered unreadable JSON: {e}")))
-}
-
-/// `GetRequest`'s JSON.
-pub fn parse_request(payload: &[u8]) -> Result<Request, LedgerError> {
-    serde_json::from_slice(payload)
-        .map_err(|e| LedgerError(format!("GetRequest answered unreadable JSON: {e}")))
-}
-
-/// `GetRequest`'s JSON with, in committee mode, the round so far.
-pub fn parse_round(payload: &[u8]) -> Result<RequestWithReport, LedgerError> {
-    serde_json::from_slice(payload)
-        .map_err(|e| LedgerError(format!("GetRequest answered unreadable JSON: {e}")))
-}
-
-/// `GetCatalog`'s JSON.
-pub fn parse_catalog(payload: &[u8]) -> Result<Catalog, LedgerError> {
-    Catalog::from_json(&String::from_utf8_lossy(payload))
-        .map_err(|e| LedgerError(format!("GetCatalog answered an unusable catalog: {e}")))
-}
-
-/// `GetConditions`' JSON (validated against the catalog when they were set).
-pub fn parse_conditions(payload: &[u8]) -> Result<Conditions, LedgerError> {
-    serde_json::from_slice(payload)
-        .map_err(|e| LedgerError(format!("GetConditions answered unusable conditions: {e}")))
-}
-
-/// One page of `ListRequests`.
-pub fn parse_page(payload: &[u8]) -> Result<Page<Request>, LedgerError> {
-    serde_json::from_slice(payload)
-        .map_err(|e| LedgerError(format!("ListRequests answered unreadable JSON: {e}")))
-}
-
-/// Page size used to list PENDING requests.
-pub const PAGE_SIZE: &str = "100";
-/// Bound on the pages read in one listing (100 × 1000 requests).
-pub const MAX_PAGES: usize = 1000;
 
 #[async_trait]
 pub trait OracleLedger: Send + Sync {
@@ -63,9 +21,9 @@ pub trait OracleLedger: Send + Sync {
     fn now(&self) -> Timestamp {
         Timestamp::from_system_time(std::time::SystemTime::now())
     }
-    /// Events of the oracle chaincode: after `checkpoint` (the events of its block that follow
+    /// The oracle chaincode's events: after `checkpoint` (the events of its block that follow
     /// its transaction, then every later block), or from the next commit without one.
-    async fn events(&self, checkpoint: Option<&Checkpoint>) -> Result<EventStream, LedgerError>;
+    async fn follow(&self, checkpoint: Option<Checkpoint>) -> Result<Follower<'_>, LedgerError>;
     /// Every PENDING request, oldest first.
     async fn pending_requests(&self) -> Result<Vec<Request>, LedgerError>;
     async fn request(&self, id: &str) -> Result<Request, LedgerError>;
@@ -95,16 +53,16 @@ pub trait OracleLedger: Send + Sync {
 /// are deployed under.
 pub struct ChannelLedger {
     channel: Arc<dyn Channel>,
-    oracle: String,
-    planner: String,
+    oracle: OracleApi,
+    planner: PlannerApi,
 }
 
 impl ChannelLedger {
     pub fn new(channel: Arc<dyn Channel>, oracle: &str, planner: &str) -> Self {
         ChannelLedger {
+            oracle: OracleApi::new(channel.clone(), oracle),
+            planner: PlannerApi::new(channel.clone(), planner),
             channel,
-            oracle: oracle.into(),
-            planner: planner.into(),
         }
     }
 
@@ -118,10 +76,6 @@ impl ChannelLedger {
         let client = FabricClient::connect(connection, channel).await?;
         Ok(ChannelLedger::new(Arc::new(client), oracle, planner))
     }
-
-    async fn oracle_query(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, LedgerError> {
-        self.channel.evaluate(&self.oracle, function, args).await
-    }
 }
 
 #[async_trait]
@@ -134,54 +88,35 @@ impl OracleLedger for ChannelLedger {
         self.channel.now()
     }
 
-    async fn events(&self, checkpoint: Option<&Checkpoint>) -> Result<EventStream, LedgerError> {
-        self.channel.events(&self.oracle, checkpoint).await
+    async fn follow(&self, checkpoint: Option<Checkpoint>) -> Result<Follower<'_>, LedgerError> {
+        Follower::open(&*self.channel, [(self.oracle.name(), checkpoint)]).await
     }
 
     async fn pending_requests(&self) -> Result<Vec<Request>, LedgerError> {
-        let mut all = Vec::new();
-        let mut bookmark = String::new();
-        for _ in 0..MAX_PAGES {
-            let page = parse_page(
-                &self
-                    .oracle_query(oracle::LIST_REQUESTS, &["PENDING", PAGE_SIZE, &bookmark])
-                    .await?,
-            )?;
-            all.extend(page.items);
-            if page.bookmark.is_empty() {
-                break;
-            }
-            bookmark = page.bookmark;
-        }
-        Ok(all)
+        self.oracle.requests(RequestStatus::Pending).await
     }
 
     async fn request(&self, id: &str) -> Result<Request, LedgerError> {
-        parse_request(&self.oracle_query(oracle::GET_REQUEST, &[id]).await?)
+        self.oracle.get_request(id).await
     }
 
     async fn committee_round(&self, id: &str) -> Result<RequestWithReport, LedgerError> {
-        parse_round(&self.oracle_query(oracle::GET_REQUEST, &[id]).await?)
+        self.oracle.get_request_with_report(id).await
     }
 
     async fn catalog(&self) -> Result<Catalog, LedgerError> {
-        parse_catalog(
-            &self
-                .channel
-                .evaluate(&self.planner, planner::GET_CATALOG, &[])
-                .await?,
-        )
+        self.planner.get_catalog().await
     }
 
     async fn conditions(&self) -> Result<Conditions, LedgerError> {
-        parse_conditions(&self.oracle_query(oracle::GET_CONDITIONS, &[]).await?)
+        self.oracle.get_conditions().await
     }
 
     async fn standings(&self) -> Result<Vec<ReputationView>, LedgerError> {
-        parse_standings(&self.oracle_query(oracle::GET_REPUTATIONS, &[]).await?)
+        self.oracle.get_reputations().await
     }
 
     async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {
-        self.channel.submit(&self.oracle, function, args).await
+        self.oracle.submit(function, args).await
     }
 }

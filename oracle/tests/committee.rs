@@ -10,11 +10,12 @@ use skillchain_api::oracle;
 use skillchain_api::oracle::{ReputationView, Request, RequestWithReport};
 use skillchain_api::time::Timestamp;
 use skillchain_chaincode::memory::MemoryNetwork;
+use skillchain_client::Follower;
 use skillchain_oracle::committee::CommitteeNode;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
 use skillchain_oracle::ledger::ChannelLedger;
-use skillchain_oracle::ledger::{Checkpoint, EventStream, LedgerError, OracleLedger, SubmitError};
+use skillchain_oracle::ledger::{Checkpoint, LedgerError, OracleLedger, SubmitError};
 use skillchain_oracle::metrics::Metrics;
 use skillchain_oracle::provider::Provider;
 use skillchain_oracle::standin::StandInServer;
@@ -181,8 +182,8 @@ impl OracleLedger for Refusing {
     fn now(&self) -> Timestamp {
         self.inner.now()
     }
-    async fn events(&self, checkpoint: Option<&Checkpoint>) -> Result<EventStream, LedgerError> {
-        self.inner.events(checkpoint).await
+    async fn follow(&self, checkpoint: Option<Checkpoint>) -> Result<Follower<'_>, LedgerError> {
+        self.inner.follow(checkpoint).await
     }
     async fn pending_requests(&self) -> Result<Vec<Request>, LedgerError> {
         self.inner.pending_requests().await

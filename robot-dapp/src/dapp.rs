@@ -24,21 +24,16 @@ use crate::journal::{now_ms, Entry, Journal, JournalFile, Outcome, StepKey};
 use crate::ledger::{concerns, Chaincode, Checkpoint, LedgerError, RobotLedger, SubmitError};
 use skillchain_api::planner::{AttemptOutcome, Job, JobStatus, StepStatus};
 use skillchain_api::time::Timestamp;
-use skillchain_client::CheckpointFile;
+use skillchain_client::retry::Attempts;
+use skillchain_client::{stopped, Backoff, CheckpointFile, Shutdown};
 use std::convert::Infallible;
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
-use tokio::sync::watch;
-use tokio_stream::StreamExt;
 use tracing::Instrument;
 
-/// Longest wait between reconnection attempts.
-const MAX_RECONNECT_DELAY: Duration = Duration::from_secs(30);
 /// How many times a report is tried before the DApp reconnects and tries again.
 const REPORT_ATTEMPTS: u32 = 5;
-/// Longest wait between report attempts.
-const MAX_REPORT_BACKOFF: Duration = Duration::from_secs(5);
 
 /// Why the DApp stopped working for now.
 enum Stop {
@@ -58,11 +53,6 @@ impl From<std::io::Error> for Stop {
     fn from(e: std::io::Error) -> Self {
         Stop::Io(e)
     }
-}
-
-/// Resolves when shutdown is requested (or whoever could request it is gone).
-async fn stopped(shutdown: &mut watch::Receiver<bool>) {
-    let _ = shutdown.wait_for(|stop| *stop).await;
 }
 
 /// The step the ledger assigns to this robot.
@@ -121,7 +111,7 @@ impl RobotDapp {
 
     /// Runs until `shutdown` becomes true. Fails only if the journal or a checkpoint cannot be
     /// read or written.
-    pub async fn run(&self, shutdown: watch::Receiver<bool>) -> std::io::Result<()> {
+    pub async fn run(&self, shutdown: Shutdown) -> std::io::Result<()> {
         let span = tracing::info_span!("robot", robot_id = %self.robot_id);
         let watching = async {
             if let Some(margin) = self.deadline_margin {
@@ -139,7 +129,7 @@ impl RobotDapp {
         }
     }
 
-    async fn run_inner(&self, mut shutdown: watch::Receiver<bool>) -> std::io::Result<()> {
+    async fn run_inner(&self, mut shutdown: Shutdown) -> std::io::Result<()> {
         let mut journal = self.journal.load(&self.robot_id)?;
         let mut positions = [self.checkpoints[0].load()?, self.checkpoints[1].load()?];
         for (c, p) in Chaincode::BOTH.iter().zip(&positions) {
@@ -147,10 +137,10 @@ impl RobotDapp {
                 tracing::info!(chaincode = c.label(), block = cp.block, tx_id = %cp.tx_id, "resuming from checkpoint");
             }
         }
-        let mut delay = Duration::from_millis(100);
+        let mut reconnect = Backoff::reconnect();
         while !*shutdown.borrow() {
             let stop = match self
-                .session(&mut journal, &mut positions, &mut shutdown, &mut delay)
+                .session(&mut journal, &mut positions, &mut shutdown, &mut reconnect)
                 .await
             {
                 Err(stop) => stop,
@@ -163,14 +153,12 @@ impl RobotDapp {
                     tracing::warn!("event stream ended; reconnecting from the checkpoints")
                 }
                 Stop::Ledger(e) => {
-                    tracing::warn!(error = %e, retry_in_ms = delay.as_millis() as u64, "ledger unavailable; reconnecting")
+                    tracing::warn!(error = %e, retry_in_ms = reconnect.delay().as_millis() as u64, "ledger unavailable; reconnecting")
                 }
             }
-            tokio::select! {
-                _ = stopped(&mut shutdown) => break,
-                _ = tokio::time::sleep(delay) => {}
+            if !reconnect.sleep(&mut shutdown).await {
+                break;
             }
-            delay = (delay * 2).min(MAX_RECONNECT_DELAY);
         }
         tracing::info!("stopped");
         Ok(())
@@ -182,35 +170,22 @@ impl RobotDapp {
         &self,
         journal: &mut Journal,
         positions: &mut [Option<Checkpoint>; 2],
-        shutdown: &mut watch::Receiver<bool>,
-        delay: &mut Duration,
+        shutdown: &mut Shutdown,
+        reconnect: &mut Backoff,
     ) -> Result<Infallible, Stop> {
-        let [oracle_at, planner_at] = positions.clone();
-        let mut oracle = self
-            .ledger
-            .events(Chaincode::Oracle, oracle_at.as_ref())
-            .await?;
-        let mut planner = self
-            .ledger
-            .events(Chaincode::Planner, planner_at.as_ref())
-            .await?;
+        let mut events = self.ledger.follow(positions.clone()).await?;
         self.reconcile(journal, shutdown).await?;
-        *delay = Duration::from_millis(100);
+        reconnect.reset();
         loop {
             let (index, event) = tokio::select! {
                 _ = stopped(shutdown) => return Err(Stop::Shutdown),
-                e = oracle.next() => (0, e),
-                e = planner.next() => (1, e),
+                event = events.next() => event.ok_or(Stop::Disconnected)?,
             };
-            let event = event.ok_or(Stop::Disconnected)?;
             if concerns(&event, &self.robot_id) {
                 tracing::debug!(chaincode = %event.chaincode, event = %event.name, tx_id = %event.tx_id, "event for this robot");
                 self.reconcile(journal, shutdown).await?;
             }
-            let cp = Checkpoint {
-                block: event.block,
-                tx_id: event.tx_id,
-            };
+            let cp = Checkpoint::after(&event);
             self.checkpoints[index].save(&cp)?;
             positions[index] = Some(cp);
         }
@@ -248,11 +223,7 @@ impl RobotDapp {
 
     /// Brings the journal and the ledger together: drops what is no longer this robot's,
     /// reports what is finished, executes what is assigned, until nothing is left to do.
-    async fn reconcile(
-        &self,
-        journal: &mut Journal,
-        shutdown: &mut watch::Receiver<bool>,
-    ) -> Result<(), Stop> {
+    async fn reconcile(&self, journal: &mut Journal, shutdown: &mut Shutdown) -> Result<(), Stop> {
         loop {
             if *shutdown.borrow() {
                 return Err(Stop::Shutdown);
@@ -302,7 +273,7 @@ impl RobotDapp {
         mut entry: Entry,
         assigned: Assigned,
         resumed: bool,
-        shutdown: &mut watch::Receiver<bool>,
+        shutdown: &mut Shutdown,
     ) -> Result<(), Stop> {
         let outcome = match entry.outcome.clone() {
             Some(outcome) => {
@@ -349,11 +320,7 @@ impl RobotDapp {
     }
 
     /// Runs the executor; on shutdown it gets `grace` to finish.
-    async fn execute(
-        &self,
-        step: &Step,
-        shutdown: &watch::Receiver<bool>,
-    ) -> Result<Outcome, Stop> {
+    async fn execute(&self, step: &Step, shutdown: &Shutdown) -> Result<Outcome, Stop> {
         let mut watch = shutdown.clone();
         let grace = self.grace;
         tokio::select! {
@@ -372,8 +339,8 @@ impl RobotDapp {
     /// Reports the outcome; `Some(refusal)` if the planner refused it while still assigning the
     /// step to this robot.
     async fn report(&self, key: &StepKey, outcome: &Outcome) -> Result<Option<String>, Stop> {
-        let mut backoff = Duration::from_millis(200);
-        for attempt in 1..=REPORT_ATTEMPTS {
+        let mut attempts = Attempts::new(REPORT_ATTEMPTS, Backoff::resubmit());
+        loop {
             let sent = match outcome {
                 Outcome::Completed { result } => {
                     self.ledger
@@ -405,17 +372,15 @@ impl RobotDapp {
                     return Ok(None);
                 }
                 Err(e) => {
-                    tracing::warn!(attempt, error = %e, "report failed; retrying");
-                    if attempt < REPORT_ATTEMPTS {
-                        tokio::time::sleep(backoff).await;
-                        backoff = (backoff * 2).min(MAX_REPORT_BACKOFF);
+                    tracing::warn!(attempt = attempts.number(), error = %e, "report failed");
+                    if !attempts.again(&e).await {
+                        return Err(Stop::Ledger(LedgerError(format!(
+                            "the report failed {REPORT_ATTEMPTS} times"
+                        ))));
                     }
                 }
             }
         }
-        Err(Stop::Ledger(LedgerError(format!(
-            "the report failed {REPORT_ATTEMPTS} times"
-        ))))
     }
 
     /// Logs why a journaled step is no longer this robot's.

@@ -16,19 +16,17 @@
 //!   transactions with. `margin` absorbs the skew between clients' clocks.
 //! - Its own steps are not its business: the DApp reports those.
 
-use crate::ledger::{Chaincode, LedgerError, RobotLedger, SubmitError};
+use crate::ledger::{LedgerError, RobotLedger, SubmitError};
 use skillchain_api::events::EventFields;
 use skillchain_api::planner::{Assignment, JobStatus, StepStatus};
 use skillchain_api::time::Timestamp;
+use skillchain_client::{stopped, Backoff, Shutdown};
 use std::collections::BTreeSet;
 use std::sync::Arc;
 use std::time::Duration;
-use tokio::sync::watch;
-use tokio_stream::StreamExt;
 
 /// Longest sleep between looks at the clock (the ledger's time may jump, as in tests).
 const TICK: Duration = Duration::from_millis(500);
-const MAX_RECONNECT_DELAY: Duration = Duration::from_secs(30);
 
 /// A step another robot must finish by `deadline`.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
@@ -56,20 +54,18 @@ impl DeadlineWatch {
     }
 
     /// Watches until `shutdown` becomes true, reconnecting as needed.
-    pub async fn run(&self, mut shutdown: watch::Receiver<bool>) {
-        let mut delay = Duration::from_millis(100);
+    pub async fn run(&self, mut shutdown: Shutdown) {
+        let mut reconnect = Backoff::reconnect();
         while !*shutdown.borrow() {
-            match self.session(&mut shutdown, &mut delay).await {
+            match self.session(&mut shutdown, &mut reconnect).await {
                 Ok(()) => break,
                 Err(e) => {
-                    tracing::warn!(error = %e, retry_in_ms = delay.as_millis() as u64, "deadline watch: ledger unavailable; reconnecting")
+                    tracing::warn!(error = %e, retry_in_ms = reconnect.delay().as_millis() as u64, "deadline watch: ledger unavailable; reconnecting")
                 }
             }
-            tokio::select! {
-                _ = stopped(&mut shutdown) => break,
-                _ = tokio::time::sleep(delay) => {}
+            if !reconnect.sleep(&mut shutdown).await {
+                break;
             }
-            delay = (delay * 2).min(MAX_RECONNECT_DELAY);
         }
     }
 
@@ -87,11 +83,10 @@ impl DeadlineWatch {
     /// One connection; `Ok` on shutdown.
     async fn session(
         &self,
-        shutdown: &mut watch::Receiver<bool>,
-        delay: &mut Duration,
+        shutdown: &mut Shutdown,
+        reconnect: &mut Backoff,
     ) -> Result<(), LedgerError> {
-        let mut oracle = self.ledger.events(Chaincode::Oracle, None).await?;
-        let mut planner = self.ledger.events(Chaincode::Planner, None).await?;
+        let mut events = self.ledger.follow([None, None]).await?;
         let mut due = BTreeSet::new();
         for job in self.ledger.running_jobs().await? {
             let Some(step) = job.steps.get(job.current_step) else {
@@ -112,7 +107,7 @@ impl DeadlineWatch {
                 );
             }
         }
-        *delay = Duration::from_millis(100);
+        reconnect.reset();
         let due_at = |d: &Due| d.deadline.plus(self.margin);
         loop {
             let now = self.ledger.now();
@@ -121,14 +116,8 @@ impl DeadlineWatch {
                 .map_or(TICK, |d| now.duration_until(due_at(d)).min(TICK));
             tokio::select! {
                 _ = stopped(shutdown) => return Ok(()),
-                event = oracle.next() => {
-                    let event = event.ok_or_else(|| LedgerError("the oracle event stream ended".into()))?;
-                    for a in assignments(&event.payload) {
-                        self.watch(&mut due, a);
-                    }
-                }
-                event = planner.next() => {
-                    let event = event.ok_or_else(|| LedgerError("the planner event stream ended".into()))?;
+                event = events.next() => {
+                    let (_, event) = event.ok_or_else(|| LedgerError("an event stream ended".into()))?;
                     for a in assignments(&event.payload) {
                         self.watch(&mut due, a);
                     }
@@ -177,11 +166,6 @@ impl DeadlineWatch {
         }
         Ok(())
     }
-}
-
-/// Resolves when shutdown is requested (or whoever could request it is gone).
-async fn stopped(shutdown: &mut watch::Receiver<bool>) {
-    let _ = shutdown.wait_for(|stop| *stop).await;
 }
 
 /// The assignments of an event payload (none when it has none or is unreadable).

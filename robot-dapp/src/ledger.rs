@@ -7,12 +7,11 @@
 
 use async_trait::async_trait;
 use skillchain_api::events::EventFields;
-use skillchain_api::planner;
-use skillchain_api::planner::{Job, Robot};
+use skillchain_api::planner::{Job, JobStatus, Robot};
 use skillchain_api::time::Timestamp;
-use skillchain_api::Page;
-use skillchain_client::Channel;
-pub use skillchain_client::{Checkpoint, EventStream, LedgerError, LedgerEvent, SubmitError};
+use skillchain_client::contracts::PlannerApi;
+use skillchain_client::{Channel, Follower};
+pub use skillchain_client::{Checkpoint, LedgerError, LedgerEvent, SubmitError};
 use std::sync::Arc;
 
 /// The two chaincodes whose events may assign a step.
@@ -36,12 +35,8 @@ impl Chaincode {
 
 #[async_trait]
 pub trait RobotLedger: Send + Sync {
-    /// Events of `chaincode` after `checkpoint` (or from the next commit without one).
-    async fn events(
-        &self,
-        chaincode: Chaincode,
-        checkpoint: Option<&Checkpoint>,
-    ) -> Result<EventStream, LedgerError>;
+    /// Both chaincodes' events (indexed as [`Chaincode::BOTH`]), each after its checkpoint.
+    async fn follow(&self, from: [Option<Checkpoint>; 2]) -> Result<Follower<'_>, LedgerError>;
     /// `planner.GetRobot(robotId)`.
     async fn robot(&self, robot_id: &str) -> Result<Robot, LedgerError>;
     /// `planner.GetJob(requestId)`.
@@ -73,50 +68,36 @@ pub trait RobotLedger: Send + Sync {
 pub struct ChannelRobotLedger {
     channel: Arc<dyn Channel>,
     oracle: String,
-    planner: String,
+    planner: PlannerApi,
 }
 
 impl ChannelRobotLedger {
     pub fn new(channel: Arc<dyn Channel>, oracle: &str, planner: &str) -> Self {
         ChannelRobotLedger {
-            channel,
+            planner: PlannerApi::new(channel.clone(), planner),
             oracle: oracle.into(),
-            planner: planner.into(),
+            channel,
         }
-    }
-
-    async fn query(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, LedgerError> {
-        self.channel.evaluate(&self.planner, function, args).await
-    }
-
-    async fn submit(&self, function: &str, args: &[&str]) -> Result<(), SubmitError> {
-        self.channel
-            .submit(&self.planner, function, args)
-            .await
-            .map(drop)
     }
 }
 
 #[async_trait]
 impl RobotLedger for ChannelRobotLedger {
-    async fn events(
-        &self,
-        chaincode: Chaincode,
-        checkpoint: Option<&Checkpoint>,
-    ) -> Result<EventStream, LedgerError> {
-        let name = match chaincode {
-            Chaincode::Oracle => &self.oracle,
-            Chaincode::Planner => &self.planner,
-        };
-        self.channel.events(name, checkpoint).await
+    async fn follow(&self, from: [Option<Checkpoint>; 2]) -> Result<Follower<'_>, LedgerError> {
+        let [oracle, planner] = from;
+        let chaincodes = [
+            (self.oracle.as_str(), oracle),
+            (self.planner.name(), planner),
+        ];
+        Follower::open(&*self.channel, chaincodes).await
     }
 
     async fn robot(&self, robot_id: &str) -> Result<Robot, LedgerError> {
-        parse_robot(&self.query(planner::GET_ROBOT, &[robot_id]).await?)
+        self.planner.get_robot(robot_id).await
     }
 
     async fn job(&self, request_id: &str) -> Result<Job, LedgerError> {
-        parse_job(&self.query(planner::GET_JOB, &[request_id]).await?)
+        self.planner.get_job(request_id).await
     }
 
     async fn complete_task(
@@ -125,23 +106,21 @@ impl RobotLedger for ChannelRobotLedger {
         step_index: usize,
         result_json: &str,
     ) -> Result<(), SubmitError> {
-        let index = step_index.to_string();
-        self.submit(planner::COMPLETE_TASK, &[request_id, &index, result_json])
-            .await
+        let done = self
+            .planner
+            .complete_task(request_id, step_index, result_json);
+        done.await.map(drop)
     }
 
     async fn running_jobs(&self) -> Result<Vec<Job>, LedgerError> {
-        all_running(|bookmark| async move {
-            self.query(planner::LIST_JOBS, &["RUNNING", "100", &bookmark])
-                .await
-        })
-        .await
+        self.planner.jobs(JobStatus::Running).await
     }
 
     async fn expire_task(&self, request_id: &str, step_index: usize) -> Result<(), SubmitError> {
-        let index = step_index.to_string();
-        self.submit(planner::EXPIRE_TASK, &[request_id, &index])
+        self.planner
+            .expire_task(request_id, step_index)
             .await
+            .map(drop)
     }
 
     fn now(&self) -> Timestamp {
@@ -154,47 +133,11 @@ impl RobotLedger for ChannelRobotLedger {
         step_index: usize,
         reason: &str,
     ) -> Result<(), SubmitError> {
-        let index = step_index.to_string();
-        self.submit(planner::FAIL_TASK, &[request_id, &index, reason])
+        self.planner
+            .fail_task(request_id, step_index, reason)
             .await
+            .map(drop)
     }
-}
-
-pub fn parse_robot(payload: &[u8]) -> Result<Robot, LedgerError> {
-    serde_json::from_slice(payload)
-        .map_err(|e| LedgerError(format!("GetRobot answered unreadable JSON: {e}")))
-}
-
-/// One page of `ListJobs`.
-pub fn parse_job_page(payload: &[u8]) -> Result<Page<Job>, LedgerError> {
-    serde_json::from_slice(payload)
-        .map_err(|e| LedgerError(format!("ListJobs answered unreadable JSON: {e}")))
-}
-
-/// Every RUNNING job, read page by page with `list_page(bookmark)`.
-pub async fn all_running<F, Fut>(mut list_page: F) -> Result<Vec<Job>, LedgerError>
-where
-    F: FnMut(String) -> Fut,
-    Fut: std::future::Future<Output = Result<Vec<u8>, LedgerError>>,
-{
-    let mut jobs = Vec::new();
-    let mut bookmark = String::new();
-    // 1000 pages of 100: more running jobs than any fleet holds.
-    for _ in 0..1000 {
-        let page = parse_job_page(&list_page(bookmark).await?)?;
-        let last = page.items.is_empty() || page.bookmark.is_empty();
-        jobs.extend(page.items);
-        if last {
-            break;
-        }
-        bookmark = page.bookmark;
-    }
-    Ok(jobs)
-}
-
-pub fn parse_job(payload: &[u8]) -> Result<Job, LedgerError> {
-    serde_json::from_slice(payload)
-        .map_err(|e| LedgerError(format!("GetJob answered unreadable JSON: {e}")))
 }
 
 /// Whether an event may change what `robot_id` has to do: it assigns a step to the robot, or it

@@ -16,7 +16,7 @@ use skillchain_api::report::{MissingReason, Selection, StoredReport, VerifiedRou
 use skillchain_api::time::Timestamp;
 use skillchain_api::Page;
 use skillchain_api::{oracle, planner};
-use skillchain_oracle::ledger::parse_catalog;
+use skillchain_client::contracts::decode_catalog;
 use skillchain_plan::{parse_plan, Catalog, Hundredths};
 use std::collections::BTreeMap;
 
@@ -274,7 +274,7 @@ async fn catalog(ledger: &dyn Ledger) -> Result<Catalog, ConsoleError> {
             function: planner::GET_CATALOG,
             error,
         })?;
-    parse_catalog(&bytes).map_err(|e| ConsoleError::Unreadable {
+    decode_catalog(&bytes).map_err(|e| ConsoleError::Unreadable {
         function: planner::GET_CATALOG,
         detail: e.0,
     })

@@ -12,7 +12,7 @@
 use super::blocks::{self, BlockSource};
 use super::html::{Chrome, IntentForm, Nav};
 use super::{model, ConsoleError};
-use crate::follow::{Follower, Position};
+use crate::follow::{self, Position};
 use crate::ledger::{CallError, Chaincode, Ledger};
 use axum::extract::rejection::FormRejection;
 use axum::extract::Request as HttpRequest;
@@ -459,7 +459,7 @@ async fn events(
     let (tx, rx) = mpsc::channel(64);
     let mut stopping = c.stopping.clone();
     tokio::spawn(async move {
-        let mut follower = match Follower::resume(&*c.ledger, &from).await {
+        let mut follower = match follow::open(&*c.ledger, &from).await {
             Ok(follower) => follower,
             Err(e) => {
                 // The browser reconnects on its own, with the same Last-Event-ID.
@@ -482,7 +482,7 @@ async fn events(
             let event = tokio::select! {
                 _ = tx.closed() => return,
                 _ = stopping.changed() => return,
-                event = follower.next() => event,
+                event = follow::next(&mut follower) => event,
             };
             let sent = match event {
                 Ok(event) => {
@@ -496,7 +496,7 @@ async fn events(
                     });
                     tx.send(
                         Event::default()
-                            .id(follower.position().to_string())
+                            .id(Position::of(&follower).to_string())
                             .data(data.to_string()),
                     )
                     .await

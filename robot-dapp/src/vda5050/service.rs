@@ -9,7 +9,8 @@ use crate::vda5050::executor::{online_again, View};
 use crate::vda5050::messages::ConnectionState;
 use async_trait::async_trait;
 use skillchain_api::planner;
-use skillchain_client::{FabricClient, SubmitError};
+use skillchain_client::retry::Attempts;
+use skillchain_client::{stopped, Backoff, FabricClient, Shutdown, SubmitError};
 use std::time::Duration;
 use tokio::sync::watch;
 
@@ -69,7 +70,7 @@ pub async fn follow_connection(
     ledger: &dyn Availability,
     robot_id: &str,
     grace: Duration,
-    mut shutdown: watch::Receiver<bool>,
+    mut shutdown: Shutdown,
 ) {
     let mut asked = None;
     loop {
@@ -78,14 +79,14 @@ pub async fn follow_connection(
             if wanted == Service::Out {
                 let healed = tokio::select! {
                     healed = online_again(&mut view, grace) => healed,
-                    _ = shutdown.wait_for(|s| *s) => return,
+                    _ = stopped(&mut shutdown) => return,
                 };
                 if healed {
                     continue;
                 }
             }
-            let mut backoff = Duration::from_millis(200);
-            for attempt in 1..=5 {
+            let mut attempts = Attempts::new(5, Backoff::resubmit());
+            loop {
                 match ledger.set(robot_id, wanted).await {
                     Ok(()) => {
                         tracing::warn!(
@@ -102,16 +103,17 @@ pub async fn follow_connection(
                         break;
                     }
                     Err(e) => {
-                        tracing::warn!(attempt, error = %e, "availability change failed; retrying");
-                        tokio::time::sleep(backoff).await;
-                        backoff *= 2;
+                        tracing::warn!(attempt = attempts.number(), error = %e, "availability change failed");
+                        if !attempts.again(&e).await {
+                            break;
+                        }
                     }
                 }
             }
         }
         tokio::select! {
             changed = view.changed() => if changed.is_err() { return },
-            _ = shutdown.wait_for(|s| *s) => return,
+            _ = stopped(&mut shutdown) => return,
         }
     }
 }

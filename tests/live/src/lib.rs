@@ -262,16 +262,7 @@ pub async fn submit_settled(
     function: &str,
     args: &[&str],
 ) -> Result<Vec<u8>, SubmitError> {
-    let mut attempt = 1;
-    loop {
-        match client.submit(chaincode, function, args).await {
-            Err(SubmitError::Conflict(_) | SubmitError::Transient(_)) if attempt < 10 => {
-                attempt += 1;
-                tokio::time::sleep(Duration::from_millis(200)).await;
-            }
-            other => return other,
-        }
-    }
+    skillchain_client::retry::submit_settled(client, 10, chaincode, function, args).await
 }
 
 /// The lock of the rule above: one holder at a time in this process. A test that panics while

@@ -4,6 +4,7 @@
 //! name over the hosts' bridge; on loopback all of them run here. Three SkillChain-RTD intents
 //! are planned with their ground truth and executed to the end.
 
+use skillchain_api::oracle;
 use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline};
 use skillchain_live::LiveNetwork;
 use std::os::unix::fs::MetadataExt;
@@ -88,7 +89,12 @@ async fn intents_are_planned_and_executed_with_each_org_on_its_own_host() {
     }
     for (id, (intent, truth)) in ids.iter().zip(&work) {
         let job = finished_job(&user, id, Duration::from_secs(120), &pipeline.logs()).await;
-        let request = json(&user.evaluate("oracle", "GetRequest", &[id]).await.unwrap());
+        let request = json(
+            &user
+                .evaluate("oracle", oracle::GET_REQUEST, &[id])
+                .await
+                .unwrap(),
+        );
         assert_eq!(
             request["plan"],
             truth.as_str(),

@@ -11,6 +11,7 @@
 //! refusal of SubmitPlan and dropped the request, the DApps for a refusal of CompleteTask and left
 //! the step to expire.
 
+use skillchain_api::{oracle, planner};
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{finished_job, history_statuses, json, submit, tasks, Pipeline};
 use skillchain_live::{LiveNetwork, CHANNEL};
@@ -40,7 +41,7 @@ async fn a_peer_cut_off_for_a_minute_catches_up_and_nothing_is_lost_or_doubled()
     let asked = Instant::now();
     let refused = tokio::time::timeout(
         Duration::from_secs(30),
-        user.submit("oracle", "SubmitIntent", &["Measure the plate"]),
+        user.submit("oracle", oracle::SUBMIT_INTENT, &["Measure the plate"]),
     )
     .await
     .expect("a submit to a cut-off peer hung for 30 s");
@@ -53,7 +54,7 @@ async fn a_peer_cut_off_for_a_minute_catches_up_and_nothing_is_lost_or_doubled()
     // The fleet's peer still answers.
     let fleet = net.client("fleet", "admin").await;
     fleet
-        .evaluate("planner", "GetCatalog", &[])
+        .evaluate("planner", planner::GET_CATALOG, &[])
         .await
         .expect("the fleet's peer answers reads during the cut");
     tokio::time::sleep(CUT.saturating_sub(cut_at.elapsed())).await;
@@ -61,7 +62,12 @@ async fn a_peer_cut_off_for_a_minute_catches_up_and_nothing_is_lost_or_doubled()
 
     for (id, (intent, truth)) in ids.iter().zip(&work) {
         let job = finished_job(&fleet, id, Duration::from_secs(240), &pipeline.logs()).await;
-        let request = json(&fleet.evaluate("oracle", "GetRequest", &[id]).await.unwrap());
+        let request = json(
+            &fleet
+                .evaluate("oracle", oracle::GET_REQUEST, &[id])
+                .await
+                .unwrap(),
+        );
         assert_eq!(request["plan"], truth.as_str(), "{intent}");
         let (statuses, history) = history_statuses(&fleet, id).await;
         assert_eq!(statuses, ["PENDING", "PLANNED"], "{intent}: {history}");

@@ -13,6 +13,7 @@
 //!   to start, naming the skill.
 
 use serde_json::Value;
+use skillchain_api::planner;
 use skillchain_client::FabricClient;
 use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline, Setup};
 use skillchain_live::vda5050::Fleet;
@@ -55,7 +56,7 @@ async fn on_an_order(
     robot: Option<&str>,
     logs: &dyn Fn() -> String,
 ) -> usize {
-    let job = until(user, "GetJob", id, logs, |job| {
+    let job = until(user, planner::GET_JOB, id, logs, |job| {
         let current = &job["steps"][job["currentStep"].as_u64().unwrap_or(0) as usize];
         robot.is_none_or(|r| current["robotId"] == r) && current["status"] == "ASSIGNED"
     })
@@ -161,7 +162,7 @@ async fn vda5050_robots_survive_restarts_lost_vehicles_and_failing_actions() {
     assert_eq!(attempts[1]["outcome"], "COMPLETED");
     let out = until(
         &user,
-        "GetRobot",
+        planner::GET_ROBOT,
         "atlas-1",
         &|| all_logs(&pipeline, &fleet),
         |r| r["available"] == false,
@@ -171,7 +172,7 @@ async fn vda5050_robots_survive_restarts_lost_vehicles_and_failing_actions() {
     fleet.start_vehicle("atlas-1", &[]);
     until(
         &user,
-        "GetRobot",
+        planner::GET_ROBOT,
         "atlas-1",
         &|| all_logs(&pipeline, &fleet),
         |r| r["available"] == true,
@@ -212,7 +213,7 @@ async fn vda5050_robots_survive_restarts_lost_vehicles_and_failing_actions() {
     let id = submit(&user, cut).await;
     let job = until(
         &user,
-        "GetJob",
+        planner::GET_JOB,
         &id,
         &|| all_logs(&pipeline, &fleet),
         |job| job["status"] == "FAILED",

@@ -1,0 +1,254 @@
+//! Typed handles on the two contracts, as the official Fabric client shapes them (gateway →
+//! network → contract): a [`Channel`] and the name a chaincode is deployed under make an
+//! [`OracleApi`] or a [`PlannerApi`], whose methods take and return `skillchain-api`'s types.
+//! Every answer is decoded here, once, with an error that names the function; the List
+//! functions are read to the end page by page here, once.
+//!
+//! Submissions return the transaction's response payload undecoded: it committed, so a payload
+//! this client cannot read must not look like a failed submission ([`decode`] reads it).
+
+use crate::channel::Channel;
+use crate::error::{LedgerError, SubmitError};
+use serde::de::DeserializeOwned;
+use skillchain_api::committee::CommitteeView;
+use skillchain_api::oracle::{
+    self, HistoryEntry, ReputationView, Request, RequestStatus, RequestWithReport,
+};
+use skillchain_api::planner::{self, Job, JobStatus, Robot};
+use skillchain_api::Page;
+use skillchain_plan::{Catalog, Conditions};
+use std::sync::Arc;
+
+/// Rows asked for per page when a listing is read whole.
+const PAGE_SIZE: usize = 100;
+/// Bound on the pages of one listing read whole (100 000 records: more than any channel holds
+/// PENDING or RUNNING at once).
+const MAX_PAGES: usize = 1000;
+
+/// `bytes`, which `function` answered, as `T`.
+pub fn decode<T: DeserializeOwned>(function: &str, bytes: &[u8]) -> Result<T, LedgerError> {
+    serde_json::from_slice(bytes)
+        .map_err(|e| LedgerError(format!("{function} answered unreadable JSON: {e}")))
+}
+
+/// `GetCatalog`'s answer as a catalog.
+pub fn decode_catalog(bytes: &[u8]) -> Result<Catalog, LedgerError> {
+    Catalog::from_json(&String::from_utf8_lossy(bytes)).map_err(|e| {
+        LedgerError(format!(
+            "{} answered an unusable catalog: {e}",
+            planner::GET_CATALOG
+        ))
+    })
+}
+
+/// One chaincode of one channel, as one identity sees it.
+#[derive(Clone)]
+struct Contract {
+    channel: Arc<dyn Channel>,
+    name: String,
+}
+
+impl Contract {
+    async fn evaluate(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, LedgerError> {
+        self.channel.evaluate(&self.name, function, args).await
+    }
+
+    async fn read<T: DeserializeOwned>(
+        &self,
+        function: &str,
+        args: &[&str],
+    ) -> Result<T, LedgerError> {
+        decode(function, &self.evaluate(function, args).await?)
+    }
+
+    async fn submit(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {
+        self.channel.submit(&self.name, function, args).await
+    }
+
+    /// Every record `function(status, size, bookmark)` lists, page after page.
+    async fn read_all<T: DeserializeOwned>(
+        &self,
+        function: &str,
+        status: &str,
+    ) -> Result<Vec<T>, LedgerError> {
+        let size = PAGE_SIZE.to_string();
+        let mut all = Vec::new();
+        let mut bookmark = String::new();
+        for _ in 0..MAX_PAGES {
+            let page: Page<T> = self.read(function, &[status, &size, &bookmark]).await?;
+            let last = page.items.is_empty() || page.bookmark.is_empty();
+            all.extend(page.items);
+            if last {
+                break;
+            }
+            bookmark = page.bookmark;
+        }
+        Ok(all)
+    }
+}
+
+/// OracleSC, the `oracle` chaincode: requests, reports, reputations, the committee.
+#[derive(Clone)]
+pub struct OracleApi(Contract);
+
+impl OracleApi {
+    pub fn new(channel: Arc<dyn Channel>, name: &str) -> OracleApi {
+        OracleApi(Contract {
+            channel,
+            name: name.into(),
+        })
+    }
+
+    /// The name the chaincode is deployed under.
+    pub fn name(&self) -> &str {
+        &self.0.name
+    }
+
+    pub async fn get_request(&self, id: &str) -> Result<Request, LedgerError> {
+        self.0.read(oracle::GET_REQUEST, &[id]).await
+    }
+
+    /// The request with its report so far (in committee mode: the commitments and reveals).
+    pub async fn get_request_with_report(
+        &self,
+        id: &str,
+    ) -> Result<RequestWithReport, LedgerError> {
+        self.0.read(oracle::GET_REQUEST, &[id]).await
+    }
+
+    /// Every request of `status`, oldest first.
+    pub async fn requests(&self, status: RequestStatus) -> Result<Vec<Request>, LedgerError> {
+        self.0
+            .read_all(oracle::LIST_REQUESTS, status.as_str())
+            .await
+    }
+
+    pub async fn get_history(&self, id: &str) -> Result<Vec<HistoryEntry>, LedgerError> {
+        self.0.read(oracle::GET_HISTORY, &[id]).await
+    }
+
+    /// Every registered provider with its reputation.
+    pub async fn get_reputations(&self) -> Result<Vec<ReputationView>, LedgerError> {
+        self.0.read(oracle::GET_REPUTATIONS, &[]).await
+    }
+
+    /// The conditions of the catalog's skills (validated against it when they were set).
+    pub async fn get_conditions(&self) -> Result<Conditions, LedgerError> {
+        self.0.read(oracle::GET_CONDITIONS, &[]).await
+    }
+
+    pub async fn get_committee(&self) -> Result<CommitteeView, LedgerError> {
+        self.0.read(oracle::GET_COMMITTEE, &[]).await
+    }
+
+    /// `SubmitIntent(intent)`: the new request's JSON.
+    pub async fn submit_intent(&self, intent: &str) -> Result<Vec<u8>, SubmitError> {
+        self.0.submit(oracle::SUBMIT_INTENT, &[intent]).await
+    }
+
+    /// `SubmitPlan(requestId, reportJson)`: the `PlanCommitted` payload.
+    pub async fn submit_plan(
+        &self,
+        request_id: &str,
+        report_json: &str,
+    ) -> Result<Vec<u8>, SubmitError> {
+        self.0
+            .submit(oracle::SUBMIT_PLAN, &[request_id, report_json])
+            .await
+    }
+
+    /// Any other function (`CommitAnswer`, `RegisterOracle`, `SetOracleMode`…).
+    pub async fn submit(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {
+        self.0.submit(function, args).await
+    }
+}
+
+/// PlannerSC, the `planner` chaincode: the robots, the catalog, the jobs and their steps.
+#[derive(Clone)]
+pub struct PlannerApi(Contract);
+
+impl PlannerApi {
+    pub fn new(channel: Arc<dyn Channel>, name: &str) -> PlannerApi {
+        PlannerApi(Contract {
+            channel,
+            name: name.into(),
+        })
+    }
+
+    /// The name the chaincode is deployed under.
+    pub fn name(&self) -> &str {
+        &self.0.name
+    }
+
+    pub async fn get_catalog(&self) -> Result<Catalog, LedgerError> {
+        decode_catalog(&self.0.evaluate(planner::GET_CATALOG, &[]).await?)
+    }
+
+    pub async fn get_robot(&self, robot_id: &str) -> Result<Robot, LedgerError> {
+        self.0.read(planner::GET_ROBOT, &[robot_id]).await
+    }
+
+    pub async fn get_job(&self, request_id: &str) -> Result<Job, LedgerError> {
+        self.0.read(planner::GET_JOB, &[request_id]).await
+    }
+
+    /// Every job of `status`.
+    pub async fn jobs(&self, status: JobStatus) -> Result<Vec<Job>, LedgerError> {
+        self.0.read_all(planner::LIST_JOBS, status.as_str()).await
+    }
+
+    /// `CompleteTask(requestId, stepIndex, resultJson)`.
+    pub async fn complete_task(
+        &self,
+        request_id: &str,
+        step_index: usize,
+        result_json: &str,
+    ) -> Result<Vec<u8>, SubmitError> {
+        let index = step_index.to_string();
+        self.0
+            .submit(planner::COMPLETE_TASK, &[request_id, &index, result_json])
+            .await
+    }
+
+    /// `FailTask(requestId, stepIndex, reason)`.
+    pub async fn fail_task(
+        &self,
+        request_id: &str,
+        step_index: usize,
+        reason: &str,
+    ) -> Result<Vec<u8>, SubmitError> {
+        let index = step_index.to_string();
+        self.0
+            .submit(planner::FAIL_TASK, &[request_id, &index, reason])
+            .await
+    }
+
+    /// `ExpireTask(requestId, stepIndex)`.
+    pub async fn expire_task(
+        &self,
+        request_id: &str,
+        step_index: usize,
+    ) -> Result<Vec<u8>, SubmitError> {
+        let index = step_index.to_string();
+        self.0
+            .submit(planner::EXPIRE_TASK, &[request_id, &index])
+            .await
+    }
+
+    /// `SetRobotAvailability(robotId, available)`.
+    pub async fn set_robot_availability(
+        &self,
+        robot_id: &str,
+        available: bool,
+    ) -> Result<Vec<u8>, SubmitError> {
+        let available = if available { "true" } else { "false" };
+        self.0
+            .submit(planner::SET_ROBOT_AVAILABILITY, &[robot_id, available])
+            .await
+    }
+
+    /// Any other function (`RegisterRobot`, `SetPlanLimit`…).
+    pub async fn submit(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {
+        self.0.submit(function, args).await
+    }
+}

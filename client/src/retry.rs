@@ -1,0 +1,88 @@
+//! Submitting until the outcome is settled. A submission that loses an MVCC race, or meets a
+//! peer a block behind the other org's, or a connection that drops, did not commit (or may
+//! not have: Fabric's transaction ids make a replay of the same proposal harmless, and every
+//! contract refuses a second try of what committed) and is tried again; a refusal is final.
+//! [`Attempts`] counts and paces the tries of a loop that does more than submit (the daemon
+//! rebuilds its report before each); [`submit_settled`] is the plain case.
+
+use crate::channel::Channel;
+use crate::error::SubmitError;
+use crate::follow::Backoff;
+
+/// The tries of one submission: at most `max`, with a [`Backoff`] between them.
+#[derive(Debug, Clone)]
+pub struct Attempts {
+    made: u32,
+    max: u32,
+    backoff: Backoff,
+}
+
+impl Attempts {
+    pub fn new(max: u32, backoff: Backoff) -> Attempts {
+        Attempts {
+            made: 1,
+            max,
+            backoff,
+        }
+    }
+
+    /// The number of the attempt under way, from 1.
+    pub fn number(&self) -> u32 {
+        self.made
+    }
+
+    /// After attempt [`Attempts::number`] failed with `error`: whether to try again (the error
+    /// is a conflict or transient, and attempts remain), having waited the backoff if so.
+    pub async fn again(&mut self, error: &SubmitError) -> bool {
+        if matches!(error, SubmitError::Refused(_)) || self.made >= self.max {
+            return false;
+        }
+        self.backoff.pause().await;
+        self.made += 1;
+        true
+    }
+}
+
+/// Submits `chaincode.function(args)` until it commits or is refused, at most `max` times; the
+/// last outcome.
+pub async fn submit_settled(
+    channel: &dyn Channel,
+    max: u32,
+    chaincode: &str,
+    function: &str,
+    args: &[&str],
+) -> Result<Vec<u8>, SubmitError> {
+    let mut attempts = Attempts::new(max, Backoff::resubmit());
+    loop {
+        match channel.submit(chaincode, function, args).await {
+            Err(e) if attempts.again(&e).await => {
+                tracing::debug!(function, attempt = attempts.number(), error = %e, "trying the submission again")
+            }
+            settled => return settled,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    #[tokio::test]
+    async fn conflicts_and_transients_are_tried_again_a_refusal_and_the_last_try_are_final() {
+        tokio::time::pause();
+        let mut attempts = Attempts::new(
+            3,
+            Backoff::new(Duration::from_secs(1), Duration::from_secs(1)),
+        );
+        assert!(attempts.again(&SubmitError::Conflict("mvcc".into())).await);
+        assert_eq!(attempts.number(), 2);
+        assert!(!attempts.again(&SubmitError::Refused("no".into())).await);
+        assert!(attempts.again(&SubmitError::Transient("down".into())).await);
+        assert_eq!(attempts.number(), 3);
+        assert!(
+            !attempts.again(&SubmitError::Transient("down".into())).await,
+            "the last attempt is the last"
+        );
+    }
+}
