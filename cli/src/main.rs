@@ -1,26 +1,24 @@
 //! `skillchain`: the SkillChain command line — the user's and operator's ledger commands
-//! (intents, robots, reputations, a live event tail; see the `skillchain_cli` library), offline
-//! evaluation of LLM oracle rounds on the SkillChain-RTD benchmark, simulated providers, and the
-//! demo.
+//! (intents, robots, reputations, a live event tail; `skillchain-ledger`), the web console
+//! (`skillchain-console`), offline evaluation of LLM oracle rounds on the SkillChain-RTD benchmark
+//! and simulated providers (`skillchain-eval`), and the demo (`skillchain-demo`). Each command is
+//! its arguments and one call into those libraries.
 
 mod collect;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
-use skillchain_api::identity::caller_from_certificate;
-use skillchain_cli::commands::{LedgerCommands, ModeArgs};
-use skillchain_cli::console::blocks::QsccBlocks;
-use skillchain_cli::console::server::{serve, Console};
-use skillchain_cli::ledger::Chaincodes;
-use skillchain_cli::ledger::ChannelLedger;
-use skillchain_cli::live::{DemoProviders, DemoRobots, OracleMode};
-use skillchain_client::{ConnectionFile, FabricClient};
+use skillchain_api::committee::OracleMode;
+use skillchain_console::command::ConsoleCommand;
+use skillchain_demo::live::{DemoProviders, DemoRobots, LiveDemo};
 use skillchain_eval::commands::{self as offline, Eval};
 use skillchain_eval::{plots, simulate, Method};
+use skillchain_ledger::commands::{LedgerCommands, ModeArgs};
+use skillchain_ledger::ledger::{Chaincodes, ChannelLedger};
+use skillchain_ledger::network::connect;
 use skillchain_plan::{parse_answer, Catalog, Conditions};
 use std::io::Write;
-use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -379,26 +377,14 @@ impl StatusArg {
     }
 }
 
-/// A gateway connection as the identity of the connection file `path`, on the channel and
-/// chaincodes of `args`.
-async fn connect(
-    args: &LedgerArgs,
-    path: &Path,
-) -> Result<(ConnectionFile, FabricClient, Chaincodes)> {
-    let connection = ConnectionFile::load(path).context("--connection")?;
-    let client = FabricClient::connect(&connection, &args.channel)
-        .await
-        .with_context(|| {
-            format!(
-                "cannot connect to {} as {} (channel {})",
-                connection.peer_endpoint, connection.msp_id, args.channel
-            )
-        })?;
-    let chaincodes = Chaincodes {
-        oracle: args.oracle_chaincode.clone(),
-        planner: args.planner_chaincode.clone(),
-    };
-    Ok((connection, client, chaincodes))
+impl LedgerArgs {
+    /// The chaincodes the ledger commands act on.
+    fn chaincodes(&self) -> Chaincodes {
+        Chaincodes {
+            oracle: self.oracle_chaincode.clone(),
+            planner: self.planner_chaincode.clone(),
+        }
+    }
 }
 
 /// The ledger commands, run on the Fabric Gateway as the identity of `--connection`.
@@ -407,8 +393,8 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
     let path = args.connection.as_deref().context(
         "this command talks to the ledger: give --connection FILE (or SKILLCHAIN_CONNECTION), the connection file of your identity",
     )?;
-    let (_, client, chaincodes) = connect(args, path).await?;
-    let commands = LedgerCommands::new(ChannelLedger::new(Arc::new(client), chaincodes));
+    let (_, client) = connect(path, &args.channel).await?;
+    let commands = LedgerCommands::new(ChannelLedger::new(Arc::new(client), args.chaincodes()));
     let mut out = std::io::stdout();
     let text = match command {
         LedgerCommand::Intent { command, .. } => match command {
@@ -481,87 +467,9 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
         .context("cannot write to the output")
 }
 
-/// `skillchain console`: serves the console as `identity` (ORG/NAME of the network's state
-/// folder) or the identity of `--connection`, until SIGTERM or Ctrl-C.
+/// `console --allow-host`: a host name the console may answer to.
 fn parse_allowed_host(name: &str) -> Result<String, String> {
-    skillchain_cli::console::server::check_allowed_host(name).map(|()| name.to_string())
-}
-
-async fn run_console(
-    listen: SocketAddr,
-    identity: Option<String>,
-    allow_host: Vec<String>,
-    args: LedgerArgs,
-) -> Result<()> {
-    let path = match (identity, &args.connection) {
-        (Some(identity), _) => {
-            let (org, name) = identity
-                .split_once('/')
-                .filter(|(org, name)| !org.is_empty() && !name.is_empty() && !name.contains('/'))
-                .with_context(|| {
-                    format!("--identity {identity:?} is not ORG/NAME, such as users/user1")
-                })?;
-            let repo = std::env::current_dir().context("the current folder")?;
-            skillchain_cli::live::connection_path(
-                &skillchain_cli::live::network_dir(&repo),
-                org,
-                name,
-            )
-        }
-        (None, Some(path)) => path.clone(),
-        (None, None) => {
-            let repo = std::env::current_dir().context("the current folder")?;
-            skillchain_cli::live::connection_path(
-                &skillchain_cli::live::network_dir(&repo),
-                "users",
-                "user1",
-            )
-        }
-    };
-    if !path.is_file() {
-        anyhow::bail!(
-            "no connection file {}: is the network up? (bash scripts/demo.sh -- --keep, or bash fabric-network/network.sh up; --identity ORG/NAME or --connection FILE pick another identity)",
-            path.display()
-        );
-    }
-    let (connection, client, chaincodes) = connect(&args, &path)
-        .await
-        .with_context(|| format!("the console's identity ({})", path.display()))?;
-    let caller = caller_from_certificate(&connection.msp_id, &connection.certificate()?)
-        .map_err(anyhow::Error::msg)
-        .with_context(|| format!("the certificate of {}", path.display()))?;
-    let blocks = QsccBlocks {
-        client: client.clone(),
-        channel: args.channel.clone(),
-    };
-    let console = Console::new(
-        Arc::new(ChannelLedger::new(Arc::new(client), chaincodes)),
-        Arc::new(blocks),
-        caller.name(),
-    )
-    .allowing_hosts(allow_host.iter().cloned());
-    let listener = tokio::net::TcpListener::bind(listen)
-        .await
-        .with_context(|| format!("cannot listen on {listen}"))?;
-    let address = listener.local_addr().context("the console's address")?;
-    if !address.ip().is_loopback() {
-        eprintln!(
-            "note: serving on {address}, beyond this machine: whoever reaches it submits as {}",
-            caller.name()
-        );
-    }
-    if address.ip().is_unspecified() && allow_host.is_empty() {
-        eprintln!(
-            "note: listening on {address}, the console answers only to Host names given with --allow-host (and localhost); add the name or address browsers use to reach it"
-        );
-    }
-    println!(
-        "SkillChain console on http://{address} as {} (Ctrl-C to stop)",
-        caller.name()
-    );
-    serve(listener, console, skillchain_client::service::terminated())
-        .await
-        .context("the console's server")
+    skillchain_console::server::check_allowed_host(name).map(|()| name.to_string())
 }
 
 #[derive(clap::Args)]
@@ -641,7 +549,7 @@ fn runtime() -> Result<tokio::runtime::Runtime> {
 }
 
 fn main() -> std::process::ExitCode {
-    skillchain_cli::finish(run(Cli::parse()), &mut std::io::stderr())
+    skillchain_ledger::finish(run(Cli::parse()), &mut std::io::stderr())
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -652,7 +560,17 @@ fn run(cli: Cli) -> Result<()> {
             identity,
             allow_host,
             ledger,
-        } => runtime()?.block_on(run_console(listen, identity, allow_host, ledger)),
+        } => runtime()?.block_on(
+            ConsoleCommand {
+                listen,
+                identity,
+                allow_host,
+                chaincodes: ledger.chaincodes(),
+                connection: ledger.connection,
+                channel: ledger.channel,
+            }
+            .run(),
+        ),
         Command::Eval {
             tasks,
             outputs,
@@ -714,21 +632,16 @@ fn run(cli: Cli) -> Result<()> {
 fn run_demo(demo: DemoArgs) -> Result<()> {
     if demo.offline {
         let tasks = demo.tasks.context("the offline demo needs --tasks FILE")?;
-        let providers = skillchain_cli::live::DEMO_PROVIDERS
-            .iter()
-            .map(|p| p.parse())
-            .collect::<Result<Vec<_>>>()?;
         let (catalog, conditions) = load_catalog(&demo.catalog)?;
-        return offline::offline_demo(
+        return skillchain_demo::offline::run(
             &tasks,
             &demo.out,
-            &providers,
             demo.seed,
             &demo.sbert.sbert_model,
             (&catalog, &conditions),
         );
     }
-    let live = skillchain_cli::live::LiveDemo {
+    let live = LiveDemo {
         tasks: demo.tasks,
         intents: demo.intents,
         out: demo.out,

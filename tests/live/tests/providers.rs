@@ -4,8 +4,8 @@
 //! requests expire 30 s after submission: `tests/live/network.sh` brings it up so).
 
 use skillchain_api::{oracle, planner};
-use skillchain_cli::ledger::chaincode_message;
 use skillchain_client::SubmitError;
+use skillchain_ledger::ledger::chaincode_message;
 use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline, Setup};
 use skillchain_live::{within, LiveNetwork};
 use std::time::Duration;

@@ -1,10 +1,9 @@
 //! What each page of the console shows, read from the ledger through the [`Ledger`] seam and
 //! nothing else: the console keeps no state, so two consoles on one channel show the same.
 //! Each function asks the chaincodes' own queries and joins their answers; rendering is
-//! [`super::html`]'s.
+//! [`crate::html`]'s.
 
-use super::ConsoleError;
-use crate::ledger::{CallError, Chaincode, Ledger};
+use crate::ConsoleError;
 use serde::de::DeserializeOwned;
 use skillchain_api::oracle::{
     HistoryEntry, ReputationView, Request, RequestStatus, RequestWithReport,
@@ -17,6 +16,7 @@ use skillchain_api::time::Timestamp;
 use skillchain_api::Page;
 use skillchain_api::{oracle, planner};
 use skillchain_client::contracts::decode_catalog;
+use skillchain_ledger::ledger::{CallError, Chaincode, Ledger};
 use skillchain_plan::{parse_plan, Catalog, Hundredths};
 use std::collections::BTreeMap;
 

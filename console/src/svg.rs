@@ -1,8 +1,8 @@
 //! The console's charts as inline SVG drawn on the server: the similarity matrix as a heatmap,
 //! a job as a timeline with one lane per robot instance, and the reputations over the rounds.
 
-use super::html::esc;
-use super::model::RoundPoint;
+use crate::html::esc;
+use crate::model::RoundPoint;
 use skillchain_api::planner::{AttemptOutcome, Job};
 use skillchain_api::time::Timestamp;
 use skillchain_plan::Hundredths;

@@ -6,10 +6,10 @@ use serde_json::{json, Value};
 use skillchain_api::identity::Caller;
 use skillchain_api::{oracle, planner};
 use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, PAPER_FLEET};
-use skillchain_cli::ledger::Chaincodes;
-use skillchain_cli::ledger::ChannelLedger;
 use skillchain_client::memory::MemoryChannel;
 use skillchain_client::memory::MemoryEvents;
+use skillchain_ledger::ledger::Chaincodes;
+use skillchain_ledger::ledger::ChannelLedger;
 use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Hundredths, Lcs, Reputation};
 use std::sync::Arc;
 

@@ -3,7 +3,6 @@
 //! protos `fabric-gateway` compiles. A field that cannot be decoded is shown as such, never
 //! guessed.
 
-use crate::ledger::{chaincode_message, CallError};
 use async_trait::async_trait;
 use fabric_gateway::pb::common::{
     Block, ChannelHeader, Envelope, HeaderType, Payload, SignatureHeader,
@@ -17,6 +16,7 @@ use prost::Message;
 use skillchain_api::identity::caller_from_certificate;
 use skillchain_api::time::Timestamp;
 use skillchain_client::FabricClient;
+use skillchain_ledger::ledger::{chaincode_message, CallError};
 
 /// Where blocks come from.
 #[async_trait]

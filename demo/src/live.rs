@@ -13,14 +13,15 @@
 //! controls of virtual vehicles the demo starts ([`crate::fleet`]): each step an order over MQTT.
 
 use crate::fleet::{VirtualFleet, VEHICLE_GRACE};
-use crate::render;
-use crate::views::parse;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use skillchain_api::oracle::{ReputationView, RequestWithReport};
 use skillchain_api::report::Selection;
 use skillchain_api::{oracle, planner};
 use skillchain_client::{ConnectionFile, FabricClient};
+use skillchain_ledger::network::{connection_path, network_dir};
+use skillchain_ledger::render;
+use skillchain_ledger::views::parse;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
 use skillchain_oracle::metrics::Metrics;
@@ -196,22 +197,6 @@ async fn script(repo: &Path, what: &str, script: &str, args: &[&str], log: &Path
     }
     println!("✓ {what}");
     Ok(())
-}
-
-/// The network's state folder, as `fabric-network/network.sh` chooses it.
-pub fn network_dir(repo: &Path) -> PathBuf {
-    std::env::var_os("SKILLCHAIN_NETWORK_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| repo.join("out/network"))
-}
-
-/// The connection file `network.sh` wrote for identity `name` of `org`.
-pub fn connection_path(net: &Path, org: &str, name: &str) -> PathBuf {
-    net.join("crypto")
-        .join(org)
-        .join("users")
-        .join(name)
-        .join("connection.json")
 }
 
 async fn client(net: &Path, org: &str, name: &str) -> Result<FabricClient> {

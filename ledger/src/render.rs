@@ -15,7 +15,8 @@ use skillchain_plan::RobotType;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
-pub(crate) fn table<const N: usize>(header: [&str; N]) -> Table {
+/// A table in the commands' style (the demo's too), `header` its first row.
+pub fn table<const N: usize>(header: [&str; N]) -> Table {
     let mut t = Table::new();
     t.load_preset(UTF8_FULL_CONDENSED);
     t.set_header(header);

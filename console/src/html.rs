@@ -1,12 +1,12 @@
 //! The console's pages as HTML, rendered on the server from the view models. Every text that
 //! comes from the ledger is escaped; the part of a page that live updates replace is `#live`.
 
-use super::blocks::{BlockView, Field};
-use super::model::{
+use crate::blocks::{BlockView, Field};
+use crate::model::{
     IntentDetail, IntentsPage, ReputationHistory, RobotTypeView, VoteView, INTENTS_PER_PAGE,
     ROUNDS_SHOWN,
 };
-use super::svg;
+use crate::svg;
 use skillchain_api::oracle::RequestStatus;
 use skillchain_api::planner::{Job, RobotStatus};
 use skillchain_api::time::Timestamp;

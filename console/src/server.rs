@@ -9,11 +9,9 @@
 //! submit as the console's identity; and every form post must name an allowed host in `Origin`
 //! or `Referer`, or another site's page could submit across sites (CSRF).
 
-use super::blocks::{self, BlockSource};
-use super::html::{Chrome, IntentForm, Nav};
-use super::{model, ConsoleError};
-use crate::follow::{self, Position};
-use crate::ledger::{CallError, Chaincode, Ledger};
+use crate::blocks::{self, BlockSource};
+use crate::html::{Chrome, IntentForm, Nav};
+use crate::{model, ConsoleError};
 use axum::extract::rejection::FormRejection;
 use axum::extract::Request as HttpRequest;
 use axum::extract::{Form, Path, Query, State};
@@ -28,6 +26,8 @@ use skillchain_api::events::EventFields;
 use skillchain_api::oracle;
 use skillchain_api::oracle::Request;
 use skillchain_api::time::Timestamp;
+use skillchain_ledger::follow::{self, Position};
+use skillchain_ledger::ledger::{CallError, Chaincode, Ledger};
 use std::convert::Infallible;
 use std::future::Future;
 use std::net::SocketAddr;

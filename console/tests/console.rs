@@ -7,15 +7,15 @@ use skillchain_api::identity::Caller;
 use skillchain_api::oracle::RequestStatus;
 use skillchain_api::planner::JobStatus;
 use skillchain_api::{events, oracle};
-use skillchain_cli::console::blocks::BlockSource;
-use skillchain_cli::console::model::{self, IntentStatus};
-use skillchain_cli::console::server::{serve, Console};
-use skillchain_cli::ledger::CallError;
+use skillchain_console::blocks::BlockSource;
+use skillchain_console::model::{self, IntentStatus};
+use skillchain_console::server::{serve, Console};
+use skillchain_ledger::ledger::CallError;
 use skillchain_plan::{Lcs, Similarity};
 use std::sync::Arc;
 use std::time::Duration;
 
-#[path = "common/channel.rs"]
+#[path = "../../ledger/tests/common/channel.rs"]
 mod channel;
 
 use channel::*;

@@ -4,15 +4,21 @@
 //! by [`svg`]) from view models that read the ledger and nothing else ([`model`], [`blocks`]);
 //! the browser follows the chaincode events over server-sent events ([`server`]). Nothing is
 //! kept between requests, so consoles on one channel agree; what the console submits is signed
-//! by its configured identity, whose key never leaves the server.
+//! by its configured identity, whose key never leaves the server. [`command`] is `skillchain
+//! console` as a program (the identity's connection file, the Gateway, the listener).
+//!
+//! Invariants: no state of its own; it reads the ledger only through `skillchain-ledger`'s
+//! `Ledger` seam and Fabric's blocks through `qscc` ([`blocks`]), never the chaincode; it never
+//! imports the demo.
 
 pub mod blocks;
+pub mod command;
 mod html;
 pub mod model;
 pub mod server;
 mod svg;
 
-use crate::ledger::CallError;
+use skillchain_ledger::ledger::CallError;
 
 /// Why a page could not be built.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
