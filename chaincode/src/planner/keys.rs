@@ -1,0 +1,57 @@
+//! The planner's key schema, and the builders of its keys.
+//!
+//! `robotType/{type}` · `robot/{type}/{id}` · `robotIndex/{id}` → type · `job/{requestId}` ·
+//! `jobByStatus/{status}/{requestId}` · `queue/{type}/{robotId}/{since}/{requestId}` ·
+//! `planLimit`. A job's steps live in its own key and each robot in its own, so jobs that use
+//! different robots never write the same key; a step that continues a run writes only its job.
+//! Jobs competing for one robot type do read the same robot range when a run starts, as they
+//! must.
+
+use crate::ledger::composite_key;
+use skillchain_api::planner::JobStatus;
+use skillchain_api::time::Timestamp;
+
+pub(super) const ROBOT_TYPE: &str = "robotType";
+pub(super) const ROBOT_KEY: &str = "robot";
+const ROBOT_INDEX: &str = "robotIndex";
+pub(super) const JOB: &str = "job";
+pub(super) const JOB_BY_STATUS: &str = "jobByStatus";
+pub(super) const QUEUE: &str = "queue";
+/// The fleet admin's plan-length limit (`SetPlanLimit`); absent: the catalog's default.
+const PLAN_LIMIT: &str = "planLimit";
+
+pub(super) fn robot_type_key(name: &str) -> String {
+    composite_key(ROBOT_TYPE, &[name])
+}
+
+pub(super) fn robot_key(robot_type: &str, id: &str) -> String {
+    composite_key(ROBOT_KEY, &[robot_type, id])
+}
+
+pub(super) fn robot_index_key(id: &str) -> String {
+    composite_key(ROBOT_INDEX, &[id])
+}
+
+pub(super) fn job_key(request_id: &str) -> String {
+    composite_key(JOB, &[request_id])
+}
+
+pub(super) fn job_by_status_key(status: JobStatus, request_id: &str) -> String {
+    composite_key(JOB_BY_STATUS, &[status.as_str(), request_id])
+}
+
+pub(super) fn queue_key(
+    robot_type: &str,
+    robot_id: &str,
+    since: Timestamp,
+    request_id: &str,
+) -> String {
+    composite_key(
+        QUEUE,
+        &[robot_type, robot_id, &since.sort_key(), request_id],
+    )
+}
+
+pub(super) fn plan_limit_key() -> String {
+    composite_key(PLAN_LIMIT, &[])
+}

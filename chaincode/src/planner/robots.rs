@@ -1,0 +1,310 @@
+//! The planner's robot handlers: registering robots, their availability, the catalog derived from
+//! them and the plan-length limit.
+
+use super::cache::Scheduler;
+use super::keys::{plan_limit_key, ROBOT_KEY, ROBOT_TYPE};
+use super::MAX_DEADLINE_SECONDS;
+use crate::contract::{check_id, decode, json, Args, Outcome, Refusal};
+use crate::identity::{require, require_either, require_member};
+use crate::ledger::{Ledger, WriteSet};
+use crate::refuse;
+use serde::Deserialize;
+use skillchain_api::events::TASK_ASSIGNED;
+use skillchain_api::identity::{Caller, FLEET_ADMIN, ROBOT};
+use skillchain_api::planner::{
+    Assignment, CatalogRecord, JobStatus, JobUpdate, Robot, RobotStatus, RobotTypeRecord,
+    RobotUpdate, SkillSpec, DEFAULT_DEADLINE_SECONDS,
+};
+use skillchain_plan::{Catalog, RobotType, Skill, DEFAULT_MAX_PLAN_STEPS, MAX_PLAN_STEPS};
+
+/// `skillsJson` of `RegisterRobot`: a list of skills (names, or objects with name, parameter,
+/// description, deadlineSeconds), or an object with the type's `role` and its `skills`.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum SkillsInput {
+    List(Vec<SkillInput>),
+    WithRole {
+        #[serde(default)]
+        role: String,
+        skills: Vec<SkillInput>,
+    },
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum SkillInput {
+    Name(String),
+    Spec(SkillSpec),
+}
+
+fn parse_robot_type(name: &str, skills_json: &str) -> Outcome<RobotTypeRecord> {
+    let input: SkillsInput = serde_json::from_str(skills_json).map_err(|_| {
+        Refusal(format!(
+            "skillsJson {skills_json:?} is not a list of skills: give [\"Navigate\",\"Grasp\"], [{{\"name\":\"Grasp\",\"parameter\":\"Object\",\"deadlineSeconds\":120}}] or {{\"role\":\"…\",\"skills\":[…]}}"
+        ))
+    })?;
+    let (role, skills) = match input {
+        SkillsInput::List(skills) => (String::new(), skills),
+        SkillsInput::WithRole { role, skills } => (role, skills),
+    };
+    let skills: Vec<SkillSpec> = skills
+        .into_iter()
+        .map(|s| match s {
+            SkillInput::Name(name) => SkillSpec {
+                name,
+                parameter: String::new(),
+                description: String::new(),
+                deadline_seconds: DEFAULT_DEADLINE_SECONDS,
+                phrases: Vec::new(),
+            },
+            SkillInput::Spec(spec) => spec,
+        })
+        .collect();
+    if let Some(s) = skills
+        .iter()
+        .find(|s| s.deadline_seconds == 0 || s.deadline_seconds > MAX_DEADLINE_SECONDS)
+    {
+        refuse!(
+            "skill {} has deadlineSeconds {}; give 1 to {MAX_DEADLINE_SECONDS}",
+            s.name,
+            s.deadline_seconds
+        );
+    }
+    let record = RobotTypeRecord {
+        name: name.to_string(),
+        role,
+        skills,
+    };
+    Catalog {
+        robot_types: vec![catalog_entry(&record)],
+        max_plan_steps: None,
+    }
+    .validate()
+    .map_err(|e| Refusal(e.to_string()))?;
+    Ok(record)
+}
+
+pub(super) fn catalog_entry(record: &RobotTypeRecord) -> RobotType {
+    RobotType {
+        name: record.name.clone(),
+        role: record.role.clone(),
+        skills: record
+            .skills
+            .iter()
+            .map(|s| Skill {
+                name: s.name.clone(),
+                parameter: s.parameter.clone(),
+                description: s.description.clone(),
+                phrases: s.phrases.clone(),
+            })
+            .collect(),
+        instances: Vec::new(),
+    }
+}
+
+pub(super) async fn all_robot_types(ledger: &dyn Ledger) -> Outcome<Vec<RobotTypeRecord>> {
+    ledger
+        .get_by_partial_key(ROBOT_TYPE, &[])
+        .await?
+        .iter()
+        .map(|(_, bytes)| decode("robot type", bytes))
+        .collect()
+}
+
+fn skill_names(record: &RobotTypeRecord) -> String {
+    record
+        .skills
+        .iter()
+        .map(|s| s.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Answers a robot change and, when it gave waiting steps to robots, emits `TaskAssigned` with
+/// them (under the first one's job).
+fn robot_update(
+    ledger: &dyn Ledger,
+    robot: Robot,
+    assignments: Vec<Assignment>,
+) -> Outcome<Vec<u8>> {
+    if let Some(first) = assignments.first() {
+        let update = JobUpdate {
+            request_id: first.request_id.clone(),
+            job_status: JobStatus::Running,
+            step_index: Some(first.step_index),
+            robot_id: Some(first.robot_id.clone()),
+            reason: None,
+            assignments: assignments.clone(),
+        };
+        ledger.set_event(TASK_ASSIGNED, json(&update)?)?;
+    }
+    json(&RobotUpdate { robot, assignments })
+}
+
+pub(super) async fn register_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["robotId", "robotType", "skillsJson"])?;
+    let caller = ledger.caller()?;
+    require(&caller, FLEET_ADMIN, "register a robot")?;
+    let id = a.text(0, "robotId")?;
+    check_id("the robot id", id)?;
+    let record = parse_robot_type(a.text(1, "robotType")?, a.text(2, "skillsJson")?)?;
+    let mut s = Scheduler::new(ledger)?;
+
+    let types = all_robot_types(ledger).await?;
+    if let Some(other) = types
+        .iter()
+        .find(|t| t.name != record.name && t.name.eq_ignore_ascii_case(&record.name))
+    {
+        refuse!(
+            "robot type {} is already registered as {}; use that spelling",
+            record.name,
+            other.name
+        );
+    }
+    let existing = s.robot(id).await?;
+    let instances = s.robots_of_type(&record.name).await?;
+    match s.robot_type(&record.name).await? {
+        Some(stored) if stored == record => {}
+        Some(stored) if instances.iter().any(|r| r.id != id) => refuse!(
+            "robot type {} is registered with skills {} and {} instance(s); {id} must be registered with the same skills (all instances of a type share them)",
+            stored.name,
+            skill_names(&stored),
+            instances.len()
+        ),
+        _ => s.put_robot_type(record.clone()),
+    }
+    let robot = match existing {
+        Some(mut robot) => {
+            if robot.robot_type != record.name {
+                if let Some(run) = &robot.current {
+                    refuse!(
+                            "robot {id} is busy with a step of job {}; it can change type only when idle",
+                            run.request_id
+                        );
+                }
+                s.leave_service(id, &robot.robot_type).await?;
+            }
+            robot.robot_type = record.name.clone();
+            robot.registered_by = caller.name();
+            robot
+        }
+        None => Robot {
+            id: id.to_string(),
+            robot_type: record.name.clone(),
+            available: true,
+            unavailable_reason: None,
+            status: RobotStatus::Idle,
+            current: None,
+            completed_steps: 0,
+            registered_by: caller.name(),
+            updated_at: s.now,
+        },
+    };
+    s.put_robot(robot);
+    s.enter_service(id).await?;
+    let robot = s.robot_now(id).await?;
+    let assignments = s.commit().await?;
+    robot_update(ledger, robot, assignments)
+}
+
+pub(super) async fn set_robot_availability(
+    ledger: &dyn Ledger,
+    args: &[Vec<u8>],
+) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["robotId", "available"])?;
+    let caller = ledger.caller()?;
+    let id = a.text(0, "robotId")?;
+    check_id("the robot id", id)?;
+    if caller.is(ROBOT) {
+        check_robot_identity(&caller, id, "change its availability")?;
+    } else {
+        require_either(&caller, FLEET_ADMIN, ROBOT, "change a robot's availability")?;
+    }
+    let available = match a.text(1, "available")?.trim() {
+        "true" => true,
+        "false" => false,
+        other => refuse!("available must be true or false, not {other:?}"),
+    };
+    let mut s = Scheduler::new(ledger)?;
+    let mut robot = s.existing_robot(id).await?;
+    robot.available = available;
+    robot.unavailable_reason =
+        (!available).then(|| format!("taken out of service by {}", caller.name()));
+    let robot_type = robot.robot_type.clone();
+    s.put_robot(robot);
+    if available {
+        s.enter_service(id).await?;
+    } else {
+        s.leave_service(id, &robot_type).await?;
+    }
+    let robot = s.robot_now(id).await?;
+    let assignments = s.commit().await?;
+    robot_update(ledger, robot, assignments)
+}
+
+fn check_robot_identity(caller: &Caller, robot_id: &str, action: &str) -> Outcome<()> {
+    match caller.robot() {
+        Some(own) if own == robot_id => Ok(()),
+        Some(own) => refuse!("caller {} speaks for robot {own}, not for {robot_id}; only that robot may {action}", caller.name()),
+        None => refuse!("caller {} has no skillchain.robot attribute in its certificate, so it speaks for no robot", caller.name()),
+    }
+}
+
+pub(super) async fn get_catalog(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    Args::expect(args, &[])?;
+    require_member(&ledger.caller()?)?;
+    json(&CatalogRecord {
+        max_plan_steps: plan_limit(ledger).await?,
+        robot_types: all_robot_types(ledger).await?,
+    })
+}
+
+/// The plan-length limit the fleet admin set, if any.
+pub(super) async fn plan_limit(ledger: &dyn Ledger) -> Outcome<Option<usize>> {
+    match ledger.get_state(&plan_limit_key()).await? {
+        Some(bytes) => decode("plan limit", &bytes).map(Some),
+        None => Ok(None),
+    }
+}
+
+/// SetPlanLimit(maxSteps): the most steps a plan may have, for the fleet's robots' time; empty
+/// restores the default. The oracle scores longer answers invalid, so they never win.
+pub(super) async fn set_plan_limit(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["maxSteps"])?;
+    require(&ledger.caller()?, FLEET_ADMIN, "set the plan-length limit")?;
+    let text = a.text(0, "maxSteps")?.trim();
+    let key = plan_limit_key();
+    let mut writes = WriteSet::default();
+    let max = if text.is_empty() {
+        writes.delete(key);
+        DEFAULT_MAX_PLAN_STEPS
+    } else {
+        let max = match text.parse::<usize>() {
+            Ok(n) if (1..=MAX_PLAN_STEPS).contains(&n) => n,
+            _ => refuse!("maxSteps {text:?} is not a step count: give 1 to {MAX_PLAN_STEPS}, or empty for the default {DEFAULT_MAX_PLAN_STEPS}"),
+        };
+        writes.put_json(key, &max);
+        max
+    };
+    writes.flush(ledger).await?;
+    json(&serde_json::json!({ "maxPlanSteps": max }))
+}
+
+pub(super) async fn list_robots(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    Args::expect(args, &[])?;
+    require_member(&ledger.caller()?)?;
+    let mut s = Scheduler::new(ledger)?;
+    let mut robots = Vec::new();
+    for (_, bytes) in ledger.get_by_partial_key(ROBOT_KEY, &[]).await? {
+        robots.push(s.shown(decode("robot", &bytes)?).await?);
+    }
+    json(&robots)
+}
+
+pub(super) async fn get_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["robotId"])?;
+    require_member(&ledger.caller()?)?;
+    let id = a.text(0, "robotId")?;
+    check_id("the robot id", id)?;
+    json(&Scheduler::new(ledger)?.robot_now(id).await?)
+}

@@ -1,0 +1,455 @@
+//! The planner's step handlers: assigning a plan, a step's completion, failure and expiry, and
+//! the job queries.
+
+use super::cache::Scheduler;
+use super::keys::{JOB, JOB_BY_STATUS};
+use super::robots::{all_robot_types, catalog_entry, plan_limit};
+use super::{PlannerContract, MAX_JOB_RESULT_BYTES, MAX_RESULT_BYTES};
+use crate::contract::{check_id, decode, json, not_before, page_size, Args, Outcome, Refusal};
+use crate::identity::{require, require_either, require_member};
+use crate::ledger::Ledger;
+use crate::refuse;
+use serde::Deserialize;
+use skillchain_api::events::{JOB_COMPLETED, JOB_FAILED, TASK_ASSIGNED, TASK_COMPLETED};
+use skillchain_api::identity::{Caller, FLEET_ADMIN, ORACLE, ROBOT};
+use skillchain_api::planner::{
+    AttemptOutcome, Job, JobStatus, JobStep, JobUpdate, StepStatus, DEFAULT_DEADLINE_SECONDS,
+    MAX_REASON_BYTES,
+};
+use skillchain_api::time::Timestamp;
+use skillchain_api::Page;
+use skillchain_plan::{parse_plan, Catalog};
+
+/// Sets the event when the transaction assigned steps, named `name`.
+fn emit(ledger: &dyn Ledger, name: &str, update: &JobUpdate) -> Outcome<Vec<u8>> {
+    let payload = json(update)?;
+    ledger.set_event(name, payload.clone())?;
+    Ok(payload)
+}
+
+/// `planJson` of `AssignPlan`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlanInput {
+    plan: String,
+}
+
+impl PlannerContract {
+    pub(super) async fn assign_plan(
+        &self,
+        ledger: &dyn Ledger,
+        args: &[Vec<u8>],
+    ) -> Outcome<Vec<u8>> {
+        let a = Args::expect(args, &["requestId", "planJson"])?;
+        let target = ledger.proposal_chaincode()?;
+        if target != self.oracle {
+            refuse!(
+                "only the {} chaincode may assign a plan (its SubmitPlan does, after verifying the report); this proposal targets {target}",
+                self.oracle
+            );
+        }
+        require(&ledger.caller()?, ORACLE, "assign a plan")?;
+        let request_id = a.text(0, "requestId")?;
+        check_id("the request id", request_id)?;
+        let input: PlanInput = serde_json::from_str(a.text(1, "planJson")?).map_err(|e| {
+            Refusal(format!(
+                "planJson is not {{\"plan\":\"Robot:Skill;…\"}}: {e}"
+            ))
+        })?;
+        let types = all_robot_types(ledger).await?;
+        let catalog = Catalog {
+            robot_types: types.iter().map(catalog_entry).collect(),
+            max_plan_steps: plan_limit(ledger).await?,
+        };
+        let plan = parse_plan(&input.plan, &catalog).map_err(|e| {
+            Refusal(format!(
+                "the plan is not valid against the planner's catalog: {e}"
+            ))
+        })?;
+
+        let mut s = Scheduler::new(ledger)?;
+        if let Some(job) = s.job(request_id).await? {
+            refuse!(
+                "request {request_id} already has a job (created by tx {})",
+                job.created_tx_id
+            );
+        }
+        let job = Job {
+            request_id: request_id.to_string(),
+            plan: plan.to_text(),
+            status: JobStatus::Running,
+            current_step: 0,
+            steps: plan
+                .steps()
+                .iter()
+                .enumerate()
+                .map(|(index, step)| JobStep {
+                    index,
+                    robot_type: step.robot.clone(),
+                    skill: step.skill.clone(),
+                    deadline_seconds: types
+                        .iter()
+                        .find(|t| t.name == step.robot)
+                        .and_then(|t| t.skills.iter().find(|k| k.name == step.skill))
+                        .map_or(DEFAULT_DEADLINE_SECONDS, |k| k.deadline_seconds),
+                    status: StepStatus::Pending,
+                    robot_id: None,
+                    waiting_since: None,
+                    completed_at: None,
+                    result: None,
+                    attempts: Vec::new(),
+                })
+                .collect(),
+            created_at: s.now,
+            created_tx_id: ledger.tx_id(),
+            finished_at: None,
+            fail_reason: None,
+        };
+        s.put_job(job);
+        s.start_step(request_id, 0, None).await?;
+        let assignments = s.commit().await?;
+        // No event: AssignPlan runs only inside the oracle's transaction, whose event Fabric keeps;
+        // the oracle puts this reply, assignments included, into its PlanCommitted event.
+        json(&JobUpdate {
+            request_id: request_id.to_string(),
+            job_status: JobStatus::Running,
+            step_index: Some(0),
+            robot_id: None,
+            reason: None,
+            assignments,
+        })
+    }
+}
+
+/// Checks that the caller is the robot assigned to the current step `index` of a running job.
+async fn assigned_step(
+    s: &mut Scheduler<'_>,
+    caller: &Caller,
+    request_id: &str,
+    index_text: &str,
+    action: &str,
+) -> Outcome<(Job, usize)> {
+    require(caller, ROBOT, action)?;
+    let Some(robot_id) = caller.robot() else {
+        refuse!("caller {} has no skillchain.robot attribute in its certificate, so it speaks for no robot", caller.name());
+    };
+    let (job, index) = current_step(s, request_id, index_text).await?;
+    let step = &job.steps[index];
+    if step.status != StepStatus::Assigned {
+        refuse!(
+            "step {index} ({}) of job {request_id} is {}, not ASSIGNED",
+            step.label(),
+            step.status.as_str()
+        );
+    }
+    let assigned = step.robot_id.as_deref().unwrap_or_default();
+    if assigned != robot_id {
+        refuse!("step {index} ({}) of job {request_id} is assigned to robot {assigned}, not to {robot_id}", step.label());
+    }
+    Ok((job, index))
+}
+
+/// The job and its current step `index_text`, which must be the current one of a running job.
+async fn current_step(
+    s: &mut Scheduler<'_>,
+    request_id: &str,
+    index_text: &str,
+) -> Outcome<(Job, usize)> {
+    let job = s.existing_job(request_id).await?;
+    if job.status != JobStatus::Running {
+        refuse!(
+            "job {request_id} is {}; its steps can no longer change",
+            job.status.as_str()
+        );
+    }
+    let Ok(index) = index_text.trim().parse::<usize>() else {
+        refuse!("stepIndex {index_text:?} is not a step number (steps count from 0)");
+    };
+    if index >= job.steps.len() {
+        refuse!(
+            "job {request_id} has {} steps (0 to {}); there is no step {index}",
+            job.steps.len(),
+            job.steps.len() - 1
+        );
+    }
+    if index != job.current_step {
+        let current = &job.steps[job.current_step];
+        refuse!(
+            "step {index} is not the current step of job {request_id}: steps run in order and the current one is step {} ({}, {})",
+            job.current_step,
+            current.label(),
+            current.status.as_str()
+        );
+    }
+    if let Some(attempt) = job.steps[index].attempts.last() {
+        not_before(&s.clocks, attempt.assigned_at, "the step's assignment")?;
+    }
+    Ok((job, index))
+}
+
+fn end_attempt(
+    step: &mut JobStep,
+    now: Timestamp,
+    outcome: AttemptOutcome,
+    reason: Option<String>,
+) {
+    if let Some(attempt) = step.attempts.last_mut() {
+        attempt.ended_at = Some(now);
+        attempt.outcome = Some(outcome);
+        attempt.reason = reason;
+    }
+}
+
+pub(super) async fn complete_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["requestId", "stepIndex", "resultJson"])?;
+    let caller = ledger.caller()?;
+    let request_id = a.text(0, "requestId")?;
+    let mut s = Scheduler::new(ledger)?;
+    let (mut job, index) = assigned_step(
+        &mut s,
+        &caller,
+        request_id,
+        a.text(1, "stepIndex")?,
+        "complete a task",
+    )
+    .await?;
+    let result_text = a.text(2, "resultJson")?;
+    if result_text.len() > MAX_RESULT_BYTES {
+        refuse!(
+            "resultJson is {} bytes; at most {MAX_RESULT_BYTES} are accepted",
+            result_text.len()
+        );
+    }
+    let result = if result_text.trim().is_empty() {
+        serde_json::Value::Null
+    } else {
+        serde_json::from_str(result_text)
+            .map_err(|e| Refusal(format!("resultJson is not JSON: {e}")))?
+    };
+    let robot_id = caller.robot().unwrap_or_default().to_string();
+    let now = s.now;
+    let step = &mut job.steps[index];
+    step.status = StepStatus::Completed;
+    step.completed_at = Some(now);
+    step.result = Some(result);
+    end_attempt(step, now, AttemptOutcome::Completed, None);
+    let results: usize = job
+        .steps
+        .iter()
+        .filter_map(|s| s.result.as_ref())
+        .map(|r| r.to_string().len())
+        .sum();
+    if results > MAX_JOB_RESULT_BYTES {
+        refuse!(
+            "with this result job {request_id} would hold {results} bytes of results, above the {MAX_JOB_RESULT_BYTES} a job may hold (every step rewrites it): report a shorter result and keep the rest off the ledger (e.g. its hash and where it is stored)"
+        );
+    }
+    let robot_type = job.steps[index].robot_type.clone();
+    let last = index + 1 == job.steps.len();
+    if last {
+        job.status = JobStatus::Completed;
+        job.finished_at = Some(now);
+    }
+    let sticky = !last && job.steps[index + 1].robot_type == robot_type;
+    s.put_job(job);
+    if sticky {
+        s.start_step(request_id, index + 1, Some(&robot_id)).await?;
+    } else {
+        s.release(&robot_id, &robot_type, index + 1).await?;
+        if !last {
+            s.start_step(request_id, index + 1, None).await?;
+        }
+    }
+    let assignments = s.commit().await?;
+    let update = JobUpdate {
+        request_id: request_id.to_string(),
+        job_status: if last {
+            JobStatus::Completed
+        } else {
+            JobStatus::Running
+        },
+        step_index: Some(index),
+        robot_id: Some(robot_id),
+        reason: None,
+        assignments,
+    };
+    emit(
+        ledger,
+        if last { JOB_COMPLETED } else { TASK_COMPLETED },
+        &update,
+    )
+}
+
+pub(super) async fn fail_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["requestId", "stepIndex", "reason"])?;
+    let caller = ledger.caller()?;
+    let request_id = a.text(0, "requestId")?;
+    let mut s = Scheduler::new(ledger)?;
+    let (mut job, index) = assigned_step(
+        &mut s,
+        &caller,
+        request_id,
+        a.text(1, "stepIndex")?,
+        "fail a task",
+    )
+    .await?;
+    let reason = a.text(2, "reason")?.trim();
+    if reason.is_empty() {
+        refuse!("the reason is empty; say why the step failed");
+    }
+    if reason.len() > MAX_REASON_BYTES {
+        refuse!(
+            "the reason is {} bytes; at most {MAX_REASON_BYTES} are accepted",
+            reason.len()
+        );
+    }
+    let robot_id = caller.robot().unwrap_or_default().to_string();
+    end_attempt(
+        &mut job.steps[index],
+        s.now,
+        AttemptOutcome::Failed,
+        Some(reason.to_string()),
+    );
+    let what = format!(
+        "step {index} ({}) failed on {robot_id}: {reason}",
+        job.steps[index].label()
+    );
+    let robot_type = job.steps[index].robot_type.clone();
+    s.put_job(job);
+    s.release(&robot_id, &robot_type, index).await?;
+    finish_retry(ledger, s, request_id, index, &robot_id, what).await
+}
+
+pub(super) async fn expire_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["requestId", "stepIndex"])?;
+    // Expiry takes a robot out of service: the fleet's own decision, never a user's.
+    require_either(&ledger.caller()?, ROBOT, FLEET_ADMIN, "expire a step")?;
+    let request_id = a.text(0, "requestId")?;
+    let mut s = Scheduler::new(ledger)?;
+    let (mut job, index) = current_step(&mut s, request_id, a.text(1, "stepIndex")?).await?;
+    let step = &job.steps[index];
+    if step.status != StepStatus::Assigned {
+        refuse!(
+            "step {index} ({}) of job {request_id} is {}; only an ASSIGNED step has a deadline",
+            step.label(),
+            step.status.as_str()
+        );
+    }
+    let attempt = step
+        .attempts
+        .last()
+        .cloned()
+        .ok_or_else(|| Refusal(format!("step {index} has no attempt")))?;
+    if !s.clocks.passed(attempt.deadline) {
+        refuse!(
+            "step {index} ({}) of job {request_id} is due at {}, {} s from now by this peer's clock ({}); it has not expired",
+            step.label(),
+            attempt.deadline,
+            s.clocks.peer.seconds_until(attempt.deadline),
+            s.clocks.peer
+        );
+    }
+    let robot_id = attempt.robot_id.clone();
+    let what = format!(
+        "step {index} ({}) passed its deadline {} on {robot_id}",
+        step.label(),
+        attempt.deadline
+    );
+    end_attempt(
+        &mut job.steps[index],
+        s.now,
+        AttemptOutcome::Expired,
+        Some("deadline passed".into()),
+    );
+    let robot_type = job.steps[index].robot_type.clone();
+    s.put_job(job);
+    let mut robot = s.robot_of_type(&robot_id, &robot_type).await?;
+    robot.available = false;
+    robot.unavailable_reason = Some(format!(
+        "missed the deadline of step {index} of job {request_id}"
+    ));
+    s.put_robot(robot);
+    s.leave_service(&robot_id, &robot_type).await?;
+    s.release(&robot_id, &robot_type, index).await?;
+    finish_retry(ledger, s, request_id, index, &robot_id, what).await
+}
+
+/// Re-assigns or fails the step, commits, and emits `TaskAssigned` or `JobFailed`.
+async fn finish_retry(
+    ledger: &dyn Ledger,
+    mut s: Scheduler<'_>,
+    request_id: &str,
+    index: usize,
+    robot_id: &str,
+    what: String,
+) -> Outcome<Vec<u8>> {
+    let reassigned = s
+        .retry_or_fail(request_id, index, robot_id, what.clone())
+        .await?;
+    let fail_reason = s.jobs[request_id].fail_reason.clone();
+    let assignments = s.commit().await?;
+    let update = JobUpdate {
+        request_id: request_id.to_string(),
+        job_status: if reassigned {
+            JobStatus::Running
+        } else {
+            JobStatus::Failed
+        },
+        step_index: Some(index),
+        robot_id: Some(robot_id.to_string()),
+        reason: if reassigned { Some(what) } else { fail_reason },
+        assignments,
+    };
+    emit(
+        ledger,
+        if reassigned {
+            TASK_ASSIGNED
+        } else {
+            JOB_FAILED
+        },
+        &update,
+    )
+}
+
+pub(super) async fn get_job(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["requestId"])?;
+    require_member(&ledger.caller()?)?;
+    json(
+        &Scheduler::new(ledger)?
+            .existing_job(a.text(0, "requestId")?)
+            .await?,
+    )
+}
+
+pub(super) async fn list_jobs(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["status", "pageSize", "bookmark"])?;
+    require_member(&ledger.caller()?)?;
+    let status = a.text(0, "status")?.trim();
+    let size = page_size(a.text(1, "pageSize")?)?;
+    let bookmark = a.text(2, "bookmark")?;
+    let mut jobs: Vec<Job> = Vec::new();
+    let page = if status.is_empty() {
+        let page = ledger
+            .get_by_partial_key_page(JOB, &[], size, bookmark)
+            .await?;
+        for (_, bytes) in &page.entries {
+            jobs.push(decode("job", bytes)?);
+        }
+        page
+    } else {
+        let Some(status) = JobStatus::parse(status) else {
+            refuse!(
+                "status {status:?} is not one of RUNNING, COMPLETED, FAILED (or empty for all)"
+            );
+        };
+        let page = ledger
+            .get_by_partial_key_page(JOB_BY_STATUS, &[status.as_str()], size, bookmark)
+            .await?;
+        let mut s = Scheduler::new(ledger)?;
+        for (_, id) in &page.entries {
+            jobs.push(s.existing_job(&String::from_utf8_lossy(id)).await?);
+        }
+        page
+    };
+    json(&Page::new(jobs, page.bookmark))
+}
