@@ -34,7 +34,7 @@
 
 use crate::contract::{decode, json, not_before, Args, Outcome};
 use crate::identity::require;
-use crate::ledger::{composite_key, Ledger, WriteSet};
+use crate::ledger::{composite_key, TxContext, WriteSet};
 use crate::refuse;
 use skillchain_api::committee::{
     commitment_of, default_quorum, phase, valid_salt, Commitment, CommitteeNode, CommitteeView,
@@ -98,7 +98,7 @@ pub fn answers(
 }
 
 /// The settings `SetOracleMode` stored, or the defaults.
-pub async fn load_settings(ledger: &dyn Ledger) -> Outcome<ModeSettings> {
+pub async fn load_settings(ledger: &dyn TxContext) -> Outcome<ModeSettings> {
     match ledger.get_state(&composite_key(MODE, &[])).await? {
         Some(bytes) => decode("oracle mode", &bytes),
         None => Ok(ModeSettings::default()),
@@ -181,7 +181,7 @@ fn seconds(text: &str, name: &str, default: u64) -> Outcome<u64> {
 }
 
 pub async fn set_oracle_mode(
-    ledger: &dyn Ledger,
+    ledger: &dyn TxContext,
     args: &[Vec<u8>],
     providers: &BTreeMap<String, ProviderRecord>,
 ) -> Outcome<Vec<u8>> {
@@ -228,7 +228,7 @@ pub async fn set_oracle_mode(
 }
 
 pub async fn get_committee(
-    ledger: &dyn Ledger,
+    ledger: &dyn TxContext,
     providers: &BTreeMap<String, ProviderRecord>,
 ) -> Outcome<Vec<u8>> {
     let settings = load_settings(ledger).await?;
@@ -247,7 +247,7 @@ pub async fn get_committee(
 }
 
 /// Every commitment of request `id`, by provider name order.
-async fn commitments(ledger: &dyn Ledger, id: &str) -> Outcome<Vec<Commitment>> {
+async fn commitments(ledger: &dyn TxContext, id: &str) -> Outcome<Vec<Commitment>> {
     let mut commits = Vec::new();
     for (_, bytes) in ledger.get_by_partial_key(COMMIT, &[id]).await? {
         commits.push(decode("commitment", &bytes)?);
@@ -256,7 +256,10 @@ async fn commitments(ledger: &dyn Ledger, id: &str) -> Outcome<Vec<Commitment>> 
 }
 
 /// Every commitment and reveal of request `id`, by provider name order.
-pub async fn round_state(ledger: &dyn Ledger, id: &str) -> Outcome<(Vec<Commitment>, Vec<Reveal>)> {
+pub async fn round_state(
+    ledger: &dyn TxContext,
+    id: &str,
+) -> Outcome<(Vec<Commitment>, Vec<Reveal>)> {
     let commits = commitments(ledger, id).await?;
     let mut reveals = Vec::new();
     for (_, bytes) in ledger.get_by_partial_key(REVEAL, &[id]).await? {
@@ -295,7 +298,7 @@ fn caller_node<'r>(
 }
 
 fn committee_event(
-    ledger: &dyn Ledger,
+    ledger: &dyn TxContext,
     name: &str,
     request_id: &str,
     node: &CommitteeNode,
@@ -310,7 +313,7 @@ fn committee_event(
 }
 
 pub async fn commit_answer(
-    ledger: &dyn Ledger,
+    ledger: &dyn TxContext,
     request: &Request,
     commitment: &str,
 ) -> Outcome<Vec<u8>> {
@@ -358,7 +361,7 @@ pub async fn commit_answer(
 }
 
 pub async fn reveal_answer(
-    ledger: &dyn Ledger,
+    ledger: &dyn TxContext,
     request: &Request,
     raw: &str,
     salt: &str,
@@ -449,7 +452,7 @@ pub enum Finalize {
 
 /// Checks that the caller may finalize `request` now and says what to do.
 pub async fn finalize(
-    ledger: &dyn Ledger,
+    ledger: &dyn TxContext,
     request: &Request,
     providers: &BTreeMap<String, ProviderRecord>,
 ) -> Outcome<Finalize> {

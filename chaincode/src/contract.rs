@@ -1,6 +1,6 @@
 //! What both contracts share: the dispatch interface, argument decoding, refusals, pagination.
 
-use crate::ledger::{Ledger, LedgerError};
+use crate::ledger::{LedgerError, TxContext};
 use async_trait::async_trait;
 use serde::Serialize;
 use skillchain_api::time::{Clocks, Timestamp};
@@ -37,7 +37,7 @@ pub type Outcome<T> = Result<T, Refusal>;
 #[async_trait]
 pub trait Contract: Send + Sync {
     /// Ok: the response payload (JSON). Err: the message of the error response.
-    async fn invoke(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Result<Vec<u8>, String>;
+    async fn invoke(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Result<Vec<u8>, String>;
 }
 
 /// The arguments of one call, decoded strictly (Fabric hands them over as raw bytes).

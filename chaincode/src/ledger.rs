@@ -1,6 +1,7 @@
-//! The small ledger interface the contracts are written against: what a Fabric transaction can
-//! see and do. [`crate::fabric`] implements it over the real `fabric-shim` stub and
-//! [`crate::memory`] in memory, so every business rule is unit-tested without a network.
+//! [`TxContext`], one transaction's view of the world state, which the contracts are written
+//! against: what a Fabric transaction can see and do. [`crate::fabric`] implements it over the
+//! real `fabric-shim` stub and [`crate::memory`] in memory, so every business rule is
+//! unit-tested without a network.
 //!
 //! As in Fabric, reads see the state committed before the transaction, never its own writes; the
 //! contracts therefore buffer their writes in a [`WriteSet`] and flush it once, after every check
@@ -36,7 +37,7 @@ pub struct KeyChange {
 
 /// One page of a range query.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
-pub struct Page {
+pub struct RangePage {
     pub entries: Vec<(String, Vec<u8>)>,
     /// Where the next page starts; empty when this is the last page.
     pub bookmark: String,
@@ -56,9 +57,9 @@ impl ChaincodeReply {
     }
 }
 
-/// Everything a contract may ask of its transaction.
+/// One transaction's view of the world state: everything a contract may ask of its transaction.
 #[async_trait]
-pub trait Ledger: Send + Sync {
+pub trait TxContext: Send + Sync {
     /// The committed value of `key`, `None` if it does not exist.
     async fn get_state(&self, key: &str) -> Result<Option<Vec<u8>>, LedgerError>;
     async fn put_state(&self, key: &str, value: Vec<u8>) -> Result<(), LedgerError>;
@@ -77,7 +78,7 @@ pub trait Ledger: Send + Sync {
         attributes: &[&str],
         page_size: u32,
         bookmark: &str,
-    ) -> Result<Page, LedgerError>;
+    ) -> Result<RangePage, LedgerError>;
     /// Every committed change of `key`, oldest first.
     async fn history(&self, key: &str) -> Result<Vec<KeyChange>, LedgerError>;
     /// Calls another chaincode on the same channel, inside this transaction.
@@ -88,11 +89,11 @@ pub trait Ledger: Send + Sync {
     ) -> Result<ChaincodeReply, LedgerError>;
     fn caller(&self) -> Result<Caller, LedgerError>;
     fn tx_id(&self) -> String;
-    /// The timestamp the client stamped on its proposal, unchecked (see [`Ledger::clocks`]).
+    /// The timestamp the client stamped on its proposal, unchecked (see [`TxContext::clocks`]).
     fn proposal_timestamp(&self) -> Result<Timestamp, LedgerError>;
     /// The endorsing peer's clock, one reading per transaction; read only to refuse.
     fn peer_clock(&self) -> Timestamp;
-    /// How far the proposal's stamp may be from [`Ledger::peer_clock`].
+    /// How far the proposal's stamp may be from [`TxContext::peer_clock`].
     fn clock_tolerance(&self) -> Duration;
     /// The transaction's clocks, or a refusal when its stamp is outside 1970–9999 or further
     /// from the peer's clock than the tolerance (see [`skillchain_api::time`]).
@@ -158,7 +159,7 @@ impl WriteSet {
         self.writes.insert(key, None);
     }
 
-    pub async fn flush(self, ledger: &dyn Ledger) -> Result<(), LedgerError> {
+    pub async fn flush(self, ledger: &dyn TxContext) -> Result<(), LedgerError> {
         for (key, value) in self.writes {
             match value {
                 Some(value) => ledger.put_state(&key, value).await?,

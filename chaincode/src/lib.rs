@@ -1,6 +1,7 @@
 //! SkillChain's two chaincodes, `oracle` (OracleSC) and `planner` (PlannerSC), as plain Rust over
-//! a small ledger trait: unit-tested in memory ([`memory`]) and served to a Fabric peer as
-//! chaincode-as-a-service through `fabric-shim` ([`fabric`]).
+//! one transaction's view of the world state ([`TxContext`]): unit-tested in memory
+//! ([`memory`]) and served to a Fabric peer as chaincode-as-a-service through `fabric-shim`
+//! ([`fabric`]).
 //!
 //! The oracle re-derives every plan it commits from the raw LLM answers ([`report`]), so an
 //! endorsing peer never takes an off-chain aggregator's choice on faith; the planner runs each
@@ -23,7 +24,7 @@ pub mod report;
 pub mod tls;
 
 pub use contract::{Contract, Refusal};
-pub use ledger::Ledger;
+pub use ledger::TxContext;
 pub use oracle::OracleContract;
 pub use planner::PlannerContract;
 pub use probe::ProbeContract;

@@ -12,7 +12,7 @@
 //! not even try to write.
 
 use crate::contract::Contract;
-use crate::ledger::{composite_key, ChaincodeReply, KeyChange, Ledger, LedgerError, Page};
+use crate::ledger::{composite_key, ChaincodeReply, KeyChange, LedgerError, RangePage, TxContext};
 use crate::{OracleContract, PlannerContract};
 use async_trait::async_trait;
 use sha2::{Digest, Sha256};
@@ -101,7 +101,7 @@ pub struct MemoryNetwork {
 }
 
 /// What all chaincodes of one transaction share.
-struct TxContext {
+struct SharedTx {
     tx_id: String,
     timestamp: Timestamp,
     peer_clock: Timestamp,
@@ -117,7 +117,7 @@ struct TxContext {
 struct MemoryTx<'a> {
     network: &'a MemoryNetwork,
     namespace: String,
-    context: &'a TxContext,
+    context: &'a SharedTx,
     event: Mutex<Option<(String, Vec<u8>)>>,
 }
 
@@ -216,7 +216,7 @@ impl MemoryNetwork {
                 Timestamp::new(now.seconds.saturating_add(committed.client_skew), now.nanos);
             (hex(&digest), stamped, now)
         };
-        let context = TxContext {
+        let context = SharedTx {
             tx_id: tx_id.clone(),
             timestamp,
             peer_clock,
@@ -354,7 +354,7 @@ impl MemoryTx<'_> {
 }
 
 #[async_trait]
-impl Ledger for MemoryTx<'_> {
+impl TxContext for MemoryTx<'_> {
     async fn get_state(&self, key: &str) -> Result<Option<Vec<u8>>, LedgerError> {
         self.context.keys_read.lock().unwrap().push(self.shown(key));
         Ok(self.network.get(&self.namespace, key))
@@ -382,12 +382,12 @@ impl Ledger for MemoryTx<'_> {
         attributes: &[&str],
         page_size: u32,
         bookmark: &str,
-    ) -> Result<Page, LedgerError> {
+    ) -> Result<RangePage, LedgerError> {
         let all = self.range(&composite_key(object_type, attributes));
         let mut rest = all.into_iter().skip_while(|(k, _)| k.as_str() < bookmark);
         let entries: Vec<_> = rest.by_ref().take(page_size as usize).collect();
         let bookmark = rest.next().map(|(k, _)| k).unwrap_or_default();
-        Ok(Page { entries, bookmark })
+        Ok(RangePage { entries, bookmark })
     }
 
     async fn history(&self, key: &str) -> Result<Vec<KeyChange>, LedgerError> {

@@ -14,7 +14,7 @@ use crate::contract::{
     check_id, decode, json, not_before, page_size, Args, Contract, Outcome, Refusal,
 };
 use crate::identity::{require, require_member};
-use crate::ledger::{composite_key, last_attribute, Ledger, WriteSet};
+use crate::ledger::{composite_key, last_attribute, TxContext, WriteSet};
 use crate::refuse;
 use crate::report::{report_of, verify, Context, Decision};
 use async_trait::async_trait;
@@ -70,7 +70,7 @@ impl Default for OracleContract {
 
 #[async_trait]
 impl Contract for OracleContract {
-    async fn invoke(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
+    async fn invoke(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
         let function = crate::contract::function_name(args)?;
         let rest = &args[1..];
         let result = match function.as_str() {
@@ -124,7 +124,7 @@ fn status_key(request: &Request) -> String {
     )
 }
 
-async fn load_request(ledger: &dyn Ledger, id: &str) -> Outcome<Request> {
+async fn load_request(ledger: &dyn TxContext, id: &str) -> Outcome<Request> {
     check_id("the request id", id)?;
     match ledger.get_state(&request_key(id)).await? {
         Some(bytes) => decode("request", &bytes),
@@ -182,7 +182,7 @@ fn check_intent(raw: &[u8]) -> Outcome<&str> {
 }
 
 async fn submit_intent(
-    ledger: &dyn Ledger,
+    ledger: &dyn TxContext,
     args: &[Vec<u8>],
     timeout_seconds: u64,
 ) -> Outcome<Vec<u8>> {
@@ -236,7 +236,7 @@ async fn submit_intent(
 /// Refuses a requester who already has as many PENDING requests as the users' admin allows.
 /// Without a quota nothing is read; with one, the requester's open requests are a range read,
 /// so that requester's submissions in one block collide (one commits, the others retry).
-async fn check_quota(ledger: &dyn Ledger, msp: &str, requester: &str) -> Outcome<()> {
+async fn check_quota(ledger: &dyn TxContext, msp: &str, requester: &str) -> Outcome<()> {
     let Some(bytes) = ledger.get_state(&composite_key(REQUEST_QUOTA, &[])).await? else {
         return Ok(());
     };
@@ -254,7 +254,7 @@ async fn check_quota(ledger: &dyn Ledger, msp: &str, requester: &str) -> Outcome
 }
 
 /// SetRequestQuota(maxOpen): the most PENDING requests one requester may have; empty: no limit.
-async fn set_request_quota(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn set_request_quota(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["maxOpen"])?;
     require(&ledger.caller()?, USERS_ADMIN, "set the request quota")?;
     let text = a.text(0, "maxOpen")?.trim();
@@ -277,7 +277,7 @@ async fn set_request_quota(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec
     json(&serde_json::json!({ "maxOpenRequests": quota }))
 }
 
-async fn load_providers(ledger: &dyn Ledger) -> Outcome<BTreeMap<String, ProviderRecord>> {
+async fn load_providers(ledger: &dyn TxContext) -> Outcome<BTreeMap<String, ProviderRecord>> {
     let mut providers = BTreeMap::new();
     for (_, bytes) in ledger.get_by_partial_key(PROVIDER, &[]).await? {
         let record: ProviderRecord = decode("provider registration", &bytes)?;
@@ -286,7 +286,7 @@ async fn load_providers(ledger: &dyn Ledger) -> Outcome<BTreeMap<String, Provide
     Ok(providers)
 }
 
-async fn load_reputations(ledger: &dyn Ledger) -> Outcome<BTreeMap<String, Reputation>> {
+async fn load_reputations(ledger: &dyn TxContext) -> Outcome<BTreeMap<String, Reputation>> {
     let mut reputations = BTreeMap::new();
     for (key, bytes) in ledger.get_by_partial_key(REPUTATION, &[]).await? {
         reputations.insert(
@@ -298,7 +298,7 @@ async fn load_reputations(ledger: &dyn Ledger) -> Outcome<BTreeMap<String, Reput
 }
 
 impl OracleContract {
-    async fn catalog(&self, ledger: &dyn Ledger) -> Outcome<Catalog> {
+    async fn catalog(&self, ledger: &dyn TxContext) -> Outcome<Catalog> {
         let reply = ledger
             .invoke_chaincode(
                 &self.planner,
@@ -322,7 +322,7 @@ impl OracleContract {
     /// `SetConditions(conditionsJson)`: the fleet admin declares what must hold before and after
     /// each skill (the `conditions` section of a catalog file; `{}` removes them). They must fit
     /// the planner's catalog; answers are checked against them from the next SubmitPlan on.
-    async fn set_conditions(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    async fn set_conditions(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
         let a = Args::expect(args, &["conditionsJson"])?;
         require(&ledger.caller()?, FLEET_ADMIN, "set the skill conditions")?;
         let catalog = self.catalog(ledger).await?;
@@ -337,7 +337,7 @@ impl OracleContract {
         json(&conditions)
     }
 
-    async fn submit_plan(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    async fn submit_plan(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
         let a = Args::expect(args, &["requestId", "reportJson"])?;
         let caller = ledger.caller()?;
         require(&caller, ORACLE, "submit a plan")?;
@@ -363,7 +363,7 @@ impl OracleContract {
 
     /// FinalizePlan: the committee's revealed answers scored and planned as a verified report,
     /// or the request failed when the quorum can no longer be reached.
-    async fn finalize_plan(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    async fn finalize_plan(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
         let a = Args::expect(args, &["requestId"])?;
         let before = pending_request(ledger, a.text(0, "requestId")?).await?;
         let providers = load_providers(ledger).await?;
@@ -387,7 +387,7 @@ impl OracleContract {
     /// fails the request with every answer's reason.
     async fn commit_plan(
         &self,
-        ledger: &dyn Ledger,
+        ledger: &dyn TxContext,
         before: Request,
         providers: &BTreeMap<String, ProviderRecord>,
         report: impl FnOnce(&Context) -> Outcome<Report>,
@@ -501,7 +501,7 @@ fn update_reputations(
 
 /// A request that will never be a job: whoever waits for its outcome listens for JobFailed.
 fn fail_unplanned(
-    ledger: &dyn Ledger,
+    ledger: &dyn TxContext,
     id: &str,
     reason: &str,
     request: &Request,
@@ -519,14 +519,14 @@ fn fail_unplanned(
 }
 
 /// The conditions SubmitPlan checks answers against (none set: every plan is feasible).
-async fn load_conditions(ledger: &dyn Ledger) -> Outcome<Conditions> {
+async fn load_conditions(ledger: &dyn TxContext) -> Outcome<Conditions> {
     match ledger.get_state(CONDITIONS).await? {
         Some(bytes) => decode("conditions", &bytes),
         None => Ok(Conditions::default()),
     }
 }
 
-async fn get_conditions(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn get_conditions(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     Args::expect(args, &[])?;
     require_member(&ledger.caller()?)?;
     json(&load_conditions(ledger).await?)
@@ -547,7 +547,7 @@ fn reputation_view(
     }
 }
 
-async fn get_request(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn get_request(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["id"])?;
     require_member(&ledger.caller()?)?;
     let id = a.text(0, "id")?;
@@ -571,7 +571,7 @@ async fn get_request(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> 
     })
 }
 
-async fn list_requests(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn list_requests(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["status", "pageSize", "bookmark"])?;
     require_member(&ledger.caller()?)?;
     let status = a.text(0, "status")?.trim();
@@ -604,7 +604,7 @@ async fn list_requests(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>
 
 /// ListNewestRequests(pageSize, bookmark): requests newest first, a page at a time, so that a
 /// reader showing the latest ones (the console) reads one page, not the whole ledger.
-async fn list_newest_requests(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn list_newest_requests(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["pageSize", "bookmark"])?;
     require_member(&ledger.caller()?)?;
     let size = page_size(a.text(0, "pageSize")?)?;
@@ -619,7 +619,7 @@ async fn list_newest_requests(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<
     json(&list)
 }
 
-async fn get_reputations(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn get_reputations(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     Args::expect(args, &[])?;
     require_member(&ledger.caller()?)?;
     let providers = load_providers(ledger).await?;
@@ -640,7 +640,7 @@ async fn get_reputations(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u
     json(&views)
 }
 
-async fn register_oracle(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn register_oracle(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["oracleId", "provider", "model"])?;
     let caller = ledger.caller()?;
     require(&caller, ORACLE_ADMIN, "register an oracle")?;
@@ -675,7 +675,7 @@ async fn register_oracle(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u
     json(&record)
 }
 
-async fn expire_request(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn expire_request(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["id"])?;
     require_member(&ledger.caller()?)?;
     let id = a.text(0, "id")?;
@@ -704,7 +704,11 @@ async fn expire_request(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8
 }
 
 /// Turns a PENDING request FAILED for `reason`.
-async fn fail_request(ledger: &dyn Ledger, before: &Request, reason: String) -> Outcome<Vec<u8>> {
+async fn fail_request(
+    ledger: &dyn TxContext,
+    before: &Request,
+    reason: String,
+) -> Outcome<Vec<u8>> {
     let mut request = before.clone();
     request.status = RequestStatus::Failed;
     request.failed_at = Some(ledger.tx_timestamp()?);
@@ -716,7 +720,7 @@ async fn fail_request(ledger: &dyn Ledger, before: &Request, reason: String) -> 
 }
 
 /// Request `id`, which must still wait for a plan.
-async fn pending_request(ledger: &dyn Ledger, id: &str) -> Outcome<Request> {
+async fn pending_request(ledger: &dyn TxContext, id: &str) -> Outcome<Request> {
     let request = load_request(ledger, id).await?;
     match request.status {
         RequestStatus::Pending => Ok(request),
@@ -734,29 +738,29 @@ async fn pending_request(ledger: &dyn Ledger, id: &str) -> Outcome<Request> {
     }
 }
 
-async fn set_oracle_mode(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn set_oracle_mode(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     committee::set_oracle_mode(ledger, args, &load_providers(ledger).await?).await
 }
 
-async fn get_committee(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn get_committee(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     Args::expect(args, &[])?;
     require_member(&ledger.caller()?)?;
     committee::get_committee(ledger, &load_providers(ledger).await?).await
 }
 
-async fn commit_answer(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn commit_answer(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["requestId", "commitment"])?;
     let request = pending_request(ledger, a.text(0, "requestId")?).await?;
     committee::commit_answer(ledger, &request, a.text(1, "commitment")?.trim()).await
 }
 
-async fn reveal_answer(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn reveal_answer(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["requestId", "raw", "salt"])?;
     let request = pending_request(ledger, a.text(0, "requestId")?).await?;
     committee::reveal_answer(ledger, &request, a.text(1, "raw")?, a.text(2, "salt")?).await
 }
 
-async fn get_history(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn get_history(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["id"])?;
     require_member(&ledger.caller()?)?;
     let id = a.text(0, "id")?;

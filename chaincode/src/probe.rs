@@ -4,7 +4,7 @@
 //! takes writes.
 
 use crate::contract::{check_id, Args, Contract, Outcome};
-use crate::ledger::Ledger;
+use crate::ledger::TxContext;
 use async_trait::async_trait;
 
 /// The functions of the contract, as the peer CLI calls them.
@@ -18,7 +18,7 @@ pub struct ProbeContract;
 
 #[async_trait]
 impl Contract for ProbeContract {
-    async fn invoke(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
+    async fn invoke(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
         let function = crate::contract::function_name(args)?;
         let rest = &args[1..];
         let result = match function.as_str() {
@@ -36,7 +36,7 @@ impl Contract for ProbeContract {
 }
 
 /// `Put(key, value)`: writes `value` under `key`; answers the value.
-async fn put(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn put(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let key = Args::expect(args, &["key", "value"])?.text(0, "key")?;
     check_id("the key", key)?;
     if args[1].len() > MAX_VALUE_BYTES {
@@ -50,7 +50,7 @@ async fn put(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
 }
 
 /// `Get(key)`: the value stored under `key`, or a refusal naming the key.
-async fn get(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+async fn get(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let key = Args::expect(args, &["key"])?.text(0, "key")?;
     match ledger.get_state(key).await? {
         Some(value) => Ok(value),

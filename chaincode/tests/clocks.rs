@@ -8,7 +8,7 @@ mod common;
 use common::*;
 use skillchain_api::time::{Timestamp, LATEST};
 use skillchain_chaincode::contract::Contract;
-use skillchain_chaincode::ledger::{composite_key, Ledger};
+use skillchain_chaincode::ledger::{composite_key, TxContext};
 use skillchain_chaincode::oracle::OracleContract;
 use std::sync::Arc;
 
@@ -178,7 +178,7 @@ struct Vandal;
 
 #[async_trait::async_trait]
 impl Contract for Vandal {
-    async fn invoke(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
+    async fn invoke(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
         let key = String::from_utf8(args[1].clone()).unwrap();
         ledger
             .put_state(&key, args[2].clone())

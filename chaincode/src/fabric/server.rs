@@ -1,7 +1,7 @@
 //! The chaincode-as-a-service server: a [`Contract`] served to a Fabric peer, configured from the
 //! environment Fabric's external builder sets.
 
-use super::stub::StubLedger;
+use super::stub::StubTx;
 use crate::contract::Contract;
 use crate::tls::TlsFiles;
 use async_trait::async_trait;
@@ -31,7 +31,7 @@ impl<C: Contract + 'static> Chaincode for FabricChaincode<C> {
     /// Runs the transaction and logs one line of where its time went (see [`CallTimings`]).
     async fn invoke(&self, stub: ChaincodeStub) -> Response {
         let started = Instant::now();
-        let ledger = StubLedger::new(&stub, self.clock_tolerance);
+        let ledger = StubTx::new(&stub, self.clock_tolerance);
         let result = self.contract.invoke(&ledger, stub.get_args()).await;
         let function = stub
             .get_args()

@@ -1,6 +1,6 @@
-//! One transaction's `fabric-shim` stub as a [`Ledger`], timing the calls it makes to the peer.
+//! One transaction's `fabric-shim` stub as a [`TxContext`], timing the calls it makes to the peer.
 
-use crate::ledger::{composite_key, ChaincodeReply, KeyChange, Ledger, LedgerError, Page};
+use crate::ledger::{composite_key, ChaincodeReply, KeyChange, LedgerError, RangePage, TxContext};
 use async_trait::async_trait;
 use fabric_shim::protos::prost::Message;
 use fabric_shim::protos::{common, peer};
@@ -17,8 +17,8 @@ fn ledger_error(e: fabric_shim::Error) -> LedgerError {
     LedgerError(e.to_string())
 }
 
-/// One transaction's stub, seen as a [`Ledger`], timing the calls it makes to the peer.
-pub struct StubLedger<'a> {
+/// One transaction's stub, seen as a [`TxContext`], timing the calls it makes to the peer.
+pub struct StubTx<'a> {
     stub: &'a ChaincodeStub,
     timings: Mutex<CallTimings>,
     peer_clock: Timestamp,
@@ -53,11 +53,11 @@ impl CallTimings {
     }
 }
 
-impl<'a> StubLedger<'a> {
+impl<'a> StubTx<'a> {
     /// The stub of a transaction that starts now, whose stamp may be `clock_tolerance` off this
     /// host's clock (the chaincode server runs beside its peer, on its org's clock).
     pub fn new(stub: &'a ChaincodeStub, clock_tolerance: Duration) -> Self {
-        StubLedger {
+        StubTx {
             stub,
             timings: Mutex::new(CallTimings::default()),
             peer_clock: Timestamp::from_system_time(std::time::SystemTime::now()),
@@ -101,7 +101,7 @@ fn timestamp(t: &fabric_shim::protos::prost_types::Timestamp) -> Timestamp {
 }
 
 #[async_trait]
-impl Ledger for StubLedger<'_> {
+impl TxContext for StubTx<'_> {
     async fn get_state(&self, key: &str) -> Result<Option<Vec<u8>>, LedgerError> {
         // Fabric answers an empty value for a missing key.
         let value = self
@@ -145,7 +145,7 @@ impl Ledger for StubLedger<'_> {
         attributes: &[&str],
         page_size: u32,
         bookmark: &str,
-    ) -> Result<Page, LedgerError> {
+    ) -> Result<RangePage, LedgerError> {
         let (start, end) = range_of(object_type, attributes);
         let size = i32::try_from(page_size)
             .map_err(|_| LedgerError(format!("page size {page_size} is too large")))?;
@@ -159,7 +159,7 @@ impl Ledger for StubLedger<'_> {
             })
             .await
             .map_err(ledger_error)?;
-        Ok(Page {
+        Ok(RangePage {
             entries: entries.into_iter().map(|kv| (kv.key, kv.value)).collect(),
             bookmark: metadata.bookmark,
         })

@@ -6,7 +6,7 @@ use super::keys::{
     ROBOT_KEY,
 };
 use crate::contract::{check_id, decode, Outcome};
-use crate::ledger::{composite_key, Ledger, WriteSet};
+use crate::ledger::{composite_key, TxContext, WriteSet};
 use crate::refuse;
 use serde::{Deserialize, Serialize};
 use skillchain_api::planner::{Assignment, Job, JobStatus, Robot, RobotTypeRecord};
@@ -28,7 +28,7 @@ pub(super) struct QueueEntry {
 /// own changes, which Fabric's ledger does not show it. The scheduling rules it applies are
 /// [`super::policy`]'s.
 pub(super) struct Scheduler<'a> {
-    ledger: &'a dyn Ledger,
+    ledger: &'a dyn TxContext,
     /// The transaction's clocks; `now` is their stamp, the time it writes.
     pub(super) clocks: Clocks,
     pub(super) now: Timestamp,
@@ -47,7 +47,7 @@ pub(super) struct Scheduler<'a> {
 }
 
 impl<'a> Scheduler<'a> {
-    pub(super) fn new(ledger: &'a dyn Ledger) -> Outcome<Self> {
+    pub(super) fn new(ledger: &'a dyn TxContext) -> Outcome<Self> {
         let clocks = ledger.clocks()?;
         Ok(Scheduler {
             ledger,

@@ -41,7 +41,7 @@ mod robots;
 mod steps;
 
 use crate::contract::{function_name, Contract};
-use crate::ledger::Ledger;
+use crate::ledger::TxContext;
 use async_trait::async_trait;
 use skillchain_api::planner as api;
 
@@ -72,7 +72,7 @@ impl Default for PlannerContract {
 
 #[async_trait]
 impl Contract for PlannerContract {
-    async fn invoke(&self, ledger: &dyn Ledger, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
+    async fn invoke(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
         let function = function_name(args)?;
         let rest = &args[1..];
         let result = match function.as_str() {

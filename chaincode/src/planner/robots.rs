@@ -6,7 +6,7 @@ use super::keys::{plan_limit_key, ROBOT_KEY, ROBOT_TYPE};
 use super::MAX_DEADLINE_SECONDS;
 use crate::contract::{check_id, decode, json, Args, Outcome, Refusal};
 use crate::identity::{require, require_either, require_member};
-use crate::ledger::{Ledger, WriteSet};
+use crate::ledger::{TxContext, WriteSet};
 use crate::refuse;
 use serde::Deserialize;
 use skillchain_api::events::TASK_ASSIGNED;
@@ -102,7 +102,7 @@ pub(super) fn catalog_entry(record: &RobotTypeRecord) -> RobotType {
     }
 }
 
-pub(super) async fn all_robot_types(ledger: &dyn Ledger) -> Outcome<Vec<RobotTypeRecord>> {
+pub(super) async fn all_robot_types(ledger: &dyn TxContext) -> Outcome<Vec<RobotTypeRecord>> {
     ledger
         .get_by_partial_key(ROBOT_TYPE, &[])
         .await?
@@ -123,7 +123,7 @@ fn skill_names(record: &RobotTypeRecord) -> String {
 /// Answers a robot change and, when it gave waiting steps to robots, emits `TaskAssigned` with
 /// them (under the first one's job).
 fn robot_update(
-    ledger: &dyn Ledger,
+    ledger: &dyn TxContext,
     robot: Robot,
     assignments: Vec<Assignment>,
 ) -> Outcome<Vec<u8>> {
@@ -141,7 +141,7 @@ fn robot_update(
     json(&RobotUpdate { robot, assignments })
 }
 
-pub(super) async fn register_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+pub(super) async fn register_robot(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["robotId", "robotType", "skillsJson"])?;
     let caller = ledger.caller()?;
     require(&caller, FLEET_ADMIN, "register a robot")?;
@@ -208,7 +208,7 @@ pub(super) async fn register_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Out
 }
 
 pub(super) async fn set_robot_availability(
-    ledger: &dyn Ledger,
+    ledger: &dyn TxContext,
     args: &[Vec<u8>],
 ) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["robotId", "available"])?;
@@ -250,7 +250,7 @@ fn check_robot_identity(caller: &Caller, robot_id: &str, action: &str) -> Outcom
     }
 }
 
-pub(super) async fn get_catalog(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+pub(super) async fn get_catalog(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     Args::expect(args, &[])?;
     require_member(&ledger.caller()?)?;
     json(&CatalogRecord {
@@ -260,7 +260,7 @@ pub(super) async fn get_catalog(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcom
 }
 
 /// The plan-length limit the fleet admin set, if any.
-pub(super) async fn plan_limit(ledger: &dyn Ledger) -> Outcome<Option<usize>> {
+pub(super) async fn plan_limit(ledger: &dyn TxContext) -> Outcome<Option<usize>> {
     match ledger.get_state(&plan_limit_key()).await? {
         Some(bytes) => decode("plan limit", &bytes).map(Some),
         None => Ok(None),
@@ -269,7 +269,7 @@ pub(super) async fn plan_limit(ledger: &dyn Ledger) -> Outcome<Option<usize>> {
 
 /// SetPlanLimit(maxSteps): the most steps a plan may have, for the fleet's robots' time; empty
 /// restores the default. The oracle scores longer answers invalid, so they never win.
-pub(super) async fn set_plan_limit(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+pub(super) async fn set_plan_limit(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["maxSteps"])?;
     require(&ledger.caller()?, FLEET_ADMIN, "set the plan-length limit")?;
     let text = a.text(0, "maxSteps")?.trim();
@@ -290,7 +290,7 @@ pub(super) async fn set_plan_limit(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Out
     json(&serde_json::json!({ "maxPlanSteps": max }))
 }
 
-pub(super) async fn list_robots(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+pub(super) async fn list_robots(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     Args::expect(args, &[])?;
     require_member(&ledger.caller()?)?;
     let mut s = Scheduler::new(ledger)?;
@@ -301,7 +301,7 @@ pub(super) async fn list_robots(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcom
     json(&robots)
 }
 
-pub(super) async fn get_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+pub(super) async fn get_robot(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["robotId"])?;
     require_member(&ledger.caller()?)?;
     let id = a.text(0, "robotId")?;

@@ -7,7 +7,7 @@ use super::robots::{all_robot_types, catalog_entry, plan_limit};
 use super::{PlannerContract, MAX_JOB_RESULT_BYTES, MAX_RESULT_BYTES};
 use crate::contract::{check_id, decode, json, not_before, page_size, Args, Outcome, Refusal};
 use crate::identity::{require, require_either, require_member};
-use crate::ledger::Ledger;
+use crate::ledger::TxContext;
 use crate::refuse;
 use serde::Deserialize;
 use skillchain_api::events::{JOB_COMPLETED, JOB_FAILED, TASK_ASSIGNED, TASK_COMPLETED};
@@ -21,7 +21,7 @@ use skillchain_api::Page;
 use skillchain_plan::{parse_plan, Catalog};
 
 /// Sets the event when the transaction assigned steps, named `name`.
-fn emit(ledger: &dyn Ledger, name: &str, update: &JobUpdate) -> Outcome<Vec<u8>> {
+fn emit(ledger: &dyn TxContext, name: &str, update: &JobUpdate) -> Outcome<Vec<u8>> {
     let payload = json(update)?;
     ledger.set_event(name, payload.clone())?;
     Ok(payload)
@@ -37,7 +37,7 @@ struct PlanInput {
 impl PlannerContract {
     pub(super) async fn assign_plan(
         &self,
-        ledger: &dyn Ledger,
+        ledger: &dyn TxContext,
         args: &[Vec<u8>],
     ) -> Outcome<Vec<u8>> {
         let a = Args::expect(args, &["requestId", "planJson"])?;
@@ -200,7 +200,7 @@ fn end_attempt(
     }
 }
 
-pub(super) async fn complete_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+pub(super) async fn complete_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["requestId", "stepIndex", "resultJson"])?;
     let caller = ledger.caller()?;
     let request_id = a.text(0, "requestId")?;
@@ -280,7 +280,7 @@ pub(super) async fn complete_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outc
     )
 }
 
-pub(super) async fn fail_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+pub(super) async fn fail_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["requestId", "stepIndex", "reason"])?;
     let caller = ledger.caller()?;
     let request_id = a.text(0, "requestId")?;
@@ -320,7 +320,7 @@ pub(super) async fn fail_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<
     finish_retry(ledger, s, request_id, index, &robot_id, what).await
 }
 
-pub(super) async fn expire_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+pub(super) async fn expire_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["requestId", "stepIndex"])?;
     // Expiry takes a robot out of service: the fleet's own decision, never a user's.
     require_either(&ledger.caller()?, ROBOT, FLEET_ADMIN, "expire a step")?;
@@ -376,7 +376,7 @@ pub(super) async fn expire_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcom
 
 /// Re-assigns or fails the step, commits, and emits `TaskAssigned` or `JobFailed`.
 async fn finish_retry(
-    ledger: &dyn Ledger,
+    ledger: &dyn TxContext,
     mut s: Scheduler<'_>,
     request_id: &str,
     index: usize,
@@ -411,7 +411,7 @@ async fn finish_retry(
     )
 }
 
-pub(super) async fn get_job(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+pub(super) async fn get_job(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["requestId"])?;
     require_member(&ledger.caller()?)?;
     json(
@@ -421,7 +421,7 @@ pub(super) async fn get_job(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Ve
     )
 }
 
-pub(super) async fn list_jobs(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+pub(super) async fn list_jobs(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["status", "pageSize", "bookmark"])?;
     require_member(&ledger.caller()?)?;
     let status = a.text(0, "status")?.trim();
