@@ -22,8 +22,8 @@
 //!   also takes the late robot out of service (the fleet admin or the robot brings it back with
 //!   `SetRobotAvailability`).
 //! - Deadlines are per skill (`deadlineSeconds` at `RegisterRobot`, default
-//!   [`DEFAULT_DEADLINE_SECONDS`](api::DEFAULT_DEADLINE_SECONDS)), fixed in the job when its plan is assigned and counted from
-//!   the assigning transaction's timestamp.
+//!   [`DEFAULT_DEADLINE_SECONDS`](api::DEFAULT_DEADLINE_SECONDS)), fixed in the job when its plan
+//!   is assigned and counted from the assigning transaction's timestamp.
 //!
 //! # Catalog
 //! The catalog is derived from the robot registry: every robot type that `RegisterRobot` has
