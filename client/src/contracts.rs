@@ -204,9 +204,8 @@ impl PlannerApi {
         step_index: usize,
         result_json: &str,
     ) -> Result<Vec<u8>, SubmitError> {
-        let index = step_index.to_string();
-        self.0
-            .submit(planner::COMPLETE_TASK, &[request_id, &index, result_json])
+        let step = (request_id, step_index);
+        self.on_step(planner::COMPLETE_TASK, step, Some(result_json))
             .await
     }
 
@@ -217,10 +216,8 @@ impl PlannerApi {
         step_index: usize,
         reason: &str,
     ) -> Result<Vec<u8>, SubmitError> {
-        let index = step_index.to_string();
-        self.0
-            .submit(planner::FAIL_TASK, &[request_id, &index, reason])
-            .await
+        let step = (request_id, step_index);
+        self.on_step(planner::FAIL_TASK, step, Some(reason)).await
     }
 
     /// `ExpireTask(requestId, stepIndex)`.
@@ -229,10 +226,21 @@ impl PlannerApi {
         request_id: &str,
         step_index: usize,
     ) -> Result<Vec<u8>, SubmitError> {
+        let step = (request_id, step_index);
+        self.on_step(planner::EXPIRE_TASK, step, None).await
+    }
+
+    /// `function(requestId, stepIndex[, detail])`: what a robot says of a step.
+    async fn on_step(
+        &self,
+        function: &str,
+        (request_id, step_index): (&str, usize),
+        detail: Option<&str>,
+    ) -> Result<Vec<u8>, SubmitError> {
         let index = step_index.to_string();
-        self.0
-            .submit(planner::EXPIRE_TASK, &[request_id, &index])
-            .await
+        let mut args = vec![request_id, index.as_str()];
+        args.extend(detail);
+        self.0.submit(function, &args).await
     }
 
     /// `SetRobotAvailability(robotId, available)`.
