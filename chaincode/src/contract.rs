@@ -1,6 +1,6 @@
 //! What both contracts share: the dispatch interface, argument decoding, refusals, pagination.
 
-use crate::ledger::{LedgerError, TxContext};
+use crate::ledger::{StateError, TxContext};
 use async_trait::async_trait;
 use serde::Serialize;
 use skillchain_api::time::{Clocks, Timestamp};
@@ -17,8 +17,8 @@ impl fmt::Display for Refusal {
     }
 }
 
-impl From<LedgerError> for Refusal {
-    fn from(e: LedgerError) -> Self {
+impl From<StateError> for Refusal {
+    fn from(e: StateError) -> Self {
         Refusal(e.to_string())
     }
 }

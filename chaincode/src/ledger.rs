@@ -14,17 +14,18 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::time::Duration;
 
-/// A failure of the ledger itself (peer, protocol, encoding), as opposed to a refused call.
+/// A failure to read or write the world state itself (peer, protocol, encoding), as opposed to
+/// a refused call.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct LedgerError(pub String);
+pub struct StateError(pub String);
 
-impl fmt::Display for LedgerError {
+impl fmt::Display for StateError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "ledger error: {}", self.0)
     }
 }
 
-impl std::error::Error for LedgerError {}
+impl std::error::Error for StateError {}
 
 /// One committed change of a key, newest last.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -61,15 +62,15 @@ impl ChaincodeReply {
 #[async_trait]
 pub trait TxContext: Send + Sync {
     /// The committed value of `key`, `None` if it does not exist.
-    async fn get_state(&self, key: &str) -> Result<Option<Vec<u8>>, LedgerError>;
-    async fn put_state(&self, key: &str, value: Vec<u8>) -> Result<(), LedgerError>;
-    async fn delete_state(&self, key: &str) -> Result<(), LedgerError>;
+    async fn get_state(&self, key: &str) -> Result<Option<Vec<u8>>, StateError>;
+    async fn put_state(&self, key: &str, value: Vec<u8>) -> Result<(), StateError>;
+    async fn delete_state(&self, key: &str) -> Result<(), StateError>;
     /// Every entry whose composite key starts with `object_type` and `attributes`, in key order.
     async fn get_by_partial_key(
         &self,
         object_type: &str,
         attributes: &[&str],
-    ) -> Result<Vec<(String, Vec<u8>)>, LedgerError>;
+    ) -> Result<Vec<(String, Vec<u8>)>, StateError>;
     /// At most `page_size` entries of the same range, from `bookmark` (empty: the start). Fabric
     /// allows this only in evaluated (read-only) transactions.
     async fn get_by_partial_key_page(
@@ -78,42 +79,42 @@ pub trait TxContext: Send + Sync {
         attributes: &[&str],
         page_size: u32,
         bookmark: &str,
-    ) -> Result<RangePage, LedgerError>;
+    ) -> Result<RangePage, StateError>;
     /// Every committed change of `key`, oldest first.
-    async fn history(&self, key: &str) -> Result<Vec<KeyChange>, LedgerError>;
+    async fn history(&self, key: &str) -> Result<Vec<KeyChange>, StateError>;
     /// Calls another chaincode on the same channel, inside this transaction.
     async fn invoke_chaincode(
         &self,
         chaincode: &str,
         args: Vec<Vec<u8>>,
-    ) -> Result<ChaincodeReply, LedgerError>;
-    fn caller(&self) -> Result<Caller, LedgerError>;
+    ) -> Result<ChaincodeReply, StateError>;
+    fn caller(&self) -> Result<Caller, StateError>;
     fn tx_id(&self) -> String;
     /// The timestamp the client stamped on its proposal, unchecked (see [`TxContext::clocks`]).
-    fn proposal_timestamp(&self) -> Result<Timestamp, LedgerError>;
+    fn proposal_timestamp(&self) -> Result<Timestamp, StateError>;
     /// The endorsing peer's clock, one reading per transaction; read only to refuse.
     fn peer_clock(&self) -> Timestamp;
     /// How far the proposal's stamp may be from [`TxContext::peer_clock`].
     fn clock_tolerance(&self) -> Duration;
     /// The transaction's clocks, or a refusal when its stamp is outside 1970–9999 or further
     /// from the peer's clock than the tolerance (see [`skillchain_api::time`]).
-    fn clocks(&self) -> Result<Clocks, LedgerError> {
+    fn clocks(&self) -> Result<Clocks, StateError> {
         Clocks::check(
             self.proposal_timestamp()?,
             self.peer_clock(),
             self.clock_tolerance(),
         )
-        .map_err(LedgerError)
+        .map_err(StateError)
     }
     /// The time the transaction writes: its checked stamp.
-    fn tx_timestamp(&self) -> Result<Timestamp, LedgerError> {
+    fn tx_timestamp(&self) -> Result<Timestamp, StateError> {
         Ok(self.clocks()?.stamped)
     }
     /// Sets the transaction's one chaincode event (a later call replaces it).
-    fn set_event(&self, name: &str, payload: Vec<u8>) -> Result<(), LedgerError>;
+    fn set_event(&self, name: &str, payload: Vec<u8>) -> Result<(), StateError>;
     /// The chaincode the client's signed proposal targets: the outermost chaincode of a
     /// chaincode-to-chaincode call, which is how a callee knows who called it.
-    fn proposal_chaincode(&self) -> Result<String, LedgerError>;
+    fn proposal_chaincode(&self) -> Result<String, StateError>;
 }
 
 /// The last attribute of a composite key (a record's id), empty for a key with none.
@@ -159,7 +160,7 @@ impl WriteSet {
         self.writes.insert(key, None);
     }
 
-    pub async fn flush(self, ledger: &dyn TxContext) -> Result<(), LedgerError> {
+    pub async fn flush(self, ledger: &dyn TxContext) -> Result<(), StateError> {
         for (key, value) in self.writes {
             match value {
                 Some(value) => ledger.put_state(&key, value).await?,

@@ -12,7 +12,7 @@
 //! not even try to write.
 
 use crate::contract::Contract;
-use crate::ledger::{composite_key, ChaincodeReply, KeyChange, LedgerError, RangePage, TxContext};
+use crate::ledger::{composite_key, ChaincodeReply, KeyChange, RangePage, StateError, TxContext};
 use crate::{OracleContract, PlannerContract};
 use async_trait::async_trait;
 use sha2::{Digest, Sha256};
@@ -310,9 +310,9 @@ fn hex(bytes: &[u8]) -> String {
 }
 
 impl MemoryTx<'_> {
-    fn record_write(&self, key: &str, value: Option<Vec<u8>>) -> Result<(), LedgerError> {
+    fn record_write(&self, key: &str, value: Option<Vec<u8>>) -> Result<(), StateError> {
         if key.is_empty() {
-            return Err(LedgerError("key must not be empty".into()));
+            return Err(StateError("key must not be empty".into()));
         }
         *self.context.attempted_writes.lock().unwrap() += 1;
         self.context
@@ -355,16 +355,16 @@ impl MemoryTx<'_> {
 
 #[async_trait]
 impl TxContext for MemoryTx<'_> {
-    async fn get_state(&self, key: &str) -> Result<Option<Vec<u8>>, LedgerError> {
+    async fn get_state(&self, key: &str) -> Result<Option<Vec<u8>>, StateError> {
         self.context.keys_read.lock().unwrap().push(self.shown(key));
         Ok(self.network.get(&self.namespace, key))
     }
 
-    async fn put_state(&self, key: &str, value: Vec<u8>) -> Result<(), LedgerError> {
+    async fn put_state(&self, key: &str, value: Vec<u8>) -> Result<(), StateError> {
         self.record_write(key, Some(value))
     }
 
-    async fn delete_state(&self, key: &str) -> Result<(), LedgerError> {
+    async fn delete_state(&self, key: &str) -> Result<(), StateError> {
         self.record_write(key, None)
     }
 
@@ -372,7 +372,7 @@ impl TxContext for MemoryTx<'_> {
         &self,
         object_type: &str,
         attributes: &[&str],
-    ) -> Result<Vec<(String, Vec<u8>)>, LedgerError> {
+    ) -> Result<Vec<(String, Vec<u8>)>, StateError> {
         Ok(self.range(&composite_key(object_type, attributes)))
     }
 
@@ -382,7 +382,7 @@ impl TxContext for MemoryTx<'_> {
         attributes: &[&str],
         page_size: u32,
         bookmark: &str,
-    ) -> Result<RangePage, LedgerError> {
+    ) -> Result<RangePage, StateError> {
         let all = self.range(&composite_key(object_type, attributes));
         let mut rest = all.into_iter().skip_while(|(k, _)| k.as_str() < bookmark);
         let entries: Vec<_> = rest.by_ref().take(page_size as usize).collect();
@@ -390,7 +390,7 @@ impl TxContext for MemoryTx<'_> {
         Ok(RangePage { entries, bookmark })
     }
 
-    async fn history(&self, key: &str) -> Result<Vec<KeyChange>, LedgerError> {
+    async fn history(&self, key: &str) -> Result<Vec<KeyChange>, StateError> {
         let committed = self.network.committed.lock().unwrap();
         Ok(committed
             .history
@@ -403,11 +403,11 @@ impl TxContext for MemoryTx<'_> {
         &self,
         chaincode: &str,
         args: Vec<Vec<u8>>,
-    ) -> Result<ChaincodeReply, LedgerError> {
+    ) -> Result<ChaincodeReply, StateError> {
         let contract = self
             .network
             .contract(chaincode)
-            .ok_or_else(|| LedgerError(format!("chaincode {chaincode} is not deployed")))?;
+            .ok_or_else(|| StateError(format!("chaincode {chaincode} is not deployed")))?;
         let callee = MemoryTx {
             network: self.network,
             namespace: chaincode.to_string(),
@@ -429,7 +429,7 @@ impl TxContext for MemoryTx<'_> {
         })
     }
 
-    fn caller(&self) -> Result<Caller, LedgerError> {
+    fn caller(&self) -> Result<Caller, StateError> {
         Ok(self.context.caller.clone())
     }
 
@@ -437,7 +437,7 @@ impl TxContext for MemoryTx<'_> {
         self.context.tx_id.clone()
     }
 
-    fn proposal_timestamp(&self) -> Result<Timestamp, LedgerError> {
+    fn proposal_timestamp(&self) -> Result<Timestamp, StateError> {
         Ok(self.context.timestamp)
     }
 
@@ -449,15 +449,15 @@ impl TxContext for MemoryTx<'_> {
         DEFAULT_CLOCK_TOLERANCE
     }
 
-    fn set_event(&self, name: &str, payload: Vec<u8>) -> Result<(), LedgerError> {
+    fn set_event(&self, name: &str, payload: Vec<u8>) -> Result<(), StateError> {
         if name.is_empty() {
-            return Err(LedgerError("event name must not be empty".into()));
+            return Err(StateError("event name must not be empty".into()));
         }
         *self.event.lock().unwrap() = Some((name.to_string(), payload));
         Ok(())
     }
 
-    fn proposal_chaincode(&self) -> Result<String, LedgerError> {
+    fn proposal_chaincode(&self) -> Result<String, StateError> {
         Ok(self.context.proposal_chaincode.clone())
     }
 }

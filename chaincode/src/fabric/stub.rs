@@ -1,6 +1,6 @@
 //! One transaction's `fabric-shim` stub as a [`TxContext`], timing the calls it makes to the peer.
 
-use crate::ledger::{composite_key, ChaincodeReply, KeyChange, LedgerError, RangePage, TxContext};
+use crate::ledger::{composite_key, ChaincodeReply, KeyChange, RangePage, StateError, TxContext};
 use async_trait::async_trait;
 use fabric_shim::protos::prost::Message;
 use fabric_shim::protos::{common, peer};
@@ -13,8 +13,8 @@ use std::time::{Duration, Instant};
 /// Fabric's largest Unicode scalar, which closes a partial composite key range.
 const MAX_UNICODE_RUNE: char = '\u{10FFFF}';
 
-fn ledger_error(e: fabric_shim::Error) -> LedgerError {
-    LedgerError(e.to_string())
+fn ledger_error(e: fabric_shim::Error) -> StateError {
+    StateError(e.to_string())
 }
 
 /// One transaction's stub, seen as a [`TxContext`], timing the calls it makes to the peer.
@@ -102,7 +102,7 @@ fn timestamp(t: &fabric_shim::protos::prost_types::Timestamp) -> Timestamp {
 
 #[async_trait]
 impl TxContext for StubTx<'_> {
-    async fn get_state(&self, key: &str) -> Result<Option<Vec<u8>>, LedgerError> {
+    async fn get_state(&self, key: &str) -> Result<Option<Vec<u8>>, StateError> {
         // Fabric answers an empty value for a missing key.
         let value = self
             .timed(false, self.stub.get_state(key))
@@ -111,13 +111,13 @@ impl TxContext for StubTx<'_> {
         Ok((!value.is_empty()).then_some(value))
     }
 
-    async fn put_state(&self, key: &str, value: Vec<u8>) -> Result<(), LedgerError> {
+    async fn put_state(&self, key: &str, value: Vec<u8>) -> Result<(), StateError> {
         self.timed(false, self.stub.put_state(key, value))
             .await
             .map_err(ledger_error)
     }
 
-    async fn delete_state(&self, key: &str) -> Result<(), LedgerError> {
+    async fn delete_state(&self, key: &str) -> Result<(), StateError> {
         self.timed(false, self.stub.del_state(key))
             .await
             .map_err(ledger_error)
@@ -127,7 +127,7 @@ impl TxContext for StubTx<'_> {
         &self,
         object_type: &str,
         attributes: &[&str],
-    ) -> Result<Vec<(String, Vec<u8>)>, LedgerError> {
+    ) -> Result<Vec<(String, Vec<u8>)>, StateError> {
         let (start, end) = range_of(object_type, attributes);
         let entries = self
             .timed(false, async {
@@ -145,10 +145,10 @@ impl TxContext for StubTx<'_> {
         attributes: &[&str],
         page_size: u32,
         bookmark: &str,
-    ) -> Result<RangePage, LedgerError> {
+    ) -> Result<RangePage, StateError> {
         let (start, end) = range_of(object_type, attributes);
         let size = i32::try_from(page_size)
-            .map_err(|_| LedgerError(format!("page size {page_size} is too large")))?;
+            .map_err(|_| StateError(format!("page size {page_size} is too large")))?;
         let (entries, metadata) = self
             .timed(false, async {
                 let (iterator, metadata) = self
@@ -165,7 +165,7 @@ impl TxContext for StubTx<'_> {
         })
     }
 
-    async fn history(&self, key: &str) -> Result<Vec<KeyChange>, LedgerError> {
+    async fn history(&self, key: &str) -> Result<Vec<KeyChange>, StateError> {
         let mut changes = self
             .timed(false, async {
                 let mut iterator = self.stub.get_history_for_key(key).await?;
@@ -191,7 +191,7 @@ impl TxContext for StubTx<'_> {
         &self,
         chaincode: &str,
         args: Vec<Vec<u8>>,
-    ) -> Result<ChaincodeReply, LedgerError> {
+    ) -> Result<ChaincodeReply, StateError> {
         let response = self
             .timed(true, self.stub.invoke_chaincode(chaincode, args, ""))
             .await
@@ -203,16 +203,16 @@ impl TxContext for StubTx<'_> {
         })
     }
 
-    fn caller(&self) -> Result<Caller, LedgerError> {
+    fn caller(&self) -> Result<Caller, StateError> {
         let identity = self.stub.get_creator_identity().map_err(ledger_error)?;
-        caller_from_certificate(&identity.mspid, &identity.id_bytes).map_err(LedgerError)
+        caller_from_certificate(&identity.mspid, &identity.id_bytes).map_err(StateError)
     }
 
     fn tx_id(&self) -> String {
         self.stub.get_tx_id().to_string()
     }
 
-    fn proposal_timestamp(&self) -> Result<Timestamp, LedgerError> {
+    fn proposal_timestamp(&self) -> Result<Timestamp, StateError> {
         self.stub
             .get_tx_timestamp()
             .map(|t| timestamp(&t))
@@ -227,15 +227,15 @@ impl TxContext for StubTx<'_> {
         self.clock_tolerance
     }
 
-    fn set_event(&self, name: &str, payload: Vec<u8>) -> Result<(), LedgerError> {
+    fn set_event(&self, name: &str, payload: Vec<u8>) -> Result<(), StateError> {
         self.stub.set_event(name, payload).map_err(ledger_error)
     }
 
-    fn proposal_chaincode(&self) -> Result<String, LedgerError> {
+    fn proposal_chaincode(&self) -> Result<String, StateError> {
         let signed = self
             .stub
             .get_signed_proposal()
-            .ok_or_else(|| LedgerError("the transaction carries no signed proposal".into()))?;
+            .ok_or_else(|| StateError("the transaction carries no signed proposal".into()))?;
         proposal_target(&signed.proposal_bytes)
     }
 }
@@ -244,9 +244,9 @@ impl TxContext for StubTx<'_> {
 /// `ChaincodeHeaderExtension`. The invocation spec in the payload names a chaincode too, but
 /// the peer never compares the two (`core/endorser/msgvalidation.go`), so a hand-built proposal
 /// could name `planner` in its header and `oracle` in its spec: only the header is the truth.
-pub fn proposal_target(proposal_bytes: &[u8]) -> Result<String, LedgerError> {
+pub fn proposal_target(proposal_bytes: &[u8]) -> Result<String, StateError> {
     let decode = |what: &str, e: fabric_shim::protos::prost::DecodeError| {
-        LedgerError(format!("cannot decode the {what}: {e}"))
+        StateError(format!("cannot decode the {what}: {e}"))
     };
     let proposal = peer::Proposal::decode(proposal_bytes).map_err(|e| decode("proposal", e))?;
     let header = common::Header::decode(proposal.header.as_slice())
@@ -259,7 +259,7 @@ pub fn proposal_target(proposal_bytes: &[u8]) -> Result<String, LedgerError> {
         .chaincode_id
         .map(|id| id.name)
         .filter(|n| !n.is_empty())
-        .ok_or_else(|| LedgerError("the proposal's header names no chaincode".into()))
+        .ok_or_else(|| StateError("the proposal's header names no chaincode".into()))
 }
 
 #[cfg(test)]
