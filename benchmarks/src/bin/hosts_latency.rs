@@ -98,7 +98,7 @@ async fn main() -> Result<()> {
                     .context("no PlanCommitted within 120 s")?
                     .context("the event stream ended")?;
                 let payload: serde_json::Value = serde_json::from_slice(&event.payload)?;
-                if event.name == "PlanCommitted" && payload["requestId"] == id.as_str() {
+                if event.name == skillchain_api::events::PLAN_COMMITTED && payload["requestId"] == id.as_str() {
                     planned.push(committed.elapsed().as_secs_f64());
                     break;
                 }

@@ -18,6 +18,7 @@
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use serde_json::Value;
+use skillchain_api::events;
 use skillchain_client::FabricClient;
 use skillchain_live::pipeline::{finished_job, submit, tasks, Pipeline, Setup};
 use skillchain_live::vda5050::{percentile, Fleet};
@@ -72,12 +73,12 @@ async fn listen(
                 };
                 let mut heard = heard.lock().expect("not poisoned");
                 match event.name.as_str() {
-                    "PlanCommitted" => {
+                    events::PLAN_COMMITTED => {
                         if let Some(id) = payload["requestId"].as_str() {
                             heard.planned.insert(id.to_string(), at);
                         }
                     }
-                    "TaskCompleted" | "JobCompleted" => {
+                    events::TASK_COMPLETED | events::JOB_COMPLETED => {
                         if let (Some(id), Some(step)) =
                             (payload["requestId"].as_str(), payload["stepIndex"].as_u64())
                         {
