@@ -6,7 +6,7 @@
 # heard and step to step (src/bin/hosts_latency.rs). Root (namespaces); run it under the
 # machine's network lock if others share it:
 #   flock /tmp/skillchain-network.lock bash benchmarks/hosts-latency.sh [INTENTS] [raft|bft|both]
-#                                                    -> benchmarks/results/hosts/latency.md
+#                                                    -> benchmarks/results/hosts/latency.md (.png, .svg)
 # Dev builds throughout (the tests' own; the network's chaincode servers too), as on CI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -45,5 +45,7 @@ done
   echo "intents per row, one at a time."
   echo
   echo "$table"
+  echo "![The pipeline across hosts: both measures against the latency](latency.png)"
 } >"$out/latency.md"
+"$bench" --plot "$out/latency.md"
 cat "$out/latency.md"
