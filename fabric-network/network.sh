@@ -22,6 +22,15 @@
 #   network.sh status                                  what runs, what is committed
 #   network.sh deploy                                  (re)deploy changed chaincode servers
 #                                                      ($SKILLCHAIN_CHAINCODE_DIR: servers built elsewhere)
+#   network.sh org add|remove fleet2 [--signers ORG,...]
+#                                                      a second robot vendor (Fleet2MSP) joins the
+#                                                      running channel: its own CA, peer and
+#                                                      identities, its MSP definition handed over
+#                                                      in exchange/fleet2/, a config update signed
+#                                                      by a MAJORITY of the channel's admins, the
+#                                                      chaincodes committed again with it in their
+#                                                      endorsement policy (docs/deploy.md); remove
+#                                                      undoes it
 #   network.sh enroll ORG NAME TYPE ATTRIBUTES         one more identity, as in identities.conf
 #   network.sh logs NODE [-f]                          a node's log (NODE as in topology.conf)
 #   network.sh stop NODE | start NODE                  one node, e.g. to test a failure
@@ -174,7 +183,7 @@ cmd_up() {
   make_private
   phase "orderers ($mode, BatchTimeout $batch_timeout), peers, channel $CHANNEL"
   make_channel "$batch_timeout"
-  phase "chaincodes (ccaas, endorsement $ENDORSEMENT_POLICY)"
+  phase "chaincodes (ccaas, endorsement $(endorsement_policy))"
   deploy_chaincodes
   wait_for_discovery $(nodes_of chaincode)
   phase "the paper's fleet"
@@ -207,7 +216,10 @@ cmd_status() {
     fi
   done
   running_pid "$(gateway_peer_of fleet)" >/dev/null || return 0
-  echo "channel $CHANNEL: $(as_admin fleet "$FABRIC_BIN/peer" channel getinfo -c "$CHANNEL" 2>/dev/null | sed -n 's/.*"height":\([0-9]*\).*/height \1 blocks/p')"
+  local dir; dir=$(mktemp -d)
+  config_fetch fleet "$dir"
+  echo "channel $CHANNEL: height $(channel_height fleet) blocks; application orgs: $(application_orgs "$dir" | tr '\n' ' ')"
+  rm -rf "$dir"
   for n in $(nodes_of chaincode); do
     local def; def=$(committed_definition "$n")
     if [ -n "$def" ]; then
@@ -221,7 +233,7 @@ cmd_status() {
 cmd_deploy() {
   require_binaries
   running_pid "$(gateway_peer_of fleet)" >/dev/null || fail "the network is not up (network.sh up)"
-  phase "chaincodes (ccaas, endorsement $ENDORSEMENT_POLICY)"
+  phase "chaincodes (ccaas, endorsement $(endorsement_policy))"
   deploy_chaincodes
   make_private
   wait_for_discovery $(nodes_of chaincode)
@@ -233,7 +245,7 @@ cmd_enroll() {
   local usage="usage: network.sh enroll ORG NAME TYPE ATTRIBUTES   e.g. enroll fleet atlas-3 client skillchain.role=robot,skillchain.robot=atlas-3 (ATTRIBUTES - for none)"
   [ $# -eq 4 ] || fail "$usage"
   local org=$1 name=$2 type=$3 attrs=$4
-  case "$org" in fleet|users|oracle) ;; *) fail "enroll: org '$org' has no client identities: fleet, users or oracle" ;; esac
+  case "$org" in fleet|users|oracle) ;; fleet2) org_joined fleet2 || fail "enroll: fleet2 has not joined (network.sh org add fleet2)" ;; *) fail "enroll: org '$org' has no client identities: fleet, users, oracle or fleet2" ;; esac
   [[ "$name" =~ ^[A-Za-z0-9][A-Za-z0-9._@-]{0,63}$ ]] || fail "enroll: name '$name': 1 to 64 letters, digits, '.', '_', '@' or '-'"
   case "$type" in client|admin) ;; *) fail "enroll: type '$type': client, or admin for an MSP admin" ;; esac
   [[ "$attrs" == - || "$attrs" =~ ^[A-Za-z0-9._-]+=[^,:]*(,[A-Za-z0-9._-]+=[^,:]*)*$ ]] ||
@@ -244,6 +256,164 @@ cmd_enroll() {
   write_connection_file "$org" "$name"
   make_private
   echo "enrolled $name of ${MSP_OF[$org]} ($type, $attrs): $(user_dir "$org" "$name")/connection.json"
+}
+
+# An org joining the running channel, or leaving it: `org add|remove ORG [--signers ORG,...]`.
+# ORG is one whose nodes topology.conf marks when=joined (fleet2). --signers: whose admins sign the
+# config update (default: as many of the channel's application orgs as its Admins policy,
+# MAJORITY, requires; the tests give too few to see the orderer refuse it).
+cmd_org() {
+  local usage="usage: network.sh org add|remove ORG [--signers ORG,ORG...]"
+  local action=${1:-} org=${2:-} signers="" n joinable=""
+  case "$action" in add|remove) ;; *) fail "$usage" ;; esac
+  shift 2 || fail "$usage"
+  while [ $# -gt 0 ]; do
+    case "$1" in
+      --signers) [ $# -gt 1 ] || fail "--signers needs orgs, e.g. fleet,users"; signers=${2//,/ }; shift ;;
+      *) fail "org: unknown option '$1' ($usage)" ;;
+    esac
+    shift
+  done
+  for n in "${NODES[@]}"; do [ "${WHEN[$n]:-}" = joined ] && joinable+=" ${NODE_ORG[$n]}"; done
+  [[ " $joinable " == *" $org "* ]] || fail "org $action: '$org' has no when=joined nodes in $TOPOLOGY (orgs that may join: ${joinable# })"
+  for n in $signers; do
+    [ -n "${MSP_OF[$n]:-}" ] && [ "$n" != orderer ] && [ "$n" != "$org" ] || fail "--signers: '$n' is not an application org of the channel"
+  done
+  require_binaries
+  running_pid "$(gateway_peer_of fleet)" >/dev/null || fail "the network is not up (network.sh up)"
+  ! on_hosts || fail "org $action: not on hosts yet (the network runs with --hosts; use one on loopback)"
+  "org_$action" "$org" "$signers"
+}
+
+# The signer orgs of a change of the Application group whose config is in DIR: $2 if given,
+# else the first MAJORITY of the channel's application orgs (those this script holds admins of).
+config_signers() {
+  local dir=$1 given=$2 msp org have=() need
+  [ -z "$given" ] || { echo "$given"; return; }
+  for msp in $(application_orgs "$dir"); do
+    for org in "${!MSP_OF[@]}"; do [ "${MSP_OF[$org]}" = "$msp" ] && have+=("$org"); done
+  done
+  need=$(( $(application_orgs "$dir" | wc -l) / 2 + 1 ))
+  echo "${have[@]:0:$need}"
+}
+
+# Org $1 joins: its own step (its CA, keys and identities in its own folder; what it hands to the
+# channel's admins written to the exchange folder), then the channel's admins' config update, its
+# peer joined, the chaincodes approved by it and committed again with a policy that includes it.
+org_add() {
+  local org=$1 signers=$2 msp=${MSP_OF[$1]} ex=$NET/exchange/$1 dir p
+  ! org_joined "$org" || fail "org add: $org has joined already (network.sh org remove $org first)"
+  dir=$NET/config-updates/add-$org
+  trap 'echo "network.sh: org add '"$org"' failed before the channel changed; removing what it made of '"$org"'" >&2; org_forget '"$org"' >&2' EXIT
+  mkdir -p "$NET/orgs"; : >"$NET/orgs/$org"
+  phase "$org's own step: its CA, peer and identities in $(org_dir "$org"); what it hands over in $ex"
+  org_crypto "$org"
+  write_org_definition "$org" "$ex"
+  make_private
+  config_fetch fleet "$dir"
+  signers=$(config_signers "$dir" "$signers")
+  phase "the channel's admins: $msp into the Application group, signed by the admins of $(msp_list $signers)"
+  jq --arg msp "$msp" --slurpfile org "$ex/$msp.json" '.channel_group.groups.Application.groups[$msp] = $org[0]' \
+    "$dir/config.json" >"$dir/modified.json"
+  # shellcheck disable=SC2086  # one org a word
+  config_update "$dir" $signers
+  trap 'echo "network.sh: org add '"$org"' failed after '"$msp"' joined the channel; network.sh org remove '"$org"' or down" >&2' EXIT
+  phase "$org's peer joins from block 0, fetched from the orderer by $org's admin"
+  for p in $(nodes_of peer); do
+    [ "${NODE_ORG[$p]}" = "$org" ] || continue
+    write_launcher "$p"
+    start_node "$p" "${HOST[$p]}:${PORT[$p]}"
+    fetch_genesis "$org" "${STATE[$p]}/$CHANNEL-0.block"
+    join_peer "$p" "${STATE[$p]}/$CHANNEL-0.block"
+    wait_caught_up "$p"
+  done
+  phase "chaincodes: $org installs and approves; definitions committed again (endorsement $(endorsement_policy))"
+  write_chaincode_clients
+  deploy_chaincodes
+  make_private
+  wait_for_discovery $(nodes_of chaincode)
+  trap - EXIT
+  phase "org add: $msp is on channel $CHANNEL ($(nodes_of peer | tr '\n' ' ')); its identities: $(org_dir "$org")/users"
+}
+
+# Org $1 leaves: the config update removing it from the Application group, the chaincode
+# definitions committed again with the policy without it, its nodes stopped and its state removed.
+org_remove() {
+  local org=$1 signers=$2 msp=${MSP_OF[$1]} dir
+  org_joined "$org" || fail "org remove: $org has not joined (network.sh org add $org)"
+  dir=$NET/config-updates/remove-$org
+  config_fetch fleet "$dir"
+  signers=$(config_signers "$dir" "$signers")
+  phase "the channel's admins: $msp out of the Application group, signed by the admins of $(msp_list $signers)"
+  jq --arg msp "$msp" 'del(.channel_group.groups.Application.groups[$msp])' "$dir/config.json" >"$dir/modified.json"
+  # shellcheck disable=SC2086
+  config_update "$dir" $signers
+  org_forget "$org"
+  phase "chaincodes: definitions committed again (endorsement $(endorsement_policy))"
+  write_chaincode_clients
+  deploy_chaincodes
+  wait_for_discovery $(nodes_of chaincode)
+  phase "org remove: $msp left channel $CHANNEL; its nodes stopped, its state removed"
+}
+
+# Waits until peer $1, joined from block 0, has the blocks the fleet's peer has: until it has
+# the config block that made its org a member, it refuses its own org's proposals.
+wait_caught_up() {
+  local p=$1 org=${NODE_ORG[$1]} want have i
+  want=$(channel_height fleet)
+  for i in $(seq 1 120); do
+    have=$(channel_height "$org")
+    [ -n "$have" ] && [ "$have" -ge "$want" ] && return 0
+    sleep 0.5
+  done
+  node_failed "$p" "has ${have:-no} blocks of $CHANNEL after 60 s, not the $want of $(gateway_peer_of fleet)"
+}
+
+channel_height() {
+  as_admin "$1" "$FABRIC_BIN/peer" channel getinfo -c "$CHANNEL" 2>/dev/null | sed -n 's/.*"height":\([0-9]*\).*/\1/p'
+}
+
+msp_list() { local o; for o in "$@"; do printf '%s ' "${MSP_OF[$o]}"; done | sed 's/ $//'; }
+
+# Block 0 of the channel, as org $1's admin fetches it from the orderer once its org is a
+# member (the orderer may take a moment to apply the config update).
+fetch_genesis() {
+  local org=$1 out=$2 i
+  for i in $(seq 1 20); do
+    # shellcheck disable=SC2016
+    as_admin "$org" sh -c '"$0" channel fetch 0 "$1" -c "$2" $SKILLCHAIN_ORDERER_ARGS' \
+      "$FABRIC_BIN/peer" "$out" "$CHANNEL" >>"$(log_file "$org-fetch")" 2>&1 && return 0
+    sleep 0.5
+  done
+  tail -n 5 "$(log_file "$org-fetch")" >&2
+  fail "${MSP_OF[$org]}'s admin could not fetch block 0 of $CHANNEL (log: $(log_file "$org-fetch"))"
+}
+
+# What org $1 hands to the channel's admins, as consortium admins would mail it (no key): its MSP
+# folder (CA and TLS CA certificates, NodeOUs), its admin's certificate, and its definition for
+# the Application group with its anchor peer (configtxgen -printOrg).
+write_org_definition() {
+  local org=$1 ex=$2 msp=${MSP_OF[$1]}
+  mkdir -p "$ex"
+  cp -r "$(org_dir "$org")/msp" "$ex/msp"
+  cp "$(user_dir "$org" admin)/msp/signcerts/cert.pem" "$ex/admin-cert.pem"
+  { echo "Organizations:"; org_block "$org"; } | sed "s#MSPDir: .*#MSPDir: $ex/msp#" >"$ex/configtx.yaml"
+  "$FABRIC_BIN/configtxgen" -configPath "$ex" -printOrg "$msp" >"$ex/$msp.json" 2>>"$(log_file configtxgen)" ||
+    { tail -n 5 "$(log_file configtxgen)" >&2; fail "configtxgen could not print $msp's definition (log: $(log_file configtxgen))"; }
+}
+
+# Stops org $1's nodes (by pid) and removes its state: its folder, its nodes', its secrets, what it
+# handed over, its mark as joined.
+org_forget() {
+  local org=$1 n
+  for n in $(nodes_of peer | tac) $(nodes_of ca); do
+    [ "${NODE_ORG[$n]}" = "$org" ] || continue
+    stop_node "$n"
+    rm -rf "${STATE[$n]}"
+    rm -f "$NET/secrets/$n".*
+  done
+  rm -rf "$(org_dir "$org")" "$NET/exchange/$org" "$NET/secrets/$org".*
+  rm -f "$NET/orgs/$org"
 }
 
 known_node() { { [ -n "${1:-}" ] && [ -n "${KIND[$1]:-}" ]; } || fail "unknown node '${1:-}': one of $(all_nodes | tr '\n' ' ')"; }
@@ -302,5 +472,6 @@ case "${1:-}" in
   render) shift; cmd_render "$@" ;;
   exec) shift; cmd_exec "$@" ;;
   link) shift; cmd_link "$@" ;;
-  *) sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
+  org) shift; cmd_org "$@" ;;
+  *) sed -n '2,40p' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
 esac

@@ -104,6 +104,9 @@ pub struct StepRef {
 pub struct Robot {
     pub id: String,
     pub robot_type: String,
+    /// The vendor org (MSP id) that registered it: only that org's admin and robot identities
+    /// may act for it.
+    pub org: String,
     /// In service: may be given new work.
     pub available: bool,
     #[serde(default, skip_serializing_if = "Option::is_none")]

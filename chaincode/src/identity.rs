@@ -3,7 +3,8 @@
 
 use crate::contract::Outcome;
 use crate::refuse;
-use skillchain_api::identity::{Caller, Principal, MEMBER_MSPS};
+use skillchain_api::identity::{Caller, Principal, MEMBER_MSPS, VENDOR_MSPS};
+use skillchain_api::planner::Robot;
 
 /// Refuses unless the caller is `principal`; `action` completes "only a … may …".
 pub fn require(caller: &Caller, principal: Principal, action: &str) -> Outcome<()> {
@@ -18,26 +19,41 @@ pub fn require(caller: &Caller, principal: Principal, action: &str) -> Outcome<(
     )
 }
 
-/// Refuses unless the caller is `first` or `second`.
-pub fn require_either(
-    caller: &Caller,
-    first: Principal,
-    second: Principal,
-    action: &str,
-) -> Outcome<()> {
-    if caller.is(first) || caller.is(second) {
+/// Refuses unless the caller has one of `roles` (`robot`, `admin`) in a robot vendor's org
+/// (FleetMSP, Fleet2MSP); which of the vendors' robots it may act for, [`require_owner`] says.
+pub fn require_vendor(caller: &Caller, roles: &[&str], action: &str) -> Outcome<()> {
+    if roles.iter().any(|role| caller.is_vendor(role)) {
         return Ok(());
     }
+    let roles: Vec<String> = roles
+        .iter()
+        .map(|role| format!("{} {role}", if *role == "admin" { "an" } else { "a" }))
+        .collect();
     refuse!(
-        "caller {} {}; only {} or {} may {action}",
+        "caller {} {}; only {} of {} may {action}",
         caller.name(),
         caller.role_text(),
-        first.described(),
-        second.described()
+        roles.join(" or "),
+        VENDOR_MSPS.join(" or ")
     )
 }
 
-/// Refuses callers from outside the three member orgs (e.g. an orderer identity).
+/// Refuses unless the caller is of the vendor org that owns `robot`: one vendor's admin and
+/// robots never act for another's robots.
+pub fn require_owner(caller: &Caller, robot: &Robot, action: &str) -> Outcome<()> {
+    if caller.msp_id == robot.org {
+        return Ok(());
+    }
+    refuse!(
+        "caller {} is not of {}, the org of robot {}; only {}'s admin and robots may {action}",
+        caller.name(),
+        robot.org,
+        robot.id,
+        robot.org
+    )
+}
+
+/// Refuses callers from outside the member orgs (e.g. an orderer identity).
 pub fn require_member(caller: &Caller) -> Outcome<()> {
     if MEMBER_MSPS.contains(&caller.msp_id.as_str()) {
         return Ok(());
@@ -53,7 +69,7 @@ pub fn require_member(caller: &Caller) -> Outcome<()> {
 mod tests {
     use super::*;
     use skillchain_api::identity::{
-        caller_from_certificate, FLEET_MSP, ORACLE, ROBOT, ROLE_ATTRIBUTE, USER, USERS_MSP,
+        caller_from_certificate, FLEET_MSP, ORACLE, ROLE_ATTRIBUTE, USER, USERS_MSP,
     };
 
     /// A self-signed certificate made with openssl: CN robot-1, Fabric CA attribute extension
@@ -68,7 +84,7 @@ mod tests {
         assert_eq!(caller.enrollment_id, "robot-1");
         assert_eq!(caller.role(), Some("robot"));
         assert_eq!(caller.robot(), Some("atlas-1"));
-        assert!(caller.is(ROBOT));
+        assert!(caller.is_vendor("robot"));
         assert!(!caller.is(USER));
     }
 
@@ -102,7 +118,7 @@ mod tests {
         caller.msp_id = "OrdererMSP".into();
         assert_eq!(
             require_member(&caller).unwrap_err().0,
-            "caller robot-1@OrdererMSP is not from a member org (FleetMSP, UsersMSP, OracleMSP)"
+            "caller robot-1@OrdererMSP is not from a member org (FleetMSP, Fleet2MSP, UsersMSP, OracleMSP)"
         );
     }
 }

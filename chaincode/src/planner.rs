@@ -40,13 +40,13 @@
 use crate::contract::{
     check_id, decode, json, not_before, page_size, Args, Contract, Outcome, Refusal,
 };
-use crate::identity::{require, require_either, require_member};
+use crate::identity::{require, require_member, require_owner, require_vendor};
 use crate::ledger::{composite_key, Ledger, WriteSet};
 use crate::refuse;
 use async_trait::async_trait;
 use serde::{Deserialize, Serialize};
 use skillchain_api::events::{JOB_COMPLETED, JOB_FAILED, TASK_ASSIGNED, TASK_COMPLETED};
-use skillchain_api::identity::{Caller, FLEET_ADMIN, ORACLE, ROBOT};
+use skillchain_api::identity::{Caller, FLEET_ADMIN, ORACLE};
 use skillchain_api::planner::{
     self as api, Assignment, Attempt, AttemptOutcome, CatalogRecord, Job, JobStatus, JobStep,
     JobUpdate, Robot, RobotStatus, RobotTypeRecord, RobotUpdate, SkillSpec, StepRef, StepStatus,
@@ -797,11 +797,15 @@ fn robot_update(
 async fn register_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["robotId", "robotType", "skillsJson"])?;
     let caller = ledger.caller()?;
-    require(&caller, FLEET_ADMIN, "register a robot")?;
+    require_vendor(&caller, &["admin"], "register a robot")?;
     let id = a.text(0, "robotId")?;
     check_id("the robot id", id)?;
     let record = parse_robot_type(a.text(1, "robotType")?, a.text(2, "skillsJson")?)?;
     let mut s = Scheduler::new(ledger)?;
+    let existing = s.robot(id).await?;
+    if let Some(robot) = &existing {
+        require_owner(&caller, robot, "re-register it")?;
+    }
 
     let types = all_robot_types(ledger).await?;
     if let Some(other) = types
@@ -814,7 +818,6 @@ async fn register_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8
             other.name
         );
     }
-    let existing = s.robot(id).await?;
     let instances = s.robots_of_type(&record.name).await?;
     match s.robot_type(&record.name).await? {
         Some(stored) if stored == record => {}
@@ -844,6 +847,7 @@ async fn register_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8
         None => Robot {
             id: id.to_string(),
             robot_type: record.name.clone(),
+            org: caller.msp_id.clone(),
             available: true,
             unavailable_reason: None,
             status: RobotStatus::Idle,
@@ -865,10 +869,13 @@ async fn set_robot_availability(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcom
     let caller = ledger.caller()?;
     let id = a.text(0, "robotId")?;
     check_id("the robot id", id)?;
-    if caller.is(ROBOT) {
+    require_vendor(
+        &caller,
+        &["admin", "robot"],
+        "change a robot's availability",
+    )?;
+    if caller.is_vendor("robot") {
         check_robot_identity(&caller, id, "change its availability")?;
-    } else {
-        require_either(&caller, FLEET_ADMIN, ROBOT, "change a robot's availability")?;
     }
     let available = match a.text(1, "available")?.trim() {
         "true" => true,
@@ -877,6 +884,7 @@ async fn set_robot_availability(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcom
     };
     let mut s = Scheduler::new(ledger)?;
     let mut robot = s.existing_robot(id).await?;
+    require_owner(&caller, &robot, "change its availability")?;
     robot.available = available;
     robot.unavailable_reason =
         (!available).then(|| format!("taken out of service by {}", caller.name()));
@@ -1057,7 +1065,7 @@ async fn assigned_step(
     index_text: &str,
     action: &str,
 ) -> Outcome<(Job, usize)> {
-    require(caller, ROBOT, action)?;
+    require_vendor(caller, &["robot"], action)?;
     let Some(robot_id) = caller.robot() else {
         refuse!("caller {} has no skillchain.robot attribute in its certificate, so it speaks for no robot", caller.name());
     };
@@ -1074,6 +1082,8 @@ async fn assigned_step(
     if assigned != robot_id {
         refuse!("step {index} ({}) of job {request_id} is assigned to robot {assigned}, not to {robot_id}", step.label());
     }
+    // Another vendor's robot identity may carry the same skillchain.robot name.
+    require_owner(caller, &s.existing_robot(robot_id).await?, action)?;
     Ok((job, index))
 }
 
@@ -1251,7 +1261,8 @@ async fn fail_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
 async fn expire_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["requestId", "stepIndex"])?;
     // Expiry takes a robot out of service: the fleet's own decision, never a user's.
-    require_either(&ledger.caller()?, ROBOT, FLEET_ADMIN, "expire a step")?;
+    let caller = ledger.caller()?;
+    require_vendor(&caller, &["robot", "admin"], "expire a step")?;
     let request_id = a.text(0, "requestId")?;
     let mut s = Scheduler::new(ledger)?;
     let (mut job, index) = current_step(&mut s, request_id, a.text(1, "stepIndex")?).await?;
@@ -1292,6 +1303,7 @@ async fn expire_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> 
     let robot_type = job.steps[index].robot_type.clone();
     s.put_job(job);
     let mut robot = s.robot_of_type(&robot_id, &robot_type).await?;
+    require_owner(&caller, &robot, "expire its step")?;
     robot.available = false;
     robot.unavailable_reason = Some(format!(
         "missed the deadline of step {index} of job {request_id}"

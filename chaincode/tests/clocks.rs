@@ -55,7 +55,7 @@ async fn only_the_fleet_expires_a_step() {
             &who,
             "ExpireTask",
             &[&n.id, "0"],
-            "only a robot of FleetMSP or an admin of FleetMSP may expire a step",
+            "only a robot or an admin of FleetMSP or Fleet2MSP may expire a step",
         )
         .await;
     }

@@ -48,7 +48,7 @@ async fn register_robot_refusals() {
         &user(),
         "RegisterRobot",
         &["atlas-3", "Atlas", &atlas],
-        "only an admin of FleetMSP may register a robot",
+        "only an admin of FleetMSP or Fleet2MSP may register a robot",
     )
     .await;
     n.refused(
@@ -269,7 +269,7 @@ async fn complete_task_refusals() {
         &user(),
         "CompleteTask",
         &[&id, "0", "{}"],
-        "caller alice@UsersMSP has role user; only a robot of FleetMSP may complete a task",
+        "caller alice@UsersMSP has role user; only a robot of FleetMSP or Fleet2MSP may complete a task",
     )
     .await;
     let anonymous_robot = caller("FleetMSP", "r", Some("robot"), None);
@@ -687,7 +687,7 @@ async fn availability_is_set_by_the_fleet_admin_or_the_robot_itself() {
         &user(),
         "SetRobotAvailability",
         &["atlas-1", "false"],
-        "only an admin of FleetMSP or a robot of FleetMSP may change a robot's availability",
+        "only an admin or a robot of FleetMSP or Fleet2MSP may change a robot's availability",
     )
     .await;
     n.refused(

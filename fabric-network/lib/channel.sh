@@ -166,10 +166,58 @@ make_channel() {
     write_launcher "$p"
     start_node "$p" "${HOST[$p]}:${PORT[$p]}"
   done
-  for p in $(nodes_of peer); do
-    as_admin "${NODE_ORG[$p]}" "$FABRIC_BIN/peer" channel join -b "$NET/channel/$CHANNEL.block" >>"$(log_file "$p-cli")" 2>&1 ||
-      { tail -n 5 "$(log_file "$p-cli")" >&2; node_failed "$p" "could not join channel $CHANNEL"; }
+  for p in $(nodes_of peer); do join_peer "$p" "$NET/channel/$CHANNEL.block"; done
+}
+
+# Peer $1 joins the channel from block $2 (the genesis block), as its org's admin.
+join_peer() {
+  as_admin "${NODE_ORG[$1]}" "$FABRIC_BIN/peer" channel join -b "$2" >>"$(log_file "$1-cli")" 2>&1 ||
+    { tail -n 5 "$(log_file "$1-cli")" >&2; node_failed "$1" "could not join channel $CHANNEL"; }
+}
+
+# A change of the channel's configuration, as its admins make one. `config_fetch ORG DIR`: the
+# current config (DIR/config.json), fetched from the orderer by ORG's admin and decoded;
+# `config_update DIR SIGNERS...`: the update from DIR/config.json to DIR/modified.json
+# (configtxlator compute_update), wrapped in an envelope, signed by each signer org's admin
+# (the last one submits it, which signs too). The orderer checks the signatures against the
+# policy of what changed (a new org in the Application group: its Admins, MAJORITY).
+configtxlator() {
+  "$FABRIC_BIN/configtxlator" "$@" 2>>"$(log_file configtxlator)" ||
+    { tail -n 5 "$(log_file configtxlator)" >&2; fail "configtxlator $1 failed (log: $(log_file configtxlator))"; }
+}
+
+config_fetch() {
+  local org=$1 dir=$2
+  mkdir -p "$dir"
+  # shellcheck disable=SC2016  # $SKILLCHAIN_ORDERER_ARGS: env.sh's, in the admin's shell
+  as_admin "$org" sh -c '"$0" channel fetch config "$1" -c "$2" $SKILLCHAIN_ORDERER_ARGS' \
+    "$FABRIC_BIN/peer" "$dir/config_block.pb" "$CHANNEL" >>"$(log_file config-update)" 2>&1 ||
+    { tail -n 5 "$(log_file config-update)" >&2; fail "${MSP_OF[$org]}'s admin could not fetch the config of $CHANNEL (log: $(log_file config-update))"; }
+  configtxlator proto_decode --input "$dir/config_block.pb" --type common.Block |
+    jq '.data.data[0].payload.data.config' >"$dir/config.json"
+}
+
+# The MSP ids of the channel's application orgs, as config_fetch's DIR/config.json has them.
+application_orgs() { jq -r '.channel_group.groups.Application.groups | keys[]' "$1/config.json"; }
+
+config_update() {
+  local dir=$1; shift
+  local last=${!#} org
+  configtxlator proto_encode --input "$dir/config.json" --type common.Config --output "$dir/config.pb"
+  configtxlator proto_encode --input "$dir/modified.json" --type common.Config --output "$dir/modified.pb"
+  configtxlator compute_update --channel_id "$CHANNEL" --original "$dir/config.pb" --updated "$dir/modified.pb" --output "$dir/update.pb"
+  configtxlator proto_decode --input "$dir/update.pb" --type common.ConfigUpdate |
+    jq --arg channel "$CHANNEL" '{payload: {header: {channel_header: {channel_id: $channel, type: 2}}, data: {config_update: .}}}' >"$dir/envelope.json"
+  configtxlator proto_encode --input "$dir/envelope.json" --type common.Envelope --output "$dir/envelope.pb"
+  for org in "$@"; do
+    [ "$org" = "$last" ] && break
+    as_admin "$org" "$FABRIC_BIN/peer" channel signconfigtx -f "$dir/envelope.pb" >>"$(log_file config-update)" 2>&1 ||
+      { tail -n 5 "$(log_file config-update)" >&2; fail "${MSP_OF[$org]}'s admin could not sign the config update (log: $(log_file config-update))"; }
   done
+  # shellcheck disable=SC2016
+  as_admin "$last" sh -c '"$0" channel update -f "$1" -c "$2" $SKILLCHAIN_ORDERER_ARGS' \
+    "$FABRIC_BIN/peer" "$dir/envelope.pb" "$CHANNEL" >>"$(log_file config-update)" 2>&1 ||
+    { tail -n 5 "$(log_file config-update)" >&2; fail "the orderer refused the config update signed by the admins of $(for org in "$@"; do printf '%s ' "${MSP_OF[$org]}"; done)(log: $(log_file config-update))"; }
 }
 
 # The peers' view of each other through discovery (what the Gateway uses to find endorsers):

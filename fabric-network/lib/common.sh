@@ -18,7 +18,9 @@ CARGO_PROFILE=${SKILLCHAIN_CARGO_PROFILE:-release}
 NODE_LOGGING_FORMAT='%{time:2006-01-02 15:04:05.000 MST} [%{module}] %{shortfunc} -> %{level:.4s} %{message}'
 NODE_LOGGING_SPEC='info:grpc,comm.grpc.server,gossip=warning'
 
-declare -A MSP_OF=([orderer]=OrdererMSP [fleet]=FleetMSP [users]=UsersMSP [oracle]=OracleMSP)
+# fleet2, a second robot vendor, is not in the genesis block: `network.sh org add fleet2` joins
+# it to the running channel (its nodes are topology.conf's when=joined lines).
+declare -A MSP_OF=([orderer]=OrdererMSP [fleet]=FleetMSP [users]=UsersMSP [oracle]=OracleMSP [fleet2]=Fleet2MSP)
 declare -A KIND NODE_ORG HOST PORT OPS CC ADMIN WHEN STATE NET_HOST
 NODES=()
 
@@ -40,7 +42,7 @@ load_topology() {
     case "$kind" in ''|\#*) continue ;; esac
     case "$kind" in ca|orderer|peer|chaincode) ;; *) fail "$TOPOLOGY line $n: unknown node kind '$kind' (ca, orderer, peer, chaincode)" ;; esac
     [[ "$port" =~ ^[0-9]+$ ]] || fail "$TOPOLOGY line $n: node $name has port '$port', not a number"
-    [ "$org" = - ] || [ -n "${MSP_OF[$org]:-}" ] || fail "$TOPOLOGY line $n: node $name names org '$org' (orderer, fleet, users, oracle)"
+    [ "$org" = - ] || [ -n "${MSP_OF[$org]:-}" ] || fail "$TOPOLOGY line $n: node $name names org '$org' (${!MSP_OF[*]})"
     NODES+=("$name"); KIND[$name]=$kind; NODE_ORG[$name]=$org; HOST[$name]=$host; PORT[$name]=$port
     STATE[$name]=$NET/nodes/$name
     for kv in $more; do
@@ -73,13 +75,19 @@ use_host_names() {
 # The consensus the network was brought up with: raft (default) or bft.
 consensus() { cat "$NET/consensus" 2>/dev/null || echo raft; }
 
-# Nodes of a kind that this network runs (orderers marked when=bft only under BFT).
+# Whether org $1 joined the running channel (`network.sh org add`): from the start of its own
+# step, so that down stops its nodes whatever step failed.
+org_joined() { [ -e "$NET/orgs/$1" ]; }
+
+# Nodes of a kind that this network runs (orderers marked when=bft only under BFT, nodes marked
+# when=joined only once their org joined).
 nodes_of() {
   local want=$1 mode n
   mode=$(consensus)
   for n in "${NODES[@]}"; do
     [ "${KIND[$n]}" = "$want" ] || continue
     [ "${WHEN[$n]:-}" = bft ] && [ "$mode" != bft ] && continue
+    [ "${WHEN[$n]:-}" = joined ] && ! org_joined "${NODE_ORG[$n]}" && continue
     echo "$n"
   done
 }

@@ -152,24 +152,37 @@ write_connection_file() {
 JSON
 }
 
-make_crypto() {
-  local ca org name type attrs n
-  for ca in $(nodes_of ca); do start_ca "$ca"; done
-  for org in orderer fleet users oracle; do
-    ca_client "$org" enroll -u "$(ca_url "$org" "registrar:$(secret_of "$(ca_of "$org").registrar")")"
-    org_msp "$org"
-  done
+# Org $1's own material, made with its own CA and kept in its own folder ($NET/crypto/<org>): the
+# CA started, its MSP, its nodes' identities and TLS certificates, its identities of
+# identities.conf with their connection files.
+org_crypto() {
+  local org=$1 n o name type attrs
+  start_ca "$(ca_of "$org")"
+  ca_client "$org" enroll -u "$(ca_url "$org" "registrar:$(secret_of "$(ca_of "$org").registrar")")"
+  org_msp "$org"
   for n in $(nodes_of orderer) $(nodes_of peer); do
-    enroll "${NODE_ORG[$n]}" "$n" "${KIND[$n]}" - "$(node_dir "$n")" "$n,${HOST[$n]},localhost"
+    [ "${NODE_ORG[$n]}" = "$org" ] || continue
+    enroll "$org" "$n" "${KIND[$n]}" - "$(node_dir "$n")" "$n,${HOST[$n]},localhost"
+    [ "${KIND[$n]}" = orderer ] || write_builder_config "$n"
   done
-  for n in $(nodes_of peer); do write_builder_config "$n"; done
-  for n in $(nodes_of chaincode); do enroll_chaincode_server "$n" "$n,${HOST[$n]},localhost"; done
-  local clients; clients=$(org_dir fleet)/chaincode/clients.pem
-  : >"$clients"
-  for n in $(nodes_of peer); do cat "$(org_ca_cert "${NODE_ORG[$n]}")" >>"$clients"; done
-  while read -r org name type attrs; do
-    case "$org" in ''|\#*) continue ;; esac
+  while read -r o name type attrs; do
+    [ "$o" = "$org" ] || continue
     enroll "$org" "$name" "$type" "$attrs" "$(user_dir "$org" "$name")" "$name"
     write_connection_file "$org" "$name"
   done <"$FN_DIR/identities.conf"
+}
+
+# The CAs whose certificates the chaincode servers accept from peers: every peer org's (the
+# servers read it when they start).
+write_chaincode_clients() {
+  local clients n; clients=$(org_dir fleet)/chaincode/clients.pem
+  : >"$clients"
+  for n in $(nodes_of peer); do cat "$(org_ca_cert "${NODE_ORG[$n]}")" >>"$clients"; done
+}
+
+make_crypto() {
+  local org n
+  for org in orderer fleet users oracle; do org_crypto "$org"; done
+  for n in $(nodes_of chaincode); do enroll_chaincode_server "$n" "$n,${HOST[$n]},localhost"; done
+  write_chaincode_clients
 }

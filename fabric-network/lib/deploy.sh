@@ -1,11 +1,22 @@
 # The oracle and planner chaincodes as a service: Rust servers from chaincode/, packaged as
 # `ccaas` (the package holds only where the server listens), installed on every peer, approved
-# by the fleet's and the users' admins, committed, and started with their package ids.
+# by the admin of every org with a peer, committed, and started with their package ids.
 #
 # Endorsement policy: AND('FleetMSP.peer','UsersMSP.peer'). Every transaction is executed by both
 # orgs' peers, so neither org alone can write the ledger, and OracleSC's re-verification of a
-# report runs on both sides. The price: a write needs both peers up.
-ENDORSEMENT_POLICY="AND('FleetMSP.peer','UsersMSP.peer')"
+# report runs on both sides. The price: a write needs both peers up. Once fleet2 joined (network.sh
+# org add fleet2), either robot vendor's peer with the users':
+# AND(OR('FleetMSP.peer','Fleet2MSP.peer'),'UsersMSP.peer').
+endorsement_policy() {
+  if org_joined fleet2; then
+    echo "AND(OR('FleetMSP.peer','Fleet2MSP.peer'),'UsersMSP.peer')"
+  else
+    echo "AND('FleetMSP.peer','UsersMSP.peer')"
+  fi
+}
+
+# The orgs that run peers: each installs the packages and approves the definitions.
+peer_orgs() { local p; for p in $(nodes_of peer); do echo "${NODE_ORG[$p]}"; done | awk '!seen[$0]++'; }
 
 # $SKILLCHAIN_CHAINCODE_DIR: deploy the servers found there (built elsewhere) instead of building.
 chaincode_bin() {
@@ -42,9 +53,10 @@ committed_definition() {
 }
 
 # Deploys chaincode $1 if its server binary changed since the committed definition (the
-# definition's version is the binary's hash): next sequence, the network stays up.
+# definition's version is the binary's hash) or the endorsement policy did (an org joined or
+# left; the policy committed is kept beside the packages): next sequence, the network stays up.
 deploy_chaincode() {
-  local cc=$1 bin hash label pkg package_id current version sequence p org
+  local cc=$1 bin hash label pkg package_id current version sequence p org policy
   bin=$(chaincode_bin "$cc")
   [ -x "$bin" ] || fail "no chaincode server at $bin"
   hash=$(sha256sum "$bin" | cut -c1-12)
@@ -57,7 +69,8 @@ deploy_chaincode() {
   package_id=$(as_admin fleet "$FABRIC_BIN/peer" lifecycle chaincode calculatepackageid "$pkg")
   current=$(committed_definition "$cc")
   version=${current% *}; sequence=${current#* }
-  if [ "$version" = "$hash" ]; then
+  policy=$(endorsement_policy)
+  if [ "$version" = "$hash" ] && [ "$(cat "$NET/chaincode/$cc/policy" 2>/dev/null)" = "$policy" ]; then
     write_launcher "$cc" "$package_id" "$NET/chaincode/$cc/$label"
     start_node "$cc" "${HOST[$cc]}:${PORT[$cc]}"
     echo "  $cc: unchanged (version $hash, sequence $sequence)"
@@ -75,8 +88,8 @@ deploy_chaincode() {
   stop_node "$cc"
   write_launcher "$cc" "$package_id" "$NET/chaincode/$cc/$label"
   start_node "$cc" "${HOST[$cc]}:${PORT[$cc]}"
-  local definition=(-C "$CHANNEL" -n "$cc" --version "$hash" --sequence "$sequence" --signature-policy "$ENDORSEMENT_POLICY")
-  for org in fleet users; do
+  local definition=(-C "$CHANNEL" -n "$cc" --version "$hash" --sequence "$sequence" --signature-policy "$policy")
+  for org in $(peer_orgs); do
     # shellcheck disable=SC2086  # the orderer arguments are several words
     as_admin "$org" sh -c '"$0" lifecycle chaincode approveformyorg $SKILLCHAIN_ORDERER_ARGS "$@"' \
       "$FABRIC_BIN/peer" "${definition[@]}" --package-id "$package_id" >>"$(log_file "$cc-deploy")" 2>&1 ||
@@ -85,6 +98,7 @@ deploy_chaincode() {
   as_admin fleet sh -c '"$0" lifecycle chaincode commit $SKILLCHAIN_ORDERER_ARGS $SKILLCHAIN_PEER_ARGS "$@"' \
     "$FABRIC_BIN/peer" "${definition[@]}" >>"$(log_file "$cc-deploy")" 2>&1 ||
     { tail -n 5 "$(log_file "$cc-deploy")" >&2; fail "$cc sequence $sequence could not be committed"; }
+  echo "$policy" >"$NET/chaincode/$cc/policy"
   echo "  $cc: committed version $hash at sequence $sequence (package $package_id)"
 }
 

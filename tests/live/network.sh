@@ -158,6 +158,8 @@ if [ $# -gt 0 ]; then
 fi
 
 step "a changed chaincode server redeploys at the next sequence while the network runs"
+sequence=$(bash fabric-network/network.sh status | sed -n 's/^  chaincode oracle: version .*, sequence \([0-9]*\)$/\1/p')
+[ -n "$sequence" ] || fail "network.sh status names no committed oracle definition"
 servers=$(mktemp -d)
 cp "$NET"/chaincode/oracle/oracle_*[^z] "$servers/oracle-chaincode"
 cp "$NET"/chaincode/planner/planner_*[^z] "$servers/planner-chaincode"
@@ -166,7 +168,7 @@ printf 'x' >>"$servers/oracle-chaincode"  # another build of the same server
 out=$(SKILLCHAIN_CHAINCODE_DIR=$servers bash fabric-network/network.sh deploy) || fail "deploy failed: $out"
 rm -rf "$servers"
 echo "$out" | grep '^  oracle\|^  planner\|^  probe'
-grep -q '^  oracle: committed version .* at sequence 2 ' <<<"$out" || fail "oracle was not redeployed at sequence 2: $out"
+grep -q "^  oracle: committed version .* at sequence $((sequence + 1)) " <<<"$out" || fail "oracle was not redeployed at sequence $((sequence + 1)): $out"
 for cc in planner probe; do
   grep -q "^  $cc: unchanged" <<<"$out" || fail "$cc was redeployed though it did not change: $out"
 done

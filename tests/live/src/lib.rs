@@ -171,6 +171,24 @@ impl LiveNetwork {
         assert!(status.success(), "network.sh {args:?} failed ({status})");
     }
 
+    /// [`LiveNetwork::network_sh`] for a command that may fail: its stdout and stderr, as the
+    /// error when it failed.
+    pub fn try_network_sh(&self, args: &[&str]) -> Result<String, String> {
+        let out = std::process::Command::new("bash")
+            .arg(repo_dir().join("fabric-network/network.sh"))
+            .args(args)
+            .env("SKILLCHAIN_NETWORK_DIR", &self.dir)
+            .output()
+            .expect("bash runs");
+        let text = String::from_utf8_lossy(&out.stdout).into_owned()
+            + &String::from_utf8_lossy(&out.stderr);
+        if out.status.success() {
+            Ok(text)
+        } else {
+            Err(text)
+        }
+    }
+
     /// Each org's host when the network runs on hosts (`network.sh up --hosts` writes
     /// `org-hosts`); empty on loopback.
     fn org_hosts(&self) -> BTreeMap<String, String> {

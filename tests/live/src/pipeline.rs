@@ -232,7 +232,12 @@ impl Pipeline {
     /// The DApp of `robot` (its state folder kept across restarts), 50 ms a step unless
     /// `extra` says otherwise.
     pub fn robot(&self, net: &LiveNetwork, robot: &str, extra: &[String]) -> Service {
-        let connection = net.connection_path("fleet", robot);
+        self.robot_of(net, "fleet", robot, extra)
+    }
+
+    /// [`Pipeline::robot`] for a robot of vendor `org` (fleet, or fleet2 once it joined).
+    pub fn robot_of(&self, net: &LiveNetwork, org: &str, robot: &str, extra: &[String]) -> Service {
+        let connection = net.connection_path(org, robot);
         let state = self.dir.path().join(robot);
         let mut args = vec![
             "--connection",

@@ -1,0 +1,161 @@
+//! An org joins the running channel: `network.sh org add fleet2` (Fleet2MSP, a second robot
+//! vendor with its own CA, peer, admin and robots) while users keep submitting intents and the
+//! fleet's robots keep working. It proves that
+//! - a config update signed by too few of the channel's admins is refused by the orderer and the
+//!   channel's members stay as they were;
+//! - no intent submitted before, during or after the update is lost: each one's job completes;
+//! - fleet2's admin registers its robots, the planner gives them steps (the fleet's Atlas robots
+//!   taken out of service), and its DApps complete them through fleet2's own peer;
+//! - a client claiming Fleet2MSP with a certificate of the fleet's CA is refused.
+//! It leaves fleet2 on the channel, so tests/run runs it on a network of its own.
+
+use skillchain_api::planner;
+use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline};
+use skillchain_live::{submit_settled, LiveNetwork};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+const FLEET2_ROBOTS: [&str; 2] = ["forge-1", "forge-2"];
+
+/// The channel's application orgs, as `network.sh status` reads them from its config block.
+fn channel_orgs(net: &LiveNetwork) -> String {
+    let status = net.try_network_sh(&["status"]).expect("network.sh status");
+    status
+        .lines()
+        .find_map(|l| l.split_once("application orgs: ").map(|(_, orgs)| orgs.trim().to_string()))
+        .unwrap_or_else(|| panic!("no application orgs in: {status}"))
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "fleet2 stays on the channel: tests/run runs this on a network of its own"]
+async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
+    let net = LiveNetwork::get();
+    assert_eq!(channel_orgs(&net), "FleetMSP OracleMSP UsersMSP");
+
+    // One admin's signature of the two (MAJORITY of three) the Application group's Admins want.
+    let refused = net
+        .try_network_sh(&["org", "add", "fleet2", "--signers", "fleet"])
+        .expect_err("a config update signed by FleetMSP alone was accepted");
+    assert!(
+        refused.contains("the orderer refused the config update signed by the admins of FleetMSP"),
+        "{refused}"
+    );
+    assert_eq!(channel_orgs(&net), "FleetMSP OracleMSP UsersMSP");
+
+    Pipeline::register_providers(&net).await;
+    let mut pipeline = Pipeline::start(&net, &[]).await;
+    let user = net.client("users", "user1").await;
+    let intents: Vec<String> = tasks(40).into_iter().map(|(intent, _)| intent).collect();
+
+    // Intents every half second until fleet2 has joined, in a task of their own.
+    let joined = Arc::new(AtomicBool::new(false));
+    let flowing = {
+        let (joined, user, intents) = (joined.clone(), user.clone(), intents.clone());
+        tokio::spawn(async move {
+            let mut ids = Vec::new();
+            for intent in intents.iter().cycle() {
+                ids.push(submit(&user, intent).await);
+                if joined.load(Ordering::SeqCst) {
+                    break;
+                }
+                tokio::time::sleep(Duration::from_millis(500)).await;
+            }
+            ids
+        })
+    };
+    let add = {
+        let dir = net.dir.clone();
+        tokio::task::spawn_blocking(move || LiveNetwork { dir }.try_network_sh(&["org", "add", "fleet2"]))
+    };
+    let added = add.await.unwrap();
+    joined.store(true, Ordering::SeqCst);
+    let added = added.unwrap_or_else(|e| panic!("org add fleet2 failed: {e}"));
+    assert!(added.contains("org add: Fleet2MSP is on channel skillchain"), "{added}");
+    assert_eq!(channel_orgs(&net), "Fleet2MSP FleetMSP OracleMSP UsersMSP");
+    let ids = flowing.await.unwrap();
+    assert!(ids.len() >= 3, "only {} intents while fleet2 joined", ids.len());
+    for id in &ids {
+        finished_job(&user, id, Duration::from_secs(120), &pipeline.logs()).await;
+    }
+
+    // fleet2's admin registers its robots as Atlas, with the skills the type has on the ledger.
+    let catalog = json(&user.evaluate("planner", planner::GET_CATALOG, &[]).await.unwrap());
+    let atlas = catalog["robotTypes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["name"] == "Atlas")
+        .expect("Atlas in the catalog")
+        .clone();
+    let skills = serde_json::json!({"role": atlas["role"], "skills": atlas["skills"]}).to_string();
+    let fleet2_admin = net.client("fleet2", "admin").await;
+    for robot in FLEET2_ROBOTS {
+        submit_settled(&fleet2_admin, "planner", planner::REGISTER_ROBOT, &[robot, "Atlas", &skills])
+            .await
+            .unwrap();
+        pipeline.robots.push(pipeline.robot_of(&net, "fleet2", robot, &[]));
+    }
+    let registered = json(&user.evaluate("planner", planner::GET_ROBOT, &["forge-1"]).await.unwrap());
+    assert_eq!(registered["org"], "Fleet2MSP", "{registered}");
+    // fleet2's admin cannot take the fleet's robots out of service; the fleet's admin can.
+    let refusal = submit_settled(&fleet2_admin, "planner", planner::SET_ROBOT_AVAILABILITY, &["atlas-1", "false"])
+        .await
+        .expect_err("fleet2's admin took atlas-1 out of service");
+    assert!(
+        refusal.to_string().contains("is not of FleetMSP, the org of robot atlas-1"),
+        "{refusal}"
+    );
+    let fleet_admin = net.client("fleet", "admin").await;
+    for robot in ["atlas-1", "atlas-2"] {
+        submit_settled(&fleet_admin, "planner", planner::SET_ROBOT_AVAILABILITY, &[robot, "false"])
+            .await
+            .unwrap();
+    }
+
+    let with_atlas: Vec<String> = tasks(40)
+        .into_iter()
+        .filter(|(_, truth)| truth.contains("Atlas:"))
+        .take(2)
+        .map(|(intent, _)| intent)
+        .collect();
+    assert!(!with_atlas.is_empty(), "no SkillChain-RTD task with an Atlas step");
+    for intent in &with_atlas {
+        let id = submit(&user, intent).await;
+        let job = finished_job(&user, &id, Duration::from_secs(120), &pipeline.logs()).await;
+        let atlas_robots: Vec<&str> = job["steps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|s| s["robotType"] == "Atlas")
+            .map(|s| s["robotId"].as_str().unwrap())
+            .collect();
+        assert!(
+            !atlas_robots.is_empty() && atlas_robots.iter().all(|r| FLEET2_ROBOTS.contains(r)),
+            "the Atlas steps went to {atlas_robots:?}, not to fleet2's robots: {job}"
+        );
+    }
+
+    // A client that claims Fleet2MSP with the fleet's atlas-1 certificate and key.
+    let mut impostor = net.connection("fleet", "atlas-1");
+    impostor.msp_id = "Fleet2MSP".into();
+    let refused = match skillchain_client::FabricClient::connect(&impostor, skillchain_live::CHANNEL).await {
+        Ok(client) => client
+            .submit("planner", planner::SET_ROBOT_AVAILABILITY, &["forge-1", "false"])
+            .await
+            .map(|_| ())
+            .map_err(|e| e.to_string()),
+        Err(e) => Err(e.to_string()),
+    };
+    let refused = refused.expect_err("a FleetMSP certificate passed for Fleet2MSP");
+    assert!(!refused.is_empty());
+    let forge = json(&user.evaluate("planner", planner::GET_ROBOT, &["forge-1"]).await.unwrap());
+    assert_eq!(forge["available"], true, "{forge}");
+
+    for robot in ["atlas-1", "atlas-2"] {
+        submit_settled(&fleet_admin, "planner", planner::SET_ROBOT_AVAILABILITY, &[robot, "true"])
+            .await
+            .unwrap();
+    }
+    pipeline.stop();
+}
