@@ -199,6 +199,8 @@ pub enum AttemptOutcome {
 #[serde(rename_all = "camelCase")]
 pub struct Attempt {
     pub robot_id: String,
+    /// The robot's vendor org (its [`Robot::org`]): only that org's robot identities may end it.
+    pub org: String,
     pub assigned_at: Timestamp,
     pub deadline: Timestamp,
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -4,7 +4,6 @@
 use crate::contract::Outcome;
 use crate::refuse;
 use skillchain_api::identity::{Caller, Principal, MEMBER_MSPS, VENDOR_MSPS};
-use skillchain_api::planner::Robot;
 
 /// Refuses unless the caller is `principal`; `action` completes "only a … may …".
 pub fn require(caller: &Caller, principal: Principal, action: &str) -> Outcome<()> {
@@ -38,18 +37,15 @@ pub fn require_vendor(caller: &Caller, roles: &[&str], action: &str) -> Outcome<
     )
 }
 
-/// Refuses unless the caller is of the vendor org that owns `robot`: one vendor's admin and
-/// robots never act for another's robots.
-pub fn require_owner(caller: &Caller, robot: &Robot, action: &str) -> Outcome<()> {
-    if caller.msp_id == robot.org {
+/// Refuses unless the caller is of `org`, the vendor org that owns robot `robot_id`: one
+/// vendor's admin and robots never act for another's robots.
+pub fn require_owner(caller: &Caller, org: &str, robot_id: &str, action: &str) -> Outcome<()> {
+    if caller.msp_id == org {
         return Ok(());
     }
     refuse!(
-        "caller {} is not of {}, the org of robot {}; only {}'s admin and robots may {action}",
-        caller.name(),
-        robot.org,
-        robot.id,
-        robot.org
+        "caller {} is not of {org}, the org of robot {robot_id}; only {org}'s admin and robots may {action}",
+        caller.name()
     )
 }
 

@@ -420,7 +420,7 @@ impl<'a> Scheduler<'a> {
 
     /// Gives step `index` of `job` to robot `robot_id`, with its skill's deadline (the caller
     /// stores the job and, when the robot starts a run here, the robot).
-    fn give_step(&mut self, job: &mut Job, index: usize, robot_id: &str) {
+    fn give_step(&mut self, job: &mut Job, index: usize, robot_id: &str, org: &str) {
         let step = &mut job.steps[index];
         let deadline = self.now.plus_seconds(step.deadline_seconds);
         step.status = StepStatus::Assigned;
@@ -428,6 +428,7 @@ impl<'a> Scheduler<'a> {
         step.waiting_since = None;
         step.attempts.push(Attempt {
             robot_id: robot_id.to_string(),
+            org: org.to_string(),
             assigned_at: self.now,
             deadline,
             ended_at: None,
@@ -448,7 +449,7 @@ impl<'a> Scheduler<'a> {
 
     /// Gives step `index` of `job` to the free `robot`, which starts a run there.
     fn assign(&mut self, job: &mut Job, index: usize, mut robot: Robot) {
-        self.give_step(job, index, &robot.id);
+        self.give_step(job, index, &robot.id, &robot.org);
         robot.status = RobotStatus::Busy;
         robot.current = Some(StepRef {
             request_id: job.request_id.clone(),
@@ -469,7 +470,11 @@ impl<'a> Scheduler<'a> {
         let mut job = self.existing_job(request_id).await?;
         job.current_step = index;
         match sticky {
-            Some(id) => self.give_step(&mut job, index, id),
+            Some(id) => {
+                // The robot of the step before, of the org of that step's attempt.
+                let org = job.steps[index - 1].attempts.last().map(|a| a.org.clone());
+                self.give_step(&mut job, index, id, &org.unwrap_or_default())
+            }
             None => {
                 let robot_type = job.steps[index].robot_type.clone();
                 match self.free_robot(&robot_type, None).await? {
@@ -804,7 +809,7 @@ async fn register_robot(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8
     let mut s = Scheduler::new(ledger)?;
     let existing = s.robot(id).await?;
     if let Some(robot) = &existing {
-        require_owner(&caller, robot, "re-register it")?;
+        require_owner(&caller, &robot.org, id, "re-register it")?;
     }
 
     let types = all_robot_types(ledger).await?;
@@ -884,7 +889,7 @@ async fn set_robot_availability(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcom
     };
     let mut s = Scheduler::new(ledger)?;
     let mut robot = s.existing_robot(id).await?;
-    require_owner(&caller, &robot, "change its availability")?;
+    require_owner(&caller, &robot.org, id, "change its availability")?;
     robot.available = available;
     robot.unavailable_reason =
         (!available).then(|| format!("taken out of service by {}", caller.name()));
@@ -1082,8 +1087,15 @@ async fn assigned_step(
     if assigned != robot_id {
         refuse!("step {index} ({}) of job {request_id} is assigned to robot {assigned}, not to {robot_id}", step.label());
     }
-    // Another vendor's robot identity may carry the same skillchain.robot name.
-    require_owner(caller, &s.existing_robot(robot_id).await?, action)?;
+    // Another vendor's robot identity may carry the same skillchain.robot name. (The attempt
+    // says whose robot it is: the robot's record is not read, so that its step ends collide
+    // with nothing else.)
+    let org = step
+        .attempts
+        .last()
+        .map(|a| a.org.as_str())
+        .unwrap_or_default();
+    require_owner(caller, org, robot_id, action)?;
     Ok((job, index))
 }
 
@@ -1289,6 +1301,7 @@ async fn expire_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> 
         );
     }
     let robot_id = attempt.robot_id.clone();
+    require_owner(&caller, &attempt.org, &robot_id, "expire its step")?;
     let what = format!(
         "step {index} ({}) passed its deadline {} on {robot_id}",
         step.label(),
@@ -1303,7 +1316,6 @@ async fn expire_task(ledger: &dyn Ledger, args: &[Vec<u8>]) -> Outcome<Vec<u8>> 
     let robot_type = job.steps[index].robot_type.clone();
     s.put_job(job);
     let mut robot = s.robot_of_type(&robot_id, &robot_type).await?;
-    require_owner(&caller, &robot, "expire its step")?;
     robot.available = false;
     robot.unavailable_reason = Some(format!(
         "missed the deadline of step {index} of job {request_id}"

@@ -64,7 +64,8 @@ async fn a_second_vendor_registers_its_own_robots_and_they_get_steps() {
 #[tokio::test]
 async fn a_vendor_cannot_touch_the_other_vendors_robots() {
     let n = Net::fleet().await;
-    let expected = "is not of FleetMSP, the org of robot atlas-1; only FleetMSP's admin and robots may";
+    let expected =
+        "is not of FleetMSP, the org of robot atlas-1; only FleetMSP's admin and robots may";
     // Re-registering would make atlas-1 fleet2's (or change its type).
     n.refused(
         "planner",

@@ -79,7 +79,9 @@ deploy_chaincode() {
   sequence=$(( ${sequence:-0} + 1 ))
   for p in $(nodes_of peer); do
     org=${NODE_ORG[$p]}
-    if ! as_admin "$org" "$FABRIC_BIN/peer" lifecycle chaincode queryinstalled 2>/dev/null | grep -q "Package ID: $package_id,"; then
+    # A here-string, not `| grep -q`: grep quits at the first match, and under pipefail the
+    # CLI's SIGPIPE would make an installed package look missing.
+    if ! grep -q "Package ID: $package_id," <<<"$(as_admin "$org" "$FABRIC_BIN/peer" lifecycle chaincode queryinstalled 2>/dev/null)"; then
       as_admin "$org" "$FABRIC_BIN/peer" lifecycle chaincode install "$pkg" >>"$(log_file "$p-cli")" 2>&1 ||
         { tail -n 5 "$(log_file "$p-cli")" >&2; fail "$cc could not be installed on $p"; }
     fi

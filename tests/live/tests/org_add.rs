@@ -23,7 +23,10 @@ fn channel_orgs(net: &LiveNetwork) -> String {
     let status = net.try_network_sh(&["status"]).expect("network.sh status");
     status
         .lines()
-        .find_map(|l| l.split_once("application orgs: ").map(|(_, orgs)| orgs.trim().to_string()))
+        .find_map(|l| {
+            l.split_once("application orgs: ")
+                .map(|(_, orgs)| orgs.trim().to_string())
+        })
         .unwrap_or_else(|| panic!("no application orgs in: {status}"))
 }
 
@@ -66,21 +69,35 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
     };
     let add = {
         let dir = net.dir.clone();
-        tokio::task::spawn_blocking(move || LiveNetwork { dir }.try_network_sh(&["org", "add", "fleet2"]))
+        tokio::task::spawn_blocking(move || {
+            LiveNetwork { dir }.try_network_sh(&["org", "add", "fleet2"])
+        })
     };
     let added = add.await.unwrap();
     joined.store(true, Ordering::SeqCst);
     let added = added.unwrap_or_else(|e| panic!("org add fleet2 failed: {e}"));
-    assert!(added.contains("org add: Fleet2MSP is on channel skillchain"), "{added}");
+    assert!(
+        added.contains("org add: Fleet2MSP is on channel skillchain"),
+        "{added}"
+    );
     assert_eq!(channel_orgs(&net), "Fleet2MSP FleetMSP OracleMSP UsersMSP");
     let ids = flowing.await.unwrap();
-    assert!(ids.len() >= 3, "only {} intents while fleet2 joined", ids.len());
+    assert!(
+        ids.len() >= 3,
+        "only {} intents while fleet2 joined",
+        ids.len()
+    );
     for id in &ids {
         finished_job(&user, id, Duration::from_secs(120), &pipeline.logs()).await;
     }
 
     // fleet2's admin registers its robots as Atlas, with the skills the type has on the ledger.
-    let catalog = json(&user.evaluate("planner", planner::GET_CATALOG, &[]).await.unwrap());
+    let catalog = json(
+        &user
+            .evaluate("planner", planner::GET_CATALOG, &[])
+            .await
+            .unwrap(),
+    );
     let atlas = catalog["robotTypes"]
         .as_array()
         .unwrap()
@@ -91,26 +108,50 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
     let skills = serde_json::json!({"role": atlas["role"], "skills": atlas["skills"]}).to_string();
     let fleet2_admin = net.client("fleet2", "admin").await;
     for robot in FLEET2_ROBOTS {
-        submit_settled(&fleet2_admin, "planner", planner::REGISTER_ROBOT, &[robot, "Atlas", &skills])
-            .await
-            .unwrap();
-        pipeline.robots.push(pipeline.robot_of(&net, "fleet2", robot, &[]));
+        submit_settled(
+            &fleet2_admin,
+            "planner",
+            planner::REGISTER_ROBOT,
+            &[robot, "Atlas", &skills],
+        )
+        .await
+        .unwrap();
+        pipeline
+            .robots
+            .push(pipeline.robot_of(&net, "fleet2", robot, &[]));
     }
-    let registered = json(&user.evaluate("planner", planner::GET_ROBOT, &["forge-1"]).await.unwrap());
+    let registered = json(
+        &user
+            .evaluate("planner", planner::GET_ROBOT, &["forge-1"])
+            .await
+            .unwrap(),
+    );
     assert_eq!(registered["org"], "Fleet2MSP", "{registered}");
     // fleet2's admin cannot take the fleet's robots out of service; the fleet's admin can.
-    let refusal = submit_settled(&fleet2_admin, "planner", planner::SET_ROBOT_AVAILABILITY, &["atlas-1", "false"])
-        .await
-        .expect_err("fleet2's admin took atlas-1 out of service");
+    let refusal = submit_settled(
+        &fleet2_admin,
+        "planner",
+        planner::SET_ROBOT_AVAILABILITY,
+        &["atlas-1", "false"],
+    )
+    .await
+    .expect_err("fleet2's admin took atlas-1 out of service");
     assert!(
-        refusal.to_string().contains("is not of FleetMSP, the org of robot atlas-1"),
+        refusal
+            .to_string()
+            .contains("is not of FleetMSP, the org of robot atlas-1"),
         "{refusal}"
     );
     let fleet_admin = net.client("fleet", "admin").await;
     for robot in ["atlas-1", "atlas-2"] {
-        submit_settled(&fleet_admin, "planner", planner::SET_ROBOT_AVAILABILITY, &[robot, "false"])
-            .await
-            .unwrap();
+        submit_settled(
+            &fleet_admin,
+            "planner",
+            planner::SET_ROBOT_AVAILABILITY,
+            &[robot, "false"],
+        )
+        .await
+        .unwrap();
     }
 
     let with_atlas: Vec<String> = tasks(40)
@@ -119,7 +160,10 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
         .take(2)
         .map(|(intent, _)| intent)
         .collect();
-    assert!(!with_atlas.is_empty(), "no SkillChain-RTD task with an Atlas step");
+    assert!(
+        !with_atlas.is_empty(),
+        "no SkillChain-RTD task with an Atlas step"
+    );
     for intent in &with_atlas {
         let id = submit(&user, intent).await;
         let job = finished_job(&user, &id, Duration::from_secs(120), &pipeline.logs()).await;
@@ -139,23 +183,38 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
     // A client that claims Fleet2MSP with the fleet's atlas-1 certificate and key.
     let mut impostor = net.connection("fleet", "atlas-1");
     impostor.msp_id = "Fleet2MSP".into();
-    let refused = match skillchain_client::FabricClient::connect(&impostor, skillchain_live::CHANNEL).await {
-        Ok(client) => client
-            .submit("planner", planner::SET_ROBOT_AVAILABILITY, &["forge-1", "false"])
-            .await
-            .map(|_| ())
-            .map_err(|e| e.to_string()),
-        Err(e) => Err(e.to_string()),
-    };
+    let refused =
+        match skillchain_client::FabricClient::connect(&impostor, skillchain_live::CHANNEL).await {
+            Ok(client) => client
+                .submit(
+                    "planner",
+                    planner::SET_ROBOT_AVAILABILITY,
+                    &["forge-1", "false"],
+                )
+                .await
+                .map(|_| ())
+                .map_err(|e| e.to_string()),
+            Err(e) => Err(e.to_string()),
+        };
     let refused = refused.expect_err("a FleetMSP certificate passed for Fleet2MSP");
     assert!(!refused.is_empty());
-    let forge = json(&user.evaluate("planner", planner::GET_ROBOT, &["forge-1"]).await.unwrap());
+    let forge = json(
+        &user
+            .evaluate("planner", planner::GET_ROBOT, &["forge-1"])
+            .await
+            .unwrap(),
+    );
     assert_eq!(forge["available"], true, "{forge}");
 
     for robot in ["atlas-1", "atlas-2"] {
-        submit_settled(&fleet_admin, "planner", planner::SET_ROBOT_AVAILABILITY, &[robot, "true"])
-            .await
-            .unwrap();
+        submit_settled(
+            &fleet_admin,
+            "planner",
+            planner::SET_ROBOT_AVAILABILITY,
+            &[robot, "true"],
+        )
+        .await
+        .unwrap();
     }
     pipeline.stop();
 }
