@@ -369,8 +369,10 @@ wait_caught_up() {
   node_failed "$p" "has ${have:-no} blocks of $CHANNEL after 60 s, not the $want of $(gateway_peer_of fleet)"
 }
 
+# The height of the channel on org $1's peer, or nothing (a peer that has not caught up refuses
+# its own org's admin).
 channel_height() {
-  as_admin "$1" "$FABRIC_BIN/peer" channel getinfo -c "$CHANNEL" 2>/dev/null | sed -n 's/.*"height":\([0-9]*\).*/\1/p'
+  { as_admin "$1" "$FABRIC_BIN/peer" channel getinfo -c "$CHANNEL" 2>/dev/null || true; } | sed -n 's/.*"height":\([0-9]*\).*/\1/p'
 }
 
 msp_list() { local o; for o in "$@"; do printf '%s ' "${MSP_OF[$o]}"; done | sed 's/ $//'; }
