@@ -6,12 +6,15 @@
 //! - no intent submitted before, during or after the update is lost: each one's job completes;
 //! - fleet2's admin registers its robots, the planner gives them steps (the fleet's Atlas robots
 //!   taken out of service), and its DApps complete them through fleet2's own peer;
-//! - a client claiming Fleet2MSP with a certificate of the fleet's CA is refused.
-//! It leaves fleet2 on the channel, so tests/run runs it on a network of its own.
+//! - a client claiming Fleet2MSP with a certificate of the fleet's CA is refused, and so is a node
+//!   doing so (the orderer will not deliver it the channel's blocks);
+//! - `network.sh org remove fleet2` takes it off again (3 of the 4 admins sign) and intents keep
+//!   completing.
+//! Its endorsement policy changes twice, so tests/run runs it on a network of its own.
 
 use skillchain_api::planner;
 use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline};
-use skillchain_live::{submit_settled, LiveNetwork};
+use skillchain_live::{repo_dir, submit_settled, LiveNetwork};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
@@ -31,7 +34,7 @@ fn channel_orgs(net: &LiveNetwork) -> String {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "fleet2 stays on the channel: tests/run runs this on a network of its own"]
+#[ignore = "changes the endorsement policy twice: tests/run runs this on a network of its own"]
 async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
     let net = LiveNetwork::get();
     assert_eq!(channel_orgs(&net), "FleetMSP OracleMSP UsersMSP");
@@ -206,6 +209,43 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
     );
     assert_eq!(forge["available"], true, "{forge}");
 
+    // A fleet2 node with the fleet's peer certificate (and the fleet's CA) under Fleet2MSP: the
+    // orderer refuses it the channel's blocks, as it would a peer started so.
+    let block = pipeline.dir.path().join("impostor-0.block");
+    let fetch = std::process::Command::new("bash")
+        .arg("-c")
+        // The orderer arguments are several words: unquoted on purpose.
+        .arg(
+            r#". "$1" fleet2 admin 2>/dev/null || exit 2; export CORE_PEER_MSPCONFIGPATH="$2"
+               exec peer channel fetch 0 "$3" -c skillchain $SKILLCHAIN_ORDERER_ARGS"#,
+        )
+        .arg("fetch")
+        .arg(repo_dir().join("fabric-network/env.sh"))
+        .arg(net.dir.join("crypto/fleet/nodes/peer0.fleet/msp"))
+        .arg(&block)
+        .env("SKILLCHAIN_NETWORK_DIR", &net.dir)
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&fetch.stderr);
+    assert_eq!(fetch.status.code(), Some(1), "{said}");
+    assert!(
+        said.contains("can't read the block: &{FORBIDDEN}"),
+        "{said}"
+    );
+    assert!(!block.exists());
+
+    // fleet2 leaves: its admin takes its robots out of service first, the channel's admins
+    // (3 of the 4 now) remove it, and intents keep completing on the fleet's robots.
+    for robot in FLEET2_ROBOTS {
+        submit_settled(
+            &fleet2_admin,
+            "planner",
+            planner::SET_ROBOT_AVAILABILITY,
+            &[robot, "false"],
+        )
+        .await
+        .unwrap();
+    }
     for robot in ["atlas-1", "atlas-2"] {
         submit_settled(
             &fleet_admin,
@@ -216,5 +256,21 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
         .await
         .unwrap();
     }
+    let removed = {
+        let dir = net.dir.clone();
+        tokio::task::spawn_blocking(move || {
+            LiveNetwork { dir }.try_network_sh(&["org", "remove", "fleet2"])
+        })
+        .await
+        .unwrap()
+        .unwrap_or_else(|e| panic!("org remove fleet2 failed: {e}"))
+    };
+    assert!(
+        removed.contains("org remove: Fleet2MSP left channel skillchain"),
+        "{removed}"
+    );
+    assert_eq!(channel_orgs(&net), "FleetMSP OracleMSP UsersMSP");
+    let id = submit(&user, &with_atlas[0]).await;
+    finished_job(&user, &id, Duration::from_secs(120), &pipeline.logs()).await;
     pipeline.stop();
 }
