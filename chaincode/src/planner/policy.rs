@@ -79,7 +79,7 @@ impl Scheduler<'_> {
 
     /// Gives step `index` of `job` to robot `robot_id`, with its skill's deadline (the caller
     /// stores the job and, when the robot starts a run here, the robot).
-    fn give_step(&mut self, job: &mut Job, index: usize, robot_id: &str) {
+    fn give_step(&mut self, job: &mut Job, index: usize, robot_id: &str, org: &str) {
         let step = &mut job.steps[index];
         let deadline = self.now.plus_seconds(step.deadline_seconds);
         step.status = StepStatus::Assigned;
@@ -87,6 +87,7 @@ impl Scheduler<'_> {
         step.waiting_since = None;
         step.attempts.push(Attempt {
             robot_id: robot_id.to_string(),
+            org: org.to_string(),
             assigned_at: self.now,
             deadline,
             ended_at: None,
@@ -107,7 +108,7 @@ impl Scheduler<'_> {
 
     /// Gives step `index` of `job` to the free `robot`, which starts a run there.
     fn assign(&mut self, job: &mut Job, index: usize, mut robot: Robot) {
-        self.give_step(job, index, &robot.id);
+        self.give_step(job, index, &robot.id, &robot.org);
         robot.status = RobotStatus::Busy;
         robot.current = Some(StepRef {
             request_id: job.request_id.clone(),
@@ -128,7 +129,11 @@ impl Scheduler<'_> {
         let mut job = self.existing_job(request_id).await?;
         job.current_step = index;
         match sticky {
-            Some(id) => self.give_step(&mut job, index, id),
+            Some(id) => {
+                // The robot of the step before, of the org of that step's attempt.
+                let org = job.steps[index - 1].attempts.last().map(|a| a.org.clone());
+                self.give_step(&mut job, index, id, &org.unwrap_or_default())
+            }
             None => {
                 let robot_type = job.steps[index].robot_type.clone();
                 match self.free_robot(&robot_type, None).await? {

@@ -5,12 +5,12 @@ use super::cache::Scheduler;
 use super::keys::{plan_limit_key, ROBOT_KEY, ROBOT_TYPE};
 use super::MAX_DEADLINE_SECONDS;
 use crate::contract::{check_id, decode, json, Args, Outcome, Refusal};
-use crate::identity::{require, require_either, require_member};
+use crate::identity::{require, require_member, require_owner, require_vendor};
 use crate::ledger::{TxContext, WriteSet};
 use crate::refuse;
 use serde::Deserialize;
 use skillchain_api::events::TASK_ASSIGNED;
-use skillchain_api::identity::{Caller, FLEET_ADMIN, ROBOT};
+use skillchain_api::identity::{Caller, FLEET_ADMIN};
 use skillchain_api::planner::{
     Assignment, CatalogRecord, JobStatus, JobUpdate, Robot, RobotStatus, RobotTypeRecord,
     RobotUpdate, SkillSpec, DEFAULT_DEADLINE_SECONDS,
@@ -144,11 +144,15 @@ fn robot_update(
 pub(super) async fn register_robot(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["robotId", "robotType", "skillsJson"])?;
     let caller = ledger.caller()?;
-    require(&caller, FLEET_ADMIN, "register a robot")?;
+    require_vendor(&caller, &["admin"], "register a robot")?;
     let id = a.text(0, "robotId")?;
     check_id("the robot id", id)?;
     let record = parse_robot_type(a.text(1, "robotType")?, a.text(2, "skillsJson")?)?;
     let mut s = Scheduler::new(ledger)?;
+    let existing = s.robot(id).await?;
+    if let Some(robot) = &existing {
+        require_owner(&caller, &robot.org, id, "re-register it")?;
+    }
 
     let types = all_robot_types(ledger).await?;
     if let Some(other) = types
@@ -161,7 +165,6 @@ pub(super) async fn register_robot(ledger: &dyn TxContext, args: &[Vec<u8>]) -> 
             other.name
         );
     }
-    let existing = s.robot(id).await?;
     let instances = s.robots_of_type(&record.name).await?;
     match s.robot_type(&record.name).await? {
         Some(stored) if stored == record => {}
@@ -191,6 +194,7 @@ pub(super) async fn register_robot(ledger: &dyn TxContext, args: &[Vec<u8>]) -> 
         None => Robot {
             id: id.to_string(),
             robot_type: record.name.clone(),
+            org: caller.msp_id.clone(),
             available: true,
             unavailable_reason: None,
             status: RobotStatus::Idle,
@@ -215,10 +219,13 @@ pub(super) async fn set_robot_availability(
     let caller = ledger.caller()?;
     let id = a.text(0, "robotId")?;
     check_id("the robot id", id)?;
-    if caller.is(ROBOT) {
+    require_vendor(
+        &caller,
+        &["admin", "robot"],
+        "change a robot's availability",
+    )?;
+    if caller.is_vendor("robot") {
         check_robot_identity(&caller, id, "change its availability")?;
-    } else {
-        require_either(&caller, FLEET_ADMIN, ROBOT, "change a robot's availability")?;
     }
     let available = match a.text(1, "available")?.trim() {
         "true" => true,
@@ -227,6 +234,7 @@ pub(super) async fn set_robot_availability(
     };
     let mut s = Scheduler::new(ledger)?;
     let mut robot = s.existing_robot(id).await?;
+    require_owner(&caller, &robot.org, id, "change its availability")?;
     robot.available = available;
     robot.unavailable_reason =
         (!available).then(|| format!("taken out of service by {}", caller.name()));

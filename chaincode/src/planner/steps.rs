@@ -6,12 +6,12 @@ use super::keys::{JOB, JOB_BY_STATUS};
 use super::robots::{all_robot_types, catalog_entry, plan_limit};
 use super::{PlannerContract, MAX_JOB_RESULT_BYTES, MAX_RESULT_BYTES};
 use crate::contract::{check_id, decode, json, not_before, page_size, Args, Outcome, Refusal};
-use crate::identity::{require, require_either, require_member};
+use crate::identity::{require, require_member, require_owner, require_vendor};
 use crate::ledger::TxContext;
 use crate::refuse;
 use serde::Deserialize;
 use skillchain_api::events::{JOB_COMPLETED, JOB_FAILED, TASK_ASSIGNED, TASK_COMPLETED};
-use skillchain_api::identity::{Caller, FLEET_ADMIN, ORACLE, ROBOT};
+use skillchain_api::identity::{Caller, ORACLE};
 use skillchain_api::planner::{
     AttemptOutcome, Job, JobStatus, JobStep, JobUpdate, StepStatus, DEFAULT_DEADLINE_SECONDS,
     MAX_REASON_BYTES,
@@ -129,7 +129,7 @@ async fn assigned_step(
     index_text: &str,
     action: &str,
 ) -> Outcome<(Job, usize)> {
-    require(caller, ROBOT, action)?;
+    require_vendor(caller, &["robot"], action)?;
     let Some(robot_id) = caller.robot() else {
         refuse!("caller {} has no skillchain.robot attribute in its certificate, so it speaks for no robot", caller.name());
     };
@@ -146,6 +146,15 @@ async fn assigned_step(
     if assigned != robot_id {
         refuse!("step {index} ({}) of job {request_id} is assigned to robot {assigned}, not to {robot_id}", step.label());
     }
+    // Another vendor's robot identity may carry the same skillchain.robot name. (The attempt
+    // says whose robot it is: the robot's record is not read, so that its step ends collide
+    // with nothing else.)
+    let org = step
+        .attempts
+        .last()
+        .map(|a| a.org.as_str())
+        .unwrap_or_default();
+    require_owner(caller, org, robot_id, action)?;
     Ok((job, index))
 }
 
@@ -323,7 +332,8 @@ pub(super) async fn fail_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outco
 pub(super) async fn expire_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["requestId", "stepIndex"])?;
     // Expiry takes a robot out of service: the fleet's own decision, never a user's.
-    require_either(&ledger.caller()?, ROBOT, FLEET_ADMIN, "expire a step")?;
+    let caller = ledger.caller()?;
+    require_vendor(&caller, &["robot", "admin"], "expire a step")?;
     let request_id = a.text(0, "requestId")?;
     let mut s = Scheduler::new(ledger)?;
     let (mut job, index) = current_step(&mut s, request_id, a.text(1, "stepIndex")?).await?;
@@ -350,6 +360,7 @@ pub(super) async fn expire_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Out
         );
     }
     let robot_id = attempt.robot_id.clone();
+    require_owner(&caller, &attempt.org, &robot_id, "expire its step")?;
     let what = format!(
         "step {index} ({}) passed its deadline {} on {robot_id}",
         step.label(),
