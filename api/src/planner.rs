@@ -104,6 +104,9 @@ pub struct StepRef {
 pub struct Robot {
     pub id: String,
     pub robot_type: String,
+    /// The vendor org (MSP id) that registered it: only that org's admin and robot identities
+    /// may act for it.
+    pub org: String,
     /// In service: may be given new work.
     pub available: bool,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -196,6 +199,8 @@ pub enum AttemptOutcome {
 #[serde(rename_all = "camelCase")]
 pub struct Attempt {
     pub robot_id: String,
+    /// The robot's vendor org (its [`Robot::org`]): only that org's robot identities may end it.
+    pub org: String,
     pub assigned_at: Timestamp,
     pub deadline: Timestamp,
     #[serde(default, skip_serializing_if = "Option::is_none")]
