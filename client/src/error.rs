@@ -5,7 +5,8 @@
 //! are refusals — except when the gateway's own org endorsed and only another org's peer refused:
 //! the two peers then disagree because one has not committed the latest block yet (a robot that
 //! reports a step the moment its peer announced it meets the other org's peer a block behind),
-//! which is transient; unreachable or overloaded peers and orderers (unavailable, deadline exceeded,
+//! which is transient, and so is a chaincode the peer could not run (`<Function>: ledger error:
+//! …`: its state or a call of the other chaincode failed, as while a server restarts); unreachable or overloaded peers and orderers (unavailable, deadline exceeded,
 //! resource exhausted, aborted without a chaincode response), an endorsement plan the gateway
 //! cannot fill with the peers it reaches (failed precondition: "no combination of peers can be
 //! derived which satisfy the endorsement policy", while a peer is down or cut off) and
@@ -46,6 +47,24 @@ fn is_chaincode_response(error: &TransactionError) -> bool {
             .any(|d| d.message.contains("chaincode response"))
 }
 
+/// Whether the chaincode's error response is the peer failing it rather than its rules: a
+/// contract answers a failed state access or call of another chaincode (e.g. its server
+/// restarting) as `<Function>: ledger error: …`, and every refusal as `<Function>: <reason>`.
+fn peer_failed_the_chaincode(error: &TransactionError) -> bool {
+    let text = error.to_string();
+    let failed = |message: &str| {
+        message
+            .split_once(": ")
+            .is_some_and(|(_, rest)| rest.starts_with("ledger error: "))
+    };
+    chaincode_message(&text).is_some_and(failed)
+        || error
+            .details
+            .iter()
+            .filter_map(|d| chaincode_message(&d.message))
+            .any(failed)
+}
+
 /// Whether the refusal came after the gateway's first (own org's) endorsement succeeded: Fabric's
 /// gateway says "failed to endorse transaction" when its first endorser refuses, and "failed to
 /// collect enough transaction endorsements" when a later one of the plan does.
@@ -78,6 +97,11 @@ pub fn chaincode_refusal(message: &str) -> String {
 pub fn classify(error: GatewayError) -> SubmitError {
     let text = error.to_string();
     match &error {
+        GatewayError::Endorse(e) if is_chaincode_response(e) && peer_failed_the_chaincode(e) => {
+            SubmitError::Transient(format!(
+                "the peer could not run the chaincode (a chaincode server restarting?): {text}"
+            ))
+        }
         GatewayError::Endorse(e) if is_chaincode_response(e) && !peers_disagree(e) => {
             SubmitError::Refused(text)
         }
@@ -129,6 +153,23 @@ mod tests {
                 message: detail.into(),
             }],
         }))
+    }
+
+    #[test]
+    fn a_chaincode_the_peer_could_not_run_is_transient_and_a_refusal_naming_it_is_not() {
+        // As a live run met it while org add restarted the planner's server.
+        let failed = endorse(
+            Code::Aborted,
+            "chaincode response 500, SubmitPlan: ledger error: peer error: INVOKE_CHAINCODE failed: transaction ID: 7b0f: execute failed: could not launch chaincode planner_357d75eeff0d:3e6e: connection to planner_357d75eeff0d:3e6e failed",
+        );
+        assert!(
+            matches!(classify(failed), SubmitError::Transient(m) if m.contains("INVOKE_CHAINCODE"))
+        );
+        let refused = endorse(
+            Code::Aborted,
+            "chaincode response 500, SubmitIntent: the intent \"ledger error: x\" is too long",
+        );
+        assert!(matches!(classify(refused), SubmitError::Refused(_)));
     }
 
     #[test]
