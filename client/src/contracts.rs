@@ -25,6 +25,50 @@ const PAGE_SIZE: usize = 100;
 /// PENDING or RUNNING at once).
 const MAX_PAGES: usize = 1000;
 
+/// The two SkillChain chaincodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Chaincode {
+    Oracle,
+    Planner,
+}
+
+impl Chaincode {
+    pub const BOTH: [Chaincode; 2] = [Chaincode::Oracle, Chaincode::Planner];
+
+    /// Short name, for file names and logs.
+    pub fn label(self) -> &'static str {
+        match self {
+            Chaincode::Oracle => "oracle",
+            Chaincode::Planner => "planner",
+        }
+    }
+}
+
+/// The names the two chaincodes are deployed under.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Chaincodes {
+    pub oracle: String,
+    pub planner: String,
+}
+
+impl Chaincodes {
+    pub fn name(&self, chaincode: Chaincode) -> &str {
+        match chaincode {
+            Chaincode::Oracle => &self.oracle,
+            Chaincode::Planner => &self.planner,
+        }
+    }
+}
+
+impl Default for Chaincodes {
+    fn default() -> Self {
+        Chaincodes {
+            oracle: "oracle".into(),
+            planner: "planner".into(),
+        }
+    }
+}
+
 /// `bytes`, which `function` answered, as `T`.
 pub fn decode<T: DeserializeOwned>(function: &str, bytes: &[u8]) -> Result<T, LedgerError> {
     serde_json::from_slice(bytes)

@@ -6,45 +6,10 @@
 
 use crate::follow::Position;
 use async_trait::async_trait;
+pub use skillchain_client::contracts::{Chaincode, Chaincodes};
 use skillchain_client::{Channel, Follower, SubmitError};
 pub use skillchain_client::{Checkpoint, LedgerEvent};
 use std::sync::Arc;
-
-/// The two SkillChain chaincodes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Chaincode {
-    Oracle,
-    Planner,
-}
-
-impl Chaincode {
-    pub const BOTH: [Chaincode; 2] = [Chaincode::Oracle, Chaincode::Planner];
-}
-
-/// The names the two chaincodes are deployed under.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Chaincodes {
-    pub oracle: String,
-    pub planner: String,
-}
-
-impl Chaincodes {
-    pub fn name(&self, chaincode: Chaincode) -> &str {
-        match chaincode {
-            Chaincode::Oracle => &self.oracle,
-            Chaincode::Planner => &self.planner,
-        }
-    }
-}
-
-impl Default for Chaincodes {
-    fn default() -> Self {
-        Chaincodes {
-            oracle: "oracle".into(),
-            planner: "planner".into(),
-        }
-    }
-}
 
 /// Why a call gave no answer.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

@@ -9,29 +9,11 @@ use async_trait::async_trait;
 use skillchain_api::events::EventFields;
 use skillchain_api::planner::{Job, JobStatus, Robot};
 use skillchain_api::time::Timestamp;
+pub use skillchain_client::contracts::Chaincode;
 use skillchain_client::contracts::PlannerApi;
 use skillchain_client::{Channel, Follower};
 pub use skillchain_client::{Checkpoint, LedgerError, LedgerEvent, SubmitError};
 use std::sync::Arc;
-
-/// The two chaincodes whose events may assign a step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Chaincode {
-    Oracle,
-    Planner,
-}
-
-impl Chaincode {
-    pub const BOTH: [Chaincode; 2] = [Chaincode::Oracle, Chaincode::Planner];
-
-    /// Short name, for file names and logs.
-    pub fn label(self) -> &'static str {
-        match self {
-            Chaincode::Oracle => "oracle",
-            Chaincode::Planner => "planner",
-        }
-    }
-}
 
 #[async_trait]
 pub trait RobotLedger: Send + Sync {
