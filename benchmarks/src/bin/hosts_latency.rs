@@ -16,12 +16,12 @@
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use skillchain_api::time::Timestamp;
+use skillchain_client::Follower;
 use skillchain_live::pipeline::{finished_job, submit, tasks, Pipeline};
 use skillchain_live::LiveNetwork;
 use skillchain_report::{line_chart_row, Axes, Series};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use tokio_stream::StreamExt;
 
 #[derive(Parser)]
 struct Args {
@@ -172,7 +172,7 @@ async fn main() -> Result<()> {
     let mut next = 0;
     for &latency in &args.latencies {
         net.network_sh(&["link", "all", "latency", &latency.to_string()]);
-        let mut events = user.events("oracle", None).await?;
+        let mut events = Follower::open(&user, [("oracle", None)]).await?;
         let (mut planned, mut gaps) = (Vec::new(), Vec::new());
         for _ in 0..args.intents {
             let (intent, _) = &work[next % work.len()];
@@ -181,7 +181,7 @@ async fn main() -> Result<()> {
             let committed = Instant::now();
             let deadline = tokio::time::Instant::now() + Duration::from_secs(120);
             loop {
-                let event = tokio::time::timeout_at(deadline, events.next())
+                let (_, event) = tokio::time::timeout_at(deadline, events.next())
                     .await
                     .context("no PlanCommitted within 120 s")?
                     .context("the event stream ended")?;

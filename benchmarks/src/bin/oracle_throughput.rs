@@ -15,6 +15,7 @@
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use skillchain_api::events;
+use skillchain_client::Follower;
 use skillchain_client::{FabricClient, LedgerEvent};
 use skillchain_live::pipeline::{tasks, Pipeline, PROVIDERS};
 use skillchain_live::{tasks_path, LiveNetwork, CHANNEL};
@@ -28,7 +29,6 @@ use std::collections::HashSet;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use tokio_stream::StreamExt;
 
 #[derive(Parser)]
 struct Args {
@@ -129,14 +129,14 @@ impl Running {
 
 /// Waits until a `PlanCommitted` for each of `ids` was heard; when each was heard.
 async fn heard_plans(
-    events: &mut skillchain_client::EventStream,
+    events: &mut Follower<'_>,
     ids: &HashSet<String>,
     limit: Duration,
 ) -> Result<Vec<(String, Instant)>> {
     let mut heard = Vec::new();
     let deadline = tokio::time::Instant::now() + limit;
     while heard.len() < ids.len() {
-        let event: LedgerEvent = tokio::time::timeout_at(deadline, events.next())
+        let (_, event): (usize, LedgerEvent) = tokio::time::timeout_at(deadline, events.next())
             .await
             .context("not every intent was planned in time")?
             .context("the event stream ended")?;
@@ -168,7 +168,7 @@ async fn submit(user: &FabricClient, intent: &str) -> Result<String> {
 async fn throughput(net: &LiveNetwork, rounds: usize, count: usize) -> Result<f64> {
     let running = Running::start(net, 2000, rounds, "oracle1").await?;
     let user = net.client("users", "user1").await;
-    let mut events = user.events("oracle", None).await?;
+    let mut events = Follower::open(&user, [("oracle", None)]).await?;
     let work = tasks(30);
     let started = Instant::now();
     let mut submitting = tokio::task::JoinSet::new();
@@ -203,7 +203,7 @@ fn ms((p50, p95): (f64, f64)) -> String {
 async fn latency(net: &LiveNetwork, count: usize, label: &str) -> Result<String> {
     let running = Running::start(net, 0, 1, "oracle1").await?;
     let user = net.client("users", "user1").await;
-    let mut events = user.events("oracle", None).await?;
+    let mut events = Follower::open(&user, [("oracle", None)]).await?;
     let work = tasks(30);
     let mut end_to_end = Vec::new();
     for i in 0..count {
@@ -248,7 +248,7 @@ async fn mode_row(net: &LiveNetwork, oracles: &[&str], count: usize, mode: &str)
         running.push(Running::start(net, 0, 1, oracle).await?);
     }
     let user = net.client("users", "user1").await;
-    let mut events = user.events("oracle", None).await?;
+    let mut events = Follower::open(&user, [("oracle", None)]).await?;
     let work = tasks(30);
     let (mut end_to_end, mut transactions) = (Vec::new(), 0);
     for i in 0..count {
@@ -256,7 +256,7 @@ async fn mode_row(net: &LiveNetwork, oracles: &[&str], count: usize, mode: &str)
         let committed = Instant::now();
         let deadline = tokio::time::Instant::now() + Duration::from_secs(60);
         loop {
-            let event = tokio::time::timeout_at(deadline, events.next())
+            let (_, event) = tokio::time::timeout_at(deadline, events.next())
                 .await
                 .context("the intent was not planned in time")?
                 .context("the event stream ended")?;

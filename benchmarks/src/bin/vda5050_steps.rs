@@ -19,14 +19,13 @@ use anyhow::{bail, Context, Result};
 use clap::Parser;
 use serde_json::Value;
 use skillchain_api::events;
-use skillchain_client::FabricClient;
+use skillchain_client::{FabricClient, Follower};
 use skillchain_live::pipeline::{finished_job, submit, tasks, Pipeline, Setup};
 use skillchain_live::vda5050::{percentile, Fleet};
 use skillchain_live::LiveNetwork;
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, SystemTime};
-use tokio_stream::StreamExt;
 
 #[derive(Parser)]
 struct Args {
@@ -56,45 +55,55 @@ struct Heard {
     completed: BTreeMap<String, BTreeMap<usize, u64>>,
 }
 
-/// Records the oracle's and the planner's events as they are heard, until dropped.
+/// Records the oracle's and the planner's events as they are heard, until aborted.
 async fn listen(
     user: &FabricClient,
     heard: Arc<Mutex<Heard>>,
 ) -> Result<Vec<tokio::task::JoinHandle<()>>> {
-    let mut tasks = Vec::new();
-    for chaincode in ["oracle", "planner"] {
-        let mut events = user.events(chaincode, None).await?;
-        let heard = heard.clone();
-        tasks.push(tokio::spawn(async move {
-            while let Some(event) = events.next().await {
-                let at = now_ms();
-                let Ok(payload) = serde_json::from_slice::<Value>(&event.payload) else {
-                    continue;
-                };
-                let mut heard = heard.lock().expect("not poisoned");
-                match event.name.as_str() {
-                    events::PLAN_COMMITTED => {
-                        if let Some(id) = payload["requestId"].as_str() {
-                            heard.planned.insert(id.to_string(), at);
-                        }
-                    }
-                    events::TASK_COMPLETED | events::JOB_COMPLETED => {
-                        if let (Some(id), Some(step)) =
-                            (payload["requestId"].as_str(), payload["stepIndex"].as_u64())
-                        {
-                            heard
-                                .completed
-                                .entry(id.to_string())
-                                .or_default()
-                                .insert(step as usize, at);
-                        }
-                    }
-                    _ => {}
-                }
+    let user = user.clone();
+    let (opened, listening) = tokio::sync::oneshot::channel();
+    let task = tokio::spawn(async move {
+        let follower = Follower::open(&user, [("oracle", None), ("planner", None)]).await;
+        let mut events = match follower {
+            Ok(events) => {
+                let _ = opened.send(Ok(()));
+                events
             }
-        }));
-    }
-    Ok(tasks)
+            Err(e) => {
+                let _ = opened.send(Err(e));
+                return;
+            }
+        };
+        while let Some((_, event)) = events.next().await {
+            let at = now_ms();
+            let Ok(payload) = serde_json::from_slice::<Value>(&event.payload) else {
+                continue;
+            };
+            let mut heard = heard.lock().expect("not poisoned");
+            match event.name.as_str() {
+                events::PLAN_COMMITTED => {
+                    if let Some(id) = payload["requestId"].as_str() {
+                        heard.planned.insert(id.to_string(), at);
+                    }
+                }
+                events::TASK_COMPLETED | events::JOB_COMPLETED => {
+                    if let (Some(id), Some(step)) =
+                        (payload["requestId"].as_str(), payload["stepIndex"].as_u64())
+                    {
+                        heard
+                            .completed
+                            .entry(id.to_string())
+                            .or_default()
+                            .insert(step as usize, at);
+                    }
+                }
+                _ => {}
+            }
+        }
+    });
+    // Nothing committed after this returns goes unheard.
+    listening.await.context("the listener stopped")??;
+    Ok(vec![task])
 }
 
 /// What one executor's run measured.
