@@ -121,6 +121,46 @@ impl PlannerContract {
     }
 }
 
+/// A robot's report of its step (`CompleteTask`, `FailTask`): the step, checked to be the
+/// caller's, and the report's third argument.
+struct StepReport<'a> {
+    scheduler: Scheduler<'a>,
+    request_id: &'a str,
+    robot_id: String,
+    job: Job,
+    index: usize,
+    detail: &'a str,
+}
+
+/// Reads a report `(requestId, stepIndex, detail)` of the step the caller holds ([`assigned_step`]).
+async fn step_report<'a>(
+    ledger: &'a dyn TxContext,
+    args: &'a [Vec<u8>],
+    detail: &str,
+    action: &str,
+) -> Outcome<StepReport<'a>> {
+    let a = Args::expect(args, &["requestId", "stepIndex", detail])?;
+    let caller = ledger.caller()?;
+    let request_id = a.text(0, "requestId")?;
+    let mut scheduler = Scheduler::new(ledger)?;
+    let (job, index) = assigned_step(
+        &mut scheduler,
+        &caller,
+        request_id,
+        a.text(1, "stepIndex")?,
+        action,
+    )
+    .await?;
+    Ok(StepReport {
+        detail: a.text(2, detail)?,
+        robot_id: caller.robot().unwrap_or_default().to_string(),
+        scheduler,
+        request_id,
+        job,
+        index,
+    })
+}
+
 /// Checks that the caller is the robot assigned to the current step `index` of a running job.
 async fn assigned_step(
     s: &mut Scheduler<'_>,
@@ -210,19 +250,14 @@ fn end_attempt(
 }
 
 pub(super) async fn complete_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
-    let a = Args::expect(args, &["requestId", "stepIndex", "resultJson"])?;
-    let caller = ledger.caller()?;
-    let request_id = a.text(0, "requestId")?;
-    let mut s = Scheduler::new(ledger)?;
-    let (mut job, index) = assigned_step(
-        &mut s,
-        &caller,
+    let StepReport {
+        scheduler: mut s,
         request_id,
-        a.text(1, "stepIndex")?,
-        "complete a task",
-    )
-    .await?;
-    let result_text = a.text(2, "resultJson")?;
+        robot_id,
+        mut job,
+        index,
+        detail: result_text,
+    } = step_report(ledger, args, "resultJson", "complete a task").await?;
     if result_text.len() > MAX_RESULT_BYTES {
         refuse!(
             "resultJson is {} bytes; at most {MAX_RESULT_BYTES} are accepted",
@@ -235,7 +270,6 @@ pub(super) async fn complete_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> O
         serde_json::from_str(result_text)
             .map_err(|e| Refusal(format!("resultJson is not JSON: {e}")))?
     };
-    let robot_id = caller.robot().unwrap_or_default().to_string();
     let now = s.now;
     let step = &mut job.steps[index];
     step.status = StepStatus::Completed;
@@ -290,19 +324,15 @@ pub(super) async fn complete_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> O
 }
 
 pub(super) async fn fail_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
-    let a = Args::expect(args, &["requestId", "stepIndex", "reason"])?;
-    let caller = ledger.caller()?;
-    let request_id = a.text(0, "requestId")?;
-    let mut s = Scheduler::new(ledger)?;
-    let (mut job, index) = assigned_step(
-        &mut s,
-        &caller,
+    let StepReport {
+        scheduler: mut s,
         request_id,
-        a.text(1, "stepIndex")?,
-        "fail a task",
-    )
-    .await?;
-    let reason = a.text(2, "reason")?.trim();
+        robot_id,
+        mut job,
+        index,
+        detail,
+    } = step_report(ledger, args, "reason", "fail a task").await?;
+    let reason = detail.trim();
     if reason.is_empty() {
         refuse!("the reason is empty; say why the step failed");
     }
@@ -312,7 +342,6 @@ pub(super) async fn fail_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outco
             reason.len()
         );
     }
-    let robot_id = caller.robot().unwrap_or_default().to_string();
     end_attempt(
         &mut job.steps[index],
         s.now,
