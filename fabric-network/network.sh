@@ -20,6 +20,8 @@
 #                                                      the links into a host (--links toxiproxy)
 #   network.sh down                                    stop what up started, remove its state
 #   network.sh status                                  what runs, what is committed
+#   network.sh leader                                  the orderer leading consensus now, and
+#                                                      its host ("NODE HOST"; nothing mid-election)
 #   network.sh deploy                                  (re)deploy changed chaincode servers
 #                                                      ($SKILLCHAIN_CHAINCODE_DIR: servers built elsewhere)
 #   network.sh org add|remove fleet2 [--signers ORG,...]
@@ -466,6 +468,7 @@ case "${1:-}" in
   up) shift; cmd_up "$@" ;;
   down) cmd_down ;;
   status) cmd_status ;;
+  leader) consensus_leader ;;
   deploy) cmd_deploy ;;
   enroll) shift; cmd_enroll "$@" ;;
   logs) shift; cmd_logs "$@" ;;
@@ -475,5 +478,5 @@ case "${1:-}" in
   exec) shift; cmd_exec "$@" ;;
   link) shift; cmd_link "$@" ;;
   org) shift; cmd_org "$@" ;;
-  *) sed -n '2,40p' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
+  *) sed -n '2,/^# The Rust programs/{/^# The Rust/!p}' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
 esac

@@ -245,3 +245,17 @@ wait_for_discovery() {
     [ "$ok" = 1 ] || node_failed "$p" "does not see every peer${*:+ with chaincodes $*} through discovery after 60 s (it sees: $(grep -o '"Endpoint":"[^"]*"\|"Chaincodes":\[[^]]*\]' <<<"$seen" | tr '\n' ' '))"
   done
 }
+
+# The orderer leading consensus on the channel, with its host ("NODE HOST"), as the orderers say
+# on their operations listeners (the is_leader metric, over mutual TLS as the orderer org's admin);
+# nothing while none answers that it leads (an election, a view change, the leader cut off).
+consensus_leader() {
+  local o metric tls; tls=$(user_dir orderer admin)/tls
+  case "$(consensus)" in bft) metric=consensus_BFT_is_leader ;; *) metric=consensus_etcdraft_is_leader ;; esac
+  for o in $(nodes_of orderer); do
+    curl -sS --max-time 3 --cacert "$(org_ca_cert orderer)" --cert "$tls/server.crt" --key "$tls/server.key" \
+      "https://${HOST[$o]}:${OPS[$o]}/metrics" 2>/dev/null | grep -qx "$metric{channel=\"$CHANNEL\"} 1" &&
+      { echo "$o ${HOST[$o]}"; return 0; }
+  done
+  return 0
+}

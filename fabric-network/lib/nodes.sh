@@ -79,6 +79,8 @@ export ORDERER_OPERATIONS_TLS_CERTIFICATE="$d/tls/server.crt"
 export ORDERER_OPERATIONS_TLS_PRIVATEKEY="$d/tls/server.key"
 export ORDERER_OPERATIONS_TLS_CLIENTAUTHREQUIRED=true
 export ORDERER_OPERATIONS_TLS_CLIENTROOTCAS="[$d/tls/ca.crt]"
+# Metrics on that listener (network.sh leader reads consensus's is_leader there).
+export ORDERER_METRICS_PROVIDER=prometheus
 export ORDERER_ADMIN_LISTENADDRESS=${HOST[$o]}:${ADMIN[$o]}
 # The channel participation API (osnadmin) over mutual TLS: only the orderer org's admin.
 export ORDERER_ADMIN_TLS_ENABLED=true

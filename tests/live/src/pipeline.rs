@@ -112,6 +112,43 @@ pub async fn finished_job(client: &FabricClient, id: &str, limit: Duration, logs
     }
 }
 
+/// Each request of `ids` (submitted for `work`'s intents, in order) planned once with its ground
+/// truth and executed to the end, each step done at its first attempt: nothing lost or doubled.
+pub async fn executed_once(client: &FabricClient, ids: &[String], work: &[(String, String)], logs: &str) {
+    for (id, (intent, truth)) in ids.iter().zip(work) {
+        let job = finished_job(client, id, Duration::from_secs(240), logs).await;
+        let request = json(
+            &client
+                .evaluate("oracle", skillchain_api::oracle::GET_REQUEST, &[id])
+                .await
+                .unwrap(),
+        );
+        assert_eq!(request["plan"], truth.as_str(), "{intent}");
+        let (statuses, history) = history_statuses(client, id).await;
+        assert_eq!(statuses, ["PENDING", "PLANNED"], "{intent}: {history}");
+        for step in job["steps"].as_array().unwrap() {
+            assert_eq!(step["status"], "COMPLETED", "{job}");
+            assert_eq!(step["attempts"].as_array().unwrap().len(), 1, "{job}");
+        }
+    }
+}
+
+/// Waits (30 s at most) until the peers `a` and `b` are gateways to report the same height.
+pub async fn same_height(a: &FabricClient, b: &FabricClient) -> u64 {
+    let started = Instant::now();
+    loop {
+        let (x, y) = (a.chain_height().await.unwrap(), b.chain_height().await.unwrap());
+        if x == y {
+            return x;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "the peers' heights differ: {x} and {y}"
+        );
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    }
+}
+
 /// What a test changes of the default pipeline.
 #[derive(Default)]
 pub struct Setup {

@@ -1,14 +1,16 @@
 //! Every org's programs where the network puts them, and the pipeline across them: on hosts
 //! (`network.sh up --hosts`, which tests/run runs this on) the oracle daemon runs in the oracle
 //! org's host's network namespace and each robot DApp in the fleet's, reaching the peers by host
-//! name over the hosts' bridge; on loopback all of them run here. Three SkillChain-RTD intents
-//! are planned with their ground truth and executed to the end.
+//! name over the hosts' bridge; on loopback all of them run here. The 30 SkillChain-RTD intents
+//! are planned with their ground truth and executed to the end, each once, each step once.
 
-use skillchain_api::oracle;
-use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline};
+use skillchain_live::pipeline::{executed_once, submit, tasks, Pipeline};
 use skillchain_live::LiveNetwork;
 use std::os::unix::fs::MetadataExt;
 use std::time::Duration;
+
+/// Every intent of SkillChain-RTD.
+const INTENTS: usize = 30;
 
 /// The network namespace of process `pid`, as the inode of its nsfs file, once it is `want`
 /// (a child started as `ip netns exec HOST PROGRAM` enters HOST first), or after 5 s.
@@ -82,30 +84,11 @@ async fn intents_are_planned_and_executed_with_each_org_on_its_own_host() {
     }
 
     let user = net.client("users", "user1").await;
-    let work = tasks(3);
+    let work = tasks(INTENTS);
     let mut ids = Vec::new();
     for (intent, _) in &work {
         ids.push(submit(&user, intent).await);
     }
-    for (id, (intent, truth)) in ids.iter().zip(&work) {
-        let job = finished_job(&user, id, Duration::from_secs(120), &pipeline.logs()).await;
-        let request = json(
-            &user
-                .evaluate("oracle", oracle::GET_REQUEST, &[id])
-                .await
-                .unwrap(),
-        );
-        assert_eq!(
-            request["plan"],
-            truth.as_str(),
-            "{intent}: the committed plan"
-        );
-        let steps = job["steps"].as_array().unwrap();
-        assert_eq!(steps.len(), truth.split(';').count(), "{job}");
-        assert!(
-            steps.iter().all(|s| s["status"] == "COMPLETED"),
-            "{intent}: {job}"
-        );
-    }
+    executed_once(&user, &ids, &work, &pipeline.logs()).await;
     pipeline.stop();
 }

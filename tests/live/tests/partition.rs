@@ -13,7 +13,7 @@
 
 use skillchain_api::{oracle, planner};
 use skillchain_client::{FabricClient, SubmitError};
-use skillchain_live::pipeline::{finished_job, history_statuses, json, submit, tasks, Pipeline};
+use skillchain_live::pipeline::{executed_once, finished_job, same_height, submit, tasks, Pipeline};
 use skillchain_live::{LiveNetwork, CHANNEL};
 use std::time::{Duration, Instant};
 
@@ -60,43 +60,13 @@ async fn a_peer_cut_off_for_a_minute_catches_up_and_nothing_is_lost_or_doubled()
     tokio::time::sleep(CUT.saturating_sub(cut_at.elapsed())).await;
     net.network_sh(&["link", &users_host, "heal"]);
 
-    for (id, (intent, truth)) in ids.iter().zip(&work) {
-        let job = finished_job(&fleet, id, Duration::from_secs(240), &pipeline.logs()).await;
-        let request = json(
-            &fleet
-                .evaluate("oracle", oracle::GET_REQUEST, &[id])
-                .await
-                .unwrap(),
-        );
-        assert_eq!(request["plan"], truth.as_str(), "{intent}");
-        let (statuses, history) = history_statuses(&fleet, id).await;
-        assert_eq!(statuses, ["PENDING", "PLANNED"], "{intent}: {history}");
-        for step in job["steps"].as_array().unwrap() {
-            assert_eq!(step["status"], "COMPLETED", "{job}");
-            assert_eq!(step["attempts"].as_array().unwrap().len(), 1, "{job}");
-        }
-    }
+    executed_once(&fleet, &ids, &work, &pipeline.logs()).await;
     let user = FabricClient::connect(&net.connection("users", "user2"), CHANNEL)
         .await
         .expect("user2 reaches the healed peer");
     let after = submit(&user, &work[0].0).await;
     finished_job(&user, &after, Duration::from_secs(120), &pipeline.logs()).await;
     // Both peers' ledgers: the same height once the last block reached both.
-    let started = Instant::now();
-    loop {
-        let (f, u) = (
-            fleet.chain_height().await.unwrap(),
-            user.chain_height().await.unwrap(),
-        );
-        if f == u {
-            println!("both peers at height {f}");
-            break;
-        }
-        assert!(
-            started.elapsed() < Duration::from_secs(30),
-            "the peers' heights differ: fleet {f}, users {u}"
-        );
-        tokio::time::sleep(Duration::from_millis(200)).await;
-    }
+    println!("both peers at height {}", same_height(&fleet, &user).await);
     pipeline.stop();
 }
