@@ -16,12 +16,34 @@
 #                                                      network namespace, lib/hosts.sh; root;
 #                                                      --links toxiproxy: every link into a host
 #                                                      through Toxiproxy, lib/links.sh)
+#                                                      = for each founding org `org init`, `host up`
+#                                                      for each host, `channel create`, `channel join`
+#                                                      for each peer org, then the chaincodes, the
+#                                                      fleet and the oracle mode
+# The same steps one at a time, each as the admin of one org on its own host would take it
+# (docs/deploy.md; on one machine all share the state folder, and what travels between orgs is
+# $SKILLCHAIN_NETWORK_DIR/exchange/<org>/):
+#   network.sh org init ORG [--bft]                    ORG's own step (orderer, fleet, users, oracle):
+#                                                      its CA started, its MSP, its nodes' and identities'
+#                                                      material in crypto/ORG (keys stay there); its
+#                                                      hand-over (MSP folder, admin certificate,
+#                                                      definition with anchor peers; the orderer org's
+#                                                      consenter certificates) in exchange/ORG
+#                                                      (--bft: the orderer org's four SmartBFT orderers)
+#   network.sh host up|down HOST                       start / stop (by pid) the nodes placed on HOST
+#                                                      (topology.conf's host=; on loopback too)
+#   network.sh channel create [--batch-timeout DURATION]
+#                                                      the orderer org's admin: genesis block from the
+#                                                      exchange folders, every orderer joined (osnadmin)
+#   network.sh channel join ORG                        ORG's admin: block 0 fetched from the orderer,
+#                                                      ORG's peer joined
+#   network.sh deploy                                  (re)deploy changed chaincode servers
+#                                                      ($SKILLCHAIN_CHAINCODE_DIR: servers built elsewhere)
+# and on a running network:
 #   network.sh link HOST|all latency MS [JITTER] | bandwidth KB/S | cut | heal | clear | show
 #                                                      the links into a host (--links toxiproxy)
 #   network.sh down                                    stop what up started, remove its state
 #   network.sh status                                  what runs, what is committed
-#   network.sh deploy                                  (re)deploy changed chaincode servers
-#                                                      ($SKILLCHAIN_CHAINCODE_DIR: servers built elsewhere)
 #   network.sh org add|remove fleet2 [--signers ORG,...]
 #                                                      a second robot vendor (Fleet2MSP) joins the
 #                                                      running channel: its own CA, peer and
@@ -109,16 +131,41 @@ set_oracle_mode() {
 # Nothing of the state folder for anyone but its owner, whatever mode a tool gave a file.
 make_private() { chmod -R go-rwx "$NET"; }
 
-stop_all() {
-  local n nodes
-  nodes=$(all_nodes | tac)
-  for n in $nodes; do
-    if running_pid "$n" >/dev/null; then
-      local t=$SECONDS
-      stop_node "$n"
-      echo "  stopped $n ($((SECONDS - t)) s)"
-    fi
+# Stops nodes $@ that run (by pid), in the order given.
+stop_nodes() {
+  local n t
+  for n in "$@"; do
+    running_pid "$n" >/dev/null || continue
+    t=$SECONDS
+    stop_node "$n"
+    echo "  stopped $n ($((SECONDS - t)) s)"
   done
+}
+# shellcheck disable=SC2046  # one node a word
+stop_all() { stop_nodes $(all_nodes | tac); }
+
+# Starts the nodes of this network placed on machine $1 (topology's host=) that do not run, their
+# orgs initialised (org init): its CA, orderers and peers (their launchers written from their
+# org's material), chaincode servers once deployed.
+host_up() {
+  local h=$1 n
+  write_fabric_config
+  for n in $(nodes_on "$h"); do
+    if running_pid "$n" >/dev/null; then echo "  $n: runs already"; continue; fi
+    case "${KIND[$n]}" in
+      orderer|peer) write_launcher "$n" ;;
+      chaincode) [ -f "${STATE[$n]}/run.sh" ] || { echo "  $n: not deployed yet (network.sh deploy starts it)"; continue; } ;;
+    esac
+    start_node "$n" "$(node_listen "$n")"
+    echo "  $n: started (pid $(running_pid "$n"))"
+  done
+}
+
+# shellcheck disable=SC2046
+host_down() { stop_nodes $(nodes_on "$1" | tac); }
+
+check_batch_timeout() {
+  [[ "$1" =~ ^[0-9]+(ms|s)$ ]] || fail "--batch-timeout '$1': give milliseconds or seconds, e.g. 100ms or 2s"
 }
 
 cmd_up() {
@@ -136,7 +183,7 @@ cmd_up() {
     shift
   done
   [ "$links" = direct ] || [ "$hosts" = 1 ] || fail "--links toxiproxy routes the links between hosts: it needs --hosts"
-  [[ "$batch_timeout" =~ ^[0-9]+(ms|s)$ ]] || fail "--batch-timeout '$batch_timeout': give milliseconds or seconds, e.g. 100ms or 2s"
+  check_batch_timeout "$batch_timeout"
   [[ "$request_timeout" =~ ^[1-9][0-9]{0,5}$ ]] || fail "--request-timeout '$request_timeout': give whole seconds, 1 to 604800"
   require_binaries
   local n
@@ -178,11 +225,25 @@ cmd_up() {
     done
   done
   trap 'echo "network.sh: up failed; stopping what it started (state kept in $NET for inspection; network.sh down removes it)" >&2; stop_all >&2' EXIT
-  phase "Fabric CAs and identities (TLS on; attributes from identities.conf)"
-  make_crypto
+  # The steps an org's admins take on their own machines (docs/deploy.md), one after the other.
+  local org h
+  for org in "${FOUNDERS[@]}"; do
+    phase "org init $org: $(ca_of "$org"), identities (identities.conf) in crypto/$org; its hand-over in exchange/$org"
+    org_init "$org"
+  done
   make_private
-  phase "orderers ($mode, BatchTimeout $batch_timeout), peers, channel $CHANNEL"
-  make_channel "$batch_timeout"
+  # shellcheck disable=SC2046  # one node a word
+  for h in $(hosts_of $(all_nodes)); do
+    phase "host up $h"
+    host_up "$h"
+  done
+  phase "channel create: $CHANNEL from the exchange folders, $(nodes_of orderer | wc -l) orderer(s) ($mode, BatchTimeout $batch_timeout) joined"
+  channel_create "$batch_timeout"
+  for org in $(peer_orgs); do
+    phase "channel join $org: block 0 from the orderer, $(org_nodes_of peer "$org" | tr '\n' ' ')joined"
+    channel_join "$org"
+  done
+  make_private
   phase "chaincodes (ccaas, endorsement $(endorsement_policy))"
   deploy_chaincodes
   wait_for_discovery $(nodes_of chaincode)
@@ -258,14 +319,120 @@ cmd_enroll() {
   echo "enrolled $name of ${MSP_OF[$org]} ($type, $attrs): $(user_dir "$org" "$name")/connection.json"
 }
 
+cmd_org() {
+  case "${1:-}" in
+    init) shift; cmd_org_init "$@" ;;
+    add|remove) cmd_org_change "$@" ;;
+    *) fail "usage: network.sh org init ORG [--bft] | org add|remove ORG [--signers ORG,ORG...]" ;;
+  esac
+}
+
+# A founding org's own step, on its own host: `org init ORG [--bft]` (--bft: the orderer org's
+# choice of four SmartBFT orderers, recorded for the steps after it).
+cmd_org_init() {
+  local usage="usage: network.sh org init ORG [--bft]   (ORG: ${FOUNDERS[*]}; --bft: orderer only)"
+  local org=${1:-}
+  case $# in 1|2) ;; *) fail "$usage" ;; esac
+  [ $# -eq 1 ] || [ "$2" = --bft ] || fail "org init: unknown option '$2' ($usage)"
+  [ $# -eq 1 ] || [ "$org" = orderer ] || fail "org init: --bft is the orderer org's choice (network.sh org init orderer --bft)"
+  if joinable_orgs | grep -qx "$org"; then
+    fail "org init: $org joins the running channel: network.sh org add $org (its own step is that command's first)"
+  fi
+  [[ " ${FOUNDERS[*]} " == *" $org "* ]] || fail "org init: unknown org '$org': one of ${FOUNDERS[*]}"
+  [ ! -e "$(org_dir "$org")" ] || fail "org init: $org was initialised already ($(org_dir "$org")); network.sh down to start over"
+  require_binaries
+  mkdir -p "$NET/logs" "$NET/pids"
+  if [ "$org" = orderer ]; then
+    if [ $# -eq 2 ]; then echo bft; else echo raft; fi >"$NET/consensus"
+  fi
+  phase "org init $org: $(ca_of "$org"), identities (identities.conf) in $(org_dir "$org")"
+  org_init "$org"
+  make_private
+  phase "org init $org: its hand-over in $(exchange_dir "$org") (no key)$([ "$org" = orderer ] || echo ": send it to the orderer org's admin")"
+}
+
+# `host up|down HOST`: the nodes of this network on machine HOST, started or stopped (by pid).
+cmd_host() {
+  local usage action=${1:-} h=${2:-} n running=0 stopped=0
+  usage="usage: network.sh host up|down HOST   (HOST: one of $(hosts_list | paste -sd ' '))"
+  case "$action" in up|down) ;; *) fail "$usage" ;; esac
+  [ $# -eq 2 ] || fail "$usage"
+  all_topology_hosts | grep -qx "$h" || fail "host $action: no host '$h' in $TOPOLOGY ($usage)"
+  [ -n "$(nodes_on "$h")" ] || fail "host $action: $h runs none of this network's nodes now (when=bft ones: org init orderer --bft; when=joined ones: network.sh org add ORG)"
+  for n in $(nodes_on "$h"); do
+    if running_pid "$n" >/dev/null; then running=$((running + 1)); else stopped=$((stopped + 1)); fi
+  done
+  if [ "$action" = up ]; then
+    [ "$stopped" -gt 0 ] || fail "host up: everything on $h runs already (network.sh host down $h first)"
+    for n in $(nodes_on "$h"); do
+      [ "${NODE_ORG[$n]}" = - ] || [ -e "$(exchange_dir "${NODE_ORG[$n]}")" ] ||
+        fail "host up $h: ${NODE_ORG[$n]} of $n is not initialised (network.sh org init ${NODE_ORG[$n]} first)"
+    done
+    require_binaries
+    phase "host up $h"
+    host_up "$h"
+  else
+    [ "$running" -gt 0 ] || fail "host down: nothing on $h runs (network.sh host up $h)"
+    phase "host down $h"
+    host_down "$h"
+  fi
+}
+
+# `channel create [--batch-timeout DURATION]` (the orderer org's admin) and `channel join ORG`
+# (a founding peer org's admin).
+cmd_channel() {
+  local usage="usage: network.sh channel create [--batch-timeout DURATION] | channel join ORG"
+  case "${1:-}" in
+    create) shift; cmd_channel_create "$@" ;;
+    join) [ $# -eq 2 ] || fail "$usage"; cmd_channel_join "$2" ;;
+    *) fail "$usage" ;;
+  esac
+}
+
+cmd_channel_create() {
+  local batch_timeout=100ms org o
+  case "$#:${1:-}" in
+    0:) ;;
+    2:--batch-timeout) batch_timeout=$2 ;;
+    *) fail "usage: network.sh channel create [--batch-timeout DURATION]" ;;
+  esac
+  check_batch_timeout "$batch_timeout"
+  [ ! -f "$(genesis_block)" ] || fail "channel create: $CHANNEL exists already (its genesis block: $(genesis_block)); network.sh down to start over"
+  for org in "${FOUNDERS[@]}"; do
+    [ -f "$(exchange_dir "$org")/${MSP_OF[$org]}.json" ] ||
+      fail "channel create: no hand-over of $org in $(exchange_dir "$org") (network.sh org init $org on its host, then copy its exchange folder here)"
+  done
+  for o in $(nodes_of orderer); do
+    running_pid "$o" >/dev/null || fail "channel create: $o does not run (network.sh host up $(node_host "$o"))"
+  done
+  require_binaries
+  phase "channel create: $CHANNEL from the exchange folders, $(nodes_of orderer | wc -l) orderer(s) ($(consensus), BatchTimeout $batch_timeout) joined"
+  channel_create "$batch_timeout"
+  make_private
+}
+
+cmd_channel_join() {
+  local org=$1 p height
+  if joinable_orgs | grep -qx "$org"; then fail "channel join: $org joins the running channel with network.sh org add $org"; fi
+  peer_orgs | grep -qx "$org" || fail "channel join: '$org' runs no peer: one of $(peer_orgs | paste -sd ' ')"
+  [ -f "$(genesis_block)" ] || fail "channel join: $CHANNEL is not created yet (network.sh channel create)"
+  for p in $(org_nodes_of peer "$org"); do
+    running_pid "$p" >/dev/null || fail "channel join: $p does not run (network.sh host up $(node_host "$p"))"
+  done
+  height=$(channel_height "$org")
+  [ -z "$height" ] || fail "channel join: the peer of $org is on $CHANNEL already ($height blocks)"
+  phase "channel join $org: block 0 from the orderer, $(org_nodes_of peer "$org" | tr '\n' ' ')joined"
+  channel_join "$org"
+  make_private
+}
+
 # An org joining the running channel, or leaving it: `org add|remove ORG [--signers ORG,...]`.
 # ORG is one whose nodes topology.conf marks when=joined (fleet2). --signers: whose admins sign the
 # config update (default: as many of the channel's application orgs as its Admins policy,
 # MAJORITY, requires; the tests give too few to see the orderer refuse it).
-cmd_org() {
+cmd_org_change() {
   local usage="usage: network.sh org add|remove ORG [--signers ORG,ORG...]"
-  local action=${1:-} org=${2:-} signers="" n joinable=""
-  case "$action" in add|remove) ;; *) fail "$usage" ;; esac
+  local action=${1:-} org=${2:-} signers="" n
   shift 2 || fail "$usage"
   while [ $# -gt 0 ]; do
     case "$1" in
@@ -274,14 +441,12 @@ cmd_org() {
     esac
     shift
   done
-  for n in "${NODES[@]}"; do [ "${WHEN[$n]:-}" = joined ] && joinable+=" ${NODE_ORG[$n]}"; done
-  [[ " $joinable " == *" $org "* ]] || fail "org $action: '$org' has no when=joined nodes in $TOPOLOGY (orgs that may join: ${joinable# })"
+  joinable_orgs | grep -qx "$org" || fail "org $action: '$org' has no when=joined nodes in $TOPOLOGY (orgs that may join: $(joinable_orgs | tr '\n' ' '))"
   for n in $signers; do
     [ -n "${MSP_OF[$n]:-}" ] && [ "$n" != orderer ] && [ "$n" != "$org" ] || fail "--signers: '$n' is not an application org of the channel"
   done
   require_binaries
   running_pid "$(gateway_peer_of fleet)" >/dev/null || fail "the network is not up (network.sh up)"
-  ! on_hosts || fail "org $action: not on hosts yet (the network runs with --hosts; use one on loopback)"
   "org_$action" "$org" "$signers"
 }
 
@@ -301,14 +466,14 @@ config_signers() {
 # channel's admins written to the exchange folder), then the channel's admins' config update, its
 # peer joined, the chaincodes approved by it and committed again with a policy that includes it.
 org_add() {
-  local org=$1 signers=$2 msp=${MSP_OF[$1]} ex=$NET/exchange/$1 dir p
+  local org=$1 signers=$2 msp=${MSP_OF[$1]} ex dir p h
   ! org_joined "$org" || fail "org add: $org has joined already (network.sh org remove $org first)"
-  dir=$NET/config-updates/add-$org
+  dir=$NET/config-updates/add-$org; ex=$(exchange_dir "$org")
   trap 'echo "network.sh: org add '"$org"' failed before the channel changed; removing what it made of '"$org"'" >&2; org_forget '"$org"' >&2' EXIT
   mkdir -p "$NET/orgs"; : >"$NET/orgs/$org"
-  phase "$org's own step: its CA, peer and identities in $(org_dir "$org"); what it hands over in $ex"
-  org_crypto "$org"
-  write_org_definition "$org" "$ex"
+  write_org_hosts
+  phase "$org's own step (org init): its CA, peer and identities in $(org_dir "$org"); what it hands over in $ex"
+  org_init "$org"
   make_private
   config_fetch fleet "$dir"
   signers=$(config_signers "$dir" "$signers")
@@ -318,17 +483,12 @@ org_add() {
   # shellcheck disable=SC2086  # one org a word
   config_update "$dir" $signers
   trap 'echo "network.sh: org add '"$org"' failed after '"$msp"' joined the channel; network.sh org remove '"$org"' or down" >&2' EXIT
-  phase "$org's peer joins from block 0, fetched from the orderer by $org's admin"
-  for p in $(nodes_of peer); do
-    [ "${NODE_ORG[$p]}" = "$org" ] || continue
-    write_launcher "$p"
-    start_node "$p" "${HOST[$p]}:${PORT[$p]}"
-    fetch_genesis "$org" "${STATE[$p]}/$CHANNEL-0.block"
-    join_peer "$p" "${STATE[$p]}/$CHANNEL-0.block"
-    wait_caught_up "$p"
-  done
+  phase "$org's peer joins from block 0, fetched from the orderer by $org's admin (host up, channel join)"
+  # shellcheck disable=SC2046  # one node a word
+  for h in $(hosts_of $(org_nodes_of peer "$org")); do host_up "$h"; done
+  channel_join "$org"
+  for p in $(org_nodes_of peer "$org"); do wait_caught_up "$p"; done
   phase "chaincodes: $org installs and approves; definitions committed again (endorsement $(endorsement_policy))"
-  write_chaincode_clients
   deploy_chaincodes
   make_private
   wait_for_discovery $(nodes_of chaincode)
@@ -350,7 +510,6 @@ org_remove() {
   config_update "$dir" $signers
   org_forget "$org"
   phase "chaincodes: definitions committed again (endorsement $(endorsement_policy))"
-  write_chaincode_clients
   deploy_chaincodes
   wait_for_discovery $(nodes_of chaincode)
   phase "org remove: $msp left channel $CHANNEL; its nodes stopped, its state removed"
@@ -377,45 +536,18 @@ channel_height() {
 
 msp_list() { local o; for o in "$@"; do printf '%s ' "${MSP_OF[$o]}"; done | sed 's/ $//'; }
 
-# Block 0 of the channel, as org $1's admin fetches it from the orderer once its org is a
-# member (the orderer may take a moment to apply the config update).
-fetch_genesis() {
-  local org=$1 out=$2 i
-  for i in $(seq 1 20); do
-    # shellcheck disable=SC2016
-    as_admin "$org" sh -c '"$0" channel fetch 0 "$1" -c "$2" $SKILLCHAIN_ORDERER_ARGS' \
-      "$FABRIC_BIN/peer" "$out" "$CHANNEL" >>"$(log_file "$org-fetch")" 2>&1 && return 0
-    sleep 0.5
-  done
-  tail -n 5 "$(log_file "$org-fetch")" >&2
-  fail "${MSP_OF[$org]}'s admin could not fetch block 0 of $CHANNEL (log: $(log_file "$org-fetch"))"
-}
-
-# What org $1 hands to the channel's admins, as consortium admins would mail it (no key): its MSP
-# folder (CA and TLS CA certificates, NodeOUs), its admin's certificate, and its definition for
-# the Application group with its anchor peer (configtxgen -printOrg).
-write_org_definition() {
-  local org=$1 ex=$2 msp=${MSP_OF[$1]}
-  mkdir -p "$ex"
-  cp -r "$(org_dir "$org")/msp" "$ex/msp"
-  cp "$(user_dir "$org" admin)/msp/signcerts/cert.pem" "$ex/admin-cert.pem"
-  { echo "Organizations:"; org_block "$org"; } | sed "s#MSPDir: .*#MSPDir: $ex/msp#" >"$ex/configtx.yaml"
-  "$FABRIC_BIN/configtxgen" -configPath "$ex" -printOrg "$msp" >"$ex/$msp.json" 2>>"$(log_file configtxgen)" ||
-    { tail -n 5 "$(log_file configtxgen)" >&2; fail "configtxgen could not print $msp's definition (log: $(log_file configtxgen))"; }
-}
-
 # Stops org $1's nodes (by pid) and removes its state: its folder, its nodes', its secrets, what it
 # handed over, its mark as joined.
 org_forget() {
   local org=$1 n
-  for n in $(nodes_of peer | tac) $(nodes_of ca); do
-    [ "${NODE_ORG[$n]}" = "$org" ] || continue
+  for n in $(org_nodes_of peer "$org" | tac) $(org_nodes_of ca "$org"); do
     stop_node "$n"
     rm -rf "${STATE[$n]}"
     rm -f "$NET/secrets/$n".*
   done
-  rm -rf "$(org_dir "$org")" "$NET/exchange/$org" "$NET/secrets/$org".*
+  rm -rf "$(org_dir "$org")" "$(exchange_dir "$org")" "$NET/secrets/$org".*
   rm -f "$NET/orgs/$org"
+  write_org_hosts
 }
 
 known_node() { { [ -n "${1:-}" ] && [ -n "${KIND[$1]:-}" ]; } || fail "unknown node '${1:-}': one of $(all_nodes | tr '\n' ' ')"; }
@@ -430,9 +562,7 @@ cmd_logs() {
 cmd_start() {
   known_node "${1:-}"
   [ -f "${STATE[$1]}/run.sh" ] || fail "$1 was never set up here (network.sh up first)"
-  local listen="${HOST[$1]}:${PORT[$1]}"
-  [ "${KIND[$1]}" = orderer ] && listen="${HOST[$1]}:${ADMIN[$1]}"
-  start_node "$1" "$listen"
+  start_node "$1" "$(node_listen "$1")"
   phase "started $1 (pid $(running_pid "$1"))"
 }
 
@@ -475,5 +605,8 @@ case "${1:-}" in
   exec) shift; cmd_exec "$@" ;;
   link) shift; cmd_link "$@" ;;
   org) shift; cmd_org "$@" ;;
-  *) sed -n '2,40p' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
+  host) shift; cmd_host "$@" ;;
+  channel) shift; cmd_channel "$@" ;;
+  # The usage: the comment at the top of this file.
+  *) awk 'NR > 1 && !/^#/ { exit } NR > 1' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
 esac

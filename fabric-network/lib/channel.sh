@@ -1,11 +1,13 @@
-# The ordering service, the peers and the channel: configtx.yaml written from the topology, the
-# nodes started from their launchers (lib/nodes.sh: environment overrides of the release's
-# sampleconfig/), the channel created through the channel participation API (Fabric 3 has no
-# system channel).
+# The ordering service, the peers and the channel: configtx.yaml written from the topology and
+# the orgs' exchange folders (what each handed over: never another org's own folder), the
+# channel created through the channel participation API (Fabric 3 has no system channel), the
+# peers joined from block 0 as their orgs' admins fetch it from the orderer.
 
 # Node configuration: the release's sampleconfig/ with the two changes a Docker-less peer needs.
+# Written once per state folder (running nodes and the peer CLI read it).
 write_fabric_config() {
   local cfg=$NET/config
+  [ ! -f "$cfg/core.yaml" ] || [ ! -f "$cfg/orderer.yaml" ] || return 0
   mkdir -p "$cfg"
   cp "$FABRIC_HOME/config/orderer.yaml" "$cfg/orderer.yaml"
   # externalBuilders: the chaincode-as-a-service builder built by install.sh, instead of the path
@@ -16,10 +18,11 @@ write_fabric_config() {
   grep -q "path: $FABRIC_HOME/builder" "$cfg/core.yaml" || fail "could not point core.yaml's externalBuilders at $FABRIC_HOME/builder"
 }
 
+# Org $1's entry of configtx.yaml, its MSP folder the one it handed over.
 org_block() {
   local org=$1 msp=${MSP_OF[$1]} p anchors="" ords=""
-  for p in $(nodes_of peer); do
-    [ "${NODE_ORG[$p]}" = "$org" ] && anchors+="
+  for p in $(org_nodes_of peer "$org"); do
+    anchors+="
       - Host: ${HOST[$p]}
         Port: ${PORT[$p]}"
   done
@@ -31,7 +34,7 @@ org_block() {
   - &$org
     Name: $msp
     ID: $msp
-    MSPDir: $(org_dir "$org")/msp
+    MSPDir: $(exchange_dir "$org")/msp
     Policies:
       Readers: {Type: Signature, Rule: "OR('$msp.member')"}
       Writers: {Type: Signature, Rule: "OR('$msp.member')"}
@@ -49,10 +52,10 @@ write_configtx() {
   mode=$(consensus)
   for o in $(nodes_of orderer); do
     i=$((i + 1))
-    local tls; tls=$(node_dir "$o")/tls/server.crt
+    local tls; tls=$(consenter_cert "$o" tls)
     if [ "$mode" = bft ]; then
       consenters+="
-      - {ID: $i, Host: ${HOST[$o]}, Port: ${PORT[$o]}, MSPID: OrdererMSP, Identity: $(node_dir "$o")/msp/signcerts/cert.pem, ClientTLSCert: $tls, ServerTLSCert: $tls}"
+      - {ID: $i, Host: ${HOST[$o]}, Port: ${PORT[$o]}, MSPID: OrdererMSP, Identity: $(consenter_cert "$o" identity), ClientTLSCert: $tls, ServerTLSCert: $tls}"
     else
       consenters+="
         - {Host: ${HOST[$o]}, Port: ${PORT[$o]}, ClientTLSCert: $tls, ServerTLSCert: $tls}"
@@ -60,7 +63,7 @@ write_configtx() {
   done
   {
     echo "Organizations:"
-    for org in orderer fleet users oracle; do org_block "$org"; done
+    for org in "${FOUNDERS[@]}"; do org_block "$org"; done
     cat <<YAML
 Capabilities:
   Channel: &ChannelCapabilities {V3_0: true}
@@ -133,7 +136,7 @@ YAML
 osnadmin_join() {
   local o=$1 a; a=$(user_dir orderer admin)
   local out
-  out=$("$FABRIC_BIN/osnadmin" channel join --channelID "$CHANNEL" --config-block "$NET/channel/$CHANNEL.block" \
+  out=$("$FABRIC_BIN/osnadmin" channel join --channelID "$CHANNEL" --config-block "$(genesis_block)" \
     -o "${HOST[$o]}:${ADMIN[$o]}" --ca-file "$(org_ca_cert orderer)" \
     --client-cert "$a/tls/server.crt" --client-key "$a/tls/server.key" 2>&1) ||
     { echo "$out" >&2; node_failed "$o" "refused to join channel $CHANNEL"; }
@@ -149,24 +152,42 @@ as_admin() {
     . "$FN_DIR/env.sh" "$org" admin >/dev/null 2>&1 && "$@" )
 }
 
-make_channel() {
-  local batch_timeout=$1 o p
+# The orderer org's admin: the genesis block from the exchange folders (BatchTimeout $1), and
+# every orderer (running) joined to it.
+channel_create() {
+  local batch_timeout=$1 o
   write_fabric_config
   write_configtx "$batch_timeout"
   mkdir -p "$NET/channel"
   "$FABRIC_BIN/configtxgen" -configPath "$NET/config" -profile SkillChain -channelID "$CHANNEL" \
-    -outputBlock "$NET/channel/$CHANNEL.block" >>"$(log_file configtxgen)" 2>&1 ||
+    -outputBlock "$(genesis_block)" >>"$(log_file configtxgen)" 2>&1 ||
     { tail -n 5 "$(log_file configtxgen)" >&2; fail "configtxgen could not write the genesis block (log: $(log_file configtxgen))"; }
-  for o in $(nodes_of orderer); do
-    write_launcher "$o"
-    start_node "$o" "${HOST[$o]}:${ADMIN[$o]}"
-  done
   for o in $(nodes_of orderer); do osnadmin_join "$o"; done
-  for p in $(nodes_of peer); do
-    write_launcher "$p"
-    start_node "$p" "${HOST[$p]}:${PORT[$p]}"
+}
+genesis_block() { echo "$NET/channel/$CHANNEL.block"; }
+
+# Org $1's admin joins its peers (running) from block 0, fetched from the orderer.
+channel_join() {
+  local p
+  for p in $(org_nodes_of peer "$1"); do
+    fetch_genesis "$1" "${STATE[$p]}/$CHANNEL-0.block"
+    join_peer "$p" "${STATE[$p]}/$CHANNEL-0.block"
   done
-  for p in $(nodes_of peer); do join_peer "$p" "$NET/channel/$CHANNEL.block"; done
+}
+
+# Block 0 of the channel, as org $1's admin fetches it from the orderer once its org is a
+# member (the orderer may take a moment to start the channel, or to apply the config update
+# that made the org a member).
+fetch_genesis() {
+  local org=$1 out=$2 i
+  for i in $(seq 1 60); do
+    # shellcheck disable=SC2016
+    as_admin "$org" sh -c '"$0" channel fetch 0 "$1" -c "$2" $SKILLCHAIN_ORDERER_ARGS' \
+      "$FABRIC_BIN/peer" "$out" "$CHANNEL" >>"$(log_file "$org-fetch")" 2>&1 && return 0
+    sleep 0.5
+  done
+  tail -n 5 "$(log_file "$org-fetch")" >&2
+  fail "${MSP_OF[$org]}'s admin could not fetch block 0 of $CHANNEL (log: $(log_file "$org-fetch"))"
 }
 
 # Peer $1 joins the channel from block $2 (the genesis block), as its org's admin.

@@ -23,6 +23,9 @@ NODE_LOGGING_SPEC='info:grpc,comm.grpc.server,gossip=warning'
 declare -A MSP_OF=([orderer]=OrdererMSP [fleet]=FleetMSP [users]=UsersMSP [oracle]=OracleMSP [fleet2]=Fleet2MSP)
 declare -A KIND NODE_ORG HOST PORT OPS CC ADMIN WHEN STATE NET_HOST
 NODES=()
+# The orgs of the channel's genesis block, each bootstrapped by `network.sh org init ORG`.
+# shellcheck disable=SC2034  # read by network.sh and lib/
+FOUNDERS=(orderer fleet users oracle)
 
 # The build's own umask: network.sh's 077 is for the network's state, not for target/.
 cargo_build() { (cd "$REPO_DIR" && umask 022 && cargo build --profile "$CARGO_PROFILE" --locked -q "$@"); }
@@ -95,6 +98,52 @@ nodes_of() {
 # Every node this network runs, and each listener of node $1 as host:port.
 all_nodes() { nodes_of ca; nodes_of orderer; nodes_of peer; nodes_of chaincode; }
 
+# The nodes of kind $1 that org $2 runs.
+org_nodes_of() {
+  local n
+  for n in $(nodes_of "$1"); do [ "${NODE_ORG[$n]}" != "$2" ] || echo "$n"; done
+}
+
+# The orgs that run peers: each joins them to the channel, installs the chaincode packages and
+# approves the definitions.
+peer_orgs() { local p; for p in $(nodes_of peer); do echo "${NODE_ORG[$p]}"; done | awk '!seen[$0]++'; }
+
+# The orgs whose nodes topology.conf marks when=joined (fleet2), once each.
+joinable_orgs() {
+  local n
+  for n in "${NODES[@]}"; do [ "${WHEN[$n]:-}" != joined ] || echo "${NODE_ORG[$n]}"; done | awk '!seen[$0]++'
+}
+
+# The machines' nodes: what this network runs, and the nodes of orgs that may join it and have
+# not yet (their machines exist before they join: on hosts, their namespaces and links).
+machine_nodes() {
+  local n
+  all_nodes
+  for n in "${NODES[@]}"; do
+    [ "${WHEN[$n]:-}" = joined ] && ! org_joined "${NODE_ORG[$n]}" && echo "$n"
+  done
+  return 0
+}
+
+# The machine node $1 runs on, by name (host=; a topology without it: its address), and the
+# nodes this network runs on machine $1.
+node_host() { echo "${NET_HOST[$1]:-${HOST[$1]}}"; }
+nodes_on() {
+  local n
+  for n in $(all_nodes); do [ "$(node_host "$n")" != "$1" ] || echo "$n"; done
+}
+# The machines of nodes $@, in their order, once each.
+hosts_of() {
+  local n
+  for n in "$@"; do node_host "$n"; done | awk '!seen[$0]++'
+}
+
+# The listener that tells node $1 has started: an orderer's admin port (it serves no channel
+# before osnadmin joins it to one), every other node's own port.
+node_listen() {
+  if [ "${KIND[$1]}" = orderer ]; then echo "${HOST[$1]}:${ADMIN[$1]}"; else echo "${HOST[$1]}:${PORT[$1]}"; fi
+}
+
 node_ports() {
   local n=$1
   echo "${HOST[$n]}:${PORT[$n]}"
@@ -116,6 +165,8 @@ gateway_peer_of() {
 }
 
 org_dir() { echo "$NET/crypto/$1"; }
+# What org $1 hands to the others (no key), as consortium admins would mail it.
+exchange_dir() { echo "$NET/exchange/$1"; }
 node_dir() { echo "$(org_dir "${NODE_ORG[$1]}")/nodes/$1"; }
 user_dir() { echo "$(org_dir "$1")/users/$2"; }
 org_ca_cert() { echo "$(org_dir "$1")/ca.pem"; }

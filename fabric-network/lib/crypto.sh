@@ -9,6 +9,7 @@
 #                           the connection file the Rust programs read
 #   chaincode/<name>/tls/   (fleet) a chaincode server's TLS certificate; clients.pem beside it:
 #                           the CAs whose certificates the servers accept from peers
+# and what the org hands to the others (no key) under $NET/exchange/<org>/ (write_org_definition).
 
 ca_of() {
   local n
@@ -160,8 +161,7 @@ org_crypto() {
   start_ca "$(ca_of "$org")"
   ca_client "$org" enroll -u "$(ca_url "$org" "registrar:$(secret_of "$(ca_of "$org").registrar")")"
   org_msp "$org"
-  for n in $(nodes_of orderer) $(nodes_of peer); do
-    [ "${NODE_ORG[$n]}" = "$org" ] || continue
+  for n in $(org_nodes_of orderer "$org") $(org_nodes_of peer "$org"); do
     enroll "$org" "$n" "${KIND[$n]}" - "$(node_dir "$n")" "$n,${HOST[$n]},localhost"
     [ "${KIND[$n]}" = orderer ] || write_builder_config "$n"
   done
@@ -172,17 +172,49 @@ org_crypto() {
   done <"$FN_DIR/identities.conf"
 }
 
-# The CAs whose certificates the chaincode servers accept from peers: every peer org's (the
-# servers read it when they start).
+# The CAs whose certificates the chaincode servers accept from peers: every peer org's TLS CA,
+# from what it handed over (the servers read it when they start).
 write_chaincode_clients() {
-  local clients n; clients=$(org_dir fleet)/chaincode/clients.pem
+  local clients org; clients=$(org_dir fleet)/chaincode/clients.pem
   : >"$clients"
-  for n in $(nodes_of peer); do cat "$(org_ca_cert "${NODE_ORG[$n]}")" >>"$clients"; done
+  for org in $(peer_orgs); do cat "$(exchange_dir "$org")/msp/tlscacerts/ca.pem" >>"$clients"; done
 }
 
-make_crypto() {
-  local org n
-  for org in orderer fleet users oracle; do org_crypto "$org"; done
-  for n in $(nodes_of chaincode); do enroll_chaincode_server "$n" "$n,${HOST[$n]},localhost"; done
-  write_chaincode_clients
+# Org $1's own step, on its own host: its material made with its own CA (org_crypto; the fleet's
+# also the chaincode servers' TLS identities: the fleet runs them), then what it hands over
+# written to its exchange folder.
+org_init() {
+  local org=$1 n
+  org_crypto "$org"
+  if [ "$org" = fleet ]; then
+    for n in $(nodes_of chaincode); do enroll_chaincode_server "$n" "$n,${HOST[$n]},localhost"; done
+  fi
+  write_org_definition "$org"
 }
+
+# What org $1 hands to the others, as consortium admins would mail it (no key), in its exchange
+# folder: its MSP folder (CA and TLS CA certificates, NodeOUs), its admin's certificate, its
+# definition for the channel with its anchor peers (configtxgen -printOrg), and the orderer
+# org's also its consenters' certificates.
+write_org_definition() {
+  local org=$1 msp=${MSP_OF[$1]} ex; ex=$(exchange_dir "$1")
+  mkdir -p "$ex"
+  cp -r "$(org_dir "$org")/msp" "$ex/msp"
+  cp "$(user_dir "$org" admin)/msp/signcerts/cert.pem" "$ex/admin-cert.pem"
+  [ "$org" != orderer ] || write_consenters
+  { echo "Organizations:"; org_block "$org"; } >"$ex/configtx.yaml"
+  "$FABRIC_BIN/configtxgen" -configPath "$ex" -printOrg "$msp" >"$ex/$msp.json" 2>>"$(log_file configtxgen)" ||
+    { tail -n 5 "$(log_file configtxgen)" >&2; fail "configtxgen could not print $msp's definition (log: $(log_file configtxgen))"; }
+}
+
+# Each orderer's TLS certificate (the consenters' in Raft and SmartBFT) and enrolment
+# certificate (SmartBFT's consenter identity), as the channel's genesis block needs them.
+write_consenters() {
+  local o
+  mkdir -p "$(exchange_dir orderer)/consenters"
+  for o in $(nodes_of orderer); do
+    cp "$(node_dir "$o")/tls/server.crt" "$(consenter_cert "$o" tls)"
+    cp "$(node_dir "$o")/msp/signcerts/cert.pem" "$(consenter_cert "$o" identity)"
+  done
+}
+consenter_cert() { echo "$(exchange_dir orderer)/consenters/$1-$2.pem"; }

@@ -15,9 +15,6 @@ endorsement_policy() {
   fi
 }
 
-# The orgs that run peers: each installs the packages and approves the definitions.
-peer_orgs() { local p; for p in $(nodes_of peer); do echo "${NODE_ORG[$p]}"; done | awk '!seen[$0]++'; }
-
 # $SKILLCHAIN_CHAINCODE_DIR: deploy the servers found there (built elsewhere) instead of building.
 chaincode_bin() {
   if [ -n "${SKILLCHAIN_CHAINCODE_DIR:-}" ]; then echo "$SKILLCHAIN_CHAINCODE_DIR/$1-chaincode"; else cargo_bin "$1-chaincode"; fi
@@ -106,6 +103,7 @@ deploy_chaincode() {
 
 deploy_chaincodes() {
   build_chaincode_servers
+  write_chaincode_clients
   local cc
   for cc in $(nodes_of chaincode); do deploy_chaincode "$cc"; done
 }

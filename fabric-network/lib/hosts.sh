@@ -4,7 +4,9 @@
 #   bridge   $HOSTS_BRIDGE with $HOSTS_SUBNET.1/24 (the root namespace's address on it: the
 #            tests, the daemon and the DApps reach the hosts from there); nothing routes off it
 #   per host a namespace named as the host, a veth pair (skc-h<i> on the bridge, eth0 inside)
-#            with $HOSTS_SUBNET.<10+i>/24, no default route; /etc/netns/<host>/hosts
+#            with $HOSTS_SUBNET.<10+i>/24, no default route; /etc/netns/<host>/hosts. The
+#            hosts of orgs that join later (when=joined: fleet2) too, from up on: a machine
+#            that exists, named in every hosts file, before its org joins (`org add`)
 #   $NET/hosts  the same names for the root namespace, seen through a private mount namespace
 #            (in_hosts_view) so the machine's /etc/hosts is never touched; $NET/org-hosts
 # Invariant: no node binds or dials an address; every name resolves to one of the addresses
@@ -15,10 +17,11 @@ HOSTS_SUBNET=${SKILLCHAIN_HOSTS_SUBNET:-10.77.0}
 HOSTS_BRIDGE=skc-br0
 HOSTS_FILE=$NET/hosts
 
-# The hosts of the nodes this network runs, in topology order, once each.
+# The machines of this network, once each: its nodes' hosts and those of the orgs that may
+# join it (machine_nodes).
 hosts_list() {
-  local n
-  for n in $(all_nodes); do echo "${NET_HOST[$n]}"; done | awk '!seen[$0]++'
+  # shellcheck disable=SC2046  # one node a word
+  hosts_of $(machine_nodes)
 }
 
 # Every host of the topology, whatever the consensus: what down must remove.
@@ -94,12 +97,13 @@ write_hosts_files() {
 }
 
 # $NET/org-hosts for the programs of each org (tests/live: LiveNetwork::host_of): the host of
-# the org's CA, where it bootstraps.
+# the org's CA, where it bootstraps; an org that joined (org add) from then on. On hosts only.
 write_org_hosts() {
-  local org
+  on_hosts || return 0
+  local ca
   {
     echo "# org host: where each org's programs run (its CA's host)"
-    for org in orderer fleet users oracle; do echo "$org ${HOST[$(ca_of "$org")]}"; done
+    for ca in $(nodes_of ca); do echo "${NODE_ORG[$ca]} ${HOST[$ca]}"; done
   } >"$NET/org-hosts"
 }
 

@@ -26,10 +26,11 @@ address_for() {
   if links_proxied && [ "$1" != "$2" ]; then host_proxy_address "$1"; else host_address "$1"; fi
 }
 
-# The ports a host serves: every listener of its nodes.
+# The ports a host serves: every listener of its nodes (a joinable org's too, before it joins:
+# its listeners are made at up, for its machine).
 host_ports() {
   local n
-  for n in $(all_nodes); do
+  for n in $(machine_nodes); do
     [ "${HOST[$n]}" = "$1" ] || continue
     node_ports "$n" | sed 's/.*://'
   done

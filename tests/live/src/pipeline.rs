@@ -250,7 +250,8 @@ impl Pipeline {
             "5s",
         ];
         args.extend(extra.iter().map(String::as_str));
-        let mut command = net.command_on("fleet", &binary("robot-dapp"));
+        // On its vendor's host (on hosts: the fleet's, or fleet2's once it joined).
+        let mut command = net.command_on(org, &binary("robot-dapp"));
         command.args(args);
         Service::spawn(
             robot,
