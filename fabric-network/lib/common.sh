@@ -177,8 +177,9 @@ pid_file() { echo "$NET/pids/$1.pid"; }
 log_file() { echo "$NET/logs/$1.log"; }
 
 # A process that has exited but not been reaped yet (its parent, network.sh, is gone) is a
-# zombie: it counts as stopped.
-alive() { kill -0 "$1" 2>/dev/null && [ "$(ps -o stat= -p "$1" 2>/dev/null | cut -c1)" != Z ]; }
+# zombie: it counts as stopped. One look (ps fails for no such process): a zombie reaped between
+# two looks would pass for running.
+alive() { local stat; stat=$(ps -o stat= -p "$1" 2>/dev/null) && [ "${stat:0:1}" != Z ]; }
 
 running_pid() {
   local f pid
