@@ -44,6 +44,8 @@
 #                                                      the links into a host (--links toxiproxy)
 #   network.sh down                                    stop what up started, remove its state
 #   network.sh status                                  what runs, what is committed
+#   network.sh leader                                  the orderer leading consensus now, and
+#                                                      its host ("NODE HOST"; nothing mid-election)
 #   network.sh org add|remove fleet2 [--signers ORG,...]
 #                                                      a second robot vendor (Fleet2MSP) joins the
 #                                                      running channel: its own CA, peer and
@@ -596,6 +598,7 @@ case "${1:-}" in
   up) shift; cmd_up "$@" ;;
   down) cmd_down ;;
   status) cmd_status ;;
+  leader) consensus_leader ;;
   deploy) cmd_deploy ;;
   enroll) shift; cmd_enroll "$@" ;;
   logs) shift; cmd_logs "$@" ;;

@@ -11,7 +11,9 @@
 //! - `network.sh org remove fleet2` takes it off again (3 of the 4 admins sign) and intents keep
 //!   completing.
 //!
-//! Its endorsement policy changes twice, so tests/run runs it on a network of its own.
+//! It changes the channel under the other tests (fleet2 in and out, the endorsement policy
+//! twice), so the full suites on loopback skip it; tests/run runs it in its short run on hosts,
+//! with fleet2's peer and DApps on fleet2's own host.
 
 use skillchain_api::planner;
 use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline};
@@ -35,7 +37,7 @@ fn channel_orgs(net: &LiveNetwork) -> String {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "changes the endorsement policy twice: tests/run runs this on a network of its own"]
+#[ignore = "changes the endorsement policy twice: tests/run runs this in its run on hosts"]
 async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
     let net = LiveNetwork::get();
     assert_eq!(channel_orgs(&net), "FleetMSP OracleMSP UsersMSP");
