@@ -2,15 +2,17 @@
 //! (`network.sh up --hosts`, which tests/run runs this on) the oracle daemon runs in the oracle
 //! org's host's network namespace and each robot DApp in the fleet's, reaching the peers by host
 //! name over the hosts' bridge; on loopback all of them run here. The 30 SkillChain-RTD intents
-//! are planned with their ground truth and executed to the end, each once, each step once.
+//! (on loopback three) are planned with their ground truth and executed to the end, each once,
+//! each step once.
 
 use skillchain_live::pipeline::{executed_once, submit, tasks, Pipeline};
 use skillchain_live::LiveNetwork;
 use std::os::unix::fs::MetadataExt;
 use std::time::Duration;
 
-/// Every intent of SkillChain-RTD.
-const INTENTS: usize = 30;
+/// Every intent of SkillChain-RTD on hosts; on loopback, where pipeline.rs runs them, three.
+const INTENTS_ON_HOSTS: usize = 30;
+const INTENTS_ON_LOOPBACK: usize = 3;
 
 /// The network namespace of process `pid`, as the inode of its nsfs file, once it is `want`
 /// (a child started as `ip netns exec HOST PROGRAM` enters HOST first), or after 5 s.
@@ -84,7 +86,7 @@ async fn intents_are_planned_and_executed_with_each_org_on_its_own_host() {
     }
 
     let user = net.client("users", "user1").await;
-    let work = tasks(INTENTS);
+    let work = tasks(if oracle_host.is_some() { INTENTS_ON_HOSTS } else { INTENTS_ON_LOOPBACK });
     let mut ids = Vec::new();
     for (intent, _) in &work {
         ids.push(submit(&user, intent).await);
