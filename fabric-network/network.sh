@@ -5,9 +5,14 @@
 # identities.conf; state (crypto, ledgers, logs, pid files) goes to $SKILLCHAIN_NETWORK_DIR
 # (default out/network in the clone). Binaries: fabric-network/install.sh.
 #
-#   network.sh up [--bft] [--hosts [--links toxiproxy]] [--oracle-mode committee|report]
-#                 [--batch-timeout DURATION] [--request-timeout SECONDS]
+#   network.sh up [--bft] [--orderers N] [--hosts [--links toxiproxy]]
+#                 [--oracle-mode committee|report] [--batch-timeout DURATION]
+#                 [--request-timeout SECONDS]
 #                                                      from nothing to a deployed channel
+#                                                      (--orderers N: the topology's first N
+#                                                      orderers; default 1 under Raft, which 3
+#                                                      make outlive one lost, and 4 under
+#                                                      --bft, SmartBFT's least)
 #                                                      (--oracle-mode: committee, the default, has
 #                                                      no trusted aggregator: one oracle node per
 #                                                      provider; report is the paper's, one node
@@ -23,13 +28,14 @@
 # The same steps one at a time, each as the admin of one org on its own host would take it
 # (docs/deploy.md; on one machine all share the state folder, and what travels between orgs is
 # $SKILLCHAIN_NETWORK_DIR/exchange/<org>/):
-#   network.sh org init ORG [--bft]                    ORG's own step (orderer, fleet, users, oracle):
+#   network.sh org init ORG [--bft] [--orderers N]     ORG's own step (orderer, fleet, users, oracle):
 #                                                      its CA started, its MSP, its nodes' and identities'
 #                                                      material in crypto/ORG (keys stay there); its
 #                                                      hand-over (MSP folder, admin certificate,
 #                                                      definition with anchor peers; the orderer org's
 #                                                      consenter certificates) in exchange/ORG
-#                                                      (--bft: the orderer org's four SmartBFT orderers)
+#                                                      (--bft, --orderers: the orderer org's
+#                                                      consensus and orderers, as for up)
 #   network.sh host up|down HOST                       start / stop (by pid) the nodes placed on HOST
 #                                                      (topology.conf's host=; on loopback too)
 #   network.sh channel create [--batch-timeout DURATION]
@@ -171,21 +177,23 @@ check_batch_timeout() {
 }
 
 cmd_up() {
-  local batch_timeout=100ms mode=raft request_timeout=600 hosts=0 links=direct oracle_mode=committee args=("$@")
+  local batch_timeout=100ms mode=raft orderers="" request_timeout=600 hosts=0 links=direct oracle_mode=committee args=("$@")
   while [ $# -gt 0 ]; do
     case "$1" in
       --bft) mode=bft ;;
+      --orderers) [ $# -gt 1 ] || fail "--orderers needs a number (e.g. 3)"; orderers=$2; shift ;;
       --hosts) hosts=1 ;;
       --links) [ "${2:-}" = toxiproxy ] || fail "--links takes toxiproxy (the default: hosts linked directly)"; links=$2; shift ;;
       --oracle-mode) case "${2:-}" in committee|report) oracle_mode=$2; shift ;; *) fail "--oracle-mode takes committee (the default) or report" ;; esac ;;
       --batch-timeout) [ $# -gt 1 ] || fail "--batch-timeout needs a duration (e.g. 100ms, 2s)"; batch_timeout=$2; shift ;;
       --request-timeout) [ $# -gt 1 ] || fail "--request-timeout needs whole seconds (e.g. 600)"; request_timeout=$2; shift ;;
-      *) fail "up: unknown option '$1' (--bft, --hosts, --links toxiproxy, --oracle-mode committee|report, --batch-timeout DURATION, --request-timeout SECONDS)" ;;
+      *) fail "up: unknown option '$1' (--bft, --orderers N, --hosts, --links toxiproxy, --oracle-mode committee|report, --batch-timeout DURATION, --request-timeout SECONDS)" ;;
     esac
     shift
   done
   [ "$links" = direct ] || [ "$hosts" = 1 ] || fail "--links toxiproxy routes the links between hosts: it needs --hosts"
   check_batch_timeout "$batch_timeout"
+  [ -z "$orderers" ] || check_orderers "$orderers" "$mode"
   [[ "$request_timeout" =~ ^[1-9][0-9]{0,5}$ ]] || fail "--request-timeout '$request_timeout': give whole seconds, 1 to 604800"
   require_binaries
   local n
@@ -199,6 +207,7 @@ cmd_up() {
     rm -rf "$NET"
     mkdir -p "$NET/logs" "$NET/pids"
     echo "$mode" >"$NET/consensus"
+    [ -z "$orderers" ] || echo "$orderers" >"$NET/orderers"
     # The chaincode servers' settings (every server of the channel must have the same).
     echo "SKILLCHAIN_REQUEST_TIMEOUT_SECONDS=$request_timeout" >"$NET/chaincode.env"
     if [ "$hosts" = 1 ]; then
@@ -325,18 +334,27 @@ cmd_org() {
   case "${1:-}" in
     init) shift; cmd_org_init "$@" ;;
     add|remove) cmd_org_change "$@" ;;
-    *) fail "usage: network.sh org init ORG [--bft] | org add|remove ORG [--signers ORG,ORG...]" ;;
+    *) fail "usage: network.sh org init ORG [--bft] [--orderers N] | org add|remove ORG [--signers ORG,ORG...]" ;;
   esac
 }
 
-# A founding org's own step, on its own host: `org init ORG [--bft]` (--bft: the orderer org's
-# choice of four SmartBFT orderers, recorded for the steps after it).
+# A founding org's own step, on its own host: `org init ORG [--bft] [--orderers N]` (the orderer
+# org's choice of consensus and of how many orderers, recorded for the steps after it).
 cmd_org_init() {
-  local usage="usage: network.sh org init ORG [--bft]   (ORG: ${FOUNDERS[*]}; --bft: orderer only)"
-  local org=${1:-}
-  case $# in 1|2) ;; *) fail "$usage" ;; esac
-  [ $# -eq 1 ] || [ "$2" = --bft ] || fail "org init: unknown option '$2' ($usage)"
-  [ $# -eq 1 ] || [ "$org" = orderer ] || fail "org init: --bft is the orderer org's choice (network.sh org init orderer --bft)"
+  local usage="usage: network.sh org init ORG [--bft] [--orderers N]   (ORG: ${FOUNDERS[*]}; --bft, --orderers: orderer only)"
+  local org=${1:-} mode=raft orderers=""
+  [ $# -ge 1 ] || fail "$usage"
+  shift
+  while [ $# -gt 0 ]; do
+    [ "$org" = orderer ] || fail "org init: $1 is the orderer org's choice (network.sh org init orderer $1)"
+    case "$1" in
+      --bft) mode=bft ;;
+      --orderers) [ $# -gt 1 ] || fail "--orderers needs a number (e.g. 3)"; orderers=$2; shift ;;
+      *) fail "org init: unknown option '$1' ($usage)" ;;
+    esac
+    shift
+  done
+  [ -z "$orderers" ] || check_orderers "$orderers" "$mode"
   if joinable_orgs | grep -qx "$org"; then
     fail "org init: $org joins the running channel: network.sh org add $org (its own step is that command's first)"
   fi
@@ -345,7 +363,8 @@ cmd_org_init() {
   require_binaries
   mkdir -p "$NET/logs" "$NET/pids"
   if [ "$org" = orderer ]; then
-    if [ $# -eq 2 ]; then echo bft; else echo raft; fi >"$NET/consensus"
+    echo "$mode" >"$NET/consensus"
+    [ -z "$orderers" ] || echo "$orderers" >"$NET/orderers"
   fi
   phase "org init $org: $(ca_of "$org"), identities (identities.conf) in $(org_dir "$org")"
   org_init "$org"
@@ -360,7 +379,7 @@ cmd_host() {
   case "$action" in up|down) ;; *) fail "$usage" ;; esac
   [ $# -eq 2 ] || fail "$usage"
   all_topology_hosts | grep -qx "$h" || fail "host $action: no host '$h' in $TOPOLOGY ($usage)"
-  [ -n "$(nodes_on "$h")" ] || fail "host $action: $h runs none of this network's nodes now (when=bft ones: org init orderer --bft; when=joined ones: network.sh org add ORG)"
+  [ -n "$(nodes_on "$h")" ] || fail "host $action: $h runs none of this network's nodes now (orderers past the first N: org init orderer --orderers N; when=joined ones: network.sh org add ORG)"
   for n in $(nodes_on "$h"); do
     if running_pid "$n" >/dev/null; then running=$((running + 1)); else stopped=$((stopped + 1)); fi
   done

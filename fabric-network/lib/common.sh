@@ -82,15 +82,33 @@ consensus() { cat "$NET/consensus" 2>/dev/null || echo raft; }
 # step, so that down stops its nodes whatever step failed.
 org_joined() { [ -e "$NET/orgs/$1" ]; }
 
-# Nodes of a kind that this network runs (orderers marked when=bft only under BFT, nodes marked
+# How many orderers the network runs: the topology's first N (up --orderers N); by default four
+# under SmartBFT (3f+1 for f = 1), one under Raft.
+orderer_count() {
+  cat "$NET/orderers" 2>/dev/null || if [ "$(consensus)" = bft ]; then echo 4; else echo 1; fi
+}
+
+# Refuses an ordering service of $1 orderers under consensus $2 that cannot be: more than the
+# topology has, or a SmartBFT one that outlives no faulty orderer.
+check_orderers() {
+  local n=$1 mode=$2 have=0 o
+  for o in "${NODES[@]}"; do [ "${KIND[$o]}" != orderer ] || have=$((have + 1)); done
+  [[ "$n" =~ ^[1-9][0-9]?$ ]] && [ "$n" -le "$have" ] || fail "--orderers '$n': 1 to $have (the orderers of $TOPOLOGY)"
+  [ "$mode" != bft ] || [ "$n" -ge 4 ] || fail "--orderers $n: SmartBFT needs 3f+1 orderers, at least 4 (f = 1)"
+}
+
+# Nodes of a kind that this network runs (the first orderer_count orderers, nodes marked
 # when=joined only once their org joined).
 nodes_of() {
-  local want=$1 mode n
-  mode=$(consensus)
+  local want=$1 n orderers=0 limit
+  limit=$(orderer_count)
   for n in "${NODES[@]}"; do
     [ "${KIND[$n]}" = "$want" ] || continue
-    [ "${WHEN[$n]:-}" = bft ] && [ "$mode" != bft ] && continue
     [ "${WHEN[$n]:-}" = joined ] && ! org_joined "${NODE_ORG[$n]}" && continue
+    if [ "$want" = orderer ]; then
+      orderers=$((orderers + 1))
+      [ "$orderers" -le "$limit" ] || continue
+    fi
     echo "$n"
   done
 }

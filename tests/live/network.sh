@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # One life of a real network, checked from the outside with the peer CLI:
-#   tests/live/network.sh raft|bft [--hosts] [-- COMMAND...]
-# brings the network up (`--bft`: four SmartBFT orderers; `--hosts`: every host of the topology
+#   tests/live/network.sh raft|bft [--orderers N] [--hosts [--links toxiproxy]] [-- COMMAND...]
+# brings the network up (`--bft`: four SmartBFT orderers; `--orderers N`: the topology's first N
+# orderers, `network.sh up --orderers`; `--hosts`: every host of the topology
 # in a network namespace of its own, reached by name only; `--links toxiproxy`: every link into
 # a host through Toxiproxy), checks as a Fabric user would that
 # the catalog reads the same from both orgs and that an intent commits, runs COMMAND against it
@@ -10,9 +11,10 @@
 # hosts file is left).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-usage="usage: tests/live/network.sh raft|bft [--hosts [--links toxiproxy]] [-- COMMAND...]"
+usage="usage: tests/live/network.sh raft|bft [--orderers N] [--hosts [--links toxiproxy]] [-- COMMAND...]"
 mode=${1:?$usage}; shift
-hosts=0 links=()
+hosts=0 links=() orderers=()
+[ "${1:-}" = --orderers ] && { orderers=(--orderers "${2:?$usage}"); shift 2; }
 [ "${1:-}" = --hosts ] && { hosts=1; shift; }
 [ "$hosts" = 1 ] && [ "${1:-}" = --links ] && { links=(--links "${2:?$usage}"); shift 2; }
 [ "${1:-}" = -- ] && shift
@@ -29,6 +31,7 @@ fail() { echo "FAILED ($mode): $*" >&2; exit 1; }
 # Requests expire after 30 s, so that a test can watch one expire (tests/live/tests/providers.rs).
 up_flags=(--request-timeout 30)
 [ "$mode" = bft ] && up_flags+=(--bft)
+up_flags+=("${orderers[@]}")
 [ "$hosts" = 1 ] && up_flags+=(--hosts "${links[@]}")
 trap 'bash fabric-network/network.sh down >/dev/null 2>&1 || true' EXIT
 if [ "${SKILLCHAIN_LIVE_NETWORK_UP:-}" != "$NET" ]; then
@@ -38,7 +41,7 @@ if [ "${SKILLCHAIN_LIVE_NETWORK_UP:-}" != "$NET" ]; then
   echo "up took $((SECONDS - t)) s"
   # On hosts the rest of this script and COMMAND see the host names ($NET/hosts over /etc/hosts)
   # in a mount namespace of their own, made now that the hosts' namespaces exist.
-  [ "$hosts" = 0 ] || SKILLCHAIN_LIVE_NETWORK_UP=$NET in_hosts_view bash "$0" "$mode" --hosts "${links[@]}" -- "$@"
+  [ "$hosts" = 0 ] || SKILLCHAIN_LIVE_NETWORK_UP=$NET in_hosts_view bash "$0" "$mode" "${orderers[@]}" --hosts "${links[@]}" -- "$@"
 fi
 load_topology
 if [ "$hosts" = 1 ]; then

@@ -114,7 +114,12 @@ pub async fn finished_job(client: &FabricClient, id: &str, limit: Duration, logs
 
 /// Each request of `ids` (submitted for `work`'s intents, in order) planned once with its ground
 /// truth and executed to the end, each step done at its first attempt: nothing lost or doubled.
-pub async fn executed_once(client: &FabricClient, ids: &[String], work: &[(String, String)], logs: &str) {
+pub async fn executed_once(
+    client: &FabricClient,
+    ids: &[String],
+    work: &[(String, String)],
+    logs: &str,
+) {
     for (id, (intent, truth)) in ids.iter().zip(work) {
         let job = finished_job(client, id, Duration::from_secs(240), logs).await;
         let request = json(
@@ -137,7 +142,10 @@ pub async fn executed_once(client: &FabricClient, ids: &[String], work: &[(Strin
 pub async fn same_height(a: &FabricClient, b: &FabricClient) -> u64 {
     let started = Instant::now();
     loop {
-        let (x, y) = (a.chain_height().await.unwrap(), b.chain_height().await.unwrap());
+        let (x, y) = (
+            a.chain_height().await.unwrap(),
+            b.chain_height().await.unwrap(),
+        );
         if x == y {
             return x;
         }

@@ -86,7 +86,11 @@ async fn intents_are_planned_and_executed_with_each_org_on_its_own_host() {
     }
 
     let user = net.client("users", "user1").await;
-    let work = tasks(if oracle_host.is_some() { INTENTS_ON_HOSTS } else { INTENTS_ON_LOOPBACK });
+    let work = tasks(if oracle_host.is_some() {
+        INTENTS_ON_HOSTS
+    } else {
+        INTENTS_ON_LOOPBACK
+    });
     let mut ids = Vec::new();
     for (intent, _) in &work {
         ids.push(submit(&user, intent).await);

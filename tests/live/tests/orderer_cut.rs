@@ -1,20 +1,22 @@
-//! Orderers cut off between hosts (`network.sh up --hosts --links toxiproxy [--bft]`, then
-//! `cargo test -p skillchain-live --test orderer_cut -- --include-ignored`), while intents are
-//! planned and executed:
-//! - SmartBFT, four orderers on four hosts (f = 1): one orderer that does not lead is cut for
-//!   30 s and an intent submitted meanwhile is planned and executed to the end within them
-//!   (liveness holds); 10 s after its heal the leader is cut: the three left elect another (a
-//!   view change), and the time from the cut to the next commit is measured and printed.
-//! - Raft, one orderer: the leader is the ordering service; cut for 30 s, a client's submit gets
-//!   a clear error, and the time from the heal to the next commit is measured and printed.
+//! Orderers cut off between hosts while intents are planned and executed (`network.sh up --hosts
+//! --links toxiproxy --orderers 3`, Raft, or `--bft`, four SmartBFT orderers on four hosts; then
+//! `cargo test -p skillchain-live --test orderer_cut -- --include-ignored`):
+//! - one orderer that does not lead is cut for 30 s, and an intent submitted meanwhile is planned
+//!   and executed to the end within them: the others are a quorum (Raft: 2 of 3; SmartBFT: 3 of
+//!   4, f = 1) and liveness holds;
+//! - 10 s after its heal the leader is cut: the others elect another (Raft) or change the view
+//!   (SmartBFT), `network.sh leader` names another, and the time from the cut to the next commit
+//!   is measured and printed, with what the orderers logged of it.
 //!
-//! Either way: every intent is planned once and each of its steps done once, a new intent goes
-//! through after the heal, and the peers end at the same height. tests/run runs it in its runs on
+//! Then every intent is planned once and each of its steps done once, a new intent goes through
+//! after the heal, and the peers end at the same height. tests/run runs it in both its runs on
 //! hosts (ignored on loopback, which has no host to cut).
 
 use skillchain_api::oracle;
 use skillchain_client::{FabricClient, SubmitError};
-use skillchain_live::pipeline::{executed_once, finished_job, json, same_height, submit, tasks, Pipeline};
+use skillchain_live::pipeline::{
+    executed_once, finished_job, json, same_height, submit, tasks, Pipeline,
+};
 use skillchain_live::LiveNetwork;
 use std::time::{Duration, Instant};
 
@@ -63,10 +65,7 @@ async fn first_commit(user: &FabricClient, intent: &str, limit: Duration) -> (St
             .await
         {
             Ok(bytes) => {
-                let id = json(&bytes)["id"]
-                    .as_str()
-                    .unwrap()
-                    .to_string();
+                let id = json(&bytes)["id"].as_str().unwrap().to_string();
                 return (id, started.elapsed());
             }
             Err(SubmitError::Transient(e)) => {
@@ -82,11 +81,17 @@ async fn first_commit(user: &FabricClient, intent: &str, limit: Duration) -> (St
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "needs a network on hosts with Toxiproxy (network.sh up --hosts --links toxiproxy)"]
+#[ignore = "needs a network on hosts with Toxiproxy and 3+ orderers (network.sh up --hosts --links toxiproxy --orderers 3, or --bft)"]
 async fn the_ordering_service_outlives_a_cut_orderer_and_recovers_from_a_cut_leader() {
     let net = LiveNetwork::get();
     net.host_of("orderer")
         .expect("this test needs a network on hosts with Toxiproxy: network.sh up --hosts --links toxiproxy");
+    let all = orderers(&net);
+    assert!(
+        all.len() >= 3,
+        "one orderer cut off must leave a quorum: this test needs 3+ orderers (network.sh up --orderers 3, or --bft), not {all:?}"
+    );
+    let consensus = net.consensus();
     Pipeline::register_providers(&net).await;
     let mut pipeline = Pipeline::start(&net, &[]).await;
     let user = net.client("users", "user1").await;
@@ -94,70 +99,55 @@ async fn the_ordering_service_outlives_a_cut_orderer_and_recovers_from_a_cut_lea
     let work = tasks(4);
     let mut ids = vec![submit(&user, &work[0].0).await];
     let (old_leader, leader_host) = leader(&net, Duration::from_secs(60)).await;
-    println!("leader: {old_leader} on {leader_host}");
+    println!(
+        "{consensus}, {} orderers; leader: {old_leader} on {leader_host}",
+        all.len()
+    );
 
-    if net.consensus() == "bft" {
-        let all = orderers(&net);
-        assert_eq!(all.len(), 4, "four SmartBFT orderers: {all:?}");
-        let (follower, follower_host) = all
-            .iter()
-            .find(|(node, _)| *node != old_leader)
-            .cloned()
-            .unwrap();
-        // f = 1: three of four orderers order on.
-        net.network_sh(&["link", &follower_host, "cut"]);
-        let cut_at = Instant::now();
-        let (id, took) = first_commit(&user, &work[1].0, CUT).await;
-        println!("{follower} cut: SubmitIntent committed in {took:?}");
-        finished_job(&fleet, &id, CUT, &pipeline.logs()).await;
-        println!("{follower} cut: its job executed to the end after {:?}", cut_at.elapsed());
-        ids.push(id);
-        tokio::time::sleep(CUT.saturating_sub(cut_at.elapsed())).await;
-        net.network_sh(&["link", &follower_host, "heal"]);
-        // The healed orderer pulls the blocks it missed before the leader goes: the three left
-        // are then a quorum at once.
-        tokio::time::sleep(Duration::from_secs(10)).await;
+    // One orderer that does not lead: the others are a quorum and order on.
+    let (follower, follower_host) = all
+        .iter()
+        .find(|(node, _)| *node != old_leader)
+        .cloned()
+        .unwrap();
+    net.network_sh(&["link", &follower_host, "cut"]);
+    let cut_at = Instant::now();
+    let (id, took) = first_commit(&user, &work[1].0, CUT).await;
+    println!("{follower} cut: SubmitIntent committed in {took:?}");
+    finished_job(&fleet, &id, CUT, &pipeline.logs()).await;
+    println!(
+        "{follower} cut: its job executed to the end after {:?}",
+        cut_at.elapsed()
+    );
+    ids.push(id);
+    tokio::time::sleep(CUT.saturating_sub(cut_at.elapsed())).await;
+    net.network_sh(&["link", &follower_host, "heal"]);
+    // The healed orderer pulls the blocks it missed before the leader goes: the others left are
+    // then a quorum at once.
+    tokio::time::sleep(Duration::from_secs(10)).await;
 
-        net.network_sh(&["link", &leader_host, "cut"]);
-        let (id, recovered) = first_commit(&user, &work[2].0, Duration::from_secs(180)).await;
-        ids.push(id);
-        let (new_leader, _) = leader(&net, Duration::from_secs(60)).await;
-        assert_ne!(new_leader, old_leader, "the cut leader still leads");
-        println!(
-            "RECOVERY bft: leader {old_leader} cut → the next commit {recovered:?} after the cut; {new_leader} leads"
-        );
-        // What the orderers that stayed say of the view change.
-        for (node, _) in all.iter().filter(|(node, _)| *node != old_leader) {
-            let log = net.log(node);
-            let lines: Vec<&str> = log.lines().filter(|l| l.contains("iew")).collect();
-            for line in &lines[lines.len().saturating_sub(6)..] {
-                println!("  {node}: {line}");
-            }
+    // The leader: the others elect another (Raft) or change the view (SmartBFT).
+    net.network_sh(&["link", &leader_host, "cut"]);
+    let (id, recovered) = first_commit(&user, &work[2].0, Duration::from_secs(180)).await;
+    ids.push(id);
+    let (new_leader, _) = leader(&net, Duration::from_secs(60)).await;
+    assert_ne!(new_leader, old_leader, "the cut leader still leads");
+    println!(
+        "RECOVERY {consensus}: leader {old_leader} cut → the next commit {recovered:?} after the cut; {new_leader} leads"
+    );
+    // What the orderers that stayed say of the election or view change.
+    for (node, _) in all.iter().filter(|(node, _)| *node != old_leader) {
+        let log = net.log(node);
+        let lines: Vec<&str> = log
+            .lines()
+            .filter(|l| l.contains("iew") || l.contains("eader"))
+            .collect();
+        for line in &lines[lines.len().saturating_sub(6)..] {
+            println!("  {node}: {line}");
         }
-        tokio::time::sleep(CUT.saturating_sub(recovered)).await;
-        net.network_sh(&["link", &leader_host, "heal"]);
-    } else {
-        net.network_sh(&["link", &leader_host, "cut"]);
-        let cut_at = Instant::now();
-        // A client hears at once that nothing can be ordered, and loses nothing.
-        let refused = tokio::time::timeout(
-            Duration::from_secs(60),
-            user.submit("oracle", oracle::SUBMIT_INTENT, &[&work[1].0]),
-        )
-        .await
-        .expect("a submit with the orderer cut off hung for 60 s");
-        match refused {
-            Err(SubmitError::Transient(e)) => {
-                println!("user1 during the cut, after {:?}: {e}", cut_at.elapsed())
-            }
-            other => panic!("a submit was ordered with the only orderer cut off: {other:?}"),
-        }
-        tokio::time::sleep(CUT.saturating_sub(cut_at.elapsed())).await;
-        net.network_sh(&["link", &leader_host, "heal"]);
-        let (id, recovered) = first_commit(&user, &work[1].0, Duration::from_secs(180)).await;
-        ids.push(id);
-        println!("RECOVERY raft: leader {old_leader} cut for {CUT:?} → the next commit {recovered:?} after the heal");
     }
+    tokio::time::sleep(CUT.saturating_sub(recovered)).await;
+    net.network_sh(&["link", &leader_host, "heal"]);
 
     // (ids[i] is work[i]'s request.)
     ids.push(submit(&user, &work[ids.len()].0).await);

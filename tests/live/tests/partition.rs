@@ -13,7 +13,9 @@
 
 use skillchain_api::{oracle, planner};
 use skillchain_client::{FabricClient, SubmitError};
-use skillchain_live::pipeline::{executed_once, finished_job, same_height, submit, tasks, Pipeline};
+use skillchain_live::pipeline::{
+    executed_once, finished_job, same_height, submit, tasks, Pipeline,
+};
 use skillchain_live::{LiveNetwork, CHANNEL};
 use std::time::{Duration, Instant};
 
