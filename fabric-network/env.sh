@@ -20,7 +20,7 @@ __skillchain_env=$(
   peer=$(gateway_peer_of "$org")
   peers=""
   for p in $(nodes_of peer); do
-    peers+=" --peerAddresses ${HOST[$p]}:${PORT[$p]} --tlsRootCertFiles $(org_ca_cert "${NODE_ORG[$p]}")"
+    peers+=" --peerAddresses ${HOST[$p]}:${PORT[$p]} --tlsRootCertFiles $(ca_cert_seen_by "$org" "${NODE_ORG[$p]}")"
   done
   cat <<VARS
 export PATH="$FABRIC_BIN:\${PATH//$FABRIC_BIN:/}"
@@ -30,9 +30,9 @@ export CORE_PEER_LOCALMSPID=${MSP_OF[$org]}
 export CORE_PEER_MSPCONFIGPATH="$dir/msp"
 export CORE_PEER_ADDRESS=${HOST[$peer]}:${PORT[$peer]}
 export CORE_PEER_TLS_ENABLED=true
-export CORE_PEER_TLS_ROOTCERT_FILE="$(org_ca_cert "${NODE_ORG[$peer]}")"
-export ORDERER_CA="$(org_ca_cert orderer)"
-export SKILLCHAIN_ORDERER_ARGS="-o $(orderer_endpoint) --tls --cafile $(org_ca_cert orderer)"
+export CORE_PEER_TLS_ROOTCERT_FILE="$(ca_cert_seen_by "$org" "${NODE_ORG[$peer]}")"
+export ORDERER_CA="$(ca_cert_seen_by "$org" orderer)"
+export SKILLCHAIN_ORDERER_ARGS="-o $(orderer_endpoint) --tls --cafile $(ca_cert_seen_by "$org" orderer)"
 export SKILLCHAIN_PEER_ARGS="${peers# }"
 export SKILLCHAIN_CONNECTION="$dir/connection.json"
 VARS

@@ -188,6 +188,11 @@ exchange_dir() { echo "$NET/exchange/$1"; }
 node_dir() { echo "$(org_dir "${NODE_ORG[$1]}")/nodes/$1"; }
 user_dir() { echo "$(org_dir "$1")/users/$2"; }
 org_ca_cert() { echo "$(org_dir "$1")/ca.pem"; }
+# Org $2's CA certificate (the root of its TLS certificates) as org $1 has it: its own, or the
+# copy org $2 handed over in its exchange folder (an org reads nothing of another's crypto/).
+ca_cert_seen_by() {
+  if [ "$1" = "$2" ]; then org_ca_cert "$2"; else echo "$(exchange_dir "$2")/msp/tlscacerts/ca.pem"; fi
+}
 first_orderer() { nodes_of orderer | head -n 1; }
 orderer_endpoint() { local o; o=$(first_orderer); echo "${HOST[$o]}:${PORT[$o]}"; }
 

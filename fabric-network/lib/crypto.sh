@@ -145,7 +145,7 @@ write_connection_file() {
 {
   "peerEndpoint": "${HOST[$peer]}:${PORT[$peer]}",
   "hostOverride": "$peer",
-  "tlsCaCertPath": "$(org_ca_cert "${NODE_ORG[$peer]}")",
+  "tlsCaCertPath": "$(ca_cert_seen_by "$org" "${NODE_ORG[$peer]}")",
   "mspId": "${MSP_OF[$org]}",
   "certPath": "msp/signcerts/cert.pem",
   "keyPath": "msp/keystore/priv_sk"
