@@ -29,8 +29,10 @@ use sha2::{Digest, Sha256};
 
 /// SHA-256 of `bytes`, lowercase hex: how intents are hashed and commitments made.
 pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
+    hex(&Sha256::digest(bytes))
+}
+
+/// `bytes` as lowercase hex, two digits each: how hashes, salts and bookmarks are shown.
+pub fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }

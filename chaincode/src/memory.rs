@@ -16,6 +16,7 @@ use crate::ledger::{composite_key, ChaincodeReply, KeyChange, RangePage, StateEr
 use crate::{OracleContract, PlannerContract};
 use async_trait::async_trait;
 use sha2::{Digest, Sha256};
+use skillchain_api::hex;
 use skillchain_api::identity::Caller;
 use skillchain_api::time::{Timestamp, DEFAULT_CLOCK_TOLERANCE};
 use skillchain_plan::Catalog;
@@ -303,10 +304,6 @@ impl MemoryNetwork {
     fn contract(&self, name: &str) -> Option<Arc<dyn Contract>> {
         self.chaincodes.lock().unwrap().get(name).cloned()
     }
-}
-
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 impl MemoryTx<'_> {

@@ -14,6 +14,15 @@ use prost::Message;
 use std::sync::Arc;
 use tokio_stream::StreamExt;
 
+/// The end of a peer's chain: what two peers compare to know their ledgers are the same.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ChainTip {
+    /// The number of blocks (the next block's number).
+    pub height: u64,
+    /// The SHA-256 of the last block's header (number, previous hash, data hash).
+    pub last_block_hash: Vec<u8>,
+}
+
 /// A gateway connection bound to channel `channel`; cheap to clone.
 #[derive(Clone)]
 pub struct FabricClient {
@@ -94,8 +103,9 @@ impl FabricClient {
         Ok(result)
     }
 
-    /// The number of blocks on the channel (the next block's number), from the peer's ledger.
-    pub async fn chain_height(&self) -> Result<u64, LedgerError> {
+    /// The peer's ledger of the channel: its height and the hash of its last block's header,
+    /// which chains every earlier block (equal tips are equal ledgers).
+    pub async fn chain_tip(&self) -> Result<ChainTip, LedgerError> {
         let bytes = self
             .gateway
             .get_network(&self.channel)
@@ -104,7 +114,10 @@ impl FabricClient {
             .await
             .map_err(|e| LedgerError(format!("qscc.GetChainInfo: {e}")))?;
         BlockchainInfo::decode(bytes.as_slice())
-            .map(|info| info.height)
+            .map(|info| ChainTip {
+                height: info.height,
+                last_block_hash: info.current_block_hash,
+            })
             .map_err(|e| LedgerError(format!("qscc.GetChainInfo answered no chain info: {e}")))
     }
 
@@ -119,7 +132,7 @@ impl FabricClient {
     ) -> Result<EventStream, LedgerError> {
         let (block, after) = match checkpoint {
             Some(cp) => (cp.block, Some(cp.tx_id.clone())),
-            None => (self.chain_height().await?, None),
+            None => (self.chain_tip().await?.height, None),
         };
         let gateway = self.gateway.clone();
         let channel = self.channel.clone();

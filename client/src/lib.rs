@@ -31,5 +31,5 @@ pub use checkpoint::{write_atomic, Checkpoint, CheckpointFile};
 pub use connection::ConnectionFile;
 pub use error::{chaincode_message, chaincode_refusal, classify, LedgerError, SubmitError};
 pub use events::{EventStream, LedgerEvent};
-pub use fabric::FabricClient;
+pub use fabric::{ChainTip, FabricClient};
 pub use follow::{stopped, Backoff, Follower, Shutdown};

@@ -13,6 +13,7 @@ use fabric_gateway::pb::protos::{
     ChaincodeProposalPayload, ProposalResponsePayload, Transaction, TxValidationCode,
 };
 use prost::Message;
+use skillchain_api::hex;
 use skillchain_api::identity::caller_from_certificate;
 use skillchain_api::time::Timestamp;
 use skillchain_client::FabricClient;
@@ -46,8 +47,9 @@ fn qscc_error(text: String) -> CallError {
 impl BlockSource for QsccBlocks {
     async fn height(&self) -> Result<u64, CallError> {
         self.client
-            .chain_height()
+            .chain_tip()
             .await
+            .map(|tip| tip.height)
             .map_err(|e| CallError::Unavailable(e.0))
     }
 
@@ -97,10 +99,6 @@ pub struct BlockView {
     pub previous_hash: String,
     /// Every transaction, or why the block's data could not be read.
     pub transactions: Vec<Result<TxView, String>>,
-}
-
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// Decodes one serialized message of type `M`, naming `what` when it fails.

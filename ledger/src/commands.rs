@@ -34,7 +34,7 @@ fn call_error(chaincode: Chaincode, function: &str, e: CallError) -> anyhow::Err
 /// A page bookmark as the commands print it: the ledger's bookmark is a state key with NUL
 /// separators, so it is shown in hex to survive a shell.
 fn bookmark_text(raw: &str) -> String {
-    raw.bytes().map(|b| format!("{b:02x}")).collect()
+    skillchain_api::hex(raw.as_bytes())
 }
 
 /// The ledger's bookmark from one [`bookmark_text`] printed.

@@ -335,7 +335,7 @@ impl CommitteeNode {
                 rand::rng().fill_bytes(&mut salt);
                 let journaled = Journaled {
                     raw,
-                    salt: salt.iter().map(|b| format!("{b:02x}")).collect(),
+                    salt: skillchain_api::hex(&salt),
                 };
                 std::fs::create_dir_all(&self.journal)
                     .and_then(|()| {

@@ -6,7 +6,7 @@
 
 use crate::{binary, command_on, free_port, tasks_path, LiveNetwork, Service};
 use serde_json::Value;
-use skillchain_api::planner;
+use skillchain_api::{hex, planner};
 use skillchain_client::FabricClient;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -138,20 +138,29 @@ pub async fn executed_once(
     }
 }
 
-/// Waits (30 s at most) until the peers `a` and `b` are gateways to report the same height.
-pub async fn same_height(a: &FabricClient, b: &FabricClient) -> u64 {
+/// Waits (30 s at most) until the peers `a` and `b` are gateways to hold the same ledger: the
+/// same height and the same hash of the last block, which chains every block before it.
+/// Returns the height.
+pub async fn same_ledger(a: &FabricClient, b: &FabricClient) -> u64 {
     let started = Instant::now();
     loop {
-        let (x, y) = (
-            a.chain_height().await.unwrap(),
-            b.chain_height().await.unwrap(),
-        );
+        let (x, y) = (a.chain_tip().await.unwrap(), b.chain_tip().await.unwrap());
         if x == y {
-            return x;
+            return x.height;
         }
+        assert_ne!(
+            x.height,
+            y.height,
+            "the peers' ledgers fork at equal height {}: last blocks {} and {}",
+            x.height,
+            hex(&x.last_block_hash),
+            hex(&y.last_block_hash)
+        );
         assert!(
             started.elapsed() < Duration::from_secs(30),
-            "the peers' heights differ: {x} and {y}"
+            "the peers' heights differ: {} and {}",
+            x.height,
+            y.height
         );
         tokio::time::sleep(Duration::from_millis(200)).await;
     }

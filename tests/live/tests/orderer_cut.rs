@@ -9,13 +9,13 @@
 //!   is measured and printed, with what the orderers logged of it.
 //!
 //! Then every intent is planned once and each of its steps done once, a new intent goes through
-//! after the heal, and the peers end at the same height. tests/run runs it in both its runs on
-//! hosts (ignored on loopback, which has no host to cut).
+//! after the heal, and the peers end with the same ledger (height and last block hash). tests/run
+//! runs it in both its runs on hosts (ignored on loopback, which has no host to cut).
 
 use skillchain_api::oracle;
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{
-    executed_once, finished_job, json, same_height, submit, tasks, Pipeline,
+    executed_once, finished_job, json, same_ledger, submit, tasks, Pipeline,
 };
 use skillchain_live::LiveNetwork;
 use std::time::{Duration, Instant};
@@ -152,6 +152,9 @@ async fn the_ordering_service_outlives_a_cut_orderer_and_recovers_from_a_cut_lea
     // (ids[i] is work[i]'s request.)
     ids.push(submit(&user, &work[ids.len()].0).await);
     executed_once(&fleet, &ids, &work, &pipeline.logs()).await;
-    println!("both peers at height {}", same_height(&fleet, &user).await);
+    println!(
+        "both peers hold the same ledger, height {}",
+        same_ledger(&fleet, &user).await
+    );
     pipeline.stop();
 }

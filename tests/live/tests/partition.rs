@@ -1,9 +1,10 @@
 //! A partition between hosts (`network.sh up --hosts --links toxiproxy`, then `cargo test -p
 //! skillchain-live --test partition -- --include-ignored`): the users' host, with its peer, is
-//! cut off from every other host for 60 s while three intents are in flight. Its clients get a clear error at once; the fleet's peer still answers
-//! reads (no write commits meanwhile: the endorsement policy wants both peers). On heal the
-//! users' peer catches up: both peers report the same height, every intent is planned once and
-//! executed to the end with each step done once, and a new intent goes through.
+//! cut off from every other host for 60 s while three intents are in flight. Its clients get a
+//! clear error at once; the fleet's peer still answers reads (no write commits meanwhile: the
+//! endorsement policy wants both peers). On heal the users' peer catches up: both peers hold the
+//! same ledger (height and last block hash), every intent is planned once and executed to the
+//! end with each step done once, and a new intent goes through.
 //!
 //! Run by tests/run in its run on hosts. It failed until the gateway's answer while a peer of
 //! the endorsement policy is cut off ("no combination of peers can be derived which satisfy the
@@ -14,7 +15,7 @@
 use skillchain_api::{oracle, planner};
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{
-    executed_once, finished_job, same_height, submit, tasks, Pipeline,
+    executed_once, finished_job, same_ledger, submit, tasks, Pipeline,
 };
 use skillchain_live::{LiveNetwork, CHANNEL};
 use std::time::{Duration, Instant};
@@ -69,6 +70,9 @@ async fn a_peer_cut_off_for_a_minute_catches_up_and_nothing_is_lost_or_doubled()
     let after = submit(&user, &work[0].0).await;
     finished_job(&user, &after, Duration::from_secs(120), &pipeline.logs()).await;
     // Both peers' ledgers: the same height once the last block reached both.
-    println!("both peers at height {}", same_height(&fleet, &user).await);
+    println!(
+        "both peers hold the same ledger, height {}",
+        same_ledger(&fleet, &user).await
+    );
     pipeline.stop();
 }
