@@ -28,7 +28,7 @@ impl<C: Contract> FabricChaincode<C> {
 
 #[async_trait]
 impl<C: Contract + 'static> Chaincode for FabricChaincode<C> {
-    /// Runs the transaction and logs one line of where its time went (see [`CallTimings`]).
+    /// Runs the transaction and logs one line of where its time went (see [`CallTimings`](super::stub::CallTimings)).
     async fn invoke(&self, stub: ChaincodeStub) -> Response {
         let started = Instant::now();
         let ledger = StubTx::new(&stub, self.clock_tolerance);

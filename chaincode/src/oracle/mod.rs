@@ -1,0 +1,324 @@
+//! OracleSC, the `oracle` chaincode: intents, verified plans, provider registry and reputations.
+//!
+//! Keys (composite, so that independent requests never touch the same key):
+//! `request/{id}` the request · `requestByStatus/{status}/{createdAt}/{id}` index for listing ·
+//! `report/{id}` the stored report with the contract's own derivation · `provider/{name}` a
+//! registered provider · `reputation/{name}` its running mean · `conditions` the conditions of
+//! the catalog's skills (`SetConditions`), which every SubmitPlan checks each answer against.
+//! Every SubmitPlan reads and writes every provider's reputation, so two plans committed in the
+//! same block conflict: the running mean is sequential by nature.
+//!
+//! Here: the dispatch, the skill conditions and the way a plan is committed (SubmitPlan,
+//! FinalizePlan: verified, stored, reputations updated, handed to the planner); the requests'
+//! life in `requests` (intake, quota, expiry, reads), the provider registry and the
+//! reputations in `providers`; a committee's round is [`committee`]'s.
+
+mod providers;
+mod requests;
+
+use crate::committee::{self, Finalize};
+use crate::contract::{decode, json, Args, Contract, Outcome, Refusal};
+use crate::identity::{require, require_member};
+use crate::ledger::{composite_key, TxContext, WriteSet};
+use crate::refuse;
+use crate::report::{report_of, verify, Context, Decision};
+use async_trait::async_trait;
+use providers::{
+    get_reputations, load_providers, load_reputations, register_oracle, update_reputations,
+};
+use requests::{
+    expire_request, fail_request, fail_unplanned, get_history, get_request, list_newest_requests,
+    list_requests, pending_request, set_request_quota, store_request, submit_intent,
+};
+use skillchain_api::events::{PlanCommitted, PLAN_COMMITTED};
+use skillchain_api::identity::{FLEET_ADMIN, ORACLE};
+use skillchain_api::oracle::{self as api, ProviderRecord, Request, RequestStatus};
+use skillchain_api::planner::JobUpdate;
+use skillchain_api::report::{ProviderRegistration, Report, StoredReport};
+use skillchain_plan::{Catalog, Conditions};
+use std::collections::BTreeMap;
+
+/// Longest intent accepted, in bytes of UTF-8.
+pub const MAX_INTENT_BYTES: usize = 4096;
+/// How long a request may wait for a plan before `ExpireRequest` may fail it, by default.
+pub const REQUEST_TIMEOUT_SECONDS: u64 = 600;
+/// The longest request timeout a server may be given (a week).
+pub const MAX_REQUEST_TIMEOUT_SECONDS: u64 = 7 * 24 * 3600;
+
+const REQUEST: &str = "request";
+const REQUEST_BY_STATUS: &str = "requestByStatus";
+/// Every request's id under its creation time, newest first (`ListNewestRequests`).
+const REQUEST_NEWEST_FIRST: &str = "requestNewestFirst";
+/// `openRequest/{requesterMsp}/{requester}/{id}` while the request is PENDING: what a requester's
+/// quota counts.
+const OPEN_REQUEST: &str = "openRequest";
+/// The users' admin's limit of open requests per requester (`SetRequestQuota`); absent: none.
+const REQUEST_QUOTA: &str = "requestQuota";
+const REPORT: &str = "report";
+const PROVIDER: &str = "provider";
+const REPUTATION: &str = "reputation";
+const CONDITIONS: &str = "conditions";
+
+/// The oracle contract; `planner` is the name the planner chaincode is deployed under, and a
+/// request may be expired once `request_timeout_seconds` passed without a plan.
+pub struct OracleContract {
+    pub planner: String,
+    pub request_timeout_seconds: u64,
+}
+
+impl Default for OracleContract {
+    fn default() -> Self {
+        OracleContract {
+            planner: "planner".into(),
+            request_timeout_seconds: REQUEST_TIMEOUT_SECONDS,
+        }
+    }
+}
+
+#[async_trait]
+impl Contract for OracleContract {
+    async fn invoke(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
+        let function = crate::contract::function_name(args)?;
+        let rest = &args[1..];
+        let result = match function.as_str() {
+            api::SUBMIT_INTENT => submit_intent(ledger, rest, self.request_timeout_seconds).await,
+            api::SUBMIT_PLAN => self.submit_plan(ledger, rest).await,
+            api::GET_REQUEST => get_request(ledger, rest).await,
+            api::LIST_REQUESTS => list_requests(ledger, rest).await,
+            api::LIST_NEWEST_REQUESTS => list_newest_requests(ledger, rest).await,
+            api::GET_REPUTATIONS => get_reputations(ledger, rest).await,
+            api::REGISTER_ORACLE => register_oracle(ledger, rest).await,
+            api::EXPIRE_REQUEST => expire_request(ledger, rest).await,
+            api::GET_HISTORY => get_history(ledger, rest).await,
+            api::SET_ORACLE_MODE => set_oracle_mode(ledger, rest).await,
+            api::GET_COMMITTEE => get_committee(ledger, rest).await,
+            api::COMMIT_ANSWER => commit_answer(ledger, rest).await,
+            api::REVEAL_ANSWER => reveal_answer(ledger, rest).await,
+            api::FINALIZE_PLAN => self.finalize_plan(ledger, rest).await,
+            api::SET_CONDITIONS => self.set_conditions(ledger, rest).await,
+            api::GET_CONDITIONS => get_conditions(ledger, rest).await,
+            api::SET_REQUEST_QUOTA => set_request_quota(ledger, rest).await,
+            other => {
+                return Err(format!(
+                    "unknown function {other:?}; the oracle chaincode has {}",
+                    api::FUNCTIONS.join(", ")
+                ))
+            }
+        };
+        result.map_err(|e| format!("{function}: {e}"))
+    }
+}
+
+impl OracleContract {
+    async fn catalog(&self, ledger: &dyn TxContext) -> Outcome<Catalog> {
+        let reply = ledger
+            .invoke_chaincode(
+                &self.planner,
+                vec![skillchain_api::planner::GET_CATALOG.as_bytes().to_vec()],
+            )
+            .await?;
+        if reply.is_error() {
+            refuse!(
+                "the planner chaincode did not give its catalog: {}",
+                reply.message
+            );
+        }
+        let text = String::from_utf8_lossy(&reply.payload);
+        Catalog::from_json(&text).map_err(|e| {
+            Refusal(format!(
+                "the planner's catalog cannot be used to check plans: {e}"
+            ))
+        })
+    }
+
+    /// `SetConditions(conditionsJson)`: the fleet admin declares what must hold before and after
+    /// each skill (the `conditions` section of a catalog file; `{}` removes them). They must fit
+    /// the planner's catalog; answers are checked against them from the next SubmitPlan on.
+    async fn set_conditions(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+        let a = Args::expect(args, &["conditionsJson"])?;
+        require(&ledger.caller()?, FLEET_ADMIN, "set the skill conditions")?;
+        let catalog = self.catalog(ledger).await?;
+        let conditions = Conditions::from_json(a.text(0, "conditionsJson")?, &catalog).map_err(|e| {
+            Refusal(format!(
+                "{e}; give the conditions section of a catalog file, e.g. {{\"mobile\":[\"Atlas\"],\"skills\":{{\"Atlas:Grasp\":{{\"requires\":[\"handsFree\",\"objectHere\"],\"effects\":[\"picksUp\"]}}}}}}, for robot types the planner has registered"
+            ))
+        })?;
+        let mut writes = WriteSet::default();
+        writes.put_json(CONDITIONS.to_string(), &conditions);
+        writes.flush(ledger).await?;
+        json(&conditions)
+    }
+
+    async fn submit_plan(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+        let a = Args::expect(args, &["requestId", "reportJson"])?;
+        let caller = ledger.caller()?;
+        require(&caller, ORACLE, "submit a plan")?;
+        let providers = load_providers(ledger).await?;
+        if !providers
+            .values()
+            .any(|p| p.registration.oracle_id == caller.enrollment_id)
+        {
+            refuse!(
+                "oracle identity {} is not registered (RegisterOracle names the oracle identities that may submit)",
+                caller.name()
+            );
+        }
+        let id = a.text(0, "requestId")?;
+        let before = pending_request(ledger, id).await?;
+        if before.committee.is_some() {
+            refuse!("request {id} was submitted in committee mode: its plan comes from FinalizePlan over the committee's revealed answers, not from a report");
+        }
+        let report = Report::from_json(a.text(1, "reportJson")?).map_err(Refusal)?;
+        self.commit_plan(ledger, before, &providers, |_| Ok(report), caller.name())
+            .await
+    }
+
+    /// FinalizePlan: the committee's revealed answers scored and planned as a verified report,
+    /// or the request failed when the quorum can no longer be reached.
+    async fn finalize_plan(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+        let a = Args::expect(args, &["requestId"])?;
+        let before = pending_request(ledger, a.text(0, "requestId")?).await?;
+        let providers = load_providers(ledger).await?;
+        let answers = match committee::finalize(ledger, &before, &providers).await? {
+            Finalize::Score(answers) => answers,
+            Finalize::Fail(reason) => return fail_request(ledger, &before, reason).await,
+        };
+        let caller = ledger.caller()?;
+        self.commit_plan(
+            ledger,
+            before,
+            &providers,
+            |ctx| report_of(answers, ctx),
+            caller.name(),
+        )
+        .await
+    }
+
+    /// Verifies the report `report` makes from the on-ledger facts, stores it, updates the
+    /// reputations and assigns its plan; a report without winner (no valid, feasible answer)
+    /// fails the request with every answer's reason.
+    async fn commit_plan(
+        &self,
+        ledger: &dyn TxContext,
+        before: Request,
+        providers: &BTreeMap<String, ProviderRecord>,
+        report: impl FnOnce(&Context) -> Outcome<Report>,
+        submitted_by: String,
+    ) -> Outcome<Vec<u8>> {
+        let id = before.id.as_str();
+        let catalog = self.catalog(ledger).await?;
+        let conditions = load_conditions(ledger).await?;
+        let reputations = load_reputations(ledger).await?;
+        let registrations: BTreeMap<String, ProviderRegistration> = providers
+            .iter()
+            .map(|(k, v)| (k.clone(), v.registration.clone()))
+            .collect();
+        let ctx = Context {
+            request_id: id,
+            intent_hash: &before.intent_hash,
+            catalog: &catalog,
+            conditions: &conditions,
+            providers: &registrations,
+            reputations: &reputations,
+        };
+        let report = report(&ctx)?;
+        let verified = verify(&report, &ctx)?;
+
+        let now = ledger.tx_timestamp()?;
+        let tx_id = ledger.tx_id();
+        let mut request = before.clone();
+        let mut writes = WriteSet::default();
+        let stored = StoredReport {
+            submitted: &report,
+            verified: &verified.round,
+            submitted_by,
+            tx_id: tx_id.clone(),
+        };
+        writes.put_json(composite_key(REPORT, &[id]), &stored);
+        let views = update_reputations(&mut writes, &verified.round, &registrations);
+        let (winner, plan) = match verified.decision {
+            Decision::Plan { winner, plan } => (winner, plan),
+            Decision::Nothing { reason } => {
+                request.status = RequestStatus::Failed;
+                request.failed_at = Some(now);
+                request.fail_reason = Some(reason.clone());
+                store_request(&mut writes, Some(&before), &request);
+                writes.flush(ledger).await?;
+                return fail_unplanned(ledger, &request.id, &reason, &request);
+            }
+        };
+        let plan_text = plan.to_text();
+        let plan_json = serde_json::json!({ "plan": plan_text }).to_string();
+        let reply = ledger
+            .invoke_chaincode(
+                &self.planner,
+                vec![
+                    skillchain_api::planner::ASSIGN_PLAN.as_bytes().to_vec(),
+                    id.as_bytes().to_vec(),
+                    plan_json.into_bytes(),
+                ],
+            )
+            .await?;
+        if reply.is_error() {
+            refuse!("the planner refused the plan: {}", reply.message);
+        }
+        let job: JobUpdate = serde_json::from_slice(&reply.payload).map_err(|e| {
+            Refusal(format!(
+                "the planner's AssignPlan reply is unreadable ({e})"
+            ))
+        })?;
+
+        request.status = RequestStatus::Planned;
+        request.plan = Some(plan_text.clone());
+        request.winner = Some(winner.clone());
+        request.planned_tx_id = Some(tx_id);
+        request.planned_at = Some(now);
+        store_request(&mut writes, Some(&before), &request);
+        writes.flush(ledger).await?;
+        let event = PlanCommitted {
+            plan: plan_text,
+            winner,
+            job,
+            reputations: views,
+        };
+        let payload = json(&event)?;
+        ledger.set_event(PLAN_COMMITTED, payload.clone())?;
+        Ok(payload)
+    }
+}
+
+/// The conditions SubmitPlan checks answers against (none set: every plan is feasible).
+async fn load_conditions(ledger: &dyn TxContext) -> Outcome<Conditions> {
+    match ledger.get_state(CONDITIONS).await? {
+        Some(bytes) => decode("conditions", &bytes),
+        None => Ok(Conditions::default()),
+    }
+}
+
+async fn get_conditions(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    Args::expect(args, &[])?;
+    require_member(&ledger.caller()?)?;
+    json(&load_conditions(ledger).await?)
+}
+
+async fn set_oracle_mode(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    committee::set_oracle_mode(ledger, args, &load_providers(ledger).await?).await
+}
+
+async fn get_committee(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    Args::expect(args, &[])?;
+    require_member(&ledger.caller()?)?;
+    committee::get_committee(ledger, &load_providers(ledger).await?).await
+}
+
+async fn commit_answer(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["requestId", "commitment"])?;
+    let request = pending_request(ledger, a.text(0, "requestId")?).await?;
+    committee::commit_answer(ledger, &request, a.text(1, "commitment")?.trim()).await
+}
+
+async fn reveal_answer(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["requestId", "raw", "salt"])?;
+    let request = pending_request(ledger, a.text(0, "requestId")?).await?;
+    committee::reveal_answer(ledger, &request, a.text(1, "raw")?, a.text(2, "salt")?).await
+}

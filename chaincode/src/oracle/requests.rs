@@ -1,0 +1,381 @@
+//! A request's life: SubmitIntent's checks and quota, the keys a request is stored and indexed
+//! under, expiry, failure, and the reads (one request, pages by status or newest first, its
+//! history).
+//!
+//! Invariants: a request is written only through [`store_request`], which keeps the status
+//! index, the newest-first index and the open-request entry (what a quota counts) in step with
+//! it; a request leaves PENDING exactly once, to PLANNED or FAILED, and a FAILED one always
+//! emits JobFailed ([`fail_unplanned`]).
+
+use super::providers::load_providers;
+use super::{
+    MAX_INTENT_BYTES, OPEN_REQUEST, REPORT, REQUEST, REQUEST_BY_STATUS, REQUEST_NEWEST_FIRST,
+    REQUEST_QUOTA,
+};
+use crate::committee;
+use crate::contract::{check_id, decode, json, not_before, page_size, Args, Outcome, Refusal};
+use crate::identity::{require, require_member};
+use crate::ledger::{composite_key, last_attribute, TxContext, WriteSet};
+use crate::refuse;
+use skillchain_api::committee::{OracleMode, RequestCommittee};
+use skillchain_api::events::{INTENT_SUBMITTED, JOB_FAILED};
+use skillchain_api::identity::{USER, USERS_ADMIN};
+use skillchain_api::oracle::{HistoryEntry, Request, RequestStatus, RequestWithReport};
+use skillchain_api::planner::{JobStatus, JobUpdate};
+use skillchain_api::{sha256_hex, Page};
+
+pub(super) fn request_key(id: &str) -> String {
+    composite_key(REQUEST, &[id])
+}
+
+fn open_request_key(request: &Request) -> String {
+    composite_key(
+        OPEN_REQUEST,
+        &[&request.requester_msp, &request.requester, &request.id],
+    )
+}
+
+fn status_key(request: &Request) -> String {
+    composite_key(
+        REQUEST_BY_STATUS,
+        &[
+            request.status.as_str(),
+            &request.created_at.sort_key(),
+            &request.id,
+        ],
+    )
+}
+
+pub(super) async fn load_request(ledger: &dyn TxContext, id: &str) -> Outcome<Request> {
+    check_id("the request id", id)?;
+    match ledger.get_state(&request_key(id)).await? {
+        Some(bytes) => decode("request", &bytes),
+        None => refuse!("request {id} does not exist"),
+    }
+}
+
+/// Writes `request`, moving its status index entry when the status changed.
+pub(super) fn store_request(writes: &mut WriteSet, before: Option<&Request>, request: &Request) {
+    if let Some(before) = before {
+        if before.status != request.status {
+            writes.delete(status_key(before));
+            if before.status == RequestStatus::Pending {
+                writes.delete(open_request_key(before));
+            }
+        }
+    } else {
+        writes.put(open_request_key(request), Vec::new());
+        writes.put(
+            composite_key(
+                REQUEST_NEWEST_FIRST,
+                &[&request.created_at.newest_first_key(), &request.id],
+            ),
+            request.id.as_bytes().to_vec(),
+        );
+    }
+    writes.put(status_key(request), request.id.as_bytes().to_vec());
+    writes.put_json(request_key(&request.id), request);
+}
+
+/// Checks an intent: not empty, not too long, no control characters but tab and newline.
+fn check_intent(raw: &[u8]) -> Outcome<&str> {
+    let intent = std::str::from_utf8(raw).map_err(|e| {
+        Refusal(format!(
+            "the intent is not valid UTF-8 (at byte {})",
+            e.valid_up_to()
+        ))
+    })?;
+    if intent.trim().is_empty() {
+        refuse!("the intent is empty");
+    }
+    if intent.len() > MAX_INTENT_BYTES {
+        refuse!(
+            "the intent is {} bytes long; at most {MAX_INTENT_BYTES} are accepted",
+            intent.len()
+        );
+    }
+    if let Some((at, c)) = intent
+        .char_indices()
+        .find(|(_, c)| c.is_control() && !matches!(c, '\n' | '\t'))
+    {
+        refuse!("the intent contains control character U+{:04X} at byte {at}; only tab and newline are allowed", c as u32);
+    }
+    Ok(intent)
+}
+
+pub(super) async fn submit_intent(
+    ledger: &dyn TxContext,
+    args: &[Vec<u8>],
+    timeout_seconds: u64,
+) -> Outcome<Vec<u8>> {
+    Args::expect(args, &["intent"])?;
+    let caller = ledger.caller()?;
+    require(&caller, USER, "submit an intent")?;
+    let intent = check_intent(&args[0])?;
+    let now = ledger.tx_timestamp()?;
+    check_quota(ledger, &caller.msp_id, &caller.enrollment_id).await?;
+    let settings = committee::load_settings(ledger).await?;
+    let committee = match settings.mode {
+        OracleMode::Report => None,
+        OracleMode::Committee => Some(committee::committee_for_new_request(
+            &settings,
+            &load_providers(ledger).await?,
+            now,
+        )?),
+    };
+    // A committee's round may run to its last reveal deadline: expiry never cuts it short.
+    let expires_at = committee
+        .as_ref()
+        .map(RequestCommittee::last_reveal_deadline)
+        .map_or(now.plus_seconds(timeout_seconds), |last| {
+            last.max(now.plus_seconds(timeout_seconds))
+        });
+    let request = Request {
+        id: ledger.tx_id(),
+        intent: intent.to_string(),
+        intent_hash: sha256_hex(intent.as_bytes()),
+        requester: caller.enrollment_id.clone(),
+        requester_msp: caller.msp_id.clone(),
+        status: RequestStatus::Pending,
+        created_at: now,
+        expires_at,
+        plan: None,
+        winner: None,
+        planned_tx_id: None,
+        planned_at: None,
+        failed_at: None,
+        fail_reason: None,
+        committee,
+    };
+    let mut writes = WriteSet::default();
+    store_request(&mut writes, None, &request);
+    writes.flush(ledger).await?;
+    let payload = json(&request)?;
+    ledger.set_event(INTENT_SUBMITTED, payload.clone())?;
+    Ok(payload)
+}
+
+/// Refuses a requester who already has as many PENDING requests as the users' admin allows.
+/// Without a quota nothing is read; with one, the requester's open requests are a range read,
+/// so that requester's submissions in one block collide (one commits, the others retry).
+async fn check_quota(ledger: &dyn TxContext, msp: &str, requester: &str) -> Outcome<()> {
+    let Some(bytes) = ledger.get_state(&composite_key(REQUEST_QUOTA, &[])).await? else {
+        return Ok(());
+    };
+    let quota: usize = decode("request quota", &bytes)?;
+    let open = ledger
+        .get_by_partial_key(OPEN_REQUEST, &[msp, requester])
+        .await?
+        .len();
+    if open >= quota {
+        refuse!(
+            "{requester} of {msp} already has {open} requests waiting for a plan, the most the users' admin allows ({quota}); submit again once one is planned or has failed"
+        );
+    }
+    Ok(())
+}
+
+/// SetRequestQuota(maxOpen): the most PENDING requests one requester may have; empty: no limit.
+pub(super) async fn set_request_quota(
+    ledger: &dyn TxContext,
+    args: &[Vec<u8>],
+) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["maxOpen"])?;
+    require(&ledger.caller()?, USERS_ADMIN, "set the request quota")?;
+    let text = a.text(0, "maxOpen")?.trim();
+    let key = composite_key(REQUEST_QUOTA, &[]);
+    let mut writes = WriteSet::default();
+    let quota = if text.is_empty() {
+        writes.delete(key);
+        None
+    } else {
+        let quota = match text.parse::<usize>() {
+            Ok(n) if (1..=1_000_000).contains(&n) => n,
+            _ => {
+                refuse!("maxOpen {text:?} is not a count: give 1 to 1000000, or empty for no limit")
+            }
+        };
+        writes.put_json(key, &quota);
+        Some(quota)
+    };
+    writes.flush(ledger).await?;
+    json(&serde_json::json!({ "maxOpenRequests": quota }))
+}
+
+/// A request that will never be a job: whoever waits for its outcome listens for JobFailed.
+pub(super) fn fail_unplanned(
+    ledger: &dyn TxContext,
+    id: &str,
+    reason: &str,
+    request: &Request,
+) -> Outcome<Vec<u8>> {
+    let event = JobUpdate {
+        request_id: id.to_string(),
+        job_status: JobStatus::Failed,
+        step_index: None,
+        robot_id: None,
+        reason: Some(reason.to_string()),
+        assignments: Vec::new(),
+    };
+    ledger.set_event(JOB_FAILED, json(&event)?)?;
+    json(request)
+}
+
+pub(super) async fn get_request(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["id"])?;
+    require_member(&ledger.caller()?)?;
+    let id = a.text(0, "id")?;
+    let request = load_request(ledger, id).await?;
+    let report = match ledger.get_state(&composite_key(REPORT, &[id])).await? {
+        Some(bytes) => Some(decode("report", &bytes)?),
+        None => None,
+    };
+    let (commitments, reveals) = match request.committee {
+        Some(_) => {
+            let (commits, reveals) = committee::round_state(ledger, id).await?;
+            (Some(commits), Some(reveals))
+        }
+        None => (None, None),
+    };
+    json(&RequestWithReport::<serde_json::Value> {
+        request,
+        report,
+        commitments,
+        reveals,
+    })
+}
+
+pub(super) async fn list_requests(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["status", "pageSize", "bookmark"])?;
+    require_member(&ledger.caller()?)?;
+    let status = a.text(0, "status")?.trim();
+    let size = page_size(a.text(1, "pageSize")?)?;
+    let bookmark = a.text(2, "bookmark")?;
+    let mut list = Page::new(Vec::new(), String::new());
+    if status.is_empty() {
+        let page = ledger
+            .get_by_partial_key_page(REQUEST, &[], size, bookmark)
+            .await?;
+        for (key, bytes) in &page.entries {
+            list.push(last_attribute(key), decode::<Request>("request", bytes));
+        }
+        list.bookmark = page.bookmark;
+    } else {
+        let Some(status) = RequestStatus::parse(status) else {
+            refuse!("status {status:?} is not one of PENDING, PLANNED, FAILED (or empty for all)");
+        };
+        let page = ledger
+            .get_by_partial_key_page(REQUEST_BY_STATUS, &[status.as_str()], size, bookmark)
+            .await?;
+        for (_, id) in &page.entries {
+            let id = String::from_utf8_lossy(id);
+            list.push(&id, load_request(ledger, &id).await);
+        }
+        list.bookmark = page.bookmark;
+    }
+    json(&list)
+}
+
+/// ListNewestRequests(pageSize, bookmark): requests newest first, a page at a time, so that a
+/// reader showing the latest ones (the console) reads one page, not the whole ledger.
+pub(super) async fn list_newest_requests(
+    ledger: &dyn TxContext,
+    args: &[Vec<u8>],
+) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["pageSize", "bookmark"])?;
+    require_member(&ledger.caller()?)?;
+    let size = page_size(a.text(0, "pageSize")?)?;
+    let page = ledger
+        .get_by_partial_key_page(REQUEST_NEWEST_FIRST, &[], size, a.text(1, "bookmark")?)
+        .await?;
+    let mut list = Page::new(Vec::new(), page.bookmark);
+    for (_, id) in &page.entries {
+        let id = String::from_utf8_lossy(id);
+        list.push(&id, load_request(ledger, &id).await);
+    }
+    json(&list)
+}
+
+pub(super) async fn expire_request(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["id"])?;
+    require_member(&ledger.caller()?)?;
+    let id = a.text(0, "id")?;
+    let before = load_request(ledger, id).await?;
+    if before.status != RequestStatus::Pending {
+        refuse!(
+            "request {id} is {}; only a PENDING request can expire",
+            before.status.as_str()
+        );
+    }
+    let clocks = ledger.clocks()?;
+    not_before(&clocks, before.created_at, "the request it expires")?;
+    if !clocks.passed(before.expires_at) {
+        refuse!(
+            "request {id} expires at {}, {} s from now by this peer's clock ({}); it is still waiting for a plan",
+            before.expires_at,
+            clocks.peer.seconds_until(before.expires_at),
+            clocks.peer
+        );
+    }
+    let reason = format!(
+        "no plan was committed within {} s",
+        before.created_at.seconds_until(before.expires_at)
+    );
+    fail_request(ledger, &before, reason).await
+}
+
+/// Turns a PENDING request FAILED for `reason`.
+pub(super) async fn fail_request(
+    ledger: &dyn TxContext,
+    before: &Request,
+    reason: String,
+) -> Outcome<Vec<u8>> {
+    let mut request = before.clone();
+    request.status = RequestStatus::Failed;
+    request.failed_at = Some(ledger.tx_timestamp()?);
+    request.fail_reason = Some(reason.clone());
+    let mut writes = WriteSet::default();
+    store_request(&mut writes, Some(before), &request);
+    writes.flush(ledger).await?;
+    fail_unplanned(ledger, &request.id, &reason, &request)
+}
+
+/// Request `id`, which must still wait for a plan.
+pub(super) async fn pending_request(ledger: &dyn TxContext, id: &str) -> Outcome<Request> {
+    let request = load_request(ledger, id).await?;
+    match request.status {
+        RequestStatus::Pending => Ok(request),
+        RequestStatus::Planned => refuse!(
+            "request {id} is already PLANNED (tx {})",
+            request.planned_tx_id.as_deref().unwrap_or("unknown")
+        ),
+        RequestStatus::Failed => refuse!(
+            "request {id} is FAILED ({}); it takes no plan",
+            request
+                .fail_reason
+                .as_deref()
+                .unwrap_or("no reason recorded")
+        ),
+    }
+}
+
+pub(super) async fn get_history(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["id"])?;
+    require_member(&ledger.caller()?)?;
+    let id = a.text(0, "id")?;
+    load_request(ledger, id).await?;
+    let mut entries = Vec::new();
+    for change in ledger.history(&request_key(id)).await? {
+        let request: Option<Request> = match &change.value {
+            Some(bytes) => Some(decode("request", bytes)?),
+            None => None,
+        };
+        entries.push(HistoryEntry {
+            tx_id: change.tx_id,
+            timestamp: change.timestamp,
+            status: request.as_ref().map(|r| r.status),
+            request,
+        });
+    }
+    json(&entries)
+}
