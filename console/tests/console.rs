@@ -15,10 +15,7 @@ use skillchain_plan::{Lcs, Similarity};
 use std::sync::Arc;
 use std::time::Duration;
 
-#[path = "../../ledger/tests/common/channel.rs"]
-mod channel;
-
-use channel::*;
+use skillchain_ledger_testkit::*;
 
 /// What the in-memory channel has of blocks: none (the explorer reads Fabric's blocks).
 struct NoBlocks;

@@ -17,13 +17,14 @@ use std::process::ExitCode;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-#[path = "common/channel.rs"]
-mod channel;
+use skillchain_ledger_testkit::*;
 
-use channel::*;
-
-impl Net {
+trait Commands {
     /// The commands as the identity `caller` runs them.
+    fn commands(&self, caller: Caller) -> LedgerCommands<ChannelLedger>;
+}
+
+impl Commands for Net {
     fn commands(&self, caller: Caller) -> LedgerCommands<ChannelLedger> {
         LedgerCommands::new(self.ledger(caller))
     }

@@ -1,6 +1,10 @@
 //! The in-memory channel with the real oracle and planner contracts, the paper's fleet and three
 //! registered providers, and the oracle and robots played by direct calls as their identities:
 //! what the ledger commands' and the console's tests run on.
+//!
+//! Invariants: a test crate only (a dev-dependency, never a binary's); every call goes through
+//! the real contracts as the identity named, and a call that fails panics with the contract's
+//! message, as a test wants.
 
 use serde_json::{json, Value};
 use skillchain_api::identity::Caller;
