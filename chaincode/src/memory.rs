@@ -158,6 +158,28 @@ impl MemoryNetwork {
         net
     }
 
+    /// Registers the paper's fleet ([`PAPER_FLEET`]) as the fleet's admin, each robot with its
+    /// type's skills of the SkillChain-RTD catalog and every skill's deadline `deadline_seconds`
+    /// (None: the planner's default); the first refusal, naming its robot.
+    pub async fn register_paper_fleet(&self, deadline_seconds: Option<u64>) -> Result<(), String> {
+        let catalog = Catalog::skillchain_rtd();
+        let admin = Caller::new("FleetMSP", "fleet-admin", Some("admin"), None);
+        for (id, robot_type) in PAPER_FLEET {
+            let skills = robot_skills_json(&catalog, robot_type, deadline_seconds);
+            let args = [id, robot_type, skills.as_str()];
+            self.submit(
+                "planner",
+                &admin,
+                skillchain_api::planner::REGISTER_ROBOT,
+                &args,
+            )
+            .await
+            .result
+            .map_err(|e| format!("RegisterRobot {id}: {e}"))?;
+        }
+        Ok(())
+    }
+
     /// Installs `contract` under `name`.
     pub fn deploy(&self, name: &str, contract: Arc<dyn Contract>) {
         self.chaincodes

@@ -9,8 +9,7 @@
 use libfuzzer_sys::fuzz_target;
 use skillchain_api::identity::Caller;
 use skillchain_api::{oracle, planner};
-use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, PAPER_FLEET};
-use skillchain_plan::Catalog;
+use skillchain_chaincode::memory::MemoryNetwork;
 use std::sync::OnceLock;
 
 fn caller(msp: &str, id: &str, role: &str, robot: Option<&str>) -> Caller {
@@ -43,16 +42,12 @@ fn world() -> &'static World {
             .unwrap();
         let net = MemoryNetwork::skillchain();
         let callers = callers();
-        let catalog = Catalog::skillchain_rtd();
         runtime.block_on(async {
-            for (id, robot_type) in PAPER_FLEET {
-                let skills = robot_skills_json(&catalog, robot_type, None);
-                let args = [id, robot_type, skills.as_str()];
-                net.submit("planner", &callers[3], "RegisterRobot", &args).await;
-            }
+            net.register_paper_fleet(None).await.unwrap();
             for provider in ["claude", "gemini", "gpt", "mistral"] {
                 let args = ["oracle1", provider, provider];
-                net.submit("oracle", &callers[2], "RegisterOracle", &args).await;
+                net.submit("oracle", &callers[2], "RegisterOracle", &args)
+                    .await;
             }
         });
         World {
@@ -80,8 +75,14 @@ fuzz_target!(|data: &[u8]| {
         args.extend(rest.split(|b| *b == 0xFF).map(<[u8]>::to_vec));
     }
     let before = w.net.snapshot();
-    let result = w.runtime.block_on(w.net.submit_raw(chaincode, caller, args));
+    let result = w
+        .runtime
+        .block_on(w.net.submit_raw(chaincode, caller, args));
     if result.result.is_err() {
-        assert_eq!(w.net.snapshot(), before, "{function} refused but changed state");
+        assert_eq!(
+            w.net.snapshot(),
+            before,
+            "{function} refused but changed state"
+        );
     }
 });

@@ -27,8 +27,8 @@ use providers::{
     get_reputations, load_providers, load_reputations, register_oracle, update_reputations,
 };
 use requests::{
-    expire_request, fail_request, fail_unplanned, get_history, get_request, list_newest_requests,
-    list_requests, pending_request, set_request_quota, store_request, submit_intent,
+    expire_request, fail_request, get_history, get_request, list_newest_requests, list_requests,
+    pending_request, set_request_quota, store_request, submit_intent,
 };
 use skillchain_api::events::{PlanCommitted, PLAN_COMMITTED};
 use skillchain_api::identity::{FLEET_ADMIN, ORACLE};
@@ -181,7 +181,9 @@ impl OracleContract {
         let providers = load_providers(ledger).await?;
         let answers = match committee::finalize(ledger, &before, &providers).await? {
             Finalize::Score(answers) => answers,
-            Finalize::Fail(reason) => return fail_request(ledger, &before, reason).await,
+            Finalize::Fail(reason) => {
+                return fail_request(ledger, &before, reason, WriteSet::default()).await
+            }
         };
         let caller = ledger.caller()?;
         self.commit_plan(
@@ -226,7 +228,6 @@ impl OracleContract {
 
         let now = ledger.tx_timestamp()?;
         let tx_id = ledger.tx_id();
-        let mut request = before.clone();
         let mut writes = WriteSet::default();
         let stored = StoredReport {
             submitted: &report,
@@ -239,14 +240,10 @@ impl OracleContract {
         let (winner, plan) = match verified.decision {
             Decision::Plan { winner, plan } => (winner, plan),
             Decision::Nothing { reason } => {
-                request.status = RequestStatus::Failed;
-                request.failed_at = Some(now);
-                request.fail_reason = Some(reason.clone());
-                store_request(&mut writes, Some(&before), &request);
-                writes.flush(ledger).await?;
-                return fail_unplanned(ledger, &request.id, &reason, &request);
+                return fail_request(ledger, &before, reason, writes).await
             }
         };
+        let mut request = before.clone();
         let plan_text = plan.to_text();
         let plan_json = serde_json::json!({ "plan": plan_text }).to_string();
         let reply = ledger

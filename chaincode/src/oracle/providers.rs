@@ -65,7 +65,7 @@ pub(super) fn update_reputations(
         .collect()
 }
 
-pub(super) fn reputation_view(
+fn reputation_view(
     provider: &str,
     model: &str,
     reputation: Reputation,

@@ -24,7 +24,7 @@ use skillchain_api::oracle::{HistoryEntry, Request, RequestStatus, RequestWithRe
 use skillchain_api::planner::{JobStatus, JobUpdate};
 use skillchain_api::{sha256_hex, Page};
 
-pub(super) fn request_key(id: &str) -> String {
+fn request_key(id: &str) -> String {
     composite_key(REQUEST, &[id])
 }
 
@@ -46,7 +46,7 @@ fn status_key(request: &Request) -> String {
     )
 }
 
-pub(super) async fn load_request(ledger: &dyn TxContext, id: &str) -> Outcome<Request> {
+async fn load_request(ledger: &dyn TxContext, id: &str) -> Outcome<Request> {
     check_id("the request id", id)?;
     match ledger.get_state(&request_key(id)).await? {
         Some(bytes) => decode("request", &bytes),
@@ -203,7 +203,7 @@ pub(super) async fn set_request_quota(
 }
 
 /// A request that will never be a job: whoever waits for its outcome listens for JobFailed.
-pub(super) fn fail_unplanned(
+fn fail_unplanned(
     ledger: &dyn TxContext,
     id: &str,
     reason: &str,
@@ -321,20 +321,21 @@ pub(super) async fn expire_request(ledger: &dyn TxContext, args: &[Vec<u8>]) -> 
         "no plan was committed within {} s",
         before.created_at.seconds_until(before.expires_at)
     );
-    fail_request(ledger, &before, reason).await
+    fail_request(ledger, &before, reason, WriteSet::default()).await
 }
 
-/// Turns a PENDING request FAILED for `reason`.
+/// Turns a PENDING request FAILED for `reason`, in one flush with `writes` (whatever else the
+/// transaction writes: a report and reputations when no answer could be planned).
 pub(super) async fn fail_request(
     ledger: &dyn TxContext,
     before: &Request,
     reason: String,
+    mut writes: WriteSet,
 ) -> Outcome<Vec<u8>> {
     let mut request = before.clone();
     request.status = RequestStatus::Failed;
     request.failed_at = Some(ledger.tx_timestamp()?);
     request.fail_reason = Some(reason.clone());
-    let mut writes = WriteSet::default();
     store_request(&mut writes, Some(before), &request);
     writes.flush(ledger).await?;
     fail_unplanned(ledger, &request.id, &reason, &request)

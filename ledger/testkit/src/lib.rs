@@ -9,7 +9,7 @@
 use serde_json::{json, Value};
 use skillchain_api::identity::Caller;
 use skillchain_api::{oracle, planner};
-use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, PAPER_FLEET};
+use skillchain_chaincode::memory::{MemoryNetwork, PAPER_FLEET};
 use skillchain_client::memory::MemoryChannel;
 use skillchain_client::memory::MemoryEvents;
 use skillchain_ledger::ledger::Chaincodes;
@@ -63,20 +63,7 @@ pub struct Net {
 impl Net {
     pub async fn new() -> Net {
         let net = MemoryNetwork::skillchain();
-        let catalog = Catalog::skillchain_rtd();
-        let admin = caller("FleetMSP", "fleet-admin", "admin", None);
-        for (id, robot_type) in ROBOTS {
-            let skills = robot_skills_json(&catalog, robot_type, None);
-            net.submit(
-                "planner",
-                &admin,
-                planner::REGISTER_ROBOT,
-                &[id, robot_type, &skills],
-            )
-            .await
-            .result
-            .unwrap();
-        }
+        net.register_paper_fleet(None).await.unwrap();
         let oracle_admin = caller("OracleMSP", "oracle-admin", "admin", None);
         for (provider, model, oracle) in PROVIDERS {
             net.submit(

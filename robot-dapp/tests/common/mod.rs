@@ -7,7 +7,7 @@ use async_trait::async_trait;
 use serde_json::{json, Value};
 use skillchain_api::identity::Caller;
 use skillchain_api::{oracle, planner};
-use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, PAPER_FLEET};
+use skillchain_chaincode::memory::{MemoryNetwork, PAPER_FLEET};
 use skillchain_client::memory::MemoryChannel;
 use skillchain_client::memory::MemoryEvents;
 use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Lcs, Reputation};
@@ -47,20 +47,7 @@ pub struct Fleet {
 impl Fleet {
     pub async fn new() -> Fleet {
         let net = MemoryNetwork::skillchain();
-        let catalog = Catalog::skillchain_rtd();
-        let admin = caller("FleetMSP", "fleet-admin", "admin", None);
-        for (id, robot_type) in ROBOTS {
-            let skills = robot_skills_json(&catalog, robot_type, Some(60));
-            net.submit(
-                "planner",
-                &admin,
-                planner::REGISTER_ROBOT,
-                &[id, robot_type, &skills],
-            )
-            .await
-            .result
-            .unwrap();
-        }
+        net.register_paper_fleet(Some(60)).await.unwrap();
         let oracle_admin = caller("OracleMSP", "oracle-admin", "admin", None);
         net.submit(
             "oracle",
