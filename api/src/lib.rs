@@ -16,6 +16,7 @@
 pub mod committee;
 pub mod events;
 pub mod identity;
+pub mod json;
 pub mod oracle;
 pub mod page;
 pub mod planner;

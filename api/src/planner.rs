@@ -36,6 +36,8 @@ pub const FUNCTIONS: [&str; 12] = [
     LIST_JOBS,
 ];
 
+/// Largest `resultJson` of `CompleteTask` (nested at most [`crate::json::MAX_JSON_DEPTH`] deep).
+pub const MAX_RESULT_BYTES: usize = 16 << 10;
 /// Largest `reason` of `FailTask`.
 pub const MAX_REASON_BYTES: usize = 1 << 10;
 /// Deadline of a skill registered without one.

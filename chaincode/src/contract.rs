@@ -3,6 +3,7 @@
 use crate::ledger::{StateError, TxContext};
 use async_trait::async_trait;
 use serde::Serialize;
+use skillchain_api::json::{json_depth, MAX_JSON_DEPTH};
 use skillchain_api::time::{Clocks, Timestamp};
 use std::fmt;
 
@@ -69,6 +70,31 @@ impl<'a> Args<'a> {
             ))
         })
     }
+
+    /// Argument `index` as the text of JSON to be stored ([`check_stored_json`]).
+    pub fn json_text(&self, index: usize, name: &str, max_bytes: usize) -> Outcome<&'a str> {
+        let text = self.text(index, name)?;
+        check_stored_json(name, text, max_bytes)?;
+        Ok(text)
+    }
+}
+
+/// Refuses JSON argument `name` that is to be stored when it is over `max_bytes` long or nested
+/// over [`MAX_JSON_DEPTH`] deep; what it must hold is the caller's to parse.
+pub fn check_stored_json(name: &str, text: &str, max_bytes: usize) -> Outcome<()> {
+    if text.len() > max_bytes {
+        refuse!(
+            "{name} is {} bytes; at most {max_bytes} are accepted",
+            text.len()
+        );
+    }
+    let depth = json_depth(text);
+    if depth > MAX_JSON_DEPTH {
+        refuse!(
+            "{name} nests arrays and objects {depth} deep; at most {MAX_JSON_DEPTH} levels are accepted: flatten it"
+        );
+    }
+    Ok(())
 }
 
 /// The function name of a call, or a refusal when there is none.

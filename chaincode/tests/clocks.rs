@@ -7,8 +7,7 @@ mod common;
 
 use common::*;
 use skillchain_api::time::{Timestamp, LATEST};
-use skillchain_chaincode::contract::Contract;
-use skillchain_chaincode::ledger::{composite_key, TxContext};
+use skillchain_chaincode::ledger::composite_key;
 use skillchain_chaincode::oracle::OracleContract;
 use std::sync::Arc;
 
@@ -170,21 +169,6 @@ impl Fleet {
         let robot = chain.assignee(&id, 0).await;
         chain.net.advance(1);
         Fleet { chain, id, robot }
-    }
-}
-
-/// Writes whatever key and value it is given: an older, buggy version of a contract.
-struct Vandal;
-
-#[async_trait::async_trait]
-impl Contract for Vandal {
-    async fn invoke(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
-        let key = String::from_utf8(args[1].clone()).unwrap();
-        ledger
-            .put_state(&key, args[2].clone())
-            .await
-            .map_err(|e| e.to_string())?;
-        Ok(Vec::new())
     }
 }
 

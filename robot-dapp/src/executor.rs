@@ -23,6 +23,7 @@
 use crate::journal::Outcome;
 use async_trait::async_trait;
 use serde_json::json;
+use skillchain_api::json::{json_depth, MAX_JSON_DEPTH};
 use skillchain_api::planner::MAX_REASON_BYTES;
 use skillchain_api::time::Timestamp;
 use std::collections::BTreeMap;
@@ -253,7 +254,17 @@ impl Executor for Command {
                 .and_then(|l| serde_json::from_str::<serde_json::Value>(l).ok())
                 .filter(serde_json::Value::is_object)
             {
-                result["output"] = output;
+                // The result nests the output one level deeper; the planner refuses a result
+                // nested past the ledger's limit, so an output too deep is left out, said so.
+                let depth = json_depth(&output.to_string()) + 1;
+                if depth <= MAX_JSON_DEPTH {
+                    result["output"] = output;
+                } else {
+                    result["outputLeftOut"] = format!(
+                        "the last line of stdout nests {depth} deep in the result; the ledger takes at most {MAX_JSON_DEPTH}"
+                    )
+                    .into();
+                }
             }
             return Outcome::Completed { result };
         }

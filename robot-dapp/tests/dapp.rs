@@ -337,6 +337,33 @@ async fn a_command_completes_the_task_with_its_output() {
     iris.shutdown().await;
 }
 
+/// A command whose last line nests deeper than the ledger takes still completes its step: the
+/// planner would refuse the whole result, so the output is left out and the result says why.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_command_output_nested_too_deep_is_left_out_and_the_step_completes() {
+    let fleet = Fleet::new().await;
+    let dir = tempfile::tempdir().unwrap();
+    let deep = format!(r#"{{"a":{}{}}}"#, "[".repeat(40), "]".repeat(40));
+    let iris = fleet
+        .start(
+            common::robot("iris-1"),
+            "iris-1",
+            &state(dir.path(), "iris-1"),
+            std::sync::Arc::new(Command::new(format!("echo '{deep}'"))),
+            GRACE,
+        )
+        .await;
+    let id = fleet.plan("read the label", "Iris:ScanQR").await;
+    let job = wait_for_status(&fleet, &id, "COMPLETED").await;
+    let result = &job["steps"][0]["result"];
+    assert!(result.get("output").is_none(), "{result}");
+    assert!(result["outputLeftOut"]
+        .as_str()
+        .unwrap()
+        .contains("nests 42 deep in the result; the ledger takes at most 16"));
+    iris.shutdown().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_step_of_another_robot_is_not_executed_and_an_expired_one_is_dropped() {
     let fleet = Fleet::new().await;

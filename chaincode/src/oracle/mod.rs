@@ -34,12 +34,14 @@ use skillchain_api::events::{PlanCommitted, PLAN_COMMITTED};
 use skillchain_api::identity::{FLEET_ADMIN, ORACLE};
 use skillchain_api::oracle::{self as api, ProviderRecord, Request, RequestStatus};
 use skillchain_api::planner::JobUpdate;
-use skillchain_api::report::{ProviderRegistration, Report, StoredReport};
+use skillchain_api::report::{ProviderRegistration, Report, StoredReport, MAX_REPORT_BYTES};
 use skillchain_plan::{Catalog, Conditions};
 use std::collections::BTreeMap;
 
 /// Longest intent accepted, in bytes of UTF-8.
 pub const MAX_INTENT_BYTES: usize = 4096;
+/// Largest `conditionsJson` of `SetConditions`.
+pub const MAX_CONDITIONS_JSON_BYTES: usize = 64 << 10;
 /// How long a request may wait for a plan before `ExpireRequest` may fail it, by default.
 pub const REQUEST_TIMEOUT_SECONDS: u64 = 600;
 /// The longest request timeout a server may be given (a week).
@@ -138,7 +140,10 @@ impl OracleContract {
         let a = Args::expect(args, &["conditionsJson"])?;
         require(&ledger.caller()?, FLEET_ADMIN, "set the skill conditions")?;
         let catalog = self.catalog(ledger).await?;
-        let conditions = Conditions::from_json(a.text(0, "conditionsJson")?, &catalog).map_err(|e| {
+        let conditions = Conditions::from_json(
+            a.json_text(0, "conditionsJson", MAX_CONDITIONS_JSON_BYTES)?,
+            &catalog,
+        ).map_err(|e| {
             Refusal(format!(
                 "{e}; give the conditions section of a catalog file, e.g. {{\"mobile\":[\"Atlas\"],\"skills\":{{\"Atlas:Grasp\":{{\"requires\":[\"handsFree\",\"objectHere\"],\"effects\":[\"picksUp\"]}}}}}}, for robot types the planner has registered"
             ))
@@ -168,7 +173,8 @@ impl OracleContract {
         if before.committee.is_some() {
             refuse!("request {id} was submitted in committee mode: its plan comes from FinalizePlan over the committee's revealed answers, not from a report");
         }
-        let report = Report::from_json(a.text(1, "reportJson")?).map_err(Refusal)?;
+        let report =
+            Report::from_json(a.json_text(1, "reportJson", MAX_REPORT_BYTES)?).map_err(Refusal)?;
         self.commit_plan(ledger, before, &providers, |_| Ok(report), caller.name())
             .await
     }

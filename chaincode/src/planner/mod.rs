@@ -49,8 +49,10 @@ use skillchain_api::planner as api;
 pub const MAX_DEADLINE_SECONDS: u64 = 7 * 24 * 3600;
 /// How many robots may try one step before its job fails.
 pub const MAX_STEP_ATTEMPTS: usize = 3;
-/// Largest `resultJson` of `CompleteTask`.
-pub const MAX_RESULT_BYTES: usize = 16 << 10;
+/// Largest `planJson` of `AssignPlan` (a plan of [`skillchain_plan::MAX_PLAN_STEPS`] steps fits).
+pub const MAX_PLAN_JSON_BYTES: usize = 64 << 10;
+/// Largest `skillsJson` of `RegisterRobot`: a robot type's role and skills, with their phrases.
+pub const MAX_SKILLS_JSON_BYTES: usize = 32 << 10;
 /// Most bytes of results one job may hold, all steps together: every step rewrites the whole
 /// job, which must stay far below the orderer's block limit (10 MB). Results only, so that a
 /// robot refused for a long result can always report a short one.

@@ -3,7 +3,7 @@
 
 use super::cache::Scheduler;
 use super::keys::{plan_limit_key, ROBOT_KEY, ROBOT_TYPE};
-use super::MAX_DEADLINE_SECONDS;
+use super::{MAX_DEADLINE_SECONDS, MAX_SKILLS_JSON_BYTES};
 use crate::contract::{check_id, decode, json, Args, Outcome, Refusal};
 use crate::identity::{require, require_member, require_owner, require_vendor};
 use crate::ledger::{TxContext, WriteSet};
@@ -147,7 +147,10 @@ pub(super) async fn register_robot(ledger: &dyn TxContext, args: &[Vec<u8>]) -> 
     require_vendor(&caller, &["admin"], "register a robot")?;
     let id = a.text(0, "robotId")?;
     check_id("the robot id", id)?;
-    let record = parse_robot_type(a.text(1, "robotType")?, a.text(2, "skillsJson")?)?;
+    let record = parse_robot_type(
+        a.text(1, "robotType")?,
+        a.json_text(2, "skillsJson", MAX_SKILLS_JSON_BYTES)?,
+    )?;
     let mut s = Scheduler::new(ledger)?;
     let existing = s.robot(id).await?;
     if let Some(robot) = &existing {

@@ -2,19 +2,21 @@
 //! the job queries.
 
 use super::cache::Scheduler;
-use super::keys::{JOB, JOB_BY_STATUS};
+use super::keys::{job_key, JOB, JOB_BY_STATUS};
 use super::robots::{all_robot_types, catalog_entry, plan_limit};
-use super::{PlannerContract, MAX_JOB_RESULT_BYTES, MAX_RESULT_BYTES};
-use crate::contract::{check_id, decode, json, not_before, page_size, Args, Outcome, Refusal};
+use super::{PlannerContract, MAX_JOB_RESULT_BYTES, MAX_PLAN_JSON_BYTES};
+use crate::contract::{
+    check_id, check_stored_json, decode, json, not_before, page_size, Args, Outcome, Refusal,
+};
 use crate::identity::{require, require_member, require_owner, require_vendor};
-use crate::ledger::TxContext;
+use crate::ledger::{last_attribute, TxContext};
 use crate::refuse;
 use serde::Deserialize;
 use skillchain_api::events::{JOB_COMPLETED, JOB_FAILED, TASK_ASSIGNED, TASK_COMPLETED};
 use skillchain_api::identity::{Caller, ORACLE};
 use skillchain_api::planner::{
     AttemptOutcome, Job, JobStatus, JobStep, JobUpdate, StepStatus, DEFAULT_DEADLINE_SECONDS,
-    MAX_REASON_BYTES,
+    MAX_REASON_BYTES, MAX_RESULT_BYTES,
 };
 use skillchain_api::time::Timestamp;
 use skillchain_api::Page;
@@ -51,11 +53,14 @@ impl PlannerContract {
         require(&ledger.caller()?, ORACLE, "assign a plan")?;
         let request_id = a.text(0, "requestId")?;
         check_id("the request id", request_id)?;
-        let input: PlanInput = serde_json::from_str(a.text(1, "planJson")?).map_err(|e| {
-            Refusal(format!(
-                "planJson is not {{\"plan\":\"Robot:Skill;…\"}}: {e}"
-            ))
-        })?;
+        let input: PlanInput =
+            serde_json::from_str(a.json_text(1, "planJson", MAX_PLAN_JSON_BYTES)?).map_err(
+                |e| {
+                    Refusal(format!(
+                        "planJson is not {{\"plan\":\"Robot:Skill;…\"}}: {e}"
+                    ))
+                },
+            )?;
         let types = all_robot_types(ledger).await?;
         let catalog = Catalog {
             robot_types: types.iter().map(catalog_entry).collect(),
@@ -258,12 +263,7 @@ pub(super) async fn complete_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> O
         index,
         detail: result_text,
     } = step_report(ledger, args, "resultJson", "complete a task").await?;
-    if result_text.len() > MAX_RESULT_BYTES {
-        refuse!(
-            "resultJson is {} bytes; at most {MAX_RESULT_BYTES} are accepted",
-            result_text.len()
-        );
-    }
+    check_stored_json("resultJson", result_text, MAX_RESULT_BYTES)?;
     let result = if result_text.trim().is_empty() {
         serde_json::Value::Null
     } else {
@@ -467,15 +467,17 @@ pub(super) async fn list_jobs(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outco
     let status = a.text(0, "status")?.trim();
     let size = page_size(a.text(1, "pageSize")?)?;
     let bookmark = a.text(2, "bookmark")?;
-    let mut jobs: Vec<Job> = Vec::new();
-    let page = if status.is_empty() {
+    // A record that does not decode is listed as unreadable, never fatal: one robot's bad
+    // record must not take the job list (and the DApps' deadline watch) from everyone.
+    let mut jobs = Page::new(Vec::new(), String::new());
+    if status.is_empty() {
         let page = ledger
             .get_by_partial_key_page(JOB, &[], size, bookmark)
             .await?;
-        for (_, bytes) in &page.entries {
-            jobs.push(decode("job", bytes)?);
+        for (key, bytes) in &page.entries {
+            jobs.push(last_attribute(key), decode::<Job>("job", bytes));
         }
-        page
+        jobs.bookmark = page.bookmark;
     } else {
         let Some(status) = JobStatus::parse(status) else {
             refuse!(
@@ -485,11 +487,18 @@ pub(super) async fn list_jobs(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outco
         let page = ledger
             .get_by_partial_key_page(JOB_BY_STATUS, &[status.as_str()], size, bookmark)
             .await?;
-        let mut s = Scheduler::new(ledger)?;
         for (_, id) in &page.entries {
-            jobs.push(s.existing_job(&String::from_utf8_lossy(id)).await?);
+            let id = String::from_utf8_lossy(id);
+            let job = match ledger.get_state(&job_key(&id)).await? {
+                Some(bytes) => decode::<Job>("job", &bytes),
+                None => Err(Refusal(format!(
+                    "the {} index names job {id}, which is not stored",
+                    status.as_str()
+                ))),
+            };
+            jobs.push(&id, job);
         }
-        page
-    };
-    json(&Page::new(jobs, page.bookmark))
+        jobs.bookmark = page.bookmark;
+    }
+    json(&jobs)
 }

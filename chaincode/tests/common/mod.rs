@@ -4,6 +4,8 @@
 
 use serde_json::{json, Value};
 use skillchain_api::identity::Caller;
+use skillchain_chaincode::contract::Contract;
+use skillchain_chaincode::ledger::TxContext;
 use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork, TxResult, PAPER_FLEET};
 use skillchain_plan::{
     aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Hundredths, Lcs, Reputation,
@@ -277,4 +279,19 @@ pub fn assignments(value: &Value) -> Vec<(String, u64, String)> {
             )
         })
         .collect()
+}
+
+/// Writes whatever key and value it is given: an older, buggy version of a contract.
+pub struct Vandal;
+
+#[async_trait::async_trait]
+impl Contract for Vandal {
+    async fn invoke(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
+        let key = String::from_utf8(args[1].clone()).unwrap();
+        ledger
+            .put_state(&key, args[2].clone())
+            .await
+            .map_err(|e| e.to_string())?;
+        Ok(Vec::new())
+    }
 }

@@ -9,6 +9,12 @@
 //!
 //! Now every one is refused by both orgs' peers with a message that says why, and the ledger
 //! shows no job for the spoofed request and the step still assigned.
+//!
+//! And a member's attack on everyone's reads (issue #32): a robot completing its own step with a
+//! result of 126 nested JSON arrays was accepted, and from then on `GetJob` of that request and
+//! `ListJobs RUNNING` for everyone failed ("stored job is unreadable (recursion limit exceeded")
+//! — the DApps' deadline watch reads that listing. Now both peers refuse the result with the
+//! depth limit in the message, and the listing stays readable.
 
 use fabric_gateway::pb::common::{ChannelHeader, Header};
 use fabric_gateway::pb::gateway::ProposedTransaction;
@@ -19,8 +25,10 @@ use fabric_gateway::pb::protos::{
 use fabric_gateway::{Gateway, Signer};
 use prost::Message;
 use skillchain_api::planner::{Job, StepStatus};
+use skillchain_api::Page;
 use skillchain_api::{oracle, planner};
 use skillchain_client::FabricClient;
+use skillchain_client::SubmitError;
 use skillchain_live::pipeline::{submit, Pipeline};
 use skillchain_live::{submit_settled, LiveNetwork, CHANNEL};
 use std::time::{Duration, Instant};
@@ -250,6 +258,44 @@ async fn deadlines_cannot_be_brought_forward_by_a_clients_clock() {
 
     // Leave the fleet as it was: the robot finishes its step.
     let owner = net.client("fleet", &robot).await;
+    submit_settled(&owner, "planner", planner::COMPLETE_TASK, &[&id, "0", "{}"])
+        .await
+        .unwrap_or_else(|e| panic!("{robot} completes step 0 of {id}: {e:?}"));
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_deeply_nested_result_is_refused_and_the_job_list_stays_readable() {
+    let net = LiveNetwork::get();
+    Pipeline::register_providers(&net).await;
+    let user1 = net.client("users", "user1").await;
+    let id = submit(&user1, "Go to the loading dock (nested result attack)").await;
+    let robot = plan_one_step(&net, &user1, &id).await;
+    let owner = net.client("fleet", &robot).await;
+    let nested = format!("{}{}", "[".repeat(126), "]".repeat(126));
+    match submit_settled(
+        &owner,
+        "planner",
+        planner::COMPLETE_TASK,
+        &[&id, "0", &nested],
+    )
+    .await
+    {
+        Err(SubmitError::Refused(refusal)) => assert!(
+            refusal.contains(
+                "resultJson nests arrays and objects 126 deep; at most 16 levels are accepted"
+            ),
+            "{refusal}"
+        ),
+        other => panic!("{robot}'s result of 126 nested arrays was not refused: {other:?}"),
+    }
+    let bytes = user1
+        .evaluate("planner", planner::LIST_JOBS, &["RUNNING", "100", ""])
+        .await
+        .expect("ListJobs RUNNING answers after the attack");
+    let running: Page<Job> = serde_json::from_slice(&bytes).expect("a page of jobs");
+    assert!(running.unreadable.is_empty(), "{:?}", running.unreadable);
+    assert_eq!(job(&user1, &id).await.steps[0].status, StepStatus::Assigned);
+
     submit_settled(&owner, "planner", planner::COMPLETE_TASK, &[&id, "0", "{}"])
         .await
         .unwrap_or_else(|e| panic!("{robot} completes step 0 of {id}: {e:?}"));
