@@ -1,6 +1,6 @@
 //! The hand-written intent sets of `benchmarks/intents/` are usable ground truth: every row is
 //! `ID,Task,Decomposition`, and every decomposition is `none` or a plan of the paper's catalog that
-//! its conditions allow.
+//! its conditions allow (`styles.csv` also has `unsupported:VERB`: refused, naming the verb).
 
 use skillchain_plan::{parse_answer, Catalog, Conditions};
 use std::path::Path;
@@ -32,6 +32,13 @@ fn assert_feasible_or_none(file: &str, at_least: usize) {
         if truth == "none" {
             continue;
         }
+        if let Some(verb) = truth.strip_prefix("unsupported:") {
+            assert!(
+                task.contains(verb),
+                "{file}: {task:?} does not say {verb:?}"
+            );
+            continue;
+        }
         if let Err(e) = parse_answer(truth, &catalog, &conditions) {
             panic!("{file}: {task:?}: {e}");
         }
@@ -49,12 +56,21 @@ fn every_ground_truth_of_the_tuning_set_is_feasible() {
 }
 
 #[test]
+fn every_ground_truth_of_the_styles_set_is_feasible() {
+    assert_feasible_or_none("styles.csv", 80);
+}
+
+#[test]
 fn the_sets_share_no_intent() {
-    let unwritten = rows("unwritten.csv");
-    for (task, _) in rows("tuning.csv") {
-        assert!(
-            unwritten.iter().all(|(t, _)| *t != task),
-            "{task:?} is in both"
-        );
+    let sets = ["unwritten.csv", "tuning.csv", "styles.csv"].map(rows);
+    for (i, set) in sets.iter().enumerate() {
+        for other in &sets[i + 1..] {
+            for (task, _) in set {
+                assert!(
+                    other.iter().all(|(t, _)| t != task),
+                    "{task:?} is in two sets"
+                );
+            }
+        }
     }
 }
