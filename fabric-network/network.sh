@@ -115,12 +115,12 @@ require_binaries() {
   command -v cargo >/dev/null || fail "cargo is needed to build the chaincode servers"
 }
 
-# The paper's fleet (plan/catalog/skillchain-rtd.json), registered by the fleet admin.
+# The paper's fleet (crates/plan/catalog/skillchain-rtd.json), registered by the fleet admin.
 register_fleet() {
   local robot type
   cargo_build -p skillchain-cli --bin skillchain || fail "the skillchain CLI did not build"
   "$(cargo_bin skillchain)" robots register \
-    --catalog "$REPO_DIR/plan/catalog/skillchain-rtd.json" \
+    --catalog "$REPO_DIR/crates/plan/catalog/skillchain-rtd.json" \
     --connection "$(user_dir fleet admin)/connection.json" >>"$(log_file fleet-registration)" 2>&1 ||
     { tail -n 5 "$(log_file fleet-registration)" >&2; fail "the fleet could not be registered (log: $(log_file fleet-registration))"; }
   sed 's/^/  /' "$(log_file fleet-registration)"

@@ -7,7 +7,7 @@
 #   ~/.cache/skillchain/skillchain-rtd-e6597729cc3b/, the pinned copy this script downloads
 # else that copy is downloaded from the paper's public repository, github.com/farhadcuber/task-decomp
 # at the pinned commit ($SKILLCHAIN_RTD_URL: a mirror of the same files), every file checked
-# against its SHA-256 before the folder is kept. rtd/src/lib.rs (the Rust programs and tests)
+# against its SHA-256 before the folder is kept. crates/rtd/src/lib.rs (the Rust programs and tests)
 # looks in the same order; only this script downloads. Anything missing: exit 1 saying what to do.
 #
 #   bash scripts/skillchain-rtd.sh          e.g. TASKS=$(bash scripts/skillchain-rtd.sh)

@@ -301,7 +301,8 @@ pub fn findings_section(
 ) -> String {
     let lcs = 0;
     let mut out = String::from("## The feasibility check (#17)\n\n");
-    out += "The catalog's conditions (`plan/catalog/skillchain-rtd.json`, `conditions`: Atlas \
+    out +=
+        "The catalog's conditions (`crates/plan/catalog/skillchain-rtd.json`, `conditions`: Atlas \
             moves; Grasp needs free hands and the object where Atlas is; Deposit needs the \
             object held; every Vulcan and Iris skill needs the object lying at its station; \
             nothing held at the end) are checked on every answer; an infeasible answer keeps its \
@@ -403,7 +404,7 @@ pub fn findings_section(
          Photography answers are feasible (the photograph is taken where Atlas deposited the \
          object), so the check cannot refuse them; with the check an infeasible answer keeps its \
          vote, so a round's scores and reputations are those of the unchecked oracle and only an \
-         infeasible winner is replaced (property-tested in `plan/tests/feasibility.rs`), whereas \
+         infeasible winner is replaced (property-tested in `crates/plan/tests/feasibility.rs`), whereas \
          an emptied answer loses its vote and its author's reputation.",
         methods[lcs],
         on,

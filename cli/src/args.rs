@@ -2,8 +2,8 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use skillchain_api::committee::OracleMode;
+use skillchain_commands::ledger::Chaincodes;
 use skillchain_eval::{plots, simulate, Method};
-use skillchain_ledger::ledger::Chaincodes;
 use std::path::PathBuf;
 
 #[derive(Parser)]

@@ -1,5 +1,5 @@
 //! `skillchain`: the SkillChain command line — the user's and operator's ledger commands
-//! (intents, robots, reputations, a live event tail; `skillchain-ledger`), the web console
+//! (intents, robots, reputations, a live event tail; `skillchain-commands`), the web console
 //! (`skillchain-console`), offline evaluation of LLM oracle rounds on the SkillChain-RTD benchmark
 //! and simulated providers (`skillchain-eval`), and the demo (`skillchain-demo`). Each command is
 //! its arguments and one call into those libraries.
@@ -13,12 +13,12 @@ use args::{
     RobotsArg, RobotsCommand, StatusArg,
 };
 use clap::Parser;
+use skillchain_commands::commands::{LedgerCommands, ModeArgs};
+use skillchain_commands::ledger::ChannelLedger;
+use skillchain_commands::network::connect;
 use skillchain_console::command::ConsoleCommand;
 use skillchain_demo::live::{DemoProviders, DemoRobots, LiveDemo};
 use skillchain_eval::commands::{self as offline, Eval};
-use skillchain_ledger::commands::{LedgerCommands, ModeArgs};
-use skillchain_ledger::ledger::ChannelLedger;
-use skillchain_ledger::network::connect;
 use skillchain_plan::{parse_answer, Catalog, Conditions};
 use std::io::Write;
 use std::sync::Arc;
@@ -144,7 +144,7 @@ fn runtime() -> Result<tokio::runtime::Runtime> {
 }
 
 fn main() -> std::process::ExitCode {
-    skillchain_ledger::finish(run(Cli::parse()), &mut std::io::stderr())
+    skillchain_commands::finish(run(Cli::parse()), &mut std::io::stderr())
 }
 
 fn run(cli: Cli) -> Result<()> {

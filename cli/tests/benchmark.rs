@@ -225,7 +225,7 @@ fn check_plan_prints_feasible_or_the_violated_condition_with_its_step() {
         "--catalog",
         concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../plan/catalog/skillchain-rtd.json"
+            "/../crates/plan/catalog/skillchain-rtd.json"
         ),
         "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Vulcan:Paint;Atlas:Deposit",
     ]);

@@ -137,7 +137,7 @@ org_msp() {
   write_node_ous "$msp"
 }
 
-# The connection file (the format client/src/connection.rs reads) of one client identity.
+# The connection file (the format crates/client/src/connection.rs reads) of one client identity.
 write_connection_file() {
   local org=$1 name=$2 dir peer
   dir=$(user_dir "$org" "$name"); peer=$(gateway_peer_of "$org")

@@ -34,7 +34,7 @@ fn harness() -> PathBuf {
 }
 
 pub fn catalog() -> PathBuf {
-    repo_dir().join("plan/catalog/skillchain-rtd.json")
+    repo_dir().join("crates/plan/catalog/skillchain-rtd.json")
 }
 
 /// Waits until `service`'s log has `line`, or panics with the log.
