@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 intents=${1:-5}
 export SKILLCHAIN_NETWORK_DIR=${SKILLCHAIN_NETWORK_DIR:-$PWD/out/bench-network}
-bash scripts/ensure-tools.sh
+bash scripts/ensure-tools.sh build vda5050
 bash fabric-network/install.sh
 SKILLCHAIN_RTD_TASKS=$(bash scripts/skillchain-rtd.sh)
 export SKILLCHAIN_RTD_TASKS

@@ -8,6 +8,8 @@
 #   ${SKILLCHAIN_FABRIC_HOME:-~/.cache/skillchain/fabric-3.1.5}/config   the release's sampleconfig/
 # Each part is skipped when it is already built at the pinned version.
 #
+#   install.sh [--without-toxiproxy]      (the demo runs on one host: it needs no Toxiproxy)
+#
 # The source: fabric-src.sh (the tarball from $FABRIC_SRC_TARBALL, $SKILLCHAIN_FABRIC_SRC or
 # ../shared/fabric/, its SHA-256 checked; else the commit's archive from GitHub, its files checked
 # against a pinned tree SHA-256), unpacked before anything is built.
@@ -24,6 +26,12 @@ started=$SECONDS
 say() { printf '[install %4ds] %s\n' "$((SECONDS - started))" "$*" >&2; }
 fail() { printf 'install.sh: %s\n' "$*" >&2; exit 1; }
 
+toxiproxy=1
+case "${1:-}" in
+  '') ;;
+  --without-toxiproxy) toxiproxy=0 ;;
+  *) fail "unknown option '$1' (--without-toxiproxy, or nothing)" ;;
+esac
 command -v go >/dev/null || fail "Go is needed to build Fabric (https://go.dev/dl/, go >= 1.23)"
 mkdir -p "$home/bin" "$home/builder/bin"
 
@@ -80,7 +88,9 @@ toxiproxy_built() {
   [ -x "$home/bin/toxiproxy-server" ] && [ -x "$home/bin/toxiproxy-cli" ] &&
     "$home/bin/toxiproxy-server" -version 2>/dev/null | grep -q "$TOXIPROXY_VERSION"
 }
-if toxiproxy_built; then
+if [ "$toxiproxy" = 0 ]; then
+  say "Toxiproxy not asked for (--without-toxiproxy)"
+elif toxiproxy_built; then
   say "Toxiproxy v$TOXIPROXY_VERSION already built (skipped)"
 else
   say "building toxiproxy-server and toxiproxy-cli v$TOXIPROXY_VERSION (Go module proxy; ~1 min)"

@@ -7,7 +7,7 @@
 #
 #   network.sh up [--bft] [--orderers N] [--hosts [--links toxiproxy]]
 #                 [--oracle-mode committee|report] [--batch-timeout DURATION]
-#                 [--request-timeout SECONDS]
+#                 [--request-timeout SECONDS] [--providers]
 #                                                      from nothing to a deployed channel
 #                                                      (--orderers N: the topology's first N
 #                                                      orderers; default 1 under Raft, which 3
@@ -24,7 +24,8 @@
 #                                                      = for each founding org `org init`, `host up`
 #                                                      for each host, `channel create`, `channel join`
 #                                                      for each peer org, then the chaincodes, the
-#                                                      fleet and the oracle mode
+#                                                      fleet and the oracle mode (--providers: and
+#                                                      the paper's four providers, as `providers`)
 # The same steps one at a time, each as the admin of one org on its own host would take it
 # (docs/deploy.md; on one machine all share the state folder, and what travels between orgs is
 # $SKILLCHAIN_NETWORK_DIR/exchange/<org>/):
@@ -45,7 +46,16 @@
 #                                                      ORG's peer joined
 #   network.sh deploy                                  (re)deploy changed chaincode servers
 #                                                      ($SKILLCHAIN_CHAINCODE_DIR: servers built elsewhere)
+#   network.sh build                                   the Rust programs the network runs, in cargo's
+#                                                      $SKILLCHAIN_CARGO_PROFILE (up builds them too)
 # and on a running network:
+#   network.sh shell ORG NAME                          a shell as ORG/NAME with the peer CLI set up
+#                                                      (env.sh) on ORG's host (--hosts: in its
+#                                                      namespace, where the host names resolve);
+#                                                      not on a terminal, it runs its stdin
+#   network.sh providers                               the paper's four LLM providers registered,
+#                                                      one oracle node each (oracle1–oracle4): in
+#                                                      committee mode an intent needs at least one
 #   network.sh link HOST|all latency MS [JITTER] | bandwidth KB/S | cut | heal | clear | show
 #                                                      the links into a host (--links toxiproxy)
 #   network.sh down                                    stop what up started, remove its state
@@ -118,7 +128,7 @@ require_binaries() {
 # The paper's fleet (crates/plan/catalog/skillchain-rtd.json), registered by the fleet admin.
 register_fleet() {
   local robot type
-  cargo_build -p skillchain-cli --bin skillchain || fail "the skillchain CLI did not build"
+  build_programs -q || fail "the skillchain CLI did not build (bash fabric-network/network.sh build shows why)"
   "$(cargo_bin skillchain)" robots register \
     --catalog "$REPO_DIR/crates/plan/catalog/skillchain-rtd.json" \
     --connection "$(user_dir fleet admin)/connection.json" >>"$(log_file fleet-registration)" 2>&1 ||
@@ -177,7 +187,7 @@ check_batch_timeout() {
 }
 
 cmd_up() {
-  local batch_timeout=100ms mode=raft orderers="" request_timeout=600 hosts=0 links=direct oracle_mode=committee args=("$@")
+  local batch_timeout=100ms mode=raft orderers="" request_timeout=600 hosts=0 links=direct oracle_mode=committee providers=0 args=("$@")
   while [ $# -gt 0 ]; do
     case "$1" in
       --bft) mode=bft ;;
@@ -187,7 +197,8 @@ cmd_up() {
       --oracle-mode) case "${2:-}" in committee|report) oracle_mode=$2; shift ;; *) fail "--oracle-mode takes committee (the default) or report" ;; esac ;;
       --batch-timeout) [ $# -gt 1 ] || fail "--batch-timeout needs a duration (e.g. 100ms, 2s)"; batch_timeout=$2; shift ;;
       --request-timeout) [ $# -gt 1 ] || fail "--request-timeout needs whole seconds (e.g. 600)"; request_timeout=$2; shift ;;
-      *) fail "up: unknown option '$1' (--bft, --orderers N, --hosts, --links toxiproxy, --oracle-mode committee|report, --batch-timeout DURATION, --request-timeout SECONDS)" ;;
+      --providers) providers=1 ;;
+      *) fail "up: unknown option '$1' (--bft, --orderers N, --hosts, --links toxiproxy, --oracle-mode committee|report, --providers, --batch-timeout DURATION, --request-timeout SECONDS)" ;;
     esac
     shift
   done
@@ -262,9 +273,75 @@ cmd_up() {
   register_fleet
   phase "the oracle: $oracle_mode mode"
   set_oracle_mode "$oracle_mode"
+  if [ "$providers" = 1 ]; then
+    phase "the paper's four providers"
+    register_providers
+  fi
   trap - EXIT
   phase "up: $(nodes_of orderer | wc -l) orderer(s) ($mode), $(nodes_of peer | tr '\n' ' ')on channel $CHANNEL; state in $NET"
-  echo "  try: . fabric-network/env.sh users user1 && peer chaincode query -C $CHANNEL -n planner -c '{\"function\":\"GetCatalog\",\"Args\":[]}'"
+  print_hints "$providers"
+}
+
+# What to do next: each `try:` line a command that works pasted into the shell up ran in, from
+# the clone's root, and each `  $ ` line under it one to type in the shell that command opens
+# (tests/live/network.sh runs them all). The peer CLI goes through `shell`, on the org's host
+# with --hosts, where the host names resolve.
+print_hints() {
+  if [ "$1" = 0 ]; then
+    echo "  no LLM provider is registered yet: in committee mode an intent is refused until the oracle admin registers one"
+    echo "  try: bash fabric-network/network.sh providers      # the paper's four, one oracle node each (or up --providers)"
+  fi
+  echo "  try: bash fabric-network/network.sh shell users user1      # a shell as user1 on the users' host, the peer CLI set up; in it:"
+  echo "    \$ peer chaincode query -C $CHANNEL -n planner -c '{\"function\":\"GetCatalog\",\"Args\":[]}'"
+  echo "    \$ peer chaincode invoke \$SKILLCHAIN_ORDERER_ARGS \$SKILLCHAIN_PEER_ARGS --waitForEvent -C $CHANNEL -n oracle -c '{\"function\":\"SubmitIntent\",\"Args\":[\"Weld these two plates\"]}'"
+  echo "  the intent stays PENDING until oracle daemons plan it: bash scripts/demo.sh -- --keep runs them, the robots and 30 intents"
+}
+
+# The paper's four providers and models, one oracle node each (oracle1–oracle4), registered by
+# the oracle org's admin: in committee mode each node then asks only its own provider. The
+# live tests' stand-ins answer under these names (tests/live/src/pipeline.rs, PROVIDERS).
+PAPER_PROVIDERS=(claude=anthropic/claude-sonnet-4.5 gemini=google/gemini-2.5-flash gpt=openai/gpt-4o-mini mistral=mistralai/mistral-large)
+register_providers() {
+  local provider n=0
+  for provider in "${PAPER_PROVIDERS[@]}"; do
+    n=$((n + 1))
+    "$(cargo_bin skillchain)" oracle register "oracle$n" "${provider%%=*}" "${provider#*=}" \
+      --connection "$(user_dir oracle admin)/connection.json" >>"$(log_file providers)" 2>&1 ||
+      { tail -n 5 "$(log_file providers)" >&2; fail "provider ${provider%%=*} could not be registered for oracle$n (log: $(log_file providers))"; }
+  done
+  echo "  ${PAPER_PROVIDERS[*]%%=*} on oracle1–oracle$n"
+}
+
+cmd_providers() {
+  [ $# -eq 0 ] || fail "providers takes no arguments: it registers the paper's four providers on oracle1–oracle4"
+  [ -d "$NET" ] || fail "no network in $NET: network.sh up first"
+  build_programs -q || fail "the skillchain CLI did not build (bash fabric-network/network.sh build shows why)"
+  register_providers
+}
+
+# A shell as identity ORG/NAME with the peer CLI set up (env.sh), where ORG's programs run: on
+# hosts in ORG's namespace (where the host names resolve), else right here. Interactive on a
+# terminal; otherwise it runs the commands on its standard input.
+cmd_shell() {
+  [ $# -eq 2 ] || fail "usage: network.sh shell ORG NAME   (e.g. shell users user1, shell fleet admin)"
+  local org=$1 who=$2 prefix=() env_sh="$FN_DIR/env.sh"
+  [ -d "$NET" ] || fail "no network in $NET: network.sh up first"
+  # env.sh checks the org and the identity, and names what exists when one is wrong.
+  ( . "$env_sh" "$org" "$who" 2>/dev/null ) || { . "$env_sh" "$org" "$who"; exit 1; }
+  if on_hosts; then
+    local host
+    host=$(awk -v org="$org" '$1 == org { print $2 }' "$NET/org-hosts")
+    [ -n "$host" ] || fail "org $org has no host in $NET/org-hosts"
+    prefix=(ip netns exec "$host")
+  fi
+  if [ -t 0 ]; then
+    local rc="$NET/shell.rc"
+    # shellcheck disable=SC2016  # $PS1 is the shell's own
+    printf '[ -f ~/.bashrc ] && . ~/.bashrc\n. %q %q %q\nPS1="(%s@%s) $PS1"\n' "$env_sh" "$org" "$who" "$who" "$org" >"$rc"
+    exec "${prefix[@]}" bash --rcfile "$rc" -i
+  fi
+  # shellcheck disable=SC2016  # expanded by the shell started
+  exec "${prefix[@]}" bash -c '. "$0" "$1" "$2" && exec bash -s' "$env_sh" "$org" "$who"
 }
 
 cmd_down() {
@@ -629,6 +706,9 @@ case "${1:-}" in
   org) shift; cmd_org "$@" ;;
   host) shift; cmd_host "$@" ;;
   channel) shift; cmd_channel "$@" ;;
+  build) shift; [ $# -eq 0 ] || fail "build takes no arguments ($SKILLCHAIN_CARGO_PROFILE or release: the profile)"; build_programs ;;
+  providers) shift; cmd_providers "$@" ;;
+  shell) shift; cmd_shell "$@" ;;
   # The usage: the comment at the top of this file.
   *) awk 'NR > 1 && !/^#/ { exit } NR > 1' "$0" | sed 's/^# \{0,1\}//'; [ -z "${1:-}" ] || exit 2 ;;
 esac

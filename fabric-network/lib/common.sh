@@ -28,7 +28,14 @@ NODES=()
 FOUNDERS=(orderer fleet users oracle)
 
 # The build's own umask: network.sh's 077 is for the network's state, not for target/.
-cargo_build() { (cd "$REPO_DIR" && umask 022 && cargo build --profile "$CARGO_PROFILE" --locked -q "$@"); }
+cargo_build() { (cd "$REPO_DIR" && umask 022 && cargo build --profile "$CARGO_PROFILE" --locked "$@"); }
+# Every Rust program a network runs (chaincode servers, the CLI, the oracle daemon, the robot
+# DApp), always built as one set: cargo unifies features per build, so building another set of
+# packages would compile the crates they share once more. The demo, the test command and up all
+# build through here.
+build_programs() {
+  cargo_build "$@" -p skillchain-chaincode -p skillchain-cli -p skillchain-oracle -p skillchain-robot-dapp --bins
+}
 cargo_bin() {
   local dir=$CARGO_PROFILE
   [ "$dir" = dev ] && dir=debug

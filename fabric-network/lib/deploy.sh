@@ -22,8 +22,8 @@ chaincode_bin() {
 
 build_chaincode_servers() {
   [ -z "${SKILLCHAIN_CHAINCODE_DIR:-}" ] || { echo "  chaincode servers from $SKILLCHAIN_CHAINCODE_DIR"; return 0; }
-  echo "  building the chaincode servers (cargo build --profile $CARGO_PROFILE -p skillchain-chaincode)"
-  cargo_build -p skillchain-chaincode --bins || fail "the chaincode servers did not build"
+  echo "  the chaincode servers (network.sh build: $CARGO_PROFILE profile)"
+  build_programs -q || fail "the chaincode servers did not build (bash fabric-network/network.sh build shows why)"
 }
 
 # A ccaas package made reproducibly (fixed times, owners, order; gzip without a name or time),

@@ -34,11 +34,43 @@ up_flags=(--request-timeout 30)
 up_flags+=("${orderers[@]}")
 [ "$hosts" = 1 ] && up_flags+=(--hosts "${links[@]}")
 trap 'bash fabric-network/network.sh down >/dev/null 2>&1 || true' EXIT
+# Every hint up printed, pasted where it was printed (this shell: on hosts the machine's own
+# namespaces, not the view below) from the clone's root: each `try:` line in a fresh shell, with
+# the `  $ ` lines under it typed into what it opens. One that fails fails the run.
+run_hints() {
+  local line try="" typed=() n=0
+  run_hint() {
+    [ -n "$try" ] || return 0
+    local out
+    out=$( { echo 'set -e'; printf '%s\n' "${typed[@]}"; } | bash -c "$try" 2>&1) ||
+      fail "the hint '$try' fails where it is printed (typed into it: ${typed[*]}): $out"
+    echo "ok: $try (and ${#typed[@]} typed into it)"
+    n=$((n + 1)); try=""; typed=()
+  }
+  while IFS= read -r line; do
+    case "$line" in
+      "  try: "*) run_hint; try=${line#  try: } ;;
+      "    \$ "*) [ -n "$try" ] || fail "'$line' follows no try: line"; typed+=("${line#    \$ }") ;;
+    esac
+  done <"$1"
+  run_hint
+  [ "$n" -gt 0 ] || fail "up printed no hint"
+}
 if [ "${SKILLCHAIN_LIVE_NETWORK_UP:-}" != "$NET" ]; then
   step "network.sh up ${up_flags[*]}"
   t=$SECONDS
-  bash fabric-network/network.sh up "${up_flags[@]}"
+  printed=$(mktemp)
+  bash fabric-network/network.sh up "${up_flags[@]}" | tee "$printed"
   echo "up took $((SECONDS - t)) s"
+  step "committee mode, up's default, and no provider yet; every hint up printed works where it was printed"
+  out=$(bash fabric-network/network.sh exec -- "$(cargo_bin skillchain)" oracle --connection "$(user_dir oracle admin)/connection.json") ||
+    fail "skillchain oracle failed: $out"
+  grep -q '^committee mode: ' <<<"$out" || fail "network.sh up did not leave committee mode: $out"
+  grep -q '(no node registered yet, ' <<<"$out" && grep -q '^no providers registered' <<<"$out" ||
+    fail "a fresh network has providers registered: $out"
+  grep -q 'try: bash fabric-network/network.sh providers' "$printed" || fail "up did not say how to register a provider"
+  run_hints "$printed"
+  rm -f "$printed"
   # On hosts the rest of this script and COMMAND see the host names ($NET/hosts over /etc/hosts)
   # in a mount namespace of their own, made now that the hosts' namespaces exist.
   [ "$hosts" = 0 ] || SKILLCHAIN_LIVE_NETWORK_UP=$NET in_hosts_view bash "$0" "$mode" "${orderers[@]}" --hosts "${links[@]}" -- "$@"
@@ -76,18 +108,8 @@ $listed"
 step "no secret of the network is readable by another user"
 check_private
 
-step "committee mode, network.sh up's default; the paper's four providers registered, one oracle node each"
+step "the paper's four providers, one oracle node each (up's hint registered them); a second for a node is refused"
 skillchain() { "$(cargo_bin skillchain)" "$@" --connection "$(user_dir oracle admin)/connection.json"; }
-out=$(skillchain oracle) || fail "skillchain oracle failed: $out"
-grep -q '^committee mode: ' <<<"$out" || fail "network.sh up did not leave committee mode: $out"
-grep -q '(no node registered yet, ' <<<"$out" && grep -q '^no providers registered' <<<"$out" ||
-  fail "a fresh network has providers registered: $out"
-# The providers and models of the tests' stand-ins (tests/live/src/pipeline.rs, PROVIDERS).
-n=0
-for provider in claude=anthropic/claude-sonnet-4.5 gemini=google/gemini-2.5-flash gpt=openai/gpt-4o-mini mistral=mistralai/mistral-large; do
-  n=$((n + 1))
-  out=$(skillchain oracle register "oracle$n" "${provider%%=*}" "${provider#*=}") || fail "oracle register oracle$n ${provider%%=*}: $out"
-done
 if out=$(skillchain oracle register oracle1 gemini google/gemini-2.5-flash 2>&1); then
   fail "committee mode let oracle1 serve a second provider: $out"
 fi

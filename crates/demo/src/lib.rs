@@ -2,7 +2,7 @@
 //! network, stand-in (or OpenRouter) providers, the oracle daemons and the robot DApps in this
 //! process, every intent followed to its end, tables and a report; with `--robots vda5050` the
 //! robots drive the virtual VDA 5050 fleet of [`fleet`]. [`offline`]: the evaluator on the
-//! demo's simulated providers instead.
+//! demo's simulated providers instead. [`steps`]: how long each step took.
 //!
 //! Invariants: it reads the ledger only through `skillchain-client` and `skillchain-commands`,
 //! never the chaincode; every process it starts it tracks by its PID and stops (unless `--keep`);
@@ -12,3 +12,4 @@
 pub mod fleet;
 pub mod live;
 pub mod offline;
+pub mod steps;

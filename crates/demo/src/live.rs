@@ -13,6 +13,7 @@
 //! controls of virtual vehicles the demo starts ([`crate::fleet`]): each step an order over MQTT.
 
 use crate::fleet::{VirtualFleet, VEHICLE_GRACE};
+use crate::steps::{Steps, PRIOR_STEPS_VAR};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use skillchain_api::oracle::{ReputationView, RequestWithReport};
@@ -282,19 +283,22 @@ impl LiveDemo {
             .with_ansi(false)
             .with_env_filter(tracing_subscriber::EnvFilter::new("info"))
             .try_init();
-        check_providers(
-            self.providers,
-            std::env::var(OPENROUTER_KEY).ok().as_deref(),
-        )?;
+        let mut steps = Steps::prior(std::env::var(PRIOR_STEPS_VAR).ok().as_deref())
+            .map_err(anyhow::Error::msg)?;
+        let took = Instant::now();
         script(
             repo,
             "Fabric v3.1.5 installed (fabric-network/install.sh; cached after the first time)",
             "fabric-network/install.sh",
-            &[],
+            // One host: no faults between hosts to inject.
+            &["--without-toxiproxy"],
             &logs.join("install.log"),
         )
         .await?;
+        steps.push("Fabric", took.elapsed());
+        let took = Instant::now();
         script(repo, "network up: CAs, orderer, two peers, both chaincodes, the paper's fleet (fabric-network/network.sh up)", "fabric-network/network.sh", &["up"], &logs.join("network.log")).await?;
+        steps.push("network", took.elapsed());
         let fleet = match self.robots {
             DemoRobots::Simulated => None,
             DemoRobots::Vda5050 => {
@@ -316,10 +320,11 @@ impl LiveDemo {
         let (stop, shutdown) = watch::channel(false);
         // With --keep the run itself waits for Ctrl-C once it has reported.
         let outcome = if self.keep {
-            self.live(repo, &live, work, fleet.as_ref(), shutdown).await
+            self.live(repo, &live, work, fleet.as_ref(), shutdown, steps)
+                .await
         } else {
             tokio::select! {
-                r = self.live(repo, &live, work, fleet.as_ref(), shutdown) => r,
+                r = self.live(repo, &live, work, fleet.as_ref(), shutdown, steps) => r,
                 _ = tokio::signal::ctrl_c() => Err(anyhow::anyhow!("interrupted")),
             }
         };
@@ -350,7 +355,9 @@ impl LiveDemo {
         work: Vec<(String, Option<String>, Source)>,
         fleet: Option<&VirtualFleet>,
         shutdown: watch::Receiver<bool>,
+        mut steps: Steps,
     ) -> Result<()> {
+        let took = Instant::now();
         let net = network_dir(repo);
         let catalog = Catalog::skillchain_rtd();
         let tasks = match &self.tasks {
@@ -595,13 +602,17 @@ impl LiveDemo {
             tokio::time::sleep(Duration::from_millis(300)).await;
         }
         bar.finish_and_clear();
-        let reported = report(&user, &tracked, live).await;
+        steps.push("intents", took.elapsed());
+        let reported = report(&user, &tracked, live, &steps).await;
         if self.keep && keeps_serving(&reported) {
-            println!("\nEverything keeps running until Ctrl-C (then the oracle, the robots and the stand-ins stop; the network stays up). In another terminal:");
-            println!("  . fabric-network/env.sh users user1              # the peer CLI as user1, and $SKILLCHAIN_CONNECTION");
-            println!("  skillchain intent submit --wait \"Weld these two plates\"");
-            println!("  skillchain intent list; skillchain reputation; skillchain robots; skillchain watch");
-            println!("  skillchain console                               # the web console: http://127.0.0.1:8080");
+            // The binary by the path it was started from, so the lines work pasted as printed.
+            let exe = std::env::current_exe().context("this program's path")?;
+            let exe = exe.strip_prefix(repo).unwrap_or(&exe).display();
+            println!("\nEverything keeps running until Ctrl-C (then the oracle, the robots and the stand-ins stop; the network stays up). In another terminal, from {}:", repo.display());
+            println!("  . fabric-network/env.sh users user1              # the peer CLI as user1, and $SKILLCHAIN_CONNECTION for {exe}");
+            println!("  {exe} intent submit --wait \"Weld these two plates\"");
+            println!("  {exe} intent list; {exe} reputation; {exe} robots; {exe} watch");
+            println!("  {exe} console                  # the web console: http://127.0.0.1:8080");
             println!("  bash fabric-network/network.sh down              # when done");
             let _ = tokio::signal::ctrl_c().await;
         }
@@ -622,7 +633,12 @@ fn robot_ids() -> Vec<String> {
 }
 
 /// The closing tables on stdout and the report folder: summary.md and the plots.
-async fn report(user: &FabricClient, tracked: &[Tracked], live: &Path) -> Result<()> {
+async fn report(
+    user: &FabricClient,
+    tracked: &[Tracked],
+    live: &Path,
+    steps: &Steps,
+) -> Result<()> {
     let mut rows = render::table([
         "#",
         "intent",
@@ -836,7 +852,10 @@ async fn report(user: &FabricClient, tracked: &[Tracked], live: &Path) -> Result
         md,
         "\nEvery intent whole, with its request id, source, status, committed plan and reason: `requests.csv`.\n\nLogs: `logs/` (install, network, the in-process services)."
     );
+    let steps = steps.table();
+    let _ = write!(md, "\n## How long each step took\n\n{steps}");
     std::fs::write(live.join("summary.md"), md)?;
+    println!("How long each step took:\n{steps}");
     println!("Report: {}", live.join("summary.md").display());
     if completed < tracked.len() {
         return Err(Incomplete(tracked.len() - completed).into());
