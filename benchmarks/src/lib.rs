@@ -1,6 +1,6 @@
 //! The sweeps "beyond the paper": how often the oracle commits exactly the right plan when some
 //! providers collude or err on their own, as benign noise grows, and whether a ROVER-style
-//! synthesised plan ([`skillchain_plan::synthesis`]) beats selecting one provider's plan.
+//! synthesised plan ([`skillchain_synthesis`]) beats selecting one provider's plan.
 //!
 //! Everything here is pure and seeded: a [`Fleet`] of simulated providers answers the benchmark's
 //! tasks one round after another, each similarity method keeps its own reputations across the

@@ -475,7 +475,7 @@ pub fn findings(
     out += "\n## Synthesis\n\n";
     out += "Benign providers only, each erring at the given rate in its own places. Synthesis \
             aligns every valid plan to the LCS winner and votes step by step, weighted by the \
-            LCS reputations (`skillchain_plan::synthesis`).\n\n";
+            LCS reputations (`skillchain_synthesis`).\n\n";
     out += &synthesis_markdown(synthesis, methods);
     out += "\n";
     out += &synthesis_sentences(synthesis, methods);

@@ -9,10 +9,11 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use skillchain_plan::{
-    aggregate, aggregate_feasible, parse_plan, synthesize_around, Answer, Catalog, Conditions, Lcs,
-    Plan, Reputation, Similarity,
+    aggregate, aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Lcs, Plan, Reputation,
+    Similarity,
 };
 use skillchain_sim::{FleetRoles, MistakeModel, PersonaKind, PersonaSpec, SimulatedProvider};
+use skillchain_synthesis::synthesize_around;
 use std::collections::BTreeMap;
 use std::fmt;
 

@@ -9,7 +9,8 @@ use skillchain_oracle::config::Config;
 use skillchain_oracle::metrics::Metrics;
 use skillchain_oracle::provider::{Provider, ProviderResult};
 use skillchain_oracle::round::ask_all;
-use skillchain_plan::{Catalog, Conditions, Task};
+use skillchain_plan::{Catalog, Conditions};
+use skillchain_rtd::Task;
 use std::path::PathBuf;
 
 /// One round per task, in order; every provider asked at once, as the daemon does.

@@ -106,7 +106,7 @@ pub enum ProviderKind {
     /// An OpenAI-compatible chat-completion server.
     #[default]
     Openai,
-    /// The catalog planner (`skillchain_plan::plan_intent`) in the daemon itself: no LLM, no key,
+    /// The catalog planner (`skillchain_catalog_planner::plan_intent`) in the daemon itself: no LLM, no key,
     /// no HTTP.
     Catalog,
 }

@@ -19,7 +19,8 @@ use crate::prompt;
 use crate::structured::Structured;
 use serde_json::{json, Value};
 use skillchain_api::report::MissingReason;
-use skillchain_plan::{plan_intent, Catalog, Conditions};
+use skillchain_catalog_planner::plan_intent;
+use skillchain_plan::{Catalog, Conditions};
 use std::time::Duration;
 use tokio::time::Instant;
 

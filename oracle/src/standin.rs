@@ -7,7 +7,7 @@
 //! [`prompt::extract_request`]; else what follows the last "Citizen request:" line of the
 //! prompt, or the whole message), trimmed, is looked up in a tasks CSV
 //! (`ID,Task,Decomposition`, SkillChain-RTD's format). A request that is not in it is planned by
-//! the catalog planner (`skillchain_plan::plan_intent`, documented there) over the catalog the
+//! the catalog planner (`skillchain_catalog_planner::plan_intent`, documented there) over the catalog the
 //! prompt shows and the default catalog's phrases and conditions, and the persona applies to that
 //! plan; one the planner finds no plan for gets [`UNKNOWN_INTENT_PREFIX`] and the planner's
 //! reason, which is not a plan.

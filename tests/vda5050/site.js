@@ -1,4 +1,4 @@
-// The catalog's site map as the harness and the broker script read it (crates/plan/src/site.rs is the
+// The catalog's site map as the harness and the broker script read it (crates/site/src/lib.rs is the
 // authority; this only reads what it needs).
 "use strict";
 const fs = require("fs");

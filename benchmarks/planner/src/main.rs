@@ -11,7 +11,8 @@
 mod live_score;
 mod rule_baseline;
 
-use skillchain_plan::{plan_intent, Catalog, Conditions, Plan};
+use skillchain_catalog_planner::plan_intent;
+use skillchain_plan::{Catalog, Conditions, Plan};
 use skillchain_report::{bar_chart, Axes, Group};
 use skillchain_sim::FleetRoles;
 use std::fmt::Write as _;

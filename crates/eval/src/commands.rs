@@ -5,7 +5,8 @@ use crate::data::{self, Files};
 use crate::simulate::{simulate, ProviderArg};
 use crate::{ground_truths, plots, rounds, Method};
 use anyhow::{Context, Result};
-use skillchain_plan::{Catalog, Conditions, Task};
+use skillchain_plan::{Catalog, Conditions};
+use skillchain_rtd::Task;
 use std::path::{Path, PathBuf};
 
 /// What `skillchain eval` is asked.

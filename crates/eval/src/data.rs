@@ -1,9 +1,9 @@
-//! Reading the model outputs of the paper's format (the tasks are `skillchain_plan::tasks`, read
+//! Reading the model outputs of the paper's format (the tasks are `skillchain_rtd::tasks`, read
 //! by `skillchain_rtd`) and writing result folders atomically. Every error names the file and,
 //! where there is one, the line.
 
 use anyhow::{bail, Context, Result};
-use skillchain_plan::Task;
+use skillchain_rtd::Task;
 use std::collections::{BTreeMap, HashMap};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -218,7 +218,7 @@ mod tests {
     fn outputs_must_name_known_tasks_and_valid_latencies() {
         let d = tempfile::tempdir().unwrap();
         let tasks =
-            skillchain_plan::parse_tasks(&b"ID,Task,Decomposition\n1,a,Atlas:Grasp\n"[..]).unwrap();
+            skillchain_rtd::parse_tasks(&b"ID,Task,Decomposition\n1,a,Atlas:Grasp\n"[..]).unwrap();
         let out = d.path().join("out");
         fs::create_dir(&out).unwrap();
         write(

@@ -6,8 +6,8 @@
 use crate::data::ModelOutputs;
 use crate::rounds::MethodRun;
 use anyhow::{Context, Result};
-use skillchain_plan::Task;
 use skillchain_report::{self as report, Axes, BoxStats, Group, Matrix, Series, Written};
+use skillchain_rtd::Task;
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};

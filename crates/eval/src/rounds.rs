@@ -10,8 +10,9 @@ use serde::Serialize;
 use skillchain_plan::reputation::paper_float_mean;
 use skillchain_plan::{
     aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Hundredths, Outcome, Plan,
-    Reputation, Similarity, Task, TasksError,
+    Reputation, Similarity,
 };
+use skillchain_rtd::{Task, TasksError};
 use std::path::PathBuf;
 
 /// One task's round under one method.

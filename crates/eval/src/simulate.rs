@@ -2,7 +2,8 @@
 
 use crate::data::{csv_text, Files};
 use anyhow::{bail, Context, Result};
-use skillchain_plan::{Catalog, Plan, Task};
+use skillchain_plan::{Catalog, Plan};
+use skillchain_rtd::Task;
 use skillchain_sim::{FleetRoles, PersonaSpec, SimulatedProvider};
 use std::path::PathBuf;
 

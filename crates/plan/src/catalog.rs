@@ -5,7 +5,7 @@
 //! type changes what plans are valid without a rebuild.
 //!
 //! A skill may list `phrases`: the words an intent uses for it ("weld", "glue", "check|verify
-//! temperature"), which the catalog planner (`crate::planner`) reads. They are optional (a catalog
+//! temperature"), which the catalog planner (`skillchain-catalog-planner`) reads. They are optional (a catalog
 //! without them is valid, and the planner then knows a skill by its name alone), no phrase may
 //! name two skills, and the ledger keeps them (`planner.RegisterRobot`'s `skillsJson`, returned by
 //! `GetCatalog`). A prompt does not show them: whoever plans over a catalog read from a prompt
@@ -25,7 +25,7 @@ pub struct Skill {
     pub parameter: String,
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub description: String,
-    /// Words an intent uses for this skill (see `crate::planner` for their syntax).
+    /// Words an intent uses for this skill (see `skillchain-catalog-planner` for their syntax).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub phrases: Vec<String>,
 }

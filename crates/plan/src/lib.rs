@@ -1,8 +1,10 @@
-//! The pure domain of SkillChain: the skill catalog, plans and their parsing, plan similarity,
-//! reputation-weighted consensus and the reputation update of the paper, and the feasibility
-//! check of a plan against the conditions its catalog declares for its skills, and the catalog
-//! planner, which plans an intent from the catalog's phrases and conditions alone (no model),
-//! and the benchmark's tasks parsed from text ([`tasks`]; opening the file is the caller's).
+//! The consensus core of SkillChain: what the oracle and every endorsing peer must compute
+//! alike. The skill catalog, plans and their parsing, plan similarity, reputation-weighted
+//! consensus and the reputation update of the paper, and the feasibility check of a plan
+//! against the conditions its catalog declares for its skills. The chaincode links this and
+//! nothing else of the plan domain: what makes plans rather than checks them lives beside it
+//! (`skillchain-catalog-planner`, `skillchain-synthesis`), as does what grounds them at places
+//! (`skillchain-site`) and the benchmark's tasks (`skillchain-rtd`).
 //!
 //! Everything here is deterministic and free of I/O, so that the oracle daemon and every
 //! endorsing peer (inside the chaincode) reach bit-identical results. Values that peers must agree
@@ -16,12 +18,8 @@ pub mod consensus;
 pub mod feasibility;
 pub mod fixed;
 pub mod plan;
-pub mod planner;
 pub mod reputation;
 pub mod similarity;
-pub mod site;
-pub mod synthesis;
-pub mod tasks;
 
 pub use catalog::{Catalog, CatalogError, RobotType, Skill, DEFAULT_MAX_PLAN_STEPS};
 pub use consensus::{aggregate, aggregate_feasible, Answer, Outcome, ProviderScore, Selection};
@@ -31,9 +29,5 @@ pub use feasibility::{
 };
 pub use fixed::Hundredths;
 pub use plan::{parse_plan, Plan, PlanError, Step, MAX_PLAN_STEPS};
-pub use planner::{plan_intent, NoPlan};
 pub use reputation::Reputation;
 pub use similarity::{Exact, Lcs, Similarity, SimilarityMatrix, TfIdf};
-pub use site::{SiteMap, SiteMapError, SiteNode, SkillAction, Target, Vehicle};
-pub use synthesis::{synthesize, synthesize_around, Synthesis};
-pub use tasks::{parse_tasks, Task, TasksError};

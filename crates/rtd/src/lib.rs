@@ -8,8 +8,10 @@
 //! resolves in the same order, and only it goes to the network. The benchmark's folder is the
 //! tasks file's. When nothing is found, the error says where it looked and what to set or run.
 
-use skillchain_plan::{parse_tasks, Task, TasksError};
+pub mod tasks;
+
 use std::path::{Path, PathBuf};
+pub use tasks::{parse_tasks, Task, TasksError};
 use thiserror::Error;
 
 /// The commit of github.com/farhadcuber/task-decomp (the paper's public repository) that the

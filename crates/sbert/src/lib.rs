@@ -1,4 +1,4 @@
-//! The paper's SBERT baseline as a [`Similarity`]: sentence-transformers/all-MiniLM-L6-v2 run on
+//! The paper's SBERT baseline as a [`Similarity`](skillchain_plan::Similarity): sentence-transformers/all-MiniLM-L6-v2 run on
 //! the CPU with candle. Each step's text `Robot:Skill` is embedded like sentence-transformers
 //! does (mean pooling over the attention mask, then L2 normalisation), a plan is the mean of its
 //! step embeddings, and two plans compare by cosine. Being a mean, it ignores step order, which is

@@ -5,7 +5,7 @@
 //! callers (the `skillchain simulate` command, the oracle's stand-in server) say so in their output.
 //!
 //! An intent no tasks file knows has no ground truth to start from: the provider plans it with the
-//! catalog planner (`skillchain_plan::plan_intent`, over its catalog and the conditions given with
+//! catalog planner (`skillchain_catalog_planner::plan_intent`, over its catalog and the conditions given with
 //! [`SimulatedProvider::with_conditions`]) and applies its persona to that plan.
 
 mod mistakes;
@@ -16,7 +16,8 @@ pub use spec::{PersonaKind, PersonaSpec, SpecError, DEFAULT_FIX_RATE};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use skillchain_plan::{plan_intent, Catalog, Conditions, NoPlan, Plan, Step};
+use skillchain_catalog_planner::{plan_intent, NoPlan};
+use skillchain_plan::{Catalog, Conditions, Plan, Step};
 
 /// Which robot types and skills play which part in the paper's fleet; the error model and the
 /// adversarial rule are phrased in these terms.

@@ -39,7 +39,8 @@ use crate::vda5050::messages::{
 use async_trait::async_trait;
 use serde_json::json;
 use skillchain_api::planner::MAX_REASON_BYTES;
-use skillchain_plan::{parse_plan, Catalog, Conditions, RobotType, SiteMap, SiteNode, Target};
+use skillchain_plan::{parse_plan, Catalog, Conditions, RobotType};
+use skillchain_site::{SiteMap, SiteNode, Target};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};

@@ -38,9 +38,9 @@
 //!   with effects are never read from the text and digits never count objects.
 //! - Same intent, catalog and conditions ⇒ same answer; no input makes it panic.
 
-use crate::catalog::Catalog;
-use crate::feasibility::{Conditions, Effect, Infeasible};
-use crate::plan::{parse_plan, Plan, Step, MAX_PLAN_STEPS};
+use skillchain_plan::{
+    parse_plan, Catalog, Conditions, Effect, Infeasible, Plan, Step, MAX_PLAN_STEPS,
+};
 use thiserror::Error;
 
 /// How many words may stand between two words of a phrase.

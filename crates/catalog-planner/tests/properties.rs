@@ -2,7 +2,8 @@
 //! every time, and every plan it emits is a valid plan of the catalog that the conditions allow.
 
 use proptest::prelude::*;
-use skillchain_plan::{parse_plan, plan_intent, Catalog, Conditions};
+use skillchain_catalog_planner::plan_intent;
+use skillchain_plan::{parse_plan, Catalog, Conditions};
 
 /// Words an intent is made of: the catalog's own words, carrying words, counts, glue and noise.
 const VOCABULARY: &[&str] = &[

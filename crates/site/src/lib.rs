@@ -17,10 +17,8 @@
 //! up or the robot's next step does, at `delivery` when the robot carries the object there, and
 //! at the robot's home otherwise; any other step happens where its robot already is.
 
-use crate::catalog::Catalog;
-use crate::feasibility::{Conditions, Effect, Infeasible};
-use crate::plan::Step;
 use serde::{Deserialize, Serialize};
+use skillchain_plan::{Catalog, Conditions, Effect, Infeasible, Step};
 use std::collections::BTreeMap;
 use thiserror::Error;
 
@@ -328,8 +326,8 @@ fn effects_of(conditions: &Conditions, step: &Step) -> Vec<Effect> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::catalog::SKILLCHAIN_RTD_CATALOG_JSON;
-    use crate::plan::parse_plan;
+    use skillchain_plan::catalog::SKILLCHAIN_RTD_CATALOG_JSON;
+    use skillchain_plan::parse_plan;
 
     fn rtd() -> (Catalog, Conditions, SiteMap) {
         let catalog = Catalog::skillchain_rtd();

@@ -2,7 +2,7 @@
 //! is the ground truth), parsed from text. Every error names its line; the caller, which opened
 //! the file, adds its path.
 
-use crate::{parse_plan, Catalog, Plan, PlanError};
+use skillchain_plan::{parse_plan, Catalog, Plan, PlanError};
 use std::collections::HashMap;
 use thiserror::Error;
 

@@ -24,15 +24,13 @@
 //!
 //! The voted steps always come from valid plans, so they form a valid plan again under the
 //! catalog those plans were parsed with; should the vote leave no step at all, or a plan the
-//! catalog refuses (another catalog, or more than [`MAX_PLAN_STEPS`](crate::MAX_PLAN_STEPS)
+//! catalog refuses (another catalog, or more than [`MAX_PLAN_STEPS`](skillchain_plan::MAX_PLAN_STEPS)
 //! steps), the synthesis is the pivot plan.
 
-use crate::catalog::Catalog;
-use crate::consensus::{aggregate, Answer, ConsensusError};
-use crate::fixed::Hundredths;
-use crate::plan::{parse_plan, Plan, Step};
-use crate::reputation::Reputation;
-use crate::similarity::Similarity;
+use skillchain_plan::consensus::ConsensusError;
+use skillchain_plan::{
+    aggregate, parse_plan, Answer, Catalog, Hundredths, Plan, Reputation, Similarity, Step,
+};
 use std::collections::BTreeMap;
 
 /// The synthesised plan of a round and the pivot it was built around.
@@ -189,8 +187,8 @@ pub fn synthesize(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Lcs;
     use proptest::prelude::*;
+    use skillchain_plan::Lcs;
 
     const GT: &str = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:Photograph";
 
