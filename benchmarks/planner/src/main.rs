@@ -4,7 +4,9 @@
 //! and with the rule planner it replaced, and writes a markdown table of exact / wrong / no plan
 //! per set and planner (`README.md`), a chart of the exact share (`exact.png`, `exact.svg`) and
 //! every miss of the catalog planner (`misses.md`) into OUT_DIR (default
-//! `benchmarks/results/planner`). Decomposition `none` means no plan is right.
+//! `benchmarks/results/planner`); `benchmarks/intents/styles.csv`, held out, is counted but its
+//! misses are not written, so that nobody tunes to them. Decomposition `none` (and
+//! `unsupported:VERB`) means no plan is right.
 //! `-- score-live INTENTS_CSV REQUESTS_CSV` scores a live demo's `requests.csv` instead
 //! (`live_score.rs`); `-- list-intents INTENTS_CSV` prints a set's intents, one per line.
 
@@ -36,7 +38,9 @@ fn read_set(path: &Path) -> Result<Vec<Row>, String> {
             match (r.get(1), r.get(2)) {
                 (Some(task), Some(truth)) => Ok(Row {
                     task: task.trim().to_string(),
-                    truth: (truth != "none").then(|| truth.to_string()),
+                    // `unsupported:VERB`: an action no robot has; only a refusal is right.
+                    truth: (truth != "none" && !truth.starts_with("unsupported:"))
+                        .then(|| truth.to_string()),
                 }),
                 _ => Err(format!(
                     "{}:{}: expected ID,Task,Decomposition",
@@ -55,6 +59,10 @@ struct Counts {
     no_plan: usize,
     /// Plans the conditions forbid (counted among `wrong`): the round would FAIL on them.
     infeasible: usize,
+    /// Rows whose only right answer is no plan (`none`, `unsupported:VERB`), and how many of
+    /// them were refused (counted among `exact`).
+    refusals_due: usize,
+    refused: usize,
 }
 
 /// How a planner did on one set, and what it got wrong.
@@ -67,6 +75,10 @@ fn score(
     let mut misses = Vec::new();
     for row in rows {
         let answer = planner(&row.task);
+        if row.truth.is_none() {
+            counts.refusals_due += 1;
+            counts.refused += usize::from(answer.is_err());
+        }
         let right = match (&answer, &row.truth) {
             (Ok(plan), Some(truth)) => plan.to_text() == *truth,
             (Err(_), None) => true,
@@ -133,18 +145,29 @@ fn run() -> Result<(), String> {
     let out: PathBuf = args
         .next()
         .map_or_else(|| root.join("benchmarks/results/planner"), Into::into);
+    // (name, file, whether its misses may be shown)
     let sets = [
-        ("SkillChain-RTD tasks.csv", tasks),
-        ("tuning.csv", root.join("benchmarks/intents/tuning.csv")),
+        ("SkillChain-RTD tasks.csv", tasks, true),
+        (
+            "tuning.csv",
+            root.join("benchmarks/intents/tuning.csv"),
+            true,
+        ),
         (
             "unwritten.csv",
             root.join("benchmarks/intents/unwritten.csv"),
+            true,
+        ),
+        (
+            "styles.csv (held out)",
+            root.join("benchmarks/intents/styles.csv"),
+            false,
         ),
     ];
     let (catalog, conditions) = (Catalog::skillchain_rtd(), Conditions::skillchain_rtd());
     let roles = FleetRoles::skillchain_rtd();
     let mut table = String::from(
-        "| set | intents | planner | exact | wrong (infeasible) | no plan |\n|---|---:|---|---:|---:|---:|\n",
+        "| set | intents | planner | exact | wrong (infeasible) | no plan | refused of those with no work to do |\n|---|---:|---|---:|---:|---:|---:|\n",
     );
     let mut misses = String::from("# The catalog planner's misses\n\n`F` is a fetch (`Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit`), `T` a transfer (`Atlas:Grasp;Atlas:Navigate;Atlas:Deposit`).\n");
     // Exact plans in percent, per planner, one value per set (the chart).
@@ -152,7 +175,7 @@ fn run() -> Result<(), String> {
         Group::new("rule planner (before)", Vec::new()),
         Group::new("catalog planner", Vec::new()),
     ];
-    for (name, path) in &sets {
+    for (name, path, show_misses) in &sets {
         let rows = read_set(path)?;
         let rules = score(&rows, &conditions, |t| {
             rule_baseline::rule_plan(t, &catalog, &roles)
@@ -169,13 +192,15 @@ fn run() -> Result<(), String> {
                 .push((100.0 * c.exact as f64 / rows.len().max(1) as f64).round());
             let _ = writeln!(
                 table,
-                "| {name} | {} | {planner} | {} ({}) | {} ({}) | {} |",
+                "| {name} | {} | {planner} | {} ({}) | {} ({}) | {} | {} of {} |",
                 rows.len(),
                 c.exact,
                 percent(c.exact, rows.len()),
                 c.wrong,
                 c.infeasible,
-                c.no_plan
+                c.no_plan,
+                c.refused,
+                c.refusals_due
             );
         }
         let _ = write!(
@@ -184,13 +209,20 @@ fn run() -> Result<(), String> {
             planned.1.len(),
             rows.len()
         );
+        if !show_misses {
+            let _ = writeln!(
+                misses,
+                "(held out: not shown, so that nobody tunes to them)"
+            );
+            continue;
+        }
         for m in &planned.1 {
             let _ = writeln!(misses, "{m}");
         }
     }
     print!("{table}");
     std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    let names: Vec<&str> = sets.iter().map(|(name, _)| *name).collect();
+    let names: Vec<&str> = sets.iter().map(|(name, ..)| *name).collect();
     bar_chart(
         &out.join("exact"),
         &Axes::new("Plans exactly right", "intent set", "exact plans (%)").with_y_range(0.0, 110.0),
@@ -203,7 +235,9 @@ fn run() -> Result<(), String> {
 Exact: the plan equals the ground truth (for a `none` row: no plan). Wrong: another plan; in brackets how many of\n\
 those the catalog's conditions forbid (a round whose answers are all such FAILS). No plan: none where one was expected.\n\
 `tuning.csv` was looked at while the planner was written; `unwritten.csv` was committed before the planner and only\n\
-measured; `tasks.csv` was read for its conventions, not tuned to.\n\n{table}\n![exact plans per set and planner](exact.png)\n\nEvery miss of the catalog planner: `misses.md`; the held-out numbers and what was fixed after them: `FINDINGS.md`.\n"
+measured; `tasks.csv` was read for its conventions, not tuned to; `styles.csv` (issue #33: nouns for actions, passive\n\
+voice, clause order, questions, leading context, typos, actions no robot has) was written by a hand that never saw the\n\
+planner, and its misses are not shown. For `none` and `unsupported:VERB` rows only no plan is right.\n\n{table}\n![exact plans per set and planner](exact.png)\n\nEvery miss of the catalog planner: `misses.md`; the held-out numbers and what was fixed after them: `FINDINGS.md`.\n"
     );
     for (file, text) in [("README.md", readme), ("misses.md", misses)] {
         let path = out.join(file);
