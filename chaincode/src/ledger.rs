@@ -1,6 +1,6 @@
 //! [`TxContext`], one transaction's view of the world state, which the contracts are written
 //! against: what a Fabric transaction can see and do. [`crate::fabric`] implements it over the
-//! real `fabric-shim` stub and [`crate::memory`] in memory, so every business rule is
+//! real `fabric-shim` stub and `crate::memory` (the `memory` feature) in memory, so every business rule is
 //! unit-tested without a network.
 //!
 //! As in Fabric, reads see the state committed before the transaction, never its own writes; the

@@ -1,7 +1,8 @@
 //! SkillChain's two chaincodes, `oracle` (OracleSC) and `planner` (PlannerSC), as plain Rust over
-//! one transaction's view of the world state ([`TxContext`]): unit-tested in memory
-//! ([`memory`]) and served to a Fabric peer as chaincode-as-a-service through `fabric-shim`
-//! ([`fabric`]).
+//! one transaction's view of the world state ([`TxContext`]): unit-tested in memory (`memory`:
+//! the in-memory peer, behind the feature of that name, which only tests and their fixtures turn
+//! on, never the servers) and served to a Fabric peer as chaincode-as-a-service through
+//! `fabric-shim` ([`fabric`]).
 //!
 //! The oracle re-derives every plan it commits from the raw LLM answers ([`report`]), so an
 //! endorsing peer never takes an off-chain aggregator's choice on faith; the planner runs each
@@ -16,6 +17,7 @@ pub mod contract;
 pub mod fabric;
 pub mod identity;
 pub mod ledger;
+#[cfg(feature = "memory")]
 pub mod memory;
 pub mod oracle;
 pub mod planner;
