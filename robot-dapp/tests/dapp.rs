@@ -309,59 +309,50 @@ async fn a_failing_command_fails_the_task_with_its_stderr() {
     assert_eq!(journal(dir.path(), "vulcan-1").step, None);
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_command_completes_the_task_with_its_output() {
+/// iris-1 runs `command` for a one-step ScanQR job; the request id and the step's result.
+async fn scan_with(command: &str) -> (String, serde_json::Value) {
     let fleet = Fleet::new().await;
     let dir = tempfile::tempdir().unwrap();
-    let command = Command::new(
-        r#"echo scanning; echo "{\"qr\":\"$SKILLCHAIN_REQUEST_ID/$SKILLCHAIN_STEP_INDEX\"}""#,
-    );
     let iris = fleet
         .start(
             common::robot("iris-1"),
             "iris-1",
             &state(dir.path(), "iris-1"),
-            std::sync::Arc::new(command),
+            std::sync::Arc::new(Command::new(command)),
             GRACE,
         )
         .await;
     let id = fleet.plan("read the label", "Iris:ScanQR").await;
     let job = wait_for_status(&fleet, &id, "COMPLETED").await;
-    let result = &job["steps"][0]["result"];
+    iris.shutdown().await;
+    (id, job["steps"][0]["result"].clone())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_command_completes_the_task_with_its_output() {
+    let (id, result) = scan_with(
+        r#"echo scanning; echo "{\"qr\":\"$SKILLCHAIN_REQUEST_ID/$SKILLCHAIN_STEP_INDEX\"}""#,
+    )
+    .await;
     assert_eq!(result["executor"], "command");
     assert_eq!(result["output"]["qr"], format!("{id}/0"));
     assert!(result["stdoutTail"]
         .as_str()
         .unwrap()
         .starts_with("scanning\n"));
-    iris.shutdown().await;
 }
 
 /// A command whose last line nests deeper than the ledger takes still completes its step: the
 /// planner would refuse the whole result, so the output is left out and the result says why.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_command_output_nested_too_deep_is_left_out_and_the_step_completes() {
-    let fleet = Fleet::new().await;
-    let dir = tempfile::tempdir().unwrap();
     let deep = format!(r#"{{"a":{}{}}}"#, "[".repeat(40), "]".repeat(40));
-    let iris = fleet
-        .start(
-            common::robot("iris-1"),
-            "iris-1",
-            &state(dir.path(), "iris-1"),
-            std::sync::Arc::new(Command::new(format!("echo '{deep}'"))),
-            GRACE,
-        )
-        .await;
-    let id = fleet.plan("read the label", "Iris:ScanQR").await;
-    let job = wait_for_status(&fleet, &id, "COMPLETED").await;
-    let result = &job["steps"][0]["result"];
+    let (_, result) = scan_with(&format!("echo '{deep}'")).await;
     assert!(result.get("output").is_none(), "{result}");
     assert!(result["outputLeftOut"]
         .as_str()
         .unwrap()
         .contains("nests 42 deep in the result; the ledger takes at most 16"));
-    iris.shutdown().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

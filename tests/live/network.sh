@@ -4,7 +4,8 @@
 # brings the network up (`--bft`: four SmartBFT orderers; `--orderers N`: the topology's first N
 # orderers, `network.sh up --orderers`; `--hosts`: every host of the topology
 # in a network namespace of its own, reached by name only; `--links toxiproxy`: every link into
-# a host through Toxiproxy), checks as a Fabric user would that
+# a host through Toxiproxy), checks that every hint up printed works pasted where it was printed
+# (in the machine's own namespaces, from the clone's root), checks as a Fabric user would that
 # the catalog reads the same from both orgs and that an intent commits, runs COMMAND against it
 # (the Rust end-to-end tests; on hosts where the host names resolve), then takes it down and
 # checks that no process it started still runs (and, on hosts, that no namespace, veth, bridge or
