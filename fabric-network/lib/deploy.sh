@@ -87,10 +87,7 @@ deploy_chaincode() {
   stop_node "$cc"
   write_launcher "$cc" "$package_id" "$NET/chaincode/$cc/$label"
   start_node "$cc" "${HOST[$cc]}:${PORT[$cc]}"
-  # The CLI waits 30 s for a lifecycle transaction's block by default; right after an orderer
-  # came back (a SmartBFT leader cut and healed, tests/live/tests/orderer_cut.rs), the first
-  # orderer, which the CLI sends to, can take a minute to catch up (seen: an approval timed out).
-  local definition=(-C "$CHANNEL" -n "$cc" --version "$hash" --sequence "$sequence" --signature-policy "$policy" --waitForEventTimeout 120s)
+  local definition=(-C "$CHANNEL" -n "$cc" --version "$hash" --sequence "$sequence" --signature-policy "$policy")
   for org in $(peer_orgs); do
     # shellcheck disable=SC2086  # the orderer arguments are several words
     as_admin "$org" sh -c '"$0" lifecycle chaincode approveformyorg $SKILLCHAIN_ORDERER_ARGS "$@"' \
