@@ -95,14 +95,9 @@ pub struct ProviderRegistration {
 }
 
 impl Report {
-    /// A report from `reportJson`, or why it is not one.
+    /// A report from `reportJson`, or why it is not one. Its size (at most [`MAX_REPORT_BYTES`])
+    /// and depth are the chaincode's to check at the door, as for every stored argument.
     pub fn from_json(text: &str) -> Result<Report, String> {
-        if text.len() > MAX_REPORT_BYTES {
-            return Err(format!(
-                "reportJson is {} bytes; at most {MAX_REPORT_BYTES} are accepted",
-                text.len()
-            ));
-        }
         serde_json::from_str(text).map_err(|e| format!("reportJson is not a valid report: {e}"))
     }
 }
