@@ -14,12 +14,14 @@ out=benchmarks/results/ledger
 mkdir -p "$out"
 trap 'bash fabric-network/network.sh down >/dev/null 2>&1 || true' EXIT
 bash fabric-network/network.sh up >/dev/null
+# The baseline's chaincode, which up does not deploy (the system does not need it).
+bash fabric-network/network.sh deploy probe >/dev/null
 robots=$(tr ',' '\n' <<<"$concurrency" | sort -n | tail -n 1)
 for n in $(seq 1 "$robots"); do
   bash fabric-network/network.sh enroll fleet "bench-$n" client "skillchain.role=robot,skillchain.robot=bench-$n" >/dev/null
 done
 settings="Measured $(date -u +%Y-%m-%d) on $(nproc) cores, one run, every row in it; clients, peers, orderer and chaincode servers on this one machine.
-Network: one Raft orderer, BatchTimeout 100ms, MaxMessageCount 500, endorsement AND(FleetMSP.peer, UsersMSP.peer), chaincode servers built --release; Gateway client skillchain-client (one connection per identity)."
+Network: one Raft orderer, BatchTimeout 100ms, MaxMessageCount 500, endorsement AND(FleetMSP.peer, UsersMSP.peer), a chaincode server per peer org, built --release; Gateway client skillchain-client (one connection per identity)."
 "${CARGO_TARGET_DIR:-target}/release/ledger-throughput" --concurrency "$concurrency" --settings "$settings" >"$out/throughput.md.new"
 mv "$out/throughput.md.new" "$out/throughput.md"
 cat "$out/throughput.md"

@@ -44,7 +44,9 @@
 #                                                      exchange folders, every orderer joined (osnadmin)
 #   network.sh channel join ORG                        ORG's admin: block 0 fetched from the orderer,
 #                                                      ORG's peer joined
-#   network.sh deploy                                  (re)deploy changed chaincode servers
+#   network.sh deploy [CHAINCODE...]                   (re)deploy changed chaincode servers, each
+#                                                      peer org's own (default: oracle, planner and
+#                                                      any deployed before; probe only when named)
 #                                                      ($SKILLCHAIN_CHAINCODE_DIR: servers built elsewhere)
 #   network.sh build                                   the Rust programs the network runs, in cargo's
 #                                                      $SKILLCHAIN_CARGO_PROFILE (up builds them too)
@@ -172,7 +174,7 @@ host_up() {
     if running_pid "$n" >/dev/null; then echo "  $n: runs already"; continue; fi
     case "${KIND[$n]}" in
       orderer|peer) write_launcher "$n" ;;
-      chaincode) [ -f "${STATE[$n]}/run.sh" ] || { echo "  $n: not deployed yet (network.sh deploy starts it)"; continue; } ;;
+      chaincode) [ -f "${STATE[$n]}/run.sh" ] || { echo "  $n: not deployed (network.sh deploy $(chaincode_of "$n") starts it)"; continue; } ;;
     esac
     start_node "$n" "$(node_listen "$n")"
     echo "  $n: started (pid $(running_pid "$n"))"
@@ -268,7 +270,7 @@ cmd_up() {
   make_private
   phase "chaincodes (ccaas, endorsement $(endorsement_policy))"
   deploy_chaincodes
-  wait_for_discovery $(nodes_of chaincode)
+  wait_for_discovery $(deployed_chaincodes)
   phase "the paper's fleet"
   register_fleet
   phase "the oracle: $oracle_mode mode"
@@ -359,9 +361,10 @@ cmd_status() {
   local n pid
   for n in $(all_nodes); do
     if pid=$(running_pid "$n"); then
-      printf '  %-12s %-9s running  pid %-7s %s\n' "$n" "${KIND[$n]}" "$pid" "${HOST[$n]}:${PORT[$n]}"
+      printf '  %-15s %-9s running  pid %-7s %s%s\n' "$n" "${KIND[$n]}" "$pid" "${HOST[$n]}:${PORT[$n]}" \
+        "$([ "${KIND[$n]}" != chaincode ] || echo "  binary sha256 $(server_binary_hash "$n")")"
     else
-      printf '  %-12s %-9s stopped\n' "$n" "${KIND[$n]}"
+      printf '  %-15s %-9s stopped\n' "$n" "${KIND[$n]}"
     fi
   done
   running_pid "$(gateway_peer_of fleet)" >/dev/null || return 0
@@ -369,23 +372,36 @@ cmd_status() {
   config_fetch fleet "$dir"
   echo "channel $CHANNEL: height $(channel_height fleet) blocks; application orgs: $(application_orgs "$dir" | tr '\n' ' ')"
   rm -rf "$dir"
-  for n in $(nodes_of chaincode); do
-    local def; def=$(committed_definition "$n")
+  local cc def hashes
+  for cc in $(chaincodes); do
+    def=$(committed_definition "$cc")
     if [ -n "$def" ]; then
-      echo "  chaincode $n: version ${def% *}, sequence ${def#* }"
+      echo "  chaincode $cc: version ${def% *}, sequence ${def#* }"
     else
-      echo "  chaincode $n: not committed"
+      echo "  chaincode $cc: not committed"
     fi
+    # Each org runs its own server: shown when they do not run the same build.
+    hashes=$(for n in $(servers_of "$cc"); do if running_pid "$n" >/dev/null; then echo "$n $(server_binary_hash "$n")"; fi; done)
+    [ "$(awk '{print $2}' <<<"$hashes" | sort -u | wc -l)" -le 1 ] ||
+      echo "  chaincode $cc: the orgs' servers run different builds: $(tr '\n' ' ' <<<"$hashes")"
   done
+}
+
+# The SHA-256 (first 16 hex digits) of the binary chaincode server $1 runs, as its launcher execs it.
+server_binary_hash() {
+  local bin
+  bin=$(sed -n 's/^exec .*"\([^"]*\)"$/\1/p' "${STATE[$1]}/run.sh")
+  sha256sum "$bin" 2>/dev/null | cut -c1-16 || echo "unknown (no binary at $bin)"
 }
 
 cmd_deploy() {
   require_binaries
   running_pid "$(gateway_peer_of fleet)" >/dev/null || fail "the network is not up (network.sh up)"
   phase "chaincodes (ccaas, endorsement $(endorsement_policy))"
-  deploy_chaincodes
+  deploy_chaincodes "$@"
   make_private
-  wait_for_discovery $(nodes_of chaincode)
+  # shellcheck disable=SC2046  # one chaincode a word
+  wait_for_discovery $(deployed_chaincodes)
 }
 
 # A new identity on the running network, as identities.conf describes one: registered and
@@ -589,7 +605,7 @@ org_add() {
   phase "chaincodes: $org installs and approves; definitions committed again (endorsement $(endorsement_policy))"
   deploy_chaincodes
   make_private
-  wait_for_discovery $(nodes_of chaincode)
+  wait_for_discovery $(deployed_chaincodes)
   trap - EXIT
   phase "org add: $msp is on channel $CHANNEL ($(nodes_of peer | tr '\n' ' ')); its identities: $(org_dir "$org")/users"
 }
@@ -609,7 +625,7 @@ org_remove() {
   org_forget "$org"
   phase "chaincodes: definitions committed again (endorsement $(endorsement_policy))"
   deploy_chaincodes
-  wait_for_discovery $(nodes_of chaincode)
+  wait_for_discovery $(deployed_chaincodes)
   phase "org remove: $msp left channel $CHANNEL; its nodes stopped, its state removed"
 }
 
@@ -638,7 +654,7 @@ msp_list() { local o; for o in "$@"; do printf '%s ' "${MSP_OF[$o]}"; done | sed
 # handed over, its mark as joined.
 org_forget() {
   local org=$1 n
-  for n in $(org_nodes_of peer "$org" | tac) $(org_nodes_of ca "$org"); do
+  for n in $(org_nodes_of chaincode "$org") $(org_nodes_of peer "$org" | tac) $(org_nodes_of ca "$org"); do
     stop_node "$n"
     rm -rf "${STATE[$n]}"
     rm -f "$NET/secrets/$n".*
@@ -695,7 +711,7 @@ case "${1:-}" in
   down) cmd_down ;;
   status) cmd_status ;;
   leader) consensus_leader ;;
-  deploy) cmd_deploy ;;
+  deploy) shift; cmd_deploy "$@" ;;
   enroll) shift; cmd_enroll "$@" ;;
   logs) shift; cmd_logs "$@" ;;
   start) shift; cmd_start "$@" ;;

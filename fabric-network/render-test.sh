@@ -31,8 +31,13 @@ grep -q 'fabric-ca-server" start .*--address 127.0.0.1 --port 8054' <<<"$(tr -d 
 
 mkdir -p "$work/net"
 printf 'SKILLCHAIN_REQUEST_TIMEOUT_SECONDS=600\nSKILLCHAIN_API_TOKEN=hunter2\n' >"$work/net/chaincode.env"
-out=$(render oracle) || fail "render oracle failed"
+out=$(render oracle.users) || fail "render oracle.users failed"
 grep -qx 'export SKILLCHAIN_REQUEST_TIMEOUT_SECONDS=600' <<<"$out" || fail "no chaincode environment in: $out"
+# The users' own server: on their address, its TLS from their CA, only their peers as clients.
+grep -qx 'export CHAINCODE_SERVER_ADDRESS=127.0.0.1:9060' <<<"$out" || fail "oracle.users not on the users' address in: $out"
+grep -qx "export CHAINCODE_CLIENT_CERTS=\"$work/net/crypto/users/chaincode/peers.pem\"" <<<"$out" || fail "oracle.users does not take only the users' peers in: $out"
+grep -qx "export CHAINCODE_CLIENT_CA_CERT=\"$work/net/crypto/users/ca.pem\"" <<<"$out" || fail "oracle.users does not take the users' CA in: $out"
+! grep -q crypto/fleet <<<"$out" || fail "the users' server reads the fleet's material: $out"
 grep -qx 'export SKILLCHAIN_API_TOKEN=<redacted>' <<<"$out" || fail "a token is not redacted in: $out"
 ! grep -q hunter2 <<<"$out" || fail "a secret is printed: $out"
 

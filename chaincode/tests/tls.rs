@@ -1,6 +1,8 @@
-//! The chaincode server's mutual-TLS front (`src/tls.rs`): a client with a certificate of the
-//! configured CA gets through to the server behind it, over h2; a client with no certificate, or
-//! with one of another CA, completes no handshake and not one byte of it reaches the server.
+//! The chaincode server's mutual-TLS front (`src/tls.rs`): a peer whose certificate the configured
+//! CA issued and `CHAINCODE_CLIENT_CERTS` lists gets through to the server behind it, over h2; a
+//! client with no certificate, with one of another CA, or with one of the same CA that is not
+//! listed (a member's, like user1's) completes no handshake and not one byte of it reaches the
+//! server.
 
 use skillchain_chaincode::fabric::nodelay_listener;
 use skillchain_chaincode::tls::{front, TlsFiles};
@@ -9,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
-use tokio::net::TcpStream;
+use tokio::net::{TcpListener, TcpStream};
 use tokio_rustls::rustls::pki_types::ServerName;
 use tokio_rustls::rustls::{self, ClientConfig, RootCertStore};
 use tokio_rustls::TlsConnector;
@@ -54,14 +56,19 @@ async fn echo_server() -> (SocketAddr, Arc<AtomicUsize>) {
     (at, received)
 }
 
-async fn fronted() -> (SocketAddr, Arc<AtomicUsize>) {
-    let (inner, received) = echo_server().await;
-    let files = TlsFiles {
+/// The org's files: `org-peers.pem` lists a second peer and then `peer-client.crt`.
+fn org_files() -> TlsFiles {
+    TlsFiles {
         cert: fixture("server.crt"),
         key: fixture("server.key"),
         client_ca: fixture("org-ca.crt"),
-    };
-    let acceptor = files.acceptor().unwrap();
+        client_certs: fixture("org-peers.pem"),
+    }
+}
+
+async fn fronted() -> (SocketAddr, Arc<AtomicUsize>) {
+    let (inner, received) = echo_server().await;
+    let acceptor = org_files().acceptor().unwrap();
     let outer = nodelay_listener("127.0.0.1:0").unwrap();
     let at = outer.local_addr().unwrap();
     tokio::spawn(front(outer, acceptor, inner));
@@ -108,7 +115,7 @@ async fn ping(at: SocketAddr, client: Option<(&str, &str)>) -> Result<(Vec<u8>, 
 }
 
 #[tokio::test]
-async fn a_peer_with_a_certificate_of_the_org_ca_reaches_the_server_over_h2() {
+async fn a_listed_peer_with_a_certificate_of_the_org_ca_reaches_the_server_over_h2() {
     let (at, received) = fronted().await;
     let (back, alpn) = ping(at, Some(("peer-client.crt", "peer-client.key")))
         .await
@@ -133,6 +140,45 @@ async fn a_client_without_a_certificate_or_with_a_strangers_gets_nothing_through
 }
 
 #[tokio::test]
+async fn a_member_of_the_org_that_is_not_a_listed_peer_gets_nothing_through() {
+    let (at, received) = fronted().await;
+    let refused = ping(at, Some(("member-client.crt", "member-client.key"))).await;
+    assert!(refused.is_err(), "a member got through: {refused:?}");
+    assert_eq!(
+        received.load(Ordering::SeqCst),
+        0,
+        "no byte reached the server"
+    );
+}
+
+#[tokio::test]
+async fn the_refusal_of_a_member_says_it_is_not_in_the_list_of_peers() {
+    let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let at = listener.local_addr().unwrap();
+    let client = tokio::spawn(ping(at, Some(("member-client.crt", "member-client.key"))));
+    let (tcp, _) = listener.accept().await.unwrap();
+    let refusal = org_files()
+        .acceptor()
+        .unwrap()
+        .accept(tcp)
+        .await
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(client.await.unwrap().is_err());
+    let list = fixture("org-peers.pem");
+    assert!(
+        refusal.contains("subject CN=member-client")
+            && refusal.contains(&format!(
+                "is not one of CHAINCODE_CLIENT_CERTS={}",
+                list.display()
+            ))
+            && refusal.contains("only the org's own peers may connect"),
+        "{refusal}"
+    );
+}
+
+#[tokio::test]
 async fn a_plaintext_client_gets_nothing_through() {
     let (at, received) = fronted().await;
     let mut tcp = TcpStream::connect(at).await.unwrap();
@@ -151,6 +197,7 @@ fn a_bad_file_is_named_with_its_variable() {
         cert: fixture(cert),
         key: fixture(key),
         client_ca: fixture(ca),
+        client_certs: fixture("org-peers.pem"),
     };
     let missing = files("server.crt", "server.key", "no-such-ca.crt")
         .acceptor()
@@ -172,5 +219,37 @@ fn a_bad_file_is_named_with_its_variable() {
     assert!(
         mismatched.contains("do not make a TLS identity"),
         "{mismatched}"
+    );
+}
+
+#[test]
+fn a_missing_or_empty_list_of_peers_is_named_with_its_variable() {
+    let with_peers = |client_certs: PathBuf| TlsFiles {
+        client_certs,
+        ..org_files()
+    };
+    let missing = with_peers(fixture("no-such-peers.pem"))
+        .acceptor()
+        .err()
+        .unwrap();
+    assert!(
+        missing.starts_with(&format!(
+            "CHAINCODE_CLIENT_CERTS={}: cannot read",
+            fixture("no-such-peers.pem").display()
+        )),
+        "{missing}"
+    );
+    let empty =
+        std::env::temp_dir().join(format!("skillchain-empty-peers-{}.pem", std::process::id()));
+    std::fs::write(&empty, b"").unwrap();
+    let refused = with_peers(empty.clone()).acceptor().err();
+    std::fs::remove_file(&empty).unwrap();
+    let refused = refused.unwrap();
+    assert!(
+        refused.starts_with(&format!(
+            "CHAINCODE_CLIENT_CERTS={}: no peer TLS certificate in it",
+            empty.display()
+        )),
+        "{refused}"
     );
 }

@@ -53,6 +53,8 @@ load_topology() {
     case "$kind" in ca|orderer|peer|chaincode) ;; *) fail "$TOPOLOGY line $n: unknown node kind '$kind' (ca, orderer, peer, chaincode)" ;; esac
     [[ "$port" =~ ^[0-9]+$ ]] || fail "$TOPOLOGY line $n: node $name has port '$port', not a number"
     [ "$org" = - ] || [ -n "${MSP_OF[$org]:-}" ] || fail "$TOPOLOGY line $n: node $name names org '$org' (${!MSP_OF[*]})"
+    [ "$kind" != chaincode ] || [[ "$name" =~ ^[a-z0-9]+\.$org$ ]] ||
+      fail "$TOPOLOGY line $n: chaincode server '$name' of org '$org': name it CHAINCODE.$org (e.g. planner.$org), each org runs its own"
     NODES+=("$name"); KIND[$name]=$kind; NODE_ORG[$name]=$org; HOST[$name]=$host; PORT[$name]=$port
     STATE[$name]=$NET/nodes/$name
     for kv in $more; do
@@ -128,6 +130,16 @@ org_nodes_of() {
   local n
   for n in $(nodes_of "$1"); do [ "${NODE_ORG[$n]}" != "$2" ] || echo "$n"; done
 }
+
+# A chaincode server's node is CHAINCODE.ORG (topology.conf): the chaincode it serves.
+chaincode_of() { echo "${1%%.*}"; }
+# The chaincodes of the topology, once each, in its order.
+# shellcheck disable=SC2046
+chaincodes() { local n; for n in $(nodes_of chaincode); do chaincode_of "$n"; done | awk '!seen[$0]++'; }
+# The servers of chaincode $1 this network runs: one per peer org (fleet2's once it joined).
+servers_of() { local n; for n in $(nodes_of chaincode); do [ "$(chaincode_of "$n")" != "$1" ] || echo "$n"; done; }
+# Org $1's server of chaincode $2.
+server_of() { echo "$2.$1"; }
 
 # The orgs that run peers: each joins them to the channel, installs the chaincode packages and
 # approves the definitions.

@@ -7,8 +7,8 @@
 #   nodes/<node>/{msp,tls}  a peer's or orderer's signing identity and TLS server certificate
 #   users/<name>/{msp,tls,connection.json}  a client identity, its TLS client certificate, and
 #                           the connection file the Rust programs read
-#   chaincode/<name>/tls/   (fleet) a chaincode server's TLS certificate; clients.pem beside it:
-#                           the CAs whose certificates the servers accept from peers
+#   chaincode/<name>/tls/   (each peer org) its chaincode server's TLS certificate; peers.pem
+#                           beside it: the only clients its servers accept, its own peers
 # and what the org hands to the others (no key) under $NET/exchange/<org>/ (write_org_definition).
 
 ca_of() {
@@ -105,15 +105,15 @@ enroll() {
   fi
 }
 
-# A chaincode server's TLS identity from the fleet's CA (the fleet runs the servers): registered
-# as a client, enrolled with the TLS profile only, so it never holds an enrollment certificate
-# that could sign as a member of the org.
+# Chaincode server $1's TLS identity from its own org's CA (each org runs its own servers):
+# registered as a client, enrolled with the TLS profile only, so it never holds an enrollment
+# certificate that could sign as a member of the org.
 enroll_chaincode_server() {
-  local name=$1 hosts=$2 dir secret
-  dir=$(org_dir fleet)/chaincode/$name
-  secret=$(secret_of "fleet.chaincode-$name")
-  ca_client fleet register --id.name "chaincode-$name" --id.secret "$secret" --id.type client -u "$(ca_url fleet)"
-  ca_client fleet enroll -u "$(ca_url fleet "chaincode-$name:$secret")" --mspdir "$dir/tls" --enrollment.profile tls --csr.hosts "$hosts"
+  local n=$1 org=${NODE_ORG[$1]} dir secret id
+  dir=$(org_dir "$org")/chaincode/$(chaincode_of "$n"); id=chaincode-$(chaincode_of "$n")
+  secret=$(secret_of "$org.$id")
+  ca_client "$org" register --id.name "$id" --id.secret "$secret" --id.type client -u "$(ca_url "$org")"
+  ca_client "$org" enroll -u "$(ca_url "$org" "$id:$secret")" --mspdir "$dir/tls" --enrollment.profile tls --csr.hosts "$n,${HOST[$n]},localhost"
   cp "$dir"/tls/signcerts/cert.pem "$dir/tls/server.crt"
   cp "$dir"/tls/keystore/*_sk "$dir/tls/server.key"
 }
@@ -121,12 +121,24 @@ enroll_chaincode_server() {
 # PEM text as one JSON string (newlines escaped).
 json_pem() { awk '{printf "%s\\n", $0}' "$1"; }
 
-# The ccaas builder's template values of peer $1 (CHAINCODE_AS_A_SERVICE_BUILDER_CONFIG): its TLS
-# key and certificate, shown to the chaincode servers as its client identity.
+# The ccaas builder's template values of peer $1 (CHAINCODE_AS_A_SERVICE_BUILDER_CONFIG), which
+# fill in the one package every org installs (deploy.sh): where its own org's server of each
+# chaincode listens (<chaincode>_address), the CA that server's certificate must come from (its
+# org's), and the peer's TLS key and certificate, shown to the server as its client identity.
 write_builder_config() {
-  local d; d=$(node_dir "$1")
-  printf '{"client_key":"%s","client_cert":"%s"}\n' "$(json_pem "$d/tls/server.key")" "$(json_pem "$d/tls/server.crt")" \
-    >"$d/tls/ccaas-builder.json"
+  local p=$1 org=${NODE_ORG[$1]} d n addresses=""
+  d=$(node_dir "$p")
+  for n in $(org_nodes_of chaincode "$org"); do addresses+="\"$(chaincode_of "$n")_address\":\"${HOST[$n]}:${PORT[$n]}\","; done
+  printf '{%s"chaincode_root_cert":"%s","client_key":"%s","client_cert":"%s"}\n' "$addresses" "$(json_pem "$(org_ca_cert "$org")")" \
+    "$(json_pem "$d/tls/server.key")" "$(json_pem "$d/tls/server.crt")" >"$d/tls/ccaas-builder.json"
+}
+
+# The only clients org $1's chaincode servers accept: its own peers' TLS certificates.
+write_chaincode_clients() {
+  local org=$1 dir p; dir=$(org_dir "$org")/chaincode
+  mkdir -p "$dir"
+  : >"$dir/peers.pem"
+  for p in $(org_nodes_of peer "$org"); do cat "$(node_dir "$p")/tls/server.crt" >>"$dir/peers.pem"; done
 }
 
 org_msp() {
@@ -172,23 +184,14 @@ org_crypto() {
   done <"$FN_DIR/identities.conf"
 }
 
-# The CAs whose certificates the chaincode servers accept from peers: every peer org's TLS CA,
-# from what it handed over (the servers read it when they start).
-write_chaincode_clients() {
-  local clients org; clients=$(org_dir fleet)/chaincode/clients.pem
-  : >"$clients"
-  for org in $(peer_orgs); do cat "$(exchange_dir "$org")/msp/tlscacerts/ca.pem" >>"$clients"; done
-}
-
-# Org $1's own step, on its own host: its material made with its own CA (org_crypto; the fleet's
-# also the chaincode servers' TLS identities: the fleet runs them), then what it hands over
-# written to its exchange folder.
+# Org $1's own step, on its own host: its material made with its own CA (org_crypto) and its
+# chaincode servers' TLS identities (each peer org runs its own), then what it hands over written
+# to its exchange folder.
 org_init() {
   local org=$1 n
   org_crypto "$org"
-  if [ "$org" = fleet ]; then
-    for n in $(nodes_of chaincode); do enroll_chaincode_server "$n" "$n,${HOST[$n]},localhost"; done
-  fi
+  for n in $(org_nodes_of chaincode "$org"); do enroll_chaincode_server "$n"; done
+  [ -z "$(org_nodes_of peer "$org")" ] || write_chaincode_clients "$org"
   write_org_definition "$org"
 }
 

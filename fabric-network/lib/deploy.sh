@@ -1,6 +1,11 @@
 # The oracle and planner chaincodes as a service: Rust servers from chaincode/, packaged as
-# `ccaas` (the package holds only where the server listens), installed on every peer, approved
-# by the admin of every org with a peer, committed, and started with their package ids.
+# `ccaas`, installed on every peer, approved by the admin of every org with a peer, committed, and
+# started with their package ids: one server of each chaincode per peer org, on the org's own
+# host, and each peer dials only its own org's (topology.conf's CHAINCODE.ORG lines). The package
+# is the same for every org (one package id, one definition all approve); each peer fills in
+# where its org's server listens and which CA vouches for it (crypto.sh, write_builder_config).
+# So no org's endorsement is computed by another org's process: a rogue server's results differ
+# from the other orgs' and the Gateway collects no matching endorsements.
 #
 # Endorsement policy: AND('FleetMSP.peer','UsersMSP.peer'). Every transaction is executed by both
 # orgs' peers, so neither org alone can write the ledger, and OracleSC's re-verification of a
@@ -15,6 +20,16 @@ endorsement_policy() {
   fi
 }
 
+# The chaincodes the system needs, which up deploys; the topology's others (probe, the
+# benchmarks' baseline) only when asked (network.sh deploy probe), then kept at every redeploy.
+SYSTEM_CHAINCODES=(oracle planner)
+deployed_chaincodes() {
+  local cc
+  for cc in $(chaincodes); do
+    if printf '%s\n' "${SYSTEM_CHAINCODES[@]}" | grep -qx "$cc" || [ -f "$NET/chaincode/$cc/policy" ]; then echo "$cc"; fi
+  done
+}
+
 # $SKILLCHAIN_CHAINCODE_DIR: deploy the servers found there (built elsewhere) instead of building.
 chaincode_bin() {
   if [ -n "${SKILLCHAIN_CHAINCODE_DIR:-}" ]; then echo "$SKILLCHAIN_CHAINCODE_DIR/$1-chaincode"; else cargo_bin "$1-chaincode"; fi
@@ -27,20 +42,30 @@ build_chaincode_servers() {
 }
 
 # A ccaas package made reproducibly (fixed times, owners, order; gzip without a name or time),
-# so the same server address and label always give the same package id.
+# so the same label always gives the same package id. It names no address and no key: each peer's
+# ccaas builder fills in its own org's server address, that server's CA (root_cert) and its own
+# TLS client key and certificate (mutual TLS) from its CHAINCODE_AS_A_SERVICE_BUILDER_CONFIG.
 make_package() {
   local cc=$1 label=$2 out=$3 dir
   dir=$(mktemp -d)
-  # Mutual TLS: the peer checks the server against the fleet's CA (root_cert) and shows its own
-  # TLS certificate, which the ccaas builder fills in from the peer's
-  # CHAINCODE_AS_A_SERVICE_BUILDER_CONFIG (crypto.sh), so the package holds no key.
-  printf '{"address":"%s:%s","dial_timeout":"10s","tls_required":true,"client_auth_required":true,"root_cert":"%s","client_key":"{{.client_key}}","client_cert":"{{.client_cert}}"}\n' \
-    "${HOST[$cc]}" "${PORT[$cc]}" "$(json_pem "$(org_ca_cert fleet)")" >"$dir/connection.json"
+  printf '{"address":"{{.%s_address}}","dial_timeout":"10s","tls_required":true,"client_auth_required":true,"root_cert":"{{.chaincode_root_cert}}","client_key":"{{.client_key}}","client_cert":"{{.client_cert}}"}\n' \
+    "$cc" >"$dir/connection.json"
   printf '{"type":"ccaas","label":"%s"}\n' "$label" >"$dir/metadata.json"
   local tar_flags=(--sort=name --mtime=@0 --owner=0 --group=0 --numeric-owner)
   tar "${tar_flags[@]}" -C "$dir" -cf - connection.json | gzip -n >"$dir/code.tar.gz"
   tar "${tar_flags[@]}" -C "$dir" -cf - metadata.json code.tar.gz | gzip -n >"$out"
   rm -rf "$dir"
+}
+
+# Starts every org's server of chaincode $1 with package id $2 and binary $3 (stopped first with
+# $4 = restart: it makes way on its address for a new package id).
+start_servers() {
+  local cc=$1 package_id=$2 bin=$3 restart=${4:-} n
+  for n in $(servers_of "$cc"); do
+    [ -z "$restart" ] || stop_node "$n"
+    write_launcher "$n" "$package_id" "$bin"
+    start_node "$n" "${HOST[$n]}:${PORT[$n]}"
+  done
 }
 
 # The committed definition of chaincode $1 as "version sequence", or nothing.
@@ -56,6 +81,9 @@ deploy_chaincode() {
   local cc=$1 bin hash label pkg package_id current version sequence p org policy
   bin=$(chaincode_bin "$cc")
   [ -x "$bin" ] || fail "no chaincode server at $bin"
+  for org in $(peer_orgs); do
+    [ -n "${KIND[$cc.$org]:-}" ] || fail "$TOPOLOGY has no $cc.$org: every peer org runs its own server of $cc (a chaincode line $cc.$org $org ...)"
+  done
   hash=$(sha256sum "$bin" | cut -c1-12)
   label=${cc}_$hash
   mkdir -p "$NET/chaincode/$cc"
@@ -68,8 +96,7 @@ deploy_chaincode() {
   version=${current% *}; sequence=${current#* }
   policy=$(endorsement_policy)
   if [ "$version" = "$hash" ] && [ "$(cat "$NET/chaincode/$cc/policy" 2>/dev/null)" = "$policy" ]; then
-    write_launcher "$cc" "$package_id" "$NET/chaincode/$cc/$label"
-    start_node "$cc" "${HOST[$cc]}:${PORT[$cc]}"
+    start_servers "$cc" "$package_id" "$NET/chaincode/$cc/$label"
     echo "  $cc: unchanged (version $hash, sequence $sequence)"
     return
   fi
@@ -83,10 +110,7 @@ deploy_chaincode() {
         { tail -n 5 "$(log_file "$p-cli")" >&2; fail "$cc could not be installed on $p"; }
     fi
   done
-  # The old server (if any) makes way on the same address for the new package id.
-  stop_node "$cc"
-  write_launcher "$cc" "$package_id" "$NET/chaincode/$cc/$label"
-  start_node "$cc" "${HOST[$cc]}:${PORT[$cc]}"
+  start_servers "$cc" "$package_id" "$NET/chaincode/$cc/$label" restart
   local definition=(-C "$CHANNEL" -n "$cc" --version "$hash" --sequence "$sequence" --signature-policy "$policy")
   for org in $(peer_orgs); do
     # shellcheck disable=SC2086  # the orderer arguments are several words
@@ -101,9 +125,12 @@ deploy_chaincode() {
   echo "  $cc: committed version $hash at sequence $sequence (package $package_id)"
 }
 
+# Deploys the chaincodes named (default: those deployed_chaincodes lists) where they changed.
 deploy_chaincodes() {
-  build_chaincode_servers
-  write_chaincode_clients
   local cc
-  for cc in $(nodes_of chaincode); do deploy_chaincode "$cc"; done
+  for cc in "$@"; do chaincodes | grep -qx "$cc" || fail "deploy: no chaincode '$cc' in $TOPOLOGY (there: $(chaincodes | tr '\n' ' '))"; done
+  build_chaincode_servers
+  # shellcheck disable=SC2046  # one chaincode a word
+  [ $# -gt 0 ] || set -- $(deployed_chaincodes)
+  for cc in "$@"; do deploy_chaincode "$cc"; done
 }

@@ -135,18 +135,21 @@ RUN
 }
 
 chaincode_launcher() {
-  local cc=$1 package_id=$2 bin=$3
+  local n=$1 package_id=$2 bin=$3 dir
+  dir=$(org_dir "${NODE_ORG[$1]}")/chaincode
   cat <<RUN
-# The $cc chaincode server (CCaaS): the peers dial it at the address of its package.
+# ${MSP_OF[${NODE_ORG[$n]}]}'s own $(chaincode_of "$n") chaincode server (CCaaS): only its org's peer dials it,
+# at the address the peer fills into the package (its ccaas builder config, crypto.sh).
 export CORE_CHAINCODE_ID_NAME="$package_id"
-export CHAINCODE_SERVER_ADDRESS=${HOST[$cc]}:${PORT[$cc]}
-# Mutual TLS (chaincode/src/tls.rs): only peers with a certificate of a channel org's CA.
+export CHAINCODE_SERVER_ADDRESS=${HOST[$n]}:${PORT[$n]}
+# Mutual TLS (chaincode/src/tls.rs): a certificate of the org's CA, and only its own peers'.
 export CHAINCODE_TLS_DISABLED=false
-export CHAINCODE_TLS_CERT="$(org_dir fleet)/chaincode/$cc/tls/server.crt"
-export CHAINCODE_TLS_KEY="$(org_dir fleet)/chaincode/$cc/tls/server.key"
-export CHAINCODE_CLIENT_CA_CERT="$(org_dir fleet)/chaincode/clients.pem"
+export CHAINCODE_TLS_CERT="$dir/$(chaincode_of "$n")/tls/server.crt"
+export CHAINCODE_TLS_KEY="$dir/$(chaincode_of "$n")/tls/server.key"
+export CHAINCODE_CLIENT_CA_CERT="$(org_ca_cert "${NODE_ORG[$n]}")"
+export CHAINCODE_CLIENT_CERTS="$dir/peers.pem"
 $(sed 's/^/export /' "$NET/chaincode.env" 2>/dev/null)
-exec $(on_host_prefix "$cc")"$bin"
+exec $(on_host_prefix "$n")"$bin"
 RUN
 }
 
@@ -165,7 +168,7 @@ render_node() {
     chaincode)
       local package_id
       package_id=$(sed -n 's/^export CORE_CHAINCODE_ID_NAME="\(.*\)"$/\1/p' "${STATE[$n]}/run.sh" 2>/dev/null || true)
-      launcher "$n" "${package_id:-<package id: set by network.sh deploy>}" "$(chaincode_bin "$n")" ;;
+      launcher "$n" "${package_id:-<package id: set by network.sh deploy>}" "$(chaincode_bin "$(chaincode_of "$n")")" ;;
     *) launcher "$n" ;;
   esac | sed -E -e 's/(registrar:)[^" ]+/\1<redacted>/g' \
     -e 's/^(export [A-Z0-9_]*(PASSWORD|SECRET|TOKEN|APIKEY|API_KEY)[A-Z0-9_]*=).*/\1<redacted>/'

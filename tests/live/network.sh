@@ -169,9 +169,32 @@ tls_only() {
   [ "$code" != 000 ] || fail "$name did not answer a client with a certificate of its org"
   echo "$name: refuses plaintext and clients without a certificate, answers its org's ($code)"
 }
-peer_tls=$(node_dir "$(gateway_peer_of fleet)")/tls
-for cc in $(nodes_of chaincode); do
-  tls_only "chaincode server $cc" "https://${HOST[$cc]}:${PORT[$cc]}/" "$(org_ca_cert fleet)" "$peer_tls/server.crt" "$peer_tls/server.key"
+# Each org's servers: its own peer answered; its admin's TLS certificate and a user's enrollment
+# certificate, both from the same CA, refused in the handshake (only the org's peers connect).
+refused() {
+  local name=$1 url=$2 ca=$3 cert=$4 key=$5 code
+  code=$(curl -s -o /dev/null -w '%{http_code}' --max-time 5 --cacert "$ca" --cert "$cert" --key "$key" "$url") || true
+  [ "$code" = 000 ] || fail "$name answered $cert, a certificate of its org that is not its peer's ($code)"
+}
+# Whether peer $1 holds a connection to port $2 (in its own host's view: it dials the server).
+peer_dials() {
+  local view=()
+  ! on_hosts || view=(ip netns exec "${HOST[$1]}")
+  "${view[@]}" ss -Htnp "dport = :$2" | grep -q "pid=$(running_pid "$1"),"
+}
+for n in $(nodes_of chaincode); do
+  [ -f "${STATE[$n]}/run.sh" ] || continue
+  org=${NODE_ORG[$n]}; url="https://${HOST[$n]}:${PORT[$n]}/"; own=$(gateway_peer_of "$org")
+  tls_only "chaincode server $n" "$url" "$(org_ca_cert "$org")" "$(node_dir "$own")/tls/server.crt" "$(node_dir "$own")/tls/server.key"
+  refused "chaincode server $n" "$url" "$(org_ca_cert "$org")" "$(user_dir "$org" admin)/tls/server.crt" "$(user_dir "$org" admin)/tls/server.key"
+  user=$(awk -v org="$org" '$1 == org && $3 == "client" { print $2; exit }' fabric-network/identities.conf)
+  refused "chaincode server $n" "$url" "$(org_ca_cert "$org")" "$(user_dir "$org" "$user")/msp/signcerts/cert.pem" "$(user_dir "$org" "$user")/msp/keystore/priv_sk"
+  # After GetCatalog and SubmitIntent each peer has dialled its own org's oracle and planner.
+  case "$(chaincode_of "$n")" in oracle|planner) peer_dials "$own" "${PORT[$n]}" || fail "$own has no connection to its org's $n" ;; esac
+  for p in $(nodes_of peer); do
+    [ "$p" = "$own" ] || ! peer_dials "$p" "${PORT[$n]}" || fail "$p, another org's peer, dials $n"
+  done
+  echo "chaincode server $n: dialled by $own alone; refuses its org's admin and $user"
 done
 for n in $(nodes_of peer) $(nodes_of orderer) $(nodes_of ca); do
   admin=$(user_dir "${NODE_ORG[$n]}" admin)/tls
@@ -181,6 +204,14 @@ done
 # Before COMMAND: after orderer_cut.rs heals a cut SmartBFT leader the ordering service has
 # been seen to stop committing a minute later (three runs of three on 2026-12-23, on hosts), and
 # a redeploy then times out; COMMAND's tests run on the redeployed chaincode instead.
+step "up deployed what the system needs, not the probe; deploy probe adds it, a server per org"
+status=$(bash fabric-network/network.sh status)
+grep -q '^  chaincode probe: not committed$' <<<"$status" || fail "up committed probe, or status does not say: $status"
+out=$(bash fabric-network/network.sh deploy probe) || fail "deploy probe failed: $out"
+grep -q '^  probe: committed version .* at sequence 1 ' <<<"$out" || fail "probe was not committed at sequence 1: $out"
+for n in $(servers_of probe); do running_pid "$n" >/dev/null || fail "deploy probe did not start $n"; done
+echo "probe committed at sequence 1, served by $(servers_of probe | tr '\n' ' ')"
+
 step "a changed chaincode server redeploys at the next sequence while the network runs"
 sequence=$(bash fabric-network/network.sh status | sed -n 's/^  chaincode oracle: version .*, sequence \([0-9]*\)$/\1/p')
 [ -n "$sequence" ] || fail "network.sh status names no committed oracle definition"

@@ -488,9 +488,13 @@ fn parse_tx_line(line: &str) -> Option<TxLine> {
 
 fn chaincode_table(net: &LiveNetwork) -> String {
     let mut by_function: BTreeMap<String, Vec<TxLine>> = BTreeMap::new();
-    for server in ["probe", "oracle", "planner"] {
-        let log = std::fs::read_to_string(net.dir.join("logs").join(format!("{server}.log")))
-            .unwrap_or_default();
+    // Each peer org runs its own server of each chaincode (topology.conf's CHAINCODE.ORG).
+    for (server, org) in ["probe", "oracle", "planner"]
+        .into_iter()
+        .flat_map(|server| ["fleet", "users"].map(|org| (server, org)))
+    {
+        let log = net.dir.join("logs").join(format!("{server}.{org}.log"));
+        let log = std::fs::read_to_string(log).unwrap_or_default();
         for line in log.lines().filter_map(parse_tx_line) {
             by_function
                 .entry(format!("{server}.{}", line.function))

@@ -83,8 +83,9 @@ impl ServerConfig {
     /// `CORE_CHAINCODE_ID_NAME` (the package id; `CHAINCODE_ID` is accepted too) and
     /// `CHAINCODE_SERVER_ADDRESS` (default `0.0.0.0:9999`). `CHAINCODE_TLS_DISABLED=false` (or
     /// `CORE_CHAINCODE_TLS_DISABLED`) serves mutual TLS with `CHAINCODE_TLS_CERT`,
-    /// `CHAINCODE_TLS_KEY` and `CHAINCODE_CLIENT_CA_CERT` (PEM files; all three required: TLS
-    /// without client authentication would let anyone who reaches the port pose as a peer);
+    /// `CHAINCODE_TLS_KEY`, `CHAINCODE_CLIENT_CA_CERT` and `CHAINCODE_CLIENT_CERTS` (PEM files; all
+    /// four required: TLS without client authentication would let anyone who reaches the port
+    /// pose as a peer, and without the list of the org's own peers any member of the org could);
     /// without TLS the address must be a loopback one. `SKILLCHAIN_CLOCK_TOLERANCE_SECONDS`
     /// (default 30) bounds how far a proposal's stamp may be from this host's clock.
     pub fn from_env(get: impl Fn(&str) -> Option<String>) -> Result<ServerConfig, String> {
@@ -102,16 +103,17 @@ impl ServerConfig {
         let tls = if tls_on {
             let file = |key: &str| {
                 get(key).filter(|v| !v.is_empty()).map(PathBuf::from).ok_or_else(|| {
-                    format!("CHAINCODE_TLS_DISABLED=false needs {key}: set CHAINCODE_TLS_CERT and CHAINCODE_TLS_KEY to the server's PEM certificate and key, and CHAINCODE_CLIENT_CA_CERT to the CA that issued the peer's client certificate (connection.json's client_cert)")
+                    format!("CHAINCODE_TLS_DISABLED=false needs {key}: set CHAINCODE_TLS_CERT and CHAINCODE_TLS_KEY to the server's PEM certificate and key, and CHAINCODE_CLIENT_CA_CERT to the CA that issued the peer's client certificate (connection.json's client_cert), and CHAINCODE_CLIENT_CERTS to the TLS certificates of the org's own peers, the only clients accepted")
                 })
             };
             Some(TlsFiles {
                 cert: file("CHAINCODE_TLS_CERT")?,
                 key: file("CHAINCODE_TLS_KEY")?,
                 client_ca: file("CHAINCODE_CLIENT_CA_CERT")?,
+                client_certs: file("CHAINCODE_CLIENT_CERTS")?,
             })
         } else if !is_loopback(&address) {
-            return Err(format!("CHAINCODE_SERVER_ADDRESS={address} can be reached from other hosts, and TLS is off: serve mutual TLS (CHAINCODE_TLS_DISABLED=false with CHAINCODE_TLS_CERT, CHAINCODE_TLS_KEY and CHAINCODE_CLIENT_CA_CERT) or listen on 127.0.0.1"));
+            return Err(format!("CHAINCODE_SERVER_ADDRESS={address} can be reached from other hosts, and TLS is off: serve mutual TLS (CHAINCODE_TLS_DISABLED=false with CHAINCODE_TLS_CERT, CHAINCODE_TLS_KEY, CHAINCODE_CLIENT_CA_CERT and CHAINCODE_CLIENT_CERTS) or listen on 127.0.0.1"));
         } else {
             None
         };
@@ -287,6 +289,7 @@ mod tests {
             ("CHAINCODE_TLS_CERT", "/tls/server.crt"),
             ("CHAINCODE_TLS_KEY", "/tls/server.key"),
             ("CHAINCODE_CLIENT_CA_CERT", "/tls/ca.crt"),
+            ("CHAINCODE_CLIENT_CERTS", "/tls/peers.pem"),
         ];
         let with_tls: &'static [(&str, &str)] = Box::leak(
             [("CHAINCODE_ID", "p:1"), ("CHAINCODE_TLS_DISABLED", "false")]
@@ -303,6 +306,7 @@ mod tests {
                 cert: "/tls/server.crt".into(),
                 key: "/tls/server.key".into(),
                 client_ca: "/tls/ca.crt".into(),
+                client_certs: "/tls/peers.pem".into(),
             })
         );
         // Every address but a loopback one needs TLS.
@@ -336,15 +340,30 @@ mod tests {
             ("SKILLCHAIN_CLOCK_TOLERANCE_SECONDS", "0"),
         ]));
         assert!(bad.unwrap_err().contains("1 to 900"));
-        // TLS without client authentication is refused, naming what to set.
+        // TLS without client authentication, or without the list of the org's own peers, is
+        // refused, naming what to set.
         let no_ca = ServerConfig::from_env(env(&[
             ("CORE_CHAINCODE_ID_NAME", "x:1"),
             ("CHAINCODE_TLS_DISABLED", "false"),
             ("CHAINCODE_TLS_CERT", "/tls/server.crt"),
             ("CHAINCODE_TLS_KEY", "/tls/server.key"),
+            ("CHAINCODE_CLIENT_CERTS", "/tls/peers.pem"),
         ]));
         assert!(no_ca
             .unwrap_err()
             .contains("needs CHAINCODE_CLIENT_CA_CERT"));
+        let no_peers = ServerConfig::from_env(env(&[
+            ("CORE_CHAINCODE_ID_NAME", "x:1"),
+            ("CHAINCODE_TLS_DISABLED", "false"),
+            ("CHAINCODE_TLS_CERT", "/tls/server.crt"),
+            ("CHAINCODE_TLS_KEY", "/tls/server.key"),
+            ("CHAINCODE_CLIENT_CA_CERT", "/tls/ca.crt"),
+        ]))
+        .unwrap_err();
+        assert!(
+            no_peers.contains("needs CHAINCODE_CLIENT_CERTS")
+                && no_peers.contains("TLS certificates of the org's own peers"),
+            "{no_peers}"
+        );
     }
 }
