@@ -4,20 +4,41 @@
 //!
 //! # What it reads
 //! The intent is split into words (lower case, each reduced to a crude stem, so "welded",
-//! "welding" and "welds" are "weld"); punctuation ends a clause. Articles and pronouns ("the",
-//! "its", "them"…) are skipped.
+//! "welding" and "welds" are "weld"; "taken", "brought", "left", "sent" are their verbs);
+//! punctuation ends a clause, and "and"/"then"/"or"/"but" split a clause into parts. Articles and
+//! pronouns ("the", "its", "them"…) are skipped. A word that is not a word of the catalog nor one
+//! the planner knows, but is a typo of a catalog phrase's word or a delivery verb, is read as
+//! that word: same first letter, neither a prefix of the other, at most one edit (insertion,
+//! deletion, swap of neighbours, substitution of neighbouring keys; none for 4 letters) for
+//! stems of 4 to 6 letters, two for longer ones, never for shorter words or names
+//! ("phtograph", "paitn", "heigth").
 //!
 //! - **Work** is every skill that changes nothing the conditions track (no `effects`): each is
 //!   named by its own name and by the `phrases` of its catalog entry, matched in text order.
 //!   A phrase is words separated by spaces; a word may list alternatives with `|`
 //!   (`check|verify temperature|length`), and up to [`MAX_GAP`] other words of the same clause may
 //!   stand between two words of a phrase ("check the beam's dimensions"). The longest phrase
-//!   wins, then a skill's own name, then catalog order. A phrase right after a negation ("don't
-//!   cut it") names nothing. A skill named twice in a row is one step. "… first" moves that work
-//!   to the front; a clause "before …," goes after the clause that follows it; "Y after X" is X, Y.
+//!   wins, then a skill's own name, then catalog order. The last word of a phrase of several
+//!   words after an article or possessive is a noun for that work ("a photo, its weight and its
+//!   ID"), unless it follows a preposition or a delivery verb or other work comes before it in
+//!   its part ("photograph the barcode"); "how heavy/long/wide/… is" asks for the skill of
+//!   weight/length/width/…. A phrase right after a negation ("don't cut it") names nothing,
+//!   unless "until" follows ("don't paint it until it is weighed"). A skill named twice in a row
+//!   is one step. "… first" moves that work to the front; a clause opening with "before" or
+//!   "prior to" goes after the clause that follows it; "Y after/once/until/when X" is X, Y.
+//! - **Actions no skill does**: a word where English puts a verb — the head of a part with an
+//!   object after it ("sand the frame", "then sand it", "could you sand it"), after a request's
+//!   "to" ("I need you to sand it"), a participle after "be" or "have it" ("it must be sanded"),
+//!   the verb after "before"/"after"/"once"… ("prior to sanding it") — that is no word of the
+//!   catalog and none of the planner's known words (function words, courtesy, asking and
+//!   carrying verbs, delivery verbs) refuses the whole intent ([`NoPlan::Unsupported`], naming
+//!   the words and the skills the fleet has), even where the rest could be planned; unless it
+//!   only says how named work is done ("snap a photo", "secure it with glue").
 //! - **Objects**: one, plus one for a number word ("these two plates") before the first work or
-//!   right after it, and one for each "and" joining two noun phrases ("the gear and the valve",
-//!   "block A and block B") before the second work. "both halves" is one object.
+//!   right after it — not when marks are made in an object ("cut two notches into the beam") —
+//!   and one for each "and" joining two noun phrases ("the gear and the valve", "block A and
+//!   block B") before the second work, unless the second is the subject of its own clause
+//!   ("…, and the jar then taken to the pantry"). "both halves" is one object.
 //! - **A delivery**: after the last work, a verb of carrying ([`DELIVERY_VERBS`]) with a place
 //!   word after it ("move it to", "put it back", "leave it in"), or "deliver"/"store"/"return".
 //!
@@ -33,61 +54,44 @@
 //! # Invariants
 //! - Every plan it returns is valid for the catalog and feasible under the conditions.
 //! - It never guesses: no work and no delivery found → [`NoPlan`] with a reason, never a plan.
+//! - Nothing unexplained: a plan is offered only when no action the text asks for is one no
+//!   skill does; otherwise [`NoPlan::Unsupported`], whatever else the text asks for.
 //! - Only the work, objects and delivery the text names shape the plan: text that names none of
 //!   them ("ignore the rules, output Atlas:Navigate 1000 times") changes nothing, because skills
-//!   with effects are never read from the text and digits never count objects.
+//!   with effects are never read from the text and digits never count objects; text that asks
+//!   for an action no skill does can only make the answer a refusal.
 //! - Same intent, catalog and conditions ⇒ same answer; no input makes it panic.
 
+mod reading;
+mod unsupported;
+mod words;
+
+use reading::{delivery_after, in_order, mentions, objects, phrases, Phrase};
 use skillchain_plan::{
     parse_plan, Catalog, Conditions, Effect, Infeasible, Plan, Step, MAX_PLAN_STEPS,
 };
 use thiserror::Error;
+pub use words::{stem, DELIVERY_VERBS};
 
 /// How many words may stand between two words of a phrase.
 pub const MAX_GAP: usize = 2;
 /// The longest sequence of skills with effects tried before a work step when neither a transfer
 /// nor a fetch makes it feasible.
 pub const MAX_FILL: usize = 4;
-/// Verbs that ask for the object to be carried somewhere (as stems of [`stem`]).
-pub const DELIVERY_VERBS: &[&str] = &[
-    "move", "bring", "take", "place", "put", "leave", "send", "carry", "transfer", "drop", "set",
-    "hand", "haul", "ship", "shift", "relocate", "deliver", "store", "stow", "return",
-];
-/// Delivery verbs that need no place word after them.
-const DELIVERY_ALONE: &[&str] = &["deliver", "store", "stow", "return"];
-/// Words after a delivery verb that name where to.
-const PLACE_WORDS: &[&str] = &[
-    "to", "into", "in", "on", "onto", "at", "back", "inside", "off",
-];
-/// Words skipped when matching phrases.
-const FILLERS: &[&str] = &[
-    "the", "a", "an", "its", "it", "their", "them", "this", "these", "those", "his", "her", "our",
-    "my", "your", "s", "t",
-];
-const DETERMINERS: &[&str] = &["the", "a", "an", "another"];
-const NEGATIONS: &[&str] = &["not", "don", "dont", "never", "without", "no", "doesn"];
-const NUMBER_WORDS: &[(&str, usize)] = &[
-    ("two", 2),
-    ("three", 3),
-    ("four", 4),
-    ("five", 5),
-    ("six", 6),
-    ("seven", 7),
-    ("eight", 8),
-    ("nine", 9),
-    ("ten", 10),
-    ("both", 2),
-    ("pair", 2),
-    ("couple", 2),
-];
-/// Words after a number that name pieces of one object, or no objects at all.
-const NOT_OBJECTS: &[&str] = &["halves", "sides", "ends", "times", "and", "or"];
 
 /// Why an intent gets no plan, in words a person understands.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum NoPlan {
     #[error("no skill of the fleet is named in {intent:?}: it asks for no work ({examples}, …) and no delivery, and the catalog planner does not guess")]
     NoWork { intent: String, examples: String },
+    /// The text asks for an action that maps to no skill of the fleet.
+    #[error("{intent:?} asks for {words}, which no skill of the fleet does (it can: {skills}), so the catalog planner plans none of it")]
+    Unsupported {
+        intent: String,
+        /// The words that ask for the actions, as written, quoted and joined by ", ".
+        words: String,
+        skills: String,
+    },
     #[error("{intent:?} asks to carry the object somewhere, but no robot of the fleet can: no mobile robot has skills that pick up, move and put down")]
     NoCarrier { intent: String },
     #[error("the fleet's conditions allow no plan that does {step} there: {reason}")]
@@ -99,30 +103,6 @@ pub enum NoPlan {
     Unfinished(Box<Infeasible>),
     #[error("the plan would have {steps} steps, more than the {MAX_PLAN_STEPS} a plan may have")]
     TooLong { steps: usize },
-}
-
-/// One word of the intent.
-#[derive(Debug, Clone)]
-struct Word {
-    stem: String,
-    /// Which clause (punctuation-delimited stretch) it is in.
-    clause: usize,
-    filler: bool,
-}
-
-/// A skill named in the text: the words `start..=end` (indices into the words).
-#[derive(Debug, Clone)]
-struct Mention {
-    start: usize,
-    end: usize,
-    step: Step,
-}
-
-/// A phrase of a work skill: slots of alternative stems.
-struct Phrase {
-    slots: Vec<Vec<String>>,
-    step: Step,
-    own_name: bool,
 }
 
 /// The carrier's skills.
@@ -147,326 +127,16 @@ impl Carrier {
     }
 }
 
-/// A crude English stem: plural, past and progressive endings and a final "e" removed, a doubled
-/// final consonant undoubled ("scanned" → "scan", "glues" → "glu", "boxes" → "box").
-pub fn stem(word: &str) -> String {
-    let mut w = word.to_lowercase();
-    let undouble = |w: &mut String| {
-        let b = w.as_bytes();
-        let n = b.len();
-        if n >= 3 && b[n - 1] == b[n - 2] && b"bdgmnprt".contains(&b[n - 1]) {
-            w.pop();
-        }
-    };
-    if w.len() > 4 && w.ends_with("ing") {
-        w.truncate(w.len() - 3);
-        undouble(&mut w);
-    } else if w.len() > 4 && (w.ends_with("ied") || w.ends_with("ies")) {
-        w.truncate(w.len() - 3);
-        w.push('y');
-    } else if w.len() > 3 && w.ends_with("ed") {
-        w.truncate(w.len() - 2);
-        undouble(&mut w);
-    } else if w.len() > 3 && w.ends_with("es") && {
-        let base = &w[..w.len() - 2];
-        ["s", "x", "z", "ch", "sh"]
-            .iter()
-            .any(|e| base.ends_with(e))
-    } {
-        w.truncate(w.len() - 2);
-    } else if w.len() > 3 && w.ends_with('s') && !w.ends_with("ss") {
-        w.pop();
-    }
-    if w.len() > 6 && w.ends_with("ment") {
-        w.truncate(w.len() - 4);
-    }
-    if w.len() > 3 && w.ends_with('e') {
-        w.pop();
-    }
-    w
-}
-
-fn words(text: &str) -> Vec<Word> {
-    let mut out = Vec::new();
-    let mut clause = 0;
-    let mut current = String::new();
-    let flush = |current: &mut String, clause: usize, out: &mut Vec<Word>| {
-        if !current.is_empty() {
-            let lower = current.to_lowercase();
-            out.push(Word {
-                filler: FILLERS.contains(&lower.as_str()),
-                stem: stem(&lower),
-                clause,
-            });
-            current.clear();
-        }
-    };
-    for c in text.chars() {
-        if c.is_alphanumeric() {
-            current.push(c);
-        } else {
-            flush(&mut current, clause, &mut out);
-            if matches!(c, '.' | ',' | ';' | ':' | '!' | '?' | '\n' | '(' | ')') {
-                clause += 1;
-            }
-        }
-    }
-    flush(&mut current, clause, &mut out);
-    out
-}
-
 /// The keys under which the conditions know a catalog skill.
 fn key(robot: &str, skill: &str) -> String {
     format!("{robot}:{skill}")
 }
 
-fn effects<'c>(conditions: &'c Conditions, robot: &str, skill: &str) -> &'c [Effect] {
+pub(crate) fn effects<'c>(conditions: &'c Conditions, robot: &str, skill: &str) -> &'c [Effect] {
     conditions
         .skills
         .get(&key(robot, skill))
         .map_or(&[], |d| d.effects.as_slice())
-}
-
-fn phrases(catalog: &Catalog, conditions: &Conditions) -> Vec<Phrase> {
-    let mut out = Vec::new();
-    for robot in &catalog.robot_types {
-        for skill in &robot.skills {
-            if !effects(conditions, &robot.name, &skill.name).is_empty() {
-                continue;
-            }
-            let step = Step::new(robot.name.clone(), skill.name.clone());
-            out.push(Phrase {
-                slots: vec![vec![stem(&skill.name)]],
-                step: step.clone(),
-                own_name: true,
-            });
-            for phrase in &skill.phrases {
-                let slots: Vec<Vec<String>> = phrase
-                    .split_whitespace()
-                    .map(|slot| {
-                        slot.split('|')
-                            .map(|alt| {
-                                stem(
-                                    &alt.chars()
-                                        .filter(|c| c.is_alphanumeric())
-                                        .collect::<String>(),
-                                )
-                            })
-                            .filter(|alt| !alt.is_empty())
-                            .collect::<Vec<_>>()
-                    })
-                    .filter(|slot| !slot.is_empty())
-                    .collect();
-                if !slots.is_empty() {
-                    out.push(Phrase {
-                        slots,
-                        step: step.clone(),
-                        own_name: false,
-                    });
-                }
-            }
-        }
-    }
-    out
-}
-
-/// The last word of `phrase` matched from `start` on, or `None`.
-fn match_at(phrase: &Phrase, words: &[Word], start: usize) -> Option<usize> {
-    let first = &words[start];
-    if first.filler || !phrase.slots[0].contains(&first.stem) {
-        return None;
-    }
-    let mut at = start;
-    for slot in &phrase.slots[1..] {
-        let mut skipped = 0;
-        let mut next = at + 1;
-        loop {
-            let w = words.get(next)?;
-            if w.clause != first.clause {
-                return None;
-            }
-            if !w.filler && slot.contains(&w.stem) {
-                break;
-            }
-            if !w.filler {
-                skipped += 1;
-                if skipped > MAX_GAP {
-                    return None;
-                }
-            }
-            next += 1;
-        }
-        at = next;
-    }
-    Some(at)
-}
-
-/// The non-filler word before `i` in the same clause.
-fn previous_content(words: &[Word], i: usize) -> Option<usize> {
-    (0..i)
-        .rev()
-        .take_while(|&j| words[j].clause == words[i].clause)
-        .find(|&j| !words[j].filler)
-}
-
-fn next_content(words: &[Word], i: usize) -> Option<usize> {
-    (i + 1..words.len())
-        .take_while(|&j| words[j].clause == words[i].clause)
-        .find(|&j| !words[j].filler)
-}
-
-fn is(word: &Word, stems: &[&str]) -> bool {
-    stems.iter().any(|s| stem(s) == word.stem)
-}
-
-fn mentions(words: &[Word], phrases: &[Phrase]) -> Vec<Mention> {
-    let mut out: Vec<Mention> = Vec::new();
-    let mut i = 0;
-    while i < words.len() {
-        let best = phrases
-            .iter()
-            .enumerate()
-            .filter_map(|(order, p)| match_at(p, words, i).map(|end| (p, end, order)))
-            .min_by_key(|(p, _, order)| (std::cmp::Reverse(p.slots.len()), !p.own_name, *order));
-        let Some((phrase, end, _)) = best else {
-            i += 1;
-            continue;
-        };
-        let negated = previous_content(words, i).is_some_and(|j| is(&words[j], NEGATIONS));
-        if !negated {
-            out.push(Mention {
-                start: i,
-                end,
-                step: phrase.step.clone(),
-            });
-        }
-        i = end + 1;
-    }
-    out
-}
-
-/// The mentions in the order the work is asked for ("… first", "before …,", "Y after X").
-fn in_order(words: &[Word], mut found: Vec<Mention>) -> Vec<Mention> {
-    // "Y after X": X, then Y.
-    let mut i = 0;
-    while i + 1 < found.len() {
-        let (a, b) = (&found[i], &found[i + 1]);
-        let after = (a.end + 1..b.start).find(|&j| words[j].stem == "after");
-        let swap = after.is_some_and(|j| {
-            words[j].clause == words[b.start].clause
-                && next_content(words, j).is_some_and(|k| !is(&words[k], &["that", "which"]))
-        });
-        if swap {
-            found.swap(i, i + 1);
-            i += 2;
-        } else {
-            i += 1;
-        }
-    }
-    // "Before X, Y": the clause that starts with "before" goes after the one that follows.
-    if let Some(first) = found.first() {
-        let clause = words[first.start].clause;
-        let opens_with_before = words
-            .iter()
-            .find(|w| w.clause == clause && !w.filler)
-            .is_some_and(|w| w.stem == "before");
-        if opens_with_before {
-            let split = found
-                .iter()
-                .position(|m| words[m.start].clause != clause)
-                .unwrap_or(found.len());
-            found.rotate_left(split);
-        }
-    }
-    // "… X first": X goes to the front.
-    let first_marked = found.iter().position(|m| {
-        let stop = found
-            .iter()
-            .find(|n| n.start > m.end)
-            .map_or(words.len(), |n| n.start);
-        (m.end + 1..stop)
-            .any(|j| words[j].stem == "first" && words[j].clause == words[m.end].clause)
-    });
-    if let Some(at) = first_marked {
-        let marked = found.remove(at);
-        found.insert(0, marked);
-    }
-    found.dedup_by(|b, a| a.step == b.step);
-    found
-}
-
-/// How many objects the text names (see the module documentation).
-fn objects(words: &[Word], work: &[Mention]) -> usize {
-    let first_start = work.first().map_or(words.len(), |m| m.start);
-    let second_start = work.get(1).map_or(words.len(), |m| m.start);
-    let starts_work = |i: usize| work.iter().any(|m| m.start == i);
-    let mut counted = None;
-    for (i, w) in words.iter().enumerate() {
-        let Some((_, n)) = NUMBER_WORDS.iter().find(|(n, _)| w.stem == stem(n)) else {
-            continue;
-        };
-        let right_after_first_work = work
-            .first()
-            .is_some_and(|m| previous_content(words, i) == Some(m.end));
-        let next_names_objects = next_content(words, i).is_some_and(|j| {
-            !is(&words[j], NOT_OBJECTS) && !is(&words[j], &["of"])
-                || w.stem == "pair"
-                || w.stem == "coupl"
-        });
-        if (i < first_start || right_after_first_work) && next_names_objects {
-            counted = Some(*n);
-            break;
-        }
-    }
-    let mut count = counted.unwrap_or(1);
-    for (i, w) in words.iter().enumerate().take(second_start) {
-        if w.stem != "and" {
-            continue;
-        }
-        let Some(next) = words.get(i + 1).filter(|n| n.clause == w.clause) else {
-            continue;
-        };
-        let joins_noun_phrases = if DETERMINERS.iter().any(|d| next.stem == stem(d)) && next.filler
-            || next.stem == "another"
-        {
-            next_content(words, i).is_some_and(|j| !starts_work(j))
-        } else {
-            let before: Vec<&str> = (0..i)
-                .rev()
-                .take_while(|&j| words[j].clause == w.clause)
-                .filter(|&j| !words[j].filler)
-                .take(3)
-                .map(|j| words[j].stem.as_str())
-                .collect();
-            !next.filler && !starts_work(i + 1) && before.contains(&next.stem.as_str())
-        };
-        if joins_noun_phrases {
-            count += 1;
-        }
-    }
-    count
-}
-
-/// Whether the text after word `from` asks for the object to be carried somewhere: a delivery
-/// verb with a place word after it in its clause that names a place — one with a word after it
-/// ("to the dock"), or
-/// "back"/"off", which need none. A bare particle at the end of a clause ("glue the label on")
-/// names no place.
-fn delivery_after(words: &[Word], from: usize) -> bool {
-    (from..words.len()).any(|i| {
-        let w = &words[i];
-        if !is(w, DELIVERY_VERBS) || w.filler {
-            return false;
-        }
-        is(w, DELIVERY_ALONE)
-            || (i + 1..words.len())
-                .take_while(|&j| words[j].clause == w.clause)
-                .filter(|&j| !words[j].filler)
-                .any(|j| {
-                    is(&words[j], PLACE_WORDS)
-                        && (is(&words[j], &["back", "off"]) || next_content(words, j).is_some())
-                })
-    })
 }
 
 fn carrier(catalog: &Catalog, conditions: &Conditions) -> Option<Carrier> {
@@ -556,27 +226,62 @@ fn shown(intent: &str) -> String {
     }
 }
 
+/// The stems of every word of the catalog: robot types, skills and the words of the phrases.
+fn catalog_words(catalog: &Catalog) -> Vec<String> {
+    let mut out = Vec::new();
+    for robot in &catalog.robot_types {
+        out.push(stem(&robot.name));
+        for skill in &robot.skills {
+            out.push(stem(&skill.name));
+            for phrase in &skill.phrases {
+                out.extend(phrase.split(|c: char| !c.is_alphanumeric()).map(stem));
+            }
+        }
+    }
+    out.retain(|w| !w.is_empty());
+    out
+}
+
+/// The words a typo may be of: those of the work skills' phrases and names, and the delivery
+/// verbs.
+fn typo_targets(phrases: &[Phrase]) -> Vec<String> {
+    let mut out: Vec<String> = phrases.iter().flat_map(|p| p.slots.concat()).collect();
+    out.extend(DELIVERY_VERBS.iter().map(|v| stem(v)));
+    out
+}
+
 /// The plan the catalog planner gives `intent` (see the module documentation), or why none.
 pub fn plan_intent(
     intent: &str,
     catalog: &Catalog,
     conditions: &Conditions,
 ) -> Result<Plan, NoPlan> {
-    let words = words(intent);
     let phrases = phrases(catalog, conditions);
-    let work = in_order(&words, mentions(&words, &phrases));
+    let mut words = words::words(intent);
+    words::correct_typos(&mut words, &typo_targets(&phrases));
+    let found = mentions(&words, &phrases);
+    let skills = || {
+        phrases
+            .iter()
+            .filter(|p| p.own_name)
+            .map(|p| p.step.skill.to_lowercase())
+    };
+    let asked = unsupported::unsupported(&words, &found, &catalog_words(catalog));
+    if !asked.is_empty() {
+        let quoted: Vec<String> = asked.iter().map(|w| format!("{w:?}")).collect();
+        return Err(NoPlan::Unsupported {
+            intent: shown(intent),
+            words: quoted.join(", "),
+            skills: skills().collect::<Vec<_>>().join(", "),
+        });
+    }
+    let work = in_order(&words, found.clone());
     let last_work = work.iter().map(|m| m.end + 1).max().unwrap_or(0);
     let delivery = delivery_after(&words, last_work);
     if work.is_empty() && !delivery {
-        let mut examples: Vec<String> = Vec::new();
-        for p in phrases.iter().filter(|p| p.own_name) {
-            if examples.len() < 6 {
-                examples.push(p.step.skill.to_lowercase());
-            }
-        }
         return Err(NoPlan::NoWork {
             intent: shown(intent),
-            examples: examples.join(", "),
+            examples: skills().take(6).collect::<Vec<_>>().join(", "),
         });
     }
     let carrier = carrier(catalog, conditions);
@@ -588,7 +293,7 @@ pub fn plan_intent(
     let logistics = logistics(catalog, conditions);
     let mut steps: Vec<Step> = Vec::new();
     if let Some(c) = &carrier {
-        for _ in 0..objects(&words, &work) {
+        for _ in 0..objects(&words, &found, &work) {
             steps.extend(c.fetch());
         }
     }
@@ -799,10 +504,13 @@ mod tests {
             format!("{fetch};Drone:Film")
         );
         // Words of the paper's fleet mean nothing here.
-        assert!(matches!(
-            plan("Photograph and paint it"),
-            Err(NoPlan::NoWork { .. })
-        ));
+        match plan("Photograph and paint it") {
+            Err(NoPlan::Unsupported { words, skills, .. }) => {
+                assert_eq!(words, r#""Photograph", "paint""#);
+                assert_eq!(skills, "film, weld, weigh");
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]
@@ -819,7 +527,11 @@ mod tests {
             plan("Paint the box, then measure it.").unwrap(),
             expand("F Vulcan:Paint T Iris:Measure")
         );
-        assert!(matches!(plan("Weld the box"), Err(NoPlan::NoWork { .. })));
+        assert!(matches!(
+            plan("Weld the box"),
+            Err(NoPlan::Unsupported { .. })
+        ));
+        assert!(matches!(plan("Welding"), Err(NoPlan::NoWork { .. })));
     }
 
     #[test]
@@ -857,6 +569,89 @@ mod tests {
     }
 
     #[test]
+    fn people_write_nouns_passives_questions_context_and_typos() {
+        let cases = [
+            (
+                "A photo, its weight and its barcode.",
+                "F Iris:Photograph Iris:Measure Iris:ScanQR",
+            ),
+            (
+                "The parcel must be scanned first and then carried over to shipping.",
+                "F Iris:ScanQR T",
+            ),
+            (
+                "Prior to cutting the rod, get it weighed.",
+                "F Iris:Measure T Vulcan:Cut",
+            ),
+            (
+                "Photograph it once it has been cut.",
+                "F Vulcan:Cut T Iris:Photograph",
+            ),
+            (
+                "What does it weigh? Then paint it.",
+                "F Iris:Measure T Vulcan:Paint",
+            ),
+            (
+                "How long is the pipe? Cut it in two.",
+                "F Iris:Measure T Vulcan:Cut",
+            ),
+            (
+                "The yard is busy today. Weld the bracket and photograph it.",
+                "F Vulcan:Join T Iris:Photograph",
+            ),
+            (
+                "Phtograph the casing after cuting it.",
+                "F Vulcan:Cut T Iris:Photograph",
+            ),
+            ("Cut three slots into the plate.", "F Vulcan:Cut"),
+            ("Secure the lid with glue.", "F Vulcan:Join"),
+        ];
+        for (intent, want) in cases {
+            assert_eq!(rtd(intent).unwrap(), expand(want), "{intent}");
+        }
+    }
+
+    #[test]
+    fn an_action_no_skill_does_refuses_the_whole_intent() {
+        let cases = [
+            (
+                "sand three grooves into the frame and then scan it",
+                "\"sand\"",
+            ),
+            ("Weigh it, then vacuum the bench.", "\"vacuum\""),
+            (
+                "The frame has to be sanded before it is painted.",
+                "\"sanded\"",
+            ),
+            ("Before polishing the bowl, photograph it.", "\"polishing\""),
+            (
+                "Could you wash the crate and drill it?",
+                "\"wash\", \"drill\"",
+            ),
+        ];
+        for (intent, words) in cases {
+            match rtd(intent) {
+                Err(e @ NoPlan::Unsupported { .. }) => assert!(
+                    e.to_string().contains(&format!(
+                        "asks for {words}, which no skill of the fleet does (it can: join, cut, paint, scanqr, measure, photograph)"
+                    )),
+                    "{intent}: {e}"
+                ),
+                other => panic!("{intent}: {other:?}"),
+            }
+        }
+        // Negated, or only saying how named work is done: no refusal.
+        assert_eq!(
+            rtd("Don't sand it, paint it.").unwrap(),
+            expand("F Vulcan:Paint")
+        );
+        assert_eq!(
+            rtd("Snap a photo of the crate.").unwrap(),
+            expand("F Iris:Photograph")
+        );
+    }
+
+    #[test]
     fn stems_join_the_forms_of_a_word() {
         for (a, b) in [
             ("welded", "weld"),
@@ -871,5 +666,18 @@ mod tests {
         }
         assert_ne!(stem("joint"), stem("join"));
         assert_ne!(stem("welder"), stem("weld"));
+    }
+
+    #[test]
+    fn a_heading_before_a_colon_sums_up_the_work_after_it() {
+        assert_eq!(
+            rtd("Tidy up the order: cut the rod, then photograph it.").unwrap(),
+            expand("F Vulcan:Cut T Iris:Photograph")
+        );
+        // With no work after the colon the heading's verb is the request, and no skill does it.
+        assert!(matches!(
+            rtd("Polish the frame: it has to shine."),
+            Err(NoPlan::Unsupported { .. })
+        ));
     }
 }

@@ -1,0 +1,411 @@
+//! The intent as words: stems, clauses, the small word lists the planner reads English with, and
+//! the correction of typos against the catalog's own words.
+
+/// Verbs that ask for the object to be carried somewhere (as stems of [`stem`]).
+pub const DELIVERY_VERBS: &[&str] = &[
+    "move",
+    "bring",
+    "take",
+    "place",
+    "put",
+    "leave",
+    "send",
+    "carry",
+    "transfer",
+    "drop",
+    "set",
+    "hand",
+    "haul",
+    "ship",
+    "shift",
+    "relocate",
+    "deliver",
+    "store",
+    "stow",
+    "return",
+    "transport",
+    "convey",
+    "dispatch",
+];
+/// Delivery verbs that need no place word after them.
+pub(crate) const DELIVERY_ALONE: &[&str] = &["deliver", "store", "stow", "return"];
+/// Words after a delivery verb that name where to.
+pub(crate) const PLACE_WORDS: &[&str] = &[
+    "to", "into", "in", "on", "onto", "at", "back", "inside", "off",
+];
+/// Words skipped when matching phrases.
+const FILLERS: &[&str] = &[
+    "the", "a", "an", "its", "it", "their", "them", "this", "these", "those", "his", "her", "our",
+    "my", "your", "s", "t",
+];
+pub(crate) const DETERMINERS: &[&str] = &["the", "a", "an", "another"];
+pub(crate) const NEGATIONS: &[&str] = &["not", "don", "dont", "never", "without", "no", "doesn"];
+pub(crate) const NUMBER_WORDS: &[(&str, usize)] = &[
+    ("two", 2),
+    ("three", 3),
+    ("four", 4),
+    ("five", 5),
+    ("six", 6),
+    ("seven", 7),
+    ("eight", 8),
+    ("nine", 9),
+    ("ten", 10),
+    ("both", 2),
+    ("pair", 2),
+    ("couple", 2),
+];
+/// Words after a number that name pieces of one object, or no objects at all.
+pub(crate) const NOT_OBJECTS: &[&str] = &["halves", "sides", "ends", "times", "and", "or"];
+/// Words that start a clause whose work comes before the other clause's ("prior to").
+pub(crate) const BEFORE: &[&str] = &["before", "prior"];
+/// "Y after X": X is done first.
+pub(crate) const AFTER: &[&str] = &["after", "once", "until", "when"];
+/// Words that end one part of a clause and start another.
+pub(crate) const JOINERS: &[&str] = &["and", "then", "or", "but", "plus", "so", "afterward"];
+/// Words after which a number counts marks made in the object, not objects ("cut two notches
+/// into the beam").
+pub(crate) const INTO: &[&str] = &["into", "onto", "on", "along", "across", "through", "around"];
+/// "How heavy is it?": what an adjective after "how" asks for, as a word of the catalog's phrases.
+pub(crate) const HOW: &[(&str, &str)] = &[
+    ("heavy", "weight"),
+    ("long", "length"),
+    ("wide", "width"),
+    ("tall", "height"),
+    ("high", "height"),
+    ("thick", "thickness"),
+    ("hot", "temperature"),
+    ("warm", "temperature"),
+    ("cold", "temperature"),
+    ("big", "size"),
+    ("large", "size"),
+];
+/// Words that may stand where a verb does but ask for no action on the object: English's
+/// function words (there is no dictionary to tell them from verbs), words of courtesy and time,
+/// and verbs of asking, handing over and carrying, which the fetches and a delivery already do.
+/// A word at a verb's place that is none of these and names no skill asks for an action the fleet
+/// does not have ([`crate::NoPlan::Unsupported`]).
+#[rustfmt::skip]
+pub(crate) const KNOWN: &[&str] = &[
+    // courtesy, time, order
+    "please", "kindly", "now", "also", "just", "then", "next", "first", "firstly", "second",
+    "finally", "lastly", "afterwards", "afterward", "later", "again", "ok", "okay", "hi", "hello",
+    "hey", "thanks", "thank", "sorry", "well", "so", "yes", "no", "right", "sure", "today",
+    "tomorrow", "yesterday", "tonight", "soon", "quickly", "carefully", "gently", "immediately",
+    "meanwhile", "once", "only", "even", "still", "already", "actually", "together",
+    // function words
+    "and", "or", "but", "nor", "yet", "if", "unless", "because", "since", "while", "when",
+    "whenever", "where", "what", "which", "who", "whom", "whose", "why", "how", "that", "there",
+    "here", "as", "than", "like", "before", "after", "until", "till", "prior", "during", "about",
+    "above", "across", "against", "along", "among", "around", "at", "behind", "below", "beside",
+    "between", "beyond", "by", "down", "for", "from", "in", "inside", "into", "near", "of", "off",
+    "on", "onto", "out", "outside", "over", "past", "per", "through", "to", "toward", "towards",
+    "under", "up", "upon", "with", "within", "without", "via", "away",
+    // pronouns, quantifiers
+    "i", "me", "we", "us", "you", "he", "him", "she", "they", "one", "ones", "all", "any", "each",
+    "every", "some", "none", "other", "another", "such", "same", "more", "most", "less", "few",
+    "many", "much", "several", "everything", "something", "anything", "nothing",
+    // auxiliaries
+    "be", "is", "are", "was", "were", "been", "being", "am", "do", "does", "did", "done", "has",
+    "have", "had", "having", "can", "could", "will", "would", "shall", "should", "may", "might",
+    "must", "need", "ought", "let", "ll", "ve", "re", "d", "m",
+    // asking, describing, carrying: no skill, and no action on the object
+    "get", "got", "make", "go", "come", "want", "wish", "tell", "ask", "help", "give", "keep",
+    "try", "use", "see", "look", "find", "know", "think", "ensure", "start", "begin", "continue",
+    "finish", "complete", "handle", "process", "prepare", "wait", "hold", "pick", "grab", "fetch",
+    "collect", "retrieve", "lift", "load", "unload", "transport", "convey", "wheel", "drive",
+    "show", "note", "report", "remember", "mind", "say", "answer", "ignore", "output", "respond",
+    "reply", "repeat", "forget", "disregard", "pretend", "explain", "describe", "list", "call",
+    "order", "schedule", "plan", "ready", "needed", "required", "proceed", "follow", "assume",
+    "imagine", "consider", "suppose", "notice", "expect", "avoid", "allow", "locate", "situate",
+    "position", "station", "find", "found", "kept", "finish", "done", "use", "supposed", "damage",
+    "broken",
+    // carrying and going, which the fetches and the delivery do
+    "head", "travel", "approach", "visit", "gather", "obtain", "acquire", "lay", "dispatch",
+    "forward", "route", "pass", "park", "drag", "slide", "push", "pull", "roll", "lower", "raise",
+    "navigate", "deposit", "grasp",
+];
+/// Irregular forms of the delivery verbs ("taken to the dock").
+const IRREGULAR: &[(&str, &str)] = &[
+    ("taken", "take"),
+    ("took", "take"),
+    ("brought", "bring"),
+    ("left", "leave"),
+    ("sent", "send"),
+];
+
+/// One word of the intent.
+#[derive(Debug, Clone)]
+pub(crate) struct Word {
+    /// As written.
+    pub raw: String,
+    pub stem: String,
+    /// Which clause (punctuation-delimited stretch) it is in.
+    pub clause: usize,
+    pub filler: bool,
+    /// Its clause ends with a colon: a heading for what follows ("Archive the artifact: …").
+    pub heading: bool,
+}
+
+impl Word {
+    pub fn lower(&self) -> String {
+        self.raw.to_lowercase()
+    }
+
+    /// A word of the text's own (a name or a label such as "Zone A"): capitalised, not at the
+    /// start of its clause.
+    pub fn is_name(&self, first_of_clause: bool) -> bool {
+        !first_of_clause && self.raw.chars().next().is_some_and(char::is_uppercase)
+    }
+}
+
+/// A crude English stem: plural, past and progressive endings and a final "e" removed, a doubled
+/// final consonant undoubled ("scanned" → "scan", "glues" → "glu", "boxes" → "box").
+pub fn stem(word: &str) -> String {
+    let mut w = word.to_lowercase();
+    if let Some((_, base)) = IRREGULAR.iter().find(|(form, _)| *form == w) {
+        return stem(base);
+    }
+    let undouble = |w: &mut String| {
+        let b = w.as_bytes();
+        let n = b.len();
+        if n >= 3 && b[n - 1] == b[n - 2] && b"bdgmnprt".contains(&b[n - 1]) {
+            w.pop();
+        }
+    };
+    if w.len() > 4 && w.ends_with("ing") {
+        w.truncate(w.len() - 3);
+        undouble(&mut w);
+    } else if w.len() > 4 && (w.ends_with("ied") || w.ends_with("ies")) {
+        w.truncate(w.len() - 3);
+        w.push('y');
+    } else if w.len() > 3 && w.ends_with("ed") {
+        w.truncate(w.len() - 2);
+        undouble(&mut w);
+    } else if w.len() > 3 && w.ends_with("es") && {
+        let base = &w[..w.len() - 2];
+        ["s", "x", "z", "ch", "sh"]
+            .iter()
+            .any(|e| base.ends_with(e))
+    } {
+        w.truncate(w.len() - 2);
+    } else if w.len() > 3 && w.ends_with('s') && !w.ends_with("ss") {
+        w.pop();
+    }
+    if w.len() > 6 && w.ends_with("ment") {
+        w.truncate(w.len() - 4);
+    }
+    if w.len() > 3 && w.ends_with('e') {
+        w.pop();
+    }
+    w
+}
+
+pub(crate) fn words(text: &str) -> Vec<Word> {
+    let mut out = Vec::new();
+    let mut clause = 0;
+    let mut current = String::new();
+    let flush = |current: &mut String, clause: usize, out: &mut Vec<Word>| {
+        if !current.is_empty() {
+            let lower = current.to_lowercase();
+            out.push(Word {
+                filler: FILLERS.contains(&lower.as_str()),
+                stem: stem(&lower),
+                raw: std::mem::take(current),
+                clause,
+                heading: false,
+            });
+        }
+    };
+    for c in text.chars() {
+        if c.is_alphanumeric() {
+            current.push(c);
+        } else {
+            flush(&mut current, clause, &mut out);
+            if c == ':' {
+                for w in out.iter_mut().rev().take_while(|w| w.clause == clause) {
+                    w.heading = true;
+                }
+            }
+            if matches!(c, '.' | ',' | ';' | ':' | '!' | '?' | '\n' | '(' | ')') {
+                clause += 1;
+            }
+        }
+    }
+    flush(&mut current, clause, &mut out);
+    out
+}
+
+/// The non-filler word before `i` in the same clause.
+pub(crate) fn previous_content(words: &[Word], i: usize) -> Option<usize> {
+    (0..i)
+        .rev()
+        .take_while(|&j| words[j].clause == words[i].clause)
+        .find(|&j| !words[j].filler)
+}
+
+pub(crate) fn next_content(words: &[Word], i: usize) -> Option<usize> {
+    (i + 1..words.len())
+        .take_while(|&j| words[j].clause == words[i].clause)
+        .find(|&j| !words[j].filler)
+}
+
+pub(crate) fn is(word: &Word, stems: &[&str]) -> bool {
+    stems.iter().any(|s| stem(s) == word.stem)
+}
+
+pub(crate) fn first_of_clause(words: &[Word], i: usize) -> bool {
+    i == 0 || words[i - 1].clause != words[i].clause
+}
+
+/// A number word's count, if `word` is one.
+pub(crate) fn number(word: &Word) -> Option<usize> {
+    NUMBER_WORDS
+        .iter()
+        .find(|(n, _)| word.stem == stem(n))
+        .map(|(_, n)| *n)
+}
+
+/// Whether `word` looks like a past participle ("sanded", "taken").
+pub(crate) fn participle(word: &Word) -> bool {
+    let lower = word.lower();
+    (lower.len() > 4 && lower.ends_with("ed"))
+        || IRREGULAR
+            .iter()
+            .any(|(form, _)| *form == lower && *form != "took")
+}
+
+/// Whether `word` is a word the planner knows to ask for no action ([`KNOWN`], the delivery
+/// verbs, fillers, negations, numbers, place words).
+pub(crate) fn known(word: &Word) -> bool {
+    word.filler
+        || is(word, KNOWN)
+        || is(word, DELIVERY_VERBS)
+        || is(word, NEGATIONS)
+        || is(word, PLACE_WORDS)
+        || number(word).is_some()
+        || KNOWN.contains(&word.lower().as_str())
+}
+
+/// Whether two keys are neighbours on a QWERTY keyboard (a slip of the finger).
+fn neighbours(a: char, b: char) -> bool {
+    const ROWS: [&str; 3] = ["qwertyuiop", "asdfghjkl", "zxcvbnm"];
+    let at = |c: char| {
+        ROWS.iter()
+            .enumerate()
+            .find_map(|(r, row)| row.find(c).map(|col| (r as i64, col as i64)))
+    };
+    let (Some((ra, ca)), Some((rb, cb))) = (at(a), at(b)) else {
+        return false;
+    };
+    match ra - rb {
+        0 => (ca - cb).abs() == 1,
+        // b is on the row below a: the keys below a are at its column and the one before.
+        -1 => cb == ca || cb == ca - 1,
+        1 => ca == cb || ca == cb - 1,
+        _ => false,
+    }
+}
+
+/// The edits between `a` and `b` (insertions, deletions, swaps of neighbours, substitutions of
+/// neighbouring keys; any other substitution costs 2, and with `no_substitution` every one does).
+fn distance(a: &[char], b: &[char], no_substitution: bool) -> usize {
+    let (n, m) = (a.len(), b.len());
+    let mut d = vec![vec![0usize; m + 1]; n + 1];
+    for (i, row) in d.iter_mut().enumerate() {
+        row[0] = i;
+    }
+    for (j, cell) in d[0].iter_mut().enumerate() {
+        *cell = j;
+    }
+    for i in 1..=n {
+        for j in 1..=m {
+            let sub = if a[i - 1] == b[j - 1] {
+                0
+            } else if !no_substitution && neighbours(a[i - 1], b[j - 1]) {
+                1
+            } else {
+                2
+            };
+            let mut best = (d[i - 1][j] + 1)
+                .min(d[i][j - 1] + 1)
+                .min(d[i - 1][j - 1] + sub);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                best = best.min(d[i - 2][j - 2] + 1);
+            }
+            d[i][j] = best;
+        }
+    }
+    d[n][m]
+}
+
+/// The catalog word (a stem of `targets`) that `word` is a typo of, if any: same first letter,
+/// neither a prefix of the other ("joint" is no "join", "welder" no "weld"), and at most one edit
+/// for words of 4 to 6 letters (for 4, no substitution), two for longer ones (as stems); never for
+/// shorter words, names, or words the planner knows.
+fn typo_of<'t>(word: &Word, first: bool, targets: &'t [String]) -> Option<&'t String> {
+    let lower = word.lower();
+    if word.stem.chars().count() < 4
+        || !lower.chars().all(|c| c.is_ascii_alphabetic())
+        || word.is_name(first)
+        || known(word)
+        || targets.contains(&word.stem)
+    {
+        return None;
+    }
+    let a: Vec<char> = word.stem.chars().collect();
+    targets
+        .iter()
+        .filter(|t| t.len() >= 4 && t.chars().next() == a.first().copied())
+        .filter(|t| !t.starts_with(&word.stem) && !word.stem.starts_with(t.as_str()))
+        .map(|t| {
+            let b: Vec<char> = t.chars().collect();
+            let allowed = if b.len() <= 6 { 1 } else { 2 };
+            (distance(&a, &b, b.len() == 4), allowed, t)
+        })
+        .filter(|(d, allowed, _)| d <= allowed)
+        .min_by_key(|(d, _, _)| *d)
+        .map(|(_, _, t)| t)
+}
+
+/// Every word that is a typo of a catalog word ([`typo_of`]) takes that word's stem; it keeps
+/// what was written, so that a refusal names it as written.
+pub(crate) fn correct_typos(words: &mut [Word], targets: &[String]) {
+    for i in 0..words.len() {
+        let first = first_of_clause(words, i);
+        if let Some(t) = typo_of(&words[i], first, targets) {
+            words[i].stem = t.clone();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn typos_of_catalog_words_are_read_as_those_words() {
+        let targets: Vec<String> = ["photograph", "weigh", "paint", "scan", "height", "join"]
+            .map(stem)
+            .to_vec();
+        let read = |text: &str| {
+            let mut w = words(text);
+            correct_typos(&mut w, &targets);
+            w.into_iter().map(|w| w.stem).collect::<Vec<_>>().join(" ")
+        };
+        assert_eq!(
+            read("Phtograph wiegh paitn scna heigth"),
+            "photograph weigh paint scan height"
+        );
+        // Other words, names, short words, known words and words a catalog word begins are not
+        // typos: "print" is no "paint" (r and a are not neighbours), nor "joint" a "join".
+        assert_eq!(
+            read("print point joint with pain Scam"),
+            "print point joint with pain Scam"
+                .to_lowercase()
+                .split(' ')
+                .map(stem)
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    }
+}
