@@ -679,5 +679,14 @@ mod tests {
             rtd("Polish the frame: it has to shine."),
             Err(NoPlan::Unsupported { .. })
         ));
+        // A first sentence heads the work of the next; one continued by "then" was a step.
+        assert_eq!(
+            rtd("Restore the old chair. Paint it, then photograph it.").unwrap(),
+            expand("F Vulcan:Paint T Iris:Photograph")
+        );
+        assert!(matches!(
+            rtd("Polish the chair. Then photograph it."),
+            Err(NoPlan::Unsupported { .. })
+        ));
     }
 }

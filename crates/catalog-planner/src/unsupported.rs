@@ -2,8 +2,9 @@
 //! of a request ("Sand the frame", "…, then sand it", "could you sand it"), after "you" or a
 //! request's "to" with an object after it ("I need you to sand the frame"), as a participle after "be" or after
 //! "have it"/"get it" ("it must be sanded", "have it sanded"), or after "before"/"after"/"once"…
-//! ("prior to sanding it"). A heading's verb before a colon with work after it ("Archive the
-//! artifact: photograph it …") sums that work up and asks for nothing. A word there that is neither part of a skill's phrase, nor a word of
+//! ("prior to sanding it"). A heading's verb (a clause before a colon, or the first sentence,
+//! with work after it: "Archive the artifact: photograph it …") sums that work up and asks for
+//! nothing. A word there that is neither part of a skill's phrase, nor a word of
 //! the catalog, nor a word the planner knows to ask for no action ([`crate::words::KNOWN`], the
 //! delivery verbs) asks for an action the fleet does not have.
 
@@ -160,6 +161,26 @@ fn names_work(words: &[Word], i: usize, found: &[Mention]) -> bool {
         })
 }
 
+/// Words that open a clause continuing the one before it ("Sand the frame. Then scan it."):
+/// that one was a step of its own, not a heading.
+const CONTINUATIONS: &[&str] = &["then", "next", "afterwards", "afterward", "also", "and", "later", "finally"];
+
+/// Whether clause `clause` heads the work after it: a heading clause ([`Word::heading`]) that
+/// names no work itself, with work in the clauses after it, the next not continuing it. Its
+/// verb sums that work up ("Recycle the electronics. Scan them, then cut them.") and asks for
+/// nothing of its own. ("Sand the frame. Scan it." reads as a heading too: the text does not
+/// say otherwise.)
+fn heads_work(words: &[Word], clause: usize, found: &[Mention]) -> bool {
+    let heading = words.iter().any(|w| w.clause == clause && w.heading);
+    let in_it = found.iter().any(|m| words[m.start].clause == clause);
+    let after = found.iter().any(|m| words[m.start].clause > clause);
+    let continued = words
+        .iter()
+        .find(|w| w.clause > clause)
+        .is_some_and(|w| CONTINUATIONS.contains(&w.lower().as_str()));
+    heading && !in_it && after && !continued
+}
+
 /// The words, as written, that ask for an action no skill does, in text order, each once.
 /// `found` are the work mentions, `catalog` the stems of every word of the catalog.
 pub(crate) fn unsupported(words: &[Word], found: &[Mention], catalog: &[String]) -> Vec<String> {
@@ -173,9 +194,7 @@ pub(crate) fn unsupported(words: &[Word], found: &[Mention], catalog: &[String])
             && !catalog.contains(&w.stem)
             && !w.is_name(first_of_clause(words, i))
             && !found.iter().any(|m| (m.start..=m.end).contains(&i));
-        // A heading's verb sums up the work after its colon ("Recycle the electronics: scan
-        // them, then cut them"); it asks for nothing of its own when work follows.
-        let heads_work = w.heading && found.iter().any(|m| words[m.start].clause > w.clause);
+        let heads_work = heads_work(words, w.clause, found);
         if !candidate || heads_work || !at_verb_place(words, i) {
             continue;
         }

@@ -142,7 +142,8 @@ pub(crate) struct Word {
     /// Which clause (punctuation-delimited stretch) it is in.
     pub clause: usize,
     pub filler: bool,
-    /// Its clause ends with a colon: a heading for what follows ("Archive the artifact: …").
+    /// Its clause may head what follows: it ends with a colon ("Archive the artifact: …"), or it
+    /// is the text's first sentence ("Archive this artifact. Take a photo …").
     pub heading: bool,
 }
 
@@ -221,7 +222,7 @@ pub(crate) fn words(text: &str) -> Vec<Word> {
             current.push(c);
         } else {
             flush(&mut current, clause, &mut out);
-            if c == ':' {
+            if c == ':' || (clause == 0 && matches!(c, '.' | '!')) {
                 for w in out.iter_mut().rev().take_while(|w| w.clause == clause) {
                     w.heading = true;
                 }
