@@ -114,6 +114,11 @@ export CORE_PEER_GOSSIP_EXTERNALENDPOINT=${HOST[$p]}:${PORT[$p]}
 # The first contact with the other org's anchor fails while it has not joined the channel yet;
 # the sample's 25s before the next try is most of a bring-up's time.
 export CORE_PEER_GOSSIP_RECONNECTINTERVAL=2s
+# A chaincode server that is up registers within milliseconds of the peer's dial; one that answers
+# as another package (a redeploy between its servers' restart and the new definition's commit)
+# never does, and the default 300 s stalled every call of that chaincode for five minutes (seen
+# live: org add while intents flowed, after a redeploy). Calls fail fast instead and are retried.
+export CORE_CHAINCODE_STARTUPTIMEOUT=15s
 export CORE_PEER_TLS_ENABLED=true
 export CORE_PEER_TLS_CERT_FILE="$d/tls/server.crt"
 export CORE_PEER_TLS_KEY_FILE="$d/tls/server.key"

@@ -91,7 +91,11 @@ if [ "$hosts" = 1 ]; then
     # (A chaincode server's plaintext side behind its TLS front stays on its host's loopback.)
     ! ip netns exec "${HOST[$n]}" ss -Htln "sport = :${PORT[$n]}" | grep -q '127\.0\.0\.1' || fail "$n listens on loopback on ${HOST[$n]}"
   }
-  for n in $(nodes_of ca) $(nodes_of orderer) $(nodes_of peer) $(nodes_of chaincode); do on_own_host "$n"; done
+  for n in $(nodes_of ca) $(nodes_of orderer) $(nodes_of peer) $(nodes_of chaincode); do
+    # (probe's servers run only once deployed, after this check)
+    [ "${KIND[$n]}" != chaincode ] || [ -f "${STATE[$n]}/run.sh" ] || continue
+    on_own_host "$n"
+  done
   for h in $(hosts_list); do
     ! ip -n "$h" route | grep -q default || fail "host $h has a default route"
   done
@@ -229,6 +233,9 @@ for cc in planner probe; do
 done
 out=$(invoke_intent users user2 "Measure the plate") || fail "SubmitIntent after the redeploy failed: $out"
 echo "SubmitIntent after the redeploy: committed"
+# Back to the servers as built, so that COMMAND's redeploys (org add) change the policy only.
+out=$(bash fabric-network/network.sh deploy) || fail "the redeploy of the built servers failed: $out"
+grep -q "^  oracle: committed version .* at sequence $((sequence + 2)) " <<<"$out" || fail "oracle was not deployed back at sequence $((sequence + 2)): $out"
 if [ $# -gt 0 ]; then
   step "$*"
   SKILLCHAIN_NETWORK_DIR=$NET "$@"

@@ -5,7 +5,8 @@
 //! are refusals — except when the gateway's own org endorsed and only another org's peer refused:
 //! the two peers then disagree because one has not committed the latest block yet (a robot that
 //! reports a step the moment its peer announced it meets the other org's peer a block behind),
-//! which is transient, and so is a chaincode the peer could not run (`<Function>: ledger error:
+//! which is transient (so are endorsements whose results differ: "the orgs' results differ",
+//! which a rogue chaincode server of one org also causes, and then it lasts), and so is a chaincode the peer could not run (`<Function>: ledger error:
 //! …`: its state or a call of the other chaincode failed, as while a server restarts); unreachable or overloaded peers and orderers (unavailable, deadline exceeded,
 //! resource exhausted, aborted without a chaincode response), an endorsement plan the gateway
 //! cannot fill with the peers it reaches (failed precondition: "no combination of peers can be
@@ -57,12 +58,30 @@ fn peer_failed_the_chaincode(error: &TransactionError) -> bool {
             .split_once(": ")
             .is_some_and(|(_, rest)| rest.starts_with("ledger error: "))
     };
-    chaincode_message(&text).is_some_and(failed)
+    // The peer's own words when it cannot dial its org's chaincode server.
+    text.contains("could not launch chaincode")
+        || chaincode_message(&text).is_some_and(failed)
         || error
             .details
             .iter()
             .filter_map(|d| chaincode_message(&d.message))
             .any(failed)
+}
+
+/// The peers (with their orgs) whose details carry an error, for a message: each org runs its
+/// own chaincode servers, so this names whose server to look at.
+fn failing_peers(error: &TransactionError) -> String {
+    let peers: Vec<String> = error
+        .details
+        .iter()
+        .filter(|d| !d.message.is_empty())
+        .map(|d| format!("{} ({})", d.address, d.msp_id))
+        .collect();
+    if peers.is_empty() {
+        "the peer".to_string()
+    } else {
+        peers.join(", ")
+    }
 }
 
 /// Whether the refusal came after the gateway's first (own org's) endorsement succeeded: Fabric's
@@ -73,6 +92,14 @@ fn peers_disagree(error: &TransactionError) -> bool {
         .status
         .message()
         .starts_with("failed to collect enough transaction endorsements")
+}
+
+/// Whether the gateway collected endorsements whose results differ (Fabric's own words for it).
+fn results_differ(error: &TransactionError) -> bool {
+    error
+        .details
+        .iter()
+        .any(|d| d.message.contains("ProposalResponsePayloads do not match"))
 }
 
 /// The chaincode's own message inside a Fabric Gateway error text, which carries it as
@@ -99,14 +126,20 @@ pub fn classify(error: GatewayError) -> SubmitError {
     match &error {
         GatewayError::Endorse(e) if is_chaincode_response(e) && peer_failed_the_chaincode(e) => {
             SubmitError::Transient(format!(
-                "the peer could not run the chaincode (a chaincode server restarting?): {text}"
+                "{} could not run the chaincode (its org's chaincode server down or restarting?): {text}",
+                failing_peers(e)
             ))
         }
         GatewayError::Endorse(e) if is_chaincode_response(e) && !peers_disagree(e) => {
             SubmitError::Refused(text)
         }
+        // Transient, since a peer a block behind heals at the next block; a rogue or other build
+        // of an org's chaincode server does not, and the retries then end with this message.
         GatewayError::Endorse(e) if is_chaincode_response(e) => SubmitError::Transient(format!(
-            "the gateway's peer endorsed but another org's peer refused, most likely a block behind: {text}"
+            "the orgs' results differ: the gateway's peer endorsed but another org's peer refused (a block behind, or that org's chaincode server runs other code than the gateway's org's): {text}"
+        )),
+        GatewayError::Endorse(e) if results_differ(e) => SubmitError::Transient(format!(
+            "the orgs' results differ: the peers endorsed with different results (a peer a block behind, or an org's chaincode server running other code): {text}"
         )),
         // The gateway found no set of reachable peers that satisfies the endorsement policy (a
         // peer down or cut off, as discovery sees it): it heals when the peer is back.
@@ -163,7 +196,7 @@ mod tests {
             "chaincode response 500, SubmitPlan: ledger error: peer error: INVOKE_CHAINCODE failed: transaction ID: 7b0f: execute failed: could not launch chaincode planner_357d75eeff0d:3e6e: connection to planner_357d75eeff0d:3e6e failed",
         );
         assert!(
-            matches!(classify(failed), SubmitError::Transient(m) if m.contains("INVOKE_CHAINCODE"))
+            matches!(classify(failed), SubmitError::Transient(m) if m.contains("INVOKE_CHAINCODE") && m.starts_with("peer0.fleet:7051 (FleetMSP) could not run the chaincode (its org's chaincode server"))
         );
         let refused = endorse(
             Code::Aborted,
@@ -224,7 +257,16 @@ mod tests {
             "chaincode response 500, CompleteTask: step 8 is not the current step of job j1",
         );
         assert!(
-            matches!(classify(lagging), SubmitError::Transient(m) if m.contains("a block behind"))
+            matches!(classify(lagging), SubmitError::Transient(m) if m.contains("the orgs' results differ") && m.contains("a block behind"))
+        );
+        // As the gateway answers when the two orgs' servers computed different write sets.
+        let mismatch = endorse_with(
+            Code::Aborted,
+            "failed to collect enough transaction endorsements, see attached details for more info",
+            "ProposalResponsePayloads do not match",
+        );
+        assert!(
+            matches!(classify(mismatch), SubmitError::Transient(m) if m.contains("the orgs' results differ") && m.contains("other code"))
         );
     }
 

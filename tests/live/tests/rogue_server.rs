@@ -1,0 +1,154 @@
+//! One org cannot forge the ledger with its own chaincode server (issue #37): each peer org runs
+//! its own servers and its peer dials only those, so an org that swaps its planner server for a
+//! hostile one gets only its own endorsement for what the hostile server accepts.
+//!
+//! Played both ways, on the running network: the fleet (then the users) stops its own
+//! `planner` server and starts, on the same address with the same package id, the probe's server,
+//! which writes any key it is asked to (`Put`, no rules). A `planner.Put` submitted through that
+//! org's own gateway (whose peer asks the rogue first) is endorsed by the rogue and refused by the
+//! other org's real planner: the submission fails with "the orgs' results differ", nothing is
+//! committed (both peers' chain tips unchanged), and the rogue's own read of the key finds nothing
+//! on its org's ledger. Then the real server is started again and the planner answers as before.
+//!
+//! And the honest failure beside it: the users' oracle server down. Reads through the fleet's
+//! peer are still answered; an intent is refused with an error naming the users' peer; after the
+//! server's restart the same intent commits.
+
+use skillchain_api::{oracle, planner};
+use skillchain_client::{FabricClient, SubmitError};
+use skillchain_live::{binary, exclusive, within, LiveNetwork, Service};
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// The key the rogue is asked to write.
+const FORGED_KEY: &str = "forged-by-a-rogue-server";
+
+/// Org `org`'s planner server replaced by the probe's server: same launcher (address, TLS
+/// identity, package id), other binary. Stopping it and starting the real one is `restore`.
+struct RogueServer {
+    node: String,
+    service: Service,
+}
+
+impl RogueServer {
+    async fn start(net: &LiveNetwork, org: &str) -> RogueServer {
+        let node = format!("planner.{org}");
+        let launcher = net.dir.join("nodes").join(&node).join("run.sh");
+        let real = std::fs::read_to_string(&launcher).expect("the planner server's launcher");
+        let (head, exec) = real.rsplit_once("\nexec ").expect("an exec line");
+        // `exec "BINARY"`, or on hosts `exec ip netns exec HOST "BINARY"`.
+        let prefix = &exec[..exec.find('"').expect("a quoted binary")];
+        let rogue_launcher = net.dir.join(format!("rogue-{node}.sh"));
+        let rogue = format!(
+            "{head}\nexec {prefix}\"{}\"\n",
+            binary("probe-chaincode").display()
+        );
+        std::fs::write(&rogue_launcher, rogue).unwrap();
+        let address = real
+            .lines()
+            .find_map(|l| l.strip_prefix("export CHAINCODE_SERVER_ADDRESS="))
+            .expect("the server's address");
+        let port: u16 = address.rsplit_once(':').unwrap().1.parse().unwrap();
+        net.network_sh(&["stop", &node]);
+        let mut command = std::process::Command::new("bash");
+        command.arg(&rogue_launcher);
+        let log: PathBuf = net.dir.join("logs").join(format!("rogue-{node}.log"));
+        let mut service = Service::spawn(&format!("rogue {node}"), command, &log);
+        service.wait_listening_in(net.host_of(org).as_deref(), port).await;
+        RogueServer { node, service }
+    }
+
+    /// The rogue stopped and the org's real server started again, answering its peer.
+    async fn restore(mut self, net: &LiveNetwork, client: &FabricClient) {
+        self.service.stop(Duration::from_secs(5));
+        net.network_sh(&["start", &self.node]);
+        within(Duration::from_secs(60), "the real planner to answer again", async {
+            while client.evaluate("planner", planner::GET_CATALOG, &[]).await.is_err() {
+                tokio::time::sleep(Duration::from_millis(500)).await;
+            }
+        })
+        .await;
+    }
+}
+
+/// A write only `org`'s rogue server accepts, through `org`'s gateway, is not committed.
+async fn forged_write_is_refused(net: &LiveNetwork, org: &str, client: &FabricClient, other: &FabricClient) {
+    let tips = (client.chain_tip().await.unwrap(), other.chain_tip().await.unwrap());
+    let rogue = RogueServer::start(net, org).await;
+
+    // The rogue answers its own peer: the swap took.
+    let read = client.evaluate("planner", "Get", &[FORGED_KEY]).await;
+    assert!(
+        read.as_ref().is_err_and(|e| e.0.contains("nothing is stored under key")),
+        "the rogue planner of {org} is not the one its peer asks: {read:?}"
+    );
+
+    let forged = client.submit("planner", "Put", &[FORGED_KEY, "anything"]).await;
+    match &forged {
+        Err(SubmitError::Transient(m)) => assert!(
+            m.contains("the orgs' results differ") && m.contains("unknown function"),
+            "the refusal does not say that the orgs' results differ: {m}"
+        ),
+        other => panic!("a write only {org}'s rogue server accepts was not refused as differing results: {other:?}"),
+    }
+
+    // Nothing committed: no new block on either peer, and the key absent from the org's ledger.
+    tokio::time::sleep(Duration::from_secs(2)).await;
+    assert_eq!(client.chain_tip().await.unwrap(), tips.0, "{org}'s peer committed a block");
+    assert_eq!(other.chain_tip().await.unwrap(), tips.1, "the other org's peer committed a block");
+    let read = client.evaluate("planner", "Get", &[FORGED_KEY]).await;
+    assert!(
+        read.as_ref().is_err_and(|e| e.0.contains("nothing is stored under key")),
+        "the forged key is on {org}'s ledger: {read:?}"
+    );
+    rogue.restore(net, client).await;
+    println!("{org}'s rogue planner: its forged write refused, nothing committed; real server back");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_rogue_chaincode_server_of_one_org_cannot_get_a_write_committed() {
+    let _servers = exclusive().await;
+    let net = LiveNetwork::get();
+    let fleet = net.client("fleet", "admin").await;
+    let users = net.client("users", "user1").await;
+    forged_write_is_refused(&net, "fleet", &fleet, &users).await;
+    forged_write_is_refused(&net, "users", &users, &fleet).await;
+    // Both orgs' real planners answer alike again.
+    assert_eq!(
+        fleet.evaluate("planner", planner::GET_CATALOG, &[]).await.unwrap(),
+        users.evaluate("planner", planner::GET_CATALOG, &[]).await.unwrap()
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn one_orgs_server_down_refuses_writes_naming_its_peer_and_reads_go_on() {
+    let _servers = exclusive().await;
+    let net = LiveNetwork::get();
+    let fleet = net.client("fleet", "admin").await;
+    let user = net.client("users", "user1").await;
+    net.network_sh(&["stop", "oracle.users"]);
+
+    let read = fleet.evaluate("oracle", oracle::GET_REPUTATIONS, &[]).await;
+    assert!(read.is_ok(), "a read through the fleet's peer failed with the users' server down: {read:?}");
+    let intent = "Photograph the casing while the users' oracle server is down";
+    match user.submit("oracle", oracle::SUBMIT_INTENT, &[intent]).await {
+        Err(SubmitError::Transient(m)) => assert!(
+            m.contains("(UsersMSP) could not run the chaincode (its org's chaincode server down"),
+            "the error does not name the users' peer and server: {m}"
+        ),
+        other => panic!("an intent with the users' oracle server down: {other:?}"),
+    }
+
+    net.network_sh(&["start", "oracle.users"]);
+    let id = within(Duration::from_secs(60), "the intent to commit after the restart", async {
+        loop {
+            match user.submit("oracle", oracle::SUBMIT_INTENT, &[intent]).await {
+                Ok(id) => break String::from_utf8(id).unwrap(),
+                Err(SubmitError::Transient(_)) => tokio::time::sleep(Duration::from_millis(500)).await,
+                Err(e) => panic!("the intent was refused after the restart: {e}"),
+            }
+        }
+    })
+    .await;
+    println!("with oracle.users down: reads answered, the intent refused naming peer0.users; committed as {id} after its restart");
+}
