@@ -362,7 +362,7 @@ cmd_status() {
   for n in $(all_nodes); do
     if pid=$(running_pid "$n"); then
       printf '  %-15s %-9s running  pid %-7s %s%s\n' "$n" "${KIND[$n]}" "$pid" "${HOST[$n]}:${PORT[$n]}" \
-        "$([ "${KIND[$n]}" != chaincode ] || echo "  binary sha256 $(server_binary_hash "$n")")"
+        "$([ "${KIND[$n]}" != chaincode ] || echo "  binary sha256 $(server_binary_hash "$n"), source $(server_source "$n")")"
     else
       printf '  %-15s %-9s stopped\n' "$n" "${KIND[$n]}"
     fi
@@ -371,6 +371,7 @@ cmd_status() {
   local dir; dir=$(mktemp -d)
   config_fetch fleet "$dir"
   echo "channel $CHANNEL: height $(channel_height fleet) blocks; application orgs: $(application_orgs "$dir" | tr '\n' ' ')"
+  echo "a chaincode definition needs the approval of: $(lifecycle_msps "$dir" | tr '\n' ' ')"
   rm -rf "$dir"
   local cc def hashes
   for cc in $(chaincodes); do
@@ -387,12 +388,14 @@ cmd_status() {
   done
 }
 
-# The SHA-256 (first 16 hex digits) of the binary chaincode server $1 runs, as its launcher execs it.
-server_binary_hash() {
-  local bin
-  bin=$(sed -n 's/^exec .*"\([^"]*\)"$/\1/p' "${STATE[$1]}/run.sh")
-  sha256sum "$bin" 2>/dev/null | cut -c1-16 || echo "unknown (no binary at $bin)"
+# The binary chaincode server $1 runs (its process's own, which its launcher execs); its SHA-256
+# (16 hex digits) and the commit it was built from (deploy.sh records it beside the binary).
+server_binary() {
+  local pid; pid=$(running_pid "$1") && readlink "/proc/$pid/exe" ||
+    sed -n 's/^exec .*"\([^"]*\)"$/\1/p' "${STATE[$1]}/run.sh"
 }
+server_binary_hash() { sha256sum "$(server_binary "$1")" 2>/dev/null | cut -c1-16 || echo "unknown (no binary at $(server_binary "$1"))"; }
+server_source() { cat "$(server_binary "$1").source" 2>/dev/null || echo unknown; }
 
 cmd_deploy() {
   require_binaries
@@ -592,7 +595,10 @@ org_add() {
   config_fetch fleet "$dir"
   signers=$(config_signers "$dir" "$signers")
   phase "the channel's admins: $msp into the Application group, signed by the admins of $(msp_list $signers)"
-  jq --arg msp "$msp" --slurpfile org "$ex/$msp.json" '.channel_group.groups.Application.groups[$msp] = $org[0]' \
+  # Its peer's approval joins the others' in what a chaincode definition needs (lifecycle_rule).
+  jq --arg msp "$msp" --slurpfile org "$ex/$msp.json" --argjson lifecycle "$(lifecycle_policy_json $(peer_msps))" \
+    '.channel_group.groups.Application.groups[$msp] = $org[0]
+     | .channel_group.groups.Application.policies.LifecycleEndorsement.policy = $lifecycle' \
     "$dir/config.json" >"$dir/modified.json"
   # shellcheck disable=SC2086  # one org a word
   config_update "$dir" $signers
@@ -619,7 +625,10 @@ org_remove() {
   config_fetch fleet "$dir"
   signers=$(config_signers "$dir" "$signers")
   phase "the channel's admins: $msp out of the Application group, signed by the admins of $(msp_list $signers)"
-  jq --arg msp "$msp" 'del(.channel_group.groups.Application.groups[$msp])' "$dir/config.json" >"$dir/modified.json"
+  jq --arg msp "$msp" --argjson lifecycle "$(lifecycle_policy_json $(peer_msps | grep -vx "$msp"))" \
+    'del(.channel_group.groups.Application.groups[$msp])
+     | .channel_group.groups.Application.policies.LifecycleEndorsement.policy = $lifecycle' \
+    "$dir/config.json" >"$dir/modified.json"
   # shellcheck disable=SC2086
   config_update "$dir" $signers
   org_forget "$org"

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # `network.sh render NODE` on a topology of its own, no network and no Fabric binaries: a peer's
 # launcher with its listen address from the topology, a CA's first start with the registrar's
-# secret redacted, a secret of the chaincode servers' environment redacted, nothing written to
-# the state folder, on hosts the node by its host's name in its host's namespace, and an unknown
-# node refused naming the nodes there are.
+# secret in the environment (redacted), not on the command line, a secret of the chaincode
+# servers' environment redacted, nothing written to the state folder, on hosts the node by its
+# host's name in its host's namespace, and an unknown node refused naming the nodes there are.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 fail() { echo "FAILED: $*" >&2; exit 1; }
@@ -25,7 +25,12 @@ grep -qx "exec \"$work/no-fabric/bin/peer\" node start" <<<"$out" || fail "no pe
 [ ! -e "$work/net" ] || fail "render wrote to the state folder: $(find "$work/net")"
 
 out=$(render ca.fleet) || fail "render ca.fleet failed"
-grep -q 'init .*-b registrar:<redacted> ' <<<"$out" || fail "the registrar's secret is not redacted in: $out"
+# The registrar's secret goes in the environment (argv is readable by every local user): never
+# -b on the init command line, and redacted where render shows it.
+init=$(grep '^# before its first start: ' <<<"$out") || fail "no init command for the CA's first start in: $out"
+grep -q '^# before its first start: FABRIC_CA_SERVER_BOOT=registrar:<redacted> .*fabric-ca-server init ' <<<"$init" ||
+  fail "the registrar is not passed as FABRIC_CA_SERVER_BOOT, redacted, in: $init"
+! grep -qE -- ' (-b|--boot)( |=|$)' <<<"$init" || fail "the registrar is on the init command line: $init"
 grep -q 'fabric-ca-server" start .*--address 127.0.0.1 --port 8054' <<<"$(tr -d '\\\n' <<<"$out")" || fail "no CA command line in: $out"
 [ ! -e "$work/net" ] || fail "render of a CA made a secret: $(find "$work/net")"
 

@@ -125,8 +125,8 @@ YAML
         Readers: {Type: ImplicitMeta, Rule: "ANY Readers"}
         Writers: {Type: ImplicitMeta, Rule: "ANY Writers"}
         Admins: {Type: ImplicitMeta, Rule: "MAJORITY Admins"}
-        # Two of the three orgs: the fleet's and the users' admins approve a chaincode.
-        LifecycleEndorsement: {Type: ImplicitMeta, Rule: "MAJORITY Endorsement"}
+        # Every org with a peer approves a chaincode definition (lifecycle_rule).
+        LifecycleEndorsement: {Type: Signature, Rule: "$(lifecycle_rule $(peer_msps))"}
         Endorsement: {Type: ImplicitMeta, Rule: "MAJORITY Endorsement"}
       Capabilities: *ApplicationCapabilities
 YAML
@@ -219,6 +219,24 @@ config_fetch() {
 }
 
 # The MSP ids of the channel's application orgs, as config_fetch's DIR/config.json has them.
+# Who must approve a chaincode definition before it can be committed (the Application group's
+# LifecycleEndorsement): every org with a peer. A definition sets the endorsement policy, which is
+# each peer org's check on the others; under the sample's MAJORITY the others could commit one
+# that drops it (fleet and fleet2 without the users, once a third org ran a peer).
+peer_msps() { local o; for o in $(peer_orgs); do echo "${MSP_OF[$o]}"; done; }
+lifecycle_rule() { local m r=""; for m in "$@"; do r+="${r:+,}'$m.peer'"; done; echo "AND($r)"; }
+# The same rule as the channel config holds it (a SignaturePolicyEnvelope in JSON), for a config
+# update that adds or removes a peer org.
+lifecycle_policy_json() {
+  jq -n '$ARGS.positional as $m | {type: 1, value: {version: 0,
+    identities: [$m[] | {principal: {msp_identifier: ., role: "PEER"}, principal_classification: "ROLE"}],
+    rule: {n_out_of: {n: ($m | length), rules: [range($m | length) | {signed_by: .}]}}}}' --args "$@"
+}
+# The MSPs whose peers the channel's LifecycleEndorsement names, from the config in DIR.
+lifecycle_msps() {
+  jq -r '.channel_group.groups.Application.policies.LifecycleEndorsement.policy.value.identities[]?.principal.msp_identifier' "$1/config.json"
+}
+
 application_orgs() { jq -r '.channel_group.groups.Application.groups | keys[]' "$1/config.json"; }
 
 config_update() {

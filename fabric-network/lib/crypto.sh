@@ -19,23 +19,50 @@ ca_of() {
   fail "$TOPOLOGY has no CA for org $1"
 }
 
+# fabric-ca-client at org $1's CA, from its registrar's home. No secret in the arguments: argv
+# is readable by every local user (/proc/PID/cmdline), a process's environment by its owner only
+# (tests/live/argv-test.sh). Secrets come through ca_register and ca_enroll, in the environment.
 ca_client() {
   local org=$1; shift
   local ca; ca=$(ca_of "$org")
+  # register prints the secret it registered ("Password: …"): not into the log.
   FABRIC_CA_CLIENT_HOME=$(org_dir "$org")/registrar "$FABRIC_BIN/fabric-ca-client" "$@" \
-    --tls.certfiles "$(org_ca_cert "$org")" >>"$(log_file "$ca-client")" 2>&1 ||
+    --tls.certfiles "$(org_ca_cert "$org")" 2>&1 | redact_secrets >>"$(log_file "$ca-client")" ||
     { tail -n 5 "$(log_file "$ca-client")" >&2; fail "fabric-ca-client $1 at $ca failed (log: $(log_file "$ca-client"))"; }
 }
 
+# Log text without the secrets Fabric CA prints: a registered identity's password, the bootstrap
+# registrar's (its init logs its config, "boot: registrar:…").
+redact_secrets() { sed -E -e 's/(Password: ).*/\1<redacted>/' -e 's/(registrar:)[^ "]+/\1<redacted>/g'; }
+
 ca_url() { local ca; ca=$(ca_of "$1"); echo "https://${2:+$2@}${HOST[$ca]}:${PORT[$ca]}"; }
+
+# Registers $2 at org $1's CA with its secret $3 and the flags $4...: the secret as
+# FABRIC_CA_CLIENT_ID_SECRET, which fabric-ca-client reads for --id.secret.
+ca_register() {
+  local org=$1 name=$2 secret=$3 url; shift 3
+  url=$(ca_url "$org")
+  FABRIC_CA_CLIENT_ID_SECRET=$secret ca_client "$org" register --id.name "$name" "$@" -u "$url"
+}
+
+# Enrolls $2 at org $1's CA with its secret $3 and the flags $4...: the enrollment secret has no
+# flag or variable of its own (only the URL's name:secret carries it), so the whole URL goes as
+# FABRIC_CA_CLIENT_URL, which fabric-ca-client reads for -u.
+ca_enroll() {
+  local org=$1 name=$2 secret=$3 url; shift 3
+  url=$(ca_url "$org" "$name:$secret")
+  FABRIC_CA_CLIENT_URL=$url ca_client "$org" enroll "$@"
+}
 
 start_ca() {
   local ca=$1 org=${NODE_ORG[$1]}
   write_launcher "$ca"
   if [ ! -f "${STATE[$ca]}/ca-cert.pem" ]; then
-    # The first start initialises the CA with its bootstrap registrar.
-    ca_init_command "$ca" "$(secret_of "$ca.registrar")"
-    "${CA_INIT[@]}" >>"$(log_file "$ca")" 2>&1 || node_failed "$ca" "could not be initialised"
+    # The first start initialises the CA with its bootstrap registrar, its secret in the
+    # environment (FABRIC_CA_SERVER_BOOT is -b's), not on the command line.
+    local boot; boot=registrar:$(secret_of "$ca.registrar")
+    ca_init_command "$ca"
+    FABRIC_CA_SERVER_BOOT=$boot "${CA_INIT[@]}" 2>&1 | redact_secrets >>"$(log_file "$ca")" || node_failed "$ca" "could not be initialised"
   fi
   [ -f "${STATE[$ca]}/tls/server.crt" ] || issue_ca_tls "$ca"
   start_node "$ca" "${HOST[$ca]}:${PORT[$ca]}"
@@ -94,11 +121,11 @@ enroll() {
     # Every attribute goes into the enrollment certificate (:ecert), where the chaincode reads it.
     attr_flag=(--id.attrs "$(echo "$attrs" | sed 's/\(,\|$\)/:ecert\1/g')")
   fi
-  ca_client "$org" register --id.name "$name" --id.secret "$secret" --id.type "$type" "${attr_flag[@]}" -u "$(ca_url "$org")"
-  ca_client "$org" enroll -u "$(ca_url "$org" "$name:$secret")" --mspdir "$dir/msp" --csr.hosts "$hosts"
+  ca_register "$org" "$name" "$secret" --id.type "$type" "${attr_flag[@]}"
+  ca_enroll "$org" "$name" "$secret" --mspdir "$dir/msp" --csr.hosts "$hosts"
   tidy_msp "$dir/msp"
   if [ "$type" != client ]; then
-    ca_client "$org" enroll -u "$(ca_url "$org" "$name:$secret")" --mspdir "$dir/tls" --enrollment.profile tls --csr.hosts "$hosts"
+    ca_enroll "$org" "$name" "$secret" --mspdir "$dir/tls" --enrollment.profile tls --csr.hosts "$hosts"
     cp "$dir"/tls/signcerts/cert.pem "$dir/tls/server.crt"
     cp "$dir"/tls/keystore/*_sk "$dir/tls/server.key"
     cp "$(org_ca_cert "$org")" "$dir/tls/ca.crt"
@@ -112,8 +139,8 @@ enroll_chaincode_server() {
   local n=$1 org=${NODE_ORG[$1]} dir secret id
   dir=$(org_dir "$org")/chaincode/$(chaincode_of "$n"); id=chaincode-$(chaincode_of "$n")
   secret=$(secret_of "$org.$id")
-  ca_client "$org" register --id.name "$id" --id.secret "$secret" --id.type client -u "$(ca_url "$org")"
-  ca_client "$org" enroll -u "$(ca_url "$org" "$id:$secret")" --mspdir "$dir/tls" --enrollment.profile tls --csr.hosts "$n,${HOST[$n]},localhost"
+  ca_register "$org" "$id" "$secret" --id.type client
+  ca_enroll "$org" "$id" "$secret" --mspdir "$dir/tls" --enrollment.profile tls --csr.hosts "$n,${HOST[$n]},localhost"
   cp "$dir"/tls/signcerts/cert.pem "$dir/tls/server.crt"
   cp "$dir"/tls/keystore/*_sk "$dir/tls/server.key"
 }
@@ -171,7 +198,7 @@ JSON
 org_crypto() {
   local org=$1 n o name type attrs
   start_ca "$(ca_of "$org")"
-  ca_client "$org" enroll -u "$(ca_url "$org" "registrar:$(secret_of "$(ca_of "$org").registrar")")"
+  ca_enroll "$org" registrar "$(secret_of "$(ca_of "$org").registrar")"
   org_msp "$org"
   for n in $(org_nodes_of orderer "$org") $(org_nodes_of peer "$org"); do
     enroll "$org" "$n" "${KIND[$n]}" - "$(node_dir "$n")" "$n,${HOST[$n]},localhost"

@@ -35,6 +35,9 @@ chaincode_bin() {
   if [ -n "${SKILLCHAIN_CHAINCODE_DIR:-}" ]; then echo "$SKILLCHAIN_CHAINCODE_DIR/$1-chaincode"; else cargo_bin "$1-chaincode"; fi
 }
 
+# The commit the clone's programs are built from (with -dirty for uncommitted changes).
+source_commit() { git -C "$REPO_DIR" describe --always --dirty --abbrev=12 2>/dev/null || echo "unknown (not a git checkout)"; }
+
 build_chaincode_servers() {
   [ -z "${SKILLCHAIN_CHAINCODE_DIR:-}" ] || { echo "  chaincode servers from $SKILLCHAIN_CHAINCODE_DIR"; return 0; }
   echo "  the chaincode servers (network.sh build: $CARGO_PROFILE profile)"
@@ -87,8 +90,10 @@ deploy_chaincode() {
   hash=$(sha256sum "$bin" | cut -c1-12)
   label=${cc}_$hash
   mkdir -p "$NET/chaincode/$cc"
-  # Same label, same bytes: a running server keeps its file.
+  # Same label, same bytes: a running server keeps its file. Beside it the source it was built
+  # from, as the org that built it says (network.sh status shows both).
   [ -e "$NET/chaincode/$cc/$label" ] || cp "$bin" "$NET/chaincode/$cc/$label"
+  [ -e "$NET/chaincode/$cc/$label.source" ] || source_commit >"$NET/chaincode/$cc/$label.source"
   pkg=$NET/chaincode/$cc/$label.tar.gz
   make_package "$cc" "$label" "$pkg"
   package_id=$(as_admin fleet "$FABRIC_BIN/peer" lifecycle chaincode calculatepackageid "$pkg")

@@ -40,11 +40,12 @@ exec $(on_host_prefix "$ca")"$FABRIC_BIN/fabric-ca-server" start --home "${STATE
 RUN
 }
 
-# CA_INIT: the command that initialises CA $1 before its first start, with the registrar's
-# secret $2 (an array, so that render can print it with the secret left out).
+# CA_INIT: the command that initialises CA $1 before its first start (an array, which render
+# prints). The bootstrap registrar, registrar:SECRET, is not in it: start_ca passes it as
+# FABRIC_CA_SERVER_BOOT (-b's variable), since argv is readable by every local user.
 ca_init_command() {
   local ca=$1
-  CA_INIT=("$FABRIC_BIN/fabric-ca-server" init --home "${STATE[$ca]}" -b "registrar:$2"
+  CA_INIT=("$FABRIC_BIN/fabric-ca-server" init --home "${STATE[$ca]}"
     --tls.enabled --csr.cn "$ca" --csr.hosts "$ca,${HOST[$ca]},localhost")
 }
 
@@ -167,8 +168,8 @@ render_node() {
   echo "# $n (${KIND[$n]}$of): the launcher network.sh writes to ${STATE[$n]}/run.sh; not started"
   case "${KIND[$n]}" in
     ca)
-      ca_init_command "$n" "<redacted>"
-      echo "# before its first start: $(printf '%q ' "${CA_INIT[@]}")"
+      ca_init_command "$n"
+      echo "# before its first start: FABRIC_CA_SERVER_BOOT=registrar:<redacted> $(printf '%q ' "${CA_INIT[@]}")"
       launcher "$n" ;;
     chaincode)
       local package_id

@@ -26,6 +26,7 @@ NET=${SKILLCHAIN_NETWORK_DIR:?set SKILLCHAIN_NETWORK_DIR to the state folder the
 . fabric-network/lib/links.sh
 # exposed_secrets DIR: the network's secrets that anyone but their owner could read.
 . tests/live/secrets.sh
+. tests/live/argv-check.sh
 step() { printf '\n--- live network (%s): %s\n' "$mode" "$*"; }
 fail() { echo "FAILED ($mode): $*" >&2; exit 1; }
 
@@ -109,6 +110,12 @@ check_private() {
   listed=$(exposed_secrets "$NET") || fail "secrets of the network that others can read (want 0600 files in 0700 folders):
 $listed"
   echo "every key, password and CA config under $NET: 0600 in a 0700 folder"
+  listed=$(check_argv "$NET") || fail "secrets of the network on command lines, readable by every local user in /proc/PID/cmdline (pass them in files or the environment):
+$listed"
+  echo "$listed"
+  listed=$(check_logs "$NET") || fail "secrets of the network in its logs:
+$listed"
+  echo "$listed"
 }
 step "no secret of the network is readable by another user"
 check_private
@@ -215,14 +222,36 @@ out=$(bash fabric-network/network.sh deploy probe) || fail "deploy probe failed:
 grep -q '^  probe: committed version .* at sequence 1 ' <<<"$out" || fail "probe was not committed at sequence 1: $out"
 for n in $(servers_of probe); do running_pid "$n" >/dev/null || fail "deploy probe did not start $n"; done
 echo "probe committed at sequence 1, served by $(servers_of probe | tr '\n' ' ')"
+status=$(bash fabric-network/network.sh status)
+for n in $(nodes_of chaincode); do
+  grep -q "^  $n .* running .* binary sha256 [0-9a-f]\{16\}, source [0-9a-f]\{12\}" <<<"$status" || fail "status does not show the build $n runs: $status"
+done
+! grep -q 'run different builds' <<<"$status" || fail "the orgs' servers run different builds: $status"
+grep "^  planner\." <<<"$status"
+
+step "a chaincode definition needs every peer org's approval: the fleet's alone, dropping the users' check, is not committed"
+grep -q "^a chaincode definition needs the approval of: FleetMSP UsersMSP $" <<<"$(bash fabric-network/network.sh status)" ||
+  fail "the channel's LifecycleEndorsement is not every peer org: $(bash fabric-network/network.sh status | grep approval)"
+version=$(bash fabric-network/network.sh status | sed -n 's/^  chaincode probe: version \(.*\), sequence 1$/\1/p')
+package=$(sed -n 's/^export CORE_CHAINCODE_ID_NAME="\(.*\)"$/\1/p' "${STATE[probe.fleet]}/run.sh")
+fleet_only=(-C skillchain -n probe --version "$version" --sequence 2 --signature-policy "OR('FleetMSP.peer')")
+out=$( . fabric-network/env.sh fleet admin >/dev/null 2>&1
+  # shellcheck disable=SC2086  # the orderer and peer arguments are several words each
+  peer lifecycle chaincode approveformyorg $SKILLCHAIN_ORDERER_ARGS "${fleet_only[@]}" --package-id "$package" 2>&1 &&
+  peer lifecycle chaincode commit $SKILLCHAIN_ORDERER_ARGS $SKILLCHAIN_PEER_ARGS "${fleet_only[@]}" 2>&1 ) &&
+  fail "a definition only the fleet approved was committed: $out"
+grep -q 'chaincode definition not agreed to by this org (UsersMSP)' <<<"$out" || fail "the refusal does not say the users did not approve: $out"
+grep -q '^  chaincode probe: version .*, sequence 1$' <<<"$(bash fabric-network/network.sh status)" || fail "probe's definition changed"
+grep '^Error' <<<"$out" | head -n 1
 
 step "a changed chaincode server redeploys at the next sequence while the network runs"
 sequence=$(bash fabric-network/network.sh status | sed -n 's/^  chaincode oracle: version .*, sequence \([0-9]*\)$/\1/p')
 [ -n "$sequence" ] || fail "network.sh status names no committed oracle definition"
 servers=$(mktemp -d)
-cp "$NET"/chaincode/oracle/oracle_*[^z] "$servers/oracle-chaincode"
-cp "$NET"/chaincode/planner/planner_*[^z] "$servers/planner-chaincode"
-cp "$NET"/chaincode/probe/probe_*[^z] "$servers/probe-chaincode"
+# The binaries the fleet's servers run (their launchers' exec lines).
+for cc in oracle planner probe; do
+  cp "$(sed -n 's/^exec .*"\([^"]*\)"$/\1/p' "${STATE[$cc.fleet]}/run.sh")" "$servers/$cc-chaincode"
+done
 printf 'x' >>"$servers/oracle-chaincode"  # another build of the same server
 out=$(SKILLCHAIN_CHAINCODE_DIR=$servers bash fabric-network/network.sh deploy) || fail "deploy failed: $out"
 rm -rf "$servers"

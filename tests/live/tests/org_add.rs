@@ -8,6 +8,8 @@
 //!   taken out of service), and its DApps complete them through fleet2's own peer;
 //! - a client claiming Fleet2MSP with a certificate of the fleet's CA is refused, and so is a node
 //!   doing so (the orderer will not deliver it the channel's blocks);
+//! - a chaincode definition then needs fleet2's approval too (the channel's LifecycleEndorsement
+//!   names every peer org), and no longer once it left;
 //! - `network.sh org remove fleet2` takes it off again (3 of the 4 admins sign) and intents keep
 //!   completing.
 //!
@@ -24,16 +26,23 @@ use std::time::Duration;
 
 const FLEET2_ROBOTS: [&str; 2] = ["forge-1", "forge-2"];
 
-/// The channel's application orgs, as `network.sh status` reads them from its config block.
-fn channel_orgs(net: &LiveNetwork) -> String {
+/// What `network.sh status` reads from the channel's config block after `label`.
+fn status_line(net: &LiveNetwork, label: &str) -> String {
     let status = net.try_network_sh(&["status"]).expect("network.sh status");
     status
         .lines()
-        .find_map(|l| {
-            l.split_once("application orgs: ")
-                .map(|(_, orgs)| orgs.trim().to_string())
-        })
-        .unwrap_or_else(|| panic!("no application orgs in: {status}"))
+        .find_map(|l| l.split_once(label).map(|(_, orgs)| orgs.trim().to_string()))
+        .unwrap_or_else(|| panic!("no {label:?} in: {status}"))
+}
+
+/// The channel's application orgs.
+fn channel_orgs(net: &LiveNetwork) -> String {
+    status_line(net, "application orgs: ")
+}
+
+/// The orgs whose approval a chaincode definition needs (the LifecycleEndorsement policy).
+fn approvers(net: &LiveNetwork) -> String {
+    status_line(net, "a chaincode definition needs the approval of: ")
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -41,6 +50,7 @@ fn channel_orgs(net: &LiveNetwork) -> String {
 async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
     let net = LiveNetwork::get();
     assert_eq!(channel_orgs(&net), "FleetMSP OracleMSP UsersMSP");
+    assert_eq!(approvers(&net), "FleetMSP UsersMSP");
 
     // One admin's signature of the two (MAJORITY of three) the Application group's Admins want.
     let refused = net
@@ -87,6 +97,8 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
         "{added}"
     );
     assert_eq!(channel_orgs(&net), "Fleet2MSP FleetMSP OracleMSP UsersMSP");
+    // fleet2's peer now checks the others too: no definition is committed without it.
+    assert_eq!(approvers(&net), "FleetMSP UsersMSP Fleet2MSP");
     let ids = flowing.await.unwrap();
     assert!(
         ids.len() >= 3,
@@ -273,6 +285,7 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
         "{removed}"
     );
     assert_eq!(channel_orgs(&net), "FleetMSP OracleMSP UsersMSP");
+    assert_eq!(approvers(&net), "FleetMSP UsersMSP");
     let id = submit(&user, &with_atlas[0]).await;
     finished_job(&user, &id, Duration::from_secs(120), &pipeline.logs()).await;
     pipeline.stop();

@@ -4,7 +4,8 @@
 //!
 //! Played both ways, on the running network: the fleet (then the users) stops its own
 //! `planner` server and starts, on the same address with the same package id, the probe's server,
-//! which writes any key it is asked to (`Put`, no rules). A `planner.Put` submitted through that
+//! which writes any key it is asked to (`Put`, no rules); `network.sh status` then says that the
+//! orgs' planner servers run different builds. A `planner.Put` submitted through that
 //! org's own gateway (whose peer asks the rogue first) is endorsed by the rogue and refused by the
 //! other org's real planner: the submission fails with "the orgs' results differ", nothing is
 //! committed (both peers' chain tips unchanged), and the rogue's own read of the key finds nothing
@@ -16,51 +17,41 @@
 
 use skillchain_api::{oracle, planner};
 use skillchain_client::{FabricClient, SubmitError};
-use skillchain_live::{binary, exclusive, within, LiveNetwork, Service};
+use skillchain_live::{binary, exclusive, within, LiveNetwork};
 use std::path::PathBuf;
 use std::time::Duration;
 
 /// The key the rogue is asked to write.
 const FORGED_KEY: &str = "forged-by-a-rogue-server";
 
-/// Org `org`'s planner server replaced by the probe's server: same launcher (address, TLS
-/// identity, package id), other binary. Stopping it and starting the real one is `restore`.
+/// Org `org`'s planner server replaced by the probe's server, as the org's admin would: its
+/// launcher (address, TLS identity, package id) made to exec the other binary, then started with
+/// `network.sh`. `restore` puts the real launcher back and starts it again.
 struct RogueServer {
     node: String,
-    service: Service,
+    launcher: PathBuf,
+    real: String,
 }
 
 impl RogueServer {
-    async fn start(net: &LiveNetwork, org: &str) -> RogueServer {
+    fn start(net: &LiveNetwork, org: &str) -> RogueServer {
         let node = format!("planner.{org}");
         let launcher = net.dir.join("nodes").join(&node).join("run.sh");
         let real = std::fs::read_to_string(&launcher).expect("the planner server's launcher");
         let (head, exec) = real.rsplit_once("\nexec ").expect("an exec line");
         // `exec "BINARY"`, or on hosts `exec ip netns exec HOST "BINARY"`.
         let prefix = &exec[..exec.find('"').expect("a quoted binary")];
-        let rogue_launcher = net.dir.join(format!("rogue-{node}.sh"));
-        let rogue = format!(
-            "{head}\nexec {prefix}\"{}\"\n",
-            binary("probe-chaincode").display()
-        );
-        std::fs::write(&rogue_launcher, rogue).unwrap();
-        let address = real
-            .lines()
-            .find_map(|l| l.strip_prefix("export CHAINCODE_SERVER_ADDRESS="))
-            .expect("the server's address");
-        let port: u16 = address.rsplit_once(':').unwrap().1.parse().unwrap();
+        let rogue = format!("{head}\nexec {prefix}\"{}\"\n", binary("probe-chaincode").display());
         net.network_sh(&["stop", &node]);
-        let mut command = std::process::Command::new("bash");
-        command.arg(&rogue_launcher);
-        let log: PathBuf = net.dir.join("logs").join(format!("rogue-{node}.log"));
-        let mut service = Service::spawn(&format!("rogue {node}"), command, &log);
-        service.wait_listening_in(net.host_of(org).as_deref(), port).await;
-        RogueServer { node, service }
+        std::fs::write(&launcher, rogue).unwrap();
+        net.network_sh(&["start", &node]);
+        RogueServer { node, launcher, real }
     }
 
     /// The rogue stopped and the org's real server started again, answering its peer.
-    async fn restore(mut self, net: &LiveNetwork, client: &FabricClient) {
-        self.service.stop(Duration::from_secs(5));
+    async fn restore(self, net: &LiveNetwork, client: &FabricClient) {
+        net.network_sh(&["stop", &self.node]);
+        std::fs::write(&self.launcher, &self.real).unwrap();
         net.network_sh(&["start", &self.node]);
         within(Duration::from_secs(60), "the real planner to answer again", async {
             while client.evaluate("planner", planner::GET_CATALOG, &[]).await.is_err() {
@@ -74,7 +65,13 @@ impl RogueServer {
 /// A write only `org`'s rogue server accepts, through `org`'s gateway, is not committed.
 async fn forged_write_is_refused(net: &LiveNetwork, org: &str, client: &FabricClient, other: &FabricClient) {
     let tips = (client.chain_tip().await.unwrap(), other.chain_tip().await.unwrap());
-    let rogue = RogueServer::start(net, org).await;
+    let rogue = RogueServer::start(net, org);
+    // The orgs can see it: their servers of planner no longer run the same build.
+    let status = net.try_network_sh(&["status"]).expect("network.sh status");
+    assert!(
+        status.contains("chaincode planner: the orgs' servers run different builds"),
+        "network.sh status does not show the swap: {status}"
+    );
 
     // The rogue answers its own peer: the swap took.
     let read = client.evaluate("planner", "Get", &[FORGED_KEY]).await;
