@@ -603,7 +603,7 @@ impl LiveDemo {
         }
         bar.finish_and_clear();
         steps.push("intents", took.elapsed());
-        let reported = report(&user, &tracked, live, &steps).await;
+        let reported = report(repo, &user, &tracked, live, &steps).await;
         if self.keep && keeps_serving(&reported) {
             // The binary by the path it was started from, so the lines work pasted as printed.
             let exe = std::env::current_exe().context("this program's path")?;
@@ -634,6 +634,7 @@ fn robot_ids() -> Vec<String> {
 
 /// The closing tables on stdout and the report folder: summary.md and the plots.
 async fn report(
+    repo: &Path,
     user: &FabricClient,
     tracked: &[Tracked],
     live: &Path,
@@ -851,6 +852,12 @@ async fn report(
     let _ = writeln!(
         md,
         "\nEvery intent whole, with its request id, source, status, committed plan and reason: `requests.csv`.\n\nLogs: `logs/` (install, network, the in-process services)."
+    );
+    let servers = crate::servers::parse_status(&crate::servers::status(repo).await?);
+    let _ = write!(
+        md,
+        "\n## Who runs the chaincode servers\n\nEach peer org runs its own server of each chaincode, dialled only by its own peer:\n\n{}",
+        crate::servers::table(&servers)
     );
     let steps = steps.table();
     let _ = write!(md, "\n## How long each step took\n\n{steps}");

@@ -41,11 +41,18 @@ impl RogueServer {
         let (head, exec) = real.rsplit_once("\nexec ").expect("an exec line");
         // `exec "BINARY"`, or on hosts `exec ip netns exec HOST "BINARY"`.
         let prefix = &exec[..exec.find('"').expect("a quoted binary")];
-        let rogue = format!("{head}\nexec {prefix}\"{}\"\n", binary("probe-chaincode").display());
+        let rogue = format!(
+            "{head}\nexec {prefix}\"{}\"\n",
+            binary("probe-chaincode").display()
+        );
         net.network_sh(&["stop", &node]);
         std::fs::write(&launcher, rogue).unwrap();
         net.network_sh(&["start", &node]);
-        RogueServer { node, launcher, real }
+        RogueServer {
+            node,
+            launcher,
+            real,
+        }
     }
 
     /// The rogue stopped and the org's real server started again, answering its peer.
@@ -53,18 +60,34 @@ impl RogueServer {
         net.network_sh(&["stop", &self.node]);
         std::fs::write(&self.launcher, &self.real).unwrap();
         net.network_sh(&["start", &self.node]);
-        within(Duration::from_secs(60), "the real planner to answer again", async {
-            while client.evaluate("planner", planner::GET_CATALOG, &[]).await.is_err() {
-                tokio::time::sleep(Duration::from_millis(500)).await;
-            }
-        })
+        within(
+            Duration::from_secs(60),
+            "the real planner to answer again",
+            async {
+                while client
+                    .evaluate("planner", planner::GET_CATALOG, &[])
+                    .await
+                    .is_err()
+                {
+                    tokio::time::sleep(Duration::from_millis(500)).await;
+                }
+            },
+        )
         .await;
     }
 }
 
 /// A write only `org`'s rogue server accepts, through `org`'s gateway, is not committed.
-async fn forged_write_is_refused(net: &LiveNetwork, org: &str, client: &FabricClient, other: &FabricClient) {
-    let tips = (client.chain_tip().await.unwrap(), other.chain_tip().await.unwrap());
+async fn forged_write_is_refused(
+    net: &LiveNetwork,
+    org: &str,
+    client: &FabricClient,
+    other: &FabricClient,
+) {
+    let tips = (
+        client.chain_tip().await.unwrap(),
+        other.chain_tip().await.unwrap(),
+    );
     let rogue = RogueServer::start(net, org);
     // The orgs can see it: their servers of planner no longer run the same build.
     let status = net.try_network_sh(&["status"]).expect("network.sh status");
@@ -76,11 +99,14 @@ async fn forged_write_is_refused(net: &LiveNetwork, org: &str, client: &FabricCl
     // The rogue answers its own peer: the swap took.
     let read = client.evaluate("planner", "Get", &[FORGED_KEY]).await;
     assert!(
-        read.as_ref().is_err_and(|e| e.0.contains("nothing is stored under key")),
+        read.as_ref()
+            .is_err_and(|e| e.0.contains("nothing is stored under key")),
         "the rogue planner of {org} is not the one its peer asks: {read:?}"
     );
 
-    let forged = client.submit("planner", "Put", &[FORGED_KEY, "anything"]).await;
+    let forged = client
+        .submit("planner", "Put", &[FORGED_KEY, "anything"])
+        .await;
     match &forged {
         Err(SubmitError::Transient(m)) => assert!(
             m.contains("the orgs' results differ") && m.contains("unknown function"),
@@ -91,15 +117,26 @@ async fn forged_write_is_refused(net: &LiveNetwork, org: &str, client: &FabricCl
 
     // Nothing committed: no new block on either peer, and the key absent from the org's ledger.
     tokio::time::sleep(Duration::from_secs(2)).await;
-    assert_eq!(client.chain_tip().await.unwrap(), tips.0, "{org}'s peer committed a block");
-    assert_eq!(other.chain_tip().await.unwrap(), tips.1, "the other org's peer committed a block");
+    assert_eq!(
+        client.chain_tip().await.unwrap(),
+        tips.0,
+        "{org}'s peer committed a block"
+    );
+    assert_eq!(
+        other.chain_tip().await.unwrap(),
+        tips.1,
+        "the other org's peer committed a block"
+    );
     let read = client.evaluate("planner", "Get", &[FORGED_KEY]).await;
     assert!(
-        read.as_ref().is_err_and(|e| e.0.contains("nothing is stored under key")),
+        read.as_ref()
+            .is_err_and(|e| e.0.contains("nothing is stored under key")),
         "the forged key is on {org}'s ledger: {read:?}"
     );
     rogue.restore(net, client).await;
-    println!("{org}'s rogue planner: its forged write refused, nothing committed; real server back");
+    println!(
+        "{org}'s rogue planner: its forged write refused, nothing committed; real server back"
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -112,8 +149,14 @@ async fn a_rogue_chaincode_server_of_one_org_cannot_get_a_write_committed() {
     forged_write_is_refused(&net, "users", &users, &fleet).await;
     // Both orgs' real planners answer alike again.
     assert_eq!(
-        fleet.evaluate("planner", planner::GET_CATALOG, &[]).await.unwrap(),
-        users.evaluate("planner", planner::GET_CATALOG, &[]).await.unwrap()
+        fleet
+            .evaluate("planner", planner::GET_CATALOG, &[])
+            .await
+            .unwrap(),
+        users
+            .evaluate("planner", planner::GET_CATALOG, &[])
+            .await
+            .unwrap()
     );
 }
 
@@ -126,9 +169,15 @@ async fn one_orgs_server_down_refuses_writes_naming_its_peer_and_reads_go_on() {
     net.network_sh(&["stop", "oracle.users"]);
 
     let read = fleet.evaluate("oracle", oracle::GET_REPUTATIONS, &[]).await;
-    assert!(read.is_ok(), "a read through the fleet's peer failed with the users' server down: {read:?}");
+    assert!(
+        read.is_ok(),
+        "a read through the fleet's peer failed with the users' server down: {read:?}"
+    );
     let intent = "Photograph the casing while the users' oracle server is down";
-    match user.submit("oracle", oracle::SUBMIT_INTENT, &[intent]).await {
+    match user
+        .submit("oracle", oracle::SUBMIT_INTENT, &[intent])
+        .await
+    {
         Err(SubmitError::Transient(m)) => assert!(
             m.contains("(UsersMSP) could not run the chaincode (its org's chaincode server down"),
             "the error does not name the users' peer and server: {m}"
@@ -137,15 +186,24 @@ async fn one_orgs_server_down_refuses_writes_naming_its_peer_and_reads_go_on() {
     }
 
     net.network_sh(&["start", "oracle.users"]);
-    let id = within(Duration::from_secs(60), "the intent to commit after the restart", async {
-        loop {
-            match user.submit("oracle", oracle::SUBMIT_INTENT, &[intent]).await {
-                Ok(id) => break String::from_utf8(id).unwrap(),
-                Err(SubmitError::Transient(_)) => tokio::time::sleep(Duration::from_millis(500)).await,
-                Err(e) => panic!("the intent was refused after the restart: {e}"),
+    let id = within(
+        Duration::from_secs(60),
+        "the intent to commit after the restart",
+        async {
+            loop {
+                match user
+                    .submit("oracle", oracle::SUBMIT_INTENT, &[intent])
+                    .await
+                {
+                    Ok(id) => break String::from_utf8(id).unwrap(),
+                    Err(SubmitError::Transient(_)) => {
+                        tokio::time::sleep(Duration::from_millis(500)).await
+                    }
+                    Err(e) => panic!("the intent was refused after the restart: {e}"),
+                }
             }
-        }
-    })
+        },
+    )
     .await;
     println!("with oracle.users down: reads answered, the intent refused naming peer0.users; committed as {id} after its restart");
 }
