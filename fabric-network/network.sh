@@ -69,7 +69,8 @@
 #                                                      running channel: its own CA, peer and
 #                                                      identities, its MSP definition handed over
 #                                                      in exchange/fleet2/, a config update signed
-#                                                      by a MAJORITY of the channel's admins, the
+#                                                      by every org's admin (--signers: fewer; the
+#                                                      policy needs a MAJORITY), the
 #                                                      chaincodes committed again with it in their
 #                                                      endorsement policy (docs/deploy.md); remove
 #                                                      undoes it
@@ -568,15 +569,15 @@ cmd_org_change() {
 }
 
 # The signer orgs of a change of the Application group whose config is in DIR: $2 if given,
-# else the first MAJORITY of the channel's application orgs (those this script holds admins of).
+# else every application org of the channel (those this script holds admins of). The policy
+# needs only a MAJORITY, but a member admitted or removed without one org asked is that org's
+# loss (it could be the users'), so by default every org signs; --signers picks fewer.
 config_signers() {
-  local dir=$1 given=$2 msp org have=() need
+  local dir=$1 given=$2 msp org
   [ -z "$given" ] || { echo "$given"; return; }
   for msp in $(application_orgs "$dir"); do
-    for org in "${!MSP_OF[@]}"; do [ "${MSP_OF[$org]}" = "$msp" ] && have+=("$org"); done
-  done
-  need=$(( $(application_orgs "$dir" | wc -l) / 2 + 1 ))
-  echo "${have[@]:0:$need}"
+    for org in "${!MSP_OF[@]}"; do [ "${MSP_OF[$org]}" = "$msp" ] && echo "$org"; done
+  done | tr '\n' ' '
 }
 
 # Org $1 joins: its own step (its CA, keys and identities in its own folder; what it hands to the

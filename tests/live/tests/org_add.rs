@@ -2,7 +2,7 @@
 //! vendor with its own CA, peer, admin and robots) while users keep submitting intents and the
 //! fleet's robots keep working. It proves that
 //! - a config update signed by too few of the channel's admins is refused by the orderer and the
-//!   channel's members stay as they were;
+//!   channel's members stay as they were; by default every org's admin signs;
 //! - no intent submitted before, during or after the update is lost: each one's job completes;
 //! - fleet2's admin registers its robots, the planner gives them steps (the fleet's Atlas robots
 //!   taken out of service), and its DApps complete them through fleet2's own peer;
@@ -94,6 +94,11 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
     let added = added.unwrap_or_else(|e| panic!("org add fleet2 failed: {e}"));
     assert!(
         added.contains("org add: Fleet2MSP is on channel skillchain"),
+        "{added}"
+    );
+    // By default every org's admin is asked, the users' too, not just a majority.
+    assert!(
+        added.contains("signed by the admins of FleetMSP OracleMSP UsersMSP"),
         "{added}"
     );
     assert_eq!(channel_orgs(&net), "Fleet2MSP FleetMSP OracleMSP UsersMSP");
