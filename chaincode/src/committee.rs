@@ -9,19 +9,21 @@
 //!   requests submitted afterwards: each request keeps the committee, quorum and deadlines of
 //!   its submission. Empty arguments take the defaults: quorum 2f+1 of n = 3f+1 nodes (rounded
 //!   as `2 * ((n - 1) / 3) + 1`), 60 s to commit, 60 s to reveal.
+//! - The deadlines are fixed at submission: the commit deadline `commitSeconds` after it, the
+//!   reveal deadline `revealSeconds` after the commit deadline
+//!   ([`RequestCommittee::reveal_deadline`]), whatever the commitments' stamps say.
 //! - `CommitAnswer(requestId, commitment)`: a node of the request's committee, once, no later
-//!   than the commit deadline; the commitment is the lowercase hex SHA-256 of
-//!   `requestId \n nodeId \n salt \n raw` ([`commitment_of`]). Naming the node inside the hash
-//!   means a copied commitment cannot be revealed by the copier. The salt is hex digits only:
-//!   the request id and node id are the contract's, so with no newline in the salt the four
-//!   fields split one way only, and a node committed to `A \n B` cannot reveal `B` under the
-//!   salt `salt \n A`.
-//! - The commit phase closes when every node has committed (at the last commitment's time) or
-//!   at the commit deadline; with fewer than the quorum committed by then the request fails.
+//!   than the commit deadline and before any reveal of the request; the commitment is the
+//!   lowercase hex SHA-256 of `requestId \n nodeId \n salt \n raw` ([`commitment_of`]). Naming
+//!   the node inside the hash means a copied commitment cannot be revealed by the copier. The
+//!   salt is hex digits only: the request id and node id are the contract's, so with no newline
+//!   in the salt the four fields split one way only, and a node committed to `A \n B` cannot
+//!   reveal `B` under the salt `salt \n A`.
+//! - The commit phase ends when every node has committed or at the commit deadline; with fewer
+//!   than the quorum committed by then the request fails.
 //! - `RevealAnswer(requestId, raw, salt)` (salt: 1 to [`MAX_SALT_BYTES`] hex digits, either
-//!   case): a node that committed, after the commit phase closed
-//!   and no later than `revealSeconds` after it closed, matching its commitment. Each commit and
-//!   reveal is a key of its own and reads no other node's reveal, so nodes never collide.
+//!   case): a node that committed, after the commit phase ended and no later than the reveal
+//!   deadline, matching its commitment.
 //! - `FinalizePlan(requestId)`: a node of the committee, once every committed node revealed or
 //!   the reveal deadline passed. With at least the quorum revealed, the revealed answers are
 //!   scored and the plan assigned exactly as a verified report of `SubmitPlan` (a node that
@@ -29,17 +31,48 @@
 //!   reputation as an invalid answer would); with fewer, the request fails with that reason.
 //!   A second `FinalizePlan` is refused because the request is no longer PENDING.
 //!
+//! # Invariants
+//! - No commitment is ordered after a reveal of its request. A Fabric client may endorse a
+//!   transaction and submit it any time later, and the committing peers check only its reads
+//!   then, not its clocks: a node could otherwise endorse two commitments inside the window,
+//!   wait for the others' reveals and submit the one it prefers (issue #37, found live). So
+//!   every `RevealAnswer` writes `revealsBegun/{requestId}` and every `CommitAnswer` reads it,
+//!   absent: a commitment endorsed before the first reveal and ordered after it is invalidated
+//!   (MVCC_READ_CONFLICT), and one endorsed after it is refused. A commitment endorsed in time
+//!   and ordered after the commit deadline but before any reveal still counts: it was fixed
+//!   before anything was revealed, and it moves no deadline.
+//! - The phase boundaries are derived in one place, [`skillchain_api::committee::window`] (its
+//!   commit boundary [`skillchain_api::committee::commit_phase`]), which `CommitAnswer`,
+//!   `RevealAnswer`, `FinalizePlan` (through [`skillchain_api::committee::phase`]) and the
+//!   nodes use; `ExpireRequest`'s `expiresAt` is never before the same reveal deadline. So a
+//!   reveal `RevealAnswer` takes is one `FinalizePlan` counts, and a late commitment cannot
+//!   move a deadline: the deadlines come from the submission, never from a commitment's stamp.
+//! - A transaction reads as little shared state as it can. A commitment reads its request, its
+//!   own commit key and `revealsBegun`, no other node's commitment, so commitments never
+//!   collide; a reveal reads the commitments (it must: a commitment ordered between its
+//!   endorsement and its commit makes it a phantom read, so that the commitments it was judged
+//!   on are the ones on the ledger) and only its own reveal, and writes `revealsBegun` without
+//!   reading it (every reveal writes the same value, and a write alone is no conflict), so
+//!   reveals never collide. The price: every commitment still being ordered when the first
+//!   reveal commits is invalidated, which is the point, and each reveal writes one key more.
+//!   (A range read of the reveals in `CommitAnswer` would stop the same commitments, as a
+//!   phantom read, with no key more, but a range read is dearer to endorse and to validate
+//!   than one key.)
+//!
 //! # Keys
-//! `oracleMode` the settings · `commit/{requestId}/{provider}` · `reveal/{requestId}/{provider}`.
+//! `oracleMode` the settings · `commit/{requestId}/{provider}` · `reveal/{requestId}/{provider}`
+//! · `revealsBegun/{requestId}` the commitments' providers and the reveal deadline, written by
+//! every reveal.
 
 use crate::contract::{decode, json, not_before, Args, Outcome};
 use crate::identity::require;
 use crate::ledger::{composite_key, TxContext, WriteSet};
 use crate::refuse;
+use serde::{Deserialize, Serialize};
 use skillchain_api::committee::{
-    commitment_of, default_quorum, phase, valid_salt, Commitment, CommitteeNode, CommitteeView,
-    ModeSettings, OracleMode, Phase, RequestCommittee, Reveal, COMMIT_SECONDS, MAX_PHASE_SECONDS,
-    MAX_SALT_BYTES, REVEAL_SECONDS,
+    commit_phase, commitment_of, default_quorum, phase, valid_salt, window, CommitPhase,
+    Commitment, CommitteeNode, CommitteeView, ModeSettings, OracleMode, Phase, RequestCommittee,
+    Reveal, Window, COMMIT_SECONDS, MAX_PHASE_SECONDS, MAX_SALT_BYTES, REVEAL_SECONDS,
 };
 use skillchain_api::events::{AnswerEvent, ANSWER_COMMITTED, ANSWER_REVEALED};
 use skillchain_api::identity::{Caller, ORACLE, ORACLE_ADMIN};
@@ -51,6 +84,22 @@ use std::collections::BTreeMap;
 const MODE: &str = "oracleMode";
 const COMMIT: &str = "commit";
 const REVEAL: &str = "reveal";
+const REVEALS_BEGUN: &str = "revealsBegun";
+
+/// What every `RevealAnswer` of a request writes under `revealsBegun/{requestId}`, and what
+/// every `CommitAnswer` reads: the same value each time, since the commitments are fixed once
+/// the first reveal is on the ledger (see Invariants above).
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct RevealsBegun {
+    /// The providers whose nodes committed, in name order.
+    committed: Vec<String>,
+    reveal_deadline: Timestamp,
+}
+
+fn reveals_begun_key(request_id: &str) -> String {
+    composite_key(REVEALS_BEGUN, &[request_id])
+}
 
 /// The answers a finalized round is scored on: every registered provider, in name order, with
 /// its revealed answer, or missing with why.
@@ -339,13 +388,31 @@ pub async fn commit_answer(
             earlier.tx_id
         );
     }
-    if !clocks.open(committee.commit_deadline) {
+    // Read even while absent: this read is what stops a commitment endorsed inside the window
+    // and held back until the others revealed. The first reveal writes the key, so a peer
+    // validating this transaction after it finds the version changed (MVCC_READ_CONFLICT).
+    if let Some(bytes) = ledger.get_state(&reveals_begun_key(&request.id)).await? {
+        let begun: RevealsBegun = decode("reveals-begun record", &bytes)?;
         refuse!(
+            "the reveals of request {} have begun, so its commitments are fixed ({} committed: {}): a commitment now could be chosen after seeing them; node {} can no longer take part in this round",
+            request.id,
+            begun.committed.len(),
+            begun.committed.join(", "),
+            node.oracle_id
+        );
+    }
+    // This node has not committed, so not every node has: all the commit boundary depends on,
+    // known without reading the others' commitments (which would make commitments collide).
+    match commit_phase(committee, false, clocks) {
+        CommitPhase::Open {
+            accepting: true, ..
+        } => {}
+        CommitPhase::Open { .. } | CommitPhase::Ended => refuse!(
             "the commit phase of request {} ended at {}; it is {} by this peer's clock",
             request.id,
             committee.commit_deadline,
             clocks.peer
-        );
+        ),
     }
     let record = Commitment {
         oracle_id: node.oracle_id.clone(),
@@ -400,27 +467,30 @@ pub async fn reveal_answer(
             earlier.tx_id
         );
     }
-    // Without the others' reveals the phase is still Revealing until its deadline.
-    match phase(committee, &commits, &[], clocks) {
-        Phase::Committing => refuse!(
+    // The window alone, not the phase: it needs no other node's reveal, and whether this one is
+    // in time depends on none (the deadline is the committee's, and FinalizePlan's phase is
+    // this same window).
+    let deadline = match window(committee, &commits, clocks) {
+        Window::Commit { .. } => refuse!(
             "the commit phase of request {} is still open ({} of {} nodes committed, deadline {}): reveal after every node committed or the deadline passed",
             request.id,
             commits.len(),
             committee.nodes.len(),
             committee.commit_deadline
         ),
-        Phase::Failed(reason) => refuse!("request {} cannot be planned: {reason}", request.id),
-        Phase::Finalizable => refuse!(
-            "the reveal phase of request {} is over; FinalizePlan it",
-            request.id
-        ),
-        Phase::Revealing { deadline, .. } if !clocks.open(deadline) => refuse!(
-            "the reveal phase of request {} ended at {deadline}; it is {} by this peer's clock",
+        Window::NoQuorum(reason) => {
+            refuse!("request {} cannot be planned: {reason}", request.id)
+        }
+        Window::Reveal {
+            deadline,
+            accepting: true,
+        } => deadline,
+        Window::Reveal { deadline, .. } | Window::Closed { deadline } => refuse!(
+            "the reveal phase of request {} ended at {deadline}; it is {} by this peer's clock, and the reveals made by then decide the round (FinalizePlan)",
             request.id,
             clocks.peer
         ),
-        Phase::Revealing { .. } => {}
-    }
+    };
     let computed = commitment_of(&request.id, &node.oracle_id, salt, raw);
     if computed != commit.commitment {
         refuse!(
@@ -438,8 +508,15 @@ pub async fn reveal_answer(
         revealed_at: now,
         tx_id: ledger.tx_id(),
     };
+    let begun = RevealsBegun {
+        committed: commits.iter().map(|c| c.provider.clone()).collect(),
+        reveal_deadline: deadline,
+    };
     let mut writes = WriteSet::default();
     writes.put_json(key, &record);
+    // Written, never read here: every reveal writes the same value, and reveals of one block
+    // do not collide (a write alone is no conflict); any CommitAnswer endorsed before it does.
+    writes.put_json(reveals_begun_key(&request.id), &begun);
     writes.flush(ledger).await?;
     committee_event(ledger, ANSWER_REVEALED, &request.id, node)
 }

@@ -6,7 +6,14 @@
 //! - its writes (the callee's included) are committed only if the outermost call succeeds;
 //! - only the outermost chaincode's event survives;
 //! - the callee sees the caller's identity, tx id and timestamp, and the proposal's target
-//!   chaincode is the outermost one.
+//!   chaincode is the outermost one;
+//! - endorsing and committing are two steps ([`MemoryNetwork::endorse`], then
+//!   [`MemoryNetwork::commit`], any time later): a transaction records the version of every key
+//!   it read and the entries of every range it read, and is committed only if they are all
+//!   unchanged then, as a committing peer validates it (`MVCC_READ_CONFLICT`,
+//!   `PHANTOM_READ_CONFLICT`); nothing but its reads is checked again, so a transaction endorsed
+//!   inside a window and submitted after it still commits unless it read what changed since.
+//!   [`MemoryNetwork::submit`] does both at once.
 //!
 //! It also counts the writes each transaction attempted, so tests can check that a refusal did
 //! not even try to write.
@@ -39,12 +46,43 @@ impl Event {
     }
 }
 
+/// How the committing peers judged a transaction: the Fabric validation codes an in-memory
+/// channel can give.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Validation {
+    /// Committed: its writes applied, its event emitted.
+    Valid,
+    /// A key it read (`namespace/key`) changed after it was endorsed: nothing applied.
+    MvccReadConflict(String),
+    /// A range it read (`namespace/prefix`) gained, lost or changed an entry after it was
+    /// endorsed: nothing applied.
+    PhantomReadConflict(String),
+    /// The chaincode refused it, so no client would submit it: nothing ordered.
+    NotEndorsed,
+}
+
+impl Validation {
+    /// Fabric's name of the code (`TxValidationCode`); `NOT_ENDORSED`, which is none of
+    /// Fabric's, for a transaction never ordered.
+    pub fn code(&self) -> &'static str {
+        match self {
+            Validation::Valid => "VALID",
+            Validation::MvccReadConflict(_) => "MVCC_READ_CONFLICT",
+            Validation::PhantomReadConflict(_) => "PHANTOM_READ_CONFLICT",
+            Validation::NotEndorsed => "NOT_ENDORSED",
+        }
+    }
+}
+
 /// What one submitted transaction did.
 #[derive(Debug, Clone)]
 pub struct TxResult {
     pub tx_id: String,
-    /// The response payload, or the error message.
+    /// The response payload, or the error message (the chaincode's refusal, or the validation
+    /// code and the key that invalidated it).
     pub result: Result<Vec<u8>, String>,
+    /// How it was validated at commit.
+    pub validation: Validation,
     /// The event committed with it (none when the transaction failed).
     pub event: Option<Event>,
     /// How many puts and deletes the chaincodes attempted, committed or not.
@@ -82,16 +120,130 @@ impl TxResult {
 pub type Namespaces = BTreeMap<String, BTreeMap<String, Vec<u8>>>;
 /// Pending writes by (namespace, key); `None` deletes.
 type PendingWrites = BTreeMap<(String, String), Option<Vec<u8>>>;
+/// The version of a committed key: the sequence number of the commit that last wrote it.
+type Version = u64;
+
+/// A range read as validation re-runs it: its namespace, its prefix, and the keys it returned
+/// with their versions.
+#[derive(Debug, Clone)]
+struct RangeRead {
+    namespace: String,
+    prefix: String,
+    entries: Vec<(String, Version)>,
+}
+
+/// A transaction endorsed against the state committed so far and not committed yet: what a
+/// Fabric client holds between `Proposal::endorse()` and `Transaction::submit()`.
+#[derive(Debug)]
+pub struct Endorsed {
+    chaincode: String,
+    tx_id: String,
+    timestamp: Timestamp,
+    result: Result<Vec<u8>, String>,
+    writes: PendingWrites,
+    event: Option<(String, Vec<u8>)>,
+    attempted_writes: usize,
+    ranges_read: Vec<String>,
+    keys_read: Vec<String>,
+    /// Every key read with the version it had (`None`: absent), what validation compares.
+    read_versions: BTreeMap<(String, String), Option<Version>>,
+    range_reads: Vec<RangeRead>,
+}
+
+impl Endorsed {
+    pub fn tx_id(&self) -> &str {
+        &self.tx_id
+    }
+
+    /// The response payload, or the chaincode's refusal.
+    pub fn result(&self) -> &Result<Vec<u8>, String> {
+        &self.result
+    }
+
+    /// The keys the transaction read, as [`TxResult::keys_read`] shows them.
+    pub fn keys_read(&self) -> &[String] {
+        &self.keys_read
+    }
+
+    /// The keys the transaction writes, in the same form.
+    pub fn keys_written(&self) -> Vec<String> {
+        self.writes
+            .keys()
+            .map(|(namespace, key)| shown(namespace, key))
+            .collect()
+    }
+}
+
+/// `key` of `namespace` as `namespace/key`, composite-key separators shown as `~`.
+fn shown(namespace: &str, key: &str) -> String {
+    format!(
+        "{namespace}/{}",
+        key.trim_matches('\u{0}').replace('\u{0}', "~")
+    )
+}
 
 #[derive(Default)]
 struct Committed {
     state: Namespaces,
+    versions: BTreeMap<(String, String), Version>,
+    /// How many transactions were committed: the version the next one writes.
+    commits: Version,
     history: BTreeMap<(String, String), Vec<KeyChange>>,
     events: Vec<Event>,
     tx_count: u64,
     now: Timestamp,
     /// How far the next proposals' stamps are from the peers' clock (`now`), in seconds.
     client_skew: i64,
+}
+
+impl Committed {
+    /// The entries of `prefix` in `namespace` with their versions, in key order.
+    fn range(&self, namespace: &str, prefix: &str) -> Vec<(String, Vec<u8>, Version)> {
+        let Some(space) = self.state.get(namespace) else {
+            return Vec::new();
+        };
+        space
+            .range(prefix.to_string()..)
+            .take_while(|(k, _)| k.starts_with(prefix))
+            .map(|(k, v)| {
+                (
+                    k.clone(),
+                    v.clone(),
+                    self.version(namespace, k).unwrap_or(0),
+                )
+            })
+            .collect()
+    }
+
+    fn version(&self, namespace: &str, key: &str) -> Option<Version> {
+        self.versions
+            .get(&(namespace.to_string(), key.to_string()))
+            .copied()
+    }
+
+    /// Fabric's MVCC validation of a transaction's reads against the state committed now.
+    fn validate(
+        &self,
+        read_versions: &BTreeMap<(String, String), Option<Version>>,
+        range_reads: &[RangeRead],
+    ) -> Validation {
+        for ((namespace, key), version) in read_versions {
+            if self.version(namespace, key) != *version {
+                return Validation::MvccReadConflict(shown(namespace, key));
+            }
+        }
+        for read in range_reads {
+            let now: Vec<(String, Version)> = self
+                .range(&read.namespace, &read.prefix)
+                .into_iter()
+                .map(|(k, _, version)| (k, version))
+                .collect();
+            if now != read.entries {
+                return Validation::PhantomReadConflict(shown(&read.namespace, &read.prefix));
+            }
+        }
+        Validation::Valid
+    }
 }
 
 /// A channel with deployed chaincodes.
@@ -112,6 +264,8 @@ struct SharedTx {
     attempted_writes: Mutex<usize>,
     ranges_read: Mutex<Vec<String>>,
     keys_read: Mutex<Vec<String>>,
+    read_versions: Mutex<BTreeMap<(String, String), Option<Version>>>,
+    range_reads: Mutex<Vec<RangeRead>>,
 }
 
 /// One chaincode's view of a transaction.
@@ -223,13 +377,39 @@ impl MemoryNetwork {
         self.submit_raw(chaincode, caller, raw).await
     }
 
-    /// Submits a transaction whose arguments are raw bytes (function name first).
+    /// Submits a transaction whose arguments are raw bytes (function name first): endorses and
+    /// commits it at once, so nothing can come between and it is always valid if endorsed.
     pub async fn submit_raw(
         &self,
         chaincode: &str,
         caller: &Caller,
         args: Vec<Vec<u8>>,
     ) -> TxResult {
+        let endorsed = self.endorse_raw(chaincode, caller, args).await;
+        self.commit(endorsed)
+    }
+
+    /// Endorses a transaction with string arguments against the state committed now, without
+    /// committing it: [`MemoryNetwork::commit`] it later (or drop it, as a client may).
+    pub async fn endorse(
+        &self,
+        chaincode: &str,
+        caller: &Caller,
+        function: &str,
+        args: &[&str],
+    ) -> Endorsed {
+        let mut raw = vec![function.as_bytes().to_vec()];
+        raw.extend(args.iter().map(|a| a.as_bytes().to_vec()));
+        self.endorse_raw(chaincode, caller, raw).await
+    }
+
+    /// [`MemoryNetwork::endorse`] with raw arguments (function name first).
+    pub async fn endorse_raw(
+        &self,
+        chaincode: &str,
+        caller: &Caller,
+        args: Vec<Vec<u8>>,
+    ) -> Endorsed {
         let (tx_id, timestamp, peer_clock) = {
             let mut committed = self.committed.lock().unwrap();
             committed.tx_count += 1;
@@ -249,6 +429,8 @@ impl MemoryNetwork {
             attempted_writes: Mutex::new(0),
             ranges_read: Mutex::new(Vec::new()),
             keys_read: Mutex::new(Vec::new()),
+            read_versions: Mutex::new(BTreeMap::new()),
+            range_reads: Mutex::new(Vec::new()),
         };
         let tx = MemoryTx {
             network: self,
@@ -260,14 +442,52 @@ impl MemoryNetwork {
             Some(contract) => contract.invoke(&tx, &args).await,
             None => Err(format!("chaincode {chaincode} is not deployed")),
         };
-        let attempted_writes = *context.attempted_writes.lock().unwrap();
-        let ranges_read = std::mem::take(&mut *context.ranges_read.lock().unwrap());
-        let keys_read = std::mem::take(&mut *context.keys_read.lock().unwrap());
-        let own_event = tx.event.into_inner().unwrap();
+        let event = tx.event.into_inner().unwrap();
+        Endorsed {
+            chaincode: chaincode.to_string(),
+            tx_id,
+            timestamp,
+            result,
+            writes: context.writes.into_inner().unwrap(),
+            event,
+            attempted_writes: context.attempted_writes.into_inner().unwrap(),
+            ranges_read: context.ranges_read.into_inner().unwrap(),
+            keys_read: context.keys_read.into_inner().unwrap(),
+            read_versions: context.read_versions.into_inner().unwrap(),
+            range_reads: context.range_reads.into_inner().unwrap(),
+        }
+    }
+
+    /// Orders and validates an endorsed transaction now, as a committing peer does: valid only
+    /// if every key it read still has the version it read and every range it read still holds
+    /// the same entries; then its writes are applied and its event emitted. Nothing else of
+    /// the endorsement (clocks, deadlines, the chaincode's checks) is judged again.
+    pub fn commit(&self, endorsed: Endorsed) -> TxResult {
+        let Endorsed {
+            chaincode,
+            tx_id,
+            timestamp,
+            result,
+            writes,
+            event: own_event,
+            attempted_writes,
+            ranges_read,
+            keys_read,
+            read_versions,
+            range_reads,
+        } = endorsed;
+        let mut committed = self.committed.lock().unwrap();
+        let validation = if result.is_err() {
+            Validation::NotEndorsed
+        } else {
+            committed.validate(&read_versions, &range_reads)
+        };
+        let mut result = result;
         let mut event = None;
-        if result.is_ok() {
-            let mut committed = self.committed.lock().unwrap();
-            for ((namespace, key), value) in context.writes.into_inner().unwrap() {
+        if validation == Validation::Valid {
+            committed.commits += 1;
+            let version = committed.commits;
+            for ((namespace, key), value) in writes {
                 let change = KeyChange {
                     tx_id: tx_id.clone(),
                     timestamp: Some(timestamp),
@@ -278,6 +498,12 @@ impl MemoryNetwork {
                     .entry((namespace.clone(), key.clone()))
                     .or_default()
                     .push(change);
+                match &value {
+                    Some(_) => committed
+                        .versions
+                        .insert((namespace.clone(), key.clone()), version),
+                    None => committed.versions.remove(&(namespace.clone(), key.clone())),
+                };
                 let space = committed.state.entry(namespace).or_default();
                 match value {
                     Some(value) => space.insert(key, value),
@@ -286,15 +512,23 @@ impl MemoryNetwork {
             }
             event = own_event.map(|(name, payload)| Event {
                 tx_id: tx_id.clone(),
-                chaincode: chaincode.to_string(),
+                chaincode: chaincode.clone(),
                 name,
                 payload,
             });
             committed.events.extend(event.clone());
+        } else if let Validation::MvccReadConflict(what) | Validation::PhantomReadConflict(what) =
+            &validation
+        {
+            result = Err(format!(
+                "{}: {what} changed after transaction {tx_id} was endorsed; nothing it wrote was applied",
+                validation.code()
+            ));
         }
         TxResult {
             tx_id,
             result,
+            validation,
             event,
             attempted_writes,
             ranges_read,
@@ -344,11 +578,7 @@ impl MemoryTx<'_> {
 
     /// `key` as `namespace/key`, composite-key separators shown as `~`.
     fn shown(&self, key: &str) -> String {
-        format!(
-            "{}/{}",
-            self.namespace,
-            key.trim_matches('\u{0}').replace('\u{0}', "~")
-        )
+        shown(&self.namespace, key)
     }
 
     fn range(&self, prefix: &str) -> Vec<(String, Vec<u8>)> {
@@ -357,18 +587,21 @@ impl MemoryTx<'_> {
             .lock()
             .unwrap()
             .push(self.shown(prefix));
-        let committed = self.network.committed.lock().unwrap();
-        committed
-            .state
-            .get(&self.namespace)
-            .map(|space| {
-                space
-                    .range(prefix.to_string()..)
-                    .take_while(|(k, _)| k.starts_with(prefix))
-                    .map(|(k, v)| (k.clone(), v.clone()))
-                    .collect()
-            })
-            .unwrap_or_default()
+        let entries = self
+            .network
+            .committed
+            .lock()
+            .unwrap()
+            .range(&self.namespace, prefix);
+        self.context.range_reads.lock().unwrap().push(RangeRead {
+            namespace: self.namespace.clone(),
+            prefix: prefix.to_string(),
+            entries: entries
+                .iter()
+                .map(|(k, _, version)| (k.clone(), *version))
+                .collect(),
+        });
+        entries.into_iter().map(|(k, v, _)| (k, v)).collect()
     }
 }
 
@@ -376,7 +609,20 @@ impl MemoryTx<'_> {
 impl TxContext for MemoryTx<'_> {
     async fn get_state(&self, key: &str) -> Result<Option<Vec<u8>>, StateError> {
         self.context.keys_read.lock().unwrap().push(self.shown(key));
-        Ok(self.network.get(&self.namespace, key))
+        let committed = self.network.committed.lock().unwrap();
+        let value = committed
+            .state
+            .get(&self.namespace)
+            .and_then(|space| space.get(key))
+            .cloned();
+        // The first read of a key is the version validation compares, as on a peer.
+        self.context
+            .read_versions
+            .lock()
+            .unwrap()
+            .entry((self.namespace.clone(), key.to_string()))
+            .or_insert(committed.version(&self.namespace, key));
+        Ok(value)
     }
 
     async fn put_state(&self, key: &str, value: Vec<u8>) -> Result<(), StateError> {

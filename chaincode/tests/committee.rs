@@ -1,70 +1,11 @@
 //! OracleSC's committee mode over the in-memory channel: commit, reveal, finalize, and every
-//! attack the mode exists to stop.
+//! attack the mode exists to stop. (The order of commitments and reveals: `commit_order.rs`.)
 
 mod common;
 
+use common::committee::*;
 use common::*;
 use skillchain_api::committee::commitment_of;
-use skillchain_api::identity::Caller;
-use skillchain_chaincode::memory::TxResult;
-
-const TRUTH: &str = "Atlas:Navigate;Atlas:Grasp;Vulcan:Paint";
-const ADVERSARY: &str = "Atlas:Navigate;Iris:Photograph";
-
-/// Oracle node `n` (1-based), which serves `PROVIDERS[n - 1]`.
-fn node(n: usize) -> Caller {
-    caller("OracleMSP", &format!("oracle{n}"), Some("oracle"), None)
-}
-
-/// Node `n`'s salt: hex, as the contract requires.
-fn salt(n: usize) -> String {
-    format!("5a17{n:04x}")
-}
-
-/// `PROVIDERS[i]` registered for node `oracle{i+1}`.
-async fn register_one_per_node(n: &Net) {
-    for (i, p) in PROVIDERS.iter().enumerate() {
-        n.ok(
-            "oracle",
-            &oracle_admin(),
-            "RegisterOracle",
-            &[&format!("oracle{}", i + 1), p, &model(p)],
-        )
-        .await;
-    }
-}
-
-/// The paper's fleet with each provider bound to its own node, in committee mode with quorum
-/// `quorum` ("" for the default), 30 s to commit and 30 s to reveal.
-async fn committee(quorum: &str) -> Net {
-    committee_with_phases(quorum, "30").await
-}
-
-/// [`committee`] with `seconds` to commit and as many to reveal.
-async fn committee_with_phases(quorum: &str, seconds: &str) -> Net {
-    let n = Net::fleet().await;
-    register_one_per_node(&n).await;
-    n.ok(
-        "oracle",
-        &oracle_admin(),
-        "SetOracleMode",
-        &["committee", quorum, seconds, seconds],
-    )
-    .await;
-    n
-}
-
-impl Net {
-    async fn commit(&self, id: &str, n: usize, raw: &str) -> TxResult {
-        let c = commitment_of(id, &format!("oracle{n}"), &salt(n), raw);
-        self.ok("oracle", &node(n), "CommitAnswer", &[id, &c]).await
-    }
-
-    async fn reveal(&self, id: &str, n: usize, raw: &str) -> TxResult {
-        self.ok("oracle", &node(n), "RevealAnswer", &[id, raw, &salt(n)])
-            .await
-    }
-}
 
 #[tokio::test]
 async fn the_committee_plans_from_its_nodes_own_answers_and_the_adversary_loses_reputation() {
@@ -212,7 +153,8 @@ async fn every_attack_on_the_commit_reveal_protocol_is_refused_or_penalized() {
         "is still in its reveal phase (3 of 4 committed nodes revealed",
     )
     .await;
-    n.net.advance(31);
+    // The reveal deadline is 30 s after the commit deadline, however early everyone committed.
+    n.net.advance(61);
     n.ok("oracle", &node(3), "FinalizePlan", &[&id]).await;
     let request = n.request(&id).await;
     assert_eq!(request["plan"], TRUTH);

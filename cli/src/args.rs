@@ -295,7 +295,7 @@ pub(crate) enum OracleCommand {
         /// Seconds the committee has to commit [default: 60].
         #[arg(long, value_name = "SECONDS")]
         commit_seconds: Option<u64>,
-        /// Seconds it has to reveal once the commit phase closed [default: 60].
+        /// Seconds it has to reveal, counted from the commit deadline [default: 60].
         #[arg(long, value_name = "SECONDS")]
         reveal_seconds: Option<u64>,
     },

@@ -123,10 +123,10 @@ pub(super) async fn submit_intent(
             now,
         )?),
     };
-    // A committee's round may run to its last reveal deadline: expiry never cuts it short.
+    // A committee's round may run to its reveal deadline: expiry never cuts it short.
     let expires_at = committee
         .as_ref()
-        .map(RequestCommittee::last_reveal_deadline)
+        .map(RequestCommittee::reveal_deadline)
         .map_or(now.plus_seconds(timeout_seconds), |last| {
             last.max(now.plus_seconds(timeout_seconds))
         });

@@ -2,6 +2,8 @@
 //! one Iris) and four providers served by one oracle identity; helpers to drive it.
 #![allow(dead_code)] // each test file uses its own subset of the helpers
 
+pub mod committee;
+
 use serde_json::{json, Value};
 use skillchain_api::identity::Caller;
 use skillchain_chaincode::contract::Contract;

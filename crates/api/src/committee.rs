@@ -1,6 +1,7 @@
 //! Committee mode's records and rules that the contract and the oracle nodes share: the
 //! settings `SetOracleMode` stores, a request's committee, the commitments and reveals as
-//! stored, how a commitment is made ([`commitment_of`]) and where a round stands ([`phase`]).
+//! stored, how a commitment is made ([`commitment_of`]) and where a round stands ([`window`], the
+//! one derivation of its phase boundaries, and [`phase`] on top of it).
 //! The contract's rules: `skillchain_chaincode::committee`.
 
 use crate::sha256_hex;
@@ -9,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 /// Seconds the nodes have to commit, by default.
 pub const COMMIT_SECONDS: u64 = 60;
-/// Seconds the nodes have to reveal once the commit phase closed, by default.
+/// Seconds the nodes have to reveal after the commit deadline (the reveal deadline), by default.
 pub const REVEAL_SECONDS: u64 = 60;
 /// Longest phase an admin may set (a day).
 pub const MAX_PHASE_SECONDS: u64 = 24 * 3600;
@@ -85,9 +86,10 @@ pub struct RequestCommittee {
 }
 
 impl RequestCommittee {
-    /// The latest the reveal phase can end: commitments close at the commit deadline at the
-    /// latest, and reveals are open for `reveal_seconds` after that.
-    pub fn last_reveal_deadline(&self) -> Timestamp {
+    /// When the reveal phase ends: `reveal_seconds` after the commit deadline, fixed at
+    /// submission. Never counted from a commitment's stamp: a commitment endorsed early and
+    /// ordered late would carry an early stamp and move the deadline back for everyone.
+    pub fn reveal_deadline(&self) -> Timestamp {
         self.commit_deadline.plus_seconds(self.reveal_seconds)
     }
 
@@ -137,44 +139,82 @@ pub fn default_quorum(nodes: usize) -> usize {
     2 * (nodes.saturating_sub(1) / 3) + 1
 }
 
-/// Where a committee round stands, from what is on the ledger at `now`.
+/// Which window of a round is open, from its committee and its commitments alone: the one
+/// derivation of the phase boundaries, which `CommitAnswer`, `RevealAnswer` and `FinalizePlan`
+/// (through [`phase`]) and the nodes all use, so that none of them can judge a commitment or a
+/// reveal in time when another does not.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Phase {
-    /// Commitments are still accepted.
-    Committing,
-    /// Committed nodes may reveal until `deadline`.
-    Revealing {
-        closed_at: Timestamp,
+pub enum Window {
+    /// Commitments are taken until `deadline`; `accepting` is whether one is taken at these
+    /// clocks: only while neither clock is past the deadline, and with one past it and the
+    /// other not, the phase has not ended either (no reveal yet).
+    Commit {
         deadline: Timestamp,
+        accepting: bool,
     },
-    /// Ready for `FinalizePlan`.
-    Finalizable,
-    /// The quorum can no longer be reached.
-    Failed(String),
+    /// The commitments are fixed (every node committed, or the commit deadline passed with the
+    /// quorum): committed nodes reveal until `deadline`, a reveal taken while `accepting`
+    /// (neither clock past it).
+    Reveal {
+        deadline: Timestamp,
+        accepting: bool,
+    },
+    /// The reveal deadline passed on both clocks: the reveals on the ledger are what counts.
+    Closed { deadline: Timestamp },
+    /// The commit deadline passed with fewer commitments than the quorum.
+    NoQuorum(String),
 }
 
-/// The phase of `committee`'s round given its commitments and reveals, at `clocks`: a deadline
-/// ends a phase only when it passed on both clocks (a client's can neither end one early nor,
-/// for the contract's own refusals, stretch one: `CommitAnswer` closes on either clock).
-pub fn phase(
+/// The commit phase of a round at some clocks.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum CommitPhase {
+    /// Not over: a commitment is taken only while `accepting` (neither clock past `deadline`).
+    Open {
+        deadline: Timestamp,
+        accepting: bool,
+    },
+    /// Every node committed, or the deadline passed on both clocks.
+    Ended,
+}
+
+/// The commit phase of `committee`'s round at `clocks`, `all_committed` saying whether every
+/// node has committed (which ends it before its deadline): the commit boundary, derived here
+/// only ([`window`] starts with it). `CommitAnswer` asks it directly with `all_committed` false,
+/// which its caller knows without reading the others' commitments: it has not committed itself.
+pub fn commit_phase(
     committee: &RequestCommittee,
-    commits: &[Commitment],
-    reveals: &[Reveal],
+    all_committed: bool,
     clocks: Clocks,
-) -> Phase {
-    let closed_at = if commits.len() == committee.nodes.len() {
-        commits
-            .iter()
-            .map(|c| c.committed_at)
-            .max()
-            .unwrap_or(committee.commit_deadline)
-    } else if clocks.passed(committee.commit_deadline) {
-        committee.commit_deadline
+) -> CommitPhase {
+    if all_committed || clocks.passed(committee.commit_deadline) {
+        CommitPhase::Ended
     } else {
-        return Phase::Committing;
-    };
+        CommitPhase::Open {
+            deadline: committee.commit_deadline,
+            accepting: clocks.open(committee.commit_deadline),
+        }
+    }
+}
+
+/// The window of `committee`'s round given its commitments, at `clocks`: a deadline ends a
+/// phase only when it passed on both clocks, and a window takes a commitment or a reveal only
+/// while neither is past it (a client's clock can neither end a phase early nor stretch one).
+/// The deadlines are the committee's own, fixed at submission; the commitments decide only
+/// whether the commit phase ended early (all committed) and whether the quorum committed.
+pub fn window(committee: &RequestCommittee, commits: &[Commitment], clocks: Clocks) -> Window {
+    let all_committed = commits.len() >= committee.nodes.len();
+    if let CommitPhase::Open {
+        deadline,
+        accepting,
+    } = commit_phase(committee, all_committed, clocks)
+    {
+        return Window::Commit {
+            deadline,
+            accepting,
+        };
+    }
     if commits.len() < committee.quorum {
-        return Phase::Failed(format!(
+        return Window::NoQuorum(format!(
             "only {} of {} committee nodes committed by the commit deadline {}; the quorum is {}",
             commits.len(),
             committee.nodes.len(),
@@ -182,23 +222,55 @@ pub fn phase(
             committee.quorum
         ));
     }
-    let deadline = closed_at.plus_seconds(committee.reveal_seconds);
-    if reveals.len() == commits.len() {
-        Phase::Finalizable
-    } else if !clocks.passed(deadline) {
-        Phase::Revealing {
-            closed_at,
-            deadline,
-        }
-    } else if reveals.len() >= committee.quorum {
-        Phase::Finalizable
+    let deadline = committee.reveal_deadline();
+    if clocks.passed(deadline) {
+        Window::Closed { deadline }
     } else {
-        Phase::Failed(format!(
+        Window::Reveal {
+            deadline,
+            accepting: clocks.open(deadline),
+        }
+    }
+}
+
+/// Where a committee round stands, from what is on the ledger at `now`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Phase {
+    /// Commitments are still accepted.
+    Committing,
+    /// Committed nodes may reveal until `deadline`.
+    Revealing { deadline: Timestamp },
+    /// Ready for `FinalizePlan`.
+    Finalizable,
+    /// The quorum can no longer be reached.
+    Failed(String),
+}
+
+/// The phase of `committee`'s round given its commitments and reveals, at `clocks`: its
+/// [`window`], and the reveals only to tell whether it may be finalized before the reveal
+/// deadline (every committed node revealed) or fails after it (fewer than the quorum).
+pub fn phase(
+    committee: &RequestCommittee,
+    commits: &[Commitment],
+    reveals: &[Reveal],
+    clocks: Clocks,
+) -> Phase {
+    // Every reveal is of a committed node, so as many reveals as commitments is all of them.
+    let all_revealed = reveals.len() >= commits.len();
+    match window(committee, commits, clocks) {
+        Window::Commit { .. } => Phase::Committing,
+        Window::NoQuorum(reason) => Phase::Failed(reason),
+        Window::Reveal { .. } if all_revealed => Phase::Finalizable,
+        Window::Reveal { deadline, .. } => Phase::Revealing { deadline },
+        Window::Closed { .. } if all_revealed || reveals.len() >= committee.quorum => {
+            Phase::Finalizable
+        }
+        Window::Closed { deadline } => Phase::Failed(format!(
             "only {} of the {} committed nodes revealed by the reveal deadline {deadline}; the quorum is {}",
             reveals.len(),
             commits.len(),
             committee.quorum
-        ))
+        )),
     }
 }
 

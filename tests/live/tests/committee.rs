@@ -3,8 +3,13 @@
 //! at a time is killed with SIGKILL at random moments; then every attack on the commit–reveal
 //! protocol, made at the Gateway by the nodes' own identities, with what the ledger kept.
 //!
-//! One test: the oracle mode is the channel's, so the report mode is set back at the end.
+//! And a commitment endorsed early, held while the others commit and reveal, and submitted
+//! after them (issue #37 item 8): VALID before, now invalidated by the peers.
+//!
+//! The oracle mode is the channel's: each test holds `exclusive()` and sets the report mode back
+//! at the end.
 
+use fabric_gateway::pb::protos::TxValidationCode;
 use serde_json::Value;
 use skillchain_api::committee::commitment_of;
 use skillchain_api::oracle;
@@ -12,7 +17,7 @@ use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{
     finished_job, json, reputations, submit, tasks, Pipeline, Setup, PROVIDERS,
 };
-use skillchain_live::{exclusive, submit_settled, LiveNetwork};
+use skillchain_live::{exclusive, submit_settled, LiveNetwork, CHANNEL};
 use std::time::{Duration, Instant, SystemTime};
 
 const ORACLES: [&str; 4] = ["oracle1", "oracle2", "oracle3", "oracle4"];
@@ -56,15 +61,12 @@ impl Moments {
     }
 }
 
-#[tokio::test]
-async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails() {
-    // Committee mode is the channel's, until the report mode is set back at the end.
-    let _settings = exclusive().await;
-    let net = LiveNetwork::get();
-    let admin = net.client("oracle", "admin").await;
+/// The four providers on oracle1 … oracle4 and committee mode with [`PHASE_SECONDS`] phases,
+/// as the oracle admin `admin`.
+async fn committee_mode(admin: &FabricClient) {
     for ((provider, model, _), oracle) in PROVIDERS.iter().zip(ORACLES) {
         submit_settled(
-            &admin,
+            admin,
             "oracle",
             oracle::REGISTER_ORACLE,
             &[oracle, provider, model],
@@ -73,13 +75,33 @@ async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails()
         .unwrap();
     }
     submit_settled(
-        &admin,
+        admin,
         "oracle",
         oracle::SET_ORACLE_MODE,
         &["committee", "", PHASE_SECONDS, PHASE_SECONDS],
     )
     .await
     .unwrap();
+}
+
+async fn report_mode(admin: &FabricClient) {
+    submit_settled(
+        admin,
+        "oracle",
+        oracle::SET_ORACLE_MODE,
+        &["report", "", "", ""],
+    )
+    .await
+    .unwrap();
+}
+
+#[tokio::test]
+async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails() {
+    // Committee mode is the channel's, until the report mode is set back at the end.
+    let _settings = exclusive().await;
+    let net = LiveNetwork::get();
+    let admin = net.client("oracle", "admin").await;
+    committee_mode(&admin).await;
     let user = net.client("users", "user1").await;
     let committee = json(
         &user
@@ -160,14 +182,134 @@ async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails()
     pipeline.stop();
 
     attacks(&net, &user).await;
-    submit_settled(
-        &admin,
-        "oracle",
-        oracle::SET_ORACLE_MODE,
-        &["report", "", "", ""],
+    report_mode(&admin).await;
+}
+
+/// Issue #37 item 8, as it was found: oracle4 endorses two commitments two seconds after the
+/// intent and holds them while oracle1–3 commit and, past the commit deadline, reveal; then
+/// submits them. Each was VALID (it read only the request and its own commit key) and moved the
+/// reveal deadline; now each reads the key every reveal writes, and the peers invalidate it.
+#[tokio::test]
+async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_not_valid() {
+    let _settings = exclusive().await;
+    let net = LiveNetwork::get();
+    let admin = net.client("oracle", "admin").await;
+    committee_mode(&admin).await;
+    let user = net.client("users", "user1").await;
+    let nodes = [
+        net.client("oracle", ORACLES[0]).await,
+        net.client("oracle", ORACLES[1]).await,
+        net.client("oracle", ORACLES[2]).await,
+    ];
+    let (truth, other) = (
+        "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint",
+        "Iris:Photograph",
+    );
+    let id = submit(&user, "Paint the chassis red (held commitment)").await;
+    let submitted = Instant::now();
+    let salt = |n: usize| format!("be1d5a17{n:04x}");
+    let commit = |n: usize, raw: &str| commitment_of(&id, ORACLES[n], &salt(n), raw);
+
+    tokio::time::sleep(Duration::from_secs(2)).await;
+    let oracle4 = net
+        .connection("oracle", ORACLES[3])
+        .connect()
+        .await
+        .unwrap();
+    let contract = oracle4.get_network(CHANNEL).get_contract("oracle");
+    let mut held = Vec::new();
+    for raw in [truth, other] {
+        let commitment = commit(3, raw);
+        let endorsed = contract
+            .new_proposal(oracle::COMMIT_ANSWER)
+            .with_arguments([id.as_str(), commitment.as_str()])
+            .build()
+            .unwrap()
+            .endorse()
+            .await
+            .unwrap_or_else(|e| panic!("oracle4's CommitAnswer inside the window: {e:?}"));
+        held.push(endorsed);
+    }
+
+    for (n, node) in nodes.iter().enumerate() {
+        submit_settled(
+            node,
+            "oracle",
+            oracle::COMMIT_ANSWER,
+            &[id.as_str(), &commit(n, truth)],
+        )
+        .await
+        .unwrap();
+    }
+    // oracle4 never committed on the ledger: the reveals wait for the commit deadline.
+    let phase = Duration::from_secs(PHASE_SECONDS.parse().unwrap());
+    tokio::time::sleep_until(tokio::time::Instant::from_std(
+        submitted + phase + Duration::from_secs(2),
+    ))
+    .await;
+    for (n, node) in nodes.iter().enumerate() {
+        submit_settled(
+            node,
+            "oracle",
+            oracle::REVEAL_ANSWER,
+            &[id.as_str(), truth, &salt(n)],
+        )
+        .await
+        .unwrap();
+    }
+
+    for endorsed in held {
+        let tx_id = endorsed.transaction_id().to_string();
+        let status = endorsed
+            .submit()
+            .await
+            .unwrap_or_else(|e| panic!("the orderer takes the held CommitAnswer {tx_id}: {e:?}"))
+            .status()
+            .await
+            .unwrap();
+        assert!(
+            !status.successful,
+            "the CommitAnswer {tx_id} endorsed before the reveals and submitted after them was VALID"
+        );
+        assert_eq!(status.code, TxValidationCode::MvccReadConflict, "{tx_id}");
+    }
+    let round = request(&user, &id).await;
+    assert_eq!(round["commitments"].as_array().unwrap().len(), 3, "{round}");
+    assert_eq!(round["reveals"].as_array().unwrap().len(), 3, "{round}");
+    let oracle4 = net.client("oracle", ORACLES[3]).await;
+    refused(
+        &oracle4,
+        oracle::COMMIT_ANSWER,
+        &[&id, &commit(3, other)],
+        "the reveals of request",
     )
-    .await
-    .unwrap();
+    .await;
+    refused(
+        &oracle4,
+        oracle::REVEAL_ANSWER,
+        &[&id, other, &salt(3)],
+        "node oracle4 did not commit",
+    )
+    .await;
+    // Every commitment on the ledger is revealed: the round is decided now, on those three.
+    submit_settled(&nodes[0], "oracle", oracle::FINALIZE_PLAN, &[id.as_str()])
+        .await
+        .unwrap();
+    let done = request(&user, &id).await;
+    assert_eq!(done["status"], "PLANNED", "{done}");
+    assert_eq!(done["plan"], truth);
+    let mistral = done["report"]["submitted"]["answers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|a| a["provider"] == "mistral")
+        .unwrap()
+        .clone();
+    assert_eq!(
+        mistral["detail"], "no commitment by the commit deadline",
+        "{done}"
+    );
+    report_mode(&admin).await;
 }
 
 /// The nodes' own identities at the Gateway, no daemon running: each attack refused with its

@@ -1,0 +1,82 @@
+//! Committee mode's helpers: the paper's fleet with one oracle node per provider, each node's
+//! commitment and reveal.
+
+use super::*;
+use skillchain_api::committee::commitment_of;
+use skillchain_api::identity::Caller;
+use skillchain_chaincode::memory::{Endorsed, TxResult};
+
+pub const TRUTH: &str = "Atlas:Navigate;Atlas:Grasp;Vulcan:Paint";
+pub const ADVERSARY: &str = "Atlas:Navigate;Iris:Photograph";
+
+/// Oracle node `n` (1-based), which serves `PROVIDERS[n - 1]`.
+pub fn node(n: usize) -> Caller {
+    caller("OracleMSP", &format!("oracle{n}"), Some("oracle"), None)
+}
+
+/// Node `n`'s salt: hex, as the contract requires.
+pub fn salt(n: usize) -> String {
+    format!("5a17{n:04x}")
+}
+
+/// `PROVIDERS[i]` registered for node `oracle{i+1}`.
+pub async fn register_one_per_node(n: &Net) {
+    for (i, p) in PROVIDERS.iter().enumerate() {
+        n.ok(
+            "oracle",
+            &oracle_admin(),
+            "RegisterOracle",
+            &[&format!("oracle{}", i + 1), p, &model(p)],
+        )
+        .await;
+    }
+}
+
+/// The paper's fleet with each provider bound to its own node, in committee mode with quorum
+/// `quorum` ("" for the default), 30 s to commit and 30 s to reveal.
+pub async fn committee(quorum: &str) -> Net {
+    committee_with_phases(quorum, "30").await
+}
+
+/// [`committee`] with `seconds` to commit and as many to reveal.
+pub async fn committee_with_phases(quorum: &str, seconds: &str) -> Net {
+    let n = Net::fleet().await;
+    register_one_per_node(&n).await;
+    n.ok(
+        "oracle",
+        &oracle_admin(),
+        "SetOracleMode",
+        &["committee", quorum, seconds, seconds],
+    )
+    .await;
+    n
+}
+
+/// A request of [`committee`] is submitted at 07:48:16 (the in-memory channel's start): it takes
+/// commitments until 30 s later and reveals until 30 s after that, however early or late the
+/// commitments came.
+pub const COMMIT_DEADLINE: &str = "2026-06-18T07:48:46Z";
+pub const REVEAL_DEADLINE: &str = "2026-06-18T07:49:16Z";
+
+impl Net {
+    /// Node `n`'s CommitAnswer for `raw`, endorsed and held, not submitted.
+    pub async fn endorse_commit(&self, id: &str, n: usize, raw: &str) -> Endorsed {
+        let c = commitment_of(id, &format!("oracle{n}"), &salt(n), raw);
+        let endorsed = self
+            .net
+            .endorse("oracle", &node(n), "CommitAnswer", &[id, &c])
+            .await;
+        assert!(endorsed.result().is_ok(), "{:?}", endorsed.result());
+        endorsed
+    }
+
+    pub async fn commit(&self, id: &str, n: usize, raw: &str) -> TxResult {
+        let c = commitment_of(id, &format!("oracle{n}"), &salt(n), raw);
+        self.ok("oracle", &node(n), "CommitAnswer", &[id, &c]).await
+    }
+
+    pub async fn reveal(&self, id: &str, n: usize, raw: &str) -> TxResult {
+        self.ok("oracle", &node(n), "RevealAnswer", &[id, raw, &salt(n)])
+            .await
+    }
+}
