@@ -3,7 +3,8 @@
 //!
 //! - [`messages`]: the protocol's messages, and the defensive reading of what vehicles send;
 //! - [`link`]: the seam to a vehicle, over MQTT ([`link::MqttLink`]);
-//! - [`executor`]: a step as an order, followed to FINISHED or FAILED;
+//! - [`executor`]: a step as an order, followed to FINISHED or FAILED ([`progress`]: how far a
+//!   state has brought it);
 //! - [`service`]: the vehicle's connection taking the robot out of service on the ledger and back.
 
 pub mod executor;
@@ -11,4 +12,5 @@ pub mod executor;
 mod fake;
 pub mod link;
 pub mod messages;
+pub mod progress;
 pub mod service;
