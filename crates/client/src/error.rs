@@ -58,14 +58,20 @@ fn peer_failed_the_chaincode(error: &TransactionError) -> bool {
             .split_once(": ")
             .is_some_and(|(_, rest)| rest.starts_with("ledger error: "))
     };
-    // The peer's own words when it cannot dial its org's chaincode server.
-    text.contains("could not launch chaincode")
-        || chaincode_message(&text).is_some_and(failed)
+    chaincode_message(&text).is_some_and(failed)
         || error
             .details
             .iter()
             .filter_map(|d| chaincode_message(&d.message))
             .any(failed)
+}
+
+/// Whether a peer could not reach its org's chaincode server (the peer's own words for it).
+fn could_not_launch(error: &TransactionError) -> bool {
+    error
+        .details
+        .iter()
+        .any(|d| d.message.contains("could not launch chaincode"))
 }
 
 /// The peers (with their orgs) whose details carry an error, for a message: each org runs its
@@ -124,7 +130,9 @@ pub fn chaincode_refusal(message: &str) -> String {
 pub fn classify(error: GatewayError) -> SubmitError {
     let text = error.to_string();
     match &error {
-        GatewayError::Endorse(e) if is_chaincode_response(e) && peer_failed_the_chaincode(e) => {
+        GatewayError::Endorse(e)
+            if could_not_launch(e) || (is_chaincode_response(e) && peer_failed_the_chaincode(e)) =>
+        {
             SubmitError::Transient(format!(
                 "{} could not run the chaincode (its org's chaincode server down or restarting?): {text}",
                 failing_peers(e)
@@ -203,6 +211,23 @@ mod tests {
             "chaincode response 500, SubmitIntent: the intent \"ledger error: x\" is too long",
         );
         assert!(matches!(classify(refused), SubmitError::Refused(_)));
+    }
+
+    #[test]
+    fn a_peer_that_cannot_reach_its_orgs_chaincode_server_is_named() {
+        // As peer0.users answered with the users' oracle server stopped.
+        let down = GatewayError::Endorse(Box::new(TransactionError {
+            transaction_id: "tx".into(),
+            status: tonic_012::Status::new(Code::Aborted, "failed to endorse transaction, see attached details for more info"),
+            details: vec![ErrorDetail {
+                address: "127.0.0.1:9051".into(),
+                msp_id: "UsersMSP".into(),
+                message: "error in simulation: failed to execute transaction a37a: could not launch chaincode oracle_45cf:d77e: connection to oracle_45cf:d77e failed: dial tcp 127.0.0.1:9060: connect: connection refused".into(),
+            }],
+        }));
+        assert!(
+            matches!(classify(down), SubmitError::Transient(m) if m.starts_with("127.0.0.1:9051 (UsersMSP) could not run the chaincode (its org's chaincode server down")),
+        );
     }
 
     #[test]
