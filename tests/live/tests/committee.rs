@@ -11,7 +11,8 @@
 
 use fabric_gateway::pb::protos::TxValidationCode;
 use serde_json::Value;
-use skillchain_api::committee::commitment_of;
+use skillchain_api::committee::{commitment_of, RequestCommittee};
+use skillchain_api::time::Timestamp;
 use skillchain_api::oracle;
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{
@@ -443,9 +444,12 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
     )
     .await;
 
-    // Past the reveal deadline, two nodes finalize at once: one plan, the other harmlessly done.
-    let deadline = Instant::now() + Duration::from_secs(PHASE_SECONDS.parse::<u64>().unwrap() + 2);
-    tokio::time::sleep_until(tokio::time::Instant::from_std(deadline)).await;
+    // Past the reveal deadline (fixed at submission: the commit deadline and one phase after it),
+    // two nodes finalize at once: one plan, the other harmlessly done.
+    let committee: RequestCommittee = serde_json::from_value(kept["committee"].clone()).unwrap();
+    let now = Timestamp::from_system_time(std::time::SystemTime::now());
+    let wait = now.duration_until(committee.reveal_deadline()) + Duration::from_secs(2);
+    tokio::time::sleep(wait).await;
     let args = [id.as_str()];
     let (a, b) = tokio::join!(
         submit_settled(&nodes[0], "oracle", oracle::FINALIZE_PLAN, &args),
