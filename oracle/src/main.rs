@@ -46,7 +46,8 @@ enum Command {
         /// Loopback address to listen on.
         #[arg(long, default_value = "127.0.0.1:8700")]
         listen: SocketAddr,
-        /// Persona: benign[:error=R,latency=MS,sigma=S] or adversarial[:latency=MS,...].
+        /// Persona: benign[:error=R,latency=MS,sigma=S] or adversarial[:latency=MS,...]; either
+        /// with method=retrieval plans text the tasks file lacks by adapting its nearest task.
         #[arg(long, default_value = "benign")]
         persona: PersonaSpec,
         /// Name of the persona's random stream (use the provider name).

@@ -7,10 +7,12 @@
 //! [`prompt::extract_request`]; else what follows the last "Citizen request:" line of the
 //! prompt, or the whole message), trimmed, is looked up in a tasks CSV
 //! (`ID,Task,Decomposition`, SkillChain-RTD's format). A request that is not in it is planned by
-//! the catalog planner (`skillchain_catalog_planner::plan_intent`, documented there) over the catalog the
-//! prompt shows and the default catalog's phrases and conditions, and the persona applies to that
-//! plan; one the planner finds no plan for gets [`UNKNOWN_INTENT_PREFIX`] and the planner's
-//! reason, which is not a plan.
+//! the persona's method (`method=`, `skillchain_sim::PlanningMethod`) over the catalog the prompt
+//! shows and the default catalog's phrases and conditions: the catalog planner
+//! (`skillchain_catalog_planner::plan_intent`, the default), or the retrieval planner
+//! (`skillchain_retrieval_planner::plan_intent`), which adapts the plan of the nearest intent of
+//! the same tasks file; and the persona applies to that plan. One the method finds no plan for
+//! gets [`UNKNOWN_INTENT_PREFIX`] and the method's reason, which is not a plan.
 //!
 //! A prompt that ends with the oracle's feedback (`prompt::with_feedback`: the previous answer
 //! was rejected, and why) is answered by the persona's `answer_after_rejection`: a benign one
@@ -30,7 +32,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
 use skillchain_plan::{Catalog, Conditions, Plan};
-use skillchain_sim::{FleetRoles, PersonaSpec, SimulatedProvider};
+use skillchain_sim::{Example, FleetRoles, PersonaSpec, SimulatedProvider};
 use std::collections::HashMap;
 use std::net::SocketAddr;
 use std::path::Path;
@@ -180,7 +182,17 @@ impl StandInServer {
             Catalog::skillchain_rtd(),
             FleetRoles::skillchain_rtd(),
         )
-        .with_conditions(Conditions::skillchain_rtd());
+        .with_conditions(Conditions::skillchain_rtd())
+        .with_examples(
+            options
+                .tasks
+                .iter()
+                .map(|(intent, plan)| Example {
+                    intent: intent.clone(),
+                    plan: plan.clone(),
+                })
+                .collect(),
+        );
         let rng = ChaCha8Rng::seed_from_u64(options.seed.wrapping_add(0x5ea1_5eed));
         let inner = Arc::new(Inner {
             options,

@@ -107,6 +107,62 @@ async fn an_intent_no_tasks_file_knows_is_planned_by_the_catalog_planner() {
     server.stop().await;
 }
 
+/// `F` for a fetch, `T` for a transfer.
+fn expand(short: &str) -> String {
+    short
+        .split(' ')
+        .map(|s| match s {
+            "F" => "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit",
+            "T" => "Atlas:Grasp;Atlas:Navigate;Atlas:Deposit",
+            step => step,
+        })
+        .collect::<Vec<_>>()
+        .join(";")
+}
+
+#[tokio::test]
+async fn a_retrieval_stand_in_adapts_the_nearest_task_and_can_disagree_with_the_catalog_planner() {
+    let retrieval = stand_in("benign:error=0,method=retrieval", "gpt", |_| {}).await;
+    let catalog = stand_in("benign:error=0", "gemini", |_| {}).await;
+    let answer = async |server: &skillchain_oracle::standin::StandInServer, intent: &str| match ask(
+        &client(server.base_url(), ""),
+        intent,
+    )
+    .await
+    .0
+    {
+        ProviderResult::Answered { raw, .. } => raw,
+        other => panic!("{intent}: {other:?}"),
+    };
+    // Task 20 ("Take these two metal brackets and paint them."), its skill and count adapted.
+    let adapted = "Take these three wooden brackets and photograph them.";
+    assert_eq!(
+        answer(&retrieval, adapted).await,
+        expand("F F F Iris:Photograph")
+    );
+    // Task 6 measures, then paints: the retrieval planner keeps the example's order, the catalog
+    // planner reads "after".
+    let reordered = "Measure the old prototype after it has been painted.";
+    assert_eq!(
+        answer(&retrieval, reordered).await,
+        expand("F Iris:Measure T Vulcan:Paint")
+    );
+    assert_eq!(
+        answer(&catalog, reordered).await,
+        expand("F Vulcan:Paint T Iris:Measure")
+    );
+    // Text near no task: the retrieval planner's reason, which is no plan.
+    let far = answer(&retrieval, "Do a barrel roll.").await;
+    assert!(
+        far.starts_with(&format!(
+            "{UNKNOWN_INTENT_PREFIX} no known intent is near enough"
+        )),
+        "{far}"
+    );
+    retrieval.stop().await;
+    catalog.stop().await;
+}
+
 #[tokio::test]
 async fn the_catalog_planner_plans_with_the_robot_types_the_prompt_shows() {
     let server = stand_in("benign:error=0", "gpt", |_| {}).await;

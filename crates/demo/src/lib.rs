@@ -3,7 +3,7 @@
 //! process, every intent followed to its end, tables and a report; with `--robots vda5050` the
 //! robots drive the virtual VDA 5050 fleet of [`fleet`]. [`offline`]: the evaluator on the
 //! demo's simulated providers instead. [`steps`]: how long each step took. [`servers`]: which org
-//! runs which chaincode server.
+//! runs which chaincode server. [`methods`]: how often the stand-ins' planning methods disagreed.
 //!
 //! Invariants: it reads the ledger only through `skillchain-client` and `skillchain-commands`,
 //! never the chaincode; every process it starts it tracks by its PID and stops (unless `--keep`);
@@ -12,6 +12,7 @@
 
 pub mod fleet;
 pub mod live;
+pub mod methods;
 pub mod offline;
 pub mod servers;
 pub mod steps;

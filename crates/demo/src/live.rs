@@ -1,18 +1,21 @@
 //! `skillchain demo`: the whole system live on a local Fabric network. It installs Fabric
 //! (cached), brings the network up (`fabric-network/`), starts four stand-in providers (simulated,
-//! not LLMs: three benign with small seeded error rates, one adversarial), the oracle daemon as
+//! not LLMs: three benign with small seeded error rates, one adversarial; see [`DEMO_PROVIDERS`]
+//! for how they plan), the oracle daemon as
 //! oracle1 and one robot DApp per robot of the fleet, submits the intents as user1, follows every
 //! job to its end, prints a table per intent and the reputations as the ledger holds them, writes
 //! a report folder, and stops everything it started (`--keep` leaves it running, also when some
 //! jobs did not complete: that is when a user most wants to look).
 //!
 //! The stand-ins answer an intent of the tasks file from its ground truth, and plan any other text
-//! with the catalog planner (`--intent` needs no tasks file); the summary says which was which.
+//! with their persona's method (`--intent` needs no tasks file); the summary says which was which,
+//! and how often the methods disagreed and what the consensus chose then ([`crate::methods`]).
 //!
 //! The robots are simulated (each step a fixed time), or with `--robots vda5050` VDA 5050 master
 //! controls of virtual vehicles the demo starts ([`crate::fleet`]): each step an order over MQTT.
 
 use crate::fleet::{VirtualFleet, VEHICLE_GRACE};
+use crate::methods::Tally;
 use crate::steps::{Steps, PRIOR_STEPS_VAR};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -33,7 +36,7 @@ use skillchain_robot_dapp::dapp::RobotDapp;
 use skillchain_robot_dapp::executor::{Executor, Simulated};
 use skillchain_robot_dapp::ledger::ChannelRobotLedger;
 use skillchain_robot_dapp::vda5050::service::{follow_connection, FabricAvailability};
-use skillchain_sim::PersonaSpec;
+use skillchain_sim::{PersonaSpec, PlanningMethod};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -42,11 +45,21 @@ use std::time::{Duration, Instant};
 use tokio::sync::watch;
 
 /// The demo's providers, `name=persona`: the paper's four models, with Claude as the adversary as
-/// in the paper.
+/// in the paper. Text no tasks file knows is planned with two methods, so that the vote means
+/// something there: three with the catalog planner, Mistral by retrieval (the nearest task of the
+/// tasks file, adapted). Three against one and not two against two: where the methods disagree,
+/// two pairs of equal answers would tie in their row sums and the reputations or the provider
+/// names would decide; with three, the catalog planner's answer (the more accurate reader,
+/// 59 of 59 on `benchmarks/intents/tuning.csv` against 33 for retrieval) outvotes one
+/// retrieval answer without a tie, and the retrieval stand-in pays in reputation for each
+/// disagreement. Its plan wins where every catalog stand-in refuses, also where refusing was
+/// right (an action no skill does), since a refusal is no vote: with these personas error-free on
+/// `tuning.csv`, 25 of the 26 disagreements went to the catalog plan and 1 to such a retrieval
+/// plan.
 pub const DEMO_PROVIDERS: [&str; 4] = [
     "gpt-4o-mini=benign:error=0.05,latency=1900",
     "gemini-2.5-flash=benign:error=0.05,latency=1600",
-    "mistral-large=benign:error=0.1,latency=2300",
+    "mistral-large=benign:error=0.1,latency=2300,method=retrieval",
     "claude-sonnet-4.5=adversarial:latency=2100",
 ];
 /// The paper's four models on OpenRouter (`--providers openrouter`), under the demo's names.
@@ -87,7 +100,8 @@ const JOBS_TIMEOUT: Duration = Duration::from_secs(900);
 /// What the live demo does.
 pub struct LiveDemo {
     /// SkillChain-RTD's tasks: the stand-ins' ground truth, and the intents unless `intents`.
-    /// None: `intents` only, every one planned by the stand-ins' catalog planner.
+    /// None: `intents` only, every one planned by the stand-ins' methods (the retrieval stand-in,
+    /// with no tasks to adapt, refuses them all).
     pub tasks: Option<PathBuf>,
     /// Intents to submit instead of the tasks file's.
     pub intents: Vec<String>,
@@ -121,7 +135,7 @@ const COMMITTEE: [&str; 4] = ["oracle1", "oracle2", "oracle3", "oracle4"];
 enum Source {
     /// The stand-ins knew the intent's ground truth from the tasks file.
     GroundTruth,
-    /// The stand-ins planned it with the catalog planner.
+    /// The stand-ins planned it, each with its method.
     Planned,
     /// Real models answered.
     Models,
@@ -368,11 +382,14 @@ impl LiveDemo {
         let mut providers_toml = String::new();
         let mut servers = Vec::new();
         let mut registered = Vec::new();
+        // Each stand-in's planning method, for the summary's count of their disagreements.
+        let mut methods: BTreeMap<String, PlanningMethod> = BTreeMap::new();
         match self.providers {
             DemoProviders::StandIns => {
                 for entry in DEMO_PROVIDERS {
                     let (name, persona) = entry.split_once('=').expect("name=persona");
                     let spec: PersonaSpec = persona.parse().map_err(|e| anyhow::anyhow!("{e}"))?;
+                    methods.insert(name.to_string(), spec.method);
                     let mut options = StandInOptions::new(spec, tasks.clone());
                     options.name = name.into();
                     options.seed = self.seed;
@@ -603,7 +620,7 @@ impl LiveDemo {
         }
         bar.finish_and_clear();
         steps.push("intents", took.elapsed());
-        let reported = report(repo, &user, &tracked, live, &steps).await;
+        let reported = report(repo, &user, &tracked, &methods, live, &steps).await;
         if self.keep && keeps_serving(&reported) {
             // The binary by the path it was started from, so the lines work pasted as printed.
             let exe = std::env::current_exe().context("this program's path")?;
@@ -637,6 +654,7 @@ async fn report(
     repo: &Path,
     user: &FabricClient,
     tracked: &[Tracked],
+    methods: &BTreeMap<String, PlanningMethod>,
     live: &Path,
     steps: &Steps,
 ) -> Result<()> {
@@ -654,6 +672,8 @@ async fn report(
     let mut reputations: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     let mut latencies: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     let mut first_round = None;
+    // The rounds of the intents the stand-ins planned themselves, for their methods' tally.
+    let mut planned_rounds = Vec::new();
     let (mut right, mut known, mut completed) = (0, 0, 0);
     let mut failures = Vec::new();
     // One row per intent, whole: the terminal table cuts the intent and leaves out the plan.
@@ -695,6 +715,9 @@ async fn report(
                         .or_default()
                         .push(ms as f64 / 1000.0);
                 }
+            }
+            if t.source == Source::Planned {
+                planned_rounds.push((n + 1, t.intent.as_str(), round.clone()));
             }
             if first_round.is_none() {
                 first_round = Some(round.clone());
@@ -770,10 +793,27 @@ async fn report(
         .collect();
     let _ = write!(
         verdict,
-        " Answers: {} (ground truth: the stand-ins knew the benchmark's plan; planned: they planned the text with the catalog planner).",
+        " Answers: {} (ground truth: the stand-ins knew the benchmark's plan; planned: they planned the text, each with its method).",
         sources.join(", ")
     );
     println!("{verdict}");
+    let tally = Tally::of(
+        methods,
+        planned_rounds
+            .iter()
+            .map(|(n, intent, round)| (*n, *intent, round)),
+    );
+    let methods_summary = match &tally {
+        Some(tally) => {
+            println!("{}", tally.summary());
+            format!(
+                "\n## Planning methods\n\n{}\n\n{}",
+                tally.summary(),
+                tally.details()
+            )
+        }
+        None => String::new(),
+    };
     let failure_summary = if failures.is_empty() {
         String::new()
     } else {
@@ -805,7 +845,7 @@ async fn report(
     } else {
         "Every provider is a stand-in (simulated, not an LLM)."
     };
-    let mut md = format!("# SkillChain live demo\n\n{who} {verdict}\n\n## Intents\n\n```\n{rows}\n```\n{failure_summary}\n## Reputations on the ledger\n\n```\n{reputation_table}```\n\n## Plots\n\n");
+    let mut md = format!("# SkillChain live demo\n\n{who} {verdict}\n\n## Intents\n\n```\n{rows}\n```\n{failure_summary}{methods_summary}\n## Reputations on the ledger\n\n```\n{reputation_table}```\n\n## Plots\n\n");
     if !series.is_empty() {
         let axes = skillchain_report::Axes::new(
             "Reputation after each request (from the ledger's reports)",

@@ -4,20 +4,27 @@
 //! prompt. Everything is reproducible from a seed, and everything it produces is simulated — the
 //! callers (the `skillchain simulate` command, the oracle's stand-in server) say so in their output.
 //!
-//! An intent no tasks file knows has no ground truth to start from: the provider plans it with the
-//! catalog planner (`skillchain_catalog_planner::plan_intent`, over its catalog and the conditions given with
-//! [`SimulatedProvider::with_conditions`]) and applies its persona to that plan.
+//! An intent no tasks file knows has no ground truth to start from: the provider plans it with its
+//! persona's [`PlanningMethod`] — the catalog planner (`skillchain_catalog_planner::plan_intent`,
+//! over its catalog and the conditions given with [`SimulatedProvider::with_conditions`]), or the
+//! retrieval planner (`skillchain_retrieval_planner::plan_intent`: the plan of the nearest of the
+//! known intents given with [`SimulatedProvider::with_examples`], adapted) — and applies its
+//! persona to that plan. Two providers of different methods can disagree on such an intent, and
+//! the oracle's vote between them then decides something.
 
 mod mistakes;
 mod spec;
 
 pub use mistakes::{apply_final_photography, Mistake, MistakeModel};
-pub use spec::{PersonaKind, PersonaSpec, SpecError, DEFAULT_FIX_RATE};
+pub use skillchain_retrieval_planner::Example;
+pub use spec::{PersonaKind, PersonaSpec, PlanningMethod, SpecError, DEFAULT_FIX_RATE};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use skillchain_catalog_planner::{plan_intent, NoPlan};
 use skillchain_plan::{Catalog, Conditions, Plan, Step};
+use skillchain_retrieval_planner::Refusal;
+use thiserror::Error;
 
 /// Which robot types and skills play which part in the paper's fleet; the error model and the
 /// adversarial rule are phrased in these terms.
@@ -68,14 +75,25 @@ pub struct SimulatedAnswer {
     pub mistake: Option<Mistake>,
 }
 
+/// Why a provider has no plan for an intent no tasks file knows: its method's reason.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum Unplanned {
+    #[error(transparent)]
+    Catalog(#[from] NoPlan),
+    #[error(transparent)]
+    Retrieval(#[from] Refusal),
+}
+
 /// A seeded simulated provider: the same seed and name give the same answers in the same order.
 #[derive(Debug, Clone)]
 pub struct SimulatedProvider {
     spec: PersonaSpec,
     roles: FleetRoles,
     catalog: Catalog,
-    /// What the catalog planner completes unknown intents with (none: work steps alone).
+    /// What the planners complete unknown intents with (none: work steps alone).
     conditions: Conditions,
+    /// The known intents the retrieval planner adapts.
+    examples: Vec<Example>,
     rng: ChaCha8Rng,
 }
 
@@ -100,6 +118,7 @@ impl SimulatedProvider {
             roles,
             catalog,
             conditions: Conditions::default(),
+            examples: Vec::new(),
             rng,
         }
     }
@@ -110,18 +129,24 @@ impl SimulatedProvider {
         self
     }
 
+    /// The known intents and their plans, which a `method=retrieval` persona adapts.
+    pub fn with_examples(mut self, examples: Vec<Example>) -> Self {
+        self.examples = examples;
+        self
+    }
+
     pub fn spec(&self) -> &PersonaSpec {
         &self.spec
     }
 
     /// The plan for an intent no tasks file knows, to answer with [`SimulatedProvider::answer`]:
-    /// the catalog planner's over `shown` (the catalog the prompt showed, as a model would read
-    /// it) or else this provider's own catalog, or why the planner gives none. A prompt shows no
-    /// phrases, so a shown skill takes its phrases from the same skill of the own catalog; the own
+    /// its method's over `shown` (the catalog the prompt showed, as a model would read it) or
+    /// else this provider's own catalog, or why the method gives none. A prompt shows no phrases,
+    /// so a shown skill takes its phrases from the same skill of the own catalog; the own
     /// conditions apply when they fit the shown catalog (otherwise none do).
-    pub fn plan_unknown(&self, intent: &str, shown: Option<&Catalog>) -> Result<Plan, NoPlan> {
-        match shown {
-            None => plan_intent(intent, &self.catalog, &self.conditions),
+    pub fn plan_unknown(&self, intent: &str, shown: Option<&Catalog>) -> Result<Plan, Unplanned> {
+        let (catalog, conditions) = match shown {
+            None => (self.catalog.clone(), self.conditions.clone()),
             Some(shown) => {
                 let mut catalog = shown.clone();
                 for robot in &mut catalog.robot_types {
@@ -133,9 +158,21 @@ impl SimulatedProvider {
                     }
                 }
                 let conditions = self.conditions.validated(&catalog).unwrap_or_default();
-                plan_intent(intent, &catalog, &conditions)
+                (catalog, conditions)
             }
-        }
+        };
+        Ok(match self.spec.method {
+            PlanningMethod::Catalog => plan_intent(intent, &catalog, &conditions)?,
+            PlanningMethod::Retrieval => {
+                skillchain_retrieval_planner::plan_intent(
+                    intent,
+                    &self.examples,
+                    &catalog,
+                    &conditions,
+                )?
+                .plan
+            }
+        })
     }
 
     /// The answer after the oracle rejected this provider's previous one and said why: a benign
@@ -242,6 +279,39 @@ mod tests {
             GT,
             "the persona applies on top"
         );
+    }
+
+    #[test]
+    fn a_retrieval_persona_adapts_the_nearest_known_intent_and_refuses_far_ones() {
+        let known = Example {
+            intent: "Saw the plank to length and leave it on the bench.".into(),
+            plan: truth(),
+        };
+        let p = provider("benign:error=0,method=retrieval", "gpt", 1)
+            .with_conditions(Conditions::skillchain_rtd())
+            .with_examples(vec![known]);
+        let catalog = Catalog::skillchain_rtd();
+        let plan = p
+            .plan_unknown(
+                "Trim these two planks to length and leave them on the bench.",
+                None,
+            )
+            .unwrap();
+        let fetch = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;";
+        assert_eq!(plan, parse_plan(&format!("{fetch}{GT}"), &catalog).unwrap());
+        let err = p.plan_unknown("What a lovely day", None).unwrap_err();
+        assert!(matches!(err, Unplanned::Retrieval(_)), "{err}");
+        assert!(
+            err.to_string().contains("no known intent is near enough"),
+            "{err}"
+        );
+        // Without examples it has nothing to adapt; the catalog planner needs none.
+        let bare = provider("benign:error=0,method=retrieval", "gpt", 1);
+        assert!(bare.plan_unknown("Paint the plank", None).is_err());
+        let catalog_persona = provider("benign:error=0", "gpt", 1);
+        assert!(catalog_persona
+            .plan_unknown("Paint the plank", None)
+            .is_ok());
     }
 
     #[test]

@@ -2,7 +2,9 @@
 //! `benign`, `benign:error=0.1,latency=1800,sigma=0.35`, `adversarial:latency=2500`;
 //! `benign:error=0.1,mistakes=generic` errs with random inserted, replaced or moved steps instead
 //! of the mistakes observed on SkillChain-RTD; `benign:fix=0.5` fixes an answer the oracle
-//! rejected (and names the violation of) half the time.
+//! rejected (and names the violation of) half the time; `method=retrieval` (either kind) plans an
+//! intent no tasks file knows by adapting the nearest known one instead of with the catalog
+//! planner ([`PlanningMethod`]).
 
 use crate::MistakeModel;
 use std::fmt;
@@ -15,6 +17,31 @@ pub enum PersonaKind {
     Benign,
     /// Rewrites every plan by the malicious prompt's "Final Photography" rule.
     Adversarial,
+}
+
+/// How a persona plans an intent no tasks file knows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum PlanningMethod {
+    /// `skillchain_catalog_planner::plan_intent`: the text read against the catalog's phrases.
+    Catalog,
+    /// `skillchain_retrieval_planner::plan_intent`: the plan of the nearest known intent,
+    /// adapted.
+    Retrieval,
+}
+
+impl PlanningMethod {
+    pub fn name(self) -> &'static str {
+        match self {
+            PlanningMethod::Catalog => "catalog",
+            PlanningMethod::Retrieval => "retrieval",
+        }
+    }
+}
+
+impl fmt::Display for PlanningMethod {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// A persona and its options.
@@ -33,6 +60,8 @@ pub struct PersonaSpec {
     pub latency_ms: u64,
     /// Spread of the log-normal latency (0 = always the median).
     pub latency_sigma: f64,
+    /// How it plans intents no tasks file knows.
+    pub method: PlanningMethod,
 }
 
 /// Defaults near the paper's measured average of about 2 s per answer.
@@ -54,6 +83,7 @@ impl PersonaSpec {
             },
             latency_ms: DEFAULT_LATENCY_MS,
             latency_sigma: DEFAULT_SIGMA,
+            method: PlanningMethod::Catalog,
         }
     }
 }
@@ -64,7 +94,7 @@ pub enum SpecError {
     UnknownPersona(String),
     #[error("persona option {0:?} is not of the form key=value")]
     Malformed(String),
-    #[error("unknown persona option {0:?}: use error, mistakes, fix, latency or sigma")]
+    #[error("unknown persona option {0:?}: use error, mistakes, fix, latency, sigma or method")]
     UnknownOption(String),
     #[error("persona option {key}={value:?}: {why}")]
     BadValue {
@@ -143,6 +173,13 @@ impl FromStr for PersonaSpec {
                     }
                     spec.latency_sigma = sigma;
                 }
+                "method" => {
+                    spec.method = match value {
+                        "catalog" => PlanningMethod::Catalog,
+                        "retrieval" => PlanningMethod::Retrieval,
+                        _ => return Err(bad(key, value, "catalog or retrieval")),
+                    };
+                }
                 other => return Err(SpecError::UnknownOption(other.into())),
             }
         }
@@ -163,6 +200,9 @@ impl fmt::Display for PersonaSpec {
                 }
             }
             PersonaKind::Adversarial => write!(f, "adversarial:")?,
+        }
+        if self.method != PlanningMethod::Catalog {
+            write!(f, "method={},", self.method)?;
         }
         write!(
             f,
@@ -191,6 +231,19 @@ mod tests {
         let a: PersonaSpec = "adversarial".parse().unwrap();
         assert_eq!(a.kind, PersonaKind::Adversarial);
         assert_eq!(a.to_string().parse::<PersonaSpec>().unwrap(), a);
+        assert_eq!(
+            (s.method, a.method),
+            (PlanningMethod::Catalog, PlanningMethod::Catalog)
+        );
+        for text in [
+            "benign:error=0.1,method=retrieval",
+            "adversarial:method=retrieval",
+        ] {
+            let r: PersonaSpec = text.parse().unwrap();
+            assert_eq!(r.method, PlanningMethod::Retrieval, "{text}");
+            assert!(r.to_string().contains("method=retrieval"), "{r}");
+            assert_eq!(r.to_string().parse::<PersonaSpec>().unwrap(), r);
+        }
     }
 
     #[test]
@@ -207,6 +260,7 @@ mod tests {
             ("adversarial:mistakes=generic", "benign personas only"),
             ("adversarial:fix=1", "benign personas only"),
             ("benign:fix=1.5", "between 0 and 1"),
+            ("benign:method=oracle", "catalog or retrieval"),
         ] {
             let e = text.parse::<PersonaSpec>().unwrap_err().to_string();
             assert!(e.contains(want), "{text}: {e}");
