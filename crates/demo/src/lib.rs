@@ -16,3 +16,4 @@ pub mod methods;
 pub mod offline;
 pub mod servers;
 pub mod steps;
+mod summary;

@@ -15,30 +15,25 @@
 //! controls of virtual vehicles the demo starts ([`crate::fleet`]): each step an order over MQTT.
 
 use crate::fleet::{VirtualFleet, VEHICLE_GRACE};
-use crate::methods::Tally;
 use crate::steps::{Steps, PRIOR_STEPS_VAR};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use skillchain_api::oracle::{ReputationView, RequestWithReport};
-use skillchain_api::report::Selection;
-use skillchain_api::{oracle, planner};
+use skillchain_api::oracle;
+use skillchain_client::contracts::{Chaincodes, OracleApi, PlannerApi};
 use skillchain_client::{ConnectionFile, FabricClient};
 use skillchain_commands::network::{connection_path, network_dir};
-use skillchain_commands::render;
-use skillchain_commands::views::parse;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
 use skillchain_oracle::metrics::Metrics;
 use skillchain_oracle::prompt;
 use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer, Tasks};
-use skillchain_plan::{Catalog, Hundredths};
+use skillchain_plan::Catalog;
 use skillchain_robot_dapp::dapp::RobotDapp;
 use skillchain_robot_dapp::executor::{Executor, Simulated};
 use skillchain_robot_dapp::ledger::ChannelRobotLedger;
 use skillchain_robot_dapp::vda5050::service::{follow_connection, FabricAvailability};
 use skillchain_sim::{PersonaSpec, PlanningMethod};
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -132,7 +127,7 @@ const COMMITTEE: [&str; 4] = ["oracle1", "oracle2", "oracle3", "oracle4"];
 
 /// Where the providers' answers to an intent came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Source {
+pub(crate) enum Source {
     /// The stand-ins knew the intent's ground truth from the tasks file.
     GroundTruth,
     /// The stand-ins planned it, each with its method.
@@ -142,7 +137,7 @@ enum Source {
 }
 
 impl Source {
-    fn label(self) -> &'static str {
+    pub(crate) fn label(self) -> &'static str {
         match self {
             Source::GroundTruth => "ground truth",
             Source::Planned => "planned",
@@ -154,7 +149,7 @@ impl Source {
 /// Jobs that did not end COMPLETED; with `--keep` the demo goes on serving regardless.
 #[derive(Debug, thiserror::Error)]
 #[error("{0} jobs did not complete")]
-struct Incomplete(usize);
+pub(crate) struct Incomplete(pub(crate) usize);
 
 /// Whether `--keep` keeps serving after `outcome`: when every job completed, and when some did
 /// not (not when the demo itself broke).
@@ -166,14 +161,14 @@ fn keeps_serving(outcome: &Result<()>) -> bool {
 }
 
 /// One intent of the run and what became of it.
-struct Tracked {
-    intent: String,
-    truth: Option<String>,
-    source: Source,
-    id: String,
+pub(crate) struct Tracked {
+    pub(crate) intent: String,
+    pub(crate) truth: Option<String>,
+    pub(crate) source: Source,
+    pub(crate) id: String,
     submitted: Instant,
-    seconds: Option<f64>,
-    status: String,
+    pub(crate) seconds: Option<f64>,
+    pub(crate) status: String,
 }
 
 fn spinner(message: &str) -> ProgressBar {
@@ -378,18 +373,60 @@ impl LiveDemo {
             Some(path) => load_tasks(path, &catalog).map_err(anyhow::Error::msg)?,
             None => Tasks::new(),
         };
-        let oracle_admin = client(&net, "oracle", "admin").await?;
-        let mut providers_toml = String::new();
-        let mut servers = Vec::new();
-        let mut registered = Vec::new();
-        // Each stand-in's planning method, for the summary's count of their disagreements.
-        let mut methods: BTreeMap<String, PlanningMethod> = BTreeMap::new();
+        let providers = self.providers(&tasks, live).await?;
+        let nodes = self.register(&net, &providers.registered).await?;
+        // One round at a time: each stand-in then answers the intents in ledger order, so a seed
+        // gives the same answers, plans and reputations as the offline evaluator (with rounds
+        // side by side they would arrive in whichever order, and draw differently). The robots,
+        // not the oracle, bound the demo's time. In committee mode every node is given every
+        // provider and asks only the one registered for it.
+        let mut running = Vec::new();
+        let mut daemons: Vec<&str> = nodes.clone();
+        daemons.dedup();
+        for node in &daemons {
+            running.push(
+                self.start_daemon(&net, live, node, &providers.toml, &shutdown)
+                    .await?,
+            );
+        }
+        let robots = robot_ids();
+        for robot in &robots {
+            running.extend(start_dapp(&net, live, robot, fleet, &shutdown).await?);
+        }
+        println!(
+            "✓ oracle daemons ({}) and {} robot DApps ({})",
+            daemons.join(", "),
+            robots.len(),
+            robots.join(", ")
+        );
+        let user = client(&net, "users", "user1").await?;
+        let oracle = OracleApi::new(Arc::new(user.clone()), &CHAINCODES.oracle);
+        let planner = PlannerApi::new(Arc::new(user.clone()), &CHAINCODES.planner);
+        let mut tracked = submit_all(&oracle, work).await?;
+        follow(&oracle, &planner, &mut tracked, live).await?;
+        steps.push("intents", took.elapsed());
+        let reported =
+            crate::summary::report(repo, &user, &tracked, &providers.methods, live, &steps).await;
+        if self.keep && keeps_serving(&reported) {
+            print_keep_hints(repo)?;
+            let _ = tokio::signal::ctrl_c().await;
+        }
+        for s in providers.servers {
+            s.stop().await;
+        }
+        reported
+    }
+
+    /// The demo's providers: the stand-ins started here, or the paper's models on OpenRouter,
+    /// as the oracle daemons' configuration names them.
+    async fn providers(&self, tasks: &Tasks, live: &Path) -> Result<Providers> {
+        let mut p = Providers::default();
         match self.providers {
             DemoProviders::StandIns => {
                 for entry in DEMO_PROVIDERS {
                     let (name, persona) = entry.split_once('=').expect("name=persona");
                     let spec: PersonaSpec = persona.parse().map_err(|e| anyhow::anyhow!("{e}"))?;
-                    methods.insert(name.to_string(), spec.method);
+                    p.methods.insert(name.to_string(), spec.method);
                     let mut options = StandInOptions::new(spec, tasks.clone());
                     options.name = name.into();
                     options.seed = self.seed;
@@ -397,12 +434,12 @@ impl LiveDemo {
                     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
                     let server = StandInServer::start(listener, options)?;
                     let model = format!("{name} (simulated)");
-                    providers_toml += &format!(
+                    p.toml += &format!(
                         "[[providers]]\nname = \"{name}\"\nmodel = \"{model}\"\nbase_url = \"{}\"\ntimeout_ms = 10000\n\n",
                         server.base_url()
                     );
-                    registered.push((name.to_string(), model));
-                    servers.push(server);
+                    p.registered.push((name.to_string(), model));
+                    p.servers.push(server);
                 }
             }
             DemoProviders::OpenRouter => {
@@ -418,44 +455,49 @@ impl LiveDemo {
                     } else {
                         String::new()
                     };
-                    providers_toml += &format!(
+                    p.toml += &format!(
                         "[[providers]]\nname = \"{name}\"\nmodel = \"{model}\"\napi_key_env = \"{OPENROUTER_KEY}\"\ntimeout_ms = 60000\n{adversarial}\n"
                     );
-                    registered.push((name.to_string(), model.to_string()));
+                    p.registered.push((name.to_string(), model.to_string()));
                 }
             }
         }
-        let nodes: Vec<&str> = match self.oracle_mode {
+        Ok(p)
+    }
+
+    /// The providers registered for their oracle nodes (one each in committee mode, all for
+    /// oracle1 in report mode) and the oracle mode set, as the oracle org's admin: the nodes.
+    async fn register(
+        &self,
+        net: &Path,
+        registered: &[(String, String)],
+    ) -> Result<Vec<&'static str>> {
+        let oracle_admin = client(net, "oracle", "admin").await?;
+        let admin = OracleApi::new(Arc::new(oracle_admin), &CHAINCODES.oracle);
+        let nodes: Vec<&'static str> = match self.oracle_mode {
             OracleMode::Committee => COMMITTEE[..registered.len()].to_vec(),
             OracleMode::Report => vec!["oracle1"; registered.len()],
         };
         // Report mode while registering: committee mode (`network.sh up`'s) holds a node to one
         // provider, and the ledger may still bind the providers as another run did.
-        oracle_admin
-            .submit("oracle", oracle::SET_ORACLE_MODE, &["report", "", "", ""])
+        admin
+            .submit(oracle::SET_ORACLE_MODE, &["report", "", "", ""])
             .await
             .context("SetOracleMode report (to register the providers)")?;
         for ((name, model), node) in registered.iter().zip(&nodes) {
-            oracle_admin
+            admin
                 .submit(
-                    "oracle",
                     oracle::REGISTER_ORACLE,
                     &[node, name.as_str(), model.as_str()],
                 )
                 .await
                 .with_context(|| format!("RegisterOracle {node} {name}"))?;
         }
-        // Real models answer in seconds, sometimes tens of them.
-        let round_deadline_ms = match self.providers {
-            DemoProviders::StandIns => 15_000,
-            DemoProviders::OpenRouter => 90_000,
-        };
-        // A phase has room for a round's answers and the blocks of the commits or reveals.
-        let phase_seconds = (round_deadline_ms / 1000 * 2).to_string();
         if self.oracle_mode == OracleMode::Committee {
-            oracle_admin
+            // A phase has room for a round's answers and the blocks of the commits or reveals.
+            let phase_seconds = (self.round_deadline_ms() / 1000 * 2).to_string();
+            admin
                 .submit(
-                    "oracle",
                     oracle::SET_ORACLE_MODE,
                     &["committee", "", &phase_seconds, &phase_seconds],
                 )
@@ -482,162 +524,195 @@ impl LiveDemo {
                 "✓ report mode (the paper's): four providers registered for oracle1, {providers_label}"
             ),
         }
-        let state = live.join("state");
-        // One round at a time: each stand-in then answers the intents in ledger order, so a seed
-        // gives the same answers, plans and reputations as the offline evaluator (with rounds
-        // side by side they would arrive in whichever order, and draw differently). The robots,
-        // not the oracle, bound the demo's time. In committee mode every node is given every
-        // provider and asks only the one registered for it.
-        let mut tasks_running = Vec::new();
-        let mut daemons: Vec<&str> = nodes.clone();
-        daemons.dedup();
-        for node in &daemons {
-            let config_text = format!(
-                "channel = \"skillchain\"\nconnection_file = {:?}\ncheckpoint_file = {:?}\nround_deadline_ms = {round_deadline_ms}\nconcurrent_rounds = 1\n\n{providers_toml}",
-                connection_path(&net, "oracle", node).display().to_string(),
-                state.join(format!("{node}.checkpoint.json")).display().to_string()
-            );
-            let config =
-                Config::from_toml(&config_text, live).map_err(|e| anyhow::anyhow!("{e}"))?;
-            let oracle_connection = ConnectionFile::load(&config.connection_file)?;
-            let ledger = skillchain_oracle::ledger::ChannelLedger::connect(
-                &oracle_connection,
-                "skillchain",
-                "oracle",
-                "planner",
-            )
-            .await
-            .with_context(|| format!("the Gateway as {node}"))?;
-            let daemon = Daemon::new(&config, Arc::new(ledger), Metrics::new())
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            let daemon_stop = shutdown.clone();
-            tasks_running.push(tokio::spawn(async move { daemon.run(daemon_stop).await }));
-        }
-        let robots = robot_ids();
-        for robot in &robots {
-            let client = client(&net, "fleet", robot).await?;
-            let executor: Arc<dyn Executor> = match fleet {
-                None => Arc::new(Simulated::new(&[], STEP_DURATION)),
-                Some(fleet) => {
-                    let executor = fleet.executor(robot).await?;
-                    let availability = FabricAvailability {
-                        client: client.clone(),
-                        planner: "planner".into(),
-                    };
-                    let (view, robot, stop) = (executor.view(), robot.clone(), shutdown.clone());
-                    tasks_running.push(tokio::spawn(async move {
-                        follow_connection(view, &availability, &robot, VEHICLE_GRACE, stop).await;
-                        Ok(())
-                    }));
-                    Arc::new(executor)
-                }
-            };
-            let ledger = ChannelRobotLedger::new(Arc::new(client), "oracle", "planner");
-            let dapp = RobotDapp::new(
-                Arc::new(ledger),
-                executor,
-                robot,
-                &state.join(robot.as_str()),
-                Duration::from_secs(5),
-            );
-            let stop = shutdown.clone();
-            tasks_running.push(tokio::spawn(async move { dapp.run(stop).await }));
-        }
-        println!(
-            "✓ oracle daemons ({}) and {} robot DApps ({})",
-            daemons.join(", "),
-            robots.len(),
-            robots
-                .iter()
-                .map(|r| r.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-
-        let user = client(&net, "users", "user1").await?;
-        let bar = ProgressBar::new(work.len() as u64);
-        bar.set_style(
-            ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} ({elapsed})")
-                .expect("a valid template")
-                .progress_chars("=> "),
-        );
-        bar.set_message("submitted");
-        let mut tracked = Vec::new();
-        for (intent, truth, source) in work {
-            let bytes = user
-                .submit("oracle", oracle::SUBMIT_INTENT, &[&intent])
-                .await
-                .with_context(|| format!("SubmitIntent {intent:?}"))?;
-            let request: serde_json::Value = serde_json::from_slice(&bytes)?;
-            tracked.push(Tracked {
-                intent,
-                truth,
-                source,
-                id: request["id"].as_str().unwrap_or_default().to_string(),
-                submitted: Instant::now(),
-                seconds: None,
-                status: "PENDING".into(),
-            });
-            bar.inc(1);
-        }
-        bar.set_position(0);
-        bar.set_message("finished");
-        let started = Instant::now();
-        while tracked.iter().any(|t| t.seconds.is_none()) {
-            if started.elapsed() > JOBS_TIMEOUT {
-                bar.abandon();
-                println!(
-                    "Not every job ended within {JOBS_TIMEOUT:?}; logs in {}",
-                    live.join("logs").display()
-                );
-                break;
-            }
-            for t in tracked.iter_mut().filter(|t| t.seconds.is_none()) {
-                let status = match user.evaluate("planner", planner::GET_JOB, &[&t.id]).await {
-                    Ok(bytes) => serde_json::from_slice::<serde_json::Value>(&bytes)?["status"]
-                        .as_str()
-                        .unwrap_or_default()
-                        .to_string(),
-                    // No job yet: still PENDING, or FAILED when it expired unplanned.
-                    Err(_) => parse::<RequestWithReport>(
-                        oracle::GET_REQUEST,
-                        &user
-                            .evaluate("oracle", oracle::GET_REQUEST, &[&t.id])
-                            .await?,
-                    )?
-                    .request
-                    .status
-                    .as_str()
-                    .to_string(),
-                };
-                if matches!(status.as_str(), "COMPLETED" | "FAILED") {
-                    t.seconds = Some(t.submitted.elapsed().as_secs_f64());
-                    bar.inc(1);
-                }
-                t.status = status;
-            }
-            tokio::time::sleep(Duration::from_millis(300)).await;
-        }
-        bar.finish_and_clear();
-        steps.push("intents", took.elapsed());
-        let reported = report(repo, &user, &tracked, &methods, live, &steps).await;
-        if self.keep && keeps_serving(&reported) {
-            // The binary by the path it was started from, so the lines work pasted as printed.
-            let exe = std::env::current_exe().context("this program's path")?;
-            let exe = exe.strip_prefix(repo).unwrap_or(&exe).display();
-            println!("\nEverything keeps running until Ctrl-C (then the oracle, the robots and the stand-ins stop; the network stays up). In another terminal, from {}:", repo.display());
-            println!("  . fabric-network/env.sh users user1              # the peer CLI as user1, and $SKILLCHAIN_CONNECTION for {exe}");
-            println!("  {exe} intent submit --wait \"Weld these two plates\"");
-            println!("  {exe} intent list; {exe} reputation; {exe} robots; {exe} watch");
-            println!("  {exe} console                  # the web console: http://127.0.0.1:8080");
-            println!("  bash fabric-network/network.sh down              # when done");
-            let _ = tokio::signal::ctrl_c().await;
-        }
-        for s in servers {
-            s.stop().await;
-        }
-        reported
+        Ok(nodes)
     }
+
+    /// How long a round waits for the providers: real models answer in seconds, sometimes tens.
+    fn round_deadline_ms(&self) -> u64 {
+        match self.providers {
+            DemoProviders::StandIns => 15_000,
+            DemoProviders::OpenRouter => 90_000,
+        }
+    }
+
+    /// Oracle node `node`'s daemon, asking the providers of `providers_toml`, as a task.
+    async fn start_daemon(
+        &self,
+        net: &Path,
+        live: &Path,
+        node: &str,
+        providers_toml: &str,
+        shutdown: &watch::Receiver<bool>,
+    ) -> Result<Running> {
+        let state = live.join("state");
+        let config_text = format!(
+            "channel = \"skillchain\"\nconnection_file = {:?}\ncheckpoint_file = {:?}\nround_deadline_ms = {}\nconcurrent_rounds = 1\n\n{providers_toml}",
+            connection_path(net, "oracle", node).display().to_string(),
+            state.join(format!("{node}.checkpoint.json")).display().to_string(),
+            self.round_deadline_ms()
+        );
+        let config = Config::from_toml(&config_text, live).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let oracle_connection = ConnectionFile::load(&config.connection_file)?;
+        let ledger = skillchain_oracle::ledger::ChannelLedger::connect(
+            &oracle_connection,
+            "skillchain",
+            &CHAINCODES.oracle,
+            &CHAINCODES.planner,
+        )
+        .await
+        .with_context(|| format!("the Gateway as {node}"))?;
+        let daemon = Daemon::new(&config, Arc::new(ledger), Metrics::new())
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let stop = shutdown.clone();
+        Ok(tokio::spawn(async move { daemon.run(stop).await }))
+    }
+}
+
+/// A service of the demo running as a task.
+type Running = tokio::task::JoinHandle<std::io::Result<()>>;
+
+/// The providers the oracle daemons ask.
+#[derive(Default)]
+struct Providers {
+    /// Their `[[providers]]` entries of the daemons' configuration.
+    toml: String,
+    /// The stand-ins started here (none for OpenRouter).
+    servers: Vec<StandInServer>,
+    /// (name, model) of each, in the order their nodes are registered.
+    registered: Vec<(String, String)>,
+    /// Each stand-in's planning method, for the summary's count of their disagreements.
+    methods: BTreeMap<String, PlanningMethod>,
+}
+
+/// The chaincodes as `network.sh up` deploys them.
+static CHAINCODES: std::sync::LazyLock<Chaincodes> = std::sync::LazyLock::new(Chaincodes::default);
+
+/// Robot `robot`'s DApp (and, on VDA 5050, the watch of its vehicle's connection) as tasks.
+async fn start_dapp(
+    net: &Path,
+    live: &Path,
+    robot: &str,
+    fleet: Option<&VirtualFleet>,
+    shutdown: &watch::Receiver<bool>,
+) -> Result<Vec<Running>> {
+    let mut running = Vec::new();
+    let client = client(net, "fleet", robot).await?;
+    let executor: Arc<dyn Executor> = match fleet {
+        None => Arc::new(Simulated::new(&[], STEP_DURATION)),
+        Some(fleet) => {
+            let executor = fleet.executor(robot).await?;
+            let availability = FabricAvailability {
+                client: client.clone(),
+                planner: CHAINCODES.planner.clone(),
+            };
+            let (view, robot, stop) = (executor.view(), robot.to_string(), shutdown.clone());
+            running.push(tokio::spawn(async move {
+                follow_connection(view, &availability, &robot, VEHICLE_GRACE, stop).await;
+                Ok(())
+            }));
+            Arc::new(executor)
+        }
+    };
+    let ledger = ChannelRobotLedger::new(Arc::new(client), &CHAINCODES.oracle, &CHAINCODES.planner);
+    let dapp = RobotDapp::new(
+        Arc::new(ledger),
+        executor,
+        robot,
+        &live.join("state").join(robot),
+        Duration::from_secs(5),
+    );
+    let stop = shutdown.clone();
+    running.push(tokio::spawn(async move { dapp.run(stop).await }));
+    Ok(running)
+}
+
+/// Every intent of `work` submitted as the user, in order, with a progress bar.
+async fn submit_all(
+    oracle: &OracleApi,
+    work: Vec<(String, Option<String>, Source)>,
+) -> Result<Vec<Tracked>> {
+    let bar = progress(work.len(), "submitted");
+    let mut tracked = Vec::new();
+    for (intent, truth, source) in work {
+        let bytes = oracle
+            .submit_intent(&intent)
+            .await
+            .with_context(|| format!("SubmitIntent {intent:?}"))?;
+        let request: serde_json::Value = serde_json::from_slice(&bytes)?;
+        tracked.push(Tracked {
+            intent,
+            truth,
+            source,
+            id: request["id"].as_str().unwrap_or_default().to_string(),
+            submitted: Instant::now(),
+            seconds: None,
+            status: "PENDING".into(),
+        });
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(tracked)
+}
+
+/// Follows every tracked intent until its job COMPLETED or FAILED (or [`JOBS_TIMEOUT`]).
+async fn follow(
+    oracle: &OracleApi,
+    planner: &PlannerApi,
+    tracked: &mut [Tracked],
+    live: &Path,
+) -> Result<()> {
+    let bar = progress(tracked.len(), "finished");
+    let started = Instant::now();
+    while tracked.iter().any(|t| t.seconds.is_none()) {
+        if started.elapsed() > JOBS_TIMEOUT {
+            bar.abandon();
+            println!(
+                "Not every job ended within {JOBS_TIMEOUT:?}; logs in {}",
+                live.join("logs").display()
+            );
+            return Ok(());
+        }
+        for t in tracked.iter_mut().filter(|t| t.seconds.is_none()) {
+            let status = match planner.get_job(&t.id).await {
+                Ok(job) => job.status.as_str().to_string(),
+                // No job yet: still PENDING, or FAILED when it expired unplanned.
+                Err(_) => oracle.get_request(&t.id).await?.status.as_str().to_string(),
+            };
+            if matches!(status.as_str(), "COMPLETED" | "FAILED") {
+                t.seconds = Some(t.submitted.elapsed().as_secs_f64());
+                bar.inc(1);
+            }
+            t.status = status;
+        }
+        tokio::time::sleep(Duration::from_millis(300)).await;
+    }
+    bar.finish_and_clear();
+    Ok(())
+}
+
+fn progress(len: usize, message: &'static str) -> ProgressBar {
+    let bar = ProgressBar::new(len as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} ({elapsed})")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(message);
+    bar
+}
+
+/// What to type while `--keep` keeps everything running.
+fn print_keep_hints(repo: &Path) -> Result<()> {
+    // The binary by the path it was started from, so the lines work pasted as printed.
+    let exe = std::env::current_exe().context("this program's path")?;
+    let exe = exe.strip_prefix(repo).unwrap_or(&exe).display();
+    println!("\nEverything keeps running until Ctrl-C (then the oracle, the robots and the stand-ins stop; the network stays up). In another terminal, from {}:", repo.display());
+    println!("  . fabric-network/env.sh users user1              # the peer CLI as user1, and $SKILLCHAIN_CONNECTION for {exe}");
+    println!("  {exe} intent submit --wait \"Weld these two plates\"");
+    println!("  {exe} intent list; {exe} reputation; {exe} robots; {exe} watch");
+    println!("  {exe} console                  # the web console: http://127.0.0.1:8080");
+    println!("  bash fabric-network/network.sh down              # when done");
+    Ok(())
 }
 
 /// The robot instances of the default catalog, in its order.
@@ -647,267 +722,6 @@ fn robot_ids() -> Vec<String> {
         .into_iter()
         .flat_map(|t| t.instances)
         .collect()
-}
-
-/// The closing tables on stdout and the report folder: summary.md and the plots.
-async fn report(
-    repo: &Path,
-    user: &FabricClient,
-    tracked: &[Tracked],
-    methods: &BTreeMap<String, PlanningMethod>,
-    live: &Path,
-    steps: &Steps,
-) -> Result<()> {
-    let mut rows = render::table([
-        "#",
-        "intent",
-        "winner",
-        "score",
-        "plan right",
-        "source",
-        "steps",
-        "job",
-        "s",
-    ]);
-    let mut reputations: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
-    let mut latencies: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-    let mut first_round = None;
-    // The rounds of the intents the stand-ins planned themselves, for their methods' tally.
-    let mut planned_rounds = Vec::new();
-    let (mut right, mut known, mut completed) = (0, 0, 0);
-    let mut failures = Vec::new();
-    // One row per intent, whole: the terminal table cuts the intent and leaves out the plan.
-    let mut requests = csv::Writer::from_path(live.join("requests.csv"))?;
-    requests.write_record(["intent", "request", "source", "status", "plan", "reason"])?;
-    for (n, t) in tracked.iter().enumerate() {
-        let shown: RequestWithReport = parse(
-            oracle::GET_REQUEST,
-            &user
-                .evaluate("oracle", oracle::GET_REQUEST, &[&t.id])
-                .await?,
-        )?;
-        let steps = shown
-            .request
-            .plan
-            .as_deref()
-            .map_or(0, |p| p.split(';').count());
-        let mut winner = String::from("-");
-        let mut score = String::from("-");
-        if let Some(report) = &shown.report {
-            let round = &report.verified;
-            if let Selection::Winner { provider, .. } = &round.selection {
-                winner = provider.clone();
-                if let Some(s) = round.scores.iter().find(|s| &s.provider == provider) {
-                    score = format!("{:.2}", s.weighted);
-                }
-            }
-            for s in &round.scores {
-                let value = s.reputation_after.value(round.initial_reputation).as_f64();
-                reputations
-                    .entry(s.provider.clone())
-                    .or_default()
-                    .push(((n + 1) as f64, value));
-            }
-            for a in &report.submitted.answers {
-                if let Some(ms) = a.latency_ms {
-                    latencies
-                        .entry(a.provider.clone())
-                        .or_default()
-                        .push(ms as f64 / 1000.0);
-                }
-            }
-            if t.source == Source::Planned {
-                planned_rounds.push((n + 1, t.intent.as_str(), round.clone()));
-            }
-            if first_round.is_none() {
-                first_round = Some(round.clone());
-            }
-        }
-        let plan_right = match (&t.truth, &shown.request.plan) {
-            (Some(truth), Some(plan)) => {
-                known += 1;
-                right += usize::from(truth == plan);
-                if truth == plan {
-                    "yes"
-                } else {
-                    "NO"
-                }
-            }
-            (Some(_), None) => {
-                known += 1;
-                "no plan"
-            }
-            (None, _) => "(no ground truth)",
-        };
-        requests.write_record([
-            t.intent.as_str(),
-            t.id.as_str(),
-            t.source.label(),
-            t.status.as_str(),
-            shown.request.plan.as_deref().unwrap_or_default(),
-            shown.request.fail_reason.as_deref().unwrap_or_default(),
-        ])?;
-        completed += usize::from(t.status == "COMPLETED");
-        if t.status != "COMPLETED" {
-            let why = match &shown.request.fail_reason {
-                Some(reason) => reason.clone(),
-                None if t.seconds.is_none() => format!("still {} at the end", t.status),
-                None => format!("the job is {}", t.status),
-            };
-            failures.push(format!("#{} {:?}: {why}", n + 1, t.intent));
-        }
-        let intent: String = t.intent.chars().take(48).collect();
-        rows.add_row([
-            (n + 1).to_string(),
-            intent,
-            winner,
-            score,
-            plan_right.to_string(),
-            t.source.label().to_string(),
-            steps.to_string(),
-            t.status.clone(),
-            t.seconds.map_or("-".into(), |s| format!("{s:.1}")),
-        ]);
-    }
-    requests.flush()?;
-    let views: Vec<ReputationView> = parse(
-        oracle::GET_REPUTATIONS,
-        &user
-            .evaluate("oracle", oracle::GET_REPUTATIONS, &[])
-            .await?,
-    )?;
-    let reputation_table = render::reputations(&views);
-    println!("\n{rows}\n");
-    println!("Reputations on the ledger:\n{reputation_table}");
-    let mut verdict = format!("{completed} of {} jobs completed", tracked.len());
-    if known > 0 {
-        let _ = write!(verdict, "; the committed plan equals the ground truth for {right} of the {known} intents that have one");
-    }
-    verdict.push('.');
-    let sources: Vec<String> = [Source::GroundTruth, Source::Planned, Source::Models]
-        .iter()
-        .filter_map(|source| {
-            let count = tracked.iter().filter(|t| t.source == *source).count();
-            (count > 0).then(|| format!("{count} {}", source.label()))
-        })
-        .collect();
-    let _ = write!(
-        verdict,
-        " Answers: {} (ground truth: the stand-ins knew the benchmark's plan; planned: they planned the text, each with its method).",
-        sources.join(", ")
-    );
-    println!("{verdict}");
-    let tally = Tally::of(
-        methods,
-        planned_rounds
-            .iter()
-            .map(|(n, intent, round)| (*n, *intent, round)),
-    );
-    let methods_summary = match &tally {
-        Some(tally) => {
-            println!("{}", tally.summary());
-            format!(
-                "\n## Planning methods\n\n{}\n\n{}",
-                tally.summary(),
-                tally.details()
-            )
-        }
-        None => String::new(),
-    };
-    let failure_summary = if failures.is_empty() {
-        String::new()
-    } else {
-        format!(
-            "\n## Did not complete\n\n{}\n",
-            failures
-                .iter()
-                .map(|f| format!("- {f}"))
-                .collect::<Vec<_>>()
-                .join("\n")
-        )
-    };
-    if !failures.is_empty() {
-        println!("\nDid not complete:");
-        for f in &failures {
-            println!("  {f}");
-        }
-    }
-
-    let plots = live.join("plots");
-    std::fs::create_dir_all(&plots)?;
-    let bound = reputations.len() as f64;
-    let series: Vec<skillchain_report::Series> = reputations
-        .into_iter()
-        .map(|(p, points)| skillchain_report::Series::new(p, points))
-        .collect();
-    let who = if tracked.iter().any(|t| t.source == Source::Models) {
-        "The providers are the paper's models through OpenRouter."
-    } else {
-        "Every provider is a stand-in (simulated, not an LLM)."
-    };
-    let mut md = format!("# SkillChain live demo\n\n{who} {verdict}\n\n## Intents\n\n```\n{rows}\n```\n{failure_summary}{methods_summary}\n## Reputations on the ledger\n\n```\n{reputation_table}```\n\n## Plots\n\n");
-    if !series.is_empty() {
-        let axes = skillchain_report::Axes::new(
-            "Reputation after each request (from the ledger's reports)",
-            "request (in submission order)",
-            "reputation",
-        )
-        .with_y_range(0.0, bound);
-        skillchain_report::line_chart(&plots.join("reputation"), &axes, &series)?;
-        md += "- `plots/reputation.png` / `.svg`: each provider's reputation after each request.\n";
-    }
-    if let Some(round) = first_round {
-        let values = round
-            .matrix
-            .iter()
-            .map(|r| r.iter().map(|h: &Hundredths| h.as_f64()).collect())
-            .collect();
-        let matrix = skillchain_report::Matrix::new(
-            "LCS similarity, first request",
-            round.providers.clone(),
-            round.providers.clone(),
-            values,
-        )
-        .with_range(0.0, 1.0);
-        skillchain_report::heatmap(&plots.join("similarity_first_request"), &matrix)?;
-        md += "- `plots/similarity_first_request.png` / `.svg`: the pairwise LCS matrix of the first request.\n";
-    }
-    if !latencies.is_empty() {
-        let names: Vec<String> = latencies.keys().cloned().collect();
-        let groups: Vec<skillchain_report::Group> = vec![skillchain_report::Group::new(
-            "mean answer time (s)",
-            latencies
-                .values()
-                .map(|v| v.iter().sum::<f64>() / v.len() as f64)
-                .collect(),
-        )];
-        let axes = skillchain_report::Axes::new(
-            "Mean answer time per provider (simulated latency)",
-            "provider",
-            "seconds",
-        );
-        skillchain_report::bar_chart(&plots.join("latency"), &axes, &names, &groups)?;
-        md += "- `plots/latency.png` / `.svg`: the providers' mean answer time.\n";
-    }
-    let _ = writeln!(
-        md,
-        "\nEvery intent whole, with its request id, source, status, committed plan and reason: `requests.csv`.\n\nLogs: `logs/` (install, network, the in-process services)."
-    );
-    let servers = crate::servers::parse_status(&crate::servers::status(repo).await?);
-    let _ = write!(
-        md,
-        "\n## Who runs the chaincode servers\n\nEach peer org runs its own server of each chaincode, dialled only by its own peer:\n\n{}",
-        crate::servers::table(&servers)
-    );
-    let steps = steps.table();
-    let _ = write!(md, "\n## How long each step took\n\n{steps}");
-    std::fs::write(live.join("summary.md"), md)?;
-    println!("How long each step took:\n{steps}");
-    println!("Report: {}", live.join("summary.md").display());
-    if completed < tracked.len() {
-        return Err(Incomplete(tracked.len() - completed).into());
-    }
-    Ok(())
 }
 
 #[cfg(test)]
