@@ -114,13 +114,7 @@ async fn a_dapp_killed_mid_step_resumes_the_step_without_repeating_it() {
     let recorder = Recorder::new(Duration::from_millis(10));
     recorder.hold(1);
     let vulcan = fleet
-        .start(
-            common::robot("vulcan-1"),
-            "vulcan-1",
-            &state(dir.path(), "vulcan-1"),
-            recorder.clone(),
-            GRACE,
-        )
+        .start_robot(dir.path(), "vulcan-1", recorder.clone(), GRACE)
         .await;
     let id = fleet
         .plan(
@@ -140,13 +134,7 @@ async fn a_dapp_killed_mid_step_resumes_the_step_without_repeating_it() {
 
     recorder.release(1);
     let vulcan = fleet
-        .start(
-            common::robot("vulcan-1"),
-            "vulcan-1",
-            &state(dir.path(), "vulcan-1"),
-            recorder.clone(),
-            GRACE,
-        )
+        .start_robot(dir.path(), "vulcan-1", recorder.clone(), GRACE)
         .await;
     let job = wait_for_status(&fleet, &id, "COMPLETED").await;
     let runs = recorder.runs();
@@ -172,13 +160,7 @@ async fn a_step_finished_but_not_reported_is_reported_after_a_restart_not_execut
     let _others = start_others(&fleet, dir.path(), "iris-1").await;
     let recorder = Recorder::new(Duration::from_millis(10));
     let iris = fleet
-        .start(
-            common::robot("iris-1"),
-            "iris-1",
-            &state(dir.path(), "iris-1"),
-            recorder.clone(),
-            GRACE,
-        )
+        .start_robot(dir.path(), "iris-1", recorder.clone(), GRACE)
         .await;
     // The first report is lost in transit (transient), the second never comes back: killed there.
     iris.channel.fault_next(
@@ -202,13 +184,7 @@ async fn a_step_finished_but_not_reported_is_reported_after_a_restart_not_execut
     assert_eq!(fleet.job(&id).await["steps"][0]["status"], "ASSIGNED");
 
     let iris = fleet
-        .start(
-            common::robot("iris-1"),
-            "iris-1",
-            &state(dir.path(), "iris-1"),
-            recorder.clone(),
-            GRACE,
-        )
+        .start_robot(dir.path(), "iris-1", recorder.clone(), GRACE)
         .await;
     let job = wait_for_status(&fleet, &id, "COMPLETED").await;
     assert_eq!(
@@ -227,13 +203,7 @@ async fn a_report_committed_just_before_a_crash_is_neither_sent_again_nor_re_exe
     let _others = start_others(&fleet, dir.path(), "atlas-1").await;
     let recorder = Recorder::new(Duration::from_millis(10));
     let atlas = fleet
-        .start(
-            common::robot("atlas-1"),
-            "atlas-1",
-            &state(dir.path(), "atlas-1"),
-            recorder.clone(),
-            GRACE,
-        )
+        .start_robot(dir.path(), "atlas-1", recorder.clone(), GRACE)
         .await;
     atlas.channel.fault_next(REPORTS, [Fault::HangAfterCommit]);
     let id = fleet
@@ -249,13 +219,7 @@ async fn a_report_committed_just_before_a_crash_is_neither_sent_again_nor_re_exe
         "not cleared before the crash"
     );
     let atlas = fleet
-        .start(
-            common::robot("atlas-1"),
-            "atlas-1",
-            &state(dir.path(), "atlas-1"),
-            recorder.clone(),
-            GRACE,
-        )
+        .start_robot(dir.path(), "atlas-1", recorder.clone(), GRACE)
         .await;
     wait_until("the stale entry is dropped", async || {
         journal(dir.path(), "atlas-1").step.is_none()
@@ -278,13 +242,7 @@ async fn a_failing_command_fails_the_task_with_its_stderr() {
         runs.display()
     ));
     let vulcan = fleet
-        .start(
-            common::robot("vulcan-1"),
-            "vulcan-1",
-            &state(dir.path(), "vulcan-1"),
-            std::sync::Arc::new(command),
-            GRACE,
-        )
+        .start_robot(dir.path(), "vulcan-1", std::sync::Arc::new(command), GRACE)
         .await;
     let id = fleet.plan("weld it", "Atlas:Navigate;Vulcan:Join").await;
     let job = wait_for_status(&fleet, &id, "FAILED").await;
@@ -314,10 +272,9 @@ async fn scan_with(command: &str) -> (String, serde_json::Value) {
     let fleet = Fleet::new().await;
     let dir = tempfile::tempdir().unwrap();
     let iris = fleet
-        .start(
-            common::robot("iris-1"),
+        .start_robot(
+            dir.path(),
             "iris-1",
-            &state(dir.path(), "iris-1"),
             std::sync::Arc::new(Command::new(command)),
             GRACE,
         )
@@ -361,13 +318,7 @@ async fn a_step_of_another_robot_is_not_executed_and_an_expired_one_is_dropped()
     let dir = tempfile::tempdir().unwrap();
     let second = Recorder::new(Duration::from_millis(10));
     let atlas2 = fleet
-        .start(
-            common::robot("atlas-2"),
-            "atlas-2",
-            &state(dir.path(), "atlas-2"),
-            second.clone(),
-            GRACE,
-        )
+        .start_robot(dir.path(), "atlas-2", second.clone(), GRACE)
         .await;
     let id = fleet.plan("go", "Atlas:Navigate").await;
     let commit_block = fleet.net.events().len() as u64;
@@ -386,13 +337,7 @@ async fn a_step_of_another_robot_is_not_executed_and_an_expired_one_is_dropped()
     let first = Recorder::new(Duration::from_millis(10));
     first.hold(0);
     let atlas1 = fleet
-        .start(
-            common::robot("atlas-1"),
-            "atlas-1",
-            &state(dir.path(), "atlas-1"),
-            first.clone(),
-            GRACE,
-        )
+        .start_robot(dir.path(), "atlas-1", first.clone(), GRACE)
         .await;
     wait_until("atlas-1 is moving", async || first.count(&id, 0) == (1, 0)).await;
     fleet.net.advance(61);
@@ -484,13 +429,7 @@ async fn shutdown_finishes_the_step_under_way_within_the_grace_period_and_starts
     let dir = tempfile::tempdir().unwrap();
     let recorder = Recorder::new(Duration::from_millis(300));
     let atlas = fleet
-        .start(
-            common::robot("atlas-1"),
-            "atlas-1",
-            &state(dir.path(), "atlas-1"),
-            recorder.clone(),
-            GRACE,
-        )
+        .start_robot(dir.path(), "atlas-1", recorder.clone(), GRACE)
         .await;
     let id = fleet.plan("fetch", "Atlas:Navigate;Atlas:Grasp").await;
     wait_until("atlas-1 is moving", async || {
@@ -505,13 +444,7 @@ async fn shutdown_finishes_the_step_under_way_within_the_grace_period_and_starts
 
     // Without grace the step under way is interrupted and stays journaled for the next start.
     let atlas = fleet
-        .start(
-            common::robot("atlas-1"),
-            "atlas-1",
-            &state(dir.path(), "atlas-1"),
-            recorder.clone(),
-            Duration::ZERO,
-        )
+        .start_robot(dir.path(), "atlas-1", recorder.clone(), Duration::ZERO)
         .await;
     wait_until("atlas-1 is grasping", async || {
         recorder.count(&id, 1) == (1, 0)
@@ -521,13 +454,7 @@ async fn shutdown_finishes_the_step_under_way_within_the_grace_period_and_starts
     let entry = journal(dir.path(), "atlas-1").step.unwrap();
     assert_eq!((entry.key.step_index, entry.outcome), (1, None));
     let atlas = fleet
-        .start(
-            common::robot("atlas-1"),
-            "atlas-1",
-            &state(dir.path(), "atlas-1"),
-            recorder.clone(),
-            GRACE,
-        )
+        .start_robot(dir.path(), "atlas-1", recorder.clone(), GRACE)
         .await;
     wait_for_status(&fleet, &id, "COMPLETED").await;
     assert_eq!(recorder.count(&id, 1), (2, 1));
@@ -540,13 +467,7 @@ async fn a_lost_event_stream_is_reopened_from_the_checkpoints() {
     let dir = tempfile::tempdir().unwrap();
     let recorder = Recorder::new(Duration::from_millis(10));
     let iris = fleet
-        .start(
-            common::robot("iris-1"),
-            "iris-1",
-            &state(dir.path(), "iris-1"),
-            recorder.clone(),
-            GRACE,
-        )
+        .start_robot(dir.path(), "iris-1", recorder.clone(), GRACE)
         .await;
     let first = fleet.plan("scan", "Iris:ScanQR").await;
     wait_for_status(&fleet, &first, "COMPLETED").await;
@@ -567,13 +488,7 @@ async fn a_dapp_started_after_its_step_was_assigned_runs_it_on_a_quiet_network()
     let id = fleet.plan("look at the crate", "Iris:Photograph").await;
     let recorder = Recorder::new(Duration::from_millis(10));
     let iris = fleet
-        .start(
-            common::robot("iris-1"),
-            "iris-1",
-            &state(dir.path(), "iris-1"),
-            recorder.clone(),
-            GRACE,
-        )
+        .start_robot(dir.path(), "iris-1", recorder.clone(), GRACE)
         .await;
     let job = wait_for_status(&fleet, &id, "COMPLETED").await;
     assert_eq!(robot_ids(&job), ["iris-1"]);

@@ -124,6 +124,24 @@ impl Fleet {
             .await
     }
 
+    /// [`Fleet::start`] as robot `robot_id` of the paper's fleet, its state in `dir`.
+    pub async fn start_robot(
+        &self,
+        dir: &Path,
+        robot_id: &str,
+        executor: Arc<dyn Executor>,
+        grace: Duration,
+    ) -> Running {
+        self.start(
+            robot(robot_id),
+            robot_id,
+            &state(dir, robot_id),
+            executor,
+            grace,
+        )
+        .await
+    }
+
     /// [`Fleet::start`] with a deadline watch expiring other robots' steps `margin` late.
     pub async fn start_watching(
         &self,
