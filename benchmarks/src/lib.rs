@@ -9,6 +9,7 @@
 //! [`plots`] into charts; [`feasibility`] reports what the feasibility check changes.
 
 pub mod feasibility;
+pub mod lag;
 pub mod plots;
 pub mod report;
 pub mod sweep;

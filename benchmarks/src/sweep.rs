@@ -1,10 +1,12 @@
 //! One seeded run of a fleet over the benchmark, and the grids of fleets each sweep runs.
 //!
-//! A run goes through the tasks in order, one oracle round each. Every provider answers through
-//! [`SimulatedProvider`]; every similarity method runs [`aggregate`] on the same answers with its
-//! own reputations, carried from round to round as the oracle carries them; the synthesised plan
-//! is built around the LCS winner with the LCS reputations. A round counts as right when the
-//! committed plan is exactly the ground truth.
+//! A run goes through the tasks in order (`passes` times), one oracle round each. Every provider
+//! answers through [`SimulatedProvider`]; every similarity method runs [`aggregate`] on the same
+//! answers with its own reputations, carried from round to round as the oracle carries them
+//! (each round weighed with every round before it, or, with a [`Lag`], with the snapshot of a
+//! reputation epoch as the chaincode weighs); the synthesised plan is built around the LCS
+//! winner with the LCS reputations. A round counts as right when the committed plan is exactly
+//! the ground truth.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -38,6 +40,65 @@ impl fmt::Display for Attack {
     }
 }
 
+/// Which rounds' scores the reputations a round weighs with count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Lag {
+    /// Every round before it: the paper's oracle, one round after another.
+    None,
+    /// Reputation epochs of this many rounds, as the chaincode keeps them
+    /// (`skillchain_api::reputation`): a round of epoch e weighs with the snapshot of every
+    /// round of the epochs before e − 1, folded when each epoch has its rounds.
+    Epochs(usize),
+}
+
+impl Lag {
+    /// How many of the rounds before round `round` (from 0) its weights count.
+    pub fn counted(self, round: usize) -> usize {
+        match self {
+            Lag::None => round,
+            Lag::Epochs(rounds) => (round / rounds).saturating_sub(1) * rounds,
+        }
+    }
+}
+
+impl fmt::Display for Lag {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Lag::None => f.write_str("none (every round before)"),
+            Lag::Epochs(rounds) => write!(f, "epochs of {rounds}"),
+        }
+    }
+}
+
+/// One track of reputations: after each round so far, so that a round can weigh with those of
+/// any round before it ([`Lag`]).
+struct Track(Vec<Vec<Reputation>>);
+
+impl Track {
+    fn new(providers: usize) -> Track {
+        Track(vec![vec![Reputation::default(); providers]])
+    }
+
+    /// What round `round` weighs with under `lag`.
+    fn weights(&self, lag: Lag, round: usize) -> &[Reputation] {
+        &self.0[lag.counted(round)]
+    }
+
+    /// Records a round's scores: one more round of every provider's running mean.
+    fn record(&mut self, outcome: &skillchain_plan::Outcome) {
+        let last = self
+            .0
+            .last()
+            .expect("a track starts with the initial values");
+        let next = last
+            .iter()
+            .zip(&outcome.scores)
+            .map(|(r, s)| r.record(s.row_sum))
+            .collect();
+        self.0.push(next);
+    }
+}
+
 /// A fleet of simulated providers: `providers` in all, `adversaries` of them adversarial, the rest
 /// benign with `error_rate`, all erring by the `mistakes` model.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,6 +112,10 @@ pub struct Fleet {
     /// answer is not a valid, feasible plan (the daemon's `feedback_rounds`); 0 is the paper's
     /// oracle, which asks once.
     pub feedback_rounds: usize,
+    /// Which rounds the reputations a round weighs with count.
+    pub lag: Lag,
+    /// How many times a run goes through the tasks (the providers' streams go on).
+    pub passes: usize,
 }
 
 impl Fleet {
@@ -62,6 +127,8 @@ impl Fleet {
             error_rate,
             mistakes: MistakeModel::Observed,
             feedback_rounds: 0,
+            lag: Lag::None,
+            passes: 1,
         }
     }
 
@@ -164,13 +231,15 @@ pub fn run(
     methods: &[&dyn Similarity],
 ) -> RunResult {
     let mut providers = fleet.simulate(seed, catalog);
+    let n = providers.len();
     // Per method: the unchecked, checked and emptied reputation tracks.
-    let fresh = vec![Reputation::default(); providers.len()];
-    let mut reputations = vec![[fresh.clone(), fresh.clone(), fresh]; methods.len()];
+    let mut reputations: Vec<[Track; 3]> = (0..methods.len())
+        .map(|_| [Track::new(n), Track::new(n), Track::new(n)])
+        .collect();
     let none = Conditions::default();
-    let mut synthesis_reputations = vec![Reputation::default(); providers.len()];
+    let mut synthesis_reputations = Track::new(n);
     let mut result = RunResult {
-        tasks: truths.len(),
+        tasks: truths.len() * fleet.passes,
         selected: vec![0; methods.len()],
         captured: vec![0; methods.len()],
         synthesized: 0,
@@ -187,7 +256,8 @@ pub fn run(
     };
     let acceptable =
         |text: &str| parse_plan(text, catalog).is_ok_and(|p| conditions.check(&p).is_ok());
-    for truth in truths {
+    let rounds = truths.iter().cycle().take(truths.len() * fleet.passes);
+    for (round, truth) in rounds.enumerate() {
         let mut simulated: Vec<_> = providers
             .iter_mut()
             .map(|(_, _, p)| p.answer(truth))
@@ -230,8 +300,9 @@ pub fn run(
                 (&answers, conditions),
                 (&emptied_answers, &none),
             ];
-            for (mode, (round, rules)) in modes.into_iter().enumerate() {
-                let outcome = aggregate_feasible(round, &reputations[m][mode], *method, rules)
+            for (mode, (scored, rules)) in modes.into_iter().enumerate() {
+                let weights = reputations[m][mode].weights(fleet.lag, round);
+                let outcome = aggregate_feasible(scored, weights, *method, rules)
                     .expect("a fleet has providers with distinct names");
                 if let Some(w) = outcome.winner() {
                     let i = outcome
@@ -260,24 +331,24 @@ pub fn run(
                         *result.wrong[m][mode].entry(class).or_default() += 1;
                     }
                 }
-                reputations[m][mode] = outcome.scores.iter().map(|s| s.reputation_after).collect();
+                reputations[m][mode].record(&outcome);
             }
         }
-        let outcome = aggregate(&answers, &synthesis_reputations, &Lcs)
-            .expect("a fleet has providers with distinct names");
+        let weights = synthesis_reputations.weights(fleet.lag, round);
+        let outcome =
+            aggregate(&answers, weights, &Lcs).expect("a fleet has providers with distinct names");
         let pivot = outcome
             .winner()
             .map(|w| outcome.providers.iter().position(|p| *p == w.provider));
         if let Some(Some(pivot)) = pivot {
-            let right = synthesize_around(&answers, &synthesis_reputations, pivot, catalog)
-                .as_ref()
-                == Some(truth);
+            let right =
+                synthesize_around(&answers, weights, pivot, catalog).as_ref() == Some(truth);
             let pivot_right = answers[pivot].plan.as_ref() == Some(truth);
             result.synthesized += usize::from(right);
             result.rebuilt += usize::from(right && !some_right);
             result.spoiled += usize::from(!right && pivot_right);
         }
-        synthesis_reputations = outcome.scores.iter().map(|s| s.reputation_after).collect();
+        synthesis_reputations.record(&outcome);
     }
     result
 }
@@ -354,6 +425,28 @@ pub fn feedback_grid() -> Vec<Fleet> {
         for feedback_rounds in FEEDBACK_ROUNDS {
             grid.push(Fleet {
                 feedback_rounds,
+                ..fleet
+            });
+        }
+    }
+    grid
+}
+
+/// Reputation lags of the lag sweep: the paper's oracle and epochs of 1, 10 and 100 rounds.
+pub const LAGS: [Lag; 4] = [Lag::None, Lag::Epochs(1), Lag::Epochs(10), Lag::Epochs(100)];
+/// Passes over the tasks in the lag sweep: 300 rounds a run, so that epochs of 100 rounds lag a
+/// part of the run, not all of it.
+pub const LAG_PASSES: usize = 10;
+
+/// Lag: each of `fleets` (the collusion or the noise grid) at each of [`LAGS`], one after
+/// another, over [`LAG_PASSES`] passes.
+pub fn lag_grid(fleets: Vec<Fleet>) -> Vec<Fleet> {
+    let mut grid = Vec::new();
+    for fleet in fleets {
+        for lag in LAGS {
+            grid.push(Fleet {
+                lag,
+                passes: LAG_PASSES,
                 ..fleet
             });
         }
@@ -513,6 +606,36 @@ mod tests {
     }
 
     #[test]
+    fn an_epoch_weighs_with_the_rounds_up_to_the_end_of_the_epoch_before_last() {
+        assert_eq!(
+            (0..5).map(|r| Lag::None.counted(r)).collect::<Vec<_>>(),
+            [0, 1, 2, 3, 4]
+        );
+        let ten: Vec<usize> = [0, 9, 10, 19, 20, 29, 30]
+            .map(|r| Lag::Epochs(10).counted(r))
+            .into();
+        assert_eq!(ten, [0, 0, 0, 0, 10, 10, 20]);
+        assert_eq!(Lag::Epochs(1).counted(5), 4, "one round behind");
+    }
+
+    #[test]
+    fn without_lag_a_run_is_the_paper_oracle_and_a_long_lag_forgets_the_adversary() {
+        let fleet = Fleet {
+            adversaries: 1,
+            ..Fleet::benign(4, 0.0)
+        };
+        let lagged = Fleet {
+            lag: Lag::Epochs(100),
+            ..fleet
+        };
+        // Four rounds, all inside the first epochs: every weight is the initial one, and an
+        // error-free majority wins all the same.
+        assert_eq!(go(lagged, 2).selected, go(fleet, 2).selected);
+        let twice = Fleet { passes: 2, ..fleet };
+        assert_eq!(go(twice, 2).tasks, 8);
+    }
+
+    #[test]
     fn grids_cover_the_brief() {
         let c = collusion_grid();
         assert_eq!(c.len(), 2 * (4 + 7 + 10));
@@ -526,6 +649,7 @@ mod tests {
             feedback_grid().len(),
             generic_grid().len() * FEEDBACK_ROUNDS.len()
         );
+        assert_eq!(lag_grid(collusion_grid()).len(), c.len() * LAGS.len());
     }
 
     #[test]

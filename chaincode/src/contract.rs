@@ -61,6 +61,29 @@ impl<'a> Args<'a> {
         Ok(Args { raw })
     }
 
+    /// Like [`Args::expect`], with the `optional` parameters after `required` left out or given.
+    pub fn expect_optional(
+        raw: &'a [Vec<u8>],
+        required: &[&str],
+        optional: &[&str],
+    ) -> Outcome<Args<'a>> {
+        if raw.len() < required.len() || raw.len() > required.len() + optional.len() {
+            refuse!(
+                "expects {} ({}) and optionally {}, got {}",
+                required.len(),
+                required.join(", "),
+                optional.join(", "),
+                raw.len()
+            );
+        }
+        Ok(Args { raw })
+    }
+
+    /// Whether argument `index` (an optional one) was given.
+    pub fn given(&self, index: usize) -> bool {
+        index < self.raw.len()
+    }
+
     /// Argument `index` as UTF-8 text.
     pub fn text(&self, index: usize, name: &str) -> Outcome<&'a str> {
         std::str::from_utf8(&self.raw[index]).map_err(|e| {

@@ -7,7 +7,8 @@
 //! `timeout` or `error`); and keep the size limits below. The contract then parses every raw
 //! answer against the on-ledger catalog with [`skillchain_plan::parse_plan`], recomputes the
 //! matrix with [`skillchain_plan::Lcs`] and the selection with
-//! [`skillchain_plan::aggregate_feasible`] from the on-ledger reputations and the skill conditions
+//! [`skillchain_plan::aggregate_feasible`] from the on-ledger reputations (the snapshot of the
+//! epoch the report names, [`skillchain_api::reputation`]) and the skill conditions
 //! (`GetConditions`; an infeasible plan votes but cannot win), and accepts the report only if the claimed winner's answer is a
 //! valid, feasible plan equal to the claimed plan, the matrix equals its own entry for entry, and
 //! its own winner is the claimed one. A lying aggregator therefore cannot get a plan committed,
@@ -52,8 +53,10 @@ pub struct Context<'a> {
     pub conditions: &'a Conditions,
     /// Registered providers by name.
     pub providers: &'a BTreeMap<String, ProviderRegistration>,
-    /// Current reputation by provider (absent: no round yet).
+    /// Reputation by provider in the snapshot the round weighs with (absent: no round yet).
     pub reputations: &'a BTreeMap<String, Reputation>,
+    /// The epoch of that snapshot ([`skillchain_api::reputation`]).
+    pub reputation_epoch: u64,
 }
 
 /// Checks `report` as described in the module documentation.
@@ -168,6 +171,7 @@ pub fn report_of(answers: Vec<ReportAnswer>, ctx: &Context) -> Outcome<Report> {
         answers,
         matrix: round.matrix,
         winner,
+        reputation_epoch: Some(ctx.reputation_epoch),
     })
 }
 

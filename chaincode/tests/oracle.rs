@@ -314,6 +314,9 @@ async fn reputations_carry_over_and_weigh_later_rounds() {
         &[&id, &report.to_string()],
     )
     .await;
+    // Rounds weigh with an epoch's snapshot, which holds the rounds up to two epochs back
+    // (skillchain_api::reputation): two folds bring round 1 into it.
+    n.fold_all().await;
     // Round 2: two camps of two; the camp with the better history (gemini, gpt) wins although
     // claude's name is first.
     let id = n.intent("two").await;
@@ -853,62 +856,4 @@ async fn unknown_functions_name_the_real_ones() {
         "{}",
         r.error()
     );
-}
-
-/// One user cannot make the providers plan without end: the users' admin bounds how many of a
-/// requester's requests may wait for a plan at once, and a request planned or failed frees its
-/// slot.
-#[tokio::test]
-async fn the_users_admin_bounds_each_requesters_open_requests() {
-    let n = Net::fleet().await;
-    let users_admin = caller("UsersMSP", "admin", Some("admin"), None);
-    for who in [user(), fleet_admin()] {
-        n.refused(
-            "oracle",
-            &who,
-            "SetRequestQuota",
-            &["2"],
-            "may set the request quota",
-        )
-        .await;
-    }
-    n.refused(
-        "oracle",
-        &users_admin,
-        "SetRequestQuota",
-        &["0"],
-        "give 1 to 1000000, or empty for no limit",
-    )
-    .await;
-    let r = n
-        .ok("oracle", &users_admin, "SetRequestQuota", &["2"])
-        .await;
-    assert_eq!(r.json()["maxOpenRequests"], 2);
-    let first = n.intent("paint the chassis").await;
-    n.intent("weld the plates").await;
-    n.refused(
-        "oracle",
-        &user(),
-        "SubmitIntent",
-        &["photograph the crate"],
-        "already has 2 requests waiting for a plan, the most the users' admin allows (2)",
-    )
-    .await;
-    // Another requester has a quota of its own.
-    let other = caller("UsersMSP", "user2", Some("user"), None);
-    n.ok("oracle", &other, "SubmitIntent", &["photograph the crate"])
-        .await;
-    // A request planned frees its requester's slot.
-    let report = n.honest_report(&first, &all_answer(GT)).await;
-    n.ok(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&first, &report.to_string()],
-    )
-    .await;
-    n.intent("photograph the crate").await;
-    let r = n.ok("oracle", &users_admin, "SetRequestQuota", &[""]).await;
-    assert_eq!(r.json()["maxOpenRequests"], serde_json::Value::Null);
-    n.intent("measure the crate").await;
 }

@@ -832,14 +832,14 @@ async fn ending_a_step_reads_no_other_robot_so_a_busy_fleet_does_not_collide() {
     // The freed robot takes the waiting step; it read the queue, never the other robots, whose
     // records every step of theirs rewrites (on a peer: a phantom read, the end invalidated).
     assert_eq!(n.assignee(&c, 0).await, robot);
-    // c waited bound to the freed robot (the least loaded, first by id): the robot read only its
-    // own part of the queue, so robots freed in one block do not collide over one queue head.
-    assert_eq!(
-        done.ranges_read,
-        [format!("planner/queue~Atlas~{robot}")],
-        "{:?}",
-        done.ranges_read
-    );
+    // The robot reads its own part of the queue first (so robots freed in one block do not
+    // collide over one queue head), the whole queue only when nothing waits bound to it.
+    let own = format!("planner/queue~Atlas~{robot}");
+    let expected = match bound_atlas(&c) == robot {
+        true => vec![own],
+        false => vec![own, "planner/queue~Atlas".to_string()],
+    };
+    assert_eq!(done.ranges_read, expected);
 }
 
 #[tokio::test]
@@ -870,33 +870,45 @@ async fn a_step_of_a_run_reads_and_writes_only_its_job() {
     assert_eq!(robot["completedSteps"], 3);
 }
 
+/// The Atlas a new waiting step of request `id` is bound to while atlas-1 and atlas-2 are both
+/// in service: the planner's FNV-1a of the request id over the instances in id order.
+fn bound_atlas(id: &str) -> &'static str {
+    let hash = id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    ["atlas-1", "atlas-2"][(hash % 2) as usize]
+}
+
 #[tokio::test]
 async fn a_robot_with_nothing_waiting_for_it_takes_the_oldest_waiting_step_of_its_type() {
     let n = Net::fleet().await;
-    let (a, _) = n.planned("Atlas:Navigate").await;
+    let (_a, _) = n.planned("Atlas:Navigate").await;
     let (b, _) = n.planned("Atlas:Navigate").await;
-    // Three wait, bound in turn to the least loaded Atlas: c and e to atlas-1, d to atlas-2.
-    let mut waiting = Vec::new();
-    for _ in 0..3 {
-        n.net.advance(1);
-        waiting.push(n.planned("Atlas:Navigate").await.0);
-    }
-    let [c, d, e] = [&waiting[0], &waiting[1], &waiting[2]];
     assert_eq!(n.assignee(&b, 0).await, "atlas-2");
-    n.complete(&b, 0).await;
-    assert_eq!(n.assignee(d, 0).await, "atlas-2", "its own first");
-    let stolen = n.complete(d, 0).await;
-    assert_eq!(
-        n.assignee(c, 0).await,
-        "atlas-2",
-        "then the oldest of the type, though bound to the busy atlas-1"
-    );
-    assert_eq!(
-        stolen.ranges_read,
-        ["planner/queue~Atlas~atlas-2", "planner/queue~Atlas"]
-    );
-    n.complete(&a, 0).await;
-    assert_eq!(n.assignee(e, 0).await, "atlas-1");
+    // Steps wait, each bound to an Atlas by its request id, until both Atlases have some.
+    let mut waiting: Vec<(String, &str)> = Vec::new();
+    while !["atlas-1", "atlas-2"]
+        .iter()
+        .all(|r| waiting.iter().any(|(_, bound)| bound == r))
+    {
+        n.net.advance(1);
+        let id = n.planned("Atlas:Navigate").await.0;
+        waiting.push((id.clone(), bound_atlas(&id)));
+    }
+    // atlas-2 works through them while atlas-1 stays busy: its own first, oldest first, then
+    // the oldest of the type, though bound to the busy atlas-1.
+    let (own, others): (Vec<_>, Vec<_>) = waiting.iter().partition(|(_, r)| *r == "atlas-2");
+    let mut current = b;
+    for (id, bound) in own.into_iter().chain(others) {
+        let done = n.complete(&current, 0).await;
+        assert_eq!(n.assignee(id, 0).await, "atlas-2", "bound to {bound}");
+        let ranges: &[&str] = match *bound {
+            "atlas-2" => &["planner/queue~Atlas~atlas-2"],
+            _ => &["planner/queue~Atlas~atlas-2", "planner/queue~Atlas"],
+        };
+        assert_eq!(done.ranges_read, ranges, "taking {id}, bound to {bound}");
+        current = id.clone();
+    }
 }
 
 #[tokio::test]

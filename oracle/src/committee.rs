@@ -388,7 +388,9 @@ impl CommitteeNode {
     /// Finalizes; a refusal other than "decided already" as `Err` (this node's clock may run
     /// ahead of the transaction's, so the round is not finalizable yet).
     async fn finalize(&self, id: &str) -> Result<Result<Next, String>, LedgerError> {
-        match self.submit(oracle::FINALIZE_PLAN, &[id]).await? {
+        // Named, so that a fold ordered beside the finalization does not invalidate it.
+        let epoch = self.ledger.epoch_to_weigh_with().await?.epoch.to_string();
+        match self.submit(oracle::FINALIZE_PLAN, &[id, &epoch]).await? {
             Ok(_) => {
                 tracing::info!("plan finalized");
                 self.metrics.request("planned");

@@ -5,10 +5,9 @@
 //!   submitted while the daemon was down, or before its first checkpoint, is missed.
 //! - Up to `concurrent_rounds` requests ask the providers at once (each round in a task of its
 //!   own; one that has its answers no longer counts), but their reports are submitted one at a
-//!   time in ledger order: every `SubmitPlan`
-//!   reads and writes every reputation, so plans are sequential on the ledger anyway, each
-//!   report is built with the reputations current at its submission, and the checkpoint stays a
-//!   single position — it moves past an event only when it and every earlier one are handled.
+//!   time in ledger order: each report is built with the reputation epoch current at its
+//!   submission, and the checkpoint stays a single position — it moves past an event only when
+//!   it and every earlier one are handled.
 //! - Before a round the request is read again: one that is no longer PENDING (planned by another
 //!   oracle daemon, or expired) is done. A chaincode refusal of a request that turns out to be
 //!   PLANNED meanwhile is done too. Several daemons can therefore serve the same channel.
@@ -18,9 +17,11 @@
 //! - Shutdown abandons the rounds in flight (nothing is submitted, the checkpoint stays before
 //!   their requests, which are still PENDING and are picked up on the next start); a submission
 //!   under way is finished first.
+//! - Each report weighs the answers with the snapshot of the latest reputation epoch and names
+//!   it (the chaincode re-derives the winner from that snapshot); when the latest epoch has its
+//!   rounds, the daemon first begins the next one (`FoldReputations`).
 //! - A transient submission error or an MVCC conflict is retried with backoff, each time with the
-//!   reputations read afresh and the report rebuilt (the chaincode re-derives the winner from
-//!   the reputations current at endorsement). A request whose every attempt failed is handled
+//!   epoch read afresh and the report rebuilt. A request whose every attempt failed is handled
 //!   again every `retry_interval` (providers asked anew) until it is planned or no longer
 //!   PENDING; a restart's sweep finds it too, so moving the checkpoint past it loses nothing.
 
@@ -487,7 +488,7 @@ impl Daemon {
         }
     }
 
-    /// Ends a round: a report from its answers, submitted with the reputations of the moment.
+    /// Ends a round: a report from its answers, weighed with the reputation epoch of the moment.
     async fn conclude(
         &self,
         id: &str,
@@ -520,11 +521,10 @@ impl Daemon {
         loop {
             let attempt = attempts.number();
             let building = tokio::time::Instant::now();
-            let standings = self.ledger.standings().await?;
-            self.record_reputations(&standings);
+            let epoch = self.ledger.epoch_to_weigh_with().await?;
             let built = build_report(
                 &answers.request,
-                &standings,
+                &epoch,
                 &answers.results,
                 (&answers.catalog, &answers.conditions),
                 self.quorum,
@@ -549,11 +549,12 @@ impl Daemon {
                         tracing::warn!("no answer is a valid, feasible plan; the request failed on the ledger with each answer's reason");
                         return Ok(Handled::NoValidPlan);
                     };
+                    // Every round counted, those of the epochs not folded yet included.
+                    if let Ok(standings) = self.ledger.standings().await {
+                        self.record_reputations(&standings);
+                    }
                     match serde_json::from_slice::<PlanCommitted>(&payload) {
                         Ok(committed) => {
-                            for r in &committed.reputations {
-                                self.metrics.reputation(&r.provider, r.value);
-                            }
                             tracing::info!(winner = %committed.winner, plan = %committed.plan, "plan committed");
                         }
                         Err(e) => {
@@ -581,7 +582,7 @@ impl Daemon {
                         _ => "transient",
                     };
                     self.metrics.error("ledger", kind);
-                    tracing::warn!(attempt, error = %e, "SubmitPlan failed; retrying with fresh reputations");
+                    tracing::warn!(attempt, error = %e, "SubmitPlan failed; retrying with the reputation epoch read afresh");
                     if !attempts.again(&e).await {
                         break;
                     }

@@ -1,11 +1,12 @@
 //! What the daemon needs from the ledger, as a trait: the `oracle` chaincode's event stream from a
 //! checkpoint (a [`Follower`]), the PENDING requests, one request, the planner's catalog, the registered providers
-//! with their reputations, and `SubmitPlan`. [`ChannelLedger`] is its one implementation, over
+//! with their reputations, the reputation epoch a report weighs with, and `SubmitPlan`. [`ChannelLedger`] is its one implementation, over
 //! any `skillchain-client` [`Channel`]: the Fabric Gateway ([`ChannelLedger::connect`]) or, in
 //! tests, the in-memory channel with the real contracts (`skillchain_client::memory`).
 
 use async_trait::async_trait;
 use skillchain_api::oracle::{self, ReputationView, Request, RequestStatus, RequestWithReport};
+use skillchain_api::reputation::ReputationEpoch;
 use skillchain_api::time::Timestamp;
 use skillchain_client::contracts::{OracleApi, PlannerApi};
 use skillchain_client::{Channel, ConnectionFile, FabricClient, Follower};
@@ -33,8 +34,11 @@ pub trait OracleLedger: Send + Sync {
     async fn catalog(&self) -> Result<Catalog, LedgerError>;
     /// The conditions of the catalog's skills, which SubmitPlan checks every answer against.
     async fn conditions(&self) -> Result<Conditions, LedgerError>;
-    /// Every registered provider with its reputation.
+    /// Every registered provider with its reputation, every round counted (for display).
     async fn standings(&self) -> Result<Vec<ReputationView>, LedgerError>;
+    /// The reputation epoch the next report weighs with, after beginning the next one when the
+    /// latest has its rounds (`FoldReputations`, which this oracle node may submit).
+    async fn epoch_to_weigh_with(&self) -> Result<ReputationEpoch, LedgerError>;
     /// `SubmitPlan(requestId, reportJson)`, waiting for the commit; the `PlanCommitted` payload.
     async fn submit_plan(
         &self,
@@ -114,6 +118,10 @@ impl OracleLedger for ChannelLedger {
 
     async fn standings(&self) -> Result<Vec<ReputationView>, LedgerError> {
         self.oracle.get_reputations().await
+    }
+
+    async fn epoch_to_weigh_with(&self) -> Result<ReputationEpoch, LedgerError> {
+        self.oracle.epoch_to_weigh_with().await
     }
 
     async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {

@@ -1,15 +1,16 @@
 //! One oracle round: every provider asked at once (one whose answer is not a valid, feasible plan
 //! asked again with the checker's reason, up to `feedback_rounds` times), the round closed when
-//! all answered or at the deadline, and the report built exactly as `SubmitPlan` re-derives it: an answer the catalog's
+//! all answered or at the deadline, and the report built exactly as `SubmitPlan` re-derives it
+//! (with the reputation snapshot of the epoch it names): an answer the catalog's
 //! conditions forbid votes but cannot win, and when no answer is a valid, feasible plan the
 //! report names no winner, so that the request fails on the ledger with every answer's reason.
 
 use crate::metrics::Metrics;
 use crate::provider::{ErrorKind, Provider, ProviderResult, Rejected};
 use futures::stream::{FuturesUnordered, StreamExt};
-use skillchain_api::oracle::ReputationView;
 use skillchain_api::oracle::Request;
 use skillchain_api::report::{ClaimedWinner, MissingReason, Report, ReportAnswer};
+use skillchain_api::reputation::ReputationEpoch;
 use skillchain_plan::{
     aggregate_feasible, parse_answer, parse_plan, Answer, Catalog, Conditions, Lcs, Selection,
 };
@@ -150,16 +151,18 @@ pub enum NoReport {
     NoProviders,
 }
 
-/// Builds the report for `request` over every registered provider (`standings`, with the
-/// on-ledger reputations). A registered provider this node has no result for is reported as an
-/// error. At least `quorum` providers, and at least one, must have answered (valid plan or not).
+/// Builds the report for `request` over every registered provider (`epoch`'s standings),
+/// weighed with the reputations of `epoch`'s snapshot, which it names. A registered provider
+/// this node has no result for is reported as an error. At least `quorum` providers, and at
+/// least one, must have answered (valid plan or not).
 pub fn build_report(
     request: &Request,
-    standings: &[ReputationView],
+    epoch: &ReputationEpoch,
     results: &BTreeMap<String, ProviderResult>,
     (catalog, conditions): (&Catalog, &Conditions),
     quorum: usize,
 ) -> Result<Report, NoReport> {
+    let standings = &epoch.standings;
     if standings.is_empty() {
         return Err(NoReport::NoProviders);
     }
@@ -220,8 +223,7 @@ pub fn build_report(
             quorum,
         });
     }
-    let reputations: Vec<_> = standings.iter().map(ReputationView::reputation).collect();
-    let outcome = aggregate_feasible(&for_consensus, &reputations, &Lcs, conditions)
+    let outcome = aggregate_feasible(&for_consensus, &epoch.reputations(), &Lcs, conditions)
         .expect("registered provider names are unique and one reputation each is given");
     let winner = match &outcome.selection {
         Selection::Winner { provider, plan, .. } => Some(ClaimedWinner {
@@ -236,5 +238,6 @@ pub fn build_report(
         answers,
         matrix: outcome.matrix,
         winner,
+        reputation_epoch: Some(epoch.epoch),
     })
 }

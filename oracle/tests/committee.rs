@@ -8,6 +8,7 @@ use async_trait::async_trait;
 use common::{caller, config, model, network, request, stand_in, submit_intent, wait_until};
 use skillchain_api::oracle;
 use skillchain_api::oracle::{ReputationView, Request, RequestWithReport};
+use skillchain_api::reputation::ReputationEpoch;
 use skillchain_api::time::Timestamp;
 use skillchain_chaincode::memory::MemoryNetwork;
 use skillchain_client::Follower;
@@ -202,6 +203,9 @@ impl OracleLedger for Refusing {
     }
     async fn standings(&self) -> Result<Vec<ReputationView>, LedgerError> {
         self.inner.standings().await
+    }
+    async fn epoch_to_weigh_with(&self) -> Result<ReputationEpoch, LedgerError> {
+        self.inner.epoch_to_weigh_with().await
     }
     async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {
         *self

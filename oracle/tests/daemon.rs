@@ -147,11 +147,17 @@ async fn thirty_rtd_intents_are_planned_equal_to_the_ground_truth() {
         wait_until(60, async || all_planned(&net, &ids).await).await,
         "not all planned"
     );
+    let mut epochs = [0; 3];
     for (id, (intent, truth)) in ids.iter().zip(&intents) {
         let r = request(&net, id).await;
         assert_eq!(r["plan"], truth.as_str(), "{intent}");
         assert_ne!(r["winner"], "mistral", "the adversary won {intent}");
+        let epoch = r["report"]["reputationEpoch"].as_u64().unwrap();
+        assert_eq!(r["report"]["submitted"]["reputationEpoch"], epoch);
+        epochs[epoch as usize] += 1;
     }
+    // Epochs of the default 10 rounds: the daemon folded before the 11th and the 21st round.
+    assert_eq!(epochs, [10, 10, 10]);
     planned_once(&net, &ids).await;
 
     let (listener, addr) = metrics::bind("127.0.0.1:0".parse().unwrap()).await.unwrap();
@@ -564,6 +570,8 @@ fn report_answers(request: &serde_json::Value) -> Vec<serde_json::Value> {
 #[tokio::test]
 async fn a_catalog_provider_plans_intents_nobody_wrote_down_from_the_ledgers_catalog() {
     let net = network(&["planner"]).await;
+    // One user submits every unwritten intent at once: more than the default quota.
+    common::set_request_quota(&net, 1000).await;
     let dir = tempfile::tempdir().unwrap();
     let running = start(
         &common::catalog_config("planner", &dir.path().join("cp.json")),

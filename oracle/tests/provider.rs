@@ -6,6 +6,7 @@ mod common;
 use common::{config, stand_in};
 use skillchain_api::oracle::{ReputationView, Request, RequestStatus};
 use skillchain_api::report::MissingReason;
+use skillchain_api::reputation::{ReputationEpoch, DEFAULT_EPOCH_ROUNDS};
 use skillchain_api::time::Timestamp;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::metrics::Metrics;
@@ -382,8 +383,9 @@ fn request(intent: &str) -> Request {
     }
 }
 
-fn standings(names: &[&str]) -> Vec<ReputationView> {
-    names
+/// Epoch 0, every provider of `names` at its initial reputation.
+fn standings(names: &[&str]) -> ReputationEpoch {
+    let standings = names
         .iter()
         .map(|n| ReputationView {
             provider: n.to_string(),
@@ -392,7 +394,13 @@ fn standings(names: &[&str]) -> Vec<ReputationView> {
             rounds: 0,
             value: 0.0,
         })
-        .collect()
+        .collect();
+    ReputationEpoch {
+        epoch: 0,
+        standings,
+        rounds: 0,
+        epoch_rounds: DEFAULT_EPOCH_ROUNDS,
+    }
 }
 
 #[tokio::test]

@@ -5,30 +5,46 @@
 //!
 //!   ledger-throughput [--network DIR] [--concurrency 1,8,32] [--per-worker 24] [--settings TEXT]
 //!
-//! The network must be up with robot identities bench-1 … bench-N (N = the largest concurrency;
-//! `benchmarks/ledger-throughput.sh` enrolls them). Prints Markdown tables.
+//! The network must be up with robot identities bench-1 … bench-N and user identities
+//! bench-user-1 … bench-user-N (N = the largest concurrency; `benchmarks/ledger-throughput.sh`
+//! enrolls them). Prints Markdown tables.
 //!
-//! Each worker is one client task sending its next call when the previous one committed:
+//! Each worker is one client task sending its next call when the previous one committed, as
+//! user bench-user-w where it submits intents (a requester's own submissions and jobs collide
+//! over its quota, by design; requesters are many):
 //! - `probe.Put`: its own key, a new value each time;
-//! - `SubmitIntent`: a new intent as user1;
+//! - `SubmitIntent`: a new intent;
 //! - `CompleteTask`: the worker is robot bench-w; its jobs are "Bench:Step" × 12, two per
 //!   robot, planned before the clock starts (the second waits in the queue for a free robot);
 //!   it learns its next step from the answer of its last CompleteTask, as a robot DApp learns it
 //!   from that transaction's event, and asks GetRobot only when it was given none;
-//! - `SubmitPlan`: PENDING SkillChain-RTD intents, each with a 4-provider report built from the
-//!   ledger's reputations (three providers give the ground truth, one another plan); a report
-//!   that loses an MVCC race (every plan updates the same four reputations) is rebuilt from the
-//!   new reputations and sent again — its latency runs from the first attempt.
+//! - `SubmitPlan` (report mode): PENDING SkillChain-RTD intents, each with a 4-provider report
+//!   weighed with the latest reputation epoch's snapshot (three providers give the ground truth,
+//!   one another plan); worker 0 folds when the epoch has its rounds, as an oracle daemon does.
+//!   A report that loses an MVCC race is rebuilt and sent again — its latency runs from the
+//!   first attempt;
+//! - `FinalizePlan` (committee mode): the same intents, each committed to and revealed by the
+//!   four oracle nodes beforehand (not measured), finalized naming the latest epoch.
+//!
+//! After the last cell every round is folded and the snapshot checked against a sequential
+//! replay of every round's row sums from the stored reports: nothing lost, nothing twice.
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::Value;
+use skillchain_api::committee::commitment_of;
+use skillchain_api::oracle::{ReputationView, Request};
 use skillchain_api::planner::{JobUpdate, StepRef};
+use skillchain_api::reputation::ReputationEpoch;
 use skillchain_api::{oracle, planner};
-use skillchain_client::{FabricClient, SubmitError};
+use skillchain_client::contracts::{OracleApi, PlannerApi};
+use skillchain_client::{Channel, FabricClient, SubmitError};
 use skillchain_live::pipeline::{tasks, Pipeline};
-use skillchain_live::{LiveNetwork, Reporter};
+use skillchain_live::LiveNetwork;
+use skillchain_oracle::provider::ProviderResult;
+use skillchain_oracle::round::build_report;
+use skillchain_plan::{Catalog, Conditions, Reputation};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -55,12 +71,16 @@ struct Args {
 const JOB_STEPS: usize = 12;
 const BENCH_TYPE: &str = "Bench";
 
+/// The oracle nodes; in committee mode node i answers for `PROVIDERS[i]`.
+const NODES: [&str; 4] = ["oracle1", "oracle2", "oracle3", "oracle4"];
+
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Debug)]
 enum Function {
     ProbePut,
     SubmitIntent,
     CompleteTask,
     SubmitPlan,
+    FinalizePlan,
 }
 
 impl Function {
@@ -69,7 +89,8 @@ impl Function {
             Function::ProbePut => "probe.Put (baseline)",
             Function::SubmitIntent => "oracle.SubmitIntent",
             Function::CompleteTask => "planner.CompleteTask",
-            Function::SubmitPlan => "oracle.SubmitPlan",
+            Function::SubmitPlan => "oracle.SubmitPlan (report)",
+            Function::FinalizePlan => "oracle.FinalizePlan (committee)",
         }
     }
 }
@@ -104,17 +125,28 @@ struct Tally {
 
 struct Bench {
     net: LiveNetwork,
-    user: FabricClient,
+    /// Worker w submits intents as `users[w]` (bench-user-(w+1)).
+    users: Vec<FabricClient>,
     robots: BTreeMap<usize, FabricClient>,
     fleet_admin: FabricClient,
-    oracle: FabricClient,
+    oracle_admin: FabricClient,
+    /// The oracle nodes oracle1 … oracle4; oracle1 submits the reports of report mode.
+    nodes: Vec<FabricClient>,
+    /// What reads the reputation epoch and folds, as oracle1.
+    epochs: OracleApi,
+    /// The catalog and conditions the reports are checked against, read once (as a daemon
+    /// reads them once per round), after the bench robots' type joined the catalog.
+    catalog: Catalog,
+    conditions: Conditions,
     tasks: Vec<(String, String)>,
+    /// Every request a round scored, for the replay check.
+    scored: Mutex<Vec<String>>,
 }
 
 /// What to do after a failed submission: count the lost race and go again after a short random
-/// pause (so that the losers of one block do not all meet again in the next), or stop. Only
-/// SubmitPlan loses often: every plan updates the same four reputations, so one commits per
-/// block, and among 32 racing clients one may lose dozens of times in a row.
+/// pause (so that the losers of one block do not all meet again in the next), or stop. Plans
+/// lose when they compete for one free robot, or when a fold begins an epoch two after the one
+/// their report weighed with.
 async fn lost_race(what: &str, error: SubmitError, lost: &mut usize) -> Result<()> {
     match error {
         SubmitError::Conflict(_) | SubmitError::Transient(_) if *lost < 1000 => {
@@ -150,7 +182,20 @@ fn json(bytes: &[u8]) -> Result<Value> {
 
 impl Bench {
     async fn new(net: LiveNetwork, robots: usize) -> Result<Bench> {
-        Pipeline::register_providers(&net).await;
+        // Each provider on its own node: report mode now, committee mode for FinalizePlan.
+        Pipeline::register_providers_for(&net, &NODES).await;
+        // The cells' intents stay PENDING or their jobs RUNNING (nothing plans or runs them all),
+        // past any requester's default quota.
+        let users_admin = net.client("users", "admin").await;
+        let quota = oracle::MAX_QUOTA.to_string();
+        until_committed(
+            &users_admin,
+            "oracle",
+            oracle::SET_REQUEST_QUOTA,
+            &[&quota, &quota],
+        )
+        .await
+        .context("lifting the request quota")?;
         let fleet_admin = net.client("fleet", "admin").await;
         let mut clients = BTreeMap::new();
         for n in 1..=robots {
@@ -165,45 +210,84 @@ impl Bench {
                 .with_context(|| format!("registering robot {id} (is the identity enrolled?)"))?;
             clients.insert(n, net.client("fleet", &id).await);
         }
+        let mut users = Vec::new();
+        for n in 1..=robots {
+            users.push(net.client("users", &format!("bench-user-{n}")).await);
+        }
+        let mut nodes = Vec::new();
+        for node in NODES {
+            nodes.push(net.client("oracle", node).await);
+        }
+        let channel: Arc<dyn Channel> = Arc::new(nodes[0].clone());
+        let epochs = OracleApi::new(channel.clone(), "oracle");
         Ok(Bench {
-            user: net.client("users", "user1").await,
-            oracle: net.client("oracle", "oracle1").await,
+            users,
+            catalog: PlannerApi::new(channel, "planner").get_catalog().await?,
+            conditions: epochs.get_conditions().await?,
+            epochs,
+            nodes,
+            oracle_admin: net.client("oracle", "admin").await,
             robots: clients,
             fleet_admin,
             tasks: tasks(30),
+            scored: Mutex::new(Vec::new()),
             net,
         })
     }
 
-    async fn intent(&self, text: &str) -> Result<String> {
-        let request = json(
-            &self
-                .user
-                .submit("oracle", oracle::SUBMIT_INTENT, &[text])
-                .await
-                .context(oracle::SUBMIT_INTENT)?,
-        )?;
-        Ok(request["id"].as_str().context("no request id")?.to_string())
+    /// Worker `w`'s user submits `text`; the request.
+    async fn intent(&self, w: usize, text: &str) -> Result<Request> {
+        let payload = self.users[w]
+            .submit("oracle", oracle::SUBMIT_INTENT, &[text])
+            .await
+            .context(oracle::SUBMIT_INTENT)?;
+        serde_json::from_slice(&payload).context("SubmitIntent's answer is not a request")
     }
 
-    /// Plans request `id` with a report in which three providers answer `plan` and mistral
-    /// `other`; the number of lost races.
-    async fn plan(&self, reporter: &Reporter, id: &str, plan: &str, other: &str) -> Result<usize> {
-        let answers = [
+    /// The epoch worker `w` weighs with: worker 0 folds when one is due, as a daemon does; the
+    /// others only read.
+    async fn epoch(&self, w: usize) -> Result<ReputationEpoch> {
+        let epoch = match w {
+            0 => self.epochs.epoch_to_weigh_with().await,
+            _ => self.epochs.get_reputation_epoch().await,
+        };
+        epoch.context(oracle::GET_REPUTATION_EPOCH)
+    }
+
+    /// Worker `w` plans `request` with a report in which three providers answer `plan` and
+    /// mistral `other`, built as the daemon builds it (the catalog and conditions read once, the
+    /// epoch before each attempt); the number of lost races.
+    async fn plan(&self, w: usize, request: &Request, plan: &str, other: &str) -> Result<usize> {
+        let answered = |raw: &str| ProviderResult::Answered {
+            raw: raw.to_string(),
+            latency_ms: 1,
+            attempts: 1,
+        };
+        let results: BTreeMap<String, ProviderResult> = [
             ("claude", plan),
             ("gemini", plan),
             ("gpt", plan),
             ("mistral", other),
-        ];
+        ]
+        .into_iter()
+        .map(|(provider, raw)| (provider.to_string(), answered(raw)))
+        .collect();
+        let id = request.id.as_str();
         let mut lost = 0;
         loop {
-            let report = reporter.honest_report(id, &answers).await.to_string();
-            match self
-                .oracle
+            let epoch = self.epoch(w).await?;
+            let rules = (&self.catalog, &self.conditions);
+            let report = build_report(request, &epoch, &results, rules, results.len())
+                .map_err(|e| anyhow::anyhow!("no report for {id}: {e}"))?;
+            let report = serde_json::to_string(&report).expect("a report serialises");
+            match self.nodes[0]
                 .submit("oracle", oracle::SUBMIT_PLAN, &[id, &report])
                 .await
             {
-                Ok(_) => return Ok(lost),
+                Ok(_) => {
+                    self.scored.lock().unwrap().push(id.to_string());
+                    return Ok(lost);
+                }
                 Err(e) => lost_race(oracle::SUBMIT_PLAN, e, &mut lost).await?,
             }
         }
@@ -273,7 +357,7 @@ impl Bench {
                 async move {
                     let (key, value) = (format!("w{w}"), k.to_string());
                     let lost =
-                        until_committed(&bench.user, "probe", "Put", &[key.as_str(), &value])
+                        until_committed(&bench.users[w], "probe", "Put", &[key.as_str(), &value])
                             .await?;
                     Ok(Some(lost))
                 }
@@ -293,7 +377,7 @@ impl Bench {
                 let bench = bench.clone();
                 async move {
                     bench
-                        .intent(&format!("Throughput intent {w}.{k}: weld the plates"))
+                        .intent(w, &format!("Throughput intent {w}.{k}: weld the plates"))
                         .await?;
                     Ok(Some(0))
                 }
@@ -322,11 +406,12 @@ impl Bench {
         self.fleet_of(workers).await?;
         let jobs = (workers * per_worker).div_ceil(JOB_STEPS);
         let plan = vec![format!("{BENCH_TYPE}:Step"); JOB_STEPS].join(";");
-        let reporter = self.net.reporter().await;
         let setup = progress(jobs, "planning the CompleteTask jobs");
         for j in 0..jobs {
-            let id = self.intent(&format!("Benchmark job {workers}.{j}")).await?;
-            self.plan(&reporter, &id, &plan, &plan).await?;
+            let request = self
+                .intent(0, &format!("Benchmark job {workers}.{j}"))
+                .await?;
+            self.plan(0, &request, &plan, &plan).await?;
             setup.inc(1);
         }
         setup.finish_and_clear();
@@ -417,34 +502,172 @@ impl Bench {
         }
     }
 
-    async fn submit_plan(self: &Arc<Self>, workers: usize, per_worker: usize) -> Result<Cell> {
-        let count = (per_worker / workers).max(3);
+    /// `count` intents for each of `workers` workers (worker w's from index w × count), each
+    /// with its ground truth.
+    async fn intents_for(&self, workers: usize, count: usize) -> Result<Vec<(Request, String)>> {
         let mut ids = Vec::new();
         for i in 0..workers * count {
             let (intent, truth) = &self.tasks[i % self.tasks.len()];
-            ids.push((self.intent(intent).await?, truth.clone()));
+            ids.push((self.intent(i / count, intent).await?, truth.clone()));
         }
-        let ids = Arc::new(ids);
-        let mut reporters = Vec::new();
-        for _ in 0..workers {
-            reporters.push(Arc::new(self.net.reporter().await));
-        }
-        let (bench, reporters) = (self.clone(), Arc::new(reporters));
+        Ok(ids)
+    }
+
+    async fn submit_plan(self: &Arc<Self>, workers: usize, per_worker: usize) -> Result<Cell> {
+        let count = (per_worker / workers).max(3);
+        let requests = Arc::new(self.intents_for(workers, count).await?);
+        let bench = self.clone();
         self.measure(
             workers,
             count,
             workers * count,
             oracle::SUBMIT_PLAN,
             move |w, k| {
-                let (bench, ids, reporters) = (bench.clone(), ids.clone(), reporters.clone());
+                let (bench, requests) = (bench.clone(), requests.clone());
                 async move {
-                    let (id, truth) = &ids[w * count + k];
+                    let (request, truth) = &requests[w * count + k];
                     let other = format!("{truth};Iris:Photograph");
-                    Ok(Some(bench.plan(&reporters[w], id, truth, &other).await?))
+                    Ok(Some(bench.plan(w, request, truth, &other).await?))
                 }
             },
         )
         .await
+    }
+}
+
+/// Committee phases long enough for the setup of every cell's requests.
+const COMMITTEE_PHASE_SECONDS: &str = "600";
+
+impl Bench {
+    /// The oracle admin sets the oracle mode.
+    async fn oracle_mode(&self, mode: &str) -> Result<()> {
+        let phase = COMMITTEE_PHASE_SECONDS;
+        until_committed(
+            &self.oracle_admin,
+            "oracle",
+            oracle::SET_ORACLE_MODE,
+            &[mode, "", phase, phase],
+        )
+        .await
+        .with_context(|| format!("setting the oracle mode {mode}"))?;
+        Ok(())
+    }
+
+    /// Request `id`'s committee round up to its finalization: every node commits to its
+    /// answer (the ground truth; mistral's node `other`), then reveals it.
+    async fn commit_and_reveal(&self, id: &str, truth: &str, other: &str) -> Result<()> {
+        let raw = |i: usize| if i == NODES.len() - 1 { other } else { truth };
+        let salt = |i: usize| format!("{:08x}", i + 1);
+        for (i, node) in NODES.iter().enumerate() {
+            let commitment = commitment_of(id, node, &salt(i), raw(i));
+            until_committed(
+                &self.nodes[i],
+                "oracle",
+                oracle::COMMIT_ANSWER,
+                &[id, &commitment],
+            )
+            .await?;
+        }
+        for i in 0..NODES.len() {
+            let args = [id, raw(i), &salt(i)];
+            until_committed(&self.nodes[i], "oracle", oracle::REVEAL_ANSWER, &args).await?;
+        }
+        Ok(())
+    }
+
+    /// Worker `w` finalizes request `id` as node `w` mod 4, naming the epoch it weighs with;
+    /// the number of lost races.
+    async fn finalize(&self, w: usize, id: &str) -> Result<usize> {
+        let mut lost = 0;
+        loop {
+            let epoch = self.epoch(w).await?.epoch.to_string();
+            match self.nodes[w % NODES.len()]
+                .submit("oracle", oracle::FINALIZE_PLAN, &[id, &epoch])
+                .await
+            {
+                Ok(_) => {
+                    self.scored.lock().unwrap().push(id.to_string());
+                    return Ok(lost);
+                }
+                Err(e) => lost_race(oracle::FINALIZE_PLAN, e, &mut lost).await?,
+            }
+        }
+    }
+
+    async fn finalize_plan(self: &Arc<Self>, workers: usize, per_worker: usize) -> Result<Cell> {
+        self.oracle_mode("committee").await?;
+        let count = (per_worker / workers).max(3);
+        let ids = Arc::new(self.intents_for(workers, count).await?);
+        let setup = progress(ids.len(), "committing and revealing");
+        let mut rounds = tokio::task::JoinSet::new();
+        for w in 0..workers {
+            let (bench, ids, bar) = (self.clone(), ids.clone(), setup.clone());
+            rounds.spawn(async move {
+                for (request, truth) in &ids[w * count..(w + 1) * count] {
+                    let other = format!("{truth};Iris:Photograph");
+                    bench.commit_and_reveal(&request.id, truth, &other).await?;
+                    bar.inc(1);
+                }
+                Ok::<(), anyhow::Error>(())
+            });
+        }
+        while let Some(done) = rounds.join_next().await {
+            done.context("a worker panicked")??;
+        }
+        setup.finish_and_clear();
+        let bench = self.clone();
+        let cell = self
+            .measure(
+                workers,
+                count,
+                workers * count,
+                oracle::FINALIZE_PLAN,
+                move |w, k| {
+                    let (bench, ids) = (bench.clone(), ids.clone());
+                    async move { Ok(Some(bench.finalize(w, &ids[w * count + k].0.id).await?)) }
+                },
+            )
+            .await?;
+        self.oracle_mode("report").await?;
+        Ok(cell)
+    }
+
+    /// Folds every round so far (two folds) and checks the snapshot, and `GetReputations`,
+    /// against a sequential replay of every scored round's row sums from its stored report.
+    async fn replay_check(&self) -> Result<String> {
+        for _ in 0..2 {
+            let next = (self.epochs.get_reputation_epoch().await?.epoch + 1).to_string();
+            until_committed(&self.nodes[0], "oracle", oracle::FOLD_REPUTATIONS, &[&next]).await?;
+        }
+        let ids = self.scored.lock().unwrap().clone();
+        let mut replayed: BTreeMap<String, Reputation> = BTreeMap::new();
+        for id in &ids {
+            let shown = self.epochs.get_request_with_report(id).await?;
+            let stored = shown
+                .report
+                .with_context(|| format!("request {id} has no report"))?;
+            for s in &stored.verified.scores {
+                let r = replayed.entry(s.provider.clone()).or_default();
+                *r = r.record(s.row_sum);
+            }
+        }
+        let by_name = |views: Vec<ReputationView>| -> BTreeMap<String, Reputation> {
+            views
+                .into_iter()
+                .map(|v| (v.provider.clone(), v.reputation()))
+                .collect()
+        };
+        let folded = self.epochs.get_reputation_epoch().await?;
+        let snapshot = by_name(folded.standings);
+        let live = by_name(self.epochs.get_reputations().await?);
+        if snapshot != replayed || live != replayed {
+            bail!("the reputations lost or doubled rounds: folded {snapshot:?}, GetReputations {live:?}, replayed from {} rounds {replayed:?}", ids.len());
+        }
+        Ok(format!(
+            "Replay check: after the run every round was folded (epoch {}); the snapshot and GetReputations equal a sequential replay of the row sums of all {} rounds from their stored reports, so no round was lost or counted twice.",
+            folded.epoch,
+            ids.len()
+        ))
     }
 }
 
@@ -510,7 +733,10 @@ fn chaincode_table(net: &LiveNetwork) -> String {
         "oracle.SubmitIntent",
         "planner.CompleteTask",
         "oracle.SubmitPlan",
+        "oracle.FinalizePlan",
+        "oracle.FoldReputations",
         "planner.GetCatalog",
+        "planner.CountRunningJobs",
         "planner.AssignPlan",
     ] {
         let Some(lines) = by_function.get(name) else {
@@ -568,25 +794,31 @@ async fn main() -> Result<()> {
             (c, Function::SubmitPlan),
             bench.submit_plan(c, args.per_worker).await?,
         );
+        cells.insert(
+            (c, Function::FinalizePlan),
+            bench.finalize_plan(c, args.per_worker).await?,
+        );
         eprintln!("concurrency {c}: measured");
     }
 
     println!("{}\n", args.settings);
-    println!("| function | clients | committed | throughput | ratio to probe.Put | latency p50 / p95 | retried (conflict, lagging peer) |");
-    println!("|---|---:|---:|---:|---:|---:|---:|");
+    println!("| function | clients | committed | throughput | ratio to probe.Put | latency p50 / p95 | retried (conflict, lagging peer) | retries per call |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
     for (&(c, function), cell) in &cells {
         let baseline = cells[&(c, Function::ProbePut)].throughput();
         println!(
-            "| {} | {c} | {} | {:.1} tx/s | {:.0} % | {:.0} / {:.0} ms | {} |",
+            "| {} | {c} | {} | {:.1} tx/s | {:.0} % | {:.0} / {:.0} ms | {} | {:.2} |",
             function.label(),
             cell.committed,
             cell.throughput(),
             100.0 * cell.throughput() / baseline,
             percentile(&cell.latencies_ms, 0.5),
             percentile(&cell.latencies_ms, 0.95),
-            cell.retries
+            cell.retries,
+            cell.retries as f64 / cell.committed.max(1) as f64
         );
     }
+    println!("\n{}", bench.replay_check().await?);
     println!("\nWhere the chaincodes' time goes, from the line each chaincode server logs per transaction (every endorsement of the run, both peers):\n");
     print!("{}", chaincode_table(&bench.net));
     Ok(())

@@ -1,5 +1,6 @@
-//! `sweeps`: the collusion, noise, synthesis, generic-mistakes and feedback sweeps over the benchmark's tasks, written as CSV
-//! and Markdown tables and FINDINGS.md into one results folder (replaced as a whole).
+//! `sweeps`: the collusion, noise, synthesis, generic-mistakes, feedback and reputation-lag sweeps
+//! over the benchmark's tasks, written as CSV and Markdown tables and FINDINGS.md into one
+//! results folder (replaced as a whole).
 //!
 //! From the repository root:
 //! `cargo run --release -p skillchain-benchmarks --bin sweeps -- --out benchmarks/results/sweeps`
@@ -9,14 +10,15 @@ use anyhow::{bail, Context, Result};
 use clap::Parser;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use skillchain_benchmarks::feasibility;
+use skillchain_benchmarks::lag;
 use skillchain_benchmarks::plots;
 use skillchain_benchmarks::report::{self, Group, Series, Setup};
 use skillchain_benchmarks::sweep::{
-    collusion_grid, feedback_grid, generic_grid, noise_grid, synthesis_grid,
+    collusion_grid, feedback_grid, generic_grid, lag_grid, noise_grid, synthesis_grid,
 };
 use skillchain_benchmarks::{run, Fleet, RunResult};
 use skillchain_eval::{ground_truths, Method};
-use skillchain_plan::{Catalog, Conditions, Plan, Similarity, Step};
+use skillchain_plan::{Catalog, Conditions, Lcs, Plan, Similarity, Step};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -50,6 +52,8 @@ struct Args {
 struct Sweep {
     name: &'static str,
     fleets: Vec<Fleet>,
+    /// Only LCS, the oracle's method (the lag sweeps: ten times the rounds, one method).
+    lcs_only: bool,
 }
 
 fn main() -> Result<()> {
@@ -80,22 +84,37 @@ fn main() -> Result<()> {
         Sweep {
             name: "collusion",
             fleets: collusion_grid(),
+            lcs_only: false,
         },
         Sweep {
             name: "noise",
             fleets: noise_grid(),
+            lcs_only: false,
         },
         Sweep {
             name: "synthesis",
             fleets: synthesis_grid(),
+            lcs_only: false,
         },
         Sweep {
             name: "generic",
             fleets: generic_grid(),
+            lcs_only: false,
         },
         Sweep {
             name: "feedback",
             fleets: feedback_grid(),
+            lcs_only: false,
+        },
+        Sweep {
+            name: "lag_collusion",
+            fleets: lag_grid(collusion_grid()),
+            lcs_only: true,
+        },
+        Sweep {
+            name: "lag_noise",
+            fleets: lag_grid(noise_grid()),
+            lcs_only: true,
         },
     ];
     let started = Instant::now();
@@ -168,6 +187,12 @@ fn run_all(
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&(s, f, seed)) = work.get(i) else {
                     break;
+                };
+                let lcs: [&dyn Similarity; 1] = [&Lcs];
+                let methods = if sweeps[s].lcs_only {
+                    &lcs[..]
+                } else {
+                    methods
                 };
                 let r = run(
                     &sweeps[s].fleets[f],
@@ -272,10 +297,11 @@ fn tables(sweeps: &[Sweep], groups: &[Vec<Group>], setup: &Setup) -> Vec<(String
         Series::Spoiled,
         Series::SomeRight,
     ]);
-    let [collusion, noise, synthesis, generic, feedback] =
-        [&groups[0], &groups[1], &groups[2], &groups[3], &groups[4]];
+    let [collusion, noise, synthesis, generic, feedback, lag_collusion, lag_noise] = [
+        &groups[0], &groups[1], &groups[2], &groups[3], &groups[4], &groups[5], &groups[6],
+    ];
     let mut files: Vec<(String, String)> = Vec::new();
-    for (sweep, g) in sweeps.iter().zip(groups) {
+    for (sweep, g) in sweeps.iter().zip(groups).filter(|(s, _)| !s.lcs_only) {
         files.push((
             format!("{}_runs.csv", sweep.name),
             report::runs_csv(g, methods),
@@ -314,6 +340,10 @@ fn tables(sweeps: &[Sweep], groups: &[Vec<Group>], setup: &Setup) -> Vec<(String
         "feedback.md".into(),
         feasibility::feedback_markdown(feedback, methods),
     ));
+    files.push(("lag.md".into(), lag::lag_markdown(lag_collusion, lag_noise)));
+    for (sweep, g) in sweeps.iter().zip(groups).filter(|(s, _)| s.lcs_only) {
+        files.push((format!("{}_runs.csv", sweep.name), lag::lag_runs_csv(g)));
+    }
     files.push((
         "feasibility_classes.csv".into(),
         feasibility::classes_csv(
@@ -331,7 +361,9 @@ fn tables(sweeps: &[Sweep], groups: &[Vec<Group>], setup: &Setup) -> Vec<(String
             + "\n"
             + &feasibility::findings_section(collusion, noise, generic, methods)
             + "\n"
-            + &feasibility::feedback_findings(feedback, methods),
+            + &feasibility::feedback_findings(feedback, methods)
+            + "\n"
+            + &lag::lag_findings(lag_collusion, lag_noise),
     ));
     files
 }

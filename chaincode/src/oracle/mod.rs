@@ -3,16 +3,18 @@
 //! Keys (composite, so that independent requests never touch the same key):
 //! `request/{id}` the request · `requestByStatus/{status}/{createdAt}/{id}` index for listing ·
 //! `report/{id}` the stored report with the contract's own derivation · `provider/{name}` a
-//! registered provider · `reputation/{name}` its running mean · `conditions` the conditions of
-//! the catalog's skills (`SetConditions`), which every SubmitPlan checks each answer against.
-//! Every SubmitPlan reads and writes every provider's reputation, so two plans committed in the
-//! same block conflict: the running mean is sequential by nature.
+//! registered provider · `conditions` the conditions of the catalog's skills (`SetConditions`),
+//! which every SubmitPlan checks each answer against · the reputations' keys, `epochs`'.
+//! A plan reads no reputation another plan writes: it weighs the answers with a snapshot no
+//! round writes and leaves its scores under a key of its own, folded into a later snapshot
+//! (`skillchain_api::reputation`), so plans of one block do not collide over reputations.
 //!
 //! Here: the dispatch, the skill conditions and the way a plan is committed (SubmitPlan,
-//! FinalizePlan: verified, stored, reputations updated, handed to the planner); the requests'
-//! life in `requests` (intake, quota, expiry, reads), the provider registry and the
-//! reputations in `providers`; a committee's round is [`committee`]'s.
+//! FinalizePlan: verified, stored, its scores recorded, handed to the planner); the requests'
+//! life in `requests` (intake, quota, expiry, reads), the provider registry in `providers`, the
+//! reputations' epochs in `epochs`; a committee's round is [`committee`]'s.
 
+mod epochs;
 mod providers;
 mod requests;
 
@@ -23,18 +25,22 @@ use crate::ledger::{composite_key, TxContext, WriteSet};
 use crate::refuse;
 use crate::report::{report_of, verify, Context, Decision};
 use async_trait::async_trait;
-use providers::{
-    get_reputations, load_providers, load_reputations, register_oracle, update_reputations,
+use epochs::{
+    fold_reputations, get_reputation_epoch, get_reputations, parse_epoch, record_round,
+    reputation_view, set_reputation_epoch, weighing,
 };
+use providers::{load_providers, register_oracle, registrations, require_registered_oracle};
 use requests::{
-    expire_request, fail_request, get_history, get_request, list_newest_requests, list_requests,
-    pending_request, set_request_quota, store_request, submit_intent,
+    expire_request, fail_request, get_history, get_request, job_quota_reached,
+    list_newest_requests, list_requests, pending_request, set_request_quota, store_request,
+    submit_intent,
 };
 use skillchain_api::events::{PlanCommitted, PLAN_COMMITTED};
-use skillchain_api::identity::{FLEET_ADMIN, ORACLE};
+use skillchain_api::identity::FLEET_ADMIN;
+use skillchain_api::oracle::ReputationView;
 use skillchain_api::oracle::{self as api, ProviderRecord, Request, RequestStatus};
 use skillchain_api::planner::JobUpdate;
-use skillchain_api::report::{ProviderRegistration, Report, StoredReport, MAX_REPORT_BYTES};
+use skillchain_api::report::{Report, StoredReport, MAX_REPORT_BYTES};
 use skillchain_plan::{Catalog, Conditions};
 use std::collections::BTreeMap;
 
@@ -54,12 +60,16 @@ const REQUEST_NEWEST_FIRST: &str = "requestNewestFirst";
 /// `openRequest/{requesterMsp}/{requester}/{id}` while the request is PENDING: what a requester's
 /// quota counts.
 const OPEN_REQUEST: &str = "openRequest";
-/// The users' admin's limit of open requests per requester (`SetRequestQuota`); absent: none.
+/// The users' admin's limits of PENDING requests and RUNNING jobs per requester
+/// (`SetRequestQuota`); absent: the defaults (`skillchain_api::oracle::RequestQuota`).
 const REQUEST_QUOTA: &str = "requestQuota";
 const REPORT: &str = "report";
 const PROVIDER: &str = "provider";
-const REPUTATION: &str = "reputation";
 const CONDITIONS: &str = "conditions";
+const REPUTATION_SNAPSHOT: &str = "reputationSnapshot";
+const REPUTATION_EPOCH: &str = "reputationEpoch";
+const REPUTATION_EPOCH_ROUNDS: &str = "reputationEpochRounds";
+const ROUND_SCORES: &str = "reputationRound";
 
 /// The oracle contract; `planner` is the name the planner chaincode is deployed under, and a
 /// request may be expired once `request_timeout_seconds` passed without a plan.
@@ -83,7 +93,9 @@ impl Contract for OracleContract {
         let function = crate::contract::function_name(args)?;
         let rest = &args[1..];
         let result = match function.as_str() {
-            api::SUBMIT_INTENT => submit_intent(ledger, rest, self.request_timeout_seconds).await,
+            api::SUBMIT_INTENT => {
+                submit_intent(ledger, rest, &self.planner, self.request_timeout_seconds).await
+            }
             api::SUBMIT_PLAN => self.submit_plan(ledger, rest).await,
             api::GET_REQUEST => get_request(ledger, rest).await,
             api::LIST_REQUESTS => list_requests(ledger, rest).await,
@@ -100,6 +112,9 @@ impl Contract for OracleContract {
             api::SET_CONDITIONS => self.set_conditions(ledger, rest).await,
             api::GET_CONDITIONS => get_conditions(ledger, rest).await,
             api::SET_REQUEST_QUOTA => set_request_quota(ledger, rest).await,
+            api::GET_REPUTATION_EPOCH => get_reputation_epoch(ledger, rest).await,
+            api::FOLD_REPUTATIONS => fold_reputations(ledger, rest).await,
+            api::SET_REPUTATION_EPOCH => set_reputation_epoch(ledger, rest).await,
             other => {
                 return Err(format!(
                     "unknown function {other:?}; the oracle chaincode has {}",
@@ -157,17 +172,8 @@ impl OracleContract {
     async fn submit_plan(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
         let a = Args::expect(args, &["requestId", "reportJson"])?;
         let caller = ledger.caller()?;
-        require(&caller, ORACLE, "submit a plan")?;
         let providers = load_providers(ledger).await?;
-        if !providers
-            .values()
-            .any(|p| p.registration.oracle_id == caller.enrollment_id)
-        {
-            refuse!(
-                "oracle identity {} is not registered (RegisterOracle names the oracle identities that may submit)",
-                caller.name()
-            );
-        }
+        require_registered_oracle(&caller, &providers, "submit a plan")?;
         let id = a.text(0, "requestId")?;
         let before = pending_request(ledger, id).await?;
         if before.committee.is_some() {
@@ -175,14 +181,25 @@ impl OracleContract {
         }
         let report =
             Report::from_json(a.json_text(1, "reportJson", MAX_REPORT_BYTES)?).map_err(Refusal)?;
-        self.commit_plan(ledger, before, &providers, |_| Ok(report), caller.name())
-            .await
+        let plan = Committing {
+            before,
+            providers: &providers,
+            epoch: report.reputation_epoch,
+            submitted_by: caller.name(),
+        };
+        self.commit_plan(ledger, plan, |_| Ok(report)).await
     }
 
-    /// FinalizePlan: the committee's revealed answers scored and planned as a verified report,
-    /// or the request failed when the quorum can no longer be reached.
+    /// FinalizePlan(requestId[, reputationEpoch]): the committee's revealed answers scored and
+    /// planned as a verified report, weighed with the snapshot of `reputationEpoch` (the latest
+    /// or the one before; absent or empty: the latest), or the request failed when the quorum
+    /// can no longer be reached.
     async fn finalize_plan(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
-        let a = Args::expect(args, &["requestId"])?;
+        let a = Args::expect_optional(args, &["requestId"], &["reputationEpoch"])?;
+        let epoch = match a.given(1) {
+            true => parse_epoch(a.text(1, "reputationEpoch")?)?,
+            false => None,
+        };
         let before = pending_request(ledger, a.text(0, "requestId")?).await?;
         let providers = load_providers(ledger).await?;
         let answers = match committee::finalize(ledger, &before, &providers).await? {
@@ -191,36 +208,36 @@ impl OracleContract {
                 return fail_request(ledger, &before, reason, WriteSet::default()).await
             }
         };
-        let caller = ledger.caller()?;
-        self.commit_plan(
-            ledger,
+        let plan = Committing {
             before,
-            &providers,
-            |ctx| report_of(answers, ctx),
-            caller.name(),
-        )
-        .await
+            providers: &providers,
+            epoch,
+            submitted_by: ledger.caller()?.name(),
+        };
+        self.commit_plan(ledger, plan, |ctx| report_of(answers, ctx))
+            .await
     }
 
-    /// Verifies the report `report` makes from the on-ledger facts, stores it, updates the
-    /// reputations and assigns its plan; a report without winner (no valid, feasible answer)
-    /// fails the request with every answer's reason.
+    /// Verifies the report `report` makes from the on-ledger facts, stores it, records its
+    /// scores for the fold and assigns its plan; a report without winner (no valid, feasible
+    /// answer) fails the request with every answer's reason.
     async fn commit_plan(
         &self,
         ledger: &dyn TxContext,
-        before: Request,
-        providers: &BTreeMap<String, ProviderRecord>,
+        plan: Committing<'_>,
         report: impl FnOnce(&Context) -> Outcome<Report>,
-        submitted_by: String,
     ) -> Outcome<Vec<u8>> {
+        let Committing {
+            before,
+            providers,
+            epoch,
+            submitted_by,
+        } = plan;
         let id = before.id.as_str();
         let catalog = self.catalog(ledger).await?;
         let conditions = load_conditions(ledger).await?;
-        let reputations = load_reputations(ledger).await?;
-        let registrations: BTreeMap<String, ProviderRegistration> = providers
-            .iter()
-            .map(|(k, v)| (k.clone(), v.registration.clone()))
-            .collect();
+        let (epoch, reputations) = weighing(ledger, epoch).await?;
+        let registrations = registrations(providers);
         let ctx = Context {
             request_id: id,
             intent_hash: &before.intent_hash,
@@ -228,6 +245,7 @@ impl OracleContract {
             conditions: &conditions,
             providers: &registrations,
             reputations: &reputations,
+            reputation_epoch: epoch,
         };
         let report = report(&ctx)?;
         let verified = verify(&report, &ctx)?;
@@ -238,20 +256,31 @@ impl OracleContract {
         let stored = StoredReport {
             submitted: &report,
             verified: &verified.round,
+            reputation_epoch: epoch,
             submitted_by,
             tx_id: tx_id.clone(),
         };
         writes.put_json(composite_key(REPORT, &[id]), &stored);
-        let views = update_reputations(&mut writes, &verified.round, &registrations);
+        record_round(&mut writes, epoch, id, &verified.round);
+        let views = round_views(&verified.round, &registrations);
         let (winner, plan) = match verified.decision {
             Decision::Plan { winner, plan } => (winner, plan),
             Decision::Nothing { reason } => {
                 return fail_request(ledger, &before, reason, writes).await
             }
         };
+        // Checked again here: the requester's jobs may have reached the quota since submitting.
+        if let Some(reason) = job_quota_reached(ledger, &self.planner, &before).await? {
+            return fail_request(ledger, &before, reason, writes).await;
+        }
         let mut request = before.clone();
         let plan_text = plan.to_text();
-        let plan_json = serde_json::json!({ "plan": plan_text }).to_string();
+        let plan_json = serde_json::json!({
+            "plan": plan_text,
+            "requester": before.requester,
+            "requesterMsp": before.requester_msp,
+        })
+        .to_string();
         let reply = ledger
             .invoke_chaincode(
                 &self.planner,
@@ -288,6 +317,35 @@ impl OracleContract {
         ledger.set_event(PLAN_COMMITTED, payload.clone())?;
         Ok(payload)
     }
+}
+
+/// A request about to be planned: by whom, from which providers' answers, weighed with the
+/// snapshot of which epoch (`None`: the latest).
+struct Committing<'a> {
+    before: Request,
+    providers: &'a BTreeMap<String, ProviderRecord>,
+    epoch: Option<u64>,
+    submitted_by: String,
+}
+
+/// Every provider's reputation as `round` left it, as `PlanCommitted` shows them.
+fn round_views(
+    round: &skillchain_plan::Outcome,
+    registrations: &BTreeMap<String, skillchain_api::report::ProviderRegistration>,
+) -> Vec<ReputationView> {
+    round
+        .scores
+        .iter()
+        .map(|s| {
+            let model = &registrations[&s.provider].model;
+            reputation_view(
+                &s.provider,
+                model,
+                s.reputation_after,
+                round.initial_reputation,
+            )
+        })
+        .collect()
 }
 
 /// The conditions SubmitPlan checks answers against (none set: every plan is feasible).

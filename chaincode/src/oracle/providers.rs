@@ -1,20 +1,18 @@
 //! The provider registry (RegisterOracle: which oracle identity answers for which provider and
-//! model) and the providers' reputations (the running means every verified round updates).
+//! model); their reputations are [`super::epochs`]'.
 //!
 //! Invariants: a provider is registered once per name, by the oracle org's admin, under the
-//! committee's rules ([`committee::check_registration`](crate::committee::check_registration));
-//! reputations are written only by [`update_reputations`], from a verified round's scores.
+//! committee's rules ([`committee::check_registration`](crate::committee::check_registration)).
 
-use super::{PROVIDER, REPUTATION};
+use super::PROVIDER;
 use crate::committee;
 use crate::contract::{check_id, decode, json, Args, Outcome};
-use crate::identity::{require, require_member};
-use crate::ledger::{composite_key, last_attribute, TxContext, WriteSet};
+use crate::identity::require;
+use crate::ledger::{composite_key, TxContext, WriteSet};
 use crate::refuse;
-use skillchain_api::identity::ORACLE_ADMIN;
-use skillchain_api::oracle::{ProviderRecord, ReputationView};
+use skillchain_api::identity::{Caller, ORACLE, ORACLE_ADMIN};
+use skillchain_api::oracle::ProviderRecord;
 use skillchain_api::report::ProviderRegistration;
-use skillchain_plan::{Hundredths, Reputation};
 use std::collections::BTreeMap;
 
 pub(super) async fn load_providers(
@@ -28,77 +26,33 @@ pub(super) async fn load_providers(
     Ok(providers)
 }
 
-pub(super) async fn load_reputations(
-    ledger: &dyn TxContext,
-) -> Outcome<BTreeMap<String, Reputation>> {
-    let mut reputations = BTreeMap::new();
-    for (key, bytes) in ledger.get_by_partial_key(REPUTATION, &[]).await? {
-        reputations.insert(
-            last_attribute(&key).to_string(),
-            decode("reputation", &bytes)?,
+/// Refuses a caller that is no registered oracle node (RegisterOracle names them).
+pub(super) fn require_registered_oracle(
+    caller: &Caller,
+    providers: &BTreeMap<String, ProviderRecord>,
+    action: &str,
+) -> Outcome<()> {
+    require(caller, ORACLE, action)?;
+    if !providers
+        .values()
+        .any(|p| p.registration.oracle_id == caller.enrollment_id)
+    {
+        refuse!(
+            "oracle identity {} is not registered (RegisterOracle names the oracle identities that may {action})",
+            caller.name()
         );
     }
-    Ok(reputations)
+    Ok(())
 }
 
-/// Writes every provider's reputation after `round`; the views `PlanCommitted` shows.
-pub(super) fn update_reputations(
-    writes: &mut WriteSet,
-    round: &skillchain_plan::Outcome,
-    registrations: &BTreeMap<String, ProviderRegistration>,
-) -> Vec<ReputationView> {
-    round
-        .scores
+/// The registered providers' registrations, by name.
+pub(super) fn registrations(
+    providers: &BTreeMap<String, ProviderRecord>,
+) -> BTreeMap<String, ProviderRegistration> {
+    providers
         .iter()
-        .map(|score| {
-            writes.put_json(
-                composite_key(REPUTATION, &[&score.provider]),
-                &score.reputation_after,
-            );
-            reputation_view(
-                &score.provider,
-                &registrations[&score.provider].model,
-                score.reputation_after,
-                round.initial_reputation,
-            )
-        })
+        .map(|(k, v)| (k.clone(), v.registration.clone()))
         .collect()
-}
-
-fn reputation_view(
-    provider: &str,
-    model: &str,
-    reputation: Reputation,
-    initial: Hundredths,
-) -> ReputationView {
-    ReputationView {
-        provider: provider.to_string(),
-        model: model.to_string(),
-        total: reputation.total,
-        rounds: reputation.rounds,
-        value: reputation.value(initial).as_f64(),
-    }
-}
-
-pub(super) async fn get_reputations(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
-    Args::expect(args, &[])?;
-    require_member(&ledger.caller()?)?;
-    let providers = load_providers(ledger).await?;
-    let reputations = load_reputations(ledger).await?;
-    let initial = Hundredths(100 * providers.len() as u64);
-    let views: Vec<ReputationView> = providers
-        .values()
-        .map(|p| {
-            let name = &p.registration.provider;
-            reputation_view(
-                name,
-                &p.registration.model,
-                reputations.get(name).copied().unwrap_or_default(),
-                initial,
-            )
-        })
-        .collect();
-    json(&views)
 }
 
 pub(super) async fn register_oracle(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {

@@ -1,6 +1,6 @@
-//! A request's life: SubmitIntent's checks and quota, the keys a request is stored and indexed
-//! under, expiry, failure, and the reads (one request, pages by status or newest first, its
-//! history).
+//! A request's life: SubmitIntent's checks and quota (of PENDING requests and RUNNING jobs),
+//! the keys a request is stored and indexed under, expiry, failure, and the reads (one request,
+//! pages by status or newest first, its history).
 //!
 //! Invariants: a request is written only through [`store_request`], which keeps the status
 //! index, the newest-first index and the open-request entry (what a quota counts) in step with
@@ -20,8 +20,11 @@ use crate::refuse;
 use skillchain_api::committee::{OracleMode, RequestCommittee};
 use skillchain_api::events::{INTENT_SUBMITTED, JOB_FAILED};
 use skillchain_api::identity::{USER, USERS_ADMIN};
-use skillchain_api::oracle::{HistoryEntry, Request, RequestStatus, RequestWithReport};
-use skillchain_api::planner::{JobStatus, JobUpdate};
+use skillchain_api::oracle::{
+    HistoryEntry, Request, RequestQuota, RequestStatus, RequestWithReport,
+    DEFAULT_MAX_PENDING_REQUESTS, DEFAULT_MAX_RUNNING_JOBS, MAX_QUOTA,
+};
+use skillchain_api::planner::{JobStatus, JobUpdate, RunningJobs, COUNT_RUNNING_JOBS};
 use skillchain_api::{sha256_hex, Page};
 
 fn request_key(id: &str) -> String {
@@ -106,6 +109,7 @@ fn check_intent(raw: &[u8]) -> Outcome<&str> {
 pub(super) async fn submit_intent(
     ledger: &dyn TxContext,
     args: &[Vec<u8>],
+    planner: &str,
     timeout_seconds: u64,
 ) -> Outcome<Vec<u8>> {
     Args::expect(args, &["intent"])?;
@@ -113,7 +117,7 @@ pub(super) async fn submit_intent(
     require(&caller, USER, "submit an intent")?;
     let intent = check_intent(&args[0])?;
     let now = ledger.tx_timestamp()?;
-    check_quota(ledger, &caller.msp_id, &caller.enrollment_id).await?;
+    check_quota(ledger, planner, &caller.msp_id, &caller.enrollment_id).await?;
     let settings = committee::load_settings(ledger).await?;
     let committee = match settings.mode {
         OracleMode::Report => None,
@@ -155,51 +159,130 @@ pub(super) async fn submit_intent(
     Ok(payload)
 }
 
-/// Refuses a requester who already has as many PENDING requests as the users' admin allows.
-/// Without a quota nothing is read; with one, the requester's open requests are a range read,
-/// so that requester's submissions in one block collide (one commits, the others retry).
-async fn check_quota(ledger: &dyn TxContext, msp: &str, requester: &str) -> Outcome<()> {
+/// The users' admin's quota ([`RequestQuota::default`] until one is set). A bare number is a
+/// quota set before it bounded jobs too: the most PENDING requests.
+async fn load_quota(ledger: &dyn TxContext) -> Outcome<RequestQuota> {
     let Some(bytes) = ledger.get_state(&composite_key(REQUEST_QUOTA, &[])).await? else {
-        return Ok(());
+        return Ok(RequestQuota::default());
     };
-    let quota: usize = decode("request quota", &bytes)?;
+    match serde_json::from_slice::<usize>(&bytes) {
+        Ok(max_pending_requests) => Ok(RequestQuota {
+            max_pending_requests,
+            ..RequestQuota::default()
+        }),
+        Err(_) => decode("request quota", &bytes),
+    }
+}
+
+/// Refuses a requester who already has as many PENDING requests, or RUNNING jobs, as the users'
+/// admin allows. Both counts are range reads over that requester's own keys only, so what
+/// collides with a submission is that requester's other submissions and job ends in the block.
+async fn check_quota(
+    ledger: &dyn TxContext,
+    planner: &str,
+    msp: &str,
+    requester: &str,
+) -> Outcome<()> {
+    let quota = load_quota(ledger).await?;
     let open = ledger
         .get_by_partial_key(OPEN_REQUEST, &[msp, requester])
         .await?
         .len();
-    if open >= quota {
+    if open >= quota.max_pending_requests {
         refuse!(
-            "{requester} of {msp} already has {open} requests waiting for a plan, the most the users' admin allows ({quota}); submit again once one is planned or has failed"
+            "{requester} of {msp} already has {open} requests waiting for a plan, the most the users' admin allows ({}); submit again once one is planned or has failed (the users' admin raises the limit with SetRequestQuota)",
+            quota.max_pending_requests
         );
+    }
+    if let Some(reason) = running_jobs_reached(ledger, planner, &quota, msp, requester).await? {
+        refuse!("{reason}");
     }
     Ok(())
 }
 
-/// SetRequestQuota(maxOpen): the most PENDING requests one requester may have; empty: no limit.
+/// Why a request of `requester` may not become a job now (they have as many RUNNING jobs as the
+/// quota allows), or `None`; asked of the planner, whose jobs they are.
+async fn running_jobs_reached(
+    ledger: &dyn TxContext,
+    planner: &str,
+    quota: &RequestQuota,
+    msp: &str,
+    requester: &str,
+) -> Outcome<Option<String>> {
+    let reply = ledger
+        .invoke_chaincode(
+            planner,
+            vec![
+                COUNT_RUNNING_JOBS.as_bytes().to_vec(),
+                msp.as_bytes().to_vec(),
+                requester.as_bytes().to_vec(),
+            ],
+        )
+        .await?;
+    if reply.is_error() {
+        refuse!(
+            "the planner chaincode did not count the requester's running jobs: {}",
+            reply.message
+        );
+    }
+    let running: RunningJobs = serde_json::from_slice(&reply.payload).map_err(|e| {
+        Refusal(format!(
+            "the planner's CountRunningJobs reply is unreadable ({e})"
+        ))
+    })?;
+    let max = quota.max_running_jobs;
+    Ok((running.running_jobs >= max).then(|| {
+        format!(
+            "{requester} of {msp} already has {} jobs running, the most the users' admin allows ({max}); submit again once one has finished (the users' admin raises the limit with SetRequestQuota)",
+            running.running_jobs
+        )
+    }))
+}
+
+/// Why `request` may not become a job now that its plan is ready (its requester reached the
+/// quota of RUNNING jobs since submitting it), or `None`.
+pub(super) async fn job_quota_reached(
+    ledger: &dyn TxContext,
+    planner: &str,
+    request: &Request,
+) -> Outcome<Option<String>> {
+    let quota = load_quota(ledger).await?;
+    running_jobs_reached(
+        ledger,
+        planner,
+        &quota,
+        &request.requester_msp,
+        &request.requester,
+    )
+    .await
+}
+
+/// SetRequestQuota(maxPending, maxRunning): the most PENDING requests and RUNNING jobs one
+/// requester may have; empty: the default of each.
 pub(super) async fn set_request_quota(
     ledger: &dyn TxContext,
     args: &[Vec<u8>],
 ) -> Outcome<Vec<u8>> {
-    let a = Args::expect(args, &["maxOpen"])?;
+    let a = Args::expect(args, &["maxPending", "maxRunning"])?;
     require(&ledger.caller()?, USERS_ADMIN, "set the request quota")?;
-    let text = a.text(0, "maxOpen")?.trim();
-    let key = composite_key(REQUEST_QUOTA, &[]);
-    let mut writes = WriteSet::default();
-    let quota = if text.is_empty() {
-        writes.delete(key);
-        None
-    } else {
-        let quota = match text.parse::<usize>() {
-            Ok(n) if (1..=1_000_000).contains(&n) => n,
-            _ => {
-                refuse!("maxOpen {text:?} is not a count: give 1 to 1000000, or empty for no limit")
-            }
-        };
-        writes.put_json(key, &quota);
-        Some(quota)
+    let limit = |index: usize, name: &str, default: usize| -> Outcome<usize> {
+        let text = a.text(index, name)?.trim();
+        if text.is_empty() {
+            return Ok(default);
+        }
+        match text.parse::<usize>() {
+            Ok(n) if (1..=MAX_QUOTA).contains(&n) => Ok(n),
+            _ => refuse!("{name} {text:?} is not a count: give 1 to {MAX_QUOTA}, or empty for the default {default}"),
+        }
     };
+    let quota = RequestQuota {
+        max_pending_requests: limit(0, "maxPending", DEFAULT_MAX_PENDING_REQUESTS)?,
+        max_running_jobs: limit(1, "maxRunning", DEFAULT_MAX_RUNNING_JOBS)?,
+    };
+    let mut writes = WriteSet::default();
+    writes.put_json(composite_key(REQUEST_QUOTA, &[]), &quota);
     writes.flush(ledger).await?;
-    json(&serde_json::json!({ "maxOpenRequests": quota }))
+    json(&quota)
 }
 
 /// A request that will never be a job: whoever waits for its outcome listens for JobFailed.

@@ -2,8 +2,8 @@
 //! it changes them, written back once at the end.
 
 use super::keys::{
-    job_by_status_key, job_key, queue_key, robot_index_key, robot_key, robot_type_key, QUEUE,
-    ROBOT_KEY,
+    job_by_status_key, job_key, queue_key, robot_index_key, robot_key, robot_type_key,
+    running_job_key, QUEUE, ROBOT_KEY,
 };
 use crate::contract::{check_id, decode, Outcome};
 use crate::ledger::{composite_key, TxContext, WriteSet};
@@ -267,6 +267,14 @@ impl<'a> Scheduler<'a> {
                     }
                     self.writes
                         .put(job_by_status_key(job.status, id), id.as_bytes().to_vec());
+                    if !job.requester.is_empty() {
+                        let key = running_job_key(&job.requester_msp, &job.requester, id);
+                        if job.status == JobStatus::Running {
+                            self.writes.put(key, Vec::new());
+                        } else if stored == Some(&JobStatus::Running) {
+                            self.writes.delete(key);
+                        }
+                    }
                 }
             }
             self.writes.put_json(job_key(id), job);

@@ -2,7 +2,8 @@
 //!
 //! `robotType/{type}` · `robot/{type}/{id}` · `robotIndex/{id}` → type · `job/{requestId}` ·
 //! `jobByStatus/{status}/{requestId}` · `queue/{type}/{robotId}/{since}/{requestId}` ·
-//! `planLimit`. A job's steps live in its own key and each robot in its own, so jobs that use
+//! `runningJob/{requesterMsp}/{requester}/{requestId}` while the job runs (what the requester's
+//! quota of running jobs counts) · `planLimit`. A job's steps live in its own key and each robot in its own, so jobs that use
 //! different robots never write the same key; a step that continues a run writes only its job.
 //! Jobs competing for one robot type do read the same robot range when a run starts, as they
 //! must.
@@ -17,6 +18,10 @@ const ROBOT_INDEX: &str = "robotIndex";
 pub(super) const JOB: &str = "job";
 pub(super) const JOB_BY_STATUS: &str = "jobByStatus";
 pub(super) const QUEUE: &str = "queue";
+/// One key per running job under its requester: counting them is a range read over that
+/// requester's jobs only, and a job's end deletes its own key without reading any, so that the
+/// ends of one requester's jobs never collide with each other.
+pub(super) const RUNNING_JOB: &str = "runningJob";
 /// The fleet admin's plan-length limit (`SetPlanLimit`); absent: the catalog's default.
 const PLAN_LIMIT: &str = "planLimit";
 
@@ -54,4 +59,8 @@ pub(super) fn queue_key(
 
 pub(super) fn plan_limit_key() -> String {
     composite_key(PLAN_LIMIT, &[])
+}
+
+pub(super) fn running_job_key(requester_msp: &str, requester: &str, request_id: &str) -> String {
+    composite_key(RUNNING_JOB, &[requester_msp, requester, request_id])
 }

@@ -7,10 +7,11 @@
 //!   object held by one Atlas is never deposited by another), even if that instance was taken out
 //!   of service meanwhile: it finishes the run it holds, then takes no new work.
 //! - Any other step goes to a free in-service instance of its type (the first by robot id) or, if
-//!   none is free, waits in that type's queue, bound to the in-service instance with the fewest
-//!   steps waiting for it (ties: the first by id). An instance that frees up (or comes into
-//!   service, or is registered) takes, in the same transaction, the oldest step waiting for it,
-//!   else the oldest waiting for its type: so nothing waits while an instance of its type is
+//!   none is free, waits in that type's queue, bound to an in-service instance picked by a hash
+//!   of its request id (not the least loaded: finding that reads the type's whole queue, which
+//!   every plan of the type in a block then collides on). An instance that frees up (or comes
+//!   into service, or is registered) takes, in the same transaction, the oldest step waiting for
+//!   it, else the oldest waiting for its type: so nothing waits while an instance of its type is
 //!   free, and robots freed in one block each read their own part of the queue. An instance
 //!   leaving service hands the steps waiting for it to the least loaded in-service ones (with
 //!   none, they wait for it, and the first instance back in service takes them over).
@@ -39,6 +40,7 @@ mod keys;
 mod policy;
 mod robots;
 mod steps;
+mod vendor_text;
 
 use crate::contract::{function_name, Contract};
 use crate::ledger::TxContext;
@@ -90,6 +92,7 @@ impl Contract for PlannerContract {
             api::EXPIRE_TASK => steps::expire_task(ledger, rest).await,
             api::GET_JOB => steps::get_job(ledger, rest).await,
             api::LIST_JOBS => steps::list_jobs(ledger, rest).await,
+            api::COUNT_RUNNING_JOBS => steps::count_running_jobs(ledger, rest).await,
             other => {
                 return Err(format!(
                     "unknown function {other:?}; the planner chaincode has {}",

@@ -9,6 +9,13 @@ use skillchain_api::planner::{
 };
 use std::collections::{BTreeMap, BTreeSet};
 
+/// FNV-1a, 64 bits: a hash every peer computes alike, with no dependency.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |hash, b| {
+        (hash ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
 impl Scheduler<'_> {
     /// The first free in-service instance of `robot_type` other than `except`.
     async fn free_robot(
@@ -50,13 +57,29 @@ impl Scheduler<'_> {
             .map(|r| r.id))
     }
 
-    /// Puts step `index` of `job` in its type's queue, bound to the least loaded instance.
+    /// The instance of `robot_type` a new waiting step of request `request_id` is bound to: an
+    /// in-service one (else, with none in service, any) picked by a hash of the request id, so
+    /// that waiting steps spread over the instances without reading the queue. Reading it (to
+    /// find the least loaded) made every two plans of one type in a block collide, a phantom
+    /// read of the type's queue (found by chaincode/tests/concurrency.rs).
+    async fn bound_instance(&mut self, robot_type: &str, request_id: &str) -> Outcome<String> {
+        let robots = self.robots_of_type(robot_type).await?;
+        let in_service: Vec<&Robot> = robots.iter().filter(|r| r.available).collect();
+        let candidates = match in_service.is_empty() {
+            true => robots.iter().collect(),
+            false => in_service,
+        };
+        if candidates.is_empty() {
+            return Ok(String::new());
+        }
+        let pick = fnv1a(request_id.as_bytes()) % candidates.len() as u64;
+        Ok(candidates[pick as usize].id.clone())
+    }
+
+    /// Puts step `index` of `job` in its type's queue, bound to [`Self::bound_instance`].
     async fn enqueue(&mut self, job: &mut Job, index: usize) -> Outcome<()> {
         let robot_type = job.steps[index].robot_type.clone();
-        let robot_id = self
-            .least_loaded(&robot_type, None)
-            .await?
-            .unwrap_or_default();
+        let robot_id = self.bound_instance(&robot_type, &job.request_id).await?;
         let step = &mut job.steps[index];
         step.status = StepStatus::Waiting;
         step.waiting_since = Some(self.now);

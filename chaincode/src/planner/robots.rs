@@ -3,6 +3,7 @@
 
 use super::cache::Scheduler;
 use super::keys::{plan_limit_key, ROBOT_KEY, ROBOT_TYPE};
+use super::vendor_text::{check_names, check_text_fields};
 use super::{MAX_DEADLINE_SECONDS, MAX_SKILLS_JSON_BYTES};
 use crate::contract::{check_id, decode, json, Args, Outcome, Refusal};
 use crate::identity::{require, require_member, require_owner, require_vendor};
@@ -81,6 +82,7 @@ fn parse_robot_type(name: &str, skills_json: &str) -> Outcome<RobotTypeRecord> {
     }
     .validate()
     .map_err(|e| Refusal(e.to_string()))?;
+    check_text_fields(&record)?;
     Ok(record)
 }
 
@@ -168,6 +170,7 @@ pub(super) async fn register_robot(ledger: &dyn TxContext, args: &[Vec<u8>]) -> 
             other.name
         );
     }
+    check_names(&record, &types)?;
     let instances = s.robots_of_type(&record.name).await?;
     match s.robot_type(&record.name).await? {
         Some(stored) if stored == record => {}

@@ -2,7 +2,7 @@
 //! the job queries.
 
 use super::cache::Scheduler;
-use super::keys::{job_key, JOB, JOB_BY_STATUS};
+use super::keys::{job_key, JOB, JOB_BY_STATUS, RUNNING_JOB};
 use super::robots::{all_robot_types, catalog_entry, plan_limit};
 use super::{PlannerContract, MAX_JOB_RESULT_BYTES, MAX_PLAN_JSON_BYTES};
 use crate::contract::{
@@ -15,8 +15,8 @@ use serde::Deserialize;
 use skillchain_api::events::{JOB_COMPLETED, JOB_FAILED, TASK_ASSIGNED, TASK_COMPLETED};
 use skillchain_api::identity::{Caller, ORACLE};
 use skillchain_api::planner::{
-    AttemptOutcome, Job, JobStatus, JobStep, JobUpdate, StepStatus, DEFAULT_DEADLINE_SECONDS,
-    MAX_REASON_BYTES, MAX_RESULT_BYTES,
+    AttemptOutcome, Job, JobStatus, JobStep, JobUpdate, RunningJobs, StepStatus,
+    DEFAULT_DEADLINE_SECONDS, MAX_REASON_BYTES, MAX_RESULT_BYTES,
 };
 use skillchain_api::time::Timestamp;
 use skillchain_api::Page;
@@ -29,11 +29,16 @@ fn emit(ledger: &dyn TxContext, name: &str, update: &JobUpdate) -> Outcome<Vec<u
     Ok(payload)
 }
 
-/// `planJson` of `AssignPlan`.
+/// `planJson` of `AssignPlan`: the plan, and who asked for it (whose running jobs it counts
+/// against; absent from an oracle that predates job quotas).
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename_all = "camelCase")]
 struct PlanInput {
     plan: String,
+    #[serde(default)]
+    requester: String,
+    #[serde(default)]
+    requester_msp: String,
 }
 
 impl PlannerContract {
@@ -107,6 +112,8 @@ impl PlannerContract {
                 .collect(),
             created_at: s.now,
             created_tx_id: ledger.tx_id(),
+            requester: input.requester,
+            requester_msp: input.requester_msp,
             finished_at: None,
             fail_reason: None,
         };
@@ -501,4 +508,23 @@ pub(super) async fn list_jobs(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outco
         jobs.bookmark = page.bookmark;
     }
     json(&jobs)
+}
+
+/// CountRunningJobs(requesterMsp, requester): how many of the requester's jobs are RUNNING, read
+/// from that requester's own index keys (the oracle's quota check, at SubmitIntent and before
+/// it assigns a plan).
+pub(super) async fn count_running_jobs(
+    ledger: &dyn TxContext,
+    args: &[Vec<u8>],
+) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["requesterMsp", "requester"])?;
+    require_member(&ledger.caller()?)?;
+    let (msp, requester) = (a.text(0, "requesterMsp")?, a.text(1, "requester")?);
+    let running = ledger
+        .get_by_partial_key(RUNNING_JOB, &[msp, requester])
+        .await?
+        .len();
+    json(&RunningJobs {
+        running_jobs: running,
+    })
 }

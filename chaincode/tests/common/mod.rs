@@ -157,7 +157,7 @@ impl Net {
         self.query("planner", "GetRobot", &[id]).await
     }
 
-    /// The on-ledger reputations, as the oracle daemon would read them.
+    /// The on-ledger reputations, every round counted (`GetReputations`).
     pub async fn reputations(&self) -> BTreeMap<String, Reputation> {
         let list = self.query("oracle", "GetReputations", &[]).await;
         list.as_array()
@@ -171,6 +171,39 @@ impl Net {
                 (r["provider"].as_str().unwrap().to_string(), rep)
             })
             .collect()
+    }
+
+    /// The latest reputation epoch and its snapshot, which the next report weighs with
+    /// (`GetReputationEpoch`).
+    pub async fn snapshot(&self) -> (u64, BTreeMap<String, Reputation>) {
+        let epoch = self.query("oracle", "GetReputationEpoch", &[]).await;
+        let standings = epoch["standings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| {
+                let rep = Reputation {
+                    total: Hundredths(r["total"].as_u64().unwrap()),
+                    rounds: r["rounds"].as_u64().unwrap(),
+                };
+                (r["provider"].as_str().unwrap().to_string(), rep)
+            })
+            .collect();
+        (epoch["epoch"].as_u64().unwrap(), standings)
+    }
+
+    /// Begins the next reputation epoch as the oracle node (`FoldReputations`).
+    pub async fn fold(&self) -> TxResult {
+        let (epoch, _) = self.snapshot().await;
+        let next = (epoch + 1).to_string();
+        self.ok("oracle", &oracle_node(), "FoldReputations", &[&next])
+            .await
+    }
+
+    /// Two folds: every round so far is in the snapshot the next report weighs with.
+    pub async fn fold_all(&self) {
+        self.fold().await;
+        self.fold().await;
     }
 
     /// The report an honest oracle daemon builds for `answers` (None: timed out), checking them
@@ -196,7 +229,7 @@ impl Net {
         let catalog =
             Catalog::from_json(&self.query("planner", "GetCatalog", &[]).await.to_string())
                 .unwrap();
-        let reputations = self.reputations().await;
+        let (epoch, reputations) = self.snapshot().await;
         let parsed: Vec<Answer> = answers
             .iter()
             .map(|(p, raw)| Answer {
@@ -225,6 +258,7 @@ impl Net {
             "answers": entries,
             "matrix": outcome.matrix,
             "winner": winner,
+            "reputationEpoch": epoch,
         })
     }
 

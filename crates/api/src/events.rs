@@ -19,7 +19,9 @@ pub const JOB_COMPLETED: &str = "JobCompleted";
 pub const JOB_FAILED: &str = "JobFailed";
 
 /// `PlanCommitted`: the plan, its winner, the planner's `AssignPlan` reply (the job update, whose
-/// request id is the event's) and every provider's reputation after the round.
+/// request id is the event's) and every provider's reputation as the round left it: the
+/// snapshot it weighed with and its own row sum (the stored report's `reputationAfter`; the
+/// other rounds of its epoch are counted by `GetReputations`, not here).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub struct PlanCommitted {

@@ -10,8 +10,8 @@
 //! Invariants: serde and pure functions only — no I/O, no Fabric; a type's JSON is its
 //! contract's (camelCase fields, statuses in SCREAMING_SNAKE_CASE, RFC 3339 UTC times,
 //! [`time::Timestamp`]); the rules both sides must compute alike (a committee's
-//! [`committee::phase`] and [`committee::commitment_of`], the clocks' [`time::Clocks`]) live here
-//! once. Only `skillchain-plan` is ours to import.
+//! [`committee::phase`] and [`committee::commitment_of`], the clocks' [`time::Clocks`], the
+//! reputations' [`reputation::fold`]) live here once. Only `skillchain-plan` is ours to import.
 
 pub mod committee;
 pub mod events;
@@ -21,6 +21,7 @@ pub mod oracle;
 pub mod page;
 pub mod planner;
 pub mod report;
+pub mod reputation;
 pub mod time;
 
 pub use page::{Page, UnreadableRecord};

@@ -24,9 +24,12 @@ pub const FINALIZE_PLAN: &str = "FinalizePlan";
 pub const SET_CONDITIONS: &str = "SetConditions";
 pub const GET_CONDITIONS: &str = "GetConditions";
 pub const SET_REQUEST_QUOTA: &str = "SetRequestQuota";
+pub const GET_REPUTATION_EPOCH: &str = "GetReputationEpoch";
+pub const FOLD_REPUTATIONS: &str = "FoldReputations";
+pub const SET_REPUTATION_EPOCH: &str = "SetReputationEpoch";
 
 /// Every function of the contract, as the peer CLI calls them.
-pub const FUNCTIONS: [&str; 17] = [
+pub const FUNCTIONS: [&str; 20] = [
     SUBMIT_INTENT,
     SUBMIT_PLAN,
     GET_REQUEST,
@@ -44,7 +47,34 @@ pub const FUNCTIONS: [&str; 17] = [
     SET_CONDITIONS,
     GET_CONDITIONS,
     SET_REQUEST_QUOTA,
+    GET_REPUTATION_EPOCH,
+    FOLD_REPUTATIONS,
+    SET_REPUTATION_EPOCH,
 ];
+
+/// A requester's most PENDING requests, and most RUNNING jobs, when the users' admin set none.
+pub const DEFAULT_MAX_PENDING_REQUESTS: usize = 50;
+pub const DEFAULT_MAX_RUNNING_JOBS: usize = 50;
+/// The largest either limit of `SetRequestQuota` may be.
+pub const MAX_QUOTA: usize = 1_000_000;
+
+/// What one requester may hold at once (`SetRequestQuota`'s answer): so that one member's flood
+/// leaves the providers and the robots to everyone else.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct RequestQuota {
+    pub max_pending_requests: usize,
+    pub max_running_jobs: usize,
+}
+
+impl Default for RequestQuota {
+    fn default() -> Self {
+        RequestQuota {
+            max_pending_requests: DEFAULT_MAX_PENDING_REQUESTS,
+            max_running_jobs: DEFAULT_MAX_RUNNING_JOBS,
+        }
+    }
+}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "SCREAMING_SNAKE_CASE")]
@@ -118,7 +148,8 @@ pub struct ProviderRecord {
     pub registered_at: Timestamp,
 }
 
-/// A provider's reputation as `GetReputations` and `PlanCommitted` show it.
+/// A provider's reputation as `GetReputations` (every round counted), `GetReputationEpoch` (an
+/// epoch's snapshot) and `PlanCommitted` show it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub struct ReputationView {

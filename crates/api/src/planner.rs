@@ -19,9 +19,10 @@ pub const FAIL_TASK: &str = "FailTask";
 pub const EXPIRE_TASK: &str = "ExpireTask";
 pub const GET_JOB: &str = "GetJob";
 pub const LIST_JOBS: &str = "ListJobs";
+pub const COUNT_RUNNING_JOBS: &str = "CountRunningJobs";
 
 /// Every function of the contract, as the peer CLI calls them.
-pub const FUNCTIONS: [&str; 12] = [
+pub const FUNCTIONS: [&str; 13] = [
     REGISTER_ROBOT,
     SET_ROBOT_AVAILABILITY,
     GET_CATALOG,
@@ -34,6 +35,7 @@ pub const FUNCTIONS: [&str; 12] = [
     EXPIRE_TASK,
     GET_JOB,
     LIST_JOBS,
+    COUNT_RUNNING_JOBS,
 ];
 
 /// Largest `resultJson` of `CompleteTask` (nested at most [`crate::json::MAX_JSON_DEPTH`] deep).
@@ -241,6 +243,13 @@ impl JobStep {
     }
 }
 
+/// `CountRunningJobs`' answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct RunningJobs {
+    pub running_jobs: usize,
+}
+
 /// A plan being executed.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
@@ -252,6 +261,12 @@ pub struct Job {
     pub steps: Vec<JobStep>,
     pub created_at: Timestamp,
     pub created_tx_id: String,
+    /// Who submitted the intent (and their MSP): whose quota of running jobs the job counts
+    /// against. Empty in jobs assigned before quotas counted jobs.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub requester: String,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub requester_msp: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub finished_at: Option<Timestamp>,
     #[serde(default, skip_serializing_if = "Option::is_none")]

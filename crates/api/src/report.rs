@@ -21,8 +21,11 @@
 //!                                              // rows and columns in the order of "answers";
 //!                                              // a missing or invalid answer is an empty plan
 //!   "winner": { "provider": "gpt",             // the provider whose plan the oracle selected
-//!               "plan": "Atlas:Navigate;Atlas:Grasp" }  // its plan in canonical text form;
+//!               "plan": "Atlas:Navigate;Atlas:Grasp" }, // its plan in canonical text form;
 //!                                              // null: no answer is a feasible plan
+//!   "reputationEpoch": 12                      // optional: the epoch whose snapshot weighed the
+//!                                              // answers (GetReputationEpoch), the latest or
+//!                                              // the one before; absent: the latest
 //! }
 //! ```
 //!
@@ -49,6 +52,11 @@ pub struct Report {
     /// `None`: the report claims that no answer is a valid, feasible plan.
     #[serde(default)]
     pub winner: Option<ClaimedWinner>,
+    /// The epoch whose reputation snapshot weighed the answers
+    /// ([`crate::reputation`]); `None`: the latest, as the contract reads it at endorsement
+    /// (a fold ordered before the report then invalidates it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reputation_epoch: Option<u64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -110,7 +118,13 @@ impl Report {
 pub struct StoredReport<S = Report, V = VerifiedRound> {
     pub submitted: S,
     /// The contract's own round: providers, matrix, scores, reputations before and after, winner.
+    /// "Before" is the snapshot of [`StoredReport::reputation_epoch`], "after" that snapshot
+    /// with this round's row sum recorded: what the round adds, not the running mean after it
+    /// (rounds of one epoch do not see each other; `GetReputations` counts them all).
     pub verified: V,
+    /// The epoch whose reputation snapshot the contract weighed the answers with.
+    #[serde(default)]
+    pub reputation_epoch: u64,
     pub submitted_by: String,
     pub tx_id: String,
 }

@@ -163,7 +163,16 @@ fn names_work(words: &[Word], i: usize, found: &[Mention]) -> bool {
 
 /// Words that open a clause continuing the one before it ("Sand the frame. Then scan it."):
 /// that one was a step of its own, not a heading.
-const CONTINUATIONS: &[&str] = &["then", "next", "afterwards", "afterward", "also", "and", "later", "finally"];
+const CONTINUATIONS: &[&str] = &[
+    "then",
+    "next",
+    "afterwards",
+    "afterward",
+    "also",
+    "and",
+    "later",
+    "finally",
+];
 
 /// Whether clause `clause` heads the work after it: a heading clause ([`Word::heading`]) that
 /// names no work itself, with work in the clauses after it, the next not continuing it. Its

@@ -15,6 +15,7 @@ use skillchain_api::oracle::{
     self, HistoryEntry, ReputationView, Request, RequestStatus, RequestWithReport,
 };
 use skillchain_api::planner::{self, Job, JobStatus, Robot};
+use skillchain_api::reputation::ReputationEpoch;
 use skillchain_api::Page;
 use skillchain_plan::{Catalog, Conditions};
 use std::sync::Arc;
@@ -174,6 +175,33 @@ impl OracleApi {
     /// Every registered provider with its reputation.
     pub async fn get_reputations(&self) -> Result<Vec<ReputationView>, LedgerError> {
         self.0.read(oracle::GET_REPUTATIONS, &[]).await
+    }
+
+    /// The latest reputation epoch, its snapshot and whether a fold is due
+    /// (`GetReputationEpoch`).
+    pub async fn get_reputation_epoch(&self) -> Result<ReputationEpoch, LedgerError> {
+        self.0.read(oracle::GET_REPUTATION_EPOCH, &[]).await
+    }
+
+    /// The epoch the next report weighs with: the latest, once this identity (an oracle node)
+    /// began the next one if the latest has its rounds (`FoldReputations`). Another node's fold
+    /// ordered first, or beside this one, is as good; any other refusal is logged and the latest
+    /// epoch weighed with all the same (rounds go on; their reputations lag until some node
+    /// folds).
+    pub async fn epoch_to_weigh_with(&self) -> Result<ReputationEpoch, LedgerError> {
+        let epoch = self.get_reputation_epoch().await?;
+        if !epoch.fold_due() {
+            return Ok(epoch);
+        }
+        let next = (epoch.epoch + 1).to_string();
+        match self.0.submit(oracle::FOLD_REPUTATIONS, &[&next]).await {
+            Ok(_) | Err(SubmitError::Conflict(_)) => {}
+            Err(SubmitError::Refused(text)) if text.contains("has begun already") => {}
+            Err(e) => {
+                tracing::warn!(epoch = %next, error = %e, "cannot fold the reputations; weighing with the latest epoch's")
+            }
+        }
+        self.get_reputation_epoch().await
     }
 
     /// The conditions of the catalog's skills (validated against it when they were set).

@@ -449,7 +449,7 @@ impl Chrome {
                 .then(a.provider.cmp(&b.provider))
         });
         let mut live = format!(
-            "<h1>Reputation</h1><p class=\"muted\">Each provider's reputation after every round, from the reports on the ledger (each holds the reputations before and after its round); all start at {:.2}. {} rounds, of the newest {ROUNDS_SHOWN} requests.</p>",
+            "<h1>Reputation</h1><p class=\"muted\">Each provider's running mean after every round, replayed from the row sums in the reports on the ledger; all start at {:.2}. {} rounds, of the newest {ROUNDS_SHOWN} requests.</p>",
             h.initial,
             h.rounds.len()
         );

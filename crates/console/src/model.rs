@@ -17,7 +17,7 @@ use skillchain_api::Page;
 use skillchain_api::{oracle, planner};
 use skillchain_client::contracts::decode_catalog;
 use skillchain_commands::ledger::{CallError, Chaincode, Ledger};
-use skillchain_plan::{parse_plan, Catalog, Hundredths};
+use skillchain_plan::{parse_plan, Catalog, Hundredths, Reputation};
 use std::collections::BTreeMap;
 
 /// Largest page the chaincodes' list functions give.
@@ -450,17 +450,20 @@ pub async fn robots(ledger: &dyn Ledger) -> Result<Vec<RobotTypeView>, ConsoleEr
 }
 
 /// The standings now, and every provider's reputation after each round of the newest
-/// [`ROUNDS_SHOWN`] requests: each stored report holds the reputations before and after its
-/// round, so the planned requests in commit order are the reputations' history.
+/// [`ROUNDS_SHOWN`] requests. A round's stored report holds its row sums, but not the running
+/// mean after it (rounds of one reputation epoch weigh with the same snapshot and do not see
+/// each other), so the history is replayed backwards from the standings, which count every
+/// round: the mean after a round is the standings without the row sums of the rounds after it.
 pub async fn reputation(ledger: &dyn Ledger) -> Result<ReputationHistory, ConsoleError> {
     let standings: Vec<ReputationView> =
         ask(ledger, Chaincode::Oracle, oracle::GET_REPUTATIONS, &[]).await?;
     let (recent, _) = newest(ledger, ROUNDS_SHOWN, "").await?;
-    let mut rounds = Vec::new();
-    let mut initial = standings.len() as f64;
+    // Every scored round (a FAILED request's report counts too), with its row sums.
+    let mut scored = Vec::new();
+    let mut initial = Hundredths(100 * standings.len() as u64);
     for request in recent
         .into_iter()
-        .filter(|r| r.status == RequestStatus::Planned)
+        .filter(|r| r.status != RequestStatus::Pending)
     {
         let shown: RequestWithReport = ask(
             ledger,
@@ -470,26 +473,49 @@ pub async fn reputation(ledger: &dyn Ledger) -> Result<ReputationHistory, Consol
         )
         .await?;
         let Some(stored) = shown.report else { continue };
-        let round = &stored.verified;
-        initial = round.initial_reputation.as_f64();
-        rounds.push(RoundPoint {
-            at: request.planned_at.unwrap_or(request.created_at),
-            request_id: request.id,
-            winner: request.winner,
-            after: round
-                .scores
-                .iter()
-                .map(|s| {
-                    let value = s.reputation_after.value(round.initial_reputation).as_f64();
-                    (s.provider.clone(), value)
-                })
-                .collect(),
-        });
+        initial = stored.verified.initial_reputation;
+        let row_sums: BTreeMap<String, Hundredths> = stored
+            .verified
+            .scores
+            .iter()
+            .map(|s| (s.provider.clone(), s.row_sum))
+            .collect();
+        let at = request
+            .planned_at
+            .or(request.failed_at)
+            .unwrap_or(request.created_at);
+        scored.push((at, request, row_sums));
     }
-    rounds.sort_by(|a, b| (a.at, &a.request_id).cmp(&(b.at, &b.request_id)));
+    scored.sort_by(|(a, ra, _), (b, rb, _)| (a, &ra.id).cmp(&(b, &rb.id)));
+    let mut now: BTreeMap<String, Reputation> = standings
+        .iter()
+        .map(|s| (s.provider.clone(), s.reputation()))
+        .collect();
+    let mut rounds = Vec::new();
+    for (at, request, row_sums) in scored.into_iter().rev() {
+        let after = now
+            .iter()
+            .map(|(p, r)| (p.clone(), r.value(initial).as_f64()))
+            .collect();
+        for (provider, row_sum) in row_sums {
+            if let Some(r) = now.get_mut(&provider) {
+                r.total = Hundredths(r.total.0.saturating_sub(row_sum.0));
+                r.rounds = r.rounds.saturating_sub(1);
+            }
+        }
+        if request.status == RequestStatus::Planned {
+            rounds.push(RoundPoint {
+                at,
+                request_id: request.id,
+                winner: request.winner,
+                after,
+            });
+        }
+    }
+    rounds.reverse();
     Ok(ReputationHistory {
         standings,
-        initial,
+        initial: initial.as_f64(),
         rounds,
     })
 }

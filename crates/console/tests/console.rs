@@ -99,6 +99,18 @@ async fn the_intents_list_shows_every_status_newest_first() {
 #[tokio::test]
 async fn the_intents_list_pages_the_newest_first_with_a_link_to_older_ones() {
     let net = Net::new().await;
+    // More intents of one user than the default quota of PENDING requests holds.
+    let users_admin = caller("UsersMSP", "admin", "admin", None);
+    net.net
+        .submit(
+            "oracle",
+            &users_admin,
+            oracle::SET_REQUEST_QUOTA,
+            &["1000", ""],
+        )
+        .await
+        .result
+        .unwrap();
     let mut ids = Vec::new();
     for i in 0..(model::INTENTS_PER_PAGE + 7) {
         net.net.advance(1);

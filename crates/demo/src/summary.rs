@@ -11,7 +11,7 @@ use skillchain_api::report::{Selection, VerifiedRound};
 use skillchain_client::contracts::{Chaincodes, OracleApi};
 use skillchain_client::FabricClient;
 use skillchain_commands::render;
-use skillchain_plan::Hundredths;
+use skillchain_plan::{Hundredths, Reputation};
 use skillchain_sim::PlanningMethod;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -24,6 +24,8 @@ struct Collected {
     rows: Vec<[String; 9]>,
     /// Each provider's reputation after each request, as (request number, value).
     reputations: BTreeMap<String, Vec<(f64, f64)>>,
+    /// Each provider's running mean over the rounds so far.
+    running: BTreeMap<String, Reputation>,
     /// Each provider's answer times, in seconds.
     latencies: BTreeMap<String, Vec<f64>>,
     first_round: Option<VerifiedRound>,
@@ -132,8 +134,12 @@ async fn collect(oracle: &OracleApi, tracked: &[Tracked], live: &Path) -> Result
                     score = format!("{:.2}", s.weighted);
                 }
             }
+            // The running mean of every round so far, as GetReputations counts it (a report's
+            // `reputationAfter` is its epoch's snapshot plus this round only).
             for s in &round.scores {
-                let value = s.reputation_after.value(round.initial_reputation).as_f64();
+                let mean = c.running.entry(s.provider.clone()).or_default();
+                *mean = mean.record(s.row_sum);
+                let value = mean.value(round.initial_reputation).as_f64();
                 let points = c.reputations.entry(s.provider.clone()).or_default();
                 points.push(((n + 1) as f64, value));
             }

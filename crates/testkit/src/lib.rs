@@ -105,7 +105,11 @@ impl Net {
     /// valid plans or not.
     pub async fn report_with(&self, id: &str, texts: [&str; 3]) -> String {
         let request = self.query("oracle", oracle::GET_REQUEST, &[id]).await;
-        let reputations = self.query("oracle", oracle::GET_REPUTATIONS, &[]).await;
+        // Weighed with the reputations of the latest epoch's snapshot, as the daemon weighs.
+        let epoch = self
+            .query("oracle", oracle::GET_REPUTATION_EPOCH, &[])
+            .await;
+        let reputations = &epoch["standings"];
         let catalog = Catalog::skillchain_rtd();
         let mut answers = Vec::new();
         let mut reps = Vec::new();
@@ -137,6 +141,7 @@ impl Net {
             "answers": raw,
             "matrix": outcome.matrix,
             "winner": {"provider": winner.provider, "plan": winner.plan.as_ref().unwrap().to_text()},
+            "reputationEpoch": epoch["epoch"],
         })
         .to_string()
     }

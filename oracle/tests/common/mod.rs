@@ -146,6 +146,21 @@ pub async fn submit_intent(net: &MemoryNetwork, intent: &str) -> String {
     r.json()["id"].as_str().unwrap().to_string()
 }
 
+/// The users' admin lets one requester hold `max` PENDING requests and `max` RUNNING jobs (the
+/// default 50 of each is below what some tests submit at once).
+pub async fn set_request_quota(net: &MemoryNetwork, max: usize) {
+    let users_admin = caller("UsersMSP", "admin", "admin");
+    let max = max.to_string();
+    net.submit(
+        "oracle",
+        &users_admin,
+        oracle::SET_REQUEST_QUOTA,
+        &[&max, &max],
+    )
+    .await
+    .json();
+}
+
 pub async fn request(net: &MemoryNetwork, id: &str) -> Value {
     net.submit("oracle", &user(), oracle::GET_REQUEST, &[id])
         .await

@@ -241,13 +241,18 @@ impl Reporter {
     }
 
     /// The report for request `id` when each provider of `answers` gave that raw answer: the
-    /// request, catalog and reputations read from the ledger now, the similarity matrix and
-    /// winner computed as the daemon does. As JSON, so a test can alter it.
+    /// request, catalog and reputation epoch read from the ledger now (folding first when one
+    /// is due, as the daemon does), the similarity matrix and winner computed as the daemon
+    /// does. As JSON, so a test can alter it.
     pub async fn honest_report(&self, id: &str, answers: &[(&str, &str)]) -> serde_json::Value {
         let request = self.request(id).await;
         let catalog = self.ledger.catalog().await.expect("the catalog");
         let conditions = self.ledger.conditions().await.expect("the conditions");
-        let standings = self.ledger.standings().await.expect("the reputations");
+        let epoch = self
+            .ledger
+            .epoch_to_weigh_with()
+            .await
+            .expect("the reputation epoch");
         let results: BTreeMap<String, ProviderResult> = answers
             .iter()
             .map(|(provider, raw)| {
@@ -261,7 +266,7 @@ impl Reporter {
             .collect();
         let report = build_report(
             &request,
-            &standings,
+            &epoch,
             &results,
             (&catalog, &conditions),
             answers.len(),

@@ -15,6 +15,11 @@
 //! `ListJobs RUNNING` for everyone failed ("stored job is unreadable (recursion limit exceeded")
 //! — the DApps' deadline watch reads that listing. Now both peers refuse the result with the
 //! depth limit in the message, and the listing stays readable.
+//!
+//! And a flood (issue #32): one user's intents were limited only when the users' admin had set a
+//! quota. Now every requester holds at most the quota of PENDING requests (50 by default; 3 in
+//! the test, set and put back by the users' admin): the next is refused with the limit and how to
+//! raise it, and another user's intent still goes through.
 
 use fabric_gateway::pb::common::{ChannelHeader, Header};
 use fabric_gateway::pb::gateway::ProposedTransaction;
@@ -299,4 +304,50 @@ async fn a_deeply_nested_result_is_refused_and_the_job_list_stays_readable() {
     submit_settled(&owner, "planner", planner::COMPLETE_TASK, &[&id, "0", "{}"])
         .await
         .unwrap_or_else(|e| panic!("{robot} completes step 0 of {id}: {e:?}"));
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn one_users_flood_is_refused_at_the_quota_and_others_still_submit() {
+    // The quota is a setting of the whole channel.
+    let _setting = skillchain_live::exclusive().await;
+    let net = LiveNetwork::get();
+    let admin = net.client("users", "admin").await;
+    net.network_sh(&[
+        "enroll",
+        "users",
+        "flooder",
+        "client",
+        "skillchain.role=user",
+    ]);
+    let (flooder, other) = (
+        net.client("users", "flooder").await,
+        net.client("users", "user2").await,
+    );
+    submit_settled(&admin, "oracle", oracle::SET_REQUEST_QUOTA, &["3", ""])
+        .await
+        .unwrap();
+    for i in 0..3 {
+        submit(&flooder, &format!("Measure the plate, flood {i}")).await;
+    }
+    let refused = flooder
+        .submit(
+            "oracle",
+            oracle::SUBMIT_INTENT,
+            &["Measure the plate, flood 3"],
+        )
+        .await;
+    match &refused {
+        Err(SubmitError::Refused(m)) => assert!(
+            m.contains("already has 3 requests waiting for a plan")
+                && m.contains("SetRequestQuota"),
+            "the refusal does not name the limit and how to raise it: {m}"
+        ),
+        other => panic!("the 4th intent of a requester at the quota was not refused: {other:?}"),
+    }
+    submit(&other, "Measure the plate while guest floods").await;
+    // Back to the default for the tests that follow.
+    submit_settled(&admin, "oracle", oracle::SET_REQUEST_QUOTA, &["", ""])
+        .await
+        .unwrap();
+    println!("flooder's 4th PENDING intent refused at the quota of 3; user2's went through");
 }

@@ -12,8 +12,8 @@
 use fabric_gateway::pb::protos::TxValidationCode;
 use serde_json::Value;
 use skillchain_api::committee::{commitment_of, RequestCommittee};
-use skillchain_api::time::Timestamp;
 use skillchain_api::oracle;
+use skillchain_api::time::Timestamp;
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{
     finished_job, json, reputations, submit, tasks, Pipeline, Setup, PROVIDERS,
