@@ -101,28 +101,26 @@ async fn folds_are_refused_out_of_turn_and_to_strangers() {
     )
     .await;
     let stranger = caller("OracleMSP", "oracle-9", Some("oracle"), None);
-    n.refused(
+    n.refuses(
         "oracle",
-        &stranger,
         "FoldReputations",
-        &["1"],
-        "oracle identity oracle-9@OracleMSP is not registered",
-    )
-    .await;
-    n.refused(
-        "oracle",
-        &oracle_node(),
-        "FoldReputations",
-        &["next"],
-        "epoch \"next\" is not an epoch number",
-    )
-    .await;
-    n.refused(
-        "oracle",
-        &oracle_node(),
-        "FoldReputations",
-        &["2"],
-        "epoch 2 cannot begin before epoch 1: fold that one first",
+        &[
+            (
+                &stranger,
+                &["1"],
+                "oracle identity oracle-9@OracleMSP is not registered",
+            ),
+            (
+                &oracle_node(),
+                &["next"],
+                "epoch \"next\" is not an epoch number",
+            ),
+            (
+                &oracle_node(),
+                &["2"],
+                "epoch 2 cannot begin before epoch 1: fold that one first",
+            ),
+        ],
     )
     .await;
     n.fold().await;

@@ -47,44 +47,24 @@ async fn submit_intent_stores_text_hash_and_requester_under_the_tx_id() {
 #[tokio::test]
 async fn submit_intent_refuses_bad_intents_and_wrong_callers() {
     let n = Net::fleet().await;
-    n.refused(
+    n.refuses(
         "oracle",
-        &user(),
         "SubmitIntent",
-        &[""],
-        "the intent is empty",
-    )
-    .await;
-    n.refused(
-        "oracle",
-        &user(),
-        "SubmitIntent",
-        &["  \n "],
-        "the intent is empty",
-    )
-    .await;
-    n.refused(
-        "oracle",
-        &user(),
-        "SubmitIntent",
-        &[&"x".repeat(4097)],
-        "4097 bytes long; at most 4096",
-    )
-    .await;
-    n.refused(
-        "oracle",
-        &user(),
-        "SubmitIntent",
-        &["paint\u{1b}[31m red"],
-        "control character U+001B at byte 5",
-    )
-    .await;
-    n.refused(
-        "oracle",
-        &user(),
-        "SubmitIntent",
-        &[],
-        "expects 1 argument (intent), got 0",
+        &[
+            (&user(), &[""], "the intent is empty"),
+            (&user(), &["  \n "], "the intent is empty"),
+            (
+                &user(),
+                &[&"x".repeat(4097)],
+                "4097 bytes long; at most 4096",
+            ),
+            (
+                &user(),
+                &["paint\u{1b}[31m red"],
+                "control character U+001B at byte 5",
+            ),
+            (&user(), &[], "expects 1 argument (intent), got 0"),
+        ],
     )
     .await;
     n.refused("oracle", &robot("atlas-1"), "SubmitIntent", &["hi"], "caller atlas-1-identity@FleetMSP has role robot; only a user of UsersMSP may submit an intent").await;
@@ -610,28 +590,26 @@ async fn the_planner_refusing_the_plan_refuses_the_whole_transaction() {
 async fn register_oracle_is_for_the_oracle_orgs_admin() {
     let n = Net::fleet().await;
     n.refused("oracle", &fleet_admin(), "RegisterOracle", &["oracle-2", "grok", "grok-2"], "caller fleet-admin@FleetMSP has role admin; only an admin of OracleMSP may register an oracle").await;
-    n.refused(
+    n.refuses(
         "oracle",
-        &oracle_node(),
         "RegisterOracle",
-        &["oracle-2", "grok", "grok-2"],
-        "only an admin of OracleMSP",
-    )
-    .await;
-    n.refused(
-        "oracle",
-        &oracle_admin(),
-        "RegisterOracle",
-        &["oracle-2", "gr ok", "grok-2"],
-        "the provider name \"gr ok\" contains ' '",
-    )
-    .await;
-    n.refused(
-        "oracle",
-        &oracle_admin(),
-        "RegisterOracle",
-        &["oracle-2", "grok", ""],
-        "the model \"\" must be 1 to 256 bytes",
+        &[
+            (
+                &oracle_node(),
+                &["oracle-2", "grok", "grok-2"],
+                "only an admin of OracleMSP",
+            ),
+            (
+                &oracle_admin(),
+                &["oracle-2", "gr ok", "grok-2"],
+                "the provider name \"gr ok\" contains ' '",
+            ),
+            (
+                &oracle_admin(),
+                &["oracle-2", "grok", ""],
+                "the model \"\" must be 1 to 256 bytes",
+            ),
+        ],
     )
     .await;
     n.ok(

@@ -1,4 +1,5 @@
-//! PlannerSC in memory: registry, catalog, scheduling rules, task reports, failures, expiry.
+//! PlannerSC in memory: registry, catalog, scheduling rules, task reports, what a step reads.
+//! (When robots fail, stall or leave: `planner_faults.rs`.)
 
 mod common;
 
@@ -43,84 +44,21 @@ async fn the_catalog_is_derived_from_the_registered_robot_types() {
 async fn register_robot_refusals() {
     let n = Net::fleet().await;
     let atlas = skills_json("Atlas");
-    n.refused(
+    n.refuses(
         "planner",
-        &user(),
         "RegisterRobot",
-        &["atlas-3", "Atlas", &atlas],
-        "only an admin of FleetMSP or Fleet2MSP may register a robot",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &robot("atlas-1"),
-        "RegisterRobot",
-        &["atlas-3", "Atlas", &atlas],
-        "has role robot; only an admin of FleetMSP",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &oracle_admin(),
-        "RegisterRobot",
-        &["atlas-3", "Atlas", &atlas],
-        "only an admin of FleetMSP",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &fleet_admin(),
-        "RegisterRobot",
-        &["atlas 3", "Atlas", &atlas],
-        "the robot id \"atlas 3\" contains ' '",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &fleet_admin(),
-        "RegisterRobot",
-        &["atlas-3", "Atlas", "Navigate"],
-        "skillsJson \"Navigate\" is not a list of skills",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &fleet_admin(),
-        "RegisterRobot",
-        &["atlas-3", "Atlas", "[]"],
-        "robot type \"Atlas\" has no skills",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &fleet_admin(),
-        "RegisterRobot",
-        &["x-1", "A:B", r#"["Go"]"#],
-        "is not a valid name",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &fleet_admin(),
-        "RegisterRobot",
-        &["atlas-3", "atlas", &atlas],
-        "robot type atlas is already registered as Atlas; use that spelling",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &fleet_admin(),
-        "RegisterRobot",
-        &["atlas-3", "Atlas", r#"["Navigate","Grasp"]"#],
-        "robot type Atlas is registered with skills Navigate, Grasp, Deposit and 2 instance(s)",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &fleet_admin(),
-        "RegisterRobot",
-        &["z-1", "Zed", r#"[{"name":"Go","deadlineSeconds":0}]"#],
-        "skill Go has deadlineSeconds 0; give 1 to 604800",
+        &[
+            (&user(), &["atlas-3", "Atlas", &atlas], "only an admin of FleetMSP or Fleet2MSP may register a robot"),
+            (&robot("atlas-1"), &["atlas-3", "Atlas", &atlas], "has role robot; only an admin of FleetMSP"),
+            (&oracle_admin(), &["atlas-3", "Atlas", &atlas], "only an admin of FleetMSP"),
+            (&fleet_admin(), &["atlas 3", "Atlas", &atlas], "the robot id \"atlas 3\" contains ' '"),
+            (&fleet_admin(), &["atlas-3", "Atlas", "Navigate"], "skillsJson \"Navigate\" is not a list of skills"),
+            (&fleet_admin(), &["atlas-3", "Atlas", "[]"], "robot type \"Atlas\" has no skills"),
+            (&fleet_admin(), &["x-1", "A:B", r#"["Go"]"#], "is not a valid name"),
+            (&fleet_admin(), &["atlas-3", "atlas", &atlas], "robot type atlas is already registered as Atlas; use that spelling"),
+            (&fleet_admin(), &["atlas-3", "Atlas", r#"["Navigate","Grasp"]"#], "robot type Atlas is registered with skills Navigate, Grasp, Deposit and 2 instance(s)"),
+            (&fleet_admin(), &["z-1", "Zed", r#"[{"name":"Go","deadlineSeconds":0}]"#], "skill Go has deadlineSeconds 0; give 1 to 604800"),
+        ],
     )
     .await;
     // A busy robot cannot change type.
@@ -273,52 +211,41 @@ async fn complete_task_refusals() {
     )
     .await;
     let anonymous_robot = caller("FleetMSP", "r", Some("robot"), None);
-    n.refused(
+    n.refuses(
         "planner",
-        &anonymous_robot,
         "CompleteTask",
-        &[&id, "0", "{}"],
-        "caller r@FleetMSP has no skillchain.robot attribute",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &robot("atlas-1"),
-        "CompleteTask",
-        &[&id, "0", "{oops"],
-        "resultJson is not JSON",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &robot("atlas-1"),
-        "CompleteTask",
-        &[&id, "7", "{}"],
-        &format!("job {id} has 2 steps (0 to 1); there is no step 7"),
-    )
-    .await;
-    n.refused(
-        "planner",
-        &robot("atlas-1"),
-        "CompleteTask",
-        &[&id, "first", "{}"],
-        "stepIndex \"first\" is not a step number",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &robot("atlas-1"),
-        "CompleteTask",
-        &["nope", "0", "{}"],
-        "request nope has no job",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &robot("atlas-1"),
-        "CompleteTask",
-        &[&id, "0"],
-        "expects 3 arguments (requestId, stepIndex, resultJson), got 2",
+        &[
+            (
+                &anonymous_robot,
+                &[&id, "0", "{}"],
+                "caller r@FleetMSP has no skillchain.robot attribute",
+            ),
+            (
+                &robot("atlas-1"),
+                &[&id, "0", "{oops"],
+                "resultJson is not JSON",
+            ),
+            (
+                &robot("atlas-1"),
+                &[&id, "7", "{}"],
+                &format!("job {id} has 2 steps (0 to 1); there is no step 7"),
+            ),
+            (
+                &robot("atlas-1"),
+                &[&id, "first", "{}"],
+                "stepIndex \"first\" is not a step number",
+            ),
+            (
+                &robot("atlas-1"),
+                &["nope", "0", "{}"],
+                "request nope has no job",
+            ),
+            (
+                &robot("atlas-1"),
+                &[&id, "0"],
+                "expects 3 arguments (requestId, stepIndex, resultJson), got 2",
+            ),
+        ],
     )
     .await;
     let big = format!("\"{}\"", "x".repeat(17_000));
@@ -476,301 +403,6 @@ async fn waiting_steps_are_served_first_in_first_out() {
         );
         current = expected.clone();
     }
-}
-
-#[tokio::test]
-async fn a_failed_step_moves_to_another_free_instance_or_fails_the_job() {
-    let n = Net::fleet().await;
-    let (id, _) = n
-        .planned("Atlas:Navigate;Atlas:Grasp;Iris:Photograph")
-        .await;
-    n.refused(
-        "planner",
-        &robot("atlas-1"),
-        "FailTask",
-        &[&id, "0", " "],
-        "the reason is empty",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &robot("atlas-2"),
-        "FailTask",
-        &[&id, "0", "blocked"],
-        "is assigned to robot atlas-1, not to atlas-2",
-    )
-    .await;
-    let r = n
-        .ok(
-            "planner",
-            &robot("atlas-1"),
-            "FailTask",
-            &[&id, "0", "wheel stuck"],
-        )
-        .await;
-    let event = r.event.unwrap();
-    assert_eq!(event.name, "TaskAssigned");
-    assert_eq!(
-        assignments(&event.json()),
-        vec![(id.clone(), 0, "atlas-2".to_string())]
-    );
-    assert_eq!(
-        event.json()["reason"],
-        "step 0 (Atlas:Navigate) failed on atlas-1: wheel stuck"
-    );
-    let job = n.job(&id).await;
-    assert_eq!(job["steps"][0]["attempts"][0]["outcome"], "FAILED");
-    assert_eq!(job["steps"][0]["attempts"][0]["reason"], "wheel stuck");
-    assert_eq!(n.robot("atlas-1").await["status"], "IDLE");
-
-    // Step 1 continues atlas-2's run: it cannot move, so its failure fails the job.
-    n.complete(&id, 0).await;
-    let r = n
-        .ok(
-            "planner",
-            &robot("atlas-2"),
-            "FailTask",
-            &[&id, "1", "dropped it"],
-        )
-        .await;
-    let event = r.event.unwrap();
-    assert_eq!(event.name, "JobFailed");
-    assert_eq!(
-        event.json()["reason"],
-        "step 1 (Atlas:Grasp) failed on atlas-2: dropped it; not re-assigned: it continues a run of Atlas steps whose work atlas-2 holds"
-    );
-    assert_eq!(n.job(&id).await["status"], "FAILED");
-    assert_eq!(n.robot("atlas-2").await["status"], "IDLE");
-    n.refused(
-        "planner",
-        &robot("atlas-2"),
-        "CompleteTask",
-        &[&id, "1", "{}"],
-        "is FAILED; its steps can no longer change",
-    )
-    .await;
-}
-
-#[tokio::test]
-async fn a_failed_step_with_no_other_free_instance_fails_its_job() {
-    let n = Net::fleet().await;
-    let (id, _) = n.planned("Vulcan:Cut").await;
-    let r = n
-        .ok(
-            "planner",
-            &robot("vulcan-1"),
-            "FailTask",
-            &[&id, "0", "blade broke"],
-        )
-        .await;
-    assert_eq!(r.json()["reason"], "step 0 (Vulcan:Cut) failed on vulcan-1: blade broke; not re-assigned: no other Vulcan instance is free and in service");
-}
-
-#[tokio::test]
-async fn a_step_is_tried_at_most_three_times() {
-    let n = Net::fleet().await;
-    n.ok(
-        "planner",
-        &fleet_admin(),
-        "RegisterRobot",
-        &["atlas-3", "Atlas", &skills_json("Atlas")],
-    )
-    .await;
-    let (id, _) = n.planned("Atlas:Navigate").await;
-    // "Another instance" excludes only the one that just failed: the first free other one.
-    for expected in ["atlas-2", "atlas-1"] {
-        let holder = n.assignee(&id, 0).await;
-        let r = n
-            .ok("planner", &robot(&holder), "FailTask", &[&id, "0", "no"])
-            .await;
-        assert_eq!(
-            assignments(&r.json()),
-            vec![(id.clone(), 0, expected.to_string())]
-        );
-    }
-    // Third failure: atlas-2 and atlas-3 are free, but the step has had its three tries.
-    let r = n
-        .ok("planner", &robot("atlas-1"), "FailTask", &[&id, "0", "no"])
-        .await;
-    assert_eq!(r.event.as_ref().unwrap().name, "JobFailed");
-    assert!(r.json()["reason"]
-        .as_str()
-        .unwrap()
-        .ends_with("not re-assigned: it has been tried 3 times"));
-}
-
-#[tokio::test]
-async fn an_expired_step_is_reassigned_by_the_transaction_clock_and_the_late_robot_taken_out_of_service(
-) {
-    let n = Net::fleet().await;
-    let (id, _) = n.planned("Atlas:Navigate;Iris:Photograph").await;
-    n.net.advance(60);
-    n.refused("planner", &robot("iris-1"), "ExpireTask", &[&id, "0"], &format!("step 0 (Atlas:Navigate) of job {id} is due at 2026-06-18T07:49:16Z, 0 s from now by this peer's clock (2026-06-18T07:49:16Z); it has not expired")).await;
-    n.refused(
-        "planner",
-        &robot("iris-1"),
-        "ExpireTask",
-        &[&id, "1"],
-        "step 1 is not the current step",
-    )
-    .await;
-    n.net.advance(1);
-    let r = n
-        .ok("planner", &robot("iris-1"), "ExpireTask", &[&id, "0"])
-        .await;
-    let event = r.event.unwrap();
-    assert_eq!(event.name, "TaskAssigned");
-    assert_eq!(
-        assignments(&event.json()),
-        vec![(id.clone(), 0, "atlas-2".to_string())]
-    );
-    let late = n.robot("atlas-1").await;
-    assert_eq!(
-        (late["available"].clone(), late["status"].clone()),
-        (Value::Bool(false), Value::from("IDLE"))
-    );
-    assert_eq!(
-        late["unavailableReason"],
-        format!("missed the deadline of step 0 of job {id}")
-    );
-    assert_eq!(
-        n.job(&id).await["steps"][0]["attempts"][0]["outcome"],
-        "EXPIRED"
-    );
-    // The late robot's report no longer counts.
-    n.refused(
-        "planner",
-        &robot("atlas-1"),
-        "CompleteTask",
-        &[&id, "0", "{}"],
-        "is assigned to robot atlas-2, not to atlas-1",
-    )
-    .await;
-    // With no Atlas left in service, the next expiry fails the job instead of waiting forever.
-    n.net.advance(61);
-    let r = n
-        .ok("planner", &robot("iris-1"), "ExpireTask", &[&id, "0"])
-        .await;
-    assert_eq!(r.event.unwrap().name, "JobFailed");
-    assert_eq!(n.job(&id).await["status"], "FAILED");
-}
-
-#[tokio::test]
-async fn a_waiting_step_has_no_deadline_to_expire() {
-    let n = Net::fleet().await;
-    let (_, _) = n.planned("Vulcan:Cut").await;
-    let (waiting, _) = n.planned("Vulcan:Join").await;
-    n.net.advance(3600);
-    n.refused(
-        "planner",
-        &fleet_admin(),
-        "ExpireTask",
-        &[&waiting, "0"],
-        "is WAITING; only an ASSIGNED step has a deadline",
-    )
-    .await;
-}
-
-#[tokio::test]
-async fn availability_is_set_by_the_fleet_admin_or_the_robot_itself() {
-    let n = Net::fleet().await;
-    n.refused(
-        "planner",
-        &robot("atlas-2"),
-        "SetRobotAvailability",
-        &["atlas-1", "false"],
-        "caller atlas-2-identity@FleetMSP speaks for robot atlas-2, not for atlas-1",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &user(),
-        "SetRobotAvailability",
-        &["atlas-1", "false"],
-        "only an admin or a robot of FleetMSP or Fleet2MSP may change a robot's availability",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &fleet_admin(),
-        "SetRobotAvailability",
-        &["atlas-1", "maybe"],
-        "available must be true or false",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &fleet_admin(),
-        "SetRobotAvailability",
-        &["atlas-9", "false"],
-        "robot atlas-9 is not registered",
-    )
-    .await;
-    n.ok(
-        "planner",
-        &robot("vulcan-1"),
-        "SetRobotAvailability",
-        &["vulcan-1", "false"],
-    )
-    .await;
-    let (id, r) = n.planned("Vulcan:Paint").await;
-    assert!(
-        assignments(&r.json()).is_empty(),
-        "the only Vulcan is out of service"
-    );
-    let r = n
-        .ok(
-            "planner",
-            &fleet_admin(),
-            "SetRobotAvailability",
-            &["vulcan-1", "true"],
-        )
-        .await;
-    let event = r.event.unwrap();
-    assert_eq!(event.name, "TaskAssigned");
-    assert_eq!(
-        assignments(&event.json()),
-        vec![(id.clone(), 0, "vulcan-1".to_string())]
-    );
-    assert_eq!(n.robot("vulcan-1").await["available"], true);
-}
-
-#[tokio::test]
-async fn a_robot_taken_out_of_service_mid_run_finishes_its_run_then_takes_no_work() {
-    let n = Net::fleet().await;
-    let (id, _) = n.planned("Atlas:Grasp;Atlas:Deposit;Iris:Measure").await;
-    n.ok(
-        "planner",
-        &fleet_admin(),
-        "SetRobotAvailability",
-        &["atlas-1", "false"],
-    )
-    .await;
-    n.complete(&id, 0).await;
-    assert_eq!(n.assignee(&id, 1).await, "atlas-1", "it holds the object");
-    n.complete(&id, 1).await;
-    let (next, _) = n.planned("Atlas:Navigate").await;
-    assert_eq!(n.assignee(&next, 0).await, "atlas-2");
-}
-
-#[tokio::test]
-async fn a_newly_registered_instance_takes_a_waiting_step() {
-    let n = Net::fleet().await;
-    let (_, _) = n.planned("Iris:ScanQR").await;
-    let (waiting, _) = n.planned("Iris:Measure").await;
-    let r = n
-        .ok(
-            "planner",
-            &fleet_admin(),
-            "RegisterRobot",
-            &["iris-2", "Iris", &skills_json("Iris")],
-        )
-        .await;
-    assert_eq!(
-        assignments(&r.json()),
-        vec![(waiting.clone(), 0, "iris-2".to_string())]
-    );
-    assert_eq!(r.event.unwrap().name, "TaskAssigned");
 }
 
 #[tokio::test]

@@ -105,6 +105,13 @@ impl Net {
 
     /// Submits, expects a refusal whose message contains `expected`, and checks that the
     /// transaction attempted no write, changed no state and emitted no event.
+    /// [`Net::refused`] for each row of a table: (caller, arguments, what the refusal says).
+    pub async fn refuses(&self, cc: &str, function: &str, cases: &[(&Caller, &[&str], &str)]) {
+        for (who, args, expected) in cases {
+            self.refused(cc, who, function, args, expected).await;
+        }
+    }
+
     pub async fn refused(
         &self,
         cc: &str,
