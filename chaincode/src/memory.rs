@@ -626,7 +626,9 @@ impl TxContext for MemoryTx<'_> {
     }
 
     async fn put_state(&self, key: &str, value: Vec<u8>) -> Result<(), StateError> {
-        self.record_write(key, Some(value))
+        // As on a peer: an empty value is written as a delete (Fabric's rwset has no empty
+        // values), so a key stored with no bytes never exists.
+        self.record_write(key, (!value.is_empty()).then_some(value))
     }
 
     async fn delete_state(&self, key: &str) -> Result<(), StateError> {

@@ -67,7 +67,8 @@ pub(super) fn store_request(writes: &mut WriteSet, before: Option<&Request>, req
             }
         }
     } else {
-        writes.put(open_request_key(request), Vec::new());
+        // Not empty: Fabric writes an empty value as a delete (seen live: no quota held).
+        writes.put(open_request_key(request), request.id.as_bytes().to_vec());
         writes.put(
             composite_key(
                 REQUEST_NEWEST_FIRST,

@@ -270,7 +270,8 @@ impl<'a> Scheduler<'a> {
                     if !job.requester.is_empty() {
                         let key = running_job_key(&job.requester_msp, &job.requester, id);
                         if job.status == JobStatus::Running {
-                            self.writes.put(key, Vec::new());
+                            // Not empty: Fabric writes an empty value as a delete.
+                            self.writes.put(key, id.as_bytes().to_vec());
                         } else if stored == Some(&JobStatus::Running) {
                             self.writes.delete(key);
                         }
