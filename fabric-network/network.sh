@@ -576,7 +576,9 @@ config_signers() {
   local dir=$1 given=$2 msp org
   [ -z "$given" ] || { echo "$given"; return; }
   for msp in $(application_orgs "$dir"); do
-    for org in "${!MSP_OF[@]}"; do [ "${MSP_OF[$org]}" = "$msp" ] && echo "$org"; done
+    for org in "${!MSP_OF[@]}"; do
+      if [ "${MSP_OF[$org]}" = "$msp" ]; then echo "$org"; fi
+    done
   done | tr '\n' ' '
 }
 
