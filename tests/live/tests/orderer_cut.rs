@@ -68,7 +68,10 @@ async fn first_commit(user: &FabricClient, intent: &str, limit: Duration) -> (St
                 let id = json(&bytes)["id"].as_str().unwrap().to_string();
                 return (id, started.elapsed());
             }
-            Err(SubmitError::Transient(e)) => {
+            // A conflict too: an attempt that timed out may still be ordered in the block of
+            // its retry, and a requester's own SubmitIntents of one block collide (the quota
+            // reads that requester's open requests).
+            Err(SubmitError::Transient(e) | SubmitError::Conflict(e)) => {
                 assert!(
                     started.elapsed() < limit,
                     "nothing committed within {limit:?}: {e}"
