@@ -138,8 +138,6 @@ chaincode_of() { echo "${1%%.*}"; }
 chaincodes() { local n; for n in $(nodes_of chaincode); do chaincode_of "$n"; done | awk '!seen[$0]++'; }
 # The servers of chaincode $1 this network runs: one per peer org (fleet2's once it joined).
 servers_of() { local n; for n in $(nodes_of chaincode); do [ "$(chaincode_of "$n")" != "$1" ] || echo "$n"; done; }
-# Org $1's server of chaincode $2.
-server_of() { echo "$2.$1"; }
 
 # The orgs that run peers: each joins them to the channel, installs the chaincode packages and
 # approves the definitions.
