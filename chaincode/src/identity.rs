@@ -1,9 +1,10 @@
-//! Who may call what: the refusals of a caller without the role a rule needs. The orgs, roles
+//! Who may call what: the refusals of a caller without the role a rule needs (whose org is a
+//! member or a vendor: [`crate::roster`]). The orgs, roles
 //! and certificate attributes, and a caller read from its certificate: [`skillchain_api::identity`].
 
 use crate::contract::Outcome;
 use crate::refuse;
-use skillchain_api::identity::{Caller, Principal, MEMBER_MSPS, VENDOR_MSPS};
+use skillchain_api::identity::{Caller, Principal};
 
 /// Refuses unless the caller is `principal`; `action` completes "only a … may …".
 pub fn require(caller: &Caller, principal: Principal, action: &str) -> Outcome<()> {
@@ -18,25 +19,6 @@ pub fn require(caller: &Caller, principal: Principal, action: &str) -> Outcome<(
     )
 }
 
-/// Refuses unless the caller has one of `roles` (`robot`, `admin`) in a robot vendor's org
-/// (FleetMSP, Fleet2MSP); which of the vendors' robots it may act for, [`require_owner`] says.
-pub fn require_vendor(caller: &Caller, roles: &[&str], action: &str) -> Outcome<()> {
-    if roles.iter().any(|role| caller.is_vendor(role)) {
-        return Ok(());
-    }
-    let roles: Vec<String> = roles
-        .iter()
-        .map(|role| format!("{} {role}", if *role == "admin" { "an" } else { "a" }))
-        .collect();
-    refuse!(
-        "caller {} {}; only {} of {} may {action}",
-        caller.name(),
-        caller.role_text(),
-        roles.join(" or "),
-        VENDOR_MSPS.join(" or ")
-    )
-}
-
 /// Refuses unless the caller is of `org`, the vendor org that owns robot `robot_id`: one
 /// vendor's admin and robots never act for another's robots.
 pub fn require_owner(caller: &Caller, org: &str, robot_id: &str, action: &str) -> Outcome<()> {
@@ -46,18 +28,6 @@ pub fn require_owner(caller: &Caller, org: &str, robot_id: &str, action: &str) -
     refuse!(
         "caller {} is not of {org}, the org of robot {robot_id}; only {org}'s admin and robots may {action}",
         caller.name()
-    )
-}
-
-/// Refuses callers from outside the member orgs (e.g. an orderer identity).
-pub fn require_member(caller: &Caller) -> Outcome<()> {
-    if MEMBER_MSPS.contains(&caller.msp_id.as_str()) {
-        return Ok(());
-    }
-    refuse!(
-        "caller {} is not from a member org ({})",
-        caller.name(),
-        MEMBER_MSPS.join(", ")
     )
 }
 
@@ -80,7 +50,6 @@ mod tests {
         assert_eq!(caller.enrollment_id, "robot-1");
         assert_eq!(caller.role(), Some("robot"));
         assert_eq!(caller.robot(), Some("atlas-1"));
-        assert!(caller.is_vendor("robot"));
         assert!(!caller.is(USER));
     }
 
@@ -111,10 +80,5 @@ mod tests {
             .insert(ROLE_ATTRIBUTE.into(), "oracle".into());
         let err = require(&caller, ORACLE, "submit a plan").unwrap_err();
         assert_eq!(err.0, "caller robot-1@FleetMSP has role oracle; only an oracle of OracleMSP may submit a plan");
-        caller.msp_id = "OrdererMSP".into();
-        assert_eq!(
-            require_member(&caller).unwrap_err().0,
-            "caller robot-1@OrdererMSP is not from a member org (FleetMSP, Fleet2MSP, UsersMSP, OracleMSP)"
-        );
     }
 }

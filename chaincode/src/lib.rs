@@ -23,6 +23,7 @@ pub mod oracle;
 pub mod planner;
 pub mod probe;
 pub mod report;
+pub mod roster;
 pub mod tls;
 
 pub use contract::{Contract, Refusal};

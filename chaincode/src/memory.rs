@@ -25,6 +25,9 @@ use async_trait::async_trait;
 use sha2::{Digest, Sha256};
 use skillchain_api::hex;
 use skillchain_api::identity::Caller;
+use skillchain_api::roster::{
+    Member, RosterChange, APPROVE_ROSTER_CHANGE, FOUNDING, PROPOSE_ROSTER_CHANGE,
+};
 use skillchain_api::time::{Timestamp, DEFAULT_CLOCK_TOLERANCE};
 use skillchain_plan::Catalog;
 use std::collections::BTreeMap;
@@ -277,6 +280,14 @@ struct MemoryTx<'a> {
 }
 
 /// The paper's fleet as `(robot id, robot type)`: two Atlas, one Vulcan, one Iris.
+/// The orgs of a SkillChain network brought up (MSP id, robot vendor): the fleet, the users and
+/// the oracle org; fleet2 joins later (`network.sh org add fleet2`).
+pub const FOUNDING_ROSTER: [(&str, bool); 3] = [
+    ("FleetMSP", true),
+    ("UsersMSP", false),
+    ("OracleMSP", false),
+];
+
 pub const PAPER_FLEET: [(&str, &str); 4] = [
     ("atlas-1", "Atlas"),
     ("atlas-2", "Atlas"),
@@ -304,12 +315,45 @@ impl MemoryNetwork {
 
     /// Both SkillChain contracts under their default names (`oracle`, `planner`), with the clock
     /// at a fixed instant (2026-06-18T07:48:16Z): where every in-memory run starts.
+    /// The roster is founded ([`FOUNDING_ROSTER`]) as `network.sh up` founds it: proposed by the
+    /// fleet's admin, approved by the others'.
     pub fn skillchain() -> Self {
         let net = Self::new();
         net.deploy("oracle", Arc::new(OracleContract::default()));
         net.deploy("planner", Arc::new(PlannerContract::default()));
         net.set_time(Timestamp::new(1_781_768_896, 0));
+        // Nothing in the in-memory peer waits on I/O, so no runtime is needed to run it.
+        futures::executor::block_on(net.found_roster(&FOUNDING_ROSTER))
+            .expect("the founding roster is valid");
         net
+    }
+
+    /// Founds the planner's roster with `members`: the first one's admin proposes, every other
+    /// one's approves; the first refusal.
+    pub async fn found_roster(&self, members: &[(&str, bool)]) -> Result<(), String> {
+        let members: Vec<Member> = members
+            .iter()
+            .map(|(msp, vendor)| Member {
+                msp: msp.to_string(),
+                vendor: *vendor,
+            })
+            .collect();
+        let change = serde_json::to_string(&RosterChange::Found {
+            members: members.clone(),
+        })
+        .expect("a roster change serialises");
+        for (i, member) in members.iter().enumerate() {
+            let admin = Caller::new(&member.msp, "admin", Some("admin"), None);
+            let (function, arg) = match i {
+                0 => (PROPOSE_ROSTER_CHANGE, change.as_str()),
+                _ => (APPROVE_ROSTER_CHANGE, FOUNDING),
+            };
+            self.submit("planner", &admin, function, &[arg])
+                .await
+                .result
+                .map_err(|e| format!("{function} as {}: {e}", admin.name()))?;
+        }
+        Ok(())
     }
 
     /// Registers the paper's fleet ([`PAPER_FLEET`]) as the fleet's admin, each robot with its

@@ -43,9 +43,10 @@ async fn a_step_cannot_be_expired_by_a_stamp_from_the_future() {
         .await;
 }
 
-/// Expiry takes a robot out of service: a user could otherwise expire every late step.
+/// Expiry takes a robot out of service: a user could otherwise expire every late step (any
+/// vendor may: chaincode/tests/roster.rs).
 #[tokio::test]
-async fn only_the_fleet_expires_a_step() {
+async fn only_a_vendor_expires_a_step() {
     let n = Fleet::planned_step().await;
     n.net.advance(3600);
     for who in [user(), oracle_node()] {
@@ -54,7 +55,7 @@ async fn only_the_fleet_expires_a_step() {
             &who,
             "ExpireTask",
             &[&n.id, "0"],
-            "only a robot or an admin of FleetMSP or Fleet2MSP may expire a step",
+            "only a robot or an admin of FleetMSP (the roster's robot vendors) may expire a step",
         )
         .await;
     }

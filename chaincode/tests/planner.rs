@@ -48,7 +48,7 @@ async fn register_robot_refusals() {
         "planner",
         "RegisterRobot",
         &[
-            (&user(), &["atlas-3", "Atlas", &atlas], "only an admin of FleetMSP or Fleet2MSP may register a robot"),
+            (&user(), &["atlas-3", "Atlas", &atlas], "only an admin of FleetMSP (the roster's robot vendors) may register a robot"),
             (&robot("atlas-1"), &["atlas-3", "Atlas", &atlas], "has role robot; only an admin of FleetMSP"),
             (&oracle_admin(), &["atlas-3", "Atlas", &atlas], "only an admin of FleetMSP"),
             (&fleet_admin(), &["atlas 3", "Atlas", &atlas], "the robot id \"atlas 3\" contains ' '"),
@@ -207,7 +207,7 @@ async fn complete_task_refusals() {
         &user(),
         "CompleteTask",
         &[&id, "0", "{}"],
-        "caller alice@UsersMSP has role user; only a robot of FleetMSP or Fleet2MSP may complete a task",
+        "caller alice@UsersMSP has role user; only a robot of FleetMSP (the roster's robot vendors) may complete a task",
     )
     .await;
     let anonymous_robot = caller("FleetMSP", "r", Some("robot"), None);
@@ -479,7 +479,11 @@ async fn a_step_of_a_run_reads_and_writes_only_its_job() {
     let n = Net::fleet().await;
     let (id, _) = n.planned("Atlas:Navigate;Atlas:Grasp;Atlas:Deposit").await;
     let done = n.complete(&id, 0).await;
-    assert_eq!(done.keys_read, [format!("planner/job~{id}")]);
+    // The roster too (is the caller a vendor's robot?), which no step end writes.
+    assert_eq!(
+        done.keys_read,
+        ["planner/roster".to_string(), format!("planner/job~{id}")]
+    );
     assert!(done.ranges_read.is_empty(), "{:?}", done.ranges_read);
     assert_eq!(done.attempted_writes, 1, "the job, not the robot");
     // Queries show the robot as of the job all the same.

@@ -209,7 +209,7 @@ async fn availability_is_set_by_the_fleet_admin_or_the_robot_itself() {
         "SetRobotAvailability",
         &[
             (&robot("atlas-2"), &["atlas-1", "false"], "caller atlas-2-identity@FleetMSP speaks for robot atlas-2, not for atlas-1"),
-            (&user(), &["atlas-1", "false"], "only an admin or a robot of FleetMSP or Fleet2MSP may change a robot's availability"),
+            (&user(), &["atlas-1", "false"], "only an admin or a robot of FleetMSP (the roster's robot vendors) may change a robot's availability"),
             (&fleet_admin(), &["atlas-1", "maybe"], "available must be true or false"),
             (&fleet_admin(), &["atlas-9", "false"], "robot atlas-9 is not registered"),
         ],

@@ -1,24 +1,16 @@
-//! Two robot vendors on one channel (`network.sh org add fleet2`): Fleet2MSP's admin registers
-//! robots of its own, the planner gives them steps like the fleet's, and neither vendor's admin
-//! or robot identities can act for the other's robots — not even a Fleet2MSP robot certificate
-//! that names a FleetMSP robot in its skillchain.robot attribute.
+//! Two robot vendors on one channel (`network.sh org add fleet2`, Fleet2MSP admitted to the
+//! roster): Fleet2MSP's admin registers robots of its own, the planner gives them steps like the
+//! fleet's, and neither vendor's admin or robot identities can act for the other's robots — not
+//! even a Fleet2MSP robot certificate that names a FleetMSP robot in its skillchain.robot
+//! attribute. (Who may register instances of whose robot type: chaincode/tests/roster.rs.)
 
 mod common;
 
 use common::*;
-use skillchain_api::identity::Caller;
-
-fn fleet2_admin() -> Caller {
-    caller("Fleet2MSP", "admin", Some("admin"), None)
-}
-
-fn fleet2_robot(id: &str) -> Caller {
-    caller("Fleet2MSP", id, Some("robot"), Some(id))
-}
 
 #[tokio::test]
 async fn a_second_vendor_registers_its_own_robots_and_they_get_steps() {
-    let n = Net::fleet().await;
+    let n = Net::two_vendors().await;
     n.ok(
         "planner",
         &fleet2_admin(),
@@ -63,7 +55,7 @@ async fn a_second_vendor_registers_its_own_robots_and_they_get_steps() {
 
 #[tokio::test]
 async fn a_vendor_cannot_touch_the_other_vendors_robots() {
-    let n = Net::fleet().await;
+    let n = Net::two_vendors().await;
     let expected =
         "is not of FleetMSP, the org of robot atlas-1; only FleetMSP's admin and robots may";
     // Re-registering would make atlas-1 fleet2's (or change its type).

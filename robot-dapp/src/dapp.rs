@@ -410,6 +410,10 @@ fn explain(job: &Job, key: &StepKey, robot_id: &str) -> String {
             let deadline = mine.map(|a| a.deadline.to_string()).unwrap_or_default();
             return format!("it expired (deadline {deadline}) and was taken from this robot");
         }
+        Some(AttemptOutcome::Withdrawn) => {
+            let why = mine.and_then(|a| a.reason.clone()).unwrap_or_default();
+            return format!("it was withdrawn from this robot: {why}");
+        }
         None => {}
     }
     if job.status == JobStatus::Failed {

@@ -18,7 +18,7 @@
 use super::providers::{load_providers, require_registered_oracle};
 use super::{REPUTATION_EPOCH, REPUTATION_EPOCH_ROUNDS, REPUTATION_SNAPSHOT, ROUND_SCORES};
 use crate::contract::{decode, json, Args, Outcome};
-use crate::identity::{require, require_member};
+use crate::identity::require;
 use crate::ledger::{composite_key, TxContext, WriteSet};
 use crate::refuse;
 use skillchain_api::identity::ORACLE_ADMIN;
@@ -257,7 +257,6 @@ fn views(
 /// not folded yet included (the latest snapshot and the rounds of the two epochs it lacks).
 pub(super) async fn get_reputations(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     Args::expect(args, &[])?;
-    require_member(&ledger.caller()?)?;
     let providers = load_providers(ledger).await?;
     let latest = latest_epoch(ledger).await?;
     let mut reputations = snapshot(ledger, latest).await?.unwrap_or_default();
@@ -276,7 +275,6 @@ pub(super) async fn get_reputation_epoch(
     args: &[Vec<u8>],
 ) -> Outcome<Vec<u8>> {
     Args::expect(args, &[])?;
-    require_member(&ledger.caller()?)?;
     let providers = load_providers(ledger).await?;
     let epoch = latest_epoch(ledger).await?;
     let reputations = snapshot(ledger, epoch).await?.unwrap_or_default();

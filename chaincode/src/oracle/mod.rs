@@ -20,10 +20,11 @@ mod requests;
 
 use crate::committee::{self, Finalize};
 use crate::contract::{decode, json, Args, Contract, Outcome, Refusal};
-use crate::identity::{require, require_member};
+use crate::identity::require;
 use crate::ledger::{composite_key, TxContext, WriteSet};
 use crate::refuse;
 use crate::report::{report_of, verify, Context, Decision};
+use crate::roster::{require_member, RosterAt};
 use async_trait::async_trait;
 use epochs::{
     fold_reputations, get_reputation_epoch, get_reputations, parse_epoch, record_round,
@@ -92,6 +93,11 @@ impl Contract for OracleContract {
     async fn invoke(&self, ledger: &dyn TxContext, args: &[Vec<u8>]) -> Result<Vec<u8>, String> {
         let function = crate::contract::function_name(args)?;
         let rest = &args[1..];
+        if api::OPEN_TO_MEMBERS.contains(&function.as_str()) {
+            require_member(ledger, RosterAt::Planner(&self.planner))
+                .await
+                .map_err(|e| format!("{function}: {e}"))?;
+        }
         let result = match function.as_str() {
             api::SUBMIT_INTENT => {
                 submit_intent(ledger, rest, &self.planner, self.request_timeout_seconds).await
@@ -358,7 +364,6 @@ async fn load_conditions(ledger: &dyn TxContext) -> Outcome<Conditions> {
 
 async fn get_conditions(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     Args::expect(args, &[])?;
-    require_member(&ledger.caller()?)?;
     json(&load_conditions(ledger).await?)
 }
 
@@ -368,7 +373,6 @@ async fn set_oracle_mode(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Ve
 
 async fn get_committee(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     Args::expect(args, &[])?;
-    require_member(&ledger.caller()?)?;
     committee::get_committee(ledger, &load_providers(ledger).await?).await
 }
 

@@ -14,7 +14,7 @@ use super::{
 };
 use crate::committee;
 use crate::contract::{check_id, decode, json, not_before, page_size, Args, Outcome, Refusal};
-use crate::identity::{require, require_member};
+use crate::identity::require;
 use crate::ledger::{composite_key, last_attribute, TxContext, WriteSet};
 use crate::refuse;
 use skillchain_api::committee::{OracleMode, RequestCommittee};
@@ -307,7 +307,6 @@ fn fail_unplanned(
 
 pub(super) async fn get_request(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["id"])?;
-    require_member(&ledger.caller()?)?;
     let id = a.text(0, "id")?;
     let request = load_request(ledger, id).await?;
     let report = match ledger.get_state(&composite_key(REPORT, &[id])).await? {
@@ -331,7 +330,6 @@ pub(super) async fn get_request(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Out
 
 pub(super) async fn list_requests(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["status", "pageSize", "bookmark"])?;
-    require_member(&ledger.caller()?)?;
     let status = a.text(0, "status")?.trim();
     let size = page_size(a.text(1, "pageSize")?)?;
     let bookmark = a.text(2, "bookmark")?;
@@ -367,7 +365,6 @@ pub(super) async fn list_newest_requests(
     args: &[Vec<u8>],
 ) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["pageSize", "bookmark"])?;
-    require_member(&ledger.caller()?)?;
     let size = page_size(a.text(0, "pageSize")?)?;
     let page = ledger
         .get_by_partial_key_page(REQUEST_NEWEST_FIRST, &[], size, a.text(1, "bookmark")?)
@@ -382,7 +379,6 @@ pub(super) async fn list_newest_requests(
 
 pub(super) async fn expire_request(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["id"])?;
-    require_member(&ledger.caller()?)?;
     let id = a.text(0, "id")?;
     let before = load_request(ledger, id).await?;
     if before.status != RequestStatus::Pending {
@@ -446,7 +442,6 @@ pub(super) async fn pending_request(ledger: &dyn TxContext, id: &str) -> Outcome
 
 pub(super) async fn get_history(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["id"])?;
-    require_member(&ledger.caller()?)?;
     let id = a.text(0, "id")?;
     load_request(ledger, id).await?;
     let mut entries = Vec::new();

@@ -3,7 +3,9 @@
 //! `robotType/{type}` · `robot/{type}/{id}` · `robotIndex/{id}` → type · `job/{requestId}` ·
 //! `jobByStatus/{status}/{requestId}` · `queue/{type}/{robotId}/{since}/{requestId}` ·
 //! `runningJob/{requesterMsp}/{requester}/{requestId}` while the job runs (what the requester's
-//! quota of running jobs counts) · `planLimit`. A job's steps live in its own key and each robot in its own, so jobs that use
+//! quota of running jobs counts) · `planLimit` · `robotTypeOwner/{type}` → the vendor that
+//! registered the type first, and the vendors it lets register instances of it · `roster` (the
+//! member orgs: [`crate::roster`]) · `rosterProposal/{subject}` an open change of it. A job's steps live in its own key and each robot in its own, so jobs that use
 //! different robots never write the same key; a step that continues a run writes only its job.
 //! Jobs competing for one robot type do read the same robot range when a run starts, as they
 //! must.
@@ -22,6 +24,8 @@ pub(super) const QUEUE: &str = "queue";
 /// requester's jobs only, and a job's end deletes its own key without reading any, so that the
 /// ends of one requester's jobs never collide with each other.
 pub(super) const RUNNING_JOB: &str = "runningJob";
+pub(super) const ROSTER_PROPOSAL: &str = "rosterProposal";
+const ROBOT_TYPE_OWNER: &str = "robotTypeOwner";
 /// The fleet admin's plan-length limit (`SetPlanLimit`); absent: the catalog's default.
 const PLAN_LIMIT: &str = "planLimit";
 
@@ -63,4 +67,12 @@ pub(super) fn plan_limit_key() -> String {
 
 pub(super) fn running_job_key(requester_msp: &str, requester: &str, request_id: &str) -> String {
     composite_key(RUNNING_JOB, &[requester_msp, requester, request_id])
+}
+
+pub(super) fn roster_proposal_key(subject: &str) -> String {
+    composite_key(ROSTER_PROPOSAL, &[subject])
+}
+
+pub(super) fn robot_type_owner_key(robot_type: &str) -> String {
+    composite_key(ROBOT_TYPE_OWNER, &[robot_type])
 }

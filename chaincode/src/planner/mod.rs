@@ -37,6 +37,7 @@
 
 mod cache;
 mod keys;
+mod members;
 mod policy;
 mod robots;
 mod steps;
@@ -46,6 +47,7 @@ use crate::contract::{function_name, Contract};
 use crate::ledger::TxContext;
 use async_trait::async_trait;
 use skillchain_api::planner as api;
+use skillchain_api::roster;
 
 /// Longest deadline a skill may have.
 pub const MAX_DEADLINE_SECONDS: u64 = 7 * 24 * 3600;
@@ -93,6 +95,12 @@ impl Contract for PlannerContract {
             api::GET_JOB => steps::get_job(ledger, rest).await,
             api::LIST_JOBS => steps::list_jobs(ledger, rest).await,
             api::COUNT_RUNNING_JOBS => steps::count_running_jobs(ledger, rest).await,
+            api::CANCEL_JOB => steps::cancel_job(ledger, rest).await,
+            api::SET_ROBOT_TYPE_GRANT => robots::set_robot_type_grant(ledger, rest).await,
+            roster::GET_ROSTER => members::get_roster(ledger, rest).await,
+            roster::PROPOSE_ROSTER_CHANGE => members::propose(ledger, rest).await,
+            roster::APPROVE_ROSTER_CHANGE => members::approve(ledger, rest).await,
+            roster::WITHDRAW_ROSTER_CHANGE => members::withdraw(ledger, rest).await,
             other => {
                 return Err(format!(
                     "unknown function {other:?}; the planner chaincode has {}",

@@ -5,8 +5,10 @@ use super::cache::{QueueEntry, Scheduler};
 use super::MAX_STEP_ATTEMPTS;
 use crate::contract::Outcome;
 use skillchain_api::planner::{
-    Assignment, Attempt, Job, JobStatus, Robot, RobotStatus, StepRef, StepStatus,
+    Assignment, Attempt, AttemptOutcome, Job, JobStatus, JobStep, Robot, RobotStatus, StepRef,
+    StepStatus,
 };
+use skillchain_api::time::Timestamp;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// FNV-1a, 64 bits: a hash every peer computes alike, with no dependency.
@@ -280,13 +282,77 @@ impl Scheduler<'_> {
                 let why = why_not.unwrap_or_else(|| {
                     format!("no other {robot_type} instance is free and in service")
                 });
-                job.steps[index].status = StepStatus::Failed;
-                job.status = JobStatus::Failed;
-                job.finished_at = Some(self.now);
-                job.fail_reason = Some(format!("{what}; not re-assigned: {why}"));
-                self.put_job(job);
+                self.fail_job(job, index, format!("{what}; not re-assigned: {why}"));
                 Ok(false)
             }
         }
+    }
+
+    /// Ends `job` FAILED at step `index` with `reason`; the steps after it never run.
+    pub(super) fn fail_job(&mut self, mut job: Job, index: usize, reason: String) {
+        job.steps[index].status = StepStatus::Failed;
+        job.status = JobStatus::Failed;
+        job.finished_at = Some(self.now);
+        job.fail_reason = Some(reason);
+        self.put_job(job);
+    }
+
+    /// Takes `robot_id` out of service for good (`reason`: its vendor was retired): the steps
+    /// waiting for it move to other instances ([`Self::leave_service`]), and the step it holds
+    /// goes back to its type, to a free instance or the queue, unless it continues a run whose
+    /// work the robot holds, which no other instance can finish: then the job fails.
+    pub(super) async fn retire(&mut self, robot_id: &str, reason: &str) -> Outcome<()> {
+        let mut robot = self.existing_robot(robot_id).await?;
+        let robot_type = robot.robot_type.clone();
+        let held = robot.current.clone();
+        robot.available = false;
+        robot.unavailable_reason = Some(reason.to_string());
+        self.put_robot(robot);
+        self.leave_service(robot_id, &robot_type).await?;
+        let Some(run) = held else {
+            return Ok(());
+        };
+        let mut job = self.existing_job(&run.request_id).await?;
+        let index = job.current_step;
+        self.release(robot_id, &robot_type, index).await?;
+        if job.status != JobStatus::Running
+            || job.steps[index].robot_id.as_deref() != Some(robot_id)
+        {
+            return Ok(());
+        }
+        let step = &mut job.steps[index];
+        end_attempt(
+            step,
+            self.now,
+            AttemptOutcome::Withdrawn,
+            Some(reason.to_string()),
+        );
+        let what = format!(
+            "step {index} ({}) was withdrawn from {robot_id}: {reason}",
+            step.label()
+        );
+        if index > run.step_index {
+            let why =
+                format!("it continues a run of {robot_type} steps whose work {robot_id} holds");
+            self.fail_job(job, index, format!("{what}; not re-assigned: {why}"));
+            return Ok(());
+        }
+        job.steps[index].robot_id = None;
+        self.put_job(job);
+        self.start_step(&run.request_id, index, None).await
+    }
+}
+
+/// Closes the last attempt at `step` with `outcome` at `now`.
+pub(super) fn end_attempt(
+    step: &mut JobStep,
+    now: Timestamp,
+    outcome: AttemptOutcome,
+    reason: Option<String>,
+) {
+    if let Some(attempt) = step.attempts.last_mut() {
+        attempt.ended_at = Some(now);
+        attempt.outcome = Some(outcome);
+        attempt.reason = reason;
     }
 }

@@ -2,14 +2,15 @@
 //! them and the plan-length limit.
 
 use super::cache::Scheduler;
-use super::keys::{plan_limit_key, ROBOT_KEY, ROBOT_TYPE};
+use super::keys::{plan_limit_key, robot_type_owner_key, ROBOT_KEY, ROBOT_TYPE};
 use super::vendor_text::{check_names, check_text_fields};
 use super::{MAX_DEADLINE_SECONDS, MAX_SKILLS_JSON_BYTES};
 use crate::contract::{check_id, decode, json, Args, Outcome, Refusal};
-use crate::identity::{require, require_member, require_owner, require_vendor};
+use crate::identity::{require, require_owner};
 use crate::ledger::{TxContext, WriteSet};
 use crate::refuse;
-use serde::Deserialize;
+use crate::roster::{members, require_member, require_vendor, RosterAt};
+use serde::{Deserialize, Serialize};
 use skillchain_api::events::TASK_ASSIGNED;
 use skillchain_api::identity::{Caller, FLEET_ADMIN};
 use skillchain_api::planner::{
@@ -146,7 +147,7 @@ fn robot_update(
 pub(super) async fn register_robot(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["robotId", "robotType", "skillsJson"])?;
     let caller = ledger.caller()?;
-    require_vendor(&caller, &["admin"], "register a robot")?;
+    require_vendor(ledger, &caller, &["admin"], "register a robot").await?;
     let id = a.text(0, "robotId")?;
     check_id("the robot id", id)?;
     let record = parse_robot_type(
@@ -171,9 +172,16 @@ pub(super) async fn register_robot(ledger: &dyn TxContext, args: &[Vec<u8>]) -> 
         );
     }
     check_names(&record, &types)?;
+    let (owner, new_owner) = type_owner(ledger, &caller, &record.name).await?;
     let instances = s.robots_of_type(&record.name).await?;
     match s.robot_type(&record.name).await? {
         Some(stored) if stored == record => {}
+        Some(stored) if owner.owner != caller.msp_id => refuse!(
+            "robot type {} belongs to {}, which alone changes its skills; register {id} with the type's skills ({})",
+            stored.name,
+            owner.owner,
+            skill_names(&stored)
+        ),
         Some(stored) if instances.iter().any(|r| r.id != id) => refuse!(
             "robot type {} is registered with skills {} and {} instance(s); {id} must be registered with the same skills (all instances of a type share them)",
             stored.name,
@@ -214,7 +222,104 @@ pub(super) async fn register_robot(ledger: &dyn TxContext, args: &[Vec<u8>]) -> 
     s.enter_service(id).await?;
     let robot = s.robot_now(id).await?;
     let assignments = s.commit().await?;
+    if new_owner {
+        let mut writes = WriteSet::default();
+        writes.put_json(robot_type_owner_key(&record.name), &owner);
+        writes.flush(ledger).await?;
+    }
     robot_update(ledger, robot, assignments)
+}
+
+/// Who owns a robot type: the vendor that registered it first, and the vendors it lets register
+/// instances of it (`SetRobotTypeGrant`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct TypeOwner {
+    owner: String,
+    #[serde(default)]
+    granted: Vec<String>,
+}
+
+async fn stored_owner(ledger: &dyn TxContext, robot_type: &str) -> Outcome<Option<TypeOwner>> {
+    match ledger.get_state(&robot_type_owner_key(robot_type)).await? {
+        Some(bytes) => decode("robot type owner", &bytes).map(Some),
+        None => Ok(None),
+    }
+}
+
+/// The owner of `robot_type` once the caller registers an instance of it, and whether it is new:
+/// the stored one, when
+/// the caller is that vendor or one it granted the type to; the caller's org, when the type is
+/// new or its owner is no longer a vendor on the roster. Any other vendor is refused: an
+/// instance registered under another vendor's type would take that vendor's work.
+async fn type_owner(
+    ledger: &dyn TxContext,
+    caller: &Caller,
+    robot_type: &str,
+) -> Outcome<(TypeOwner, bool)> {
+    let vendors = members(ledger, RosterAt::Own).await?;
+    let fresh = TypeOwner {
+        owner: caller.msp_id.clone(),
+        granted: Vec::new(),
+    };
+    let Some(owner) = stored_owner(ledger, robot_type).await? else {
+        return Ok((fresh, true));
+    };
+    if !vendors.iter().any(|m| m.vendor && m.msp == owner.owner) {
+        return Ok((fresh, true));
+    }
+    if owner.owner == caller.msp_id || owner.granted.contains(&caller.msp_id) {
+        return Ok((owner, false));
+    }
+    refuse!(
+        "robot type {robot_type} belongs to {}, which registered it first; an admin of {} lets {} register instances of it (SetRobotTypeGrant [\"{robot_type}\", \"{}\", \"true\"]), or register your robot under a type of your own",
+        owner.owner,
+        owner.owner,
+        caller.msp_id,
+        caller.msp_id
+    )
+}
+
+/// SetRobotTypeGrant(robotType, vendorMsp, granted): the admin of the vendor that owns a robot
+/// type lets another vendor on the roster register instances of it (`true`), or no longer
+/// (`false`: instances registered meanwhile stay, and keep working).
+pub(super) async fn set_robot_type_grant(
+    ledger: &dyn TxContext,
+    args: &[Vec<u8>],
+) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["robotType", "vendorMsp", "granted"])?;
+    let caller = ledger.caller()?;
+    require_vendor(ledger, &caller, &["admin"], "grant a robot type").await?;
+    let (robot_type, vendor) = (a.text(0, "robotType")?, a.text(1, "vendorMsp")?);
+    let granted = match a.text(2, "granted")?.trim() {
+        "true" => true,
+        "false" => false,
+        other => refuse!("granted must be true or false, not {other:?}"),
+    };
+    let Some(mut owner) = stored_owner(ledger, robot_type).await? else {
+        refuse!("robot type {robot_type} is not registered");
+    };
+    if owner.owner != caller.msp_id {
+        refuse!(
+            "robot type {robot_type} belongs to {}; only its admin may grant it",
+            owner.owner
+        );
+    }
+    let vendors = members(ledger, RosterAt::Own).await?;
+    if granted && !vendors.iter().any(|m| m.vendor && m.msp == vendor) {
+        refuse!("{vendor} is no robot vendor on the roster");
+    }
+    if vendor == owner.owner {
+        refuse!("{vendor} owns robot type {robot_type}");
+    }
+    owner.granted.retain(|g| g != vendor);
+    if granted {
+        owner.granted.push(vendor.to_string());
+    }
+    let mut writes = WriteSet::default();
+    writes.put_json(robot_type_owner_key(robot_type), &owner);
+    writes.flush(ledger).await?;
+    json(&owner)
 }
 
 pub(super) async fn set_robot_availability(
@@ -226,11 +331,13 @@ pub(super) async fn set_robot_availability(
     let id = a.text(0, "robotId")?;
     check_id("the robot id", id)?;
     require_vendor(
+        ledger,
         &caller,
         &["admin", "robot"],
         "change a robot's availability",
-    )?;
-    if caller.is_vendor("robot") {
+    )
+    .await?;
+    if caller.role() == Some("robot") {
         check_robot_identity(&caller, id, "change its availability")?;
     }
     let available = match a.text(1, "available")?.trim() {
@@ -266,7 +373,7 @@ fn check_robot_identity(caller: &Caller, robot_id: &str, action: &str) -> Outcom
 
 pub(super) async fn get_catalog(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     Args::expect(args, &[])?;
-    require_member(&ledger.caller()?)?;
+    require_member(ledger, RosterAt::Own).await?;
     json(&CatalogRecord {
         max_plan_steps: plan_limit(ledger).await?,
         robot_types: all_robot_types(ledger).await?,
@@ -306,7 +413,7 @@ pub(super) async fn set_plan_limit(ledger: &dyn TxContext, args: &[Vec<u8>]) -> 
 
 pub(super) async fn list_robots(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     Args::expect(args, &[])?;
-    require_member(&ledger.caller()?)?;
+    require_member(ledger, RosterAt::Own).await?;
     let mut s = Scheduler::new(ledger)?;
     let mut robots = Vec::new();
     for (_, bytes) in ledger.get_by_partial_key(ROBOT_KEY, &[]).await? {
@@ -317,7 +424,7 @@ pub(super) async fn list_robots(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Out
 
 pub(super) async fn get_robot(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["robotId"])?;
-    require_member(&ledger.caller()?)?;
+    require_member(ledger, RosterAt::Own).await?;
     let id = a.text(0, "robotId")?;
     check_id("the robot id", id)?;
     json(&Scheduler::new(ledger)?.robot_now(id).await?)

@@ -3,22 +3,23 @@
 
 use super::cache::Scheduler;
 use super::keys::{job_key, JOB, JOB_BY_STATUS, RUNNING_JOB};
+use super::policy::end_attempt;
 use super::robots::{all_robot_types, catalog_entry, plan_limit};
 use super::{PlannerContract, MAX_JOB_RESULT_BYTES, MAX_PLAN_JSON_BYTES};
 use crate::contract::{
     check_id, check_stored_json, decode, json, not_before, page_size, Args, Outcome, Refusal,
 };
-use crate::identity::{require, require_member, require_owner, require_vendor};
+use crate::identity::{require, require_owner};
 use crate::ledger::{last_attribute, TxContext};
 use crate::refuse;
+use crate::roster::{require_member, require_vendor, RosterAt};
 use serde::Deserialize;
 use skillchain_api::events::{JOB_COMPLETED, JOB_FAILED, TASK_ASSIGNED, TASK_COMPLETED};
-use skillchain_api::identity::{Caller, ORACLE};
+use skillchain_api::identity::{Caller, ORACLE, USER, USERS_ADMIN};
 use skillchain_api::planner::{
     AttemptOutcome, Job, JobStatus, JobStep, JobUpdate, RunningJobs, StepStatus,
     DEFAULT_DEADLINE_SECONDS, MAX_REASON_BYTES, MAX_RESULT_BYTES,
 };
-use skillchain_api::time::Timestamp;
 use skillchain_api::Page;
 use skillchain_plan::{parse_plan, Catalog};
 
@@ -156,6 +157,7 @@ async fn step_report<'a>(
     let request_id = a.text(0, "requestId")?;
     let mut scheduler = Scheduler::new(ledger)?;
     let (job, index) = assigned_step(
+        ledger,
         &mut scheduler,
         &caller,
         request_id,
@@ -175,13 +177,14 @@ async fn step_report<'a>(
 
 /// Checks that the caller is the robot assigned to the current step `index` of a running job.
 async fn assigned_step(
+    ledger: &dyn TxContext,
     s: &mut Scheduler<'_>,
     caller: &Caller,
     request_id: &str,
     index_text: &str,
     action: &str,
 ) -> Outcome<(Job, usize)> {
-    require_vendor(caller, &["robot"], action)?;
+    require_vendor(ledger, caller, &["robot"], action).await?;
     let Some(robot_id) = caller.robot() else {
         refuse!("caller {} has no skillchain.robot attribute in its certificate, so it speaks for no robot", caller.name());
     };
@@ -246,19 +249,6 @@ async fn current_step(
         not_before(&s.clocks, attempt.assigned_at, "the step's assignment")?;
     }
     Ok((job, index))
-}
-
-fn end_attempt(
-    step: &mut JobStep,
-    now: Timestamp,
-    outcome: AttemptOutcome,
-    reason: Option<String>,
-) {
-    if let Some(attempt) = step.attempts.last_mut() {
-        attempt.ended_at = Some(now);
-        attempt.outcome = Some(outcome);
-        attempt.reason = reason;
-    }
 }
 
 pub(super) async fn complete_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
@@ -330,6 +320,22 @@ pub(super) async fn complete_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> O
     )
 }
 
+/// A reason to be stored: not empty (`what` says what it should say), at most
+/// [`MAX_REASON_BYTES`].
+fn check_reason<'a>(text: &'a str, what: &str) -> Outcome<&'a str> {
+    let reason = text.trim();
+    if reason.is_empty() {
+        refuse!("the reason is empty; say {what}");
+    }
+    if reason.len() > MAX_REASON_BYTES {
+        refuse!(
+            "the reason is {} bytes; at most {MAX_REASON_BYTES} are accepted",
+            reason.len()
+        );
+    }
+    Ok(reason)
+}
+
 pub(super) async fn fail_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let StepReport {
         scheduler: mut s,
@@ -339,16 +345,7 @@ pub(super) async fn fail_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outco
         index,
         detail,
     } = step_report(ledger, args, "reason", "fail a task").await?;
-    let reason = detail.trim();
-    if reason.is_empty() {
-        refuse!("the reason is empty; say why the step failed");
-    }
-    if reason.len() > MAX_REASON_BYTES {
-        refuse!(
-            "the reason is {} bytes; at most {MAX_REASON_BYTES} are accepted",
-            reason.len()
-        );
-    }
+    let reason = check_reason(detail, "why the step failed")?;
     end_attempt(
         &mut job.steps[index],
         s.now,
@@ -367,9 +364,10 @@ pub(super) async fn fail_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outco
 
 pub(super) async fn expire_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["requestId", "stepIndex"])?;
-    // Expiry takes a robot out of service: the fleet's own decision, never a user's.
+    // Expiry takes a robot out of service: a vendor's decision, never a user's; any vendor's,
+    // so that a step stalled on one vendor's robot never holds a job the others cannot free.
     let caller = ledger.caller()?;
-    require_vendor(&caller, &["robot", "admin"], "expire a step")?;
+    require_vendor(ledger, &caller, &["robot", "admin"], "expire a step").await?;
     let request_id = a.text(0, "requestId")?;
     let mut s = Scheduler::new(ledger)?;
     let (mut job, index) = current_step(&mut s, request_id, a.text(1, "stepIndex")?).await?;
@@ -396,7 +394,6 @@ pub(super) async fn expire_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Out
         );
     }
     let robot_id = attempt.robot_id.clone();
-    require_owner(&caller, &attempt.org, &robot_id, "expire its step")?;
     let what = format!(
         "step {index} ({}) passed its deadline {} on {robot_id}",
         step.label(),
@@ -419,6 +416,71 @@ pub(super) async fn expire_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Out
     s.leave_service(&robot_id, &robot_type).await?;
     s.release(&robot_id, &robot_type, index).await?;
     finish_retry(ledger, s, request_id, index, &robot_id, what).await
+}
+
+/// CancelJob(requestId, reason): the job's requester, or an admin of the requester's org, ends a
+/// RUNNING job: the robot holding its step is freed (and takes the next waiting step), a waiting
+/// step leaves its queue, the steps not yet done never run, and the job is FAILED with who
+/// cancelled it and why.
+pub(super) async fn cancel_job(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["requestId", "reason"])?;
+    let caller = ledger.caller()?;
+    let request_id = a.text(0, "requestId")?;
+    check_id("the request id", request_id)?;
+    let reason = check_reason(a.text(1, "reason")?, "why the job is cancelled")?;
+    let mut s = Scheduler::new(ledger)?;
+    let mut job = s.existing_job(request_id).await?;
+    let requester = caller.is(USER)
+        && caller.enrollment_id == job.requester
+        && caller.msp_id == job.requester_msp;
+    let admin = caller.is(USERS_ADMIN) && caller.msp_id == job.requester_msp;
+    if !(requester || admin) {
+        refuse!(
+            "caller {} may not cancel job {request_id}; only its requester {}@{} or an admin of {} may",
+            caller.name(),
+            job.requester,
+            job.requester_msp,
+            job.requester_msp
+        );
+    }
+    if job.status != JobStatus::Running {
+        refuse!(
+            "job {request_id} is {}; only a RUNNING job can be cancelled",
+            job.status.as_str()
+        );
+    }
+    let why = format!("cancelled by {}: {reason}", caller.name());
+    let index = job.current_step;
+    let step = &mut job.steps[index];
+    let robot_type = step.robot_type.clone();
+    let holder = match step.status {
+        StepStatus::Assigned => step.robot_id.clone(),
+        _ => None,
+    };
+    if holder.is_some() {
+        end_attempt(step, s.now, AttemptOutcome::Withdrawn, Some(why.clone()));
+    }
+    if step.status == StepStatus::Waiting {
+        for (key, entry) in s.waiting(&robot_type, None).await? {
+            if entry.request_id == request_id && entry.step_index == index {
+                s.remove_from_queue(key);
+            }
+        }
+    }
+    s.fail_job(job, index, why.clone());
+    if let Some(robot_id) = &holder {
+        s.release(robot_id, &robot_type, index).await?;
+    }
+    let assignments = s.commit().await?;
+    let update = JobUpdate {
+        request_id: request_id.to_string(),
+        job_status: JobStatus::Failed,
+        step_index: Some(index),
+        robot_id: holder,
+        reason: Some(why),
+        assignments,
+    };
+    emit(ledger, JOB_FAILED, &update)
 }
 
 /// Re-assigns or fails the step, commits, and emits `TaskAssigned` or `JobFailed`.
@@ -460,7 +522,7 @@ async fn finish_retry(
 
 pub(super) async fn get_job(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["requestId"])?;
-    require_member(&ledger.caller()?)?;
+    require_member(ledger, RosterAt::Own).await?;
     json(
         &Scheduler::new(ledger)?
             .existing_job(a.text(0, "requestId")?)
@@ -470,7 +532,7 @@ pub(super) async fn get_job(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome
 
 pub(super) async fn list_jobs(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["status", "pageSize", "bookmark"])?;
-    require_member(&ledger.caller()?)?;
+    require_member(ledger, RosterAt::Own).await?;
     let status = a.text(0, "status")?.trim();
     let size = page_size(a.text(1, "pageSize")?)?;
     let bookmark = a.text(2, "bookmark")?;
@@ -518,7 +580,7 @@ pub(super) async fn count_running_jobs(
     args: &[Vec<u8>],
 ) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["requesterMsp", "requester"])?;
-    require_member(&ledger.caller()?)?;
+    require_member(ledger, RosterAt::Own).await?;
     let (msp, requester) = (a.text(0, "requesterMsp")?, a.text(1, "requester")?);
     let running = ledger
         .get_by_partial_key(RUNNING_JOB, &[msp, requester])

@@ -32,6 +32,19 @@ pub fn oracle_admin() -> Caller {
 pub fn fleet_admin() -> Caller {
     caller("FleetMSP", "fleet-admin", Some("admin"), None)
 }
+pub fn users_admin() -> Caller {
+    caller("UsersMSP", "users-admin", Some("admin"), None)
+}
+pub fn fleet2_admin() -> Caller {
+    caller("Fleet2MSP", "admin", Some("admin"), None)
+}
+pub fn fleet2_robot(id: &str) -> Caller {
+    caller("Fleet2MSP", id, Some("robot"), Some(id))
+}
+/// `{"kind":"admit","msp":…,"vendor":true}`, a ProposeRosterChange argument.
+pub fn admit_vendor(msp: &str) -> String {
+    json!({"kind": "admit", "msp": msp, "vendor": true}).to_string()
+}
 pub fn robot(id: &str) -> Caller {
     caller(
         "FleetMSP",
@@ -83,6 +96,34 @@ impl Net {
             )
             .await;
         }
+        n
+    }
+
+    /// [`Net::fleet`] with Fleet2MSP admitted to the roster as a vendor (proposed by the fleet's
+    /// admin, approved by the users'), and the fleet's Atlas granted to it.
+    pub async fn two_vendors() -> Net {
+        let n = Net::fleet().await;
+        n.ok(
+            "planner",
+            &fleet_admin(),
+            "ProposeRosterChange",
+            &[&admit_vendor("Fleet2MSP")],
+        )
+        .await;
+        n.ok(
+            "planner",
+            &users_admin(),
+            "ApproveRosterChange",
+            &["Fleet2MSP"],
+        )
+        .await;
+        n.ok(
+            "planner",
+            &fleet_admin(),
+            "SetRobotTypeGrant",
+            &["Atlas", "Fleet2MSP", "true"],
+        )
+        .await;
         n
     }
 

@@ -1,25 +1,17 @@
 //! Who a caller is: the orgs, the roles and the certificate attributes SkillChain's identities
 //! carry, and a caller read from its enrollment certificate. A role is only believed together
 //! with the MSP that issued the certificate, so a `user` attribute in a certificate of the
-//! fleet's CA does not make its holder a user (the contracts' `require` refuses it).
+//! fleet's CA does not make its holder a user (the contracts' `require` refuses it). Which
+//! orgs are members at all, and which of them robot vendors, is the ledger's [`crate::roster`].
 
 use std::collections::BTreeMap;
 
 /// The fleet's org: robots and the fleet admin.
 pub const FLEET_MSP: &str = "FleetMSP";
-/// A second robot vendor, joined to the running channel (`network.sh org add fleet2`): its own
-/// CA, peer, admin and robots.
-pub const FLEET2_MSP: &str = "Fleet2MSP";
-/// The robot vendors: orgs whose admin registers robots and whose robots do steps. Each acts
-/// only for its own robots ([`Robot::org`](crate::planner::Robot)); the channel-wide fleet
-/// settings (plan limit, skill conditions) stay with the fleet admin of FleetMSP.
-pub const VENDOR_MSPS: [&str; 2] = [FLEET_MSP, FLEET2_MSP];
 /// The users' org.
 pub const USERS_MSP: &str = "UsersMSP";
 /// The oracle network's org: oracle node identities and their admin.
 pub const ORACLE_MSP: &str = "OracleMSP";
-/// The orgs whose members may call the functions open to "any member".
-pub const MEMBER_MSPS: [&str; 4] = [FLEET_MSP, FLEET2_MSP, USERS_MSP, ORACLE_MSP];
 
 /// Certificate attribute naming the caller's role: `user`, `oracle`, `robot` or `admin`.
 pub const ROLE_ATTRIBUTE: &str = "skillchain.role";
@@ -114,11 +106,6 @@ impl Caller {
 
     pub fn is(&self, principal: Principal) -> bool {
         self.msp_id == principal.msp && self.role() == Some(principal.role)
-    }
-
-    /// Whether it has `role` (`admin`, `robot`) in one of the robot vendors' orgs.
-    pub fn is_vendor(&self, role: &str) -> bool {
-        VENDOR_MSPS.contains(&self.msp_id.as_str()) && self.role() == Some(role)
     }
 
     /// "has role robot", or that it has none: how refusals describe the caller's role.

@@ -22,6 +22,7 @@ pub mod page;
 pub mod planner;
 pub mod report;
 pub mod reputation;
+pub mod roster;
 pub mod time;
 
 pub use page::{Page, UnreadableRecord};

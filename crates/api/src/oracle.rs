@@ -52,6 +52,20 @@ pub const FUNCTIONS: [&str; 20] = [
     SET_REPUTATION_EPOCH,
 ];
 
+/// The functions open to any member org's identity (the roster's: [`crate::roster`]): the
+/// reads, and `ExpireRequest`, which fails only what is overdue.
+pub const OPEN_TO_MEMBERS: [&str; 9] = [
+    GET_REQUEST,
+    LIST_REQUESTS,
+    LIST_NEWEST_REQUESTS,
+    GET_REPUTATIONS,
+    GET_REPUTATION_EPOCH,
+    EXPIRE_REQUEST,
+    GET_HISTORY,
+    GET_COMMITTEE,
+    GET_CONDITIONS,
+];
+
 /// A requester's most PENDING requests, and most RUNNING jobs, when the users' admin set none.
 pub const DEFAULT_MAX_PENDING_REQUESTS: usize = 50;
 pub const DEFAULT_MAX_RUNNING_JOBS: usize = 50;

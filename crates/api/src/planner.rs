@@ -20,9 +20,11 @@ pub const EXPIRE_TASK: &str = "ExpireTask";
 pub const GET_JOB: &str = "GetJob";
 pub const LIST_JOBS: &str = "ListJobs";
 pub const COUNT_RUNNING_JOBS: &str = "CountRunningJobs";
+pub const CANCEL_JOB: &str = "CancelJob";
+pub const SET_ROBOT_TYPE_GRANT: &str = "SetRobotTypeGrant";
 
-/// Every function of the contract, as the peer CLI calls them.
-pub const FUNCTIONS: [&str; 13] = [
+/// Every function of the contract, as the peer CLI calls them (the roster's: [`crate::roster`]).
+pub const FUNCTIONS: [&str; 19] = [
     REGISTER_ROBOT,
     SET_ROBOT_AVAILABILITY,
     GET_CATALOG,
@@ -36,6 +38,12 @@ pub const FUNCTIONS: [&str; 13] = [
     GET_JOB,
     LIST_JOBS,
     COUNT_RUNNING_JOBS,
+    CANCEL_JOB,
+    SET_ROBOT_TYPE_GRANT,
+    crate::roster::GET_ROSTER,
+    crate::roster::PROPOSE_ROSTER_CHANGE,
+    crate::roster::APPROVE_ROSTER_CHANGE,
+    crate::roster::WITHDRAW_ROSTER_CHANGE,
 ];
 
 /// Largest `resultJson` of `CompleteTask` (nested at most [`crate::json::MAX_JSON_DEPTH`] deep).
@@ -196,6 +204,8 @@ pub enum AttemptOutcome {
     Completed,
     Failed,
     Expired,
+    /// Taken from the robot: its vendor was retired, or the requester cancelled the job.
+    Withdrawn,
 }
 
 /// One robot's try at a step: the step's history.

@@ -241,9 +241,7 @@ impl MemoryEvents {
 mod tests {
     use super::*;
     use skillchain_api::identity::Caller;
-    use skillchain_api::time::Timestamp;
     use skillchain_api::{events, oracle};
-    use skillchain_chaincode::{OracleContract, PlannerContract};
     use std::collections::BTreeMap;
     use tokio_stream::StreamExt;
 
@@ -265,10 +263,7 @@ mod tests {
 
     #[tokio::test]
     async fn streams_resume_after_the_checkpoint_and_end_on_disconnect() {
-        let net = Arc::new(MemoryNetwork::new());
-        net.deploy("oracle", Arc::new(OracleContract::default()));
-        net.deploy("planner", Arc::new(PlannerContract::default()));
-        net.set_time(Timestamp::new(1_781_768_896, 0));
+        let net = Arc::new(MemoryNetwork::skillchain());
         let events = MemoryEvents::new(net.clone());
         let mut live = events.open("oracle", None);
         let mut planner = events.open("planner", None);

@@ -151,6 +151,7 @@ pub fn timeline(job: &Job, now: Timestamp) -> String {
                 Some(AttemptOutcome::Completed) => ("#2ca02c", "completed"),
                 Some(AttemptOutcome::Failed) => ("#d62728", "failed"),
                 Some(AttemptOutcome::Expired) => ("#ff7f0e", "expired"),
+                Some(AttemptOutcome::Withdrawn) => ("#7f7f7f", "withdrawn"),
                 None => ("#1f77b4", "running"),
             };
             let _ = write!(

@@ -424,13 +424,13 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
         (
             ("users", "user1"),
             "0",
-            "caller user1@UsersMSP has role user; only a robot of FleetMSP or Fleet2MSP may complete a task"
+            "caller user1@UsersMSP has role user; only a robot of FleetMSP (the roster's robot vendors) may complete a task"
                 .to_string(),
         ),
         (
             ("fleet", "admin"),
             "0",
-            "has role admin; only a robot of FleetMSP or Fleet2MSP may complete a task".to_string(),
+            "has role admin; only a robot of FleetMSP (the roster's robot vendors) may complete a task".to_string(),
         ),
     ];
     for ((org, who), step, want) in step_refusals {

@@ -324,7 +324,7 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
             "planner",
             planner::REGISTER_ROBOT,
             vec!["atlas-9", "Atlas", "[\"Navigate\"]"],
-            "only an admin of FleetMSP or Fleet2MSP may register a robot",
+            "only an admin of FleetMSP (the roster's robot vendors) may register a robot",
         ),
     ];
     for (org, name, chaincode, function, args, want) in refusals {
