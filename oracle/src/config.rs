@@ -404,94 +404,7 @@ impl Config {
             }
         }
         for (i, p) in self.providers.iter().enumerate() {
-            let field = |name: &str| format!("providers[{i}].{name}");
-            if p.name.is_empty()
-                || !p
-                    .name
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
-            {
-                return Err(err(
-                    field("name"),
-                    format!(
-                        "{:?} must be 1 or more ASCII letters, digits, '-', '_' or '.'",
-                        p.name
-                    ),
-                ));
-            }
-            if let Some(j) = self.providers[..i].iter().position(|q| q.name == p.name) {
-                return Err(err(
-                    field("name"),
-                    format!("{:?} is also the name of providers[{j}]", p.name),
-                ));
-            }
-            if p.kind == ProviderKind::Catalog {
-                // It plans inside the daemon: anything about reaching or prompting a model
-                // would be silently ignored, so it is refused.
-                let given = [
-                    ("base_url", p.base_url.is_some()),
-                    ("api_key_env", p.api_key_env.is_some()),
-                    ("prompt_template", p.prompt_template.is_some()),
-                    ("max_tokens", p.max_tokens.is_some()),
-                ];
-                if let Some((name, _)) = given.iter().find(|(_, given)| *given) {
-                    return Err(err(
-                        field(name),
-                        "a provider of kind = \"catalog\" is the catalog planner inside the daemon (no LLM, no HTTP, no key); remove this field, or use kind = \"openai\"",
-                    ));
-                }
-            }
-            let base_url = p.base_url();
-            if !(base_url.starts_with("http://") || base_url.starts_with("https://")) {
-                return Err(err(
-                    field("base_url"),
-                    format!(
-                        "{:?} must start with http:// or https://",
-                        redact_url(base_url)
-                    ),
-                ));
-            }
-            if p.model.trim().is_empty() {
-                return Err(err(field("model"), "must not be empty"));
-            }
-            if let Some(var) = &p.api_key_env {
-                if var.is_empty() || var.contains('=') {
-                    return Err(err(
-                        field("api_key_env"),
-                        "must be the name of an environment variable",
-                    ));
-                }
-            }
-            if !(0.0..=2.0).contains(&p.temperature) {
-                return Err(err(
-                    field("temperature"),
-                    format!("must be between 0 and 2, got {}", p.temperature),
-                ));
-            }
-            if p.max_tokens == Some(0) {
-                return Err(err(
-                    field("max_tokens"),
-                    "must be more than 0 (or left out)",
-                ));
-            }
-            if p.timeout_ms == 0 {
-                return Err(err(field("timeout_ms"), "must be more than 0"));
-            }
-            if p.max_answer_bytes == 0 || p.max_answer_bytes > MAX_ANSWER_BYTES_LIMIT {
-                return Err(err(
-                    field("max_answer_bytes"),
-                    format!(
-                        "must be between 1 and {MAX_ANSWER_BYTES_LIMIT} (the chaincode's limit), got {}",
-                        p.max_answer_bytes
-                    ),
-                ));
-            }
-            if p.max_retries > 10 {
-                return Err(err(
-                    field("max_retries"),
-                    format!("at most 10, got {}", p.max_retries),
-                ));
-            }
+            p.validate(i, &self.providers[..i])?;
         }
         Ok(())
     }
@@ -519,6 +432,100 @@ impl Config {
 }
 
 impl ProviderConfig {
+    /// Refuses what this provider (`providers[i]`, after `earlier`) cannot run with: a name
+    /// that is not unique or not plain, fields its kind ignores, limits out of range.
+    fn validate(&self, i: usize, earlier: &[ProviderConfig]) -> Result<(), ConfigError> {
+        let field = |name: &str| format!("providers[{i}].{name}");
+        if self.name.is_empty()
+            || !self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+        {
+            return Err(err(
+                field("name"),
+                format!(
+                    "{:?} must be 1 or more ASCII letters, digits, '-', '_' or '.'",
+                    self.name
+                ),
+            ));
+        }
+        if let Some(j) = earlier.iter().position(|q| q.name == self.name) {
+            return Err(err(
+                field("name"),
+                format!("{:?} is also the name of providers[{j}]", self.name),
+            ));
+        }
+        if self.kind == ProviderKind::Catalog {
+            // It plans inside the daemon: anything about reaching or prompting a model
+            // would be silently ignored, so it is refused.
+            let given = [
+                ("base_url", self.base_url.is_some()),
+                ("api_key_env", self.api_key_env.is_some()),
+                ("prompt_template", self.prompt_template.is_some()),
+                ("max_tokens", self.max_tokens.is_some()),
+            ];
+            if let Some((name, _)) = given.iter().find(|(_, given)| *given) {
+                return Err(err(
+                    field(name),
+                    "a provider of kind = \"catalog\" is the catalog planner inside the daemon (no LLM, no HTTP, no key); remove this field, or use kind = \"openai\"",
+                ));
+            }
+        }
+        let base_url = self.base_url();
+        if !(base_url.starts_with("http://") || base_url.starts_with("https://")) {
+            return Err(err(
+                field("base_url"),
+                format!(
+                    "{:?} must start with http:// or https://",
+                    redact_url(base_url)
+                ),
+            ));
+        }
+        if self.model.trim().is_empty() {
+            return Err(err(field("model"), "must not be empty"));
+        }
+        if let Some(var) = &self.api_key_env {
+            if var.is_empty() || var.contains('=') {
+                return Err(err(
+                    field("api_key_env"),
+                    "must be the name of an environment variable",
+                ));
+            }
+        }
+        if !(0.0..=2.0).contains(&self.temperature) {
+            return Err(err(
+                field("temperature"),
+                format!("must be between 0 and 2, got {}", self.temperature),
+            ));
+        }
+        if self.max_tokens == Some(0) {
+            return Err(err(
+                field("max_tokens"),
+                "must be more than 0 (or left out)",
+            ));
+        }
+        if self.timeout_ms == 0 {
+            return Err(err(field("timeout_ms"), "must be more than 0"));
+        }
+        if self.max_answer_bytes == 0 || self.max_answer_bytes > MAX_ANSWER_BYTES_LIMIT {
+            return Err(err(
+                field("max_answer_bytes"),
+                format!(
+                    "must be between 1 and {MAX_ANSWER_BYTES_LIMIT} (the chaincode's limit), got {}",
+                    self.max_answer_bytes
+                ),
+            ));
+        }
+        if self.max_retries > 10 {
+            return Err(err(
+                field("max_retries"),
+                format!("at most 10, got {}", self.max_retries),
+            ));
+        }
+        Ok(())
+    }
+
     /// The API base the client POSTs to.
     pub fn base_url(&self) -> &str {
         self.base_url.as_deref().unwrap_or(DEFAULT_BASE_URL)
