@@ -299,7 +299,6 @@ pub fn findings_section(
     generic: &[Group],
     methods: &[&str],
 ) -> String {
-    let lcs = 0;
     let mut out = String::from("## The feasibility check (#17)\n\n");
     out +=
         "The catalog's conditions (`crates/plan/catalog/skillchain-rtd.json`, `conditions`: Atlas \
@@ -311,6 +310,29 @@ pub fn findings_section(
             committed plan right (% of rounds) without and with the check, on the same answers; \
             \"emptied\": the rule first proposed, an infeasible answer scored as an empty plan. \
             Full tables: `feasibility.md`; per-class counts: `feasibility_classes.csv`.\n\n";
+    goal_findings(&mut out, collusion, noise, methods);
+    one_adversary_findings(&mut out, collusion, methods);
+    colluder_findings(&mut out, collusion, methods);
+    out += "\n- What limits the rest: every wrong plan the check lets through is feasible. A \
+            doubled transfer cycle is the plan of a two-object task (tasks 4, 12, 20, 28, 29); a \
+            missing final delivery leaves the object at a station, where four ground truths end \
+            (17, 21 at Vulcan, 13, 25 at Iris); a dropped cycle or swapped steps that still move \
+            the object where each robot needs it break no condition either. `Robot:Skill` plans \
+            name no object and no place, so how many objects the intent is about and where it \
+            wants them is in the intent, not the plan: no condition on the state can tell these \
+            from the right plan. Selection is also capped by \"some provider right\". The \
+            error model here is the project's own (observed mistakes, one per wrong answer); the \
+            generic mistakes below are the check's test on errors it was not written around.\n";
+    other_error_models(&mut out, noise, generic, methods);
+    out
+}
+
+/// Where the findings read a method's series: the first method, LCS.
+const LCS: usize = 0;
+
+/// The goal's configurations (every f < N/3 at benign error ≤ the goal's): how many meet it and
+/// the worst, without the check, with it and emptied, and what the wrong commits got wrong.
+fn goal_findings(out: &mut String, collusion: &[Group], noise: &[Group], methods: &[&str]) {
     let goal = goal_groups(collusion, noise);
     let _ = writeln!(
         out,
@@ -319,12 +341,12 @@ pub fn findings_section(
     );
     let met = |series: fn(usize) -> Series| {
         goal.iter()
-            .filter(|g| g.percent(series(lcs)) >= GOAL_PERCENT)
+            .filter(|g| g.percent(series(LCS)) >= GOAL_PERCENT)
             .count()
     };
     let worst =
         |series: fn(usize) -> Series| {
-            goal.iter().map(|g| (g.percent(series(lcs)), *g)).fold(
+            goal.iter().map(|g| (g.percent(series(LCS)), *g)).fold(
                 (f64::INFINITY, goal[0]),
                 |a, b| if b.0 < a.0 { b } else { a },
             )
@@ -339,7 +361,7 @@ pub fn findings_section(
             out,
             "- {} {label}: the goal is met in {} of {} configurations; the lowest accuracy is {} % \
              ({}, error {:.1}).",
-            methods[lcs],
+            methods[LCS],
             met(series),
             goal.len(),
             percent(low),
@@ -351,11 +373,15 @@ pub fn findings_section(
         out,
         "\nWhat the wrong commits of {} got wrong, pooled over these {} configurations ({} \
          rounds); \"(infeasible)\" marks the unchecked commits the check refuses:\n\n{}",
-        methods[lcs],
+        methods[LCS],
         goal.len(),
         rounds(&goal),
         classes_table(&goal, methods)
     );
+}
+
+/// The configuration of the issue: N = 4, one adversary erring on its own.
+fn one_adversary_findings(out: &mut String, collusion: &[Group], methods: &[&str]) {
     let issue: Vec<&Group> = collusion
         .iter()
         .filter(|g| {
@@ -370,14 +396,18 @@ pub fn findings_section(
             "\nN = 4, one adversary erring on its own, benign error 0.1 ({} rounds): {} {} % → \
              {} % (emptied {} %), ceiling (some provider right) {} %.\n\n{}",
             rounds(&issue),
-            methods[lcs],
-            percent(g.percent(Series::Selected(lcs))),
-            percent(g.percent(Series::Checked(lcs))),
-            percent(g.percent(Series::Emptied(lcs))),
+            methods[LCS],
+            percent(g.percent(Series::Selected(LCS))),
+            percent(g.percent(Series::Checked(LCS))),
+            percent(g.percent(Series::Emptied(LCS))),
             percent(g.percent(Series::SomeRight)),
             classes_table(&issue, methods)
         );
     }
+}
+
+/// Colluders (the same attack, every f): the largest loss against the unchecked oracle.
+fn colluder_findings(out: &mut String, collusion: &[Group], methods: &[&str]) {
     let same: Vec<&Group> = collusion
         .iter()
         .filter(|g| g.fleet.attack == Attack::Same && g.fleet.adversaries > 0)
@@ -386,7 +416,7 @@ pub fn findings_section(
         same.iter()
             .map(|g| {
                 (
-                    g.percent(series(lcs)) - g.percent(Series::Selected(lcs)),
+                    g.percent(series(LCS)) - g.percent(Series::Selected(LCS)),
                     *g,
                 )
             })
@@ -406,22 +436,16 @@ pub fn findings_section(
          vote, so a round's scores and reputations are those of the unchecked oracle and only an \
          infeasible winner is replaced (property-tested in `crates/plan/tests/feasibility.rs`), whereas \
          an emptied answer loses its vote and its author's reputation.",
-        methods[lcs],
+        methods[LCS],
         on,
         fleet_name(&g_on.fleet),
         emptied,
         fleet_name(&g_emptied.fleet),
     );
-    out += "\n- What limits the rest: every wrong plan the check lets through is feasible. A \
-            doubled transfer cycle is the plan of a two-object task (tasks 4, 12, 20, 28, 29); a \
-            missing final delivery leaves the object at a station, where four ground truths end \
-            (17, 21 at Vulcan, 13, 25 at Iris); a dropped cycle or swapped steps that still move \
-            the object where each robot needs it break no condition either. `Robot:Skill` plans \
-            name no object and no place, so how many objects the intent is about and where it \
-            wants them is in the intent, not the plan: no condition on the state can tell these \
-            from the right plan. Selection is also capped by \"some provider right\". The \
-            error model here is the project's own (observed mistakes, one per wrong answer); the \
-            generic mistakes below are the check's test on errors it was not written around.\n";
+}
+
+/// The noise sweep and the generic-mistakes sweep, with the latter's failure classes.
+fn other_error_models(out: &mut String, noise: &[Group], generic: &[Group], methods: &[&str]) {
     let _ = writeln!(
         out,
         "\n### Noise\n\n{}",
@@ -441,9 +465,8 @@ pub fn findings_section(
         out,
         "What the wrong commits of {} got wrong, pooled over the generic-mistakes sweep ({} \
          rounds):\n\n{}",
-        methods[lcs],
+        methods[LCS],
         rounds(&gen_all),
         classes_table(&gen_all, methods)
     );
-    out
 }
