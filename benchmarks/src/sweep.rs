@@ -14,7 +14,9 @@ use skillchain_plan::{
     aggregate, aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Lcs, Plan, Reputation,
     Similarity,
 };
-use skillchain_sim::{FleetRoles, MistakeModel, PersonaKind, PersonaSpec, SimulatedProvider};
+use skillchain_sim::{
+    FleetRoles, MistakeModel, PersonaKind, PersonaSpec, SimulatedAnswer, SimulatedProvider,
+};
 use skillchain_synthesis::synthesize_around;
 use std::collections::BTreeMap;
 use std::fmt;
@@ -238,39 +240,18 @@ pub fn run(
         .collect();
     let none = Conditions::default();
     let mut synthesis_reputations = Track::new(n);
-    let mut result = RunResult {
-        tasks: truths.len() * fleet.passes,
-        selected: vec![0; methods.len()],
-        captured: vec![0; methods.len()],
-        synthesized: 0,
-        rebuilt: 0,
-        spoiled: 0,
-        some_right: 0,
-        infeasible: vec![0; methods.len()],
-        checked: vec![0; methods.len()],
-        checked_captured: vec![0; methods.len()],
-        emptied: vec![0; methods.len()],
-        nothing_feasible: 0,
-        asks: 0,
-        wrong: vec![Default::default(); methods.len()],
-    };
+    let mut result = RunResult::empty(truths.len() * fleet.passes, methods.len());
     let acceptable =
         |text: &str| parse_plan(text, catalog).is_ok_and(|p| conditions.check(&p).is_ok());
     let rounds = truths.iter().cycle().take(truths.len() * fleet.passes);
     for (round, truth) in rounds.enumerate() {
-        let mut simulated: Vec<_> = providers
-            .iter_mut()
-            .map(|(_, _, p)| p.answer(truth))
-            .collect();
-        result.asks += simulated.len();
-        for _ in 0..fleet.feedback_rounds {
-            for (answer, (_, _, provider)) in simulated.iter_mut().zip(&mut providers) {
-                if !acceptable(&answer.text) {
-                    *answer = provider.answer_after_rejection(truth);
-                    result.asks += 1;
-                }
-            }
-        }
+        let simulated = ask(
+            &mut providers,
+            truth,
+            fleet.feedback_rounds,
+            &acceptable,
+            &mut result,
+        );
         let answers: Vec<Answer> = providers
             .iter()
             .zip(&simulated)
@@ -335,22 +316,82 @@ pub fn run(
             }
         }
         let weights = synthesis_reputations.weights(fleet.lag, round);
-        let outcome =
-            aggregate(&answers, weights, &Lcs).expect("a fleet has providers with distinct names");
-        let pivot = outcome
-            .winner()
-            .map(|w| outcome.providers.iter().position(|p| *p == w.provider));
-        if let Some(Some(pivot)) = pivot {
-            let right =
-                synthesize_around(&answers, weights, pivot, catalog).as_ref() == Some(truth);
-            let pivot_right = answers[pivot].plan.as_ref() == Some(truth);
-            result.synthesized += usize::from(right);
-            result.rebuilt += usize::from(right && !some_right);
-            result.spoiled += usize::from(!right && pivot_right);
-        }
+        let outcome = synthesize(&answers, weights, truth, catalog, some_right, &mut result);
         synthesis_reputations.record(&outcome);
     }
     result
+}
+
+impl RunResult {
+    /// A run of `tasks` rounds and `methods` similarity methods before its first round.
+    fn empty(tasks: usize, methods: usize) -> RunResult {
+        RunResult {
+            tasks,
+            selected: vec![0; methods],
+            captured: vec![0; methods],
+            synthesized: 0,
+            rebuilt: 0,
+            spoiled: 0,
+            some_right: 0,
+            infeasible: vec![0; methods],
+            checked: vec![0; methods],
+            checked_captured: vec![0; methods],
+            emptied: vec![0; methods],
+            nothing_feasible: 0,
+            asks: 0,
+            wrong: vec![Default::default(); methods],
+        }
+    }
+}
+
+/// One round's answers: every provider asked, then asked again (up to `feedback_rounds` times)
+/// while its answer is not `acceptable`; each question counted in `result.asks`.
+fn ask(
+    providers: &mut [(String, bool, SimulatedProvider)],
+    truth: &Plan,
+    feedback_rounds: usize,
+    acceptable: &impl Fn(&str) -> bool,
+    result: &mut RunResult,
+) -> Vec<SimulatedAnswer> {
+    let mut simulated: Vec<_> = providers
+        .iter_mut()
+        .map(|(_, _, p)| p.answer(truth))
+        .collect();
+    result.asks += simulated.len();
+    for _ in 0..feedback_rounds {
+        for (answer, (_, _, provider)) in simulated.iter_mut().zip(providers.iter_mut()) {
+            if !acceptable(&answer.text) {
+                *answer = provider.answer_after_rejection(truth);
+                result.asks += 1;
+            }
+        }
+    }
+    simulated
+}
+
+/// Synthesises a plan around the LCS winner of `answers` and counts it in `result`; returns the
+/// outcome, for the synthesis reputations.
+fn synthesize(
+    answers: &[Answer],
+    weights: &[Reputation],
+    truth: &Plan,
+    catalog: &Catalog,
+    some_right: bool,
+    result: &mut RunResult,
+) -> skillchain_plan::Outcome {
+    let outcome =
+        aggregate(answers, weights, &Lcs).expect("a fleet has providers with distinct names");
+    let pivot = outcome
+        .winner()
+        .map(|w| outcome.providers.iter().position(|p| *p == w.provider));
+    if let Some(Some(pivot)) = pivot {
+        let right = synthesize_around(answers, weights, pivot, catalog).as_ref() == Some(truth);
+        let pivot_right = answers[pivot].plan.as_ref() == Some(truth);
+        result.synthesized += usize::from(right);
+        result.rebuilt += usize::from(right && !some_right);
+        result.spoiled += usize::from(!right && pivot_right);
+    }
+    outcome
 }
 
 /// Benign error rate of the collusion sweep.
