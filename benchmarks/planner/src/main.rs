@@ -164,18 +164,33 @@ fn run() -> Result<(), String> {
             false,
         ),
     ];
+    let scores = score_sets(&sets)?;
+    print!("{}", scores.table);
+    let names: Vec<&str> = sets.iter().map(|(name, ..)| *name).collect();
+    write_results(&out, &names, scores)
+}
+
+/// What the intent sets score: the table of counts, the misses file and the chart's bars.
+struct Scores {
+    table: String,
+    misses: String,
+    /// Exact plans in percent, per planner, one value per set.
+    exact: [Group; 2],
+}
+
+/// Plans every set `(name, file, whether its misses may be shown)` with both planners.
+fn score_sets(sets: &[(&str, PathBuf, bool)]) -> Result<Scores, String> {
     let (catalog, conditions) = (Catalog::skillchain_rtd(), Conditions::skillchain_rtd());
     let roles = FleetRoles::skillchain_rtd();
     let mut table = String::from(
         "| set | intents | planner | exact | wrong (infeasible) | no plan | refused of those with no work to do |\n|---|---:|---|---:|---:|---:|---:|\n",
     );
     let mut misses = String::from("# The catalog planner's misses\n\n`F` is a fetch (`Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit`), `T` a transfer (`Atlas:Grasp;Atlas:Navigate;Atlas:Deposit`).\n");
-    // Exact plans in percent, per planner, one value per set (the chart).
     let mut exact = [
         Group::new("rule planner (before)", Vec::new()),
         Group::new("catalog planner", Vec::new()),
     ];
-    for (name, path, show_misses) in &sets {
+    for (name, path, show_misses) in sets {
         let rows = read_set(path)?;
         let rules = score(&rows, &conditions, |t| {
             rule_baseline::rule_plan(t, &catalog, &roles)
@@ -220,13 +235,25 @@ fn run() -> Result<(), String> {
             let _ = writeln!(misses, "{m}");
         }
     }
-    print!("{table}");
-    std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    let names: Vec<&str> = sets.iter().map(|(name, ..)| *name).collect();
+    Ok(Scores {
+        table,
+        misses,
+        exact,
+    })
+}
+
+/// Writes the chart, `README.md` (around the table) and `misses.md` into `out`.
+fn write_results(out: &Path, names: &[&str], scores: Scores) -> Result<(), String> {
+    let Scores {
+        table,
+        misses,
+        exact,
+    } = scores;
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     bar_chart(
         &out.join("exact"),
         &Axes::new("Plans exactly right", "intent set", "exact plans (%)").with_y_range(0.0, 110.0),
-        &names,
+        names,
         &exact,
     )
     .map_err(|e| e.to_string())?;
