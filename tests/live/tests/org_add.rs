@@ -18,6 +18,7 @@
 //! with fleet2's peer and DApps on fleet2's own host.
 
 use skillchain_api::planner;
+use skillchain_client::FabricClient;
 use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline};
 use skillchain_live::{repo_dir, submit_settled, LiveNetwork};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -45,111 +46,54 @@ fn approvers(net: &LiveNetwork) -> String {
     status_line(net, "a chaincode definition needs the approval of: ")
 }
 
+/// `network.sh org <args>` on a blocking thread, so that the runtime's tasks keep running.
+async fn org_sh(net: &LiveNetwork, args: &'static [&'static str]) -> Result<String, String> {
+    let dir = net.dir.clone();
+    tokio::task::spawn_blocking(move || LiveNetwork { dir }.try_network_sh(args))
+        .await
+        .unwrap()
+}
+
+/// `admin` puts each of `robots` in (`"true"`) or out (`"false"`) of service.
+async fn set_availability(admin: &FabricClient, robots: &[&str], available: &str) {
+    for robot in robots {
+        submit_settled(
+            admin,
+            "planner",
+            planner::SET_ROBOT_AVAILABILITY,
+            &[*robot, available],
+        )
+        .await
+        .unwrap();
+    }
+}
+
+/// The robot `id` as the planner has it on the ledger.
+async fn robot(user: &FabricClient, id: &str) -> serde_json::Value {
+    json(
+        &user
+            .evaluate("planner", planner::GET_ROBOT, &[id])
+            .await
+            .unwrap(),
+    )
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "changes the endorsement policy twice: tests/run runs this in its run on hosts"]
 async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
     let net = LiveNetwork::get();
     assert_eq!(channel_orgs(&net), "FleetMSP OracleMSP UsersMSP");
     assert_eq!(approvers(&net), "FleetMSP UsersMSP");
-
-    // One admin's signature of the two (MAJORITY of three) the Application group's Admins want.
-    let refused = net
-        .try_network_sh(&["org", "add", "fleet2", "--signers", "fleet"])
-        .expect_err("a config update signed by FleetMSP alone was accepted");
-    assert!(
-        refused.contains("the orderer refused the config update signed by the admins of FleetMSP"),
-        "{refused}"
-    );
-    assert_eq!(channel_orgs(&net), "FleetMSP OracleMSP UsersMSP");
+    too_few_signers_are_refused(&net);
 
     Pipeline::register_providers(&net).await;
     let mut pipeline = Pipeline::start(&net, &[]).await;
     let user = net.client("users", "user1").await;
-    let intents: Vec<String> = tasks(40).into_iter().map(|(intent, _)| intent).collect();
+    fleet2_joins_while_intents_flow(&net, &user, &pipeline).await;
 
-    // Intents every half second until fleet2 has joined, in a task of their own.
-    let joined = Arc::new(AtomicBool::new(false));
-    let flowing = {
-        let (joined, user, intents) = (joined.clone(), user.clone(), intents.clone());
-        tokio::spawn(async move {
-            let mut ids = Vec::new();
-            for intent in intents.iter().cycle() {
-                ids.push(submit(&user, intent).await);
-                if joined.load(Ordering::SeqCst) {
-                    break;
-                }
-                tokio::time::sleep(Duration::from_millis(500)).await;
-            }
-            ids
-        })
-    };
-    let add = {
-        let dir = net.dir.clone();
-        tokio::task::spawn_blocking(move || {
-            LiveNetwork { dir }.try_network_sh(&["org", "add", "fleet2"])
-        })
-    };
-    let added = add.await.unwrap();
-    joined.store(true, Ordering::SeqCst);
-    let added = added.unwrap_or_else(|e| panic!("org add fleet2 failed: {e}"));
-    assert!(
-        added.contains("org add: Fleet2MSP is on channel skillchain"),
-        "{added}"
-    );
-    // By default every org's admin is asked, the users' too, not just a majority.
-    assert!(
-        added.contains("signed by the admins of FleetMSP OracleMSP UsersMSP"),
-        "{added}"
-    );
-    assert_eq!(channel_orgs(&net), "Fleet2MSP FleetMSP OracleMSP UsersMSP");
-    // fleet2's peer now checks the others too: no definition is committed without it.
-    assert_eq!(approvers(&net), "FleetMSP UsersMSP Fleet2MSP");
-    let ids = flowing.await.unwrap();
-    assert!(
-        ids.len() >= 3,
-        "only {} intents while fleet2 joined",
-        ids.len()
-    );
-    for id in &ids {
-        finished_job(&user, id, Duration::from_secs(120), &pipeline.logs()).await;
-    }
-
-    // fleet2's admin registers its robots as Atlas, with the skills the type has on the ledger.
-    let catalog = json(
-        &user
-            .evaluate("planner", planner::GET_CATALOG, &[])
-            .await
-            .unwrap(),
-    );
-    let atlas = catalog["robotTypes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|t| t["name"] == "Atlas")
-        .expect("Atlas in the catalog")
-        .clone();
-    let skills = serde_json::json!({"role": atlas["role"], "skills": atlas["skills"]}).to_string();
     let fleet2_admin = net.client("fleet2", "admin").await;
-    for robot in FLEET2_ROBOTS {
-        submit_settled(
-            &fleet2_admin,
-            "planner",
-            planner::REGISTER_ROBOT,
-            &[robot, "Atlas", &skills],
-        )
-        .await
-        .unwrap();
-        pipeline
-            .robots
-            .push(pipeline.robot_of(&net, "fleet2", robot, &[]));
-    }
-    let registered = json(
-        &user
-            .evaluate("planner", planner::GET_ROBOT, &["forge-1"])
-            .await
-            .unwrap(),
-    );
-    assert_eq!(registered["org"], "Fleet2MSP", "{registered}");
+    let fleet_admin = net.client("fleet", "admin").await;
+    register_fleet2_robots(&net, &user, &fleet2_admin, &mut pipeline).await;
     // fleet2's admin cannot take the fleet's robots out of service; the fleet's admin can.
     let refusal = submit_settled(
         &fleet2_admin,
@@ -165,18 +109,133 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
             .contains("is not of FleetMSP, the org of robot atlas-1"),
         "{refusal}"
     );
-    let fleet_admin = net.client("fleet", "admin").await;
-    for robot in ["atlas-1", "atlas-2"] {
+    set_availability(&fleet_admin, &["atlas-1", "atlas-2"], "false").await;
+    let with_atlas = atlas_steps_go_to_fleet2(&user, &pipeline).await;
+
+    an_impostor_client_is_refused(&net, &user).await;
+    an_impostor_node_is_refused(&net, &pipeline);
+
+    // fleet2 leaves: its admin takes its robots out of service first, the channel's admins
+    // (3 of the 4 now) remove it, and intents keep completing on the fleet's robots.
+    set_availability(&fleet2_admin, &FLEET2_ROBOTS, "false").await;
+    set_availability(&fleet_admin, &["atlas-1", "atlas-2"], "true").await;
+    let removed = org_sh(&net, &["org", "remove", "fleet2"])
+        .await
+        .unwrap_or_else(|e| panic!("org remove fleet2 failed: {e}"));
+    assert!(
+        removed.contains("org remove: Fleet2MSP left channel skillchain"),
+        "{removed}"
+    );
+    assert_eq!(channel_orgs(&net), "FleetMSP OracleMSP UsersMSP");
+    assert_eq!(approvers(&net), "FleetMSP UsersMSP");
+    let id = submit(&user, &with_atlas[0]).await;
+    finished_job(&user, &id, Duration::from_secs(120), &pipeline.logs()).await;
+    pipeline.stop();
+}
+
+/// One admin's signature of the two (MAJORITY of three) the Application group's Admins want.
+fn too_few_signers_are_refused(net: &LiveNetwork) {
+    let refused = net
+        .try_network_sh(&["org", "add", "fleet2", "--signers", "fleet"])
+        .expect_err("a config update signed by FleetMSP alone was accepted");
+    assert!(
+        refused.contains("the orderer refused the config update signed by the admins of FleetMSP"),
+        "{refused}"
+    );
+    assert_eq!(channel_orgs(net), "FleetMSP OracleMSP UsersMSP");
+}
+
+/// `org add fleet2` while `user` submits intents every half second (in a task of their own),
+/// then every one of those intents' jobs completes.
+async fn fleet2_joins_while_intents_flow(
+    net: &LiveNetwork,
+    user: &FabricClient,
+    pipeline: &Pipeline,
+) {
+    let intents: Vec<String> = tasks(40).into_iter().map(|(intent, _)| intent).collect();
+    let joined = Arc::new(AtomicBool::new(false));
+    let flowing = {
+        let (joined, user) = (joined.clone(), user.clone());
+        tokio::spawn(async move {
+            let mut ids = Vec::new();
+            for intent in intents.iter().cycle() {
+                ids.push(submit(&user, intent).await);
+                if joined.load(Ordering::SeqCst) {
+                    break;
+                }
+                tokio::time::sleep(Duration::from_millis(500)).await;
+            }
+            ids
+        })
+    };
+    let added = org_sh(net, &["org", "add", "fleet2"]).await;
+    joined.store(true, Ordering::SeqCst);
+    let added = added.unwrap_or_else(|e| panic!("org add fleet2 failed: {e}"));
+    assert!(
+        added.contains("org add: Fleet2MSP is on channel skillchain"),
+        "{added}"
+    );
+    // By default every org's admin is asked, the users' too, not just a majority.
+    assert!(
+        added.contains("signed by the admins of FleetMSP OracleMSP UsersMSP"),
+        "{added}"
+    );
+    assert_eq!(channel_orgs(net), "Fleet2MSP FleetMSP OracleMSP UsersMSP");
+    // fleet2's peer now checks the others too: no definition is committed without it.
+    assert_eq!(approvers(net), "FleetMSP UsersMSP Fleet2MSP");
+    let ids = flowing.await.unwrap();
+    assert!(
+        ids.len() >= 3,
+        "only {} intents while fleet2 joined",
+        ids.len()
+    );
+    for id in &ids {
+        finished_job(user, id, Duration::from_secs(120), &pipeline.logs()).await;
+    }
+}
+
+/// fleet2's admin registers its robots as Atlas, with the skills the type has on the ledger, and
+/// their DApps start on fleet2's peer.
+async fn register_fleet2_robots(
+    net: &LiveNetwork,
+    user: &FabricClient,
+    fleet2_admin: &FabricClient,
+    pipeline: &mut Pipeline,
+) {
+    let catalog = json(
+        &user
+            .evaluate("planner", planner::GET_CATALOG, &[])
+            .await
+            .unwrap(),
+    );
+    let atlas = catalog["robotTypes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["name"] == "Atlas")
+        .expect("Atlas in the catalog")
+        .clone();
+    let skills = serde_json::json!({"role": atlas["role"], "skills": atlas["skills"]}).to_string();
+    for robot in FLEET2_ROBOTS {
         submit_settled(
-            &fleet_admin,
+            fleet2_admin,
             "planner",
-            planner::SET_ROBOT_AVAILABILITY,
-            &[robot, "false"],
+            planner::REGISTER_ROBOT,
+            &[robot, "Atlas", &skills],
         )
         .await
         .unwrap();
+        pipeline
+            .robots
+            .push(pipeline.robot_of(net, "fleet2", robot, &[]));
     }
+    let registered = robot(user, "forge-1").await;
+    assert_eq!(registered["org"], "Fleet2MSP", "{registered}");
+}
 
+/// With the fleet's Atlas robots out of service, the Atlas steps of two intents go to fleet2's
+/// robots and complete; returns those intents.
+async fn atlas_steps_go_to_fleet2(user: &FabricClient, pipeline: &Pipeline) -> Vec<String> {
     let with_atlas: Vec<String> = tasks(40)
         .into_iter()
         .filter(|(_, truth)| truth.contains("Atlas:"))
@@ -188,8 +247,8 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
         "no SkillChain-RTD task with an Atlas step"
     );
     for intent in &with_atlas {
-        let id = submit(&user, intent).await;
-        let job = finished_job(&user, &id, Duration::from_secs(120), &pipeline.logs()).await;
+        let id = submit(user, intent).await;
+        let job = finished_job(user, &id, Duration::from_secs(120), &pipeline.logs()).await;
         let atlas_robots: Vec<&str> = job["steps"]
             .as_array()
             .unwrap()
@@ -202,35 +261,34 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
             "the Atlas steps went to {atlas_robots:?}, not to fleet2's robots: {job}"
         );
     }
+    with_atlas
+}
 
-    // A client that claims Fleet2MSP with the fleet's atlas-1 certificate and key.
+/// A client that claims Fleet2MSP with the fleet's atlas-1 certificate and key is refused.
+async fn an_impostor_client_is_refused(net: &LiveNetwork, user: &FabricClient) {
     let mut impostor = net.connection("fleet", "atlas-1");
     impostor.msp_id = "Fleet2MSP".into();
-    let refused =
-        match skillchain_client::FabricClient::connect(&impostor, skillchain_live::CHANNEL).await {
-            Ok(client) => client
-                .submit(
-                    "planner",
-                    planner::SET_ROBOT_AVAILABILITY,
-                    &["forge-1", "false"],
-                )
-                .await
-                .map(|_| ())
-                .map_err(|e| e.to_string()),
-            Err(e) => Err(e.to_string()),
-        };
+    let refused = match FabricClient::connect(&impostor, skillchain_live::CHANNEL).await {
+        Ok(client) => client
+            .submit(
+                "planner",
+                planner::SET_ROBOT_AVAILABILITY,
+                &["forge-1", "false"],
+            )
+            .await
+            .map(|_| ())
+            .map_err(|e| e.to_string()),
+        Err(e) => Err(e.to_string()),
+    };
     let refused = refused.expect_err("a FleetMSP certificate passed for Fleet2MSP");
     assert!(!refused.is_empty());
-    let forge = json(
-        &user
-            .evaluate("planner", planner::GET_ROBOT, &["forge-1"])
-            .await
-            .unwrap(),
-    );
+    let forge = robot(user, "forge-1").await;
     assert_eq!(forge["available"], true, "{forge}");
+}
 
-    // A fleet2 node with the fleet's peer certificate (and the fleet's CA) under Fleet2MSP: the
-    // orderer refuses it the channel's blocks, as it would a peer started so.
+/// A fleet2 node with the fleet's peer certificate (and the fleet's CA) under Fleet2MSP: the
+/// orderer refuses it the channel's blocks, as it would a peer started so.
+fn an_impostor_node_is_refused(net: &LiveNetwork, pipeline: &Pipeline) {
     let block = pipeline.dir.path().join("impostor-0.block");
     let fetch = std::process::Command::new("bash")
         .arg("-c")
@@ -253,45 +311,4 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
         "{said}"
     );
     assert!(!block.exists());
-
-    // fleet2 leaves: its admin takes its robots out of service first, the channel's admins
-    // (3 of the 4 now) remove it, and intents keep completing on the fleet's robots.
-    for robot in FLEET2_ROBOTS {
-        submit_settled(
-            &fleet2_admin,
-            "planner",
-            planner::SET_ROBOT_AVAILABILITY,
-            &[robot, "false"],
-        )
-        .await
-        .unwrap();
-    }
-    for robot in ["atlas-1", "atlas-2"] {
-        submit_settled(
-            &fleet_admin,
-            "planner",
-            planner::SET_ROBOT_AVAILABILITY,
-            &[robot, "true"],
-        )
-        .await
-        .unwrap();
-    }
-    let removed = {
-        let dir = net.dir.clone();
-        tokio::task::spawn_blocking(move || {
-            LiveNetwork { dir }.try_network_sh(&["org", "remove", "fleet2"])
-        })
-        .await
-        .unwrap()
-        .unwrap_or_else(|e| panic!("org remove fleet2 failed: {e}"))
-    };
-    assert!(
-        removed.contains("org remove: Fleet2MSP left channel skillchain"),
-        "{removed}"
-    );
-    assert_eq!(channel_orgs(&net), "FleetMSP OracleMSP UsersMSP");
-    assert_eq!(approvers(&net), "FleetMSP UsersMSP");
-    let id = submit(&user, &with_atlas[0]).await;
-    finished_job(&user, &id, Duration::from_secs(120), &pipeline.logs()).await;
-    pipeline.stop();
 }
