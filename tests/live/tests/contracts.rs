@@ -275,18 +275,7 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     let oracle1 = net.client("oracle", "oracle1").await;
     let id = submit(&user1, "Cut the steel sheet and put it back").await;
     let other_id = submit(&user1, "Cut another steel sheet").await;
-    let snapshot = || async {
-        (
-            user1
-                .evaluate("oracle", oracle::GET_REQUEST, &[&id])
-                .await
-                .unwrap(),
-            user1
-                .evaluate("oracle", oracle::GET_REPUTATIONS, &[])
-                .await
-                .unwrap(),
-        )
-    };
+    let snapshot = || request_and_reputations(&user1, &id);
 
     let planning = PLANNING.lock().await;
     let before = snapshot().await;
@@ -294,58 +283,7 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     let winner = report["winner"]["provider"].as_str().unwrap().to_string();
     assert_ne!(winner, "mistral", "the majority's plan wins: {report}");
 
-    let mut altered_winner = report.clone();
-    altered_winner["winner"] = json!({ "provider": "mistral", "plan": OTHER });
-    // A benign answer other than the winner's (which reputations earlier tests left decide),
-    // so that the altered answer shows in the matrix, not in the winner's plan.
-    let altered = (0..3)
-        .find(|&i| report["answers"][i]["provider"] != winner.as_str())
-        .unwrap();
-    let mut altered_answer = report.clone();
-    altered_answer["answers"][altered]["rawAnswer"] = json!(OTHER);
-    let mut unknown_provider = report.clone();
-    unknown_provider["answers"][3]["provider"] = json!("grok");
-    let cases = [
-        (
-            "a report whose winner was altered",
-            altered_winner,
-            format!("the report claims winner mistral, but the answers and on-ledger reputations select {winner}"),
-        ),
-        (
-            "a raw answer altered after scoring",
-            altered_answer,
-            "(similarity of ".to_string(),
-        ),
-        (
-            "a report naming an unknown provider",
-            unknown_provider,
-            "the report names provider \"grok\", which is not registered".to_string(),
-        ),
-        (
-            "a report for another request",
-            report.clone(),
-            format!("the report is for request {id}, not for request {other_id}"),
-        ),
-    ];
-    for (what, case, want) in cases {
-        let target = if what.contains("another request") {
-            &other_id
-        } else {
-            &id
-        };
-        let message = refusal(
-            oracle1
-                .submit(
-                    "oracle",
-                    oracle::SUBMIT_PLAN,
-                    &[target.as_str(), &case.to_string()],
-                )
-                .await,
-            what,
-        );
-        assert!(message.starts_with("SubmitPlan: "), "{what}: {message}");
-        assert!(message.contains(&want), "{what}: {message}");
-    }
+    altered_reports_are_refused(&oracle1, &report, &winner, &id, &other_id).await;
     let user_plans = refusal(
         user1
             .submit(
@@ -400,12 +338,101 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     assert_eq!(snapshot().await, after_plan, "a replay changed the ledger");
     drop(planning);
 
-    // Steps: only the assigned robot, only the current step.
+    only_the_assigned_robot_completes_the_current_step(&net, &id).await;
+
+    let done = work_through(&net, std::slice::from_ref(&id), Duration::ZERO).await;
+    assert_eq!(done[0].plan, plan);
+    // The other request still waits for its own report.
+    let other = json(
+        &user1
+            .evaluate("oracle", oracle::GET_REQUEST, &[&other_id])
+            .await
+            .unwrap(),
+    );
+    assert_eq!(other["status"], "PENDING", "{other}");
+    planned_elsewhere(&net, &other_id, plan).await;
+}
+
+/// What a refused report must leave as it was: request `id` and the reputations, as `user` reads
+/// them.
+async fn request_and_reputations(user: &FabricClient, id: &str) -> (Vec<u8>, Vec<u8>) {
+    (
+        user.evaluate("oracle", oracle::GET_REQUEST, &[id])
+            .await
+            .unwrap(),
+        user.evaluate("oracle", oracle::GET_REPUTATIONS, &[])
+            .await
+            .unwrap(),
+    )
+}
+
+/// `report` (the honest report for `id`, won by `winner`) altered in each way an oracle could
+/// alter it, or sent for `other_id`: each is refused by SubmitPlan, saying why.
+async fn altered_reports_are_refused(
+    oracle1: &FabricClient,
+    report: &Value,
+    winner: &str,
+    id: &str,
+    other_id: &str,
+) {
+    let mut altered_winner = report.clone();
+    altered_winner["winner"] = json!({ "provider": "mistral", "plan": OTHER });
+    // A benign answer other than the winner's (which reputations earlier tests left decide),
+    // so that the altered answer shows in the matrix, not in the winner's plan.
+    let altered = (0..3)
+        .find(|&i| report["answers"][i]["provider"] != winner)
+        .unwrap();
+    let mut altered_answer = report.clone();
+    altered_answer["answers"][altered]["rawAnswer"] = json!(OTHER);
+    let mut unknown_provider = report.clone();
+    unknown_provider["answers"][3]["provider"] = json!("grok");
+    let cases = [
+        (
+            "a report whose winner was altered",
+            altered_winner,
+            format!("the report claims winner mistral, but the answers and on-ledger reputations select {winner}"),
+        ),
+        (
+            "a raw answer altered after scoring",
+            altered_answer,
+            "(similarity of ".to_string(),
+        ),
+        (
+            "a report naming an unknown provider",
+            unknown_provider,
+            "the report names provider \"grok\", which is not registered".to_string(),
+        ),
+        (
+            "a report for another request",
+            report.clone(),
+            format!("the report is for request {id}, not for request {other_id}"),
+        ),
+    ];
+    for (what, case, want) in cases {
+        let target = if what.contains("another request") {
+            other_id
+        } else {
+            id
+        };
+        let message = refusal(
+            oracle1
+                .submit("oracle", oracle::SUBMIT_PLAN, &[target, &case.to_string()])
+                .await,
+            what,
+        );
+        assert!(message.starts_with("SubmitPlan: "), "{what}: {message}");
+        assert!(message.contains(&want), "{what}: {message}");
+    }
+}
+
+/// Steps: only the assigned robot, only the current step; a refused CompleteTask leaves job `id`
+/// as it was.
+async fn only_the_assigned_robot_completes_the_current_step(net: &LiveNetwork, id: &str) {
     let reader = net.client("fleet", "admin").await;
-    let (index, robot) = assigned_step(&reader, &id).await;
+    let (index, robot) = assigned_step(&reader, id).await;
     assert_eq!(index, 0);
     let job_before = reader
-        .evaluate("planner", planner::GET_JOB, &[&id])
+        .evaluate("planner", planner::GET_JOB, &[id])
         .await
         .unwrap();
     let stranger = ROBOTS.iter().find(|r| **r != robot).unwrap();
@@ -437,11 +464,7 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
         let client = net.client(org, who).await;
         let message = refusal(
             client
-                .submit(
-                    "planner",
-                    planner::COMPLETE_TASK,
-                    &[id.as_str(), step, result],
-                )
+                .submit("planner", planner::COMPLETE_TASK, &[id, step, result])
                 .await,
             &format!("CompleteTask step {step} as {who}"),
         );
@@ -449,24 +472,12 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     }
     assert_eq!(
         reader
-            .evaluate("planner", planner::GET_JOB, &[&id])
+            .evaluate("planner", planner::GET_JOB, &[id])
             .await
             .unwrap(),
         job_before,
         "a refused CompleteTask changed the job"
     );
-
-    let done = work_through(&net, std::slice::from_ref(&id), Duration::ZERO).await;
-    assert_eq!(done[0].plan, plan);
-    // The other request still waits for its own report.
-    let other = json(
-        &user1
-            .evaluate("oracle", oracle::GET_REQUEST, &[&other_id])
-            .await
-            .unwrap(),
-    );
-    assert_eq!(other["status"], "PENDING", "{other}");
-    planned_elsewhere(&net, &other_id, plan).await;
 }
 
 /// Plans and finishes a request a test left PENDING, so that no later test meets it.
