@@ -11,6 +11,7 @@ use skillchain_api::oracle;
 use skillchain_live::browser::Browser;
 use skillchain_live::pipeline::{finished_job, submit, tasks, Pipeline};
 use skillchain_live::{binary, free_port, repo_dir, LiveNetwork, Service};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 /// Navigate takes a second, so the robots page catches robots at work.
@@ -28,186 +29,218 @@ async fn the_console_shows_the_live_pipeline_in_a_browser() {
     for (intent, _) in &work[..5] {
         ids.push(submit(&user, intent).await);
     }
-
-    let port = free_port();
-    let listen = format!("127.0.0.1:{port}");
-    let connection = net.connection_path("users", "user1");
-    let mut console = Service::start(
-        "console",
-        &binary("skillchain"),
-        &[
-            "console",
-            "--listen",
-            &listen,
-            "--connection",
-            connection.to_str().unwrap(),
-        ],
-        &pipeline.dir.path().join("console.log"),
-    );
-    console.wait_listening(port).await;
-    let base = format!("http://{listen}");
-    let shots = repo_dir().join("docs/console");
-    std::fs::create_dir_all(&shots).unwrap();
-    let browser = Browser::start(pipeline.dir.path()).await;
-    let fail = |e: String, browser: &Browser, console: &Service| -> ! {
-        panic!(
-            "{e}\n--- console:\n{}\n--- chromedriver:\n{}",
-            console.log_text(),
-            browser.driver_log()
-        )
-    };
+    let mut tour = Tour::start(&net, &pipeline).await;
     let limit = Duration::from_secs(240);
 
-    // The robots at work: the page follows the ledger until one is busy.
-    browser.goto(&format!("{base}/robots")).await.unwrap();
-    browser
-        .wait_for(
+    tour.robots_at_work(limit).await;
+    let id = tour.intent_through_the_form(&work[5].0, limit).await;
+    ids.push(id.clone());
+    for other in &ids {
+        finished_job(&user, other, limit, &pipeline.logs()).await;
+    }
+    tour.open("/intents").await;
+    tour.shot("intents.png", 1400).await;
+    tour.intent_page(&id, &work[5].0).await;
+    tour.reputations().await;
+    tour.explorer(&id).await;
+
+    tour.browser.quit().await;
+    assert!(
+        tour.console.stop(Duration::from_secs(10)),
+        "the console ignored SIGTERM"
+    );
+    pipeline.stop();
+    println!("console test: {:.0} s", started.elapsed().as_secs_f64());
+}
+
+/// The console as a child process, the browser that visits it, and where the screenshots go.
+struct Tour {
+    browser: Browser,
+    console: Service,
+    base: String,
+    shots: PathBuf,
+}
+
+impl Tour {
+    /// Starts the console as user1 on a free loopback port, and the browser.
+    async fn start(net: &LiveNetwork, pipeline: &Pipeline) -> Tour {
+        let port = free_port();
+        let listen = format!("127.0.0.1:{port}");
+        let connection = net.connection_path("users", "user1");
+        let mut console = Service::start(
+            "console",
+            &binary("skillchain"),
+            &[
+                "console",
+                "--listen",
+                &listen,
+                "--connection",
+                connection.to_str().unwrap(),
+            ],
+            &pipeline.dir.path().join("console.log"),
+        );
+        console.wait_listening(port).await;
+        let base = format!("http://{listen}");
+        let shots = repo_dir().join("docs/console");
+        std::fs::create_dir_all(&shots).unwrap();
+        let browser = Browser::start(pipeline.dir.path()).await;
+        Tour {
+            browser,
+            console,
+            base,
+            shots,
+        }
+    }
+
+    /// Fails with `e` and what the console and chromedriver logged.
+    fn fail(&self, e: String) -> ! {
+        panic!(
+            "{e}\n--- console:\n{}\n--- chromedriver:\n{}",
+            self.console.log_text(),
+            self.browser.driver_log()
+        )
+    }
+
+    /// Waits up to `limit` until `script` (with `args`) returns true.
+    async fn wait(&self, what: &str, script: &str, args: serde_json::Value, limit: Duration) {
+        self.browser
+            .wait_for(what, script, args, limit)
+            .await
+            .unwrap_or_else(|e| self.fail(e));
+    }
+
+    /// Goes to the console's page `path`.
+    async fn open(&self, path: &str) {
+        self.browser
+            .goto(&format!("{}{path}", self.base))
+            .await
+            .unwrap();
+    }
+
+    /// What `script` returns, without arguments.
+    async fn run(&self, script: &str) -> serde_json::Value {
+        self.browser.run(script, json!([])).await.unwrap()
+    }
+
+    /// A screenshot of the page as docs/console/`name`.
+    async fn shot(&self, name: &str, max_height: u64) {
+        self.browser
+            .screenshot(&self.shots.join(name), max_height)
+            .await
+            .unwrap();
+    }
+
+    /// The robots at work: the page follows the ledger until one is busy.
+    async fn robots_at_work(&self, limit: Duration) {
+        self.open("/robots").await;
+        self.wait(
             "a robot busy on the robots page",
             "return document.querySelector('tr[data-robot] .status.BUSY') !== null;",
             json!([]),
             limit,
         )
-        .await
-        .unwrap_or_else(|e| fail(e, &browser, &console));
-    browser
-        .screenshot(&shots.join("robots.png"), 1400)
-        .await
-        .unwrap();
+        .await;
+        self.shot("robots.png", 1400).await;
+    }
 
-    // An intent through the form, followed on the same page to its end.
-    browser.goto(&format!("{base}/intents")).await.unwrap();
-    browser.type_into("#intent", &work[5].0).await.unwrap();
-    browser.click("#submit").await.unwrap();
-    browser
-        .wait_for(
+    /// An intent through the form, followed on the same page to its end: its request id.
+    async fn intent_through_the_form(&self, intent: &str, limit: Duration) -> String {
+        self.open("/intents").await;
+        self.browser.type_into("#intent", intent).await.unwrap();
+        self.browser.click("#submit").await.unwrap();
+        self.wait(
             "the submitted intent's notice",
             "return document.querySelector('#submitted a') !== null;",
             json!([]),
             Duration::from_secs(30),
         )
-        .await
-        .unwrap_or_else(|e| fail(e, &browser, &console));
-    let href = browser
-        .run(
-            "window.sameLoad = true; return document.querySelector('#submitted a').getAttribute('href');",
-            json!([]),
-        )
-        .await
-        .unwrap();
-    let id = href
-        .as_str()
-        .unwrap()
-        .trim_start_matches("/intents/")
-        .to_string();
-    assert_eq!(id.len(), 64, "{href}");
-    browser
-        .wait_for(
+        .await;
+        let href = self
+            .run("window.sameLoad = true; return document.querySelector('#submitted a').getAttribute('href');")
+            .await;
+        let id = href
+            .as_str()
+            .unwrap()
+            .trim_start_matches("/intents/")
+            .to_string();
+        assert_eq!(id.len(), 64, "{href}");
+        self.wait(
             "the intent COMPLETED on the list, without a reload",
             "const cell = document.querySelector(`tr[data-request=\"${arguments[0]}\"] .intent-status`);
              return window.sameLoad === true && cell !== null && cell.textContent === 'COMPLETED';",
             json!([id]),
             limit,
         )
-        .await
-        .unwrap_or_else(|e| fail(e, &browser, &console));
-    ids.push(id.clone());
-    for other in &ids {
-        finished_job(&user, other, limit, &pipeline.logs()).await;
+        .await;
+        id
     }
-    browser.goto(&format!("{base}/intents")).await.unwrap();
-    browser
-        .screenshot(&shots.join("intents.png"), 1400)
-        .await
-        .unwrap();
 
-    // Its page: four answers, the 4×4 heatmap, and a benign winner.
-    browser
-        .click(&format!("tr[data-request=\"{id}\"] a"))
-        .await
-        .unwrap();
-    browser
-        .wait_for(
+    /// The page of request `id` (of `intent`): four answers, the 4×4 heatmap, and a benign
+    /// winner.
+    async fn intent_page(&self, id: &str, intent: &str) {
+        self.browser
+            .click(&format!("tr[data-request=\"{id}\"] a"))
+            .await
+            .unwrap();
+        self.wait(
             "the intent's page",
             "return document.querySelector('#heatmap') !== null;",
             json!([]),
             Duration::from_secs(30),
         )
-        .await
-        .unwrap_or_else(|e| fail(e, &browser, &console));
-    let cells = browser
-        .run(
-            "return document.querySelectorAll('#heatmap rect').length;",
-            json!([]),
-        )
-        .await
-        .unwrap();
-    assert_eq!(cells, json!(16), "the heatmap of four providers");
-    let winner = browser.text("#winner").await.unwrap();
-    assert!(winner.starts_with("Winner: "), "{winner}");
-    assert!(!winner.contains("mistral"), "the adversary won: {winner}");
-    let answers = browser
-        .run(
-            "return document.querySelectorAll('#answers tr').length;",
-            json!([]),
-        )
-        .await
-        .unwrap();
-    assert_eq!(answers, json!(5), "a header and one row per provider");
-    assert!(browser
-        .text("#intent-text")
-        .await
-        .unwrap()
-        .contains(&work[5].0));
-    browser
-        .screenshot(&shots.join("intent.png"), 2600)
-        .await
-        .unwrap();
-
-    // The reputations: a line per provider.
-    browser.goto(&format!("{base}/reputation")).await.unwrap();
-    let lines = browser
-        .run(
-            "return document.querySelectorAll('#reputation-chart polyline').length;",
-            json!([]),
-        )
-        .await
-        .unwrap();
-    assert_eq!(lines, json!(4));
-    browser
-        .screenshot(&shots.join("reputation.png"), 1400)
-        .await
-        .unwrap();
-
-    // The intent's transaction in the explorer: user1's SubmitIntent, VALID.
-    browser.goto(&format!("{base}/tx/{id}")).await.unwrap();
-    let row = browser
-        .text(&format!("#tx-{id}"))
-        .await
-        .unwrap_or_else(|e| fail(e, &browser, &console));
-    for part in [
-        "oracle",
-        oracle::SUBMIT_INTENT,
-        "UsersMSP",
-        "user1",
-        "VALID",
-    ] {
-        assert!(
-            row.contains(part),
-            "no {part} in the transaction's row: {row}"
-        );
+        .await;
+        let cells = self
+            .run("return document.querySelectorAll('#heatmap rect').length;")
+            .await;
+        assert_eq!(cells, json!(16), "the heatmap of four providers");
+        let winner = self.browser.text("#winner").await.unwrap();
+        assert!(winner.starts_with("Winner: "), "{winner}");
+        assert!(!winner.contains("mistral"), "the adversary won: {winner}");
+        let answers = self
+            .run("return document.querySelectorAll('#answers tr').length;")
+            .await;
+        assert_eq!(answers, json!(5), "a header and one row per provider");
+        assert!(self
+            .browser
+            .text("#intent-text")
+            .await
+            .unwrap()
+            .contains(intent));
+        self.shot("intent.png", 2600).await;
     }
-    assert!(browser.url().await.unwrap().contains("/blocks?from="));
-    browser.goto(&format!("{base}/blocks")).await.unwrap();
-    browser
-        .screenshot(&shots.join("blocks.png"), 1400)
-        .await
-        .unwrap();
 
-    browser.quit().await;
-    assert!(
-        console.stop(Duration::from_secs(10)),
-        "the console ignored SIGTERM"
-    );
-    pipeline.stop();
-    println!("console test: {:.0} s", started.elapsed().as_secs_f64());
+    /// The reputations: a line per provider.
+    async fn reputations(&self) {
+        self.open("/reputation").await;
+        let lines = self
+            .run("return document.querySelectorAll('#reputation-chart polyline').length;")
+            .await;
+        assert_eq!(lines, json!(4));
+        self.shot("reputation.png", 1400).await;
+    }
+
+    /// The transaction of request `id` in the explorer: user1's SubmitIntent, VALID.
+    async fn explorer(&self, id: &str) {
+        self.open(&format!("/tx/{id}")).await;
+        let row = self
+            .browser
+            .text(&format!("#tx-{id}"))
+            .await
+            .unwrap_or_else(|e| self.fail(e));
+        for part in [
+            "oracle",
+            oracle::SUBMIT_INTENT,
+            "UsersMSP",
+            "user1",
+            "VALID",
+        ] {
+            assert!(
+                row.contains(part),
+                "no {part} in the transaction's row: {row}"
+            );
+        }
+        assert!(self.browser.url().await.unwrap().contains("/blocks?from="));
+        self.open("/blocks").await;
+        self.shot("blocks.png", 1400).await;
+    }
 }
