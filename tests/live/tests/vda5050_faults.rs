@@ -79,15 +79,11 @@ async fn on_an_order(
     index
 }
 
-fn all_logs(pipeline: &Pipeline, fleet: &Fleet) -> String {
-    format!("{}\n{}", pipeline.logs(), fleet.logs())
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn vda5050_robots_survive_restarts_lost_vehicles_and_failing_actions() {
     let net = LiveNetwork::get();
     Pipeline::register_providers(&net).await;
-    let mut fleet = Fleet::start(&[
+    let fleet = Fleet::start(&[
         ("atlas-1", &["--time-lapse", "1"]),
         ("vulcan-1", &["--fail", "Join,Cut,Paint"]),
     ]);
@@ -99,168 +95,195 @@ async fn vda5050_robots_survive_restarts_lost_vehicles_and_failing_actions() {
         robot_args_of: fleet.all_dapp_args(),
         ..Setup::default()
     };
-    let mut pipeline = Pipeline::start_with(&net, setup).await;
+    let pipeline = Pipeline::start_with(&net, setup).await;
     let user = net.client("users", "user1").await;
+    let mut faults = Faults {
+        net: &net,
+        user,
+        pipeline,
+        fleet,
+        grace,
+    };
     let work = tasks(5);
     let (scan_and_move, measure_and_move, cut) = (&work[1].0, &work[4].0, &work[0].0);
+    faults.a_dapp_killed_mid_order(scan_and_move).await;
+    faults.a_vehicle_killed_mid_step(measure_and_move).await;
+    faults.the_broker_restarted_mid_step(scan_and_move).await;
+    faults.an_action_failing_on_the_vehicle(cut).await;
+    faults.a_vehicle_lacking_an_action();
+    faults.pipeline.stop();
+}
 
-    // 1. The DApp killed -9 mid-order, and started again.
-    let id = submit(&user, scan_and_move).await;
-    let index = on_an_order(&user, &fleet, &id, Some("atlas-1"), &|| {
-        all_logs(&pipeline, &fleet)
-    })
-    .await;
-    let atlas1 = 0;
-    assert_eq!(pipeline.robots[atlas1].name, "atlas-1");
-    pipeline.robots[atlas1].kill();
-    let mut args = grace.clone();
-    args.extend(fleet.dapp_args("atlas-1"));
-    pipeline.robots[atlas1] = pipeline.robot(&net, "atlas-1", &args);
-    let job = finished_job(
-        &user,
-        &id,
-        Duration::from_secs(180),
-        &all_logs(&pipeline, &fleet),
-    )
-    .await;
-    let step = &job["steps"][index];
-    assert_eq!(step["attempts"].as_array().unwrap().len(), 1, "{job}");
-    assert_eq!(step["result"]["resumed"], true, "{step}");
-    assert_eq!(
-        step["result"]["orderSent"], false,
-        "the restarted DApp sent the order again: {step}"
-    );
-    let order_id = format!("{id}:{index}:1");
-    let sent = fleet
-        .published()
+/// How many of the `published` messages are order `order_id`.
+fn times_sent(published: &[Value], order_id: &str) -> usize {
+    published
         .iter()
-        .filter(|m| m["message"]["orderId"] == order_id.as_str())
-        .count();
-    assert_eq!(sent, 1, "order {order_id} was published {sent} times");
+        .filter(|m| m["message"]["orderId"] == order_id)
+        .count()
+}
 
-    // 2. The vehicle's process killed mid-step: CONNECTIONBROKEN.
-    let id = submit(&user, measure_and_move).await;
-    let index = on_an_order(&user, &fleet, &id, Some("atlas-1"), &|| {
-        all_logs(&pipeline, &fleet)
-    })
-    .await;
-    fleet.vehicles.get_mut("atlas-1").unwrap().kill();
-    let job = finished_job(
-        &user,
-        &id,
-        Duration::from_secs(180),
-        &all_logs(&pipeline, &fleet),
-    )
-    .await;
-    let attempts = job["steps"][index]["attempts"].as_array().unwrap().clone();
-    assert_eq!(attempts.len(), 2, "{job}");
-    assert_eq!(attempts[0]["robotId"], "atlas-1");
-    assert_eq!(attempts[0]["outcome"], "FAILED");
-    let reason = attempts[0]["reason"].as_str().unwrap();
-    assert!(reason.contains("CONNECTIONBROKEN"), "{reason}");
-    assert_eq!(attempts[1]["robotId"], "atlas-2");
-    assert_eq!(attempts[1]["outcome"], "COMPLETED");
-    let out = until(
-        &user,
-        planner::GET_ROBOT,
-        "atlas-1",
-        &|| all_logs(&pipeline, &fleet),
-        |r| r["available"] == false,
-    )
-    .await;
-    assert!(out["unavailableReason"].is_string(), "{out}");
-    fleet.start_vehicle("atlas-1", &[]);
-    until(
-        &user,
-        planner::GET_ROBOT,
-        "atlas-1",
-        &|| all_logs(&pipeline, &fleet),
-        |r| r["available"] == true,
-    )
-    .await;
+/// The pipeline with VDA 5050 robots that the faults below are done to, and the user who submits
+/// their intents.
+struct Faults<'a> {
+    net: &'a LiveNetwork,
+    user: FabricClient,
+    pipeline: Pipeline,
+    fleet: Fleet,
+    /// The DApps' arguments besides their vehicle's: how long a vehicle may be away.
+    grace: Vec<String>,
+}
 
-    // 3. The broker stopped and started again mid-step.
-    let id = submit(&user, scan_and_move).await;
-    on_an_order(&user, &fleet, &id, None, &|| all_logs(&pipeline, &fleet)).await;
-    fleet.broker("stop");
-    std::thread::sleep(Duration::from_secs(1));
-    fleet.broker("start");
-    let job = finished_job(
-        &user,
-        &id,
-        Duration::from_secs(180),
-        &all_logs(&pipeline, &fleet),
-    )
-    .await;
-    for step in job["steps"].as_array().unwrap() {
+impl Faults<'_> {
+    fn logs(&self) -> String {
+        format!("{}\n{}", self.pipeline.logs(), self.fleet.logs())
+    }
+
+    /// Job `id`, once it finished.
+    async fn finished(&self, id: &str) -> Value {
+        finished_job(&self.user, id, Duration::from_secs(180), &self.logs()).await
+    }
+
+    /// The DApp killed -9 mid-order, and started again.
+    async fn a_dapp_killed_mid_order(&mut self, intent: &str) {
+        let id = submit(&self.user, intent).await;
+        let index = on_an_order(&self.user, &self.fleet, &id, Some("atlas-1"), &|| {
+            self.logs()
+        })
+        .await;
+        let atlas1 = 0;
+        assert_eq!(self.pipeline.robots[atlas1].name, "atlas-1");
+        self.pipeline.robots[atlas1].kill();
+        let mut args = self.grace.clone();
+        args.extend(self.fleet.dapp_args("atlas-1"));
+        self.pipeline.robots[atlas1] = self.pipeline.robot(self.net, "atlas-1", &args);
+        let job = self.finished(&id).await;
+        let step = &job["steps"][index];
+        assert_eq!(step["attempts"].as_array().unwrap().len(), 1, "{job}");
+        assert_eq!(step["result"]["resumed"], true, "{step}");
         assert_eq!(
-            step["attempts"].as_array().unwrap().len(),
-            1,
-            "a step ran twice across the broker's restart: {job}"
+            step["result"]["orderSent"], false,
+            "the restarted DApp sent the order again: {step}"
+        );
+        let order_id = format!("{id}:{index}:1");
+        let sent = times_sent(&self.fleet.published(), &order_id);
+        assert_eq!(sent, 1, "order {order_id} was published {sent} times");
+    }
+
+    /// The vehicle's process killed mid-step: CONNECTIONBROKEN.
+    async fn a_vehicle_killed_mid_step(&mut self, intent: &str) {
+        let id = submit(&self.user, intent).await;
+        let index = on_an_order(&self.user, &self.fleet, &id, Some("atlas-1"), &|| {
+            self.logs()
+        })
+        .await;
+        self.fleet.vehicles.get_mut("atlas-1").unwrap().kill();
+        let job = self.finished(&id).await;
+        let attempts = job["steps"][index]["attempts"].as_array().unwrap().clone();
+        assert_eq!(attempts.len(), 2, "{job}");
+        assert_eq!(attempts[0]["robotId"], "atlas-1");
+        assert_eq!(attempts[0]["outcome"], "FAILED");
+        let reason = attempts[0]["reason"].as_str().unwrap();
+        assert!(reason.contains("CONNECTIONBROKEN"), "{reason}");
+        assert_eq!(attempts[1]["robotId"], "atlas-2");
+        assert_eq!(attempts[1]["outcome"], "COMPLETED");
+        let out = until(
+            &self.user,
+            planner::GET_ROBOT,
+            "atlas-1",
+            &|| self.logs(),
+            |r| r["available"] == false,
+        )
+        .await;
+        assert!(out["unavailableReason"].is_string(), "{out}");
+        self.fleet.start_vehicle("atlas-1", &[]);
+        until(
+            &self.user,
+            planner::GET_ROBOT,
+            "atlas-1",
+            &|| self.logs(),
+            |r| r["available"] == true,
+        )
+        .await;
+    }
+
+    /// The broker stopped and started again mid-step.
+    async fn the_broker_restarted_mid_step(&self, intent: &str) {
+        let id = submit(&self.user, intent).await;
+        on_an_order(&self.user, &self.fleet, &id, None, &|| self.logs()).await;
+        self.fleet.broker("stop");
+        std::thread::sleep(Duration::from_secs(1));
+        self.fleet.broker("start");
+        let job = self.finished(&id).await;
+        for step in job["steps"].as_array().unwrap() {
+            assert_eq!(
+                step["attempts"].as_array().unwrap().len(),
+                1,
+                "a step ran twice across the broker's restart: {job}"
+            );
+        }
+        let published = self.fleet.published();
+        for index in 0..job["steps"].as_array().unwrap().len() {
+            let order_id = format!("{id}:{index}:1");
+            let sent = times_sent(&published, &order_id);
+            assert!(sent <= 1, "order {order_id} was published {sent} times");
+        }
+    }
+
+    /// A work cell's action FAILS on the vehicle.
+    async fn an_action_failing_on_the_vehicle(&self, intent: &str) {
+        let id = submit(&self.user, intent).await;
+        let job = until(&self.user, planner::GET_JOB, &id, &|| self.logs(), |job| {
+            job["status"] == "FAILED"
+        })
+        .await;
+        let vulcan = job["steps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["robotType"] == "Vulcan")
+            .unwrap();
+        let reason = vulcan["attempts"][0]["reason"].as_str().unwrap();
+        assert!(
+            reason.contains("the vehicle reported action Cut")
+                && reason.contains("FAILED")
+                && reason.contains("Cut failed on the vehicle vulcan-1"),
+            "{reason}"
+        );
+        assert!(
+            job["failReason"]
+                .as_str()
+                .unwrap()
+                .contains("Cut failed on the vehicle vulcan-1"),
+            "{job}"
         );
     }
-    let published = fleet.published();
-    for index in 0..job["steps"].as_array().unwrap().len() {
-        let order_id = format!("{id}:{index}:1");
-        let sent = published
-            .iter()
-            .filter(|m| m["message"]["orderId"] == order_id.as_str())
-            .count();
-        assert!(sent <= 1, "order {order_id} was published {sent} times");
-    }
 
-    // 4. A work cell's action FAILS on the vehicle.
-    let id = submit(&user, cut).await;
-    let job = until(
-        &user,
-        planner::GET_JOB,
-        &id,
-        &|| all_logs(&pipeline, &fleet),
-        |job| job["status"] == "FAILED",
-    )
-    .await;
-    let vulcan = job["steps"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|s| s["robotType"] == "Vulcan")
-        .unwrap();
-    let reason = vulcan["attempts"][0]["reason"].as_str().unwrap();
-    assert!(
-        reason.contains("the vehicle reported action Cut")
-            && reason.contains("FAILED")
-            && reason.contains("Cut failed on the vehicle vulcan-1"),
-        "{reason}"
-    );
-    assert!(
-        job["failReason"]
-            .as_str()
+    /// A vehicle that cannot Paint: its DApp refuses to start (stopped first, so that nobody
+    /// takes vulcan-1 out of service when its vehicle goes).
+    fn a_vehicle_lacking_an_action(&mut self) {
+        let vulcan1 = 2;
+        assert_eq!(self.pipeline.robots[vulcan1].name, "vulcan-1");
+        assert!(self.pipeline.robots[vulcan1].stop(Duration::from_secs(10)));
+        self.fleet
+            .vehicles
+            .get_mut("vulcan-1")
             .unwrap()
-            .contains("Cut failed on the vehicle vulcan-1"),
-        "{job}"
-    );
-
-    // 5. A vehicle that cannot Paint: its DApp refuses to start (stopped first, so that nobody
-    // takes vulcan-1 out of service when its vehicle goes).
-    let vulcan1 = 2;
-    assert_eq!(pipeline.robots[vulcan1].name, "vulcan-1");
-    assert!(pipeline.robots[vulcan1].stop(Duration::from_secs(10)));
-    fleet
-        .vehicles
-        .get_mut("vulcan-1")
-        .unwrap()
-        .stop(Duration::from_secs(5));
-    fleet.start_vehicle("vulcan-1", &["--without", "Paint"]);
-    pipeline.robots[vulcan1] = pipeline.robot(&net, "vulcan-1", &fleet.dapp_args("vulcan-1"));
-    let status = pipeline.robots[vulcan1].exited(Duration::from_secs(60));
-    let log = pipeline.robots[vulcan1].log_text();
-    assert!(
-        status.is_some_and(|s| !s.success()),
-        "the DApp of a vehicle that cannot Paint started: {status:?}\n{log}"
-    );
-    assert!(
-        log.contains("vehicle SkillChain/vulcan-1's factsheet lacks the actions of skills Vulcan is registered with: Paint (actionType Paint)"),
-        "{log}"
-    );
-    pipeline.stop();
+            .stop(Duration::from_secs(5));
+        self.fleet
+            .start_vehicle("vulcan-1", &["--without", "Paint"]);
+        let dapp = self
+            .pipeline
+            .robot(self.net, "vulcan-1", &self.fleet.dapp_args("vulcan-1"));
+        self.pipeline.robots[vulcan1] = dapp;
+        let status = self.pipeline.robots[vulcan1].exited(Duration::from_secs(60));
+        let log = self.pipeline.robots[vulcan1].log_text();
+        assert!(
+            status.is_some_and(|s| !s.success()),
+            "the DApp of a vehicle that cannot Paint started: {status:?}\n{log}"
+        );
+        assert!(
+            log.contains("vehicle SkillChain/vulcan-1's factsheet lacks the actions of skills Vulcan is registered with: Paint (actionType Paint)"),
+            "{log}"
+        );
+    }
 }
