@@ -96,6 +96,49 @@ async fn report_mode(admin: &FabricClient) {
     .unwrap();
 }
 
+/// One request's round as the tests play it: each node's salt and commitment.
+struct Round {
+    id: String,
+    /// Each node's salt is this, then the node's number: hex, as RevealAnswer requires.
+    salt_prefix: &'static str,
+}
+
+impl Round {
+    fn salt(&self, n: usize) -> String {
+        format!("{}{n:04x}", self.salt_prefix)
+    }
+
+    /// The commitment of node `n` (of [`ORACLES`]) to `raw`.
+    fn commitment(&self, n: usize, raw: &str) -> String {
+        commitment_of(&self.id, ORACLES[n], &self.salt(n), raw)
+    }
+}
+
+/// `node` commits `commitment` to request `id`.
+async fn commit_answer(node: &FabricClient, id: &str, commitment: &str) {
+    submit_settled(node, "oracle", oracle::COMMIT_ANSWER, &[id, commitment])
+        .await
+        .unwrap();
+}
+
+/// `node` reveals `raw` with `salt` for request `id`.
+async fn reveal_answer(node: &FabricClient, id: &str, raw: &str, salt: &str) {
+    submit_settled(node, "oracle", oracle::REVEAL_ANSWER, &[id, raw, salt])
+        .await
+        .unwrap();
+}
+
+/// The detail the round's report gives mistral's answer.
+fn mistral_detail(done: &Value) -> Value {
+    done["report"]["submitted"]["answers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|a| a["provider"] == "mistral")
+        .unwrap()["detail"]
+        .clone()
+}
+
 #[tokio::test]
 async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails() {
     // Committee mode is the channel's, until the report mode is set back at the end.
@@ -206,10 +249,12 @@ async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_no
         "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint",
         "Iris:Photograph",
     );
-    let id = submit(&user, "Paint the chassis red (held commitment)").await;
+    let round = Round {
+        id: submit(&user, "Paint the chassis red (held commitment)").await,
+        salt_prefix: "be1d5a17",
+    };
+    let id = round.id.as_str();
     let submitted = Instant::now();
-    let salt = |n: usize| format!("be1d5a17{n:04x}");
-    let commit = |n: usize, raw: &str| commitment_of(&id, ORACLES[n], &salt(n), raw);
 
     tokio::time::sleep(Duration::from_secs(2)).await;
     let oracle4 = net
@@ -220,10 +265,10 @@ async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_no
     let contract = oracle4.get_network(CHANNEL).get_contract("oracle");
     let mut held = Vec::new();
     for raw in [truth, other] {
-        let commitment = commit(3, raw);
+        let commitment = round.commitment(3, raw);
         let endorsed = contract
             .new_proposal(oracle::COMMIT_ANSWER)
-            .with_arguments([id.as_str(), commitment.as_str()])
+            .with_arguments([id, commitment.as_str()])
             .build()
             .unwrap()
             .endorse()
@@ -233,14 +278,7 @@ async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_no
     }
 
     for (n, node) in nodes.iter().enumerate() {
-        submit_settled(
-            node,
-            "oracle",
-            oracle::COMMIT_ANSWER,
-            &[id.as_str(), &commit(n, truth)],
-        )
-        .await
-        .unwrap();
+        commit_answer(node, id, &round.commitment(n, truth)).await;
     }
     // oracle4 never committed on the ledger: the reveals wait for the commit deadline.
     let phase = Duration::from_secs(PHASE_SECONDS.parse().unwrap());
@@ -249,14 +287,7 @@ async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_no
     ))
     .await;
     for (n, node) in nodes.iter().enumerate() {
-        submit_settled(
-            node,
-            "oracle",
-            oracle::REVEAL_ANSWER,
-            &[id.as_str(), truth, &salt(n)],
-        )
-        .await
-        .unwrap();
+        reveal_answer(node, id, truth, &round.salt(n)).await;
     }
 
     for endorsed in held {
@@ -274,40 +305,34 @@ async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_no
         );
         assert_eq!(status.code, TxValidationCode::MvccReadConflict, "{tx_id}");
     }
-    let round = request(&user, &id).await;
-    assert_eq!(round["commitments"].as_array().unwrap().len(), 3, "{round}");
-    assert_eq!(round["reveals"].as_array().unwrap().len(), 3, "{round}");
+    let kept = request(&user, id).await;
+    assert_eq!(kept["commitments"].as_array().unwrap().len(), 3, "{kept}");
+    assert_eq!(kept["reveals"].as_array().unwrap().len(), 3, "{kept}");
     let oracle4 = net.client("oracle", ORACLES[3]).await;
     refused(
         &oracle4,
         oracle::COMMIT_ANSWER,
-        &[&id, &commit(3, other)],
+        &[id, &round.commitment(3, other)],
         "the reveals of request",
     )
     .await;
     refused(
         &oracle4,
         oracle::REVEAL_ANSWER,
-        &[&id, other, &salt(3)],
+        &[id, other, &round.salt(3)],
         "node oracle4 did not commit",
     )
     .await;
     // Every commitment on the ledger is revealed: the round is decided now, on those three.
-    submit_settled(&nodes[0], "oracle", oracle::FINALIZE_PLAN, &[id.as_str()])
+    submit_settled(&nodes[0], "oracle", oracle::FINALIZE_PLAN, &[id])
         .await
         .unwrap();
-    let done = request(&user, &id).await;
+    let done = request(&user, id).await;
     assert_eq!(done["status"], "PLANNED", "{done}");
     assert_eq!(done["plan"], truth);
-    let mistral = done["report"]["submitted"]["answers"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|a| a["provider"] == "mistral")
-        .unwrap()
-        .clone();
     assert_eq!(
-        mistral["detail"], "no commitment by the commit deadline",
+        mistral_detail(&done),
+        "no commitment by the commit deadline",
         "{done}"
     );
     report_mode(&admin).await;
@@ -332,103 +357,94 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
         "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint",
         "Iris:Photograph",
     );
-    let id = submit(user, "Paint the chassis red").await;
-    let salt = |n: usize| format!("11fe5a17{n:04x}"); // hex, as RevealAnswer requires
-    let commit = |n: usize, raw: &str| commitment_of(&id, ORACLES[n], &salt(n), raw);
+    let round = Round {
+        id: submit(user, "Paint the chassis red").await,
+        salt_prefix: "11fe5a17",
+    };
+    attacks_in_the_commit_phase(&nodes, &outsider, user, &round, (truth, other)).await;
+    let kept = attacks_in_the_reveal_phase(&nodes, user, &round, (truth, other)).await;
+    two_nodes_finalize_at_once(&nodes, user, &round.id, &kept, truth).await;
+}
 
-    submit_settled(
-        &nodes[0],
-        "oracle",
-        oracle::COMMIT_ANSWER,
-        &[id.as_str(), &commit(0, truth)],
-    )
-    .await
-    .unwrap();
+/// oracle1 reveals too early and commits twice, an outsider commits, and oracle4 copies oracle1's
+/// public commitment; oracle2 and oracle3 commit `truth`.
+async fn attacks_in_the_commit_phase(
+    nodes: &[FabricClient],
+    outsider: &FabricClient,
+    user: &FabricClient,
+    round: &Round,
+    (truth, other): (&str, &str),
+) {
+    let id = round.id.as_str();
+    commit_answer(&nodes[0], id, &round.commitment(0, truth)).await;
     refused(
         &nodes[0],
         oracle::REVEAL_ANSWER,
-        &[&id, truth, &salt(0)],
+        &[id, truth, &round.salt(0)],
         "the commit phase of request",
     )
     .await;
     refused(
         &nodes[0],
         oracle::COMMIT_ANSWER,
-        &[&id, &commit(0, other)],
+        &[id, &round.commitment(0, other)],
         "node oracle1 already committed",
     )
     .await;
     refused(
-        &outsider,
+        outsider,
         oracle::COMMIT_ANSWER,
-        &[&id, &commitment_of(&id, "oracle2", &salt(1), truth)],
+        &[id, &commitment_of(id, "oracle2", &round.salt(1), truth)],
         "oracle identity oracle9@OracleMSP is not a node of request",
     )
     .await;
     // Commitments are public: oracle4 copies oracle1's.
-    let copied = request(user, &id).await["commitments"][0]["commitment"]
+    let copied = request(user, id).await["commitments"][0]["commitment"]
         .as_str()
         .unwrap()
         .to_string();
-    submit_settled(
-        &nodes[3],
-        "oracle",
-        oracle::COMMIT_ANSWER,
-        &[id.as_str(), &copied],
-    )
-    .await
-    .unwrap();
+    commit_answer(&nodes[3], id, &copied).await;
     for n in [1, 2] {
-        submit_settled(
-            &nodes[n],
-            "oracle",
-            oracle::COMMIT_ANSWER,
-            &[id.as_str(), &commit(n, truth)],
-        )
-        .await
-        .unwrap();
+        commit_answer(&nodes[n], id, &round.commitment(n, truth)).await;
     }
-    submit_settled(
-        &nodes[0],
-        "oracle",
-        oracle::REVEAL_ANSWER,
-        &[id.as_str(), truth, &salt(0)],
-    )
-    .await
-    .unwrap();
+}
+
+/// The copier and a node revealing another answer than its commitment's are refused, and so is
+/// a second reveal and a finalize before the deadline; returns the request as it is then.
+async fn attacks_in_the_reveal_phase(
+    nodes: &[FabricClient],
+    user: &FabricClient,
+    round: &Round,
+    (truth, other): (&str, &str),
+) -> Value {
+    let id = round.id.as_str();
+    reveal_answer(&nodes[0], id, truth, &round.salt(0)).await;
     // The copier cannot reveal what it copied: the commitment names oracle1.
     refused(
         &nodes[3],
         oracle::REVEAL_ANSWER,
-        &[&id, truth, &salt(0)],
+        &[id, truth, &round.salt(0)],
         "do not match node oracle4's commitment",
     )
     .await;
     refused(
         &nodes[1],
         oracle::REVEAL_ANSWER,
-        &[&id, other, &salt(1)],
+        &[id, other, &round.salt(1)],
         "do not match node oracle2's commitment",
     )
     .await;
     for n in [1, 2] {
-        submit_settled(
-            &nodes[n],
-            "oracle",
-            oracle::REVEAL_ANSWER,
-            &[id.as_str(), truth, &salt(n)],
-        )
-        .await
-        .unwrap();
+        reveal_answer(&nodes[n], id, truth, &round.salt(n)).await;
     }
     refused(
         &nodes[2],
         oracle::REVEAL_ANSWER,
-        &[&id, truth, &salt(2)],
+        &[id, truth, &round.salt(2)],
         "node oracle3 already revealed",
     )
     .await;
-    let kept = request(user, &id).await;
+    let kept = request(user, id).await;
     assert_eq!(kept["status"], "PENDING");
     assert_eq!(kept["commitments"].as_array().unwrap().len(), 4);
     assert_eq!(
@@ -439,18 +455,27 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
     refused(
         &nodes[0],
         oracle::FINALIZE_PLAN,
-        &[&id],
+        &[id],
         "is still in its reveal phase",
     )
     .await;
+    kept
+}
 
-    // Past the reveal deadline (fixed at submission: the commit deadline and one phase after it),
-    // two nodes finalize at once: one plan, the other harmlessly done.
+/// Past the reveal deadline (fixed at submission: the commit deadline and one phase after it),
+/// two nodes finalize at once: one plan, the other harmlessly done.
+async fn two_nodes_finalize_at_once(
+    nodes: &[FabricClient],
+    user: &FabricClient,
+    id: &str,
+    kept: &Value,
+    truth: &str,
+) {
     let committee: RequestCommittee = serde_json::from_value(kept["committee"].clone()).unwrap();
     let now = Timestamp::from_system_time(std::time::SystemTime::now());
     let wait = now.duration_until(committee.reveal_deadline()) + Duration::from_secs(2);
     tokio::time::sleep(wait).await;
-    let args = [id.as_str()];
+    let args = [id];
     let (a, b) = tokio::join!(
         submit_settled(&nodes[0], "oracle", oracle::FINALIZE_PLAN, &args),
         submit_settled(&nodes[1], "oracle", oracle::FINALIZE_PLAN, &args),
@@ -470,21 +495,15 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
     refused(
         &nodes[2],
         oracle::FINALIZE_PLAN,
-        &[&id],
+        &[id],
         "is already PLANNED",
     )
     .await;
-    let done = request(user, &id).await;
+    let done = request(user, id).await;
     assert_eq!(done["plan"], truth);
-    let mistral = done["report"]["submitted"]["answers"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|a| a["provider"] == "mistral")
-        .unwrap()
-        .clone();
     assert_eq!(
-        mistral["detail"], "committed an answer and did not reveal it",
+        mistral_detail(&done),
+        "committed an answer and did not reveal it",
         "{done}"
     );
 }
