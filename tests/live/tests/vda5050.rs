@@ -39,17 +39,7 @@ async fn intents_are_driven_to_completion_by_virtual_vda5050_vehicles() {
     let first = submit(&user, &work[0].0).await;
     finished_job(&user, &first, Duration::from_secs(120), &logs()).await;
     // Bad input from the field, now that atlas-1 has been on SkillChain's orders.
-    let state_topic = "uagv/v2/SkillChain/atlas-1/state";
-    let forged = r#"{"headerId":1,"timestamp":"2026-12-17T08:00:00Z","version":"2.0.0","manufacturer":"SkillChain","serialNumber":"atlas-1","orderId":"forged:0:1","orderUpdateId":0,"lastNodeId":"delivery","lastNodeSequenceId":0,"driving":false,"nodeStates":[],"edgeStates":[],"actionStates":[],"errors":[],"operatingMode":"AUTOMATIC","batteryState":{"batteryCharge":90,"charging":false},"safetyState":{"eStop":"NONE","fieldViolation":false}}"#;
-    fleet.inject("atlas-1", state_topic, "{\"orderId\": ");
-    fleet.inject("atlas-1", state_topic, &" ".repeat(100_000));
-    fleet.inject("atlas-1", state_topic, forged);
-    // atlas-1's credentials do not let it speak for atlas-2: the broker drops it.
-    fleet.inject(
-        "atlas-1",
-        "uagv/v2/SkillChain/atlas-2/state",
-        &forged.replace("atlas-1", "atlas-2"),
-    );
+    inject_bad_input(&fleet);
 
     let mut ids = vec![first];
     for (intent, _) in &work[1..] {
@@ -68,29 +58,9 @@ async fn intents_are_driven_to_completion_by_virtual_vda5050_vehicles() {
                 1,
                 "a step repeated: {job}"
             );
-            let result = &step["result"];
-            assert_eq!(
-                result["executor"], "vda5050",
-                "{intent}: step {i}: {result}"
-            );
-            assert!(
-                result["node"].is_string(),
-                "{intent}: step {i} names no node: {result}"
-            );
-            assert_eq!(
-                result["lastNodeId"], result["node"],
-                "{intent}: step {i}: {result}"
-            );
-            let robot = step["robotId"].as_str().unwrap();
-            assert_eq!(result["vehicle"], format!("SkillChain/{robot}"), "{result}");
-            if plan[i].ends_with(":Grasp") {
-                assert_eq!(result["actionType"], "pick", "{result}");
-            }
-            if plan[i].ends_with(":Deposit") {
-                assert_eq!(result["actionType"], "drop", "{result}");
-            }
-            accepted_ms.push(result["acceptedAfterMs"].as_u64().unwrap());
-            duration_ms.push(result["durationMs"].as_u64().unwrap());
+            let (accepted, duration) = driven_step(intent, i, step, plan[i]);
+            accepted_ms.push(accepted);
+            duration_ms.push(duration);
             steps += 1;
         }
     }
@@ -101,29 +71,11 @@ async fn intents_are_driven_to_completion_by_virtual_vda5050_vehicles() {
         invalid.is_empty(),
         "published messages that break the 2.0 schemas: {invalid:?}"
     );
-    // Only this test's jobs (network.sh's own check leaves an intent that is run too).
-    let ours = |m: &&serde_json::Value| {
-        let order_id = m["message"]["orderId"].as_str().unwrap_or_default();
-        ids.iter().any(|id| order_id.starts_with(&format!("{id}:")))
-    };
-    let orders: Vec<&serde_json::Value> = published
-        .iter()
-        .filter(|m| m["topic"].as_str().unwrap().ends_with("/order"))
-        .filter(ours)
-        .collect();
-    let mut by_id = std::collections::BTreeMap::<&str, Vec<&serde_json::Value>>::new();
-    for o in &orders {
-        by_id
-            .entry(o["message"]["orderId"].as_str().unwrap())
-            .or_default()
-            .push(&o["message"]);
-    }
-    let twice: Vec<_> = by_id.iter().filter(|(_, sent)| sent.len() > 1).collect();
-    assert!(
-        twice.is_empty(),
-        "orders published more than once: {twice:?}"
+    assert_eq!(
+        orders_each_once(&published, &ids),
+        steps,
+        "one order per step"
     );
-    assert_eq!(orders.len(), steps, "one order per step");
     let atlas1 = pipeline
         .robots
         .iter()
@@ -150,4 +102,78 @@ async fn intents_are_driven_to_completion_by_virtual_vda5050_vehicles() {
         published.len() as f64 / steps as f64,
     );
     pipeline.stop();
+}
+
+/// Bad input from the field on atlas-1's credentials: malformed, oversized, a state for an order
+/// nobody sent, and a state on atlas-2's topic.
+fn inject_bad_input(fleet: &Fleet) {
+    let state_topic = "uagv/v2/SkillChain/atlas-1/state";
+    let forged = r#"{"headerId":1,"timestamp":"2026-12-17T08:00:00Z","version":"2.0.0","manufacturer":"SkillChain","serialNumber":"atlas-1","orderId":"forged:0:1","orderUpdateId":0,"lastNodeId":"delivery","lastNodeSequenceId":0,"driving":false,"nodeStates":[],"edgeStates":[],"actionStates":[],"errors":[],"operatingMode":"AUTOMATIC","batteryState":{"batteryCharge":90,"charging":false},"safetyState":{"eStop":"NONE","fieldViolation":false}}"#;
+    fleet.inject("atlas-1", state_topic, "{\"orderId\": ");
+    fleet.inject("atlas-1", state_topic, &" ".repeat(100_000));
+    fleet.inject("atlas-1", state_topic, forged);
+    // atlas-1's credentials do not let it speak for atlas-2: the broker drops it.
+    fleet.inject(
+        "atlas-1",
+        "uagv/v2/SkillChain/atlas-2/state",
+        &forged.replace("atlas-1", "atlas-2"),
+    );
+}
+
+/// Step `i` of `intent`'s job, `planned` in its plan, as a VDA 5050 vehicle drove it: grounded
+/// to a node, on its robot's vehicle, with the action the skill maps to. Returns how long the
+/// vehicle took to accept the order and the step took, in ms.
+fn driven_step(intent: &str, i: usize, step: &serde_json::Value, planned: &str) -> (u64, u64) {
+    let result = &step["result"];
+    assert_eq!(
+        result["executor"], "vda5050",
+        "{intent}: step {i}: {result}"
+    );
+    assert!(
+        result["node"].is_string(),
+        "{intent}: step {i} names no node: {result}"
+    );
+    assert_eq!(
+        result["lastNodeId"], result["node"],
+        "{intent}: step {i}: {result}"
+    );
+    let robot = step["robotId"].as_str().unwrap();
+    assert_eq!(result["vehicle"], format!("SkillChain/{robot}"), "{result}");
+    if planned.ends_with(":Grasp") {
+        assert_eq!(result["actionType"], "pick", "{result}");
+    }
+    if planned.ends_with(":Deposit") {
+        assert_eq!(result["actionType"], "drop", "{result}");
+    }
+    (
+        result["acceptedAfterMs"].as_u64().unwrap(),
+        result["durationMs"].as_u64().unwrap(),
+    )
+}
+
+/// How many orders of the jobs `ids` were `published`, each asserted to be published once.
+fn orders_each_once(published: &[serde_json::Value], ids: &[String]) -> usize {
+    // Only this test's jobs (network.sh's own check leaves an intent that is run too).
+    let ours = |m: &&serde_json::Value| {
+        let order_id = m["message"]["orderId"].as_str().unwrap_or_default();
+        ids.iter().any(|id| order_id.starts_with(&format!("{id}:")))
+    };
+    let orders: Vec<&serde_json::Value> = published
+        .iter()
+        .filter(|m| m["topic"].as_str().unwrap().ends_with("/order"))
+        .filter(ours)
+        .collect();
+    let mut by_id = std::collections::BTreeMap::<&str, Vec<&serde_json::Value>>::new();
+    for o in &orders {
+        by_id
+            .entry(o["message"]["orderId"].as_str().unwrap())
+            .or_default()
+            .push(&o["message"]);
+    }
+    let twice: Vec<_> = by_id.iter().filter(|(_, sent)| sent.len() > 1).collect();
+    assert!(
+        twice.is_empty(),
+        "orders published more than once: {twice:?}"
+    );
+    orders.len()
 }
