@@ -340,18 +340,7 @@ async fn a_step_of_another_robot_is_not_executed_and_an_expired_one_is_dropped()
         .start_robot(dir.path(), "atlas-1", first.clone(), GRACE)
         .await;
     wait_until("atlas-1 is moving", async || first.count(&id, 0) == (1, 0)).await;
-    fleet.net.advance(61);
-    fleet
-        .net
-        .submit(
-            "planner",
-            &common::robot("iris-1"),
-            planner::EXPIRE_TASK,
-            &[&id, "0"],
-        )
-        .await
-        .result
-        .unwrap();
+    fleet.expire_first_step(&id).await;
     let job = wait_for_status(&fleet, &id, "COMPLETED").await;
     assert_eq!(job["steps"][0]["robotId"], "atlas-2");
     assert_eq!(second.count(&id, 0), (1, 1));
@@ -403,18 +392,7 @@ async fn a_refused_report_is_neither_retried_nor_re_executed() {
     tokio::time::sleep(Duration::from_millis(200)).await;
     assert_eq!(recorder.count(&id, 0), (1, 1));
     // Once the step expires the stale entry goes.
-    fleet.net.advance(61);
-    fleet
-        .net
-        .submit(
-            "planner",
-            &common::robot("iris-1"),
-            planner::EXPIRE_TASK,
-            &[&id, "0"],
-        )
-        .await
-        .result
-        .unwrap();
+    fleet.expire_first_step(&id).await;
     wait_until("the entry is dropped", async || {
         journal(dir.path(), "atlas-1").step.is_none()
     })

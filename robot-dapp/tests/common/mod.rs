@@ -100,6 +100,21 @@ impl Fleet {
         id
     }
 
+    /// The clock past the first step's 60 s deadline, and another robot (iris-1) expires it.
+    pub async fn expire_first_step(&self, id: &str) {
+        self.net.advance(61);
+        self.net
+            .submit(
+                "planner",
+                &robot("iris-1"),
+                planner::EXPIRE_TASK,
+                &[id, "0"],
+            )
+            .await
+            .result
+            .unwrap();
+    }
+
     pub async fn query(&self, function: &str, args: &[&str]) -> Value {
         self.net
             .submit("planner", &user(), function, args)
