@@ -5,7 +5,9 @@
 mod common;
 
 use async_trait::async_trait;
-use common::{caller, config, model, network, request, stand_in, submit_intent, wait_until};
+use common::{
+    caller, config, model, network, request, stand_in, submit_intent, wait_until, PROVIDERS,
+};
 use skillchain_api::oracle;
 use skillchain_api::oracle::{ReputationView, Request, RequestWithReport};
 use skillchain_api::reputation::ReputationEpoch;
@@ -27,8 +29,6 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
-
-const PROVIDERS: [&str; 4] = ["claude", "gemini", "gpt", "mistral"];
 
 /// The paper's fleet with provider `PROVIDERS[i]` bound to node `oracle{i+1}`, in committee
 /// mode with 5 s to commit and 5 s to reveal.
@@ -90,15 +90,7 @@ fn start_node_with(
 async fn four_nodes_plan_from_their_own_answers_and_a_node_killed_after_committing_reveals_after_its_restart(
 ) {
     let net = committee_network().await;
-    let mut servers = Vec::new();
-    for name in PROVIDERS {
-        let persona = if name == "mistral" {
-            "adversarial"
-        } else {
-            "benign:error=0"
-        };
-        servers.push(stand_in(persona, name, |o| o.latency_ms = 5).await);
-    }
+    let servers = common::paper_fleet(|o| o.latency_ms = 5).await;
     let dir = tempfile::tempdir().unwrap();
     let mut nodes: Vec<_> = (0..4)
         .map(|i| start_node(&net, i, &servers[i], dir.path()))
@@ -300,15 +292,6 @@ async fn a_node_still_refused_after_the_requests_deadline_gives_up() {
     server.stop().await;
 }
 
-/// The first intent's ground truth once told why the first answer was rejected.
-fn fixes_when_told(prompt: &str) -> String {
-    if prompt.contains("was rejected: ") {
-        common::intents()[0].1.clone()
-    } else {
-        "Iris:Photograph".into()
-    }
-}
-
 #[tokio::test]
 async fn committee_nodes_take_feedback_before_they_commit_and_a_catalog_node_plans_alone() {
     let net = committee_network().await;
@@ -317,7 +300,7 @@ async fn committee_nodes_take_feedback_before_they_commit_and_a_catalog_node_pla
     // catalog planner; gpt's and mistral's are stand-ins, as in the paper.
     let gpt = stand_in("benign:error=0", "gpt", |_| {}).await;
     let mistral = stand_in("adversarial", "mistral", |_| {}).await;
-    let scripted = common::Scripted::start(fixes_when_told).await;
+    let scripted = common::Scripted::start(common::fixes_when_told).await;
     let claude = config(
         &[("claude", scripted.base_url.clone())],
         &dir.path().join("oracle1.json"),

@@ -5,7 +5,8 @@
 mod common;
 
 use common::{
-    config, network, plans_committed, request, set_conditions, stand_in, submit_intent, wait_until,
+    config, network, paper_fleet, plans_committed, request, set_conditions, stand_in,
+    submit_intent, wait_until, PROVIDERS,
 };
 use skillchain_api::oracle;
 use skillchain_chaincode::memory::MemoryNetwork;
@@ -17,33 +18,67 @@ use skillchain_oracle::ledger::ChannelLedger;
 use skillchain_oracle::ledger::{OracleLedger, SubmitError};
 use skillchain_oracle::metrics::{self, Metrics};
 use skillchain_oracle::standin::{StandInOptions, StandInServer};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
 
-const PROVIDERS: [&str; 4] = ["claude", "gemini", "gpt", "mistral"];
-
-/// Three error-free benign providers and one adversarial one, as in the paper.
-async fn paper_fleet(tweak: impl Fn(&mut StandInOptions)) -> Vec<StandInServer> {
-    let mut servers = Vec::new();
-    for name in PROVIDERS {
-        let persona = if name == "mistral" {
-            "adversarial"
-        } else {
-            "benign:error=0"
-        };
-        servers.push(stand_in(persona, name, &tweak).await);
-    }
-    servers
+fn urls(servers: &[StandInServer]) -> Vec<(&'static str, String)> {
+    common::urls(&PROVIDERS, servers)
 }
 
-fn urls(servers: &[StandInServer]) -> Vec<(&'static str, String)> {
-    PROVIDERS
-        .iter()
-        .zip(servers)
-        .map(|(n, s)| (*n, s.base_url()))
-        .collect()
+/// The channel and the paper's fleet of stand-ins for one test, and a folder for the daemon's
+/// checkpoint.
+struct Paper {
+    net: Arc<MemoryNetwork>,
+    servers: Vec<StandInServer>,
+    dir: tempfile::TempDir,
+}
+
+impl Paper {
+    /// Registers [`PROVIDERS`] on a new channel and starts their stand-ins, each `tweak`ed.
+    async fn new(tweak: impl Fn(&mut StandInOptions)) -> Paper {
+        let net = network(&PROVIDERS).await;
+        let servers = paper_fleet(tweak).await;
+        let dir = tempfile::tempdir().unwrap();
+        Paper { net, servers, dir }
+    }
+
+    /// The checkpoint file the daemons of [`Paper::config`] keep.
+    fn checkpoint(&self) -> PathBuf {
+        self.dir.path().join("cp.json")
+    }
+
+    /// A daemon's config for the fleet, with `extra` daemon settings and `provider_extra` ones
+    /// for every provider.
+    fn config(&self, extra: &str, provider_extra: &str) -> Config {
+        config(
+            &urls(&self.servers),
+            &self.checkpoint(),
+            extra,
+            provider_extra,
+        )
+    }
+
+    /// Stops the stand-ins.
+    async fn stop(self) {
+        for s in self.servers {
+            s.stop().await;
+        }
+    }
+}
+
+/// Submits each of `intents` as the user; their request ids.
+async fn submit_all<'a>(
+    net: &MemoryNetwork,
+    intents: impl IntoIterator<Item = &'a (String, String)>,
+) -> Vec<String> {
+    let mut ids = Vec::new();
+    for (intent, _) in intents {
+        ids.push(submit_intent(net, intent).await);
+    }
+    ids
 }
 
 fn ledger(net: &Arc<MemoryNetwork>) -> Arc<ChannelLedger> {
@@ -128,28 +163,22 @@ async fn planned_once(net: &MemoryNetwork, ids: &[String]) {
 
 #[tokio::test]
 async fn thirty_rtd_intents_are_planned_equal_to_the_ground_truth() {
-    let net = network(&PROVIDERS).await;
-    let servers = paper_fleet(|_| {}).await;
-    let dir = tempfile::tempdir().unwrap();
-    let cfg = config(&urls(&servers), &dir.path().join("cp.json"), "", "");
+    let paper = Paper::new(|_| {}).await;
+    let net = &paper.net;
+    let cfg = paper.config("", "");
     let intents = common::intents();
     assert_eq!(intents.len(), 30);
-    let mut ids = Vec::new();
     // A third before the daemon starts (picked up as PENDING), the rest as events.
-    for (intent, _) in &intents[..10] {
-        ids.push(submit_intent(&net, intent).await);
-    }
-    let running = start(&cfg, ledger(&net));
-    for (intent, _) in &intents[10..] {
-        ids.push(submit_intent(&net, intent).await);
-    }
+    let mut ids = submit_all(net, &intents[..10]).await;
+    let running = start(&cfg, ledger(net));
+    ids.extend(submit_all(net, &intents[10..]).await);
     assert!(
-        wait_until(60, async || all_planned(&net, &ids).await).await,
+        wait_until(60, async || all_planned(net, &ids).await).await,
         "not all planned"
     );
     let mut epochs = [0; 3];
     for (id, (intent, truth)) in ids.iter().zip(&intents) {
-        let r = request(&net, id).await;
+        let r = request(net, id).await;
         assert_eq!(r["plan"], truth.as_str(), "{intent}");
         assert_ne!(r["winner"], "mistral", "the adversary won {intent}");
         let epoch = r["report"]["reputationEpoch"].as_u64().unwrap();
@@ -158,7 +187,7 @@ async fn thirty_rtd_intents_are_planned_equal_to_the_ground_truth() {
     }
     // Epochs of the default 10 rounds: the daemon folded before the 11th and the 21st round.
     assert_eq!(epochs, [10, 10, 10]);
-    planned_once(&net, &ids).await;
+    planned_once(net, &ids).await;
 
     let (listener, addr) = metrics::bind("127.0.0.1:0".parse().unwrap()).await.unwrap();
     let serving = tokio::spawn(metrics::serve(listener, running.metrics.clone()));
@@ -198,55 +227,48 @@ async fn thirty_rtd_intents_are_planned_equal_to_the_ground_truth() {
 
     let metrics = running.terminate().await;
     assert_eq!(metrics.requests("planned"), 30);
-    let checkpoint = CheckpointFile::new(dir.path().join("cp.json"))
+    let checkpoint = CheckpointFile::new(paper.checkpoint())
         .load()
         .unwrap()
         .unwrap();
     let line = format!("skillchain_oracle_checkpoint_block {}", checkpoint.block);
     assert!(metrics.render().contains(&line), "{line}");
-    for s in servers {
-        s.stop().await;
-    }
+    paper.stop().await;
 }
 
 #[tokio::test]
 async fn killed_and_restarted_it_loses_nothing_and_plans_nothing_twice() {
-    let net = network(&PROVIDERS).await;
-    let servers = paper_fleet(|o| o.latency_ms = 15).await;
-    let dir = tempfile::tempdir().unwrap();
-    let cfg = config(&urls(&servers), &dir.path().join("cp.json"), "", "");
+    let paper = Paper::new(|o| o.latency_ms = 15).await;
+    let net = &paper.net;
+    let cfg = paper.config("", "");
     let intents = common::intents();
     let mut ids = Vec::new();
-    let mut running = start(&cfg, ledger(&net));
+    let mut running = start(&cfg, ledger(net));
     // Three kills at different moments while intents keep coming.
     for (round, chunk) in intents.chunks(10).enumerate() {
-        for (intent, _) in chunk {
-            ids.push(submit_intent(&net, intent).await);
-        }
+        ids.extend(submit_all(net, chunk).await);
         let target = round * 10 + 3 + round * 2;
-        assert!(wait_until(30, async || planned_count(&net, &ids).await >= target).await);
+        assert!(wait_until(30, async || planned_count(net, &ids).await >= target).await);
         running.kill().await;
-        running = start(&cfg, ledger(&net));
+        running = start(&cfg, ledger(net));
     }
     assert!(
-        wait_until(60, async || all_planned(&net, &ids).await).await,
+        wait_until(60, async || all_planned(net, &ids).await).await,
         "an intent was lost"
     );
-    planned_once(&net, &ids).await;
+    planned_once(net, &ids).await;
     for (id, (_, truth)) in ids.iter().zip(&intents) {
-        assert_eq!(request(&net, id).await["plan"], truth.as_str());
+        assert_eq!(request(net, id).await["plan"], truth.as_str());
     }
     running.terminate().await;
 
     // Restarted once more with nothing new: it replays from its checkpoint and plans nothing.
-    let again = start(&cfg, ledger(&net));
+    let again = start(&cfg, ledger(net));
     tokio::time::sleep(Duration::from_millis(300)).await;
     let metrics = again.terminate().await;
     assert_eq!(metrics.requests("planned"), 0);
-    planned_once(&net, &ids).await;
-    for s in servers {
-        s.stop().await;
-    }
+    planned_once(net, &ids).await;
+    paper.stop().await;
 }
 
 #[tokio::test]
@@ -287,23 +309,19 @@ async fn sigterm_abandons_the_round_and_the_next_start_plans_it() {
 
 #[tokio::test]
 async fn two_daemons_share_the_channel_and_each_request_is_planned_once() {
-    let net = network(&PROVIDERS).await;
-    let servers = paper_fleet(|o| o.latency_ms = 5).await;
-    let dir = tempfile::tempdir().unwrap();
+    let paper = Paper::new(|o| o.latency_ms = 5).await;
+    let (net, dir) = (&paper.net, paper.dir.path());
     let a = start(
-        &config(&urls(&servers), &dir.path().join("a.json"), "", ""),
-        ledger(&net),
+        &config(&urls(&paper.servers), &dir.join("a.json"), "", ""),
+        ledger(net),
     );
     let b = start(
-        &config(&urls(&servers), &dir.path().join("b.json"), "", ""),
-        ledger(&net),
+        &config(&urls(&paper.servers), &dir.join("b.json"), "", ""),
+        ledger(net),
     );
-    let mut ids = Vec::new();
-    for (intent, _) in common::intents().iter().take(12) {
-        ids.push(submit_intent(&net, intent).await);
-    }
-    assert!(wait_until(60, async || all_planned(&net, &ids).await).await);
-    planned_once(&net, &ids).await;
+    let ids = submit_all(net, common::intents().iter().take(12)).await;
+    assert!(wait_until(60, async || all_planned(net, &ids).await).await);
+    planned_once(net, &ids).await;
     let (ma, mb) = (a.terminate().await, b.terminate().await);
     assert_eq!(ma.requests("planned") + mb.requests("planned"), 12);
     assert_eq!(
@@ -311,17 +329,14 @@ async fn two_daemons_share_the_channel_and_each_request_is_planned_once() {
         0,
         "someone else's plan is not an error"
     );
-    for s in servers {
-        s.stop().await;
-    }
+    paper.stop().await;
 }
 
 #[tokio::test]
 async fn lost_connections_and_failed_submissions_are_retried() {
-    let net = network(&PROVIDERS).await;
-    let servers = paper_fleet(|_| {}).await;
-    let dir = tempfile::tempdir().unwrap();
-    let (memory, ledger) = common::memory_ledger(&net, common::oracle_identity());
+    let paper = Paper::new(|_| {}).await;
+    let net = &paper.net;
+    let (memory, ledger) = common::memory_ledger(net, common::oracle_identity());
     memory.fault_next(
         &[],
         [
@@ -329,25 +344,17 @@ async fn lost_connections_and_failed_submissions_are_retried() {
             Fault::Error(SubmitError::Conflict("MVCC_READ_CONFLICT".into())),
         ],
     );
-    let running = start(
-        &config(&urls(&servers), &dir.path().join("cp.json"), "", ""),
-        ledger,
-    );
+    let running = start(&paper.config("", ""), ledger);
     let intents = common::intents();
-    let mut ids = Vec::new();
-    for (intent, _) in &intents[..3] {
-        ids.push(submit_intent(&net, intent).await);
-    }
-    assert!(wait_until(20, async || all_planned(&net, &ids).await).await);
+    let mut ids = submit_all(net, &intents[..3]).await;
+    assert!(wait_until(20, async || all_planned(net, &ids).await).await);
     memory.disconnect();
-    for (intent, _) in &intents[3..6] {
-        ids.push(submit_intent(&net, intent).await);
-    }
+    ids.extend(submit_all(net, &intents[3..6]).await);
     assert!(
-        wait_until(20, async || all_planned(&net, &ids).await).await,
+        wait_until(20, async || all_planned(net, &ids).await).await,
         "nothing planned after the reconnect"
     );
-    planned_once(&net, &ids).await;
+    planned_once(net, &ids).await;
     let text = running.metrics.render();
     assert!(
         text.contains("skillchain_oracle_errors_total{source=\"ledger\",kind=\"transient\"} 1"),
@@ -358,9 +365,7 @@ async fn lost_connections_and_failed_submissions_are_retried() {
         "{text}"
     );
     running.terminate().await;
-    for s in servers {
-        s.stop().await;
-    }
+    paper.stop().await;
 }
 
 #[tokio::test]
@@ -448,58 +453,44 @@ async fn when_no_answer_is_feasible_the_request_fails_with_every_answers_reason(
 async fn on_a_quiet_network_the_requests_waiting_at_start_are_planned() {
     // Event streams open only with the next event (as the Fabric Gateway's do) and no one
     // submits anything once the daemon runs: the start-up sweep alone must plan them.
-    let net = network(&PROVIDERS).await;
-    let servers = paper_fleet(|_| {}).await;
-    let dir = tempfile::tempdir().unwrap();
-    let cfg = config(&urls(&servers), &dir.path().join("cp.json"), "", "");
-    let mut ids = Vec::new();
-    for (intent, _) in common::intents().iter().take(3) {
-        ids.push(submit_intent(&net, intent).await);
-    }
-    let running = start(&cfg, ledger(&net));
+    let paper = Paper::new(|_| {}).await;
+    let net = &paper.net;
+    let cfg = paper.config("", "");
+    let ids = submit_all(net, common::intents().iter().take(3)).await;
+    let running = start(&cfg, ledger(net));
     assert!(
-        wait_until(20, async || all_planned(&net, &ids).await).await,
+        wait_until(20, async || all_planned(net, &ids).await).await,
         "the start-up sweep waited for an event"
     );
-    planned_once(&net, &ids).await;
+    planned_once(net, &ids).await;
     running.terminate().await;
-    for s in servers {
-        s.stop().await;
-    }
+    paper.stop().await;
 }
 
 #[tokio::test]
 async fn a_request_whose_submissions_all_failed_is_tried_again_without_a_restart() {
-    let net = network(&PROVIDERS).await;
-    let servers = paper_fleet(|_| {}).await;
-    let dir = tempfile::tempdir().unwrap();
-    let (memory, ledger) = common::memory_ledger(&net, common::oracle_identity());
+    let paper = Paper::new(|_| {}).await;
+    let net = &paper.net;
+    let (memory, ledger) = common::memory_ledger(net, common::oracle_identity());
     // Busy robots keep the planner's keys hot: more conflicts in a row than attempts.
     memory.fault_next(
         &[],
         std::iter::repeat_with(|| Fault::Error(SubmitError::Conflict("MVCC_READ_CONFLICT".into())))
             .take(3),
     );
-    let cfg = config(
-        &urls(&servers),
-        &dir.path().join("cp.json"),
-        "submit_attempts = 2\nretry_interval_ms = 300",
-        "",
-    );
+    let cfg = paper.config("submit_attempts = 2\nretry_interval_ms = 300", "");
     let running = start(&cfg, ledger);
     tokio::time::sleep(Duration::from_millis(200)).await;
-    let ids = vec![submit_intent(&net, &common::intents()[0].0).await];
+    let ids = vec![submit_intent(net, &common::intents()[0].0).await];
     assert!(
-        wait_until(20, async || all_planned(&net, &ids).await).await,
+        wait_until(20, async || all_planned(net, &ids).await).await,
         "the request stayed PENDING after its attempts failed"
     );
-    planned_once(&net, &ids).await;
+    planned_once(net, &ids).await;
     let metrics = running.terminate().await;
     assert_eq!(metrics.requests("failed"), 1);
     assert_eq!(metrics.requests("planned"), 1);
-    for s in servers {
-        s.stop().await;
-    }
+    paper.stop().await;
 }
 
 /// The request ids of the committed plans, in commit order.
@@ -514,48 +505,40 @@ fn plan_order(net: &MemoryNetwork) -> Vec<String> {
 #[tokio::test]
 async fn rounds_ask_the_providers_side_by_side_and_plans_commit_in_ledger_order() {
     for (rounds, want_at_once) in [(1, 1), (4, 4)] {
-        let net = network(&PROVIDERS).await;
-        let servers = paper_fleet(|o| o.latency_ms = 300).await;
-        let dir = tempfile::tempdir().unwrap();
-        let cfg = config(
-            &urls(&servers),
-            &dir.path().join("cp.json"),
-            &format!("concurrent_rounds = {rounds}"),
-            "",
-        );
+        let paper = Paper::new(|o| o.latency_ms = 300).await;
+        let net = &paper.net;
+        let cfg = paper.config(&format!("concurrent_rounds = {rounds}"), "");
         let intents = common::intents();
         let mut ids = Vec::new();
         // Half waiting at start (the sweep: oldest first), half arriving as events; a second
         // apart, as the in-memory clock stands still otherwise and the index breaks ties by id.
         for (intent, _) in &intents[..6] {
             net.advance(1);
-            ids.push(submit_intent(&net, intent).await);
+            ids.push(submit_intent(net, intent).await);
         }
-        let running = start(&cfg, ledger(&net));
+        let running = start(&cfg, ledger(net));
         for (intent, _) in &intents[6..12] {
             net.advance(1);
-            ids.push(submit_intent(&net, intent).await);
+            ids.push(submit_intent(net, intent).await);
         }
         assert!(
-            wait_until(60, async || all_planned(&net, &ids).await).await,
+            wait_until(60, async || all_planned(net, &ids).await).await,
             "not all planned with concurrent_rounds = {rounds}"
         );
         running.terminate().await;
-        for s in &servers {
+        for s in &paper.servers {
             assert_eq!(
                 s.most_at_once(),
                 want_at_once,
                 "concurrent_rounds = {rounds}: requests a provider answered at once"
             );
         }
-        assert_eq!(plan_order(&net), ids, "plans out of ledger order");
+        assert_eq!(plan_order(net), ids, "plans out of ledger order");
         for (id, (_, truth)) in ids.iter().zip(&intents) {
-            assert_eq!(request(&net, id).await["plan"], truth.as_str());
+            assert_eq!(request(net, id).await["plan"], truth.as_str());
         }
-        planned_once(&net, &ids).await;
-        for s in servers {
-            s.stop().await;
-        }
+        planned_once(net, &ids).await;
+        paper.stop().await;
     }
 }
 
@@ -666,16 +649,6 @@ async fn a_catalog_provider_refuses_text_without_work_with_its_reason_and_cannot
     running.terminate().await;
 }
 
-/// The first intent's ground truth when the prompt ends with the oracle's feedback; otherwise a
-/// plan that photographs an object nobody brought to Iris.
-fn fixes_when_told(prompt: &str) -> String {
-    if prompt.contains("was rejected: ") {
-        common::intents()[0].1.clone()
-    } else {
-        "Iris:Photograph".into()
-    }
-}
-
 fn never_fixes(_: &str) -> String {
     "Iris:Photograph".into()
 }
@@ -707,7 +680,7 @@ async fn one_scripted_round(
 
 #[tokio::test]
 async fn an_infeasible_answer_is_asked_again_with_the_checkers_reason_and_the_fix_is_planned() {
-    let (r, prompts) = one_scripted_round(fixes_when_told, "").await;
+    let (r, prompts) = one_scripted_round(common::fixes_when_told, "").await;
     assert_eq!(r["status"], "PLANNED", "{r}");
     assert_eq!(r["plan"], common::intents()[0].1.as_str());
     assert_eq!(prompts.len(), 2, "feedback_rounds defaults to 1");
@@ -729,7 +702,7 @@ async fn an_infeasible_answer_is_asked_again_with_the_checkers_reason_and_the_fi
 
 #[tokio::test]
 async fn without_feedback_rounds_the_infeasible_answer_fails_the_request() {
-    let (r, prompts) = one_scripted_round(fixes_when_told, "feedback_rounds = 0").await;
+    let (r, prompts) = one_scripted_round(common::fixes_when_told, "feedback_rounds = 0").await;
     assert_eq!(r["status"], "FAILED", "{r}");
     assert_eq!(prompts.len(), 1);
     assert_eq!(report_answers(&r)[0]["attempts"], 1);

@@ -5,7 +5,7 @@ mod common;
 
 use common::{config, stand_in};
 use skillchain_api::oracle::{ReputationView, Request, RequestStatus};
-use skillchain_api::report::MissingReason;
+use skillchain_api::report::{MissingReason, Report};
 use skillchain_api::reputation::{ReputationEpoch, DEFAULT_EPOCH_ROUNDS};
 use skillchain_api::time::Timestamp;
 use skillchain_oracle::config::Config;
@@ -13,8 +13,11 @@ use skillchain_oracle::metrics::Metrics;
 use skillchain_oracle::prompt::{render, with_feedback};
 use skillchain_oracle::provider::{ErrorKind, Provider, ProviderClient, ProviderResult};
 use skillchain_oracle::round::{ask_all, build_report, NoReport};
-use skillchain_oracle::standin::{FINGERPRINT, SIMULATED_HEADER, UNKNOWN_INTENT_PREFIX};
+use skillchain_oracle::standin::{
+    StandInServer, FINGERPRINT, SIMULATED_HEADER, UNKNOWN_INTENT_PREFIX,
+};
 use skillchain_plan::{Catalog, Conditions, Hundredths, RobotType, Skill};
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Duration;
 use tokio::time::Instant;
@@ -56,6 +59,14 @@ async fn ask(c: &ProviderClient, intent: &str) -> (ProviderResult, Duration) {
         )
         .await;
     (r, started.elapsed())
+}
+
+/// [`ask`] the first task's intent of `server`, through a client with `provider_extra` settings.
+async fn ask_first_task(
+    server: &StandInServer,
+    provider_extra: &str,
+) -> (ProviderResult, Duration) {
+    ask(&client(server.base_url(), provider_extra), &first_task().0).await
 }
 
 fn missing_kind(r: &ProviderResult) -> Option<ErrorKind> {
@@ -226,11 +237,7 @@ async fn told_why_its_answer_was_rejected_a_stand_in_fixes_it_at_its_personas_fi
 #[tokio::test]
 async fn http_500_is_retried_then_reported_as_an_error() {
     let server = stand_in("benign", "p", |o| o.fail_rate_500 = 1.0).await;
-    let (r, _) = ask(
-        &client(server.base_url(), "max_retries = 2"),
-        &first_task().0,
-    )
-    .await;
+    let (r, _) = ask_first_task(&server, "max_retries = 2").await;
     assert_eq!(missing_kind(&r), Some(ErrorKind::ServerError), "{r:?}");
     assert_eq!(server.served(), 3, "one attempt and two retries");
     let ProviderResult::Missing { detail, .. } = r else {
@@ -243,46 +250,33 @@ async fn http_500_is_retried_then_reported_as_an_error() {
     server.stop().await;
 }
 
-#[tokio::test]
-async fn retry_after_is_honoured_and_bounded() {
+/// A provider that always answers 429 with `Retry-After: retry_after_secs`, asked once with one
+/// retry and `provider_extra` settings: how long the two tries took.
+async fn rate_limited_twice(retry_after_secs: u64, provider_extra: &str) -> Duration {
     let server = stand_in("benign", "p", |o| {
         o.rate_429 = 1.0;
-        o.retry_after_secs = 1;
+        o.retry_after_secs = retry_after_secs;
     })
     .await;
-    let (r, elapsed) = ask(
-        &client(server.base_url(), "max_retries = 1"),
-        &first_task().0,
-    )
-    .await;
+    let (r, elapsed) = ask_first_task(&server, provider_extra).await;
     assert_eq!(missing_kind(&r), Some(ErrorKind::RateLimited));
     assert_eq!(server.served(), 2);
+    server.stop().await;
+    elapsed
+}
+
+#[tokio::test]
+async fn retry_after_is_honoured_and_bounded() {
+    let elapsed = rate_limited_twice(1, "max_retries = 1").await;
     assert!(
         elapsed >= Duration::from_millis(1000),
         "waited only {elapsed:?} despite Retry-After: 1"
     );
-    server.stop().await;
-
-    let server = stand_in("benign", "p", |o| {
-        o.rate_429 = 1.0;
-        o.retry_after_secs = 60;
-    })
-    .await;
-    let (r, elapsed) = ask(
-        &client(
-            server.base_url(),
-            "max_retries = 1\nmax_retry_wait_ms = 200",
-        ),
-        &first_task().0,
-    )
-    .await;
-    assert_eq!(missing_kind(&r), Some(ErrorKind::RateLimited));
-    assert_eq!(server.served(), 2);
+    let elapsed = rate_limited_twice(60, "max_retries = 1\nmax_retry_wait_ms = 200").await;
     assert!(
         elapsed < Duration::from_secs(5),
         "Retry-After: 60 was not bounded: {elapsed:?}"
     );
-    server.stop().await;
 }
 
 #[tokio::test]
@@ -311,11 +305,7 @@ async fn rate_limits_then_success_gives_an_answer() {
 #[tokio::test]
 async fn a_hanging_provider_times_out() {
     let server = stand_in("benign", "p", |o| o.timeout_rate = 1.0).await;
-    let (r, elapsed) = ask(
-        &client(server.base_url(), "timeout_ms = 300"),
-        &first_task().0,
-    )
-    .await;
+    let (r, elapsed) = ask_first_task(&server, "timeout_ms = 300").await;
     assert_eq!(missing_kind(&r), Some(ErrorKind::Timeout));
     assert!(elapsed < Duration::from_secs(2), "{elapsed:?}");
     assert_eq!(ErrorKind::Timeout.missing_reason(), MissingReason::Timeout);
@@ -344,11 +334,7 @@ async fn garbage_is_an_error_or_an_invalid_answer_and_big_answers_are_refused() 
     server.stop().await;
 
     let server = stand_in("benign", "p", |_| {}).await;
-    let (r, _) = ask(
-        &client(server.base_url(), "max_answer_bytes = 10"),
-        &first_task().0,
-    )
-    .await;
+    let (r, _) = ask_first_task(&server, "max_answer_bytes = 10").await;
     assert_eq!(missing_kind(&r), Some(ErrorKind::TooLarge));
     server.stop().await;
 }
@@ -384,6 +370,40 @@ fn request(intent: &str) -> Request {
 }
 
 /// Epoch 0, every provider of `names` at its initial reputation.
+/// One round's answers from `clients` to `intent` within `within`, one feedback round.
+async fn ask_round(
+    clients: &[Provider],
+    intent: &str,
+    within: Duration,
+    metrics: &Metrics,
+) -> BTreeMap<String, ProviderResult> {
+    ask_all(
+        clients,
+        (&Catalog::skillchain_rtd(), &Conditions::skillchain_rtd()),
+        intent,
+        1,
+        Instant::now() + within,
+        metrics,
+    )
+    .await
+}
+
+/// The report of a round on `intent` whose providers `names` start at zero reputation.
+fn report_of(
+    intent: &str,
+    names: &[&str],
+    results: &BTreeMap<String, ProviderResult>,
+    quorum: usize,
+) -> Result<Report, NoReport> {
+    build_report(
+        &request(intent),
+        &standings(names),
+        results,
+        (&Catalog::skillchain_rtd(), &Conditions::skillchain_rtd()),
+        quorum,
+    )
+}
+
 fn standings(names: &[&str]) -> ReputationEpoch {
     let standings = names
         .iter()
@@ -421,11 +441,7 @@ async fn misbehaving_providers_do_not_stop_the_others_from_planning() {
     let names = [
         "good1", "good2", "slow", "hangs", "fails", "limited", "garbage",
     ];
-    let urls: Vec<(&str, String)> = names
-        .iter()
-        .zip(&servers)
-        .map(|(n, s)| (*n, s.base_url()))
-        .collect();
+    let urls = common::urls(&names, &servers);
     let cfg = config(
         &urls,
         Path::new("cp.json"),
@@ -436,27 +452,12 @@ async fn misbehaving_providers_do_not_stop_the_others_from_planning() {
     let (intent, truth) = first_task();
     let metrics = Metrics::new();
     let started = Instant::now();
-    let results = ask_all(
-        &clients,
-        (&Catalog::skillchain_rtd(), &Conditions::skillchain_rtd()),
-        &intent,
-        1,
-        Instant::now() + Duration::from_secs(4),
-        &metrics,
-    )
-    .await;
+    let results = ask_round(&clients, &intent, Duration::from_secs(4), &metrics).await;
     assert!(
         started.elapsed() < Duration::from_millis(4500),
         "the round outlived its deadline"
     );
-    let report = build_report(
-        &request(&intent),
-        &standings(&names),
-        &results,
-        (&Catalog::skillchain_rtd(), &Conditions::skillchain_rtd()),
-        3,
-    )
-    .unwrap();
+    let report = report_of(&intent, &names, &results, 3).unwrap();
     let winner = report.winner.as_ref().expect("a valid, feasible plan wins");
     assert_eq!(winner.plan, truth);
     assert!(["good1", "good2", "slow"].contains(&winner.provider.as_str()));
@@ -484,10 +485,7 @@ async fn misbehaving_providers_do_not_stop_the_others_from_planning() {
     }
     // The report is exactly what the chaincode parses.
     let json = serde_json::to_string(&report).unwrap();
-    assert_eq!(
-        skillchain_api::report::Report::from_json(&json).unwrap(),
-        report
-    );
+    assert_eq!(Report::from_json(&json).unwrap(), report);
     for s in servers {
         s.stop().await;
     }
@@ -502,11 +500,7 @@ async fn fewer_answers_than_the_quorum_build_no_report() {
         stand_in("benign", "d", |o| o.fail_rate_500 = 1.0).await,
     ];
     let names = ["a", "b", "c", "d"];
-    let urls: Vec<(&str, String)> = names
-        .iter()
-        .zip(&servers)
-        .map(|(n, s)| (*n, s.base_url()))
-        .collect();
+    let urls = common::urls(&names, &servers);
     let cfg = config(
         &urls,
         Path::new("cp.json"),
@@ -516,23 +510,8 @@ async fn fewer_answers_than_the_quorum_build_no_report() {
     assert_eq!(cfg.quorum(), 3);
     let clients = providers(&cfg);
     let (intent, _) = first_task();
-    let results = ask_all(
-        &clients,
-        (&Catalog::skillchain_rtd(), &Conditions::skillchain_rtd()),
-        &intent,
-        1,
-        Instant::now() + Duration::from_secs(3),
-        &Metrics::new(),
-    )
-    .await;
-    let e = build_report(
-        &request(&intent),
-        &standings(&names),
-        &results,
-        (&Catalog::skillchain_rtd(), &Conditions::skillchain_rtd()),
-        cfg.quorum(),
-    )
-    .unwrap_err();
+    let results = ask_round(&clients, &intent, Duration::from_secs(3), &Metrics::new()).await;
+    let e = report_of(&intent, &names, &results, cfg.quorum()).unwrap_err();
     assert_eq!(
         e,
         NoReport::NoQuorum {

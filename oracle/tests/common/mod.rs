@@ -217,6 +217,43 @@ pub async fn wait_until(seconds: u64, mut done: impl AsyncFnMut() -> bool) -> bo
     false
 }
 
+/// The paper's four providers, mistral the adversary.
+pub const PROVIDERS: [&str; 4] = ["claude", "gemini", "gpt", "mistral"];
+
+/// Stand-ins for [`PROVIDERS`], each `tweak`ed: three error-free benign ones and the
+/// adversarial mistral, as in the paper.
+pub async fn paper_fleet(tweak: impl Fn(&mut StandInOptions)) -> Vec<StandInServer> {
+    let mut servers = Vec::new();
+    for name in PROVIDERS {
+        let persona = if name == "mistral" {
+            "adversarial"
+        } else {
+            "benign:error=0"
+        };
+        servers.push(stand_in(persona, name, &tweak).await);
+    }
+    servers
+}
+
+/// Each provider of `names` with the URL of its stand-in in `servers`, for [`config`].
+pub fn urls<'a>(names: &[&'a str], servers: &[StandInServer]) -> Vec<(&'a str, String)> {
+    names
+        .iter()
+        .zip(servers)
+        .map(|(n, s)| (*n, s.base_url()))
+        .collect()
+}
+
+/// A [`Scripted`] answer: the first intent's ground truth when the prompt ends with the
+/// oracle's feedback; otherwise a plan that photographs an object nobody brought to Iris.
+pub fn fixes_when_told(prompt: &str) -> String {
+    if prompt.contains("was rejected: ") {
+        intents()[0].1.clone()
+    } else {
+        "Iris:Photograph".into()
+    }
+}
+
 /// A fake OpenAI-compatible provider on a free loopback port: `answer` gives the reply to each
 /// prompt; every prompt it was sent is kept, in order.
 pub struct Scripted {
