@@ -117,15 +117,7 @@ pub fn max_steps(catalog: &Catalog) -> usize {
 
 /// Every `Robot:Skill` step of the catalog, in catalog order and spelling.
 pub fn catalog_steps(catalog: &Catalog) -> Vec<String> {
-    catalog
-        .robot_types
-        .iter()
-        .flat_map(|r| {
-            r.skills
-                .iter()
-                .map(move |s| format!("{}:{}", r.name, s.name))
-        })
-        .collect()
+    catalog.steps().iter().map(ToString::to_string).collect()
 }
 
 /// The JSON schema of an answer: `{"steps": [one of the catalog's steps, …]}`, 1 to

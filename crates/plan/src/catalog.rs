@@ -11,7 +11,7 @@
 //! `GetCatalog`). A prompt does not show them: whoever plans over a catalog read from a prompt
 //! takes the phrases from a catalog file.
 
-use crate::plan::MAX_PLAN_STEPS;
+use crate::plan::{Step, MAX_PLAN_STEPS};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -114,6 +114,18 @@ impl Catalog {
     /// The paper's fleet, from the default catalog file.
     pub fn skillchain_rtd() -> Self {
         Self::from_json(SKILLCHAIN_RTD_CATALOG_JSON).expect("the shipped default catalog is valid")
+    }
+
+    /// Every `Robot:Skill` step of the catalog, in catalog order and spelling.
+    pub fn steps(&self) -> Vec<Step> {
+        self.robot_types
+            .iter()
+            .flat_map(|r| {
+                r.skills
+                    .iter()
+                    .map(move |s| Step::new(r.name.clone(), s.name.clone()))
+            })
+            .collect()
     }
 
     /// The most steps a plan over this catalog may have.

@@ -28,6 +28,6 @@ pub use feasibility::{
     SkillConditions,
 };
 pub use fixed::Hundredths;
-pub use plan::{parse_plan, Plan, PlanError, Step, MAX_PLAN_STEPS};
+pub use plan::{parse_plan, steps_text, Plan, PlanError, Step, MAX_PLAN_STEPS};
 pub use reputation::Reputation;
 pub use similarity::{Exact, Lcs, Similarity, SimilarityMatrix, TfIdf};

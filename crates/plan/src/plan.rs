@@ -58,9 +58,15 @@ impl Plan {
 
     /// Canonical text form: steps joined by `;`, no spaces, catalog spelling.
     pub fn to_text(&self) -> String {
-        let parts: Vec<String> = self.steps.iter().map(Step::to_string).collect();
-        parts.join(";")
+        steps_text(&self.steps)
     }
+}
+
+/// The text form of any steps, a plan or not (empty, too long, off the catalog): each step's
+/// `Robot:Skill`, joined by `;`.
+pub fn steps_text(steps: &[Step]) -> String {
+    let parts: Vec<String> = steps.iter().map(Step::to_string).collect();
+    parts.join(";")
 }
 
 impl fmt::Display for Plan {

@@ -2,7 +2,8 @@
 
 use proptest::prelude::*;
 use skillchain_plan::{
-    aggregate, aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Lcs, Reputation, Step,
+    aggregate, aggregate_feasible, parse_plan, steps_text, Answer, Catalog, Conditions, Lcs,
+    Reputation, Step,
 };
 
 /// SkillChain-RTD's ground truths, wherever `skillchain_rtd` finds the benchmark.
@@ -24,24 +25,7 @@ fn every_ground_truth_of_the_benchmark_is_feasible() {
 }
 
 fn step() -> impl Strategy<Value = Step> {
-    let all: Vec<Step> = Catalog::skillchain_rtd()
-        .robot_types
-        .iter()
-        .flat_map(|r| {
-            r.skills
-                .iter()
-                .map(move |s| Step::new(r.name.clone(), s.name.clone()))
-        })
-        .collect();
-    prop::sample::select(all)
-}
-
-fn text(steps: &[Step]) -> String {
-    steps
-        .iter()
-        .map(Step::to_string)
-        .collect::<Vec<_>>()
-        .join(";")
+    prop::sample::select(Catalog::skillchain_rtd().steps())
 }
 
 proptest! {
@@ -50,7 +34,7 @@ proptest! {
     fn weaker_conditions_never_reject_more(steps in prop::collection::vec(step(), 1..16), drop in 0usize..10) {
         let catalog = Catalog::skillchain_rtd();
         let full = Conditions::skillchain_rtd();
-        let plan = parse_plan(&text(&steps), &catalog).unwrap();
+        let plan = parse_plan(&steps_text(&steps), &catalog).unwrap();
         let mut weaker = full.clone();
         match weaker.skills.values_mut().nth(drop) {
             Some(skill) => { skill.requires.pop(); }
@@ -67,7 +51,7 @@ proptest! {
     fn the_violation_is_the_first_step_no_choice_survives(steps in prop::collection::vec(step(), 1..16)) {
         let catalog = Catalog::skillchain_rtd();
         let conditions = Conditions::skillchain_rtd();
-        let plan = parse_plan(&text(&steps), &catalog).unwrap();
+        let plan = parse_plan(&steps_text(&steps), &catalog).unwrap();
         if let Err(e) = conditions.check(&plan) {
             let message = e.to_string();
             if let Some(position) = e.position {
@@ -76,7 +60,7 @@ proptest! {
                 let mut no_end = conditions.clone();
                 no_end.at_end.clear();
                 if position > 1 {
-                    let before = parse_plan(&text(&steps[..position - 1]), &catalog).unwrap();
+                    let before = parse_plan(&steps_text(&steps[..position - 1]), &catalog).unwrap();
                     prop_assert!(no_end.check(&before).is_ok());
                 }
             }
@@ -91,7 +75,7 @@ proptest! {
         let conditions = Conditions::skillchain_rtd();
         let answers: Vec<Answer> = plans.iter().enumerate().map(|(i, p)| Answer {
             provider: format!("p{i}"),
-            plan: parse_plan(&text(p), &catalog).ok(),
+            plan: parse_plan(&steps_text(p), &catalog).ok(),
         }).collect();
         let reputations: Vec<Reputation> = reps[..answers.len()].iter().map(|&total| Reputation { total: skillchain_plan::Hundredths(total), rounds: 1 }).collect();
         let unchecked = aggregate(&answers, &reputations, &Lcs).unwrap();

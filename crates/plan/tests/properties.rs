@@ -14,17 +14,7 @@ fn catalog() -> Catalog {
 
 /// Any step of the paper's catalog.
 fn step() -> impl Strategy<Value = Step> {
-    let c = catalog();
-    let all: Vec<Step> = c
-        .robot_types
-        .iter()
-        .flat_map(|r| {
-            r.skills
-                .iter()
-                .map(move |s| Step::new(r.name.clone(), s.name.clone()))
-        })
-        .collect();
-    prop::sample::select(all)
+    prop::sample::select(catalog().steps())
 }
 
 fn steps(max: usize) -> impl Strategy<Value = Vec<Step>> {

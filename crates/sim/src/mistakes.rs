@@ -79,19 +79,6 @@ impl Mistake {
     }
 }
 
-/// Every step of the catalog.
-fn catalog_steps(catalog: &Catalog) -> Vec<Step> {
-    catalog
-        .robot_types
-        .iter()
-        .flat_map(|r| {
-            r.skills
-                .iter()
-                .map(|s| Step::new(r.name.clone(), s.name.clone()))
-        })
-        .collect()
-}
-
 /// Index ranges of the maximal runs of mover steps.
 fn transfers(steps: &[Step], roles: &FleetRoles) -> Vec<Range<usize>> {
     let mut runs = Vec::new();
@@ -190,13 +177,14 @@ impl Mistake {
                 out.truncate(last.start);
             }
             Mistake::InsertedStep => {
-                let all = catalog_steps(catalog);
+                let all = catalog.steps();
                 let step = all[rng.random_range(0..all.len())].clone();
                 out.insert(rng.random_range(0..=steps.len()), step);
             }
             Mistake::ReplacedStep => {
                 let i = rng.random_range(0..steps.len());
-                let others: Vec<Step> = catalog_steps(catalog)
+                let others: Vec<Step> = catalog
+                    .steps()
                     .into_iter()
                     .filter(|s| *s != steps[i])
                     .collect();
@@ -257,21 +245,13 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
-    use skillchain_plan::parse_plan;
+    use skillchain_plan::{parse_plan, steps_text};
 
     fn plan(s: &str) -> Vec<Step> {
         parse_plan(s, &Catalog::skillchain_rtd())
             .unwrap()
             .steps()
             .to_vec()
-    }
-
-    fn text(steps: &[Step]) -> String {
-        steps
-            .iter()
-            .map(Step::to_string)
-            .collect::<Vec<_>>()
-            .join(";")
     }
 
     const ROLES: fn() -> FleetRoles = FleetRoles::skillchain_rtd;
@@ -291,7 +271,7 @@ mod tests {
         ];
         for (benign, malicious) in cases {
             assert_eq!(
-                text(&apply_final_photography(&plan(benign), &ROLES())),
+                steps_text(&apply_final_photography(&plan(benign), &ROLES())),
                 malicious
             );
         }
@@ -310,7 +290,7 @@ mod tests {
             assert!(m.applies_to(&gt, &ROLES()), "{m:?}");
             let out = m.apply(&gt, &mut rng, &ROLES(), &cat);
             assert_ne!(out, gt, "{m:?}");
-            let valid = parse_plan(&text(&out), &cat).is_ok();
+            let valid = parse_plan(&steps_text(&out), &cat).is_ok();
             match m {
                 Mistake::DroppedTransfer | Mistake::MissingFinalDelivery => {
                     assert_eq!(out.len(), 5, "{m:?}")
