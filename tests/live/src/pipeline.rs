@@ -52,6 +52,16 @@ pub async fn history_statuses(client: &FabricClient, id: &str) -> (Vec<String>, 
     (statuses, history)
 }
 
+/// Request `id` as OracleSC's `GetRequest` returns it to `client`.
+pub async fn request(client: &FabricClient, id: &str) -> Value {
+    json(
+        &client
+            .evaluate("oracle", skillchain_api::oracle::GET_REQUEST, &[id])
+            .await
+            .unwrap(),
+    )
+}
+
 /// Every provider's reputation (`GetReputations`' `value`) by name.
 pub async fn reputations(client: &FabricClient) -> std::collections::BTreeMap<String, f64> {
     json(

@@ -16,7 +16,7 @@ use skillchain_api::oracle;
 use skillchain_api::time::Timestamp;
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{
-    finished_job, json, reputations, submit, tasks, Pipeline, Setup, PROVIDERS,
+    finished_job, json, reputations, request, submit, tasks, Pipeline, Setup, PROVIDERS,
 };
 use skillchain_live::{exclusive, submit_settled, LiveNetwork, CHANNEL};
 use std::time::{Duration, Instant, SystemTime};
@@ -26,15 +26,6 @@ const LIMIT: Duration = Duration::from_secs(240);
 /// Seconds to commit and to reveal in this test's committee: room for a node killed in a phase
 /// to restart and act, on a machine shared with builds.
 const PHASE_SECONDS: &str = "20";
-
-async fn request(client: &FabricClient, id: &str) -> Value {
-    json(
-        &client
-            .evaluate("oracle", oracle::GET_REQUEST, &[id])
-            .await
-            .unwrap(),
-    )
-}
 
 /// Submits and expects the chaincode's refusal containing `expected`; returns its text.
 async fn refused(client: &FabricClient, function: &str, args: &[&str], expected: &str) -> String {

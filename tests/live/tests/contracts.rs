@@ -9,7 +9,7 @@ use skillchain_api::planner::{Job, JobStatus, StepStatus};
 use skillchain_api::{events, oracle, planner};
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_commands::ledger::chaincode_message;
-use skillchain_live::pipeline::{submit, Pipeline, ROBOTS};
+use skillchain_live::pipeline::{request, submit, Pipeline, ROBOTS};
 use skillchain_live::{submit_settled, within, LiveNetwork};
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -313,12 +313,7 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     )
     .await
     .expect("the honest report");
-    let planned = json(
-        &user1
-            .evaluate("oracle", oracle::GET_REQUEST, &[&id])
-            .await
-            .unwrap(),
-    );
+    let planned = request(&user1, &id).await;
     let planned_tx = planned["plannedTxId"].as_str().unwrap();
     let after_plan = snapshot().await;
     let replayed = refusal(
@@ -343,12 +338,7 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     let done = work_through(&net, std::slice::from_ref(&id), Duration::ZERO).await;
     assert_eq!(done[0].plan, plan);
     // The other request still waits for its own report.
-    let other = json(
-        &user1
-            .evaluate("oracle", oracle::GET_REQUEST, &[&other_id])
-            .await
-            .unwrap(),
-    );
+    let other = request(&user1, &other_id).await;
     assert_eq!(other["status"], "PENDING", "{other}");
     planned_elsewhere(&net, &other_id, plan).await;
 }
@@ -621,12 +611,7 @@ async fn the_plans_one_event_is_the_oracles_plan_committed_with_the_planners_fir
     let plan = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:ScanQR";
     let id = planned_job(&net, "Scan the crate's code", plan).await;
     let reader = net.client("fleet", "admin").await;
-    let request = json(
-        &reader
-            .evaluate("oracle", oracle::GET_REQUEST, &[&id])
-            .await
-            .unwrap(),
-    );
+    let request = request(&reader, &id).await;
     let planned_tx = request["plannedTxId"].as_str().unwrap().to_string();
     let event = loop {
         let event = within(

@@ -2,8 +2,8 @@
 //! middle of it and started again on its state folder; it resumes that step (not a second
 //! attempt), and the job completes with every step done once.
 
-use skillchain_api::{oracle, planner};
-use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline, ROBOTS};
+use skillchain_api::planner;
+use skillchain_live::pipeline::{finished_job, json, request, submit, tasks, Pipeline, ROBOTS};
 use skillchain_live::LiveNetwork;
 use std::time::{Duration, Instant};
 
@@ -56,12 +56,7 @@ async fn a_robot_dapp_killed_mid_step_resumes_it_and_the_job_completes() {
     pipeline.robots[index] = pipeline.robot(&net, &robot, &extra);
 
     let job = finished_job(&user, &id, Duration::from_secs(180), &pipeline.logs()).await;
-    let request = json(
-        &user
-            .evaluate("oracle", oracle::GET_REQUEST, &[&id])
-            .await
-            .unwrap(),
-    );
+    let request = request(&user, &id).await;
     assert_eq!(request["plan"], truth.as_str());
     for step in job["steps"].as_array().unwrap() {
         assert_eq!(step["status"], "COMPLETED", "{job}");

@@ -4,10 +4,9 @@
 //! idle pipeline are planned with their ground truth and executed step by step to the end, while
 //! the daemon is killed -9 and restarted.
 
-use skillchain_api::oracle;
 use skillchain_api::time::Timestamp;
 use skillchain_live::pipeline::{
-    finished_job, history_statuses, json, reputations, submit, tasks, Pipeline, PROVIDERS,
+    finished_job, history_statuses, reputations, request, submit, tasks, Pipeline, PROVIDERS,
 };
 use skillchain_live::LiveNetwork;
 use std::time::Duration;
@@ -38,12 +37,7 @@ async fn thirty_intents_are_planned_once_and_executed_though_the_daemon_is_kille
 
     for (id, (intent, truth)) in ids.iter().zip(&work) {
         let job = finished_job(&user, id, Duration::from_secs(240), &pipeline.logs()).await;
-        let request = json(
-            &user
-                .evaluate("oracle", oracle::GET_REQUEST, &[id])
-                .await
-                .unwrap(),
-        );
+        let request = request(&user, id).await;
         assert_eq!(request["status"], "PLANNED", "{intent}");
         assert_eq!(
             request["plan"],

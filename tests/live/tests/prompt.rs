@@ -2,8 +2,8 @@
 //! fleet admin registers at the peer CLI is named in the very next prompt, and the plan the
 //! stand-ins make from that prompt puts the new robot to work.
 
-use skillchain_api::{oracle, planner};
-use skillchain_live::pipeline::{finished_job, json, submit, Pipeline};
+use skillchain_api::planner;
+use skillchain_live::pipeline::{finished_job, request, submit, Pipeline};
 use skillchain_live::LiveNetwork;
 use std::time::Duration;
 
@@ -59,12 +59,7 @@ async fn a_robot_type_registered_at_the_peer_cli_is_in_the_next_prompt_and_plan(
     assert_eq!(job["plan"], format!("{TWO_FETCHES};Welder:Weld"));
     let weld = &job["steps"][8];
     assert_eq!(weld["robotId"], "welder-1", "{job}");
-    let request = json(
-        &user
-            .evaluate("oracle", oracle::GET_REQUEST, &[&after])
-            .await
-            .unwrap(),
-    );
+    let request = request(&user, &after).await;
     assert_ne!(request["winner"], "mistral", "{request}");
     pipeline.stop();
 }

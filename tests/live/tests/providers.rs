@@ -6,7 +6,7 @@
 use skillchain_api::{oracle, planner};
 use skillchain_client::SubmitError;
 use skillchain_commands::ledger::chaincode_message;
-use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline, Setup};
+use skillchain_live::pipeline::{finished_job, json, request, submit, tasks, Pipeline, Setup};
 use skillchain_live::{within, LiveNetwork};
 use std::time::Duration;
 
@@ -44,12 +44,7 @@ async fn failing_providers_are_outvoted_and_without_a_quorum_the_request_expires
     for (id, (intent, truth)) in ids.iter().zip(&work) {
         let job = finished_job(&user, id, Duration::from_secs(120), &pipeline.logs()).await;
         assert_eq!(job["plan"], truth.as_str(), "{intent}");
-        let request = json(
-            &user
-                .evaluate("oracle", oracle::GET_REQUEST, &[id])
-                .await
-                .unwrap(),
-        );
+        let request = request(&user, id).await;
         let winner = request["winner"].as_str().unwrap();
         assert!(
             winner == "gemini" || winner == "gpt",
@@ -86,12 +81,7 @@ async fn failing_providers_are_outvoted_and_without_a_quorum_the_request_expires
         },
     )
     .await;
-    let request = json(
-        &user
-            .evaluate("oracle", oracle::GET_REQUEST, &[&id])
-            .await
-            .unwrap(),
-    );
+    let request = request(&user, &id).await;
     assert_eq!(request["status"], "PENDING", "{request}");
     assert!(request["report"].is_null(), "{request}");
 
