@@ -131,12 +131,52 @@ require_binaries() {
 # The paper's fleet (crates/plan/catalog/skillchain-rtd.json), registered by the fleet admin.
 register_fleet() {
   local robot type
-  build_programs -q || fail "the skillchain CLI did not build (bash fabric-network/network.sh build shows why)"
   "$(cargo_bin skillchain)" robots register \
     --catalog "$REPO_DIR/crates/plan/catalog/skillchain-rtd.json" \
     --connection "$(user_dir fleet admin)/connection.json" >>"$(log_file fleet-registration)" 2>&1 ||
     { tail -n 5 "$(log_file fleet-registration)" >&2; fail "the fleet could not be registered (log: $(log_file fleet-registration))"; }
   sed 's/^/  /' "$(log_file fleet-registration)"
+}
+
+# The contracts' roster of member orgs (planner GetRoster; its rules: crates/api/src/roster.rs),
+# changed through `skillchain members` as each org's admin. A vendor (VENDOR_ORGS) is on it as
+# a robot vendor.
+roster_member() { if [[ $VENDOR_ORGS == *" $1 "* ]]; then echo "${MSP_OF[$1]}:vendor"; else echo "${MSP_OF[$1]}"; fi; }
+members_as() {
+  local org=$1; shift
+  "$(cargo_bin skillchain)" members "$@" --connection "$(user_dir "$org" admin)/connection.json" 2>&1
+}
+
+# Founded at up with the orgs then on the channel: proposed by the fleet's admin, approved by
+# every other org's.
+found_roster() {
+  local orgs org out
+  orgs=$(for org in "${!MSP_OF[@]}"; do
+    [ "$org" = orderer ] || joinable_orgs | grep -qx "$org" || echo "$org"; done | sort)
+  # shellcheck disable=SC2046  # one member a word
+  out=$(members_as fleet found $(for org in $orgs; do roster_member "$org"; done)) ||
+    fail "the fleet's admin could not propose the roster: $out"
+  for org in $orgs; do
+    [ "$org" = fleet ] && continue
+    out=$(members_as "$org" approve founding) || fail "$org's admin could not approve the roster: $out"
+  done
+  grep -q '^in effect' <<<"$out" || fail "the roster is not in effect after every founding org approved: $out"
+  echo "  $out"
+}
+
+# `members admit|retire MSP`, proposed by the first of orgs $2... and approved by the others
+# until it is in effect; what it still needs when they are not enough (say it and go on: the
+# channel change is made, the contracts' change waits for the orgs that must approve it).
+change_roster() {
+  local change=$1 subject=$2 first=$3 org out; shift 3
+  out=$(members_as "$first" $change) || fail "$first's admin could not propose to $change: $out"
+  for org in "$@"; do
+    grep -q '^in effect' <<<"$out" && break
+    out=$(members_as "$org" approve "$subject") || fail "$org's admin could not approve the change about $subject: $out"
+  done
+  echo "  $out"
+  grep -q '^in effect' <<<"$out" ||
+    echo "  the contracts' roster change waits: an admin of each org it needs runs \`skillchain members approve $subject\` (skillchain members shows what it needs)"
 }
 
 # The oracle mode requests are submitted under (SetOracleMode, as the oracle org's admin). In
@@ -272,6 +312,9 @@ cmd_up() {
   phase "chaincodes (ccaas, endorsement $(endorsement_policy))"
   deploy_chaincodes
   wait_for_discovery $(deployed_chaincodes)
+  phase "the contracts' roster: $(for o in fleet users oracle; do roster_member "$o"; done | tr '\n' ' ')approved by each"
+  build_programs -q || fail "the skillchain CLI did not build (bash fabric-network/network.sh build shows why)"
+  found_roster
   phase "the paper's fleet"
   register_fleet
   phase "the oracle: $oracle_mode mode"
@@ -615,6 +658,9 @@ org_add() {
   deploy_chaincodes
   make_private
   wait_for_discovery $(deployed_chaincodes)
+  phase "the contracts' roster: admit $(roster_member "$org"), proposed and approved by the admins of $(msp_list $signers)"
+  # shellcheck disable=SC2086  # one org a word
+  change_roster "admit ${MSP_OF[$org]}$([[ $VENDOR_ORGS == *" $org "* ]] && echo " --vendor")" "$msp" $signers
   trap - EXIT
   phase "org add: $msp is on channel $CHANNEL ($(nodes_of peer | tr '\n' ' ')); its identities: $(org_dir "$org")/users"
 }
@@ -622,11 +668,17 @@ org_add() {
 # Org $1 leaves: the config update removing it from the Application group, the chaincode
 # definitions committed again with the policy without it, its nodes stopped and its state removed.
 org_remove() {
-  local org=$1 signers=$2 msp=${MSP_OF[$1]} dir
+  local org=$1 signers=$2 msp=${MSP_OF[$1]} dir others
   org_joined "$org" || fail "org remove: $org has not joined (network.sh org add $org)"
   dir=$NET/config-updates/remove-$org
   config_fetch fleet "$dir"
   signers=$(config_signers "$dir" "$signers")
+  # Off the contracts' roster first, while its robots can still be handed over: its steps go
+  # back to the other vendors' robots.
+  others=$(tr ' ' '\n' <<<"$signers" | grep -vx "$org" | tr '\n' ' ')
+  phase "the contracts' roster: retire $msp, proposed and approved by the admins of $(msp_list $others)"
+  # shellcheck disable=SC2086  # one org a word
+  change_roster "retire $msp" "$msp" $others
   phase "the channel's admins: $msp out of the Application group, signed by the admins of $(msp_list $signers)"
   jq --arg msp "$msp" --argjson lifecycle "$(lifecycle_policy_json $(peer_msps | grep -vx "$msp"))" \
     'del(.channel_group.groups.Application.groups[$msp])

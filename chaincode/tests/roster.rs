@@ -374,7 +374,8 @@ async fn retiring_a_vendor_takes_its_robots_out_and_hands_their_steps_back() {
     for forge in ["forge-1", "forge-2"] {
         let robot = n.robot(forge).await;
         assert_eq!(robot["available"], false, "{robot}");
-        assert!(robot["currentStep"].is_null(), "{robot}");
+        assert!(robot["current"].is_null(), "{robot}");
+        assert_eq!(robot["status"], "IDLE", "{robot}");
         assert!(
             robot["unavailableReason"]
                 .as_str()

@@ -240,6 +240,16 @@ pub(crate) enum LedgerCommand {
         #[command(flatten)]
         ledger: LedgerArgs,
     },
+    /// The member orgs of the contracts (the roster on the ledger) and its open changes;
+    /// `members found|admit|retire` propose one as this identity's org's admin, `members
+    /// approve` approves one: a change takes effect once a majority of the members, the users'
+    /// org among them, approved (a founding: every org it names).
+    Members {
+        #[command(subcommand)]
+        command: Option<MembersCommand>,
+        #[command(flatten)]
+        ledger: LedgerArgs,
+    },
     /// Every LLM provider's on-ledger reputation and how many rounds it rests on.
     Reputation {
         #[command(flatten)]
@@ -261,6 +271,7 @@ impl LedgerCommand {
             LedgerCommand::Intent { ledger, .. }
             | LedgerCommand::Robots { ledger, .. }
             | LedgerCommand::Oracle { ledger, .. }
+            | LedgerCommand::Members { ledger, .. }
             | LedgerCommand::Reputation { ledger }
             | LedgerCommand::Watch { ledger, .. } => ledger,
         }
@@ -277,6 +288,39 @@ pub(crate) enum RobotsCommand {
         #[command(flatten)]
         catalog: CatalogArg,
     },
+    /// Let another robot vendor register instances of this vendor's robot type
+    /// (SetRobotTypeGrant), or with --revoke no longer.
+    Grant {
+        robot_type: String,
+        /// The other vendor's MSP id, e.g. Fleet2MSP.
+        msp: String,
+        #[arg(long)]
+        revoke: bool,
+    },
+}
+
+#[derive(Subcommand)]
+pub(crate) enum MembersCommand {
+    /// Propose the founding roster: each org as MSP or MSP:vendor (a robot vendor), e.g.
+    /// `FleetMSP:vendor UsersMSP OracleMSP`.
+    Found {
+        #[arg(required = true, value_name = "MSP[:vendor]")]
+        members: Vec<String>,
+    },
+    /// Propose to admit an org.
+    Admit {
+        msp: String,
+        /// As a robot vendor: its admin registers robots, its robots do steps.
+        #[arg(long)]
+        vendor: bool,
+    },
+    /// Propose to retire an org: a vendor's robots leave service and their steps go back to
+    /// the other instances of their types.
+    Retire { msp: String },
+    /// Approve the open change about SUBJECT (an MSP id, or `founding`).
+    Approve { subject: String },
+    /// Withdraw this org's open change about SUBJECT.
+    Withdraw { subject: String },
 }
 
 #[derive(Subcommand)]
@@ -330,6 +374,15 @@ pub(crate) enum IntentCommand {
     Show {
         /// The request id (the SubmitIntent transaction id).
         id: String,
+    },
+    /// Cancel the RUNNING job of a request of yours (planner CancelJob): its robot is freed and
+    /// the steps not yet done never run.
+    Cancel {
+        /// The request id.
+        id: String,
+        /// Why, recorded on the ledger.
+        #[arg(long)]
+        reason: String,
     },
     /// A page of requests, oldest first by status, or all in id order.
     List {

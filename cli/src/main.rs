@@ -9,12 +9,14 @@ mod collect;
 
 use anyhow::{Context, Result};
 use args::{
-    CatalogArg, Cli, Command, DemoArgs, IntentCommand, LedgerCommand, OracleCommand, ProvidersArg,
-    RobotsArg, RobotsCommand, StatusArg,
+    CatalogArg, Cli, Command, DemoArgs, IntentCommand, LedgerCommand, MembersCommand,
+    OracleCommand, ProvidersArg, RobotsArg, RobotsCommand, StatusArg,
 };
 use clap::Parser;
+use skillchain_api::roster::RosterChange;
 use skillchain_commands::commands::{LedgerCommands, ModeArgs};
-use skillchain_commands::ledger::ChannelLedger;
+use skillchain_commands::ledger::{ChannelLedger, Ledger};
+use skillchain_commands::members::parse_member;
 use skillchain_commands::network::connect;
 use skillchain_console::command::ConsoleCommand;
 use skillchain_demo::live::{DemoProviders, DemoRobots, LiveDemo};
@@ -45,6 +47,7 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
                 String::new()
             }
             IntentCommand::Show { id } => commands.show(&id).await?,
+            IntentCommand::Cancel { id, reason } => commands.cancel_job(&id, &reason).await?,
             IntentCommand::List {
                 status,
                 page_size,
@@ -67,6 +70,20 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
             let (catalog, conditions) = load_catalog(&catalog)?;
             commands.register_fleet(&catalog, &conditions).await?
         }
+        LedgerCommand::Robots {
+            command:
+                Some(RobotsCommand::Grant {
+                    robot_type,
+                    msp,
+                    revoke,
+                }),
+            ..
+        } => {
+            commands
+                .grant_robot_type(&robot_type, &msp, !revoke)
+                .await?
+        }
+        LedgerCommand::Members { command, .. } => members(&commands, command).await?,
         LedgerCommand::Oracle { command, .. } => match command {
             None => commands.oracle().await?,
             Some(OracleCommand::Mode {
@@ -102,6 +119,31 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
     out.write_all(text.as_bytes())
         .and_then(|()| out.flush())
         .context("cannot write to the output")
+}
+
+/// `members [found|admit|retire|approve|withdraw]`.
+async fn members<L: Ledger>(
+    commands: &LedgerCommands<L>,
+    command: Option<MembersCommand>,
+) -> Result<String> {
+    let change = match command {
+        None => return commands.members().await,
+        Some(MembersCommand::Approve { subject }) => {
+            return commands.approve_roster_change(&subject).await
+        }
+        Some(MembersCommand::Withdraw { subject }) => {
+            return commands.withdraw_roster_change(&subject).await
+        }
+        Some(MembersCommand::Found { members }) => RosterChange::Found {
+            members: members
+                .iter()
+                .map(|m| parse_member(m))
+                .collect::<Result<_>>()?,
+        },
+        Some(MembersCommand::Admit { msp, vendor }) => RosterChange::Admit { msp, vendor },
+        Some(MembersCommand::Retire { msp }) => RosterChange::Retire { msp },
+    };
+    commands.propose_roster_change(&change).await
 }
 
 /// A catalog file and the conditions it declares for its skills (none, or `--no-conditions`:

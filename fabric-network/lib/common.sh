@@ -21,6 +21,9 @@ NODE_LOGGING_SPEC='info:grpc,comm.grpc.server,gossip=warning'
 # fleet2, a second robot vendor, is not in the genesis block: `network.sh org add fleet2` joins
 # it to the running channel (its nodes are topology.conf's when=joined lines).
 declare -A MSP_OF=([orderer]=OrdererMSP [fleet]=FleetMSP [users]=UsersMSP [oracle]=OracleMSP [fleet2]=Fleet2MSP)
+# The robot vendors: on the contracts' roster (planner GetRoster) as vendors, whose admins
+# register robots and whose robots do steps. Which orgs are members at all is the ledger's.
+VENDOR_ORGS=" fleet fleet2 "
 declare -A KIND NODE_ORG HOST PORT OPS CC ADMIN WHEN STATE NET_HOST
 NODES=()
 # The orgs of the channel's genesis block, each bootstrapped by `network.sh org init ORG`.

@@ -22,7 +22,7 @@ use std::io::Write;
 use std::time::Duration;
 
 /// A refusal as the chaincode worded it; an unreachable ledger with what was asked.
-fn call_error(chaincode: Chaincode, function: &str, e: CallError) -> anyhow::Error {
+pub(crate) fn call_error(chaincode: Chaincode, function: &str, e: CallError) -> anyhow::Error {
     match e {
         CallError::Refused(message) => anyhow!(message),
         CallError::Unavailable(text) => {
@@ -58,7 +58,7 @@ fn write_out(out: &mut dyn Write, text: &str) -> Result<()> {
 
 /// The ledger commands, on one identity's view of the channel.
 pub struct LedgerCommands<L> {
-    ledger: L,
+    pub(crate) ledger: L,
 }
 
 impl<L: Ledger> LedgerCommands<L> {
@@ -76,6 +76,30 @@ impl<L: Ledger> LedgerCommands<L> {
             .evaluate(chaincode, function, args)
             .await
             .map_err(|e| call_error(chaincode, function, e))
+    }
+
+    /// Submits and reads the answer as a `T`; a refusal is the chaincode's message.
+    pub(crate) async fn evaluate_as<T: serde::de::DeserializeOwned>(
+        &self,
+        chaincode: Chaincode,
+        function: &str,
+        args: &[&str],
+    ) -> Result<T> {
+        parse(function, &self.evaluate(chaincode, function, args).await?)
+    }
+
+    pub(crate) async fn submit_as<T: serde::de::DeserializeOwned>(
+        &self,
+        chaincode: Chaincode,
+        function: &str,
+        args: &[&str],
+    ) -> Result<T> {
+        let bytes = self
+            .ledger
+            .submit(chaincode, function, args)
+            .await
+            .map_err(|e| call_error(chaincode, function, e))?;
+        parse(function, &bytes)
     }
 
     async fn get_job(&self, request_id: &str) -> Result<Option<Job>> {

@@ -12,6 +12,7 @@
 pub mod commands;
 pub mod follow;
 pub mod ledger;
+pub mod members;
 pub mod network;
 pub mod render;
 pub mod views;

@@ -10,6 +10,7 @@ use skillchain_api::oracle::{ReputationView, RequestWithReport};
 use skillchain_api::planner::{Assignment, Job, Robot};
 use skillchain_api::report::Report;
 use skillchain_api::report::{Selection, VerifiedRound};
+use skillchain_api::roster::{RosterUpdate, RosterView};
 use skillchain_client::LedgerEvent;
 use skillchain_plan::RobotType;
 use std::collections::BTreeMap;
@@ -300,6 +301,58 @@ pub fn reputations(views: &[ReputationView]) -> String {
         ]);
     }
     format!("{t}\n")
+}
+
+/// `members`: the member orgs and the open changes of the roster, with what each still needs.
+pub fn roster(view: &RosterView) -> String {
+    if view.members.is_empty() && view.proposals.is_empty() {
+        return "no roster founded yet (skillchain members found MSP[:vendor]...)\n".to_string();
+    }
+    let mut t = table(["member org", "robot vendor"]);
+    for m in &view.members {
+        t.add_row([m.msp.clone(), if m.vendor { "yes" } else { "" }.to_string()]);
+    }
+    let mut text = format!("{t}\n");
+    for p in &view.proposals {
+        text += &format!(
+            "open: {} (proposed by {}, approved by {}); needs {}\n",
+            p.proposal.change.described(),
+            p.proposal.proposed_by,
+            p.proposal.approvals.join(", "),
+            p.needs
+        );
+    }
+    text
+}
+
+/// What a proposal or an approval of a roster change did: `in effect: …` with the roster (and
+/// the robots a retirement took out of service), or `waiting: …` with what it still needs.
+pub fn roster_update(update: &RosterUpdate) -> String {
+    let change = update.proposal.change.described();
+    match (&update.roster, &update.needs) {
+        (Some(members), _) => {
+            let members: Vec<String> = members
+                .iter()
+                .map(|m| match m.vendor {
+                    true => format!("{} (robot vendor)", m.msp),
+                    false => m.msp.clone(),
+                })
+                .collect();
+            let mut text = format!("in effect: {change}; the members: {}\n", members.join(", "));
+            if !update.robots_retired.is_empty() {
+                text += &format!(
+                    "robots taken out of service: {}\n",
+                    update.robots_retired.join(", ")
+                );
+            }
+            text
+        }
+        (None, needs) => format!(
+            "waiting: {change}, approved by {}; needs {}\n",
+            update.proposal.approvals.join(", "),
+            needs.as_deref().unwrap_or("more approvals")
+        ),
+    }
 }
 
 /// `oracle`: the mode with what it trusts, its quorum and phases, and which node asks which

@@ -587,3 +587,66 @@ async fn robots_register_registers_every_instance_of_a_catalog() {
         .unwrap_err();
     assert!(e.to_string().contains("\"instances\""), "{e}");
 }
+
+/// `members`: the founded roster; an admission proposed by the fleet's admin waits for the
+/// users' admin, then is in effect; a requester cancels its own running job.
+#[tokio::test]
+async fn members_change_by_proposal_and_approval_and_a_requester_cancels() {
+    let net = Net::new().await;
+    let admin = |msp: &str| net.commands(caller(msp, "admin", "admin", None));
+    let shown = admin("FleetMSP").members().await.unwrap();
+    assert!(shown.contains("│ FleetMSP   ┆ yes"), "{shown}");
+    let admit = skillchain_api::roster::RosterChange::Admit {
+        msp: "Fleet2MSP".into(),
+        vendor: true,
+    };
+    let waiting = admin("FleetMSP")
+        .propose_roster_change(&admit)
+        .await
+        .unwrap();
+    assert!(
+        waiting.starts_with("waiting: admit Fleet2MSP as a vendor, approved by FleetMSP; needs a majority of the 3 members (2), 1 so far, UsersMSP among them"),
+        "{waiting}"
+    );
+    assert!(admin("FleetMSP")
+        .members()
+        .await
+        .unwrap()
+        .contains("open: admit Fleet2MSP as a vendor (proposed by admin@FleetMSP"));
+    let done = admin("UsersMSP")
+        .approve_roster_change("Fleet2MSP")
+        .await
+        .unwrap();
+    assert!(
+        done.starts_with("in effect: admit Fleet2MSP as a vendor; the members: FleetMSP (robot vendor), UsersMSP, OracleMSP, Fleet2MSP (robot vendor)"),
+        "{done}"
+    );
+    let again = admin("OracleMSP")
+        .approve_roster_change("Fleet2MSP")
+        .await
+        .unwrap_err();
+    assert!(
+        again
+            .to_string()
+            .contains("no change of the roster about \"Fleet2MSP\" is open"),
+        "{again}"
+    );
+
+    let id = net.intent("photograph the chassis").await;
+    net.plan(&id).await;
+    let e = net
+        .commands(caller("UsersMSP", "bob", "user", None))
+        .cancel_job(&id, "not mine")
+        .await
+        .unwrap_err();
+    assert!(e.to_string().contains("only its requester"), "{e}");
+    let cancelled = net
+        .commands(user())
+        .cancel_job(&id, "wrong part")
+        .await
+        .unwrap();
+    assert_eq!(
+        cancelled,
+        format!("cancelled: job {id} is FAILED (wrong part)\n")
+    );
+}

@@ -21,6 +21,14 @@
 //! the test, set and put back by the users' admin): the next is refused with the limit and how to
 //! raise it, and another user's intent still goes through.
 
+//!
+//! And the roster (issue #32): the member orgs were compiled into the chaincode, and a config
+//! update signed by a majority of admins (the fleet's and the oracle org's) could admit any org
+//! as a vendor. Now the roster is on the ledger: an admission the fleet's and the oracle org's
+//! admins approve waits for the users' admin, and the would-be vendor acts as no vendor. A
+//! requester cancels its own running job (CancelJob); another user may not. (The foreign
+//! instance and the removed vendor need a second vendor org: tests/live/tests/org_add.rs.)
+
 use fabric_gateway::pb::common::{ChannelHeader, Header};
 use fabric_gateway::pb::gateway::ProposedTransaction;
 use fabric_gateway::pb::protos::{
@@ -30,6 +38,10 @@ use fabric_gateway::pb::protos::{
 use fabric_gateway::{Gateway, Signer};
 use prost::Message;
 use skillchain_api::planner::{Job, StepStatus};
+use skillchain_api::roster::{
+    RosterChange, RosterUpdate, RosterView, APPROVE_ROSTER_CHANGE, GET_ROSTER,
+    PROPOSE_ROSTER_CHANGE, WITHDRAW_ROSTER_CHANGE,
+};
 use skillchain_api::Page;
 use skillchain_api::{oracle, planner};
 use skillchain_client::FabricClient;
@@ -350,4 +362,90 @@ async fn one_users_flood_is_refused_at_the_quota_and_others_still_submit() {
         .await
         .unwrap();
     println!("flooder's 4th PENDING intent refused at the quota of 3; user2's went through");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_fleet_and_the_oracle_org_alone_admit_no_vendor() {
+    // The roster is the whole channel's.
+    let _setting = skillchain_live::exclusive().await;
+    let net = LiveNetwork::get();
+    let (fleet, oracle_admin) = (
+        net.client("fleet", "admin").await,
+        net.client("oracle", "admin").await,
+    );
+    let admit = serde_json::to_string(&RosterChange::Admit {
+        msp: "Fleet3MSP".into(),
+        vendor: true,
+    })
+    .unwrap();
+    submit_settled(&fleet, "planner", PROPOSE_ROSTER_CHANGE, &[&admit])
+        .await
+        .unwrap();
+    let bytes = submit_settled(
+        &oracle_admin,
+        "planner",
+        APPROVE_ROSTER_CHANGE,
+        &["Fleet3MSP"],
+    )
+    .await
+    .unwrap();
+    let update: RosterUpdate = serde_json::from_slice(&bytes).unwrap();
+    assert!(update.roster.is_none(), "{update:?}");
+    let needs = update.needs.unwrap_or_default();
+    assert!(
+        needs.ends_with("UsersMSP among them; not yet approved by UsersMSP"),
+        "{needs}"
+    );
+    let bytes = fleet.evaluate("planner", GET_ROSTER, &[]).await.unwrap();
+    let roster: RosterView = serde_json::from_slice(&bytes).unwrap();
+    assert!(
+        roster.members.iter().all(|m| m.msp != "Fleet3MSP"),
+        "{roster:?}"
+    );
+    submit_settled(&fleet, "planner", WITHDRAW_ROSTER_CHANGE, &["Fleet3MSP"])
+        .await
+        .unwrap();
+    println!("admit Fleet3MSP approved by FleetMSP and OracleMSP: waits for UsersMSP ({needs})");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_requester_cancels_its_own_running_job_and_no_one_else_may() {
+    let net = LiveNetwork::get();
+    Pipeline::register_providers(&net).await;
+    let (user1, user2) = (
+        net.client("users", "user1").await,
+        net.client("users", "user2").await,
+    );
+    let id = submit(&user1, "Go to the loading dock (cancel)").await;
+    let robot = plan_one_step(&net, &user1, &id).await;
+    match submit_settled(&user2, "planner", planner::CANCEL_JOB, &[&id, "not mine"]).await {
+        Err(SubmitError::Refused(m)) => {
+            assert!(m.contains("only its requester user1@UsersMSP"), "{m}")
+        }
+        other => panic!("user2 cancelled user1's job: {other:?}"),
+    }
+    submit_settled(
+        &user1,
+        "planner",
+        planner::CANCEL_JOB,
+        &[&id, "changed my mind"],
+    )
+    .await
+    .unwrap();
+    let cancelled = job(&user1, &id).await;
+    assert_eq!(
+        cancelled.fail_reason.as_deref(),
+        Some("cancelled by user1@UsersMSP: changed my mind")
+    );
+    let freed: serde_json::Value = serde_json::from_slice(
+        &user1
+            .evaluate("planner", planner::GET_ROBOT, &[&robot])
+            .await
+            .unwrap(),
+    )
+    .unwrap();
+    assert!(
+        freed["current"].is_null() || freed["current"]["requestId"] != id.as_str(),
+        "{freed}"
+    );
 }

@@ -10,8 +10,11 @@
 //!   doing so (the orderer will not deliver it the channel's blocks);
 //! - a chaincode definition then needs fleet2's approval too (the channel's LifecycleEndorsement
 //!   names every peer org), and no longer once it left;
-//! - `network.sh org remove fleet2` takes it off again (3 of the 4 admins sign) and intents keep
-//!   completing.
+//! - fleet2 is on the contracts' roster as a robot vendor only once the users' admin approved
+//!   too (`skillchain members`), and registers instances of the fleet's Atlas type only once the
+//!   fleet's admin granted it (without, refused: the foreign instance of issue #32);
+//! - `network.sh org remove fleet2` takes it off again (3 of the 4 admins sign): retired from the
+//!   roster first, its robots leave service in that transaction, and intents keep completing.
 //!
 //! It changes the channel under the other tests (fleet2 in and out, the endorsement policy
 //! twice), so the full suites on loopback skip it; tests/run runs it in its short run on hosts,
@@ -93,7 +96,7 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
 
     let fleet2_admin = net.client("fleet2", "admin").await;
     let fleet_admin = net.client("fleet", "admin").await;
-    register_fleet2_robots(&net, &user, &fleet2_admin, &mut pipeline).await;
+    register_fleet2_robots(&net, &user, [&fleet_admin, &fleet2_admin], &mut pipeline).await;
     // fleet2's admin cannot take the fleet's robots out of service; the fleet's admin can.
     let refusal = submit_settled(
         &fleet2_admin,
@@ -115,17 +118,31 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
     an_impostor_client_is_refused(&net, &user).await;
     an_impostor_node_is_refused(&net, &pipeline);
 
-    // fleet2 leaves: its admin takes its robots out of service first, the channel's admins
-    // (3 of the 4 now) remove it, and intents keep completing on the fleet's robots.
-    set_availability(&fleet2_admin, &FLEET2_ROBOTS, "false").await;
+    // fleet2 leaves: the other orgs retire it from the roster, which takes its robots out of
+    // service, the channel's admins (3 of the 4 now) remove it, and intents keep completing on
+    // the fleet's robots.
     set_availability(&fleet_admin, &["atlas-1", "atlas-2"], "true").await;
     let removed = org_sh(&net, &["org", "remove", "fleet2"])
         .await
         .unwrap_or_else(|e| panic!("org remove fleet2 failed: {e}"));
-    assert!(
-        removed.contains("org remove: Fleet2MSP left channel skillchain"),
-        "{removed}"
-    );
+    for said in [
+        "in effect: retire Fleet2MSP",
+        "robots taken out of service: forge-1, forge-2",
+        "org remove: Fleet2MSP left channel skillchain",
+    ] {
+        assert!(removed.contains(said), "{said:?} not in {removed}");
+    }
+    for id in FLEET2_ROBOTS {
+        let retired = robot(&user, id).await;
+        assert_eq!(retired["available"], false, "{retired}");
+        assert!(
+            retired["unavailableReason"]
+                .as_str()
+                .unwrap_or_default()
+                .contains("its vendor Fleet2MSP was retired from the roster"),
+            "{retired}"
+        );
+    }
     assert_eq!(channel_orgs(&net), "FleetMSP OracleMSP UsersMSP");
     assert_eq!(approvers(&net), "FleetMSP UsersMSP");
     let id = submit(&user, &with_atlas[0]).await;
@@ -175,11 +192,14 @@ async fn fleet2_joins_while_intents_flow(
         added.contains("org add: Fleet2MSP is on channel skillchain"),
         "{added}"
     );
-    // By default every org's admin is asked, the users' too, not just a majority.
-    assert!(
-        added.contains("signed by the admins of FleetMSP OracleMSP UsersMSP"),
-        "{added}"
-    );
+    // By default every org's admin is asked, the users' too, not just a majority; the
+    // contracts' roster admits it once the users approved.
+    for said in [
+        "signed by the admins of FleetMSP OracleMSP UsersMSP",
+        "in effect: admit Fleet2MSP as a vendor",
+    ] {
+        assert!(added.contains(said), "{said:?} not in {added}");
+    }
     assert_eq!(channel_orgs(net), "Fleet2MSP FleetMSP OracleMSP UsersMSP");
     // fleet2's peer now checks the others too: no definition is committed without it.
     assert_eq!(approvers(net), "FleetMSP UsersMSP Fleet2MSP");
@@ -194,12 +214,12 @@ async fn fleet2_joins_while_intents_flow(
     }
 }
 
-/// fleet2's admin registers its robots as Atlas, with the skills the type has on the ledger, and
-/// their DApps start on fleet2's peer.
+/// fleet2's admin registers its robots as Atlas, with the skills the type has on the ledger, once
+/// the fleet's admin, whose type it is, granted it; their DApps start on fleet2's peer.
 async fn register_fleet2_robots(
     net: &LiveNetwork,
     user: &FabricClient,
-    fleet2_admin: &FabricClient,
+    [fleet_admin, fleet2_admin]: [&FabricClient; 2],
     pipeline: &mut Pipeline,
 ) {
     let catalog = json(
@@ -216,6 +236,28 @@ async fn register_fleet2_robots(
         .expect("Atlas in the catalog")
         .clone();
     let skills = serde_json::json!({"role": atlas["role"], "skills": atlas["skills"]}).to_string();
+    let foreign = submit_settled(
+        fleet2_admin,
+        "planner",
+        planner::REGISTER_ROBOT,
+        &[FLEET2_ROBOTS[0], "Atlas", &skills],
+    )
+    .await
+    .expect_err("fleet2 registered an instance of the fleet's Atlas without its grant");
+    assert!(
+        foreign
+            .to_string()
+            .contains("robot type Atlas belongs to FleetMSP, which registered it first"),
+        "{foreign}"
+    );
+    submit_settled(
+        fleet_admin,
+        "planner",
+        planner::SET_ROBOT_TYPE_GRANT,
+        &["Atlas", "Fleet2MSP", "true"],
+    )
+    .await
+    .unwrap();
     for robot in FLEET2_ROBOTS {
         submit_settled(
             fleet2_admin,
