@@ -179,12 +179,19 @@ change_roster() {
     echo "  the contracts' roster change waits: an admin of each org it needs runs \`skillchain members approve $subject\` (skillchain members shows what it needs)"
 }
 
-# The oracle mode requests are submitted under (SetOracleMode, as the oracle org's admin). In
-# committee mode the providers registered next (RegisterOracle) form each request's committee,
-# one provider per oracle node.
+# A change of the oracle committee: `skillchain oracle ARGS…` proposed as the oracle org's admin,
+# in effect once the users' admin approves the subject $2 (`mode`, `provider:NAME`); log $1.
+committee_change() {
+  local log=$1 subject=$2; shift 2
+  { "$(cargo_bin skillchain)" oracle "$@" --connection "$(user_dir oracle admin)/connection.json" &&
+    "$(cargo_bin skillchain)" oracle approve "$subject" --connection "$(user_dir users admin)/connection.json"; } >>"$(log_file "$log")" 2>&1
+}
+
+# The oracle mode requests are submitted under (SetOracleMode, proposed by the oracle org's
+# admin, approved by the users'). In committee mode the providers registered next
+# (RegisterOracle) form each request's committee, one provider per oracle node.
 set_oracle_mode() {
-  "$(cargo_bin skillchain)" oracle mode "$1" \
-    --connection "$(user_dir oracle admin)/connection.json" >>"$(log_file oracle-mode)" 2>&1 ||
+  committee_change oracle-mode mode mode "$1" ||
     { tail -n 5 "$(log_file oracle-mode)" >&2; fail "the oracle mode could not be set (log: $(log_file oracle-mode))"; }
   sed 's/^/  /' "$(log_file oracle-mode)"
 }
@@ -344,15 +351,14 @@ print_hints() {
 }
 
 # The paper's four providers and models, one oracle node each (oracle1–oracle4), registered by
-# the oracle org's admin: in committee mode each node then asks only its own provider. The
+# the oracle org's admin and approved by the users': in committee mode each node then asks only its own provider. The
 # live tests' stand-ins answer under these names (tests/live/src/pipeline.rs, PROVIDERS).
 PAPER_PROVIDERS=(claude=anthropic/claude-sonnet-4.5 gemini=google/gemini-2.5-flash gpt=openai/gpt-4o-mini mistral=mistralai/mistral-large)
 register_providers() {
   local provider n=0
   for provider in "${PAPER_PROVIDERS[@]}"; do
     n=$((n + 1))
-    "$(cargo_bin skillchain)" oracle register "oracle$n" "${provider%%=*}" "${provider#*=}" \
-      --connection "$(user_dir oracle admin)/connection.json" >>"$(log_file providers)" 2>&1 ||
+    committee_change providers "provider:${provider%%=*}" register "oracle$n" "${provider%%=*}" "${provider#*=}" ||
       { tail -n 5 "$(log_file providers)" >&2; fail "provider ${provider%%=*} could not be registered for oracle$n (log: $(log_file providers))"; }
   done
   echo "  ${PAPER_PROVIDERS[*]%%=*} on oracle1–oracle$n"

@@ -5,7 +5,8 @@
 //! only their aggregation, are on the ledger under each node's own signature.
 //!
 //! # Rules
-//! - `SetOracleMode(mode, quorum, commitSeconds, revealSeconds)` (oracle admin) applies to
+//! - `SetOracleMode(mode, quorum, commitSeconds, revealSeconds)` (proposed by the oracle admin,
+//!   in effect once the users' admin approves it: `crate::oracle::decisions`) applies to
 //!   requests submitted afterwards: each request keeps the committee, quorum and deadlines of
 //!   its submission. Empty arguments take the defaults: quorum 2f+1 of n = 3f+1 nodes (rounded
 //!   as `2 * ((n - 1) / 3) + 1`), 60 s to commit, 60 s to reveal.
@@ -67,16 +68,18 @@
 use crate::contract::{decode, json, not_before, Args, Outcome};
 use crate::identity::require;
 use crate::ledger::{composite_key, TxContext, WriteSet};
+use crate::oracle::decisions::{pending, propose, Stage};
 use crate::refuse;
 use serde::{Deserialize, Serialize};
 use skillchain_api::committee::{
     commit_phase, commitment_of, default_quorum, phase, valid_salt, window, CommitPhase,
     Commitment, CommitteeNode, CommitteeView, ModeSettings, OracleMode, Phase, RequestCommittee,
-    Reveal, Window, COMMIT_SECONDS, MAX_PHASE_SECONDS, MAX_SALT_BYTES, REVEAL_SECONDS,
+    Reveal, Window, COMMIT_SECONDS, MAX_PHASE_SECONDS, MAX_SALT_BYTES, MODE_SUBJECT,
+    REVEAL_SECONDS,
 };
 use skillchain_api::events::{AnswerEvent, ANSWER_COMMITTED, ANSWER_REVEALED};
-use skillchain_api::identity::{Caller, ORACLE, ORACLE_ADMIN};
-use skillchain_api::oracle::{ProviderRecord, Request};
+use skillchain_api::identity::{Caller, ORACLE};
+use skillchain_api::oracle::{ProviderRecord, Request, SET_ORACLE_MODE};
 use skillchain_api::report::{MissingReason, ReportAnswer, MAX_RAW_ANSWER_BYTES};
 use skillchain_api::time::Timestamp;
 use std::collections::BTreeMap;
@@ -229,14 +232,17 @@ fn seconds(text: &str, name: &str, default: u64) -> Outcome<u64> {
     }
 }
 
+/// SetOracleMode(mode, quorum, commitSeconds, revealSeconds): proposed by the oracle org's
+/// admin, in effect on the users' admin's approval (`Stage`), checked at both.
 pub async fn set_oracle_mode(
     ledger: &dyn TxContext,
     args: &[Vec<u8>],
     providers: &BTreeMap<String, ProviderRecord>,
+    stage: Stage,
 ) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["mode", "quorum", "commitSeconds", "revealSeconds"])?;
     let caller = ledger.caller()?;
-    require(&caller, ORACLE_ADMIN, "set the oracle mode")?;
+    stage.check_caller(&caller, "set the oracle mode")?;
     let mode = match a.text(0, "mode")?.trim() {
         "report" => OracleMode::Report,
         "committee" => OracleMode::Committee,
@@ -263,12 +269,25 @@ pub async fn set_oracle_mode(
             );
         }
     }
+    let commit_seconds = seconds(a.text(2, "commitSeconds")?, "commitSeconds", COMMIT_SECONDS)?;
+    let reveal_seconds = seconds(a.text(3, "revealSeconds")?, "revealSeconds", REVEAL_SECONDS)?;
+    let (set_by, approved_by) = match stage {
+        Stage::Propose => {
+            let subject = MODE_SUBJECT.to_string();
+            return propose(ledger, subject, SET_ORACLE_MODE, args, &caller).await;
+        }
+        Stage::Apply {
+            proposed_by,
+            approved_by,
+        } => (proposed_by, approved_by),
+    };
     let settings = ModeSettings {
         mode,
         quorum,
-        commit_seconds: seconds(a.text(2, "commitSeconds")?, "commitSeconds", COMMIT_SECONDS)?,
-        reveal_seconds: seconds(a.text(3, "revealSeconds")?, "revealSeconds", REVEAL_SECONDS)?,
-        set_by: caller.name(),
+        commit_seconds,
+        reveal_seconds,
+        set_by,
+        approved_by,
     };
     let mut writes = WriteSet::default();
     writes.put_json(composite_key(MODE, &[]), &settings);
@@ -292,6 +311,7 @@ pub async fn get_committee(
         effective_quorum: settings.quorum.unwrap_or(default_quorum(nodes.len())),
         settings,
         nodes,
+        pending: pending(ledger).await?,
     })
 }
 

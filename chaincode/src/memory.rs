@@ -23,8 +23,10 @@ use crate::ledger::{composite_key, ChaincodeReply, KeyChange, RangePage, StateEr
 use crate::{OracleContract, PlannerContract};
 use async_trait::async_trait;
 use sha2::{Digest, Sha256};
+use skillchain_api::committee::CommitteeChange;
 use skillchain_api::hex;
 use skillchain_api::identity::Caller;
+use skillchain_api::oracle::APPROVE_COMMITTEE_CHANGE;
 use skillchain_api::roster::{
     Member, RosterChange, APPROVE_ROSTER_CHANGE, FOUNDING, PROPOSE_ROSTER_CHANGE,
 };
@@ -326,6 +328,32 @@ impl MemoryNetwork {
         futures::executor::block_on(net.found_roster(&FOUNDING_ROSTER))
             .expect("the founding roster is valid");
         net
+    }
+
+    /// A change of the oracle committee (`RegisterOracle`, `SetOracleMode`) as a deployment makes
+    /// one: proposed by the oracle org's admin, approved by the users' admin; the approval, or
+    /// the first refusal.
+    pub async fn committee_change(
+        &self,
+        function: &str,
+        args: &[&str],
+    ) -> Result<TxResult, String> {
+        let oracle_admin = Caller::new("OracleMSP", "oracle-admin", Some("admin"), None);
+        let users_admin = Caller::new("UsersMSP", "users-admin", Some("admin"), None);
+        let proposed = self.submit("oracle", &oracle_admin, function, args).await;
+        let payload = proposed.result.clone()?;
+        let change: CommitteeChange = serde_json::from_slice(&payload)
+            .map_err(|e| format!("{function} answered no proposal: {e}"))?;
+        let approved = self
+            .submit(
+                "oracle",
+                &users_admin,
+                APPROVE_COMMITTEE_CHANGE,
+                &[&change.subject],
+            )
+            .await;
+        approved.result.clone()?;
+        Ok(approved)
     }
 
     /// Founds the planner's roster with `members`: the first one's admin proposes, every other

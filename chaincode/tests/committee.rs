@@ -248,13 +248,7 @@ async fn below_the_quorum_the_request_fails_with_the_reason() {
 #[tokio::test]
 async fn committee_mode_set_before_any_registration_takes_the_nodes_registered_after_it() {
     let n = Net::empty();
-    n.ok(
-        "oracle",
-        &oracle_admin(),
-        "SetOracleMode",
-        &["committee", "", "", ""],
-    )
-    .await;
+    n.decide("SetOracleMode", &["committee", "", "", ""]).await;
     n.refused(
         "oracle",
         &user(),
@@ -274,9 +268,7 @@ async fn committee_mode_set_before_any_registration_takes_the_nodes_registered_a
         "oracle node oracle1 serves provider claude already, and in committee mode a node serves one provider: register gemini for another node",
     )
     .await;
-    n.ok(
-        "oracle",
-        &oracle_admin(),
+    n.decide(
         "RegisterOracle",
         &["oracle1", "claude", "anthropic/claude-opus-4"],
     )
@@ -334,13 +326,7 @@ async fn committee_mode_is_set_by_the_oracle_admin_and_applies_to_later_requests
         "was submitted in committee mode",
     )
     .await;
-    n.ok(
-        "oracle",
-        &oracle_admin(),
-        "SetOracleMode",
-        &["report", "", "", ""],
-    )
-    .await;
+    n.decide("SetOracleMode", &["report", "", "", ""]).await;
     let later = n.intent("back in report mode").await;
     assert!(n.request(&later).await.get("committee").is_none());
     assert!(n.request(&id).await["committee"].is_object());
@@ -412,4 +398,123 @@ async fn a_committee_request_expires_no_earlier_than_its_last_reveal_deadline() 
     .await;
     n.net.advance(1200);
     n.ok("oracle", &user(), "ExpireRequest", &[&id]).await;
+}
+
+/// The oracle org alone seated the whole committee (issue #32): now its admin's RegisterOracle
+/// and SetOracleMode are proposals, in effect only once the users' admin approves, checked again
+/// then; a committee has at most 16 providers.
+#[tokio::test]
+async fn the_committee_changes_only_with_the_users_admins_approval() {
+    let n = Net::fleet().await;
+    let before = n.query("oracle", "GetCommittee", &[]).await;
+    let proposed = n
+        .ok(
+            "oracle",
+            &oracle_admin(),
+            "RegisterOracle",
+            &["oracle9", "grok", "xai/grok-2"],
+        )
+        .await
+        .json();
+    assert_eq!(proposed["subject"], "provider:grok");
+    let view = n.query("oracle", "GetCommittee", &[]).await;
+    assert_eq!(view["nodes"], before["nodes"], "a proposal seats no node");
+    assert_eq!(view["pending"][0]["proposedBy"], "oracle-admin@OracleMSP");
+    n.refuses(
+        "oracle",
+        "ApproveCommitteeChange",
+        &[
+            (
+                &oracle_admin(),
+                &["provider:grok"],
+                "only an admin of UsersMSP may approve a change of the oracle committee",
+            ),
+            (
+                &users_admin(),
+                &["provider:nobody"],
+                "no change of the committee about \"provider:nobody\" is open",
+            ),
+        ],
+    )
+    .await;
+    n.refused(
+        "oracle",
+        &users_admin(),
+        "RegisterOracle",
+        &["oracle9", "grok", "xai/grok-2"],
+        "only an admin of OracleMSP may register an oracle",
+    )
+    .await;
+    let approved = n
+        .ok(
+            "oracle",
+            &users_admin(),
+            "ApproveCommitteeChange",
+            &["provider:grok"],
+        )
+        .await
+        .json();
+    assert_eq!(approved["approvedBy"], "users-admin@UsersMSP", "{approved}");
+    assert_eq!(
+        approved["registeredBy"], "oracle-admin@OracleMSP",
+        "{approved}"
+    );
+    let view = n.query("oracle", "GetCommittee", &[]).await;
+    assert_eq!(view["nodes"].as_array().unwrap().len(), 5);
+    assert_eq!(view["pending"], serde_json::json!([]));
+
+    // Rejected: closed with the reason, nothing changed.
+    n.ok(
+        "oracle",
+        &oracle_admin(),
+        "SetOracleMode",
+        &["report", "1", "", ""],
+    )
+    .await;
+    let rejected = n
+        .ok(
+            "oracle",
+            &users_admin(),
+            "RejectCommitteeChange",
+            &["mode", "quorum 1 trusts one node"],
+        )
+        .await
+        .json();
+    assert_eq!(rejected["reason"], "quorum 1 trusts one node");
+    assert!(n.query("oracle", "GetCommittee", &[]).await["quorum"].is_null());
+
+    // Checked again on approval: what the state allowed when proposed it may no longer.
+    let n = committee("").await;
+    n.decide("SetOracleMode", &["report", "", "", ""]).await;
+    n.ok(
+        "oracle",
+        &oracle_admin(),
+        "RegisterOracle",
+        &["oracle1", "grok", "xai/grok-2"],
+    )
+    .await;
+    n.decide("SetOracleMode", &["committee", "", "", ""]).await;
+    n.refused(
+        "oracle",
+        &users_admin(),
+        "ApproveCommitteeChange",
+        &["provider:grok"],
+        "oracle node oracle1 serves provider claude already",
+    )
+    .await;
+
+    // At most 16 providers.
+    for i in 0..12 {
+        let provider = format!("extra{i}");
+        n.decide("RegisterOracle", &[&format!("node{i}"), &provider, "m"])
+            .await;
+    }
+    n.refused(
+        "oracle",
+        &oracle_admin(),
+        "RegisterOracle",
+        &["node99", "one-too-many", "m"],
+        "16 providers are registered, the most a committee may have (16)",
+    )
+    .await;
 }

@@ -561,13 +561,8 @@ async fn the_planner_refusing_the_plan_refuses_the_whole_transaction() {
     // No robots registered: the planner has an empty catalog, so no plan can be checked.
     let n = Net::empty();
     for p in PROVIDERS {
-        n.ok(
-            "oracle",
-            &oracle_admin(),
-            "RegisterOracle",
-            &["oracle-1", p, &model(p)],
-        )
-        .await;
+        n.decide("RegisterOracle", &["oracle-1", p, &model(p)])
+            .await;
     }
     let id = n.intent("anything").await;
     let report = json!({
@@ -612,13 +607,8 @@ async fn register_oracle_is_for_the_oracle_orgs_admin() {
         ],
     )
     .await;
-    n.ok(
-        "oracle",
-        &oracle_admin(),
-        "RegisterOracle",
-        &["oracle-2", "grok", "grok-2"],
-    )
-    .await;
+    n.decide("RegisterOracle", &["oracle-2", "grok", "grok-2"])
+        .await;
     let reps = n.query("oracle", "GetReputations", &[]).await;
     assert_eq!(reps.as_array().unwrap().len(), 5);
     assert_eq!(reps[3]["provider"], "grok");

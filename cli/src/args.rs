@@ -232,8 +232,8 @@ pub(crate) enum LedgerCommand {
         ledger: LedgerArgs,
     },
     /// The oracle: its mode (committee or report), quorum and phases, and which oracle node
-    /// asks which provider; `oracle mode` and `oracle register` change them (the oracle org's
-    /// admin).
+    /// asks which provider; `oracle mode` and `oracle register` propose changes (the oracle
+    /// org's admin), `oracle approve` makes one take effect (the users' admin).
     Oracle {
         #[command(subcommand)]
         command: Option<OracleCommand>,
@@ -325,7 +325,8 @@ pub(crate) enum MembersCommand {
 
 #[derive(Subcommand)]
 pub(crate) enum OracleCommand {
-    /// Set the oracle mode for requests submitted from now on (SetOracleMode).
+    /// Propose the oracle mode for requests submitted from then on (SetOracleMode, in effect
+    /// once the users' admin approves: `oracle approve mode`).
     ///
     /// committee: no trusted aggregator, one oracle node per provider, commit then reveal.
     /// report: the paper's, one node reports every provider's answer and is trusted to relay
@@ -343,8 +344,18 @@ pub(crate) enum OracleCommand {
         #[arg(long, value_name = "SECONDS")]
         reveal_seconds: Option<u64>,
     },
+    /// Approve, as the users' admin, the oracle org's admin's pending change about SUBJECT
+    /// (`mode`, or `provider:NAME`; `skillchain oracle` lists them): it takes effect now.
+    Approve { subject: String },
+    /// Reject, as the users' admin, the pending change about SUBJECT.
+    Reject {
+        subject: String,
+        #[arg(long)]
+        reason: String,
+    },
     /// Bind a provider (and the model it runs) to the oracle node that answers for it
-    /// (RegisterOracle); in committee mode a node serves one provider.
+    /// (RegisterOracle, in effect once the users' admin approves); in committee mode a node
+    /// serves one provider.
     Register {
         /// The oracle node's identity (its certificate's enrollment id, e.g. oracle2).
         node: String,

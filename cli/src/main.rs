@@ -106,6 +106,12 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
                 provider,
                 model,
             }) => commands.register_oracle(&node, &provider, &model).await?,
+            Some(OracleCommand::Approve { subject }) => {
+                commands.approve_committee_change(&subject).await?
+            }
+            Some(OracleCommand::Reject { subject, reason }) => {
+                commands.reject_committee_change(&subject, &reason).await?
+            }
         },
         LedgerCommand::Reputation { .. } => commands.reputation().await?,
         LedgerCommand::Watch { json, .. } => {

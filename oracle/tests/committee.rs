@@ -34,25 +34,15 @@ use tokio::task::JoinHandle;
 /// mode with 5 s to commit and 5 s to reveal.
 async fn committee_network() -> Arc<MemoryNetwork> {
     let net = network(&PROVIDERS).await;
-    let admin = caller("OracleMSP", "oracle-admin", "admin");
     for (i, p) in PROVIDERS.iter().enumerate() {
-        net.submit(
-            "oracle",
-            &admin,
-            oracle::REGISTER_ORACLE,
-            &[&format!("oracle{}", i + 1), p, &model(p)],
-        )
-        .await
-        .json();
+        let node = format!("oracle{}", i + 1);
+        net.committee_change(oracle::REGISTER_ORACLE, &[&node, p, &model(p)])
+            .await
+            .unwrap();
     }
-    net.submit(
-        "oracle",
-        &admin,
-        oracle::SET_ORACLE_MODE,
-        &["committee", "", "5", "5"],
-    )
-    .await
-    .json();
+    net.committee_change(oracle::SET_ORACLE_MODE, &["committee", "", "5", "5"])
+        .await
+        .unwrap();
     net
 }
 

@@ -129,7 +129,6 @@ struct Bench {
     users: Vec<FabricClient>,
     robots: BTreeMap<usize, FabricClient>,
     fleet_admin: FabricClient,
-    oracle_admin: FabricClient,
     /// The oracle nodes oracle1 … oracle4; oracle1 submits the reports of report mode.
     nodes: Vec<FabricClient>,
     /// What reads the reputation epoch and folds, as oracle1.
@@ -226,7 +225,6 @@ impl Bench {
             conditions: epochs.get_conditions().await?,
             epochs,
             nodes,
-            oracle_admin: net.client("oracle", "admin").await,
             robots: clients,
             fleet_admin,
             tasks: tasks(30),
@@ -539,12 +537,11 @@ impl Bench {
 const COMMITTEE_PHASE_SECONDS: &str = "600";
 
 impl Bench {
-    /// The oracle admin sets the oracle mode.
+    /// The oracle admin proposes the oracle mode, the users' admin approves it.
     async fn oracle_mode(&self, mode: &str) -> Result<()> {
         let phase = COMMITTEE_PHASE_SECONDS;
-        until_committed(
-            &self.oracle_admin,
-            "oracle",
+        skillchain_live::committee_change(
+            &self.net,
             oracle::SET_ORACLE_MODE,
             &[mode, "", phase, phase],
         )

@@ -290,31 +290,14 @@ async fn compare_modes(net: &LiveNetwork, count: usize) -> Result<()> {
         "{}",
         mode_row(net, &NODES[..1], count, "report (SubmitPlan)").await?
     );
-    let admin = net.client("oracle", "admin").await;
+    use skillchain_api::oracle::{REGISTER_ORACLE, SET_ORACLE_MODE};
+    use skillchain_live::committee_change;
     for ((provider, model, _), oracle) in PROVIDERS.iter().zip(NODES) {
-        admin
-            .submit(
-                "oracle",
-                skillchain_api::oracle::REGISTER_ORACLE,
-                &[oracle, provider, model],
-            )
-            .await?;
+        committee_change(net, REGISTER_ORACLE, &[oracle, provider, model]).await?;
     }
-    admin
-        .submit(
-            "oracle",
-            skillchain_api::oracle::SET_ORACLE_MODE,
-            &["committee", "", "10", "10"],
-        )
-        .await?;
+    committee_change(net, SET_ORACLE_MODE, &["committee", "", "10", "10"]).await?;
     let row = mode_row(net, &NODES, count, "committee (commit, reveal, finalize)").await;
-    admin
-        .submit(
-            "oracle",
-            skillchain_api::oracle::SET_ORACLE_MODE,
-            &["report", "", "", ""],
-        )
-        .await?;
+    committee_change(net, SET_ORACLE_MODE, &["report", "", "", ""]).await?;
     println!("{}", row?);
     Ok(())
 }

@@ -14,6 +14,7 @@
 //! life in `requests` (intake, quota, expiry, reads), the provider registry in `providers`, the
 //! reputations' epochs in `epochs`; a committee's round is [`committee`]'s.
 
+pub(crate) mod decisions;
 mod epochs;
 mod providers;
 mod requests;
@@ -26,6 +27,7 @@ use crate::refuse;
 use crate::report::{report_of, verify, Context, Decision};
 use crate::roster::{require_member, RosterAt};
 use async_trait::async_trait;
+use decisions::Stage;
 use epochs::{
     fold_reputations, get_reputation_epoch, get_reputations, parse_epoch, record_round,
     reputation_view, set_reputation_epoch, weighing,
@@ -107,10 +109,12 @@ impl Contract for OracleContract {
             api::LIST_REQUESTS => list_requests(ledger, rest).await,
             api::LIST_NEWEST_REQUESTS => list_newest_requests(ledger, rest).await,
             api::GET_REPUTATIONS => get_reputations(ledger, rest).await,
-            api::REGISTER_ORACLE => register_oracle(ledger, rest).await,
+            api::REGISTER_ORACLE => register_oracle(ledger, rest, Stage::Propose).await,
             api::EXPIRE_REQUEST => expire_request(ledger, rest).await,
             api::GET_HISTORY => get_history(ledger, rest).await,
-            api::SET_ORACLE_MODE => set_oracle_mode(ledger, rest).await,
+            api::SET_ORACLE_MODE => set_oracle_mode(ledger, rest, Stage::Propose).await,
+            api::APPROVE_COMMITTEE_CHANGE => approve_committee_change(ledger, rest).await,
+            api::REJECT_COMMITTEE_CHANGE => decisions::reject(ledger, rest).await,
             api::GET_COMMITTEE => get_committee(ledger, rest).await,
             api::COMMIT_ANSWER => commit_answer(ledger, rest).await,
             api::REVEAL_ANSWER => reveal_answer(ledger, rest).await,
@@ -367,8 +371,36 @@ async fn get_conditions(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec
     json(&load_conditions(ledger).await?)
 }
 
-async fn set_oracle_mode(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
-    committee::set_oracle_mode(ledger, args, &load_providers(ledger).await?).await
+async fn set_oracle_mode(
+    ledger: &dyn TxContext,
+    args: &[Vec<u8>],
+    stage: Stage,
+) -> Outcome<Vec<u8>> {
+    committee::set_oracle_mode(ledger, args, &load_providers(ledger).await?, stage).await
+}
+
+/// ApproveCommitteeChange(subject): the users' admin applies the oracle org's admin's open
+/// proposal about `subject`, checked again now.
+async fn approve_committee_change(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
+    let a = Args::expect(args, &["subject"])?;
+    let caller = ledger.caller()?;
+    decisions::require_approver(&caller, "approve a change of the oracle committee")?;
+    let subject = a.text(0, "subject")?.trim();
+    let change = decisions::open(ledger, subject).await?;
+    let stage = Stage::Apply {
+        proposed_by: change.proposed_by.clone(),
+        approved_by: caller.name(),
+    };
+    let proposed: Vec<Vec<u8>> = change.args.iter().map(|a| a.as_bytes().to_vec()).collect();
+    let applied = match change.function.as_str() {
+        api::REGISTER_ORACLE => register_oracle(ledger, &proposed, stage).await?,
+        api::SET_ORACLE_MODE => set_oracle_mode(ledger, &proposed, stage).await?,
+        other => {
+            refuse!("the change about {subject:?} proposes {other}, which is no committee change")
+        }
+    };
+    decisions::close(ledger, subject).await?;
+    Ok(applied)
 }
 
 async fn get_committee(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {

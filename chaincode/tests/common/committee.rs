@@ -22,9 +22,7 @@ pub fn salt(n: usize) -> String {
 /// `PROVIDERS[i]` registered for node `oracle{i+1}`.
 pub async fn register_one_per_node(n: &Net) {
     for (i, p) in PROVIDERS.iter().enumerate() {
-        n.ok(
-            "oracle",
-            &oracle_admin(),
+        n.decide(
             "RegisterOracle",
             &[&format!("oracle{}", i + 1), p, &model(p)],
         )
@@ -42,13 +40,8 @@ pub async fn committee(quorum: &str) -> Net {
 pub async fn committee_with_phases(quorum: &str, seconds: &str) -> Net {
     let n = Net::fleet().await;
     register_one_per_node(&n).await;
-    n.ok(
-        "oracle",
-        &oracle_admin(),
-        "SetOracleMode",
-        &["committee", quorum, seconds, seconds],
-    )
-    .await;
+    n.decide("SetOracleMode", &["committee", quorum, seconds, seconds])
+        .await;
     n
 }
 

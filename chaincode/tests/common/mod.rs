@@ -88,13 +88,8 @@ impl Net {
             .await;
         }
         for p in PROVIDERS {
-            n.ok(
-                "oracle",
-                &oracle_admin(),
-                "RegisterOracle",
-                &["oracle-1", p, &model(p)],
-            )
-            .await;
+            n.decide("RegisterOracle", &["oracle-1", p, &model(p)])
+                .await;
         }
         n
     }
@@ -125,6 +120,15 @@ impl Net {
         )
         .await;
         n
+    }
+
+    /// A committee change (`RegisterOracle`, `SetOracleMode`) proposed by the oracle org's
+    /// admin and approved by the users'; panics with the refusal.
+    pub async fn decide(&self, function: &str, args: &[&str]) -> TxResult {
+        self.net
+            .committee_change(function, args)
+            .await
+            .unwrap_or_else(|e| panic!("{function} failed: {e}"))
     }
 
     pub async fn submit(&self, cc: &str, who: &Caller, function: &str, args: &[&str]) -> TxResult {

@@ -16,6 +16,34 @@ pub const REVEAL_SECONDS: u64 = 60;
 pub const MAX_PHASE_SECONDS: u64 = 24 * 3600;
 /// Longest salt accepted, in hex digits.
 pub const MAX_SALT_BYTES: usize = 256;
+/// Most providers (one oracle node each) a committee may have: a cap on what one proposal after
+/// another could make of it.
+pub const MAX_COMMITTEE_NODES: usize = 16;
+/// The subject of a proposed `SetOracleMode` (a proposed `RegisterOracle`'s:
+/// [`registration_subject`]).
+pub const MODE_SUBJECT: &str = "mode";
+
+/// `provider:NAME`, the subject of a proposed `RegisterOracle` of provider `NAME`.
+pub fn registration_subject(provider: &str) -> String {
+    format!("provider:{provider}")
+}
+
+/// A change of the committee (`RegisterOracle`, `SetOracleMode`) that the oracle org's admin
+/// proposed and that takes effect only when the users' admin approves it
+/// (`ApproveCommitteeChange`): the org whose intents the committee plans has a say in who plans
+/// them, so the oracle org alone can never seat the whole quorum.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct CommitteeChange {
+    /// [`MODE_SUBJECT`] or [`registration_subject`]: a newer proposal about the same subject
+    /// replaces an older one.
+    pub subject: String,
+    /// The function proposed and its arguments, run again (with every check) on approval.
+    pub function: String,
+    pub args: Vec<String>,
+    pub proposed_by: String,
+    pub proposed_at: Timestamp,
+}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
@@ -53,6 +81,9 @@ pub struct ModeSettings {
     pub reveal_seconds: u64,
     #[serde(default)]
     pub set_by: String,
+    /// The users' admin whose approval made it take effect.
+    #[serde(default)]
+    pub approved_by: String,
 }
 
 impl Default for ModeSettings {
@@ -63,6 +94,7 @@ impl Default for ModeSettings {
             commit_seconds: COMMIT_SECONDS,
             reveal_seconds: REVEAL_SECONDS,
             set_by: String::new(),
+            approved_by: String::new(),
         }
     }
 }
@@ -283,4 +315,7 @@ pub struct CommitteeView {
     pub nodes: Vec<CommitteeNode>,
     /// The quorum a request submitted now would need.
     pub effective_quorum: usize,
+    /// The changes waiting for the users' admin, by subject.
+    #[serde(default)]
+    pub pending: Vec<CommitteeChange>,
 }

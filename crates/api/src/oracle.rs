@@ -27,9 +27,11 @@ pub const SET_REQUEST_QUOTA: &str = "SetRequestQuota";
 pub const GET_REPUTATION_EPOCH: &str = "GetReputationEpoch";
 pub const FOLD_REPUTATIONS: &str = "FoldReputations";
 pub const SET_REPUTATION_EPOCH: &str = "SetReputationEpoch";
+pub const APPROVE_COMMITTEE_CHANGE: &str = "ApproveCommitteeChange";
+pub const REJECT_COMMITTEE_CHANGE: &str = "RejectCommitteeChange";
 
 /// Every function of the contract, as the peer CLI calls them.
-pub const FUNCTIONS: [&str; 20] = [
+pub const FUNCTIONS: [&str; 22] = [
     SUBMIT_INTENT,
     SUBMIT_PLAN,
     GET_REQUEST,
@@ -50,6 +52,8 @@ pub const FUNCTIONS: [&str; 20] = [
     GET_REPUTATION_EPOCH,
     FOLD_REPUTATIONS,
     SET_REPUTATION_EPOCH,
+    APPROVE_COMMITTEE_CHANGE,
+    REJECT_COMMITTEE_CHANGE,
 ];
 
 /// The functions open to any member org's identity (the roster's: [`crate::roster`]): the
@@ -158,8 +162,12 @@ pub struct Request {
 pub struct ProviderRecord {
     #[serde(flatten)]
     pub registration: ProviderRegistration,
+    /// The oracle org's admin who proposed it, `admin@OracleMSP`.
     pub registered_by: String,
     pub registered_at: Timestamp,
+    /// The users' admin whose approval made it take effect.
+    #[serde(default)]
+    pub approved_by: String,
 }
 
 /// A provider's reputation as `GetReputations` (every round counted), `GetReputationEpoch` (an

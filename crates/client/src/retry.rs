@@ -8,6 +8,8 @@
 use crate::channel::Channel;
 use crate::error::SubmitError;
 use crate::follow::Backoff;
+use skillchain_api::committee::CommitteeChange;
+use skillchain_api::oracle::APPROVE_COMMITTEE_CHANGE;
 
 /// The tries of one submission: at most `max`, with a [`Backoff`] between them.
 #[derive(Debug, Clone)]
@@ -61,6 +63,30 @@ pub async fn submit_settled(
             settled => return settled,
         }
     }
+}
+
+/// A change of the oracle committee (`RegisterOracle`, `SetOracleMode`) as the two orgs make it:
+/// `function(args)` proposed on the oracle org's admin's channel, then approved on the users'
+/// admin's (`ApproveCommitteeChange` of the subject the proposal answers), each submitted until
+/// it settles ([`submit_settled`]); the approval's answer.
+pub async fn committee_change(
+    [oracle_admin, users_admin]: [&dyn Channel; 2],
+    (max, chaincode): (u32, &str),
+    function: &str,
+    args: &[&str],
+) -> Result<Vec<u8>, SubmitError> {
+    let proposed = submit_settled(oracle_admin, max, chaincode, function, args).await?;
+    let change: CommitteeChange = serde_json::from_slice(&proposed).map_err(|e| {
+        SubmitError::Refused(format!("{function} answered no committee change ({e})"))
+    })?;
+    submit_settled(
+        users_admin,
+        max,
+        chaincode,
+        APPROVE_COMMITTEE_CHANGE,
+        &[&change.subject],
+    )
+    .await
 }
 
 #[cfg(test)]

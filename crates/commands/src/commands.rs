@@ -276,8 +276,9 @@ impl<L: Ledger> LedgerCommands<L> {
         Ok(render::committee(&view))
     }
 
-    /// `oracle mode MODE`: SetOracleMode (the oracle org's admin) for requests submitted from
-    /// now on; empty settings take the contract's defaults. Then the view of [`Self::oracle`].
+    /// `oracle mode MODE`: proposes SetOracleMode (the oracle org's admin) for requests submitted
+    /// from the users' admin's approval on; empty settings take the contract's defaults. Then
+    /// the view of [`Self::oracle`], the proposal among the pending changes.
     pub async fn set_oracle_mode(&self, mode: &ModeArgs) -> Result<String> {
         let quorum = mode.quorum.map(|q| q.to_string()).unwrap_or_default();
         let commit = mode
@@ -299,8 +300,9 @@ impl<L: Ledger> LedgerCommands<L> {
         self.oracle().await
     }
 
-    /// `oracle register NODE PROVIDER MODEL`: RegisterOracle (the oracle org's admin): `node`
-    /// reports (report mode) or commits to (committee mode) `provider`'s answers.
+    /// `oracle register NODE PROVIDER MODEL`: proposes RegisterOracle (the oracle org's admin):
+    /// once the users' admin approves, `node` reports (report mode) or commits to (committee
+    /// mode) `provider`'s answers.
     pub async fn register_oracle(&self, node: &str, provider: &str, model: &str) -> Result<String> {
         self.ledger
             .submit(
@@ -311,6 +313,34 @@ impl<L: Ledger> LedgerCommands<L> {
             .await
             .map_err(|e| call_error(Chaincode::Oracle, oracle::REGISTER_ORACLE, e))?;
         self.oracle().await
+    }
+
+    /// `oracle approve SUBJECT`: the users' admin's approval of the oracle org's admin's open
+    /// committee change about `subject` (`mode`, `provider:NAME`). Then the view of
+    /// [`Self::oracle`].
+    pub async fn approve_committee_change(&self, subject: &str) -> Result<String> {
+        let _: serde_json::Value = self
+            .submit_as(
+                Chaincode::Oracle,
+                oracle::APPROVE_COMMITTEE_CHANGE,
+                &[subject],
+            )
+            .await?;
+        self.oracle().await
+    }
+
+    /// `oracle reject SUBJECT --reason R`: the users' admin closes the change unapplied.
+    pub async fn reject_committee_change(&self, subject: &str, reason: &str) -> Result<String> {
+        let _: serde_json::Value = self
+            .submit_as(
+                Chaincode::Oracle,
+                oracle::REJECT_COMMITTEE_CHANGE,
+                &[subject, reason],
+            )
+            .await?;
+        Ok(format!(
+            "rejected: the committee change about {subject} ({reason})\n"
+        ))
     }
 
     /// `watch`: writes every event of both chaincodes, one line each (`json`: the raw event as

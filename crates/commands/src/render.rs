@@ -372,17 +372,31 @@ pub fn committee(view: &CommitteeView) -> String {
         OracleMode::Report => "report mode (the paper's): one oracle node reports every provider's answer, and is trusted to report them as given\n".to_string(),
     };
     if !s.set_by.is_empty() {
-        text += &format!("set by {}\n", s.set_by);
+        text += &format!("set by {}", s.set_by);
+        if !s.approved_by.is_empty() {
+            text += &format!(", approved by {}", s.approved_by);
+        }
+        text += "\n";
     }
     if view.nodes.is_empty() {
         text += "no providers registered (skillchain oracle register NODE PROVIDER MODEL)\n";
-        return text;
+    } else {
+        let mut t = table(["oracle node", "provider"]);
+        for n in &view.nodes {
+            t.add_row([n.oracle_id.clone(), n.provider.clone()]);
+        }
+        text += &format!("{t}\n");
     }
-    let mut t = table(["oracle node", "provider"]);
-    for n in &view.nodes {
-        t.add_row([n.oracle_id.clone(), n.provider.clone()]);
+    for c in &view.pending {
+        text += &format!(
+            "waiting for the users' admin: {} {} (proposed by {}; skillchain oracle approve {})\n",
+            c.function,
+            c.args.join(" "),
+            c.proposed_by,
+            c.subject
+        );
     }
-    text + &format!("{t}\n")
+    text
 }
 
 fn assignment(a: &Assignment) -> String {

@@ -262,7 +262,7 @@ async fn reputation_lists_every_provider_with_its_rounds() {
 }
 
 #[tokio::test]
-async fn oracle_shows_the_mode_and_the_oracle_admin_changes_it_and_binds_providers() {
+async fn oracle_shows_the_mode_and_its_changes_take_the_users_admins_approval() {
     let net = Net::new().await;
     let shown = net.commands(user()).oracle().await.unwrap();
     assert!(shown.starts_with("report mode (the paper's)"), "{shown}");
@@ -274,9 +274,17 @@ async fn oracle_shows_the_mode_and_the_oracle_admin_changes_it_and_binds_provide
         commit_seconds: Some(20),
         reveal_seconds: None,
     };
-    let set = admin.set_oracle_mode(&committee).await.unwrap();
+    let users_admin = net.commands(caller("UsersMSP", "users-admin", "admin", None));
+    // The oracle org's admin proposes; the users' admin's approval makes it hold.
+    let proposed = admin.set_oracle_mode(&committee).await.unwrap();
+    assert!(proposed.starts_with("report mode (the paper's)"), "{proposed}");
     assert!(
-        set.starts_with("committee mode: each node commits to its own provider's answer before any is revealed (quorum 2 of 3 nodes, 20 s to commit, 60 s to reveal)\nset by oracle-admin@OracleMSP\n"),
+        proposed.contains("waiting for the users' admin: SetOracleMode committee 2 20  (proposed by oracle-admin@OracleMSP; skillchain oracle approve mode)"),
+        "{proposed}"
+    );
+    let set = users_admin.approve_committee_change("mode").await.unwrap();
+    assert!(
+        set.starts_with("committee mode: each node commits to its own provider's answer before any is revealed (quorum 2 of 3 nodes, 20 s to commit, 60 s to reveal)\nset by oracle-admin@OracleMSP, approved by users-admin@UsersMSP\n"),
         "{set}"
     );
     // In committee mode a node serves one provider: the chaincode's refusal, word for word.
@@ -289,14 +297,28 @@ async fn oracle_shows_the_mode_and_the_oracle_admin_changes_it_and_binds_provide
         refused.starts_with("RegisterOracle: oracle node oracle1 serves provider gpt already"),
         "{refused}"
     );
-    let registered = admin
+    admin
         .register_oracle("oracle4", "mistral", "mistral-large")
+        .await
+        .unwrap();
+    let registered = users_admin
+        .approve_committee_change("provider:mistral")
         .await
         .unwrap();
     assert!(
         registered.contains("│ oracle4     ┆ mistral  │"),
         "{registered}"
     );
+    admin.register_oracle("oracle5", "grok", "grok-2").await.unwrap();
+    let rejected = users_admin
+        .reject_committee_change("provider:grok", "unknown vendor")
+        .await
+        .unwrap();
+    assert_eq!(
+        rejected,
+        "rejected: the committee change about provider:grok (unknown vendor)\n"
+    );
+    assert!(!net.commands(user()).oracle().await.unwrap().contains("grok"));
     // A user may read the mode, not set it.
     let denied = net
         .commands(user())

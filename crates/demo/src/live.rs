@@ -20,7 +20,8 @@ use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use skillchain_api::oracle;
 use skillchain_client::contracts::{Chaincodes, OracleApi, PlannerApi};
-use skillchain_client::{ConnectionFile, FabricClient};
+use skillchain_client::retry::committee_change;
+use skillchain_client::{Channel, ConnectionFile, FabricClient};
 use skillchain_commands::network::{connection_path, network_dir};
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
@@ -473,34 +474,32 @@ impl LiveDemo {
         registered: &[(String, String)],
     ) -> Result<Vec<&'static str>> {
         let oracle_admin = client(net, "oracle", "admin").await?;
-        let admin = OracleApi::new(Arc::new(oracle_admin), &CHAINCODES.oracle);
+        let users_admin = client(net, "users", "admin").await?;
+        // Each change of the committee is the oracle org's admin's proposal and the users'
+        // admin's approval.
+        let admins: [&dyn Channel; 2] = [&oracle_admin, &users_admin];
+        let on = (10, CHAINCODES.oracle.as_str());
         let nodes: Vec<&'static str> = match self.oracle_mode {
             OracleMode::Committee => COMMITTEE[..registered.len()].to_vec(),
             OracleMode::Report => vec!["oracle1"; registered.len()],
         };
         // Report mode while registering: committee mode (`network.sh up`'s) holds a node to one
         // provider, and the ledger may still bind the providers as another run did.
-        admin
-            .submit(oracle::SET_ORACLE_MODE, &["report", "", "", ""])
+        let report = ["report", "", "", ""];
+        committee_change(admins, on, oracle::SET_ORACLE_MODE, &report)
             .await
             .context("SetOracleMode report (to register the providers)")?;
         for ((name, model), node) in registered.iter().zip(&nodes) {
-            admin
-                .submit(
-                    oracle::REGISTER_ORACLE,
-                    &[node, name.as_str(), model.as_str()],
-                )
+            let registration = [*node, name.as_str(), model.as_str()];
+            committee_change(admins, on, oracle::REGISTER_ORACLE, &registration)
                 .await
                 .with_context(|| format!("RegisterOracle {node} {name}"))?;
         }
         if self.oracle_mode == OracleMode::Committee {
             // A phase has room for a round's answers and the blocks of the commits or reveals.
             let phase_seconds = (self.round_deadline_ms() / 1000 * 2).to_string();
-            admin
-                .submit(
-                    oracle::SET_ORACLE_MODE,
-                    &["committee", "", &phase_seconds, &phase_seconds],
-                )
+            let mode = ["committee", "", &phase_seconds, &phase_seconds];
+            committee_change(admins, on, oracle::SET_ORACLE_MODE, &mode)
                 .await
                 .context("SetOracleMode committee")?;
         }

@@ -64,17 +64,10 @@ impl Net {
     pub async fn new() -> Net {
         let net = MemoryNetwork::skillchain();
         net.register_paper_fleet(None).await.unwrap();
-        let oracle_admin = caller("OracleMSP", "oracle-admin", "admin", None);
         for (provider, model, oracle) in PROVIDERS {
-            net.submit(
-                "oracle",
-                &oracle_admin,
-                oracle::REGISTER_ORACLE,
-                &[oracle, provider, model],
-            )
-            .await
-            .result
-            .unwrap();
+            net.committee_change(oracle::REGISTER_ORACLE, &[oracle, provider, model])
+                .await
+                .unwrap();
         }
         let net = Arc::new(net);
         Net {

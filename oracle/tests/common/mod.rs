@@ -109,17 +109,10 @@ pub async fn network(providers: &[&str]) -> Arc<MemoryNetwork> {
         r.result.unwrap();
     }
     set_conditions(&net, &Conditions::skillchain_rtd()).await;
-    let oracle_admin = caller("OracleMSP", "oracle-admin", "admin");
     for p in providers {
-        let r = net
-            .submit(
-                "oracle",
-                &oracle_admin,
-                oracle::REGISTER_ORACLE,
-                &["oracle1", p, &model(p)],
-            )
-            .await;
-        r.result.unwrap();
+        net.committee_change(oracle::REGISTER_ORACLE, &["oracle1", p, &model(p)])
+            .await
+            .unwrap();
     }
     Arc::new(net)
 }

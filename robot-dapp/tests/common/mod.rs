@@ -48,16 +48,9 @@ impl Fleet {
     pub async fn new() -> Fleet {
         let net = MemoryNetwork::skillchain();
         net.register_paper_fleet(Some(60)).await.unwrap();
-        let oracle_admin = caller("OracleMSP", "oracle-admin", "admin", None);
-        net.submit(
-            "oracle",
-            &oracle_admin,
-            oracle::REGISTER_ORACLE,
-            &["oracle1", "gpt", "gpt-model"],
-        )
-        .await
-        .result
-        .unwrap();
+        net.committee_change(oracle::REGISTER_ORACLE, &["oracle1", "gpt", "gpt-model"])
+            .await
+            .unwrap();
         let net = Arc::new(net);
         Fleet {
             events: MemoryEvents::new(net.clone()),

@@ -288,6 +288,24 @@ pub async fn submit_settled(
     skillchain_client::retry::submit_settled(client, 10, chaincode, function, args).await
 }
 
+/// A change of the oracle committee (`RegisterOracle`, `SetOracleMode`) proposed by the oracle
+/// org's admin and approved by the users' admin, as the two orgs make one.
+pub async fn committee_change(
+    net: &LiveNetwork,
+    function: &str,
+    args: &[&str],
+) -> Result<Vec<u8>, SubmitError> {
+    let oracle_admin = net.client("oracle", "admin").await;
+    let users_admin = net.client("users", "admin").await;
+    skillchain_client::retry::committee_change(
+        [&oracle_admin, &users_admin],
+        (10, "oracle"),
+        function,
+        args,
+    )
+    .await
+}
+
 /// The lock of the rule above: one holder at a time in this process. A test that panics while
 /// holding it releases it as it unwinds.
 pub async fn exclusive() -> tokio::sync::MutexGuard<'static, ()> {

@@ -347,25 +347,25 @@ impl Pipeline {
         )
         .unwrap();
         if committee.settings.mode != skillchain_api::committee::OracleMode::Report {
-            crate::submit_settled(
-                &oracle_admin,
-                "oracle",
-                skillchain_api::oracle::SET_ORACLE_MODE,
-                &["report", "", "", ""],
-            )
-            .await
-            .unwrap();
+            let report = ["report", "", "", ""];
+            crate::committee_change(net, skillchain_api::oracle::SET_ORACLE_MODE, &report)
+                .await
+                .unwrap();
         }
         for (i, (provider, model, _)) in PROVIDERS.into_iter().enumerate() {
             let oracle = oracles[i.min(oracles.len() - 1)];
-            crate::submit_settled(
-                &oracle_admin,
-                "oracle",
-                skillchain_api::oracle::REGISTER_ORACLE,
-                &[oracle, provider, model],
-            )
-            .await
-            .unwrap();
+            // Each registration is two transactions (the oracle org proposes, the users'
+            // admin approves): none for a binding an earlier test made already.
+            let bound = |n: &skillchain_api::committee::CommitteeNode| {
+                n.oracle_id == oracle && n.provider == provider
+            };
+            if committee.nodes.iter().any(bound) {
+                continue;
+            }
+            let registration = [oracle, provider, model];
+            crate::committee_change(net, skillchain_api::oracle::REGISTER_ORACLE, &registration)
+                .await
+                .unwrap();
         }
     }
 

@@ -18,7 +18,7 @@ use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{
     finished_job, json, reputations, request, submit, tasks, Pipeline, Setup, PROVIDERS,
 };
-use skillchain_live::{exclusive, submit_settled, LiveNetwork, CHANNEL};
+use skillchain_live::{committee_change, exclusive, submit_settled, LiveNetwork, CHANNEL};
 use std::time::{Duration, Instant, SystemTime};
 
 const ORACLES: [&str; 4] = ["oracle1", "oracle2", "oracle3", "oracle4"];
@@ -54,37 +54,23 @@ impl Moments {
 }
 
 /// The four providers on oracle1 … oracle4 and committee mode with [`PHASE_SECONDS`] phases,
-/// as the oracle admin `admin`.
-async fn committee_mode(admin: &FabricClient) {
+/// each proposed by the oracle org's admin and approved by the users' admin.
+async fn committee_mode(net: &LiveNetwork) {
     for ((provider, model, _), oracle) in PROVIDERS.iter().zip(ORACLES) {
-        submit_settled(
-            admin,
-            "oracle",
-            oracle::REGISTER_ORACLE,
-            &[oracle, provider, model],
-        )
+        committee_change(net, oracle::REGISTER_ORACLE, &[oracle, provider, model])
+            .await
+            .unwrap();
+    }
+    let mode = ["committee", "", PHASE_SECONDS, PHASE_SECONDS];
+    committee_change(net, oracle::SET_ORACLE_MODE, &mode)
         .await
         .unwrap();
-    }
-    submit_settled(
-        admin,
-        "oracle",
-        oracle::SET_ORACLE_MODE,
-        &["committee", "", PHASE_SECONDS, PHASE_SECONDS],
-    )
-    .await
-    .unwrap();
 }
 
-async fn report_mode(admin: &FabricClient) {
-    submit_settled(
-        admin,
-        "oracle",
-        oracle::SET_ORACLE_MODE,
-        &["report", "", "", ""],
-    )
-    .await
-    .unwrap();
+async fn report_mode(net: &LiveNetwork) {
+    committee_change(net, oracle::SET_ORACLE_MODE, &["report", "", "", ""])
+        .await
+        .unwrap();
 }
 
 /// One request's round as the tests play it: each node's salt and commitment.
@@ -135,8 +121,7 @@ async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails()
     // Committee mode is the channel's, until the report mode is set back at the end.
     let _settings = exclusive().await;
     let net = LiveNetwork::get();
-    let admin = net.client("oracle", "admin").await;
-    committee_mode(&admin).await;
+    committee_mode(&net).await;
     let user = net.client("users", "user1").await;
     let committee = json(
         &user
@@ -217,7 +202,7 @@ async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails()
     pipeline.stop();
 
     attacks(&net, &user).await;
-    report_mode(&admin).await;
+    report_mode(&net).await;
 }
 
 /// Issue #37 item 8, as it was found: oracle4 endorses two commitments two seconds after the
@@ -228,8 +213,7 @@ async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails()
 async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_not_valid() {
     let _settings = exclusive().await;
     let net = LiveNetwork::get();
-    let admin = net.client("oracle", "admin").await;
-    committee_mode(&admin).await;
+    committee_mode(&net).await;
     let user = net.client("users", "user1").await;
     let nodes = [
         net.client("oracle", ORACLES[0]).await,
@@ -326,7 +310,7 @@ async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_no
         "no commitment by the commit deadline",
         "{done}"
     );
-    report_mode(&admin).await;
+    report_mode(&net).await;
 }
 
 /// The nodes' own identities at the Gateway, no daemon running: each attack refused with its
