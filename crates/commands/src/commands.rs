@@ -6,7 +6,7 @@
 use crate::follow::{self, Position};
 use crate::ledger::{CallError, Chaincode, Ledger, LedgerEvent};
 use crate::render;
-use crate::views::parse;
+use crate::views::{self, parse};
 use anyhow::{anyhow, bail, Context, Result};
 use skillchain_api::committee::{CommitteeView, OracleMode};
 use skillchain_api::events::EventFields;
@@ -22,7 +22,7 @@ use std::io::Write;
 use std::time::Duration;
 
 /// A refusal as the chaincode worded it; an unreachable ledger with what was asked.
-fn call_error(chaincode: Chaincode, function: &str, e: CallError) -> anyhow::Error {
+pub(crate) fn call_error(chaincode: Chaincode, function: &str, e: CallError) -> anyhow::Error {
     match e {
         CallError::Refused(message) => anyhow!(message),
         CallError::Unavailable(text) => {
@@ -145,11 +145,14 @@ impl<L: Ledger> LedgerCommands<L> {
             .evaluate(Chaincode::Oracle, oracle::GET_REQUEST, &[id])
             .await?;
         let shown: RequestWithReport = parse(oracle::GET_REQUEST, &bytes)?;
-        let job = match shown.request.plan {
-            Some(_) => self.get_job(id).await?,
-            None => None,
+        let (job, words) = match &shown.request.plan {
+            Some(plan) => (
+                self.get_job(id).await?,
+                Some(views::plan_in_words(&self.ledger, plan).await?),
+            ),
+            None => (None, None),
         };
-        Ok(render::request(&shown, job.as_ref()))
+        Ok(render::request(&shown, job.as_ref(), words.as_deref()))
     }
 
     /// `intent list`: one page of requests, of one status or all.

@@ -34,8 +34,9 @@ fn cut(text: &str, max: usize) -> String {
     }
 }
 
-/// `intent show`: the request, its report (answers, matrix, winner) and its job.
-pub fn request(shown: &RequestWithReport, job: Option<&Job>) -> String {
+/// `intent show`: the request, its plan and the plan in `words`, its report (answers, matrix,
+/// winner) and its job.
+pub fn request(shown: &RequestWithReport, job: Option<&Job>, words: Option<&str>) -> String {
     let r = &shown.request;
     let mut out = String::new();
     let _ = writeln!(out, "request    {}", r.id);
@@ -52,6 +53,9 @@ pub fn request(shown: &RequestWithReport, job: Option<&Job>) -> String {
             "plan       {plan} (winner {}, at {at})",
             r.winner.as_deref().unwrap_or("?")
         );
+    }
+    if let Some(words) = words {
+        let _ = writeln!(out, "           In words: {words}");
     }
     if let Some(reason) = &r.fail_reason {
         let _ = writeln!(out, "failed     {reason}");

@@ -110,6 +110,11 @@ async fn show_of_a_planned_request_renders_the_matrix_the_winner_and_the_job() {
         shown.contains(&format!("plan       {PLAN} (winner gemini, at ")),
         "{shown}"
     );
+    // No conditions on this ledger say what moves: each step is said on its own.
+    assert!(
+        shown.contains("\n           In words: Atlas navigates; Atlas grasps; Iris photographs\n"),
+        "{shown}"
+    );
     assert!(
         shown.contains("report by oracle1@OracleMSP (tx "),
         "{shown}"
@@ -206,6 +211,33 @@ async fn list_pages_through_the_requests_and_filters_by_status() {
     assert_eq!(rows(&planned), 1, "{planned}");
     let failed = commands.list(Some("FAILED"), None, None).await.unwrap();
     assert_eq!(failed, "no requests\n");
+}
+
+#[tokio::test]
+async fn show_says_the_plan_in_words_by_the_conditions_on_the_ledger() {
+    let net = Net::new().await;
+    let admin = net.commands(caller("FleetMSP", "admin", "admin", None));
+    admin
+        .register_fleet(&Catalog::skillchain_rtd(), &Conditions::skillchain_rtd())
+        .await
+        .unwrap();
+    let id = net
+        .intent("Trim the plastic casing, then photograph it")
+        .await;
+    let plan = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Cut;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:Photograph";
+    let report = net.report_with(&id, [plan; 3]).await;
+    net.commit_report(&id, &report).await;
+    let shown = net.commands(user()).show(&id).await.unwrap();
+    let lines: Vec<&str> = shown.lines().collect();
+    let at = lines
+        .iter()
+        .position(|l| l.starts_with(&format!("plan       {plan} ")))
+        .unwrap_or_else(|| panic!("no plan line:\n{shown}"));
+    assert_eq!(
+        lines[at + 1],
+        "           In words: Atlas brings the object to Vulcan; Vulcan cuts it; Atlas carries it to Iris; Iris photographs it",
+        "{shown}"
+    );
 }
 
 #[tokio::test]
