@@ -226,9 +226,15 @@ impl Chrome {
                 );
             }
             RequestStatus::Planned => {
+                let words = d.plan_words.as_deref().map_or(String::new(), |words| {
+                    format!(
+                        r#"<br><span id="plan-words">In words: {}</span>"#,
+                        esc(words)
+                    )
+                });
                 let _ = write!(
                     live,
-                    "<tr><th>plan</th><td><code>{}</code></td></tr>",
+                    "<tr><th>plan</th><td><code>{}</code>{words}</td></tr>",
                     esc(r.plan.as_deref().unwrap_or(""))
                 );
             }

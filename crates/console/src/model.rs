@@ -17,7 +17,8 @@ use skillchain_api::Page;
 use skillchain_api::{oracle, planner};
 use skillchain_client::contracts::decode_catalog;
 use skillchain_commands::ledger::{CallError, Chaincode, Ledger};
-use skillchain_plan::{parse_plan, Catalog, Hundredths, Reputation};
+use skillchain_plan::{parse_plan, Catalog, Conditions, Hundredths, Reputation};
+use skillchain_plan_words::plan_text_in_words;
 use std::collections::BTreeMap;
 
 /// Largest page the chaincodes' list functions give.
@@ -102,6 +103,8 @@ pub struct VoteView {
 pub struct IntentDetail {
     pub request: Request,
     pub status: IntentStatus,
+    /// The committed plan in words (`skillchain-plan-words`), once there is one.
+    pub plan_words: Option<String>,
     pub vote: Option<VoteView>,
     pub job: Option<Job>,
     pub history: Vec<HistoryEntry>,
@@ -280,6 +283,18 @@ async fn catalog(ledger: &dyn Ledger) -> Result<Catalog, ConsoleError> {
     })
 }
 
+/// A committed plan in words, over `catalog` and the conditions on the ledger (which say what
+/// moves). A text that is no plan (never one the contract committed) is said as why.
+async fn plan_words(
+    ledger: &dyn Ledger,
+    plan: &str,
+    catalog: &Catalog,
+) -> Result<String, ConsoleError> {
+    let conditions: Conditions =
+        ask(ledger, Chaincode::Oracle, oracle::GET_CONDITIONS, &[]).await?;
+    Ok(plan_text_in_words(plan, catalog, &conditions, &[]).unwrap_or_else(|e| e.to_string()))
+}
+
 /// The vote of a stored report. An answer the contract scored as an empty plan is parsed again
 /// against the catalog to say why (the report keeps no reason).
 fn vote(stored: &StoredReport, catalog: &Catalog) -> VoteView {
@@ -355,7 +370,8 @@ fn with_detail(what: &str, detail: Option<&str>) -> String {
     }
 }
 
-/// One intent: the request, the vote, the job and the transactions that changed it.
+/// One intent: the request, its plan in words, the vote, the job and the transactions that
+/// changed it.
 pub async fn intent(ledger: &dyn Ledger, id: &str) -> Result<IntentDetail, ConsoleError> {
     let shown: RequestWithReport =
         ask(ledger, Chaincode::Oracle, oracle::GET_REQUEST, &[id]).await?;
@@ -363,13 +379,22 @@ pub async fn intent(ledger: &dyn Ledger, id: &str) -> Result<IntentDetail, Conso
         Some(_) => job(ledger, id).await?,
         None => None,
     };
-    let vote = match &shown.report {
-        Some(stored) => Some(vote(stored, &catalog(ledger).await?)),
+    // Asked once for both: the answers are parsed against it, and the plan said over it.
+    let catalog = if shown.report.is_some() || shown.request.plan.is_some() {
+        Some(catalog(ledger).await?)
+    } else {
+        None
+    };
+    let vote = (shown.report.as_ref().zip(catalog.as_ref()))
+        .map(|(stored, catalog)| vote(stored, catalog));
+    let plan_words = match shown.request.plan.as_deref().zip(catalog.as_ref()) {
+        Some((plan, catalog)) => Some(plan_words(ledger, plan, catalog).await?),
         None => None,
     };
     let history = ask(ledger, Chaincode::Oracle, oracle::GET_HISTORY, &[id]).await?;
     Ok(IntentDetail {
         status: IntentStatus::of(&shown.request, job.as_ref()),
+        plan_words,
         request: shown.request,
         vote,
         job,

@@ -209,6 +209,11 @@ async fn an_intent_shows_every_answer_the_vote_the_job_and_its_transactions() {
     net.complete(&id, 0).await;
     let detail = model::intent(&net.ledger(user()), &id).await.unwrap();
     assert_eq!(detail.status, IntentStatus::Job(JobStatus::Running));
+    // No conditions on this ledger say what moves: each step is said on its own.
+    assert_eq!(
+        detail.plan_words.as_deref(),
+        Some("Atlas navigates; Atlas grasps; Iris photographs")
+    );
     let vote = detail.vote.unwrap();
     assert_eq!(vote.providers.len(), 3);
     assert_eq!(vote.matrix.len(), 3);
@@ -352,7 +357,14 @@ async fn every_page_renders_from_the_ledger_and_says_what_it_cannot_show() {
         assert!(page.contains(part), "no {part}: {page}");
     }
     assert!(page.contains(&format!(r#"href="/tx/{done}""#)), "{page}");
+    assert!(
+        page.contains(&format!(
+            r#"<code>{PLAN}</code><br><span id="plan-words">In words: Atlas navigates; Atlas grasps; Iris photographs</span>"#
+        )),
+        "{page}"
+    );
     let (_, page) = get(&format!("{base}/intents/{expired}")).await;
+    assert!(!page.contains("In words"), "{page}");
     assert!(
         page.contains("no plan was committed within 600 s"),
         "{page}"
