@@ -1,6 +1,6 @@
 //! The live demo's closing report: the tables on stdout and the report folder (`summary.md`,
-//! `requests.csv`, the plots), read from the ledger through the typed contract API once every
-//! intent has ended. It writes nothing to the ledger; a run with jobs that did not complete
+//! with every committed plan in words, `requests.csv`, the plots), read from the ledger through
+//! the typed contract API once every intent has ended. It writes nothing to the ledger; a run with jobs that did not complete
 //! still writes the whole report and then ends with [`Incomplete`].
 
 use crate::live::{Incomplete, Source, Tracked};
@@ -8,10 +8,11 @@ use crate::methods::Tally;
 use crate::steps::Steps;
 use anyhow::Result;
 use skillchain_api::report::{Selection, VerifiedRound};
-use skillchain_client::contracts::{Chaincodes, OracleApi};
+use skillchain_client::contracts::{Chaincodes, OracleApi, PlannerApi};
 use skillchain_client::FabricClient;
 use skillchain_commands::render;
-use skillchain_plan::{Hundredths, Reputation};
+use skillchain_plan::{Catalog, Conditions, Hundredths, Reputation};
+use skillchain_plan_words::plan_text_in_words;
 use skillchain_sim::PlanningMethod;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -29,6 +30,8 @@ struct Collected {
     /// Each provider's answer times, in seconds.
     latencies: BTreeMap<String, Vec<f64>>,
     first_round: Option<VerifiedRound>,
+    /// Each committed plan, with its intent's number.
+    plans: Vec<(usize, String)>,
     /// The rounds of the intents the stand-ins planned themselves, for their methods' tally.
     planned_rounds: Vec<(usize, String, VerifiedRound)>,
     /// Plans equal to the ground truth, of the intents that have one.
@@ -47,8 +50,15 @@ pub(crate) async fn report(
     live: &Path,
     steps: &Steps,
 ) -> Result<()> {
-    let oracle = OracleApi::new(Arc::new(user.clone()), &Chaincodes::default().oracle);
+    let chaincodes = Chaincodes::default();
+    let oracle = OracleApi::new(Arc::new(user.clone()), &chaincodes.oracle);
+    let planner = PlannerApi::new(Arc::new(user.clone()), &chaincodes.planner);
     let collected = collect(&oracle, tracked, live).await?;
+    let plans = plans_in_words(
+        &collected.plans,
+        &planner.get_catalog().await?,
+        &oracle.get_conditions().await?,
+    );
     let mut rows = render::table([
         "#",
         "intent",
@@ -89,7 +99,7 @@ pub(crate) async fn report(
     } else {
         "Every provider is a stand-in (simulated, not an LLM)."
     };
-    let mut md = format!("# SkillChain live demo\n\n{who} {verdict}\n\n## Intents\n\n```\n{rows}\n```\n{failure_summary}{methods_summary}\n## Reputations on the ledger\n\n```\n{reputation_table}```\n\n## Plots\n\n");
+    let mut md = format!("# SkillChain live demo\n\n{who} {verdict}\n\n## Intents\n\n```\n{rows}\n```\n{plans}{failure_summary}{methods_summary}\n## Reputations on the ledger\n\n```\n{reputation_table}```\n\n## Plots\n\n");
     plots(&live.join("plots"), &collected, &mut md)?;
     let _ = writeln!(
         md,
@@ -171,6 +181,9 @@ async fn collect(oracle: &OracleApi, tracked: &[Tracked], live: &Path) -> Result
             }
             (None, _) => "(no ground truth)",
         };
+        if let Some(plan) = &shown.request.plan {
+            c.plans.push((n + 1, plan.clone()));
+        }
         requests.write_record([
             t.intent.as_str(),
             t.id.as_str(),
@@ -228,6 +241,23 @@ fn verdict(tracked: &[Tracked], c: &Collected) -> String {
         sources.join(", ")
     );
     verdict
+}
+
+/// The summary's section of the committed `plans` (each with its intent's number), each followed
+/// by the plan in words over the ledger's `catalog` and `conditions` (empty if none).
+fn plans_in_words(plans: &[(usize, String)], catalog: &Catalog, conditions: &Conditions) -> String {
+    if plans.is_empty() {
+        return String::new();
+    }
+    let said: Vec<String> = plans
+        .iter()
+        .map(|(n, plan)| {
+            let words = plan_text_in_words(plan, catalog, conditions, &[])
+                .unwrap_or_else(|e| e.to_string());
+            format!("#{n} {plan}\nIn words: {words}")
+        })
+        .collect();
+    format!("\n## Plans\n\n```\n{}\n```\n", said.join("\n\n"))
 }
 
 /// The intents that did not complete, on stdout and as the summary's section (empty if none).
@@ -296,4 +326,33 @@ fn plots(dir: &Path, c: &Collected, md: &mut String) -> Result<()> {
         *md += "- `plots/latency.png` / `.svg`: the providers' mean answer time.\n";
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_committed_plan_is_followed_by_its_words() {
+        let plans = [
+            (1, "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Cut;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:Photograph".to_string()),
+            (3, "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:Measure".to_string()),
+        ];
+        let section = plans_in_words(
+            &plans,
+            &Catalog::skillchain_rtd(),
+            &Conditions::skillchain_rtd(),
+        );
+        assert_eq!(
+            section,
+            format!(
+                "\n## Plans\n\n```\n#1 {}\nIn words: Atlas brings the object to Vulcan; Vulcan cuts it; Atlas carries it to Iris; Iris photographs it\n\n#3 {}\nIn words: Atlas brings the object to Iris; Iris measures it\n```\n",
+                plans[0].1, plans[1].1
+            )
+        );
+        assert_eq!(
+            plans_in_words(&[], &Catalog::skillchain_rtd(), &Conditions::default()),
+            ""
+        );
+    }
 }
