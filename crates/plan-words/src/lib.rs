@@ -17,8 +17,9 @@
 //!
 //! # Invariants
 //! - Pure and deterministic: the same plan, catalog, conditions and names give the same text.
-//! - Never fails and never panics on any steps: a robot or skill the catalog lacks, or a catalog
-//!   without conditions, is said by its name, one clause per step.
+//! - [`plan_in_words`] never fails and never panics, whatever the steps: a robot or skill the
+//!   catalog lacks, or a catalog without conditions, is said by its name, one clause per step
+//!   ([`plan_text_in_words`] fails only on a text that is no list of `Robot:Skill` steps).
 //! - Says nothing the plan, catalog and conditions do not: no place, object or purpose that none
 //!   of them names. One clause per work step, and the robots' names in the plan's order.
 //! - Not consensus logic: nothing a peer computes depends on it, so its wording may change
