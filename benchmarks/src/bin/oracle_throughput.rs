@@ -7,7 +7,11 @@
 //! committee mode (four daemons, oracle1 … oracle4, each the node of one provider), end to end
 //! and in committed transactions per intent.
 //!
-//!   oracle-throughput [--network DIR] [--rounds 1,4,16] [--intents 32] [--latency-only] [--committee] [--label TEXT]
+//! `--flood N` measures instead another user's intents, one at a time, beside one requester
+//! submitting N intents through 16 clients, against a quiet run (issue #32: the quota's defaults,
+//! 50 PENDING requests and 50 RUNNING jobs a requester, bound what one user takes).
+//!
+//!   oracle-throughput [--network DIR] [--rounds 1,4,16] [--intents 32] [--latency-only] [--committee] [--flood N] [--label TEXT]
 //!
 //! Prints Markdown tables. No robot DApp runs: the plans' jobs wait for robots, which changes
 //! nothing the oracle does.
@@ -16,7 +20,7 @@ use anyhow::{bail, Context, Result};
 use clap::Parser;
 use skillchain_api::events;
 use skillchain_client::Follower;
-use skillchain_client::{FabricClient, LedgerEvent};
+use skillchain_client::{FabricClient, LedgerEvent, SubmitError};
 use skillchain_live::pipeline::{tasks, Pipeline, PROVIDERS};
 use skillchain_live::{tasks_path, LiveNetwork, CHANNEL};
 use skillchain_oracle::config::Config;
@@ -50,6 +54,10 @@ struct Args {
     /// Only the comparison of report and committee mode.
     #[arg(long)]
     committee: bool,
+    /// Only another user's latency beside a flood of this many intents by one requester
+    /// (against a quiet run first; the requester quota's defaults hold).
+    #[arg(long, value_name = "N")]
+    flood: Option<usize>,
     /// Names the network in the tables (e.g. its BatchTimeout).
     #[arg(long, default_value = "")]
     label: String,
@@ -199,19 +207,26 @@ fn ms((p50, p95): (f64, f64)) -> String {
     format!("{:.1} / {:.1} ms", p50 * 1000.0, p95 * 1000.0)
 }
 
+/// `count` intents of `user`, one at a time: each one's SubmitIntent committed → PlanCommitted
+/// heard, in seconds.
+async fn one_at_a_time(user: &FabricClient, count: usize, limit: Duration) -> Result<Vec<f64>> {
+    let mut events = Follower::open(user, [("oracle", None)]).await?;
+    let work = tasks(30);
+    let mut end_to_end = Vec::new();
+    for i in 0..count {
+        let id = submit(user, &work[i % work.len()].0).await?;
+        let committed = Instant::now();
+        let heard = heard_plans(&mut events, &HashSet::from([id]), limit).await?;
+        end_to_end.push((heard[0].1 - committed).as_secs_f64());
+    }
+    Ok(end_to_end)
+}
+
 /// One intent at a time, the stand-ins answering at once: the latency table's rows.
 async fn latency(net: &LiveNetwork, count: usize, label: &str) -> Result<String> {
     let running = Running::start(net, 0, 1, "oracle1").await?;
     let user = net.client("users", "user1").await;
-    let mut events = Follower::open(&user, [("oracle", None)]).await?;
-    let work = tasks(30);
-    let mut end_to_end = Vec::new();
-    for i in 0..count {
-        let id = submit(&user, &work[i % work.len()].0).await?;
-        let committed = Instant::now();
-        let heard = heard_plans(&mut events, &HashSet::from([id]), Duration::from_secs(60)).await?;
-        end_to_end.push((heard[0].1 - committed).as_secs_f64());
-    }
+    let end_to_end = one_at_a_time(&user, count, Duration::from_secs(60)).await?;
     let metrics = running.metrics.clone();
     running.stop().await?;
     let samples = |stage: &str| metrics.stage_samples(stage);
@@ -238,6 +253,77 @@ async fn latency(net: &LiveNetwork, count: usize, label: &str) -> Result<String>
 }
 
 const NODES: [&str; 4] = ["oracle1", "oracle2", "oracle3", "oracle4"];
+
+/// The identity that floods (`--flood`), enrolled by `network.sh enroll` for this run.
+const FLOODER: &str = "bench-flooder";
+/// Clients the flood submits through at once.
+const FLOOD_CLIENTS: usize = 16;
+
+/// How a flood of intents fared: accepted, refused at the requester's quota, failed otherwise.
+#[derive(Default)]
+struct Flood {
+    accepted: usize,
+    refused: usize,
+    failed: usize,
+}
+
+/// `count` intents of `FLOODER`, [`FLOOD_CLIENTS`] at a time.
+async fn flood(flooder: FabricClient, count: usize) -> Flood {
+    let work = tasks(30);
+    let mut outcome = Flood::default();
+    let mut submitting = tokio::task::JoinSet::new();
+    for i in 0..count {
+        while submitting.len() >= FLOOD_CLIENTS {
+            tally(&mut outcome, submitting.join_next().await);
+        }
+        let (flooder, intent) = (
+            flooder.clone(),
+            format!("{} (flood {i})", work[i % work.len()].0),
+        );
+        submitting.spawn(async move {
+            flooder
+                .submit("oracle", skillchain_api::oracle::SUBMIT_INTENT, &[&intent])
+                .await
+        });
+    }
+    while !submitting.is_empty() {
+        tally(&mut outcome, submitting.join_next().await);
+    }
+    outcome
+}
+
+fn tally(
+    outcome: &mut Flood,
+    joined: Option<Result<Result<Vec<u8>, SubmitError>, tokio::task::JoinError>>,
+) {
+    match joined {
+        Some(Ok(Ok(_))) => outcome.accepted += 1,
+        Some(Ok(Err(SubmitError::Refused(m)))) if m.contains("SetRequestQuota") => {
+            outcome.refused += 1
+        }
+        _ => outcome.failed += 1,
+    }
+}
+
+/// `count` intents of user2, one at a time, with the daemon at 4 rounds at once, while
+/// `FLOODER` submits `flooded` intents as fast as [`FLOOD_CLIENTS`] clients can (0: a quiet
+/// run): the table's row.
+async fn beside_a_flood(net: &LiveNetwork, count: usize, flooded: usize) -> Result<String> {
+    let running = Running::start(net, 0, 4, "oracle1").await?;
+    let user = net.client("users", "user2").await;
+    let flooding = tokio::spawn(flood(net.client("users", FLOODER).await, flooded));
+    let end_to_end = one_at_a_time(&user, count, Duration::from_secs(300)).await;
+    let outcome = flooding.await.context("the flood panicked")?;
+    running.stop().await?;
+    Ok(format!(
+        "| {} | {count} | {} | {flooded} | {} | {} | {} |",
+        if flooded == 0 { "quiet" } else { "flood" },
+        ms(percentiles(end_to_end?)),
+        outcome.accepted,
+        outcome.refused,
+        outcome.failed
+    ))
+}
 
 /// One intent at a time, the stand-ins answering at once, with the daemons of `oracles`: the end
 /// to end times and the oracle chaincode's committed transactions per intent (its SubmitIntent
@@ -315,6 +401,17 @@ async fn main() -> Result<()> {
     Pipeline::register_providers(&net).await;
     if args.committee {
         return compare_modes(&net, args.latency_intents).await;
+    }
+    if let Some(flooded) = args.flood {
+        net.network_sh(&["enroll", "users", FLOODER, "client", "skillchain.role=user"]);
+        println!("| run | user2's intents | SubmitIntent committed → PlanCommitted heard (p50 / p95) | flood intents | accepted | refused at the quota | failed otherwise |");
+        println!("|---|---:|---:|---:|---:|---:|---:|");
+        println!("{}", beside_a_flood(&net, args.latency_intents, 0).await?);
+        println!(
+            "{}",
+            beside_a_flood(&net, args.latency_intents, flooded).await?
+        );
+        return Ok(());
     }
     if !args.latency_only {
         println!("| concurrent_rounds | intents | planned per second | × one round at a time |");

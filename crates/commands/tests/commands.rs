@@ -309,7 +309,10 @@ async fn oracle_shows_the_mode_and_its_changes_take_the_users_admins_approval() 
     let users_admin = net.commands(caller("UsersMSP", "users-admin", "admin", None));
     // The oracle org's admin proposes; the users' admin's approval makes it hold.
     let proposed = admin.set_oracle_mode(&committee).await.unwrap();
-    assert!(proposed.starts_with("report mode (the paper's)"), "{proposed}");
+    assert!(
+        proposed.starts_with("report mode (the paper's)"),
+        "{proposed}"
+    );
     assert!(
         proposed.contains("waiting for the users' admin: SetOracleMode committee 2 20  (proposed by oracle-admin@OracleMSP; skillchain oracle approve mode)"),
         "{proposed}"
@@ -341,7 +344,10 @@ async fn oracle_shows_the_mode_and_its_changes_take_the_users_admins_approval() 
         registered.contains("│ oracle4     ┆ mistral  │"),
         "{registered}"
     );
-    admin.register_oracle("oracle5", "grok", "grok-2").await.unwrap();
+    admin
+        .register_oracle("oracle5", "grok", "grok-2")
+        .await
+        .unwrap();
     let rejected = users_admin
         .reject_committee_change("provider:grok", "unknown vendor")
         .await
@@ -350,7 +356,12 @@ async fn oracle_shows_the_mode_and_its_changes_take_the_users_admins_approval() 
         rejected,
         "rejected: the committee change about provider:grok (unknown vendor)\n"
     );
-    assert!(!net.commands(user()).oracle().await.unwrap().contains("grok"));
+    assert!(!net
+        .commands(user())
+        .oracle()
+        .await
+        .unwrap()
+        .contains("grok"));
     // A user may read the mode, not set it.
     let denied = net
         .commands(user())
