@@ -4,8 +4,8 @@
 //! and with the rule planner it replaced, and writes a markdown table of exact / wrong / no plan
 //! per set and planner (`README.md`), a chart of the exact share (`exact.png`, `exact.svg`) and
 //! every miss of the catalog planner (`misses.md`) into OUT_DIR (default
-//! `benchmarks/results/planner`); `benchmarks/intents/styles.csv`, held out, is counted but its
-//! misses are not written, so that nobody tunes to them. Decomposition `none` (and
+//! `benchmarks/results/planner`); `benchmarks/intents/styles.csv` and `held-out-2.csv`, held out,
+//! are counted but their misses are not written, so that nobody tunes to them. Decomposition `none` (and
 //! `unsupported:VERB`) means no plan is right.
 //! `-- score-live INTENTS_CSV REQUESTS_CSV` scores a live demo's `requests.csv` instead
 //! (`live_score.rs`); `-- list-intents INTENTS_CSV` prints a set's intents, one per line.
@@ -159,8 +159,13 @@ fn run() -> Result<(), String> {
             true,
         ),
         (
-            "styles.csv (held out)",
+            "styles.csv (held out, measured)",
             root.join("benchmarks/intents/styles.csv"),
+            false,
+        ),
+        (
+            "held-out-2.csv (held out)",
+            root.join("benchmarks/intents/held-out-2.csv"),
             false,
         ),
     ];
@@ -264,7 +269,9 @@ those the catalog's conditions forbid (a round whose answers are all such FAILS)
 `tuning.csv` was looked at while the planner was written; `unwritten.csv` was committed before the planner and only\n\
 measured; `tasks.csv` was read for its conventions, not tuned to; `styles.csv` (issue #33: nouns for actions, passive\n\
 voice, clause order, questions, leading context, typos, actions no robot has) was written by a hand that never saw the\n\
-planner, and its misses are not shown. For `none` and `unsupported:VERB` rows only no plan is right.\n\n{table}\n![exact plans per set and planner](exact.png)\n\nEvery miss of the catalog planner: `misses.md`; the held-out numbers and what was fixed after them: `FINDINGS.md`.\n"
+planner and measured once before and once after a fix (`FINDINGS.md`); `held-out-2.csv` (the same styles, 99 intents,\n\
+14 asking for actions no robot has) by another such hand, committed before any change it could measure; the misses of\n\
+neither are shown. For `none` and `unsupported:VERB` rows only no plan is right.\n\n{table}\n![exact plans per set and planner](exact.png)\n\nEvery miss of the catalog planner: `misses.md`; the held-out numbers and what was fixed after them: `FINDINGS.md`.\n"
     );
     for (file, text) in [("README.md", readme), ("misses.md", misses)] {
         let path = out.join(file);
