@@ -132,9 +132,18 @@ impl LiveNetwork {
         function: &str,
         args: &[&str],
     ) -> Result<String, String> {
-        let (stdout, stderr) =
-            self.peer_chaincode("invoke", (org, who), chaincode, function, args)?;
-        let out = stdout + &stderr;
+        // A transaction that lost a race (another of the same requester's in its block, read
+        // ranges both write) is invalidated, not refused: the person at the prompt submits it
+        // again, and so does this, a few times.
+        let mut tries = 0;
+        let out = loop {
+            tries += 1;
+            match self.peer_chaincode("invoke", (org, who), chaincode, function, args) {
+                Err(e) if e.contains("_READ_CONFLICT)") && tries < 5 => continue,
+                Err(e) => return Err(e),
+                Ok((stdout, stderr)) => break stdout + &stderr,
+            }
+        };
         let tx_id = out
             .split("txid [")
             .nth(1)
