@@ -683,8 +683,12 @@ org_remove() {
   # back to the other vendors' robots.
   others=$(tr ' ' '\n' <<<"$signers" | grep -vx "$org" | tr '\n' ' ')
   phase "the contracts' roster: retire $msp, proposed and approved by the admins of $(msp_list $others)"
-  # shellcheck disable=SC2086  # one org a word
-  change_roster "retire $msp" "$msp" $others
+  if members_as fleet | grep -q "│ $msp "; then
+    # shellcheck disable=SC2086  # one org a word
+    change_roster "retire $msp" "$msp" $others
+  else
+    echo "  $msp is not on the roster (its admission never took effect): nothing to retire"
+  fi
   phase "the channel's admins: $msp out of the Application group, signed by the admins of $(msp_list $signers)"
   jq --arg msp "$msp" --argjson lifecycle "$(lifecycle_policy_json $(peer_msps | grep -vx "$msp"))" \
     'del(.channel_group.groups.Application.groups[$msp])

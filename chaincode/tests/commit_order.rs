@@ -292,88 +292,137 @@ fn runtime() -> tokio::runtime::Runtime {
 /// after a reveal and that RevealAnswer and FinalizePlan agree on whether reveals are still in
 /// time; then finalizes and checks the plan was scored on exactly the reveals taken.
 async fn play(schedules: &[NodeSchedule]) {
-    let n = committee("").await;
-    let id = n.intent("paint the part").await;
-    let raw = |node_number: usize| if node_number == 4 { ADVERSARY } else { TRUTH };
-    let mut held: Vec<(usize, u64, Endorsed)> = Vec::new();
-    let mut committed = BTreeSet::new();
-    let mut revealed = BTreeSet::new();
+    let mut round = Played::new().await;
     for second in 0..=ROUND_END {
         if second > 0 {
-            n.net.advance(1);
+            round.n.net.advance(1);
         }
+        round.endorse_commitments(schedules, second).await;
+        round.commit_due(second);
+        round.reveal(schedules, second).await;
+        round.check_that_phases_agree(second).await;
+    }
+    round.finalize().await;
+}
+
+/// One round as [`play`] plays it: the commitments endorsed and held, and who committed and
+/// revealed so far.
+struct Played {
+    n: Net,
+    id: String,
+    held: Vec<(usize, u64, Endorsed)>,
+    committed: BTreeSet<usize>,
+    revealed: BTreeSet<usize>,
+}
+
+/// What node `node_number` answers: the adversary (node 4) another plan.
+fn raw(node_number: usize) -> &'static str {
+    if node_number == 4 {
+        ADVERSARY
+    } else {
+        TRUTH
+    }
+}
+
+impl Played {
+    async fn new() -> Played {
+        let n = committee("").await;
+        let id = n.intent("paint the part").await;
+        Played {
+            n,
+            id,
+            held: Vec::new(),
+            committed: BTreeSet::new(),
+            revealed: BTreeSet::new(),
+        }
+    }
+
+    /// Each node whose schedule commits at `second` endorses its commitment, to be committed
+    /// its hold later; refused only once the commit phase is over.
+    async fn endorse_commitments(&mut self, schedules: &[NodeSchedule], second: u64) {
         for (i, schedule) in schedules.iter().enumerate() {
             let node_number = i + 1;
-            if let Some((at, hold)) = schedule.commit.filter(|(at, _)| *at == second) {
-                let c = commitment_of(
-                    &id,
-                    &format!("oracle{node_number}"),
-                    &salt(node_number),
-                    raw(node_number),
+            let Some((at, hold)) = schedule.commit.filter(|(at, _)| *at == second) else {
+                continue;
+            };
+            let oracle_id = format!("oracle{node_number}");
+            let c = commitment_of(&self.id, &oracle_id, &salt(node_number), raw(node_number));
+            let endorsed = self
+                .n
+                .net
+                .endorse(
+                    "oracle",
+                    &node(node_number),
+                    "CommitAnswer",
+                    &[&self.id, &c],
+                )
+                .await;
+            if let Err(refusal) = endorsed.result() {
+                assert!(refusal.contains("the commit phase of request"), "{refusal}");
+            } else {
+                assert!(
+                    self.revealed.is_empty(),
+                    "a commitment endorsed after a reveal"
                 );
-                let endorsed = n
-                    .net
-                    .endorse("oracle", &node(node_number), "CommitAnswer", &[&id, &c])
-                    .await;
-                if let Err(refusal) = endorsed.result() {
-                    assert!(refusal.contains("the commit phase of request"), "{refusal}");
-                } else {
-                    assert!(revealed.is_empty(), "a commitment endorsed after a reveal");
-                    held.push((node_number, at + hold, endorsed));
-                }
+                self.held.push((node_number, at + hold, endorsed));
             }
         }
-        let (due, later): (Vec<_>, Vec<_>) = held.into_iter().partition(|(_, at, _)| *at == second);
-        held = later;
+    }
+
+    /// The held commitments due at `second` are committed: valid before any reveal, invalid
+    /// (the reveals' marker read) after one.
+    fn commit_due(&mut self, second: u64) {
+        let (due, later): (Vec<_>, Vec<_>) = std::mem::take(&mut self.held)
+            .into_iter()
+            .partition(|(_, at, _)| *at == second);
+        self.held = later;
         for (node_number, _, endorsed) in due {
-            let r = n.net.commit(endorsed);
-            if revealed.is_empty() {
+            let r = self.n.net.commit(endorsed);
+            if self.revealed.is_empty() {
                 assert_eq!(r.validation, Validation::Valid, "{:?}", r.result);
-                committed.insert(node_number);
+                self.committed.insert(node_number);
             } else {
                 assert_eq!(
                     r.validation,
-                    Validation::MvccReadConflict(format!("oracle/revealsBegun~{id}"))
+                    Validation::MvccReadConflict(format!("oracle/revealsBegun~{}", self.id))
                 );
             }
         }
+    }
+
+    async fn reveal(&mut self, schedules: &[NodeSchedule], second: u64) {
         for (i, schedule) in schedules.iter().enumerate() {
             let node_number = i + 1;
             if schedule.reveal == Some(second) {
-                let r = n
-                    .submit(
-                        "oracle",
-                        &node(node_number),
-                        "RevealAnswer",
-                        &[&id, raw(node_number), &salt(node_number)],
-                    )
+                let args = [self.id.as_str(), raw(node_number), &salt(node_number)];
+                let r = self
+                    .n
+                    .submit("oracle", &node(node_number), "RevealAnswer", &args)
                     .await;
                 if r.result.is_ok() {
-                    revealed.insert(node_number);
+                    self.revealed.insert(node_number);
                 }
             }
         }
-        // What each function would say now, nothing committed.
-        let finalize = probe(&n, 1, "FinalizePlan", &[&id]).await;
-        for &node_number in committed.difference(&revealed) {
-            let reveal = probe(
-                &n,
-                node_number,
-                "RevealAnswer",
-                &[&id, raw(node_number), &salt(node_number)],
-            )
-            .await;
+    }
+
+    /// What FinalizePlan and each committed node's RevealAnswer would say now (nothing
+    /// committed) agree: FinalizePlan waits for reveals exactly while RevealAnswer takes them.
+    async fn check_that_phases_agree(&self, second: u64) {
+        let (n, id) = (&self.n, self.id.as_str());
+        let finalize = probe(n, 1, "FinalizePlan", &[id]).await;
+        for &node_number in self.committed.difference(&self.revealed) {
+            let args = [id, raw(node_number), &salt(node_number)];
+            let reveal = probe(n, node_number, "RevealAnswer", &args).await;
             match &finalize {
                 Err(f) if f.contains("still in its reveal phase") => {
                     assert!(reveal.is_ok(), "at {second} s FinalizePlan waits for reveals ({f}) and RevealAnswer refuses: {reveal:?}")
                 }
                 Err(f) => {
                     assert!(f.contains("still in its commit phase"), "{f}");
+                    let refusal = reveal.as_ref().unwrap_err();
                     assert!(
-                        reveal
-                            .as_ref()
-                            .unwrap_err()
-                            .contains("the commit phase of request"),
+                        refusal.contains("the commit phase of request"),
                         "{reveal:?}"
                     );
                 }
@@ -381,7 +430,7 @@ async fn play(schedules: &[NodeSchedule]) {
                     let refusal = reveal
                         .expect_err("RevealAnswer takes a reveal FinalizePlan would not wait for");
                     assert!(!refusal.contains("only 0 of"), "{refusal}");
-                    if second > 60 && committed.len() >= 3 {
+                    if second > 60 && self.committed.len() >= 3 {
                         assert!(
                             refusal.contains(&format!("ended at {REVEAL_DEADLINE}")),
                             "{refusal}"
@@ -391,29 +440,36 @@ async fn play(schedules: &[NodeSchedule]) {
             }
         }
     }
-    let done = n.submit("oracle", &node(1), "FinalizePlan", &[&id]).await;
-    assert!(done.result.is_ok(), "{:?}", done.result);
-    let request = n.request(&id).await;
-    let on_ledger: BTreeSet<usize> = request["reveals"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| {
-            r["oracleId"].as_str().unwrap()["oracle".len()..]
-                .parse()
-                .unwrap()
-        })
-        .collect();
-    assert_eq!(on_ledger, revealed);
-    if request["status"] == "PLANNED" {
-        let scored: BTreeSet<usize> = request["report"]["submitted"]["answers"]
+
+    /// FinalizePlan: the reveals on the ledger are those taken, and a plan is scored on them.
+    async fn finalize(self) {
+        let done = self
+            .n
+            .submit("oracle", &node(1), "FinalizePlan", &[&self.id])
+            .await;
+        assert!(done.result.is_ok(), "{:?}", done.result);
+        let request = self.n.request(&self.id).await;
+        let on_ledger: BTreeSet<usize> = request["reveals"]
             .as_array()
             .unwrap()
             .iter()
-            .filter(|a| a["rawAnswer"].is_string())
-            .map(|a| PROVIDERS.iter().position(|p| a["provider"] == *p).unwrap() + 1)
+            .map(|r| {
+                r["oracleId"].as_str().unwrap()["oracle".len()..]
+                    .parse()
+                    .unwrap()
+            })
             .collect();
-        assert_eq!(scored, revealed, "{request}");
+        assert_eq!(on_ledger, self.revealed);
+        if request["status"] == "PLANNED" {
+            let scored: BTreeSet<usize> = request["report"]["submitted"]["answers"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|a| a["rawAnswer"].is_string())
+                .map(|a| PROVIDERS.iter().position(|p| a["provider"] == *p).unwrap() + 1)
+                .collect();
+            assert_eq!(scored, self.revealed, "{request}");
+        }
     }
 }
 

@@ -383,120 +383,50 @@ async fn submit_plan_refuses_the_wrong_callers() {
     assert_eq!(n.request(&id).await["status"], "PENDING");
 }
 
+/// The honest report with one edit (given the honest one), and what the refusal of it says.
+type Alteration = (fn(&mut Value, &Value), &'static str);
+
+#[rustfmt::skip] // one alteration a row
+const ALTERATIONS: &[Alteration] = &[
+    (|r, _| r["winner"] = json!({"provider": "claude", "plan": OTHER}),
+        "the report claims winner claude, but the answers and on-ledger reputations select gemini"),
+    (|r, _| r["answers"][2]["rawAnswer"] = json!(OTHER),
+        "the report's matrix[0][2] (similarity of claude and gpt) is 0.67, but their answers give 1.00"),
+    (|r, _| r["answers"][1]["rawAnswer"] = json!(OTHER), "the report says winner gemini's plan is"),
+    (|r, _| r["answers"][1]["rawAnswer"] = json!("Atlas:Fly;Iris:Photograph"),
+        "winner gemini's answer is not a valid, feasible plan: step 1: robot Atlas has no skill \"Fly\""),
+    (|r, _| drop(r["answers"].as_array_mut().unwrap().remove(3)),
+        "the report omits registered provider mistral; list every registered provider, with reason timeout or error"),
+    (|r, _| r["answers"][3]["provider"] = json!("grok"),
+        "the report names provider \"grok\", which is not registered (registered: claude, gemini, gpt, mistral)"),
+    (|r, honest| r["answers"][3] = honest["answers"][2].clone(), "the report lists provider gpt twice"),
+    (|r, _| r["answers"][2]["model"] = json!("gpt-mini"),
+        "provider gpt answered with model \"gpt-mini\", but gpt is registered with model \"gpt-model\""),
+    (|r, _| r["answers"][0]["reason"] = json!("error"),
+        "the answer of provider claude has both a rawAnswer and a reason"),
+    (|r, _| drop(r["answers"][0].as_object_mut().unwrap().remove("rawAnswer")),
+        "the answer of provider claude has no rawAnswer; a missing answer needs reason timeout or error"),
+    (|r, _| r["answers"][0] = json!({"provider": "claude", "model": "claude-model", "reason": "bored"}),
+        "reportJson is not a valid report: unknown variant `bored`, expected `timeout` or `error`"),
+    (|r, _| r["answers"][1] = json!({"provider": "gemini", "model": "gemini-model", "reason": "error"}),
+        "the report names winner gemini, which did not answer (reason error)"),
+    (|r, _| r["winner"]["provider"] = json!("grok"),
+        "the report names winner grok, which is not among its answers"),
+    (|r, _| r["requestId"] = json!("elsewhere"), "the report is for request elsewhere, not for request"),
+    (|r, _| r["intentHash"] = json!("00"), "the report's intentHash 00 is not the hash of request"),
+    (|r, _| drop(r["matrix"].as_array_mut().unwrap().pop()), "the report's matrix is not 4x4"),
+    (|r, _| r["answers"][0]["raw_answer"] = json!(OTHER), "unknown field `raw_answer`"),
+    (|r, _| r["answers"][0]["rawAnswer"] = json!("Atlas:Grasp;".repeat(6000)),
+        "the rawAnswer of provider claude is 72000 bytes; at most 65536"),
+];
+
 #[tokio::test]
 async fn submit_plan_refuses_altered_reports() {
     let n = Net::fleet().await;
     let (id, report) = pending_with_report(&n).await;
-    let mut cases: Vec<(Value, &str)> = Vec::new();
-
-    let mut altered_winner = report.clone();
-    altered_winner["winner"] = json!({"provider": "claude", "plan": OTHER});
-    cases.push((
-        altered_winner,
-        "the report claims winner claude, but the answers and on-ledger reputations select gemini",
-    ));
-
-    let mut altered_answer = report.clone();
-    altered_answer["answers"][2]["rawAnswer"] = json!(OTHER);
-    cases.push((altered_answer, "the report's matrix[0][2] (similarity of claude and gpt) is 0.67, but their answers give 1.00"));
-
-    let mut altered_winner_answer = report.clone();
-    altered_winner_answer["answers"][1]["rawAnswer"] = json!(OTHER);
-    cases.push((
-        altered_winner_answer,
-        "the report says winner gemini's plan is",
-    ));
-
-    let mut invalid_winner = report.clone();
-    invalid_winner["answers"][1]["rawAnswer"] = json!("Atlas:Fly;Iris:Photograph");
-    cases.push((
-        invalid_winner,
-        "winner gemini's answer is not a valid, feasible plan: step 1: robot Atlas has no skill \"Fly\"",
-    ));
-
-    let mut omitted = report.clone();
-    omitted["answers"].as_array_mut().unwrap().remove(3);
-    cases.push((omitted, "the report omits registered provider mistral; list every registered provider, with reason timeout or error"));
-
-    let mut unknown = report.clone();
-    unknown["answers"][3]["provider"] = json!("grok");
-    cases.push((unknown, "the report names provider \"grok\", which is not registered (registered: claude, gemini, gpt, mistral)"));
-
-    let mut duplicate = report.clone();
-    duplicate["answers"][3] = report["answers"][2].clone();
-    cases.push((duplicate, "the report lists provider gpt twice"));
-
-    let mut wrong_model = report.clone();
-    wrong_model["answers"][2]["model"] = json!("gpt-mini");
-    cases.push((wrong_model, "provider gpt answered with model \"gpt-mini\", but gpt is registered with model \"gpt-model\""));
-
-    let mut both = report.clone();
-    both["answers"][0]["reason"] = json!("error");
-    cases.push((
-        both,
-        "the answer of provider claude has both a rawAnswer and a reason",
-    ));
-
-    let mut neither = report.clone();
-    neither["answers"][0]
-        .as_object_mut()
-        .unwrap()
-        .remove("rawAnswer");
-    cases.push((neither, "the answer of provider claude has no rawAnswer; a missing answer needs reason timeout or error"));
-
-    let mut bad_reason = report.clone();
-    bad_reason["answers"][0] =
-        json!({"provider": "claude", "model": "claude-model", "reason": "bored"});
-    cases.push((
-        bad_reason,
-        "reportJson is not a valid report: unknown variant `bored`, expected `timeout` or `error`",
-    ));
-
-    let mut missing_winner = report.clone();
-    missing_winner["answers"][1] =
-        json!({"provider": "gemini", "model": "gemini-model", "reason": "error"});
-    cases.push((
-        missing_winner,
-        "the report names winner gemini, which did not answer (reason error)",
-    ));
-
-    let mut stranger_winner = report.clone();
-    stranger_winner["winner"]["provider"] = json!("grok");
-    cases.push((
-        stranger_winner,
-        "the report names winner grok, which is not among its answers",
-    ));
-
-    let mut other_request = report.clone();
-    other_request["requestId"] = json!("elsewhere");
-    cases.push((
-        other_request,
-        "the report is for request elsewhere, not for request",
-    ));
-
-    let mut other_intent = report.clone();
-    other_intent["intentHash"] = json!("00");
-    cases.push((
-        other_intent,
-        "the report's intentHash 00 is not the hash of request",
-    ));
-
-    let mut small_matrix = report.clone();
-    small_matrix["matrix"].as_array_mut().unwrap().pop();
-    cases.push((small_matrix, "the report's matrix is not 4x4"));
-
-    let mut typo = report.clone();
-    typo["answers"][0]["raw_answer"] = json!(OTHER);
-    cases.push((typo, "unknown field `raw_answer`"));
-
-    let mut huge = report.clone();
-    huge["answers"][0]["rawAnswer"] = json!("Atlas:Grasp;".repeat(6000));
-    cases.push((
-        huge,
-        "the rawAnswer of provider claude is 72000 bytes; at most 65536",
-    ));
-
-    for (case, expected) in cases {
+    for (alter, expected) in ALTERATIONS {
+        let mut case = report.clone();
+        alter(&mut case, &report);
         n.refused(
             "oracle",
             &oracle_node(),
