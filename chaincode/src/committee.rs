@@ -31,6 +31,10 @@
 //!   committed and did not reveal, or did not commit, is scored as an empty plan, and so loses
 //!   reputation as an invalid answer would); with fewer, the request fails with that reason.
 //!   A second `FinalizePlan` is refused because the request is no longer PENDING.
+//! - A request whose requester rejected its plan (`RejectIntent`) is planned again by the same
+//!   committee and quorum, in a round of its own: the previous round's commitments, reveals and
+//!   `revealsBegun` are deleted ([`clear_round`]) and the deadlines are as far from the
+//!   rejection as they were from the submission ([`feedback_round`]).
 //!
 //! # Invariants
 //! - No commitment is ordered after a reveal of its request. A Fabric client may endorse a
@@ -195,6 +199,33 @@ fn nodes_of(providers: &BTreeMap<String, ProviderRecord>) -> Outcome<Vec<Committ
             provider: p.registration.provider.clone(),
         })
         .collect())
+}
+
+/// The committee of `request`'s feedback round, begun at `now`: its nodes and quorum, with the
+/// commit and reveal phases as long as at its submission.
+pub fn feedback_round(request: &Request, now: Timestamp) -> Option<RequestCommittee> {
+    let committee = request.committee.as_ref()?;
+    let commit_seconds = request
+        .created_at
+        .seconds_until(committee.commit_deadline)
+        .max(0) as u64;
+    Some(RequestCommittee {
+        commit_deadline: now.plus_seconds(commit_seconds),
+        ..committee.clone()
+    })
+}
+
+/// Deletes the commitments, reveals and `revealsBegun` of request `id`'s round, in `writes`: a
+/// feedback round commits and reveals anew. Any transaction of the old round still in flight
+/// read one of these keys (or the request), so it is invalidated when ordered after this.
+pub async fn clear_round(ledger: &dyn TxContext, id: &str, writes: &mut WriteSet) -> Outcome<()> {
+    for prefix in [COMMIT, REVEAL] {
+        for (key, _) in ledger.get_by_partial_key(prefix, &[id]).await? {
+            writes.delete(key);
+        }
+    }
+    writes.delete(reveals_begun_key(id));
+    Ok(())
 }
 
 /// In committee mode a node serves one provider: `RegisterOracle(oracleId, provider)` is refused

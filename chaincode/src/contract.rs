@@ -4,6 +4,7 @@ use crate::ledger::{StateError, TxContext};
 use async_trait::async_trait;
 use serde::Serialize;
 use skillchain_api::json::{json_depth, MAX_JSON_DEPTH};
+use skillchain_api::planner::MAX_REASON_BYTES;
 use skillchain_api::time::{Clocks, Timestamp};
 use std::fmt;
 
@@ -138,6 +139,22 @@ pub fn not_before(clocks: &Clocks, record_time: Timestamp, what: &str) -> Outcom
         );
     }
     Ok(())
+}
+
+/// A reason to be stored: not empty (`what` says what it should say), at most
+/// [`MAX_REASON_BYTES`].
+pub fn check_reason<'a>(text: &'a str, what: &str) -> Outcome<&'a str> {
+    let reason = text.trim();
+    if reason.is_empty() {
+        refuse!("the reason is empty; say {what}");
+    }
+    if reason.len() > MAX_REASON_BYTES {
+        refuse!(
+            "the reason is {} bytes; at most {MAX_REASON_BYTES} are accepted",
+            reason.len()
+        );
+    }
+    Ok(reason)
 }
 
 /// Serialises a result for the response payload.

@@ -4,7 +4,7 @@
 
 use crate::contract::Outcome;
 use crate::refuse;
-use skillchain_api::identity::{Caller, Principal};
+use skillchain_api::identity::{Caller, Principal, USER, USERS_ADMIN};
 
 /// Refuses unless the caller is `principal`; `action` completes "only a … may …".
 pub fn require(caller: &Caller, principal: Principal, action: &str) -> Outcome<()> {
@@ -27,6 +27,21 @@ pub fn require_owner(caller: &Caller, org: &str, robot_id: &str, action: &str) -
     }
     refuse!(
         "caller {} is not of {org}, the org of robot {robot_id}; only {org}'s admin and robots may {action}",
+        caller.name()
+    )
+}
+
+/// Refuses unless the caller is the requester `(name, msp)` (a user) or an admin of the
+/// requester's org: who may cancel a request's job, and approve or reject its plan; `action`
+/// completes "may not …".
+pub fn require_requester(caller: &Caller, (name, msp): (&str, &str), action: &str) -> Outcome<()> {
+    let requester = caller.is(USER) && caller.enrollment_id == name && caller.msp_id == msp;
+    let admin = caller.is(USERS_ADMIN) && caller.msp_id == msp;
+    if requester || admin {
+        return Ok(());
+    }
+    refuse!(
+        "caller {} may not {action}; only its requester {name}@{msp} or an admin of {msp} may",
         caller.name()
     )
 }

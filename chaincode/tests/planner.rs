@@ -103,7 +103,7 @@ async fn an_idle_robot_can_move_to_another_type() {
 #[tokio::test]
 async fn assign_plan_is_only_reachable_through_the_oracle_chaincode() {
     let n = Net::fleet().await;
-    n.refused("planner", &oracle_node(), "AssignPlan", &["req-1", r#"{"plan":"Atlas:Navigate"}"#], "only the oracle chaincode may assign a plan (its SubmitPlan does, after verifying the report); this proposal targets planner").await;
+    n.refused("planner", &oracle_node(), "AssignPlan", &["req-1", r#"{"plan":"Atlas:Navigate"}"#], "only the oracle chaincode may assign a plan (its SubmitPlan and FinalizePlan do, after verifying the report, and its ApproveIntent, for a plan it stored verified); this proposal targets planner").await;
     n.refused(
         "planner",
         &fleet_admin(),

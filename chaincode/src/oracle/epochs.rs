@@ -4,7 +4,9 @@
 //! Keys: `reputationSnapshot/{epoch}` a snapshot, from epoch 1 (written once, by the fold that
 //! begins the epoch) · `reputationEpoch` the latest epoch (written by every fold; read by folds,
 //! queries and reports that name no epoch) · `reputationRound/{epoch}/{requestId}` one round's
-//! row sums (written once, by its round; read by the fold two epochs later and by queries) ·
+//! row sums (written once, by its round; read by the fold two epochs later and by queries; a
+//! request's feedback round `n` after a rejection under `…/{requestId}/{n}`, so that each of its
+//! rounds is folded) ·
 //! `reputationEpochRounds` the epoch length (`SetReputationEpoch`; absent: the default).
 //!
 //! Invariants: a round that names its epoch reads that epoch's snapshot and the snapshot two
@@ -35,8 +37,13 @@ fn snapshot_key(epoch: u64) -> String {
     composite_key(REPUTATION_SNAPSHOT, &[&epoch.to_string()])
 }
 
-fn round_key(epoch: u64, request_id: &str) -> String {
-    composite_key(ROUND_SCORES, &[&epoch.to_string(), request_id])
+/// The key of planning round `round` of a request (0: its first; then its feedback rounds).
+fn round_key(epoch: u64, request_id: &str, round: usize) -> String {
+    let epoch = epoch.to_string();
+    match round {
+        0 => composite_key(ROUND_SCORES, &[&epoch, request_id]),
+        n => composite_key(ROUND_SCORES, &[&epoch, request_id, &n.to_string()]),
+    }
 }
 
 /// The latest epoch (0 before the first fold).
@@ -118,11 +125,12 @@ pub(super) async fn weighing(
     Ok((epoch, reputations))
 }
 
-/// Writes what round `round` of request `request_id` leaves for the fold of its epoch.
+/// Writes what `round`, planning round `planning_round` of request `request_id`, leaves for the
+/// fold of its epoch.
 pub(super) fn record_round(
     writes: &mut WriteSet,
     epoch: u64,
-    request_id: &str,
+    (request_id, planning_round): (&str, usize),
     round: &skillchain_plan::Outcome,
 ) {
     let scores = RoundScores {
@@ -134,7 +142,7 @@ pub(super) fn record_round(
             .map(|s| (s.provider.clone(), s.row_sum))
             .collect(),
     };
-    writes.put_json(round_key(epoch, request_id), &scores);
+    writes.put_json(round_key(epoch, request_id, planning_round), &scores);
 }
 
 /// `FoldReputations(epoch)`: a registered oracle node begins epoch `epoch`, the one after the

@@ -2,7 +2,8 @@
 //!
 //! Keys (composite, so that independent requests never touch the same key):
 //! `request/{id}` the request · `requestByStatus/{status}/{createdAt}/{id}` index for listing ·
-//! `report/{id}` the stored report with the contract's own derivation · `provider/{name}` a
+//! `report/{id}` the stored report with the contract's own derivation (of the request's latest
+//! planning round) · `provider/{name}` a
 //! registered provider · `conditions` the conditions of the catalog's skills (`SetConditions`),
 //! which every SubmitPlan checks each answer against · the reputations' keys, `epochs`'.
 //! A plan reads no reputation another plan writes: it weighs the answers with a snapshot no
@@ -11,9 +12,11 @@
 //!
 //! Here: the dispatch, the skill conditions and the way a plan is committed (SubmitPlan,
 //! FinalizePlan: verified, stored, its scores recorded, handed to the planner); the requests'
-//! life in `requests` (intake, quota, expiry, reads), the provider registry in `providers`, the
-//! reputations' epochs in `epochs`; a committee's round is [`committee`]'s.
+//! life in `requests` (intake, quota, expiry, reads), the requester's approval of a plan in
+//! `approval`, the provider registry in `providers`, the reputations' epochs in `epochs`; a
+//! committee's round is [`committee`]'s.
 
+mod approval;
 pub(crate) mod decisions;
 mod epochs;
 mod providers;
@@ -43,8 +46,8 @@ use skillchain_api::identity::FLEET_ADMIN;
 use skillchain_api::oracle::ReputationView;
 use skillchain_api::oracle::{self as api, ProviderRecord, Request, RequestStatus};
 use skillchain_api::planner::JobUpdate;
-use skillchain_api::report::{Report, StoredReport, MAX_REPORT_BYTES};
-use skillchain_plan::{Catalog, Conditions};
+use skillchain_api::report::{ProviderRegistration, Report, StoredReport, MAX_REPORT_BYTES};
+use skillchain_plan::{Catalog, Conditions, Hundredths, Reputation};
 use std::collections::BTreeMap;
 
 /// Longest intent accepted, in bytes of UTF-8.
@@ -66,6 +69,8 @@ const OPEN_REQUEST: &str = "openRequest";
 /// The users' admin's limits of PENDING requests and RUNNING jobs per requester
 /// (`SetRequestQuota`); absent: the defaults (`skillchain_api::oracle::RequestQuota`).
 const REQUEST_QUOTA: &str = "requestQuota";
+/// The users' admin's approval policy (`SetApprovalPolicy`); absent: optional.
+const APPROVAL_POLICY: &str = "approvalPolicy";
 const REPORT: &str = "report";
 const PROVIDER: &str = "provider";
 const CONDITIONS: &str = "conditions";
@@ -101,9 +106,13 @@ impl Contract for OracleContract {
                 .map_err(|e| format!("{function}: {e}"))?;
         }
         let result = match function.as_str() {
-            api::SUBMIT_INTENT => {
-                submit_intent(ledger, rest, &self.planner, self.request_timeout_seconds).await
+            api::SUBMIT_INTENT => submit_intent(ledger, rest, self.intake(), false).await,
+            api::SUBMIT_INTENT_FOR_APPROVAL => {
+                submit_intent(ledger, rest, self.intake(), true).await
             }
+            api::APPROVE_INTENT => self.approve_intent(ledger, rest).await,
+            api::REJECT_INTENT => self.reject_intent(ledger, rest).await,
+            api::SET_APPROVAL_POLICY => approval::set_approval_policy(ledger, rest).await,
             api::SUBMIT_PLAN => self.submit_plan(ledger, rest).await,
             api::GET_REQUEST => get_request(ledger, rest).await,
             api::LIST_REQUESTS => list_requests(ledger, rest).await,
@@ -137,6 +146,12 @@ impl Contract for OracleContract {
 }
 
 impl OracleContract {
+    /// What a new request needs of the contract: the planner (whose running jobs a quota
+    /// counts) and how long it may wait.
+    fn intake(&self) -> (&str, u64) {
+        (&self.planner, self.request_timeout_seconds)
+    }
+
     async fn catalog(&self, ledger: &dyn TxContext) -> Outcome<Catalog> {
         let reply = ledger
             .invoke_chaincode(
@@ -229,8 +244,9 @@ impl OracleContract {
     }
 
     /// Verifies the report `report` makes from the on-ledger facts, stores it, records its
-    /// scores for the fold and assigns its plan; a report without winner (no valid, feasible
-    /// answer) fails the request with every answer's reason.
+    /// scores for the fold and assigns its plan, or, for a request whose requester approves its
+    /// plan, stores it waiting for the answer (`approval`); a report without winner (no valid,
+    /// feasible answer) fails the request with every answer's reason.
     async fn commit_plan(
         &self,
         ledger: &dyn TxContext,
@@ -271,62 +287,113 @@ impl OracleContract {
             tx_id: tx_id.clone(),
         };
         writes.put_json(composite_key(REPORT, &[id]), &stored);
-        record_round(&mut writes, epoch, id, &verified.round);
-        let views = round_views(&verified.round, &registrations);
+        record_round(
+            &mut writes,
+            epoch,
+            (id, before.planning_round()),
+            &verified.round,
+        );
         let (winner, plan) = match verified.decision {
             Decision::Plan { winner, plan } => (winner, plan),
             Decision::Nothing { reason } => {
                 return fail_request(ledger, &before, reason, writes).await
             }
         };
+        let mut planned = before.clone();
+        planned.status = RequestStatus::Planned;
+        planned.plan = Some(plan.to_text());
+        planned.winner = Some(winner);
+        planned.planned_tx_id = Some(tx_id);
+        planned.planned_at = Some(now);
+        if planned.approval.is_some() {
+            return approval::await_approval(ledger, &before, planned, writes).await;
+        }
         // Checked again here: the requester's jobs may have reached the quota since submitting.
         if let Some(reason) = job_quota_reached(ledger, &self.planner, &before).await? {
             return fail_request(ledger, &before, reason, writes).await;
         }
-        let mut request = before.clone();
-        let plan_text = plan.to_text();
-        let plan_json = serde_json::json!({
-            "plan": plan_text,
-            "requester": before.requester,
-            "requesterMsp": before.requester_msp,
-        })
-        .to_string();
+        let job = self.assign_job(ledger, &planned, None).await?;
+        store_request(&mut writes, Some(&before), &planned);
+        writes.flush(ledger).await?;
+        let round = &verified.round;
+        let scores = round
+            .scores
+            .iter()
+            .map(|s| (&s.provider, s.reputation_after));
+        let views = round_views(scores, round.initial_reputation, &registrations);
+        plan_committed(ledger, &planned, job, views)
+    }
+
+    /// Hands `request`'s verified plan to the planner's AssignPlan, as the oracle node that
+    /// verified it or, on the requester's approval, as `approved_by`; the job it made.
+    async fn assign_job(
+        &self,
+        ledger: &dyn TxContext,
+        request: &Request,
+        approved_by: Option<String>,
+    ) -> Outcome<JobUpdate> {
+        let mut plan_json = serde_json::json!({
+            "plan": request.plan,
+            "requester": request.requester,
+            "requesterMsp": request.requester_msp,
+        });
+        if let Some(approver) = approved_by {
+            plan_json["approvedBy"] = approver.into();
+        }
         let reply = ledger
             .invoke_chaincode(
                 &self.planner,
                 vec![
                     skillchain_api::planner::ASSIGN_PLAN.as_bytes().to_vec(),
-                    id.as_bytes().to_vec(),
-                    plan_json.into_bytes(),
+                    request.id.as_bytes().to_vec(),
+                    plan_json.to_string().into_bytes(),
                 ],
             )
             .await?;
         if reply.is_error() {
             refuse!("the planner refused the plan: {}", reply.message);
         }
-        let job: JobUpdate = serde_json::from_slice(&reply.payload).map_err(|e| {
+        serde_json::from_slice(&reply.payload).map_err(|e| {
             Refusal(format!(
                 "the planner's AssignPlan reply is unreadable ({e})"
             ))
-        })?;
-
-        request.status = RequestStatus::Planned;
-        request.plan = Some(plan_text.clone());
-        request.winner = Some(winner.clone());
-        request.planned_tx_id = Some(tx_id);
-        request.planned_at = Some(now);
-        store_request(&mut writes, Some(&before), &request);
-        writes.flush(ledger).await?;
-        let event = PlanCommitted {
-            plan: plan_text,
-            winner,
-            job,
-            reputations: views,
-        };
-        let payload = json(&event)?;
-        ledger.set_event(PLAN_COMMITTED, payload.clone())?;
-        Ok(payload)
+        })
     }
+}
+
+/// The reputations a stored round left, as `PlanCommitted` shows them (an approved plan's).
+async fn stored_round_views(
+    ledger: &dyn TxContext,
+    round: &skillchain_api::report::VerifiedRound,
+) -> Outcome<Vec<ReputationView>> {
+    let registrations = registrations(&load_providers(ledger).await?);
+    let scores = round
+        .scores
+        .iter()
+        .map(|s| (&s.provider, s.reputation_after));
+    Ok(round_views(
+        scores,
+        round.initial_reputation,
+        &registrations,
+    ))
+}
+
+/// Emits `PlanCommitted`: `request`'s plan became `job`; its answer.
+fn plan_committed(
+    ledger: &dyn TxContext,
+    request: &Request,
+    job: JobUpdate,
+    reputations: Vec<ReputationView>,
+) -> Outcome<Vec<u8>> {
+    let event = PlanCommitted {
+        plan: request.plan.clone().unwrap_or_default(),
+        winner: request.winner.clone().unwrap_or_default(),
+        job,
+        reputations,
+    };
+    let payload = json(&event)?;
+    ledger.set_event(PLAN_COMMITTED, payload.clone())?;
+    Ok(payload)
 }
 
 /// A request about to be planned: by whom, from which providers' answers, weighed with the
@@ -338,22 +405,17 @@ struct Committing<'a> {
     submitted_by: String,
 }
 
-/// Every provider's reputation as `round` left it, as `PlanCommitted` shows them.
-fn round_views(
-    round: &skillchain_plan::Outcome,
-    registrations: &BTreeMap<String, skillchain_api::report::ProviderRegistration>,
+/// Every provider's reputation as its round left it (its `reputationAfter`), as `PlanCommitted`
+/// shows them; the model is the registered one (none for a provider no longer registered).
+fn round_views<'a>(
+    scores: impl Iterator<Item = (&'a String, Reputation)>,
+    initial: Hundredths,
+    registrations: &BTreeMap<String, ProviderRegistration>,
 ) -> Vec<ReputationView> {
-    round
-        .scores
-        .iter()
-        .map(|s| {
-            let model = &registrations[&s.provider].model;
-            reputation_view(
-                &s.provider,
-                model,
-                s.reputation_after,
-                round.initial_reputation,
-            )
+    scores
+        .map(|(provider, after)| {
+            let model = registrations.get(provider).map_or("", |r| r.model.as_str());
+            reputation_view(provider, model, after, initial)
         })
         .collect()
 }

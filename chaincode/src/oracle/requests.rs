@@ -3,10 +3,14 @@
 //! pages by status or newest first, its history).
 //!
 //! Invariants: a request is written only through [`store_request`], which keeps the status
-//! index, the newest-first index and the open-request entry (what a quota counts) in step with
-//! it; a request leaves PENDING exactly once, to PLANNED or FAILED, and a FAILED one always
-//! emits JobFailed ([`fail_unplanned`]).
+//! index, the newest-first index and the open-request entry (what a quota counts: a PENDING
+//! request) in step with it; a request leaves PENDING to PLANNED or FAILED, and goes back to
+//! PENDING only when its requester rejects its plan, at most
+//! [`MAX_FEEDBACK_ROUNDS`](skillchain_api::oracle::MAX_FEEDBACK_ROUNDS) times (`approval`); a
+//! FAILED one always emits JobFailed ([`fail_unplanned`]). ExpireRequest fails a request still
+//! waiting for a plan, or for its requester's answer, once `expiresAt` passed.
 
+use super::approval;
 use super::providers::load_providers;
 use super::{
     MAX_INTENT_BYTES, OPEN_REQUEST, REPORT, REQUEST, REQUEST_BY_STATUS, REQUEST_NEWEST_FIRST,
@@ -25,6 +29,7 @@ use skillchain_api::oracle::{
     DEFAULT_MAX_PENDING_REQUESTS, DEFAULT_MAX_RUNNING_JOBS, MAX_QUOTA,
 };
 use skillchain_api::planner::{JobStatus, JobUpdate, RunningJobs, COUNT_RUNNING_JOBS};
+use skillchain_api::time::Timestamp;
 use skillchain_api::{sha256_hex, Page};
 
 fn request_key(id: &str) -> String {
@@ -49,7 +54,7 @@ fn status_key(request: &Request) -> String {
     )
 }
 
-async fn load_request(ledger: &dyn TxContext, id: &str) -> Outcome<Request> {
+pub(super) async fn load_request(ledger: &dyn TxContext, id: &str) -> Outcome<Request> {
     check_id("the request id", id)?;
     match ledger.get_state(&request_key(id)).await? {
         Some(bytes) => decode("request", &bytes),
@@ -59,16 +64,22 @@ async fn load_request(ledger: &dyn TxContext, id: &str) -> Outcome<Request> {
 
 /// Writes `request`, moving its status index entry when the status changed.
 pub(super) fn store_request(writes: &mut WriteSet, before: Option<&Request>, request: &Request) {
+    // Not empty: Fabric writes an empty value as a delete (seen live: no quota held).
+    let open = || (open_request_key(request), request.id.as_bytes().to_vec());
     if let Some(before) = before {
         if before.status != request.status {
             writes.delete(status_key(before));
             if before.status == RequestStatus::Pending {
                 writes.delete(open_request_key(before));
             }
+            if request.status == RequestStatus::Pending {
+                let (key, value) = open();
+                writes.put(key, value);
+            }
         }
     } else {
-        // Not empty: Fabric writes an empty value as a delete (seen live: no quota held).
-        writes.put(open_request_key(request), request.id.as_bytes().to_vec());
+        let (key, value) = open();
+        writes.put(key, value);
         writes.put(
             composite_key(
                 REQUEST_NEWEST_FIRST,
@@ -107,11 +118,14 @@ fn check_intent(raw: &[u8]) -> Outcome<&str> {
     Ok(intent)
 }
 
+/// SubmitIntent(intent) and SubmitIntentForApproval(intent): a user's request, waiting for a
+/// plan; its plan waits for the requester's approval when `asked_for_approval` or the users'
+/// admin's policy requires it.
 pub(super) async fn submit_intent(
     ledger: &dyn TxContext,
     args: &[Vec<u8>],
-    planner: &str,
-    timeout_seconds: u64,
+    (planner, timeout_seconds): (&str, u64),
+    asked_for_approval: bool,
 ) -> Outcome<Vec<u8>> {
     Args::expect(args, &["intent"])?;
     let caller = ledger.caller()?;
@@ -128,13 +142,6 @@ pub(super) async fn submit_intent(
             now,
         )?),
     };
-    // A committee's round may run to its reveal deadline: expiry never cuts it short.
-    let expires_at = committee
-        .as_ref()
-        .map(RequestCommittee::reveal_deadline)
-        .map_or(now.plus_seconds(timeout_seconds), |last| {
-            last.max(now.plus_seconds(timeout_seconds))
-        });
     let request = Request {
         id: ledger.tx_id(),
         intent: intent.to_string(),
@@ -143,7 +150,7 @@ pub(super) async fn submit_intent(
         requester_msp: caller.msp_id.clone(),
         status: RequestStatus::Pending,
         created_at: now,
-        expires_at,
+        expires_at: expiry(now, timeout_seconds, committee.as_ref()),
         plan: None,
         winner: None,
         planned_tx_id: None,
@@ -151,6 +158,7 @@ pub(super) async fn submit_intent(
         failed_at: None,
         fail_reason: None,
         committee,
+        approval: approval::asked(ledger, asked_for_approval).await?,
     };
     let mut writes = WriteSet::default();
     store_request(&mut writes, None, &request);
@@ -158,6 +166,17 @@ pub(super) async fn submit_intent(
     let payload = json(&request)?;
     ledger.set_event(INTENT_SUBMITTED, payload.clone())?;
     Ok(payload)
+}
+
+/// When a round begun at `now` may be expired: `timeout_seconds` later, and never before its
+/// committee's reveal deadline (expiry never cuts a committee's round short).
+pub(super) fn expiry(
+    now: Timestamp,
+    timeout_seconds: u64,
+    committee: Option<&RequestCommittee>,
+) -> Timestamp {
+    let timeout = now.plus_seconds(timeout_seconds);
+    committee.map_or(timeout, |c| c.reveal_deadline().max(timeout))
 }
 
 /// The users' admin's quota ([`RequestQuota::default`] until one is set). A bare number is a
@@ -377,34 +396,47 @@ pub(super) async fn list_newest_requests(
     json(&list)
 }
 
+/// ExpireRequest(id): anyone fails a request that still waits, for a plan or for its
+/// requester's answer to its plan, once its `expiresAt` has passed on both clocks.
 pub(super) async fn expire_request(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["id"])?;
     let id = a.text(0, "id")?;
     let before = load_request(ledger, id).await?;
-    if before.status != RequestStatus::Pending {
+    let awaits_approval = before.awaits_approval();
+    if before.status != RequestStatus::Pending && !awaits_approval {
         refuse!(
-            "request {id} is {}; only a PENDING request can expire",
+            "request {id} is {}; only a PENDING request can expire (or a PLANNED one whose plan waits for approval)",
             before.status.as_str()
         );
     }
     let clocks = ledger.clocks()?;
     not_before(&clocks, before.created_at, "the request it expires")?;
+    let waiting_for = match awaits_approval {
+        true => "its requester's answer to its plan",
+        false => "a plan",
+    };
     if !clocks.passed(before.expires_at) {
         refuse!(
-            "request {id} expires at {}, {} s from now by this peer's clock ({}); it is still waiting for a plan",
+            "request {id} expires at {}, {} s from now by this peer's clock ({}); it is still waiting for {waiting_for}",
             before.expires_at,
             clocks.peer.seconds_until(before.expires_at),
             clocks.peer
         );
     }
-    let reason = format!(
-        "no plan was committed within {} s",
-        before.created_at.seconds_until(before.expires_at)
-    );
+    let reason = match awaits_approval {
+        true => format!(
+            "its plan was not approved or rejected by {}, when the request expired",
+            before.expires_at
+        ),
+        false => format!(
+            "no plan was committed within {} s",
+            before.created_at.seconds_until(before.expires_at)
+        ),
+    };
     fail_request(ledger, &before, reason, WriteSet::default()).await
 }
 
-/// Turns a PENDING request FAILED for `reason`, in one flush with `writes` (whatever else the
+/// Turns a waiting request FAILED for `reason`, in one flush with `writes` (whatever else the
 /// transaction writes: a report and reputations when no answer could be planned).
 pub(super) async fn fail_request(
     ledger: &dyn TxContext,

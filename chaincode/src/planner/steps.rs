@@ -7,18 +7,19 @@ use super::policy::end_attempt;
 use super::robots::{all_robot_types, catalog_entry, plan_limit};
 use super::{PlannerContract, MAX_JOB_RESULT_BYTES, MAX_PLAN_JSON_BYTES};
 use crate::contract::{
-    check_id, check_stored_json, decode, json, not_before, page_size, Args, Outcome, Refusal,
+    check_id, check_reason, check_stored_json, decode, json, not_before, page_size, Args, Outcome,
+    Refusal,
 };
-use crate::identity::{require, require_owner};
+use crate::identity::{require, require_owner, require_requester};
 use crate::ledger::{last_attribute, TxContext};
 use crate::refuse;
 use crate::roster::{require_member, require_vendor, RosterAt};
 use serde::Deserialize;
 use skillchain_api::events::{JOB_COMPLETED, JOB_FAILED, TASK_ASSIGNED, TASK_COMPLETED};
-use skillchain_api::identity::{Caller, ORACLE, USER, USERS_ADMIN};
+use skillchain_api::identity::{Caller, ORACLE};
 use skillchain_api::planner::{
     AttemptOutcome, Job, JobStatus, JobStep, JobUpdate, RunningJobs, StepStatus,
-    DEFAULT_DEADLINE_SECONDS, MAX_REASON_BYTES, MAX_RESULT_BYTES,
+    DEFAULT_DEADLINE_SECONDS, MAX_RESULT_BYTES,
 };
 use skillchain_api::Page;
 use skillchain_plan::{parse_plan, Catalog};
@@ -30,8 +31,9 @@ fn emit(ledger: &dyn TxContext, name: &str, update: &JobUpdate) -> Outcome<Vec<u
     Ok(payload)
 }
 
-/// `planJson` of `AssignPlan`: the plan, and who asked for it (whose running jobs it counts
-/// against; absent from an oracle that predates job quotas).
+/// `planJson` of `AssignPlan`: the plan, who asked for it (whose running jobs it counts
+/// against; absent from an oracle that predates job quotas) and, when the requester approved
+/// it (the oracle's `ApproveIntent`), who did.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "camelCase")]
 struct PlanInput {
@@ -40,6 +42,29 @@ struct PlanInput {
     requester: String,
     #[serde(default)]
     requester_msp: String,
+    #[serde(default)]
+    approved_by: Option<String>,
+}
+
+/// Who may be the caller of an `AssignPlan` that the oracle chaincode makes: an oracle node
+/// (its SubmitPlan or FinalizePlan, after verifying the report), or, for a plan the oracle
+/// stored verified and its requester now approves (`ApproveIntent`), that requester or an admin
+/// of its org, named as the approver.
+fn require_assigner(caller: &Caller, input: &PlanInput) -> Outcome<()> {
+    let Some(approver) = &input.approved_by else {
+        return require(caller, ORACLE, "assign a plan");
+    };
+    if *approver != caller.name() {
+        refuse!(
+            "planJson says the plan was approved by {approver}, but the caller is {}; an approval assigns a plan as its approver",
+            caller.name()
+        );
+    }
+    require_requester(
+        caller,
+        (&input.requester, &input.requester_msp),
+        "approve a plan of this request",
+    )
 }
 
 impl PlannerContract {
@@ -52,11 +77,10 @@ impl PlannerContract {
         let target = ledger.proposal_chaincode()?;
         if target != self.oracle {
             refuse!(
-                "only the {} chaincode may assign a plan (its SubmitPlan does, after verifying the report); this proposal targets {target}",
+                "only the {} chaincode may assign a plan (its SubmitPlan and FinalizePlan do, after verifying the report, and its ApproveIntent, for a plan it stored verified); this proposal targets {target}",
                 self.oracle
             );
         }
-        require(&ledger.caller()?, ORACLE, "assign a plan")?;
         let request_id = a.text(0, "requestId")?;
         check_id("the request id", request_id)?;
         let input: PlanInput =
@@ -67,6 +91,7 @@ impl PlannerContract {
                     ))
                 },
             )?;
+        require_assigner(&ledger.caller()?, &input)?;
         let types = all_robot_types(ledger).await?;
         let catalog = Catalog {
             robot_types: types.iter().map(catalog_entry).collect(),
@@ -320,22 +345,6 @@ pub(super) async fn complete_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> O
     )
 }
 
-/// A reason to be stored: not empty (`what` says what it should say), at most
-/// [`MAX_REASON_BYTES`].
-fn check_reason<'a>(text: &'a str, what: &str) -> Outcome<&'a str> {
-    let reason = text.trim();
-    if reason.is_empty() {
-        refuse!("the reason is empty; say {what}");
-    }
-    if reason.len() > MAX_REASON_BYTES {
-        refuse!(
-            "the reason is {} bytes; at most {MAX_REASON_BYTES} are accepted",
-            reason.len()
-        );
-    }
-    Ok(reason)
-}
-
 pub(super) async fn fail_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let StepReport {
         scheduler: mut s,
@@ -430,19 +439,11 @@ pub(super) async fn cancel_job(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outc
     let reason = check_reason(a.text(1, "reason")?, "why the job is cancelled")?;
     let mut s = Scheduler::new(ledger)?;
     let mut job = s.existing_job(request_id).await?;
-    let requester = caller.is(USER)
-        && caller.enrollment_id == job.requester
-        && caller.msp_id == job.requester_msp;
-    let admin = caller.is(USERS_ADMIN) && caller.msp_id == job.requester_msp;
-    if !(requester || admin) {
-        refuse!(
-            "caller {} may not cancel job {request_id}; only its requester {}@{} or an admin of {} may",
-            caller.name(),
-            job.requester,
-            job.requester_msp,
-            job.requester_msp
-        );
-    }
+    require_requester(
+        &caller,
+        (&job.requester, &job.requester_msp),
+        &format!("cancel job {request_id}"),
+    )?;
     if job.status != JobStatus::Running {
         refuse!(
             "job {request_id} is {}; only a RUNNING job can be cancelled",

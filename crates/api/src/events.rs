@@ -1,7 +1,10 @@
 //! The chaincode events, by name, with their payloads. OracleSC emits [`INTENT_SUBMITTED`] (the
 //! [`Request`](crate::oracle::Request)), [`PLAN_COMMITTED`] ([`PlanCommitted`]), [`JOB_FAILED`]
 //! for a request that will never be a job (a [`JobUpdate`] without steps), and in committee mode
-//! [`ANSWER_COMMITTED`] and [`ANSWER_REVEALED`] ([`AnswerEvent`]); PlannerSC emits
+//! [`ANSWER_COMMITTED`] and [`ANSWER_REVEALED`] ([`AnswerEvent`]), and for a request whose
+//! requester approves its plan [`PLAN_AWAITING_APPROVAL`] (the request, PLANNED, no job yet;
+//! `PlanCommitted` follows its approval) and [`PLAN_REJECTED`] (the request, PENDING again for
+//! its feedback round); PlannerSC emits
 //! [`TASK_ASSIGNED`], [`TASK_COMPLETED`], [`JOB_COMPLETED`] and [`JOB_FAILED`] (a [`JobUpdate`]).
 //! A transaction emits at most one event.
 
@@ -13,10 +16,15 @@ pub const INTENT_SUBMITTED: &str = "IntentSubmitted";
 pub const PLAN_COMMITTED: &str = "PlanCommitted";
 pub const ANSWER_COMMITTED: &str = "AnswerCommitted";
 pub const ANSWER_REVEALED: &str = "AnswerRevealed";
+pub const PLAN_AWAITING_APPROVAL: &str = "PlanAwaitingApproval";
+pub const PLAN_REJECTED: &str = "PlanRejected";
 pub const TASK_ASSIGNED: &str = "TaskAssigned";
 pub const TASK_COMPLETED: &str = "TaskCompleted";
 pub const JOB_COMPLETED: &str = "JobCompleted";
 pub const JOB_FAILED: &str = "JobFailed";
+
+/// The events after which a request waits for a plan: the oracle nodes start a round on each.
+pub const ROUND_EVENTS: [&str; 2] = [INTENT_SUBMITTED, PLAN_REJECTED];
 
 /// `PlanCommitted`: the plan, its winner, the planner's `AssignPlan` reply (the job update, whose
 /// request id is the event's) and every provider's reputation as the round left it: the

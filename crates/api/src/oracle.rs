@@ -1,5 +1,6 @@
-//! OracleSC's wire: its function names, the request and its status, registered providers and
-//! their reputations, and what `GetRequest` and `GetHistory` answer.
+//! OracleSC's wire: its function names, the request and its status (with the requester's
+//! approval of its plan, when asked for), registered providers and their reputations, and what
+//! `GetRequest` and `GetHistory` answer.
 
 use crate::committee::{Commitment, RequestCommittee, Reveal};
 use crate::report::{ProviderRegistration, StoredReport};
@@ -29,9 +30,13 @@ pub const FOLD_REPUTATIONS: &str = "FoldReputations";
 pub const SET_REPUTATION_EPOCH: &str = "SetReputationEpoch";
 pub const APPROVE_COMMITTEE_CHANGE: &str = "ApproveCommitteeChange";
 pub const REJECT_COMMITTEE_CHANGE: &str = "RejectCommitteeChange";
+pub const SUBMIT_INTENT_FOR_APPROVAL: &str = "SubmitIntentForApproval";
+pub const APPROVE_INTENT: &str = "ApproveIntent";
+pub const REJECT_INTENT: &str = "RejectIntent";
+pub const SET_APPROVAL_POLICY: &str = "SetApprovalPolicy";
 
 /// Every function of the contract, as the peer CLI calls them.
-pub const FUNCTIONS: [&str; 22] = [
+pub const FUNCTIONS: [&str; 26] = [
     SUBMIT_INTENT,
     SUBMIT_PLAN,
     GET_REQUEST,
@@ -54,6 +59,10 @@ pub const FUNCTIONS: [&str; 22] = [
     SET_REPUTATION_EPOCH,
     APPROVE_COMMITTEE_CHANGE,
     REJECT_COMMITTEE_CHANGE,
+    SUBMIT_INTENT_FOR_APPROVAL,
+    APPROVE_INTENT,
+    REJECT_INTENT,
+    SET_APPROVAL_POLICY,
 ];
 
 /// The functions open to any member org's identity (the roster's: [`crate::roster`]): the
@@ -154,6 +163,135 @@ pub struct Request {
     /// Submitted in committee mode: the nodes that answer, the quorum and the deadlines.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub committee: Option<RequestCommittee>,
+    /// Its plan waits for the requester's answer before it becomes a job (absent: it does not).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub approval: Option<Approval>,
+}
+
+impl Request {
+    /// A verified plan waits for the requester's `ApproveIntent` or `RejectIntent`: the request
+    /// is PLANNED and no job has been assigned.
+    pub fn awaits_approval(&self) -> bool {
+        self.status == RequestStatus::Planned
+            && self
+                .approval
+                .as_ref()
+                .is_some_and(|a| a.state == ApprovalState::Pending)
+    }
+
+    /// The rejection the providers are asked to plan after (a feedback round), if any.
+    pub fn rejection(&self) -> Option<&Rejection> {
+        self.approval.as_ref()?.rejections.last()
+    }
+
+    /// Which planning round the request is in: 0 at first, one more after each rejection.
+    pub fn planning_round(&self) -> usize {
+        self.approval.as_ref().map_or(0, |a| a.rejections.len())
+    }
+}
+
+/// How many times a requester may reject a plan and have the request planned again: one
+/// feedback round; the next rejection fails the request.
+pub const MAX_FEEDBACK_ROUNDS: usize = 1;
+
+/// The requester's approval of a request's plan (`SubmitIntentForApproval`, or every request
+/// while the users' admin's policy requires it): the plan becomes a job only on `ApproveIntent`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Approval {
+    pub state: ApprovalState,
+    /// Who asked for it: the requester, or the users' admin's policy.
+    pub asked_by: ApprovalAsker,
+    /// Every plan rejected so far, oldest first; each but the last was planned again.
+    #[serde(default)]
+    pub rejections: Vec<Rejection>,
+    /// Who approved the plan, or rejected it for good, `name@MSP`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decided_by: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decided_at: Option<Timestamp>,
+}
+
+/// Where a request's approval is: its plan still to come, waiting for the answer, approved (its
+/// job assigned) or rejected for good (the request FAILED).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
+pub enum ApprovalState {
+    Planning,
+    Pending,
+    Approved,
+    Rejected,
+}
+
+impl ApprovalState {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ApprovalState::Planning => "PLANNING",
+            ApprovalState::Pending => "PENDING",
+            ApprovalState::Approved => "APPROVED",
+            ApprovalState::Rejected => "REJECTED",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
+pub enum ApprovalAsker {
+    /// `SubmitIntentForApproval`.
+    Requester,
+    /// `SetApprovalPolicy required` of the users' admin.
+    Policy,
+}
+
+/// A plan the requester rejected, and why (what a feedback round tells the providers).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Rejection {
+    pub plan: String,
+    pub winner: String,
+    pub reason: String,
+    /// `name@MSP`.
+    pub rejected_by: String,
+    pub rejected_at: Timestamp,
+}
+
+/// The users' admin's rule for its users' requests (`SetApprovalPolicy`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ApprovalPolicy {
+    /// A request waits for approval when its requester asks (`SubmitIntentForApproval`).
+    #[default]
+    Optional,
+    /// Every request waits for its requester's approval.
+    Required,
+}
+
+impl ApprovalPolicy {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ApprovalPolicy::Optional => "optional",
+            ApprovalPolicy::Required => "required",
+        }
+    }
+
+    /// The policy `text` names (`optional`, `required`), if any.
+    pub fn parse(text: &str) -> Option<ApprovalPolicy> {
+        match text {
+            "optional" => Some(ApprovalPolicy::Optional),
+            "required" => Some(ApprovalPolicy::Required),
+            _ => None,
+        }
+    }
+}
+
+/// The approval policy as stored and as `SetApprovalPolicy` answers it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct ApprovalSetting {
+    pub policy: ApprovalPolicy,
+    /// The users' admin who set it, `name@MSP`.
+    pub set_by: String,
+    pub set_at: Timestamp,
 }
 
 /// A registered provider as stored.
