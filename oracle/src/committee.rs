@@ -9,7 +9,8 @@
 //! - An answer that is not a valid, feasible plan is asked for again with the checker's reason
 //!   (`feedback_rounds`, as in report mode) before anything is committed: the commitment binds
 //!   the last answer.
-//! - The answer and its salt are journaled (atomically, one file per request) before the
+//! - The answer and its salt are journaled (atomically, one file per request and planning round:
+//!   a round after the requester rejected the plan, on `PlanRejected`, asks anew) before the
 //!   commitment is submitted: a node killed between commit and reveal reveals the same answer
 //!   after its restart, and one killed before its commitment landed commits the journaled one.
 //!   A provider that gave no answer is journaled too, so it is not asked again: the node then
@@ -25,14 +26,15 @@
 
 use crate::ledger::{LedgerError, OracleLedger, SubmitError};
 use crate::metrics::Metrics;
+use crate::prompt::Task;
 use crate::provider::{Provider, ProviderResult};
 use crate::round::ask_all;
 use rand::RngCore;
 use serde::{Deserialize, Serialize};
 use skillchain_api::committee::{commitment_of, phase, Phase};
 use skillchain_api::oracle;
-use skillchain_api::oracle::RequestStatus;
 use skillchain_api::oracle::RequestWithReport;
+use skillchain_api::oracle::{Request, RequestStatus};
 use skillchain_api::time::{Clocks, Timestamp};
 use skillchain_client::retry::Attempts;
 use skillchain_client::{write_atomic, Backoff};
@@ -261,7 +263,7 @@ impl CommitteeNode {
             Phase::Committing => Ok(Next::Wait(now.duration_until(committee.commit_deadline))),
             Phase::Revealing { deadline, .. } => {
                 if committed && !revealed {
-                    Ok(self.reveal(id).await?.unwrap_or_else(|reason| {
+                    Ok(self.reveal(request).await?.unwrap_or_else(|reason| {
                         refused(oracle::REVEAL_ANSWER, reason, Some(deadline))
                     }))
                 } else {
@@ -282,18 +284,25 @@ impl CommitteeNode {
         }
     }
 
-    fn journal_file(&self, id: &str) -> PathBuf {
-        self.journal.join(format!("{id}.json"))
+    /// The journal of planning round `round` of request `id` (0: `{id}.json`, as before rounds).
+    fn journal_file(&self, id: &str, round: usize) -> PathBuf {
+        match round {
+            0 => self.journal.join(format!("{id}.json")),
+            n => self.journal.join(format!("{id}.round{n}.json")),
+        }
     }
 
-    fn journaled(&self, id: &str) -> Option<Journaled> {
-        let text = std::fs::read(self.journal_file(id)).ok()?;
-        serde_json::from_slice(&text).ok()
+    fn journaled(&self, request: &Request) -> Option<Journaled> {
+        let file = self.journal_file(&request.id, request.planning_round());
+        serde_json::from_slice(&std::fs::read(file).ok()?).ok()
     }
 
-    /// Drops the journal of a decided request.
+    /// Drops the journals of a request no longer waiting for this node (decided, or waiting
+    /// for its requester's answer).
     fn forget(&self, id: &str) {
-        let _ = std::fs::remove_file(self.journal_file(id));
+        for round in 0..=oracle::MAX_FEEDBACK_ROUNDS {
+            let _ = std::fs::remove_file(self.journal_file(id, round));
+        }
     }
 
     /// Asks this node's provider (unless journaled already), journals, commits; the chaincode's
@@ -304,7 +313,8 @@ impl CommitteeNode {
         provider: &str,
     ) -> Result<Result<Next, String>, LedgerError> {
         let id = round.request.id.as_str();
-        let journaled = match self.journaled(id) {
+        let journal = self.journal_file(id, round.request.planning_round());
+        let journaled = match self.journaled(&round.request) {
             Some(journaled) => journaled,
             None => {
                 let Some(client) = self.providers.iter().find(|p| p.name() == provider) else {
@@ -317,7 +327,7 @@ impl CommitteeNode {
                 let results = ask_all(
                     std::slice::from_ref(client),
                     (&catalog, &conditions),
-                    &round.request.intent,
+                    Task::of(&round.request),
                     self.feedback_rounds,
                     deadline,
                     &self.metrics,
@@ -340,7 +350,7 @@ impl CommitteeNode {
                 std::fs::create_dir_all(&self.journal)
                     .and_then(|()| {
                         write_atomic(
-                            &self.journal_file(id),
+                            &journal,
                             &serde_json::to_vec(&journaled).expect("a journal entry serialises"),
                         )
                     })
@@ -367,13 +377,15 @@ impl CommitteeNode {
     }
 
     /// Reveals the journaled answer; the chaincode's refusal as `Err`.
-    async fn reveal(&self, id: &str) -> Result<Result<Next, String>, LedgerError> {
+    async fn reveal(&self, request: &Request) -> Result<Result<Next, String>, LedgerError> {
+        let id = request.id.as_str();
         let Some(Journaled {
             raw: Some(raw),
             salt,
-        }) = self.journaled(id)
+        }) = self.journaled(request)
         else {
-            tracing::error!(journal = %self.journal_file(id).display(), "committed, but the journaled answer is gone: it cannot be revealed");
+            let journal = self.journal_file(id, request.planning_round());
+            tracing::error!(journal = %journal.display(), "committed, but the journaled answer is gone: it cannot be revealed");
             return Ok(Ok(Next::Done));
         };
         let revealed = self

@@ -8,6 +8,9 @@
 //!   time in ledger order: each report is built with the reputation epoch current at its
 //!   submission, and the checkpoint stays a single position — it moves past an event only when
 //!   it and every earlier one are handled.
+//! - A round starts on `IntentSubmitted` and on `PlanRejected` (the requester rejected the plan:
+//!   the request is PENDING again, and the prompt carries the rejected plan and the reason). A
+//!   plan that waits for its requester's approval leaves the request PLANNED: done here.
 //! - Before a round the request is read again: one that is no longer PENDING (planned by another
 //!   oracle daemon, or expired) is done. A chaincode refusal of a request that turns out to be
 //!   PLANNED meanwhile is done too. Several daemons can therefore serve the same channel.
@@ -276,7 +279,7 @@ impl Daemon {
                             break;
                         };
                         reconnect.reset();
-                        let round = (event.name == events::INTENT_SUBMITTED).then(|| self.start_round(request_id_of(&event)));
+                        let round = events::ROUND_EVENTS.contains(&event.name.as_str()).then(|| self.start_round(request_id_of(&event)));
                         if COMMITTEE_EVENTS.contains(&event.name.as_str()) {
                             if let Ok(e) = serde_json::from_slice::<AnswerEvent>(&event.payload) {
                                 self.committee.serve(&e.request_id);
@@ -455,7 +458,7 @@ impl Daemon {
                 let results = ask_all(
                     &providers,
                     (&catalog, &conditions),
-                    &request.intent,
+                    prompt::Task::of(&request),
                     feedback_rounds,
                     deadline,
                     &metrics,
@@ -556,6 +559,12 @@ impl Daemon {
                     match serde_json::from_slice::<PlanCommitted>(&payload) {
                         Ok(committed) => {
                             tracing::info!(winner = %committed.winner, plan = %committed.plan, "plan committed");
+                        }
+                        Err(_)
+                            if serde_json::from_slice::<Request>(&payload)
+                                .is_ok_and(|r| r.awaits_approval()) =>
+                        {
+                            tracing::info!(winner = %winner.provider, "plan verified; it waits for the requester's approval");
                         }
                         Err(e) => {
                             tracing::info!(winner = %winner.provider, error = %e, "plan committed; its PlanCommitted payload is unreadable")

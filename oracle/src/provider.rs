@@ -403,18 +403,19 @@ impl Provider {
         matches!(self, Provider::Llm(_))
     }
 
-    /// Asks for a plan of `intent` over `fleet`, giving up at `deadline`; after `rejected` the
-    /// prompt ends with the refused answer and the checker's reason.
+    /// Asks for a plan of `task` over `fleet`, giving up at `deadline`; after `rejected` the
+    /// prompt ends with the refused answer and the checker's reason. (The catalog planner reads
+    /// the intent alone: a requester's reason does not change what it plans.)
     pub async fn ask(
         &self,
         fleet: (&Catalog, &Conditions),
-        intent: &str,
+        task: prompt::Task<'_>,
         rejected: Option<&Rejected>,
         deadline: Instant,
     ) -> ProviderResult {
         match self {
             Provider::Llm(client) => {
-                let mut text = prompt::render(fleet.0, fleet.1, client.template.as_deref(), intent);
+                let mut text = prompt::render(fleet.0, fleet.1, client.template.as_deref(), task);
                 if let Some(r) = rejected {
                     text = prompt::with_feedback(&text, &r.answer, &r.reason);
                 }
@@ -422,7 +423,7 @@ impl Provider {
             }
             Provider::Catalog(planner) => {
                 let started = std::time::Instant::now();
-                let raw = planner.answer(fleet, intent);
+                let raw = planner.answer(fleet, task.intent);
                 ProviderResult::Answered {
                     raw,
                     latency_ms: started.elapsed().as_millis() as u64,

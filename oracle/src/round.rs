@@ -6,6 +6,7 @@
 //! report names no winner, so that the request fails on the ledger with every answer's reason.
 
 use crate::metrics::Metrics;
+use crate::prompt::Task;
 use crate::provider::{ErrorKind, Provider, ProviderResult, Rejected};
 use futures::stream::{FuturesUnordered, StreamExt};
 use skillchain_api::oracle::Request;
@@ -17,20 +18,21 @@ use skillchain_plan::{
 use std::collections::BTreeMap;
 use tokio::time::Instant;
 
-/// Asks `provider` for `intent`, and while its answer is not a valid, feasible plan asks again
+/// Asks `provider` for `task`, and while its answer is not a valid, feasible plan asks again
 /// with the checker's reason, up to `feedback_rounds` more times before `deadline`. The result
 /// is the last answer it gave (an attempt that got none leaves the one before it standing),
 /// with every question asked counted in `attempts` and the whole time in `latency_ms`.
-pub async fn ask_with_feedback(
+pub async fn ask_with_feedback<'a>(
     provider: &Provider,
     (catalog, conditions): (&Catalog, &Conditions),
-    intent: &str,
+    task: impl Into<Task<'a>>,
     feedback_rounds: u32,
     deadline: Instant,
 ) -> ProviderResult {
+    let task = task.into();
     let started = Instant::now();
     let mut result = provider
-        .ask((catalog, conditions), intent, None, deadline)
+        .ask((catalog, conditions), task, None, deadline)
         .await;
     let rounds = if provider.takes_feedback() {
         feedback_rounds
@@ -53,7 +55,7 @@ pub async fn ask_with_feedback(
         };
         tracing::info!(provider = %provider.name(), attempt, reason = %rejected.reason, "answer rejected; asking again with the reason");
         let again = provider
-            .ask((catalog, conditions), intent, Some(&rejected), deadline)
+            .ask((catalog, conditions), task, Some(&rejected), deadline)
             .await;
         let latency_ms = started.elapsed().as_millis() as u64;
         result = match again {
@@ -75,24 +77,24 @@ pub async fn ask_with_feedback(
     result
 }
 
-/// Asks every provider for `intent` (each with up to `feedback_rounds`, see
+/// Asks every provider for `task` (an intent, or a [`Task`]; each with up to `feedback_rounds`, see
 /// [`ask_with_feedback`]); a provider without a result by `deadline` timed out. Results are
 /// keyed by provider name.
-pub async fn ask_all(
+pub async fn ask_all<'a>(
     providers: &[Provider],
     (catalog, conditions): (&Catalog, &Conditions),
-    intent: &str,
+    task: impl Into<Task<'a>>,
     feedback_rounds: u32,
     deadline: Instant,
     metrics: &Metrics,
 ) -> BTreeMap<String, ProviderResult> {
+    let task = task.into();
     let started = Instant::now();
     let mut pending: FuturesUnordered<_> = providers
         .iter()
         .map(|p| async move {
             let result =
-                ask_with_feedback(p, (catalog, conditions), intent, feedback_rounds, deadline)
-                    .await;
+                ask_with_feedback(p, (catalog, conditions), task, feedback_rounds, deadline).await;
             (p.name().to_string(), result)
         })
         .collect();

@@ -722,3 +722,49 @@ async fn a_provider_that_never_fixes_is_asked_feedback_rounds_times_and_its_last
         "{r}"
     );
 }
+
+#[tokio::test]
+async fn a_plan_rejected_by_its_requester_is_planned_again_on_plan_rejected() {
+    let paper = Paper::new(|_| {}).await;
+    let running = start(&paper.config("", ""), ledger(&paper.net));
+    let (intent, truth) = common::intents().remove(0);
+    let user = common::user();
+    let submitted = paper
+        .net
+        .submit(
+            "oracle",
+            &user,
+            oracle::SUBMIT_INTENT_FOR_APPROVAL,
+            &[&intent],
+        )
+        .await;
+    let id = submitted.json()["id"].as_str().unwrap().to_string();
+    let awaiting = |rejections: usize| {
+        let (net, id) = (&paper.net, &id);
+        async move || {
+            let r = request(net, id).await;
+            r["approval"]["state"] == "PENDING"
+                && r["approval"]["rejections"].as_array().map_or(0, Vec::len) == rejections
+        }
+    };
+    assert!(wait_until(30, awaiting(0)).await);
+    assert_eq!(request(&paper.net, &id).await["plan"], truth.as_str());
+    assert!(
+        plans_committed(&paper.net).is_empty(),
+        "no job before the approval"
+    );
+    paper
+        .net
+        .submit("oracle", &user, oracle::REJECT_INTENT, &[&id, "wrong part"])
+        .await
+        .json();
+    assert!(wait_until(30, awaiting(1)).await);
+    let r = paper
+        .net
+        .submit("oracle", &user, oracle::APPROVE_INTENT, &[&id])
+        .await;
+    assert!(r.result.is_ok(), "{:?}", r.result);
+    assert_eq!(plans_committed(&paper.net)[&id], 1);
+    running.terminate().await;
+    paper.stop().await;
+}

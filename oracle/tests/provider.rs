@@ -366,6 +366,7 @@ fn request(intent: &str) -> Request {
         failed_at: None,
         fail_reason: None,
         committee: None,
+        approval: None,
     }
 }
 
