@@ -12,7 +12,7 @@ use crate::error::{LedgerError, SubmitError};
 use serde::de::DeserializeOwned;
 use skillchain_api::committee::CommitteeView;
 use skillchain_api::oracle::{
-    self, HistoryEntry, ReputationView, Request, RequestStatus, RequestWithReport,
+    self, ApprovalPolicy, HistoryEntry, ReputationView, Request, RequestStatus, RequestWithReport,
 };
 use skillchain_api::planner::{self, Job, JobStatus, Robot};
 use skillchain_api::reputation::ReputationEpoch;
@@ -216,6 +216,41 @@ impl OracleApi {
     /// `SubmitIntent(intent)`: the new request's JSON.
     pub async fn submit_intent(&self, intent: &str) -> Result<Vec<u8>, SubmitError> {
         self.0.submit(oracle::SUBMIT_INTENT, &[intent]).await
+    }
+
+    /// `SubmitIntentForApproval(intent)`: the new request's JSON; its verified plan waits for
+    /// [`OracleApi::approve_intent`] or [`OracleApi::reject_intent`].
+    pub async fn submit_intent_for_approval(&self, intent: &str) -> Result<Vec<u8>, SubmitError> {
+        self.0
+            .submit(oracle::SUBMIT_INTENT_FOR_APPROVAL, &[intent])
+            .await
+    }
+
+    /// `ApproveIntent(requestId)`: the plan becomes the job; the `PlanCommitted` payload.
+    pub async fn approve_intent(&self, request_id: &str) -> Result<Vec<u8>, SubmitError> {
+        self.0.submit(oracle::APPROVE_INTENT, &[request_id]).await
+    }
+
+    /// `RejectIntent(requestId, reason)`: the request's JSON as it is now, PENDING for its
+    /// feedback round or, after the second rejection, FAILED.
+    pub async fn reject_intent(
+        &self,
+        request_id: &str,
+        reason: &str,
+    ) -> Result<Vec<u8>, SubmitError> {
+        self.0
+            .submit(oracle::REJECT_INTENT, &[request_id, reason])
+            .await
+    }
+
+    /// `SetApprovalPolicy(policy)` (the users' admin): the stored setting's JSON.
+    pub async fn set_approval_policy(
+        &self,
+        policy: ApprovalPolicy,
+    ) -> Result<Vec<u8>, SubmitError> {
+        self.0
+            .submit(oracle::SET_APPROVAL_POLICY, &[policy.as_str()])
+            .await
     }
 
     /// `SubmitPlan(requestId, reportJson)`: the `PlanCommitted` payload.
