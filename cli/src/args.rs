@@ -372,6 +372,10 @@ pub(crate) enum IntentCommand {
     Submit {
         /// What the robots should do, in plain words.
         text: String,
+        /// Let the plan wait for your approval (oracle SubmitIntentForApproval): no robot moves
+        /// until `intent approve ID`; `intent reject ID --reason WHY` has it planned again once.
+        #[arg(long)]
+        approval: bool,
         /// Then follow the request: its plan, each step as it is assigned and completed, until
         /// JobCompleted (exit 0) or JobFailed (exit 1).
         #[arg(long)]
@@ -385,6 +389,21 @@ pub(crate) enum IntentCommand {
     Show {
         /// The request id (the SubmitIntent transaction id).
         id: String,
+    },
+    /// Approve the plan of a request of yours that waits for approval (oracle ApproveIntent):
+    /// it becomes the job and the robots start.
+    Approve {
+        /// The request id.
+        id: String,
+    },
+    /// Reject the plan of a request of yours that waits for approval (oracle RejectIntent): the
+    /// first time it is planned again with the reason, the second time the request fails.
+    Reject {
+        /// The request id.
+        id: String,
+        /// What is wrong with the plan, for the providers planning it again.
+        #[arg(long)]
+        reason: String,
     },
     /// Cancel the RUNNING job of a request of yours (planner CancelJob): its robot is freed and
     /// the steps not yet done never run.

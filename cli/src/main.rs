@@ -14,7 +14,7 @@ use args::{
 };
 use clap::Parser;
 use skillchain_api::roster::RosterChange;
-use skillchain_commands::commands::{LedgerCommands, ModeArgs};
+use skillchain_commands::commands::{LedgerCommands, ModeArgs, Submission};
 use skillchain_commands::ledger::{ChannelLedger, Ledger};
 use skillchain_commands::members::parse_member;
 use skillchain_commands::network::connect;
@@ -38,15 +38,31 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
     let text = match command {
         LedgerCommand::Intent { command, .. } => match command {
             IntentCommand::Submit {
-                text, wait: false, ..
-            } => format!("{}\n", commands.submit(&text).await?),
-            IntentCommand::Submit { text, timeout, .. } => {
+                text,
+                approval,
+                wait: false,
+                ..
+            } => format!(
+                "{}\n",
                 commands
-                    .submit_and_wait(&text, Duration::from_secs(timeout), &mut out)
+                    .submit(&text, Submission::asking_approval(approval))
+                    .await?
+            ),
+            IntentCommand::Submit {
+                text,
+                approval,
+                timeout,
+                ..
+            } => {
+                let intent = (text.as_str(), Submission::asking_approval(approval));
+                commands
+                    .submit_and_wait(intent, Duration::from_secs(timeout), &mut out)
                     .await?;
                 String::new()
             }
             IntentCommand::Show { id } => commands.show(&id).await?,
+            IntentCommand::Approve { id } => commands.approve(&id).await?,
+            IntentCommand::Reject { id, reason } => commands.reject(&id, &reason).await?,
             IntentCommand::Cancel { id, reason } => commands.cancel_job(&id, &reason).await?,
             IntentCommand::List {
                 status,

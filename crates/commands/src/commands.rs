@@ -56,6 +56,32 @@ fn write_out(out: &mut dyn Write, text: &str) -> Result<()> {
         .context("cannot write to the output")
 }
 
+/// How an intent is submitted: its plan runs once verified (`SubmitIntent`), or waits for the
+/// requester's approval (`SubmitIntentForApproval`, `--approval`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Submission {
+    #[default]
+    Run,
+    ForApproval,
+}
+
+impl Submission {
+    /// `ForApproval` when `approval` (`intent submit --approval`).
+    pub fn asking_approval(approval: bool) -> Self {
+        match approval {
+            true => Submission::ForApproval,
+            false => Submission::Run,
+        }
+    }
+
+    fn function(self) -> &'static str {
+        match self {
+            Submission::Run => oracle::SUBMIT_INTENT,
+            Submission::ForApproval => oracle::SUBMIT_INTENT_FOR_APPROVAL,
+        }
+    }
+}
+
 /// The ledger commands, on one identity's view of the channel.
 pub struct LedgerCommands<L> {
     pub(crate) ledger: L,
@@ -115,18 +141,14 @@ impl<L: Ledger> LedgerCommands<L> {
         }
     }
 
-    async fn submit_intent(&self, intent: &str) -> Result<Request> {
-        let bytes = self
-            .ledger
-            .submit(Chaincode::Oracle, oracle::SUBMIT_INTENT, &[intent])
+    async fn submit_intent(&self, intent: &str, how: Submission) -> Result<Request> {
+        self.submit_as(Chaincode::Oracle, how.function(), &[intent])
             .await
-            .map_err(|e| call_error(Chaincode::Oracle, oracle::SUBMIT_INTENT, e))?;
-        parse(oracle::SUBMIT_INTENT, &bytes)
     }
 
-    /// `intent submit TEXT`: submits the intent; its request id.
-    pub async fn submit(&self, intent: &str) -> Result<String> {
-        Ok(self.submit_intent(intent).await?.id)
+    /// `intent submit TEXT [--approval]`: submits the intent; its request id.
+    pub async fn submit(&self, intent: &str, how: Submission) -> Result<String> {
+        Ok(self.submit_intent(intent, how).await?.id)
     }
 
     /// `intent submit TEXT --wait`: submits the intent, writes its request id, then follows the
@@ -134,13 +156,13 @@ impl<L: Ledger> LedgerCommands<L> {
     /// (an error with the reason), for at most `timeout`.
     pub async fn submit_and_wait(
         &self,
-        intent: &str,
+        (intent, how): (&str, Submission),
         timeout: Duration,
         out: &mut dyn Write,
     ) -> Result<String> {
         // Listen first, so no event of the new request is missed.
         let mut follower = follow::open(&self.ledger, &Position::default()).await?;
-        let id = self.submit_intent(intent).await?.id;
+        let id = self.submit_intent(intent, how).await?.id;
         write_out(out, &format!("{id}\n"))?;
         let mut progress = Progress::new(&id);
         let deadline = tokio::time::Instant::now() + timeout;
@@ -435,6 +457,14 @@ impl Progress {
                         p.plan.as_deref().unwrap_or_default(),
                         p.winner.as_deref().unwrap_or("?")
                     );
+                }
+                (events::PLAN_AWAITING_APPROVAL, _, _) => {
+                    let plan = p.plan.as_deref().unwrap_or_default();
+                    let words = views::plan_in_words(&commands.ledger, plan).await?;
+                    lines += &render::awaiting_approval(&self.id, plan, &words);
+                }
+                (events::PLAN_REJECTED, _, _) => {
+                    lines += "plan rejected: the providers plan the intent again with the reason\n";
                 }
                 (events::TASK_COMPLETED | events::JOB_COMPLETED, Some(i), _) => {
                     lines += &format!(

@@ -1,4 +1,5 @@
-//! The user's and operator's ledger commands of `skillchain`: submit and follow intents, show
+//! The user's and operator's ledger commands of `skillchain`: submit and follow intents, answer
+//! a plan that waits for approval ([`approval`]), show
 //! requests with their reports and jobs, list robots and reputations, and tail the events of both
 //! chaincodes. The commands ([`commands::LedgerCommands`]) run over a [`ledger::Ledger`]
 //! ([`ledger::ChannelLedger`]): the Fabric Gateway in the binary, the in-memory channel with the
@@ -9,6 +10,7 @@
 //! only through `skillchain-client`'s `Channel` and `skillchain-api`'s types, never the
 //! chaincode; a chaincode's refusal reaches the user as the chaincode's own message.
 
+pub mod approval;
 pub mod commands;
 pub mod follow;
 pub mod ledger;

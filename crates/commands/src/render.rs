@@ -5,7 +5,7 @@ use comfy_table::{presets::UTF8_FULL_CONDENSED, Table};
 use skillchain_api::committee::{CommitteeView, OracleMode};
 use skillchain_api::events;
 use skillchain_api::events::EventFields;
-use skillchain_api::oracle::Request;
+use skillchain_api::oracle::{Approval, ApprovalAsker, Request};
 use skillchain_api::oracle::{ReputationView, RequestWithReport};
 use skillchain_api::planner::{Assignment, Job, Robot};
 use skillchain_api::report::Report;
@@ -58,6 +58,9 @@ pub fn request(shown: &RequestWithReport, job: Option<&Job>, words: Option<&str>
     if let Some(words) = words {
         let _ = writeln!(out, "           In words: {words}");
     }
+    if let Some(approval) = &r.approval {
+        out += &approval_lines(r, approval);
+    }
     if let Some(reason) = &r.fail_reason {
         let _ = writeln!(out, "failed     {reason}");
     }
@@ -85,10 +88,49 @@ pub fn request(shown: &RequestWithReport, job: Option<&Job>, words: Option<&str>
             out.push('\n');
             out += &job_table(job);
         }
+        None if r.awaits_approval() => {}
         None if r.plan.is_some() => out += "\nno job on the planner for this request\n",
         None => {}
     }
     out
+}
+
+/// The approval lines of `intent show`: its state, who asked for it, every rejection and, while
+/// the plan waits, how to answer.
+fn approval_lines(r: &Request, approval: &Approval) -> String {
+    let mut out = String::new();
+    let asked = match approval.asked_by {
+        ApprovalAsker::Requester => "asked for by the requester",
+        ApprovalAsker::Policy => "required by the users' admin",
+    };
+    let _ = writeln!(out, "approval   {} ({asked})", approval.state.as_str());
+    for rejected in &approval.rejections {
+        let _ = writeln!(
+            out,
+            "rejected   {} by {} at {}: {}",
+            rejected.plan, rejected.rejected_by, rejected.rejected_at, rejected.reason
+        );
+    }
+    if let (Some(by), Some(at)) = (&approval.decided_by, approval.decided_at) {
+        let _ = writeln!(out, "decided    by {by} at {at}");
+    }
+    if r.awaits_approval() {
+        let _ = writeln!(
+            out,
+            "           the plan waits for its requester's answer until {}: skillchain intent approve {id}, or skillchain intent reject {id} --reason WHY",
+            r.expires_at,
+            id = r.id
+        );
+    }
+    out
+}
+
+/// What `intent submit --wait` prints when the plan waits for approval: the plan, in words,
+/// and how to answer.
+pub fn awaiting_approval(id: &str, plan: &str, words: &str) -> String {
+    format!(
+        "planned, waiting for your approval: {plan}\n  In words: {words}\n  approve: skillchain intent approve {id}\n  reject:  skillchain intent reject {id} --reason WHY\n"
+    )
 }
 
 fn answers(report: &Report, round: &VerifiedRound) -> String {

@@ -9,7 +9,7 @@ use skillchain_api::identity::Caller;
 use skillchain_api::{events, oracle, planner};
 use skillchain_chaincode::memory::MemoryNetwork;
 use skillchain_client::memory::MemoryEvents;
-use skillchain_commands::commands::{LedgerCommands, ModeArgs};
+use skillchain_commands::commands::{LedgerCommands, ModeArgs, Submission};
 use skillchain_commands::ledger::ChannelLedger;
 use skillchain_plan::{Catalog, Conditions};
 use std::io::Write;
@@ -84,7 +84,7 @@ async fn submit_prints_the_request_id_and_the_request_is_pending() {
     let net = Net::new().await;
     let id = net
         .commands(user())
-        .submit("Photograph the red chassis")
+        .submit("Photograph the red chassis", Submission::Run)
         .await
         .unwrap();
     assert_eq!(id.len(), 64, "the SubmitIntent tx id: {id}");
@@ -375,7 +375,7 @@ async fn a_refusal_is_the_chaincodes_message_and_a_failure_exit() {
         .await;
     let expected = direct.error().to_string();
     assert!(expected.starts_with("SubmitIntent: "), "{expected}");
-    let result = net.commands(robot("atlas-1")).submit("weld").await;
+    let result = net.commands(robot("atlas-1")).submit("weld", Submission::Run).await;
     let mut stderr = Vec::new();
     let code = skillchain_commands::finish(result.map(drop), &mut stderr);
     assert_eq!(code, ExitCode::FAILURE);
@@ -398,7 +398,7 @@ async fn wait_follows_the_request_to_job_completed() {
     let commands = net.commands(user());
     let mut writer = out.clone();
     let waiting = commands.submit_and_wait(
-        "Fetch the part and photograph it",
+        ("Fetch the part and photograph it", Submission::Run),
         Duration::from_secs(20),
         &mut writer,
     );
@@ -450,7 +450,7 @@ async fn wait_ends_with_the_reason_when_the_job_fails() {
     let commands = net.commands(user());
     let mut writer = out.clone();
     let waiting = commands.submit_and_wait(
-        "Fetch the part and photograph it",
+        ("Fetch the part and photograph it", Submission::Run),
         Duration::from_secs(20),
         &mut writer,
     );
@@ -495,7 +495,11 @@ async fn wait_gives_up_after_the_timeout() {
     let mut out = Vec::new();
     let e = net
         .commands(user())
-        .submit_and_wait("Photograph it", Duration::from_millis(200), &mut out)
+        .submit_and_wait(
+            ("Photograph it", Submission::Run),
+            Duration::from_millis(200),
+            &mut out,
+        )
         .await
         .unwrap_err()
         .to_string();
@@ -703,4 +707,83 @@ async fn members_change_by_proposal_and_approval_and_a_requester_cancels() {
         cancelled,
         format!("cancelled: job {id} is FAILED (wrong part)\n")
     );
+}
+
+#[tokio::test]
+async fn a_plan_submitted_for_approval_waits_shown_in_words_until_approved() {
+    let net = Net::new().await;
+    let commands = net.commands(user());
+    let id = commands
+        .submit("Fetch the part and photograph it", Submission::ForApproval)
+        .await
+        .unwrap();
+    let shown = commands.show(&id).await.unwrap();
+    assert!(
+        shown.contains("approval   PLANNING (asked for by the requester)"),
+        "{shown}"
+    );
+    net.plan(&id).await;
+    let shown = commands.show(&id).await.unwrap();
+    assert!(shown.contains("status     PLANNED"), "{shown}");
+    assert!(
+        shown.contains("In words: Atlas navigates; Atlas grasps; Iris photographs"),
+        "{shown}"
+    );
+    assert!(
+        shown.contains("approval   PENDING (asked for by the requester)"),
+        "{shown}"
+    );
+    assert!(
+        shown.contains(&format!("skillchain intent approve {id}, or skillchain intent reject {id} --reason WHY")),
+        "{shown}"
+    );
+    assert!(!shown.contains("no job on the planner"), "{shown}");
+
+    let other = caller("UsersMSP", "user2", "user", None);
+    let refusal = net.commands(other).approve(&id).await.unwrap_err().to_string();
+    assert!(
+        refusal.starts_with("ApproveIntent: caller user2@UsersMSP may not approve the plan of request"),
+        "{refusal}"
+    );
+    let approved = commands.approve(&id).await.unwrap();
+    assert!(
+        approved.starts_with(&format!("approved: request {id} runs its plan {PLAN} (winner gemini)\nstep 0 Atlas:Navigate assigned to atlas-")),
+        "{approved}"
+    );
+    let shown = commands.show(&id).await.unwrap();
+    assert!(shown.contains("approval   APPROVED"), "{shown}");
+    assert!(shown.contains("decided    by user1@UsersMSP at "), "{shown}");
+    assert!(shown.contains("RUNNING"), "{shown}");
+    let again = commands.approve(&id).await.unwrap_err().to_string();
+    assert!(again.contains("was approved already by user1@UsersMSP"), "{again}");
+}
+
+#[tokio::test]
+async fn a_rejected_plan_is_planned_again_and_a_second_rejection_fails_the_request() {
+    let net = Net::new().await;
+    let commands = net.commands(user());
+    let id = commands
+        .submit("Fetch the part and photograph it", Submission::ForApproval)
+        .await
+        .unwrap();
+    net.plan(&id).await;
+    let rejected = commands.reject(&id, "photograph it twice").await.unwrap();
+    assert!(
+        rejected.starts_with(&format!("rejected: request {id} is planned again with your reason, until ")),
+        "{rejected}"
+    );
+    let shown = commands.show(&id).await.unwrap();
+    assert!(shown.contains("status     PENDING"), "{shown}");
+    assert!(
+        shown.contains(&format!("rejected   {PLAN} by user1@UsersMSP at ")),
+        "{shown}"
+    );
+    assert!(shown.contains(": photograph it twice\n"), "{shown}");
+    net.plan(&id).await;
+    let failed = commands.reject(&id, "still once").await.unwrap();
+    let reason = "user1@UsersMSP rejected its plan again after its feedback round: still once";
+    assert_eq!(failed, format!("rejected: request {id} is FAILED ({reason})\n"));
+    let shown = commands.show(&id).await.unwrap();
+    assert!(shown.contains(&format!("failed     {reason}")), "{shown}");
+    assert!(shown.contains("approval   REJECTED"), "{shown}");
 }
