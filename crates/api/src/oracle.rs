@@ -243,6 +243,16 @@ pub enum ApprovalAsker {
     Policy,
 }
 
+impl ApprovalAsker {
+    /// Why the request waits for approval, for people: "asked for by the requester".
+    pub fn described(self) -> &'static str {
+        match self {
+            ApprovalAsker::Requester => "asked for by the requester",
+            ApprovalAsker::Policy => "required by the users' admin",
+        }
+    }
+}
+
 /// A plan the requester rejected, and why (what a feedback round tells the providers).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]

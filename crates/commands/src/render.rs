@@ -5,7 +5,7 @@ use comfy_table::{presets::UTF8_FULL_CONDENSED, Table};
 use skillchain_api::committee::{CommitteeView, OracleMode};
 use skillchain_api::events;
 use skillchain_api::events::EventFields;
-use skillchain_api::oracle::{Approval, ApprovalAsker, Request};
+use skillchain_api::oracle::{Approval, Request};
 use skillchain_api::oracle::{ReputationView, RequestWithReport};
 use skillchain_api::planner::{Assignment, Job, Robot};
 use skillchain_api::report::Report;
@@ -99,10 +99,7 @@ pub fn request(shown: &RequestWithReport, job: Option<&Job>, words: Option<&str>
 /// the plan waits, how to answer.
 fn approval_lines(r: &Request, approval: &Approval) -> String {
     let mut out = String::new();
-    let asked = match approval.asked_by {
-        ApprovalAsker::Requester => "asked for by the requester",
-        ApprovalAsker::Policy => "required by the users' admin",
-    };
+    let asked = approval.asked_by.described();
     let _ = writeln!(out, "approval   {} ({asked})", approval.state.as_str());
     for rejected in &approval.rejections {
         let _ = writeln!(
