@@ -7,7 +7,7 @@ use crate::model::{
     ROUNDS_SHOWN,
 };
 use crate::svg;
-use skillchain_api::oracle::RequestStatus;
+use skillchain_api::oracle::{Approval, RequestStatus};
 use skillchain_api::planner::{Job, RobotStatus};
 use skillchain_api::time::Timestamp;
 use std::fmt::Write;
@@ -117,6 +117,40 @@ fn tx_link(tx_id: &str) -> String {
     format!(r#"<a class="id" href="/tx/{0}">{0}</a>"#, esc(tx_id))
 }
 
+/// What an intent's Reject form holds (the reason as typed), and what became of the last answer
+/// (`answered`: `approved` or `rejected`, from the redirect after it).
+#[derive(Debug, Default)]
+pub struct AnswerForm {
+    pub reason: String,
+    pub error: Option<String>,
+    pub answered: Option<String>,
+}
+
+/// The approval's rows of an intent's table: its state, who asked for it, every rejection.
+fn approval_rows(approval: &Approval) -> String {
+    let asked = approval.asked_by.described();
+    let mut rows = format!(
+        r#"<tr><th>approval</th><td id="approval-state">{} <span class="muted">{asked}</span>{}</td></tr>"#,
+        badge(approval.state.as_str()),
+        approval
+            .decided_by
+            .as_deref()
+            .map(|by| format!(" by {}", esc(by)))
+            .unwrap_or_default()
+    );
+    for rejected in &approval.rejections {
+        let _ = write!(
+            rows,
+            r#"<tr><th>rejected</th><td class="rejection"><code>{}</code> by {} at {}: {}</td></tr>"#,
+            esc(&rejected.plan),
+            esc(&rejected.rejected_by),
+            rejected.rejected_at,
+            esc(&rejected.reason)
+        );
+    }
+    rows
+}
+
 /// What the intent form holds: the text as typed, and what became of the last submission.
 #[derive(Debug, Default)]
 pub struct IntentForm {
@@ -204,8 +238,11 @@ impl Chrome {
         self.page(Nav::Intents, "Intents", &fixed, &live)
     }
 
-    pub fn intent(&self, d: &IntentDetail, now: Timestamp) -> String {
+    /// The page of one intent; while its plan waits for approval, the plan in words and the
+    /// Approve and Reject forms above the live part (`answer`: what became of the last answer).
+    pub fn intent(&self, d: &IntentDetail, now: Timestamp, answer: &AnswerForm) -> String {
         let r = &d.request;
+        let fixed = self.answer_forms(d, answer);
         let mut live = format!(
             r#"<h1>Intent {}</h1><p id="intent-text"><b>{}</b></p>
 <table><tr><th>request</th><td class="id">{}</td></tr><tr><th>requester</th><td>{} ({})</td></tr><tr><th>submitted</th><td>{} ({} ago)</td></tr>"#,
@@ -246,6 +283,9 @@ impl Chrome {
                 );
             }
         }
+        if let Some(approval) = &r.approval {
+            live += &approval_rows(approval);
+        }
         live += "</table>";
         if let Some(vote) = &d.vote {
             live += &vote_html(vote);
@@ -280,9 +320,54 @@ impl Chrome {
         self.page(
             Nav::Intents,
             &format!("Intent {}", short_id(&r.id)),
-            "",
+            &fixed,
             &live,
         )
+    }
+
+    /// The notices of the last answer and, while the plan waits for approval, the plan in
+    /// words with the Approve and Reject forms (posted as the console's identity).
+    fn answer_forms(&self, d: &IntentDetail, answer: &AnswerForm) -> String {
+        let r = &d.request;
+        let mut out = String::new();
+        let said = match answer.answered.as_deref() {
+            Some("approved") => Some("Approved: the plan is the job now; the robots start below."),
+            Some("rejected") => Some("Rejected: the intent is planned again with your reason, or failed if it was rejected before."),
+            _ => None,
+        };
+        if let Some(said) = said {
+            let _ = write!(out, r#"<div class="notice" id="answered">{said}</div>"#);
+        }
+        if let Some(error) = &answer.error {
+            let _ = write!(
+                out,
+                r#"<div class="error" id="answer-error">{}</div>"#,
+                esc(error)
+            );
+        }
+        if !r.awaits_approval() {
+            return out;
+        }
+        let id = esc(&r.id);
+        let _ = write!(
+            out,
+            r#"<section id="approval"><h2>This plan waits for approval</h2>
+<p id="approval-words">In words: {words}</p>
+<p class="muted">Its requester {requester} ({msp}), or an admin of {msp}, answers until {expires}; this console answers as {identity}.</p>
+<form method="post" action="/intents/{id}/approve"><button type="submit" id="approve">Approve: run this plan</button></form>
+<form method="post" action="/intents/{id}/reject"><label for="reason">Or reject it, saying what is wrong: the providers plan the intent once more with your reason, and a second rejection fails it.</label><br>
+<textarea id="reason" name="reason" required placeholder="The part must be photographed before it is painted">{reason}</textarea><br><button type="submit" id="reject">Reject the plan</button></form></section>"#,
+            words = esc(d
+                .plan_words
+                .as_deref()
+                .unwrap_or(r.plan.as_deref().unwrap_or(""))),
+            requester = esc(&r.requester),
+            msp = esc(&r.requester_msp),
+            expires = r.expires_at,
+            identity = esc(&self.identity),
+            reason = esc(&answer.reason),
+        );
+        out
     }
 }
 

@@ -31,6 +31,8 @@ const PAGE_SIZE: &str = "100";
 pub enum IntentStatus {
     /// PENDING, FAILED, or PLANNED with its job not on the planner yet.
     Request(RequestStatus),
+    /// PLANNED, its plan waiting for the requester's approval (no job until then).
+    AwaitingApproval,
     /// RUNNING, COMPLETED or FAILED.
     Job(JobStatus),
 }
@@ -39,6 +41,7 @@ impl IntentStatus {
     pub fn of(request: &Request, job: Option<&Job>) -> IntentStatus {
         match (request.status, job) {
             (RequestStatus::Planned, Some(job)) => IntentStatus::Job(job.status),
+            _ if request.awaits_approval() => IntentStatus::AwaitingApproval,
             (status, _) => IntentStatus::Request(status),
         }
     }
@@ -46,6 +49,7 @@ impl IntentStatus {
     pub fn as_str(self) -> &'static str {
         match self {
             IntentStatus::Request(status) => status.as_str(),
+            IntentStatus::AwaitingApproval => "AWAITING_APPROVAL",
             IntentStatus::Job(status) => status.as_str(),
         }
     }

@@ -1,5 +1,6 @@
 //! The console's HTTP side (axum), kept thin: each page asks its view model and renders it; the
-//! intent form submits as the console's identity; `/events` streams the chaincode events as
+//! intent form, and an intent's Approve and Reject forms, submit as the console's identity (the
+//! contract lets it answer only for its own requests, or as the users' admin for its org's); `/events` streams the chaincode events as
 //! server-sent events whose ids are [`Position`]s, so a browser that reconnects (sending the
 //! last id as `Last-Event-ID`) resumes right after the last event it had.
 //!
@@ -10,7 +11,7 @@
 //! or `Referer`, or another site's page could submit across sites (CSRF).
 
 use crate::blocks::{self, BlockSource};
-use crate::html::{Chrome, IntentForm, Nav};
+use crate::html::{AnswerForm, Chrome, IntentForm, Nav};
 use crate::{model, ConsoleError};
 use axum::extract::rejection::FormRejection;
 use axum::extract::Request as HttpRequest;
@@ -19,7 +20,7 @@ use axum::http::{header, HeaderMap, StatusCode};
 use axum::middleware::{self, Next};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{Html, IntoResponse, Redirect, Response};
-use axum::routing::get;
+use axum::routing::{get, post};
 use axum::Router;
 use serde::Deserialize;
 use skillchain_api::events::EventFields;
@@ -172,6 +173,8 @@ pub fn router(console: Arc<Console>) -> Router {
         .route("/", get(|| async { Redirect::to("/intents") }))
         .route("/intents", get(intents).post(submit))
         .route("/intents/{id}", get(intent))
+        .route("/intents/{id}/approve", post(approve))
+        .route("/intents/{id}/reject", post(reject))
         .route("/robots", get(robots))
         .route("/reputation", get(reputation))
         .route("/blocks", get(blocks_page))
@@ -381,11 +384,115 @@ fn with_status(status: StatusCode, response: Response) -> Response {
     }
 }
 
-async fn intent(State(c): State<Arc<Console>>, Path(id): Path<String>) -> Response {
-    let built = model::intent(&*c.ledger, &id)
+#[derive(Deserialize)]
+struct IntentQuery {
+    /// What the last answer was (`approved`, `rejected`), after its redirect.
+    answered: Option<String>,
+}
+
+async fn intent(
+    State(c): State<Arc<Console>>,
+    Path(id): Path<String>,
+    Query(q): Query<IntentQuery>,
+) -> Response {
+    let form = AnswerForm {
+        answered: q.answered,
+        ..AnswerForm::default()
+    };
+    intent_with(&c, &id, &form).await
+}
+
+async fn intent_with(c: &Console, id: &str, form: &AnswerForm) -> Response {
+    let built = model::intent(&*c.ledger, id)
         .await
-        .map(|detail| c.chrome.intent(&detail, now()));
-    page(&c, Nav::Intents, "Intent", built)
+        .map(|detail| c.chrome.intent(&detail, now(), form));
+    page(c, Nav::Intents, "Intent", built)
+}
+
+#[derive(Deserialize)]
+struct RejectInput {
+    #[serde(default)]
+    reason: String,
+}
+
+/// The Approve button: ApproveIntent as the console's identity.
+async fn approve(
+    State(c): State<Arc<Console>>,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Response {
+    answer(&c, &id, &headers, None).await
+}
+
+/// The Reject form: RejectIntent with the reason, as the console's identity.
+async fn reject(
+    State(c): State<Arc<Console>>,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+    input: Result<Form<RejectInput>, FormRejection>,
+) -> Response {
+    match input {
+        Ok(Form(input)) => answer(&c, &id, &headers, Some(input.reason)).await,
+        Err(e) => {
+            let form = AnswerForm {
+                error: Some(format!("the form could not be read: {e}")),
+                ..AnswerForm::default()
+            };
+            with_status(StatusCode::BAD_REQUEST, intent_with(&c, &id, &form).await)
+        }
+    }
+}
+
+/// Answers the plan of request `id` (approves it, or rejects it for `reason`) and shows the
+/// intent again; any refusal is shown above the forms, which keep the reason as typed.
+async fn answer(c: &Console, id: &str, headers: &HeaderMap, reason: Option<String>) -> Response {
+    let refuse = |status, error: String| {
+        let form = AnswerForm {
+            reason: reason.clone().unwrap_or_default(),
+            error: Some(error),
+            answered: None,
+        };
+        async move { with_status(status, intent_with(c, id, &form).await) }
+    };
+    if !same_origin(headers, &c.allowed) {
+        return refuse(
+            StatusCode::FORBIDDEN,
+            "this answer was posted from another site's page, or by a client that named no page (neither Origin nor Referer); answer from the console's own page"
+                .into(),
+        )
+        .await;
+    }
+    let (function, answered, args) = match &reason {
+        None => (oracle::APPROVE_INTENT, "approved", vec![id]),
+        Some(reason) if reason.trim().is_empty() => {
+            return refuse(
+                StatusCode::BAD_REQUEST,
+                "say what is wrong with the plan first: the reason is empty".into(),
+            )
+            .await
+        }
+        Some(reason) => (oracle::REJECT_INTENT, "rejected", vec![id, reason.as_str()]),
+    };
+    match c.ledger.submit(Chaincode::Oracle, function, &args).await {
+        Ok(_) => {
+            let id = percent_encoding::utf8_percent_encode(id, percent_encoding::NON_ALPHANUMERIC);
+            Redirect::to(&format!("/intents/{id}?answered={answered}")).into_response()
+        }
+        Err(CallError::Refused(message)) => {
+            refuse(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                format!("refused: {message}"),
+            )
+            .await
+        }
+        Err(CallError::Unavailable(text)) => {
+            refuse(
+                StatusCode::BAD_GATEWAY,
+                format!("the ledger could not be reached: {text}"),
+            )
+            .await
+        }
+    }
 }
 
 async fn robots(State(c): State<Arc<Console>>) -> Response {

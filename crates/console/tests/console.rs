@@ -642,3 +642,111 @@ async fn the_event_stream_resumes_after_the_last_event_id() {
     let (_, _, data) = next_event(&mut body, &mut buffer).await;
     assert!(data.contains(&second), "{data}");
 }
+
+/// A form post to `path` with `Origin: origin`.
+async fn post_to(base: &str, path: &str, form: &[(&str, &str)], origin: &str) -> reqwest::Response {
+    client()
+        .post(format!("{base}{path}"))
+        .form(form)
+        .header("Origin", origin)
+        .send()
+        .await
+        .unwrap()
+}
+
+#[tokio::test]
+async fn a_plan_waiting_for_approval_shows_in_words_with_approve_and_reject_buttons() {
+    let net = Net::new().await;
+    let base = console(&net, user()).await;
+    let id = net
+        .intent_for_approval("Fetch the part and photograph it")
+        .await;
+    let (_, page) = get(&format!("{base}/intents/{id}")).await;
+    assert!(
+        !page.contains(r#"id="approve""#),
+        "no plan to approve yet: {page}"
+    );
+    net.plan(&id).await;
+    let rows = model::intents(&net.ledger(user()), "").await.unwrap().rows;
+    assert_eq!(rows[0].status, IntentStatus::AwaitingApproval);
+    let (_, page) = get(&format!("{base}/intents/{id}")).await;
+    assert!(
+        page.contains(r#"<p id="approval-words">In words: Atlas navigates; Atlas grasps; Iris photographs</p>"#),
+        "{page}"
+    );
+    assert!(
+        page.contains(&format!(r#"<form method="post" action="/intents/{id}/approve"><button type="submit" id="approve">"#)),
+        "{page}"
+    );
+    assert!(
+        page.contains(r#"<textarea id="reason" name="reason" required"#),
+        "{page}"
+    );
+    assert!(
+        page.contains("this console answers as user1@UsersMSP"),
+        "{page}"
+    );
+    assert!(page.contains(r#"<span class="status PENDING">PENDING</span> <span class="muted">asked for by the requester</span>"#), "{page}");
+
+    // Another site's page may not answer for the console's identity.
+    let response = post_to(
+        &base,
+        &format!("/intents/{id}/approve"),
+        &[],
+        "http://evil.example",
+    )
+    .await;
+    assert_eq!(response.status().as_u16(), 403);
+    // A console acting as another user may not answer for user1: the chaincode's refusal.
+    let as_other = console(&net, caller("UsersMSP", "user2", "user", None)).await;
+    let response = post_to(&as_other, &format!("/intents/{id}/approve"), &[], &as_other).await;
+    assert_eq!(response.status().as_u16(), 422);
+    let page = response.text().await.unwrap();
+    assert!(
+        page.contains("only its requester user1@UsersMSP or an admin of UsersMSP may"),
+        "{page}"
+    );
+
+    let reject = format!("/intents/{id}/reject");
+    let response = post_to(&base, &reject, &[("reason", "  ")], &base).await;
+    assert_eq!(response.status().as_u16(), 400);
+    let response = post_to(
+        &base,
+        &reject,
+        &[("reason", "photograph <both> sides")],
+        &base,
+    )
+    .await;
+    assert_eq!(response.status().as_u16(), 303);
+    let location = response.headers()["location"].to_str().unwrap().to_string();
+    assert_eq!(location, format!("/intents/{id}?answered=rejected"));
+    let (_, page) = get(&format!("{base}{location}")).await;
+    assert!(page.contains(r#"id="answered""#), "{page}");
+    assert!(page.contains("photograph &lt;both&gt; sides"), "{page}");
+    assert!(
+        !page.contains(r#"id="approve""#),
+        "planned again first: {page}"
+    );
+
+    net.plan(&id).await;
+    let response = post_to(&base, &format!("/intents/{id}/approve"), &[], &base).await;
+    assert_eq!(response.status().as_u16(), 303);
+    let (_, page) = get(&format!("{base}/intents/{id}?answered=approved")).await;
+    assert!(page.contains("Approved: the plan is the job now"), "{page}");
+    assert!(
+        page.contains(r#"<span class="status APPROVED">APPROVED</span>"#),
+        "{page}"
+    );
+    let job = net
+        .query("planner", skillchain_api::planner::GET_JOB, &[&id])
+        .await;
+    assert_eq!(job["status"], "RUNNING");
+    // Approving twice: the refusal, above the page.
+    let response = post_to(&base, &format!("/intents/{id}/approve"), &[], &base).await;
+    assert_eq!(response.status().as_u16(), 422);
+    assert!(response
+        .text()
+        .await
+        .unwrap()
+        .contains("was approved already by user1@UsersMSP"));
+}

@@ -157,9 +157,19 @@ impl Net {
 
     /// A user submits `intent` directly; the request id.
     pub async fn intent(&self, intent: &str) -> String {
+        self.submitted(oracle::SUBMIT_INTENT, intent).await
+    }
+
+    /// A user submits `intent` for approval (SubmitIntentForApproval); the request id.
+    pub async fn intent_for_approval(&self, intent: &str) -> String {
+        self.submitted(oracle::SUBMIT_INTENT_FOR_APPROVAL, intent)
+            .await
+    }
+
+    async fn submitted(&self, function: &str, intent: &str) -> String {
         let r = self
             .net
-            .submit("oracle", &user(), oracle::SUBMIT_INTENT, &[intent])
+            .submit("oracle", &user(), function, &[intent])
             .await
             .json();
         r["id"].as_str().unwrap().to_string()
