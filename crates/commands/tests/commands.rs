@@ -309,7 +309,10 @@ async fn oracle_shows_the_mode_and_its_changes_take_the_users_admins_approval() 
     let users_admin = net.commands(caller("UsersMSP", "users-admin", "admin", None));
     // The oracle org's admin proposes; the users' admin's approval makes it hold.
     let proposed = admin.set_oracle_mode(&committee).await.unwrap();
-    assert!(proposed.starts_with("report mode (the paper's)"), "{proposed}");
+    assert!(
+        proposed.starts_with("report mode (the paper's)"),
+        "{proposed}"
+    );
     assert!(
         proposed.contains("waiting for the users' admin: SetOracleMode committee 2 20  (proposed by oracle-admin@OracleMSP; skillchain oracle approve mode)"),
         "{proposed}"
@@ -341,7 +344,10 @@ async fn oracle_shows_the_mode_and_its_changes_take_the_users_admins_approval() 
         registered.contains("│ oracle4     ┆ mistral  │"),
         "{registered}"
     );
-    admin.register_oracle("oracle5", "grok", "grok-2").await.unwrap();
+    admin
+        .register_oracle("oracle5", "grok", "grok-2")
+        .await
+        .unwrap();
     let rejected = users_admin
         .reject_committee_change("provider:grok", "unknown vendor")
         .await
@@ -350,7 +356,12 @@ async fn oracle_shows_the_mode_and_its_changes_take_the_users_admins_approval() 
         rejected,
         "rejected: the committee change about provider:grok (unknown vendor)\n"
     );
-    assert!(!net.commands(user()).oracle().await.unwrap().contains("grok"));
+    assert!(!net
+        .commands(user())
+        .oracle()
+        .await
+        .unwrap()
+        .contains("grok"));
     // A user may read the mode, not set it.
     let denied = net
         .commands(user())
@@ -375,7 +386,10 @@ async fn a_refusal_is_the_chaincodes_message_and_a_failure_exit() {
         .await;
     let expected = direct.error().to_string();
     assert!(expected.starts_with("SubmitIntent: "), "{expected}");
-    let result = net.commands(robot("atlas-1")).submit("weld", Submission::Run).await;
+    let result = net
+        .commands(robot("atlas-1"))
+        .submit("weld", Submission::Run)
+        .await;
     let mut stderr = Vec::new();
     let code = skillchain_commands::finish(result.map(drop), &mut stderr);
     assert_eq!(code, ExitCode::FAILURE);
@@ -734,15 +748,24 @@ async fn a_plan_submitted_for_approval_waits_shown_in_words_until_approved() {
         "{shown}"
     );
     assert!(
-        shown.contains(&format!("skillchain intent approve {id}, or skillchain intent reject {id} --reason WHY")),
+        shown.contains(&format!(
+            "skillchain intent approve {id}, or skillchain intent reject {id} --reason WHY"
+        )),
         "{shown}"
     );
     assert!(!shown.contains("no job on the planner"), "{shown}");
 
     let other = caller("UsersMSP", "user2", "user", None);
-    let refusal = net.commands(other).approve(&id).await.unwrap_err().to_string();
+    let refusal = net
+        .commands(other)
+        .approve(&id)
+        .await
+        .unwrap_err()
+        .to_string();
     assert!(
-        refusal.starts_with("ApproveIntent: caller user2@UsersMSP may not approve the plan of request"),
+        refusal.starts_with(
+            "ApproveIntent: caller user2@UsersMSP may not approve the plan of request"
+        ),
         "{refusal}"
     );
     let approved = commands.approve(&id).await.unwrap();
@@ -752,10 +775,16 @@ async fn a_plan_submitted_for_approval_waits_shown_in_words_until_approved() {
     );
     let shown = commands.show(&id).await.unwrap();
     assert!(shown.contains("approval   APPROVED"), "{shown}");
-    assert!(shown.contains("decided    by user1@UsersMSP at "), "{shown}");
+    assert!(
+        shown.contains("decided    by user1@UsersMSP at "),
+        "{shown}"
+    );
     assert!(shown.contains("RUNNING"), "{shown}");
     let again = commands.approve(&id).await.unwrap_err().to_string();
-    assert!(again.contains("was approved already by user1@UsersMSP"), "{again}");
+    assert!(
+        again.contains("was approved already by user1@UsersMSP"),
+        "{again}"
+    );
 }
 
 #[tokio::test]
@@ -769,7 +798,9 @@ async fn a_rejected_plan_is_planned_again_and_a_second_rejection_fails_the_reque
     net.plan(&id).await;
     let rejected = commands.reject(&id, "photograph it twice").await.unwrap();
     assert!(
-        rejected.starts_with(&format!("rejected: request {id} is planned again with your reason, until ")),
+        rejected.starts_with(&format!(
+            "rejected: request {id} is planned again with your reason, until "
+        )),
         "{rejected}"
     );
     let shown = commands.show(&id).await.unwrap();
@@ -782,7 +813,10 @@ async fn a_rejected_plan_is_planned_again_and_a_second_rejection_fails_the_reque
     net.plan(&id).await;
     let failed = commands.reject(&id, "still once").await.unwrap();
     let reason = "user1@UsersMSP rejected its plan again after its feedback round: still once";
-    assert_eq!(failed, format!("rejected: request {id} is FAILED ({reason})\n"));
+    assert_eq!(
+        failed,
+        format!("rejected: request {id} is FAILED ({reason})\n")
+    );
     let shown = commands.show(&id).await.unwrap();
     assert!(shown.contains(&format!("failed     {reason}")), "{shown}");
     assert!(shown.contains("approval   REJECTED"), "{shown}");
