@@ -63,6 +63,7 @@
 //! - Same intent, catalog and conditions ⇒ same answer; no input makes it panic.
 
 mod reading;
+mod typos;
 mod unsupported;
 mod words;
 
@@ -71,6 +72,7 @@ use skillchain_plan::{
     parse_plan, Catalog, Conditions, Effect, Infeasible, Plan, Step, MAX_PLAN_STEPS,
 };
 use thiserror::Error;
+use typos::Target;
 pub use words::{stem, DELIVERY_VERBS};
 
 /// How many words may stand between two words of a phrase.
@@ -242,11 +244,31 @@ fn catalog_words(catalog: &Catalog) -> Vec<String> {
     out
 }
 
-/// The words a typo may be of: those of the work skills' phrases and names, and the delivery
-/// verbs.
-fn typo_targets(phrases: &[Phrase]) -> Vec<String> {
-    let mut out: Vec<String> = phrases.iter().flat_map(|p| p.slots.concat()).collect();
-    out.extend(DELIVERY_VERBS.iter().map(|v| stem(v)));
+/// The words a typo may be of: those of the work skills' phrases and names (one group for each
+/// skill), and the delivery verbs (a group of their own).
+fn typo_targets(phrases: &[Phrase]) -> Vec<Target> {
+    let mut skills: Vec<&Step> = Vec::new();
+    let mut out = Vec::new();
+    for p in phrases {
+        let group = skills
+            .iter()
+            .position(|s| **s == p.step)
+            .unwrap_or_else(|| {
+                skills.push(&p.step);
+                skills.len() - 1
+            });
+        out.extend(
+            p.slots
+                .concat()
+                .into_iter()
+                .map(|stem| Target { stem, group }),
+        );
+    }
+    let delivery = usize::MAX;
+    out.extend(DELIVERY_VERBS.iter().map(|v| Target {
+        stem: stem(v),
+        group: delivery,
+    }));
     out
 }
 
@@ -258,7 +280,7 @@ pub fn plan_intent(
 ) -> Result<Plan, NoPlan> {
     let phrases = phrases(catalog, conditions);
     let mut words = words::words(intent);
-    words::correct_typos(&mut words, &typo_targets(&phrases));
+    typos::correct_typos(&mut words, &typo_targets(&phrases));
     let found = mentions(&words, &phrases);
     let skills = || {
         phrases

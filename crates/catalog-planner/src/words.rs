@@ -1,5 +1,5 @@
-//! The intent as words: stems, clauses, the small word lists the planner reads English with, and
-//! the correction of typos against the catalog's own words.
+//! The intent as words: stems, clauses and sentences, and the small word lists the planner reads
+//! English with.
 
 /// Verbs that ask for the object to be carried somewhere (as stems of [`stem`]).
 pub const DELIVERY_VERBS: &[&str] = &[
@@ -141,6 +141,10 @@ pub(crate) struct Word {
     pub stem: String,
     /// Which clause (punctuation-delimited stretch) it is in.
     pub clause: usize,
+    /// Which sentence (a stretch ended by ".", "!", "?", ";" or a new line) it is in.
+    pub sentence: usize,
+    /// Joined to the next word by a hyphen ("two-litre").
+    pub hyphen: bool,
     pub filler: bool,
     /// Its clause may head what follows: it ends with a colon ("Archive the artifact: …"), or it
     /// is the text's first sentence ("Archive this artifact. Take a photo …").
@@ -148,6 +152,19 @@ pub(crate) struct Word {
 }
 
 impl Word {
+    fn new(raw: String, clause: usize, sentence: usize, hyphen: bool) -> Word {
+        let lower = raw.to_lowercase();
+        Word {
+            filler: FILLERS.contains(&lower.as_str()),
+            stem: stem(&lower),
+            raw,
+            clause,
+            sentence,
+            hyphen,
+            heading: false,
+        }
+    }
+
     pub fn lower(&self) -> String {
         self.raw.to_lowercase()
     }
@@ -201,38 +218,41 @@ pub fn stem(word: &str) -> String {
     w
 }
 
+/// The intent's words, with their clauses and sentences.
 pub(crate) fn words(text: &str) -> Vec<Word> {
-    let mut out = Vec::new();
-    let mut clause = 0;
+    let mut out: Vec<Word> = Vec::new();
+    let (mut clause, mut sentence) = (0, 0);
     let mut current = String::new();
-    let flush = |current: &mut String, clause: usize, out: &mut Vec<Word>| {
-        if !current.is_empty() {
-            let lower = current.to_lowercase();
-            out.push(Word {
-                filler: FILLERS.contains(&lower.as_str()),
-                stem: stem(&lower),
-                raw: std::mem::take(current),
-                clause,
-                heading: false,
-            });
-        }
-    };
-    for c in text.chars() {
+    let chars: Vec<char> = text.chars().collect();
+    for (k, &c) in chars.iter().enumerate() {
         if c.is_alphanumeric() {
             current.push(c);
-        } else {
-            flush(&mut current, clause, &mut out);
-            if c == ':' || (clause == 0 && matches!(c, '.' | '!')) {
-                for w in out.iter_mut().rev().take_while(|w| w.clause == clause) {
-                    w.heading = true;
-                }
-            }
-            if matches!(c, '.' | ',' | ';' | ':' | '!' | '?' | '\n' | '(' | ')') {
-                clause += 1;
+            continue;
+        }
+        if !current.is_empty() {
+            let hyphen = c == '-' && chars.get(k + 1).is_some_and(|n| n.is_alphanumeric());
+            out.push(Word::new(
+                std::mem::take(&mut current),
+                clause,
+                sentence,
+                hyphen,
+            ));
+        }
+        if c == ':' || (clause == 0 && matches!(c, '.' | '!')) {
+            for w in out.iter_mut().rev().take_while(|w| w.clause == clause) {
+                w.heading = true;
             }
         }
+        if matches!(c, '.' | ',' | ';' | ':' | '!' | '?' | '\n' | '(' | ')') {
+            clause += 1;
+        }
+        if matches!(c, '.' | ';' | '!' | '?' | '\n') {
+            sentence += 1;
+        }
     }
-    flush(&mut current, clause, &mut out);
+    if !current.is_empty() {
+        out.push(Word::new(current, clause, sentence, false));
+    }
     out
 }
 
@@ -285,128 +305,4 @@ pub(crate) fn known(word: &Word) -> bool {
         || is(word, PLACE_WORDS)
         || number(word).is_some()
         || KNOWN.contains(&word.lower().as_str())
-}
-
-/// Whether two keys are neighbours on a QWERTY keyboard (a slip of the finger).
-fn neighbours(a: char, b: char) -> bool {
-    const ROWS: [&str; 3] = ["qwertyuiop", "asdfghjkl", "zxcvbnm"];
-    let at = |c: char| {
-        ROWS.iter()
-            .enumerate()
-            .find_map(|(r, row)| row.find(c).map(|col| (r as i64, col as i64)))
-    };
-    let (Some((ra, ca)), Some((rb, cb))) = (at(a), at(b)) else {
-        return false;
-    };
-    match ra - rb {
-        0 => (ca - cb).abs() == 1,
-        // b is on the row below a: the keys below a are at its column and the one before.
-        -1 => cb == ca || cb == ca - 1,
-        1 => ca == cb || ca == cb - 1,
-        _ => false,
-    }
-}
-
-/// The edits between `a` and `b` (insertions, deletions, swaps of neighbours, substitutions of
-/// neighbouring keys; any other substitution costs 2, and with `no_substitution` every one does).
-fn distance(a: &[char], b: &[char], no_substitution: bool) -> usize {
-    let (n, m) = (a.len(), b.len());
-    let mut d = vec![vec![0usize; m + 1]; n + 1];
-    for (i, row) in d.iter_mut().enumerate() {
-        row[0] = i;
-    }
-    for (j, cell) in d[0].iter_mut().enumerate() {
-        *cell = j;
-    }
-    for i in 1..=n {
-        for j in 1..=m {
-            let sub = if a[i - 1] == b[j - 1] {
-                0
-            } else if !no_substitution && neighbours(a[i - 1], b[j - 1]) {
-                1
-            } else {
-                2
-            };
-            let mut best = (d[i - 1][j] + 1)
-                .min(d[i][j - 1] + 1)
-                .min(d[i - 1][j - 1] + sub);
-            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
-                best = best.min(d[i - 2][j - 2] + 1);
-            }
-            d[i][j] = best;
-        }
-    }
-    d[n][m]
-}
-
-/// The catalog word (a stem of `targets`) that `word` is a typo of, if any: same first letter,
-/// neither a prefix of the other ("joint" is no "join", "welder" no "weld"), and at most one edit
-/// for words of 4 to 6 letters (for 4, no substitution), two for longer ones (as stems); never for
-/// shorter words, names, or words the planner knows.
-fn typo_of<'t>(word: &Word, first: bool, targets: &'t [String]) -> Option<&'t String> {
-    let lower = word.lower();
-    if word.stem.chars().count() < 4
-        || !lower.chars().all(|c| c.is_ascii_alphabetic())
-        || word.is_name(first)
-        || known(word)
-        || targets.contains(&word.stem)
-    {
-        return None;
-    }
-    let a: Vec<char> = word.stem.chars().collect();
-    targets
-        .iter()
-        .filter(|t| t.len() >= 4 && t.chars().next() == a.first().copied())
-        .filter(|t| !t.starts_with(&word.stem) && !word.stem.starts_with(t.as_str()))
-        .map(|t| {
-            let b: Vec<char> = t.chars().collect();
-            let allowed = if b.len() <= 6 { 1 } else { 2 };
-            (distance(&a, &b, b.len() == 4), allowed, t)
-        })
-        .filter(|(d, allowed, _)| d <= allowed)
-        .min_by_key(|(d, _, _)| *d)
-        .map(|(_, _, t)| t)
-}
-
-/// Every word that is a typo of a catalog word ([`typo_of`]) takes that word's stem; it keeps
-/// what was written, so that a refusal names it as written.
-pub(crate) fn correct_typos(words: &mut [Word], targets: &[String]) {
-    for i in 0..words.len() {
-        let first = first_of_clause(words, i);
-        if let Some(t) = typo_of(&words[i], first, targets) {
-            words[i].stem = t.clone();
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn typos_of_catalog_words_are_read_as_those_words() {
-        let targets: Vec<String> = ["photograph", "weigh", "paint", "scan", "height", "join"]
-            .map(stem)
-            .to_vec();
-        let read = |text: &str| {
-            let mut w = words(text);
-            correct_typos(&mut w, &targets);
-            w.into_iter().map(|w| w.stem).collect::<Vec<_>>().join(" ")
-        };
-        assert_eq!(
-            read("Phtograph wiegh paitn scna heigth"),
-            "photograph weigh paint scan height"
-        );
-        // Other words, names, short words, known words and words a catalog word begins are not
-        // typos: "print" is no "paint" (r and a are not neighbours), nor "joint" a "join".
-        assert_eq!(
-            read("print point joint with pain Scam"),
-            "print point joint with pain Scam"
-                .to_lowercase()
-                .split(' ')
-                .map(stem)
-                .collect::<Vec<_>>()
-                .join(" ")
-        );
-    }
 }
