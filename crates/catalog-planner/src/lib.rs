@@ -62,12 +62,17 @@
 //!   for an action no skill does can only make the answer a refusal.
 //! - Same intent, catalog and conditions ⇒ same answer; no input makes it panic.
 
+mod objects;
+mod order;
 mod reading;
+mod roles;
 mod typos;
 mod unsupported;
 mod words;
 
-use reading::{delivery_after, in_order, mentions, objects, phrases, Phrase};
+use objects::objects;
+use order::in_order;
+use reading::{delivery_after, mentions, phrases, Phrase};
 use skillchain_plan::{
     parse_plan, Catalog, Conditions, Effect, Infeasible, Plan, Step, MAX_PLAN_STEPS,
 };
@@ -94,6 +99,11 @@ pub enum NoPlan {
         words: String,
         skills: String,
     },
+    /// English leaves open what the text asks for (which work, which objects, in which order).
+    #[error(
+        "{intent:?} can be read more than one way ({why}), and the catalog planner does not guess"
+    )]
+    Unclear { intent: String, why: String },
     #[error("{intent:?} asks to carry the object somewhere, but no robot of the fleet can: no mobile robot has skills that pick up, move and put down")]
     NoCarrier { intent: String },
     #[error("the fleet's conditions allow no plan that does {step} there: {reason}")]
@@ -244,6 +254,17 @@ fn catalog_words(catalog: &Catalog) -> Vec<String> {
     out
 }
 
+/// The words that name work as nouns: phrases of one word and the last words of longer ones
+/// ("photo", "coat", "weight").
+fn work_nouns(phrases: &[Phrase]) -> Vec<String> {
+    phrases
+        .iter()
+        .filter_map(|p| p.slots.last())
+        .flatten()
+        .cloned()
+        .collect()
+}
+
 /// The words a typo may be of: those of the work skills' phrases and names (one group for each
 /// skill), and the delivery verbs (a group of their own).
 fn typo_targets(phrases: &[Phrase]) -> Vec<Target> {
@@ -281,14 +302,16 @@ pub fn plan_intent(
     let phrases = phrases(catalog, conditions);
     let mut words = words::words(intent);
     typos::correct_typos(&mut words, &typo_targets(&phrases));
-    let found = mentions(&words, &phrases);
+    let catalog_words = catalog_words(catalog);
+    let mut unclear_uses = Vec::new();
+    let found = mentions(&words, &phrases, &catalog_words, &mut unclear_uses);
     let skills = || {
         phrases
             .iter()
             .filter(|p| p.own_name)
             .map(|p| p.step.skill.to_lowercase())
     };
-    let asked = unsupported::unsupported(&words, &found, &catalog_words(catalog));
+    let asked = unsupported::unsupported(&words, &found, &catalog_words);
     if !asked.is_empty() {
         let quoted: Vec<String> = asked.iter().map(|w| format!("{w:?}")).collect();
         return Err(NoPlan::Unsupported {
@@ -296,6 +319,13 @@ pub fn plan_intent(
             words: quoted.join(", "),
             skills: skills().collect::<Vec<_>>().join(", "),
         });
+    }
+    let unclear = |why: String| NoPlan::Unclear {
+        intent: shown(intent),
+        why,
+    };
+    if !unclear_uses.is_empty() {
+        return Err(unclear(unclear_uses.join("; ")));
     }
     let work = in_order(&words, found.clone());
     let last_work = work.iter().map(|m| m.end + 1).max().unwrap_or(0);
@@ -313,9 +343,10 @@ pub fn plan_intent(
         });
     }
     let logistics = logistics(catalog, conditions);
+    let objects = objects(&words, &found, &work, &work_nouns(&phrases)).map_err(unclear)?;
     let mut steps: Vec<Step> = Vec::new();
     if let Some(c) = &carrier {
-        for _ in 0..objects(&words, &found, &work) {
+        for _ in 0..objects {
             steps.extend(c.fetch());
         }
     }
@@ -340,6 +371,32 @@ pub fn plan_intent(
         .check(&plan)
         .map_err(|reason| NoPlan::Unfinished(Box::new(reason)))?;
     Ok(plan)
+}
+
+/// Plans for the unit tests of the modules, written short: `F` a fetch, `T` a transfer, skills
+/// without their robot; a refusal is the name of its reason.
+#[cfg(test)]
+pub(crate) fn short(intent: &str) -> String {
+    match plan_intent(
+        intent,
+        &Catalog::skillchain_rtd(),
+        &Conditions::skillchain_rtd(),
+    ) {
+        Ok(plan) => plan
+            .to_text()
+            .replace(
+                "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit",
+                "F",
+            )
+            .replace("Atlas:Grasp;Atlas:Navigate;Atlas:Deposit", "T")
+            .replace("Vulcan:", "")
+            .replace("Iris:", "")
+            .replace(';', " "),
+        Err(NoPlan::NoWork { .. }) => "NoWork".into(),
+        Err(NoPlan::Unsupported { words, .. }) => format!("Unsupported {words}"),
+        Err(NoPlan::Unclear { .. }) => "Unclear".into(),
+        Err(other) => format!("{other}"),
+    }
 }
 
 #[cfg(test)]

@@ -9,9 +9,10 @@
 //! delivery verbs) asks for an action the fleet does not have.
 
 use crate::reading::{part_start, Mention};
+use crate::roles::LIGHT;
 use crate::words::{
-    first_of_clause, is, known, number, participle, previous_content, Word, AFTER, BEFORE, JOINERS,
-    NEGATIONS,
+    first_of_clause, is, known, number, participle, previous_content, Word, AFTER, AUXILIARIES,
+    BEFORE, JOINERS,
 };
 
 /// Words that may come before the verb of a request.
@@ -134,31 +135,32 @@ fn at_verb_place(words: &[Word], i: usize) -> bool {
     (requested || matches!(prev, Some("you"))) && followed_by_object(words, i)
 }
 
-/// Whether the verb at `i` only says how work that the text names is done: its object is a
-/// noun for the work ("determine its weight", "capture an image"), or an article comes first
-/// ("snap a quick photo", "apply a coat of paint"), or the work is its instrument ("secure the
-/// handle with glue", "fix it by welding").
+/// Whether the verb at `i` only says how work that the text names is done: it is a verb of
+/// [`LIGHT`] with the work after it in its part ("snap a photo", "determine its weight", "apply a
+/// coat of paint"), or the work is its instrument ("secure the handle with glue", "fix it by
+/// welding"), or it is a participle saying that the work its subject names is done ("once the
+/// varnish has been applied"). Any other verb before the work acts on a thing of its own ("sand
+/// the paint", "stitch the strap").
 fn names_work(words: &[Word], i: usize, found: &[Mention]) -> bool {
     let part_end = (i + 1..words.len())
         .find(|&j| words[j].clause != words[i].clause || is(&words[j], JOINERS))
         .unwrap_or(words.len());
-    found
+    let after = found
         .iter()
         .filter(|m| m.start > i && m.start < part_end)
         .any(|m| {
-            let before: Vec<String> = (i + 1..m.start).map(|j| words[j].lower()).collect();
-            let content = before
-                .iter()
-                .zip(i + 1..)
-                .filter(|(_, j)| !words[*j].filler)
-                .count();
-            let article = ["a", "an", "another"];
-            content == 0
-                || (m.start <= i + 4 && before.iter().any(|b| article.contains(&b.as_str())))
+            (is(&words[i], LIGHT) && m.start <= i + 5)
                 || previous_content(words, m.start).is_some_and(|j| {
                     ["with", "using", "by", "via", "through"].contains(&words[j].lower().as_str())
                 })
-        })
+        });
+    let subject_done = participle(&words[i])
+        && (0..i)
+            .rev()
+            .take_while(|&j| words[j].clause == words[i].clause)
+            .find(|&j| !words[j].filler && !is(&words[j], AUXILIARIES))
+            .is_some_and(|j| found.iter().any(|m| m.noun && m.end == j));
+    after || subject_done
 }
 
 /// Words that open a clause continuing the one before it ("Sand the frame. Then scan it."):
@@ -207,7 +209,7 @@ pub(crate) fn unsupported(words: &[Word], found: &[Mention], catalog: &[String])
         if !candidate || heads_work || !at_verb_place(words, i) {
             continue;
         }
-        let negated = previous_content(words, i).is_some_and(|j| is(&words[j], NEGATIONS));
+        let negated = crate::roles::negated(words, i, i);
         if !negated
             && !names_work(words, i, found)
             && !out.iter().any(|o| o.to_lowercase() == lower)

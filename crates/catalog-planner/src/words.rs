@@ -38,8 +38,21 @@ const FILLERS: &[&str] = &[
     "the", "a", "an", "its", "it", "their", "them", "this", "these", "those", "his", "her", "our",
     "my", "your", "s", "t",
 ];
+/// Prepositions: what follows is what the work is done to or by ("a photo of its tag").
+pub(crate) const PREPOSITIONS: &[&str] = &[
+    "of", "to", "by", "in", "into", "on", "onto", "at", "for", "with", "from",
+];
+/// Forms of "to be" and modals that show a noun phrase is the subject of a new clause.
+pub(crate) const AUXILIARIES: &[&str] = &[
+    "is", "are", "was", "were", "be", "been", "should", "must", "can", "will", "has", "have",
+    "needs", "gets",
+];
 pub(crate) const DETERMINERS: &[&str] = &["the", "a", "an", "another"];
-pub(crate) const NEGATIONS: &[&str] = &["not", "don", "dont", "never", "without", "no", "doesn"];
+pub(crate) const NEGATIONS: &[&str] = &[
+    "not", "don", "dont", "never", "without", "no", "doesn", "didn", "shouldn", "mustn", "won",
+    "wouldn", "couldn", "isn", "aren", "wasn", "weren", "cannot", "needn", "nobody", "nothing",
+    "neither", "nor",
+];
 pub(crate) const NUMBER_WORDS: &[(&str, usize)] = &[
     ("two", 2),
     ("three", 3),
@@ -55,7 +68,17 @@ pub(crate) const NUMBER_WORDS: &[(&str, usize)] = &[
     ("couple", 2),
 ];
 /// Words after a number that name pieces of one object, or no objects at all.
-pub(crate) const NOT_OBJECTS: &[&str] = &["halves", "sides", "ends", "times", "and", "or"];
+#[rustfmt::skip]
+pub(crate) const NOT_OBJECTS: &[&str] = &[
+    // pieces of one object, places on it
+    "halves", "sides", "ends", "thirds", "quarters", "points", "spots", "places", "locations",
+    "positions", "angles", "corners", "edges", "layers", "coats", "times", "and", "or",
+    // units of length, weight, heat, time and amount
+    "cm", "mm", "m", "km", "centimetres", "centimeters", "millimetres", "millimeters", "metres",
+    "meters", "inches", "inch", "feet", "foot", "yards", "kg", "g", "kilos", "kilograms",
+    "grams", "pounds", "lbs", "tons", "tonnes", "litres", "liters", "ml", "gallons", "degrees",
+    "percent", "seconds", "minutes", "hours", "days", "weeks", "months", "years", "o",
+];
 /// Words that start a clause whose work comes before the other clause's ("prior to").
 pub(crate) const BEFORE: &[&str] = &["before", "prior"];
 /// "Y after X": X is done first.

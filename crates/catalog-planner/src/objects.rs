@@ -1,0 +1,264 @@
+//! How many objects the text names: one, plus what a number word counts and what "and" joins
+//! (see the crate documentation).
+
+use crate::reading::Mention;
+use crate::words::{
+    is, next_content, number, participle, previous_content, stem, Word, AUXILIARIES,
+    DELIVERY_VERBS, DETERMINERS, INTO, NOT_OBJECTS, PREPOSITIONS,
+};
+
+/// Whether the noun phrase right after the "and" at `i` is the subject of a clause of its own
+/// ("…, and the jar then taken to the pantry"; "the tote delivered to aisle 3"): a form of "to
+/// be", a modal or a participle of a delivery verb follows it.
+fn starts_a_clause(words: &[Word], i: usize) -> bool {
+    for j in (i + 1..words.len())
+        .take_while(|&j| words[j].clause == words[i].clause)
+        .filter(|&j| !words[j].filler)
+        .take(4)
+    {
+        let raw = words[j].lower();
+        if AUXILIARIES.contains(&raw.as_str())
+            || (is(&words[j], DELIVERY_VERBS) && participle(&words[j]))
+        {
+            return true;
+        }
+        if is(&words[j], PREPOSITIONS) || ["that", "which", "who"].contains(&raw.as_str()) {
+            return false;
+        }
+    }
+    false
+}
+
+/// A number word's role: the count of the objects the text names, or none ("two coats", "a
+/// two-litre jug", "three photos", "at four points", "one of the two boxes").
+fn counts_objects(words: &[Word], i: usize, nouns: &[String]) -> bool {
+    let w = &words[i];
+    if w.hyphen {
+        return false;
+    }
+    let Some(j) = next_content(words, i) else {
+        return false;
+    };
+    let next = &words[j];
+    if w.stem == "pair" || w.stem == "coupl" {
+        return true;
+    }
+    // "two of the crates" counts them, "one of the two crates" does not.
+    let of = |k: usize| previous_content(words, k).filter(|&p| words[p].lower() == "of");
+    if let Some(p) = of(i) {
+        let chooser = previous_content(words, p).map(|c| words[c].lower());
+        return chooser.is_some_and(|c| ["each", "all", "every"].contains(&c.as_str()));
+    }
+    if next.lower() == "of" {
+        return words
+            .get(j + 1)
+            .is_some_and(|n| n.filler && n.clause == next.clause);
+    }
+    !is(next, NOT_OBJECTS) && !nouns.contains(&next.stem)
+}
+
+/// The count of the first number word that counts objects before the first work or right
+/// after it (not of marks made in the object without "the": "cut two notches into the beam"),
+/// and where it stands.
+fn number_count(words: &[Word], work: &[Mention], nouns: &[String]) -> Option<(usize, usize)> {
+    let first_start = work.first().map_or(words.len(), |m| m.start);
+    for (i, w) in words.iter().enumerate() {
+        let Some(n) = number(w) else {
+            continue;
+        };
+        let right_after_first_work = work
+            .first()
+            .is_some_and(|m| previous_content(words, i) == Some(m.end));
+        let definite = i > 0 && words[i - 1].filler && words[i - 1].clause == w.clause;
+        let marks = right_after_first_work
+            && !definite
+            && next_content(words, i)
+                .and_then(|j| next_content(words, j))
+                .is_some_and(|k| is(&words[k], INTO) && words.get(k + 1).is_some_and(|w| w.filler));
+        if (i < first_start || right_after_first_work) && counts_objects(words, i, nouns) && !marks
+        {
+            return Some((n, i));
+        }
+    }
+    None
+}
+
+/// Whether the "and" at `i` joins two noun phrases of objects ("the gear and the valve", "block
+/// A and block B"): not work ("a photo and its weight"), nor the subject of a clause of its own.
+fn joins_objects(words: &[Word], i: usize, found: &[Mention]) -> bool {
+    let w = &words[i];
+    let Some(next) = words.get(i + 1).filter(|n| n.clause == w.clause) else {
+        return false;
+    };
+    let starts_work = |i: usize| found.iter().any(|m| m.start == i);
+    // The phrase after "and", to its end: no work in it ("and a new tag scan").
+    let conjunct_works = (i + 1..words.len())
+        .take_while(|&j| {
+            words[j].clause == w.clause && !is(&words[j], PREPOSITIONS) && !is(&words[j], &["and"])
+        })
+        .any(|j| starts_work(j));
+    let after_work_noun =
+        previous_content(words, i).is_some_and(|p| found.iter().any(|m| m.noun && m.end == p));
+    if conjunct_works || after_work_noun {
+        return false;
+    }
+    if DETERMINERS.iter().any(|d| next.stem == stem(d)) && next.filler || next.stem == "another" {
+        return next_content(words, i).is_some() && !starts_a_clause(words, i);
+    }
+    let before: Vec<&str> = (0..i)
+        .rev()
+        .take_while(|&j| words[j].clause == w.clause)
+        .filter(|&j| !words[j].filler)
+        .take(3)
+        .map(|j| words[j].stem.as_str())
+        .collect();
+    !next.filler && before.contains(&next.stem.as_str())
+}
+
+/// Items of a list before the clause at `clause` that begins with a determiner ("take the
+/// hammer, the chisel and the saw blade"): each earlier clause of the sentence that is a bare
+/// noun phrase, and the noun phrase that ends the clause before them.
+fn listed_before(words: &[Word], clause: usize, found: &[Mention]) -> usize {
+    let in_clause =
+        |c: usize| -> Vec<usize> { (0..words.len()).filter(|&j| words[j].clause == c).collect() };
+    let opens_with_determiner = |c: usize| {
+        in_clause(c)
+            .first()
+            .is_some_and(|&j| words[j].filler && words[j].lower() != "it")
+    };
+    let works = |c: usize| found.iter().any(|m| words[m.start].clause == c);
+    if !opens_with_determiner(clause) {
+        return 0;
+    }
+    let sentence = in_clause(clause).first().map(|&j| words[j].sentence);
+    let mut items = 0;
+    let mut c = clause;
+    while c > 0 {
+        c -= 1;
+        let ws = in_clause(c);
+        let Some(&last) = ws.last() else {
+            return items;
+        };
+        if Some(words[last].sentence) != sentence {
+            return items;
+        }
+        let ends_noun_phrase = crate::roles::determiner_before(words, last).is_some()
+            && !found.iter().any(|m| m.end == last);
+        if opens_with_determiner(c) && !works(c) {
+            items += 1;
+            continue;
+        }
+        return items + usize::from(ends_noun_phrase);
+    }
+    items
+}
+
+/// How the work's sentence refers to objects named in a sentence of context before it.
+fn refers_to_many(words: &[Word], sentence: usize) -> Option<bool> {
+    let ws = || words.iter().filter(|w| w.sentence == sentence);
+    let plural = [
+        "them", "they", "these", "those", "their", "all", "both", "each",
+    ];
+    if ws().any(|w| plural.contains(&w.lower().as_str())) {
+        return Some(true);
+    }
+    let singular = ["it", "its", "one", "this", "that"];
+    ws().any(|w| singular.contains(&w.lower().as_str()))
+        .then_some(false)
+}
+
+/// How many objects the text names (see the crate documentation); `found` are all mentions of
+/// work, `work` the steps they make, `nouns` the words that name work as nouns. Objects named only in a
+/// sentence of context before the work count when the work refers to them as many ("them"),
+/// not when as one ("it"); otherwise which are meant is unclear, and that is the error.
+pub(crate) fn objects(
+    words: &[Word],
+    found: &[Mention],
+    work: &[Mention],
+    nouns: &[String],
+) -> Result<usize, String> {
+    let second_start = work.get(1).map_or(words.len(), |m| m.start);
+    let work_sentence = work.first().map(|m| words[m.start].sentence);
+    let mut sources: Vec<(usize, usize)> = Vec::new();
+    if let Some((n, i)) = number_count(words, work, nouns) {
+        sources.push((n - 1, i));
+    }
+    for i in 0..second_start.min(words.len()) {
+        if words[i].stem == "and" && joins_objects(words, i, found) {
+            let listed = listed_before(words, words[i].clause, found);
+            sources.push((1 + listed, i));
+        }
+    }
+    let (mut count, mut context) = (1, 0);
+    for (extra, i) in sources {
+        if work_sentence.is_some_and(|s| words[i].sentence < s) {
+            context += extra;
+        } else {
+            count += extra;
+        }
+    }
+    if context == 0 {
+        return Ok(count);
+    }
+    match work_sentence.and_then(|s| refers_to_many(words, s)) {
+        Some(true) => Ok(count + context),
+        Some(false) => Ok(count),
+        None => Err(
+            "objects are named before the work, and the work does not say which of them it is for"
+                .into(),
+        ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::short;
+
+    fn check(cases: &[(&str, &str)]) {
+        for (intent, want) in cases {
+            assert_eq!(short(intent), *want, "{intent}");
+        }
+    }
+
+    #[test]
+    fn numbers_of_work_units_places_and_hyphenated_numbers_count_no_objects() {
+        check(&[
+            ("Give the bench three coats of enamel.", "F Paint"),
+            ("Snap four pictures of the kiln.", "F Photograph"),
+            ("Weigh the two-gallon bucket.", "F Measure"),
+            ("Trim six inches off the hose.", "F Cut"),
+            ("Measure the slab at three spots.", "F Measure"),
+            ("Two weeks ago the crate arrived. Scan it.", "F ScanQR"),
+            ("Photograph one of the two vases.", "F Photograph"),
+        ]);
+    }
+
+    #[test]
+    fn numbers_and_lists_of_objects_count_them() {
+        check(&[
+            ("Weigh two of the sacks.", "F F Measure"),
+            (
+                "Photograph the three jugs on the shelf.",
+                "F F F Photograph",
+            ),
+            (
+                "Take the kettle, the ladle and the pot, then weigh them.",
+                "F F F Measure",
+            ),
+            (
+                "Weigh the pot and then a quick photo.",
+                "F Measure Photograph",
+            ),
+            ("Weigh the pot and a new tag scan.", "F Measure ScanQR"),
+        ]);
+    }
+
+    #[test]
+    fn objects_named_before_the_work_count_as_the_work_refers_to_them() {
+        check(&[
+            ("The crate and the drum came in. Weigh them.", "F F Measure"),
+            ("The crate and the drum came in. Weigh it.", "F Measure"),
+            ("The crate and the drum came in. Weigh the drum.", "Unclear"),
+        ]);
+    }
+}
