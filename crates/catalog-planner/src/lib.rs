@@ -327,7 +327,7 @@ pub fn plan_intent(
     if !unclear_uses.is_empty() {
         return Err(unclear(unclear_uses.join("; ")));
     }
-    let work = in_order(&words, found.clone());
+    let work = in_order(&words, found.clone()).map_err(unclear)?;
     let last_work = work.iter().map(|m| m.end + 1).max().unwrap_or(0);
     let delivery = delivery_after(&words, last_work);
     if work.is_empty() && !delivery {

@@ -1,56 +1,244 @@
-//! The order the work is asked for, which English need not write it in: "… first", "before X,
-//! Y", "Y after X", "before that".
+//! The order the work is asked for, which English need not write it in:
+//! - "Before X, Y" and "prior to X, Y", in any sentence: Y, then X.
+//! - "Before that, Y" (also "this", "doing so", "then"): Y goes before the work of the sentence
+//!   before (or of the clauses before it in its own sentence); "before anything else, Y": first.
+//! - "Y after/once/until/when X": X, then Y — Y being the work before the connective in its
+//!   sentence, back to a "then". Where that is several steps each with its own object ("scan
+//!   the tag and paint the lid after weighing it"), which of them must wait is unclear.
+//! - "first", "beforehand": the work it follows ("weigh it first") or, right before work,
+//!   precedes ("but first weigh it") goes to the front.
+//!
+//! A skill named twice in a row is then one step.
 
 use crate::reading::Mention;
-use crate::words::{is, next_content, Word, AFTER, BEFORE};
+use crate::words::{is, next_content, Word, AFTER, BEFORE, JOINERS};
 
-/// The mentions in the order the work is asked for ("… first", "before …,", "Y after X").
-pub(crate) fn in_order(words: &[Word], mut found: Vec<Mention>) -> Vec<Mention> {
-    // "Y after X", "Y once X", "don't Y until X": X, then Y.
-    let mut i = 0;
-    while i + 1 < found.len() {
-        let (a, b) = (&found[i], &found[i + 1]);
-        let after = (a.end + 1..b.start).find(|&j| is(&words[j], AFTER));
-        let swap = after.is_some_and(|j| {
-            words[j].clause == words[b.start].clause
-                && next_content(words, j).is_some_and(|k| !is(&words[k], &["that", "which"]))
+/// Words after "before" that point back at the work already named ("before that").
+const BACK: &[&str] = &["that", "this", "then", "so"];
+/// Words after "before" that mean all the other work ("before anything else").
+const ALL: &[&str] = &["anything", "everything", "all", "any"];
+/// Words that make the work next to them come first.
+const FIRST: &[&str] = &["first", "firstly", "beforehand", "initially"];
+/// Words that may open a clause before its connective ("but before that").
+const LEADS: &[&str] = &[
+    "but", "and", "so", "just", "also", "then", "please", "oh", "ok",
+];
+
+/// Moves the mentions `moved` (indices into the mentions) right before the first of `before`,
+/// keeping their own order.
+fn move_before(order: &mut Vec<usize>, moved: &[usize], before: &[usize]) {
+    if moved.is_empty() || before.is_empty() {
+        return;
+    }
+    order.retain(|k| !moved.contains(k));
+    let at = order
+        .iter()
+        .position(|k| before.contains(k))
+        .unwrap_or(order.len());
+    for (n, &k) in moved.iter().enumerate() {
+        order.insert(at + n, k);
+    }
+}
+
+/// The first word of clause `clause` after [`LEADS`].
+fn opening(words: &[Word], clause: usize) -> Option<usize> {
+    words
+        .iter()
+        .enumerate()
+        .filter(|(_, w)| w.clause == clause)
+        .find(|(_, w)| !LEADS.contains(&w.lower().as_str()))
+        .map(|(j, _)| j)
+}
+
+/// "Before X, Y", "before that, Y", "before anything else, Y" (see the module documentation).
+fn before_clauses(words: &[Word], found: &[Mention], order: &mut Vec<usize>) {
+    let clauses: Vec<usize> = {
+        let mut c: Vec<usize> = words.iter().map(|w| w.clause).collect();
+        c.dedup();
+        c
+    };
+    let in_clause = |c: usize| -> Vec<usize> {
+        (0..found.len())
+            .filter(|&k| words[found[k].start].clause == c)
+            .collect()
+    };
+    for &c in &clauses {
+        let Some(q) = opening(words, c).filter(|&q| is(&words[q], BEFORE)) else {
+            continue;
+        };
+        let sentence = words[q].sentence;
+        let mut r = q + 1;
+        while words
+            .get(r)
+            .is_some_and(|w| ["to", "doing"].contains(&w.lower().as_str()) && w.clause == c)
+        {
+            r += 1;
+        }
+        let pointer = words.get(r).filter(|w| w.clause == c).map(Word::lower);
+        let pointer_ends = words.get(r + 1).is_none_or(|w| w.clause != c)
+            || found.iter().any(|m| m.start == r + 1);
+        let back = pointer.as_deref().is_some_and(|p| BACK.contains(&p)) && pointer_ends;
+        let all = pointer.as_deref().is_some_and(|p| ALL.contains(&p));
+        let own = in_clause(c);
+        let later: Vec<usize> = (0..found.len())
+            .filter(|&k| {
+                let w = &words[found[k].start];
+                w.clause > c && w.sentence == sentence
+            })
+            .collect();
+        if back || all {
+            let moved = if own.is_empty() { later } else { own };
+            let earlier: Vec<usize> = (0..found.len())
+                .filter(|&k| {
+                    let w = &words[found[k].start];
+                    let in_sentence_before = w.sentence == sentence && w.clause < c;
+                    let sentence_before = w.sentence + 1 == sentence
+                        && !found.iter().any(|m| {
+                            words[m.start].sentence == sentence && words[m.start].clause < c
+                        });
+                    all && w.clause < c || in_sentence_before || sentence_before
+                })
+                .collect();
+            move_before(order, &moved, &earlier);
+        } else if !own.is_empty() {
+            move_before(order, &later, &own);
+        }
+    }
+}
+
+/// Whether a "then" stands among words `from..to`.
+fn then_between(words: &[Word], from: usize, to: usize) -> bool {
+    (from..to).any(|j| words[j].lower() == "then")
+}
+
+/// "Y after/once/until/when X" (see the module documentation); the error says why it is
+/// unclear.
+fn after_connectives(
+    words: &[Word],
+    found: &[Mention],
+    order: &mut Vec<usize>,
+) -> Result<(), String> {
+    for p in (0..words.len()).filter(|&p| is(&words[p], AFTER)) {
+        if next_content(words, p).is_some_and(|k| is(&words[k], &["that", "which"])) {
+            continue;
+        }
+        let w = &words[p];
+        let sub: Vec<usize> = (0..found.len())
+            .filter(|&k| {
+                let m = &found[k];
+                m.start > p && words[m.start].clause == w.clause && !then_between(words, p, m.start)
+            })
+            .collect();
+        let main: Vec<usize> = (0..found.len())
+            .filter(|&k| {
+                let m = &found[k];
+                m.end < p && words[m.start].sentence == w.sentence && !then_between(words, m.end, p)
+            })
+            .collect();
+        if sub.is_empty() || main.is_empty() {
+            continue;
+        }
+        let steps = main.iter().map(|&k| &found[k].step);
+        let distinct = steps.clone().any(|s| *s != found[main[0]].step);
+        let own_objects = main.windows(2).any(|pair| {
+            (found[pair[0]].end + 1..found[pair[1]].start)
+                .any(|j| !words[j].filler && !is(&words[j], JOINERS))
         });
-        if swap {
-            found.swap(i, i + 1);
-            i += 2;
-        } else {
-            i += 1;
+        if distinct && own_objects {
+            return Err(format!(
+                "which of the work before {:?} must wait for the work after it",
+                w.raw
+            ));
+        }
+        move_before(order, &sub, &main);
+    }
+    Ok(())
+}
+
+/// "first", "beforehand": the mention it marks (see the module documentation).
+fn marked_first(words: &[Word], found: &[Mention]) -> Option<usize> {
+    let j = (0..words.len()).find(|&j| is(&words[j], FIRST) && j > 0)?;
+    if let Some(k) = next_content(words, j) {
+        if let Some(next) = found.iter().position(|m| m.start == k) {
+            return Some(next);
         }
     }
-    // "Before X, Y" and "prior to X, Y": the clause that starts so goes after the one that
-    // follows.
-    if let Some(first) = found.first() {
-        let clause = words[first.start].clause;
-        let opens_with_before = words
-            .iter()
-            .find(|w| w.clause == clause && !w.filler)
-            .is_some_and(|w| is(w, BEFORE));
-        if opens_with_before {
-            let split = found
-                .iter()
-                .position(|m| words[m.start].clause != clause)
-                .unwrap_or(found.len());
-            found.rotate_left(split);
-        }
-    }
-    // "… X first": X goes to the front.
-    let first_marked = found.iter().position(|m| {
-        let stop = found
-            .iter()
-            .find(|n| n.start > m.end)
-            .map_or(words.len(), |n| n.start);
-        (m.end + 1..stop)
-            .any(|j| words[j].stem == "first" && words[j].clause == words[m.end].clause)
-    });
-    if let Some(at) = first_marked {
-        let marked = found.remove(at);
-        found.insert(0, marked);
-    }
-    found.dedup_by(|b, a| a.step == b.step);
     found
+        .iter()
+        .rposition(|m| m.end < j && words[m.end].clause == words[j].clause)
+}
+
+/// The mentions in the order the work is asked for (see the module documentation), or why it is
+/// unclear.
+pub(crate) fn in_order(words: &[Word], found: Vec<Mention>) -> Result<Vec<Mention>, String> {
+    let mut order: Vec<usize> = (0..found.len()).collect();
+    before_clauses(words, &found, &mut order);
+    after_connectives(words, &found, &mut order)?;
+    if let Some(k) = marked_first(words, &found) {
+        let all = order.clone();
+        move_before(&mut order, &[k], &all);
+    }
+    let mut out: Vec<Mention> = order.into_iter().map(|k| found[k].clone()).collect();
+    out.dedup_by(|b, a| a.step == b.step);
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::short;
+
+    fn check(cases: &[(&str, &str)]) {
+        for (intent, want) in cases {
+            assert_eq!(short(intent), *want, "{intent}");
+        }
+    }
+
+    #[test]
+    fn before_clauses_anywhere_and_before_that() {
+        check(&[
+            (
+                "Weigh the kettle. Before you paint it, photograph it.",
+                "F Measure Photograph T Paint",
+            ),
+            (
+                "Paint the kettle. Before that, weigh it.",
+                "F Measure T Paint",
+            ),
+            (
+                "Paint the kettle, but before doing so scan its tag.",
+                "F ScanQR T Paint",
+            ),
+            (
+                "Cut the rail and paint it. Before anything else, weigh it.",
+                "F Measure T Cut Paint",
+            ),
+        ]);
+    }
+
+    #[test]
+    fn work_after_a_connective_waits_for_the_work_it_names() {
+        check(&[
+            (
+                "Photograph and weigh the lamp after painting it.",
+                "F Paint T Photograph Measure",
+            ),
+            (
+                "Scan the lamp, then paint it after weighing it.",
+                "F ScanQR Measure T Paint",
+            ),
+            (
+                "Scan the tag and paint the lid after weighing it.",
+                "Unclear",
+            ),
+        ]);
+    }
+
+    #[test]
+    fn first_marks_the_work_next_to_it() {
+        check(&[
+            ("Paint the stool, but first weigh it.", "F Measure T Paint"),
+            ("Paint the stool; weigh it beforehand.", "F Measure T Paint"),
+            ("Paint the stool and weigh it first.", "F Measure T Paint"),
+        ]);
+    }
 }
