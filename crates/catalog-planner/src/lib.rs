@@ -265,30 +265,50 @@ fn work_nouns(phrases: &[Phrase]) -> Vec<String> {
         .collect()
 }
 
-/// The words a typo may be of: those of the work skills' phrases and names (one group for each
-/// skill), and the delivery verbs (a group of their own).
-fn typo_targets(phrases: &[Phrase]) -> Vec<Target> {
-    let mut skills: Vec<&Step> = Vec::new();
+/// The words a typo may be of: those of the work skills' phrases and names, as stems and as
+/// written (one group for each skill), and the delivery verbs (a group of their own).
+fn typo_targets(catalog: &Catalog, phrases: &[Phrase]) -> Vec<Target> {
+    // A skill's group: the place of its first phrase.
+    let group_of = |step: &Step| phrases.iter().position(|p| p.step == *step).unwrap_or(0);
     let mut out = Vec::new();
     for p in phrases {
-        let group = skills
-            .iter()
-            .position(|s| **s == p.step)
-            .unwrap_or_else(|| {
-                skills.push(&p.step);
-                skills.len() - 1
+        let group = group_of(&p.step);
+        for stem in p.slots.concat() {
+            out.push(Target {
+                form: stem.clone(),
+                stem,
+                group,
             });
-        out.extend(
-            p.slots
-                .concat()
-                .into_iter()
-                .map(|stem| Target { stem, group }),
-        );
+        }
     }
-    let delivery = usize::MAX;
+    for robot in &catalog.robot_types {
+        for skill in &robot.skills {
+            let Some(p) = phrases
+                .iter()
+                .find(|p| p.step.robot == robot.name && p.step.skill == skill.name)
+            else {
+                continue;
+            };
+            let group = group_of(&p.step);
+            for written in skill
+                .phrases
+                .iter()
+                .flat_map(|ph| ph.split(|c: char| !c.is_alphanumeric()))
+            {
+                if !written.is_empty() {
+                    out.push(Target {
+                        form: written.to_lowercase(),
+                        stem: stem(written),
+                        group,
+                    });
+                }
+            }
+        }
+    }
     out.extend(DELIVERY_VERBS.iter().map(|v| Target {
+        form: stem(v),
         stem: stem(v),
-        group: delivery,
+        group: usize::MAX,
     }));
     out
 }
@@ -301,7 +321,7 @@ pub fn plan_intent(
 ) -> Result<Plan, NoPlan> {
     let phrases = phrases(catalog, conditions);
     let mut words = words::words(intent);
-    typos::correct_typos(&mut words, &typo_targets(&phrases));
+    typos::correct_typos(&mut words, &typo_targets(catalog, &phrases));
     let catalog_words = catalog_words(catalog);
     let mut unclear_uses = Vec::new();
     let found = mentions(&words, &phrases, &catalog_words, &mut unclear_uses);

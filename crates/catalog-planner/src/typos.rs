@@ -11,6 +11,9 @@ use crate::words::{first_of_clause, known, Word};
 /// A word a typo may be of, and which skill (or the delivery verbs) it names.
 #[derive(Debug, Clone)]
 pub(crate) struct Target {
+    /// The word as compared: a stem of the catalog, or a word of it as written ("measure").
+    pub form: String,
+    /// The stem a typo of it takes.
     pub stem: String,
     /// The same number for the words of one skill.
     pub group: usize,
@@ -119,7 +122,7 @@ fn typo_of<'t>(word: &Word, first: bool, targets: &'t [Target]) -> Option<&'t Ta
     }
     let scored: Vec<(usize, &Target)> = targets
         .iter()
-        .filter_map(|t| edits(&forms, &t.stem).map(|d| (d, t)))
+        .filter_map(|t| edits(&forms, &t.form).map(|d| (d, t)))
         .collect();
     let best = scored.iter().map(|(d, _)| *d).min()?;
     let nearest: Vec<&Target> = scored
@@ -155,6 +158,7 @@ mod tests {
             .enumerate()
             .flat_map(|(group, ws)| {
                 ws.iter().map(move |w| Target {
+                    form: stem(w),
                     stem: stem(w),
                     group,
                 })
@@ -202,6 +206,13 @@ mod tests {
         assert_eq!(read("wled cutt scann", &t), "weld cut scan");
         // Doubling one letter of a word of 3 makes no other word of 3 a typo.
         assert_eq!(read("cat cup", &t), stems("cat cup"));
+        // As written, a long word allows two edits where its stem allows one.
+        let written = vec![Target {
+            form: "measure".into(),
+            stem: stem("measure"),
+            group: 0,
+        }];
+        assert_eq!(read("msaure", &written), stem("measure"));
     }
 
     #[test]
