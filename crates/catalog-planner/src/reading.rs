@@ -266,7 +266,13 @@ pub(crate) fn mentions(
 pub(crate) fn delivery_after(words: &[Word], from: usize) -> bool {
     (from..words.len()).any(|i| {
         let w = &words[i];
-        if !is(w, DELIVERY_VERBS) || w.filler {
+        // Carrying that is negated or already done asks for none ("the crate that was
+        // delivered to bay 3", "don't move it to the yard").
+        if !is(w, DELIVERY_VERBS)
+            || w.filler
+            || roles::negated(words, i, i)
+            || roles::tense(words, i) == Use::Done
+        {
             return false;
         }
         is(w, DELIVERY_ALONE)

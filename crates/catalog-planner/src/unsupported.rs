@@ -108,6 +108,17 @@ fn at_verb_place(words: &[Word], i: usize) -> bool {
     if head == i && (followed_by_object(words, i) || (temporal && lower.ends_with("ing"))) {
         return true;
     }
+    // "the robot should sand it", "the frame needs sanding".
+    let modal = [
+        "can", "could", "should", "must", "will", "would", "shall", "may", "might",
+    ];
+    if prev.is_some_and(|p| modal.contains(&p)) && followed_by_object(words, i) {
+        return true;
+    }
+    let wanting = ["needs", "need", "requires", "require", "wants", "want"];
+    if prev.is_some_and(|p| wanting.contains(&p)) && lower.ends_with("ing") {
+        return true;
+    }
     if participle(w) {
         if matches!(prev, Some("be" | "been" | "being")) {
             return true;
@@ -218,4 +229,43 @@ pub(crate) fn unsupported(words: &[Word], found: &[Mention], catalog: &[String])
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::short;
+
+    #[test]
+    fn a_verb_after_a_modal_or_a_gerund_after_needs_is_an_action() {
+        for (intent, want) in [
+            (
+                "The robot should buff the lid, then weigh it.",
+                "Unsupported \"buff\"",
+            ),
+            (
+                "The hull needs scrubbing and a photo.",
+                "Unsupported \"scrubbing\"",
+            ),
+            // Only light verbs say how named work is done.
+            ("Capture an image of the kiln.", "F Photograph"),
+            ("Draw a picture of the kiln.", "Unsupported \"Draw\""),
+            ("Sand the paint off the lid.", "Unsupported \"Sand\""),
+        ] {
+            assert_eq!(short(intent), want, "{intent}");
+        }
+    }
+
+    #[test]
+    fn carrying_that_is_negated_or_done_is_no_delivery() {
+        for (intent, want) in [
+            ("Weigh the crate that was delivered to bay 3.", "F Measure"),
+            (
+                "Weigh the crate but don't move it to the yard.",
+                "F Measure",
+            ),
+            ("Weigh the crate and move it to the yard.", "F Measure T"),
+        ] {
+            assert_eq!(short(intent), want, "{intent}");
+        }
+    }
 }
