@@ -5,42 +5,59 @@
 //! # What it reads
 //! The intent is split into words (lower case, each reduced to a crude stem, so "welded",
 //! "welding" and "welds" are "weld"; "taken", "brought", "left", "sent" are their verbs);
-//! punctuation ends a clause, and "and"/"then"/"or"/"but" split a clause into parts. Articles and
-//! pronouns ("the", "its", "them"…) are skipped. A word that is not a word of the catalog nor one
-//! the planner knows, but is a typo of a catalog phrase's word or a delivery verb, is read as
-//! that word: same first letter, neither a prefix of the other, at most one edit (insertion,
-//! deletion, swap of neighbours, substitution of neighbouring keys; none for 4 letters) for
-//! stems of 4 to 6 letters, two for longer ones, never for shorter words or names
-//! ("phtograph", "paitn", "heigth").
+//! punctuation ends a clause, ".", "!", "?", ";" a sentence, and "and"/"then"/"or"/"but" split a
+//! clause into parts. Articles and pronouns ("the", "its", "them"…) are skipped. A word that is
+//! not a word of the catalog nor one the planner knows, but is a typo of a catalog phrase's word
+//! or a delivery verb, is read as that word (`typos`): same first letter, on the word as written
+//! or its stem, a doubled letter ("cutt"), or neither a prefix of the other and at most one edit
+//! (insertion, deletion, swap of neighbours, substitution of neighbouring keys; none for 4
+//! letters) for words of 4 to 6 letters, two for longer ones, never for names ("phtograph",
+//! "wled", "msaure"), and never where the nearest words name two skills.
 //!
 //! - **Work** is every skill that changes nothing the conditions track (no `effects`): each is
 //!   named by its own name and by the `phrases` of its catalog entry, matched in text order.
 //!   A phrase is words separated by spaces; a word may list alternatives with `|`
 //!   (`check|verify temperature|length`), and up to [`MAX_GAP`] other words of the same clause may
-//!   stand between two words of a phrase ("check the beam's dimensions"). The longest phrase
+//!   stand between two words of a phrase ("check the beam's dimensions"); a phrase of two words
+//!   may also stand backwards ("a weight check", "its length is confirmed"). The longest phrase
 //!   wins, then a skill's own name, then catalog order. The last word of a phrase of several
-//!   words after an article or possessive is a noun for that work ("a photo, its weight and its
-//!   ID"), unless it follows a preposition or a delivery verb or other work comes before it in
-//!   its part ("photograph the barcode"); "how heavy/long/wide/… is" asks for the skill of
-//!   weight/length/width/…. A phrase right after a negation ("don't cut it") names nothing,
-//!   unless "until" follows ("don't paint it until it is weighed"). A skill named twice in a row
-//!   is one step. "… first" moves that work to the front; a clause opening with "before" or
-//!   "prior to" goes after the clause that follows it; "Y after/once/until/when X" is X, Y.
+//!   words after a determiner is a noun for that work ("a photo, its weight and its ID"); "how
+//!   heavy/long/wide/… is" asks for the skill of weight/length/width/…. A skill named twice in a
+//!   row is one step.
+//! - **How each word of work is used** (`roles`) decides whether it asks for work: a verb or a
+//!   noun for work does; a word in what is worked on or carried ("photograph the saw blade",
+//!   "weigh the sack of bolts", "bring the tape", "the paint booth"), work already done ("the box
+//!   has been painted", "who painted it?", "was it weighed?"; not after "once"/"after"/"until"…),
+//!   and negated work ("don't cut or paint it"; not "don't forget to", nor "don't paint it until
+//!   it is weighed") does not. Where English leaves it open ("a tin of varnish"; "if it has been
+//!   scanned") the answer is [`NoPlan::Unclear`].
+//! - **Order** (`order`): "… first"/"beforehand" and "but first …" move that work to the front;
+//!   a clause opening with "before"/"prior to" goes after the clause that follows it, "before
+//!   that"/"before doing so" before the work said before it, "before anything else" first; "Y
+//!   after/once/until/when X" is X, Y, for all of Y back to a "then" — unclear (refused) when Y
+//!   is several steps each with its own object.
 //! - **Actions no skill does**: a word where English puts a verb — the head of a part with an
 //!   object after it ("sand the frame", "then sand it", "could you sand it"), after a request's
-//!   "to" ("I need you to sand it"), a participle after "be" or "have it" ("it must be sanded"),
+//!   "to" ("I need you to sand it") or a modal ("the robot should sand it"), a gerund after
+//!   "needs" ("it needs sanding"), a participle after "be" or "have it" ("it must be sanded"),
 //!   the verb after "before"/"after"/"once"… ("prior to sanding it") — that is no word of the
 //!   catalog and none of the planner's known words (function words, courtesy, asking and
 //!   carrying verbs, delivery verbs) refuses the whole intent ([`NoPlan::Unsupported`], naming
-//!   the words and the skills the fleet has), even where the rest could be planned; unless it
-//!   only says how named work is done ("snap a photo", "secure it with glue").
-//! - **Objects**: one, plus one for a number word ("these two plates") before the first work or
-//!   right after it — not when marks are made in an object ("cut two notches into the beam") —
+//!   the words and the skills the fleet has), even where the rest could be planned; unless it is
+//!   a light verb that only says how named work is done ("snap a photo", "determine its
+//!   weight"), or the work is its instrument ("secure it with glue").
+//! - **Objects** (`objects`): one, plus one for a number word ("these two plates") before the
+//!   first work or right after it — not a number of work ("two coats", "three photos"), of units
+//!   or places ("10 cm", "at four points", "two days ago"), hyphenated ("a two-litre jug"), a
+//!   choice ("one of the two"), nor marks made in an object ("cut two notches into the beam") —
 //!   and one for each "and" joining two noun phrases ("the gear and the valve", "block A and
-//!   block B") before the second work, unless the second is the subject of its own clause
-//!   ("…, and the jar then taken to the pantry"). "both halves" is one object.
+//!   block B"; with the items before it in a list with commas) before the second work, unless
+//!   what follows is work ("and a tag scan") or the subject of its own clause ("…, and the jar
+//!   then taken to the pantry"). "both halves" is one object. Objects named only in a sentence
+//!   of context count if the work says "them", not if it says "it"; otherwise it is unclear.
 //! - **A delivery**: after the last work, a verb of carrying ([`DELIVERY_VERBS`]) with a place
-//!   word after it ("move it to", "put it back", "leave it in"), or "deliver"/"store"/"return".
+//!   word after it ("move it to", "put it back", "leave it in"), or "deliver"/"store"/"return";
+//!   not negated, nor already done ("the crate that was delivered to bay 3").
 //!
 //! # What it writes
 //! The logistics come from the conditions, never from robot names: the *carrier* is the first
@@ -53,7 +70,8 @@
 //!
 //! # Invariants
 //! - Every plan it returns is valid for the catalog and feasible under the conditions.
-//! - It never guesses: no work and no delivery found → [`NoPlan`] with a reason, never a plan.
+//! - It never guesses: no work and no delivery found, or a reading English leaves open →
+//!   [`NoPlan`] with a reason, never a plan.
 //! - Nothing unexplained: a plan is offered only when no action the text asks for is one no
 //!   skill does; otherwise [`NoPlan::Unsupported`], whatever else the text asks for.
 //! - Only the work, objects and delivery the text names shape the plan: text that names none of

@@ -96,7 +96,7 @@ fn joins_objects(words: &[Word], i: usize, found: &[Mention]) -> bool {
         .take_while(|&j| {
             words[j].clause == w.clause && !is(&words[j], PREPOSITIONS) && !is(&words[j], &["and"])
         })
-        .any(|j| starts_work(j));
+        .any(starts_work);
     let after_work_noun =
         previous_content(words, i).is_some_and(|p| found.iter().any(|m| m.noun && m.end == p));
     if conjunct_works || after_work_noun {

@@ -110,6 +110,13 @@ pub(crate) fn part_start(words: &[Word], i: usize) -> usize {
     j
 }
 
+/// Verbs of moving a thing that, with a place after them, deliver it as the delivery verbs do
+/// ("roll it to the back door", "load it onto the van").
+const MOVING: &[&str] = &[
+    "roll", "wheel", "drive", "push", "pull", "drag", "slide", "lift", "load", "unload", "forward",
+    "route", "pass",
+];
+
 /// How a candidate mention was found.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Kind {
@@ -148,8 +155,7 @@ fn reversed(words: &[Word], phrases: &[Phrase], i: usize) -> Option<(Step, usize
         .filter(|p| p.slots.len() == 2 && p.slots[1].contains(&w.stem))
         .find_map(|p| {
             let mut skipped = 0;
-            for j in i + 1..words.len() {
-                let n = &words[j];
+            for (j, n) in words.iter().enumerate().skip(i + 1) {
                 if n.clause != w.clause || is(n, JOINERS) {
                     return None;
                 }
@@ -266,12 +272,13 @@ pub(crate) fn mentions(
 pub(crate) fn delivery_after(words: &[Word], from: usize) -> bool {
     (from..words.len()).any(|i| {
         let w = &words[i];
-        // Carrying that is negated or already done asks for none ("the crate that was
-        // delivered to bay 3", "don't move it to the yard").
-        if !is(w, DELIVERY_VERBS)
+        // Carrying that is negated, already done or a noun asks for none ("the crate that was
+        // delivered to bay 3", "don't move it to the yard", "the loading dock").
+        if !(is(w, DELIVERY_VERBS) || is(w, MOVING))
             || w.filler
             || roles::negated(words, i, i)
             || roles::tense(words, i) == Use::Done
+            || determiner_before(words, i).is_some()
         {
             return false;
         }

@@ -81,7 +81,8 @@ fn doubled(form: &[char], target: &[char]) -> bool {
 
 /// The edits from any of `forms` to `target` that a typo may have, if few enough: a doubled
 /// letter; else, for targets of 4 letters or more, neither a prefix of the other ("joint" is no
-/// "join", "welder" no "weld") and at most one edit for targets of 4 to 6 letters (for 4, no
+/// "join", "welder" no "weld"), the same last letter or the last two swapped ("paitn"), and at
+/// most one edit for targets of 4 to 6 letters (for 4, no
 /// substitution), two for longer ones.
 fn edits(forms: &[Vec<char>], target: &str) -> Option<usize> {
     let b: Vec<char> = target.chars().collect();
@@ -93,7 +94,11 @@ fn edits(forms: &[Vec<char>], target: &str) -> Option<usize> {
                 return Some(1);
             }
             let prefix = a.starts_with(&b) || b.starts_with(a);
-            if b.len() < 4 || a.len() < 4 || prefix {
+            // An ending of its own is another word ("assembly" is no "assemble").
+            let (n, m) = (a.len(), b.len());
+            let same_end = a[n - 1] == b[m - 1]
+                || (n >= 2 && m >= 2 && a[n - 1] == b[m - 2] && a[n - 2] == b[m - 1]);
+            if b.len() < 4 || a.len() < 4 || prefix || !same_end {
                 return None;
             }
             let allowed = if b.len() <= 6 { 1 } else { 2 };
@@ -213,6 +218,12 @@ mod tests {
             group: 0,
         }];
         assert_eq!(read("msaure", &written), stem("measure"));
+        let assemble = vec![Target {
+            form: "assemble".into(),
+            stem: stem("assemble"),
+            group: 0,
+        }];
+        assert_eq!(read("assembly", &assemble), stem("assembly"));
     }
 
     #[test]

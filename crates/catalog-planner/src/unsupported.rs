@@ -264,6 +264,8 @@ mod tests {
                 "F Measure",
             ),
             ("Weigh the crate and move it to the yard.", "F Measure T"),
+            ("Weigh the cart, then wheel it to the yard.", "F Measure T"),
+            ("Weigh the cart by the shipping door.", "F Measure"),
         ] {
             assert_eq!(short(intent), want, "{intent}");
         }
