@@ -3,15 +3,19 @@
 //! SkillChain-RTD intents submitted as user1, and the console as a child process on a free
 //! loopback port. Through the browser: the robots at work; an intent submitted with the form
 //! reaching COMPLETED on the page without a reload; its page with the heatmap and the winner;
-//! the reputations; its transaction in the block explorer. A screenshot of every page goes to
-//! docs/console/.
+//! the reputations; its transaction in the block explorer; an intent submitted for approval
+//! waiting with its plan in words until Approve is clicked, then run to COMPLETED. A screenshot
+//! of every page goes to docs/console/.
 
 use serde_json::json;
-use skillchain_api::oracle;
+use skillchain_api::{oracle, planner};
+use skillchain_client::contracts::OracleApi;
+use skillchain_client::FabricClient;
 use skillchain_live::browser::Browser;
 use skillchain_live::pipeline::{finished_job, submit, tasks, Pipeline};
 use skillchain_live::{binary, free_port, repo_dir, LiveNetwork, Service};
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Navigate takes a second, so the robots page catches robots at work.
@@ -43,6 +47,8 @@ async fn the_console_shows_the_live_pipeline_in_a_browser() {
     tour.intent_page(&id, &work[5].0).await;
     tour.reputations().await;
     tour.explorer(&id).await;
+    let approved = tour.approval(&user, &work[0].0, limit).await;
+    finished_job(&user, &approved, limit, &pipeline.logs()).await;
 
     tour.browser.quit().await;
     assert!(
@@ -207,6 +213,42 @@ impl Tour {
             .unwrap()
             .contains(intent));
         self.shot("intent.png", 2600).await;
+    }
+
+    /// An intent user1 submits for approval: its page shows the plan in words and waits, no
+    /// job assigned, until Approve is clicked; then the page follows the job. Its request id.
+    async fn approval(&self, user: &FabricClient, intent: &str, limit: Duration) -> String {
+        let oracle_api = OracleApi::new(Arc::new(user.clone()), "oracle");
+        let request: serde_json::Value = serde_json::from_slice(
+            &oracle_api
+                .submit_intent_for_approval(&format!("{intent} (for approval)"))
+                .await
+                .unwrap(),
+        )
+        .unwrap();
+        let id = request["id"].as_str().unwrap().to_string();
+        self.open(&format!("/intents/{id}")).await;
+        self.wait(
+            "the plan waiting for approval, in words",
+            "return document.querySelector('#approval-words') !== null;",
+            json!([]),
+            limit,
+        )
+        .await;
+        let words = self.browser.text("#approval-words").await.unwrap();
+        assert!(words.starts_with("In words: Atlas "), "{words}");
+        let job = user.evaluate("planner", planner::GET_JOB, &[&id]).await;
+        assert!(job.is_err(), "a job before the approval: {job:?}");
+        self.shot("approval.png", 2600).await;
+        self.browser.click("#approve").await.unwrap();
+        self.wait(
+            "the approved intent's job on its page",
+            "const s = document.querySelector('#approval-state'); return s !== null && s.textContent.startsWith('APPROVED');",
+            json!([]),
+            limit,
+        )
+        .await;
+        id
     }
 
     /// The reputations: a line per provider.

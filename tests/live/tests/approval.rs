@@ -1,0 +1,138 @@
+//! The requester's approval (issue #33 item 4) on the real network, with the oracle daemon and
+//! the robot DApps running. It proves that
+//! - an intent submitted for approval is planned and then waits PLANNED with no job: no robot
+//!   moves until its requester answers; `skillchain intent show` says so, with the plan in words;
+//! - `skillchain intent approve` starts the job, which the robots run to COMPLETED, and a second
+//!   approval is refused;
+//! - another user, and a robot at the peer CLI, may not answer for it;
+//! - `skillchain intent reject --reason` sends it back to the providers once (PENDING, then a new
+//!   plan waiting again, the rejection on the ledger), and a second rejection fails it with both
+//!   reasons' outcome said.
+
+use skillchain_api::oracle;
+use skillchain_client::SubmitError;
+use skillchain_live::pipeline::{finished_job, request, tasks, Pipeline};
+use skillchain_live::{binary, submit_settled, LiveNetwork};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+const LIMIT: Duration = Duration::from_secs(180);
+
+/// `skillchain ARGS --connection <org/who's>`: its output, or what it printed on failure.
+fn skillchain(
+    net: &LiveNetwork,
+    (org, who): (&str, &str),
+    args: &[&str],
+) -> Result<String, String> {
+    let out = Command::new(binary("skillchain"))
+        .args(args)
+        .arg("--connection")
+        .arg(net.connection_path(org, who))
+        .output()
+        .expect("skillchain runs");
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    if out.status.success() {
+        Ok(text)
+    } else {
+        Err(text)
+    }
+}
+
+/// Submits `intent` for approval as user1 with the CLI: the request id.
+fn submit_for_approval(net: &LiveNetwork, intent: &str) -> String {
+    let out = skillchain(
+        net,
+        ("users", "user1"),
+        &["intent", "submit", "--approval", intent],
+    )
+    .unwrap_or_else(|e| panic!("intent submit --approval: {e}"));
+    out.lines().next().unwrap_or_default().trim().to_string()
+}
+
+/// Waits until request `id` is PLANNED with its plan waiting for approval, `rejections` of them
+/// made before: the request.
+async fn awaiting(net: &LiveNetwork, id: &str, rejections: usize) -> serde_json::Value {
+    let user = net.client("users", "user1").await;
+    let started = Instant::now();
+    loop {
+        let r = request(&user, id).await;
+        let waits = r["status"] == "PLANNED" && r["approval"]["state"] == "PENDING";
+        let rejected = r["approval"]["rejections"].as_array().map_or(0, Vec::len);
+        if waits && rejected == rejections {
+            return r;
+        }
+        assert!(r["status"] != "FAILED", "request {id} failed: {r}");
+        assert!(
+            started.elapsed() < LIMIT,
+            "request {id} never waited for approval: {r}"
+        );
+        tokio::time::sleep(Duration::from_millis(300)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_plan_waits_for_its_requester_who_approves_or_rejects_it() {
+    let net = LiveNetwork::get();
+    Pipeline::register_providers(&net).await;
+    let mut pipeline = Pipeline::start(&net, &[]).await;
+    let work = tasks(2);
+    let user1 = net.client("users", "user1").await;
+
+    // Approved: nothing runs before, the job runs to the end after.
+    let id = submit_for_approval(&net, &work[0].0);
+    awaiting(&net, &id, 0).await;
+    let shown = skillchain(&net, ("users", "user1"), &["intent", "show", &id]).unwrap();
+    assert!(shown.contains("In words: Atlas "), "{shown}");
+    assert!(
+        user1.evaluate("planner", "GetJob", &[&id]).await.is_err(),
+        "a job before the approval"
+    );
+    let user2 = net.client("users", "user2").await;
+    match submit_settled(&user2, "oracle", oracle::APPROVE_INTENT, &[&id]).await {
+        Err(SubmitError::Refused(m)) => assert!(m.contains("only its requester"), "{m}"),
+        other => panic!("user2 approved user1's plan: {other:?}"),
+    }
+    let robot = net.peer_invoke("fleet", "atlas-1", "oracle", oracle::APPROVE_INTENT, &[&id]);
+    let refused = robot.expect_err("a robot approved a plan at the peer CLI");
+    assert!(refused.contains("only its requester"), "{refused}");
+    skillchain(&net, ("users", "user1"), &["intent", "approve", &id])
+        .unwrap_or_else(|e| panic!("intent approve: {e}"));
+    let job = finished_job(&user1, &id, LIMIT, &pipeline.logs()).await;
+    assert_eq!(job["status"], "COMPLETED", "{job}");
+    let again = skillchain(&net, ("users", "user1"), &["intent", "approve", &id])
+        .expect_err("a second approval was taken");
+    assert!(again.contains("ApproveIntent: "), "{again}");
+
+    // Rejected once: planned again with the reason; rejected again: FAILED.
+    let id = submit_for_approval(&net, &work[1].0);
+    awaiting(&net, &id, 0).await;
+    let reason = "photograph it before anything else";
+    skillchain(
+        &net,
+        ("users", "user1"),
+        &["intent", "reject", &id, "--reason", reason],
+    )
+    .unwrap_or_else(|e| panic!("intent reject: {e}"));
+    let replanned = awaiting(&net, &id, 1).await;
+    assert_eq!(
+        replanned["approval"]["rejections"][0]["reason"], reason,
+        "{replanned}"
+    );
+    skillchain(
+        &net,
+        ("users", "user1"),
+        &["intent", "reject", &id, "--reason", "still wrong"],
+    )
+    .unwrap_or_else(|e| panic!("the second intent reject: {e}"));
+    let failed = request(&user1, &id).await;
+    assert_eq!(failed["status"], "FAILED", "{failed}");
+    assert!(
+        failed["failReason"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("still wrong"),
+        "{failed}"
+    );
+    pipeline.stop();
+}
