@@ -9,6 +9,7 @@
 
 use crate::channel::Channel;
 use crate::error::{LedgerError, SubmitError};
+use crate::retry::submit_past_conflicts;
 use serde::de::DeserializeOwned;
 use skillchain_api::committee::CommitteeView;
 use skillchain_api::oracle::{
@@ -214,16 +215,18 @@ impl OracleApi {
     }
 
     /// `SubmitIntent(intent)`: the new request's JSON.
+    /// Submitted again while a read conflict invalidates it ([`submit_past_conflicts`]).
     pub async fn submit_intent(&self, intent: &str) -> Result<Vec<u8>, SubmitError> {
-        self.0.submit(oracle::SUBMIT_INTENT, &[intent]).await
+        let c = &self.0;
+        submit_past_conflicts(&*c.channel, &c.name, oracle::SUBMIT_INTENT, &[intent]).await
     }
 
     /// `SubmitIntentForApproval(intent)`: the new request's JSON; its verified plan waits for
     /// [`OracleApi::approve_intent`] or [`OracleApi::reject_intent`].
     pub async fn submit_intent_for_approval(&self, intent: &str) -> Result<Vec<u8>, SubmitError> {
-        self.0
-            .submit(oracle::SUBMIT_INTENT_FOR_APPROVAL, &[intent])
-            .await
+        let c = &self.0;
+        let function = oracle::SUBMIT_INTENT_FOR_APPROVAL;
+        submit_past_conflicts(&*c.channel, &c.name, function, &[intent]).await
     }
 
     /// `ApproveIntent(requestId)`: the plan becomes the job; the `PlanCommitted` payload.

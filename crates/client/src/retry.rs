@@ -65,6 +65,31 @@ pub async fn submit_settled(
     }
 }
 
+/// How often a person's submission that lost a read race is submitted again for them.
+pub const CONFLICT_TRIES: u32 = 5;
+
+/// Submits `chaincode.function(args)`, again while it is invalidated by a read conflict (at most
+/// [`CONFLICT_TRIES`] times): such a transaction never committed, so submitting it again is what
+/// its sender would do, and what a person's command does for them (a requester's SubmitIntent
+/// collides with the planning of its own earlier requests, whose keys its quota reads). Never
+/// again after a transient error, which may have committed.
+pub async fn submit_past_conflicts(
+    channel: &dyn Channel,
+    chaincode: &str,
+    function: &str,
+    args: &[&str],
+) -> Result<Vec<u8>, SubmitError> {
+    let mut attempts = Attempts::new(CONFLICT_TRIES, Backoff::resubmit());
+    loop {
+        match channel.submit(chaincode, function, args).await {
+            Err(e @ SubmitError::Conflict(_)) if attempts.again(&e).await => {
+                tracing::debug!(function, attempt = attempts.number(), error = %e, "submitting again after a read conflict")
+            }
+            settled => return settled,
+        }
+    }
+}
+
 /// A change of the oracle committee (`RegisterOracle`, `SetOracleMode`) as the two orgs make it:
 /// `function(args)` proposed on the oracle org's admin's channel, then approved on the users'
 /// admin's (`ApproveCommitteeChange` of the subject the proposal answers), each submitted until

@@ -7,6 +7,7 @@
 use crate::follow::Position;
 use async_trait::async_trait;
 pub use skillchain_client::contracts::{Chaincode, Chaincodes};
+use skillchain_client::retry::{submit_past_conflicts, CONFLICT_TRIES};
 use skillchain_client::{Channel, Follower, SubmitError};
 pub use skillchain_client::{Checkpoint, LedgerEvent};
 use std::sync::Arc;
@@ -90,8 +91,9 @@ impl Ledger for ChannelLedger {
         function: &str,
         args: &[&str],
     ) -> Result<Vec<u8>, CallError> {
-        self.channel
-            .submit(self.chaincodes.name(chaincode), function, args)
+        // A person's command: one that lost a read race is submitted again for them.
+        let name = self.chaincodes.name(chaincode);
+        submit_past_conflicts(&*self.channel, name, function, args)
             .await
             .map_err(|e| match e {
                 SubmitError::Refused(text) => match chaincode_message(&text) {
@@ -99,7 +101,7 @@ impl Ledger for ChannelLedger {
                     None => CallError::Refused(text),
                 },
                 SubmitError::Conflict(text) => CallError::Unavailable(format!(
-                    "{text} (the transaction did not commit; run the command again)"
+                    "{text} (the transaction did not commit, {CONFLICT_TRIES} times; run the command again)"
                 )),
                 SubmitError::Transient(text) => CallError::Unavailable(format!(
                     "{text} (the transaction may have committed anyway; look before submitting again)"

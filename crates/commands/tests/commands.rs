@@ -821,3 +821,43 @@ async fn a_rejected_plan_is_planned_again_and_a_second_rejection_fails_the_reque
     assert!(shown.contains(&format!("failed     {reason}")), "{shown}");
     assert!(shown.contains("approval   REJECTED"), "{shown}");
 }
+
+/// A submission invalidated by a read conflict (a requester's SubmitIntent beside the planning
+/// of its own earlier requests) is submitted again for the person: one request, no error; five
+/// conflicts in a row are said, with what to do.
+#[tokio::test]
+async fn a_submission_that_lost_a_read_race_is_submitted_again() {
+    use skillchain_client::memory::{Fault, MemoryChannel};
+    use skillchain_client::SubmitError;
+    let net = Net::new().await;
+    let channel = Arc::new(MemoryChannel::new(
+        net.net.clone(),
+        net.events.clone(),
+        user(),
+    ));
+    let commands = LedgerCommands::new(ChannelLedger::new(
+        channel.clone(),
+        skillchain_client::contracts::Chaincodes::default(),
+    ));
+    let conflict = || Fault::Error(SubmitError::Conflict("PHANTOM_READ_CONFLICT".into()));
+    channel.fault_next(&[oracle::SUBMIT_INTENT], [conflict(), conflict()]);
+    let id = commands
+        .submit("weld the plates", Submission::Run)
+        .await
+        .unwrap();
+    let listed = net
+        .query("oracle", oracle::LIST_REQUESTS, &["PENDING", "", ""])
+        .await;
+    assert_eq!(listed["items"].as_array().unwrap().len(), 1, "{listed}");
+    assert_eq!(listed["items"][0]["id"], id.as_str());
+    channel.fault_next(&[oracle::SUBMIT_INTENT], (0..5).map(|_| conflict()));
+    let e = commands
+        .submit("weld the plates", Submission::Run)
+        .await
+        .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("did not commit, 5 times; run the command again"),
+        "{e}"
+    );
+}
