@@ -87,7 +87,7 @@ impl Track {
     }
 
     /// Records a round's scores: one more round of every provider's running mean.
-    fn record(&mut self, outcome: &skillchain_plan::Outcome) {
+    fn record(&mut self, outcome: &skillchain_plan::RoundOutcome) {
         let last = self
             .0
             .last()
@@ -378,7 +378,7 @@ fn synthesize(
     catalog: &Catalog,
     some_right: bool,
     result: &mut RunResult,
-) -> skillchain_plan::Outcome {
+) -> skillchain_plan::RoundOutcome {
     let outcome =
         aggregate(answers, weights, &Lcs).expect("a fleet has providers with distinct names");
     let pivot = outcome

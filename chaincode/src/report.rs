@@ -23,8 +23,8 @@ use skillchain_api::report::{
     MAX_RAW_ANSWER_BYTES,
 };
 use skillchain_plan::{
-    aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Lcs, Outcome as Round, Plan,
-    Reputation, Selection,
+    aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Lcs, Plan, Reputation,
+    RoundOutcome as Round, Selection,
 };
 use std::collections::BTreeMap;
 

@@ -131,7 +131,7 @@ pub(super) fn record_round(
     writes: &mut WriteSet,
     epoch: u64,
     (request_id, planning_round): (&str, usize),
-    round: &skillchain_plan::Outcome,
+    round: &skillchain_plan::RoundOutcome,
 ) {
     let scores = RoundScores {
         request_id: request_id.to_string(),

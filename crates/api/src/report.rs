@@ -112,7 +112,7 @@ impl Report {
 
 /// A report as stored and as `GetRequest` answers it: what the oracle submitted and the
 /// contract's own round. The contract writes it with borrowed parts
-/// (`StoredReport<&Report, &skillchain_plan::Outcome>`); readers get the owned defaults.
+/// (`StoredReport<&Report, &skillchain_plan::RoundOutcome>`); readers get the owned defaults.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub struct StoredReport<S = Report, V = VerifiedRound> {
@@ -129,7 +129,7 @@ pub struct StoredReport<S = Report, V = VerifiedRound> {
     pub tx_id: String,
 }
 
-/// The contract's round as stored (`skillchain_plan::Outcome` as JSON).
+/// The contract's round as stored (`skillchain_plan::RoundOutcome` as JSON).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub struct VerifiedRound {

@@ -9,8 +9,8 @@ use comfy_table::{presets::UTF8_FULL_CONDENSED, Table};
 use serde::Serialize;
 use skillchain_plan::reputation::paper_float_mean;
 use skillchain_plan::{
-    aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Hundredths, Outcome, Plan,
-    Reputation, Similarity,
+    aggregate_feasible, parse_plan, Answer, Catalog, Conditions, Hundredths, Plan, Reputation,
+    RoundOutcome, Similarity,
 };
 use skillchain_rtd::{Task, TasksError};
 use std::path::PathBuf;
@@ -20,7 +20,7 @@ use std::path::PathBuf;
 #[serde(rename_all = "camelCase")]
 pub struct Round {
     pub task_id: String,
-    pub outcome: Outcome,
+    pub outcome: RoundOutcome,
     /// Each provider's unrounded similarity to the ground truth (0 for an invalid answer).
     pub similarity_to_truth: Vec<f64>,
     /// Reputations after the round as the paper's scripts print them (float running mean).

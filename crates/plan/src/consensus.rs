@@ -69,7 +69,7 @@ pub enum Selection {
 /// The whole round, explaining itself: the matrix, every score and weight, the winner and why.
 #[derive(Debug, Clone, Serialize)]
 #[serde(rename_all = "camelCase")]
-pub struct Outcome {
+pub struct RoundOutcome {
     pub method: &'static str,
     /// Providers in the order they were given; matrix rows and columns follow it.
     pub providers: Vec<String>,
@@ -80,7 +80,7 @@ pub struct Outcome {
     pub selection: Selection,
 }
 
-impl Outcome {
+impl RoundOutcome {
     pub fn winner(&self) -> Option<&ProviderScore> {
         match &self.selection {
             Selection::Winner { index, .. } => Some(&self.scores[*index]),
@@ -95,7 +95,7 @@ pub fn aggregate(
     answers: &[Answer],
     reputations: &[Reputation],
     similarity: &dyn Similarity,
-) -> Result<Outcome, ConsensusError> {
+) -> Result<RoundOutcome, ConsensusError> {
     aggregate_feasible(answers, reputations, similarity, &Conditions::default())
 }
 
@@ -105,7 +105,7 @@ pub fn aggregate_feasible(
     reputations: &[Reputation],
     similarity: &dyn Similarity,
     conditions: &Conditions,
-) -> Result<Outcome, ConsensusError> {
+) -> Result<RoundOutcome, ConsensusError> {
     if answers.is_empty() {
         return Err(ConsensusError::NoProviders);
     }
@@ -197,7 +197,7 @@ pub fn aggregate_feasible(
         }
     };
 
-    Ok(Outcome {
+    Ok(RoundOutcome {
         method: similarity.name(),
         providers: answers.iter().map(|a| a.provider.clone()).collect(),
         matrix,

@@ -22,7 +22,9 @@ pub mod reputation;
 pub mod similarity;
 
 pub use catalog::{Catalog, CatalogError, RobotType, Skill, DEFAULT_MAX_PLAN_STEPS};
-pub use consensus::{aggregate, aggregate_feasible, Answer, Outcome, ProviderScore, Selection};
+pub use consensus::{
+    aggregate, aggregate_feasible, Answer, ProviderScore, RoundOutcome, Selection,
+};
 pub use feasibility::{
     parse_answer, AnswerError, Conditions, ConditionsError, Effect, Fact, Infeasible, Placement,
     SkillConditions,
