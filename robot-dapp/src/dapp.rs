@@ -20,7 +20,7 @@
 
 use crate::deadlines::DeadlineWatch;
 use crate::executor::{Executor, Step};
-use crate::journal::{now_ms, Entry, Journal, JournalFile, Outcome, StepKey};
+use crate::journal::{now_ms, Entry, Journal, JournalFile, StepKey, StepOutcome};
 use crate::ledger::{concerns, Chaincode, Checkpoint, LedgerError, RobotLedger, SubmitError};
 use skillchain_api::planner::{AttemptOutcome, Job, JobStatus, StepStatus};
 use skillchain_api::time::Timestamp;
@@ -320,7 +320,7 @@ impl RobotDapp {
     }
 
     /// Runs the executor; on shutdown it gets `grace` to finish.
-    async fn execute(&self, step: &Step, shutdown: &Shutdown) -> Result<Outcome, Stop> {
+    async fn execute(&self, step: &Step, shutdown: &Shutdown) -> Result<StepOutcome, Stop> {
         let mut watch = shutdown.clone();
         let grace = self.grace;
         tokio::select! {
@@ -338,16 +338,16 @@ impl RobotDapp {
 
     /// Reports the outcome; `Some(refusal)` if the planner refused it while still assigning the
     /// step to this robot.
-    async fn report(&self, key: &StepKey, outcome: &Outcome) -> Result<Option<String>, Stop> {
+    async fn report(&self, key: &StepKey, outcome: &StepOutcome) -> Result<Option<String>, Stop> {
         let mut attempts = Attempts::new(REPORT_ATTEMPTS, Backoff::resubmit());
         loop {
             let sent = match outcome {
-                Outcome::Completed { result } => {
+                StepOutcome::Completed { result } => {
                     self.ledger
                         .complete_task(&key.request_id, key.step_index, &result.to_string())
                         .await
                 }
-                Outcome::Failed { reason } => {
+                StepOutcome::Failed { reason } => {
                     self.ledger
                         .fail_task(&key.request_id, key.step_index, reason)
                         .await
@@ -356,8 +356,8 @@ impl RobotDapp {
             match sent {
                 Ok(()) => {
                     match outcome {
-                        Outcome::Completed { .. } => tracing::info!("completed and reported"),
-                        Outcome::Failed { reason } => {
+                        StepOutcome::Completed { .. } => tracing::info!("completed and reported"),
+                        StepOutcome::Failed { reason } => {
                             tracing::warn!(reason = %reason, "failed and reported")
                         }
                     }

@@ -20,7 +20,7 @@
 //! any other status fails it with the status and the tail of stderr as the reason. stdin is
 //! empty; the command is killed if the DApp interrupts the step.
 
-use crate::journal::Outcome;
+use crate::journal::StepOutcome;
 use async_trait::async_trait;
 use serde_json::json;
 use skillchain_api::json::{json_depth, MAX_JSON_DEPTH};
@@ -53,7 +53,7 @@ pub struct Step {
 #[async_trait]
 pub trait Executor: Send + Sync {
     /// Performs the step; dropping the future interrupts it.
-    async fn execute(&self, step: &Step) -> Outcome;
+    async fn execute(&self, step: &Step) -> StepOutcome;
 }
 
 /// Parses `1.5s`, `500ms`, `2m`, or a bare number of seconds.
@@ -127,11 +127,11 @@ impl Simulated {
 
 #[async_trait]
 impl Executor for Simulated {
-    async fn execute(&self, step: &Step) -> Outcome {
+    async fn execute(&self, step: &Step) -> StepOutcome {
         let duration = self.duration(&step.skill);
         let spent = step.started_at.elapsed().unwrap_or_default();
         tokio::time::sleep(duration.saturating_sub(spent)).await;
-        Outcome::Completed {
+        StepOutcome::Completed {
             result: json!({
                 "executor": "simulated",
                 "simulated": true,
@@ -191,7 +191,7 @@ fn last_bytes(text: &str, limit: usize) -> &str {
 
 #[async_trait]
 impl Executor for Command {
-    async fn execute(&self, step: &Step) -> Outcome {
+    async fn execute(&self, step: &Step) -> StepOutcome {
         let started = Instant::now();
         let started_at_ms = step
             .started_at
@@ -220,7 +220,7 @@ impl Executor for Command {
         let mut child = match spawned {
             Ok(child) => child,
             Err(e) => {
-                return Outcome::Failed {
+                return StepOutcome::Failed {
                     reason: format!("cannot run `{}`: {e}", self.command),
                 }
             }
@@ -236,7 +236,7 @@ impl Executor for Command {
         let status = match status {
             Ok(status) => status,
             Err(e) => {
-                return Outcome::Failed {
+                return StepOutcome::Failed {
                     reason: format!("`{}` could not be waited for: {e}", self.command),
                 }
             }
@@ -266,7 +266,7 @@ impl Executor for Command {
                     .into();
                 }
             }
-            return Outcome::Completed { result };
+            return StepOutcome::Completed { result };
         }
         let how = match (status.code(), status.signal()) {
             (Some(code), _) => format!("exited with status {code}"),
@@ -281,7 +281,7 @@ impl Executor for Command {
             let room = MAX_REASON_BYTES.saturating_sub(prefix.len() + 2);
             format!("{prefix}: {}", last_bytes(stderr, room))
         };
-        Outcome::Failed {
+        StepOutcome::Failed {
             reason: last_bytes(&reason, MAX_REASON_BYTES).to_string(),
         }
     }
@@ -342,7 +342,7 @@ mod tests {
         let outcome = tokio::time::timeout(Duration::from_secs(5), sim.execute(&s))
             .await
             .unwrap();
-        let Outcome::Completed { result } = outcome else {
+        let StepOutcome::Completed { result } = outcome else {
             panic!("{outcome:?}")
         };
         assert_eq!(result["simulated"], true);
@@ -355,7 +355,7 @@ mod tests {
         let cmd = Command::new(
             r#"echo "$SKILLCHAIN_REQUEST_ID $SKILLCHAIN_STEP_INDEX/$SKILLCHAIN_STEP_COUNT $SKILLCHAIN_ATTEMPT $SKILLCHAIN_ROBOT_ID $SKILLCHAIN_ROBOT_TYPE $SKILLCHAIN_SKILL $SKILLCHAIN_RESUMED $SKILLCHAIN_DEADLINE"; echo "$SKILLCHAIN_PLAN"; echo '{"weldSeam":"ok"}'"#,
         );
-        let Outcome::Completed { result } = cmd.execute(&step()).await else {
+        let StepOutcome::Completed { result } = cmd.execute(&step()).await else {
             panic!("the command failed")
         };
         let out = result["stdoutTail"].as_str().unwrap();
@@ -374,7 +374,7 @@ mod tests {
     #[tokio::test]
     async fn a_failing_command_reports_its_status_and_stderr_tail() {
         let cmd = Command::new("echo progress; echo 'torch offline' >&2; exit 3");
-        let Outcome::Failed { reason } = cmd.execute(&step()).await else {
+        let StepOutcome::Failed { reason } = cmd.execute(&step()).await else {
             panic!("the command succeeded")
         };
         assert!(
@@ -382,19 +382,20 @@ mod tests {
             "{reason}"
         );
         let noisy = Command::new("yes 'é' | head -c 100000 >&2; exit 1");
-        let Outcome::Failed { reason } = noisy.execute(&step()).await else {
+        let StepOutcome::Failed { reason } = noisy.execute(&step()).await else {
             panic!("the command succeeded")
         };
         assert!(reason.len() <= MAX_REASON_BYTES, "{}", reason.len());
         assert!(reason.starts_with("`yes"), "{reason}");
-        let Outcome::Failed { reason } = Command::new("exit 2").execute(&step()).await else {
+        let StepOutcome::Failed { reason } = Command::new("exit 2").execute(&step()).await else {
             panic!("the command succeeded")
         };
         assert!(
             reason.ends_with("exited with status 2 (no stderr output)"),
             "{reason}"
         );
-        let Outcome::Failed { reason } = Command::new("kill -9 $$").execute(&step()).await else {
+        let StepOutcome::Failed { reason } = Command::new("kill -9 $$").execute(&step()).await
+        else {
             panic!("the command succeeded")
         };
         assert!(reason.contains("killed by signal 9"), "{reason}");

@@ -21,7 +21,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 /// What became of an executed step.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "status", rename_all = "camelCase", deny_unknown_fields)]
-pub enum Outcome {
+pub enum StepOutcome {
     /// Done; `result` is the `resultJson` of `CompleteTask`.
     Completed { result: serde_json::Value },
     /// Not done; `reason` is the reason of `FailTask`.
@@ -49,7 +49,7 @@ pub struct Entry {
     pub started_at_ms: u64,
     /// Set once the execution has finished.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub outcome: Option<Outcome>,
+    pub outcome: Option<StepOutcome>,
     /// The planner's refusal of the report, while it still assigned the step to this robot: the
     /// step is neither reported again nor executed again; it waits for its deadline.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -153,7 +153,7 @@ mod tests {
                 },
                 skill: "Grasp".into(),
                 started_at_ms: 1_781_768_896_000,
-                outcome: Some(Outcome::Failed {
+                outcome: Some(StepOutcome::Failed {
                     reason: "gripper jammed".into(),
                 }),
                 refused: None,

@@ -30,7 +30,7 @@
 //!   another order ends a step. Nothing ignored reaches the ledger.
 
 use crate::executor::{Executor, Step};
-use crate::journal::Outcome;
+use crate::journal::StepOutcome;
 use crate::vda5050::link::{Inbound, MqttConfig, MqttLink, VehicleLink};
 use crate::vda5050::messages::{
     hear, Action, ActionParameter, BlockingType, ConnectionState, Edge, Factsheet, Header, Heard,
@@ -529,10 +529,10 @@ impl Vda5050 {
 
 #[async_trait]
 impl Executor for Vda5050 {
-    async fn execute(&self, step: &Step) -> Outcome {
+    async fn execute(&self, step: &Step) -> StepOutcome {
         match self.run(step).await {
-            Ok(result) => Outcome::Completed { result },
-            Err(reason) => Outcome::Failed {
+            Ok(result) => StepOutcome::Completed { result },
+            Err(reason) => StepOutcome::Failed {
                 reason: first_bytes(&reason, MAX_REASON_BYTES).to_string(),
             },
         }
@@ -655,7 +655,7 @@ mod tests {
         }
     }
 
-    async fn run(executor: &Vda5050, step: &Step) -> Outcome {
+    async fn run(executor: &Vda5050, step: &Step) -> StepOutcome {
         tokio::time::timeout(Duration::from_secs(5), executor.execute(step))
             .await
             .expect("the step ends")
@@ -665,7 +665,8 @@ mod tests {
     async fn a_navigate_is_an_order_to_the_grounded_node_and_completes_with_the_vehicles_report() {
         let fake = FakeVehicle::new(vehicle("atlas-1"), "atlas-1-home", &[]);
         let atlas = executor("atlas-1", &fake);
-        let Outcome::Completed { result } = run(&atlas, &step(2, "Atlas", "Navigate")).await else {
+        let StepOutcome::Completed { result } = run(&atlas, &step(2, "Atlas", "Navigate")).await
+        else {
             panic!("the step failed")
         };
         assert_eq!(result["node"], "vulcan-station");
@@ -685,7 +686,8 @@ mod tests {
         assert_eq!(order.edges[0].start_node_id, "atlas-1-home");
         assert!(order.nodes.iter().all(|n| n.actions.is_empty()));
         // Grasp at the node the vehicle is at: one node, the pick action with its parameters.
-        let Outcome::Completed { result } = run(&atlas, &step(5, "Atlas", "Grasp")).await else {
+        let StepOutcome::Completed { result } = run(&atlas, &step(5, "Atlas", "Grasp")).await
+        else {
             panic!("the grasp failed")
         };
         assert_eq!(result["actionType"], "pick");
@@ -704,7 +706,7 @@ mod tests {
     async fn a_failed_action_fails_the_step_with_the_vehicles_words() {
         let fake = FakeVehicle::new(vehicle("vulcan-1"), "vulcan-station", &["Paint"]);
         let vulcan = executor("vulcan-1", &fake);
-        let Outcome::Failed { reason } = run(&vulcan, &step(4, "Vulcan", "Paint")).await else {
+        let StepOutcome::Failed { reason } = run(&vulcan, &step(4, "Vulcan", "Paint")).await else {
             panic!("the step completed")
         };
         assert!(reason.contains("action Paint (r1:4:1:Paint) FAILED: Paint failed; errors: orderActionError: torch offline"), "{reason}");
@@ -721,7 +723,7 @@ mod tests {
         let atlas = executor("atlas-1", &fake);
         let mut resumed = step(1, "Atlas", "Grasp");
         resumed.resumed = true;
-        let Outcome::Completed { result } = run(&atlas, &resumed).await else {
+        let StepOutcome::Completed { result } = run(&atlas, &resumed).await else {
             panic!("the step failed")
         };
         assert_eq!(result["orderSent"], false);
@@ -768,7 +770,8 @@ mod tests {
             "a bad message was taken for a state"
         );
         // The step itself still runs to its end.
-        let Outcome::Completed { result } = run(&atlas, &step(0, "Atlas", "Navigate")).await else {
+        let StepOutcome::Completed { result } = run(&atlas, &step(0, "Atlas", "Navigate")).await
+        else {
             panic!("the step failed")
         };
         assert_eq!(result["node"], "pickup");
@@ -797,7 +800,7 @@ mod tests {
         fake.connection("CONNECTIONBROKEN");
         let mut view = vulcan.view();
         view.wait_for(|v| v.connection.is_some()).await.unwrap();
-        let Outcome::Failed { reason } = run(&vulcan, &step(4, "Vulcan", "Paint")).await else {
+        let StepOutcome::Failed { reason } = run(&vulcan, &step(4, "Vulcan", "Paint")).await else {
             panic!("the step completed")
         };
         assert!(
@@ -814,7 +817,7 @@ mod tests {
         again.attempt = 2;
         assert!(matches!(
             run(&vulcan, &again).await,
-            Outcome::Completed { .. }
+            StepOutcome::Completed { .. }
         ));
         // The broker went down (every last will sent, the DApp's own link lost): the grace
         // starts once the link is back, however long the broker took.
@@ -833,7 +836,7 @@ mod tests {
         again.attempt = 3;
         assert!(matches!(
             run(&vulcan, &again).await,
-            Outcome::Completed { .. }
+            StepOutcome::Completed { .. }
         ));
     }
 
@@ -876,6 +879,9 @@ mod tests {
         let outcome = tokio::time::timeout(STATE_SILENCE * 3, atlas.execute(&resumed))
             .await
             .expect("asked again and heard it finished");
-        assert!(matches!(outcome, Outcome::Completed { .. }), "{outcome:?}");
+        assert!(
+            matches!(outcome, StepOutcome::Completed { .. }),
+            "{outcome:?}"
+        );
     }
 }

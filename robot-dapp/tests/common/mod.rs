@@ -13,7 +13,7 @@ use skillchain_client::memory::MemoryEvents;
 use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Lcs, Reputation};
 use skillchain_robot_dapp::dapp::RobotDapp;
 use skillchain_robot_dapp::executor::{Executor, Step};
-use skillchain_robot_dapp::journal::{Journal, JournalFile, Outcome};
+use skillchain_robot_dapp::journal::{Journal, JournalFile, StepOutcome};
 use skillchain_robot_dapp::ledger::ChannelRobotLedger;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -324,7 +324,7 @@ impl Recorder {
 
 #[async_trait]
 impl Executor for Recorder {
-    async fn execute(&self, step: &Step) -> Outcome {
+    async fn execute(&self, step: &Step) -> StepOutcome {
         let index = {
             let mut runs = self.runs.lock().unwrap();
             runs.push(Run {
@@ -340,7 +340,7 @@ impl Executor for Recorder {
         let _ = held.wait_for(|h| !h.contains(&step.step_index)).await;
         tokio::time::sleep(self.duration).await;
         self.runs.lock().unwrap()[index].finished = true;
-        Outcome::Completed {
+        StepOutcome::Completed {
             result: json!({"by": step.robot_id, "skill": step.skill}),
         }
     }
