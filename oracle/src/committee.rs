@@ -117,9 +117,10 @@ impl Refusals {
     }
 }
 
-/// One committee node: its identity's oracle id, the providers configured here (it asks the one
-/// the committee binds to it) and the journal folder.
-pub struct CommitteeNode {
+/// This daemon's rounds as one committee node (commit, reveal, finalize; one task per request):
+/// its identity's oracle id, the providers configured here (it asks the one the committee binds
+/// to it) and the journal folder.
+pub struct CommitteeRounds {
     ledger: Arc<dyn OracleLedger>,
     node_id: String,
     providers: Arc<[Provider]>,
@@ -131,15 +132,15 @@ pub struct CommitteeNode {
     serving: Mutex<HashMap<String, Arc<Notify>>>,
 }
 
-impl CommitteeNode {
+impl CommitteeRounds {
     pub fn new(
         ledger: Arc<dyn OracleLedger>,
         providers: Arc<[Provider]>,
         journal: PathBuf,
         (round_deadline, feedback_rounds): (Duration, u32),
         metrics: Arc<Metrics>,
-    ) -> CommitteeNode {
-        CommitteeNode {
+    ) -> CommitteeRounds {
+        CommitteeRounds {
             node_id: ledger.identity().to_string(),
             ledger,
             providers,

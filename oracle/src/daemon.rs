@@ -28,7 +28,7 @@
 //!   again every `retry_interval` (providers asked anew) until it is planned or no longer
 //!   PENDING; a restart's sweep finds it too, so moving the checkpoint past it loses nothing.
 
-use crate::committee::CommitteeNode;
+use crate::committee::CommitteeRounds;
 use crate::config::{Config, ConfigError};
 use crate::ledger::{LedgerError, LedgerEvent, OracleLedger, SubmitError};
 use crate::metrics::Metrics;
@@ -107,7 +107,7 @@ pub struct Daemon {
     retry_interval: Duration,
     checkpoint: CheckpointFile,
     metrics: Arc<Metrics>,
-    committee: Arc<CommitteeNode>,
+    committee: Arc<CommitteeRounds>,
 }
 
 /// What asking the providers found for one request.
@@ -204,7 +204,7 @@ impl Daemon {
             .enumerate()
             .map(|(i, p)| Provider::from_config(p, i))
             .collect::<Result<Arc<[Provider]>, _>>()?;
-        let committee = Arc::new(CommitteeNode::new(
+        let committee = Arc::new(CommitteeRounds::new(
             ledger.clone(),
             providers.clone(),
             config.committee_journal(),

@@ -14,7 +14,7 @@ use skillchain_api::reputation::ReputationEpoch;
 use skillchain_api::time::Timestamp;
 use skillchain_chaincode::memory::MemoryNetwork;
 use skillchain_client::Follower;
-use skillchain_oracle::committee::CommitteeNode;
+use skillchain_oracle::committee::CommitteeRounds;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
 use skillchain_oracle::ledger::ChannelLedger;
@@ -211,7 +211,7 @@ async fn refused_node(
     net: &Arc<MemoryNetwork>,
     refused: &'static [&'static str],
     journal: &Path,
-) -> (Arc<Refusing>, Arc<CommitteeNode>, String, StandInServer) {
+) -> (Arc<Refusing>, Arc<CommitteeRounds>, String, StandInServer) {
     let server = stand_in("benign:error=0", "claude", |o| o.latency_ms = 5).await;
     let cfg = config(
         &[("claude", server.base_url())],
@@ -225,7 +225,7 @@ async fn refused_node(
         refused,
         tries: Mutex::new(BTreeMap::new()),
     });
-    let node = Arc::new(CommitteeNode::new(
+    let node = Arc::new(CommitteeRounds::new(
         ledger.clone(),
         vec![provider].into(),
         journal.join("committee"),
