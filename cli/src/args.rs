@@ -2,7 +2,7 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use skillchain_api::committee::OracleMode;
-use skillchain_commands::ledger::Chaincodes;
+use skillchain_commands::seam::Chaincodes;
 use skillchain_eval::{plots, simulate, Method};
 use std::path::PathBuf;
 

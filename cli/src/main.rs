@@ -15,9 +15,9 @@ use args::{
 use clap::Parser;
 use skillchain_api::roster::RosterChange;
 use skillchain_commands::commands::{LedgerCommands, ModeArgs, Submission};
-use skillchain_commands::ledger::{ChannelLedger, Ledger};
 use skillchain_commands::members::parse_member;
 use skillchain_commands::network::connect;
+use skillchain_commands::seam::{ChannelCommandLedger, CommandLedger};
 use skillchain_console::command::ConsoleCommand;
 use skillchain_demo::live::{DemoProviders, DemoRobots, LiveDemo};
 use skillchain_eval::commands::{self as offline, Eval};
@@ -33,7 +33,10 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
         "this command talks to the ledger: give --connection FILE (or SKILLCHAIN_CONNECTION), the connection file of your identity",
     )?;
     let (_, client) = connect(path, &args.channel).await?;
-    let commands = LedgerCommands::new(ChannelLedger::new(Arc::new(client), args.chaincodes()));
+    let commands = LedgerCommands::new(ChannelCommandLedger::new(
+        Arc::new(client),
+        args.chaincodes(),
+    ));
     let mut out = std::io::stdout();
     let text = match command {
         LedgerCommand::Intent { command, .. } => match command {
@@ -144,7 +147,7 @@ async fn run_ledger(command: LedgerCommand) -> Result<()> {
 }
 
 /// `members [found|admit|retire|approve|withdraw]`.
-async fn members<L: Ledger>(
+async fn members<L: CommandLedger>(
     commands: &LedgerCommands<L>,
     command: Option<MembersCommand>,
 ) -> Result<String> {

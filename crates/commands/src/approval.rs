@@ -2,11 +2,11 @@
 //! waits for approval (oracle ApproveIntent, RejectIntent), said as what became of the request.
 
 use crate::commands::LedgerCommands;
-use crate::ledger::{Chaincode, Ledger};
+use crate::seam::{Chaincode, CommandLedger};
 use skillchain_api::events::PlanCommitted;
 use skillchain_api::oracle::{self, Request, RequestStatus};
 
-impl<L: Ledger> LedgerCommands<L> {
+impl<L: CommandLedger> LedgerCommands<L> {
     /// `intent approve ID`: the plan becomes the job; what was assigned at once.
     pub async fn approve(&self, id: &str) -> anyhow::Result<String> {
         let committed: PlanCommitted = self

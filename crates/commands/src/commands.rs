@@ -1,11 +1,11 @@
 //! The ledger commands of `skillchain` (`intent submit|show|list`, `robots`, `oracle`, `reputation`,
-//! `watch`) over any [`Ledger`]: the binary runs them on the Fabric Gateway, the tests on the
+//! `watch`) over any [`CommandLedger`]: the binary runs them on the Fabric Gateway, the tests on the
 //! in-memory channel with the real contracts. A chaincode's refusal becomes an error whose text
 //! is the chaincode's own message.
 
 use crate::follow::{self, Position};
-use crate::ledger::{CallError, Chaincode, Ledger, LedgerEvent};
 use crate::render;
+use crate::seam::{CallError, Chaincode, CommandLedger, LedgerEvent};
 use crate::views::{self, parse};
 use anyhow::{anyhow, bail, Context, Result};
 use skillchain_api::committee::{CommitteeView, OracleMode};
@@ -87,7 +87,7 @@ pub struct LedgerCommands<L> {
     pub(crate) ledger: L,
 }
 
-impl<L: Ledger> LedgerCommands<L> {
+impl<L: CommandLedger> LedgerCommands<L> {
     pub fn new(ledger: L) -> Self {
         LedgerCommands { ledger }
     }
@@ -424,7 +424,7 @@ impl Progress {
     }
 
     /// The lines `event` adds to the request's story (none when it is about other requests).
-    async fn lines<L: Ledger>(
+    async fn lines<L: CommandLedger>(
         &mut self,
         commands: &LedgerCommands<L>,
         event: &LedgerEvent,

@@ -2,7 +2,7 @@
 //! [`skillchain_client::Follower`] (which says in what order, and from where after a reconnect),
 //! and [`Position`], where it got to, as the console's event ids write it.
 
-use crate::ledger::{CallError, Checkpoint, Ledger, LedgerEvent};
+use crate::seam::{CallError, Checkpoint, CommandLedger, LedgerEvent};
 use anyhow::{Context, Result};
 use skillchain_client::Follower;
 
@@ -50,7 +50,7 @@ impl std::str::FromStr for Position {
 
 impl Position {
     /// Where `follower` (following the oracle's chaincode, then the planner's, as
-    /// [`Ledger::follow`] opens it) got to.
+    /// [`CommandLedger::follow`] opens it) got to.
     pub fn of(follower: &Follower<'_>) -> Position {
         match follower.checkpoints() {
             [oracle, planner] => Position {
@@ -64,7 +64,7 @@ impl Position {
 
 /// Both chaincodes' events, right after `position` ([`skillchain_client::follow`] says from
 /// where for a chaincode without a checkpoint there).
-pub async fn open<'a>(ledger: &'a dyn Ledger, position: &Position) -> Result<Follower<'a>> {
+pub async fn open<'a>(ledger: &'a dyn CommandLedger, position: &Position) -> Result<Follower<'a>> {
     ledger
         .follow(position)
         .await

@@ -1,8 +1,8 @@
 //! The user's and operator's ledger commands of `skillchain`: submit and follow intents, answer
 //! a plan that waits for approval ([`approval`]), show
 //! requests with their reports and jobs, list robots and reputations, and tail the events of both
-//! chaincodes. The commands ([`commands::LedgerCommands`]) run over a [`ledger::Ledger`]
-//! ([`ledger::ChannelLedger`]): the Fabric Gateway in the binary, the in-memory channel with the
+//! chaincodes. The commands ([`commands::LedgerCommands`]) run over a [`seam::CommandLedger`]
+//! ([`seam::ChannelCommandLedger`]): the Fabric Gateway in the binary, the in-memory channel with the
 //! real contracts in tests. The console (`skillchain-console`) and the demo (`skillchain-demo`)
 //! read the ledger through the same seam, [`follow`] and [`render`].
 //!
@@ -13,10 +13,10 @@
 pub mod approval;
 pub mod commands;
 pub mod follow;
-pub mod ledger;
 pub mod members;
 pub mod network;
 pub mod render;
+pub mod seam;
 pub mod views;
 
 use std::io::Write;

@@ -3,8 +3,8 @@
 //! one planner transaction of the caller's own identity; the rules are the chaincode's.
 
 use crate::commands::LedgerCommands;
-use crate::ledger::{Chaincode, Ledger};
 use crate::render;
+use crate::seam::{Chaincode, CommandLedger};
 use anyhow::{bail, Context, Result};
 use serde_json::Value;
 use skillchain_api::planner::{CANCEL_JOB, SET_ROBOT_TYPE_GRANT};
@@ -31,7 +31,7 @@ pub fn parse_member(text: &str) -> Result<Member> {
     })
 }
 
-impl<L: Ledger> LedgerCommands<L> {
+impl<L: CommandLedger> LedgerCommands<L> {
     /// `members`: the roster and its open changes.
     pub async fn members(&self) -> Result<String> {
         let view: RosterView = self

@@ -3,7 +3,7 @@
 //! Views joined from several answers live here too ([`plan_in_words`]).
 
 use crate::commands::call_error;
-use crate::ledger::{Chaincode, Ledger};
+use crate::seam::{Chaincode, CommandLedger};
 use serde::Deserialize;
 use skillchain_api::{oracle, planner};
 use skillchain_client::contracts::decode_catalog;
@@ -22,7 +22,7 @@ pub fn parse<'a, T: Deserialize<'a>>(function: &str, bytes: &'a [u8]) -> anyhow:
 /// A committed plan's text in words (`skillchain-plan-words`), over the catalog and the
 /// conditions the ledger holds now. A text that is no plan (never one the contract committed)
 /// is said as why.
-pub async fn plan_in_words(ledger: &dyn Ledger, plan: &str) -> anyhow::Result<String> {
+pub async fn plan_in_words(ledger: &dyn CommandLedger, plan: &str) -> anyhow::Result<String> {
     let read = |chaincode, function| async move {
         ledger
             .evaluate(chaincode, function, &[])

@@ -10,7 +10,7 @@ use skillchain_api::{events, oracle, planner};
 use skillchain_chaincode::memory::MemoryNetwork;
 use skillchain_client::memory::MemoryEvents;
 use skillchain_commands::commands::{LedgerCommands, ModeArgs, Submission};
-use skillchain_commands::ledger::ChannelLedger;
+use skillchain_commands::seam::ChannelCommandLedger;
 use skillchain_plan::{Catalog, Conditions};
 use std::io::Write;
 use std::process::ExitCode;
@@ -21,11 +21,11 @@ use skillchain_testkit::*;
 
 trait Commands {
     /// The commands as the identity `caller` runs them.
-    fn commands(&self, caller: Caller) -> LedgerCommands<ChannelLedger>;
+    fn commands(&self, caller: Caller) -> LedgerCommands<ChannelCommandLedger>;
 }
 
 impl Commands for Net {
-    fn commands(&self, caller: Caller) -> LedgerCommands<ChannelLedger> {
+    fn commands(&self, caller: Caller) -> LedgerCommands<ChannelCommandLedger> {
         LedgerCommands::new(self.ledger(caller))
     }
 }

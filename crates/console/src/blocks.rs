@@ -17,7 +17,7 @@ use skillchain_api::hex;
 use skillchain_api::identity::caller_from_certificate;
 use skillchain_api::time::Timestamp;
 use skillchain_client::FabricClient;
-use skillchain_commands::ledger::{chaincode_message, CallError};
+use skillchain_commands::seam::{chaincode_message, CallError};
 
 /// Where blocks come from.
 #[async_trait]

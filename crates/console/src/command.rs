@@ -6,8 +6,8 @@ use crate::blocks::QsccBlocks;
 use crate::server::{serve, Console};
 use anyhow::{Context, Result};
 use skillchain_api::identity::caller_from_certificate;
-use skillchain_commands::ledger::{Chaincodes, ChannelLedger};
 use skillchain_commands::network::{connect, connection_path, network_dir};
+use skillchain_commands::seam::{Chaincodes, ChannelCommandLedger};
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -66,7 +66,7 @@ impl ConsoleCommand {
             channel: self.channel.clone(),
         };
         let console = Console::new(
-            Arc::new(ChannelLedger::new(Arc::new(client), self.chaincodes)),
+            Arc::new(ChannelCommandLedger::new(Arc::new(client), self.chaincodes)),
             Arc::new(blocks),
             caller.name(),
         )

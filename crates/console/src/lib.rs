@@ -8,7 +8,7 @@
 //! console` as a program (the identity's connection file, the Gateway, the listener).
 //!
 //! Invariants: no state of its own; it reads the ledger only through `skillchain-commands`'s
-//! `Ledger` seam and Fabric's blocks through `qscc` ([`blocks`]), never the chaincode; it never
+//! `CommandLedger` seam and Fabric's blocks through `qscc` ([`blocks`]), never the chaincode; it never
 //! imports the demo.
 
 pub mod blocks;
@@ -18,7 +18,7 @@ pub mod model;
 pub mod server;
 mod svg;
 
-use skillchain_commands::ledger::CallError;
+use skillchain_commands::seam::CallError;
 
 /// Why a page could not be built.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

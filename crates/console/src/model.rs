@@ -1,4 +1,4 @@
-//! What each page of the console shows, read from the ledger through the [`Ledger`] seam and
+//! What each page of the console shows, read from the ledger through the [`CommandLedger`] seam and
 //! nothing else: the console keeps no state, so two consoles on one channel show the same.
 //! Each function asks the chaincodes' own queries and joins their answers; rendering is
 //! [`crate::html`]'s.
@@ -16,7 +16,7 @@ use skillchain_api::time::Timestamp;
 use skillchain_api::Page;
 use skillchain_api::{oracle, planner};
 use skillchain_client::contracts::decode_catalog;
-use skillchain_commands::ledger::{CallError, Chaincode, Ledger};
+use skillchain_commands::seam::{CallError, Chaincode, CommandLedger};
 use skillchain_plan::{parse_plan, Catalog, Conditions, Hundredths, Reputation};
 use skillchain_plan_words::plan_text_in_words;
 use std::collections::BTreeMap;
@@ -165,7 +165,7 @@ fn read<T: DeserializeOwned>(function: &'static str, bytes: &[u8]) -> Result<T, 
 }
 
 async fn ask<T: DeserializeOwned>(
-    ledger: &dyn Ledger,
+    ledger: &dyn CommandLedger,
     chaincode: Chaincode,
     function: &'static str,
     args: &[&str],
@@ -179,7 +179,7 @@ async fn ask<T: DeserializeOwned>(
 
 /// Every item of a list function (`ListRequests`, `ListJobs`), page after page.
 async fn all<T: DeserializeOwned>(
-    ledger: &dyn Ledger,
+    ledger: &dyn CommandLedger,
     chaincode: Chaincode,
     function: &'static str,
     status: &str,
@@ -203,7 +203,7 @@ async fn all<T: DeserializeOwned>(
 }
 
 /// The job of a request; `None` before its plan is committed (the planner refuses then).
-async fn job(ledger: &dyn Ledger, id: &str) -> Result<Option<Job>, ConsoleError> {
+async fn job(ledger: &dyn CommandLedger, id: &str) -> Result<Option<Job>, ConsoleError> {
     match ledger
         .evaluate(Chaincode::Planner, planner::GET_JOB, &[id])
         .await
@@ -232,7 +232,7 @@ pub struct IntentsPage {
 
 /// The newest requests from `bookmark` on (empty: the newest), one page of `size`.
 async fn newest(
-    ledger: &dyn Ledger,
+    ledger: &dyn CommandLedger,
     size: usize,
     bookmark: &str,
 ) -> Result<(Vec<Request>, Option<String>), ConsoleError> {
@@ -248,7 +248,10 @@ async fn newest(
 
 /// A page of requests, newest first, with their status and progress: one list read and one
 /// GetJob per planned request on it, however long the ledger's history.
-pub async fn intents(ledger: &dyn Ledger, bookmark: &str) -> Result<IntentsPage, ConsoleError> {
+pub async fn intents(
+    ledger: &dyn CommandLedger,
+    bookmark: &str,
+) -> Result<IntentsPage, ConsoleError> {
     let (requests, older) = newest(ledger, INTENTS_PER_PAGE, bookmark).await?;
     let mut rows = Vec::with_capacity(requests.len());
     for request in requests {
@@ -273,7 +276,7 @@ pub async fn intents(ledger: &dyn Ledger, bookmark: &str) -> Result<IntentsPage,
 }
 
 /// The catalog on the ledger, which raw answers are parsed against.
-async fn catalog(ledger: &dyn Ledger) -> Result<Catalog, ConsoleError> {
+async fn catalog(ledger: &dyn CommandLedger) -> Result<Catalog, ConsoleError> {
     let bytes = ledger
         .evaluate(Chaincode::Planner, planner::GET_CATALOG, &[])
         .await
@@ -290,7 +293,7 @@ async fn catalog(ledger: &dyn Ledger) -> Result<Catalog, ConsoleError> {
 /// A committed plan in words, over `catalog` and the conditions on the ledger (which say what
 /// moves). A text that is no plan (never one the contract committed) is said as why.
 async fn plan_words(
-    ledger: &dyn Ledger,
+    ledger: &dyn CommandLedger,
     plan: &str,
     catalog: &Catalog,
 ) -> Result<String, ConsoleError> {
@@ -376,7 +379,7 @@ fn with_detail(what: &str, detail: Option<&str>) -> String {
 
 /// One intent: the request, its plan in words, the vote, the job and the transactions that
 /// changed it.
-pub async fn intent(ledger: &dyn Ledger, id: &str) -> Result<IntentDetail, ConsoleError> {
+pub async fn intent(ledger: &dyn CommandLedger, id: &str) -> Result<IntentDetail, ConsoleError> {
     let shown: RequestWithReport =
         ask(ledger, Chaincode::Oracle, oracle::GET_REQUEST, &[id]).await?;
     let job = match shown.request.plan {
@@ -407,7 +410,7 @@ pub async fn intent(ledger: &dyn Ledger, id: &str) -> Result<IntentDetail, Conso
 }
 
 /// The fleet by robot type: each instance with the step it works on, and each type's queue.
-pub async fn robots(ledger: &dyn Ledger) -> Result<Vec<RobotTypeView>, ConsoleError> {
+pub async fn robots(ledger: &dyn CommandLedger) -> Result<Vec<RobotTypeView>, ConsoleError> {
     let types: CatalogRecord = ask(ledger, Chaincode::Planner, planner::GET_CATALOG, &[]).await?;
     let robots: Vec<Robot> = ask(ledger, Chaincode::Planner, planner::LIST_ROBOTS, &[]).await?;
     let running: Vec<Job> = all(ledger, Chaincode::Planner, planner::LIST_JOBS, "RUNNING").await?;
@@ -483,7 +486,7 @@ pub async fn robots(ledger: &dyn Ledger) -> Result<Vec<RobotTypeView>, ConsoleEr
 /// mean after it (rounds of one reputation epoch weigh with the same snapshot and do not see
 /// each other), so the history is replayed backwards from the standings, which count every
 /// round: the mean after a round is the standings without the row sums of the rounds after it.
-pub async fn reputation(ledger: &dyn Ledger) -> Result<ReputationHistory, ConsoleError> {
+pub async fn reputation(ledger: &dyn CommandLedger) -> Result<ReputationHistory, ConsoleError> {
     let standings: Vec<ReputationView> =
         ask(ledger, Chaincode::Oracle, oracle::GET_REPUTATIONS, &[]).await?;
     let (recent, _) = newest(ledger, ROUNDS_SHOWN, "").await?;

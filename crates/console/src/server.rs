@@ -28,7 +28,7 @@ use skillchain_api::oracle;
 use skillchain_api::oracle::Request;
 use skillchain_api::time::Timestamp;
 use skillchain_commands::follow::{self, Position};
-use skillchain_commands::ledger::{CallError, Chaincode, Ledger};
+use skillchain_commands::seam::{CallError, Chaincode, CommandLedger};
 use std::convert::Infallible;
 use std::future::Future;
 use std::net::SocketAddr;
@@ -42,7 +42,7 @@ const BLOCKS_PER_PAGE: u64 = 10;
 
 /// What the console serves from: one identity's view of the channel and its blocks.
 pub struct Console {
-    ledger: Arc<dyn Ledger>,
+    ledger: Arc<dyn CommandLedger>,
     blocks: Arc<dyn BlockSource>,
     chrome: Chrome,
     /// The names given with `--allow-host`, beside the listen address's own.
@@ -55,7 +55,11 @@ pub struct Console {
 
 impl Console {
     /// `identity` names who the console acts as (`user1@UsersMSP`), shown on every page.
-    pub fn new(ledger: Arc<dyn Ledger>, blocks: Arc<dyn BlockSource>, identity: String) -> Self {
+    pub fn new(
+        ledger: Arc<dyn CommandLedger>,
+        blocks: Arc<dyn BlockSource>,
+        identity: String,
+    ) -> Self {
         Console {
             ledger,
             blocks,

@@ -7,7 +7,7 @@ use skillchain_api::identity::Caller;
 use skillchain_api::oracle::RequestStatus;
 use skillchain_api::planner::JobStatus;
 use skillchain_api::{events, oracle};
-use skillchain_commands::ledger::CallError;
+use skillchain_commands::seam::CallError;
 use skillchain_console::blocks::BlockSource;
 use skillchain_console::model::{self, IntentStatus};
 use skillchain_console::server::{serve, Console};

@@ -12,8 +12,8 @@ use skillchain_api::{oracle, planner};
 use skillchain_chaincode::memory::{MemoryNetwork, PAPER_FLEET};
 use skillchain_client::memory::MemoryChannel;
 use skillchain_client::memory::MemoryEvents;
-use skillchain_commands::ledger::Chaincodes;
-use skillchain_commands::ledger::ChannelLedger;
+use skillchain_commands::seam::Chaincodes;
+use skillchain_commands::seam::ChannelCommandLedger;
 use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Hundredths, Lcs, Reputation};
 use std::sync::Arc;
 
@@ -47,8 +47,8 @@ pub fn memory_ledger(
     net: &Arc<MemoryNetwork>,
     events: &MemoryEvents,
     caller: Caller,
-) -> ChannelLedger {
-    ChannelLedger::new(
+) -> ChannelCommandLedger {
+    ChannelCommandLedger::new(
         Arc::new(MemoryChannel::new(net.clone(), events.clone(), caller)),
         Chaincodes::default(),
     )
@@ -77,7 +77,7 @@ impl Net {
     }
 
     /// The channel as the identity `caller` sees it.
-    pub fn ledger(&self, caller: Caller) -> ChannelLedger {
+    pub fn ledger(&self, caller: Caller) -> ChannelCommandLedger {
         memory_ledger(&self.net, &self.events, caller)
     }
 

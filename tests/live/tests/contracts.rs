@@ -8,7 +8,7 @@ use serde_json::{json, Value};
 use skillchain_api::planner::{Job, JobStatus, StepStatus};
 use skillchain_api::{events, oracle, planner};
 use skillchain_client::{FabricClient, SubmitError};
-use skillchain_commands::ledger::chaincode_message;
+use skillchain_commands::seam::chaincode_message;
 use skillchain_live::pipeline::{request, submit, Pipeline, ROBOTS};
 use skillchain_live::{submit_settled, within, LiveNetwork};
 use std::collections::BTreeMap;

@@ -6,7 +6,7 @@
 use serde_json::Value;
 use skillchain_api::{events, oracle, planner};
 use skillchain_client::{Checkpoint, FabricClient, SubmitError};
-use skillchain_commands::ledger::chaincode_message;
+use skillchain_commands::seam::chaincode_message;
 use skillchain_live::{within, LiveNetwork};
 use skillchain_plan::Catalog;
 use std::time::Duration;

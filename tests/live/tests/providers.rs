@@ -5,7 +5,7 @@
 
 use skillchain_api::{oracle, planner};
 use skillchain_client::SubmitError;
-use skillchain_commands::ledger::chaincode_message;
+use skillchain_commands::seam::chaincode_message;
 use skillchain_live::pipeline::{finished_job, json, request, submit, tasks, Pipeline, Setup};
 use skillchain_live::{within, LiveNetwork};
 use std::time::Duration;

@@ -1,6 +1,6 @@
 //! What the ledger commands need from a channel, as a trait: evaluate and submit a function of
 //! either chaincode, and both chaincodes' events, with the chaincode's refusals told
-//! apart from an unreachable ledger. [`ChannelLedger`] implements it once over
+//! apart from an unreachable ledger. [`ChannelCommandLedger`] implements it once over
 //! `skillchain-client`'s `Channel`: the Fabric Gateway in the binary, the in-memory channel with
 //! the real contracts in tests, so the commands run the same code against both.
 
@@ -24,7 +24,7 @@ pub enum CallError {
 }
 
 #[async_trait]
-pub trait Ledger: Send + Sync {
+pub trait CommandLedger: Send + Sync {
     /// Evaluates (queries) `function(args)` of `chaincode`; commits nothing.
     async fn evaluate(
         &self,
@@ -45,17 +45,17 @@ pub trait Ledger: Send + Sync {
 
 pub use skillchain_client::chaincode_message;
 
-/// [`Ledger`] over one identity's `skillchain-client` [`Channel`] (the Fabric Gateway, or in tests
+/// [`CommandLedger`] over one identity's `skillchain-client` [`Channel`] (the Fabric Gateway, or in tests
 /// the in-memory channel with the real contracts), on the chaincodes `chaincodes` names. A
 /// refusal is reduced to the chaincode's own message; anything else keeps the channel's text.
-pub struct ChannelLedger {
+pub struct ChannelCommandLedger {
     channel: Arc<dyn Channel>,
     chaincodes: Chaincodes,
 }
 
-impl ChannelLedger {
+impl ChannelCommandLedger {
     pub fn new(channel: Arc<dyn Channel>, chaincodes: Chaincodes) -> Self {
-        ChannelLedger {
+        ChannelCommandLedger {
             channel,
             chaincodes,
         }
@@ -71,7 +71,7 @@ fn from_evaluation(text: String) -> CallError {
 }
 
 #[async_trait]
-impl Ledger for ChannelLedger {
+impl CommandLedger for ChannelCommandLedger {
     async fn evaluate(
         &self,
         chaincode: Chaincode,
