@@ -24,11 +24,11 @@
 //!   past the phase's deadline; it logs a refusal once per request and step, and gives up once
 //!   the request's own deadline (`expiresAt`) has passed, when ExpireRequest may end it anyway.
 
-use crate::ledger::{LedgerError, OracleLedger, SubmitError};
 use crate::metrics::Metrics;
 use crate::prompt::Task;
 use crate::provider::{Provider, ProviderResult};
 use crate::round::ask_all;
+use crate::seam::{LedgerError, OracleNodeLedger, SubmitError};
 use rand::RngCore;
 use serde::{Deserialize, Serialize};
 use skillchain_api::committee::{commitment_of, phase, Phase};
@@ -121,7 +121,7 @@ impl Refusals {
 /// its identity's oracle id, the providers configured here (it asks the one the committee binds
 /// to it) and the journal folder.
 pub struct CommitteeRounds {
-    ledger: Arc<dyn OracleLedger>,
+    ledger: Arc<dyn OracleNodeLedger>,
     node_id: String,
     providers: Arc<[Provider]>,
     journal: PathBuf,
@@ -134,7 +134,7 @@ pub struct CommitteeRounds {
 
 impl CommitteeRounds {
     pub fn new(
-        ledger: Arc<dyn OracleLedger>,
+        ledger: Arc<dyn OracleNodeLedger>,
         providers: Arc<[Provider]>,
         journal: PathBuf,
         (round_deadline, feedback_rounds): (Duration, u32),

@@ -30,11 +30,11 @@
 
 use crate::committee::CommitteeRounds;
 use crate::config::{Config, ConfigError};
-use crate::ledger::{LedgerError, LedgerEvent, OracleLedger, SubmitError};
 use crate::metrics::Metrics;
 use crate::prompt;
 use crate::provider::{Provider, ProviderResult};
 use crate::round::{ask_all, build_report, NoReport};
+use crate::seam::{LedgerError, LedgerEvent, OracleNodeLedger, SubmitError};
 use skillchain_api::events::{self, AnswerEvent, PlanCommitted};
 use skillchain_api::oracle::ReputationView;
 use skillchain_api::oracle::{Request, RequestStatus};
@@ -97,7 +97,7 @@ impl From<LedgerError> for Interrupted {
 
 /// The oracle daemon over some ledger.
 pub struct Daemon {
-    ledger: Arc<dyn OracleLedger>,
+    ledger: Arc<dyn OracleNodeLedger>,
     providers: Arc<[Provider]>,
     quorum: usize,
     feedback_rounds: u32,
@@ -195,7 +195,7 @@ impl Daemon {
     /// Builds the provider clients (reading their API keys from the environment).
     pub fn new(
         config: &Config,
-        ledger: Arc<dyn OracleLedger>,
+        ledger: Arc<dyn OracleNodeLedger>,
         metrics: Arc<Metrics>,
     ) -> Result<Daemon, ConfigError> {
         let providers = config

@@ -6,7 +6,7 @@
 //!
 //! - [`config`]: the TOML configuration; [`prompt`]: catalog → prompt;
 //! - [`provider`]: the OpenAI-compatible client; [`round`]: one round and its report;
-//! - [`ledger`]: what the daemon needs from the ledger, implemented once over
+//! - [`seam`]: what the daemon needs from the ledger ([`seam::OracleNodeLedger`]), implemented once over
 //!   `skillchain-client`'s `Channel` (the Fabric Gateway, or in tests the in-memory channel with
 //!   the real contracts);
 //! - [`daemon`]: the loop, with `skillchain-client`'s checkpoint file; [`metrics`]: `/metrics`;
@@ -19,10 +19,10 @@
 pub mod committee;
 pub mod config;
 pub mod daemon;
-pub mod ledger;
 pub mod metrics;
 pub mod prompt;
 pub mod provider;
 pub mod round;
+pub mod seam;
 pub mod standin;
 pub mod structured;

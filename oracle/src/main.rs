@@ -6,8 +6,8 @@ use clap::{Parser, Subcommand};
 use skillchain_client::ConnectionFile;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
-use skillchain_oracle::ledger::ChannelLedger;
 use skillchain_oracle::metrics::{self, Metrics};
+use skillchain_oracle::seam::ChannelOracleNodeLedger;
 use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer, Tasks};
 use skillchain_plan::Catalog;
 use skillchain_sim::PersonaSpec;
@@ -148,7 +148,7 @@ async fn run(config_path: PathBuf) -> anyhow::Result<()> {
     let config = Config::load(&config_path)?;
     let connection = ConnectionFile::load(&config.connection_file)
         .map_err(|e| anyhow::anyhow!("config field `connection_file`: {e}"))?;
-    let ledger = ChannelLedger::connect(
+    let ledger = ChannelOracleNodeLedger::connect(
         &connection,
         &config.channel,
         &config.oracle_chaincode,

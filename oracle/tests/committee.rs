@@ -17,10 +17,10 @@ use skillchain_client::Follower;
 use skillchain_oracle::committee::CommitteeRounds;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
-use skillchain_oracle::ledger::ChannelLedger;
-use skillchain_oracle::ledger::{Checkpoint, LedgerError, OracleLedger, SubmitError};
 use skillchain_oracle::metrics::Metrics;
 use skillchain_oracle::provider::Provider;
+use skillchain_oracle::seam::ChannelOracleNodeLedger;
+use skillchain_oracle::seam::{Checkpoint, LedgerError, OracleNodeLedger, SubmitError};
 use skillchain_oracle::standin::StandInServer;
 use skillchain_plan::{Catalog, Conditions};
 use std::collections::BTreeMap;
@@ -141,7 +141,7 @@ async fn four_nodes_plan_from_their_own_answers_and_a_node_killed_after_committi
 /// Node oracle1's view of the channel, where the chaincode refuses every `refused` function
 /// of it (as it would a node it no longer accepts), counting the tries.
 struct Refusing {
-    inner: Arc<ChannelLedger>,
+    inner: Arc<ChannelOracleNodeLedger>,
     refused: &'static [&'static str],
     tries: Mutex<BTreeMap<String, usize>>,
 }
@@ -158,7 +158,7 @@ impl Refusing {
 }
 
 #[async_trait]
-impl OracleLedger for Refusing {
+impl OracleNodeLedger for Refusing {
     fn identity(&self) -> &str {
         self.inner.identity()
     }

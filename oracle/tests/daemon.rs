@@ -14,9 +14,9 @@ use skillchain_client::memory::Fault;
 use skillchain_client::CheckpointFile;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
-use skillchain_oracle::ledger::ChannelLedger;
-use skillchain_oracle::ledger::{OracleLedger, SubmitError};
 use skillchain_oracle::metrics::{self, Metrics};
+use skillchain_oracle::seam::ChannelOracleNodeLedger;
+use skillchain_oracle::seam::{OracleNodeLedger, SubmitError};
 use skillchain_oracle::standin::{StandInOptions, StandInServer};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -81,7 +81,7 @@ async fn submit_all<'a>(
     ids
 }
 
-fn ledger(net: &Arc<MemoryNetwork>) -> Arc<ChannelLedger> {
+fn ledger(net: &Arc<MemoryNetwork>) -> Arc<ChannelOracleNodeLedger> {
     common::memory_ledger(net, common::oracle_identity()).1
 }
 
@@ -91,7 +91,7 @@ struct Running {
     metrics: Arc<Metrics>,
 }
 
-fn start(config: &Config, ledger: Arc<dyn OracleLedger>) -> Running {
+fn start(config: &Config, ledger: Arc<dyn OracleNodeLedger>) -> Running {
     let metrics = Metrics::new();
     let daemon = Daemon::new(config, ledger, metrics.clone()).unwrap();
     let (stop, shutdown) = watch::channel(false);

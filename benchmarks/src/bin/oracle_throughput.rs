@@ -25,8 +25,8 @@ use skillchain_live::pipeline::{tasks, Pipeline, PROVIDERS};
 use skillchain_live::{tasks_path, LiveNetwork, CHANNEL};
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
-use skillchain_oracle::ledger::ChannelLedger;
 use skillchain_oracle::metrics::Metrics;
+use skillchain_oracle::seam::ChannelOracleNodeLedger;
 use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer};
 use skillchain_plan::Catalog;
 use std::collections::HashSet;
@@ -104,7 +104,7 @@ impl Running {
             dir.path().join("checkpoint.json").display().to_string(),
         );
         let config = Config::from_toml(&text, dir.path()).context("the daemon's config")?;
-        let ledger = ChannelLedger::connect(
+        let ledger = ChannelOracleNodeLedger::connect(
             &net.connection("oracle", oracle),
             CHANNEL,
             "oracle",

@@ -552,7 +552,7 @@ impl LiveDemo {
         );
         let config = Config::from_toml(&config_text, live).map_err(|e| anyhow::anyhow!("{e}"))?;
         let oracle_connection = ConnectionFile::load(&config.connection_file)?;
-        let ledger = skillchain_oracle::ledger::ChannelLedger::connect(
+        let ledger = skillchain_oracle::seam::ChannelOracleNodeLedger::connect(
             &oracle_connection,
             "skillchain",
             &CHAINCODES.oracle,

@@ -8,7 +8,7 @@ use skillchain_api::{events, oracle, planner};
 use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork};
 use skillchain_client::memory::{MemoryChannel, MemoryEvents};
 use skillchain_oracle::config::Config;
-use skillchain_oracle::ledger::ChannelLedger;
+use skillchain_oracle::seam::ChannelOracleNodeLedger;
 use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer, Tasks};
 use skillchain_plan::{Catalog, Conditions};
 use std::collections::BTreeMap;
@@ -75,13 +75,17 @@ pub fn oracle_identity() -> Caller {
 pub fn memory_ledger(
     net: &Arc<MemoryNetwork>,
     caller: Caller,
-) -> (Arc<MemoryChannel>, Arc<ChannelLedger>) {
+) -> (Arc<MemoryChannel>, Arc<ChannelOracleNodeLedger>) {
     let channel = Arc::new(MemoryChannel::new(
         net.clone(),
         MemoryEvents::new(net.clone()),
         caller,
     ));
-    let ledger = Arc::new(ChannelLedger::new(channel.clone(), "oracle", "planner"));
+    let ledger = Arc::new(ChannelOracleNodeLedger::new(
+        channel.clone(),
+        "oracle",
+        "planner",
+    ));
     (channel, ledger)
 }
 

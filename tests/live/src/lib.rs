@@ -9,10 +9,10 @@
 //! sees it; tests of different binaries never overlap, as cargo runs one binary at a time.
 
 use skillchain_client::{ConnectionFile, FabricClient, SubmitError};
-use skillchain_oracle::ledger::ChannelLedger;
-use skillchain_oracle::ledger::OracleLedger;
 use skillchain_oracle::provider::ProviderResult;
 use skillchain_oracle::round::build_report;
+use skillchain_oracle::seam::ChannelOracleNodeLedger;
+use skillchain_oracle::seam::OracleNodeLedger;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -71,7 +71,7 @@ impl LiveNetwork {
 
     /// A [`Reporter`] reading the ledger as oracle1.
     pub async fn reporter(&self) -> Reporter {
-        let ledger = ChannelLedger::connect(
+        let ledger = ChannelOracleNodeLedger::connect(
             &self.connection("oracle", "oracle1"),
             CHANNEL,
             "oracle",
@@ -229,7 +229,7 @@ impl LiveNetwork {
 
 /// Builds the reports an honest oracle node would, from the ledger as it is at the time.
 pub struct Reporter {
-    ledger: ChannelLedger,
+    ledger: ChannelOracleNodeLedger,
 }
 
 impl Reporter {

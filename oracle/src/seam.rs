@@ -1,7 +1,7 @@
 //! What the daemon needs from the ledger, as a trait: the `oracle` chaincode's event stream from a
 //! checkpoint (a [`Follower`]), the PENDING requests, one request, the planner's catalog, the registered providers
-//! with their reputations, the reputation epoch a report weighs with, and `SubmitPlan`. [`ChannelLedger`] is its one implementation, over
-//! any `skillchain-client` [`Channel`]: the Fabric Gateway ([`ChannelLedger::connect`]) or, in
+//! with their reputations, the reputation epoch a report weighs with, and `SubmitPlan`. [`ChannelOracleNodeLedger`] is its one implementation, over
+//! any `skillchain-client` [`Channel`]: the Fabric Gateway ([`ChannelOracleNodeLedger::connect`]) or, in
 //! tests, the in-memory channel with the real contracts (`skillchain_client::memory`).
 
 use async_trait::async_trait;
@@ -15,7 +15,7 @@ use skillchain_plan::{Catalog, Conditions};
 use std::sync::Arc;
 
 #[async_trait]
-pub trait OracleLedger: Send + Sync {
+pub trait OracleNodeLedger: Send + Sync {
     /// The enrollment id of this daemon's identity: the oracle id it is registered under.
     fn identity(&self) -> &str;
     /// The time a transaction submitted now carries (Fabric: the client's clock).
@@ -53,17 +53,17 @@ pub trait OracleLedger: Send + Sync {
     async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError>;
 }
 
-/// [`OracleLedger`] over one oracle identity's [`Channel`], with the names the two chaincodes
+/// [`OracleNodeLedger`] over one oracle identity's [`Channel`], with the names the two chaincodes
 /// are deployed under.
-pub struct ChannelLedger {
+pub struct ChannelOracleNodeLedger {
     channel: Arc<dyn Channel>,
     oracle: OracleApi,
     planner: PlannerApi,
 }
 
-impl ChannelLedger {
+impl ChannelOracleNodeLedger {
     pub fn new(channel: Arc<dyn Channel>, oracle: &str, planner: &str) -> Self {
-        ChannelLedger {
+        ChannelOracleNodeLedger {
             oracle: OracleApi::new(channel.clone(), oracle),
             planner: PlannerApi::new(channel.clone(), planner),
             channel,
@@ -76,14 +76,18 @@ impl ChannelLedger {
         channel: &str,
         oracle: &str,
         planner: &str,
-    ) -> Result<ChannelLedger, LedgerError> {
+    ) -> Result<ChannelOracleNodeLedger, LedgerError> {
         let client = FabricClient::connect(connection, channel).await?;
-        Ok(ChannelLedger::new(Arc::new(client), oracle, planner))
+        Ok(ChannelOracleNodeLedger::new(
+            Arc::new(client),
+            oracle,
+            planner,
+        ))
     }
 }
 
 #[async_trait]
-impl OracleLedger for ChannelLedger {
+impl OracleNodeLedger for ChannelOracleNodeLedger {
     fn identity(&self) -> &str {
         self.channel.identity()
     }
