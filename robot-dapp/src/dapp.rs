@@ -21,7 +21,7 @@
 use crate::deadlines::DeadlineWatch;
 use crate::executor::{Executor, Step};
 use crate::journal::{now_ms, Entry, Journal, JournalFile, StepKey, StepOutcome};
-use crate::ledger::{concerns, Chaincode, Checkpoint, LedgerError, RobotLedger, SubmitError};
+use crate::seam::{concerns, Chaincode, Checkpoint, LedgerError, RobotLedger, SubmitError};
 use skillchain_api::planner::{AttemptOutcome, Job, JobStatus, StepStatus};
 use skillchain_api::time::Timestamp;
 use skillchain_client::retry::Attempts;

@@ -16,7 +16,7 @@
 //!   transactions with. `margin` absorbs the skew between clients' clocks.
 //! - Its own steps are not its business: the DApp reports those.
 
-use crate::ledger::{LedgerError, RobotLedger, SubmitError};
+use crate::seam::{LedgerError, RobotLedger, SubmitError};
 use skillchain_api::events::EventFields;
 use skillchain_api::planner::{Assignment, JobStatus, StepStatus};
 use skillchain_api::time::Timestamp;

@@ -3,7 +3,7 @@
 //! asks the ledger which step is assigned to it, executes the step and reports `CompleteTask` or
 //! `FailTask`; after a crash it neither skips nor repeats a step.
 //!
-//! - [`ledger`]: what the DApp needs from the ledger, implemented once over
+//! - [`seam`]: what the DApp needs from the ledger ([`seam::RobotLedger`]), implemented once over
 //!   `skillchain-client`'s `Channel` (the Fabric Gateway, or in tests the in-memory channel with
 //!   the real contracts);
 //! - [`executor`]: simulated durations, or a command with the step in its environment;
@@ -15,5 +15,5 @@ pub mod dapp;
 pub mod deadlines;
 pub mod executor;
 pub mod journal;
-pub mod ledger;
+pub mod seam;
 pub mod vda5050;

@@ -8,7 +8,7 @@ use skillchain_robot_dapp::dapp::RobotDapp;
 use skillchain_robot_dapp::executor::{
     parse_duration, Command, Executor, Simulated, SkillDuration,
 };
-use skillchain_robot_dapp::ledger::ChannelRobotLedger;
+use skillchain_robot_dapp::seam::ChannelRobotLedger;
 use skillchain_robot_dapp::vda5050::executor::Vda5050;
 use skillchain_robot_dapp::vda5050::link::{BrokerUrl, MqttConfig};
 use skillchain_robot_dapp::vda5050::service::{follow_connection, FabricAvailability};

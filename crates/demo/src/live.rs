@@ -31,7 +31,7 @@ use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer, Task
 use skillchain_plan::Catalog;
 use skillchain_robot_dapp::dapp::RobotDapp;
 use skillchain_robot_dapp::executor::{Executor, Simulated};
-use skillchain_robot_dapp::ledger::ChannelRobotLedger;
+use skillchain_robot_dapp::seam::ChannelRobotLedger;
 use skillchain_robot_dapp::vda5050::service::{follow_connection, FabricAvailability};
 use skillchain_sim::{PersonaSpec, PlanningMethod};
 use std::collections::BTreeMap;

@@ -14,7 +14,7 @@ use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Lcs, Reputation};
 use skillchain_robot_dapp::dapp::RobotDapp;
 use skillchain_robot_dapp::executor::{Executor, Step};
 use skillchain_robot_dapp::journal::{Journal, JournalFile, StepOutcome};
-use skillchain_robot_dapp::ledger::ChannelRobotLedger;
+use skillchain_robot_dapp::seam::ChannelRobotLedger;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
