@@ -6,9 +6,10 @@
 use crate::contract::{check_id, Args, Contract, Outcome};
 use crate::ledger::TxContext;
 use async_trait::async_trait;
+use skillchain_api::probe as api;
 
 /// The functions of the contract, as the peer CLI calls them.
-pub const PROBE_FUNCTIONS: [&str; 2] = ["Put", "Get"];
+pub const PROBE_FUNCTIONS: [&str; 2] = api::FUNCTIONS;
 
 /// Values are small by design: the probe measures the ledger, not the payload.
 const MAX_VALUE_BYTES: usize = 4096;
@@ -22,8 +23,8 @@ impl Contract for ProbeContract {
         let function = crate::contract::function_name(args)?;
         let rest = &args[1..];
         let result = match function.as_str() {
-            "Put" => put(ledger, rest).await,
-            "Get" => get(ledger, rest).await,
+            api::PUT => put(ledger, rest).await,
+            api::GET => get(ledger, rest).await,
             other => {
                 return Err(format!(
                     "unknown function {other:?}; the probe chaincode has {}",

@@ -89,7 +89,7 @@ pub struct OracleContract {
 impl Default for OracleContract {
     fn default() -> Self {
         OracleContract {
-            planner: "planner".into(),
+            planner: skillchain_api::PLANNER_CHAINCODE.into(),
             request_timeout_seconds: REQUEST_TIMEOUT_SECONDS,
         }
     }

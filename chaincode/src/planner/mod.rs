@@ -71,7 +71,7 @@ pub struct PlannerContract {
 impl Default for PlannerContract {
     fn default() -> Self {
         PlannerContract {
-            oracle: "oracle".into(),
+            oracle: skillchain_api::ORACLE_CHAINCODE.into(),
         }
     }
 }

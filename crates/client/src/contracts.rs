@@ -64,8 +64,8 @@ impl Chaincodes {
 impl Default for Chaincodes {
     fn default() -> Self {
         Chaincodes {
-            oracle: "oracle".into(),
-            planner: "planner".into(),
+            oracle: skillchain_api::ORACLE_CHAINCODE.into(),
+            planner: skillchain_api::PLANNER_CHAINCODE.into(),
         }
     }
 }
