@@ -2,6 +2,7 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use skillchain_api::committee::OracleMode;
+use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_commands::seam::Chaincodes;
 use skillchain_eval::{plots, simulate, Method};
 use std::path::PathBuf;
@@ -53,14 +54,14 @@ pub(crate) struct LedgerArgs {
         long,
         global = true,
         env = "SKILLCHAIN_ORACLE_CHAINCODE",
-        default_value = "oracle"
+        default_value = ORACLE_CHAINCODE
     )]
     pub(crate) oracle_chaincode: String,
     #[arg(
         long,
         global = true,
         env = "SKILLCHAIN_PLANNER_CHAINCODE",
-        default_value = "planner"
+        default_value = PLANNER_CHAINCODE
     )]
     pub(crate) planner_chaincode: String,
 }

@@ -58,14 +58,14 @@ pub fn open_beside<E: std::fmt::Display + Send + 'static>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use skillchain_api::events;
+    use skillchain_api::{events, ORACLE_CHAINCODE};
     use std::time::Duration;
 
     fn event(n: u64) -> LedgerEvent {
         LedgerEvent {
             block: n,
             tx_id: format!("tx{n}"),
-            chaincode: "oracle".into(),
+            chaincode: ORACLE_CHAINCODE.into(),
             name: events::INTENT_SUBMITTED.into(),
             payload: Vec::new(),
         }

@@ -185,6 +185,7 @@ mod tests {
     use super::*;
     use crate::error::SubmitError;
     use async_trait::async_trait;
+    use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
     use std::sync::Mutex;
 
     /// A channel whose streams deliver the events queued for each opening, then end; it records
@@ -242,9 +243,15 @@ mod tests {
             block: 7,
             tx_id: "ab".into(),
         };
-        Follower::open(&channel, [("oracle", Some(at.clone())), ("planner", None)])
-            .await
-            .unwrap();
+        Follower::open(
+            &channel,
+            [
+                (ORACLE_CHAINCODE, Some(at.clone())),
+                (PLANNER_CHAINCODE, None),
+            ],
+        )
+        .await
+        .unwrap();
         let from_block_7 = Checkpoint {
             block: 7,
             tx_id: String::new(),
@@ -252,8 +259,8 @@ mod tests {
         assert_eq!(
             *channel.openings.lock().unwrap(),
             [
-                ("oracle".to_string(), Some(at)),
-                ("planner".to_string(), Some(from_block_7))
+                (ORACLE_CHAINCODE.to_string(), Some(at)),
+                (PLANNER_CHAINCODE.to_string(), Some(from_block_7))
             ]
         );
     }
@@ -262,18 +269,31 @@ mod tests {
     async fn next_says_when_a_stream_ended_and_next_reopening_resumes_after_its_last_event() {
         let channel = Scripted::default();
         channel.queued.lock().unwrap().extend([
-            ("oracle".to_string(), vec![event("oracle", 3, "a")]),
-            ("oracle".to_string(), vec![event("oracle", 4, "b")]),
+            (
+                ORACLE_CHAINCODE.to_string(),
+                vec![event(ORACLE_CHAINCODE, 3, "a")],
+            ),
+            (
+                ORACLE_CHAINCODE.to_string(),
+                vec![event(ORACLE_CHAINCODE, 4, "b")],
+            ),
         ]);
-        let mut follower = Follower::open(&channel, [("oracle", None)]).await.unwrap();
-        assert_eq!(follower.next().await, Some((0, event("oracle", 3, "a"))));
+        let mut follower = Follower::open(&channel, [(ORACLE_CHAINCODE, None)])
+            .await
+            .unwrap();
+        assert_eq!(
+            follower.next().await,
+            Some((0, event(ORACLE_CHAINCODE, 3, "a")))
+        );
         assert_eq!(follower.next().await, None, "the stream ended");
 
-        let mut follower = Follower::open(&channel, [("oracle", None)]).await.unwrap();
+        let mut follower = Follower::open(&channel, [(ORACLE_CHAINCODE, None)])
+            .await
+            .unwrap();
         tokio::time::pause();
         assert_eq!(
             follower.next_reopening().await.unwrap(),
-            (0, event("oracle", 4, "b"))
+            (0, event(ORACLE_CHAINCODE, 4, "b"))
         );
         let after_b = tokio::time::timeout(Duration::from_secs(5), follower.next_reopening());
         assert!(after_b.await.is_err(), "nothing more, and no error");

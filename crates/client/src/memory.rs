@@ -241,7 +241,7 @@ impl MemoryEvents {
 mod tests {
     use super::*;
     use skillchain_api::identity::Caller;
-    use skillchain_api::{events, oracle};
+    use skillchain_api::{events, oracle, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
     use std::collections::BTreeMap;
     use tokio_stream::StreamExt;
 
@@ -265,10 +265,10 @@ mod tests {
     async fn streams_resume_after_the_checkpoint_and_end_on_disconnect() {
         let net = Arc::new(MemoryNetwork::skillchain());
         let events = MemoryEvents::new(net.clone());
-        let mut live = events.open("oracle", None);
-        let mut planner = events.open("planner", None);
+        let mut live = events.open(ORACLE_CHAINCODE, None);
+        let mut planner = events.open(PLANNER_CHAINCODE, None);
         for intent in ["one", "two", "three"] {
-            net.submit("oracle", &user(), oracle::SUBMIT_INTENT, &[intent])
+            net.submit(ORACLE_CHAINCODE, &user(), oracle::SUBMIT_INTENT, &[intent])
                 .await
                 .result
                 .unwrap();
@@ -278,12 +278,12 @@ mod tests {
             (first.block, first.name.as_str()),
             (1, events::INTENT_SUBMITTED)
         );
-        assert_eq!(first.chaincode, "oracle");
+        assert_eq!(first.chaincode, ORACLE_CHAINCODE);
         let checkpoint = Checkpoint {
             block: first.block,
             tx_id: first.tx_id,
         };
-        let mut resumed = events.open("oracle", Some(&checkpoint));
+        let mut resumed = events.open(ORACLE_CHAINCODE, Some(&checkpoint));
         assert_eq!(next(&mut resumed).await.unwrap().block, 2);
         assert_eq!(next(&mut resumed).await.unwrap().block, 3);
         events.disconnect();

@@ -6,7 +6,7 @@
 use serde_json::Value;
 use skillchain_api::committee::OracleMode;
 use skillchain_api::identity::Caller;
-use skillchain_api::{events, oracle, planner};
+use skillchain_api::{events, oracle, planner, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_chaincode::memory::MemoryNetwork;
 use skillchain_client::memory::MemoryEvents;
 use skillchain_commands::commands::{LedgerCommands, ModeArgs, Submission};
@@ -88,7 +88,9 @@ async fn submit_prints_the_request_id_and_the_request_is_pending() {
         .await
         .unwrap();
     assert_eq!(id.len(), 64, "the SubmitIntent tx id: {id}");
-    let request = net.query("oracle", oracle::GET_REQUEST, &[&id]).await;
+    let request = net
+        .query(ORACLE_CHAINCODE, oracle::GET_REQUEST, &[&id])
+        .await;
     assert_eq!(request["intent"], "Photograph the red chassis");
     assert_eq!(request["status"], "PENDING");
     let shown = net.commands(user()).show(&id).await.unwrap();
@@ -378,7 +380,7 @@ async fn a_refusal_is_the_chaincodes_message_and_a_failure_exit() {
     let direct = net
         .net
         .submit(
-            "oracle",
+            ORACLE_CHAINCODE,
             &robot("atlas-1"),
             oracle::SUBMIT_INTENT,
             &["weld"],
@@ -452,7 +454,7 @@ async fn wait_ends_with_the_reason_when_the_job_fails() {
     let admin = caller("FleetMSP", "fleet-admin", "admin", None);
     net.net
         .submit(
-            "planner",
+            PLANNER_CHAINCODE,
             &admin,
             planner::SET_ROBOT_AVAILABILITY,
             &["atlas-2", "false"],
@@ -475,7 +477,7 @@ async fn wait_ends_with_the_reason_when_the_job_fails() {
             .await;
         net.net
             .submit(
-                "planner",
+                PLANNER_CHAINCODE,
                 &robot("atlas-1"),
                 planner::FAIL_TASK,
                 &[&id, "0", "gripper jammed"],
@@ -486,7 +488,7 @@ async fn wait_ends_with_the_reason_when_the_job_fails() {
         id
     };
     let (result, id) = tokio::join!(waiting, actors);
-    let job = net.query("planner", planner::GET_JOB, &[&id]).await;
+    let job = net.query(PLANNER_CHAINCODE, planner::GET_JOB, &[&id]).await;
     assert_eq!(job["status"], "FAILED");
     let reason = job["failReason"].as_str().unwrap();
     assert!(reason.contains("gripper jammed"), "{reason}");
@@ -583,7 +585,7 @@ async fn watch_prints_one_line_per_event_of_both_chaincodes() {
                 .iter()
                 .find(|e| e["event"] == events::PLAN_COMMITTED)
                 .unwrap();
-            assert_eq!(planned["chaincode"], "oracle");
+            assert_eq!(planned["chaincode"], ORACLE_CHAINCODE);
             assert_eq!(planned["payload"]["requestId"], id.as_str());
         } else {
             let find = |name: &str| {
@@ -632,7 +634,7 @@ async fn robots_register_registers_every_instance_of_a_catalog() {
     assert!(table.contains("registered 4 robots"), "{table}");
     assert!(table.contains("conditions of 9 skills set"), "{table}");
     let on_ledger = net
-        .submit("oracle", &user(), oracle::GET_CONDITIONS, &[])
+        .submit(ORACLE_CHAINCODE, &user(), oracle::GET_CONDITIONS, &[])
         .await;
     assert_eq!(
         serde_json::from_value::<Conditions>(on_ledger.json()).unwrap(),

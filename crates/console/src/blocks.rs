@@ -243,7 +243,7 @@ pub(crate) mod tests {
     use fabric_gateway::pb::protos::{
         ChaincodeEndorsedAction, ChaincodeId, ChaincodeInput, ChaincodeSpec, TransactionAction,
     };
-    use skillchain_api::{events, oracle};
+    use skillchain_api::{events, oracle, ORACLE_CHAINCODE};
 
     /// A block of one endorser transaction of `chaincode.function` by `creator` of `msp` (a
     /// certificate in PEM, or anything to see it fail), with validation code `code`.
@@ -346,7 +346,7 @@ pub(crate) mod tests {
         let bytes = endorser_block(
             7,
             "tx1",
-            ("oracle", oracle::SUBMIT_INTENT),
+            (ORACLE_CHAINCODE, oracle::SUBMIT_INTENT),
             ("UsersMSP", b"not a certificate"),
             TxValidationCode::MvccReadConflict,
         );
@@ -357,7 +357,7 @@ pub(crate) mod tests {
         let tx = block.transactions[0].as_ref().unwrap();
         assert_eq!(tx.tx_id, "tx1");
         assert_eq!(tx.kind, "ENDORSER_TRANSACTION");
-        assert_eq!(tx.chaincode.as_deref(), Ok("oracle"));
+        assert_eq!(tx.chaincode.as_deref(), Ok(ORACLE_CHAINCODE));
         assert_eq!(tx.function.as_deref(), Ok(oracle::SUBMIT_INTENT));
         assert_eq!(tx.event.as_deref(), Some(events::INTENT_SUBMITTED));
         assert_eq!(tx.creator_msp.as_deref(), Ok("UsersMSP"));

@@ -6,7 +6,7 @@ use serde_json::json;
 use skillchain_api::identity::Caller;
 use skillchain_api::oracle::RequestStatus;
 use skillchain_api::planner::JobStatus;
-use skillchain_api::{events, oracle};
+use skillchain_api::{events, oracle, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_commands::seam::CallError;
 use skillchain_console::blocks::BlockSource;
 use skillchain_console::model::{self, IntentStatus};
@@ -38,7 +38,12 @@ async fn four_requests(net: &Net) -> [String; 4] {
     let expired = net.intent("Weld these two plates").await;
     net.net.advance(601);
     net.net
-        .submit("oracle", &user(), oracle::EXPIRE_REQUEST, &[&expired])
+        .submit(
+            ORACLE_CHAINCODE,
+            &user(),
+            oracle::EXPIRE_REQUEST,
+            &[&expired],
+        )
         .await
         .result
         .unwrap();
@@ -103,7 +108,7 @@ async fn the_intents_list_pages_the_newest_first_with_a_link_to_older_ones() {
     let users_admin = caller("UsersMSP", "admin", "admin", None);
     net.net
         .submit(
-            "oracle",
+            ORACLE_CHAINCODE,
             &users_admin,
             oracle::SET_REQUEST_QUOTA,
             &["1000", ""],
@@ -153,7 +158,9 @@ async fn the_intents_list_pages_the_newest_first_with_a_link_to_older_ones() {
 async fn a_request_no_answer_could_plan_shows_failed_with_why() {
     let net = Net::new().await;
     let id = net.intent("Fly the part to the moon").await;
-    let request = net.query("oracle", oracle::GET_REQUEST, &[&id]).await;
+    let request = net
+        .query(ORACLE_CHAINCODE, oracle::GET_REQUEST, &[&id])
+        .await;
     let answers: Vec<_> = PROVIDERS
         .iter()
         .map(|(provider, model, _)| json!({"provider": provider, "model": model, "rawAnswer": "Atlas:Fly"}))
@@ -416,7 +423,9 @@ async fn the_form_submits_as_the_console_identity_and_keeps_a_refused_intent() {
     assert_eq!(response.status().as_u16(), 303);
     let location = response.headers()["location"].to_str().unwrap().to_string();
     let id = location.strip_prefix("/intents?submitted=").unwrap();
-    let request = net.query("oracle", oracle::GET_REQUEST, &[id]).await;
+    let request = net
+        .query(ORACLE_CHAINCODE, oracle::GET_REQUEST, &[id])
+        .await;
     assert_eq!(request["requester"], "user1");
     let (_, page) = get(&format!("{base}{location}")).await;
     assert!(page.contains(r#"id="submitted""#) && page.contains("Weld these two plates"));
@@ -738,7 +747,7 @@ async fn a_plan_waiting_for_approval_shows_in_words_with_approve_and_reject_butt
         "{page}"
     );
     let job = net
-        .query("planner", skillchain_api::planner::GET_JOB, &[&id])
+        .query(PLANNER_CHAINCODE, skillchain_api::planner::GET_JOB, &[&id])
         .await;
     assert_eq!(job["status"], "RUNNING");
     // Approving twice: the refusal, above the page.

@@ -92,6 +92,7 @@ pub async fn status(repo: &Path) -> std::io::Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 
     const STATUS: &str = "network in /n (raft)
   peer0.fleet     peer      running  pid 10      127.0.0.1:7051
@@ -109,10 +110,10 @@ mod tests {
         assert_eq!(
             names,
             [
-                ("oracle", "fleet"),
-                ("oracle", "users"),
-                ("planner", "fleet"),
-                ("planner", "users")
+                (ORACLE_CHAINCODE, "fleet"),
+                (ORACLE_CHAINCODE, "users"),
+                (PLANNER_CHAINCODE, "fleet"),
+                (PLANNER_CHAINCODE, "users")
             ]
         );
         let md = table(&servers);

@@ -8,7 +8,7 @@
 
 use serde_json::{json, Value};
 use skillchain_api::identity::Caller;
-use skillchain_api::{oracle, planner};
+use skillchain_api::{oracle, planner, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_chaincode::memory::{MemoryNetwork, PAPER_FLEET};
 use skillchain_client::memory::MemoryChannel;
 use skillchain_client::memory::MemoryEvents;
@@ -97,10 +97,12 @@ impl Net {
     /// The report for request `id` when the providers (in [`PROVIDERS`]' order) answer `texts`,
     /// valid plans or not.
     pub async fn report_with(&self, id: &str, texts: [&str; 3]) -> String {
-        let request = self.query("oracle", oracle::GET_REQUEST, &[id]).await;
+        let request = self
+            .query(ORACLE_CHAINCODE, oracle::GET_REQUEST, &[id])
+            .await;
         // Weighed with the reputations of the latest epoch's snapshot, as the daemon weighs.
         let epoch = self
-            .query("oracle", oracle::GET_REPUTATION_EPOCH, &[])
+            .query(ORACLE_CHAINCODE, oracle::GET_REPUTATION_EPOCH, &[])
             .await;
         let reputations = &epoch["standings"];
         let catalog = Catalog::skillchain_rtd();
@@ -149,7 +151,12 @@ impl Net {
     pub async fn commit_report(&self, id: &str, report: &str) {
         let oracle = caller("OracleMSP", "oracle1", "oracle", None);
         self.net
-            .submit("oracle", &oracle, oracle::SUBMIT_PLAN, &[id, report])
+            .submit(
+                ORACLE_CHAINCODE,
+                &oracle,
+                oracle::SUBMIT_PLAN,
+                &[id, report],
+            )
             .await
             .result
             .unwrap();
@@ -169,7 +176,7 @@ impl Net {
     async fn submitted(&self, function: &str, intent: &str) -> String {
         let r = self
             .net
-            .submit("oracle", &user(), function, &[intent])
+            .submit(ORACLE_CHAINCODE, &user(), function, &[intent])
             .await
             .json();
         r["id"].as_str().unwrap().to_string()
@@ -177,11 +184,11 @@ impl Net {
 
     /// The robot that has step `index` of request `id` reports it done.
     pub async fn complete(&self, id: &str, index: usize) {
-        let job = self.query("planner", planner::GET_JOB, &[id]).await;
+        let job = self.query(PLANNER_CHAINCODE, planner::GET_JOB, &[id]).await;
         let robot_id = job["steps"][index]["robotId"].as_str().unwrap().to_string();
         self.net
             .submit(
-                "planner",
+                PLANNER_CHAINCODE,
                 &robot(&robot_id),
                 planner::COMPLETE_TASK,
                 &[id, &index.to_string(), r#"{"ok":true}"#],
