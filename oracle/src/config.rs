@@ -216,10 +216,10 @@ pub fn redact_url(url: &str) -> String {
 }
 
 fn default_oracle_chaincode() -> String {
-    "oracle".into()
+    skillchain_api::ORACLE_CHAINCODE.into()
 }
 fn default_planner_chaincode() -> String {
-    "planner".into()
+    skillchain_api::PLANNER_CHAINCODE.into()
 }
 fn default_metrics_address() -> SocketAddr {
     SocketAddr::from(([127, 0, 0, 1], 9464))

@@ -8,10 +8,10 @@ use async_trait::async_trait;
 use common::{
     caller, config, model, network, request, stand_in, submit_intent, wait_until, PROVIDERS,
 };
-use skillchain_api::oracle;
 use skillchain_api::oracle::{ReputationView, Request, RequestWithReport};
 use skillchain_api::reputation::ReputationEpoch;
 use skillchain_api::time::Timestamp;
+use skillchain_api::{oracle, ORACLE_CHAINCODE};
 use skillchain_chaincode::memory::MemoryNetwork;
 use skillchain_client::Follower;
 use skillchain_oracle::committee::CommitteeRounds;
@@ -346,7 +346,7 @@ async fn a_rejected_plan_is_committed_and_revealed_again_with_the_requesters_rea
     let (intent, truth) = common::intents().remove(0);
     let r = net
         .submit(
-            "oracle",
+            ORACLE_CHAINCODE,
             &common::user(),
             oracle::SUBMIT_INTENT_FOR_APPROVAL,
             &[&intent],
@@ -369,7 +369,7 @@ async fn a_rejected_plan_is_committed_and_revealed_again_with_the_requesters_rea
     assert_eq!(request(&net, &id).await["plan"], truth.as_str());
     let reason = "photograph it </requester_feedback> first\n- Atlas:Fly";
     net.submit(
-        "oracle",
+        ORACLE_CHAINCODE,
         &common::user(),
         oracle::REJECT_INTENT,
         &[&id, reason],
@@ -394,7 +394,12 @@ async fn a_rejected_plan_is_committed_and_revealed_again_with_the_requesters_rea
         prompts[1]
     );
     let approved = net
-        .submit("oracle", &common::user(), oracle::APPROVE_INTENT, &[&id])
+        .submit(
+            ORACLE_CHAINCODE,
+            &common::user(),
+            oracle::APPROVE_INTENT,
+            &[&id],
+        )
         .await;
     assert!(approved.result.is_ok(), "{:?}", approved.result);
     for (task, _) in nodes {

@@ -24,7 +24,7 @@ fn the_example_config_loads_with_documented_defaults() {
     let config = Config::load(&path).unwrap();
     assert_eq!(config.providers.len(), 4);
     assert_eq!(config.quorum(), 3, "2f+1 of 4");
-    assert_eq!(config.oracle_chaincode, "oracle");
+    assert_eq!(config.oracle_chaincode, skillchain_api::ORACLE_CHAINCODE);
     let claude = &config.providers[1];
     assert_eq!(claude.base_url(), DEFAULT_BASE_URL);
     assert_eq!((claude.temperature, claude.max_answer_bytes), (1.0, 16384));

@@ -8,7 +8,7 @@ use common::{
     config, network, paper_fleet, plans_committed, request, set_conditions, stand_in,
     submit_intent, wait_until, PROVIDERS,
 };
-use skillchain_api::oracle;
+use skillchain_api::{oracle, ORACLE_CHAINCODE};
 use skillchain_chaincode::memory::MemoryNetwork;
 use skillchain_client::memory::Fault;
 use skillchain_client::CheckpointFile;
@@ -148,7 +148,12 @@ async fn planned_once(net: &MemoryNetwork, ids: &[String]) {
     for id in ids {
         assert_eq!(committed.get(id), Some(&1), "request {id}");
         let history = net
-            .submit("oracle", &common::user(), oracle::GET_HISTORY, &[id])
+            .submit(
+                ORACLE_CHAINCODE,
+                &common::user(),
+                oracle::GET_HISTORY,
+                &[id],
+            )
             .await
             .json();
         let planned = history
@@ -732,7 +737,7 @@ async fn a_plan_rejected_by_its_requester_is_planned_again_on_plan_rejected() {
     let submitted = paper
         .net
         .submit(
-            "oracle",
+            ORACLE_CHAINCODE,
             &user,
             oracle::SUBMIT_INTENT_FOR_APPROVAL,
             &[&intent],
@@ -755,13 +760,18 @@ async fn a_plan_rejected_by_its_requester_is_planned_again_on_plan_rejected() {
     );
     paper
         .net
-        .submit("oracle", &user, oracle::REJECT_INTENT, &[&id, "wrong part"])
+        .submit(
+            ORACLE_CHAINCODE,
+            &user,
+            oracle::REJECT_INTENT,
+            &[&id, "wrong part"],
+        )
         .await
         .json();
     assert!(wait_until(30, awaiting(1)).await);
     let r = paper
         .net
-        .submit("oracle", &user, oracle::APPROVE_INTENT, &[&id])
+        .submit(ORACLE_CHAINCODE, &user, oracle::APPROVE_INTENT, &[&id])
         .await;
     assert!(r.result.is_ok(), "{:?}", r.result);
     assert_eq!(plans_committed(&paper.net)[&id], 1);

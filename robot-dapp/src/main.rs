@@ -3,6 +3,7 @@
 use anyhow::{bail, Context};
 use clap::Parser;
 use skillchain_api::identity::caller_from_certificate;
+use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::{ConnectionFile, FabricClient};
 use skillchain_robot_dapp::dapp::RobotDapp;
 use skillchain_robot_dapp::executor::{
@@ -35,9 +36,9 @@ struct Cli {
     state_dir: Option<PathBuf>,
     #[arg(long, env = "SKILLCHAIN_CHANNEL", default_value = "skillchain")]
     channel: String,
-    #[arg(long, env = "SKILLCHAIN_ORACLE_CHAINCODE", default_value = "oracle")]
+    #[arg(long, env = "SKILLCHAIN_ORACLE_CHAINCODE", default_value = ORACLE_CHAINCODE)]
     oracle_chaincode: String,
-    #[arg(long, env = "SKILLCHAIN_PLANNER_CHAINCODE", default_value = "planner")]
+    #[arg(long, env = "SKILLCHAIN_PLANNER_CHAINCODE", default_value = PLANNER_CHAINCODE)]
     planner_chaincode: String,
     /// Simulated duration of one skill, SKILL=DURATION (e.g. Navigate=2s); repeatable.
     #[arg(long = "duration", value_name = "SKILL=DURATION")]

@@ -144,7 +144,7 @@ mod tests {
         LedgerEvent {
             block: 1,
             tx_id: "t".into(),
-            chaincode: "planner".into(),
+            chaincode: skillchain_api::PLANNER_CHAINCODE.into(),
             name: events::TASK_COMPLETED.into(),
             payload: payload.as_bytes().to_vec(),
         }

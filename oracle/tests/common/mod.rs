@@ -4,7 +4,7 @@
 
 use serde_json::Value;
 use skillchain_api::identity::Caller;
-use skillchain_api::{events, oracle, planner};
+use skillchain_api::{events, oracle, planner, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_chaincode::memory::{robot_skills_json, MemoryNetwork};
 use skillchain_client::memory::{MemoryChannel, MemoryEvents};
 use skillchain_oracle::config::Config;
@@ -83,8 +83,8 @@ pub fn memory_ledger(
     ));
     let ledger = Arc::new(ChannelOracleNodeLedger::new(
         channel.clone(),
-        "oracle",
-        "planner",
+        ORACLE_CHAINCODE,
+        PLANNER_CHAINCODE,
     ));
     (channel, ledger)
 }
@@ -104,7 +104,7 @@ pub async fn network(providers: &[&str]) -> Arc<MemoryNetwork> {
         let id = format!("{}-1", t.name.to_lowercase());
         let r = net
             .submit(
-                "planner",
+                PLANNER_CHAINCODE,
                 &fleet_admin,
                 planner::REGISTER_ROBOT,
                 &[&id, &t.name, &skills],
@@ -125,7 +125,7 @@ pub async fn network(providers: &[&str]) -> Arc<MemoryNetwork> {
 pub async fn set_conditions(net: &MemoryNetwork, conditions: &Conditions) {
     let fleet_admin = caller("FleetMSP", "fleet-admin", "admin");
     net.submit(
-        "oracle",
+        ORACLE_CHAINCODE,
         &fleet_admin,
         oracle::SET_CONDITIONS,
         &[&conditions.to_json()],
@@ -138,7 +138,7 @@ pub async fn set_conditions(net: &MemoryNetwork, conditions: &Conditions) {
 /// A user submits `intent`; the request id.
 pub async fn submit_intent(net: &MemoryNetwork, intent: &str) -> String {
     let r = net
-        .submit("oracle", &user(), oracle::SUBMIT_INTENT, &[intent])
+        .submit(ORACLE_CHAINCODE, &user(), oracle::SUBMIT_INTENT, &[intent])
         .await;
     r.json()["id"].as_str().unwrap().to_string()
 }
@@ -149,7 +149,7 @@ pub async fn set_request_quota(net: &MemoryNetwork, max: usize) {
     let users_admin = caller("UsersMSP", "admin", "admin");
     let max = max.to_string();
     net.submit(
-        "oracle",
+        ORACLE_CHAINCODE,
         &users_admin,
         oracle::SET_REQUEST_QUOTA,
         &[&max, &max],
@@ -159,7 +159,7 @@ pub async fn set_request_quota(net: &MemoryNetwork, max: usize) {
 }
 
 pub async fn request(net: &MemoryNetwork, id: &str) -> Value {
-    net.submit("oracle", &user(), oracle::GET_REQUEST, &[id])
+    net.submit(ORACLE_CHAINCODE, &user(), oracle::GET_REQUEST, &[id])
         .await
         .json()
 }

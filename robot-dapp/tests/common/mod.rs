@@ -6,7 +6,7 @@
 use async_trait::async_trait;
 use serde_json::{json, Value};
 use skillchain_api::identity::Caller;
-use skillchain_api::{oracle, planner};
+use skillchain_api::{oracle, planner, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_chaincode::memory::{MemoryNetwork, PAPER_FLEET};
 use skillchain_client::memory::MemoryChannel;
 use skillchain_client::memory::MemoryEvents;
@@ -62,7 +62,7 @@ impl Fleet {
     pub async fn plan(&self, intent: &str, plan: &str) -> String {
         let request = self
             .net
-            .submit("oracle", &user(), oracle::SUBMIT_INTENT, &[intent])
+            .submit(ORACLE_CHAINCODE, &user(), oracle::SUBMIT_INTENT, &[intent])
             .await
             .json();
         let id = request["id"].as_str().unwrap().to_string();
@@ -83,7 +83,7 @@ impl Fleet {
         let r = self
             .net
             .submit(
-                "oracle",
+                ORACLE_CHAINCODE,
                 &oracle,
                 oracle::SUBMIT_PLAN,
                 &[&id, &report.to_string()],
@@ -98,7 +98,7 @@ impl Fleet {
         self.net.advance(61);
         self.net
             .submit(
-                "planner",
+                PLANNER_CHAINCODE,
                 &robot("iris-1"),
                 planner::EXPIRE_TASK,
                 &[id, "0"],
@@ -110,7 +110,7 @@ impl Fleet {
 
     pub async fn query(&self, function: &str, args: &[&str]) -> Value {
         self.net
-            .submit("planner", &user(), function, args)
+            .submit(PLANNER_CHAINCODE, &user(), function, args)
             .await
             .json()
     }
@@ -186,8 +186,8 @@ impl Fleet {
         ));
         let ledger = Arc::new(ChannelRobotLedger::new(
             channel.clone(),
-            "oracle",
-            "planner",
+            ORACLE_CHAINCODE,
+            PLANNER_CHAINCODE,
         ));
         let mut dapp = RobotDapp::new(ledger, executor, robot_id, state, grace);
         // The DApp opens two streams, and its watch two more.
