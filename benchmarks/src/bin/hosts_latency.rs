@@ -16,6 +16,7 @@
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use skillchain_api::time::Timestamp;
+use skillchain_api::ORACLE_CHAINCODE;
 use skillchain_client::Follower;
 use skillchain_live::pipeline::{finished_job, submit, tasks, Pipeline};
 use skillchain_live::LiveNetwork;
@@ -172,7 +173,7 @@ async fn main() -> Result<()> {
     let mut next = 0;
     for &latency in &args.latencies {
         net.network_sh(&["link", "all", "latency", &latency.to_string()]);
-        let mut events = Follower::open(&user, [("oracle", None)]).await?;
+        let mut events = Follower::open(&user, [(ORACLE_CHAINCODE, None)]).await?;
         let (mut planned, mut gaps) = (Vec::new(), Vec::new());
         for _ in 0..args.intents {
             let (intent, _) = &work[next % work.len()];

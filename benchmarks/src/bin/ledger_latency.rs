@@ -8,7 +8,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
-use skillchain_api::oracle;
+use skillchain_api::{oracle, ORACLE_CHAINCODE};
 use skillchain_client::{ConnectionFile, FabricClient};
 use std::collections::HashSet;
 use std::path::PathBuf;
@@ -58,7 +58,7 @@ async fn main() -> Result<()> {
         .context("connecting to the gateway")?;
     // The first call opens the peers' chaincode streams: not part of the measurement.
     client
-        .submit("oracle", oracle::SUBMIT_INTENT, &["warm-up"])
+        .submit(ORACLE_CHAINCODE, oracle::SUBMIT_INTENT, &["warm-up"])
         .await
         .context("warm-up SubmitIntent")?;
     let mut latencies = Vec::with_capacity(args.count);
@@ -67,7 +67,7 @@ async fn main() -> Result<()> {
         let started = Instant::now();
         let payload = client
             .submit(
-                "oracle",
+                ORACLE_CHAINCODE,
                 oracle::SUBMIT_INTENT,
                 &[&format!("latency probe {i}")],
             )

@@ -37,7 +37,8 @@ use skillchain_api::committee::commitment_of;
 use skillchain_api::oracle::{ReputationView, Request};
 use skillchain_api::planner::{JobUpdate, StepRef};
 use skillchain_api::reputation::ReputationEpoch;
-use skillchain_api::{oracle, planner};
+use skillchain_api::{oracle, planner, probe};
+use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE, PROBE_CHAINCODE};
 use skillchain_client::contracts::{OracleApi, PlannerApi};
 use skillchain_client::{Channel, FabricClient, SubmitError};
 use skillchain_live::pipeline::{tasks, Pipeline};
@@ -189,7 +190,7 @@ impl Bench {
         let quota = oracle::MAX_QUOTA.to_string();
         until_committed(
             &users_admin,
-            "oracle",
+            ORACLE_CHAINCODE,
             oracle::SET_REQUEST_QUOTA,
             &[&quota, &quota],
         )
@@ -201,7 +202,7 @@ impl Bench {
             let id = format!("bench-{n}");
             fleet_admin
                 .submit(
-                    "planner",
+                    PLANNER_CHAINCODE,
                     planner::REGISTER_ROBOT,
                     &[id.as_str(), BENCH_TYPE, r#"["Step"]"#],
                 )
@@ -218,10 +219,12 @@ impl Bench {
             nodes.push(net.client("oracle", node).await);
         }
         let channel: Arc<dyn Channel> = Arc::new(nodes[0].clone());
-        let epochs = OracleApi::new(channel.clone(), "oracle");
+        let epochs = OracleApi::new(channel.clone(), ORACLE_CHAINCODE);
         Ok(Bench {
             users,
-            catalog: PlannerApi::new(channel, "planner").get_catalog().await?,
+            catalog: PlannerApi::new(channel, PLANNER_CHAINCODE)
+                .get_catalog()
+                .await?,
             conditions: epochs.get_conditions().await?,
             epochs,
             nodes,
@@ -236,7 +239,7 @@ impl Bench {
     /// Worker `w`'s user submits `text`; the request.
     async fn intent(&self, w: usize, text: &str) -> Result<Request> {
         let payload = self.users[w]
-            .submit("oracle", oracle::SUBMIT_INTENT, &[text])
+            .submit(ORACLE_CHAINCODE, oracle::SUBMIT_INTENT, &[text])
             .await
             .context(oracle::SUBMIT_INTENT)?;
         serde_json::from_slice(&payload).context("SubmitIntent's answer is not a request")
@@ -279,7 +282,7 @@ impl Bench {
                 .map_err(|e| anyhow::anyhow!("no report for {id}: {e}"))?;
             let report = serde_json::to_string(&report).expect("a report serialises");
             match self.nodes[0]
-                .submit("oracle", oracle::SUBMIT_PLAN, &[id, &report])
+                .submit(ORACLE_CHAINCODE, oracle::SUBMIT_PLAN, &[id, &report])
                 .await
             {
                 Ok(_) => {
@@ -354,9 +357,13 @@ impl Bench {
                 let bench = bench.clone();
                 async move {
                     let (key, value) = (format!("w{w}"), k.to_string());
-                    let lost =
-                        until_committed(&bench.users[w], "probe", "Put", &[key.as_str(), &value])
-                            .await?;
+                    let lost = until_committed(
+                        &bench.users[w],
+                        PROBE_CHAINCODE,
+                        probe::PUT,
+                        &[key.as_str(), &value],
+                    )
+                    .await?;
                     Ok(Some(lost))
                 }
             },
@@ -391,7 +398,7 @@ impl Bench {
             let available = if *n <= workers { "true" } else { "false" };
             until_committed(
                 &self.fleet_admin,
-                "planner",
+                PLANNER_CHAINCODE,
                 planner::SET_ROBOT_AVAILABILITY,
                 &[id.as_str(), available],
             )
@@ -458,7 +465,7 @@ impl Bench {
                 None => {
                     let state = json(
                         &robot
-                            .evaluate("planner", planner::GET_ROBOT, &[&id])
+                            .evaluate(PLANNER_CHAINCODE, planner::GET_ROBOT, &[&id])
                             .await?,
                     )?;
                     match state.get("current") {
@@ -474,7 +481,7 @@ impl Bench {
             let index = step.step_index.to_string();
             match robot
                 .submit(
-                    "planner",
+                    PLANNER_CHAINCODE,
                     planner::COMPLETE_TASK,
                     &[step.request_id.as_str(), &index, "{}"],
                 )
@@ -559,7 +566,7 @@ impl Bench {
             let commitment = commitment_of(id, node, &salt(i), raw(i));
             until_committed(
                 &self.nodes[i],
-                "oracle",
+                ORACLE_CHAINCODE,
                 oracle::COMMIT_ANSWER,
                 &[id, &commitment],
             )
@@ -567,7 +574,13 @@ impl Bench {
         }
         for i in 0..NODES.len() {
             let args = [id, raw(i), &salt(i)];
-            until_committed(&self.nodes[i], "oracle", oracle::REVEAL_ANSWER, &args).await?;
+            until_committed(
+                &self.nodes[i],
+                ORACLE_CHAINCODE,
+                oracle::REVEAL_ANSWER,
+                &args,
+            )
+            .await?;
         }
         Ok(())
     }
@@ -579,7 +592,7 @@ impl Bench {
         loop {
             let epoch = self.epoch(w).await?.epoch.to_string();
             match self.nodes[w % NODES.len()]
-                .submit("oracle", oracle::FINALIZE_PLAN, &[id, &epoch])
+                .submit(ORACLE_CHAINCODE, oracle::FINALIZE_PLAN, &[id, &epoch])
                 .await
             {
                 Ok(_) => {
@@ -634,7 +647,13 @@ impl Bench {
     async fn replay_check(&self) -> Result<String> {
         for _ in 0..2 {
             let next = (self.epochs.get_reputation_epoch().await?.epoch + 1).to_string();
-            until_committed(&self.nodes[0], "oracle", oracle::FOLD_REPUTATIONS, &[&next]).await?;
+            until_committed(
+                &self.nodes[0],
+                ORACLE_CHAINCODE,
+                oracle::FOLD_REPUTATIONS,
+                &[&next],
+            )
+            .await?;
         }
         let ids = self.scored.lock().unwrap().clone();
         let mut replayed: BTreeMap<String, Reputation> = BTreeMap::new();
@@ -709,7 +728,7 @@ fn parse_tx_line(line: &str) -> Option<TxLine> {
 fn chaincode_table(net: &LiveNetwork) -> String {
     let mut by_function: BTreeMap<String, Vec<TxLine>> = BTreeMap::new();
     // Each peer org runs its own server of each chaincode (topology.conf's CHAINCODE.ORG).
-    for (server, org) in ["probe", "oracle", "planner"]
+    for (server, org) in [PROBE_CHAINCODE, ORACLE_CHAINCODE, PLANNER_CHAINCODE]
         .into_iter()
         .flat_map(|server| ["fleet", "users"].map(|org| (server, org)))
     {

@@ -18,7 +18,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
-use skillchain_api::events;
+use skillchain_api::{events, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::Follower;
 use skillchain_client::{FabricClient, LedgerEvent, SubmitError};
 use skillchain_live::pipeline::{tasks, Pipeline, PROVIDERS};
@@ -107,8 +107,8 @@ impl Running {
         let ledger = ChannelOracleNodeLedger::connect(
             &net.connection("oracle", oracle),
             CHANNEL,
-            "oracle",
-            "planner",
+            ORACLE_CHAINCODE,
+            PLANNER_CHAINCODE,
         )
         .await
         .with_context(|| format!("{oracle}'s gateway"))?;
@@ -165,7 +165,11 @@ async fn heard_plans(
 
 async fn submit(user: &FabricClient, intent: &str) -> Result<String> {
     let payload = user
-        .submit("oracle", skillchain_api::oracle::SUBMIT_INTENT, &[intent])
+        .submit(
+            ORACLE_CHAINCODE,
+            skillchain_api::oracle::SUBMIT_INTENT,
+            &[intent],
+        )
         .await
         .context(skillchain_api::oracle::SUBMIT_INTENT)?;
     let request: serde_json::Value = serde_json::from_slice(&payload)?;
@@ -176,7 +180,7 @@ async fn submit(user: &FabricClient, intent: &str) -> Result<String> {
 async fn throughput(net: &LiveNetwork, rounds: usize, count: usize) -> Result<f64> {
     let running = Running::start(net, 2000, rounds, "oracle1").await?;
     let user = net.client("users", "user1").await;
-    let mut events = Follower::open(&user, [("oracle", None)]).await?;
+    let mut events = Follower::open(&user, [(ORACLE_CHAINCODE, None)]).await?;
     let work = tasks(30);
     let started = Instant::now();
     let mut submitting = tokio::task::JoinSet::new();
@@ -210,7 +214,7 @@ fn ms((p50, p95): (f64, f64)) -> String {
 /// `count` intents of `user`, one at a time: each one's SubmitIntent committed → PlanCommitted
 /// heard, in seconds.
 async fn one_at_a_time(user: &FabricClient, count: usize, limit: Duration) -> Result<Vec<f64>> {
-    let mut events = Follower::open(user, [("oracle", None)]).await?;
+    let mut events = Follower::open(user, [(ORACLE_CHAINCODE, None)]).await?;
     let work = tasks(30);
     let mut end_to_end = Vec::new();
     for i in 0..count {
@@ -282,7 +286,11 @@ async fn flood(flooder: FabricClient, count: usize) -> Flood {
         );
         submitting.spawn(async move {
             flooder
-                .submit("oracle", skillchain_api::oracle::SUBMIT_INTENT, &[&intent])
+                .submit(
+                    ORACLE_CHAINCODE,
+                    skillchain_api::oracle::SUBMIT_INTENT,
+                    &[&intent],
+                )
                 .await
         });
     }
@@ -298,7 +306,9 @@ fn tally(
 ) {
     match joined {
         Some(Ok(Ok(_))) => outcome.accepted += 1,
-        Some(Ok(Err(SubmitError::Refused(m)))) if m.contains("SetRequestQuota") => {
+        Some(Ok(Err(SubmitError::Refused(m))))
+            if m.contains(skillchain_api::oracle::SET_REQUEST_QUOTA) =>
+        {
             outcome.refused += 1
         }
         _ => outcome.failed += 1,
@@ -334,7 +344,7 @@ async fn mode_row(net: &LiveNetwork, oracles: &[&str], count: usize, mode: &str)
         running.push(Running::start(net, 0, 1, oracle).await?);
     }
     let user = net.client("users", "user1").await;
-    let mut events = Follower::open(&user, [("oracle", None)]).await?;
+    let mut events = Follower::open(&user, [(ORACLE_CHAINCODE, None)]).await?;
     let work = tasks(30);
     let (mut end_to_end, mut transactions) = (Vec::new(), 0);
     for i in 0..count {

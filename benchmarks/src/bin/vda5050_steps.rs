@@ -18,7 +18,7 @@
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use serde_json::Value;
-use skillchain_api::events;
+use skillchain_api::{events, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::{FabricClient, Follower};
 use skillchain_live::pipeline::{finished_job, submit, tasks, Pipeline, Setup};
 use skillchain_live::vda5050::{percentile, Fleet};
@@ -63,7 +63,8 @@ async fn listen(
     let user = user.clone();
     let (opened, listening) = tokio::sync::oneshot::channel();
     let task = tokio::spawn(async move {
-        let follower = Follower::open(&user, [("oracle", None), ("planner", None)]).await;
+        let follower =
+            Follower::open(&user, [(ORACLE_CHAINCODE, None), (PLANNER_CHAINCODE, None)]).await;
         let mut events = match follower {
             Ok(events) => {
                 let _ = opened.send(Ok(()));
