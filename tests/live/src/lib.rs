@@ -8,6 +8,7 @@
 //! until it has put the setting back, so that no other test of its binary (they run on threads)
 //! sees it; tests of different binaries never overlap, as cargo runs one binary at a time.
 
+use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::{ConnectionFile, FabricClient, SubmitError};
 use skillchain_oracle::provider::ProviderResult;
 use skillchain_oracle::round::build_report;
@@ -74,8 +75,8 @@ impl LiveNetwork {
         let ledger = ChannelOracleNodeLedger::connect(
             &self.connection("oracle", "oracle1"),
             CHANNEL,
-            "oracle",
-            "planner",
+            ORACLE_CHAINCODE,
+            PLANNER_CHAINCODE,
         )
         .await
         .expect("oracle1's gateway");
@@ -308,7 +309,7 @@ pub async fn committee_change(
     let users_admin = net.client("users", "admin").await;
     skillchain_client::retry::committee_change(
         [&oracle_admin, &users_admin],
-        (10, "oracle"),
+        (10, ORACLE_CHAINCODE),
         function,
         args,
     )

@@ -7,6 +7,7 @@
 use crate::{binary, command_on, free_port, tasks_path, LiveNetwork, Service};
 use serde_json::Value;
 use skillchain_api::{hex, planner};
+use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::FabricClient;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -39,7 +40,7 @@ pub fn tasks(n: usize) -> Vec<(String, String)> {
 pub async fn history_statuses(client: &FabricClient, id: &str) -> (Vec<String>, Value) {
     let history = json(
         &client
-            .evaluate("oracle", skillchain_api::oracle::GET_HISTORY, &[id])
+            .evaluate(ORACLE_CHAINCODE, skillchain_api::oracle::GET_HISTORY, &[id])
             .await
             .unwrap(),
     );
@@ -56,7 +57,7 @@ pub async fn history_statuses(client: &FabricClient, id: &str) -> (Vec<String>, 
 pub async fn request(client: &FabricClient, id: &str) -> Value {
     json(
         &client
-            .evaluate("oracle", skillchain_api::oracle::GET_REQUEST, &[id])
+            .evaluate(ORACLE_CHAINCODE, skillchain_api::oracle::GET_REQUEST, &[id])
             .await
             .unwrap(),
     )
@@ -66,7 +67,11 @@ pub async fn request(client: &FabricClient, id: &str) -> Value {
 pub async fn reputations(client: &FabricClient) -> std::collections::BTreeMap<String, f64> {
     json(
         &client
-            .evaluate("oracle", skillchain_api::oracle::GET_REPUTATIONS, &[])
+            .evaluate(
+                ORACLE_CHAINCODE,
+                skillchain_api::oracle::GET_REPUTATIONS,
+                &[],
+            )
             .await
             .unwrap(),
     )
@@ -86,7 +91,7 @@ pub async fn submit(user: &FabricClient, intent: &str) -> String {
     let request = json(
         &crate::submit_settled(
             user,
-            "oracle",
+            ORACLE_CHAINCODE,
             skillchain_api::oracle::SUBMIT_INTENT,
             &[intent],
         )
@@ -101,7 +106,10 @@ pub async fn finished_job(client: &FabricClient, id: &str, limit: Duration, logs
     let started = Instant::now();
     loop {
         // GetJob refuses until the plan is committed.
-        if let Ok(bytes) = client.evaluate("planner", planner::GET_JOB, &[id]).await {
+        if let Ok(bytes) = client
+            .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[id])
+            .await
+        {
             let job = json(&bytes);
             match job["status"].as_str() {
                 Some("COMPLETED") => return job,
@@ -111,7 +119,7 @@ pub async fn finished_job(client: &FabricClient, id: &str, limit: Duration, logs
         }
         if started.elapsed() > limit {
             let request = client
-                .evaluate("oracle", skillchain_api::oracle::GET_REQUEST, &[id])
+                .evaluate(ORACLE_CHAINCODE, skillchain_api::oracle::GET_REQUEST, &[id])
                 .await;
             panic!(
                 "job {id} not completed within {limit:?}; request: {:?}\n{logs}",
@@ -134,7 +142,7 @@ pub async fn executed_once(
         let job = finished_job(client, id, Duration::from_secs(240), logs).await;
         let request = json(
             &client
-                .evaluate("oracle", skillchain_api::oracle::GET_REQUEST, &[id])
+                .evaluate(ORACLE_CHAINCODE, skillchain_api::oracle::GET_REQUEST, &[id])
                 .await
                 .unwrap(),
         );
@@ -341,7 +349,7 @@ impl Pipeline {
         // of it fails the SubmitIntents of its block (MVCC), and a peer CLI user does not retry.
         let committee: skillchain_api::committee::CommitteeView = serde_json::from_slice(
             &oracle_admin
-                .evaluate("oracle", skillchain_api::oracle::GET_COMMITTEE, &[])
+                .evaluate(ORACLE_CHAINCODE, skillchain_api::oracle::GET_COMMITTEE, &[])
                 .await
                 .unwrap(),
         )

@@ -10,6 +10,7 @@
 //!   reasons' outcome said.
 
 use skillchain_api::oracle;
+use skillchain_api::{planner, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::SubmitError;
 use skillchain_live::pipeline::{finished_job, request, tasks, Pipeline};
 use skillchain_live::{binary, submit_settled, LiveNetwork};
@@ -85,15 +86,24 @@ async fn a_plan_waits_for_its_requester_who_approves_or_rejects_it() {
     let shown = skillchain(&net, ("users", "user1"), &["intent", "show", &id]).unwrap();
     assert!(shown.contains("In words: Atlas "), "{shown}");
     assert!(
-        user1.evaluate("planner", "GetJob", &[&id]).await.is_err(),
+        user1
+            .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[&id])
+            .await
+            .is_err(),
         "a job before the approval"
     );
     let user2 = net.client("users", "user2").await;
-    match submit_settled(&user2, "oracle", oracle::APPROVE_INTENT, &[&id]).await {
+    match submit_settled(&user2, ORACLE_CHAINCODE, oracle::APPROVE_INTENT, &[&id]).await {
         Err(SubmitError::Refused(m)) => assert!(m.contains("only its requester"), "{m}"),
         other => panic!("user2 approved user1's plan: {other:?}"),
     }
-    let robot = net.peer_invoke("fleet", "atlas-1", "oracle", oracle::APPROVE_INTENT, &[&id]);
+    let robot = net.peer_invoke(
+        "fleet",
+        "atlas-1",
+        ORACLE_CHAINCODE,
+        oracle::APPROVE_INTENT,
+        &[&id],
+    );
     let refused = robot.expect_err("a robot approved a plan at the peer CLI");
     assert!(refused.contains("only its requester"), "{refused}");
     skillchain(&net, ("users", "user1"), &["intent", "approve", &id])

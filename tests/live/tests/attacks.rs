@@ -44,6 +44,7 @@ use skillchain_api::roster::{
 };
 use skillchain_api::Page;
 use skillchain_api::{oracle, planner};
+use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::FabricClient;
 use skillchain_client::SubmitError;
 use skillchain_live::pipeline::{submit, Pipeline};
@@ -145,14 +146,14 @@ async fn a_direct_assign_plan_dressed_as_the_oracles_call_is_refused_by_both_pee
             .chaincode_id
             .as_mut()
             .unwrap();
-        assert_eq!(id.name, "planner");
-        id.name = "oracle".into();
+        assert_eq!(id.name, PLANNER_CHAINCODE);
+        id.name = ORACLE_CHAINCODE.into();
     };
     let (gateway, proposed) = forged(
         &net,
         ("oracle", "oracle1"),
         (
-            "planner",
+            PLANNER_CHAINCODE,
             planner::ASSIGN_PLAN,
             &[&request_id, r#"{"plan":"Atlas:Navigate"}"#],
         ),
@@ -178,7 +179,7 @@ async fn a_direct_assign_plan_dressed_as_the_oracles_call_is_refused_by_both_pee
     }
     let user1 = net.client("users", "user1").await;
     let job = user1
-        .evaluate("planner", planner::GET_JOB, &[&request_id])
+        .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[&request_id])
         .await
         .unwrap_err();
     assert!(job.to_string().contains("has no job"), "{job}");
@@ -196,9 +197,14 @@ async fn plan_one_step(net: &LiveNetwork, user1: &FabricClient, id: &str) -> Str
         ("mistral", plan),
     ];
     let report = net.honest_report(id, &answers).await.to_string();
-    submit_settled(&oracle1, "oracle", oracle::SUBMIT_PLAN, &[id, &report])
-        .await
-        .unwrap_or_else(|e| panic!("the honest report for {id} was refused: {e:?}"));
+    submit_settled(
+        &oracle1,
+        ORACLE_CHAINCODE,
+        oracle::SUBMIT_PLAN,
+        &[id, &report],
+    )
+    .await
+    .unwrap_or_else(|e| panic!("the honest report for {id} was refused: {e:?}"));
     let started = Instant::now();
     loop {
         let step = &job(user1, id).await.steps[0];
@@ -215,7 +221,7 @@ async fn plan_one_step(net: &LiveNetwork, user1: &FabricClient, id: &str) -> Str
 
 async fn job(client: &FabricClient, id: &str) -> Job {
     let bytes = client
-        .evaluate("planner", planner::GET_JOB, &[id])
+        .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[id])
         .await
         .unwrap();
     serde_json::from_slice(&bytes).unwrap()
@@ -235,7 +241,7 @@ async fn deadlines_cannot_be_brought_forward_by_a_clients_clock() {
     let (gateway, proposed) = forged(
         &net,
         ("users", "user1"),
-        ("oracle", oracle::EXPIRE_REQUEST, &[&id]),
+        (ORACLE_CHAINCODE, oracle::EXPIRE_REQUEST, &[&id]),
         stamped_ahead,
     )
     .await;
@@ -251,7 +257,7 @@ async fn deadlines_cannot_be_brought_forward_by_a_clients_clock() {
     let (gateway, proposed) = forged(
         &net,
         ("fleet", "iris-1"),
-        ("planner", planner::EXPIRE_TASK, &[&id, "0"]),
+        (PLANNER_CHAINCODE, planner::EXPIRE_TASK, &[&id, "0"]),
         stamped_ahead,
     )
     .await;
@@ -261,7 +267,7 @@ async fn deadlines_cannot_be_brought_forward_by_a_clients_clock() {
     let (gateway, proposed) = forged(
         &net,
         ("users", "user1"),
-        ("planner", planner::EXPIRE_TASK, &[&id, "0"]),
+        (PLANNER_CHAINCODE, planner::EXPIRE_TASK, &[&id, "0"]),
         |_, _| {},
     )
     .await;
@@ -275,9 +281,14 @@ async fn deadlines_cannot_be_brought_forward_by_a_clients_clock() {
 
     // Leave the fleet as it was: the robot finishes its step.
     let owner = net.client("fleet", &robot).await;
-    submit_settled(&owner, "planner", planner::COMPLETE_TASK, &[&id, "0", "{}"])
-        .await
-        .unwrap_or_else(|e| panic!("{robot} completes step 0 of {id}: {e:?}"));
+    submit_settled(
+        &owner,
+        PLANNER_CHAINCODE,
+        planner::COMPLETE_TASK,
+        &[&id, "0", "{}"],
+    )
+    .await
+    .unwrap_or_else(|e| panic!("{robot} completes step 0 of {id}: {e:?}"));
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -291,7 +302,7 @@ async fn a_deeply_nested_result_is_refused_and_the_job_list_stays_readable() {
     let nested = format!("{}{}", "[".repeat(126), "]".repeat(126));
     match submit_settled(
         &owner,
-        "planner",
+        PLANNER_CHAINCODE,
         planner::COMPLETE_TASK,
         &[&id, "0", &nested],
     )
@@ -306,16 +317,25 @@ async fn a_deeply_nested_result_is_refused_and_the_job_list_stays_readable() {
         other => panic!("{robot}'s result of 126 nested arrays was not refused: {other:?}"),
     }
     let bytes = user1
-        .evaluate("planner", planner::LIST_JOBS, &["RUNNING", "100", ""])
+        .evaluate(
+            PLANNER_CHAINCODE,
+            planner::LIST_JOBS,
+            &["RUNNING", "100", ""],
+        )
         .await
         .expect("ListJobs RUNNING answers after the attack");
     let running: Page<Job> = serde_json::from_slice(&bytes).expect("a page of jobs");
     assert!(running.unreadable.is_empty(), "{:?}", running.unreadable);
     assert_eq!(job(&user1, &id).await.steps[0].status, StepStatus::Assigned);
 
-    submit_settled(&owner, "planner", planner::COMPLETE_TASK, &[&id, "0", "{}"])
-        .await
-        .unwrap_or_else(|e| panic!("{robot} completes step 0 of {id}: {e:?}"));
+    submit_settled(
+        &owner,
+        PLANNER_CHAINCODE,
+        planner::COMPLETE_TASK,
+        &[&id, "0", "{}"],
+    )
+    .await
+    .unwrap_or_else(|e| panic!("{robot} completes step 0 of {id}: {e:?}"));
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -335,15 +355,20 @@ async fn one_users_flood_is_refused_at_the_quota_and_others_still_submit() {
         net.client("users", "flooder").await,
         net.client("users", "user2").await,
     );
-    submit_settled(&admin, "oracle", oracle::SET_REQUEST_QUOTA, &["3", ""])
-        .await
-        .unwrap();
+    submit_settled(
+        &admin,
+        ORACLE_CHAINCODE,
+        oracle::SET_REQUEST_QUOTA,
+        &["3", ""],
+    )
+    .await
+    .unwrap();
     for i in 0..3 {
         submit(&flooder, &format!("Measure the plate, flood {i}")).await;
     }
     let refused = flooder
         .submit(
-            "oracle",
+            ORACLE_CHAINCODE,
             oracle::SUBMIT_INTENT,
             &["Measure the plate, flood 3"],
         )
@@ -351,16 +376,21 @@ async fn one_users_flood_is_refused_at_the_quota_and_others_still_submit() {
     match &refused {
         Err(SubmitError::Refused(m)) => assert!(
             m.contains("already has 3 requests waiting for a plan")
-                && m.contains("SetRequestQuota"),
+                && m.contains(oracle::SET_REQUEST_QUOTA),
             "the refusal does not name the limit and how to raise it: {m}"
         ),
         other => panic!("the 4th intent of a requester at the quota was not refused: {other:?}"),
     }
     submit(&other, "Measure the plate while guest floods").await;
     // Back to the default for the tests that follow.
-    submit_settled(&admin, "oracle", oracle::SET_REQUEST_QUOTA, &["", ""])
-        .await
-        .unwrap();
+    submit_settled(
+        &admin,
+        ORACLE_CHAINCODE,
+        oracle::SET_REQUEST_QUOTA,
+        &["", ""],
+    )
+    .await
+    .unwrap();
     println!("flooder's 4th PENDING intent refused at the quota of 3; user2's went through");
 }
 
@@ -378,12 +408,12 @@ async fn the_fleet_and_the_oracle_org_alone_admit_no_vendor() {
         vendor: true,
     })
     .unwrap();
-    submit_settled(&fleet, "planner", PROPOSE_ROSTER_CHANGE, &[&admit])
+    submit_settled(&fleet, PLANNER_CHAINCODE, PROPOSE_ROSTER_CHANGE, &[&admit])
         .await
         .unwrap();
     let bytes = submit_settled(
         &oracle_admin,
-        "planner",
+        PLANNER_CHAINCODE,
         APPROVE_ROSTER_CHANGE,
         &["Fleet3MSP"],
     )
@@ -396,15 +426,23 @@ async fn the_fleet_and_the_oracle_org_alone_admit_no_vendor() {
         needs.ends_with("UsersMSP among them; not yet approved by UsersMSP"),
         "{needs}"
     );
-    let bytes = fleet.evaluate("planner", GET_ROSTER, &[]).await.unwrap();
+    let bytes = fleet
+        .evaluate(PLANNER_CHAINCODE, GET_ROSTER, &[])
+        .await
+        .unwrap();
     let roster: RosterView = serde_json::from_slice(&bytes).unwrap();
     assert!(
         roster.members.iter().all(|m| m.msp != "Fleet3MSP"),
         "{roster:?}"
     );
-    submit_settled(&fleet, "planner", WITHDRAW_ROSTER_CHANGE, &["Fleet3MSP"])
-        .await
-        .unwrap();
+    submit_settled(
+        &fleet,
+        PLANNER_CHAINCODE,
+        WITHDRAW_ROSTER_CHANGE,
+        &["Fleet3MSP"],
+    )
+    .await
+    .unwrap();
     println!("admit Fleet3MSP approved by FleetMSP and OracleMSP: waits for UsersMSP ({needs})");
 }
 
@@ -418,7 +456,14 @@ async fn a_requester_cancels_its_own_running_job_and_no_one_else_may() {
     );
     let id = submit(&user1, "Go to the loading dock (cancel)").await;
     let robot = plan_one_step(&net, &user1, &id).await;
-    match submit_settled(&user2, "planner", planner::CANCEL_JOB, &[&id, "not mine"]).await {
+    match submit_settled(
+        &user2,
+        PLANNER_CHAINCODE,
+        planner::CANCEL_JOB,
+        &[&id, "not mine"],
+    )
+    .await
+    {
         Err(SubmitError::Refused(m)) => {
             assert!(m.contains("only its requester user1@UsersMSP"), "{m}")
         }
@@ -426,7 +471,7 @@ async fn a_requester_cancels_its_own_running_job_and_no_one_else_may() {
     }
     submit_settled(
         &user1,
-        "planner",
+        PLANNER_CHAINCODE,
         planner::CANCEL_JOB,
         &[&id, "changed my mind"],
     )
@@ -439,7 +484,7 @@ async fn a_requester_cancels_its_own_running_job_and_no_one_else_may() {
     );
     let freed: serde_json::Value = serde_json::from_slice(
         &user1
-            .evaluate("planner", planner::GET_ROBOT, &[&robot])
+            .evaluate(PLANNER_CHAINCODE, planner::GET_ROBOT, &[&robot])
             .await
             .unwrap(),
     )

@@ -14,6 +14,7 @@ use serde_json::Value;
 use skillchain_api::committee::{commitment_of, RequestCommittee};
 use skillchain_api::oracle;
 use skillchain_api::time::Timestamp;
+use skillchain_api::ORACLE_CHAINCODE;
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{
     finished_job, json, reputations, request, submit, tasks, Pipeline, Setup, PROVIDERS,
@@ -29,7 +30,7 @@ const PHASE_SECONDS: &str = "20";
 
 /// Submits and expects the chaincode's refusal containing `expected`; returns its text.
 async fn refused(client: &FabricClient, function: &str, args: &[&str], expected: &str) -> String {
-    match submit_settled(client, "oracle", function, args).await {
+    match submit_settled(client, ORACLE_CHAINCODE, function, args).await {
         Err(SubmitError::Refused(text)) => {
             assert!(
                 text.contains(expected),
@@ -93,16 +94,26 @@ impl Round {
 
 /// `node` commits `commitment` to request `id`.
 async fn commit_answer(node: &FabricClient, id: &str, commitment: &str) {
-    submit_settled(node, "oracle", oracle::COMMIT_ANSWER, &[id, commitment])
-        .await
-        .unwrap();
+    submit_settled(
+        node,
+        ORACLE_CHAINCODE,
+        oracle::COMMIT_ANSWER,
+        &[id, commitment],
+    )
+    .await
+    .unwrap();
 }
 
 /// `node` reveals `raw` with `salt` for request `id`.
 async fn reveal_answer(node: &FabricClient, id: &str, raw: &str, salt: &str) {
-    submit_settled(node, "oracle", oracle::REVEAL_ANSWER, &[id, raw, salt])
-        .await
-        .unwrap();
+    submit_settled(
+        node,
+        ORACLE_CHAINCODE,
+        oracle::REVEAL_ANSWER,
+        &[id, raw, salt],
+    )
+    .await
+    .unwrap();
 }
 
 /// The detail the round's report gives mistral's answer.
@@ -125,7 +136,7 @@ async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails()
     let user = net.client("users", "user1").await;
     let committee = json(
         &user
-            .evaluate("oracle", oracle::GET_COMMITTEE, &[])
+            .evaluate(ORACLE_CHAINCODE, oracle::GET_COMMITTEE, &[])
             .await
             .unwrap(),
     );
@@ -237,7 +248,7 @@ async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_no
         .connect()
         .await
         .unwrap();
-    let contract = oracle4.get_network(CHANNEL).get_contract("oracle");
+    let contract = oracle4.get_network(CHANNEL).get_contract(ORACLE_CHAINCODE);
     let mut held = Vec::new();
     for raw in [truth, other] {
         let commitment = round.commitment(3, raw);
@@ -299,7 +310,7 @@ async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_no
     )
     .await;
     // Every commitment on the ledger is revealed: the round is decided now, on those three.
-    submit_settled(&nodes[0], "oracle", oracle::FINALIZE_PLAN, &[id])
+    submit_settled(&nodes[0], ORACLE_CHAINCODE, oracle::FINALIZE_PLAN, &[id])
         .await
         .unwrap();
     let done = request(&user, id).await;
@@ -452,8 +463,8 @@ async fn two_nodes_finalize_at_once(
     tokio::time::sleep(wait).await;
     let args = [id];
     let (a, b) = tokio::join!(
-        submit_settled(&nodes[0], "oracle", oracle::FINALIZE_PLAN, &args),
-        submit_settled(&nodes[1], "oracle", oracle::FINALIZE_PLAN, &args),
+        submit_settled(&nodes[0], ORACLE_CHAINCODE, oracle::FINALIZE_PLAN, &args),
+        submit_settled(&nodes[1], ORACLE_CHAINCODE, oracle::FINALIZE_PLAN, &args),
     );
     let outcomes = [&a, &b];
     assert_eq!(

@@ -9,6 +9,7 @@
 
 use serde_json::json;
 use skillchain_api::{oracle, planner};
+use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::contracts::OracleApi;
 use skillchain_client::FabricClient;
 use skillchain_live::browser::Browser;
@@ -218,7 +219,7 @@ impl Tour {
     /// An intent user1 submits for approval: its page shows the plan in words and waits, no
     /// job assigned, until Approve is clicked; then the page follows the job. Its request id.
     async fn approval(&self, user: &FabricClient, intent: &str, limit: Duration) -> String {
-        let oracle_api = OracleApi::new(Arc::new(user.clone()), "oracle");
+        let oracle_api = OracleApi::new(Arc::new(user.clone()), ORACLE_CHAINCODE);
         let request: serde_json::Value = serde_json::from_slice(
             &oracle_api
                 .submit_intent_for_approval(&format!("{intent} (for approval)"))
@@ -237,7 +238,9 @@ impl Tour {
         .await;
         let words = self.browser.text("#approval-words").await.unwrap();
         assert!(words.starts_with("In words: Atlas "), "{words}");
-        let job = user.evaluate("planner", planner::GET_JOB, &[&id]).await;
+        let job = user
+            .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[&id])
+            .await;
         assert!(job.is_err(), "a job before the approval: {job:?}");
         self.shot("approval.png", 2600).await;
         self.browser.click("#approve").await.unwrap();
@@ -270,7 +273,7 @@ impl Tour {
             .await
             .unwrap_or_else(|e| self.fail(e));
         for part in [
-            "oracle",
+            ORACLE_CHAINCODE,
             oracle::SUBMIT_INTENT,
             "UsersMSP",
             "user1",

@@ -7,6 +7,7 @@
 use serde_json::{json, Value};
 use skillchain_api::planner::{Job, JobStatus, StepStatus};
 use skillchain_api::{events, oracle, planner};
+use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_commands::seam::chaincode_message;
 use skillchain_live::pipeline::{request, submit, Pipeline, ROBOTS};
@@ -53,7 +54,7 @@ async fn planned_job(net: &LiveNetwork, intent: &str, plan: &str) -> String {
     let report = report_for(net, &id, plan).await.to_string();
     submit_settled(
         &oracle1,
-        "oracle",
+        ORACLE_CHAINCODE,
         oracle::SUBMIT_PLAN,
         &[id.as_str(), &report],
     )
@@ -82,7 +83,7 @@ fn peer_invoke_until_valid(
 
 async fn job(client: &FabricClient, id: &str) -> Job {
     let bytes = client
-        .evaluate("planner", planner::GET_JOB, &[id])
+        .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[id])
         .await
         .unwrap();
     serde_json::from_slice(&bytes).unwrap_or_else(|e| panic!("GetJob {id}: {e}"))
@@ -137,7 +138,11 @@ async fn work_through(net: &LiveNetwork, ids: &[String], hold: Duration) -> Vec<
                 tokio::time::sleep(hold).await;
                 let result = json!({ "ok": true }).to_string();
                 match robot
-                    .submit("planner", planner::COMPLETE_TASK, &[&id, &index, &result])
+                    .submit(
+                        PLANNER_CHAINCODE,
+                        planner::COMPLETE_TASK,
+                        &[&id, &index, &result],
+                    )
                     .await
                 {
                     Ok(_) | Err(SubmitError::Conflict(_) | SubmitError::Transient(_)) => {}
@@ -179,13 +184,19 @@ async fn a_whole_job_through_the_peer_cli() {
         .peer_invoke(
             "users",
             "user1",
-            "oracle",
+            ORACLE_CHAINCODE,
             oracle::SUBMIT_INTENT,
             &["Paint the crate, then photograph it"],
         )
         .expect("user1's SubmitIntent at the peer CLI");
     let request = net
-        .peer_query("fleet", "admin", "oracle", oracle::GET_REQUEST, &[&id])
+        .peer_query(
+            "fleet",
+            "admin",
+            ORACLE_CHAINCODE,
+            oracle::GET_REQUEST,
+            &[&id],
+        )
         .unwrap();
     assert_eq!(request["status"], "PENDING", "{request}");
     assert_eq!(request["requester"], "user1", "{request}");
@@ -195,7 +206,7 @@ async fn a_whole_job_through_the_peer_cli() {
         .peer_invoke(
             "users",
             "user1",
-            "oracle",
+            ORACLE_CHAINCODE,
             oracle::SUBMIT_INTENT,
             &["Paint\u{7}it"],
         )
@@ -212,13 +223,19 @@ async fn a_whole_job_through_the_peer_cli() {
         peer_invoke_until_valid(
             &net,
             ("oracle", "oracle1"),
-            "oracle",
+            ORACLE_CHAINCODE,
             oracle::SUBMIT_PLAN,
             &[&id, &report],
         );
     }
     let request = net
-        .peer_query("users", "user1", "oracle", oracle::GET_REQUEST, &[&id])
+        .peer_query(
+            "users",
+            "user1",
+            ORACLE_CHAINCODE,
+            oracle::GET_REQUEST,
+            &[&id],
+        )
         .unwrap();
     assert_eq!(request["status"], "PLANNED", "{request}");
     assert_eq!(request["plan"], plan, "{request}");
@@ -227,7 +244,13 @@ async fn a_whole_job_through_the_peer_cli() {
     let started = Instant::now();
     let job = loop {
         let job = net
-            .peer_query("fleet", "admin", "planner", planner::GET_JOB, &[&id])
+            .peer_query(
+                "fleet",
+                "admin",
+                PLANNER_CHAINCODE,
+                planner::GET_JOB,
+                &[&id],
+            )
             .unwrap();
         if job["status"] == "COMPLETED" {
             break job;
@@ -241,7 +264,7 @@ async fn a_whole_job_through_the_peer_cli() {
             peer_invoke_until_valid(
                 &net,
                 ("fleet", robot),
-                "planner",
+                PLANNER_CHAINCODE,
                 planner::COMPLETE_TASK,
                 &[&id, &index.to_string(), r#"{"photo":"crate.jpg"}"#],
             );
@@ -287,7 +310,7 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     let user_plans = refusal(
         user1
             .submit(
-                "oracle",
+                ORACLE_CHAINCODE,
                 oracle::SUBMIT_PLAN,
                 &[id.as_str(), &report.to_string()],
             )
@@ -307,7 +330,7 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     // The untouched report goes through, once.
     submit_settled(
         &oracle1,
-        "oracle",
+        ORACLE_CHAINCODE,
         oracle::SUBMIT_PLAN,
         &[id.as_str(), &report.to_string()],
     )
@@ -319,7 +342,7 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     let replayed = refusal(
         oracle1
             .submit(
-                "oracle",
+                ORACLE_CHAINCODE,
                 oracle::SUBMIT_PLAN,
                 &[id.as_str(), &report.to_string()],
             )
@@ -347,10 +370,10 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
 /// them.
 async fn request_and_reputations(user: &FabricClient, id: &str) -> (Vec<u8>, Vec<u8>) {
     (
-        user.evaluate("oracle", oracle::GET_REQUEST, &[id])
+        user.evaluate(ORACLE_CHAINCODE, oracle::GET_REQUEST, &[id])
             .await
             .unwrap(),
-        user.evaluate("oracle", oracle::GET_REPUTATIONS, &[])
+        user.evaluate(ORACLE_CHAINCODE, oracle::GET_REPUTATIONS, &[])
             .await
             .unwrap(),
     )
@@ -406,7 +429,11 @@ async fn altered_reports_are_refused(
         };
         let message = refusal(
             oracle1
-                .submit("oracle", oracle::SUBMIT_PLAN, &[target, &case.to_string()])
+                .submit(
+                    ORACLE_CHAINCODE,
+                    oracle::SUBMIT_PLAN,
+                    &[target, &case.to_string()],
+                )
                 .await,
             what,
         );
@@ -422,7 +449,7 @@ async fn only_the_assigned_robot_completes_the_current_step(net: &LiveNetwork, i
     let (index, robot) = assigned_step(&reader, id).await;
     assert_eq!(index, 0);
     let job_before = reader
-        .evaluate("planner", planner::GET_JOB, &[id])
+        .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[id])
         .await
         .unwrap();
     let stranger = ROBOTS.iter().find(|r| **r != robot).unwrap();
@@ -454,7 +481,11 @@ async fn only_the_assigned_robot_completes_the_current_step(net: &LiveNetwork, i
         let client = net.client(org, who).await;
         let message = refusal(
             client
-                .submit("planner", planner::COMPLETE_TASK, &[id, step, result])
+                .submit(
+                    PLANNER_CHAINCODE,
+                    planner::COMPLETE_TASK,
+                    &[id, step, result],
+                )
                 .await,
             &format!("CompleteTask step {step} as {who}"),
         );
@@ -462,7 +493,7 @@ async fn only_the_assigned_robot_completes_the_current_step(net: &LiveNetwork, i
     }
     assert_eq!(
         reader
-            .evaluate("planner", planner::GET_JOB, &[id])
+            .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[id])
             .await
             .unwrap(),
         job_before,
@@ -476,9 +507,14 @@ async fn planned_elsewhere(net: &LiveNetwork, id: &str, plan: &str) {
     {
         let _one_at_a_time = PLANNING.lock().await;
         let report = report_for(net, id, plan).await.to_string();
-        submit_settled(&oracle1, "oracle", oracle::SUBMIT_PLAN, &[id, &report])
-            .await
-            .expect("the honest report");
+        submit_settled(
+            &oracle1,
+            ORACLE_CHAINCODE,
+            oracle::SUBMIT_PLAN,
+            &[id, &report],
+        )
+        .await
+        .expect("the honest report");
     }
     work_through(net, &[id.to_string()], Duration::ZERO).await;
 }
@@ -577,7 +613,11 @@ async fn oversized_invalid_and_control_character_intents_are_refused_and_not_sto
         loop {
             let page = json(
                 &user2
-                    .evaluate("oracle", oracle::LIST_REQUESTS, &["", "100", &bookmark])
+                    .evaluate(
+                        ORACLE_CHAINCODE,
+                        oracle::LIST_REQUESTS,
+                        &["", "100", &bookmark],
+                    )
                     .await
                     .unwrap(),
             );
@@ -593,7 +633,7 @@ async fn oversized_invalid_and_control_character_intents_are_refused_and_not_sto
     for (what, intent, want) in cases {
         let message = refusal(
             user2
-                .submit("oracle", oracle::SUBMIT_INTENT, &[intent])
+                .submit(ORACLE_CHAINCODE, oracle::SUBMIT_INTENT, &[intent])
                 .await,
             what,
         );
@@ -607,7 +647,7 @@ async fn the_plans_one_event_is_the_oracles_plan_committed_with_the_planners_fir
     let net = LiveNetwork::get();
     Pipeline::register_providers(&net).await;
     let listener = net.client("fleet", "iris-1").await;
-    let mut events = listener.events("oracle", None).await.unwrap();
+    let mut events = listener.events(ORACLE_CHAINCODE, None).await.unwrap();
     let plan = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:ScanQR";
     let id = planned_job(&net, "Scan the crate's code", plan).await;
     let reader = net.client("fleet", "admin").await;
@@ -628,7 +668,7 @@ async fn the_plans_one_event_is_the_oracles_plan_committed_with_the_planners_fir
     // The planner's AssignPlan ran inside the oracle's transaction: its reply, not an event of
     // its own (Fabric keeps the outermost chaincode's event only), tells the robots.
     assert_eq!(event.name, events::PLAN_COMMITTED);
-    assert_eq!(event.chaincode, "oracle");
+    assert_eq!(event.chaincode, ORACLE_CHAINCODE);
     let payload = json(&event.payload);
     assert_eq!(payload["requestId"], id.as_str(), "{payload}");
     assert_eq!(payload["plan"], plan, "{payload}");

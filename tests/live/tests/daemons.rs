@@ -2,6 +2,7 @@
 //! checkpoint and all four providers), and their peer stopped for 20 s under them.
 
 use skillchain_api::oracle;
+use skillchain_api::ORACLE_CHAINCODE;
 use skillchain_live::pipeline::{
     finished_job, history_statuses, json, submit, tasks, Pipeline, Setup,
 };
@@ -52,7 +53,7 @@ async fn four_daemons_plan_each_request_once_also_across_a_20_s_outage_of_their_
         let started = Instant::now();
         let id = loop {
             match user
-                .submit("oracle", oracle::SUBMIT_INTENT, &[intent.as_str()])
+                .submit(ORACLE_CHAINCODE, oracle::SUBMIT_INTENT, &[intent.as_str()])
                 .await
             {
                 Ok(payload) => break json(&payload)["id"].as_str().unwrap().to_string(),

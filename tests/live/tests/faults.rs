@@ -3,6 +3,7 @@
 //! attempt), and the job completes with every step done once.
 
 use skillchain_api::planner;
+use skillchain_api::PLANNER_CHAINCODE;
 use skillchain_live::pipeline::{finished_job, json, request, submit, tasks, Pipeline, ROBOTS};
 use skillchain_live::LiveNetwork;
 use std::time::{Duration, Instant};
@@ -26,7 +27,10 @@ async fn a_robot_dapp_killed_mid_step_resumes_it_and_the_job_completes() {
             "step 0 was never assigned\n{}",
             pipeline.logs()
         );
-        if let Ok(bytes) = user.evaluate("planner", planner::GET_JOB, &[&id]).await {
+        if let Ok(bytes) = user
+            .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[&id])
+            .await
+        {
             let step = &json(&bytes)["steps"][0];
             if step["status"] == "ASSIGNED" {
                 break step["robotId"].as_str().unwrap().to_string();

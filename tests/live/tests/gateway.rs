@@ -5,6 +5,7 @@
 
 use serde_json::Value;
 use skillchain_api::{events, oracle, planner};
+use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::{Checkpoint, FabricClient, SubmitError};
 use skillchain_commands::seam::chaincode_message;
 use skillchain_live::{within, LiveNetwork};
@@ -21,7 +22,7 @@ fn json(bytes: &[u8]) -> Value {
 
 async fn submit_intent(client: &FabricClient, text: &str) -> Value {
     json(
-        &skillchain_live::submit_settled(client, "oracle", oracle::SUBMIT_INTENT, &[text])
+        &skillchain_live::submit_settled(client, ORACLE_CHAINCODE, oracle::SUBMIT_INTENT, &[text])
             .await
             .unwrap(),
     )
@@ -61,7 +62,7 @@ async fn every_client_identity_reads_the_papers_catalog_over_tls() {
     ] {
         let client = net.client(org, name).await;
         let bytes = client
-            .evaluate("planner", planner::GET_CATALOG, &[])
+            .evaluate(PLANNER_CHAINCODE, planner::GET_CATALOG, &[])
             .await
             .unwrap();
         // Other tests may register robot types of their own (tests/prompt.rs): the paper's
@@ -90,7 +91,7 @@ async fn the_ledger_names_the_requester_from_the_certificate_fabric_ca_issued() 
     let fleet = net.client("fleet", "admin").await;
     let stored = json(
         &fleet
-            .evaluate("oracle", oracle::GET_REQUEST, &[id])
+            .evaluate(ORACLE_CHAINCODE, oracle::GET_REQUEST, &[id])
             .await
             .unwrap(),
     );
@@ -100,7 +101,7 @@ async fn the_ledger_names_the_requester_from_the_certificate_fabric_ca_issued() 
     // One change so far: its transaction is the request's, at the transaction's timestamp.
     let history = json(
         &fleet
-            .evaluate("oracle", oracle::GET_HISTORY, &[id])
+            .evaluate(ORACLE_CHAINCODE, oracle::GET_HISTORY, &[id])
             .await
             .unwrap(),
     );
@@ -117,14 +118,18 @@ async fn a_refusal_arrives_with_the_chaincodes_own_message_and_writes_nothing() 
     let robot = net.client("fleet", "atlas-1").await;
     let count = || async {
         let page = robot
-            .evaluate("oracle", oracle::LIST_REQUESTS, &["", "100", ""])
+            .evaluate(ORACLE_CHAINCODE, oracle::LIST_REQUESTS, &["", "100", ""])
             .await
             .unwrap();
         json(&page)["items"].as_array().unwrap().len()
     };
     let before = count().await;
     let refused = robot
-        .submit("oracle", oracle::SUBMIT_INTENT, &["Weld these two plates"])
+        .submit(
+            ORACLE_CHAINCODE,
+            oracle::SUBMIT_INTENT,
+            &["Weld these two plates"],
+        )
         .await
         .unwrap_err();
     let SubmitError::Refused(text) = refused else {
@@ -143,7 +148,7 @@ async fn a_refusal_arrives_with_the_chaincodes_own_message_and_writes_nothing() 
 
     // An evaluation's refusal carries the message the same way.
     let missing = robot
-        .evaluate("oracle", oracle::GET_REQUEST, &["no-such-request"])
+        .evaluate(ORACLE_CHAINCODE, oracle::GET_REQUEST, &["no-such-request"])
         .await
         .unwrap_err();
     let message = chaincode_message(&missing.0).unwrap_or_else(|| panic!("{}", missing.0));
@@ -169,7 +174,11 @@ async fn pages_of_requests_follow_the_peers_bookmarks() {
         loop {
             let page = json(
                 &user1
-                    .evaluate("oracle", oracle::LIST_REQUESTS, &[status, "2", &bookmark])
+                    .evaluate(
+                        ORACLE_CHAINCODE,
+                        oracle::LIST_REQUESTS,
+                        &[status, "2", &bookmark],
+                    )
                     .await
                     .unwrap(),
             );
@@ -209,7 +218,7 @@ async fn chaincode_events_arrive_and_resume_after_a_checkpoint() {
     // submission rather than before it.
     let opened = tokio::spawn({
         let listener = listener.clone();
-        async move { listener.events("oracle", None).await }
+        async move { listener.events(ORACLE_CHAINCODE, None).await }
     });
     tokio::time::sleep(Duration::from_millis(500)).await;
     let first = submit_intent(&user1, "Paint the chassis red").await;
@@ -226,7 +235,7 @@ async fn chaincode_events_arrive_and_resume_after_a_checkpoint() {
         }
     };
     assert_eq!(event.name, events::INTENT_SUBMITTED);
-    assert_eq!(event.chaincode, "oracle");
+    assert_eq!(event.chaincode, ORACLE_CHAINCODE);
     assert_eq!(json(&event.payload)["id"], first["id"]);
 
     // Resumed after that transaction: the next event is the next intent's, not a repeat.
@@ -238,7 +247,7 @@ async fn chaincode_events_arrive_and_resume_after_a_checkpoint() {
     let mut resumed = within(
         WAIT,
         "the resumed stream",
-        listener.events("oracle", Some(&checkpoint)),
+        listener.events(ORACLE_CHAINCODE, Some(&checkpoint)),
     )
     .await
     .unwrap();
@@ -266,7 +275,7 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
     let request = submit_intent(&user1, "Scan the pallet").await;
     let id = request["id"].as_str().unwrap();
     let before = user1
-        .evaluate("oracle", oracle::GET_REQUEST, &[id])
+        .evaluate(ORACLE_CHAINCODE, oracle::GET_REQUEST, &[id])
         .await
         .unwrap();
     // (org, identity, chaincode, function, args, what the refusal says)
@@ -276,7 +285,7 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
         (
             "oracle",
             "oracle1",
-            "oracle",
+            ORACLE_CHAINCODE,
             oracle::SUBMIT_INTENT,
             vec!["Paint it"],
             "caller oracle1@OracleMSP has role oracle; only a user of UsersMSP may submit an intent",
@@ -285,7 +294,7 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
         (
             "users",
             "guest",
-            "oracle",
+            ORACLE_CHAINCODE,
             oracle::SUBMIT_INTENT,
             vec!["Paint it"],
             "caller guest@UsersMSP has no skillchain.role attribute in its certificate; only a user of UsersMSP may submit an intent",
@@ -294,7 +303,7 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
         (
             "users",
             "user1",
-            "oracle",
+            ORACLE_CHAINCODE,
             oracle::SUBMIT_PLAN,
             vec![id, "{}"],
             "only an oracle of OracleMSP may submit a plan",
@@ -303,7 +312,7 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
         (
             "users",
             "admin",
-            "oracle",
+            ORACLE_CHAINCODE,
             oracle::SUBMIT_INTENT,
             vec!["Paint it"],
             "has role admin; only a user of UsersMSP may submit an intent",
@@ -312,7 +321,7 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
         (
             "oracle",
             "oracle1",
-            "planner",
+            PLANNER_CHAINCODE,
             planner::ASSIGN_PLAN,
             vec![id, "Atlas:Navigate"],
             "only the oracle chaincode may assign a plan",
@@ -321,7 +330,7 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
         (
             "fleet",
             "atlas-2",
-            "planner",
+            PLANNER_CHAINCODE,
             planner::REGISTER_ROBOT,
             vec!["atlas-9", "Atlas", "[\"Navigate\"]"],
             "only an admin of FleetMSP (the roster's robot vendors) may register a robot",
@@ -337,12 +346,12 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
         assert!(message.contains(want), "{function} as {name}: {message}");
     }
     let after = user1
-        .evaluate("oracle", oracle::GET_REQUEST, &[id])
+        .evaluate(ORACLE_CHAINCODE, oracle::GET_REQUEST, &[id])
         .await
         .unwrap();
     assert_eq!(after, before, "a refused call changed the request");
     let robots = user1
-        .evaluate("planner", planner::LIST_ROBOTS, &[])
+        .evaluate(PLANNER_CHAINCODE, planner::LIST_ROBOTS, &[])
         .await
         .unwrap();
     assert!(

@@ -13,6 +13,7 @@
 //! runs it in both its runs on hosts (ignored on loopback, which has no host to cut).
 
 use skillchain_api::oracle;
+use skillchain_api::ORACLE_CHAINCODE;
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{
     executed_once, finished_job, json, same_ledger, submit, tasks, Pipeline,
@@ -61,7 +62,7 @@ async fn first_commit(user: &FabricClient, intent: &str, limit: Duration) -> (St
     let started = Instant::now();
     loop {
         match user
-            .submit("oracle", oracle::SUBMIT_INTENT, &[intent])
+            .submit(ORACLE_CHAINCODE, oracle::SUBMIT_INTENT, &[intent])
             .await
         {
             Ok(bytes) => {

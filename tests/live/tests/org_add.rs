@@ -21,6 +21,7 @@
 //! with fleet2's peer and DApps on fleet2's own host.
 
 use skillchain_api::planner;
+use skillchain_api::PLANNER_CHAINCODE;
 use skillchain_client::FabricClient;
 use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline};
 use skillchain_live::{repo_dir, submit_settled, LiveNetwork};
@@ -62,7 +63,7 @@ async fn set_availability(admin: &FabricClient, robots: &[&str], available: &str
     for robot in robots {
         submit_settled(
             admin,
-            "planner",
+            PLANNER_CHAINCODE,
             planner::SET_ROBOT_AVAILABILITY,
             &[*robot, available],
         )
@@ -75,7 +76,7 @@ async fn set_availability(admin: &FabricClient, robots: &[&str], available: &str
 async fn robot(user: &FabricClient, id: &str) -> serde_json::Value {
     json(
         &user
-            .evaluate("planner", planner::GET_ROBOT, &[id])
+            .evaluate(PLANNER_CHAINCODE, planner::GET_ROBOT, &[id])
             .await
             .unwrap(),
     )
@@ -100,7 +101,7 @@ async fn fleet2_joins_while_intents_flow_and_its_robots_get_steps() {
     // fleet2's admin cannot take the fleet's robots out of service; the fleet's admin can.
     let refusal = submit_settled(
         &fleet2_admin,
-        "planner",
+        PLANNER_CHAINCODE,
         planner::SET_ROBOT_AVAILABILITY,
         &["atlas-1", "false"],
     )
@@ -224,7 +225,7 @@ async fn register_fleet2_robots(
 ) {
     let catalog = json(
         &user
-            .evaluate("planner", planner::GET_CATALOG, &[])
+            .evaluate(PLANNER_CHAINCODE, planner::GET_CATALOG, &[])
             .await
             .unwrap(),
     );
@@ -238,7 +239,7 @@ async fn register_fleet2_robots(
     let skills = serde_json::json!({"role": atlas["role"], "skills": atlas["skills"]}).to_string();
     let foreign = submit_settled(
         fleet2_admin,
-        "planner",
+        PLANNER_CHAINCODE,
         planner::REGISTER_ROBOT,
         &[FLEET2_ROBOTS[0], "Atlas", &skills],
     )
@@ -252,7 +253,7 @@ async fn register_fleet2_robots(
     );
     submit_settled(
         fleet_admin,
-        "planner",
+        PLANNER_CHAINCODE,
         planner::SET_ROBOT_TYPE_GRANT,
         &["Atlas", "Fleet2MSP", "true"],
     )
@@ -261,7 +262,7 @@ async fn register_fleet2_robots(
     for robot in FLEET2_ROBOTS {
         submit_settled(
             fleet2_admin,
-            "planner",
+            PLANNER_CHAINCODE,
             planner::REGISTER_ROBOT,
             &[robot, "Atlas", &skills],
         )
@@ -313,7 +314,7 @@ async fn an_impostor_client_is_refused(net: &LiveNetwork, user: &FabricClient) {
     let refused = match FabricClient::connect(&impostor, skillchain_live::CHANNEL).await {
         Ok(client) => client
             .submit(
-                "planner",
+                PLANNER_CHAINCODE,
                 planner::SET_ROBOT_AVAILABILITY,
                 &["forge-1", "false"],
             )

@@ -13,6 +13,7 @@
 //! the step to expire.
 
 use skillchain_api::{oracle, planner};
+use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::pipeline::{
     executed_once, finished_job, same_ledger, submit, tasks, Pipeline,
@@ -44,7 +45,11 @@ async fn a_peer_cut_off_for_a_minute_catches_up_and_nothing_is_lost_or_doubled()
     let asked = Instant::now();
     let refused = tokio::time::timeout(
         Duration::from_secs(30),
-        user.submit("oracle", oracle::SUBMIT_INTENT, &["Measure the plate"]),
+        user.submit(
+            ORACLE_CHAINCODE,
+            oracle::SUBMIT_INTENT,
+            &["Measure the plate"],
+        ),
     )
     .await
     .expect("a submit to a cut-off peer hung for 30 s");
@@ -57,7 +62,7 @@ async fn a_peer_cut_off_for_a_minute_catches_up_and_nothing_is_lost_or_doubled()
     // The fleet's peer still answers.
     let fleet = net.client("fleet", "admin").await;
     fleet
-        .evaluate("planner", planner::GET_CATALOG, &[])
+        .evaluate(PLANNER_CHAINCODE, planner::GET_CATALOG, &[])
         .await
         .expect("the fleet's peer answers reads during the cut");
     tokio::time::sleep(CUT.saturating_sub(cut_at.elapsed())).await;

@@ -3,6 +3,7 @@
 //! stand-ins make from that prompt puts the new robot to work.
 
 use skillchain_api::planner;
+use skillchain_api::PLANNER_CHAINCODE;
 use skillchain_live::pipeline::{finished_job, request, submit, Pipeline};
 use skillchain_live::LiveNetwork;
 use std::time::Duration;
@@ -34,7 +35,7 @@ async fn a_robot_type_registered_at_the_peer_cli_is_in_the_next_prompt_and_plan(
     net.peer_invoke(
         "fleet",
         "admin",
-        "planner",
+        PLANNER_CHAINCODE,
         planner::REGISTER_ROBOT,
         &[
             "welder-1",
@@ -46,7 +47,13 @@ async fn a_robot_type_registered_at_the_peer_cli_is_in_the_next_prompt_and_plan(
     let welder = pipeline.robot(&net, "welder-1", &[]);
     pipeline.robots.push(welder);
     let catalog = net
-        .peer_query("users", "user1", "planner", planner::GET_CATALOG, &[])
+        .peer_query(
+            "users",
+            "user1",
+            PLANNER_CHAINCODE,
+            planner::GET_CATALOG,
+            &[],
+        )
         .unwrap();
     assert!(
         catalog.to_string().contains("\"Welder\""),

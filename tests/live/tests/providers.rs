@@ -4,6 +4,7 @@
 //! requests expire 30 s after submission: `tests/live/network.sh` brings it up so).
 
 use skillchain_api::{oracle, planner};
+use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::SubmitError;
 use skillchain_commands::seam::chaincode_message;
 use skillchain_live::pipeline::{finished_job, json, request, submit, tasks, Pipeline, Setup};
@@ -87,7 +88,7 @@ async fn failing_providers_are_outvoted_and_without_a_quorum_the_request_expires
 
     // Anyone may expire it, but only once its deadline has passed.
     let early = user
-        .submit("oracle", oracle::EXPIRE_REQUEST, &[id.as_str()])
+        .submit(ORACLE_CHAINCODE, oracle::EXPIRE_REQUEST, &[id.as_str()])
         .await;
     let Err(SubmitError::Refused(text)) = early else {
         panic!("ExpireRequest before the deadline: {early:?}")
@@ -100,7 +101,7 @@ async fn failing_providers_are_outvoted_and_without_a_quorum_the_request_expires
     let expired = within(Duration::from_secs(60), "the request's deadline", async {
         loop {
             match user
-                .submit("oracle", oracle::EXPIRE_REQUEST, &[id.as_str()])
+                .submit(ORACLE_CHAINCODE, oracle::EXPIRE_REQUEST, &[id.as_str()])
                 .await
             {
                 Ok(payload) => break json(&payload),
@@ -117,7 +118,9 @@ async fn failing_providers_are_outvoted_and_without_a_quorum_the_request_expires
         expired["failReason"], "no plan was committed within 30 s",
         "{expired}"
     );
-    let job = user.evaluate("planner", planner::GET_JOB, &[&id]).await;
+    let job = user
+        .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[&id])
+        .await;
     assert!(job.is_err(), "an expired request became a job: {job:?}");
     pipeline.stop();
 }

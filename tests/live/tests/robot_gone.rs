@@ -4,6 +4,7 @@
 //! completes. The robots here are two Rovers with 3 s deadlines, registered by this test.
 
 use skillchain_api::planner;
+use skillchain_api::PLANNER_CHAINCODE;
 use skillchain_live::pipeline::{finished_job, json, submit, Pipeline};
 use skillchain_live::LiveNetwork;
 use std::time::{Duration, Instant};
@@ -22,7 +23,7 @@ async fn a_robot_killed_for_good_loses_its_step_to_the_other_instance() {
         }
         admin
             .submit(
-                "planner",
+                PLANNER_CHAINCODE,
                 planner::REGISTER_ROBOT,
                 &[
                     rover,
@@ -52,7 +53,10 @@ async fn a_robot_killed_for_good_loses_its_step_to_the_other_instance() {
             "the Rover step never started on rover-1\n{}",
             pipeline.logs()
         );
-        if let Ok(bytes) = user.evaluate("planner", planner::GET_JOB, &[&id]).await {
+        if let Ok(bytes) = user
+            .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[&id])
+            .await
+        {
             let job = json(&bytes);
             let current = job["currentStep"].as_u64().unwrap() as usize;
             let step = job["steps"][current].clone();
@@ -76,7 +80,7 @@ async fn a_robot_killed_for_good_loses_its_step_to_the_other_instance() {
     assert_eq!(attempts[1]["outcome"], "COMPLETED");
     let gone = json(
         &user
-            .evaluate("planner", planner::GET_ROBOT, &["rover-1"])
+            .evaluate(PLANNER_CHAINCODE, planner::GET_ROBOT, &["rover-1"])
             .await
             .unwrap(),
     );

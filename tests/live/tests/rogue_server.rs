@@ -16,6 +16,7 @@
 //! server's restart the same intent commits.
 
 use skillchain_api::{oracle, planner};
+use skillchain_api::{probe, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::{FabricClient, SubmitError};
 use skillchain_live::{binary, exclusive, within, LiveNetwork};
 use std::path::PathBuf;
@@ -65,7 +66,7 @@ impl RogueServer {
             "the real planner to answer again",
             async {
                 while client
-                    .evaluate("planner", planner::GET_CATALOG, &[])
+                    .evaluate(PLANNER_CHAINCODE, planner::GET_CATALOG, &[])
                     .await
                     .is_err()
                 {
@@ -97,7 +98,9 @@ async fn forged_write_is_refused(
     );
 
     // The rogue answers its own peer: the swap took.
-    let read = client.evaluate("planner", "Get", &[FORGED_KEY]).await;
+    let read = client
+        .evaluate(PLANNER_CHAINCODE, probe::GET, &[FORGED_KEY])
+        .await;
     assert!(
         read.as_ref()
             .is_err_and(|e| e.0.contains("nothing is stored under key")),
@@ -105,7 +108,7 @@ async fn forged_write_is_refused(
     );
 
     let forged = client
-        .submit("planner", "Put", &[FORGED_KEY, "anything"])
+        .submit(PLANNER_CHAINCODE, probe::PUT, &[FORGED_KEY, "anything"])
         .await;
     match &forged {
         Err(SubmitError::Transient(m)) => assert!(
@@ -127,7 +130,9 @@ async fn forged_write_is_refused(
         tips.1,
         "the other org's peer committed a block"
     );
-    let read = client.evaluate("planner", "Get", &[FORGED_KEY]).await;
+    let read = client
+        .evaluate(PLANNER_CHAINCODE, probe::GET, &[FORGED_KEY])
+        .await;
     assert!(
         read.as_ref()
             .is_err_and(|e| e.0.contains("nothing is stored under key")),
@@ -150,11 +155,11 @@ async fn a_rogue_chaincode_server_of_one_org_cannot_get_a_write_committed() {
     // Both orgs' real planners answer alike again.
     assert_eq!(
         fleet
-            .evaluate("planner", planner::GET_CATALOG, &[])
+            .evaluate(PLANNER_CHAINCODE, planner::GET_CATALOG, &[])
             .await
             .unwrap(),
         users
-            .evaluate("planner", planner::GET_CATALOG, &[])
+            .evaluate(PLANNER_CHAINCODE, planner::GET_CATALOG, &[])
             .await
             .unwrap()
     );
@@ -168,14 +173,16 @@ async fn one_orgs_server_down_refuses_writes_naming_its_peer_and_reads_go_on() {
     let user = net.client("users", "user1").await;
     net.network_sh(&["stop", "oracle.users"]);
 
-    let read = fleet.evaluate("oracle", oracle::GET_REPUTATIONS, &[]).await;
+    let read = fleet
+        .evaluate(ORACLE_CHAINCODE, oracle::GET_REPUTATIONS, &[])
+        .await;
     assert!(
         read.is_ok(),
         "a read through the fleet's peer failed with the users' server down: {read:?}"
     );
     let intent = "Photograph the casing while the users' oracle server is down";
     match user
-        .submit("oracle", oracle::SUBMIT_INTENT, &[intent])
+        .submit(ORACLE_CHAINCODE, oracle::SUBMIT_INTENT, &[intent])
         .await
     {
         Err(SubmitError::Transient(m)) => assert!(
@@ -192,7 +199,7 @@ async fn one_orgs_server_down_refuses_writes_naming_its_peer_and_reads_go_on() {
         async {
             loop {
                 match user
-                    .submit("oracle", oracle::SUBMIT_INTENT, &[intent])
+                    .submit(ORACLE_CHAINCODE, oracle::SUBMIT_INTENT, &[intent])
                     .await
                 {
                     Ok(id) => break String::from_utf8(id).unwrap(),

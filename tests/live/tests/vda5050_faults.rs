@@ -14,6 +14,7 @@
 
 use serde_json::Value;
 use skillchain_api::planner;
+use skillchain_api::PLANNER_CHAINCODE;
 use skillchain_client::FabricClient;
 use skillchain_live::pipeline::{finished_job, json, submit, tasks, Pipeline, Setup};
 use skillchain_live::vda5050::Fleet;
@@ -32,7 +33,7 @@ async fn until(
 ) -> Value {
     let started = Instant::now();
     loop {
-        if let Ok(bytes) = client.evaluate("planner", function, &[arg]).await {
+        if let Ok(bytes) = client.evaluate(PLANNER_CHAINCODE, function, &[arg]).await {
             let value = json(&bytes);
             if check(&value) {
                 return value;
