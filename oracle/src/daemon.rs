@@ -28,13 +28,13 @@
 //!   again every `retry_interval` (providers asked anew) until it is planned or no longer
 //!   PENDING; a restart's sweep finds it too, so moving the checkpoint past it loses nothing.
 
-use crate::committee::CommitteeNode;
+use crate::committee::CommitteeRounds;
 use crate::config::{Config, ConfigError};
-use crate::ledger::{LedgerError, LedgerEvent, OracleLedger, SubmitError};
 use crate::metrics::Metrics;
 use crate::prompt;
 use crate::provider::{Provider, ProviderResult};
 use crate::round::{ask_all, build_report, NoReport};
+use crate::seam::{LedgerError, LedgerEvent, OracleNodeLedger, SubmitError};
 use skillchain_api::events::{self, AnswerEvent, PlanCommitted};
 use skillchain_api::oracle::ReputationView;
 use skillchain_api::oracle::{Request, RequestStatus};
@@ -97,7 +97,7 @@ impl From<LedgerError> for Interrupted {
 
 /// The oracle daemon over some ledger.
 pub struct Daemon {
-    ledger: Arc<dyn OracleLedger>,
+    ledger: Arc<dyn OracleNodeLedger>,
     providers: Arc<[Provider]>,
     quorum: usize,
     feedback_rounds: u32,
@@ -107,7 +107,7 @@ pub struct Daemon {
     retry_interval: Duration,
     checkpoint: CheckpointFile,
     metrics: Arc<Metrics>,
-    committee: Arc<CommitteeNode>,
+    committee: Arc<CommitteeRounds>,
 }
 
 /// What asking the providers found for one request.
@@ -195,7 +195,7 @@ impl Daemon {
     /// Builds the provider clients (reading their API keys from the environment).
     pub fn new(
         config: &Config,
-        ledger: Arc<dyn OracleLedger>,
+        ledger: Arc<dyn OracleNodeLedger>,
         metrics: Arc<Metrics>,
     ) -> Result<Daemon, ConfigError> {
         let providers = config
@@ -204,7 +204,7 @@ impl Daemon {
             .enumerate()
             .map(|(i, p)| Provider::from_config(p, i))
             .collect::<Result<Arc<[Provider]>, _>>()?;
-        let committee = Arc::new(CommitteeNode::new(
+        let committee = Arc::new(CommitteeRounds::new(
             ledger.clone(),
             providers.clone(),
             config.committee_journal(),

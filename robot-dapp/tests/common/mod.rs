@@ -6,15 +6,15 @@
 use async_trait::async_trait;
 use serde_json::{json, Value};
 use skillchain_api::identity::Caller;
-use skillchain_api::{oracle, planner};
+use skillchain_api::{oracle, planner, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_chaincode::memory::{MemoryNetwork, PAPER_FLEET};
 use skillchain_client::memory::MemoryChannel;
 use skillchain_client::memory::MemoryEvents;
 use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Lcs, Reputation};
 use skillchain_robot_dapp::dapp::RobotDapp;
 use skillchain_robot_dapp::executor::{Executor, Step};
-use skillchain_robot_dapp::journal::{Journal, JournalFile, Outcome};
-use skillchain_robot_dapp::ledger::ChannelRobotLedger;
+use skillchain_robot_dapp::journal::{Journal, JournalFile, StepOutcome};
+use skillchain_robot_dapp::seam::ChannelRobotLedger;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -62,7 +62,7 @@ impl Fleet {
     pub async fn plan(&self, intent: &str, plan: &str) -> String {
         let request = self
             .net
-            .submit("oracle", &user(), oracle::SUBMIT_INTENT, &[intent])
+            .submit(ORACLE_CHAINCODE, &user(), oracle::SUBMIT_INTENT, &[intent])
             .await
             .json();
         let id = request["id"].as_str().unwrap().to_string();
@@ -83,7 +83,7 @@ impl Fleet {
         let r = self
             .net
             .submit(
-                "oracle",
+                ORACLE_CHAINCODE,
                 &oracle,
                 oracle::SUBMIT_PLAN,
                 &[&id, &report.to_string()],
@@ -98,7 +98,7 @@ impl Fleet {
         self.net.advance(61);
         self.net
             .submit(
-                "planner",
+                PLANNER_CHAINCODE,
                 &robot("iris-1"),
                 planner::EXPIRE_TASK,
                 &[id, "0"],
@@ -110,7 +110,7 @@ impl Fleet {
 
     pub async fn query(&self, function: &str, args: &[&str]) -> Value {
         self.net
-            .submit("planner", &user(), function, args)
+            .submit(PLANNER_CHAINCODE, &user(), function, args)
             .await
             .json()
     }
@@ -186,8 +186,8 @@ impl Fleet {
         ));
         let ledger = Arc::new(ChannelRobotLedger::new(
             channel.clone(),
-            "oracle",
-            "planner",
+            ORACLE_CHAINCODE,
+            PLANNER_CHAINCODE,
         ));
         let mut dapp = RobotDapp::new(ledger, executor, robot_id, state, grace);
         // The DApp opens two streams, and its watch two more.
@@ -324,7 +324,7 @@ impl Recorder {
 
 #[async_trait]
 impl Executor for Recorder {
-    async fn execute(&self, step: &Step) -> Outcome {
+    async fn execute(&self, step: &Step) -> StepOutcome {
         let index = {
             let mut runs = self.runs.lock().unwrap();
             runs.push(Run {
@@ -340,7 +340,7 @@ impl Executor for Recorder {
         let _ = held.wait_for(|h| !h.contains(&step.step_index)).await;
         tokio::time::sleep(self.duration).await;
         self.runs.lock().unwrap()[index].finished = true;
-        Outcome::Completed {
+        StepOutcome::Completed {
             result: json!({"by": step.robot_id, "skill": step.skill}),
         }
     }

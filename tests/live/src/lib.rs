@@ -8,11 +8,12 @@
 //! until it has put the setting back, so that no other test of its binary (they run on threads)
 //! sees it; tests of different binaries never overlap, as cargo runs one binary at a time.
 
+use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::{ConnectionFile, FabricClient, SubmitError};
-use skillchain_oracle::ledger::ChannelLedger;
-use skillchain_oracle::ledger::OracleLedger;
 use skillchain_oracle::provider::ProviderResult;
 use skillchain_oracle::round::build_report;
+use skillchain_oracle::seam::ChannelOracleNodeLedger;
+use skillchain_oracle::seam::OracleNodeLedger;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -71,11 +72,11 @@ impl LiveNetwork {
 
     /// A [`Reporter`] reading the ledger as oracle1.
     pub async fn reporter(&self) -> Reporter {
-        let ledger = ChannelLedger::connect(
+        let ledger = ChannelOracleNodeLedger::connect(
             &self.connection("oracle", "oracle1"),
             CHANNEL,
-            "oracle",
-            "planner",
+            ORACLE_CHAINCODE,
+            PLANNER_CHAINCODE,
         )
         .await
         .expect("oracle1's gateway");
@@ -229,7 +230,7 @@ impl LiveNetwork {
 
 /// Builds the reports an honest oracle node would, from the ledger as it is at the time.
 pub struct Reporter {
-    ledger: ChannelLedger,
+    ledger: ChannelOracleNodeLedger,
 }
 
 impl Reporter {
@@ -308,7 +309,7 @@ pub async fn committee_change(
     let users_admin = net.client("users", "admin").await;
     skillchain_client::retry::committee_change(
         [&oracle_admin, &users_admin],
-        (10, "oracle"),
+        (10, ORACLE_CHAINCODE),
         function,
         args,
     )
