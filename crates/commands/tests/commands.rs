@@ -837,7 +837,7 @@ async fn a_submission_that_lost_a_read_race_is_submitted_again() {
         net.events.clone(),
         user(),
     ));
-    let commands = LedgerCommands::new(ChannelLedger::new(
+    let commands = LedgerCommands::new(ChannelCommandLedger::new(
         channel.clone(),
         skillchain_client::contracts::Chaincodes::default(),
     ));
