@@ -19,6 +19,7 @@
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use skillchain_api::{events, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
+use skillchain_client::retry::submit_past_conflicts;
 use skillchain_client::Follower;
 use skillchain_client::{FabricClient, LedgerEvent, SubmitError};
 use skillchain_live::pipeline::{tasks, Pipeline, PROVIDERS};
@@ -263,15 +264,19 @@ const FLOODER: &str = "bench-flooder";
 /// Clients the flood submits through at once.
 const FLOOD_CLIENTS: usize = 16;
 
-/// How a flood of intents fared: accepted, refused at the requester's quota, failed otherwise.
+/// How a flood of intents fared: accepted, refused at the requester's quota, invalidated by read
+/// conflicts every time it was submitted, failed otherwise.
 #[derive(Default)]
 struct Flood {
     accepted: usize,
     refused: usize,
+    conflicts: usize,
     failed: usize,
 }
 
-/// `count` intents of `FLOODER`, [`FLOOD_CLIENTS`] at a time.
+/// `count` intents of `FLOODER`, [`FLOOD_CLIENTS`] at a time, each submitted again after a read
+/// conflict as the clients' own commands do (the flooder's submissions collide with each other:
+/// its quota reads its own open requests).
 async fn flood(flooder: FabricClient, count: usize) -> Flood {
     let work = tasks(30);
     let mut outcome = Flood::default();
@@ -285,13 +290,8 @@ async fn flood(flooder: FabricClient, count: usize) -> Flood {
             format!("{} (flood {i})", work[i % work.len()].0),
         );
         submitting.spawn(async move {
-            flooder
-                .submit(
-                    ORACLE_CHAINCODE,
-                    skillchain_api::oracle::SUBMIT_INTENT,
-                    &[&intent],
-                )
-                .await
+            let function = skillchain_api::oracle::SUBMIT_INTENT;
+            submit_past_conflicts(&flooder, ORACLE_CHAINCODE, function, &[&intent]).await
         });
     }
     while !submitting.is_empty() {
@@ -311,6 +311,7 @@ fn tally(
         {
             outcome.refused += 1
         }
+        Some(Ok(Err(SubmitError::Conflict(_)))) => outcome.conflicts += 1,
         _ => outcome.failed += 1,
     }
 }
@@ -326,11 +327,12 @@ async fn beside_a_flood(net: &LiveNetwork, count: usize, flooded: usize) -> Resu
     let outcome = flooding.await.context("the flood panicked")?;
     running.stop().await?;
     Ok(format!(
-        "| {} | {count} | {} | {flooded} | {} | {} | {} |",
+        "| {} | {count} | {} | {flooded} | {} | {} | {} | {} |",
         if flooded == 0 { "quiet" } else { "flood" },
         ms(percentiles(end_to_end?)),
         outcome.accepted,
         outcome.refused,
+        outcome.conflicts,
         outcome.failed
     ))
 }
@@ -414,8 +416,8 @@ async fn main() -> Result<()> {
     }
     if let Some(flooded) = args.flood {
         net.network_sh(&["enroll", "users", FLOODER, "client", "skillchain.role=user"]);
-        println!("| run | user2's intents | SubmitIntent committed → PlanCommitted heard (p50 / p95) | flood intents | accepted | refused at the quota | failed otherwise |");
-        println!("|---|---:|---:|---:|---:|---:|---:|");
+        println!("| run | user2's intents | SubmitIntent committed → PlanCommitted heard (p50 / p95) | flood intents | accepted | refused at the quota | invalidated 5 times (read conflicts) | failed otherwise |");
+        println!("|---|---:|---:|---:|---:|---:|---:|---:|");
         println!("{}", beside_a_flood(&net, args.latency_intents, 0).await?);
         println!(
             "{}",
