@@ -141,11 +141,9 @@ async fn a_report_weighs_with_the_latest_snapshot_or_the_one_before_it() {
     let id = n.intent("weigh me").await;
     let mut report = n.honest_report(&id, &answers).await;
     report["reputationEpoch"] = 3.into();
-    n.refused(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &report.to_string()],
+    n.plan_refused(
+        &id,
+        &report,
         "the report weighs with the reputations of epoch 3, which has not begun",
     )
     .await;
@@ -163,22 +161,14 @@ async fn a_report_weighs_with_the_latest_snapshot_or_the_one_before_it() {
         .await;
     assert!(one_behind.result().is_ok(), "{:?}", one_behind.result());
     n.fold().await;
-    n.refused(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &report.to_string()],
+    n.plan_refused(
+        &id,
+        &report,
         "the report weighs with the reputations of epoch 0, but epochs 1 and 2 have begun since",
     )
     .await;
     // Without an epoch the report weighs with the latest, and the stored report says which.
     report.as_object_mut().unwrap().remove("reputationEpoch");
-    n.ok(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &report.to_string()],
-    )
-    .await;
+    n.submit_plan(&id, &report).await;
     assert_eq!(n.request(&id).await["report"]["reputationEpoch"], 2);
 }

@@ -71,26 +71,18 @@ async fn the_chaincode_refuses_a_report_whose_winner_is_infeasible() {
     let id = n
         .intent("Paint the chassis red and then take a photo of it")
         .await;
-    let answers = [
-        ("claude", Some(TRUTH)),
-        ("gemini", Some(PAINT_HELD)),
-        ("gpt", Some(PAINT_HELD)),
-        ("mistral", Some(PAINT_HELD)),
-    ];
+    let answers = by_provider([
+        Some(TRUTH),
+        Some(PAINT_HELD),
+        Some(PAINT_HELD),
+        Some(PAINT_HELD),
+    ]);
     // A daemon that checks no feasibility: the majority's infeasible plan wins.
     let unchecked = n
         .report_checked_against(&id, &answers, &Conditions::default())
         .await;
     assert_eq!(unchecked["winner"]["provider"], "gemini");
-    let message = n
-        .refused(
-            "oracle",
-            &oracle_node(),
-            "SubmitPlan",
-            &[&id, &unchecked.to_string()],
-            "winner gemini's answer is not a valid, feasible plan: infeasible: step 4 Vulcan:Paint requires objectHere: the object is held by Atlas; Atlas must Deposit it first",
-        )
-        .await;
+    let message = n.plan_refused(&id, &unchecked, "winner gemini's answer is not a valid, feasible plan: infeasible: step 4 Vulcan:Paint requires objectHere: the object is held by Atlas; Atlas must Deposit it first").await;
     assert!(
         message.contains("among valid, feasible plans only"),
         "{message}"
@@ -100,13 +92,7 @@ async fn the_chaincode_refuses_a_report_whose_winner_is_infeasible() {
     // The honest report scores the infeasible answers as empty plans: the feasible one wins.
     let honest = n.honest_report(&id, &answers).await;
     assert_eq!(honest["winner"]["provider"], "claude");
-    n.ok(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &honest.to_string()],
-    )
-    .await;
+    n.submit_plan(&id, &honest).await;
     let request = n.request(&id).await;
     assert_eq!(
         (request["status"].as_str(), request["plan"].as_str()),
@@ -120,12 +106,7 @@ async fn a_round_where_every_answer_is_infeasible_plans_nothing_with_that_reason
     let id = n
         .intent("Paint the chassis red and then take a photo of it")
         .await;
-    let answers = [
-        ("claude", Some(NO_TRANSFER)),
-        ("gemini", Some(PAINT_HELD)),
-        ("gpt", Some("Atlas:Fly")),
-        ("mistral", None),
-    ];
+    let answers = by_provider([Some(NO_TRANSFER), Some(PAINT_HELD), Some("Atlas:Fly"), None]);
     let report = n.honest_report(&id, &answers).await;
     assert_eq!(report["winner"], json!(null));
 
@@ -139,23 +120,14 @@ async fn a_round_where_every_answer_is_infeasible_plans_nothing_with_that_reason
         )
         .await["matrix"]
         .clone();
-    n.refused(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &hidden.to_string()],
+    n.plan_refused(
+        &id,
+        &hidden,
         "the report claims no answer is a feasible plan, but claude's answer",
     )
     .await;
 
-    let r = n
-        .ok(
-            "oracle",
-            &oracle_node(),
-            "SubmitPlan",
-            &[&id, &report.to_string()],
-        )
-        .await;
+    let r = n.submit_plan(&id, &report).await;
     let request = n.request(&id).await;
     assert_eq!(request["status"], "FAILED");
     let reason = request["failReason"].as_str().unwrap();
@@ -172,11 +144,9 @@ async fn a_round_where_every_answer_is_infeasible_plans_nothing_with_that_reason
     assert_eq!(event.name, "JobFailed");
     assert_eq!(event.json()["reason"], reason);
     n.refused("planner", &user(), "GetJob", &[&id], "").await;
-    n.refused(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &report.to_string()],
+    n.plan_refused(
+        &id,
+        &report,
         "is FAILED (no answer is a valid, feasible plan",
     )
     .await;
@@ -188,11 +158,9 @@ async fn a_report_without_winner_or_answers_is_refused() {
     let id = n.intent("anything").await;
     let none: Vec<(&str, Option<&str>)> = PROVIDERS.iter().map(|p| (*p, None)).collect();
     let report = n.honest_report(&id, &none).await;
-    n.refused(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &report.to_string()],
+    n.plan_refused(
+        &id,
+        &report,
         "no provider answered, so the report shows nothing to decide",
     )
     .await;

@@ -47,51 +47,22 @@ async fn submit_intent_stores_text_hash_and_requester_under_the_tx_id() {
 #[tokio::test]
 async fn submit_intent_refuses_bad_intents_and_wrong_callers() {
     let n = Net::fleet().await;
+    let nobody = caller("UsersMSP", "mallory", None, None);
+    let spoof = caller("FleetMSP", "fleet-user", Some("user"), None);
     n.refuses(
         "oracle",
         "SubmitIntent",
         &[
             (&user(), &[""], "the intent is empty"),
             (&user(), &["  \n "], "the intent is empty"),
-            (
-                &user(),
-                &[&"x".repeat(4097)],
-                "4097 bytes long; at most 4096",
-            ),
-            (
-                &user(),
-                &["paint\u{1b}[31m red"],
-                "control character U+001B at byte 5",
-            ),
+            (&user(), &[&"x".repeat(4097)], "4097 bytes long; at most 4096"),
+            (&user(), &["paint\u{1b}[31m red"], "control character U+001B at byte 5"),
             (&user(), &[], "expects 1 argument (intent), got 0"),
+            (&robot("atlas-1"), &["hi"], "caller atlas-1-identity@FleetMSP has role robot; only a user of UsersMSP may submit an intent"),
+            (&oracle_node(), &["hi"], "has role oracle; only a user of UsersMSP"),
+            (&nobody, &["hi"], "caller mallory@UsersMSP has no skillchain.role attribute"),
+            (&spoof, &["hi"], "only a user of UsersMSP"),
         ],
-    )
-    .await;
-    n.refused("oracle", &robot("atlas-1"), "SubmitIntent", &["hi"], "caller atlas-1-identity@FleetMSP has role robot; only a user of UsersMSP may submit an intent").await;
-    n.refused(
-        "oracle",
-        &oracle_node(),
-        "SubmitIntent",
-        &["hi"],
-        "has role oracle; only a user of UsersMSP",
-    )
-    .await;
-    let nobody = caller("UsersMSP", "mallory", None, None);
-    n.refused(
-        "oracle",
-        &nobody,
-        "SubmitIntent",
-        &["hi"],
-        "caller mallory@UsersMSP has no skillchain.role attribute",
-    )
-    .await;
-    let spoof = caller("FleetMSP", "fleet-user", Some("user"), None);
-    n.refused(
-        "oracle",
-        &spoof,
-        "SubmitIntent",
-        &["hi"],
-        "only a user of UsersMSP",
     )
     .await;
 
@@ -118,25 +89,13 @@ async fn submit_intent_refuses_bad_intents_and_wrong_callers() {
 async fn an_honest_report_is_verified_stored_and_starts_the_job_in_the_same_transaction() {
     let n = Net::fleet().await;
     let id = n.intent("paint and photograph").await;
-    let answers = [
-        ("claude", Some(OTHER)),
-        ("gemini", Some(GT)),
-        ("gpt", Some(GT)),
-        ("mistral", Some(GT)),
-    ];
+    let answers = by_provider([Some(OTHER), Some(GT), Some(GT), Some(GT)]);
     let report = n.honest_report(&id, &answers).await;
     assert_eq!(
         report["winner"]["provider"], "gemini",
         "tie among the GT camp goes to the first name"
     );
-    let r = n
-        .ok(
-            "oracle",
-            &oracle_node(),
-            "SubmitPlan",
-            &[&id, &report.to_string()],
-        )
-        .await;
+    let r = n.submit_plan(&id, &report).await;
 
     let request = n.request(&id).await;
     assert_eq!(request["status"], "PLANNED");
@@ -209,20 +168,9 @@ async fn an_honest_report_is_verified_stored_and_starts_the_job_in_the_same_tran
 async fn a_provider_that_timed_out_is_listed_with_its_reason_and_scored_as_an_empty_plan() {
     let n = Net::fleet().await;
     let id = n.intent("photograph").await;
-    let answers = [
-        ("claude", None),
-        ("gemini", Some(GT)),
-        ("gpt", Some(GT)),
-        ("mistral", Some(GT)),
-    ];
+    let answers = by_provider([None, Some(GT), Some(GT), Some(GT)]);
     let report = n.honest_report(&id, &answers).await;
-    n.ok(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &report.to_string()],
-    )
-    .await;
+    n.submit_plan(&id, &report).await;
     let reps = n.reputations().await;
     assert_eq!(reps["claude"].rounds, 1);
     assert_eq!(
@@ -234,37 +182,18 @@ async fn a_provider_that_timed_out_is_listed_with_its_reason_and_scored_as_an_em
 
 #[tokio::test]
 async fn the_attempts_an_answer_took_are_kept_in_the_report_and_never_scored() {
-    let answers = [
-        ("claude", Some(OTHER)),
-        ("gemini", Some(GT)),
-        ("gpt", Some(GT)),
-        ("mistral", Some(GT)),
-    ];
+    let answers = by_provider([Some(OTHER), Some(GT), Some(GT), Some(GT)]);
     let plain = Net::fleet().await;
     let id = plain.intent("paint and photograph").await;
     let report = plain.honest_report(&id, &answers).await;
-    plain
-        .ok(
-            "oracle",
-            &oracle_node(),
-            "SubmitPlan",
-            &[&id, &report.to_string()],
-        )
-        .await;
+    plain.submit_plan(&id, &report).await;
 
     let with_attempts = Net::fleet().await;
     let id = with_attempts.intent("paint and photograph").await;
     let mut report = with_attempts.honest_report(&id, &answers).await;
     report["answers"][0]["attempts"] = 2.into();
     report["answers"][1]["attempts"] = 1.into();
-    with_attempts
-        .ok(
-            "oracle",
-            &oracle_node(),
-            "SubmitPlan",
-            &[&id, &report.to_string()],
-        )
-        .await;
+    with_attempts.submit_plan(&id, &report).await;
     let request = with_attempts.request(&id).await;
     assert_eq!(request["report"]["submitted"]["answers"][0]["attempts"], 2);
     assert_eq!(request["winner"], "gemini");
@@ -280,51 +209,27 @@ async fn reputations_carry_over_and_weigh_later_rounds() {
     let n = Net::fleet().await;
     // Round 1: claude alone disagrees and loses reputation.
     let id = n.intent("one").await;
-    let r1 = [
-        ("claude", Some(OTHER)),
-        ("gemini", Some(GT)),
-        ("gpt", Some(GT)),
-        ("mistral", Some(GT)),
-    ];
+    let r1 = by_provider([Some(OTHER), Some(GT), Some(GT), Some(GT)]);
     let report = n.honest_report(&id, &r1).await;
-    n.ok(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &report.to_string()],
-    )
-    .await;
+    n.submit_plan(&id, &report).await;
     // Rounds weigh with an epoch's snapshot, which holds the rounds up to two epochs back
     // (skillchain_api::reputation): two folds bring round 1 into it.
     n.fold_all().await;
     // Round 2: two camps of two; the camp with the better history (gemini, gpt) wins although
     // claude's name is first.
     let id = n.intent("two").await;
-    let r2 = [
-        ("claude", Some(OTHER)),
-        ("gemini", Some(GT)),
-        ("gpt", Some(GT)),
-        ("mistral", Some(OTHER)),
-    ];
+    let r2 = by_provider([Some(OTHER), Some(GT), Some(GT), Some(OTHER)]);
     let report = n.honest_report(&id, &r2).await;
     assert_eq!(report["winner"]["provider"], "gemini");
-    n.ok(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &report.to_string()],
-    )
-    .await;
+    n.submit_plan(&id, &report).await;
     assert_eq!(n.reputations().await["gpt"].rounds, 2);
     // Claiming claude (the same row sum, worse reputation) is refused.
     let id = n.intent("three").await;
     let mut report = n.honest_report(&id, &r2).await;
     report["winner"] = json!({"provider": "claude", "plan": OTHER});
-    n.refused(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &report.to_string()],
+    n.plan_refused(
+        &id,
+        &report,
         "the report claims winner claude, but the answers and on-ledger reputations select gemini",
     )
     .await;
@@ -332,12 +237,7 @@ async fn reputations_carry_over_and_weigh_later_rounds() {
 
 async fn pending_with_report(n: &Net) -> (String, Value) {
     let id = n.intent("paint it").await;
-    let answers = [
-        ("claude", Some(OTHER)),
-        ("gemini", Some(GT)),
-        ("gpt", Some(GT)),
-        ("mistral", Some(GT)),
-    ];
+    let answers = by_provider([Some(OTHER), Some(GT), Some(GT), Some(GT)]);
     let report = n.honest_report(&id, &answers).await;
     (id, report)
 }
@@ -347,37 +247,16 @@ async fn submit_plan_refuses_the_wrong_callers() {
     let n = Net::fleet().await;
     let (id, report) = pending_with_report(&n).await;
     let text = report.to_string();
-    n.refused(
-        "oracle",
-        &user(),
-        "SubmitPlan",
-        &[&id, &text],
-        "caller alice@UsersMSP has role user; only an oracle of OracleMSP may submit a plan",
-    )
-    .await;
-    n.refused(
-        "oracle",
-        &robot("atlas-1"),
-        "SubmitPlan",
-        &[&id, &text],
-        "only an oracle of OracleMSP",
-    )
-    .await;
     let stranger = caller("OracleMSP", "oracle-9", Some("oracle"), None);
-    n.refused(
+    n.refuses(
         "oracle",
-        &stranger,
         "SubmitPlan",
-        &[&id, &text],
-        "oracle identity oracle-9@OracleMSP is not registered",
-    )
-    .await;
-    n.refused(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &["no-such-request", &text],
-        "request no-such-request does not exist",
+        &[
+            (&user(), &[&id, &text], "caller alice@UsersMSP has role user; only an oracle of OracleMSP may submit a plan"),
+            (&robot("atlas-1"), &[&id, &text], "only an oracle of OracleMSP"),
+            (&stranger, &[&id, &text], "oracle identity oracle-9@OracleMSP is not registered"),
+            (&oracle_node(), &["no-such-request", &text], "request no-such-request does not exist"),
+        ],
     )
     .await;
     assert_eq!(n.request(&id).await["status"], "PENDING");
@@ -427,14 +306,7 @@ async fn submit_plan_refuses_altered_reports() {
     for (alter, expected) in ALTERATIONS {
         let mut case = report.clone();
         alter(&mut case, &report);
-        n.refused(
-            "oracle",
-            &oracle_node(),
-            "SubmitPlan",
-            &[&id, &case.to_string()],
-            expected,
-        )
-        .await;
+        n.plan_refused(&id, &case, expected).await;
     }
     n.refused(
         "oracle",
@@ -447,36 +319,15 @@ async fn submit_plan_refuses_altered_reports() {
     assert_eq!(n.request(&id).await["status"], "PENDING");
     assert_eq!(n.reputations().await["gpt"].rounds, 0);
     // The untouched report still goes through.
-    n.ok(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &report.to_string()],
-    )
-    .await;
+    n.submit_plan(&id, &report).await;
 }
 
 #[tokio::test]
 async fn a_replayed_report_is_refused_with_the_planning_tx() {
     let n = Net::fleet().await;
     let (id, report) = pending_with_report(&n).await;
-    let first = n
-        .ok(
-            "oracle",
-            &oracle_node(),
-            "SubmitPlan",
-            &[&id, &report.to_string()],
-        )
-        .await;
-    let message = n
-        .refused(
-            "oracle",
-            &oracle_node(),
-            "SubmitPlan",
-            &[&id, &report.to_string()],
-            "is already PLANNED",
-        )
-        .await;
+    let first = n.submit_plan(&id, &report).await;
+    let message = n.plan_refused(&id, &report, "is already PLANNED").await;
     assert_eq!(
         message,
         format!(
@@ -490,10 +341,7 @@ async fn a_replayed_report_is_refused_with_the_planning_tx() {
 async fn the_planner_refusing_the_plan_refuses_the_whole_transaction() {
     // No robots registered: the planner has an empty catalog, so no plan can be checked.
     let n = Net::empty();
-    for p in PROVIDERS {
-        n.decide("RegisterOracle", &["oracle-1", p, &model(p)])
-            .await;
-    }
+    n.register_providers().await;
     let id = n.intent("anything").await;
     let report = json!({
         "requestId": id, "intentHash": n.request(&id).await["intentHash"],
@@ -501,11 +349,9 @@ async fn the_planner_refusing_the_plan_refuses_the_whole_transaction() {
         "matrix": [[100,100,100,100],[100,100,100,100],[100,100,100,100],[100,100,100,100]],
         "winner": {"provider": "claude", "plan": GT}
     });
-    n.refused(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &report.to_string()],
+    n.plan_refused(
+        &id,
+        &report,
         "the planner's catalog cannot be used to check plans: catalog has no robot types",
     )
     .await;
@@ -514,26 +360,14 @@ async fn the_planner_refusing_the_plan_refuses_the_whole_transaction() {
 #[tokio::test]
 async fn register_oracle_is_for_the_oracle_orgs_admin() {
     let n = Net::fleet().await;
-    n.refused("oracle", &fleet_admin(), "RegisterOracle", &["oracle-2", "grok", "grok-2"], "caller fleet-admin@FleetMSP has role admin; only an admin of OracleMSP may register an oracle").await;
     n.refuses(
         "oracle",
         "RegisterOracle",
         &[
-            (
-                &oracle_node(),
-                &["oracle-2", "grok", "grok-2"],
-                "only an admin of OracleMSP",
-            ),
-            (
-                &oracle_admin(),
-                &["oracle-2", "gr ok", "grok-2"],
-                "the provider name \"gr ok\" contains ' '",
-            ),
-            (
-                &oracle_admin(),
-                &["oracle-2", "grok", ""],
-                "the model \"\" must be 1 to 256 bytes",
-            ),
+            (&fleet_admin(), &["oracle-2", "grok", "grok-2"], "caller fleet-admin@FleetMSP has role admin; only an admin of OracleMSP may register an oracle"),
+            (&oracle_node(), &["oracle-2", "grok", "grok-2"], "only an admin of OracleMSP"),
+            (&oracle_admin(), &["oracle-2", "gr ok", "grok-2"], "the provider name \"gr ok\" contains ' '"),
+            (&oracle_admin(), &["oracle-2", "grok", ""], "the model \"\" must be 1 to 256 bytes"),
         ],
     )
     .await;
@@ -549,14 +383,8 @@ async fn register_oracle_is_for_the_oracle_orgs_admin() {
     // A report without the new provider is now incomplete.
     let id = n.intent("x").await;
     let report = n.honest_report(&id, &all_answer(GT)).await;
-    n.refused(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &report.to_string()],
-        "omits registered provider grok",
-    )
-    .await;
+    n.plan_refused(&id, &report, "omits registered provider grok")
+        .await;
 }
 
 #[tokio::test]
@@ -599,11 +427,9 @@ async fn expire_request_fails_only_a_pending_request_past_its_deadline() {
     )
     .await;
     let report = n.honest_report(&id, &all_answer(GT)).await;
-    n.refused(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &report.to_string()],
+    n.plan_refused(
+        &id,
+        &report,
         &format!("request {id} is FAILED (no plan was committed within 600 s); it takes no plan"),
     )
     .await;
@@ -669,14 +495,20 @@ async fn every_page(n: &Net, function: &str, args: &[&str], size: usize) -> (usi
     }
 }
 
-#[tokio::test]
-async fn list_requests_pages_with_a_bookmark_and_filters_by_status() {
-    let n = Net::fleet().await;
+/// Five intents `intent 0` to `intent 4`, each a second after the one before; their ids in order.
+async fn five_intents_a_second_apart(n: &Net) -> Vec<String> {
     let mut ids = Vec::new();
     for i in 0..5 {
         n.net.advance(1);
         ids.push(n.intent(&format!("intent {i}")).await);
     }
+    ids
+}
+
+#[tokio::test]
+async fn list_requests_pages_with_a_bookmark_and_filters_by_status() {
+    let n = Net::fleet().await;
+    let ids = five_intents_a_second_apart(&n).await;
     let (planned, _) = n.planned(GT).await;
 
     let (pages, seen) = every_page(&n, "ListRequests", &["PENDING"], 2).await;
@@ -692,20 +524,21 @@ async fn list_requests_pages_with_a_bookmark_and_filters_by_status() {
     assert_eq!(planned_page["items"].as_array().unwrap().len(), 1);
     let all = n.query("oracle", "ListRequests", &["", "100", ""]).await;
     assert_eq!(all["items"].as_array().unwrap().len(), 6);
-    n.refused(
+    n.refuses(
         "oracle",
-        &user(),
         "ListRequests",
-        &["", "500", ""],
-        "pageSize 500 is out of range: give 1 to 100",
-    )
-    .await;
-    n.refused(
-        "oracle",
-        &user(),
-        "ListRequests",
-        &["DONE", "", ""],
-        "status \"DONE\" is not one of PENDING, PLANNED, FAILED",
+        &[
+            (
+                &user(),
+                &["", "500", ""],
+                "pageSize 500 is out of range: give 1 to 100",
+            ),
+            (
+                &user(),
+                &["DONE", "", ""],
+                "status \"DONE\" is not one of PENDING, PLANNED, FAILED",
+            ),
+        ],
     )
     .await;
 }
@@ -715,11 +548,7 @@ async fn list_requests_pages_with_a_bookmark_and_filters_by_status() {
 #[tokio::test]
 async fn list_newest_requests_pages_newest_first() {
     let n = Net::fleet().await;
-    let mut ids = Vec::new();
-    for i in 0..5 {
-        n.net.advance(1);
-        ids.push(n.intent(&format!("intent {i}")).await);
-    }
+    let mut ids = five_intents_a_second_apart(&n).await;
     n.net.advance(1);
     let (planned, _) = n.planned(GT).await;
     ids.push(planned);

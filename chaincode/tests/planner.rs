@@ -677,13 +677,7 @@ async fn the_fleet_admin_sets_the_plan_length_limit_and_longer_answers_never_win
     let answers: Vec<(&str, Option<&str>)> = PROVIDERS.iter().map(|p| (*p, Some(three))).collect();
     let report = n.honest_report(&id, &answers).await;
     assert_eq!(report["winner"], Value::Null);
-    n.ok(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[&id, &report.to_string()],
-    )
-    .await;
+    n.submit_plan(&id, &report).await;
     let request = n.request(&id).await;
     assert_eq!(request["status"], "FAILED");
     assert!(

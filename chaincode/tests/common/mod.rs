@@ -54,6 +54,12 @@ pub fn robot(id: &str) -> Caller {
     )
 }
 
+/// The four providers' answers, in the order of [`PROVIDERS`] (None: timed out), as the report
+/// helpers take them.
+pub fn by_provider(plans: [Option<&str>; 4]) -> [(&'static str, Option<&str>); 4] {
+    std::array::from_fn(|i| (PROVIDERS[i], plans[i]))
+}
+
 pub fn model(provider: &str) -> String {
     format!("{provider}-model")
 }
@@ -87,11 +93,17 @@ impl Net {
             )
             .await;
         }
+        n.register_providers().await;
+        n
+    }
+
+    /// The four providers, each with its `-model`, all served by the one oracle identity
+    /// `oracle-1` (`RegisterOracle` decided through the committee change).
+    pub async fn register_providers(&self) {
         for p in PROVIDERS {
-            n.decide("RegisterOracle", &["oracle-1", p, &model(p)])
+            self.decide("RegisterOracle", &["oracle-1", p, &model(p)])
                 .await;
         }
-        n
     }
 
     /// [`Net::fleet`] with Fleet2MSP admitted to the roster as a vendor (proposed by the fleet's
@@ -148,8 +160,6 @@ impl Net {
         self.ok(cc, &user(), function, args).await.json()
     }
 
-    /// Submits, expects a refusal whose message contains `expected`, and checks that the
-    /// transaction attempted no write, changed no state and emitted no event.
     /// [`Net::refused`] for each row of a table: (caller, arguments, what the refusal says).
     pub async fn refuses(&self, cc: &str, function: &str, cases: &[(&Caller, &[&str], &str)]) {
         for (who, args, expected) in cases {
@@ -157,6 +167,16 @@ impl Net {
         }
     }
 
+    /// [`Net::refused`] for each row of a table whose rows call different functions of `cc`, in
+    /// order: (caller, function, arguments, what the refusal says).
+    pub async fn refuses_each(&self, cc: &str, cases: &[(&Caller, &str, &[&str], &str)]) {
+        for (who, function, args, expected) in cases {
+            self.refused(cc, who, function, args, expected).await;
+        }
+    }
+
+    /// Submits, expects a refusal whose message contains `expected`, and checks that the
+    /// transaction attempted no write, changed no state and emitted no event.
     pub async fn refused(
         &self,
         cc: &str,
@@ -187,6 +207,30 @@ impl Net {
         message
     }
 
+    /// The oracle node submits `report` for request `id` (`SubmitPlan`) and expects success.
+    pub async fn submit_plan(&self, id: &str, report: &Value) -> TxResult {
+        self.ok(
+            "oracle",
+            &oracle_node(),
+            "SubmitPlan",
+            &[id, &report.to_string()],
+        )
+        .await
+    }
+
+    /// The oracle node's `SubmitPlan` of `report` for request `id` is refused with `expected`
+    /// ([`Net::refused`]); returns the message.
+    pub async fn plan_refused(&self, id: &str, report: &Value, expected: &str) -> String {
+        self.refused(
+            "oracle",
+            &oracle_node(),
+            "SubmitPlan",
+            &[id, &report.to_string()],
+            expected,
+        )
+        .await
+    }
+
     /// A user submits an intent; returns its request id.
     pub async fn intent(&self, text: &str) -> String {
         self.ok("oracle", &user(), "SubmitIntent", &[text])
@@ -211,37 +255,17 @@ impl Net {
 
     /// The on-ledger reputations, every round counted (`GetReputations`).
     pub async fn reputations(&self) -> BTreeMap<String, Reputation> {
-        let list = self.query("oracle", "GetReputations", &[]).await;
-        list.as_array()
-            .unwrap()
-            .iter()
-            .map(|r| {
-                let rep = Reputation {
-                    total: Hundredths(r["total"].as_u64().unwrap()),
-                    rounds: r["rounds"].as_u64().unwrap(),
-                };
-                (r["provider"].as_str().unwrap().to_string(), rep)
-            })
-            .collect()
+        standings(&self.query("oracle", "GetReputations", &[]).await)
     }
 
     /// The latest reputation epoch and its snapshot, which the next report weighs with
     /// (`GetReputationEpoch`).
     pub async fn snapshot(&self) -> (u64, BTreeMap<String, Reputation>) {
         let epoch = self.query("oracle", "GetReputationEpoch", &[]).await;
-        let standings = epoch["standings"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|r| {
-                let rep = Reputation {
-                    total: Hundredths(r["total"].as_u64().unwrap()),
-                    rounds: r["rounds"].as_u64().unwrap(),
-                };
-                (r["provider"].as_str().unwrap().to_string(), rep)
-            })
-            .collect();
-        (epoch["epoch"].as_u64().unwrap(), standings)
+        (
+            epoch["epoch"].as_u64().unwrap(),
+            standings(&epoch["standings"]),
+        )
     }
 
     /// Begins the next reputation epoch as the oracle node (`FoldReputations`).
@@ -321,14 +345,7 @@ impl Net {
         let answers: Vec<(&str, Option<&str>)> =
             PROVIDERS.iter().map(|p| (*p, Some(plan))).collect();
         let report = self.honest_report(&id, &answers).await;
-        let r = self
-            .ok(
-                "oracle",
-                &oracle_node(),
-                "SubmitPlan",
-                &[&id, &report.to_string()],
-            )
-            .await;
+        let r = self.submit_plan(&id, &report).await;
         (id, r)
     }
 
@@ -351,6 +368,21 @@ impl Net {
         )
         .await
     }
+}
+
+/// A list of `{provider, total, rounds}` rows (GetReputations, an epoch's standings) by provider.
+fn standings(list: &Value) -> BTreeMap<String, Reputation> {
+    list.as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            let rep = Reputation {
+                total: Hundredths(r["total"].as_u64().unwrap()),
+                rounds: r["rounds"].as_u64().unwrap(),
+            };
+            (r["provider"].as_str().unwrap().to_string(), rep)
+        })
+        .collect()
 }
 
 /// The `assignments` of an event or reply as (requestId, stepIndex, robotId).
