@@ -382,20 +382,9 @@ async fn the_users_admin_may_require_approval_for_every_request() {
 async fn in_committee_mode_a_rejection_opens_a_new_commit_and_reveal_round() {
     let n = committee("").await;
     let id = n.intent_for_approval("paint the part").await;
-    for node in 1..=4 {
-        n.commit(&id, node, TRUTH).await;
-    }
-    for node in 1..=4 {
-        n.reveal(&id, node, TRUTH).await;
-    }
-    let finalized = n
-        .ok(
-            "oracle",
-            &common::committee::node(1),
-            "FinalizePlan",
-            &[&id],
-        )
-        .await;
+    n.commit_each(&id, 1..=4, TRUTH).await;
+    n.reveal_each(&id, 1..=4, TRUTH).await;
+    let finalized = n.finalize(&id, 1).await;
     assert_eq!(event(&finalized).0, "PlanAwaitingApproval");
     n.net.advance(10);
     n.ok("oracle", &user(), "RejectIntent", &[&id, "wrong part"])
@@ -408,20 +397,9 @@ async fn in_committee_mode_a_rejection_opens_a_new_commit_and_reveal_round() {
         "30 s to commit from the rejection, as from the submission"
     );
     // The same nodes commit and reveal again, now or never in the old round's keys.
-    for node in 1..=4 {
-        n.commit(&id, node, PLAN).await;
-    }
-    for node in 1..=4 {
-        n.reveal(&id, node, PLAN).await;
-    }
-    let again = n
-        .ok(
-            "oracle",
-            &common::committee::node(2),
-            "FinalizePlan",
-            &[&id],
-        )
-        .await;
+    n.commit_each(&id, 1..=4, PLAN).await;
+    n.reveal_each(&id, 1..=4, PLAN).await;
+    let again = n.finalize(&id, 2).await;
     assert_eq!(event(&again).0, "PlanAwaitingApproval");
     n.ok("oracle", &user(), "ApproveIntent", &[&id]).await;
     assert_eq!(n.job(&id).await["plan"], PLAN);

@@ -38,9 +38,7 @@ async fn a_commitment_endorsed_before_a_reveal_and_ordered_after_it_is_invalidat
         ],
         "a commitment reads no other node's commitment, so commitments never collide"
     );
-    for n_ in 1..=3 {
-        n.commit(&id, n_, TRUTH).await;
-    }
+    n.commit_each(&id, 1..=3, TRUTH).await;
     n.net.advance(30);
     n.reveal(&id, 1, TRUTH).await;
     n.reveal(&id, 2, TRUTH).await;
@@ -67,34 +65,21 @@ async fn a_commitment_endorsed_before_a_reveal_and_ordered_after_it_is_invalidat
     }
     // Endorsed now, after the reveals: refused for them, before the commit deadline is even
     // looked at (a peer whose clock stepped back would not refuse for that).
-    n.refused(
-        "oracle",
-        &node(4),
-        "CommitAnswer",
-        &[&id, &commitment_of(&id, "oracle4", &salt(4), ADVERSARY)],
+    n.commit_refused(
+        &id,
+        4,
+        &commitment(&id, 4, ADVERSARY),
         "the reveals of request",
     )
     .await;
-    n.refused(
-        "oracle",
-        &node(4),
-        "RevealAnswer",
-        &[&id, ADVERSARY, &salt(4)],
-        "node oracle4 did not commit",
-    )
-    .await;
+    n.reveal_refused(&id, 4, ADVERSARY, &salt(4), "node oracle4 did not commit")
+        .await;
     // The three reveals are all of the commitments: the round is decided on them.
-    n.ok("oracle", &node(1), "FinalizePlan", &[&id]).await;
+    n.finalize(&id, 1).await;
     let request = n.request(&id).await;
     assert_eq!(request["plan"], TRUTH);
     assert_eq!(request["commitments"].as_array().unwrap().len(), 3);
-    let mistral = request["report"]["submitted"]["answers"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|a| a["provider"] == "mistral")
-        .unwrap()
-        .clone();
+    let mistral = submitted_answer(&request, "mistral");
     assert_eq!(mistral["detail"], "no commitment by the commit deadline");
 }
 
@@ -104,18 +89,15 @@ async fn a_commitment_endorsed_before_a_reveal_and_ordered_after_it_is_invalidat
 async fn a_commitment_after_a_reveal_is_refused_even_by_a_clock_that_stepped_back() {
     let n = committee("").await;
     let id = n.intent("paint the part").await;
-    for node_number in 1..=3 {
-        n.commit(&id, node_number, TRUTH).await;
-    }
+    n.commit_each(&id, 1..=3, TRUTH).await;
     let submitted = n.net.now();
     n.net.advance(31);
     n.reveal(&id, 1, TRUTH).await;
     n.net.set_time(submitted.plus_seconds(10));
-    n.refused(
-        "oracle",
-        &node(4),
-        "CommitAnswer",
-        &[&id, &commitment_of(&id, "oracle4", &salt(4), ADVERSARY)],
+    n.commit_refused(
+        &id,
+        4,
+        &commitment(&id, 4, ADVERSARY),
         "the reveals of request",
     )
     .await;
@@ -182,7 +164,7 @@ async fn commitments_of_one_block_never_collide_nor_do_reveals() {
         assert_eq!(r.validation, Validation::Valid, "{:?}", r.result);
     }
     assert_eq!(n.request(&id).await["reveals"].as_array().unwrap().len(), 4);
-    n.ok("oracle", &node(2), "FinalizePlan", &[&id]).await;
+    n.finalize(&id, 2).await;
 }
 
 /// Endorses `function` as node `n` and drops it: what the contract would say now, changing
@@ -207,17 +189,13 @@ async fn a_late_commitment_moves_no_deadline_and_every_function_agrees_on_which_
     let id = n.intent("paint the part").await;
     let request = n.request(&id).await;
     assert_eq!(request["committee"]["commitDeadline"], COMMIT_DEADLINE);
-    for node_number in 1..=3 {
-        n.commit(&id, node_number, TRUTH).await;
-    }
+    n.commit_each(&id, 1..=3, TRUTH).await;
     n.net.advance(1);
     let held = n.endorse_commit(&id, 4, TRUTH).await;
     n.net.advance(30);
     assert_eq!(n.net.commit(held).validation, Validation::Valid);
     n.net.advance(14);
-    for node_number in 1..=3 {
-        n.reveal(&id, node_number, TRUTH).await;
-    }
+    n.reveal_each(&id, 1..=3, TRUTH).await;
     let begun = n
         .net
         .get("oracle", &composite_key("revealsBegun", &[&id]))
@@ -240,16 +218,16 @@ async fn a_late_commitment_moves_no_deadline_and_every_function_agrees_on_which_
     // A second later: the reveal is late by the same deadline, and FinalizePlan plans.
     n.net.advance(1);
     let refusal = n
-        .refused(
-            "oracle",
-            &node(4),
-            "RevealAnswer",
-            &[&id, TRUTH, &salt(4)],
+        .reveal_refused(
+            &id,
+            4,
+            TRUTH,
+            &salt(4),
             &format!("the reveal phase of request {id} ended at {REVEAL_DEADLINE}"),
         )
         .await;
     assert!(!refusal.contains("only 0 of"), "{refusal}");
-    n.ok("oracle", &node(2), "FinalizePlan", &[&id]).await;
+    n.finalize(&id, 2).await;
     let request = n.request(&id).await;
     assert_eq!(request["status"], "PLANNED");
     let revealed: Vec<&str> = request["report"]["submitted"]["answers"]

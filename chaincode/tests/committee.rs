@@ -33,7 +33,7 @@ async fn the_committee_plans_from_its_nodes_own_answers_and_the_adversary_loses_
             r.ranges_read
         );
     }
-    let done = n.ok("oracle", &node(2), "FinalizePlan", &[&id]).await;
+    let done = n.finalize(&id, 2).await;
     let event = done.event.unwrap();
     assert_eq!(event.name, "PlanCommitted");
     assert_eq!(event.json()["plan"], TRUTH);
@@ -45,14 +45,7 @@ async fn the_committee_plans_from_its_nodes_own_answers_and_the_adversary_loses_
     assert!(reputations["mistral"].total < reputations["gpt"].total);
 
     // Two nodes finalizing: the second is refused harmlessly.
-    n.refused(
-        "oracle",
-        &node(1),
-        "FinalizePlan",
-        &[&id],
-        "is already PLANNED",
-    )
-    .await;
+    n.finalize_refused(&id, 1, "is already PLANNED").await;
 }
 
 #[tokio::test]
@@ -62,29 +55,21 @@ async fn every_attack_on_the_commit_reveal_protocol_is_refused_or_penalized() {
     n.commit(&id, 1, TRUTH).await;
 
     // Revealing before the commit phase closed (3 of 4 still to commit, deadline not passed).
-    n.refused(
-        "oracle",
-        &node(1),
-        "RevealAnswer",
-        &[&id, TRUTH, &salt(1)],
-        "the commit phase of request",
-    )
-    .await;
+    n.reveal_refused(&id, 1, TRUTH, &salt(1), "the commit phase of request")
+        .await;
     // Committing twice.
-    n.refused(
-        "oracle",
-        &node(1),
-        "CommitAnswer",
-        &[&id, &commitment_of(&id, "oracle1", "other", ADVERSARY)],
+    n.commit_refused(
+        &id,
+        1,
+        &commitment_of(&id, "oracle1", "other", ADVERSARY),
         "node oracle1 already committed",
     )
     .await;
     // An oracle identity that is no node of the committee (a slot that is not its own).
-    n.refused(
-        "oracle",
-        &node(9),
-        "CommitAnswer",
-        &[&id, &commitment_of(&id, "oracle2", &salt(2), TRUTH)],
+    n.commit_refused(
+        &id,
+        9,
+        &commitment(&id, 2, TRUTH),
         "oracle identity oracle9@OracleMSP is not a node of request",
     )
     .await;
@@ -97,14 +82,8 @@ async fn every_attack_on_the_commit_reveal_protocol_is_refused_or_penalized() {
         "commit an answer",
     )
     .await;
-    n.refused(
-        "oracle",
-        &node(2),
-        "CommitAnswer",
-        &[&id, "not-a-hash"],
-        "is not 64 lowercase hex digits",
-    )
-    .await;
+    n.commit_refused(&id, 2, "not-a-hash", "is not 64 lowercase hex digits")
+        .await;
     // Node 4 copies node 1's commitment: on the ledger it is public, but it names oracle1.
     let copied = n.request(&id).await["commitments"][0]["commitment"]
         .as_str()
@@ -117,54 +96,40 @@ async fn every_attack_on_the_commit_reveal_protocol_is_refused_or_penalized() {
 
     // The phase is closed: node 1 reveals; node 4 tries to reveal node 1's answer and salt.
     n.reveal(&id, 1, TRUTH).await;
-    n.refused(
-        "oracle",
-        &node(4),
-        "RevealAnswer",
-        &[&id, TRUTH, &salt(1)],
+    n.reveal_refused(
+        &id,
+        4,
+        TRUTH,
+        &salt(1),
         "do not match node oracle4's commitment",
     )
     .await;
     // A node revealing an answer other than the one it committed to.
-    n.refused(
-        "oracle",
-        &node(2),
-        "RevealAnswer",
-        &[&id, ADVERSARY, &salt(2)],
+    n.reveal_refused(
+        &id,
+        2,
+        ADVERSARY,
+        &salt(2),
         "do not match node oracle2's commitment",
     )
     .await;
     n.reveal(&id, 2, TRUTH).await;
-    n.refused(
-        "oracle",
-        &node(2),
-        "RevealAnswer",
-        &[&id, TRUTH, &salt(2)],
-        "node oracle2 already revealed",
-    )
-    .await;
+    n.reveal_refused(&id, 2, TRUTH, &salt(2), "node oracle2 already revealed")
+        .await;
     n.reveal(&id, 3, TRUTH).await;
     // Node 4 cannot reveal: finalizing waits for it until the reveal deadline.
-    n.refused(
-        "oracle",
-        &node(1),
-        "FinalizePlan",
-        &[&id],
+    n.finalize_refused(
+        &id,
+        1,
         "is still in its reveal phase (3 of 4 committed nodes revealed",
     )
     .await;
     // The reveal deadline is 30 s after the commit deadline, however early everyone committed.
     n.net.advance(61);
-    n.ok("oracle", &node(3), "FinalizePlan", &[&id]).await;
+    n.finalize(&id, 3).await;
     let request = n.request(&id).await;
     assert_eq!(request["plan"], TRUTH);
-    let mistral = request["report"]["submitted"]["answers"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|a| a["provider"] == "mistral")
-        .unwrap()
-        .clone();
+    let mistral = submitted_answer(&request, "mistral");
     assert_eq!(
         mistral["detail"],
         "committed an answer and did not reveal it"
@@ -186,32 +151,24 @@ async fn a_node_cannot_reveal_a_suffix_of_its_committed_text_by_moving_a_newline
     // Node 4 commits to two plans, one per line, and the others to the truth.
     let both = format!("{ADVERSARY}\n{TRUTH}");
     n.commit(&id, 4, &both).await;
-    for node_number in 1..=3 {
-        n.commit(&id, node_number, TRUTH).await;
-    }
+    n.commit_each(&id, 1..=3, TRUTH).await;
     let shifted_salt = format!("{}\n{ADVERSARY}", salt(4));
     assert_eq!(
         commitment_of(&id, "oracle4", &shifted_salt, TRUTH),
-        commitment_of(&id, "oracle4", &salt(4), &both),
+        commitment(&id, 4, &both),
         "the ambiguity this test is about"
     );
-    n.refused(
-        "oracle",
-        &node(4),
-        "RevealAnswer",
-        &[&id, TRUTH, &shifted_salt],
+    n.reveal_refused(
+        &id,
+        4,
+        TRUTH,
+        &shifted_salt,
         "the salt must be 1 to 256 hex digits",
     )
     .await;
     // Any other character outside 0-9, a-f is refused too, with what to send instead.
-    n.refused(
-        "oracle",
-        &node(4),
-        "RevealAnswer",
-        &[&id, &both, "not hex"],
-        "such as 32 random hex digits",
-    )
-    .await;
+    n.reveal_refused(&id, 4, &both, "not hex", "such as 32 random hex digits")
+        .await;
     // What it committed to, it can still reveal.
     n.reveal(&id, 4, &both).await;
     let request = n.request(&id).await;
@@ -225,15 +182,14 @@ async fn below_the_quorum_the_request_fails_with_the_reason() {
     n.commit(&id, 1, TRUTH).await;
     n.commit(&id, 2, TRUTH).await;
     n.net.advance(31);
-    n.refused(
-        "oracle",
-        &node(3),
-        "CommitAnswer",
-        &[&id, &commitment_of(&id, "oracle3", &salt(3), TRUTH)],
+    n.commit_refused(
+        &id,
+        3,
+        &commitment(&id, 3, TRUTH),
         "the commit phase of request",
     )
     .await;
-    let r = n.ok("oracle", &node(1), "FinalizePlan", &[&id]).await;
+    let r = n.finalize(&id, 1).await;
     assert_eq!(r.event.unwrap().name, "JobFailed");
     let request = n.request(&id).await;
     assert_eq!(request["status"], "FAILED");
@@ -340,38 +296,18 @@ async fn committee_mode_is_set_by_the_oracle_admin_and_applies_to_later_requests
 async fn a_nodes_clock_neither_ends_a_phase_early_nor_stretches_it() {
     let n = committee("").await;
     let id = n.intent("paint the part").await;
-    for node in 1..=3 {
-        n.commit(&id, node, TRUTH).await;
-    }
+    n.commit_each(&id, 1..=3, TRUTH).await;
     n.net.advance(20);
     n.net.set_client_skew(29);
-    n.refused(
-        "oracle",
-        &node(1),
-        "RevealAnswer",
-        &[&id, TRUTH, &salt(1)],
-        "the commit phase of request",
-    )
-    .await;
-    n.refused(
-        "oracle",
-        &node(2),
-        "FinalizePlan",
-        &[&id],
-        "is still in its commit phase",
-    )
-    .await;
+    n.reveal_refused(&id, 1, TRUTH, &salt(1), "the commit phase of request")
+        .await;
+    n.finalize_refused(&id, 2, "is still in its commit phase")
+        .await;
     n.net.advance(11);
     n.net.set_client_skew(-20);
-    let late = commitment_of(&id, "oracle4", &salt(4), ADVERSARY);
-    n.refused(
-        "oracle",
-        &node(4),
-        "CommitAnswer",
-        &[&id, &late],
-        "the commit phase of request",
-    )
-    .await;
+    let late = commitment(&id, 4, ADVERSARY);
+    n.commit_refused(&id, 4, &late, "the commit phase of request")
+        .await;
     n.net.set_client_skew(0);
     n.reveal(&id, 1, TRUTH).await;
 }

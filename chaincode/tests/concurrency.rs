@@ -152,17 +152,13 @@ async fn committee_finalizations_side_by_side_all_commit_in_one_block() {
     let mut ids = Vec::new();
     for i in 0..8 {
         let id = intent(&n, &format!("committee job {i}")).await;
-        for node in 1..=4 {
-            n.commit(&id, node, TRUTH).await;
-        }
-        for node in 1..=4 {
-            n.reveal(&id, node, TRUTH).await;
-        }
+        n.commit_each(&id, 1..=4, TRUTH).await;
+        n.reveal_each(&id, 1..=4, TRUTH).await;
         ids.push(id);
     }
     // The first two take both Atlases, so the others' plans wait in the Atlas queue.
     for id in ids.drain(..2) {
-        n.ok("oracle", &node(1), "FinalizePlan", &[&id]).await;
+        n.finalize(&id, 1).await;
     }
     n.refused(
         "oracle",
