@@ -39,8 +39,7 @@ async fn a_step_cannot_be_expired_by_a_stamp_from_the_future() {
     .await;
     n.net.set_client_skew(0);
     n.net.advance(16);
-    n.ok("planner", &robot("iris-1"), "ExpireTask", &[&n.id, "0"])
-        .await;
+    n.expire_task(&robot("iris-1"), &n.id, "0").await;
 }
 
 /// Expiry takes a robot out of service: a user could otherwise expire every late step (any
@@ -59,8 +58,7 @@ async fn only_a_vendor_expires_a_step() {
         )
         .await;
     }
-    n.ok("planner", &fleet_admin(), "ExpireTask", &[&n.id, "0"])
-        .await;
+    n.expire_task(&fleet_admin(), &n.id, "0").await;
 }
 
 /// Any member could fail every pending request by stamping its `ExpireRequest` ahead.

@@ -79,24 +79,12 @@ async fn register_robot_refusals() {
 #[tokio::test]
 async fn an_idle_robot_can_move_to_another_type() {
     let n = Net::fleet().await;
-    n.ok(
-        "planner",
-        &fleet_admin(),
-        "RegisterRobot",
-        &["atlas-2", "Iris", &skills_json("Iris")],
-    )
-    .await;
+    n.register_robot(&fleet_admin(), "atlas-2", "Iris").await;
     assert_eq!(n.robot("atlas-2").await["robotType"], "Iris");
     let robots = n.query("planner", "ListRobots", &[]).await;
     assert_eq!(robots.as_array().unwrap().len(), 4, "moved, not copied");
     // Re-registering the same robot with the same type keeps it as it is.
-    n.ok(
-        "planner",
-        &fleet_admin(),
-        "RegisterRobot",
-        &["atlas-1", "Atlas", &skills_json("Atlas")],
-    )
-    .await;
+    n.register_robot(&fleet_admin(), "atlas-1", "Atlas").await;
     assert_eq!(n.robot("atlas-1").await["available"], true);
 }
 
@@ -409,45 +397,14 @@ async fn waiting_steps_are_served_first_in_first_out() {
 async fn queries_are_for_members_only() {
     let n = Net::fleet().await;
     let outsider = caller("OrdererMSP", "orderer", None, None);
-    n.refused(
-        "planner",
-        &outsider,
-        "GetCatalog",
-        &[],
-        "is not from a member org",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &outsider,
-        "ListRobots",
-        &[],
-        "is not from a member org",
-    )
-    .await;
-    n.refused(
-        "oracle",
-        &outsider,
-        "GetReputations",
-        &[],
-        "is not from a member org",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &user(),
-        "GetJob",
-        &["nope"],
-        "request nope has no job",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &user(),
-        "GetRobot",
-        &["nope"],
-        "robot nope is not registered",
-    )
+    #[rustfmt::skip] // one refusal a row
+    n.refuses_each(&[
+        ("planner", &outsider, "GetCatalog", &[], "is not from a member org"),
+        ("planner", &outsider, "ListRobots", &[], "is not from a member org"),
+        ("oracle", &outsider, "GetReputations", &[], "is not from a member org"),
+        ("planner", &user(), "GetJob", &["nope"], "request nope has no job"),
+        ("planner", &user(), "GetRobot", &["nope"], "robot nope is not registered"),
+    ])
     .await;
 }
 
@@ -555,13 +512,7 @@ async fn steps_waiting_for_a_robot_leaving_service_go_to_one_in_service() {
     let (c, _) = n.planned("Atlas:Navigate").await;
     assert_eq!(n.assignee(&a, 0).await, "atlas-1");
     // c waits for atlas-1, which is taken out of service: c moves to atlas-2.
-    n.ok(
-        "planner",
-        &fleet_admin(),
-        "SetRobotAvailability",
-        &["atlas-1", "false"],
-    )
-    .await;
+    n.set_availability(&fleet_admin(), "atlas-1", "false").await;
     n.complete(&a, 0).await;
     assert_eq!(n.job(&c).await["steps"][0]["status"], "WAITING");
     n.complete(&b, 0).await;
@@ -569,23 +520,11 @@ async fn steps_waiting_for_a_robot_leaving_service_go_to_one_in_service() {
 
     // With no Atlas in service a step waits bound to one out of service; an Atlas coming back
     // into service takes it over, before the steps bound to it later.
-    n.ok(
-        "planner",
-        &fleet_admin(),
-        "SetRobotAvailability",
-        &["atlas-2", "false"],
-    )
-    .await;
+    n.set_availability(&fleet_admin(), "atlas-2", "false").await;
     n.net.advance(1);
     let (d, _) = n.planned("Atlas:Navigate").await;
     assert_eq!(n.job(&d).await["steps"][0]["status"], "WAITING");
-    n.ok(
-        "planner",
-        &fleet_admin(),
-        "SetRobotAvailability",
-        &["atlas-2", "true"],
-    )
-    .await;
+    n.set_availability(&fleet_admin(), "atlas-2", "true").await;
     n.net.advance(1);
     let (e, _) = n.planned("Atlas:Navigate").await;
     n.complete(&c, 0).await;

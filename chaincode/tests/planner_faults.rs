@@ -31,12 +31,7 @@ async fn a_failed_step_moves_to_another_free_instance_or_fails_the_job() {
     )
     .await;
     let r = n
-        .ok(
-            "planner",
-            &robot("atlas-1"),
-            "FailTask",
-            &[&id, "0", "wheel stuck"],
-        )
+        .fail_task(&robot("atlas-1"), &id, "0", "wheel stuck")
         .await;
     let event = r.event.unwrap();
     assert_eq!(event.name, "TaskAssigned");
@@ -55,14 +50,7 @@ async fn a_failed_step_moves_to_another_free_instance_or_fails_the_job() {
 
     // Step 1 continues atlas-2's run: it cannot move, so its failure fails the job.
     n.complete(&id, 0).await;
-    let r = n
-        .ok(
-            "planner",
-            &robot("atlas-2"),
-            "FailTask",
-            &[&id, "1", "dropped it"],
-        )
-        .await;
+    let r = n.fail_task(&robot("atlas-2"), &id, "1", "dropped it").await;
     let event = r.event.unwrap();
     assert_eq!(event.name, "JobFailed");
     assert_eq!(
@@ -86,12 +74,7 @@ async fn a_failed_step_with_no_other_free_instance_fails_its_job() {
     let n = Net::fleet().await;
     let (id, _) = n.planned("Vulcan:Cut").await;
     let r = n
-        .ok(
-            "planner",
-            &robot("vulcan-1"),
-            "FailTask",
-            &[&id, "0", "blade broke"],
-        )
+        .fail_task(&robot("vulcan-1"), &id, "0", "blade broke")
         .await;
     assert_eq!(r.json()["reason"], "step 0 (Vulcan:Cut) failed on vulcan-1: blade broke; not re-assigned: no other Vulcan instance is free and in service");
 }
@@ -99,29 +82,19 @@ async fn a_failed_step_with_no_other_free_instance_fails_its_job() {
 #[tokio::test]
 async fn a_step_is_tried_at_most_three_times() {
     let n = Net::fleet().await;
-    n.ok(
-        "planner",
-        &fleet_admin(),
-        "RegisterRobot",
-        &["atlas-3", "Atlas", &skills_json("Atlas")],
-    )
-    .await;
+    n.register_robot(&fleet_admin(), "atlas-3", "Atlas").await;
     let (id, _) = n.planned("Atlas:Navigate").await;
     // "Another instance" excludes only the one that just failed: the first free other one.
     for expected in ["atlas-2", "atlas-1"] {
         let holder = n.assignee(&id, 0).await;
-        let r = n
-            .ok("planner", &robot(&holder), "FailTask", &[&id, "0", "no"])
-            .await;
+        let r = n.fail_task(&robot(&holder), &id, "0", "no").await;
         assert_eq!(
             assignments(&r.json()),
             vec![(id.clone(), 0, expected.to_string())]
         );
     }
     // Third failure: atlas-2 and atlas-3 are free, but the step has had its three tries.
-    let r = n
-        .ok("planner", &robot("atlas-1"), "FailTask", &[&id, "0", "no"])
-        .await;
+    let r = n.fail_task(&robot("atlas-1"), &id, "0", "no").await;
     assert_eq!(r.event.as_ref().unwrap().name, "JobFailed");
     assert!(r.json()["reason"]
         .as_str()
@@ -145,9 +118,7 @@ async fn an_expired_step_is_reassigned_by_the_transaction_clock_and_the_late_rob
     )
     .await;
     n.net.advance(1);
-    let r = n
-        .ok("planner", &robot("iris-1"), "ExpireTask", &[&id, "0"])
-        .await;
+    let r = n.expire_task(&robot("iris-1"), &id, "0").await;
     let event = r.event.unwrap();
     assert_eq!(event.name, "TaskAssigned");
     assert_eq!(
@@ -178,9 +149,7 @@ async fn an_expired_step_is_reassigned_by_the_transaction_clock_and_the_late_rob
     .await;
     // With no Atlas left in service, the next expiry fails the job instead of waiting forever.
     n.net.advance(61);
-    let r = n
-        .ok("planner", &robot("iris-1"), "ExpireTask", &[&id, "0"])
-        .await;
+    let r = n.expire_task(&robot("iris-1"), &id, "0").await;
     assert_eq!(r.event.unwrap().name, "JobFailed");
     assert_eq!(n.job(&id).await["status"], "FAILED");
 }
@@ -215,26 +184,14 @@ async fn availability_is_set_by_the_fleet_admin_or_the_robot_itself() {
         ],
     )
     .await;
-    n.ok(
-        "planner",
-        &robot("vulcan-1"),
-        "SetRobotAvailability",
-        &["vulcan-1", "false"],
-    )
-    .await;
+    n.set_availability(&robot("vulcan-1"), "vulcan-1", "false")
+        .await;
     let (id, r) = n.planned("Vulcan:Paint").await;
     assert!(
         assignments(&r.json()).is_empty(),
         "the only Vulcan is out of service"
     );
-    let r = n
-        .ok(
-            "planner",
-            &fleet_admin(),
-            "SetRobotAvailability",
-            &["vulcan-1", "true"],
-        )
-        .await;
+    let r = n.set_availability(&fleet_admin(), "vulcan-1", "true").await;
     let event = r.event.unwrap();
     assert_eq!(event.name, "TaskAssigned");
     assert_eq!(
@@ -248,13 +205,7 @@ async fn availability_is_set_by_the_fleet_admin_or_the_robot_itself() {
 async fn a_robot_taken_out_of_service_mid_run_finishes_its_run_then_takes_no_work() {
     let n = Net::fleet().await;
     let (id, _) = n.planned("Atlas:Grasp;Atlas:Deposit;Iris:Measure").await;
-    n.ok(
-        "planner",
-        &fleet_admin(),
-        "SetRobotAvailability",
-        &["atlas-1", "false"],
-    )
-    .await;
+    n.set_availability(&fleet_admin(), "atlas-1", "false").await;
     n.complete(&id, 0).await;
     assert_eq!(n.assignee(&id, 1).await, "atlas-1", "it holds the object");
     n.complete(&id, 1).await;
@@ -267,14 +218,7 @@ async fn a_newly_registered_instance_takes_a_waiting_step() {
     let n = Net::fleet().await;
     let (_, _) = n.planned("Iris:ScanQR").await;
     let (waiting, _) = n.planned("Iris:Measure").await;
-    let r = n
-        .ok(
-            "planner",
-            &fleet_admin(),
-            "RegisterRobot",
-            &["iris-2", "Iris", &skills_json("Iris")],
-        )
-        .await;
+    let r = n.register_robot(&fleet_admin(), "iris-2", "Iris").await;
     assert_eq!(
         assignments(&r.json()),
         vec![(waiting.clone(), 0, "iris-2".to_string())]

@@ -65,22 +65,12 @@ async fn the_founding_takes_effect_once_every_org_it_names_approved() {
     )
     .await;
     let proposed = n
-        .ok(
-            "planner",
-            &fleet_admin(),
-            "ProposeRosterChange",
-            &[&founding],
-        )
+        .propose_roster_change(&fleet_admin(), &founding)
         .await
         .json();
     assert!(proposed["roster"].is_null(), "{proposed}");
     let approved = n
-        .ok(
-            "planner",
-            &users_admin(),
-            "ApproveRosterChange",
-            &["founding"],
-        )
+        .approve_roster_change(&users_admin(), "founding")
         .await
         .json();
     assert_eq!(
@@ -105,12 +95,7 @@ async fn the_founding_takes_effect_once_every_org_it_names_approved() {
     )
     .await;
     let founded = n
-        .ok(
-            "planner",
-            &oracle_admin(),
-            "ApproveRosterChange",
-            &["founding"],
-        )
+        .approve_roster_change(&oracle_admin(), "founding")
         .await
         .json();
     assert_eq!(founded["roster"].as_array().unwrap().len(), 3, "{founded}");
@@ -131,15 +116,9 @@ async fn the_founding_takes_effect_once_every_org_it_names_approved() {
 async fn the_fleet_and_the_oracle_org_alone_admit_no_vendor() {
     let n = Net::fleet().await;
     let admit = admit_vendor("Fleet2MSP");
-    n.ok("planner", &fleet_admin(), "ProposeRosterChange", &[&admit])
-        .await;
+    n.propose_roster_change(&fleet_admin(), &admit).await;
     let update = n
-        .ok(
-            "planner",
-            &oracle_admin(),
-            "ApproveRosterChange",
-            &["Fleet2MSP"],
-        )
+        .approve_roster_change(&oracle_admin(), "Fleet2MSP")
         .await
         .json();
     assert!(update["roster"].is_null(), "{update}");
@@ -189,13 +168,7 @@ async fn the_fleet_and_the_oracle_org_alone_admit_no_vendor() {
         roster["proposals"][0]["approvals"],
         serde_json::json!(["FleetMSP", "OracleMSP"])
     );
-    n.ok(
-        "planner",
-        &users_admin(),
-        "ApproveRosterChange",
-        &["Fleet2MSP"],
-    )
-    .await;
+    n.approve_roster_change(&users_admin(), "Fleet2MSP").await;
     let roster = n.query("planner", "GetRoster", &[]).await;
     assert_eq!(
         roster["members"][3],
@@ -216,13 +189,8 @@ async fn the_fleet_and_the_oracle_org_alone_admit_no_vendor() {
 #[tokio::test]
 async fn an_instance_of_another_vendors_type_needs_its_grant() {
     let n = Net::two_vendors().await;
-    n.ok(
-        "planner",
-        &fleet_admin(),
-        "SetRobotTypeGrant",
-        &["Atlas", "Fleet2MSP", "false"],
-    )
-    .await;
+    n.set_type_grant(&fleet_admin(), "Atlas", "Fleet2MSP", "false")
+        .await;
     let foreign = ["-atlas", "Atlas", &skills_json("Atlas")];
     n.refused(
         "planner",
@@ -259,13 +227,8 @@ async fn an_instance_of_another_vendors_type_needs_its_grant() {
         ],
     )
     .await;
-    n.ok(
-        "planner",
-        &fleet_admin(),
-        "SetRobotTypeGrant",
-        &["Atlas", "Fleet2MSP", "true"],
-    )
-    .await;
+    n.set_type_grant(&fleet_admin(), "Atlas", "Fleet2MSP", "true")
+        .await;
     n.ok("planner", &fleet2_admin(), "RegisterRobot", &foreign)
         .await;
     // A licensee uses the type as its owner defined it.
@@ -284,27 +247,14 @@ async fn an_instance_of_another_vendors_type_needs_its_grant() {
 #[tokio::test]
 async fn any_vendor_expires_a_step_stalled_on_another_vendors_robot() {
     let n = Net::two_vendors().await;
-    n.ok(
-        "planner",
-        &fleet2_admin(),
-        "RegisterRobot",
-        &["forge-1", "Atlas", &skills_json("Atlas")],
-    )
-    .await;
+    n.register_robot(&fleet2_admin(), "forge-1", "Atlas").await;
     for atlas in ["atlas-1", "atlas-2"] {
-        n.ok(
-            "planner",
-            &fleet_admin(),
-            "SetRobotAvailability",
-            &[atlas, "false"],
-        )
-        .await;
+        n.set_availability(&fleet_admin(), atlas, "false").await;
     }
     let (id, _) = n.planned("Atlas:Navigate").await;
     assert_eq!(n.assignee(&id, 0).await, "forge-1");
     n.net.advance(3600);
-    n.ok("planner", &fleet_admin(), "ExpireTask", &[&id, "0"])
-        .await;
+    n.expire_task(&fleet_admin(), &id, "0").await;
     assert_eq!(n.robot("forge-1").await["available"], false);
     assert_eq!(
         n.job(&id).await["steps"][0]["attempts"][0]["outcome"],
@@ -318,13 +268,7 @@ async fn any_vendor_expires_a_step_stalled_on_another_vendors_robot() {
 async fn retiring_a_vendor_takes_its_robots_out_and_hands_their_steps_back() {
     let n = Net::two_vendors().await;
     for id in ["forge-1", "forge-2"] {
-        n.ok(
-            "planner",
-            &fleet2_admin(),
-            "RegisterRobot",
-            &[id, "Atlas", &skills_json("Atlas")],
-        )
-        .await;
+        n.register_robot(&fleet2_admin(), id, "Atlas").await;
     }
     // Four Atlas jobs: the fleet's two Atlases and fleet2's two each hold one (the first by id
     // first: job 0 is atlas-1's).
@@ -344,27 +288,11 @@ async fn retiring_a_vendor_takes_its_robots_out_and_hands_their_steps_back() {
     assert_eq!(on_forge.len(), 2);
     // Its first step done, atlas-1 is free for one of fleet2's.
     n.complete(&jobs[0], 0).await;
-    n.ok(
-        "planner",
-        &fleet_admin(),
-        "ProposeRosterChange",
-        &[&retire("Fleet2MSP")],
-    )
-    .await;
-    n.ok(
-        "planner",
-        &users_admin(),
-        "ApproveRosterChange",
-        &["Fleet2MSP"],
-    )
-    .await;
+    n.propose_roster_change(&fleet_admin(), &retire("Fleet2MSP"))
+        .await;
+    n.approve_roster_change(&users_admin(), "Fleet2MSP").await;
     let update = n
-        .ok(
-            "planner",
-            &oracle_admin(),
-            "ApproveRosterChange",
-            &["Fleet2MSP"],
-        )
+        .approve_roster_change(&oracle_admin(), "Fleet2MSP")
         .await
         .json();
     assert_eq!(

@@ -11,26 +11,14 @@ use common::*;
 #[tokio::test]
 async fn a_second_vendor_registers_its_own_robots_and_they_get_steps() {
     let n = Net::two_vendors().await;
-    n.ok(
-        "planner",
-        &fleet2_admin(),
-        "RegisterRobot",
-        &["forge-1", "Atlas", &skills_json("Atlas")],
-    )
-    .await;
+    n.register_robot(&fleet2_admin(), "forge-1", "Atlas").await;
     let forge = n.robot("forge-1").await;
     assert_eq!(forge["org"], "Fleet2MSP", "{forge}");
     assert_eq!(n.robot("atlas-1").await["org"], "FleetMSP");
 
     // The fleet's two Atlas robots out of service: the Atlas step goes to fleet2's.
     for atlas in ["atlas-1", "atlas-2"] {
-        n.ok(
-            "planner",
-            &fleet_admin(),
-            "SetRobotAvailability",
-            &[atlas, "false"],
-        )
-        .await;
+        n.set_availability(&fleet_admin(), atlas, "false").await;
     }
     let (id, _) = n.planned("Atlas:Navigate").await;
     assert_eq!(n.assignee(&id, 0).await, "forge-1");
@@ -96,13 +84,7 @@ async fn a_vendor_cannot_touch_the_other_vendors_robots() {
     )
     .await;
     // The fleet's admin is no more fleet2's: the rule holds both ways.
-    n.ok(
-        "planner",
-        &fleet2_admin(),
-        "RegisterRobot",
-        &["forge-1", "Atlas", &skills_json("Atlas")],
-    )
-    .await;
+    n.register_robot(&fleet2_admin(), "forge-1", "Atlas").await;
     n.refused(
         "planner",
         &fleet_admin(),

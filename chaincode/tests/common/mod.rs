@@ -85,13 +85,7 @@ impl Net {
     pub async fn fleet() -> Net {
         let n = Net::empty();
         for (id, t) in PAPER_FLEET {
-            n.ok(
-                "planner",
-                &fleet_admin(),
-                "RegisterRobot",
-                &[id, t, &skills_json(t)],
-            )
-            .await;
+            n.register_robot(&fleet_admin(), id, t).await;
         }
         n.register_providers().await;
         n
@@ -110,27 +104,11 @@ impl Net {
     /// admin, approved by the users'), and the fleet's Atlas granted to it.
     pub async fn two_vendors() -> Net {
         let n = Net::fleet().await;
-        n.ok(
-            "planner",
-            &fleet_admin(),
-            "ProposeRosterChange",
-            &[&admit_vendor("Fleet2MSP")],
-        )
-        .await;
-        n.ok(
-            "planner",
-            &users_admin(),
-            "ApproveRosterChange",
-            &["Fleet2MSP"],
-        )
-        .await;
-        n.ok(
-            "planner",
-            &fleet_admin(),
-            "SetRobotTypeGrant",
-            &["Atlas", "Fleet2MSP", "true"],
-        )
-        .await;
+        n.propose_roster_change(&fleet_admin(), &admit_vendor("Fleet2MSP"))
+            .await;
+        n.approve_roster_change(&users_admin(), "Fleet2MSP").await;
+        n.set_type_grant(&fleet_admin(), "Atlas", "Fleet2MSP", "true")
+            .await;
         n
     }
 
@@ -167,10 +145,10 @@ impl Net {
         }
     }
 
-    /// [`Net::refused`] for each row of a table whose rows call different functions of `cc`, in
-    /// order: (caller, function, arguments, what the refusal says).
-    pub async fn refuses_each(&self, cc: &str, cases: &[(&Caller, &str, &[&str], &str)]) {
-        for (who, function, args, expected) in cases {
+    /// [`Net::refused`] for each row of a table whose rows call different functions, in order:
+    /// (chaincode, caller, function, arguments, what the refusal says).
+    pub async fn refuses_each(&self, cases: &[(&str, &Caller, &str, &[&str], &str)]) {
+        for (cc, who, function, args, expected) in cases {
             self.refused(cc, who, function, args, expected).await;
         }
     }
@@ -227,6 +205,67 @@ impl Net {
             "SubmitPlan",
             &[id, &report.to_string()],
             expected,
+        )
+        .await
+    }
+
+    /// `who` registers robot `id` of `robot_type` with the paper catalog's skills of that type
+    /// ([`skills_json`]) and expects success.
+    pub async fn register_robot(&self, who: &Caller, id: &str, robot_type: &str) -> TxResult {
+        self.ok(
+            "planner",
+            who,
+            "RegisterRobot",
+            &[id, robot_type, &skills_json(robot_type)],
+        )
+        .await
+    }
+
+    /// `who` sets robot `id` in service (`"true"`) or out of it (`"false"`)
+    /// (`SetRobotAvailability`) and expects success.
+    pub async fn set_availability(&self, who: &Caller, id: &str, available: &str) -> TxResult {
+        self.ok("planner", who, "SetRobotAvailability", &[id, available])
+            .await
+    }
+
+    /// `who` fails step `step` of request `id` with `reason` (`FailTask`) and expects success.
+    pub async fn fail_task(&self, who: &Caller, id: &str, step: &str, reason: &str) -> TxResult {
+        self.ok("planner", who, "FailTask", &[id, step, reason])
+            .await
+    }
+
+    /// `who` expires step `step` of request `id` (`ExpireTask`) and expects success.
+    pub async fn expire_task(&self, who: &Caller, id: &str, step: &str) -> TxResult {
+        self.ok("planner", who, "ExpireTask", &[id, step]).await
+    }
+
+    /// `who` proposes the roster change `change` (`ProposeRosterChange`, such as
+    /// [`admit_vendor`]) and expects success.
+    pub async fn propose_roster_change(&self, who: &Caller, change: &str) -> TxResult {
+        self.ok("planner", who, "ProposeRosterChange", &[change])
+            .await
+    }
+
+    /// `who` approves the open roster change about `msp` (`ApproveRosterChange`) and expects
+    /// success.
+    pub async fn approve_roster_change(&self, who: &Caller, msp: &str) -> TxResult {
+        self.ok("planner", who, "ApproveRosterChange", &[msp]).await
+    }
+
+    /// `who` lets `msp` register instances of `robot_type` (`granted` `"true"`) or no longer
+    /// (`"false"`) (`SetRobotTypeGrant`) and expects success.
+    pub async fn set_type_grant(
+        &self,
+        who: &Caller,
+        robot_type: &str,
+        msp: &str,
+        granted: &str,
+    ) -> TxResult {
+        self.ok(
+            "planner",
+            who,
+            "SetRobotTypeGrant",
+            &[robot_type, msp, granted],
         )
         .await
     }
