@@ -14,21 +14,11 @@ async fn a_failed_step_moves_to_another_free_instance_or_fails_the_job() {
     let (id, _) = n
         .planned("Atlas:Navigate;Atlas:Grasp;Iris:Photograph")
         .await;
-    n.refused(
-        "planner",
-        &robot("atlas-1"),
-        "FailTask",
-        &[&id, "0", " "],
-        "the reason is empty",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &robot("atlas-2"),
-        "FailTask",
-        &[&id, "0", "blocked"],
-        "is assigned to robot atlas-1, not to atlas-2",
-    )
+    #[rustfmt::skip] // one refusal a row
+    n.refuses("planner", "FailTask", &[
+        (&robot("atlas-1"), &[&id, "0", " "], "the reason is empty"),
+        (&robot("atlas-2"), &[&id, "0", "blocked"], "is assigned to robot atlas-1, not to atlas-2"),
+    ])
     .await;
     let r = n
         .fail_task(&robot("atlas-1"), &id, "0", "wheel stuck")
@@ -108,14 +98,12 @@ async fn an_expired_step_is_reassigned_by_the_transaction_clock_and_the_late_rob
     let n = Net::fleet().await;
     let (id, _) = n.planned("Atlas:Navigate;Iris:Photograph").await;
     n.net.advance(60);
-    n.refused("planner", &robot("iris-1"), "ExpireTask", &[&id, "0"], &format!("step 0 (Atlas:Navigate) of job {id} is due at 2026-06-18T07:49:16Z, 0 s from now by this peer's clock (2026-06-18T07:49:16Z); it has not expired")).await;
-    n.refused(
-        "planner",
-        &robot("iris-1"),
-        "ExpireTask",
-        &[&id, "1"],
-        "step 1 is not the current step",
-    )
+    let not_expired = format!("step 0 (Atlas:Navigate) of job {id} is due at 2026-06-18T07:49:16Z, 0 s from now by this peer's clock (2026-06-18T07:49:16Z); it has not expired");
+    #[rustfmt::skip] // one refusal a row
+    n.refuses("planner", "ExpireTask", &[
+        (&robot("iris-1"), &[&id, "0"], &not_expired),
+        (&robot("iris-1"), &[&id, "1"], "step 1 is not the current step"),
+    ])
     .await;
     n.net.advance(1);
     let r = n.expire_task(&robot("iris-1"), &id, "0").await;

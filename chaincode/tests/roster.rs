@@ -129,39 +129,15 @@ async fn the_fleet_and_the_oracle_org_alone_admit_no_vendor() {
             .ends_with("UsersMSP among them; not yet approved by UsersMSP"),
         "{update}"
     );
-    n.refused(
-        "planner",
-        &fleet2_admin(),
-        "RegisterRobot",
-        &["forge-1", "Forge", r#"["Navigate"]"#],
-        "caller admin@Fleet2MSP has role admin; only an admin of FleetMSP (the roster's robot vendors) may register a robot",
-    )
-    .await;
-    // The oracle org's reads ask the planner's roster too.
-    n.refused(
-        "oracle",
-        &fleet2_admin(),
-        "ListRequests",
-        &["", "", ""],
-        "caller admin@Fleet2MSP is not from a member org (the roster names FleetMSP, UsersMSP, OracleMSP)",
-    )
-    .await;
-    // A second proposal about the same org waits for the first to be settled or withdrawn.
-    n.refused(
-        "planner",
-        &oracle_admin(),
-        "ProposeRosterChange",
-        &[&admit],
-        "a change about Fleet2MSP is open already",
-    )
-    .await;
-    n.refused(
-        "planner",
-        &oracle_admin(),
-        "WithdrawRosterChange",
-        &["Fleet2MSP"],
-        "only an admin of FleetMSP may withdraw it",
-    )
+    #[rustfmt::skip] // one refusal a row
+    n.refuses_each(&[
+        ("planner", &fleet2_admin(), "RegisterRobot", &["forge-1", "Forge", r#"["Navigate"]"#], "caller admin@Fleet2MSP has role admin; only an admin of FleetMSP (the roster's robot vendors) may register a robot"),
+        // The oracle org's reads ask the planner's roster too.
+        ("oracle", &fleet2_admin(), "ListRequests", &["", "", ""], "caller admin@Fleet2MSP is not from a member org (the roster names FleetMSP, UsersMSP, OracleMSP)"),
+        // A second proposal about the same org waits for the first to be settled or withdrawn.
+        ("planner", &oracle_admin(), "ProposeRosterChange", &[&admit], "a change about Fleet2MSP is open already"),
+        ("planner", &oracle_admin(), "WithdrawRosterChange", &["Fleet2MSP"], "only an admin of FleetMSP may withdraw it"),
+    ])
     .await;
     let roster = n.query("planner", "GetRoster", &[]).await;
     assert_eq!(
