@@ -54,6 +54,12 @@ pub fn robot(id: &str) -> Caller {
     )
 }
 
+/// The four providers' answers, in the order of [`PROVIDERS`] (None: timed out), as the report
+/// helpers take them.
+pub fn by_provider(plans: [Option<&str>; 4]) -> [(&'static str, Option<&str>); 4] {
+    std::array::from_fn(|i| (PROVIDERS[i], plans[i]))
+}
+
 pub fn model(provider: &str) -> String {
     format!("{provider}-model")
 }
@@ -79,46 +85,30 @@ impl Net {
     pub async fn fleet() -> Net {
         let n = Net::empty();
         for (id, t) in PAPER_FLEET {
-            n.ok(
-                "planner",
-                &fleet_admin(),
-                "RegisterRobot",
-                &[id, t, &skills_json(t)],
-            )
-            .await;
+            n.register_robot(&fleet_admin(), id, t).await;
         }
+        n.register_providers().await;
+        n
+    }
+
+    /// The four providers, each with its `-model`, all served by the one oracle identity
+    /// `oracle-1` (`RegisterOracle` decided through the committee change).
+    pub async fn register_providers(&self) {
         for p in PROVIDERS {
-            n.decide("RegisterOracle", &["oracle-1", p, &model(p)])
+            self.decide("RegisterOracle", &["oracle-1", p, &model(p)])
                 .await;
         }
-        n
     }
 
     /// [`Net::fleet`] with Fleet2MSP admitted to the roster as a vendor (proposed by the fleet's
     /// admin, approved by the users'), and the fleet's Atlas granted to it.
     pub async fn two_vendors() -> Net {
         let n = Net::fleet().await;
-        n.ok(
-            "planner",
-            &fleet_admin(),
-            "ProposeRosterChange",
-            &[&admit_vendor("Fleet2MSP")],
-        )
-        .await;
-        n.ok(
-            "planner",
-            &users_admin(),
-            "ApproveRosterChange",
-            &["Fleet2MSP"],
-        )
-        .await;
-        n.ok(
-            "planner",
-            &fleet_admin(),
-            "SetRobotTypeGrant",
-            &["Atlas", "Fleet2MSP", "true"],
-        )
-        .await;
+        n.propose_roster_change(&fleet_admin(), &admit_vendor("Fleet2MSP"))
+            .await;
+        n.approve_roster_change(&users_admin(), "Fleet2MSP").await;
+        n.set_type_grant(&fleet_admin(), "Atlas", "Fleet2MSP", "true")
+            .await;
         n
     }
 
@@ -148,8 +138,6 @@ impl Net {
         self.ok(cc, &user(), function, args).await.json()
     }
 
-    /// Submits, expects a refusal whose message contains `expected`, and checks that the
-    /// transaction attempted no write, changed no state and emitted no event.
     /// [`Net::refused`] for each row of a table: (caller, arguments, what the refusal says).
     pub async fn refuses(&self, cc: &str, function: &str, cases: &[(&Caller, &[&str], &str)]) {
         for (who, args, expected) in cases {
@@ -157,6 +145,16 @@ impl Net {
         }
     }
 
+    /// [`Net::refused`] for each row of a table whose rows call different functions, in order:
+    /// (chaincode, caller, function, arguments, what the refusal says).
+    pub async fn refuses_each(&self, cases: &[(&str, &Caller, &str, &[&str], &str)]) {
+        for (cc, who, function, args, expected) in cases {
+            self.refused(cc, who, function, args, expected).await;
+        }
+    }
+
+    /// Submits, expects a refusal whose message contains `expected`, and checks that the
+    /// transaction attempted no write, changed no state and emitted no event.
     pub async fn refused(
         &self,
         cc: &str,
@@ -187,6 +185,91 @@ impl Net {
         message
     }
 
+    /// The oracle node submits `report` for request `id` (`SubmitPlan`) and expects success.
+    pub async fn submit_plan(&self, id: &str, report: &Value) -> TxResult {
+        self.ok(
+            "oracle",
+            &oracle_node(),
+            "SubmitPlan",
+            &[id, &report.to_string()],
+        )
+        .await
+    }
+
+    /// The oracle node's `SubmitPlan` of `report` for request `id` is refused with `expected`
+    /// ([`Net::refused`]); returns the message.
+    pub async fn plan_refused(&self, id: &str, report: &Value, expected: &str) -> String {
+        self.refused(
+            "oracle",
+            &oracle_node(),
+            "SubmitPlan",
+            &[id, &report.to_string()],
+            expected,
+        )
+        .await
+    }
+
+    /// `who` registers robot `id` of `robot_type` with the paper catalog's skills of that type
+    /// ([`skills_json`]) and expects success.
+    pub async fn register_robot(&self, who: &Caller, id: &str, robot_type: &str) -> TxResult {
+        self.ok(
+            "planner",
+            who,
+            "RegisterRobot",
+            &[id, robot_type, &skills_json(robot_type)],
+        )
+        .await
+    }
+
+    /// `who` sets robot `id` in service (`"true"`) or out of it (`"false"`)
+    /// (`SetRobotAvailability`) and expects success.
+    pub async fn set_availability(&self, who: &Caller, id: &str, available: &str) -> TxResult {
+        self.ok("planner", who, "SetRobotAvailability", &[id, available])
+            .await
+    }
+
+    /// `who` fails step `step` of request `id` with `reason` (`FailTask`) and expects success.
+    pub async fn fail_task(&self, who: &Caller, id: &str, step: &str, reason: &str) -> TxResult {
+        self.ok("planner", who, "FailTask", &[id, step, reason])
+            .await
+    }
+
+    /// `who` expires step `step` of request `id` (`ExpireTask`) and expects success.
+    pub async fn expire_task(&self, who: &Caller, id: &str, step: &str) -> TxResult {
+        self.ok("planner", who, "ExpireTask", &[id, step]).await
+    }
+
+    /// `who` proposes the roster change `change` (`ProposeRosterChange`, such as
+    /// [`admit_vendor`]) and expects success.
+    pub async fn propose_roster_change(&self, who: &Caller, change: &str) -> TxResult {
+        self.ok("planner", who, "ProposeRosterChange", &[change])
+            .await
+    }
+
+    /// `who` approves the open roster change about `msp` (`ApproveRosterChange`) and expects
+    /// success.
+    pub async fn approve_roster_change(&self, who: &Caller, msp: &str) -> TxResult {
+        self.ok("planner", who, "ApproveRosterChange", &[msp]).await
+    }
+
+    /// `who` lets `msp` register instances of `robot_type` (`granted` `"true"`) or no longer
+    /// (`"false"`) (`SetRobotTypeGrant`) and expects success.
+    pub async fn set_type_grant(
+        &self,
+        who: &Caller,
+        robot_type: &str,
+        msp: &str,
+        granted: &str,
+    ) -> TxResult {
+        self.ok(
+            "planner",
+            who,
+            "SetRobotTypeGrant",
+            &[robot_type, msp, granted],
+        )
+        .await
+    }
+
     /// A user submits an intent; returns its request id.
     pub async fn intent(&self, text: &str) -> String {
         self.ok("oracle", &user(), "SubmitIntent", &[text])
@@ -211,37 +294,17 @@ impl Net {
 
     /// The on-ledger reputations, every round counted (`GetReputations`).
     pub async fn reputations(&self) -> BTreeMap<String, Reputation> {
-        let list = self.query("oracle", "GetReputations", &[]).await;
-        list.as_array()
-            .unwrap()
-            .iter()
-            .map(|r| {
-                let rep = Reputation {
-                    total: Hundredths(r["total"].as_u64().unwrap()),
-                    rounds: r["rounds"].as_u64().unwrap(),
-                };
-                (r["provider"].as_str().unwrap().to_string(), rep)
-            })
-            .collect()
+        standings(&self.query("oracle", "GetReputations", &[]).await)
     }
 
     /// The latest reputation epoch and its snapshot, which the next report weighs with
     /// (`GetReputationEpoch`).
     pub async fn snapshot(&self) -> (u64, BTreeMap<String, Reputation>) {
         let epoch = self.query("oracle", "GetReputationEpoch", &[]).await;
-        let standings = epoch["standings"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|r| {
-                let rep = Reputation {
-                    total: Hundredths(r["total"].as_u64().unwrap()),
-                    rounds: r["rounds"].as_u64().unwrap(),
-                };
-                (r["provider"].as_str().unwrap().to_string(), rep)
-            })
-            .collect();
-        (epoch["epoch"].as_u64().unwrap(), standings)
+        (
+            epoch["epoch"].as_u64().unwrap(),
+            standings(&epoch["standings"]),
+        )
     }
 
     /// Begins the next reputation epoch as the oracle node (`FoldReputations`).
@@ -321,14 +384,7 @@ impl Net {
         let answers: Vec<(&str, Option<&str>)> =
             PROVIDERS.iter().map(|p| (*p, Some(plan))).collect();
         let report = self.honest_report(&id, &answers).await;
-        let r = self
-            .ok(
-                "oracle",
-                &oracle_node(),
-                "SubmitPlan",
-                &[&id, &report.to_string()],
-            )
-            .await;
+        let r = self.submit_plan(&id, &report).await;
         (id, r)
     }
 
@@ -351,6 +407,21 @@ impl Net {
         )
         .await
     }
+}
+
+/// A list of `{provider, total, rounds}` rows (GetReputations, an epoch's standings) by provider.
+fn standings(list: &Value) -> BTreeMap<String, Reputation> {
+    list.as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            let rep = Reputation {
+                total: Hundredths(r["total"].as_u64().unwrap()),
+                rounds: r["rounds"].as_u64().unwrap(),
+            };
+            (r["provider"].as_str().unwrap().to_string(), rep)
+        })
+        .collect()
 }
 
 /// The `assignments` of an event or reply as (requestId, stepIndex, robotId).
