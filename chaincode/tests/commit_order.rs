@@ -336,7 +336,11 @@ impl Played {
                 )
                 .await;
             if let Err(refusal) = endorsed.result() {
-                assert!(refusal.contains("the commit phase of request"), "{refusal}");
+                // Past its phase, or after a reveal (which fixes the commitments whatever the
+                // clock says): either way the commitment could be chosen after seeing others.
+                let late = refusal.contains("the commit phase of request")
+                    || refusal.contains("have begun, so its commitments are fixed");
+                assert!(late, "{refusal}");
             } else {
                 assert!(
                     self.revealed.is_empty(),
