@@ -18,10 +18,10 @@ use crate::fleet::{VirtualFleet, VEHICLE_GRACE};
 use crate::steps::{Steps, PRIOR_STEPS_VAR};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use skillchain_api::oracle;
+use skillchain_api::oracle::{self, Request, RequestStatus};
 use skillchain_client::contracts::{Chaincodes, OracleApi, PlannerApi};
 use skillchain_client::retry::committee_change;
-use skillchain_client::{Channel, ConnectionFile, FabricClient};
+use skillchain_client::{Channel, ConnectionFile, FabricClient, SubmitError};
 use skillchain_commands::network::{connection_path, network_dir};
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
@@ -633,16 +633,14 @@ async fn submit_all(
     let bar = progress(work.len(), "submitted");
     let mut tracked = Vec::new();
     for (intent, truth, source) in work {
-        let bytes = oracle
-            .submit_intent(&intent)
+        let id = submit_once(oracle, &intent)
             .await
             .with_context(|| format!("SubmitIntent {intent:?}"))?;
-        let request: serde_json::Value = serde_json::from_slice(&bytes)?;
         tracked.push(Tracked {
             intent,
             truth,
             source,
-            id: request["id"].as_str().unwrap_or_default().to_string(),
+            id,
             submitted: Instant::now(),
             seconds: None,
             status: "PENDING".into(),
@@ -651,6 +649,49 @@ async fn submit_all(
     }
     bar.finish_and_clear();
     Ok(tracked)
+}
+
+/// How often the demo submits an intent after a transient error.
+const SUBMIT_TRIES: usize = 3;
+
+/// SubmitIntent of `intent`: its request id. After a transient error (the orgs' peers a block
+/// apart, a peer busy) it looks on the ledger first, since such a submission may have committed
+/// anyway, and submits again only when no request of that text arrived (the demo's intents are
+/// told apart by their text).
+async fn submit_once(oracle: &OracleApi, intent: &str) -> Result<String> {
+    let mut tries = 0;
+    loop {
+        tries += 1;
+        match oracle.submit_intent(intent).await {
+            Ok(bytes) => {
+                let request: Request = serde_json::from_slice(&bytes)?;
+                return Ok(request.id);
+            }
+            Err(SubmitError::Transient(e)) if tries < SUBMIT_TRIES => {
+                tokio::time::sleep(Duration::from_secs(1)).await;
+                if let Some(id) = arrived(oracle, intent).await? {
+                    return Ok(id);
+                }
+                eprintln!("SubmitIntent again after: {e}");
+            }
+            Err(e) => return Err(e.into()),
+        }
+    }
+}
+
+/// The id of a request of text `intent` on the ledger, if one arrived.
+async fn arrived(oracle: &OracleApi, intent: &str) -> Result<Option<String>> {
+    for status in [
+        RequestStatus::Pending,
+        RequestStatus::Planned,
+        RequestStatus::Failed,
+    ] {
+        let requests = oracle.requests(status).await?;
+        if let Some(r) = requests.into_iter().find(|r| r.intent == intent) {
+            return Ok(Some(r.id));
+        }
+    }
+    Ok(None)
 }
 
 /// Follows every tracked intent until its job COMPLETED or FAILED (or [`JOBS_TIMEOUT`]).
