@@ -654,22 +654,32 @@ async fn submit_all(
 /// How often the demo submits an intent after a transient error.
 const SUBMIT_TRIES: usize = 3;
 
+/// How long the demo waits for a slot of the requester's quota (its 50 RUNNING jobs).
+const QUOTA_WAIT: Duration = Duration::from_secs(900);
+
 /// SubmitIntent of `intent`: its request id. After a transient error (the orgs' peers a block
 /// apart, a peer busy) it looks on the ledger first, since such a submission may have committed
 /// anyway, and submits again only when no request of that text arrived (the demo's intents are
-/// told apart by their text).
-async fn submit_once(oracle: &OracleApi, intent: &str) -> Result<String> {
-    let mut tries = 0;
+/// told apart by their text). Refused at the requester's quota (more intents than 50 running
+/// jobs), it waits for the robots to finish one, as a requester would.
+async fn submit_once(api: &OracleApi, intent: &str) -> Result<String> {
+    let (mut tries, waiting) = (0, Instant::now());
     loop {
         tries += 1;
-        match oracle.submit_intent(intent).await {
+        match api.submit_intent(intent).await {
             Ok(bytes) => {
                 let request: Request = serde_json::from_slice(&bytes)?;
                 return Ok(request.id);
             }
+            Err(SubmitError::Refused(m))
+                if m.contains(oracle::SET_REQUEST_QUOTA) && waiting.elapsed() < QUOTA_WAIT =>
+            {
+                tries -= 1;
+                tokio::time::sleep(Duration::from_secs(2)).await;
+            }
             Err(SubmitError::Transient(e)) if tries < SUBMIT_TRIES => {
                 tokio::time::sleep(Duration::from_secs(1)).await;
-                if let Some(id) = arrived(oracle, intent).await? {
+                if let Some(id) = arrived(api, intent).await? {
                     return Ok(id);
                 }
                 eprintln!("SubmitIntent again after: {e}");
@@ -680,13 +690,13 @@ async fn submit_once(oracle: &OracleApi, intent: &str) -> Result<String> {
 }
 
 /// The id of a request of text `intent` on the ledger, if one arrived.
-async fn arrived(oracle: &OracleApi, intent: &str) -> Result<Option<String>> {
+async fn arrived(api: &OracleApi, intent: &str) -> Result<Option<String>> {
     for status in [
         RequestStatus::Pending,
         RequestStatus::Planned,
         RequestStatus::Failed,
     ] {
-        let requests = oracle.requests(status).await?;
+        let requests = api.requests(status).await?;
         if let Some(r) = requests.into_iter().find(|r| r.intent == intent) {
             return Ok(Some(r.id));
         }
