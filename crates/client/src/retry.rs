@@ -104,15 +104,30 @@ pub async fn committee_change(
     let change: CommitteeChange = serde_json::from_slice(&proposed).map_err(|e| {
         SubmitError::Refused(format!("{function} answered no committee change ({e})"))
     })?;
-    submit_settled(
-        users_admin,
-        max,
-        chaincode,
-        APPROVE_COMMITTEE_CHANGE,
-        &[&change.subject],
-    )
-    .await
+    // The users' admin's peer may not have the proposal's block yet when the oracle admin's
+    // peer reported it committed: its refusal that nothing is open is asked again a few times.
+    let mut tries = 0;
+    loop {
+        tries += 1;
+        let approved = submit_settled(
+            users_admin,
+            max,
+            chaincode,
+            APPROVE_COMMITTEE_CHANGE,
+            &[&change.subject],
+        )
+        .await;
+        match approved {
+            Err(SubmitError::Refused(m)) if m.contains(NOT_OPEN) && tries < max => {
+                tokio::time::sleep(std::time::Duration::from_millis(500)).await
+            }
+            settled => return settled,
+        }
+    }
 }
+
+/// How the oracle contract begins its refusal of an approval of no open change.
+const NOT_OPEN: &str = "no change of the committee about";
 
 #[cfg(test)]
 mod tests {
