@@ -437,6 +437,14 @@ pub(crate) fn short(intent: &str) -> String {
     }
 }
 
+/// Asserts each `(intent, its plan written short)` of `cases` ([`short`]).
+#[cfg(test)]
+pub(crate) fn check_short(cases: &[(&str, &str)]) {
+    for (intent, want) in cases {
+        assert_eq!(short(intent), *want, "{intent}");
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -212,13 +212,7 @@ pub(crate) fn objects(
 
 #[cfg(test)]
 mod tests {
-    use crate::short;
-
-    fn check(cases: &[(&str, &str)]) {
-        for (intent, want) in cases {
-            assert_eq!(short(intent), *want, "{intent}");
-        }
-    }
+    use crate::check_short as check;
 
     #[test]
     fn numbers_of_work_units_places_and_hyphenated_numbers_count_no_objects() {

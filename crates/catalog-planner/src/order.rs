@@ -185,13 +185,7 @@ pub(crate) fn in_order(words: &[Word], found: Vec<Mention>) -> Result<Vec<Mentio
 
 #[cfg(test)]
 mod tests {
-    use crate::short;
-
-    fn check(cases: &[(&str, &str)]) {
-        for (intent, want) in cases {
-            assert_eq!(short(intent), *want, "{intent}");
-        }
-    }
+    use crate::check_short as check;
 
     #[test]
     fn before_clauses_anywhere_and_before_that() {

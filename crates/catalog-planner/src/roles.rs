@@ -403,13 +403,7 @@ pub(crate) fn noun_use(
 
 #[cfg(test)]
 mod tests {
-    use crate::short;
-
-    fn check(cases: &[(&str, &str)]) {
-        for (intent, want) in cases {
-            assert_eq!(short(intent), *want, "{intent}");
-        }
-    }
+    use crate::check_short as check;
 
     #[test]
     fn a_skill_word_in_what_is_worked_on_or_carried_asks_for_nothing() {
