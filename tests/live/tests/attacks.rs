@@ -280,12 +280,16 @@ async fn deadlines_cannot_be_brought_forward_by_a_clients_clock() {
     );
 
     // Leave the fleet as it was: the robot finishes its step.
-    let owner = net.client("fleet", &robot).await;
+    complete_step_0(&net.client("fleet", &robot).await, &robot, &id).await;
+}
+
+/// `robot` (its client `owner`) completes step 0 of `id`, freeing itself for the tests after.
+async fn complete_step_0(owner: &FabricClient, robot: &str, id: &str) {
     submit_settled(
-        &owner,
+        owner,
         PLANNER_CHAINCODE,
         planner::COMPLETE_TASK,
-        &[&id, "0", "{}"],
+        &[id, "0", "{}"],
     )
     .await
     .unwrap_or_else(|e| panic!("{robot} completes step 0 of {id}: {e:?}"));
@@ -327,15 +331,7 @@ async fn a_deeply_nested_result_is_refused_and_the_job_list_stays_readable() {
     let running: Page<Job> = serde_json::from_slice(&bytes).expect("a page of jobs");
     assert!(running.unreadable.is_empty(), "{:?}", running.unreadable);
     assert_eq!(job(&user1, &id).await.steps[0].status, StepStatus::Assigned);
-
-    submit_settled(
-        &owner,
-        PLANNER_CHAINCODE,
-        planner::COMPLETE_TASK,
-        &[&id, "0", "{}"],
-    )
-    .await
-    .unwrap_or_else(|e| panic!("{robot} completes step 0 of {id}: {e:?}"));
+    complete_step_0(&owner, &robot, &id).await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
