@@ -1,7 +1,7 @@
 //! The hand-written intent sets of `benchmarks/intents/` are usable ground truth: every row is
 //! `ID,Task,Decomposition`, and every decomposition is `none` or a plan of the paper's catalog that
-//! its conditions allow (`styles.csv` and `held-out-2.csv` also have `unsupported:VERB`: refused,
-//! naming the verb).
+//! its conditions allow (`styles.csv`, `held-out-2.csv` and `held-out-3.csv` also have
+//! `unsupported:VERB`: refused, naming the verb).
 
 use skillchain_plan::{parse_answer, Catalog, Conditions};
 use std::path::Path;
@@ -67,12 +67,18 @@ fn every_ground_truth_of_the_second_held_out_set_is_feasible() {
 }
 
 #[test]
+fn every_ground_truth_of_the_third_held_out_set_is_feasible() {
+    assert_feasible_or_none("held-out-3.csv", 100);
+}
+
+#[test]
 fn the_sets_share_no_intent() {
     let sets = [
         "unwritten.csv",
         "tuning.csv",
         "styles.csv",
         "held-out-2.csv",
+        "held-out-3.csv",
     ]
     .map(rows);
     for (i, set) in sets.iter().enumerate() {
