@@ -28,7 +28,7 @@ use crate::metrics::Metrics;
 use crate::prompt::Task;
 use crate::provider::{Provider, ProviderResult};
 use crate::round::ask_all;
-use crate::seam::{LedgerError, OracleNodeLedger, SubmitError};
+use crate::seam::{CallError, OracleNodeLedger};
 use rand::RngCore;
 use serde::{Deserialize, Serialize};
 use skillchain_api::committee::{commitment_of, phase, Phase};
@@ -132,6 +132,15 @@ pub struct CommitteeRounds {
     serving: Mutex<HashMap<String, Arc<Notify>>>,
 }
 
+/// Why a step of this node's round could not be taken now; it is tried again.
+#[derive(Debug, thiserror::Error)]
+enum StepFailed {
+    #[error(transparent)]
+    Ledger(#[from] CallError),
+    #[error("cannot journal the answer in {0}")]
+    Journal(String),
+}
+
 impl CommitteeRounds {
     pub fn new(
         ledger: Arc<dyn OracleNodeLedger>,
@@ -215,7 +224,7 @@ impl CommitteeRounds {
         &self,
         id: &str,
         finalizable_since: &mut Option<tokio::time::Instant>,
-    ) -> Result<Next, LedgerError> {
+    ) -> Result<Next, StepFailed> {
         let round = self.ledger.committee_round(id).await?;
         let request = &round.request;
         let Some(committee) = &request.committee else {
@@ -312,7 +321,7 @@ impl CommitteeRounds {
         &self,
         round: &RequestWithReport,
         provider: &str,
-    ) -> Result<Result<Next, String>, LedgerError> {
+    ) -> Result<Result<Next, String>, StepFailed> {
         let id = round.request.id.as_str();
         let journal = self.journal_file(id, round.request.planning_round());
         let journaled = match self.journaled(&round.request) {
@@ -355,12 +364,7 @@ impl CommitteeRounds {
                             &serde_json::to_vec(&journaled).expect("a journal entry serialises"),
                         )
                     })
-                    .map_err(|e| {
-                        LedgerError(format!(
-                            "cannot journal the answer in {}: {e}",
-                            self.journal.display()
-                        ))
-                    })?;
+                    .map_err(|e| StepFailed::Journal(format!("{}: {e}", self.journal.display())))?;
                 journaled
             }
         };
@@ -378,7 +382,7 @@ impl CommitteeRounds {
     }
 
     /// Reveals the journaled answer; the chaincode's refusal as `Err`.
-    async fn reveal(&self, request: &Request) -> Result<Result<Next, String>, LedgerError> {
+    async fn reveal(&self, request: &Request) -> Result<Result<Next, String>, CallError> {
         let id = request.id.as_str();
         let Some(Journaled {
             raw: Some(raw),
@@ -400,7 +404,7 @@ impl CommitteeRounds {
 
     /// Finalizes; a refusal other than "decided already" as `Err` (this node's clock may run
     /// ahead of the transaction's, so the round is not finalizable yet).
-    async fn finalize(&self, id: &str) -> Result<Result<Next, String>, LedgerError> {
+    async fn finalize(&self, id: &str) -> Result<Result<Next, String>, CallError> {
         // Named, so that a fold ordered beside the finalization does not invalidate it.
         let epoch = self.ledger.epoch_to_weigh_with().await?.epoch.to_string();
         match self.submit(oracle::FINALIZE_PLAN, &[id, &epoch]).await? {
@@ -424,18 +428,16 @@ impl CommitteeRounds {
         &self,
         function: &str,
         args: &[&str],
-    ) -> Result<Result<Vec<u8>, String>, LedgerError> {
+    ) -> Result<Result<Vec<u8>, String>, CallError> {
         let mut attempts = Attempts::new(SUBMIT_ATTEMPTS, Backoff::resubmit());
         loop {
             match self.ledger.submit_oracle(function, args).await {
                 Ok(payload) => return Ok(Ok(payload)),
-                Err(SubmitError::Refused(text)) => return Ok(Err(text)),
+                Err(e) if e.is_refused() => return Ok(Err(e.for_people())),
                 Err(e) => {
                     tracing::warn!(attempt = attempts.number(), function, error = %e, "submission failed");
                     if !attempts.again(&e).await {
-                        return Err(LedgerError(format!(
-                            "{function} failed {SUBMIT_ATTEMPTS} times"
-                        )));
+                        return Err(e);
                     }
                 }
             }

@@ -34,7 +34,7 @@ use crate::metrics::Metrics;
 use crate::prompt;
 use crate::provider::{Provider, ProviderResult};
 use crate::round::{ask_all, build_report, NoReport};
-use crate::seam::{LedgerError, LedgerEvent, OracleNodeLedger, SubmitError};
+use crate::seam::{CallError, ErrorKind, LedgerEvent, OracleNodeLedger, Stage};
 use skillchain_api::events::{self, AnswerEvent, PlanCommitted};
 use skillchain_api::oracle::ReputationView;
 use skillchain_api::oracle::{Request, RequestStatus};
@@ -86,11 +86,11 @@ impl Handled {
 /// Why a request was not handled to the end.
 enum Interrupted {
     Shutdown,
-    Ledger(LedgerError),
+    Ledger(CallError),
 }
 
-impl From<LedgerError> for Interrupted {
-    fn from(e: LedgerError) -> Self {
+impl From<CallError> for Interrupted {
+    fn from(e: CallError) -> Self {
         Interrupted::Ledger(e)
     }
 }
@@ -134,17 +134,19 @@ struct Answers {
 /// while an earlier report is submitted; aborted when dropped (shutdown, reconnect).
 struct InFlight {
     id: String,
-    task: tokio::task::JoinHandle<Result<Asked, LedgerError>>,
+    task: tokio::task::JoinHandle<Result<Asked, CallError>>,
 }
 
 impl InFlight {
-    async fn finish(&mut self) -> Result<Asked, LedgerError> {
+    async fn finish(&mut self) -> Result<Asked, CallError> {
         match (&mut self.task).await {
             Ok(asked) => asked,
-            Err(e) => Err(LedgerError(format!(
-                "the round of {} stopped: {e}",
-                self.id
-            ))),
+            Err(e) => Err(CallError::new(
+                Stage::Answer,
+                ErrorKind::Transient,
+                &self.id,
+                format!("the round of {} stopped: {e}", self.id),
+            )),
         }
     }
 }
@@ -172,7 +174,7 @@ fn load<'a>(rounds: impl Iterator<Item = &'a InFlight>) -> (usize, usize) {
 /// for an event without a round.
 async fn head_finished(
     in_flight: &mut VecDeque<(LedgerEvent, Option<InFlight>)>,
-) -> Option<Result<Asked, LedgerError>> {
+) -> Option<Result<Asked, CallError>> {
     match in_flight.front_mut() {
         Some((_, Some(round))) => Some(round.finish().await),
         _ => None,
@@ -495,8 +497,8 @@ impl Daemon {
     async fn conclude(
         &self,
         id: &str,
-        asked: Result<Asked, LedgerError>,
-    ) -> Result<Handled, LedgerError> {
+        asked: Result<Asked, CallError>,
+    ) -> Result<Handled, CallError> {
         let span = tracing::info_span!("request", request_id = %id);
         let handled = async {
             match asked? {
@@ -515,7 +517,7 @@ impl Daemon {
 
     /// Builds the report and submits it, retrying transient errors and conflicts with fresh
     /// reputations.
-    async fn submit(&self, id: &str, answers: &Answers) -> Result<Handled, LedgerError> {
+    async fn submit(&self, id: &str, answers: &Answers) -> Result<Handled, CallError> {
         let stage = |name: &str, since: tokio::time::Instant| {
             self.metrics.stage(name, since.elapsed().as_secs_f64())
         };
@@ -572,7 +574,7 @@ impl Daemon {
                     }
                     return Ok(Handled::Planned);
                 }
-                Err(SubmitError::Refused(message)) => {
+                Err(e) if e.is_refused() => {
                     let now = self.ledger.request(id).await?;
                     if now.status == RequestStatus::Planned {
                         tracing::info!(
@@ -582,13 +584,14 @@ impl Daemon {
                         return Ok(Handled::AlreadyDone);
                     }
                     self.metrics.error("ledger", "refused");
-                    tracing::error!(error = %message, "SubmitPlan refused by the chaincode");
+                    tracing::error!(error = %e.for_people(), "SubmitPlan refused by the chaincode");
                     return Ok(Handled::Refused);
                 }
                 Err(e) => {
-                    let kind = match e {
-                        SubmitError::Conflict(_) => "mvcc_conflict",
-                        _ => "transient",
+                    let kind = if e.is_conflict() {
+                        "mvcc_conflict"
+                    } else {
+                        "transient"
                     };
                     self.metrics.error("ledger", kind);
                     tracing::warn!(attempt, error = %e, "SubmitPlan failed; retrying with the reputation epoch read afresh");

@@ -9,8 +9,8 @@ use skillchain_api::oracle::{self, ReputationView, Request, RequestStatus, Reque
 use skillchain_api::reputation::ReputationEpoch;
 use skillchain_api::time::Timestamp;
 use skillchain_client::contracts::{OracleApi, PlannerApi};
+pub use skillchain_client::{CallError, Checkpoint, ErrorKind, LedgerEvent, Stage};
 use skillchain_client::{Channel, ConnectionFile, FabricClient, Follower};
-pub use skillchain_client::{Checkpoint, LedgerError, LedgerEvent, SubmitError};
 use skillchain_plan::{Catalog, Conditions};
 use std::sync::Arc;
 
@@ -24,33 +24,29 @@ pub trait OracleNodeLedger: Send + Sync {
     }
     /// The oracle chaincode's events: after `checkpoint` (the events of its block that follow
     /// its transaction, then every later block), or from the next commit without one.
-    async fn follow(&self, checkpoint: Option<Checkpoint>) -> Result<Follower<'_>, LedgerError>;
+    async fn follow(&self, checkpoint: Option<Checkpoint>) -> Result<Follower<'_>, CallError>;
     /// Every PENDING request, oldest first.
-    async fn pending_requests(&self) -> Result<Vec<Request>, LedgerError>;
-    async fn request(&self, id: &str) -> Result<Request, LedgerError>;
+    async fn pending_requests(&self) -> Result<Vec<Request>, CallError>;
+    async fn request(&self, id: &str) -> Result<Request, CallError>;
     /// A committee-mode request with its commitments and reveals.
-    async fn committee_round(&self, id: &str) -> Result<RequestWithReport, LedgerError>;
+    async fn committee_round(&self, id: &str) -> Result<RequestWithReport, CallError>;
     /// The planner's catalog.
-    async fn catalog(&self) -> Result<Catalog, LedgerError>;
+    async fn catalog(&self) -> Result<Catalog, CallError>;
     /// The conditions of the catalog's skills, which SubmitPlan checks every answer against.
-    async fn conditions(&self) -> Result<Conditions, LedgerError>;
+    async fn conditions(&self) -> Result<Conditions, CallError>;
     /// Every registered provider with its reputation, every round counted (for display).
-    async fn standings(&self) -> Result<Vec<ReputationView>, LedgerError>;
+    async fn standings(&self) -> Result<Vec<ReputationView>, CallError>;
     /// The reputation epoch the next report weighs with, after beginning the next one when the
     /// latest has its rounds (`FoldReputations`, which this oracle node may submit).
-    async fn epoch_to_weigh_with(&self) -> Result<ReputationEpoch, LedgerError>;
+    async fn epoch_to_weigh_with(&self) -> Result<ReputationEpoch, CallError>;
     /// `SubmitPlan(requestId, reportJson)`, waiting for the commit; the `PlanCommitted` payload.
-    async fn submit_plan(
-        &self,
-        request_id: &str,
-        report_json: &str,
-    ) -> Result<Vec<u8>, SubmitError> {
+    async fn submit_plan(&self, request_id: &str, report_json: &str) -> Result<Vec<u8>, CallError> {
         self.submit_oracle(oracle::SUBMIT_PLAN, &[request_id, report_json])
             .await
     }
     /// Any function of the `oracle` chaincode (committee mode: `CommitAnswer`, `RevealAnswer`,
     /// `FinalizePlan`), waiting for the commit; its response payload.
-    async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError>;
+    async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, CallError>;
 }
 
 /// [`OracleNodeLedger`] over one oracle identity's [`Channel`], with the names the two chaincodes
@@ -76,7 +72,7 @@ impl ChannelOracleNodeLedger {
         channel: &str,
         oracle: &str,
         planner: &str,
-    ) -> Result<ChannelOracleNodeLedger, LedgerError> {
+    ) -> Result<ChannelOracleNodeLedger, CallError> {
         let client = FabricClient::connect(connection, channel).await?;
         Ok(ChannelOracleNodeLedger::new(
             Arc::new(client),
@@ -96,39 +92,39 @@ impl OracleNodeLedger for ChannelOracleNodeLedger {
         self.channel.now()
     }
 
-    async fn follow(&self, checkpoint: Option<Checkpoint>) -> Result<Follower<'_>, LedgerError> {
+    async fn follow(&self, checkpoint: Option<Checkpoint>) -> Result<Follower<'_>, CallError> {
         Follower::open(&*self.channel, [(self.oracle.name(), checkpoint)]).await
     }
 
-    async fn pending_requests(&self) -> Result<Vec<Request>, LedgerError> {
+    async fn pending_requests(&self) -> Result<Vec<Request>, CallError> {
         self.oracle.requests(RequestStatus::Pending).await
     }
 
-    async fn request(&self, id: &str) -> Result<Request, LedgerError> {
+    async fn request(&self, id: &str) -> Result<Request, CallError> {
         self.oracle.get_request(id).await
     }
 
-    async fn committee_round(&self, id: &str) -> Result<RequestWithReport, LedgerError> {
+    async fn committee_round(&self, id: &str) -> Result<RequestWithReport, CallError> {
         self.oracle.get_request_with_report(id).await
     }
 
-    async fn catalog(&self) -> Result<Catalog, LedgerError> {
+    async fn catalog(&self) -> Result<Catalog, CallError> {
         self.planner.get_catalog().await
     }
 
-    async fn conditions(&self) -> Result<Conditions, LedgerError> {
+    async fn conditions(&self) -> Result<Conditions, CallError> {
         self.oracle.get_conditions().await
     }
 
-    async fn standings(&self) -> Result<Vec<ReputationView>, LedgerError> {
+    async fn standings(&self) -> Result<Vec<ReputationView>, CallError> {
         self.oracle.get_reputations().await
     }
 
-    async fn epoch_to_weigh_with(&self) -> Result<ReputationEpoch, LedgerError> {
+    async fn epoch_to_weigh_with(&self) -> Result<ReputationEpoch, CallError> {
         self.oracle.epoch_to_weigh_with().await
     }
 
-    async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {
+    async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, CallError> {
         self.oracle.submit(function, args).await
     }
 }

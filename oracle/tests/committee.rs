@@ -20,7 +20,7 @@ use skillchain_oracle::daemon::Daemon;
 use skillchain_oracle::metrics::Metrics;
 use skillchain_oracle::provider::Provider;
 use skillchain_oracle::seam::ChannelOracleNodeLedger;
-use skillchain_oracle::seam::{Checkpoint, LedgerError, OracleNodeLedger, SubmitError};
+use skillchain_oracle::seam::{CallError, Checkpoint, OracleNodeLedger, Stage};
 use skillchain_oracle::standin::StandInServer;
 use skillchain_plan::{Catalog, Conditions};
 use std::collections::BTreeMap;
@@ -165,31 +165,31 @@ impl OracleNodeLedger for Refusing {
     fn now(&self) -> Timestamp {
         self.inner.now()
     }
-    async fn follow(&self, checkpoint: Option<Checkpoint>) -> Result<Follower<'_>, LedgerError> {
+    async fn follow(&self, checkpoint: Option<Checkpoint>) -> Result<Follower<'_>, CallError> {
         self.inner.follow(checkpoint).await
     }
-    async fn pending_requests(&self) -> Result<Vec<Request>, LedgerError> {
+    async fn pending_requests(&self) -> Result<Vec<Request>, CallError> {
         self.inner.pending_requests().await
     }
-    async fn request(&self, id: &str) -> Result<Request, LedgerError> {
+    async fn request(&self, id: &str) -> Result<Request, CallError> {
         self.inner.request(id).await
     }
-    async fn committee_round(&self, id: &str) -> Result<RequestWithReport, LedgerError> {
+    async fn committee_round(&self, id: &str) -> Result<RequestWithReport, CallError> {
         self.inner.committee_round(id).await
     }
-    async fn catalog(&self) -> Result<Catalog, LedgerError> {
+    async fn catalog(&self) -> Result<Catalog, CallError> {
         self.inner.catalog().await
     }
-    async fn conditions(&self) -> Result<Conditions, LedgerError> {
+    async fn conditions(&self) -> Result<Conditions, CallError> {
         self.inner.conditions().await
     }
-    async fn standings(&self) -> Result<Vec<ReputationView>, LedgerError> {
+    async fn standings(&self) -> Result<Vec<ReputationView>, CallError> {
         self.inner.standings().await
     }
-    async fn epoch_to_weigh_with(&self) -> Result<ReputationEpoch, LedgerError> {
+    async fn epoch_to_weigh_with(&self) -> Result<ReputationEpoch, CallError> {
         self.inner.epoch_to_weigh_with().await
     }
-    async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {
+    async fn submit_oracle(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, CallError> {
         *self
             .tries
             .lock()
@@ -197,9 +197,13 @@ impl OracleNodeLedger for Refusing {
             .entry(function.into())
             .or_default() += 1;
         if self.refused.contains(&function) {
-            return Err(SubmitError::Refused(format!(
-                "{function} refused by the test"
-            )));
+            let call = format!("oracle.{function}");
+            let refusal = format!("{function} refused by the test");
+            return Err(CallError::chaincode_refused(
+                Stage::Endorse,
+                &call,
+                &refusal,
+            ));
         }
         self.inner.submit_oracle(function, args).await
     }

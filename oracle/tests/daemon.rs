@@ -16,7 +16,7 @@ use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
 use skillchain_oracle::metrics::{self, Metrics};
 use skillchain_oracle::seam::ChannelOracleNodeLedger;
-use skillchain_oracle::seam::{OracleNodeLedger, SubmitError};
+use skillchain_oracle::seam::{ErrorKind, OracleNodeLedger, Stage};
 use skillchain_oracle::standin::{StandInOptions, StandInServer};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -345,8 +345,8 @@ async fn lost_connections_and_failed_submissions_are_retried() {
     memory.fault_next(
         &[],
         [
-            Fault::Error(SubmitError::Transient("peer unavailable".into())),
-            Fault::Error(SubmitError::Conflict("MVCC_READ_CONFLICT".into())),
+            Fault::fail(Stage::Endorse, ErrorKind::Transient, "peer unavailable"),
+            Fault::fail(Stage::Commit, ErrorKind::Conflict, "MVCC_READ_CONFLICT"),
         ],
     );
     let running = start(&paper.config("", ""), ledger);
@@ -480,8 +480,10 @@ async fn a_request_whose_submissions_all_failed_is_tried_again_without_a_restart
     // Busy robots keep the planner's keys hot: more conflicts in a row than attempts.
     memory.fault_next(
         &[],
-        std::iter::repeat_with(|| Fault::Error(SubmitError::Conflict("MVCC_READ_CONFLICT".into())))
-            .take(3),
+        std::iter::repeat_with(|| {
+            Fault::fail(Stage::Commit, ErrorKind::Conflict, "MVCC_READ_CONFLICT")
+        })
+        .take(3),
     );
     let cfg = paper.config("submit_attempts = 2\nretry_interval_ms = 300", "");
     let running = start(&cfg, ledger);

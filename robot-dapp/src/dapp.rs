@@ -21,7 +21,7 @@
 use crate::deadlines::DeadlineWatch;
 use crate::executor::{Executor, Step};
 use crate::journal::{now_ms, Entry, Journal, JournalFile, StepKey, StepOutcome};
-use crate::seam::{concerns, Chaincode, Checkpoint, LedgerError, RobotLedger, SubmitError};
+use crate::seam::{concerns, CallError, Chaincode, Checkpoint, RobotLedger};
 use skillchain_api::planner::{AttemptOutcome, Job, JobStatus, StepStatus};
 use skillchain_api::time::Timestamp;
 use skillchain_client::retry::Attempts;
@@ -39,12 +39,12 @@ const REPORT_ATTEMPTS: u32 = 5;
 enum Stop {
     Shutdown,
     Disconnected,
-    Ledger(LedgerError),
+    Ledger(CallError),
     Io(std::io::Error),
 }
 
-impl From<LedgerError> for Stop {
-    fn from(e: LedgerError) -> Self {
+impl From<CallError> for Stop {
+    fn from(e: CallError) -> Self {
         Stop::Ledger(e)
     }
 }
@@ -192,7 +192,7 @@ impl RobotDapp {
     }
 
     /// The step the ledger assigns to this robot right now, if any.
-    async fn assigned(&self) -> Result<Option<Assigned>, LedgerError> {
+    async fn assigned(&self) -> Result<Option<Assigned>, CallError> {
         let robot = self.ledger.robot(&self.robot_id).await?;
         let Some(current) = robot.current else {
             return Ok(None);
@@ -363,7 +363,8 @@ impl RobotDapp {
                     }
                     return Ok(None);
                 }
-                Err(SubmitError::Refused(message)) => {
+                Err(e) if e.is_refused() => {
+                    let message = e.for_people();
                     if self.assigned().await?.is_some_and(|a| a.key == *key) {
                         tracing::error!(error = %message, "the planner refused the report of a step it still assigns to this robot; not retrying, the step will expire");
                         return Ok(Some(message));
@@ -374,9 +375,7 @@ impl RobotDapp {
                 Err(e) => {
                     tracing::warn!(attempt = attempts.number(), error = %e, "report failed");
                     if !attempts.again(&e).await {
-                        return Err(Stop::Ledger(LedgerError(format!(
-                            "the report failed {REPORT_ATTEMPTS} times"
-                        ))));
+                        return Err(Stop::Ledger(e));
                     }
                 }
             }

@@ -16,7 +16,7 @@
 //!   transactions with. `margin` absorbs the skew between clients' clocks.
 //! - Its own steps are not its business: the DApp reports those.
 
-use crate::seam::{LedgerError, RobotLedger, SubmitError};
+use crate::seam::{CallError, RobotLedger};
 use skillchain_api::events::EventFields;
 use skillchain_api::planner::{Assignment, JobStatus, StepStatus};
 use skillchain_api::time::Timestamp;
@@ -85,7 +85,7 @@ impl DeadlineWatch {
         &self,
         shutdown: &mut Shutdown,
         reconnect: &mut Backoff,
-    ) -> Result<(), LedgerError> {
+    ) -> Result<(), CallError> {
         let mut events = self.ledger.follow([None, None]).await?;
         let mut due = BTreeSet::new();
         for job in self.ledger.running_jobs().await? {
@@ -117,7 +117,7 @@ impl DeadlineWatch {
             tokio::select! {
                 _ = stopped(shutdown) => return Ok(()),
                 event = events.next() => {
-                    let (_, event) = event.ok_or_else(|| LedgerError("an event stream ended".into()))?;
+                    let (_, event) = event.ok_or_else(|| CallError::events("planner events", "the event stream ended"))?;
                     for a in assignments(&event.payload) {
                         self.watch(&mut due, a);
                     }
@@ -136,7 +136,7 @@ impl DeadlineWatch {
     }
 
     /// Expires `d` unless the ledger says it is no longer due.
-    async fn expire_if_overdue(&self, d: &Due) -> Result<(), LedgerError> {
+    async fn expire_if_overdue(&self, d: &Due) -> Result<(), CallError> {
         let job = self.ledger.job(&d.request_id).await?;
         let still_due = job.status == JobStatus::Running
             && job.current_step == d.step_index
@@ -153,16 +153,11 @@ impl DeadlineWatch {
             Ok(()) => {
                 tracing::warn!(request_id = %d.request_id, step = d.step_index, robot_id = %d.robot_id, deadline = %d.deadline, "expired a step its robot left past the deadline")
             }
-            Err(SubmitError::Refused(text)) => {
-                tracing::debug!(request_id = %d.request_id, step = d.step_index, error = %text, "ExpireTask refused (handled by someone else)")
+            Err(e) if e.is_refused() => {
+                tracing::debug!(request_id = %d.request_id, step = d.step_index, error = %e.for_people(), "ExpireTask refused (handled by someone else)")
             }
             // The reconnect's scan of the running jobs finds the step again.
-            Err(e) => {
-                return Err(LedgerError(format!(
-                    "ExpireTask of step {} of {}: {e}",
-                    d.step_index, d.request_id
-                )))
-            }
+            Err(e) => return Err(e),
         }
         Ok(())
     }

@@ -11,29 +11,29 @@ use skillchain_api::planner::{Job, JobStatus, Robot};
 use skillchain_api::time::Timestamp;
 pub use skillchain_client::contracts::Chaincode;
 use skillchain_client::contracts::PlannerApi;
+pub use skillchain_client::{CallError, Checkpoint, LedgerEvent};
 use skillchain_client::{Channel, Follower};
-pub use skillchain_client::{Checkpoint, LedgerError, LedgerEvent, SubmitError};
 use std::sync::Arc;
 
 #[async_trait]
 pub trait RobotLedger: Send + Sync {
     /// Both chaincodes' events (indexed as [`Chaincode::BOTH`]), each after its checkpoint.
-    async fn follow(&self, from: [Option<Checkpoint>; 2]) -> Result<Follower<'_>, LedgerError>;
+    async fn follow(&self, from: [Option<Checkpoint>; 2]) -> Result<Follower<'_>, CallError>;
     /// `planner.GetRobot(robotId)`.
-    async fn robot(&self, robot_id: &str) -> Result<Robot, LedgerError>;
+    async fn robot(&self, robot_id: &str) -> Result<Robot, CallError>;
     /// `planner.GetJob(requestId)`.
-    async fn job(&self, request_id: &str) -> Result<Job, LedgerError>;
+    async fn job(&self, request_id: &str) -> Result<Job, CallError>;
     /// `planner.CompleteTask(requestId, stepIndex, resultJson)`, waiting for the commit.
     async fn complete_task(
         &self,
         request_id: &str,
         step_index: usize,
         result_json: &str,
-    ) -> Result<(), SubmitError>;
+    ) -> Result<(), CallError>;
     /// Every RUNNING job (`planner.ListJobs`, all pages).
-    async fn running_jobs(&self) -> Result<Vec<Job>, LedgerError>;
+    async fn running_jobs(&self) -> Result<Vec<Job>, CallError>;
     /// `planner.ExpireTask(requestId, stepIndex)`, waiting for the commit.
-    async fn expire_task(&self, request_id: &str, step_index: usize) -> Result<(), SubmitError>;
+    async fn expire_task(&self, request_id: &str, step_index: usize) -> Result<(), CallError>;
     /// The time this client stamps its transactions with: the ledger's clock as it sees it.
     fn now(&self) -> Timestamp;
     /// `planner.FailTask(requestId, stepIndex, reason)`, waiting for the commit.
@@ -42,7 +42,7 @@ pub trait RobotLedger: Send + Sync {
         request_id: &str,
         step_index: usize,
         reason: &str,
-    ) -> Result<(), SubmitError>;
+    ) -> Result<(), CallError>;
 }
 
 /// [`RobotLedger`] over one robot identity's [`Channel`], with the names the two chaincodes are
@@ -65,7 +65,7 @@ impl ChannelRobotLedger {
 
 #[async_trait]
 impl RobotLedger for ChannelRobotLedger {
-    async fn follow(&self, from: [Option<Checkpoint>; 2]) -> Result<Follower<'_>, LedgerError> {
+    async fn follow(&self, from: [Option<Checkpoint>; 2]) -> Result<Follower<'_>, CallError> {
         let [oracle, planner] = from;
         let chaincodes = [
             (self.oracle.as_str(), oracle),
@@ -74,11 +74,11 @@ impl RobotLedger for ChannelRobotLedger {
         Follower::open(&*self.channel, chaincodes).await
     }
 
-    async fn robot(&self, robot_id: &str) -> Result<Robot, LedgerError> {
+    async fn robot(&self, robot_id: &str) -> Result<Robot, CallError> {
         self.planner.get_robot(robot_id).await
     }
 
-    async fn job(&self, request_id: &str) -> Result<Job, LedgerError> {
+    async fn job(&self, request_id: &str) -> Result<Job, CallError> {
         self.planner.get_job(request_id).await
     }
 
@@ -87,18 +87,18 @@ impl RobotLedger for ChannelRobotLedger {
         request_id: &str,
         step_index: usize,
         result_json: &str,
-    ) -> Result<(), SubmitError> {
+    ) -> Result<(), CallError> {
         let done = self
             .planner
             .complete_task(request_id, step_index, result_json);
         done.await.map(drop)
     }
 
-    async fn running_jobs(&self) -> Result<Vec<Job>, LedgerError> {
+    async fn running_jobs(&self) -> Result<Vec<Job>, CallError> {
         self.planner.jobs(JobStatus::Running).await
     }
 
-    async fn expire_task(&self, request_id: &str, step_index: usize) -> Result<(), SubmitError> {
+    async fn expire_task(&self, request_id: &str, step_index: usize) -> Result<(), CallError> {
         self.planner
             .expire_task(request_id, step_index)
             .await
@@ -114,7 +114,7 @@ impl RobotLedger for ChannelRobotLedger {
         request_id: &str,
         step_index: usize,
         reason: &str,
-    ) -> Result<(), SubmitError> {
+    ) -> Result<(), CallError> {
         self.planner
             .fail_task(request_id, step_index, reason)
             .await

@@ -5,7 +5,7 @@ mod common;
 use common::{journal, state, wait_for_status, wait_until, Fleet, Recorder, ROBOTS};
 use skillchain_api::planner;
 use skillchain_client::memory::Fault;
-use skillchain_client::SubmitError;
+use skillchain_client::{ErrorKind, Stage};
 use skillchain_robot_dapp::executor::{Command, Simulated};
 use std::time::Duration;
 
@@ -166,7 +166,7 @@ async fn a_step_finished_but_not_reported_is_reported_after_a_restart_not_execut
     iris.channel.fault_next(
         REPORTS,
         [
-            Fault::Error(SubmitError::Transient("peer unavailable".into())),
+            Fault::fail(Stage::Endorse, ErrorKind::Transient, "peer unavailable"),
             Fault::HangBeforeCommit,
         ],
     );

@@ -4,8 +4,8 @@
 //! and with the rule planner it replaced, and writes a markdown table of exact / wrong / no plan
 //! per set and planner (`README.md`), a chart of the exact share (`exact.png`, `exact.svg`) and
 //! every miss of the catalog planner (`misses.md`) into OUT_DIR (default
-//! `benchmarks/results/planner`); `benchmarks/intents/styles.csv` and `held-out-2.csv`, held out,
-//! are counted but their misses are not written, so that nobody tunes to them. Decomposition `none` (and
+//! `benchmarks/results/planner`); `benchmarks/intents/styles.csv`, `held-out-2.csv` and
+//! `held-out-3.csv`, held out, are counted but their misses are not written, so that nobody tunes to them. Decomposition `none` (and
 //! `unsupported:VERB`) means no plan is right.
 //! `-- score-live INTENTS_CSV REQUESTS_CSV` scores a live demo's `requests.csv` instead
 //! (`live_score.rs`); `-- list-intents INTENTS_CSV` prints a set's intents, one per line.
@@ -164,8 +164,13 @@ fn run() -> Result<(), String> {
             false,
         ),
         (
-            "held-out-2.csv (held out)",
+            "held-out-2.csv (held out, measured)",
             root.join("benchmarks/intents/held-out-2.csv"),
+            false,
+        ),
+        (
+            "held-out-3.csv (held out)",
+            root.join("benchmarks/intents/held-out-3.csv"),
             false,
         ),
     ];
@@ -270,8 +275,10 @@ those the catalog's conditions forbid (a round whose answers are all such FAILS)
 measured; `tasks.csv` was read for its conventions, not tuned to; `styles.csv` (issue #33: nouns for actions, passive\n\
 voice, clause order, questions, leading context, typos, actions no robot has) was written by a hand that never saw the\n\
 planner and measured once before and once after a fix (`FINDINGS.md`); `held-out-2.csv` (the same styles, 99 intents,\n\
-14 asking for actions no robot has) by another such hand, committed before any change it could measure; the misses of\n\
-neither are shown. For `none` and `unsupported:VERB` rows only no plan is right.\n\n{table}\n![exact plans per set and planner](exact.png)\n\nEvery miss of the catalog planner: `misses.md`; the held-out numbers and what was fixed after them: `FINDINGS.md`.\n"
+14 asking for actions no robot has) by another such hand, committed before any change it could measure, and measured\n\
+once before and once after a fix; `held-out-3.csv` (the same styles and hurried operators' notes, 116 intents, 16 asking\n\
+for actions no robot has) by a third such hand, committed before any change it could measure; the misses of none of\n\
+the three are shown. For `none` and `unsupported:VERB` rows only no plan is right.\n\n{table}\n![exact plans per set and planner](exact.png)\n\nEvery miss of the catalog planner: `misses.md`; the held-out numbers and what was fixed after them: `FINDINGS.md`.\n"
     );
     for (file, text) in [("README.md", readme), ("misses.md", misses)] {
         let path = out.join(file);

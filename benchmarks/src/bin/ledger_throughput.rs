@@ -40,7 +40,7 @@ use skillchain_api::reputation::ReputationEpoch;
 use skillchain_api::{oracle, planner, probe};
 use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE, PROBE_CHAINCODE};
 use skillchain_client::contracts::{OracleApi, PlannerApi};
-use skillchain_client::{Channel, FabricClient, SubmitError};
+use skillchain_client::{CallError, Channel, FabricClient};
 use skillchain_live::pipeline::{tasks, Pipeline};
 use skillchain_live::LiveNetwork;
 use skillchain_oracle::provider::ProviderResult;
@@ -147,15 +147,15 @@ struct Bench {
 /// pause (so that the losers of one block do not all meet again in the next), or stop. Plans
 /// lose when they compete for one free robot, or when a fold begins an epoch two after the one
 /// their report weighed with.
-async fn lost_race(what: &str, error: SubmitError, lost: &mut usize) -> Result<()> {
+async fn lost_race(what: &str, error: CallError, lost: &mut usize) -> Result<()> {
     match error {
-        SubmitError::Conflict(_) | SubmitError::Transient(_) if *lost < 1000 => {
+        e if !e.is_refused() && *lost < 1000 => {
             *lost += 1;
             let pause = rand::random_range(0..50);
             tokio::time::sleep(Duration::from_millis(pause)).await;
             Ok(())
         }
-        SubmitError::Refused(text) => bail!("{what} refused: {text}"),
+        e if e.is_refused() => bail!("{what} refused: {}", e.for_people()),
         other => bail!("{what} failed {lost} times, last: {other}"),
     }
 }
@@ -501,8 +501,8 @@ impl Bench {
                         });
                     return Ok(Some(lost));
                 }
-                Err(SubmitError::Conflict(_) | SubmitError::Transient(_)) => lost += 1,
-                Err(SubmitError::Refused(text)) => bail!("CompleteTask as {id}: {text}"),
+                Err(e) if e.is_refused() => bail!("CompleteTask as {id}: {}", e.for_people()),
+                Err(_) => lost += 1,
             }
         }
     }

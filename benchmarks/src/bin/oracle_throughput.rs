@@ -21,7 +21,7 @@ use clap::Parser;
 use skillchain_api::{events, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::retry::submit_past_conflicts;
 use skillchain_client::Follower;
-use skillchain_client::{FabricClient, LedgerEvent, SubmitError};
+use skillchain_client::{CallError, FabricClient, LedgerEvent};
 use skillchain_live::pipeline::{tasks, Pipeline, PROVIDERS};
 use skillchain_live::{tasks_path, LiveNetwork, CHANNEL};
 use skillchain_oracle::config::Config;
@@ -302,16 +302,17 @@ async fn flood(flooder: FabricClient, count: usize) -> Flood {
 
 fn tally(
     outcome: &mut Flood,
-    joined: Option<Result<Result<Vec<u8>, SubmitError>, tokio::task::JoinError>>,
+    joined: Option<Result<Result<Vec<u8>, CallError>, tokio::task::JoinError>>,
 ) {
     match joined {
         Some(Ok(Ok(_))) => outcome.accepted += 1,
-        Some(Ok(Err(SubmitError::Refused(m))))
-            if m.contains(skillchain_api::oracle::SET_REQUEST_QUOTA) =>
+        Some(Ok(Err(e)))
+            if e.refusal()
+                .is_some_and(|m| m.contains(skillchain_api::oracle::SET_REQUEST_QUOTA)) =>
         {
             outcome.refused += 1
         }
-        Some(Ok(Err(SubmitError::Conflict(_)))) => outcome.conflicts += 1,
+        Some(Ok(Err(e))) if e.is_conflict() => outcome.conflicts += 1,
         _ => outcome.failed += 1,
     }
 }

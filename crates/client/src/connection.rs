@@ -2,7 +2,7 @@
 //! peer to talk to, how to trust its TLS certificate, and the identity's MSP ID, certificate and
 //! private key.
 
-use crate::error::LedgerError;
+use crate::error::{CallError, ErrorKind, Stage};
 use fabric_gateway::{EcdsaP256Signer, Gateway, GatewayError, Identity};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -47,17 +47,24 @@ pub struct ConnectionFile {
     pub key_path: PathBuf,
 }
 
-fn gateway_error(context: &str) -> impl Fn(GatewayError) -> LedgerError + '_ {
-    move |e| LedgerError(format!("{context}: {e}"))
+fn gateway_error(context: &str) -> impl Fn(GatewayError) -> CallError + '_ {
+    move |e| CallError::setup(context, format!("{context}: {e}"))
 }
 
 impl ConnectionFile {
     /// Reads the file; relative paths in it become relative to its folder.
-    pub fn load(path: &Path) -> Result<ConnectionFile, LedgerError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| LedgerError(format!("cannot read {}: {e}", path.display())))?;
+    pub fn load(path: &Path) -> Result<ConnectionFile, CallError> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            CallError::setup(
+                "connection file",
+                format!("cannot read {}: {e}", path.display()),
+            )
+        })?;
         let mut file: ConnectionFile = serde_json::from_str(&text).map_err(|e| {
-            LedgerError(format!("{} is not a connection file: {e}", path.display()))
+            CallError::setup(
+                "connection file",
+                format!("{} is not a connection file: {e}", path.display()),
+            )
         })?;
         let base = path.parent().unwrap_or(Path::new("."));
         let at = |p: &Path| {
@@ -74,13 +81,17 @@ impl ConnectionFile {
     }
 
     /// The identity's certificate (PEM bytes).
-    pub fn certificate(&self) -> Result<Vec<u8>, LedgerError> {
-        std::fs::read(&self.cert_path)
-            .map_err(|e| LedgerError(format!("certificate {}: {e}", self.cert_path.display())))
+    pub fn certificate(&self) -> Result<Vec<u8>, CallError> {
+        std::fs::read(&self.cert_path).map_err(|e| {
+            CallError::setup(
+                "certificate",
+                format!("certificate {}: {e}", self.cert_path.display()),
+            )
+        })
     }
 
     /// The identity's signing key.
-    pub fn signer(&self) -> Result<EcdsaP256Signer, LedgerError> {
+    pub fn signer(&self) -> Result<EcdsaP256Signer, CallError> {
         if self.key_path.is_dir() {
             EcdsaP256Signer::from_keystore_dir(&self.key_path)
         } else {
@@ -90,39 +101,43 @@ impl ConnectionFile {
     }
 
     /// A gRPC channel to the peer, over TLS when the file names a TLS CA.
-    pub async fn channel(&self) -> Result<Channel, LedgerError> {
+    pub async fn channel(&self) -> Result<Channel, CallError> {
         let scheme = if self.tls_ca_cert_path.is_some() {
             "https"
         } else {
             "http"
         };
         let mut endpoint = Channel::from_shared(format!("{scheme}://{}", self.peer_endpoint))
-            .map_err(|e| LedgerError(format!("peerEndpoint {}: {e}", self.peer_endpoint)))?
+            .map_err(|e| {
+                CallError::setup(
+                    "peerEndpoint",
+                    format!("peerEndpoint {}: {e}", self.peer_endpoint),
+                )
+            })?
             .connect_timeout(CONNECT_TIMEOUT)
             .http2_keep_alive_interval(KEEPALIVE_INTERVAL)
             .keep_alive_timeout(KEEPALIVE_TIMEOUT)
             .keep_alive_while_idle(true);
         if let Some(ca) = &self.tls_ca_cert_path {
             let pem = std::fs::read(ca)
-                .map_err(|e| LedgerError(format!("TLS CA {}: {e}", ca.display())))?;
+                .map_err(|e| CallError::setup("TLS CA", format!("TLS CA {}: {e}", ca.display())))?;
             let mut tls = ClientTlsConfig::new().ca_certificate(Certificate::from_pem(pem));
             if let Some(host) = &self.host_override {
                 tls = tls.domain_name(host.clone());
             }
-            endpoint = endpoint
-                .tls_config(tls)
-                .map_err(|e| LedgerError(format!("TLS configuration: {e}")))?;
+            endpoint = endpoint.tls_config(tls).map_err(|e| {
+                CallError::setup("TLS configuration", format!("TLS configuration: {e}"))
+            })?;
         }
         endpoint.connect().await.map_err(|e| {
-            LedgerError(format!(
-                "cannot connect to peer {}: {e}",
-                self.peer_endpoint
-            ))
+            let peer = format!("peer {}", self.peer_endpoint);
+            let text = format!("cannot connect to {peer}: {e}");
+            CallError::new(Stage::Connect, ErrorKind::Transient, &peer, text)
         })
     }
 
     /// Connects a Gateway to the peer as this identity.
-    pub async fn connect(&self) -> Result<Gateway, LedgerError> {
+    pub async fn connect(&self) -> Result<Gateway, CallError> {
         let identity = Identity::from_cert_file(&self.msp_id, &self.cert_path)
             .map_err(gateway_error("identity"))?;
         let signer = self.signer()?;

@@ -8,7 +8,7 @@
 //! this client cannot read must not look like a failed submission ([`decode`] reads it).
 
 use crate::channel::Channel;
-use crate::error::{LedgerError, SubmitError};
+use crate::error::CallError;
 use crate::retry::submit_past_conflicts;
 use serde::de::DeserializeOwned;
 use skillchain_api::committee::CommitteeView;
@@ -72,18 +72,15 @@ impl Default for Chaincodes {
 }
 
 /// `bytes`, which `function` answered, as `T`.
-pub fn decode<T: DeserializeOwned>(function: &str, bytes: &[u8]) -> Result<T, LedgerError> {
+pub fn decode<T: DeserializeOwned>(function: &str, bytes: &[u8]) -> Result<T, CallError> {
     serde_json::from_slice(bytes)
-        .map_err(|e| LedgerError(format!("{function} answered unreadable JSON: {e}")))
+        .map_err(|e| CallError::unreadable(function, format!("unreadable JSON: {e}")))
 }
 
 /// `GetCatalog`'s answer as a catalog.
-pub fn decode_catalog(bytes: &[u8]) -> Result<Catalog, LedgerError> {
+pub fn decode_catalog(bytes: &[u8]) -> Result<Catalog, CallError> {
     Catalog::from_json(&String::from_utf8_lossy(bytes)).map_err(|e| {
-        LedgerError(format!(
-            "{} answered an unusable catalog: {e}",
-            planner::GET_CATALOG
-        ))
+        CallError::unreadable(planner::GET_CATALOG, format!("an unusable catalog: {e}"))
     })
 }
 
@@ -95,7 +92,7 @@ struct Contract {
 }
 
 impl Contract {
-    async fn evaluate(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, LedgerError> {
+    async fn evaluate(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, CallError> {
         self.channel.evaluate(&self.name, function, args).await
     }
 
@@ -103,11 +100,11 @@ impl Contract {
         &self,
         function: &str,
         args: &[&str],
-    ) -> Result<T, LedgerError> {
+    ) -> Result<T, CallError> {
         decode(function, &self.evaluate(function, args).await?)
     }
 
-    async fn submit(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {
+    async fn submit(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, CallError> {
         self.channel.submit(&self.name, function, args).await
     }
 
@@ -116,7 +113,7 @@ impl Contract {
         &self,
         function: &str,
         status: &str,
-    ) -> Result<Vec<T>, LedgerError> {
+    ) -> Result<Vec<T>, CallError> {
         let size = PAGE_SIZE.to_string();
         let mut all = Vec::new();
         let mut bookmark = String::new();
@@ -150,37 +147,34 @@ impl OracleApi {
         &self.0.name
     }
 
-    pub async fn get_request(&self, id: &str) -> Result<Request, LedgerError> {
+    pub async fn get_request(&self, id: &str) -> Result<Request, CallError> {
         self.0.read(oracle::GET_REQUEST, &[id]).await
     }
 
     /// The request with its report so far (in committee mode: the commitments and reveals).
-    pub async fn get_request_with_report(
-        &self,
-        id: &str,
-    ) -> Result<RequestWithReport, LedgerError> {
+    pub async fn get_request_with_report(&self, id: &str) -> Result<RequestWithReport, CallError> {
         self.0.read(oracle::GET_REQUEST, &[id]).await
     }
 
     /// Every request of `status`, oldest first.
-    pub async fn requests(&self, status: RequestStatus) -> Result<Vec<Request>, LedgerError> {
+    pub async fn requests(&self, status: RequestStatus) -> Result<Vec<Request>, CallError> {
         self.0
             .read_all(oracle::LIST_REQUESTS, status.as_str())
             .await
     }
 
-    pub async fn get_history(&self, id: &str) -> Result<Vec<HistoryEntry>, LedgerError> {
+    pub async fn get_history(&self, id: &str) -> Result<Vec<HistoryEntry>, CallError> {
         self.0.read(oracle::GET_HISTORY, &[id]).await
     }
 
     /// Every registered provider with its reputation.
-    pub async fn get_reputations(&self) -> Result<Vec<ReputationView>, LedgerError> {
+    pub async fn get_reputations(&self) -> Result<Vec<ReputationView>, CallError> {
         self.0.read(oracle::GET_REPUTATIONS, &[]).await
     }
 
     /// The latest reputation epoch, its snapshot and whether a fold is due
     /// (`GetReputationEpoch`).
-    pub async fn get_reputation_epoch(&self) -> Result<ReputationEpoch, LedgerError> {
+    pub async fn get_reputation_epoch(&self) -> Result<ReputationEpoch, CallError> {
         self.0.read(oracle::GET_REPUTATION_EPOCH, &[]).await
     }
 
@@ -189,15 +183,16 @@ impl OracleApi {
     /// ordered first, or beside this one, is as good; any other refusal is logged and the latest
     /// epoch weighed with all the same (rounds go on; their reputations lag until some node
     /// folds).
-    pub async fn epoch_to_weigh_with(&self) -> Result<ReputationEpoch, LedgerError> {
+    pub async fn epoch_to_weigh_with(&self) -> Result<ReputationEpoch, CallError> {
         let epoch = self.get_reputation_epoch().await?;
         if !epoch.fold_due() {
             return Ok(epoch);
         }
         let next = (epoch.epoch + 1).to_string();
         match self.0.submit(oracle::FOLD_REPUTATIONS, &[&next]).await {
-            Ok(_) | Err(SubmitError::Conflict(_)) => {}
-            Err(SubmitError::Refused(text)) if text.contains("has begun already") => {}
+            Ok(_) => {}
+            Err(e) if e.is_conflict() => {}
+            Err(e) if e.refusal().is_some_and(|m| m.contains("has begun already")) => {}
             Err(e) => {
                 tracing::warn!(epoch = %next, error = %e, "cannot fold the reputations; weighing with the latest epoch's")
             }
@@ -206,31 +201,31 @@ impl OracleApi {
     }
 
     /// The conditions of the catalog's skills (validated against it when they were set).
-    pub async fn get_conditions(&self) -> Result<Conditions, LedgerError> {
+    pub async fn get_conditions(&self) -> Result<Conditions, CallError> {
         self.0.read(oracle::GET_CONDITIONS, &[]).await
     }
 
-    pub async fn get_committee(&self) -> Result<CommitteeView, LedgerError> {
+    pub async fn get_committee(&self) -> Result<CommitteeView, CallError> {
         self.0.read(oracle::GET_COMMITTEE, &[]).await
     }
 
     /// `SubmitIntent(intent)`: the new request's JSON.
     /// Submitted again while a read conflict invalidates it ([`submit_past_conflicts`]).
-    pub async fn submit_intent(&self, intent: &str) -> Result<Vec<u8>, SubmitError> {
+    pub async fn submit_intent(&self, intent: &str) -> Result<Vec<u8>, CallError> {
         let c = &self.0;
         submit_past_conflicts(&*c.channel, &c.name, oracle::SUBMIT_INTENT, &[intent]).await
     }
 
     /// `SubmitIntentForApproval(intent)`: the new request's JSON; its verified plan waits for
     /// [`OracleApi::approve_intent`] or [`OracleApi::reject_intent`].
-    pub async fn submit_intent_for_approval(&self, intent: &str) -> Result<Vec<u8>, SubmitError> {
+    pub async fn submit_intent_for_approval(&self, intent: &str) -> Result<Vec<u8>, CallError> {
         let c = &self.0;
         let function = oracle::SUBMIT_INTENT_FOR_APPROVAL;
         submit_past_conflicts(&*c.channel, &c.name, function, &[intent]).await
     }
 
     /// `ApproveIntent(requestId)`: the plan becomes the job; the `PlanCommitted` payload.
-    pub async fn approve_intent(&self, request_id: &str) -> Result<Vec<u8>, SubmitError> {
+    pub async fn approve_intent(&self, request_id: &str) -> Result<Vec<u8>, CallError> {
         self.0.submit(oracle::APPROVE_INTENT, &[request_id]).await
     }
 
@@ -240,17 +235,14 @@ impl OracleApi {
         &self,
         request_id: &str,
         reason: &str,
-    ) -> Result<Vec<u8>, SubmitError> {
+    ) -> Result<Vec<u8>, CallError> {
         self.0
             .submit(oracle::REJECT_INTENT, &[request_id, reason])
             .await
     }
 
     /// `SetApprovalPolicy(policy)` (the users' admin): the stored setting's JSON.
-    pub async fn set_approval_policy(
-        &self,
-        policy: ApprovalPolicy,
-    ) -> Result<Vec<u8>, SubmitError> {
+    pub async fn set_approval_policy(&self, policy: ApprovalPolicy) -> Result<Vec<u8>, CallError> {
         self.0
             .submit(oracle::SET_APPROVAL_POLICY, &[policy.as_str()])
             .await
@@ -261,14 +253,14 @@ impl OracleApi {
         &self,
         request_id: &str,
         report_json: &str,
-    ) -> Result<Vec<u8>, SubmitError> {
+    ) -> Result<Vec<u8>, CallError> {
         self.0
             .submit(oracle::SUBMIT_PLAN, &[request_id, report_json])
             .await
     }
 
     /// Any other function (`CommitAnswer`, `RegisterOracle`, `SetOracleMode`…).
-    pub async fn submit(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {
+    pub async fn submit(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, CallError> {
         self.0.submit(function, args).await
     }
 }
@@ -290,20 +282,20 @@ impl PlannerApi {
         &self.0.name
     }
 
-    pub async fn get_catalog(&self) -> Result<Catalog, LedgerError> {
+    pub async fn get_catalog(&self) -> Result<Catalog, CallError> {
         decode_catalog(&self.0.evaluate(planner::GET_CATALOG, &[]).await?)
     }
 
-    pub async fn get_robot(&self, robot_id: &str) -> Result<Robot, LedgerError> {
+    pub async fn get_robot(&self, robot_id: &str) -> Result<Robot, CallError> {
         self.0.read(planner::GET_ROBOT, &[robot_id]).await
     }
 
-    pub async fn get_job(&self, request_id: &str) -> Result<Job, LedgerError> {
+    pub async fn get_job(&self, request_id: &str) -> Result<Job, CallError> {
         self.0.read(planner::GET_JOB, &[request_id]).await
     }
 
     /// Every job of `status`.
-    pub async fn jobs(&self, status: JobStatus) -> Result<Vec<Job>, LedgerError> {
+    pub async fn jobs(&self, status: JobStatus) -> Result<Vec<Job>, CallError> {
         self.0.read_all(planner::LIST_JOBS, status.as_str()).await
     }
 
@@ -313,7 +305,7 @@ impl PlannerApi {
         request_id: &str,
         step_index: usize,
         result_json: &str,
-    ) -> Result<Vec<u8>, SubmitError> {
+    ) -> Result<Vec<u8>, CallError> {
         let step = (request_id, step_index);
         self.on_step(planner::COMPLETE_TASK, step, Some(result_json))
             .await
@@ -325,7 +317,7 @@ impl PlannerApi {
         request_id: &str,
         step_index: usize,
         reason: &str,
-    ) -> Result<Vec<u8>, SubmitError> {
+    ) -> Result<Vec<u8>, CallError> {
         let step = (request_id, step_index);
         self.on_step(planner::FAIL_TASK, step, Some(reason)).await
     }
@@ -335,7 +327,7 @@ impl PlannerApi {
         &self,
         request_id: &str,
         step_index: usize,
-    ) -> Result<Vec<u8>, SubmitError> {
+    ) -> Result<Vec<u8>, CallError> {
         let step = (request_id, step_index);
         self.on_step(planner::EXPIRE_TASK, step, None).await
     }
@@ -346,7 +338,7 @@ impl PlannerApi {
         function: &str,
         (request_id, step_index): (&str, usize),
         detail: Option<&str>,
-    ) -> Result<Vec<u8>, SubmitError> {
+    ) -> Result<Vec<u8>, CallError> {
         let index = step_index.to_string();
         let mut args = vec![request_id, index.as_str()];
         args.extend(detail);
@@ -358,7 +350,7 @@ impl PlannerApi {
         &self,
         robot_id: &str,
         available: bool,
-    ) -> Result<Vec<u8>, SubmitError> {
+    ) -> Result<Vec<u8>, CallError> {
         let available = if available { "true" } else { "false" };
         self.0
             .submit(planner::SET_ROBOT_AVAILABILITY, &[robot_id, available])
@@ -366,7 +358,7 @@ impl PlannerApi {
     }
 
     /// Any other function (`RegisterRobot`, `SetPlanLimit`…).
-    pub async fn submit(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, SubmitError> {
+    pub async fn submit(&self, function: &str, args: &[&str]) -> Result<Vec<u8>, CallError> {
         self.0.submit(function, args).await
     }
 }

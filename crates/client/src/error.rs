@@ -1,77 +1,321 @@
-//! What can go wrong talking to the ledger, and how a Gateway error is sorted.
+//! What can go wrong talking to the ledger: one [`CallError`] for every call a program makes
+//! (connect, evaluate, submit, events), carrying where it failed ([`Stage`]), what the caller can
+//! do about it ([`ErrorKind`]), the call (`chaincode.Function`), the transaction id when one was
+//! made, and the chaincode's own message when the chaincode answered.
 //!
-//! [`classify`] sorts a failed submission: an endorsement the chaincode answered with an error
-//! response ("chaincode response …") and any client-side mistake (invalid argument, permission)
-//! are refusals — except when the gateway's own org endorsed and only another org's peer refused:
-//! the two peers then disagree because one has not committed the latest block yet (a robot that
-//! reports a step the moment its peer announced it meets the other org's peer a block behind),
-//! which is transient (so are endorsements whose results differ: "the orgs' results differ",
-//! which a rogue chaincode server of one org also causes, and then it lasts), and so is a chaincode the peer could not run (`<Function>: ledger error:
-//! …`: its state or a call of the other chaincode failed, as while a server restarts); unreachable or overloaded peers and orderers (unavailable, deadline exceeded,
-//! resource exhausted, aborted without a chaincode response), an endorsement plan the gateway
-//! cannot fill with the peers it reaches (failed precondition: "no combination of peers can be
-//! derived which satisfy the endorsement policy", while a peer is down or cut off) and
-//! commit-status failures are transient; a transaction invalidated with `MVCC_READ_CONFLICT` or `PHANTOM_READ_CONFLICT` is a
-//! conflict; any other validation code is a refusal.
+//! The kind is read from the Gateway's gRPC status and its per-peer details, once, here
+//! ([`CallError::gateway`]); no caller reads an error's text to sort it.
+//! - **Refused**: an endorsement or evaluation the chaincode answered with an error response, and
+//!   any client-side mistake (invalid argument, permission), an unreadable answer, a commit
+//!   invalidated for any reason but a read conflict. Final.
+//! - **Transient**: unreachable or overloaded peers and orderers (unavailable, deadline exceeded,
+//!   resource exhausted, aborted without a chaincode response), an endorsement plan the gateway
+//!   cannot fill with the peers it reaches (failed precondition, while a peer is down or cut off),
+//!   a chaincode the peer could not run (`could not launch chaincode`, or the contract's
+//!   `<Function>: ledger error: …` when its state or a call of the other chaincode failed, as
+//!   while a server restarts), commit-status failures, and endorsements on which the orgs'
+//!   results differ: the gateway's own org endorsed and only another org's peer refused, or the
+//!   payloads do not match. A peer a block behind heals at the next block; a rogue chaincode
+//!   server of one org causes the same and lasts, and the retries then end with that message.
+//! - **Conflict**: ordered, but invalidated by `MVCC_READ_CONFLICT` or `PHANTOM_READ_CONFLICT`:
+//!   what it read changed first, so it must be rebuilt from fresh reads and submitted again.
+//!
+//! Only a transient failure at [`Stage::Submit`] or [`Stage::CommitStatus`] may have committed
+//! ([`CallError::may_have_committed`]); one at [`Stage::Endorse`] ordered nothing, so the same
+//! call may be made again as it is.
 
+use fabric_gateway::pb::gateway::ErrorDetail;
 use fabric_gateway::pb::protos::TxValidationCode;
 use fabric_gateway::{GatewayError, TransactionError};
+use std::fmt;
 use tonic_012::Code;
 
-/// A read that failed (connection, peer, or an unreadable answer), or a connection that could not
-/// be set up.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct LedgerError(pub String);
-
-/// Why a submitted transaction did not commit.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum SubmitError {
-    /// The gateway, a peer or the orderer could not be reached or timed out: try again.
-    #[error("transient gateway error: {0}")]
-    Transient(String),
-    /// The transaction was ordered but invalidated by an MVCC (or phantom) read conflict: what it
-    /// read changed first, so it must be rebuilt from fresh reads and resubmitted.
-    #[error("MVCC read conflict: {0}")]
-    Conflict(String),
-    /// The chaincode (or the client's own request) was refused: final.
-    #[error("refused by the chaincode: {0}")]
-    Refused(String),
+/// Where a call failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// Setting up: the connection file, the certificate, the gRPC channel.
+    Connect,
+    /// An evaluation (a query) on the gateway's peer.
+    Evaluate,
+    /// Collecting the endorsements of a proposal: nothing was ordered.
+    Endorse,
+    /// Handing the endorsed transaction to the orderers: it may have been ordered.
+    Submit,
+    /// Waiting for the commit status: it may have committed.
+    CommitStatus,
+    /// Committed, and validated as invalid.
+    Commit,
+    /// Reading what the ledger answered (a payload this client cannot read).
+    Answer,
+    /// Opening or reading an event stream.
+    Events,
 }
 
-/// Whether a gateway error carries the chaincode's own error response.
-fn is_chaincode_response(error: &TransactionError) -> bool {
-    error.status.message().contains("chaincode response")
-        || error
-            .details
-            .iter()
-            .any(|d| d.message.contains("chaincode response"))
+impl Stage {
+    fn as_str(self) -> &'static str {
+        match self {
+            Stage::Connect => "connecting",
+            Stage::Evaluate => "evaluation",
+            Stage::Endorse => "endorsement",
+            Stage::Submit => "submission to the orderers",
+            Stage::CommitStatus => "waiting for the commit",
+            Stage::Commit => "commit",
+            Stage::Answer => "reading the answer",
+            Stage::Events => "the event stream",
+        }
+    }
+}
+
+/// What the caller can do about a failed call (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// Final: the chaincode (or the request itself) said no.
+    Refused,
+    /// Try again: the ledger could not be reached, or its peers did not agree yet.
+    Transient,
+    /// Rebuild from fresh reads and submit again: a read conflict invalidated it.
+    Conflict,
+}
+
+impl ErrorKind {
+    fn as_str(self) -> &'static str {
+        match self {
+            ErrorKind::Refused => "refused",
+            ErrorKind::Transient => "transient failure",
+            ErrorKind::Conflict => "read conflict",
+        }
+    }
+}
+
+/// Why a call to the ledger gave no answer.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CallError {
+    pub stage: Stage,
+    pub kind: ErrorKind,
+    /// `chaincode.Function`, or what was being set up (a connection file, the TLS CA…).
+    pub call: String,
+    /// The transaction's id, once a proposal was made.
+    pub transaction_id: Option<String>,
+    /// The chaincode's own error message, when it answered with one: written for people, it
+    /// starts with the function's name and says what was wrong.
+    pub chaincode_message: Option<String>,
+    /// What happened, in full (the Gateway's text with the peers' details, or ours).
+    pub text: String,
+}
+
+impl fmt::Display for CallError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // A setup step's text names what it set up (`cannot read FILE: …`).
+        if self.stage == Stage::Connect {
+            return f.write_str(&self.text);
+        }
+        write!(
+            f,
+            "{}: {} at {}",
+            self.call,
+            self.kind.as_str(),
+            self.stage.as_str()
+        )?;
+        if let Some(tx) = &self.transaction_id {
+            write!(f, " (transaction {tx})")?;
+        }
+        write!(f, ": {}", self.text)
+    }
+}
+
+impl std::error::Error for CallError {}
+
+impl CallError {
+    /// A failure of ours, not the Gateway's (a refusal of the in-memory channel, a fault a test
+    /// injects, a setup step).
+    pub fn new(stage: Stage, kind: ErrorKind, call: &str, text: impl Into<String>) -> CallError {
+        CallError {
+            stage,
+            kind,
+            call: call.into(),
+            transaction_id: None,
+            chaincode_message: None,
+            text: text.into(),
+        }
+    }
+
+    /// The chaincode's refusal `message` of `call` at `stage` (how the in-memory channel, which
+    /// runs the real contracts, reports one).
+    pub fn chaincode_refused(stage: Stage, call: &str, message: &str) -> CallError {
+        CallError {
+            chaincode_message: Some(message.into()),
+            ..CallError::new(stage, ErrorKind::Refused, call, message)
+        }
+    }
+
+    /// A setup step that failed (`what`: the file or setting, which `text` names for people):
+    /// retrying does not help.
+    pub fn setup(what: &str, text: impl fmt::Display) -> CallError {
+        CallError::new(Stage::Connect, ErrorKind::Refused, what, text.to_string())
+    }
+
+    /// An answer of `call` this client cannot read.
+    pub fn unreadable(call: &str, text: impl fmt::Display) -> CallError {
+        CallError::new(Stage::Answer, ErrorKind::Refused, call, text.to_string())
+    }
+
+    /// An event stream that could not be opened or ended.
+    pub fn events(call: &str, text: impl fmt::Display) -> CallError {
+        CallError::new(Stage::Events, ErrorKind::Transient, call, text.to_string())
+    }
+
+    /// The chaincode's message when it refused the call: what a person is shown.
+    pub fn refusal(&self) -> Option<&str> {
+        match self.kind {
+            ErrorKind::Refused => self.chaincode_message.as_deref(),
+            _ => None,
+        }
+    }
+
+    pub fn is_refused(&self) -> bool {
+        self.kind == ErrorKind::Refused
+    }
+
+    pub fn is_conflict(&self) -> bool {
+        self.kind == ErrorKind::Conflict
+    }
+
+    pub fn is_transient(&self) -> bool {
+        self.kind == ErrorKind::Transient
+    }
+
+    /// Whether the transaction may have committed although the call failed: a transient failure
+    /// once it was handed to the orderers. Anything else did not commit, so the same call may
+    /// be made again (a refusal would be refused again).
+    pub fn may_have_committed(&self) -> bool {
+        self.kind == ErrorKind::Transient
+            && matches!(self.stage, Stage::Submit | Stage::CommitStatus)
+    }
+
+    /// What a person should read: the chaincode's refusal in its own words, or all of it.
+    pub fn for_people(&self) -> String {
+        match self.refusal() {
+            Some(message) => message.to_string(),
+            None => self.to_string(),
+        }
+    }
+
+    /// Sorts a failure of the Fabric Gateway in `call` (`chaincode.Function`) (module docs).
+    pub fn gateway(call: &str, error: GatewayError) -> CallError {
+        let (stage, transaction_id) = match &error {
+            GatewayError::Evaluate(e) => (Stage::Evaluate, Some(&e.transaction_id)),
+            GatewayError::Endorse(e) => (Stage::Endorse, Some(&e.transaction_id)),
+            GatewayError::Submit(e) => (Stage::Submit, Some(&e.transaction_id)),
+            GatewayError::CommitStatus(e) => (Stage::CommitStatus, Some(&e.transaction_id)),
+            GatewayError::Commit { transaction_id, .. } => (Stage::Commit, Some(transaction_id)),
+            GatewayError::Connection(_) => (Stage::Connect, None),
+            _ => (Stage::Connect, None),
+        };
+        let transaction_id = transaction_id.filter(|id| !id.is_empty()).cloned();
+        let chaincode_message = match &error {
+            GatewayError::Evaluate(e) | GatewayError::Endorse(e) => chaincode_message_of(e),
+            _ => None,
+        };
+        let text = error.to_string();
+        let (kind, text) = sort(&error, text);
+        CallError {
+            stage,
+            kind,
+            call: call.into(),
+            transaction_id,
+            chaincode_message,
+            text,
+        }
+    }
+}
+
+/// The kind of a Gateway failure, and its text with what it means for the orgs where that
+/// needs saying (module docs).
+fn sort(error: &GatewayError, text: String) -> (ErrorKind, String) {
+    use ErrorKind::{Conflict, Refused, Transient};
+    match error {
+        GatewayError::Evaluate(e) | GatewayError::Endorse(e)
+            if could_not_launch(e) || peer_failed_the_chaincode(e) =>
+        {
+            let peers = failing_peers(e);
+            (Transient, format!("{peers} could not run the chaincode (its org's chaincode server down or restarting?): {text}"))
+        }
+        GatewayError::Evaluate(e) if chaincode_message_of(e).is_some() => (Refused, text),
+        GatewayError::Endorse(e) if chaincode_message_of(e).is_some() && !peers_disagree(e) => {
+            (Refused, text)
+        }
+        GatewayError::Endorse(e) if chaincode_message_of(e).is_some() => (Transient, format!(
+            "the orgs' results differ: the gateway's peer endorsed but another org's peer refused (a block behind, or that org's chaincode server runs other code than the gateway's org's): {text}"
+        )),
+        GatewayError::Endorse(e) if results_differ(e) => (Transient, format!(
+            "the orgs' results differ: the peers endorsed with different results (a peer a block behind, or an org's chaincode server running other code): {text}"
+        )),
+        // The gateway found no set of reachable peers that satisfies the endorsement policy (a
+        // peer down or cut off, as discovery sees it): it heals when the peer is back.
+        GatewayError::Endorse(e) if e.status.code() == Code::FailedPrecondition => (Transient, format!(
+            "too few peers are reachable to satisfy the endorsement policy (a peer down or cut off?): {text}"
+        )),
+        GatewayError::Evaluate(e) | GatewayError::Endorse(e) | GatewayError::Submit(e) => {
+            match e.status.code() {
+                Code::Unavailable
+                | Code::DeadlineExceeded
+                | Code::ResourceExhausted
+                | Code::Aborted
+                | Code::Internal
+                | Code::Unknown
+                | Code::Cancelled => (Transient, text),
+                _ => (Refused, text),
+            }
+        }
+        GatewayError::CommitStatus(_) | GatewayError::Connection(_) => (Transient, text),
+        GatewayError::Commit {
+            code: TxValidationCode::MvccReadConflict | TxValidationCode::PhantomReadConflict,
+            ..
+        } => (Conflict, text),
+        _ => (Refused, text),
+    }
+}
+
+/// The messages a failed proposal carries: the status's, then each peer's.
+fn messages(error: &TransactionError) -> impl Iterator<Item = &str> {
+    std::iter::once(error.status.message()).chain(error.details.iter().map(|d| d.message.as_str()))
+}
+
+/// The chaincode's own error message, when a peer ran the chaincode and it answered with an
+/// error response (Fabric carries it as `chaincode response 500, <message>`, in the status of an
+/// evaluation and in the endorsers' details of a submission).
+fn chaincode_message_of(error: &TransactionError) -> Option<String> {
+    messages(error)
+        .find_map(chaincode_message)
+        .map(str::to_string)
+}
+
+/// `<message>` of one `… chaincode response 500, <message>` text.
+fn chaincode_message(gateway_text: &str) -> Option<&str> {
+    const MARK: &str = "chaincode response ";
+    let (_, after) = gateway_text.split_once(MARK)?;
+    let message = after.trim_start_matches(|c: char| c.is_ascii_digit());
+    let message = message.strip_prefix(',').unwrap_or(message).trim_start();
+    let message = message.lines().next().unwrap_or_default().trim_end();
+    (!message.is_empty()).then_some(message)
 }
 
 /// Whether the chaincode's error response is the peer failing it rather than its rules: a
 /// contract answers a failed state access or call of another chaincode (e.g. its server
 /// restarting) as `<Function>: ledger error: …`, and every refusal as `<Function>: <reason>`.
 fn peer_failed_the_chaincode(error: &TransactionError) -> bool {
-    let text = error.to_string();
-    let failed = |message: &str| {
-        message
-            .split_once(": ")
-            .is_some_and(|(_, rest)| rest.starts_with("ledger error: "))
-    };
-    chaincode_message(&text).is_some_and(failed)
-        || error
-            .details
-            .iter()
-            .filter_map(|d| chaincode_message(&d.message))
-            .any(failed)
+    messages(error)
+        .filter_map(chaincode_message)
+        .any(|message| {
+            message
+                .split_once(": ")
+                .is_some_and(|(_, rest)| rest.starts_with("ledger error: "))
+        })
 }
 
 /// Whether a peer could not reach its org's chaincode server (the peer's own words for it).
 fn could_not_launch(error: &TransactionError) -> bool {
-    error
-        .details
-        .iter()
-        .any(|d| d.message.contains("could not launch chaincode"))
+    messages(error).any(|m| m.contains("could not launch chaincode"))
 }
 
 /// The peers (with their orgs) whose details carry an error, for a message: each org runs its
@@ -81,7 +325,7 @@ fn failing_peers(error: &TransactionError) -> String {
         .details
         .iter()
         .filter(|d| !d.message.is_empty())
-        .map(|d| format!("{} ({})", d.address, d.msp_id))
+        .map(|d: &ErrorDetail| format!("{} ({})", d.address, d.msp_id))
         .collect();
     if peers.is_empty() {
         "the peer".to_string()
@@ -108,92 +352,29 @@ fn results_differ(error: &TransactionError) -> bool {
         .any(|d| d.message.contains("ProposalResponsePayloads do not match"))
 }
 
-/// The chaincode's own message inside a Fabric Gateway error text, which carries it as
-/// `chaincode response 500, <message>` (in the status of an evaluation, in the endorsers'
-/// details of a submission); `None` when the chaincode did not answer.
-pub fn chaincode_message(gateway_text: &str) -> Option<&str> {
-    const MARK: &str = "chaincode response ";
-    let (_, after) = gateway_text.split_once(MARK)?;
-    let message = after.trim_start_matches(|c: char| c.is_ascii_digit());
-    let message = message.strip_prefix(',').unwrap_or(message).trim_start();
-    let message = message.lines().next().unwrap_or_default().trim_end();
-    (!message.is_empty()).then_some(message)
-}
-
-/// A chaincode's refusal worded as a Fabric Gateway carries it (what [`chaincode_message`]
-/// reads): how the in-memory channel reports one, so that its clients read both alike.
-pub fn chaincode_refusal(message: &str) -> String {
-    format!("chaincode response 500, {message}")
-}
-
-/// Sorts a submission failure into refusal, conflict or transient error (module docs).
-pub fn classify(error: GatewayError) -> SubmitError {
-    let text = error.to_string();
-    match &error {
-        GatewayError::Endorse(e)
-            if could_not_launch(e) || (is_chaincode_response(e) && peer_failed_the_chaincode(e)) =>
-        {
-            SubmitError::Transient(format!(
-                "{} could not run the chaincode (its org's chaincode server down or restarting?): {text}",
-                failing_peers(e)
-            ))
-        }
-        GatewayError::Endorse(e) if is_chaincode_response(e) && !peers_disagree(e) => {
-            SubmitError::Refused(text)
-        }
-        // Transient, since a peer a block behind heals at the next block; a rogue or other build
-        // of an org's chaincode server does not, and the retries then end with this message.
-        GatewayError::Endorse(e) if is_chaincode_response(e) => SubmitError::Transient(format!(
-            "the orgs' results differ: the gateway's peer endorsed but another org's peer refused (a block behind, or that org's chaincode server runs other code than the gateway's org's): {text}"
-        )),
-        GatewayError::Endorse(e) if results_differ(e) => SubmitError::Transient(format!(
-            "the orgs' results differ: the peers endorsed with different results (a peer a block behind, or an org's chaincode server running other code): {text}"
-        )),
-        // The gateway found no set of reachable peers that satisfies the endorsement policy (a
-        // peer down or cut off, as discovery sees it): it heals when the peer is back.
-        GatewayError::Endorse(e) if e.status.code() == Code::FailedPrecondition => {
-            SubmitError::Transient(format!(
-                "too few peers are reachable to satisfy the endorsement policy (a peer down or cut off?): {text}"
-            ))
-        }
-        GatewayError::Endorse(e) | GatewayError::Submit(e) => match e.status.code() {
-            Code::Unavailable
-            | Code::DeadlineExceeded
-            | Code::ResourceExhausted
-            | Code::Aborted
-            | Code::Internal
-            | Code::Unknown
-            | Code::Cancelled => SubmitError::Transient(text),
-            _ => SubmitError::Refused(text),
-        },
-        GatewayError::CommitStatus(_) | GatewayError::Connection(_) => SubmitError::Transient(text),
-        GatewayError::Commit {
-            code: TxValidationCode::MvccReadConflict | TxValidationCode::PhantomReadConflict,
-            ..
-        } => SubmitError::Conflict(text),
-        _ => SubmitError::Refused(text),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fabric_gateway::pb::gateway::ErrorDetail;
 
-    fn endorse(code: Code, detail: &str) -> GatewayError {
-        endorse_with(code, "failed to endorse transaction", detail)
-    }
-
-    fn endorse_with(code: Code, message: &str, detail: &str) -> GatewayError {
-        GatewayError::Endorse(Box::new(TransactionError {
-            transaction_id: "tx".into(),
-            status: tonic_012::Status::new(code, message),
+    fn failed(status: (Code, &str), detail: &str) -> Box<TransactionError> {
+        Box::new(TransactionError {
+            transaction_id: "tx7".into(),
+            status: tonic_012::Status::new(status.0, status.1),
             details: vec![ErrorDetail {
                 address: "peer0.fleet:7051".into(),
                 msp_id: "FleetMSP".into(),
                 message: detail.into(),
             }],
-        }))
+        })
+    }
+
+    fn endorse(code: Code, detail: &str) -> CallError {
+        endorse_with(code, "failed to endorse transaction", detail)
+    }
+
+    fn endorse_with(code: Code, message: &str, detail: &str) -> CallError {
+        let error = GatewayError::Endorse(failed((code, message), detail));
+        CallError::gateway("oracle.SubmitIntent", error)
     }
 
     #[test]
@@ -203,31 +384,36 @@ mod tests {
             Code::Aborted,
             "chaincode response 500, SubmitPlan: ledger error: peer error: INVOKE_CHAINCODE failed: transaction ID: 7b0f: execute failed: could not launch chaincode planner_357d75eeff0d:3e6e: connection to planner_357d75eeff0d:3e6e failed",
         );
-        assert!(
-            matches!(classify(failed), SubmitError::Transient(m) if m.contains("INVOKE_CHAINCODE") && m.starts_with("peer0.fleet:7051 (FleetMSP) could not run the chaincode (its org's chaincode server"))
-        );
+        assert!(failed.is_transient() && !failed.may_have_committed());
+        assert!(failed.text.contains("INVOKE_CHAINCODE"));
+        assert!(failed.text.starts_with(
+            "peer0.fleet:7051 (FleetMSP) could not run the chaincode (its org's chaincode server"
+        ));
         let refused = endorse(
             Code::Aborted,
             "chaincode response 500, SubmitIntent: the intent \"ledger error: x\" is too long",
         );
-        assert!(matches!(classify(refused), SubmitError::Refused(_)));
+        assert!(refused.is_refused());
+        assert_eq!(
+            refused.refusal(),
+            Some("SubmitIntent: the intent \"ledger error: x\" is too long")
+        );
     }
 
     #[test]
     fn a_peer_that_cannot_reach_its_orgs_chaincode_server_is_named() {
         // As peer0.users answered with the users' oracle server stopped.
-        let down = GatewayError::Endorse(Box::new(TransactionError {
-            transaction_id: "tx".into(),
-            status: tonic_012::Status::new(Code::Aborted, "failed to endorse transaction, see attached details for more info"),
-            details: vec![ErrorDetail {
-                address: "127.0.0.1:9051".into(),
-                msp_id: "UsersMSP".into(),
-                message: "error in simulation: failed to execute transaction a37a: could not launch chaincode oracle_45cf:d77e: connection to oracle_45cf:d77e failed: dial tcp 127.0.0.1:9060: connect: connection refused".into(),
-            }],
-        }));
-        assert!(
-            matches!(classify(down), SubmitError::Transient(m) if m.starts_with("127.0.0.1:9051 (UsersMSP) could not run the chaincode (its org's chaincode server down")),
+        let mut down = failed(
+            (Code::Aborted, "failed to endorse transaction, see attached details for more info"),
+            "error in simulation: failed to execute transaction a37a: could not launch chaincode oracle_45cf:d77e: connection to oracle_45cf:d77e failed: dial tcp 127.0.0.1:9060: connect: connection refused",
         );
+        down.details[0].address = "127.0.0.1:9051".into();
+        down.details[0].msp_id = "UsersMSP".into();
+        let down = CallError::gateway("oracle.SubmitIntent", GatewayError::Endorse(down));
+        assert!(down.is_transient());
+        assert!(down.text.starts_with(
+            "127.0.0.1:9051 (UsersMSP) could not run the chaincode (its org's chaincode server down"
+        ));
     }
 
     #[test]
@@ -236,17 +422,21 @@ mod tests {
             Code::Aborted,
             "chaincode response 500, SubmitPlan: request r1 is already PLANNED (tx t9)",
         );
-        assert!(
-            matches!(classify(refused), SubmitError::Refused(m) if m.contains("already PLANNED"))
+        assert_eq!(
+            (refused.stage, refused.kind),
+            (Stage::Endorse, ErrorKind::Refused)
         );
-        assert!(matches!(
-            classify(endorse(Code::Unavailable, "no peers")),
-            SubmitError::Transient(_)
-        ));
-        assert!(matches!(
-            classify(endorse(Code::PermissionDenied, "access denied")),
-            SubmitError::Refused(_)
-        ));
+        assert_eq!(refused.transaction_id.as_deref(), Some("tx7"));
+        assert_eq!(
+            refused.refusal(),
+            Some("SubmitPlan: request r1 is already PLANNED (tx t9)")
+        );
+        assert!(refused
+            .to_string()
+            .starts_with("oracle.SubmitIntent: refused at endorsement (transaction tx7): "));
+        assert!(endorse(Code::Unavailable, "no peers").is_transient());
+        let denied = endorse(Code::PermissionDenied, "access denied");
+        assert!(denied.is_refused() && denied.refusal().is_none());
         // A peer of the policy cut off: what peer0.fleet's gateway answered while peer0.users
         // was (tests/live/tests/partition.rs).
         let cut_off = endorse_with(
@@ -254,23 +444,42 @@ mod tests {
             "no combination of peers can be derived which satisfy the endorsement policy: no peer combination can satisfy the endorsement policy",
             "",
         );
-        assert!(
-            matches!(classify(cut_off), SubmitError::Transient(m) if m.contains("too few peers are reachable"))
-        );
+        assert!(cut_off.is_transient() && cut_off.text.contains("too few peers are reachable"));
         let mvcc = GatewayError::Commit {
             transaction_id: "tx".into(),
             code: TxValidationCode::MvccReadConflict,
         };
-        assert!(matches!(classify(mvcc), SubmitError::Conflict(_)));
+        let mvcc = CallError::gateway("planner.CompleteTask", mvcc);
+        assert_eq!(
+            (mvcc.stage, mvcc.kind),
+            (Stage::Commit, ErrorKind::Conflict)
+        );
         let invalid = GatewayError::Commit {
             transaction_id: "tx".into(),
             code: TxValidationCode::EndorsementPolicyFailure,
         };
-        assert!(matches!(classify(invalid), SubmitError::Refused(_)));
-        assert!(matches!(
-            classify(GatewayError::Connection("reset".into())),
-            SubmitError::Transient(_)
-        ));
+        assert!(CallError::gateway("planner.CompleteTask", invalid).is_refused());
+        let reset = CallError::gateway(
+            "oracle.GetRequest",
+            GatewayError::Connection("reset".into()),
+        );
+        assert!(reset.is_transient());
+    }
+
+    #[test]
+    fn only_a_transient_failure_after_the_endorsement_may_have_committed() {
+        let orderer_gone = GatewayError::Submit(failed((Code::Unavailable, "orderer"), ""));
+        let orderer_gone = CallError::gateway("oracle.SubmitIntent", orderer_gone);
+        assert_eq!(orderer_gone.stage, Stage::Submit);
+        assert!(orderer_gone.may_have_committed());
+        let status = GatewayError::CommitStatus(failed((Code::DeadlineExceeded, "timeout"), ""));
+        assert!(CallError::gateway("oracle.SubmitIntent", status).may_have_committed());
+        assert!(!endorse(Code::Unavailable, "no peers").may_have_committed());
+        let conflict = GatewayError::Commit {
+            transaction_id: "tx".into(),
+            code: TxValidationCode::PhantomReadConflict,
+        };
+        assert!(!CallError::gateway("oracle.SubmitIntent", conflict).may_have_committed());
     }
 
     #[test]
@@ -281,8 +490,14 @@ mod tests {
             "failed to collect enough transaction endorsements, see attached details for more info",
             "chaincode response 500, CompleteTask: step 8 is not the current step of job j1",
         );
+        assert!(lagging.is_transient() && lagging.refusal().is_none());
         assert!(
-            matches!(classify(lagging), SubmitError::Transient(m) if m.contains("the orgs' results differ") && m.contains("a block behind"))
+            lagging.text.contains("the orgs' results differ")
+                && lagging.text.contains("a block behind")
+        );
+        assert_eq!(
+            lagging.chaincode_message.as_deref(),
+            Some("CompleteTask: step 8 is not the current step of job j1")
         );
         // As the gateway answers when the two orgs' servers computed different write sets.
         let mismatch = endorse_with(
@@ -290,23 +505,42 @@ mod tests {
             "failed to collect enough transaction endorsements, see attached details for more info",
             "ProposalResponsePayloads do not match",
         );
+        assert!(mismatch.is_transient());
         assert!(
-            matches!(classify(mismatch), SubmitError::Transient(m) if m.contains("the orgs' results differ") && m.contains("other code"))
+            mismatch.text.contains("the orgs' results differ")
+                && mismatch.text.contains("other code")
         );
     }
 
     #[test]
-    fn the_chaincode_message_is_found_in_evaluate_and_endorse_errors() {
-        let evaluate = "oracle.GetRequest: evaluate error: evaluate call to endorser returned error: chaincode response 500, GetRequest: no request 42";
+    fn the_chaincode_message_is_found_in_evaluations_and_endorsements() {
+        let evaluate = GatewayError::Evaluate(Box::new(TransactionError {
+            transaction_id: String::new(),
+            status: tonic_012::Status::new(
+                Code::Unknown,
+                "evaluate call to endorser returned error: chaincode response 500, GetRequest: no request 42",
+            ),
+            details: vec![],
+        }));
+        let evaluate = CallError::gateway("oracle.GetRequest", evaluate);
         assert_eq!(
-            chaincode_message(evaluate),
-            Some("GetRequest: no request 42")
+            (evaluate.stage, evaluate.kind),
+            (Stage::Evaluate, ErrorKind::Refused)
         );
-        let endorse = "refused by the chaincode: endorse error: failed to endorse transaction, see attached details for more info\nDetails:\n  - Address: peer0.users:9051\n    MspId: UsersMSP\n    Message: chaincode response 500, SubmitIntent: caller atlas-1 is a robot of FleetMSP; only a user of UsersMSP may submit an intent\n  - Address: peer0.fleet:7051";
+        assert_eq!(evaluate.refusal(), Some("GetRequest: no request 42"));
+        assert_eq!(evaluate.for_people(), "GetRequest: no request 42");
+        assert_eq!(evaluate.transaction_id, None);
+        let endorsed = endorse(
+            Code::Aborted,
+            "chaincode response 500, SubmitIntent: caller atlas-1 is a robot of FleetMSP; only a user of UsersMSP may submit an intent\nmore",
+        );
         assert_eq!(
-            chaincode_message(endorse),
+            endorsed.refusal(),
             Some("SubmitIntent: caller atlas-1 is a robot of FleetMSP; only a user of UsersMSP may submit an intent")
         );
-        assert_eq!(chaincode_message("connection error: transport error"), None);
+        let unreachable =
+            GatewayError::Evaluate(failed((Code::Unavailable, "transport error"), ""));
+        let unreachable = CallError::gateway("oracle.GetRequest", unreachable);
+        assert!(unreachable.is_transient() && unreachable.refusal().is_none());
     }
 }

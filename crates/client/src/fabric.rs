@@ -1,11 +1,11 @@
 //! One identity's view of one channel through a peer's Fabric Gateway: evaluate, submit (waiting
-//! for the commit, failures sorted by [`classify`]) and chaincode event streams resumed from a
+//! for the commit, failures sorted by [`CallError::gateway`]) and chaincode event streams resumed from a
 //! checkpoint.
 
 use crate::channel::Channel;
 use crate::checkpoint::Checkpoint;
 use crate::connection::ConnectionFile;
-use crate::error::{classify, LedgerError, SubmitError};
+use crate::error::CallError;
 use crate::events::{open_beside, EventStream, LedgerEvent};
 use async_trait::async_trait;
 use fabric_gateway::pb::common::BlockchainInfo;
@@ -37,12 +37,17 @@ impl FabricClient {
     pub async fn connect(
         connection: &ConnectionFile,
         channel: &str,
-    ) -> Result<FabricClient, LedgerError> {
+    ) -> Result<FabricClient, CallError> {
         let identity = skillchain_api::identity::caller_from_certificate(
             &connection.msp_id,
             &connection.certificate()?,
         )
-        .map_err(|e| LedgerError(format!("{}: {e}", connection.cert_path.display())))?
+        .map_err(|e| {
+            CallError::setup(
+                "certificate",
+                format!("{}: {e}", connection.cert_path.display()),
+            )
+        })?
         .enrollment_id;
         Ok(FabricClient {
             gateway: Arc::new(connection.connect().await?),
@@ -57,13 +62,13 @@ impl FabricClient {
         chaincode: &str,
         function: &str,
         args: &[&str],
-    ) -> Result<Vec<u8>, LedgerError> {
+    ) -> Result<Vec<u8>, CallError> {
         self.gateway
             .get_network(&self.channel)
             .get_contract(chaincode)
             .evaluate_transaction(function, args)
             .await
-            .map_err(|e| LedgerError(format!("{chaincode}.{function}: {e}")))
+            .map_err(|e| CallError::gateway(&format!("{chaincode}.{function}"), e))
     }
 
     /// Submits `chaincode.function(args)` and waits until it is committed; its response payload.
@@ -74,7 +79,9 @@ impl FabricClient {
         chaincode: &str,
         function: &str,
         args: &[A],
-    ) -> Result<Vec<u8>, SubmitError> {
+    ) -> Result<Vec<u8>, CallError> {
+        let call = format!("{chaincode}.{function}");
+        let sorted = |e| CallError::gateway(&call, e);
         let transaction = self
             .gateway
             .get_network(&self.channel)
@@ -82,20 +89,20 @@ impl FabricClient {
             .new_proposal(function)
             .with_bytes_arguments(args.iter().map(|a| a.as_ref().to_vec()))
             .build()
-            .map_err(classify)?
+            .map_err(sorted)?
             .endorse()
             .await
-            .map_err(classify)?;
+            .map_err(sorted)?;
         let result = transaction.result().to_vec();
         let status = transaction
             .submit()
             .await
-            .map_err(classify)?
+            .map_err(sorted)?
             .status()
             .await
-            .map_err(classify)?;
+            .map_err(sorted)?;
         if !status.successful {
-            return Err(classify(GatewayError::Commit {
+            return Err(sorted(GatewayError::Commit {
                 transaction_id: status.transaction_id,
                 code: status.code,
             }));
@@ -105,20 +112,20 @@ impl FabricClient {
 
     /// The peer's ledger of the channel: its height and the hash of its last block's header,
     /// which chains every earlier block (equal tips are equal ledgers).
-    pub async fn chain_tip(&self) -> Result<ChainTip, LedgerError> {
+    pub async fn chain_tip(&self) -> Result<ChainTip, CallError> {
         let bytes = self
             .gateway
             .get_network(&self.channel)
             .get_contract("qscc")
             .evaluate_transaction("GetChainInfo", &[self.channel.as_str()])
             .await
-            .map_err(|e| LedgerError(format!("qscc.GetChainInfo: {e}")))?;
+            .map_err(|e| CallError::gateway("qscc.GetChainInfo", e))?;
         BlockchainInfo::decode(bytes.as_slice())
             .map(|info| ChainTip {
                 height: info.height,
                 last_block_hash: info.current_block_hash,
             })
-            .map_err(|e| LedgerError(format!("qscc.GetChainInfo answered no chain info: {e}")))
+            .map_err(|e| CallError::unreadable("qscc.GetChainInfo", format!("no chain info: {e}")))
     }
 
     /// Events of `chaincode`: after `checkpoint` (the events of its block that follow its
@@ -129,7 +136,7 @@ impl FabricClient {
         &self,
         chaincode: &str,
         checkpoint: Option<&Checkpoint>,
-    ) -> Result<EventStream, LedgerError> {
+    ) -> Result<EventStream, CallError> {
         let (block, after) = match checkpoint {
             Some(cp) => (cp.block, Some(cp.tx_id.clone())),
             None => (self.chain_tip().await?.height, None),
@@ -151,8 +158,8 @@ impl FabricClient {
                     .build()
                     .events()
                     .await
-                    .map_err(|e| LedgerError(format!("{name} chaincode events: {e}")))?;
-                Ok::<EventStream, LedgerError>(Box::pin(stream.map(|e| LedgerEvent {
+                    .map_err(|e| CallError::events(&format!("{name} chaincode events"), e))?;
+                Ok::<EventStream, CallError>(Box::pin(stream.map(|e| LedgerEvent {
                     block: e.block_number,
                     tx_id: e.transaction_id,
                     chaincode: e.chaincode_name,
@@ -175,7 +182,7 @@ impl Channel for FabricClient {
         chaincode: &str,
         function: &str,
         args: &[&str],
-    ) -> Result<Vec<u8>, LedgerError> {
+    ) -> Result<Vec<u8>, CallError> {
         FabricClient::evaluate(self, chaincode, function, args).await
     }
 
@@ -184,7 +191,7 @@ impl Channel for FabricClient {
         chaincode: &str,
         function: &str,
         args: &[&str],
-    ) -> Result<Vec<u8>, SubmitError> {
+    ) -> Result<Vec<u8>, CallError> {
         FabricClient::submit(self, chaincode, function, args).await
     }
 
@@ -192,7 +199,7 @@ impl Channel for FabricClient {
         &self,
         chaincode: &str,
         checkpoint: Option<&Checkpoint>,
-    ) -> Result<EventStream, LedgerError> {
+    ) -> Result<EventStream, CallError> {
         FabricClient::events(self, chaincode, checkpoint).await
     }
 }

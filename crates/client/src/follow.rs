@@ -14,7 +14,7 @@
 
 use crate::channel::Channel;
 use crate::checkpoint::Checkpoint;
-use crate::error::LedgerError;
+use crate::error::CallError;
 use crate::events::{EventStream, LedgerEvent};
 use std::pin::Pin;
 use std::time::Duration;
@@ -104,7 +104,7 @@ impl<'a> Follower<'a> {
     pub async fn open<'n>(
         channel: &'a dyn Channel,
         from: impl IntoIterator<Item = (&'n str, Option<Checkpoint>)>,
-    ) -> Result<Follower<'a>, LedgerError> {
+    ) -> Result<Follower<'a>, CallError> {
         let (chaincodes, checkpoints) = from
             .into_iter()
             .map(|(chaincode, checkpoint)| (chaincode.to_string(), checkpoint))
@@ -140,7 +140,7 @@ impl<'a> Follower<'a> {
 
     /// The next event of any chaincode with its chaincode's index, reopening a stream that ended
     /// right after its last event; fails only when a stream cannot be reopened.
-    pub async fn next_reopening(&mut self) -> Result<(usize, LedgerEvent), LedgerError> {
+    pub async fn next_reopening(&mut self) -> Result<(usize, LedgerEvent), CallError> {
         loop {
             match self.streams.next().await {
                 Some((index, Some(event))) => return Ok(self.delivered(index, event)),
@@ -162,7 +162,7 @@ impl<'a> Follower<'a> {
 
     /// Opens chaincode `index`'s stream after its checkpoint, or after the block of the others'
     /// latest (module docs).
-    async fn listen(&mut self, index: usize) -> Result<(), LedgerError> {
+    async fn listen(&mut self, index: usize) -> Result<(), CallError> {
         let from = self.checkpoints[index].clone().or_else(|| {
             let block = self.checkpoints.iter().flatten().map(|c| c.block).max()?;
             Some(Checkpoint {
@@ -183,7 +183,6 @@ impl<'a> Follower<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::error::SubmitError;
     use async_trait::async_trait;
     use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
     use std::sync::Mutex;
@@ -211,17 +210,17 @@ mod tests {
         fn identity(&self) -> &str {
             "test"
         }
-        async fn evaluate(&self, _: &str, _: &str, _: &[&str]) -> Result<Vec<u8>, LedgerError> {
+        async fn evaluate(&self, _: &str, _: &str, _: &[&str]) -> Result<Vec<u8>, CallError> {
             unreachable!("a follower only listens")
         }
-        async fn submit(&self, _: &str, _: &str, _: &[&str]) -> Result<Vec<u8>, SubmitError> {
+        async fn submit(&self, _: &str, _: &str, _: &[&str]) -> Result<Vec<u8>, CallError> {
             unreachable!("a follower only listens")
         }
         async fn events(
             &self,
             chaincode: &str,
             checkpoint: Option<&Checkpoint>,
-        ) -> Result<EventStream, LedgerError> {
+        ) -> Result<EventStream, CallError> {
             self.openings
                 .lock()
                 .unwrap()

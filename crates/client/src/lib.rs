@@ -1,7 +1,7 @@
 //! SkillChain's Fabric client plumbing, shared by every off-chain program (the oracle daemon, the
 //! robot DApps): the per-identity [`ConnectionFile`], a [`FabricClient`] over one channel of a
-//! peer's Fabric Gateway (evaluate, submit with errors sorted by [`classify`] into refused / MVCC
-//! conflict / transient, chaincode event streams resumed from a [`Checkpoint`]), and atomically
+//! peer's Fabric Gateway (evaluate, submit, with one [`CallError`] for every failure: its
+//! [`Stage`] and its [`ErrorKind`], refused / MVCC conflict / transient; chaincode event streams resumed from a [`Checkpoint`]), and atomically
 //! replaced state files ([`CheckpointFile`], [`write_atomic`]); and the logs and termination
 //! signal every long-running program shares ([`service`]); following events with reconnection
 //! ([`follow`]: [`Follower`], [`Backoff`], [`Shutdown`]) and submitting until settled ([`retry`]).
@@ -29,7 +29,7 @@ pub mod service;
 pub use channel::Channel;
 pub use checkpoint::{write_atomic, Checkpoint, CheckpointFile};
 pub use connection::ConnectionFile;
-pub use error::{chaincode_message, chaincode_refusal, classify, LedgerError, SubmitError};
+pub use error::{CallError, ErrorKind, Stage};
 pub use events::{EventStream, LedgerEvent};
 pub use fabric::{ChainTip, FabricClient};
 pub use follow::{stopped, Backoff, Follower, Shutdown};

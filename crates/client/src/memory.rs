@@ -1,7 +1,7 @@
 //! [`Channel`] over `skillchain-chaincode`'s in-memory channel with the real contracts
 //! ([`MemoryChannel`]), for tests and offline runs: a query runs as a transaction that writes
-//! nothing, as an evaluation does; a refusal carries the chaincode's own message as the Fabric
-//! Gateway does ([`chaincode_refusal`], read by `chaincode_message`); the clock is the
+//! nothing, as an evaluation does; a refusal carries the chaincode's own message, at the stage
+//! the Fabric Gateway reports it ([`CallError::chaincode_refused`]); the clock is the
 //! channel's, which tests set and advance. One queue of faults stands in for a gateway's
 //! failures: the next submissions of the functions named fail with an error, or hang before or
 //! after they commit (a program killed at that moment).
@@ -15,7 +15,7 @@
 
 use crate::channel::Channel;
 use crate::checkpoint::Checkpoint;
-use crate::error::{chaincode_refusal, LedgerError, SubmitError};
+use crate::error::{CallError, ErrorKind, Stage};
 use crate::events::{open_beside, EventStream, LedgerEvent};
 use async_trait::async_trait;
 use skillchain_api::identity::Caller;
@@ -30,11 +30,18 @@ use std::time::Duration;
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Fault {
     /// Fails with this error without reaching the chaincode.
-    Error(SubmitError),
+    Error(CallError),
     /// Never returns and never reaches the chaincode.
     HangBeforeCommit,
     /// Commits, then never returns.
     HangAfterCommit,
+}
+
+impl Fault {
+    /// A failure of `kind` at `stage`, as a gateway would report it.
+    pub fn fail(stage: Stage, kind: ErrorKind, text: &str) -> Fault {
+        Fault::Error(CallError::new(stage, kind, "the in-memory channel", text))
+    }
 }
 
 /// The in-memory channel seen by the identity `caller`.
@@ -117,14 +124,15 @@ impl Channel for MemoryChannel {
         chaincode: &str,
         function: &str,
         args: &[&str],
-    ) -> Result<Vec<u8>, LedgerError> {
+    ) -> Result<Vec<u8>, CallError> {
         self.call(chaincode, function, args)
             .await
             .map_err(|message| {
-                LedgerError(format!(
-                    "{chaincode}.{function}: {}",
-                    chaincode_refusal(&message)
-                ))
+                CallError::chaincode_refused(
+                    Stage::Evaluate,
+                    &format!("{chaincode}.{function}"),
+                    &message,
+                )
             })
     }
 
@@ -133,7 +141,7 @@ impl Channel for MemoryChannel {
         chaincode: &str,
         function: &str,
         args: &[&str],
-    ) -> Result<Vec<u8>, SubmitError> {
+    ) -> Result<Vec<u8>, CallError> {
         let fault = self.take_fault(function);
         match fault {
             Some(Fault::Error(e)) => return Err(e),
@@ -144,14 +152,20 @@ impl Channel for MemoryChannel {
         if fault == Some(Fault::HangAfterCommit) {
             std::future::pending::<()>().await;
         }
-        result.map_err(|message| SubmitError::Refused(chaincode_refusal(&message)))
+        result.map_err(|message| {
+            CallError::chaincode_refused(
+                Stage::Endorse,
+                &format!("{chaincode}.{function}"),
+                &message,
+            )
+        })
     }
 
     async fn events(
         &self,
         chaincode: &str,
         checkpoint: Option<&Checkpoint>,
-    ) -> Result<EventStream, LedgerError> {
+    ) -> Result<EventStream, CallError> {
         let stream = self.events.open(chaincode, checkpoint);
         self.opened.fetch_add(1, Ordering::SeqCst);
         Ok(stream)

@@ -6,7 +6,7 @@
 //! rebuilds its report before each); [`submit_settled`] is the plain case.
 
 use crate::channel::Channel;
-use crate::error::SubmitError;
+use crate::error::CallError;
 use crate::follow::Backoff;
 use skillchain_api::committee::CommitteeChange;
 use skillchain_api::oracle::APPROVE_COMMITTEE_CHANGE;
@@ -35,8 +35,8 @@ impl Attempts {
 
     /// After attempt [`Attempts::number`] failed with `error`: whether to try again (the error
     /// is a conflict or transient, and attempts remain), having waited the backoff if so.
-    pub async fn again(&mut self, error: &SubmitError) -> bool {
-        if matches!(error, SubmitError::Refused(_)) || self.made >= self.max {
+    pub async fn again(&mut self, error: &CallError) -> bool {
+        if error.is_refused() || self.made >= self.max {
             return false;
         }
         self.backoff.pause().await;
@@ -53,7 +53,7 @@ pub async fn submit_settled(
     chaincode: &str,
     function: &str,
     args: &[&str],
-) -> Result<Vec<u8>, SubmitError> {
+) -> Result<Vec<u8>, CallError> {
     let mut attempts = Attempts::new(max, Backoff::resubmit());
     loop {
         match channel.submit(chaincode, function, args).await {
@@ -78,11 +78,11 @@ pub async fn submit_past_conflicts(
     chaincode: &str,
     function: &str,
     args: &[&str],
-) -> Result<Vec<u8>, SubmitError> {
+) -> Result<Vec<u8>, CallError> {
     let mut attempts = Attempts::new(CONFLICT_TRIES, Backoff::resubmit());
     loop {
         match channel.submit(chaincode, function, args).await {
-            Err(e @ SubmitError::Conflict(_)) if attempts.again(&e).await => {
+            Err(e) if e.is_conflict() && attempts.again(&e).await => {
                 tracing::debug!(function, attempt = attempts.number(), error = %e, "submitting again after a read conflict")
             }
             settled => return settled,
@@ -99,11 +99,10 @@ pub async fn committee_change(
     (max, chaincode): (u32, &str),
     function: &str,
     args: &[&str],
-) -> Result<Vec<u8>, SubmitError> {
+) -> Result<Vec<u8>, CallError> {
     let proposed = submit_settled(oracle_admin, max, chaincode, function, args).await?;
-    let change: CommitteeChange = serde_json::from_slice(&proposed).map_err(|e| {
-        SubmitError::Refused(format!("{function} answered no committee change ({e})"))
-    })?;
+    let change: CommitteeChange = serde_json::from_slice(&proposed)
+        .map_err(|e| CallError::unreadable(function, format!("no committee change ({e})")))?;
     // The users' admin's peer may not have the proposal's block yet when the oracle admin's
     // peer reported it committed: its refusal that nothing is open is asked again a few times.
     let mut tries = 0;
@@ -118,7 +117,7 @@ pub async fn committee_change(
         )
         .await;
         match approved {
-            Err(SubmitError::Refused(m)) if m.contains(NOT_OPEN) && tries < max => {
+            Err(e) if e.refusal().is_some_and(|m| m.contains(NOT_OPEN)) && tries < max => {
                 tokio::time::sleep(std::time::Duration::from_millis(500)).await
             }
             settled => return settled,
@@ -132,6 +131,7 @@ const NOT_OPEN: &str = "no change of the committee about";
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::{ErrorKind, Stage};
     use std::time::Duration;
 
     #[tokio::test]
@@ -141,13 +141,14 @@ mod tests {
             3,
             Backoff::new(Duration::from_secs(1), Duration::from_secs(1)),
         );
-        assert!(attempts.again(&SubmitError::Conflict("mvcc".into())).await);
+        let failed = |kind| CallError::new(Stage::Endorse, kind, "oracle.SubmitPlan", "test");
+        assert!(attempts.again(&failed(ErrorKind::Conflict)).await);
         assert_eq!(attempts.number(), 2);
-        assert!(!attempts.again(&SubmitError::Refused("no".into())).await);
-        assert!(attempts.again(&SubmitError::Transient("down".into())).await);
+        assert!(!attempts.again(&failed(ErrorKind::Refused)).await);
+        assert!(attempts.again(&failed(ErrorKind::Transient)).await);
         assert_eq!(attempts.number(), 3);
         assert!(
-            !attempts.again(&SubmitError::Transient("down".into())).await,
+            !attempts.again(&failed(ErrorKind::Transient)).await,
             "the last attempt is the last"
         );
     }

@@ -15,19 +15,32 @@ use skillchain_api::oracle::{ReputationView, RequestWithReport};
 use skillchain_api::planner::{skills_json, Job, JobStatus, Robot};
 use skillchain_api::Page;
 use skillchain_api::{events, oracle, planner};
+use skillchain_client::retry::CONFLICT_TRIES;
+use skillchain_client::{ErrorKind, Stage};
 use skillchain_plan::{Catalog, Conditions};
 use std::collections::BTreeMap;
 use std::future::Future;
 use std::io::Write;
 use std::time::Duration;
 
-/// A refusal as the chaincode worded it; an unreachable ledger with what was asked.
-pub(crate) fn call_error(chaincode: Chaincode, function: &str, e: CallError) -> anyhow::Error {
-    match e {
-        CallError::Refused(message) => anyhow!(message),
-        CallError::Unavailable(text) => {
-            anyhow!("cannot reach the ledger ({chaincode:?}.{function}): {text}")
-        }
+/// A refusal as the chaincode worded it; anything else with what it means for the command:
+/// whether it may have committed, or can simply be run again.
+pub(crate) fn call_error(e: CallError) -> anyhow::Error {
+    if let Some(message) = e.refusal() {
+        return anyhow!(message.to_string());
+    }
+    match e.kind {
+        ErrorKind::Refused => anyhow!(e),
+        ErrorKind::Conflict => anyhow!(
+            "{e} (the transaction did not commit, {CONFLICT_TRIES} times; run the command again)"
+        ),
+        ErrorKind::Transient if e.may_have_committed() => anyhow!(
+            "cannot reach the ledger: {e} (the transaction may have committed anyway; look before submitting again)"
+        ),
+        ErrorKind::Transient if e.stage == Stage::Endorse => anyhow!(
+            "cannot reach the ledger: {e} (nothing was ordered; run the command again)"
+        ),
+        ErrorKind::Transient => anyhow!("cannot reach the ledger: {e}"),
     }
 }
 
@@ -101,7 +114,7 @@ impl<L: CommandLedger> LedgerCommands<L> {
         self.ledger
             .evaluate(chaincode, function, args)
             .await
-            .map_err(|e| call_error(chaincode, function, e))
+            .map_err(call_error)
     }
 
     /// Submits and reads the answer as a `T`; a refusal is the chaincode's message.
@@ -124,7 +137,7 @@ impl<L: CommandLedger> LedgerCommands<L> {
             .ledger
             .submit(chaincode, function, args)
             .await
-            .map_err(|e| call_error(chaincode, function, e))?;
+            .map_err(call_error)?;
         parse(function, &bytes)
     }
 
@@ -136,8 +149,8 @@ impl<L: CommandLedger> LedgerCommands<L> {
         {
             Ok(bytes) => parse(planner::GET_JOB, &bytes).map(Some),
             // Before its plan is committed a request has no job; the planner says so.
-            Err(CallError::Refused(_)) => Ok(None),
-            Err(e) => Err(call_error(Chaincode::Planner, planner::GET_JOB, e)),
+            Err(e) if e.refusal().is_some() => Ok(None),
+            Err(e) => Err(call_error(e)),
         }
     }
 
@@ -257,7 +270,7 @@ impl<L: CommandLedger> LedgerCommands<L> {
                         &[id, &robot_type.name, &skills],
                     )
                     .await
-                    .map_err(|e| call_error(Chaincode::Planner, planner::REGISTER_ROBOT, e))
+                    .map_err(call_error)
                     .with_context(|| format!("robot {id} ({})", robot_type.name))?;
                 registered.push((id.as_str(), robot_type));
             }
@@ -274,7 +287,7 @@ impl<L: CommandLedger> LedgerCommands<L> {
                     &[&conditions.to_json()],
                 )
                 .await
-                .map_err(|e| call_error(Chaincode::Oracle, oracle::SET_CONDITIONS, e))?;
+                .map_err(call_error)?;
             table += &format!(
                 "conditions of {} skills set (oracle GetConditions shows them)\n",
                 conditions.skills.len()
@@ -321,7 +334,7 @@ impl<L: CommandLedger> LedgerCommands<L> {
                 &[mode.mode.as_str(), &quorum, &commit, &reveal],
             )
             .await
-            .map_err(|e| call_error(Chaincode::Oracle, oracle::SET_ORACLE_MODE, e))?;
+            .map_err(call_error)?;
         self.oracle().await
     }
 
@@ -336,7 +349,7 @@ impl<L: CommandLedger> LedgerCommands<L> {
                 &[node, provider, model],
             )
             .await
-            .map_err(|e| call_error(Chaincode::Oracle, oracle::REGISTER_ORACLE, e))?;
+            .map_err(call_error)?;
         self.oracle().await
     }
 

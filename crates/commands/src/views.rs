@@ -27,7 +27,7 @@ pub async fn plan_in_words(ledger: &dyn CommandLedger, plan: &str) -> anyhow::Re
         ledger
             .evaluate(chaincode, function, &[])
             .await
-            .map_err(|e| call_error(chaincode, function, e))
+            .map_err(call_error)
     };
     let catalog = decode_catalog(&read(Chaincode::Planner, planner::GET_CATALOG).await?)?;
     let conditions: Conditions = parse(

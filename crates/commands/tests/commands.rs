@@ -830,7 +830,7 @@ async fn a_rejected_plan_is_planned_again_and_a_second_rejection_fails_the_reque
 #[tokio::test]
 async fn a_submission_that_lost_a_read_race_is_submitted_again() {
     use skillchain_client::memory::{Fault, MemoryChannel};
-    use skillchain_client::SubmitError;
+    use skillchain_client::{ErrorKind, Stage};
     let net = Net::new().await;
     let channel = Arc::new(MemoryChannel::new(
         net.net.clone(),
@@ -841,7 +841,7 @@ async fn a_submission_that_lost_a_read_race_is_submitted_again() {
         channel.clone(),
         skillchain_client::contracts::Chaincodes::default(),
     ));
-    let conflict = || Fault::Error(SubmitError::Conflict("PHANTOM_READ_CONFLICT".into()));
+    let conflict = || Fault::fail(Stage::Commit, ErrorKind::Conflict, "PHANTOM_READ_CONFLICT");
     channel.fault_next(&[oracle::SUBMIT_INTENT], [conflict(), conflict()]);
     let id = commands
         .submit("weld the plates", Submission::Run)
@@ -862,4 +862,52 @@ async fn a_submission_that_lost_a_read_race_is_submitted_again() {
             .contains("did not commit, 5 times; run the command again"),
         "{e}"
     );
+}
+
+/// A transient failure says whether the command may have committed: one during the endorsement
+/// ordered nothing and can be run again as it is; one after the orderers had it must be looked
+/// up first. Neither is submitted again for the person.
+#[tokio::test]
+async fn a_transient_failure_says_whether_the_transaction_may_have_committed() {
+    use skillchain_client::memory::{Fault, MemoryChannel};
+    use skillchain_client::{ErrorKind, Stage};
+    let net = Net::new().await;
+    let channel = Arc::new(MemoryChannel::new(
+        net.net.clone(),
+        net.events.clone(),
+        user(),
+    ));
+    let commands = LedgerCommands::new(ChannelCommandLedger::new(
+        channel.clone(),
+        skillchain_client::contracts::Chaincodes::default(),
+    ));
+    let cases = [
+        (Stage::Endorse, "nothing was ordered; run the command again"),
+        (
+            Stage::Submit,
+            "may have committed anyway; look before submitting again",
+        ),
+        (
+            Stage::CommitStatus,
+            "may have committed anyway; look before submitting again",
+        ),
+    ];
+    for (stage, advice) in cases {
+        let fault = Fault::fail(stage, ErrorKind::Transient, "peer unavailable");
+        channel.fault_next(&[oracle::SUBMIT_INTENT], [fault]);
+        let e = commands
+            .submit("weld the plates", Submission::Run)
+            .await
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("cannot reach the ledger: "), "{e}");
+        assert!(
+            e.contains("peer unavailable") && e.contains(advice),
+            "{stage:?}: {e}"
+        );
+    }
+    let listed = net
+        .query("oracle", oracle::LIST_REQUESTS, &["PENDING", "", ""])
+        .await;
+    assert_eq!(listed["items"].as_array().unwrap().len(), 0, "{listed}");
 }

@@ -17,7 +17,7 @@ use skillchain_api::hex;
 use skillchain_api::identity::caller_from_certificate;
 use skillchain_api::time::Timestamp;
 use skillchain_client::FabricClient;
-use skillchain_commands::seam::{chaincode_message, CallError};
+use skillchain_commands::seam::CallError;
 
 /// Where blocks come from.
 #[async_trait]
@@ -36,21 +36,10 @@ pub struct QsccBlocks {
     pub channel: String,
 }
 
-fn qscc_error(text: String) -> CallError {
-    match chaincode_message(&text) {
-        Some(message) => CallError::Refused(message.to_string()),
-        None => CallError::Unavailable(text),
-    }
-}
-
 #[async_trait]
 impl BlockSource for QsccBlocks {
     async fn height(&self) -> Result<u64, CallError> {
-        self.client
-            .chain_tip()
-            .await
-            .map(|tip| tip.height)
-            .map_err(|e| CallError::Unavailable(e.0))
+        self.client.chain_tip().await.map(|tip| tip.height)
     }
 
     async fn block(&self, number: u64) -> Result<Vec<u8>, CallError> {
@@ -58,14 +47,12 @@ impl BlockSource for QsccBlocks {
         self.client
             .evaluate("qscc", "GetBlockByNumber", &[&self.channel, &number])
             .await
-            .map_err(|e| qscc_error(e.0))
     }
 
     async fn block_of_transaction(&self, tx_id: &str) -> Result<Vec<u8>, CallError> {
         self.client
             .evaluate("qscc", "GetBlockByTxID", &[&self.channel, tx_id])
             .await
-            .map_err(|e| qscc_error(e.0))
     }
 }
 

@@ -23,7 +23,7 @@ use skillchain_commands::seam::CallError;
 /// Why a page could not be built.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum ConsoleError {
-    #[error("{function}: {error}")]
+    #[error("{}", error.for_people())]
     Ledger {
         function: &'static str,
         error: CallError,

@@ -16,7 +16,7 @@ use skillchain_api::time::Timestamp;
 use skillchain_api::Page;
 use skillchain_api::{oracle, planner};
 use skillchain_client::contracts::decode_catalog;
-use skillchain_commands::seam::{CallError, Chaincode, CommandLedger};
+use skillchain_commands::seam::{Chaincode, CommandLedger};
 use skillchain_plan::{parse_plan, Catalog, Conditions, Hundredths, Reputation};
 use skillchain_plan_words::plan_text_in_words;
 use std::collections::BTreeMap;
@@ -209,7 +209,7 @@ async fn job(ledger: &dyn CommandLedger, id: &str) -> Result<Option<Job>, Consol
         .await
     {
         Ok(bytes) => read(planner::GET_JOB, &bytes).map(Some),
-        Err(CallError::Refused(_)) => Ok(None),
+        Err(e) if e.refusal().is_some() => Ok(None),
         Err(error) => Err(ConsoleError::Ledger {
             function: planner::GET_JOB,
             error,
@@ -286,7 +286,7 @@ async fn catalog(ledger: &dyn CommandLedger) -> Result<Catalog, ConsoleError> {
         })?;
     decode_catalog(&bytes).map_err(|e| ConsoleError::Unreadable {
         function: planner::GET_CATALOG,
-        detail: e.0,
+        detail: e.text,
     })
 }
 

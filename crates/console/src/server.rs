@@ -242,6 +242,23 @@ fn now() -> Timestamp {
     Timestamp::from_system_time(std::time::SystemTime::now())
 }
 
+/// The status and the words with which a form's submission that failed is shown again: the
+/// chaincode's refusal, or the ledger out of reach and whether the transaction may have
+/// committed (then the person looks before submitting again).
+fn submission_failed(e: &CallError) -> (StatusCode, String) {
+    match e.refusal() {
+        Some(message) => (StatusCode::UNPROCESSABLE_ENTITY, format!("refused: {message}")),
+        None if e.may_have_committed() => (
+            StatusCode::BAD_GATEWAY,
+            format!("the ledger could not be reached: {e}; it may have committed anyway, so look in the list before submitting again"),
+        ),
+        None => (
+            StatusCode::BAD_GATEWAY,
+            format!("the ledger could not be reached: {e}"),
+        ),
+    }
+}
+
 /// A page, or the page that says why it could not be built.
 fn page(
     console: &Console,
@@ -253,10 +270,9 @@ fn page(
         Ok(html) => Html(html).into_response(),
         Err(e) => {
             let status = match &e {
-                ConsoleError::Ledger {
-                    error: CallError::Refused(_),
-                    ..
-                } => StatusCode::NOT_FOUND,
+                ConsoleError::Ledger { error, .. } if error.refusal().is_some() => {
+                    StatusCode::NOT_FOUND
+                }
                 _ => StatusCode::BAD_GATEWAY,
             };
             let html = console.chrome.error_page(here, title, &e.to_string());
@@ -367,15 +383,9 @@ async fn submit(
                 .await
             }
         },
-        Err(CallError::Refused(message)) => {
-            refuse(StatusCode::UNPROCESSABLE_ENTITY, format!("refused: {message}")).await
-        }
-        Err(CallError::Unavailable(text)) => {
-            refuse(
-                StatusCode::BAD_GATEWAY,
-                format!("the ledger could not be reached: {text}"),
-            )
-            .await
+        Err(e) => {
+            let (status, said) = submission_failed(&e);
+            refuse(status, said).await
         }
     }
 }
@@ -482,19 +492,9 @@ async fn answer(c: &Console, id: &str, headers: &HeaderMap, reason: Option<Strin
             let id = percent_encoding::utf8_percent_encode(id, percent_encoding::NON_ALPHANUMERIC);
             Redirect::to(&format!("/intents/{id}?answered={answered}")).into_response()
         }
-        Err(CallError::Refused(message)) => {
-            refuse(
-                StatusCode::UNPROCESSABLE_ENTITY,
-                format!("refused: {message}"),
-            )
-            .await
-        }
-        Err(CallError::Unavailable(text)) => {
-            refuse(
-                StatusCode::BAD_GATEWAY,
-                format!("the ledger could not be reached: {text}"),
-            )
-            .await
+        Err(e) => {
+            let (status, said) = submission_failed(&e);
+            refuse(status, said).await
         }
     }
 }

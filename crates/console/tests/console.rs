@@ -7,7 +7,17 @@ use skillchain_api::identity::Caller;
 use skillchain_api::oracle::RequestStatus;
 use skillchain_api::planner::JobStatus;
 use skillchain_api::{events, oracle, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
+use skillchain_client::{ErrorKind, Stage};
 use skillchain_commands::seam::CallError;
+
+fn no_blocks() -> CallError {
+    CallError::new(
+        Stage::Evaluate,
+        ErrorKind::Transient,
+        "qscc.GetBlockByNumber",
+        "no blocks in memory",
+    )
+}
 use skillchain_console::blocks::BlockSource;
 use skillchain_console::model::{self, IntentStatus};
 use skillchain_console::server::{serve, Console};
@@ -23,13 +33,13 @@ struct NoBlocks;
 #[async_trait::async_trait]
 impl BlockSource for NoBlocks {
     async fn height(&self) -> Result<u64, CallError> {
-        Err(CallError::Unavailable("no blocks in memory".into()))
+        Err(no_blocks())
     }
     async fn block(&self, _: u64) -> Result<Vec<u8>, CallError> {
-        Err(CallError::Unavailable("no blocks in memory".into()))
+        Err(no_blocks())
     }
     async fn block_of_transaction(&self, _: &str) -> Result<Vec<u8>, CallError> {
-        Err(CallError::Unavailable("no blocks in memory".into()))
+        Err(no_blocks())
     }
 }
 

@@ -21,7 +21,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use skillchain_api::oracle::{self, Request, RequestStatus};
 use skillchain_client::contracts::{Chaincodes, OracleApi, PlannerApi};
 use skillchain_client::retry::committee_change;
-use skillchain_client::{Channel, ConnectionFile, FabricClient, SubmitError};
+use skillchain_client::{Channel, ConnectionFile, FabricClient};
 use skillchain_commands::network::{connection_path, network_dir};
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
@@ -658,9 +658,9 @@ const SUBMIT_TRIES: usize = 3;
 const QUOTA_WAIT: Duration = Duration::from_secs(900);
 
 /// SubmitIntent of `intent`: its request id. After a transient error (the orgs' peers a block
-/// apart, a peer busy) it looks on the ledger first, since such a submission may have committed
-/// anyway, and submits again only when no request of that text arrived (the demo's intents are
-/// told apart by their text). Refused at the requester's quota (more intents than 50 running
+/// apart, a peer busy) it submits again: at once when the endorsement failed (nothing was
+/// ordered), and otherwise only once the ledger shows no request of that text, since such a
+/// submission may have committed anyway (the demo's intents are told apart by their text). Refused at the requester's quota (more intents than 50 running
 /// jobs), it waits for the robots to finish one, as a requester would.
 async fn submit_once(api: &OracleApi, intent: &str) -> Result<String> {
     let (mut tries, waiting) = (0, Instant::now());
@@ -671,16 +671,20 @@ async fn submit_once(api: &OracleApi, intent: &str) -> Result<String> {
                 let request: Request = serde_json::from_slice(&bytes)?;
                 return Ok(request.id);
             }
-            Err(SubmitError::Refused(m))
-                if m.contains(oracle::SET_REQUEST_QUOTA) && waiting.elapsed() < QUOTA_WAIT =>
+            Err(e)
+                if e.refusal()
+                    .is_some_and(|m| m.contains(oracle::SET_REQUEST_QUOTA))
+                    && waiting.elapsed() < QUOTA_WAIT =>
             {
                 tries -= 1;
                 tokio::time::sleep(Duration::from_secs(2)).await;
             }
-            Err(SubmitError::Transient(e)) if tries < SUBMIT_TRIES => {
+            Err(e) if e.is_transient() && tries < SUBMIT_TRIES => {
                 tokio::time::sleep(Duration::from_secs(1)).await;
-                if let Some(id) = arrived(api, intent).await? {
-                    return Ok(id);
+                if e.may_have_committed() {
+                    if let Some(id) = arrived(api, intent).await? {
+                        return Ok(id);
+                    }
                 }
                 eprintln!("SubmitIntent again after: {e}");
             }

@@ -10,7 +10,7 @@ use crate::vda5050::messages::ConnectionState;
 use async_trait::async_trait;
 use skillchain_api::planner;
 use skillchain_client::retry::Attempts;
-use skillchain_client::{stopped, Backoff, FabricClient, Shutdown, SubmitError};
+use skillchain_client::{stopped, Backoff, CallError, FabricClient, Shutdown};
 use std::time::Duration;
 use tokio::sync::watch;
 
@@ -24,7 +24,7 @@ pub enum Service {
 #[async_trait]
 pub trait Availability: Send + Sync {
     /// `planner.SetRobotAvailability(robotId, in/out)`, waiting for the commit.
-    async fn set(&self, robot_id: &str, service: Service) -> Result<(), SubmitError>;
+    async fn set(&self, robot_id: &str, service: Service) -> Result<(), CallError>;
 }
 
 /// [`Availability`] over the robot's own Gateway connection.
@@ -35,7 +35,7 @@ pub struct FabricAvailability {
 
 #[async_trait]
 impl Availability for FabricAvailability {
-    async fn set(&self, robot_id: &str, service: Service) -> Result<(), SubmitError> {
+    async fn set(&self, robot_id: &str, service: Service) -> Result<(), CallError> {
         let available = if service == Service::In {
             "true"
         } else {
@@ -97,8 +97,8 @@ pub async fn follow_connection(
                         asked = Some(wanted);
                         break;
                     }
-                    Err(SubmitError::Refused(e)) => {
-                        tracing::error!(error = %e, "the planner refused the robot's availability change");
+                    Err(e) if e.is_refused() => {
+                        tracing::error!(error = %e.for_people(), "the planner refused the robot's availability change");
                         asked = Some(wanted);
                         break;
                     }

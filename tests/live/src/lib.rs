@@ -9,7 +9,7 @@
 //! sees it; tests of different binaries never overlap, as cargo runs one binary at a time.
 
 use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
-use skillchain_client::{ConnectionFile, FabricClient, SubmitError};
+use skillchain_client::{CallError, ConnectionFile, FabricClient};
 use skillchain_oracle::provider::ProviderResult;
 use skillchain_oracle::round::build_report;
 use skillchain_oracle::seam::ChannelOracleNodeLedger;
@@ -242,7 +242,7 @@ impl Reporter {
         for _ in 0..100 {
             match self.ledger.request(id).await {
                 Ok(request) => return request,
-                Err(e) if e.0.contains("does not exist") => last = Some(e),
+                Err(e) if e.text.contains("does not exist") => last = Some(e),
                 Err(e) => panic!("request {id}: {e}"),
             }
             tokio::time::sleep(Duration::from_millis(100)).await;
@@ -294,7 +294,7 @@ pub async fn submit_settled(
     chaincode: &str,
     function: &str,
     args: &[&str],
-) -> Result<Vec<u8>, SubmitError> {
+) -> Result<Vec<u8>, CallError> {
     skillchain_client::retry::submit_settled(client, 10, chaincode, function, args).await
 }
 
@@ -304,7 +304,7 @@ pub async fn committee_change(
     net: &LiveNetwork,
     function: &str,
     args: &[&str],
-) -> Result<Vec<u8>, SubmitError> {
+) -> Result<Vec<u8>, CallError> {
     let oracle_admin = net.client("oracle", "admin").await;
     let users_admin = net.client("users", "admin").await;
     skillchain_client::retry::committee_change(

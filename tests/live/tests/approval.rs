@@ -11,7 +11,7 @@
 
 use skillchain_api::oracle;
 use skillchain_api::{planner, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
-use skillchain_client::SubmitError;
+use skillchain_client::{CallError, ErrorKind};
 use skillchain_live::pipeline::{finished_job, request, tasks, Pipeline};
 use skillchain_live::{binary, submit_settled, LiveNetwork};
 use std::process::Command;
@@ -94,7 +94,11 @@ async fn a_plan_waits_for_its_requester_who_approves_or_rejects_it() {
     );
     let user2 = net.client("users", "user2").await;
     match submit_settled(&user2, ORACLE_CHAINCODE, oracle::APPROVE_INTENT, &[&id]).await {
-        Err(SubmitError::Refused(m)) => assert!(m.contains("only its requester"), "{m}"),
+        Err(CallError {
+            kind: ErrorKind::Refused,
+            text: m,
+            ..
+        }) => assert!(m.contains("only its requester"), "{m}"),
         other => panic!("user2 approved user1's plan: {other:?}"),
     }
     let robot = net.peer_invoke(

@@ -46,7 +46,7 @@ use skillchain_api::Page;
 use skillchain_api::{oracle, planner};
 use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::FabricClient;
-use skillchain_client::SubmitError;
+use skillchain_client::{CallError, ErrorKind};
 use skillchain_live::pipeline::{submit, Pipeline};
 use skillchain_live::{submit_settled, LiveNetwork, CHANNEL};
 use std::time::{Duration, Instant};
@@ -312,7 +312,11 @@ async fn a_deeply_nested_result_is_refused_and_the_job_list_stays_readable() {
     )
     .await
     {
-        Err(SubmitError::Refused(refusal)) => assert!(
+        Err(CallError {
+            kind: ErrorKind::Refused,
+            text: refusal,
+            ..
+        }) => assert!(
             refusal.contains(
                 "resultJson nests arrays and objects 126 deep; at most 16 levels are accepted"
             ),
@@ -370,7 +374,11 @@ async fn one_users_flood_is_refused_at_the_quota_and_others_still_submit() {
         )
         .await;
     match &refused {
-        Err(SubmitError::Refused(m)) => assert!(
+        Err(CallError {
+            kind: ErrorKind::Refused,
+            text: m,
+            ..
+        }) => assert!(
             m.contains("already has 3 requests waiting for a plan")
                 && m.contains(oracle::SET_REQUEST_QUOTA),
             "the refusal does not name the limit and how to raise it: {m}"
@@ -460,7 +468,11 @@ async fn a_requester_cancels_its_own_running_job_and_no_one_else_may() {
     )
     .await
     {
-        Err(SubmitError::Refused(m)) => {
+        Err(CallError {
+            kind: ErrorKind::Refused,
+            text: m,
+            ..
+        }) => {
             assert!(m.contains("only its requester user1@UsersMSP"), "{m}")
         }
         other => panic!("user2 cancelled user1's job: {other:?}"),

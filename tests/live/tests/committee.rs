@@ -15,7 +15,7 @@ use skillchain_api::committee::{commitment_of, RequestCommittee};
 use skillchain_api::oracle;
 use skillchain_api::time::Timestamp;
 use skillchain_api::ORACLE_CHAINCODE;
-use skillchain_client::{FabricClient, SubmitError};
+use skillchain_client::{CallError, ErrorKind, FabricClient};
 use skillchain_live::pipeline::{
     finished_job, json, reputations, request, submit, tasks, Pipeline, Setup, PROVIDERS,
 };
@@ -31,7 +31,11 @@ const PHASE_SECONDS: &str = "20";
 /// Submits and expects the chaincode's refusal containing `expected`; returns its text.
 async fn refused(client: &FabricClient, function: &str, args: &[&str], expected: &str) -> String {
     match submit_settled(client, ORACLE_CHAINCODE, function, args).await {
-        Err(SubmitError::Refused(text)) => {
+        Err(CallError {
+            kind: ErrorKind::Refused,
+            text,
+            ..
+        }) => {
             assert!(
                 text.contains(expected),
                 "{function}: expected {expected:?} in {text}"
@@ -474,7 +478,11 @@ async fn two_nodes_finalize_at_once(
     );
     for o in outcomes.iter().filter(|o| o.is_err()) {
         match o {
-            Err(SubmitError::Refused(text)) => assert!(text.contains("already PLANNED"), "{text}"),
+            Err(CallError {
+                kind: ErrorKind::Refused,
+                text,
+                ..
+            }) => assert!(text.contains("already PLANNED"), "{text}"),
             other => panic!("the second finalize: {other:?}"),
         }
     }

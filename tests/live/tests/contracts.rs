@@ -8,8 +8,7 @@ use serde_json::{json, Value};
 use skillchain_api::planner::{Job, JobStatus, StepStatus};
 use skillchain_api::{events, oracle, planner};
 use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
-use skillchain_client::{FabricClient, SubmitError};
-use skillchain_commands::seam::chaincode_message;
+use skillchain_client::{CallError, ErrorKind, FabricClient};
 use skillchain_live::pipeline::{request, submit, Pipeline, ROBOTS};
 use skillchain_live::{submit_settled, within, LiveNetwork};
 use std::collections::BTreeMap;
@@ -145,8 +144,22 @@ async fn work_through(net: &LiveNetwork, ids: &[String], hold: Duration) -> Vec<
                     )
                     .await
                 {
-                    Ok(_) | Err(SubmitError::Conflict(_) | SubmitError::Transient(_)) => {}
-                    Err(SubmitError::Refused(text)) => {
+                    Ok(_)
+                    | Err(
+                        CallError {
+                            kind: ErrorKind::Conflict,
+                            ..
+                        }
+                        | CallError {
+                            kind: ErrorKind::Transient,
+                            ..
+                        },
+                    ) => {}
+                    Err(CallError {
+                        kind: ErrorKind::Refused,
+                        text,
+                        ..
+                    }) => {
                         panic!("CompleteTask {id} step {index} refused: {text}")
                     }
                 }
@@ -164,12 +177,13 @@ async fn work_through(net: &LiveNetwork, ids: &[String], hold: Duration) -> Vec<
 }
 
 /// The chaincode's message of a refused submission.
-fn refusal(result: Result<Vec<u8>, SubmitError>, what: &str) -> String {
+fn refusal(result: Result<Vec<u8>, CallError>, what: &str) -> String {
     match result {
-        Err(SubmitError::Refused(text)) => chaincode_message(&text)
-            .unwrap_or_else(|| panic!("{what}: no chaincode message in {text}"))
+        Err(e) => e
+            .refusal()
+            .unwrap_or_else(|| panic!("{what}: not refused by the chaincode: {e:?}"))
             .to_string(),
-        other => panic!("{what}: not refused: {other:?}"),
+        Ok(_) => panic!("{what}: not refused"),
     }
 }
 

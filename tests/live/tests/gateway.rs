@@ -6,8 +6,7 @@
 use serde_json::Value;
 use skillchain_api::{events, oracle, planner};
 use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
-use skillchain_client::{Checkpoint, FabricClient, SubmitError};
-use skillchain_commands::seam::chaincode_message;
+use skillchain_client::{Checkpoint, FabricClient, Stage};
 use skillchain_live::{within, LiveNetwork};
 use skillchain_plan::Catalog;
 use std::time::Duration;
@@ -132,14 +131,17 @@ async fn a_refusal_arrives_with_the_chaincodes_own_message_and_writes_nothing() 
         )
         .await
         .unwrap_err();
-    let SubmitError::Refused(text) = refused else {
-        panic!("a chaincode refusal is final, not {refused:?}")
-    };
-    assert_eq!(
-        chaincode_message(&text),
-        Some("SubmitIntent: caller atlas-1@FleetMSP has role robot; only a user of UsersMSP may submit an intent"),
-        "gateway text: {text}"
+    assert!(
+        refused.is_refused() && refused.stage == Stage::Endorse,
+        "a chaincode refusal is final, at the endorsement: {refused:?}"
     );
+    assert_eq!(
+        refused.refusal(),
+        Some("SubmitIntent: caller atlas-1@FleetMSP has role robot; only a user of UsersMSP may submit an intent"),
+        "gateway text: {}",
+        refused.text
+    );
+    assert!(refused.transaction_id.is_some(), "{refused:?}");
     assert_eq!(
         count().await,
         before,
@@ -151,7 +153,8 @@ async fn a_refusal_arrives_with_the_chaincodes_own_message_and_writes_nothing() 
         .evaluate(ORACLE_CHAINCODE, oracle::GET_REQUEST, &["no-such-request"])
         .await
         .unwrap_err();
-    let message = chaincode_message(&missing.0).unwrap_or_else(|| panic!("{}", missing.0));
+    assert_eq!(missing.stage, Stage::Evaluate, "{missing:?}");
+    let message = missing.refusal().unwrap_or_else(|| panic!("{missing}"));
     assert!(message.starts_with("GetRequest: "), "{message}");
     assert!(message.contains("no-such-request"), "{message}");
 }
@@ -339,10 +342,9 @@ async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
     for (org, name, chaincode, function, args, want) in refusals {
         let client = net.client(org, name).await;
         let error = client.submit(chaincode, function, &args).await.unwrap_err();
-        let SubmitError::Refused(text) = &error else {
-            panic!("{function} as {name}: not a refusal: {error:?}")
-        };
-        let message = chaincode_message(text).unwrap_or_else(|| panic!("{text}"));
+        let message = error
+            .refusal()
+            .unwrap_or_else(|| panic!("{function} as {name}: not a refusal: {error:?}"));
         assert!(message.contains(want), "{function} as {name}: {message}");
     }
     let after = user1

@@ -14,7 +14,7 @@
 
 use skillchain_api::oracle;
 use skillchain_api::ORACLE_CHAINCODE;
-use skillchain_client::{FabricClient, SubmitError};
+use skillchain_client::{CallError, ErrorKind, FabricClient};
 use skillchain_live::pipeline::{
     executed_once, finished_job, json, same_ledger, submit, tasks, Pipeline,
 };
@@ -72,7 +72,18 @@ async fn first_commit(user: &FabricClient, intent: &str, limit: Duration) -> (St
             // A conflict too: an attempt that timed out may still be ordered in the block of
             // its retry, and a requester's own SubmitIntents of one block collide (the quota
             // reads that requester's open requests).
-            Err(SubmitError::Transient(e) | SubmitError::Conflict(e)) => {
+            Err(
+                CallError {
+                    kind: ErrorKind::Transient,
+                    text: e,
+                    ..
+                }
+                | CallError {
+                    kind: ErrorKind::Conflict,
+                    text: e,
+                    ..
+                },
+            ) => {
                 assert!(
                     started.elapsed() < limit,
                     "nothing committed within {limit:?}: {e}"

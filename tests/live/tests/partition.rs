@@ -14,7 +14,7 @@
 
 use skillchain_api::{oracle, planner};
 use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
-use skillchain_client::{FabricClient, SubmitError};
+use skillchain_client::{CallError, ErrorKind, FabricClient};
 use skillchain_live::pipeline::{
     executed_once, finished_job, same_ledger, submit, tasks, Pipeline,
 };
@@ -54,7 +54,11 @@ async fn a_peer_cut_off_for_a_minute_catches_up_and_nothing_is_lost_or_doubled()
     .await
     .expect("a submit to a cut-off peer hung for 30 s");
     match refused {
-        Err(SubmitError::Transient(e)) => {
+        Err(CallError {
+            kind: ErrorKind::Transient,
+            text: e,
+            ..
+        }) => {
             println!("user1 during the cut, after {:?}: {e}", asked.elapsed())
         }
         other => panic!("user1 submitted through a cut-off peer: {other:?}"),

@@ -5,8 +5,7 @@
 
 use skillchain_api::{oracle, planner};
 use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
-use skillchain_client::SubmitError;
-use skillchain_commands::seam::chaincode_message;
+use skillchain_client::{CallError, ErrorKind};
 use skillchain_live::pipeline::{finished_job, json, request, submit, tasks, Pipeline, Setup};
 use skillchain_live::{within, LiveNetwork};
 use std::time::Duration;
@@ -90,10 +89,10 @@ async fn failing_providers_are_outvoted_and_without_a_quorum_the_request_expires
     let early = user
         .submit(ORACLE_CHAINCODE, oracle::EXPIRE_REQUEST, &[id.as_str()])
         .await;
-    let Err(SubmitError::Refused(text)) = early else {
-        panic!("ExpireRequest before the deadline: {early:?}")
-    };
-    let message = chaincode_message(&text).unwrap();
+    let early = early.expect_err("ExpireRequest before the deadline");
+    let message = early
+        .refusal()
+        .unwrap_or_else(|| panic!("ExpireRequest before the deadline: {early:?}"));
     assert!(
         message.contains("it is still waiting for a plan"),
         "{message}"
@@ -105,7 +104,11 @@ async fn failing_providers_are_outvoted_and_without_a_quorum_the_request_expires
                 .await
             {
                 Ok(payload) => break json(&payload),
-                Err(SubmitError::Refused(text)) if text.contains("still waiting for a plan") => {
+                Err(CallError {
+                    kind: ErrorKind::Refused,
+                    text,
+                    ..
+                }) if text.contains("still waiting for a plan") => {
                     tokio::time::sleep(Duration::from_secs(1)).await
                 }
                 Err(e) => panic!("ExpireRequest: {e:?}"),

@@ -17,7 +17,7 @@
 
 use skillchain_api::{oracle, planner};
 use skillchain_api::{probe, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
-use skillchain_client::{FabricClient, SubmitError};
+use skillchain_client::{CallError, ErrorKind, FabricClient};
 use skillchain_live::{binary, exclusive, within, LiveNetwork};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -102,8 +102,9 @@ async fn forged_write_is_refused(
         .evaluate(PLANNER_CHAINCODE, probe::GET, &[FORGED_KEY])
         .await;
     assert!(
-        read.as_ref()
-            .is_err_and(|e| e.0.contains("nothing is stored under key")),
+        read.as_ref().is_err_and(|e| e
+            .refusal()
+            .is_some_and(|m| m.contains("nothing is stored under key"))),
         "the rogue planner of {org} is not the one its peer asks: {read:?}"
     );
 
@@ -111,7 +112,7 @@ async fn forged_write_is_refused(
         .submit(PLANNER_CHAINCODE, probe::PUT, &[FORGED_KEY, "anything"])
         .await;
     match &forged {
-        Err(SubmitError::Transient(m)) => assert!(
+        Err(CallError { kind: ErrorKind::Transient, text: m, .. }) => assert!(
             m.contains("the orgs' results differ") && m.contains("unknown function"),
             "the refusal does not say that the orgs' results differ: {m}"
         ),
@@ -134,8 +135,9 @@ async fn forged_write_is_refused(
         .evaluate(PLANNER_CHAINCODE, probe::GET, &[FORGED_KEY])
         .await;
     assert!(
-        read.as_ref()
-            .is_err_and(|e| e.0.contains("nothing is stored under key")),
+        read.as_ref().is_err_and(|e| e
+            .refusal()
+            .is_some_and(|m| m.contains("nothing is stored under key"))),
         "the forged key is on {org}'s ledger: {read:?}"
     );
     rogue.restore(net, client).await;
@@ -185,7 +187,11 @@ async fn one_orgs_server_down_refuses_writes_naming_its_peer_and_reads_go_on() {
         .submit(ORACLE_CHAINCODE, oracle::SUBMIT_INTENT, &[intent])
         .await
     {
-        Err(SubmitError::Transient(m)) => assert!(
+        Err(CallError {
+            kind: ErrorKind::Transient,
+            text: m,
+            ..
+        }) => assert!(
             m.contains("(UsersMSP) could not run the chaincode (its org's chaincode server down"),
             "the error does not name the users' peer and server: {m}"
         ),
@@ -203,9 +209,10 @@ async fn one_orgs_server_down_refuses_writes_naming_its_peer_and_reads_go_on() {
                     .await
                 {
                     Ok(id) => break String::from_utf8(id).unwrap(),
-                    Err(SubmitError::Transient(_)) => {
-                        tokio::time::sleep(Duration::from_millis(500)).await
-                    }
+                    Err(CallError {
+                        kind: ErrorKind::Transient,
+                        ..
+                    }) => tokio::time::sleep(Duration::from_millis(500)).await,
                     Err(e) => panic!("the intent was refused after the restart: {e}"),
                 }
             }
