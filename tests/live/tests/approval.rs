@@ -7,13 +7,15 @@
 //! - another user, and a robot at the peer CLI, may not answer for it;
 //! - `skillchain intent reject --reason` sends it back to the providers once (PENDING, then a new
 //!   plan waiting again, the rejection on the ledger), and a second rejection fails it with both
-//!   reasons' outcome said.
+//!   reasons' outcome said;
+//! - a plan nobody answers expires: past `expiresAt` its approval is refused, anyone (a robot
+//!   here) may expire it, and it ends FAILED saying that its plan was not answered, with no job.
 
 use skillchain_api::oracle;
 use skillchain_api::{planner, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::{CallError, ErrorKind};
 use skillchain_live::pipeline::{finished_job, request, tasks, Pipeline};
-use skillchain_live::{binary, submit_settled, LiveNetwork};
+use skillchain_live::{binary, submit_settled, within, LiveNetwork};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
@@ -77,7 +79,7 @@ async fn a_plan_waits_for_its_requester_who_approves_or_rejects_it() {
     let net = LiveNetwork::get();
     Pipeline::register_providers(&net).await;
     let mut pipeline = Pipeline::start(&net, &[]).await;
-    let work = tasks(2);
+    let work = tasks(3);
     let user1 = net.client("users", "user1").await;
 
     // Approved: nothing runs before, the job runs to the end after.
@@ -147,6 +149,58 @@ async fn a_plan_waits_for_its_requester_who_approves_or_rejects_it() {
             .unwrap_or_default()
             .contains("still wrong"),
         "{failed}"
+    );
+
+    // Unanswered: once `expiresAt` has passed (an evaluation of ExpireRequest, which commits
+    // nothing, says so), the approval is refused, anyone may expire the request, and it ends
+    // FAILED saying why; no job ever existed.
+    let id = submit_for_approval(&net, &work[2].0);
+    let waiting = awaiting(&net, &id, 0).await;
+    let expires_at = waiting["expiresAt"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    let iris = net.client("fleet", "iris-1").await;
+    within(LIMIT, "the approval's expiry", async {
+        loop {
+            match iris
+                .evaluate(ORACLE_CHAINCODE, oracle::EXPIRE_REQUEST, &[&id])
+                .await
+            {
+                Ok(_) => break,
+                Err(e)
+                    if e.refusal().is_some_and(|m| {
+                        m.contains("still waiting for its requester's answer to its plan")
+                    }) =>
+                {
+                    tokio::time::sleep(Duration::from_secs(1)).await
+                }
+                Err(e) => panic!("ExpireRequest: {e}"),
+            }
+        }
+    })
+    .await;
+    let late = skillchain(&net, ("users", "user1"), &["intent", "approve", &id])
+        .expect_err("an expired plan was approved");
+    assert!(late.contains(&format!("expired at {expires_at}")), "{late}");
+    submit_settled(&iris, ORACLE_CHAINCODE, oracle::EXPIRE_REQUEST, &[&id])
+        .await
+        .unwrap_or_else(|e| panic!("ExpireRequest after expiresAt: {e}"));
+    let failed = request(&user1, &id).await;
+    assert_eq!(failed["status"], "FAILED", "{failed}");
+    assert_eq!(
+        failed["failReason"],
+        format!("its plan was not approved or rejected by {expires_at}, when the request expired"),
+        "{failed}"
+    );
+    let shown = skillchain(&net, ("users", "user1"), &["intent", "show", &id]).unwrap();
+    assert!(shown.contains("FAILED"), "{shown}");
+    assert!(
+        user1
+            .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[&id])
+            .await
+            .is_err(),
+        "an expired plan became a job"
     );
     pipeline.stop();
 }
