@@ -24,10 +24,27 @@ use skillchain_api::planner::{
 use skillchain_api::Page;
 use skillchain_plan::{parse_plan, Catalog};
 
-/// Sets the event when the transaction assigned steps, named `name`.
-fn emit(ledger: &dyn TxContext, name: &str, update: &JobUpdate) -> Outcome<Vec<u8>> {
-    let payload = json(update)?;
-    ledger.set_event(name, payload.clone())?;
+/// Commits the scheduler's changes and emits `event`: what became of step `index` of job
+/// `request_id` (the job's status after it, the robot, why), with the steps the commit assigned.
+async fn commit_and_emit(
+    ledger: &dyn TxContext,
+    s: Scheduler<'_>,
+    event: &str,
+    (request_id, index): (&str, usize),
+    job_status: JobStatus,
+    robot_id: Option<String>,
+    reason: Option<String>,
+) -> Outcome<Vec<u8>> {
+    let update = JobUpdate {
+        request_id: request_id.to_string(),
+        job_status,
+        step_index: Some(index),
+        robot_id,
+        reason,
+        assignments: s.commit().await?,
+    };
+    let payload = json(&update)?;
+    ledger.set_event(event, payload.clone())?;
     Ok(payload)
 }
 
@@ -325,24 +342,21 @@ pub(super) async fn complete_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> O
             s.start_step(request_id, index + 1, None).await?;
         }
     }
-    let assignments = s.commit().await?;
-    let update = JobUpdate {
-        request_id: request_id.to_string(),
-        job_status: if last {
-            JobStatus::Completed
-        } else {
-            JobStatus::Running
-        },
-        step_index: Some(index),
-        robot_id: Some(robot_id),
-        reason: None,
-        assignments,
+    let (event, job_status) = if last {
+        (JOB_COMPLETED, JobStatus::Completed)
+    } else {
+        (TASK_COMPLETED, JobStatus::Running)
     };
-    emit(
+    commit_and_emit(
         ledger,
-        if last { JOB_COMPLETED } else { TASK_COMPLETED },
-        &update,
+        s,
+        event,
+        (request_id, index),
+        job_status,
+        Some(robot_id),
+        None,
     )
+    .await
 }
 
 pub(super) async fn fail_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
@@ -472,16 +486,16 @@ pub(super) async fn cancel_job(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outc
     if let Some(robot_id) = &holder {
         s.release(robot_id, &robot_type, index).await?;
     }
-    let assignments = s.commit().await?;
-    let update = JobUpdate {
-        request_id: request_id.to_string(),
-        job_status: JobStatus::Failed,
-        step_index: Some(index),
-        robot_id: holder,
-        reason: Some(why),
-        assignments,
-    };
-    emit(ledger, JOB_FAILED, &update)
+    commit_and_emit(
+        ledger,
+        s,
+        JOB_FAILED,
+        (request_id, index),
+        JobStatus::Failed,
+        holder,
+        Some(why),
+    )
+    .await
 }
 
 /// Re-assigns or fails the step, commits, and emits `TaskAssigned` or `JobFailed`.
@@ -496,29 +510,22 @@ async fn finish_retry(
     let reassigned = s
         .retry_or_fail(request_id, index, robot_id, what.clone())
         .await?;
-    let fail_reason = s.jobs[request_id].fail_reason.clone();
-    let assignments = s.commit().await?;
-    let update = JobUpdate {
-        request_id: request_id.to_string(),
-        job_status: if reassigned {
-            JobStatus::Running
-        } else {
-            JobStatus::Failed
-        },
-        step_index: Some(index),
-        robot_id: Some(robot_id.to_string()),
-        reason: if reassigned { Some(what) } else { fail_reason },
-        assignments,
+    let (event, job_status, reason) = if reassigned {
+        (TASK_ASSIGNED, JobStatus::Running, Some(what))
+    } else {
+        let fail_reason = s.jobs[request_id].fail_reason.clone();
+        (JOB_FAILED, JobStatus::Failed, fail_reason)
     };
-    emit(
+    commit_and_emit(
         ledger,
-        if reassigned {
-            TASK_ASSIGNED
-        } else {
-            JOB_FAILED
-        },
-        &update,
+        s,
+        event,
+        (request_id, index),
+        job_status,
+        Some(robot_id.to_string()),
+        reason,
     )
+    .await
 }
 
 pub(super) async fn get_job(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
