@@ -69,7 +69,7 @@
 //! · `revealsBegun/{requestId}` the commitments' providers and the reveal deadline, written by
 //! every reveal.
 
-use crate::contract::{decode, json, not_before, Args, Outcome};
+use crate::contract::{decode, decoded_all, json, not_before, Args, Outcome};
 use crate::identity::require;
 use crate::ledger::{composite_key, TxContext, WriteSet};
 use crate::oracle::decisions::{pending, propose, Stage};
@@ -348,11 +348,7 @@ pub async fn get_committee(
 
 /// Every commitment of request `id`, by provider name order.
 async fn commitments(ledger: &dyn TxContext, id: &str) -> Outcome<Vec<Commitment>> {
-    let mut commits = Vec::new();
-    for (_, bytes) in ledger.get_by_partial_key(COMMIT, &[id]).await? {
-        commits.push(decode("commitment", &bytes)?);
-    }
-    Ok(commits)
+    decoded_all(ledger, COMMIT, &[id], "commitment").await
 }
 
 /// Every commitment and reveal of request `id`, by provider name order.
@@ -361,11 +357,7 @@ pub async fn round_state(
     id: &str,
 ) -> Outcome<(Vec<Commitment>, Vec<Reveal>)> {
     let commits = commitments(ledger, id).await?;
-    let mut reveals = Vec::new();
-    for (_, bytes) in ledger.get_by_partial_key(REVEAL, &[id]).await? {
-        reveals.push(decode("reveal", &bytes)?);
-    }
-    Ok((commits, reveals))
+    Ok((commits, decoded_all(ledger, REVEAL, &[id], "reveal").await?))
 }
 
 /// The request's committee and the caller's node in it.

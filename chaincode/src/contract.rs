@@ -1,12 +1,15 @@
 //! What both contracts share: the dispatch interface, argument decoding, refusals, pagination.
 
-use crate::ledger::{StateError, TxContext};
+use crate::ledger::{call_args, last_attribute, StateError, TxContext, WriteSet};
 use async_trait::async_trait;
+use serde::de::DeserializeOwned;
 use serde::Serialize;
 use skillchain_api::json::{json_depth, MAX_JSON_DEPTH};
 use skillchain_api::planner::MAX_REASON_BYTES;
 use skillchain_api::time::{Clocks, Timestamp};
+use skillchain_api::Page;
 use std::fmt;
+use std::str::FromStr;
 
 /// Why a call was refused, in words for the person at the peer CLI. The dispatcher prefixes the
 /// function name, so messages read "SubmitPlan: request … is already PLANNED (tx …)".
@@ -200,7 +203,127 @@ pub fn page_size(text: &str) -> Outcome<u32> {
     }
 }
 
+/// A count argument `name` of a setting: empty (`None`) for the setting's `default`, else a whole
+/// number 1 to `max`; `what` says in the refusal what the count is ("an epoch length").
+pub fn count_argument<T>(
+    (name, text): (&str, &str),
+    what: &str,
+    max: T,
+    default: T,
+) -> Outcome<Option<T>>
+where
+    T: FromStr + PartialOrd + From<u8> + fmt::Display + Copy,
+{
+    let text = text.trim();
+    if text.is_empty() {
+        return Ok(None);
+    }
+    match text.parse::<T>() {
+        Ok(n) if (T::from(1)..=max).contains(&n) => Ok(Some(n)),
+        _ => refuse!(
+            "{name} {text:?} is not {what}: give 1 to {max}, or empty for the default {default}"
+        ),
+    }
+}
+
+/// Sets the count setting stored under `key` from its argument ([`count_argument`]): empty
+/// deletes it, so that its default holds again. Answers the count in force.
+pub async fn set_count<T>(
+    ledger: &dyn TxContext,
+    key: String,
+    argument: (&str, &str),
+    what: &str,
+    (max, default): (T, T),
+) -> Outcome<T>
+where
+    T: FromStr + PartialOrd + From<u8> + fmt::Display + Copy + Serialize,
+{
+    let count = count_argument(argument, what, max, default)?;
+    let mut writes = WriteSet::default();
+    match count {
+        Some(n) => writes.put_json(key, &n),
+        None => writes.delete(key),
+    }
+    writes.flush(ledger).await?;
+    Ok(count.unwrap_or(default))
+}
+
+/// The arguments of a List function by status (`status`, `pageSize`, `bookmark`): the status
+/// trimmed (empty: every status), the page size and the bookmark.
+pub fn status_page_args<'a>(a: &Args<'a>) -> Outcome<(&'a str, u32, &'a str)> {
+    let status = a.text(0, "status")?.trim();
+    let size = page_size(a.text(1, "pageSize")?)?;
+    Ok((status, size, a.text(2, "bookmark")?))
+}
+
+/// Calls `function` of chaincode `chaincode` with `args`, inside this transaction, and answers its
+/// reply's payload. Its refusal refuses this call too: `refused`, then the callee's message.
+pub async fn call_chaincode(
+    ledger: &dyn TxContext,
+    chaincode: &str,
+    function: &str,
+    args: &[&str],
+    refused: &str,
+) -> Outcome<Vec<u8>> {
+    let reply = ledger
+        .invoke_chaincode(chaincode, call_args(function, args))
+        .await?;
+    if reply.is_error() {
+        refuse!("{refused}: {}", reply.message);
+    }
+    Ok(reply.payload)
+}
+
+/// [`call_chaincode`], its payload decoded as JSON; one that does not decode is refused as
+/// `unreadable` and why.
+pub async fn call_chaincode_json<T: DeserializeOwned>(
+    ledger: &dyn TxContext,
+    chaincode: &str,
+    function: &str,
+    args: &[&str],
+    (refused, unreadable): (&str, &str),
+) -> Outcome<T> {
+    let payload = call_chaincode(ledger, chaincode, function, args, refused).await?;
+    serde_json::from_slice(&payload).map_err(|e| Refusal(format!("{unreadable} ({e})")))
+}
+
+/// Every record stored under `object_type` and `attributes`, in key order, each decoded as `what`
+/// ([`decode`]): one that does not decode refuses the call.
+pub async fn decoded_all<T: DeserializeOwned>(
+    ledger: &dyn TxContext,
+    object_type: &str,
+    attributes: &[&str],
+    what: &str,
+) -> Outcome<Vec<T>> {
+    ledger
+        .get_by_partial_key(object_type, attributes)
+        .await?
+        .iter()
+        .map(|(_, bytes)| decode(what, bytes))
+        .collect()
+}
+
+/// A page of every record stored under `object_type`, each decoded as `what`. A record that does
+/// not decode is listed as unreadable, never fatal: one bad record costs only itself, not every
+/// reader's page.
+pub async fn decoded_page<T: DeserializeOwned>(
+    ledger: &dyn TxContext,
+    object_type: &str,
+    what: &str,
+    size: u32,
+    bookmark: &str,
+) -> Outcome<Page<T>> {
+    let page = ledger
+        .get_by_partial_key_page(object_type, &[], size, bookmark)
+        .await?;
+    let mut list = Page::new(Vec::new(), page.bookmark);
+    for (key, bytes) in &page.entries {
+        list.push(last_attribute(key), decode::<T>(what, bytes));
+    }
+    Ok(list)
+}
+
 /// Decodes a stored record; a failure means the ledger holds something this code did not write.
-pub fn decode<T: serde::de::DeserializeOwned>(what: &str, bytes: &[u8]) -> Outcome<T> {
+pub fn decode<T: DeserializeOwned>(what: &str, bytes: &[u8]) -> Outcome<T> {
     serde_json::from_slice(bytes).map_err(|e| Refusal(format!("stored {what} is unreadable ({e})")))
 }

@@ -58,6 +58,15 @@ impl ChaincodeReply {
     }
 }
 
+/// A call's arguments as Fabric carries them: the function name first, then each argument, as
+/// bytes.
+pub fn call_args(function: &str, args: &[&str]) -> Vec<Vec<u8>> {
+    std::iter::once(function)
+        .chain(args.iter().copied())
+        .map(|a| a.as_bytes().to_vec())
+        .collect()
+}
+
 /// One transaction's view of the world state: everything a contract may ask of its transaction.
 #[async_trait]
 pub trait TxContext: Send + Sync {

@@ -19,7 +19,9 @@
 //! not even try to write.
 
 use crate::contract::Contract;
-use crate::ledger::{composite_key, ChaincodeReply, KeyChange, RangePage, StateError, TxContext};
+use crate::ledger::{
+    call_args, composite_key, ChaincodeReply, KeyChange, RangePage, StateError, TxContext,
+};
 use crate::{OracleContract, PlannerContract};
 use async_trait::async_trait;
 use sha2::{Digest, Sha256};
@@ -444,9 +446,8 @@ impl MemoryNetwork {
         function: &str,
         args: &[&str],
     ) -> TxResult {
-        let mut raw = vec![function.as_bytes().to_vec()];
-        raw.extend(args.iter().map(|a| a.as_bytes().to_vec()));
-        self.submit_raw(chaincode, caller, raw).await
+        self.submit_raw(chaincode, caller, call_args(function, args))
+            .await
     }
 
     /// Submits a transaction whose arguments are raw bytes (function name first): endorses and
@@ -470,9 +471,8 @@ impl MemoryNetwork {
         function: &str,
         args: &[&str],
     ) -> Endorsed {
-        let mut raw = vec![function.as_bytes().to_vec()];
-        raw.extend(args.iter().map(|a| a.as_bytes().to_vec()));
-        self.endorse_raw(chaincode, caller, raw).await
+        self.endorse_raw(chaincode, caller, call_args(function, args))
+            .await
     }
 
     /// [`MemoryNetwork::endorse`] with raw arguments (function name first).

@@ -4,7 +4,7 @@
 //! serves both contracts and neither holds a list of MSP ids. How it changes:
 //! [`crate::planner`]'s roster handlers.
 
-use crate::contract::{decode, Outcome, Refusal};
+use crate::contract::{call_chaincode_json, decode, Outcome};
 use crate::ledger::{composite_key, TxContext};
 use crate::refuse;
 use skillchain_api::identity::Caller;
@@ -32,20 +32,17 @@ pub async fn members(ledger: &dyn TxContext, at: RosterAt<'_>) -> Outcome<Vec<Me
             None => Ok(Vec::new()),
         },
         RosterAt::Planner(planner) => {
-            let reply = ledger
-                .invoke_chaincode(planner, vec![GET_ROSTER.as_bytes().to_vec()])
-                .await?;
-            if reply.is_error() {
-                refuse!(
-                    "the {planner} chaincode did not answer the roster of member orgs: {}",
-                    reply.message
-                );
-            }
-            let view: RosterView = serde_json::from_slice(&reply.payload).map_err(|e| {
-                Refusal(format!(
-                    "the {planner} chaincode's roster is unreadable ({e})"
-                ))
-            })?;
+            let view: RosterView = call_chaincode_json(
+                ledger,
+                planner,
+                GET_ROSTER,
+                &[],
+                (
+                    &format!("the {planner} chaincode did not answer the roster of member orgs"),
+                    &format!("the {planner} chaincode's roster is unreadable"),
+                ),
+            )
+            .await?;
             Ok(view.members)
         }
     }

@@ -9,7 +9,7 @@
 //!
 //! Keys: `committeeChange/{subject}`.
 
-use crate::contract::{decode, json, Args, Outcome};
+use crate::contract::{decode, decoded_all, json, Args, Outcome};
 use crate::identity::require;
 use crate::ledger::{composite_key, TxContext, WriteSet};
 use crate::refuse;
@@ -86,12 +86,7 @@ pub async fn close(ledger: &dyn TxContext, subject: &str) -> Outcome<()> {
 
 /// Every open proposal, by subject.
 pub async fn pending(ledger: &dyn TxContext) -> Outcome<Vec<CommitteeChange>> {
-    ledger
-        .get_by_partial_key(COMMITTEE_CHANGE, &[])
-        .await?
-        .iter()
-        .map(|(_, bytes)| decode("committee change", bytes))
-        .collect()
+    decoded_all(ledger, COMMITTEE_CHANGE, &[], "committee change").await
 }
 
 /// The users' admin, who alone approves or rejects a committee change.

@@ -19,7 +19,7 @@
 
 use super::providers::{load_providers, require_registered_oracle};
 use super::{REPUTATION_EPOCH, REPUTATION_EPOCH_ROUNDS, REPUTATION_SNAPSHOT, ROUND_SCORES};
-use crate::contract::{decode, json, Args, Outcome};
+use crate::contract::{decode, decoded_all, json, set_count, Args, Outcome};
 use crate::identity::require;
 use crate::ledger::{composite_key, TxContext, WriteSet};
 use crate::refuse;
@@ -73,14 +73,7 @@ async fn snapshot(ledger: &dyn TxContext, epoch: u64) -> Outcome<Option<Reputati
 
 /// The scores of every round of `epoch`, in key order (request id).
 async fn rounds_of(ledger: &dyn TxContext, epoch: u64) -> Outcome<Vec<RoundScores>> {
-    let mut rounds = Vec::new();
-    for (_, bytes) in ledger
-        .get_by_partial_key(ROUND_SCORES, &[&epoch.to_string()])
-        .await?
-    {
-        rounds.push(decode("round scores", &bytes)?);
-    }
-    Ok(rounds)
+    decoded_all(ledger, ROUND_SCORES, &[&epoch.to_string()], "round scores").await
 }
 
 /// `reputationEpoch` of a report or of `FinalizePlan`: an epoch number, or empty for the latest.
@@ -202,21 +195,14 @@ pub(super) async fn set_reputation_epoch(
 ) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["rounds"])?;
     require(&ledger.caller()?, ORACLE_ADMIN, "set the reputation epoch")?;
-    let text = a.text(0, "rounds")?.trim();
-    let key = composite_key(REPUTATION_EPOCH_ROUNDS, &[]);
-    let mut writes = WriteSet::default();
-    let rounds = if text.is_empty() {
-        writes.delete(key);
-        DEFAULT_EPOCH_ROUNDS
-    } else {
-        let rounds = match text.parse::<u64>() {
-            Ok(n) if (1..=MAX_EPOCH_ROUNDS).contains(&n) => n,
-            _ => refuse!("rounds {text:?} is not an epoch length: give 1 to {MAX_EPOCH_ROUNDS}, or empty for the default {DEFAULT_EPOCH_ROUNDS}"),
-        };
-        writes.put_json(key, &rounds);
-        rounds
-    };
-    writes.flush(ledger).await?;
+    let rounds = set_count(
+        ledger,
+        composite_key(REPUTATION_EPOCH_ROUNDS, &[]),
+        ("rounds", a.text(0, "rounds")?),
+        "an epoch length",
+        (MAX_EPOCH_ROUNDS, DEFAULT_EPOCH_ROUNDS),
+    )
+    .await?;
     json(&serde_json::json!({ "epochRounds": rounds }))
 }
 

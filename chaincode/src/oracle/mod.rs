@@ -23,7 +23,9 @@ mod providers;
 mod requests;
 
 use crate::committee::{self, Finalize};
-use crate::contract::{decode, json, Args, Contract, Outcome, Refusal};
+use crate::contract::{
+    call_chaincode, call_chaincode_json, decode, json, Args, Contract, Outcome, Refusal,
+};
 use crate::identity::require;
 use crate::ledger::{composite_key, TxContext, WriteSet};
 use crate::refuse;
@@ -153,19 +155,15 @@ impl OracleContract {
     }
 
     async fn catalog(&self, ledger: &dyn TxContext) -> Outcome<Catalog> {
-        let reply = ledger
-            .invoke_chaincode(
-                &self.planner,
-                vec![skillchain_api::planner::GET_CATALOG.as_bytes().to_vec()],
-            )
-            .await?;
-        if reply.is_error() {
-            refuse!(
-                "the planner chaincode did not give its catalog: {}",
-                reply.message
-            );
-        }
-        let text = String::from_utf8_lossy(&reply.payload);
+        let payload = call_chaincode(
+            ledger,
+            &self.planner,
+            skillchain_api::planner::GET_CATALOG,
+            &[],
+            "the planner chaincode did not give its catalog",
+        )
+        .await?;
+        let text = String::from_utf8_lossy(&payload);
         Catalog::from_json(&text).map_err(|e| {
             Refusal(format!(
                 "the planner's catalog cannot be used to check plans: {e}"
@@ -340,24 +338,17 @@ impl OracleContract {
         if let Some(approver) = approved_by {
             plan_json["approvedBy"] = approver.into();
         }
-        let reply = ledger
-            .invoke_chaincode(
-                &self.planner,
-                vec![
-                    skillchain_api::planner::ASSIGN_PLAN.as_bytes().to_vec(),
-                    request.id.as_bytes().to_vec(),
-                    plan_json.to_string().into_bytes(),
-                ],
-            )
-            .await?;
-        if reply.is_error() {
-            refuse!("the planner refused the plan: {}", reply.message);
-        }
-        serde_json::from_slice(&reply.payload).map_err(|e| {
-            Refusal(format!(
-                "the planner's AssignPlan reply is unreadable ({e})"
-            ))
-        })
+        call_chaincode_json(
+            ledger,
+            &self.planner,
+            skillchain_api::planner::ASSIGN_PLAN,
+            &[&request.id, &plan_json.to_string()],
+            (
+                "the planner refused the plan",
+                "the planner's AssignPlan reply is unreadable",
+            ),
+        )
+        .await
     }
 }
 

@@ -9,7 +9,7 @@
 use super::decisions::{self, Stage};
 use super::PROVIDER;
 use crate::committee;
-use crate::contract::{check_id, decode, json, Args, Outcome};
+use crate::contract::{check_id, decoded_all, json, Args, Outcome};
 use crate::identity::require;
 use crate::ledger::{composite_key, TxContext, WriteSet};
 use crate::refuse;
@@ -22,12 +22,12 @@ use std::collections::BTreeMap;
 pub(super) async fn load_providers(
     ledger: &dyn TxContext,
 ) -> Outcome<BTreeMap<String, ProviderRecord>> {
-    let mut providers = BTreeMap::new();
-    for (_, bytes) in ledger.get_by_partial_key(PROVIDER, &[]).await? {
-        let record: ProviderRecord = decode("provider registration", &bytes)?;
-        providers.insert(record.registration.provider.clone(), record);
-    }
-    Ok(providers)
+    let records: Vec<ProviderRecord> =
+        decoded_all(ledger, PROVIDER, &[], "provider registration").await?;
+    Ok(records
+        .into_iter()
+        .map(|record| (record.registration.provider.clone(), record))
+        .collect())
 }
 
 /// Refuses a caller that is no registered oracle node (RegisterOracle names them).

@@ -17,9 +17,12 @@ use super::{
     REQUEST_QUOTA,
 };
 use crate::committee;
-use crate::contract::{check_id, decode, json, not_before, page_size, Args, Outcome, Refusal};
+use crate::contract::{
+    call_chaincode_json, check_id, count_argument, decode, decoded_page, json, not_before,
+    page_size, status_page_args, Args, Outcome, Refusal,
+};
 use crate::identity::require;
-use crate::ledger::{composite_key, last_attribute, TxContext, WriteSet};
+use crate::ledger::{composite_key, RangePage, TxContext, WriteSet};
 use crate::refuse;
 use skillchain_api::committee::{OracleMode, RequestCommittee};
 use skillchain_api::events::{INTENT_SUBMITTED, JOB_FAILED};
@@ -229,27 +232,17 @@ async fn running_jobs_reached(
     msp: &str,
     requester: &str,
 ) -> Outcome<Option<String>> {
-    let reply = ledger
-        .invoke_chaincode(
-            planner,
-            vec![
-                COUNT_RUNNING_JOBS.as_bytes().to_vec(),
-                msp.as_bytes().to_vec(),
-                requester.as_bytes().to_vec(),
-            ],
-        )
-        .await?;
-    if reply.is_error() {
-        refuse!(
-            "the planner chaincode did not count the requester's running jobs: {}",
-            reply.message
-        );
-    }
-    let running: RunningJobs = serde_json::from_slice(&reply.payload).map_err(|e| {
-        Refusal(format!(
-            "the planner's CountRunningJobs reply is unreadable ({e})"
-        ))
-    })?;
+    let running: RunningJobs = call_chaincode_json(
+        ledger,
+        planner,
+        COUNT_RUNNING_JOBS,
+        &[msp, requester],
+        (
+            "the planner chaincode did not count the requester's running jobs",
+            "the planner's CountRunningJobs reply is unreadable",
+        ),
+    )
+    .await?;
     let max = quota.max_running_jobs;
     Ok((running.running_jobs >= max).then(|| {
         format!(
@@ -286,14 +279,8 @@ pub(super) async fn set_request_quota(
     let a = Args::expect(args, &["maxPending", "maxRunning"])?;
     require(&ledger.caller()?, USERS_ADMIN, "set the request quota")?;
     let limit = |index: usize, name: &str, default: usize| -> Outcome<usize> {
-        let text = a.text(index, name)?.trim();
-        if text.is_empty() {
-            return Ok(default);
-        }
-        match text.parse::<usize>() {
-            Ok(n) if (1..=MAX_QUOTA).contains(&n) => Ok(n),
-            _ => refuse!("{name} {text:?} is not a count: give 1 to {MAX_QUOTA}, or empty for the default {default}"),
-        }
+        let count = count_argument((name, a.text(index, name)?), "a count", MAX_QUOTA, default)?;
+        Ok(count.unwrap_or(default))
     };
     let quota = RequestQuota {
         max_pending_requests: limit(0, "maxPending", DEFAULT_MAX_PENDING_REQUESTS)?,
@@ -349,32 +336,17 @@ pub(super) async fn get_request(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Out
 
 pub(super) async fn list_requests(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["status", "pageSize", "bookmark"])?;
-    let status = a.text(0, "status")?.trim();
-    let size = page_size(a.text(1, "pageSize")?)?;
-    let bookmark = a.text(2, "bookmark")?;
-    let mut list = Page::new(Vec::new(), String::new());
+    let (status, size, bookmark) = status_page_args(&a)?;
     if status.is_empty() {
-        let page = ledger
-            .get_by_partial_key_page(REQUEST, &[], size, bookmark)
-            .await?;
-        for (key, bytes) in &page.entries {
-            list.push(last_attribute(key), decode::<Request>("request", bytes));
-        }
-        list.bookmark = page.bookmark;
-    } else {
-        let Some(status) = RequestStatus::parse(status) else {
-            refuse!("status {status:?} is not one of PENDING, PLANNED, FAILED (or empty for all)");
-        };
-        let page = ledger
-            .get_by_partial_key_page(REQUEST_BY_STATUS, &[status.as_str()], size, bookmark)
-            .await?;
-        for (_, id) in &page.entries {
-            let id = String::from_utf8_lossy(id);
-            list.push(&id, load_request(ledger, &id).await);
-        }
-        list.bookmark = page.bookmark;
+        return json(&decoded_page::<Request>(ledger, REQUEST, "request", size, bookmark).await?);
     }
-    json(&list)
+    let Some(status) = RequestStatus::parse(status) else {
+        refuse!("status {status:?} is not one of PENDING, PLANNED, FAILED (or empty for all)");
+    };
+    let page = ledger
+        .get_by_partial_key_page(REQUEST_BY_STATUS, &[status.as_str()], size, bookmark)
+        .await?;
+    json(&requests_of_index(ledger, page).await)
 }
 
 /// ListNewestRequests(pageSize, bookmark): requests newest first, a page at a time, so that a
@@ -388,12 +360,18 @@ pub(super) async fn list_newest_requests(
     let page = ledger
         .get_by_partial_key_page(REQUEST_NEWEST_FIRST, &[], size, a.text(1, "bookmark")?)
         .await?;
+    json(&requests_of_index(ledger, page).await)
+}
+
+/// The requests a page of an index names (its values are request ids), each loaded; one that
+/// cannot be read is listed as unreadable.
+async fn requests_of_index(ledger: &dyn TxContext, page: RangePage) -> Page<Request> {
     let mut list = Page::new(Vec::new(), page.bookmark);
     for (_, id) in &page.entries {
         let id = String::from_utf8_lossy(id);
         list.push(&id, load_request(ledger, &id).await);
     }
-    json(&list)
+    list
 }
 
 /// ExpireRequest(id): anyone fails a request that still waits, for a plan or for its

@@ -9,7 +9,7 @@
 
 use super::cache::Scheduler;
 use super::keys::{roster_proposal_key, ROBOT_KEY, ROSTER_PROPOSAL};
-use crate::contract::{check_id, decode, json, Args, Outcome, Refusal};
+use crate::contract::{check_id, decode, decoded_all, json, Args, Outcome, Refusal};
 use crate::ledger::{TxContext, WriteSet};
 use crate::refuse;
 use crate::roster::{members, roster_key, RosterAt};
@@ -260,12 +260,15 @@ pub(super) async fn withdraw(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcom
 pub(super) async fn get_roster(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     Args::expect(args, &[])?;
     let members = members(ledger, RosterAt::Own).await?;
-    let mut proposals = Vec::new();
-    for (_, bytes) in ledger.get_by_partial_key(ROSTER_PROPOSAL, &[]).await? {
-        let proposal: RosterProposal = decode("roster proposal", &bytes)?;
-        let needs =
-            missing_approvals(&members, &proposal.change, &proposal.approvals).unwrap_or_default();
-        proposals.push(PendingProposal { proposal, needs });
-    }
+    let stored: Vec<RosterProposal> =
+        decoded_all(ledger, ROSTER_PROPOSAL, &[], "roster proposal").await?;
+    let proposals = stored
+        .into_iter()
+        .map(|proposal| {
+            let needs = missing_approvals(&members, &proposal.change, &proposal.approvals)
+                .unwrap_or_default();
+            PendingProposal { proposal, needs }
+        })
+        .collect();
     json(&RosterView { members, proposals })
 }

@@ -5,7 +5,7 @@ use super::cache::Scheduler;
 use super::keys::{plan_limit_key, robot_type_owner_key, ROBOT_KEY, ROBOT_TYPE};
 use super::vendor_text::{check_names, check_text_fields};
 use super::{MAX_DEADLINE_SECONDS, MAX_SKILLS_JSON_BYTES};
-use crate::contract::{check_id, decode, json, Args, Outcome, Refusal};
+use crate::contract::{check_id, decode, decoded_all, json, set_count, Args, Outcome, Refusal};
 use crate::identity::{require, require_owner};
 use crate::ledger::{TxContext, WriteSet};
 use crate::refuse;
@@ -106,12 +106,7 @@ pub(super) fn catalog_entry(record: &RobotTypeRecord) -> RobotType {
 }
 
 pub(super) async fn all_robot_types(ledger: &dyn TxContext) -> Outcome<Vec<RobotTypeRecord>> {
-    ledger
-        .get_by_partial_key(ROBOT_TYPE, &[])
-        .await?
-        .iter()
-        .map(|(_, bytes)| decode("robot type", bytes))
-        .collect()
+    decoded_all(ledger, ROBOT_TYPE, &[], "robot type").await
 }
 
 fn skill_names(record: &RobotTypeRecord) -> String {
@@ -393,21 +388,14 @@ pub(super) async fn plan_limit(ledger: &dyn TxContext) -> Outcome<Option<usize>>
 pub(super) async fn set_plan_limit(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["maxSteps"])?;
     require(&ledger.caller()?, FLEET_ADMIN, "set the plan-length limit")?;
-    let text = a.text(0, "maxSteps")?.trim();
-    let key = plan_limit_key();
-    let mut writes = WriteSet::default();
-    let max = if text.is_empty() {
-        writes.delete(key);
-        DEFAULT_MAX_PLAN_STEPS
-    } else {
-        let max = match text.parse::<usize>() {
-            Ok(n) if (1..=MAX_PLAN_STEPS).contains(&n) => n,
-            _ => refuse!("maxSteps {text:?} is not a step count: give 1 to {MAX_PLAN_STEPS}, or empty for the default {DEFAULT_MAX_PLAN_STEPS}"),
-        };
-        writes.put_json(key, &max);
-        max
-    };
-    writes.flush(ledger).await?;
+    let max = set_count(
+        ledger,
+        plan_limit_key(),
+        ("maxSteps", a.text(0, "maxSteps")?),
+        "a step count",
+        (MAX_PLAN_STEPS, DEFAULT_MAX_PLAN_STEPS),
+    )
+    .await?;
     json(&serde_json::json!({ "maxPlanSteps": max }))
 }
 

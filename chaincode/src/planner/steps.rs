@@ -7,11 +7,11 @@ use super::policy::end_attempt;
 use super::robots::{all_robot_types, catalog_entry, plan_limit};
 use super::{PlannerContract, MAX_JOB_RESULT_BYTES, MAX_PLAN_JSON_BYTES};
 use crate::contract::{
-    check_id, check_reason, check_stored_json, decode, json, not_before, page_size, Args, Outcome,
-    Refusal,
+    check_id, check_reason, check_stored_json, decode, decoded_page, json, not_before,
+    status_page_args, Args, Outcome, Refusal,
 };
 use crate::identity::{require, require_owner, require_requester};
-use crate::ledger::{last_attribute, TxContext};
+use crate::ledger::TxContext;
 use crate::refuse;
 use crate::roster::{require_member, require_vendor, RosterAt};
 use serde::Deserialize;
@@ -541,41 +541,29 @@ pub(super) async fn get_job(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome
 pub(super) async fn list_jobs(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Outcome<Vec<u8>> {
     let a = Args::expect(args, &["status", "pageSize", "bookmark"])?;
     require_member(ledger, RosterAt::Own).await?;
-    let status = a.text(0, "status")?.trim();
-    let size = page_size(a.text(1, "pageSize")?)?;
-    let bookmark = a.text(2, "bookmark")?;
+    let (status, size, bookmark) = status_page_args(&a)?;
     // A record that does not decode is listed as unreadable, never fatal: one robot's bad
     // record must not take the job list (and the DApps' deadline watch) from everyone.
-    let mut jobs = Page::new(Vec::new(), String::new());
     if status.is_empty() {
-        let page = ledger
-            .get_by_partial_key_page(JOB, &[], size, bookmark)
-            .await?;
-        for (key, bytes) in &page.entries {
-            jobs.push(last_attribute(key), decode::<Job>("job", bytes));
-        }
-        jobs.bookmark = page.bookmark;
-    } else {
-        let Some(status) = JobStatus::parse(status) else {
-            refuse!(
-                "status {status:?} is not one of RUNNING, COMPLETED, FAILED (or empty for all)"
-            );
+        return json(&decoded_page::<Job>(ledger, JOB, "job", size, bookmark).await?);
+    }
+    let Some(status) = JobStatus::parse(status) else {
+        refuse!("status {status:?} is not one of RUNNING, COMPLETED, FAILED (or empty for all)");
+    };
+    let page = ledger
+        .get_by_partial_key_page(JOB_BY_STATUS, &[status.as_str()], size, bookmark)
+        .await?;
+    let mut jobs = Page::new(Vec::new(), page.bookmark);
+    for (_, id) in &page.entries {
+        let id = String::from_utf8_lossy(id);
+        let job = match ledger.get_state(&job_key(&id)).await? {
+            Some(bytes) => decode::<Job>("job", &bytes),
+            None => Err(Refusal(format!(
+                "the {} index names job {id}, which is not stored",
+                status.as_str()
+            ))),
         };
-        let page = ledger
-            .get_by_partial_key_page(JOB_BY_STATUS, &[status.as_str()], size, bookmark)
-            .await?;
-        for (_, id) in &page.entries {
-            let id = String::from_utf8_lossy(id);
-            let job = match ledger.get_state(&job_key(&id)).await? {
-                Some(bytes) => decode::<Job>("job", &bytes),
-                None => Err(Refusal(format!(
-                    "the {} index names job {id}, which is not stored",
-                    status.as_str()
-                ))),
-            };
-            jobs.push(&id, job);
-        }
-        jobs.bookmark = page.bookmark;
+        jobs.push(&id, job);
     }
     json(&jobs)
 }
