@@ -273,23 +273,11 @@ mod tests {
             answer("c", BAD),
             answer("d", BAD),
         ];
-        let mut reps = fresh(4);
-        reps[2] = Reputation {
-            total: Hundredths(390),
+        let after_one_round = |total| Reputation {
+            total: Hundredths(total),
             rounds: 1,
         };
-        reps[3] = Reputation {
-            total: Hundredths(390),
-            rounds: 1,
-        };
-        reps[0] = Reputation {
-            total: Hundredths(200),
-            rounds: 1,
-        };
-        reps[1] = Reputation {
-            total: Hundredths(200),
-            rounds: 1,
-        };
+        let reps = [200, 200, 390, 390].map(after_one_round);
         let out = aggregate(&answers, &reps, &Lcs).unwrap();
         assert_eq!(out.winner().unwrap().provider, "c");
     }
