@@ -248,27 +248,30 @@ mod tests {
         let err = |s: &str| parse_plan(s, &cat()).unwrap_err();
         assert_eq!(err(""), PlanError::Empty);
         assert_eq!(err("```\n ;; \n```"), PlanError::Empty);
-        assert!(matches!(
-            err("Atlas:Navigate;Hermes:Fly"),
-            PlanError::UnknownRobot { position: 2, .. }
-        ));
-        assert!(matches!(
-            err("Iris:Cut"),
-            PlanError::UnknownSkill { position: 1, .. }
-        ));
-        assert!(matches!(
-            err("Atlas:Navigate;Navigate"),
-            PlanError::Malformed { position: 2, .. }
-        ));
-        assert!(matches!(
-            err("Atlas:Navigate:Now"),
-            PlanError::Malformed { position: 1, .. }
-        ));
-        assert!(matches!(err(":Navigate"), PlanError::Malformed { .. }));
-        assert!(matches!(
-            err("I think Atlas:Navigate"),
-            PlanError::UnknownRobot { .. }
-        ));
+        use PlanError::{Malformed, UnknownRobot, UnknownSkill};
+        type Expected = fn(&PlanError) -> bool;
+        let cases: [(&str, Expected); 6] = [
+            ("Atlas:Navigate;Hermes:Fly", |e| {
+                matches!(e, UnknownRobot { position: 2, .. })
+            }),
+            ("Iris:Cut", |e| {
+                matches!(e, UnknownSkill { position: 1, .. })
+            }),
+            ("Atlas:Navigate;Navigate", |e| {
+                matches!(e, Malformed { position: 2, .. })
+            }),
+            ("Atlas:Navigate:Now", |e| {
+                matches!(e, Malformed { position: 1, .. })
+            }),
+            (":Navigate", |e| matches!(e, Malformed { .. })),
+            ("I think Atlas:Navigate", |e| {
+                matches!(e, UnknownRobot { .. })
+            }),
+        ];
+        for (text, expected) in cases {
+            let e = err(text);
+            assert!(expected(&e), "{text:?}: {e:?}");
+        }
     }
 
     #[test]
