@@ -7,17 +7,14 @@ use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Lcs, Reputation};
 use std::hint::black_box;
 use std::time::Duration;
 
-const STEPS: [&str; 9] = [
-    "Atlas:Navigate",
-    "Atlas:Grasp",
-    "Atlas:Deposit",
-    "Vulcan:Join",
-    "Vulcan:Cut",
-    "Vulcan:Paint",
-    "Iris:ScanQR",
-    "Iris:Measure",
-    "Iris:Photograph",
-];
+/// The paper's catalog's steps (`Robot:Skill`), in catalog order: what the plans are made of.
+fn steps() -> Vec<String> {
+    Catalog::skillchain_rtd()
+        .steps()
+        .iter()
+        .map(ToString::to_string)
+        .collect()
+}
 
 /// A fixed pseudo-random sequence (64-bit LCG), so every run measures the same plans.
 struct Lcg(u64);
@@ -35,13 +32,14 @@ impl Lcg {
 /// providers that mostly agree.
 fn plan_ids(n: usize, len: usize) -> Vec<Vec<u32>> {
     let mut rng = Lcg(len as u64 * 31 + n as u64);
-    let base: Vec<u32> = (0..len).map(|_| rng.next(STEPS.len()) as u32).collect();
+    let alphabet = steps().len();
+    let base: Vec<u32> = (0..len).map(|_| rng.next(alphabet) as u32).collect();
     (0..n)
         .map(|_| {
             base.iter()
                 .map(|&s| {
                     if rng.next(10) == 0 {
-                        rng.next(STEPS.len()) as u32
+                        rng.next(alphabet) as u32
                     } else {
                         s
                     }
@@ -53,11 +51,12 @@ fn plan_ids(n: usize, len: usize) -> Vec<Vec<u32>> {
 
 fn answers(n: usize, len: usize) -> Vec<Answer> {
     let catalog = Catalog::skillchain_rtd();
+    let steps = steps();
     plan_ids(n, len)
         .iter()
         .enumerate()
         .map(|(i, ids)| {
-            let text: Vec<&str> = ids.iter().map(|&s| STEPS[s as usize]).collect();
+            let text: Vec<&str> = ids.iter().map(|&s| steps[s as usize].as_str()).collect();
             Answer {
                 provider: format!("p{i:02}"),
                 plan: parse_plan(&text.join(";"), &catalog).ok(),
@@ -68,13 +67,14 @@ fn answers(n: usize, len: usize) -> Vec<Answer> {
 
 fn lcs_algorithms(c: &mut Criterion) {
     let mut g = c.benchmark_group("lcs_pair");
+    let alphabet = steps().len();
     for len in [12, 50, 200] {
         let p = plan_ids(2, len);
         g.bench_with_input(BenchmarkId::new("dp", len), &p, |b, p| {
             b.iter(|| lcs_length_dp(black_box(&p[0]), black_box(&p[1])))
         });
         g.bench_with_input(BenchmarkId::new("bit_parallel", len), &p, |b, p| {
-            b.iter(|| lcs_length_bit_parallel(black_box(&p[0]), black_box(&p[1]), STEPS.len()))
+            b.iter(|| lcs_length_bit_parallel(black_box(&p[0]), black_box(&p[1]), alphabet))
         });
     }
     g.finish();
