@@ -2,6 +2,7 @@
 //! backend (the same code draws the PNG and the SVG).
 
 use crate::{Axes, BoxStats, ChartError, Figure, Group, Matrix, Series};
+use plotters::chart::MeshStyle;
 use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -262,19 +263,32 @@ fn categorical_chart<'a, DB: DrawingBackend>(
         .y_label_area_size(76)
         .build_cartesian_2d(categories, y)
         .map_err(msg)?;
-    chart
-        .configure_mesh()
+    axes_mesh(&mut chart, axes)
         .disable_x_mesh()
-        .x_desc(&axes.x_label)
-        .y_desc(&axes.y_label)
-        .axis_desc_style((FONT, AXIS))
-        .label_style((FONT, TICK))
         .y_label_formatter(&tick)
-        .bold_line_style(RGBColor(215, 215, 215))
-        .light_line_style(RGBColor(240, 240, 240))
         .draw()
         .map_err(msg)?;
     Ok(chart)
+}
+
+/// The mesh of a chart with axes: their titles, the fonts and light grey grid lines.
+fn axes_mesh<'a, 'b, DB, X, Y>(
+    chart: &'b mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    axes: &Axes,
+) -> MeshStyle<'a, 'b, X, Y, DB>
+where
+    DB: DrawingBackend,
+    X: Ranged + ValueFormatter<X::ValueType>,
+    Y: Ranged + ValueFormatter<Y::ValueType>,
+{
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(&axes.x_label)
+        .y_desc(&axes.y_label)
+        .axis_desc_style((FONT, AXIS))
+        .label_style((FONT, TICK))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .light_line_style(RGBColor(240, 240, 240));
+    mesh
 }
 
 fn longest(names: impl IntoIterator<Item = impl AsRef<str>>) -> u32 {
@@ -414,16 +428,9 @@ impl Lines<'_> {
             .y_label_area_size(76)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(msg)?;
-        chart
-            .configure_mesh()
-            .x_desc(&axes.x_label)
-            .y_desc(&axes.y_label)
-            .axis_desc_style((FONT, AXIS))
-            .label_style((FONT, TICK))
+        axes_mesh(&mut chart, axes)
             .x_label_formatter(&tick)
             .y_label_formatter(&tick)
-            .bold_line_style(RGBColor(215, 215, 215))
-            .light_line_style(RGBColor(240, 240, 240))
             .draw()
             .map_err(msg)?;
         for s in series {
