@@ -8,6 +8,7 @@
 
 use crate::MistakeModel;
 use std::fmt;
+use std::ops::RangeInclusive;
 use std::str::FromStr;
 use thiserror::Error;
 
@@ -114,6 +115,28 @@ fn bad(key: &str, value: &str, why: &'static str) -> SpecError {
     }
 }
 
+/// A number option's value within `range`; `why` says the range in the refusal.
+fn number_in(
+    key: &str,
+    value: &str,
+    range: RangeInclusive<f64>,
+    why: &'static str,
+) -> Result<f64, SpecError> {
+    let number: f64 = value.parse().map_err(|_| bad(key, value, "not a number"))?;
+    if !range.contains(&number) {
+        return Err(bad(key, value, why));
+    }
+    Ok(number)
+}
+
+/// The options of a benign persona's mistakes, which an adversarial persona does not take.
+const BENIGN_ONLY: [&str; 3] = ["error", "fix", "mistakes"];
+
+/// A rate option's value, from 0 to 1.
+fn rate(key: &str, value: &str) -> Result<f64, SpecError> {
+    number_in(key, value, 0.0..=1.0, "a rate must be between 0 and 1")
+}
+
 impl FromStr for PersonaSpec {
     type Err = SpecError;
 
@@ -130,31 +153,15 @@ impl FromStr for PersonaSpec {
                 .split_once('=')
                 .ok_or_else(|| SpecError::Malformed(option.into()))?;
             let (key, value) = (key.trim(), value.trim());
+            if kind == PersonaKind::Adversarial {
+                if let Some(option) = BENIGN_ONLY.into_iter().find(|o| *o == key) {
+                    return Err(SpecError::BenignOnly(option));
+                }
+            }
             match key {
-                "error" => {
-                    if kind == PersonaKind::Adversarial {
-                        return Err(SpecError::BenignOnly("error"));
-                    }
-                    let rate: f64 = value.parse().map_err(|_| bad(key, value, "not a number"))?;
-                    if !(0.0..=1.0).contains(&rate) {
-                        return Err(bad(key, value, "a rate must be between 0 and 1"));
-                    }
-                    spec.error_rate = rate;
-                }
-                "fix" => {
-                    if kind == PersonaKind::Adversarial {
-                        return Err(SpecError::BenignOnly("fix"));
-                    }
-                    let rate: f64 = value.parse().map_err(|_| bad(key, value, "not a number"))?;
-                    if !(0.0..=1.0).contains(&rate) {
-                        return Err(bad(key, value, "a rate must be between 0 and 1"));
-                    }
-                    spec.fix_rate = rate;
-                }
+                "error" => spec.error_rate = rate(key, value)?,
+                "fix" => spec.fix_rate = rate(key, value)?,
                 "mistakes" => {
-                    if kind == PersonaKind::Adversarial {
-                        return Err(SpecError::BenignOnly("mistakes"));
-                    }
                     spec.mistakes = match value {
                         "observed" => MistakeModel::Observed,
                         "generic" => MistakeModel::Generic,
@@ -167,11 +174,8 @@ impl FromStr for PersonaSpec {
                         .map_err(|_| bad(key, value, "milliseconds, a whole number"))?;
                 }
                 "sigma" => {
-                    let sigma: f64 = value.parse().map_err(|_| bad(key, value, "not a number"))?;
-                    if !(0.0..=3.0).contains(&sigma) {
-                        return Err(bad(key, value, "must be between 0 and 3"));
-                    }
-                    spec.latency_sigma = sigma;
+                    spec.latency_sigma =
+                        number_in(key, value, 0.0..=3.0, "must be between 0 and 3")?
                 }
                 "method" => {
                     spec.method = match value {
