@@ -142,18 +142,22 @@ impl MethodRun {
                 .chain(rest.iter().cloned())
                 .collect()
         };
-        let reputations: Vec<Vec<String>> = self
-            .rounds
-            .iter()
-            .map(|r| {
-                std::iter::once(r.task_id.clone())
-                    .chain(r.paper_reputations.iter().map(|v| format!("{v:.4}")))
-                    .collect()
-            })
-            .collect();
+        // One row a round: its task id, then one number per provider.
+        let per_provider = |numbers: fn(&Round) -> &[f64], decimals: usize| {
+            let rows: Vec<Vec<String>> = self
+                .rounds
+                .iter()
+                .map(|r| {
+                    std::iter::once(r.task_id.clone())
+                        .chain(numbers(r).iter().map(|v| format!("{v:.decimals$}")))
+                        .collect()
+                })
+                .collect();
+            csv_text(&with_id(&self.providers), &rows, b',')
+        };
         files.push((
             dir.join("reputations.csv"),
-            csv_text(&with_id(&self.providers), &reputations, b','),
+            per_provider(|r| &r.paper_reputations, 4),
         ));
         let selected: Vec<Vec<String>> = self
             .rounds
@@ -188,18 +192,9 @@ impl MethodRun {
             dir.join("selected_model_similarity_to_ground_truth.csv"),
             csv_text(&selected_header, &selected, b','),
         ));
-        let sims: Vec<Vec<String>> = self
-            .rounds
-            .iter()
-            .map(|r| {
-                std::iter::once(r.task_id.clone())
-                    .chain(r.similarity_to_truth.iter().map(|v| format!("{v:.2}")))
-                    .collect()
-            })
-            .collect();
         files.push((
             PathBuf::from(format!("similarity_{}.csv", self.method)),
-            csv_text(&with_id(&self.providers), &sims, b','),
+            per_provider(|r| &r.similarity_to_truth, 2),
         ));
         files
     }
