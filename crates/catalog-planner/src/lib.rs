@@ -96,7 +96,7 @@ use skillchain_plan::{
 };
 use thiserror::Error;
 use typos::Target;
-pub use words::{stem, DELIVERY_VERBS};
+pub use words::{stem, CARDINALS, DELIVERY_VERBS};
 
 /// How many words may stand between two words of a phrase.
 pub const MAX_GAP: usize = 2;

@@ -53,7 +53,8 @@ pub(crate) const NEGATIONS: &[&str] = &[
     "wouldn", "couldn", "isn", "aren", "wasn", "weren", "cannot", "needn", "nobody", "nothing",
     "neither", "nor",
 ];
-pub(crate) const NUMBER_WORDS: &[(&str, usize)] = &[
+/// The number words from two to ten, with their numbers.
+pub const CARDINALS: &[(&str, usize)] = &[
     ("two", 2),
     ("three", 3),
     ("four", 4),
@@ -63,10 +64,9 @@ pub(crate) const NUMBER_WORDS: &[(&str, usize)] = &[
     ("eight", 8),
     ("nine", 9),
     ("ten", 10),
-    ("both", 2),
-    ("pair", 2),
-    ("couple", 2),
 ];
+/// Words other than the cardinals that count objects.
+const COUNTING_WORDS: &[(&str, usize)] = &[("both", 2), ("pair", 2), ("couple", 2)];
 /// Words after a number that name pieces of one object, or no objects at all.
 #[rustfmt::skip]
 pub(crate) const NOT_OBJECTS: &[&str] = &[
@@ -303,8 +303,9 @@ pub(crate) fn first_of_clause(words: &[Word], i: usize) -> bool {
 
 /// A number word's count, if `word` is one.
 pub(crate) fn number(word: &Word) -> Option<usize> {
-    NUMBER_WORDS
+    CARDINALS
         .iter()
+        .chain(COUNTING_WORDS)
         .find(|(n, _)| word.stem == stem(n))
         .map(|(_, n)| *n)
 }

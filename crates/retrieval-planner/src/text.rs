@@ -2,7 +2,7 @@
 //! the work the text names, its number of objects and whether it asks for a delivery.
 
 use crate::similarity::SKILL_TERM;
-use skillchain_catalog_planner::{stem, DELIVERY_VERBS};
+use skillchain_catalog_planner::{stem, CARDINALS, DELIVERY_VERBS};
 use skillchain_plan::{Catalog, Conditions, Step};
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -31,19 +31,8 @@ const NEGATIONS: &[&str] = &[
 ];
 /// How many words before a work word a negation reaches.
 const NEGATION_REACH: usize = 2;
-const NUMBERS: &[(&str, usize)] = &[
-    ("two", 2),
-    ("three", 3),
-    ("four", 4),
-    ("five", 5),
-    ("six", 6),
-    ("seven", 7),
-    ("eight", 8),
-    ("nine", 9),
-    ("ten", 10),
-    ("pair", 2),
-    ("couple", 2),
-];
+/// Words other than the cardinals ([`CARDINALS`]) that count objects ("a pair of plates").
+const COUNTING_WORDS: &[(&str, usize)] = &[("pair", 2), ("couple", 2)];
 /// Words before a number that make it count objects wherever it stands ("weld these two plates").
 const POINTING: &[&str] = &["these", "those", "the", "all"];
 /// Words after a number that count pieces of one object or repetitions, not objects.
@@ -203,7 +192,10 @@ fn ends_at(slots: &[Vec<String>], words: &[Word], i: usize) -> bool {
 pub(crate) fn objects(words: &[Word], named: &[(usize, Step)]) -> Option<usize> {
     let first_work = named.first().map_or(words.len(), |(i, _)| *i);
     words.iter().enumerate().find_map(|(i, w)| {
-        let (_, count) = NUMBERS.iter().find(|(n, _)| *n == w.lower)?;
+        let (_, count) = CARDINALS
+            .iter()
+            .chain(COUNTING_WORDS)
+            .find(|(n, _)| *n == w.lower)?;
         let pointed = i > 0 && POINTING.contains(&words[i - 1].lower.as_str());
         let pieces = words
             .get(i + 1)
