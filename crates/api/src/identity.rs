@@ -27,29 +27,18 @@ pub struct Principal {
     pub msp: &'static str,
 }
 
-pub const USER: Principal = Principal {
-    role: "user",
-    msp: USERS_MSP,
-};
-pub const USERS_ADMIN: Principal = Principal {
-    role: "admin",
-    msp: USERS_MSP,
-};
-pub const ORACLE: Principal = Principal {
-    role: "oracle",
-    msp: ORACLE_MSP,
-};
-pub const FLEET_ADMIN: Principal = Principal {
-    role: "admin",
-    msp: FLEET_MSP,
-};
+pub const USER: Principal = Principal::new("user", USERS_MSP);
+pub const USERS_ADMIN: Principal = Principal::new("admin", USERS_MSP);
+pub const ORACLE: Principal = Principal::new("oracle", ORACLE_MSP);
+pub const FLEET_ADMIN: Principal = Principal::new("admin", FLEET_MSP);
 /// Registers which oracle identities serve which provider: the org that runs them vouches for them.
-pub const ORACLE_ADMIN: Principal = Principal {
-    role: "admin",
-    msp: ORACLE_MSP,
-};
+pub const ORACLE_ADMIN: Principal = Principal::new("admin", ORACLE_MSP);
 
 impl Principal {
+    pub const fn new(role: &'static str, msp: &'static str) -> Principal {
+        Principal { role, msp }
+    }
+
     /// "a user of UsersMSP", "an oracle of OracleMSP".
     pub fn described(self) -> String {
         let article = if matches!(self.role, "admin" | "oracle") {
