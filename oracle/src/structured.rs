@@ -29,7 +29,6 @@
 use serde::Deserialize;
 use serde_json::{json, Map, Value};
 use skillchain_plan::{Catalog, MAX_PLAN_STEPS};
-use std::fmt;
 
 /// How a provider's answers are constrained (`structured` in the provider's config).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -50,16 +49,9 @@ pub const ALLOWED: &str = "\"json_schema\", \"json_object\" or \"grammar\"";
 pub const SCHEMA_NAME: &str = "skillchain_plan";
 
 /// Why a structured answer is not a plan.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("the structured answer is not a plan: {0}")]
 pub struct NotAPlan(pub String);
-
-impl fmt::Display for NotAPlan {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "the structured answer is not a plan: {}", self.0)
-    }
-}
-
-impl std::error::Error for NotAPlan {}
 
 impl Structured {
     pub fn label(self) -> &'static str {
