@@ -131,6 +131,16 @@ pub fn csv(header: &[String], rows: &[Vec<String>]) -> String {
     skillchain_eval::data::csv_text(header, rows, b',')
 }
 
+/// The header of [`fleet_cells`].
+const FLEET_HEADER: [&str; 5] = [
+    "providers",
+    "adversaries",
+    "attack",
+    "error_rate",
+    "feedback_rounds",
+];
+
+/// A fleet's cells of a CSV row, under [`FLEET_HEADER`].
 fn fleet_cells(f: &Fleet) -> Vec<String> {
     vec![
         f.providers.to_string(),
@@ -145,21 +155,15 @@ fn fleet_cells(f: &Fleet) -> Vec<String> {
     ]
 }
 
-fn strings(items: &[&str]) -> Vec<String> {
+/// Cells (a header's, a row's) from their texts.
+pub(crate) fn strings(items: &[&str]) -> Vec<String> {
     items.iter().map(|s| s.to_string()).collect()
 }
 
 /// Every run of a sweep, one row per fleet and seed, with raw counts.
 pub fn runs_csv(groups: &[Group], methods: &[&str]) -> String {
-    let mut header = strings(&[
-        "providers",
-        "adversaries",
-        "attack",
-        "error_rate",
-        "feedback_rounds",
-        "seed",
-    ]);
-    header.push("tasks".into());
+    let mut header = strings(&FLEET_HEADER);
+    header.extend(strings(&["seed", "tasks"]));
     header.extend(methods.iter().map(|m| format!("{m}_right")));
     header.extend(methods.iter().map(|m| format!("{m}_captured")));
     header.extend(strings(&[
@@ -194,13 +198,7 @@ pub fn runs_csv(groups: &[Group], methods: &[&str]) -> String {
 
 /// One row per fleet and series: mean, min and max over the seeds, in percent of the tasks.
 pub fn summary_csv(groups: &[Group], series: &[Series], methods: &[&str]) -> String {
-    let mut header = strings(&[
-        "providers",
-        "adversaries",
-        "attack",
-        "error_rate",
-        "feedback_rounds",
-    ]);
+    let mut header = strings(&FLEET_HEADER);
     header.extend(strings(&[
         "series", "seeds", "mean_pct", "min_pct", "max_pct",
     ]));
@@ -233,6 +231,22 @@ fn yes_no(yes: bool) -> String {
     if yes { "yes" } else { "**no**" }.into()
 }
 
+/// A row a group: its `leading` cells, then each of `series` in percent of the rounds.
+fn percent_rows<'a>(
+    groups: impl IntoIterator<Item = &'a Group>,
+    series: &[Series],
+    leading: impl Fn(&Group) -> Vec<String>,
+) -> Vec<Vec<String>> {
+    groups
+        .into_iter()
+        .map(|g| {
+            let mut row = leading(g);
+            row.extend(series.iter().map(|&s| percent(g.percent(s))));
+            row
+        })
+        .collect()
+}
+
 fn selected(methods: &[&str]) -> Vec<Series> {
     (0..methods.len()).map(Series::Selected).collect()
 }
@@ -242,22 +256,17 @@ fn selected(methods: &[&str]) -> Vec<Series> {
 pub fn collusion_markdown(groups: &[Group], methods: &[&str]) -> String {
     let mut out = String::new();
     for attack in [Attack::Same, Attack::EachItsOwn] {
-        let rows_of = |series: &[Series]| -> Vec<Vec<String>> {
-            groups
-                .iter()
-                .filter(|g| g.fleet.attack == attack)
-                .map(|g| {
-                    let f = &g.fleet;
-                    let mut row = vec![
-                        f.providers.to_string(),
-                        f.adversaries.to_string(),
-                        yes_no(f.adversaries <= bound(f.providers)),
-                        yes_no(2 * f.adversaries < f.providers),
-                    ];
-                    row.extend(series.iter().map(|&s| percent(g.percent(s))));
-                    row
-                })
-                .collect()
+        let rows_of = |series: &[Series]| {
+            let of_attack = groups.iter().filter(|g| g.fleet.attack == attack);
+            percent_rows(of_attack, series, |g| {
+                let f = &g.fleet;
+                vec![
+                    f.providers.to_string(),
+                    f.adversaries.to_string(),
+                    yes_no(f.adversaries <= bound(f.providers)),
+                    yes_no(2 * f.adversaries < f.providers),
+                ]
+            })
         };
         let mut header = strings(&["N", "f", "f < N/3", "f < N/2"]);
         let mut series = selected(methods);
@@ -287,14 +296,9 @@ pub fn noise_markdown(groups: &[Group], methods: &[&str]) -> String {
     series.push(Series::SomeRight);
     let mut header = strings(&["fleet", "benign error rate"]);
     header.extend(series.iter().map(|s| s.label(methods)));
-    let rows: Vec<Vec<String>> = groups
-        .iter()
-        .map(|g| {
-            let mut row = vec![fleet_name(&g.fleet), format!("{:.1}", g.fleet.error_rate)];
-            row.extend(series.iter().map(|&s| percent(g.percent(s))));
-            row
-        })
-        .collect();
+    let rows = percent_rows(groups, &series, |g| {
+        vec![fleet_name(&g.fleet), format!("{:.1}", g.fleet.error_rate)]
+    });
     format!(
         "### committed plan = ground truth (% of rounds)\n\n{}",
         markdown(&header, &rows)
@@ -312,17 +316,12 @@ pub fn synthesis_markdown(groups: &[Group], methods: &[&str]) -> String {
     ]);
     let mut header = strings(&["benign providers", "error rate"]);
     header.extend(series.iter().map(|s| s.label(methods)));
-    let rows: Vec<Vec<String>> = groups
-        .iter()
-        .map(|g| {
-            let mut row = vec![
-                g.fleet.providers.to_string(),
-                format!("{:.1}", g.fleet.error_rate),
-            ];
-            row.extend(series.iter().map(|&s| percent(g.percent(s))));
-            row
-        })
-        .collect();
+    let rows = percent_rows(groups, &series, |g| {
+        vec![
+            g.fleet.providers.to_string(),
+            format!("{:.1}", g.fleet.error_rate),
+        ]
+    });
     format!(
         "### plan = ground truth (% of rounds): selection per method vs synthesis\n\n{}",
         markdown(&header, &rows)
