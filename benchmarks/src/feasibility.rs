@@ -3,7 +3,7 @@
 //! emptied (an infeasible answer scored as an empty plan), the committed plans the check refuses,
 //! and what the remaining wrong commits got wrong.
 
-use crate::report::{bound, csv, fleet_name, markdown, Group, Series};
+use crate::report::{bound, csv, fleet_name, markdown, strings, Group, Series};
 use crate::sweep::Attack;
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -219,7 +219,7 @@ fn rounds(groups: &[&Group]) -> usize {
 
 /// Wrong commits per class, for every group and method: the raw material of the class tables.
 pub fn classes_csv(sweeps: &[(&str, &[Group])], methods: &[&str]) -> String {
-    let header: Vec<String> = [
+    let header = strings(&[
         "sweep",
         "providers",
         "adversaries",
@@ -231,9 +231,7 @@ pub fn classes_csv(sweeps: &[(&str, &[Group])], methods: &[&str]) -> String {
         "unchecked",
         "checked",
         "emptied",
-    ]
-    .map(String::from)
-    .to_vec();
+    ]);
     let mut out = Vec::new();
     for (sweep, groups) in sweeps {
         for g in groups.iter() {

@@ -2,7 +2,7 @@
 //! feasibility check) to weigh answers with a reputation epoch's snapshot, as the chaincode does
 //! so that plans of one block do not collide, rather than with every round before.
 
-use crate::report::{csv, fleet_name, markdown, Group, Series};
+use crate::report::{csv, fleet_name, markdown, strings, Group, Series};
 use crate::sweep::{Attack, Lag, LAGS, LAG_PASSES};
 use skillchain_api::reputation::DEFAULT_EPOCH_ROUNDS;
 
@@ -24,7 +24,7 @@ fn lag_label(lag: Lag) -> String {
 
 /// Every run, one row each.
 pub fn lag_runs_csv(groups: &[Group]) -> String {
-    let header: Vec<String> = [
+    let header = strings(&[
         "providers",
         "adversaries",
         "attack",
@@ -34,9 +34,7 @@ pub fn lag_runs_csv(groups: &[Group]) -> String {
         "rounds",
         "lcs_checked_right",
         "lcs_checked_captured",
-    ]
-    .map(String::from)
-    .into();
+    ]);
     let mut rows = Vec::new();
     for g in groups {
         let f = &g.fleet;
