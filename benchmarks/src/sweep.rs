@@ -422,16 +422,22 @@ pub const NOISE_RATES: [f64; 5] = [0.0, 0.1, 0.2, 0.3, 0.4];
 /// Noise: 4 benign providers, and 3 benign with 1 "Final Photography" adversary, at each of
 /// [`NOISE_RATES`].
 pub fn noise_grid() -> Vec<Fleet> {
-    let mut grid = Vec::new();
-    for adversaries in [0, 1] {
-        for error_rate in NOISE_RATES {
-            grid.push(Fleet {
+    no_adversary_then_one(&NOISE_RATES, |fleet| fleet)
+}
+
+/// 4 benign providers, then 3 benign with 1 adversary, at each of `rates`; `fleet` sets what
+/// else the sweep's fleets have.
+fn no_adversary_then_one(rates: &[f64], fleet: impl Fn(Fleet) -> Fleet) -> Vec<Fleet> {
+    [0, 1]
+        .into_iter()
+        .flat_map(|adversaries| {
+            rates.iter().map(move |&error_rate| Fleet {
                 adversaries,
                 ..Fleet::benign(4, error_rate)
-            });
-        }
-    }
-    grid
+            })
+        })
+        .map(fleet)
+        .collect()
 }
 
 /// Benign error rates of the generic-mistakes sweep.
@@ -441,18 +447,11 @@ pub const GENERIC_RATES: [f64; 4] = [0.1, 0.2, 0.3, 0.4];
 /// around): 4 benign providers, and 3 benign with 1 adversary erring on its own (error rate 1), at
 /// each of [`GENERIC_RATES`].
 pub fn generic_grid() -> Vec<Fleet> {
-    let mut grid = Vec::new();
-    for adversaries in [0, 1] {
-        for error_rate in GENERIC_RATES {
-            grid.push(Fleet {
-                adversaries,
-                attack: Attack::EachItsOwn,
-                mistakes: MistakeModel::Generic,
-                ..Fleet::benign(4, error_rate)
-            });
-        }
-    }
-    grid
+    no_adversary_then_one(&GENERIC_RATES, |fleet| Fleet {
+        attack: Attack::EachItsOwn,
+        mistakes: MistakeModel::Generic,
+        ..fleet
+    })
 }
 
 /// Feedback rounds of the feedback sweep: the paper's single ask, the daemon's default, and one more.
