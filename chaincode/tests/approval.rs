@@ -27,18 +27,27 @@ impl Net {
         r.json()["id"].as_str().unwrap().to_string()
     }
 
-    /// The oracle node submits an honest report in which every provider answers `plan`.
-    async fn plan_with(&self, id: &str, plan: &str) -> TxResult {
-        let answers: Vec<(&str, Option<&str>)> =
-            PROVIDERS.iter().map(|p| (*p, Some(plan))).collect();
-        let report = self.honest_report(id, &answers).await;
-        self.ok(
-            "oracle",
-            &oracle_node(),
-            "SubmitPlan",
-            &[id, &report.to_string()],
-        )
-        .await
+    /// `who` approves the plan of request `id` (`ApproveIntent`) and expects success.
+    async fn approve(&self, who: &Caller, id: &str) -> TxResult {
+        self.ok("oracle", who, "ApproveIntent", &[id]).await
+    }
+
+    /// `who` rejects the plan of request `id` with `reason` (`RejectIntent`) and expects success.
+    async fn reject(&self, who: &Caller, id: &str, reason: &str) -> TxResult {
+        self.ok("oracle", who, "RejectIntent", &[id, reason]).await
+    }
+
+    /// Alice's `ApproveIntent` of request `id` is refused with `expected` ([`Net::refused`]).
+    async fn approve_refused(&self, id: &str, expected: &str) {
+        self.refused("oracle", &user(), "ApproveIntent", &[id], expected)
+            .await;
+    }
+
+    /// Alice's `RejectIntent` of request `id` with `reason` is refused with `expected`
+    /// ([`Net::refused`]).
+    async fn reject_refused(&self, id: &str, reason: &str, expected: &str) {
+        self.refused("oracle", &user(), "RejectIntent", &[id, reason], expected)
+            .await;
     }
 
     /// Whether the planner has a job for request `id`.
@@ -63,11 +72,8 @@ async fn an_approved_plan_becomes_the_job_and_runs() {
     assert_eq!(request["status"], "PENDING");
     assert_eq!(request["approval"]["state"], "PLANNING");
     assert_eq!(request["approval"]["askedBy"], "REQUESTER");
-    n.refused(
-        "oracle",
-        &user(),
-        "ApproveIntent",
-        &[&id],
+    n.approve_refused(
+        &id,
         &format!("request {id} has no plan to approve yet: it is PENDING"),
     )
     .await;
@@ -86,7 +92,7 @@ async fn an_approved_plan_becomes_the_job_and_runs() {
     );
     assert!(!n.has_job(&id).await, "no job before the approval");
 
-    let approved = n.ok("oracle", &user(), "ApproveIntent", &[&id]).await;
+    let approved = n.approve(&user(), &id).await;
     let (name, payload) = event(&approved);
     assert_eq!(name, "PlanCommitted");
     assert_eq!(payload["plan"], PLAN);
@@ -103,22 +109,13 @@ async fn an_approved_plan_becomes_the_job_and_runs() {
     }
     assert_eq!(n.job(&id).await["status"], "COMPLETED");
 
-    n.refused(
-        "oracle",
-        &user(),
-        "ApproveIntent",
-        &[&id],
+    n.approve_refused(
+        &id,
         &format!("the plan of request {id} was approved already by alice@UsersMSP"),
     )
     .await;
-    n.refused(
-        "oracle",
-        &user(),
-        "RejectIntent",
-        &[&id, "too late"],
-        "was approved already",
-    )
-    .await;
+    n.reject_refused(&id, "too late", "was approved already")
+        .await;
 }
 
 #[tokio::test]
@@ -126,21 +123,14 @@ async fn a_rejection_plans_the_request_again_with_the_reason_and_the_next_plan_c
     let n = Net::fleet().await;
     let id = n.intent_for_approval("photograph the part").await;
     n.plan_with(&id, PLAN).await;
-    n.refused(
-        "oracle",
-        &user(),
-        "RejectIntent",
-        &[&id, "  "],
+    n.reject_refused(
+        &id,
+        "  ",
         "the reason is empty; say what is wrong with the plan",
     )
     .await;
     let rejected = n
-        .ok(
-            "oracle",
-            &user(),
-            "RejectIntent",
-            &[&id, "it paints the part; I asked for a photograph"],
-        )
+        .reject(&user(), &id, "it paints the part; I asked for a photograph")
         .await;
     let (name, payload) = event(&rejected);
     assert_eq!(name, "PlanRejected");
@@ -171,9 +161,7 @@ async fn a_rejection_plans_the_request_again_with_the_reason_and_the_next_plan_c
     n.fold_all().await;
     let reputations = n.reputations().await;
     assert_eq!(reputations["gpt"].rounds, 2, "both rounds are folded");
-    let approved = n
-        .ok("oracle", &users_admin(), "ApproveIntent", &[&id])
-        .await;
+    let approved = n.approve(&users_admin(), &id).await;
     assert_eq!(event(&approved).1["plan"], OTHER_PLAN);
     assert_eq!(n.job(&id).await["plan"], OTHER_PLAN);
     let request = n.request(&id).await;
@@ -185,17 +173,9 @@ async fn a_second_rejection_fails_the_request_with_its_reason() {
     let n = Net::fleet().await;
     let id = n.intent_for_approval("photograph the part").await;
     n.plan_with(&id, PLAN).await;
-    n.ok("oracle", &user(), "RejectIntent", &[&id, "not a painting"])
-        .await;
+    n.reject(&user(), &id, "not a painting").await;
     n.plan_with(&id, PLAN).await;
-    let failed = n
-        .ok(
-            "oracle",
-            &user(),
-            "RejectIntent",
-            &[&id, "still a painting"],
-        )
-        .await;
+    let failed = n.reject(&user(), &id, "still a painting").await;
     let (name, payload) = event(&failed);
     assert_eq!(name, "JobFailed");
     let reason =
@@ -210,11 +190,8 @@ async fn a_second_rejection_fails_the_request_with_its_reason() {
         2
     );
     assert!(!n.has_job(&id).await);
-    n.refused(
-        "oracle",
-        &user(),
-        "ApproveIntent",
-        &[&id],
+    n.approve_refused(
+        &id,
         &format!("request {id} is FAILED ({reason}); it takes no answer"),
     )
     .await;
@@ -226,24 +203,15 @@ async fn a_plan_nobody_answers_before_expires_at_fails_the_request() {
     let id = n.intent_for_approval("paint the part").await;
     n.plan_with(&id, PLAN).await;
     let message = n
-        .refused(
-            "oracle",
-            &robot("iris-1"),
-            "ExpireRequest",
-            &[&id],
-            "expires at 2026-06-18T07:58:16Z",
-        )
+        .expire_request_refused(&robot("iris-1"), &id, "expires at 2026-06-18T07:58:16Z")
         .await;
     assert!(
         message.contains("still waiting for its requester's answer to its plan"),
         "{message}"
     );
     n.net.advance(601);
-    n.refused(
-        "oracle",
-        &user(),
-        "ApproveIntent",
-        &[&id],
+    n.approve_refused(
+        &id,
         &format!("request {id} expired at 2026-06-18T07:58:16Z"),
     )
     .await;
@@ -319,22 +287,10 @@ async fn a_request_not_submitted_for_approval_takes_no_answer() {
     let (id, r) = n.planned(PLAN).await;
     assert_eq!(event(&r).0, "PlanCommitted", "SubmitIntent is unchanged");
     assert!(n.request(&id).await.get("approval").is_none());
-    n.refused(
-        "oracle",
-        &user(),
-        "ApproveIntent",
-        &[&id],
-        &format!("request {id} was not submitted for approval"),
-    )
-    .await;
-    n.refused(
-        "oracle",
-        &user(),
-        "ApproveIntent",
-        &["no-such-request"],
-        "request no-such-request does not exist",
-    )
-    .await;
+    n.approve_refused(&id, &format!("request {id} was not submitted for approval"))
+        .await;
+    n.approve_refused("no-such-request", "request no-such-request does not exist")
+        .await;
 }
 
 #[tokio::test]
@@ -369,7 +325,7 @@ async fn the_users_admin_may_require_approval_for_every_request() {
         "PlanAwaitingApproval"
     );
     assert!(!n.has_job(&id).await);
-    n.ok("oracle", &user(), "ApproveIntent", &[&id]).await;
+    n.approve(&user(), &id).await;
     assert!(n.has_job(&id).await);
 
     n.ok("oracle", &users_admin(), "SetApprovalPolicy", &["optional"])
@@ -387,8 +343,7 @@ async fn in_committee_mode_a_rejection_opens_a_new_commit_and_reveal_round() {
     let finalized = n.finalize(&id, 1).await;
     assert_eq!(event(&finalized).0, "PlanAwaitingApproval");
     n.net.advance(10);
-    n.ok("oracle", &user(), "RejectIntent", &[&id, "wrong part"])
-        .await;
+    n.reject(&user(), &id, "wrong part").await;
     let request = n.request(&id).await;
     assert_eq!(request["commitments"].as_array().unwrap().len(), 0);
     assert_eq!(request["reveals"].as_array().unwrap().len(), 0);
@@ -401,7 +356,7 @@ async fn in_committee_mode_a_rejection_opens_a_new_commit_and_reveal_round() {
     n.reveal_each(&id, 1..=4, PLAN).await;
     let again = n.finalize(&id, 2).await;
     assert_eq!(event(&again).0, "PlanAwaitingApproval");
-    n.ok("oracle", &user(), "ApproveIntent", &[&id]).await;
+    n.approve(&user(), &id).await;
     assert_eq!(n.job(&id).await["plan"], PLAN);
 }
 

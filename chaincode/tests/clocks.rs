@@ -18,22 +18,20 @@ const FOURTEEN_MINUTES: i64 = 14 * 60;
 async fn a_step_cannot_be_expired_by_a_stamp_from_the_future() {
     let n = Fleet::planned_step().await;
     n.net.set_client_skew(FOURTEEN_MINUTES);
-    n.refused(
-        "planner",
+    n.expire_task_refused(
         &robot("iris-1"),
-        "ExpireTask",
-        &[&n.id, "0"],
+        &n.id,
+        "0",
         "840 s ahead of this peer's clock (2026-06-18T07:48:17Z); at most 30 s are tolerated",
     )
     .await;
     // Within the tolerance the stamp is past the deadline (60 s), the peer's clock is not.
     n.net.advance(45);
     n.net.set_client_skew(29);
-    n.refused(
-        "planner",
+    n.expire_task_refused(
         &robot("iris-1"),
-        "ExpireTask",
-        &[&n.id, "0"],
+        &n.id,
+        "0",
         "is due at 2026-06-18T07:49:16Z, 14 s from now by this peer's clock",
     )
     .await;
@@ -49,11 +47,10 @@ async fn only_a_vendor_expires_a_step() {
     let n = Fleet::planned_step().await;
     n.net.advance(3600);
     for who in [user(), oracle_node()] {
-        n.refused(
-            "planner",
+        n.expire_task_refused(
             &who,
-            "ExpireTask",
-            &[&n.id, "0"],
+            &n.id,
+            "0",
             "only a robot or an admin of FleetMSP (the roster's robot vendors) may expire a step",
         )
         .await;
@@ -68,21 +65,13 @@ async fn a_request_cannot_be_expired_by_a_stamp_from_the_future() {
     let id = n.intent("paint the chassis red").await;
     let expires_at = n.request(&id).await["expiresAt"].clone();
     n.net.set_client_skew(FOURTEEN_MINUTES);
-    n.refused(
-        "oracle",
-        &user(),
-        "ExpireRequest",
-        &[&id],
-        "s ahead of this peer's clock",
-    )
-    .await;
+    n.expire_request_refused(&user(), &id, "s ahead of this peer's clock")
+        .await;
     n.net.set_client_skew(29);
     n.net.advance(600 - 10);
-    n.refused(
-        "oracle",
+    n.expire_request_refused(
         &user(),
-        "ExpireRequest",
-        &[&id],
+        &id,
         &format!(
             "expires at {}, 10 s from now by this peer's clock",
             expires_at.as_str().unwrap()
@@ -100,11 +89,10 @@ async fn a_request_cannot_be_expired_by_a_stamp_from_the_future() {
 async fn a_stamp_earlier_than_the_record_it_acts_on_is_refused() {
     let n = Fleet::planned_step().await;
     n.net.set_client_skew(-20);
-    n.refused(
-        "planner",
+    n.complete_refused(
         &robot(&n.robot),
-        "CompleteTask",
-        &[&n.id, "0", "{}"],
+        &n.id,
+        "0",
         "is stamped 2026-06-18T07:47:57Z, before the step's assignment (2026-06-18T07:48:16Z)",
     )
     .await;
@@ -113,14 +101,8 @@ async fn a_stamp_earlier_than_the_record_it_acts_on_is_refused() {
         n.intent("paint the chassis red").await
     };
     n.net.set_client_skew(-20);
-    n.refused(
-        "oracle",
-        &user(),
-        "ExpireRequest",
-        &[&id],
-        "before the request it expires",
-    )
-    .await;
+    n.expire_request_refused(&user(), &id, "before the request it expires")
+        .await;
 }
 
 /// A year-10000 stamp would be written as five digits no reader parsed (every ListRequests

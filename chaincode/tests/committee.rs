@@ -324,14 +324,8 @@ async fn a_committee_request_expires_no_earlier_than_its_last_reveal_deadline() 
         "30 min after submission, not 10"
     );
     n.net.advance(601);
-    n.refused(
-        "oracle",
-        &user(),
-        "ExpireRequest",
-        &[&id],
-        "it is still waiting for a plan",
-    )
-    .await;
+    n.expire_request_refused(&user(), &id, "it is still waiting for a plan")
+        .await;
     n.net.advance(1200);
     n.ok("oracle", &user(), "ExpireRequest", &[&id]).await;
 }

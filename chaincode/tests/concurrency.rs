@@ -5,7 +5,7 @@
 mod common;
 
 use common::committee::{committee, node, TRUTH};
-use common::{caller, oracle_node, Net, PROVIDERS};
+use common::{all_answer, caller, oracle_node, Net, PROVIDERS};
 use proptest::prelude::*;
 use skillchain_chaincode::memory::{TxResult, Validation};
 use skillchain_plan::{Hundredths, Reputation};
@@ -51,7 +51,7 @@ async fn one_block(
 }
 
 fn agreeing(_: usize) -> Vec<(&'static str, Option<&'static str>)> {
-    PROVIDERS.iter().map(|p| (*p, Some(GT))).collect()
+    all_answer(GT)
 }
 
 /// What invalidated each transaction that did not commit.

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{caller, oracle_admin, oracle_node, user, Net, PROVIDERS};
+use common::{all_answer, caller, oracle_admin, oracle_node, user, Net};
 
 const GT: &str = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:Photograph";
 
@@ -137,7 +137,7 @@ async fn folds_are_refused_out_of_turn_and_to_strangers() {
 #[tokio::test]
 async fn a_report_weighs_with_the_latest_snapshot_or_the_one_before_it() {
     let n = Net::fleet().await;
-    let answers: Vec<(&str, Option<&str>)> = PROVIDERS.iter().map(|p| (*p, Some(GT))).collect();
+    let answers = all_answer(GT);
     let id = n.intent("weigh me").await;
     let mut report = n.honest_report(&id, &answers).await;
     report["reputationEpoch"] = 3.into();

@@ -16,19 +16,6 @@ fn other_user() -> Caller {
     caller("UsersMSP", "bob", Some("user"), None)
 }
 
-/// The oracle submits an honest report for request `id` in which every provider answers `plan`.
-async fn plan(n: &Net, id: &str, plan: &str) {
-    let answers: Vec<(&str, Option<&str>)> = PROVIDERS.iter().map(|p| (*p, Some(plan))).collect();
-    let report = n.honest_report(id, &answers).await;
-    n.ok(
-        "oracle",
-        &oracle_node(),
-        "SubmitPlan",
-        &[id, &report.to_string()],
-    )
-    .await;
-}
-
 /// Submits `count` intents as `who`.
 async fn flood(n: &Net, who: &Caller, count: usize) {
     for i in 0..count {
@@ -62,7 +49,7 @@ async fn a_requester_holds_at_most_50_pending_requests_by_default() {
         .query("oracle", "ListRequests", &["PENDING", "1", ""])
         .await;
     let id = pending["items"][0]["id"].as_str().unwrap().to_string();
-    plan(&n, &id, "Atlas:Navigate").await;
+    n.plan_with(&id, "Atlas:Navigate").await;
     n.ok("oracle", &user(), "SubmitIntent", &["paint part 50"])
         .await;
 }
@@ -166,7 +153,7 @@ async fn a_requesters_running_jobs_are_bounded_and_a_finished_job_frees_a_slot()
     let a = n.intent("photograph the crate").await;
     let b = n.intent("photograph the box").await;
     for id in [&a, &b] {
-        plan(&n, id, "Atlas:Navigate").await;
+        n.plan_with(id, "Atlas:Navigate").await;
     }
     assert_eq!(n.request(&a).await["status"], "PLANNED");
     let failed = n.request(&b).await;

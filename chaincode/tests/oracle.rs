@@ -9,10 +9,6 @@ const GT: &str =
     "Atlas:Navigate;Atlas:Grasp;Vulcan:Paint;Atlas:Navigate;Atlas:Deposit;Iris:Photograph";
 const OTHER: &str = "Atlas:Navigate;Atlas:Grasp;Atlas:Deposit;Iris:Photograph";
 
-fn all_answer(plan: &str) -> Vec<(&'static str, Option<&str>)> {
-    PROVIDERS.iter().map(|p| (*p, Some(plan))).collect()
-}
-
 #[tokio::test]
 async fn submit_intent_stores_text_hash_and_requester_under_the_tx_id() {
     let n = Net::fleet().await;
@@ -392,25 +388,17 @@ async fn expire_request_fails_only_a_pending_request_past_its_deadline() {
     let n = Net::fleet().await;
     let id = n.intent("slow").await;
     let message = n
-        .refused(
-            "oracle",
+        .expire_request_refused(
             &user(),
-            "ExpireRequest",
-            &[&id],
+            &id,
             "expires at 2026-06-18T07:58:16Z, 600 s from now",
         )
         .await;
     assert!(message.contains("still waiting for a plan"), "{message}");
     n.net.advance(601);
     let outsider = caller("OrdererMSP", "orderer", Some("admin"), None);
-    n.refused(
-        "oracle",
-        &outsider,
-        "ExpireRequest",
-        &[&id],
-        "is not from a member org",
-    )
-    .await;
+    n.expire_request_refused(&outsider, &id, "is not from a member org")
+        .await;
     let r = n
         .ok("oracle", &robot("iris-1"), "ExpireRequest", &[&id])
         .await;
@@ -418,11 +406,9 @@ async fn expire_request_fails_only_a_pending_request_past_its_deadline() {
     let event = r.event.unwrap();
     assert_eq!(event.name, "JobFailed");
     assert_eq!(event.json()["reason"], "no plan was committed within 600 s");
-    n.refused(
-        "oracle",
+    n.expire_request_refused(
         &user(),
-        "ExpireRequest",
-        &[&id],
+        &id,
         &format!("request {id} is FAILED; only a PENDING request can expire"),
     )
     .await;
@@ -434,11 +420,9 @@ async fn expire_request_fails_only_a_pending_request_past_its_deadline() {
     )
     .await;
     let (planned, _) = n.planned(GT).await;
-    n.refused(
-        "oracle",
+    n.expire_request_refused(
         &user(),
-        "ExpireRequest",
-        &[&planned],
+        &planned,
         "is PLANNED; only a PENDING request can expire",
     )
     .await;

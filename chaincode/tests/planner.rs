@@ -111,12 +111,11 @@ async fn consecutive_steps_of_one_type_stay_on_one_instance_and_steps_run_in_ord
     assert_eq!(n.assignee(&id, 0).await, "atlas-1");
 
     // Out of order and wrong robot are refused.
-    n.refused("planner", &robot("atlas-1"), "CompleteTask", &[&id, "1", "{}"], &format!("step 1 is not the current step of job {id}: steps run in order and the current one is step 0 (Atlas:Navigate, ASSIGNED)")).await;
-    n.refused(
-        "planner",
+    n.complete_refused(&robot("atlas-1"), &id, "1", &format!("step 1 is not the current step of job {id}: steps run in order and the current one is step 0 (Atlas:Navigate, ASSIGNED)")).await;
+    n.complete_refused(
         &robot("atlas-2"),
-        "CompleteTask",
-        &[&id, "0", "{}"],
+        &id,
+        "0",
         &format!(
             "step 0 (Atlas:Navigate) of job {id} is assigned to robot atlas-1, not to atlas-2"
         ),
@@ -176,11 +175,10 @@ async fn consecutive_steps_of_one_type_stay_on_one_instance_and_steps_run_in_ord
     }
     assert_eq!(n.robot("atlas-1").await["completedSteps"], 4);
     let last = job["steps"].as_array().unwrap().len() - 1;
-    n.refused(
-        "planner",
+    n.complete_refused(
         &robot("iris-1"),
-        "CompleteTask",
-        &[&id, &last.to_string(), "{}"],
+        &id,
+        &last.to_string(),
         &format!("job {id} is COMPLETED; its steps can no longer change"),
     )
     .await;
@@ -190,13 +188,7 @@ async fn consecutive_steps_of_one_type_stay_on_one_instance_and_steps_run_in_ord
 async fn complete_task_refusals() {
     let n = Net::fleet().await;
     let (id, _) = n.planned("Atlas:Navigate;Iris:Photograph").await;
-    n.refused(
-        "planner",
-        &user(),
-        "CompleteTask",
-        &[&id, "0", "{}"],
-        "caller alice@UsersMSP has role user; only a robot of FleetMSP (the roster's robot vendors) may complete a task",
-    )
+    n.complete_refused(&user(), &id, "0", "caller alice@UsersMSP has role user; only a robot of FleetMSP (the roster's robot vendors) may complete a task")
     .await;
     let anonymous_robot = caller("FleetMSP", "r", Some("robot"), None);
     n.refuses(

@@ -49,11 +49,10 @@ async fn a_failed_step_moves_to_another_free_instance_or_fails_the_job() {
     );
     assert_eq!(n.job(&id).await["status"], "FAILED");
     assert_eq!(n.robot("atlas-2").await["status"], "IDLE");
-    n.refused(
-        "planner",
+    n.complete_refused(
         &robot("atlas-2"),
-        "CompleteTask",
-        &[&id, "1", "{}"],
+        &id,
+        "1",
         "is FAILED; its steps can no longer change",
     )
     .await;
@@ -127,11 +126,10 @@ async fn an_expired_step_is_reassigned_by_the_transaction_clock_and_the_late_rob
         "EXPIRED"
     );
     // The late robot's report no longer counts.
-    n.refused(
-        "planner",
+    n.complete_refused(
         &robot("atlas-1"),
-        "CompleteTask",
-        &[&id, "0", "{}"],
+        &id,
+        "0",
         "is assigned to robot atlas-2, not to atlas-1",
     )
     .await;
@@ -148,11 +146,10 @@ async fn a_waiting_step_has_no_deadline_to_expire() {
     let (_, _) = n.planned("Vulcan:Cut").await;
     let (waiting, _) = n.planned("Vulcan:Join").await;
     n.net.advance(3600);
-    n.refused(
-        "planner",
+    n.expire_task_refused(
         &fleet_admin(),
-        "ExpireTask",
-        &[&waiting, "0"],
+        &waiting,
+        "0",
         "is WAITING; only an ASSIGNED step has a deadline",
     )
     .await;

@@ -378,11 +378,10 @@ async fn a_requester_cancels_its_own_job_and_the_robot_takes_the_next() {
         assignments(&cancelled),
         [(second.clone(), 0, "iris-1".to_string())]
     );
-    n.refused(
-        "planner",
+    n.complete_refused(
         &robot("iris-1"),
-        "CompleteTask",
-        &[&first, "0", "{}"],
+        &first,
+        "0",
         "its steps can no longer change",
     )
     .await;

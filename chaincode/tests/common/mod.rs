@@ -54,6 +54,11 @@ pub fn robot(id: &str) -> Caller {
     )
 }
 
+/// Every provider answering `plan`, as the report helpers take answers.
+pub fn all_answer(plan: &str) -> Vec<(&'static str, Option<&str>)> {
+    PROVIDERS.iter().map(|p| (*p, Some(plan))).collect()
+}
+
 /// The four providers' answers, in the order of [`PROVIDERS`] (None: timed out), as the report
 /// helpers take them.
 pub fn by_provider(plans: [Option<&str>; 4]) -> [(&'static str, Option<&str>); 4] {
@@ -183,6 +188,34 @@ impl Net {
         );
         assert_eq!(self.net.events().len(), events);
         message
+    }
+
+    /// `who`'s report that step `step` of request `id` completed with an empty result
+    /// (`CompleteTask`) is refused with `expected` ([`Net::refused`]).
+    pub async fn complete_refused(&self, who: &Caller, id: &str, step: &str, expected: &str) {
+        self.refused("planner", who, "CompleteTask", &[id, step, "{}"], expected)
+            .await;
+    }
+
+    /// `who`'s `ExpireTask` of step `step` of request `id` is refused with `expected`
+    /// ([`Net::refused`]).
+    pub async fn expire_task_refused(&self, who: &Caller, id: &str, step: &str, expected: &str) {
+        self.refused("planner", who, "ExpireTask", &[id, step], expected)
+            .await;
+    }
+
+    /// `who`'s `ExpireRequest` of request `id` is refused with `expected` ([`Net::refused`]);
+    /// returns the message.
+    pub async fn expire_request_refused(&self, who: &Caller, id: &str, expected: &str) -> String {
+        self.refused("oracle", who, "ExpireRequest", &[id], expected)
+            .await
+    }
+
+    /// The oracle node submits an honest report for request `id` in which every provider answers
+    /// `plan`, and expects success.
+    pub async fn plan_with(&self, id: &str, plan: &str) -> TxResult {
+        let report = self.honest_report(id, &all_answer(plan)).await;
+        self.submit_plan(id, &report).await
     }
 
     /// The oracle node submits `report` for request `id` (`SubmitPlan`) and expects success.
@@ -381,10 +414,7 @@ impl Net {
     /// the request id and the SubmitPlan result.
     pub async fn planned(&self, plan: &str) -> (String, TxResult) {
         let id = self.intent(&format!("do {plan}")).await;
-        let answers: Vec<(&str, Option<&str>)> =
-            PROVIDERS.iter().map(|p| (*p, Some(plan))).collect();
-        let report = self.honest_report(&id, &answers).await;
-        let r = self.submit_plan(&id, &report).await;
+        let r = self.plan_with(&id, plan).await;
         (id, r)
     }
 
