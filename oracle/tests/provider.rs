@@ -4,7 +4,8 @@
 mod common;
 
 use common::{config, stand_in};
-use skillchain_api::oracle::{ReputationView, Request, RequestStatus};
+use skillchain_api::identity::Caller;
+use skillchain_api::oracle::{ReputationView, Request};
 use skillchain_api::report::{MissingReason, Report};
 use skillchain_api::reputation::{ReputationEpoch, DEFAULT_EPOCH_ROUNDS};
 use skillchain_api::time::Timestamp;
@@ -350,24 +351,14 @@ async fn an_unreachable_provider_is_a_connection_error() {
 
 fn request(intent: &str) -> Request {
     let now = Timestamp::new(1_781_768_896, 0);
-    Request {
-        id: "req-1".into(),
-        intent: intent.into(),
-        intent_hash: "hash".into(),
-        requester: "user1".into(),
-        requester_msp: "UsersMSP".into(),
-        status: RequestStatus::Pending,
-        created_at: now,
-        expires_at: now.plus_seconds(600),
-        plan: None,
-        winner: None,
-        planned_tx_id: None,
-        planned_at: None,
-        failed_at: None,
-        fail_reason: None,
-        committee: None,
-        approval: None,
-    }
+    let requester = Caller::new("UsersMSP", "user1", Some("user"), None);
+    Request::submitted(
+        "req-1".into(),
+        intent,
+        &requester,
+        now,
+        now.plus_seconds(600),
+    )
 }
 
 /// Epoch 0, every provider of `names` at its initial reputation.

@@ -33,7 +33,7 @@ use skillchain_api::oracle::{
 };
 use skillchain_api::planner::{JobStatus, JobUpdate, RunningJobs, COUNT_RUNNING_JOBS};
 use skillchain_api::time::Timestamp;
-use skillchain_api::{sha256_hex, Page};
+use skillchain_api::Page;
 
 fn request_key(id: &str) -> String {
     composite_key(REQUEST, &[id])
@@ -145,23 +145,11 @@ pub(super) async fn submit_intent(
             now,
         )?),
     };
+    let expires_at = expiry(now, timeout_seconds, committee.as_ref());
     let request = Request {
-        id: ledger.tx_id(),
-        intent: intent.to_string(),
-        intent_hash: sha256_hex(intent.as_bytes()),
-        requester: caller.enrollment_id.clone(),
-        requester_msp: caller.msp_id.clone(),
-        status: RequestStatus::Pending,
-        created_at: now,
-        expires_at: expiry(now, timeout_seconds, committee.as_ref()),
-        plan: None,
-        winner: None,
-        planned_tx_id: None,
-        planned_at: None,
-        failed_at: None,
-        fail_reason: None,
         committee,
         approval: approval::asked(ledger, asked_for_approval).await?,
+        ..Request::submitted(ledger.tx_id(), intent, &caller, now, expires_at)
     };
     let mut writes = WriteSet::default();
     store_request(&mut writes, None, &request);

@@ -3,7 +3,9 @@
 //! `GetRequest` and `GetHistory` answer.
 
 use crate::committee::{Commitment, RequestCommittee, Reveal};
+use crate::identity::Caller;
 use crate::report::{ProviderRegistration, StoredReport};
+use crate::sha256_hex;
 use crate::time::Timestamp;
 use serde::{Deserialize, Serialize};
 use skillchain_plan::{Hundredths, Reputation};
@@ -169,6 +171,35 @@ pub struct Request {
 }
 
 impl Request {
+    /// A request as `SubmitIntent` stores it: PENDING from `requester`, with no plan and no
+    /// outcome yet, no committee and no approval asked for.
+    pub fn submitted(
+        id: String,
+        intent: &str,
+        requester: &Caller,
+        created_at: Timestamp,
+        expires_at: Timestamp,
+    ) -> Request {
+        Request {
+            id,
+            intent: intent.to_string(),
+            intent_hash: sha256_hex(intent.as_bytes()),
+            requester: requester.enrollment_id.clone(),
+            requester_msp: requester.msp_id.clone(),
+            status: RequestStatus::Pending,
+            created_at,
+            expires_at,
+            plan: None,
+            winner: None,
+            planned_tx_id: None,
+            planned_at: None,
+            failed_at: None,
+            fail_reason: None,
+            committee: None,
+            approval: None,
+        }
+    }
+
     /// A verified plan waits for the requester's `ApproveIntent` or `RejectIntent`: the request
     /// is PLANNED and no job has been assigned.
     pub fn awaits_approval(&self) -> bool {
