@@ -661,14 +661,19 @@ mod tests {
             .expect("the step ends")
     }
 
+    /// The result of `step`, which must complete.
+    async fn completed(executor: &Vda5050, step: &Step) -> serde_json::Value {
+        match run(executor, step).await {
+            StepOutcome::Completed { result } => result,
+            failed => panic!("the step did not complete: {failed:?}"),
+        }
+    }
+
     #[tokio::test]
     async fn a_navigate_is_an_order_to_the_grounded_node_and_completes_with_the_vehicles_report() {
         let fake = FakeVehicle::new(vehicle("atlas-1"), "atlas-1-home", &[]);
         let atlas = executor("atlas-1", &fake);
-        let StepOutcome::Completed { result } = run(&atlas, &step(2, "Atlas", "Navigate")).await
-        else {
-            panic!("the step failed")
-        };
+        let result = completed(&atlas, &step(2, "Atlas", "Navigate")).await;
         assert_eq!(result["node"], "vulcan-station");
         assert_eq!(result["lastNodeId"], "vulcan-station");
         assert_eq!(result["orderId"], "r1:2:1");
@@ -686,10 +691,7 @@ mod tests {
         assert_eq!(order.edges[0].start_node_id, "atlas-1-home");
         assert!(order.nodes.iter().all(|n| n.actions.is_empty()));
         // Grasp at the node the vehicle is at: one node, the pick action with its parameters.
-        let StepOutcome::Completed { result } = run(&atlas, &step(5, "Atlas", "Grasp")).await
-        else {
-            panic!("the grasp failed")
-        };
+        let result = completed(&atlas, &step(5, "Atlas", "Grasp")).await;
         assert_eq!(result["actionType"], "pick");
         assert_eq!(result["actionStatus"], "FINISHED");
         assert_eq!(result["resultDescription"], "pick done");
@@ -723,9 +725,7 @@ mod tests {
         let atlas = executor("atlas-1", &fake);
         let mut resumed = step(1, "Atlas", "Grasp");
         resumed.resumed = true;
-        let StepOutcome::Completed { result } = run(&atlas, &resumed).await else {
-            panic!("the step failed")
-        };
+        let result = completed(&atlas, &resumed).await;
         assert_eq!(result["orderSent"], false);
         assert_eq!(result["resultDescription"], "picked");
         assert!(fake.orders().is_empty(), "the order was sent again");
@@ -770,10 +770,7 @@ mod tests {
             "a bad message was taken for a state"
         );
         // The step itself still runs to its end.
-        let StepOutcome::Completed { result } = run(&atlas, &step(0, "Atlas", "Navigate")).await
-        else {
-            panic!("the step failed")
-        };
+        let result = completed(&atlas, &step(0, "Atlas", "Navigate")).await;
         assert_eq!(result["node"], "pickup");
         // Once the vehicle is on this DApp's orders, a state about another order is ignored.
         let heard = view.borrow().states_heard;
