@@ -69,7 +69,7 @@
 //! · `revealsBegun/{requestId}` the commitments' providers and the reveal deadline, written by
 //! every reveal.
 
-use crate::contract::{decode, decoded_all, json, not_before, Args, Outcome};
+use crate::contract::{decode, decoded_all, json, name_list, not_before, Args, Outcome};
 use crate::identity::require;
 use crate::ledger::{composite_key, TxContext, WriteSet};
 use crate::oracle::decisions::{pending, propose, Stage};
@@ -378,12 +378,7 @@ fn caller_node<'r>(
             "oracle identity {} is not a node of request {}'s committee ({})",
             caller.name(),
             request.id,
-            committee
-                .nodes
-                .iter()
-                .map(|n| n.oracle_id.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
+            name_list(committee.nodes.iter().map(|n| n.oracle_id.as_str()))
         );
     };
     Ok((committee, node))

@@ -186,6 +186,11 @@ pub fn check_id(kind: &str, id: &str) -> Outcome<()> {
     Ok(())
 }
 
+/// Names as a refusal lists them: "a, b, c".
+pub fn name_list<'a>(names: impl IntoIterator<Item = &'a str>) -> String {
+    names.into_iter().collect::<Vec<_>>().join(", ")
+}
+
 /// Largest page a List function returns.
 pub const MAX_PAGE_SIZE: u32 = 100;
 /// Page size when the caller passes an empty one.

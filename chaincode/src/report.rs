@@ -16,7 +16,7 @@
 //! answered and no answer is a valid, feasible plan: the request then plans nothing, with every
 //! answer's reason on the ledger.
 
-use crate::contract::{Outcome, Refusal};
+use crate::contract::{name_list, Outcome, Refusal};
 use crate::refuse;
 use skillchain_api::report::{
     ClaimedWinner, MissingReason, ProviderRegistration, Report, ReportAnswer, MAX_DETAIL_BYTES,
@@ -253,7 +253,7 @@ fn check_answers(
     report: &Report,
     providers: &BTreeMap<String, ProviderRegistration>,
 ) -> Outcome<()> {
-    let registered = || providers.keys().cloned().collect::<Vec<_>>().join(", ");
+    let registered = || name_list(providers.keys().map(String::as_str));
     for (i, answer) in report.answers.iter().enumerate() {
         let p = &answer.provider;
         let Some(registration) = providers.get(p) else {

@@ -4,7 +4,7 @@
 //! serves both contracts and neither holds a list of MSP ids. How it changes:
 //! [`crate::planner`]'s roster handlers.
 
-use crate::contract::{call_chaincode_json, decode, Outcome};
+use crate::contract::{call_chaincode_json, decode, name_list, Outcome};
 use crate::ledger::{composite_key, TxContext};
 use crate::refuse;
 use skillchain_api::identity::Caller;
@@ -49,11 +49,7 @@ pub async fn members(ledger: &dyn TxContext, at: RosterAt<'_>) -> Outcome<Vec<Me
 }
 
 fn msp_list(members: &[Member]) -> String {
-    members
-        .iter()
-        .map(|m| m.msp.as_str())
-        .collect::<Vec<_>>()
-        .join(", ")
+    name_list(members.iter().map(|m| m.msp.as_str()))
 }
 
 /// Refuses unless the caller's org is on the roster; the members when it is.

@@ -176,13 +176,7 @@ async fn an_unreadable_request_costs_only_itself() {
         .unwrap();
     n.net.deploy("oracle", Arc::new(OracleContract::default()));
     let page = n.query("oracle", "ListRequests", &["", "", ""]).await;
-    let ids: Vec<&str> = page["items"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| r["id"].as_str().unwrap())
-        .collect();
-    assert_eq!(ids, [good.as_str()]);
+    assert_eq!(page_items(&page, "id"), [good.as_str()]);
     assert_eq!(page["unreadable"][0]["id"], "0000-bad");
     assert!(page["unreadable"][0]["reason"]
         .as_str()

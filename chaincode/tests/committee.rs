@@ -191,12 +191,10 @@ async fn below_the_quorum_the_request_fails_with_the_reason() {
     .await;
     let r = n.finalize(&id, 1).await;
     assert_eq!(r.event.unwrap().name, "JobFailed");
-    let request = n.request(&id).await;
-    assert_eq!(request["status"], "FAILED");
-    assert!(request["failReason"]
-        .as_str()
-        .unwrap()
-        .contains("only 2 of 4 committee nodes committed"));
+    assert_failed_with(
+        &n.request(&id).await,
+        "only 2 of 4 committee nodes committed",
+    );
 }
 
 /// `network.sh up` sets committee mode before any node is registered: the nodes registered

@@ -31,6 +31,15 @@ async fn with_conditions() -> Net {
     n
 }
 
+/// [`with_conditions`] and a request to paint the chassis and photograph it; its id.
+async fn paint_and_photograph() -> (Net, String) {
+    let n = with_conditions().await;
+    let id = n
+        .intent("Paint the chassis red and then take a photo of it")
+        .await;
+    (n, id)
+}
+
 #[tokio::test]
 async fn the_fleet_admin_sets_conditions_that_fit_the_planners_catalog() {
     let n = Net::fleet().await;
@@ -67,10 +76,7 @@ async fn the_fleet_admin_sets_conditions_that_fit_the_planners_catalog() {
 
 #[tokio::test]
 async fn the_chaincode_refuses_a_report_whose_winner_is_infeasible() {
-    let n = with_conditions().await;
-    let id = n
-        .intent("Paint the chassis red and then take a photo of it")
-        .await;
+    let (n, id) = paint_and_photograph().await;
     let answers = by_provider([
         Some(TRUTH),
         Some(PAINT_HELD),
@@ -102,10 +108,7 @@ async fn the_chaincode_refuses_a_report_whose_winner_is_infeasible() {
 
 #[tokio::test]
 async fn a_round_where_every_answer_is_infeasible_plans_nothing_with_that_reason_on_the_ledger() {
-    let n = with_conditions().await;
-    let id = n
-        .intent("Paint the chassis red and then take a photo of it")
-        .await;
+    let (n, id) = paint_and_photograph().await;
     let answers = by_provider([Some(NO_TRANSFER), Some(PAINT_HELD), Some("Atlas:Fly"), None]);
     let report = n.honest_report(&id, &answers).await;
     assert_eq!(report["winner"], json!(null));

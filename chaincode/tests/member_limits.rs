@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use serde_json::json;
+use serde_json::{json, Value};
 use skillchain_api::identity::Caller;
 
 fn users_admin() -> Caller {
@@ -14,6 +14,18 @@ fn users_admin() -> Caller {
 
 fn other_user() -> Caller {
     caller("UsersMSP", "bob", Some("user"), None)
+}
+
+/// The users' admin sets the request quota (`SetRequestQuota`); the quota it answers.
+async fn set_quota(n: &Net, max_pending: &str, max_running: &str) -> Value {
+    n.ok(
+        "oracle",
+        &users_admin(),
+        "SetRequestQuota",
+        &[max_pending, max_running],
+    )
+    .await
+    .json()
 }
 
 /// Submits `count` intents as `who`.
@@ -57,37 +69,28 @@ async fn a_requester_holds_at_most_50_pending_requests_by_default() {
 #[tokio::test]
 async fn the_users_admin_sets_the_quota() {
     let n = Net::fleet().await;
-    for who in [user(), fleet_admin()] {
-        n.refused(
-            "oracle",
-            &who,
-            "SetRequestQuota",
-            &["2", "2"],
-            "may set the request quota",
-        )
-        .await;
-    }
-    n.refused(
+    let (alice, fleet, admin) = (user(), fleet_admin(), users_admin());
+    n.refuses(
         "oracle",
-        &users_admin(),
         "SetRequestQuota",
-        &["0", ""],
-        "maxPending \"0\" is not a count: give 1 to 1000000, or empty for the default 50",
+        &[
+            (&alice, &["2", "2"], "may set the request quota"),
+            (&fleet, &["2", "2"], "may set the request quota"),
+            (
+                &admin,
+                &["0", ""],
+                "maxPending \"0\" is not a count: give 1 to 1000000, or empty for the default 50",
+            ),
+            (
+                &admin,
+                &["", "many"],
+                "maxRunning \"many\" is not a count: give 1 to 1000000, or empty for the default 50",
+            ),
+        ],
     )
     .await;
-    n.refused(
-        "oracle",
-        &users_admin(),
-        "SetRequestQuota",
-        &["", "many"],
-        "maxRunning \"many\" is not a count: give 1 to 1000000, or empty for the default 50",
-    )
-    .await;
-    let r = n
-        .ok("oracle", &users_admin(), "SetRequestQuota", &["2", ""])
-        .await;
     assert_eq!(
-        r.json(),
+        set_quota(&n, "2", "").await,
         json!({"maxPendingRequests": 2, "maxRunningJobs": 50})
     );
     flood(&n, &user(), 2).await;
@@ -99,11 +102,8 @@ async fn the_users_admin_sets_the_quota() {
         "already has 2 requests waiting for a plan, the most the users' admin allows (2)",
     )
     .await;
-    let r = n
-        .ok("oracle", &users_admin(), "SetRequestQuota", &["", ""])
-        .await;
     assert_eq!(
-        r.json(),
+        set_quota(&n, "", "").await,
         json!({"maxPendingRequests": 50, "maxRunningJobs": 50})
     );
     n.ok("oracle", &user(), "SubmitIntent", &["photograph the crate"])
@@ -120,8 +120,7 @@ async fn running_jobs(n: &Net, who: &str) -> u64 {
 #[tokio::test]
 async fn a_requesters_running_jobs_are_bounded_and_a_finished_job_frees_a_slot() {
     let n = Net::fleet().await;
-    n.ok("oracle", &users_admin(), "SetRequestQuota", &["", "2"])
-        .await;
+    set_quota(&n, "", "2").await;
     let (first, _) = n.planned("Atlas:Navigate").await;
     n.planned("Iris:Photograph").await;
     assert_eq!(running_jobs(&n, "alice").await, 2);
@@ -156,15 +155,7 @@ async fn a_requesters_running_jobs_are_bounded_and_a_finished_job_frees_a_slot()
         n.plan_with(id, "Atlas:Navigate").await;
     }
     assert_eq!(n.request(&a).await["status"], "PLANNED");
-    let failed = n.request(&b).await;
-    assert_eq!(failed["status"], "FAILED");
-    assert!(
-        failed["failReason"]
-            .as_str()
-            .unwrap()
-            .contains("already has 2 jobs running"),
-        "{failed}"
-    );
+    assert_failed_with(&n.request(&b).await, "already has 2 jobs running");
     let last = n.net.events().pop().unwrap();
     assert_eq!(last.name, "JobFailed");
     assert_eq!(running_jobs(&n, "alice").await, 2);
@@ -232,20 +223,12 @@ async fn catalog_text_is_bounded_field_by_field_and_kept_to_one_line() {
     )
     .await;
     // Within the limits, on one line: registered.
-    n.ok(
-        "planner",
-        &fleet_admin(),
-        "RegisterRobot",
-        &[
-            "zed-1",
-            "Zed",
-            &one_skill(
-                &"r".repeat(200),
-                json!({"description": "moves <fast> & far"}),
-            ),
-        ],
-    )
-    .await;
+    let skills = one_skill(
+        &"r".repeat(200),
+        json!({"description": "moves <fast> & far"}),
+    );
+    n.register_robot_with(&fleet_admin(), "zed-1", "Zed", &skills)
+        .await;
 }
 
 #[tokio::test]
@@ -305,11 +288,6 @@ async fn look_alike_type_and_skill_names_are_refused_naming_the_name_they_pass_f
     )
     .await;
     // Names that read differently are registered.
-    n.ok(
-        "planner",
-        &fleet_admin(),
-        "RegisterRobot",
-        &["x-1", "Atlas2", r#"["Navigate"]"#],
-    )
-    .await;
+    n.register_robot_with(&fleet_admin(), "x-1", "Atlas2", r#"["Navigate"]"#)
+        .await;
 }

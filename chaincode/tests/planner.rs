@@ -400,13 +400,21 @@ async fn queries_are_for_members_only() {
     .await;
 }
 
+/// `N` one-step Atlas:Navigate jobs, planned one after another: the first two take the two
+/// Atlases, the others wait.
+async fn atlas_jobs<const N: usize>(n: &Net) -> [String; N] {
+    let mut ids = Vec::new();
+    for _ in 0..N {
+        ids.push(n.planned("Atlas:Navigate").await.0);
+    }
+    ids.try_into().expect("N ids")
+}
+
 #[tokio::test]
 async fn ending_a_step_reads_no_other_robot_so_a_busy_fleet_does_not_collide() {
     let n = Net::fleet().await;
     // Both Atlases busy; a third Atlas job waits in the queue.
-    let (a, _) = n.planned("Atlas:Navigate").await;
-    let (_b, _) = n.planned("Atlas:Navigate").await;
-    let (c, _) = n.planned("Atlas:Navigate").await;
+    let [a, _b, c] = atlas_jobs(&n).await;
     assert_eq!(n.job(&c).await["steps"][0]["status"], "WAITING");
     let robot = n.assignee(&a, 0).await;
     let done = n.complete(&a, 0).await;
@@ -467,8 +475,7 @@ fn bound_atlas(id: &str) -> &'static str {
 #[tokio::test]
 async fn a_robot_with_nothing_waiting_for_it_takes_the_oldest_waiting_step_of_its_type() {
     let n = Net::fleet().await;
-    let (_a, _) = n.planned("Atlas:Navigate").await;
-    let (b, _) = n.planned("Atlas:Navigate").await;
+    let [_a, b] = atlas_jobs(&n).await;
     assert_eq!(n.assignee(&b, 0).await, "atlas-2");
     // Steps wait, each bound to an Atlas by its request id, until both Atlases have some.
     let mut waiting: Vec<(String, &str)> = Vec::new();
@@ -499,9 +506,7 @@ async fn a_robot_with_nothing_waiting_for_it_takes_the_oldest_waiting_step_of_it
 #[tokio::test]
 async fn steps_waiting_for_a_robot_leaving_service_go_to_one_in_service() {
     let n = Net::fleet().await;
-    let (a, _) = n.planned("Atlas:Navigate").await;
-    let (b, _) = n.planned("Atlas:Navigate").await;
-    let (c, _) = n.planned("Atlas:Navigate").await;
+    let [a, b, c] = atlas_jobs(&n).await;
     assert_eq!(n.assignee(&a, 0).await, "atlas-1");
     // c waits for atlas-1, which is taken out of service: c moves to atlas-2.
     n.set_availability(&fleet_admin(), "atlas-1", "false").await;
@@ -605,19 +610,10 @@ async fn the_fleet_admin_sets_the_plan_length_limit_and_longer_answers_never_win
     );
     let id = n.intent("navigate, photograph and measure").await;
     let three = "Atlas:Navigate;Iris:Photograph;Iris:Measure";
-    let answers: Vec<(&str, Option<&str>)> = PROVIDERS.iter().map(|p| (*p, Some(three))).collect();
-    let report = n.honest_report(&id, &answers).await;
+    let report = n.honest_report(&id, &all_answer(three)).await;
     assert_eq!(report["winner"], Value::Null);
     n.submit_plan(&id, &report).await;
-    let request = n.request(&id).await;
-    assert_eq!(request["status"], "FAILED");
-    assert!(
-        request["failReason"]
-            .as_str()
-            .unwrap()
-            .contains("at most 2 are allowed"),
-        "{request}"
-    );
+    assert_failed_with(&n.request(&id).await, "at most 2 are allowed");
     let (planned, _) = n.planned("Atlas:Navigate;Iris:Photograph").await;
     assert_eq!(n.job(&planned).await["status"], "RUNNING");
     let r = n.ok("planner", &fleet_admin(), "SetPlanLimit", &[""]).await;

@@ -151,13 +151,8 @@ async fn the_fleet_and_the_oracle_org_alone_admit_no_vendor() {
         serde_json::json!({"msp": "Fleet2MSP", "vendor": true})
     );
     assert_eq!(roster["proposals"], serde_json::json!([]));
-    n.ok(
-        "planner",
-        &fleet2_admin(),
-        "RegisterRobot",
-        &["forge-1", "Forge", r#"["Navigate"]"#],
-    )
-    .await;
+    n.register_robot_with(&fleet2_admin(), "forge-1", "Forge", r#"["Navigate"]"#)
+        .await;
 }
 
 /// The attack: another vendor registers an instance of the fleet's robot type, which the

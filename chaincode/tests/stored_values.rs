@@ -78,13 +78,11 @@ async fn an_unreadable_job_costs_only_itself() {
         .deploy("planner", Arc::new(PlannerContract::default()));
     for status in ["RUNNING", ""] {
         let page = n.query("planner", "ListJobs", &[status, "", ""]).await;
-        let ids: Vec<&str> = page["items"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|j| j["requestId"].as_str().unwrap())
-            .collect();
-        assert_eq!(ids, [good.as_str()], "{status:?}");
+        assert_eq!(
+            page_items(&page, "requestId"),
+            [good.as_str()],
+            "{status:?}"
+        );
         assert_eq!(page["unreadable"][0]["id"], bad, "{status:?}");
         assert!(
             page["unreadable"][0]["reason"]

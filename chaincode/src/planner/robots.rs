@@ -5,7 +5,9 @@ use super::cache::Scheduler;
 use super::keys::{plan_limit_key, robot_type_owner_key, ROBOT_KEY, ROBOT_TYPE};
 use super::vendor_text::{check_names, check_text_fields};
 use super::{MAX_DEADLINE_SECONDS, MAX_SKILLS_JSON_BYTES};
-use crate::contract::{check_id, decode, decoded_all, json, set_count, Args, Outcome, Refusal};
+use crate::contract::{
+    check_id, decode, decoded_all, json, name_list, set_count, Args, Outcome, Refusal,
+};
 use crate::identity::{require, require_owner};
 use crate::ledger::{TxContext, WriteSet};
 use crate::refuse;
@@ -110,12 +112,7 @@ pub(super) async fn all_robot_types(ledger: &dyn TxContext) -> Outcome<Vec<Robot
 }
 
 fn skill_names(record: &RobotTypeRecord) -> String {
-    record
-        .skills
-        .iter()
-        .map(|s| s.name.as_str())
-        .collect::<Vec<_>>()
-        .join(", ")
+    name_list(record.skills.iter().map(|s| s.name.as_str()))
 }
 
 /// Answers a robot change and, when it gave waiting steps to robots, emits `TaskAssigned` with

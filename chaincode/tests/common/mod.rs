@@ -59,6 +59,23 @@ pub fn all_answer(plan: &str) -> Vec<(&'static str, Option<&str>)> {
     PROVIDERS.iter().map(|p| (*p, Some(plan))).collect()
 }
 
+/// The `field` of each item of a List function's `page` (a request's `id`, a job's `requestId`).
+pub fn page_items<'a>(page: &'a Value, field: &str) -> Vec<&'a str> {
+    page["items"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|item| item[field].as_str().unwrap())
+        .collect()
+}
+
+/// Asserts that `request` (as GetRequest answers it) FAILED for a reason containing `reason`.
+pub fn assert_failed_with(request: &Value, reason: &str) {
+    assert_eq!(request["status"], "FAILED", "{request}");
+    let why = request["failReason"].as_str().unwrap_or_default();
+    assert!(why.contains(reason), "{request}");
+}
+
 /// The four providers' answers, in the order of [`PROVIDERS`] (None: timed out), as the report
 /// helpers take them.
 pub fn by_provider(plans: [Option<&str>; 4]) -> [(&'static str, Option<&str>); 4] {
@@ -245,13 +262,21 @@ impl Net {
     /// `who` registers robot `id` of `robot_type` with the paper catalog's skills of that type
     /// ([`skills_json`]) and expects success.
     pub async fn register_robot(&self, who: &Caller, id: &str, robot_type: &str) -> TxResult {
-        self.ok(
-            "planner",
-            who,
-            "RegisterRobot",
-            &[id, robot_type, &skills_json(robot_type)],
-        )
-        .await
+        self.register_robot_with(who, id, robot_type, &skills_json(robot_type))
+            .await
+    }
+
+    /// `who` registers robot `id` of `robot_type` with the skills of `skills` (`skillsJson`) and
+    /// expects success.
+    pub async fn register_robot_with(
+        &self,
+        who: &Caller,
+        id: &str,
+        robot_type: &str,
+        skills: &str,
+    ) -> TxResult {
+        self.ok("planner", who, "RegisterRobot", &[id, robot_type, skills])
+            .await
     }
 
     /// `who` sets robot `id` in service (`"true"`) or out of it (`"false"`)
