@@ -59,6 +59,15 @@ impl Net {
     }
 }
 
+/// The fleet, and alice's request `text` submitted for approval, its plan (every provider's
+/// [`PLAN`]) waiting for her answer; its id.
+async fn awaiting_approval(text: &str) -> (Net, String) {
+    let n = Net::fleet().await;
+    let id = n.intent_for_approval(text).await;
+    n.plan_with(&id, PLAN).await;
+    (n, id)
+}
+
 fn event(r: &TxResult) -> (String, Value) {
     let e = r.event.as_ref().expect("an event");
     (e.name.clone(), e.json())
@@ -120,9 +129,7 @@ async fn an_approved_plan_becomes_the_job_and_runs() {
 
 #[tokio::test]
 async fn a_rejection_plans_the_request_again_with_the_reason_and_the_next_plan_can_be_approved() {
-    let n = Net::fleet().await;
-    let id = n.intent_for_approval("photograph the part").await;
-    n.plan_with(&id, PLAN).await;
+    let (n, id) = awaiting_approval("photograph the part").await;
     n.reject_refused(
         &id,
         "  ",
@@ -170,9 +177,7 @@ async fn a_rejection_plans_the_request_again_with_the_reason_and_the_next_plan_c
 
 #[tokio::test]
 async fn a_second_rejection_fails_the_request_with_its_reason() {
-    let n = Net::fleet().await;
-    let id = n.intent_for_approval("photograph the part").await;
-    n.plan_with(&id, PLAN).await;
+    let (n, id) = awaiting_approval("photograph the part").await;
     n.reject(&user(), &id, "not a painting").await;
     n.plan_with(&id, PLAN).await;
     let failed = n.reject(&user(), &id, "still a painting").await;
@@ -199,9 +204,7 @@ async fn a_second_rejection_fails_the_request_with_its_reason() {
 
 #[tokio::test]
 async fn a_plan_nobody_answers_before_expires_at_fails_the_request() {
-    let n = Net::fleet().await;
-    let id = n.intent_for_approval("paint the part").await;
-    n.plan_with(&id, PLAN).await;
+    let (n, id) = awaiting_approval("paint the part").await;
     let message = n
         .expire_request_refused(&robot("iris-1"), &id, "expires at 2026-06-18T07:58:16Z")
         .await;
@@ -230,9 +233,7 @@ async fn a_plan_nobody_answers_before_expires_at_fails_the_request() {
 
 #[tokio::test]
 async fn only_the_requester_or_an_admin_of_its_org_answers() {
-    let n = Net::fleet().await;
-    let id = n.intent_for_approval("paint the part").await;
-    n.plan_with(&id, PLAN).await;
+    let (n, id) = awaiting_approval("paint the part").await;
     let only = "only its requester alice@UsersMSP or an admin of UsersMSP may";
     let args: &[&str] = &[&id];
     let with_reason: &[&str] = &[&id, "no"];
@@ -262,9 +263,7 @@ async fn only_the_requester_or_an_admin_of_its_org_answers() {
 
 #[tokio::test]
 async fn assign_plan_takes_an_approval_only_through_the_oracle_chaincode() {
-    let n = Net::fleet().await;
-    let id = n.intent_for_approval("paint the part").await;
-    n.plan_with(&id, PLAN).await;
+    let (n, id) = awaiting_approval("paint the part").await;
     let plan_json = serde_json::json!({
         "plan": PLAN, "requester": "alice", "requesterMsp": "UsersMSP",
         "approvedBy": "alice@UsersMSP",

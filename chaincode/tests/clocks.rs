@@ -17,27 +17,20 @@ const FOURTEEN_MINUTES: i64 = 14 * 60;
 #[tokio::test]
 async fn a_step_cannot_be_expired_by_a_stamp_from_the_future() {
     let n = Fleet::planned_step().await;
+    let iris = robot("iris-1");
+    let expiry_refused = |expected| n.expire_task_refused(&iris, &n.id, "0", expected);
     n.net.set_client_skew(FOURTEEN_MINUTES);
-    n.expire_task_refused(
-        &robot("iris-1"),
-        &n.id,
-        "0",
+    expiry_refused(
         "840 s ahead of this peer's clock (2026-06-18T07:48:17Z); at most 30 s are tolerated",
     )
     .await;
     // Within the tolerance the stamp is past the deadline (60 s), the peer's clock is not.
     n.net.advance(45);
     n.net.set_client_skew(29);
-    n.expire_task_refused(
-        &robot("iris-1"),
-        &n.id,
-        "0",
-        "is due at 2026-06-18T07:49:16Z, 14 s from now by this peer's clock",
-    )
-    .await;
+    expiry_refused("is due at 2026-06-18T07:49:16Z, 14 s from now by this peer's clock").await;
     n.net.set_client_skew(0);
     n.net.advance(16);
-    n.expire_task(&robot("iris-1"), &n.id, "0").await;
+    n.expire_task(&iris, &n.id, "0").await;
 }
 
 /// Expiry takes a robot out of service: a user could otherwise expire every late step (any

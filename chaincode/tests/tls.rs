@@ -114,6 +114,15 @@ async fn ping(at: SocketAddr, client: Option<(&str, &str)>) -> Result<(Vec<u8>, 
     Ok((back.to_vec(), alpn))
 }
 
+/// The front let no byte through to the server.
+fn assert_nothing_reached(received: &AtomicUsize) {
+    assert_eq!(
+        received.load(Ordering::SeqCst),
+        0,
+        "no byte reached the server"
+    );
+}
+
 #[tokio::test]
 async fn a_listed_peer_with_a_certificate_of_the_org_ca_reaches_the_server_over_h2() {
     let (at, received) = fronted().await;
@@ -132,11 +141,7 @@ async fn a_client_without_a_certificate_or_with_a_strangers_gets_nothing_through
         let refused = ping(at, client).await;
         assert!(refused.is_err(), "{client:?} got through: {refused:?}");
     }
-    assert_eq!(
-        received.load(Ordering::SeqCst),
-        0,
-        "no byte reached the server"
-    );
+    assert_nothing_reached(&received);
 }
 
 #[tokio::test]
@@ -144,11 +149,7 @@ async fn a_member_of_the_org_that_is_not_a_listed_peer_gets_nothing_through() {
     let (at, received) = fronted().await;
     let refused = ping(at, Some(("member-client.crt", "member-client.key"))).await;
     assert!(refused.is_err(), "a member got through: {refused:?}");
-    assert_eq!(
-        received.load(Ordering::SeqCst),
-        0,
-        "no byte reached the server"
-    );
+    assert_nothing_reached(&received);
 }
 
 #[tokio::test]
@@ -188,34 +189,29 @@ async fn a_plaintext_client_gets_nothing_through() {
         .unwrap();
     let mut buf = [0u8; 64];
     let _ = tokio::time::timeout(std::time::Duration::from_secs(5), tcp.read(&mut buf)).await;
-    assert_eq!(received.load(Ordering::SeqCst), 0);
+    assert_nothing_reached(&received);
 }
 
 #[test]
 fn a_bad_file_is_named_with_its_variable() {
-    let files = |cert: &str, key: &str, ca: &str| TlsFiles {
-        cert: fixture(cert),
-        key: fixture(key),
-        client_ca: fixture(ca),
-        client_certs: fixture("org-peers.pem"),
+    // Why the files `cert`, `key` and `ca` make no acceptor.
+    let refusal = |cert: &str, key: &str, ca: &str| {
+        let files = TlsFiles {
+            cert: fixture(cert),
+            key: fixture(key),
+            client_ca: fixture(ca),
+            client_certs: fixture("org-peers.pem"),
+        };
+        files.acceptor().err().unwrap()
     };
-    let missing = files("server.crt", "server.key", "no-such-ca.crt")
-        .acceptor()
-        .err()
-        .unwrap();
+    let missing = refusal("server.crt", "server.key", "no-such-ca.crt");
     assert!(
         missing.starts_with("CHAINCODE_CLIENT_CA_CERT="),
         "{missing}"
     );
-    let not_a_key = files("server.crt", "server.crt", "org-ca.crt")
-        .acceptor()
-        .err()
-        .unwrap();
+    let not_a_key = refusal("server.crt", "server.crt", "org-ca.crt");
     assert!(not_a_key.contains("CHAINCODE_TLS_KEY"), "{not_a_key}");
-    let mismatched = files("server.crt", "peer-client.key", "org-ca.crt")
-        .acceptor()
-        .err()
-        .unwrap();
+    let mismatched = refusal("server.crt", "peer-client.key", "org-ca.crt");
     assert!(
         mismatched.contains("do not make a TLS identity"),
         "{mismatched}"
