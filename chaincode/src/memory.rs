@@ -446,8 +446,8 @@ impl MemoryNetwork {
         function: &str,
         args: &[&str],
     ) -> TxResult {
-        self.submit_raw(chaincode, caller, call_args(function, args))
-            .await
+        let endorsed = self.endorse(chaincode, caller, function, args).await;
+        self.commit(endorsed)
     }
 
     /// Submits a transaction whose arguments are raw bytes (function name first): endorses and
