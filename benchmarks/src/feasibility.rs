@@ -257,13 +257,16 @@ pub fn classes_csv(sweeps: &[(&str, &[Group])], methods: &[&str]) -> String {
     csv(&header, &out)
 }
 
+/// The sweeps the feasibility check is measured on, each run with the check off and on.
+#[derive(Debug, Clone, Copy)]
+pub struct CheckedSweeps<'a> {
+    pub collusion: &'a [Group],
+    pub noise: &'a [Group],
+    pub generic: &'a [Group],
+}
+
 /// `feasibility.md`: every configuration off → on.
-pub fn feasibility_markdown(
-    collusion: &[Group],
-    noise: &[Group],
-    generic: &[Group],
-    methods: &[&str],
-) -> String {
+pub fn feasibility_markdown(sweeps: CheckedSweeps<'_>, methods: &[&str]) -> String {
     let mut out = String::from("# The feasibility check in the sweeps\n\n");
     out += "Each method off → on: committed plan = ground truth (% of rounds) without and with \
             the check (an infeasible answer votes but cannot win), on the same answers (same \
@@ -272,15 +275,16 @@ pub fn feasibility_markdown(
             without the check breaks the catalog's conditions; \"nothing feasible\": rounds no \
             answer passes, which the checked oracle plans nothing in.\n\n";
     for attack in [Attack::Same, Attack::EachItsOwn] {
-        let gs: Vec<&Group> = collusion
+        let gs: Vec<&Group> = sweeps
+            .collusion
             .iter()
             .filter(|g| g.fleet.attack == attack)
             .collect();
         let _ = writeln!(out, "## Collusion, {attack}\n\n{}", table(&gs, methods));
     }
-    let gs: Vec<&Group> = noise.iter().collect();
+    let gs: Vec<&Group> = sweeps.noise.iter().collect();
     let _ = writeln!(out, "## Noise\n\n{}", table(&gs, methods));
-    let gs: Vec<&Group> = generic.iter().collect();
+    let gs: Vec<&Group> = sweeps.generic.iter().collect();
     let _ = writeln!(
         out,
         "## Generic mistakes (inserted, replaced or moved steps)\n\n{}",
@@ -291,12 +295,7 @@ pub fn feasibility_markdown(
 
 /// The FINDINGS.md section: the goal's configurations before and after, the failure classes,
 /// colluders, the other error model.
-pub fn findings_section(
-    collusion: &[Group],
-    noise: &[Group],
-    generic: &[Group],
-    methods: &[&str],
-) -> String {
+pub fn findings_section(sweeps: CheckedSweeps<'_>, methods: &[&str]) -> String {
     let mut out = String::from("## The feasibility check (#17)\n\n");
     out +=
         "The catalog's conditions (`crates/plan/catalog/skillchain-rtd.json`, `conditions`: Atlas \
@@ -308,9 +307,9 @@ pub fn findings_section(
             committed plan right (% of rounds) without and with the check, on the same answers; \
             \"emptied\": the rule first proposed, an infeasible answer scored as an empty plan. \
             Full tables: `feasibility.md`; per-class counts: `feasibility_classes.csv`.\n\n";
-    goal_findings(&mut out, collusion, noise, methods);
-    one_adversary_findings(&mut out, collusion, methods);
-    colluder_findings(&mut out, collusion, methods);
+    goal_findings(&mut out, sweeps.collusion, sweeps.noise, methods);
+    one_adversary_findings(&mut out, sweeps.collusion, methods);
+    colluder_findings(&mut out, sweeps.collusion, methods);
     out += "\n- What limits the rest: every wrong plan the check lets through is feasible. A \
             doubled transfer cycle is the plan of a two-object task (tasks 4, 12, 20, 28, 29); a \
             missing final delivery leaves the object at a station, where four ground truths end \
@@ -321,7 +320,7 @@ pub fn findings_section(
             from the right plan. Selection is also capped by \"some provider right\". The \
             error model here is the project's own (observed mistakes, one per wrong answer); the \
             generic mistakes below are the check's test on errors it was not written around.\n";
-    other_error_models(&mut out, noise, generic, methods);
+    other_error_models(&mut out, sweeps.noise, sweeps.generic, methods);
     out
 }
 

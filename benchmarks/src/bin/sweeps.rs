@@ -300,6 +300,11 @@ fn tables(sweeps: &[Sweep], groups: &[Vec<Group>], setup: &Setup) -> Vec<(String
     let [collusion, noise, synthesis, generic, feedback, lag_collusion, lag_noise] = [
         &groups[0], &groups[1], &groups[2], &groups[3], &groups[4], &groups[5], &groups[6],
     ];
+    let checked = feasibility::CheckedSweeps {
+        collusion,
+        noise,
+        generic,
+    };
     let mut files: Vec<(String, String)> = Vec::new();
     for (sweep, g) in sweeps.iter().zip(groups).filter(|(s, _)| !s.lcs_only) {
         files.push((
@@ -334,7 +339,7 @@ fn tables(sweeps: &[Sweep], groups: &[Vec<Group>], setup: &Setup) -> Vec<(String
     ));
     files.push((
         "feasibility.md".into(),
-        feasibility::feasibility_markdown(collusion, noise, generic, methods),
+        feasibility::feasibility_markdown(checked, methods),
     ));
     files.push((
         "feedback.md".into(),
@@ -359,7 +364,7 @@ fn tables(sweeps: &[Sweep], groups: &[Vec<Group>], setup: &Setup) -> Vec<(String
         "FINDINGS.md".into(),
         report::findings(setup, collusion, noise, synthesis)
             + "\n"
-            + &feasibility::findings_section(collusion, noise, generic, methods)
+            + &feasibility::findings_section(checked, methods)
             + "\n"
             + &feasibility::feedback_findings(feedback, methods)
             + "\n"
