@@ -27,6 +27,35 @@ fn ok(args: &[&str]) -> String {
     String::from_utf8(out.stdout).unwrap()
 }
 
+fn path(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// `skillchain simulate`'s arguments: the tasks of `tasks` answered into `out`, then `options`.
+fn simulate<'a>(tasks: &'a Path, out: &'a Path, options: &[&'a str]) -> Vec<&'a str> {
+    [
+        &["simulate", "--tasks", path(tasks), "--out", path(out)][..],
+        options,
+    ]
+    .concat()
+}
+
+/// `skillchain eval`'s arguments: the answers in `outputs` to the tasks of `tasks`, `options`,
+/// the results into `out`.
+fn eval<'a>(
+    tasks: &'a Path,
+    outputs: &'a Path,
+    options: &[&'a str],
+    out: &'a Path,
+) -> Vec<&'a str> {
+    [
+        &["eval", "--tasks", path(tasks), "--outputs", path(outputs)][..],
+        options,
+        &["--out", path(out)],
+    ]
+    .concat()
+}
+
 fn last_row(csv_path: &Path) -> (Vec<String>, Vec<String>) {
     let text = std::fs::read_to_string(csv_path).unwrap();
     let lines: Vec<&str> = text.lines().collect();
@@ -39,41 +68,29 @@ fn adversary_is_outvoted_and_loses_reputation_under_lcs() {
     let dir = tempfile::tempdir().unwrap();
     let (outputs, results) = (dir.path().join("outputs"), dir.path().join("eval"));
     let tasks = tasks_file();
-    let tasks = tasks.to_str().unwrap();
-    ok(&[
-        "simulate",
-        "--tasks",
-        tasks,
-        "--out",
-        outputs.to_str().unwrap(),
-        "--seed",
-        "11",
-        "--provider",
-        "gpt=benign:error=0.1",
-        "--provider",
-        "gemini=benign:error=0.1",
-        "--provider",
-        "mistral=benign:error=0.1",
-        "--provider",
-        "claude=adversarial",
-    ]);
+    ok(&simulate(
+        &tasks,
+        &outputs,
+        &[
+            "--seed",
+            "11",
+            "--provider",
+            "gpt=benign:error=0.1",
+            "--provider",
+            "gemini=benign:error=0.1",
+            "--provider",
+            "mistral=benign:error=0.1",
+            "--provider",
+            "claude=adversarial",
+        ],
+    ));
     let header = std::fs::read_to_string(outputs.join("llm_claude.csv")).unwrap();
     assert!(
         header.lines().next().unwrap().contains("Simulated"),
         "files say they are simulated"
     );
 
-    let printed = ok(&[
-        "eval",
-        "--tasks",
-        tasks,
-        "--outputs",
-        outputs.to_str().unwrap(),
-        "--method",
-        "all",
-        "--out",
-        results.to_str().unwrap(),
-    ]);
+    let printed = ok(&eval(&tasks, &outputs, &["--method", "all"], &results));
     assert!(printed.contains("lowest final reputation"), "{printed}");
 
     let (names, last) = last_row(&results.join("pairwise_lcs/reputations.csv"));
@@ -145,17 +162,11 @@ fn same_seed_gives_the_same_files() {
     let tasks = tasks_file();
     let run = |name: &str| {
         let out = dir.path().join(name);
-        ok(&[
-            "simulate",
-            "--tasks",
-            tasks.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--seed",
-            "5",
-            "--provider",
-            "a=benign:error=0.3",
-        ]);
+        ok(&simulate(
+            &tasks,
+            &out,
+            &["--seed", "5", "--provider", "a=benign:error=0.3"],
+        ));
         std::fs::read_to_string(out.join("llm_a.csv")).unwrap()
     };
     assert_eq!(run("one"), run("two"));
@@ -177,15 +188,7 @@ fn bad_outputs_fail_clearly_and_write_nothing() {
     )
     .unwrap();
     let results = dir.path().join("eval");
-    let out = skillchain(&[
-        "eval",
-        "--tasks",
-        tasks_file().to_str().unwrap(),
-        "--outputs",
-        outputs.to_str().unwrap(),
-        "--out",
-        results.to_str().unwrap(),
-    ]);
+    let out = skillchain(&eval(&tasks_file(), &outputs, &[], &results));
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -197,15 +200,11 @@ fn bad_outputs_fail_clearly_and_write_nothing() {
         "nothing is written when the input is bad"
     );
 
-    let bad = skillchain(&[
-        "simulate",
-        "--tasks",
-        tasks_file().to_str().unwrap(),
-        "--out",
-        "x",
-        "--provider",
-        "a=benign:error=3",
-    ]);
+    let bad = skillchain(&simulate(
+        &tasks_file(),
+        Path::new("x"),
+        &["--provider", "a=benign:error=3"],
+    ));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("between 0 and 1"));
 }
 
