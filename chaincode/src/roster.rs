@@ -4,7 +4,7 @@
 //! serves both contracts and neither holds a list of MSP ids. How it changes:
 //! [`crate::planner`]'s roster handlers.
 
-use crate::contract::{decode, Outcome, Refusal};
+use crate::contract::{call_chaincode_json, decode, name_list, Outcome};
 use crate::ledger::{composite_key, TxContext};
 use crate::refuse;
 use skillchain_api::identity::Caller;
@@ -32,31 +32,24 @@ pub async fn members(ledger: &dyn TxContext, at: RosterAt<'_>) -> Outcome<Vec<Me
             None => Ok(Vec::new()),
         },
         RosterAt::Planner(planner) => {
-            let reply = ledger
-                .invoke_chaincode(planner, vec![GET_ROSTER.as_bytes().to_vec()])
-                .await?;
-            if reply.is_error() {
-                refuse!(
-                    "the {planner} chaincode did not answer the roster of member orgs: {}",
-                    reply.message
-                );
-            }
-            let view: RosterView = serde_json::from_slice(&reply.payload).map_err(|e| {
-                Refusal(format!(
-                    "the {planner} chaincode's roster is unreadable ({e})"
-                ))
-            })?;
+            let view: RosterView = call_chaincode_json(
+                ledger,
+                planner,
+                GET_ROSTER,
+                &[],
+                (
+                    &format!("the {planner} chaincode did not answer the roster of member orgs"),
+                    &format!("the {planner} chaincode's roster is unreadable"),
+                ),
+            )
+            .await?;
             Ok(view.members)
         }
     }
 }
 
 fn msp_list(members: &[Member]) -> String {
-    members
-        .iter()
-        .map(|m| m.msp.as_str())
-        .collect::<Vec<_>>()
-        .join(", ")
+    name_list(members.iter().map(|m| m.msp.as_str()))
 }
 
 /// Refuses unless the caller's org is on the roster; the members when it is.

@@ -191,12 +191,10 @@ async fn below_the_quorum_the_request_fails_with_the_reason() {
     .await;
     let r = n.finalize(&id, 1).await;
     assert_eq!(r.event.unwrap().name, "JobFailed");
-    let request = n.request(&id).await;
-    assert_eq!(request["status"], "FAILED");
-    assert!(request["failReason"]
-        .as_str()
-        .unwrap()
-        .contains("only 2 of 4 committee nodes committed"));
+    assert_failed_with(
+        &n.request(&id).await,
+        "only 2 of 4 committee nodes committed",
+    );
 }
 
 /// `network.sh up` sets committee mode before any node is registered: the nodes registered
@@ -324,14 +322,8 @@ async fn a_committee_request_expires_no_earlier_than_its_last_reveal_deadline() 
         "30 min after submission, not 10"
     );
     n.net.advance(601);
-    n.refused(
-        "oracle",
-        &user(),
-        "ExpireRequest",
-        &[&id],
-        "it is still waiting for a plan",
-    )
-    .await;
+    n.expire_request_refused(&user(), &id, "it is still waiting for a plan")
+        .await;
     n.net.advance(1200);
     n.ok("oracle", &user(), "ExpireRequest", &[&id]).await;
 }

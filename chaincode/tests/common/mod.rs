@@ -54,6 +54,28 @@ pub fn robot(id: &str) -> Caller {
     )
 }
 
+/// Every provider answering `plan`, as the report helpers take answers.
+pub fn all_answer(plan: &str) -> Vec<(&'static str, Option<&str>)> {
+    PROVIDERS.iter().map(|p| (*p, Some(plan))).collect()
+}
+
+/// The `field` of each item of a List function's `page` (a request's `id`, a job's `requestId`).
+pub fn page_items<'a>(page: &'a Value, field: &str) -> Vec<&'a str> {
+    page["items"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|item| item[field].as_str().unwrap())
+        .collect()
+}
+
+/// Asserts that `request` (as GetRequest answers it) FAILED for a reason containing `reason`.
+pub fn assert_failed_with(request: &Value, reason: &str) {
+    assert_eq!(request["status"], "FAILED", "{request}");
+    let why = request["failReason"].as_str().unwrap_or_default();
+    assert!(why.contains(reason), "{request}");
+}
+
 /// The four providers' answers, in the order of [`PROVIDERS`] (None: timed out), as the report
 /// helpers take them.
 pub fn by_provider(plans: [Option<&str>; 4]) -> [(&'static str, Option<&str>); 4] {
@@ -185,6 +207,34 @@ impl Net {
         message
     }
 
+    /// `who`'s report that step `step` of request `id` completed with an empty result
+    /// (`CompleteTask`) is refused with `expected` ([`Net::refused`]).
+    pub async fn complete_refused(&self, who: &Caller, id: &str, step: &str, expected: &str) {
+        self.refused("planner", who, "CompleteTask", &[id, step, "{}"], expected)
+            .await;
+    }
+
+    /// `who`'s `ExpireTask` of step `step` of request `id` is refused with `expected`
+    /// ([`Net::refused`]).
+    pub async fn expire_task_refused(&self, who: &Caller, id: &str, step: &str, expected: &str) {
+        self.refused("planner", who, "ExpireTask", &[id, step], expected)
+            .await;
+    }
+
+    /// `who`'s `ExpireRequest` of request `id` is refused with `expected` ([`Net::refused`]);
+    /// returns the message.
+    pub async fn expire_request_refused(&self, who: &Caller, id: &str, expected: &str) -> String {
+        self.refused("oracle", who, "ExpireRequest", &[id], expected)
+            .await
+    }
+
+    /// The oracle node submits an honest report for request `id` in which every provider answers
+    /// `plan`, and expects success.
+    pub async fn plan_with(&self, id: &str, plan: &str) -> TxResult {
+        let report = self.honest_report(id, &all_answer(plan)).await;
+        self.submit_plan(id, &report).await
+    }
+
     /// The oracle node submits `report` for request `id` (`SubmitPlan`) and expects success.
     pub async fn submit_plan(&self, id: &str, report: &Value) -> TxResult {
         self.ok(
@@ -212,13 +262,21 @@ impl Net {
     /// `who` registers robot `id` of `robot_type` with the paper catalog's skills of that type
     /// ([`skills_json`]) and expects success.
     pub async fn register_robot(&self, who: &Caller, id: &str, robot_type: &str) -> TxResult {
-        self.ok(
-            "planner",
-            who,
-            "RegisterRobot",
-            &[id, robot_type, &skills_json(robot_type)],
-        )
-        .await
+        self.register_robot_with(who, id, robot_type, &skills_json(robot_type))
+            .await
+    }
+
+    /// `who` registers robot `id` of `robot_type` with the skills of `skills` (`skillsJson`) and
+    /// expects success.
+    pub async fn register_robot_with(
+        &self,
+        who: &Caller,
+        id: &str,
+        robot_type: &str,
+        skills: &str,
+    ) -> TxResult {
+        self.ok("planner", who, "RegisterRobot", &[id, robot_type, skills])
+            .await
     }
 
     /// `who` sets robot `id` in service (`"true"`) or out of it (`"false"`)
@@ -381,10 +439,7 @@ impl Net {
     /// the request id and the SubmitPlan result.
     pub async fn planned(&self, plan: &str) -> (String, TxResult) {
         let id = self.intent(&format!("do {plan}")).await;
-        let answers: Vec<(&str, Option<&str>)> =
-            PROVIDERS.iter().map(|p| (*p, Some(plan))).collect();
-        let report = self.honest_report(&id, &answers).await;
-        let r = self.submit_plan(&id, &report).await;
+        let r = self.plan_with(&id, plan).await;
         (id, r)
     }
 
