@@ -80,10 +80,12 @@
 //!   for an action no skill does can only make the answer a refusal.
 //! - Same intent, catalog and conditions ⇒ same answer; no input makes it panic.
 
+mod bare;
 mod objects;
 mod order;
 mod reading;
 mod roles;
+mod shorthand;
 mod typos;
 mod unsupported;
 mod words;
@@ -338,7 +340,7 @@ pub fn plan_intent(
     conditions: &Conditions,
 ) -> Result<Plan, NoPlan> {
     let phrases = phrases(catalog, conditions);
-    let mut words = words::words(intent);
+    let mut words = words::words(&shorthand::spell_out(intent));
     typos::correct_typos(&mut words, &typo_targets(catalog, &phrases));
     let catalog_words = catalog_words(catalog);
     let mut unclear_uses = Vec::new();

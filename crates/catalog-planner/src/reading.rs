@@ -1,6 +1,7 @@
 //! What the words ask for: the work (mentions of skills, in the order the work is asked for),
 //! how many objects, and whether a delivery ends the plan.
 
+use crate::bare::bare_noun;
 use crate::roles::{self, determiner_before, Use};
 use crate::words::{
     is, next_content, participle, stem, Word, DELIVERY_ALONE, DELIVERY_VERBS, HOW, JOINERS,
@@ -128,6 +129,8 @@ enum Kind {
     Reversed,
     /// "how heavy is …".
     How,
+    /// A noun for work with no determiner that [`crate::bare`] reads as asking for it.
+    Bare,
 }
 
 /// A noun for the work: the last word of a phrase of several words ("its weight", "the
@@ -201,7 +204,7 @@ fn use_of(
         return (Use::Negated, false);
     }
     match kind {
-        Kind::How => (Use::Work, true),
+        Kind::How | Kind::Bare => (Use::Work, true),
         Kind::Reversed => (roles::tense(words, end), !participle(&words[end])),
         Kind::Phrase(1) | Kind::Noun => {
             // A bare noun after a preposition other than "to" ("a coat of paint", "with glue").
@@ -245,7 +248,8 @@ pub(crate) fn mentions(
             .map(|(p, end, _)| (p.step.clone(), end, Kind::Phrase(p.slots.len())))
             .or_else(|| reversed(words, phrases, i))
             .or_else(|| noun_for_work(words, phrases, i))
-            .or_else(|| how_adjective(words, phrases, i));
+            .or_else(|| how_adjective(words, phrases, i))
+            .or_else(|| bare_noun(words, phrases, i, &out).map(|step| (step, i, Kind::Bare)));
         let Some((step, end, kind)) = best else {
             i += 1;
             continue;

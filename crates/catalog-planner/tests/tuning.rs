@@ -7,24 +7,8 @@ use skillchain_catalog_planner::{plan_intent, NoPlan};
 use skillchain_plan::{Catalog, Conditions};
 use std::path::Path;
 
-/// The fields of one CSV line (double quotes around a field, `""` inside one).
-fn fields(line: &str) -> Vec<String> {
-    let (mut out, mut field, mut quoted, mut chars) =
-        (Vec::new(), String::new(), false, line.chars().peekable());
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                field.push('"');
-                chars.next();
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => out.push(std::mem::take(&mut field)),
-            _ => field.push(c),
-        }
-    }
-    out.push(field);
-    out
-}
+mod common;
+use common::fields;
 
 #[test]
 fn the_tuning_set_is_planned_right() {
