@@ -84,6 +84,7 @@ mod bare;
 mod objects;
 mod order;
 mod reading;
+mod relative;
 mod roles;
 mod shorthand;
 mod typos;
@@ -369,7 +370,7 @@ pub fn plan_intent(
     }
     let work = in_order(&words, found.clone()).map_err(unclear)?;
     let last_work = work.iter().map(|m| m.end + 1).max().unwrap_or(0);
-    let delivery = delivery_after(&words, last_work);
+    let delivery = delivery_after(&words, last_work, &found);
     if work.is_empty() && !delivery {
         return Err(NoPlan::NoWork {
             intent: shown(intent),

@@ -2,9 +2,10 @@
 //! how many objects, and whether a delivery ends the plan.
 
 use crate::bare::bare_noun;
+use crate::relative;
 use crate::roles::{self, determiner_before, Use};
 use crate::words::{
-    is, next_content, participle, stem, Word, DELIVERY_ALONE, DELIVERY_VERBS, HOW, JOINERS,
+    is, next_content, participle, stem, Word, BEFORE, DELIVERY_ALONE, DELIVERY_VERBS, HOW, JOINERS,
     PLACE_WORDS, PREPOSITIONS,
 };
 use crate::MAX_GAP;
@@ -203,6 +204,9 @@ fn use_of(
     if roles::negated(words, start, end) {
         return (Use::Negated, false);
     }
+    if relative::describes(words, start, found) {
+        return (Use::Done, false);
+    }
     match kind {
         Kind::How | Kind::Bare => (Use::Work, true),
         Kind::Reversed => (roles::tense(words, end), !participle(&words[end])),
@@ -269,30 +273,69 @@ pub(crate) fn mentions(
     out
 }
 
-/// Whether the text after word `from` asks for the object to be carried somewhere: a delivery
-/// verb with a place word after it in its clause that names a place — one with a word after it
-/// ("to the dock"), or "back"/"off", which need none. A bare particle at the end of a clause
-/// ("glue the label on") names no place.
-pub(crate) fn delivery_after(words: &[Word], from: usize) -> bool {
-    (from..words.len()).any(|i| {
-        let w = &words[i];
-        // Carrying that is negated, already done or a noun asks for none ("the crate that was
-        // delivered to bay 3", "don't move it to the yard", "the loading dock").
-        if !(is(w, DELIVERY_VERBS) || is(w, MOVING))
-            || w.filler
-            || roles::negated(words, i, i)
-            || roles::tense(words, i) == Use::Done
-            || determiner_before(words, i).is_some()
-        {
-            return false;
-        }
-        is(w, DELIVERY_ALONE)
-            || (i + 1..words.len())
-                .take_while(|&j| words[j].clause == w.clause)
-                .filter(|&j| !words[j].filler)
-                .any(|j| {
-                    is(&words[j], PLACE_WORDS)
-                        && (is(&words[j], &["back", "off"]) || next_content(words, j).is_some())
-                })
-    })
+/// Whether the carrying verb at `i` asks for a delivery: a delivery verb with a place word after
+/// it in its clause that names a place — one with a word after it ("to the dock"), or
+/// "back"/"off", which need none — or a verb of [`DELIVERY_ALONE`]. A bare particle at the end
+/// of a clause ("glue the label on") names no place.
+fn delivers(words: &[Word], i: usize, found: &[Mention]) -> bool {
+    let w = &words[i];
+    // Carrying that is negated, already done or a noun asks for none ("the crate that was
+    // delivered to bay 3", "don't move it to the yard", "the loading dock", "the beam stored in
+    // the shed").
+    if !(is(w, DELIVERY_VERBS) || is(w, MOVING))
+        || w.filler
+        || roles::negated(words, i, i)
+        || roles::tense(words, i) == Use::Done
+        || determiner_before(words, i).is_some()
+        || relative::describes(words, i, found)
+    {
+        return false;
+    }
+    is(w, DELIVERY_ALONE)
+        || (i + 1..words.len())
+            .take_while(|&j| words[j].clause == w.clause)
+            .filter(|&j| !words[j].filler)
+            .any(|j| {
+                is(&words[j], PLACE_WORDS)
+                    && (is(&words[j], &["back", "off"]) || next_content(words, j).is_some())
+            })
+}
+
+/// Whether word `i` stands in a clause that opens with "before"/"prior to" ("before it is sent
+/// to the lab, weigh it"): what it asks for comes after the work of the other clauses.
+fn in_before_clause(words: &[Word], i: usize) -> bool {
+    words
+        .iter()
+        .enumerate()
+        .filter(|(_, w)| w.clause == words[i].clause)
+        .find(|(_, w)| !is(w, JOINERS) && !is(w, &["just", "please"]))
+        .is_some_and(|(j, w)| j <= i && is(w, BEFORE))
+}
+
+/// Whether the text asks for the object to be carried somewhere after its work: a delivery
+/// ([`delivers`]) after word `from` (the last work), or in a clause opening with "before"
+/// anywhere ("before the crate is shipped to Leeds, scan it"). `found` are the mentions of work.
+pub(crate) fn delivery_after(words: &[Word], from: usize, found: &[Mention]) -> bool {
+    (0..words.len()).any(|i| (i >= from || in_before_clause(words, i)) && delivers(words, i, found))
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::check_short as check;
+
+    #[test]
+    fn a_delivery_asked_for_in_a_before_clause_ends_the_plan() {
+        check(&[
+            (
+                "Before the lamp is carried to the porch, photograph it.",
+                "F Photograph T",
+            ),
+            (
+                "Prior to shipping the urn to Oslo, weigh it.",
+                "F Measure T",
+            ),
+            // Carrying to be done before the work is the fetch.
+            ("After it is moved to bay 2, weigh the urn.", "F Measure"),
+        ]);
+    }
 }
