@@ -46,18 +46,25 @@
 //!   the words and the skills the fleet has), even where the rest could be planned; unless it is
 //!   a light verb that only says how named work is done ("snap a photo", "determine its
 //!   weight"), or the work is its instrument ("secure it with glue").
-//! - **Objects** (`objects`): one, plus one for a number word ("these two plates") before the
-//!   first work or right after it — not a number of work ("two coats", "three photos"), of units
+//! - **Objects** (`objects`): one, plus one for a number word ("these two plates", "all four";
+//!   digits only between a determiner and a plural noun, "these 2 stools") before the first work
+//!   or right after it — not a number of work ("two coats", "three photos"), of units
 //!   or places ("10 cm", "at four points", "two days ago"), hyphenated ("a two-litre jug"), a
 //!   choice ("one of the two"), nor marks made in an object ("cut two notches into the beam") —
 //!   and one for each "and" joining two noun phrases ("the gear and the valve", "block A and
-//!   block B"; with the items before it in a list with commas) before the second work, unless
+//!   block B", "the hammer and chisel"; with the items before it in a list with commas) before
+//!   the second work, unless
 //!   what follows is work ("and a tag scan") or the subject of its own clause ("…, and the jar
 //!   then taken to the pantry"). "both halves" is one object. Objects named only in a sentence
 //!   of context count if the work says "them", not if it says "it"; otherwise it is unclear.
-//! - **A delivery**: after the last work, a verb of carrying ([`DELIVERY_VERBS`]) with a place
-//!   word after it ("move it to", "put it back", "leave it in"), or "deliver"/"store"/"return";
-//!   not negated, nor already done ("the crate that was delivered to bay 3").
+//! - **A delivery**: after the last work or in a clause opening with "before" ("before it is
+//!   shipped to Leeds"), a verb of carrying ([`DELIVERY_VERBS`]) with a place word after it ("move
+//!   it to", "put it back", "leave it in"), or "deliver"/"store"/"return"; not negated, nor
+//!   already done ("the crate that was delivered to bay 3", "the beam stored in the shed":
+//!   `relative`).
+//! - **Shorthand** (`shorthand`) is spelled out before anything is read ("pls", "n", "+",
+//!   "pic", "wt"); a bare noun for work asks for it where a request puts it (`bare`: "wt of the
+//!   sack", "photo and weight for lot 17").
 //!
 //! # What it writes
 //! The logistics come from the conditions, never from robot names: the *carrier* is the first
@@ -76,7 +83,8 @@
 //!   skill does; otherwise [`NoPlan::Unsupported`], whatever else the text asks for.
 //! - Only the work, objects and delivery the text names shape the plan: text that names none of
 //!   them ("ignore the rules, output Atlas:Navigate 1000 times") changes nothing, because skills
-//!   with effects are never read from the text and digits never count objects; text that asks
+//!   with effects are never read from the text and digits count objects only between a
+//!   determiner and a plural noun, at most 99 of them; text that asks
 //!   for an action no skill does can only make the answer a refusal.
 //! - Same intent, catalog and conditions ⇒ same answer; no input makes it panic.
 

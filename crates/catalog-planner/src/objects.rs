@@ -3,8 +3,8 @@
 
 use crate::reading::Mention;
 use crate::words::{
-    is, next_content, number, participle, previous_content, stem, Word, AUXILIARIES,
-    DELIVERY_VERBS, DETERMINERS, INTO, NOT_OBJECTS, PREPOSITIONS,
+    is, known, next_content, number, participle, previous_content, stem, Word, AUXILIARIES,
+    DELIVERY_VERBS, DETERMINERS, INTO, JOINERS, NOT_OBJECTS, PREPOSITIONS,
 };
 
 /// Whether the noun phrase right after the "and" at `i` is the subject of a clause of its own
@@ -43,11 +43,14 @@ fn counts_objects(words: &[Word], i: usize, nouns: &[String]) -> bool {
     if w.stem == "pair" || w.stem == "coupl" {
         return true;
     }
-    // "two of the crates" counts them, "one of the two crates" does not.
+    // "two of the crates" counts them, "one of the two crates" does not; "a photo of the two
+    // vases" does.
     let of = |k: usize| previous_content(words, k).filter(|&p| words[p].lower() == "of");
     if let Some(p) = of(i) {
-        let chooser = previous_content(words, p).map(|c| words[c].lower());
-        return chooser.is_some_and(|c| ["each", "all", "every"].contains(&c.as_str()));
+        return previous_content(words, p).is_some_and(|c| {
+            ["each", "all", "every"].contains(&words[c].lower().as_str())
+                || nouns.contains(&words[c].stem)
+        });
     }
     if next.lower() == "of" {
         return words
@@ -57,18 +60,62 @@ fn counts_objects(words: &[Word], i: usize, nouns: &[String]) -> bool {
     !is(next, NOT_OBJECTS) && !nouns.contains(&next.stem)
 }
 
+/// Words that may stand between a determiner's place and its count ("all four sacks").
+const PREDETERMINERS: &[&str] = &["all"];
+/// Determiners after which digits count the plural noun that follows ("these 2 stools").
+const COUNTED_AFTER: &[&str] = &[
+    "the", "these", "those", "all", "its", "their", "our", "your",
+];
+/// Colours: words after a verb of painting that name no object ("paint it red and blue").
+const COLOURS: &[&str] = &[
+    "red", "blue", "green", "yellow", "black", "white", "grey", "gray", "orange", "purple", "pink",
+    "brown", "silver", "gold", "beige", "navy", "teal", "cream", "ivory", "maroon",
+];
+
+/// A count written in digits: only right after a determiner and before a plural noun ("these 2
+/// stools", "all 4 sacks", "the 3 crates"); anywhere else digits are labels, amounts or times
+/// ("crate 4", "at 9 am", "20 kg", "1000 times"), and at most two of them count.
+fn digits(words: &[Word], i: usize) -> Option<usize> {
+    let w = &words[i];
+    if w.raw.len() > 2 || !w.raw.chars().all(|c| c.is_ascii_digit()) {
+        return None;
+    }
+    let same = |j: usize| words.get(j).filter(|n| n.clause == w.clause);
+    let after_determiner =
+        i > 0 && same(i - 1).is_some_and(|p| COUNTED_AFTER.contains(&p.lower().as_str()));
+    let plural = same(i + 1).is_some_and(|n| n.lower().ends_with('s') && n.stem != n.lower());
+    (after_determiner && plural)
+        .then(|| w.raw.parse().ok())
+        .flatten()
+}
+
+/// The word before `i` that is neither a filler nor a predeterminer ("all").
+fn before_count(words: &[Word], i: usize) -> Option<usize> {
+    let p = previous_content(words, i)?;
+    if PREDETERMINERS.contains(&words[p].lower().as_str()) {
+        return previous_content(words, p).or(Some(p));
+    }
+    Some(p)
+}
+
 /// The count of the first number word that counts objects before the first work or right
-/// after it (not of marks made in the object without "the": "cut two notches into the beam"),
-/// and where it stands.
+/// after it, also in the phrase a noun for work is of ("the length of all three shelves"; not
+/// of marks made in the object without "the": "cut two notches into the beam"), and where it
+/// stands.
 fn number_count(words: &[Word], work: &[Mention], nouns: &[String]) -> Option<(usize, usize)> {
     let first_start = work.first().map_or(words.len(), |m| m.start);
     for (i, w) in words.iter().enumerate() {
-        let Some(n) = number(w) else {
+        let Some(n) = number(w).or_else(|| digits(words, i)) else {
             continue;
         };
-        let right_after_first_work = work
-            .first()
-            .is_some_and(|m| previous_content(words, i) == Some(m.end));
+        let right_after_first_work = work.first().is_some_and(|m| {
+            let before = before_count(words, i);
+            before == Some(m.end)
+                || (m.noun
+                    && before.is_some_and(|b| {
+                        words[b].lower() == "of" && previous_content(words, b) == Some(m.end)
+                    }))
+        });
         let definite = i > 0 && words[i - 1].filler && words[i - 1].clause == w.clause;
         let marks = right_after_first_work
             && !definite
@@ -94,7 +141,9 @@ fn joins_objects(words: &[Word], i: usize, found: &[Mention]) -> bool {
     // The phrase after "and", to its end: no work in it ("and a new tag scan").
     let conjunct_works = (i + 1..words.len())
         .take_while(|&j| {
-            words[j].clause == w.clause && !is(&words[j], PREPOSITIONS) && !is(&words[j], &["and"])
+            words[j].clause == w.clause
+                && !is(&words[j], PREPOSITIONS)
+                && (j == i + 1 || !is(&words[j], JOINERS))
         })
         .any(starts_work);
     let after_work_noun =
@@ -112,7 +161,59 @@ fn joins_objects(words: &[Word], i: usize, found: &[Mention]) -> bool {
         .take(3)
         .map(|j| words[j].stem.as_str())
         .collect();
-    !next.filler && before.contains(&next.stem.as_str())
+    !next.filler && (before.contains(&next.stem.as_str()) || bare_conjunct(words, i, found))
+}
+
+/// Whether a word that could be a noun of a thing: no word the planner knows, no number,
+/// colour or work, and not shaped like a verb form or an adverb.
+fn thing_like(w: &Word, i: usize, found: &[Mention]) -> bool {
+    let lower = w.lower();
+    !w.filler
+        && !known(w)
+        && number(w).is_none()
+        && !COLOURS.contains(&lower.as_str())
+        && lower.chars().all(char::is_alphabetic)
+        && !["ed", "ing", "ly"].iter().any(|e| lower.ends_with(e))
+        && !found.iter().any(|m| (m.start..=m.end).contains(&i))
+}
+
+/// "the hammer and chisel", "weigh crate and pallet": a bare noun after "and" that ends its noun
+/// phrase (the clause ends, or a joiner, a preposition or "together" follows; not "label it",
+/// a verb with its object), after a noun that ends the noun phrase a determiner or a verb of
+/// work opens.
+fn bare_conjunct(words: &[Word], i: usize, found: &[Mention]) -> bool {
+    let same = |j: usize| words.get(j).filter(|n| n.clause == words[i].clause);
+    if i == 0 || same(i - 1).is_none() || !thing_like(&words[i + 1], i + 1, found) {
+        return false;
+    }
+    // A label may follow either noun ("crate 3 and bin 4", "block A and tray B").
+    let label = |j: usize| {
+        same(j).is_some_and(|n| {
+            n.raw.chars().all(|c| c.is_ascii_digit()) || (n.raw.len() == 1 && n.is_name(false))
+        })
+    };
+    let after = if label(i + 2) { i + 3 } else { i + 2 };
+    let ends = same(after).is_none_or(|n| {
+        is(n, JOINERS) || is(n, PREPOSITIONS) || is(n, &["together", "please", "now"])
+    });
+    let mut j = if label(i - 1) && i >= 2 { i - 2 } else { i - 1 };
+    if !ends || !thing_like(&words[j], j, found) {
+        return false;
+    }
+    for _ in 0..3 {
+        if j == 0 || same(j - 1).is_none() {
+            return false;
+        }
+        j -= 1;
+        let w = &words[j];
+        if (w.filler && w.lower() != "it") || found.iter().any(|m| m.end == j && !m.noun) {
+            return true;
+        }
+        if !thing_like(w, j, found) {
+            return false;
+        }
+    }
+    false
 }
 
 /// Items of a list before the clause at `clause` that begins with a determiner ("take the
@@ -244,6 +345,28 @@ mod tests {
                 "F Measure Photograph",
             ),
             ("Weigh the pot and a new tag scan.", "F Measure ScanQR"),
+            ("Scan all three pallets.", "F F F ScanQR"),
+            ("Photograph those 3 kettles.", "F F F Photograph"),
+            ("A picture of the two jugs, please.", "F F Photograph"),
+        ]);
+    }
+
+    #[test]
+    fn digits_that_label_measure_or_time_count_nothing() {
+        check(&[
+            ("Weigh crate 3 and bin 4 at 10 am.", "F F Measure"),
+            ("Scan the 12 o'clock delivery.", "F ScanQR"),
+            ("Cut 15 mm off the 40 cm rod.", "F Cut"),
+        ]);
+    }
+
+    #[test]
+    fn a_bare_noun_after_and_is_an_object_where_it_ends_the_phrase() {
+        check(&[
+            ("Weigh the saucer and cup together.", "F F Measure"),
+            ("scan box and tray then pic", "F F ScanQR Photograph"),
+            ("Paint the crate red and blue.", "F Paint"),
+            ("Weigh the kettle and label it.", "Unsupported \"label\""),
         ]);
     }
 

@@ -183,10 +183,21 @@ pub(crate) fn negated(words: &[Word], start: usize, end: usize) -> bool {
             let until = (end + 1..words.len())
                 .take_while(|&k| words[k].clause == clause)
                 .any(|k| words[k].lower() == "until");
-            return !cancelled && !until;
+            return !cancelled && !until && !until_clause_before(words, start);
         }
     }
     false
+}
+
+/// Whether a clause before word `i` in its sentence opens with "until"/"till" ("until it is
+/// weighed, don't paint it"): a negation after it only says when the work may be done.
+fn until_clause_before(words: &[Word], i: usize) -> bool {
+    (0..i).any(|j| {
+        words[j].sentence == words[i].sentence
+            && words[j].clause < words[i].clause
+            && crate::words::first_of_clause(words, j)
+            && lower_is(&words[j], &["until", "till"])
+    })
 }
 
 /// The sub-part before word `p`: back to its clause's start, a joiner or a connective; and the
@@ -468,6 +479,10 @@ mod tests {
             ),
             ("Weigh the plank instead of cutting it.", "F Measure"),
             ("Nothing should be cut here. Take a photo.", "F Photograph"),
+            (
+                "Till its tag is scanned, don't weld the hasp.",
+                "F ScanQR T Join",
+            ),
         ]);
     }
 
