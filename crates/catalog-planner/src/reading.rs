@@ -204,7 +204,7 @@ fn use_of(
     if roles::negated(words, start, end) {
         return (Use::Negated, false);
     }
-    if relative::describes(words, start, found) {
+    if relative::describes(words, start, found) || roles::asks_who(words, start) {
         return (Use::Done, false);
     }
     match kind {

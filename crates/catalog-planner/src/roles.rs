@@ -189,6 +189,20 @@ pub(crate) fn negated(words: &[Word], start: usize, end: usize) -> bool {
     false
 }
 
+/// Whether the work at `i` stands in a question about who does it ("which robot does the
+/// painting?", "who welds the frames here?"): the question opens with "who"/"which" and no modal
+/// of request ("can", "could", "will", "would") stands before the work; with one it is a request
+/// ("who can take a snapshot of the gnome?").
+pub(crate) fn asks_who(words: &[Word], i: usize) -> bool {
+    let w = &words[i];
+    let Some(first) = (0..=i).find(|&j| words[j].sentence == w.sentence) else {
+        return false;
+    };
+    w.question
+        && lower_is(&words[first], &["who", "which"])
+        && !(first..i).any(|j| lower_is(&words[j], &["can", "could", "will", "would"]))
+}
+
 /// Whether a clause before word `i` in its sentence opens with "until"/"till" ("until it is
 /// weighed, don't paint it"): a negation after it only says when the work may be done.
 fn until_clause_before(words: &[Word], i: usize) -> bool {
@@ -460,6 +474,9 @@ mod tests {
             ("We welded the frame yesterday; now weigh it.", "F Measure"),
             ("Was the trunk weighed?", "NoWork"),
             ("Who cut the fence post?", "NoWork"),
+            ("Which arm does the welding in this shop?", "NoWork"),
+            ("Who weighs the parcels on Mondays?", "NoWork"),
+            ("Who can weigh the parcel for me?", "F Measure"),
             ("The panel is already painted, so just scan it.", "F ScanQR"),
             (
                 "Photograph the lamp once it has been painted.",

@@ -172,6 +172,8 @@ pub(crate) struct Word {
     /// Its clause may head what follows: it ends with a colon ("Archive the artifact: …"), or it
     /// is the text's first sentence ("Archive this artifact. Take a photo …").
     pub heading: bool,
+    /// Its sentence ends with "?".
+    pub question: bool,
 }
 
 impl Word {
@@ -185,6 +187,7 @@ impl Word {
             sentence,
             hyphen,
             heading: false,
+            question: false,
         }
     }
 
@@ -268,6 +271,11 @@ pub(crate) fn words(text: &str) -> Vec<Word> {
         }
         if matches!(c, '.' | ',' | ';' | ':' | '!' | '?' | '\n' | '(' | ')') {
             clause += 1;
+        }
+        if c == '?' {
+            for w in out.iter_mut().rev().take_while(|w| w.sentence == sentence) {
+                w.question = true;
+            }
         }
         if matches!(c, '.' | ';' | '!' | '?' | '\n') {
             sentence += 1;
