@@ -109,7 +109,13 @@ fn number_count(words: &[Word], work: &[Mention], nouns: &[String]) -> Option<(u
             continue;
         };
         let right_after_first_work = work.first().is_some_and(|m| {
-            let before = before_count(words, i);
+            let mut before = before_count(words, i);
+            // "how heavy are the two drums?"
+            if let Some(b) = before.filter(|&b| is(&words[b], &["is", "are", "was", "were"])) {
+                before = previous_content(words, b)
+                    .filter(|&a| a == m.end)
+                    .or(before);
+            }
             before == Some(m.end)
                 || (m.noun
                     && before.is_some_and(|b| {
@@ -348,6 +354,7 @@ mod tests {
             ("Scan all three pallets.", "F F F ScanQR"),
             ("Photograph those 3 kettles.", "F F F Photograph"),
             ("A picture of the two jugs, please.", "F F Photograph"),
+            ("How long are the three poles?", "F F F Measure"),
         ]);
     }
 

@@ -8,6 +8,8 @@
 //! - "first", "beforehand": the work it follows ("weigh it first") or, right before work,
 //!   precedes ("but first weigh it") goes to the front.
 //!
+//! - "before or after": the order is left open (or asked for), which is unclear.
+//!
 //! A skill named twice in a row is then one step.
 
 use crate::reading::Mention;
@@ -168,9 +170,21 @@ fn marked_first(words: &[Word], found: &[Mention]) -> Option<usize> {
         .rposition(|m| m.end < j && words[m.end].clause == words[j].clause)
 }
 
+/// "before or after", "after or before": the text leaves the order open, or asks for it.
+fn order_left_open(words: &[Word]) -> Option<String> {
+    let connective = |w: &Word| is(w, BEFORE) || is(w, AFTER);
+    words
+        .windows(3)
+        .find(|w| connective(&w[0]) && is(&w[1], &["or", "nor"]) && connective(&w[2]))
+        .map(|w| format!("\"{} or {}\" leaves the order open", w[0].raw, w[2].raw))
+}
+
 /// The mentions in the order the work is asked for (see the module documentation), or why it is
 /// unclear.
 pub(crate) fn in_order(words: &[Word], found: Vec<Mention>) -> Result<Vec<Mention>, String> {
+    if let Some(why) = order_left_open(words) {
+        return Err(why);
+    }
     let mut order: Vec<usize> = (0..found.len()).collect();
     before_clauses(words, &found, &mut order);
     after_connectives(words, &found, &mut order)?;
@@ -224,6 +238,7 @@ mod tests {
                 "Scan the tag and paint the lid after weighing it.",
                 "Unclear",
             ),
+            ("Weigh the urn, before or after gluing it.", "Unclear"),
         ]);
     }
 

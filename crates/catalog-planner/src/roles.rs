@@ -262,10 +262,13 @@ pub(crate) fn tense(words: &[Word], p: usize) -> Use {
     let asked_about = first.is_some_and(|f| {
         let opening = words[f].lower();
         let subject = words.get(f + 1).map(Word::lower);
-        ["was", "were", "is", "are", "did", "has", "had"].contains(&opening.as_str())
-            || (opening == "have" && subject.is_some_and(|s| SUBJECTS.contains(&s.as_str())))
-    }) && past
-        && !(first.unwrap_or(p)..p).any(|j| words[j].lower() == "be");
+        let about_done = ["was", "were", "is", "are", "did", "has", "had"]
+            .contains(&opening.as_str())
+            || (opening == "have" && subject.is_some_and(|s| SUBJECTS.contains(&s.as_str())));
+        // "did it weigh …?", "does it weigh …?": asks whether, in any tense.
+        let whether = w.question && ["did", "does"].contains(&opening.as_str());
+        (about_done && past) || whether
+    }) && !(first.unwrap_or(p)..p).any(|j| words[j].lower() == "be");
     if !(after_be || reported || already || asked_about) {
         return Use::Work;
     }
@@ -477,6 +480,8 @@ mod tests {
             ("Which arm does the welding in this shop?", "NoWork"),
             ("Who weighs the parcels on Mondays?", "NoWork"),
             ("Who can weigh the parcel for me?", "F Measure"),
+            ("Did the arm cut the slab?", "NoWork"),
+            ("Does Iris weigh the bins on Fridays?", "NoWork"),
             ("The panel is already painted, so just scan it.", "F ScanQR"),
             (
                 "Photograph the lamp once it has been painted.",
