@@ -88,6 +88,7 @@
 //!   for an action no skill does can only make the answer a refusal.
 //! - Same intent, catalog and conditions ⇒ same answer; no input makes it panic.
 
+mod alternatives;
 mod bare;
 mod objects;
 mod order;
@@ -375,6 +376,9 @@ pub fn plan_intent(
     };
     if !unclear_uses.is_empty() {
         return Err(unclear(unclear_uses.join("; ")));
+    }
+    if let Some(why) = alternatives::choice(&words, &found) {
+        return Err(unclear(why));
     }
     let work = in_order(&words, found.clone()).map_err(unclear)?;
     let last_work = work.iter().map(|m| m.end + 1).max().unwrap_or(0);

@@ -72,17 +72,19 @@ const COLOURS: &[&str] = &[
     "brown", "silver", "gold", "beige", "navy", "teal", "cream", "ivory", "maroon",
 ];
 
-/// A count written in digits: only right after a determiner and before a plural noun ("these 2
-/// stools", "all 4 sacks", "the 3 crates"); anywhere else digits are labels, amounts or times
+/// A count written in digits: only right after a determiner or the first work's verb and before a
+/// plural noun ("these 2 stools", "all 4 sacks", "the 3 crates", "cut 2 planks"); anywhere else digits are labels, amounts or times
 /// ("crate 4", "at 9 am", "20 kg", "1000 times"), and at most two of them count.
-fn digits(words: &[Word], i: usize) -> Option<usize> {
+fn digits(words: &[Word], i: usize, work: &[Mention]) -> Option<usize> {
     let w = &words[i];
     if w.raw.len() > 2 || !w.raw.chars().all(|c| c.is_ascii_digit()) {
         return None;
     }
     let same = |j: usize| words.get(j).filter(|n| n.clause == w.clause);
-    let after_determiner =
-        i > 0 && same(i - 1).is_some_and(|p| COUNTED_AFTER.contains(&p.lower().as_str()));
+    // Or right after the verb of the first work, as hurried notes write it ("cut 2 planks").
+    let after_verb = work.first().is_some_and(|m| m.end + 1 == i && !m.noun);
+    let after_determiner = after_verb
+        || i > 0 && same(i - 1).is_some_and(|p| COUNTED_AFTER.contains(&p.lower().as_str()));
     let plural = same(i + 1).is_some_and(|n| n.lower().ends_with('s') && n.stem != n.lower());
     (after_determiner && plural)
         .then(|| w.raw.parse().ok())
@@ -105,7 +107,7 @@ fn before_count(words: &[Word], i: usize) -> Option<usize> {
 fn number_count(words: &[Word], work: &[Mention], nouns: &[String]) -> Option<(usize, usize)> {
     let first_start = work.first().map_or(words.len(), |m| m.start);
     for (i, w) in words.iter().enumerate() {
-        let Some(n) = number(w).or_else(|| digits(words, i)) else {
+        let Some(n) = number(w).or_else(|| digits(words, i, work)) else {
             continue;
         };
         let right_after_first_work = work.first().is_some_and(|m| {
@@ -353,6 +355,7 @@ mod tests {
             ("Weigh the pot and a new tag scan.", "F Measure ScanQR"),
             ("Scan all three pallets.", "F F F ScanQR"),
             ("Photograph those 3 kettles.", "F F F Photograph"),
+            ("weigh 3 sacks then scan em", "F F F Measure ScanQR"),
             ("A picture of the two jugs, please.", "F F Photograph"),
             ("How long are the three poles?", "F F F Measure"),
         ]);

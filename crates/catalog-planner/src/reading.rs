@@ -119,6 +119,68 @@ const MOVING: &[&str] = &[
     "route", "pass",
 ];
 
+/// Verbs of sending that, like [`DELIVERY_ALONE`], need no place after them ("then ship it").
+const SENT_ALONE: &[&str] = &["ship", "dispatch"];
+/// Words that may open a delivery with no verb before its "to" ("then off to receiving").
+const VERBLESS: &[&str] = &[
+    "off",
+    "back",
+    "over",
+    "straight",
+    "right",
+    "afterwards",
+    "afterward",
+    "next",
+    "finally",
+];
+/// Words that may stand between "go" and its subject ("it should then go to aisle 3").
+const BEFORE_GO: &[&str] = &[
+    "can", "could", "should", "must", "will", "would", "may", "might", "then", "now", "has",
+    "have", "to", "needs", "need", "also",
+];
+
+/// "it should go to aisle 3", "the sack goes back to the shelf": "go" with the object as its
+/// subject carries it as a delivery verb does.
+fn object_goes(words: &[Word], i: usize) -> bool {
+    let same = |j: usize| words[j].clause == words[i].clause;
+    if !is(&words[i], &["go"]) {
+        return false;
+    }
+    let mut j = i;
+    while j > 0 && same(j - 1) && BEFORE_GO.contains(&words[j - 1].lower().as_str()) {
+        j -= 1;
+    }
+    j > 0
+        && same(j - 1)
+        && (["it", "they"].contains(&words[j - 1].lower().as_str())
+            || determiner_before(words, j - 1).is_some())
+}
+
+/// A delivery with no verb after the work ("…, then to dock 4", "and then off to receiving",
+/// "then back on the shelf"): a part of joiners and [`VERBLESS`] words only (at least one),
+/// then "to"/"into"/"onto" (or "back" and a place word), then a place — a noun phrase, not a
+/// verb with its object ("to protect the wood" is a purpose).
+fn verbless_delivery(words: &[Word], from: usize, found: &[Mention]) -> bool {
+    let in_clause = |a: usize, j: usize| words.get(j).filter(|n| n.clause == words[a].clause);
+    (from.max(1)..words.len()).any(|i| {
+        let back = words[i - 1].lower() == "back" && is(&words[i], PLACE_WORDS);
+        if !back && !is(&words[i], &["to", "into", "onto"]) {
+            return false;
+        }
+        let start = part_start(words, i);
+        let lead = |j: usize| is(&words[j], JOINERS) || is(&words[j], VERBLESS);
+        let Some(k) = next_content(words, i) else {
+            return false;
+        };
+        let noun = in_clause(i, i + 1).is_some_and(|n| n.filler)
+            || (!crate::words::known(&words[k])
+                && !found.iter().any(|m| m.start == k)
+                && !in_clause(k, k + 1).is_some_and(|n| n.filler));
+        let joined = start > 0 && words[start - 1].clause == words[i].clause && lead(start - 1);
+        (start < i || joined) && (start..i).all(lead) && noun
+    })
+}
+
 /// How a candidate mention was found.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Kind {
@@ -282,7 +344,7 @@ fn delivers(words: &[Word], i: usize, found: &[Mention]) -> bool {
     // Carrying that is negated, already done or a noun asks for none ("the crate that was
     // delivered to bay 3", "don't move it to the yard", "the loading dock", "the beam stored in
     // the shed").
-    if !(is(w, DELIVERY_VERBS) || is(w, MOVING))
+    if !(is(w, DELIVERY_VERBS) || is(w, MOVING) || object_goes(words, i))
         || w.filler
         || roles::negated(words, i, i)
         || roles::tense(words, i) == Use::Done
@@ -292,6 +354,7 @@ fn delivers(words: &[Word], i: usize, found: &[Mention]) -> bool {
         return false;
     }
     is(w, DELIVERY_ALONE)
+        || is(w, SENT_ALONE)
         || (i + 1..words.len())
             .take_while(|&j| words[j].clause == w.clause)
             .filter(|&j| !words[j].filler)
@@ -317,6 +380,7 @@ fn in_before_clause(words: &[Word], i: usize) -> bool {
 /// anywhere ("before the crate is shipped to Leeds, scan it"). `found` are the mentions of work.
 pub(crate) fn delivery_after(words: &[Word], from: usize, found: &[Mention]) -> bool {
     (0..words.len()).any(|i| (i >= from || in_before_clause(words, i)) && delivers(words, i, found))
+        || verbless_delivery(words, from, found)
 }
 
 #[cfg(test)]
@@ -334,6 +398,13 @@ mod tests {
                 "Prior to shipping the urn to Oslo, weigh it.",
                 "F Measure T",
             ),
+            ("Weigh the urn, then off to the kiln room.", "F Measure T"),
+            ("scan the urn then back on shelf 2", "F ScanQR T"),
+            ("weigh urn then to bay 6", "F Measure T"),
+            ("Weigh the urn; it can then go to the porch.", "F Measure T"),
+            ("Paint the urn, then ship it.", "F Paint T"),
+            ("Paint the urn, to protect the glaze.", "F Paint"),
+            ("Paint the urn in the yard.", "F Paint"),
             // Carrying to be done before the work is the fetch.
             ("After it is moved to bay 2, weigh the urn.", "F Measure"),
         ]);

@@ -1,7 +1,8 @@
 //! Reduced relative clauses: a past participle right after a noun phrase describes that noun
 //! ("photograph the frame painted last week", "cut the beam stored behind the shed", "the drum
-//! sent over from the shop has to be weighed"). It reports work or carrying already done, so it
-//! asks for nothing: not work, and not a delivery.
+//! sent over from the shop has to be weighed"), and so does a clause of a subject and its verb
+//! ("weigh the tray you cut this morning"). It reports work or carrying already done, so it asks
+//! for nothing: not work, and not a delivery.
 //!
 //! English also puts a participle after a noun phrase when it asks for the work: after a verb of
 //! causing or wanting ("get the sign painted", "the client wants the sign painted red") and in a
@@ -20,11 +21,29 @@ const CARRY: &[&str] = &[
     "pick", "grab", "fetch", "collect", "retrieve", "lift", "haul",
 ];
 
-/// Whether the participle at `i` describes the noun phrase before it (see the module
+/// Subjects that open a relative clause with no "that" after a noun ("the tray you cut").
+const SUBJECTS: &[&str] = &["i", "we", "you", "they", "he", "she", "someone"];
+
+/// Whether the verb at `i` opens a relative clause with no "that": a subject pronoun right
+/// after a noun, then the verb ("weigh the tray you cut this morning", "the box we glued").
+fn after_relative_subject(words: &[Word], i: usize) -> bool {
+    let same = |j: usize| words[j].clause == words[i].clause;
+    i >= 2
+        && same(i - 2)
+        && SUBJECTS.contains(&words[i - 1].lower().as_str())
+        && !words[i - 2].filler
+        && !known(&words[i - 2])
+        && determiner_before(words, i - 2).is_some()
+}
+
+/// Whether the verb at `i` describes the noun phrase before it (see the module
 /// documentation); `found` are the mentions of work before it.
 pub(crate) fn describes(words: &[Word], i: usize, found: &[Mention]) -> bool {
     let w = &words[i];
     let same = |j: usize| words[j].clause == w.clause;
+    if after_relative_subject(words, i) {
+        return true;
+    }
     if !participle(w) || i == 0 || !same(i - 1) {
         return false;
     }
@@ -61,6 +80,7 @@ mod tests {
                 "The stool glued last night has to be photographed.",
                 "F Photograph",
             ),
+            ("Photograph the slab they cut on Monday.", "F Photograph"),
         ]);
     }
 

@@ -9,7 +9,7 @@
 //!   "already", or in a question asking about a state ("was it weighed?") — unless a connective
 //!   of time says it is still to be done ("once it has been cut");
 //! - negated: a negation before it in its part, carried over "or"/"nor" ("don't cut or paint
-//!   it"), not over "don't forget to".
+//!   it"), not over "don't forget to"; "too cold to paint" says it is not to be done.
 //!
 //! Where English leaves the use open ("a can of paint": a thing, or work?; "if it has been
 //! painted"), the use is [`Use::Unclear`] and the planner refuses rather than guess.
@@ -175,7 +175,10 @@ pub(crate) fn negated(words: &[Word], start: usize, end: usize) -> bool {
             cancelled = true;
         }
         let two_words = words.get(j + 1).map(Word::lower);
+        // "too cold to paint": the work is said not to be done.
+        let too = lower == "too" && j + 3 == start && words[j + 2].lower() == "to";
         let negation = (is(w, NEGATIONS) && !w.filler)
+            || too
             || lower == "t"
             || (lower == "instead" && two_words.as_deref() == Some("of"))
             || (lower == "rather" && two_words.as_deref() == Some("than"));
@@ -271,6 +274,12 @@ pub(crate) fn tense(words: &[Word], p: usize) -> Use {
     }) && !(first.unwrap_or(p)..p).any(|j| words[j].lower() == "be");
     if !(after_be || reported || already || asked_about) {
         return Use::Work;
+    }
+    if prev.as_deref() == Some("been") && before_prev.as_deref() == Some("having") {
+        return Use::Unclear(format!(
+            "\"having been {}\" may report work done or ask for it first",
+            w.raw
+        ));
     }
     match opener(words, p) {
         Some("time") => Use::Work,
@@ -500,6 +509,7 @@ mod tests {
                 "F Photograph",
             ),
             ("Weigh the plank instead of cutting it.", "F Measure"),
+            ("The glue is too wet to photograph the seam.", "NoWork"),
             ("Nothing should be cut here. Take a photo.", "F Photograph"),
             (
                 "Till its tag is scanned, don't weld the hasp.",
@@ -513,6 +523,7 @@ mod tests {
         check(&[
             ("A tin of varnish for the shelf, please.", "Unclear"),
             ("If the crate has been scanned, weigh it.", "Unclear"),
+            ("Having been cut, the rod must be weighed.", "Unclear"),
         ]);
     }
 }

@@ -123,6 +123,13 @@ fn at_verb_place(words: &[Word], i: usize) -> bool {
         if matches!(prev, Some("be" | "been" | "being")) {
             return true;
         }
+        // "it must be cut, and afterwards stacked": it shares the "be" of its sentence.
+        let shared_be = (0..i).any(|j| {
+            words[j].sentence == w.sentence && matches!(words[j].lower().as_str(), "be" | "been")
+        });
+        if head == i && shared_be {
+            return true;
+        }
         if temporal && matches!(prev, Some("is" | "are" | "was" | "were" | "s")) {
             return true;
         }
@@ -250,6 +257,10 @@ mod tests {
             ("Capture an image of the kiln.", "F Photograph"),
             ("Draw a picture of the kiln.", "Unsupported \"Draw\""),
             ("Sand the paint off the lid.", "Unsupported \"Sand\""),
+            (
+                "The lid has to be weighed and then buffed.",
+                "Unsupported \"buffed\"",
+            ),
         ] {
             assert_eq!(short(intent), want, "{intent}");
         }
