@@ -104,13 +104,25 @@ fn before_count(words: &[Word], i: usize) -> Option<usize> {
 /// after it, also in the phrase a noun for work is of ("the length of all three shelves"; not
 /// of marks made in the object without "the": "cut two notches into the beam"), and where it
 /// stands.
-fn number_count(words: &[Word], work: &[Mention], nouns: &[String]) -> Option<(usize, usize)> {
+fn number_count(
+    words: &[Word],
+    found: &[Mention],
+    work: &[Mention],
+    nouns: &[String],
+) -> Option<(usize, usize)> {
     let first_start = work.first().map_or(words.len(), |m| m.start);
+    let second_start = work.get(1).map_or(words.len(), |m| m.start);
+    // The first work, each time it is named before the second ("…want photos. Photograph the
+    // three crates.").
+    let first: Vec<&Mention> = found
+        .iter()
+        .filter(|m| work.first().is_some_and(|f| f.step == m.step) && m.start < second_start)
+        .collect();
     for (i, w) in words.iter().enumerate() {
         let Some(n) = number(w).or_else(|| digits(words, i, work)) else {
             continue;
         };
-        let right_after_first_work = work.first().is_some_and(|m| {
+        let right_after_first_work = first.iter().any(|m| {
             let mut before = before_count(words, i);
             // "how heavy are the two drums?"
             if let Some(b) = before.filter(|&b| is(&words[b], &["is", "are", "was", "were"])) {
@@ -289,7 +301,7 @@ pub(crate) fn objects(
     let second_start = work.get(1).map_or(words.len(), |m| m.start);
     let work_sentence = work.first().map(|m| words[m.start].sentence);
     let mut sources: Vec<(usize, usize)> = Vec::new();
-    if let Some((n, i)) = number_count(words, work, nouns) {
+    if let Some((n, i)) = number_count(words, found, work, nouns) {
         sources.push((n - 1, i));
     }
     for i in 0..second_start.min(words.len()) {
@@ -358,6 +370,10 @@ mod tests {
             ("weigh 3 sacks then scan em", "F F F Measure ScanQR"),
             ("A picture of the two jugs, please.", "F F Photograph"),
             ("How long are the three poles?", "F F F Measure"),
+            (
+                "The buyer wants pictures. Photograph the two urns.",
+                "F F Photograph",
+            ),
         ]);
     }
 

@@ -239,6 +239,10 @@ mod tests {
                 "Unclear",
             ),
             ("Weigh the urn, before or after gluing it.", "Unclear"),
+            (
+                "Hold off on gluing the lid until it's been weighed.",
+                "F Measure T Join",
+            ),
         ]);
     }
 

@@ -266,7 +266,7 @@ fn use_of(
     if roles::negated(words, start, end) {
         return (Use::Negated, false);
     }
-    if relative::describes(words, start, found) || roles::asks_who(words, start) {
+    if relative::describes(words, start, found) || roles::asks_about(words, start) {
         return (Use::Done, false);
     }
     match kind {
@@ -278,13 +278,20 @@ fn use_of(
                 && words[start - 1].clause == words[start].clause
                 && is(&words[start - 1], PREPOSITIONS)
                 && words[start - 1].lower() != "to";
-            // Followed by its own object, it is a verb ("take the parcel scan its code").
+            // Followed by its own object, it is a verb ("take the parcel scan its code"; "hold
+            // off on painting the fence").
             let object_next = words
                 .get(end + 1)
                 .is_some_and(|n| n.filler && n.clause == words[end].clause);
+            let gerund = words[end].lower().ends_with("ing");
+            // After "what"/"which" it names a thing asked about ("what colour is it?").
+            let asked = start > 0
+                && words[start - 1].clause == words[start].clause
+                && ["what", "which", "whose"].contains(&words[start - 1].lower().as_str());
             match determiner_before(words, start).filter(|_| !object_next) {
+                _ if asked && kind == Kind::Phrase(1) => (Use::Object, true),
                 Some(d) => (roles::noun_use(words, (end, d), found, catalog), true),
-                None if after_preposition => {
+                None if after_preposition && !(gerund && object_next) => {
                     (roles::noun_use(words, (end, start), found, catalog), true)
                 }
                 None => (roles::tense(words, end), false),

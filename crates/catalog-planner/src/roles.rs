@@ -192,18 +192,32 @@ pub(crate) fn negated(words: &[Word], start: usize, end: usize) -> bool {
     false
 }
 
-/// Whether the work at `i` stands in a question about who does it ("which robot does the
-/// painting?", "who welds the frames here?"): the question opens with "who"/"which" and no modal
-/// of request ("can", "could", "will", "would") stands before the work; with one it is a request
-/// ("who can take a snapshot of the gnome?").
-pub(crate) fn asks_who(words: &[Word], i: usize) -> bool {
+/// Whether the work at `i` stands in a question about it rather than a request for it: about
+/// who does it ("which robot does the painting?", "who welds the frames here?": opened by
+/// "who"/"which" with no modal of request, "can", "could", "will", "would", before the work;
+/// with one it is a request, "who can take a snapshot of the gnome?"), about why, when or where
+/// ("why was it painted?", "when can the frame be welded?"), or asking for advice ("should I
+/// weld it?").
+pub(crate) fn asks_about(words: &[Word], i: usize) -> bool {
     let w = &words[i];
     let Some(first) = (0..=i).find(|&j| words[j].sentence == w.sentence) else {
         return false;
     };
-    w.question
-        && lower_is(&words[first], &["who", "which"])
-        && !(first..i).any(|j| lower_is(&words[j], &["can", "could", "will", "would"]))
+    let second = words
+        .get(first + 1)
+        .filter(|n| n.sentence == w.sentence)
+        .map(Word::lower);
+    let opening = words[first].lower();
+    let who = ["who", "which"].contains(&opening.as_str())
+        && !(first..i).any(|j| lower_is(&words[j], &["can", "could", "will", "would"]));
+    let why = opening == "why"
+        || (["when", "where"].contains(&opening.as_str())
+            && second.as_deref().is_some_and(|s| {
+                AUXILIARIES.contains(&s) || s == "do" || s == "does" || s == "did"
+            }));
+    let advice = ["should", "shall"].contains(&opening.as_str())
+        && second.as_deref().is_some_and(|s| ["i", "we"].contains(&s));
+    w.question && (who || why || advice)
 }
 
 /// Whether a clause before word `i` in its sentence opens with "until"/"till" ("until it is
@@ -491,6 +505,10 @@ mod tests {
             ("Who can weigh the parcel for me?", "F Measure"),
             ("Did the arm cut the slab?", "NoWork"),
             ("Does Iris weigh the bins on Fridays?", "NoWork"),
+            ("Why is the urn being cut?", "NoWork"),
+            ("Where should the urn be weighed?", "NoWork"),
+            ("Should we glue the urn?", "NoWork"),
+            ("What paint was used on the urn?", "NoWork"),
             ("The panel is already painted, so just scan it.", "F ScanQR"),
             (
                 "Photograph the lamp once it has been painted.",
