@@ -91,11 +91,18 @@ fn digits(words: &[Word], i: usize, work: &[Mention]) -> Option<usize> {
         .flatten()
 }
 
-/// The word before `i` that is neither a filler nor a predeterminer ("all").
+/// The word before `i` that is neither a filler nor a predeterminer ("all", "each of").
 fn before_count(words: &[Word], i: usize) -> Option<usize> {
     let p = previous_content(words, i)?;
     if PREDETERMINERS.contains(&words[p].lower().as_str()) {
         return previous_content(words, p).or(Some(p));
+    }
+    if words[p].lower() == "of" {
+        if let Some(c) = previous_content(words, p)
+            .filter(|&c| ["each", "all", "every", "both"].contains(&words[c].lower().as_str()))
+        {
+            return previous_content(words, c).or(Some(p));
+        }
     }
     Some(p)
 }
@@ -368,6 +375,7 @@ mod tests {
             ("Scan all three pallets.", "F F F ScanQR"),
             ("Photograph those 3 kettles.", "F F F Photograph"),
             ("weigh 3 sacks then scan em", "F F F Measure ScanQR"),
+            ("Paint all of the four chairs.", "F F F F Paint"),
             ("A picture of the two jugs, please.", "F F Photograph"),
             ("How long are the three poles?", "F F F Measure"),
             (
