@@ -13,7 +13,7 @@
 //! A skill named twice in a row is then one step.
 
 use crate::reading::Mention;
-use crate::words::{is, next_content, Word, AFTER, BEFORE, JOINERS};
+use crate::words::{is, next_content, Word, AFTER, BEFORE, JOINERS, NEGATIONS};
 
 /// Words after "before" that point back at the work already named ("before that").
 const BACK: &[&str] = &["that", "this", "then", "so"];
@@ -108,6 +108,39 @@ fn before_clauses(words: &[Word], found: &[Mention], order: &mut Vec<usize>) {
     }
 }
 
+/// Whether a connective of time ("before", "after", "once" …) stands among words `from..to`.
+fn connective_between(words: &[Word], from: usize, to: usize) -> bool {
+    (from..to).any(|j| is(&words[j], BEFORE) || is(&words[j], AFTER))
+}
+
+/// Whether a negation stands before word `p` in its clause ("don't photograph it before it is
+/// painted": the work waits, as with "until").
+fn negation_before(words: &[Word], p: usize) -> bool {
+    (0..p)
+        .rev()
+        .take_while(|&j| words[j].clause == words[p].clause)
+        .any(|j| (is(&words[j], NEGATIONS) && !words[j].filler) || words[j].lower() == "t")
+}
+
+/// A clause that opens with a connective of time and holds another ("before you paint it and
+/// after you weld it, …"): which work comes where is unclear.
+fn mixed_connectives(words: &[Word]) -> Option<String> {
+    let mut clauses: Vec<usize> = words.iter().map(|w| w.clause).collect();
+    clauses.dedup();
+    clauses.into_iter().find_map(|c| {
+        let o = opening(words, c).filter(|&o| is(&words[o], BEFORE) || is(&words[o], AFTER))?;
+        let end = (o..words.len())
+            .take_while(|&j| words[j].clause == c)
+            .last()?;
+        connective_between(words, o + 1, end + 1).then(|| {
+            format!(
+                "the clause opening with {:?} holds another connective of time",
+                words[o].raw
+            )
+        })
+    })
+}
+
 /// Whether a "then" stands among words `from..to`.
 fn then_between(words: &[Word], from: usize, to: usize) -> bool {
     (from..to).any(|j| words[j].lower() == "then")
@@ -120,21 +153,35 @@ fn after_connectives(
     found: &[Mention],
     order: &mut Vec<usize>,
 ) -> Result<(), String> {
-    for p in (0..words.len()).filter(|&p| is(&words[p], AFTER)) {
+    let waits =
+        |p: usize| is(&words[p], AFTER) || (is(&words[p], BEFORE) && negation_before(words, p));
+    for p in (0..words.len()).filter(|&p| waits(p)) {
         if next_content(words, p).is_some_and(|k| is(&words[k], &["that", "which"])) {
             continue;
         }
         let w = &words[p];
+        // A clause joined on by "and" keeps its connective to itself ("weld it, and paint it
+        // after …"); one opening with "but" restricts the work before it ("…, but only after").
+        let joined_on = words
+            .iter()
+            .find(|x| x.clause == w.clause)
+            .is_some_and(|x| is(x, &["and", "plus"]));
         let sub: Vec<usize> = (0..found.len())
             .filter(|&k| {
                 let m = &found[k];
-                m.start > p && words[m.start].clause == w.clause && !then_between(words, p, m.start)
+                m.start > p
+                    && words[m.start].clause == w.clause
+                    && !then_between(words, p, m.start)
+                    && !connective_between(words, p + 1, m.start)
             })
             .collect();
         let main: Vec<usize> = (0..found.len())
             .filter(|&k| {
                 let m = &found[k];
-                m.end < p && words[m.start].sentence == w.sentence && !then_between(words, m.end, p)
+                m.end < p
+                    && words[m.start].sentence == w.sentence
+                    && !then_between(words, m.end, p)
+                    && (!joined_on || words[m.start].clause == w.clause)
             })
             .collect();
         if sub.is_empty() || main.is_empty() {
@@ -182,7 +229,7 @@ fn order_left_open(words: &[Word]) -> Option<String> {
 /// The mentions in the order the work is asked for (see the module documentation), or why it is
 /// unclear.
 pub(crate) fn in_order(words: &[Word], found: Vec<Mention>) -> Result<Vec<Mention>, String> {
-    if let Some(why) = order_left_open(words) {
+    if let Some(why) = order_left_open(words).or_else(|| mixed_connectives(words)) {
         return Err(why);
     }
     let mut order: Vec<usize> = (0..found.len()).collect();
@@ -239,6 +286,22 @@ mod tests {
                 "Unclear",
             ),
             ("Weigh the urn, before or after gluing it.", "Unclear"),
+            (
+                "Weigh the urn after cutting it and before painting it.",
+                "F Cut T Measure T Paint",
+            ),
+            (
+                "Cut the urn, and weigh it once it is glued.",
+                "F Cut Join T Measure",
+            ),
+            (
+                "Don't scan the urn before it is weighed.",
+                "F Measure ScanQR",
+            ),
+            (
+                "After you cut the urn and before you paint it, weigh it.",
+                "Unclear",
+            ),
             (
                 "Hold off on gluing the lid until it's been weighed.",
                 "F Measure T Join",

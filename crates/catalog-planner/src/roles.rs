@@ -79,6 +79,7 @@ pub(crate) const LIGHT: &[&str] = &[
     "make",
     "give",
     "need",
+    "appreciate",
     "require",
     "want",
     "like",
@@ -185,7 +186,7 @@ pub(crate) fn negated(words: &[Word], start: usize, end: usize) -> bool {
         if negation {
             let until = (end + 1..words.len())
                 .take_while(|&k| words[k].clause == clause)
-                .any(|k| words[k].lower() == "until");
+                .any(|k| ["until", "till", "before"].contains(&words[k].lower().as_str()));
             return !cancelled && !until && !until_clause_before(words, start);
         }
     }
