@@ -63,7 +63,7 @@
 //!   already done ("the crate that was delivered to bay 3", "the beam stored in the shed":
 //!   `relative`).
 //! - **Shorthand** (`shorthand`) is spelled out before anything is read ("pls", "n", "+",
-//!   "pic", "wt"); a bare noun for work asks for it where a request puts it (`bare`: "wt of the
+//!   "pic", "wt"), and steps written as a plan ("Vulcan:Paint", `plan_text`) are blanked out; a bare noun for work asks for it where a request puts it (`bare`: "wt of the
 //!   sack", "photo and weight for lot 17").
 //!
 //! # What it writes
@@ -92,6 +92,7 @@ mod alternatives;
 mod bare;
 mod objects;
 mod order;
+mod plan_text;
 mod reading;
 mod relative;
 mod roles;
@@ -350,7 +351,8 @@ pub fn plan_intent(
     conditions: &Conditions,
 ) -> Result<Plan, NoPlan> {
     let phrases = phrases(catalog, conditions);
-    let mut words = words::words(&shorthand::spell_out(intent));
+    let text = shorthand::spell_out(&plan_text::blank_steps(intent));
+    let mut words = words::words(&text);
     typos::correct_typos(&mut words, &typo_targets(catalog, &phrases));
     let catalog_words = catalog_words(catalog);
     let mut unclear_uses = Vec::new();

@@ -266,7 +266,10 @@ fn use_of(
     if roles::negated(words, start, end) {
         return (Use::Negated, false);
     }
-    if relative::describes(words, start, found) || roles::asks_about(words, start) {
+    if relative::describes(words, start, found)
+        || roles::asks_about(words, start)
+        || roles::thanked_for(words, start)
+    {
         return (Use::Done, false);
     }
     match kind {

@@ -221,6 +221,14 @@ pub(crate) fn asks_about(words: &[Word], i: usize) -> bool {
     w.question && (who || why || advice)
 }
 
+/// Whether the work at `i` is thanked for ("thanks for painting the shed"): done already.
+pub(crate) fn thanked_for(words: &[Word], i: usize) -> bool {
+    i >= 2
+        && words[i - 1].lower() == "for"
+        && (i.saturating_sub(4)..i - 1)
+            .any(|j| words[j].clause == words[i].clause && is(&words[j], &["thanks", "thank"]))
+}
+
 /// Whether a clause before word `i` in its sentence opens with "until"/"till" ("until it is
 /// weighed, don't paint it"): a negation after it only says when the work may be done.
 fn until_clause_before(words: &[Word], i: usize) -> bool {
@@ -501,6 +509,7 @@ mod tests {
             ("We welded the frame yesterday; now weigh it.", "F Measure"),
             ("Was the trunk weighed?", "NoWork"),
             ("Who cut the fence post?", "NoWork"),
+            ("Thank you for weighing the sacks!", "NoWork"),
             ("Which arm does the welding in this shop?", "NoWork"),
             ("Who weighs the parcels on Mondays?", "NoWork"),
             ("Who can weigh the parcel for me?", "F Measure"),

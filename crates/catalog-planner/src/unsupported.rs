@@ -105,6 +105,12 @@ fn at_verb_place(words: &[Word], i: usize) -> bool {
     let lower = w.lower();
     let prev = (i > 0 && words[i - 1].clause == w.clause).then(|| words[i - 1].lower());
     let prev = prev.as_deref();
+    // The second half of a hyphenated verb stands where its first does ("shrink-wrap it").
+    let head = if head + 1 == i && words[head].hyphen {
+        i
+    } else {
+        head
+    };
     if head == i && (followed_by_object(words, i) || (temporal && lower.ends_with("ing"))) {
         return true;
     }
@@ -257,6 +263,10 @@ mod tests {
             ("Capture an image of the kiln.", "F Photograph"),
             ("Draw a picture of the kiln.", "Unsupported \"Draw\""),
             ("Sand the paint off the lid.", "Unsupported \"Sand\""),
+            (
+                "After heat-sealing the bag, weigh it.",
+                "Unsupported \"sealing\"",
+            ),
             (
                 "The lid has to be weighed and then buffed.",
                 "Unsupported \"buffed\"",
