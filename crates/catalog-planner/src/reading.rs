@@ -5,8 +5,8 @@ use crate::bare::bare_noun;
 use crate::relative;
 use crate::roles::{self, determiner_before, Use};
 use crate::words::{
-    is, next_content, participle, stem, Word, BEFORE, DELIVERY_ALONE, DELIVERY_VERBS, HOW, JOINERS,
-    PLACE_WORDS, PREPOSITIONS,
+    is, next_content, participle, stem, Word, AFTER, BEFORE, DELIVERY_ALONE, DELIVERY_VERBS, HOW,
+    JOINERS, PLACE_WORDS, PREPOSITIONS,
 };
 use crate::MAX_GAP;
 use skillchain_plan::{Catalog, Conditions, Step};
@@ -385,12 +385,29 @@ fn in_before_clause(words: &[Word], i: usize) -> bool {
         .is_some_and(|(j, w)| j <= i && is(w, BEFORE))
 }
 
+/// Whether word `i` waits for work named after it: "after"/"once"/"when" follows it in its
+/// sentence, with work after that in the connective's clause ("deliver the crate to bay 4 after
+/// weighing it").
+fn waits_for_work(words: &[Word], i: usize, found: &[Mention]) -> bool {
+    (i + 1..words.len())
+        .take_while(|&p| words[p].sentence == words[i].sentence && words[p].lower() != "then")
+        .filter(|&p| is(&words[p], AFTER))
+        .any(|p| {
+            found
+                .iter()
+                .any(|m| m.start > p && words[m.start].clause == words[p].clause)
+        })
+}
+
 /// Whether the text asks for the object to be carried somewhere after its work: a delivery
-/// ([`delivers`]) after word `from` (the last work), or in a clause opening with "before"
-/// anywhere ("before the crate is shipped to Leeds, scan it"). `found` are the mentions of work.
+/// ([`delivers`]) after word `from` (the last work), in a clause opening with "before" anywhere
+/// ("before the crate is shipped to Leeds, scan it"), or waiting for work after it ("ship it
+/// once it is weighed"). `found` are the mentions of work.
 pub(crate) fn delivery_after(words: &[Word], from: usize, found: &[Mention]) -> bool {
-    (0..words.len()).any(|i| (i >= from || in_before_clause(words, i)) && delivers(words, i, found))
-        || verbless_delivery(words, from, found)
+    (0..words.len()).any(|i| {
+        (i >= from || in_before_clause(words, i) || waits_for_work(words, i, found))
+            && delivers(words, i, found)
+    }) || verbless_delivery(words, from, found)
 }
 
 #[cfg(test)]
@@ -415,6 +432,7 @@ mod tests {
             ("Paint the urn, then ship it.", "F Paint T"),
             ("Paint the urn, to protect the glaze.", "F Paint"),
             ("Paint the urn in the yard.", "F Paint"),
+            ("Carry the urn to bay 4 once it is glued.", "F Join T"),
             // Carrying to be done before the work is the fetch.
             ("After it is moved to bay 2, weigh the urn.", "F Measure"),
         ]);
