@@ -269,6 +269,7 @@ fn use_of(
     if relative::describes(words, start, found)
         || roles::asks_about(words, start)
         || roles::thanked_for(words, start)
+        || roles::reported_doing(words, start)
     {
         return (Use::Done, false);
     }

@@ -101,10 +101,14 @@ const DONE_WORK: &[&str] = &[
     "made",
     "taken",
     "conducted",
-    "needed",
-    "required",
-    "wanted",
+    "complete",
+    "over",
 ];
+/// Participles that say that the work their subject names is wanted ("a photo is needed").
+const WANTED: &[&str] = &["needed", "required", "wanted", "requested", "expected"];
+/// Verbs in the past that report the work after them as done ("we finished cutting the planks",
+/// "we did the welding yesterday").
+const DID: &[&str] = &["did", "finished", "completed", "stopped"];
 /// Nouns before "of" that say how much work, not what holds the thing ("a layer of paint").
 const AMOUNTS: &[&str] = &[
     "layer", "bit", "touch", "dab", "couple", "few", "set", "series", "round", "splash", "lick",
@@ -221,6 +225,23 @@ pub(crate) fn asks_about(words: &[Word], i: usize) -> bool {
     w.question && (who || why || advice)
 }
 
+/// Whether the work at `i` is reported done by a verb of [`DID`] with its subject before it
+/// ("we finished cutting the planks", "the robots did a great job welding the frame"); not
+/// after a connective of time ("once you have finished cutting them, …").
+pub(crate) fn reported_doing(words: &[Word], i: usize) -> bool {
+    let same = |j: usize| words[j].clause == words[i].clause;
+    let did = (i.saturating_sub(4)..i).find(|&j| same(j) && lower_is(&words[j], DID));
+    let subject = did.is_some_and(|j| {
+        j > 0 && same(j - 1) && {
+            let s = &words[j - 1];
+            SUBJECTS.contains(&s.lower().as_str())
+                || lower_is(s, &["just", "already"])
+                || (!known(s) && !s.filler)
+        }
+    });
+    subject && opener(words, i) != Some("time")
+}
+
 /// Whether the work at `i` is thanked for ("thanks for painting the shed"): done already.
 pub(crate) fn thanked_for(words: &[Word], i: usize) -> bool {
     i >= 2
@@ -332,16 +353,25 @@ fn governor(words: &[Word], d: usize) -> Option<usize> {
 /// when its verb says the work is done or wanted ("the paint has been applied", "a photo is
 /// needed"), else it is what the verb is about ("the weld needs a photo").
 fn as_subject(words: &[Word], end: usize) -> Use {
-    let Some(next) = next_content(words, end) else {
+    // Its verb: the first auxiliary in its part, past words that describe it ("the welding on
+    // the gate is done").
+    let part = (end + 1..words.len()).take_while(|&j| {
+        words[j].clause == words[end].clause
+            && !is(&words[j], JOINERS)
+            && !lower_is(&words[j], TIME)
+    });
+    let Some(next) = part
+        .filter(|&j| !words[j].filler)
+        .take(6)
+        .find(|&j| lower_is(&words[j], AUXILIARIES) || lower_is(&words[j], &["needs", "need"]))
+    else {
         return Use::Work;
     };
-    if !lower_is(&words[next], AUXILIARIES) && !lower_is(&words[next], &["needs", "need"]) {
-        return Use::Work;
-    }
     let verb = (next..words.len())
         .take_while(|&j| words[j].clause == words[end].clause)
-        .find(|&j| lower_is(&words[j], DONE_WORK));
+        .find(|&j| lower_is(&words[j], DONE_WORK) || lower_is(&words[j], WANTED));
     match verb {
+        Some(p) if lower_is(&words[p], WANTED) => Use::Work,
         Some(p) => tense(words, p),
         None => Use::Object,
     }
@@ -510,6 +540,14 @@ mod tests {
             ("Was the trunk weighed?", "NoWork"),
             ("Who cut the fence post?", "NoWork"),
             ("Thank you for weighing the sacks!", "NoWork"),
+            ("The welding of the rail is complete.", "NoWork"),
+            ("We did the painting on Monday; scan the rail.", "F ScanQR"),
+            ("They finished trimming the rail. Weigh it.", "F Measure"),
+            (
+                "Once you've finished trimming the rail, weigh it.",
+                "F Cut T Measure",
+            ),
+            ("A snapshot of the rail is needed.", "F Photograph"),
             ("Which arm does the welding in this shop?", "NoWork"),
             ("Who weighs the parcels on Mondays?", "NoWork"),
             ("Who can weigh the parcel for me?", "F Measure"),
