@@ -81,8 +81,14 @@ fn digits(words: &[Word], i: usize, work: &[Mention]) -> Option<usize> {
         return None;
     }
     let same = |j: usize| words.get(j).filter(|n| n.clause == w.clause);
-    // Or right after the verb of the first work, as hurried notes write it ("cut 2 planks").
-    let after_verb = work.first().is_some_and(|m| m.end + 1 == i && !m.noun);
+    // Or right after a verb, as hurried notes and context write it ("cut 2 planks", "the
+    // delivery had 4 crates"): the verb of the first work, or a word the planner knows that is
+    // no preposition nor number.
+    let after_verb = work.first().is_some_and(|m| m.end + 1 == i && !m.noun)
+        || (i > 0
+            && same(i - 1).is_some_and(|p| {
+                known(p) && !p.filler && !is(p, PREPOSITIONS) && number(p).is_none()
+            }));
     let after_determiner = after_verb
         || i > 0 && same(i - 1).is_some_and(|p| COUNTED_AFTER.contains(&p.lower().as_str()));
     let plural = same(i + 1).is_some_and(|n| n.lower().ends_with('s') && n.stem != n.lower());
@@ -178,6 +184,10 @@ fn joins_objects(words: &[Word], i: usize, found: &[Mention]) -> bool {
     if conjunct_works || after_work_noun {
         return false;
     }
+    // "and then the box": as "and the box".
+    if is(next, &["then", "also"]) {
+        return joins_objects(words, i + 1, found);
+    }
     if DETERMINERS.iter().any(|d| next.stem == stem(d)) && next.filler || next.stem == "another" {
         return next_content(words, i).is_some() && !starts_a_clause(words, i);
     }
@@ -200,8 +210,22 @@ fn thing_like(w: &Word, i: usize, found: &[Mention]) -> bool {
         && number(w).is_none()
         && !COLOURS.contains(&lower.as_str())
         && lower.chars().all(char::is_alphabetic)
-        && !["ed", "ing", "ly"].iter().any(|e| lower.ends_with(e))
+        && !["ed", "ly"].iter().any(|e| lower.ends_with(e))
         && !found.iter().any(|m| (m.start..=m.end).contains(&i))
+}
+
+/// "the flour and sugar bags", "the salt and pepper shaker": two nouns before one they may
+/// share, which names one thing or two (`nouns` are the nouns of work).
+fn shares_a_noun(words: &[Word], i: usize, found: &[Mention], nouns: &[String]) -> bool {
+    let same = |j: usize| words.get(j).filter(|n| n.clause == words[i].clause);
+    // Nouns of work name what is worked on, not things ("the barcode and serial number").
+    let thing =
+        |j: usize| same(j).is_some_and(|w| thing_like(w, j, found) && !nouns.contains(&w.stem));
+    i > 0
+        && thing(i - 1)
+        && thing(i + 1)
+        && same(i + 2).is_some_and(|_| thing_like(&words[i + 2], i + 2, found))
+        && crate::roles::determiner_before(words, i - 1).is_some()
 }
 
 /// "the hammer and chisel", "weigh crate and pallet": a bare noun after "and" that ends its noun
@@ -220,8 +244,11 @@ fn bare_conjunct(words: &[Word], i: usize, found: &[Mention]) -> bool {
         })
     };
     let after = if label(i + 2) { i + 3 } else { i + 2 };
+    // Not "of": "the frame and legs of the chair" are parts of one object.
     let ends = same(after).is_none_or(|n| {
-        is(n, JOINERS) || is(n, PREPOSITIONS) || is(n, &["together", "please", "now"])
+        (is(n, JOINERS) || is(n, PREPOSITIONS) || is(n, &["together", "please", "now"]))
+            && n.lower() != "of"
+            || COLOURS.contains(&n.lower().as_str())
     });
     let mut j = if label(i - 1) && i >= 2 { i - 2 } else { i - 1 };
     if !ends || !thing_like(&words[j], j, found) {
@@ -312,6 +339,14 @@ pub(crate) fn objects(
         sources.push((n - 1, i));
     }
     for i in 0..second_start.min(words.len()) {
+        if words[i].stem == "and" && shares_a_noun(words, i, found, nouns) {
+            return Err(format!(
+                "\"{} and {} {}\" may name one thing or two",
+                words[i - 1].raw,
+                words[i + 1].raw,
+                words[i + 2].raw
+            ));
+        }
         if words[i].stem == "and" && joins_objects(words, i, found) {
             let listed = listed_before(words, words[i].clause, found);
             sources.push((1 + listed, i));
@@ -400,6 +435,12 @@ mod tests {
             ("Weigh the saucer and cup together.", "F F Measure"),
             ("scan box and tray then pic", "F F ScanQR Photograph"),
             ("Paint the crate red and blue.", "F Paint"),
+            ("Weigh the tub and then the pail.", "F F Measure"),
+            ("Glue the casing and fitting together.", "F F Join"),
+            ("Paint the bench and stool white.", "F F Paint"),
+            ("Paint the lid and base of the urn.", "F Paint"),
+            ("Weigh the rice and bean sacks.", "Unclear"),
+            ("The van brought 3 drums. Scan them.", "F F F ScanQR"),
             ("Weigh the kettle and label it.", "Unsupported \"label\""),
         ]);
     }
