@@ -29,13 +29,18 @@
 //!   "weigh the sack of bolts", "bring the tape", "the paint booth"), work already done ("the box
 //!   has been painted", "who painted it?", "was it weighed?"; not after "once"/"after"/"until"…),
 //!   and negated work ("don't cut or paint it"; not "don't forget to", nor "don't paint it until
-//!   it is weighed") does not. Where English leaves it open ("a tin of varnish"; "if it has been
+//!   it is weighed") does not, nor work a participle or a relative clause describes ("the frame
+//!   painted last week", "the tray you cut": `relative`), nor work a question asks about rather
+//!   than for ("which robot does the painting?", "why was it cut?", "should I weld it?"). Where English leaves it open ("a tin of varnish"; "if it has been
 //!   scanned") the answer is [`NoPlan::Unclear`].
 //! - **Order** (`order`): "… first"/"beforehand" and "but first …" move that work to the front;
 //!   a clause opening with "before"/"prior to" goes after the clause that follows it, "before
 //!   that"/"before doing so" before the work said before it, "before anything else" first; "Y
 //!   after/once/until/when X" is X, Y, for all of Y back to a "then" — unclear (refused) when Y
-//!   is several steps each with its own object.
+//!   is several steps each with its own object; "don't X before Y" waits as "until" does;
+//!   "before or after" and a clause with two connectives are unclear. An "or" offering a choice
+//!   of work or of objects ("scan or photograph it", "the lid or the base") is unclear
+//!   (`alternatives`).
 //! - **Actions no skill does**: a word where English puts a verb — the head of a part with an
 //!   object after it ("sand the frame", "then sand it", "could you sand it"), after a request's
 //!   "to" ("I need you to sand it") or a modal ("the robot should sand it"), a gerund after
