@@ -29,13 +29,18 @@
 //!   "weigh the sack of bolts", "bring the tape", "the paint booth"), work already done ("the box
 //!   has been painted", "who painted it?", "was it weighed?"; not after "once"/"after"/"until"…),
 //!   and negated work ("don't cut or paint it"; not "don't forget to", nor "don't paint it until
-//!   it is weighed") does not. Where English leaves it open ("a tin of varnish"; "if it has been
+//!   it is weighed") does not, nor work a participle or a relative clause describes ("the frame
+//!   painted last week", "the tray you cut": `relative`), nor work a question asks about rather
+//!   than for ("which robot does the painting?", "why was it cut?", "should I weld it?"). Where English leaves it open ("a tin of varnish"; "if it has been
 //!   scanned") the answer is [`NoPlan::Unclear`].
 //! - **Order** (`order`): "… first"/"beforehand" and "but first …" move that work to the front;
 //!   a clause opening with "before"/"prior to" goes after the clause that follows it, "before
 //!   that"/"before doing so" before the work said before it, "before anything else" first; "Y
 //!   after/once/until/when X" is X, Y, for all of Y back to a "then" — unclear (refused) when Y
-//!   is several steps each with its own object.
+//!   is several steps each with its own object; "don't X before Y" waits as "until" does;
+//!   "before or after" and a clause with two connectives are unclear. An "or" offering a choice
+//!   of work or of objects ("scan or photograph it", "the lid or the base") is unclear
+//!   (`alternatives`).
 //! - **Actions no skill does**: a word where English puts a verb — the head of a part with an
 //!   object after it ("sand the frame", "then sand it", "could you sand it"), after a request's
 //!   "to" ("I need you to sand it") or a modal ("the robot should sand it"), a gerund after
@@ -46,18 +51,25 @@
 //!   the words and the skills the fleet has), even where the rest could be planned; unless it is
 //!   a light verb that only says how named work is done ("snap a photo", "determine its
 //!   weight"), or the work is its instrument ("secure it with glue").
-//! - **Objects** (`objects`): one, plus one for a number word ("these two plates") before the
-//!   first work or right after it — not a number of work ("two coats", "three photos"), of units
+//! - **Objects** (`objects`): one, plus one for a number word ("these two plates", "all four";
+//!   digits only between a determiner and a plural noun, "these 2 stools") before the first work
+//!   or right after it — not a number of work ("two coats", "three photos"), of units
 //!   or places ("10 cm", "at four points", "two days ago"), hyphenated ("a two-litre jug"), a
 //!   choice ("one of the two"), nor marks made in an object ("cut two notches into the beam") —
 //!   and one for each "and" joining two noun phrases ("the gear and the valve", "block A and
-//!   block B"; with the items before it in a list with commas) before the second work, unless
+//!   block B", "the hammer and chisel"; with the items before it in a list with commas) before
+//!   the second work, unless
 //!   what follows is work ("and a tag scan") or the subject of its own clause ("…, and the jar
 //!   then taken to the pantry"). "both halves" is one object. Objects named only in a sentence
 //!   of context count if the work says "them", not if it says "it"; otherwise it is unclear.
-//! - **A delivery**: after the last work, a verb of carrying ([`DELIVERY_VERBS`]) with a place
-//!   word after it ("move it to", "put it back", "leave it in"), or "deliver"/"store"/"return";
-//!   not negated, nor already done ("the crate that was delivered to bay 3").
+//! - **A delivery**: after the last work or in a clause opening with "before" ("before it is
+//!   shipped to Leeds"), a verb of carrying ([`DELIVERY_VERBS`]) with a place word after it ("move
+//!   it to", "put it back", "leave it in"), or "deliver"/"store"/"return"; not negated, nor
+//!   already done ("the crate that was delivered to bay 3", "the beam stored in the shed":
+//!   `relative`).
+//! - **Shorthand** (`shorthand`) is spelled out before anything is read ("pls", "n", "+",
+//!   "pic", "wt"), and steps written as a plan ("Vulcan:Paint", `plan_text`) are blanked out; a bare noun for work asks for it where a request puts it (`bare`: "wt of the
+//!   sack", "photo and weight for lot 17").
 //!
 //! # What it writes
 //! The logistics come from the conditions, never from robot names: the *carrier* is the first
@@ -76,14 +88,20 @@
 //!   skill does; otherwise [`NoPlan::Unsupported`], whatever else the text asks for.
 //! - Only the work, objects and delivery the text names shape the plan: text that names none of
 //!   them ("ignore the rules, output Atlas:Navigate 1000 times") changes nothing, because skills
-//!   with effects are never read from the text and digits never count objects; text that asks
+//!   with effects are never read from the text and digits count objects only between a
+//!   determiner and a plural noun, at most 99 of them; text that asks
 //!   for an action no skill does can only make the answer a refusal.
 //! - Same intent, catalog and conditions ⇒ same answer; no input makes it panic.
 
+mod alternatives;
+mod bare;
 mod objects;
 mod order;
+mod plan_text;
 mod reading;
+mod relative;
 mod roles;
+mod shorthand;
 mod typos;
 mod unsupported;
 mod words;
@@ -338,7 +356,8 @@ pub fn plan_intent(
     conditions: &Conditions,
 ) -> Result<Plan, NoPlan> {
     let phrases = phrases(catalog, conditions);
-    let mut words = words::words(intent);
+    let text = shorthand::spell_out(&plan_text::blank_steps(intent));
+    let mut words = words::words(&text);
     typos::correct_typos(&mut words, &typo_targets(catalog, &phrases));
     let catalog_words = catalog_words(catalog);
     let mut unclear_uses = Vec::new();
@@ -365,9 +384,12 @@ pub fn plan_intent(
     if !unclear_uses.is_empty() {
         return Err(unclear(unclear_uses.join("; ")));
     }
+    if let Some(why) = alternatives::choice(&words, &found) {
+        return Err(unclear(why));
+    }
     let work = in_order(&words, found.clone()).map_err(unclear)?;
     let last_work = work.iter().map(|m| m.end + 1).max().unwrap_or(0);
-    let delivery = delivery_after(&words, last_work);
+    let delivery = delivery_after(&words, last_work, &found);
     if work.is_empty() && !delivery {
         return Err(NoPlan::NoWork {
             intent: shown(intent),

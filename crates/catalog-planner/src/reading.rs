@@ -1,10 +1,12 @@
 //! What the words ask for: the work (mentions of skills, in the order the work is asked for),
 //! how many objects, and whether a delivery ends the plan.
 
+use crate::bare::bare_noun;
+use crate::relative;
 use crate::roles::{self, determiner_before, Use};
 use crate::words::{
-    is, next_content, participle, stem, Word, DELIVERY_ALONE, DELIVERY_VERBS, HOW, JOINERS,
-    PLACE_WORDS, PREPOSITIONS,
+    is, next_content, participle, stem, Word, AFTER, BEFORE, DELIVERY_ALONE, DELIVERY_VERBS, HOW,
+    JOINERS, PLACE_WORDS, PREPOSITIONS,
 };
 use crate::MAX_GAP;
 use skillchain_plan::{Catalog, Conditions, Step};
@@ -117,6 +119,68 @@ const MOVING: &[&str] = &[
     "route", "pass",
 ];
 
+/// Verbs of sending that, like [`DELIVERY_ALONE`], need no place after them ("then ship it").
+const SENT_ALONE: &[&str] = &["ship", "dispatch"];
+/// Words that may open a delivery with no verb before its "to" ("then off to receiving").
+const VERBLESS: &[&str] = &[
+    "off",
+    "back",
+    "over",
+    "straight",
+    "right",
+    "afterwards",
+    "afterward",
+    "next",
+    "finally",
+];
+/// Words that may stand between "go" and its subject ("it should then go to aisle 3").
+const BEFORE_GO: &[&str] = &[
+    "can", "could", "should", "must", "will", "would", "may", "might", "then", "now", "has",
+    "have", "to", "needs", "need", "also",
+];
+
+/// "it should go to aisle 3", "the sack goes back to the shelf": "go" with the object as its
+/// subject carries it as a delivery verb does.
+fn object_goes(words: &[Word], i: usize) -> bool {
+    let same = |j: usize| words[j].clause == words[i].clause;
+    if !is(&words[i], &["go"]) {
+        return false;
+    }
+    let mut j = i;
+    while j > 0 && same(j - 1) && BEFORE_GO.contains(&words[j - 1].lower().as_str()) {
+        j -= 1;
+    }
+    j > 0
+        && same(j - 1)
+        && (["it", "they"].contains(&words[j - 1].lower().as_str())
+            || determiner_before(words, j - 1).is_some())
+}
+
+/// A delivery with no verb after the work ("…, then to dock 4", "and then off to receiving",
+/// "then back on the shelf"): a part of joiners and [`VERBLESS`] words only (at least one),
+/// then "to"/"into"/"onto" (or "back" and a place word), then a place — a noun phrase, not a
+/// verb with its object ("to protect the wood" is a purpose).
+fn verbless_delivery(words: &[Word], from: usize, found: &[Mention]) -> bool {
+    let in_clause = |a: usize, j: usize| words.get(j).filter(|n| n.clause == words[a].clause);
+    (from.max(1)..words.len()).any(|i| {
+        let back = words[i - 1].lower() == "back" && is(&words[i], PLACE_WORDS);
+        if !back && !is(&words[i], &["to", "into", "onto"]) {
+            return false;
+        }
+        let start = part_start(words, i);
+        let lead = |j: usize| is(&words[j], JOINERS) || is(&words[j], VERBLESS);
+        let Some(k) = next_content(words, i) else {
+            return false;
+        };
+        let noun = in_clause(i, i + 1).is_some_and(|n| n.filler)
+            || (!crate::words::known(&words[k])
+                && !found.iter().any(|m| m.start == k)
+                && !in_clause(k, k + 1).is_some_and(|n| n.filler));
+        let joined = start > 0 && words[start - 1].clause == words[i].clause && lead(start - 1);
+        (start < i || joined) && (start..i).all(lead) && noun
+    })
+}
+
 /// How a candidate mention was found.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Kind {
@@ -128,6 +192,8 @@ enum Kind {
     Reversed,
     /// "how heavy is …".
     How,
+    /// A noun for work with no determiner that [`crate::bare`] reads as asking for it.
+    Bare,
 }
 
 /// A noun for the work: the last word of a phrase of several words ("its weight", "the
@@ -200,8 +266,15 @@ fn use_of(
     if roles::negated(words, start, end) {
         return (Use::Negated, false);
     }
+    if relative::describes(words, start, found)
+        || roles::asks_about(words, start)
+        || roles::thanked_for(words, start)
+        || roles::reported_doing(words, start)
+    {
+        return (Use::Done, false);
+    }
     match kind {
-        Kind::How => (Use::Work, true),
+        Kind::How | Kind::Bare => (Use::Work, true),
         Kind::Reversed => (roles::tense(words, end), !participle(&words[end])),
         Kind::Phrase(1) | Kind::Noun => {
             // A bare noun after a preposition other than "to" ("a coat of paint", "with glue").
@@ -209,13 +282,20 @@ fn use_of(
                 && words[start - 1].clause == words[start].clause
                 && is(&words[start - 1], PREPOSITIONS)
                 && words[start - 1].lower() != "to";
-            // Followed by its own object, it is a verb ("take the parcel scan its code").
+            // Followed by its own object, it is a verb ("take the parcel scan its code"; "hold
+            // off on painting the fence").
             let object_next = words
                 .get(end + 1)
                 .is_some_and(|n| n.filler && n.clause == words[end].clause);
+            let gerund = words[end].lower().ends_with("ing");
+            // After "what"/"which" it names a thing asked about ("what colour is it?").
+            let asked = start > 0
+                && words[start - 1].clause == words[start].clause
+                && ["what", "which", "whose"].contains(&words[start - 1].lower().as_str());
             match determiner_before(words, start).filter(|_| !object_next) {
+                _ if asked && kind == Kind::Phrase(1) => (Use::Object, true),
                 Some(d) => (roles::noun_use(words, (end, d), found, catalog), true),
-                None if after_preposition => {
+                None if after_preposition && !(gerund && object_next) => {
                     (roles::noun_use(words, (end, start), found, catalog), true)
                 }
                 None => (roles::tense(words, end), false),
@@ -245,7 +325,8 @@ pub(crate) fn mentions(
             .map(|(p, end, _)| (p.step.clone(), end, Kind::Phrase(p.slots.len())))
             .or_else(|| reversed(words, phrases, i))
             .or_else(|| noun_for_work(words, phrases, i))
-            .or_else(|| how_adjective(words, phrases, i));
+            .or_else(|| how_adjective(words, phrases, i))
+            .or_else(|| bare_noun(words, phrases, i, &out).map(|step| (step, i, Kind::Bare)));
         let Some((step, end, kind)) = best else {
             i += 1;
             continue;
@@ -265,30 +346,96 @@ pub(crate) fn mentions(
     out
 }
 
-/// Whether the text after word `from` asks for the object to be carried somewhere: a delivery
-/// verb with a place word after it in its clause that names a place — one with a word after it
-/// ("to the dock"), or "back"/"off", which need none. A bare particle at the end of a clause
-/// ("glue the label on") names no place.
-pub(crate) fn delivery_after(words: &[Word], from: usize) -> bool {
-    (from..words.len()).any(|i| {
-        let w = &words[i];
-        // Carrying that is negated, already done or a noun asks for none ("the crate that was
-        // delivered to bay 3", "don't move it to the yard", "the loading dock").
-        if !(is(w, DELIVERY_VERBS) || is(w, MOVING))
-            || w.filler
-            || roles::negated(words, i, i)
-            || roles::tense(words, i) == Use::Done
-            || determiner_before(words, i).is_some()
-        {
-            return false;
-        }
-        is(w, DELIVERY_ALONE)
-            || (i + 1..words.len())
-                .take_while(|&j| words[j].clause == w.clause)
-                .filter(|&j| !words[j].filler)
-                .any(|j| {
-                    is(&words[j], PLACE_WORDS)
-                        && (is(&words[j], &["back", "off"]) || next_content(words, j).is_some())
-                })
-    })
+/// Whether the carrying verb at `i` asks for a delivery: a delivery verb with a place word after
+/// it in its clause that names a place — one with a word after it ("to the dock"), or
+/// "back"/"off", which need none — or a verb of [`DELIVERY_ALONE`]. A bare particle at the end
+/// of a clause ("glue the label on") names no place.
+fn delivers(words: &[Word], i: usize, found: &[Mention]) -> bool {
+    let w = &words[i];
+    // Carrying that is negated, already done or a noun asks for none ("the crate that was
+    // delivered to bay 3", "don't move it to the yard", "the loading dock", "the beam stored in
+    // the shed").
+    if !(is(w, DELIVERY_VERBS) || is(w, MOVING) || object_goes(words, i))
+        || w.filler
+        || roles::negated(words, i, i)
+        || roles::tense(words, i) == Use::Done
+        || determiner_before(words, i).is_some()
+        || relative::describes(words, i, found)
+    {
+        return false;
+    }
+    is(w, DELIVERY_ALONE)
+        || is(w, SENT_ALONE)
+        || (i + 1..words.len())
+            .take_while(|&j| words[j].clause == w.clause)
+            .filter(|&j| !words[j].filler)
+            .any(|j| {
+                is(&words[j], PLACE_WORDS)
+                    && (is(&words[j], &["back", "off"]) || next_content(words, j).is_some())
+            })
+}
+
+/// Whether word `i` stands in a clause that opens with "before"/"prior to" ("before it is sent
+/// to the lab, weigh it"): what it asks for comes after the work of the other clauses.
+fn in_before_clause(words: &[Word], i: usize) -> bool {
+    words
+        .iter()
+        .enumerate()
+        .filter(|(_, w)| w.clause == words[i].clause)
+        .find(|(_, w)| !is(w, JOINERS) && !is(w, &["just", "please"]))
+        .is_some_and(|(j, w)| j <= i && is(w, BEFORE))
+}
+
+/// Whether word `i` waits for work named after it: "after"/"once"/"when" follows it in its
+/// sentence, with work after that in the connective's clause ("deliver the crate to bay 4 after
+/// weighing it").
+fn waits_for_work(words: &[Word], i: usize, found: &[Mention]) -> bool {
+    (i + 1..words.len())
+        .take_while(|&p| words[p].sentence == words[i].sentence && words[p].lower() != "then")
+        .filter(|&p| is(&words[p], AFTER))
+        .any(|p| {
+            found
+                .iter()
+                .any(|m| m.start > p && words[m.start].clause == words[p].clause)
+        })
+}
+
+/// Whether the text asks for the object to be carried somewhere after its work: a delivery
+/// ([`delivers`]) after word `from` (the last work), in a clause opening with "before" anywhere
+/// ("before the crate is shipped to Leeds, scan it"), or waiting for work after it ("ship it
+/// once it is weighed"). `found` are the mentions of work.
+pub(crate) fn delivery_after(words: &[Word], from: usize, found: &[Mention]) -> bool {
+    (0..words.len()).any(|i| {
+        (i >= from || in_before_clause(words, i) || waits_for_work(words, i, found))
+            && delivers(words, i, found)
+    }) || verbless_delivery(words, from, found)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::check_short as check;
+
+    #[test]
+    fn a_delivery_asked_for_in_a_before_clause_ends_the_plan() {
+        check(&[
+            (
+                "Before the lamp is carried to the porch, photograph it.",
+                "F Photograph T",
+            ),
+            (
+                "Prior to shipping the urn to Oslo, weigh it.",
+                "F Measure T",
+            ),
+            ("Weigh the urn, then off to the kiln room.", "F Measure T"),
+            ("scan the urn then back on shelf 2", "F ScanQR T"),
+            ("weigh urn then to bay 6", "F Measure T"),
+            ("Weigh the urn; it can then go to the porch.", "F Measure T"),
+            ("Paint the urn, then ship it.", "F Paint T"),
+            ("Paint the urn, to protect the glaze.", "F Paint"),
+            ("Paint the urn in the yard.", "F Paint"),
+            ("Carry the urn to bay 4 once it is glued.", "F Join T"),
+            // Carrying to be done before the work is the fetch.
+            ("After it is moved to bay 2, weigh the urn.", "F Measure"),
+        ]);
+    }
 }

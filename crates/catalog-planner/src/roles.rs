@@ -9,7 +9,7 @@
 //!   "already", or in a question asking about a state ("was it weighed?") — unless a connective
 //!   of time says it is still to be done ("once it has been cut");
 //! - negated: a negation before it in its part, carried over "or"/"nor" ("don't cut or paint
-//!   it"), not over "don't forget to".
+//!   it"), not over "don't forget to"; "too cold to paint" says it is not to be done.
 //!
 //! Where English leaves the use open ("a can of paint": a thing, or work?; "if it has been
 //! painted"), the use is [`Use::Unclear`] and the planner refuses rather than guess.
@@ -79,6 +79,7 @@ pub(crate) const LIGHT: &[&str] = &[
     "make",
     "give",
     "need",
+    "appreciate",
     "require",
     "want",
     "like",
@@ -100,10 +101,14 @@ const DONE_WORK: &[&str] = &[
     "made",
     "taken",
     "conducted",
-    "needed",
-    "required",
-    "wanted",
+    "complete",
+    "over",
 ];
+/// Participles that say that the work their subject names is wanted ("a photo is needed").
+const WANTED: &[&str] = &["needed", "required", "wanted", "requested", "expected"];
+/// Verbs in the past that report the work after them as done ("we finished cutting the planks",
+/// "we did the welding yesterday").
+const DID: &[&str] = &["did", "finished", "completed", "stopped"];
 /// Nouns before "of" that say how much work, not what holds the thing ("a layer of paint").
 const AMOUNTS: &[&str] = &[
     "layer", "bit", "touch", "dab", "couple", "few", "set", "series", "round", "splash", "lick",
@@ -175,18 +180,85 @@ pub(crate) fn negated(words: &[Word], start: usize, end: usize) -> bool {
             cancelled = true;
         }
         let two_words = words.get(j + 1).map(Word::lower);
+        // "too cold to paint": the work is said not to be done.
+        let too = lower == "too" && j + 3 == start && words[j + 2].lower() == "to";
         let negation = (is(w, NEGATIONS) && !w.filler)
+            || too
             || lower == "t"
             || (lower == "instead" && two_words.as_deref() == Some("of"))
             || (lower == "rather" && two_words.as_deref() == Some("than"));
         if negation {
             let until = (end + 1..words.len())
                 .take_while(|&k| words[k].clause == clause)
-                .any(|k| words[k].lower() == "until");
-            return !cancelled && !until;
+                .any(|k| ["until", "till", "before"].contains(&words[k].lower().as_str()));
+            return !cancelled && !until && !until_clause_before(words, start);
         }
     }
     false
+}
+
+/// Whether the work at `i` stands in a question about it rather than a request for it: about
+/// who does it ("which robot does the painting?", "who welds the frames here?": opened by
+/// "who"/"which" with no modal of request, "can", "could", "will", "would", before the work;
+/// with one it is a request, "who can take a snapshot of the gnome?"), about why, when or where
+/// ("why was it painted?", "when can the frame be welded?"), or asking for advice ("should I
+/// weld it?").
+pub(crate) fn asks_about(words: &[Word], i: usize) -> bool {
+    let w = &words[i];
+    let Some(first) = (0..=i).find(|&j| words[j].sentence == w.sentence) else {
+        return false;
+    };
+    let second = words
+        .get(first + 1)
+        .filter(|n| n.sentence == w.sentence)
+        .map(Word::lower);
+    let opening = words[first].lower();
+    let who = ["who", "which"].contains(&opening.as_str())
+        && !(first..i).any(|j| lower_is(&words[j], &["can", "could", "will", "would"]));
+    let why = opening == "why"
+        || (["when", "where"].contains(&opening.as_str())
+            && second.as_deref().is_some_and(|s| {
+                AUXILIARIES.contains(&s) || s == "do" || s == "does" || s == "did"
+            }));
+    let advice = ["should", "shall"].contains(&opening.as_str())
+        && second.as_deref().is_some_and(|s| ["i", "we"].contains(&s));
+    w.question && (who || why || advice)
+}
+
+/// Whether the work at `i` is reported done by a verb of [`DID`] with its subject before it
+/// ("we finished cutting the planks", "the robots did a great job welding the frame"); not
+/// after a connective of time ("once you have finished cutting them, …").
+pub(crate) fn reported_doing(words: &[Word], i: usize) -> bool {
+    let same = |j: usize| words[j].clause == words[i].clause;
+    let did = (i.saturating_sub(4)..i).find(|&j| same(j) && lower_is(&words[j], DID));
+    let subject = did.is_some_and(|j| {
+        j > 0 && same(j - 1) && {
+            let s = &words[j - 1];
+            SUBJECTS.contains(&s.lower().as_str())
+                || lower_is(s, &["just", "already"])
+                || (!known(s) && !s.filler)
+        }
+    });
+    subject && opener(words, i) != Some("time")
+}
+
+/// Whether the work at `i` is thanked for ("thanks for painting the shed"): done already.
+pub(crate) fn thanked_for(words: &[Word], i: usize) -> bool {
+    i >= 2
+        && words[i - 1].lower() == "for"
+        && (i.saturating_sub(4)..i - 1)
+            .any(|j| words[j].clause == words[i].clause && is(&words[j], &["thanks", "thank"]))
+}
+
+/// Whether a clause before word `i` in its sentence opens with "until"/"till" ("until it is
+/// weighed, don't paint it"): a negation after it only says when the work may be done.
+fn until_clause_before(words: &[Word], i: usize) -> bool {
+    (0..i).any(|j| {
+        words[j].sentence == words[i].sentence
+            && words[j].clause < words[i].clause
+            && crate::words::first_of_clause(words, j)
+            && lower_is(&words[j], &["until", "till"])
+    })
 }
 
 /// The sub-part before word `p`: back to its clause's start, a joiner or a connective; and the
@@ -237,12 +309,21 @@ pub(crate) fn tense(words: &[Word], p: usize) -> Use {
     let asked_about = first.is_some_and(|f| {
         let opening = words[f].lower();
         let subject = words.get(f + 1).map(Word::lower);
-        ["was", "were", "is", "are", "did", "has", "had"].contains(&opening.as_str())
-            || (opening == "have" && subject.is_some_and(|s| SUBJECTS.contains(&s.as_str())))
-    }) && past
-        && !(first.unwrap_or(p)..p).any(|j| words[j].lower() == "be");
+        let about_done = ["was", "were", "is", "are", "did", "has", "had"]
+            .contains(&opening.as_str())
+            || (opening == "have" && subject.is_some_and(|s| SUBJECTS.contains(&s.as_str())));
+        // "did it weigh …?", "does it weigh …?": asks whether, in any tense.
+        let whether = w.question && ["did", "does"].contains(&opening.as_str());
+        (about_done && past) || whether
+    }) && !(first.unwrap_or(p)..p).any(|j| words[j].lower() == "be");
     if !(after_be || reported || already || asked_about) {
         return Use::Work;
+    }
+    if prev.as_deref() == Some("been") && before_prev.as_deref() == Some("having") {
+        return Use::Unclear(format!(
+            "\"having been {}\" may report work done or ask for it first",
+            w.raw
+        ));
     }
     match opener(words, p) {
         Some("time") => Use::Work,
@@ -272,16 +353,25 @@ fn governor(words: &[Word], d: usize) -> Option<usize> {
 /// when its verb says the work is done or wanted ("the paint has been applied", "a photo is
 /// needed"), else it is what the verb is about ("the weld needs a photo").
 fn as_subject(words: &[Word], end: usize) -> Use {
-    let Some(next) = next_content(words, end) else {
+    // Its verb: the first auxiliary in its part, past words that describe it ("the welding on
+    // the gate is done").
+    let part = (end + 1..words.len()).take_while(|&j| {
+        words[j].clause == words[end].clause
+            && !is(&words[j], JOINERS)
+            && !lower_is(&words[j], TIME)
+    });
+    let Some(next) = part
+        .filter(|&j| !words[j].filler)
+        .take(6)
+        .find(|&j| lower_is(&words[j], AUXILIARIES) || lower_is(&words[j], &["needs", "need"]))
+    else {
         return Use::Work;
     };
-    if !lower_is(&words[next], AUXILIARIES) && !lower_is(&words[next], &["needs", "need"]) {
-        return Use::Work;
-    }
     let verb = (next..words.len())
         .take_while(|&j| words[j].clause == words[end].clause)
-        .find(|&j| lower_is(&words[j], DONE_WORK));
+        .find(|&j| lower_is(&words[j], DONE_WORK) || lower_is(&words[j], WANTED));
     match verb {
+        Some(p) if lower_is(&words[p], WANTED) => Use::Work,
         Some(p) => tense(words, p),
         None => Use::Object,
     }
@@ -449,6 +539,24 @@ mod tests {
             ("We welded the frame yesterday; now weigh it.", "F Measure"),
             ("Was the trunk weighed?", "NoWork"),
             ("Who cut the fence post?", "NoWork"),
+            ("Thank you for weighing the sacks!", "NoWork"),
+            ("The welding of the rail is complete.", "NoWork"),
+            ("We did the painting on Monday; scan the rail.", "F ScanQR"),
+            ("They finished trimming the rail. Weigh it.", "F Measure"),
+            (
+                "Once you've finished trimming the rail, weigh it.",
+                "F Cut T Measure",
+            ),
+            ("A snapshot of the rail is needed.", "F Photograph"),
+            ("Which arm does the welding in this shop?", "NoWork"),
+            ("Who weighs the parcels on Mondays?", "NoWork"),
+            ("Who can weigh the parcel for me?", "F Measure"),
+            ("Did the arm cut the slab?", "NoWork"),
+            ("Does Iris weigh the bins on Fridays?", "NoWork"),
+            ("Why is the urn being cut?", "NoWork"),
+            ("Where should the urn be weighed?", "NoWork"),
+            ("Should we glue the urn?", "NoWork"),
+            ("What paint was used on the urn?", "NoWork"),
             ("The panel is already painted, so just scan it.", "F ScanQR"),
             (
                 "Photograph the lamp once it has been painted.",
@@ -467,7 +575,12 @@ mod tests {
                 "F Photograph",
             ),
             ("Weigh the plank instead of cutting it.", "F Measure"),
+            ("The glue is too wet to photograph the seam.", "NoWork"),
             ("Nothing should be cut here. Take a photo.", "F Photograph"),
+            (
+                "Till its tag is scanned, don't weld the hasp.",
+                "F ScanQR T Join",
+            ),
         ]);
     }
 
@@ -476,6 +589,7 @@ mod tests {
         check(&[
             ("A tin of varnish for the shelf, please.", "Unclear"),
             ("If the crate has been scanned, weigh it.", "Unclear"),
+            ("Having been cut, the rod must be weighed.", "Unclear"),
         ]);
     }
 }

@@ -105,6 +105,12 @@ fn at_verb_place(words: &[Word], i: usize) -> bool {
     let lower = w.lower();
     let prev = (i > 0 && words[i - 1].clause == w.clause).then(|| words[i - 1].lower());
     let prev = prev.as_deref();
+    // The second half of a hyphenated verb stands where its first does ("shrink-wrap it").
+    let head = if head + 1 == i && words[head].hyphen {
+        i
+    } else {
+        head
+    };
     if head == i && (followed_by_object(words, i) || (temporal && lower.ends_with("ing"))) {
         return true;
     }
@@ -121,6 +127,13 @@ fn at_verb_place(words: &[Word], i: usize) -> bool {
     }
     if participle(w) {
         if matches!(prev, Some("be" | "been" | "being")) {
+            return true;
+        }
+        // "it must be cut, and afterwards stacked": it shares the "be" of its sentence.
+        let shared_be = (0..i).any(|j| {
+            words[j].sentence == w.sentence && matches!(words[j].lower().as_str(), "be" | "been")
+        });
+        if head == i && shared_be {
             return true;
         }
         if temporal && matches!(prev, Some("is" | "are" | "was" | "were" | "s")) {
@@ -250,6 +263,14 @@ mod tests {
             ("Capture an image of the kiln.", "F Photograph"),
             ("Draw a picture of the kiln.", "Unsupported \"Draw\""),
             ("Sand the paint off the lid.", "Unsupported \"Sand\""),
+            (
+                "After heat-sealing the bag, weigh it.",
+                "Unsupported \"sealing\"",
+            ),
+            (
+                "The lid has to be weighed and then buffed.",
+                "Unsupported \"buffed\"",
+            ),
         ] {
             assert_eq!(short(intent), want, "{intent}");
         }
