@@ -1,34 +1,29 @@
 //! The 30 intents of SkillChain-RTD's `tasks.csv` are still planned exactly as their ground
 //! truths: a change made for other ways of writing must not cost one of them. The file is the
-//! dataset's, outside this repository: `SKILLCHAIN_RTD_TASKS` names it, else
-//! `/work/shared/skillchain-rtd/tasks.csv`; where neither exists the test says so and checks
-//! nothing.
+//! dataset's, outside this repository, found where every program finds it (`skillchain-rtd`:
+//! `SKILLCHAIN_RTD_TASKS`, `../shared/skillchain-rtd/`, or the pinned download); without it the
+//! test fails saying what to set or run.
 
 use skillchain_catalog_planner::plan_intent;
 use skillchain_plan::{Catalog, Conditions};
 
-mod common;
-use common::fields;
-
 #[test]
 fn every_rtd_task_is_planned_as_its_ground_truth() {
-    let path = std::env::var("SKILLCHAIN_RTD_TASKS")
-        .unwrap_or_else(|_| "/work/shared/skillchain-rtd/tasks.csv".into());
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        println!("{path} is not here: nothing checked");
-        return;
-    };
+    let path = skillchain_rtd::tasks_file().unwrap_or_else(|e| panic!("{e}"));
+    let tasks = skillchain_rtd::read_tasks(&path).unwrap_or_else(|e| panic!("{e}"));
     let (catalog, conditions) = (Catalog::skillchain_rtd(), Conditions::skillchain_rtd());
-    let rows: Vec<Vec<String>> = text.lines().skip(1).map(fields).collect();
-    let misses: Vec<String> = rows
+    let misses: Vec<String> = tasks
         .iter()
-        .filter_map(|row| {
-            let (task, truth) = (&row[1], &row[2]);
-            let answer = plan_intent(task, &catalog, &conditions).map(|p| p.to_text());
-            (answer.as_ref() != Ok(truth))
-                .then(|| format!("{task:?}\n  want {truth}\n  got  {answer:?}"))
+        .filter_map(|task| {
+            let answer = plan_intent(&task.intent, &catalog, &conditions).map(|p| p.to_text());
+            (answer.as_ref() != Ok(&task.ground_truth)).then(|| {
+                format!(
+                    "{:?}\n  want {}\n  got  {answer:?}",
+                    task.intent, task.ground_truth
+                )
+            })
         })
         .collect();
-    assert_eq!(rows.len(), 30, "{path} has 30 tasks");
+    assert_eq!(tasks.len(), 30, "{} has 30 tasks", path.display());
     assert!(misses.is_empty(), "{}", misses.join("\n"));
 }
