@@ -19,7 +19,7 @@
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use skillchain_api::{events, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
-use skillchain_client::retry::submit_past_conflicts;
+use skillchain_client::retry::submit_for_a_person;
 use skillchain_client::Follower;
 use skillchain_client::{CallError, FabricClient, LedgerEvent};
 use skillchain_live::pipeline::{tasks, Pipeline, PROVIDERS};
@@ -291,7 +291,7 @@ async fn flood(flooder: FabricClient, count: usize) -> Flood {
         );
         submitting.spawn(async move {
             let function = skillchain_api::oracle::SUBMIT_INTENT;
-            submit_past_conflicts(&flooder, ORACLE_CHAINCODE, function, &[&intent]).await
+            submit_for_a_person(&flooder, ORACLE_CHAINCODE, function, &[&intent]).await
         });
     }
     while !submitting.is_empty() {

@@ -9,7 +9,7 @@
 
 use crate::channel::Channel;
 use crate::error::CallError;
-use crate::retry::submit_past_conflicts;
+use crate::retry::submit_for_a_person;
 use serde::de::DeserializeOwned;
 use skillchain_api::committee::CommitteeView;
 use skillchain_api::oracle::{
@@ -210,10 +210,10 @@ impl OracleApi {
     }
 
     /// `SubmitIntent(intent)`: the new request's JSON.
-    /// Submitted again while a read conflict invalidates it ([`submit_past_conflicts`]).
+    /// Submitted again while it did not commit ([`submit_for_a_person`]).
     pub async fn submit_intent(&self, intent: &str) -> Result<Vec<u8>, CallError> {
         let c = &self.0;
-        submit_past_conflicts(&*c.channel, &c.name, oracle::SUBMIT_INTENT, &[intent]).await
+        submit_for_a_person(&*c.channel, &c.name, oracle::SUBMIT_INTENT, &[intent]).await
     }
 
     /// `SubmitIntentForApproval(intent)`: the new request's JSON; its verified plan waits for
@@ -221,7 +221,7 @@ impl OracleApi {
     pub async fn submit_intent_for_approval(&self, intent: &str) -> Result<Vec<u8>, CallError> {
         let c = &self.0;
         let function = oracle::SUBMIT_INTENT_FOR_APPROVAL;
-        submit_past_conflicts(&*c.channel, &c.name, function, &[intent]).await
+        submit_for_a_person(&*c.channel, &c.name, function, &[intent]).await
     }
 
     /// `ApproveIntent(requestId)`: the plan becomes the job; the `PlanCommitted` payload.

@@ -54,36 +54,49 @@ pub async fn submit_settled(
     function: &str,
     args: &[&str],
 ) -> Result<Vec<u8>, CallError> {
-    let mut attempts = Attempts::new(max, Backoff::resubmit());
-    loop {
-        match channel.submit(chaincode, function, args).await {
-            Err(e) if attempts.again(&e).await => {
-                tracing::debug!(function, attempt = attempts.number(), error = %e, "trying the submission again")
-            }
-            settled => return settled,
-        }
-    }
+    submit_while(channel, max, (chaincode, function, args), |_| true).await
 }
 
-/// How often a person's submission that lost a read race is submitted again for them.
-pub const CONFLICT_TRIES: u32 = 5;
+/// How often a person's submission that did not commit is submitted again for them.
+pub const PERSON_TRIES: u32 = 5;
 
-/// Submits `chaincode.function(args)`, again while it is invalidated by a read conflict (at most
-/// [`CONFLICT_TRIES`] times): such a transaction never committed, so submitting it again is what
-/// its sender would do, and what a person's command does for them (a requester's SubmitIntent
-/// collides with the planning of its own earlier requests, whose keys its quota reads). Never
-/// again after a transient error, which may have committed.
-pub async fn submit_past_conflicts(
+/// Submits `chaincode.function(args)` for a person, again (at most [`PERSON_TRIES`] times) while
+/// it certainly did not commit: invalidated by a read conflict (a requester's SubmitIntent
+/// collides with the planning of its own earlier requests, whose keys its quota reads), or failed
+/// before anything was ordered (the endorsement: the orgs' peers a block apart, a peer
+/// restarting). Submitting it again is then what its sender would do. Never again after a
+/// transient failure that may have committed ([`CallError::may_have_committed`]): the person
+/// looks first.
+pub async fn submit_for_a_person(
     channel: &dyn Channel,
     chaincode: &str,
     function: &str,
     args: &[&str],
 ) -> Result<Vec<u8>, CallError> {
-    let mut attempts = Attempts::new(CONFLICT_TRIES, Backoff::resubmit());
+    let uncommitted =
+        |e: &CallError| e.is_conflict() || (e.is_transient() && !e.may_have_committed());
+    submit_while(
+        channel,
+        PERSON_TRIES,
+        (chaincode, function, args),
+        uncommitted,
+    )
+    .await
+}
+
+/// Submits `(chaincode, function, args)` until it commits, is refused, fails in a way `again`
+/// does not retry, or `max` attempts were made; the last outcome.
+async fn submit_while(
+    channel: &dyn Channel,
+    max: u32,
+    (chaincode, function, args): (&str, &str, &[&str]),
+    again: impl Fn(&CallError) -> bool,
+) -> Result<Vec<u8>, CallError> {
+    let mut attempts = Attempts::new(max, Backoff::resubmit());
     loop {
         match channel.submit(chaincode, function, args).await {
-            Err(e) if e.is_conflict() && attempts.again(&e).await => {
-                tracing::debug!(function, attempt = attempts.number(), error = %e, "submitting again after a read conflict")
+            Err(e) if again(&e) && attempts.again(&e).await => {
+                tracing::debug!(function, attempt = attempts.number(), error = %e, "submitting again")
             }
             settled => return settled,
         }

@@ -15,7 +15,7 @@ use skillchain_api::oracle::{ReputationView, RequestWithReport};
 use skillchain_api::planner::{skills_json, Job, JobStatus, Robot};
 use skillchain_api::Page;
 use skillchain_api::{events, oracle, planner};
-use skillchain_client::retry::CONFLICT_TRIES;
+use skillchain_client::retry::PERSON_TRIES;
 use skillchain_client::{ErrorKind, Stage};
 use skillchain_plan::{Catalog, Conditions};
 use std::collections::BTreeMap;
@@ -32,13 +32,13 @@ pub(crate) fn call_error(e: CallError) -> anyhow::Error {
     match e.kind {
         ErrorKind::Refused => anyhow!(e),
         ErrorKind::Conflict => anyhow!(
-            "{e} (the transaction did not commit, {CONFLICT_TRIES} times; run the command again)"
+            "{e} (the transaction did not commit, {PERSON_TRIES} times; run the command again)"
         ),
         ErrorKind::Transient if e.may_have_committed() => anyhow!(
             "cannot reach the ledger: {e} (the transaction may have committed anyway; look before submitting again)"
         ),
         ErrorKind::Transient if e.stage == Stage::Endorse => anyhow!(
-            "cannot reach the ledger: {e} (nothing was ordered; run the command again)"
+            "cannot reach the ledger: {e} (nothing was ordered, {PERSON_TRIES} times; run the command again)"
         ),
         ErrorKind::Transient => anyhow!("cannot reach the ledger: {e}"),
     }

@@ -7,7 +7,7 @@
 use crate::follow::Position;
 use async_trait::async_trait;
 pub use skillchain_client::contracts::{Chaincode, Chaincodes};
-use skillchain_client::retry::submit_past_conflicts;
+use skillchain_client::retry::submit_for_a_person;
 pub use skillchain_client::CallError;
 use skillchain_client::{Channel, Follower};
 pub use skillchain_client::{Checkpoint, LedgerEvent};
@@ -70,7 +70,7 @@ impl CommandLedger for ChannelCommandLedger {
     ) -> Result<Vec<u8>, CallError> {
         // A person's command: one that lost a read race is submitted again for them.
         let name = self.chaincodes.name(chaincode);
-        submit_past_conflicts(&*self.channel, name, function, args).await
+        submit_for_a_person(&*self.channel, name, function, args).await
     }
 
     async fn follow(&self, position: &Position) -> Result<Follower<'_>, CallError> {
