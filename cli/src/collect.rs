@@ -7,7 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use skillchain_eval::data::{csv_text, Files};
 use skillchain_oracle::config::Config;
 use skillchain_oracle::metrics::Metrics;
-use skillchain_oracle::provider::{Provider, ProviderResult};
+use skillchain_oracle::provider::Provider;
 use skillchain_oracle::round::ask_all;
 use skillchain_plan::{Catalog, Conditions};
 use skillchain_rtd::Task;
@@ -38,27 +38,14 @@ pub async fn collect(
         // The paper's files hold each model's first answer: no feedback rounds.
         let results = ask_all(&providers, fleet, &task.intent, 0, deadline, &metrics).await;
         for (p, rows) in providers.iter().zip(&mut rows) {
-            let (answer, latency, error) = match &results[p.name()] {
-                ProviderResult::Answered {
-                    raw, latency_ms, ..
-                } => (raw.clone(), *latency_ms, String::new()),
-                ProviderResult::Missing {
-                    kind,
-                    detail,
-                    latency_ms,
-                } => (
-                    String::new(),
-                    *latency_ms,
-                    format!("{}: {detail}", kind.label()),
-                ),
-            };
+            let result = &results[p.name()];
             rows.push(vec![
                 task.id.clone(),
                 task.intent.clone(),
-                answer,
-                latency.to_string(),
+                result.raw().unwrap_or_default().to_string(),
+                result.latency_ms().to_string(),
                 p.model().to_string(),
-                error,
+                result.missing_reason().unwrap_or_default(),
             ]);
         }
         bar.inc(1);

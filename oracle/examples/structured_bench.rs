@@ -166,14 +166,10 @@ async fn main() -> Result<(), String> {
                         (raw.clone(), *latency_ms, e.to_string(), None, *attempts)
                     }
                 },
-                ProviderResult::Missing {
-                    kind,
-                    detail,
-                    latency_ms,
-                } => (
+                missing @ ProviderResult::Missing { .. } => (
                     String::new(),
-                    *latency_ms,
-                    format!("{}: {detail}", kind.label()),
+                    missing.latency_ms(),
+                    missing.missing_reason().unwrap_or_default(),
                     None,
                     1,
                 ),

@@ -317,13 +317,8 @@ impl Config {
     }
 
     fn resolve(&mut self, base: &Path) -> Result<(), ConfigError> {
-        let at = |p: &PathBuf| {
-            if p.is_relative() {
-                base.join(p)
-            } else {
-                p.clone()
-            }
-        };
+        // `join` keeps an absolute path as it is.
+        let at = |p: &PathBuf| base.join(p);
         self.connection_file = at(&self.connection_file);
         self.checkpoint_file = at(&self.checkpoint_file);
         for (i, p) in self.providers.iter_mut().enumerate() {

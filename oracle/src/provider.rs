@@ -83,6 +83,34 @@ pub enum ProviderResult {
     },
 }
 
+impl ProviderResult {
+    /// The answer text, verbatim; `None` when there is none.
+    pub fn raw(&self) -> Option<&str> {
+        match self {
+            ProviderResult::Answered { raw, .. } => Some(raw),
+            ProviderResult::Missing { .. } => None,
+        }
+    }
+
+    /// From the first question to the answer, or to giving up.
+    pub fn latency_ms(&self) -> u64 {
+        match self {
+            ProviderResult::Answered { latency_ms, .. }
+            | ProviderResult::Missing { latency_ms, .. } => *latency_ms,
+        }
+    }
+
+    /// Why there is no answer (`KIND: detail`, as results files write it); `None` when answered.
+    pub fn missing_reason(&self) -> Option<String> {
+        match self {
+            ProviderResult::Answered { .. } => None,
+            ProviderResult::Missing { kind, detail, .. } => {
+                Some(format!("{}: {detail}", kind.label()))
+            }
+        }
+    }
+}
+
 /// One failed attempt.
 struct Failure {
     kind: ErrorKind,

@@ -67,13 +67,8 @@ impl ConnectionFile {
             )
         })?;
         let base = path.parent().unwrap_or(Path::new("."));
-        let at = |p: &Path| {
-            if p.is_relative() {
-                base.join(p)
-            } else {
-                p.to_path_buf()
-            }
-        };
+        // `join` keeps an absolute path as it is.
+        let at = |p: &Path| base.join(p);
         file.cert_path = at(&file.cert_path);
         file.key_path = at(&file.key_path);
         file.tls_ca_cert_path = file.tls_ca_cert_path.as_deref().map(at);
