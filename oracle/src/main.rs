@@ -167,12 +167,8 @@ async fn run(config_path: PathBuf) -> anyhow::Result<()> {
         })?;
     let metrics_task = tokio::spawn(metrics::serve(listener, metrics));
     tracing::info!(metrics = %bound, providers = config.providers.len(), quorum = config.quorum(), "oracle daemon started");
-    let (stop, shutdown) = tokio::sync::watch::channel(false);
-    let signals = tokio::spawn(async move {
-        skillchain_client::service::terminated().await;
-        tracing::info!("termination requested; finishing the current step");
-        let _ = stop.send(true);
-    });
+    let (shutdown, signals) =
+        skillchain_client::service::shutdown_on_termination("finishing the current step");
     let result = daemon.run(shutdown).await;
     signals.abort();
     metrics_task.abort();

@@ -175,7 +175,7 @@ async fn main() -> anyhow::Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("state").join(&robot));
     let client = FabricClient::connect(&connection, &cli.channel).await?;
-    let (stop, shutdown) = tokio::sync::watch::channel(false);
+    let (shutdown, signals) = skillchain_client::service::shutdown_on_termination("stopping");
     let mut connection_watch = None;
     let executor: Arc<dyn Executor> = match (&cli.exec, cli.executor) {
         (Some(command), _) => Arc::new(Command::new(command)),
@@ -220,11 +220,6 @@ async fn main() -> anyhow::Result<()> {
         ),
     };
     tracing::info!(robot_id = %robot, state_dir = %state_dir.display(), exec = %how, "robot DApp started");
-    let signals = tokio::spawn(async move {
-        skillchain_client::service::terminated().await;
-        tracing::info!("termination requested");
-        let _ = stop.send(true);
-    });
     let result = dapp.run(shutdown).await;
     signals.abort();
     if let Some(watch) = connection_watch {

@@ -1,6 +1,8 @@
 //! What every long-running SkillChain program (the oracle daemon, the robot DApps, the stand-in
 //! provider) does alike at its edges: structured logs and a termination signal.
 
+use crate::follow::Shutdown;
+
 /// Logs to stderr, as text or as JSON lines (with the current span's fields, such as the request
 /// id), filtered by `RUST_LOG` (default `info`).
 pub fn init_logs(json: bool) {
@@ -31,4 +33,16 @@ pub async fn terminated() {
         _ = term.recv() => {}
         _ = tokio::signal::ctrl_c() => {}
     }
+}
+
+/// A [`Shutdown`] that turns true on SIGTERM or Ctrl-C, logging `then` (what the program does
+/// now), and the task that waits for the signal: abort it when the program ends first.
+pub fn shutdown_on_termination(then: &'static str) -> (Shutdown, tokio::task::JoinHandle<()>) {
+    let (stop, shutdown) = tokio::sync::watch::channel(false);
+    let signals = tokio::spawn(async move {
+        terminated().await;
+        tracing::info!("termination requested; {then}");
+        let _ = stop.send(true);
+    });
+    (shutdown, signals)
 }
