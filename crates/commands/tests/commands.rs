@@ -99,6 +99,29 @@ async fn submitted_id(net: &Net) -> String {
     panic!("no intent was submitted");
 }
 
+/// `intent submit --wait` of "Fetch the part and photograph it" as user1, beside `actors` (who
+/// play the oracle and the robots, from the request id on): what the command returned, the id,
+/// and what it printed (`out`, which the actors may wait on).
+async fn submit_and_wait_beside<F: std::future::Future<Output = ()>>(
+    net: &Net,
+    out: &Shared,
+    actors: impl FnOnce(String) -> F,
+) -> (anyhow::Result<String>, String) {
+    let commands = net.commands(user());
+    let mut writer = out.clone();
+    let waiting = commands.submit_and_wait(
+        ("Fetch the part and photograph it", Submission::Run),
+        Duration::from_secs(20),
+        &mut writer,
+    );
+    let actors = async {
+        let id = submitted_id(net).await;
+        actors(id.clone()).await;
+        id
+    };
+    tokio::join!(waiting, actors)
+}
+
 #[tokio::test]
 async fn submit_prints_the_request_id_and_the_request_is_pending() {
     let net = Net::new().await;
@@ -430,16 +453,8 @@ async fn a_refusal_is_the_chaincodes_message_and_a_failure_exit() {
 #[tokio::test]
 async fn wait_follows_the_request_to_job_completed() {
     let net = Net::new().await;
-    let out = Shared::default();
-    let commands = net.commands(user());
-    let mut writer = out.clone();
-    let waiting = commands.submit_and_wait(
-        ("Fetch the part and photograph it", Submission::Run),
-        Duration::from_secs(20),
-        &mut writer,
-    );
-    let actors = async {
-        let id = submitted_id(&net).await;
+    let (net, out) = (&net, &Shared::default());
+    let (result, id) = submit_and_wait_beside(net, out, |id| async move {
         out.wait_for(&format!("{id}\n")).await;
         net.plan(&id).await;
         for (index, step) in PLAN.split(';').enumerate() {
@@ -447,9 +462,8 @@ async fn wait_follows_the_request_to_job_completed() {
                 .await;
             net.complete(&id, index).await;
         }
-        id
-    };
-    let (result, id) = tokio::join!(waiting, actors);
+    })
+    .await;
     assert_eq!(result.unwrap(), id);
     assert_eq!(
         out.text(),
@@ -482,16 +496,8 @@ async fn wait_ends_with_the_reason_when_the_job_fails() {
         .await
         .result
         .unwrap();
-    let out = Shared::default();
-    let commands = net.commands(user());
-    let mut writer = out.clone();
-    let waiting = commands.submit_and_wait(
-        ("Fetch the part and photograph it", Submission::Run),
-        Duration::from_secs(20),
-        &mut writer,
-    );
-    let actors = async {
-        let id = submitted_id(&net).await;
+    let (net, out) = (&net, &Shared::default());
+    let (result, id) = submit_and_wait_beside(net, out, |id| async move {
         net.plan(&id).await;
         out.wait_for("step 0 Atlas:Navigate assigned to atlas-1")
             .await;
@@ -505,9 +511,8 @@ async fn wait_ends_with_the_reason_when_the_job_fails() {
             .await
             .result
             .unwrap();
-        id
-    };
-    let (result, id) = tokio::join!(waiting, actors);
+    })
+    .await;
     let job = net.query(PLANNER_CHAINCODE, planner::GET_JOB, &[&id]).await;
     assert_eq!(job["status"], "FAILED");
     let reason = job["failReason"].as_str().unwrap();
