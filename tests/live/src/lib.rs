@@ -170,26 +170,26 @@ impl LiveNetwork {
         serde_json::from_str(answer.trim()).map_err(|e| format!("not JSON ({e}): {answer}"))
     }
 
-    /// Runs `fabric-network/network.sh args` on this network (e.g. `stop peer0.fleet`).
-    pub fn network_sh(&self, args: &[&str]) {
-        let status = std::process::Command::new("bash")
+    /// `fabric-network/network.sh args` as a command on this network.
+    fn network_sh_command(&self, args: &[&str]) -> std::process::Command {
+        let mut command = std::process::Command::new("bash");
+        command
             .arg(repo_dir().join("fabric-network/network.sh"))
             .args(args)
-            .env("SKILLCHAIN_NETWORK_DIR", &self.dir)
-            .status()
-            .expect("bash runs");
+            .env("SKILLCHAIN_NETWORK_DIR", &self.dir);
+        command
+    }
+
+    /// Runs `fabric-network/network.sh args` on this network (e.g. `stop peer0.fleet`).
+    pub fn network_sh(&self, args: &[&str]) {
+        let status = self.network_sh_command(args).status().expect("bash runs");
         assert!(status.success(), "network.sh {args:?} failed ({status})");
     }
 
     /// [`LiveNetwork::network_sh`] for a command that may fail: its stdout and stderr, as the
     /// error when it failed.
     pub fn try_network_sh(&self, args: &[&str]) -> Result<String, String> {
-        let out = std::process::Command::new("bash")
-            .arg(repo_dir().join("fabric-network/network.sh"))
-            .args(args)
-            .env("SKILLCHAIN_NETWORK_DIR", &self.dir)
-            .output()
-            .expect("bash runs");
+        let out = self.network_sh_command(args).output().expect("bash runs");
         let text = String::from_utf8_lossy(&out.stdout).into_owned()
             + &String::from_utf8_lossy(&out.stderr);
         if out.status.success() {
@@ -419,40 +419,45 @@ impl Service {
         let Some(host) = host else {
             return self.wait_listening(port).await;
         };
-        for _ in 0..300 {
-            let probe = std::process::Command::new("ip")
+        let listens = || {
+            std::process::Command::new("ip")
                 .args(["netns", "exec", host, "bash", "-c"])
                 .arg(format!("exec 3<>/dev/tcp/127.0.0.1/{port}"))
                 .stderr(std::process::Stdio::null())
-                .status();
-            if probe.is_ok_and(|s| s.success()) {
-                return;
-            }
-            if let Some(status) = self.child.try_wait().unwrap() {
-                panic!("{} exited ({status}): {}", self.name, self.log_text());
-            }
-            tokio::time::sleep(Duration::from_millis(100)).await;
-        }
-        panic!(
-            "{} does not listen on {port} of {host}: {}",
-            self.name,
-            self.log_text()
-        );
+                .status()
+                .is_ok_and(|s| s.success())
+        };
+        let place = format!("{port} of {host}");
+        self.wait_until_listening(listens, Duration::from_millis(100), &place)
+            .await;
     }
 
     /// Waits until it accepts connections on loopback `port`, or panics with its log.
     pub async fn wait_listening(&mut self, port: u16) {
+        let listens = || std::net::TcpStream::connect(("127.0.0.1", port)).is_ok();
+        self.wait_until_listening(listens, Duration::from_millis(50), &port.to_string())
+            .await;
+    }
+
+    /// Asks `listens` up to 300 times, `pause` apart, until it says yes; panics with the log
+    /// when the service exits first or never listens on `place`.
+    async fn wait_until_listening(
+        &mut self,
+        listens: impl Fn() -> bool,
+        pause: Duration,
+        place: &str,
+    ) {
         for _ in 0..300 {
-            if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
+            if listens() {
                 return;
             }
             if let Some(status) = self.child.try_wait().unwrap() {
                 panic!("{} exited ({status}): {}", self.name, self.log_text());
             }
-            tokio::time::sleep(Duration::from_millis(50)).await;
+            tokio::time::sleep(pause).await;
         }
         panic!(
-            "{} does not listen on {port}: {}",
+            "{} does not listen on {place}: {}",
             self.name,
             self.log_text()
         );
