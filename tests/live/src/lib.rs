@@ -21,6 +21,9 @@ use std::time::Duration;
 /// The channel `network.sh` creates.
 pub const CHANNEL: &str = "skillchain";
 
+/// A call of a chaincode: (chaincode, function, args).
+pub type Call<'a> = (&'a str, &'a str, &'a [&'a str]);
+
 /// The state folder of a network that `network.sh up` brought up.
 pub struct LiveNetwork {
     pub dir: PathBuf,
@@ -96,9 +99,7 @@ impl LiveNetwork {
         &self,
         action: &str,
         (org, who): (&str, &str),
-        chaincode: &str,
-        function: &str,
-        args: &[&str],
+        (chaincode, function, args): Call,
     ) -> Result<(String, String), String> {
         let call = serde_json::json!({ "function": function, "Args": args }).to_string();
         let script = repo_dir().join("fabric-network/env.sh");
@@ -123,23 +124,16 @@ impl LiveNetwork {
         }
     }
 
-    /// `peer chaincode invoke ... --waitForEvent` of `chaincode.function(args)` as `who`: the
+    /// `peer chaincode invoke ... --waitForEvent` of `call` as `who` (org, name): the
     /// transaction id once it committed VALID on every peer, or the CLI's output.
-    pub fn peer_invoke(
-        &self,
-        org: &str,
-        who: &str,
-        chaincode: &str,
-        function: &str,
-        args: &[&str],
-    ) -> Result<String, String> {
+    pub fn peer_invoke(&self, who: (&str, &str), call: Call) -> Result<String, String> {
         // A transaction that lost a race (another of the same requester's in its block, read
         // ranges both write) is invalidated, not refused: the person at the prompt submits it
         // again, and so does this, a few times.
         let mut tries = 0;
         let out = loop {
             tries += 1;
-            match self.peer_chaincode("invoke", (org, who), chaincode, function, args) {
+            match self.peer_chaincode("invoke", who, call) {
                 Err(e) if e.contains("_READ_CONFLICT)") && tries < 5 => continue,
                 Err(e) => return Err(e),
                 Ok((stdout, stderr)) => break stdout + &stderr,
@@ -157,16 +151,9 @@ impl LiveNetwork {
         Ok(tx_id.to_string())
     }
 
-    /// `peer chaincode query` of `chaincode.function(args)` as `who`: the answer, as JSON.
-    pub fn peer_query(
-        &self,
-        org: &str,
-        who: &str,
-        chaincode: &str,
-        function: &str,
-        args: &[&str],
-    ) -> Result<serde_json::Value, String> {
-        let (answer, _) = self.peer_chaincode("query", (org, who), chaincode, function, args)?;
+    /// `peer chaincode query` of `call` as `who` (org, name): the answer, as JSON.
+    pub fn peer_query(&self, who: (&str, &str), call: Call) -> Result<serde_json::Value, String> {
+        let (answer, _) = self.peer_chaincode("query", who, call)?;
         serde_json::from_str(answer.trim()).map_err(|e| format!("not JSON ({e}): {answer}"))
     }
 
@@ -296,6 +283,23 @@ pub async fn submit_settled(
     args: &[&str],
 ) -> Result<Vec<u8>, CallError> {
     skillchain_client::retry::submit_settled(client, 10, chaincode, function, args).await
+}
+
+/// SubmitPlan of `report` for request `id` as oracle node `oracle`, sent as [`submit_settled`]
+/// sends it.
+pub async fn submit_plan(
+    oracle: &FabricClient,
+    id: &str,
+    report: &str,
+) -> Result<Vec<u8>, CallError> {
+    let args = [id, report];
+    submit_settled(
+        oracle,
+        ORACLE_CHAINCODE,
+        skillchain_api::oracle::SUBMIT_PLAN,
+        &args,
+    )
+    .await
 }
 
 /// A change of the oracle committee (`RegisterOracle`, `SetOracleMode`) proposed by the oracle

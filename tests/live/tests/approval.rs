@@ -104,11 +104,8 @@ async fn a_plan_waits_for_its_requester_who_approves_or_rejects_it() {
         other => panic!("user2 approved user1's plan: {other:?}"),
     }
     let robot = net.peer_invoke(
-        "fleet",
-        "atlas-1",
-        ORACLE_CHAINCODE,
-        oracle::APPROVE_INTENT,
-        &[&id],
+        ("fleet", "atlas-1"),
+        (ORACLE_CHAINCODE, oracle::APPROVE_INTENT, &[&id]),
     );
     let refused = robot.expect_err("a robot approved a plan at the peer CLI");
     assert!(refused.contains("only its requester"), "{refused}");

@@ -48,7 +48,7 @@ use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::FabricClient;
 use skillchain_client::{CallError, ErrorKind};
 use skillchain_live::pipeline::{submit, Pipeline};
-use skillchain_live::{submit_settled, LiveNetwork, CHANNEL};
+use skillchain_live::{submit_plan, submit_settled, LiveNetwork, CHANNEL};
 use std::time::{Duration, Instant};
 
 /// Fourteen minutes: inside the peer's `peer.authentication.timewindow` of fifteen.
@@ -197,14 +197,9 @@ async fn plan_one_step(net: &LiveNetwork, user1: &FabricClient, id: &str) -> Str
         ("mistral", plan),
     ];
     let report = net.honest_report(id, &answers).await.to_string();
-    submit_settled(
-        &oracle1,
-        ORACLE_CHAINCODE,
-        oracle::SUBMIT_PLAN,
-        &[id, &report],
-    )
-    .await
-    .unwrap_or_else(|e| panic!("the honest report for {id} was refused: {e:?}"));
+    submit_plan(&oracle1, id, &report)
+        .await
+        .unwrap_or_else(|e| panic!("the honest report for {id} was refused: {e:?}"));
     let started = Instant::now();
     loop {
         let step = &job(user1, id).await.steps[0];

@@ -10,7 +10,7 @@ use skillchain_api::{events, oracle, planner};
 use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::{CallError, ErrorKind, FabricClient};
 use skillchain_live::pipeline::{request, submit, Pipeline, ROBOTS};
-use skillchain_live::{submit_settled, within, LiveNetwork};
+use skillchain_live::{submit_plan, within, Call, LiveNetwork};
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 use tokio_stream::StreamExt;
@@ -51,27 +51,18 @@ async fn planned_job(net: &LiveNetwork, intent: &str, plan: &str) -> String {
     let id = submit(&user1, intent).await;
     let _one_at_a_time = PLANNING.lock().await;
     let report = report_for(net, &id, plan).await.to_string();
-    submit_settled(
-        &oracle1,
-        ORACLE_CHAINCODE,
-        oracle::SUBMIT_PLAN,
-        &[id.as_str(), &report],
-    )
-    .await
-    .unwrap_or_else(|e| panic!("the honest report for {id} was refused: {e:?}"));
+    submit_plan(&oracle1, &id, &report)
+        .await
+        .unwrap_or_else(|e| panic!("the honest report for {id} was refused: {e:?}"));
     id
 }
 
-/// `peer chaincode invoke` as `who`, sent again while it loses a read race: the transaction id.
-fn peer_invoke_until_valid(
-    net: &LiveNetwork,
-    who: (&str, &str),
-    chaincode: &str,
-    function: &str,
-    args: &[&str],
-) -> String {
+/// `peer chaincode invoke` of `call` as `who`, sent again while it loses a read race: the
+/// transaction id.
+fn peer_invoke_until_valid(net: &LiveNetwork, who: (&str, &str), call: Call) -> String {
+    let function = call.1;
     for _ in 0..10 {
-        match net.peer_invoke(who.0, who.1, chaincode, function, args) {
+        match net.peer_invoke(who, call) {
             Ok(tx_id) => return tx_id,
             Err(out) if out.contains("READ_CONFLICT)") => continue,
             Err(out) => panic!("{function} as {} at the peer CLI: {out}", who.1),
@@ -187,6 +178,24 @@ fn refusal(result: Result<Vec<u8>, CallError>, what: &str) -> String {
     }
 }
 
+/// Request `id` as `GetRequest` at the peer CLI answers `who`.
+fn peer_request(net: &LiveNetwork, who: (&str, &str), id: &str) -> Value {
+    let call: Call = (ORACLE_CHAINCODE, oracle::GET_REQUEST, &[id]);
+    net.peer_query(who, call).unwrap()
+}
+
+/// The chaincode's message refusing SubmitPlan of `report` for request `id` as `client`, sent
+/// once.
+async fn refused_plan(client: &FabricClient, id: &str, report: &Value, what: &str) -> String {
+    let args = [id, &report.to_string()];
+    refusal(
+        client
+            .submit(ORACLE_CHAINCODE, oracle::SUBMIT_PLAN, &args)
+            .await,
+        what,
+    )
+}
+
 #[tokio::test]
 async fn a_whole_job_through_the_peer_cli() {
     let net = LiveNetwork::get();
@@ -196,33 +205,23 @@ async fn a_whole_job_through_the_peer_cli() {
     let plan = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint";
     let id = net
         .peer_invoke(
-            "users",
-            "user1",
-            ORACLE_CHAINCODE,
-            oracle::SUBMIT_INTENT,
-            &["Paint the crate, then photograph it"],
+            ("users", "user1"),
+            (
+                ORACLE_CHAINCODE,
+                oracle::SUBMIT_INTENT,
+                &["Paint the crate, then photograph it"],
+            ),
         )
         .expect("user1's SubmitIntent at the peer CLI");
-    let request = net
-        .peer_query(
-            "fleet",
-            "admin",
-            ORACLE_CHAINCODE,
-            oracle::GET_REQUEST,
-            &[&id],
-        )
-        .unwrap();
+    let request = peer_request(&net, ("fleet", "admin"), &id);
     assert_eq!(request["status"], "PENDING", "{request}");
     assert_eq!(request["requester"], "user1", "{request}");
 
     // A control character is refused at the prompt with the chaincode's words.
     let refused = net
         .peer_invoke(
-            "users",
-            "user1",
-            ORACLE_CHAINCODE,
-            oracle::SUBMIT_INTENT,
-            &["Paint\u{7}it"],
+            ("users", "user1"),
+            (ORACLE_CHAINCODE, oracle::SUBMIT_INTENT, &["Paint\u{7}it"]),
         )
         .unwrap_err();
     assert!(
@@ -234,23 +233,10 @@ async fn a_whole_job_through_the_peer_cli() {
     {
         let _one_at_a_time = PLANNING.lock().await;
         let report = report_for(&net, &id, plan).await.to_string();
-        peer_invoke_until_valid(
-            &net,
-            ("oracle", "oracle1"),
-            ORACLE_CHAINCODE,
-            oracle::SUBMIT_PLAN,
-            &[&id, &report],
-        );
+        let call: Call = (ORACLE_CHAINCODE, oracle::SUBMIT_PLAN, &[&id, &report]);
+        peer_invoke_until_valid(&net, ("oracle", "oracle1"), call);
     }
-    let request = net
-        .peer_query(
-            "users",
-            "user1",
-            ORACLE_CHAINCODE,
-            oracle::GET_REQUEST,
-            &[&id],
-        )
-        .unwrap();
+    let request = peer_request(&net, ("users", "user1"), &id);
     assert_eq!(request["status"], "PLANNED", "{request}");
     assert_eq!(request["plan"], plan, "{request}");
 
@@ -259,11 +245,8 @@ async fn a_whole_job_through_the_peer_cli() {
     let job = loop {
         let job = net
             .peer_query(
-                "fleet",
-                "admin",
-                PLANNER_CHAINCODE,
-                planner::GET_JOB,
-                &[&id],
+                ("fleet", "admin"),
+                (PLANNER_CHAINCODE, planner::GET_JOB, &[&id]),
             )
             .unwrap();
         if job["status"] == "COMPLETED" {
@@ -275,12 +258,11 @@ async fn a_whole_job_through_the_peer_cli() {
         let step = &job["steps"][index as usize];
         if step["status"] == "ASSIGNED" {
             let robot = step["robotId"].as_str().unwrap();
+            let args = [id.as_str(), &index.to_string(), r#"{"photo":"crate.jpg"}"#];
             peer_invoke_until_valid(
                 &net,
                 ("fleet", robot),
-                PLANNER_CHAINCODE,
-                planner::COMPLETE_TASK,
-                &[&id, &index.to_string(), r#"{"photo":"crate.jpg"}"#],
+                (PLANNER_CHAINCODE, planner::COMPLETE_TASK, &args),
             );
         } else {
             tokio::time::sleep(Duration::from_millis(200)).await;
@@ -321,16 +303,7 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     assert_ne!(winner, "mistral", "the majority's plan wins: {report}");
 
     altered_reports_are_refused(&oracle1, &report, &winner, &id, &other_id).await;
-    let user_plans = refusal(
-        user1
-            .submit(
-                ORACLE_CHAINCODE,
-                oracle::SUBMIT_PLAN,
-                &[id.as_str(), &report.to_string()],
-            )
-            .await,
-        "a user's plan",
-    );
+    let user_plans = refused_plan(&user1, &id, &report, "a user's plan").await;
     assert!(
         user_plans.contains("only an oracle of OracleMSP may submit a plan"),
         "{user_plans}"
@@ -342,27 +315,13 @@ async fn every_refusal_of_a_report_or_a_step_leaves_the_ledger_unchanged() {
     );
 
     // The untouched report goes through, once.
-    submit_settled(
-        &oracle1,
-        ORACLE_CHAINCODE,
-        oracle::SUBMIT_PLAN,
-        &[id.as_str(), &report.to_string()],
-    )
-    .await
-    .expect("the honest report");
+    submit_plan(&oracle1, &id, &report.to_string())
+        .await
+        .expect("the honest report");
     let planned = request(&user1, &id).await;
     let planned_tx = planned["plannedTxId"].as_str().unwrap();
     let after_plan = snapshot().await;
-    let replayed = refusal(
-        oracle1
-            .submit(
-                ORACLE_CHAINCODE,
-                oracle::SUBMIT_PLAN,
-                &[id.as_str(), &report.to_string()],
-            )
-            .await,
-        "a replayed report",
-    );
+    let replayed = refused_plan(&oracle1, &id, &report, "a replayed report").await;
     assert_eq!(
         replayed,
         format!("SubmitPlan: request {id} is already PLANNED (tx {planned_tx})")
@@ -441,16 +400,7 @@ async fn altered_reports_are_refused(
         } else {
             id
         };
-        let message = refusal(
-            oracle1
-                .submit(
-                    ORACLE_CHAINCODE,
-                    oracle::SUBMIT_PLAN,
-                    &[target, &case.to_string()],
-                )
-                .await,
-            what,
-        );
+        let message = refused_plan(oracle1, target, &case, what).await;
         assert!(message.starts_with("SubmitPlan: "), "{what}: {message}");
         assert!(message.contains(&want), "{what}: {message}");
     }
@@ -521,14 +471,9 @@ async fn planned_elsewhere(net: &LiveNetwork, id: &str, plan: &str) {
     {
         let _one_at_a_time = PLANNING.lock().await;
         let report = report_for(net, id, plan).await.to_string();
-        submit_settled(
-            &oracle1,
-            ORACLE_CHAINCODE,
-            oracle::SUBMIT_PLAN,
-            &[id, &report],
-        )
-        .await
-        .expect("the honest report");
+        submit_plan(&oracle1, id, &report)
+            .await
+            .expect("the honest report");
     }
     work_through(net, &[id.to_string()], Duration::ZERO).await;
 }

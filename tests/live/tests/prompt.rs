@@ -32,27 +32,18 @@ async fn a_robot_type_registered_at_the_peer_cli_is_in_the_next_prompt_and_plan(
     let job = finished_job(&user, &before, Duration::from_secs(60), &pipeline.logs()).await;
     assert_eq!(job["plan"], format!("{TWO_FETCHES};Vulcan:Join"));
 
-    net.peer_invoke(
-        "fleet",
-        "admin",
-        PLANNER_CHAINCODE,
-        planner::REGISTER_ROBOT,
-        &[
+    net.peer_invoke(("fleet", "admin"), (PLANNER_CHAINCODE, planner::REGISTER_ROBOT, &[
             "welder-1",
             "Welder",
             r#"{"role":"Welding robot","skills":[{"name":"Weld","parameter":"Seam","description":"joins two parts with a seam"}]}"#,
-        ],
-    )
+        ]))
     .expect("the fleet admin registers a Welder at the peer CLI");
     let welder = pipeline.robot(&net, "welder-1", &[]);
     pipeline.robots.push(welder);
     let catalog = net
         .peer_query(
-            "users",
-            "user1",
-            PLANNER_CHAINCODE,
-            planner::GET_CATALOG,
-            &[],
+            ("users", "user1"),
+            (PLANNER_CHAINCODE, planner::GET_CATALOG, &[]),
         )
         .unwrap();
     assert!(
