@@ -78,6 +78,21 @@ impl RogueServer {
     }
 }
 
+/// The probe's `Get` of [`FORGED_KEY`] through `client`'s peer.
+async fn read_forged_key(client: &FabricClient) -> Result<Vec<u8>, CallError> {
+    client
+        .evaluate(PLANNER_CHAINCODE, probe::GET, &[FORGED_KEY])
+        .await
+}
+
+/// Whether `read` was refused because nothing is stored under the key.
+fn finds_nothing(read: &Result<Vec<u8>, CallError>) -> bool {
+    read.as_ref().is_err_and(|e| {
+        e.refusal()
+            .is_some_and(|m| m.contains("nothing is stored under key"))
+    })
+}
+
 /// A write only `org`'s rogue server accepts, through `org`'s gateway, is not committed.
 async fn forged_write_is_refused(
     net: &LiveNetwork,
@@ -98,13 +113,9 @@ async fn forged_write_is_refused(
     );
 
     // The rogue answers its own peer: the swap took.
-    let read = client
-        .evaluate(PLANNER_CHAINCODE, probe::GET, &[FORGED_KEY])
-        .await;
+    let read = read_forged_key(client).await;
     assert!(
-        read.as_ref().is_err_and(|e| e
-            .refusal()
-            .is_some_and(|m| m.contains("nothing is stored under key"))),
+        finds_nothing(&read),
         "the rogue planner of {org} is not the one its peer asks: {read:?}"
     );
 
@@ -131,13 +142,9 @@ async fn forged_write_is_refused(
         tips.1,
         "the other org's peer committed a block"
     );
-    let read = client
-        .evaluate(PLANNER_CHAINCODE, probe::GET, &[FORGED_KEY])
-        .await;
+    let read = read_forged_key(client).await;
     assert!(
-        read.as_ref().is_err_and(|e| e
-            .refusal()
-            .is_some_and(|m| m.contains("nothing is stored under key"))),
+        finds_nothing(&read),
         "the forged key is on {org}'s ledger: {read:?}"
     );
     rogue.restore(net, client).await;
@@ -146,12 +153,19 @@ async fn forged_write_is_refused(
     );
 }
 
+/// The clients of the two orgs whose peers endorse: the fleet's admin and user1.
+async fn fleet_admin_and_user1(net: &LiveNetwork) -> (FabricClient, FabricClient) {
+    (
+        net.client("fleet", "admin").await,
+        net.client("users", "user1").await,
+    )
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_rogue_chaincode_server_of_one_org_cannot_get_a_write_committed() {
     let _servers = exclusive().await;
     let net = LiveNetwork::get();
-    let fleet = net.client("fleet", "admin").await;
-    let users = net.client("users", "user1").await;
+    let (fleet, users) = fleet_admin_and_user1(&net).await;
     forged_write_is_refused(&net, "fleet", &fleet, &users).await;
     forged_write_is_refused(&net, "users", &users, &fleet).await;
     // Both orgs' real planners answer alike again.
@@ -171,8 +185,7 @@ async fn a_rogue_chaincode_server_of_one_org_cannot_get_a_write_committed() {
 async fn one_orgs_server_down_refuses_writes_naming_its_peer_and_reads_go_on() {
     let _servers = exclusive().await;
     let net = LiveNetwork::get();
-    let fleet = net.client("fleet", "admin").await;
-    let user = net.client("users", "user1").await;
+    let (fleet, user) = fleet_admin_and_user1(&net).await;
     net.network_sh(&["stop", "oracle.users"]);
 
     let read = fleet
