@@ -21,12 +21,17 @@ use skillchain_live::pipeline::{
 };
 use skillchain_live::{committee_change, exclusive, submit_settled, LiveNetwork, CHANNEL};
 use std::time::{Duration, Instant, SystemTime};
+use tokio::sync::MutexGuard;
 
 const ORACLES: [&str; 4] = ["oracle1", "oracle2", "oracle3", "oracle4"];
 const LIMIT: Duration = Duration::from_secs(240);
 /// Seconds to commit and to reveal in this test's committee: room for a node killed in a phase
 /// to restart and act, on a machine shared with builds.
 const PHASE_SECONDS: &str = "20";
+/// The plan the honest nodes answer in the rounds the tests play by hand.
+const TRUTH: &str = "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint";
+/// The other answer of those rounds.
+const OTHER: &str = "Iris:Photograph";
 
 /// Submits and expects the chaincode's refusal containing `expected`; returns its text.
 async fn refused(client: &FabricClient, function: &str, args: &[&str], expected: &str) -> String {
@@ -72,6 +77,16 @@ async fn committee_mode(net: &LiveNetwork) {
         .unwrap();
 }
 
+/// The channel's settings held for this test ([`exclusive`]), the network put in
+/// [`committee_mode`], and user1's client.
+async fn in_committee_mode() -> (MutexGuard<'static, ()>, LiveNetwork, FabricClient) {
+    let settings = exclusive().await;
+    let net = LiveNetwork::get();
+    committee_mode(&net).await;
+    let user = net.client("users", "user1").await;
+    (settings, net, user)
+}
+
 async fn report_mode(net: &LiveNetwork) {
     committee_change(net, oracle::SET_ORACLE_MODE, &["report", "", "", ""])
         .await
@@ -94,30 +109,40 @@ impl Round {
     fn commitment(&self, n: usize, raw: &str) -> String {
         commitment_of(&self.id, ORACLES[n], &self.salt(n), raw)
     }
+
+    /// `node`'s CommitAnswer of `commitment` to this request, refused with `expected`.
+    async fn refused_commit(&self, node: &FabricClient, commitment: &str, expected: &str) {
+        let args = [self.id.as_str(), commitment];
+        refused(node, oracle::COMMIT_ANSWER, &args, expected).await;
+    }
+
+    /// `node`'s RevealAnswer of `raw` with node `n`'s salt, refused with `expected`.
+    async fn refused_reveal(&self, node: &FabricClient, (raw, n): (&str, usize), expected: &str) {
+        let args = [self.id.as_str(), raw, &self.salt(n)];
+        refused(node, oracle::REVEAL_ANSWER, &args, expected).await;
+    }
+}
+
+/// `node`'s FinalizePlan of request `id`, refused with `expected`.
+async fn refused_finalize(node: &FabricClient, id: &str, expected: &str) {
+    refused(node, oracle::FINALIZE_PLAN, &[id], expected).await;
+}
+
+/// `node` submits `function(args)` to the oracle chaincode, which takes it.
+async fn accepted(node: &FabricClient, function: &str, args: &[&str]) {
+    submit_settled(node, ORACLE_CHAINCODE, function, args)
+        .await
+        .unwrap();
 }
 
 /// `node` commits `commitment` to request `id`.
 async fn commit_answer(node: &FabricClient, id: &str, commitment: &str) {
-    submit_settled(
-        node,
-        ORACLE_CHAINCODE,
-        oracle::COMMIT_ANSWER,
-        &[id, commitment],
-    )
-    .await
-    .unwrap();
+    accepted(node, oracle::COMMIT_ANSWER, &[id, commitment]).await;
 }
 
 /// `node` reveals `raw` with `salt` for request `id`.
 async fn reveal_answer(node: &FabricClient, id: &str, raw: &str, salt: &str) {
-    submit_settled(
-        node,
-        ORACLE_CHAINCODE,
-        oracle::REVEAL_ANSWER,
-        &[id, raw, salt],
-    )
-    .await
-    .unwrap();
+    accepted(node, oracle::REVEAL_ANSWER, &[id, raw, salt]).await;
 }
 
 /// The detail the round's report gives mistral's answer.
@@ -134,10 +159,7 @@ fn mistral_detail(done: &Value) -> Value {
 #[tokio::test]
 async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails() {
     // Committee mode is the channel's, until the report mode is set back at the end.
-    let _settings = exclusive().await;
-    let net = LiveNetwork::get();
-    committee_mode(&net).await;
-    let user = net.client("users", "user1").await;
+    let (_settings, net, user) = in_committee_mode().await;
     let committee = json(
         &user
             .evaluate(ORACLE_CHAINCODE, oracle::GET_COMMITTEE, &[])
@@ -226,19 +248,12 @@ async fn a_committee_of_four_plans_from_its_own_answers_and_every_attack_fails()
 /// reveal deadline; now each reads the key every reveal writes, and the peers invalidate it.
 #[tokio::test]
 async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_not_valid() {
-    let _settings = exclusive().await;
-    let net = LiveNetwork::get();
-    committee_mode(&net).await;
-    let user = net.client("users", "user1").await;
+    let (_settings, net, user) = in_committee_mode().await;
     let nodes = [
         net.client("oracle", ORACLES[0]).await,
         net.client("oracle", ORACLES[1]).await,
         net.client("oracle", ORACLES[2]).await,
     ];
-    let (truth, other) = (
-        "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint",
-        "Iris:Photograph",
-    );
     let round = Round {
         id: submit(&user, "Paint the chassis red (held commitment)").await,
         salt_prefix: "be1d5a17",
@@ -254,7 +269,7 @@ async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_no
         .unwrap();
     let contract = oracle4.get_network(CHANNEL).get_contract(ORACLE_CHAINCODE);
     let mut held = Vec::new();
-    for raw in [truth, other] {
+    for raw in [TRUTH, OTHER] {
         let commitment = round.commitment(3, raw);
         let endorsed = contract
             .new_proposal(oracle::COMMIT_ANSWER)
@@ -268,7 +283,7 @@ async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_no
     }
 
     for (n, node) in nodes.iter().enumerate() {
-        commit_answer(node, id, &round.commitment(n, truth)).await;
+        commit_answer(node, id, &round.commitment(n, TRUTH)).await;
     }
     // oracle4 never committed on the ledger: the reveals wait for the commit deadline.
     let phase = Duration::from_secs(PHASE_SECONDS.parse().unwrap());
@@ -277,7 +292,7 @@ async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_no
     ))
     .await;
     for (n, node) in nodes.iter().enumerate() {
-        reveal_answer(node, id, truth, &round.salt(n)).await;
+        reveal_answer(node, id, TRUTH, &round.salt(n)).await;
     }
 
     for endorsed in held {
@@ -299,27 +314,18 @@ async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_no
     assert_eq!(kept["commitments"].as_array().unwrap().len(), 3, "{kept}");
     assert_eq!(kept["reveals"].as_array().unwrap().len(), 3, "{kept}");
     let oracle4 = net.client("oracle", ORACLES[3]).await;
-    refused(
-        &oracle4,
-        oracle::COMMIT_ANSWER,
-        &[id, &round.commitment(3, other)],
-        "the reveals of request",
-    )
-    .await;
-    refused(
-        &oracle4,
-        oracle::REVEAL_ANSWER,
-        &[id, other, &round.salt(3)],
-        "node oracle4 did not commit",
-    )
-    .await;
+    let late = round.commitment(3, OTHER);
+    round
+        .refused_commit(&oracle4, &late, "the reveals of request")
+        .await;
+    round
+        .refused_reveal(&oracle4, (OTHER, 3), "node oracle4 did not commit")
+        .await;
     // Every commitment on the ledger is revealed: the round is decided now, on those three.
-    submit_settled(&nodes[0], ORACLE_CHAINCODE, oracle::FINALIZE_PLAN, &[id])
-        .await
-        .unwrap();
+    accepted(&nodes[0], oracle::FINALIZE_PLAN, &[id]).await;
     let done = request(&user, id).await;
     assert_eq!(done["status"], "PLANNED", "{done}");
-    assert_eq!(done["plan"], truth);
+    assert_eq!(done["plan"], TRUTH);
     assert_eq!(
         mistral_detail(&done),
         "no commitment by the commit deadline",
@@ -343,51 +349,40 @@ async fn attacks(net: &LiveNetwork, user: &FabricClient) {
         "skillchain.role=oracle",
     ]);
     let outsider = net.client("oracle", "oracle9").await;
-    let (truth, other) = (
-        "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint",
-        "Iris:Photograph",
-    );
     let round = Round {
         id: submit(user, "Paint the chassis red").await,
         salt_prefix: "11fe5a17",
     };
-    attacks_in_the_commit_phase(&nodes, &outsider, user, &round, (truth, other)).await;
-    let kept = attacks_in_the_reveal_phase(&nodes, user, &round, (truth, other)).await;
-    two_nodes_finalize_at_once(&nodes, user, &round.id, &kept, truth).await;
+    attacks_in_the_commit_phase(&nodes, &outsider, user, &round).await;
+    let kept = attacks_in_the_reveal_phase(&nodes, user, &round).await;
+    two_nodes_finalize_at_once(&nodes, user, &round.id, &kept).await;
 }
 
 /// oracle1 reveals too early and commits twice, an outsider commits, and oracle4 copies oracle1's
-/// public commitment; oracle2 and oracle3 commit `truth`.
+/// public commitment; oracle2 and oracle3 commit [`TRUTH`].
 async fn attacks_in_the_commit_phase(
     nodes: &[FabricClient],
     outsider: &FabricClient,
     user: &FabricClient,
     round: &Round,
-    (truth, other): (&str, &str),
 ) {
     let id = round.id.as_str();
-    commit_answer(&nodes[0], id, &round.commitment(0, truth)).await;
-    refused(
-        &nodes[0],
-        oracle::REVEAL_ANSWER,
-        &[id, truth, &round.salt(0)],
-        "the commit phase of request",
-    )
-    .await;
-    refused(
-        &nodes[0],
-        oracle::COMMIT_ANSWER,
-        &[id, &round.commitment(0, other)],
-        "node oracle1 already committed",
-    )
-    .await;
-    refused(
-        outsider,
-        oracle::COMMIT_ANSWER,
-        &[id, &commitment_of(id, "oracle2", &round.salt(1), truth)],
-        "oracle identity oracle9@OracleMSP is not a node of request",
-    )
-    .await;
+    commit_answer(&nodes[0], id, &round.commitment(0, TRUTH)).await;
+    round
+        .refused_reveal(&nodes[0], (TRUTH, 0), "the commit phase of request")
+        .await;
+    let second = round.commitment(0, OTHER);
+    round
+        .refused_commit(&nodes[0], &second, "node oracle1 already committed")
+        .await;
+    let outsiders = commitment_of(id, "oracle2", &round.salt(1), TRUTH);
+    round
+        .refused_commit(
+            outsider,
+            &outsiders,
+            "oracle identity oracle9@OracleMSP is not a node of request",
+        )
+        .await;
     // Commitments are public: oracle4 copies oracle1's.
     let copied = request(user, id).await["commitments"][0]["commitment"]
         .as_str()
@@ -395,7 +390,7 @@ async fn attacks_in_the_commit_phase(
         .to_string();
     commit_answer(&nodes[3], id, &copied).await;
     for n in [1, 2] {
-        commit_answer(&nodes[n], id, &round.commitment(n, truth)).await;
+        commit_answer(&nodes[n], id, &round.commitment(n, TRUTH)).await;
     }
 }
 
@@ -405,35 +400,30 @@ async fn attacks_in_the_reveal_phase(
     nodes: &[FabricClient],
     user: &FabricClient,
     round: &Round,
-    (truth, other): (&str, &str),
 ) -> Value {
     let id = round.id.as_str();
-    reveal_answer(&nodes[0], id, truth, &round.salt(0)).await;
+    reveal_answer(&nodes[0], id, TRUTH, &round.salt(0)).await;
     // The copier cannot reveal what it copied: the commitment names oracle1.
-    refused(
-        &nodes[3],
-        oracle::REVEAL_ANSWER,
-        &[id, truth, &round.salt(0)],
-        "do not match node oracle4's commitment",
-    )
-    .await;
-    refused(
-        &nodes[1],
-        oracle::REVEAL_ANSWER,
-        &[id, other, &round.salt(1)],
-        "do not match node oracle2's commitment",
-    )
-    .await;
+    round
+        .refused_reveal(
+            &nodes[3],
+            (TRUTH, 0),
+            "do not match node oracle4's commitment",
+        )
+        .await;
+    round
+        .refused_reveal(
+            &nodes[1],
+            (OTHER, 1),
+            "do not match node oracle2's commitment",
+        )
+        .await;
     for n in [1, 2] {
-        reveal_answer(&nodes[n], id, truth, &round.salt(n)).await;
+        reveal_answer(&nodes[n], id, TRUTH, &round.salt(n)).await;
     }
-    refused(
-        &nodes[2],
-        oracle::REVEAL_ANSWER,
-        &[id, truth, &round.salt(2)],
-        "node oracle3 already revealed",
-    )
-    .await;
+    round
+        .refused_reveal(&nodes[2], (TRUTH, 2), "node oracle3 already revealed")
+        .await;
     let kept = request(user, id).await;
     assert_eq!(kept["status"], "PENDING");
     assert_eq!(kept["commitments"].as_array().unwrap().len(), 4);
@@ -442,13 +432,7 @@ async fn attacks_in_the_reveal_phase(
         3,
         "the refusals wrote nothing"
     );
-    refused(
-        &nodes[0],
-        oracle::FINALIZE_PLAN,
-        &[id],
-        "is still in its reveal phase",
-    )
-    .await;
+    refused_finalize(&nodes[0], id, "is still in its reveal phase").await;
     kept
 }
 
@@ -459,7 +443,6 @@ async fn two_nodes_finalize_at_once(
     user: &FabricClient,
     id: &str,
     kept: &Value,
-    truth: &str,
 ) {
     let committee: RequestCommittee = serde_json::from_value(kept["committee"].clone()).unwrap();
     let now = Timestamp::from_system_time(std::time::SystemTime::now());
@@ -486,15 +469,9 @@ async fn two_nodes_finalize_at_once(
             other => panic!("the second finalize: {other:?}"),
         }
     }
-    refused(
-        &nodes[2],
-        oracle::FINALIZE_PLAN,
-        &[id],
-        "is already PLANNED",
-    )
-    .await;
+    refused_finalize(&nodes[2], id, "is already PLANNED").await;
     let done = request(user, id).await;
-    assert_eq!(done["plan"], truth);
+    assert_eq!(done["plan"], TRUTH);
     assert_eq!(
         mistral_detail(&done),
         "committed an answer and did not reveal it",
