@@ -116,6 +116,12 @@ impl Tour {
             .unwrap_or_else(|e| self.fail(e));
     }
 
+    /// Waits up to `limit` until the page has an element that `selector` matches.
+    async fn wait_for_element(&self, what: &str, selector: &str, limit: Duration) {
+        let script = format!("return document.querySelector('{selector}') !== null;");
+        self.wait(what, &script, json!([]), limit).await;
+    }
+
     /// Goes to the console's page `path`.
     async fn open(&self, path: &str) {
         self.browser
@@ -140,10 +146,9 @@ impl Tour {
     /// The robots at work: the page follows the ledger until one is busy.
     async fn robots_at_work(&self, limit: Duration) {
         self.open("/robots").await;
-        self.wait(
+        self.wait_for_element(
             "a robot busy on the robots page",
-            "return document.querySelector('tr[data-robot] .status.BUSY') !== null;",
-            json!([]),
+            "tr[data-robot] .status.BUSY",
             limit,
         )
         .await;
@@ -155,10 +160,9 @@ impl Tour {
         self.open("/intents").await;
         self.browser.type_into("#intent", intent).await.unwrap();
         self.browser.click("#submit").await.unwrap();
-        self.wait(
+        self.wait_for_element(
             "the submitted intent's notice",
-            "return document.querySelector('#submitted a') !== null;",
-            json!([]),
+            "#submitted a",
             Duration::from_secs(30),
         )
         .await;
@@ -189,13 +193,8 @@ impl Tour {
             .click(&format!("tr[data-request=\"{id}\"] a"))
             .await
             .unwrap();
-        self.wait(
-            "the intent's page",
-            "return document.querySelector('#heatmap') !== null;",
-            json!([]),
-            Duration::from_secs(30),
-        )
-        .await;
+        self.wait_for_element("the intent's page", "#heatmap", Duration::from_secs(30))
+            .await;
         let cells = self
             .run("return document.querySelectorAll('#heatmap rect').length;")
             .await;
@@ -229,10 +228,9 @@ impl Tour {
         .unwrap();
         let id = request["id"].as_str().unwrap().to_string();
         self.open(&format!("/intents/{id}")).await;
-        self.wait(
+        self.wait_for_element(
             "the plan waiting for approval, in words",
-            "return document.querySelector('#approval-words') !== null;",
-            json!([]),
+            "#approval-words",
             limit,
         )
         .await;
