@@ -13,7 +13,7 @@
 
 use skillchain_api::oracle;
 use skillchain_api::{planner, ORACLE_CHAINCODE, PLANNER_CHAINCODE};
-use skillchain_client::{CallError, ErrorKind};
+use skillchain_client::{CallError, ErrorKind, FabricClient};
 use skillchain_live::pipeline::{finished_job, request, tasks, Pipeline};
 use skillchain_live::{binary, submit_settled, within, LiveNetwork};
 use std::process::Command;
@@ -21,16 +21,12 @@ use std::time::{Duration, Instant};
 
 const LIMIT: Duration = Duration::from_secs(180);
 
-/// `skillchain ARGS --connection <org/who's>`: its output, or what it printed on failure.
-fn skillchain(
-    net: &LiveNetwork,
-    (org, who): (&str, &str),
-    args: &[&str],
-) -> Result<String, String> {
+/// `skillchain ARGS --connection <user1's>`: its output, or what it printed on failure.
+fn skillchain(net: &LiveNetwork, args: &[&str]) -> Result<String, String> {
     let out = Command::new(binary("skillchain"))
         .args(args)
         .arg("--connection")
-        .arg(net.connection_path(org, who))
+        .arg(net.connection_path("users", "user1"))
         .output()
         .expect("skillchain runs");
     let text =
@@ -44,12 +40,8 @@ fn skillchain(
 
 /// Submits `intent` for approval as user1 with the CLI: the request id.
 fn submit_for_approval(net: &LiveNetwork, intent: &str) -> String {
-    let out = skillchain(
-        net,
-        ("users", "user1"),
-        &["intent", "submit", "--approval", intent],
-    )
-    .unwrap_or_else(|e| panic!("intent submit --approval: {e}"));
+    let out = skillchain(net, &["intent", "submit", "--approval", intent])
+        .unwrap_or_else(|e| panic!("intent submit --approval: {e}"));
     out.lines().next().unwrap_or_default().trim().to_string()
 }
 
@@ -74,6 +66,14 @@ async fn awaiting(net: &LiveNetwork, id: &str, rejections: usize) -> serde_json:
     }
 }
 
+/// Whether `GetJob` of request `id` is refused to `client`: no job was made of it.
+async fn has_no_job(client: &FabricClient, id: &str) -> bool {
+    client
+        .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[id])
+        .await
+        .is_err()
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_plan_waits_for_its_requester_who_approves_or_rejects_it() {
     let net = LiveNetwork::get();
@@ -85,15 +85,9 @@ async fn a_plan_waits_for_its_requester_who_approves_or_rejects_it() {
     // Approved: nothing runs before, the job runs to the end after.
     let id = submit_for_approval(&net, &work[0].0);
     awaiting(&net, &id, 0).await;
-    let shown = skillchain(&net, ("users", "user1"), &["intent", "show", &id]).unwrap();
+    let shown = skillchain(&net, &["intent", "show", &id]).unwrap();
     assert!(shown.contains("In words: Atlas "), "{shown}");
-    assert!(
-        user1
-            .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[&id])
-            .await
-            .is_err(),
-        "a job before the approval"
-    );
+    assert!(has_no_job(&user1, &id).await, "a job before the approval");
     let user2 = net.client("users", "user2").await;
     match submit_settled(&user2, ORACLE_CHAINCODE, oracle::APPROVE_INTENT, &[&id]).await {
         Err(CallError {
@@ -109,35 +103,26 @@ async fn a_plan_waits_for_its_requester_who_approves_or_rejects_it() {
     );
     let refused = robot.expect_err("a robot approved a plan at the peer CLI");
     assert!(refused.contains("only its requester"), "{refused}");
-    skillchain(&net, ("users", "user1"), &["intent", "approve", &id])
-        .unwrap_or_else(|e| panic!("intent approve: {e}"));
+    skillchain(&net, &["intent", "approve", &id]).unwrap_or_else(|e| panic!("intent approve: {e}"));
     let job = finished_job(&user1, &id, LIMIT, &pipeline.logs()).await;
     assert_eq!(job["status"], "COMPLETED", "{job}");
-    let again = skillchain(&net, ("users", "user1"), &["intent", "approve", &id])
-        .expect_err("a second approval was taken");
+    let again =
+        skillchain(&net, &["intent", "approve", &id]).expect_err("a second approval was taken");
     assert!(again.contains("ApproveIntent: "), "{again}");
 
     // Rejected once: planned again with the reason; rejected again: FAILED.
     let id = submit_for_approval(&net, &work[1].0);
     awaiting(&net, &id, 0).await;
     let reason = "photograph it before anything else";
-    skillchain(
-        &net,
-        ("users", "user1"),
-        &["intent", "reject", &id, "--reason", reason],
-    )
-    .unwrap_or_else(|e| panic!("intent reject: {e}"));
+    skillchain(&net, &["intent", "reject", &id, "--reason", reason])
+        .unwrap_or_else(|e| panic!("intent reject: {e}"));
     let replanned = awaiting(&net, &id, 1).await;
     assert_eq!(
         replanned["approval"]["rejections"][0]["reason"], reason,
         "{replanned}"
     );
-    skillchain(
-        &net,
-        ("users", "user1"),
-        &["intent", "reject", &id, "--reason", "still wrong"],
-    )
-    .unwrap_or_else(|e| panic!("the second intent reject: {e}"));
+    skillchain(&net, &["intent", "reject", &id, "--reason", "still wrong"])
+        .unwrap_or_else(|e| panic!("the second intent reject: {e}"));
     let failed = request(&user1, &id).await;
     assert_eq!(failed["status"], "FAILED", "{failed}");
     assert!(
@@ -177,8 +162,8 @@ async fn a_plan_waits_for_its_requester_who_approves_or_rejects_it() {
         }
     })
     .await;
-    let late = skillchain(&net, ("users", "user1"), &["intent", "approve", &id])
-        .expect_err("an expired plan was approved");
+    let late =
+        skillchain(&net, &["intent", "approve", &id]).expect_err("an expired plan was approved");
     assert!(late.contains(&format!("expired at {expires_at}")), "{late}");
     submit_settled(&iris, ORACLE_CHAINCODE, oracle::EXPIRE_REQUEST, &[&id])
         .await
@@ -190,13 +175,10 @@ async fn a_plan_waits_for_its_requester_who_approves_or_rejects_it() {
         format!("its plan was not approved or rejected by {expires_at}, when the request expired"),
         "{failed}"
     );
-    let shown = skillchain(&net, ("users", "user1"), &["intent", "show", &id]).unwrap();
+    let shown = skillchain(&net, &["intent", "show", &id]).unwrap();
     assert!(shown.contains("FAILED"), "{shown}");
     assert!(
-        user1
-            .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[&id])
-            .await
-            .is_err(),
+        has_no_job(&user1, &id).await,
         "an expired plan became a job"
     );
     pipeline.stop();
