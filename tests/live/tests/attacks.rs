@@ -48,8 +48,11 @@ use skillchain_api::{ORACLE_CHAINCODE, PLANNER_CHAINCODE};
 use skillchain_client::FabricClient;
 use skillchain_client::{CallError, ErrorKind};
 use skillchain_live::pipeline::{submit, Pipeline};
-use skillchain_live::{submit_plan, submit_settled, LiveNetwork, CHANNEL};
+use skillchain_live::{submit_plan, submit_settled, Call, LiveNetwork, CHANNEL};
 use std::time::{Duration, Instant};
+
+/// How a test alters a proposal the client built: its channel header and its invocation spec.
+type Edit = fn(&mut ChannelHeader, &mut ChaincodeInvocationSpec);
 
 /// Fourteen minutes: inside the peer's `peer.authentication.timewindow` of fifteen.
 const AHEAD: i64 = 14 * 60;
@@ -60,7 +63,7 @@ const AHEAD: i64 = 14 * 60;
 async fn forged(
     net: &LiveNetwork,
     (org, name): (&str, &str),
-    (chaincode, function, args): (&str, &str, &[&str]),
+    (chaincode, function, args): Call<'_>,
     edit: impl FnOnce(&mut ChannelHeader, &mut ChaincodeInvocationSpec),
 ) -> (Gateway, Vec<u8>) {
     let gateway = net.connection(org, name).connect().await.unwrap();
@@ -96,6 +99,19 @@ async fn endorse_refused(gateway: &Gateway, proposed: &[u8], what: &str) -> Stri
         Ok(_) => panic!("{what}: ENDORSED through the gateway"),
         Err(e) => format!("{e:?}"),
     }
+}
+
+/// [`forged`] and [`endorse_refused`]: the refusal's full text of the proposal of `call` as
+/// `who`, altered by `edit`.
+async fn refused_forgery(
+    net: &LiveNetwork,
+    who: (&str, &str),
+    call: Call<'_>,
+    edit: Edit,
+    what: &str,
+) -> String {
+    let (gateway, proposed) = forged(net, who, call, edit).await;
+    endorse_refused(&gateway, &proposed, what).await
 }
 
 /// Sends the forged proposal, signed by `signer`, straight to the peer of each org's connection
@@ -185,6 +201,16 @@ async fn a_direct_assign_plan_dressed_as_the_oracles_call_is_refused_by_both_pee
     assert!(job.to_string().contains("has no job"), "{job}");
 }
 
+/// The network with the stand-ins' providers registered, user1's client, and the request id of
+/// `intent`, which user1 submitted.
+async fn submitted_by_user1(intent: &str) -> (LiveNetwork, FabricClient, String) {
+    let net = LiveNetwork::get();
+    Pipeline::register_providers(&net).await;
+    let user1 = net.client("users", "user1").await;
+    let id = submit(&user1, intent).await;
+    (net, user1, id)
+}
+
 /// Plans request `id` with an honest report in which every provider answers `Atlas:Navigate`
 /// (one step, 60 s deadline); the robot its step was assigned to.
 async fn plan_one_step(net: &LiveNetwork, user1: &FabricClient, id: &str) -> String {
@@ -226,21 +252,21 @@ fn stamped_ahead(channel: &mut ChannelHeader, _: &mut ChaincodeInvocationSpec) {
     channel.timestamp.as_mut().unwrap().seconds += AHEAD;
 }
 
+/// A proposal left as the client built it.
+fn unaltered(_: &mut ChannelHeader, _: &mut ChaincodeInvocationSpec) {}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn deadlines_cannot_be_brought_forward_by_a_clients_clock() {
-    let net = LiveNetwork::get();
-    Pipeline::register_providers(&net).await;
-    let user1 = net.client("users", "user1").await;
-    let id = submit(&user1, "Go to the loading dock (attack test)").await;
+    let (net, user1, id) = submitted_by_user1("Go to the loading dock (attack test)").await;
     // The request just submitted, expired by a stamp from the future.
-    let (gateway, proposed) = forged(
+    let refusal = refused_forgery(
         &net,
         ("users", "user1"),
         (ORACLE_CHAINCODE, oracle::EXPIRE_REQUEST, &[&id]),
         stamped_ahead,
+        "ExpireRequest stamped 14 min ahead",
     )
     .await;
-    let refusal = endorse_refused(&gateway, &proposed, "ExpireRequest stamped 14 min ahead").await;
     assert!(
         refusal.contains("ahead of this peer's clock")
             && refusal.contains("at most 30 s are tolerated"),
@@ -248,26 +274,27 @@ async fn deadlines_cannot_be_brought_forward_by_a_clients_clock() {
     );
 
     let robot = plan_one_step(&net, &user1, &id).await;
-    // The fleet's own robot, stamped ahead: refused for its clock.
-    let (gateway, proposed) = forged(
-        &net,
-        ("fleet", "iris-1"),
-        (PLANNER_CHAINCODE, planner::EXPIRE_TASK, &[&id, "0"]),
-        stamped_ahead,
-    )
-    .await;
-    let refusal = endorse_refused(&gateway, &proposed, "ExpireTask stamped 14 min ahead").await;
-    assert!(refusal.contains("ahead of this peer's clock"), "{refusal}");
-    // A user, on time or not: refused for who it is.
-    let (gateway, proposed) = forged(
-        &net,
-        ("users", "user1"),
-        (PLANNER_CHAINCODE, planner::EXPIRE_TASK, &[&id, "0"]),
-        |_, _| {},
-    )
-    .await;
-    let refusal = endorse_refused(&gateway, &proposed, "ExpireTask by user1").await;
-    assert!(refusal.contains("may expire a step"), "{refusal}");
+    let expire_task: Call = (PLANNER_CHAINCODE, planner::EXPIRE_TASK, &[&id, "0"]);
+    let cases: [((&str, &str), Edit, &str, &str); 2] = [
+        // The fleet's own robot, stamped ahead: refused for its clock.
+        (
+            ("fleet", "iris-1"),
+            stamped_ahead,
+            "ExpireTask stamped 14 min ahead",
+            "ahead of this peer's clock",
+        ),
+        // A user, on time or not: refused for who it is.
+        (
+            ("users", "user1"),
+            unaltered,
+            "ExpireTask by user1",
+            "may expire a step",
+        ),
+    ];
+    for (who, edit, what, says) in cases {
+        let refusal = refused_forgery(&net, who, expire_task, edit, what).await;
+        assert!(refusal.contains(says), "{refusal}");
+    }
     assert_eq!(
         job(&user1, &id).await.steps[0].status,
         StepStatus::Assigned,
@@ -292,10 +319,8 @@ async fn complete_step_0(owner: &FabricClient, robot: &str, id: &str) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_deeply_nested_result_is_refused_and_the_job_list_stays_readable() {
-    let net = LiveNetwork::get();
-    Pipeline::register_providers(&net).await;
-    let user1 = net.client("users", "user1").await;
-    let id = submit(&user1, "Go to the loading dock (nested result attack)").await;
+    let (net, user1, id) =
+        submitted_by_user1("Go to the loading dock (nested result attack)").await;
     let robot = plan_one_step(&net, &user1, &id).await;
     let owner = net.client("fleet", &robot).await;
     let nested = format!("{}{}", "[".repeat(126), "]".repeat(126));
