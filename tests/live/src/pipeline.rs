@@ -419,6 +419,29 @@ impl Pipeline {
         Service::spawn(&format!("oracle daemon {oracle}"), command, &log)
     }
 
+    /// What `found` picks out of job `id` (`GetJob` as `client`, every 100 ms) once it finds
+    /// it, within `limit`; past that a panic saying `never`, with the logs.
+    pub async fn job_until<T>(
+        &self,
+        (client, id): (&FabricClient, &str),
+        (limit, never): (Duration, &str),
+        mut found: impl FnMut(&Value) -> Option<T>,
+    ) -> T {
+        let started = Instant::now();
+        loop {
+            assert!(started.elapsed() < limit, "{never}\n{}", self.logs());
+            if let Ok(bytes) = client
+                .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[id])
+                .await
+            {
+                if let Some(found) = found(&json(&bytes)) {
+                    return found;
+                }
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+
     /// The stand-in of `provider`.
     pub fn stand_in(&mut self, provider: &str) -> &mut Service {
         self.stand_ins

@@ -2,9 +2,7 @@
 //! middle of it and started again on its state folder; it resumes that step (not a second
 //! attempt), and the job completes with every step done once.
 
-use skillchain_api::planner;
-use skillchain_api::PLANNER_CHAINCODE;
-use skillchain_live::pipeline::{finished_job, json, request, submit, tasks, Pipeline, ROBOTS};
+use skillchain_live::pipeline::{finished_job, request, submit, tasks, Pipeline, ROBOTS};
 use skillchain_live::LiveNetwork;
 use std::time::{Duration, Instant};
 
@@ -20,24 +18,14 @@ async fn a_robot_dapp_killed_mid_step_resumes_it_and_the_job_completes() {
     // Task 1 starts with Atlas:Navigate.
     let (intent, truth) = tasks(1).remove(0);
     let id = submit(&user, &intent).await;
-    let started = Instant::now();
-    let robot = loop {
-        assert!(
-            started.elapsed() < Duration::from_secs(90),
-            "step 0 was never assigned\n{}",
-            pipeline.logs()
-        );
-        if let Ok(bytes) = user
-            .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[&id])
-            .await
-        {
-            let step = &json(&bytes)["steps"][0];
-            if step["status"] == "ASSIGNED" {
-                break step["robotId"].as_str().unwrap().to_string();
-            }
-        }
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    };
+    let never = (Duration::from_secs(90), "step 0 was never assigned");
+    let robot = pipeline
+        .job_until((&user, &id), never, |job| {
+            let step = &job["steps"][0];
+            let assigned = step["status"] == "ASSIGNED";
+            assigned.then(|| step["robotId"].as_str().unwrap().to_string())
+        })
+        .await;
     let index = ROBOTS.iter().position(|r| *r == robot).unwrap();
     let running = &pipeline.robots[index];
     // Into the step: its DApp has journalled it and is executing.

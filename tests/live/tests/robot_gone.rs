@@ -7,7 +7,7 @@ use skillchain_api::planner;
 use skillchain_api::PLANNER_CHAINCODE;
 use skillchain_live::pipeline::{finished_job, json, submit, Pipeline};
 use skillchain_live::LiveNetwork;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 const ROVERS: [&str; 2] = ["rover-1", "rover-2"];
 
@@ -46,26 +46,18 @@ async fn a_robot_killed_for_good_loses_its_step_to_the_other_instance() {
     let id = submit(&user, "Inspect the crate").await;
 
     // The rover step starts on rover-1 (the first free Rover); its DApp dies in it.
-    let started = Instant::now();
-    let (index, step) = loop {
-        assert!(
-            started.elapsed() < Duration::from_secs(90),
-            "the Rover step never started on rover-1\n{}",
-            pipeline.logs()
-        );
-        if let Ok(bytes) = user
-            .evaluate(PLANNER_CHAINCODE, planner::GET_JOB, &[&id])
-            .await
-        {
-            let job = json(&bytes);
+    let never = (
+        Duration::from_secs(90),
+        "the Rover step never started on rover-1",
+    );
+    let (index, step) = pipeline
+        .job_until((&user, &id), never, |job| {
             let current = job["currentStep"].as_u64().unwrap() as usize;
             let step = job["steps"][current].clone();
-            if step["robotType"] == "Rover" && step["status"] == "ASSIGNED" {
-                break (current, step);
-            }
-        }
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    };
+            let started = step["robotType"] == "Rover" && step["status"] == "ASSIGNED";
+            started.then_some((current, step))
+        })
+        .await;
     assert_eq!(step["robotId"], "rover-1", "{step}");
     let rover1 = pipeline.robots.len() - 2;
     pipeline.robots[rover1].kill();
