@@ -27,6 +27,13 @@ async fn submit_intent(client: &FabricClient, text: &str) -> Value {
     )
 }
 
+/// `user`'s client (of the users' org) and the request of `intent`, which it submitted.
+async fn user_submits(net: &LiveNetwork, user: &str, intent: &str) -> (FabricClient, Value) {
+    let client = net.client("users", user).await;
+    let request = submit_intent(&client, intent).await;
+    (client, request)
+}
+
 /// Robot types with their skill names, the part of a catalog plans are checked against.
 fn type_skills(catalog: &Value) -> Vec<(String, Vec<String>)> {
     catalog["robotTypes"]
@@ -78,8 +85,7 @@ async fn every_client_identity_reads_the_papers_catalog_over_tls() {
 #[tokio::test]
 async fn the_ledger_names_the_requester_from_the_certificate_fabric_ca_issued() {
     let net = LiveNetwork::get();
-    let user2 = net.client("users", "user2").await;
-    let request = submit_intent(&user2, "Photograph the red chassis").await;
+    let (_, request) = user_submits(&net, "user2", "Photograph the red chassis").await;
     let id = request["id"].as_str().unwrap();
     assert_eq!(id.len(), 64, "a Fabric transaction id: {id}");
     assert_eq!(request["requester"], "user2");
@@ -274,8 +280,7 @@ async fn chaincode_events_arrive_and_resume_after_a_checkpoint() {
 #[tokio::test]
 async fn roles_come_from_the_certificates_and_every_refusal_writes_nothing() {
     let net = LiveNetwork::get();
-    let user1 = net.client("users", "user1").await;
-    let request = submit_intent(&user1, "Scan the pallet").await;
+    let (user1, request) = user_submits(&net, "user1", "Scan the pallet").await;
     let id = request["id"].as_str().unwrap();
     let before = user1
         .evaluate(ORACLE_CHAINCODE, oracle::GET_REQUEST, &[id])
