@@ -23,63 +23,6 @@ use std::time::{Duration, Instant};
 
 const GRACE: &str = "2s";
 
-/// Waits until `check` holds of `what`'s JSON, or panics with `logs`.
-async fn until(
-    client: &FabricClient,
-    function: &str,
-    arg: &str,
-    logs: &dyn Fn() -> String,
-    check: impl Fn(&Value) -> bool,
-) -> Value {
-    let started = Instant::now();
-    loop {
-        if let Ok(bytes) = client.evaluate(PLANNER_CHAINCODE, function, &[arg]).await {
-            let value = json(&bytes);
-            if check(&value) {
-                return value;
-            }
-        }
-        assert!(
-            started.elapsed() < Duration::from_secs(120),
-            "{function}({arg}) never got there\n{}",
-            logs()
-        );
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
-}
-
-/// The index of the step of `job` that `robot` (any robot: None) holds, once it holds one and
-/// its order is out.
-async fn on_an_order(
-    user: &FabricClient,
-    fleet: &Fleet,
-    id: &str,
-    robot: Option<&str>,
-    logs: &dyn Fn() -> String,
-) -> usize {
-    let job = until(user, planner::GET_JOB, id, logs, |job| {
-        let current = &job["steps"][job["currentStep"].as_u64().unwrap_or(0) as usize];
-        robot.is_none_or(|r| current["robotId"] == r) && current["status"] == "ASSIGNED"
-    })
-    .await;
-    let index = job["currentStep"].as_u64().unwrap() as usize;
-    let order_id = format!("{id}:{index}:1");
-    let started = Instant::now();
-    while !fleet
-        .published()
-        .iter()
-        .any(|m| m["message"]["orderId"] == order_id.as_str())
-    {
-        assert!(
-            started.elapsed() < Duration::from_secs(30),
-            "order {order_id} never went out\n{}",
-            logs()
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-    index
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn vda5050_robots_survive_restarts_lost_vehicles_and_failing_actions() {
     let net = LiveNetwork::get();
@@ -139,6 +82,58 @@ impl Faults<'_> {
         format!("{}\n{}", self.pipeline.logs(), self.fleet.logs())
     }
 
+    /// `function(arg)` as the user reads it, once `check` holds of its JSON (within 120 s, or a
+    /// panic with the logs).
+    async fn until(&self, function: &str, arg: &str, check: impl Fn(&Value) -> bool) -> Value {
+        let started = Instant::now();
+        loop {
+            if let Ok(bytes) = self
+                .user
+                .evaluate(PLANNER_CHAINCODE, function, &[arg])
+                .await
+            {
+                let value = json(&bytes);
+                if check(&value) {
+                    return value;
+                }
+            }
+            assert!(
+                started.elapsed() < Duration::from_secs(120),
+                "{function}({arg}) never got there\n{}",
+                self.logs()
+            );
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+
+    /// The index of the step of job `id` that `robot` (any robot: None) holds, once it holds
+    /// one and its order is out.
+    async fn on_an_order(&self, id: &str, robot: Option<&str>) -> usize {
+        let job = self
+            .until(planner::GET_JOB, id, |job| {
+                let current = &job["steps"][job["currentStep"].as_u64().unwrap_or(0) as usize];
+                robot.is_none_or(|r| current["robotId"] == r) && current["status"] == "ASSIGNED"
+            })
+            .await;
+        let index = job["currentStep"].as_u64().unwrap() as usize;
+        let order_id = format!("{id}:{index}:1");
+        let started = Instant::now();
+        while !self
+            .fleet
+            .published()
+            .iter()
+            .any(|m| m["message"]["orderId"] == order_id.as_str())
+        {
+            assert!(
+                started.elapsed() < Duration::from_secs(30),
+                "order {order_id} never went out\n{}",
+                self.logs()
+            );
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+        index
+    }
+
     /// Job `id`, once it finished.
     async fn finished(&self, id: &str) -> Value {
         finished_job(&self.user, id, Duration::from_secs(180), &self.logs()).await
@@ -147,10 +142,7 @@ impl Faults<'_> {
     /// The DApp killed -9 mid-order, and started again.
     async fn a_dapp_killed_mid_order(&mut self, intent: &str) {
         let id = submit(&self.user, intent).await;
-        let index = on_an_order(&self.user, &self.fleet, &id, Some("atlas-1"), &|| {
-            self.logs()
-        })
-        .await;
+        let index = self.on_an_order(&id, Some("atlas-1")).await;
         let atlas1 = 0;
         assert_eq!(self.pipeline.robots[atlas1].name, "atlas-1");
         self.pipeline.robots[atlas1].kill();
@@ -173,10 +165,7 @@ impl Faults<'_> {
     /// The vehicle's process killed mid-step: CONNECTIONBROKEN.
     async fn a_vehicle_killed_mid_step(&mut self, intent: &str) {
         let id = submit(&self.user, intent).await;
-        let index = on_an_order(&self.user, &self.fleet, &id, Some("atlas-1"), &|| {
-            self.logs()
-        })
-        .await;
+        let index = self.on_an_order(&id, Some("atlas-1")).await;
         self.fleet.vehicles.get_mut("atlas-1").unwrap().kill();
         let job = self.finished(&id).await;
         let attempts = job["steps"][index]["attempts"].as_array().unwrap().clone();
@@ -187,30 +176,19 @@ impl Faults<'_> {
         assert!(reason.contains("CONNECTIONBROKEN"), "{reason}");
         assert_eq!(attempts[1]["robotId"], "atlas-2");
         assert_eq!(attempts[1]["outcome"], "COMPLETED");
-        let out = until(
-            &self.user,
-            planner::GET_ROBOT,
-            "atlas-1",
-            &|| self.logs(),
-            |r| r["available"] == false,
-        )
-        .await;
+        let out = self
+            .until(planner::GET_ROBOT, "atlas-1", |r| r["available"] == false)
+            .await;
         assert!(out["unavailableReason"].is_string(), "{out}");
         self.fleet.start_vehicle("atlas-1", &[]);
-        until(
-            &self.user,
-            planner::GET_ROBOT,
-            "atlas-1",
-            &|| self.logs(),
-            |r| r["available"] == true,
-        )
-        .await;
+        self.until(planner::GET_ROBOT, "atlas-1", |r| r["available"] == true)
+            .await;
     }
 
     /// The broker stopped and started again mid-step.
     async fn the_broker_restarted_mid_step(&self, intent: &str) {
         let id = submit(&self.user, intent).await;
-        on_an_order(&self.user, &self.fleet, &id, None, &|| self.logs()).await;
+        self.on_an_order(&id, None).await;
         self.fleet.broker("stop");
         std::thread::sleep(Duration::from_secs(1));
         self.fleet.broker("start");
@@ -233,10 +211,9 @@ impl Faults<'_> {
     /// A work cell's action FAILS on the vehicle.
     async fn an_action_failing_on_the_vehicle(&self, intent: &str) {
         let id = submit(&self.user, intent).await;
-        let job = until(&self.user, planner::GET_JOB, &id, &|| self.logs(), |job| {
-            job["status"] == "FAILED"
-        })
-        .await;
+        let job = self
+            .until(planner::GET_JOB, &id, |job| job["status"] == "FAILED")
+            .await;
         let vulcan = job["steps"]
             .as_array()
             .unwrap()
