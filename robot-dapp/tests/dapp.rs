@@ -33,7 +33,7 @@ async fn jobs_run_step_by_step_on_four_robot_dapps() {
         let state = state(dir.path(), id);
         dapps.push(
             fleet
-                .start(common::robot(id), id, &state, recorder.clone(), GRACE)
+                .start(common::robot(id), id, &state, recorder.clone(), GRACE, None)
                 .await,
         );
     }
@@ -99,7 +99,7 @@ async fn start_others(fleet: &Fleet, dir: &std::path::Path, except: &str) -> Vec
         let sim = std::sync::Arc::new(Simulated::new(&[], Duration::from_millis(10)));
         running.push(
             fleet
-                .start(common::robot(id), id, &state(dir, id), sim, GRACE)
+                .start(common::robot(id), id, &state(dir, id), sim, GRACE, None)
                 .await,
         );
     }
@@ -372,6 +372,7 @@ async fn a_refused_report_is_neither_retried_nor_re_executed() {
             &state(dir.path(), "atlas-1"),
             recorder.clone(),
             GRACE,
+            None,
         )
         .await;
     let id = fleet.plan("go", "Atlas:Navigate").await;
@@ -484,12 +485,13 @@ async fn a_robot_gone_for_good_loses_its_step_to_a_free_instance_or_fails_the_jo
     // atlas-2's DApp starts afterwards: it finds atlas-1's step among the running jobs.
     let recorder = Recorder::new(Duration::from_millis(10));
     let atlas2 = fleet
-        .start_watching(
+        .start(
             common::robot("atlas-2"),
             "atlas-2",
             &state(dir.path(), "atlas-2"),
             recorder.clone(),
-            Duration::ZERO,
+            GRACE,
+            Some(Duration::ZERO),
         )
         .await;
     // vulcan-1's step is planned while it watches: it hears of it in PlanCommitted.

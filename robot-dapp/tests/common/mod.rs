@@ -119,58 +119,9 @@ impl Fleet {
         self.query(planner::GET_JOB, &[id]).await
     }
 
-    /// A robot DApp for `robot_id` (identity `caller`) on a task, once it listens.
+    /// A robot DApp for `robot_id` (identity `caller`) on a task, once it listens; with a
+    /// deadline watch when `margin` says how late it expires other robots' steps.
     pub async fn start(
-        &self,
-        caller: Caller,
-        robot_id: &str,
-        state: &Path,
-        executor: Arc<dyn Executor>,
-        grace: Duration,
-    ) -> Running {
-        self.start_dapp(caller, robot_id, state, executor, grace, None)
-            .await
-    }
-
-    /// [`Fleet::start`] as robot `robot_id` of the paper's fleet, its state in `dir`.
-    pub async fn start_robot(
-        &self,
-        dir: &Path,
-        robot_id: &str,
-        executor: Arc<dyn Executor>,
-        grace: Duration,
-    ) -> Running {
-        self.start(
-            robot(robot_id),
-            robot_id,
-            &state(dir, robot_id),
-            executor,
-            grace,
-        )
-        .await
-    }
-
-    /// [`Fleet::start`] with a deadline watch expiring other robots' steps `margin` late.
-    pub async fn start_watching(
-        &self,
-        caller: Caller,
-        robot_id: &str,
-        state: &Path,
-        executor: Arc<dyn Executor>,
-        margin: Duration,
-    ) -> Running {
-        self.start_dapp(
-            caller,
-            robot_id,
-            state,
-            executor,
-            Duration::from_secs(5),
-            Some(margin),
-        )
-        .await
-    }
-
-    async fn start_dapp(
         &self,
         caller: Caller,
         robot_id: &str,
@@ -207,6 +158,25 @@ impl Fleet {
             stop,
             task,
         }
+    }
+
+    /// [`Fleet::start`] as robot `robot_id` of the paper's fleet, its state in `dir`.
+    pub async fn start_robot(
+        &self,
+        dir: &Path,
+        robot_id: &str,
+        executor: Arc<dyn Executor>,
+        grace: Duration,
+    ) -> Running {
+        self.start(
+            robot(robot_id),
+            robot_id,
+            &state(dir, robot_id),
+            executor,
+            grace,
+            None,
+        )
+        .await
     }
 }
 
