@@ -2,17 +2,19 @@
 
 mod common;
 
-use common::{journal, state, wait_for_status, wait_until, Fleet, Recorder, ROBOTS};
+use common::{wait_for_status, wait_until, Fleet, Recorder, GRACE, ROBOTS};
 use skillchain_api::planner;
 use skillchain_client::memory::Fault;
 use skillchain_client::{ErrorKind, Stage};
 use skillchain_robot_dapp::executor::{Command, Simulated};
 use std::time::Duration;
 
+/// How long a step of the simulated and the recording executors takes, where a test needs no
+/// other length.
+const STEP: Duration = Duration::from_millis(10);
+
 /// The reports a robot submits, which the faults of these tests meet.
 const REPORTS: &[&str] = &[planner::COMPLETE_TASK, planner::FAIL_TASK];
-
-const GRACE: Duration = Duration::from_secs(5);
 
 fn robot_ids(job: &serde_json::Value) -> Vec<String> {
     job["steps"]
@@ -26,11 +28,10 @@ fn robot_ids(job: &serde_json::Value) -> Vec<String> {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn jobs_run_step_by_step_on_four_robot_dapps() {
     let fleet = Fleet::new().await;
-    let dir = tempfile::tempdir().unwrap();
     let recorder = Recorder::new(Duration::from_millis(30));
     let mut dapps = Vec::new();
     for (id, _) in ROBOTS {
-        let state = state(dir.path(), id);
+        let state = fleet.state(id);
         dapps.push(
             fleet
                 .start(common::robot(id), id, &state, recorder.clone(), GRACE, None)
@@ -78,28 +79,20 @@ async fn jobs_run_step_by_step_on_four_robot_dapps() {
         dapp.shutdown().await;
     }
     for (id, _) in ROBOTS {
-        assert_eq!(
-            journal(dir.path(), id).step,
-            None,
-            "{id} has nothing pending"
-        );
-        assert!(state(dir.path(), id)
-            .join("oracle.checkpoint.json")
-            .exists());
-        assert!(state(dir.path(), id)
-            .join("planner.checkpoint.json")
-            .exists());
+        assert_eq!(fleet.journaled(id), None, "{id} has nothing pending");
+        assert!(fleet.state(id).join("oracle.checkpoint.json").exists());
+        assert!(fleet.state(id).join("planner.checkpoint.json").exists());
     }
 }
 
-/// Starts DApps with simulated 10 ms steps for every robot but `except`.
-async fn start_others(fleet: &Fleet, dir: &std::path::Path, except: &str) -> Vec<common::Running> {
+/// Starts DApps with simulated [`STEP`]-long steps for every robot but `except`.
+async fn start_others(fleet: &Fleet, except: &str) -> Vec<common::Running> {
     let mut running = Vec::new();
     for (id, _) in ROBOTS.iter().filter(|(id, _)| *id != except) {
-        let sim = std::sync::Arc::new(Simulated::new(&[], Duration::from_millis(10)));
+        let sim = std::sync::Arc::new(Simulated::new(&[], STEP));
         running.push(
             fleet
-                .start(common::robot(id), id, &state(dir, id), sim, GRACE, None)
+                .start(common::robot(id), id, &fleet.state(id), sim, GRACE, None)
                 .await,
         );
     }
@@ -109,13 +102,10 @@ async fn start_others(fleet: &Fleet, dir: &std::path::Path, except: &str) -> Vec
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_dapp_killed_mid_step_resumes_the_step_without_repeating_it() {
     let fleet = Fleet::new().await;
-    let dir = tempfile::tempdir().unwrap();
-    let _others = start_others(&fleet, dir.path(), "vulcan-1").await;
-    let recorder = Recorder::new(Duration::from_millis(10));
+    let _others = start_others(&fleet, "vulcan-1").await;
+    let recorder = Recorder::new(STEP);
     recorder.hold(1);
-    let vulcan = fleet
-        .start_robot(dir.path(), "vulcan-1", recorder.clone(), GRACE)
-        .await;
+    let vulcan = fleet.start_robot("vulcan-1", recorder.clone(), GRACE).await;
     let id = fleet
         .plan(
             "cut and check",
@@ -127,15 +117,11 @@ async fn a_dapp_killed_mid_step_resumes_the_step_without_repeating_it() {
     })
     .await;
     vulcan.abort().await;
-    let entry = journal(dir.path(), "vulcan-1")
-        .step
-        .expect("the step is journaled");
+    let entry = fleet.journaled("vulcan-1").expect("the step is journaled");
     assert_eq!((entry.key.step_index, entry.outcome), (1, None));
 
     recorder.release(1);
-    let vulcan = fleet
-        .start_robot(dir.path(), "vulcan-1", recorder.clone(), GRACE)
-        .await;
+    let vulcan = fleet.start_robot("vulcan-1", recorder.clone(), GRACE).await;
     let job = wait_for_status(&fleet, &id, "COMPLETED").await;
     let runs = recorder.runs();
     let cut: Vec<_> = runs.iter().filter(|r| r.step_index == 1).collect();
@@ -150,18 +136,14 @@ async fn a_dapp_killed_mid_step_resumes_the_step_without_repeating_it() {
         assert_eq!(step["attempts"].as_array().unwrap().len(), 1, "{step}");
     }
     vulcan.shutdown().await;
-    assert_eq!(journal(dir.path(), "vulcan-1").step, None);
+    assert_eq!(fleet.journaled("vulcan-1"), None);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_step_finished_but_not_reported_is_reported_after_a_restart_not_executed_again() {
     let fleet = Fleet::new().await;
-    let dir = tempfile::tempdir().unwrap();
-    let _others = start_others(&fleet, dir.path(), "iris-1").await;
-    let recorder = Recorder::new(Duration::from_millis(10));
-    let iris = fleet
-        .start_robot(dir.path(), "iris-1", recorder.clone(), GRACE)
-        .await;
+    let _others = start_others(&fleet, "iris-1").await;
+    let (recorder, iris) = fleet.start_recorded("iris-1", STEP).await;
     // The first report is lost in transit (transient), the second never comes back: killed there.
     iris.channel.fault_next(
         REPORTS,
@@ -174,8 +156,8 @@ async fn a_step_finished_but_not_reported_is_reported_after_a_restart_not_execut
         .plan("scan then measure", "Iris:ScanQR;Atlas:Navigate")
         .await;
     wait_until("iris-1 finished the scan", async || {
-        journal(dir.path(), "iris-1")
-            .step
+        fleet
+            .journaled("iris-1")
             .is_some_and(|e| e.outcome.is_some())
     })
     .await;
@@ -183,9 +165,7 @@ async fn a_step_finished_but_not_reported_is_reported_after_a_restart_not_execut
     iris.abort().await;
     assert_eq!(fleet.job(&id).await["steps"][0]["status"], "ASSIGNED");
 
-    let iris = fleet
-        .start_robot(dir.path(), "iris-1", recorder.clone(), GRACE)
-        .await;
+    let iris = fleet.start_robot("iris-1", recorder.clone(), GRACE).await;
     let job = wait_for_status(&fleet, &id, "COMPLETED").await;
     assert_eq!(
         recorder.count(&id, 0),
@@ -199,12 +179,8 @@ async fn a_step_finished_but_not_reported_is_reported_after_a_restart_not_execut
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_report_committed_just_before_a_crash_is_neither_sent_again_nor_re_executed() {
     let fleet = Fleet::new().await;
-    let dir = tempfile::tempdir().unwrap();
-    let _others = start_others(&fleet, dir.path(), "atlas-1").await;
-    let recorder = Recorder::new(Duration::from_millis(10));
-    let atlas = fleet
-        .start_robot(dir.path(), "atlas-1", recorder.clone(), GRACE)
-        .await;
+    let _others = start_others(&fleet, "atlas-1").await;
+    let (recorder, atlas) = fleet.start_recorded("atlas-1", STEP).await;
     atlas.channel.fault_next(REPORTS, [Fault::HangAfterCommit]);
     let id = fleet
         .plan("go and look", "Atlas:Navigate;Iris:Photograph")
@@ -215,14 +191,12 @@ async fn a_report_committed_just_before_a_crash_is_neither_sent_again_nor_re_exe
     .await;
     atlas.abort().await;
     assert!(
-        journal(dir.path(), "atlas-1").step.is_some(),
+        fleet.journaled("atlas-1").is_some(),
         "not cleared before the crash"
     );
-    let atlas = fleet
-        .start_robot(dir.path(), "atlas-1", recorder.clone(), GRACE)
-        .await;
+    let atlas = fleet.start_robot("atlas-1", recorder.clone(), GRACE).await;
     wait_until("the stale entry is dropped", async || {
-        journal(dir.path(), "atlas-1").step.is_none()
+        fleet.journaled("atlas-1").is_none()
     })
     .await;
     let job = wait_for_status(&fleet, &id, "COMPLETED").await;
@@ -234,15 +208,14 @@ async fn a_report_committed_just_before_a_crash_is_neither_sent_again_nor_re_exe
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_failing_command_fails_the_task_with_its_stderr() {
     let fleet = Fleet::new().await;
-    let dir = tempfile::tempdir().unwrap();
-    let _others = start_others(&fleet, dir.path(), "vulcan-1").await;
-    let runs = dir.path().join("runs.txt");
+    let _others = start_others(&fleet, "vulcan-1").await;
+    let runs = fleet.dir.path().join("runs.txt");
     let command = Command::new(format!(
         "echo \"$SKILLCHAIN_REQUEST_ID $SKILLCHAIN_STEP_INDEX $SKILLCHAIN_ROBOT_ID $SKILLCHAIN_SKILL\" >> {}; echo 'torch offline' >&2; exit 3",
         runs.display()
     ));
     let vulcan = fleet
-        .start_robot(dir.path(), "vulcan-1", std::sync::Arc::new(command), GRACE)
+        .start_robot("vulcan-1", std::sync::Arc::new(command), GRACE)
         .await;
     let id = fleet.plan("weld it", "Atlas:Navigate;Vulcan:Join").await;
     let job = wait_for_status(&fleet, &id, "FAILED").await;
@@ -264,20 +237,14 @@ async fn a_failing_command_fails_the_task_with_its_stderr() {
     let lines = std::fs::read_to_string(&runs).unwrap();
     assert_eq!(lines, format!("{id} 1 vulcan-1 Join\n"), "run exactly once");
     vulcan.shutdown().await;
-    assert_eq!(journal(dir.path(), "vulcan-1").step, None);
+    assert_eq!(fleet.journaled("vulcan-1"), None);
 }
 
 /// iris-1 runs `command` for a one-step ScanQR job; the request id and the step's result.
 async fn scan_with(command: &str) -> (String, serde_json::Value) {
     let fleet = Fleet::new().await;
-    let dir = tempfile::tempdir().unwrap();
     let iris = fleet
-        .start_robot(
-            dir.path(),
-            "iris-1",
-            std::sync::Arc::new(Command::new(command)),
-            GRACE,
-        )
+        .start_robot("iris-1", std::sync::Arc::new(Command::new(command)), GRACE)
         .await;
     let id = fleet.plan("read the label", "Iris:ScanQR").await;
     let job = wait_for_status(&fleet, &id, "COMPLETED").await;
@@ -314,16 +281,11 @@ async fn a_command_output_nested_too_deep_is_left_out_and_the_step_completes() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_step_of_another_robot_is_not_executed_and_an_expired_one_is_dropped() {
-    let fleet = Fleet::new().await;
-    let dir = tempfile::tempdir().unwrap();
-    let second = Recorder::new(Duration::from_millis(10));
-    let atlas2 = fleet
-        .start_robot(dir.path(), "atlas-2", second.clone(), GRACE)
-        .await;
+    let (fleet, second, atlas2) = Fleet::with_recorded("atlas-2", STEP).await;
     let id = fleet.plan("go", "Atlas:Navigate").await;
     let commit_block = fleet.net.events().len() as u64;
     wait_until("atlas-2 has seen the plan", async || {
-        std::fs::read_to_string(state(dir.path(), "atlas-2").join("oracle.checkpoint.json"))
+        std::fs::read_to_string(fleet.state("atlas-2").join("oracle.checkpoint.json"))
             .is_ok_and(|t| t.contains(&format!("\"block\":{commit_block}")))
     })
     .await;
@@ -334,11 +296,9 @@ async fn a_step_of_another_robot_is_not_executed_and_an_expired_one_is_dropped()
     );
 
     // atlas-1 starts it and stalls; the step expires and moves to atlas-2.
-    let first = Recorder::new(Duration::from_millis(10));
+    let first = Recorder::new(STEP);
     first.hold(0);
-    let atlas1 = fleet
-        .start_robot(dir.path(), "atlas-1", first.clone(), GRACE)
-        .await;
+    let atlas1 = fleet.start_robot("atlas-1", first.clone(), GRACE).await;
     wait_until("atlas-1 is moving", async || first.count(&id, 0) == (1, 0)).await;
     fleet.expire_first_step(&id).await;
     let job = wait_for_status(&fleet, &id, "COMPLETED").await;
@@ -348,7 +308,7 @@ async fn a_step_of_another_robot_is_not_executed_and_an_expired_one_is_dropped()
     // atlas-1 finally arrives: its report is refused and the step dropped, not retried.
     first.release(0);
     wait_until("atlas-1 dropped the step", async || {
-        first.count(&id, 0) == (1, 1) && journal(dir.path(), "atlas-1").step.is_none()
+        first.count(&id, 0) == (1, 1) && fleet.journaled("atlas-1").is_none()
     })
     .await;
     let job = fleet.job(&id).await;
@@ -361,15 +321,14 @@ async fn a_step_of_another_robot_is_not_executed_and_an_expired_one_is_dropped()
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_refused_report_is_neither_retried_nor_re_executed() {
     let fleet = Fleet::new().await;
-    let dir = tempfile::tempdir().unwrap();
     // An identity that names the robot but lacks the robot role: the planner refuses its reports.
     let wrong = common::caller("FleetMSP", "atlas-1", "admin", Some("atlas-1"));
-    let recorder = Recorder::new(Duration::from_millis(10));
+    let recorder = Recorder::new(STEP);
     let atlas = fleet
         .start(
             wrong,
             "atlas-1",
-            &state(dir.path(), "atlas-1"),
+            &fleet.state("atlas-1"),
             recorder.clone(),
             GRACE,
             None,
@@ -377,16 +336,12 @@ async fn a_refused_report_is_neither_retried_nor_re_executed() {
         .await;
     let id = fleet.plan("go", "Atlas:Navigate").await;
     wait_until("the refusal is journaled", async || {
-        journal(dir.path(), "atlas-1")
-            .step
+        fleet
+            .journaled("atlas-1")
             .is_some_and(|e| e.refused.is_some())
     })
     .await;
-    let refused = journal(dir.path(), "atlas-1")
-        .step
-        .unwrap()
-        .refused
-        .unwrap();
+    let refused = fleet.journaled("atlas-1").unwrap().refused.unwrap();
     assert!(refused.contains(planner::COMPLETE_TASK), "{refused}");
     // More events naming atlas-1 do not make it run the step again.
     fleet.plan("go again", "Atlas:Navigate").await;
@@ -395,7 +350,7 @@ async fn a_refused_report_is_neither_retried_nor_re_executed() {
     // Once the step expires the stale entry goes.
     fleet.expire_first_step(&id).await;
     wait_until("the entry is dropped", async || {
-        journal(dir.path(), "atlas-1").step.is_none()
+        fleet.journaled("atlas-1").is_none()
     })
     .await;
     assert_eq!(recorder.runs().len(), 1);
@@ -404,12 +359,8 @@ async fn a_refused_report_is_neither_retried_nor_re_executed() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn shutdown_finishes_the_step_under_way_within_the_grace_period_and_starts_no_other() {
-    let fleet = Fleet::new().await;
-    let dir = tempfile::tempdir().unwrap();
-    let recorder = Recorder::new(Duration::from_millis(300));
-    let atlas = fleet
-        .start_robot(dir.path(), "atlas-1", recorder.clone(), GRACE)
-        .await;
+    let (fleet, recorder, atlas) =
+        Fleet::with_recorded("atlas-1", Duration::from_millis(300)).await;
     let id = fleet.plan("fetch", "Atlas:Navigate;Atlas:Grasp").await;
     wait_until("atlas-1 is moving", async || {
         recorder.count(&id, 0) == (1, 0)
@@ -423,18 +374,16 @@ async fn shutdown_finishes_the_step_under_way_within_the_grace_period_and_starts
 
     // Without grace the step under way is interrupted and stays journaled for the next start.
     let atlas = fleet
-        .start_robot(dir.path(), "atlas-1", recorder.clone(), Duration::ZERO)
+        .start_robot("atlas-1", recorder.clone(), Duration::ZERO)
         .await;
     wait_until("atlas-1 is grasping", async || {
         recorder.count(&id, 1) == (1, 0)
     })
     .await;
     atlas.shutdown().await;
-    let entry = journal(dir.path(), "atlas-1").step.unwrap();
+    let entry = fleet.journaled("atlas-1").unwrap();
     assert_eq!((entry.key.step_index, entry.outcome), (1, None));
-    let atlas = fleet
-        .start_robot(dir.path(), "atlas-1", recorder.clone(), GRACE)
-        .await;
+    let atlas = fleet.start_robot("atlas-1", recorder.clone(), GRACE).await;
     wait_for_status(&fleet, &id, "COMPLETED").await;
     assert_eq!(recorder.count(&id, 1), (2, 1));
     atlas.shutdown().await;
@@ -442,12 +391,7 @@ async fn shutdown_finishes_the_step_under_way_within_the_grace_period_and_starts
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_lost_event_stream_is_reopened_from_the_checkpoints() {
-    let fleet = Fleet::new().await;
-    let dir = tempfile::tempdir().unwrap();
-    let recorder = Recorder::new(Duration::from_millis(10));
-    let iris = fleet
-        .start_robot(dir.path(), "iris-1", recorder.clone(), GRACE)
-        .await;
+    let (fleet, recorder, iris) = Fleet::with_recorded("iris-1", STEP).await;
     let first = fleet.plan("scan", "Iris:ScanQR").await;
     wait_for_status(&fleet, &first, "COMPLETED").await;
     fleet.events.disconnect();
@@ -463,12 +407,9 @@ async fn a_dapp_started_after_its_step_was_assigned_runs_it_on_a_quiet_network()
     // The event streams open only with the next event (as the Fabric Gateway's do) and nothing
     // else happens on the channel: the start-up reconcile alone must find the step.
     let fleet = Fleet::new().await;
-    let dir = tempfile::tempdir().unwrap();
     let id = fleet.plan("look at the crate", "Iris:Photograph").await;
-    let recorder = Recorder::new(Duration::from_millis(10));
-    let iris = fleet
-        .start_robot(dir.path(), "iris-1", recorder.clone(), GRACE)
-        .await;
+    let recorder = Recorder::new(STEP);
+    let iris = fleet.start_robot("iris-1", recorder.clone(), GRACE).await;
     let job = wait_for_status(&fleet, &id, "COMPLETED").await;
     assert_eq!(robot_ids(&job), ["iris-1"]);
     assert_eq!(recorder.count(&id, 0), (1, 1), "run once, finished");
@@ -478,17 +419,16 @@ async fn a_dapp_started_after_its_step_was_assigned_runs_it_on_a_quiet_network()
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_robot_gone_for_good_loses_its_step_to_a_free_instance_or_fails_the_job() {
     let fleet = Fleet::new().await;
-    let dir = tempfile::tempdir().unwrap();
     // atlas-1 and vulcan-1 take steps and never come back: they have no DApp at all.
     let waiting = fleet.plan("go to the dock", "Atlas:Navigate").await;
     assert_eq!(fleet.job(&waiting).await["steps"][0]["robotId"], "atlas-1");
     // atlas-2's DApp starts afterwards: it finds atlas-1's step among the running jobs.
-    let recorder = Recorder::new(Duration::from_millis(10));
+    let recorder = Recorder::new(STEP);
     let atlas2 = fleet
         .start(
             common::robot("atlas-2"),
             "atlas-2",
-            &state(dir.path(), "atlas-2"),
+            &fleet.state("atlas-2"),
             recorder.clone(),
             GRACE,
             Some(Duration::ZERO),

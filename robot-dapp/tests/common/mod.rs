@@ -13,7 +13,7 @@ use skillchain_client::memory::MemoryEvents;
 use skillchain_plan::{aggregate, parse_plan, Answer, Catalog, Lcs, Reputation};
 use skillchain_robot_dapp::dapp::RobotDapp;
 use skillchain_robot_dapp::executor::{Executor, Step};
-use skillchain_robot_dapp::journal::{Journal, JournalFile, StepOutcome};
+use skillchain_robot_dapp::journal::{Entry, JournalFile, StepOutcome};
 use skillchain_robot_dapp::seam::ChannelRobotLedger;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -23,6 +23,9 @@ use tokio::sync::watch;
 use tokio::task::JoinHandle;
 
 pub const ROBOTS: [(&str, &str); 4] = PAPER_FLEET;
+
+/// How long the tests' DApps may finish a step under way once asked to stop.
+pub const GRACE: Duration = Duration::from_secs(5);
 
 pub fn caller(msp: &str, id: &str, role: &str, robot: Option<&str>) -> Caller {
     Caller::new(msp, id, Some(role), robot)
@@ -38,10 +41,11 @@ pub fn user() -> Caller {
 }
 
 /// The channel, the fleet (every skill with a 60 s deadline) and provider `gpt` served by
-/// `oracle1`.
+/// `oracle1`, and a temporary folder for the robots' state folders.
 pub struct Fleet {
     pub net: Arc<MemoryNetwork>,
     pub events: MemoryEvents,
+    pub dir: tempfile::TempDir,
 }
 
 impl Fleet {
@@ -55,7 +59,27 @@ impl Fleet {
         Fleet {
             events: MemoryEvents::new(net.clone()),
             net,
+            dir: tempfile::tempdir().unwrap(),
         }
+    }
+
+    /// A new fleet with robot `robot_id`'s DApp running a [`Recorder`] that takes `step` per
+    /// step.
+    pub async fn with_recorded(robot_id: &str, step: Duration) -> (Fleet, Arc<Recorder>, Running) {
+        let fleet = Fleet::new().await;
+        let (recorder, dapp) = fleet.start_recorded(robot_id, step).await;
+        (fleet, recorder, dapp)
+    }
+
+    /// The state folder of robot `robot_id`.
+    pub fn state(&self, robot_id: &str) -> PathBuf {
+        self.dir.path().join(robot_id)
+    }
+
+    /// The step robot `robot_id`'s DApp left journaled in its state folder, if any.
+    pub fn journaled(&self, robot_id: &str) -> Option<Entry> {
+        let file = JournalFile::new(self.state(robot_id).join("journal.json"));
+        file.load(robot_id).unwrap().step
     }
 
     /// A user submits `intent` and the oracle commits `plan` for it; the request id.
@@ -160,23 +184,23 @@ impl Fleet {
         }
     }
 
-    /// [`Fleet::start`] as robot `robot_id` of the paper's fleet, its state in `dir`.
+    /// A [`Recorder`] that takes `step` per step, and robot `robot_id`'s DApp running it.
+    pub async fn start_recorded(&self, robot_id: &str, step: Duration) -> (Arc<Recorder>, Running) {
+        let recorder = Recorder::new(step);
+        let dapp = self.start_robot(robot_id, recorder.clone(), GRACE).await;
+        (recorder, dapp)
+    }
+
+    /// [`Fleet::start`] as robot `robot_id` of the paper's fleet, in its state folder.
     pub async fn start_robot(
         &self,
-        dir: &Path,
         robot_id: &str,
         executor: Arc<dyn Executor>,
         grace: Duration,
     ) -> Running {
-        self.start(
-            robot(robot_id),
-            robot_id,
-            &state(dir, robot_id),
-            executor,
-            grace,
-            None,
-        )
-        .await
+        let state = self.state(robot_id);
+        self.start(robot(robot_id), robot_id, &state, executor, grace, None)
+            .await
     }
 }
 
@@ -204,17 +228,6 @@ impl Running {
             .unwrap()
             .unwrap();
     }
-}
-
-/// The state folder of one robot.
-pub fn state(dir: &Path, robot_id: &str) -> PathBuf {
-    dir.join(robot_id)
-}
-
-pub fn journal(dir: &Path, robot_id: &str) -> Journal {
-    JournalFile::new(state(dir, robot_id).join("journal.json"))
-        .load(robot_id)
-        .unwrap()
 }
 
 /// Polls `condition` every 10 ms for up to 10 s.
