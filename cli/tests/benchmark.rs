@@ -5,27 +5,9 @@
 //! write nothing.
 
 mod common;
-use common::tasks_file;
+use common::{ok, skillchain, tasks_file};
 
 use std::path::Path;
-use std::process::Command;
-
-fn skillchain(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_skillchain"))
-        .args(args)
-        .output()
-        .expect("run skillchain")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = skillchain(args);
-    assert!(
-        out.status.success(),
-        "skillchain {args:?} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
 
 fn path(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -90,7 +72,8 @@ fn adversary_is_outvoted_and_loses_reputation_under_lcs() {
         "files say they are simulated"
     );
 
-    let printed = ok(&eval(&tasks, &outputs, &["--method", "all"], &results));
+    let printed = ok(&eval(&tasks, &outputs, &["--method", "all"], &results)).stdout;
+    let printed = String::from_utf8(printed).unwrap();
     assert!(printed.contains("lowest final reputation"), "{printed}");
 
     let (names, last) = last_row(&results.join("pairwise_lcs/reputations.csv"));

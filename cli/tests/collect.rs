@@ -3,7 +3,7 @@
 //! adversary outvoted when the collected files are evaluated.
 
 mod common;
-use common::tasks_file;
+use common::{skillchain, tasks_file};
 
 use skillchain_oracle::standin::{load_tasks, StandInOptions, StandInServer};
 use skillchain_plan::Catalog;
@@ -16,13 +16,6 @@ async fn stand_in(name: &str, persona: &str, garbage_rate: f64) -> StandInServer
     options.garbage_rate = garbage_rate;
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     StandInServer::start(listener, options).unwrap()
-}
-
-fn skillchain(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_skillchain"))
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

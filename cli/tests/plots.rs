@@ -2,32 +2,18 @@
 //! paper's figures land as PNG and SVG with their tables, the heatmap task is selectable and
 //! falls back to the first task, and files without latencies leave out only the latency figure.
 
+mod common;
+use common::ok;
+
 use std::fs;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 const TASKS: &str = "ID,Task,Decomposition
 3,Cut the bar.,Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Cut
 5,Paint the chassis.,Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Paint
 8,Scan the parcel.,Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:ScanQR
 ";
-
-fn skillchain(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_skillchain"))
-        .args(args)
-        .output()
-        .expect("run skillchain")
-}
-
-fn ok(args: &[&str]) -> Output {
-    let out = skillchain(args);
-    assert!(
-        out.status.success(),
-        "skillchain {args:?} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
 
 fn eval(dir: &Path, outputs: &Path, heatmap_task: &str) -> Output {
     ok(&[
