@@ -10,7 +10,7 @@ use common::{
 };
 use skillchain_api::{oracle, ORACLE_CHAINCODE};
 use skillchain_chaincode::memory::MemoryNetwork;
-use skillchain_client::memory::Fault;
+use skillchain_client::memory::{Fault, MemoryChannel};
 use skillchain_client::CheckpointFile;
 use skillchain_oracle::config::Config;
 use skillchain_oracle::daemon::Daemon;
@@ -18,7 +18,7 @@ use skillchain_oracle::metrics::{self, Metrics};
 use skillchain_oracle::seam::ChannelOracleNodeLedger;
 use skillchain_oracle::seam::{ErrorKind, OracleNodeLedger, Stage};
 use skillchain_oracle::standin::{StandInOptions, StandInServer};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::watch;
@@ -59,6 +59,17 @@ impl Paper {
             extra,
             provider_extra,
         )
+    }
+
+    /// oracle1's ledger over a view of the channel of its own, whose next submissions meet
+    /// `faults`; and that view, for more.
+    fn ledger_meeting(
+        &self,
+        faults: impl IntoIterator<Item = Fault>,
+    ) -> (Arc<MemoryChannel>, Arc<ChannelOracleNodeLedger>) {
+        let (memory, ledger) = common::memory_ledger(&self.net, common::oracle_identity());
+        memory.fault_next(&[], faults);
+        (memory, ledger)
     }
 
     /// Stops the stand-ins.
@@ -166,6 +177,11 @@ async fn planned_once(net: &MemoryNetwork, ids: &[String]) {
     }
 }
 
+/// The body of the answer to a GET of `url`.
+async fn body_of(url: &str) -> String {
+    reqwest::get(url).await.unwrap().text().await.unwrap()
+}
+
 #[tokio::test]
 async fn thirty_rtd_intents_are_planned_equal_to_the_ground_truth() {
     let paper = Paper::new(|_| {}).await;
@@ -196,18 +212,8 @@ async fn thirty_rtd_intents_are_planned_equal_to_the_ground_truth() {
 
     let (listener, addr) = metrics::bind("127.0.0.1:0".parse().unwrap()).await.unwrap();
     let serving = tokio::spawn(metrics::serve(listener, running.metrics.clone()));
-    let text = reqwest::get(format!("http://{addr}/metrics"))
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
-    let health = reqwest::get(format!("http://{addr}/healthz"))
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+    let text = body_of(&format!("http://{addr}/metrics")).await;
+    let health = body_of(&format!("http://{addr}/healthz")).await;
     serving.abort();
     assert_eq!(health.trim(), "ok");
     assert!(
@@ -341,14 +347,10 @@ async fn two_daemons_share_the_channel_and_each_request_is_planned_once() {
 async fn lost_connections_and_failed_submissions_are_retried() {
     let paper = Paper::new(|_| {}).await;
     let net = &paper.net;
-    let (memory, ledger) = common::memory_ledger(net, common::oracle_identity());
-    memory.fault_next(
-        &[],
-        [
-            Fault::fail(Stage::Endorse, ErrorKind::Transient, "peer unavailable"),
-            Fault::fail(Stage::Commit, ErrorKind::Conflict, "MVCC_READ_CONFLICT"),
-        ],
-    );
+    let (memory, ledger) = paper.ledger_meeting([
+        Fault::fail(Stage::Endorse, ErrorKind::Transient, "peer unavailable"),
+        Fault::fail(Stage::Commit, ErrorKind::Conflict, "MVCC_READ_CONFLICT"),
+    ]);
     let running = start(&paper.config("", ""), ledger);
     let intents = common::intents();
     let mut ids = submit_all(net, &intents[..3]).await;
@@ -373,6 +375,21 @@ async fn lost_connections_and_failed_submissions_are_retried() {
     paper.stop().await;
 }
 
+/// A daemon asking `servers` once each (no retries), with `extra` settings and its checkpoint
+/// in `checkpoint`, and the first intent, submitted once it runs: the daemon and the request id.
+async fn first_intent_unretried(
+    net: &Arc<MemoryNetwork>,
+    servers: &[StandInServer],
+    checkpoint: &Path,
+    extra: &str,
+) -> (Running, String) {
+    let cfg = config(&urls(servers), checkpoint, extra, "max_retries = 0");
+    let running = start(&cfg, ledger(net));
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    let id = submit_intent(net, &common::intents()[0].0).await;
+    (running, id)
+}
+
 #[tokio::test]
 async fn without_a_quorum_nothing_is_submitted() {
     let net = network(&PROVIDERS).await;
@@ -384,17 +401,8 @@ async fn without_a_quorum_nothing_is_submitted() {
     ];
     let dir = tempfile::tempdir().unwrap();
     let cp = dir.path().join("cp.json");
-    let running = start(
-        &config(
-            &urls(&servers),
-            &cp,
-            "round_deadline_ms = 800",
-            "max_retries = 0",
-        ),
-        ledger(&net),
-    );
-    tokio::time::sleep(Duration::from_millis(50)).await;
-    let id = submit_intent(&net, &common::intents()[0].0).await;
+    let (running, id) =
+        first_intent_unretried(&net, &servers, &cp, "round_deadline_ms = 800").await;
     assert!(wait_until(10, async || running.metrics.requests("no_quorum") == 1).await);
     assert_eq!(request(&net, &id).await["status"], "PENDING");
     assert!(plans_committed(&net).is_empty());
@@ -424,17 +432,9 @@ async fn when_no_answer_is_feasible_the_request_fails_with_every_answers_reason(
     set_conditions(&net, &conditions).await;
     let servers = paper_fleet(|_| {}).await;
     let dir = tempfile::tempdir().unwrap();
-    let running = start(
-        &config(
-            &urls(&servers),
-            &dir.path().join("cp.json"),
-            "round_deadline_ms = 5000",
-            "max_retries = 0",
-        ),
-        ledger(&net),
-    );
-    tokio::time::sleep(Duration::from_millis(50)).await;
-    let id = submit_intent(&net, &common::intents()[0].0).await;
+    let cp = dir.path().join("cp.json");
+    let (running, id) =
+        first_intent_unretried(&net, &servers, &cp, "round_deadline_ms = 5000").await;
     assert!(wait_until(10, async || running.metrics.requests("no_valid_plan") == 1).await);
     let failed = request(&net, &id).await;
     assert_eq!(failed["status"], "FAILED");
@@ -476,15 +476,9 @@ async fn on_a_quiet_network_the_requests_waiting_at_start_are_planned() {
 async fn a_request_whose_submissions_all_failed_is_tried_again_without_a_restart() {
     let paper = Paper::new(|_| {}).await;
     let net = &paper.net;
-    let (memory, ledger) = common::memory_ledger(net, common::oracle_identity());
     // Busy robots keep the planner's keys hot: more conflicts in a row than attempts.
-    memory.fault_next(
-        &[],
-        std::iter::repeat_with(|| {
-            Fault::fail(Stage::Commit, ErrorKind::Conflict, "MVCC_READ_CONFLICT")
-        })
-        .take(3),
-    );
+    let conflict = || Fault::fail(Stage::Commit, ErrorKind::Conflict, "MVCC_READ_CONFLICT");
+    let (_, ledger) = paper.ledger_meeting(std::iter::repeat_with(conflict).take(3));
     let cfg = paper.config("submit_attempts = 2\nretry_interval_ms = 300", "");
     let running = start(&cfg, ledger);
     tokio::time::sleep(Duration::from_millis(200)).await;
