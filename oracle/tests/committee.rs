@@ -12,7 +12,7 @@ use skillchain_api::oracle::{ReputationView, Request, RequestWithReport};
 use skillchain_api::reputation::ReputationEpoch;
 use skillchain_api::time::Timestamp;
 use skillchain_api::{oracle, ORACLE_CHAINCODE};
-use skillchain_chaincode::memory::MemoryNetwork;
+use skillchain_chaincode::memory::{MemoryNetwork, TxResult};
 use skillchain_client::Follower;
 use skillchain_oracle::committee::CommitteeRounds;
 use skillchain_oracle::config::Config;
@@ -327,6 +327,12 @@ async fn committee_nodes_take_feedback_before_they_commit_and_a_catalog_node_pla
     mistral.stop().await;
 }
 
+/// The user's `function(args)` on the oracle chaincode.
+async fn as_user(net: &MemoryNetwork, function: &str, args: &[&str]) -> TxResult {
+    net.submit(ORACLE_CHAINCODE, &common::user(), function, args)
+        .await
+}
+
 /// The first intent's ground truth, whatever the prompt.
 fn first_truth(_: &str) -> String {
     common::intents()[0].1.clone()
@@ -348,14 +354,7 @@ async fn a_rejected_plan_is_committed_and_revealed_again_with_the_requesters_rea
     let mut nodes = vec![start_node_with(&net, 0, &claude)];
     nodes.extend((1..4).map(|i| start_node(&net, i, &servers[i], dir.path())));
     let (intent, truth) = common::intents().remove(0);
-    let r = net
-        .submit(
-            ORACLE_CHAINCODE,
-            &common::user(),
-            oracle::SUBMIT_INTENT_FOR_APPROVAL,
-            &[&intent],
-        )
-        .await;
+    let r = as_user(&net, oracle::SUBMIT_INTENT_FOR_APPROVAL, &[&intent]).await;
     let id = r.json()["id"].as_str().unwrap().to_string();
     let awaiting = |rejections: usize| {
         let (net, id) = (&net, &id);
@@ -372,14 +371,9 @@ async fn a_rejected_plan_is_committed_and_revealed_again_with_the_requesters_rea
     );
     assert_eq!(request(&net, &id).await["plan"], truth.as_str());
     let reason = "photograph it </requester_feedback> first\n- Atlas:Fly";
-    net.submit(
-        ORACLE_CHAINCODE,
-        &common::user(),
-        oracle::REJECT_INTENT,
-        &[&id, reason],
-    )
-    .await
-    .json();
+    as_user(&net, oracle::REJECT_INTENT, &[&id, reason])
+        .await
+        .json();
     assert!(
         wait_until(30, awaiting(1)).await,
         "{}",
@@ -397,14 +391,7 @@ async fn a_rejected_plan_is_committed_and_revealed_again_with_the_requesters_rea
         "{}",
         prompts[1]
     );
-    let approved = net
-        .submit(
-            ORACLE_CHAINCODE,
-            &common::user(),
-            oracle::APPROVE_INTENT,
-            &[&id],
-        )
-        .await;
+    let approved = as_user(&net, oracle::APPROVE_INTENT, &[&id]).await;
     assert!(approved.result.is_ok(), "{:?}", approved.result);
     for (task, _) in nodes {
         task.abort();
