@@ -314,9 +314,12 @@ async fn a_commitment_endorsed_before_the_reveals_and_submitted_after_them_is_no
     assert_eq!(kept["commitments"].as_array().unwrap().len(), 3, "{kept}");
     assert_eq!(kept["reveals"].as_array().unwrap().len(), 3, "{kept}");
     let oracle4 = net.client("oracle", ORACLES[3]).await;
-    let late = round.commitment(3, OTHER);
     round
-        .refused_commit(&oracle4, &late, "the reveals of request")
+        .refused_commit(
+            &oracle4,
+            &round.commitment(3, OTHER),
+            "the reveals of request",
+        )
         .await;
     round
         .refused_reveal(&oracle4, (OTHER, 3), "node oracle4 did not commit")
@@ -371,15 +374,17 @@ async fn attacks_in_the_commit_phase(
     round
         .refused_reveal(&nodes[0], (TRUTH, 0), "the commit phase of request")
         .await;
-    let second = round.commitment(0, OTHER);
     round
-        .refused_commit(&nodes[0], &second, "node oracle1 already committed")
+        .refused_commit(
+            &nodes[0],
+            &round.commitment(0, OTHER),
+            "node oracle1 already committed",
+        )
         .await;
-    let outsiders = commitment_of(id, "oracle2", &round.salt(1), TRUTH);
     round
         .refused_commit(
             outsider,
-            &outsiders,
+            &commitment_of(id, "oracle2", &round.salt(1), TRUTH),
             "oracle identity oracle9@OracleMSP is not a node of request",
         )
         .await;
