@@ -21,6 +21,9 @@ use std::time::Duration;
 /// The channel `network.sh` creates.
 pub const CHANNEL: &str = "skillchain";
 
+/// A call of a chaincode: (chaincode, function, args).
+pub type Call<'a> = (&'a str, &'a str, &'a [&'a str]);
+
 /// The state folder of a network that `network.sh up` brought up.
 pub struct LiveNetwork {
     pub dir: PathBuf,
@@ -96,9 +99,7 @@ impl LiveNetwork {
         &self,
         action: &str,
         (org, who): (&str, &str),
-        chaincode: &str,
-        function: &str,
-        args: &[&str],
+        (chaincode, function, args): Call,
     ) -> Result<(String, String), String> {
         let call = serde_json::json!({ "function": function, "Args": args }).to_string();
         let script = repo_dir().join("fabric-network/env.sh");
@@ -123,23 +124,16 @@ impl LiveNetwork {
         }
     }
 
-    /// `peer chaincode invoke ... --waitForEvent` of `chaincode.function(args)` as `who`: the
+    /// `peer chaincode invoke ... --waitForEvent` of `call` as `who` (org, name): the
     /// transaction id once it committed VALID on every peer, or the CLI's output.
-    pub fn peer_invoke(
-        &self,
-        org: &str,
-        who: &str,
-        chaincode: &str,
-        function: &str,
-        args: &[&str],
-    ) -> Result<String, String> {
+    pub fn peer_invoke(&self, who: (&str, &str), call: Call) -> Result<String, String> {
         // A transaction that lost a race (another of the same requester's in its block, read
         // ranges both write) is invalidated, not refused: the person at the prompt submits it
         // again, and so does this, a few times.
         let mut tries = 0;
         let out = loop {
             tries += 1;
-            match self.peer_chaincode("invoke", (org, who), chaincode, function, args) {
+            match self.peer_chaincode("invoke", who, call) {
                 Err(e) if e.contains("_READ_CONFLICT)") && tries < 5 => continue,
                 Err(e) => return Err(e),
                 Ok((stdout, stderr)) => break stdout + &stderr,
@@ -157,39 +151,32 @@ impl LiveNetwork {
         Ok(tx_id.to_string())
     }
 
-    /// `peer chaincode query` of `chaincode.function(args)` as `who`: the answer, as JSON.
-    pub fn peer_query(
-        &self,
-        org: &str,
-        who: &str,
-        chaincode: &str,
-        function: &str,
-        args: &[&str],
-    ) -> Result<serde_json::Value, String> {
-        let (answer, _) = self.peer_chaincode("query", (org, who), chaincode, function, args)?;
+    /// `peer chaincode query` of `call` as `who` (org, name): the answer, as JSON.
+    pub fn peer_query(&self, who: (&str, &str), call: Call) -> Result<serde_json::Value, String> {
+        let (answer, _) = self.peer_chaincode("query", who, call)?;
         serde_json::from_str(answer.trim()).map_err(|e| format!("not JSON ({e}): {answer}"))
+    }
+
+    /// `fabric-network/network.sh args` as a command on this network.
+    fn network_sh_command(&self, args: &[&str]) -> std::process::Command {
+        let mut command = std::process::Command::new("bash");
+        command
+            .arg(repo_dir().join("fabric-network/network.sh"))
+            .args(args)
+            .env("SKILLCHAIN_NETWORK_DIR", &self.dir);
+        command
     }
 
     /// Runs `fabric-network/network.sh args` on this network (e.g. `stop peer0.fleet`).
     pub fn network_sh(&self, args: &[&str]) {
-        let status = std::process::Command::new("bash")
-            .arg(repo_dir().join("fabric-network/network.sh"))
-            .args(args)
-            .env("SKILLCHAIN_NETWORK_DIR", &self.dir)
-            .status()
-            .expect("bash runs");
+        let status = self.network_sh_command(args).status().expect("bash runs");
         assert!(status.success(), "network.sh {args:?} failed ({status})");
     }
 
     /// [`LiveNetwork::network_sh`] for a command that may fail: its stdout and stderr, as the
     /// error when it failed.
     pub fn try_network_sh(&self, args: &[&str]) -> Result<String, String> {
-        let out = std::process::Command::new("bash")
-            .arg(repo_dir().join("fabric-network/network.sh"))
-            .args(args)
-            .env("SKILLCHAIN_NETWORK_DIR", &self.dir)
-            .output()
-            .expect("bash runs");
+        let out = self.network_sh_command(args).output().expect("bash runs");
         let text = String::from_utf8_lossy(&out.stdout).into_owned()
             + &String::from_utf8_lossy(&out.stderr);
         if out.status.success() {
@@ -296,6 +283,23 @@ pub async fn submit_settled(
     args: &[&str],
 ) -> Result<Vec<u8>, CallError> {
     skillchain_client::retry::submit_settled(client, 10, chaincode, function, args).await
+}
+
+/// SubmitPlan of `report` for request `id` as oracle node `oracle`, sent as [`submit_settled`]
+/// sends it.
+pub async fn submit_plan(
+    oracle: &FabricClient,
+    id: &str,
+    report: &str,
+) -> Result<Vec<u8>, CallError> {
+    let args = [id, report];
+    submit_settled(
+        oracle,
+        ORACLE_CHAINCODE,
+        skillchain_api::oracle::SUBMIT_PLAN,
+        &args,
+    )
+    .await
 }
 
 /// A change of the oracle committee (`RegisterOracle`, `SetOracleMode`) proposed by the oracle
@@ -419,40 +423,45 @@ impl Service {
         let Some(host) = host else {
             return self.wait_listening(port).await;
         };
-        for _ in 0..300 {
-            let probe = std::process::Command::new("ip")
+        let listens = || {
+            std::process::Command::new("ip")
                 .args(["netns", "exec", host, "bash", "-c"])
                 .arg(format!("exec 3<>/dev/tcp/127.0.0.1/{port}"))
                 .stderr(std::process::Stdio::null())
-                .status();
-            if probe.is_ok_and(|s| s.success()) {
-                return;
-            }
-            if let Some(status) = self.child.try_wait().unwrap() {
-                panic!("{} exited ({status}): {}", self.name, self.log_text());
-            }
-            tokio::time::sleep(Duration::from_millis(100)).await;
-        }
-        panic!(
-            "{} does not listen on {port} of {host}: {}",
-            self.name,
-            self.log_text()
-        );
+                .status()
+                .is_ok_and(|s| s.success())
+        };
+        let place = format!("{port} of {host}");
+        self.wait_until_listening(listens, Duration::from_millis(100), &place)
+            .await;
     }
 
     /// Waits until it accepts connections on loopback `port`, or panics with its log.
     pub async fn wait_listening(&mut self, port: u16) {
+        let listens = || std::net::TcpStream::connect(("127.0.0.1", port)).is_ok();
+        self.wait_until_listening(listens, Duration::from_millis(50), &port.to_string())
+            .await;
+    }
+
+    /// Asks `listens` up to 300 times, `pause` apart, until it says yes; panics with the log
+    /// when the service exits first or never listens on `place`.
+    async fn wait_until_listening(
+        &mut self,
+        listens: impl Fn() -> bool,
+        pause: Duration,
+        place: &str,
+    ) {
         for _ in 0..300 {
-            if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
+            if listens() {
                 return;
             }
             if let Some(status) = self.child.try_wait().unwrap() {
                 panic!("{} exited ({status}): {}", self.name, self.log_text());
             }
-            tokio::time::sleep(Duration::from_millis(50)).await;
+            tokio::time::sleep(pause).await;
         }
         panic!(
-            "{} does not listen on {port}: {}",
+            "{} does not listen on {place}: {}",
             self.name,
             self.log_text()
         );
