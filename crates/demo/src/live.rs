@@ -403,7 +403,7 @@ impl LiveDemo {
         let user = client(&net, "users", "user1").await?;
         let oracle = OracleApi::new(Arc::new(user.clone()), &CHAINCODES.oracle);
         let planner = PlannerApi::new(Arc::new(user.clone()), &CHAINCODES.planner);
-        let mut tracked = submit_all(&oracle, work).await?;
+        let mut tracked = submit_all((&oracle, &planner), work).await?;
         follow(&oracle, &planner, &mut tracked, live).await?;
         steps.push("intents", took.elapsed());
         let reported =
@@ -625,14 +625,22 @@ async fn start_dapp(
     Ok(running)
 }
 
-/// Every intent of `work` submitted as the user, in order, with a progress bar.
+/// Every intent of `work` submitted as the user, in order, with a progress bar; at most
+/// [`IN_FLIGHT`] of them unfinished at once, so that a long list stays within the requester's
+/// quota (a plan committed beyond its RUNNING jobs would fail the request, not wait).
 async fn submit_all(
-    oracle: &OracleApi,
+    (oracle, planner): (&OracleApi, &PlannerApi),
     work: Vec<(String, Option<String>, Source)>,
 ) -> Result<Vec<Tracked>> {
     let bar = progress(work.len(), "submitted");
-    let mut tracked = Vec::new();
+    let mut tracked: Vec<Tracked> = Vec::new();
     for (intent, truth, source) in work {
+        while tracked.iter().filter(|t| t.seconds.is_none()).count() >= IN_FLIGHT {
+            for t in tracked.iter_mut().filter(|t| t.seconds.is_none()) {
+                refresh(oracle, planner, t).await?;
+            }
+            tokio::time::sleep(Duration::from_millis(300)).await;
+        }
         let id = submit_once(oracle, &intent)
             .await
             .with_context(|| format!("SubmitIntent {intent:?}"))?;
@@ -649,6 +657,25 @@ async fn submit_all(
     }
     bar.finish_and_clear();
     Ok(tracked)
+}
+
+/// How many of the demo's intents may be unfinished at once: below the requester quota's
+/// defaults (50 PENDING requests, 50 RUNNING jobs), with room to spare.
+const IN_FLIGHT: usize = 40;
+
+/// Reads `t`'s job (or, before it has one, its request) again; whether it has now ended.
+async fn refresh(oracle: &OracleApi, planner: &PlannerApi, t: &mut Tracked) -> Result<bool> {
+    let status = match planner.get_job(&t.id).await {
+        Ok(job) => job.status.as_str().to_string(),
+        // No job yet: still PENDING, or FAILED when it expired unplanned.
+        Err(_) => oracle.get_request(&t.id).await?.status.as_str().to_string(),
+    };
+    let ended = matches!(status.as_str(), "COMPLETED" | "FAILED");
+    if ended {
+        t.seconds = Some(t.submitted.elapsed().as_secs_f64());
+    }
+    t.status = status;
+    Ok(ended)
 }
 
 /// How often the demo submits an intent after a transient error.
@@ -716,6 +743,7 @@ async fn follow(
     live: &Path,
 ) -> Result<()> {
     let bar = progress(tracked.len(), "finished");
+    bar.inc(tracked.iter().filter(|t| t.seconds.is_some()).count() as u64);
     let started = Instant::now();
     while tracked.iter().any(|t| t.seconds.is_none()) {
         if started.elapsed() > JOBS_TIMEOUT {
@@ -727,16 +755,9 @@ async fn follow(
             return Ok(());
         }
         for t in tracked.iter_mut().filter(|t| t.seconds.is_none()) {
-            let status = match planner.get_job(&t.id).await {
-                Ok(job) => job.status.as_str().to_string(),
-                // No job yet: still PENDING, or FAILED when it expired unplanned.
-                Err(_) => oracle.get_request(&t.id).await?.status.as_str().to_string(),
-            };
-            if matches!(status.as_str(), "COMPLETED" | "FAILED") {
-                t.seconds = Some(t.submitted.elapsed().as_secs_f64());
+            if refresh(oracle, planner, t).await? {
                 bar.inc(1);
             }
-            t.status = status;
         }
         tokio::time::sleep(Duration::from_millis(300)).await;
     }
