@@ -217,6 +217,21 @@ async fn step_report<'a>(
     })
 }
 
+/// Refuses unless step `index` of `job` is ASSIGNED; `tail` ends the refusal with what the
+/// caller wanted of it.
+fn require_assigned(job: &Job, index: usize, tail: &str) -> Outcome<()> {
+    let step = &job.steps[index];
+    if step.status != StepStatus::Assigned {
+        refuse!(
+            "step {index} ({}) of job {} is {}{tail}",
+            step.label(),
+            job.request_id,
+            step.status.as_str()
+        );
+    }
+    Ok(())
+}
+
 /// Checks that the caller is the robot assigned to the current step `index` of a running job.
 async fn assigned_step(
     ledger: &dyn TxContext,
@@ -231,14 +246,8 @@ async fn assigned_step(
         refuse!("caller {} has no skillchain.robot attribute in its certificate, so it speaks for no robot", caller.name());
     };
     let (job, index) = current_step(s, request_id, index_text).await?;
+    require_assigned(&job, index, ", not ASSIGNED")?;
     let step = &job.steps[index];
-    if step.status != StepStatus::Assigned {
-        refuse!(
-            "step {index} ({}) of job {request_id} is {}, not ASSIGNED",
-            step.label(),
-            step.status.as_str()
-        );
-    }
     let assigned = step.robot_id.as_deref().unwrap_or_default();
     if assigned != robot_id {
         refuse!("step {index} ({}) of job {request_id} is assigned to robot {assigned}, not to {robot_id}", step.label());
@@ -394,14 +403,8 @@ pub(super) async fn expire_task(ledger: &dyn TxContext, args: &[Vec<u8>]) -> Out
     let request_id = a.text(0, "requestId")?;
     let mut s = Scheduler::new(ledger)?;
     let (mut job, index) = current_step(&mut s, request_id, a.text(1, "stepIndex")?).await?;
+    require_assigned(&job, index, "; only an ASSIGNED step has a deadline")?;
     let step = &job.steps[index];
-    if step.status != StepStatus::Assigned {
-        refuse!(
-            "step {index} ({}) of job {request_id} is {}; only an ASSIGNED step has a deadline",
-            step.label(),
-            step.status.as_str()
-        );
-    }
     let attempt = step
         .attempts
         .last()
