@@ -8,13 +8,8 @@
 #   bash benchmarks/flood-latency.sh          -> benchmarks/results/oracle/flood.md
 set -euo pipefail
 cd "$(dirname "$0")/.."
-export SKILLCHAIN_NETWORK_DIR=${SKILLCHAIN_NETWORK_DIR:-$PWD/out/bench-network}
-bash fabric-network/install.sh
-cargo build --release --locked -q -p skillchain-benchmarks --bin oracle-throughput
-bench="${CARGO_TARGET_DIR:-target}/release/oracle-throughput"
-out=benchmarks/results/oracle
-mkdir -p "$out"
-trap 'bash fabric-network/network.sh down >/dev/null 2>&1 || true' EXIT
+source benchmarks/lib.sh
+bench_network release oracle-throughput oracle
 bash fabric-network/network.sh up >/dev/null
 table=$("$bench" --flood 500 --latency-intents 20)
 {

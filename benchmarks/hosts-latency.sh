@@ -13,17 +13,12 @@ cd "$(dirname "$0")/.."
 intents=${1:-5}
 modes=${2:-both}
 [ "$modes" = both ] && modes="raft bft"
-export SKILLCHAIN_NETWORK_DIR=${SKILLCHAIN_NETWORK_DIR:-$PWD/out/bench-network}
 export SKILLCHAIN_CARGO_PROFILE=dev
 SKILLCHAIN_RTD_TASKS=$(bash scripts/skillchain-rtd.sh)
 export SKILLCHAIN_RTD_TASKS
-bash fabric-network/install.sh
 cargo build --locked -q -p skillchain-oracle -p skillchain-robot-dapp -p skillchain-cli -p skillchain-chaincode --bins
-cargo build --locked -q -p skillchain-benchmarks --bin hosts-latency
-bench="${CARGO_TARGET_DIR:-target}/debug/hosts-latency"
-out=benchmarks/results/hosts
-mkdir -p "$out"
-trap 'bash fabric-network/network.sh down >/dev/null 2>&1 || true' EXIT
+source benchmarks/lib.sh
+bench_network debug hosts-latency hosts
 table=""
 for mode in $modes; do
   flags=(--hosts --links toxiproxy)

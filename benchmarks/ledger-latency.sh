@@ -6,16 +6,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 count=${1:-30}
-export SKILLCHAIN_NETWORK_DIR=${SKILLCHAIN_NETWORK_DIR:-$PWD/out/bench-network}
-bash fabric-network/install.sh
-cargo build --release --locked -q -p skillchain-benchmarks --bin ledger-latency
-out=benchmarks/results/ledger
-mkdir -p "$out"
+source benchmarks/lib.sh
+bench_network release ledger-latency ledger
 rows=()
-trap 'bash fabric-network/network.sh down >/dev/null 2>&1 || true' EXIT
 for bt in 2s 100ms; do
   bash fabric-network/network.sh up --batch-timeout "$bt" >/dev/null
-  rows+=("$("${CARGO_TARGET_DIR:-target}/release/ledger-latency" --count "$count" --label "Raft, BatchTimeout $bt" \
+  rows+=("$("$bench" --count "$count" --label "Raft, BatchTimeout $bt" \
     --connection "$SKILLCHAIN_NETWORK_DIR/crypto/users/users/user1/connection.json" \
     --peer-log "$SKILLCHAIN_NETWORK_DIR/logs/peer0.fleet.log" --peer-log "$SKILLCHAIN_NETWORK_DIR/logs/peer0.users.log")")
   bash fabric-network/network.sh down >/dev/null

@@ -9,12 +9,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 concurrency=${1:-1,8,32}
-export SKILLCHAIN_NETWORK_DIR=${SKILLCHAIN_NETWORK_DIR:-$PWD/out/bench-network}
-bash fabric-network/install.sh
-cargo build --release --locked -q -p skillchain-benchmarks --bin ledger-throughput
-out=benchmarks/results/ledger
-mkdir -p "$out"
-trap 'bash fabric-network/network.sh down >/dev/null 2>&1 || true' EXIT
+source benchmarks/lib.sh
+bench_network release ledger-throughput ledger
 bash fabric-network/network.sh up >/dev/null
 # The baseline's chaincode, which up does not deploy (the system does not need it).
 bash fabric-network/network.sh deploy probe >/dev/null

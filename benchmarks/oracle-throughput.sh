@@ -7,13 +7,8 @@
 #   bash benchmarks/oracle-throughput.sh          -> benchmarks/results/oracle/throughput.md
 set -euo pipefail
 cd "$(dirname "$0")/.."
-export SKILLCHAIN_NETWORK_DIR=${SKILLCHAIN_NETWORK_DIR:-$PWD/out/bench-network}
-bash fabric-network/install.sh
-cargo build --release --locked -q -p skillchain-benchmarks --bin oracle-throughput
-bench="${CARGO_TARGET_DIR:-target}/release/oracle-throughput"
-out=benchmarks/results/oracle
-mkdir -p "$out"
-trap 'bash fabric-network/network.sh down >/dev/null 2>&1 || true' EXIT
+source benchmarks/lib.sh
+bench_network release oracle-throughput oracle
 bash fabric-network/network.sh up --batch-timeout 2s >/dev/null
 slow=$("$bench" --latency-only --label "BatchTimeout 2s" | tail -n 1)
 bash fabric-network/network.sh down >/dev/null

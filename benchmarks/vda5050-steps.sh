@@ -6,19 +6,14 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 intents=${1:-5}
-export SKILLCHAIN_NETWORK_DIR=${SKILLCHAIN_NETWORK_DIR:-$PWD/out/bench-network}
 bash scripts/ensure-tools.sh build vda5050
-bash fabric-network/install.sh
 SKILLCHAIN_RTD_TASKS=$(bash scripts/skillchain-rtd.sh)
 export SKILLCHAIN_RTD_TASKS
 npm ci --prefix tests/vda5050 --no-audit --no-fund --loglevel=error
 # The DApps and the daemon run as the live tests run them (target/debug).
 cargo build --locked -q -p skillchain-oracle -p skillchain-robot-dapp
-cargo build --release --locked -q -p skillchain-benchmarks --bin vda5050-steps
-bench="${CARGO_TARGET_DIR:-target}/release/vda5050-steps"
-out=benchmarks/results/vda5050
-mkdir -p "$out"
-trap 'bash fabric-network/network.sh down >/dev/null 2>&1 || true' EXIT
+source benchmarks/lib.sh
+bench_network release vda5050-steps vda5050
 bash fabric-network/network.sh up >/dev/null
 table=$("$bench" --intents "$intents")
 {
