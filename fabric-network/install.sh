@@ -68,13 +68,20 @@ else
   say "Fabric: $("$home/bin/peer" version | sed -n 's/^ *Version: //p') in $home/bin"
 fi
 
+# The folder of Go module MODULE@VERSION, downloaded through the module proxy (read-only).
+module_dir() {
+  local dir
+  dir=$(go mod download -json "$1" | sed -n 's/^\s*"Dir": "\(.*\)",$/\1/p')
+  [ -d "$dir" ] || fail "go mod download $1 gave no module folder"
+  echo "$dir"
+}
+
 if ca_built; then
   say "Fabric CA v$CA_VERSION already built (skipped)"
 else
   say "building fabric-ca-server and fabric-ca-client v$CA_VERSION (Go module proxy, cgo for sqlite; ~3 min)"
   t=$SECONDS
-  dir=$(go mod download -json "github.com/hyperledger/fabric-ca@v$CA_VERSION" | sed -n 's/^\s*"Dir": "\(.*\)",$/\1/p')
-  [ -d "$dir" ] || fail "go mod download github.com/hyperledger/fabric-ca@v$CA_VERSION gave no module folder"
+  dir=$(module_dir "github.com/hyperledger/fabric-ca@v$CA_VERSION")
   cawork=$(mktemp -d)
   cp -r "$dir" "$cawork/ca" && chmod -R u+w "$cawork/ca"
   (cd "$cawork/ca" && GOFLAGS="-mod=mod -buildvcs=false" go build \
@@ -95,8 +102,7 @@ elif toxiproxy_built; then
 else
   say "building toxiproxy-server and toxiproxy-cli v$TOXIPROXY_VERSION (Go module proxy; ~1 min)"
   t=$SECONDS
-  dir=$(go mod download -json "github.com/Shopify/toxiproxy/v2@v$TOXIPROXY_VERSION" | sed -n 's/^\s*"Dir": "\(.*\)",$/\1/p')
-  [ -d "$dir" ] || fail "go mod download github.com/Shopify/toxiproxy/v2@v$TOXIPROXY_VERSION gave no module folder"
+  dir=$(module_dir "github.com/Shopify/toxiproxy/v2@v$TOXIPROXY_VERSION")
   (cd "$dir" && GOFLAGS="-mod=readonly -buildvcs=false" go build \
     -ldflags "-X github.com/Shopify/toxiproxy/v2.Version=$TOXIPROXY_VERSION" \
     -o "$home/bin/toxiproxy-server" ./cmd/server &&
