@@ -25,10 +25,8 @@ set -euo pipefail
 say() { echo "smollm2-server: $*"; }
 die() { echo "smollm2-server: error: $*" >&2; exit 1; }
 
-CACHE="${SKILLCHAIN_CACHE:-$HOME/.cache/skillchain}"
-VENV="$CACHE/llama-cpp-venv"
+source "$(dirname "$0")/smollm2-paths.sh"
 RUN_DIR="$CACHE/run"
-MODEL="$CACHE/smollm2/SmolLM2-135M-Instruct.Q4_1.gguf"
 ALIAS="SmolLM2-135M-Instruct"
 PORT="${SMOLLM2_PORT:-8088}"
 PORT_GIVEN=0
