@@ -167,73 +167,51 @@ impl Metrics {
         let inner = self.inner.lock().unwrap();
         let mut out = String::new();
         let w = &mut out;
-        let _ = writeln!(
-            w,
-            "# HELP skillchain_oracle_requests_total Requests handled, by outcome."
-        );
-        let _ = writeln!(w, "# TYPE skillchain_oracle_requests_total counter");
+        const REQUESTS: &str = "skillchain_oracle_requests_total";
+        header(w, REQUESTS, "Requests handled, by outcome.", "counter");
         for (outcome, n) in &inner.requests {
-            let _ = writeln!(
-                w,
-                "skillchain_oracle_requests_total{{outcome=\"{}\"}} {n}",
-                label(outcome)
-            );
+            let _ = writeln!(w, "{REQUESTS}{{outcome=\"{}\"}} {n}", label(outcome));
         }
-        let _ = writeln!(w, "# HELP skillchain_oracle_provider_latency_seconds Time to a provider's answer or failure.");
-        let _ = writeln!(
-            w,
-            "# TYPE skillchain_oracle_provider_latency_seconds histogram"
-        );
+        const LATENCY: &str = "skillchain_oracle_provider_latency_seconds";
+        let help = "Time to a provider's answer or failure.";
+        header(w, LATENCY, help, "histogram");
         for (provider, h) in &inner.latency {
-            h.render(
-                w,
-                "skillchain_oracle_provider_latency_seconds",
-                "provider",
-                provider,
-            );
+            h.render(w, LATENCY, "provider", provider);
         }
-        let _ = writeln!(
-            w,
-            "# HELP skillchain_oracle_stage_seconds Time a planned request spent in each stage."
-        );
-        let _ = writeln!(w, "# TYPE skillchain_oracle_stage_seconds histogram");
+        const STAGES: &str = "skillchain_oracle_stage_seconds";
+        let help = "Time a planned request spent in each stage.";
+        header(w, STAGES, help, "histogram");
         for (stage, (h, _)) in &inner.stages {
-            h.render(w, "skillchain_oracle_stage_seconds", "stage", stage);
+            h.render(w, STAGES, "stage", stage);
         }
-        let _ = writeln!(w, "# HELP skillchain_oracle_errors_total Errors, by source (provider or ledger) and kind.");
-        let _ = writeln!(w, "# TYPE skillchain_oracle_errors_total counter");
+        const ERRORS: &str = "skillchain_oracle_errors_total";
+        let help = "Errors, by source (provider or ledger) and kind.";
+        header(w, ERRORS, help, "counter");
         for ((source, kind), n) in &inner.errors {
-            let _ = writeln!(
-                w,
-                "skillchain_oracle_errors_total{{source=\"{}\",kind=\"{}\"}} {n}",
-                label(source),
-                label(kind)
-            );
+            let (source, kind) = (label(source), label(kind));
+            let _ = writeln!(w, "{ERRORS}{{source=\"{source}\",kind=\"{kind}\"}} {n}");
         }
-        let _ = writeln!(
-            w,
-            "# HELP skillchain_oracle_reputation On-ledger reputation of each provider."
-        );
-        let _ = writeln!(w, "# TYPE skillchain_oracle_reputation gauge");
+        const REPUTATION: &str = "skillchain_oracle_reputation";
+        let help = "On-ledger reputation of each provider.";
+        header(w, REPUTATION, help, "gauge");
         for (provider, value) in &inner.reputations {
             let _ = writeln!(
                 w,
-                "skillchain_oracle_reputation{{provider=\"{}\"}} {value}",
+                "{REPUTATION}{{provider=\"{}\"}} {value}",
                 label(provider)
             );
         }
-        let _ = writeln!(
-            w,
-            "# HELP skillchain_oracle_checkpoint_block Block of the last handled event."
-        );
-        let _ = writeln!(w, "# TYPE skillchain_oracle_checkpoint_block gauge");
-        let _ = writeln!(
-            w,
-            "skillchain_oracle_checkpoint_block {}",
-            inner.checkpoint_block
-        );
+        const CHECKPOINT: &str = "skillchain_oracle_checkpoint_block";
+        header(w, CHECKPOINT, "Block of the last handled event.", "gauge");
+        let _ = writeln!(w, "{CHECKPOINT} {}", inner.checkpoint_block);
         out
     }
+}
+
+/// The `# HELP` and `# TYPE` lines that open metric `name`'s family.
+fn header(w: &mut String, name: &str, help: &str, kind: &str) {
+    let _ = writeln!(w, "# HELP {name} {help}");
+    let _ = writeln!(w, "# TYPE {name} {kind}");
 }
 
 /// Serves `/metrics` and `/healthz` on `listener` until the task is aborted.
