@@ -14,6 +14,35 @@ fn line(groups: &[&Group], name: String, series: Series, x: impl Fn(&Group) -> f
     )
 }
 
+/// A line per selection method (`label` names each), then one per `extra` series, over the
+/// groups against `x`.
+fn accuracy_lines(
+    groups: &[&Group],
+    methods: &[&str],
+    label: &dyn Fn(&str) -> String,
+    extra: &[(&str, Series)],
+    x: &dyn Fn(&Group) -> f64,
+) -> Vec<Line> {
+    let selected = (0..methods.len()).map(|m| (label(methods[m]), Series::Selected(m)));
+    let extra = extra
+        .iter()
+        .map(|(name, series)| (name.to_string(), *series));
+    selected
+        .chain(extra)
+        .map(|(name, series)| line(groups, name, series, x))
+        .collect()
+}
+
+/// The groups `keep` keeps, in order.
+fn groups_where(groups: &[Group], keep: impl Fn(&Group) -> bool) -> Vec<&Group> {
+    groups.iter().filter(|g| keep(g)).collect()
+}
+
+/// The benign error rate of a group's fleet: the x of the noise and synthesis charts.
+fn error_rate(g: &Group) -> f64 {
+    g.fleet.error_rate
+}
+
 fn accuracy_axes(title: String, x_label: &str) -> Axes {
     Axes::new(
         title,
@@ -40,14 +69,12 @@ pub fn draw_all(
         let panels: Vec<(Axes, Vec<Line>)> = [4, 7, 10]
             .into_iter()
             .map(|n| {
-                let gs: Vec<&Group> = collusion
-                    .iter()
-                    .filter(|g| g.fleet.providers == n && g.fleet.attack == attack)
-                    .collect();
+                let gs = groups_where(collusion, |g| {
+                    g.fleet.providers == n && g.fleet.attack == attack
+                });
                 let adversaries = |g: &Group| g.fleet.adversaries as f64;
-                let lines = (0..methods.len())
-                    .map(|m| line(&gs, methods[m].into(), Series::Selected(m), adversaries))
-                    .collect();
+                let named = |m: &str| m.to_string();
+                let lines = accuracy_lines(&gs, methods, &named, &[], &adversaries);
                 let title = format!(
                     "N = {n} (f < N/3 up to f = {}, f < N/2 up to f = {})",
                     bound(n),
@@ -66,21 +93,11 @@ pub fn draw_all(
     let panels: Vec<(Axes, Vec<Line>)> = [0, 1]
         .into_iter()
         .filter_map(|adversaries| {
-            let gs: Vec<&Group> = noise
-                .iter()
-                .filter(|g| g.fleet.adversaries == adversaries)
-                .collect();
+            let gs = groups_where(noise, |g| g.fleet.adversaries == adversaries);
             let first = gs.first()?;
-            let rate = |g: &Group| g.fleet.error_rate;
-            let mut lines: Vec<Line> = (0..methods.len())
-                .map(|m| line(&gs, methods[m].into(), Series::Selected(m), rate))
-                .collect();
-            lines.push(line(
-                &gs,
-                "some provider right".into(),
-                Series::SomeRight,
-                rate,
-            ));
+            let named = |m: &str| m.to_string();
+            let extra = [("some provider right", Series::SomeRight)];
+            let lines = accuracy_lines(&gs, methods, &named, &extra, &error_rate);
             Some((
                 accuracy_axes(fleet_name(&first.fleet), "benign error rate"),
                 lines,
@@ -96,28 +113,13 @@ pub fn draw_all(
     let panels: Vec<(Axes, Vec<Line>)> = [4, 5, 7]
         .into_iter()
         .map(|n| {
-            let gs: Vec<&Group> = synthesis
-                .iter()
-                .filter(|g| g.fleet.providers == n)
-                .collect();
-            let rate = |g: &Group| g.fleet.error_rate;
-            let mut lines: Vec<Line> = (0..methods.len())
-                .map(|m| {
-                    line(
-                        &gs,
-                        format!("select by {}", methods[m]),
-                        Series::Selected(m),
-                        rate,
-                    )
-                })
-                .collect();
-            lines.push(line(&gs, "synthesis".into(), Series::Synthesized, rate));
-            lines.push(line(
-                &gs,
-                "some provider right".into(),
-                Series::SomeRight,
-                rate,
-            ));
+            let gs = groups_where(synthesis, |g| g.fleet.providers == n);
+            let named = |m: &str| format!("select by {m}");
+            let extra = [
+                ("synthesis", Series::Synthesized),
+                ("some provider right", Series::SomeRight),
+            ];
+            let lines = accuracy_lines(&gs, methods, &named, &extra, &error_rate);
             (
                 accuracy_axes(format!("{n} benign providers"), "benign error rate"),
                 lines,
