@@ -85,6 +85,15 @@ enum Function {
 }
 
 impl Function {
+    /// In the order they are measured at each concurrency.
+    const ALL: [Function; 5] = [
+        Function::ProbePut,
+        Function::SubmitIntent,
+        Function::CompleteTask,
+        Function::SubmitPlan,
+        Function::FinalizePlan,
+    ];
+
     fn label(self) -> &'static str {
         match self {
             Function::ProbePut => "probe.Put (baseline)",
@@ -344,6 +353,22 @@ impl Bench {
         cell.latencies_ms.sort_by(f64::total_cmp);
         bar.finish_and_clear();
         Ok(cell)
+    }
+
+    /// `function` at `workers` concurrent clients, `per_worker` calls each.
+    async fn cell(
+        self: &Arc<Self>,
+        function: Function,
+        workers: usize,
+        per_worker: usize,
+    ) -> Result<Cell> {
+        match function {
+            Function::ProbePut => self.probe_put(workers, per_worker).await,
+            Function::SubmitIntent => self.submit_intent(workers, per_worker).await,
+            Function::CompleteTask => self.complete_task(workers, per_worker).await,
+            Function::SubmitPlan => self.submit_plan(workers, per_worker).await,
+            Function::FinalizePlan => self.finalize_plan(workers, per_worker).await,
+        }
     }
 
     async fn probe_put(self: &Arc<Self>, workers: usize, per_worker: usize) -> Result<Cell> {
@@ -794,26 +819,10 @@ async fn main() -> Result<()> {
 
     let mut cells: BTreeMap<(usize, Function), Cell> = BTreeMap::new();
     for &c in &args.concurrency {
-        cells.insert(
-            (c, Function::ProbePut),
-            bench.probe_put(c, args.per_worker).await?,
-        );
-        cells.insert(
-            (c, Function::SubmitIntent),
-            bench.submit_intent(c, args.per_worker).await?,
-        );
-        cells.insert(
-            (c, Function::CompleteTask),
-            bench.complete_task(c, args.per_worker).await?,
-        );
-        cells.insert(
-            (c, Function::SubmitPlan),
-            bench.submit_plan(c, args.per_worker).await?,
-        );
-        cells.insert(
-            (c, Function::FinalizePlan),
-            bench.finalize_plan(c, args.per_worker).await?,
-        );
+        for function in Function::ALL {
+            let cell = bench.cell(function, c, args.per_worker).await?;
+            cells.insert((c, function), cell);
+        }
         eprintln!("concurrency {c}: measured");
     }
 
