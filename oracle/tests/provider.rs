@@ -112,11 +112,7 @@ async fn an_intent_no_tasks_file_knows_is_planned_by_the_catalog_planner() {
         "Weld these two plates, then photograph the seam",
     )
     .await;
-    assert!(
-        matches!(&r, ProviderResult::Answered { raw, .. }
-            if raw == "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Join;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:Photograph"),
-        "{r:?}"
-    );
+    assert_eq!(r.raw(), Some("Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Vulcan:Join;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Iris:Photograph"), "{r:?}");
     server.stop().await;
 }
 
@@ -200,11 +196,7 @@ async fn the_catalog_planner_plans_with_the_robot_types_the_prompt_shows() {
     let r = client(server.base_url(), "")
         .ask(&prompt, &catalog, Instant::now() + Duration::from_secs(10))
         .await;
-    assert!(
-        matches!(&r, ProviderResult::Answered { raw, .. }
-            if raw == "Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Welder:Weld"),
-        "{r:?}"
-    );
+    assert_eq!(r.raw(), Some("Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Atlas:Navigate;Atlas:Grasp;Atlas:Navigate;Atlas:Deposit;Welder:Weld"), "{r:?}");
     server.stop().await;
 }
 

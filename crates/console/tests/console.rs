@@ -410,6 +410,29 @@ async fn post(base: &str, form: &[(&str, &str)], origin: Option<&str>) -> reqwes
     post_with(base, form, &[("Origin", origin)]).await
 }
 
+/// The intent `intent` posted as a page of `host` would post it (Host and Origin both name it).
+async fn post_from_host(
+    base: &str,
+    intent: &str,
+    (host, origin): (&str, &str),
+) -> reqwest::Response {
+    let headers = [("Host", Some(host)), ("Origin", Some(origin))];
+    post_with(base, &[("intent", intent)], &headers).await
+}
+
+/// The status of a page read naming `host` in its Host header.
+async fn status_for_host(url: &str, host: &str) -> u16 {
+    let page = client().get(url).header("Host", host).send().await.unwrap();
+    page.status().as_u16()
+}
+
+/// Asserts that `response` has status `status` and that its page says `words`.
+async fn assert_answer(response: reqwest::Response, status: u16, words: &str) {
+    assert_eq!(response.status().as_u16(), status);
+    let page = response.text().await.unwrap();
+    assert!(page.contains(words), "{page}");
+}
+
 /// A form post with these headers (`None`: not sent).
 async fn post_with(
     base: &str,
@@ -441,12 +464,7 @@ async fn the_form_submits_as_the_console_identity_and_keeps_a_refused_intent() {
     assert!(page.contains(r#"id="submitted""#) && page.contains("Weld these two plates"));
 
     let response = post(&base, &[("intent", "   ")], Some(&base)).await;
-    assert_eq!(response.status().as_u16(), 400);
-    assert!(response
-        .text()
-        .await
-        .unwrap()
-        .contains("the intent is empty"));
+    assert_answer(response, 400, "the intent is empty").await;
     let response = post(
         &base,
         &[("intent", "Paint <it>")],
@@ -481,15 +499,8 @@ async fn the_form_submits_as_the_console_identity_and_keeps_a_refused_intent() {
 async fn a_request_naming_another_host_is_refused_and_submits_nothing() {
     let net = Net::new().await;
     let base = console(&net, user()).await;
-    let response = post_with(
-        &base,
-        &[("intent", "Weld these two plates")],
-        &[
-            ("Host", Some("evil.test")),
-            ("Origin", Some("http://evil.test")),
-        ],
-    )
-    .await;
+    let from = ("evil.test", "http://evil.test");
+    let response = post_from_host(&base, "Weld these two plates", from).await;
     assert_eq!(response.status().as_u16(), 421);
     let text = response.text().await.unwrap();
     assert!(
@@ -506,13 +517,11 @@ async fn a_request_naming_another_host_is_refused_and_submits_nothing() {
     // The console's own names on loopback, with its port.
     let port = base.rsplit(':').next().unwrap();
     for host in [format!("localhost:{port}"), format!("127.0.0.1:{port}")] {
-        let page = client()
-            .get(format!("{base}/intents"))
-            .header("Host", &host)
-            .send()
-            .await
-            .unwrap();
-        assert_eq!(page.status().as_u16(), 200, "{host}");
+        assert_eq!(
+            status_for_host(&format!("{base}/intents"), &host).await,
+            200,
+            "{host}"
+        );
     }
     assert!(model::intents(&net.ledger(user()), "")
         .await
@@ -583,23 +592,14 @@ async fn a_console_answers_to_the_names_it_is_given() {
         ("robots.lan:1".to_string(), 421),
         ("other.lan".to_string(), 421),
     ] {
-        let page = client()
-            .get(format!("{base}/robots"))
-            .header("Host", &host)
-            .send()
-            .await
-            .unwrap();
-        assert_eq!(page.status().as_u16(), status, "{host}");
+        assert_eq!(
+            status_for_host(&format!("{base}/robots"), &host).await,
+            status,
+            "{host}"
+        );
     }
-    let response = post_with(
-        &base,
-        &[("intent", "Measure the plate")],
-        &[
-            ("Host", Some("robots.lan")),
-            ("Origin", Some("https://robots.lan")),
-        ],
-    )
-    .await;
+    let from = ("robots.lan", "https://robots.lan");
+    let response = post_from_host(&base, "Measure the plate", from).await;
     assert_eq!(response.status().as_u16(), 303);
 }
 
@@ -762,10 +762,5 @@ async fn a_plan_waiting_for_approval_shows_in_words_with_approve_and_reject_butt
     assert_eq!(job["status"], "RUNNING");
     // Approving twice: the refusal, above the page.
     let response = post_to(&base, &format!("/intents/{id}/approve"), &[], &base).await;
-    assert_eq!(response.status().as_u16(), 422);
-    assert!(response
-        .text()
-        .await
-        .unwrap()
-        .contains("was approved already by user1@UsersMSP"));
+    assert_answer(response, 422, "was approved already by user1@UsersMSP").await;
 }
