@@ -13,7 +13,7 @@ use crate::retry::submit_for_a_person;
 use serde::de::DeserializeOwned;
 use skillchain_api::committee::CommitteeView;
 use skillchain_api::oracle::{
-    self, ApprovalPolicy, HistoryEntry, ReputationView, Request, RequestStatus, RequestWithReport,
+    self, ApprovalPolicy, ReputationView, Request, RequestStatus, RequestWithReport,
 };
 use skillchain_api::planner::{self, Job, JobStatus, Robot};
 use skillchain_api::reputation::ReputationEpoch;
@@ -161,10 +161,6 @@ impl OracleApi {
         self.0
             .read_all(oracle::LIST_REQUESTS, status.as_str())
             .await
-    }
-
-    pub async fn get_history(&self, id: &str) -> Result<Vec<HistoryEntry>, CallError> {
-        self.0.read(oracle::GET_HISTORY, &[id]).await
     }
 
     /// Every registered provider with its reputation.

@@ -76,6 +76,18 @@ impl Net {
         }
     }
 
+    /// The channel as `caller` sees it, with the in-memory channel under it to queue the
+    /// gateway's failures on.
+    pub fn faulty_ledger(&self, caller: Caller) -> (Arc<MemoryChannel>, ChannelCommandLedger) {
+        let channel = Arc::new(MemoryChannel::new(
+            self.net.clone(),
+            self.events.clone(),
+            caller,
+        ));
+        let ledger = ChannelCommandLedger::new(channel.clone(), Chaincodes::default());
+        (channel, ledger)
+    }
+
     /// The channel as the identity `caller` sees it.
     pub fn ledger(&self, caller: Caller) -> ChannelCommandLedger {
         memory_ledger(&self.net, &self.events, caller)
