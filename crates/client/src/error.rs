@@ -216,7 +216,11 @@ impl CallError {
             GatewayError::Evaluate(e) | GatewayError::Endorse(e) => chaincode_message_of(e),
             _ => None,
         };
-        let text = error.to_string();
+        let text = match stage {
+            // Shown as it is (see Display): it names the call itself.
+            Stage::Connect => format!("{call}: {error}"),
+            _ => error.to_string(),
+        };
         let (kind, text) = sort(&error, text);
         CallError {
             stage,
@@ -464,6 +468,10 @@ mod tests {
             GatewayError::Connection("reset".into()),
         );
         assert!(reset.is_transient());
+        assert_eq!(
+            reset.to_string(),
+            "oracle.GetRequest: connection error: reset"
+        );
     }
 
     #[test]
