@@ -175,15 +175,18 @@ channel_join() {
   done
 }
 
-# Block 0 of the channel, as org $1's admin fetches it from the orderer once its org is a
-# member (the orderer may take a moment to start the channel, or to apply the config update
-# that made the org a member).
+# Block 0 of the channel, as org $1's admin fetches it from an orderer once its org is a
+# member (an orderer may take a moment to start the channel, or to apply the config update
+# that made the org a member: one a block behind, as after a cut, refuses FORBIDDEN until it
+# catches up, so each try asks the next orderer).
 fetch_genesis() {
-  local org=$1 out=$2 i
-  for i in $(seq 1 60); do
-    # shellcheck disable=SC2016
-    as_admin "$org" sh -c '"$0" channel fetch 0 "$1" -c "$2" $SKILLCHAIN_ORDERER_ARGS' \
-      "$FABRIC_BIN/peer" "$out" "$CHANNEL" >>"$(log_file "$org-fetch")" 2>&1 && return 0
+  local org=$1 out=$2 i o
+  local orderers=($(nodes_of orderer))
+  for i in $(seq 0 59); do
+    o=${orderers[i % ${#orderers[@]}]}
+    # shellcheck disable=SC2016  # -o after $SKILLCHAIN_ORDERER_ARGS: the last one is the one asked
+    as_admin "$org" sh -c '"$0" channel fetch 0 "$1" -c "$2" $SKILLCHAIN_ORDERER_ARGS -o "$3"' \
+      "$FABRIC_BIN/peer" "$out" "$CHANNEL" "${HOST[$o]}:${PORT[$o]}" >>"$(log_file "$org-fetch")" 2>&1 && return 0
     sleep 0.5
   done
   tail -n 5 "$(log_file "$org-fetch")" >&2
