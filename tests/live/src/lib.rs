@@ -127,14 +127,19 @@ impl LiveNetwork {
     /// `peer chaincode invoke ... --waitForEvent` of `call` as `who` (org, name): the
     /// transaction id once it committed VALID on every peer, or the CLI's output.
     pub fn peer_invoke(&self, who: (&str, &str), call: Call) -> Result<String, String> {
-        // A transaction that lost a race (another of the same requester's in its block, read
-        // ranges both write) is invalidated, not refused: the person at the prompt submits it
-        // again, and so does this, a few times.
+        // What certainly did not commit, the person at the prompt submits again, and so does
+        // this, a few times: a transaction that lost a race (another of the same requester's in
+        // its block, read ranges both write) is invalidated, not refused; endorsements whose
+        // results differ (the orgs' peers a block apart, as SmartBFT's often are) ordered
+        // nothing.
         let mut tries = 0;
         let out = loop {
             tries += 1;
             match self.peer_chaincode("invoke", who, call) {
                 Err(e) if e.contains("_READ_CONFLICT)") && tries < 5 => continue,
+                Err(e) if e.contains("ProposalResponsePayloads do not match") && tries < 5 => {
+                    std::thread::sleep(std::time::Duration::from_millis(500))
+                }
                 Err(e) => return Err(e),
                 Ok((stdout, stderr)) => break stdout + &stderr,
             }
